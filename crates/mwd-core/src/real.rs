@@ -1,0 +1,87 @@
+//! The scalar type the core is generic over: `f64` on the host (fitting, reports),
+//! `f32` in the firmware (single-precision FPU).
+
+use num_traits::{Float, FloatConst};
+
+/// A floating-point scalar usable by every `mwd-core` computation.
+///
+/// `num_traits::Float` (backed by `libm` in `no_std`) provides the math; this trait
+/// adds an infallible conversion from `f64` literals, so no code path needs an
+/// `unwrap` that could panic in the firmware.
+pub trait Real: Float + FloatConst + Default + core::fmt::Debug + 'static {
+    /// Converts an `f64` constant or parameter (rounding to nearest for `f32`).
+    fn of(x: f64) -> Self;
+    /// Widens to `f64` (exact for both implementations).
+    fn to_f64_lossless(self) -> f64;
+    /// `sqrt(epsilon)`: below this relative size a horizontal component is treated as
+    /// zero, because an angle computed from it would carry less than half the
+    /// type's significant digits.
+    fn vanishing() -> Self {
+        Self::epsilon().sqrt()
+    }
+}
+
+impl Real for f32 {
+    #[inline]
+    fn of(x: f64) -> Self {
+        x as f32
+    }
+    #[inline]
+    fn to_f64_lossless(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+impl Real for f64 {
+    #[inline]
+    fn of(x: f64) -> Self {
+        x
+    }
+    #[inline]
+    fn to_f64_lossless(self) -> f64 {
+        self
+    }
+}
+
+/// Wraps an angle in degrees into `[0, 360)`.
+#[inline]
+pub fn wrap_degrees<T: Real>(angle: T) -> T {
+    let full = T::of(360.0);
+    let mut r = angle % full;
+    if r < T::zero() {
+        r = r + full;
+    }
+    // A tiny negative remainder plus 360 can round to exactly 360.
+    if r >= full {
+        r = T::zero();
+    }
+    r
+}
+
+/// Smallest signed difference `a − b` between two angles in degrees, in `[−180, 180)`.
+#[inline]
+pub fn angle_difference<T: Real>(a: T, b: T) -> T {
+    let half = T::of(180.0);
+    wrap_degrees(a - b + half) - half
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_covers_edges() {
+        assert_eq!(wrap_degrees(360.0_f64), 0.0);
+        assert_eq!(wrap_degrees(-90.0_f64), 270.0);
+        assert_eq!(wrap_degrees(725.0_f64), 5.0);
+        assert_eq!(wrap_degrees(-1e-20_f64), 0.0);
+        assert_eq!(wrap_degrees(-1e-9_f32), 0.0);
+    }
+
+    #[test]
+    fn difference_is_shortest_way_round() {
+        assert!((angle_difference(359.0_f64, 1.0) - -2.0).abs() < 1e-12);
+        assert!((angle_difference(1.0_f64, 359.0) - 2.0).abs() < 1e-12);
+        assert!((angle_difference(90.0_f64, 45.0) - 45.0).abs() < 1e-12);
+    }
+}

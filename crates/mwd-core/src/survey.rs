@@ -1,0 +1,165 @@
+//! Survey angles from a gravity and a magnetic field vector in the tool frame, in the
+//! ISCWSA / Williamson (SPE-67616) convention of DESIGN.md. Angles are degrees.
+
+use crate::{wrap_degrees, Real, Vec3};
+
+/// Why a pair of vectors cannot be surveyed at all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SurveyError {
+    /// A gravity component is NaN or infinite.
+    #[error("gravity vector has a non-finite component")]
+    NonFiniteGravity,
+    /// A magnetic component is NaN or infinite.
+    #[error("magnetic field vector has a non-finite component")]
+    NonFiniteField,
+    /// The gravity vector is zero: no inclination can be defined.
+    #[error("gravity vector is zero")]
+    NoGravity,
+    /// The magnetic vector is zero: no azimuth or dip can be defined.
+    #[error("magnetic field vector is zero")]
+    NoField,
+}
+
+/// Which toolface a survey reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Toolface<T> {
+    /// Gravity (high-side) toolface, degrees: used above the switch inclination.
+    Gravity(T),
+    /// Magnetic toolface, degrees: used near vertical, where the high side is lost.
+    Magnetic(T),
+}
+
+impl<T: Copy> Toolface<T> {
+    /// The angle, whichever kind it is.
+    pub fn angle(&self) -> T {
+        match *self {
+            Toolface::Gravity(a) | Toolface::Magnetic(a) => a,
+        }
+    }
+}
+
+/// The north an azimuth is measured from.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum AzimuthReference<T> {
+    /// Magnetic north: the azimuth as measured.
+    #[default]
+    Magnetic,
+    /// True north: magnetic azimuth plus the declination (degrees, east positive).
+    True {
+        /// Magnetic declination, degrees, east positive.
+        declination: T,
+    },
+    /// Grid north: true azimuth minus the grid convergence (degrees).
+    Grid {
+        /// Magnetic declination, degrees, east positive.
+        declination: T,
+        /// Grid convergence, degrees.
+        convergence: T,
+    },
+}
+
+/// The angles and magnitudes of one survey station.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Survey<T> {
+    /// `|G|`, in the gravity vector's unit.
+    pub g_total: T,
+    /// `|B|`, in the field vector's unit.
+    pub b_total: T,
+    /// Inclination, 0…180°.
+    pub inclination: T,
+    /// Magnetic azimuth, 0…360°; `None` at vertical (INC ≈ 0 or 180).
+    pub azimuth: Option<T>,
+    /// Gravity (high-side) toolface, 0…360°; `None` at vertical.
+    pub gravity_toolface: Option<T>,
+    /// Magnetic toolface, 0…360°; `None` when the field lies along the tool axis.
+    pub magnetic_toolface: Option<T>,
+    /// Dip of the field below horizontal, −90…90°, positive down.
+    pub dip: T,
+}
+
+/// The default inclination below which the probe reports magnetic toolface (5°).
+pub const DEFAULT_TOOLFACE_SWITCH_DEG: f64 = 5.0;
+
+impl<T: Real> Survey<T> {
+    /// Computes a survey from gravity `g` and field `b` in the tool frame.
+    ///
+    /// An angle whose defining components vanish (relative size below
+    /// [`Real::vanishing`]) is `None`; NaN never comes out.
+    pub fn from_vectors(g: Vec3<T>, b: Vec3<T>) -> Result<Self, SurveyError> {
+        if !g.is_finite() {
+            return Err(SurveyError::NonFiniteGravity);
+        }
+        if !b.is_finite() {
+            return Err(SurveyError::NonFiniteField);
+        }
+        let g_total = g.norm();
+        let b_total = b.norm();
+        if g_total <= T::zero() || !g_total.is_finite() {
+            return Err(SurveyError::NoGravity);
+        }
+        if b_total <= T::zero() || !b_total.is_finite() {
+            return Err(SurveyError::NoField);
+        }
+        let g_xy = g.cross_axial();
+        let b_xy = b.cross_axial();
+        let inclination = g_xy.atan2(g.z).to_degrees();
+        let vertical = g_xy <= T::vanishing() * g_total;
+
+        let (azimuth, gravity_toolface) = if vertical {
+            (None, None)
+        } else {
+            let num = (g.x * b.y - g.y * b.x) * g_total;
+            let den = b.z * g_xy * g_xy - g.z * (g.x * b.x + g.y * b.y);
+            // Both vanish only when B is parallel to the tool axis projected on the
+            // vertical plane, i.e. the field is degenerate relative to gravity.
+            let az = if num.hypot(den) <= T::vanishing() * g_xy * g_total * b_total {
+                None
+            } else {
+                Some(wrap_degrees(num.atan2(den).to_degrees()))
+            };
+            (az, Some(wrap_degrees((-g.x).atan2(-g.y).to_degrees())))
+        };
+        let magnetic_toolface = if b_xy <= T::vanishing() * b_total {
+            None
+        } else {
+            Some(wrap_degrees(b.x.atan2(b.y).to_degrees()))
+        };
+        let s = (g.dot(b) / (g_total * b_total)).max(-T::one()).min(T::one());
+        Ok(Self {
+            g_total,
+            b_total,
+            inclination,
+            azimuth,
+            gravity_toolface,
+            magnetic_toolface,
+            dip: s.asin().to_degrees(),
+        })
+    }
+
+    /// The toolface the probe reports: magnetic below `switch_inclination` degrees
+    /// (or when the high side is undefined), gravity otherwise.
+    pub fn toolface(&self, switch_inclination: T) -> Option<Toolface<T>> {
+        let near_vertical = self.inclination < switch_inclination
+            || self.inclination > T::of(180.0) - switch_inclination;
+        match (near_vertical, self.gravity_toolface, self.magnetic_toolface) {
+            (false, Some(gtf), _) => Some(Toolface::Gravity(gtf)),
+            (_, _, Some(mtf)) => Some(Toolface::Magnetic(mtf)),
+            (true, Some(gtf), None) => Some(Toolface::Gravity(gtf)),
+            (_, None, None) => None,
+        }
+    }
+
+    /// The azimuth relative to the given north, 0…360°; `None` where undefined.
+    pub fn azimuth_from(&self, reference: AzimuthReference<T>) -> Option<T> {
+        let az = self.azimuth?;
+        Some(wrap_degrees(match reference {
+            AzimuthReference::Magnetic => az,
+            AzimuthReference::True { declination } => az + declination,
+            AzimuthReference::Grid {
+                declination,
+                convergence,
+            } => az + declination - convergence,
+        }))
+    }
+}

@@ -1,0 +1,118 @@
+//! The sampled sensor front end: a 3-axis accelerometer and a 3-axis fluxgate read
+//! simultaneously through a multi-channel ADC.
+
+use mwd_core::{Real, Vec3};
+
+/// One simultaneous reading of all six channels, in ADC counts (sign-extended).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RawSample {
+    /// Accelerometer x, y, z.
+    pub accelerometer: [i32; 3],
+    /// Magnetometer x, y, z.
+    pub magnetometer: [i32; 3],
+    /// Sensor temperature, centi-degrees Celsius, when the front end measures it.
+    pub temperature_centi_c: Option<i16>,
+}
+
+impl RawSample {
+    /// The accelerometer counts as a vector (the input of `TriadCorrection::correct`).
+    pub fn gravity_counts<T: Real>(&self) -> Vec3<T> {
+        counts(self.accelerometer)
+    }
+    /// The magnetometer counts as a vector.
+    pub fn field_counts<T: Real>(&self) -> Vec3<T> {
+        counts(self.magnetometer)
+    }
+}
+
+fn counts<T: Real>(c: [i32; 3]) -> Vec3<T> {
+    let [x, y, z] = c.map(|v| T::of(f64::from(v)));
+    Vec3::new(x, y, z)
+}
+
+/// What went wrong reading the front end, in terms a pipeline can act on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum ErrorKind {
+    /// No new conversion is ready yet: try again later.
+    NotReady,
+    /// A frame arrived with a bad checksum: drop the sample.
+    Checksum,
+    /// The bus transfer itself failed.
+    Bus,
+    /// The device reports a fault (reset, overrange, misconfiguration).
+    Device,
+    /// Anything else.
+    Other,
+}
+
+/// A front-end error that can say what kind it is (the embedded-hal pattern).
+pub trait FrontEndError: core::fmt::Debug {
+    /// The kind of failure.
+    fn kind(&self) -> ErrorKind;
+}
+
+impl FrontEndError for core::convert::Infallible {
+    fn kind(&self) -> ErrorKind {
+        match *self {}
+    }
+}
+
+/// A sensor front end that delivers six-channel samples.
+pub trait FrontEnd {
+    /// The driver's error type.
+    type Error: FrontEndError;
+    /// Reads the most recent complete sample.
+    fn read_sample(&mut self) -> Result<RawSample, Self::Error>;
+}
+
+impl<F: FrontEnd + ?Sized> FrontEnd for &mut F {
+    type Error = F::Error;
+    fn read_sample(&mut self) -> Result<RawSample, Self::Error> {
+        F::read_sample(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Replay<'a>(core::slice::Iter<'a, RawSample>);
+
+    #[derive(Debug)]
+    struct Exhausted;
+    impl FrontEndError for Exhausted {
+        fn kind(&self) -> ErrorKind {
+            ErrorKind::NotReady
+        }
+    }
+
+    impl FrontEnd for Replay<'_> {
+        type Error = Exhausted;
+        fn read_sample(&mut self) -> Result<RawSample, Exhausted> {
+            self.0.next().copied().ok_or(Exhausted)
+        }
+    }
+
+    #[test]
+    fn counts_keep_sign_and_full_24_bit_range() {
+        let s = RawSample {
+            accelerometer: [-8_388_608, 8_388_607, 0],
+            magnetometer: [1, -1, 123_456],
+            temperature_centi_c: None,
+        };
+        let g: Vec3<f32> = s.gravity_counts();
+        assert_eq!(g, Vec3::new(-8_388_608.0, 8_388_607.0, 0.0));
+        let b: Vec3<f64> = s.field_counts();
+        assert_eq!(b, Vec3::new(1.0, -1.0, 123_456.0));
+    }
+
+    #[test]
+    fn a_driver_reports_its_error_kind_through_a_reference() {
+        let data = [RawSample::default()];
+        let mut fe = Replay(data.iter());
+        let mut by_ref = &mut fe;
+        assert!(by_ref.read_sample().is_ok());
+        assert_eq!(by_ref.read_sample().unwrap_err().kind(), ErrorKind::NotReady);
+    }
+}
