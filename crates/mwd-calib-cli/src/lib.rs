@@ -1,1 +1,16 @@
-//! x
+//! # mwd-calib
+//!
+//! The host tool for MWD directional probes: compute surveys from raw sensor logs
+//! (`survey`), read and write coefficient blobs (`inspect`, `pack`). The binary is a
+//! thin shell over this library so acceptance tests can call the same code.
+#![cfg_attr(
+    test,
+    allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)
+)]
+
+pub mod atomic;
+pub mod calfile;
+pub mod cli;
+pub mod input;
+pub mod raw_csv;
+pub mod survey_cmd;

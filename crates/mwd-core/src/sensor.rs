@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 /// Normalizing by a nominal full scale keeps `r` about ±1, so the cubic term stays
 /// meaningful in `f32` even for 24-bit counts.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct AxisPolynomial<T> {
     /// Nominal full scale of the raw output (counts, or volts), > 0.
     pub full_scale: T,
@@ -121,6 +122,7 @@ impl<T: Real> AxisPolynomial<T> {
 ///
 /// The `w` are the matrix entries (small angles in radians, to first order).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct NonOrthogonality<T> {
     /// Coupling of X into Y.
     pub w_xy: T,
@@ -167,12 +169,16 @@ impl<T: Real> NonOrthogonality<T> {
 /// x, each right-handed), which equals `I + [[0,−α,β],[α,0,−γ],[−β,γ,0]]` to first
 /// order. The correction applies `R` to the (orthogonalized) sensor vector.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Misalignment<T> {
     /// α', rotation about z, degrees.
+    #[serde(rename = "alpha_deg")]
     pub alpha: T,
     /// β', rotation about y, degrees.
+    #[serde(rename = "beta_deg")]
     pub beta: T,
     /// γ', rotation about x, degrees.
+    #[serde(rename = "gamma_deg")]
     pub gamma: T,
 }
 
@@ -201,6 +207,7 @@ impl<T: Real> Misalignment<T> {
 
 /// Every correction parameter of one triad.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TriadModel<T> {
     /// Linearization of the x, y and z axes.
     pub axes: [AxisPolynomial<T>; 3],

@@ -1,0 +1,259 @@
+//! CSV input with located errors: a header row, `#` comment lines (`# key = value`
+//! lines carry metadata), every data row checked against the header.
+//!
+//! Used for the raw survey CSV (`gx,gy,gz,bx,by,bz`, optional `t`, `temp`, `id`).
+
+use crate::input::{InputError, Location};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A parsed CSV file: header, rows with their line numbers, metadata comments.
+#[derive(Debug, Clone)]
+pub struct Table {
+    path: PathBuf,
+    columns: Vec<String>,
+    rows: Vec<(u64, csv::StringRecord)>,
+    /// `# key = value` comment lines: key → (value, line).
+    pub metadata: BTreeMap<String, (String, u64)>,
+}
+
+/// One data row of a [`Table`].
+#[derive(Debug, Clone, Copy)]
+pub struct Row<'a> {
+    table: &'a Table,
+    line: u64,
+    record: &'a csv::StringRecord,
+}
+
+impl Table {
+    /// Reads `path`, requiring every column in `required`.
+    pub fn read(path: &Path, required: &[&str]) -> Result<Self, InputError> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| InputError::new(Location::file(path), format!("cannot read: {e}")))?;
+        Self::parse(path, &bytes, required)
+    }
+
+    /// Parses CSV `bytes` as if read from `path`.
+    pub fn parse(path: &Path, bytes: &[u8], required: &[&str]) -> Result<Self, InputError> {
+        let metadata = metadata(path, bytes)?;
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .comment(Some(b'#'))
+            .flexible(true)
+            .trim(csv::Trim::All)
+            .from_reader(bytes);
+        let header = rdr.headers().map_err(|e| csv_error(path, &e))?.clone();
+        let header_line = rdr.position().line();
+        if header.iter().all(str::is_empty) {
+            return Err(InputError::new(
+                Location::file(path),
+                format!("empty: expected a header row with columns {}", required.join(",")),
+            ));
+        }
+        let columns: Vec<String> = header.iter().map(str::to_ascii_lowercase).collect();
+        for (i, c) in columns.iter().enumerate() {
+            if c.is_empty() {
+                return Err(InputError::new(
+                    Location::line(path, header_line),
+                    format!("header column {} has no name", i + 1),
+                ));
+            }
+            if columns.iter().take(i).any(|d| d == c) {
+                return Err(InputError::new(
+                    Location::line(path, header_line),
+                    format!("column '{c}' appears twice in the header"),
+                ));
+            }
+        }
+        let missing: Vec<&str> =
+            required.iter().copied().filter(|r| !columns.iter().any(|c| c == r)).collect();
+        if !missing.is_empty() {
+            return Err(InputError::new(
+                Location::line(path, header_line),
+                format!(
+                    "missing column{} {} (header has: {})",
+                    if missing.len() > 1 { "s" } else { "" },
+                    missing.join(", "),
+                    columns.join(",")
+                ),
+            ));
+        }
+        let mut rows = Vec::new();
+        for rec in rdr.records() {
+            let rec = rec.map_err(|e| csv_error(path, &e))?;
+            let line = rec.position().map_or(0, csv::Position::line);
+            if rec.len() == 1 && rec.get(0).is_some_and(str::is_empty) {
+                continue; // a blank line
+            }
+            if rec.len() != columns.len() {
+                return Err(InputError::new(
+                    Location::line(path, line),
+                    format!(
+                        "row has {} fields but the header has {} columns ({})",
+                        rec.len(),
+                        columns.len(),
+                        columns.join(",")
+                    ),
+                ));
+            }
+            rows.push((line, rec));
+        }
+        if rows.is_empty() {
+            return Err(InputError::new(Location::file(path), "no data rows after the header"));
+        }
+        Ok(Self { path: path.to_path_buf(), columns, rows, metadata })
+    }
+
+    /// The file this table came from.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// True when the header has `column`.
+    pub fn has(&self, column: &str) -> bool {
+        self.columns.iter().any(|c| c == column)
+    }
+
+    /// The data rows, in file order.
+    pub fn rows(&self) -> impl Iterator<Item = Row<'_>> {
+        self.rows.iter().map(|(line, record)| Row { table: self, line: *line, record })
+    }
+
+    /// Number of data rows.
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// True when there are no data rows (never, for a parsed table).
+    pub fn is_empty(&self) -> bool {
+        self.rows.is_empty()
+    }
+
+    /// A metadata value parsed as a finite number, if present.
+    pub fn metadata_number(&self, key: &str) -> Result<Option<f64>, InputError> {
+        match self.metadata.get(key) {
+            None => Ok(None),
+            Some((v, line)) => parse_finite(v)
+                .map(Some)
+                .map_err(|m| InputError::new(Location::line(&self.path, *line), format!("metadata '{key}': {m}"))),
+        }
+    }
+}
+
+impl<'a> Row<'a> {
+    /// The 1-based line number of this row.
+    pub fn line(&self) -> u64 {
+        self.line
+    }
+
+    fn cell(&self, column: &str) -> Option<&'a str> {
+        let i = self.table.columns.iter().position(|c| c == column)?;
+        self.record.get(i)
+    }
+
+    fn located(&self, column: &str, message: String) -> InputError {
+        InputError::new(Location::cell(&self.table.path, self.line, column), message)
+    }
+
+    /// A required finite number.
+    pub fn number(&self, column: &str) -> Result<f64, InputError> {
+        match self.cell(column) {
+            None => Err(self.located(column, "no such column".into())),
+            Some("") => Err(self.located(column, "empty cell, expected a number".into())),
+            Some(s) => parse_finite(s).map_err(|m| self.located(column, m)),
+        }
+    }
+
+    /// An optional finite number: `None` when the column is absent or the cell empty.
+    pub fn optional_number(&self, column: &str) -> Result<Option<f64>, InputError> {
+        match self.cell(column) {
+            None | Some("") => Ok(None),
+            Some(s) => parse_finite(s).map(Some).map_err(|m| self.located(column, m)),
+        }
+    }
+
+    /// An optional text cell.
+    pub fn text(&self, column: &str) -> Option<&'a str> {
+        self.cell(column).filter(|s| !s.is_empty())
+    }
+}
+
+fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(format!("'{s}' is not a finite number")),
+        Err(_) => Err(format!("'{s}' is not a number")),
+    }
+}
+
+fn csv_error(path: &Path, e: &csv::Error) -> InputError {
+    let loc = match e.position() {
+        Some(p) => Location::line(path, p.line()),
+        None => Location::file(path),
+    };
+    let msg = match e.kind() {
+        csv::ErrorKind::Utf8 { .. } => "not valid UTF-8 text".to_string(),
+        csv::ErrorKind::Io(io) => format!("cannot read: {io}"),
+        _ => e.to_string(),
+    };
+    InputError::new(loc, msg)
+}
+
+/// `# key = value` lines, anywhere in the file.
+fn metadata(path: &Path, bytes: &[u8]) -> Result<BTreeMap<String, (String, u64)>, InputError> {
+    let mut out = BTreeMap::new();
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let n = i as u64 + 1;
+        let Some(rest) = line.strip_prefix(b"#") else { continue };
+        let Ok(text) = std::str::from_utf8(rest) else {
+            return Err(InputError::new(Location::line(path, n), "comment is not valid UTF-8"));
+        };
+        if let Some((k, v)) = text.split_once('=') {
+            let key = k.trim().to_ascii_lowercase();
+            if !key.is_empty() && key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                out.insert(key, (v.trim().to_string(), n));
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(s: &str) -> Result<Table, InputError> {
+        Table::parse(Path::new("f.csv"), s.as_bytes(), &["a", "b"])
+    }
+
+    #[test]
+    fn line_numbers_count_comments_and_blank_lines() {
+        let t = parse("# probe = X1\n# dip_deg = 57.16\na,b\n1,2\n\n# note\n3,4\n").unwrap();
+        let lines: Vec<u64> = t.rows().map(|r| r.line()).collect();
+        assert_eq!(lines, vec![4, 7]);
+        assert_eq!(t.metadata_number("dip_deg").unwrap(), Some(57.16));
+        assert_eq!(t.metadata.get("probe").map(|v| v.0.as_str()), Some("X1"));
+        let bad = parse("a,b\n1,2\n# comment\n3,x\n").unwrap();
+        let e = bad.rows().nth(1).unwrap().number("b").unwrap_err();
+        assert_eq!(e.to_string(), "f.csv:4: column 'b': 'x' is not a number");
+    }
+
+    #[test]
+    fn each_malformation_has_its_message() {
+        let msg = |s: &str| parse(s).unwrap_err().to_string();
+        assert!(msg("").contains("empty"), "{}", msg(""));
+        assert!(msg("a,b\n").contains("no data rows"));
+        assert!(msg("a,c\n1,2\n").contains("f.csv:1: missing column b"));
+        assert!(msg("a,b\n1,2,3\n").contains("f.csv:2: row has 3 fields"));
+        assert!(msg("a,b\n1\n").contains("f.csv:2: row has 1 fields"));
+        assert!(msg("a,b,a\n1,2,3\n").contains("'a' appears twice"));
+        let t = parse("a,b\nNaN,inf\n").unwrap();
+        let r = t.rows().next().unwrap();
+        assert_eq!(r.number("a").unwrap_err().to_string(), "f.csv:2: column 'a': 'NaN' is not a finite number");
+        assert!(r.number("b").is_err());
+        let t = parse("a,b,t\n1,,\n").unwrap();
+        let r = t.rows().next().unwrap();
+        assert!(r.number("b").unwrap_err().to_string().contains("empty cell"));
+        assert_eq!(r.optional_number("t").unwrap(), None);
+    }
+}
