@@ -2,7 +2,12 @@
 //! `fixtures/make_survey_fixture.py` (pure Python) made raw readings of a probe
 //! with a known error model at known orientations; the Rust correction from the
 //! packed blob and the Rust survey must recover those orientations.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use mwd_acceptance::fixtures;
 use mwd_calib::calfile::{CalibrationDoc, LoadedBlob};
@@ -44,7 +49,10 @@ fn diff(a: Option<f64>, b: Option<f64>) -> f64 {
 #[test]
 fn corrected_surveys_match_the_independent_truth_in_f64() {
     let blob = LoadedBlob::read(&fixtures().join("probe.cal")).unwrap();
-    let settings = SurveySettings { correction: blob.correction(), ..SurveySettings::default() };
+    let settings = SurveySettings {
+        correction: blob.correction(),
+        ..SurveySettings::default()
+    };
     let (_, rows) = survey_cmd::run(&fixtures().join("survey-raw.csv"), &settings).unwrap();
     let want = expected();
     assert_eq!(rows.len(), want.len());
@@ -73,18 +81,29 @@ fn corrected_surveys_match_in_f32_as_the_firmware_computes() {
     let blob = LoadedBlob::read(&fixtures().join("probe.cal")).unwrap();
     let probe = ProbeCorrection::<f32>::new(&blob.calibration.model.cast());
     let want = expected();
-    let table = mwd_calib::raw_csv::Table::read(&fixtures().join("survey-raw.csv"), &survey_cmd::RAW_COLUMNS)
-        .unwrap();
+    let table = mwd_calib::raw_csv::Table::read(
+        &fixtures().join("survey-raw.csv"),
+        &survey_cmd::RAW_COLUMNS,
+    )
+    .unwrap();
     let mut worst = 0.0_f64;
     for row in table.rows() {
         let v = |a: &str, b: &str, c: &str| {
-            Vec3::new(row.number(a).unwrap(), row.number(b).unwrap(), row.number(c).unwrap()).cast::<f32>()
+            Vec3::new(
+                row.number(a).unwrap(),
+                row.number(b).unwrap(),
+                row.number(c).unwrap(),
+            )
+            .cast::<f32>()
         };
         let (g, b) = probe.correct(v("gx", "gy", "gz"), v("bx", "by", "bz"));
         let s = Survey::from_vectors(g, b).unwrap();
         let e = &want[row.text("id").unwrap()];
         let widen = |x: Option<f32>| x.map(f64::from);
-        let mut errs = vec![(f64::from(s.inclination) - e.inc).abs(), (f64::from(s.dip) - e.dip).abs()];
+        let mut errs = vec![
+            (f64::from(s.inclination) - e.inc).abs(),
+            (f64::from(s.dip) - e.dip).abs(),
+        ];
         if e.inc >= 1.0 {
             errs.push(diff(widen(s.azimuth), e.azi));
             errs.push(diff(widen(s.gravity_toolface), e.gtf));
@@ -102,5 +121,9 @@ fn committed_blob_is_the_packed_json() {
     let doc = CalibrationDoc::read(&path).unwrap();
     let packed = doc.to_calibration(&path).unwrap().to_bytes().unwrap();
     let committed = std::fs::read(fixtures().join("probe.cal")).unwrap();
-    assert_eq!(packed.as_slice(), committed.as_slice(), "re-run the pack command in make_survey_fixture.py");
+    assert_eq!(
+        packed.as_slice(),
+        committed.as_slice(),
+        "re-run the pack command in make_survey_fixture.py"
+    );
 }

@@ -72,8 +72,12 @@ impl CalibrationDoc {
     /// The calibration this document describes, checked.
     pub fn to_calibration(&self, path: &Path) -> Result<Calibration, InputError> {
         let at = |m: String| InputError::new(Location::file(path), m);
-        let t = OffsetDateTime::parse(&self.fit_time, &Rfc3339)
-            .map_err(|e| at(format!("fit_time '{}' is not an RFC 3339 time: {e}", self.fit_time)))?;
+        let t = OffsetDateTime::parse(&self.fit_time, &Rfc3339).map_err(|e| {
+            at(format!(
+                "fit_time '{}' is not an RFC 3339 time: {e}",
+                self.fit_time
+            ))
+        })?;
         let secs = u64::try_from(t.unix_timestamp())
             .map_err(|_| at(format!("fit_time '{}' is before 1970", self.fit_time)))?;
         let model = mwd_core::ProbeModel {
@@ -90,7 +94,12 @@ impl CalibrationDoc {
         serde_json::from_str(&text).map_err(|e| {
             let mut loc = Location::line(path, e.line() as u64);
             loc.column = Some(crate::input::Column::Number(e.column() as u64));
-            InputError::new(loc, format!("{e}"))
+            let text = e.to_string();
+            // serde_json appends " at line L column C"; the location already says it.
+            let message = text
+                .rsplit_once(" at line ")
+                .map_or(text.as_str(), |(m, _)| m);
+            InputError::new(loc, message)
         })
     }
 }
@@ -107,7 +116,8 @@ pub struct LoadedBlob {
 impl LoadedBlob {
     /// Reads and verifies `path`.
     pub fn read(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let bytes =
+            std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
         let calibration = Calibration::decode(&bytes)
             .map_err(|e| InputError::new(Location::file(path), e.to_string()))?;
         Ok(Self { calibration, bytes })

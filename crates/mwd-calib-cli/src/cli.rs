@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 use mwd_core::{AzimuthReference, QcLimits, ReferenceField, TriadModel};
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Calibration and survey tool for MWD directional probes.
@@ -112,10 +112,21 @@ fn survey(a: &SurveyArgs) -> Result<()> {
         bail!("--gravity must be positive");
     }
     let mut s = SurveySettings {
-        reference: ReferenceField { gravity: a.gravity, b_total: a.field_total, dip: a.dip },
-        limits: QcLimits { g_total: a.g_tol_mg * 1e-3 * a.gravity, b_total: a.b_tol, dip: a.dip_tol },
+        reference: ReferenceField {
+            gravity: a.gravity,
+            b_total: a.field_total,
+            dip: a.dip,
+        },
+        limits: QcLimits {
+            g_total: a.g_tol_mg * 1e-3 * a.gravity,
+            b_total: a.b_tol,
+            dip: a.dip_tol,
+        },
         azimuth_reference: a.declination.map(|declination| match a.convergence {
-            Some(convergence) => AzimuthReference::Grid { declination, convergence },
+            Some(convergence) => AzimuthReference::Grid {
+                declination,
+                convergence,
+            },
             None => AzimuthReference::True { declination },
         }),
         toolface_switch: a.toolface_switch,
@@ -165,7 +176,7 @@ fn triad_text(out: &mut String, name: &str, t: &TriadModel<f64>) {
     );
 }
 
-fn inspect(path: &PathBuf, json: bool) -> Result<()> {
+fn inspect(path: &Path, json: bool) -> Result<()> {
     let blob = LoadedBlob::read(path)?;
     let cal = &blob.calibration;
     let doc = CalibrationDoc::from_calibration(cal, Some(&blob.bytes));
@@ -193,14 +204,19 @@ fn inspect(path: &PathBuf, json: bool) -> Result<()> {
     write_output(None, text.as_bytes())
 }
 
-fn pack(json: &PathBuf, output: &PathBuf) -> Result<()> {
+fn pack(json: &Path, output: &Path) -> Result<()> {
     let doc = CalibrationDoc::read(json)?;
     let cal = doc.to_calibration(json)?;
     let bytes = cal
         .to_bytes()
         .map_err(|e| anyhow::anyhow!("{}: {e}", json.display()))?;
     write_atomic(output, &bytes)?;
-    eprintln!("wrote {} ({} bytes, probe {})", output.display(), bytes.len(), cal.probe_id);
+    eprintln!(
+        "wrote {} ({} bytes, probe {})",
+        output.display(),
+        bytes.len(),
+        cal.probe_id
+    );
     Ok(())
 }
 

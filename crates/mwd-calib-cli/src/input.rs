@@ -27,15 +27,27 @@ pub enum Column {
 impl Location {
     /// The whole file.
     pub fn file(file: &Path) -> Self {
-        Self { file: file.to_path_buf(), line: None, column: None }
+        Self {
+            file: file.to_path_buf(),
+            line: None,
+            column: None,
+        }
     }
     /// A line of the file.
     pub fn line(file: &Path, line: u64) -> Self {
-        Self { file: file.to_path_buf(), line: Some(line), column: None }
+        Self {
+            file: file.to_path_buf(),
+            line: Some(line),
+            column: None,
+        }
     }
     /// A named column on a line.
     pub fn cell(file: &Path, line: u64, column: impl Into<String>) -> Self {
-        Self { file: file.to_path_buf(), line: Some(line), column: Some(Column::Named(column.into())) }
+        Self {
+            file: file.to_path_buf(),
+            line: Some(line),
+            column: Some(Column::Named(column.into())),
+        }
     }
 }
 
@@ -67,6 +79,9 @@ pub struct InputError {
 impl InputError {
     /// Builds an error at `location`.
     pub fn new(location: Location, message: impl Into<String>) -> Self {
-        Self { location, message: message.into() }
+        Self {
+            location,
+            message: message.into(),
+        }
     }
 }

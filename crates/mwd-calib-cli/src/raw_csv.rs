@@ -36,18 +36,41 @@ impl Table {
     /// Parses CSV `bytes` as if read from `path`.
     pub fn parse(path: &Path, bytes: &[u8], required: &[&str]) -> Result<Self, InputError> {
         let metadata = metadata(path, bytes)?;
+        // The csv crate does not count skipped comment lines, so comments and blank
+        // lines are removed here and each kept line remembers its number in the file.
+        let mut kept = Vec::with_capacity(bytes.len());
+        let mut line_of = Vec::new();
+        for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+            let content = line.strip_suffix(b"\r").unwrap_or(line);
+            if content.starts_with(b"#") || content.iter().all(u8::is_ascii_whitespace) {
+                continue;
+            }
+            kept.extend_from_slice(content);
+            kept.push(b'\n');
+            line_of.push(i as u64 + 1);
+        }
+        let original = |filtered: u64| {
+            usize::try_from(filtered)
+                .ok()
+                .and_then(|l| l.checked_sub(1))
+                .and_then(|i| line_of.get(i).copied())
+                .unwrap_or(filtered)
+        };
+        let csv_error = |e: &csv::Error| csv_error(path, e, &original);
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
-            .comment(Some(b'#'))
             .flexible(true)
             .trim(csv::Trim::All)
-            .from_reader(bytes);
-        let header = rdr.headers().map_err(|e| csv_error(path, &e))?.clone();
-        let header_line = rdr.position().line();
+            .from_reader(kept.as_slice());
+        let header = rdr.headers().map_err(|e| csv_error(&e))?.clone();
+        let header_line = original(header.position().map_or(1, csv::Position::line));
         if header.iter().all(str::is_empty) {
             return Err(InputError::new(
                 Location::file(path),
-                format!("empty: expected a header row with columns {}", required.join(",")),
+                format!(
+                    "empty: expected a header row with columns {}",
+                    required.join(",")
+                ),
             ));
         }
         let columns: Vec<String> = header.iter().map(str::to_ascii_lowercase).collect();
@@ -65,8 +88,11 @@ impl Table {
                 ));
             }
         }
-        let missing: Vec<&str> =
-            required.iter().copied().filter(|r| !columns.iter().any(|c| c == r)).collect();
+        let missing: Vec<&str> = required
+            .iter()
+            .copied()
+            .filter(|r| !columns.iter().any(|c| c == r))
+            .collect();
         if !missing.is_empty() {
             return Err(InputError::new(
                 Location::line(path, header_line),
@@ -80,11 +106,8 @@ impl Table {
         }
         let mut rows = Vec::new();
         for rec in rdr.records() {
-            let rec = rec.map_err(|e| csv_error(path, &e))?;
-            let line = rec.position().map_or(0, csv::Position::line);
-            if rec.len() == 1 && rec.get(0).is_some_and(str::is_empty) {
-                continue; // a blank line
-            }
+            let rec = rec.map_err(|e| csv_error(&e))?;
+            let line = original(rec.position().map_or(0, csv::Position::line));
             if rec.len() != columns.len() {
                 return Err(InputError::new(
                     Location::line(path, line),
@@ -99,9 +122,17 @@ impl Table {
             rows.push((line, rec));
         }
         if rows.is_empty() {
-            return Err(InputError::new(Location::file(path), "no data rows after the header"));
+            return Err(InputError::new(
+                Location::file(path),
+                "no data rows after the header",
+            ));
         }
-        Ok(Self { path: path.to_path_buf(), columns, rows, metadata })
+        Ok(Self {
+            path: path.to_path_buf(),
+            columns,
+            rows,
+            metadata,
+        })
     }
 
     /// The file this table came from.
@@ -116,7 +147,11 @@ impl Table {
 
     /// The data rows, in file order.
     pub fn rows(&self) -> impl Iterator<Item = Row<'_>> {
-        self.rows.iter().map(|(line, record)| Row { table: self, line: *line, record })
+        self.rows.iter().map(|(line, record)| Row {
+            table: self,
+            line: *line,
+            record,
+        })
     }
 
     /// Number of data rows.
@@ -133,9 +168,12 @@ impl Table {
     pub fn metadata_number(&self, key: &str) -> Result<Option<f64>, InputError> {
         match self.metadata.get(key) {
             None => Ok(None),
-            Some((v, line)) => parse_finite(v)
-                .map(Some)
-                .map_err(|m| InputError::new(Location::line(&self.path, *line), format!("metadata '{key}': {m}"))),
+            Some((v, line)) => parse_finite(v).map(Some).map_err(|m| {
+                InputError::new(
+                    Location::line(&self.path, *line),
+                    format!("metadata '{key}': {m}"),
+                )
+            }),
         }
     }
 }
@@ -168,7 +206,9 @@ impl<'a> Row<'a> {
     pub fn optional_number(&self, column: &str) -> Result<Option<f64>, InputError> {
         match self.cell(column) {
             None | Some("") => Ok(None),
-            Some(s) => parse_finite(s).map(Some).map_err(|m| self.located(column, m)),
+            Some(s) => parse_finite(s)
+                .map(Some)
+                .map_err(|m| self.located(column, m)),
         }
     }
 
@@ -186,9 +226,9 @@ fn parse_finite(s: &str) -> Result<f64, String> {
     }
 }
 
-fn csv_error(path: &Path, e: &csv::Error) -> InputError {
+fn csv_error(path: &Path, e: &csv::Error, original: &dyn Fn(u64) -> u64) -> InputError {
     let loc = match e.position() {
-        Some(p) => Location::line(path, p.line()),
+        Some(p) => Location::line(path, original(p.line())),
         None => Location::file(path),
     };
     let msg = match e.kind() {
@@ -204,9 +244,14 @@ fn metadata(path: &Path, bytes: &[u8]) -> Result<BTreeMap<String, (String, u64)>
     let mut out = BTreeMap::new();
     for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
         let n = i as u64 + 1;
-        let Some(rest) = line.strip_prefix(b"#") else { continue };
+        let Some(rest) = line.strip_prefix(b"#") else {
+            continue;
+        };
         let Ok(text) = std::str::from_utf8(rest) else {
-            return Err(InputError::new(Location::line(path, n), "comment is not valid UTF-8"));
+            return Err(InputError::new(
+                Location::line(path, n),
+                "comment is not valid UTF-8",
+            ));
         };
         if let Some((k, v)) = text.split_once('=') {
             let key = k.trim().to_ascii_lowercase();
@@ -249,11 +294,18 @@ mod tests {
         assert!(msg("a,b,a\n1,2,3\n").contains("'a' appears twice"));
         let t = parse("a,b\nNaN,inf\n").unwrap();
         let r = t.rows().next().unwrap();
-        assert_eq!(r.number("a").unwrap_err().to_string(), "f.csv:2: column 'a': 'NaN' is not a finite number");
+        assert_eq!(
+            r.number("a").unwrap_err().to_string(),
+            "f.csv:2: column 'a': 'NaN' is not a finite number"
+        );
         assert!(r.number("b").is_err());
         let t = parse("a,b,t\n1,,\n").unwrap();
         let r = t.rows().next().unwrap();
-        assert!(r.number("b").unwrap_err().to_string().contains("empty cell"));
+        assert!(r
+            .number("b")
+            .unwrap_err()
+            .to_string()
+            .contains("empty cell"));
         assert_eq!(r.optional_number("t").unwrap(), None);
     }
 }

@@ -31,7 +31,11 @@ impl Default for SurveySettings {
     fn default() -> Self {
         Self {
             correction: ProbeCorrection::new(&ProbeModel::identity()),
-            reference: ReferenceField { gravity: 1.0, b_total: None, dip: None },
+            reference: ReferenceField {
+                gravity: 1.0,
+                b_total: None,
+                dip: None,
+            },
             limits: QcLimits::industry(),
             azimuth_reference: None,
             toolface_switch: mwd_core::DEFAULT_TOOLFACE_SWITCH_DEG,
@@ -126,10 +130,16 @@ pub fn survey_table(table: &Table, s: &SurveySettings) -> Result<Vec<SurveyRow>,
             let (g_raw, b_raw) = (v(0, 1, 2)?, v(3, 4, 5)?);
             let (g, b) = s.correction.correct(g_raw, b_raw);
             let survey = Survey::from_vectors(g, b).map_err(|e| {
-                InputError::new(Location::line(table.path(), row.line()), format!("cannot survey this row: {e}"))
+                InputError::new(
+                    Location::line(table.path(), row.line()),
+                    format!("cannot survey this row: {e}"),
+                )
             })?;
             let qc = Qc::check(&survey, &s.reference, &s.limits);
-            let check = |c: mwd_core::Check<f64>| CheckReport { deviation: c.deviation, pass: c.pass };
+            let check = |c: mwd_core::Check<f64>| CheckReport {
+                deviation: c.deviation,
+                pass: c.pass,
+            };
             Ok(SurveyRow {
                 line: row.line(),
                 id: row.text("id").map(str::to_string),
@@ -145,8 +155,14 @@ pub fn survey_table(table: &Table, s: &SurveySettings) -> Result<Vec<SurveyRow>,
                 gtf: survey.gravity_toolface,
                 mtf: survey.magnetic_toolface,
                 toolface: survey.toolface(s.toolface_switch).map(|t| match t {
-                    Toolface::Gravity(a) => ToolfaceReport { kind: "gtf", angle: a },
-                    Toolface::Magnetic(a) => ToolfaceReport { kind: "mtf", angle: a },
+                    Toolface::Gravity(a) => ToolfaceReport {
+                        kind: "gtf",
+                        angle: a,
+                    },
+                    Toolface::Magnetic(a) => ToolfaceReport {
+                        kind: "mtf",
+                        angle: a,
+                    },
                 }),
                 g_total: survey.g_total,
                 b_total: survey.b_total,
@@ -181,15 +197,26 @@ fn verdict(c: Option<CheckReport>) -> &'static str {
 
 /// The rows as CSV. Input `id`, `t`, `temp` columns are carried through when present.
 pub fn to_csv(table: &Table, rows: &[SurveyRow], with_true_azimuth: bool) -> String {
-    let mut header: Vec<&str> =
-        PASSTHROUGH_COLUMNS.into_iter().filter(|c| table.has(c)).collect();
+    let mut header: Vec<&str> = PASSTHROUGH_COLUMNS
+        .into_iter()
+        .filter(|c| table.has(c))
+        .collect();
     header.extend(["inc", "azi"]);
     if with_true_azimuth {
         header.push("azi_true");
     }
     header.extend([
-        "gtf", "mtf", "toolface", "toolface_kind", "g_total", "b_total", "dip", "qc_g_total",
-        "qc_b_total", "qc_dip", "qc",
+        "gtf",
+        "mtf",
+        "toolface",
+        "toolface_kind",
+        "g_total",
+        "b_total",
+        "dip",
+        "qc_g_total",
+        "qc_b_total",
+        "qc_dip",
+        "qc",
     ]);
     let mut w = csv::Writer::from_writer(Vec::new());
     let _ = w.write_record(&header);

@@ -236,12 +236,18 @@ impl Calibration {
         if expected < found {
             return Err(BlobError::TrailingBytes { expected, found });
         }
-        let (payload, crc_bytes) = rest.split_at_checked(payload_len).ok_or(truncated(expected))?;
+        let (payload, crc_bytes) = rest
+            .split_at_checked(payload_len)
+            .ok_or(truncated(expected))?;
         let stored = crc_bytes
             .first_chunk::<CRC_LEN>()
             .map(|c| u32::from_le_bytes(*c))
             .ok_or(truncated(expected))?;
-        let computed = crc32(bytes.get(..HEADER_LEN + payload_len).ok_or(truncated(expected))?);
+        let computed = crc32(
+            bytes
+                .get(..HEADER_LEN + payload_len)
+                .ok_or(truncated(expected))?,
+        );
         if stored != computed {
             return Err(BlobError::BadCrc { stored, computed });
         }

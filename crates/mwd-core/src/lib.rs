@@ -14,7 +14,12 @@
 #![no_std]
 #![cfg_attr(
     test,
-    allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)
+    allow(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::indexing_slicing,
+        clippy::panic
+    )
 )]
 
 pub mod blob;
@@ -29,8 +34,8 @@ pub use forward::{ideal_vectors, EarthField, Orientation};
 pub use qc::{Check, Qc, QcLimits, ReferenceField};
 pub use real::{angle_difference, wrap_degrees, Real};
 pub use sensor::{
-    Axis, AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeCorrection,
-    ProbeModel, TriadCorrection, TriadModel,
+    Axis, AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeCorrection, ProbeModel,
+    TriadCorrection, TriadModel,
 };
 pub use survey::{AzimuthReference, Survey, SurveyError, Toolface, DEFAULT_TOOLFACE_SWITCH_DEG};
 pub use vector::{Mat3, Vec3};

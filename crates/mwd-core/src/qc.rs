@@ -81,8 +81,6 @@ impl<T: Real> Qc<T> {
 
     /// True when every check that was made passes.
     pub fn pass(&self) -> bool {
-        self.g_total.pass
-            && self.b_total.is_none_or(|c| c.pass)
-            && self.dip.is_none_or(|c| c.pass)
+        self.g_total.pass && self.b_total.is_none_or(|c| c.pass) && self.dip.is_none_or(|c| c.pass)
     }
 }

@@ -240,7 +240,10 @@ impl<T: Real> TriadModel<T> {
     /// number, a full scale that is not positive, or a linearization that is not
     /// monotonic over the sensor's range.
     pub fn invalid_field(&self) -> Option<ModelField> {
-        for (axis, p) in [Axis::X, Axis::Y, Axis::Z].into_iter().zip(self.axes.iter()) {
+        for (axis, p) in [Axis::X, Axis::Y, Axis::Z]
+            .into_iter()
+            .zip(self.axes.iter())
+        {
             if !(p.full_scale.is_finite() && p.full_scale > T::zero()) {
                 return Some(ModelField::FullScale(axis));
             }
@@ -347,7 +350,11 @@ impl<T: Real> TriadCorrection<T> {
     #[inline]
     pub fn linearize(&self, raw: Vec3<T>) -> Vec3<T> {
         let [ax, ay, az] = &self.axes;
-        Vec3::new(ax.linearize(raw.x), ay.linearize(raw.y), az.linearize(raw.z))
+        Vec3::new(
+            ax.linearize(raw.x),
+            ay.linearize(raw.y),
+            az.linearize(raw.z),
+        )
     }
 
     /// The non-orthogonality and misalignment corrections of a linearized vector.
@@ -367,7 +374,11 @@ impl<T: Real> TriadCorrection<T> {
     pub fn sense(&self, truth: Vec3<T>) -> Option<Vec3<T>> {
         let u = self.inverse.apply(truth);
         let [ax, ay, az] = &self.axes;
-        Some(Vec3::new(ax.raw_for(u.x)?, ay.raw_for(u.y)?, az.raw_for(u.z)?))
+        Some(Vec3::new(
+            ax.raw_for(u.x)?,
+            ay.raw_for(u.y)?,
+            az.raw_for(u.z)?,
+        ))
     }
 
     /// The combined matrix `R · N`.

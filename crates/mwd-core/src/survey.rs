@@ -125,7 +125,9 @@ impl<T: Real> Survey<T> {
         } else {
             Some(wrap_degrees(b.x.atan2(b.y).to_degrees()))
         };
-        let s = (g.dot(b) / (g_total * b_total)).max(-T::one()).min(T::one());
+        let s = (g.dot(b) / (g_total * b_total))
+            .max(-T::one())
+            .min(T::one());
         Ok(Self {
             g_total,
             b_total,

@@ -113,7 +113,11 @@ impl<T: Real> Mat3<T> {
     pub fn from_rows(r: [[T; 3]; 3]) -> Self {
         let [a, b, c] = r;
         Self {
-            rows: [Vec3::from_array(a), Vec3::from_array(b), Vec3::from_array(c)],
+            rows: [
+                Vec3::from_array(a),
+                Vec3::from_array(b),
+                Vec3::from_array(c),
+            ],
         }
     }
     /// Row arrays.

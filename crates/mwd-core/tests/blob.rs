@@ -1,9 +1,16 @@
 //! The coefficient blob: round trip, every single-bit flip and every truncation
 //! refused with the right error, random bytes never panic.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use mwd_core::blob::{crc32, BlobError, Calibration, Sensor, CRC_LEN, HEADER_LEN, MAX_BLOB_LEN};
-use mwd_core::{AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeModel, TriadModel};
+use mwd_core::{
+    AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeModel, TriadModel,
+};
 use proptest::prelude::*;
 
 fn sample() -> Calibration {
@@ -13,16 +20,43 @@ fn sample() -> Calibration {
     };
     let acc = TriadModel {
         axes: [axis(0.01, 2.0), axis(-0.02, 2.01), axis(0.005, 1.99)],
-        non_orthogonality: NonOrthogonality { w_xy: 1e-3, w_xz: -2e-3, w_yz: 5e-4 },
-        misalignment: Misalignment { alpha: 0.1, beta: -0.2, gamma: 0.3 },
+        non_orthogonality: NonOrthogonality {
+            w_xy: 1e-3,
+            w_xz: -2e-3,
+            w_yz: 5e-4,
+        },
+        misalignment: Misalignment {
+            alpha: 0.1,
+            beta: -0.2,
+            gamma: 0.3,
+        },
     };
     let mag = TriadModel {
-        axes: [axis(120.0, 100_000.0), axis(-80.0, 99_000.0), axis(40.0, 101_000.0)],
-        non_orthogonality: NonOrthogonality { w_xy: -1e-3, w_xz: 3e-3, w_yz: -4e-4 },
-        misalignment: Misalignment { alpha: -0.4, beta: 0.25, gamma: -0.15 },
+        axes: [
+            axis(120.0, 100_000.0),
+            axis(-80.0, 99_000.0),
+            axis(40.0, 101_000.0),
+        ],
+        non_orthogonality: NonOrthogonality {
+            w_xy: -1e-3,
+            w_xz: 3e-3,
+            w_yz: -4e-4,
+        },
+        misalignment: Misalignment {
+            alpha: -0.4,
+            beta: 0.25,
+            gamma: -0.15,
+        },
     };
-    Calibration::new("MWD-0042", 1_765_584_000, ProbeModel { accelerometer: acc, magnetometer: mag })
-        .unwrap()
+    Calibration::new(
+        "MWD-0042",
+        1_765_584_000,
+        ProbeModel {
+            accelerometer: acc,
+            magnetometer: mag,
+        },
+    )
+    .unwrap()
 }
 
 #[test]
@@ -41,7 +75,10 @@ fn round_trip() {
     let back = Calibration::decode(&bytes).unwrap();
     assert_eq!(back, cal);
     // Bit-exact coefficients (f64 stored as f64).
-    assert_eq!(back.model.magnetometer.axes[1].coefficients, cal.model.magnetometer.axes[1].coefficients);
+    assert_eq!(
+        back.model.magnetometer.axes[1].coefficients,
+        cal.model.magnetometer.axes[1].coefficients
+    );
 }
 
 /// The error a single-bit flip at `byte` must produce.
@@ -94,11 +131,17 @@ fn every_truncation_is_refused_as_truncated() {
 fn extra_and_oversized_input_is_refused() {
     let mut bytes = sample().to_bytes().unwrap().to_vec();
     bytes.push(0);
-    assert!(matches!(Calibration::decode(&bytes), Err(BlobError::TrailingBytes { .. })));
+    assert!(matches!(
+        Calibration::decode(&bytes),
+        Err(BlobError::TrailingBytes { .. })
+    ));
     let big = vec![0u8; MAX_BLOB_LEN + 1];
     assert_eq!(
         Calibration::decode(&big),
-        Err(BlobError::Oversized { found: MAX_BLOB_LEN + 1, max: MAX_BLOB_LEN })
+        Err(BlobError::Oversized {
+            found: MAX_BLOB_LEN + 1,
+            max: MAX_BLOB_LEN
+        })
     );
 }
 
@@ -132,7 +175,13 @@ fn a_valid_crc_over_bad_contents_is_still_refused() {
     // Writing a model that could never be loaded is refused up front.
     let mut bad = cal.clone();
     bad.model.accelerometer.axes[0].full_scale = -1.0;
-    assert!(matches!(bad.to_bytes(), Err(BlobError::InvalidCoefficient { sensor: Sensor::Accelerometer, .. })));
+    assert!(matches!(
+        bad.to_bytes(),
+        Err(BlobError::InvalidCoefficient {
+            sensor: Sensor::Accelerometer,
+            ..
+        })
+    ));
     assert_eq!(
         Calibration::new(&"x".repeat(33), 0, cal.model).unwrap_err(),
         BlobError::ProbeIdTooLong

@@ -1,6 +1,11 @@
 //! Survey angles against the published check vector, forward→inverse round trips,
 //! and the undefined cases.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use mwd_core::{
     angle_difference, ideal_vectors, AzimuthReference, EarthField, Orientation, Qc, QcLimits,
@@ -14,7 +19,11 @@ fn published_check_vector() {
     let b = Vec3::new(-1502.169_f64, -10590.069, 48842.542);
     let s = Survey::from_vectors(g, b).unwrap();
     assert!((s.inclination - 10.0).abs() < 1e-5, "INC {}", s.inclination);
-    assert!((s.azimuth.unwrap() - 30.0).abs() < 1e-5, "AZ {:?}", s.azimuth);
+    assert!(
+        (s.azimuth.unwrap() - 30.0).abs() < 1e-5,
+        "AZ {:?}",
+        s.azimuth
+    );
     assert!((s.gravity_toolface.unwrap() - 135.0).abs() < 1e-5);
     assert!((s.dip - 70.0).abs() < 1e-5, "dip {}", s.dip);
     assert!((s.g_total - 9.81).abs() < 1e-5);
@@ -70,16 +79,28 @@ fn worst(
 fn round_trip_f64_within_1e9_degrees() {
     for field in [
         EarthField::DAGANG,
-        EarthField { gravity: 9.80665, b_total: 48_000.0, dip: -35.0 },
+        EarthField {
+            gravity: 9.80665,
+            b_total: 48_000.0,
+            dip: -35.0,
+        },
     ] {
         let w = worst(
             |g, b| {
                 let s = Survey::from_vectors(g, b).unwrap();
-                (s.inclination, s.azimuth.unwrap(), s.gravity_toolface.unwrap(), s.dip)
+                (
+                    s.inclination,
+                    s.azimuth.unwrap(),
+                    s.gravity_toolface.unwrap(),
+                    s.dip,
+                )
             },
             field,
         );
-        assert!(w.iter().all(|&e| e <= 1e-9), "worst INC/AZ/GTF/dip error {w:?}");
+        assert!(
+            w.iter().all(|&e| e <= 1e-9),
+            "worst INC/AZ/GTF/dip error {w:?}"
+        );
     }
 }
 
@@ -97,18 +118,28 @@ fn round_trip_f32_within_1e3_degrees() {
         },
         EarthField::DAGANG,
     );
-    assert!(w.iter().all(|&e| e <= 1e-3), "worst INC/AZ/GTF/dip error {w:?}");
+    assert!(
+        w.iter().all(|&e| e <= 1e-3),
+        "worst INC/AZ/GTF/dip error {w:?}"
+    );
 }
 
 #[test]
 fn magnetic_toolface_is_azimuth_plus_gravity_toolface_at_vertical() {
     for a in (0..36).map(|k| f64::from(k) * 10.0 + 3.0) {
         for t in (0..36).map(|k| f64::from(k) * 10.0 + 7.0) {
-            let o = Orientation { inclination: 0.0, azimuth: a, toolface: t };
+            let o = Orientation {
+                inclination: 0.0,
+                azimuth: a,
+                toolface: t,
+            };
             let (g, b) = ideal_vectors(o, EarthField::DAGANG);
             let s = Survey::from_vectors(g, b).unwrap();
             let mtf = s.magnetic_toolface.unwrap();
-            assert!(angle_difference(mtf, a + t).abs() < 1e-9, "A {a} τ {t}: MTF {mtf}");
+            assert!(
+                angle_difference(mtf, a + t).abs() < 1e-9,
+                "A {a} τ {t}: MTF {mtf}"
+            );
             // Exactly vertical: azimuth and high side are undefined, MTF is reported.
             assert_eq!(s.azimuth, None);
             assert_eq!(s.gravity_toolface, None);
@@ -116,9 +147,16 @@ fn magnetic_toolface_is_azimuth_plus_gravity_toolface_at_vertical() {
         }
     }
     // Slightly off vertical both are defined and MTF ≈ AZ + GTF to first order in INC.
-    let o = Orientation { inclination: 1e-3, azimuth: 100.0, toolface: 50.0 };
-    let s = Survey::from_vectors(ideal_vectors(o, EarthField::DAGANG).0, ideal_vectors(o, EarthField::DAGANG).1)
-        .unwrap();
+    let o = Orientation {
+        inclination: 1e-3,
+        azimuth: 100.0,
+        toolface: 50.0,
+    };
+    let s = Survey::from_vectors(
+        ideal_vectors(o, EarthField::DAGANG).0,
+        ideal_vectors(o, EarthField::DAGANG).1,
+    )
+    .unwrap();
     let sum = s.azimuth.unwrap() + s.gravity_toolface.unwrap();
     assert!(angle_difference(s.magnetic_toolface.unwrap(), sum).abs() < 1e-2);
 }
@@ -126,7 +164,11 @@ fn magnetic_toolface_is_azimuth_plus_gravity_toolface_at_vertical() {
 #[test]
 fn toolface_switches_at_the_configured_inclination() {
     let at = |inc: f64| {
-        let o = Orientation { inclination: inc, azimuth: 40.0, toolface: 200.0 };
+        let o = Orientation {
+            inclination: inc,
+            azimuth: 40.0,
+            toolface: 200.0,
+        };
         let (g, b) = ideal_vectors(o, EarthField::DAGANG);
         Survey::from_vectors(g, b).unwrap()
     };
@@ -137,7 +179,10 @@ fn toolface_switches_at_the_configured_inclination() {
     }
     assert!(matches!(at(3.0).toolface(2.0), Some(Toolface::Gravity(_))));
     // Upside down near 180° is just as vertical.
-    assert!(matches!(at(177.0).toolface(5.0), Some(Toolface::Magnetic(_))));
+    assert!(matches!(
+        at(177.0).toolface(5.0),
+        Some(Toolface::Magnetic(_))
+    ));
 }
 
 #[test]
@@ -175,24 +220,41 @@ fn undefined_angles_are_none_never_nan() {
 
 #[test]
 fn true_and_grid_azimuth() {
-    let o = Orientation { inclination: 30.0, azimuth: 3.0, toolface: 0.0 };
+    let o = Orientation {
+        inclination: 30.0,
+        azimuth: 3.0,
+        toolface: 0.0,
+    };
     let (g, b) = ideal_vectors(o, EarthField::DAGANG);
     let s = Survey::from_vectors(g, b).unwrap();
     // Dagang declination −6.46°: true azimuth wraps below zero.
-    let t = s.azimuth_from(AzimuthReference::True { declination: -6.46 }).unwrap();
+    let t = s
+        .azimuth_from(AzimuthReference::True { declination: -6.46 })
+        .unwrap();
     assert!((t - 356.54).abs() < 1e-9, "{t}");
     let grid = s
-        .azimuth_from(AzimuthReference::Grid { declination: -6.46, convergence: 1.5 })
+        .azimuth_from(AzimuthReference::Grid {
+            declination: -6.46,
+            convergence: 1.5,
+        })
         .unwrap();
     assert!((grid - 355.04).abs() < 1e-9, "{grid}");
 }
 
 #[test]
 fn qc_against_the_industry_tolerances() {
-    let o = Orientation { inclination: 45.0, azimuth: 120.0, toolface: 30.0 };
+    let o = Orientation {
+        inclination: 45.0,
+        azimuth: 120.0,
+        toolface: 30.0,
+    };
     let field = EarthField::DAGANG;
     let (g, b) = ideal_vectors(o, field);
-    let reference = ReferenceField { gravity: 1.0, b_total: Some(53_650.0), dip: Some(57.16) };
+    let reference = ReferenceField {
+        gravity: 1.0,
+        b_total: Some(53_650.0),
+        dip: Some(57.16),
+    };
     let limits = QcLimits::industry();
     let ok = Qc::check(&Survey::from_vectors(g, b).unwrap(), &reference, &limits);
     assert!(ok.pass());
@@ -202,16 +264,27 @@ fn qc_against_the_industry_tolerances() {
     assert!(!q.g_total.pass && q.b_total.unwrap().pass && q.dip.unwrap().pass && !q.pass());
     assert!((q.g_total.deviation - 0.003).abs() < 1e-12);
     // A field 0.6° steeper fails dip; 400 nT more fails Btotal.
-    let steeper = EarthField { dip: 57.76, ..field };
+    let steeper = EarthField {
+        dip: 57.76,
+        ..field
+    };
     let (_, b2) = ideal_vectors(o, steeper);
     let q = Qc::check(&Survey::from_vectors(g, b2).unwrap(), &reference, &limits);
     assert!(!q.dip.unwrap().pass && q.b_total.unwrap().pass);
-    let q = Qc::check(&Survey::from_vectors(g, b * (54_050.0 / 53_650.0)).unwrap(), &reference, &limits);
+    let q = Qc::check(
+        &Survey::from_vectors(g, b * (54_050.0 / 53_650.0)).unwrap(),
+        &reference,
+        &limits,
+    );
     assert!(!q.b_total.unwrap().pass && q.dip.unwrap().pass);
     // Unknown references are not checked.
     let q = Qc::check(
         &Survey::from_vectors(g, b * 2.0).unwrap(),
-        &ReferenceField { gravity: 1.0, b_total: None, dip: None },
+        &ReferenceField {
+            gravity: 1.0,
+            b_total: None,
+            dip: None,
+        },
         &limits,
     );
     assert!(q.pass() && q.b_total.is_none());

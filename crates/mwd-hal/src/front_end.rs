@@ -107,12 +107,19 @@ mod tests {
         assert_eq!(b, Vec3::new(1.0, -1.0, 123_456.0));
     }
 
+    /// A pipeline generic over the front end, as the firmware's will be.
+    fn first_two<F: FrontEnd>(
+        mut fe: F,
+    ) -> (Result<RawSample, F::Error>, Result<RawSample, F::Error>) {
+        (fe.read_sample(), fe.read_sample())
+    }
+
     #[test]
     fn a_driver_reports_its_error_kind_through_a_reference() {
         let data = [RawSample::default()];
         let mut fe = Replay(data.iter());
-        let mut by_ref = &mut fe;
-        assert!(by_ref.read_sample().is_ok());
-        assert_eq!(by_ref.read_sample().unwrap_err().kind(), ErrorKind::NotReady);
+        let (a, b) = first_two(&mut fe);
+        assert_eq!(a.unwrap(), RawSample::default());
+        assert_eq!(b.unwrap_err().kind(), ErrorKind::NotReady);
     }
 }

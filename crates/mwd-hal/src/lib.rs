@@ -5,7 +5,10 @@
 //! the firmware pipeline runs unchanged on a real ADC, a simulated one or a test
 //! double.
 #![no_std]
-#![cfg_attr(test, allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing))]
+#![cfg_attr(
+    test,
+    allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)
+)]
 
 pub mod front_end;
 
