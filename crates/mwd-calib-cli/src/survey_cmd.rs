@@ -123,11 +123,9 @@ pub fn survey_table(table: &Table, s: &SurveySettings) -> Result<Vec<SurveyRow>,
     table
         .rows()
         .map(|row| {
-            let v = |a: usize, b: usize, c: usize| -> Result<Vec3<f64>, InputError> {
-                let n = |i: usize| row.number(RAW_COLUMNS.get(i).copied().unwrap_or(""));
-                Ok(Vec3::new(n(a)?, n(b)?, n(c)?))
-            };
-            let (g_raw, b_raw) = (v(0, 1, 2)?, v(3, 4, 5)?);
+            let [gx, gy, gz, bx, by, bz] = RAW_COLUMNS.map(|c| row.number(c));
+            let g_raw = Vec3::new(gx?, gy?, gz?);
+            let b_raw = Vec3::new(bx?, by?, bz?);
             let (g, b) = s.correction.correct(g_raw, b_raw);
             let survey = Survey::from_vectors(g, b).map_err(|e| {
                 InputError::new(

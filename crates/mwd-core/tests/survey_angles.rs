@@ -97,6 +97,7 @@ fn round_trip_f64_within_1e9_degrees() {
             },
             field,
         );
+        eprintln!("worst INC/AZ/GTF/dip error {w:?} (bound 1e-9)");
         assert!(
             w.iter().all(|&e| e <= 1e-9),
             "worst INC/AZ/GTF/dip error {w:?}"
@@ -118,6 +119,7 @@ fn round_trip_f32_within_1e3_degrees() {
         },
         EarthField::DAGANG,
     );
+    eprintln!("worst INC/AZ/GTF/dip error {w:?} (bound 1e-3)");
     assert!(
         w.iter().all(|&e| e <= 1e-3),
         "worst INC/AZ/GTF/dip error {w:?}"
