@@ -10,6 +10,8 @@
 //! - [`qc`]: checks of a survey against the reference field.
 //! - [`forward`]: the ideal readings for an orientation (the truth for simulation).
 //! - [`sensor`]: the per-triad error model and its correction, both directions.
+//! - [`filter`]: the limit filter and the window-method FIR low-pass.
+//! - [`pipeline`]: the per-sample probe pipeline (linearize → limit → FIR → align).
 //! - [`blob`]: the coefficient blob the firmware loads.
 #![no_std]
 #![cfg_attr(
@@ -23,7 +25,9 @@
 )]
 
 pub mod blob;
+pub mod filter;
 pub mod forward;
+pub mod pipeline;
 pub mod qc;
 mod real;
 pub mod sensor;

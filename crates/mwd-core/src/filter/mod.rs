@@ -1,0 +1,18 @@
+//! The paper's §2.2 filters, per sensor channel at 20 Hz: a limit filter that drops
+//! spikes, then a window-method FIR low-pass.
+//!
+//! Following idsp, coefficients and state are separate types: one
+//! [`FirCoefficients`] is shared by the six channels, each of which has its own
+//! [`FirState`] and [`LimitFilter`].
+
+mod design;
+mod fir;
+mod limit;
+mod window;
+
+pub use design::{
+    magnitude_response, BandEdges, DesignError, FirPlan, FirSpec, WindowFamily, MAX_DESIGN_TAPS,
+};
+pub use fir::{direct_convolution, FirCoefficients, FirState, TooManyTaps};
+pub use limit::{LimitConfig, LimitConfigError, LimitFilter, LimitOutcome};
+pub use window::Window;

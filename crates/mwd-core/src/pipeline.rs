@@ -1,0 +1,149 @@
+//! The probe's per-sample pipeline (DESIGN.md "Data flow"): linearize each axis →
+//! limit filter per channel → FIR low-pass per channel → non-orthogonality and
+//! misalignment per triad.
+//!
+//! The linearization and the limit filter are nonlinear, so they run before the FIR;
+//! the matrix corrections are linear and commute with it, so they run once on the
+//! filtered components. Filtering is on sensor components, never on angles.
+//!
+//! Start-up: each channel's FIR delay line is filled with that channel's first
+//! accepted sample, so a probe at rest reads correctly from the first sample instead
+//! of ramping up from zero; [`PipelineOutput::settled`] turns true once every delay
+//! line has seen `N` real samples.
+
+use crate::filter::{FirCoefficients, FirState, LimitConfig, LimitFilter, LimitOutcome};
+use crate::{ProbeCorrection, Real, Vec3};
+
+/// One sensor channel: limit filter then FIR.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChannelFilter<T, const N: usize> {
+    limit: LimitFilter<T>,
+    fir: FirState<T, N>,
+}
+
+impl<T: Real, const N: usize> Default for ChannelFilter<T, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: Real, const N: usize> ChannelFilter<T, N> {
+    /// A channel that has seen nothing.
+    pub fn new() -> Self {
+        Self {
+            limit: LimitFilter::new(),
+            fir: FirState::new(),
+        }
+    }
+
+    /// Filters one sample; `None` until the channel's first finite sample.
+    #[inline]
+    pub fn process(
+        &mut self,
+        limit: &LimitConfig<T>,
+        fir: &FirCoefficients<T, N>,
+        x: T,
+    ) -> Option<(T, LimitOutcome)> {
+        let first = self.limit.last().is_none();
+        let (y, outcome) = self.limit.process(limit, x);
+        let y = y?;
+        if first {
+            self.fir.prime(y);
+        }
+        Some((self.fir.process(fir, y), outcome))
+    }
+
+    /// True once the FIR has seen `N` samples since start-up.
+    pub fn is_settled(&self) -> bool {
+        self.fir.is_settled()
+    }
+}
+
+/// The filtered, corrected vectors of one sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PipelineOutput<T> {
+    /// Gravity, g, in the probe housing frame.
+    pub gravity: Vec3<T>,
+    /// Field, nT, in the probe housing frame.
+    pub field: Vec3<T>,
+    /// Every channel's FIR has seen `N` real samples.
+    pub settled: bool,
+    /// Channels whose sample the limit filter held this time (bit 0 = gx … bit 5 = bz).
+    pub held: u8,
+}
+
+/// The whole six-channel pipeline with one shared FIR.
+#[derive(Debug, Clone)]
+pub struct ProbePipeline<T, const N: usize> {
+    correction: ProbeCorrection<T>,
+    fir: FirCoefficients<T, N>,
+    accelerometer_limit: LimitConfig<T>,
+    magnetometer_limit: LimitConfig<T>,
+    channels: [ChannelFilter<T, N>; 6],
+}
+
+impl<T: Real, const N: usize> ProbePipeline<T, N> {
+    /// A pipeline with the given correction, FIR and limit settings (accelerometer
+    /// deviation in g, magnetometer in nT).
+    pub fn new(
+        correction: ProbeCorrection<T>,
+        fir: FirCoefficients<T, N>,
+        accelerometer_limit: LimitConfig<T>,
+        magnetometer_limit: LimitConfig<T>,
+    ) -> Self {
+        Self {
+            correction,
+            fir,
+            accelerometer_limit,
+            magnetometer_limit,
+            channels: [ChannelFilter::new(); 6],
+        }
+    }
+
+    /// Replaces the correction (the filters' state is kept: it is in linearized
+    /// units, which a new calibration changes, so callers normally [`Self::reset`]).
+    pub fn set_correction(&mut self, correction: ProbeCorrection<T>) {
+        self.correction = correction;
+    }
+
+    /// Forgets all filter state.
+    pub fn reset(&mut self) {
+        self.channels = [ChannelFilter::new(); 6];
+    }
+
+    /// Processes one raw sample; `None` until every channel has had a finite sample.
+    pub fn push(&mut self, g_raw: Vec3<T>, b_raw: Vec3<T>) -> Option<PipelineOutput<T>> {
+        let g = self.correction.accelerometer.linearize(g_raw).to_array();
+        let b = self.correction.magnetometer.linearize(b_raw).to_array();
+        let mut out = [T::zero(); 6];
+        let mut held = 0u8;
+        let mut complete = true;
+        let inputs = g.into_iter().chain(b);
+        for (i, ((ch, x), y)) in self.channels.iter_mut().zip(inputs).zip(out.iter_mut()).enumerate() {
+            let limit = if i < 3 {
+                &self.accelerometer_limit
+            } else {
+                &self.magnetometer_limit
+            };
+            match ch.process(limit, &self.fir, x) {
+                Some((v, outcome)) => {
+                    *y = v;
+                    if outcome == LimitOutcome::Held {
+                        held |= 1 << i;
+                    }
+                }
+                None => complete = false,
+            }
+        }
+        if !complete {
+            return None;
+        }
+        let [gx, gy, gz, bx, by, bz] = out;
+        Some(PipelineOutput {
+            gravity: self.correction.accelerometer.align(Vec3::new(gx, gy, gz)),
+            field: self.correction.magnetometer.align(Vec3::new(bx, by, bz)),
+            settled: self.channels.iter().all(ChannelFilter::is_settled),
+            held,
+        })
+    }
+}
