@@ -1,7 +1,8 @@
 //! # mwd-calib
 //!
 //! The host tool for MWD directional probes: compute surveys from raw sensor logs
-//! (`survey`), read and write coefficient blobs (`inspect`, `pack`). The binary is a
+//! (`survey`), read and write coefficient blobs (`inspect`, `pack`), design and run
+//! the probe's filters (`filter design`, `filter apply`). The binary is a
 //! thin shell over this library so acceptance tests can call the same code.
 #![cfg_attr(
     test,
@@ -16,6 +17,7 @@
 pub mod atomic;
 pub mod calfile;
 pub mod cli;
+pub mod filter_cmd;
 pub mod input;
 pub mod raw_csv;
 pub mod survey_cmd;

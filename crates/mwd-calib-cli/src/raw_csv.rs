@@ -140,6 +140,11 @@ impl Table {
         &self.path
     }
 
+    /// The header's column names (lower-cased), in file order.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
     /// True when the header has `column`.
     pub fn has(&self, column: &str) -> bool {
         self.columns.iter().any(|c| c == column)
@@ -210,6 +215,11 @@ impl<'a> Row<'a> {
                 .map(Some)
                 .map_err(|m| self.located(column, m)),
         }
+    }
+
+    /// The cells as written, in header order.
+    pub fn cells(&self) -> impl Iterator<Item = &'a str> {
+        self.record.iter()
     }
 
     /// An optional text cell.

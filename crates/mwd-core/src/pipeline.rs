@@ -119,7 +119,13 @@ impl<T: Real, const N: usize> ProbePipeline<T, N> {
         let mut held = 0u8;
         let mut complete = true;
         let inputs = g.into_iter().chain(b);
-        for (i, ((ch, x), y)) in self.channels.iter_mut().zip(inputs).zip(out.iter_mut()).enumerate() {
+        for (i, ((ch, x), y)) in self
+            .channels
+            .iter_mut()
+            .zip(inputs)
+            .zip(out.iter_mut())
+            .enumerate()
+        {
             let limit = if i < 3 {
                 &self.accelerometer_limit
             } else {

@@ -1,6 +1,11 @@
 //! The §2.2 filters: taps against scipy, the paper's design example, the paper's
 //! field-data experiment, and the streaming FIR against direct convolution.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use core::f64::consts::PI;
 use mwd_core::filter::{
@@ -30,8 +35,11 @@ fn taps_of(spec: FirSpec) -> Vec<f64> {
 /// `fixtures/firwin-reference.json`, made by `fixtures/firwin_reference.py`.
 #[test]
 fn taps_equal_scipy_firwin() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fixtures/firwin-reference.json"))
-        .unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/firwin-reference.json"
+    ))
+    .unwrap();
     let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
     let cases = doc["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 30);
@@ -45,10 +53,17 @@ fn taps_equal_scipy_firwin() {
                 "blackman" => Window::Blackman,
                 other => panic!("{other}"),
             },
-            serde_json::Value::Array(a) => Window::Kaiser { beta: a[1].as_f64().unwrap() },
+            serde_json::Value::Array(a) => Window::Kaiser {
+                beta: a[1].as_f64().unwrap(),
+            },
             other => panic!("{other}"),
         };
-        let want: Vec<f64> = c["taps"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        let want: Vec<f64> = c["taps"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
         let got = taps_of(FirSpec::Plain {
             sample_rate: c["fs"].as_f64().unwrap(),
             taps: c["numtaps"].as_u64().unwrap() as usize,
@@ -102,7 +117,14 @@ fn other_windows_follow_the_table() {
         (WindowFamily::Hann, 105, 44.0),
         (WindowFamily::Blackman, 185, 74.0),
     ] {
-        let spec = FirSpec::Paper { sample_rate: 20.0, f0: 0.5, n: 0.5, ct: 0.8, window: w, attenuation_db: None };
+        let spec = FirSpec::Paper {
+            sample_rate: 20.0,
+            f0: 0.5,
+            n: 0.5,
+            ct: 0.8,
+            window: w,
+            attenuation_db: None,
+        };
         let plan = spec.plan().unwrap();
         assert_eq!((plan.taps, plan.predicted_attenuation_db), (n, a), "{w:?}");
     }
@@ -119,7 +141,12 @@ fn other_windows_follow_the_table() {
     let dw = 2.0 * PI * 0.6 / 20.0;
     let n = ((60.0 - 8.0) / (2.285 * dw) + 1.0).ceil() as usize;
     assert_eq!(plan.taps, n | 1);
-    assert_eq!(plan.window, Window::Kaiser { beta: 0.1102 * (60.0 - 8.7) });
+    assert_eq!(
+        plan.window,
+        Window::Kaiser {
+            beta: 0.1102 * (60.0 - 8.7)
+        }
+    );
     let h = taps_of(spec);
     let stop = (0..=5_000)
         .map(|k| 1.35 + 8.65 * f64::from(k) / 5_000.0)
@@ -130,39 +157,116 @@ fn other_windows_follow_the_table() {
 
 #[test]
 fn bad_design_parameters_are_refused() {
-    let plain = |taps, cutoff, window| FirSpec::Plain { sample_rate: 20.0, taps, cutoff, window }.plan();
-    assert!(matches!(plain(111, 10.0, Window::Hamming), Err(DesignError::CutoffOutOfRange { .. })));
-    assert!(matches!(plain(111, 0.0, Window::Hamming), Err(DesignError::CutoffOutOfRange { .. })));
-    assert!(matches!(plain(111, f64::NAN, Window::Hamming), Err(DesignError::NonFinite("cutoff"))));
-    assert_eq!(plain(110, 1.0, Window::Hamming), Err(DesignError::EvenTaps(110)));
-    assert!(matches!(plain(5001, 1.0, Window::Hamming), Err(DesignError::TooManyTaps { .. })));
-    assert_eq!(plain(11, 1.0, Window::Kaiser { beta: -1.0 }), Err(DesignError::NegativeBeta(-1.0)));
-    let paper = |f0, ct, window, attenuation_db| {
-        FirSpec::Paper { sample_rate: 20.0, f0, n: 0.5, ct, window, attenuation_db }.plan()
+    let plain = |taps, cutoff, window| {
+        FirSpec::Plain {
+            sample_rate: 20.0,
+            taps,
+            cutoff,
+            window,
+        }
+        .plan()
     };
-    assert_eq!(paper(0.5, 0.0, WindowFamily::Hamming, None), Err(DesignError::NotPositive("Ct")));
-    assert_eq!(paper(0.5, -0.2, WindowFamily::Hamming, None), Err(DesignError::NotPositive("Ct")));
-    assert!(matches!(paper(5.0, 0.8, WindowFamily::Hamming, None), Err(DesignError::StopEdgeAboveNyquist { .. })));
+    assert!(matches!(
+        plain(111, 10.0, Window::Hamming),
+        Err(DesignError::CutoffOutOfRange { .. })
+    ));
+    assert!(matches!(
+        plain(111, 0.0, Window::Hamming),
+        Err(DesignError::CutoffOutOfRange { .. })
+    ));
+    assert!(matches!(
+        plain(111, f64::NAN, Window::Hamming),
+        Err(DesignError::NonFinite("cutoff"))
+    ));
+    assert_eq!(
+        plain(110, 1.0, Window::Hamming),
+        Err(DesignError::EvenTaps(110))
+    );
+    assert!(matches!(
+        plain(5001, 1.0, Window::Hamming),
+        Err(DesignError::TooManyTaps { .. })
+    ));
+    assert_eq!(
+        plain(11, 1.0, Window::Kaiser { beta: -1.0 }),
+        Err(DesignError::NegativeBeta(-1.0))
+    );
+    let paper = |f0, ct, window, attenuation_db| {
+        FirSpec::Paper {
+            sample_rate: 20.0,
+            f0,
+            n: 0.5,
+            ct,
+            window,
+            attenuation_db,
+        }
+        .plan()
+    };
+    assert_eq!(
+        paper(0.5, 0.0, WindowFamily::Hamming, None),
+        Err(DesignError::NotPositive("Ct"))
+    );
+    assert_eq!(
+        paper(0.5, -0.2, WindowFamily::Hamming, None),
+        Err(DesignError::NotPositive("Ct"))
+    );
+    assert!(matches!(
+        paper(5.0, 0.8, WindowFamily::Hamming, None),
+        Err(DesignError::StopEdgeAboveNyquist { .. })
+    ));
     assert!(matches!(
         paper(0.5, 0.8, WindowFamily::Hamming, Some(60.0)),
-        Err(DesignError::AttenuationUnreachable { window: "hamming", .. })
+        Err(DesignError::AttenuationUnreachable {
+            window: "hamming",
+            ..
+        })
     ));
-    assert_eq!(paper(0.5, 0.8, WindowFamily::Kaiser, None), Err(DesignError::AttenuationRequired));
+    assert_eq!(
+        paper(0.5, 0.8, WindowFamily::Kaiser, None),
+        Err(DesignError::AttenuationRequired)
+    );
     // A transition so narrow the order explodes.
     assert!(matches!(
-        FirSpec::Paper { sample_rate: 20.0, f0: 0.5, n: 0.5, ct: 1e-6, window: WindowFamily::Blackman, attenuation_db: None }
-            .plan(),
+        FirSpec::Paper {
+            sample_rate: 20.0,
+            f0: 0.5,
+            n: 0.5,
+            ct: 1e-6,
+            window: WindowFamily::Blackman,
+            attenuation_db: None
+        }
+        .plan(),
         Err(DesignError::TooManyTaps { .. })
     ));
     // Blackman needs 185 taps: too many for a 111-tap filter, and for a 111 buffer.
-    let h = taps_of(FirSpec::Paper { sample_rate: 20.0, f0: 0.5, n: 0.5, ct: 0.8, window: WindowFamily::Blackman, attenuation_db: None });
-    let err = FirCoefficients::<f32, 111>::new(&h.iter().map(|&x| x as f32).collect::<Vec<_>>()).unwrap_err();
+    let h = taps_of(FirSpec::Paper {
+        sample_rate: 20.0,
+        f0: 0.5,
+        n: 0.5,
+        ct: 0.8,
+        window: WindowFamily::Blackman,
+        attenuation_db: None,
+    });
+    let err = FirCoefficients::<f32, 111>::new(&h.iter().map(|&x| x as f32).collect::<Vec<_>>())
+        .unwrap_err();
     assert_eq!((err.taps, err.capacity), (185, 111));
-    let plan = FirSpec::Paper { sample_rate: 20.0, f0: 0.5, n: 0.5, ct: 0.8, window: WindowFamily::Blackman, attenuation_db: None }
-        .plan()
-        .unwrap();
+    let plan = FirSpec::Paper {
+        sample_rate: 20.0,
+        f0: 0.5,
+        n: 0.5,
+        ct: 0.8,
+        window: WindowFamily::Blackman,
+        attenuation_db: None,
+    }
+    .plan()
+    .unwrap();
     let mut small = [0.0_f32; 111];
-    assert!(matches!(plan.taps_into(&mut small), Err(DesignError::TooManyTaps { needed: 185, max: 111 })));
+    assert!(matches!(
+        plan.taps_into(&mut small),
+        Err(DesignError::TooManyTaps {
+            needed: 185,
+            max: 111
+        })
+    ));
 }
 
 struct XorShift(u64);
@@ -195,15 +299,26 @@ fn streaming_fir_equals_direct_convolution() {
         *y = s32.process(&c32, *x);
     }
     assert_eq!(s32.process_block(&c32, b, yb), 1500);
-    let worst32 = y32.iter().zip(&want).map(|(a, b)| (f64::from(*a) - b).abs()).fold(0.0, f64::max);
-    assert!(worst32 <= 1e-6, "f32 streaming vs direct convolution: {worst32}");
+    let worst32 = y32
+        .iter()
+        .zip(&want)
+        .map(|(a, b)| (f64::from(*a) - b).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst32 <= 1e-6,
+        "f32 streaming vs direct convolution: {worst32}"
+    );
 
     // f64 with spare capacity (zero padding) must agree to rounding.
     let c64 = FirCoefficients::<f64, 128>::new(&h).unwrap();
     let mut s64 = FirState::new();
     let mut y64 = x.clone();
     s64.process_in_place(&c64, &mut y64);
-    let worst64 = y64.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let worst64 = y64
+        .iter()
+        .zip(&want)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     assert!(worst64 <= 1e-14, "f64: {worst64}");
     eprintln!("streaming vs direct convolution: f32 {worst32:.1e}, f64 {worst64:.1e}");
     assert_eq!(c64.delay(), 55);
@@ -241,9 +356,15 @@ fn field_data_experiment() {
     let max_step = 0.15_f32;
     let limit = LimitConfig::new(max_step, 5).unwrap();
     let run = |signal: &dyn Fn(usize) -> f64, use_limit: bool| -> Vec<f64> {
-        let cfg = if use_limit { limit } else { LimitConfig::new(1e9, 0).unwrap() };
+        let cfg = if use_limit {
+            limit
+        } else {
+            LimitConfig::new(1e9, 0).unwrap()
+        };
         let mut ch = ChannelFilter::<f32, 111>::new();
-        (0..LEN).map(|n| f64::from(ch.process(&cfg, &fir, signal(n) as f32).unwrap().0)).collect()
+        (0..LEN)
+            .map(|n| f64::from(ch.process(&cfg, &fir, signal(n) as f32).unwrap().0))
+            .collect()
     };
     let data_only = run(&|n| clean(n), true);
     let with_hf = run(&|n| clean(n) + hf(n), true);
@@ -253,31 +374,55 @@ fn field_data_experiment() {
     let steady = |n: usize| n >= 400 && !(step_at..step_at + 5 + 111 + 5).contains(&n);
 
     // 1. Interference attenuated by ≥ 50 dB.
-    let hf_left = (0..LEN).filter(|&n| steady(n)).map(|n| (with_hf[n] - data_only[n]).abs()).fold(0.0, f64::max);
+    let hf_left = (0..LEN)
+        .filter(|&n| steady(n))
+        .map(|n| (with_hf[n] - data_only[n]).abs())
+        .fold(0.0, f64::max);
     let attenuation = 20.0 * (a_hf / hf_left).log10();
     // 2. The data signal passes with ≤ 1 % amplitude error after the known delay.
-    let data_err =
-        (0..LEN).filter(|&n| steady(n)).map(|n| (data_only[n] - clean(n - delay)).abs()).fold(0.0, f64::max);
+    let data_err = (0..LEN)
+        .filter(|&n| steady(n))
+        .map(|n| (data_only[n] - clean(n - delay)).abs())
+        .fold(0.0, f64::max);
     // 3. Spikes: with the limit filter the output moves by at most one held sample's
     //    worth (≤ max_step·max|h|); without it a spike shows at ≥ 0.5·max|h|.
-    let spike_trace = (0..LEN).filter(|&n| steady(n)).map(|n| (full[n] - with_hf[n]).abs()).fold(0.0, f64::max);
-    let unlimited_trace =
-        (0..LEN).filter(|&n| steady(n)).map(|n| (unlimited[n] - with_hf[n]).abs()).fold(0.0, f64::max);
+    let spike_trace = (0..LEN)
+        .filter(|&n| steady(n))
+        .map(|n| (full[n] - with_hf[n]).abs())
+        .fold(0.0, f64::max);
+    let unlimited_trace = (0..LEN)
+        .filter(|&n| steady(n))
+        .map(|n| (unlimited[n] - with_hf[n]).abs())
+        .fold(0.0, f64::max);
     let spike_bound = f64::from(max_step * max_h);
     // 4. The genuine step (10× the allowed deviation) is followed: after
     //    re-acquisition (5 samples) and the FIR length, the output is back on the
     //    delayed clean signal.
-    let after_step = (step_at + 5 + 111..LEN).map(|n| (full[n] - clean(n - delay)).abs()).fold(0.0, f64::max);
+    let after_step = (step_at + 5 + 111..LEN)
+        .map(|n| (full[n] - clean(n - delay)).abs())
+        .fold(0.0, f64::max);
     eprintln!(
         "field data: interference −{attenuation:.1} dB, data error {:.3} % of amplitude, \
          spike trace {spike_trace:.2e} (bound {spike_bound:.2e}; {unlimited_trace:.2e} without the limit filter), \
          after step {after_step:.2e}",
         100.0 * data_err / a_data
     );
-    assert!(attenuation >= 50.0, "interference attenuated by {attenuation} dB");
+    assert!(
+        attenuation >= 50.0,
+        "interference attenuated by {attenuation} dB"
+    );
     assert!(data_err <= 0.01 * a_data, "data error {data_err}");
-    assert!(spike_trace <= spike_bound, "spike trace {spike_trace} > {spike_bound}");
-    assert!(unlimited_trace >= 0.5 * f64::from(max_h), "the test signal has real spikes");
+    assert!(
+        spike_trace <= spike_bound,
+        "spike trace {spike_trace} > {spike_bound}"
+    );
+    assert!(
+        unlimited_trace >= 0.5 * f64::from(max_h),
+        "the test signal has real spikes"
+    );
     // Back to normal operation: data error plus at most a spike's trace.
-    assert!(after_step <= 0.01 * a_data + spike_bound, "after the step: {after_step}");
+    assert!(
+        after_step <= 0.01 * a_data + spike_bound,
+        "after the step: {after_step}"
+    );
 }

@@ -103,7 +103,9 @@ pub enum DesignError {
     #[error("{0} must be greater than 0")]
     NotPositive(&'static str),
     /// The cutoff is not strictly between 0 and Nyquist.
-    #[error("cutoff {cutoff} Hz must lie strictly between 0 and the Nyquist frequency {nyquist} Hz")]
+    #[error(
+        "cutoff {cutoff} Hz must lie strictly between 0 and the Nyquist frequency {nyquist} Hz"
+    )]
     CutoffOutOfRange {
         /// Requested cutoff, Hz.
         cutoff: f64,
@@ -111,7 +113,9 @@ pub enum DesignError {
         nyquist: f64,
     },
     /// The stop edge is at or above Nyquist.
-    #[error("stop edge {stop} Hz is at or above the Nyquist frequency {nyquist} Hz: lower f0, n or Ct")]
+    #[error(
+        "stop edge {stop} Hz is at or above the Nyquist frequency {nyquist} Hz: lower f0, n or Ct"
+    )]
     StopEdgeAboveNyquist {
         /// The stop edge, Hz.
         stop: f64,
@@ -168,7 +172,7 @@ fn positive(name: &'static str, v: f64) -> Result<f64, DesignError> {
 
 fn odd_at_least(n: f64) -> Result<usize, DesignError> {
     // Guard the cast: an order in the millions is refused, not wrapped.
-    if !(n < (MAX_DESIGN_TAPS * 4) as f64) {
+    if n.is_nan() || n >= (MAX_DESIGN_TAPS * 4) as f64 {
         return Err(DesignError::TooManyTaps {
             needed: usize::MAX,
             max: MAX_DESIGN_TAPS,
@@ -176,7 +180,7 @@ fn odd_at_least(n: f64) -> Result<usize, DesignError> {
     }
     // A hair of tolerance keeps 110.00000000000001 from becoming 111 → 113.
     let mut n = libm::ceil(n - 1e-9).max(3.0) as usize;
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         n += 1;
     }
     if n > MAX_DESIGN_TAPS {
@@ -206,7 +210,7 @@ impl FirSpec {
                 if taps == 0 {
                     return Err(DesignError::NotPositive("taps"));
                 }
-                if taps % 2 == 0 {
+                if taps.is_multiple_of(2) {
                     return Err(DesignError::EvenTaps(taps));
                 }
                 if taps > MAX_DESIGN_TAPS {
@@ -264,7 +268,12 @@ impl FirSpec {
                             return Err(DesignError::AttenuationOutOfRange(a));
                         }
                         let n = (a - 8.0) / (2.285 * transition) + 1.0;
-                        (Window::Kaiser { beta: kaiser_beta(a) }, odd_at_least(n)?)
+                        (
+                            Window::Kaiser {
+                                beta: kaiser_beta(a),
+                            },
+                            odd_at_least(n)?,
+                        )
                     }
                     fixed => {
                         let w = match fixed {
@@ -326,7 +335,10 @@ impl FirPlan {
 
     /// Writes the taps `h[k] = (ωc/π)·sinc(ωc·(k−M)/π)·w[k]`, normalized to unit DC
     /// gain, into the start of `out`; returns the filled part.
-    pub fn taps_into<'a, T: crate::Real>(&self, out: &'a mut [T]) -> Result<&'a mut [T], DesignError> {
+    pub fn taps_into<'a, T: crate::Real>(
+        &self,
+        out: &'a mut [T],
+    ) -> Result<&'a mut [T], DesignError> {
         let available = out.len();
         let out = out.get_mut(..self.taps).ok_or(DesignError::TooManyTaps {
             needed: self.taps,

@@ -104,10 +104,11 @@ impl<T: Real, const N: usize> FirState<T, N> {
     }
 
     /// Fills the delay line with `x`, as if `x` had been the input forever: the
-    /// output then starts at the steady state instead of ramping up from zero.
+    /// output then starts at the steady state instead of ramping up from zero. It
+    /// does not count towards [`Self::is_settled`], which counts real samples.
     pub fn prime(&mut self, x: T) {
         self.line = [[x; N]; 2];
-        self.seen = N;
+        self.seen = 0;
     }
 
     /// True once the delay line holds `N` real samples (the output is no longer a
@@ -139,7 +140,12 @@ impl<T: Real, const N: usize> FirState<T, N> {
 
     /// Filters a block: `output[k]` gets the filtered `input[k]`, for as many samples
     /// as the shorter of the two holds (returned).
-    pub fn process_block(&mut self, c: &FirCoefficients<T, N>, input: &[T], output: &mut [T]) -> usize {
+    pub fn process_block(
+        &mut self,
+        c: &FirCoefficients<T, N>,
+        input: &[T],
+        output: &mut [T],
+    ) -> usize {
         let mut n = 0;
         for (x, y) in input.iter().zip(output.iter_mut()) {
             *y = self.process(c, *x);

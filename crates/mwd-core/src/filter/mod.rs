@@ -15,4 +15,4 @@ pub use design::{
 };
 pub use fir::{direct_convolution, FirCoefficients, FirState, TooManyTaps};
 pub use limit::{LimitConfig, LimitConfigError, LimitFilter, LimitOutcome};
-pub use window::Window;
+pub use window::{bessel_i0, kaiser_attenuation, kaiser_beta, Window};

@@ -91,7 +91,7 @@ pub fn kaiser_beta(a: f64) -> f64 {
 /// The attenuation a Kaiser window of shape `beta` gives: the inverse of
 /// [`kaiser_beta`] (bisection on the monotonic middle branch).
 pub fn kaiser_attenuation(beta: f64) -> f64 {
-    if !(beta > 0.0) {
+    if beta.is_nan() || beta <= 0.0 {
         return 21.0;
     }
     if beta >= kaiser_beta(50.0) {
