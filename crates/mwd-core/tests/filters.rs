@@ -426,3 +426,32 @@ fn field_data_experiment() {
         "after the step: {after_step}"
     );
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(200))]
+
+    /// However the input is cut into blocks, block and per-sample filtering agree.
+    #[test]
+    fn block_splits_do_not_change_the_output(
+        cuts in proptest::collection::vec(0usize..300, 1..12),
+        seed in 1u64..u64::MAX,
+    ) {
+        let h = taps_of(paper());
+        let c = FirCoefficients::<f64, 111>::new(&h).unwrap();
+        let mut rng = XorShift(seed);
+        let x: Vec<f64> = (0..cuts.iter().sum::<usize>()).map(|_| rng.next() - 0.5).collect();
+        let mut per_sample = FirState::new();
+        let want: Vec<f64> = x.iter().map(|v| per_sample.process(&c, *v)).collect();
+        let mut blocks = FirState::new();
+        let mut got = vec![0.0; x.len()];
+        let mut at = 0;
+        for n in cuts {
+            blocks.process_block(&c, &x[at..at + n], &mut got[at..at + n]);
+            at += n;
+        }
+        for (a, b) in got.iter().zip(&want) {
+            proptest::prop_assert!((a - b).abs() <= 1e-15, "{a} vs {b}");
+        }
+        proptest::prop_assert_eq!(blocks, per_sample);
+    }
+}

@@ -1,10 +1,13 @@
 //! Streaming FIR with a compile-time tap capacity `N`, no allocation.
 //!
-//! The delay line is stored twice in a row (`[[T; N]; 2]`, contiguous), so the `N`
-//! most recent samples are always one contiguous slice: no modulo in the inner loop.
-//! The dot product runs on eight independent accumulators, which lets the compiler
-//! use SIMD on the host and keeps the FPU pipeline busy on a Cortex-M4F.
-
+//! The state keeps the input history in time order in a buffer of `2N` samples
+//! (`[[T; N]; 2]`, contiguous). A new sample is appended; when the buffer is full the
+//! newest `N` samples are moved to the front (once every `N` samples, about one copy
+//! per sample). The `N` most recent samples are therefore always one contiguous slice:
+//! no modulo in the inner loop, and a block of input is filtered in place in the
+//! history, eight outputs at a time (each tap is loaded once for eight products),
+//! which the compiler turns into SIMD on the host. The per-sample dot product runs on
+//! eight independent accumulators, which keeps a Cortex-M4F's FPU pipeline busy.
 use crate::Real;
 
 /// More taps than the filter's capacity `N`.
@@ -20,7 +23,9 @@ pub struct TooManyTaps {
 /// FIR coefficients `h[0..N]` (shared by every channel that uses them).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FirCoefficients<T, const N: usize> {
-    h: [T; N],
+    /// `h` reversed: `reversed[i]` multiplies the sample `N − 1 − i` steps old, so
+    /// the dot product runs forward over the time-ordered history.
+    reversed: [T; N],
     taps: usize,
 }
 
@@ -34,19 +39,33 @@ impl<T: Real, const N: usize> FirCoefficients<T, N> {
                 capacity: N,
             });
         }
-        let mut h = [T::zero(); N];
-        for (d, s) in h.iter_mut().zip(taps) {
+        let mut reversed = [T::zero(); N];
+        for (d, s) in reversed.iter_mut().rev().zip(taps) {
             *d = *s;
         }
         Ok(Self {
-            h,
+            reversed,
             taps: taps.len(),
         })
     }
 
-    /// The designed taps (without the zero padding).
-    pub fn taps(&self) -> &[T] {
-        self.h.get(..self.taps).unwrap_or(&[])
+    /// The designed taps `h[0..taps]` (without the zero padding), in order.
+    pub fn tap(&self, k: usize) -> Option<T> {
+        if k < self.taps {
+            self.reversed.get(N - 1 - k).copied()
+        } else {
+            None
+        }
+    }
+
+    /// Number of designed taps.
+    pub fn len(&self) -> usize {
+        self.taps
+    }
+
+    /// True when there are no taps.
+    pub fn is_empty(&self) -> bool {
+        self.taps == 0
     }
 
     /// Group delay in samples of a symmetric (linear-phase) design.
@@ -55,11 +74,13 @@ impl<T: Real, const N: usize> FirCoefficients<T, N> {
     }
 }
 
-/// One channel's FIR delay line.
+/// One channel's FIR history.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FirState<T, const N: usize> {
-    line: [[T; N]; 2],
-    head: usize,
+    /// Time-ordered history; `buf[end − N .. end]` are the last `N` inputs.
+    buf: [[T; N]; 2],
+    /// One past the newest sample, in `N..=2N`.
+    end: usize,
     seen: usize,
 }
 
@@ -69,9 +90,10 @@ impl<T: Real, const N: usize> Default for FirState<T, N> {
     }
 }
 
+const LANES: usize = 8;
+
 #[inline(always)]
 fn dot<T: Real>(a: &[T], b: &[T]) -> T {
-    const LANES: usize = 8;
     let (ac, ar) = a.as_chunks::<LANES>();
     let (bc, br) = b.as_chunks::<LANES>();
     let mut acc = [T::zero(); LANES];
@@ -88,54 +110,75 @@ fn dot<T: Real>(a: &[T], b: &[T]) -> T {
     ((a0 + a4) + (a2 + a6)) + ((a1 + a5) + (a3 + a7)) + tail
 }
 
+/// Eight consecutive outputs: `out[j] = Σ_i h[i]·x[i + j]`, `x.len() ≥ h.len() + 7`.
+#[inline(always)]
+fn dot8<T: Real>(h: &[T], x: &[T]) -> [T; LANES] {
+    let mut acc = [T::zero(); LANES];
+    for (hi, w) in h.iter().zip(x.windows(LANES)) {
+        if let Some(w) = w.first_chunk::<LANES>() {
+            for (a, xv) in acc.iter_mut().zip(w) {
+                *a = *a + *hi * *xv;
+            }
+        }
+    }
+    acc
+}
+
 impl<T: Real, const N: usize> FirState<T, N> {
-    /// An empty (all-zero) delay line.
+    /// An empty (all-zero) history.
     pub fn new() -> Self {
         Self {
-            line: [[T::zero(); N]; 2],
-            head: 0,
+            buf: [[T::zero(); N]; 2],
+            end: N,
             seen: 0,
         }
     }
 
-    /// Zeroes the delay line.
+    /// Zeroes the history.
     pub fn reset(&mut self) {
         *self = Self::new();
     }
 
-    /// Fills the delay line with `x`, as if `x` had been the input forever: the
-    /// output then starts at the steady state instead of ramping up from zero. It
-    /// does not count towards [`Self::is_settled`], which counts real samples.
+    /// Fills the history with `x`, as if `x` had been the input forever: the output
+    /// then starts at the steady state instead of ramping up from zero. It does not
+    /// count towards [`Self::is_settled`], which counts real samples.
     pub fn prime(&mut self, x: T) {
-        self.line = [[x; N]; 2];
+        self.buf = [[x; N]; 2];
+        self.end = N;
         self.seen = 0;
     }
 
-    /// True once the delay line holds `N` real samples (the output is no longer a
+    /// True once the history holds `N` real samples (the output is no longer a
     /// start-up transient).
     pub fn is_settled(&self) -> bool {
         self.seen >= N
     }
 
+    /// Moves the last `N` samples to the front when there is no room left.
+    #[inline]
+    fn make_room(&mut self) {
+        if self.end >= 2 * N {
+            let [front, back] = &mut self.buf;
+            front.copy_from_slice(back);
+            self.end = N;
+        }
+    }
+
     /// Filters one sample.
     #[inline]
     pub fn process(&mut self, c: &FirCoefficients<T, N>, x: T) -> T {
-        let i = self.head;
-        let flat = self.line.as_flattened_mut();
-        if let Some(s) = flat.get_mut(i) {
+        self.make_room();
+        let end = self.end;
+        let flat = self.buf.as_flattened_mut();
+        if let Some(s) = flat.get_mut(end) {
             *s = x;
         }
-        if let Some(s) = flat.get_mut(i + N) {
-            *s = x;
-        }
-        // flat[i] is the newest sample and flat[i + k] the one k samples older.
-        let y = match flat.get(i..i + N) {
-            Some(window) => dot(&c.h, window),
-            None => T::zero(),
-        };
-        self.head = if i == 0 { N.saturating_sub(1) } else { i - 1 };
+        self.end = end + 1;
         self.seen = self.seen.saturating_add(1);
-        y
+        match flat.get(end + 1 - N..end + 1) {
+            Some(window) => dot(&c.reversed, window),
+            None => T::zero(),
+        }
     }
 
     /// Filters a block: `output[k]` gets the filtered `input[k]`, for as many samples
@@ -146,12 +189,42 @@ impl<T: Real, const N: usize> FirState<T, N> {
         input: &[T],
         output: &mut [T],
     ) -> usize {
-        let mut n = 0;
-        for (x, y) in input.iter().zip(output.iter_mut()) {
-            *y = self.process(c, *x);
-            n += 1;
+        let total = input.len().min(output.len());
+        let (mut input, mut output) = (
+            input.get(..total).unwrap_or(&[]),
+            output.get_mut(..total).unwrap_or(&mut []),
+        );
+        while !input.is_empty() {
+            self.make_room();
+            let end = self.end;
+            let take = (2 * N - end).min(input.len());
+            let (now, rest) = input.split_at(take);
+            let (out_now, out_rest) = core::mem::take(&mut output).split_at_mut(take);
+            let flat = self.buf.as_flattened_mut();
+            if let Some(dst) = flat.get_mut(end..end + take) {
+                dst.copy_from_slice(now);
+            }
+            // Output j uses history flat[end + j + 1 − N ..= end + j].
+            let base = end + 1 - N;
+            let history = flat.get(base..end + take).unwrap_or(&[]);
+            let (blocks, tail) = out_now.as_chunks_mut::<LANES>();
+            for (b, out8) in blocks.iter_mut().enumerate() {
+                if let Some(x) = history.get(b * LANES..b * LANES + N + LANES - 1) {
+                    *out8 = dot8(&c.reversed, x);
+                }
+            }
+            let done = blocks.len() * LANES;
+            for (j, y) in tail.iter_mut().enumerate() {
+                if let Some(x) = history.get(done + j..done + j + N) {
+                    *y = dot(&c.reversed, x);
+                }
+            }
+            self.end = end + take;
+            self.seen = self.seen.saturating_add(take);
+            input = rest;
+            output = out_rest;
         }
-        n
+        total
     }
 
     /// Filters a block in place.
