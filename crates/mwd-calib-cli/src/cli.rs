@@ -25,6 +25,11 @@ enum Command {
     /// Compute surveys (INC, AZ, toolface, Gtotal, Btotal, dip, QC) from a raw CSV
     /// with columns gx,gy,gz,bx,by,bz (optional t, temp, id).
     Survey(SurveyArgs),
+    /// Fit a probe's corrections from a stand CSV; write the coefficient blob and a
+    /// before/after report.
+    Fit(FitArgs),
+    /// Make a stand CSV from a sensor-error truth, a stand design and noise levels.
+    Simulate(SimulateArgs),
     /// Print the contents of a coefficient blob.
     Inspect {
         /// The blob (*.cal).
@@ -44,6 +49,207 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+}
+
+#[derive(Debug, Args)]
+struct FitArgs {
+    /// The stand CSV (pos,inc,azi,hs,gx,gy,gz,bx,by,bz; optional temp).
+    input: PathBuf,
+    /// The blob to write (default: the input with extension .cal). Written
+    /// atomically, and only when the fit succeeds and meets the spec.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Linearization polynomial order, 1…3.
+    #[arg(long, default_value_t = 1)]
+    order: usize,
+    /// `refined` (the paper's Q1 + Q2, then a joint least-squares refinement) or
+    /// `paper` (Q1 + Q2 only).
+    #[arg(long, default_value = "refined", value_parser = ["refined", "paper"])]
+    method: String,
+    /// Reference total field, nT (overrides `# field_total_nt`).
+    #[arg(long)]
+    field_total: Option<f64>,
+    /// Reference dip, degrees (overrides `# dip_deg`).
+    #[arg(long, allow_hyphen_values = true)]
+    dip: Option<f64>,
+    /// Declination, degrees (overrides `# declination_deg`).
+    #[arg(long, allow_hyphen_values = true)]
+    declination: Option<f64>,
+    /// Probe id for the blob (default: `# probe`, else the file name).
+    #[arg(long)]
+    probe_id: Option<String>,
+    /// Fit time for the blob, RFC 3339 (default: now).
+    #[arg(long)]
+    fit_time: Option<String>,
+    /// Allowed |ΔINC| after correction, degrees.
+    #[arg(long, default_value_t = 0.1)]
+    spec_inc: f64,
+    /// Allowed |ΔAZ| after correction, degrees.
+    #[arg(long, default_value_t = 1.0)]
+    spec_azi: f64,
+    /// Write the blob even when the fit misses the spec.
+    #[arg(long)]
+    force: bool,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write a before/after error plot per position (SVG).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+    /// Nelder–Mead iteration limit per stage.
+    #[arg(long, default_value_t = 20_000)]
+    max_iters: u64,
+    /// Stand dial error, degrees (weights angle residuals in the refinement).
+    #[arg(long, default_value_t = 0.02)]
+    dial_sigma: f64,
+    /// Accelerometer noise of a position mean, g (weights magnitude residuals).
+    #[arg(long, default_value_t = 1e-4)]
+    accel_sigma: f64,
+    /// Magnetometer noise of a position mean, nT.
+    #[arg(long, default_value_t = 20.0)]
+    mag_sigma: f64,
+}
+
+#[derive(Debug, Args)]
+struct SimulateArgs {
+    /// The sensor-error truth (TOML or JSON; see fixtures/table1-truth.toml).
+    #[arg(long)]
+    truth: PathBuf,
+    /// A named stand design (standard-24, table1) or a CSV file with inc,azi,hs.
+    #[arg(long, default_value = "standard-24")]
+    design: String,
+    /// Samples per position.
+    #[arg(long, default_value_t = 10)]
+    samples: usize,
+    /// Accelerometer noise per sample and axis, g (1σ).
+    #[arg(long, default_value_t = 1e-4)]
+    accel_noise: f64,
+    /// Magnetometer noise per sample and axis, nT (1σ).
+    #[arg(long, default_value_t = 20.0)]
+    mag_noise: f64,
+    /// Stand dial error per angle and position, degrees (1σ).
+    #[arg(long, default_value_t = 0.02)]
+    dial_noise: f64,
+    /// Random seed (the same seed gives the same file).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output stand CSV (default: standard output). Written atomically.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+}
+
+fn positive_finite(name: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        bail!("--{name} must be a positive finite number, got {v}")
+    }
+}
+
+fn fit_cmd(a: &FitArgs) -> Result<()> {
+    for (n, v) in [
+        ("spec-inc", a.spec_inc),
+        ("spec-azi", a.spec_azi),
+        ("dial-sigma", a.dial_sigma),
+        ("accel-sigma", a.accel_sigma),
+        ("mag-sigma", a.mag_sigma),
+    ] {
+        positive_finite(n, v)?;
+    }
+    if let Some(v) = a.field_total {
+        positive_finite("field-total", v)?;
+    }
+    let fit_time = match &a.fit_time {
+        Some(t) => {
+            let t = time::OffsetDateTime::parse(t, &time::format_description::well_known::Rfc3339)
+                .map_err(|e| anyhow::anyhow!("--fit-time '{t}' is not an RFC 3339 time: {e}"))?;
+            u64::try_from(t.unix_timestamp()).map_err(|_| anyhow::anyhow!("--fit-time is before 1970"))?
+        }
+        None => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0),
+    };
+    let stand = crate::stand::read(
+        &a.input,
+        crate::stand::FieldOverrides { b_total: a.field_total, dip: a.dip, declination: a.declination },
+    )?;
+    let probe_id = a
+        .probe_id
+        .clone()
+        .or_else(|| stand.probe.clone())
+        .or_else(|| a.input.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "probe".into());
+    let opts = crate::fit::FitOptions {
+        order: a.order,
+        paper_only: a.method == "paper",
+        max_iters: a.max_iters,
+        dial_sigma_deg: a.dial_sigma,
+        accel_sigma_g: a.accel_sigma,
+        mag_sigma_nt: a.mag_sigma,
+    };
+    let fit = crate::fit::fit(&stand, &opts).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    let spec = crate::fit_report::Spec { inc_deg: a.spec_inc, azi_deg: a.spec_azi };
+    let report = crate::fit_report::build(
+        &a.input.display().to_string(),
+        &probe_id,
+        &stand,
+        &fit,
+        a.order,
+        opts.paper_only,
+        spec,
+    );
+    let cal = mwd_core::blob::Calibration::new(&probe_id, fit_time, fit.model())
+        .map_err(|e| anyhow::anyhow!("cannot make the blob: {e}"))?;
+    let bytes = cal.to_bytes().map_err(|e| anyhow::anyhow!("cannot make the blob: {e}"))?;
+    let text = if a.json {
+        let mut j = serde_json::to_string_pretty(&report).context("cannot format JSON")?;
+        j.push('\n');
+        j
+    } else {
+        crate::fit_report::text(&report)
+    };
+    write_output(None, text.as_bytes())?;
+    if let Some(path) = &a.plot {
+        write_atomic(path, crate::fit_report::plot(&report)?.as_bytes())?;
+    }
+    let out = a.output.clone().unwrap_or_else(|| a.input.with_extension("cal"));
+    if !report.summary.pass && !a.force {
+        bail!(
+            "the fit misses the spec (max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°); {} not written (use --force to write it anyway)",
+            report.summary.inc_after.max_abs,
+            report.summary.azi_after.max_abs,
+            out.display()
+        );
+    }
+    write_atomic(&out, &bytes)?;
+    eprintln!("wrote {} ({} bytes, probe {probe_id})", out.display(), bytes.len());
+    Ok(())
+}
+
+fn simulate_cmd(a: &SimulateArgs) -> Result<()> {
+    let truth = crate::truth::Truth::read(&a.truth)?;
+    let design = if std::path::Path::new(&a.design).is_file() {
+        crate::simulate::design_file(std::path::Path::new(&a.design))?
+    } else {
+        crate::simulate::named_design(&a.design)?
+    };
+    let noise = crate::simulate::Noise { accel_g: a.accel_noise, mag_nt: a.mag_noise, dial_deg: a.dial_noise };
+    let sim = crate::simulate::simulate(&truth, &design, noise, a.samples, a.seed)?;
+    let notes = vec![
+        format!(
+            "simulated by mwd-calib simulate --truth {} --design {} --samples {} --accel-noise {} --mag-noise {} --dial-noise {} --seed {}",
+            a.truth.display(),
+            a.design,
+            a.samples,
+            a.accel_noise,
+            a.mag_noise,
+            a.dial_noise,
+            a.seed
+        ),
+    ];
+    let csv = crate::simulate::to_stand_csv(&truth, &sim, &notes);
+    write_output(a.output.as_deref(), csv.as_bytes())
 }
 
 #[derive(Debug, Subcommand)]
@@ -408,6 +614,8 @@ fn pack(json: &Path, output: &Path) -> Result<()> {
 pub fn run(cli: Cli) -> Result<()> {
     match &cli.command {
         Command::Survey(a) => survey(a),
+        Command::Fit(a) => fit_cmd(a),
+        Command::Simulate(a) => simulate_cmd(a),
         Command::Inspect { blob, json } => inspect(blob, *json),
         Command::Filter(FilterCommand::Design(a)) => filter_design(a),
         Command::Filter(FilterCommand::Apply(a)) => filter_apply(a),

@@ -1,0 +1,182 @@
+//! `mwd-calib simulate`: stand data from a sensor-error truth, so the tool can be
+//! tried (and tested) without a stand.
+
+use crate::input::{InputError, Location};
+use crate::raw_csv::Table;
+use crate::truth::Truth;
+use anyhow::{bail, Result};
+use mwd_core::{ideal_vectors, EarthField, Orientation, ProbeCorrection, Vec3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// A stand position as designed (reference angles, degrees).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignedPosition {
+    /// Position id.
+    pub id: String,
+    /// Inclination.
+    pub inc: f64,
+    /// Magnetic azimuth.
+    pub azi: f64,
+    /// High-side toolface.
+    pub hs: f64,
+}
+
+/// The paper's Table 1 positions (high side, azimuth, inclination).
+pub const TABLE1: [(f64, f64, f64); 8] = [
+    (0.0, 0.0, 10.0),
+    (90.0, 45.0, 20.0),
+    (180.0, 90.0, 30.0),
+    (270.0, 135.0, 40.0),
+    (0.0, 180.0, 60.0),
+    (90.0, 225.0, 90.0),
+    (180.0, 270.0, 120.0),
+    (270.0, 315.0, 140.0),
+];
+
+/// A named stand design.
+pub fn named_design(name: &str) -> Result<Vec<DesignedPosition>> {
+    match name {
+        "table1" => Ok(TABLE1
+            .iter()
+            .enumerate()
+            .map(|(k, &(hs, azi, inc))| DesignedPosition { id: format!("T{}", k + 1), inc, azi, hs })
+            .collect()),
+        // Eight inclinations 10…150° by three toolfaces 120° apart, azimuths spread
+        // over the circle: every axis sees gravity and the field in both senses.
+        "standard-24" => Ok((0..8)
+            .flat_map(|i| {
+                (0..3).map(move |j| {
+                    let inc = 10.0 + 20.0 * f64::from(i);
+                    let hs = 120.0 * f64::from(j) + 45.0 * f64::from(i % 2);
+                    let azi = (45.0 * f64::from(i) + 120.0 * f64::from(j) + 20.0) % 360.0;
+                    DesignedPosition { id: format!("P{:02}", i * 3 + j + 1), inc, azi, hs: hs % 360.0 }
+                })
+            })
+            .collect()),
+        other => bail!("unknown stand design '{other}' (table1, standard-24, or a CSV file of inc,azi,hs)"),
+    }
+}
+
+/// A design from a CSV file with columns `inc,azi,hs` (optional `pos`).
+pub fn design_file(path: &Path) -> Result<Vec<DesignedPosition>, InputError> {
+    let t = Table::read(path, &["inc", "azi", "hs"])?;
+    t.rows()
+        .enumerate()
+        .map(|(k, r)| {
+            let inc = r.number("inc")?;
+            if !(0.0..=180.0).contains(&inc) {
+                return Err(InputError::new(Location::cell(path, r.line(), "inc"), format!("inclination {inc} is outside 0…180°")));
+            }
+            Ok(DesignedPosition {
+                id: r.text("pos").map_or_else(|| format!("P{:02}", k + 1), str::to_string),
+                inc,
+                azi: mwd_core::wrap_degrees(r.number("azi")?),
+                hs: mwd_core::wrap_degrees(r.number("hs")?),
+            })
+        })
+        .collect()
+}
+
+/// Noise of a simulated stand run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    /// Accelerometer noise per sample and axis, g (1σ).
+    pub accel_g: f64,
+    /// Magnetometer noise per sample and axis, nT (1σ).
+    pub mag_nt: f64,
+    /// Stand dial error per angle and position, degrees (1σ): the probe sits at the
+    /// reference angles plus this error, the file records the reference.
+    pub dial_deg: f64,
+}
+
+/// Simulated readings of one position: the true orientation and the raw samples.
+#[derive(Debug, Clone)]
+pub struct SimulatedPosition {
+    /// The design.
+    pub position: DesignedPosition,
+    /// Where the probe really was.
+    pub actual: Orientation<f64>,
+    /// Raw `(G, B)` samples.
+    pub samples: Vec<(Vec3<f64>, Vec3<f64>)>,
+}
+
+/// Simulates `samples` readings at each position.
+pub fn simulate(
+    truth: &Truth,
+    design: &[DesignedPosition],
+    noise: Noise,
+    samples: usize,
+    seed: u64,
+) -> Result<Vec<SimulatedPosition>> {
+    for (name, v) in [("accelerometer noise", noise.accel_g), ("magnetometer noise", noise.mag_nt), ("dial noise", noise.dial_deg)] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("{name} must be a finite number ≥ 0, got {v}");
+        }
+    }
+    if samples == 0 {
+        bail!("--samples must be at least 1");
+    }
+    let normal = |s: f64| Normal::new(0.0, s).map_err(|e| anyhow::anyhow!("{e}"));
+    let (n_acc, n_mag, n_dial) = (normal(noise.accel_g)?, normal(noise.mag_nt)?, normal(noise.dial_deg)?);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let probe = ProbeCorrection::new(&truth.model());
+    let field = EarthField { gravity: truth.field.gravity, b_total: truth.field.b_total_nt, dip: truth.field.dip_deg };
+    let mut out = Vec::with_capacity(design.len());
+    for p in design {
+        let mut inc = p.inc + n_dial.sample(&mut rng);
+        let mut hs = p.hs + n_dial.sample(&mut rng);
+        let azi = p.azi + n_dial.sample(&mut rng);
+        if inc < 0.0 {
+            inc = -inc;
+            hs += 180.0;
+        } else if inc > 180.0 {
+            inc = 360.0 - inc;
+            hs += 180.0;
+        }
+        let actual = Orientation { inclination: inc, azimuth: azi, toolface: hs };
+        let (g, b) = ideal_vectors(actual, field);
+        let mut s = Vec::with_capacity(samples);
+        for _ in 0..samples {
+            let gn = g + Vec3::new(n_acc.sample(&mut rng), n_acc.sample(&mut rng), n_acc.sample(&mut rng));
+            let bn = b + Vec3::new(n_mag.sample(&mut rng), n_mag.sample(&mut rng), n_mag.sample(&mut rng));
+            match probe.sense(gn, bn) {
+                Some(raw) => s.push(raw),
+                None => bail!("the truth's linearization cannot produce a reading at position {}", p.id),
+            }
+        }
+        out.push(SimulatedPosition { position: p.clone(), actual, samples: s });
+    }
+    Ok(out)
+}
+
+/// The simulated run as a stand CSV, metadata first.
+pub fn to_stand_csv(truth: &Truth, sim: &[SimulatedPosition], header_notes: &[String]) -> String {
+    let mut s = String::new();
+    for n in header_notes {
+        let _ = writeln!(s, "# {n}");
+    }
+    if let Some(id) = &truth.probe_id {
+        let _ = writeln!(s, "# probe = {id}");
+    }
+    let _ = writeln!(s, "# field_total_nt = {}", truth.field.b_total_nt);
+    let _ = writeln!(s, "# dip_deg = {}", truth.field.dip_deg);
+    if let Some(d) = truth.field.declination_deg {
+        let _ = writeln!(s, "# declination_deg = {d}");
+    }
+    let _ = writeln!(s, "pos,inc,azi,hs,gx,gy,gz,bx,by,bz");
+    for p in sim {
+        for (g, b) in &p.samples {
+            let d = &p.position;
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
+                d.id, d.inc, d.azi, d.hs, g.x, g.y, g.z, b.x, b.y, b.z
+            );
+        }
+    }
+    s
+}
