@@ -45,12 +45,13 @@ pub fn named_design(name: &str) -> Result<Vec<DesignedPosition>> {
             .enumerate()
             .map(|(k, &(hs, azi, inc))| DesignedPosition { id: format!("T{}", k + 1), inc, azi, hs })
             .collect()),
-        // Eight inclinations 10…150° by three toolfaces 120° apart, azimuths spread
-        // over the circle: every axis sees gravity and the field in both senses.
+        // Eight inclinations 5…175° by three toolfaces 120° apart, azimuths spread
+        // over the circle: every axis sees gravity and the field in both senses,
+        // over nearly its whole range (so a cubic is not extrapolated).
         "standard-24" => Ok((0..8)
             .flat_map(|i| {
                 (0..3).map(move |j| {
-                    let inc = 10.0 + 20.0 * f64::from(i);
+                    let inc = [5.0, 30.0, 55.0, 80.0, 100.0, 125.0, 150.0, 175.0][i as usize];
                     let hs = 120.0 * f64::from(j) + 45.0 * f64::from(i % 2);
                     let azi = (45.0 * f64::from(i) + 120.0 * f64::from(j) + 20.0) % 360.0;
                     DesignedPosition { id: format!("P{:02}", i * 3 + j + 1), inc, azi, hs: hs % 360.0 }
