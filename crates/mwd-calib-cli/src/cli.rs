@@ -163,7 +163,8 @@ fn fit_cmd(a: &FitArgs) -> Result<()> {
         Some(t) => {
             let t = time::OffsetDateTime::parse(t, &time::format_description::well_known::Rfc3339)
                 .map_err(|e| anyhow::anyhow!("--fit-time '{t}' is not an RFC 3339 time: {e}"))?;
-            u64::try_from(t.unix_timestamp()).map_err(|_| anyhow::anyhow!("--fit-time is before 1970"))?
+            u64::try_from(t.unix_timestamp())
+                .map_err(|_| anyhow::anyhow!("--fit-time is before 1970"))?
         }
         None => std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
@@ -172,13 +173,21 @@ fn fit_cmd(a: &FitArgs) -> Result<()> {
     };
     let stand = crate::stand::read(
         &a.input,
-        crate::stand::FieldOverrides { b_total: a.field_total, dip: a.dip, declination: a.declination },
+        crate::stand::FieldOverrides {
+            b_total: a.field_total,
+            dip: a.dip,
+            declination: a.declination,
+        },
     )?;
     let probe_id = a
         .probe_id
         .clone()
         .or_else(|| stand.probe.clone())
-        .or_else(|| a.input.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .or_else(|| {
+            a.input
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+        })
         .unwrap_or_else(|| "probe".into());
     let opts = crate::fit::FitOptions {
         order: a.order,
@@ -188,8 +197,12 @@ fn fit_cmd(a: &FitArgs) -> Result<()> {
         accel_sigma_g: a.accel_sigma,
         mag_sigma_nt: a.mag_sigma,
     };
-    let fit = crate::fit::fit(&stand, &opts).map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
-    let spec = crate::fit_report::Spec { inc_deg: a.spec_inc, azi_deg: a.spec_azi };
+    let fit = crate::fit::fit(&stand, &opts)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", a.input.display()))?;
+    let spec = crate::fit_report::Spec {
+        inc_deg: a.spec_inc,
+        azi_deg: a.spec_azi,
+    };
     let report = crate::fit_report::build(
         &a.input.display().to_string(),
         &probe_id,
@@ -201,7 +214,9 @@ fn fit_cmd(a: &FitArgs) -> Result<()> {
     );
     let cal = mwd_core::blob::Calibration::new(&probe_id, fit_time, fit.model())
         .map_err(|e| anyhow::anyhow!("cannot make the blob: {e}"))?;
-    let bytes = cal.to_bytes().map_err(|e| anyhow::anyhow!("cannot make the blob: {e}"))?;
+    let bytes = cal
+        .to_bytes()
+        .map_err(|e| anyhow::anyhow!("cannot make the blob: {e}"))?;
     let text = if a.json {
         let mut j = serde_json::to_string_pretty(&report).context("cannot format JSON")?;
         j.push('\n');
@@ -213,7 +228,10 @@ fn fit_cmd(a: &FitArgs) -> Result<()> {
     if let Some(path) = &a.plot {
         write_atomic(path, crate::fit_report::plot(&report)?.as_bytes())?;
     }
-    let out = a.output.clone().unwrap_or_else(|| a.input.with_extension("cal"));
+    let out = a
+        .output
+        .clone()
+        .unwrap_or_else(|| a.input.with_extension("cal"));
     if !report.summary.pass && !a.force {
         bail!(
             "the fit misses the spec (max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°); {} not written (use --force to write it anyway)",
@@ -223,7 +241,11 @@ fn fit_cmd(a: &FitArgs) -> Result<()> {
         );
     }
     write_atomic(&out, &bytes)?;
-    eprintln!("wrote {} ({} bytes, probe {probe_id})", out.display(), bytes.len());
+    eprintln!(
+        "wrote {} ({} bytes, probe {probe_id})",
+        out.display(),
+        bytes.len()
+    );
     Ok(())
 }
 
@@ -234,7 +256,11 @@ fn simulate_cmd(a: &SimulateArgs) -> Result<()> {
     } else {
         crate::simulate::named_design(&a.design)?
     };
-    let noise = crate::simulate::Noise { accel_g: a.accel_noise, mag_nt: a.mag_noise, dial_deg: a.dial_noise };
+    let noise = crate::simulate::Noise {
+        accel_g: a.accel_noise,
+        mag_nt: a.mag_noise,
+        dial_deg: a.dial_noise,
+    };
     let sim = crate::simulate::simulate(&truth, &design, noise, a.samples, a.seed)?;
     let notes = vec![
         format!(

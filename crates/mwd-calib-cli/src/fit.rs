@@ -21,6 +21,10 @@
 //!
 //! Costs never return NaN or infinity (argmin's Nelder–Mead cannot cope): a
 //! non-finite value becomes a large finite penalty.
+//!
+//! The small dense matrices here are indexed directly: every index is bounded by the
+//! dimensions the same function gave the matrix, never by input data.
+#![allow(clippy::indexing_slicing)]
 
 use crate::stand::{StandData, StandPosition};
 use argmin::core::{CostFunction, Executor, State, TerminationReason, TerminationStatus};
@@ -54,7 +58,14 @@ pub struct FitOptions {
 
 impl Default for FitOptions {
     fn default() -> Self {
-        Self { order: 1, paper_only: false, max_iters: 20_000, dial_sigma_deg: 0.02, accel_sigma_g: 1e-4, mag_sigma_nt: 20.0 }
+        Self {
+            order: 1,
+            paper_only: false,
+            max_iters: 20_000,
+            dial_sigma_deg: 0.02,
+            accel_sigma_g: 1e-4,
+            mag_sigma_nt: 20.0,
+        }
     }
 }
 
@@ -177,7 +188,10 @@ pub struct ProbeFit {
 impl ProbeFit {
     /// The correction of both triads.
     pub fn model(&self) -> ProbeModel<f64> {
-        ProbeModel { accelerometer: self.accelerometer.model, magnetometer: self.magnetometer.model }
+        ProbeModel {
+            accelerometer: self.accelerometer.model,
+            magnetometer: self.magnetometer.model,
+        }
     }
 }
 
@@ -233,13 +247,24 @@ impl Layout {
             for (k, ck) in c.iter_mut().enumerate().take(n) {
                 *ck = g(a * n + k);
             }
-            AxisPolynomial { full_scale: self.full_scale, coefficients: c }
+            AxisPolynomial {
+                full_scale: self.full_scale,
+                coefficients: c,
+            }
         };
         let l = self.lin_len();
         TriadModel {
             axes: [axis(0), axis(1), axis(2)],
-            non_orthogonality: NonOrthogonality { w_xy: g(l), w_xz: g(l + 1), w_yz: g(l + 2) },
-            misalignment: Misalignment { alpha: g(l + 3), beta: g(l + 4), gamma: g(l + 5) },
+            non_orthogonality: NonOrthogonality {
+                w_xy: g(l),
+                w_xz: g(l + 1),
+                w_yz: g(l + 2),
+            },
+            misalignment: Misalignment {
+                alpha: g(l + 3),
+                beta: g(l + 4),
+                gamma: g(l + 5),
+            },
         }
     }
     fn params(&self, m: &TriadModel<f64>) -> Vec<f64> {
@@ -295,7 +320,10 @@ impl TriadData<'_> {
     /// Q1 = Σ (D_i − DP)² / N with DP = √(Σ D_i² / N), relative to DP² so it does
     /// not depend on the overall scale.
     fn q1_relative(&self, model: &TriadModel<f64>) -> f64 {
-        let d: Vec<f64> = corrected(model, &self.raw).iter().map(|v| v.norm()).collect();
+        let d: Vec<f64> = corrected(model, &self.raw)
+            .iter()
+            .map(|v| v.norm())
+            .collect();
         let n = d.len() as f64;
         let dp2 = d.iter().map(|x| x * x).sum::<f64>() / n;
         let dp = dp2.sqrt();
@@ -312,13 +340,19 @@ impl TriadData<'_> {
                 Which::Accel => match Survey::from_vectors(*x, Vec3::new(1.0, 0.0, 0.0)) {
                     Ok(s) => {
                         out.push(s.inclination - p.inc);
-                        out.push(s.gravity_toolface.map_or(0.0, |t| sin_i * angle_difference(t, p.hs)));
+                        out.push(
+                            s.gravity_toolface
+                                .map_or(0.0, |t| sin_i * angle_difference(t, p.hs)),
+                        );
                     }
                     Err(_) => out.extend([PENALTY.sqrt(), PENALTY.sqrt()]),
                 },
                 Which::Mag => match self.gravity.get(i).map(|g| Survey::from_vectors(*g, *x)) {
                     Some(Ok(s)) => {
-                        out.push(s.azimuth.map_or(0.0, |a| sin_i * angle_difference(a, p.azi)));
+                        out.push(
+                            s.azimuth
+                                .map_or(0.0, |a| sin_i * angle_difference(a, p.azi)),
+                        );
                         out.push(s.dip - dip);
                     }
                     _ => out.extend([PENALTY.sqrt(), PENALTY.sqrt()]),
@@ -361,9 +395,12 @@ fn linear_start(data: &TriadData<'_>) -> Result<TriadModel<f64>, FitError> {
         }
     }
     let svd = x.clone().svd(true, true);
-    let w = svd
-        .solve(&y, 1e-12)
-        .map_err(|e| FitError::BadData(format!("{}: the readings do not determine a linear map ({e})", data.which.name())))?;
+    let w = svd.solve(&y, 1e-12).map_err(|e| {
+        FitError::BadData(format!(
+            "{}: the readings do not determine a linear map ({e})",
+            data.which.name()
+        ))
+    })?;
     let a = Matrix3::from_fn(|i, j| w[(j, i)]);
     let b = nalgebra::Vector3::new(w[(3, 0)], w[(3, 1)], w[(3, 2)]);
     // QL: A·J = Q·U (QR) ⇒ A = (Q·J)·(J·U·J), J the exchange matrix.
@@ -388,9 +425,16 @@ fn linear_start(data: &TriadData<'_>) -> Result<TriadModel<f64>, FitError> {
     }
     let d = [l[(0, 0)], l[(1, 1)], l[(2, 2)]];
     if d.iter().any(|v| !v.is_finite() || v.abs() < 1e-12) {
-        return Err(FitError::BadData(format!("{}: the readings do not vary with orientation on every axis", data.which.name())));
+        return Err(FitError::BadData(format!(
+            "{}: the readings do not vary with orientation on every axis",
+            data.which.name()
+        )));
     }
-    let non_orthogonality = NonOrthogonality { w_xy: -l[(1, 0)] / d[0], w_xz: l[(2, 0)] / d[0], w_yz: -l[(2, 1)] / d[1] };
+    let non_orthogonality = NonOrthogonality {
+        w_xy: -l[(1, 0)] / d[0],
+        w_xz: l[(2, 0)] / d[0],
+        w_yz: -l[(2, 1)] / d[1],
+    };
     let beta = (-r[(2, 0)]).clamp(-1.0, 1.0).asin();
     let misalignment = Misalignment {
         alpha: r[(1, 0)].atan2(r[(0, 0)]).to_degrees(),
@@ -401,7 +445,10 @@ fn linear_start(data: &TriadData<'_>) -> Result<TriadModel<f64>, FitError> {
     let rt_b = r.transpose() * b;
     let n_inv = non_orthogonality.inverse_matrix();
     let c0 = n_inv.apply(Vec3::new(rt_b[0], rt_b[1], rt_b[2]));
-    let axis = |c0: f64, c1: f64| AxisPolynomial { full_scale: fs, coefficients: [c0, c1, 0.0, 0.0] };
+    let axis = |c0: f64, c1: f64| AxisPolynomial {
+        full_scale: fs,
+        coefficients: [c0, c1, 0.0, 0.0],
+    };
     Ok(TriadModel {
         axes: [axis(c0.x, d[0]), axis(c0.y, d[1]), axis(c0.z, d[2])],
         non_orthogonality,
@@ -428,9 +475,15 @@ fn nelder_mead(
     steps: &[f64],
     max_iters: u64,
 ) -> Result<(Vec<f64>, StageReport), FitError> {
-    let to_x = |u: &[f64]| -> Vec<f64> { x0.iter().zip(steps).zip(u).map(|((x, s), u)| x + s * u).collect() };
+    let to_x = |u: &[f64]| -> Vec<f64> {
+        x0.iter()
+            .zip(steps)
+            .zip(u)
+            .map(|((x, s), u)| x + s * u)
+            .collect()
+    };
     let objective = Objective(|u: &[f64]| cost(&to_x(u)));
-    let start = objective.0(&vec![0.0; x0.len()]);
+    let start = finite_or_penalty(objective.0(&vec![0.0; x0.len()]));
     let mut simplex = vec![vec![0.0; x0.len()]];
     for i in 0..x0.len() {
         let mut v = vec![0.0; x0.len()];
@@ -439,12 +492,26 @@ fn nelder_mead(
         }
         simplex.push(v);
     }
-    let err = |e: argmin::core::Error| FitError::Optimizer { stage: stage.to_string(), message: e.to_string() };
-    let solver = NelderMead::new(simplex).with_sd_tolerance(1e-14).map_err(err)?;
-    let res = Executor::new(objective, solver).configure(|s| s.max_iters(max_iters)).run().map_err(err)?;
+    let err = |e: argmin::core::Error| FitError::Optimizer {
+        stage: stage.to_string(),
+        message: e.to_string(),
+    };
+    let solver = NelderMead::new(simplex)
+        .with_sd_tolerance(1e-14)
+        .map_err(err)?;
+    let res = Executor::new(objective, solver)
+        .configure(|s| s.max_iters(max_iters))
+        .run()
+        .map_err(err)?;
     let state = res.state();
-    let best = state.get_best_param().cloned().unwrap_or_else(|| vec![0.0; x0.len()]);
-    let hit = matches!(state.get_termination_status(), TerminationStatus::Terminated(TerminationReason::MaxItersReached));
+    let best = state
+        .get_best_param()
+        .cloned()
+        .unwrap_or_else(|| vec![0.0; x0.len()]);
+    let hit = matches!(
+        state.get_termination_status(),
+        TerminationStatus::Terminated(TerminationReason::MaxItersReached)
+    );
     let x = to_x(&best);
     let report = StageReport {
         stage: stage.to_string(),
@@ -540,11 +607,17 @@ fn levenberg_marquardt(
 
 /// Parameter uncertainties `σ = √diag(s²·(JᵀJ)⁻¹)`, or the name of an unidentifiable
 /// parameter when `JᵀJ` is singular.
-fn uncertainties(j: &DMatrix<f64>, residual_cost: f64, names: &[String]) -> Result<Vec<f64>, String> {
+fn uncertainties(
+    j: &DMatrix<f64>,
+    residual_cost: f64,
+    names: &[String],
+) -> Result<Vec<f64>, String> {
     let (m, p) = j.shape();
     // Scale columns so the test for singularity does not depend on units.
     let norms: Vec<f64> = (0..p).map(|k| j.column(k).norm().max(1e-300)).collect();
-    let js = DMatrix::from_fn(m, p, |i, k| j[(i, k)] / norms.get(k).copied().unwrap_or(1.0));
+    let js = DMatrix::from_fn(m, p, |i, k| {
+        j[(i, k)] / norms.get(k).copied().unwrap_or(1.0)
+    });
     let svd = js.clone().svd(false, true);
     let smax = svd.singular_values.max();
     if let Some(vt) = &svd.v_t {
@@ -552,7 +625,9 @@ fn uncertainties(j: &DMatrix<f64>, residual_cost: f64, names: &[String]) -> Resu
             if *s < smax * 1e-9 {
                 // The parameter that moves most along the null direction.
                 let row = vt.row(idx);
-                let k = (0..p).max_by(|a, b| row[*a].abs().total_cmp(&row[*b].abs())).unwrap_or(0);
+                let k = (0..p)
+                    .max_by(|a, b| row[*a].abs().total_cmp(&row[*b].abs()))
+                    .unwrap_or(0);
                 return Err(names.get(k).cloned().unwrap_or_default());
             }
         }
@@ -560,8 +635,12 @@ fn uncertainties(j: &DMatrix<f64>, residual_cost: f64, names: &[String]) -> Resu
     let dof = (m as f64 - p as f64).max(1.0);
     let s2 = residual_cost / dof;
     let jtj = js.transpose() * &js;
-    let inv = jtj.try_inverse().ok_or_else(|| names.first().cloned().unwrap_or_default())?;
-    Ok((0..p).map(|k| (s2 * inv[(k, k)]).max(0.0).sqrt() / norms.get(k).copied().unwrap_or(1.0)).collect())
+    let inv = jtj
+        .try_inverse()
+        .ok_or_else(|| names.first().cloned().unwrap_or_default())?;
+    Ok((0..p)
+        .map(|k| (s2 * inv[(k, k)]).max(0.0).sqrt() / norms.get(k).copied().unwrap_or(1.0))
+        .collect())
 }
 
 fn check_design(stand: &StandData, order: usize) -> Result<(), FitError> {
@@ -570,14 +649,25 @@ fn check_design(stand: &StandData, order: usize) -> Result<(), FitError> {
     // Three residuals per position (a magnitude, two angles), and some to spare.
     let needed = parameters.div_ceil(3) + 1;
     if positions.len() < needed {
-        return Err(FitError::TooFewPositions { positions: positions.len(), parameters, sensor: "accelerometer", order, needed });
+        return Err(FitError::TooFewPositions {
+            positions: positions.len(),
+            parameters,
+            sensor: "accelerometer",
+            order,
+            needed,
+        });
     }
     let incs: Vec<f64> = positions.iter().map(|p| p.inc).collect();
-    let spread = incs.iter().copied().fold(f64::MIN, f64::max) - incs.iter().copied().fold(f64::MAX, f64::min);
+    let spread = incs.iter().copied().fold(f64::MIN, f64::max)
+        - incs.iter().copied().fold(f64::MAX, f64::min);
     if spread < 10.0 {
         return Err(FitError::OneInclination { spread });
     }
-    let tf: Vec<f64> = positions.iter().filter(|p| p.inc > 5.0 && p.inc < 175.0).map(|p| p.hs).collect();
+    let tf: Vec<f64> = positions
+        .iter()
+        .filter(|p| p.inc > 5.0 && p.inc < 175.0)
+        .map(|p| p.hs)
+        .collect();
     let tf_spread = tf
         .iter()
         .flat_map(|a| tf.iter().map(move |b| angle_difference(*a, *b).abs()))
@@ -589,7 +679,9 @@ fn check_design(stand: &StandData, order: usize) -> Result<(), FitError> {
 }
 
 fn normalizing_scale(raw: &[Vec3<f64>]) -> f64 {
-    raw.iter().flat_map(|v| v.to_array()).fold(0.0_f64, |m, x| m.max(x.abs()))
+    raw.iter()
+        .flat_map(|v| v.to_array())
+        .fold(0.0_f64, |m, x| m.max(x.abs()))
 }
 
 fn fit_triad(
@@ -618,8 +710,17 @@ fn fit_triad(
         data.q1_relative(&layout.model(&full))
     };
     let x0: Vec<f64> = q1_idx.iter().filter_map(|k| p.get(*k).copied()).collect();
-    let s0: Vec<f64> = q1_idx.iter().filter_map(|k| scales.get(*k).copied()).collect();
-    let (x, rep) = nelder_mead(&format!("{} Q1 (Nelder–Mead)", which.name()), q1_cost, &x0, &s0, opts.max_iters)?;
+    let s0: Vec<f64> = q1_idx
+        .iter()
+        .filter_map(|k| scales.get(*k).copied())
+        .collect();
+    let (x, rep) = nelder_mead(
+        &format!("{} Q1 (Nelder–Mead)", which.name()),
+        q1_cost,
+        &x0,
+        &s0,
+        opts.max_iters,
+    )?;
     stages.push(rep);
     for (k, v) in q1_idx.iter().zip(&x) {
         if let Some(f) = p.get_mut(*k) {
@@ -627,10 +728,16 @@ fn fit_triad(
         }
     }
     // Fix the overall scale: DP equals the reference magnitude.
-    let d: Vec<f64> = corrected(&layout.model(&p), &data.raw).iter().map(|v| v.norm()).collect();
+    let d: Vec<f64> = corrected(&layout.model(&p), &data.raw)
+        .iter()
+        .map(|v| v.norm())
+        .collect();
     let dp = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
     if !(dp.is_finite() && dp > 0.0) {
-        return Err(FitError::BadData(format!("{}: corrected magnitudes vanish", which.name())));
+        return Err(FitError::BadData(format!(
+            "{}: corrected magnitudes vanish",
+            which.name()
+        )));
     }
     for c in p.iter_mut().take(lin) {
         *c *= data.magnitude / dp;
@@ -653,7 +760,13 @@ fn fit_triad(
         data.q2(&m, dip_of(&full))
     };
     let x0: Vec<f64> = p.iter().skip(lin + 3).copied().collect();
-    let (x, rep) = nelder_mead(&format!("{} Q2 (Nelder–Mead)", which.name()), q2_cost, &x0, &[0.05; 3], opts.max_iters)?;
+    let (x, rep) = nelder_mead(
+        &format!("{} Q2 (Nelder–Mead)", which.name()),
+        q2_cost,
+        &x0,
+        &[0.05; 3],
+        opts.max_iters,
+    )?;
     stages.push(rep);
     for (k, v) in x.iter().enumerate() {
         if let Some(f) = p.get_mut(lin + 3 + k) {
@@ -672,14 +785,22 @@ fn fit_triad(
         // The magnetometer also fits the local dip (dip constancy), as a last parameter.
         let with_dip = which == Which::Mag;
         let residuals = |q: &[f64]| -> Vec<f64> {
-            let (params, dip) = if with_dip { (&q[..q.len() - 1], q[q.len() - 1]) } else { (q, 0.0) };
+            let (params, dip) = if with_dip {
+                (&q[..q.len() - 1], q[q.len() - 1])
+            } else {
+                (q, 0.0)
+            };
             let m = layout.model(params);
-            let mut r: Vec<f64> =
-                corrected(&m, &data.raw).iter().map(|v| (v.norm() - data.magnitude) / sigma_mag).collect();
+            let mut r: Vec<f64> = corrected(&m, &data.raw)
+                .iter()
+                .map(|v| (v.norm() - data.magnitude) / sigma_mag)
+                .collect();
             let mut a = Vec::new();
             data.angle_residuals(&m, dip, &mut a);
             r.extend(a.iter().map(|x| x / sigma_ang));
-            r.iter().map(|x| if x.is_finite() { *x } else { PENALTY.sqrt() }).collect()
+            r.iter()
+                .map(|x| if x.is_finite() { *x } else { PENALTY.sqrt() })
+                .collect()
         };
         let mut q = p.clone();
         let mut qs = scales.clone();
@@ -687,16 +808,25 @@ fn fit_triad(
             q.push(dip);
             qs.push(0.05);
         }
-        let (q_opt, j, rep) =
-            levenberg_marquardt(&format!("{} refinement (Levenberg–Marquardt)", which.name()), residuals, &q, &qs, 200);
+        let (q_opt, j, rep) = levenberg_marquardt(
+            &format!("{} refinement (Levenberg–Marquardt)", which.name()),
+            residuals,
+            &q,
+            &qs,
+            200,
+        );
         let cost_end = rep.cost_end;
         stages.push(rep);
         let mut all_names = names.clone();
         if with_dip {
             all_names.push("dip_deg".into());
         }
-        let sig = uncertainties(&j, cost_end, &all_names)
-            .map_err(|parameter| FitError::Unidentifiable { sensor: which.name(), parameter })?;
+        let sig = uncertainties(&j, cost_end, &all_names).map_err(|parameter| {
+            FitError::Unidentifiable {
+                sensor: which.name(),
+                parameter,
+            }
+        })?;
         p = q_opt.iter().take(layout.len()).copied().collect();
         if with_dip {
             dip = q_opt.last().copied().unwrap_or(dip);
@@ -721,10 +851,16 @@ fn fit_triad(
     }
     let model = layout.model(&p);
     if let Some(f) = model.invalid_field() {
-        return Err(FitError::Unusable { sensor: which.name(), field: f.to_string() });
+        return Err(FitError::Unusable {
+            sensor: which.name(),
+            field: f.to_string(),
+        });
     }
     let q1 = {
-        let d: Vec<f64> = corrected(&model, &data.raw).iter().map(|v| v.norm()).collect();
+        let d: Vec<f64> = corrected(&model, &data.raw)
+            .iter()
+            .map(|v| v.norm())
+            .collect();
         let n = d.len() as f64;
         let dp = (d.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
         d.iter().map(|x| (x - dp).powi(2)).sum::<f64>() / n
@@ -732,7 +868,10 @@ fn fit_triad(
     let q2 = data.q2(&model, dip);
     for s in &stages {
         if s.hit_iteration_limit {
-            warnings.push(format!("{} stopped at its iteration limit ({} iterations)", s.stage, s.iterations));
+            warnings.push(format!(
+                "{} stopped at its iteration limit ({} iterations)",
+                s.stage, s.iterations
+            ));
         }
     }
     let parameters = names
@@ -741,7 +880,16 @@ fn fit_triad(
         .zip(sigmas)
         .map(|((name, value), sigma)| ParamEstimate { name, value, sigma })
         .collect();
-    Ok((TriadFit { model, parameters, stages, q1, q2 }, dip))
+    Ok((
+        TriadFit {
+            model,
+            parameters,
+            stages,
+            q1,
+            q2,
+        },
+        dip,
+    ))
 }
 
 /// Fits both triads to a stand run.
@@ -752,14 +900,33 @@ pub fn fit(stand: &StandData, opts: &FitOptions) -> Result<ProbeFit, FitError> {
     check_design(stand, opts.order)?;
     let positions = &stand.positions;
     for p in positions {
-        if !(p.g_raw.is_finite() && p.b_raw.is_finite()) || p.g_raw.norm() == 0.0 || p.b_raw.norm() == 0.0 {
-            return Err(FitError::BadData(format!("position '{}' (line {}) has a zero or non-finite reading", p.id, p.line)));
+        if !(p.g_raw.is_finite() && p.b_raw.is_finite())
+            || p.g_raw.norm() == 0.0
+            || p.b_raw.norm() == 0.0
+        {
+            return Err(FitError::BadData(format!(
+                "position '{}' (line {}) has a zero or non-finite reading",
+                p.id, p.line
+            )));
         }
     }
-    let field = EarthField { gravity: 1.0, b_total: stand.field.b_total, dip: stand.field.dip };
+    let field = EarthField {
+        gravity: 1.0,
+        b_total: stand.field.b_total,
+        dip: stand.field.dip,
+    };
     let refs: Vec<(Vec3<f64>, Vec3<f64>)> = positions
         .iter()
-        .map(|p| ideal_vectors(Orientation { inclination: p.inc, azimuth: p.azi, toolface: p.hs }, field))
+        .map(|p| {
+            ideal_vectors(
+                Orientation {
+                    inclination: p.inc,
+                    azimuth: p.azi,
+                    toolface: p.hs,
+                },
+                field,
+            )
+        })
         .collect();
     let mut warnings = Vec::new();
     let g_raw: Vec<Vec3<f64>> = positions.iter().map(|p| p.g_raw).collect();
@@ -767,7 +934,10 @@ pub fn fit(stand: &StandData, opts: &FitOptions) -> Result<ProbeFit, FitError> {
     let accel = TriadData {
         which: Which::Accel,
         positions,
-        layout: Layout { order: opts.order, full_scale: normalizing_scale(&g_raw) },
+        layout: Layout {
+            order: opts.order,
+            full_scale: normalizing_scale(&g_raw),
+        },
         raw: g_raw,
         reference: refs.iter().map(|r| r.0).collect(),
         magnitude: 1.0,
@@ -778,7 +948,10 @@ pub fn fit(stand: &StandData, opts: &FitOptions) -> Result<ProbeFit, FitError> {
     let mag = TriadData {
         which: Which::Mag,
         positions,
-        layout: Layout { order: opts.order, full_scale: normalizing_scale(&b_raw) },
+        layout: Layout {
+            order: opts.order,
+            full_scale: normalizing_scale(&b_raw),
+        },
         raw: b_raw,
         reference: refs.iter().map(|r| r.1).collect(),
         magnitude: stand.field.b_total,
@@ -792,7 +965,168 @@ pub fn fit(stand: &StandData, opts: &FitOptions) -> Result<ProbeFit, FitError> {
         ));
     }
     if positions.iter().all(|p| p.samples == 1) {
-        warnings.push("one sample per position: repeat readings let the report show their scatter".into());
+        warnings.push(
+            "one sample per position: repeat readings let the report show their scatter".into(),
+        );
     }
-    Ok(ProbeFit { accelerometer, magnetometer, fitted_dip_deg: fitted_dip, warnings })
+    Ok(ProbeFit {
+        accelerometer,
+        magnetometer,
+        fitted_dip_deg: fitted_dip,
+        warnings,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cost that is NaN or infinite over part of the space: Nelder–Mead sees a
+    /// finite penalty there, does not panic, and still finds the minimum.
+    #[test]
+    fn nelder_mead_survives_nan_and_infinite_costs() {
+        let cost = |x: &[f64]| {
+            let (a, b) = (x[0], x[1]);
+            if a < -0.5 {
+                f64::NAN
+            } else if b > 3.0 {
+                f64::INFINITY
+            } else {
+                (a - 1.0).powi(2) + (b - 2.0).powi(2)
+            }
+        };
+        // Start inside the NaN region: the first vertex costs NaN.
+        let (x, rep) = nelder_mead("test", cost, &[-0.6, 0.0], &[1.0, 1.0], 5_000).unwrap();
+        assert!(
+            (x[0] - 1.0).abs() < 1e-5 && (x[1] - 2.0).abs() < 1e-5,
+            "{x:?}"
+        );
+        assert_eq!(rep.cost_start, PENALTY);
+        assert!(!rep.hit_iteration_limit);
+    }
+
+    #[test]
+    fn nelder_mead_reports_the_iteration_limit() {
+        let rosenbrock = |x: &[f64]| (1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2);
+        let (_, rep) = nelder_mead("test", rosenbrock, &[-1.2, 1.0], &[0.1, 0.1], 10).unwrap();
+        assert!(rep.hit_iteration_limit);
+        assert_eq!(rep.iterations, 10);
+    }
+
+    #[test]
+    fn levenberg_marquardt_fits_a_known_curve() {
+        // y = a·exp(b·t) with a = 2, b = −0.5, sampled without noise.
+        let t: Vec<f64> = (0..20).map(|k| f64::from(k) * 0.25).collect();
+        let res = |p: &[f64]| {
+            t.iter()
+                .map(|t| p[0] * (p[1] * t).exp() - 2.0 * (-0.5 * t).exp())
+                .collect::<Vec<_>>()
+        };
+        let (p, j, rep) = levenberg_marquardt("test", res, &[1.0, 0.0], &[1.0, 1.0], 100);
+        assert!(
+            (p[0] - 2.0).abs() < 1e-9 && (p[1] + 0.5).abs() < 1e-9,
+            "{p:?}"
+        );
+        assert_eq!(j.shape(), (20, 2));
+        assert!(rep.cost_end < 1e-20);
+    }
+
+    #[test]
+    fn a_singular_jacobian_names_the_parameter() {
+        // The second parameter does nothing.
+        let j = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 2.0, 0.0, 3.0, 0.0]);
+        let names = ["a".to_string(), "b".to_string()];
+        assert_eq!(uncertainties(&j, 1.0, &names), Err("b".to_string()));
+        let j = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+        let s = uncertainties(&j, 1.0, &names).unwrap();
+        // (JᵀJ)⁻¹ = [[2,1],[1,2]]⁻¹ = [[2,−1],[−1,2]]/3; s² = 1/(3−2).
+        assert!((s[0] - (2.0_f64 / 3.0).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_linear_start_recovers_an_exact_affine_sensor() {
+        // An order-1 triad seen at 12 orientations without noise: the closed form
+        // alone gives back its parameters.
+        let truth = TriadModel {
+            axes: [
+                AxisPolynomial {
+                    full_scale: 1.0,
+                    coefficients: [0.01, 1.02, 0.0, 0.0],
+                },
+                AxisPolynomial {
+                    full_scale: 1.0,
+                    coefficients: [-0.02, 0.98, 0.0, 0.0],
+                },
+                AxisPolynomial {
+                    full_scale: 1.0,
+                    coefficients: [0.005, 1.01, 0.0, 0.0],
+                },
+            ],
+            non_orthogonality: NonOrthogonality {
+                w_xy: 0.003,
+                w_xz: -0.002,
+                w_yz: 0.004,
+            },
+            misalignment: Misalignment {
+                alpha: 0.4,
+                beta: -0.3,
+                gamma: 0.2,
+            },
+        };
+        let c = TriadCorrection::new(&truth);
+        let mut positions = Vec::new();
+        let mut raw = Vec::new();
+        let mut reference = Vec::new();
+        for k in 0..12 {
+            let o = Orientation {
+                inclination: 15.0 * f64::from(k) + 5.0,
+                azimuth: 0.0,
+                toolface: 97.0 * f64::from(k),
+            };
+            let (g, _) = ideal_vectors(o, EarthField::DAGANG);
+            raw.push(c.sense(g).unwrap());
+            reference.push(g);
+            positions.push(StandPosition {
+                id: k.to_string(),
+                line: 0,
+                inc: o.inclination,
+                azi: 0.0,
+                hs: o.toolface,
+                g_raw: Vec3::default(),
+                b_raw: Vec3::default(),
+                samples: 1,
+                g_scatter: None,
+                b_scatter: None,
+                temp: None,
+            });
+        }
+        let data = TriadData {
+            which: Which::Accel,
+            positions: &positions,
+            raw,
+            reference,
+            magnitude: 1.0,
+            gravity: Vec::new(),
+            layout: Layout {
+                order: 1,
+                full_scale: 1.0,
+            },
+        };
+        let m = linear_start(&data).unwrap();
+        let (a, b) = (
+            Layout {
+                order: 1,
+                full_scale: 1.0,
+            }
+            .params(&m),
+            Layout {
+                order: 1,
+                full_scale: 1.0,
+            }
+            .params(&truth),
+        );
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() < 1e-9, "{a:?}\n{b:?}");
+        }
+    }
 }

@@ -21,7 +21,10 @@ pub struct Spec {
 impl Default for Spec {
     /// The paper's spec: ±0.1° inclination, ±1° azimuth.
     fn default() -> Self {
-        Self { inc_deg: 0.1, azi_deg: 1.0 }
+        Self {
+            inc_deg: 0.1,
+            azi_deg: 1.0,
+        }
     }
 }
 
@@ -141,8 +144,14 @@ fn errors(s: &Survey<f64>, inc: f64, azi: f64, hs: f64) -> AngleErrors {
     let defined = inc > 0.5 && inc < 179.5;
     AngleErrors {
         inc: s.inclination - inc,
-        azi: s.azimuth.filter(|_| defined).map(|a| angle_difference(a, azi)),
-        hs: s.gravity_toolface.filter(|_| defined).map(|t| angle_difference(t, hs)),
+        azi: s
+            .azimuth
+            .filter(|_| defined)
+            .map(|a| angle_difference(a, azi)),
+        hs: s
+            .gravity_toolface
+            .filter(|_| defined)
+            .map(|t| angle_difference(t, hs)),
     }
 }
 
@@ -159,7 +168,11 @@ pub fn build(
 ) -> FitReport {
     let before = ProbeCorrection::new(&ProbeModel::<f64>::identity());
     let after = ProbeCorrection::new(&fit.model());
-    let reference = mwd_core::ReferenceField { gravity: 1.0, b_total: Some(stand.field.b_total), dip: Some(stand.field.dip) };
+    let reference = mwd_core::ReferenceField {
+        gravity: 1.0,
+        b_total: Some(stand.field.b_total),
+        dip: Some(stand.field.dip),
+    };
     let limits = mwd_core::QcLimits::industry();
     let positions: Vec<PositionReport> = stand
         .positions
@@ -205,12 +218,17 @@ pub fn build(
         azi_after,
         hs_after,
         spec,
-        pass: all_surveyed && inc_after.max_abs <= spec.inc_deg && azi_after.max_abs <= spec.azi_deg,
+        pass: all_surveyed
+            && inc_after.max_abs <= spec.inc_deg
+            && azi_after.max_abs <= spec.azi_deg,
         qc_failures: positions.iter().filter(|p| !p.qc_pass).count(),
     };
     let mut warnings = fit.warnings.clone();
     if summary.qc_failures > 0 {
-        warnings.push(format!("{} position(s) fail QC after correction", summary.qc_failures));
+        warnings.push(format!(
+            "{} position(s) fail QC after correction",
+            summary.qc_failures
+        ));
     }
     FitReport {
         input: input.to_string(),
@@ -250,7 +268,19 @@ pub fn text(r: &FitReport) -> String {
     let _ = writeln!(
         s,
         "{:<8} {:>7} {:>7} {:>7} | {:>8} {:>8} | {:>8} {:>8} {:>8} | {:>7} {:>7} {:>7} {:>3}",
-        "pos", "INC", "AZ", "HS", "ΔINC", "ΔAZ", "ΔINC", "ΔAZ", "ΔHS", "ΔG mg", "ΔB nT", "Δdip", "QC"
+        "pos",
+        "INC",
+        "AZ",
+        "HS",
+        "ΔINC",
+        "ΔAZ",
+        "ΔINC",
+        "ΔAZ",
+        "ΔHS",
+        "ΔG mg",
+        "ΔB nT",
+        "Δdip",
+        "QC"
     );
     let _ = writeln!(
         s,
@@ -278,7 +308,10 @@ pub fn text(r: &FitReport) -> String {
     }
     let m = &r.summary;
     let _ = writeln!(s);
-    let _ = writeln!(s, "                max |ΔINC|   RMS ΔINC   max |ΔAZ|   RMS ΔAZ");
+    let _ = writeln!(
+        s,
+        "                max |ΔINC|   RMS ΔINC   max |ΔAZ|   RMS ΔAZ"
+    );
     let _ = writeln!(
         s,
         "before         {:>10.4}° {:>9.4}° {:>10.4}° {:>8.4}°",
@@ -296,7 +329,10 @@ pub fn text(r: &FitReport) -> String {
         m.spec.azi_deg,
         if m.pass { "PASS" } else { "FAIL" }
     );
-    for (name, t) in [("accelerometer", &r.fit.accelerometer), ("magnetometer", &r.fit.magnetometer)] {
+    for (name, t) in [
+        ("accelerometer", &r.fit.accelerometer),
+        ("magnetometer", &r.fit.magnetometer),
+    ] {
         let _ = writeln!(s);
         let _ = writeln!(s, "{name}: Q1 {:.3e}, Q2 {:.3e} deg²", t.q1, t.q2);
         for st in &t.stages {
@@ -307,7 +343,11 @@ pub fn text(r: &FitReport) -> String {
                 st.cost_start,
                 st.cost_end,
                 st.iterations,
-                if st.hit_iteration_limit { " (iteration limit)" } else { "" }
+                if st.hit_iteration_limit {
+                    " (iteration limit)"
+                } else {
+                    ""
+                }
             );
         }
         for p in &t.parameters {
@@ -316,12 +356,19 @@ pub fn text(r: &FitReport) -> String {
         }
     }
     let _ = writeln!(s);
-    let _ = writeln!(s, "fitted local dip {:.4}° (reference {:.4}°)", r.fit.fitted_dip_deg, r.dip_deg);
+    let _ = writeln!(
+        s,
+        "fitted local dip {:.4}° (reference {:.4}°)",
+        r.fit.fitted_dip_deg, r.dip_deg
+    );
     for w in &r.warnings {
         let _ = writeln!(s, "warning: {w}");
     }
     s
 }
+
+/// Picks one error out of a position's errors.
+type ErrorPick = fn(&AngleErrors) -> Option<f64>;
 
 /// A before/after error plot per position, as SVG.
 pub fn plot(r: &FitReport) -> Result<String> {
@@ -332,15 +379,27 @@ pub fn plot(r: &FitReport) -> Result<String> {
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
         let (top, bottom) = root.split_vertically(350);
         let n = r.positions.len();
-        let panels: [(&plotters::drawing::DrawingArea<_, _>, &str, f64, fn(&AngleErrors) -> Option<f64>); 2] = [
-            (&top, "inclination error (°)", r.summary.spec.inc_deg, |e| Some(e.inc)),
-            (&bottom, "azimuth error (°)", r.summary.spec.azi_deg, |e| e.azi),
+        let panels: [(_, &str, f64, ErrorPick); 2] = [
+            (
+                &top,
+                "inclination error (°)",
+                r.summary.spec.inc_deg,
+                |e| Some(e.inc),
+            ),
+            (&bottom, "azimuth error (°)", r.summary.spec.azi_deg, |e| {
+                e.azi
+            }),
         ];
         for (area, label, spec, get) in panels {
             let values: Vec<f64> = r
                 .positions
                 .iter()
-                .flat_map(|p| [p.before.as_ref().and_then(get), p.after.as_ref().and_then(get)])
+                .flat_map(|p| {
+                    [
+                        p.before.as_ref().and_then(get),
+                        p.after.as_ref().and_then(get),
+                    ]
+                })
                 .flatten()
                 .collect();
             let lim = values.iter().fold(spec, |m, v| m.max(v.abs())) * 1.1;
@@ -363,19 +422,29 @@ pub fn plot(r: &FitReport) -> Result<String> {
                     .iter()
                     .enumerate()
                     .filter_map(|(i, p)| {
-                        let e = if series == 0 { p.before.as_ref() } else { p.after.as_ref() };
+                        let e = if series == 0 {
+                            p.before.as_ref()
+                        } else {
+                            p.after.as_ref()
+                        };
                         e.and_then(get).map(|v| (i as f64, v))
                     })
                     .collect();
                 chart
-                    .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 4, color.filled())))
+                    .draw_series(
+                        pts.iter()
+                            .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
+                    )
                     .map_err(|e| anyhow!("plot: {e}"))?
                     .label(name)
                     .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
             }
             for sign in [-1.0, 1.0] {
                 chart
-                    .draw_series(LineSeries::new(vec![(-0.5, sign * spec), (n as f64 - 0.5, sign * spec)], BLACK.mix(0.4)))
+                    .draw_series(LineSeries::new(
+                        vec![(-0.5, sign * spec), (n as f64 - 0.5, sign * spec)],
+                        BLACK.mix(0.4),
+                    ))
                     .map_err(|e| anyhow!("plot: {e}"))?;
             }
             chart

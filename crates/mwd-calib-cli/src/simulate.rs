@@ -43,22 +43,35 @@ pub fn named_design(name: &str) -> Result<Vec<DesignedPosition>> {
         "table1" => Ok(TABLE1
             .iter()
             .enumerate()
-            .map(|(k, &(hs, azi, inc))| DesignedPosition { id: format!("T{}", k + 1), inc, azi, hs })
+            .map(|(k, &(hs, azi, inc))| DesignedPosition {
+                id: format!("T{}", k + 1),
+                inc,
+                azi,
+                hs,
+            })
             .collect()),
         // Eight inclinations 5…175° by three toolfaces 120° apart, azimuths spread
         // over the circle: every axis sees gravity and the field in both senses,
         // over nearly its whole range (so a cubic is not extrapolated).
-        "standard-24" => Ok((0..8)
-            .flat_map(|i| {
+        "standard-24" => Ok([5.0, 30.0, 55.0, 80.0, 100.0, 125.0, 150.0, 175.0]
+            .into_iter()
+            .zip(0u32..)
+            .flat_map(|(inc, i)| {
                 (0..3).map(move |j| {
-                    let inc = [5.0, 30.0, 55.0, 80.0, 100.0, 125.0, 150.0, 175.0][i as usize];
                     let hs = 120.0 * f64::from(j) + 45.0 * f64::from(i % 2);
                     let azi = (45.0 * f64::from(i) + 120.0 * f64::from(j) + 20.0) % 360.0;
-                    DesignedPosition { id: format!("P{:02}", i * 3 + j + 1), inc, azi, hs: hs % 360.0 }
+                    DesignedPosition {
+                        id: format!("P{:02}", i * 3 + j + 1),
+                        inc,
+                        azi,
+                        hs: hs % 360.0,
+                    }
                 })
             })
             .collect()),
-        other => bail!("unknown stand design '{other}' (table1, standard-24, or a CSV file of inc,azi,hs)"),
+        other => bail!(
+            "unknown stand design '{other}' (table1, standard-24, or a CSV file of inc,azi,hs)"
+        ),
     }
 }
 
@@ -70,10 +83,15 @@ pub fn design_file(path: &Path) -> Result<Vec<DesignedPosition>, InputError> {
         .map(|(k, r)| {
             let inc = r.number("inc")?;
             if !(0.0..=180.0).contains(&inc) {
-                return Err(InputError::new(Location::cell(path, r.line(), "inc"), format!("inclination {inc} is outside 0…180°")));
+                return Err(InputError::new(
+                    Location::cell(path, r.line(), "inc"),
+                    format!("inclination {inc} is outside 0…180°"),
+                ));
             }
             Ok(DesignedPosition {
-                id: r.text("pos").map_or_else(|| format!("P{:02}", k + 1), str::to_string),
+                id: r
+                    .text("pos")
+                    .map_or_else(|| format!("P{:02}", k + 1), str::to_string),
                 inc,
                 azi: mwd_core::wrap_degrees(r.number("azi")?),
                 hs: mwd_core::wrap_degrees(r.number("hs")?),
@@ -113,7 +131,11 @@ pub fn simulate(
     samples: usize,
     seed: u64,
 ) -> Result<Vec<SimulatedPosition>> {
-    for (name, v) in [("accelerometer noise", noise.accel_g), ("magnetometer noise", noise.mag_nt), ("dial noise", noise.dial_deg)] {
+    for (name, v) in [
+        ("accelerometer noise", noise.accel_g),
+        ("magnetometer noise", noise.mag_nt),
+        ("dial noise", noise.dial_deg),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
             bail!("{name} must be a finite number ≥ 0, got {v}");
         }
@@ -122,10 +144,18 @@ pub fn simulate(
         bail!("--samples must be at least 1");
     }
     let normal = |s: f64| Normal::new(0.0, s).map_err(|e| anyhow::anyhow!("{e}"));
-    let (n_acc, n_mag, n_dial) = (normal(noise.accel_g)?, normal(noise.mag_nt)?, normal(noise.dial_deg)?);
+    let (n_acc, n_mag, n_dial) = (
+        normal(noise.accel_g)?,
+        normal(noise.mag_nt)?,
+        normal(noise.dial_deg)?,
+    );
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let probe = ProbeCorrection::new(&truth.model());
-    let field = EarthField { gravity: truth.field.gravity, b_total: truth.field.b_total_nt, dip: truth.field.dip_deg };
+    let field = EarthField {
+        gravity: truth.field.gravity,
+        b_total: truth.field.b_total_nt,
+        dip: truth.field.dip_deg,
+    };
     let mut out = Vec::with_capacity(design.len());
     for p in design {
         let mut inc = p.inc + n_dial.sample(&mut rng);
@@ -138,18 +168,37 @@ pub fn simulate(
             inc = 360.0 - inc;
             hs += 180.0;
         }
-        let actual = Orientation { inclination: inc, azimuth: azi, toolface: hs };
+        let actual = Orientation {
+            inclination: inc,
+            azimuth: azi,
+            toolface: hs,
+        };
         let (g, b) = ideal_vectors(actual, field);
         let mut s = Vec::with_capacity(samples);
         for _ in 0..samples {
-            let gn = g + Vec3::new(n_acc.sample(&mut rng), n_acc.sample(&mut rng), n_acc.sample(&mut rng));
-            let bn = b + Vec3::new(n_mag.sample(&mut rng), n_mag.sample(&mut rng), n_mag.sample(&mut rng));
+            let gn = g + Vec3::new(
+                n_acc.sample(&mut rng),
+                n_acc.sample(&mut rng),
+                n_acc.sample(&mut rng),
+            );
+            let bn = b + Vec3::new(
+                n_mag.sample(&mut rng),
+                n_mag.sample(&mut rng),
+                n_mag.sample(&mut rng),
+            );
             match probe.sense(gn, bn) {
                 Some(raw) => s.push(raw),
-                None => bail!("the truth's linearization cannot produce a reading at position {}", p.id),
+                None => bail!(
+                    "the truth's linearization cannot produce a reading at position {}",
+                    p.id
+                ),
             }
         }
-        out.push(SimulatedPosition { position: p.clone(), actual, samples: s });
+        out.push(SimulatedPosition {
+            position: p.clone(),
+            actual,
+            samples: s,
+        });
     }
     Ok(out)
 }

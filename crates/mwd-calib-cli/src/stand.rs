@@ -8,7 +8,9 @@ use mwd_core::Vec3;
 use std::path::Path;
 
 /// The stand CSV's required columns.
-pub const STAND_COLUMNS: [&str; 10] = ["pos", "inc", "azi", "hs", "gx", "gy", "gz", "bx", "by", "bz"];
+pub const STAND_COLUMNS: [&str; 10] = [
+    "pos", "inc", "azi", "hs", "gx", "gy", "gz", "bx", "by", "bz",
+];
 
 /// One stand position, its samples averaged.
 #[derive(Debug, Clone, PartialEq)]
@@ -103,7 +105,12 @@ pub fn parse(table: &Table, overrides: FieldOverrides) -> Result<StandData, Inpu
     for row in table.rows() {
         let id = row
             .text("pos")
-            .ok_or_else(|| InputError::new(Location::cell(path, row.line(), "pos"), "empty cell, expected a position id"))?
+            .ok_or_else(|| {
+                InputError::new(
+                    Location::cell(path, row.line(), "pos"),
+                    "empty cell, expected a position id",
+                )
+            })?
             .to_string();
         let inc = row.number("inc")?;
         if !(0.0..=180.0).contains(&inc) {
@@ -115,7 +122,10 @@ pub fn parse(table: &Table, overrides: FieldOverrides) -> Result<StandData, Inpu
         let angle = |c: &str| -> Result<f64, InputError> {
             let v = row.number(c)?;
             if !(-360.0..=720.0).contains(&v) {
-                return Err(InputError::new(Location::cell(path, row.line(), c), format!("angle {v} is outside −360…720°")));
+                return Err(InputError::new(
+                    Location::cell(path, row.line(), c),
+                    format!("angle {v} is outside −360…720°"),
+                ));
             }
             Ok(mwd_core::wrap_degrees(v))
         };
@@ -128,7 +138,11 @@ pub fn parse(table: &Table, overrides: FieldOverrides) -> Result<StandData, Inpu
         let [gx, gy, gz, bx, by, bz] = raw;
         match acc.iter_mut().find(|a| a.pos.id == id) {
             Some(a) => {
-                for (name, mine, theirs) in [("inc", inc, a.pos.inc), ("azi", azi, a.pos.azi), ("hs", hs, a.pos.hs)] {
+                for (name, mine, theirs) in [
+                    ("inc", inc, a.pos.inc),
+                    ("azi", azi, a.pos.azi),
+                    ("hs", hs, a.pos.hs),
+                ] {
                     if mwd_core::angle_difference(mine, theirs).abs() > 1e-9 {
                         return Err(InputError::new(
                             Location::cell(path, row.line(), name),
@@ -187,24 +201,42 @@ pub fn parse(table: &Table, overrides: FieldOverrides) -> Result<StandData, Inpu
         .collect();
 
     let meta = |key: &str| table.metadata_number(key);
-    let b_total = match overrides.b_total.map(Ok).or_else(|| meta("field_total_nt").transpose()) {
+    let b_total =
+        match overrides
+            .b_total
+            .map(Ok)
+            .or_else(|| meta("field_total_nt").transpose())
+        {
+            Some(v) => v?,
+            None => return Err(InputError::new(
+                Location::file(path),
+                "no reference field total: add a '# field_total_nt = …' line or pass --field-total",
+            )),
+        };
+    let dip = match overrides
+        .dip
+        .map(Ok)
+        .or_else(|| meta("dip_deg").transpose())
+    {
         Some(v) => v?,
         None => {
             return Err(InputError::new(
                 Location::file(path),
-                "no reference field total: add a '# field_total_nt = …' line or pass --field-total",
+                "no reference dip: add a '# dip_deg = …' line or pass --dip",
             ))
         }
     };
-    let dip = match overrides.dip.map(Ok).or_else(|| meta("dip_deg").transpose()) {
-        Some(v) => v?,
-        None => return Err(InputError::new(Location::file(path), "no reference dip: add a '# dip_deg = …' line or pass --dip")),
-    };
-    if !(b_total > 0.0) {
-        return Err(InputError::new(Location::file(path), format!("field total {b_total} nT must be positive")));
+    if b_total.is_nan() || b_total <= 0.0 {
+        return Err(InputError::new(
+            Location::file(path),
+            format!("field total {b_total} nT must be positive"),
+        ));
     }
     if !(-90.0..=90.0).contains(&dip) {
-        return Err(InputError::new(Location::file(path), format!("dip {dip}° is outside −90…90°")));
+        return Err(InputError::new(
+            Location::file(path),
+            format!("dip {dip}° is outside −90…90°"),
+        ));
     }
     let declination = match overrides.declination {
         Some(d) => Some(d),
@@ -212,7 +244,11 @@ pub fn parse(table: &Table, overrides: FieldOverrides) -> Result<StandData, Inpu
     };
     Ok(StandData {
         positions,
-        field: StandField { b_total, dip, declination },
+        field: StandField {
+            b_total,
+            dip,
+            declination,
+        },
         probe: table.metadata.get("probe").map(|(v, _)| v.clone()),
         rows: table.len(),
     })

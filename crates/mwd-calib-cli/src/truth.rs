@@ -47,7 +47,10 @@ impl Truth {
     pub fn read(path: &Path) -> Result<Self, InputError> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError::new(Location::file(path), format!("cannot read: {e}")))?;
-        let truth: Truth = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json")) {
+        let truth: Truth = if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        {
             serde_json::from_str(&text).map_err(|e| {
                 let mut loc = Location::line(path, e.line() as u64);
                 loc.column = Some(crate::input::Column::Number(e.column() as u64));
@@ -55,7 +58,9 @@ impl Truth {
             })?
         } else {
             toml::from_str(&text).map_err(|e| {
-                let line = e.span().map(|s| text.get(..s.start).unwrap_or("").matches('\n').count() as u64 + 1);
+                let line = e
+                    .span()
+                    .map(|s| text.get(..s.start).unwrap_or("").matches('\n').count() as u64 + 1);
                 let loc = match line {
                     Some(l) => Location::line(path, l),
                     None => Location::file(path),
@@ -63,20 +68,32 @@ impl Truth {
                 InputError::new(loc, e.message().to_string())
             })?
         };
-        for (name, t) in [("accelerometer", &truth.accelerometer), ("magnetometer", &truth.magnetometer)] {
+        for (name, t) in [
+            ("accelerometer", &truth.accelerometer),
+            ("magnetometer", &truth.magnetometer),
+        ] {
             if let Some(f) = t.invalid_field() {
-                return Err(InputError::new(Location::file(path), format!("{name}: invalid {f}")));
+                return Err(InputError::new(
+                    Location::file(path),
+                    format!("{name}: invalid {f}"),
+                ));
             }
         }
         let f = truth.field;
         if !(f.gravity > 0.0 && f.b_total_nt > 0.0 && (-90.0..=90.0).contains(&f.dip_deg)) {
-            return Err(InputError::new(Location::file(path), "field: gravity and b_total_nt must be positive, dip_deg within ±90"));
+            return Err(InputError::new(
+                Location::file(path),
+                "field: gravity and b_total_nt must be positive, dip_deg within ±90",
+            ));
         }
         Ok(truth)
     }
 
     /// The probe model the truth describes.
     pub fn model(&self) -> ProbeModel<f64> {
-        ProbeModel { accelerometer: self.accelerometer, magnetometer: self.magnetometer }
+        ProbeModel {
+            accelerometer: self.accelerometer,
+            magnetometer: self.magnetometer,
+        }
     }
 }

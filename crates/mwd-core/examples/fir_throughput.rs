@@ -3,7 +3,12 @@
 //!
 //! `fir_throughput TAPS.f64 SIGNAL.f64 OUT.f64 [repeats]`: raw little-endian f64
 //! files; the output is the f64 result (for the equality check against scipy).
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use mwd_core::filter::{FirCoefficients, FirState};
 use std::time::Instant;

@@ -1,0 +1,329 @@
+//! `mwd-calib fit` and `simulate` as a technician runs them: a good stand file gives
+//! a blob and a report; every kind of bad stand file exits non-zero with a clear
+//! message and writes no blob.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::{Path, PathBuf};
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(name)
+}
+
+fn tool() -> Command {
+    Command::cargo_bin("mwd-calib").unwrap()
+}
+
+fn stand_text() -> String {
+    std::fs::read_to_string(fixture("stand.csv")).unwrap()
+}
+
+/// The header and metadata lines, and the data rows, of the fixture.
+fn split(text: &str) -> (Vec<String>, Vec<String>) {
+    let (head, rows): (Vec<&str>, Vec<&str>) = text
+        .lines()
+        .partition(|l| l.starts_with('#') || l.starts_with("pos,"));
+    (
+        head.into_iter().map(String::from).collect(),
+        rows.into_iter().map(String::from).collect(),
+    )
+}
+
+fn join(head: &[String], rows: &[String]) -> String {
+    let mut s = head.join("\n");
+    s.push('\n');
+    s.push_str(&rows.join("\n"));
+    s.push('\n');
+    s
+}
+
+#[test]
+fn fits_the_fixture_writes_the_blob_and_the_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("stand.csv");
+    std::fs::copy(fixture("stand.csv"), &input).unwrap();
+    let plot = dir.path().join("errors.svg");
+    tool()
+        .arg("fit")
+        .arg(&input)
+        .args(["--fit-time", "2026-12-13T10:00:00Z", "--plot"])
+        .arg(&plot)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("24 positions"))
+        .stdout(predicate::str::contains("spec ±0.1° INC, ±1° AZ: PASS"))
+        .stdout(predicate::str::contains("alpha_deg"))
+        .stderr(predicate::str::contains("wrote"));
+    // Default output: next to the input.
+    let blob = dir.path().join("stand.cal");
+    tool()
+        .arg("inspect")
+        .arg(&blob)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("probe id   TABLE1-TRUTH"))
+        .stdout(predicate::str::contains("2026-12-13T10:00:00Z"));
+    assert!(std::fs::read_to_string(&plot)
+        .unwrap()
+        .contains("azimuth error"));
+    // The blob corrects the stand's own readings: surveying them through it gives
+    // angles near the references (the stand CSV has the raw columns).
+    let out = tool()
+        .args(["survey", "--json", "--cal"])
+        .arg(&blob)
+        .arg(&input)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let rows: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 240);
+    assert!(rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|r| r["qc"]["pass"] == true));
+}
+
+#[test]
+fn json_report_has_the_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.cal");
+    let assert = tool()
+        .arg("fit")
+        .arg(fixture("stand.csv"))
+        .args(["--json", "--order", "2", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let j: serde_json::Value = serde_json::from_slice(&assert.get_output().stdout).unwrap();
+    assert_eq!(j["positions"].as_array().unwrap().len(), 24);
+    assert_eq!(j["order"], 2);
+    assert!(j["summary"]["inc_after"]["max_abs"].as_f64().unwrap() < 0.1);
+    assert!(j["summary"]["inc_before"]["max_abs"].as_f64().unwrap() > 1.0);
+    let params = j["fit"]["accelerometer"]["parameters"].as_array().unwrap();
+    assert_eq!(params.len(), 3 * 3 + 6);
+    assert!(params
+        .iter()
+        .all(|p| p["sigma"].as_f64().is_some_and(|s| s > 0.0)));
+    assert!(out.exists());
+}
+
+#[test]
+fn the_papers_method_alone_also_passes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.cal");
+    tool()
+        .arg("fit")
+        .arg(fixture("stand.csv"))
+        .args(["--method", "paper", "-o"])
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("method paper"))
+        .stdout(predicate::str::contains("Q2 (Nelder–Mead)"))
+        .stdout(predicate::str::contains("refinement").not());
+    assert!(out.exists());
+}
+
+#[test]
+fn bad_stand_files_are_refused_and_write_no_blob() {
+    let (head, rows) = split(&stand_text());
+    let header_only: Vec<String> = head
+        .iter()
+        .filter(|l| l.starts_with('#'))
+        .cloned()
+        .collect();
+    let first_pos: Vec<String> = rows
+        .iter()
+        .filter(|r| r.starts_with("P01,"))
+        .cloned()
+        .collect();
+    let replace_cell = |row: &str, col: usize, v: &str| {
+        let mut f: Vec<&str> = row.split(',').collect();
+        f[col] = v;
+        f.join(",")
+    };
+    let mut cases: Vec<(&str, String, &str)> = Vec::new();
+    // Missing column: drop bz everywhere.
+    let no_bz: Vec<String> = text_without_last_column(&head, &rows);
+    cases.push(("missing-column", no_bz.join("\n"), ":6: missing column bz"));
+    let mut r = rows.clone();
+    r[5] = replace_cell(&r[5], 6, "1.0x");
+    cases.push((
+        "non-numeric",
+        join(&head, &r),
+        ":12: column 'gz': '1.0x' is not a number",
+    ));
+    let mut r = rows.clone();
+    r[7] = replace_cell(&r[7], 8, "NaN");
+    cases.push((
+        "nan",
+        join(&head, &r),
+        ":14: column 'by': 'NaN' is not a finite number",
+    ));
+    cases.push((
+        "few-positions",
+        join(&head, &rows[..40]),
+        "4 stand positions cannot determine the 12 accelerometer parameters",
+    ));
+    cases.push((
+        "one-position",
+        join(&head, &first_pos),
+        "1 stand positions cannot determine",
+    ));
+    // Every position at high side 0 (rewrite the references; readings unchanged).
+    let one_tf: Vec<String> = rows.iter().map(|r| replace_cell(r, 3, "0")).collect();
+    cases.push((
+        "one-toolface",
+        join(&head, &one_tf),
+        "all positions are at one toolface",
+    ));
+    let one_inc: Vec<String> = rows.iter().map(|r| replace_cell(r, 1, "45")).collect();
+    cases.push((
+        "one-inclination",
+        join(&head, &one_inc),
+        "all positions are at one inclination",
+    ));
+    let mut r = rows.clone();
+    r[3] = replace_cell(&r[3], 2, "21.5");
+    cases.push((
+        "inconsistent",
+        join(&head, &r),
+        ":10: column 'azi': position 'P01' has azi 21.5 here but 20 on line 7",
+    ));
+    cases.push((
+        "no-field",
+        join(&[head[5].clone()], &rows),
+        "no reference field total",
+    ));
+    cases.push((
+        "out-of-range",
+        join(&head, &[replace_cell(&rows[0], 1, "181")]),
+        ":7: column 'inc': inclination 181 is outside",
+    ));
+    cases.push(("empty", String::new(), "empty: expected a header row"));
+    cases.push((
+        "header-only",
+        join(&head, &[]).trim_end().to_string() + "\n",
+        "no data rows",
+    ));
+    let _ = header_only;
+    for (name, body, message) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join(format!("{name}.csv"));
+        std::fs::write(&input, body).unwrap();
+        let assert = tool().arg("fit").arg(&input).assert().failure().code(1);
+        let stderr = String::from_utf8_lossy(&assert.get_output().stderr).into_owned();
+        assert!(
+            stderr.contains(&format!("{name}.csv")) && stderr.contains(message),
+            "{name}: {stderr}"
+        );
+        let files: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(
+            files.len(),
+            1,
+            "{name}: only the input may be there, found {files:?}"
+        );
+    }
+}
+
+fn text_without_last_column(head: &[String], rows: &[String]) -> Vec<String> {
+    let cut = |l: &String| l.rsplit_once(',').map_or(l.clone(), |(a, _)| a.to_string());
+    head.iter()
+        .map(|l| {
+            if l.starts_with('#') {
+                l.clone()
+            } else {
+                cut(l)
+            }
+        })
+        .chain(rows.iter().map(cut))
+        .collect()
+}
+
+#[test]
+fn a_fit_that_misses_the_spec_writes_no_blob_unless_forced() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.cal");
+    tool()
+        .arg("fit")
+        .arg(fixture("stand.csv"))
+        .args(["--spec-inc", "0.001", "-o"])
+        .arg(&out)
+        .assert()
+        .failure()
+        .stdout(predicate::str::contains("FAIL"))
+        .stderr(predicate::str::contains("misses the spec"));
+    assert!(!out.exists());
+    tool()
+        .arg("fit")
+        .arg(fixture("stand.csv"))
+        .args(["--spec-inc", "0.001", "--force", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(out.exists());
+}
+
+#[test]
+fn simulate_is_reproducible_and_checks_its_inputs() {
+    let run = |seed: &str| {
+        tool()
+            .args(["simulate", "--truth"])
+            .arg(fixture("table1-truth.toml"))
+            .args(["--design", "table1", "--samples", "3", "--seed", seed])
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone()
+    };
+    let a = run("7");
+    assert_eq!(a, run("7"));
+    assert_ne!(a, run("8"));
+    let text = String::from_utf8(a).unwrap();
+    assert!(text.contains("# field_total_nt = 53650") && text.contains("# dip_deg = 57.16"));
+    assert_eq!(text.lines().filter(|l| l.starts_with('T')).count(), 24);
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(
+        &bad,
+        "[field]\nb_total_nt = 50000\ndip_deg = 60\n[accelerometer]\n",
+    )
+    .unwrap();
+    tool()
+        .args(["simulate", "--truth"])
+        .arg(&bad)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("bad.toml"));
+    tool()
+        .args(["simulate", "--truth"])
+        .arg(fixture("table1-truth.toml"))
+        .args(["--design", "nonsense"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("unknown stand design 'nonsense'"));
+    tool()
+        .args(["simulate", "--truth"])
+        .arg(fixture("table1-truth.toml"))
+        .arg("--mag-noise=-1")
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "magnetometer noise must be a finite number ≥ 0",
+        ));
+}
