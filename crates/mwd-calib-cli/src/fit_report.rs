@@ -370,41 +370,70 @@ pub fn text(r: &FitReport) -> String {
 /// Picks one error out of a position's errors.
 type ErrorPick = fn(&AngleErrors) -> Option<f64>;
 
-/// A before/after error plot per position, as SVG.
+/// A before/after error plot per position, as SVG: inclination and azimuth errors,
+/// before (left) and after (right) the correction, each on its own scale, the spec
+/// drawn as grey lines.
 pub fn plot(r: &FitReport) -> Result<String> {
     use plotters::prelude::*;
     let mut svg = String::new();
     {
-        let root = SVGBackend::with_string(&mut svg, (1000, 700)).into_drawing_area();
+        let root = SVGBackend::with_string(&mut svg, (1200, 700)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| anyhow!("plot: {e}"))?;
-        let (top, bottom) = root.split_vertically(350);
+        let areas = root.split_evenly((2, 2));
         let n = r.positions.len();
-        let panels: [(_, &str, f64, ErrorPick); 2] = [
+        let inc: ErrorPick = |e| Some(e.inc);
+        let azi: ErrorPick = |e| e.azi;
+        let panels = [
             (
-                &top,
-                "inclination error (°)",
+                "inclination error before (°)",
+                false,
+                inc,
                 r.summary.spec.inc_deg,
-                |e| Some(e.inc),
+                RED,
             ),
-            (&bottom, "azimuth error (°)", r.summary.spec.azi_deg, |e| {
-                e.azi
-            }),
+            (
+                "inclination error after (°)",
+                true,
+                inc,
+                r.summary.spec.inc_deg,
+                BLUE,
+            ),
+            (
+                "azimuth error before (°)",
+                false,
+                azi,
+                r.summary.spec.azi_deg,
+                RED,
+            ),
+            (
+                "azimuth error after (°)",
+                true,
+                azi,
+                r.summary.spec.azi_deg,
+                BLUE,
+            ),
         ];
-        for (area, label, spec, get) in panels {
-            let values: Vec<f64> = r
+        for (area, (label, after, get, spec, color)) in areas.iter().zip(panels) {
+            let pts: Vec<(f64, f64)> = r
                 .positions
                 .iter()
-                .flat_map(|p| {
-                    [
-                        p.before.as_ref().and_then(get),
-                        p.after.as_ref().and_then(get),
-                    ]
+                .enumerate()
+                .filter_map(|(i, p)| {
+                    let e = if after {
+                        p.after.as_ref()
+                    } else {
+                        p.before.as_ref()
+                    };
+                    e.and_then(get).map(|v| (i as f64, v))
                 })
-                .flatten()
                 .collect();
-            let lim = values.iter().fold(spec, |m, v| m.max(v.abs())) * 1.1;
+            let lim = pts
+                .iter()
+                .fold(if after { spec } else { 0.0 }, |m, (_, v)| m.max(v.abs()))
+                .max(1e-6)
+                * 1.15;
             let mut chart = ChartBuilder::on(area)
-                .caption(format!("{} — {label}", r.probe_id), ("sans-serif", 18))
+                .caption(format!("{} — {label}", r.probe_id), ("sans-serif", 16))
                 .margin(12)
                 .x_label_area_size(35)
                 .y_label_area_size(60)
@@ -416,43 +445,22 @@ pub fn plot(r: &FitReport) -> Result<String> {
                 .y_desc(label)
                 .draw()
                 .map_err(|e| anyhow!("plot: {e}"))?;
-            for (series, color, name) in [(0, RED, "before"), (1, BLUE, "after")] {
-                let pts: Vec<(f64, f64)> = r
-                    .positions
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(i, p)| {
-                        let e = if series == 0 {
-                            p.before.as_ref()
-                        } else {
-                            p.after.as_ref()
-                        };
-                        e.and_then(get).map(|v| (i as f64, v))
-                    })
-                    .collect();
-                chart
-                    .draw_series(
-                        pts.iter()
-                            .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
-                    )
-                    .map_err(|e| anyhow!("plot: {e}"))?
-                    .label(name)
-                    .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
-            }
-            for sign in [-1.0, 1.0] {
-                chart
-                    .draw_series(LineSeries::new(
-                        vec![(-0.5, sign * spec), (n as f64 - 0.5, sign * spec)],
-                        BLACK.mix(0.4),
-                    ))
-                    .map_err(|e| anyhow!("plot: {e}"))?;
-            }
             chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()
+                .draw_series(
+                    pts.iter()
+                        .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
+                )
                 .map_err(|e| anyhow!("plot: {e}"))?;
+            if spec < lim {
+                for sign in [-1.0, 1.0] {
+                    chart
+                        .draw_series(LineSeries::new(
+                            vec![(-0.5, sign * spec), (n as f64 - 0.5, sign * spec)],
+                            BLACK.mix(0.4),
+                        ))
+                        .map_err(|e| anyhow!("plot: {e}"))?;
+                }
+            }
         }
         root.present().map_err(|e| anyhow!("plot: {e}"))?;
     }
