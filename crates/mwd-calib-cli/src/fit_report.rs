@@ -306,6 +306,18 @@ pub fn text(r: &FitReport) -> String {
             if p.qc_pass { "ok" } else { "FAIL" }
         );
     }
+    let worst = |f: fn(&PositionReport) -> Option<f64>| {
+        r.positions
+            .iter()
+            .filter_map(|p| f(p).map(|v| (v, p.pos.as_str())))
+            .max_by(|a, b| a.0.total_cmp(&b.0))
+    };
+    if let (Some((g, gp)), Some((b, bp))) = (worst(|p| p.g_scatter), worst(|p| p.b_scatter)) {
+        let _ = writeln!(
+            s,
+            "sample scatter (1σ, raw units): accelerometer up to {g:.3e} at {gp}, magnetometer up to {b:.3e} at {bp}"
+        );
+    }
     let m = &r.summary;
     let _ = writeln!(s);
     let _ = writeln!(
