@@ -106,6 +106,13 @@ impl<T: Real, const N: usize> ProbePipeline<T, N> {
         self.correction = correction;
     }
 
+    /// Replaces the limit-filter settings (they are in linearized units, which a
+    /// calibration defines).
+    pub fn set_limits(&mut self, accelerometer: LimitConfig<T>, magnetometer: LimitConfig<T>) {
+        self.accelerometer_limit = accelerometer;
+        self.magnetometer_limit = magnetometer;
+    }
+
     /// Forgets all filter state.
     pub fn reset(&mut self) {
         self.channels = [ChannelFilter::new(); 6];

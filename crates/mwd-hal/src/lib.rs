@@ -1,15 +1,25 @@
 //! # mwd-hal
 //!
-//! Hardware abstraction for the directional probe, `#![no_std]`: the sensor front
-//! end (six channels of ADC counts) as a small trait in the embedded-hal style, so
-//! the firmware pipeline runs unchanged on a real ADC, a simulated one or a test
-//! double.
+//! Hardware abstraction for the directional probe, `#![no_std]`, no heap:
+//!
+//! - [`front_end`]: the sensor front end (six channels of ADC counts) as a small
+//!   trait in the embedded-hal style, so the pipeline runs unchanged on a real ADC, a
+//!   simulated one or a test double;
+//! - [`ads131m06`]: a driver for the TI ADS131M06 six-channel 24-bit ADC over
+//!   embedded-hal 1.0 `SpiDevice`;
+//! - [`sim`]: a simulated front end (orientation + sensor-error truth + noise);
+//! - [`link`]: the probe ↔ host protocol (postcard + CRC-32 + COBS over embedded-io);
+//! - [`probe`]: the probe side of that protocol, with the per-sample pipeline.
 #![no_std]
 #![cfg_attr(
     test,
     allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)
 )]
 
+pub mod ads131m06;
 pub mod front_end;
+pub mod link;
+pub mod probe;
+pub mod sim;
 
 pub use front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};

@@ -49,6 +49,19 @@ impl<T: Real, const N: usize> FirCoefficients<T, N> {
         })
     }
 
+    /// A filter that passes its input through unchanged (`h = [1]`; no taps when
+    /// `N = 0`).
+    pub fn passthrough() -> Self {
+        let mut reversed = [T::zero(); N];
+        if let Some(last) = reversed.last_mut() {
+            *last = T::one();
+        }
+        Self {
+            reversed,
+            taps: N.min(1),
+        }
+    }
+
     /// The designed taps `h[0..taps]` (without the zero padding), in order.
     pub fn tap(&self, k: usize) -> Option<T> {
         if k < self.taps {

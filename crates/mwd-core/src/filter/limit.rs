@@ -43,6 +43,14 @@ impl<T: Real> LimitConfig<T> {
         }
     }
 
+    /// A limit filter that accepts everything (for channels in unknown units).
+    pub fn disabled() -> Self {
+        Self {
+            max_step: T::max_value(),
+            reacquire_after: 0,
+        }
+    }
+
     /// The allowed deviation.
     pub fn max_step(&self) -> T {
         self.max_step

@@ -1,0 +1,275 @@
+//! Driver for the TI ADS131M06: six simultaneously sampling 24-bit delta-sigma ADC
+//! channels, a natural front end for a 3 + 3 axis probe (accelerometer on
+//! channels 0–2, fluxgate on 3–5), over an embedded-hal 1.0 [`SpiDevice`].
+//!
+//! SPI frames (datasheet §8.5.1.7, default 24-bit words): the host sends a command
+//! word, data words for a register write, and zero words; at the same time the
+//! device sends the *response to the previous frame's command*, six channel words
+//! (24-bit two's complement, MSB first) and a CRC word. 16-bit commands, responses
+//! and CRCs sit in the top 16 bits of their 24-bit word. The output CRC is
+//! CRC-16-CCITT (polynomial 0x1021, initial value 0xFFFF) over every byte of the
+//! frame before the CRC word. The response to a NULL command is the STATUS register,
+//! whose DRDY bits say which channels hold new data.
+
+use crate::front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};
+use embedded_hal::spi::SpiDevice;
+
+/// Words per frame: response/command, six channels, CRC.
+pub const WORDS: usize = 8;
+/// Bytes per word (24-bit word length).
+pub const WORD_BYTES: usize = 3;
+/// Bytes per frame.
+pub const FRAME_BYTES: usize = WORDS * WORD_BYTES;
+
+/// Command opcodes.
+pub mod opcode {
+    /// No operation; the response is STATUS.
+    pub const NULL: u16 = 0x0000;
+    /// Software reset.
+    pub const RESET: u16 = 0x0011;
+    /// Standby.
+    pub const STANDBY: u16 = 0x0022;
+    /// Wake up.
+    pub const WAKEUP: u16 = 0x0033;
+    /// Read register(s): `0xA000 | addr << 7 | (n − 1)`.
+    pub const RREG: u16 = 0xA000;
+    /// Write register(s): `0x6000 | addr << 7 | (n − 1)`.
+    pub const WREG: u16 = 0x6000;
+}
+
+/// Register addresses.
+pub mod reg {
+    /// Device id: `0x2600 | revision` on the six-channel part.
+    pub const ID: u8 = 0x00;
+    /// Status (read-only).
+    pub const STATUS: u8 = 0x01;
+    /// Mode.
+    pub const MODE: u8 = 0x02;
+    /// Clock.
+    pub const CLOCK: u8 = 0x03;
+    /// Gains of channels 0–3.
+    pub const GAIN1: u8 = 0x04;
+    /// Gains of channels 4–5.
+    pub const GAIN2: u8 = 0x05;
+    /// Configuration.
+    pub const CFG: u8 = 0x06;
+}
+
+/// The response to RESET on the six-channel part.
+pub const RESET_RESPONSE: u16 = 0xFF26;
+/// ID register: channel count field.
+pub const ID_CHANNELS_MASK: u16 = 0x0F00;
+/// STATUS: DRDY bits of channels 0–5.
+pub const STATUS_DRDY_MASK: u16 = 0x003F;
+/// STATUS: an input CRC error happened.
+pub const STATUS_CRC_ERR: u16 = 0x1000;
+/// STATUS: the device was reset.
+pub const STATUS_RESET: u16 = 0x0400;
+
+const CRC16: crc::Crc<u16> = crc::Crc::<u16>::new(&crc::CRC_16_IBM_3740);
+
+/// CRC-16-CCITT (0x1021, init 0xFFFF) as the ADS131M0x computes it.
+pub fn crc16(bytes: &[u8]) -> u16 {
+    CRC16.checksum(bytes)
+}
+
+/// Driver errors.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Error<E> {
+    /// The SPI bus failed.
+    Spi(E),
+    /// The output frame's CRC does not match its contents.
+    Crc {
+        /// CRC in the frame.
+        received: u16,
+        /// CRC of the frame's contents.
+        computed: u16,
+    },
+    /// Not every channel has new data (STATUS DRDY bits).
+    NotReady {
+        /// The STATUS word.
+        status: u16,
+    },
+    /// The device answered a command with something else.
+    UnexpectedResponse {
+        /// What the command should get.
+        expected: u16,
+        /// What came.
+        received: u16,
+    },
+    /// The ID register does not name a six-channel device.
+    WrongDevice {
+        /// The ID register.
+        id: u16,
+    },
+}
+
+impl<E: core::fmt::Debug> FrontEndError for Error<E> {
+    fn kind(&self) -> ErrorKind {
+        match self {
+            Error::Spi(_) => ErrorKind::Bus,
+            Error::Crc { .. } => ErrorKind::Checksum,
+            Error::NotReady { .. } => ErrorKind::NotReady,
+            Error::UnexpectedResponse { .. } | Error::WrongDevice { .. } => ErrorKind::Device,
+        }
+    }
+}
+
+/// One parsed output frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Frame {
+    /// The response word (STATUS after a NULL command).
+    pub response: u16,
+    /// Channel conversions, sign-extended.
+    pub channels: [i32; 6],
+}
+
+/// Sign-extends a 24-bit two's-complement value.
+#[inline]
+pub fn sign_extend_24(b: [u8; 3]) -> i32 {
+    let [h, m, l] = b;
+    // Put the 24 bits at the top of an i32, then shift back arithmetically.
+    i32::from_be_bytes([h, m, l, 0]) >> 8
+}
+
+fn word16(frame: &[u8; FRAME_BYTES], index: usize) -> u16 {
+    let i = index * WORD_BYTES;
+    match frame.get(i..i + 2) {
+        Some(&[a, b]) => u16::from_be_bytes([a, b]),
+        _ => 0,
+    }
+}
+
+/// Parses and checks an output frame.
+pub fn parse_frame<E>(frame: &[u8; FRAME_BYTES]) -> Result<Frame, Error<E>> {
+    let body = frame.get(..FRAME_BYTES - WORD_BYTES).unwrap_or(&[]);
+    let computed = crc16(body);
+    let received = word16(frame, WORDS - 1);
+    if computed != received {
+        return Err(Error::Crc { received, computed });
+    }
+    let mut channels = [0i32; 6];
+    for (k, c) in channels.iter_mut().enumerate() {
+        let i = (k + 1) * WORD_BYTES;
+        if let Some(&[a, b, d]) = frame.get(i..i + 3) {
+            *c = sign_extend_24([a, b, d]);
+        }
+    }
+    Ok(Frame {
+        response: word16(frame, 0),
+        channels,
+    })
+}
+
+/// Builds an input frame: command word, then optional data words.
+fn input_frame(command: u16, data: &[u16]) -> [u8; FRAME_BYTES] {
+    let mut f = [0u8; FRAME_BYTES];
+    for (k, w) in core::iter::once(command)
+        .chain(data.iter().copied())
+        .enumerate()
+        .take(WORDS - 1)
+    {
+        let [a, b] = w.to_be_bytes();
+        if let Some(slot) = f.get_mut(k * WORD_BYTES..k * WORD_BYTES + 2) {
+            slot.copy_from_slice(&[a, b]);
+        }
+    }
+    f
+}
+
+/// The ADS131M06 on an SPI device.
+#[derive(Debug)]
+pub struct Ads131m06<SPI> {
+    spi: SPI,
+    temperature_centi_c: Option<i16>,
+}
+
+impl<SPI: SpiDevice> Ads131m06<SPI> {
+    /// Wraps the SPI device (mode 1, CS managed by the [`SpiDevice`]).
+    pub fn new(spi: SPI) -> Self {
+        Self {
+            spi,
+            temperature_centi_c: None,
+        }
+    }
+
+    /// Gives the SPI device back.
+    pub fn release(self) -> SPI {
+        self.spi
+    }
+
+    /// Sets the temperature reported with each sample (from another sensor).
+    pub fn set_temperature(&mut self, centi_c: Option<i16>) {
+        self.temperature_centi_c = centi_c;
+    }
+
+    /// One full-duplex frame: sends `command` (+ data), returns the checked output.
+    fn exchange(&mut self, command: u16, data: &[u16]) -> Result<Frame, Error<SPI::Error>> {
+        let tx = input_frame(command, data);
+        let mut rx = [0u8; FRAME_BYTES];
+        self.spi.transfer(&mut rx, &tx).map_err(Error::Spi)?;
+        parse_frame(&rx)
+    }
+
+    fn expect(&mut self, expected: u16) -> Result<Frame, Error<SPI::Error>> {
+        let f = self.exchange(opcode::NULL, &[])?;
+        if f.response != expected {
+            return Err(Error::UnexpectedResponse {
+                expected,
+                received: f.response,
+            });
+        }
+        Ok(f)
+    }
+
+    /// Software reset; checks the device's reset acknowledgement (0xFF26).
+    pub fn reset(&mut self) -> Result<(), Error<SPI::Error>> {
+        self.exchange(opcode::RESET, &[])?;
+        self.expect(RESET_RESPONSE).map(|_| ())
+    }
+
+    /// Reads one register (its value arrives in the next frame).
+    pub fn read_register(&mut self, addr: u8) -> Result<u16, Error<SPI::Error>> {
+        self.exchange(opcode::RREG | (u16::from(addr & 0x3F) << 7), &[])?;
+        Ok(self.exchange(opcode::NULL, &[])?.response)
+    }
+
+    /// Writes one register; checks the device's write acknowledgement.
+    pub fn write_register(&mut self, addr: u8, value: u16) -> Result<(), Error<SPI::Error>> {
+        let a = u16::from(addr & 0x3F) << 7;
+        self.exchange(opcode::WREG | a, &[value])?;
+        self.expect(0x4000 | a).map(|_| ())
+    }
+
+    /// Resets the device and checks that it is a six-channel part.
+    pub fn init(&mut self) -> Result<(), Error<SPI::Error>> {
+        self.reset()?;
+        let id = self.read_register(reg::ID)?;
+        if id & ID_CHANNELS_MASK != 0x0600 {
+            return Err(Error::WrongDevice { id });
+        }
+        Ok(())
+    }
+
+    /// Reads the latest conversion of all six channels (a NULL frame).
+    pub fn read_frame(&mut self) -> Result<Frame, Error<SPI::Error>> {
+        let f = self.exchange(opcode::NULL, &[])?;
+        if f.response & STATUS_DRDY_MASK != STATUS_DRDY_MASK {
+            return Err(Error::NotReady { status: f.response });
+        }
+        Ok(f)
+    }
+}
+
+impl<SPI: SpiDevice> FrontEnd for Ads131m06<SPI> {
+    type Error = Error<SPI::Error>;
+    fn read_sample(&mut self) -> Result<RawSample, Self::Error> {
+        let f = self.read_frame()?;
+        let [a, b, c, d, e, g] = f.channels;
+        Ok(RawSample {
+            accelerometer: [a, b, c],
+            magnetometer: [d, e, g],
+            temperature_centi_c: self.temperature_centi_c,
+        })
+    }
+}

@@ -1,0 +1,378 @@
+//! The probe ↔ host serial link: versioned messages, postcard-encoded, CRC-checked,
+//! COBS-framed with `0x00` as the frame delimiter.
+//!
+//! Wire format of one frame (before COBS):
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 1 | protocol version ([`PROTOCOL_VERSION`]) |
+//! | n | postcard encoding of a [`Request`] (host → probe) or [`Response`] (probe → host) |
+//! | 4 | CRC-32/ISO-HDLC of the version byte and the payload, little-endian |
+//!
+//! The COBS encoding of that is followed by a single `0x00`. A receiver
+//! ([`FrameDecoder`]) collects bytes up to a delimiter, drops a frame that is too long,
+//! does not decode, or fails its CRC, and starts afresh after the next delimiter, so it
+//! resynchronizes after garbage or a lost byte. Buffers are fixed-size (no heap).
+
+use mwd_core::blob::MAX_BLOB_LEN;
+use serde::{de::DeserializeOwned, Deserialize, Serialize};
+
+/// The protocol version this code speaks.
+pub const PROTOCOL_VERSION: u8 = 1;
+/// Longest frame payload (version + message + CRC), bytes.
+pub const MAX_PAYLOAD_LEN: usize = 600;
+/// Longest encoded frame including the delimiter, bytes.
+pub const MAX_FRAME_LEN: usize = cobs::max_encoding_length(MAX_PAYLOAD_LEN) + 1;
+
+const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
+
+/// A blob carried by the link.
+pub type BlobBytes = heapless::Vec<u8, MAX_BLOB_LEN>;
+
+/// What a stream carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StreamKind {
+    /// Raw ADC counts of every sample (for stand capture).
+    Raw,
+    /// Filtered, corrected surveys.
+    Survey,
+}
+
+/// Host → probe.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Request {
+    /// Are you there? Answered with [`Response::Pong`].
+    Ping {
+        /// Echoed back.
+        nonce: u32,
+    },
+    /// Answered with [`Response::Info`].
+    GetInfo,
+    /// Answered with [`Response::Calibration`] (or a Nack when none is loaded).
+    GetCalibration,
+    /// Replace the calibration: verified whole, then swapped in, or refused.
+    SetCalibration(BlobBytes),
+    /// Start streaming samples or surveys, one message per `decimation` samples.
+    StartStream {
+        /// What to stream.
+        kind: StreamKind,
+        /// Send one of every `decimation` samples (≥ 1).
+        decimation: u16,
+    },
+    /// Stop streaming.
+    StopStream,
+    /// Simulated probes only: put the simulated stand at this orientation.
+    SetOrientation {
+        /// Inclination, degrees.
+        inc: f32,
+        /// Magnetic azimuth, degrees.
+        azi: f32,
+        /// High-side toolface, degrees.
+        hs: f32,
+    },
+}
+
+impl Request {
+    /// The command this request is, for Acks and Nacks.
+    pub fn command(&self) -> Command {
+        match self {
+            Request::Ping { .. } => Command::Ping,
+            Request::GetInfo => Command::GetInfo,
+            Request::GetCalibration => Command::GetCalibration,
+            Request::SetCalibration(_) => Command::SetCalibration,
+            Request::StartStream { .. } => Command::StartStream,
+            Request::StopStream => Command::StopStream,
+            Request::SetOrientation { .. } => Command::SetOrientation,
+        }
+    }
+}
+
+/// A request's kind, without its data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Command {
+    /// [`Request::Ping`].
+    Ping,
+    /// [`Request::GetInfo`].
+    GetInfo,
+    /// [`Request::GetCalibration`].
+    GetCalibration,
+    /// [`Request::SetCalibration`].
+    SetCalibration,
+    /// [`Request::StartStream`].
+    StartStream,
+    /// [`Request::StopStream`].
+    StopStream,
+    /// [`Request::SetOrientation`].
+    SetOrientation,
+}
+
+/// Why a request was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum NackReason {
+    /// The blob did not verify (its [`mwd_core::blob::BlobError`], in words).
+    BadBlob(BlobFault),
+    /// No calibration is loaded.
+    NoCalibration,
+    /// A parameter is out of range.
+    BadParameter,
+    /// This probe does not support the request (e.g. a real probe asked to move).
+    Unsupported,
+}
+
+/// A blob fault, as carried over the link.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BlobFault {
+    /// Too short.
+    Truncated,
+    /// Too long.
+    Oversized,
+    /// Length field disagrees.
+    Length,
+    /// Not a blob.
+    Magic,
+    /// Unknown format version.
+    Version,
+    /// CRC mismatch.
+    Crc,
+    /// Undecodable payload.
+    Malformed,
+    /// Unusable coefficient.
+    Coefficient,
+}
+
+impl From<mwd_core::blob::BlobError> for BlobFault {
+    fn from(e: mwd_core::blob::BlobError) -> Self {
+        use mwd_core::blob::BlobError as E;
+        match e {
+            E::Truncated { .. } => BlobFault::Truncated,
+            E::Oversized { .. } | E::BufferTooSmall => BlobFault::Oversized,
+            E::TrailingBytes { .. } => BlobFault::Length,
+            E::BadMagic { .. } => BlobFault::Magic,
+            E::UnknownVersion(_) => BlobFault::Version,
+            E::BadCrc { .. } => BlobFault::Crc,
+            E::InvalidCoefficient { .. } => BlobFault::Coefficient,
+            _ => BlobFault::Malformed,
+        }
+    }
+}
+
+/// What a probe is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProbeInfo {
+    /// Firmware name and version.
+    pub firmware: heapless::String<32>,
+    /// Protocol version.
+    pub protocol: u8,
+    /// Probe id of the loaded calibration (empty when none).
+    pub probe_id: heapless::String<32>,
+    /// Sampling rate, Hz.
+    pub sample_rate_hz: f32,
+    /// FIR taps in the pipeline.
+    pub fir_taps: u16,
+    /// A calibration is loaded.
+    pub calibrated: bool,
+    /// This is a simulator (accepts [`Request::SetOrientation`]).
+    pub simulated: bool,
+}
+
+/// One raw sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RawSampleMsg {
+    /// Sample counter.
+    pub seq: u32,
+    /// Accelerometer x, y, z, then magnetometer x, y, z, ADC counts.
+    pub counts: [i32; 6],
+    /// Temperature, centi-degrees Celsius.
+    pub temperature_centi_c: Option<i16>,
+}
+
+/// One survey, computed by the probe.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SurveyMsg {
+    /// Sample counter.
+    pub seq: u32,
+    /// Inclination, degrees.
+    pub inc: f32,
+    /// Magnetic azimuth, degrees (`None` at vertical).
+    pub azi: Option<f32>,
+    /// Gravity toolface, degrees.
+    pub gtf: Option<f32>,
+    /// Magnetic toolface, degrees.
+    pub mtf: Option<f32>,
+    /// |G|, g.
+    pub g_total: f32,
+    /// |B|, nT.
+    pub b_total: f32,
+    /// Dip, degrees.
+    pub dip: f32,
+    /// The filters have settled (N samples since start or recalibration).
+    pub settled: bool,
+    /// Computed with a calibration (otherwise raw counts were taken as g and nT).
+    pub calibrated: bool,
+}
+
+/// Probe → host.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Response {
+    /// Answer to a ping.
+    Pong {
+        /// The ping's nonce.
+        nonce: u32,
+    },
+    /// Answer to GetInfo.
+    Info(ProbeInfo),
+    /// A request was carried out.
+    Ack(Command),
+    /// A request was refused; nothing changed.
+    Nack {
+        /// The request.
+        command: Command,
+        /// Why.
+        reason: NackReason,
+    },
+    /// A streamed raw sample.
+    Raw(RawSampleMsg),
+    /// A streamed survey.
+    Survey(SurveyMsg),
+    /// Answer to GetCalibration: the loaded blob, byte for byte.
+    Calibration(BlobBytes),
+}
+
+/// Why a frame was dropped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FrameError {
+    /// Longer than [`MAX_FRAME_LEN`] before its delimiter.
+    #[error("frame longer than {MAX_FRAME_LEN} bytes")]
+    Oversized,
+    /// Not valid COBS.
+    #[error("frame is not valid COBS")]
+    Cobs,
+    /// Too short to hold version and CRC.
+    #[error("frame too short")]
+    Short,
+    /// CRC mismatch.
+    #[error("frame CRC mismatch")]
+    Crc,
+    /// Another protocol version.
+    #[error("frame has protocol version {0}, this side speaks {PROTOCOL_VERSION}")]
+    Version(u8),
+    /// CRC fine, but the message does not decode.
+    #[error("frame payload does not decode")]
+    Payload,
+    /// The output buffer is too small (sender side).
+    #[error("message too large for a frame")]
+    TooLarge,
+}
+
+/// Encodes `msg` as one frame (delimiter included) into `out`; returns its length.
+pub fn encode_frame<T: Serialize>(msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
+    let mut raw = [0u8; MAX_PAYLOAD_LEN];
+    let (head, body) = raw.split_first_mut().ok_or(FrameError::TooLarge)?;
+    *head = PROTOCOL_VERSION;
+    let n = postcard::to_slice(msg, body)
+        .map_err(|_| FrameError::TooLarge)?
+        .len();
+    let end = 1 + n;
+    let crc = CRC32
+        .checksum(raw.get(..end).ok_or(FrameError::TooLarge)?)
+        .to_le_bytes();
+    raw.get_mut(end..end + 4)
+        .ok_or(FrameError::TooLarge)?
+        .copy_from_slice(&crc);
+    let payload = raw.get(..end + 4).ok_or(FrameError::TooLarge)?;
+    let enc = cobs::try_encode(payload, out).map_err(|_| FrameError::TooLarge)?;
+    *out.get_mut(enc).ok_or(FrameError::TooLarge)? = 0;
+    Ok(enc + 1)
+}
+
+/// Decodes one frame's COBS bytes (without the delimiter), in place.
+pub fn decode_frame<T: DeserializeOwned>(cobs_bytes: &mut [u8]) -> Result<T, FrameError> {
+    let n = cobs::decode_in_place(cobs_bytes).map_err(|_| FrameError::Cobs)?;
+    let frame = cobs_bytes.get(..n).ok_or(FrameError::Cobs)?;
+    if n < 5 {
+        return Err(FrameError::Short);
+    }
+    let (body, crc) = frame.split_at(n - 4);
+    let stored = crc
+        .first_chunk::<4>()
+        .map(|c| u32::from_le_bytes(*c))
+        .ok_or(FrameError::Short)?;
+    if CRC32.checksum(body) != stored {
+        return Err(FrameError::Crc);
+    }
+    let (version, payload) = body.split_first().ok_or(FrameError::Short)?;
+    if *version != PROTOCOL_VERSION {
+        return Err(FrameError::Version(*version));
+    }
+    match postcard::take_from_bytes::<T>(payload) {
+        Ok((msg, [])) => Ok(msg),
+        _ => Err(FrameError::Payload),
+    }
+}
+
+/// Collects bytes into frames and decodes them; fixed buffer, no heap.
+#[derive(Debug)]
+pub struct FrameDecoder {
+    buf: heapless::Vec<u8, MAX_FRAME_LEN>,
+    overflow: bool,
+}
+
+impl Default for FrameDecoder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl FrameDecoder {
+    /// An empty decoder.
+    pub const fn new() -> Self {
+        Self {
+            buf: heapless::Vec::new(),
+            overflow: false,
+        }
+    }
+
+    /// Feeds one byte. At a delimiter, returns the frame's message or why it was
+    /// dropped; otherwise `None`. Empty frames (repeated delimiters) are skipped.
+    pub fn feed<T: DeserializeOwned>(&mut self, byte: u8) -> Option<Result<T, FrameError>> {
+        if byte != 0 {
+            if self.buf.push(byte).is_err() {
+                self.overflow = true;
+            }
+            return None;
+        }
+        let result = if self.overflow {
+            Some(Err(FrameError::Oversized))
+        } else if self.buf.is_empty() {
+            None
+        } else {
+            Some(decode_frame(&mut self.buf))
+        };
+        self.buf.clear();
+        self.overflow = false;
+        result
+    }
+}
+
+/// Writes one message as a frame to `w`.
+pub fn write_message<W: embedded_io::Write, T: Serialize>(
+    w: &mut W,
+    msg: &T,
+) -> Result<(), LinkError<W::Error>> {
+    let mut frame = [0u8; MAX_FRAME_LEN];
+    let n = encode_frame(msg, &mut frame).map_err(LinkError::Frame)?;
+    w.write_all(frame.get(..n).unwrap_or(&[]))
+        .map_err(LinkError::Io)?;
+    w.flush().map_err(LinkError::Io)
+}
+
+/// A link error: the transport's, or a frame's.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinkError<E> {
+    /// The transport failed.
+    Io(E),
+    /// A frame could not be made.
+    Frame(FrameError),
+}

@@ -1,0 +1,244 @@
+//! The probe side of the link: answers commands, swaps calibrations all-or-nothing,
+//! and runs the per-sample pipeline, streaming raw samples or surveys.
+
+use crate::front_end::RawSample;
+use crate::link::{
+    BlobBytes, Command, NackReason, ProbeInfo, RawSampleMsg, Request, Response, StreamKind,
+    SurveyMsg,
+};
+use mwd_core::blob::Calibration;
+use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig, WindowFamily};
+use mwd_core::pipeline::ProbePipeline;
+use mwd_core::{ProbeCorrection, ProbeModel, Survey};
+
+/// Something that can move a simulated probe (the emulator's stand).
+pub trait Positioner {
+    /// Moves the probe; false when this probe cannot be moved (a real one).
+    fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool;
+}
+
+/// A probe that cannot be moved by command.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Fixed;
+
+impl Positioner for Fixed {
+    fn set_orientation(&mut self, _: f32, _: f32, _: f32) -> bool {
+        false
+    }
+}
+
+/// Limit-filter settings of a calibrated probe: 0.2 g and 5000 nT per sample,
+/// re-acquiring after 5 consistent samples.
+pub fn calibrated_limits() -> (LimitConfig<f32>, LimitConfig<f32>) {
+    match (LimitConfig::new(0.2, 5), LimitConfig::new(5000.0, 5)) {
+        (Ok(g), Ok(b)) => (g, b),
+        _ => uncalibrated_limits(),
+    }
+}
+
+/// Without a calibration the channels are counts: the limit filter is off.
+pub fn uncalibrated_limits() -> (LimitConfig<f32>, LimitConfig<f32>) {
+    (LimitConfig::disabled(), LimitConfig::disabled())
+}
+
+/// The paper's FIR (f0 0.5 Hz, n 0.5, Ct 0.8, Hamming: 111 taps at 20 Hz) for
+/// `sample_rate`; a pass-through filter if that design does not fit `N` taps.
+pub fn paper_fir<const N: usize>(sample_rate: f64) -> FirCoefficients<f32, N> {
+    let spec = FirSpec::Paper {
+        sample_rate,
+        f0: 0.5,
+        n: 0.5,
+        ct: 0.8,
+        window: WindowFamily::Hamming,
+        attenuation_db: None,
+    };
+    let mut taps = [0.0_f32; N];
+    let designed = spec
+        .plan()
+        .ok()
+        .and_then(|p| p.taps_into(&mut taps).ok().map(|t| t.len()));
+    match designed
+        .and_then(|n| taps.get(..n))
+        .map(FirCoefficients::new)
+    {
+        Some(Ok(c)) => c,
+        _ => FirCoefficients::passthrough(),
+    }
+}
+
+/// The probe's protocol and pipeline state.
+#[derive(Debug, Clone)]
+pub struct ProbeServer<const N: usize> {
+    firmware: &'static str,
+    sample_rate: f32,
+    simulated: bool,
+    blob: Option<(BlobBytes, heapless::String<32>)>,
+    pipeline: ProbePipeline<f32, N>,
+    stream: Option<(StreamKind, u16)>,
+    seq: u32,
+}
+
+impl<const N: usize> ProbeServer<N> {
+    /// A probe without calibration.
+    pub fn new(firmware: &'static str, sample_rate: f32, simulated: bool) -> Self {
+        let (g, b) = uncalibrated_limits();
+        Self {
+            firmware,
+            sample_rate,
+            simulated,
+            blob: None,
+            pipeline: ProbePipeline::new(
+                ProbeCorrection::new(&ProbeModel::identity()),
+                paper_fir(f64::from(sample_rate)),
+                g,
+                b,
+            ),
+            stream: None,
+            seq: 0,
+        }
+    }
+
+    /// The loaded blob, if any.
+    pub fn calibration(&self) -> Option<&[u8]> {
+        self.blob.as_ref().map(|(b, _)| b.as_slice())
+    }
+
+    /// Verifies `bytes` as a blob and, only if it is good, makes it the calibration.
+    pub fn load_calibration(&mut self, bytes: &[u8]) -> Result<(), mwd_core::blob::BlobError> {
+        let cal = Calibration::decode(bytes)?;
+        let mut copy = BlobBytes::new();
+        copy.extend_from_slice(bytes)
+            .map_err(|_| mwd_core::blob::BlobError::Oversized {
+                found: bytes.len(),
+                max: mwd_core::blob::MAX_BLOB_LEN,
+            })?;
+        let mut id = heapless::String::new();
+        let _ = id.push_str(&cal.probe_id);
+        // Everything is checked: swap in.
+        self.pipeline
+            .set_correction(ProbeCorrection::new(&cal.model.cast()));
+        let (g, b) = calibrated_limits();
+        self.pipeline.set_limits(g, b);
+        self.pipeline.reset();
+        self.blob = Some((copy, id));
+        Ok(())
+    }
+
+    /// Answers one request.
+    pub fn handle(&mut self, req: Request, stand: &mut impl Positioner) -> Response {
+        let command = req.command();
+        let nack = |reason| Response::Nack { command, reason };
+        match req {
+            Request::Ping { nonce } => Response::Pong { nonce },
+            Request::GetInfo => Response::Info(self.info()),
+            Request::GetCalibration => match &self.blob {
+                Some((b, _)) => Response::Calibration(b.clone()),
+                None => nack(NackReason::NoCalibration),
+            },
+            Request::SetCalibration(bytes) => match self.load_calibration(&bytes) {
+                Ok(()) => Response::Ack(command),
+                Err(e) => nack(NackReason::BadBlob(e.into())),
+            },
+            Request::StartStream { kind, decimation } => {
+                if decimation == 0 {
+                    return nack(NackReason::BadParameter);
+                }
+                self.stream = Some((kind, decimation));
+                Response::Ack(command)
+            }
+            Request::StopStream => {
+                self.stream = None;
+                Response::Ack(command)
+            }
+            Request::SetOrientation { inc, azi, hs } => {
+                if !(inc.is_finite() && azi.is_finite() && hs.is_finite())
+                    || !(0.0..=180.0).contains(&inc)
+                {
+                    return nack(NackReason::BadParameter);
+                }
+                if self.simulated && stand.set_orientation(inc, azi, hs) {
+                    // The filters should not blend the old orientation into the new.
+                    self.pipeline.reset();
+                    Response::Ack(command)
+                } else {
+                    nack(NackReason::Unsupported)
+                }
+            }
+        }
+    }
+
+    fn info(&self) -> ProbeInfo {
+        let mut firmware = heapless::String::new();
+        let _ = firmware.push_str(
+            self.firmware
+                .get(..self.firmware.len().min(32))
+                .unwrap_or(""),
+        );
+        ProbeInfo {
+            firmware,
+            protocol: crate::link::PROTOCOL_VERSION,
+            probe_id: self
+                .blob
+                .as_ref()
+                .map(|(_, id)| id.clone())
+                .unwrap_or_default(),
+            sample_rate_hz: self.sample_rate,
+            fir_taps: u16::try_from(N).unwrap_or(u16::MAX),
+            calibrated: self.blob.is_some(),
+            simulated: self.simulated,
+        }
+    }
+
+    /// Runs one sample through the pipeline; returns the message to stream, if any.
+    pub fn on_sample(&mut self, raw: &RawSample) -> Option<Response> {
+        self.seq = self.seq.wrapping_add(1);
+        let out = self.pipeline.push(raw.gravity_counts(), raw.field_counts());
+        let (kind, decimation) = self.stream?;
+        if self.seq % u32::from(decimation) != 0 {
+            return None;
+        }
+        match kind {
+            StreamKind::Raw => {
+                let [a, b, c] = raw.accelerometer;
+                let [d, e, f] = raw.magnetometer;
+                Some(Response::Raw(RawSampleMsg {
+                    seq: self.seq,
+                    counts: [a, b, c, d, e, f],
+                    temperature_centi_c: raw.temperature_centi_c,
+                }))
+            }
+            StreamKind::Survey => {
+                let out = out?;
+                let s = Survey::from_vectors(out.gravity, out.field).ok()?;
+                Some(Response::Survey(SurveyMsg {
+                    seq: self.seq,
+                    inc: s.inclination,
+                    azi: s.azimuth,
+                    gtf: s.gravity_toolface,
+                    mtf: s.magnetic_toolface,
+                    g_total: s.g_total,
+                    b_total: s.b_total,
+                    dip: s.dip,
+                    settled: out.settled,
+                    calibrated: self.blob.is_some(),
+                }))
+            }
+        }
+    }
+
+    /// Is the `command` in flight a stream? (For a host deciding what to expect.)
+    pub fn streaming(&self) -> Option<StreamKind> {
+        self.stream.map(|(k, _)| k)
+    }
+
+    /// The command set, for documentation and tests.
+    pub const COMMANDS: [Command; 7] = [
+        Command::Ping,
+        Command::GetInfo,
+        Command::GetCalibration,
+        Command::SetCalibration,
+        Command::StartStream,
+        Command::StopStream,
+        Command::SetOrientation,
+    ];
+}

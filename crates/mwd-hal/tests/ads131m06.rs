@@ -1,0 +1,173 @@
+//! The ADS131M06 driver against mocked SPI transactions built from the datasheet's
+//! frame layout (24-bit words: response, six channels, CRC-16-CCITT).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use embedded_hal_mock::eh1::spi::{Mock, Transaction};
+use mwd_hal::ads131m06::{Ads131m06, Error, FRAME_BYTES};
+use mwd_hal::{ErrorKind, FrontEnd, FrontEndError};
+
+/// Bitwise CRC-16-CCITT (poly 0x1021, init 0xFFFF), written from the datasheet's
+/// definition, independent of the `crc` crate the driver uses.
+fn crc_ccitt(bytes: &[u8]) -> u16 {
+    let mut crc = 0xFFFFu16;
+    for &b in bytes {
+        crc ^= u16::from(b) << 8;
+        for _ in 0..8 {
+            crc = if crc & 0x8000 != 0 {
+                (crc << 1) ^ 0x1021
+            } else {
+                crc << 1
+            };
+        }
+    }
+    crc
+}
+
+fn word16(v: u16) -> [u8; 3] {
+    let [a, b] = v.to_be_bytes();
+    [a, b, 0]
+}
+
+fn word24(v: i32) -> [u8; 3] {
+    let b = v.to_be_bytes();
+    [b[1], b[2], b[3]]
+}
+
+/// A device → host frame: response word, six channel words, CRC word.
+fn output_frame(response: u16, channels: [i32; 6]) -> Vec<u8> {
+    let mut f = Vec::with_capacity(FRAME_BYTES);
+    f.extend(word16(response));
+    for c in channels {
+        f.extend(word24(c));
+    }
+    let crc = crc_ccitt(&f);
+    f.extend(word16(crc));
+    f
+}
+
+/// A host → device frame: command word (+ data words), zero-padded.
+fn input_frame(words: &[u16]) -> Vec<u8> {
+    let mut f: Vec<u8> = words.iter().flat_map(|w| word16(*w)).collect();
+    f.resize(FRAME_BYTES, 0);
+    f
+}
+
+fn frame(write: &[u16], read: Vec<u8>) -> [Transaction<u8>; 3] {
+    [
+        Transaction::transaction_start(),
+        Transaction::transfer(input_frame(write), read),
+        Transaction::transaction_end(),
+    ]
+}
+
+const ALL_READY: u16 = 0x0500 | 0x003F;
+
+#[test]
+fn reads_six_sign_extended_channels() {
+    let channels = [-1, 8_388_607, -8_388_608, 12_345, -4_194_304, 0];
+    let expectations: Vec<_> = frame(&[0x0000], output_frame(ALL_READY, channels)).into();
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    let s = adc.read_sample().unwrap();
+    assert_eq!(s.accelerometer, [-1, 8_388_607, -8_388_608]);
+    assert_eq!(s.magnetometer, [12_345, -4_194_304, 0]);
+    spi.done();
+}
+
+#[test]
+fn a_bad_crc_is_refused() {
+    let mut bad = output_frame(ALL_READY, [1, 2, 3, 4, 5, 6]);
+    bad[7] ^= 0x01; // one bit of channel 1
+    let expectations: Vec<_> = frame(&[0x0000], bad).into();
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    let e = adc.read_sample().unwrap_err();
+    assert!(matches!(e, Error::Crc { .. }), "{e:?}");
+    assert_eq!(e.kind(), ErrorKind::Checksum);
+    spi.done();
+}
+
+#[test]
+fn a_not_ready_status_is_reported() {
+    // Channels 4 and 5 have no new data.
+    let expectations: Vec<_> = frame(&[0x0000], output_frame(0x0500 | 0x000F, [0; 6])).into();
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    let e = adc.read_sample().unwrap_err();
+    assert_eq!(e, Error::NotReady { status: 0x050F });
+    assert_eq!(e.kind(), ErrorKind::NotReady);
+    spi.done();
+}
+
+#[test]
+fn reset_and_identify() {
+    let mut expectations = Vec::new();
+    // RESET, then a NULL frame whose response acknowledges it (0xFF26).
+    expectations.extend(frame(&[0x0011], output_frame(ALL_READY, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0xFF26, [0; 6])));
+    // RREG ID (address 0): 0xA000; the value comes back in the next frame.
+    expectations.extend(frame(&[0xA000], output_frame(ALL_READY, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0x2601, [0; 6])));
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    adc.init().unwrap();
+    spi.done();
+}
+
+#[test]
+fn a_wrong_reset_answer_or_device_is_an_error() {
+    let mut expectations = Vec::new();
+    expectations.extend(frame(&[0x0011], output_frame(ALL_READY, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0xFF24, [0; 6]))); // a 4-channel part
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    assert_eq!(
+        adc.reset(),
+        Err(Error::UnexpectedResponse {
+            expected: 0xFF26,
+            received: 0xFF24
+        })
+    );
+    spi.done();
+
+    let mut expectations = Vec::new();
+    expectations.extend(frame(&[0x0011], output_frame(ALL_READY, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0xFF26, [0; 6])));
+    expectations.extend(frame(&[0xA000], output_frame(ALL_READY, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0x2401, [0; 6])));
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    assert_eq!(adc.init(), Err(Error::WrongDevice { id: 0x2401 }));
+    spi.done();
+}
+
+#[test]
+fn register_write_is_acknowledged() {
+    // WREG GAIN1 (0x04) = 0x1111: command 0x6000 | 4 << 7 = 0x6200 with one data
+    // word; the next frame's response must be 0x4000 | 4 << 7 = 0x4200.
+    let mut expectations = Vec::new();
+    expectations.extend(frame(&[0x6200, 0x1111], output_frame(ALL_READY, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0x4200, [0; 6])));
+    // RREG MODE (0x02) = 0xA100.
+    expectations.extend(frame(&[0xA100], output_frame(ALL_READY, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0x0510, [0; 6])));
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    adc.write_register(0x04, 0x1111).unwrap();
+    assert_eq!(adc.read_register(0x02).unwrap(), 0x0510);
+    spi.done();
+}
+
+#[test]
+fn driver_crc_matches_the_independent_one() {
+    for data in [&b"123456789"[..], &[0u8; 21][..], &[0xFF; 21][..]] {
+        assert_eq!(mwd_hal::ads131m06::crc16(data), crc_ccitt(data));
+    }
+    // The CRC-16/CCITT-FALSE catalogue check value.
+    assert_eq!(crc_ccitt(b"123456789"), 0x29B1);
+}

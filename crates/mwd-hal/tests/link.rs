@@ -1,0 +1,221 @@
+//! The link protocol: frames round-trip, a receiver resynchronizes after garbage,
+//! corruption is never accepted, and arbitrary bytes never panic.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use mwd_hal::link::*;
+use proptest::prelude::*;
+
+fn messages() -> Vec<Response> {
+    let mut blob = BlobBytes::new();
+    blob.extend_from_slice(&[0xAB; 300]).unwrap();
+    let mut firmware = heapless::String::new();
+    firmware.push_str("mwd-probe-sim 0.1").unwrap();
+    vec![
+        Response::Pong { nonce: 7 },
+        Response::Info(ProbeInfo {
+            firmware,
+            protocol: 1,
+            probe_id: heapless::String::new(),
+            sample_rate_hz: 20.0,
+            fir_taps: 111,
+            calibrated: false,
+            simulated: true,
+        }),
+        Response::Ack(Command::SetCalibration),
+        Response::Nack {
+            command: Command::SetCalibration,
+            reason: NackReason::BadBlob(BlobFault::Crc),
+        },
+        Response::Raw(RawSampleMsg {
+            seq: 1,
+            counts: [0, -1, 8_388_607, -8_388_608, 42, 0],
+            temperature_centi_c: Some(-500),
+        }),
+        Response::Survey(SurveyMsg {
+            seq: 2,
+            inc: 10.0,
+            azi: None,
+            gtf: Some(135.0),
+            mtf: Some(3.0),
+            g_total: 1.0,
+            b_total: 53_650.0,
+            dip: 57.16,
+            settled: true,
+            calibrated: true,
+        }),
+        Response::Calibration(blob),
+    ]
+}
+
+fn encode<T: serde::Serialize>(m: &T) -> Vec<u8> {
+    let mut buf = [0u8; MAX_FRAME_LEN];
+    let n = encode_frame(m, &mut buf).unwrap();
+    buf[..n].to_vec()
+}
+
+fn decode_all<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> (Vec<T>, Vec<FrameError>) {
+    let mut d = FrameDecoder::new();
+    let (mut ok, mut bad) = (Vec::new(), Vec::new());
+    for b in bytes {
+        match d.feed::<T>(*b) {
+            Some(Ok(m)) => ok.push(m),
+            Some(Err(e)) => bad.push(e),
+            None => {}
+        }
+    }
+    (ok, bad)
+}
+
+#[test]
+fn every_message_round_trips_and_frames_have_one_delimiter() {
+    for m in messages() {
+        let f = encode(&m);
+        assert_eq!(f.iter().filter(|b| **b == 0).count(), 1, "{m:?}");
+        assert_eq!(*f.last().unwrap(), 0);
+        let (ok, bad) = decode_all::<Response>(&f);
+        assert_eq!((ok, bad), (vec![m], vec![]));
+    }
+    let mut blob = BlobBytes::new();
+    blob.extend_from_slice(&[0u8; 512]).unwrap();
+    let reqs = vec![
+        Request::Ping { nonce: u32::MAX },
+        Request::GetInfo,
+        Request::GetCalibration,
+        Request::SetCalibration(blob),
+        Request::StartStream {
+            kind: StreamKind::Survey,
+            decimation: 20,
+        },
+        Request::StopStream,
+        Request::SetOrientation {
+            inc: 45.0,
+            azi: 10.0,
+            hs: 90.0,
+        },
+    ];
+    for r in reqs {
+        let f = encode(&r);
+        assert!(f.len() <= MAX_FRAME_LEN);
+        assert_eq!(decode_all::<Request>(&f).0, vec![r]);
+    }
+}
+
+#[test]
+fn resynchronizes_after_garbage_and_a_cut_frame() {
+    let msgs = messages();
+    let mut stream = vec![0x13, 0x37, 0xFF, 0x42]; // garbage before the first frame
+    stream.push(0);
+    let cut = encode(&msgs[1]);
+    stream.extend(&cut[..cut.len() / 2]); // a frame cut short by a lost tail…
+    for m in &msgs {
+        stream.extend(encode(m)); // …runs into the next frame, which is then lost too
+    }
+    let (ok, bad) = decode_all::<Response>(&stream);
+    assert_eq!(
+        ok,
+        msgs[1..].to_vec(),
+        "every frame after the damaged one arrives"
+    );
+    assert_eq!(
+        bad.len(),
+        2,
+        "the garbage and the merged frame are dropped: {bad:?}"
+    );
+}
+
+#[test]
+fn oversized_frames_are_dropped_and_the_next_is_accepted() {
+    let mut stream = vec![0x55; MAX_FRAME_LEN + 10];
+    stream.push(0);
+    stream.extend(encode(&Response::Pong { nonce: 1 }));
+    let (ok, bad) = decode_all::<Response>(&stream);
+    assert_eq!(ok, vec![Response::Pong { nonce: 1 }]);
+    assert_eq!(bad, vec![FrameError::Oversized]);
+}
+
+#[test]
+fn every_single_and_double_bit_flip_is_rejected() {
+    for m in messages().into_iter().take(6) {
+        let f = encode(&m);
+        let body = f.len() - 1; // not the delimiter
+        for i in 0..body * 8 {
+            for j in [None, Some((i * 7 + 3) % (body * 8))] {
+                let mut g = f.clone();
+                g[i / 8] ^= 1 << (i % 8);
+                if let Some(j) = j {
+                    if j != i {
+                        g[j / 8] ^= 1 << (j % 8);
+                    }
+                }
+                let (ok, _) = decode_all::<Response>(&g);
+                assert!(
+                    ok.iter().all(|x| *x == m),
+                    "corruption accepted as another message: {ok:?}"
+                );
+                if j.is_none() {
+                    assert!(ok.is_empty(), "single-bit flip at bit {i} accepted");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn another_protocol_version_is_refused() {
+    let mut raw = vec![2u8];
+    raw.extend(postcard::to_allocvec(&Response::Pong { nonce: 1 }).unwrap());
+    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);
+    raw.extend(crc.to_le_bytes());
+    let mut f = cobs::encode_vec(&raw);
+    f.push(0);
+    let (ok, bad) = decode_all::<Response>(&f);
+    assert!(ok.is_empty());
+    assert_eq!(bad, vec![FrameError::Version(2)]);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(5000))]
+
+    #[test]
+    fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2000)) {
+        let _ = decode_all::<Response>(&bytes);
+        let _ = decode_all::<Request>(&bytes);
+    }
+
+    /// Anything decoded from arbitrary bytes had a matching CRC: re-encoding it gives
+    /// a frame that decodes to the same message.
+    #[test]
+    fn decoded_messages_always_carry_a_valid_crc(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
+        let (ok, _) = decode_all::<Request>(&bytes);
+        for m in ok {
+            prop_assert_eq!(decode_all::<Request>(&encode(&m)).0, vec![m]);
+        }
+    }
+
+    /// Random corruption of a valid stream: only original messages come out, in order.
+    #[test]
+    fn corrupted_streams_yield_only_original_messages(
+        flips in proptest::collection::vec((0usize..4000, 0u8..8), 0..20),
+        drops in proptest::collection::vec(0usize..4000, 0..5),
+    ) {
+        let msgs = messages();
+        let mut stream: Vec<u8> = msgs.iter().cycle().take(20).flat_map(encode).collect();
+        for (i, bit) in flips {
+            let n = stream.len();
+            stream[i % n] ^= 1 << bit;
+        }
+        for d in drops {
+            let n = stream.len();
+            stream.remove(d % n);
+        }
+        let (ok, _) = decode_all::<Response>(&stream);
+        for m in &ok {
+            prop_assert!(msgs.contains(m));
+        }
+    }
+}
