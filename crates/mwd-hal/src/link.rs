@@ -39,6 +39,10 @@ pub enum StreamKind {
 }
 
 /// Host → probe.
+///
+/// The calibration variant is large, and without a heap it cannot be boxed; one
+/// message lives on the stack at a time.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Request {
     /// Are you there? Answered with [`Response::Pong`].
@@ -212,7 +216,8 @@ pub struct SurveyMsg {
     pub calibrated: bool,
 }
 
-/// Probe → host.
+/// Probe → host (large calibration variant: see [`Request`]).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Response {
     /// Answer to a ping.

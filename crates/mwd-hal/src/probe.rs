@@ -151,9 +151,7 @@ impl<const N: usize> ProbeServer<N> {
                 Response::Ack(command)
             }
             Request::SetOrientation { inc, azi, hs } => {
-                if !(inc.is_finite() && azi.is_finite() && hs.is_finite())
-                    || !(0.0..=180.0).contains(&inc)
-                {
+                if !(azi.is_finite() && hs.is_finite() && (0.0..=180.0).contains(&inc)) {
                     return nack(NackReason::BadParameter);
                 }
                 if self.simulated && stand.set_orientation(inc, azi, hs) {
