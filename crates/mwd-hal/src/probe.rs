@@ -192,7 +192,7 @@ impl<const N: usize> ProbeServer<N> {
         self.seq = self.seq.wrapping_add(1);
         let out = self.pipeline.push(raw.gravity_counts(), raw.field_counts());
         let (kind, decimation) = self.stream?;
-        if self.seq % u32::from(decimation) != 0 {
+        if !self.seq.is_multiple_of(u32::from(decimation)) {
             return None;
         }
         match kind {
