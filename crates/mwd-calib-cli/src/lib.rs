@@ -21,6 +21,8 @@ pub mod filter_cmd;
 pub mod fit;
 pub mod fit_report;
 pub mod input;
+pub mod probe_cmd;
+pub mod probe_link;
 pub mod raw_csv;
 pub mod simulate;
 pub mod stand;

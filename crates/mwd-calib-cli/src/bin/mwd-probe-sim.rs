@@ -1,0 +1,213 @@
+//! `mwd-probe-sim`: a probe emulator. It runs the probe side of the link protocol
+//! and the `mwd-core` pipeline on a simulated front end (a sensor-error truth at a
+//! settable orientation, with noise), on a pseudo-terminal it creates (printing the
+//! device path) or on a given serial device. `mwd-calib probe …` talks to it exactly
+//! as to a probe; it also accepts `probe orient` to move its simulated stand.
+
+use anyhow::{bail, Context, Result};
+use clap::Parser;
+use mwd_calib::truth::Truth;
+use mwd_core::{EarthField, Orientation, ProbeCorrection};
+use mwd_hal::link::{encode_frame, FrameDecoder, Request, MAX_FRAME_LEN};
+use mwd_hal::probe::{Positioner, ProbeServer};
+use mwd_hal::sim::SimulatedFrontEnd;
+use mwd_hal::FrontEnd;
+use serialport::SerialPort;
+use std::io::{Read, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// The probe's FIR length (the paper's design at 20 Hz).
+const TAPS: usize = 111;
+
+/// The Table 1 truth, built in so the emulator needs no files.
+const DEFAULT_TRUTH: &str = include_str!("../../../../fixtures/table1-truth.toml");
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "mwd-probe-sim",
+    version,
+    about = "MWD probe emulator on a pseudo-terminal"
+)]
+struct Args {
+    /// Serve on this serial device instead of creating a pseudo-terminal.
+    #[arg(long)]
+    port: Option<String>,
+    /// Baud rate when --port is given.
+    #[arg(long, default_value_t = 115_200)]
+    baud: u32,
+    /// Sensor-error truth (TOML or JSON); default: the Table 1 truth.
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    /// Calibration blob loaded at start.
+    #[arg(long)]
+    cal: Option<PathBuf>,
+    /// Sampling rate of the probe, Hz.
+    #[arg(long, default_value_t = 20.0)]
+    rate: f64,
+    /// Run this many times faster than real time (tests).
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// Initial orientation: inc,azi,hs in degrees.
+    #[arg(long, default_value = "0,0,0")]
+    orientation: String,
+    /// Accelerometer noise per sample and axis, g.
+    #[arg(long, default_value_t = 1e-4)]
+    accel_noise: f64,
+    /// Magnetometer noise per sample and axis, nT.
+    #[arg(long, default_value_t = 20.0)]
+    mag_noise: f64,
+    /// Noise seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Stop after this many seconds of wall time.
+    #[arg(long)]
+    max_seconds: Option<f64>,
+}
+
+struct Stand<'a>(&'a mut SimulatedFrontEnd);
+
+impl Positioner for Stand<'_> {
+    fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool {
+        self.0.orientation = Orientation {
+            inclination: f64::from(inc),
+            azimuth: f64::from(azi),
+            toolface: f64::from(hs),
+        };
+        true
+    }
+}
+
+fn parse_orientation(s: &str) -> Result<Orientation<f64>> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--orientation '{s}': expected inc,azi,hs"))?;
+    match v.as_slice() {
+        [i, a, h] if (0.0..=180.0).contains(i) && a.is_finite() && h.is_finite() => {
+            Ok(Orientation {
+                inclination: *i,
+                azimuth: *a,
+                toolface: *h,
+            })
+        }
+        _ => bail!("--orientation '{s}': expected inc,azi,hs with inc in 0…180"),
+    }
+}
+
+fn run(a: &Args) -> Result<()> {
+    if !(a.rate > 0.0 && a.rate.is_finite() && a.speed > 0.0 && a.speed.is_finite()) {
+        bail!("--rate and --speed must be positive");
+    }
+    let truth = match &a.truth {
+        Some(p) => Truth::read(p)?,
+        None => toml::from_str(DEFAULT_TRUTH).context("built-in truth")?,
+    };
+    let field = EarthField {
+        gravity: truth.field.gravity,
+        b_total: truth.field.b_total_nt,
+        dip: truth.field.dip_deg,
+    };
+    let mut fe = SimulatedFrontEnd::new(
+        ProbeCorrection::new(&truth.model()),
+        field,
+        a.accel_noise,
+        a.mag_noise,
+        a.seed,
+    );
+    fe.orientation = parse_orientation(&a.orientation)?;
+    let mut server = ProbeServer::<TAPS>::new(
+        concat!("mwd-probe-sim ", env!("CARGO_PKG_VERSION")),
+        a.rate as f32,
+        true,
+    );
+    if let Some(p) = &a.cal {
+        let bytes = std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?;
+        server
+            .load_calibration(&bytes)
+            .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+    }
+    // Keep the slave end open so the pty stays up between host connections.
+    let (mut port, _slave): (Box<dyn serialport::SerialPort>, Option<serialport::TTYPort>) =
+        match &a.port {
+            Some(p) => (
+                serialport::new(p, a.baud)
+                    .timeout(Duration::from_millis(1))
+                    .open()
+                    .with_context(|| format!("cannot open {p}"))?,
+                None,
+            ),
+            None => {
+                let (mut master, slave) =
+                    serialport::TTYPort::pair().context("cannot create a pseudo-terminal")?;
+                master
+                    .set_timeout(Duration::from_millis(1))
+                    .context("pty timeout")?;
+                let name = slave.name().unwrap_or_default();
+                println!("mwd-probe-sim: listening on {name}");
+                (Box::new(master), Some(slave))
+            }
+        };
+    std::io::stdout().flush().ok();
+    let period = Duration::from_secs_f64(1.0 / (a.rate * a.speed));
+    let start = Instant::now();
+    let mut next_sample = start;
+    let mut decoder = FrameDecoder::new();
+    let mut buf = [0u8; 512];
+    let mut frame = [0u8; MAX_FRAME_LEN];
+    let mut dropped = 0u64;
+    let mut send = |port: &mut Box<dyn serialport::SerialPort>, msg: &mwd_hal::link::Response| {
+        if let Ok(n) = encode_frame(msg, &mut frame) {
+            // A full line buffer (no host reading) drops the frame, as a UART would.
+            if port.write_all(frame.get(..n).unwrap_or(&[])).is_err() {
+                dropped += 1;
+            }
+        }
+    };
+    loop {
+        if a.max_seconds
+            .is_some_and(|m| start.elapsed().as_secs_f64() > m)
+        {
+            return Ok(());
+        }
+        match port.read(&mut buf) {
+            Ok(n) => {
+                for b in buf.iter().take(n) {
+                    if let Some(Ok(req)) = decoder.feed::<Request>(*b) {
+                        let resp = server.handle(req, &mut Stand(&mut fe));
+                        send(&mut port, &resp);
+                    }
+                }
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::Interrupted
+                ) => {}
+            // The host end closed: keep serving (a new host may open the pty).
+            Err(_) => std::thread::sleep(Duration::from_millis(5)),
+        }
+        let now = Instant::now();
+        while next_sample <= now {
+            next_sample += period;
+            let Ok(sample) = fe.read_sample();
+            if let Some(msg) = server.on_sample(&sample) {
+                send(&mut port, &msg);
+            }
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("mwd-probe-sim: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,299 @@
+//! `mwd-calib probe …`: talk to a probe (or `mwd-probe-sim`) over a serial port.
+
+use crate::atomic::{write_atomic, write_output};
+use crate::probe_link::HostLink;
+use crate::simulate::DesignedPosition;
+use anyhow::{anyhow, bail, Context, Result};
+use mwd_core::blob::Calibration;
+use mwd_hal::link::{BlobBytes, Request, Response, StreamKind, SurveyMsg};
+use std::fmt::Write as _;
+use std::io::BufRead;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// Prints the probe's info.
+pub fn info(link: &mut HostLink) -> Result<String> {
+    match link.expect_ack(&Request::GetInfo)? {
+        Response::Info(i) => Ok(format!(
+            "firmware      {}\nprotocol      {}\nprobe id      {}\nsample rate   {} Hz\nFIR taps      {}\ncalibrated    {}\nsimulated     {}\n",
+            i.firmware,
+            i.protocol,
+            if i.probe_id.is_empty() { "—" } else { i.probe_id.as_str() },
+            i.sample_rate_hz,
+            i.fir_taps,
+            if i.calibrated { "yes" } else { "no" },
+            if i.simulated { "yes" } else { "no" }
+        )),
+        other => bail!("unexpected answer to GetInfo: {other:?}"),
+    }
+}
+
+/// Uploads a blob: verified locally, sent, acknowledged, read back and compared.
+pub fn upload(link: &mut HostLink, path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let cal = Calibration::decode(&bytes)
+        .map_err(|e| anyhow!("{}: {e}; nothing was sent", path.display()))?;
+    let mut blob = BlobBytes::new();
+    blob.extend_from_slice(&bytes)
+        .map_err(|_| anyhow!("{}: blob too large", path.display()))?;
+    link.stop_streams()?;
+    match link.expect_ack(&Request::SetCalibration(blob))? {
+        Response::Ack(_) => {}
+        other => bail!("unexpected answer to SetCalibration: {other:?}"),
+    }
+    let back = download_bytes(link)?;
+    if back != bytes {
+        bail!(
+            "the probe acknowledged the calibration but reads back a different blob ({} bytes)",
+            back.len()
+        );
+    }
+    Ok(format!(
+        "uploaded {} ({} bytes, probe {}) and verified the read-back\n",
+        path.display(),
+        bytes.len(),
+        cal.probe_id
+    ))
+}
+
+fn download_bytes(link: &mut HostLink) -> Result<Vec<u8>> {
+    match link.expect_ack(&Request::GetCalibration)? {
+        Response::Calibration(b) => Ok(b.to_vec()),
+        other => bail!("unexpected answer to GetCalibration: {other:?}"),
+    }
+}
+
+/// Downloads the probe's blob to `out` (atomically, after checking it).
+pub fn download(link: &mut HostLink, out: &Path) -> Result<String> {
+    link.stop_streams()?;
+    let bytes = download_bytes(link)?;
+    let cal = Calibration::decode(&bytes)
+        .map_err(|e| anyhow!("the probe's calibration does not verify: {e}; not written"))?;
+    write_atomic(out, &bytes)?;
+    Ok(format!(
+        "downloaded {} bytes (probe {}) to {}\n",
+        bytes.len(),
+        cal.probe_id,
+        out.display()
+    ))
+}
+
+/// Moves a simulated probe.
+pub fn orient(link: &mut HostLink, inc: f64, azi: f64, hs: f64) -> Result<()> {
+    match link.expect_ack(&Request::SetOrientation {
+        inc: inc as f32,
+        azi: azi as f32,
+        hs: hs as f32,
+    })? {
+        Response::Ack(_) => Ok(()),
+        other => bail!("unexpected answer to SetOrientation: {other:?}"),
+    }
+}
+
+fn fmt_opt(v: Option<f32>) -> String {
+    v.map(|x| format!("{x:.4}")).unwrap_or_default()
+}
+
+/// Streams `count` surveys (every `decimation`-th sample), as CSV or text.
+pub fn stream(
+    link: &mut HostLink,
+    count: usize,
+    decimation: u16,
+    csv: bool,
+    settled_only: bool,
+) -> Result<String> {
+    link.expect_ack(&Request::StartStream {
+        kind: StreamKind::Survey,
+        decimation,
+    })?;
+    let mut out = String::new();
+    if csv {
+        out.push_str("seq,inc,azi,gtf,mtf,g_total,b_total,dip,settled,calibrated\n");
+    }
+    let mut got = 0;
+    let result = (|| -> Result<()> {
+        while got < count {
+            let deadline = Instant::now() + link.timeout;
+            let s: Option<SurveyMsg> = link.next_streamed(deadline, |m| match m {
+                Response::Survey(s) => Some(*s),
+                _ => None,
+            })?;
+            let Some(s) = s else {
+                bail!(
+                    "the survey stream stopped: no survey within {:?}",
+                    link.timeout
+                )
+            };
+            if settled_only && !s.settled {
+                continue;
+            }
+            got += 1;
+            if csv {
+                let _ = writeln!(
+                    out,
+                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{}",
+                    s.seq,
+                    s.inc,
+                    fmt_opt(s.azi),
+                    fmt_opt(s.gtf),
+                    fmt_opt(s.mtf),
+                    s.g_total,
+                    s.b_total,
+                    s.dip,
+                    s.settled,
+                    s.calibrated
+                );
+            } else {
+                let line = format!(
+                    "#{:<7} INC {:>8.3}  AZ {:>8}  GTF {:>8}  MTF {:>8}  G {:.5}  B {:>9.1}  dip {:>7.3}{}\n",
+                    s.seq,
+                    s.inc,
+                    fmt_opt(s.azi),
+                    fmt_opt(s.gtf),
+                    fmt_opt(s.mtf),
+                    s.g_total,
+                    s.b_total,
+                    s.dip,
+                    if s.settled { "" } else { "  (settling)" }
+                );
+                write_output(None, line.as_bytes())?;
+            }
+        }
+        Ok(())
+    })();
+    link.stop_streams()?;
+    result?;
+    Ok(out)
+}
+
+/// Reference field written into a captured stand file.
+#[derive(Debug, Clone, Copy)]
+pub struct CaptureField {
+    /// nT.
+    pub b_total: f64,
+    /// Degrees.
+    pub dip: f64,
+    /// Degrees.
+    pub declination: Option<f64>,
+}
+
+/// Walks a stand design position by position and records raw samples.
+pub fn capture(
+    link: &mut HostLink,
+    design: &[DesignedPosition],
+    samples: usize,
+    settle: usize,
+    auto_stand: bool,
+    field: CaptureField,
+) -> Result<String> {
+    if samples == 0 {
+        bail!("--samples must be at least 1");
+    }
+    let probe = match link.expect_ack(&Request::GetInfo)? {
+        Response::Info(i) => i,
+        other => bail!("unexpected answer to GetInfo: {other:?}"),
+    };
+    if auto_stand && !probe.simulated {
+        bail!("--auto-stand moves a simulated stand; this probe ({}) is real: drop the flag and follow the prompts", probe.firmware);
+    }
+    let mut csv = String::new();
+    let _ = writeln!(
+        csv,
+        "# captured by mwd-calib probe capture from {}",
+        probe.firmware
+    );
+    if !probe.probe_id.is_empty() {
+        let _ = writeln!(csv, "# probe = {}", probe.probe_id);
+    }
+    let _ = writeln!(csv, "# field_total_nt = {}", field.b_total);
+    let _ = writeln!(csv, "# dip_deg = {}", field.dip);
+    if let Some(d) = field.declination {
+        let _ = writeln!(csv, "# declination_deg = {d}");
+    }
+    csv.push_str("pos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\n");
+    let bar = indicatif::ProgressBar::new((design.len() * samples) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} samples {msg}")
+            .map_err(|e| anyhow!("{e}"))?
+            .progress_chars("=> "),
+    );
+    let stdin = std::io::stdin();
+    for (k, p) in design.iter().enumerate() {
+        bar.set_prefix(format!("{} ({}/{})", p.id, k + 1, design.len()));
+        if auto_stand {
+            orient(link, p.inc, p.azi, p.hs)?;
+        } else {
+            bar.suspend(|| {
+                eprintln!(
+                    "Set the stand to position {} of {}: {}  INC {}°  AZ {}°  HS {}°, let it settle, then press Enter.",
+                    k + 1,
+                    design.len(),
+                    p.id,
+                    p.inc,
+                    p.azi,
+                    p.hs
+                )
+            });
+            let mut line = String::new();
+            if stdin
+                .lock()
+                .read_line(&mut line)
+                .context("cannot read the confirmation")?
+                == 0
+            {
+                bail!(
+                    "input closed before position {}: capture abandoned, nothing written",
+                    p.id
+                );
+            }
+        }
+        link.expect_ack(&Request::StartStream {
+            kind: StreamKind::Raw,
+            decimation: 1,
+        })?;
+        let mut taken = 0;
+        let mut skipped = 0;
+        while taken < samples {
+            let deadline = Instant::now() + link.timeout;
+            let raw = link.next_streamed(deadline, |m| match m {
+                Response::Raw(r) => Some(*r),
+                _ => None,
+            })?;
+            let Some(r) = raw else {
+                link.stop_streams().ok();
+                bail!(
+                    "no raw samples from the probe at position {} within {:?}",
+                    p.id,
+                    link.timeout
+                );
+            };
+            if skipped < settle {
+                skipped += 1;
+                continue;
+            }
+            let [gx, gy, gz, bx, by, bz] = r.counts;
+            let temp = r
+                .temperature_centi_c
+                .map(|t| format!("{:.2}", f64::from(t) / 100.0))
+                .unwrap_or_default();
+            let _ = writeln!(
+                csv,
+                "{},{},{},{},{gx},{gy},{gz},{bx},{by},{bz},{temp}",
+                p.id, p.inc, p.azi, p.hs
+            );
+            taken += 1;
+            bar.inc(1);
+        }
+        link.stop_streams()?;
+    }
+    bar.finish_with_message("done");
+    Ok(csv)
+}
+
+impl HostLink {
+    /// Stops any stream and discards what was in flight.
+    pub fn stop_streams(&mut self) -> Result<()> {
+        self.expect_ack(&Request::StopStream)?;
+        self.drain(Duration::from_millis(20))
+    }
+}

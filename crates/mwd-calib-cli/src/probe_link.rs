@@ -1,0 +1,184 @@
+//! The host end of the probe link over a serial port: framed requests with
+//! timeouts and retries, streamed messages collected on the way.
+
+use anyhow::{anyhow, bail, Context, Result};
+use mwd_hal::link::{encode_frame, FrameDecoder, FrameError, Request, Response, MAX_FRAME_LEN};
+use std::io::{Read, Write};
+use std::time::{Duration, Instant};
+
+/// Counts of what arrived, for diagnostics.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LinkStats {
+    /// Frames decoded.
+    pub accepted: u64,
+    /// Frames dropped (CRC, COBS, length, version, payload).
+    pub rejected: u64,
+}
+
+/// Anything the link can run over (a serial port, or a test's byte pipe).
+pub trait Transport: Read + Write + Send {}
+impl<T: Read + Write + Send> Transport for T {}
+
+/// The host end of a probe link.
+pub struct HostLink {
+    port: Box<dyn Transport>,
+    decoder: FrameDecoder,
+    /// How long to wait for an answer.
+    pub timeout: Duration,
+    /// How many times to send a request before giving up.
+    pub attempts: u32,
+    /// What arrived so far.
+    pub stats: LinkStats,
+    /// The last frame error seen, for messages.
+    pub last_error: Option<FrameError>,
+    pending: std::collections::VecDeque<Response>,
+}
+
+impl HostLink {
+    /// Opens a serial port.
+    pub fn open(path: &str, baud: u32, timeout: Duration, attempts: u32) -> Result<Self> {
+        let port = serialport::new(path, baud)
+            .timeout(Duration::from_millis(10))
+            .open_native()
+            .with_context(|| format!("cannot open serial port {path}"))?;
+        Ok(Self::over(Box::new(port), timeout, attempts))
+    }
+
+    /// A link over any transport (reads must time out rather than block forever).
+    pub fn over(port: Box<dyn Transport>, timeout: Duration, attempts: u32) -> Self {
+        Self {
+            port,
+            decoder: FrameDecoder::new(),
+            timeout,
+            attempts: attempts.max(1),
+            stats: LinkStats::default(),
+            last_error: None,
+            pending: Default::default(),
+        }
+    }
+
+    /// Sends one request frame.
+    pub fn send(&mut self, req: &Request) -> Result<()> {
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        let n = encode_frame(req, &mut buf)
+            .map_err(|e| anyhow!("cannot encode {:?}: {e}", req.command()))?;
+        self.port
+            .write_all(buf.get(..n).unwrap_or(&[]))
+            .context("cannot write to the probe")?;
+        self.port.flush().context("cannot write to the probe")
+    }
+
+    /// The next message, or `None` at `deadline`.
+    pub fn receive(&mut self, deadline: Instant) -> Result<Option<Response>> {
+        let mut buf = [0u8; 512];
+        loop {
+            if let Some(m) = self.pending.pop_front() {
+                return Ok(Some(m));
+            }
+            let n = match self.port.read(&mut buf) {
+                Ok(n) => n,
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::TimedOut
+                            | std::io::ErrorKind::WouldBlock
+                            | std::io::ErrorKind::Interrupted
+                    ) =>
+                {
+                    0
+                }
+                Err(e) => return Err(e).context("cannot read from the probe"),
+            };
+            for b in buf.iter().take(n) {
+                match self.decoder.feed::<Response>(*b) {
+                    Some(Ok(m)) => {
+                        self.stats.accepted += 1;
+                        self.pending.push_back(m);
+                    }
+                    Some(Err(e)) => {
+                        self.stats.rejected += 1;
+                        self.last_error = Some(e);
+                    }
+                    None => {}
+                }
+            }
+            if self.pending.is_empty() && Instant::now() >= deadline {
+                return Ok(None);
+            }
+        }
+    }
+
+    /// Sends `req` and waits for its answer, skipping streamed messages; retries
+    /// on silence. A Nack is an answer (returned, not an error).
+    pub fn request(&mut self, req: &Request) -> Result<Response> {
+        for attempt in 1..=self.attempts {
+            self.send(req)?;
+            let deadline = Instant::now() + self.timeout;
+            while let Some(m) = self.receive(deadline)? {
+                if answers(req, &m) {
+                    return Ok(m);
+                }
+            }
+            if attempt < self.attempts {
+                eprintln!(
+                    "mwd-calib: no answer to {:?} within {:?} (attempt {attempt} of {}), retrying",
+                    req.command(),
+                    self.timeout,
+                    self.attempts
+                );
+            }
+        }
+        let detail = self
+            .last_error
+            .map(|e| format!(" (last link error: {e})"))
+            .unwrap_or_default();
+        bail!(
+            "the probe did not answer {:?} after {} attempts of {:?}{detail}: check the port, the baud rate and that the probe is powered",
+            req.command(),
+            self.attempts,
+            self.timeout
+        )
+    }
+
+    /// Like [`Self::request`], but a Nack becomes an error naming its reason.
+    pub fn expect_ack(&mut self, req: &Request) -> Result<Response> {
+        match self.request(req)? {
+            Response::Nack { command, reason } => {
+                bail!("the probe refused {command:?}: {reason:?}")
+            }
+            other => Ok(other),
+        }
+    }
+
+    /// Waits for the next streamed message that `keep` accepts.
+    pub fn next_streamed<T>(
+        &mut self,
+        deadline: Instant,
+        keep: impl Fn(&Response) -> Option<T>,
+    ) -> Result<Option<T>> {
+        while let Some(m) = self.receive(deadline)? {
+            if let Some(v) = keep(&m) {
+                return Ok(Some(v));
+            }
+        }
+        Ok(None)
+    }
+
+    /// Discards whatever arrives for `quiet`.
+    pub fn drain(&mut self, quiet: Duration) -> Result<()> {
+        let deadline = Instant::now() + quiet;
+        while self.receive(deadline)?.is_some() {}
+        Ok(())
+    }
+}
+
+/// Does `m` answer `req`?
+pub fn answers(req: &Request, m: &Response) -> bool {
+    match (req, m) {
+        (Request::Ping { nonce }, Response::Pong { nonce: n }) => nonce == n,
+        (Request::GetInfo, Response::Info(_)) => true,
+        (Request::GetCalibration, Response::Calibration(_)) => true,
+        (_, Response::Ack(c)) | (_, Response::Nack { command: c, .. }) => *c == req.command(),
+        _ => false,
+    }
+}
