@@ -57,13 +57,15 @@ impl HostLink {
         }
     }
 
-    /// Sends one request frame.
+    /// Sends one request frame. A leading delimiter ends whatever partial frame a
+    /// broken earlier transfer left in the probe's receiver, so this one is not lost.
     pub fn send(&mut self, req: &Request) -> Result<()> {
-        let mut buf = [0u8; MAX_FRAME_LEN];
-        let n = encode_frame(req, &mut buf)
+        let mut buf = [0u8; MAX_FRAME_LEN + 1];
+        let (_lead, rest) = buf.split_at_mut(1);
+        let n = encode_frame(req, rest)
             .map_err(|e| anyhow!("cannot encode {:?}: {e}", req.command()))?;
         self.port
-            .write_all(buf.get(..n).unwrap_or(&[]))
+            .write_all(buf.get(..n + 1).unwrap_or(&[]))
             .context("cannot write to the probe")?;
         self.port.flush().context("cannot write to the probe")
     }
@@ -72,6 +74,10 @@ impl HostLink {
     pub fn receive(&mut self, deadline: Instant) -> Result<Option<Response>> {
         let mut buf = [0u8; 512];
         loop {
+            // A continuous stream must not keep a caller past its deadline.
+            if Instant::now() >= deadline {
+                return Ok(None);
+            }
             if let Some(m) = self.pending.pop_front() {
                 return Ok(Some(m));
             }
@@ -101,9 +107,6 @@ impl HostLink {
                     }
                     None => {}
                 }
-            }
-            if self.pending.is_empty() && Instant::now() >= deadline {
-                return Ok(None);
             }
         }
     }

@@ -3,6 +3,7 @@
 //! settable orientation, with noise), on a pseudo-terminal it creates (printing the
 //! device path) or on a given serial device. `mwd-calib probe …` talks to it exactly
 //! as to a probe; it also accepts `probe orient` to move its simulated stand.
+//! `MWD_SIM_DEBUG=1` prints every request and dropped frame to standard error.
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
@@ -156,12 +157,15 @@ fn run(a: &Args) -> Result<()> {
     let mut next_sample = start;
     let mut decoder = FrameDecoder::new();
     let mut buf = [0u8; 512];
-    let mut frame = [0u8; MAX_FRAME_LEN];
+    // A leading delimiter closes any partial frame in the host's receiver.
+    let mut frame = [0u8; MAX_FRAME_LEN + 1];
     let mut dropped = 0u64;
+    let debug = std::env::var_os("MWD_SIM_DEBUG").is_some();
     let mut send = |port: &mut Box<dyn serialport::SerialPort>, msg: &mwd_hal::link::Response| {
-        if let Ok(n) = encode_frame(msg, &mut frame) {
+        let (_lead, rest) = frame.split_at_mut(1);
+        if let Ok(n) = encode_frame(msg, rest) {
             // A full line buffer (no host reading) drops the frame, as a UART would.
-            if port.write_all(frame.get(..n).unwrap_or(&[])).is_err() {
+            if port.write_all(frame.get(..n + 1).unwrap_or(&[])).is_err() {
                 dropped += 1;
             }
         }
@@ -175,9 +179,16 @@ fn run(a: &Args) -> Result<()> {
         match port.read(&mut buf) {
             Ok(n) => {
                 for b in buf.iter().take(n) {
-                    if let Some(Ok(req)) = decoder.feed::<Request>(*b) {
-                        let resp = server.handle(req, &mut Stand(&mut fe));
-                        send(&mut port, &resp);
+                    match decoder.feed::<Request>(*b) {
+                        Some(Ok(req)) => {
+                            if debug {
+                                eprintln!("mwd-probe-sim: request {:?}", req.command());
+                            }
+                            let resp = server.handle(req, &mut Stand(&mut fe));
+                            send(&mut port, &resp);
+                        }
+                        Some(Err(e)) if debug => eprintln!("mwd-probe-sim: dropped a frame: {e}"),
+                        _ => {}
                     }
                 }
             }

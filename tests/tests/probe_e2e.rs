@@ -1,0 +1,167 @@
+//! End to end on one machine through a real pseudo-terminal: emulator up → `probe
+//! capture` a stand run → `fit` → `probe upload` → `probe stream` at new
+//! orientations within the Table 1 accuracy → `probe download` returns the same
+//! blob, byte for byte.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use mwd_acceptance::{binary, Emulator};
+use mwd_core::angle_difference;
+use std::process::Command;
+
+fn calib(args: &[&str]) -> String {
+    let out = Command::new(binary("mwd-calib"))
+        .args(args)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "mwd-calib {args:?} failed:\n{stderr}");
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn capture_fit_upload_stream_download() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
+    let emu = Emulator::start(&["--speed", "20", "--seed", "5", "--max-seconds", "300"]);
+    let port = emu.port.as_str();
+    let stand = dir.join("stand.csv");
+    let cal = dir.join("probe.cal");
+    let back = dir.join("back.cal");
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+
+    let info = calib(&["probe", "--port", port, "info"]);
+    assert!(
+        info.contains("calibrated    no") && info.contains("simulated     yes"),
+        "{info}"
+    );
+    calib(&[
+        "probe",
+        "--port",
+        port,
+        "capture",
+        "--design",
+        "standard-24",
+        "--samples",
+        "10",
+        "--auto-stand",
+        "--field-total",
+        "53650",
+        "--dip",
+        "57.16",
+        "-o",
+        &s(&stand),
+    ]);
+    let text = std::fs::read_to_string(&stand).unwrap();
+    assert_eq!(text.lines().filter(|l| l.starts_with('P')).count(), 240);
+    let report = calib(&[
+        "fit",
+        &s(&stand),
+        "-o",
+        &s(&cal),
+        "--fit-time",
+        "2026-12-13T12:00:00Z",
+        "--probe-id",
+        "E2E-1",
+    ]);
+    assert!(report.contains("PASS"), "{report}");
+    let up = calib(&["probe", "--port", port, "upload", &s(&cal)]);
+    assert!(up.contains("verified the read-back"), "{up}");
+
+    // New orientations, not among the stand's: corrected surveys from the probe.
+    let mut worst = (0.0_f64, 0.0_f64);
+    for (inc, azi, hs) in [
+        (37.0, 211.0, 95.0),
+        (12.0, 300.0, 10.0),
+        (88.0, 45.0, 200.0),
+        (143.0, 160.0, 300.0),
+    ] {
+        calib(&[
+            "probe",
+            "--port",
+            port,
+            "orient",
+            "--inc",
+            &inc.to_string(),
+            "--azi",
+            &azi.to_string(),
+            "--hs",
+            &hs.to_string(),
+        ]);
+        let csv = calib(&[
+            "probe",
+            "--port",
+            port,
+            "stream",
+            "--csv",
+            "--settled",
+            "--count",
+            "5",
+        ]);
+        let rows: Vec<Vec<String>> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect();
+        assert_eq!(rows.len(), 5, "{csv}");
+        for r in rows {
+            let (i, a): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
+            assert_eq!(r[9], "true", "calibrated flag");
+            worst.0 = worst.0.max((i - inc).abs());
+            worst.1 = worst.1.max(angle_difference(a, azi).abs());
+        }
+    }
+    eprintln!(
+        "probe surveys at new orientations: max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°",
+        worst.0, worst.1
+    );
+    // The paper's Table 1 accuracy (and the project's target).
+    assert!(worst.0 <= 0.1 && worst.1 <= 1.0);
+    assert!(worst.0 <= 0.02 && worst.1 <= 0.10, "{worst:?}");
+
+    calib(&["probe", "--port", port, "download", "-o", &s(&back)]);
+    assert_eq!(
+        std::fs::read(&back).unwrap(),
+        std::fs::read(&cal).unwrap(),
+        "download is byte-identical"
+    );
+    let info = calib(&["probe", "--port", port, "info"]);
+    assert!(info.contains("probe id      E2E-1"), "{info}");
+}
+
+#[test]
+fn a_silent_port_times_out_with_a_clear_message() {
+    // A pty nobody serves: requests go unanswered.
+    let (_master, slave) = serialport::TTYPort::pair().unwrap();
+    let path = serialport::SerialPort::name(&slave).unwrap();
+    drop(slave);
+    let out = Command::new(binary("mwd-calib"))
+        .args([
+            "probe",
+            "--port",
+            &path,
+            "--timeout-ms",
+            "100",
+            "--attempts",
+            "2",
+            "info",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("did not answer GetInfo after 2 attempts"),
+        "{stderr}"
+    );
+    let out = Command::new(binary("mwd-calib"))
+        .args(["probe", "--port", "/dev/does-not-exist", "info"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stderr)
+        .contains("cannot open serial port /dev/does-not-exist"));
+}
