@@ -1,0 +1,178 @@
+//! The probe side of the protocol: calibrations are swapped all-or-nothing, read
+//! back byte for byte, streams honour their decimation, real probes refuse to move.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use mwd_core::blob::Calibration;
+use mwd_core::{EarthField, Orientation, ProbeCorrection, ProbeModel};
+use mwd_hal::link::{BlobBytes, BlobFault, Command, NackReason, Request, Response, StreamKind};
+use mwd_hal::probe::{Fixed, Positioner, ProbeServer};
+use mwd_hal::sim::{SimulatedFrontEnd, COUNTS_PER_G, COUNTS_PER_NT};
+use mwd_hal::FrontEnd;
+
+fn blob(id: &str) -> Vec<u8> {
+    // Counts → g and nT: the simulated front end's scale, as an identity correction.
+    let mut m = ProbeModel::<f64>::identity();
+    for a in &mut m.accelerometer.axes {
+        a.full_scale = 8_388_608.0;
+        a.coefficients[1] = 8_388_608.0 / COUNTS_PER_G;
+    }
+    for a in &mut m.magnetometer.axes {
+        a.full_scale = 8_388_608.0;
+        a.coefficients[1] = 8_388_608.0 / COUNTS_PER_NT;
+    }
+    Calibration::new(id, 0, m)
+        .unwrap()
+        .to_bytes()
+        .unwrap()
+        .to_vec()
+}
+
+fn set(p: &mut ProbeServer<111>, bytes: &[u8]) -> Response {
+    let mut b = BlobBytes::new();
+    b.extend_from_slice(bytes).unwrap();
+    p.handle(Request::SetCalibration(b), &mut Fixed)
+}
+
+#[test]
+fn calibration_is_all_or_nothing_and_reads_back_identically() {
+    let mut p = ProbeServer::<111>::new("test", 20.0, false);
+    assert_eq!(
+        p.handle(Request::GetCalibration, &mut Fixed),
+        Response::Nack {
+            command: Command::GetCalibration,
+            reason: NackReason::NoCalibration
+        }
+    );
+    let a = blob("A");
+    assert_eq!(set(&mut p, &a), Response::Ack(Command::SetCalibration));
+    let mut bad = blob("B");
+    bad[30] ^= 1;
+    assert_eq!(
+        set(&mut p, &bad),
+        Response::Nack {
+            command: Command::SetCalibration,
+            reason: NackReason::BadBlob(BlobFault::Crc)
+        }
+    );
+    assert_eq!(
+        set(&mut p, &bad[..40]),
+        Response::Nack {
+            command: Command::SetCalibration,
+            reason: NackReason::BadBlob(BlobFault::Truncated)
+        }
+    );
+    match p.handle(Request::GetCalibration, &mut Fixed) {
+        Response::Calibration(b) => {
+            assert_eq!(b.as_slice(), a.as_slice(), "the old calibration stays")
+        }
+        r => panic!("{r:?}"),
+    }
+    match p.handle(Request::GetInfo, &mut Fixed) {
+        Response::Info(i) => {
+            assert!(i.calibrated && i.probe_id == "A" && !i.simulated && i.fir_taps == 111)
+        }
+        r => panic!("{r:?}"),
+    }
+}
+
+struct Recorder(Option<(f32, f32, f32)>);
+impl Positioner for Recorder {
+    fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool {
+        self.0 = Some((inc, azi, hs));
+        true
+    }
+}
+
+#[test]
+fn only_a_simulated_probe_moves() {
+    let mut real = ProbeServer::<111>::new("real", 20.0, false);
+    let mv = Request::SetOrientation {
+        inc: 30.0,
+        azi: 10.0,
+        hs: 5.0,
+    };
+    let mut rec = Recorder(None);
+    assert_eq!(
+        real.handle(mv.clone(), &mut rec),
+        Response::Nack {
+            command: Command::SetOrientation,
+            reason: NackReason::Unsupported
+        }
+    );
+    assert_eq!(rec.0, None);
+    let mut sim = ProbeServer::<111>::new("sim", 20.0, true);
+    assert_eq!(
+        sim.handle(mv, &mut rec),
+        Response::Ack(Command::SetOrientation)
+    );
+    assert_eq!(rec.0, Some((30.0, 10.0, 5.0)));
+    let bad = Request::SetOrientation {
+        inc: 200.0,
+        azi: 0.0,
+        hs: 0.0,
+    };
+    assert!(matches!(
+        sim.handle(bad, &mut rec),
+        Response::Nack {
+            reason: NackReason::BadParameter,
+            ..
+        }
+    ));
+}
+
+#[test]
+fn streams_surveys_at_the_requested_decimation_and_accuracy() {
+    let mut p = ProbeServer::<111>::new("sim", 20.0, true);
+    assert_eq!(
+        set(&mut p, &blob("S")),
+        Response::Ack(Command::SetCalibration)
+    );
+    assert_eq!(
+        p.handle(
+            Request::StartStream {
+                kind: StreamKind::Survey,
+                decimation: 0
+            },
+            &mut Fixed
+        ),
+        Response::Nack {
+            command: Command::StartStream,
+            reason: NackReason::BadParameter
+        }
+    );
+    p.handle(
+        Request::StartStream {
+            kind: StreamKind::Survey,
+            decimation: 4,
+        },
+        &mut Fixed,
+    );
+    let truth = ProbeCorrection::new(&ProbeModel::identity());
+    let mut fe = SimulatedFrontEnd::new(truth, EarthField::DAGANG, 1e-4, 20.0, 3);
+    fe.orientation = Orientation {
+        inclination: 60.0,
+        azimuth: 123.0,
+        toolface: 45.0,
+    };
+    let mut got = Vec::new();
+    for _ in 0..400 {
+        if let Some(Response::Survey(s)) = p.on_sample(&fe.read_sample().unwrap()) {
+            got.push(s);
+        }
+    }
+    assert_eq!(got.len(), 100);
+    assert!(got.windows(2).all(|w| w[1].seq == w[0].seq + 4));
+    let last = got.last().unwrap();
+    assert!(last.settled && last.calibrated);
+    assert!(
+        (last.inc - 60.0).abs() < 0.01 && (last.azi.unwrap() - 123.0).abs() < 0.05,
+        "{last:?}"
+    );
+    p.handle(Request::StopStream, &mut Fixed);
+    assert!(p.on_sample(&fe.read_sample().unwrap()).is_none());
+}
