@@ -53,6 +53,12 @@ impl<T: Real, const N: usize> ChannelFilter<T, N> {
         Some((self.fir.process(fir, y), outcome))
     }
 
+    /// Forgets this channel's state.
+    pub fn reset(&mut self) {
+        self.limit = LimitFilter::new();
+        self.fir.reset();
+    }
+
     /// True once the FIR has seen `N` samples since start-up.
     pub fn is_settled(&self) -> bool {
         self.fir.is_settled()
@@ -115,7 +121,11 @@ impl<T: Real, const N: usize> ProbePipeline<T, N> {
 
     /// Forgets all filter state.
     pub fn reset(&mut self) {
-        self.channels = [ChannelFilter::new(); 6];
+        // In place, one channel at a time: a whole new array would be a
+        // several-kilobyte temporary on a small stack.
+        for c in &mut self.channels {
+            c.reset();
+        }
     }
 
     /// Processes one raw sample; `None` until every channel has had a finite sample.

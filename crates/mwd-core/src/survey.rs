@@ -113,7 +113,9 @@ impl<T: Real> Survey<T> {
             let den = b.z * g_xy * g_xy - g.z * (g.x * b.x + g.y * b.y);
             // Both vanish only when B is parallel to the tool axis projected on the
             // vertical plane, i.e. the field is degenerate relative to gravity.
-            let az = if num.hypot(den) <= T::vanishing() * g_xy * g_total * b_total {
+            // |num|, |den| ≤ |G|³·|B|: compare squares (no hypot, see `cross_axial`).
+            let scale = T::vanishing() * g_xy * g_total * b_total;
+            let az = if num * num + den * den <= scale * scale {
                 None
             } else {
                 Some(wrap_degrees(num.atan2(den).to_degrees()))

@@ -44,9 +44,14 @@ impl<T: Real> Vec3<T> {
         self.dot(self).sqrt()
     }
     /// Length of the cross-axis (x, y) part.
+    ///
+    /// `√(x² + y²)` rather than `hypot`: libm's `hypotf` works in double precision,
+    /// which a single-precision FPU emulates in software (hundreds of instructions);
+    /// sensor values are nowhere near where the squares could overflow, and a
+    /// non-finite result is caught where the magnitudes are checked.
     #[inline]
     pub fn cross_axial(self) -> T {
-        self.x.hypot(self.y)
+        (self.x * self.x + self.y * self.y).sqrt()
     }
     /// True when every component is finite.
     #[inline]

@@ -36,6 +36,9 @@ pub enum StreamKind {
     Raw,
     /// Filtered, corrected surveys.
     Survey,
+    /// Each sample's raw counts followed by its survey (for parity checks: the host
+    /// can recompute the survey from the same counts).
+    RawAndSurvey,
 }
 
 /// Host → probe.

@@ -187,40 +187,46 @@ impl<const N: usize> ProbeServer<N> {
         }
     }
 
-    /// Runs one sample through the pipeline; returns the message to stream, if any.
-    pub fn on_sample(&mut self, raw: &RawSample) -> Option<Response> {
+    /// Runs one sample through the pipeline; returns the messages to stream (raw
+    /// counts, survey), if any.
+    pub fn on_sample(&mut self, raw: &RawSample) -> [Option<Response>; 2] {
         self.seq = self.seq.wrapping_add(1);
         let out = self.pipeline.push(raw.gravity_counts(), raw.field_counts());
-        let (kind, decimation) = self.stream?;
+        let Some((kind, decimation)) = self.stream else {
+            return [None, None];
+        };
         if !self.seq.is_multiple_of(u32::from(decimation)) {
-            return None;
+            return [None, None];
         }
+        let raw_msg = || {
+            let [a, b, c] = raw.accelerometer;
+            let [d, e, f] = raw.magnetometer;
+            Response::Raw(RawSampleMsg {
+                seq: self.seq,
+                counts: [a, b, c, d, e, f],
+                temperature_centi_c: raw.temperature_centi_c,
+            })
+        };
+        let survey_msg = || {
+            let out = out?;
+            let s = Survey::from_vectors(out.gravity, out.field).ok()?;
+            Some(Response::Survey(SurveyMsg {
+                seq: self.seq,
+                inc: s.inclination,
+                azi: s.azimuth,
+                gtf: s.gravity_toolface,
+                mtf: s.magnetic_toolface,
+                g_total: s.g_total,
+                b_total: s.b_total,
+                dip: s.dip,
+                settled: out.settled,
+                calibrated: self.blob.is_some(),
+            }))
+        };
         match kind {
-            StreamKind::Raw => {
-                let [a, b, c] = raw.accelerometer;
-                let [d, e, f] = raw.magnetometer;
-                Some(Response::Raw(RawSampleMsg {
-                    seq: self.seq,
-                    counts: [a, b, c, d, e, f],
-                    temperature_centi_c: raw.temperature_centi_c,
-                }))
-            }
-            StreamKind::Survey => {
-                let out = out?;
-                let s = Survey::from_vectors(out.gravity, out.field).ok()?;
-                Some(Response::Survey(SurveyMsg {
-                    seq: self.seq,
-                    inc: s.inclination,
-                    azi: s.azimuth,
-                    gtf: s.gravity_toolface,
-                    mtf: s.magnetic_toolface,
-                    g_total: s.g_total,
-                    b_total: s.b_total,
-                    dip: s.dip,
-                    settled: out.settled,
-                    calibrated: self.blob.is_some(),
-                }))
-            }
+            StreamKind::Raw => [Some(raw_msg()), None],
+            StreamKind::Survey => [survey_msg(), None],
+            StreamKind::RawAndSurvey => [Some(raw_msg()), survey_msg()],
         }
     }
 

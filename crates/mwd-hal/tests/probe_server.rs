@@ -161,7 +161,7 @@ fn streams_surveys_at_the_requested_decimation_and_accuracy() {
     };
     let mut got = Vec::new();
     for _ in 0..400 {
-        if let Some(Response::Survey(s)) = p.on_sample(&fe.read_sample().unwrap()) {
+        if let [Some(Response::Survey(s)), None] = p.on_sample(&fe.read_sample().unwrap()) {
             got.push(s);
         }
     }
@@ -174,5 +174,5 @@ fn streams_surveys_at_the_requested_decimation_and_accuracy() {
         "{last:?}"
     );
     p.handle(Request::StopStream, &mut Fixed);
-    assert!(p.on_sample(&fe.read_sample().unwrap()).is_none());
+    assert_eq!(p.on_sample(&fe.read_sample().unwrap()), [None, None]);
 }

@@ -206,8 +206,8 @@ fn run(a: &Args) -> Result<()> {
         while next_sample <= now {
             next_sample += period;
             let Ok(sample) = fe.read_sample();
-            if let Some(msg) = server.on_sample(&sample) {
-                send(&mut port, &msg);
+            for msg in server.on_sample(&sample).iter().flatten() {
+                send(&mut port, msg);
             }
         }
     }

@@ -109,17 +109,26 @@ const LANES: usize = 8;
 fn dot<T: Real>(a: &[T], b: &[T]) -> T {
     let (ac, ar) = a.as_chunks::<LANES>();
     let (bc, br) = b.as_chunks::<LANES>();
-    let mut acc = [T::zero(); LANES];
+    // Written out lane by lane so it is unrolled at any optimization level
+    // (`opt-level = "s"` firmware builds included).
+    let z = T::zero();
+    let (mut a0, mut a1, mut a2, mut a3, mut a4, mut a5, mut a6, mut a7) = (z, z, z, z, z, z, z, z);
     for (x, y) in ac.iter().zip(bc) {
-        for ((s, p), q) in acc.iter_mut().zip(x).zip(y) {
-            *s = *s + *p * *q;
-        }
+        let [x0, x1, x2, x3, x4, x5, x6, x7] = *x;
+        let [y0, y1, y2, y3, y4, y5, y6, y7] = *y;
+        a0 = a0 + x0 * y0;
+        a1 = a1 + x1 * y1;
+        a2 = a2 + x2 * y2;
+        a3 = a3 + x3 * y3;
+        a4 = a4 + x4 * y4;
+        a5 = a5 + x5 * y5;
+        a6 = a6 + x6 * y6;
+        a7 = a7 + x7 * y7;
     }
     let mut tail = T::zero();
     for (p, q) in ar.iter().zip(br) {
         tail = tail + *p * *q;
     }
-    let [a0, a1, a2, a3, a4, a5, a6, a7] = acc;
     ((a0 + a4) + (a2 + a6)) + ((a1 + a5) + (a3 + a7)) + tail
 }
 
@@ -147,16 +156,18 @@ impl<T: Real, const N: usize> FirState<T, N> {
         }
     }
 
-    /// Zeroes the history.
+    /// Zeroes the history (in place: no temporary copy of the buffer).
     pub fn reset(&mut self) {
-        *self = Self::new();
+        self.buf.iter_mut().for_each(|half| half.fill(T::zero()));
+        self.end = N;
+        self.seen = 0;
     }
 
     /// Fills the history with `x`, as if `x` had been the input forever: the output
     /// then starts at the steady state instead of ramping up from zero. It does not
     /// count towards [`Self::is_settled`], which counts real samples.
     pub fn prime(&mut self, x: T) {
-        self.buf = [[x; N]; 2];
+        self.buf.iter_mut().for_each(|half| half.fill(x));
         self.end = N;
         self.seen = 0;
     }

@@ -1,0 +1,272 @@
+//! The probe firmware (`crates/mwd-probe-fw`) booted in QEMU (`mps2-an386`,
+//! Cortex-M4F): a blob made by `mwd-calib` is uploaded over the emulated UART, the
+//! firmware streams raw counts and its own surveys at known orientations, and its
+//! surveys are checked against the host's computation on the same counts (parity
+//! within f32 rounding) and against the orientation (Table 1 accuracy). A corrupted
+//! blob is refused and the old calibration stays.
+//!
+//! Needs `qemu-system-arm` (`.ci/run` installs it); set `MWD_SKIP_QEMU=1` to skip on
+//! a machine without it.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use mwd_acceptance::{binary, Emulator};
+use mwd_calib::probe_link::HostLink;
+use mwd_core::blob::Calibration;
+use mwd_core::pipeline::ProbePipeline;
+use mwd_core::{angle_difference, ProbeCorrection, Survey};
+use mwd_hal::link::{BlobBytes, BlobFault, Command, NackReason, Request, Response, StreamKind};
+use mwd_hal::probe::{calibrated_limits, paper_fir};
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command as Process, Stdio};
+use std::time::{Duration, Instant};
+
+struct Qemu(Child);
+impl Drop for Qemu {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn firmware() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../crates/mwd-probe-fw");
+    let ok = Process::new(env!("CARGO"))
+        .args(["build", "-q", "--release"])
+        .current_dir(&dir)
+        .env_remove("RUSTFLAGS")
+        .env_remove("CARGO_TARGET_DIR")
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    assert!(ok, "building the firmware failed");
+    dir.join("target/thumbv7em-none-eabihf/release/mwd-probe-fw")
+}
+
+fn calib(args: &[&str]) {
+    let out = Process::new(binary("mwd-calib"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "mwd-calib {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn firmware_in_qemu_matches_the_host() {
+    if std::env::var_os("MWD_SKIP_QEMU").is_some() {
+        eprintln!("MWD_SKIP_QEMU set: firmware test skipped");
+        return;
+    }
+    assert!(
+        Process::new("qemu-system-arm").arg("--version").output().is_ok_and(|o| o.status.success()),
+        "qemu-system-arm is not installed (apt-get install qemu-system-arm, or set MWD_SKIP_QEMU=1)"
+    );
+    // A calibration for the Table 1 probe, made the technician's way on the host
+    // emulator (same truth, same counts): capture, fit.
+    let tmp = tempfile::tempdir().unwrap();
+    let (stand, cal) = (tmp.path().join("stand.csv"), tmp.path().join("probe.cal"));
+    {
+        let emu = Emulator::start(&["--speed", "20", "--seed", "9", "--max-seconds", "120"]);
+        calib(&[
+            "probe",
+            "--port",
+            &emu.port,
+            "capture",
+            "--auto-stand",
+            "--field-total",
+            "53650",
+            "--dip",
+            "57.16",
+            "-o",
+            stand.to_str().unwrap(),
+        ]);
+    }
+    calib(&[
+        "fit",
+        stand.to_str().unwrap(),
+        "-o",
+        cal.to_str().unwrap(),
+        "--probe-id",
+        "QEMU-1",
+        "--fit-time",
+        "2026-12-13T12:00:00Z",
+    ]);
+    let blob = std::fs::read(&cal).unwrap();
+
+    let elf = firmware();
+    let mut child = Process::new("qemu-system-arm")
+        .args([
+            "-machine",
+            "mps2-an386",
+            "-display",
+            "none",
+            "-monitor",
+            "none",
+        ])
+        .args([
+            "-semihosting-config",
+            "enable=on,target=native",
+            "-serial",
+            "pty",
+            "-kernel",
+        ])
+        .arg(&elf)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let qemu = Qemu(child);
+    // QEMU names the pty on standard output, then the firmware's semihosting follows.
+    let mut pty = None;
+    let mut line = String::new();
+    for _ in 0..20 {
+        line.clear();
+        if stdout.read_line(&mut line).unwrap_or(0) == 0 {
+            break;
+        }
+        if let Some(rest) = line.split("redirected to ").nth(1) {
+            pty = rest.split(' ').next().map(String::from);
+            break;
+        }
+    }
+    let pty = pty.expect("QEMU did not report its serial pty");
+    let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
+    let sink = log.clone();
+    std::thread::spawn(move || {
+        for line in stdout.lines().map_while(Result::ok) {
+            sink.lock().unwrap().push(line);
+        }
+    });
+
+    let mut link = HostLink::open(&pty, 115_200, Duration::from_millis(2000), 5).unwrap();
+    match link.request(&Request::GetInfo).unwrap() {
+        Response::Info(i) => assert!(
+            i.firmware.starts_with("mwd-probe-fw") && !i.calibrated && i.fir_taps == 111,
+            "{i:?}"
+        ),
+        r => panic!("{r:?}"),
+    }
+    let mut b = BlobBytes::new();
+    b.extend_from_slice(&blob).unwrap();
+    assert_eq!(
+        link.request(&Request::SetCalibration(b)).unwrap(),
+        Response::Ack(Command::SetCalibration)
+    );
+    let get = |link: &mut HostLink| match link.request(&Request::GetCalibration).unwrap() {
+        Response::Calibration(b) => b.to_vec(),
+        r => panic!("{r:?}"),
+    };
+    assert_eq!(get(&mut link), blob);
+    // A corrupted blob is refused by the firmware; the old calibration stays.
+    let mut bad = blob.clone();
+    bad[40] ^= 0x08;
+    let mut bb = BlobBytes::new();
+    bb.extend_from_slice(&bad).unwrap();
+    assert_eq!(
+        link.request(&Request::SetCalibration(bb)).unwrap(),
+        Response::Nack {
+            command: Command::SetCalibration,
+            reason: NackReason::BadBlob(BlobFault::Crc)
+        }
+    );
+    assert_eq!(get(&mut link), blob);
+
+    // The host's computation: the same pipeline, in f32, from the same blob.
+    let model = Calibration::decode(&blob).unwrap().model.cast::<f32>();
+    let (lg, lb) = calibrated_limits();
+    let mut parity = 0.0_f64;
+    let mut worst = (0.0_f64, 0.0_f64);
+    let mut compared = 0;
+    for (inc, azi, hs) in [(37.0_f32, 211.0_f32, 95.0_f32), (120.0, 30.0, 250.0)] {
+        assert_eq!(
+            link.request(&Request::SetOrientation { inc, azi, hs })
+                .unwrap(),
+            Response::Ack(Command::SetOrientation)
+        );
+        assert_eq!(
+            link.request(&Request::StartStream {
+                kind: StreamKind::RawAndSurvey,
+                decimation: 1
+            })
+            .unwrap(),
+            Response::Ack(Command::StartStream)
+        );
+        let mut host =
+            ProbePipeline::<f32, 111>::new(ProbeCorrection::new(&model), paper_fir(20.0), lg, lb);
+        let mut seen = 0;
+        let mut pending_host: Option<(u32, Survey<f32>)> = None;
+        let until = Instant::now() + Duration::from_secs(30);
+        while seen < 125 && Instant::now() < until {
+            match link
+                .receive(Instant::now() + Duration::from_secs(2))
+                .unwrap()
+            {
+                Some(Response::Raw(r)) => {
+                    let [a, b, c, d, e, f] = r.counts.map(|v| v as f32);
+                    let out = host
+                        .push(mwd_core::Vec3::new(a, b, c), mwd_core::Vec3::new(d, e, f))
+                        .unwrap();
+                    pending_host = Survey::from_vectors(out.gravity, out.field)
+                        .ok()
+                        .map(|s| (r.seq, s));
+                    seen += 1;
+                }
+                Some(Response::Survey(s)) => {
+                    // After 111 shared samples both FIR histories hold the same data.
+                    if let (Some((seq, h)), true) = (pending_host, seen > 111) {
+                        assert_eq!(seq, s.seq);
+                        let d = [
+                            (h.inclination - s.inc).abs(),
+                            angle_difference(h.azimuth.unwrap(), s.azi.unwrap()).abs(),
+                            angle_difference(h.gravity_toolface.unwrap(), s.gtf.unwrap()).abs(),
+                            (h.dip - s.dip).abs(),
+                        ];
+                        parity = d.iter().fold(parity, |m, x| m.max(f64::from(*x)));
+                        worst.0 = worst.0.max(f64::from((s.inc - inc).abs()));
+                        worst.1 = worst
+                            .1
+                            .max(f64::from(angle_difference(s.azi.unwrap(), azi).abs()));
+                        compared += 1;
+                    }
+                }
+                _ => {}
+            }
+        }
+        link.request(&Request::StopStream).unwrap();
+        link.drain(Duration::from_millis(100)).unwrap();
+    }
+    let lines = log.lock().unwrap().clone();
+    eprintln!("firmware vs host parity over {compared} surveys: max difference {parity:.2e}°");
+    eprintln!(
+        "firmware surveys: max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°",
+        worst.0, worst.1
+    );
+    for l in lines
+        .iter()
+        .filter(|l| l.contains("measure") || l.contains("stack"))
+    {
+        eprintln!("  {l}");
+    }
+    assert!(compared >= 20, "only {compared} surveys compared");
+    // Same code, same IEEE single precision, same libm: bit-identical in practice;
+    // the bound allows for one f32 ulp at 360° (3e-5°).
+    assert!(parity <= 3.1e-5, "parity {parity}");
+    assert!(worst.0 <= 0.02 && worst.1 <= 0.10, "{worst:?}");
+    assert!(
+        lines
+            .iter()
+            .any(|l| l.starts_with("serving stack_high_water_bytes=")),
+        "{lines:?}"
+    );
+    drop(qemu);
+}
