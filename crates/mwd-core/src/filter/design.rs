@@ -355,9 +355,13 @@ impl FirPlan {
             };
             c * sinc * self.window.value(k, self.taps)
         };
-        let sum: f64 = (0..self.taps).map(h).sum();
+        // Mirror the first half so the taps are exactly symmetric (linear phase to the
+        // last bit; the FIR folds symmetric taps).
+        let last = self.taps - 1;
+        let hs = |k: usize| h(k.min(last - k));
+        let sum: f64 = (0..self.taps).map(hs).sum();
         for (k, o) in out.iter_mut().enumerate() {
-            *o = T::of(h(k) / sum);
+            *o = T::of(hs(k) / sum);
         }
         Ok(out)
     }

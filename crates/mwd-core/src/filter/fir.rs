@@ -27,6 +27,9 @@ pub struct FirCoefficients<T, const N: usize> {
     /// the dot product runs forward over the time-ordered history.
     reversed: [T; N],
     taps: usize,
+    /// `h[k] = h[N−1−k]` over the whole capacity: the per-sample path then folds
+    /// the pairs, one multiply for two taps.
+    symmetric: bool,
 }
 
 impl<T: Real, const N: usize> FirCoefficients<T, N> {
@@ -43,9 +46,14 @@ impl<T: Real, const N: usize> FirCoefficients<T, N> {
         for (d, s) in reversed.iter_mut().rev().zip(taps) {
             *d = *s;
         }
+        let symmetric = reversed
+            .iter()
+            .zip(reversed.iter().rev())
+            .all(|(a, b)| a == b);
         Ok(Self {
             reversed,
             taps: taps.len(),
+            symmetric,
         })
     }
 
@@ -59,6 +67,7 @@ impl<T: Real, const N: usize> FirCoefficients<T, N> {
         Self {
             reversed,
             taps: N.min(1),
+            symmetric: N <= 1,
         }
     }
 
@@ -132,6 +141,41 @@ fn dot<T: Real>(a: &[T], b: &[T]) -> T {
     ((a0 + a4) + (a2 + a6)) + ((a1 + a5) + (a3 + a7)) + tail
 }
 
+/// `Σ h[i]·x[i]` for a symmetric `h` (linear phase): `Σ h[i]·(x[i] + x[n−1−i])`
+/// over the first half, plus the middle tap: half the multiplies, four lanes.
+#[inline(always)]
+fn dot_symmetric<T: Real>(h: &[T], x: &[T]) -> T {
+    let n = h.len().min(x.len());
+    let half = n / 2;
+    let z = T::zero();
+    let (Some(hl), Some(xl), Some(xr)) = (h.get(..half), x.get(..half), x.get(n - half..n)) else {
+        return dot(h, x);
+    };
+    let mid = if n % 2 == 1 {
+        h.get(half).zip(x.get(half)).map_or(z, |(a, b)| *a * *b)
+    } else {
+        z
+    };
+    let (hc, hrem) = hl.as_chunks::<4>();
+    let (xc, xrem) = xl.as_chunks::<4>();
+    let (rrem, rc) = xr.as_rchunks::<4>();
+    let (mut a0, mut a1, mut a2, mut a3) = (z, z, z, z);
+    for ((h4, x4), r4) in hc.iter().zip(xc).zip(rc.iter().rev()) {
+        let [h0, h1, h2, h3] = *h4;
+        let [x0, x1, x2, x3] = *x4;
+        let [r0, r1, r2, r3] = *r4;
+        a0 = a0 + h0 * (x0 + r3);
+        a1 = a1 + h1 * (x1 + r2);
+        a2 = a2 + h2 * (x2 + r1);
+        a3 = a3 + h3 * (x3 + r0);
+    }
+    let mut tail = mid;
+    for ((hh, a), b) in hrem.iter().zip(xrem).zip(rrem.iter().rev()) {
+        tail = tail + *hh * (*a + *b);
+    }
+    ((a0 + a2) + (a1 + a3)) + tail
+}
+
 /// Eight consecutive outputs: `out[j] = Σ_i h[i]·x[i + j]`, `x.len() ≥ h.len() + 7`.
 #[inline(always)]
 fn dot8<T: Real>(h: &[T], x: &[T]) -> [T; LANES] {
@@ -200,6 +244,7 @@ impl<T: Real, const N: usize> FirState<T, N> {
         self.end = end + 1;
         self.seen = self.seen.saturating_add(1);
         match flat.get(end + 1 - N..end + 1) {
+            Some(window) if c.symmetric => dot_symmetric(&c.reversed, window),
             Some(window) => dot(&c.reversed, window),
             None => T::zero(),
         }
