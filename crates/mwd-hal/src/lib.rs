@@ -17,6 +17,7 @@
 )]
 
 pub mod ads131m06;
+pub mod cobs;
 pub mod front_end;
 pub mod link;
 pub mod probe;

@@ -22,7 +22,7 @@ pub const PROTOCOL_VERSION: u8 = 1;
 /// Longest frame payload (version + message + CRC), bytes.
 pub const MAX_PAYLOAD_LEN: usize = 600;
 /// Longest encoded frame including the delimiter, bytes.
-pub const MAX_FRAME_LEN: usize = cobs::max_encoding_length(MAX_PAYLOAD_LEN) + 1;
+pub const MAX_FRAME_LEN: usize = crate::cobs::max_encoded_len(MAX_PAYLOAD_LEN) + 1;
 
 const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
@@ -290,19 +290,19 @@ pub fn encode_frame<T: Serialize>(msg: &T, out: &mut [u8]) -> Result<usize, Fram
         .ok_or(FrameError::TooLarge)?
         .copy_from_slice(&crc);
     let payload = raw.get(..end + 4).ok_or(FrameError::TooLarge)?;
-    let enc = cobs::try_encode(payload, out).map_err(|_| FrameError::TooLarge)?;
+    let enc = crate::cobs::encode(payload, out).ok_or(FrameError::TooLarge)?;
     *out.get_mut(enc).ok_or(FrameError::TooLarge)? = 0;
     Ok(enc + 1)
 }
 
 /// Decodes one frame's COBS bytes (without the delimiter), in place.
 pub fn decode_frame<T: DeserializeOwned>(cobs_bytes: &mut [u8]) -> Result<T, FrameError> {
-    let n = cobs::decode_in_place(cobs_bytes).map_err(|_| FrameError::Cobs)?;
+    let n = crate::cobs::decode_in_place(cobs_bytes).ok_or(FrameError::Cobs)?;
     let frame = cobs_bytes.get(..n).ok_or(FrameError::Cobs)?;
     if n < 5 {
         return Err(FrameError::Short);
     }
-    let (body, crc) = frame.split_at(n - 4);
+    let (body, crc) = frame.split_at_checked(n - 4).ok_or(FrameError::Short)?;
     let stored = crc
         .first_chunk::<4>()
         .map(|c| u32::from_le_bytes(*c))

@@ -219,3 +219,19 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+
+    /// Our COBS interoperates with the `cobs` crate both ways.
+    #[test]
+    fn cobs_matches_the_reference_crate(data in proptest::collection::vec(any::<u8>(), 0..700)) {
+        let mut ours = vec![0u8; mwd_hal::cobs::max_encoded_len(data.len())];
+        let n = mwd_hal::cobs::encode(&data, &mut ours).unwrap();
+        prop_assert!(!ours[..n].contains(&0));
+        prop_assert_eq!(cobs::decode_vec(&ours[..n]).unwrap(), data.clone());
+        let mut theirs = cobs::encode_vec(&data);
+        let m = mwd_hal::cobs::decode_in_place(&mut theirs).unwrap();
+        prop_assert_eq!(&theirs[..m], &data[..]);
+    }
+}
