@@ -35,9 +35,13 @@ tools=$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/b
 if [ -x "$tools/llvm-size" ]; then
     echo "sections (bytes):"
     "$tools/llvm-size" -A "$elf" | grep -E '^\.(vector_table|text|rodata|data|bss|uninit) '
-    if "$tools/llvm-nm" "$elf" | grep -q rust_begin_unwind; then
-        echo "panic handler: reachable; panic entry points still linked:"
-        "$tools/llvm-nm" -C "$elf" | grep -E 'core::panicking::|panic_bounds_check|slice_.*fail' | sed 's/^/  /'
+    symbols=$("$tools/llvm-nm" -C "$elf")   # not piped into grep -q: pipefail + SIGPIPE
+    if grep -q rust_begin_unwind <<<"$symbols"; then
+        echo "panic handler: reachable; panic entry points still linked, and their callers:"
+        grep -E 'core::panicking::|slice_.*fail' <<<"$symbols" | sed 's/^/  /'
+        "$tools/llvm-objdump" -d --no-show-raw-insn -C "$elf" | awk '
+            /^[0-9a-f]+ <.*>:$/ { fn = $0 }
+            /bl.*core::panicking::/ { print "    called from " fn }' | sort | uniq -c
     else
         echo "panic handler: unreachable (no panic path in the image)"
     fi

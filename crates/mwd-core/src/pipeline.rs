@@ -29,6 +29,7 @@ impl<T: Real, const N: usize> Default for ChannelFilter<T, N> {
 
 impl<T: Real, const N: usize> ChannelFilter<T, N> {
     /// A channel that has seen nothing.
+    #[inline(always)]
     pub fn new() -> Self {
         Self {
             limit: LimitFilter::new(),
@@ -91,6 +92,10 @@ pub struct ProbePipeline<T, const N: usize> {
 impl<T: Real, const N: usize> ProbePipeline<T, N> {
     /// A pipeline with the given correction, FIR and limit settings (accelerometer
     /// deviation in g, magnetometer in nT).
+    ///
+    /// Inlined so the several-kilobyte value is built in its destination rather
+    /// than copied through temporaries (which a firmware stack would pay for).
+    #[inline(always)]
     pub fn new(
         correction: ProbeCorrection<T>,
         fir: FirCoefficients<T, N>,

@@ -79,7 +79,8 @@ pub struct ProbeServer<const N: usize> {
 }
 
 impl<const N: usize> ProbeServer<N> {
-    /// A probe without calibration.
+    /// A probe without calibration (inlined: see `ProbePipeline::new`).
+    #[inline(always)]
     pub fn new(firmware: &'static str, sample_rate: f32, simulated: bool) -> Self {
         let (g, b) = uncalibrated_limits();
         Self {

@@ -192,6 +192,7 @@ fn dot8<T: Real>(h: &[T], x: &[T]) -> [T; LANES] {
 
 impl<T: Real, const N: usize> FirState<T, N> {
     /// An empty (all-zero) history.
+    #[inline(always)]
     pub fn new() -> Self {
         Self {
             buf: [[T::zero(); N]; 2],
