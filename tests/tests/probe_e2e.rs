@@ -165,3 +165,65 @@ fn a_silent_port_times_out_with_a_clear_message() {
     assert!(String::from_utf8_lossy(&out.stderr)
         .contains("cannot open serial port /dev/does-not-exist"));
 }
+
+/// Without `--auto-stand`, capture prompts for each position and waits for Enter;
+/// input that ends early abandons the capture and writes nothing.
+#[test]
+fn capture_prompts_the_technician() {
+    use std::io::Write;
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("stand.csv");
+    let emu = Emulator::start(&["--speed", "20", "--max-seconds", "120"]);
+    let run = |enters: usize| {
+        let mut child = Command::new(binary("mwd-calib"))
+            .args([
+                "probe",
+                "--port",
+                &emu.port,
+                "capture",
+                "--design",
+                "table1",
+                "--samples",
+                "2",
+                "--settle",
+                "1",
+            ])
+            .args([
+                "--field-total",
+                "53650",
+                "--dip",
+                "57.16",
+                "-o",
+                out.to_str().unwrap(),
+            ])
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all("\n".repeat(enters).as_bytes())
+            .unwrap();
+        child.wait_with_output().unwrap()
+    };
+    let short = run(3);
+    assert!(!short.status.success());
+    let err = String::from_utf8_lossy(&short.stderr);
+    assert!(
+        err.contains("Set the stand to position 1 of 8: T1")
+            && err.contains("input closed before position T4"),
+        "{err}"
+    );
+    assert!(!out.exists(), "an abandoned capture writes nothing");
+    let full = run(8);
+    assert!(
+        full.status.success(),
+        "{}",
+        String::from_utf8_lossy(&full.stderr)
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(text.lines().filter(|l| l.starts_with('T')).count(), 16);
+}
