@@ -130,6 +130,18 @@ impl SimulatedFrontEnd {
     }
 }
 
+/// A simulated probe sits on a simulated stand that the link can move.
+impl crate::probe::Positioner for SimulatedFrontEnd {
+    fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool {
+        self.orientation = Orientation {
+            inclination: f64::from(inc),
+            azimuth: f64::from(azi),
+            toolface: f64::from(hs),
+        };
+        true
+    }
+}
+
 impl FrontEnd for SimulatedFrontEnd {
     type Error = core::convert::Infallible;
     fn read_sample(&mut self) -> Result<RawSample, Self::Error> {

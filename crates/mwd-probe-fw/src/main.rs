@@ -18,11 +18,11 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use mwd_core::filter::{FirState, LimitFilter};
 use mwd_core::{
-    AxisPolynomial, EarthField, Misalignment, NonOrthogonality, Orientation, ProbeCorrection,
-    ProbeModel, Qc, QcLimits, ReferenceField, Survey, TriadModel, Vec3,
+    AxisPolynomial, EarthField, Misalignment, NonOrthogonality, ProbeCorrection, ProbeModel, Qc,
+    QcLimits, ReferenceField, Survey, TriadModel, Vec3,
 };
 use mwd_hal::link::{encode_frame, FrameDecoder, Request, Response, MAX_FRAME_LEN};
-use mwd_hal::probe::{calibrated_limits, paper_fir, Positioner, ProbeServer};
+use mwd_hal::probe::{calibrated_limits, paper_fir, ProbeServer};
 use mwd_hal::sim::SimulatedFrontEnd;
 use mwd_hal::FrontEnd;
 
@@ -39,19 +39,6 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
     loop {
         cortex_m::asm::wfi();
-    }
-}
-
-struct Stand<'a>(&'a mut SimulatedFrontEnd);
-
-impl Positioner for Stand<'_> {
-    fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool {
-        self.0.orientation = Orientation {
-            inclination: f64::from(inc),
-            azimuth: f64::from(azi),
-            toolface: f64::from(hs),
-        };
-        true
     }
 }
 
@@ -293,7 +280,7 @@ fn serve(mut uart: uart::Uart, mut fe: SimulatedFrontEnd) -> ! {
             if let Some(Ok(req)) = decoder.feed::<Request>(b) {
                 let calibration =
                     matches!(req, Request::SetCalibration(_) | Request::GetCalibration);
-                let resp = server.handle(req, &mut Stand(&mut fe));
+                let resp = server.handle(req, &mut fe);
                 send(&mut uart, &resp);
                 if calibration {
                     hprintln!("serving stack_high_water_bytes={}", stack_high_water());

@@ -10,7 +10,7 @@ use clap::Parser;
 use mwd_calib::truth::Truth;
 use mwd_core::{EarthField, Orientation, ProbeCorrection};
 use mwd_hal::link::{encode_frame, FrameDecoder, Request, MAX_FRAME_LEN};
-use mwd_hal::probe::{Positioner, ProbeServer};
+use mwd_hal::probe::ProbeServer;
 use mwd_hal::sim::SimulatedFrontEnd;
 use mwd_hal::FrontEnd;
 use serialport::SerialPort;
@@ -65,19 +65,6 @@ struct Args {
     /// Stop after this many seconds of wall time.
     #[arg(long)]
     max_seconds: Option<f64>,
-}
-
-struct Stand<'a>(&'a mut SimulatedFrontEnd);
-
-impl Positioner for Stand<'_> {
-    fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool {
-        self.0.orientation = Orientation {
-            inclination: f64::from(inc),
-            azimuth: f64::from(azi),
-            toolface: f64::from(hs),
-        };
-        true
-    }
 }
 
 fn parse_orientation(s: &str) -> Result<Orientation<f64>> {
@@ -184,7 +171,7 @@ fn run(a: &Args) -> Result<()> {
                             if debug {
                                 eprintln!("mwd-probe-sim: request {:?}", req.command());
                             }
-                            let resp = server.handle(req, &mut Stand(&mut fe));
+                            let resp = server.handle(req, &mut fe);
                             send(&mut port, &resp);
                         }
                         Some(Err(e)) if debug => eprintln!("mwd-probe-sim: dropped a frame: {e}"),
