@@ -9,7 +9,7 @@ use mwd_hal::link::{BlobBytes, Request, Response, StreamKind, SurveyMsg};
 use std::fmt::Write as _;
 use std::io::BufRead;
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Prints the probe's info.
 pub fn info(link: &mut HostLink) -> Result<String> {
@@ -288,12 +288,4 @@ pub fn capture(
     }
     bar.finish_with_message("done");
     Ok(csv)
-}
-
-impl HostLink {
-    /// Stops any stream and discards what was in flight.
-    pub fn stop_streams(&mut self) -> Result<()> {
-        self.expect_ack(&Request::StopStream)?;
-        self.drain(Duration::from_millis(20))
-    }
 }

@@ -2,7 +2,9 @@
 //! timeouts and retries, streamed messages collected on the way.
 
 use anyhow::{anyhow, bail, Context, Result};
-use mwd_hal::link::{encode_frame, FrameDecoder, FrameError, Request, Response, MAX_FRAME_LEN};
+use mwd_hal::link::{
+    encode_wire_frame, FrameDecoder, FrameError, Request, Response, MAX_WIRE_FRAME_LEN,
+};
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
 
@@ -57,15 +59,13 @@ impl HostLink {
         }
     }
 
-    /// Sends one request frame. A leading delimiter ends whatever partial frame a
-    /// broken earlier transfer left in the probe's receiver, so this one is not lost.
+    /// Sends one request frame (with the leading delimiter of [`encode_wire_frame`]).
     pub fn send(&mut self, req: &Request) -> Result<()> {
-        let mut buf = [0u8; MAX_FRAME_LEN + 1];
-        let (_lead, rest) = buf.split_at_mut(1);
-        let n = encode_frame(req, rest)
+        let mut buf = [0u8; MAX_WIRE_FRAME_LEN];
+        let n = encode_wire_frame(req, &mut buf)
             .map_err(|e| anyhow!("cannot encode {:?}: {e}", req.command()))?;
         self.port
-            .write_all(buf.get(..n + 1).unwrap_or(&[]))
+            .write_all(buf.get(..n).unwrap_or(&[]))
             .context("cannot write to the probe")?;
         self.port.flush().context("cannot write to the probe")
     }
@@ -83,16 +83,7 @@ impl HostLink {
             }
             let n = match self.port.read(&mut buf) {
                 Ok(n) => n,
-                Err(e)
-                    if matches!(
-                        e.kind(),
-                        std::io::ErrorKind::TimedOut
-                            | std::io::ErrorKind::WouldBlock
-                            | std::io::ErrorKind::Interrupted
-                    ) =>
-                {
-                    0
-                }
+                Err(e) if is_quiet(&e) => 0,
                 Err(e) => return Err(e).context("cannot read from the probe"),
             };
             for b in buf.iter().take(n) {
@@ -167,12 +158,24 @@ impl HostLink {
         Ok(None)
     }
 
+    /// Stops any stream and discards what was in flight.
+    pub fn stop_streams(&mut self) -> Result<()> {
+        self.expect_ack(&Request::StopStream)?;
+        self.drain(Duration::from_millis(20))
+    }
+
     /// Discards whatever arrives for `quiet`.
     pub fn drain(&mut self, quiet: Duration) -> Result<()> {
         let deadline = Instant::now() + quiet;
         while self.receive(deadline)?.is_some() {}
         Ok(())
     }
+}
+
+/// A read that found nothing yet (the port's timeout), as opposed to a failure.
+pub fn is_quiet(e: &std::io::Error) -> bool {
+    use std::io::ErrorKind::{Interrupted, TimedOut, WouldBlock};
+    matches!(e.kind(), TimedOut | WouldBlock | Interrupted)
 }
 
 /// Does `m` answer `req`?

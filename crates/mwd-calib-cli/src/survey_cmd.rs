@@ -119,7 +119,6 @@ pub const PASSTHROUGH_COLUMNS: [&str; 3] = ["id", "t", "temp"];
 
 /// Surveys every row of a raw CSV table.
 pub fn survey_table(table: &Table, s: &SurveySettings) -> Result<Vec<SurveyRow>, InputError> {
-    let has_declination = s.azimuth_reference.is_some();
     table
         .rows()
         .map(|row| {
@@ -145,11 +144,7 @@ pub fn survey_table(table: &Table, s: &SurveySettings) -> Result<Vec<SurveyRow>,
                 temp: row.optional_number("temp")?,
                 inc: survey.inclination,
                 azi: survey.azimuth,
-                azi_true: if has_declination {
-                    s.azimuth_reference.and_then(|r| survey.azimuth_from(r))
-                } else {
-                    None
-                },
+                azi_true: s.azimuth_reference.and_then(|r| survey.azimuth_from(r)),
                 gtf: survey.gravity_toolface,
                 mtf: survey.magnetic_toolface,
                 toolface: survey.toolface(s.toolface_switch).map(|t| match t {

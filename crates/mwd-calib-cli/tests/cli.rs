@@ -7,19 +7,11 @@
     clippy::panic
 )]
 
-use assert_cmd::Command;
+mod common;
+use common::*;
+
 use predicates::prelude::*;
-use std::path::{Path, PathBuf};
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures")
-        .join(name)
-}
-
-fn tool() -> Command {
-    Command::cargo_bin("mwd-calib").unwrap()
-}
+use std::path::Path;
 
 /// Files in `dir`, to show nothing (not even a temporary) was left behind.
 fn listing(dir: &Path) -> Vec<String> {

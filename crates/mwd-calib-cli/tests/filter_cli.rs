@@ -6,12 +6,10 @@
     clippy::panic
 )]
 
-use assert_cmd::Command;
-use predicates::prelude::*;
+mod common;
+use common::*;
 
-fn tool() -> Command {
-    Command::cargo_bin("mwd-calib").unwrap()
-}
+use predicates::prelude::*;
 
 #[test]
 fn designs_the_papers_example() {

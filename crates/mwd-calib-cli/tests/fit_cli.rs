@@ -8,19 +8,10 @@
     clippy::panic
 )]
 
-use assert_cmd::Command;
+mod common;
+use common::*;
+
 use predicates::prelude::*;
-use std::path::{Path, PathBuf};
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures")
-        .join(name)
-}
-
-fn tool() -> Command {
-    Command::cargo_bin("mwd-calib").unwrap()
-}
 
 fn stand_text() -> String {
     std::fs::read_to_string(fixture("stand.csv")).unwrap()

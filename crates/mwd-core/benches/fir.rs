@@ -7,21 +7,12 @@
 )]
 
 use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use mwd_core::filter::{FirCoefficients, FirSpec, FirState, LimitConfig, WindowFamily};
+use mwd_core::filter::{FirCoefficients, FirSpec, FirState, LimitConfig};
 use mwd_core::pipeline::ProbePipeline;
 use mwd_core::{ProbeCorrection, ProbeModel, Vec3};
 
 fn paper_taps<T: mwd_core::Real>() -> [T; 111] {
-    let plan = FirSpec::Paper {
-        sample_rate: 20.0,
-        f0: 0.5,
-        n: 0.5,
-        ct: 0.8,
-        window: WindowFamily::Hamming,
-        attenuation_db: None,
-    }
-    .plan()
-    .unwrap();
+    let plan = FirSpec::paper_example(20.0).plan().unwrap();
     let mut taps = [T::zero(); 111];
     plan.taps_into(&mut taps).unwrap();
     taps

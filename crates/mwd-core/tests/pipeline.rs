@@ -7,7 +7,7 @@
     clippy::panic
 )]
 
-use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig, WindowFamily};
+use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig};
 use mwd_core::pipeline::ProbePipeline;
 use mwd_core::{
     ideal_vectors, AxisPolynomial, EarthField, Misalignment, NonOrthogonality, Orientation,
@@ -69,16 +69,7 @@ fn a_probe_at_rest_reads_its_orientation_and_ignores_a_spike() {
     let (g, b) = ideal_vectors(o, EarthField::DAGANG);
     let (g_raw, b_raw) = truth_probe.sense(g, b).unwrap();
 
-    let plan = FirSpec::Paper {
-        sample_rate: 20.0,
-        f0: 0.5,
-        n: 0.5,
-        ct: 0.8,
-        window: WindowFamily::Hamming,
-        attenuation_db: None,
-    }
-    .plan()
-    .unwrap();
+    let plan = FirSpec::paper_example(20.0).plan().unwrap();
     let mut taps = [0.0_f32; 111];
     plan.taps_into(&mut taps).unwrap();
     let mut p = ProbePipeline::<f32, 111>::new(

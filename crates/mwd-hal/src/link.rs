@@ -364,13 +364,25 @@ impl FrameDecoder {
     }
 }
 
-/// Writes one message as a frame to `w`.
+/// Room for a frame on the wire: [`MAX_FRAME_LEN`] plus the leading delimiter.
+pub const MAX_WIRE_FRAME_LEN: usize = MAX_FRAME_LEN + 1;
+
+/// Encodes `msg` as sent on the wire: a leading `0x00`, which closes whatever partial
+/// frame a broken earlier transfer left in the receiver (so this frame is not lost
+/// with it), then the frame. Returns the length written to `out`.
+pub fn encode_wire_frame<T: Serialize>(msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
+    let (lead, rest) = out.split_first_mut().ok_or(FrameError::TooLarge)?;
+    *lead = 0;
+    Ok(1 + encode_frame(msg, rest)?)
+}
+
+/// Writes one message to `w` as [`encode_wire_frame`] lays it out.
 pub fn write_message<W: embedded_io::Write, T: Serialize>(
     w: &mut W,
     msg: &T,
 ) -> Result<(), LinkError<W::Error>> {
-    let mut frame = [0u8; MAX_FRAME_LEN];
-    let n = encode_frame(msg, &mut frame).map_err(LinkError::Frame)?;
+    let mut frame = [0u8; MAX_WIRE_FRAME_LEN];
+    let n = encode_wire_frame(msg, &mut frame).map_err(LinkError::Frame)?;
     w.write_all(frame.get(..n).unwrap_or(&[]))
         .map_err(LinkError::Io)?;
     w.flush().map_err(LinkError::Io)

@@ -3,11 +3,10 @@
 
 use crate::front_end::RawSample;
 use crate::link::{
-    BlobBytes, Command, NackReason, ProbeInfo, RawSampleMsg, Request, Response, StreamKind,
-    SurveyMsg,
+    BlobBytes, NackReason, ProbeInfo, RawSampleMsg, Request, Response, StreamKind, SurveyMsg,
 };
 use mwd_core::blob::Calibration;
-use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig, WindowFamily};
+use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig};
 use mwd_core::pipeline::ProbePipeline;
 use mwd_core::{ProbeCorrection, ProbeModel, Survey};
 
@@ -44,14 +43,7 @@ pub fn uncalibrated_limits() -> (LimitConfig<f32>, LimitConfig<f32>) {
 /// The paper's FIR (f0 0.5 Hz, n 0.5, Ct 0.8, Hamming: 111 taps at 20 Hz) for
 /// `sample_rate`; a pass-through filter if that design does not fit `N` taps.
 pub fn paper_fir<const N: usize>(sample_rate: f64) -> FirCoefficients<f32, N> {
-    let spec = FirSpec::Paper {
-        sample_rate,
-        f0: 0.5,
-        n: 0.5,
-        ct: 0.8,
-        window: WindowFamily::Hamming,
-        attenuation_db: None,
-    };
+    let spec = FirSpec::paper_example(sample_rate);
     let mut taps = [0.0_f32; N];
     let designed = spec
         .plan()
@@ -230,20 +222,4 @@ impl<const N: usize> ProbeServer<N> {
             StreamKind::RawAndSurvey => [Some(raw_msg()), survey_msg()],
         }
     }
-
-    /// Is the `command` in flight a stream? (For a host deciding what to expect.)
-    pub fn streaming(&self) -> Option<StreamKind> {
-        self.stream.map(|(k, _)| k)
-    }
-
-    /// The command set, for documentation and tests.
-    pub const COMMANDS: [Command; 7] = [
-        Command::Ping,
-        Command::GetInfo,
-        Command::GetCalibration,
-        Command::SetCalibration,
-        Command::StartStream,
-        Command::StopStream,
-        Command::SetOrientation,
-    ];
 }

@@ -21,7 +21,7 @@ use mwd_core::{
     AxisPolynomial, EarthField, Misalignment, NonOrthogonality, ProbeCorrection, ProbeModel, Qc,
     QcLimits, ReferenceField, Survey, TriadModel, Vec3,
 };
-use mwd_hal::link::{encode_frame, FrameDecoder, Request, Response, MAX_FRAME_LEN};
+use mwd_hal::link::{encode_frame, write_message, FrameDecoder, Request, Response, MAX_FRAME_LEN};
 use mwd_hal::probe::{calibrated_limits, paper_fir, ProbeServer};
 use mwd_hal::sim::SimulatedFrontEnd;
 use mwd_hal::FrontEnd;
@@ -85,13 +85,8 @@ fn stack_high_water() -> usize {
 }
 
 fn send(uart: &mut uart::Uart, msg: &Response) {
-    let mut frame = [0u8; MAX_FRAME_LEN + 1];
-    let (_lead, rest) = frame.split_at_mut(1);
-    if let Ok(n) = encode_frame(msg, rest) {
-        for b in frame.iter().take(n + 1) {
-            uart.write_byte(*b);
-        }
-    }
+    // The UART's writes cannot fail; a message too large for a frame is dropped.
+    let _ = write_message(uart, msg);
 }
 
 /// Measures each pipeline stage, `REPS` times, and prints the SysTick ticks.
@@ -306,15 +301,4 @@ fn serve(mut uart: uart::Uart, mut fe: SimulatedFrontEnd) -> ! {
             }
         }
     }
-}
-
-// Keep the generated constants' types in scope for `include!`.
-#[allow(dead_code)]
-fn _types(
-    _: AxisPolynomial<f64>,
-    _: NonOrthogonality<f64>,
-    _: Misalignment<f64>,
-    _: TriadModel<f64>,
-    _: EarthField<f64>,
-) {
 }

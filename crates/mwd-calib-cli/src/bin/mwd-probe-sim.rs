@@ -7,9 +7,10 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
+use mwd_calib::probe_link::is_quiet;
 use mwd_calib::truth::Truth;
 use mwd_core::{EarthField, Orientation, ProbeCorrection};
-use mwd_hal::link::{encode_frame, FrameDecoder, Request, MAX_FRAME_LEN};
+use mwd_hal::link::{encode_wire_frame, FrameDecoder, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::probe::ProbeServer;
 use mwd_hal::sim::SimulatedFrontEnd;
 use mwd_hal::FrontEnd;
@@ -144,17 +145,12 @@ fn run(a: &Args) -> Result<()> {
     let mut next_sample = start;
     let mut decoder = FrameDecoder::new();
     let mut buf = [0u8; 512];
-    // A leading delimiter closes any partial frame in the host's receiver.
-    let mut frame = [0u8; MAX_FRAME_LEN + 1];
-    let mut dropped = 0u64;
+    let mut frame = [0u8; MAX_WIRE_FRAME_LEN];
     let debug = std::env::var_os("MWD_SIM_DEBUG").is_some();
     let mut send = |port: &mut Box<dyn serialport::SerialPort>, msg: &mwd_hal::link::Response| {
-        let (_lead, rest) = frame.split_at_mut(1);
-        if let Ok(n) = encode_frame(msg, rest) {
+        if let Ok(n) = encode_wire_frame(msg, &mut frame) {
             // A full line buffer (no host reading) drops the frame, as a UART would.
-            if port.write_all(frame.get(..n + 1).unwrap_or(&[])).is_err() {
-                dropped += 1;
-            }
+            let _ = port.write_all(frame.get(..n).unwrap_or(&[]));
         }
     };
     loop {
@@ -179,13 +175,7 @@ fn run(a: &Args) -> Result<()> {
                     }
                 }
             }
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    std::io::ErrorKind::TimedOut
-                        | std::io::ErrorKind::WouldBlock
-                        | std::io::ErrorKind::Interrupted
-                ) => {}
+            Err(e) if is_quiet(&e) => {}
             // The host end closed: keep serving (a new host may open the pty).
             Err(_) => std::thread::sleep(Duration::from_millis(5)),
         }

@@ -193,6 +193,19 @@ fn odd_at_least(n: f64) -> Result<usize, DesignError> {
 }
 
 impl FirSpec {
+    /// The paper's example and the probe's filter: `f0` 0.5 Hz, `n` 0.5, `Ct` 0.8,
+    /// Hamming (111 taps at 20 Hz).
+    pub const fn paper_example(sample_rate: f64) -> Self {
+        FirSpec::Paper {
+            sample_rate,
+            f0: 0.5,
+            n: 0.5,
+            ct: 0.8,
+            window: WindowFamily::Hamming,
+            attenuation_db: None,
+        }
+    }
+
     /// Checks the parameters and works out the design.
     pub fn plan(&self) -> Result<FirPlan, DesignError> {
         match *self {
