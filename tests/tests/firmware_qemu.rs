@@ -17,7 +17,7 @@
 use mwd_acceptance::{binary, Emulator};
 use mwd_calib::probe_link::HostLink;
 use mwd_core::blob::Calibration;
-use mwd_core::pipeline::ProbePipeline;
+use mwd_core::pipeline::{PipelineState, ProbePipeline};
 use mwd_core::{angle_difference, ProbeCorrection, Survey};
 use mwd_hal::link::{BlobBytes, BlobFault, Command, NackReason, Request, Response, StreamKind};
 use mwd_hal::probe::{calibrated_limits, paper_fir};
@@ -201,8 +201,14 @@ fn firmware_in_qemu_matches_the_host() {
             .unwrap(),
             Response::Ack(Command::StartStream)
         );
-        let mut host =
-            ProbePipeline::<f32, 111>::new(ProbeCorrection::new(&model), paper_fir(20.0), lg, lb);
+        let mut state = PipelineState::new();
+        let mut host = ProbePipeline::<f32, 111>::new(
+            &mut state,
+            ProbeCorrection::new(&model),
+            paper_fir(20.0),
+            lg,
+            lb,
+        );
         let mut seen = 0;
         let mut pending_host: Option<(u32, Survey<f32>)> = None;
         let until = Instant::now() + Duration::from_secs(30);

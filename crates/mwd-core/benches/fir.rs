@@ -6,9 +6,9 @@
     clippy::indexing_slicing
 )]
 
-use criterion::{black_box, criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
 use mwd_core::filter::{FirCoefficients, FirSpec, FirState, LimitConfig};
-use mwd_core::pipeline::ProbePipeline;
+use mwd_core::pipeline::{PipelineState, ProbePipeline};
 use mwd_core::{ProbeCorrection, ProbeModel, Vec3};
 
 fn paper_taps<T: mwd_core::Real>() -> [T; 111] {
@@ -60,9 +60,10 @@ fn bench(c: &mut Criterion) {
     let limit_g = LimitConfig::new(0.05_f32, 5).unwrap();
     let limit_b = LimitConfig::new(500.0_f32, 5).unwrap();
     g.bench_function("six channels, 111 taps, f32, per sample", |b| {
-        b.iter_batched_ref(
-            || ProbePipeline::<f32, 111>::new(correction, c32, limit_g, limit_b),
-            |p| {
+        let mut state = Box::new(PipelineState::<f32, 111>::new());
+        b.iter(|| {
+            let mut p = ProbePipeline::new(&mut state, correction, c32, limit_g, limit_b);
+            {
                 let mut last = None;
                 for k in 0..256 {
                     let s = (k as f32 * 0.01).sin() * 0.001;
@@ -72,9 +73,8 @@ fn bench(c: &mut Criterion) {
                     );
                 }
                 last
-            },
-            BatchSize::SmallInput,
-        )
+            }
+        })
     });
     g.finish();
 }

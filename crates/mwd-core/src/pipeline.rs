@@ -30,7 +30,7 @@ impl<T: Real, const N: usize> Default for ChannelFilter<T, N> {
 impl<T: Real, const N: usize> ChannelFilter<T, N> {
     /// A channel that has seen nothing.
     #[inline(always)]
-    pub fn new() -> Self {
+    pub const fn new() -> Self {
         Self {
             limit: LimitFilter::new(),
             fir: FirState::new(),
@@ -79,36 +79,63 @@ pub struct PipelineOutput<T> {
     pub held: u8,
 }
 
-/// The whole six-channel pipeline with one shared FIR.
-#[derive(Debug, Clone)]
-pub struct ProbePipeline<T, const N: usize> {
+/// The six channels' filter state (limit filters and FIR histories, `2N` samples
+/// each): the bulk of a probe's RAM, kept apart from the pipeline's settings.
+///
+/// Rust cannot promise to build a several-kilobyte value in place, and every
+/// temporary copy costs a firmware stack that much. [`PipelineState::new`] is a
+/// `const fn` whose value is all zero bits, so firmware keeps the state in a
+/// `static` (in `.bss`: no flash, no copy) and lends it to a [`ProbePipeline`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PipelineState<T, const N: usize> {
+    channels: [ChannelFilter<T, N>; 6],
+}
+
+impl<T: Real, const N: usize> Default for PipelineState<T, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: Real, const N: usize> PipelineState<T, N> {
+    /// Six channels that have seen nothing.
+    pub const fn new() -> Self {
+        Self {
+            channels: [ChannelFilter::new(); 6],
+        }
+    }
+}
+
+/// The whole six-channel pipeline with one shared FIR, running on a borrowed
+/// [`PipelineState`].
+#[derive(Debug)]
+pub struct ProbePipeline<'s, T, const N: usize> {
     correction: ProbeCorrection<T>,
     fir: FirCoefficients<T, N>,
     accelerometer_limit: LimitConfig<T>,
     magnetometer_limit: LimitConfig<T>,
-    channels: [ChannelFilter<T, N>; 6],
+    state: &'s mut PipelineState<T, N>,
 }
 
-impl<T: Real, const N: usize> ProbePipeline<T, N> {
+impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
     /// A pipeline with the given correction, FIR and limit settings (accelerometer
-    /// deviation in g, magnetometer in nT).
-    ///
-    /// Inlined so the several-kilobyte value is built in its destination rather
-    /// than copied through temporaries (which a firmware stack would pay for).
-    #[inline(always)]
+    /// deviation in g, magnetometer in nT) on `state`, which it resets.
     pub fn new(
+        state: &'s mut PipelineState<T, N>,
         correction: ProbeCorrection<T>,
         fir: FirCoefficients<T, N>,
         accelerometer_limit: LimitConfig<T>,
         magnetometer_limit: LimitConfig<T>,
     ) -> Self {
-        Self {
+        let mut pipeline = Self {
             correction,
             fir,
             accelerometer_limit,
             magnetometer_limit,
-            channels: [ChannelFilter::new(); 6],
-        }
+            state,
+        };
+        pipeline.reset();
+        pipeline
     }
 
     /// Replaces the correction (the filters' state is kept: it is in linearized
@@ -128,7 +155,7 @@ impl<T: Real, const N: usize> ProbePipeline<T, N> {
     pub fn reset(&mut self) {
         // In place, one channel at a time: a whole new array would be a
         // several-kilobyte temporary on a small stack.
-        for c in &mut self.channels {
+        for c in &mut self.state.channels {
             c.reset();
         }
     }
@@ -142,6 +169,7 @@ impl<T: Real, const N: usize> ProbePipeline<T, N> {
         let mut complete = true;
         let inputs = g.into_iter().chain(b);
         for (i, ((ch, x), y)) in self
+            .state
             .channels
             .iter_mut()
             .zip(inputs)
@@ -170,7 +198,7 @@ impl<T: Real, const N: usize> ProbePipeline<T, N> {
         Some(PipelineOutput {
             gravity: self.correction.accelerometer.align(Vec3::new(gx, gy, gz)),
             field: self.correction.magnetometer.align(Vec3::new(bx, by, bz)),
-            settled: self.channels.iter().all(ChannelFilter::is_settled),
+            settled: self.state.channels.iter().all(ChannelFilter::is_settled),
             held,
         })
     }

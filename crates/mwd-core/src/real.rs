@@ -9,6 +9,8 @@ use num_traits::{Float, FloatConst};
 /// adds an infallible conversion from `f64` literals, so no code path needs an
 /// `unwrap` that could panic in the firmware.
 pub trait Real: Float + FloatConst + Default + core::fmt::Debug + 'static {
+    /// Zero, usable in `const fn`s (state that firmware places in a `static`).
+    const ZERO: Self;
     /// Converts an `f64` constant or parameter (rounding to nearest for `f32`).
     fn of(x: f64) -> Self;
     /// Widens to `f64` (exact for both implementations).
@@ -22,6 +24,7 @@ pub trait Real: Float + FloatConst + Default + core::fmt::Debug + 'static {
 }
 
 impl Real for f32 {
+    const ZERO: Self = 0.0;
     #[inline]
     fn of(x: f64) -> Self {
         x as f32
@@ -33,6 +36,7 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    const ZERO: Self = 0.0;
     #[inline]
     fn of(x: f64) -> Self {
         x

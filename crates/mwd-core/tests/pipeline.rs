@@ -8,7 +8,7 @@
 )]
 
 use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig};
-use mwd_core::pipeline::ProbePipeline;
+use mwd_core::pipeline::{PipelineState, ProbePipeline};
 use mwd_core::{
     ideal_vectors, AxisPolynomial, EarthField, Misalignment, NonOrthogonality, Orientation,
     ProbeCorrection, ProbeModel, Survey, TriadModel, Vec3,
@@ -72,7 +72,9 @@ fn a_probe_at_rest_reads_its_orientation_and_ignores_a_spike() {
     let plan = FirSpec::paper_example(20.0).plan().unwrap();
     let mut taps = [0.0_f32; 111];
     plan.taps_into(&mut taps).unwrap();
+    let mut state = PipelineState::new();
     let mut p = ProbePipeline::<f32, 111>::new(
+        &mut state,
         ProbeCorrection::new(&m.cast()),
         FirCoefficients::new(&taps).unwrap(),
         LimitConfig::new(0.02, 5).unwrap(),

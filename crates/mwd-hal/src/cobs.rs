@@ -9,28 +9,54 @@ pub const fn max_encoded_len(n: usize) -> usize {
 
 /// Encodes `src` into `dst` (no delimiter); `None` if `dst` is too small.
 pub fn encode(src: &[u8], dst: &mut [u8]) -> Option<usize> {
+    let from = overhead(src.len());
+    dst.get_mut(from..from + src.len())?.copy_from_slice(src);
+    encode_in_place(dst, from, src.len())
+}
+
+/// Most code bytes an encoding of `len` bytes adds.
+const fn overhead(len: usize) -> usize {
+    len / 254 + 1
+}
+
+/// Encodes `buf[from..from + len]` into the front of `buf`, in place (no
+/// delimiter); returns the encoded length. The encoding is longer than its input by
+/// at most `len / 254 + 1` bytes, so with `from` at least that no byte is
+/// overwritten before it is read. `None` if `from` is smaller or `buf` too short.
+///
+/// A block of 254 non-zero bytes that ends the input is not followed by an empty
+/// block (as in the COBS paper and the `cobs` crate).
+pub fn encode_in_place(buf: &mut [u8], from: usize, len: usize) -> Option<usize> {
+    let end = from.checked_add(len)?;
+    if from < overhead(len) || end > buf.len() {
+        return None;
+    }
     let mut code_at = 0;
     let mut out = 1;
     let mut code: u8 = 1;
-    for &b in src {
+    for read in from..end {
+        let b = *buf.get(read)?;
+        // A full block is closed only when more bytes follow: its code (0xFF) implies
+        // no zero. A zero closes the current block, whose code implies it.
+        if code == 0xFF {
+            *buf.get_mut(code_at)? = code;
+            code_at = out;
+            out += 1;
+            code = 1;
+        }
         if b == 0 {
-            *dst.get_mut(code_at)? = code;
+            *buf.get_mut(code_at)? = code;
             code_at = out;
             out += 1;
             code = 1;
         } else {
-            *dst.get_mut(out)? = b;
+            // out ≤ read, as code bytes so far ≤ from.
+            *buf.get_mut(out)? = b;
             out += 1;
             code += 1;
-            if code == 0xFF {
-                *dst.get_mut(code_at)? = code;
-                code_at = out;
-                out += 1;
-                code = 1;
-            }
         }
     }
-    *dst.get_mut(code_at)? = code;
+    *buf.get_mut(code_at)? = code;
     Some(out)
 }
 

@@ -247,6 +247,36 @@ pub enum Response {
     Calibration(BlobBytes),
 }
 
+/// A streamed message. It encodes exactly as the matching [`Response`] variant
+/// (a host decodes it as a `Response`), but is a tenth of the size: a `Response`
+/// has room for a 512-byte blob, which a probe would copy for every sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Streamed {
+    /// As [`Response::Raw`].
+    Raw(RawSampleMsg),
+    /// As [`Response::Survey`].
+    Survey(SurveyMsg),
+}
+
+impl Serialize for Streamed {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        // Variant indices of `Response` (declaration order).
+        match self {
+            Streamed::Raw(m) => s.serialize_newtype_variant("Response", 4, "Raw", m),
+            Streamed::Survey(m) => s.serialize_newtype_variant("Response", 5, "Survey", m),
+        }
+    }
+}
+
+impl From<Streamed> for Response {
+    fn from(m: Streamed) -> Self {
+        match m {
+            Streamed::Raw(r) => Response::Raw(r),
+            Streamed::Survey(s) => Response::Survey(s),
+        }
+    }
+}
+
 /// Why a frame was dropped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
@@ -275,22 +305,28 @@ pub enum FrameError {
 }
 
 /// Encodes `msg` as one frame (delimiter included) into `out`; returns its length.
-pub fn encode_frame<T: Serialize>(msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
-    let mut raw = [0u8; MAX_PAYLOAD_LEN];
-    let (head, body) = raw.split_first_mut().ok_or(FrameError::TooLarge)?;
-    *head = PROTOCOL_VERSION;
-    let n = postcard::to_slice(msg, body)
+///
+/// In place, in two tight passes and without a scratch buffer to clear: the payload
+/// is serialized a few bytes into `out`, CRC'd, then COBS-encoded forward to the
+/// front (see [`crate::cobs::encode_in_place`]).
+pub fn encode_frame<T: Serialize + ?Sized>(msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
+    const FROM: usize = crate::cobs::max_encoded_len(MAX_PAYLOAD_LEN) - MAX_PAYLOAD_LEN;
+    let room = out.len().saturating_sub(FROM + 1).min(MAX_PAYLOAD_LEN);
+    let payload = out.get_mut(FROM..FROM + room).ok_or(FrameError::TooLarge)?;
+    let (version, body) = payload.split_first_mut().ok_or(FrameError::TooLarge)?;
+    *version = PROTOCOL_VERSION;
+    let body_room = body.len().saturating_sub(4);
+    let n = postcard::to_slice(msg, body.get_mut(..body_room).unwrap_or(&mut []))
         .map_err(|_| FrameError::TooLarge)?
         .len();
-    let end = 1 + n;
     let crc = CRC32
-        .checksum(raw.get(..end).ok_or(FrameError::TooLarge)?)
+        .checksum(payload.get(..1 + n).ok_or(FrameError::TooLarge)?)
         .to_le_bytes();
-    raw.get_mut(end..end + 4)
-        .ok_or(FrameError::TooLarge)?
-        .copy_from_slice(&crc);
-    let payload = raw.get(..end + 4).ok_or(FrameError::TooLarge)?;
-    let enc = crate::cobs::encode(payload, out).ok_or(FrameError::TooLarge)?;
+    *payload
+        .get_mut(1 + n..)
+        .and_then(|tail| tail.first_chunk_mut::<4>())
+        .ok_or(FrameError::TooLarge)? = crc;
+    let enc = crate::cobs::encode_in_place(out, FROM, 1 + n + 4).ok_or(FrameError::TooLarge)?;
     *out.get_mut(enc).ok_or(FrameError::TooLarge)? = 0;
     Ok(enc + 1)
 }
@@ -370,22 +406,56 @@ pub const MAX_WIRE_FRAME_LEN: usize = MAX_FRAME_LEN + 1;
 /// Encodes `msg` as sent on the wire: a leading `0x00`, which closes whatever partial
 /// frame a broken earlier transfer left in the receiver (so this frame is not lost
 /// with it), then the frame. Returns the length written to `out`.
-pub fn encode_wire_frame<T: Serialize>(msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
+pub fn encode_wire_frame<T: Serialize + ?Sized>(
+    msg: &T,
+    out: &mut [u8],
+) -> Result<usize, FrameError> {
     let (lead, rest) = out.split_first_mut().ok_or(FrameError::TooLarge)?;
     *lead = 0;
     Ok(1 + encode_frame(msg, rest)?)
 }
 
 /// Writes one message to `w` as [`encode_wire_frame`] lays it out.
-pub fn write_message<W: embedded_io::Write, T: Serialize>(
+pub fn write_message<W: embedded_io::Write, T: Serialize + ?Sized>(
     w: &mut W,
     msg: &T,
 ) -> Result<(), LinkError<W::Error>> {
-    let mut frame = [0u8; MAX_WIRE_FRAME_LEN];
-    let n = encode_wire_frame(msg, &mut frame).map_err(LinkError::Frame)?;
-    w.write_all(frame.get(..n).unwrap_or(&[]))
-        .map_err(LinkError::Io)?;
-    w.flush().map_err(LinkError::Io)
+    MessageWriter::new().write(w, msg)
+}
+
+/// Writes messages as [`write_message`] does, through one frame buffer kept from
+/// message to message (a probe's main loop then does not clear a 600-byte buffer
+/// for every sample it sends).
+#[derive(Debug, Clone)]
+pub struct MessageWriter {
+    frame: [u8; MAX_WIRE_FRAME_LEN],
+}
+
+impl Default for MessageWriter {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl MessageWriter {
+    /// A writer with its buffer.
+    pub const fn new() -> Self {
+        Self {
+            frame: [0; MAX_WIRE_FRAME_LEN],
+        }
+    }
+
+    /// Writes one message to `w` and flushes it.
+    pub fn write<W: embedded_io::Write, T: Serialize + ?Sized>(
+        &mut self,
+        w: &mut W,
+        msg: &T,
+    ) -> Result<(), LinkError<W::Error>> {
+        let n = encode_wire_frame(msg, &mut self.frame).map_err(LinkError::Frame)?;
+        w.write_all(self.frame.get(..n).unwrap_or(&[]))
+            .map_err(LinkError::Io)?;
+        w.flush().map_err(LinkError::Io)
+    }
 }
 
 /// A link error: the transport's, or a frame's.

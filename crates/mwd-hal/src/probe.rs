@@ -3,11 +3,12 @@
 
 use crate::front_end::RawSample;
 use crate::link::{
-    BlobBytes, NackReason, ProbeInfo, RawSampleMsg, Request, Response, StreamKind, SurveyMsg,
+    BlobBytes, NackReason, ProbeInfo, RawSampleMsg, Request, Response, StreamKind, Streamed,
+    SurveyMsg,
 };
 use mwd_core::blob::Calibration;
 use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig};
-use mwd_core::pipeline::ProbePipeline;
+use mwd_core::pipeline::{PipelineState, ProbePipeline};
 use mwd_core::{ProbeCorrection, ProbeModel, Survey};
 
 /// Something that can move a simulated probe (the emulator's stand).
@@ -58,22 +59,27 @@ pub fn paper_fir<const N: usize>(sample_rate: f64) -> FirCoefficients<f32, N> {
     }
 }
 
-/// The probe's protocol and pipeline state.
-#[derive(Debug, Clone)]
-pub struct ProbeServer<const N: usize> {
+/// The probe's protocol and pipeline settings, running the pipeline on a borrowed
+/// [`PipelineState`] (see there for why it is borrowed).
+#[derive(Debug)]
+pub struct ProbeServer<'s, const N: usize> {
     firmware: &'static str,
     sample_rate: f32,
     simulated: bool,
     blob: Option<(BlobBytes, heapless::String<32>)>,
-    pipeline: ProbePipeline<f32, N>,
+    pipeline: ProbePipeline<'s, f32, N>,
     stream: Option<(StreamKind, u16)>,
     seq: u32,
 }
 
-impl<const N: usize> ProbeServer<N> {
-    /// A probe without calibration (inlined: see `ProbePipeline::new`).
-    #[inline(always)]
-    pub fn new(firmware: &'static str, sample_rate: f32, simulated: bool) -> Self {
+impl<'s, const N: usize> ProbeServer<'s, N> {
+    /// A probe without calibration, its filters running on `state`.
+    pub fn new(
+        state: &'s mut PipelineState<f32, N>,
+        firmware: &'static str,
+        sample_rate: f32,
+        simulated: bool,
+    ) -> Self {
         let (g, b) = uncalibrated_limits();
         Self {
             firmware,
@@ -81,6 +87,7 @@ impl<const N: usize> ProbeServer<N> {
             simulated,
             blob: None,
             pipeline: ProbePipeline::new(
+                state,
                 ProbeCorrection::new(&ProbeModel::identity()),
                 paper_fir(f64::from(sample_rate)),
                 g,
@@ -182,7 +189,7 @@ impl<const N: usize> ProbeServer<N> {
 
     /// Runs one sample through the pipeline; returns the messages to stream (raw
     /// counts, survey), if any.
-    pub fn on_sample(&mut self, raw: &RawSample) -> [Option<Response>; 2] {
+    pub fn on_sample(&mut self, raw: &RawSample) -> [Option<Streamed>; 2] {
         self.seq = self.seq.wrapping_add(1);
         let out = self.pipeline.push(raw.gravity_counts(), raw.field_counts());
         let Some((kind, decimation)) = self.stream else {
@@ -194,7 +201,7 @@ impl<const N: usize> ProbeServer<N> {
         let raw_msg = || {
             let [a, b, c] = raw.accelerometer;
             let [d, e, f] = raw.magnetometer;
-            Response::Raw(RawSampleMsg {
+            Streamed::Raw(RawSampleMsg {
                 seq: self.seq,
                 counts: [a, b, c, d, e, f],
                 temperature_centi_c: raw.temperature_centi_c,
@@ -203,7 +210,7 @@ impl<const N: usize> ProbeServer<N> {
         let survey_msg = || {
             let out = out?;
             let s = Survey::from_vectors(out.gravity, out.field).ok()?;
-            Some(Response::Survey(SurveyMsg {
+            Some(Streamed::Survey(SurveyMsg {
                 seq: self.seq,
                 inc: s.inclination,
                 azi: s.azimuth,

@@ -230,8 +230,88 @@ proptest! {
         let n = mwd_hal::cobs::encode(&data, &mut ours).unwrap();
         prop_assert!(!ours[..n].contains(&0));
         prop_assert_eq!(cobs::decode_vec(&ours[..n]).unwrap(), data.clone());
+        prop_assert_eq!(&ours[..n], &cobs::encode_vec(&data)[..], "byte for byte");
         let mut theirs = cobs::encode_vec(&data);
         let m = mwd_hal::cobs::decode_in_place(&mut theirs).unwrap();
         prop_assert_eq!(&theirs[..m], &data[..]);
+    }
+}
+
+/// The frame as the wire format table in `link`'s docs spells it, built from the
+/// `cobs` crate: COBS(version ‖ postcard ‖ CRC-32 little-endian) ‖ 0x00.
+fn reference_frame<T: serde::Serialize>(m: &T) -> Vec<u8> {
+    let mut body = [0u8; 1024];
+    let n = postcard::to_slice(m, &mut body).unwrap().len();
+    let mut raw = vec![PROTOCOL_VERSION];
+    raw.extend_from_slice(&body[..n]);
+    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);
+    raw.extend_from_slice(&crc.to_le_bytes());
+    let mut frame = cobs::encode_vec(&raw);
+    frame.push(0);
+    frame
+}
+
+#[test]
+fn frames_are_byte_for_byte_the_documented_layout() {
+    for m in messages() {
+        assert_eq!(encode(&m), reference_frame(&m), "{m:?}");
+    }
+}
+
+#[test]
+fn streamed_messages_encode_as_their_responses() {
+    for m in messages() {
+        let streamed = match &m {
+            Response::Raw(r) => Streamed::Raw(*r),
+            Response::Survey(s) => Streamed::Survey(*s),
+            _ => continue,
+        };
+        assert_eq!(encode(&streamed), encode(&m), "{m:?}");
+        let (got, bad) = decode_all::<Response>(&encode(&streamed));
+        assert_eq!((got, bad), (vec![m.clone()], vec![]));
+        assert_eq!(Response::from(streamed), m);
+    }
+}
+
+#[test]
+fn a_message_too_large_for_a_frame_is_refused_whole() {
+    let mut out = [0u8; 24];
+    let m = &messages()[1]; // Info: 35 bytes framed
+    assert_eq!(encode_frame(m, &mut out), Err(FrameError::TooLarge));
+    let mut out = [0u8; 2 * MAX_FRAME_LEN];
+    let big = [7u8; MAX_PAYLOAD_LEN]; // serialized as 600 + 2 length bytes
+    assert_eq!(encode_frame(&big[..], &mut out), Err(FrameError::TooLarge));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// Blobs of every size, with zero runs (COBS blocks of every length).
+    #[test]
+    fn calibration_frames_match_the_reference(
+        len in 0usize..=512,
+        zero_every in 1usize..300,
+        seed in any::<u8>(),
+    ) {
+        let mut blob = BlobBytes::new();
+        for i in 0..len {
+            let b = if i % zero_every == 0 { 0 } else { seed.wrapping_add(i as u8) | 1 };
+            blob.push(b).unwrap();
+        }
+        let m = Response::Calibration(blob);
+        prop_assert_eq!(encode(&m), reference_frame(&m));
+    }
+
+    /// In-place COBS equals the two-buffer encoder at the smallest allowed offset.
+    #[test]
+    fn cobs_in_place_equals_cobs(data in proptest::collection::vec(any::<u8>(), 0..800)) {
+        let from = data.len() / 254 + 1;
+        let mut buf = vec![0xEE; from + data.len()];
+        buf[from..].copy_from_slice(&data);
+        let n = mwd_hal::cobs::encode_in_place(&mut buf, from, data.len()).unwrap();
+        let mut two = vec![0u8; mwd_hal::cobs::max_encoded_len(data.len())];
+        let m = mwd_hal::cobs::encode(&data, &mut two).unwrap();
+        prop_assert_eq!(&buf[..n], &two[..m]);
+        prop_assert_eq!(mwd_hal::cobs::encode_in_place(&mut buf, from - 1, data.len()), None);
     }
 }

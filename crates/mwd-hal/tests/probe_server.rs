@@ -8,8 +8,11 @@
 )]
 
 use mwd_core::blob::Calibration;
+use mwd_core::pipeline::PipelineState;
 use mwd_core::{EarthField, Orientation, ProbeCorrection, ProbeModel};
-use mwd_hal::link::{BlobBytes, BlobFault, Command, NackReason, Request, Response, StreamKind};
+use mwd_hal::link::{
+    BlobBytes, BlobFault, Command, NackReason, Request, Response, StreamKind, Streamed,
+};
 use mwd_hal::probe::{Fixed, Positioner, ProbeServer};
 use mwd_hal::sim::{SimulatedFrontEnd, COUNTS_PER_G, COUNTS_PER_NT};
 use mwd_hal::FrontEnd;
@@ -32,7 +35,7 @@ fn blob(id: &str) -> Vec<u8> {
         .to_vec()
 }
 
-fn set(p: &mut ProbeServer<111>, bytes: &[u8]) -> Response {
+fn set(p: &mut ProbeServer<'_, 111>, bytes: &[u8]) -> Response {
     let mut b = BlobBytes::new();
     b.extend_from_slice(bytes).unwrap();
     p.handle(Request::SetCalibration(b), &mut Fixed)
@@ -40,7 +43,8 @@ fn set(p: &mut ProbeServer<111>, bytes: &[u8]) -> Response {
 
 #[test]
 fn calibration_is_all_or_nothing_and_reads_back_identically() {
-    let mut p = ProbeServer::<111>::new("test", 20.0, false);
+    let mut state_p = PipelineState::new();
+    let mut p = ProbeServer::<111>::new(&mut state_p, "test", 20.0, false);
     assert_eq!(
         p.handle(Request::GetCalibration, &mut Fixed),
         Response::Nack {
@@ -90,7 +94,8 @@ impl Positioner for Recorder {
 
 #[test]
 fn only_a_simulated_probe_moves() {
-    let mut real = ProbeServer::<111>::new("real", 20.0, false);
+    let mut state_real = PipelineState::new();
+    let mut real = ProbeServer::<111>::new(&mut state_real, "real", 20.0, false);
     let mv = Request::SetOrientation {
         inc: 30.0,
         azi: 10.0,
@@ -105,7 +110,8 @@ fn only_a_simulated_probe_moves() {
         }
     );
     assert_eq!(rec.0, None);
-    let mut sim = ProbeServer::<111>::new("sim", 20.0, true);
+    let mut state_sim = PipelineState::new();
+    let mut sim = ProbeServer::<111>::new(&mut state_sim, "sim", 20.0, true);
     assert_eq!(
         sim.handle(mv, &mut rec),
         Response::Ack(Command::SetOrientation)
@@ -127,7 +133,8 @@ fn only_a_simulated_probe_moves() {
 
 #[test]
 fn streams_surveys_at_the_requested_decimation_and_accuracy() {
-    let mut p = ProbeServer::<111>::new("sim", 20.0, true);
+    let mut state_p = PipelineState::new();
+    let mut p = ProbeServer::<111>::new(&mut state_p, "sim", 20.0, true);
     assert_eq!(
         set(&mut p, &blob("S")),
         Response::Ack(Command::SetCalibration)
@@ -161,7 +168,7 @@ fn streams_surveys_at_the_requested_decimation_and_accuracy() {
     };
     let mut got = Vec::new();
     for _ in 0..400 {
-        if let [Some(Response::Survey(s)), None] = p.on_sample(&fe.read_sample().unwrap()) {
+        if let [Some(Streamed::Survey(s)), None] = p.on_sample(&fe.read_sample().unwrap()) {
             got.push(s);
         }
     }

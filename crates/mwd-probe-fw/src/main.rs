@@ -16,15 +16,18 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
+use mwd_core::blob::Calibration;
 use mwd_core::filter::{FirState, LimitFilter};
+use mwd_core::pipeline::PipelineState;
 use mwd_core::{
     AxisPolynomial, EarthField, Misalignment, NonOrthogonality, ProbeCorrection, ProbeModel, Qc,
     QcLimits, ReferenceField, Survey, TriadModel, Vec3,
 };
-use mwd_hal::link::{encode_frame, write_message, FrameDecoder, Request, Response, MAX_FRAME_LEN};
+use mwd_hal::link::{encode_frame, FrameDecoder, MessageWriter, Request, MAX_FRAME_LEN};
 use mwd_hal::probe::{calibrated_limits, paper_fir, ProbeServer};
 use mwd_hal::sim::SimulatedFrontEnd;
 use mwd_hal::FrontEnd;
+use static_cell::ConstStaticCell;
 
 include!(concat!(env!("OUT_DIR"), "/truth.rs"));
 
@@ -32,6 +35,11 @@ const TAPS: usize = 111;
 /// SysTick ticks per 50 ms sample at the 25 MHz core clock.
 const TICKS_PER_SAMPLE: u32 = 1_250_000;
 const STACK_PAINT: u32 = 0xA5A5_A5A5;
+
+/// The six channels' filter state (5.3 KB): a zero-initialized static in `.bss`,
+/// lent to one `ProbeServer` at a time, so it is never copied through the stack.
+static PIPELINE_STATE: ConstStaticCell<PipelineState<f32, TAPS>> =
+    ConstStaticCell::new(PipelineState::new());
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
@@ -84,15 +92,15 @@ fn stack_high_water() -> usize {
     top - p as usize
 }
 
-fn send(uart: &mut uart::Uart, msg: &Response) {
+fn send(out: &mut MessageWriter, uart: &mut uart::Uart, msg: &impl serde::Serialize) {
     // The UART's writes cannot fail; a message too large for a frame is dropped.
-    let _ = write_message(uart, msg);
+    let _ = out.write(uart, msg);
 }
 
 /// Measures each pipeline stage, `REPS` times, and prints the SysTick ticks.
 /// Never inlined: its buffers must not stay in `main`'s frame while serving.
 #[inline(never)]
-fn measure(fe: &mut SimulatedFrontEnd) {
+fn measure(fe: &mut SimulatedFrontEnd, state: &mut PipelineState<f32, TAPS>) {
     const REPS: u32 = 16;
     let model: ProbeModel<f32> = TRUTH.cast();
     let correction = ProbeCorrection::new(&model);
@@ -101,7 +109,9 @@ fn measure(fe: &mut SimulatedFrontEnd) {
     let raw = fe.read_sample().unwrap_or_default();
     let (g_raw, b_raw): (Vec3<f32>, Vec3<f32>) = (raw.gravity_counts(), raw.field_counts());
     let mut limits = [LimitFilter::<f32>::new(); 6];
-    let mut firs = [FirState::<f32, TAPS>::new(); 6];
+    // One history for the six channels' inputs: the same work as six, without
+    // 5.3 KB more stack.
+    let mut fir_state = FirState::<f32, TAPS>::new();
     let reference = ReferenceField {
         gravity: 1.0_f32,
         b_total: Some(53_650.0),
@@ -132,8 +142,8 @@ fn measure(fe: &mut SimulatedFrontEnd) {
     let mut y = [0.0_f32; 6];
     let t_fir = ticks(|| {
         for _ in 0..REPS {
-            for ((s, x), o) in firs.iter_mut().zip(ch).zip(y.iter_mut()) {
-                *o = black_box(s.process(&fir, black_box(x)));
+            for (x, o) in ch.into_iter().zip(y.iter_mut()) {
+                *o = black_box(fir_state.process(&fir, black_box(x)));
             }
         }
     });
@@ -165,7 +175,12 @@ fn measure(fe: &mut SimulatedFrontEnd) {
             }
         }
     });
-    let mut server = ProbeServer::<TAPS>::new("measure", 20.0, true);
+    // The whole sample as `serve` runs it, on a calibrated probe (correction and
+    // limit filters on) streaming surveys.
+    let mut server = ProbeServer::<TAPS>::new(state, "measure", 20.0, true);
+    if let Ok(blob) = Calibration::new("measure", 0, TRUTH).and_then(|c| c.to_bytes()) {
+        let _ = server.load_calibration(&blob);
+    }
     let _ = server.handle(
         Request::StartStream {
             kind: mwd_hal::link::StreamKind::Survey,
@@ -218,26 +233,33 @@ fn main() -> ! {
     // SAFETY: UART0 of mps2-an386, owned by this firmware alone. BAUDDIV 16 is the
     // fastest the CMSDK UART allows (QEMU does not pace it anyway).
     let uart = unsafe { uart::Uart::new(uart::UART0, 16) };
+    // The only `take`: it succeeds.
+    let Some(state) = PIPELINE_STATE.try_take() else {
+        cortex_m_semihosting::debug::exit(cortex_m_semihosting::debug::EXIT_FAILURE);
+        loop {
+            cortex_m::asm::wfi();
+        }
+    };
     let truth = ProbeCorrection::new(&TRUTH);
     let mut fe = SimulatedFrontEnd::new(truth, FIELD, 1e-4, 20.0, 7);
-    measure(&mut fe);
+    measure(&mut fe, state);
     hprintln!(
         "measure stack_high_water_bytes={} (measurement phase)",
         stack_high_water()
     );
     paint_stack();
-    exercise_protocol();
-    serve(uart, fe)
+    exercise_protocol(state);
+    serve(uart, fe, state)
 }
 
 /// Runs the deepest protocol path once (decode and verify a blob) so that the
 /// measurement phase's stack figure covers it.
 #[inline(never)]
-fn exercise_protocol() {
+fn exercise_protocol(state: &mut PipelineState<f32, TAPS>) {
     {
         // Exercise the deepest protocol path too (decode + verify a blob) before
         // reading the stack high-water mark.
-        let mut server = ProbeServer::<TAPS>::new("stack", 20.0, true);
+        let mut server = ProbeServer::<TAPS>::new(state, "stack", 20.0, true);
         let mut dec = FrameDecoder::new();
         let mut f = [0u8; MAX_FRAME_LEN];
         let req = Request::SetCalibration(Default::default());
@@ -258,15 +280,21 @@ fn exercise_protocol() {
 /// The probe's main loop. Its stack use is reported over semihosting after each
 /// calibration request (the deepest path), so a host can read it while it runs.
 #[inline(never)]
-fn serve(mut uart: uart::Uart, mut fe: SimulatedFrontEnd) -> ! {
+fn serve(
+    mut uart: uart::Uart,
+    mut fe: SimulatedFrontEnd,
+    state: &'static mut PipelineState<f32, TAPS>,
+) -> ! {
     paint_stack();
     hprintln!("mwd-probe-fw: serving on UART0");
     let mut server = ProbeServer::<TAPS>::new(
+        state,
         concat!("mwd-probe-fw ", env!("CARGO_PKG_VERSION")),
         20.0,
         true,
     );
     let mut decoder = FrameDecoder::new();
+    let mut out = MessageWriter::new();
     let mut last = SYST::get_current();
     let mut due: u32 = 0;
     let mut samples: u32 = 0;
@@ -276,7 +304,7 @@ fn serve(mut uart: uart::Uart, mut fe: SimulatedFrontEnd) -> ! {
                 let calibration =
                     matches!(req, Request::SetCalibration(_) | Request::GetCalibration);
                 let resp = server.handle(req, &mut fe);
-                send(&mut uart, &resp);
+                send(&mut out, &mut uart, &resp);
                 if calibration {
                     hprintln!("serving stack_high_water_bytes={}", stack_high_water());
                 }
@@ -297,7 +325,7 @@ fn serve(mut uart: uart::Uart, mut fe: SimulatedFrontEnd) -> ! {
             }
             let Ok(sample) = fe.read_sample();
             for m in server.on_sample(&sample).iter().flatten() {
-                send(&mut uart, m);
+                send(&mut out, &mut uart, m);
             }
         }
     }

@@ -9,6 +9,7 @@ use anyhow::{bail, Context, Result};
 use clap::Parser;
 use mwd_calib::probe_link::is_quiet;
 use mwd_calib::truth::Truth;
+use mwd_core::pipeline::PipelineState;
 use mwd_core::{EarthField, Orientation, ProbeCorrection};
 use mwd_hal::link::{encode_wire_frame, FrameDecoder, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::probe::ProbeServer;
@@ -107,7 +108,9 @@ fn run(a: &Args) -> Result<()> {
         a.seed,
     );
     fe.orientation = parse_orientation(&a.orientation)?;
+    let mut state = PipelineState::new();
     let mut server = ProbeServer::<TAPS>::new(
+        &mut state,
         concat!("mwd-probe-sim ", env!("CARGO_PKG_VERSION")),
         a.rate as f32,
         true,
@@ -184,7 +187,7 @@ fn run(a: &Args) -> Result<()> {
             next_sample += period;
             let Ok(sample) = fe.read_sample();
             for msg in server.on_sample(&sample).iter().flatten() {
-                send(&mut port, msg);
+                send(&mut port, &mwd_hal::link::Response::from(*msg));
             }
         }
     }

@@ -99,10 +99,11 @@ impl<T: Real, const N: usize> FirCoefficients<T, N> {
 /// One channel's FIR history.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FirState<T, const N: usize> {
-    /// Time-ordered history; `buf[end − N .. end]` are the last `N` inputs.
+    /// Time-ordered history; `buf[start .. start + N]` are the last `N` inputs.
     buf: [[T; N]; 2],
-    /// One past the newest sample, in `N..=2N`.
-    end: usize,
+    /// Where the last `N` inputs begin, in `0..=N` (zero when empty, so an empty
+    /// state is all zero bits and a `static` of it costs no flash).
+    start: usize,
     seen: usize,
 }
 
@@ -193,10 +194,10 @@ fn dot8<T: Real>(h: &[T], x: &[T]) -> [T; LANES] {
 impl<T: Real, const N: usize> FirState<T, N> {
     /// An empty (all-zero) history.
     #[inline(always)]
-    pub fn new() -> Self {
+    pub const fn new() -> Self {
         Self {
-            buf: [[T::zero(); N]; 2],
-            end: N,
+            buf: [[T::ZERO; N]; 2],
+            start: 0,
             seen: 0,
         }
     }
@@ -204,7 +205,7 @@ impl<T: Real, const N: usize> FirState<T, N> {
     /// Zeroes the history (in place: no temporary copy of the buffer).
     pub fn reset(&mut self) {
         self.buf.iter_mut().for_each(|half| half.fill(T::zero()));
-        self.end = N;
+        self.start = 0;
         self.seen = 0;
     }
 
@@ -213,7 +214,7 @@ impl<T: Real, const N: usize> FirState<T, N> {
     /// count towards [`Self::is_settled`], which counts real samples.
     pub fn prime(&mut self, x: T) {
         self.buf.iter_mut().for_each(|half| half.fill(x));
-        self.end = N;
+        self.start = 0;
         self.seen = 0;
     }
 
@@ -226,10 +227,10 @@ impl<T: Real, const N: usize> FirState<T, N> {
     /// Moves the last `N` samples to the front when there is no room left.
     #[inline]
     fn make_room(&mut self) {
-        if self.end >= 2 * N {
+        if self.start >= N {
             let [front, back] = &mut self.buf;
             front.copy_from_slice(back);
-            self.end = N;
+            self.start = 0;
         }
     }
 
@@ -237,14 +238,14 @@ impl<T: Real, const N: usize> FirState<T, N> {
     #[inline]
     pub fn process(&mut self, c: &FirCoefficients<T, N>, x: T) -> T {
         self.make_room();
-        let end = self.end;
+        let start = self.start + 1;
         let flat = self.buf.as_flattened_mut();
-        if let Some(s) = flat.get_mut(end) {
+        if let Some(s) = flat.get_mut(start + N - 1) {
             *s = x;
         }
-        self.end = end + 1;
+        self.start = start;
         self.seen = self.seen.saturating_add(1);
-        match flat.get(end + 1 - N..end + 1) {
+        match flat.get(start..start + N) {
             Some(window) if c.symmetric => dot_symmetric(&c.reversed, window),
             Some(window) => dot(&c.reversed, window),
             None => T::zero(),
@@ -260,13 +261,18 @@ impl<T: Real, const N: usize> FirState<T, N> {
         output: &mut [T],
     ) -> usize {
         let total = input.len().min(output.len());
+        if N == 0 {
+            // No taps: the response is zero (and there is no history to fill).
+            output.iter_mut().take(total).for_each(|y| *y = T::zero());
+            return total;
+        }
         let (mut input, mut output) = (
             input.get(..total).unwrap_or(&[]),
             output.get_mut(..total).unwrap_or(&mut []),
         );
         while !input.is_empty() {
             self.make_room();
-            let end = self.end;
+            let end = self.start + N;
             let take = (2 * N - end).min(input.len());
             let (now, rest) = input.split_at(take);
             let (out_now, out_rest) = core::mem::take(&mut output).split_at_mut(take);
@@ -289,7 +295,7 @@ impl<T: Real, const N: usize> FirState<T, N> {
                     *y = dot(&c.reversed, x);
                 }
             }
-            self.end = end + take;
+            self.start += take;
             self.seen = self.seen.saturating_add(take);
             input = rest;
             output = out_rest;

@@ -83,10 +83,10 @@ pub struct LimitFilter<T> {
 
 impl<T: Real> LimitFilter<T> {
     /// A filter that has seen nothing.
-    pub fn new() -> Self {
+    pub const fn new() -> Self {
         Self {
             last: None,
-            candidate: T::zero(),
+            candidate: T::ZERO,
             run: 0,
         }
     }
