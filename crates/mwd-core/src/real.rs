@@ -51,7 +51,14 @@ impl Real for f64 {
 #[inline]
 pub fn wrap_degrees<T: Real>(angle: T) -> T {
     let full = T::of(360.0);
-    let mut r = angle % full;
+    // Angles from atan2 are within one turn: skip the (software, slow on an FPU
+    // without a remainder instruction) `%` for them. Same result: for
+    // |angle| < 360, `angle % 360` is `angle` exactly.
+    let mut r = if angle.abs() < full {
+        angle
+    } else {
+        angle % full
+    };
     if r < T::zero() {
         r = r + full;
     }

@@ -15,49 +15,111 @@ pub fn encode(src: &[u8], dst: &mut [u8]) -> Option<usize> {
 }
 
 /// Most code bytes an encoding of `len` bytes adds.
-const fn overhead(len: usize) -> usize {
+pub const fn overhead(len: usize) -> usize {
     len / 254 + 1
 }
 
 /// Encodes `buf[from..from + len]` into the front of `buf`, in place (no
-/// delimiter); returns the encoded length. The encoding is longer than its input by
-/// at most `len / 254 + 1` bytes, so with `from` at least that no byte is
-/// overwritten before it is read. `None` if `from` is smaller or `buf` too short.
-///
-/// A block of 254 non-zero bytes that ends the input is not followed by an empty
-/// block (as in the COBS paper and the `cobs` crate).
+/// delimiter); returns the encoded length. `None` if `from` is less than
+/// [`overhead`]`(len)` or `buf` is too short: see [`InPlaceEncoder`].
 pub fn encode_in_place(buf: &mut [u8], from: usize, len: usize) -> Option<usize> {
-    let end = from.checked_add(len)?;
-    if from < overhead(len) || end > buf.len() {
+    if from < overhead(len) {
         return None;
     }
-    let mut code_at = 0;
-    let mut out = 1;
-    let mut code: u8 = 1;
-    for read in from..end {
-        let b = *buf.get(read)?;
-        // A full block is closed only when more bytes follow: its code (0xFF) implies
-        // no zero. A zero closes the current block, whose code implies it.
-        if code == 0xFF {
-            *buf.get_mut(code_at)? = code;
-            code_at = out;
-            out += 1;
-            code = 1;
-        }
-        if b == 0 {
-            *buf.get_mut(code_at)? = code;
-            code_at = out;
-            out += 1;
-            code = 1;
-        } else {
-            // out ≤ read, as code bytes so far ≤ from.
-            *buf.get_mut(out)? = b;
-            out += 1;
-            code += 1;
+    let mut e = InPlaceEncoder::new();
+    e.encode(buf, from, len, |_| ())?;
+    e.finish(buf)
+}
+
+/// A COBS encoder that moves bytes from later in a buffer to its front, in parts
+/// (so a caller can append bytes, such as a checksum of those already encoded).
+///
+/// The encoding grows by at most one code byte per 254 input bytes, plus one, so
+/// when the input starts at least that far in, no byte is overwritten before it is
+/// read. A block of 254 non-zero bytes that ends the input is not followed by an
+/// empty block (as in the COBS paper and the `cobs` crate).
+#[derive(Debug, Clone, Copy)]
+pub struct InPlaceEncoder {
+    /// Where the open block's code byte goes.
+    code_at: usize,
+    /// Where the next data byte goes.
+    out: usize,
+    /// The open block's code: 1 + its data bytes.
+    code: u8,
+}
+
+impl Default for InPlaceEncoder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl InPlaceEncoder {
+    /// An encoder at the front of its buffer.
+    pub const fn new() -> Self {
+        Self {
+            code_at: 0,
+            out: 1,
+            code: 1,
         }
     }
-    *buf.get_mut(code_at)? = code;
-    Some(out)
+
+    /// Encodes `buf[from..from + len]`, handing each byte to `each` as it is read;
+    /// `None` if the range is outside `buf`.
+    #[inline]
+    pub fn encode(
+        &mut self,
+        buf: &mut [u8],
+        from: usize,
+        len: usize,
+        mut each: impl FnMut(u8),
+    ) -> Option<()> {
+        let end = from.checked_add(len)?;
+        if end > buf.len() {
+            return None;
+        }
+        let Self {
+            mut code_at,
+            mut out,
+            mut code,
+        } = *self;
+        let mut read = from;
+        while read < end {
+            if code == 0xFF {
+                // The full block is closed only now that more bytes follow: its
+                // code implies no zero.
+                *buf.get_mut(code_at)? = code;
+                code_at = out;
+                out += 1;
+                code = 1;
+            }
+            // The rest of this block's run of non-zero bytes.
+            while read < end && code < 0xFF {
+                let b = *buf.get(read)?;
+                read += 1;
+                each(b);
+                if b == 0 {
+                    // The zero ends the block; its code implies it.
+                    *buf.get_mut(code_at)? = code;
+                    code_at = out;
+                    out += 1;
+                    code = 1;
+                } else {
+                    *buf.get_mut(out)? = b;
+                    out += 1;
+                    code += 1;
+                }
+            }
+        }
+        *self = Self { code_at, out, code };
+        Some(())
+    }
+
+    /// Writes the last code byte; returns the encoded length.
+    pub fn finish(self, buf: &mut [u8]) -> Option<usize> {
+        *buf.get_mut(self.code_at)? = self.code;
+        Some(self.out)
+    }
 }
 
 /// Decodes `buf` in place (no delimiter); returns the decoded length, or `None` for

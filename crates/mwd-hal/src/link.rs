@@ -306,9 +306,9 @@ pub enum FrameError {
 
 /// Encodes `msg` as one frame (delimiter included) into `out`; returns its length.
 ///
-/// In place, in two tight passes and without a scratch buffer to clear: the payload
-/// is serialized a few bytes into `out`, CRC'd, then COBS-encoded forward to the
-/// front (see [`crate::cobs::encode_in_place`]).
+/// In place, without a scratch buffer to clear: the payload is serialized a few
+/// bytes into `out`, then COBS-encoded forward to the front while it is CRC'd (see
+/// [`crate::cobs::InPlaceEncoder`]).
 pub fn encode_frame<T: Serialize + ?Sized>(msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
     const FROM: usize = crate::cobs::max_encoded_len(MAX_PAYLOAD_LEN) - MAX_PAYLOAD_LEN;
     let room = out.len().saturating_sub(FROM + 1).min(MAX_PAYLOAD_LEN);
@@ -319,16 +319,63 @@ pub fn encode_frame<T: Serialize + ?Sized>(msg: &T, out: &mut [u8]) -> Result<us
     let n = postcard::to_slice(msg, body.get_mut(..body_room).unwrap_or(&mut []))
         .map_err(|_| FrameError::TooLarge)?
         .len();
-    let crc = CRC32
-        .checksum(payload.get(..1 + n).ok_or(FrameError::TooLarge)?)
-        .to_le_bytes();
-    *payload
-        .get_mut(1 + n..)
+    // One pass: COBS-encode version and message, CRC-ing each byte as it is read;
+    // then append the CRC (at or after the read position: nothing is overwritten)
+    // and encode it too.
+    let mut cobs = crate::cobs::InPlaceEncoder::new();
+    let mut crc = Crc32::new();
+    cobs.encode(out, FROM, 1 + n, |b| crc.update(b))
+        .ok_or(FrameError::TooLarge)?;
+    *out.get_mut(FROM + 1 + n..)
         .and_then(|tail| tail.first_chunk_mut::<4>())
-        .ok_or(FrameError::TooLarge)? = crc;
-    let enc = crate::cobs::encode_in_place(out, FROM, 1 + n + 4).ok_or(FrameError::TooLarge)?;
+        .ok_or(FrameError::TooLarge)? = crc.finish().to_le_bytes();
+    cobs.encode(out, FROM + 1 + n, 4, |_| ())
+        .ok_or(FrameError::TooLarge)?;
+    let enc = cobs.finish(out).ok_or(FrameError::TooLarge)?;
     *out.get_mut(enc).ok_or(FrameError::TooLarge)? = 0;
     Ok(enc + 1)
+}
+
+/// CRC-32/ISO-HDLC one byte at a time (the `crc` crate updates by slices, a call
+/// per byte here), for [`encode_frame`]'s single pass. The decoder and the tests
+/// use the `crc` crate, so the two are checked against each other.
+struct Crc32(u32);
+
+/// The reflected 0x04C11DB7 table.
+const CRC32_TABLE: [u32; 256] = {
+    let mut t = [0u32; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = i as u32;
+        let mut k = 0;
+        while k < 8 {
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+            k += 1;
+        }
+        t[i] = c;
+        i += 1;
+    }
+    t
+};
+
+impl Crc32 {
+    fn new() -> Self {
+        Self(!0)
+    }
+
+    #[inline(always)]
+    fn update(&mut self, b: u8) {
+        let i = usize::from((self.0 as u8) ^ b);
+        self.0 = CRC32_TABLE.get(i).copied().unwrap_or(0) ^ (self.0 >> 8);
+    }
+
+    fn finish(self) -> u32 {
+        !self.0
+    }
 }
 
 /// Decodes one frame's COBS bytes (without the delimiter), in place.

@@ -147,15 +147,21 @@ fn measure(fe: &mut SimulatedFrontEnd, state: &mut PipelineState<f32, TAPS>) {
             }
         }
     });
-    let (mut ga, mut ba) = (Vec3::default(), Vec3::default());
+    // The aligned outputs of settled filters on a constant input: what the survey
+    // stage sees while serving (the FIR runs above on one history for brevity, so
+    // its outputs mix channels).
+    let (ga, ba) = (
+        correction.accelerometer.align(g),
+        correction.magnetometer.align(b),
+    );
     let t_align = ticks(|| {
         for _ in 0..REPS {
-            ga = black_box(
+            black_box(
                 correction
                     .accelerometer
                     .align(black_box(Vec3::new(y[0], y[1], y[2]))),
             );
-            ba = black_box(
+            black_box(
                 correction
                     .magnetometer
                     .align(black_box(Vec3::new(y[3], y[4], y[5]))),

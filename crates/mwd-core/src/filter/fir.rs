@@ -157,10 +157,27 @@ fn dot_symmetric<T: Real>(h: &[T], x: &[T]) -> T {
     } else {
         z
     };
-    let (hc, hrem) = hl.as_chunks::<4>();
-    let (xc, xrem) = xl.as_chunks::<4>();
-    let (rrem, rc) = xr.as_rchunks::<4>();
+    let (hc, hrem) = hl.as_chunks::<8>();
+    let (xc, xrem) = xl.as_chunks::<8>();
+    let (rrem, rc) = xr.as_rchunks::<8>();
     let (mut a0, mut a1, mut a2, mut a3) = (z, z, z, z);
+    for ((h8, x8), r8) in hc.iter().zip(xc).zip(rc.iter().rev()) {
+        let [h0, h1, h2, h3, h4, h5, h6, h7] = *h8;
+        let [x0, x1, x2, x3, x4, x5, x6, x7] = *x8;
+        let [r0, r1, r2, r3, r4, r5, r6, r7] = *r8;
+        a0 = a0 + h0 * (x0 + r7);
+        a1 = a1 + h1 * (x1 + r6);
+        a2 = a2 + h2 * (x2 + r5);
+        a3 = a3 + h3 * (x3 + r4);
+        a0 = a0 + h4 * (x4 + r3);
+        a1 = a1 + h5 * (x5 + r2);
+        a2 = a2 + h6 * (x6 + r1);
+        a3 = a3 + h7 * (x7 + r0);
+    }
+    // Then four pairs at a time, then one.
+    let (hc, hrem) = hrem.as_chunks::<4>();
+    let (xc, xrem) = xrem.as_chunks::<4>();
+    let (rrem, rc) = rrem.as_rchunks::<4>();
     for ((h4, x4), r4) in hc.iter().zip(xc).zip(rc.iter().rev()) {
         let [h0, h1, h2, h3] = *h4;
         let [x0, x1, x2, x3] = *x4;
