@@ -341,7 +341,9 @@ pub fn encode_frame<T: Serialize + ?Sized>(msg: &T, out: &mut [u8]) -> Result<us
 /// use the `crc` crate, so the two are checked against each other.
 struct Crc32(u32);
 
-/// The reflected 0x04C11DB7 table.
+/// The reflected 0x04C11DB7 table. (Indexed at compile time: an index out of
+/// range would fail the build, not panic.)
+#[allow(clippy::indexing_slicing)]
 const CRC32_TABLE: [u32; 256] = {
     let mut t = [0u32; 256];
     let mut i = 0;
