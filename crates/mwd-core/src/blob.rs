@@ -30,11 +30,9 @@ pub const CRC_LEN: usize = 4;
 /// Longest probe id, bytes of UTF-8.
 pub const PROBE_ID_CAPACITY: usize = 32;
 
-const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
-
 /// CRC-32/ISO-HDLC (zlib's `crc32`) of `bytes`.
 pub fn crc32(bytes: &[u8]) -> u32 {
-    CRC32.checksum(bytes)
+    crate::crc32::Crc32::checksum(bytes)
 }
 
 /// Which triad a parameter belongs to.

@@ -25,6 +25,7 @@
 )]
 
 pub mod blob;
+pub mod crc32;
 pub mod filter;
 pub mod forward;
 pub mod pipeline;

@@ -212,3 +212,22 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    /// The core's byte-wise CRC-32 against the `crc` crate, whole and in pieces.
+    #[test]
+    fn crc32_matches_the_crc_crate(
+        data in proptest::collection::vec(any::<u8>(), 0..2000),
+        cut in 0usize..2000,
+    ) {
+        let reference = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&data);
+        prop_assert_eq!(mwd_core::crc32::Crc32::checksum(&data), reference);
+        let (a, b) = data.split_at(cut.min(data.len()));
+        let mut c = mwd_core::crc32::Crc32::new();
+        c.update_slice(a);
+        for &x in b {
+            c.update(x);
+        }
+        prop_assert_eq!(c.finish(), reference);
+    }
+}

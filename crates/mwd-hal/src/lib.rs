@@ -22,5 +22,6 @@ pub mod front_end;
 pub mod link;
 pub mod probe;
 pub mod sim;
+pub mod wire;
 
 pub use front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};

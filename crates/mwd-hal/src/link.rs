@@ -15,6 +15,7 @@
 //! resynchronizes after garbage or a lost byte. Buffers are fixed-size (no heap).
 
 use mwd_core::blob::MAX_BLOB_LEN;
+use mwd_core::crc32::Crc32;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 /// The protocol version this code speaks.
@@ -23,8 +24,6 @@ pub const PROTOCOL_VERSION: u8 = 1;
 pub const MAX_PAYLOAD_LEN: usize = 600;
 /// Longest encoded frame including the delimiter, bytes.
 pub const MAX_FRAME_LEN: usize = crate::cobs::max_encoded_len(MAX_PAYLOAD_LEN) + 1;
-
-const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
 /// A blob carried by the link.
 pub type BlobBytes = heapless::Vec<u8, MAX_BLOB_LEN>;
@@ -316,9 +315,8 @@ pub fn encode_frame<T: Serialize + ?Sized>(msg: &T, out: &mut [u8]) -> Result<us
     let (version, body) = payload.split_first_mut().ok_or(FrameError::TooLarge)?;
     *version = PROTOCOL_VERSION;
     let body_room = body.len().saturating_sub(4);
-    let n = postcard::to_slice(msg, body.get_mut(..body_room).unwrap_or(&mut []))
-        .map_err(|_| FrameError::TooLarge)?
-        .len();
+    let n = crate::wire::to_slice(msg, body.get_mut(..body_room).unwrap_or(&mut []))
+        .map_err(|_| FrameError::TooLarge)?;
     // One pass: COBS-encode version and message, CRC-ing each byte as it is read;
     // then append the CRC (at or after the read position: nothing is overwritten)
     // and encode it too.
@@ -336,50 +334,6 @@ pub fn encode_frame<T: Serialize + ?Sized>(msg: &T, out: &mut [u8]) -> Result<us
     Ok(enc + 1)
 }
 
-/// CRC-32/ISO-HDLC one byte at a time (the `crc` crate updates by slices, a call
-/// per byte here), for [`encode_frame`]'s single pass. The decoder and the tests
-/// use the `crc` crate, so the two are checked against each other.
-struct Crc32(u32);
-
-/// The reflected 0x04C11DB7 table. (Indexed at compile time: an index out of
-/// range would fail the build, not panic.)
-#[allow(clippy::indexing_slicing)]
-const CRC32_TABLE: [u32; 256] = {
-    let mut t = [0u32; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut c = i as u32;
-        let mut k = 0;
-        while k < 8 {
-            c = if c & 1 != 0 {
-                0xEDB8_8320 ^ (c >> 1)
-            } else {
-                c >> 1
-            };
-            k += 1;
-        }
-        t[i] = c;
-        i += 1;
-    }
-    t
-};
-
-impl Crc32 {
-    fn new() -> Self {
-        Self(!0)
-    }
-
-    #[inline(always)]
-    fn update(&mut self, b: u8) {
-        let i = usize::from((self.0 as u8) ^ b);
-        self.0 = CRC32_TABLE.get(i).copied().unwrap_or(0) ^ (self.0 >> 8);
-    }
-
-    fn finish(self) -> u32 {
-        !self.0
-    }
-}
-
 /// Decodes one frame's COBS bytes (without the delimiter), in place.
 pub fn decode_frame<T: DeserializeOwned>(cobs_bytes: &mut [u8]) -> Result<T, FrameError> {
     let n = crate::cobs::decode_in_place(cobs_bytes).ok_or(FrameError::Cobs)?;
@@ -392,7 +346,7 @@ pub fn decode_frame<T: DeserializeOwned>(cobs_bytes: &mut [u8]) -> Result<T, Fra
         .first_chunk::<4>()
         .map(|c| u32::from_le_bytes(*c))
         .ok_or(FrameError::Short)?;
-    if CRC32.checksum(body) != stored {
+    if Crc32::checksum(body) != stored {
         return Err(FrameError::Crc);
     }
     let (version, payload) = body.split_first().ok_or(FrameError::Short)?;

@@ -1,0 +1,107 @@
+//! `mwd_hal::wire` against postcard itself: the same bytes for every kind of value
+//! and every link message.
+
+use mwd_hal::link::*;
+use proptest::prelude::*;
+use serde::Serialize;
+
+fn both<T: Serialize + ?Sized>(v: &T) -> (Vec<u8>, Vec<u8>) {
+    let mut ours = vec![0u8; 4096];
+    let n = mwd_hal::wire::to_slice(v, &mut ours).unwrap();
+    ours.truncate(n);
+    (ours, postcard::to_allocvec(v).unwrap())
+}
+
+#[derive(Serialize, Debug, Clone, PartialEq)]
+enum Every {
+    Unit,
+    Newtype(i64),
+    Tuple(u8, i8, u16),
+    Struct { a: u128, b: i128, c: char },
+}
+
+#[derive(Serialize, Debug, Clone, PartialEq)]
+struct Mixed {
+    b: bool,
+    small: (u8, i8),
+    ints: (u16, i16, u32, i32, u64, i64),
+    floats: (f32, f64),
+    text: String,
+    bytes: Vec<u8>,
+    opt: Option<u32>,
+    none: Option<u32>,
+    seq: Vec<i32>,
+    map: std::collections::BTreeMap<u8, String>,
+    every: Vec<Every>,
+    unit: (),
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
+
+    #[test]
+    fn same_bytes_as_postcard(
+        b in any::<bool>(),
+        small in any::<(u8, i8)>(),
+        ints in any::<(u16, i16, u32, i32, u64, i64)>(),
+        floats in any::<(f32, f64)>(),
+        text in ".{0,40}",
+        bytes in proptest::collection::vec(any::<u8>(), 0..300),
+        opt in any::<u32>(),
+        seq in proptest::collection::vec(any::<i32>(), 0..20),
+        wide in any::<(u128, i128, char)>(),
+    ) {
+        let v = Mixed {
+            b, small, ints, floats, text: text.clone(), bytes, opt: Some(opt), none: None, seq,
+            map: [(1u8, text.clone()), (200u8, String::new())].into_iter().collect(),
+            every: vec![
+                Every::Unit,
+                Every::Newtype(ints.5),
+                Every::Tuple(small.0, small.1, ints.0),
+                Every::Struct { a: wide.0, b: wide.1, c: wide.2 },
+            ],
+            unit: (),
+        };
+        let (ours, theirs) = both(&v);
+        prop_assert_eq!(ours, theirs);
+    }
+
+    #[test]
+    fn survey_and_raw_messages_match(
+        seq in any::<u32>(),
+        counts in any::<[i32; 6]>(),
+        t in any::<Option<i16>>(),
+        angles in any::<(f32, Option<f32>, Option<f32>, Option<f32>)>(),
+        flags in any::<(bool, bool)>(),
+    ) {
+        let raw = Response::Raw(RawSampleMsg { seq, counts, temperature_centi_c: t });
+        let survey = Response::Survey(SurveyMsg {
+            seq, inc: angles.0, azi: angles.1, gtf: angles.2, mtf: angles.3,
+            g_total: 1.0, b_total: 5e4, dip: 57.0, settled: flags.0, calibrated: flags.1,
+        });
+        for m in [raw, survey] {
+            let (ours, theirs) = both(&m);
+            prop_assert_eq!(ours, theirs);
+        }
+    }
+}
+
+#[test]
+fn a_full_buffer_is_an_error_not_a_panic() {
+    let v = Every::Struct {
+        a: u128::MAX,
+        b: i128::MIN,
+        c: 'é',
+    };
+    let need = postcard::to_allocvec(&v).unwrap().len();
+    for len in 0..need {
+        let mut out = vec![0u8; len];
+        assert_eq!(
+            mwd_hal::wire::to_slice(&v, &mut out),
+            Err(mwd_hal::wire::WireError::BufferFull),
+            "{len}"
+        );
+    }
+    let mut out = vec![0u8; need];
+    assert_eq!(mwd_hal::wire::to_slice(&v, &mut out), Ok(need));
+}
