@@ -1,5 +1,11 @@
 //! `mwd_hal::wire` against postcard itself: the same bytes for every kind of value
 //! and every link message.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use mwd_hal::link::*;
 use proptest::prelude::*;
