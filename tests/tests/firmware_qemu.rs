@@ -18,8 +18,10 @@ use mwd_acceptance::{binary, Emulator};
 use mwd_calib::probe_link::HostLink;
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::{PipelineState, ProbePipeline};
-use mwd_core::{angle_difference, ProbeCorrection, Survey};
-use mwd_hal::link::{BlobBytes, BlobFault, Command, NackReason, Request, Response, StreamKind};
+use mwd_core::{angle_difference, ProbeCorrection, QcLimits, Survey};
+use mwd_hal::link::{
+    BlobBytes, BlobFault, Command, NackReason, QcFlags, Request, Response, StreamKind,
+};
 use mwd_hal::probe::{calibrated_limits, paper_fir};
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
@@ -187,6 +189,20 @@ fn firmware_in_qemu_matches_the_host() {
     let mut parity = 0.0_f64;
     let mut worst = (0.0_f64, 0.0_f64);
     let mut compared = 0;
+    // The simulated probe's field (fixtures/table1-truth.toml), as the QC reference.
+    let reference = mwd_core::ReferenceField {
+        gravity: 1.0_f32,
+        b_total: Some(53_650.0),
+        dip: Some(57.16),
+    };
+    assert_eq!(
+        link.request(&Request::SetReference {
+            b_total: 53_650.0,
+            dip: 57.16
+        })
+        .unwrap(),
+        Response::Ack(Command::SetReference)
+    );
     for (inc, azi, hs) in [(37.0_f32, 211.0_f32, 95.0_f32), (120.0, 30.0, 250.0)] {
         assert_eq!(
             link.request(&Request::SetOrientation { inc, azi, hs })
@@ -238,6 +254,9 @@ fn firmware_in_qemu_matches_the_host() {
                             (h.dip - s.dip).abs(),
                         ];
                         parity = d.iter().fold(parity, |m, x| m.max(f64::from(*x)));
+                        let host_qc = mwd_core::Qc::check(&h, &reference, &QcLimits::industry());
+                        assert_eq!(s.qc, QcFlags::from_qc(&host_qc), "QC as the host's");
+                        assert!(s.qc.pass(), "{s:?}");
                         worst.0 = worst.0.max(f64::from((s.inc - inc).abs()));
                         worst.1 = worst
                             .1

@@ -99,6 +99,10 @@ fn capture_fit_upload_stream_download() {
             "stream",
             "--csv",
             "--settled",
+            "--field-total",
+            "53650",
+            "--dip",
+            "57.16",
             "--count",
             "5",
         ]);
@@ -111,6 +115,7 @@ fn capture_fit_upload_stream_download() {
         for r in rows {
             let (i, a): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
             assert_eq!(r[9], "true", "calibrated flag");
+            assert_eq!(r[10], "pass", "the probe's QC against the simulated field");
             worst.0 = worst.0.max((i - inc).abs());
             worst.1 = worst.1.max(angle_difference(a, azi).abs());
         }

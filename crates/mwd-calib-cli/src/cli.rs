@@ -159,6 +159,12 @@ enum ProbeAction {
         /// Skip surveys taken before the filters settled.
         #[arg(long)]
         settled: bool,
+        /// Local total field, nT, for the probe's QC of Btotal (with --dip).
+        #[arg(long, requires = "dip")]
+        field_total: Option<f32>,
+        /// Local dip, degrees, for the probe's QC of dip (with --field-total).
+        #[arg(long, allow_hyphen_values = true, requires = "field_total")]
+        dip: Option<f32>,
         /// Output file for --csv.
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -225,8 +231,13 @@ fn probe_cmd(a: &ProbeArgs) -> Result<()> {
             decimation,
             csv,
             settled,
+            field_total,
+            dip,
             output,
         } => {
+            if let (Some(b_total), Some(dip)) = (*field_total, *dip) {
+                p::set_reference(&mut link, b_total, dip)?;
+            }
             let out = p::stream(&mut link, *count, *decimation, *csv, *settled)?;
             if *csv {
                 write_output(output.as_deref(), out.as_bytes())?;

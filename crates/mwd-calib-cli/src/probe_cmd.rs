@@ -5,7 +5,7 @@ use crate::probe_link::HostLink;
 use crate::simulate::DesignedPosition;
 use anyhow::{anyhow, bail, Context, Result};
 use mwd_core::blob::Calibration;
-use mwd_hal::link::{BlobBytes, Request, Response, StreamKind, SurveyMsg};
+use mwd_hal::link::{BlobBytes, QcFlags, Request, Response, StreamKind, SurveyMsg};
 use std::fmt::Write as _;
 use std::io::BufRead;
 use std::path::Path;
@@ -94,6 +94,22 @@ fn fmt_opt(v: Option<f32>) -> String {
     v.map(|x| format!("{x:.4}")).unwrap_or_default()
 }
 
+/// Sets the local field the probe QCs surveys against.
+pub fn set_reference(link: &mut HostLink, b_total: f32, dip: f32) -> Result<()> {
+    link.expect_ack(&Request::SetReference { b_total, dip })
+        .with_context(|| format!("setting the QC reference (|B| {b_total} nT, dip {dip}°)"))?;
+    Ok(())
+}
+
+/// The QC column: `pass`, or `fail` and the failed checks.
+fn qc_text(q: QcFlags) -> String {
+    if q.pass() {
+        "pass".into()
+    } else {
+        format!("fail {}", q.failures())
+    }
+}
+
 /// Streams `count` surveys (every `decimation`-th sample), as CSV or text.
 pub fn stream(
     link: &mut HostLink,
@@ -108,7 +124,7 @@ pub fn stream(
     })?;
     let mut out = String::new();
     if csv {
-        out.push_str("seq,inc,azi,gtf,mtf,g_total,b_total,dip,settled,calibrated\n");
+        out.push_str("seq,inc,azi,gtf,mtf,g_total,b_total,dip,settled,calibrated,qc\n");
     }
     let mut got = 0;
     let result = (|| -> Result<()> {
@@ -131,7 +147,7 @@ pub fn stream(
             if csv {
                 let _ = writeln!(
                     out,
-                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{}",
+                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{},{}",
                     s.seq,
                     s.inc,
                     fmt_opt(s.azi),
@@ -141,11 +157,12 @@ pub fn stream(
                     s.b_total,
                     s.dip,
                     s.settled,
-                    s.calibrated
+                    s.calibrated,
+                    qc_text(s.qc)
                 );
             } else {
                 let line = format!(
-                    "#{:<7} INC {:>8.3}  AZ {:>8}  GTF {:>8}  MTF {:>8}  G {:.5}  B {:>9.1}  dip {:>7.3}{}\n",
+                    "#{:<7} INC {:>8.3}  AZ {:>8}  GTF {:>8}  MTF {:>8}  G {:.5}  B {:>9.1}  dip {:>7.3}  QC {}{}\n",
                     s.seq,
                     s.inc,
                     fmt_opt(s.azi),
@@ -154,6 +171,7 @@ pub fn stream(
                     s.g_total,
                     s.b_total,
                     s.dip,
+                    qc_text(s.qc),
                     if s.settled { "" } else { "  (settling)" }
                 );
                 write_output(None, line.as_bytes())?;

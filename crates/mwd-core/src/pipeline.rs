@@ -162,12 +162,12 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
 
     /// Processes one raw sample; `None` until every channel has had a finite sample.
     pub fn push(&mut self, g_raw: Vec3<T>, b_raw: Vec3<T>) -> Option<PipelineOutput<T>> {
-        let g = self.correction.accelerometer.linearize(g_raw).to_array();
-        let b = self.correction.magnetometer.linearize(b_raw).to_array();
+        let [gx, gy, gz] = self.correction.accelerometer.linearize(g_raw).to_array();
+        let [bx, by, bz] = self.correction.magnetometer.linearize(b_raw).to_array();
         let mut out = [T::zero(); 6];
         let mut held = 0u8;
         let mut complete = true;
-        let inputs = g.into_iter().chain(b);
+        let inputs = [gx, gy, gz, bx, by, bz];
         for (i, ((ch, x), y)) in self
             .state
             .channels

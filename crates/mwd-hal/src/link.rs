@@ -76,6 +76,14 @@ pub enum Request {
         /// High-side toolface, degrees.
         hs: f32,
     },
+    /// The local field surveys are QC'd against (|B| and dip; |G| is always
+    /// checked against 1 g). Until set, only |G| is checked.
+    SetReference {
+        /// Expected |B|, nT (> 0).
+        b_total: f32,
+        /// Expected dip, degrees (−90 to 90).
+        dip: f32,
+    },
 }
 
 impl Request {
@@ -89,6 +97,7 @@ impl Request {
             Request::StartStream { .. } => Command::StartStream,
             Request::StopStream => Command::StopStream,
             Request::SetOrientation { .. } => Command::SetOrientation,
+            Request::SetReference { .. } => Command::SetReference,
         }
     }
 }
@@ -110,6 +119,8 @@ pub enum Command {
     StopStream,
     /// [`Request::SetOrientation`].
     SetOrientation,
+    /// [`Request::SetReference`].
+    SetReference,
 }
 
 /// Why a request was refused.
@@ -216,6 +227,67 @@ pub struct SurveyMsg {
     pub settled: bool,
     /// Computed with a calibration (otherwise raw counts were taken as g and nT).
     pub calibrated: bool,
+    /// The probe's QC of this survey against its reference field.
+    pub qc: QcFlags,
+}
+
+/// A survey's QC (DESIGN.md tolerances: |G| within 2.5 mg of 1 g, |B| within
+/// 300 nT and dip within 0.45° of the reference set by [`Request::SetReference`]),
+/// one bit per outcome so it costs one byte on the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct QcFlags(pub u8);
+
+impl QcFlags {
+    /// |G| is off.
+    pub const G_TOTAL_FAILED: u8 = 1;
+    /// |B| is off (only when checked).
+    pub const B_TOTAL_FAILED: u8 = 2;
+    /// Dip is off (only when checked).
+    pub const DIP_FAILED: u8 = 4;
+    /// |B| was checked (a reference was set).
+    pub const B_TOTAL_CHECKED: u8 = 8;
+    /// Dip was checked (a reference was set).
+    pub const DIP_CHECKED: u8 = 16;
+
+    /// The flags of a [`mwd_core::Qc`] verdict.
+    pub fn from_qc<T: mwd_core::Real>(qc: &mwd_core::Qc<T>) -> Self {
+        let mut f = 0;
+        if !qc.g_total.pass {
+            f |= Self::G_TOTAL_FAILED;
+        }
+        if let Some(c) = qc.b_total {
+            f |= Self::B_TOTAL_CHECKED | if c.pass { 0 } else { Self::B_TOTAL_FAILED };
+        }
+        if let Some(c) = qc.dip {
+            f |= Self::DIP_CHECKED | if c.pass { 0 } else { Self::DIP_FAILED };
+        }
+        Self(f)
+    }
+
+    /// Every check made passed.
+    pub fn pass(self) -> bool {
+        self.0 & (Self::G_TOTAL_FAILED | Self::B_TOTAL_FAILED | Self::DIP_FAILED) == 0
+    }
+
+    /// The failed checks in words (`""` when none): `"Gtotal"`, `"Btotal"`, `"dip"`,
+    /// space-separated.
+    pub fn failures(self) -> heapless::String<20> {
+        let mut s = heapless::String::new();
+        for (bit, name) in [
+            (Self::G_TOTAL_FAILED, "Gtotal"),
+            (Self::B_TOTAL_FAILED, "Btotal"),
+            (Self::DIP_FAILED, "dip"),
+        ] {
+            if self.0 & bit != 0 {
+                if !s.is_empty() {
+                    let _ = s.push(' ');
+                }
+                let _ = s.push_str(name);
+            }
+        }
+        s
+    }
 }
 
 /// Probe → host (large calibration variant: see [`Request`]).

@@ -3,13 +3,13 @@
 
 use crate::front_end::RawSample;
 use crate::link::{
-    BlobBytes, NackReason, ProbeInfo, RawSampleMsg, Request, Response, StreamKind, Streamed,
-    SurveyMsg,
+    BlobBytes, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind,
+    Streamed, SurveyMsg,
 };
 use mwd_core::blob::Calibration;
 use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig};
 use mwd_core::pipeline::{PipelineState, ProbePipeline};
-use mwd_core::{ProbeCorrection, ProbeModel, Survey};
+use mwd_core::{ProbeCorrection, ProbeModel, Qc, QcLimits, ReferenceField, Survey};
 
 /// Something that can move a simulated probe (the emulator's stand).
 pub trait Positioner {
@@ -70,6 +70,8 @@ pub struct ProbeServer<'s, const N: usize> {
     pipeline: ProbePipeline<'s, f32, N>,
     stream: Option<(StreamKind, u16)>,
     seq: u32,
+    reference: ReferenceField<f32>,
+    qc_limits: QcLimits<f32>,
 }
 
 impl<'s, const N: usize> ProbeServer<'s, N> {
@@ -95,6 +97,12 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             ),
             stream: None,
             seq: 0,
+            reference: ReferenceField {
+                gravity: 1.0,
+                b_total: None,
+                dip: None,
+            },
+            qc_limits: QcLimits::industry(),
         }
     }
 
@@ -148,6 +156,14 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             }
             Request::StopStream => {
                 self.stream = None;
+                Response::Ack(command)
+            }
+            Request::SetReference { b_total, dip } => {
+                if !(b_total.is_finite() && b_total > 0.0 && (-90.0..=90.0).contains(&dip)) {
+                    return nack(NackReason::BadParameter);
+                }
+                self.reference.b_total = Some(b_total);
+                self.reference.dip = Some(dip);
                 Response::Ack(command)
             }
             Request::SetOrientation { inc, azi, hs } => {
@@ -221,6 +237,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
                 dip: s.dip,
                 settled: out.settled,
                 calibrated: self.blob.is_some(),
+                qc: QcFlags::from_qc(&Qc::check(&s, &self.reference, &self.qc_limits)),
             }))
         };
         match kind {

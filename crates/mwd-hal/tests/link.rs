@@ -47,6 +47,7 @@ fn messages() -> Vec<Response> {
             dip: 57.16,
             settled: true,
             calibrated: true,
+            qc: QcFlags(QcFlags::B_TOTAL_CHECKED | QcFlags::B_TOTAL_FAILED),
         }),
         Response::Calibration(blob),
     ]
@@ -96,6 +97,10 @@ fn every_message_round_trips_and_frames_have_one_delimiter() {
             inc: 45.0,
             azi: 10.0,
             hs: 90.0,
+        },
+        Request::SetReference {
+            b_total: 53_650.0,
+            dip: 57.16,
         },
     ];
     for r in reqs {

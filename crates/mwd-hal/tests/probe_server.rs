@@ -11,7 +11,7 @@ use mwd_core::blob::Calibration;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{EarthField, Orientation, ProbeCorrection, ProbeModel};
 use mwd_hal::link::{
-    BlobBytes, BlobFault, Command, NackReason, Request, Response, StreamKind, Streamed,
+    BlobBytes, BlobFault, Command, NackReason, QcFlags, Request, Response, StreamKind, Streamed,
 };
 use mwd_hal::probe::{Fixed, Positioner, ProbeServer};
 use mwd_hal::sim::{SimulatedFrontEnd, COUNTS_PER_G, COUNTS_PER_NT};
@@ -182,4 +182,62 @@ fn streams_surveys_at_the_requested_decimation_and_accuracy() {
     );
     p.handle(Request::StopStream, &mut Fixed);
     assert_eq!(p.on_sample(&fe.read_sample().unwrap()), [None, None]);
+}
+
+#[test]
+fn surveys_carry_qc_against_the_reference_field() {
+    let mut state = PipelineState::new();
+    let mut p = ProbeServer::<111>::new(&mut state, "sim", 20.0, true);
+    set(&mut p, &blob("Q"));
+    let bad = |b_total, dip| Request::SetReference { b_total, dip };
+    for r in [bad(0.0, 50.0), bad(f32::NAN, 50.0), bad(50_000.0, 91.0)] {
+        assert!(matches!(
+            p.handle(r, &mut Fixed),
+            Response::Nack {
+                command: Command::SetReference,
+                reason: NackReason::BadParameter
+            }
+        ));
+    }
+    p.handle(
+        Request::StartStream {
+            kind: StreamKind::Survey,
+            decimation: 1,
+        },
+        &mut Fixed,
+    );
+    let field = EarthField::DAGANG;
+    let truth = ProbeCorrection::new(&ProbeModel::identity());
+    let mut fe = SimulatedFrontEnd::new(truth, field, 1e-4, 20.0, 5);
+    let mut last = |p: &mut ProbeServer<'_, 111>| {
+        let mut s = None;
+        for _ in 0..150 {
+            if let [Some(Streamed::Survey(m)), None] = p.on_sample(&fe.read_sample().unwrap()) {
+                s = Some(m);
+            }
+        }
+        s.unwrap()
+    };
+    // No reference yet: |G| only, and it is 1 g.
+    let s = last(&mut p);
+    assert_eq!(s.qc, QcFlags(0), "{s:?}");
+    assert!(s.qc.pass() && s.qc.failures().is_empty());
+    // The true field passes; 400 nT and 0.6° off fail (limits 300 nT, 0.45°).
+    let (b, dip) = (field.b_total as f32, field.dip as f32);
+    let checked = QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED;
+    assert_eq!(
+        p.handle(bad(b, dip), &mut Fixed),
+        Response::Ack(Command::SetReference)
+    );
+    assert_eq!(last(&mut p).qc, QcFlags(checked));
+    p.handle(bad(b + 400.0, dip - 0.6), &mut Fixed);
+    let q = last(&mut p).qc;
+    assert_eq!(
+        q,
+        QcFlags(checked | QcFlags::B_TOTAL_FAILED | QcFlags::DIP_FAILED)
+    );
+    assert!(!q.pass());
+    assert_eq!(q.failures().as_str(), "Btotal dip");
+    p.handle(bad(b + 250.0, dip + 0.4), &mut Fixed);
+    assert_eq!(last(&mut p).qc, QcFlags(checked), "within the limits");
 }

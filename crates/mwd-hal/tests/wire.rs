@@ -79,11 +79,13 @@ proptest! {
         t in any::<Option<i16>>(),
         angles in any::<(f32, Option<f32>, Option<f32>, Option<f32>)>(),
         flags in any::<(bool, bool)>(),
+        qc in any::<u8>(),
     ) {
         let raw = Response::Raw(RawSampleMsg { seq, counts, temperature_centi_c: t });
         let survey = Response::Survey(SurveyMsg {
             seq, inc: angles.0, azi: angles.1, gtf: angles.2, mtf: angles.3,
             g_total: 1.0, b_total: 5e4, dip: 57.0, settled: flags.0, calibrated: flags.1,
+            qc: QcFlags(qc),
         });
         for m in [raw, survey] {
             let (ours, theirs) = both(&m);
