@@ -76,4 +76,21 @@ fn main() {
         t.field.dip_deg
     );
     std::fs::write(out.join("truth.rs"), src).unwrap_or_default();
+
+    // The truth as a coefficient blob, made here on the host so the firmware image
+    // needs no blob encoder (which would cost flash and link postcard's encoder).
+    #[derive(serde::Deserialize)]
+    struct Models {
+        accelerometer: mwd_core::TriadModel<f64>,
+        magnetometer: mwd_core::TriadModel<f64>,
+    }
+    let m: Models = toml::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let model = mwd_core::ProbeModel {
+        accelerometer: m.accelerometer,
+        magnetometer: m.magnetometer,
+    };
+    let blob = mwd_core::blob::Calibration::new("table1-truth", 0, model)
+        .and_then(|c| c.to_bytes())
+        .unwrap_or_else(|e| panic!("{path}: {e}"));
+    std::fs::write(out.join("truth.blob"), &blob).unwrap_or_default();
 }

@@ -16,20 +16,21 @@ use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
-use mwd_core::blob::Calibration;
 use mwd_core::filter::{FirState, LimitFilter};
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{
     AxisPolynomial, EarthField, Misalignment, NonOrthogonality, ProbeCorrection, ProbeModel, Qc,
     QcLimits, ReferenceField, Survey, TriadModel, Vec3,
 };
-use mwd_hal::link::{encode_frame, FrameDecoder, MessageWriter, Request, MAX_FRAME_LEN};
+use mwd_hal::link::{encode_frame, BlobBytes, FrameDecoder, MessageWriter, Request, MAX_FRAME_LEN};
 use mwd_hal::probe::{calibrated_limits, paper_fir, ProbeServer};
 use mwd_hal::sim::SimulatedFrontEnd;
 use mwd_hal::FrontEnd;
 use static_cell::ConstStaticCell;
 
 include!(concat!(env!("OUT_DIR"), "/truth.rs"));
+/// [`TRUTH`] as a coefficient blob (made by build.rs with `mwd_core::blob`).
+const TRUTH_BLOB: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/truth.blob"));
 
 const TAPS: usize = 111;
 /// SysTick ticks per 50 ms sample at the 25 MHz core clock.
@@ -184,9 +185,7 @@ fn measure(fe: &mut SimulatedFrontEnd, state: &mut PipelineState<f32, TAPS>) {
     // The whole sample as `serve` runs it, on a calibrated probe (correction and
     // limit filters on) streaming surveys.
     let mut server = ProbeServer::<TAPS>::new(state, "measure", 20.0, true);
-    if let Ok(blob) = Calibration::new("measure", 0, TRUTH).and_then(|c| c.to_bytes()) {
-        let _ = server.load_calibration(&blob);
-    }
+    let _ = server.load_calibration(TRUTH_BLOB);
     let _ = server.handle(
         Request::StartStream {
             kind: mwd_hal::link::StreamKind::Survey,
@@ -263,12 +262,13 @@ fn main() -> ! {
 #[inline(never)]
 fn exercise_protocol(state: &mut PipelineState<f32, TAPS>) {
     {
-        // Exercise the deepest protocol path too (decode + verify a blob) before
-        // reading the stack high-water mark.
         let mut server = ProbeServer::<TAPS>::new(state, "stack", 20.0, true);
         let mut dec = FrameDecoder::new();
         let mut f = [0u8; MAX_FRAME_LEN];
-        let req = Request::SetCalibration(Default::default());
+        // A real blob, so it is decoded, verified and swapped in.
+        let mut blob = BlobBytes::new();
+        let _ = blob.extend_from_slice(TRUTH_BLOB);
+        let req = Request::SetCalibration(blob);
         if let Ok(n) = encode_frame(&req, &mut f) {
             for b in f.iter().take(n) {
                 if let Some(Ok(r)) = dec.feed::<Request>(*b) {
