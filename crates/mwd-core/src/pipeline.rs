@@ -6,6 +6,9 @@
 //! the matrix corrections are linear and commute with it, so they run once on the
 //! filtered components. Filtering is on sensor components, never on angles.
 //!
+//! The filter state ([`PipelineState`]) is borrowed, not owned, so firmware can keep
+//! its several kilobytes in a `static` rather than on the stack.
+//!
 //! Start-up: each channel's FIR delay line is filled with that channel's first
 //! accepted sample, so a probe at rest reads correctly from the first sample instead
 //! of ramping up from zero; [`PipelineOutput::settled`] turns true once every delay

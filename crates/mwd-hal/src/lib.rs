@@ -9,7 +9,9 @@
 //!   embedded-hal 1.0 `SpiDevice`;
 //! - [`sim`]: a simulated front end (orientation + sensor-error truth + noise);
 //! - [`link`]: the probe ↔ host protocol (postcard + CRC-32 + COBS over embedded-io);
-//! - [`probe`]: the probe side of that protocol, with the per-sample pipeline.
+//! - [`wire`]: the postcard format's encoder without a panic path, for the probe;
+//! - [`cobs`]: COBS framing, including in place;
+//! - [`probe`]: the probe side of that protocol, with the per-sample pipeline and QC.
 #![no_std]
 #![cfg_attr(
     test,

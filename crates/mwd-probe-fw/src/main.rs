@@ -1,11 +1,11 @@
 //! MWD probe firmware for QEMU's `mps2-an386` (Cortex-M4F): the `mwd-core`
 //! per-sample pipeline (linearize → limit → FIR, 6 channels × 111 taps → align →
-//! survey) at 20 Hz on a simulated front end, serving the `mwd-hal` link protocol
-//! on UART0. Calibrations arrive over the link and are verified before use.
+//! survey → QC → frame) at 20 Hz on a simulated front end, serving the `mwd-hal` link
+//! protocol on UART0. Calibrations arrive over the link and are verified before use.
 //!
 //! At boot it measures, over semihosting, the SysTick ticks of each pipeline stage
 //! (with `-icount shift=S`, instructions = ticks · 40 / 2^S), and the stack
-//! high-water mark; `fw/measure.sh` turns that into the figures.
+//! high-water mark; `measure.sh` turns that into the figures and checks the targets.
 #![no_std]
 #![no_main]
 

@@ -7,7 +7,10 @@
 //! no modulo in the inner loop, and a block of input is filtered in place in the
 //! history, eight outputs at a time (each tap is loaded once for eight products),
 //! which the compiler turns into SIMD on the host. The per-sample dot product runs on
-//! eight independent accumulators, which keeps a Cortex-M4F's FPU pipeline busy.
+//! independent accumulators (which keeps a Cortex-M4F's FPU pipeline busy); with
+//! symmetric taps it adds each mirrored pair of samples first, one multiply per pair,
+//! eight pairs per loop step. The history's empty state is all zero bits, so a state
+//! in a `static` costs no flash.
 use crate::Real;
 
 /// More taps than the filter's capacity `N`.
