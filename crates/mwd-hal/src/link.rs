@@ -19,7 +19,9 @@ use mwd_core::crc32::Crc32;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
 /// The protocol version this code speaks.
-pub const PROTOCOL_VERSION: u8 = 1;
+///
+/// 2: surveys carry QC flags, and `SetReference` sets their reference field.
+pub const PROTOCOL_VERSION: u8 = 2;
 /// Longest frame payload (version + message + CRC), bytes.
 pub const MAX_PAYLOAD_LEN: usize = 600;
 /// Longest encoded frame including the delimiter, bytes.

@@ -19,7 +19,7 @@ fn messages() -> Vec<Response> {
         Response::Pong { nonce: 7 },
         Response::Info(ProbeInfo {
             firmware,
-            protocol: 1,
+            protocol: PROTOCOL_VERSION,
             probe_id: heapless::String::new(),
             sample_rate_hz: 20.0,
             fir_taps: 111,
@@ -172,7 +172,8 @@ fn every_single_and_double_bit_flip_is_rejected() {
 
 #[test]
 fn another_protocol_version_is_refused() {
-    let mut raw = vec![2u8];
+    // Version 1: surveys without QC flags.
+    let mut raw = vec![1u8];
     raw.extend(postcard::to_allocvec(&Response::Pong { nonce: 1 }).unwrap());
     let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);
     raw.extend(crc.to_le_bytes());
@@ -180,7 +181,7 @@ fn another_protocol_version_is_refused() {
     f.push(0);
     let (ok, bad) = decode_all::<Response>(&f);
     assert!(ok.is_empty());
-    assert_eq!(bad, vec![FrameError::Version(2)]);
+    assert_eq!(bad, vec![FrameError::Version(1)]);
 }
 
 proptest! {
