@@ -4,7 +4,7 @@
 
 /// Longest encoding of `n` bytes (one code byte per 254 data bytes, plus one).
 pub const fn max_encoded_len(n: usize) -> usize {
-    n + n / 254 + 1
+    n + overhead(n)
 }
 
 /// Encodes `src` into `dst` (no delimiter); `None` if `dst` is too small.
@@ -86,12 +86,9 @@ impl InPlaceEncoder {
         let mut read = from;
         while read < end {
             if code == 0xFF {
-                // The full block is closed only now that more bytes follow: its
-                // code implies no zero.
-                *buf.get_mut(code_at)? = code;
-                code_at = out;
-                out += 1;
-                code = 1;
+                // A full block is closed only now that more bytes follow: its code
+                // implies no zero.
+                close_block(buf, &mut code_at, &mut out, &mut code)?;
             }
             // The rest of this block's run of non-zero bytes.
             while read < end && code < 0xFF {
@@ -100,11 +97,9 @@ impl InPlaceEncoder {
                 each(b);
                 if b == 0 {
                     // The zero ends the block; its code implies it.
-                    *buf.get_mut(code_at)? = code;
-                    code_at = out;
-                    out += 1;
-                    code = 1;
+                    close_block(buf, &mut code_at, &mut out, &mut code)?;
                 } else {
+                    // out ≤ read: code bytes so far ≤ the input's start offset.
                     *buf.get_mut(out)? = b;
                     out += 1;
                     code += 1;
@@ -120,6 +115,16 @@ impl InPlaceEncoder {
         *buf.get_mut(self.code_at)? = self.code;
         Some(self.out)
     }
+}
+
+/// Writes the open block's code and opens the next block at `out`.
+#[inline(always)]
+fn close_block(buf: &mut [u8], code_at: &mut usize, out: &mut usize, code: &mut u8) -> Option<()> {
+    *buf.get_mut(*code_at)? = *code;
+    *code_at = *out;
+    *out += 1;
+    *code = 1;
+    Some(())
 }
 
 /// Decodes `buf` in place (no delimiter); returns the decoded length, or `None` for

@@ -383,7 +383,7 @@ pub enum FrameError {
 /// bytes into `out`, then COBS-encoded forward to the front while it is CRC'd (see
 /// [`crate::cobs::InPlaceEncoder`]).
 pub fn encode_frame<T: Serialize + ?Sized>(msg: &T, out: &mut [u8]) -> Result<usize, FrameError> {
-    const FROM: usize = crate::cobs::max_encoded_len(MAX_PAYLOAD_LEN) - MAX_PAYLOAD_LEN;
+    const FROM: usize = crate::cobs::overhead(MAX_PAYLOAD_LEN);
     let room = out.len().saturating_sub(FROM + 1).min(MAX_PAYLOAD_LEN);
     let payload = out.get_mut(FROM..FROM + room).ok_or(FrameError::TooLarge)?;
     let (version, body) = payload.split_first_mut().ok_or(FrameError::TooLarge)?;

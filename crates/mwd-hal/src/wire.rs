@@ -73,6 +73,7 @@ impl Encoder<'_> {
         Ok(())
     }
 
+    /// Any unsigned integer as a LEB128 varint.
     fn varint(&mut self, mut v: u128) -> Result<(), WireError> {
         while v >= 0x80 {
             self.byte((v as u8) | 0x80)?;
@@ -81,6 +82,8 @@ impl Encoder<'_> {
         self.byte(v as u8)
     }
 
+    /// [`Self::varint`] in 32-bit arithmetic: variant indices, sequence numbers and
+    /// counts in every streamed message, where 128-bit shifts would cost.
     #[inline]
     fn varint32(&mut self, mut v: u32) -> Result<(), WireError> {
         while v >= 0x80 {
@@ -90,17 +93,9 @@ impl Encoder<'_> {
         self.byte(v as u8)
     }
 
-    fn varint64(&mut self, mut v: u64) -> Result<(), WireError> {
-        while v >= 0x80 {
-            self.byte((v as u8) | 0x80)?;
-            v >>= 7;
-        }
-        self.byte(v as u8)
-    }
-
     fn length(&mut self, len: Option<usize>) -> Result<(), WireError> {
         let len = len.ok_or(WireError::UnknownLength)?;
-        self.varint64(len as u64)
+        self.varint(len as u128)
     }
 }
 
@@ -128,7 +123,7 @@ impl<'a> ser::Serializer for &mut Encoder<'a> {
         self.varint32(((v << 1) ^ (v >> 31)) as u32)
     }
     fn serialize_i64(self, v: i64) -> Result<(), WireError> {
-        self.varint64(((v << 1) ^ (v >> 63)) as u64)
+        self.varint(u128::from(((v << 1) ^ (v >> 63)) as u64))
     }
     fn serialize_i128(self, v: i128) -> Result<(), WireError> {
         self.varint(((v << 1) ^ (v >> 127)) as u128)
@@ -143,7 +138,7 @@ impl<'a> ser::Serializer for &mut Encoder<'a> {
         self.varint32(v)
     }
     fn serialize_u64(self, v: u64) -> Result<(), WireError> {
-        self.varint64(v)
+        self.varint(u128::from(v))
     }
     fn serialize_u128(self, v: u128) -> Result<(), WireError> {
         self.varint(v)

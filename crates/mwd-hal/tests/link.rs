@@ -308,16 +308,14 @@ proptest! {
         prop_assert_eq!(encode(&m), reference_frame(&m));
     }
 
-    /// In-place COBS equals the two-buffer encoder at the smallest allowed offset.
+    /// In-place COBS at the smallest allowed offset equals the `cobs` crate's.
     #[test]
     fn cobs_in_place_equals_cobs(data in proptest::collection::vec(any::<u8>(), 0..800)) {
         let from = data.len() / 254 + 1;
         let mut buf = vec![0xEE; from + data.len()];
         buf[from..].copy_from_slice(&data);
         let n = mwd_hal::cobs::encode_in_place(&mut buf, from, data.len()).unwrap();
-        let mut two = vec![0u8; mwd_hal::cobs::max_encoded_len(data.len())];
-        let m = mwd_hal::cobs::encode(&data, &mut two).unwrap();
-        prop_assert_eq!(&buf[..n], &two[..m]);
+        prop_assert_eq!(&buf[..n], &cobs::encode_vec(&data)[..]);
         prop_assert_eq!(mwd_hal::cobs::encode_in_place(&mut buf, from - 1, data.len()), None);
     }
 }

@@ -115,8 +115,8 @@ fn measure(fe: &mut SimulatedFrontEnd, state: &mut PipelineState<f32, TAPS>) {
     let mut fir_state = FirState::<f32, TAPS>::new();
     let reference = ReferenceField {
         gravity: 1.0_f32,
-        b_total: Some(53_650.0),
-        dip: Some(57.16),
+        b_total: Some(FIELD.b_total as f32),
+        dip: Some(FIELD.dip as f32),
     };
     let qc_limits = QcLimits::<f32>::industry();
     let empty = ticks(|| {
@@ -257,30 +257,27 @@ fn main() -> ! {
     serve(uart, fe, state)
 }
 
-/// Runs the deepest protocol path once (decode and verify a blob) so that the
-/// measurement phase's stack figure covers it.
+/// Runs the deepest protocol path once (a blob upload: frame decoded, blob
+/// verified and swapped in) and prints its stack high-water mark.
 #[inline(never)]
 fn exercise_protocol(state: &mut PipelineState<f32, TAPS>) {
-    {
-        let mut server = ProbeServer::<TAPS>::new(state, "stack", 20.0, true);
-        let mut dec = FrameDecoder::new();
-        let mut f = [0u8; MAX_FRAME_LEN];
-        // A real blob, so it is decoded, verified and swapped in.
-        let mut blob = BlobBytes::new();
-        let _ = blob.extend_from_slice(TRUTH_BLOB);
-        let req = Request::SetCalibration(blob);
-        if let Ok(n) = encode_frame(&req, &mut f) {
-            for b in f.iter().take(n) {
-                if let Some(Ok(r)) = dec.feed::<Request>(*b) {
-                    black_box(server.handle(r, &mut mwd_hal::probe::Fixed));
-                }
+    let mut server = ProbeServer::<TAPS>::new(state, "stack", 20.0, true);
+    let mut dec = FrameDecoder::new();
+    let mut f = [0u8; MAX_FRAME_LEN];
+    let mut blob = BlobBytes::new();
+    let _ = blob.extend_from_slice(TRUTH_BLOB);
+    let req = Request::SetCalibration(blob);
+    if let Ok(n) = encode_frame(&req, &mut f) {
+        for b in f.iter().take(n) {
+            if let Some(Ok(r)) = dec.feed::<Request>(*b) {
+                black_box(server.handle(r, &mut mwd_hal::probe::Fixed));
             }
         }
-        hprintln!(
-            "protocol stack_high_water_bytes={} (blob upload path)",
-            stack_high_water()
-        );
     }
+    hprintln!(
+        "protocol stack_high_water_bytes={} (blob upload path)",
+        stack_high_water()
+    );
 }
 
 /// The probe's main loop. Its stack use is reported over semihosting after each
