@@ -5,8 +5,9 @@
 //! within f32 rounding) and against the orientation (Table 1 accuracy). A corrupted
 //! blob is refused and the old calibration stays.
 //!
-//! Needs `qemu-system-arm` (`.ci/run` installs it); set `MWD_SKIP_QEMU=1` to skip on
-//! a machine without it.
+//! Needs `qemu-system-arm` (`apt-get install qemu-system-arm`; `.ci/run` installs
+//! it; `MWD_QEMU` names another binary). Without it the test is skipped with a notice on the terminal (not hidden by
+//! the test harness's capture); with `MWD_REQUIRE_QEMU=1` (CI) a missing QEMU fails.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -50,6 +51,35 @@ fn firmware() -> PathBuf {
     dir.join("target/thumbv7em-none-eabihf/release/mwd-probe-fw")
 }
 
+/// The emulator: `qemu-system-arm` on the PATH, or `MWD_QEMU` when set.
+fn qemu() -> std::ffi::OsString {
+    std::env::var_os("MWD_QEMU").unwrap_or_else(|| "qemu-system-arm".into())
+}
+
+/// Whether to run: QEMU present, or a visible skip notice (a failure when
+/// `MWD_REQUIRE_QEMU=1`).
+fn qemu_available() -> bool {
+    let present = Process::new(qemu())
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let required = std::env::var("MWD_REQUIRE_QEMU").is_ok_and(|v| v == "1");
+    assert!(
+        present || !required,
+        "MWD_REQUIRE_QEMU=1 but qemu-system-arm is not installed (apt-get install qemu-system-arm)"
+    );
+    if !present {
+        // Straight to the terminal: libtest captures `eprintln!` of a passing test.
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "\nNOTICE: firmware_in_qemu_matches_the_host SKIPPED: qemu-system-arm is not \
+             installed (apt-get install qemu-system-arm; MWD_REQUIRE_QEMU=1 makes this a failure)\n"
+        );
+    }
+    present
+}
+
 fn calib(args: &[&str]) {
     let out = Process::new(binary("mwd-calib"))
         .args(args)
@@ -64,14 +94,9 @@ fn calib(args: &[&str]) {
 
 #[test]
 fn firmware_in_qemu_matches_the_host() {
-    if std::env::var_os("MWD_SKIP_QEMU").is_some() {
-        eprintln!("MWD_SKIP_QEMU set: firmware test skipped");
+    if !qemu_available() {
         return;
     }
-    assert!(
-        Process::new("qemu-system-arm").arg("--version").output().is_ok_and(|o| o.status.success()),
-        "qemu-system-arm is not installed (apt-get install qemu-system-arm, or set MWD_SKIP_QEMU=1)"
-    );
     // A calibration for the Table 1 probe, made the technician's way on the host
     // emulator (same truth, same counts): capture, fit.
     let tmp = tempfile::tempdir().unwrap();
@@ -105,7 +130,7 @@ fn firmware_in_qemu_matches_the_host() {
     let blob = std::fs::read(&cal).unwrap();
 
     let elf = firmware();
-    let mut child = Process::new("qemu-system-arm")
+    let mut child = Process::new(qemu())
         .args([
             "-machine",
             "mps2-an386",
