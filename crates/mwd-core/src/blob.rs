@@ -35,23 +35,7 @@ pub fn crc32(bytes: &[u8]) -> u32 {
     crate::crc32::Crc32::checksum(bytes)
 }
 
-/// Which triad a parameter belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Sensor {
-    /// The accelerometer triad.
-    Accelerometer,
-    /// The magnetometer triad.
-    Magnetometer,
-}
-
-impl core::fmt::Display for Sensor {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str(match self {
-            Sensor::Accelerometer => "accelerometer",
-            Sensor::Magnetometer => "magnetometer",
-        })
-    }
-}
+pub use crate::sensor::Sensor;
 
 /// Why a blob was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]

@@ -12,7 +12,12 @@
 //! - [`sensor`]: the per-triad error model and its correction, both directions.
 //! - [`filter`]: the limit filter and the window-method FIR low-pass.
 //! - [`pipeline`]: the per-sample probe pipeline (linearize → limit → FIR → align).
-//! - [`blob`]: the coefficient blob the firmware loads.
+//! - `blob` (feature `blob`): the coefficient blob the firmware loads.
+//!
+//! Features: `blob` (the blob; postcard, serde, heapless), `serde` (derives on the
+//! model types), `design` (the f64 FIR designer and window functions). All are on by
+//! default for the host; firmware builds with `default-features = false` and
+//! `features = ["blob"]`, and gets its FIR taps at build time.
 #![no_std]
 #![cfg_attr(
     test,
@@ -24,6 +29,7 @@
     )
 )]
 
+#[cfg(feature = "blob")]
 pub mod blob;
 pub mod crc32;
 pub mod filter;
@@ -40,7 +46,7 @@ pub use qc::{Check, Qc, QcLimits, ReferenceField};
 pub use real::{angle_difference, wrap_degrees, Real};
 pub use sensor::{
     Axis, AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeCorrection, ProbeModel,
-    TriadCorrection, TriadModel,
+    Sensor, TriadCorrection, TriadModel,
 };
 pub use survey::{AzimuthReference, Survey, SurveyError, Toolface, DEFAULT_TOOLFACE_SWITCH_DEG};
 pub use vector::{Mat3, Vec3};

@@ -8,7 +8,11 @@ use num_traits::{Float, FloatConst};
 /// `num_traits::Float` (backed by `libm` in `no_std`) provides the math; this trait
 /// adds an infallible conversion from `f64` literals, so no code path needs an
 /// `unwrap` that could panic in the firmware.
-pub trait Real: Float + FloatConst + Default + core::fmt::Debug + 'static {
+///
+/// Sealed: implemented for `f32` and `f64` only. The tolerances and the f32 parity
+/// bounds are argued for these two types, and a new method can be added without
+/// breaking anyone.
+pub trait Real: sealed::Sealed + Float + FloatConst + Default + core::fmt::Debug + 'static {
     /// Zero, usable in `const fn`s (state that firmware places in a `static`).
     const ZERO: Self;
     /// Converts an `f64` constant or parameter (rounding to nearest for `f32`).
@@ -21,6 +25,13 @@ pub trait Real: Float + FloatConst + Default + core::fmt::Debug + 'static {
     fn vanishing() -> Self {
         Self::epsilon().sqrt()
     }
+}
+
+mod sealed {
+    /// Only this crate can implement [`super::Real`].
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
 }
 
 impl Real for f32 {

@@ -7,14 +7,14 @@
 //! once, with the matrices precomputed, and are what runs per sample.
 
 use crate::{Mat3, Real, Vec3};
-use serde::{Deserialize, Serialize};
 
 /// Linearization of one axis: `u = c0 + c1·r + c2·r² + c3·r³` with `r = raw / full_scale`.
 ///
 /// Normalizing by a nominal full scale keeps `r` about ±1, so the cubic term stays
 /// meaningful in `f32` even for 24-bit counts.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct AxisPolynomial<T> {
     /// Nominal full scale of the raw output (counts, or volts), > 0.
     pub full_scale: T,
@@ -121,8 +121,9 @@ impl<T: Real> AxisPolynomial<T> {
 /// `[X' Y' Z']ᵀ = [[1,0,0],[−w_xy,1,0],[w_xz,−w_yz,1]] · [X Y Z]ᵀ`.
 ///
 /// The `w` are the matrix entries (small angles in radians, to first order).
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct NonOrthogonality<T> {
     /// Coupling of X into Y.
     pub w_xy: T,
@@ -168,17 +169,18 @@ impl<T: Real> NonOrthogonality<T> {
 /// `R = Rz(α) · Ry(β) · Rx(γ)` is used (α about the tool axis z, β about y, γ about
 /// x, each right-handed), which equals `I + [[0,−α,β],[α,0,−γ],[−β,γ,0]]` to first
 /// order. The correction applies `R` to the (orthogonalized) sensor vector.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Misalignment<T> {
     /// α', rotation about z, degrees.
-    #[serde(rename = "alpha_deg")]
+    #[cfg_attr(feature = "serde", serde(rename = "alpha_deg"))]
     pub alpha: T,
     /// β', rotation about y, degrees.
-    #[serde(rename = "beta_deg")]
+    #[cfg_attr(feature = "serde", serde(rename = "beta_deg"))]
     pub beta: T,
     /// γ', rotation about x, degrees.
-    #[serde(rename = "gamma_deg")]
+    #[cfg_attr(feature = "serde", serde(rename = "gamma_deg"))]
     pub gamma: T,
 }
 
@@ -206,8 +208,9 @@ impl<T: Real> Misalignment<T> {
 }
 
 /// Every correction parameter of one triad.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct TriadModel<T> {
     /// Linearization of the x, y and z axes.
     pub axes: [AxisPolynomial<T>; 3],
@@ -388,7 +391,8 @@ impl<T: Real> TriadCorrection<T> {
 }
 
 /// The full correction parameters of a probe.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ProbeModel<T> {
     /// The accelerometer triad (output in g).
     pub accelerometer: TriadModel<T>,
@@ -444,5 +448,23 @@ impl<T: Real> ProbeCorrection<T> {
     /// True `(G, B)` → the raw readings the probe would output.
     pub fn sense(&self, g: Vec3<T>, b: Vec3<T>) -> Option<(Vec3<T>, Vec3<T>)> {
         Some((self.accelerometer.sense(g)?, self.magnetometer.sense(b)?))
+    }
+}
+
+/// Which triad a parameter, an error or a reading belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sensor {
+    /// The accelerometer triad.
+    Accelerometer,
+    /// The magnetometer triad.
+    Magnetometer,
+}
+
+impl core::fmt::Display for Sensor {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            Sensor::Accelerometer => "accelerometer",
+            Sensor::Magnetometer => "magnetometer",
+        })
     }
 }

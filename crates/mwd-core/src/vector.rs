@@ -3,10 +3,10 @@
 
 use crate::Real;
 use core::ops::{Add, Mul, Neg, Sub};
-use serde::{Deserialize, Serialize};
 
 /// A tool-frame vector: `x`, `y` the cross axes, `z` along the tool axis, downhole.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Vec3<T> {
     /// Cross axis x.
     pub x: T,

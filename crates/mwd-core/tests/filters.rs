@@ -9,8 +9,8 @@
 
 use core::f64::consts::PI;
 use mwd_core::filter::{
-    direct_convolution, magnitude_response, DesignError, FirCoefficients, FirSpec, FirState,
-    LimitConfig, Window, WindowFamily,
+    magnitude_response, DesignError, FirCoefficients, FirSpec, FirState, LimitConfig, Window,
+    WindowFamily,
 };
 use mwd_core::pipeline::ChannelFilter;
 
@@ -267,6 +267,18 @@ fn bad_design_parameters_are_refused() {
             max: 111
         })
     ));
+}
+
+/// The textbook convolution `y[n] = Σ h[k]·x[n−k]` (zero before the start): the
+/// oracle the streaming FIR is checked against.
+fn direct_convolution(h: &[f64], x: &[f64], y: &mut [f64]) {
+    for (n, out) in y.iter_mut().enumerate().take(x.len()) {
+        *out = h
+            .iter()
+            .enumerate()
+            .filter_map(|(k, hk)| n.checked_sub(k).and_then(|j| x.get(j)).map(|xj| hk * xj))
+            .sum();
+    }
 }
 
 struct XorShift(u64);

@@ -330,15 +330,3 @@ impl<T: Real, const N: usize> FirState<T, N> {
         }
     }
 }
-
-/// Direct convolution `y[n] = Σ h[k]·x[n−k]` with zero initial state, in `f64`: the
-/// textbook definition the streaming filter is checked against.
-pub fn direct_convolution(h: &[f64], x: &[f64], y: &mut [f64]) {
-    for (n, out) in y.iter_mut().enumerate().take(x.len()) {
-        *out = h
-            .iter()
-            .enumerate()
-            .filter_map(|(k, hk)| n.checked_sub(k).and_then(|j| x.get(j)).map(|xj| hk * xj))
-            .sum();
-    }
-}

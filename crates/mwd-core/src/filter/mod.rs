@@ -5,14 +5,18 @@
 //! [`FirCoefficients`] is shared by the six channels, each of which has its own
 //! [`FirState`] and [`LimitFilter`].
 
+#[cfg(feature = "design")]
 mod design;
 mod fir;
 mod limit;
+#[cfg(feature = "design")]
 mod window;
 
+#[cfg(feature = "design")]
 pub use design::{
     magnitude_response, BandEdges, DesignError, FirPlan, FirSpec, WindowFamily, MAX_DESIGN_TAPS,
 };
-pub use fir::{direct_convolution, FirCoefficients, FirState, TooManyTaps};
+pub use fir::{FirCoefficients, FirState, TooManyTaps};
 pub use limit::{LimitConfig, LimitConfigError, LimitFilter, LimitOutcome};
-pub use window::{bessel_i0, kaiser_attenuation, kaiser_beta, Window};
+#[cfg(feature = "design")]
+pub use window::{kaiser_attenuation, kaiser_beta, Window};

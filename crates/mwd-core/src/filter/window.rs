@@ -111,7 +111,7 @@ pub fn kaiser_attenuation(beta: f64) -> f64 {
 
 /// Modified Bessel function of the first kind, order 0, by its power series
 /// (converges for every β a filter uses; terms fall below 1e-17 relative).
-pub fn bessel_i0(x: f64) -> f64 {
+pub(crate) fn bessel_i0(x: f64) -> f64 {
     let q = x * x / 4.0;
     let mut term = 1.0;
     let mut sum = 1.0;
