@@ -24,6 +24,7 @@ pub mod input;
 pub mod probe_cmd;
 pub mod probe_link;
 pub mod raw_csv;
+pub mod serial;
 pub mod simulate;
 pub mod stand;
 pub mod survey_cmd;

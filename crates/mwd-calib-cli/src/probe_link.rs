@@ -37,12 +37,17 @@ pub struct HostLink {
 }
 
 impl HostLink {
-    /// Opens a serial port.
+    /// Opens a serial port (see [`crate::serial`] for why every read and write
+    /// there has a deadline).
     pub fn open(path: &str, baud: u32, timeout: Duration, attempts: u32) -> Result<Self> {
-        let port = serialport::new(path, baud)
-            .timeout(Duration::from_millis(10))
-            .open_native()
-            .with_context(|| format!("cannot open serial port {path}"))?;
+        if attempts == 0 {
+            bail!("--attempts 0: a request needs at least one attempt");
+        }
+        if timeout.is_zero() {
+            bail!("--timeout-ms 0: the probe needs time to answer");
+        }
+        crate::serial::check_baud(baud)?;
+        let port = crate::serial::SerialPort::open(path, baud, Duration::from_millis(10), timeout)?;
         Ok(Self::over(Box::new(port), timeout, attempts))
     }
 
@@ -126,8 +131,22 @@ impl HostLink {
             .last_error
             .map(|e| format!(" (last link error: {e})"))
             .unwrap_or_default();
+        let hint = if self.stats.accepted > 0 {
+            format!(
+                "the port carries the probe's frames ({} received) but none answered: the probe may be busy streaming for another program, or another program is talking to it",
+                self.stats.accepted
+            )
+        } else if self.stats.rejected > 0 {
+            format!(
+                "only damaged frames arrived ({} rejected): check the baud rate and the cable",
+                self.stats.rejected
+            )
+        } else {
+            "nothing arrived: check the port, the baud rate and that the probe is powered"
+                .to_string()
+        };
         bail!(
-            "the probe did not answer {:?} after {} attempts of {:?}{detail}: check the port, the baud rate and that the probe is powered",
+            "the probe did not answer {:?} after {} attempts of {:?}{detail}: {hint}",
             req.command(),
             self.attempts,
             self.timeout
