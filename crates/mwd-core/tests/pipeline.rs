@@ -8,10 +8,10 @@
 )]
 
 use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig};
-use mwd_core::pipeline::{PipelineState, ProbePipeline};
+use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{
     ideal_vectors, AxisPolynomial, EarthField, Misalignment, NonOrthogonality, Orientation,
-    ProbeCorrection, ProbeModel, Survey, TriadModel, Vec3,
+    ProbeCorrection, ProbeModel, QcLimits, ReferenceField, Survey, TriadModel, Vec3,
 };
 
 fn model() -> ProbeModel<f64> {
@@ -100,4 +100,67 @@ fn a_probe_at_rest_reads_its_orientation_and_ignores_a_spike() {
         worst[0] < 5e-4 && worst[1] < 5e-4,
         "INC/AZ error through the pipeline {worst:?}"
     );
+}
+
+/// The whole pipeline to a checked survey: the orientation comes out, and QC
+/// passes against the true field but names the dip when the reference dip is 1°
+/// off (its 0.45° tolerance) and Btotal when the reference is 400 nT off (300 nT).
+#[test]
+fn push_survey_reads_the_orientation_and_checks_it_against_the_reference() {
+    let m = model();
+    let o = Orientation {
+        inclination: 62.0,
+        azimuth: 48.0,
+        toolface: 300.0,
+    };
+    let field = EarthField::DAGANG;
+    let (g, b) = ideal_vectors(o, field);
+    let (g_raw, b_raw) = ProbeCorrection::new(&m).sense(g, b).unwrap();
+    let plan = FirSpec::paper_example(20.0).plan().unwrap();
+    let mut taps = [0.0_f64; 111];
+    plan.taps_into(&mut taps).unwrap();
+    let run = |reference: ReferenceField<f64>| {
+        let mut state = PipelineState::new();
+        let mut p = ProbePipeline::<f64, 111>::new(
+            &mut state,
+            ProbeCorrection::new(&m),
+            FirCoefficients::new(&taps).unwrap(),
+            LimitConfig::new(0.02, 5).unwrap(),
+            LimitConfig::new(500.0, 5).unwrap(),
+        );
+        p.set_check(SurveyCheck {
+            reference,
+            limits: QcLimits::industry(),
+        });
+        let mut last = None;
+        for _ in 0..120 {
+            last = p.push_survey(g_raw, b_raw);
+        }
+        let out = last.unwrap();
+        assert!(out.vectors.settled);
+        out.checked.unwrap()
+    };
+    let truth = ReferenceField {
+        gravity: 1.0,
+        b_total: Some(field.b_total),
+        dip: Some(field.dip),
+    };
+    let c = run(truth);
+    assert!((c.survey.inclination - 62.0).abs() < 1e-9, "{c:?}");
+    assert!(mwd_core::angle_difference(c.survey.azimuth.unwrap(), 48.0).abs() < 1e-9);
+    assert!((c.survey.gravity_toolface.unwrap() - 300.0).abs() < 1e-9);
+    assert!(c.qc.pass(), "{c:?}");
+    let c = run(ReferenceField {
+        dip: Some(field.dip + 1.0),
+        ..truth
+    });
+    let dip = c.qc.dip.unwrap();
+    assert!(!dip.pass && (dip.deviation + 1.0).abs() < 1e-9, "{dip:?}");
+    assert!(c.qc.g_total.pass && c.qc.b_total.unwrap().pass && !c.qc.pass());
+    let c = run(ReferenceField {
+        b_total: Some(field.b_total + 400.0),
+        ..truth
+    });
+    let bt = c.qc.b_total.unwrap();
+    assert!(!bt.pass && (bt.deviation + 400.0).abs() < 1e-6, "{bt:?}");
 }

@@ -1,6 +1,13 @@
-//! The probe's per-sample pipeline (DESIGN.md "Data flow"): linearize each axis →
-//! limit filter per channel → FIR low-pass per channel → non-orthogonality and
-//! misalignment per triad.
+//! The probe's per-sample pipeline, raw counts to a checked survey (docs/DESIGN.md,
+//! "Data flow in the probe"), one stage per module:
+//!
+//! 1. linearize each axis ([`crate::TriadCorrection::linearize`]);
+//! 2. [`channel`]: limit filter, then FIR low-pass, per channel;
+//! 3. non-orthogonality and misalignment per triad ([`crate::TriadCorrection::align`]);
+//! 4. [`check`]: survey angles and their QC against the reference field.
+//!
+//! [`ProbePipeline::push`] runs 1–3, [`ProbePipeline::push_survey`] all four; the
+//! filter state lives in [`state`].
 //!
 //! The linearization and the limit filter are nonlinear, so they run before the FIR;
 //! the matrix corrections are linear and commute with it, so they run once on the
@@ -14,60 +21,16 @@
 //! of ramping up from zero; [`PipelineOutput::settled`] turns true once every delay
 //! line has seen `N` real samples.
 
-use crate::filter::{FirCoefficients, FirState, LimitConfig, LimitFilter, LimitOutcome};
-use crate::{ProbeCorrection, Real, Vec3};
+pub mod channel;
+pub mod check;
+pub mod state;
 
-/// One sensor channel: limit filter then FIR.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ChannelFilter<T, const N: usize> {
-    limit: LimitFilter<T>,
-    fir: FirState<T, N>,
-}
+pub use channel::ChannelFilter;
+pub use check::{Checked, SurveyCheck};
+pub use state::PipelineState;
 
-impl<T: Real, const N: usize> Default for ChannelFilter<T, N> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl<T: Real, const N: usize> ChannelFilter<T, N> {
-    /// A channel that has seen nothing.
-    #[inline(always)]
-    pub const fn new() -> Self {
-        Self {
-            limit: LimitFilter::new(),
-            fir: FirState::new(),
-        }
-    }
-
-    /// Filters one sample; `None` until the channel's first finite sample.
-    #[inline]
-    pub fn process(
-        &mut self,
-        limit: &LimitConfig<T>,
-        fir: &FirCoefficients<T, N>,
-        x: T,
-    ) -> Option<(T, LimitOutcome)> {
-        let first = self.limit.last().is_none();
-        let (y, outcome) = self.limit.process(limit, x);
-        let y = y?;
-        if first {
-            self.fir.prime(y);
-        }
-        Some((self.fir.process(fir, y), outcome))
-    }
-
-    /// Forgets this channel's state.
-    pub fn reset(&mut self) {
-        self.limit = LimitFilter::new();
-        self.fir.reset();
-    }
-
-    /// True once the FIR has seen `N` samples since start-up.
-    pub fn is_settled(&self) -> bool {
-        self.fir.is_settled()
-    }
-}
+use crate::filter::{FirCoefficients, LimitConfig, LimitOutcome};
+use crate::{ProbeCorrection, Real, SurveyError, Vec3};
 
 /// The filtered, corrected vectors of one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,33 +45,6 @@ pub struct PipelineOutput<T> {
     pub held: u8,
 }
 
-/// The six channels' filter state (limit filters and FIR histories, `2N` samples
-/// each): the bulk of a probe's RAM, kept apart from the pipeline's settings.
-///
-/// Rust cannot promise to build a several-kilobyte value in place, and every
-/// temporary copy costs a firmware stack that much. [`PipelineState::new`] is a
-/// `const fn` whose value is all zero bits, so firmware keeps the state in a
-/// `static` (in `.bss`: no flash, no copy) and lends it to a [`ProbePipeline`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PipelineState<T, const N: usize> {
-    channels: [ChannelFilter<T, N>; 6],
-}
-
-impl<T: Real, const N: usize> Default for PipelineState<T, N> {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl<T: Real, const N: usize> PipelineState<T, N> {
-    /// Six channels that have seen nothing.
-    pub const fn new() -> Self {
-        Self {
-            channels: [ChannelFilter::new(); 6],
-        }
-    }
-}
-
 /// The whole six-channel pipeline with one shared FIR, running on a borrowed
 /// [`PipelineState`].
 #[derive(Debug)]
@@ -117,12 +53,24 @@ pub struct ProbePipeline<'s, T, const N: usize> {
     fir: FirCoefficients<T, N>,
     accelerometer_limit: LimitConfig<T>,
     magnetometer_limit: LimitConfig<T>,
+    check: SurveyCheck<T>,
     state: &'s mut PipelineState<T, N>,
+}
+
+/// One sample through the whole pipeline: the filtered, corrected vectors and
+/// their checked survey.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurveyOutput<T> {
+    /// The vectors the survey was computed from, and the filters' status.
+    pub vectors: PipelineOutput<T>,
+    /// The survey and its QC, or why there is none (a zero or non-finite vector).
+    pub checked: Result<Checked<T>, SurveyError>,
 }
 
 impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
     /// A pipeline with the given correction, FIR and limit settings (accelerometer
-    /// deviation in g, magnetometer in nT) on `state`, which it resets.
+    /// deviation in g, magnetometer in nT) on `state`, which it resets. Surveys are
+    /// checked against [`SurveyCheck::gravity_only`] until [`Self::set_check`].
     pub fn new(
         state: &'s mut PipelineState<T, N>,
         correction: ProbeCorrection<T>,
@@ -135,6 +83,7 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
             fir,
             accelerometer_limit,
             magnetometer_limit,
+            check: SurveyCheck::gravity_only(),
             state,
         };
         pipeline.reset();
@@ -152,6 +101,16 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
     pub fn set_limits(&mut self, accelerometer: LimitConfig<T>, magnetometer: LimitConfig<T>) {
         self.accelerometer_limit = accelerometer;
         self.magnetometer_limit = magnetometer;
+    }
+
+    /// Replaces what surveys are checked against.
+    pub fn set_check(&mut self, check: SurveyCheck<T>) {
+        self.check = check;
+    }
+
+    /// What surveys are checked against.
+    pub fn check(&self) -> &SurveyCheck<T> {
+        &self.check
     }
 
     /// Forgets all filter state.
@@ -203,6 +162,16 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
             field: self.correction.magnetometer.align(Vec3::new(bx, by, bz)),
             settled: self.state.channels.iter().all(ChannelFilter::is_settled),
             held,
+        })
+    }
+
+    /// Processes one raw sample through every stage, to a checked survey; `None`
+    /// until every channel has had a finite sample.
+    pub fn push_survey(&mut self, g_raw: Vec3<T>, b_raw: Vec3<T>) -> Option<SurveyOutput<T>> {
+        let vectors = self.push(g_raw, b_raw)?;
+        Some(SurveyOutput {
+            checked: self.check.survey(vectors.gravity, vectors.field),
+            vectors,
         })
     }
 }
