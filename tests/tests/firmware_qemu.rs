@@ -15,7 +15,7 @@
 )]
 
 use mwd_acceptance::{binary, Emulator};
-use mwd_calib::probe_link::HostLink;
+use mwd_calib_cli::probe_link::HostLink;
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::{PipelineState, ProbePipeline};
 use mwd_core::{angle_difference, ProbeCorrection, QcLimits, Survey};

@@ -10,7 +10,7 @@
 )]
 
 use mwd_acceptance::{fixtures, Emulator};
-use mwd_calib::probe_link::HostLink;
+use mwd_calib_cli::probe_link::HostLink;
 use mwd_hal::link::{BlobBytes, NackReason, Request, Response, StreamKind};
 use rand::{Rng, SeedableRng};
 use serialport::SerialPort;
@@ -264,7 +264,7 @@ fn faults_on_the_link() {
     // A different valid blob: the fixture's model under another probe id.
     let mut other = Vec::new();
     let doc =
-        mwd_calib::calfile::CalibrationDoc::read(&fixtures().join("probe-model.json")).unwrap();
+        mwd_calib_cli::calfile::CalibrationDoc::read(&fixtures().join("probe-model.json")).unwrap();
     let mut cal = doc
         .to_calibration(&fixtures().join("probe-model.json"))
         .unwrap();

@@ -97,7 +97,8 @@ fn recovery(seed: u64, order: usize, nonlinear: bool) -> [f64; 4] {
     .unwrap();
     let data = stand::parse(&table, FieldOverrides::default()).unwrap();
     let fitted = fit(
-        &data,
+        &data.positions,
+        &data.field,
         &FitOptions {
             order,
             ..FitOptions::default()

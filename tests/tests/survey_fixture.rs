@@ -10,8 +10,8 @@
 )]
 
 use mwd_acceptance::fixtures;
-use mwd_calib::calfile::{CalibrationDoc, LoadedBlob};
-use mwd_calib::survey_cmd::{self, SurveySettings};
+use mwd_calib_cli::calfile::{CalibrationDoc, LoadedBlob};
+use mwd_calib_cli::survey_cmd::{self, SurveySettings};
 use mwd_core::{angle_difference, ProbeCorrection, Survey, Vec3};
 use std::collections::HashMap;
 

@@ -95,7 +95,7 @@ fn fit_fixture(order: usize, paper_only: bool) -> ProbeModel<f64> {
         paper_only,
         ..FitOptions::default()
     };
-    fit(&stand, &opts).unwrap().model()
+    fit(&stand.positions, &stand.field, &opts).unwrap().model()
 }
 
 /// Fresh readings at the eight Table 1 positions: 10 samples each with the stand's

@@ -1,8 +1,8 @@
 //! `mwd-calib filter design` and `filter apply`: the probe's §2.2 filters on the host.
 
 use crate::input::{InputError, Location};
-use crate::raw_csv::Table;
 use anyhow::{anyhow, bail, Context, Result};
+use mwd_calib::raw_csv::Table;
 use mwd_core::filter::{
     magnitude_response, FirCoefficients, FirPlan, FirSpec, FirState, LimitConfig, LimitFilter,
     LimitOutcome, Window, WindowFamily,
@@ -399,5 +399,5 @@ pub fn sampling_warning(table: &Table, sample_rate: f64) -> Option<String> {
 /// Reads the input table for `filter apply`.
 pub fn read_table(path: &Path, columns: &[String]) -> Result<Table, InputError> {
     let required: Vec<&str> = columns.iter().map(String::as_str).collect();
-    Table::read(path, &required)
+    Ok(Table::read(path, &required)?)
 }

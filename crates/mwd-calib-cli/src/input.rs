@@ -1,70 +1,10 @@
-//! Errors in input files, located by file, line and column, so a technician can go
-//! straight to the bad cell.
+//! The CLI's own located input errors (a survey row that cannot be surveyed, a
+//! column `filter apply` lacks, a calibration JSON that does not load): a location
+//! from [`mwd_calib::input`] and the message. The library's typed errors
+//! ([`mwd_calib::raw_csv::CsvError`], …) convert into it where a command mixes both.
 
-use std::fmt;
-use std::path::{Path, PathBuf};
-
-/// Where in an input file something is wrong.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Location {
-    /// The file.
-    pub file: PathBuf,
-    /// 1-based line, when known.
-    pub line: Option<u64>,
-    /// The column, when known.
-    pub column: Option<Column>,
-}
-
-/// A column of a text file.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Column {
-    /// A CSV column, by its header name.
-    Named(String),
-    /// A 1-based character column (JSON).
-    Number(u64),
-}
-
-impl Location {
-    /// The whole file.
-    pub fn file(file: &Path) -> Self {
-        Self {
-            file: file.to_path_buf(),
-            line: None,
-            column: None,
-        }
-    }
-    /// A line of the file.
-    pub fn line(file: &Path, line: u64) -> Self {
-        Self {
-            file: file.to_path_buf(),
-            line: Some(line),
-            column: None,
-        }
-    }
-    /// A named column on a line.
-    pub fn cell(file: &Path, line: u64, column: impl Into<String>) -> Self {
-        Self {
-            file: file.to_path_buf(),
-            line: Some(line),
-            column: Some(Column::Named(column.into())),
-        }
-    }
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file.display())?;
-        if let Some(l) = self.line {
-            write!(f, ":{l}")?;
-        }
-        match &self.column {
-            Some(Column::Named(c)) => write!(f, ": column '{c}'")?,
-            Some(Column::Number(n)) => write!(f, ":{n}")?,
-            None => {}
-        }
-        Ok(())
-    }
-}
+pub use mwd_calib::input::{Column, Location};
+use mwd_calib::raw_csv::CsvError;
 
 /// A located input error.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -83,5 +23,11 @@ impl InputError {
             location,
             message: message.into(),
         }
+    }
+}
+
+impl From<CsvError> for InputError {
+    fn from(e: CsvError) -> Self {
+        Self::new(e.location, e.kind.to_string())
     }
 }

@@ -1,9 +1,12 @@
-//! # mwd-calib
+//! # mwd-calib-cli
 //!
-//! The host tool for MWD directional probes: compute surveys from raw sensor logs
-//! (`survey`), read and write coefficient blobs (`inspect`, `pack`), design and run
-//! the probe's filters (`filter design`, `filter apply`). The binary is a
-//! thin shell over this library so acceptance tests can call the same code.
+//! The `mwd-calib` host tool for MWD directional probes, over the calibration
+//! library [`mwd_calib`]: the command line (one module per subcommand in [`cmd`]),
+//! rendering of the fit report as text and SVG ([`render`]), surveys of raw logs
+//! (`survey`), coefficient blobs on disk (`inspect`, `pack`), the probe's filters
+//! (`filter design`, `filter apply`), and the serial link to a probe (`probe …`).
+//! The binaries are thin shells over this library so acceptance tests can call the
+//! same code.
 #![cfg_attr(
     test,
     allow(
@@ -17,14 +20,10 @@
 pub mod atomic;
 pub mod calfile;
 pub mod cli;
+pub mod cmd;
 pub mod filter_cmd;
-pub mod fit;
-pub mod fit_report;
 pub mod input;
 pub mod probe_cmd;
 pub mod probe_link;
-pub mod raw_csv;
-pub mod simulate;
-pub mod stand;
+pub mod render;
 pub mod survey_cmd;
-pub mod truth;

@@ -1,5 +1,5 @@
 //! `mwd-calib`: see `mwd-calib --help`.
 
 fn main() -> std::process::ExitCode {
-    mwd_calib::cli::main()
+    mwd_calib_cli::cli::main()
 }

@@ -2,8 +2,8 @@
 
 use crate::atomic::{write_atomic, write_output};
 use crate::probe_link::HostLink;
-use crate::simulate::DesignedPosition;
 use anyhow::{anyhow, bail, Context, Result};
+use mwd_calib::simulate::DesignedPosition;
 use mwd_core::blob::Calibration;
 use mwd_hal::link::{BlobBytes, QcFlags, Request, Response, StreamKind, SurveyMsg};
 use std::fmt::Write as _;

@@ -1,7 +1,7 @@
 //! `mwd-calib survey`: surveys from a raw sensor CSV, uncorrected or through a blob.
 
 use crate::input::{InputError, Location};
-use crate::raw_csv::Table;
+use mwd_calib::raw_csv::Table;
 use mwd_core::{
     AzimuthReference, ProbeCorrection, ProbeModel, Qc, QcLimits, ReferenceField, Survey, Toolface,
     Vec3,

@@ -7,8 +7,8 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
-use mwd_calib::probe_link::is_quiet;
 use mwd_calib::truth::Truth;
+use mwd_calib_cli::probe_link::is_quiet;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{EarthField, Orientation, ProbeCorrection};
 use mwd_hal::link::{encode_wire_frame, FrameDecoder, Request, MAX_WIRE_FRAME_LEN};

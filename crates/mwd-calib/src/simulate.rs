@@ -1,16 +1,81 @@
-//! `mwd-calib simulate`: stand data from a sensor-error truth, so the tool can be
-//! tried (and tested) without a stand.
+//! Stand data from a sensor-error truth (`mwd-calib simulate`), so the tool can be
+//! tried (and tested) without a stand; and the stand designs (named, or from a CSV
+//! file) that both simulation and a real capture step through.
 
-use crate::input::{InputError, Location};
-use crate::raw_csv::Table;
+use crate::input::Location;
+use crate::raw_csv::{CsvError, Table};
 use crate::truth::Truth;
-use anyhow::{bail, Result};
 use mwd_core::{ideal_vectors, EarthField, Orientation, ProbeCorrection, Vec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// Why a stand design cannot be used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DesignError {
+    /// No design has this name.
+    #[error("unknown stand design '{0}' (table1, standard-24, or a CSV file of inc,azi,hs)")]
+    UnknownName(String),
+    /// The design file is malformed.
+    #[error(transparent)]
+    Csv(#[from] CsvError),
+    /// An inclination outside 0…180°.
+    #[error("{at}: inclination {value} is outside 0…180°")]
+    InclinationOutOfRange {
+        /// The cell.
+        at: Location,
+        /// The value, degrees.
+        value: f64,
+    },
+}
+
+/// A noise level of a simulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoiseKind {
+    /// [`Noise::accel_g`].
+    Accelerometer,
+    /// [`Noise::mag_nt`].
+    Magnetometer,
+    /// [`Noise::dial_deg`].
+    Dial,
+}
+
+impl std::fmt::Display for NoiseKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            NoiseKind::Accelerometer => "accelerometer noise",
+            NoiseKind::Magnetometer => "magnetometer noise",
+            NoiseKind::Dial => "dial noise",
+        })
+    }
+}
+
+/// Why a stand run cannot be simulated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimulateError {
+    /// A noise level is negative or not finite.
+    #[error("{kind} must be a finite number ≥ 0, got {value}")]
+    Noise {
+        /// Which.
+        kind: NoiseKind,
+        /// The value given.
+        value: f64,
+    },
+    /// Zero samples per position.
+    #[error("samples per position must be at least 1")]
+    NoSamples,
+    /// The truth's sensor cannot produce a reading there (its linearization cannot
+    /// be inverted at that input).
+    #[error("the truth's linearization cannot produce a reading at position {position}")]
+    NoReading {
+        /// The position's id.
+        position: String,
+    },
+}
 
 /// A stand position as designed (reference angles, degrees).
 #[derive(Debug, Clone, PartialEq)]
@@ -38,7 +103,7 @@ pub const TABLE1: [(f64, f64, f64); 8] = [
 ];
 
 /// A named stand design.
-pub fn named_design(name: &str) -> Result<Vec<DesignedPosition>> {
+pub fn named_design(name: &str) -> Result<Vec<DesignedPosition>, DesignError> {
     match name {
         "table1" => Ok(TABLE1
             .iter()
@@ -69,24 +134,22 @@ pub fn named_design(name: &str) -> Result<Vec<DesignedPosition>> {
                 })
             })
             .collect()),
-        other => bail!(
-            "unknown stand design '{other}' (table1, standard-24, or a CSV file of inc,azi,hs)"
-        ),
+        other => Err(DesignError::UnknownName(other.to_string())),
     }
 }
 
 /// A design from a CSV file with columns `inc,azi,hs` (optional `pos`).
-pub fn design_file(path: &Path) -> Result<Vec<DesignedPosition>, InputError> {
+pub fn design_file(path: &Path) -> Result<Vec<DesignedPosition>, DesignError> {
     let t = Table::read(path, &["inc", "azi", "hs"])?;
     t.rows()
         .enumerate()
         .map(|(k, r)| {
             let inc = r.number("inc")?;
             if !(0.0..=180.0).contains(&inc) {
-                return Err(InputError::new(
-                    Location::cell(path, r.line(), "inc"),
-                    format!("inclination {inc} is outside 0…180°"),
-                ));
+                return Err(DesignError::InclinationOutOfRange {
+                    at: r.location("inc"),
+                    value: inc,
+                });
             }
             Ok(DesignedPosition {
                 id: r
@@ -123,32 +186,75 @@ pub struct SimulatedPosition {
     pub samples: Vec<(Vec3<f64>, Vec3<f64>)>,
 }
 
-/// Simulates `samples` readings at each position.
+/// The noise generators of a run, one per kind.
+struct Generators {
+    accel: Normal<f64>,
+    mag: Normal<f64>,
+    dial: Normal<f64>,
+}
+
+impl Generators {
+    fn new(noise: Noise) -> Result<Self, SimulateError> {
+        let normal = |kind: NoiseKind, value: f64| {
+            Normal::new(0.0, value)
+                .ok()
+                .filter(|_| value.is_finite() && value >= 0.0)
+                .ok_or(SimulateError::Noise { kind, value })
+        };
+        Ok(Self {
+            accel: normal(NoiseKind::Accelerometer, noise.accel_g)?,
+            mag: normal(NoiseKind::Magnetometer, noise.mag_nt)?,
+            dial: normal(NoiseKind::Dial, noise.dial_deg)?,
+        })
+    }
+
+    /// Where the probe really sits: the design's angles plus dial error (an
+    /// inclination pushed past 0 or 180° comes back with the high side turned over).
+    fn actual(&self, p: &DesignedPosition, rng: &mut ChaCha8Rng) -> Orientation<f64> {
+        let mut inc = p.inc + self.dial.sample(rng);
+        let mut hs = p.hs + self.dial.sample(rng);
+        let azi = p.azi + self.dial.sample(rng);
+        if inc < 0.0 {
+            inc = -inc;
+            hs += 180.0;
+        } else if inc > 180.0 {
+            inc = 360.0 - inc;
+            hs += 180.0;
+        }
+        Orientation {
+            inclination: inc,
+            azimuth: azi,
+            toolface: hs,
+        }
+    }
+
+    fn noisy(&self, g: Vec3<f64>, b: Vec3<f64>, rng: &mut ChaCha8Rng) -> (Vec3<f64>, Vec3<f64>) {
+        let gn = g + Vec3::new(
+            self.accel.sample(rng),
+            self.accel.sample(rng),
+            self.accel.sample(rng),
+        );
+        let bn = b + Vec3::new(
+            self.mag.sample(rng),
+            self.mag.sample(rng),
+            self.mag.sample(rng),
+        );
+        (gn, bn)
+    }
+}
+
+/// Simulates `samples` readings at each position; the same seed gives the same run.
 pub fn simulate(
     truth: &Truth,
     design: &[DesignedPosition],
     noise: Noise,
     samples: usize,
     seed: u64,
-) -> Result<Vec<SimulatedPosition>> {
-    for (name, v) in [
-        ("accelerometer noise", noise.accel_g),
-        ("magnetometer noise", noise.mag_nt),
-        ("dial noise", noise.dial_deg),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            bail!("{name} must be a finite number ≥ 0, got {v}");
-        }
-    }
+) -> Result<Vec<SimulatedPosition>, SimulateError> {
+    let gen = Generators::new(noise)?;
     if samples == 0 {
-        bail!("--samples must be at least 1");
+        return Err(SimulateError::NoSamples);
     }
-    let normal = |s: f64| Normal::new(0.0, s).map_err(|e| anyhow::anyhow!("{e}"));
-    let (n_acc, n_mag, n_dial) = (
-        normal(noise.accel_g)?,
-        normal(noise.mag_nt)?,
-        normal(noise.dial_deg)?,
-    );
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let probe = ProbeCorrection::new(&truth.model());
     let field = EarthField {
@@ -158,41 +264,17 @@ pub fn simulate(
     };
     let mut out = Vec::with_capacity(design.len());
     for p in design {
-        let mut inc = p.inc + n_dial.sample(&mut rng);
-        let mut hs = p.hs + n_dial.sample(&mut rng);
-        let azi = p.azi + n_dial.sample(&mut rng);
-        if inc < 0.0 {
-            inc = -inc;
-            hs += 180.0;
-        } else if inc > 180.0 {
-            inc = 360.0 - inc;
-            hs += 180.0;
-        }
-        let actual = Orientation {
-            inclination: inc,
-            azimuth: azi,
-            toolface: hs,
-        };
+        let actual = gen.actual(p, &mut rng);
         let (g, b) = ideal_vectors(actual, field);
         let mut s = Vec::with_capacity(samples);
         for _ in 0..samples {
-            let gn = g + Vec3::new(
-                n_acc.sample(&mut rng),
-                n_acc.sample(&mut rng),
-                n_acc.sample(&mut rng),
-            );
-            let bn = b + Vec3::new(
-                n_mag.sample(&mut rng),
-                n_mag.sample(&mut rng),
-                n_mag.sample(&mut rng),
-            );
-            match probe.sense(gn, bn) {
-                Some(raw) => s.push(raw),
-                None => bail!(
-                    "the truth's linearization cannot produce a reading at position {}",
-                    p.id
-                ),
-            }
+            let (gn, bn) = gen.noisy(g, b, &mut rng);
+            let raw = probe
+                .sense(gn, bn)
+                .ok_or_else(|| SimulateError::NoReading {
+                    position: p.id.clone(),
+                })?;
+            s.push(raw);
         }
         out.push(SimulatedPosition {
             position: p.clone(),

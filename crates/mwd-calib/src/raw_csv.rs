@@ -1,11 +1,119 @@
 //! CSV input with located errors: a header row, `#` comment lines (`# key = value`
 //! lines carry metadata), every data row checked against the header.
 //!
-//! Used for the raw survey CSV (`gx,gy,gz,bx,by,bz`, optional `t`, `temp`, `id`).
+//! Used for the stand CSV, stand designs, and (by the CLI) the raw survey CSV
+//! (`gx,gy,gz,bx,by,bz`, optional `t`, `temp`, `id`).
 
-use crate::input::{InputError, Location};
+use crate::input::Location;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// A CSV file that cannot be used, and where.
+#[derive(Debug, thiserror::Error)]
+#[error("{location}: {kind}")]
+pub struct CsvError {
+    /// Where in the file.
+    pub location: Location,
+    /// What is wrong.
+    pub kind: CsvErrorKind,
+}
+
+impl CsvError {
+    /// Builds an error at `location`.
+    pub fn new(location: Location, kind: CsvErrorKind) -> Self {
+        Self { location, kind }
+    }
+}
+
+/// What is wrong with a CSV file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CsvErrorKind {
+    /// The file cannot be read.
+    #[error("cannot read: {0}")]
+    Read(#[source] std::io::Error),
+    /// The data is not UTF-8.
+    #[error("not valid UTF-8 text")]
+    NotUtf8,
+    /// A `#` comment line is not UTF-8.
+    #[error("comment is not valid UTF-8")]
+    CommentNotUtf8,
+    /// The CSV reader refused the text.
+    #[error("{0}")]
+    Malformed(#[source] csv::Error),
+    /// No header row.
+    #[error("empty: expected a header row with columns {}", .expected.join(","))]
+    Empty {
+        /// The columns the reader needs.
+        expected: Vec<String>,
+    },
+    /// A header cell is empty.
+    #[error("header column {index} has no name")]
+    UnnamedColumn {
+        /// 1-based column number.
+        index: usize,
+    },
+    /// Two header cells have the same name.
+    #[error("column '{0}' appears twice in the header")]
+    DuplicateColumn(String),
+    /// Required columns are missing from the header.
+    #[error(
+        "missing column{} {} (header has: {})",
+        if .missing.len() > 1 { "s" } else { "" },
+        .missing.join(", "),
+        .header.join(",")
+    )]
+    MissingColumns {
+        /// The missing columns.
+        missing: Vec<String>,
+        /// The header as read (lower-cased).
+        header: Vec<String>,
+    },
+    /// A row has a different number of fields than the header.
+    #[error(
+        "row has {fields} fields but the header has {} columns ({})",
+        .header.len(),
+        .header.join(",")
+    )]
+    FieldCount {
+        /// Fields in the row.
+        fields: usize,
+        /// The header.
+        header: Vec<String>,
+    },
+    /// A header and nothing else.
+    #[error("no data rows after the header")]
+    NoDataRows,
+    /// A cell of a column the header does not have.
+    #[error("no such column")]
+    NoSuchColumn,
+    /// A required number is missing.
+    #[error("empty cell, expected a number")]
+    EmptyCell,
+    /// A cell is not a finite number.
+    #[error("{0}")]
+    Number(NumberError),
+    /// A `# key = value` metadata value is not a finite number.
+    #[error("metadata '{key}': {error}")]
+    Metadata {
+        /// The key.
+        key: String,
+        /// What is wrong with the value.
+        error: NumberError,
+    },
+}
+
+/// Why a text is not a usable number.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum NumberError {
+    /// Not a number at all.
+    #[error("'{0}' is not a number")]
+    NotANumber(String),
+    /// A number, but NaN or infinite.
+    #[error("'{0}' is not a finite number")]
+    NotFinite(String),
+}
 
 /// A parsed CSV file: header, rows with their line numbers, metadata comments.
 #[derive(Debug, Clone)]
@@ -27,14 +135,14 @@ pub struct Row<'a> {
 
 impl Table {
     /// Reads `path`, requiring every column in `required`.
-    pub fn read(path: &Path, required: &[&str]) -> Result<Self, InputError> {
+    pub fn read(path: &Path, required: &[&str]) -> Result<Self, CsvError> {
         let bytes = std::fs::read(path)
-            .map_err(|e| InputError::new(Location::file(path), format!("cannot read: {e}")))?;
+            .map_err(|e| CsvError::new(Location::file(path), CsvErrorKind::Read(e)))?;
         Self::parse(path, &bytes, required)
     }
 
     /// Parses CSV `bytes` as if read from `path`.
-    pub fn parse(path: &Path, bytes: &[u8], required: &[&str]) -> Result<Self, InputError> {
+    pub fn parse(path: &Path, bytes: &[u8], required: &[&str]) -> Result<Self, CsvError> {
         let metadata = metadata(path, bytes)?;
         // The csv crate does not count skipped comment lines, so comments and blank
         // lines are removed here and each kept line remembers its number in the file.
@@ -56,75 +164,70 @@ impl Table {
                 .and_then(|i| line_of.get(i).copied())
                 .unwrap_or(filtered)
         };
-        let csv_error = |e: &csv::Error| csv_error(path, e, &original);
+        let csv_error = |e: csv::Error| csv_error(path, e, &original);
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
             .flexible(true)
             .trim(csv::Trim::All)
             .from_reader(kept.as_slice());
-        let header = rdr.headers().map_err(|e| csv_error(&e))?.clone();
+        let header = rdr.headers().map_err(&csv_error)?.clone();
         let header_line = original(header.position().map_or(1, csv::Position::line));
         if header.iter().all(str::is_empty) {
-            return Err(InputError::new(
+            return Err(CsvError::new(
                 Location::file(path),
-                format!(
-                    "empty: expected a header row with columns {}",
-                    required.join(",")
-                ),
+                CsvErrorKind::Empty {
+                    expected: required.iter().map(|c| c.to_string()).collect(),
+                },
             ));
         }
         let columns: Vec<String> = header.iter().map(str::to_ascii_lowercase).collect();
         for (i, c) in columns.iter().enumerate() {
             if c.is_empty() {
-                return Err(InputError::new(
+                return Err(CsvError::new(
                     Location::line(path, header_line),
-                    format!("header column {} has no name", i + 1),
+                    CsvErrorKind::UnnamedColumn { index: i + 1 },
                 ));
             }
             if columns.iter().take(i).any(|d| d == c) {
-                return Err(InputError::new(
+                return Err(CsvError::new(
                     Location::line(path, header_line),
-                    format!("column '{c}' appears twice in the header"),
+                    CsvErrorKind::DuplicateColumn(c.clone()),
                 ));
             }
         }
-        let missing: Vec<&str> = required
+        let missing: Vec<String> = required
             .iter()
-            .copied()
-            .filter(|r| !columns.iter().any(|c| c == r))
+            .filter(|r| !columns.iter().any(|c| c == *r))
+            .map(|r| r.to_string())
             .collect();
         if !missing.is_empty() {
-            return Err(InputError::new(
+            return Err(CsvError::new(
                 Location::line(path, header_line),
-                format!(
-                    "missing column{} {} (header has: {})",
-                    if missing.len() > 1 { "s" } else { "" },
-                    missing.join(", "),
-                    columns.join(",")
-                ),
+                CsvErrorKind::MissingColumns {
+                    missing,
+                    header: columns,
+                },
             ));
         }
         let mut rows = Vec::new();
         for rec in rdr.records() {
-            let rec = rec.map_err(|e| csv_error(&e))?;
+            let rec = rec.map_err(csv_error)?;
             let line = original(rec.position().map_or(0, csv::Position::line));
             if rec.len() != columns.len() {
-                return Err(InputError::new(
+                return Err(CsvError::new(
                     Location::line(path, line),
-                    format!(
-                        "row has {} fields but the header has {} columns ({})",
-                        rec.len(),
-                        columns.len(),
-                        columns.join(",")
-                    ),
+                    CsvErrorKind::FieldCount {
+                        fields: rec.len(),
+                        header: columns,
+                    },
                 ));
             }
             rows.push((line, rec));
         }
         if rows.is_empty() {
-            return Err(InputError::new(
+            return Err(CsvError::new(
                 Location::file(path),
-                "no data rows after the header",
+                CsvErrorKind::NoDataRows,
             ));
         }
         Ok(Self {
@@ -170,16 +273,24 @@ impl Table {
     }
 
     /// A metadata value parsed as a finite number, if present.
-    pub fn metadata_number(&self, key: &str) -> Result<Option<f64>, InputError> {
+    pub fn metadata_number(&self, key: &str) -> Result<Option<f64>, CsvError> {
         match self.metadata.get(key) {
             None => Ok(None),
-            Some((v, line)) => parse_finite(v).map(Some).map_err(|m| {
-                InputError::new(
+            Some((v, line)) => parse_finite(v).map(Some).map_err(|error| {
+                CsvError::new(
                     Location::line(&self.path, *line),
-                    format!("metadata '{key}': {m}"),
+                    CsvErrorKind::Metadata {
+                        key: key.to_string(),
+                        error,
+                    },
                 )
             }),
         }
+    }
+
+    /// A metadata value as written, if present.
+    pub fn metadata_text(&self, key: &str) -> Option<&str> {
+        self.metadata.get(key).map(|(v, _)| v.as_str())
     }
 }
 
@@ -194,26 +305,31 @@ impl<'a> Row<'a> {
         self.record.get(i)
     }
 
-    fn located(&self, column: &str, message: String) -> InputError {
-        InputError::new(Location::cell(&self.table.path, self.line, column), message)
+    /// Where a cell of this row is, for error messages.
+    pub fn location(&self, column: &str) -> Location {
+        Location::cell(&self.table.path, self.line, column)
+    }
+
+    fn located(&self, column: &str, kind: CsvErrorKind) -> CsvError {
+        CsvError::new(self.location(column), kind)
     }
 
     /// A required finite number.
-    pub fn number(&self, column: &str) -> Result<f64, InputError> {
+    pub fn number(&self, column: &str) -> Result<f64, CsvError> {
         match self.cell(column) {
-            None => Err(self.located(column, "no such column".into())),
-            Some("") => Err(self.located(column, "empty cell, expected a number".into())),
-            Some(s) => parse_finite(s).map_err(|m| self.located(column, m)),
+            None => Err(self.located(column, CsvErrorKind::NoSuchColumn)),
+            Some("") => Err(self.located(column, CsvErrorKind::EmptyCell)),
+            Some(s) => parse_finite(s).map_err(|e| self.located(column, CsvErrorKind::Number(e))),
         }
     }
 
     /// An optional finite number: `None` when the column is absent or the cell empty.
-    pub fn optional_number(&self, column: &str) -> Result<Option<f64>, InputError> {
+    pub fn optional_number(&self, column: &str) -> Result<Option<f64>, CsvError> {
         match self.cell(column) {
             None | Some("") => Ok(None),
             Some(s) => parse_finite(s)
                 .map(Some)
-                .map_err(|m| self.located(column, m)),
+                .map_err(|e| self.located(column, CsvErrorKind::Number(e))),
         }
     }
 
@@ -228,29 +344,35 @@ impl<'a> Row<'a> {
     }
 }
 
-fn parse_finite(s: &str) -> Result<f64, String> {
+fn parse_finite(s: &str) -> Result<f64, NumberError> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(format!("'{s}' is not a finite number")),
-        Err(_) => Err(format!("'{s}' is not a number")),
+        Ok(_) => Err(NumberError::NotFinite(s.to_string())),
+        Err(_) => Err(NumberError::NotANumber(s.to_string())),
     }
 }
 
-fn csv_error(path: &Path, e: &csv::Error, original: &dyn Fn(u64) -> u64) -> InputError {
+fn csv_error(path: &Path, e: csv::Error, original: &dyn Fn(u64) -> u64) -> CsvError {
     let loc = match e.position() {
         Some(p) => Location::line(path, original(p.line())),
         None => Location::file(path),
     };
-    let msg = match e.kind() {
-        csv::ErrorKind::Utf8 { .. } => "not valid UTF-8 text".to_string(),
-        csv::ErrorKind::Io(io) => format!("cannot read: {io}"),
-        _ => e.to_string(),
+    let io = match e.kind() {
+        csv::ErrorKind::Io(io) => Some(std::io::Error::new(io.kind(), io.to_string())),
+        _ => None,
     };
-    InputError::new(loc, msg)
+    let kind = if matches!(e.kind(), csv::ErrorKind::Utf8 { .. }) {
+        CsvErrorKind::NotUtf8
+    } else if let Some(io) = io {
+        CsvErrorKind::Read(io)
+    } else {
+        CsvErrorKind::Malformed(e)
+    };
+    CsvError::new(loc, kind)
 }
 
 /// `# key = value` lines, anywhere in the file.
-fn metadata(path: &Path, bytes: &[u8]) -> Result<BTreeMap<String, (String, u64)>, InputError> {
+fn metadata(path: &Path, bytes: &[u8]) -> Result<BTreeMap<String, (String, u64)>, CsvError> {
     let mut out = BTreeMap::new();
     for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
         let n = i as u64 + 1;
@@ -258,9 +380,9 @@ fn metadata(path: &Path, bytes: &[u8]) -> Result<BTreeMap<String, (String, u64)>
             continue;
         };
         let Ok(text) = std::str::from_utf8(rest) else {
-            return Err(InputError::new(
+            return Err(CsvError::new(
                 Location::line(path, n),
-                "comment is not valid UTF-8",
+                CsvErrorKind::CommentNotUtf8,
             ));
         };
         if let Some((k, v)) = text.split_once('=') {
@@ -277,7 +399,7 @@ fn metadata(path: &Path, bytes: &[u8]) -> Result<BTreeMap<String, (String, u64)>
 mod tests {
     use super::*;
 
-    fn parse(s: &str) -> Result<Table, InputError> {
+    fn parse(s: &str) -> Result<Table, CsvError> {
         Table::parse(Path::new("f.csv"), s.as_bytes(), &["a", "b"])
     }
 

@@ -1,4 +1,4 @@
-//! Fit time for 24, 100 and 1000 stand positions: `cargo bench -p mwd-calib-cli --bench fit`.
+//! Fit time for 24, 100 and 1000 stand positions: `cargo bench -p mwd-calib --bench fit`.
 #![allow(
     missing_docs,
     clippy::unwrap_used,
@@ -73,7 +73,7 @@ fn bench(c: &mut Criterion) {
             ),
         ] {
             g.bench_function(format!("{n} positions, {name}"), |b| {
-                b.iter(|| fit(&data, &opts).unwrap())
+                b.iter(|| fit(&data.positions, &data.field, &opts).unwrap())
             });
         }
     }

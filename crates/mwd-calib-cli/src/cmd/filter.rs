@@ -1,0 +1,198 @@
+//! `mwd-calib filter`: design the probe's FIR low-pass, or run limit filter + FIR
+//! over a CSV.
+
+use super::json_text;
+use crate::atomic::{write_atomic, write_output};
+use crate::filter_cmd;
+use anyhow::{bail, Result};
+use clap::{Args, Subcommand};
+use mwd_core::filter::{FirSpec, Window, WindowFamily};
+use std::path::PathBuf;
+
+/// `mwd-calib filter design|apply`.
+#[derive(Debug, Subcommand)]
+pub enum FilterCommand {
+    /// Design a window-method FIR low-pass and report it (N, delay, attenuation).
+    Design(DesignArgs),
+    /// Filter columns of a CSV through the probe's limit filter and FIR.
+    Apply(ApplyArgs),
+}
+
+/// The filter, in the paper's terms (--f0 [--n] [--ct]) or plainly (--taps --cutoff).
+#[derive(Debug, Args)]
+pub struct FilterSpecArgs {
+    /// Sampling rate, Hz.
+    #[arg(long = "fs", default_value_t = 20.0)]
+    sample_rate: f64,
+    /// Data-signal centre frequency f0, Hz (paper design).
+    #[arg(long, conflicts_with_all = ["taps", "cutoff"], required_unless_present_any = ["taps", "cutoff"])]
+    f0: Option<f64>,
+    /// Pass-edge factor n: fp = (1 + n)·f0 (paper design; the paper's example: 0.5).
+    #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+    n: f64,
+    /// Transition coefficient Ct: fs = fp·(1 + Ct) (paper design; the paper's example: 0.8).
+    #[arg(long, default_value_t = 0.8, allow_hyphen_values = true)]
+    ct: f64,
+    /// Window: rectangular, hann, hamming, blackman, kaiser.
+    #[arg(long, default_value = "hamming")]
+    window: String,
+    /// Required stopband attenuation, dB (sets Kaiser's order and β; checked for the others).
+    #[arg(long)]
+    attenuation: Option<f64>,
+    /// Number of taps (plain design, odd).
+    #[arg(long, requires = "cutoff")]
+    taps: Option<usize>,
+    /// Cutoff, Hz (plain design).
+    #[arg(long, requires = "taps")]
+    cutoff: Option<f64>,
+    /// Kaiser β (plain design with --window kaiser).
+    #[arg(long)]
+    beta: Option<f64>,
+}
+
+impl FilterSpecArgs {
+    fn spec(&self) -> Result<FirSpec> {
+        let family = filter_cmd::window_family(&self.window)?;
+        if let (Some(taps), Some(cutoff)) = (self.taps, self.cutoff) {
+            let window = match family {
+                WindowFamily::Rectangular => Window::Rectangular,
+                WindowFamily::Hann => Window::Hann,
+                WindowFamily::Hamming => Window::Hamming,
+                WindowFamily::Blackman => Window::Blackman,
+                WindowFamily::Kaiser => Window::Kaiser {
+                    beta: match (self.beta, self.attenuation) {
+                        (Some(b), _) => b,
+                        (None, Some(a)) => mwd_core::filter::kaiser_beta(a),
+                        (None, None) => {
+                            bail!("--window kaiser with --taps needs --beta or --attenuation")
+                        }
+                    },
+                },
+            };
+            return Ok(FirSpec::Plain {
+                sample_rate: self.sample_rate,
+                taps,
+                cutoff,
+                window,
+            });
+        }
+        if self.beta.is_some() {
+            bail!("--beta applies to a plain design (--taps, --cutoff); a paper design takes --attenuation");
+        }
+        let f0 = self
+            .f0
+            .ok_or_else(|| anyhow::anyhow!("give --f0 (paper design) or --taps and --cutoff"))?;
+        Ok(FirSpec::Paper {
+            sample_rate: self.sample_rate,
+            f0,
+            n: self.n,
+            ct: self.ct,
+            window: family,
+            attenuation_db: self.attenuation,
+        })
+    }
+}
+
+/// `mwd-calib filter design` arguments.
+#[derive(Debug, Args)]
+pub struct DesignArgs {
+    #[command(flatten)]
+    spec: FilterSpecArgs,
+    /// Print the design as one JSON object (its `taps` field holds the coefficients).
+    #[arg(long)]
+    json: bool,
+    /// Write the taps as CSV (k,h).
+    #[arg(long, value_name = "FILE")]
+    taps_csv: Option<PathBuf>,
+    /// Write the magnitude response as an SVG plot, band edges marked.
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+}
+
+/// `mwd-calib filter apply` arguments.
+#[derive(Debug, Args)]
+pub struct ApplyArgs {
+    /// The input CSV (header row; `#` comments).
+    input: PathBuf,
+    /// Output CSV: the input with the filtered columns replaced. Written atomically.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Columns to filter (default: gx,gy,gz,bx,by,bz).
+    #[arg(long, value_delimiter = ',', default_value = "gx,gy,gz,bx,by,bz")]
+    columns: Vec<String>,
+    #[command(flatten)]
+    spec: FilterSpecArgs,
+    /// Limit filter: allowed sample-to-sample deviation for every filtered column,
+    /// in the column's unit. Without any --max-step the limit filter is off.
+    #[arg(long)]
+    max_step: Option<f64>,
+    /// Limit-filter deviation for gx, gy, gz (overrides --max-step).
+    #[arg(long)]
+    max_step_g: Option<f64>,
+    /// Limit-filter deviation for bx, by, bz (overrides --max-step).
+    #[arg(long)]
+    max_step_b: Option<f64>,
+    /// Consecutive consistent rejections after which the limit filter accepts a new
+    /// level (0: never).
+    #[arg(long, default_value_t = 5)]
+    reacquire: u16,
+}
+
+fn design(a: &DesignArgs) -> Result<()> {
+    let (plan, report) = filter_cmd::design(&a.spec.spec()?)?;
+    if let Some(path) = &a.taps_csv {
+        write_atomic(path, filter_cmd::taps_csv(&report.taps).as_bytes())?;
+    }
+    if let Some(path) = &a.plot {
+        write_atomic(
+            path,
+            filter_cmd::response_svg(&plan, &report.taps)?.as_bytes(),
+        )?;
+    }
+    let text = if a.json {
+        json_text(&report)?
+    } else {
+        filter_cmd::design_text(&plan, &report)
+    };
+    write_output(None, text.as_bytes())
+}
+
+fn apply(a: &ApplyArgs) -> Result<()> {
+    let columns: Vec<String> = a
+        .columns
+        .iter()
+        .map(|c| c.trim().to_ascii_lowercase())
+        .collect();
+    let (plan, _) = filter_cmd::design(&a.spec.spec()?)?;
+    let table = filter_cmd::read_table(&a.input, &columns)?;
+    if let Some(w) = filter_cmd::sampling_warning(&table, plan.sample_rate) {
+        eprintln!("mwd-calib: warning: {w}");
+    }
+    let limits = filter_cmd::ApplyLimits {
+        all: a.max_step,
+        gravity: a.max_step_g,
+        field: a.max_step_b,
+        reacquire_after: a.reacquire,
+    };
+    let (csv, held) = filter_cmd::apply(&table, &columns, &plan, &limits)?;
+    write_output(a.output.as_deref(), csv.as_bytes())?;
+    let held: Vec<String> = held.iter().map(|(c, n)| format!("{c} {n}")).collect();
+    eprintln!(
+        "filtered {} rows: {}-tap {} FIR (delay {} samples, {:.3} s); samples held by the limit filter: {}",
+        table.len(),
+        plan.taps,
+        plan.window.name(),
+        plan.delay_samples(),
+        plan.delay_seconds(),
+        held.join(", ")
+    );
+    Ok(())
+}
+
+/// Runs `mwd-calib filter …`.
+pub fn run(c: &FilterCommand) -> Result<()> {
+    match c {
+        FilterCommand::Design(a) => design(a),
+        FilterCommand::Apply(a) => apply(a),
+    }
+}

@@ -1,0 +1,195 @@
+//! `mwd-calib fit`: fit a probe's corrections from a stand CSV, print the
+//! before/after report, write the coefficient blob (and, asked, the error plot).
+
+use super::{json_text, positive_finite};
+use crate::atomic::{write_atomic, write_output};
+use crate::render;
+use anyhow::{anyhow, bail, Result};
+use clap::Args;
+use mwd_calib::fit::{self, FitOptions};
+use mwd_calib::report::{self, Spec};
+use mwd_calib::stand::{self, FieldOverrides, StandData};
+use std::path::{Path, PathBuf};
+
+/// `mwd-calib fit` arguments.
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    /// The stand CSV (pos,inc,azi,hs,gx,gy,gz,bx,by,bz; optional temp).
+    input: PathBuf,
+    /// The blob to write (default: the input with extension .cal). Written
+    /// atomically, and only when the fit succeeds and meets the spec.
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Linearization polynomial order, 1…3.
+    #[arg(long, default_value_t = 1)]
+    order: usize,
+    /// `refined` (the paper's Q1 + Q2, then a joint least-squares refinement) or
+    /// `paper` (Q1 + Q2 only).
+    #[arg(long, default_value = "refined", value_parser = ["refined", "paper"])]
+    method: String,
+    /// Reference total field, nT (overrides `# field_total_nt`).
+    #[arg(long)]
+    field_total: Option<f64>,
+    /// Reference dip, degrees (overrides `# dip_deg`).
+    #[arg(long, allow_hyphen_values = true)]
+    dip: Option<f64>,
+    /// Declination, degrees (overrides `# declination_deg`).
+    #[arg(long, allow_hyphen_values = true)]
+    declination: Option<f64>,
+    /// Probe id for the blob (default: `# probe`, else the file name).
+    #[arg(long)]
+    probe_id: Option<String>,
+    /// Fit time for the blob, RFC 3339 (default: now).
+    #[arg(long)]
+    fit_time: Option<String>,
+    /// Allowed |ΔINC| after correction, degrees.
+    #[arg(long, default_value_t = 0.1)]
+    spec_inc: f64,
+    /// Allowed |ΔAZ| after correction, degrees.
+    #[arg(long, default_value_t = 1.0)]
+    spec_azi: f64,
+    /// Write the blob even when the fit misses the spec.
+    #[arg(long)]
+    force: bool,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write a before/after error plot per position (SVG).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
+    /// Nelder–Mead iteration limit per stage.
+    #[arg(long, default_value_t = 20_000)]
+    max_iters: u64,
+    /// Stand dial error, degrees (weights angle residuals in the refinement).
+    #[arg(long, default_value_t = 0.02)]
+    dial_sigma: f64,
+    /// Accelerometer noise of a position mean, g (weights magnitude residuals).
+    #[arg(long, default_value_t = 1e-4)]
+    accel_sigma: f64,
+    /// Magnetometer noise of a position mean, nT.
+    #[arg(long, default_value_t = 20.0)]
+    mag_sigma: f64,
+}
+
+impl FitArgs {
+    fn check(&self) -> Result<()> {
+        for (n, v) in [
+            ("spec-inc", self.spec_inc),
+            ("spec-azi", self.spec_azi),
+            ("dial-sigma", self.dial_sigma),
+            ("accel-sigma", self.accel_sigma),
+            ("mag-sigma", self.mag_sigma),
+        ] {
+            positive_finite(n, v)?;
+        }
+        if let Some(v) = self.field_total {
+            positive_finite("field-total", v)?;
+        }
+        Ok(())
+    }
+
+    /// `--fit-time` as Unix seconds, or now.
+    fn fit_time(&self) -> Result<u64> {
+        Ok(match &self.fit_time {
+            Some(t) => {
+                let t =
+                    time::OffsetDateTime::parse(t, &time::format_description::well_known::Rfc3339)
+                        .map_err(|e| anyhow!("--fit-time '{t}' is not an RFC 3339 time: {e}"))?;
+                u64::try_from(t.unix_timestamp())
+                    .map_err(|_| anyhow!("--fit-time is before 1970"))?
+            }
+            None => std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.as_secs())
+                .unwrap_or(0),
+        })
+    }
+
+    /// `--probe-id`, else the file's `# probe`, else the file name.
+    fn probe_id(&self, stand: &StandData) -> String {
+        self.probe_id
+            .clone()
+            .or_else(|| stand.probe.clone())
+            .or_else(|| {
+                self.input
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+            })
+            .unwrap_or_else(|| "probe".into())
+    }
+
+    fn options(&self) -> FitOptions {
+        FitOptions {
+            order: self.order,
+            paper_only: self.method == "paper",
+            max_iters: self.max_iters,
+            dial_sigma_deg: self.dial_sigma,
+            accel_sigma_g: self.accel_sigma,
+            mag_sigma_nt: self.mag_sigma,
+        }
+    }
+}
+
+/// Writes the SVG plot and says where.
+fn write_plot(path: &Path, r: &report::FitReport) -> Result<()> {
+    write_atomic(path, render::fit_plot::svg(r)?.as_bytes())?;
+    eprintln!("wrote plot {}", path.display());
+    Ok(())
+}
+
+/// Runs `mwd-calib fit`.
+pub fn run(a: &FitArgs) -> Result<()> {
+    a.check()?;
+    let fit_time = a.fit_time()?;
+    let stand = stand::read(
+        &a.input,
+        FieldOverrides {
+            b_total: a.field_total,
+            dip: a.dip,
+            declination: a.declination,
+        },
+    )?;
+    let probe_id = a.probe_id(&stand);
+    let opts = a.options();
+    let fitted = fit::fit(&stand.positions, &stand.field, &opts)
+        .map_err(|e| anyhow!("{}: {e}", a.input.display()))?;
+    let spec = Spec {
+        inc_deg: a.spec_inc,
+        azi_deg: a.spec_azi,
+    };
+    let input = a.input.display().to_string();
+    let report = report::build(&input, &probe_id, &stand, &fitted, &opts, spec);
+    let cal = mwd_core::blob::Calibration::new(&probe_id, fit_time, fitted.model())
+        .map_err(|e| anyhow!("cannot make the blob: {e}"))?;
+    let bytes = cal
+        .to_bytes()
+        .map_err(|e| anyhow!("cannot make the blob: {e}"))?;
+    let text = if a.json {
+        json_text(&report)?
+    } else {
+        render::fit_text::text(&report)
+    };
+    write_output(None, text.as_bytes())?;
+    if let Some(path) = &a.plot {
+        write_plot(path, &report)?;
+    }
+    let out = a
+        .output
+        .clone()
+        .unwrap_or_else(|| a.input.with_extension("cal"));
+    if !report.summary.pass && !a.force {
+        bail!(
+            "the fit misses the spec (max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°); {} not written (use --force to write it anyway)",
+            report.summary.inc_after.max_abs,
+            report.summary.azi_after.max_abs,
+            out.display()
+        );
+    }
+    write_atomic(&out, &bytes)?;
+    eprintln!(
+        "wrote {} ({} bytes, probe {probe_id})",
+        out.display(),
+        bytes.len()
+    );
+    Ok(())
+}

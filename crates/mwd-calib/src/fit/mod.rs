@@ -1,0 +1,192 @@
+//! Fitting a probe's sensor corrections from stand positions (DESIGN.md "Fitting on
+//! the stand").
+//!
+//! Per triad, in order:
+//!
+//! 1. **Start** ([`start`](self) module, closed form): a linear least-squares affine
+//!    map from the raw readings to the reference vectors the stand angles and the
+//!    reference field imply, split by a QL decomposition into rotation ×
+//!    (non-orthogonality × scale) plus bias. Nelder–Mead never starts blind.
+//! 2. **Q1** (the paper's first stage, argmin `NelderMead`): linearization and
+//!    non-orthogonality that make the corrected magnitudes equal; the overall scale
+//!    is then fixed by 1 g or the reference Btotal. Needs no stand angles. The stage
+//!    minimizes Q1 / DP² (scale-free); the reported [`TriadFit::q1`] is Q1 itself,
+//!    in output units².
+//! 3. **Q2** (the paper's second stage, `NelderMead`): the misalignment angles from
+//!    the stand's inclination and high side (accelerometer), or from the magnetic
+//!    azimuth computed with the corrected accelerometer and from dip constancy
+//!    (magnetometer).
+//! 4. **Refinement** (unless [`FitOptions::paper_only`]): a Levenberg–Marquardt
+//!    least squares over every parameter at once, each residual divided by its noise
+//!    (sensor noise for magnitudes, dial error for angles); its Jacobian at the
+//!    optimum gives the parameter uncertainties.
+//!
+//! Modules by job: `start` (closed form), `cost` (Q1, Q2, refinement residuals),
+//! `optimize` (Nelder–Mead, Levenberg–Marquardt), `design` (identifiability
+//! checks), `uncertainty`, `triad` (one triad's stages); this module ties them
+//! together in [`fit`].
+
+mod cost;
+mod design;
+mod error;
+mod layout;
+mod optimize;
+mod result;
+mod start;
+mod triad;
+mod uncertainty;
+
+pub use error::FitError;
+pub use result::{ParamEstimate, Parameter, ProbeFit, Stage, StageReport, TriadFit};
+
+use crate::stand::{FieldReference, StandPosition};
+use cost::{corrected, TriadData};
+use layout::{normalizing_scale, Layout};
+use mwd_core::blob::Sensor;
+use mwd_core::{ideal_vectors, EarthField, Orientation, Vec3};
+
+/// How to fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitOptions {
+    /// Linearization order, 1…3.
+    pub order: usize,
+    /// The paper's two stages only, without the joint refinement.
+    pub paper_only: bool,
+    /// Nelder–Mead iteration limit per stage.
+    pub max_iters: u64,
+    /// Stand dial error, degrees (weights the angle residuals).
+    pub dial_sigma_deg: f64,
+    /// Accelerometer noise of a position mean, g (weights the magnitude residuals).
+    pub accel_sigma_g: f64,
+    /// Magnetometer noise of a position mean, nT.
+    pub mag_sigma_nt: f64,
+}
+
+impl Default for FitOptions {
+    fn default() -> Self {
+        Self {
+            order: 1,
+            paper_only: false,
+            max_iters: 20_000,
+            dial_sigma_deg: 0.02,
+            accel_sigma_g: 1e-4,
+            mag_sigma_nt: 20.0,
+        }
+    }
+}
+
+/// Every reading must be usable before anything is fitted.
+fn check_readings(positions: &[StandPosition]) -> Result<(), FitError> {
+    for p in positions {
+        for (sensor, v) in [
+            (Sensor::Accelerometer, p.g_raw),
+            (Sensor::Magnetometer, p.b_raw),
+        ] {
+            if !v.is_finite() || v.norm() == 0.0 {
+                return Err(FitError::BadReading {
+                    position: p.id.clone(),
+                    sensor,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The ideal gravity and field at each position's reference orientation.
+fn reference_vectors(
+    positions: &[StandPosition],
+    field: &FieldReference,
+) -> Vec<(Vec3<f64>, Vec3<f64>)> {
+    let earth = EarthField {
+        gravity: 1.0,
+        b_total: field.b_total,
+        dip: field.dip,
+    };
+    positions
+        .iter()
+        .map(|p| {
+            ideal_vectors(
+                Orientation {
+                    inclination: p.inc,
+                    azimuth: p.azi,
+                    toolface: p.hs,
+                },
+                earth,
+            )
+        })
+        .collect()
+}
+
+/// Fits both triads to the positions of a stand run made in `field`: the
+/// accelerometer first, then the magnetometer against the corrected gravity.
+pub fn fit(
+    positions: &[StandPosition],
+    field: &FieldReference,
+    opts: &FitOptions,
+) -> Result<ProbeFit, FitError> {
+    if !(1..=3).contains(&opts.order) {
+        return Err(FitError::Order(opts.order));
+    }
+    if !(field.b_total.is_finite() && field.b_total > 0.0 && (-90.0..=90.0).contains(&field.dip)) {
+        return Err(FitError::InvalidField {
+            b_total: field.b_total,
+            dip: field.dip,
+        });
+    }
+    design::check_design(positions, opts.order, !opts.paper_only)?;
+    check_readings(positions)?;
+    let refs = reference_vectors(positions, field);
+    let mut warnings = Vec::new();
+    let triad = |sensor: Sensor, raw: Vec<Vec3<f64>>, gravity: Vec<Vec3<f64>>| TriadData {
+        sensor,
+        positions,
+        layout: Layout {
+            order: opts.order,
+            full_scale: normalizing_scale(&raw),
+        },
+        raw,
+        reference: refs
+            .iter()
+            .map(|r| match sensor {
+                Sensor::Accelerometer => r.0,
+                Sensor::Magnetometer => r.1,
+            })
+            .collect(),
+        magnitude: match sensor {
+            Sensor::Accelerometer => 1.0,
+            Sensor::Magnetometer => field.b_total,
+        },
+        gravity,
+    };
+    let accel = triad(
+        Sensor::Accelerometer,
+        positions.iter().map(|p| p.g_raw).collect(),
+        Vec::new(),
+    );
+    let (accelerometer, _) = triad::fit_triad(&accel, opts, &mut warnings)?;
+    let gravity = corrected(&accelerometer.model, &accel.raw);
+    let mag = triad(
+        Sensor::Magnetometer,
+        positions.iter().map(|p| p.b_raw).collect(),
+        gravity,
+    );
+    let (magnetometer, fitted_dip) = triad::fit_triad(&mag, opts, &mut warnings)?;
+    if (fitted_dip - field.dip).abs() > 0.45 {
+        warnings.push(format!(
+            "the fitted local dip {fitted_dip:.3}° differs from the reference {:.3}° by more than the 0.45° QC tolerance: check the reference field or magnetic interference at the stand",
+            field.dip
+        ));
+    }
+    if positions.iter().all(|p| p.samples == 1) {
+        warnings.push(
+            "one sample per position: repeat readings let the report show their scatter".into(),
+        );
+    }
+    Ok(ProbeFit {
+        accelerometer,
+        magnetometer,
+        fitted_dip_deg: fitted_dip,
+        warnings,
+    })
+}

@@ -1,0 +1,44 @@
+//! # mwd-calib
+//!
+//! The calibration engine for MWD directional probes, without a command line, so any
+//! program (the `mwd-calib` tool, a stand's own software, tests) can fit a probe:
+//!
+//! - [`stand`]: stand positions and the reference field; reading the stand CSV.
+//! - [`fit`]: the paper's Q1/Q2 fit per triad, with a least-squares start and an
+//!   optional Levenberg–Marquardt refinement that gives uncertainties.
+//! - [`report`]: the fit report's data (before/after per position, pass/fail).
+//! - [`simulate`] and [`truth`]: stand runs from a sensor-error truth, and the
+//!   stand designs.
+//! - [`raw_csv`] and [`input`]: CSV input whose errors name file, line and column.
+//!
+//! ```no_run
+//! use mwd_calib::{fit, report, stand};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let data = stand::read("stand.csv".as_ref(), stand::FieldOverrides::default())?;
+//! let opts = fit::FitOptions::default();
+//! let fitted = fit::fit(&data.positions, &data.field, &opts)?;
+//! let r = report::build("stand.csv", "P-1", &data, &fitted, &opts, report::Spec::default());
+//! println!("pass: {}", r.summary.pass);
+//! # Ok(())
+//! # }
+//! ```
+#![cfg_attr(
+    test,
+    allow(
+        clippy::unwrap_used,
+        clippy::expect_used,
+        clippy::indexing_slicing,
+        clippy::panic
+    )
+)]
+
+pub mod fit;
+pub mod input;
+pub mod raw_csv;
+pub mod report;
+pub mod simulate;
+pub mod stand;
+pub mod truth;
+
+/// Which triad an error or a parameter concerns (mwd-core's, re-exported).
+pub use mwd_core::blob::Sensor;

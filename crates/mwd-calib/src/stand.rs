@@ -1,0 +1,504 @@
+//! Stand data: the positions of a calibration-stand run (reference angles, averaged raw
+//! readings) and the reference field it was made in, as [`crate::fit::fit`] takes them;
+//! and the stand CSV (DESIGN.md "Stand CSV") that holds them: one or more rows per
+//! stand position, rows sharing a `pos` averaged, `# key = value` lines carrying the
+//! reference field. Errors that need a file, line and column are raised while reading.
+
+use crate::input::Location;
+use crate::raw_csv::{CsvError, Row, Table};
+use mwd_core::blob::Sensor;
+use mwd_core::Vec3;
+use std::fmt;
+use std::path::Path;
+
+/// The stand CSV's required columns.
+pub const STAND_COLUMNS: [&str; 10] = [
+    "pos", "inc", "azi", "hs", "gx", "gy", "gz", "bx", "by", "bz",
+];
+
+/// One stand position, its samples averaged: what the fit needs of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StandPosition {
+    /// The position's id (`pos` column).
+    pub id: String,
+    /// Reference inclination, degrees.
+    pub inc: f64,
+    /// Reference magnetic azimuth, degrees.
+    pub azi: f64,
+    /// Reference high-side toolface, degrees.
+    pub hs: f64,
+    /// Mean raw accelerometer reading.
+    pub g_raw: Vec3<f64>,
+    /// Mean raw magnetometer reading.
+    pub b_raw: Vec3<f64>,
+    /// Number of rows averaged.
+    pub samples: usize,
+    /// Largest per-channel sample standard deviation of the accelerometer (raw units).
+    pub g_scatter: Option<f64>,
+    /// Largest per-channel sample standard deviation of the magnetometer (raw units).
+    pub b_scatter: Option<f64>,
+    /// Mean temperature, °C, when given.
+    pub temp: Option<f64>,
+}
+
+/// The reference field a stand run was made in: it fixes the magnetometer's scale
+/// (Btotal) and the direction the stand angles imply for the field (dip).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldReference {
+    /// Total field, nT.
+    pub b_total: f64,
+    /// Dip, degrees.
+    pub dip: f64,
+    /// Declination, degrees (for reporting true azimuth).
+    pub declination: Option<f64>,
+}
+
+/// A parsed stand file: the positions and field for the fit, and where they came from
+/// for the report.
+#[derive(Debug, Clone)]
+pub struct StandData {
+    /// The positions, in order of first appearance.
+    pub positions: Vec<StandPosition>,
+    /// The line of each position's first row (`lines[i]` for `positions[i]`); empty
+    /// when the data did not come from a file.
+    pub lines: Vec<u64>,
+    /// The reference field.
+    pub field: FieldReference,
+    /// The probe id from `# probe = …`, if any.
+    pub probe: Option<String>,
+    /// Number of data rows.
+    pub rows: usize,
+}
+
+/// Values that override the file's metadata (the CLI's `--field-total`, `--dip`,
+/// `--declination`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FieldOverrides {
+    /// `--field-total`.
+    pub b_total: Option<f64>,
+    /// `--dip`.
+    pub dip: Option<f64>,
+    /// `--declination`.
+    pub declination: Option<f64>,
+}
+
+/// A stand angle column, for error messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ReferenceAngle {
+    /// `inc`.
+    Inclination,
+    /// `azi`.
+    Azimuth,
+    /// `hs`.
+    HighSide,
+}
+
+impl ReferenceAngle {
+    /// The CSV column.
+    pub fn column(self) -> &'static str {
+        match self {
+            ReferenceAngle::Inclination => "inc",
+            ReferenceAngle::Azimuth => "azi",
+            ReferenceAngle::HighSide => "hs",
+        }
+    }
+}
+
+impl fmt::Display for ReferenceAngle {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.column())
+    }
+}
+
+/// Why a stand file cannot be used; every variant says where.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StandError {
+    /// The CSV itself is malformed (missing column, bad number, …).
+    #[error(transparent)]
+    Csv(#[from] CsvError),
+    /// A row has no position id.
+    #[error("{at}: empty cell, expected a position id")]
+    NoPositionId {
+        /// The cell.
+        at: Location,
+    },
+    /// An inclination outside 0…180°.
+    #[error("{at}: inclination {value} is outside 0…180°")]
+    InclinationOutOfRange {
+        /// The cell.
+        at: Location,
+        /// The value, degrees.
+        value: f64,
+    },
+    /// An azimuth or high side outside −360…720°.
+    #[error("{at}: angle {value} is outside −360…720°")]
+    AngleOutOfRange {
+        /// The cell.
+        at: Location,
+        /// The value, degrees.
+        value: f64,
+    },
+    /// Two rows of one position disagree on a reference angle.
+    #[error("{at}: position '{position}' has {angle} {here} here but {there} on line {first_line}: rows of one position must share its reference angles")]
+    InconsistentReference {
+        /// The later cell.
+        at: Location,
+        /// The position.
+        position: String,
+        /// Which angle.
+        angle: ReferenceAngle,
+        /// Its value in this row, degrees.
+        here: f64,
+        /// Its value in the position's first row, degrees.
+        there: f64,
+        /// The line of the position's first row.
+        first_line: u64,
+    },
+    /// A position's mean reading is zero or not finite.
+    #[error("{at}: position '{position}' has a zero or non-finite mean {sensor} reading")]
+    BadReading {
+        /// The position's first row.
+        at: Location,
+        /// The position.
+        position: String,
+        /// The triad.
+        sensor: Sensor,
+    },
+    /// Neither the file nor the overrides give the field total.
+    #[error(
+        "{at}: no reference field total: add a '# field_total_nt = …' line or pass --field-total"
+    )]
+    NoFieldTotal {
+        /// The file.
+        at: Location,
+    },
+    /// Neither the file nor the overrides give the dip.
+    #[error("{at}: no reference dip: add a '# dip_deg = …' line or pass --dip")]
+    NoDip {
+        /// The file.
+        at: Location,
+    },
+    /// The field total is not positive.
+    #[error("{at}: field total {value} nT must be positive")]
+    FieldTotalNotPositive {
+        /// The file.
+        at: Location,
+        /// The value, nT.
+        value: f64,
+    },
+    /// The dip is outside ±90°.
+    #[error("{at}: dip {value}° is outside −90…90°")]
+    DipOutOfRange {
+        /// The file.
+        at: Location,
+        /// The value, degrees.
+        value: f64,
+    },
+}
+
+/// One row's values.
+struct RowValues {
+    id: String,
+    inc: f64,
+    azi: f64,
+    hs: f64,
+    raw: [f64; 6],
+    temp: Option<f64>,
+}
+
+struct Accumulator {
+    pos: StandPosition,
+    line: u64,
+    sum_sq: [f64; 6],
+    temp_sum: f64,
+    temp_n: usize,
+}
+
+fn scatter(sum: [f64; 3], sum_sq: [f64; 3], n: usize) -> Option<f64> {
+    if n < 2 {
+        return None;
+    }
+    let nf = n as f64;
+    sum.iter()
+        .zip(sum_sq)
+        .map(|(s, q)| ((q - s * s / nf) / (nf - 1.0)).max(0.0).sqrt())
+        .reduce(f64::max)
+}
+
+/// Reads and checks a stand file.
+pub fn read(path: &Path, overrides: FieldOverrides) -> Result<StandData, StandError> {
+    let table = Table::read(path, &STAND_COLUMNS)?;
+    parse(&table, overrides)
+}
+
+/// Checks and averages a parsed stand table.
+pub fn parse(table: &Table, overrides: FieldOverrides) -> Result<StandData, StandError> {
+    let mut acc: Vec<Accumulator> = Vec::new();
+    for row in table.rows() {
+        let v = row_values(&row)?;
+        match acc.iter_mut().find(|a| a.pos.id == v.id) {
+            Some(a) => a.add(&row, v)?,
+            None => acc.push(Accumulator::new(row.line(), v)),
+        }
+    }
+    let mut positions = Vec::with_capacity(acc.len());
+    let mut lines = Vec::with_capacity(acc.len());
+    for a in acc {
+        let line = a.line;
+        let p = a.finish();
+        check_readings(table.path(), line, &p)?;
+        positions.push(p);
+        lines.push(line);
+    }
+    Ok(StandData {
+        positions,
+        lines,
+        field: field_reference(table, overrides)?,
+        probe: table.metadata_text("probe").map(str::to_string),
+        rows: table.len(),
+    })
+}
+
+/// The values of one row, range-checked.
+fn row_values(row: &Row<'_>) -> Result<RowValues, StandError> {
+    let id = row
+        .text("pos")
+        .ok_or_else(|| StandError::NoPositionId {
+            at: row.location("pos"),
+        })?
+        .to_string();
+    let inc = row.number("inc")?;
+    if !(0.0..=180.0).contains(&inc) {
+        return Err(StandError::InclinationOutOfRange {
+            at: row.location("inc"),
+            value: inc,
+        });
+    }
+    let angle = |c: &str| -> Result<f64, StandError> {
+        let v = row.number(c)?;
+        if !(-360.0..=720.0).contains(&v) {
+            return Err(StandError::AngleOutOfRange {
+                at: row.location(c),
+                value: v,
+            });
+        }
+        Ok(mwd_core::wrap_degrees(v))
+    };
+    let (azi, hs) = (angle("azi")?, angle("hs")?);
+    let mut raw = [0.0; 6];
+    for (v, c) in raw.iter_mut().zip(["gx", "gy", "gz", "bx", "by", "bz"]) {
+        *v = row.number(c)?;
+    }
+    let temp = row.optional_number("temp")?;
+    Ok(RowValues {
+        id,
+        inc,
+        azi,
+        hs,
+        raw,
+        temp,
+    })
+}
+
+impl Accumulator {
+    fn new(line: u64, v: RowValues) -> Self {
+        let [gx, gy, gz, bx, by, bz] = v.raw;
+        Accumulator {
+            pos: StandPosition {
+                id: v.id,
+                inc: v.inc,
+                azi: v.azi,
+                hs: v.hs,
+                g_raw: Vec3::new(gx, gy, gz),
+                b_raw: Vec3::new(bx, by, bz),
+                samples: 1,
+                g_scatter: None,
+                b_scatter: None,
+                temp: None,
+            },
+            line,
+            sum_sq: v.raw.map(|v| v * v),
+            temp_sum: v.temp.unwrap_or(0.0),
+            temp_n: usize::from(v.temp.is_some()),
+        }
+    }
+
+    /// Adds a further row of the same position.
+    fn add(&mut self, row: &Row<'_>, v: RowValues) -> Result<(), StandError> {
+        for (angle, mine, theirs) in [
+            (ReferenceAngle::Inclination, v.inc, self.pos.inc),
+            (ReferenceAngle::Azimuth, v.azi, self.pos.azi),
+            (ReferenceAngle::HighSide, v.hs, self.pos.hs),
+        ] {
+            if mwd_core::angle_difference(mine, theirs).abs() > 1e-9 {
+                return Err(StandError::InconsistentReference {
+                    at: row.location(angle.column()),
+                    position: v.id,
+                    angle,
+                    here: mine,
+                    there: theirs,
+                    first_line: self.line,
+                });
+            }
+        }
+        let [gx, gy, gz, bx, by, bz] = v.raw;
+        self.pos.g_raw = self.pos.g_raw + Vec3::new(gx, gy, gz);
+        self.pos.b_raw = self.pos.b_raw + Vec3::new(bx, by, bz);
+        self.pos.samples += 1;
+        for (s, v) in self.sum_sq.iter_mut().zip(v.raw) {
+            *s += v * v;
+        }
+        if let Some(t) = v.temp {
+            self.temp_sum += t;
+            self.temp_n += 1;
+        }
+        Ok(())
+    }
+
+    /// The position with its samples averaged.
+    fn finish(self) -> StandPosition {
+        let mut p = self.pos;
+        let n = p.samples;
+        let [q0, q1, q2, q3, q4, q5] = self.sum_sq;
+        p.g_scatter = scatter(p.g_raw.to_array(), [q0, q1, q2], n);
+        p.b_scatter = scatter(p.b_raw.to_array(), [q3, q4, q5], n);
+        let inv = 1.0 / n as f64;
+        p.g_raw = p.g_raw * inv;
+        p.b_raw = p.b_raw * inv;
+        p.temp = (self.temp_n > 0).then(|| self.temp_sum / self.temp_n as f64);
+        p
+    }
+}
+
+/// A zero mean reading (or one that overflowed) cannot be fitted.
+fn check_readings(path: &Path, line: u64, p: &StandPosition) -> Result<(), StandError> {
+    for (sensor, v) in [
+        (Sensor::Accelerometer, p.g_raw),
+        (Sensor::Magnetometer, p.b_raw),
+    ] {
+        if !v.is_finite() || v.norm() == 0.0 {
+            return Err(StandError::BadReading {
+                at: Location::line(path, line),
+                position: p.id.clone(),
+                sensor,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The reference field from the overrides, else the file's metadata.
+fn field_reference(table: &Table, overrides: FieldOverrides) -> Result<FieldReference, StandError> {
+    let at = || Location::file(table.path());
+    let b_total = match overrides.b_total {
+        Some(v) => v,
+        None => table
+            .metadata_number("field_total_nt")?
+            .ok_or_else(|| StandError::NoFieldTotal { at: at() })?,
+    };
+    let dip = match overrides.dip {
+        Some(v) => v,
+        None => table
+            .metadata_number("dip_deg")?
+            .ok_or_else(|| StandError::NoDip { at: at() })?,
+    };
+    if b_total.is_nan() || b_total <= 0.0 {
+        return Err(StandError::FieldTotalNotPositive {
+            at: at(),
+            value: b_total,
+        });
+    }
+    if !(-90.0..=90.0).contains(&dip) {
+        return Err(StandError::DipOutOfRange {
+            at: at(),
+            value: dip,
+        });
+    }
+    let declination = match overrides.declination {
+        Some(d) => Some(d),
+        None => table.metadata_number("declination_deg")?,
+    };
+    Ok(FieldReference {
+        b_total,
+        dip,
+        declination,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_text(text: &str) -> Result<StandData, StandError> {
+        let t = Table::parse(Path::new("s.csv"), text.as_bytes(), &STAND_COLUMNS)?;
+        parse(&t, FieldOverrides::default())
+    }
+
+    const HEAD: &str =
+        "# field_total_nt = 50000\n# dip_deg = 60\npos,inc,azi,hs,gx,gy,gz,bx,by,bz\n";
+
+    #[test]
+    fn rows_of_a_position_are_averaged_and_keep_their_first_line() {
+        let d = parse_text(&format!(
+            "{HEAD}A,10,20,30,1,0,0,0,1,0\nB,50,20,30,0,1,0,1,0,0\nA,10,20,30,3,0,0,0,3,0\n"
+        ))
+        .unwrap();
+        assert_eq!(d.positions.len(), 2);
+        assert_eq!(d.lines, vec![4, 5]);
+        assert_eq!(d.positions[0].samples, 2);
+        assert_eq!(d.positions[0].g_raw, Vec3::new(2.0, 0.0, 0.0));
+        assert_eq!(d.rows, 3);
+        assert_eq!(d.field.b_total, 50_000.0);
+    }
+
+    #[test]
+    fn a_zero_reading_names_the_sensor_and_line() {
+        let e = parse_text(&format!(
+            "{HEAD}A,10,20,30,1,0,0,0,1,0\nB,50,20,30,0,1,0,0,0,0\n"
+        ))
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.csv:5: position 'B' has a zero or non-finite mean magnetometer reading"
+        );
+        assert!(matches!(
+            e,
+            StandError::BadReading {
+                sensor: Sensor::Magnetometer,
+                ..
+            }
+        ));
+    }
+
+    #[test]
+    fn overrides_replace_the_metadata() {
+        let t = Table::parse(
+            Path::new("s.csv"),
+            b"pos,inc,azi,hs,gx,gy,gz,bx,by,bz\nA,10,20,30,1,0,0,0,1,0\n",
+            &STAND_COLUMNS,
+        )
+        .unwrap();
+        assert!(matches!(
+            parse(&t, FieldOverrides::default()),
+            Err(StandError::NoFieldTotal { .. })
+        ));
+        let d = parse(
+            &t,
+            FieldOverrides {
+                b_total: Some(48_000.0),
+                dip: Some(-30.0),
+                declination: Some(2.0),
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            d.field,
+            FieldReference {
+                b_total: 48_000.0,
+                dip: -30.0,
+                declination: Some(2.0)
+            }
+        );
+    }
+}
