@@ -144,19 +144,7 @@ impl Table {
     /// Parses CSV `bytes` as if read from `path`.
     pub fn parse(path: &Path, bytes: &[u8], required: &[&str]) -> Result<Self, CsvError> {
         let metadata = metadata(path, bytes)?;
-        // The csv crate does not count skipped comment lines, so comments and blank
-        // lines are removed here and each kept line remembers its number in the file.
-        let mut kept = Vec::with_capacity(bytes.len());
-        let mut line_of = Vec::new();
-        for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
-            let content = line.strip_suffix(b"\r").unwrap_or(line);
-            if content.starts_with(b"#") || content.iter().all(u8::is_ascii_whitespace) {
-                continue;
-            }
-            kept.extend_from_slice(content);
-            kept.push(b'\n');
-            line_of.push(i as u64 + 1);
-        }
+        let (kept, line_of) = data_lines(bytes);
         let original = |filtered: u64| {
             usize::try_from(filtered)
                 .ok()
@@ -172,43 +160,7 @@ impl Table {
             .from_reader(kept.as_slice());
         let header = rdr.headers().map_err(&csv_error)?.clone();
         let header_line = original(header.position().map_or(1, csv::Position::line));
-        if header.iter().all(str::is_empty) {
-            return Err(CsvError::new(
-                Location::file(path),
-                CsvErrorKind::Empty {
-                    expected: required.iter().map(|c| c.to_string()).collect(),
-                },
-            ));
-        }
-        let columns: Vec<String> = header.iter().map(str::to_ascii_lowercase).collect();
-        for (i, c) in columns.iter().enumerate() {
-            if c.is_empty() {
-                return Err(CsvError::new(
-                    Location::line(path, header_line),
-                    CsvErrorKind::UnnamedColumn { index: i + 1 },
-                ));
-            }
-            if columns.iter().take(i).any(|d| d == c) {
-                return Err(CsvError::new(
-                    Location::line(path, header_line),
-                    CsvErrorKind::DuplicateColumn(c.clone()),
-                ));
-            }
-        }
-        let missing: Vec<String> = required
-            .iter()
-            .filter(|r| !columns.iter().any(|c| c == *r))
-            .map(|r| r.to_string())
-            .collect();
-        if !missing.is_empty() {
-            return Err(CsvError::new(
-                Location::line(path, header_line),
-                CsvErrorKind::MissingColumns {
-                    missing,
-                    header: columns,
-                },
-            ));
-        }
+        let columns = check_header(path, &header, header_line, required)?;
         let mut rows = Vec::new();
         for rec in rdr.records() {
             let rec = rec.map_err(csv_error)?;
@@ -342,6 +294,71 @@ impl<'a> Row<'a> {
     pub fn text(&self, column: &str) -> Option<&'a str> {
         self.cell(column).filter(|s| !s.is_empty())
     }
+}
+
+/// The data lines (without comments and blank lines) and each one's line number in
+/// the file: the csv crate does not count the lines it skips.
+fn data_lines(bytes: &[u8]) -> (Vec<u8>, Vec<u64>) {
+    let mut kept = Vec::with_capacity(bytes.len());
+    let mut line_of = Vec::new();
+    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        let content = line.strip_suffix(b"\r").unwrap_or(line);
+        if content.starts_with(b"#") || content.iter().all(u8::is_ascii_whitespace) {
+            continue;
+        }
+        kept.extend_from_slice(content);
+        kept.push(b'\n');
+        line_of.push(i as u64 + 1);
+    }
+    (kept, line_of)
+}
+
+/// The header's column names (lower-cased), checked: present, named, unique, with
+/// every required column.
+fn check_header(
+    path: &Path,
+    header: &csv::StringRecord,
+    line: u64,
+    required: &[&str],
+) -> Result<Vec<String>, CsvError> {
+    if header.iter().all(str::is_empty) {
+        return Err(CsvError::new(
+            Location::file(path),
+            CsvErrorKind::Empty {
+                expected: required.iter().map(|c| c.to_string()).collect(),
+            },
+        ));
+    }
+    let columns: Vec<String> = header.iter().map(str::to_ascii_lowercase).collect();
+    for (i, c) in columns.iter().enumerate() {
+        if c.is_empty() {
+            return Err(CsvError::new(
+                Location::line(path, line),
+                CsvErrorKind::UnnamedColumn { index: i + 1 },
+            ));
+        }
+        if columns.iter().take(i).any(|d| d == c) {
+            return Err(CsvError::new(
+                Location::line(path, line),
+                CsvErrorKind::DuplicateColumn(c.clone()),
+            ));
+        }
+    }
+    let missing: Vec<String> = required
+        .iter()
+        .filter(|r| !columns.iter().any(|c| c == *r))
+        .map(|r| r.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(CsvError::new(
+            Location::line(path, line),
+            CsvErrorKind::MissingColumns {
+                missing,
+                header: columns,
+            },
+        ));
+    }
+    Ok(columns)
 }
 
 fn parse_finite(s: &str) -> Result<f64, NumberError> {

@@ -4,7 +4,7 @@
 //! this is what any front end shows, and what `fit --json` prints.
 
 use crate::fit::{FitOptions, ProbeFit};
-use crate::stand::StandData;
+use crate::stand::{StandData, StandPosition};
 use mwd_core::{angle_difference, ProbeCorrection, ProbeModel, Survey};
 use serde::Serialize;
 
@@ -184,6 +184,60 @@ impl std::fmt::Display for Method {
     }
 }
 
+/// One position's errors before (identity correction) and after `fit`, and QC.
+fn position_report(
+    p: &StandPosition,
+    line: Option<u64>,
+    before: &ProbeCorrection<f64>,
+    after: &ProbeCorrection<f64>,
+    reference: &mwd_core::ReferenceField<f64>,
+) -> PositionReport {
+    let limits = mwd_core::QcLimits::industry();
+    let sb = before.correct(p.g_raw, p.b_raw);
+    let sa = after.correct(p.g_raw, p.b_raw);
+    let sb = Survey::from_vectors(sb.0, sb.1).ok();
+    let sa = Survey::from_vectors(sa.0, sa.1).ok();
+    let qc = sa.map(|s| mwd_core::Qc::check(&s, reference, &limits));
+    PositionReport {
+        pos: p.id.clone(),
+        line,
+        samples: p.samples,
+        inc_ref: p.inc,
+        azi_ref: p.azi,
+        hs_ref: p.hs,
+        before: sb.map(|s| errors(&s, p.inc, p.azi, p.hs)),
+        after: sa.map(|s| errors(&s, p.inc, p.azi, p.hs)),
+        g_total_dev_mg: qc.map(|q| q.g_total.deviation * 1e3),
+        b_total_dev_nt: qc.and_then(|q| q.b_total.map(|c| c.deviation)),
+        dip_dev_deg: qc.and_then(|q| q.dip.map(|c| c.deviation)),
+        qc_pass: qc.is_some_and(|q| q.pass()),
+        g_scatter: p.g_scatter,
+        b_scatter: p.b_scatter,
+    }
+}
+
+/// The statistics of the positions' errors and the verdict against `spec`.
+fn summary(positions: &[PositionReport], spec: Spec) -> Summary {
+    let pick = |f: fn(&PositionReport) -> Option<f64>| stats(positions.iter().filter_map(f));
+    let (inc_after, azi_after) = (
+        pick(|p| p.after.map(|e| e.inc)),
+        pick(|p| p.after.and_then(|e| e.azi)),
+    );
+    let all_surveyed = positions.iter().all(|p| p.after.is_some());
+    Summary {
+        inc_before: pick(|p| p.before.map(|e| e.inc)),
+        azi_before: pick(|p| p.before.and_then(|e| e.azi)),
+        inc_after,
+        azi_after,
+        hs_after: pick(|p| p.after.and_then(|e| e.hs)),
+        spec,
+        pass: all_surveyed
+            && inc_after.max_abs <= spec.inc_deg
+            && azi_after.max_abs <= spec.azi_deg,
+        qc_failures: positions.iter().filter(|p| !p.qc_pass).count(),
+    }
+}
+
 /// Evaluates `fit` (made with `opts`) on the stand positions it was fitted to.
 /// `input` names the stand data (a file name) and `probe_id` the probe, for the
 /// report's heading.
@@ -202,57 +256,16 @@ pub fn build(
         b_total: Some(stand.field.b_total),
         dip: Some(stand.field.dip),
     };
-    let limits = mwd_core::QcLimits::industry();
     let positions: Vec<PositionReport> = stand
         .positions
         .iter()
         .enumerate()
         .map(|(i, p)| {
-            let sb = before.correct(p.g_raw, p.b_raw);
-            let sa = after.correct(p.g_raw, p.b_raw);
-            let sb = Survey::from_vectors(sb.0, sb.1).ok();
-            let sa = Survey::from_vectors(sa.0, sa.1).ok();
-            let qc = sa.map(|s| mwd_core::Qc::check(&s, &reference, &limits));
-            PositionReport {
-                pos: p.id.clone(),
-                line: stand.lines.get(i).copied(),
-                samples: p.samples,
-                inc_ref: p.inc,
-                azi_ref: p.azi,
-                hs_ref: p.hs,
-                before: sb.map(|s| errors(&s, p.inc, p.azi, p.hs)),
-                after: sa.map(|s| errors(&s, p.inc, p.azi, p.hs)),
-                g_total_dev_mg: qc.map(|q| q.g_total.deviation * 1e3),
-                b_total_dev_nt: qc.and_then(|q| q.b_total.map(|c| c.deviation)),
-                dip_dev_deg: qc.and_then(|q| q.dip.map(|c| c.deviation)),
-                qc_pass: qc.is_some_and(|q| q.pass()),
-                g_scatter: p.g_scatter,
-                b_scatter: p.b_scatter,
-            }
+            let line = stand.lines.get(i).copied();
+            position_report(p, line, &before, &after, &reference)
         })
         .collect();
-    let pick = |f: fn(&PositionReport) -> Option<f64>| stats(positions.iter().filter_map(f));
-    let summary_without_spec = (
-        pick(|p| p.before.map(|e| e.inc)),
-        pick(|p| p.before.and_then(|e| e.azi)),
-        pick(|p| p.after.map(|e| e.inc)),
-        pick(|p| p.after.and_then(|e| e.azi)),
-        pick(|p| p.after.and_then(|e| e.hs)),
-    );
-    let (inc_before, azi_before, inc_after, azi_after, hs_after) = summary_without_spec;
-    let all_surveyed = positions.iter().all(|p| p.after.is_some());
-    let summary = Summary {
-        inc_before,
-        azi_before,
-        inc_after,
-        azi_after,
-        hs_after,
-        spec,
-        pass: all_surveyed
-            && inc_after.max_abs <= spec.inc_deg
-            && azi_after.max_abs <= spec.azi_deg,
-        qc_failures: positions.iter().filter(|p| !p.qc_pass).count(),
-    };
+    let summary = summary(&positions, spec);
     let mut warnings = fit.warnings.clone();
     if summary.qc_failures > 0 {
         warnings.push(format!(

@@ -2,9 +2,9 @@
 //! noise levels.
 
 use crate::atomic::write_output;
-use anyhow::Result;
+use anyhow::{anyhow, Result};
 use clap::Args;
-use mwd_calib::simulate;
+use mwd_calib::simulate::{self, SimulateError};
 use mwd_calib::truth::Truth;
 use std::path::PathBuf;
 
@@ -46,7 +46,11 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         mag_nt: a.mag_noise,
         dial_deg: a.dial_noise,
     };
-    let sim = simulate::simulate(&truth, &design, noise, a.samples, a.seed)?;
+    let sim =
+        simulate::simulate(&truth, &design, noise, a.samples, a.seed).map_err(|e| match e {
+            SimulateError::NoSamples => anyhow!("--samples must be at least 1"),
+            e => e.into(),
+        })?;
     let notes = vec![
         format!(
             "simulated by mwd-calib simulate --truth {} --design {} --samples {} --accel-noise {} --mag-noise {} --dial-noise {} --seed {}",

@@ -5,6 +5,7 @@
 
 use anyhow::{anyhow, Result};
 use mwd_calib::report::{AngleErrors, FitReport};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -35,6 +36,39 @@ fn position_name(r: &FitReport, x: f64) -> String {
         .get(i as usize)
         .map(|p| p.pos.clone())
         .unwrap_or_default()
+}
+
+/// The ±spec lines across the panel, labelled.
+fn draw_spec<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    panel: &Panel,
+    lim: f64,
+    (x0, x1): (f64, f64),
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let grey = BLACK.mix(0.6);
+    let style = TextStyle::from(("sans-serif", 12).into_font())
+        .color(&grey)
+        .pos(Pos::new(HPos::Left, VPos::Bottom));
+    // Lines closer than a tenth of the panel share one label.
+    let apart = panel.spec / lim > 0.1;
+    for (sign, mark) in [(1.0, "+"), (-1.0, "−")] {
+        let y = sign * panel.spec;
+        chart
+            .draw_series(LineSeries::new(vec![(x0, y), (x1, y)], BLACK.mix(0.4)))
+            .map_err(plot_error)?;
+        let label = match (apart, sign > 0.0) {
+            (true, _) => format!("spec {mark}{}°", panel.spec),
+            (false, true) => format!("spec ±{}°", panel.spec),
+            (false, false) => continue,
+        };
+        chart
+            .draw_series(std::iter::once(Text::new(label, (x0, y), style.clone())))
+            .map_err(plot_error)?;
+    }
+    Ok(())
 }
 
 fn draw_panel<DB: DrawingBackend>(
@@ -95,26 +129,7 @@ where
         )
         .map_err(plot_error)?;
     if panel.spec < lim {
-        let grey = BLACK.mix(0.6);
-        let style = TextStyle::from(("sans-serif", 12).into_font())
-            .color(&grey)
-            .pos(Pos::new(HPos::Left, VPos::Bottom));
-        // Lines closer than a tenth of the panel share one label.
-        let apart = panel.spec / lim > 0.1;
-        for (sign, mark) in [(1.0, "+"), (-1.0, "−")] {
-            let y = sign * panel.spec;
-            chart
-                .draw_series(LineSeries::new(vec![(x0, y), (x1, y)], BLACK.mix(0.4)))
-                .map_err(plot_error)?;
-            let label = match (apart, sign > 0.0) {
-                (true, _) => format!("spec {mark}{}°", panel.spec),
-                (false, true) => format!("spec ±{}°", panel.spec),
-                (false, false) => continue,
-            };
-            chart
-                .draw_series(std::iter::once(Text::new(label, (x0, y), style.clone())))
-                .map_err(plot_error)?;
-        }
+        draw_spec(&mut chart, panel, lim, (x0, x1))?;
     }
     Ok(())
 }
