@@ -318,3 +318,36 @@ fn simulate_is_reproducible_and_checks_its_inputs() {
             "magnetometer noise must be a finite number ≥ 0",
         ));
 }
+
+/// The report names its costs with their units and says where the plot went; the
+/// plot's x axis carries the position names and its spec lines are labelled.
+#[test]
+fn the_report_explains_its_numbers_and_the_plot_is_labelled() {
+    let dir = tempfile::tempdir().unwrap();
+    let plot = dir.path().join("errors.svg");
+    tool()
+        .arg("fit")
+        .arg(fixture("stand.csv"))
+        .arg("-o")
+        .arg(dir.path().join("p.cal"))
+        .arg("--plot")
+        .arg(&plot)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("Q1 magnitude spread"))
+        .stdout(predicate::str::contains("nT²"))
+        .stdout(predicate::str::contains("relative Q1"))
+        .stdout(predicate::str::contains("refinement cost: Σ (residual/σ)²"))
+        .stdout(predicate::str::contains("degrees of freedom"))
+        .stdout(predicate::str::contains("dimensionless non-orthogonality"))
+        .stderr(predicate::str::contains(format!(
+            "wrote plot {}",
+            plot.display()
+        )));
+    let svg = std::fs::read_to_string(&plot).unwrap();
+    assert!(
+        svg.contains("\nP01\n") && svg.contains("\nP24\n"),
+        "position names"
+    );
+    assert!(svg.contains("spec +0.1°") && svg.contains("spec ±1°"));
+}

@@ -3,7 +3,7 @@
 //!
 //! Per triad, in order:
 //!
-//! 1. **Start** ([`start`](self) module, closed form): a linear least-squares affine
+//! 1. **Start** (closed form, module `start`): a linear least-squares affine
 //!    map from the raw readings to the reference vectors the stand angles and the
 //!    reference field imply, split by a QL decomposition into rotation ×
 //!    (non-orthogonality × scale) plus bias. Nelder–Mead never starts blind.
@@ -189,4 +189,63 @@ pub fn fit(
         fitted_dip_deg: fitted_dip,
         warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn position(k: u32) -> StandPosition {
+        StandPosition {
+            id: format!("P{k}"),
+            inc: 20.0 * f64::from(k),
+            azi: 0.0,
+            hs: 90.0 * f64::from(k),
+            g_raw: Vec3::new(0.1, 0.2, 0.9),
+            b_raw: Vec3::new(1.0, 2.0, 3.0),
+            samples: 1,
+            g_scatter: None,
+            b_scatter: None,
+            temp: None,
+        }
+    }
+
+    const FIELD: FieldReference = FieldReference {
+        b_total: 50_000.0,
+        dip: 60.0,
+        declination: None,
+    };
+
+    #[test]
+    fn refusals_are_typed_and_name_the_sensor() {
+        let four: Vec<StandPosition> = (0..4).map(position).collect();
+        let opts = FitOptions::default();
+        assert!(matches!(
+            fit(&four, &FIELD, &opts),
+            Err(FitError::TooFewPositions {
+                sensor: Sensor::Accelerometer,
+                positions: 4,
+                ..
+            })
+        ));
+        let mut six: Vec<StandPosition> = (0..6).map(position).collect();
+        six[3].b_raw = Vec3::default();
+        assert_eq!(
+            fit(&six, &FIELD, &opts),
+            Err(FitError::BadReading {
+                position: "P3".into(),
+                sensor: Sensor::Magnetometer
+            })
+        );
+        let bad_field = FieldReference {
+            b_total: -1.0,
+            ..FIELD
+        };
+        assert!(matches!(
+            fit(&six, &bad_field, &opts),
+            Err(FitError::InvalidField { .. })
+        ));
+        let order4 = FitOptions { order: 4, ..opts };
+        assert_eq!(fit(&six, &FIELD, &order4), Err(FitError::Order(4)));
+    }
 }

@@ -212,3 +212,33 @@ impl ProbeFit {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parameters_and_stages_serialize_as_their_names() {
+        let p = Parameter::Coefficient {
+            axis: Axis::Y,
+            power: 2,
+        };
+        assert_eq!(serde_json::to_string(&p).unwrap(), "\"y.c2\"");
+        assert_eq!(p.unit(Sensor::Magnetometer), "nT");
+        assert_eq!(Parameter::Alpha.to_string(), "alpha_deg");
+        assert_eq!(Parameter::WXz.unit(Sensor::Accelerometer), "dimensionless");
+        let st = StageReport {
+            sensor: Sensor::Magnetometer,
+            stage: Stage::Q2,
+            cost_start: 2.0,
+            cost_end: 1.0,
+            iterations: 7,
+            hit_iteration_limit: false,
+            degrees_of_freedom: None,
+        };
+        assert_eq!(
+            serde_json::to_string(&st).unwrap(),
+            r#"{"stage":"magnetometer Q2 (Nelder–Mead)","cost_start":2.0,"cost_end":1.0,"iterations":7,"hit_iteration_limit":false}"#
+        );
+    }
+}
