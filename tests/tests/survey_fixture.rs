@@ -127,3 +127,43 @@ fn committed_blob_is_the_packed_json() {
         "re-run the pack command in make_survey_fixture.py"
     );
 }
+
+/// `survey` runs the probe's pipeline (filters off); before it, `survey` corrected
+/// and surveyed each row directly. The two give the same surveys to the last bit.
+#[test]
+fn the_pipeline_gives_the_direct_surveys_bit_for_bit() {
+    let blob = LoadedBlob::read(&fixtures().join("probe.cal")).unwrap();
+    let correction = blob.correction();
+    let settings = SurveySettings {
+        correction,
+        ..SurveySettings::default()
+    };
+    let (_, rows) = survey_cmd::run(&fixtures().join("survey-raw.csv"), &settings).unwrap();
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_path(fixtures().join("survey-raw.csv"))
+        .unwrap();
+    let raw: Vec<[f64; 6]> = reader
+        .deserialize::<HashMap<String, String>>()
+        .map(|r| {
+            let r = r.unwrap();
+            ["gx", "gy", "gz", "bx", "by", "bz"].map(|c| r[c].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(rows.len(), raw.len());
+    for (row, [gx, gy, gz, bx, by, bz]) in rows.iter().zip(raw) {
+        let (g, b) = correction.correct(Vec3::new(gx, gy, gz), Vec3::new(bx, by, bz));
+        let s = Survey::from_vectors(g, b).unwrap();
+        let q = mwd_core::Qc::check(&s, &settings.reference, &settings.limits);
+        let bits = |v: f64| v.to_bits();
+        assert_eq!(bits(row.inc), bits(s.inclination), "line {}", row.line);
+        assert_eq!(row.azi.map(bits), s.azimuth.map(bits), "line {}", row.line);
+        assert_eq!(row.gtf.map(bits), s.gravity_toolface.map(bits));
+        assert_eq!(row.mtf.map(bits), s.magnetic_toolface.map(bits));
+        assert_eq!(bits(row.g_total), bits(s.g_total));
+        assert_eq!(bits(row.b_total), bits(s.b_total));
+        assert_eq!(bits(row.dip), bits(s.dip));
+        assert_eq!(bits(row.qc.g_total.deviation), bits(q.g_total.deviation));
+        assert_eq!(row.qc.pass, q.pass());
+    }
+}

@@ -2,9 +2,10 @@
 
 use crate::input::{InputError, Location};
 use mwd_calib::raw_csv::Table;
+use mwd_core::filter::{FirCoefficients, LimitConfig};
+use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{
-    AzimuthReference, ProbeCorrection, ProbeModel, Qc, QcLimits, ReferenceField, Survey, Toolface,
-    Vec3,
+    AzimuthReference, ProbeCorrection, ProbeModel, QcLimits, ReferenceField, Toolface, Vec3,
 };
 use serde::Serialize;
 use std::path::Path;
@@ -118,21 +119,48 @@ pub struct SurveyRow {
 pub const PASSTHROUGH_COLUMNS: [&str; 3] = ["id", "t", "temp"];
 
 /// Surveys every row of a raw CSV table.
+///
+/// Each row runs through the probe's own pipeline (`mwd_core::pipeline`) with its
+/// filters off (a one-tap pass-through FIR, no limit filter): the rows of a log are
+/// independent readings, and the correction, survey and QC are the probe's.
 pub fn survey_table(table: &Table, s: &SurveySettings) -> Result<Vec<SurveyRow>, InputError> {
+    let mut state = PipelineState::<f64, 1>::new();
+    let mut pipeline = ProbePipeline::new(
+        &mut state,
+        s.correction,
+        FirCoefficients::passthrough(),
+        LimitConfig::disabled(),
+        LimitConfig::disabled(),
+    );
+    pipeline.set_check(SurveyCheck {
+        reference: s.reference,
+        limits: s.limits,
+    });
     table
         .rows()
         .map(|row| {
             let [gx, gy, gz, bx, by, bz] = RAW_COLUMNS.map(|c| row.number(c));
             let g_raw = Vec3::new(gx?, gy?, gz?);
             let b_raw = Vec3::new(bx?, by?, bz?);
-            let (g, b) = s.correction.correct(g_raw, b_raw);
-            let survey = Survey::from_vectors(g, b).map_err(|e| {
+            let fail = |why: String| {
                 InputError::new(
                     Location::line(table.path(), row.line()),
-                    format!("cannot survey this row: {e}"),
+                    format!("cannot survey this row: {why}"),
                 )
-            })?;
-            let qc = Qc::check(&survey, &s.reference, &s.limits);
+            };
+            let out = pipeline
+                .push_survey(g_raw, b_raw)
+                .ok_or_else(|| fail("its corrected reading is not a finite number".into()))?;
+            if out.vectors.held != 0 {
+                // With the limit filter off, only a non-finite corrected value is
+                // held: the blob's polynomial overflowed on this reading.
+                return Err(fail(
+                    "its corrected reading is not a finite number (far beyond the sensor's range?)"
+                        .into(),
+                ));
+            }
+            let checked = out.checked.map_err(|e| fail(e.to_string()))?;
+            let (survey, qc) = (checked.survey, checked.qc);
             let check = |c: mwd_core::Check<f64>| CheckReport {
                 deviation: c.deviation,
                 pass: c.pass,

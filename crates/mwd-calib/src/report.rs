@@ -5,6 +5,7 @@
 
 use crate::fit::{FitOptions, ProbeFit};
 use crate::stand::{StandData, StandPosition};
+use mwd_core::pipeline::SurveyCheck;
 use mwd_core::{angle_difference, ProbeCorrection, ProbeModel, Survey};
 use serde::Serialize;
 
@@ -190,14 +191,16 @@ fn position_report(
     line: Option<u64>,
     before: &ProbeCorrection<f64>,
     after: &ProbeCorrection<f64>,
-    reference: &mwd_core::ReferenceField<f64>,
+    check: &SurveyCheck<f64>,
 ) -> PositionReport {
-    let limits = mwd_core::QcLimits::industry();
+    // The position's mean reading is one independent sample: correction, survey
+    // and QC as the probe's pipeline does them, without its filters.
     let sb = before.correct(p.g_raw, p.b_raw);
     let sa = after.correct(p.g_raw, p.b_raw);
-    let sb = Survey::from_vectors(sb.0, sb.1).ok();
-    let sa = Survey::from_vectors(sa.0, sa.1).ok();
-    let qc = sa.map(|s| mwd_core::Qc::check(&s, reference, &limits));
+    let sb = check.survey(sb.0, sb.1).ok().map(|c| c.survey);
+    let checked = check.survey(sa.0, sa.1).ok();
+    let sa = checked.map(|c| c.survey);
+    let qc = checked.map(|c| c.qc);
     PositionReport {
         pos: p.id.clone(),
         line,
@@ -251,10 +254,13 @@ pub fn build(
 ) -> FitReport {
     let before = ProbeCorrection::new(&ProbeModel::<f64>::identity());
     let after = ProbeCorrection::new(&fit.model());
-    let reference = mwd_core::ReferenceField {
-        gravity: 1.0,
-        b_total: Some(stand.field.b_total),
-        dip: Some(stand.field.dip),
+    let check = SurveyCheck {
+        reference: mwd_core::ReferenceField {
+            gravity: 1.0,
+            b_total: Some(stand.field.b_total),
+            dip: Some(stand.field.dip),
+        },
+        limits: mwd_core::QcLimits::industry(),
     };
     let positions: Vec<PositionReport> = stand
         .positions
@@ -262,7 +268,7 @@ pub fn build(
         .enumerate()
         .map(|(i, p)| {
             let line = stand.lines.get(i).copied();
-            position_report(p, line, &before, &after, &reference)
+            position_report(p, line, &before, &after, &check)
         })
         .collect();
     let summary = summary(&positions, spec);

@@ -43,10 +43,12 @@ impl<T: Real> LimitConfig<T> {
         }
     }
 
-    /// A limit filter that accepts everything (for channels in unknown units).
+    /// A limit filter that accepts every finite sample (for channels in unknown
+    /// units): an infinite allowed deviation, which holds even where `x − last`
+    /// overflows.
     pub fn disabled() -> Self {
         Self {
-            max_step: T::max_value(),
+            max_step: T::infinity(),
             reacquire_after: 0,
         }
     }
