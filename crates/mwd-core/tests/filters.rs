@@ -269,6 +269,91 @@ fn bad_design_parameters_are_refused() {
     ));
 }
 
+#[test]
+fn a_negative_n_is_reported_as_n_with_its_value() {
+    let spec = |n| FirSpec::Paper {
+        sample_rate: 20.0,
+        f0: 0.5,
+        n,
+        ct: 0.8,
+        window: WindowFamily::Hamming,
+        attenuation_db: None,
+    };
+    let err = spec(-0.5).plan().unwrap_err();
+    assert_eq!(
+        err,
+        DesignError::Negative {
+            name: "n",
+            value: -0.5
+        }
+    );
+    assert_eq!(err.to_string(), "n must be ≥ 0 (got -0.5)");
+    // n = 0 is allowed: the pass edge is then f0 itself.
+    assert_eq!(spec(0.0).plan().unwrap().edges.unwrap().pass_hz, 0.5);
+}
+
+#[test]
+fn a_plan_without_taps_is_refused_not_underflowed() {
+    let mut plan = paper().plan().unwrap();
+    plan.taps = 0;
+    let mut out = [0.0_f64; 8];
+    assert_eq!(
+        plan.taps_into(&mut out),
+        Err(DesignError::NotPositive("taps"))
+    );
+    assert_eq!(plan.delay_samples(), 0);
+    // Tap count 1 is the smallest plan: h = [1].
+    plan.taps = 1;
+    assert_eq!(plan.taps_into(&mut out).unwrap(), &[1.0]);
+}
+
+#[test]
+fn each_window_family_designs_with_its_own_window() {
+    // Before, every family that was not matched by name fell to Blackman.
+    let cases = [
+        (WindowFamily::Rectangular, None, "rectangular", 1.8),
+        (WindowFamily::Hann, None, "hann", 6.2),
+        (WindowFamily::Hamming, None, "hamming", 6.6),
+        (WindowFamily::Blackman, None, "blackman", 11.0),
+    ];
+    for (family, attenuation_db, name, k) in cases {
+        let plan = FirSpec::Paper {
+            sample_rate: 20.0,
+            f0: 0.5,
+            n: 0.5,
+            ct: 0.8,
+            window: family,
+            attenuation_db,
+        }
+        .plan()
+        .unwrap();
+        assert_eq!(plan.window.name(), name);
+        // Order k·π/Δω, rounded up to odd (Δω = 0.1885 rad/sample).
+        let n = (k * PI / 0.188_495_559_215_387_6 - 1e-9).ceil() as usize;
+        assert_eq!(plan.taps, n.max(3) | 1, "{name}");
+    }
+    let kaiser = FirSpec::Paper {
+        sample_rate: 20.0,
+        f0: 0.5,
+        n: 0.5,
+        ct: 0.8,
+        window: WindowFamily::Kaiser,
+        attenuation_db: Some(60.0),
+    }
+    .plan()
+    .unwrap();
+    assert!(matches!(kaiser.window, Window::Kaiser { .. }));
+}
+
+#[test]
+fn a_spec_moves_to_another_sample_rate() {
+    let at_40 = paper().with_sample_rate(40.0);
+    assert_eq!(at_40.sample_rate(), 40.0);
+    assert_eq!(paper().sample_rate(), 20.0);
+    // Twice the rate, the same band edges in Hz: twice the order.
+    assert_eq!(at_40.plan().unwrap().taps, 221);
+}
+
 struct XorShift(u64);
 impl XorShift {
     fn next(&mut self) -> f64 {

@@ -102,6 +102,14 @@ pub enum DesignError {
     /// A parameter must be positive.
     #[error("{0} must be greater than 0")]
     NotPositive(&'static str),
+    /// A parameter must not be negative.
+    #[error("{name} must be ≥ 0 (got {value})")]
+    Negative {
+        /// The parameter.
+        name: &'static str,
+        /// What was given.
+        value: f64,
+    },
     /// The cutoff is not strictly between 0 and Nyquist.
     #[error(
         "cutoff {cutoff} Hz must lie strictly between 0 and the Nyquist frequency {nyquist} Hz"
@@ -206,6 +214,24 @@ impl FirSpec {
         }
     }
 
+    /// The sampling rate the design is for, Hz.
+    pub const fn sample_rate(&self) -> f64 {
+        match *self {
+            FirSpec::Paper { sample_rate, .. } | FirSpec::Plain { sample_rate, .. } => sample_rate,
+        }
+    }
+
+    /// The same design for another sampling rate (the paper's design then has
+    /// another order; a plain design keeps its taps and cutoff in Hz).
+    pub const fn with_sample_rate(mut self, hz: f64) -> Self {
+        match &mut self {
+            FirSpec::Paper { sample_rate, .. } | FirSpec::Plain { sample_rate, .. } => {
+                *sample_rate = hz;
+            }
+        }
+        self
+    }
+
     /// Checks the parameters and works out the design.
     pub fn plan(&self) -> Result<FirPlan, DesignError> {
         match *self {
@@ -256,8 +282,13 @@ impl FirSpec {
             } => {
                 let nyquist = positive("sample rate", sample_rate)? / 2.0;
                 positive("f0", f0)?;
+                // n = 0 puts the pass edge at f0; below it the pass edge falls
+                // under the data signal's centre frequency.
                 if finite("n", n)? < 0.0 {
-                    return Err(DesignError::NotPositive("1 + n"));
+                    return Err(DesignError::Negative {
+                        name: "n",
+                        value: n,
+                    });
                 }
                 positive("Ct", ct)?;
                 if let Some(a) = attenuation_db {
@@ -274,7 +305,30 @@ impl FirSpec {
                 let omega_p = 2.0 * PI * pass_hz / sample_rate;
                 let omega_s = 2.0 * PI * stop_hz / sample_rate;
                 let transition = omega_s - omega_p;
+                // The fixed windows: order from the window's transition width.
+                let fixed = |w: Window| {
+                    if let Some(a) = attenuation_db {
+                        if a > w.attenuation_db() {
+                            return Err(DesignError::AttenuationUnreachable {
+                                window: w.name(),
+                                max_db: w.attenuation_db(),
+                                wanted_db: a,
+                            });
+                        }
+                    }
+                    // Only Kaiser has no fixed factor; its order comes from the
+                    // attenuation (the arm below).
+                    let k = w
+                        .transition_factor()
+                        .ok_or(DesignError::AttenuationRequired)?;
+                    Ok((w, odd_at_least(k * PI / transition)?))
+                };
+                // Every family by name: a new one cannot fall into another's design.
                 let (window, taps) = match window {
+                    WindowFamily::Rectangular => fixed(Window::Rectangular)?,
+                    WindowFamily::Hann => fixed(Window::Hann)?,
+                    WindowFamily::Hamming => fixed(Window::Hamming)?,
+                    WindowFamily::Blackman => fixed(Window::Blackman)?,
                     WindowFamily::Kaiser => {
                         let a = attenuation_db.ok_or(DesignError::AttenuationRequired)?;
                         if !(21.0..=200.0).contains(&a) {
@@ -287,25 +341,6 @@ impl FirSpec {
                             },
                             odd_at_least(n)?,
                         )
-                    }
-                    fixed => {
-                        let w = match fixed {
-                            WindowFamily::Rectangular => Window::Rectangular,
-                            WindowFamily::Hann => Window::Hann,
-                            WindowFamily::Hamming => Window::Hamming,
-                            _ => Window::Blackman,
-                        };
-                        if let Some(a) = attenuation_db {
-                            if a > w.attenuation_db() {
-                                return Err(DesignError::AttenuationUnreachable {
-                                    window: w.name(),
-                                    max_db: w.attenuation_db(),
-                                    wanted_db: a,
-                                });
-                            }
-                        }
-                        let k = w.transition_factor().unwrap_or(6.6);
-                        (w, odd_at_least(k * PI / transition)?)
                     }
                 };
                 Ok(FirPlan {
@@ -331,9 +366,10 @@ impl FirSpec {
 }
 
 impl FirPlan {
-    /// Group delay, samples: `(N − 1) / 2`.
+    /// Group delay, samples: `(N − 1) / 2` (0 for a plan without taps, which
+    /// [`Self::taps_into`] refuses).
     pub fn delay_samples(&self) -> usize {
-        (self.taps - 1) / 2
+        self.taps.saturating_sub(1) / 2
     }
 
     /// Group delay, seconds.
@@ -347,18 +383,23 @@ impl FirPlan {
     }
 
     /// Writes the taps `h[k] = (ωc/π)·sinc(ωc·(k−M)/π)·w[k]`, normalized to unit DC
-    /// gain, into the start of `out`; returns the filled part.
+    /// gain, into the start of `out`; returns the filled part. A plan with no taps
+    /// (its fields are public, so one can be written by hand) is refused.
     pub fn taps_into<'a, T: crate::Real>(
         &self,
         out: &'a mut [T],
     ) -> Result<&'a mut [T], DesignError> {
+        let last = self
+            .taps
+            .checked_sub(1)
+            .ok_or(DesignError::NotPositive("taps"))?;
         let available = out.len();
         let out = out.get_mut(..self.taps).ok_or(DesignError::TooManyTaps {
             needed: self.taps,
             max: available,
         })?;
         let c = self.omega_c() / PI;
-        let m = (self.taps - 1) as f64 / 2.0;
+        let m = last as f64 / 2.0;
         let h = |k: usize| {
             let x = c * (k as f64 - m);
             let sinc = if x == 0.0 {
@@ -370,7 +411,6 @@ impl FirPlan {
         };
         // Mirror the first half so the taps are exactly symmetric (linear phase to the
         // last bit; the FIR folds symmetric taps).
-        let last = self.taps - 1;
         let hs = |k: usize| h(k.min(last - k));
         let sum: f64 = (0..self.taps).map(hs).sum();
         for (k, o) in out.iter_mut().enumerate() {
