@@ -18,11 +18,11 @@ use mwd_acceptance::{binary, Emulator};
 use mwd_calib::probe_link::HostLink;
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::{PipelineState, ProbePipeline};
-use mwd_core::{angle_difference, ProbeCorrection, QcLimits, Survey};
+use mwd_core::{angle_difference, ProbeCorrection, Survey};
 use mwd_hal::link::{
     BlobBytes, BlobFault, Command, NackReason, QcFlags, Request, Response, StreamKind,
 };
-use mwd_hal::probe::{calibrated_limits, paper_fir};
+use mwd_probe::{ProbeConfig, FIR_CAPACITY};
 use std::io::{BufRead, BufReader};
 use std::path::PathBuf;
 use std::process::{Child, Command as Process, Stdio};
@@ -150,10 +150,15 @@ fn firmware_in_qemu_matches_the_host() {
         }
     });
 
+    // The probe's settings, as the host computes with them.
+    let config = ProbeConfig::default();
     let mut link = HostLink::open(&pty, 115_200, Duration::from_millis(2000), 5).unwrap();
     match link.request(&Request::GetInfo).unwrap() {
         Response::Info(i) => assert!(
-            i.firmware.starts_with("mwd-probe-fw") && !i.calibrated && i.fir_taps == 111,
+            i.firmware.starts_with("mwd-probe-fw")
+                && !i.calibrated
+                && usize::from(i.fir_taps) == config.fir_taps().unwrap()
+                && f64::from(i.sample_rate_hz) == config.sample_rate_hz(),
             "{i:?}"
         ),
         r => panic!("{r:?}"),
@@ -185,7 +190,7 @@ fn firmware_in_qemu_matches_the_host() {
 
     // The host's computation: the same pipeline, in f32, from the same blob.
     let model = Calibration::decode(&blob).unwrap().model.cast::<f32>();
-    let (lg, lb) = calibrated_limits();
+    let (lg, lb) = config.calibrated_limits.build("calibrated").unwrap();
     let mut parity = 0.0_f64;
     let mut worst = (0.0_f64, 0.0_f64);
     let mut compared = 0;
@@ -218,10 +223,10 @@ fn firmware_in_qemu_matches_the_host() {
             Response::Ack(Command::StartStream)
         );
         let mut state = PipelineState::new();
-        let mut host = ProbePipeline::<f32, 111>::new(
+        let mut host = ProbePipeline::<f32, FIR_CAPACITY>::new(
             &mut state,
             ProbeCorrection::new(&model),
-            paper_fir(20.0),
+            config.fir_coefficients().unwrap(),
             lg,
             lb,
         );
@@ -244,8 +249,8 @@ fn firmware_in_qemu_matches_the_host() {
                     seen += 1;
                 }
                 Some(Response::Survey(s)) => {
-                    // After 111 shared samples both FIR histories hold the same data.
-                    if let (Some((seq, h)), true) = (pending_host, seen > 111) {
+                    // After N shared samples both FIR histories hold the same data.
+                    if let (Some((seq, h)), true) = (pending_host, seen > FIR_CAPACITY) {
                         assert_eq!(seq, s.seq);
                         let d = [
                             (h.inclination - s.inc).abs(),
@@ -254,7 +259,7 @@ fn firmware_in_qemu_matches_the_host() {
                             (h.dip - s.dip).abs(),
                         ];
                         parity = d.iter().fold(parity, |m, x| m.max(f64::from(*x)));
-                        let host_qc = mwd_core::Qc::check(&h, &reference, &QcLimits::industry());
+                        let host_qc = mwd_core::Qc::check(&h, &reference, &config.qc_limits);
                         assert_eq!(s.qc, QcFlags::from_qc(&host_qc), "QC as the host's");
                         assert!(s.qc.pass(), "{s:?}");
                         worst.0 = worst.0.max(f64::from((s.inc - inc).abs()));

@@ -1,71 +1,28 @@
 //! The probe side of the link: answers commands, swaps calibrations all-or-nothing,
 //! and runs the per-sample pipeline, streaming raw samples or surveys.
 
-use crate::front_end::RawSample;
-use crate::link::{
+use crate::config::{ConfigError, ProbeConfig};
+use crate::positioner::Positioner;
+use mwd_core::blob::Calibration;
+use mwd_core::filter::LimitConfig;
+use mwd_core::pipeline::{PipelineState, ProbePipeline};
+use mwd_core::{ProbeCorrection, ProbeModel, Qc, QcLimits, ReferenceField, Survey};
+use mwd_hal::link::{
     BlobBytes, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind,
     Streamed, SurveyMsg,
 };
-use mwd_core::blob::Calibration;
-use mwd_core::filter::{FirCoefficients, FirSpec, LimitConfig};
-use mwd_core::pipeline::{PipelineState, ProbePipeline};
-use mwd_core::{ProbeCorrection, ProbeModel, Qc, QcLimits, ReferenceField, Survey};
+use mwd_hal::RawSample;
 
-/// Something that can move a simulated probe (the emulator's stand).
-pub trait Positioner {
-    /// Moves the probe; false when this probe cannot be moved (a real one).
-    fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool;
-}
-
-/// A probe that cannot be moved by command.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Fixed;
-
-impl Positioner for Fixed {
-    fn set_orientation(&mut self, _: f32, _: f32, _: f32) -> bool {
-        false
-    }
-}
-
-/// Limit-filter settings of a calibrated probe: 0.2 g and 5000 nT per sample,
-/// re-acquiring after 5 consistent samples.
-pub fn calibrated_limits() -> (LimitConfig<f32>, LimitConfig<f32>) {
-    match (LimitConfig::new(0.2, 5), LimitConfig::new(5000.0, 5)) {
-        (Ok(g), Ok(b)) => (g, b),
-        _ => uncalibrated_limits(),
-    }
-}
-
-/// Without a calibration the channels are counts: the limit filter is off.
-pub fn uncalibrated_limits() -> (LimitConfig<f32>, LimitConfig<f32>) {
-    (LimitConfig::disabled(), LimitConfig::disabled())
-}
-
-/// The paper's FIR (f0 0.5 Hz, n 0.5, Ct 0.8, Hamming: 111 taps at 20 Hz) for
-/// `sample_rate`; a pass-through filter if that design does not fit `N` taps.
-pub fn paper_fir<const N: usize>(sample_rate: f64) -> FirCoefficients<f32, N> {
-    let spec = FirSpec::paper_example(sample_rate);
-    let mut taps = [0.0_f32; N];
-    let designed = spec
-        .plan()
-        .ok()
-        .and_then(|p| p.taps_into(&mut taps).ok().map(|t| t.len()));
-    match designed
-        .and_then(|n| taps.get(..n))
-        .map(FirCoefficients::new)
-    {
-        Some(Ok(c)) => c,
-        _ => FirCoefficients::passthrough(),
-    }
-}
-
-/// The probe's protocol and pipeline settings, running the pipeline on a borrowed
-/// [`PipelineState`] (see there for why it is borrowed).
+/// The probe: its [`ProbeConfig`], checked, and the pipeline running on a borrowed
+/// [`PipelineState`] (see there for why it is borrowed), with a FIR of capacity `N`.
 #[derive(Debug)]
 pub struct ProbeServer<'s, const N: usize> {
     firmware: &'static str,
     sample_rate: f32,
     simulated: bool,
+    fir_taps: u16,
+    /// Limit filters (accelerometer, magnetometer) with a calibration loaded.
+    calibrated_limits: (LimitConfig<f32>, LimitConfig<f32>),
     blob: Option<(BlobBytes, heapless::String<32>)>,
     pipeline: ProbePipeline<'s, f32, N>,
     stream: Option<(StreamKind, u16)>,
@@ -75,23 +32,28 @@ pub struct ProbeServer<'s, const N: usize> {
 }
 
 impl<'s, const N: usize> ProbeServer<'s, N> {
-    /// A probe without calibration, its filters running on `state`.
+    /// A probe without calibration configured by `config`, its filters running on
+    /// `state`; an error when `config` cannot run with a FIR of capacity `N`.
     pub fn new(
         state: &'s mut PipelineState<f32, N>,
-        firmware: &'static str,
-        sample_rate: f32,
-        simulated: bool,
-    ) -> Self {
-        let (g, b) = uncalibrated_limits();
-        Self {
-            firmware,
-            sample_rate,
-            simulated,
+        config: &ProbeConfig,
+    ) -> Result<Self, ConfigError> {
+        let fir = config.fir_coefficients::<N>()?;
+        let (g, b) = config.uncalibrated_limits.build("uncalibrated")?;
+        let calibrated_limits = config.calibrated_limits.build("calibrated")?;
+        config.check_qc_limits()?;
+        Ok(Self {
+            firmware: config.firmware,
+            sample_rate: config.sample_rate_hz() as f32,
+            simulated: config.simulated,
+            // At most N, and N fits the filter state in RAM: far below u16::MAX.
+            fir_taps: u16::try_from(fir.len()).unwrap_or(u16::MAX),
+            calibrated_limits,
             blob: None,
             pipeline: ProbePipeline::new(
                 state,
                 ProbeCorrection::new(&ProbeModel::identity()),
-                paper_fir(f64::from(sample_rate)),
+                fir,
                 g,
                 b,
             ),
@@ -102,8 +64,8 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
                 b_total: None,
                 dip: None,
             },
-            qc_limits: QcLimits::industry(),
-        }
+            qc_limits: config.qc_limits,
+        })
     }
 
     /// The loaded blob, if any.
@@ -125,7 +87,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         // Everything is checked: swap in.
         self.pipeline
             .set_correction(ProbeCorrection::new(&cal.model.cast()));
-        let (g, b) = calibrated_limits();
+        let (g, b) = self.calibrated_limits;
         self.pipeline.set_limits(g, b);
         self.pipeline.reset();
         self.blob = Some((copy, id));
@@ -190,14 +152,14 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         );
         ProbeInfo {
             firmware,
-            protocol: crate::link::PROTOCOL_VERSION,
+            protocol: mwd_hal::link::PROTOCOL_VERSION,
             probe_id: self
                 .blob
                 .as_ref()
                 .map(|(_, id)| id.clone())
                 .unwrap_or_default(),
             sample_rate_hz: self.sample_rate,
-            fir_taps: u16::try_from(N).unwrap_or(u16::MAX),
+            fir_taps: self.fir_taps,
             calibrated: self.blob.is_some(),
             simulated: self.simulated,
         }

@@ -9,13 +9,13 @@
 
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::PipelineState;
-use mwd_core::{EarthField, Orientation, ProbeCorrection, ProbeModel};
+use mwd_core::{EarthField, Orientation, ProbeModel};
 use mwd_hal::link::{
     BlobBytes, BlobFault, Command, NackReason, QcFlags, Request, Response, StreamKind, Streamed,
 };
-use mwd_hal::probe::{Fixed, Positioner, ProbeServer};
-use mwd_hal::sim::{SimulatedFrontEnd, COUNTS_PER_G, COUNTS_PER_NT};
 use mwd_hal::FrontEnd;
+use mwd_probe::sim::{SimulatedFrontEnd, COUNTS_PER_G, COUNTS_PER_NT};
+use mwd_probe::{Fixed, Positioner, ProbeConfig, ProbeServer, FIR_CAPACITY};
 
 fn blob(id: &str) -> Vec<u8> {
     // Counts → g and nT: the simulated front end's scale, as an identity correction.
@@ -35,7 +35,15 @@ fn blob(id: &str) -> Vec<u8> {
         .to_vec()
 }
 
-fn set(p: &mut ProbeServer<'_, 111>, bytes: &[u8]) -> Response {
+fn server<'s>(
+    state: &'s mut PipelineState<f32, FIR_CAPACITY>,
+    name: &'static str,
+    simulated: bool,
+) -> ProbeServer<'s, FIR_CAPACITY> {
+    ProbeServer::new(state, &ProbeConfig::new(name, simulated)).unwrap()
+}
+
+fn set(p: &mut ProbeServer<'_, FIR_CAPACITY>, bytes: &[u8]) -> Response {
     let mut b = BlobBytes::new();
     b.extend_from_slice(bytes).unwrap();
     p.handle(Request::SetCalibration(b), &mut Fixed)
@@ -44,7 +52,7 @@ fn set(p: &mut ProbeServer<'_, 111>, bytes: &[u8]) -> Response {
 #[test]
 fn calibration_is_all_or_nothing_and_reads_back_identically() {
     let mut state_p = PipelineState::new();
-    let mut p = ProbeServer::<111>::new(&mut state_p, "test", 20.0, false);
+    let mut p = server(&mut state_p, "test", false);
     assert_eq!(
         p.handle(Request::GetCalibration, &mut Fixed),
         Response::Nack {
@@ -95,7 +103,7 @@ impl Positioner for Recorder {
 #[test]
 fn only_a_simulated_probe_moves() {
     let mut state_real = PipelineState::new();
-    let mut real = ProbeServer::<111>::new(&mut state_real, "real", 20.0, false);
+    let mut real = server(&mut state_real, "real", false);
     let mv = Request::SetOrientation {
         inc: 30.0,
         azi: 10.0,
@@ -111,7 +119,7 @@ fn only_a_simulated_probe_moves() {
     );
     assert_eq!(rec.0, None);
     let mut state_sim = PipelineState::new();
-    let mut sim = ProbeServer::<111>::new(&mut state_sim, "sim", 20.0, true);
+    let mut sim = server(&mut state_sim, "sim", true);
     assert_eq!(
         sim.handle(mv, &mut rec),
         Response::Ack(Command::SetOrientation)
@@ -134,7 +142,7 @@ fn only_a_simulated_probe_moves() {
 #[test]
 fn streams_surveys_at_the_requested_decimation_and_accuracy() {
     let mut state_p = PipelineState::new();
-    let mut p = ProbeServer::<111>::new(&mut state_p, "sim", 20.0, true);
+    let mut p = server(&mut state_p, "sim", true);
     assert_eq!(
         set(&mut p, &blob("S")),
         Response::Ack(Command::SetCalibration)
@@ -159,8 +167,8 @@ fn streams_surveys_at_the_requested_decimation_and_accuracy() {
         },
         &mut Fixed,
     );
-    let truth = ProbeCorrection::new(&ProbeModel::identity());
-    let mut fe = SimulatedFrontEnd::new(truth, EarthField::DAGANG, 1e-4, 20.0, 3);
+    let truth = ProbeModel::identity();
+    let mut fe = SimulatedFrontEnd::new(&truth, EarthField::DAGANG, 1e-4, 20.0, 3).unwrap();
     fe.orientation = Orientation {
         inclination: 60.0,
         azimuth: 123.0,
@@ -187,7 +195,7 @@ fn streams_surveys_at_the_requested_decimation_and_accuracy() {
 #[test]
 fn surveys_carry_qc_against_the_reference_field() {
     let mut state = PipelineState::new();
-    let mut p = ProbeServer::<111>::new(&mut state, "sim", 20.0, true);
+    let mut p = server(&mut state, "sim", true);
     set(&mut p, &blob("Q"));
     let bad = |b_total, dip| Request::SetReference { b_total, dip };
     for r in [bad(0.0, 50.0), bad(f32::NAN, 50.0), bad(50_000.0, 91.0)] {
@@ -207,9 +215,9 @@ fn surveys_carry_qc_against_the_reference_field() {
         &mut Fixed,
     );
     let field = EarthField::DAGANG;
-    let truth = ProbeCorrection::new(&ProbeModel::identity());
-    let mut fe = SimulatedFrontEnd::new(truth, field, 1e-4, 20.0, 5);
-    let mut last = |p: &mut ProbeServer<'_, 111>| {
+    let truth = ProbeModel::identity();
+    let mut fe = SimulatedFrontEnd::new(&truth, field, 1e-4, 20.0, 5).unwrap();
+    let mut last = |p: &mut ProbeServer<'_, FIR_CAPACITY>| {
         let mut s = None;
         for _ in 0..150 {
             if let [Some(Streamed::Survey(m)), None] = p.on_sample(&fe.read_sample().unwrap()) {

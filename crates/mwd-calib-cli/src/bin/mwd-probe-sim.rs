@@ -4,25 +4,29 @@
 //! device path) or on a given serial device. `mwd-calib probe …` talks to it exactly
 //! as to a probe; it also accepts `probe orient` to move its simulated stand.
 //! `MWD_SIM_DEBUG=1` prints every request and dropped frame to standard error.
+//!
+//! It runs `mwd_probe`'s `ProbeServer` with the probe's `ProbeConfig` defaults
+//! (only the sampling rate can be changed, and a rate whose FIR does not fit the
+//! probe's tap capacity is refused). A truth the simulated front end cannot sense
+//! is refused at start-up; a sample that still fails is not sent, and counted on
+//! standard error.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use clap::Parser;
 use mwd_calib::probe_link::is_quiet;
 use mwd_calib::truth::Truth;
 use mwd_core::pipeline::PipelineState;
-use mwd_core::{EarthField, Orientation, ProbeCorrection};
+use mwd_core::{EarthField, Orientation};
 use mwd_hal::link::{encode_wire_frame, FrameDecoder, Request, MAX_WIRE_FRAME_LEN};
-use mwd_hal::probe::ProbeServer;
-use mwd_hal::sim::SimulatedFrontEnd;
 use mwd_hal::FrontEnd;
+use mwd_probe::config::DEFAULT_SAMPLE_RATE_HZ;
+use mwd_probe::sim::SimulatedFrontEnd;
+use mwd_probe::{ProbeConfig, ProbeServer, FIR_CAPACITY};
 use serialport::SerialPort;
 use std::io::{Read, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-
-/// The probe's FIR length (the paper's design at 20 Hz).
-const TAPS: usize = 111;
 
 /// The Table 1 truth, built in so the emulator needs no files.
 const DEFAULT_TRUTH: &str = include_str!("../../../../fixtures/table1-truth.toml");
@@ -46,8 +50,8 @@ struct Args {
     /// Calibration blob loaded at start.
     #[arg(long)]
     cal: Option<PathBuf>,
-    /// Sampling rate of the probe, Hz.
-    #[arg(long, default_value_t = 20.0)]
+    /// Sampling rate of the probe, Hz (its FIR must fit the probe's 111 taps).
+    #[arg(long, default_value_t = DEFAULT_SAMPLE_RATE_HZ)]
     rate: f64,
     /// Run this many times faster than real time (tests).
     #[arg(long, default_value_t = 1.0)]
@@ -100,21 +104,20 @@ fn run(a: &Args) -> Result<()> {
         b_total: truth.field.b_total_nt,
         dip: truth.field.dip_deg,
     };
-    let mut fe = SimulatedFrontEnd::new(
-        ProbeCorrection::new(&truth.model()),
-        field,
-        a.accel_noise,
-        a.mag_noise,
-        a.seed,
+    let truth_name = a.truth.as_ref().map_or_else(
+        || "the built-in truth".to_string(),
+        |p| p.display().to_string(),
     );
+    let mut fe = SimulatedFrontEnd::new(&truth.model(), field, a.accel_noise, a.mag_noise, a.seed)
+        .map_err(|e| anyhow!("{truth_name}: {e}"))?;
+    fe.check_orientations()
+        .map_err(|e| anyhow!("{truth_name}: {e}"))?;
     fe.orientation = parse_orientation(&a.orientation)?;
+    let config = ProbeConfig::new(concat!("mwd-probe-sim ", env!("CARGO_PKG_VERSION")), true)
+        .with_sample_rate(a.rate);
     let mut state = PipelineState::new();
-    let mut server = ProbeServer::<TAPS>::new(
-        &mut state,
-        concat!("mwd-probe-sim ", env!("CARGO_PKG_VERSION")),
-        a.rate as f32,
-        true,
-    );
+    let mut server = ProbeServer::<FIR_CAPACITY>::new(&mut state, &config)
+        .map_err(|e| anyhow!("--rate {}: {e}", a.rate))?;
     if let Some(p) = &a.cal {
         let bytes = std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?;
         server
@@ -146,6 +149,7 @@ fn run(a: &Args) -> Result<()> {
     let period = Duration::from_secs_f64(1.0 / (a.rate * a.speed));
     let start = Instant::now();
     let mut next_sample = start;
+    let mut samples: u64 = 0;
     let mut decoder = FrameDecoder::new();
     let mut buf = [0u8; 512];
     let mut frame = [0u8; MAX_WIRE_FRAME_LEN];
@@ -160,6 +164,12 @@ fn run(a: &Args) -> Result<()> {
         if a.max_seconds
             .is_some_and(|m| start.elapsed().as_secs_f64() > m)
         {
+            if fe.failures() > 0 {
+                eprintln!(
+                    "mwd-probe-sim: {} of {samples} samples could not be simulated and were not sent",
+                    fe.failures()
+                );
+            }
             return Ok(());
         }
         match port.read(&mut buf) {
@@ -185,9 +195,19 @@ fn run(a: &Args) -> Result<()> {
         let now = Instant::now();
         while next_sample <= now {
             next_sample += period;
-            let Ok(sample) = fe.read_sample();
-            for msg in server.on_sample(&sample).iter().flatten() {
-                send(&mut port, &mwd_hal::link::Response::from(*msg));
+            samples += 1;
+            match fe.read_sample() {
+                Ok(sample) => {
+                    for msg in server.on_sample(&sample).iter().flatten() {
+                        send(&mut port, &mwd_hal::link::Response::from(*msg));
+                    }
+                }
+                // Reported, not sent: the first, then every 100th.
+                Err(e) if fe.failures() % 100 == 1 => eprintln!(
+                    "mwd-probe-sim: sample {samples} not sent: {e} ({} failed so far)",
+                    fe.failures()
+                ),
+                Err(_) => {}
             }
         }
     }

@@ -1,54 +1,60 @@
-//! A simulated front end: six channels of counts synthesized from an orientation, a
-//! sensor-error truth and noise (the model `mwd-calib simulate` uses), for the probe
-//! emulator and tests.
+//! The simulated front end: the ideal gravity and field at the stand's orientation,
+//! plus noise, sensed through a sensor-error truth (its correction run backwards),
+//! as ADC counts.
 
-use crate::front_end::{FrontEnd, RawSample};
-use mwd_core::{ideal_vectors, EarthField, Orientation, ProbeCorrection, Vec3};
+use super::noise::Noise;
+use crate::positioner::Positioner;
+use mwd_core::{
+    ideal_vectors, EarthField, ModelField, Orientation, ProbeCorrection, ProbeModel, Vec3,
+};
+use mwd_hal::front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};
 
 /// Counts per g of the simulated accelerometer channels (±2 g in 24 bits).
 pub const COUNTS_PER_G: f64 = 4_194_304.0;
 /// Counts per nT of the simulated magnetometer channels (±100 µT in 24 bits).
 pub const COUNTS_PER_NT: f64 = 8_388_608.0 / 100_000.0;
 
-/// A small, fast, seedable generator (SplitMix64) with Gaussian samples by
-/// Box–Muller: enough for sensor noise, and no allocation or `std`.
-#[derive(Debug, Clone)]
-pub struct Noise {
-    state: u64,
-    spare: Option<f64>,
+/// Why the simulated front end cannot produce a reading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The truth is not a usable sensor model (non-finite, full scale ≤ 0, or a
+    /// linearization that is not monotonic over ±full scale).
+    InvalidTruth {
+        /// `"accelerometer"` or `"magnetometer"`.
+        triad: &'static str,
+        /// The offending parameter.
+        field: ModelField,
+    },
+    /// The truth's linearization cannot be inverted for the vectors at this
+    /// orientation: there is no raw reading that it would correct to them.
+    NotInvertible {
+        /// Where the probe was.
+        orientation: Orientation<f64>,
+    },
 }
 
-impl Noise {
-    /// A generator from `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self {
-            state: seed,
-            spare: None,
+impl core::fmt::Display for SimError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SimError::InvalidTruth { triad, field } => {
+                write!(f, "the sensor-error truth is unusable: {triad}.{field}")
+            }
+            SimError::NotInvertible { orientation: o } => write!(
+                f,
+                "the sensor-error truth cannot produce a reading at inc {:.2}°, azi {:.2}°, hs {:.2}° (its linearization does not invert there)",
+                o.inclination, o.azimuth, o.toolface
+            ),
         }
     }
+}
 
-    fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
+impl core::error::Error for SimError {}
 
-    /// Uniform in (0, 1].
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
-    }
-
-    /// Standard normal.
-    pub fn gaussian(&mut self) -> f64 {
-        if let Some(s) = self.spare.take() {
-            return s;
-        }
-        let r = libm::sqrt(-2.0 * libm::log(self.uniform()));
-        let (s, c) = libm::sincos(2.0 * core::f64::consts::PI * self.uniform());
-        self.spare = Some(r * s);
-        r * c
+impl FrontEndError for SimError {
+    /// A truth that cannot be sensed is a misconfigured (simulated) device.
+    fn kind(&self) -> ErrorKind {
+        ErrorKind::Device
     }
 }
 
@@ -56,7 +62,7 @@ impl Noise {
 #[derive(Debug, Clone)]
 pub struct SimulatedFrontEnd {
     /// The sensors' errors, as their ideal correction (sensing runs it backwards).
-    pub truth: ProbeCorrection<f64>,
+    truth: ProbeCorrection<f64>,
     /// The field.
     pub field: EarthField<f64>,
     /// Where the probe is.
@@ -72,6 +78,7 @@ pub struct SimulatedFrontEnd {
     /// Temperature reported, centi-°C.
     pub temperature_centi_c: Option<i16>,
     rng: Noise,
+    failures: u32,
 }
 
 fn to_counts(v: f64) -> i32 {
@@ -87,16 +94,26 @@ fn to_counts(v: f64) -> i32 {
 }
 
 impl SimulatedFrontEnd {
-    /// A front end for `truth` in `field` with the given noise, raw units in g and nT.
+    /// A front end for the sensor-error `truth` in `field` with the given noise,
+    /// raw units in g and nT, at inclination 0; an error when `truth` is not a
+    /// usable model (see [`SimError::InvalidTruth`]).
     pub fn new(
-        truth: ProbeCorrection<f64>,
+        truth: &ProbeModel<f64>,
         field: EarthField<f64>,
         accel_noise_g: f64,
         mag_noise_nt: f64,
         seed: u64,
-    ) -> Self {
-        Self {
-            truth,
+    ) -> Result<Self, SimError> {
+        for (triad, model) in [
+            ("accelerometer", &truth.accelerometer),
+            ("magnetometer", &truth.magnetometer),
+        ] {
+            if let Some(field) = model.invalid_field() {
+                return Err(SimError::InvalidTruth { triad, field });
+            }
+        }
+        Ok(Self {
+            truth: ProbeCorrection::new(truth),
             field,
             orientation: Orientation {
                 inclination: 0.0,
@@ -109,11 +126,41 @@ impl SimulatedFrontEnd {
             mag_counts_per_unit: COUNTS_PER_NT,
             temperature_centi_c: Some(2500),
             rng: Noise::new(seed),
-        }
+            failures: 0,
+        })
     }
 
-    /// One noisy sample at the current orientation, in the truth's raw units.
-    pub fn sample_raw(&mut self) -> (Vec3<f64>, Vec3<f64>) {
+    /// Checks, without noise, that the truth produces a reading at every
+    /// orientation of a grid (inclination every 15°, azimuth every 45°, toolface
+    /// every 30°): an emulator calls it at start-up to refuse a truth it could
+    /// not simulate, rather than fail sample by sample later.
+    pub fn check_orientations(&self) -> Result<(), SimError> {
+        for i in 0..=12_u8 {
+            for a in 0..8_u8 {
+                for t in 0..12_u8 {
+                    let orientation = Orientation {
+                        inclination: 15.0 * f64::from(i),
+                        azimuth: 45.0 * f64::from(a),
+                        toolface: 30.0 * f64::from(t),
+                    };
+                    let (g, b) = ideal_vectors(orientation, self.field);
+                    if self.truth.sense(g, b).is_none() {
+                        return Err(SimError::NotInvertible { orientation });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Samples that failed so far ([`SimError::NotInvertible`]), for reporting.
+    pub fn failures(&self) -> u32 {
+        self.failures
+    }
+
+    /// One noisy sample at the current orientation, in the truth's raw units; an
+    /// error (and one more [`Self::failures`]) when the truth cannot produce it.
+    pub fn sample_raw(&mut self) -> Result<(Vec3<f64>, Vec3<f64>), SimError> {
         let (g, b) = ideal_vectors(self.orientation, self.field);
         let mut n = |s: f64| s * self.rng.gaussian();
         let gn = g + Vec3::new(
@@ -126,12 +173,20 @@ impl SimulatedFrontEnd {
             n(self.mag_noise_nt),
             n(self.mag_noise_nt),
         );
-        self.truth.sense(gn, bn).unwrap_or((gn, bn))
+        match self.truth.sense(gn, bn) {
+            Some(raw) => Ok(raw),
+            None => {
+                self.failures = self.failures.saturating_add(1);
+                Err(SimError::NotInvertible {
+                    orientation: self.orientation,
+                })
+            }
+        }
     }
 }
 
 /// A simulated probe sits on a simulated stand that the link can move.
-impl crate::probe::Positioner for SimulatedFrontEnd {
+impl Positioner for SimulatedFrontEnd {
     fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool {
         self.orientation = Orientation {
             inclination: f64::from(inc),
@@ -143,9 +198,9 @@ impl crate::probe::Positioner for SimulatedFrontEnd {
 }
 
 impl FrontEnd for SimulatedFrontEnd {
-    type Error = core::convert::Infallible;
-    fn read_sample(&mut self) -> Result<RawSample, Self::Error> {
-        let (g, b) = self.sample_raw();
+    type Error = SimError;
+    fn read_sample(&mut self) -> Result<RawSample, SimError> {
+        let (g, b) = self.sample_raw()?;
         let (ka, km) = (self.accel_counts_per_unit, self.mag_counts_per_unit);
         Ok(RawSample {
             accelerometer: [g.x, g.y, g.z].map(|v| to_counts(v * ka)),

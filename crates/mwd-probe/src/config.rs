@@ -1,0 +1,213 @@
+//! The probe's settings in one place: what it reports (firmware name, simulated),
+//! how it samples and filters (sampling rate and FIR design, limit filters with and
+//! without a calibration) and how it checks its surveys (QC limits).
+//!
+//! [`ProbeConfig::new`] holds the probe's defaults; the firmware, the emulator and
+//! the tests start from it, so those numbers are written down once. A configuration
+//! is checked when a [`crate::ProbeServer`] is built from it: a FIR design that does
+//! not fit the server's tap capacity, or an unusable limit, is an error, never a
+//! silent substitute.
+
+use mwd_core::filter::{DesignError, FirCoefficients, FirSpec, LimitConfig, LimitConfigError};
+use mwd_core::QcLimits;
+
+/// The probe's FIR tap capacity: the paper's design at the default sampling rate
+/// (111 taps at 20 Hz). The filter state is sized by it
+/// (`PipelineState<f32, FIR_CAPACITY>`: 5.3 KB), so it is a compile-time constant;
+/// a design with fewer taps runs zero-padded, one with more is refused.
+pub const FIR_CAPACITY: usize = 111;
+
+/// The probe's default sampling rate, Hz.
+pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 20.0;
+
+/// One triad's limit-filter setting (paper §2.2), as configured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LimitSetting {
+    /// Every sample passes: for channels in ADC counts, whose scale is unknown.
+    Off,
+    /// A sample further than `max_step` from the last accepted one is held;
+    /// `reacquire_after` consistent rejections in a row are a genuine step.
+    On {
+        /// Allowed deviation per sample, in the channel's unit (g or nT).
+        max_step: f32,
+        /// Consistent rejections before a new level is accepted (0: never).
+        reacquire_after: u16,
+    },
+}
+
+impl LimitSetting {
+    /// The pipeline's form of this setting; an error for a `max_step` that is not
+    /// a positive finite number.
+    pub fn build(&self) -> Result<LimitConfig<f32>, LimitConfigError> {
+        match *self {
+            LimitSetting::Off => Ok(LimitConfig::disabled()),
+            LimitSetting::On {
+                max_step,
+                reacquire_after,
+            } => LimitConfig::new(max_step, reacquire_after),
+        }
+    }
+}
+
+/// The limit settings of both triads (they are in different units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriadLimits {
+    /// Accelerometer channels.
+    pub accelerometer: LimitSetting,
+    /// Magnetometer channels.
+    pub magnetometer: LimitSetting,
+}
+
+impl TriadLimits {
+    /// Both settings in the pipeline's form (accelerometer, magnetometer); `which`
+    /// names this pair in the error.
+    pub fn build(
+        &self,
+        which: &'static str,
+    ) -> Result<(LimitConfig<f32>, LimitConfig<f32>), ConfigError> {
+        let one = |s: &LimitSetting, triad| {
+            s.build().map_err(|error| ConfigError::Limit {
+                which,
+                triad,
+                error,
+            })
+        };
+        Ok((
+            one(&self.accelerometer, "accelerometer")?,
+            one(&self.magnetometer, "magnetometer")?,
+        ))
+    }
+}
+
+/// Everything that sets how a probe behaves, so that it is stated once.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProbeConfig {
+    /// Firmware name and version, reported by `Info` (its first 32 bytes).
+    pub firmware: &'static str,
+    /// A simulator: it accepts `SetOrientation` (and says so in `Info`).
+    pub simulated: bool,
+    /// The FIR low-pass design. Its sampling rate is the probe's (one number, so
+    /// the two cannot disagree).
+    pub fir: FirSpec,
+    /// Limit filters once a calibration is loaded (linearized units: g, nT).
+    pub calibrated_limits: TriadLimits,
+    /// Limit filters without a calibration (the channels are counts).
+    pub uncalibrated_limits: TriadLimits,
+    /// QC tolerances of the streamed surveys.
+    pub qc_limits: QcLimits<f32>,
+}
+
+impl Default for ProbeConfig {
+    /// The probe's defaults for a real probe named `mwd-probe`.
+    fn default() -> Self {
+        Self::new("mwd-probe", false)
+    }
+}
+
+impl ProbeConfig {
+    /// The probe's defaults: 20 Hz; the paper's FIR (f0 0.5 Hz, n 0.5, Ct 0.8,
+    /// Hamming: 111 taps); limit filters of 0.2 g and 5000 nT per sample,
+    /// re-acquiring after 5 consistent samples, once calibrated, and off before;
+    /// DESIGN.md's QC tolerances ([`QcLimits::industry`]: 2.5 mg, 300 nT, 0.45°).
+    pub fn new(firmware: &'static str, simulated: bool) -> Self {
+        Self {
+            firmware,
+            simulated,
+            fir: FirSpec::paper_example(DEFAULT_SAMPLE_RATE_HZ),
+            calibrated_limits: TriadLimits {
+                accelerometer: LimitSetting::On {
+                    max_step: 0.2,
+                    reacquire_after: 5,
+                },
+                magnetometer: LimitSetting::On {
+                    max_step: 5000.0,
+                    reacquire_after: 5,
+                },
+            },
+            uncalibrated_limits: TriadLimits {
+                accelerometer: LimitSetting::Off,
+                magnetometer: LimitSetting::Off,
+            },
+            qc_limits: QcLimits::industry(),
+        }
+    }
+
+    /// The same configuration sampling at `hz` (the FIR is designed for it).
+    pub fn with_sample_rate(mut self, hz: f64) -> Self {
+        self.fir = self.fir.with_sample_rate(hz);
+        self
+    }
+
+    /// The sampling rate, Hz.
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.fir.sample_rate()
+    }
+
+    /// How many taps the FIR design has (whatever the capacity).
+    pub fn fir_taps(&self) -> Result<usize, ConfigError> {
+        Ok(self.fir.plan().map_err(ConfigError::FirDesign)?.taps)
+    }
+
+    /// The FIR coefficients for a filter of capacity `N`: an error when the
+    /// design cannot be made or needs more than `N` taps.
+    pub fn fir_coefficients<const N: usize>(&self) -> Result<FirCoefficients<f32, N>, ConfigError> {
+        let plan = self.fir.plan().map_err(ConfigError::FirDesign)?;
+        if plan.taps > N {
+            return Err(ConfigError::FirCapacity {
+                needed: plan.taps,
+                capacity: N,
+            });
+        }
+        let mut taps = [0.0_f32; N];
+        let designed = plan.taps_into(&mut taps).map_err(ConfigError::FirDesign)?;
+        FirCoefficients::new(designed).map_err(|e| ConfigError::FirCapacity {
+            needed: e.taps,
+            capacity: e.capacity,
+        })
+    }
+
+    /// Checks the QC limits: each a finite number ≥ 0.
+    pub fn check_qc_limits(&self) -> Result<(), ConfigError> {
+        let q = &self.qc_limits;
+        for (v, name) in [
+            (q.g_total, "g_total"),
+            (q.b_total, "b_total"),
+            (q.dip, "dip"),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ConfigError::QcLimit(name));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why a [`ProbeConfig`] cannot run.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// The FIR design has more taps than the filter can hold.
+    #[error("the FIR design needs {needed} taps, but the probe's FIR capacity is {capacity}")]
+    FirCapacity {
+        /// Taps the design needs.
+        needed: usize,
+        /// The capacity `N`.
+        capacity: usize,
+    },
+    /// The FIR cannot be designed at all (its parameters or sampling rate).
+    #[error("the FIR cannot be designed: {0}")]
+    FirDesign(DesignError),
+    /// A limit filter's setting is unusable.
+    #[error("{which} {triad} limit: {error}")]
+    Limit {
+        /// Which pair: `"calibrated"` or `"uncalibrated"`.
+        which: &'static str,
+        /// `"accelerometer"` or `"magnetometer"`.
+        triad: &'static str,
+        /// What is wrong with it.
+        error: LimitConfigError,
+    },
+    /// A QC limit is negative or not a number.
+    #[error("QC limit {0} must be a finite number ≥ 0")]
+    QcLimit(&'static str),
+}

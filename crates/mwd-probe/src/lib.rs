@@ -1,0 +1,32 @@
+//! # mwd-probe
+//!
+//! The directional probe's application, `#![no_std]`, no heap, on top of the
+//! `mwd-hal` front-end and link abstractions:
+//!
+//! - [`config`]: [`ProbeConfig`], every setting of the probe in one place (sample
+//!   rate and FIR design, limit filters, QC limits, identity) with the probe's
+//!   defaults, checked before use;
+//! - [`server`]: [`ProbeServer`], the probe side of the link protocol: commands,
+//!   all-or-nothing calibration swap, the per-sample pipeline streaming raw samples
+//!   or surveys with their QC;
+//! - [`positioner`]: what moves a simulated probe ([`Positioner`]; [`Fixed`] for a
+//!   real one);
+//! - [`sim`]: a simulated front end (orientation + sensor-error truth + noise) for
+//!   the emulator, the QEMU firmware and tests.
+//!
+//! The firmware (`crates/mwd-probe-fw`) and the host emulator (`mwd-probe-sim`) run
+//! the same [`ProbeServer`] with the same [`ProbeConfig`] defaults.
+#![no_std]
+#![cfg_attr(
+    test,
+    allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)
+)]
+
+pub mod config;
+pub mod positioner;
+pub mod server;
+pub mod sim;
+
+pub use config::{ConfigError, LimitSetting, ProbeConfig, TriadLimits, FIR_CAPACITY};
+pub use positioner::{Fixed, Positioner};
+pub use server::ProbeServer;

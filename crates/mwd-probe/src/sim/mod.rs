@@ -1,0 +1,13 @@
+//! A simulated probe: six channels of counts synthesized from an orientation, a
+//! sensor-error truth and noise (the model `mwd-calib simulate` uses), for the
+//! emulator, the QEMU firmware and tests.
+//!
+//! - [`front_end`]: the [`SimulatedFrontEnd`], a `mwd_hal::FrontEnd` that is also
+//!   a [`crate::Positioner`] (its stand moves on `SetOrientation`);
+//! - [`noise`]: the seedable Gaussian sensor noise it adds.
+
+pub mod front_end;
+pub mod noise;
+
+pub use front_end::{SimError, SimulatedFrontEnd, COUNTS_PER_G, COUNTS_PER_NT};
+pub use noise::Noise;
