@@ -1,4 +1,5 @@
-//! The CMSDK APB UART of the MPS2 boards (UART0 at 0x4000_4000), as embedded-io.
+//! The CMSDK APB UART of the MPS2 boards (UART0 at 0x4000_4000), as embedded-io:
+//! the probe's serial link.
 //!
 //! Registers: DATA +0x0, STATE +0x4 (bit 0 TX full, bit 1 RX full), CTRL +0x8
 //! (bit 0 TX enable, bit 1 RX enable), BAUDDIV +0x10 (≥ 16).

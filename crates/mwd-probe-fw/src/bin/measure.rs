@@ -1,0 +1,208 @@
+//! The measurement harness (not the serving image): SysTick ticks of each
+//! pipeline stage and of a whole sample as the serving image runs it, and the
+//! stack high-water mark of the blob-upload path, over semihosting; then it exits.
+//! `measure.sh` runs it under QEMU `-icount shift=S`, where instructions =
+//! ticks · 40 / 2^S. Without `-icount` (e.g. `cargo run --release --bin measure`,
+//! whose runner does not use it) the ticks follow host time and are no
+//! instruction counts; the first line it prints says so.
+#![no_std]
+#![no_main]
+
+use core::hint::black_box;
+use cortex_m_rt::entry;
+use cortex_m_semihosting::hprintln;
+use mwd_core::filter::{FirState, LimitFilter};
+use mwd_core::pipeline::PipelineState;
+use mwd_core::{ProbeCorrection, ProbeModel, Qc, ReferenceField, Survey, Vec3};
+use mwd_hal::link::{encode_frame, BlobBytes, FrameDecoder, Request, StreamKind, MAX_FRAME_LEN};
+use mwd_hal::FrontEnd;
+use mwd_probe::sim::SimulatedFrontEnd;
+use mwd_probe::{Fixed, ProbeConfig, ProbeServer, FIR_CAPACITY};
+use mwd_probe_fw::board::{self, stack, systick::ticks};
+use mwd_probe_fw::truth::{FIELD, TRUTH, TRUTH_BLOB};
+
+const TAPS: usize = FIR_CAPACITY;
+
+/// Measures each pipeline stage, `REPS` times, and prints the SysTick ticks.
+/// Never inlined: its buffers must not stay in `main`'s frame afterwards.
+#[inline(never)]
+fn measure(
+    fe: &mut SimulatedFrontEnd,
+    state: &mut PipelineState<f32, TAPS>,
+    config: &ProbeConfig,
+) -> Option<()> {
+    const REPS: u32 = 16;
+    let model: ProbeModel<f32> = TRUTH.cast();
+    let correction = ProbeCorrection::new(&model);
+    let fir = config.fir_coefficients::<TAPS>().ok()?;
+    let (lg, lb) = config.calibrated_limits.build("calibrated").ok()?;
+    let raw = fe.read_sample().ok()?;
+    let (g_raw, b_raw): (Vec3<f32>, Vec3<f32>) = (raw.gravity_counts(), raw.field_counts());
+    let mut limits = [LimitFilter::<f32>::new(); 6];
+    // One history for the six channels' inputs: the same work as six, without
+    // 5.3 KB more stack.
+    let mut fir_state = FirState::<f32, TAPS>::new();
+    let reference = ReferenceField {
+        gravity: 1.0_f32,
+        b_total: Some(FIELD.b_total as f32),
+        dip: Some(FIELD.dip as f32),
+    };
+    let qc_limits = config.qc_limits;
+    let empty = ticks(|| {
+        for _ in 0..REPS {
+            black_box(&g_raw);
+        }
+    });
+    let mut g = Vec3::default();
+    let mut b = Vec3::default();
+    let t_lin = ticks(|| {
+        for _ in 0..REPS {
+            g = black_box(correction.accelerometer.linearize(black_box(g_raw)));
+            b = black_box(correction.magnetometer.linearize(black_box(b_raw)));
+        }
+    });
+    let ch = [g.x, g.y, g.z, b.x, b.y, b.z];
+    let t_limit = ticks(|| {
+        for _ in 0..REPS {
+            for (l, x) in limits.iter_mut().zip(ch) {
+                black_box(l.process(if true { &lg } else { &lb }, black_box(x)));
+            }
+        }
+    });
+    let mut y = [0.0_f32; 6];
+    let t_fir = ticks(|| {
+        for _ in 0..REPS {
+            for (x, o) in ch.into_iter().zip(y.iter_mut()) {
+                *o = black_box(fir_state.process(&fir, black_box(x)));
+            }
+        }
+    });
+    // The aligned outputs of settled filters on a constant input: what the survey
+    // stage sees while serving (the FIR runs above on one history for brevity, so
+    // its outputs mix channels).
+    let (ga, ba) = (
+        correction.accelerometer.align(g),
+        correction.magnetometer.align(b),
+    );
+    let [y0, y1, y2, y3, y4, y5] = y;
+    let t_align = ticks(|| {
+        for _ in 0..REPS {
+            black_box(
+                correction
+                    .accelerometer
+                    .align(black_box(Vec3::new(y0, y1, y2))),
+            );
+            black_box(
+                correction
+                    .magnetometer
+                    .align(black_box(Vec3::new(y3, y4, y5))),
+            );
+        }
+    });
+    let mut survey = None;
+    let t_survey = ticks(|| {
+        for _ in 0..REPS {
+            survey = black_box(Survey::from_vectors(black_box(ga), black_box(ba)).ok());
+        }
+    });
+    let t_qc = ticks(|| {
+        if let Some(s) = &survey {
+            for _ in 0..REPS {
+                black_box(Qc::check(black_box(s), &reference, &qc_limits));
+            }
+        }
+    });
+    // The whole sample as the serving image runs it, on a calibrated probe
+    // (correction and limit filters on) streaming surveys.
+    let mut server = ProbeServer::new(state, config).ok()?;
+    server.load_calibration(TRUTH_BLOB).ok()?;
+    let _ = server.handle(
+        Request::StartStream {
+            kind: StreamKind::Survey,
+            decimation: 1,
+        },
+        &mut Fixed,
+    );
+    let mut frame = [0u8; MAX_FRAME_LEN];
+    let [first, _] = server.on_sample(&raw);
+    let t_frame = ticks(|| {
+        for _ in 0..REPS {
+            if let Some(m) = &first {
+                black_box(encode_frame(black_box(m), &mut frame).ok());
+            }
+        }
+    });
+    let t_sample = ticks(|| {
+        for _ in 0..REPS {
+            for m in server.on_sample(black_box(&raw)).iter().flatten() {
+                black_box(encode_frame(m, &mut frame).ok());
+            }
+        }
+    });
+    let net = |t: u32| t.saturating_sub(empty);
+    hprintln!("measure reps={} empty={} taps={}", REPS, empty, fir.len());
+    hprintln!("measure stage=linearize ticks={}", net(t_lin));
+    hprintln!("measure stage=limit ticks={}", net(t_limit));
+    hprintln!("measure stage=fir ticks={}", net(t_fir));
+    hprintln!("measure stage=align ticks={}", net(t_align));
+    hprintln!("measure stage=survey ticks={}", net(t_survey));
+    hprintln!("measure stage=qc ticks={}", net(t_qc));
+    hprintln!("measure stage=frame ticks={}", net(t_frame));
+    hprintln!("measure stage=sample ticks={}", net(t_sample));
+    Some(())
+}
+
+/// Runs the blob-upload path once (a frame decoded, the blob verified and swapped
+/// in) and prints its stack high-water mark: for comparison with the serving
+/// image's own figure, which `measure.sh` reads from a real upload.
+#[inline(never)]
+fn exercise_protocol(state: &mut PipelineState<f32, TAPS>, config: &ProbeConfig) -> Option<()> {
+    let mut server = ProbeServer::new(state, config).ok()?;
+    let mut dec = FrameDecoder::new();
+    let mut f = [0u8; MAX_FRAME_LEN];
+    let mut blob = BlobBytes::new();
+    blob.extend_from_slice(TRUTH_BLOB).ok()?;
+    let n = encode_frame(&Request::SetCalibration(blob), &mut f).ok()?;
+    for b in f.iter().take(n) {
+        if let Some(Ok(r)) = dec.feed::<Request>(*b) {
+            black_box(server.handle(r, &mut Fixed));
+        }
+    }
+    hprintln!(
+        "protocol stack_high_water_bytes={} (harness: blob upload path)",
+        stack::high_water()
+    );
+    Some(())
+}
+
+#[entry]
+fn main() -> ! {
+    stack::paint();
+    let Some(mut cp) = cortex_m::Peripherals::take() else {
+        board::exit(false)
+    };
+    mwd_probe_fw::board::systick::start(&mut cp.SYST);
+    hprintln!(
+        "measure note: ticks are instructions only under QEMU -icount shift=S (instructions = ticks * 40 / 2^S; measure.sh uses -icount); the cargo runner has no -icount, so its ticks follow host time"
+    );
+    let state = mwd_probe_fw::pipeline_state();
+    let config = mwd_probe_fw::config();
+    let Ok(mut fe) = SimulatedFrontEnd::new(&TRUTH, FIELD, 1e-4, 20.0, 7) else {
+        hprintln!("measure: the built-in truth is unusable");
+        board::exit(false)
+    };
+    if measure(&mut fe, state, &config).is_none() {
+        hprintln!("measure: a stage could not be set up");
+        board::exit(false)
+    }
+    hprintln!(
+        "measure stack_high_water_bytes={} (harness: measurement phase)",
+        stack::high_water()
+    );
+    stack::paint();
+    if exercise_protocol(state, &config).is_none() {
+        hprintln!("measure: the upload could not be run");
+        board::exit(false)
+    }
+    board::exit(true)
+}

@@ -1,0 +1,69 @@
+//! What the two firmware images share: the board ([`board`]), the simulated
+//! probe's built-in sensor-error truth ([`truth`]), the probe's configuration
+//! and its filter state.
+//!
+//! - `src/main.rs`, the **serving image** (`mwd-probe-fw`): the probe on UART0.
+//! - `src/bin/measure.rs`, the **measurement harness** (`measure`): SysTick ticks
+//!   of each pipeline stage, for `measure.sh`, then exits.
+#![no_std]
+
+pub mod board;
+
+use cortex_m_semihosting::hprintln;
+use mwd_core::pipeline::PipelineState;
+use mwd_probe::{ConfigError, ProbeConfig, FIR_CAPACITY};
+use static_cell::ConstStaticCell;
+
+/// The sensor-error truth the simulated front end senses through.
+pub mod truth {
+    use mwd_core::{
+        AxisPolynomial, EarthField, Misalignment, NonOrthogonality, ProbeModel, TriadModel,
+    };
+    include!(concat!(env!("OUT_DIR"), "/truth.rs"));
+    /// [`TRUTH`] as a coefficient blob (made by build.rs with `mwd_core::blob`).
+    pub const TRUTH_BLOB: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/truth.blob"));
+}
+
+/// The firmware's name and version, as `Info` reports it.
+pub const FIRMWARE: &str = concat!("mwd-probe-fw ", env!("CARGO_PKG_VERSION"));
+
+/// The probe's configuration: `mwd-probe`'s defaults, as a simulated probe.
+pub fn config() -> ProbeConfig {
+    ProbeConfig::new(FIRMWARE, true)
+}
+
+/// The six channels' filter state (5.3 KB): a zero-initialized static in `.bss`,
+/// lent to one `ProbeServer` at a time, so it is never copied through the stack.
+static PIPELINE_STATE: ConstStaticCell<PipelineState<f32, FIR_CAPACITY>> =
+    ConstStaticCell::new(PipelineState::new());
+
+/// The filter state, once (a second call stops the firmware).
+pub fn pipeline_state() -> &'static mut PipelineState<f32, FIR_CAPACITY> {
+    match PIPELINE_STATE.try_take() {
+        Some(s) => s,
+        None => {
+            hprintln!("mwd-probe-fw: the pipeline state is taken twice");
+            board::exit(false)
+        }
+    }
+}
+
+/// Stops the firmware on a configuration it cannot run, saying why (integers
+/// only: formatting floats would cost the image kilobytes of flash).
+pub fn refuse_config(e: &ConfigError) -> ! {
+    match e {
+        ConfigError::FirCapacity { needed, capacity } => hprintln!(
+            "mwd-probe-fw: the FIR design needs {} taps, but the capacity is {}",
+            needed,
+            capacity
+        ),
+        _ => hprintln!("mwd-probe-fw: the probe configuration is unusable"),
+    }
+    board::exit(false)
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    hprintln!("mwd-probe-fw: panic");
+    board::exit(false)
+}
