@@ -13,6 +13,29 @@
 //! ([`FrameDecoder`]) collects bytes up to a delimiter, drops a frame that is too long,
 //! does not decode, or fails its CRC, and starts afresh after the next delimiter, so it
 //! resynchronizes after garbage or a lost byte. Buffers are fixed-size (no heap).
+//!
+//! ## Variant indices
+//!
+//! Postcard encodes an enum value as its variant's index (a varint: one byte, as
+//! every index is below 128), then the variant's fields in order. The index is the
+//! variant's position in its declaration, so reordering, inserting or removing a
+//! variant changes the wire format: the indices are fixed here, and a change is a
+//! new [`PROTOCOL_VERSION`]. They are the constants in [`variant`]; the fieldless
+//! enums are checked against them at compile time (their implicit discriminant is
+//! the declaration position), the others by exhaustive `variant_index` methods and
+//! a unit test that encodes one value of every variant.
+//!
+//! | enum | index: variant |
+//! |---|---|
+//! | [`Request`] | 0 `Ping`, 1 `GetInfo`, 2 `GetCalibration`, 3 `SetCalibration`, 4 `StartStream`, 5 `StopStream`, 6 `SetOrientation`, 7 `SetReference` |
+//! | [`Response`] | 0 `Pong`, 1 `Info`, 2 `Ack`, 3 `Nack`, 4 `Raw`, 5 `Survey`, 6 `Calibration` |
+//! | [`Streamed`] | 4 `Raw`, 5 `Survey` (encoded as the [`Response`] variants) |
+//! | [`Command`] | as [`Request`]: 0 `Ping`, 1 `GetInfo`, 2 `GetCalibration`, 3 `SetCalibration`, 4 `StartStream`, 5 `StopStream`, 6 `SetOrientation`, 7 `SetReference` |
+//! | [`NackReason`] | 0 `BadBlob`, 1 `NoCalibration`, 2 `BadParameter`, 3 `Unsupported` |
+//! | [`BlobFault`] | 0 `Truncated`, 1 `Oversized`, 2 `Length`, 3 `Magic`, 4 `Version`, 5 `Crc`, 6 `Malformed`, 7 `Coefficient` |
+//! | [`StreamKind`] | 0 `Raw`, 1 `Survey`, 2 `RawAndSurvey` |
+//!
+//! (`Option` fields, e.g. in [`SurveyMsg`], are postcard's: 0 `None`, 1 `Some`.)
 
 use mwd_core::blob::MAX_BLOB_LEN;
 use mwd_core::crc32::Crc32;
@@ -26,6 +49,125 @@ pub const PROTOCOL_VERSION: u8 = 2;
 pub const MAX_PAYLOAD_LEN: usize = 600;
 /// Longest encoded frame including the delimiter, bytes.
 pub const MAX_FRAME_LEN: usize = crate::cobs::max_encoded_len(MAX_PAYLOAD_LEN) + 1;
+
+/// The postcard variant index of every variant on the wire: the module docs'
+/// table, as constants. A peer decodes by these numbers, so they change only with
+/// [`PROTOCOL_VERSION`].
+pub mod variant {
+    /// [`super::Request`] variants.
+    pub mod request {
+        /// `Ping`.
+        pub const PING: u32 = 0;
+        /// `GetInfo`.
+        pub const GET_INFO: u32 = 1;
+        /// `GetCalibration`.
+        pub const GET_CALIBRATION: u32 = 2;
+        /// `SetCalibration`.
+        pub const SET_CALIBRATION: u32 = 3;
+        /// `StartStream`.
+        pub const START_STREAM: u32 = 4;
+        /// `StopStream`.
+        pub const STOP_STREAM: u32 = 5;
+        /// `SetOrientation`.
+        pub const SET_ORIENTATION: u32 = 6;
+        /// `SetReference`.
+        pub const SET_REFERENCE: u32 = 7;
+    }
+    /// [`super::Response`] variants (and [`super::Streamed`]'s, which are two of them).
+    pub mod response {
+        /// `Pong`.
+        pub const PONG: u32 = 0;
+        /// `Info`.
+        pub const INFO: u32 = 1;
+        /// `Ack`.
+        pub const ACK: u32 = 2;
+        /// `Nack`.
+        pub const NACK: u32 = 3;
+        /// `Raw`.
+        pub const RAW: u32 = 4;
+        /// `Survey`.
+        pub const SURVEY: u32 = 5;
+        /// `Calibration`.
+        pub const CALIBRATION: u32 = 6;
+    }
+    /// [`super::Command`] variants: the same as the requests they name.
+    pub mod command {
+        pub use super::request::*;
+    }
+    /// [`super::NackReason`] variants.
+    pub mod nack_reason {
+        /// `BadBlob`.
+        pub const BAD_BLOB: u32 = 0;
+        /// `NoCalibration`.
+        pub const NO_CALIBRATION: u32 = 1;
+        /// `BadParameter`.
+        pub const BAD_PARAMETER: u32 = 2;
+        /// `Unsupported`.
+        pub const UNSUPPORTED: u32 = 3;
+    }
+    /// [`super::BlobFault`] variants.
+    pub mod blob_fault {
+        /// `Truncated`.
+        pub const TRUNCATED: u32 = 0;
+        /// `Oversized`.
+        pub const OVERSIZED: u32 = 1;
+        /// `Length`.
+        pub const LENGTH: u32 = 2;
+        /// `Magic`.
+        pub const MAGIC: u32 = 3;
+        /// `Version`.
+        pub const VERSION: u32 = 4;
+        /// `Crc`.
+        pub const CRC: u32 = 5;
+        /// `Malformed`.
+        pub const MALFORMED: u32 = 6;
+        /// `Coefficient`.
+        pub const COEFFICIENT: u32 = 7;
+    }
+    /// [`super::StreamKind`] variants.
+    pub mod stream_kind {
+        /// `Raw`.
+        pub const RAW: u32 = 0;
+        /// `Survey`.
+        pub const SURVEY: u32 = 1;
+        /// `RawAndSurvey`.
+        pub const RAW_AND_SURVEY: u32 = 2;
+    }
+}
+
+// The fieldless enums against the table, at compile time: without explicit
+// discriminants, `as` gives the declaration position, which is postcard's index.
+const _: () = {
+    use variant::{blob_fault as f, command as c, stream_kind as k};
+    assert!(StreamKind::Raw as u32 == k::RAW);
+    assert!(StreamKind::Survey as u32 == k::SURVEY);
+    assert!(StreamKind::RawAndSurvey as u32 == k::RAW_AND_SURVEY);
+    assert!(Command::Ping as u32 == c::PING);
+    assert!(Command::GetInfo as u32 == c::GET_INFO);
+    assert!(Command::GetCalibration as u32 == c::GET_CALIBRATION);
+    assert!(Command::SetCalibration as u32 == c::SET_CALIBRATION);
+    assert!(Command::StartStream as u32 == c::START_STREAM);
+    assert!(Command::StopStream as u32 == c::STOP_STREAM);
+    assert!(Command::SetOrientation as u32 == c::SET_ORIENTATION);
+    assert!(Command::SetReference as u32 == c::SET_REFERENCE);
+    assert!(BlobFault::Truncated as u32 == f::TRUNCATED);
+    assert!(BlobFault::Oversized as u32 == f::OVERSIZED);
+    assert!(BlobFault::Length as u32 == f::LENGTH);
+    assert!(BlobFault::Magic as u32 == f::MAGIC);
+    assert!(BlobFault::Version as u32 == f::VERSION);
+    assert!(BlobFault::Crc as u32 == f::CRC);
+    assert!(BlobFault::Malformed as u32 == f::MALFORMED);
+    assert!(BlobFault::Coefficient as u32 == f::COEFFICIENT);
+    // A request's command has the request's index (`Ack` and `Nack` carry it).
+    assert!(
+        Request::SetReference {
+            b_total: 0.0,
+            dip: 0.0
+        }
+        .command() as u32
+            == variant::request::SET_REFERENCE
+    );
+};
 
 /// A blob carried by the link.
 pub type BlobBytes = heapless::Vec<u8, MAX_BLOB_LEN>;
@@ -89,8 +231,23 @@ pub enum Request {
 }
 
 impl Request {
+    /// The postcard variant index of this request ([`variant::request`]).
+    pub const fn variant_index(&self) -> u32 {
+        use variant::request as v;
+        match self {
+            Request::Ping { .. } => v::PING,
+            Request::GetInfo => v::GET_INFO,
+            Request::GetCalibration => v::GET_CALIBRATION,
+            Request::SetCalibration(_) => v::SET_CALIBRATION,
+            Request::StartStream { .. } => v::START_STREAM,
+            Request::StopStream => v::STOP_STREAM,
+            Request::SetOrientation { .. } => v::SET_ORIENTATION,
+            Request::SetReference { .. } => v::SET_REFERENCE,
+        }
+    }
+
     /// The command this request is, for Acks and Nacks.
-    pub fn command(&self) -> Command {
+    pub const fn command(&self) -> Command {
         match self {
             Request::Ping { .. } => Command::Ping,
             Request::GetInfo => Command::GetInfo,
@@ -137,6 +294,19 @@ pub enum NackReason {
     BadParameter,
     /// This probe does not support the request (e.g. a real probe asked to move).
     Unsupported,
+}
+
+impl NackReason {
+    /// The postcard variant index of this reason ([`variant::nack_reason`]).
+    pub const fn variant_index(&self) -> u32 {
+        use variant::nack_reason as v;
+        match self {
+            NackReason::BadBlob(_) => v::BAD_BLOB,
+            NackReason::NoCalibration => v::NO_CALIBRATION,
+            NackReason::BadParameter => v::BAD_PARAMETER,
+            NackReason::Unsupported => v::UNSUPPORTED,
+        }
+    }
 }
 
 /// A blob fault, as carried over the link.
@@ -233,9 +403,10 @@ pub struct SurveyMsg {
     pub qc: QcFlags,
 }
 
-/// A survey's QC (DESIGN.md tolerances: |G| within 2.5 mg of 1 g, |B| within
-/// 300 nT and dip within 0.45° of the reference set by [`Request::SetReference`]),
-/// one bit per outcome so it costs one byte on the wire.
+/// A survey's QC against the probe's QC limits (`mwd-probe`'s `ProbeConfig`; by
+/// default DESIGN.md's: |G| within 2.5 mg of 1 g, |B| within 300 nT and dip within
+/// 0.45° of the reference set by [`Request::SetReference`]), one bit per outcome
+/// so it costs one byte on the wire.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct QcFlags(pub u8);
@@ -320,6 +491,22 @@ pub enum Response {
     Calibration(BlobBytes),
 }
 
+impl Response {
+    /// The postcard variant index of this response ([`variant::response`]).
+    pub const fn variant_index(&self) -> u32 {
+        use variant::response as v;
+        match self {
+            Response::Pong { .. } => v::PONG,
+            Response::Info(_) => v::INFO,
+            Response::Ack(_) => v::ACK,
+            Response::Nack { .. } => v::NACK,
+            Response::Raw(_) => v::RAW,
+            Response::Survey(_) => v::SURVEY,
+            Response::Calibration(_) => v::CALIBRATION,
+        }
+    }
+}
+
 /// A streamed message. It encodes exactly as the matching [`Response`] variant
 /// (a host decodes it as a `Response`), but is a tenth of the size: a `Response`
 /// has room for a 512-byte blob, which a probe would copy for every sample.
@@ -331,12 +518,22 @@ pub enum Streamed {
     Survey(SurveyMsg),
 }
 
+impl Streamed {
+    /// The postcard variant index of this message: its [`Response`] variant's.
+    pub const fn variant_index(&self) -> u32 {
+        match self {
+            Streamed::Raw(_) => variant::response::RAW,
+            Streamed::Survey(_) => variant::response::SURVEY,
+        }
+    }
+}
+
 impl Serialize for Streamed {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        // Variant indices of `Response` (declaration order).
+        let index = self.variant_index();
         match self {
-            Streamed::Raw(m) => s.serialize_newtype_variant("Response", 4, "Raw", m),
-            Streamed::Survey(m) => s.serialize_newtype_variant("Response", 5, "Survey", m),
+            Streamed::Raw(m) => s.serialize_newtype_variant("Response", index, "Raw", m),
+            Streamed::Survey(m) => s.serialize_newtype_variant("Response", index, "Survey", m),
         }
     }
 }
@@ -542,4 +739,115 @@ pub enum LinkError<E> {
     Io(E),
     /// A frame could not be made.
     Frame(FrameError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The first byte postcard writes for `value`: its variant index.
+    fn index<T: Serialize>(value: &T) -> u32 {
+        let mut buf = [0u8; 700];
+        let bytes = postcard::to_slice(value, &mut buf).unwrap();
+        let ours = &mut [0u8; 700];
+        let n = crate::wire::to_slice(value, ours).unwrap();
+        assert_eq!(&ours[..n], &bytes[..], "wire and postcard agree");
+        u32::from(bytes[0])
+    }
+
+    /// One value of each variant, so each index in the table is checked against
+    /// what serde's derive actually writes.
+    fn covers<T: Serialize>(values: &[T], variant_index: impl Fn(&T) -> u32) {
+        for (i, v) in values.iter().enumerate() {
+            assert_eq!(index(v), variant_index(v), "declared position {i}");
+            assert_eq!(variant_index(v), i as u32, "the table lists them in order");
+        }
+    }
+
+    #[test]
+    fn the_variant_table_is_what_postcard_writes() {
+        let blob = BlobBytes::new();
+        covers(
+            &[
+                Request::Ping { nonce: 1 },
+                Request::GetInfo,
+                Request::GetCalibration,
+                Request::SetCalibration(blob.clone()),
+                Request::StartStream {
+                    kind: StreamKind::Raw,
+                    decimation: 1,
+                },
+                Request::StopStream,
+                Request::SetOrientation {
+                    inc: 0.0,
+                    azi: 0.0,
+                    hs: 0.0,
+                },
+                Request::SetReference {
+                    b_total: 1.0,
+                    dip: 0.0,
+                },
+            ],
+            Request::variant_index,
+        );
+        let raw = RawSampleMsg {
+            seq: 1,
+            counts: [0; 6],
+            temperature_centi_c: None,
+        };
+        let survey = SurveyMsg {
+            seq: 1,
+            inc: 0.0,
+            azi: None,
+            gtf: None,
+            mtf: None,
+            g_total: 1.0,
+            b_total: 1.0,
+            dip: 0.0,
+            settled: false,
+            calibrated: false,
+            qc: QcFlags(0),
+        };
+        covers(
+            &[
+                Response::Pong { nonce: 1 },
+                Response::Info(ProbeInfo {
+                    firmware: heapless::String::new(),
+                    protocol: PROTOCOL_VERSION,
+                    probe_id: heapless::String::new(),
+                    sample_rate_hz: 20.0,
+                    fir_taps: 111,
+                    calibrated: false,
+                    simulated: false,
+                }),
+                Response::Ack(Command::Ping),
+                Response::Nack {
+                    command: Command::Ping,
+                    reason: NackReason::Unsupported,
+                },
+                Response::Raw(raw),
+                Response::Survey(survey),
+                Response::Calibration(blob),
+            ],
+            Response::variant_index,
+        );
+        covers(
+            &[
+                NackReason::BadBlob(BlobFault::Crc),
+                NackReason::NoCalibration,
+                NackReason::BadParameter,
+                NackReason::Unsupported,
+            ],
+            NackReason::variant_index,
+        );
+        for m in [Streamed::Raw(raw), Streamed::Survey(survey)] {
+            assert_eq!(index(&m), index(&Response::from(m)));
+            assert_eq!(m.variant_index(), Response::from(m).variant_index());
+        }
+        // The fieldless ones, which the compile-time check covers, as a cross-check
+        // of that check's premise (discriminant = postcard index).
+        assert_eq!(index(&StreamKind::RawAndSurvey), 2);
+        assert_eq!(index(&Command::SetReference), 7);
+        assert_eq!(index(&BlobFault::Coefficient), 7);
+    }
 }
