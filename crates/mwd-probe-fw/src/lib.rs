@@ -11,6 +11,7 @@ pub mod board;
 
 use cortex_m_semihosting::hprintln;
 use mwd_core::pipeline::PipelineState;
+use mwd_probe::sim::{SimError, SimulatedFrontEnd};
 use mwd_probe::{ConfigError, ProbeConfig, FIR_CAPACITY};
 use static_cell::ConstStaticCell;
 
@@ -30,6 +31,12 @@ pub const FIRMWARE: &str = concat!("mwd-probe-fw ", env!("CARGO_PKG_VERSION"));
 /// The probe's configuration: `mwd-probe`'s defaults, as a simulated probe.
 pub fn config() -> ProbeConfig {
     ProbeConfig::new(FIRMWARE, true)
+}
+
+/// The simulated front end both images sample: the built-in truth with 0.1 mg and
+/// 20 nT of noise (seed 7).
+pub fn front_end() -> Result<SimulatedFrontEnd, SimError> {
+    SimulatedFrontEnd::new(&truth::TRUTH, truth::FIELD, 1e-4, 20.0, 7)
 }
 
 /// The six channels' filter state (5.3 KB): a zero-initialized static in `.bss`,

@@ -15,10 +15,8 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use mwd_hal::link::{FrameDecoder, MessageWriter, Request};
 use mwd_hal::FrontEnd;
-use mwd_probe::sim::SimulatedFrontEnd;
 use mwd_probe::{ConfigError, ProbeServer, FIR_CAPACITY};
 use mwd_probe_fw::board::{self, stack, systick, uart};
-use mwd_probe_fw::truth::{FIELD, TRUTH};
 
 /// Sends one message; the UART's writes cannot fail, and a message too large for
 /// a frame is dropped.
@@ -51,7 +49,7 @@ fn main() -> ! {
 /// The probe's main loop: serves the link on `uart` and samples the front end at
 /// the configured rate.
 fn serve(mut uart: uart::Uart) -> ! {
-    let mut fe = match SimulatedFrontEnd::new(&TRUTH, FIELD, 1e-4, 20.0, 7) {
+    let mut fe = match mwd_probe_fw::front_end() {
         Ok(fe) => fe,
         Err(_) => {
             hprintln!("mwd-probe-fw: the built-in truth is unusable");

@@ -50,7 +50,8 @@ struct Args {
     /// Calibration blob loaded at start.
     #[arg(long)]
     cal: Option<PathBuf>,
-    /// Sampling rate of the probe, Hz (its FIR must fit the probe's 111 taps).
+    /// Sampling rate of the probe, Hz (its FIR design must fit the probe's FIR
+    /// capacity).
     #[arg(long, default_value_t = DEFAULT_SAMPLE_RATE_HZ)]
     rate: f64,
     /// Run this many times faster than real time (tests).

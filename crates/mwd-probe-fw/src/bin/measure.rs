@@ -187,7 +187,7 @@ fn main() -> ! {
     );
     let state = mwd_probe_fw::pipeline_state();
     let config = mwd_probe_fw::config();
-    let Ok(mut fe) = SimulatedFrontEnd::new(&TRUTH, FIELD, 1e-4, 20.0, 7) else {
+    let Ok(mut fe) = mwd_probe_fw::front_end() else {
         hprintln!("measure: the built-in truth is unusable");
         board::exit(false)
     };
