@@ -167,7 +167,7 @@ impl ProbeConfig {
     }
 
     /// Checks the QC limits: each a finite number ≥ 0.
-    pub fn check_qc_limits(&self) -> Result<(), ConfigError> {
+    pub(crate) fn check_qc_limits(&self) -> Result<(), ConfigError> {
         let q = &self.qc_limits;
         for (v, name) in [
             (q.g_total, "g_total"),
