@@ -48,4 +48,23 @@ fn main() {
         .and_then(|c| c.to_bytes())
         .unwrap_or_else(|e| panic!("{path}: {e}"));
     std::fs::write(out.join("truth.blob"), &blob).unwrap_or_default();
+    // The probe's FIR, designed here with mwd-core's designer (the image carries
+    // no designer): the paper's design at the probe's rate, as f32 taps (f32
+    // `Debug` round-trips exactly, so these are the bits a runtime design gives).
+    let plan = mwd_core::filter::FirSpec::paper_example(SAMPLE_RATE_HZ)
+        .plan()
+        .unwrap_or_else(|e| panic!("FIR design: {e}"));
+    let mut taps = vec![0.0_f32; plan.taps];
+    let taps = plan
+        .taps_into(&mut taps)
+        .unwrap_or_else(|e| panic!("FIR design: {e}"));
+    let src = format!(
+        "/// The probe's sample rate, Hz.\npub const SAMPLE_RATE_HZ: f64 = {SAMPLE_RATE_HZ:?};\n/// The paper's FIR at that rate, designed by build.rs ({} taps).\npub const FIR_TAPS: [f32; {}] = {taps:?};\n",
+        taps.len(),
+        taps.len()
+    );
+    std::fs::write(out.join("fir.rs"), src).unwrap_or_default();
 }
+
+/// The probe's sampling rate (one sample per 50 ms).
+const SAMPLE_RATE_HZ: f64 = 20.0;

@@ -12,7 +12,7 @@ pub mod board;
 use cortex_m_semihosting::hprintln;
 use mwd_core::pipeline::PipelineState;
 use mwd_probe::sim::{SimError, SimulatedFrontEnd};
-use mwd_probe::{ConfigError, ProbeConfig, FIR_CAPACITY};
+use mwd_probe::{ConfigError, FirSource, ProbeConfig, FIR_CAPACITY};
 use static_cell::ConstStaticCell;
 
 /// The sensor-error truth the simulated front end senses through.
@@ -28,9 +28,23 @@ pub mod truth {
 /// The firmware's name and version, as `Info` reports it.
 pub const FIRMWARE: &str = concat!("mwd-probe-fw ", env!("CARGO_PKG_VERSION"));
 
-/// The probe's configuration: `mwd-probe`'s defaults, as a simulated probe.
+/// The probe's FIR, designed at build time by build.rs with mwd-core's designer
+/// (the paper's design), so the image carries no designer.
+pub mod fir {
+    include!(concat!(env!("OUT_DIR"), "/fir.rs"));
+}
+
+/// The probe's configuration: `mwd-probe`'s defaults, as a simulated probe, with
+/// the build-time taps.
 pub fn config() -> ProbeConfig {
-    ProbeConfig::new(FIRMWARE, true)
+    ProbeConfig::with_fir(
+        FIRMWARE,
+        true,
+        FirSource::Taps {
+            sample_rate_hz: fir::SAMPLE_RATE_HZ,
+            taps: &fir::FIR_TAPS,
+        },
+    )
 }
 
 /// The simulated front end both images sample: the built-in truth with 0.1 mg and

@@ -8,7 +8,9 @@
 //! not fit the server's tap capacity, or an unusable limit, is an error, never a
 //! silent substitute.
 
-use mwd_core::filter::{DesignError, FirCoefficients, FirSpec, LimitConfig, LimitConfigError};
+#[cfg(feature = "design")]
+use mwd_core::filter::{DesignError, FirSpec};
+use mwd_core::filter::{FirCoefficients, LimitConfig, LimitConfigError};
 use mwd_core::QcLimits;
 
 /// The probe's FIR tap capacity: the paper's design at the default sampling rate
@@ -88,7 +90,7 @@ pub struct ProbeConfig {
     pub simulated: bool,
     /// The FIR low-pass design. Its sampling rate is the probe's (one number, so
     /// the two cannot disagree).
-    pub fir: FirSpec,
+    pub fir: FirSource,
     /// Limit filters once a calibration is loaded (linearized units: g, nT).
     pub calibrated_limits: TriadLimits,
     /// Limit filters without a calibration (the channels are counts).
@@ -97,6 +99,23 @@ pub struct ProbeConfig {
     pub qc_limits: QcLimits<f32>,
 }
 
+/// Where the probe's FIR taps come from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FirSource {
+    /// Designed when a server is built (feature `design`: the f64 designer).
+    #[cfg(feature = "design")]
+    Design(FirSpec),
+    /// Designed beforehand (firmware: by its build script, with the same designer),
+    /// for this sample rate.
+    Taps {
+        /// The rate the taps were designed for, Hz.
+        sample_rate_hz: f64,
+        /// The taps, in order.
+        taps: &'static [f32],
+    },
+}
+
+#[cfg(feature = "design")]
 impl Default for ProbeConfig {
     /// The probe's defaults for a real probe named `mwd-probe`.
     fn default() -> Self {
@@ -109,11 +128,22 @@ impl ProbeConfig {
     /// Hamming: 111 taps); limit filters of 0.2 g and 5000 nT per sample,
     /// re-acquiring after 5 consistent samples, once calibrated, and off before;
     /// DESIGN.md's QC tolerances ([`QcLimits::industry`]: 2.5 mg, 300 nT, 0.45°).
+    #[cfg(feature = "design")]
     pub fn new(firmware: &'static str, simulated: bool) -> Self {
+        Self::with_fir(
+            firmware,
+            simulated,
+            FirSource::Design(FirSpec::paper_example(DEFAULT_SAMPLE_RATE_HZ)),
+        )
+    }
+
+    /// The probe's defaults with the FIR from `fir`: firmware passes taps designed
+    /// at build time ([`FirSource::Taps`]) and needs no designer in its image.
+    pub fn with_fir(firmware: &'static str, simulated: bool, fir: FirSource) -> Self {
         Self {
             firmware,
             simulated,
-            fir: FirSpec::paper_example(DEFAULT_SAMPLE_RATE_HZ),
+            fir,
             calibrated_limits: TriadLimits {
                 accelerometer: LimitSetting::On {
                     max_step: 0.2,
@@ -133,37 +163,55 @@ impl ProbeConfig {
     }
 
     /// The same configuration sampling at `hz` (the FIR is designed for it).
+    #[cfg(feature = "design")]
     pub fn with_sample_rate(mut self, hz: f64) -> Self {
-        self.fir = self.fir.with_sample_rate(hz);
+        if let FirSource::Design(spec) = self.fir {
+            self.fir = FirSource::Design(spec.with_sample_rate(hz));
+        }
         self
     }
 
     /// The sampling rate, Hz.
     pub fn sample_rate_hz(&self) -> f64 {
-        self.fir.sample_rate()
+        match self.fir {
+            #[cfg(feature = "design")]
+            FirSource::Design(spec) => spec.sample_rate(),
+            FirSource::Taps { sample_rate_hz, .. } => sample_rate_hz,
+        }
     }
 
     /// How many taps the FIR design has (whatever the capacity).
     pub fn fir_taps(&self) -> Result<usize, ConfigError> {
-        Ok(self.fir.plan().map_err(ConfigError::FirDesign)?.taps)
+        match self.fir {
+            #[cfg(feature = "design")]
+            FirSource::Design(spec) => Ok(spec.plan().map_err(ConfigError::FirDesign)?.taps),
+            FirSource::Taps { taps, .. } => Ok(taps.len()),
+        }
     }
 
     /// The FIR coefficients for a filter of capacity `N`: an error when the
     /// design cannot be made or needs more than `N` taps.
     pub fn fir_coefficients<const N: usize>(&self) -> Result<FirCoefficients<f32, N>, ConfigError> {
-        let plan = self.fir.plan().map_err(ConfigError::FirDesign)?;
-        if plan.taps > N {
-            return Err(ConfigError::FirCapacity {
-                needed: plan.taps,
-                capacity: N,
-            });
-        }
-        let mut taps = [0.0_f32; N];
-        let designed = plan.taps_into(&mut taps).map_err(ConfigError::FirDesign)?;
-        FirCoefficients::new(designed).map_err(|e| ConfigError::FirCapacity {
+        let capacity = |e: mwd_core::filter::TooManyTaps| ConfigError::FirCapacity {
             needed: e.taps,
             capacity: e.capacity,
-        })
+        };
+        match self.fir {
+            #[cfg(feature = "design")]
+            FirSource::Design(spec) => {
+                let plan = spec.plan().map_err(ConfigError::FirDesign)?;
+                if plan.taps > N {
+                    return Err(ConfigError::FirCapacity {
+                        needed: plan.taps,
+                        capacity: N,
+                    });
+                }
+                let mut taps = [0.0_f32; N];
+                let designed = plan.taps_into(&mut taps).map_err(ConfigError::FirDesign)?;
+                FirCoefficients::new(designed).map_err(capacity)
+            }
+            FirSource::Taps { taps, .. } => FirCoefficients::new(taps).map_err(capacity),
+        }
     }
 
     /// Checks the QC limits: each a finite number ≥ 0.
@@ -196,6 +244,7 @@ pub enum ConfigError {
     },
     /// The FIR cannot be designed at all (its parameters or sampling rate).
     #[error("the FIR cannot be designed: {0}")]
+    #[cfg(feature = "design")]
     FirDesign(DesignError),
     /// A limit filter's setting is unusable.
     #[error("{which} {triad} limit: {error}")]

@@ -27,6 +27,6 @@ pub mod positioner;
 pub mod server;
 pub mod sim;
 
-pub use config::{ConfigError, LimitSetting, ProbeConfig, TriadLimits, FIR_CAPACITY};
+pub use config::{ConfigError, FirSource, LimitSetting, ProbeConfig, TriadLimits, FIR_CAPACITY};
 pub use positioner::{Fixed, Positioner};
 pub use server::ProbeServer;

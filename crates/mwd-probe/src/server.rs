@@ -5,8 +5,8 @@ use crate::config::{ConfigError, ProbeConfig};
 use crate::positioner::Positioner;
 use mwd_core::blob::Calibration;
 use mwd_core::filter::LimitConfig;
-use mwd_core::pipeline::{PipelineState, ProbePipeline};
-use mwd_core::{ProbeCorrection, ProbeModel, Qc, QcLimits, ReferenceField, Survey};
+use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
+use mwd_core::{ProbeCorrection, ProbeModel, ReferenceField, Sensor, Survey};
 use mwd_hal::link::{
     BlobBytes, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind,
     Streamed, SurveyMsg,
@@ -27,8 +27,6 @@ pub struct ProbeServer<'s, const N: usize> {
     pipeline: ProbePipeline<'s, f32, N>,
     stream: Option<(StreamKind, u16)>,
     seq: u32,
-    reference: ReferenceField<f32>,
-    qc_limits: QcLimits<f32>,
 }
 
 impl<'s, const N: usize> ProbeServer<'s, N> {
@@ -42,6 +40,22 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         let (g, b) = config.uncalibrated_limits.build("uncalibrated")?;
         let calibrated_limits = config.calibrated_limits.build("calibrated")?;
         config.check_qc_limits()?;
+        let mut pipeline = ProbePipeline::new(
+            state,
+            ProbeCorrection::new(&ProbeModel::identity()),
+            fir,
+            g,
+            b,
+        );
+        // |G| against 1 g until the host tells the probe its field.
+        pipeline.set_check(SurveyCheck {
+            reference: ReferenceField {
+                gravity: 1.0,
+                b_total: None,
+                dip: None,
+            },
+            limits: config.qc_limits,
+        });
         Ok(Self {
             firmware: config.firmware,
             sample_rate: config.sample_rate_hz() as f32,
@@ -50,21 +64,9 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             fir_taps: u16::try_from(fir.len()).unwrap_or(u16::MAX),
             calibrated_limits,
             blob: None,
-            pipeline: ProbePipeline::new(
-                state,
-                ProbeCorrection::new(&ProbeModel::identity()),
-                fir,
-                g,
-                b,
-            ),
+            pipeline,
             stream: None,
             seq: 0,
-            reference: ReferenceField {
-                gravity: 1.0,
-                b_total: None,
-                dip: None,
-            },
-            qc_limits: config.qc_limits,
         })
     }
 
@@ -84,9 +86,19 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             })?;
         let mut id = heapless::String::new();
         let _ = id.push_str(&cal.probe_id);
+        // The blob was checked in f64; the probe runs it in f32, where a coefficient
+        // can overflow to infinity or a full scale underflow to zero.
+        let model: ProbeModel<f32> = cal.model.cast();
+        for (sensor, triad) in [
+            (Sensor::Accelerometer, &model.accelerometer),
+            (Sensor::Magnetometer, &model.magnetometer),
+        ] {
+            if let Some(field) = triad.invalid_field() {
+                return Err(mwd_core::blob::BlobError::InvalidCoefficient { sensor, field });
+            }
+        }
         // Everything is checked: swap in.
-        self.pipeline
-            .set_correction(ProbeCorrection::new(&cal.model.cast()));
+        self.pipeline.set_correction(ProbeCorrection::new(&model));
         let (g, b) = self.calibrated_limits;
         self.pipeline.set_limits(g, b);
         self.pipeline.reset();
@@ -124,8 +136,10 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
                 if !(b_total.is_finite() && b_total > 0.0 && (-90.0..=90.0).contains(&dip)) {
                     return nack(NackReason::BadParameter);
                 }
-                self.reference.b_total = Some(b_total);
-                self.reference.dip = Some(dip);
+                let mut check = *self.pipeline.check();
+                check.reference.b_total = Some(b_total);
+                check.reference.dip = Some(dip);
+                self.pipeline.set_check(check);
                 Response::Ack(command)
             }
             Request::SetOrientation { inc, azi, hs } => {
@@ -185,6 +199,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
                 temperature_centi_c: raw.temperature_centi_c,
             })
         };
+        // The pipeline's last stage, only when a survey is to be sent.
         let survey_msg = || {
             let out = out?;
             let s = Survey::from_vectors(out.gravity, out.field).ok()?;
@@ -199,7 +214,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
                 dip: s.dip,
                 settled: out.settled,
                 calibrated: self.blob.is_some(),
-                qc: QcFlags::from_qc(&Qc::check(&s, &self.reference, &self.qc_limits)),
+                qc: QcFlags::from_qc(&self.pipeline.check().qc(&s)),
             }))
         };
         match kind {

@@ -249,3 +249,30 @@ fn surveys_carry_qc_against_the_reference_field() {
     p.handle(bad(b + 250.0, dip + 0.4), &mut Fixed);
     assert_eq!(last(&mut p).qc, QcFlags(checked), "within the limits");
 }
+
+/// A blob that is valid in f64 but not in the probe's f32 (a magnetometer offset
+/// of 1e39 nT is finite in f64 and infinite in f32; a full scale of 1e-50 is
+/// positive in f64 and zero in f32) is refused, and the old calibration stays:
+/// before, the probe took it and its surveys stopped without a word.
+#[test]
+fn a_blob_that_overflows_in_f32_is_refused() {
+    let mut state = PipelineState::new();
+    let mut p = server(&mut state, "test", false);
+    let good = blob("GOOD");
+    assert_eq!(set(&mut p, &good), Response::Ack(Command::SetCalibration));
+    let mut offset = ProbeModel::<f64>::identity();
+    offset.magnetometer.axes[0].coefficients[0] = 1e39;
+    let mut scale = ProbeModel::<f64>::identity();
+    scale.accelerometer.axes[2].full_scale = 1e-50;
+    for m in [offset, scale] {
+        let bytes = Calibration::new("BAD", 0, m).unwrap().to_bytes().unwrap();
+        assert_eq!(
+            set(&mut p, &bytes),
+            Response::Nack {
+                command: Command::SetCalibration,
+                reason: NackReason::BadBlob(BlobFault::Coefficient)
+            }
+        );
+    }
+    assert_eq!(p.calibration(), Some(good.as_slice()));
+}

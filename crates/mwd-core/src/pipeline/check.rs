@@ -31,9 +31,17 @@ impl<T: Real> SurveyCheck<T> {
     pub fn survey(&self, gravity: Vec3<T>, field: Vec3<T>) -> Result<Checked<T>, SurveyError> {
         let survey = Survey::from_vectors(gravity, field)?;
         Ok(Checked {
-            qc: Qc::check(&survey, &self.reference, &self.limits),
+            qc: self.qc(&survey),
             survey,
         })
+    }
+
+    /// The QC of a survey made from this stage's vectors (for a caller that keeps
+    /// the survey where it is: the firmware, where a copy of [`Checked`] per sample
+    /// costs a hundred instructions).
+    #[inline]
+    pub fn qc(&self, survey: &Survey<T>) -> Qc<T> {
+        Qc::check(survey, &self.reference, &self.limits)
     }
 }
 
