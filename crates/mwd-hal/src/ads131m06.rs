@@ -104,6 +104,30 @@ pub enum Error<E> {
     },
 }
 
+impl<E: core::fmt::Debug> core::fmt::Display for Error<E> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Error::Spi(e) => write!(f, "ADS131M06: SPI transfer failed: {e:?}"),
+            Error::Crc { received, computed } => write!(
+                f,
+                "ADS131M06: frame CRC 0x{received:04x}, contents give 0x{computed:04x}"
+            ),
+            Error::NotReady { status } => {
+                write!(f, "ADS131M06: not every channel is ready (STATUS 0x{status:04x})")
+            }
+            Error::UnexpectedResponse { expected, received } => write!(
+                f,
+                "ADS131M06: expected response 0x{expected:04x}, got 0x{received:04x}"
+            ),
+            Error::WrongDevice { id } => {
+                write!(f, "ADS131M06: ID register 0x{id:04x} is not a six-channel ADS131M0x")
+            }
+        }
+    }
+}
+
+impl<E: core::fmt::Debug> core::error::Error for Error<E> {}
+
 impl<E: core::fmt::Debug> FrontEndError for Error<E> {
     fn kind(&self) -> ErrorKind {
         match self {

@@ -741,6 +741,17 @@ pub enum LinkError<E> {
     Frame(FrameError),
 }
 
+impl<E: core::fmt::Debug> core::fmt::Display for LinkError<E> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LinkError::Io(e) => write!(f, "link transport failed: {e:?}"),
+            LinkError::Frame(e) => write!(f, "link frame: {e}"),
+        }
+    }
+}
+
+impl<E: core::fmt::Debug> core::error::Error for LinkError<E> {}
+
 #[cfg(test)]
 mod tests {
     use super::*;
