@@ -127,6 +127,7 @@ pub fn stream(
         out.push_str("seq,inc,azi,gtf,mtf,g_total,b_total,dip,settled,calibrated,qc\n");
     }
     let mut got = 0;
+    let mut warned_uncalibrated = false;
     let result = (|| -> Result<()> {
         while got < count {
             let deadline = Instant::now() + link.timeout;
@@ -161,8 +162,21 @@ pub fn stream(
                     qc_text(s.qc)
                 );
             } else {
+                if !s.calibrated && !warned_uncalibrated {
+                    warned_uncalibrated = true;
+                    write_output(
+                        None,
+                        b"note: the probe has no calibration: its surveys are of raw ADC counts \
+                          (G and B in counts), not g and nT; upload a blob first\n",
+                    )?;
+                }
+                let (g_unit, b_unit) = if s.calibrated {
+                    ("g", "nT")
+                } else {
+                    ("counts", "counts")
+                };
                 let line = format!(
-                    "#{:<7} INC {:>8.3}  AZ {:>8}  GTF {:>8}  MTF {:>8}  G {:.5}  B {:>9.1}  dip {:>7.3}  QC {}{}\n",
+                    "#{:<7} INC {:>8.3}°  AZ {:>8}°  GTF {:>8}°  MTF {:>8}°  G {:.5} {g_unit}  B {:>9.1} {b_unit}  dip {:>7.3}°  QC {}{}\n",
                     s.seq,
                     s.inc,
                     fmt_opt(s.azi),

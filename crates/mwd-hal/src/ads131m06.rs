@@ -113,14 +113,20 @@ impl<E: core::fmt::Debug> core::fmt::Display for Error<E> {
                 "ADS131M06: frame CRC 0x{received:04x}, contents give 0x{computed:04x}"
             ),
             Error::NotReady { status } => {
-                write!(f, "ADS131M06: not every channel is ready (STATUS 0x{status:04x})")
+                write!(
+                    f,
+                    "ADS131M06: not every channel is ready (STATUS 0x{status:04x})"
+                )
             }
             Error::UnexpectedResponse { expected, received } => write!(
                 f,
                 "ADS131M06: expected response 0x{expected:04x}, got 0x{received:04x}"
             ),
             Error::WrongDevice { id } => {
-                write!(f, "ADS131M06: ID register 0x{id:04x} is not a six-channel ADS131M0x")
+                write!(
+                    f,
+                    "ADS131M06: ID register 0x{id:04x} is not a six-channel ADS131M0x"
+                )
             }
         }
     }
