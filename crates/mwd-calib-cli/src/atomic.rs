@@ -144,47 +144,151 @@ fn remove_stale(dir: &Path, prefix: &str) {
     }
 }
 
+/// An output file being written: a temporary file beside the target that
+/// [`AtomicFile::commit`] renames over it. Dropped without a commit (an error, a
+/// panic) it is removed; SIGINT, SIGTERM and SIGHUP remove it too. Lets a command
+/// stream its output (a row at a time) and still replace the target whole or not
+/// at all.
+pub struct AtomicFile {
+    tmp: Option<std::io::BufWriter<tempfile::NamedTempFile>>,
+    tmp_path: PathBuf,
+    target: PathBuf,
+    shown: PathBuf,
+}
+
+impl AtomicFile {
+    /// Starts writing `path` (see the module docs for what is refused).
+    pub fn create(path: &Path) -> Result<Self> {
+        check_output(path)?;
+        let target = resolve(path)?;
+        let dir = directory_of(&target);
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let prefix = format!(".{name}.mwd-calib.");
+        remove_stale(dir, &prefix);
+        let mode = fs::metadata(&target)
+            .map(|m| m.permissions().mode() & 0o7777)
+            .unwrap_or(0o666);
+        install_signal_cleanup();
+        let tmp = tempfile::Builder::new()
+            .prefix(&format!("{prefix}{}.", std::process::id()))
+            .suffix(".tmp")
+            .permissions(Permissions::from_mode(mode))
+            .tempfile_in(dir)
+            .with_context(|| {
+                format!(
+                    "{}: cannot create a temporary file in {}",
+                    path.display(),
+                    dir.display()
+                )
+            })?;
+        let tmp_path = tmp.path().to_path_buf();
+        track(&tmp_path, true);
+        Ok(Self {
+            tmp: Some(std::io::BufWriter::with_capacity(64 * 1024, tmp)),
+            tmp_path,
+            target,
+            shown: path.to_path_buf(),
+        })
+    }
+
+    /// Flushes the temporary file to disk and renames it over the target.
+    pub fn commit(mut self) -> Result<()> {
+        let shown = self.shown.clone();
+        let target = self.target.clone();
+        let tmp_path = self.tmp_path.clone();
+        let Some(tmp) = self.tmp.take() else {
+            bail!("{}: already written", shown.display());
+        };
+        let result = tmp
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .and_then(|tmp| tmp.as_file().sync_all().map(|()| tmp))
+            .with_context(|| format!("{}: cannot write", shown.display()))
+            .and_then(|tmp| {
+                tmp.persist(&target)
+                    .map(drop)
+                    .map_err(|e| e.error)
+                    .with_context(|| format!("{}: cannot replace", shown.display()))
+            });
+        track(&tmp_path, false);
+        result
+    }
+}
+
+impl AtomicFile {
+    fn open(&mut self) -> std::io::Result<&mut std::io::BufWriter<tempfile::NamedTempFile>> {
+        self.tmp
+            .as_mut()
+            .ok_or_else(|| std::io::Error::other("output already committed"))
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.open()?.write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.open()?.flush()
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        // The NamedTempFile removes itself (unless committed); forget it here.
+        track(&self.tmp_path, false);
+    }
+}
+
 /// Writes `bytes` to `path` atomically (see the module docs for what is refused).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    check_output(path)?;
-    let target = resolve(path)?;
-    let dir = directory_of(&target);
-    let name = target
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let prefix = format!(".{name}.mwd-calib.");
-    remove_stale(dir, &prefix);
-    let mode = fs::metadata(&target)
-        .map(|m| m.permissions().mode() & 0o7777)
-        .unwrap_or(0o666);
-    install_signal_cleanup();
-    let mut tmp = tempfile::Builder::new()
-        .prefix(&format!("{prefix}{}.", std::process::id()))
-        .suffix(".tmp")
-        .permissions(Permissions::from_mode(mode))
-        .tempfile_in(dir)
-        .with_context(|| {
-            format!(
-                "{}: cannot create a temporary file in {}",
-                path.display(),
-                dir.display()
-            )
-        })?;
-    let tmp_path = tmp.path().to_path_buf();
-    track(&tmp_path, true);
-    let result = tmp
-        .write_all(bytes)
-        .and_then(|()| tmp.as_file().sync_all())
-        .with_context(|| format!("{}: cannot write", path.display()))
-        .and_then(|()| {
-            tmp.persist(&target)
-                .map(drop)
-                .map_err(|e| e.error)
-                .with_context(|| format!("{}: cannot replace", path.display()))
-        });
-    track(&tmp_path, false);
-    result
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(bytes)
+        .with_context(|| format!("{}: cannot write", path.display()))?;
+    f.commit()
+}
+
+/// Where a streaming command writes: an [`AtomicFile`] or standard output.
+pub enum Output {
+    /// A file, replaced whole on [`Output::finish`].
+    File(AtomicFile),
+    /// Standard output (`None` or `-`).
+    Stdout(std::io::BufWriter<std::io::Stdout>),
+}
+
+impl Output {
+    /// Opens `path` (or standard output for `None` or `-`).
+    pub fn open(path: Option<&Path>) -> Result<Self> {
+        Ok(match path {
+            Some(p) if p != Path::new("-") => Output::File(AtomicFile::create(p)?),
+            _ => Output::Stdout(std::io::BufWriter::new(std::io::stdout())),
+        })
+    }
+
+    /// Commits the file, or flushes standard output.
+    pub fn finish(self) -> Result<()> {
+        match self {
+            Output::File(f) => f.commit(),
+            Output::Stdout(mut o) => o.flush().context("cannot write to standard output"),
+        }
+    }
+}
+
+impl Write for Output {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match self {
+            Output::File(f) => f.write(buf),
+            Output::Stdout(o) => o.write(buf),
+        }
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        match self {
+            Output::File(f) => f.flush(),
+            Output::Stdout(o) => o.flush(),
+        }
+    }
 }
 
 /// Writes to `path`, or to standard output when `path` is `None` or `-`.

@@ -3,13 +3,16 @@
 //! hand from a vendor's sheet.
 
 use crate::input::{InputError, Location};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use mwd_core::blob::{self, Calibration};
 use mwd_core::{ProbeCorrection, TriadModel};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use time::format_description::well_known::Rfc3339;
 use time::OffsetDateTime;
+
+/// Largest calibration JSON `pack` reads, bytes (`inspect --json` prints ~2 KB).
+pub const MAX_JSON_BYTES: u64 = 64 * 1024;
 
 /// A calibration as JSON.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -89,8 +92,9 @@ impl CalibrationDoc {
 
     /// Reads a JSON document; syntax and schema errors name the line and column.
     pub fn read(path: &Path) -> Result<Self, InputError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| InputError::new(Location::file(path), format!("cannot read: {e}")))?;
+        let bytes = crate::input::read_bounded(path, MAX_JSON_BYTES)?;
+        let text = String::from_utf8(bytes)
+            .map_err(|_| InputError::new(Location::file(path), "not valid UTF-8 text"))?;
         serde_json::from_str(&text).map_err(|e| {
             let mut loc = Location::line(path, e.line() as u64);
             loc.column = Some(crate::input::Column::Number(e.column() as u64));
@@ -116,8 +120,7 @@ pub struct LoadedBlob {
 impl LoadedBlob {
     /// Reads and verifies `path`.
     pub fn read(path: &Path) -> Result<Self> {
-        let bytes =
-            std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let bytes = crate::input::read_bounded(path, blob::MAX_BLOB_LEN as u64)?;
         let calibration = Calibration::decode(&bytes)
             .map_err(|e| InputError::new(Location::file(path), e.to_string()))?;
         Ok(Self { calibration, bytes })

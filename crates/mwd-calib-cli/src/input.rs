@@ -31,3 +31,23 @@ impl From<CsvError> for InputError {
         Self::new(e.location, e.kind.to_string())
     }
 }
+
+/// Reads at most `limit` bytes of `path` (with `take(limit + 1)`, so an endless
+/// input such as a FIFO or `/dev/zero` is never read to its end); more is refused.
+pub fn read_bounded(path: &std::path::Path, limit: u64) -> Result<Vec<u8>, InputError> {
+    use std::io::Read;
+    let at = || Location::file(path);
+    let f = std::fs::File::open(path)
+        .map_err(|e| InputError::new(at(), format!("cannot read: {e}")))?;
+    let mut bytes = Vec::new();
+    f.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| InputError::new(at(), format!("cannot read: {e}")))?;
+    if bytes.len() as u64 > limit {
+        return Err(InputError::new(
+            at(),
+            format!("too large: more than {limit} bytes"),
+        ));
+    }
+    Ok(bytes)
+}

@@ -1,6 +1,6 @@
 //! `mwd-calib probe …`: talk to a probe (or `mwd-probe-sim`) over a serial port.
 
-use crate::atomic::{write_atomic, write_output};
+use crate::atomic::write_atomic;
 use crate::probe_link::HostLink;
 use anyhow::{anyhow, bail, Context, Result};
 use mwd_calib::simulate::DesignedPosition;
@@ -30,7 +30,7 @@ pub fn info(link: &mut HostLink) -> Result<String> {
 
 /// Uploads a blob: verified locally, sent, acknowledged, read back and compared.
 pub fn upload(link: &mut HostLink, path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let bytes = crate::input::read_bounded(path, mwd_core::blob::MAX_BLOB_LEN as u64)?;
     let cal = Calibration::decode(&bytes)
         .map_err(|e| anyhow!("{}: {e}; nothing was sent", path.display()))?;
     let mut blob = BlobBytes::new();
@@ -110,21 +110,37 @@ fn qc_text(q: QcFlags) -> String {
     }
 }
 
-/// Streams `count` surveys (every `decimation`-th sample), as CSV or text.
+/// True when every number of a survey message is finite (a probe that sends NaN
+/// or infinity has a fault; such a survey is dropped, never printed).
+fn finite_survey(s: &SurveyMsg) -> bool {
+    [s.inc, s.g_total, s.b_total, s.dip]
+        .into_iter()
+        .chain([s.azi, s.gtf, s.mtf].into_iter().flatten())
+        .all(f32::is_finite)
+}
+
+/// Streams `count` surveys (every `decimation`-th sample), as CSV or text, to
+/// `sink`, one line at a time and flushed as it arrives: the stream is a log, so
+/// an interrupt keeps every survey received.
 pub fn stream(
     link: &mut HostLink,
     count: usize,
     decimation: u16,
     csv: bool,
     settled_only: bool,
-) -> Result<String> {
+    sink: &mut dyn std::io::Write,
+) -> Result<()> {
     link.expect_ack(&Request::StartStream {
         kind: StreamKind::Survey,
         decimation,
     })?;
-    let mut out = String::new();
+    let mut emit = |line: &str| -> Result<()> {
+        sink.write_all(line.as_bytes())
+            .and_then(|()| sink.flush())
+            .context("cannot write the stream output")
+    };
     if csv {
-        out.push_str("seq,inc,azi,gtf,mtf,g_total,b_total,dip,settled,calibrated,qc\n");
+        emit("seq,inc,azi,gtf,mtf,g_total,b_total,dip,settled,calibrated,qc\n")?;
     }
     let mut got = 0;
     let result = (|| -> Result<()> {
@@ -143,10 +159,16 @@ pub fn stream(
             if settled_only && !s.settled {
                 continue;
             }
+            if !finite_survey(&s) {
+                eprintln!(
+                    "mwd-calib: warning: survey #{} from the probe carries a non-finite value; dropped",
+                    s.seq
+                );
+                continue;
+            }
             got += 1;
             if csv {
-                let _ = writeln!(
-                    out,
+                emit(&format!(
                     "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{},{}",
                     s.seq,
                     s.inc,
@@ -159,7 +181,7 @@ pub fn stream(
                     s.settled,
                     s.calibrated,
                     qc_text(s.qc)
-                );
+                ))?;
             } else {
                 let line = format!(
                     "#{:<7} INC {:>8.3}  AZ {:>8}  GTF {:>8}  MTF {:>8}  G {:.5}  B {:>9.1}  dip {:>7.3}  QC {}{}\n",
@@ -174,14 +196,13 @@ pub fn stream(
                     qc_text(s.qc),
                     if s.settled { "" } else { "  (settling)" }
                 );
-                write_output(None, line.as_bytes())?;
+                emit(&line)?;
             }
         }
         Ok(())
     })();
     link.stop_streams()?;
-    result?;
-    Ok(out)
+    result
 }
 
 /// Reference field written into a captured stand file.

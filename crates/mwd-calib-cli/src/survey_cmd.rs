@@ -1,7 +1,7 @@
 //! `mwd-calib survey`: surveys from a raw sensor CSV, uncorrected or through a blob.
 
 use crate::input::{InputError, Location};
-use mwd_calib::raw_csv::Table;
+use mwd_calib::raw_csv::{Row, RowReader};
 use mwd_core::filter::{FirCoefficients, LimitConfig};
 use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{
@@ -26,7 +26,16 @@ pub struct SurveySettings {
     pub azimuth_reference: Option<AzimuthReference<f64>>,
     /// Inclination below which magnetic toolface is reported, degrees.
     pub toolface_switch: f64,
+    /// The blob's full scales (gx gy gz bx by bz), when readings are raw sensor
+    /// output: a reading beyond [`RANGE_LIMIT`] times its full scale is flagged
+    /// and fails QC.
+    pub full_scale: Option<[f64; 6]>,
 }
+
+/// How far beyond its full scale (`|raw| / full_scale`) a reading may be before it
+/// is flagged: the blob's linearization is verified monotonic over ±1 full scale
+/// only, and a fitted blob's full scale is the largest stand reading.
+pub const RANGE_LIMIT: f64 = 1.05;
 
 impl Default for SurveySettings {
     fn default() -> Self {
@@ -40,6 +49,7 @@ impl Default for SurveySettings {
             limits: QcLimits::industry(),
             azimuth_reference: None,
             toolface_switch: mwd_core::DEFAULT_TOOLFACE_SWITCH_DEG,
+            full_scale: None,
         }
     }
 }
@@ -108,6 +118,10 @@ pub struct SurveyRow {
     pub b_total: f64,
     /// Dip, degrees.
     pub dip: f64,
+    /// Channels read beyond [`RANGE_LIMIT`] full scales (`None` without a blob);
+    /// a row with any fails QC.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub over_range: Option<Vec<&'static str>>,
     /// QC.
     pub qc: QcReport,
     /// The input's `id`, `t`, `temp` cells as written, for the CSV output.
@@ -118,12 +132,17 @@ pub struct SurveyRow {
 /// Input columns carried through to the output, when present.
 pub const PASSTHROUGH_COLUMNS: [&str; 3] = ["id", "t", "temp"];
 
-/// Surveys every row of a raw CSV table.
+/// Surveys the rows of a raw CSV one at a time, handing each to `emit`; the
+/// number of rows. Memory does not grow with the file.
 ///
 /// Each row runs through the probe's own pipeline (`mwd_core::pipeline`) with its
 /// filters off (a one-tap pass-through FIR, no limit filter): the rows of a log are
 /// independent readings, and the correction, survey and QC are the probe's.
-pub fn survey_table(table: &Table, s: &SurveySettings) -> Result<Vec<SurveyRow>, InputError> {
+pub fn survey_rows<R: std::io::BufRead, E: From<InputError>>(
+    reader: &mut RowReader<R>,
+    s: &SurveySettings,
+    mut emit: impl FnMut(&SurveyRow) -> Result<(), E>,
+) -> Result<u64, E> {
     let mut state = PipelineState::<f64, 1>::new();
     let mut pipeline = ProbePipeline::new(
         &mut state,
@@ -136,72 +155,109 @@ pub fn survey_table(table: &Table, s: &SurveySettings) -> Result<Vec<SurveyRow>,
         reference: s.reference,
         limits: s.limits,
     });
-    table
-        .rows()
-        .map(|row| {
-            let [gx, gy, gz, bx, by, bz] = RAW_COLUMNS.map(|c| row.number(c));
-            let g_raw = Vec3::new(gx?, gy?, gz?);
-            let b_raw = Vec3::new(bx?, by?, bz?);
-            let fail = |why: String| {
-                InputError::new(
-                    Location::line(table.path(), row.line()),
-                    format!("cannot survey this row: {why}"),
-                )
-            };
-            let out = pipeline
-                .push_survey(g_raw, b_raw)
-                .ok_or_else(|| fail("its corrected reading is not a finite number".into()))?;
-            if out.vectors.held != 0 {
-                // With the limit filter off, only a non-finite corrected value is
-                // held: the blob's polynomial overflowed on this reading.
-                return Err(fail(
-                    "its corrected reading is not a finite number (far beyond the sensor's range?)"
-                        .into(),
-                ));
-            }
-            let checked = out.checked.map_err(|e| fail(e.to_string()))?;
-            let (survey, qc) = (checked.survey, checked.qc);
-            let check = |c: mwd_core::Check<f64>| CheckReport {
-                deviation: c.deviation,
-                pass: c.pass,
-            };
-            Ok(SurveyRow {
-                line: row.line(),
-                id: row.text("id").map(str::to_string),
-                t: row.optional_number("t")?,
-                temp: row.optional_number("temp")?,
-                inc: survey.inclination,
-                azi: survey.azimuth,
-                azi_true: s.azimuth_reference.and_then(|r| survey.azimuth_from(r)),
-                gtf: survey.gravity_toolface,
-                mtf: survey.magnetic_toolface,
-                toolface: survey.toolface(s.toolface_switch).map(|t| match t {
-                    Toolface::Gravity(a) => ToolfaceReport {
-                        kind: "gtf",
-                        angle: a,
-                    },
-                    Toolface::Magnetic(a) => ToolfaceReport {
-                        kind: "mtf",
-                        angle: a,
-                    },
-                }),
-                g_total: survey.g_total,
-                b_total: survey.b_total,
-                dip: survey.dip,
-                qc: QcReport {
-                    g_total: check(qc.g_total),
-                    b_total: qc.b_total.map(check),
-                    dip: qc.dip.map(check),
-                    pass: qc.pass(),
-                },
-                passthrough: PASSTHROUGH_COLUMNS
-                    .iter()
-                    .filter(|c| table.has(c))
-                    .map(|c| row.text(c).unwrap_or_default().to_string())
-                    .collect(),
-            })
-        })
-        .collect()
+    let mut record = csv::StringRecord::new();
+    let mut n = 0;
+    while let Some(line) = reader
+        .next_record(&mut record)
+        .map_err(|e| E::from(e.into()))?
+    {
+        let row = reader.row(line, &record);
+        let out = survey_row(&mut pipeline, &row, s, reader.columns())?;
+        emit(&out)?;
+        n += 1;
+    }
+    if n == 0 {
+        return Err(E::from(InputError::new(
+            Location::file(reader.path()),
+            "no data rows after the header",
+        )));
+    }
+    Ok(n)
+}
+
+fn survey_row(
+    pipeline: &mut ProbePipeline<'_, f64, 1>,
+    row: &Row<'_>,
+    s: &SurveySettings,
+    columns: &[String],
+) -> Result<SurveyRow, InputError> {
+    let [gx, gy, gz, bx, by, bz] = RAW_COLUMNS.map(|c| row.number(c));
+    let raw = [gx?, gy?, gz?, bx?, by?, bz?];
+    let [gx, gy, gz, bx, by, bz] = raw;
+    let g_raw = Vec3::new(gx, gy, gz);
+    let b_raw = Vec3::new(bx, by, bz);
+    let over_range = s.full_scale.map(|fs| {
+        RAW_COLUMNS
+            .iter()
+            .zip(raw.iter().zip(fs))
+            .filter(|(_, (v, fs))| !(v.abs() <= RANGE_LIMIT * fs))
+            .map(|(c, _)| *c)
+            .collect::<Vec<_>>()
+    });
+    let fail = |why: String| {
+        InputError::new(
+            Location::line(row_path(row), row.line()),
+            format!("cannot survey this row: {why}"),
+        )
+    };
+    let out = pipeline
+        .push_survey(g_raw, b_raw)
+        .ok_or_else(|| fail("its corrected reading is not a finite number".into()))?;
+    if out.vectors.held != 0 {
+        // With the limit filter off, only a non-finite corrected value is
+        // held: the blob's polynomial overflowed on this reading.
+        return Err(fail(
+            "its corrected reading is not a finite number (far beyond the sensor's range?)".into(),
+        ));
+    }
+    let checked = out.checked.map_err(|e| fail(e.to_string()))?;
+    let (survey, qc) = (checked.survey, checked.qc);
+    let check = |c: mwd_core::Check<f64>| CheckReport {
+        deviation: c.deviation,
+        pass: c.pass,
+    };
+    let in_range = over_range.as_ref().is_none_or(Vec::is_empty);
+    let has = |c: &str| columns.iter().any(|h| h == c);
+    Ok(SurveyRow {
+        line: row.line(),
+        id: row.text("id").map(str::to_string),
+        t: row.optional_number("t")?,
+        temp: row.optional_number("temp")?,
+        inc: survey.inclination,
+        azi: survey.azimuth,
+        azi_true: s.azimuth_reference.and_then(|r| survey.azimuth_from(r)),
+        gtf: survey.gravity_toolface,
+        mtf: survey.magnetic_toolface,
+        toolface: survey.toolface(s.toolface_switch).map(|t| match t {
+            Toolface::Gravity(a) => ToolfaceReport {
+                kind: "gtf",
+                angle: a,
+            },
+            Toolface::Magnetic(a) => ToolfaceReport {
+                kind: "mtf",
+                angle: a,
+            },
+        }),
+        g_total: survey.g_total,
+        b_total: survey.b_total,
+        dip: survey.dip,
+        over_range,
+        qc: QcReport {
+            g_total: check(qc.g_total),
+            b_total: qc.b_total.map(check),
+            dip: qc.dip.map(check),
+            pass: qc.pass() && in_range,
+        },
+        passthrough: PASSTHROUGH_COLUMNS
+            .iter()
+            .filter(|c| has(c))
+            .map(|c| row.text(c).unwrap_or_default().to_string())
+            .collect(),
+    })
+}
+
+fn row_path<'a>(row: &Row<'a>) -> &'a Path {
+    row.path()
 }
 
 fn cell(v: Option<f64>, decimals: usize) -> String {
@@ -216,14 +272,15 @@ fn verdict(c: Option<CheckReport>) -> &'static str {
     }
 }
 
-/// The rows as CSV. Input `id`, `t`, `temp` columns are carried through when present.
-pub fn to_csv(table: &Table, rows: &[SurveyRow], with_true_azimuth: bool) -> String {
-    let mut header: Vec<&str> = PASSTHROUGH_COLUMNS
+/// The CSV header for a file with `columns` (input `id`, `t`, `temp` columns are
+/// carried through when present).
+pub fn csv_header(columns: &[String], s: &SurveySettings) -> Vec<&'static str> {
+    let mut header: Vec<&'static str> = PASSTHROUGH_COLUMNS
         .into_iter()
-        .filter(|c| table.has(c))
+        .filter(|c| columns.iter().any(|h| h == c))
         .collect();
     header.extend(["inc", "azi"]);
-    if with_true_azimuth {
+    if s.azimuth_reference.is_some() {
         header.push("azi_true");
     }
     header.extend([
@@ -234,43 +291,50 @@ pub fn to_csv(table: &Table, rows: &[SurveyRow], with_true_azimuth: bool) -> Str
         "g_total",
         "b_total",
         "dip",
-        "qc_g_total",
-        "qc_b_total",
-        "qc_dip",
-        "qc",
     ]);
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let _ = w.write_record(&header);
-    for r in rows {
-        let mut f: Vec<String> = r.passthrough.clone();
-        f.push(format!("{:.6}", r.inc));
-        f.push(cell(r.azi, 6));
-        if with_true_azimuth {
-            f.push(cell(r.azi_true, 6));
-        }
-        f.push(cell(r.gtf, 6));
-        f.push(cell(r.mtf, 6));
-        f.push(cell(r.toolface.map(|t| t.angle), 6));
-        f.push(r.toolface.map(|t| t.kind.to_string()).unwrap_or_default());
-        f.push(format!("{:.7}", r.g_total));
-        f.push(format!("{:.3}", r.b_total));
-        f.push(format!("{:.6}", r.dip));
-        f.push(verdict(Some(r.qc.g_total)).into());
-        f.push(verdict(r.qc.b_total).into());
-        f.push(verdict(r.qc.dip).into());
-        f.push(if r.qc.pass { "pass" } else { "fail" }.into());
-        // The csv writer quotes an id that needs it.
-        let _ = w.write_record(&f);
+    if s.full_scale.is_some() {
+        header.push("range");
     }
-    let _ = w.flush();
-    w.into_inner()
-        .map(|body| String::from_utf8_lossy(&body).into_owned())
-        .unwrap_or_default()
+    header.extend(["qc_g_total", "qc_b_total", "qc_dip", "qc"]);
+    header
 }
 
-/// Reads `path` and surveys it.
-pub fn run(path: &Path, s: &SurveySettings) -> Result<(Table, Vec<SurveyRow>), InputError> {
-    let table = Table::read(path, &RAW_COLUMNS)?;
-    let rows = survey_table(&table, s)?;
-    Ok((table, rows))
+/// One output row's CSV fields, in [`csv_header`] order.
+pub fn csv_fields(r: &SurveyRow, s: &SurveySettings) -> Vec<String> {
+    let mut f: Vec<String> = r.passthrough.clone();
+    f.push(format!("{:.6}", r.inc));
+    f.push(cell(r.azi, 6));
+    if s.azimuth_reference.is_some() {
+        f.push(cell(r.azi_true, 6));
+    }
+    f.push(cell(r.gtf, 6));
+    f.push(cell(r.mtf, 6));
+    f.push(cell(r.toolface.map(|t| t.angle), 6));
+    f.push(r.toolface.map(|t| t.kind.to_string()).unwrap_or_default());
+    f.push(format!("{:.7}", r.g_total));
+    f.push(format!("{:.3}", r.b_total));
+    f.push(format!("{:.6}", r.dip));
+    if s.full_scale.is_some() {
+        f.push(match &r.over_range {
+            Some(o) if !o.is_empty() => format!("over {}", o.join(" ")),
+            _ => "ok".into(),
+        });
+    }
+    f.push(verdict(Some(r.qc.g_total)).into());
+    f.push(verdict(r.qc.b_total).into());
+    f.push(verdict(r.qc.dip).into());
+    f.push(if r.qc.pass { "pass" } else { "fail" }.into());
+    f
+}
+
+/// Reads `path` and surveys it, holding every row (for tests and small logs; the
+/// command streams with [`survey_rows`]). Returns the header's columns and the rows.
+pub fn run(path: &Path, s: &SurveySettings) -> Result<(Vec<String>, Vec<SurveyRow>), InputError> {
+    let mut reader = RowReader::open(path, &RAW_COLUMNS)?;
+    let mut rows = Vec::new();
+    survey_rows(&mut reader, s, |r| {
+        rows.push(r.clone());
+        Ok::<(), InputError>(())
+    })?;
+    Ok((reader.columns().to_vec(), rows))
 }

@@ -6,7 +6,29 @@
 
 use crate::input::Location;
 use std::collections::BTreeMap;
+use std::io::BufRead;
 use std::path::{Path, PathBuf};
+
+/// Longest line accepted, bytes (a longer one is refused, not read to its end).
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+/// Most data rows a [`Table`] (a file held in memory whole) may have.
+pub const MAX_TABLE_ROWS: usize = 1_000_000;
+/// Most bytes a [`Table`] may read.
+pub const MAX_TABLE_BYTES: u64 = 256 * 1024 * 1024;
+/// Longest cell text echoed in a message, characters (longer ones end in `…`).
+pub const ECHO_CHARS: usize = 40;
+
+/// `s`, cut to [`ECHO_CHARS`] characters with `…` when longer: what a message
+/// quotes of an input.
+pub fn clip(s: &str) -> String {
+    if s.chars().count() <= ECHO_CHARS {
+        s.to_string()
+    } else {
+        let mut out: String = s.chars().take(ECHO_CHARS).collect();
+        out.push('…');
+        out
+    }
+}
 
 /// A CSV file that cannot be used, and where.
 #[derive(Debug, thiserror::Error)]
@@ -81,6 +103,28 @@ pub enum CsvErrorKind {
         /// The header.
         header: Vec<String>,
     },
+    /// A line longer than [`MAX_LINE_BYTES`].
+    #[error("line longer than {max} bytes")]
+    LineTooLong {
+        /// The limit.
+        max: usize,
+    },
+    /// More rows or bytes than a file held in memory may have.
+    #[error("too large: more than {max_rows} data rows or {max_bytes} bytes")]
+    TooLarge {
+        /// Row limit.
+        max_rows: usize,
+        /// Byte limit.
+        max_bytes: u64,
+    },
+    /// A `# key = value` metadata key given twice.
+    #[error("metadata '{key}' is given twice (first on line {first_line}); remove one")]
+    DuplicateMetadata {
+        /// The key.
+        key: String,
+        /// The line of its first occurrence.
+        first_line: u64,
+    },
     /// A header and nothing else.
     #[error("no data rows after the header")]
     NoDataRows,
@@ -125,68 +169,263 @@ pub struct Table {
     pub metadata: BTreeMap<String, (String, u64)>,
 }
 
-/// One data row of a [`Table`].
+/// One data row of a [`Table`] or a [`RowReader`].
 #[derive(Debug, Clone, Copy)]
 pub struct Row<'a> {
-    table: &'a Table,
+    path: &'a Path,
+    columns: &'a [String],
     line: u64,
     record: &'a csv::StringRecord,
 }
 
-impl Table {
-    /// Reads `path`, requiring every column in `required`.
-    pub fn read(path: &Path, required: &[&str]) -> Result<Self, CsvError> {
-        let bytes = std::fs::read(path)
+/// A CSV file read one line at a time, in bounded memory: a line is at most
+/// [`MAX_LINE_BYTES`]; a UTF-8 byte-order mark at the start is skipped; `#` lines
+/// are comments (`# key = value` ones are metadata, each key once); blank lines
+/// are skipped; the first other line is the header.
+#[derive(Debug)]
+pub struct RowReader<R> {
+    path: PathBuf,
+    input: R,
+    line: u64,
+    bytes: u64,
+    buf: Vec<u8>,
+    columns: Vec<String>,
+    metadata: BTreeMap<String, (String, u64)>,
+    data_rows: u64,
+}
+
+impl RowReader<std::io::BufReader<std::fs::File>> {
+    /// Opens `path` and reads up to its header, requiring every column in
+    /// `required`.
+    pub fn open(path: &Path, required: &[&str]) -> Result<Self, CsvError> {
+        let file = std::fs::File::open(path)
             .map_err(|e| CsvError::new(Location::file(path), CsvErrorKind::Read(e)))?;
-        Self::parse(path, &bytes, required)
+        Self::new(
+            path,
+            std::io::BufReader::with_capacity(64 * 1024, file),
+            required,
+        )
+    }
+}
+
+impl<R: BufRead> RowReader<R> {
+    /// Reads `input` (named `path` in messages) up to its header.
+    pub fn new(path: &Path, input: R, required: &[&str]) -> Result<Self, CsvError> {
+        let mut r = Self {
+            path: path.to_path_buf(),
+            input,
+            line: 0,
+            bytes: 0,
+            buf: Vec::new(),
+            columns: Vec::new(),
+            metadata: BTreeMap::new(),
+            data_rows: 0,
+        };
+        let mut header = csv::StringRecord::new();
+        let Some(line) = r.next_data_line(&mut header)? else {
+            return Err(CsvError::new(
+                Location::file(path),
+                CsvErrorKind::Empty {
+                    expected: required.iter().map(|c| c.to_string()).collect(),
+                },
+            ));
+        };
+        r.columns = check_header(path, &header, line, required)?;
+        Ok(r)
+    }
+
+    /// The header's column names (lower-cased), in file order.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// True when the header has `column`.
+    pub fn has(&self, column: &str) -> bool {
+        self.columns.iter().any(|c| c == column)
+    }
+
+    /// The file's name.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Bytes read so far.
+    pub fn bytes_read(&self) -> u64 {
+        self.bytes
+    }
+
+    /// Metadata lines read so far: key → (value, line).
+    pub fn metadata(&self) -> &BTreeMap<String, (String, u64)> {
+        &self.metadata
+    }
+
+    /// Reads the next data row into `record`, checked against the header; its
+    /// line number, or `None` at the end of the file.
+    pub fn next_record(&mut self, record: &mut csv::StringRecord) -> Result<Option<u64>, CsvError> {
+        let Some(line) = self.next_data_line(record)? else {
+            return Ok(None);
+        };
+        if record.len() != self.columns.len() {
+            return Err(CsvError::new(
+                Location::line(&self.path, line),
+                CsvErrorKind::FieldCount {
+                    fields: record.len(),
+                    header: self.columns.clone(),
+                },
+            ));
+        }
+        self.data_rows += 1;
+        Ok(Some(line))
+    }
+
+    /// Data rows read so far.
+    pub fn data_rows(&self) -> u64 {
+        self.data_rows
+    }
+
+    /// The row `record` read from `line`, for its typed cells.
+    pub fn row<'a>(&'a self, line: u64, record: &'a csv::StringRecord) -> Row<'a> {
+        Row {
+            path: &self.path,
+            columns: &self.columns,
+            line,
+            record,
+        }
+    }
+
+    /// Reads one line (at most [`MAX_LINE_BYTES`]) into `self.buf`, without its
+    /// `\n`; false at the end of the input.
+    fn read_line(&mut self) -> Result<bool, CsvError> {
+        self.buf.clear();
+        self.line += 1;
+        let at = Location::line(&self.path, self.line);
+        let mut any = false;
+        loop {
+            let chunk = match self.input.fill_buf() {
+                Ok(c) => c,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(CsvError::new(at, CsvErrorKind::Read(e))),
+            };
+            if chunk.is_empty() {
+                return Ok(any);
+            }
+            any = true;
+            let (take, done) = match chunk.iter().position(|&b| b == b'\n') {
+                Some(i) => (i, true),
+                None => (chunk.len(), false),
+            };
+            if self.buf.len() + take > MAX_LINE_BYTES {
+                return Err(CsvError::new(
+                    at,
+                    CsvErrorKind::LineTooLong {
+                        max: MAX_LINE_BYTES,
+                    },
+                ));
+            }
+            self.buf
+                .extend_from_slice(chunk.get(..take).unwrap_or_default());
+            let consumed = if done { take + 1 } else { take };
+            self.input.consume(consumed);
+            self.bytes += consumed as u64;
+            if done {
+                return Ok(true);
+            }
+        }
+    }
+
+    /// The next line that is not a comment or blank, parsed into `record`.
+    fn next_data_line(&mut self, record: &mut csv::StringRecord) -> Result<Option<u64>, CsvError> {
+        while self.read_line()? {
+            let n = self.line;
+            if self.buf.last() == Some(&b'\r') {
+                self.buf.pop();
+            }
+            if n == 1 && self.buf.starts_with(b"\xEF\xBB\xBF") {
+                self.buf.drain(..3);
+            }
+            if let Some(rest) = self.buf.strip_prefix(b"#") {
+                let Ok(text) = std::str::from_utf8(rest) else {
+                    return Err(CsvError::new(
+                        Location::line(&self.path, n),
+                        CsvErrorKind::CommentNotUtf8,
+                    ));
+                };
+                if let Some((k, v)) = text.split_once('=') {
+                    let key = k.trim().to_ascii_lowercase();
+                    if !key.is_empty() && key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                    {
+                        if let Some((_, first_line)) = self.metadata.get(&key) {
+                            return Err(CsvError::new(
+                                Location::line(&self.path, n),
+                                CsvErrorKind::DuplicateMetadata {
+                                    key,
+                                    first_line: *first_line,
+                                },
+                            ));
+                        }
+                        self.metadata.insert(key, (v.trim().to_string(), n));
+                    }
+                }
+                continue;
+            }
+            if self.buf.iter().all(u8::is_ascii_whitespace) {
+                continue;
+            }
+            let mut rdr = csv::ReaderBuilder::new()
+                .has_headers(false)
+                .flexible(true)
+                .trim(csv::Trim::All)
+                .buffer_capacity(self.buf.len() + 1)
+                .from_reader(self.buf.as_slice());
+            let path = self.path.clone();
+            match rdr.read_record(record) {
+                Ok(_) => return Ok(Some(n)),
+                Err(e) => return Err(csv_error(&path, e, &|_| n)),
+            }
+        }
+        Ok(None)
+    }
+}
+
+impl Table {
+    /// Reads `path`, requiring every column in `required` (at most
+    /// [`MAX_TABLE_ROWS`] rows and [`MAX_TABLE_BYTES`] bytes).
+    pub fn read(path: &Path, required: &[&str]) -> Result<Self, CsvError> {
+        let r = RowReader::open(path, required)?;
+        Self::collect(r)
     }
 
     /// Parses CSV `bytes` as if read from `path`.
     pub fn parse(path: &Path, bytes: &[u8], required: &[&str]) -> Result<Self, CsvError> {
-        let metadata = metadata(path, bytes)?;
-        let (kept, line_of) = data_lines(bytes);
-        let original = |filtered: u64| {
-            usize::try_from(filtered)
-                .ok()
-                .and_then(|l| l.checked_sub(1))
-                .and_then(|i| line_of.get(i).copied())
-                .unwrap_or(filtered)
-        };
-        let csv_error = |e: csv::Error| csv_error(path, e, &original);
-        let mut rdr = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .flexible(true)
-            .trim(csv::Trim::All)
-            .from_reader(kept.as_slice());
-        let header = rdr.headers().map_err(&csv_error)?.clone();
-        let header_line = original(header.position().map_or(1, csv::Position::line));
-        let columns = check_header(path, &header, header_line, required)?;
+        Self::collect(RowReader::new(path, bytes, required)?)
+    }
+
+    fn collect<R: BufRead>(mut r: RowReader<R>) -> Result<Self, CsvError> {
         let mut rows = Vec::new();
-        for rec in rdr.records() {
-            let rec = rec.map_err(csv_error)?;
-            let line = original(rec.position().map_or(0, csv::Position::line));
-            if rec.len() != columns.len() {
+        let mut rec = csv::StringRecord::new();
+        while let Some(line) = r.next_record(&mut rec)? {
+            if rows.len() >= MAX_TABLE_ROWS || r.bytes_read() > MAX_TABLE_BYTES {
                 return Err(CsvError::new(
-                    Location::line(path, line),
-                    CsvErrorKind::FieldCount {
-                        fields: rec.len(),
-                        header: columns,
+                    Location::line(&r.path, line),
+                    CsvErrorKind::TooLarge {
+                        max_rows: MAX_TABLE_ROWS,
+                        max_bytes: MAX_TABLE_BYTES,
                     },
                 ));
             }
-            rows.push((line, rec));
+            rows.push((line, rec.clone()));
         }
         if rows.is_empty() {
             return Err(CsvError::new(
-                Location::file(path),
+                Location::file(&r.path),
                 CsvErrorKind::NoDataRows,
             ));
         }
         Ok(Self {
-            path: path.to_path_buf(),
-            columns,
+            path: r.path,
+            columns: r.columns,
             rows,
-            metadata,
+            metadata: r.metadata,
         })
     }
 
@@ -208,7 +447,8 @@ impl Table {
     /// The data rows, in file order.
     pub fn rows(&self) -> impl Iterator<Item = Row<'_>> {
         self.rows.iter().map(|(line, record)| Row {
-            table: self,
+            path: &self.path,
+            columns: &self.columns,
             line: *line,
             record,
         })
@@ -247,19 +487,24 @@ impl Table {
 }
 
 impl<'a> Row<'a> {
+    /// The file this row came from.
+    pub fn path(&self) -> &'a Path {
+        self.path
+    }
+
     /// The 1-based line number of this row.
     pub fn line(&self) -> u64 {
         self.line
     }
 
     fn cell(&self, column: &str) -> Option<&'a str> {
-        let i = self.table.columns.iter().position(|c| c == column)?;
+        let i = self.columns.iter().position(|c| c == column)?;
         self.record.get(i)
     }
 
     /// Where a cell of this row is, for error messages.
     pub fn location(&self, column: &str) -> Location {
-        Location::cell(&self.table.path, self.line, column)
+        Location::cell(self.path, self.line, column)
     }
 
     fn located(&self, column: &str, kind: CsvErrorKind) -> CsvError {
@@ -294,23 +539,6 @@ impl<'a> Row<'a> {
     pub fn text(&self, column: &str) -> Option<&'a str> {
         self.cell(column).filter(|s| !s.is_empty())
     }
-}
-
-/// The data lines (without comments and blank lines) and each one's line number in
-/// the file: the csv crate does not count the lines it skips.
-fn data_lines(bytes: &[u8]) -> (Vec<u8>, Vec<u64>) {
-    let mut kept = Vec::with_capacity(bytes.len());
-    let mut line_of = Vec::new();
-    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
-        let content = line.strip_suffix(b"\r").unwrap_or(line);
-        if content.starts_with(b"#") || content.iter().all(u8::is_ascii_whitespace) {
-            continue;
-        }
-        kept.extend_from_slice(content);
-        kept.push(b'\n');
-        line_of.push(i as u64 + 1);
-    }
-    (kept, line_of)
 }
 
 /// The header's column names (lower-cased), checked: present, named, unique, with
@@ -364,8 +592,8 @@ fn check_header(
 fn parse_finite(s: &str) -> Result<f64, NumberError> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(NumberError::NotFinite(s.to_string())),
-        Err(_) => Err(NumberError::NotANumber(s.to_string())),
+        Ok(_) => Err(NumberError::NotFinite(clip(s))),
+        Err(_) => Err(NumberError::NotANumber(clip(s))),
     }
 }
 
@@ -386,30 +614,6 @@ fn csv_error(path: &Path, e: csv::Error, original: &dyn Fn(u64) -> u64) -> CsvEr
         CsvErrorKind::Malformed(e)
     };
     CsvError::new(loc, kind)
-}
-
-/// `# key = value` lines, anywhere in the file.
-fn metadata(path: &Path, bytes: &[u8]) -> Result<BTreeMap<String, (String, u64)>, CsvError> {
-    let mut out = BTreeMap::new();
-    for (i, line) in bytes.split(|&b| b == b'\n').enumerate() {
-        let n = i as u64 + 1;
-        let Some(rest) = line.strip_prefix(b"#") else {
-            continue;
-        };
-        let Ok(text) = std::str::from_utf8(rest) else {
-            return Err(CsvError::new(
-                Location::line(path, n),
-                CsvErrorKind::CommentNotUtf8,
-            ));
-        };
-        if let Some((k, v)) = text.split_once('=') {
-            let key = k.trim().to_ascii_lowercase();
-            if !key.is_empty() && key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                out.insert(key, (v.trim().to_string(), n));
-            }
-        }
-    }
-    Ok(out)
 }
 
 #[cfg(test)]

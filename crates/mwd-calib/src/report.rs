@@ -93,7 +93,7 @@ fn stats(v: impl Iterator<Item = f64>) -> Stats {
 }
 
 /// Summary statistics.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
     /// Inclination errors before.
     pub inc_before: Stats,
@@ -107,8 +107,13 @@ pub struct Summary {
     pub hs_after: Stats,
     /// The spec.
     pub spec: Spec,
-    /// Max errors after within the spec.
+    /// Max errors after within the spec, and the field consistent with the
+    /// reference ([`Summary::field_failures`] empty).
     pub pass: bool,
+    /// Why the stand data disagree with the reference field, one sentence each
+    /// (empty when they agree): the fitted local dip against the reference dip,
+    /// beyond the QC dip tolerance.
+    pub field_failures: Vec<String>,
     /// Positions failing QC after correction.
     pub qc_failures: usize,
 }
@@ -237,6 +242,7 @@ fn summary(positions: &[PositionReport], spec: Spec) -> Summary {
         pass: all_surveyed
             && inc_after.max_abs <= spec.inc_deg
             && azi_after.max_abs <= spec.azi_deg,
+        field_failures: Vec::new(),
         qc_failures: positions.iter().filter(|p| !p.qc_pass).count(),
     }
 }
@@ -271,7 +277,16 @@ pub fn build(
             position_report(p, line, &before, &after, &check)
         })
         .collect();
-    let summary = summary(&positions, spec);
+    let mut summary = summary(&positions, spec);
+    let dip_tol = mwd_core::QcLimits::<f64>::industry().dip;
+    let dip_off = fit.fitted_dip_deg - stand.field.dip;
+    if !(dip_off.abs() <= dip_tol) {
+        summary.field_failures.push(format!(
+            "the stand data give a local dip of {:.3}° but the reference dip is {:.3}° ({:+.3}°, beyond the {dip_tol}° dip tolerance): the reference field or the stand is wrong",
+            fit.fitted_dip_deg, stand.field.dip, dip_off
+        ));
+    }
+    summary.pass = summary.pass && summary.field_failures.is_empty();
     let mut warnings = fit.warnings.clone();
     if summary.qc_failures > 0 {
         warnings.push(format!(

@@ -403,17 +403,21 @@ fn field_reference(table: &Table, overrides: FieldOverrides) -> Result<FieldRefe
             .metadata_number("dip_deg")?
             .ok_or_else(|| StandError::NoDip { at: at() })?,
     };
-    if b_total.is_nan() || b_total <= 0.0 {
-        return Err(StandError::FieldTotalNotPositive {
-            at: at(),
-            value: b_total,
-        });
-    }
-    if !(-90.0..=90.0).contains(&dip) {
-        return Err(StandError::DipOutOfRange {
-            at: at(),
-            value: dip,
-        });
+    // The one validation of a reference field (mwd_core::ReferenceField::new).
+    match mwd_core::ReferenceField::new(1.0, Some(b_total), Some(dip)) {
+        Ok(_) => {}
+        Err(mwd_core::QcError::Dip) => {
+            return Err(StandError::DipOutOfRange {
+                at: at(),
+                value: dip,
+            })
+        }
+        Err(_) => {
+            return Err(StandError::FieldTotalNotPositive {
+                at: at(),
+                value: b_total,
+            })
+        }
     }
     let declination = match overrides.declination {
         Some(d) => Some(d),

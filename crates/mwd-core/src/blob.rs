@@ -85,7 +85,8 @@ pub enum BlobError {
     /// The CRC matches but the payload does not decode (written by a faulty encoder).
     #[error("blob payload does not decode as a version {FORMAT_VERSION} calibration")]
     Malformed,
-    /// A coefficient is unusable (non-finite, zero full scale, non-monotonic).
+    /// A coefficient is unusable (non-finite, non-monotonic, or implausible: see
+    /// [`implausible_field`]).
     #[error("blob has an invalid {sensor} coefficient: {field}")]
     InvalidCoefficient {
         /// The triad.
@@ -112,8 +113,73 @@ pub struct Calibration {
     pub model: ProbeModel<f64>,
 }
 
-fn validate(model: &ProbeModel<f64>) -> Result<(), BlobError> {
-    let check = |sensor, triad: &TriadModel<f64>| match triad.invalid_field() {
+/// Largest misalignment angle a blob may carry, degrees. A probe's sensors are
+/// mounted to a fraction of a degree; the Table 1 truth needs 3.9°.
+pub const MAX_MISALIGNMENT_DEG: f64 = 10.0;
+/// Largest non-orthogonality entry `|w|` a blob may carry (Table 1 truth: 0.05).
+pub const MAX_NON_ORTHOGONALITY: f64 = 0.2;
+/// Range of a full scale and of the scale coefficient `c1` (in the raw and the
+/// output unit: counts, volts, g, m/s², nT).
+pub const SCALE_RANGE: (f64, f64) = (1e-6, 1e9);
+/// Largest bias relative to the scale, `|c0| ≤ MAX_BIAS_RATIO · c1`.
+pub const MAX_BIAS_RATIO: f64 = 10.0;
+
+/// The first coefficient of `triad` that is finite but physically implausible
+/// (see the constants above), or `None`.
+pub fn implausible_field(triad: &TriadModel<f64>) -> Option<crate::ModelField> {
+    use crate::{Axis, ModelField};
+    let (lo, hi) = SCALE_RANGE;
+    let in_range = |v: f64| (lo..=hi).contains(&v);
+    for (axis, p) in [Axis::X, Axis::Y, Axis::Z]
+        .into_iter()
+        .zip(triad.axes.iter())
+    {
+        if !in_range(p.full_scale) {
+            return Some(ModelField::FullScale(axis));
+        }
+        let [c0, c1, c2, c3] = p.coefficients;
+        if !in_range(c1) {
+            return Some(ModelField::Coefficient(axis, 1));
+        }
+        if c0.abs() > MAX_BIAS_RATIO * c1 {
+            return Some(ModelField::Coefficient(axis, 0));
+        }
+        if c2.abs() > c1 {
+            return Some(ModelField::Coefficient(axis, 2));
+        }
+        if c3.abs() > c1 {
+            return Some(ModelField::Coefficient(axis, 3));
+        }
+    }
+    let n = &triad.non_orthogonality;
+    let m = &triad.misalignment;
+    let w = [
+        (n.w_xy, ModelField::NonOrthogonality("w_xy")),
+        (n.w_xz, ModelField::NonOrthogonality("w_xz")),
+        (n.w_yz, ModelField::NonOrthogonality("w_yz")),
+    ];
+    let angles = [
+        (m.alpha, ModelField::Misalignment("alpha")),
+        (m.beta, ModelField::Misalignment("beta")),
+        (m.gamma, ModelField::Misalignment("gamma")),
+    ];
+    w.into_iter()
+        .find(|(v, _)| v.abs() > MAX_NON_ORTHOGONALITY)
+        .or_else(|| {
+            angles
+                .into_iter()
+                .find(|(v, _)| v.abs() > MAX_MISALIGNMENT_DEG)
+        })
+        .map(|(_, field)| field)
+}
+
+/// Checks a model as the blob carries it: every coefficient finite, each axis
+/// monotonic, and every value plausible ([`implausible_field`]).
+pub fn validate(model: &ProbeModel<f64>) -> Result<(), BlobError> {
+    let check = |sensor, triad: &TriadModel<f64>| match triad
+        .invalid_field()
+        .or_else(|| implausible_field(triad))
+    {
         Some(field) => Err(BlobError::InvalidCoefficient { sensor, field }),
         None => Ok(()),
     };

@@ -42,7 +42,7 @@ pub mod survey;
 mod vector;
 
 pub use forward::{ideal_vectors, EarthField, Orientation};
-pub use qc::{Check, Qc, QcLimits, ReferenceField};
+pub use qc::{Check, Qc, QcError, QcLimits, QcQuantity, ReferenceField};
 pub use real::{angle_difference, wrap_degrees, Real};
 pub use sensor::{
     Axis, AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeCorrection, ProbeModel,

@@ -26,7 +26,87 @@ pub struct QcLimits<T> {
     pub dip: T,
 }
 
+/// Why a reference field or a set of QC limits was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum QcError {
+    /// The reference gravity is not a finite number above zero.
+    #[error("reference gravity must be a finite number above 0")]
+    Gravity,
+    /// The reference total field is not a finite number above zero.
+    #[error("reference total field (field-total) must be a finite number of nT above 0")]
+    FieldTotal,
+    /// The reference dip is not finite or outside −90…90°.
+    #[error("reference dip must be a finite angle within -90…90 degrees")]
+    Dip,
+    /// A tolerance is not a finite number ≥ 0.
+    #[error("the {0} tolerance must be a finite number ≥ 0")]
+    Tolerance(QcQuantity),
+}
+
+/// Which of the three QC quantities a [`QcError::Tolerance`] is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum QcQuantity {
+    /// Gtotal.
+    GTotal,
+    /// Btotal.
+    BTotal,
+    /// Dip.
+    Dip,
+}
+
+impl core::fmt::Display for QcQuantity {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            QcQuantity::GTotal => "Gtotal",
+            QcQuantity::BTotal => "Btotal",
+            QcQuantity::Dip => "dip",
+        })
+    }
+}
+
+impl<T: Real> ReferenceField<T> {
+    /// A checked reference field: `gravity` finite and > 0; `b_total`, when given,
+    /// finite and > 0 nT; `dip`, when given, finite and within −90…90°. Every
+    /// command that takes a reference builds it here, so all refuse the same.
+    pub fn new(gravity: T, b_total: Option<T>, dip: Option<T>) -> Result<Self, QcError> {
+        let positive = |v: T| v.is_finite() && v > T::zero();
+        if !positive(gravity) {
+            return Err(QcError::Gravity);
+        }
+        if b_total.is_some_and(|b| !positive(b)) {
+            return Err(QcError::FieldTotal);
+        }
+        if dip.is_some_and(|d| !(d.is_finite() && d.abs() <= T::of(90.0))) {
+            return Err(QcError::Dip);
+        }
+        Ok(Self {
+            gravity,
+            b_total,
+            dip,
+        })
+    }
+}
+
 impl<T: Real> QcLimits<T> {
+    /// Checked limits: each finite and ≥ 0 (in the gravity unit, nT, degrees).
+    pub fn new(g_total: T, b_total: T, dip: T) -> Result<Self, QcError> {
+        for (v, q) in [
+            (g_total, QcQuantity::GTotal),
+            (b_total, QcQuantity::BTotal),
+            (dip, QcQuantity::Dip),
+        ] {
+            if !(v.is_finite() && v >= T::zero()) {
+                return Err(QcError::Tolerance(q));
+            }
+        }
+        Ok(Self {
+            g_total,
+            b_total,
+            dip,
+        })
+    }
+
     /// Industry tolerances (DESIGN.md): 2.5 mg, 300 nT, 0.45°, with gravity in g.
     pub fn industry() -> Self {
         Self {

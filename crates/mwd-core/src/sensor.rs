@@ -314,14 +314,33 @@ pub enum ModelField {
 
 impl core::fmt::Display for ModelField {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        // The bounds are the blob's plausibility limits (`mwd_core::blob`); the fit
+        // and the truth reader refuse only the non-finite values.
         match self {
-            ModelField::FullScale(a) => write!(f, "axes.{a}.full_scale (must be finite and > 0)"),
-            ModelField::Coefficient(a, i) => write!(f, "axes.{a}.c{i} (must be finite)"),
+            ModelField::FullScale(a) => {
+                write!(f, "axes.{a}.full_scale (must be finite, within 1e-6…1e9)")
+            }
+            ModelField::Coefficient(a, 1) => {
+                write!(
+                    f,
+                    "axes.{a}.c1 (must be finite and positive, within 1e-6…1e9)"
+                )
+            }
+            ModelField::Coefficient(a, 0) => {
+                write!(f, "axes.{a}.c0 (must be finite, |c0| ≤ 10·c1)")
+            }
+            ModelField::Coefficient(a, i) => {
+                write!(f, "axes.{a}.c{i} (must be finite, |c{i}| ≤ c1)")
+            }
             ModelField::Monotonicity(a) => {
                 write!(f, "axes.{a} (linearization not monotonic over ±full scale)")
             }
-            ModelField::NonOrthogonality(n) => write!(f, "non_orthogonality.{n} (must be finite)"),
-            ModelField::Misalignment(n) => write!(f, "misalignment.{n} (must be finite)"),
+            ModelField::NonOrthogonality(n) => {
+                write!(f, "non_orthogonality.{n} (must be finite, within ±0.2)")
+            }
+            ModelField::Misalignment(n) => {
+                write!(f, "misalignment.{n} (must be finite, within ±10 degrees)")
+            }
         }
     }
 }

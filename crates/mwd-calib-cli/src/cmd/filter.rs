@@ -1,8 +1,8 @@
 //! `mwd-calib filter`: design the probe's FIR low-pass, or run limit filter + FIR
 //! over a CSV.
 
-use super::json_text;
-use crate::atomic::{write_atomic, write_output};
+use super::{json_text, positive_finite};
+use crate::atomic::{check_output, write_atomic, write_output};
 use crate::filter_cmd;
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
@@ -22,10 +22,10 @@ pub enum FilterCommand {
 #[derive(Debug, Args)]
 pub struct FilterSpecArgs {
     /// Sampling rate, Hz.
-    #[arg(long = "fs", default_value_t = 20.0)]
+    #[arg(long = "fs", default_value_t = 20.0, allow_negative_numbers = true)]
     sample_rate: f64,
     /// Data-signal centre frequency f0, Hz (paper design).
-    #[arg(long, conflicts_with_all = ["taps", "cutoff"], required_unless_present_any = ["taps", "cutoff"])]
+    #[arg(long, conflicts_with_all = ["taps", "cutoff"], required_unless_present_any = ["taps", "cutoff"], allow_negative_numbers = true)]
     f0: Option<f64>,
     /// Pass-edge factor n: fp = (1 + n)·f0 (paper design; the paper's example: 0.5).
     #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
@@ -37,16 +37,16 @@ pub struct FilterSpecArgs {
     #[arg(long, default_value = "hamming")]
     window: String,
     /// Required stopband attenuation, dB (sets Kaiser's order and β; checked for the others).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     attenuation: Option<f64>,
     /// Number of taps (plain design, odd).
     #[arg(long, requires = "cutoff")]
     taps: Option<usize>,
     /// Cutoff, Hz (plain design).
-    #[arg(long, requires = "taps")]
+    #[arg(long, requires = "taps", allow_negative_numbers = true)]
     cutoff: Option<f64>,
     /// Kaiser β (plain design with --window kaiser).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     beta: Option<f64>,
 }
 
@@ -124,13 +124,13 @@ pub struct ApplyArgs {
     spec: FilterSpecArgs,
     /// Limit filter: allowed sample-to-sample deviation for every filtered column,
     /// in the column's unit. Without any --max-step the limit filter is off.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     max_step: Option<f64>,
     /// Limit-filter deviation for gx, gy, gz (overrides --max-step).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     max_step_g: Option<f64>,
     /// Limit-filter deviation for bx, by, bz (overrides --max-step).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     max_step_b: Option<f64>,
     /// Consecutive consistent rejections after which the limit filter accepts a new
     /// level (0: never).
@@ -139,6 +139,9 @@ pub struct ApplyArgs {
 }
 
 fn design(a: &DesignArgs) -> Result<()> {
+    for p in [&a.taps_csv, &a.plot].into_iter().flatten() {
+        check_output(p)?;
+    }
     let (plan, report) = filter_cmd::design(&a.spec.spec()?)?;
     if let Some(path) = &a.taps_csv {
         write_atomic(path, filter_cmd::taps_csv(&report.taps).as_bytes())?;
@@ -163,7 +166,23 @@ fn apply(a: &ApplyArgs) -> Result<()> {
         .iter()
         .map(|c| c.trim().to_ascii_lowercase())
         .collect();
+    for (n, v) in [
+        ("max-step", a.max_step),
+        ("max-step-g", a.max_step_g),
+        ("max-step-b", a.max_step_b),
+    ] {
+        if let Some(v) = v {
+            positive_finite(n, v)?;
+        }
+    }
     let (plan, _) = filter_cmd::design(&a.spec.spec()?)?;
+    if let Some(o) = a
+        .output
+        .as_deref()
+        .filter(|o| *o != std::path::Path::new("-"))
+    {
+        check_output(o)?;
+    }
     let table = filter_cmd::read_table(&a.input, &columns)?;
     if let Some(w) = filter_cmd::sampling_warning(&table, plan.sample_rate) {
         eprintln!("mwd-calib: warning: {w}");

@@ -2,7 +2,7 @@
 //! before/after report, write the coefficient blob (and, asked, the error plot).
 
 use super::{json_text, positive_finite};
-use crate::atomic::{write_atomic, write_output};
+use crate::atomic::{check_output, write_atomic, write_output};
 use crate::render;
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
@@ -28,7 +28,7 @@ pub struct FitArgs {
     #[arg(long, default_value = "refined", value_parser = ["refined", "paper"])]
     method: String,
     /// Reference total field, nT (overrides `# field_total_nt`).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     field_total: Option<f64>,
     /// Reference dip, degrees (overrides `# dip_deg`).
     #[arg(long, allow_hyphen_values = true)]
@@ -43,10 +43,10 @@ pub struct FitArgs {
     #[arg(long)]
     fit_time: Option<String>,
     /// Allowed |ΔINC| after correction, degrees.
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
     spec_inc: f64,
     /// Allowed |ΔAZ| after correction, degrees.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     spec_azi: f64,
     /// Write the blob even when the fit misses the spec.
     #[arg(long)]
@@ -61,13 +61,13 @@ pub struct FitArgs {
     #[arg(long, default_value_t = 20_000)]
     max_iters: u64,
     /// Stand dial error, degrees (weights angle residuals in the refinement).
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = 0.02, allow_negative_numbers = true)]
     dial_sigma: f64,
     /// Accelerometer noise of a position mean, g (weights magnitude residuals).
-    #[arg(long, default_value_t = 1e-4)]
+    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
     accel_sigma: f64,
     /// Magnetometer noise of a position mean, nT.
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
     mag_sigma: f64,
 }
 
@@ -141,6 +141,15 @@ fn write_plot(path: &Path, r: &report::FitReport) -> Result<()> {
 pub fn run(a: &FitArgs) -> Result<()> {
     a.check()?;
     let fit_time = a.fit_time()?;
+    let out = a
+        .output
+        .clone()
+        .unwrap_or_else(|| a.input.with_extension("cal"));
+    // Every output is checked before the (long) fit starts.
+    check_output(&out)?;
+    if let Some(p) = &a.plot {
+        check_output(p)?;
+    }
     let stand = stand::read(
         &a.input,
         FieldOverrides {
@@ -173,10 +182,14 @@ pub fn run(a: &FitArgs) -> Result<()> {
     if let Some(path) = &a.plot {
         write_plot(path, &report)?;
     }
-    let out = a
-        .output
-        .clone()
-        .unwrap_or_else(|| a.input.with_extension("cal"));
+    if !report.summary.field_failures.is_empty() && !a.force {
+        bail!(
+            "{}: {}; {} not written (use --force to write it anyway)",
+            a.input.display(),
+            report.summary.field_failures.join("; "),
+            out.display()
+        );
+    }
     if !report.summary.pass && !a.force {
         bail!(
             "the fit misses the spec (max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°); {} not written (use --force to write it anyway)",

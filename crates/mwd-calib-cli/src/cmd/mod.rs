@@ -9,8 +9,51 @@ pub mod probe;
 pub mod simulate;
 pub mod survey;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
+use mwd_core::{QcError, QcLimits, QcQuantity, ReferenceField};
 use serde::Serialize;
+
+/// The reference field from the `--gravity`, `--field-total` and `--dip` flags,
+/// checked by the one validation every command shares
+/// ([`ReferenceField::new`]); a refusal names the flag and its value.
+pub(crate) fn reference_field(
+    gravity: f64,
+    b_total: Option<f64>,
+    dip: Option<f64>,
+) -> Result<ReferenceField<f64>> {
+    ReferenceField::new(gravity, b_total, dip).map_err(|e| {
+        let (flag, v) = match e {
+            QcError::Gravity => ("gravity", Some(gravity)),
+            QcError::FieldTotal => ("field-total", b_total),
+            QcError::Dip => ("dip", dip),
+            _ => ("reference", None),
+        };
+        let v = v.map(|v| format!(" {v}")).unwrap_or_default();
+        anyhow!("--{flag}{v}: {e}")
+    })
+}
+
+/// QC limits from tolerance flags `[(flag, value)]` for Gtotal (already in the
+/// gravity unit), Btotal and dip, checked by [`QcLimits::new`].
+pub(crate) fn qc_limits(g: (&str, f64), b: (&str, f64), dip: (&str, f64)) -> Result<QcLimits<f64>> {
+    QcLimits::new(g.1, b.1, dip.1).map_err(|e| {
+        let (flag, v) = match e {
+            QcError::Tolerance(QcQuantity::GTotal) => g,
+            QcError::Tolerance(QcQuantity::BTotal) => b,
+            _ => dip,
+        };
+        anyhow!("--{flag} {v}: {e}")
+    })
+}
+
+/// Checks that an angle flag is finite and within ±`max` degrees.
+pub(crate) fn angle(name: &str, v: f64, max: f64) -> Result<f64> {
+    if v.is_finite() && v.abs() <= max {
+        Ok(v)
+    } else {
+        bail!("--{name} must be an angle within -{max}…{max} degrees, got {v}")
+    }
+}
 
 /// Checks that a numeric flag is positive and finite.
 pub(crate) fn positive_finite(name: &str, v: f64) -> Result<f64> {
@@ -18,15 +61,6 @@ pub(crate) fn positive_finite(name: &str, v: f64) -> Result<f64> {
         Ok(v)
     } else {
         bail!("--{name} must be a positive finite number, got {v}")
-    }
-}
-
-/// Checks that a numeric flag is finite.
-pub(crate) fn finite(name: &str, v: f64) -> Result<f64> {
-    if v.is_finite() {
-        Ok(v)
-    } else {
-        bail!("--{name} must be a finite number, got {v}")
     }
 }
 

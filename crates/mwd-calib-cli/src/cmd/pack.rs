@@ -1,7 +1,7 @@
 //! `mwd-calib pack`: a coefficient blob from its JSON form (as `inspect --json`
 //! prints it).
 
-use crate::atomic::write_atomic;
+use crate::atomic::{check_output, write_atomic};
 use crate::calfile::CalibrationDoc;
 use anyhow::Result;
 use clap::Args;
@@ -20,6 +20,7 @@ pub struct PackArgs {
 /// Runs `mwd-calib pack`.
 pub fn run(a: &PackArgs) -> Result<()> {
     let (json, output) = (a.json.as_path(), a.output.as_path());
+    check_output(output)?;
     let doc = CalibrationDoc::read(json)?;
     let cal = doc.to_calibration(json)?;
     let bytes = cal

@@ -1,8 +1,8 @@
 //! `mwd-calib probe`: talk to a probe (or mwd-probe-sim) over a serial port.
 
-use super::positive_finite;
-use crate::atomic::{write_atomic, write_output};
-use anyhow::Result;
+use super::{angle, reference_field};
+use crate::atomic::{check_output, write_atomic, write_output};
+use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 
@@ -56,12 +56,14 @@ pub enum ProbeAction {
         #[arg(long)]
         settled: bool,
         /// Local total field, nT, for the probe's QC of Btotal (with --dip).
-        #[arg(long, requires = "dip")]
+        #[arg(long, requires = "dip", allow_negative_numbers = true)]
         field_total: Option<f32>,
         /// Local dip, degrees, for the probe's QC of dip (with --field-total).
         #[arg(long, allow_hyphen_values = true, requires = "field_total")]
         dip: Option<f32>,
-        /// Output file for --csv.
+        /// Output file for --csv. The stream is a log, not an atomic artifact: it
+        /// is written directly and flushed after each survey, so an interrupt
+        /// keeps every survey received.
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
@@ -77,7 +79,7 @@ pub enum ProbeAction {
         #[arg(long, default_value_t = 5)]
         settle: usize,
         /// Reference total field, nT.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         field_total: f64,
         /// Reference dip, degrees.
         #[arg(long, allow_hyphen_values = true)]
@@ -95,7 +97,7 @@ pub enum ProbeAction {
     /// Move a simulated probe's stand (mwd-probe-sim only).
     Orient {
         /// Inclination, degrees.
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         inc: f64,
         /// Magnetic azimuth, degrees.
         #[arg(long, allow_hyphen_values = true)]
@@ -106,9 +108,65 @@ pub enum ProbeAction {
     },
 }
 
+/// Checks an action's arguments and outputs before the port is opened, so a bad
+/// flag or a missing output folder is refused before any talk with the probe.
+fn check(action: &ProbeAction) -> Result<()> {
+    match action {
+        ProbeAction::Info => {}
+        ProbeAction::Upload { blob } => {
+            crate::calfile::LoadedBlob::read(blob)?;
+        }
+        ProbeAction::Download { output } => check_output(output)?,
+        ProbeAction::Orient { inc, azi, hs } => {
+            angle("inc", *inc, 180.0)?;
+            angle("azi", *azi, 360.0)?;
+            angle("hs", *hs, 360.0)?;
+        }
+        ProbeAction::Stream {
+            field_total,
+            dip,
+            csv,
+            output,
+            ..
+        } => {
+            reference_field(1.0, field_total.map(f64::from), dip.map(f64::from))?;
+            if let Some(o) = output
+                .as_deref()
+                .filter(|o| *o != std::path::Path::new("-"))
+            {
+                if !*csv {
+                    bail!("-o applies to --csv");
+                }
+                check_output(o)?;
+            }
+        }
+        ProbeAction::Capture {
+            design,
+            samples,
+            field_total,
+            dip,
+            declination,
+            output,
+            ..
+        } => {
+            reference_field(1.0, Some(*field_total), Some(*dip))?;
+            if let Some(d) = declination {
+                angle("declination", *d, 180.0)?;
+            }
+            if *samples == 0 {
+                bail!("--samples must be at least 1");
+            }
+            super::design(design)?;
+            check_output(output)?;
+        }
+    }
+    Ok(())
+}
+
 /// Runs `mwd-calib probe …`.
 pub fn run(a: &ProbeArgs) -> Result<()> {
     use crate::probe_cmd as p;
+    check(&a.action)?;
     let mut link = crate::probe_link::HostLink::open(
         &a.port,
         a.baud,
@@ -135,9 +193,21 @@ pub fn run(a: &ProbeArgs) -> Result<()> {
             if let (Some(b_total), Some(dip)) = (*field_total, *dip) {
                 p::set_reference(&mut link, b_total, dip)?;
             }
-            let out = p::stream(&mut link, *count, *decimation, *csv, *settled)?;
-            if *csv {
-                write_output(output.as_deref(), out.as_bytes())?;
+            // A log, not an artifact: written straight to the file (flushed per
+            // survey), so an interrupt keeps what arrived.
+            match output
+                .as_deref()
+                .filter(|o| *o != std::path::Path::new("-"))
+            {
+                Some(o) => {
+                    let mut f = std::fs::File::create(o)
+                        .with_context(|| format!("{}: cannot create", o.display()))?;
+                    p::stream(&mut link, *count, *decimation, *csv, *settled, &mut f)?;
+                }
+                None => {
+                    let mut so = std::io::stdout();
+                    p::stream(&mut link, *count, *decimation, *csv, *settled, &mut so)?;
+                }
             }
             String::new()
         }
@@ -151,7 +221,6 @@ pub fn run(a: &ProbeArgs) -> Result<()> {
             auto_stand,
             output,
         } => {
-            positive_finite("field-total", *field_total)?;
             let d = super::design(design)?;
             let field = p::CaptureField {
                 b_total: *field_total,

@@ -1,8 +1,8 @@
 //! `mwd-calib simulate`: a stand CSV from a sensor-error truth, a stand design and
 //! noise levels.
 
-use crate::atomic::write_output;
-use anyhow::{anyhow, Result};
+use crate::atomic::{check_output, write_output};
+use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use mwd_calib::simulate::{self, SimulateError};
 use mwd_calib::truth::Truth;
@@ -21,13 +21,13 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 10)]
     samples: usize,
     /// Accelerometer noise per sample and axis, g (1σ).
-    #[arg(long, default_value_t = 1e-4)]
+    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
     accel_noise: f64,
     /// Magnetometer noise per sample and axis, nT (1σ).
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
     mag_noise: f64,
     /// Stand dial error per angle and position, degrees (1σ).
-    #[arg(long, default_value_t = 0.02)]
+    #[arg(long, default_value_t = 0.02, allow_negative_numbers = true)]
     dial_noise: f64,
     /// Random seed (the same seed gives the same file).
     #[arg(long, default_value_t = 1)]
@@ -37,10 +37,41 @@ pub struct SimulateArgs {
     output: Option<PathBuf>,
 }
 
+/// Most stand-file rows (positions × samples) `simulate` makes.
+pub const MAX_SIMULATED_ROWS: usize = 10_000_000;
+
 /// Runs `mwd-calib simulate`.
 pub fn run(a: &SimulateArgs) -> Result<()> {
+    for (flag, what, v) in [
+        ("accel-noise", "accelerometer noise", a.accel_noise),
+        ("mag-noise", "magnetometer noise", a.mag_noise),
+        ("dial-noise", "dial noise", a.dial_noise),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("--{flag} {v}: the {what} must be a finite number ≥ 0");
+        }
+    }
+    if a.samples == 0 {
+        bail!("--samples must be at least 1");
+    }
+    if let Some(o) = a
+        .output
+        .as_deref()
+        .filter(|o| *o != std::path::Path::new("-"))
+    {
+        check_output(o)?;
+    }
     let truth = Truth::read(&a.truth)?;
     let design = super::design(&a.design)?;
+    let rows = design.len().saturating_mul(a.samples);
+    if rows > MAX_SIMULATED_ROWS {
+        bail!(
+            "--samples {}: {} positions × {} samples is {rows} rows, more than {MAX_SIMULATED_ROWS}",
+            a.samples,
+            design.len(),
+            a.samples
+        );
+    }
     let noise = simulate::Noise {
         accel_g: a.accel_noise,
         mag_nt: a.mag_noise,

@@ -1,14 +1,17 @@
 //! `mwd-calib survey`: surveys (INC, AZ, toolface, Gtotal, Btotal, dip, QC) from a
 //! raw CSV.
 
-use super::{finite, json_text};
-use crate::atomic::write_output;
+use super::{angle, qc_limits, reference_field};
+use crate::atomic::{check_output, Output};
 use crate::calfile::LoadedBlob;
+use crate::input::InputError;
 use crate::survey_cmd::{self, SurveySettings};
 use anyhow::{bail, Result};
 use clap::Args;
-use mwd_core::{AzimuthReference, QcLimits, ReferenceField};
-use std::path::PathBuf;
+use mwd_calib::raw_csv::RowReader;
+use mwd_core::AzimuthReference;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
 /// `mwd-calib survey` arguments.
 #[derive(Debug, Args)]
@@ -26,13 +29,13 @@ pub struct SurveyArgs {
     #[arg(long)]
     json: bool,
     /// Reference gravity in the accelerometer's unit (1 for g, 9.80665 for m/s²).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     gravity: f64,
     /// Reference total field, nT: enables the Btotal check.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     field_total: Option<f64>,
     /// Reference dip, degrees: enables the dip check.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     dip: Option<f64>,
     /// Magnetic declination, degrees east: adds the azi_true column.
     #[arg(long, allow_hyphen_values = true)]
@@ -41,50 +44,64 @@ pub struct SurveyArgs {
     #[arg(long, allow_hyphen_values = true, requires = "declination")]
     convergence: Option<f64>,
     /// Gtotal tolerance, mg (thousandths of the reference gravity).
-    #[arg(long, default_value_t = 2.5)]
+    #[arg(long, default_value_t = 2.5, allow_negative_numbers = true)]
     g_tol_mg: f64,
     /// Btotal tolerance, nT.
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = 300.0, allow_negative_numbers = true)]
     b_tol: f64,
     /// Dip tolerance, degrees.
-    #[arg(long, default_value_t = 0.45)]
+    #[arg(long, default_value_t = 0.45, allow_negative_numbers = true)]
     dip_tol: f64,
     /// Inclination below which magnetic toolface is reported, degrees.
-    #[arg(long, default_value_t = mwd_core::DEFAULT_TOOLFACE_SWITCH_DEG)]
+    #[arg(long, default_value_t = mwd_core::DEFAULT_TOOLFACE_SWITCH_DEG, allow_negative_numbers = true)]
     toolface_switch: f64,
 }
 
-/// Runs `mwd-calib survey`.
+/// Runs `mwd-calib survey`: validates every flag, checks the output, then reads,
+/// surveys and writes one row at a time (bounded memory), into the atomic
+/// temporary file that replaces the output only when every row surveyed.
 pub fn run(a: &SurveyArgs) -> Result<()> {
-    for (n, v) in [
-        ("gravity", Some(a.gravity)),
-        ("field-total", a.field_total),
-        ("dip", a.dip),
-        ("declination", a.declination),
-        ("convergence", a.convergence),
-        ("g-tol-mg", Some(a.g_tol_mg)),
-        ("b-tol", Some(a.b_tol)),
-        ("dip-tol", Some(a.dip_tol)),
-        ("toolface-switch", Some(a.toolface_switch)),
-    ] {
-        if let Some(v) = v {
-            finite(n, v)?;
+    let reference = reference_field(a.gravity, a.field_total, a.dip)?;
+    let g_tol = a.g_tol_mg * 1e-3 * a.gravity;
+    let limits = qc_limits(
+        (
+            "g-tol-mg",
+            if a.g_tol_mg.is_finite() {
+                g_tol
+            } else {
+                a.g_tol_mg
+            },
+        ),
+        ("b-tol", a.b_tol),
+        ("dip-tol", a.dip_tol),
+    )
+    .map_err(|e| {
+        // --g-tol-mg is named by its own value, not the converted one.
+        if e.to_string().starts_with("--g-tol-mg") {
+            anyhow::anyhow!(
+                "--g-tol-mg {}: the Gtotal tolerance must be a finite number ≥ 0",
+                a.g_tol_mg
+            )
+        } else {
+            e
         }
+    })?;
+    angle("toolface-switch", a.toolface_switch, 90.0)?;
+    if a.toolface_switch < 0.0 {
+        bail!(
+            "--toolface-switch must be within 0…90 degrees, got {}",
+            a.toolface_switch
+        );
     }
-    if a.gravity <= 0.0 {
-        bail!("--gravity must be positive");
+    if let Some(d) = a.declination {
+        angle("declination", d, 180.0)?;
+    }
+    if let Some(c) = a.convergence {
+        angle("convergence", c, 180.0)?;
     }
     let mut s = SurveySettings {
-        reference: ReferenceField {
-            gravity: a.gravity,
-            b_total: a.field_total,
-            dip: a.dip,
-        },
-        limits: QcLimits {
-            g_total: a.g_tol_mg * 1e-3 * a.gravity,
-            b_total: a.b_tol,
-            dip: a.dip_tol,
-        },
+        reference,
+        limits,
         azimuth_reference: a.declination.map(|declination| match a.convergence {
             Some(convergence) => AzimuthReference::Grid {
                 declination,
@@ -96,13 +113,47 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         ..SurveySettings::default()
     };
     if let Some(cal) = &a.cal {
-        s.correction = LoadedBlob::read(cal)?.correction();
+        let blob = LoadedBlob::read(cal)?;
+        s.correction = blob.correction();
+        let m = &blob.calibration.model;
+        let fs = |t: &mwd_core::TriadModel<f64>| t.axes.map(|p| p.full_scale);
+        let [g0, g1, g2] = fs(&m.accelerometer);
+        let [b0, b1, b2] = fs(&m.magnetometer);
+        s.full_scale = Some([g0, g1, g2, b0, b1, b2]);
     }
-    let (table, rows) = survey_cmd::run(&a.input, &s)?;
-    let text = if a.json {
-        json_text(&rows)?
+    if let Some(o) = a.output.as_deref().filter(|o| *o != Path::new("-")) {
+        check_output(o)?;
+    }
+    let mut reader =
+        RowReader::open(&a.input, &survey_cmd::RAW_COLUMNS).map_err(InputError::from)?;
+    let mut out = Output::open(a.output.as_deref())?;
+    let io = |e: std::io::Error| anyhow::anyhow!("cannot write the output: {e}");
+    if a.json {
+        let mut first = true;
+        survey_cmd::survey_rows(&mut reader, &s, |r| -> Result<()> {
+            let sep = if first { "[\n" } else { ",\n" };
+            first = false;
+            out.write_all(sep.as_bytes()).map_err(io)?;
+            let j = serde_json::to_string_pretty(r)?;
+            for (i, l) in j.lines().enumerate() {
+                if i > 0 {
+                    out.write_all(b"\n").map_err(io)?;
+                }
+                out.write_all(b"  ").map_err(io)?;
+                out.write_all(l.as_bytes()).map_err(io)?;
+            }
+            Ok(())
+        })?;
+        out.write_all(b"\n]\n").map_err(io)?;
     } else {
-        survey_cmd::to_csv(&table, &rows, s.azimuth_reference.is_some())
-    };
-    write_output(a.output.as_deref(), text.as_bytes())
+        let mut w = csv::Writer::from_writer(&mut out);
+        w.write_record(survey_cmd::csv_header(reader.columns(), &s))?;
+        survey_cmd::survey_rows(&mut reader, &s, |r| -> Result<()> {
+            // The csv writer quotes an id that needs it.
+            w.write_record(survey_cmd::csv_fields(r, &s))?;
+            Ok(())
+        })?;
+        w.flush().map_err(io)?;
+    }
+    out.finish()
 }

@@ -134,6 +134,9 @@ fn summary(s: &mut String, r: &FitReport) {
         m.spec.azi_deg,
         if m.pass { "PASS" } else { "FAIL" }
     );
+    for f in &m.field_failures {
+        let _ = writeln!(s, "FAIL: {f}");
+    }
 }
 
 /// The triad's output unit and reference magnitude.

@@ -172,12 +172,8 @@ pub fn fit(
         gravity,
     );
     let (magnetometer, fitted_dip) = triad::fit_triad(&mag, opts, &mut warnings)?;
-    if (fitted_dip - field.dip).abs() > 0.45 {
-        warnings.push(format!(
-            "the fitted local dip {fitted_dip:.3}° differs from the reference {:.3}° by more than the 0.45° QC tolerance: check the reference field or magnetic interference at the stand",
-            field.dip
-        ));
-    }
+    // The fitted dip against the reference is part of the report's verdict
+    // (`report::build`), not a warning.
     if positions.iter().all(|p| p.samples == 1) {
         warnings.push(
             "one sample per position: repeat readings let the report show their scatter".into(),

@@ -152,7 +152,22 @@ pub enum DesignError {
     /// Kaiser β negative.
     #[error("Kaiser beta {0} must be ≥ 0")]
     NegativeBeta(f64),
+    /// Kaiser β so large the window underflows to nothing (and I0(β) overflows).
+    #[error("Kaiser beta {0} is above {MAX_KAISER_BETA} (beta 21 already gives 200 dB)")]
+    BetaTooLarge(f64),
+    /// The order formula asks for far more taps than allowed (the estimate, not
+    /// a saturated count).
+    #[error("the design needs about {estimate:.3e} taps, more than the maximum {max}")]
+    OrderTooLarge {
+        /// The order formula's value.
+        estimate: f64,
+        /// The limit.
+        max: usize,
+    },
 }
+
+/// Largest Kaiser β a design accepts.
+pub const MAX_KAISER_BETA: f64 = 50.0;
 
 fn finite(name: &'static str, v: f64) -> Result<f64, DesignError> {
     if v.is_finite() {
@@ -173,8 +188,8 @@ fn positive(name: &'static str, v: f64) -> Result<f64, DesignError> {
 fn odd_at_least(n: f64) -> Result<usize, DesignError> {
     // Guard the cast: an order in the millions is refused, not wrapped.
     if n.is_nan() || n >= (MAX_DESIGN_TAPS * 4) as f64 {
-        return Err(DesignError::TooManyTaps {
-            needed: usize::MAX,
+        return Err(DesignError::OrderTooLarge {
+            estimate: n,
             max: MAX_DESIGN_TAPS,
         });
     }
@@ -235,6 +250,9 @@ impl FirSpec {
                 if let Window::Kaiser { beta } = window {
                     if finite("Kaiser beta", beta)? < 0.0 {
                         return Err(DesignError::NegativeBeta(beta));
+                    }
+                    if beta > MAX_KAISER_BETA {
+                        return Err(DesignError::BetaTooLarge(beta));
                     }
                 }
                 Ok(FirPlan {

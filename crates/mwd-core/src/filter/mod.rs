@@ -15,6 +15,7 @@ mod window;
 #[cfg(feature = "design")]
 pub use design::{
     magnitude_response, BandEdges, DesignError, FirPlan, FirSpec, WindowFamily, MAX_DESIGN_TAPS,
+    MAX_KAISER_BETA,
 };
 pub use fir::{FirCoefficients, FirState, TooManyTaps};
 pub use limit::{LimitConfig, LimitConfigError, LimitFilter, LimitOutcome};

@@ -1,0 +1,668 @@
+//! Hostile input, class by class: every case runs `mwd-calib` in a fresh folder
+//! holding its input files and a sentinel output (`out`, content `sentinel`), and
+//! asserts the exit status, a message naming the cause, that the sentinel is
+//! untouched and that no other file appeared. Each class is one test that reports
+//! every failing case at once.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
+use mwd_acceptance::{binary, fixtures};
+use std::collections::BTreeSet;
+use std::fs;
+use std::path::Path;
+use std::process::Command;
+use std::time::Duration;
+
+/// One hostile case.
+struct Case {
+    name: &'static str,
+    /// Arguments; `{d}` is the case's folder, `{f}` the fixtures folder.
+    args: &'static str,
+    /// Files to create in the folder: (name, content).
+    files: Vec<(&'static str, Vec<u8>)>,
+    /// Expected exit status.
+    code: i32,
+    /// Text stderr must contain (case-sensitive).
+    says: &'static str,
+}
+
+fn case(name: &'static str, args: &'static str, code: i32, says: &'static str) -> Case {
+    Case {
+        name,
+        args,
+        files: vec![],
+        code,
+        says,
+    }
+}
+
+impl Case {
+    fn file(mut self, name: &'static str, content: impl Into<Vec<u8>>) -> Self {
+        self.files.push((name, content.into()));
+        self
+    }
+}
+
+/// Runs `cases`; returns a description of each failure.
+fn run(cases: Vec<Case>) -> Vec<String> {
+    let mut failures = vec![];
+    for c in cases {
+        let d = tempfile::tempdir().unwrap();
+        fs::write(d.path().join("out"), b"sentinel").unwrap();
+        for (n, content) in &c.files {
+            fs::write(d.path().join(n), content).unwrap();
+        }
+        let before: BTreeSet<_> = listing(d.path());
+        let args: Vec<String> = shell_words(c.args)
+            .into_iter()
+            .map(|a| {
+                a.replace("{d}", &d.path().display().to_string())
+                    .replace("{f}", &fixtures().display().to_string())
+            })
+            .collect();
+        let out = run_with_timeout(&args, Duration::from_secs(60));
+        let Some(out) = out else {
+            failures.push(format!("{}: did not finish within 60 s", c.name));
+            continue;
+        };
+        let err = String::from_utf8_lossy(&out.stderr);
+        let mut why = vec![];
+        if out.status.code() != Some(c.code) {
+            why.push(format!("exit {:?}, want {}", out.status.code(), c.code));
+        }
+        if !err.contains(c.says) {
+            why.push(format!("stderr lacks {:?}", c.says));
+        }
+        if err.contains("panicked") {
+            why.push("panicked".into());
+        }
+        if err.len() > 4000 {
+            why.push(format!("stderr is {} bytes (echoes its input?)", err.len()));
+        }
+        if fs::read(d.path().join("out")).ok().as_deref() != Some(b"sentinel".as_slice()) {
+            why.push("the existing output was changed".into());
+        }
+        let after = listing(d.path());
+        let new: Vec<_> = after.difference(&before).collect();
+        if !new.is_empty() {
+            why.push(format!("left files behind: {new:?}"));
+        }
+        if !why.is_empty() {
+            let short: String = err.chars().take(300).collect();
+            failures.push(format!(
+                "{}: {} [stderr: {}]",
+                c.name,
+                why.join("; "),
+                short.trim()
+            ));
+        }
+    }
+    failures
+}
+
+fn listing(dir: &Path) -> BTreeSet<String> {
+    fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect()
+}
+
+/// Splits on spaces; `'…'` groups words.
+fn shell_words(s: &str) -> Vec<String> {
+    let mut out = vec![];
+    let mut cur = String::new();
+    let mut quoted = false;
+    for ch in s.chars() {
+        match ch {
+            '\'' => quoted = !quoted,
+            ' ' if !quoted => {
+                if !cur.is_empty() {
+                    out.push(std::mem::take(&mut cur));
+                }
+            }
+            c => cur.push(c),
+        }
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
+fn run_with_timeout(args: &[String], limit: Duration) -> Option<std::process::Output> {
+    // Output to files, not pipes: a child writing more than a pipe holds would
+    // otherwise wait for a reader that is waiting for it.
+    let logs = tempfile::tempdir().unwrap();
+    let (o, e) = (logs.path().join("stdout"), logs.path().join("stderr"));
+    let mut child = Command::new(binary("mwd-calib"))
+        .args(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(fs::File::create(&o).unwrap())
+        .stderr(fs::File::create(&e).unwrap())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    Some(std::process::Output {
+        status,
+        stdout: fs::read(&o).unwrap_or_default(),
+        stderr: fs::read(&e).unwrap_or_default(),
+    })
+}
+
+fn report(class: &str, n: usize, failures: Vec<String>) {
+    assert!(
+        failures.is_empty(),
+        "{class}: {} of {n} cases failed:\n  {}",
+        failures.len(),
+        failures.join("\n  ")
+    );
+}
+
+const HEADER: &str = "gx,gy,gz,bx,by,bz\n";
+const ROW: &str = "-0.1227878,0.1227878,0.9848078,-1502.169,-10590.069,48842.542\n";
+
+fn raw(rows: &str) -> Vec<u8> {
+    format!("{HEADER}{rows}").into_bytes()
+}
+
+#[test]
+fn survey_csv() {
+    let big_cell = format!("{HEADER}{}x,0,1,0,0,1\n", "9".repeat(10_000_000));
+    let cases = vec![
+        case("missing column", "survey {d}/in.csv -o {d}/out", 1, "gy")
+            .file("in.csv", "gx,gz,bx,by,bz\n0,1,0,0,1\n"),
+        case(
+            "not a number",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "in.csv:2",
+        )
+        .file("in.csv", raw("0,abc,1,0,0,1\n")),
+        case("NaN cell", "survey {d}/in.csv -o {d}/out", 1, "in.csv:2")
+            .file("in.csv", raw("0,NaN,1,0,0,1\n")),
+        case("inf cell", "survey {d}/in.csv -o {d}/out", 1, "in.csv:2")
+            .file("in.csv", raw("0,inf,1,0,0,1\n")),
+        case(
+            "overflowing cell",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "in.csv:2",
+        )
+        .file("in.csv", raw("0,1e999,1,0,0,1\n")),
+        case("empty file", "survey {d}/in.csv -o {d}/out", 1, "in.csv").file("in.csv", ""),
+        case(
+            "header only",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "no data rows",
+        )
+        .file("in.csv", HEADER),
+        case("ragged row", "survey {d}/in.csv -o {d}/out", 1, "in.csv:2")
+            .file("in.csv", raw("0,0,1\n")),
+        case("duplicate column", "survey {d}/in.csv -o {d}/out", 1, "gx")
+            .file("in.csv", "gx,gx,gy,gz,bx,by,bz\n0,0,0,1,0,0,1\n"),
+        case(
+            "binary garbage",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "in.csv",
+        )
+        .file("in.csv", (0u8..=255).cycle().take(5000).collect::<Vec<_>>()),
+        case(
+            "10 MB cell is not echoed",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "in.csv:2",
+        )
+        .file("in.csv", big_cell),
+        case(
+            "zero gravity row",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "in.csv:2",
+        )
+        .file("in.csv", raw("0,0,0,0,0,1\n")),
+        case(
+            "missing input",
+            "survey {d}/nope.csv -o {d}/out",
+            1,
+            "nope.csv",
+        ),
+        case(
+            "input is a directory",
+            "survey {d} -o {d}/out",
+            1,
+            "directory",
+        ),
+        case(
+            "dip 95",
+            "survey {d}/in.csv --field-total 53650 --dip 95 -o {d}/out",
+            1,
+            "dip",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "dip -91",
+            "survey {d}/in.csv --field-total 53650 --dip -91 -o {d}/out",
+            1,
+            "dip",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "field 0",
+            "survey {d}/in.csv --field-total 0 --dip 60 -o {d}/out",
+            1,
+            "field-total",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "field negative",
+            "survey {d}/in.csv --field-total -5 --dip 60 -o {d}/out",
+            1,
+            "field-total",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "field NaN",
+            "survey {d}/in.csv --field-total NaN --dip 60 -o {d}/out",
+            1,
+            "field-total",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "negative g tolerance",
+            "survey {d}/in.csv --g-tol-mg -1 -o {d}/out",
+            1,
+            "g-tol-mg",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "negative b tolerance",
+            "survey {d}/in.csv --field-total 53650 --dip 60 --b-tol -1 -o {d}/out",
+            1,
+            "b-tol",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "NaN dip tolerance",
+            "survey {d}/in.csv --field-total 53650 --dip 60 --dip-tol NaN -o {d}/out",
+            1,
+            "dip-tol",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "gravity 0",
+            "survey {d}/in.csv --gravity 0 -o {d}/out",
+            1,
+            "gravity",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "toolface switch 100",
+            "survey {d}/in.csv --toolface-switch 100 -o {d}/out",
+            1,
+            "toolface-switch",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "declination NaN",
+            "survey {d}/in.csv --declination NaN -o {d}/out",
+            1,
+            "declination",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "declination 1e6",
+            "survey {d}/in.csv --declination 1e6 -o {d}/out",
+            1,
+            "declination",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "output in a missing folder",
+            "survey {d}/in.csv -o {d}/no/such/out.csv",
+            1,
+            "does not exist",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "output is a directory",
+            "survey {d}/in.csv -o {d}",
+            1,
+            "is a directory",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "cal is not a blob",
+            "survey {d}/in.csv --cal {d}/in.csv -o {d}/out",
+            1,
+            "in.csv",
+        )
+        .file("in.csv", raw(ROW)),
+    ];
+    let n = cases.len();
+    report("survey CSV", n, run(cases));
+}
+
+/// A stand file: the bundled fixture with its metadata lines replaced.
+fn stand_with(meta: &str) -> Vec<u8> {
+    let text = fs::read_to_string(fixtures().join("stand.csv")).unwrap();
+    let body: String = text
+        .lines()
+        .filter(|l| !l.starts_with("# field_total_nt") && !l.starts_with("# dip_deg"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    format!("{meta}{body}").into_bytes()
+}
+
+fn stand_rows(rows: &str) -> Vec<u8> {
+    format!("# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz\n{rows}")
+        .into_bytes()
+}
+
+#[test]
+fn stand_csv() {
+    let cases = vec![
+        case("contradicting metadata", "fit {d}/s.csv -o {d}/out", 1, "field_total_nt")
+            .file("s.csv", stand_with("# field_total_nt = 53650\n# field_total_nt = 48000\n# dip_deg = 57.16\n")),
+        case("repeated metadata", "fit {d}/s.csv -o {d}/out", 1, "dip_deg")
+            .file("s.csv", stand_with("# field_total_nt = 53650\n# dip_deg = 57.16\n# dip_deg = 57.16\n")),
+        case("dip 17 degrees off the data", "fit {d}/s.csv -o {d}/out", 1, "dip")
+            .file("s.csv", stand_with("# field_total_nt = 53650\n# dip_deg = 40.16\n")),
+        case("field 0", "fit {d}/s.csv -o {d}/out", 1, "field")
+            .file("s.csv", stand_with("# field_total_nt = 0\n# dip_deg = 57.16\n")),
+        case("field NaN", "fit {d}/s.csv -o {d}/out", 1, "field")
+            .file("s.csv", stand_with("# field_total_nt = NaN\n# dip_deg = 57.16\n")),
+        case("dip 95", "fit {d}/s.csv -o {d}/out", 1, "dip")
+            .file("s.csv", stand_with("# field_total_nt = 53650\n# dip_deg = 95\n")),
+        case("dip flag 95", "fit {f}/stand.csv --dip 95 -o {d}/out", 1, "dip"),
+        case("field flag -1", "fit {f}/stand.csv --field-total -1 -o {d}/out", 1, "field"),
+        case("no field at all", "fit {d}/s.csv -o {d}/out", 1, "field")
+            .file("s.csv", stand_with("")),
+        case("too few positions", "fit {d}/s.csv -o {d}/out", 1, "positions")
+            .file("s.csv", stand_rows("P1,10,0,0,0,-0.17,0.98,0,20000,50000\n")),
+        case("inclination 200", "fit {d}/s.csv -o {d}/out", 1, "inc")
+            .file("s.csv", stand_rows("P1,200,0,0,0,-0.17,0.98,0,20000,50000\n")),
+        case("azimuth NaN", "fit {d}/s.csv -o {d}/out", 1, "azi")
+            .file("s.csv", stand_rows("P1,10,NaN,0,0,-0.17,0.98,0,20000,50000\n")),
+        case("position with two references", "fit {d}/s.csv -o {d}/out", 1, "P1")
+            .file("s.csv", stand_rows("P1,10,0,0,0,-0.17,0.98,0,20000,50000\nP1,20,0,0,0,-0.17,0.98,0,20000,50000\n")),
+        case("empty inc cell", "fit {d}/s.csv -o {d}/out", 1, "inc")
+            .file("s.csv", stand_rows("P1,,0,0,0,-0.17,0.98,0,20000,50000\n")),
+        case("order 4", "fit {f}/stand.csv --order 4 -o {d}/out", 1, "order 4"),
+        case("order 0", "fit {f}/stand.csv --order 0 -o {d}/out", 1, "order 0"),
+        case("spec NaN", "fit {f}/stand.csv --spec-inc NaN -o {d}/out", 1, "spec-inc"),
+        case("spec negative", "fit {f}/stand.csv --spec-azi -1 -o {d}/out", 1, "spec-azi"),
+        case("bad fit time", "fit {f}/stand.csv --fit-time yesterday -o {d}/out", 1, "fit-time"),
+        case("probe id too long", "fit {f}/stand.csv --probe-id 'AAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAA' -o {d}/out", 1, "probe"),
+        case("output in a missing folder", "fit {f}/stand.csv -o {d}/no/out.cal", 1, "does not exist"),
+        case("plot in a missing folder", "fit {f}/stand.csv -o {d}/new.cal --plot {d}/no/plot.svg", 1, "does not exist"),
+        case("header only", "fit {d}/s.csv -o {d}/out", 1, "no data rows")
+            .file("s.csv", stand_rows("")),
+        case("BOM before comments", "fit {d}/s.csv -o {d}/out", 1, "no data rows")
+            .file("s.csv", [b"\xEF\xBB\xBF".as_slice(), &stand_rows("")].concat()),
+    ];
+    let n = cases.len();
+    report("stand CSV", n, run(cases));
+}
+
+fn blob() -> Vec<u8> {
+    fs::read(fixtures().join("probe.cal")).unwrap()
+}
+
+/// The fixture blob with `f` applied and its CRC recomputed (a deliberate edit,
+/// which the CRC cannot catch).
+fn edited_blob(f: impl Fn(&mut Vec<u8>)) -> Vec<u8> {
+    let mut b = blob();
+    b.truncate(b.len() - 4);
+    f(&mut b);
+    let crc = mwd_core::crc32::Crc32::checksum(&b);
+    b.extend_from_slice(&crc.to_le_bytes());
+    b
+}
+
+/// The offset of the first `f64` equal to `v` in `b`.
+fn f64_at(b: &[u8], v: f64) -> usize {
+    b.windows(8).position(|w| w == v.to_le_bytes()).unwrap()
+}
+
+#[test]
+fn blobs_and_json() {
+    let good = blob();
+    let json = fs::read_to_string(fixtures().join("probe-model.json")).unwrap();
+    let huge_angle = json.replace("\"alpha_deg\": 0.35", "\"alpha_deg\": 1000000.0");
+    assert_ne!(huge_angle, json, "fixture changed: fix the case");
+    let huge_scale = json.replacen("\"full_scale\": 8388608.0", "\"full_scale\": 1e300", 1);
+    let angle_blob = edited_blob(|b| {
+        let i = f64_at(b, 0.35);
+        b[i..i + 8].copy_from_slice(&1.0e6_f64.to_le_bytes());
+    });
+    let scale_blob = edited_blob(|b| {
+        let i = f64_at(b, 8_388_608.0);
+        b[i..i + 8].copy_from_slice(&1.0e300_f64.to_le_bytes());
+    });
+    let mut flipped = good.clone();
+    flipped[20] ^= 0x40;
+    let cases = vec![
+        case("truncated", "inspect {d}/p.cal", 1, "p.cal")
+            .file("p.cal", good[..good.len() - 9].to_vec()),
+        case("empty", "inspect {d}/p.cal", 1, "p.cal").file("p.cal", ""),
+        case("bad magic", "inspect {d}/p.cal", 1, "magic")
+            .file("p.cal", [b"XXXX".as_slice(), &good[4..]].concat()),
+        case("bad CRC", "inspect {d}/p.cal", 1, "CRC").file("p.cal", flipped.clone()),
+        case("trailing bytes", "inspect {d}/p.cal", 1, "p.cal")
+            .file("p.cal", [good.as_slice(), b"xx"].concat()),
+        case("oversized", "inspect {d}/p.cal", 1, "p.cal").file("p.cal", vec![0u8; 100_000]),
+        case("angle of 1e6 degrees", "inspect {d}/p.cal", 1, "alpha")
+            .file("p.cal", angle_blob.clone()),
+        case("full scale 1e300", "inspect {d}/p.cal", 1, "full_scale")
+            .file("p.cal", scale_blob.clone()),
+        case(
+            "survey with a 1e6-degree blob",
+            "survey {f}/survey-raw.csv --cal {d}/p.cal -o {d}/out",
+            1,
+            "alpha",
+        )
+        .file("p.cal", angle_blob),
+        case(
+            "survey with a bad-CRC blob",
+            "survey {f}/survey-raw.csv --cal {d}/p.cal -o {d}/out",
+            1,
+            "CRC",
+        )
+        .file("p.cal", flipped),
+        case(
+            "pack a 1e6-degree angle",
+            "pack {d}/c.json -o {d}/out",
+            1,
+            "alpha",
+        )
+        .file("c.json", huge_angle),
+        case(
+            "pack full scale 1e300",
+            "pack {d}/c.json -o {d}/out",
+            1,
+            "full_scale",
+        )
+        .file("c.json", huge_scale),
+        case(
+            "pack malformed JSON",
+            "pack {d}/c.json -o {d}/out",
+            1,
+            "c.json",
+        )
+        .file("c.json", "{\"probe_id\": "),
+        case(
+            "pack a missing field",
+            "pack {d}/c.json -o {d}/out",
+            1,
+            "magnetometer",
+        )
+        .file(
+            "c.json",
+            json.replace("\"magnetometer\"", "\"magnetometerX\""),
+        ),
+        case("pack NaN", "pack {d}/c.json -o {d}/out", 1, "c.json")
+            .file("c.json", json.replacen("2.5", "NaN", 1)),
+        case(
+            "pack a 20 MB file",
+            "pack {d}/c.json -o {d}/out",
+            1,
+            "c.json",
+        )
+        .file("c.json", format!("{json}{}", " ".repeat(20_000_000))),
+        case(
+            "pack into a missing folder",
+            "pack {f}/probe-model.json -o {d}/no/p.cal",
+            1,
+            "does not exist",
+        ),
+    ];
+    let n = cases.len();
+    report("blobs and JSON", n, run(cases));
+}
+
+#[test]
+fn filters() {
+    let cases = vec![
+        case(
+            "kaiser beta that overflows",
+            "filter design --taps 101 --cutoff 1 --window kaiser --beta 1000",
+            1,
+            "beta",
+        ),
+        case("zero taps", "filter design --taps 0 --cutoff 1", 1, "taps"),
+        case(
+            "even taps",
+            "filter design --taps 100 --cutoff 1",
+            1,
+            "taps",
+        ),
+        case(
+            "cutoff at Nyquist",
+            "filter design --taps 101 --cutoff 10",
+            1,
+            "cutoff",
+        ),
+        case(
+            "cutoff negative",
+            "filter design --taps 101 --cutoff -1",
+            1,
+            "cutoff",
+        ),
+        case("negative n", "filter design --f0 0.5 --n -2", 1, "n must"),
+        case("f0 zero", "filter design --f0 0", 1, "f0"),
+        case(
+            "unknown window",
+            "filter design --taps 101 --cutoff 1 --window triangle",
+            1,
+            "unknown window 'triangle'",
+        ),
+        case(
+            "attenuation 1e9",
+            "filter design --f0 0.5 --window kaiser --attenuation 1e9",
+            1,
+            "attenuation",
+        ),
+        case(
+            "fs NaN",
+            "filter design --taps 101 --cutoff 1 --fs NaN",
+            1,
+            "sample rate",
+        ),
+        case(
+            "apply: leading NaN row",
+            "filter apply {d}/in.csv -o {d}/out --taps 11 --cutoff 1",
+            1,
+            "in.csv:2",
+        )
+        .file("in.csv", raw("NaN,0,1,0,0,1\n0,0,1,0,0,1\n")),
+        case(
+            "apply: missing column",
+            "filter apply {d}/in.csv -o {d}/out --taps 11 --cutoff 1 --columns gx,qq",
+            1,
+            "qq",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "apply: negative max step",
+            "filter apply {d}/in.csv -o {d}/out --taps 11 --cutoff 1 --max-step -1",
+            1,
+            "max-step",
+        )
+        .file("in.csv", raw(ROW)),
+    ];
+    let n = cases.len();
+    report("filters", n, run(cases));
+}
+
+#[test]
+fn simulate() {
+    let truth = fs::read_to_string(fixtures().join("table1-truth.toml")).unwrap();
+    let cases = vec![
+        case(
+            "a billion samples",
+            "simulate --truth {f}/table1-truth.toml --samples 1000000000 -o {d}/out",
+            1,
+            "samples",
+        ),
+        case(
+            "NaN noise",
+            "simulate --truth {f}/table1-truth.toml --accel-noise NaN -o {d}/out",
+            1,
+            "accelerometer noise",
+        ),
+        case(
+            "negative noise",
+            "simulate --truth {f}/table1-truth.toml --mag-noise -1 -o {d}/out",
+            1,
+            "mag-noise",
+        ),
+        case(
+            "unknown design",
+            "simulate --truth {f}/table1-truth.toml --design nope -o {d}/out",
+            1,
+            "nope",
+        ),
+        case(
+            "truth with NaN",
+            "simulate --truth {d}/t.toml -o {d}/out",
+            1,
+            "t.toml",
+        )
+        .file("t.toml", truth.replacen("1.0077814787382877", "nan", 1)),
+        case(
+            "truth that cannot be sensed",
+            "simulate --truth {d}/t.toml -o {d}/out",
+            1,
+            "t.toml",
+        )
+        .file("t.toml", truth.replacen("1.0077814787382877", "0.0", 1)),
+        case(
+            "truth malformed",
+            "simulate --truth {d}/t.toml -o {d}/out",
+            1,
+            "t.toml",
+        )
+        .file("t.toml", "[field"),
+        case(
+            "output in a missing folder",
+            "simulate --truth {f}/table1-truth.toml -o {d}/no/s.csv",
+            1,
+            "does not exist",
+        ),
+    ];
+    let n = cases.len();
+    report("simulate", n, run(cases));
+}
