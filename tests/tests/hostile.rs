@@ -19,6 +19,10 @@ struct Case {
     args: &'static str,
     /// Files to create in the folder: (name, content).
     files: Vec<(&'static str, Vec<u8>)>,
+    /// Sparse files of zero bytes to create: (name, length).
+    sparse: Vec<(&'static str, u64)>,
+    /// Endless inputs (`/dev/zero`, char device 1,5) to create with `mknod`.
+    devices: Vec<&'static str>,
     /// Expected exit status.
     code: i32,
     /// Text stderr must contain (case-sensitive).
@@ -30,6 +34,8 @@ fn case(name: &'static str, args: &'static str, code: i32, says: &'static str) -
         name,
         args,
         files: vec![],
+        sparse: vec![],
+        devices: vec![],
         code,
         says,
     }
@@ -40,10 +46,35 @@ impl Case {
         self.files.push((name, content.into()));
         self
     }
+    fn sparse(mut self, name: &'static str, len: u64) -> Self {
+        self.sparse.push((name, len));
+        self
+    }
+    fn device(mut self, name: &'static str) -> Self {
+        self.devices.push(name);
+        self
+    }
 }
 
 /// Runs `cases`; returns a description of each failure.
 fn run(cases: Vec<Case>) -> Vec<String> {
+    run_on(cases, "")
+}
+
+/// True when running as root (`mknod` needs it).
+fn is_root() -> bool {
+    fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("Uid:"))
+                .map(|l| l.split_whitespace().nth(2) == Some("0"))
+        })
+        .unwrap_or(false)
+}
+
+/// Runs `cases` with `{p}` standing for `port`.
+fn run_on(cases: Vec<Case>, port: &str) -> Vec<String> {
     let mut failures = vec![];
     for c in cases {
         let d = tempfile::tempdir().unwrap();
@@ -51,12 +82,38 @@ fn run(cases: Vec<Case>) -> Vec<String> {
         for (n, content) in &c.files {
             fs::write(d.path().join(n), content).unwrap();
         }
+        for (n, len) in &c.sparse {
+            fs::File::create(d.path().join(n))
+                .unwrap()
+                .set_len(*len)
+                .unwrap();
+        }
+        if !c.devices.is_empty() && !is_root() {
+            use std::io::Write as _;
+            let _ = std::io::stderr().write_all(
+                format!(
+                    "NOTICE: hostile case '{}' SKIPPED: mknod of an endless input needs root\n",
+                    c.name
+                )
+                .as_bytes(),
+            );
+            continue;
+        }
+        for n in &c.devices {
+            let st = Command::new("mknod")
+                .arg(d.path().join(n))
+                .args(["c", "1", "5"])
+                .status()
+                .unwrap();
+            assert!(st.success(), "mknod failed");
+        }
         let before: BTreeSet<_> = listing(d.path());
         let args: Vec<String> = shell_words(c.args)
             .into_iter()
             .map(|a| {
                 a.replace("{d}", &d.path().display().to_string())
                     .replace("{f}", &fixtures().display().to_string())
+                    .replace("{p}", port)
             })
             .collect();
         let out = run_with_timeout(&args, Duration::from_secs(60));
@@ -350,6 +407,82 @@ fn survey_csv() {
             "in.csv",
         )
         .file("in.csv", raw(ROW)),
+        case(
+            "line of 100 kB",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "in.csv:2",
+        )
+        .file(
+            "in.csv",
+            format!("{HEADER}{},0,1,0,0,1\n", " ".repeat(100_000)),
+        ),
+        case(
+            "convergence 1e6",
+            "survey {d}/in.csv --declination 0 --convergence 1e6 -o {d}/out",
+            1,
+            "convergence",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "toolface switch negative",
+            "survey {d}/in.csv --toolface-switch -1 -o {d}/out",
+            1,
+            "toolface-switch",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "negative dip tolerance",
+            "survey {d}/in.csv --field-total 53650 --dip 60 --dip-tol -0.1 -o {d}/out",
+            1,
+            "dip-tol",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "gravity negative",
+            "survey {d}/in.csv --gravity -1 -o {d}/out",
+            1,
+            "gravity",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "field infinite",
+            "survey {d}/in.csv --field-total inf --dip 60 -o {d}/out",
+            1,
+            "field-total",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "JSON into a missing folder",
+            "survey {d}/in.csv --json -o {d}/no/out.json",
+            1,
+            "does not exist",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "bad row after good rows",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "in.csv:4",
+        )
+        .file("in.csv", raw(&format!("{ROW}{ROW}0,x,1,0,0,1\n"))),
+        case(
+            "BOM then a header",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "no data rows",
+        )
+        .file(
+            "in.csv",
+            [b"\xEF\xBB\xBF".as_slice(), HEADER.as_bytes()].concat(),
+        ),
+        case(
+            "NUL bytes, no newline",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "in.csv:1",
+        )
+        .sparse("in.csv", 1_000_000),
     ];
     let n = cases.len();
     report("survey CSV", n, run(cases));
@@ -412,6 +545,15 @@ fn stand_csv() {
             .file("s.csv", stand_rows("")),
         case("BOM before comments", "fit {d}/s.csv -o {d}/out", 1, "no data rows")
             .file("s.csv", [b"\xEF\xBB\xBF".as_slice(), &stand_rows("")].concat()),
+        case("dip flag -91", "fit {f}/stand.csv --dip -91 -o {d}/out", 1, "dip"),
+        case("field flag NaN", "fit {f}/stand.csv --field-total NaN -o {d}/out", 1, "field"),
+        case("declination flag 1e6", "fit {f}/stand.csv --declination 1e6 -o {d}/out", 1, "declination"),
+        case("contradicting probe ids", "fit {d}/s.csv -o {d}/out", 1, "probe")
+            .file("s.csv", [b"# probe = A\n# probe = B\n".as_slice(), &stand_with("# field_total_nt = 53650\n# dip_deg = 57.16\n")].concat()),
+        case("line of 100 kB", "fit {d}/s.csv -o {d}/out", 1, "s.csv:4")
+            .file("s.csv", stand_rows(&format!("P1,{},0,0,0,-0.17,0.98,0,20000,50000\n", "1".repeat(100_000)))),
+        case("field 20 percent off the data", "fit {d}/s.csv -o {d}/out", 1, "dip")
+            .file("s.csv", stand_with("# field_total_nt = 53650\n# dip_deg = 58.5\n")),
     ];
     let n = cases.len();
     report("stand CSV", n, run(cases));
@@ -528,6 +670,62 @@ fn blobs_and_json() {
             1,
             "does not exist",
         ),
+        case("pack w_xy 0.5", "pack {d}/c.json -o {d}/out", 1, "w_xy").file(
+            "c.json",
+            json.replacen("\"w_xy\": 0.0021", "\"w_xy\": 0.5", 1),
+        ),
+        case(
+            "pack a negative scale c1",
+            "pack {d}/c.json -o {d}/out",
+            1,
+            "c1",
+        )
+        .file("c.json", json.replacen("2.5,", "-2.5,", 1)),
+        case(
+            "pack a bias of 1e6 scales",
+            "pack {d}/c.json -o {d}/out",
+            1,
+            "c0",
+        )
+        .file("c.json", json.replacen("0.012,", "2500000.0,", 1)),
+        case(
+            "pack full scale 1e-300",
+            "pack {d}/c.json -o {d}/out",
+            1,
+            "full_scale",
+        )
+        .file(
+            "c.json",
+            json.replacen("\"full_scale\": 8388608.0", "\"full_scale\": 1e-300", 1),
+        ),
+        case("inspect a 100 MB file", "inspect {d}/p.cal", 1, "p.cal").sparse("p.cal", 100_000_000),
+        case(
+            "pack a 100 MB file",
+            "pack {d}/c.json -o {d}/out",
+            1,
+            "c.json",
+        )
+        .sparse("c.json", 100_000_000),
+        case(
+            "survey --cal a 100 MB file",
+            "survey {f}/survey-raw.csv --cal {d}/p.cal -o {d}/out",
+            1,
+            "p.cal",
+        )
+        .sparse("p.cal", 100_000_000),
+        case(
+            "inspect a missing blob",
+            "inspect {d}/nope.cal",
+            1,
+            "nope.cal",
+        ),
+        case("inspect a directory", "inspect {d}", 1, "directory"),
+        case(
+            "pack into a directory",
+            "pack {f}/probe-model.json -o {d}",
+            1,
+            "is a directory",
+        ),
     ];
     let n = cases.len();
     report("blobs and JSON", n, run(cases));
@@ -602,6 +800,57 @@ fn filters() {
             "max-step",
         )
         .file("in.csv", raw(ROW)),
+        case(
+            "negative beta",
+            "filter design --taps 101 --cutoff 1 --window kaiser --beta -1",
+            1,
+            "beta",
+        ),
+        case(
+            "NaN beta",
+            "filter design --taps 101 --cutoff 1 --window kaiser --beta NaN",
+            1,
+            "beta",
+        ),
+        case(
+            "taps CSV in a missing folder",
+            "filter design --taps 11 --cutoff 1 --taps-csv {d}/no/t.csv",
+            1,
+            "does not exist",
+        ),
+        case(
+            "plot in a missing folder",
+            "filter design --taps 11 --cutoff 1 --plot {d}/no/p.svg",
+            1,
+            "does not exist",
+        ),
+        case(
+            "apply: output in a missing folder",
+            "filter apply {d}/in.csv -o {d}/no/o.csv --taps 11 --cutoff 1",
+            1,
+            "does not exist",
+        )
+        .file("in.csv", raw(ROW)),
+        case(
+            "apply: NaN max step",
+            "filter apply {d}/in.csv -o {d}/out --taps 11 --cutoff 1 --max-step-g NaN",
+            1,
+            "max-step-g",
+        )
+        .file("in.csv", raw(ROW)),
+        case("negative Ct", "filter design --f0 0.5 --ct -1", 1, "Ct"),
+        case(
+            "negative sample rate",
+            "filter design --taps 11 --cutoff 1 --fs -20",
+            1,
+            "sample rate",
+        ),
+        case(
+            "tiny transition, huge order",
+            "filter design --f0 0.5 --ct 1e-12",
+            1,
+            "taps",
+        ),
     ];
     let n = cases.len();
     report("filters", n, run(cases));
@@ -662,7 +911,112 @@ fn simulate() {
             1,
             "does not exist",
         ),
+        case(
+            "negative dial noise",
+            "simulate --truth {f}/table1-truth.toml --dial-noise -1 -o {d}/out",
+            1,
+            "dial-noise",
+        ),
+        case(
+            "zero samples",
+            "simulate --truth {f}/table1-truth.toml --samples 0 -o {d}/out",
+            1,
+            "samples",
+        ),
+        case(
+            "truth of 100 MB",
+            "simulate --truth {d}/t.toml -o {d}/out",
+            1,
+            "t.toml",
+        )
+        .sparse("t.toml", 100_000_000),
     ];
     let n = cases.len();
     report("simulate", n, run(cases));
+}
+
+#[test]
+fn endless_inputs() {
+    // A `/dev/zero`-like device in the case's folder: every reader must stop at
+    // its bound, not at the end of the input (there is none).
+    let cases = vec![
+        case("inspect", "inspect {d}/z", 1, "z").device("z"),
+        case("pack", "pack {d}/z -o {d}/out", 1, "z").device("z"),
+        case("survey", "survey {d}/z -o {d}/out", 1, "z:1").device("z"),
+        case(
+            "survey --cal",
+            "survey {f}/survey-raw.csv --cal {d}/z -o {d}/out",
+            1,
+            "z",
+        )
+        .device("z"),
+        case("fit", "fit {d}/z -o {d}/out", 1, "z:1").device("z"),
+        case(
+            "filter apply",
+            "filter apply {d}/z -o {d}/out --taps 11 --cutoff 1",
+            1,
+            "z:1",
+        )
+        .device("z"),
+        case(
+            "simulate --truth",
+            "simulate --truth {d}/z -o {d}/out",
+            1,
+            "z",
+        )
+        .device("z"),
+        case(
+            "simulate --design",
+            "simulate --truth {f}/table1-truth.toml --design {d}/z -o {d}/out",
+            1,
+            "z:1",
+        )
+        .device("z"),
+    ];
+    let n = cases.len();
+    report("endless inputs", n, run(cases));
+}
+
+#[test]
+fn probe() {
+    // A pseudo-terminal with nothing on the other end: every case must be
+    // refused before the tool talks to the probe (it would time out otherwise).
+    use serialport::SerialPort as _;
+    let (_master, slave) = serialport::TTYPort::pair().expect("a PTY pair");
+    let port = slave.name().expect("the PTY's name");
+    let cases = vec![
+        case("capture --dip 95", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total 53650 --dip 95 -o {d}/s.csv", 1, "dip"),
+        case("capture --dip -91", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total 53650 --dip -91 -o {d}/s.csv", 1, "dip"),
+        case("capture --field-total 0", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total 0 --dip 57 -o {d}/s.csv", 1, "field-total"),
+        case("capture --field-total -5", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total -5 --dip 57 -o {d}/s.csv", 1, "field-total"),
+        case("capture --field-total NaN", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total NaN --dip 57 -o {d}/s.csv", 1, "field-total"),
+        case("capture --declination 1e6", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total 53650 --dip 57 --declination 1e6 -o {d}/s.csv", 1, "declination"),
+        case("capture --samples 0", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total 53650 --dip 57 --samples 0 -o {d}/s.csv", 1, "samples"),
+        case("capture --design nope", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total 53650 --dip 57 --design nope -o {d}/s.csv", 1, "nope"),
+        case("capture into a missing folder", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total 53650 --dip 57 -o {d}/missing/dir/x.csv", 1, "does not exist"),
+        case("capture into a directory", "probe --port {p} --timeout-ms 200 --attempts 1 capture --auto-stand --field-total 53650 --dip 57 -o {d}", 1, "is a directory"),
+        case("stream --field-total 0", "probe --port {p} --timeout-ms 200 --attempts 1 stream --field-total 0 --dip 60", 1, "field-total"),
+        case("stream --dip 95", "probe --port {p} --timeout-ms 200 --attempts 1 stream --field-total 53650 --dip 95", 1, "dip"),
+        case("stream --csv into a missing folder", "probe --port {p} --timeout-ms 200 --attempts 1 stream --csv -o {d}/no/s.csv", 1, "does not exist"),
+        case("download into a missing folder", "probe --port {p} --timeout-ms 200 --attempts 1 download -o {d}/no/p.cal", 1, "does not exist"),
+        case("download into a directory", "probe --port {p} --timeout-ms 200 --attempts 1 download -o {d}", 1, "is a directory"),
+        case("upload a bad-CRC blob", "probe --port {p} --timeout-ms 200 --attempts 1 upload {d}/p.cal", 1, "CRC")
+            .file("p.cal", {
+                let mut b = blob();
+                b[20] ^= 0x40;
+                b
+            }),
+        case("upload a 1e6-degree blob", "probe --port {p} --timeout-ms 200 --attempts 1 upload {d}/p.cal", 1, "alpha")
+            .file("p.cal", edited_blob(|b| {
+                let i = f64_at(b, 0.35);
+                b[i..i + 8].copy_from_slice(&1.0e6_f64.to_le_bytes());
+            })),
+        case("upload a 100 MB file", "probe --port {p} --timeout-ms 200 --attempts 1 upload {d}/p.cal", 1, "p.cal")
+            .sparse("p.cal", 100_000_000),
+        case("upload a missing file", "probe --port {p} --timeout-ms 200 --attempts 1 upload {d}/nope.cal", 1, "nope.cal"),
+        case("orient --inc NaN", "probe --port {p} --timeout-ms 200 --attempts 1 orient --inc NaN --azi 0 --hs 0", 1, "inc"),
+        case("orient --azi 1e9", "probe --port {p} --timeout-ms 200 --attempts 1 orient --inc 10 --azi 1e9 --hs 0", 1, "azi"),
+    ];
+    let n = cases.len();
+    report("probe", n, run_on(cases, &port));
 }

@@ -81,13 +81,34 @@ pub struct Truth {
     pub magnetometer: TriadModel<f64>,
 }
 
+/// Largest truth file read, bytes.
+pub const MAX_TRUTH_BYTES: u64 = 1024 * 1024;
+
 impl Truth {
     /// Reads a truth from a `.toml` or `.json` file, checking it.
     pub fn read(path: &Path) -> Result<Self, TruthError> {
-        let text = std::fs::read_to_string(path).map_err(|source| TruthError::Read {
+        let read_error = |source| TruthError::Read {
             at: Location::file(path),
             source,
-        })?;
+        };
+        // Bounded: a truth is a few kilobytes; an endless input is not read to
+        // its end.
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(
+            &mut std::io::Read::take(
+                std::fs::File::open(path).map_err(read_error)?,
+                MAX_TRUTH_BYTES + 1,
+            ),
+            &mut bytes,
+        )
+        .map_err(read_error)?;
+        if bytes.len() as u64 > MAX_TRUTH_BYTES {
+            return Err(read_error(std::io::Error::other(format!(
+                "too large: more than {MAX_TRUTH_BYTES} bytes"
+            ))));
+        }
+        let text = String::from_utf8(bytes)
+            .map_err(|_| read_error(std::io::Error::other("not valid UTF-8 text")))?;
         let truth: Truth = if path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"))

@@ -82,8 +82,9 @@ impl FitArgs {
         ] {
             positive_finite(n, v)?;
         }
-        if let Some(v) = self.field_total {
-            positive_finite("field-total", v)?;
+        super::reference_field(1.0, self.field_total, self.dip)?;
+        if let Some(d) = self.declination {
+            super::angle("declination", d, 180.0)?;
         }
         Ok(())
     }

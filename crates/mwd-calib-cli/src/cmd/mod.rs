@@ -74,7 +74,8 @@ pub(crate) fn json_text(value: &impl Serialize) -> Result<String> {
 /// A stand design by name (`standard-24`, `table1`) or from a CSV file.
 pub(crate) fn design(name: &str) -> Result<Vec<mwd_calib::simulate::DesignedPosition>> {
     let path = std::path::Path::new(name);
-    Ok(if path.is_file() {
+    // Anything that exists is read as a file (a FIFO or device too, bounded).
+    Ok(if path.exists() {
         mwd_calib::simulate::design_file(path)?
     } else {
         mwd_calib::simulate::named_design(name)?
