@@ -70,12 +70,13 @@ fn surveys_the_fixture_through_its_blob_to_a_file() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "id,t,inc,azi,azi_true,gtf,mtf,toolface,toolface_kind,g_total,b_total,dip,qc_g_total,qc_b_total,qc_dip,qc"
+        "id,t,inc,azi,azi_true,gtf,mtf,toolface,toolface_kind,g_total,b_total,dip,range,qc_g_total,qc_b_total,qc_dip,qc"
     );
+    assert!(text.lines().skip(1).all(|l| l.contains(",ok,")), "{text}");
     // Vertical: azimuth and GTF empty, MTF reported.
     assert_eq!(
         lines.next().unwrap(),
-        "S00,0.00,0.000000,,,,52.500000,52.500000,mtf,1.0000000,53650.000,57.160000,pass,pass,pass,pass"
+        "S00,0.00,0.000000,,,,52.500000,52.500000,mtf,1.0000000,53650.000,57.160000,ok,pass,pass,pass,pass"
     );
     let s06 = text.lines().find(|l| l.starts_with("S06,")).unwrap();
     assert!(
@@ -89,12 +90,21 @@ fn surveys_the_fixture_through_its_blob_to_a_file() {
 #[test]
 fn uncorrected_counts_fail_qc() {
     // Counts taken as g: Gtotal is millions, every row fails QC but still surveys.
-    tool()
+    let out = tool()
         .arg("survey")
         .arg(fixture("survey-raw.csv"))
         .assert()
         .success()
-        .stdout(predicate::str::contains(",fail\n"));
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8(out).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert!(rows.len() >= 10, "{text}");
+    for r in rows {
+        // Every row, not just one: Gtotal is millions of "g".
+        assert!(r.ends_with(",fail,,,fail"), "{r}");
+    }
 }
 
 /// Each malformed file: exit status, message naming file, line and column, and no

@@ -224,7 +224,8 @@ fn bad_design_parameters_are_refused() {
         paper(0.5, 0.8, WindowFamily::Kaiser, None),
         Err(DesignError::AttenuationRequired)
     );
-    // A transition so narrow the order explodes.
+    // A transition so narrow the order explodes: the estimate is reported, not a
+    // saturated count.
     assert!(matches!(
         FirSpec::Paper {
             sample_rate: 20.0,
@@ -235,7 +236,7 @@ fn bad_design_parameters_are_refused() {
             attenuation_db: None
         }
         .plan(),
-        Err(DesignError::TooManyTaps { .. })
+        Err(DesignError::OrderTooLarge { .. })
     ));
     // Blackman needs 185 taps: too many for a 111-tap filter, and for a 111 buffer.
     let h = taps_of(FirSpec::Paper {

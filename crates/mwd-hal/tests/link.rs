@@ -187,42 +187,60 @@ fn another_protocol_version_is_refused() {
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(5000))]
 
+    /// Random bytes are refused, not only survived: a random frame passes CRC-32
+    /// with odds 2⁻³², so nothing may decode.
     #[test]
     fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2000)) {
-        let _ = decode_all::<Response>(&bytes);
-        let _ = decode_all::<Request>(&bytes);
+        prop_assert!(decode_all::<Response>(&bytes).0.is_empty());
+        prop_assert!(decode_all::<Request>(&bytes).0.is_empty());
     }
 
-    /// Anything decoded from arbitrary bytes had a matching CRC: re-encoding it gives
-    /// a frame that decodes to the same message.
+    /// Random payloads behind a valid version and CRC reach the postcard decoder:
+    /// each frame gives exactly one outcome, and a message that decodes is one
+    /// that round-trips through the encoder (nothing invented).
     #[test]
-    fn decoded_messages_always_carry_a_valid_crc(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
-        let (ok, _) = decode_all::<Request>(&bytes);
+    fn decoded_messages_always_carry_a_valid_crc(body in proptest::collection::vec(any::<u8>(), 0..600)) {
+        let mut raw = vec![PROTOCOL_VERSION];
+        raw.extend_from_slice(&body);
+        let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);
+        raw.extend_from_slice(&crc.to_le_bytes());
+        let mut frame = vec![0u8];
+        frame.extend(cobs::encode_vec(&raw));
+        frame.push(0);
+        let (ok, bad) = decode_all::<Request>(&frame);
+        prop_assert_eq!(ok.len() + bad.len(), 1, "one frame, one outcome");
         for m in ok {
             prop_assert_eq!(decode_all::<Request>(&encode(&m)).0, vec![m]);
         }
+        // The same frame with its CRC broken is refused.
+        let mut broken = raw.clone();
+        let last = broken.len() - 1;
+        broken[last] ^= 0x01;
+        let mut frame = vec![0u8];
+        frame.extend(cobs::encode_vec(&broken));
+        frame.push(0);
+        prop_assert!(decode_all::<Request>(&frame).0.is_empty());
     }
 
-    /// Random corruption of a valid stream: only original messages come out, in order.
+    /// Valid frames mixed into random bytes: every one comes out, in order, and
+    /// nothing else (each frame is preceded by a 0x00, as senders do).
     #[test]
     fn corrupted_streams_yield_only_original_messages(
-        flips in proptest::collection::vec((0usize..4000, 0u8..8), 0..20),
-        drops in proptest::collection::vec(0usize..4000, 0..5),
+        picks in proptest::collection::vec(0usize..6, 1..25),
+        garbage in proptest::collection::vec(proptest::collection::vec(any::<u8>(), 0..80), 25),
     ) {
         let msgs = messages();
-        let mut stream: Vec<u8> = msgs.iter().cycle().take(20).flat_map(encode).collect();
-        for (i, bit) in flips {
-            let n = stream.len();
-            stream[i % n] ^= 1 << bit;
-        }
-        for d in drops {
-            let n = stream.len();
-            stream.remove(d % n);
+        let mut stream = Vec::new();
+        let mut want = Vec::new();
+        for (k, g) in picks.iter().zip(&garbage) {
+            stream.extend_from_slice(g);
+            stream.push(0);
+            let m = msgs[k % msgs.len()].clone();
+            stream.extend(encode(&m));
+            want.push(m);
         }
         let (ok, _) = decode_all::<Response>(&stream);
-        for m in &ok {
-            prop_assert!(msgs.contains(m));
-        }
+        prop_assert_eq!(ok, want);
     }
 }
 

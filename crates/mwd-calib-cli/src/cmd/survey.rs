@@ -127,7 +127,14 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     let mut reader =
         RowReader::open(&a.input, &survey_cmd::RAW_COLUMNS).map_err(InputError::from)?;
     let mut out = Output::open(a.output.as_deref())?;
-    let io = |e: std::io::Error| anyhow::anyhow!("cannot write the output: {e}");
+    let to_stdout = a.output.as_deref().is_none_or(|o| o == Path::new("-"));
+    let io = |e: std::io::Error| {
+        if to_stdout {
+            anyhow::anyhow!("cannot write to standard output: {e}")
+        } else {
+            anyhow::anyhow!("cannot write the output: {e}")
+        }
+    };
     if a.json {
         let mut first = true;
         survey_cmd::survey_rows(&mut reader, &s, |r| -> Result<()> {
@@ -147,10 +154,12 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         out.write_all(b"\n]\n").map_err(io)?;
     } else {
         let mut w = csv::Writer::from_writer(&mut out);
-        w.write_record(survey_cmd::csv_header(reader.columns(), &s))?;
+        w.write_record(survey_cmd::csv_header(reader.columns(), &s))
+            .map_err(|e| io(e.into()))?;
         survey_cmd::survey_rows(&mut reader, &s, |r| -> Result<()> {
             // The csv writer quotes an id that needs it.
-            w.write_record(survey_cmd::csv_fields(r, &s))?;
+            w.write_record(survey_cmd::csv_fields(r, &s))
+                .map_err(|e| io(e.into()))?;
             Ok(())
         })?;
         w.flush().map_err(io)?;
