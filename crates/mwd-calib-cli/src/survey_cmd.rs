@@ -190,7 +190,7 @@ fn survey_row(
         RAW_COLUMNS
             .iter()
             .zip(raw.iter().zip(fs))
-            .filter(|(_, (v, fs))| !(v.abs() <= RANGE_LIMIT * fs))
+            .filter(|(_, (v, fs))| v.is_nan() || v.abs() > RANGE_LIMIT * fs)
             .map(|(c, _)| *c)
             .collect::<Vec<_>>()
     });

@@ -280,7 +280,7 @@ pub fn build(
     let mut summary = summary(&positions, spec);
     let dip_tol = mwd_core::QcLimits::<f64>::industry().dip;
     let dip_off = fit.fitted_dip_deg - stand.field.dip;
-    if !(dip_off.abs() <= dip_tol) {
+    if dip_off.is_nan() || dip_off.abs() > dip_tol {
         summary.field_failures.push(format!(
             "the stand data give a local dip of {:.3}° but the reference dip is {:.3}° ({:+.3}°, beyond the {dip_tol}° dip tolerance): the reference field or the stand is wrong",
             fit.fitted_dip_deg, stand.field.dip, dip_off
