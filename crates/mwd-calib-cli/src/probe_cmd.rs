@@ -186,10 +186,9 @@ pub fn stream(
             } else {
                 if !s.calibrated && !warned_uncalibrated {
                     warned_uncalibrated = true;
-                    write_output(
-                        None,
-                        b"note: the probe has no calibration: its surveys are of raw ADC counts \
-                          (G and B in counts), not g and nT; upload a blob first\n",
+                    emit(
+                        "note: the probe has no calibration: its surveys are of raw ADC counts \
+                         (G and B in counts), not g and nT; upload a blob first\n",
                     )?;
                 }
                 let (g_unit, b_unit) = if s.calibrated {

@@ -250,28 +250,32 @@ fn surveys_carry_qc_against_the_reference_field() {
     assert_eq!(last(&mut p).qc, QcFlags(checked), "within the limits");
 }
 
-/// A blob that is valid in f64 but not in the probe's f32 (a magnetometer offset
-/// of 1e39 nT is finite in f64 and infinite in f32; a full scale of 1e-50 is
-/// positive in f64 and zero in f32) is refused, and the old calibration stays:
-/// before, the probe took it and its surveys stopped without a word.
+/// A blob whose numbers would not survive the probe's f32 (a full scale of 1e-50
+/// is zero in f32, a magnetometer scale of 1e39 infinite) is refused, and the old
+/// calibration stays: before, the probe took such a blob and its surveys stopped
+/// without a word. (The blob's plausibility bounds refuse these at decoding now;
+/// the probe's own f32 check stays behind them.)
 #[test]
 fn a_blob_that_overflows_in_f32_is_refused() {
     let mut state = PipelineState::new();
     let mut p = server(&mut state, "test", false);
     let good = blob("GOOD");
     assert_eq!(set(&mut p, &good), Response::Ack(Command::SetCalibration));
-    let mut offset = ProbeModel::<f64>::identity();
-    offset.magnetometer.axes[0].coefficients[0] = 1e39;
-    let mut scale = ProbeModel::<f64>::identity();
-    scale.accelerometer.axes[2].full_scale = 1e-50;
-    for m in [offset, scale] {
-        let bytes = Calibration::new("BAD", 0, m).unwrap().to_bytes().unwrap();
+    let scale = 8_388_608.0 / COUNTS_PER_NT;
+    for (find, put) in [(8_388_608.0_f64, 1e-50_f64), (scale, 1e39)] {
+        // Edit the bytes and reseal the CRC: a deliberate edit, not an accident.
+        let mut b = good[..good.len() - 4].to_vec();
+        let at = b.windows(8).position(|w| w == find.to_le_bytes()).unwrap();
+        b[at..at + 8].copy_from_slice(&put.to_le_bytes());
+        let crc = mwd_core::crc32::Crc32::checksum(&b);
+        b.extend_from_slice(&crc.to_le_bytes());
         assert_eq!(
-            set(&mut p, &bytes),
+            set(&mut p, &b),
             Response::Nack {
                 command: Command::SetCalibration,
                 reason: NackReason::BadBlob(BlobFault::Coefficient)
-            }
+            },
+            "{find} → {put}"
         );
     }
     assert_eq!(p.calibration(), Some(good.as_slice()));
