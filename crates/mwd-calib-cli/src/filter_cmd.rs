@@ -4,9 +4,10 @@ use crate::input::{InputError, Location};
 use anyhow::{anyhow, bail, Context, Result};
 use mwd_calib::raw_csv::Table;
 use mwd_core::filter::{
-    magnitude_response, FirCoefficients, FirPlan, FirSpec, FirState, LimitConfig, LimitFilter,
-    LimitOutcome, Window, WindowFamily,
+    magnitude_response, FirCoefficients, FirPlan, FirSpec, LimitConfig, LimitOutcome, Window,
+    WindowFamily,
 };
+use mwd_core::pipeline::ChannelFilter;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -310,33 +311,32 @@ fn apply_n<const N: usize>(
         let cfg = match limits.for_column(c) {
             Some(v) => LimitConfig::new(v, limits.reacquire_after)
                 .map_err(|e| anyhow!("column '{c}': {e}"))?,
-            // Off: a deviation nothing finite exceeds.
-            None => LimitConfig::new(f64::MAX, 0).map_err(|e| anyhow!("{e}"))?,
+            None => LimitConfig::disabled(),
         };
         index.push((i, c.clone(), cfg));
     }
-    // One limit filter and FIR state per column (boxed: a state is 2·N values).
-    let mut states: Vec<(LimitFilter<f64>, Box<FirState<f64, N>>, usize)> = index
+    // Each column is one channel of the probe's pipeline: limit filter, then FIR
+    // (boxed: a channel's state is 2·N values), and how often it held.
+    let mut states: Vec<(Box<ChannelFilter<f64, N>>, usize)> = index
         .iter()
-        .map(|_| (LimitFilter::new(), Box::new(FirState::new()), 0))
+        .map(|_| (Box::new(ChannelFilter::new()), 0))
         .collect();
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(table.columns())
         .context("cannot write CSV")?;
     for row in table.rows() {
         let mut cells: Vec<String> = row.cells().map(str::to_string).collect();
-        for ((i, name, cfg), (limit, fir_state, held)) in index.iter().zip(states.iter_mut()) {
+        for ((i, name, cfg), (channel, held)) in index.iter().zip(states.iter_mut()) {
             let x = row.number(name)?;
-            let first = limit.last().is_none();
-            let (y, outcome) = limit.process(cfg, x);
-            let y = y.unwrap_or(x);
-            if first {
-                fir_state.prime(y);
-            }
+            let (out, outcome) = channel.process(cfg, &fir, x).ok_or_else(|| {
+                InputError::new(
+                    Location::line(table.path(), row.line()),
+                    format!("column '{name}': not a finite number"),
+                )
+            })?;
             if outcome == LimitOutcome::Held {
                 *held += 1;
             }
-            let out = fir_state.process(&fir, y);
             if let Some(c) = cells.get_mut(*i) {
                 *c = format!("{out}");
             }
@@ -349,7 +349,7 @@ fn apply_n<const N: usize>(
     let held = index
         .iter()
         .zip(&states)
-        .map(|((_, n, _), (_, _, h))| (n.clone(), *h))
+        .map(|((_, n, _), (_, h))| (n.clone(), *h))
         .collect();
     Ok((
         String::from_utf8(bytes).context("CSV output is not UTF-8")?,

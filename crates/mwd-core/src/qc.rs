@@ -15,6 +15,13 @@ pub struct ReferenceField<T> {
     pub dip: Option<T>,
 }
 
+/// Industry tolerance on | |G| − 1 g |, g (the one place this number is written).
+pub const INDUSTRY_G_TOTAL_G: f64 = 0.0025;
+/// Industry tolerance on | |B| − reference |, nT.
+pub const INDUSTRY_B_TOTAL_NT: f64 = 300.0;
+/// Industry tolerance on | dip − reference |, degrees.
+pub const INDUSTRY_DIP_DEG: f64 = 0.45;
+
 /// Allowed deviations from the reference field.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QcLimits<T> {
@@ -107,12 +114,13 @@ impl<T: Real> QcLimits<T> {
         })
     }
 
-    /// Industry tolerances (DESIGN.md): 2.5 mg, 300 nT, 0.45°, with gravity in g.
+    /// Industry tolerances (docs/DESIGN.md, "QC"): 2.5 mg, 300 nT, 0.45°, with
+    /// gravity in g.
     pub fn industry() -> Self {
         Self {
-            g_total: T::of(0.0025),
-            b_total: T::of(300.0),
-            dip: T::of(0.45),
+            g_total: T::of(INDUSTRY_G_TOTAL_G),
+            b_total: T::of(INDUSTRY_B_TOTAL_NT),
+            dip: T::of(INDUSTRY_DIP_DEG),
         }
     }
 }

@@ -44,13 +44,13 @@ pub struct SurveyArgs {
     #[arg(long, allow_hyphen_values = true, requires = "declination")]
     convergence: Option<f64>,
     /// Gtotal tolerance, mg (thousandths of the reference gravity).
-    #[arg(long, default_value_t = 2.5, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = mwd_core::qc::INDUSTRY_G_TOTAL_G * 1e3, allow_negative_numbers = true)]
     g_tol_mg: f64,
     /// Btotal tolerance, nT.
-    #[arg(long, default_value_t = 300.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = mwd_core::qc::INDUSTRY_B_TOTAL_NT, allow_negative_numbers = true)]
     b_tol: f64,
     /// Dip tolerance, degrees.
-    #[arg(long, default_value_t = 0.45, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = mwd_core::qc::INDUSTRY_DIP_DEG, allow_negative_numbers = true)]
     dip_tol: f64,
     /// Inclination below which magnetic toolface is reported, degrees.
     #[arg(long, default_value_t = mwd_core::DEFAULT_TOOLFACE_SWITCH_DEG, allow_negative_numbers = true)]
