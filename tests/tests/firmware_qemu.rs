@@ -220,11 +220,7 @@ fn firmware_in_qemu_matches_the_host() {
     let mut worst = (0.0_f64, 0.0_f64);
     let mut compared = 0;
     // The simulated probe's field (fixtures/table1-truth.toml), as the QC reference.
-    let reference = mwd_core::ReferenceField {
-        gravity: 1.0_f32,
-        b_total: Some(53_650.0),
-        dip: Some(57.16),
-    };
+    let reference = mwd_core::ReferenceField::new(1.0_f32, Some(53_650.0), Some(57.16)).unwrap();
     assert_eq!(
         link.request(&Request::SetReference {
             b_total: 53_650.0,

@@ -41,11 +41,7 @@ impl Default for SurveySettings {
     fn default() -> Self {
         Self {
             correction: ProbeCorrection::new(&ProbeModel::identity()),
-            reference: ReferenceField {
-                gravity: 1.0,
-                b_total: None,
-                dip: None,
-            },
+            reference: ReferenceField::gravity_only(),
             limits: QcLimits::industry(),
             azimuth_reference: None,
             toolface_switch: mwd_core::DEFAULT_TOOLFACE_SWITCH_DEG,

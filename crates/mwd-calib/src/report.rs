@@ -260,12 +260,12 @@ pub fn build(
 ) -> FitReport {
     let before = ProbeCorrection::new(&ProbeModel::<f64>::identity());
     let after = ProbeCorrection::new(&fit.model());
+    // The stand reader checked the field; should it still be unusable, the verdict
+    // fails below, saying so, and QC checks |G| only.
+    let reference =
+        mwd_core::ReferenceField::new(1.0, Some(stand.field.b_total), Some(stand.field.dip));
     let check = SurveyCheck {
-        reference: mwd_core::ReferenceField {
-            gravity: 1.0,
-            b_total: Some(stand.field.b_total),
-            dip: Some(stand.field.dip),
-        },
+        reference: reference.unwrap_or_else(|_| mwd_core::ReferenceField::gravity_only()),
         limits: mwd_core::QcLimits::industry(),
     };
     let positions: Vec<PositionReport> = stand
@@ -278,13 +278,18 @@ pub fn build(
         })
         .collect();
     let mut summary = summary(&positions, spec);
-    let dip_tol = mwd_core::QcLimits::<f64>::industry().dip;
+    let dip_tol = mwd_core::QcLimits::<f64>::industry().dip();
     let dip_off = fit.fitted_dip_deg - stand.field.dip;
     if dip_off.is_nan() || dip_off.abs() > dip_tol {
         summary.field_failures.push(format!(
             "the stand data give a local dip of {:.3}° but the reference dip is {:.3}° ({:+.3}°, beyond the {dip_tol}° dip tolerance): the reference field or the stand is wrong",
             fit.fitted_dip_deg, stand.field.dip, dip_off
         ));
+    }
+    if let Err(e) = reference {
+        summary
+            .field_failures
+            .push(format!("the reference field is unusable: {e}"));
     }
     summary.pass = summary.pass && summary.field_failures.is_empty();
     let mut warnings = fit.warnings.clone();

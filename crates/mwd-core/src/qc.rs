@@ -4,15 +4,16 @@
 
 use crate::{Real, Survey};
 
-/// The field a survey is checked against.
+/// The field a survey is checked against. Built only by [`ReferenceField::new`] (or
+/// [`ReferenceField::gravity_only`]), so every one in use has been checked.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReferenceField<T> {
     /// Expected `|G|` (1 in g).
-    pub gravity: T,
+    pub(crate) gravity: T,
     /// Expected `|B|`, nT; `None` to skip the Btotal check.
-    pub b_total: Option<T>,
+    pub(crate) b_total: Option<T>,
     /// Expected dip, degrees; `None` to skip the dip check.
-    pub dip: Option<T>,
+    pub(crate) dip: Option<T>,
 }
 
 /// Industry tolerance on | |G| − 1 g |, g (the one place this number is written).
@@ -22,15 +23,16 @@ pub const INDUSTRY_B_TOTAL_NT: f64 = 300.0;
 /// Industry tolerance on | dip − reference |, degrees.
 pub const INDUSTRY_DIP_DEG: f64 = 0.45;
 
-/// Allowed deviations from the reference field.
+/// Allowed deviations from the reference field. Built only by [`QcLimits::new`] or
+/// [`QcLimits::industry`], so every one in use is finite and ≥ 0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QcLimits<T> {
     /// Allowed `| |G| − gravity |`, in the gravity unit.
-    pub g_total: T,
+    pub(crate) g_total: T,
     /// Allowed `| |B| − b_total |`, nT.
-    pub b_total: T,
+    pub(crate) b_total: T,
     /// Allowed `| dip − reference |`, degrees.
-    pub dip: T,
+    pub(crate) dip: T,
 }
 
 /// Why a reference field or a set of QC limits was refused.
@@ -92,6 +94,49 @@ impl<T: Real> ReferenceField<T> {
             b_total,
             dip,
         })
+    }
+}
+
+impl<T: Real> ReferenceField<T> {
+    /// Gravity `1` (g), and no magnetic reference: only |G| is checked.
+    pub fn gravity_only() -> Self {
+        Self {
+            gravity: T::one(),
+            b_total: None,
+            dip: None,
+        }
+    }
+
+    /// Expected `|G|`.
+    pub fn gravity(&self) -> T {
+        self.gravity
+    }
+
+    /// Expected `|B|`, nT, when known.
+    pub fn b_total(&self) -> Option<T> {
+        self.b_total
+    }
+
+    /// Expected dip, degrees, when known.
+    pub fn dip(&self) -> Option<T> {
+        self.dip
+    }
+}
+
+impl<T: Real> QcLimits<T> {
+    /// Allowed `| |G| − gravity |`, in the gravity unit.
+    pub fn g_total(&self) -> T {
+        self.g_total
+    }
+
+    /// Allowed `| |B| − b_total |`, nT.
+    pub fn b_total(&self) -> T {
+        self.b_total
+    }
+
+    /// Allowed `| dip − reference |`, degrees.
+    pub fn dip(&self) -> T {
+        self.dip
     }
 }
 

@@ -140,27 +140,17 @@ fn push_survey_reads_the_orientation_and_checks_it_against_the_reference() {
         assert!(out.vectors.settled);
         out.checked.unwrap()
     };
-    let truth = ReferenceField {
-        gravity: 1.0,
-        b_total: Some(field.b_total),
-        dip: Some(field.dip),
-    };
+    let truth = ReferenceField::new(1.0, Some(field.b_total), Some(field.dip)).unwrap();
     let c = run(truth);
     assert!((c.survey.inclination - 62.0).abs() < 1e-9, "{c:?}");
     assert!(mwd_core::angle_difference(c.survey.azimuth.unwrap(), 48.0).abs() < 1e-9);
     assert!((c.survey.gravity_toolface.unwrap() - 300.0).abs() < 1e-9);
     assert!(c.qc.pass(), "{c:?}");
-    let c = run(ReferenceField {
-        dip: Some(field.dip + 1.0),
-        ..truth
-    });
+    let c = run(ReferenceField::new(1.0, Some(field.b_total), Some(field.dip + 1.0)).unwrap());
     let dip = c.qc.dip.unwrap();
     assert!(!dip.pass && (dip.deviation + 1.0).abs() < 1e-9, "{dip:?}");
     assert!(c.qc.g_total.pass && c.qc.b_total.unwrap().pass && !c.qc.pass());
-    let c = run(ReferenceField {
-        b_total: Some(field.b_total + 400.0),
-        ..truth
-    });
+    let c = run(ReferenceField::new(1.0, Some(field.b_total + 400.0), Some(field.dip)).unwrap());
     let bt = c.qc.b_total.unwrap();
     assert!(!bt.pass && (bt.deviation + 400.0).abs() < 1e-6, "{bt:?}");
 }

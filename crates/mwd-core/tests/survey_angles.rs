@@ -252,11 +252,7 @@ fn qc_against_the_industry_tolerances() {
     };
     let field = EarthField::DAGANG;
     let (g, b) = ideal_vectors(o, field);
-    let reference = ReferenceField {
-        gravity: 1.0,
-        b_total: Some(53_650.0),
-        dip: Some(57.16),
-    };
+    let reference = ReferenceField::new(1.0, Some(53_650.0), Some(57.16)).unwrap();
     let limits = QcLimits::industry();
     let ok = Qc::check(&Survey::from_vectors(g, b).unwrap(), &reference, &limits);
     assert!(ok.pass());
@@ -282,11 +278,7 @@ fn qc_against_the_industry_tolerances() {
     // Unknown references are not checked.
     let q = Qc::check(
         &Survey::from_vectors(g, b * 2.0).unwrap(),
-        &ReferenceField {
-            gravity: 1.0,
-            b_total: None,
-            dip: None,
-        },
+        &ReferenceField::new(1.0, None, None).unwrap(),
         &limits,
     );
     assert!(q.pass() && q.b_total.is_none());

@@ -213,21 +213,6 @@ impl ProbeConfig {
             FirSource::Taps { taps, .. } => FirCoefficients::new(taps).map_err(capacity),
         }
     }
-
-    /// Checks the QC limits: each a finite number ≥ 0.
-    pub(crate) fn check_qc_limits(&self) -> Result<(), ConfigError> {
-        let q = &self.qc_limits;
-        for (v, name) in [
-            (q.g_total, "g_total"),
-            (q.b_total, "b_total"),
-            (q.dip, "dip"),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(ConfigError::QcLimit(name));
-            }
-        }
-        Ok(())
-    }
 }
 
 /// Why a [`ProbeConfig`] cannot run.
@@ -256,7 +241,4 @@ pub enum ConfigError {
         /// What is wrong with it.
         error: LimitConfigError,
     },
-    /// A QC limit is negative or not a number.
-    #[error("QC limit {0} must be a finite number ≥ 0")]
-    QcLimit(&'static str),
 }

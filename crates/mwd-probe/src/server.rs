@@ -39,7 +39,6 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         let fir = config.fir_coefficients::<N>()?;
         let (g, b) = config.uncalibrated_limits.build("uncalibrated")?;
         let calibrated_limits = config.calibrated_limits.build("calibrated")?;
-        config.check_qc_limits()?;
         let mut pipeline = ProbePipeline::new(
             state,
             ProbeCorrection::new(&ProbeModel::identity()),
@@ -49,11 +48,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         );
         // |G| against 1 g until the host tells the probe its field.
         pipeline.set_check(SurveyCheck {
-            reference: ReferenceField {
-                gravity: 1.0,
-                b_total: None,
-                dip: None,
-            },
+            reference: ReferenceField::gravity_only(),
             limits: config.qc_limits,
         });
         Ok(Self {
@@ -133,12 +128,12 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
                 Response::Ack(command)
             }
             Request::SetReference { b_total, dip } => {
-                if !(b_total.is_finite() && b_total > 0.0 && (-90.0..=90.0).contains(&dip)) {
+                // The same checks as every host command's (finite, > 0, ±90°).
+                let Ok(reference) = ReferenceField::new(1.0, Some(b_total), Some(dip)) else {
                     return nack(NackReason::BadParameter);
-                }
+                };
                 let mut check = *self.pipeline.check();
-                check.reference.b_total = Some(b_total);
-                check.reference.dip = Some(dip);
+                check.reference = reference;
                 self.pipeline.set_check(check);
                 Response::Ack(command)
             }

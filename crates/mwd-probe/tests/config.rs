@@ -47,7 +47,7 @@ fn the_defaults_are_the_papers_filter_and_designs_tolerances() {
     assert_eq!(c.uncalibrated_limits.magnetometer, LimitSetting::Off);
     // DESIGN.md: 2.5 mg, 300 nT, 0.45°.
     let q = c.qc_limits;
-    assert_eq!((q.g_total, q.b_total, q.dip), (0.0025, 300.0, 0.45));
+    assert_eq!((q.g_total(), q.b_total(), q.dip()), (0.0025, 300.0, 0.45));
     let i = info(&c).unwrap();
     assert_eq!(
         (
@@ -123,7 +123,7 @@ fn unusable_limits_and_qc_tolerances_are_refused() {
     assert!(err
         .to_string()
         .starts_with("calibrated magnetometer limit: "));
-    let mut c = ProbeConfig::default();
-    c.qc_limits.dip = f32::NAN;
-    assert_eq!(info(&c).unwrap_err(), ConfigError::QcLimit("dip"));
+    // QC limits are checked where they are made: a NaN tolerance cannot reach a
+    // probe's configuration at all.
+    assert!(mwd_core::QcLimits::new(0.0025_f32, 300.0, f32::NAN).is_err());
 }

@@ -18,11 +18,7 @@ impl<T: Real> SurveyCheck<T> {
     /// checks before it is told its field.
     pub fn gravity_only() -> Self {
         Self {
-            reference: ReferenceField {
-                gravity: T::one(),
-                b_total: None,
-                dip: None,
-            },
+            reference: ReferenceField::gravity_only(),
             limits: QcLimits::industry(),
         }
     }

@@ -42,11 +42,8 @@ fn measure(
     // One history for the six channels' inputs: the same work as six, without
     // 5.3 KB more stack.
     let mut fir_state = FirState::<f32, TAPS>::new();
-    let reference = ReferenceField {
-        gravity: 1.0_f32,
-        b_total: Some(FIELD.b_total as f32),
-        dip: Some(FIELD.dip as f32),
-    };
+    let reference =
+        ReferenceField::new(1.0_f32, Some(FIELD.b_total as f32), Some(FIELD.dip as f32)).ok()?;
     let qc_limits = config.qc_limits;
     let empty = ticks(|| {
         for _ in 0..REPS {
