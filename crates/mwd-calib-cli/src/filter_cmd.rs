@@ -121,12 +121,12 @@ pub fn design_text(plan: &FirPlan, r: &DesignReport) -> String {
     if let Some(e) = plan.edges {
         let _ = writeln!(
             s,
-            "  pass edge fp    {:.4} Hz   ωp {:.4} rad/sample",
+            "  pass edge fpass {:.4} Hz   ωp {:.4} rad/sample",
             e.pass_hz, e.omega_p
         );
         let _ = writeln!(
             s,
-            "  stop edge fs    {:.4} Hz   ωs {:.4} rad/sample",
+            "  stop edge fstop {:.4} Hz   ωs {:.4} rad/sample",
             e.stop_hz, e.omega_s
         );
         let _ = writeln!(s, "  transition Δω   {:.4} rad/sample", e.transition);
@@ -213,8 +213,8 @@ pub fn response_svg(plan: &FirPlan, taps: &[f64]) -> Result<String> {
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
         let mut marks = vec![(plan.cutoff_hz, "cutoff fc", BLACK.mix(0.5))];
         if let Some(e) = plan.edges {
-            marks.push((e.pass_hz, "pass edge fp", GREEN.mix(1.0)));
-            marks.push((e.stop_hz, "stop edge fs", RED.mix(1.0)));
+            marks.push((e.pass_hz, "pass edge fpass", GREEN.mix(1.0)));
+            marks.push((e.stop_hz, "stop edge fstop", RED.mix(1.0)));
             let a = -plan.predicted_attenuation_db;
             chart
                 .draw_series(LineSeries::new(

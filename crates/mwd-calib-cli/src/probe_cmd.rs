@@ -101,12 +101,29 @@ pub fn set_reference(link: &mut HostLink, b_total: f32, dip: f32) -> Result<()> 
     Ok(())
 }
 
-/// The QC column: `pass`, or `fail` and the failed checks.
-fn qc_text(q: QcFlags) -> String {
-    if q.pass() {
+/// The QC column: `pass`, or `fail` and the failed checks; `n/a` for a survey of
+/// raw counts (an uncalibrated probe), where a check against 1 g means nothing.
+fn qc_text(s: &SurveyMsg) -> String {
+    if !s.calibrated {
+        "n/a".into()
+    } else if s.qc.pass() {
         "pass".into()
     } else {
-        format!("fail {}", q.failures())
+        format!("fail {}", s.qc.failures())
+    }
+}
+
+/// Which checks the probe made (`Gtotal`, plus `Btotal` and `dip` once a reference
+/// field is set — it stays set until the probe restarts or is given another).
+fn qc_checked(s: &SurveyMsg) -> &'static str {
+    let b = s.qc.0 & QcFlags::B_TOTAL_CHECKED != 0;
+    let d = s.qc.0 & QcFlags::DIP_CHECKED != 0;
+    match (s.calibrated, b, d) {
+        (false, _, _) => "",
+        (true, true, true) => "Gtotal Btotal dip",
+        (true, true, false) => "Gtotal Btotal",
+        (true, false, true) => "Gtotal dip",
+        (true, false, false) => "Gtotal",
     }
 }
 
@@ -140,7 +157,7 @@ pub fn stream(
             .context("cannot write the stream output")
     };
     if csv {
-        emit("seq,inc,azi,gtf,mtf,g_total,b_total,dip,settled,calibrated,qc\n")?;
+        emit("seq,inc,azi,gtf,mtf,g_total,b_total,dip,settled,calibrated,qc,qc_checked\n")?;
     }
     let mut got = 0;
     let mut warned_uncalibrated = false;
@@ -170,7 +187,7 @@ pub fn stream(
             got += 1;
             if csv {
                 emit(&format!(
-                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{},{}\n",
+                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{},{},{}\n",
                     s.seq,
                     s.inc,
                     fmt_opt(s.azi),
@@ -181,7 +198,8 @@ pub fn stream(
                     s.dip,
                     s.settled,
                     s.calibrated,
-                    qc_text(s.qc)
+                    qc_text(&s),
+                    qc_checked(&s)
                 ))?;
             } else {
                 if !s.calibrated && !warned_uncalibrated {
@@ -191,22 +209,37 @@ pub fn stream(
                          (G and B in counts), not g and nT; upload a blob first\n",
                     )?;
                 }
-                let (g_unit, b_unit) = if s.calibrated {
-                    ("g", "nT")
+                // Calibrated: g and nT; uncalibrated: counts, which have no decimals.
+                let (g, b) = if s.calibrated {
+                    (
+                        format!("{:.5} g", s.g_total),
+                        format!("{:.1} nT", s.b_total),
+                    )
                 } else {
-                    ("counts", "counts")
+                    (
+                        format!("{:.0} counts", s.g_total),
+                        format!("{:.0} counts", s.b_total),
+                    )
                 };
+                let angle = |v: Option<f32>| match v {
+                    Some(x) => format!("{x:>8.3}°"),
+                    None => format!("{:>9}", "—"),
+                };
+                let checked = qc_checked(&s);
                 let line = format!(
-                    "#{:<7} INC {:>8.3}°  AZ {:>8}°  GTF {:>8}°  MTF {:>8}°  G {:.5} {g_unit}  B {:>9.1} {b_unit}  dip {:>7.3}°  QC {}{}\n",
+                    "#{:<7} INC {:>8.3}°  AZ {}  GTF {}  MTF {}  G {g}  B {b}  dip {:>7.3}°  QC {}{}{}\n",
                     s.seq,
                     s.inc,
-                    fmt_opt(s.azi),
-                    fmt_opt(s.gtf),
-                    fmt_opt(s.mtf),
-                    s.g_total,
-                    s.b_total,
+                    angle(s.azi),
+                    angle(s.gtf),
+                    angle(s.mtf),
                     s.dip,
-                    qc_text(s.qc),
+                    qc_text(&s),
+                    if checked.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({checked})")
+                    },
                     if s.settled { "" } else { "  (settling)" }
                 );
                 emit(&line)?;

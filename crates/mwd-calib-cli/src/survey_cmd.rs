@@ -126,7 +126,7 @@ pub struct SurveyRow {
 }
 
 /// Input columns carried through to the output, when present.
-pub const PASSTHROUGH_COLUMNS: [&str; 3] = ["id", "t", "temp"];
+pub const PASSTHROUGH_COLUMNS: [&str; 4] = ["id", "pos", "t", "temp"];
 
 /// Surveys the rows of a raw CSV one at a time, handing each to `emit`; the
 /// number of rows. Memory does not grow with the file.
@@ -159,6 +159,9 @@ pub fn survey_rows<R: std::io::BufRead, E: From<InputError>>(
     {
         let row = reader.row(line, &record);
         let out = survey_row(&mut pipeline, &row, s, reader.columns())?;
+        if n == 0 && s.full_scale.is_none() {
+            warn_if_raw(reader.path(), line, out.g_total, s.reference.gravity());
+        }
         emit(&out)?;
         n += 1;
     }
@@ -169,6 +172,20 @@ pub fn survey_rows<R: std::io::BufRead, E: From<InputError>>(
         )));
     }
     Ok(n)
+}
+
+/// Without a blob the readings are taken as g and nT; a |G| nowhere near the
+/// reference gravity means they are something else (ADC counts, m/s²).
+fn warn_if_raw(path: &Path, line: u64, g_total: f64, gravity: f64) {
+    let ratio = g_total / gravity;
+    if !(0.5..=2.0).contains(&ratio) {
+        eprintln!(
+            "mwd-calib: warning: {}:{line}: |G| is {g_total:.6} where {gravity} is expected: \
+             these look like raw sensor readings; pass --cal with the probe's blob \
+             (or --gravity for readings in m/s²)",
+            path.display()
+        );
+    }
 }
 
 fn survey_row(
@@ -268,16 +285,18 @@ fn verdict(c: Option<CheckReport>) -> &'static str {
     }
 }
 
-/// The CSV header for a file with `columns` (input `id`, `t`, `temp` columns are
-/// carried through when present).
+/// The CSV header for a file with `columns` (input `id`, `pos`, `t`, `temp` columns
+/// are carried through when present; `pos` so a stand file's rows can be traced).
 pub fn csv_header(columns: &[String], s: &SurveySettings) -> Vec<&'static str> {
     let mut header: Vec<&'static str> = PASSTHROUGH_COLUMNS
         .into_iter()
         .filter(|c| columns.iter().any(|h| h == c))
         .collect();
     header.extend(["inc", "azi"]);
-    if s.azimuth_reference.is_some() {
-        header.push("azi_true");
+    match s.azimuth_reference {
+        Some(AzimuthReference::Grid { .. }) => header.push("azi_grid"),
+        Some(_) => header.push("azi_true"),
+        None => {}
     }
     header.extend([
         "gtf",

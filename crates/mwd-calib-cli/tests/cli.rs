@@ -212,7 +212,9 @@ fn a_corrupt_blob_is_refused_before_anything_is_written() {
         .arg(&cal)
         .assert()
         .failure()
-        .stderr(predicate::str::contains("bad magic"));
+        .stderr(predicate::str::contains(
+            "not a calibration blob (magic bytes",
+        ));
 }
 
 #[test]

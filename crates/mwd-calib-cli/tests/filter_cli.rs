@@ -23,7 +23,7 @@ fn designs_the_papers_example() {
         .stdout(predicate::str::contains(
             "delay           55 samples (2.750 s)",
         ))
-        .stdout(predicate::str::contains("stop edge fs    1.3500 Hz"));
+        .stdout(predicate::str::contains("stop edge fstop 1.3500 Hz"));
 }
 
 #[test]
@@ -71,8 +71,8 @@ fn json_taps_csv_and_plot() {
     let plot = std::fs::read_to_string(&svg).unwrap();
     assert!(
         plot.starts_with("<svg")
-            && plot.contains("stop edge fs 1.350 Hz")
-            && plot.contains("pass edge fp 0.750 Hz")
+            && plot.contains("stop edge fstop 1.350 Hz")
+            && plot.contains("pass edge fpass 0.750 Hz")
     );
 }
 

@@ -66,7 +66,7 @@ pub enum BlobError {
         found: usize,
     },
     /// The first four bytes are not [`MAGIC`].
-    #[error("not a calibration blob (bad magic {found:02x?})")]
+    #[error("not a calibration blob (magic bytes {found:#04x?}, not \"MWDC\")")]
     BadMagic {
         /// The bytes found.
         found: [u8; 4],

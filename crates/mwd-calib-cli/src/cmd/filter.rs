@@ -36,7 +36,9 @@ pub struct FilterSpecArgs {
     /// Window: rectangular, hann, hamming, blackman, kaiser.
     #[arg(long, default_value = "hamming")]
     window: String,
-    /// Required stopband attenuation, dB (sets Kaiser's order and β; checked for the others).
+    /// Required stopband attenuation, dB: sets Kaiser's order and β; for the other
+    /// windows it is checked against the window's table value (the report gives
+    /// what the designed taps reach).
     #[arg(long, allow_negative_numbers = true)]
     attenuation: Option<f64>,
     /// Number of taps (plain design, odd).

@@ -33,7 +33,8 @@ pub struct FitArgs {
     /// Reference dip, degrees (overrides `# dip_deg`).
     #[arg(long, allow_hyphen_values = true)]
     dip: Option<f64>,
-    /// Declination, degrees (overrides `# declination_deg`).
+    /// Declination, degrees (overrides `# declination_deg`). Checked, not used: the
+    /// stand's azimuths and the fit are magnetic.
     #[arg(long, allow_hyphen_values = true)]
     declination: Option<f64>,
     /// Probe id for the blob (default: `# probe`, else the file name).

@@ -40,7 +40,7 @@ pub struct SurveyArgs {
     /// Magnetic declination, degrees east: adds the azi_true column.
     #[arg(long, allow_hyphen_values = true)]
     declination: Option<f64>,
-    /// Grid convergence, degrees: azi_true becomes grid azimuth (needs --declination).
+    /// Grid convergence, degrees: the column is then azi_grid, grid azimuth (needs --declination).
     #[arg(long, allow_hyphen_values = true, requires = "declination")]
     convergence: Option<f64>,
     /// Gtotal tolerance, mg (thousandths of the reference gravity).
