@@ -30,4 +30,5 @@ git clone -q "$repo" "$clone"
 export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$repo/target}"
 cd "$clone"
 # One shell, as a user's terminal: a `cd` or `export` carries to the next command.
-PS4='$ ' bash -euxo pipefail -c "$commands"
+bash -euo pipefail -c "PS4='\$ '; set -x
+$commands"
