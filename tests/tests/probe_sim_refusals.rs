@@ -69,3 +69,51 @@ fn a_truth_that_cannot_be_sensed_is_refused() {
         "{err}"
     );
 }
+
+/// Bounded speed and sane noise: `--speed 1e9` made the sample period round to zero,
+/// and the emulator never advanced its clock nor exited; NaN noise made every sample
+/// fail. (Run under `timeout`, so the old hang fails the test instead of hanging it.)
+#[test]
+fn absurd_speed_and_noise_are_refused_at_start() {
+    for (args, says) in [
+        (
+            ["--speed", "1e9"],
+            "--speed 1000000000: at most 1000 times real time",
+        ),
+        (["--speed", "-2"], "--rate and --speed must be positive"),
+        (
+            ["--accel-noise", "NaN"],
+            "--accel-noise NaN: must be a finite number ≥ 0",
+        ),
+        (
+            ["--mag-noise", "-1"],
+            "--mag-noise -1: must be a finite number ≥ 0",
+        ),
+    ] {
+        let out = Command::new("timeout")
+            .arg("20")
+            .arg(binary("mwd-probe-sim"))
+            .args(args)
+            .args(["--max-seconds", "2"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?} opened a port");
+    }
+}
+
+/// The fastest allowed speed still keeps wall-clock time and exits on time.
+#[test]
+fn the_fastest_speed_still_exits_on_time() {
+    let start = std::time::Instant::now();
+    let out = Command::new("timeout")
+        .arg("20")
+        .arg(binary("mwd-probe-sim"))
+        .args(["--speed", "1000", "--max-seconds", "1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    assert!(start.elapsed() < std::time::Duration::from_secs(15));
+}

@@ -54,17 +54,17 @@ struct Args {
     /// capacity).
     #[arg(long, default_value_t = DEFAULT_SAMPLE_RATE_HZ)]
     rate: f64,
-    /// Run this many times faster than real time (tests).
-    #[arg(long, default_value_t = 1.0)]
+    /// Run this many times faster than real time (tests), up to 1000.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     speed: f64,
     /// Initial orientation: inc,azi,hs in degrees.
     #[arg(long, default_value = "0,0,0")]
     orientation: String,
     /// Accelerometer noise per sample and axis, g.
-    #[arg(long, default_value_t = 1e-4)]
+    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
     accel_noise: f64,
     /// Magnetometer noise per sample and axis, nT.
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
     mag_noise: f64,
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
@@ -73,6 +73,11 @@ struct Args {
     #[arg(long)]
     max_seconds: Option<f64>,
 }
+
+/// Fastest simulation, times real time.
+const MAX_SPEED: f64 = 1000.0;
+/// Most samples made up at once after a stall.
+const MAX_CATCH_UP: u32 = 100;
 
 fn parse_orientation(s: &str) -> Result<Orientation<f64>> {
     let v: Vec<f64> = s
@@ -95,6 +100,22 @@ fn parse_orientation(s: &str) -> Result<Orientation<f64>> {
 fn run(a: &Args) -> Result<()> {
     if !(a.rate > 0.0 && a.rate.is_finite() && a.speed > 0.0 && a.speed.is_finite()) {
         bail!("--rate and --speed must be positive");
+    }
+    // Beyond this a sample period rounds towards zero and the loop could not keep
+    // time (at 1e9 it never advanced and never exited).
+    if a.speed > MAX_SPEED {
+        bail!("--speed {}: at most {MAX_SPEED} times real time", a.speed);
+    }
+    for (name, v) in [
+        ("--accel-noise", a.accel_noise),
+        ("--mag-noise", a.mag_noise),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            bail!("{name} {v}: must be a finite number ≥ 0");
+        }
+    }
+    if a.max_seconds.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
+        bail!("--max-seconds must be a finite number ≥ 0");
     }
     let truth = match &a.truth {
         Some(p) => Truth::read(p)?,
@@ -194,6 +215,11 @@ fn run(a: &Args) -> Result<()> {
             Err(_) => std::thread::sleep(Duration::from_millis(5)),
         }
         let now = Instant::now();
+        // A probe that falls behind drops samples rather than catching up for ever
+        // (a stalled host must not stop the wall-clock deadline being seen).
+        if now.saturating_duration_since(next_sample) > period * MAX_CATCH_UP {
+            next_sample = now;
+        }
         while next_sample <= now {
             next_sample += period;
             samples += 1;
