@@ -116,7 +116,7 @@ fn corrected_surveys_match_in_f32_as_the_firmware_computes() {
 }
 
 #[test]
-fn committed_blob_is_the_packed_json() {
+fn committed_blob_is_the_packed_json_and_the_python_encoding() {
     let path = fixtures().join("probe-model.json");
     let doc = CalibrationDoc::read(&path).unwrap();
     let packed = doc.to_calibration(&path).unwrap().to_bytes().unwrap();
@@ -126,6 +126,10 @@ fn committed_blob_is_the_packed_json() {
         committed.as_slice(),
         "re-run the pack command in make_survey_fixture.py"
     );
+    // And both are what an independent encoder of DESIGN.md's layout wrote
+    // (fixtures/encode_blob.py: Python's struct and zlib).
+    let python = std::fs::read(fixtures().join("probe-python.cal")).unwrap();
+    assert_eq!(packed.as_slice(), python.as_slice());
 }
 
 /// `survey` runs the probe's pipeline (filters off); before it, `survey` corrected

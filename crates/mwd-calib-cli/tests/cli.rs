@@ -217,6 +217,31 @@ fn a_corrupt_blob_is_refused_before_anything_is_written() {
         ));
 }
 
+/// `fixtures/probe-python.cal` was written by `fixtures/encode_blob.py`, an encoder
+/// of DESIGN.md's blob layout in Python (`struct`, `zlib`), from
+/// `fixtures/probe-model.json`: `pack` and the committed `probe.cal` are byte for
+/// byte what it wrote.
+#[test]
+fn pack_writes_what_the_python_encoder_writes() {
+    let python = std::fs::read(fixture("probe-python.cal")).unwrap();
+    assert_eq!(&python[..4], b"MWDC");
+    assert_eq!(
+        python,
+        std::fs::read(fixture("probe.cal")).unwrap(),
+        "fixtures/probe.cal differs from python3 fixtures/encode_blob.py's output"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let cal = dir.path().join("packed.cal");
+    tool()
+        .arg("pack")
+        .arg(fixture("probe-model.json"))
+        .arg("-o")
+        .arg(&cal)
+        .assert()
+        .success();
+    assert_eq!(std::fs::read(&cal).unwrap(), python);
+}
+
 #[test]
 fn inspect_json_packs_back_to_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();

@@ -110,3 +110,80 @@ fn a_directory_as_output_is_refused() {
         .stderr(predicates::str::contains("is a directory"));
     assert_eq!(fs::read_dir(d.path()).unwrap().count(), 0);
 }
+
+/// SIGINT while `survey` streams into its temporary: the temporary goes, the
+/// target is never made, the exit status is 130. The input is a FIFO this test
+/// holds open, so `survey` is mid-stream (the temporary exists, checked first)
+/// when the signal comes.
+#[test]
+fn sigint_mid_survey_leaves_no_temporary() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("in.csv");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let out = dir.path().join("out.csv");
+    let mut child = Command::new(assert_cmd::cargo::cargo_bin("mwd-calib"))
+        .arg("survey")
+        .arg(&fifo)
+        .args(["--gravity", "9.81", "-o"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Opening the FIFO for writing blocks until `survey` opens it for reading.
+    let mut writer = fs::OpenOptions::new().write(true).open(&fifo).unwrap();
+    let row = "CHECK,-1.204548,1.204548,9.660964,-1502.169,-10590.069,48842.542\n";
+    writer.write_all(b"id,gx,gy,gz,bx,by,bz\n").unwrap();
+    for _ in 0..5 {
+        writer.write_all(row.as_bytes()).unwrap();
+    }
+    writer.flush().unwrap();
+    let names = || -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let is_temp = |n: &String| n.starts_with(".out.csv.mwd-calib.") && n.ends_with(".tmp");
+    let start = Instant::now();
+    while !names().iter().any(is_temp) {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "no temporary appeared: {:?}",
+            names()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // Give survey time to read the rows and block on the open FIFO.
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "survey ended early while its input was open"
+    );
+    assert!(Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "survey ignored SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    drop(writer);
+    assert_eq!(status.code(), Some(130), "{status:?}");
+    assert_eq!(names(), ["in.csv"], "only the FIFO may be left");
+}

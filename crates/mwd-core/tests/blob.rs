@@ -1,5 +1,6 @@
 //! The coefficient blob: round trip, every single-bit flip and every truncation
-//! refused with the right error, random bytes never panic.
+//! refused with the right error, random bytes and sealed
+//! payloads refused with the error their layout predicts, valid payloads decoded exactly.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -190,25 +191,198 @@ fn a_valid_crc_over_bad_contents_is_still_refused() {
     assert_eq!(cal.encode(&mut small), Err(BlobError::BufferTooSmall));
 }
 
+/// The error random bytes must get, worked out from the layout alone (not from the
+/// decoder): size, magic, version, length, then the CRC, in that order.
+fn expected_random_error(b: &[u8]) -> fn(&BlobError) -> bool {
+    if b.len() > MAX_BLOB_LEN {
+        return |e| matches!(e, BlobError::Oversized { .. });
+    }
+    if b.len() < HEADER_LEN + CRC_LEN {
+        return |e| matches!(e, BlobError::Truncated { .. });
+    }
+    if b[..4] != *b"MWDC" {
+        return |e| matches!(e, BlobError::BadMagic { .. });
+    }
+    if b[4..6] != [1, 0] {
+        return |e| matches!(e, BlobError::UnknownVersion(_));
+    }
+    let want = HEADER_LEN + usize::from(u16::from_le_bytes([b[6], b[7]])) + CRC_LEN;
+    match want.cmp(&b.len()) {
+        std::cmp::Ordering::Greater => |e| matches!(e, BlobError::Truncated { .. }),
+        std::cmp::Ordering::Less => |e| matches!(e, BlobError::TrailingBytes { .. }),
+        // A random CRC matches with probability 2⁻³²; anything behind it is refused.
+        std::cmp::Ordering::Equal => |e| {
+            matches!(
+                e,
+                BlobError::BadCrc { .. }
+                    | BlobError::Malformed
+                    | BlobError::InvalidCoefficient { .. }
+            )
+        },
+    }
+}
+
+/// Random bytes, some behind a good magic and version and some with a matching
+/// length too, so every early check is reached.
+fn random_blob() -> impl Strategy<Value = Vec<u8>> {
+    (proptest::collection::vec(any::<u8>(), 0..600), 0u8..4).prop_map(|(mut b, prefix)| {
+        if prefix >= 1 && b.len() >= 6 {
+            b[..6].copy_from_slice(b"MWDC\x01\x00");
+        }
+        if prefix >= 2 && b.len() >= HEADER_LEN + CRC_LEN {
+            let len = (b.len() - HEADER_LEN - CRC_LEN) as u16;
+            b[6..8].copy_from_slice(&len.to_le_bytes());
+        }
+        b
+    })
+}
+
+fn axis_strategy() -> impl Strategy<Value = AxisPolynomial<f64>> {
+    // |c2|, |c3| ≤ 0.1·c1 keeps the slope ≥ 0.5·c1 over ±full scale: monotonic.
+    (
+        1e-3f64..1e7,
+        1e-3f64..1e6,
+        -1.0f64..1.0,
+        -0.1f64..0.1,
+        -0.1f64..0.1,
+    )
+        .prop_map(|(full_scale, c1, b, q2, q3)| AxisPolynomial {
+            full_scale,
+            coefficients: [b * c1, c1, q2 * c1, q3 * c1],
+        })
+}
+
+fn triad_strategy() -> impl Strategy<Value = TriadModel<f64>> {
+    (
+        [axis_strategy(), axis_strategy(), axis_strategy()],
+        [-0.2f64..0.2, -0.2f64..0.2, -0.2f64..0.2],
+        [-10.0f64..10.0, -10.0f64..10.0, -10.0f64..10.0],
+    )
+        .prop_map(
+            |(axes, [w_xy, w_xz, w_yz], [alpha, beta, gamma])| TriadModel {
+                axes,
+                non_orthogonality: NonOrthogonality { w_xy, w_xz, w_yz },
+                misalignment: Misalignment { alpha, beta, gamma },
+            },
+        )
+}
+
+/// A valid calibration: any id up to the capacity (multi-byte UTF-8 too), any
+/// fit time, plausible coefficients.
+fn calibration_strategy() -> impl Strategy<Value = Calibration> {
+    (
+        "[A-Z0-9é_-]{0,16}",
+        any::<u64>(),
+        triad_strategy(),
+        triad_strategy(),
+    )
+        .prop_map(|(id, t, accelerometer, magnetometer)| {
+            Calibration::new(
+                &id,
+                t,
+                ProbeModel {
+                    accelerometer,
+                    magnetometer,
+                },
+            )
+            .unwrap()
+        })
+}
+
+/// A blob sealed with a valid header and CRC around `payload`.
+fn seal(payload: &[u8]) -> Vec<u8> {
+    let mut b = b"MWDC\x01\x00".to_vec();
+    b.extend_from_slice(&(payload.len() as u16).to_le_bytes());
+    b.extend_from_slice(payload);
+    b.extend_from_slice(&[0; 4]);
+    reseal(b)
+}
+
+/// What a sealed payload is made of.
+#[derive(Debug, Clone)]
+enum Sealed {
+    /// A valid calibration's payload, untouched.
+    Valid(Calibration),
+    /// A valid payload with bytes overwritten: (index, value) pairs.
+    Mutated(Calibration, Vec<(usize, u8)>),
+    /// Random bytes.
+    Random(Vec<u8>),
+}
+
+fn sealed_strategy() -> impl Strategy<Value = Sealed> {
+    prop_oneof![
+        calibration_strategy().prop_map(Sealed::Valid),
+        (
+            calibration_strategy(),
+            proptest::collection::vec((any::<usize>(), any::<u8>()), 1..4)
+        )
+            .prop_map(|(c, m)| Sealed::Mutated(c, m)),
+        proptest::collection::vec(any::<u8>(), 0..400).prop_map(Sealed::Random),
+    ]
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(20_000))]
 
+    /// Random bytes are refused, each with the error its first bad field predicts,
+    /// and the error says something.
     #[test]
-    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..600)) {
-        let _ = Calibration::decode(&bytes);
+    fn random_bytes_are_refused_with_the_predicted_error(bytes in random_blob()) {
+        let expected = expected_random_error(&bytes);
+        match Calibration::decode(&bytes) {
+            Ok(cal) => prop_assert!(false, "random bytes decoded: {cal:?}"),
+            Err(e) => {
+                prop_assert!(expected(&e), "{} bytes gave {e:?}", bytes.len());
+                prop_assert!(!e.to_string().is_empty());
+            }
+        }
     }
 
-    /// Random payloads behind a valid header and CRC reach the postcard decoder and
-    /// the coefficient checks: they must be refused or decode to a valid model.
+    /// Sealed payloads reach the postcard decoder and the coefficient checks: a
+    /// valid calibration's payload decodes to that calibration bit for bit; a
+    /// mutated or random one is refused as malformed or invalid, or decodes to a
+    /// calibration that re-encodes to the very same bytes.
     #[test]
-    fn random_sealed_payloads_never_panic(payload in proptest::collection::vec(any::<u8>(), 0..400)) {
-        let mut b = b"MWDC\x01\x00".to_vec();
-        b.extend_from_slice(&(payload.len() as u16).to_le_bytes());
-        b.extend_from_slice(&payload);
-        b.extend_from_slice(&[0; 4]);
-        if let Ok(cal) = Calibration::decode(&reseal(b)) {
-            prop_assert!(cal.model.accelerometer.invalid_field().is_none());
-            prop_assert!(cal.model.magnetometer.invalid_field().is_none());
+    fn sealed_payloads_decode_exactly_or_are_refused(case in sealed_strategy()) {
+        let (blob, original) = match &case {
+            Sealed::Valid(cal) => (cal.to_bytes().unwrap().to_vec(), Some(cal)),
+            Sealed::Mutated(cal, edits) => {
+                let mut b = cal.to_bytes().unwrap().to_vec();
+                let payload_len = b.len() - HEADER_LEN - CRC_LEN;
+                for &(i, v) in edits {
+                    b[HEADER_LEN + i % payload_len] = v;
+                }
+                (reseal(b), None)
+            }
+            Sealed::Random(payload) => (seal(payload), None),
+        };
+        match (Calibration::decode(&blob), original) {
+            (Ok(back), Some(cal)) => {
+                prop_assert_eq!(&back, cal);
+                let bits = |c: &Calibration| {
+                    let m = &c.model;
+                    [&m.accelerometer, &m.magnetometer]
+                        .iter()
+                        .flat_map(|t| t.axes.iter().flat_map(|a| a.coefficients))
+                        .map(f64::to_bits)
+                        .collect::<Vec<_>>()
+                };
+                prop_assert_eq!(bits(&back), bits(cal));
+            }
+            (Err(e), Some(_)) => prop_assert!(false, "a valid blob was refused: {e:?}"),
+            (Ok(back), None) => {
+                prop_assert!(back.model.accelerometer.invalid_field().is_none());
+                prop_assert!(back.model.magnetometer.invalid_field().is_none());
+                let again = back.to_bytes().unwrap();
+                prop_assert_eq!(again.as_slice(), blob.as_slice(), "{:?}", back);
+            }
+            (Err(e), None) => {
+                prop_assert!(
+                    matches!(e, BlobError::Malformed | BlobError::InvalidCoefficient { .. }),
+                    "{e:?}"
+                );
+                prop_assert!(!e.to_string().is_empty());
+            }
         }
     }
 }

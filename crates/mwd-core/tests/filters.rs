@@ -32,6 +32,48 @@ fn taps_of(spec: FirSpec) -> Vec<f64> {
     buf
 }
 
+/// `fixtures/kaiser-reference.json`, made by `fixtures/kaiser_reference.py`:
+/// `scipy.signal.kaiser_beta` from 0 to 130 dB (both sides of the 21 and 50 dB
+/// branch points), and the attenuation scipy's β inverts to (brentq).
+#[test]
+fn kaiser_beta_and_its_inverse_equal_scipy() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/kaiser-reference.json"
+    ))
+    .unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let pairs = |key: &str| -> Vec<(f64, f64)> {
+        doc[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect()
+    };
+    let close = |got: f64, want: f64, rel: f64| {
+        (got - want).abs() <= rel * want.abs() || (got == 0.0 && want == 0.0)
+    };
+    let beta = pairs("beta");
+    assert!(beta.len() > 500);
+    for &(a, want) in &beta {
+        let got = mwd_core::filter::kaiser_beta(a);
+        assert!(
+            close(got, want, 1e-12),
+            "kaiser_beta({a}) = {got}, scipy {want}"
+        );
+    }
+    let atten = pairs("atten");
+    assert!(atten.len() > 10);
+    for &(b, want) in &atten {
+        let got = mwd_core::filter::kaiser_attenuation(b);
+        assert!(
+            close(got, want, 1e-10),
+            "kaiser_attenuation({b}) = {got}, scipy {want}"
+        );
+    }
+}
+
 /// `fixtures/firwin-reference.json`, made by `fixtures/firwin_reference.py`.
 #[test]
 fn taps_equal_scipy_firwin() {

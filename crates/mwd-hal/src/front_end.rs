@@ -75,24 +75,8 @@ impl<F: FrontEnd + ?Sized> FrontEnd for &mut F {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
-
-    struct Replay<'a>(core::slice::Iter<'a, RawSample>);
-
-    #[derive(Debug)]
-    struct Exhausted;
-    impl FrontEndError for Exhausted {
-        fn kind(&self) -> ErrorKind {
-            ErrorKind::NotReady
-        }
-    }
-
-    impl FrontEnd for Replay<'_> {
-        type Error = Exhausted;
-        fn read_sample(&mut self) -> Result<RawSample, Exhausted> {
-            self.0.next().copied().ok_or(Exhausted)
-        }
-    }
 
     #[test]
     fn counts_keep_sign_and_full_24_bit_range() {
@@ -114,12 +98,65 @@ mod tests {
         (fe.read_sample(), fe.read_sample())
     }
 
+    /// Bitwise CRC-16-CCITT (poly 0x1021, init 0xFFFF), from the datasheet, not the
+    /// driver's `crc` crate.
+    fn crc_ccitt(bytes: &[u8]) -> u16 {
+        let mut crc = 0xFFFFu16;
+        for &b in bytes {
+            crc ^= u16::from(b) << 8;
+            for _ in 0..8 {
+                crc = if crc & 0x8000 != 0 {
+                    (crc << 1) ^ 0x1021
+                } else {
+                    crc << 1
+                };
+            }
+        }
+        crc
+    }
+
+    /// An ADS131M06 output frame (24-bit words: response, six channels, CRC).
+    fn output_frame(channels: [i32; 6], corrupt: bool) -> std::vec::Vec<u8> {
+        let mut f = std::vec![0x05, 0x3F, 0]; // every channel's DRDY set
+        for c in channels {
+            let [_, a, b, d] = c.to_be_bytes();
+            f.extend([a, b, d]);
+        }
+        let [hi, lo] = crc_ccitt(&f).to_be_bytes();
+        f.extend([hi, lo, 0]);
+        if corrupt {
+            f[4] ^= 0x10; // one bit of channel 0, after the CRC was taken
+        }
+        f
+    }
+
+    /// The real driver, lent by `&mut` to the generic pipeline, on a mocked SPI
+    /// whose second frame has a bad CRC: the error's kind reaches the pipeline
+    /// through the `FrontEnd` for `&mut F`.
     #[test]
     fn a_driver_reports_its_error_kind_through_a_reference() {
-        let data = [RawSample::default()];
-        let mut fe = Replay(data.iter());
-        let (a, b) = first_two(&mut fe);
-        assert_eq!(a.unwrap(), RawSample::default());
-        assert_eq!(b.unwrap_err().kind(), ErrorKind::NotReady);
+        use crate::ads131m06::{Ads131m06, FRAME_BYTES};
+        use embedded_hal_mock::eh1::spi::{Mock, Transaction};
+        let command = std::vec![0u8; FRAME_BYTES]; // the NULL command, zero-padded
+        let channels = [1, -2, 3, -4, 5, -6];
+        let mut expectations = std::vec::Vec::new();
+        for corrupt in [false, true] {
+            expectations.extend([
+                Transaction::transaction_start(),
+                Transaction::transfer(command.clone(), output_frame(channels, corrupt)),
+                Transaction::transaction_end(),
+            ]);
+        }
+        let mut spi = Mock::new(&expectations);
+        let mut adc = Ads131m06::new(spi.clone());
+        let (a, b) = first_two(&mut adc);
+        let a = a.unwrap();
+        assert_eq!(a.accelerometer, [1, -2, 3]);
+        assert_eq!(a.magnetometer, [-4, 5, -6]);
+        let e = b.unwrap_err();
+        assert_eq!(e.kind(), ErrorKind::Checksum, "{e:?}");
+        // The driver is still usable by its owner after the loan.
+        drop(adc);
+        spi.done();
     }
 }

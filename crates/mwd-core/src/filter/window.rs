@@ -138,10 +138,5 @@ mod tests {
         assert!((bessel_i0(5.0) - 27.239_871_823_604_45).abs() < 1e-9);
     }
 
-    #[test]
-    fn kaiser_attenuation_inverts_beta() {
-        for a in [25.0, 35.0, 49.0, 53.0, 80.0] {
-            assert!((kaiser_attenuation(kaiser_beta(a)) - a).abs() < 1e-9, "{a}");
-        }
-    }
+    // kaiser_beta and kaiser_attenuation against scipy: tests/filters.rs.
 }
