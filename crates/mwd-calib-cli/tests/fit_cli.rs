@@ -36,6 +36,92 @@ fn join(head: &[String], rows: &[String]) -> String {
     s
 }
 
+/// How far a fit of `fixtures/stand.csv` may be from the truth it was simulated
+/// from (`fixtures/table1-truth.toml`; noise 0.1 mg, 20 nT, dials 0.02°). The
+/// fixture's fits come within a fifth to a half of each (worst: magnetometer
+/// misalignment 0.008°, accelerometer bias 0.1 mg, scale 3e-4); a stand whose
+/// high-side dial reads 0.1° off misses the angle bound while the spec still PASSes.
+const ACC_BIAS_G: f64 = 5e-4;
+const MAG_BIAS_NT: f64 = 40.0;
+const SCALE_REL: f64 = 1e-3;
+const NON_ORTHOGONALITY: f64 = 1e-3;
+const ANGLE_DEG: f64 = 0.02;
+
+fn truth() -> toml::Table {
+    toml::from_str(&std::fs::read_to_string(fixture("table1-truth.toml")).unwrap()).unwrap()
+}
+
+fn num(v: &toml::Value) -> f64 {
+    v.as_float()
+        .or_else(|| v.as_integer().map(|i| i as f64))
+        .unwrap()
+}
+
+/// Every fitted parameter of `blob` (read back by `mwd-calib inspect --json`) that
+/// is further from the truth than its bound, as text; empty when all are within.
+/// Biases are `c0`, scales `c1 / full_scale` (the fit may pick another full scale).
+fn misses_of_the_truth(blob: &std::path::Path) -> Vec<String> {
+    let out = tool()
+        .args(["inspect", "--json"])
+        .arg(blob)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let fit: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    let truth = truth();
+    let mut misses = Vec::new();
+    let mut check = |what: String, got: f64, want: f64, bound: f64| {
+        if !((got - want).abs() <= bound) {
+            misses.push(format!("{what}: fitted {got}, truth {want}, bound {bound}"));
+        }
+    };
+    for (sensor, bias_bound) in [("accelerometer", ACC_BIAS_G), ("magnetometer", MAG_BIAS_NT)] {
+        let (f, t) = (&fit[sensor], &truth[sensor]);
+        for (i, axis) in ["x", "y", "z"].into_iter().enumerate() {
+            let (fa, ta) = (&f["axes"][i], &t["axes"][i]);
+            let fc = |k: usize| fa["coefficients"][k].as_f64().unwrap();
+            let tc = |k: usize| num(&ta["coefficients"][k]);
+            let f_scale = fc(1) / fa["full_scale"].as_f64().unwrap();
+            let t_scale = tc(1) / num(&ta["full_scale"]);
+            check(format!("{sensor} {axis} bias"), fc(0), tc(0), bias_bound);
+            check(
+                format!("{sensor} {axis} relative scale"),
+                f_scale / t_scale,
+                1.0,
+                SCALE_REL,
+            );
+        }
+        for w in ["w_xy", "w_xz", "w_yz"] {
+            check(
+                format!("{sensor} {w}"),
+                f["non_orthogonality"][w].as_f64().unwrap(),
+                num(&t["non_orthogonality"][w]),
+                NON_ORTHOGONALITY,
+            );
+        }
+        for a in ["alpha_deg", "beta_deg", "gamma_deg"] {
+            check(
+                format!("{sensor} {a}"),
+                f["misalignment"][a].as_f64().unwrap(),
+                num(&t["misalignment"][a]),
+                ANGLE_DEG,
+            );
+        }
+    }
+    misses
+}
+
+fn assert_near_the_truth(blob: &std::path::Path) {
+    let misses = misses_of_the_truth(blob);
+    assert!(
+        misses.is_empty(),
+        "fit far from the truth:\n{}",
+        misses.join("\n")
+    );
+}
+
 #[test]
 fn fits_the_fixture_writes_the_blob_and_the_report() {
     let dir = tempfile::tempdir().unwrap();
@@ -62,6 +148,7 @@ fn fits_the_fixture_writes_the_blob_and_the_report() {
         .success()
         .stdout(predicate::str::contains("probe id   TABLE1-TRUTH"))
         .stdout(predicate::str::contains("2026-12-13T10:00:00Z"));
+    assert_near_the_truth(&blob);
     assert!(std::fs::read_to_string(&plot)
         .unwrap()
         .contains("azimuth error"));
@@ -106,7 +193,32 @@ fn json_report_has_the_numbers() {
     assert!(params
         .iter()
         .all(|p| p["sigma"].as_f64().is_some_and(|s| s > 0.0)));
-    assert!(out.exists());
+    // The report's biases, non-orthogonality and misalignment, each within 5 of its
+    // own σ of the truth (the fixture's worst is 2.8σ).
+    let truth = truth();
+    for sensor in ["accelerometer", "magnetometer"] {
+        let t = &truth[sensor];
+        let mut checked = 0;
+        for p in j["fit"][sensor]["parameters"].as_array().unwrap() {
+            let name = p["name"].as_str().unwrap();
+            let want = match name.split_once('.') {
+                Some((axis, "c0")) => {
+                    num(&t["axes"][usize::from(axis.as_bytes()[0] - b'x')]["coefficients"][0])
+                }
+                None if name.starts_with("w_") => num(&t["non_orthogonality"][name]),
+                None if name.ends_with("_deg") => num(&t["misalignment"][name]),
+                _ => continue,
+            };
+            let (got, sigma) = (p["value"].as_f64().unwrap(), p["sigma"].as_f64().unwrap());
+            assert!(
+                (got - want).abs() <= 5.0 * sigma,
+                "{sensor} {name}: {got} ± {sigma}, truth {want}"
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 9, "{sensor}: c0 ×3, w ×3, angles ×3");
+    }
+    assert_near_the_truth(&out);
 }
 
 #[test]
@@ -124,6 +236,37 @@ fn the_papers_method_alone_also_passes() {
         .stdout(predicate::str::contains("Q2 (Nelder–Mead)"))
         .stdout(predicate::str::contains("refinement").not());
     assert!(out.exists());
+    assert_near_the_truth(&out);
+}
+
+/// The truth bounds catch what the spec cannot: the same stand with its high-side
+/// dial reading 0.1° off fits to a PASS, but its misalignment is 0.1° from the
+/// truth.
+#[test]
+fn a_fit_off_the_truth_misses_the_bounds_though_it_passes_the_spec() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("hs-offset.csv");
+    let (head, rows) = split(&stand_text());
+    let shifted: Vec<String> = rows
+        .iter()
+        .map(|r| {
+            let mut f: Vec<String> = r.split(',').map(String::from).collect();
+            f[3] = (f[3].parse::<f64>().unwrap() + 0.1).to_string();
+            f.join(",")
+        })
+        .collect();
+    std::fs::write(&input, join(&head, &shifted)).unwrap();
+    let out = dir.path().join("p.cal");
+    tool()
+        .arg("fit")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("PASS"));
+    let misses = misses_of_the_truth(&out);
+    assert!(misses.iter().any(|m| m.contains("alpha_deg")), "{misses:?}");
 }
 
 #[test]
