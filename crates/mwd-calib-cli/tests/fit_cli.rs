@@ -73,7 +73,7 @@ fn misses_of_the_truth(blob: &std::path::Path) -> Vec<String> {
     let truth = truth();
     let mut misses = Vec::new();
     let mut check = |what: String, got: f64, want: f64, bound: f64| {
-        if !((got - want).abs() <= bound) {
+        if (got - want).abs() > bound || got.is_nan() {
             misses.push(format!("{what}: fitted {got}, truth {want}, bound {bound}"));
         }
     };

@@ -1,0 +1,57 @@
+//! Bounded fuzzing of the blob decoder (`Calibration::decode`), run by `cargo test`:
+//! the seed corpus `fixtures/fuzz/blob/` (made by `fixtures/fuzz/make_corpus.py`)
+//! first, then 256 random mutations of it. Every input is refused with an error that
+//! says something, or accepted and re-encodes to the very same bytes.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use mwd_core::blob::Calibration;
+use proptest::prelude::*;
+
+include!("../../../fixtures/fuzz/mutate.rs");
+
+/// Checks one input's outcome; true when it was accepted.
+fn check(bytes: &[u8]) -> Result<bool, TestCaseError> {
+    match Calibration::decode(bytes) {
+        Ok(cal) => {
+            let again = cal
+                .to_bytes()
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            prop_assert_eq!(again.as_slice(), bytes, "accepted but re-encodes otherwise");
+            Ok(true)
+        }
+        Err(e) => {
+            prop_assert!(!e.to_string().is_empty(), "{:?} has no message", e);
+            Ok(false)
+        }
+    }
+}
+
+#[test]
+fn the_blob_corpus_is_refused_except_its_valid_files() {
+    for (name, bytes) in corpus("blob") {
+        let accepted = check(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(accepted, name.starts_with("valid-"), "{name}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(fuzz_cases()))]
+
+    #[test]
+    fn mutated_blobs_are_refused_or_re_encode_identically(
+        pick in any::<usize>(),
+        edits in proptest::collection::vec(mutation(), 1..6),
+    ) {
+        let files = corpus("blob");
+        let mut bytes = files[pick % files.len()].1.clone();
+        for m in &edits {
+            apply(&mut bytes, m);
+        }
+        check(&bytes)?;
+    }
+}
