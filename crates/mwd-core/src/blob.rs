@@ -82,7 +82,8 @@ pub enum BlobError {
         /// CRC of the contents.
         computed: u32,
     },
-    /// The CRC matches but the payload does not decode (written by a faulty encoder).
+    /// The CRC matches but the payload does not decode, or is not the canonical
+    /// encoding of what it decodes to (written by a faulty encoder).
     #[error("blob payload does not decode as a version {FORMAT_VERSION} calibration")]
     Malformed,
     /// A coefficient is unusable (non-finite, non-monotonic, or implausible: see
@@ -305,6 +306,13 @@ impl Calibration {
             return Err(BlobError::Malformed);
         }
         validate(&cal.model)?;
+        // postcard also reads non-canonical payloads (an overlong varint): refuse
+        // them, so one calibration has exactly one blob.
+        let mut canonical = [0u8; MAX_BLOB_LEN];
+        let n = cal.encode(&mut canonical)?;
+        if canonical.get(..n) != Some(bytes) {
+            return Err(BlobError::Malformed);
+        }
         Ok(cal)
     }
 }

@@ -405,3 +405,21 @@ proptest! {
         prop_assert_eq!(c.finish(), reference);
     }
 }
+
+/// Found by `sealed_payloads_decode_exactly_or_are_refused`: postcard reads an
+/// overlong varint (fit time 0 as `80 80 … 00`), so a resealed blob with one decoded
+/// to the same calibration as the canonical blob. It is refused as malformed.
+#[test]
+fn a_non_canonical_payload_is_refused() {
+    let mut cal = sample();
+    cal.fit_time = 0;
+    let bytes = cal.to_bytes().unwrap().to_vec();
+    let at = HEADER_LEN + 1 + cal.probe_id.len(); // the fit time's one byte, 0x00
+    assert_eq!(bytes[at], 0);
+    let mut b = bytes[..at].to_vec();
+    b.extend_from_slice(&[0x80, 0x00]);
+    b.extend_from_slice(&bytes[at + 1..]);
+    let len = u16::from_le_bytes([b[6], b[7]]) + 1;
+    b[6..8].copy_from_slice(&len.to_le_bytes());
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+}
