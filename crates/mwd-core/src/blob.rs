@@ -103,6 +103,26 @@ pub enum BlobError {
     BufferTooSmall,
 }
 
+/// Bytes of a postcard varint holding `v`.
+const fn varint_len(mut v: u64) -> usize {
+    let mut n = 1;
+    while v >= 0x80 {
+        v >>= 7;
+        n += 1;
+    }
+    n
+}
+
+/// `f64`s in a probe model: per triad three axes of full scale and c0…c3, three
+/// non-orthogonality terms and three angles.
+const MODEL_F64S: usize = 2 * (3 * 5 + 3 + 3);
+
+/// The length of the canonical postcard payload of `cal` (docs/DESIGN.md, blob).
+fn canonical_payload_len(cal: &Calibration) -> usize {
+    let id = cal.probe_id.len();
+    varint_len(id as u64) + id + varint_len(cal.fit_time) + MODEL_F64S * 8
+}
+
 /// A probe's calibration: what `mwd-calib fit` writes and the firmware loads.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
@@ -307,10 +327,11 @@ impl Calibration {
         }
         validate(&cal.model)?;
         // postcard also reads non-canonical payloads (an overlong varint): refuse
-        // them, so one calibration has exactly one blob.
-        let mut canonical = [0u8; MAX_BLOB_LEN];
-        let n = cal.encode(&mut canonical)?;
-        if canonical.get(..n) != Some(bytes) {
+        // them, so one calibration has exactly one blob. Only the two varints can
+        // be overlong (the f64s are 8 bytes, the id's bytes are its bytes), so a
+        // canonical payload is exactly as long as this. (A length check, not a
+        // re-encoding: the firmware links no encoder, and so no panic path.)
+        if payload.len() != canonical_payload_len(&cal) {
             return Err(BlobError::Malformed);
         }
         Ok(cal)
