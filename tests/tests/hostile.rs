@@ -483,6 +483,20 @@ fn survey_csv() {
             "in.csv:1",
         )
         .sparse("in.csv", 1_000_000),
+        case(
+            "gravity that overflows",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "gravity vector is too large",
+        )
+        .file("in.csv", raw("1e200,0,1e200,20000,0,40000\n")),
+        case(
+            "field that overflows",
+            "survey {d}/in.csv -o {d}/out",
+            1,
+            "magnetic field vector is too large",
+        )
+        .file("in.csv", raw("0,0,1,1e200,1e200,1\n")),
     ];
     let n = cases.len();
     report("survey CSV", n, run(cases));
@@ -851,6 +865,13 @@ fn filters() {
             1,
             "taps",
         ),
+        case(
+            "apply: a column named twice",
+            "filter apply {d}/in.csv -o {d}/out --taps 11 --cutoff 1 --columns gx,gx",
+            1,
+            "--columns names 'gx' twice",
+        )
+        .file("in.csv", raw(ROW)),
     ];
     let n = cases.len();
     report("filters", n, run(cases));
@@ -930,6 +951,27 @@ fn simulate() {
             "t.toml",
         )
         .sparse("t.toml", 100_000_000),
+        case(
+            "design name with a comma",
+            "simulate --truth {f}/table1-truth.toml --design {d}/d.csv -o {d}/out",
+            1,
+            "d.csv:2",
+        )
+        .file("d.csv", "pos,inc,azi,hs\n\"a,b\",10,10,10\nB,30,30,30\n"),
+        case(
+            "design names clash",
+            "simulate --truth {f}/table1-truth.toml --design {d}/d.csv -o {d}/out",
+            1,
+            "position 'P02' is named twice",
+        )
+        .file("d.csv", "pos,inc,azi,hs\nP02,10,10,10\n,30,30,30\n"),
+        case(
+            "design name repeated",
+            "simulate --truth {f}/table1-truth.toml --design {d}/d.csv -o {d}/out",
+            1,
+            "position 'A' is named twice",
+        )
+        .file("d.csv", "pos,inc,azi,hs\nA,10,10,10\nA,20,20,20\n"),
     ];
     let n = cases.len();
     report("simulate", n, run(cases));
@@ -1016,6 +1058,9 @@ fn probe() {
         case("upload a missing file", "probe --port {p} --timeout-ms 200 --attempts 1 upload {d}/nope.cal", 1, "nope.cal"),
         case("orient --inc NaN", "probe --port {p} --timeout-ms 200 --attempts 1 orient --inc NaN --azi 0 --hs 0", 1, "inc"),
         case("orient --azi 1e9", "probe --port {p} --timeout-ms 200 --attempts 1 orient --inc 10 --azi 1e9 --hs 0", 1, "azi"),
+        case("stream --count 0", "probe --port {p} --timeout-ms 200 --attempts 1 stream --count 0", 1, "--count 0"),
+        case("stream --decimation 0", "probe --port {p} --timeout-ms 200 --attempts 1 stream --decimation 0", 1, "--decimation 0"),
+        case("a timeout of 584 million years", "probe --port {p} --timeout-ms 18446744073709551615 --attempts 1 info", 1, "--timeout-ms"),
     ];
     let n = cases.len();
     report("probe", n, run_on(cases, &port));

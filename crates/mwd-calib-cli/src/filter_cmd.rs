@@ -298,7 +298,10 @@ fn apply_n<const N: usize>(
     plan.taps_into(&mut taps).map_err(|e| anyhow!("{e}"))?;
     let fir = FirCoefficients::<f64, N>::new(&taps).map_err(|e| anyhow!("{e}"))?;
     let mut index = Vec::new();
-    for c in columns {
+    for (k, c) in columns.iter().enumerate() {
+        if columns.get(..k).is_some_and(|before| before.contains(c)) {
+            bail!("--columns names '{c}' twice");
+        }
         let i = table.columns().iter().position(|h| h == c).ok_or_else(|| {
             InputError::new(
                 Location::file(table.path()),

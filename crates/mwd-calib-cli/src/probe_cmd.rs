@@ -147,6 +147,15 @@ pub fn stream(
     settled_only: bool,
     sink: &mut dyn std::io::Write,
 ) -> Result<()> {
+    // A survey comes every `decimation` samples: wait that long, plus the link's
+    // timeout, before calling the stream stopped.
+    let rate = match link.expect_ack(&Request::GetInfo)? {
+        Response::Info(i) if i.sample_rate_hz.is_finite() && i.sample_rate_hz > 0.0 => {
+            f64::from(i.sample_rate_hz)
+        }
+        _ => bail!("the probe's Info gives no usable sample rate"),
+    };
+    let wait = link.timeout + std::time::Duration::from_secs_f64(f64::from(decimation) / rate);
     link.expect_ack(&Request::StartStream {
         kind: StreamKind::Survey,
         decimation,
@@ -163,15 +172,16 @@ pub fn stream(
     let mut warned_uncalibrated = false;
     let result = (|| -> Result<()> {
         while got < count {
-            let deadline = Instant::now() + link.timeout;
+            let deadline = Instant::now() + wait;
             let s: Option<SurveyMsg> = link.next_streamed(deadline, |m| match m {
                 Response::Survey(s) => Some(*s),
                 _ => None,
             })?;
             let Some(s) = s else {
                 bail!(
-                    "the survey stream stopped: no survey within {:?}",
-                    link.timeout
+                    "the survey stream stopped: no survey within {wait:?} (a probe sends none \
+                     while its calibration gives readings it cannot survey: check the blob is \
+                     this probe's: `survey --cal` the readings of a `probe capture`)"
                 )
             };
             if settled_only && !s.settled {

@@ -30,6 +30,25 @@ pub enum DesignError {
         /// The value, degrees.
         value: f64,
     },
+    /// A position name a stand CSV cannot carry as written (a comma, quote, line
+    /// break or leading `#` would need quoting, which the stand file does not use).
+    #[error("{at}: position name {name:?} holds a comma, quote, line break or leading '#'")]
+    BadName {
+        /// The cell.
+        at: Location,
+        /// The name.
+        name: String,
+    },
+    /// Two design rows name the same position (an empty `pos` is named `P<row>`).
+    #[error("{at}: position '{name}' is named twice (first on line {first})")]
+    DuplicateName {
+        /// The second row's cell.
+        at: Location,
+        /// The name.
+        name: String,
+        /// The first row's line.
+        first: u64,
+    },
 }
 
 /// A noise level of a simulation.
@@ -141,9 +160,26 @@ pub fn named_design(name: &str) -> Result<Vec<DesignedPosition>, DesignError> {
 /// A design from a CSV file with columns `inc,azi,hs` (optional `pos`).
 pub fn design_file(path: &Path) -> Result<Vec<DesignedPosition>, DesignError> {
     let t = Table::read(path, &["inc", "azi", "hs"])?;
+    let mut seen = std::collections::HashMap::<String, u64>::new();
     t.rows()
         .enumerate()
         .map(|(k, r)| {
+            let id = r
+                .text("pos")
+                .map_or_else(|| format!("P{:02}", k + 1), str::to_string);
+            if id.contains([',', '"', '\n', '\r']) || id.starts_with('#') {
+                return Err(DesignError::BadName {
+                    at: r.location("pos"),
+                    name: id,
+                });
+            }
+            if let Some(first) = seen.insert(id.clone(), r.line()) {
+                return Err(DesignError::DuplicateName {
+                    at: r.location("pos"),
+                    name: id,
+                    first,
+                });
+            }
             let inc = r.number("inc")?;
             if !(0.0..=180.0).contains(&inc) {
                 return Err(DesignError::InclinationOutOfRange {
@@ -152,9 +188,7 @@ pub fn design_file(path: &Path) -> Result<Vec<DesignedPosition>, DesignError> {
                 });
             }
             Ok(DesignedPosition {
-                id: r
-                    .text("pos")
-                    .map_or_else(|| format!("P{:02}", k + 1), str::to_string),
+                id,
                 inc,
                 azi: mwd_core::wrap_degrees(r.number("azi")?),
                 hs: mwd_core::wrap_degrees(r.number("hs")?),

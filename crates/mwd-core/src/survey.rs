@@ -19,6 +19,13 @@ pub enum SurveyError {
     /// The magnetic vector is zero: no azimuth or dip can be defined.
     #[error("magnetic field vector is zero")]
     NoField,
+    /// The gravity vector's magnitude overflows the number type (its components
+    /// are finite but their squares are not): far beyond any sensor's range.
+    #[error("gravity vector is too large to survey (its magnitude overflows)")]
+    GravityOverflow,
+    /// The magnetic vector's magnitude overflows the number type.
+    #[error("magnetic field vector is too large to survey (its magnitude overflows)")]
+    FieldOverflow,
 }
 
 /// Which toolface a survey reports.
@@ -95,10 +102,16 @@ impl<T: Real> Survey<T> {
         }
         let g_total = g.norm();
         let b_total = b.norm();
-        if g_total <= T::zero() || !g_total.is_finite() {
+        if !g_total.is_finite() {
+            return Err(SurveyError::GravityOverflow);
+        }
+        if !b_total.is_finite() {
+            return Err(SurveyError::FieldOverflow);
+        }
+        if g_total <= T::zero() {
             return Err(SurveyError::NoGravity);
         }
-        if b_total <= T::zero() || !b_total.is_finite() {
+        if b_total <= T::zero() {
             return Err(SurveyError::NoField);
         }
         let g_xy = g.cross_axial();

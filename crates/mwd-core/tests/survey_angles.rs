@@ -213,10 +213,15 @@ fn undefined_angles_are_none_never_nan() {
         Survey::from_vectors(Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, f64::INFINITY, 0.0)),
         Err(SurveyError::NonFiniteField)
     );
-    // Overflowing magnitudes are refused, not turned into NaN angles.
+    // Overflowing magnitudes are refused, not turned into NaN angles, and said to
+    // be too large (they used to be reported as "zero").
     assert_eq!(
         Survey::from_vectors(Vec3::new(f32::MAX, f32::MAX, 0.0), Vec3::new(1.0, 0.0, 0.0)),
-        Err(SurveyError::NoGravity)
+        Err(SurveyError::GravityOverflow)
+    );
+    assert_eq!(
+        Survey::from_vectors(Vec3::new(0.0, 0.0, 1.0), Vec3::new(1e200, 0.0, 1e200)),
+        Err(SurveyError::FieldOverflow)
     );
 }
 

@@ -127,9 +127,17 @@ fn check(action: &ProbeAction) -> Result<()> {
             dip,
             csv,
             output,
+            count,
+            decimation,
             ..
         } => {
             reference_field(1.0, field_total.map(f64::from), dip.map(f64::from))?;
+            if *count == 0 {
+                bail!("--count 0: ask for at least one survey");
+            }
+            if *decimation == 0 {
+                bail!("--decimation 0: one survey per 1 or more samples");
+            }
             if let Some(o) = output
                 .as_deref()
                 .filter(|o| *o != std::path::Path::new("-"))
@@ -166,6 +174,10 @@ fn check(action: &ProbeAction) -> Result<()> {
 /// Runs `mwd-calib probe …`.
 pub fn run(a: &ProbeArgs) -> Result<()> {
     use crate::probe_cmd as p;
+    // An hour: beyond it a wait is a hang, not a timeout.
+    if a.timeout_ms > 3_600_000 {
+        bail!("--timeout-ms {}: at most 3600000 (an hour)", a.timeout_ms);
+    }
     check(&a.action)?;
     let mut link = crate::probe_link::HostLink::open(
         &a.port,

@@ -40,6 +40,29 @@ pub(crate) fn check_count(
     Ok(())
 }
 
+/// A design that fits but only covers part of the sphere: the verdict is measured
+/// on these positions, and a probe can miss the spec elsewhere (five positions at
+/// INC 5…30° passed, then missed by 0.2° INC and 1.5° AZ on a full tumble).
+pub(crate) fn coverage_warning(positions: &[StandPosition]) -> Option<String> {
+    let lo = positions.iter().map(|p| p.inc).fold(f64::MAX, f64::min);
+    let hi = positions.iter().map(|p| p.inc).fold(f64::MIN, f64::max);
+    let quadrants = [0.0, 90.0, 180.0, 270.0]
+        .iter()
+        .filter(|q| {
+            positions
+                .iter()
+                .any(|p| p.inc > 5.0 && p.inc < 175.0 && angle_difference(p.hs, **q).abs() <= 45.0)
+        })
+        .count();
+    (hi - lo < 90.0 || quadrants < 4).then(|| {
+        format!(
+            "the positions cover INC {lo:.0}…{hi:.0}° and {quadrants} of 4 toolface quadrants: \
+             the verdict holds for these positions; add positions across INC 0…180° and all \
+             toolfaces to check the calibration everywhere"
+        )
+    })
+}
+
 /// The positions must span inclinations (to tell the tool axis from the cross axes)
 /// and toolfaces (to tell the cross axes apart).
 pub(crate) fn check_spread(positions: &[StandPosition]) -> Result<(), FitError> {

@@ -174,6 +174,9 @@ pub fn fit(
     let (magnetometer, fitted_dip) = triad::fit_triad(&mag, opts, &mut warnings)?;
     // The fitted dip against the reference is part of the report's verdict
     // (`report::build`), not a warning.
+    if let Some(w) = design::coverage_warning(positions) {
+        warnings.push(w);
+    }
     if positions.iter().all(|p| p.samples == 1) {
         warnings.push(
             "one sample per position: repeat readings let the report show their scatter".into(),
