@@ -12,6 +12,8 @@
 //! - [`sensor`]: the per-triad error model and its correction, both directions.
 //! - [`filter`]: the limit filter and the window-method FIR low-pass.
 //! - [`pipeline`]: the per-sample probe pipeline (linearize → limit → FIR → align).
+//! - [`thermal`]: the temperature-dependent sensor model (each parameter a
+//!   polynomial in normalized temperature over the calibrated range).
 //! - `blob` (feature `blob`): the coefficient blob the firmware loads.
 //!
 //! Features: `blob` (the blob; postcard, serde, heapless), `serde` (derives on the
@@ -39,6 +41,7 @@ pub mod qc;
 mod real;
 pub mod sensor;
 pub mod survey;
+pub mod thermal;
 mod vector;
 
 pub use forward::{ideal_vectors, EarthField, Orientation};
@@ -49,4 +52,8 @@ pub use sensor::{
     Sensor, TriadCorrection, TriadModel,
 };
 pub use survey::{AzimuthReference, Survey, SurveyError, Toolface, DEFAULT_TOOLFACE_SWITCH_DEG};
+pub use thermal::{
+    Drift, InRange, RangeError, TemperatureRange, ThermalAxis, ThermalFault, ThermalProbeModel,
+    ThermalTriadModel,
+};
 pub use vector::{Mat3, Vec3};
