@@ -9,6 +9,8 @@
 //! - [`report`]: the fit report's data (before/after per position, pass/fail).
 //! - [`simulate`] and [`truth`]: stand runs from a sensor-error truth, and the
 //!   stand designs.
+//! - [`thermal_truth`]: a truth that drifts with temperature, and multi-plateau
+//!   stand runs simulated from it.
 //! - [`raw_csv`] and [`input`]: CSV input whose errors name file, line and column.
 //!
 //! ```no_run
@@ -38,6 +40,7 @@ pub mod raw_csv;
 pub mod report;
 pub mod simulate;
 pub mod stand;
+pub mod thermal_truth;
 pub mod truth;
 
 /// Which triad an error or a parameter concerns (mwd-core's, re-exported).

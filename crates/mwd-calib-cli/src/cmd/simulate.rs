@@ -5,6 +5,7 @@ use crate::atomic::write_output;
 use anyhow::{anyhow, Result};
 use clap::Args;
 use mwd_calib::simulate::{self, SimulateError};
+use mwd_calib::thermal_truth::{self, ThermalSimulateError, ThermalTruth};
 use mwd_calib::truth::Truth;
 use std::path::PathBuf;
 
@@ -35,10 +36,21 @@ pub struct SimulateArgs {
     /// Output stand CSV (default: standard output). Written atomically.
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Tumble the design once per plateau at these temperatures (°C, comma
+    /// separated): the CSV gets a `temp` column and the truth (with a `[drift]`
+    /// table) is evaluated at each row's temperature.
+    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    temps: Vec<f64>,
+    /// Jitter of the probe's temperature reading around its plateau, °C (1σ).
+    #[arg(long, default_value_t = 0.2, requires = "temps")]
+    temp_jitter: f64,
 }
 
 /// Runs `mwd-calib simulate`.
 pub fn run(a: &SimulateArgs) -> Result<()> {
+    if !a.temps.is_empty() {
+        return run_plateaus(a);
+    }
     let truth = Truth::read(&a.truth)?;
     let design = super::design(&a.design)?;
     let noise = simulate::Noise {
@@ -64,5 +76,49 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
         ),
     ];
     let csv = simulate::to_stand_csv(&truth, &sim, &notes);
+    write_output(a.output.as_deref(), csv.as_bytes())
+}
+
+/// `simulate --temps`: one tumble of the design per plateau.
+fn run_plateaus(a: &SimulateArgs) -> Result<()> {
+    let truth = ThermalTruth::read(&a.truth)?;
+    let design = super::design(&a.design)?;
+    let noise = simulate::Noise {
+        accel_g: a.accel_noise,
+        mag_nt: a.mag_noise,
+        dial_deg: a.dial_noise,
+    };
+    let sim = thermal_truth::simulate_plateaus(
+        &truth,
+        &design,
+        noise,
+        a.samples,
+        &a.temps,
+        a.temp_jitter,
+        a.seed,
+    )
+    .map_err(|e| match e {
+        ThermalSimulateError::Simulate(SimulateError::NoSamples) => {
+            anyhow!("--samples must be at least 1")
+        }
+        e => e.into(),
+    })?;
+    let temps: Vec<String> = a.temps.iter().map(f64::to_string).collect();
+    let mut notes = vec![format!(
+        "simulated by mwd-calib simulate --truth {} --design {} --samples {} --accel-noise {} --mag-noise {} --dial-noise {} --seed {} --temps {} --temp-jitter {}",
+        a.truth.display(),
+        a.design,
+        a.samples,
+        a.accel_noise,
+        a.mag_noise,
+        a.dial_noise,
+        a.seed,
+        temps.join(","),
+        a.temp_jitter
+    )];
+    if !truth.drifts {
+        notes.push("the truth has no [drift] table: every plateau has the same errors".into());
+    }
+    let csv = thermal_truth::to_thermal_stand_csv(&truth, &sim, &notes);
     write_output(a.output.as_deref(), csv.as_bytes())
 }
