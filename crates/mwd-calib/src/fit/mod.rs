@@ -24,7 +24,8 @@
 //! Modules by job: `start` (closed form), `cost` (Q1, Q2, refinement residuals),
 //! `optimize` (Nelder–Mead, Levenberg–Marquardt), `design` (identifiability
 //! checks), `uncertainty`, `triad` (one triad's stages); this module ties them
-//! together in [`fit`].
+//! together in [`fit`]. `thermal` fits several temperature plateaus into one
+//! temperature-dependent model ([`fit_thermal`]).
 
 mod cost;
 mod design;
@@ -33,11 +34,16 @@ mod layout;
 mod optimize;
 mod result;
 mod start;
+mod thermal;
 mod triad;
 mod uncertainty;
 
 pub use error::FitError;
 pub use result::{ParamEstimate, Parameter, ProbeFit, Stage, StageReport, TriadFit};
+pub use thermal::{
+    fit_thermal, group_plateaus, Degrees, ParameterGroup, PlateauFit, ThermalEstimate, ThermalFit,
+    ThermalFitError, ThermalOptions, ThermalParameter,
+};
 
 use crate::stand::{FieldReference, StandPosition};
 use cost::{corrected, TriadData};
