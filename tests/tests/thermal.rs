@@ -1,0 +1,180 @@
+//! The thermal fit end to end: a truth whose biases, scales, non-orthogonality and
+//! misalignment drift quadratically over 0…150 °C (`fixtures/thermal-truth.toml`),
+//! the standard 24 positions tumbled at 0, 50, 100 and 150 °C, the thermal fit, and
+//! surveys at 320 new orientations at temperatures between and beside the plateaus.
+//!
+//! The yardstick is the truth itself: the same noisy readings corrected with the
+//! true model at their temperature give the noise floor. Two evaluations of the same
+//! orientations: single readings (0.1 mg, 20 nT), where the thermal fit must come
+//! within 1.5× of the floor; and 10-sample means, where one plain fit over all
+//! plateaus must be at least 5× worse than the thermal fit. (Each criterion is
+//! asserted where it is meaningful: with single readings the floor is large enough
+//! that the plain fit is only 3–5× worse in AZ; with means, the stand's own 0.02°
+//! dial noise leaves the thermal fit about 1.6× the floor in INC.)
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use mwd_acceptance::fixtures;
+use mwd_calib::fit::{fit, fit_thermal, FitOptions, ThermalOptions};
+use mwd_calib::simulate::{named_design, Noise};
+use mwd_calib::stand::{self, FieldOverrides};
+use mwd_calib::thermal_truth::{simulate_plateaus, to_thermal_stand_csv, ThermalTruth};
+use mwd_core::{
+    angle_difference, ideal_vectors, EarthField, Orientation, ProbeCorrection, ProbeModel, Survey,
+    Vec3,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+/// Samples averaged per survey in the second evaluation (as `table1.rs` does).
+const AVERAGED: usize = 10;
+
+const PLATEAUS: [f64; 4] = [0.0, 50.0, 100.0, 150.0];
+
+/// Evaluation temperatures: between the plateaus and just inside the range's ends,
+/// none within 5 °C of a plateau.
+const EVAL_TEMPS: [f64; 16] = [
+    6.0, 12.0, 20.0, 25.0, 33.0, 44.0, 56.0, 63.0, 75.0, 87.0, 94.0, 106.0, 118.0, 125.0, 137.0,
+    144.0,
+];
+
+struct Reading {
+    actual: Orientation<f64>,
+    temp: f64,
+    g: Vec3<f64>,
+    b: Vec3<f64>,
+}
+
+/// The mean of `samples` noisy samples (0.1 mg, 20 nT) at each of `n` random orientations, each at one
+/// of the evaluation temperatures, sensed through the truth at that temperature.
+fn readings(truth: &ThermalTruth, n: usize, samples: usize, seed: u64) -> Vec<Reading> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let field = EarthField {
+        gravity: truth.field.gravity,
+        b_total: truth.field.b_total_nt,
+        dip: truth.field.dip_deg,
+    };
+    let gauss = |rng: &mut ChaCha8Rng, s: f64| {
+        // Box–Muller: the test needs no distribution crate.
+        let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-300), rng.random());
+        s * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    };
+    (0..n)
+        .map(|k| {
+            // Inclinations 10…170° uniform over the sphere, any azimuth and high side.
+            let (c_lo, c_hi) = (10f64.to_radians().cos(), 170f64.to_radians().cos());
+            let inc = (c_hi + (c_lo - c_hi) * rng.random::<f64>())
+                .acos()
+                .to_degrees();
+            let actual = Orientation {
+                inclination: inc,
+                azimuth: 360.0 * rng.random::<f64>(),
+                toolface: 360.0 * rng.random::<f64>(),
+            };
+            let temp = EVAL_TEMPS[k % EVAL_TEMPS.len()];
+            let (g0, b0) = ideal_vectors(actual, field);
+            let sense = ProbeCorrection::new(&truth.model.at(temp).0);
+            let (mut g, mut b) = (Vec3::default(), Vec3::default());
+            for _ in 0..samples {
+                let gn = g0
+                    + Vec3::new(
+                        gauss(&mut rng, 1e-4),
+                        gauss(&mut rng, 1e-4),
+                        gauss(&mut rng, 1e-4),
+                    );
+                let bn = b0
+                    + Vec3::new(
+                        gauss(&mut rng, 20.0),
+                        gauss(&mut rng, 20.0),
+                        gauss(&mut rng, 20.0),
+                    );
+                let (gr, br) = sense.sense(gn, bn).unwrap();
+                g = g + gr * (1.0 / samples as f64);
+                b = b + br * (1.0 / samples as f64);
+            }
+            Reading { actual, temp, g, b }
+        })
+        .collect()
+}
+
+/// Max |ΔINC| and |ΔAZ| over the readings, each corrected by `model(temp)`.
+fn worst(readings: &[Reading], model: impl Fn(f64) -> ProbeModel<f64>) -> (f64, f64) {
+    readings.iter().fold((0.0_f64, 0.0_f64), |(wi, wa), r| {
+        let (g, b) = ProbeCorrection::new(&model(r.temp)).correct(r.g, r.b);
+        let s = Survey::from_vectors(g, b).unwrap();
+        let di = (s.inclination - r.actual.inclination).abs();
+        let da = angle_difference(s.azimuth.unwrap(), r.actual.azimuth).abs();
+        (wi.max(di), wa.max(da))
+    })
+}
+
+#[test]
+fn the_thermal_fit_reaches_the_noise_floor_between_plateaus() {
+    let truth = ThermalTruth::read(&fixtures().join("thermal-truth.toml")).unwrap();
+    let noise = Noise {
+        accel_g: 1e-4,
+        mag_nt: 20.0,
+        dial_deg: 0.02,
+    };
+    let design = named_design("standard-24").unwrap();
+    let sim = simulate_plateaus(&truth, &design, noise, 10, &PLATEAUS, 0.2, 5).unwrap();
+    // Through the stand CSV, as a real run would come.
+    let csv = to_thermal_stand_csv(&truth, &sim, &[]);
+    let table = mwd_calib::raw_csv::Table::parse(
+        Path::new("thermal.csv"),
+        csv.as_bytes(),
+        &stand::STAND_COLUMNS,
+    )
+    .unwrap();
+    let data = stand::parse(&table, FieldOverrides::default()).unwrap();
+    assert_eq!(data.positions.len(), 96);
+
+    let thermal = fit_thermal(&data.positions, &data.field, &ThermalOptions::default()).unwrap();
+    assert_eq!(thermal.plateaus.len(), 4);
+    for w in &thermal.warnings {
+        eprintln!("warning: {w}");
+    }
+    let plain = fit(&data.positions, &data.field, &FitOptions::default())
+        .unwrap()
+        .model();
+
+    let eval = readings(&truth, 320, 1, 77);
+    let averaged = readings(&truth, 320, AVERAGED, 77);
+    let thermal_at = |t: f64| {
+        let (m, inside) = thermal.model.at(t);
+        assert!(inside.is_inside(), "{t} °C");
+        m
+    };
+    let mut figures = Vec::new();
+    for (what, readings) in [("single readings", &eval), ("10-sample means", &averaged)] {
+        let floor = worst(readings, |t| truth.model.at(t).0);
+        let fitted = worst(readings, thermal_at);
+        let one = worst(readings, |_| plain);
+        eprintln!(
+            "320 orientations, {what}, at {EVAL_TEMPS:?} °C:\n  true model (noise floor): max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°\n  thermal fit (degree 2):   max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°\n  one plain fit, all data:  max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°",
+            floor.0, floor.1, fitted.0, fitted.1, one.0, one.1
+        );
+        figures.push((floor, fitted, one));
+    }
+    // Single readings: the reading noise dominates, and the thermal fit must not add
+    // to it visibly.
+    let (floor, fitted, _) = figures[0];
+    assert!(
+        fitted.0 <= 1.5 * floor.0,
+        "INC {fitted:?} vs floor {floor:?}"
+    );
+    assert!(
+        fitted.1 <= 1.5 * floor.1,
+        "AZ {fitted:?} vs floor {floor:?}"
+    );
+    // 10-sample means: the model errors dominate, and ignoring temperature must
+    // show.
+    let (_, fitted, one) = figures[1];
+    assert!(one.0 >= 5.0 * fitted.0, "INC {one:?} vs thermal {fitted:?}");
+    assert!(one.1 >= 5.0 * fitted.1, "AZ {one:?} vs thermal {fitted:?}");
+}
