@@ -178,3 +178,62 @@ fn the_thermal_fit_reaches_the_noise_floor_between_plateaus() {
     assert!(one.0 >= 5.0 * fitted.0, "INC {one:?} vs thermal {fitted:?}");
     assert!(one.1 >= 5.0 * fitted.1, "AZ {one:?} vs thermal {fitted:?}");
 }
+
+/// Without noise the thermal fit gives back the truth: readings the truth senses at
+/// any orientation and temperature in the range are corrected to the true vectors
+/// (the parameters are compared through what they do, since the fit normalizes raw
+/// readings by its own full scale).
+#[test]
+fn without_noise_the_thermal_fit_is_the_truth() {
+    let truth = ThermalTruth::read(&fixtures().join("thermal-truth.toml")).unwrap();
+    let noiseless = Noise {
+        accel_g: 0.0,
+        mag_nt: 0.0,
+        dial_deg: 0.0,
+    };
+    let design = named_design("standard-24").unwrap();
+    let sim = simulate_plateaus(&truth, &design, noiseless, 2, &PLATEAUS, 0.2, 3).unwrap();
+    let csv = to_thermal_stand_csv(&truth, &sim, &[]);
+    let table = mwd_calib::raw_csv::Table::parse(
+        Path::new("thermal.csv"),
+        csv.as_bytes(),
+        &stand::STAND_COLUMNS,
+    )
+    .unwrap();
+    let data = stand::parse(&table, FieldOverrides::default()).unwrap();
+    let thermal = fit_thermal(&data.positions, &data.field, &ThermalOptions::default()).unwrap();
+    let field = EarthField {
+        gravity: 1.0,
+        b_total: 53_650.0,
+        dip: 57.16,
+    };
+    let (mut dg, mut db, mut da) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for temp in [1.0, 37.0, 75.0, 112.0, 149.0] {
+        let t = ProbeCorrection::new(&truth.model.at(temp).0);
+        let f = ProbeCorrection::new(&thermal.model.at(temp).0);
+        for k in 0..36 {
+            let u = f64::from(k);
+            let o = Orientation {
+                inclination: 5.0 + 170.0 * (0.5 + 0.5 * (1.7 * u).sin()),
+                azimuth: 10.0 * u,
+                toolface: 77.0 * u,
+            };
+            let (g0, b0) = ideal_vectors(o, field);
+            let (gr, br) = t.sense(g0, b0).unwrap();
+            let (g, b) = f.correct(gr, br);
+            dg = dg.max((g - g0).norm());
+            db = db.max((b - b0).norm());
+            let s = Survey::from_vectors(g, b).unwrap();
+            da = da
+                .max((s.inclination - o.inclination).abs())
+                .max(angle_difference(s.azimuth.unwrap(), o.azimuth).abs());
+        }
+    }
+    eprintln!(
+        "noiseless: worst corrected-vector error {dg:.1e} g, {db:.1e} nT, angle {da:.1e}°; local dip {:.6}°",
+        thermal.fitted_dip_deg
+    );
+    // Not exact: a position averages samples at slightly different temperatures.
+    assert!(dg < 1e-7 && db < 1e-2 && da < 1e-4, "{dg} {db} {da}");
+    assert!((thermal.fitted_dip_deg - 57.16).abs() < 1e-5);
+}

@@ -287,6 +287,18 @@ impl ThermalTruth {
         })
     }
 
+    /// The sensor's errors at `temp_c`, its polynomials evaluated without clamping:
+    /// the truth describes a physical sensor, whose drift does not stop at the
+    /// range's ends (a jittered sample of the coldest plateau may lie just below
+    /// it). Clamping is for a fitted model, which must not extrapolate.
+    pub fn physical_at(&self, temp_c: f64) -> mwd_core::ProbeModel<f64> {
+        let tau = self.model.range.tau_unclamped(temp_c);
+        mwd_core::ProbeModel {
+            accelerometer: self.model.accelerometer.at_tau(tau),
+            magnetometer: self.model.magnetometer.at_tau(tau),
+        }
+    }
+
     /// The plain truth at `temp_c` (clamped to the range).
     pub fn at(&self, temp_c: f64) -> Truth {
         let (m, _) = self.model.at(temp_c);
@@ -346,7 +358,7 @@ fn normal(kind: NoiseKind, value: f64) -> Result<Normal<f64>, SimulateError> {
 
 /// The design tumbled once per plateau: each sample's temperature is the plateau's
 /// plus Gaussian `jitter_c` (1σ), and its raw reading is the truth evaluated at that
-/// temperature. Same seed, same run.
+/// temperature ([`ThermalTruth::physical_at`], not clamped). Same seed, same run.
 pub fn simulate_plateaus(
     truth: &ThermalTruth,
     design: &[DesignedPosition],
@@ -408,7 +420,7 @@ pub fn simulate_plateaus(
             let mut s = Vec::with_capacity(samples);
             for _ in 0..samples {
                 let temp = plateau + jitter.sample(&mut rng);
-                let probe = ProbeCorrection::new(&truth.model.at(temp).0);
+                let probe = ProbeCorrection::new(&truth.physical_at(temp));
                 let gn = g + Vec3::new(
                     accel.sample(&mut rng),
                     accel.sample(&mut rng),
@@ -607,7 +619,7 @@ alpha_deg = [0.1]
             for (g, _, temp) in &pos.samples {
                 assert!((temp - pos.plateau_c).abs() < 1.5, "{temp}");
                 // Noiseless: the truth at the sample's temperature corrects it exactly.
-                let c = ProbeCorrection::new(&t.model.at(*temp).0);
+                let c = ProbeCorrection::new(&t.physical_at(*temp));
                 let (want, _) = ideal_vectors(
                     pos.actual,
                     EarthField {
