@@ -16,6 +16,12 @@ use std::path::{Path, PathBuf};
 pub struct FitArgs {
     /// The stand CSV (pos,inc,azi,hs,gx,gy,gz,bx,by,bz; optional temp).
     input: PathBuf,
+    /// More stand CSVs of the same probe at other temperatures: the fit then models
+    /// temperature (as it does for one file whose temp column has several plateaus).
+    more: Vec<PathBuf>,
+    /// Temperature model flags.
+    #[command(flatten)]
+    thermal: super::fit_thermal::ThermalArgs,
     /// The blob to write (default: the input with extension .cal). Written
     /// atomically, and only when the fit succeeds and meets the spec.
     #[arg(short, long)]
@@ -149,6 +155,22 @@ pub fn run(a: &FitArgs) -> Result<()> {
             declination: a.declination,
         },
     )?;
+    if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
+        let overrides = FieldOverrides {
+            b_total: a.field_total,
+            dip: a.dip,
+            declination: a.declination,
+        };
+        return super::fit_thermal::run(
+            &a.input,
+            stand,
+            &a.more,
+            overrides,
+            a.options(),
+            &a.thermal,
+            a.json,
+        );
+    }
     let probe_id = a.probe_id(&stand);
     let opts = a.options();
     let fitted = fit::fit(&stand.positions, &stand.field, &opts)

@@ -3,6 +3,7 @@
 
 pub mod filter;
 pub mod fit;
+pub mod fit_thermal;
 pub mod inspect;
 pub mod pack;
 pub mod probe;

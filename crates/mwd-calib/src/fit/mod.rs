@@ -41,8 +41,8 @@ mod uncertainty;
 pub use error::FitError;
 pub use result::{ParamEstimate, Parameter, ProbeFit, Stage, StageReport, TriadFit};
 pub use thermal::{
-    fit_thermal, group_plateaus, Degrees, ParameterGroup, PlateauFit, ThermalEstimate, ThermalFit,
-    ThermalFitError, ThermalOptions, ThermalParameter,
+    fit_thermal, group_plateaus, Degrees, ParameterGroup, PlateauFit, PositionError,
+    ThermalEstimate, ThermalFit, ThermalFitError, ThermalOptions, ThermalParameter,
 };
 
 use crate::stand::{FieldReference, StandPosition};

@@ -208,7 +208,6 @@ pub struct PlateauFit {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ThermalFit {
     /// The thermal model of both triads and its range.
-    #[serde(skip)]
     pub model: ThermalProbeModel<f64>,
     /// The calibrated range, °C (the coldest and warmest position).
     pub range_c: (f64, f64),
@@ -224,6 +223,35 @@ pub struct ThermalFit {
     pub fitted_dip_deg: f64,
     /// Things the technician should know.
     pub warnings: Vec<String>,
+}
+
+/// The angle errors at one stand position: surveyed with a model, against the
+/// stand's reference angles, degrees.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PositionError {
+    /// Surveyed minus reference inclination.
+    pub inc: f64,
+    /// Surveyed minus reference azimuth (`None` where the azimuth is undefined).
+    pub azi: Option<f64>,
+}
+
+impl ThermalFit {
+    /// The errors of the thermal model at `positions`, each corrected at its own
+    /// temperature; `None` for a position without one or whose survey fails.
+    pub fn errors_at(&self, positions: &[StandPosition]) -> Vec<Option<PositionError>> {
+        positions
+            .iter()
+            .map(|p| {
+                let (m, _) = self.model.at(p.temp?);
+                let (g, b) = mwd_core::ProbeCorrection::new(&m).correct(p.g_raw, p.b_raw);
+                let s = mwd_core::Survey::from_vectors(g, b).ok()?;
+                Some(PositionError {
+                    inc: s.inclination - p.inc,
+                    azi: s.azimuth.map(|a| mwd_core::angle_difference(a, p.azi)),
+                })
+            })
+            .collect()
+    }
 }
 
 /// Why a stand run cannot be fitted over temperature.

@@ -1,0 +1,268 @@
+//! `mwd-calib fit` over temperature: several stand files (plateaus of one probe),
+//! or one file whose `temp` column holds several plateaus. Prints a per-plateau
+//! summary (each plateau's own fit and the thermal model at its positions) and the
+//! thermal model's coefficients with σ. No blob is written yet: a thermal
+//! calibration needs blob format version 2, which is not built.
+
+use super::json_text;
+use crate::atomic::write_output;
+use anyhow::{anyhow, bail, Result};
+use clap::Args;
+use mwd_calib::fit::{self, Degrees, FitOptions, ThermalFit, ThermalOptions};
+use mwd_calib::stand::{self, FieldOverrides, StandData, StandPosition};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The thermal flags of `mwd-calib fit`.
+#[derive(Debug, Args)]
+pub struct ThermalArgs {
+    /// Degree in τ of every parameter's temperature drift, 0…3, at most plateaus − 1
+    /// (default: min(2, plateaus − 1)).
+    #[arg(long)]
+    temp_degree: Option<usize>,
+    /// Degree of the offsets' (c0) drift (overrides --temp-degree).
+    #[arg(long)]
+    temp_degree_offsets: Option<usize>,
+    /// Degree of the scales' (c1) drift.
+    #[arg(long)]
+    temp_degree_scales: Option<usize>,
+    /// Degree of the higher linearization terms' (c2, c3) drift.
+    #[arg(long)]
+    temp_degree_higher: Option<usize>,
+    /// Degree of the non-orthogonality's drift.
+    #[arg(long)]
+    temp_degree_nonorth: Option<usize>,
+    /// Degree of the misalignment's drift.
+    #[arg(long)]
+    temp_degree_misalignment: Option<usize>,
+    /// Position temperatures further apart than this start a new plateau, °C.
+    #[arg(long, default_value_t = 5.0)]
+    plateau_gap: f64,
+}
+
+impl ThermalArgs {
+    fn any_degree(&self) -> bool {
+        [
+            self.temp_degree,
+            self.temp_degree_offsets,
+            self.temp_degree_scales,
+            self.temp_degree_higher,
+            self.temp_degree_nonorth,
+            self.temp_degree_misalignment,
+        ]
+        .iter()
+        .any(Option::is_some)
+    }
+
+    /// The degrees asked for, or `None` for the library's default.
+    fn degrees(&self, plateaus: usize) -> Option<Degrees> {
+        if !self.any_degree() {
+            return None;
+        }
+        let base = self
+            .temp_degree
+            .unwrap_or_else(|| 2.min(plateaus.saturating_sub(1)));
+        Some(Degrees {
+            offsets: self.temp_degree_offsets.unwrap_or(base),
+            scales: self.temp_degree_scales.unwrap_or(base),
+            higher: self.temp_degree_higher.unwrap_or(base),
+            non_orthogonality: self.temp_degree_nonorth.unwrap_or(base),
+            misalignment: self.temp_degree_misalignment.unwrap_or(base),
+        })
+    }
+}
+
+/// True when the fit must model temperature: more than one file, a degree asked
+/// for, or a file whose temperatures form several plateaus.
+pub(crate) fn wants_thermal(more: &[PathBuf], stand: &StandData, a: &ThermalArgs) -> bool {
+    !more.is_empty()
+        || a.any_degree()
+        || fit::group_plateaus(&stand.positions, a.plateau_gap).is_ok_and(|g| g.len() >= 2)
+}
+
+/// All positions of all files; ids get their file's stem when there are several
+/// files (each plateau's file usually reuses the same position names).
+fn combine(
+    first: &Path,
+    stand: StandData,
+    more: &[PathBuf],
+    overrides: FieldOverrides,
+) -> Result<StandData> {
+    if more.is_empty() {
+        return Ok(stand);
+    }
+    let stem = |p: &Path| {
+        p.file_stem()
+            .map_or_else(|| p.display().to_string(), |s| s.to_string_lossy().into())
+    };
+    let tag = |p: &Path, v: Vec<StandPosition>| -> Vec<StandPosition> {
+        v.into_iter()
+            .map(|mut x| {
+                x.id = format!("{}:{}", stem(p), x.id);
+                x
+            })
+            .collect()
+    };
+    let mut all = stand.clone();
+    all.positions = tag(first, stand.positions);
+    all.lines.clear();
+    for path in more {
+        let s = stand::read(path, overrides)?;
+        let (f, g) = (s.field, all.field);
+        if (f.b_total - g.b_total).abs() > 1e-9 * g.b_total || (f.dip - g.dip).abs() > 1e-9 {
+            bail!(
+                "{}: reference field {} nT, dip {}° differs from {}'s {} nT, dip {}°: every plateau of a thermal fit must be made in one field (or give --field-total and --dip)",
+                path.display(),
+                f.b_total,
+                f.dip,
+                first.display(),
+                g.b_total,
+                g.dip
+            );
+        }
+        all.rows += s.rows;
+        all.positions.extend(tag(path, s.positions));
+    }
+    Ok(all)
+}
+
+fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
+    v.fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+/// The text report.
+fn text(inputs: &str, data: &StandData, t: &ThermalFit) -> String {
+    let mut s = String::new();
+    let d = &t.degrees;
+    let _ = writeln!(
+        s,
+        "thermal fit of {} positions from {inputs}: {} plateaus, calibrated range {:.2}…{:.2} °C",
+        data.positions.len(),
+        t.plateaus.len(),
+        t.range_c.0,
+        t.range_c.1
+    );
+    let _ = writeln!(
+        s,
+        "degrees in τ = (T − {:.2} °C) / {:.2} °C: offsets {}, scales {}, higher terms {}, non-orthogonality {}, misalignment {}\n",
+        t.model.range.mid(),
+        t.model.range.half(),
+        d.offsets,
+        d.scales,
+        d.higher,
+        d.non_orthogonality,
+        d.misalignment
+    );
+    let _ = writeln!(
+        s,
+        "{:>9} {:>9} {:>17}   {:>22}   {:>22}",
+        "plateau",
+        "positions",
+        "temperatures",
+        "own fit max |ΔINC| |ΔAZ|",
+        "thermal max |ΔINC| |ΔAZ|"
+    );
+    let errors = t.errors_at(&data.positions);
+    for p in &t.plateaus {
+        let own = p.fit.model();
+        let c = mwd_core::ProbeCorrection::new(&own);
+        let own_err: Vec<(f64, Option<f64>)> = p
+            .positions
+            .iter()
+            .filter_map(|i| data.positions.get(*i))
+            .filter_map(|x| {
+                let (g, b) = c.correct(x.g_raw, x.b_raw);
+                let sv = mwd_core::Survey::from_vectors(g, b).ok()?;
+                Some((
+                    sv.inclination - x.inc,
+                    sv.azimuth.map(|a| mwd_core::angle_difference(a, x.azi)),
+                ))
+            })
+            .collect();
+        let th: Vec<_> = p
+            .positions
+            .iter()
+            .filter_map(|i| errors.get(*i).copied().flatten())
+            .collect();
+        let _ = writeln!(
+            s,
+            "{:>6.1} °C {:>9} {:>7.2}…{:<7.2} °C   {:>10.4}° {:>10.4}°   {:>10.4}° {:>10.4}°",
+            p.temp_c,
+            p.positions.len(),
+            p.min_c,
+            p.max_c,
+            max_abs(own_err.iter().map(|e| e.0)),
+            max_abs(own_err.iter().filter_map(|e| e.1)),
+            max_abs(th.iter().map(|e| e.inc)),
+            max_abs(th.iter().filter_map(|e| e.azi)),
+        );
+    }
+    let _ = writeln!(s, "\ncoefficients (value ± σ; unit per τ^k):");
+    for e in &t.parameters {
+        let p = e.parameter;
+        let _ = writeln!(
+            s,
+            "  {:<36} {:>16.9e} ± {:<10.3e} {}",
+            p.to_string(),
+            e.value,
+            e.sigma,
+            p.name.unit(p.sensor)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\njoint refinement (Levenberg–Marquardt, noise-weighted):"
+    );
+    for st in &t.stages {
+        let _ = writeln!(
+            s,
+            "  {}: cost {:.4} → {:.4} ({} iterations, {} degrees of freedom)",
+            st.name(),
+            st.cost_start,
+            st.cost_end,
+            st.iterations,
+            st.degrees_of_freedom.unwrap_or(0)
+        );
+    }
+    let _ = writeln!(s, "fitted local dip {:.4}°", t.fitted_dip_deg);
+    for w in &t.warnings {
+        let _ = writeln!(s, "warning: {w}");
+    }
+    s
+}
+
+/// Fits over temperature and prints the report; writes no blob (see the module docs).
+pub(crate) fn run(
+    first: &Path,
+    stand: StandData,
+    more: &[PathBuf],
+    overrides: FieldOverrides,
+    fit_opts: FitOptions,
+    a: &ThermalArgs,
+    json: bool,
+) -> Result<()> {
+    let data = combine(first, stand, more, overrides)?;
+    let plateaus = fit::group_plateaus(&data.positions, a.plateau_gap)
+        .map_err(|e| anyhow!("{}: {e}", first.display()))?
+        .len();
+    let opts = ThermalOptions {
+        fit: fit_opts,
+        degrees: a.degrees(plateaus),
+        plateau_gap_c: a.plateau_gap,
+    };
+    let mut names = vec![first.display().to_string()];
+    names.extend(more.iter().map(|p| p.display().to_string()));
+    let inputs = names.join(", ");
+    let t = fit::fit_thermal(&data.positions, &data.field, &opts)
+        .map_err(|e| anyhow!("{inputs}: {e}"))?;
+    let out = if json {
+        json_text(&t)?
+    } else {
+        text(&inputs, &data, &t)
+    };
+    write_output(None, out.as_bytes())?;
+    eprintln!(
+        "no blob written: a thermal calibration needs coefficient blob format version 2, which is not built yet"
+    );
+    Ok(())
+}

@@ -1,0 +1,80 @@
+//! `mwd-calib simulate --temps` and `mwd-calib fit` over temperature: a
+//! multi-plateau file, several files, and the refusals.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+mod common;
+use common::*;
+
+use predicates::prelude::*;
+
+fn simulate(dir: &std::path::Path, name: &str, temps: &str, seed: &str) -> std::path::PathBuf {
+    let out = dir.join(name);
+    tool()
+        .args(["simulate", "--truth"])
+        .arg(fixture("thermal-truth.toml"))
+        .args(["--temps", temps, "--samples", "3", "--seed", seed, "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    out
+}
+
+#[test]
+fn a_multi_plateau_file_gets_the_thermal_fit_and_no_blob() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = simulate(dir.path(), "run.csv", "0,50,100,150", "2");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.contains("pos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\n"));
+    assert!(text.contains("\nP01@100C,"));
+    tool()
+        .arg("fit")
+        .arg(&csv)
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("4 plateaus")
+                .and(predicate::str::contains("accelerometer x.c0·τ^2"))
+                .and(predicate::str::contains("magnetometer dip_deg·τ^0")),
+        )
+        .stderr(predicate::str::contains("no blob written"));
+    assert!(!dir.path().join("run.cal").exists());
+}
+
+#[test]
+fn several_files_are_plateaus_and_degrees_are_checked_against_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let cold = simulate(dir.path(), "cold.csv", "10", "3");
+    let hot = simulate(dir.path(), "hot.csv", "140", "4");
+    tool()
+        .arg("fit")
+        .arg(&cold)
+        .arg(&hot)
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("2 plateaus").and(predicate::str::contains("offsets 1")))
+        .stdout(predicate::str::contains("exactly"));
+    tool()
+        .arg("fit")
+        .arg(&cold)
+        .arg(&hot)
+        .args(["--temp-degree", "1", "--temp-degree-misalignment", "2"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "a degree-2 drift of the misalignment needs at least 3 temperature plateaus, the stand run has 2",
+        ));
+    tool()
+        .args(["simulate", "--truth"])
+        .arg(fixture("thermal-truth.toml"))
+        .args(["--temps", "200"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains(
+            "outside the truth's drift range 0…150 °C",
+        ));
+}
