@@ -161,6 +161,25 @@ fn the_thermal_fit_reaches_the_noise_floor_between_plateaus() {
         );
         figures.push((floor, fitted, one));
     }
+    // The probe runs f32: τ keeps every drift term well scaled, so the f32 model
+    // surveys as the f64 one does (to well below the noise).
+    let t32 = thermal.model.cast::<f32>().unwrap();
+    let mut parity = 0.0_f64;
+    for r in &averaged {
+        let (m64, _) = thermal.model.at(r.temp);
+        let (m32, _) = t32.at(r.temp as f32);
+        let (g, b) = ProbeCorrection::new(&m64).correct(r.g, r.b);
+        let s64 = Survey::from_vectors(g, b).unwrap();
+        let c32 = ProbeCorrection::new(&m32);
+        let to32 = |v: Vec3<f64>| Vec3::new(v.x as f32, v.y as f32, v.z as f32);
+        let (g, b) = c32.correct(to32(r.g), to32(r.b));
+        let s32 = Survey::from_vectors(g, b).unwrap();
+        parity = parity
+            .max((f64::from(s32.inclination) - s64.inclination).abs())
+            .max(angle_difference(f64::from(s32.azimuth.unwrap()), s64.azimuth.unwrap()).abs());
+    }
+    eprintln!("f32 thermal model vs f64: max angle difference {parity:.1e}°");
+    assert!(parity < 1e-4, "{parity}");
     // Single readings: the reading noise dominates, and the thermal fit must not add
     // to it visibly.
     let (floor, fitted, _) = figures[0];

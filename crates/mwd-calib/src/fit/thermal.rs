@@ -627,6 +627,10 @@ fn choose_degrees(
         .degrees
         .unwrap_or_else(|| Degrees::all(2.min(plateaus.saturating_sub(1))));
     for (group, degree) in degrees.groups() {
+        if group == ParameterGroup::Higher && opts.fit.order < 2 {
+            // An order-1 fit has no higher terms to drift.
+            continue;
+        }
         if degree > mwd_core::thermal::MAX_DRIFT_DEGREE {
             return Err(ThermalFitError::Degree { group, degree });
         }
@@ -939,6 +943,24 @@ mod tests {
             choose_degrees(&ThermalOptions::default(), 1, &mut w).unwrap(),
             Degrees::all(0)
         );
+        // Higher terms only count from order 2.
+        let higher = Degrees {
+            higher: 3,
+            ..Degrees::all(1)
+        };
+        let mut opts = ThermalOptions {
+            degrees: Some(higher),
+            ..ThermalOptions::default()
+        };
+        assert_eq!(choose_degrees(&opts, 2, &mut w), Ok(higher));
+        opts.fit.order = 2;
+        assert!(matches!(
+            choose_degrees(&opts, 2, &mut w),
+            Err(ThermalFitError::TooFewPlateaus {
+                group: ParameterGroup::Higher,
+                ..
+            })
+        ));
     }
 
     #[test]
