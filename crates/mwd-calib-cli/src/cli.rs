@@ -41,7 +41,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Survey(a) => cmd::survey::run(a),
         Command::Fit(a) => cmd::fit::run(a),
         Command::Probe(a) => cmd::probe::run(a),
-        Command::Simulate(a) => cmd::simulate::run(a),
+        Command::Simulate(a) => cmd::simulate::run_with_temps(a),
         Command::Inspect(a) => cmd::inspect::run(a),
         Command::Filter(c) => cmd::filter::run(c),
         Command::Pack(a) => cmd::pack::run(a),

@@ -48,9 +48,6 @@ pub struct SimulateArgs {
 
 /// Runs `mwd-calib simulate`.
 pub fn run(a: &SimulateArgs) -> Result<()> {
-    if !a.temps.is_empty() {
-        return run_plateaus(a);
-    }
     let truth = Truth::read(&a.truth)?;
     let design = super::design(&a.design)?;
     let noise = simulate::Noise {
@@ -79,8 +76,12 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     write_output(a.output.as_deref(), csv.as_bytes())
 }
 
-/// `simulate --temps`: one tumble of the design per plateau.
-fn run_plateaus(a: &SimulateArgs) -> Result<()> {
+/// Runs `mwd-calib simulate`, with `--temps` one tumble of the design per plateau
+/// (a separate entry so the plain path stays as it is).
+pub fn run_with_temps(a: &SimulateArgs) -> Result<()> {
+    if a.temps.is_empty() {
+        return run(a);
+    }
     let truth = ThermalTruth::read(&a.truth)?;
     let design = super::design(&a.design)?;
     let noise = simulate::Noise {
