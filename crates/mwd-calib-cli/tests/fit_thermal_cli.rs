@@ -78,3 +78,16 @@ fn several_files_are_plateaus_and_degrees_are_checked_against_them() {
             "outside the truth's drift range 0…150 °C",
         ));
 }
+
+#[test]
+fn one_plateau_with_temperatures_is_an_ordinary_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = simulate(dir.path(), "warm.csv", "60", "5");
+    tool()
+        .arg("fit")
+        .arg(&csv)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("wrote"));
+    assert!(dir.path().join("warm.cal").exists());
+}
