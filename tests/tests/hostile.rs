@@ -568,6 +568,9 @@ fn stand_csv() {
             .file("s.csv", stand_rows(&format!("P1,{},0,0,0,-0.17,0.98,0,20000,50000\n", "1".repeat(100_000)))),
         case("field 20 percent off the data", "fit {d}/s.csv -o {d}/out", 1, "dip")
             .file("s.csv", stand_with("# field_total_nt = 53650\n# dip_deg = 58.5\n")),
+        case("thermal fit asked for a blob", "fit {f}/stand.csv {f}/stand.csv -o {d}/out", 1, "-o: a fit over temperature plateaus writes no blob"),
+        case("thermal fit asked for a plot", "fit {f}/stand.csv --temp-degree 1 --plot {d}/p.svg", 1, "--plot: a fit over temperature plateaus"),
+        case("temperature degree without temperatures", "fit {f}/stand.csv --temp-degree 1", 1, "has no temperature: a thermal fit needs a temp column"),
     ];
     let n = cases.len();
     report("stand CSV", n, run(cases));
@@ -972,6 +975,43 @@ fn simulate() {
             "position 'A' is named twice",
         )
         .file("d.csv", "pos,inc,azi,hs\nA,10,10,10\nA,20,20,20\n"),
+        case(
+            "--temps with NaN",
+            "simulate --truth {f}/thermal-truth.toml --temps 0,NaN -o {d}/out",
+            1,
+            "--temps: NaN",
+        ),
+        case(
+            "--temps, too many rows",
+            "simulate --truth {f}/thermal-truth.toml --temps 0,50 --samples 1000000 -o {d}/out",
+            1,
+            "more than 10000000",
+        ),
+        case(
+            "--temps with NaN noise",
+            "simulate --truth {f}/thermal-truth.toml --temps 0,50 --accel-noise NaN -o {d}/out",
+            1,
+            "accel-noise",
+        ),
+        case(
+            "--temps, negative jitter",
+            "simulate --truth {f}/thermal-truth.toml --temps 0,50 --temp-jitter -1 -o {d}/out",
+            1,
+            "--temp-jitter",
+        ),
+        case(
+            "--temps into a missing folder",
+            "simulate --truth {f}/thermal-truth.toml --temps 0,50 -o {d}/no/s.csv",
+            1,
+            "does not exist",
+        ),
+        case(
+            "--temps, a 100 MB truth",
+            "simulate --truth {d}/t.toml --temps 0,50 -o {d}/out",
+            1,
+            "too large",
+        )
+        .sparse("t.toml", 100_000_000),
     ];
     let n = cases.len();
     report("simulate", n, run(cases));

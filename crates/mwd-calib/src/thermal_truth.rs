@@ -223,10 +223,7 @@ impl ThermalTruth {
     /// Reads a (possibly drifting) truth from a TOML or JSON file, checking it over
     /// its whole range.
     pub fn read(path: &Path) -> Result<Self, ThermalTruthError> {
-        let text = std::fs::read_to_string(path).map_err(|source| TruthError::Read {
-            at: Location::file(path),
-            source,
-        })?;
+        let text = crate::truth::read_bounded(path)?;
         let file: ThermalTruthFile = if path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"))

@@ -84,31 +84,36 @@ pub struct Truth {
 /// Largest truth file read, bytes.
 pub const MAX_TRUTH_BYTES: u64 = 1024 * 1024;
 
+/// A truth file's text, read with a bound: a truth is a few kilobytes, and an
+/// endless input is not read to its end.
+pub(crate) fn read_bounded(path: &Path) -> Result<String, TruthError> {
+    let read_error = |source| TruthError::Read {
+        at: Location::file(path),
+        source,
+    };
+    // Bounded: a truth is a few kilobytes; an endless input is not read to
+    // its end.
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(
+        &mut std::io::Read::take(
+            std::fs::File::open(path).map_err(read_error)?,
+            MAX_TRUTH_BYTES + 1,
+        ),
+        &mut bytes,
+    )
+    .map_err(read_error)?;
+    if bytes.len() as u64 > MAX_TRUTH_BYTES {
+        return Err(read_error(std::io::Error::other(format!(
+            "too large: more than {MAX_TRUTH_BYTES} bytes"
+        ))));
+    }
+    String::from_utf8(bytes).map_err(|_| read_error(std::io::Error::other("not valid UTF-8 text")))
+}
+
 impl Truth {
     /// Reads a truth from a `.toml` or `.json` file, checking it.
     pub fn read(path: &Path) -> Result<Self, TruthError> {
-        let read_error = |source| TruthError::Read {
-            at: Location::file(path),
-            source,
-        };
-        // Bounded: a truth is a few kilobytes; an endless input is not read to
-        // its end.
-        let mut bytes = Vec::new();
-        std::io::Read::read_to_end(
-            &mut std::io::Read::take(
-                std::fs::File::open(path).map_err(read_error)?,
-                MAX_TRUTH_BYTES + 1,
-            ),
-            &mut bytes,
-        )
-        .map_err(read_error)?;
-        if bytes.len() as u64 > MAX_TRUTH_BYTES {
-            return Err(read_error(std::io::Error::other(format!(
-                "too large: more than {MAX_TRUTH_BYTES} bytes"
-            ))));
-        }
-        let text = String::from_utf8(bytes)
-            .map_err(|_| read_error(std::io::Error::other("not valid UTF-8 text")))?;
+        let text = read_bounded(path)?;
         let truth: Truth = if path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"))

@@ -167,6 +167,22 @@ pub fn run(a: &FitArgs) -> Result<()> {
         },
     )?;
     if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
+        // Nothing the thermal path cannot honour is dropped without a word.
+        for (given, flag) in [
+            (a.output.is_some(), "-o"),
+            (a.plot.is_some(), "--plot"),
+            (a.force, "--force"),
+            (a.probe_id.is_some(), "--probe-id"),
+            (a.fit_time.is_some(), "--fit-time"),
+        ] {
+            if given {
+                bail!(
+                    "{flag}: a fit over temperature plateaus writes no blob or plot yet (a \
+                     temperature model needs blob format version 2, not built); fit one \
+                     plateau's file for a blob"
+                );
+            }
+        }
         let overrides = FieldOverrides {
             b_total: a.field_total,
             dip: a.dip,

@@ -39,18 +39,23 @@ pub struct SimulateArgs {
     /// Tumble the design once per plateau at these temperatures (°C, comma
     /// separated): the CSV gets a `temp` column and the truth (with a `[drift]`
     /// table) is evaluated at each row's temperature.
-    #[arg(long, value_delimiter = ',', num_args = 1..)]
+    #[arg(long, value_delimiter = ',', num_args = 1.., allow_negative_numbers = true)]
     temps: Vec<f64>,
     /// Jitter of the probe's temperature reading around its plateau, °C (1σ).
-    #[arg(long, default_value_t = 0.2, requires = "temps")]
+    #[arg(
+        long,
+        default_value_t = 0.2,
+        requires = "temps",
+        allow_negative_numbers = true
+    )]
     temp_jitter: f64,
 }
 
 /// Most stand-file rows (positions × samples) `simulate` makes.
 pub const MAX_SIMULATED_ROWS: usize = 10_000_000;
 
-/// Runs `mwd-calib simulate`.
-pub fn run(a: &SimulateArgs) -> Result<()> {
+/// The flags every simulation checks before it reads or writes anything.
+fn check_args(a: &SimulateArgs) -> Result<()> {
     for (flag, what, v) in [
         ("accel-noise", "accelerometer noise", a.accel_noise),
         ("mag-noise", "magnetometer noise", a.mag_noise),
@@ -70,6 +75,12 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     {
         check_output(o)?;
     }
+    Ok(())
+}
+
+/// Runs `mwd-calib simulate`.
+pub fn run(a: &SimulateArgs) -> Result<()> {
+    check_args(a)?;
     let truth = Truth::read(&a.truth)?;
     let design = super::design(&a.design)?;
     let rows = design.len().saturating_mul(a.samples);
@@ -113,8 +124,30 @@ pub fn run_with_temps(a: &SimulateArgs) -> Result<()> {
     if a.temps.is_empty() {
         return run(a);
     }
+    check_args(a)?;
+    if let Some(t) = a.temps.iter().find(|t| !t.is_finite()) {
+        bail!("--temps: {t} is not a temperature");
+    }
+    if !(a.temp_jitter.is_finite() && a.temp_jitter >= 0.0) {
+        bail!(
+            "--temp-jitter {}: must be a finite number ≥ 0",
+            a.temp_jitter
+        );
+    }
     let truth = ThermalTruth::read(&a.truth)?;
     let design = super::design(&a.design)?;
+    let rows = design
+        .len()
+        .saturating_mul(a.samples)
+        .saturating_mul(a.temps.len());
+    if rows > MAX_SIMULATED_ROWS {
+        bail!(
+            "{} positions × {} samples × {} temperatures is {rows} rows, more than {MAX_SIMULATED_ROWS}",
+            design.len(),
+            a.samples,
+            a.temps.len()
+        );
+    }
     let noise = simulate::Noise {
         accel_g: a.accel_noise,
         mag_nt: a.mag_noise,
