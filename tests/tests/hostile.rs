@@ -571,6 +571,8 @@ fn stand_csv() {
         case("thermal fit asked for a blob", "fit {f}/stand.csv {f}/stand.csv -o {d}/out", 1, "-o: a fit over temperature plateaus writes no blob"),
         case("thermal fit asked for a plot", "fit {f}/stand.csv --temp-degree 1 --plot {d}/p.svg", 1, "--plot: a fit over temperature plateaus"),
         case("temperature degree without temperatures", "fit {f}/stand.csv --temp-degree 1", 1, "has no temperature: a thermal fit needs a temp column"),
+        case("temp missing in one row", "fit {d}/s.csv", 1, "s.csv:5: column 'temp': empty cell")
+            .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,25\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,\n"),
     ];
     let n = cases.len();
     report("stand CSV", n, run(cases));

@@ -502,6 +502,12 @@ impl<'a> Row<'a> {
         self.record.get(i)
     }
 
+    /// Whether the file has `column` (so an empty cell is missing data, not an
+    /// absent optional column).
+    pub fn has_column(&self, column: &str) -> bool {
+        self.columns.iter().any(|c| c == column)
+    }
+
     /// Where a cell of this row is, for error messages.
     pub fn location(&self, column: &str) -> Location {
         Location::cell(self.path, self.line, column)

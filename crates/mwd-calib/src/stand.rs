@@ -290,7 +290,13 @@ fn row_values(row: &Row<'_>) -> Result<RowValues, StandError> {
     for (v, c) in raw.iter_mut().zip(["gx", "gy", "gz", "bx", "by", "bz"]) {
         *v = row.number(c)?;
     }
-    let temp = row.optional_number("temp")?;
+    // A file with a temp column gives every row's temperature: a row without one
+    // would silently move its position's mean (and plateau).
+    let temp = if row.has_column("temp") {
+        Some(row.number("temp")?)
+    } else {
+        None
+    };
     Ok(RowValues {
         id,
         inc,
