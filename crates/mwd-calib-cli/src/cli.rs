@@ -21,7 +21,7 @@ enum Command {
     Survey(cmd::survey::SurveyArgs),
     /// Fit a probe's corrections from a stand CSV; write the coefficient blob and a
     /// before/after report.
-    Fit(cmd::fit::FitArgs),
+    Fit(Box<cmd::fit::FitArgs>),
     /// Make a stand CSV from a sensor-error truth, a stand design and noise levels.
     Simulate(cmd::simulate::SimulateArgs),
     /// Talk to a probe (or mwd-probe-sim) over a serial port.
@@ -33,6 +33,8 @@ enum Command {
     Filter(cmd::filter::FilterCommand),
     /// Build a coefficient blob from its JSON form (as `inspect --json` prints it).
     Pack(cmd::pack::PackArgs),
+    /// Render a saved JSON certificate (`fit --certificate-json`) as HTML.
+    Certificate(cmd::certificate::CertificateArgs),
 }
 
 /// Runs the tool with the given arguments.
@@ -45,6 +47,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Inspect(a) => cmd::inspect::run(a),
         Command::Filter(c) => cmd::filter::run(c),
         Command::Pack(a) => cmd::pack::run(a),
+        Command::Certificate(a) => cmd::certificate::run(a),
     }
 }
 

@@ -7,6 +7,8 @@
 //! - [`fit`]: the paper's Q1/Q2 fit per triad, with a least-squares start and an
 //!   optional Levenberg–Marquardt refinement that gives uncertainties.
 //! - [`report`]: the fit report's data (before/after per position, pass/fail).
+//! - [`certificate`]: the calibration certificate's data (identity, digests,
+//!   coefficients, verdict, ISCWSA error terms).
 //! - [`simulate`] and [`truth`]: stand runs from a sensor-error truth, and the
 //!   stand designs.
 //! - [`thermal_truth`]: a truth that drifts with temperature, and multi-plateau
@@ -34,6 +36,7 @@
     )
 )]
 
+pub mod certificate;
 pub mod fit;
 pub mod input;
 pub mod raw_csv;

@@ -3,10 +3,13 @@
 
 use super::{json_text, positive_finite};
 use crate::atomic::{check_output, write_atomic, write_output};
+use crate::input::read_bounded;
 use crate::render;
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
+use mwd_calib::certificate::{self, sha256_hex, FileDigest, Source};
 use mwd_calib::fit::{self, FitOptions};
+use mwd_calib::raw_csv::{Table, MAX_TABLE_BYTES};
 use mwd_calib::report::{self, Spec};
 use mwd_calib::stand::{self, FieldOverrides, StandData};
 use std::path::{Path, PathBuf};
@@ -61,6 +64,19 @@ pub struct FitArgs {
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
+    /// Calibration stand id, for the certificate.
+    #[arg(long)]
+    stand_id: Option<String>,
+    /// Operator, for the certificate.
+    #[arg(long)]
+    operator: Option<String>,
+    /// Write the calibration certificate as JSON (checked before the fit, written
+    /// atomically, also when the fit misses the spec: it says so).
+    #[arg(long, value_name = "FILE")]
+    certificate_json: Option<PathBuf>,
+    /// Write the calibration certificate as one self-contained HTML file.
+    #[arg(long, value_name = "FILE")]
+    certificate: Option<PathBuf>,
     /// Write a before/after error plot per position (SVG).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
@@ -145,6 +161,30 @@ fn write_plot(path: &Path, r: &report::FitReport) -> Result<()> {
     Ok(())
 }
 
+/// Unix seconds as RFC 3339 UTC.
+fn rfc3339(t: u64) -> Result<String> {
+    let t = i64::try_from(t)
+        .ok()
+        .and_then(|t| time::OffsetDateTime::from_unix_timestamp(t).ok())
+        .ok_or_else(|| anyhow!("fit time {t} is out of range"))?;
+    t.format(&time::format_description::well_known::Rfc3339)
+        .map_err(|e| anyhow!("cannot format the fit time: {e}"))
+}
+
+/// Where the reference total, dip and declination came from.
+fn sources(a: &FitArgs, stand: &StandData) -> [Source; 3] {
+    let of = |flag: bool, known: bool| match (flag, known) {
+        (true, _) => Source::Flag,
+        (false, true) => Source::File,
+        (false, false) => Source::None,
+    };
+    [
+        of(a.field_total.is_some(), true),
+        of(a.dip.is_some(), true),
+        of(a.declination.is_some(), stand.field.declination.is_some()),
+    ]
+}
+
 /// Runs `mwd-calib fit`.
 pub fn run(a: &FitArgs) -> Result<()> {
     a.check()?;
@@ -155,17 +195,32 @@ pub fn run(a: &FitArgs) -> Result<()> {
         .unwrap_or_else(|| a.input.with_extension("cal"));
     // Every output is checked before the (long) fit starts.
     check_output(&out)?;
-    if let Some(p) = &a.plot {
+    for p in [&a.plot, &a.certificate, &a.certificate_json]
+        .into_iter()
+        .flatten()
+    {
         check_output(p)?;
     }
-    let stand = stand::read(
-        &a.input,
-        FieldOverrides {
-            b_total: a.field_total,
-            dip: a.dip,
-            declination: a.declination,
-        },
-    )?;
+    let overrides = FieldOverrides {
+        b_total: a.field_total,
+        dip: a.dip,
+        declination: a.declination,
+    };
+    let wants_certificate = a.certificate.is_some() || a.certificate_json.is_some();
+    // A certificate covers the bytes fitted: the file is read once, hashed and
+    // parsed from memory (a FIFO cannot be read twice).
+    let (stand, input_digest) = if wants_certificate {
+        let bytes = read_bounded(&a.input, MAX_TABLE_BYTES)?;
+        let table = Table::parse(&a.input, &bytes, &stand::STAND_COLUMNS)?;
+        let digest = FileDigest {
+            name: a.input.display().to_string(),
+            sha256: sha256_hex(&bytes),
+            bytes: bytes.len() as u64,
+        };
+        (stand::parse(&table, overrides)?, Some(digest))
+    } else {
+        (stand::read(&a.input, overrides)?, None)
+    };
     if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
         // Nothing the thermal path cannot honour is dropped without a word.
         for (given, flag) in [
@@ -174,20 +229,19 @@ pub fn run(a: &FitArgs) -> Result<()> {
             (a.force, "--force"),
             (a.probe_id.is_some(), "--probe-id"),
             (a.fit_time.is_some(), "--fit-time"),
+            (a.certificate.is_some(), "--certificate"),
+            (a.certificate_json.is_some(), "--certificate-json"),
+            (a.stand_id.is_some(), "--stand-id"),
+            (a.operator.is_some(), "--operator"),
         ] {
             if given {
                 bail!(
-                    "{flag}: a fit over temperature plateaus writes no blob or plot yet (a \
+                    "{flag}: a fit over temperature plateaus writes no blob, plot or certificate yet (a \
                      temperature model needs blob format version 2, not built); fit one \
                      plateau's file for a blob"
                 );
             }
         }
-        let overrides = FieldOverrides {
-            b_total: a.field_total,
-            dip: a.dip,
-            declination: a.declination,
-        };
         return super::fit_thermal::run(
             &a.input,
             stand,
@@ -221,6 +275,37 @@ pub fn run(a: &FitArgs) -> Result<()> {
     write_output(None, text.as_bytes())?;
     if let Some(path) = &a.plot {
         write_plot(path, &report)?;
+    }
+    let blob_written = a.force || (report.summary.field_failures.is_empty() && report.summary.pass);
+    if let Some(input) = input_digest {
+        let ctx = certificate::Context {
+            stand_id: a.stand_id.clone(),
+            operator: a.operator.clone(),
+            fit_time: rfc3339(fit_time)?,
+            fit_time_unix: fit_time,
+            software: certificate::Software {
+                name: "mwd-calib".into(),
+                version: env!("CARGO_PKG_VERSION").into(),
+            },
+            inputs: vec![input],
+            blob: FileDigest {
+                name: out.display().to_string(),
+                sha256: sha256_hex(&bytes),
+                bytes: bytes.len() as u64,
+            },
+            blob_written,
+            sources: sources(a, &stand),
+            declination_deg: stand.field.declination,
+        };
+        let cert = certificate::build(&report, ctx);
+        if let Some(path) = &a.certificate_json {
+            write_atomic(path, json_text(&cert)?.as_bytes())?;
+            eprintln!("wrote certificate {}", path.display());
+        }
+        if let Some(path) = &a.certificate {
+            write_atomic(path, render::certificate_html::html(&cert).as_bytes())?;
+            eprintln!("wrote certificate {}", path.display());
+        }
     }
     if !report.summary.field_failures.is_empty() && !a.force {
         bail!(

@@ -1,6 +1,7 @@
 //! One module per subcommand: its clap arguments and what it does. `crate::cli`
 //! holds the top-level parser and hands each subcommand to its module here.
 
+pub mod certificate;
 pub mod filter;
 pub mod fit;
 pub mod fit_thermal;

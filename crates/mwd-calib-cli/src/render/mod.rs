@@ -1,5 +1,6 @@
 //! Rendering the library's report data for people: the fit report as terminal text
-//! and its before/after error plot as SVG.
+//! and its before/after error plot as SVG; the calibration certificate as HTML.
 
+pub mod certificate_html;
 pub mod fit_plot;
 pub mod fit_text;

@@ -1,0 +1,58 @@
+//! `mwd-calib certificate`: the HTML certificate from a saved JSON certificate
+//! (`fit --certificate-json`). Every number in the HTML comes from the JSON.
+
+use crate::atomic::{check_output, write_atomic};
+use crate::input::{read_bounded, InputError, Location};
+use crate::render::certificate_html;
+use anyhow::{bail, Result};
+use clap::Args;
+use mwd_calib::certificate::{Certificate, CERTIFICATE_VERSION};
+use std::path::{Path, PathBuf};
+
+/// A JSON certificate is at most this long (24 positions take about 20 KiB).
+pub const MAX_CERTIFICATE_BYTES: u64 = 4 * 1024 * 1024;
+
+/// `mwd-calib certificate` arguments.
+#[derive(Debug, Args)]
+pub struct CertificateArgs {
+    /// The JSON certificate (as `fit --certificate-json` writes it).
+    json: PathBuf,
+    /// The HTML certificate to write.
+    #[arg(short, long)]
+    output: PathBuf,
+}
+
+/// Reads and checks a JSON certificate (bounded; its version must be known).
+pub fn read(path: &Path) -> Result<Certificate> {
+    let bytes = read_bounded(path, MAX_CERTIFICATE_BYTES)?;
+    let text = String::from_utf8(bytes)
+        .map_err(|_| InputError::new(Location::file(path), "not valid UTF-8 text"))?;
+    // The version first, so a newer certificate gets a plain message.
+    let version = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.get("version").and_then(serde_json::Value::as_u64));
+    if let Some(v) = version.filter(|v| *v != u64::from(CERTIFICATE_VERSION)) {
+        bail!(
+            "{}: certificate version {v}, this mwd-calib reads version {CERTIFICATE_VERSION}",
+            path.display()
+        );
+    }
+    serde_json::from_str(&text).map_err(|e| {
+        let mut loc = Location::line(path, e.line() as u64);
+        loc.column = Some(crate::input::Column::Number(e.column() as u64));
+        let text = e.to_string();
+        let message = text
+            .rsplit_once(" at line ")
+            .map_or(text.as_str(), |(m, _)| m);
+        InputError::new(loc, format!("not a certificate: {message}")).into()
+    })
+}
+
+/// Runs `mwd-calib certificate`.
+pub fn run(a: &CertificateArgs) -> Result<()> {
+    check_output(&a.output)?;
+    let c = read(&a.json)?;
+    write_atomic(&a.output, certificate_html::html(&c).as_bytes())?;
+    eprintln!("wrote certificate {}", a.output.display());
+    Ok(())
+}
