@@ -1105,3 +1105,141 @@ fn probe() {
     let n = cases.len();
     report("probe", n, run_on(cases, &port));
 }
+
+#[test]
+fn certificates() {
+    let cases = vec![
+        case(
+            "fit: HTML certificate into a missing folder",
+            "fit {f}/stand.csv -o {d}/new.cal --certificate {d}/no/c.html",
+            1,
+            "does not exist",
+        ),
+        case(
+            "fit: JSON certificate into a missing folder",
+            "fit {f}/stand.csv -o {d}/new.cal --certificate-json {d}/no/c.json",
+            1,
+            "does not exist",
+        ),
+        case(
+            "fit: certificate onto a directory",
+            "fit {f}/stand.csv -o {d}/new.cal --certificate {d}",
+            1,
+            "a directory",
+        ),
+        case(
+            "fit: certificate from an endless stand input",
+            "fit {d}/z -o {d}/new.cal --certificate-json {d}/c.json",
+            1,
+            "too large",
+        )
+        .device("z"),
+        case(
+            "fit: certificate of a bad stand file",
+            "fit {d}/s.csv -o {d}/new.cal --certificate {d}/c.html",
+            1,
+            "s.csv:",
+        )
+        .file("s.csv", "pos,inc\nP1,abc\n"),
+        case(
+            "certificate: missing JSON",
+            "certificate {d}/none.json -o {d}/out",
+            1,
+            "cannot read",
+        ),
+        case(
+            "certificate: malformed JSON",
+            "certificate {d}/c.json -o {d}/out",
+            1,
+            "c.json:1:",
+        )
+        .file("c.json", r#"{"version": 1, "identity": "#),
+        case(
+            "certificate: JSON that is no certificate",
+            "certificate {d}/c.json -o {d}/out",
+            1,
+            "not a certificate",
+        )
+        .file("c.json", r#"{"version": 1}"#),
+        case(
+            "certificate: a newer version",
+            "certificate {d}/c.json -o {d}/out",
+            1,
+            "certificate version 2",
+        )
+        .file("c.json", r#"{"version": 2}"#),
+        case(
+            "certificate: not UTF-8",
+            "certificate {d}/c.json -o {d}/out",
+            1,
+            "not valid UTF-8",
+        )
+        .file("c.json", b"{\"version\": \xff}".to_vec()),
+        case(
+            "certificate: oversized JSON",
+            "certificate {d}/c.json -o {d}/out",
+            1,
+            "too large",
+        )
+        .sparse("c.json", 5 * 1024 * 1024),
+        case(
+            "certificate: endless input",
+            "certificate {d}/z -o {d}/out",
+            1,
+            "too large",
+        )
+        .device("z"),
+        case(
+            "certificate: HTML into a missing folder",
+            "certificate {d}/none.json -o {d}/no/c.html",
+            1,
+            "does not exist",
+        ),
+        case(
+            "fit over plateaus: no certificate yet",
+            "fit {f}/stand.csv {f}/stand.csv --certificate {d}/c.html",
+            1,
+            "--certificate",
+        ),
+    ];
+    let n = cases.len();
+    report("certificates", n, run(cases));
+}
+
+/// A probe id, stand id and operator with markup come out as text.
+#[test]
+fn certificate_escapes_user_text() {
+    let d = tempfile::tempdir().unwrap();
+    let html = d.path().join("c.html");
+    let out = Command::new(binary("mwd-calib"))
+        .arg("fit")
+        .arg(fixtures().join("stand.csv"))
+        .args(["--probe-id", "<script>alert(1)</script>"])
+        .args([
+            "--stand-id",
+            "\"><img src=x onerror=alert(2)>",
+            "--operator",
+            "O'Brien & <b>Co</b>",
+        ])
+        .arg("-o")
+        .arg(d.path().join("p.cal"))
+        .arg("--certificate")
+        .arg(&html)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let h = fs::read_to_string(&html).unwrap();
+    assert!(
+        !h.contains("<script"),
+        "a script element came from the probe id"
+    );
+    assert!(!h.contains("<img"), "an element came from the stand id");
+    assert!(!h.contains("<b>Co"), "an element came from the operator");
+    assert!(h.contains("&lt;script&gt;alert(1)&lt;/script&gt;"));
+    assert!(h.contains("&quot;&gt;&lt;img src=x onerror=alert(2)&gt;"));
+    assert!(h.contains("O&#39;Brien &amp; &lt;b&gt;Co&lt;/b&gt;"));
+}
