@@ -10,8 +10,27 @@
 //! CRC-16-CCITT (polynomial 0x1021, initial value 0xFFFF) over every byte of the
 //! frame before the CRC word. The response to a NULL command is the STATUS register,
 //! whose DRDY bits say which channels hold new data.
+//!
+//! The driver owns the frame format: 24-bit words, CRC-16-CCITT, and the input CRC
+//! (MODE.RX_CRC_EN, set by [`Ads131m06::init`]; every input frame carries its CRC
+//! right after the command and data words, so a corrupted command is ignored by
+//! the device and flagged in STATUS.CRC_ERR). A MODE write that would change the
+//! word length, the CRC type or the input CRC is refused
+//! ([`Error::FrameFormat`]), not tracked.
+//!
+//! Faults it watches (datasheet SBAS949A):
+//! - after RESET it waits tREGACQ ([`T_REGACQ_NS`]) before the next frame, and
+//!   ignores the CRC of the RESET frame's own output (that output answers whatever
+//!   came before, possibly garbage: reset is the way out of an unknown state);
+//! - after a reset, on the first read and on [`Ads131m06::resync`] (after a pause)
+//!   it drains the device's two-deep conversion buffer (§8.5.1.9.1), which still
+//!   holds earlier conversions, so no sample it returns is stale;
+//! - STATUS.RESET (a brown-out or an unexpected reset: the configuration is gone)
+//!   is [`Error::DeviceReset`], STATUS.CRC_ERR (the device dropped a command) is
+//!   [`Error::InputCrc`], both [`ErrorKind::Device`].
 
 use crate::front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};
+use embedded_hal::delay::DelayNs;
 use embedded_hal::spi::SpiDevice;
 
 /// Words per frame: response/command, six channels, CRC.
@@ -65,6 +84,28 @@ pub const STATUS_DRDY_MASK: u16 = 0x003F;
 pub const STATUS_CRC_ERR: u16 = 0x1000;
 /// STATUS: the device was reset.
 pub const STATUS_RESET: u16 = 0x0400;
+/// MODE: the reset flag (write 0 to clear it).
+pub const MODE_RESET: u16 = 0x0400;
+/// MODE: register-map CRC enable (does not change the frame format).
+pub const MODE_REG_CRC_EN: u16 = 0x2000;
+/// MODE: input (host → device) CRC enable.
+pub const MODE_RX_CRC_EN: u16 = 0x1000;
+/// MODE: CRC type (0 = CCITT, 1 = ANSI).
+pub const MODE_CRC_TYPE: u16 = 0x0800;
+/// MODE: word length (01 = 24 bits).
+pub const MODE_WLENGTH: u16 = 0x0300;
+/// The MODE bits that make the frame format, which the driver owns.
+pub const MODE_FORMAT_MASK: u16 = MODE_RX_CRC_EN | MODE_CRC_TYPE | MODE_WLENGTH;
+/// The frame format the driver speaks: 24-bit words, CCITT CRC, input CRC on.
+pub const MODE_FORMAT: u16 = MODE_RX_CRC_EN | 0x0100;
+/// MODE as [`Ads131m06::init`] writes it: the datasheet default (0x0510) with the
+/// reset flag cleared and the input CRC enabled.
+pub const MODE_INIT: u16 = MODE_FORMAT | 0x0010;
+/// tREGACQ, the time from a RESET frame to the next frame, that the driver waits:
+/// 10 µs, twice the datasheet's minimum of 5 µs (SBAS949A, timing requirements).
+pub const T_REGACQ_NS: u32 = 10_000;
+/// Conversions the device buffers per channel (§8.5.1.9.1).
+pub const BUFFER_DEPTH: usize = 2;
 
 const CRC16: crc::Crc<u16> = crc::Crc::<u16>::new(&crc::CRC_16_IBM_3740);
 
@@ -102,6 +143,23 @@ pub enum Error<E> {
         /// The ID register.
         id: u16,
     },
+    /// STATUS says the device was reset (a brown-out, or a reset the driver did
+    /// not make): its configuration is lost; run [`Ads131m06::init`] again.
+    DeviceReset {
+        /// The STATUS word.
+        status: u16,
+    },
+    /// STATUS says an input frame failed its CRC: the device ignored a command.
+    InputCrc {
+        /// The STATUS word.
+        status: u16,
+    },
+    /// A MODE write would change the frame format the driver speaks (word length,
+    /// CRC type or input CRC); it was not sent.
+    FrameFormat {
+        /// The refused MODE value.
+        mode: u16,
+    },
 }
 
 impl<E: core::fmt::Debug> core::fmt::Display for Error<E> {
@@ -128,6 +186,18 @@ impl<E: core::fmt::Debug> core::fmt::Display for Error<E> {
                     "ADS131M06: ID register 0x{id:04x} is not a six-channel ADS131M0x"
                 )
             }
+            Error::DeviceReset { status } => write!(
+                f,
+                "ADS131M06: the device was reset (STATUS 0x{status:04x}); it needs init again"
+            ),
+            Error::InputCrc { status } => write!(
+                f,
+                "ADS131M06: the device saw an input CRC error and dropped a command (STATUS 0x{status:04x})"
+            ),
+            Error::FrameFormat { mode } => write!(
+                f,
+                "ADS131M06: MODE 0x{mode:04x} would change the frame format (word length, CRC type or input CRC); refused"
+            ),
         }
     }
 }
@@ -140,7 +210,11 @@ impl<E: core::fmt::Debug> FrontEndError for Error<E> {
             Error::Spi(_) => ErrorKind::Bus,
             Error::Crc { .. } => ErrorKind::Checksum,
             Error::NotReady { .. } => ErrorKind::NotReady,
-            Error::UnexpectedResponse { .. } | Error::WrongDevice { .. } => ErrorKind::Device,
+            Error::UnexpectedResponse { .. }
+            | Error::WrongDevice { .. }
+            | Error::DeviceReset { .. }
+            | Error::InputCrc { .. }
+            | Error::FrameFormat { .. } => ErrorKind::Device,
         }
     }
 }
@@ -191,9 +265,12 @@ pub fn parse_frame<E>(frame: &[u8; FRAME_BYTES]) -> Result<Frame, Error<E>> {
     })
 }
 
-/// Builds an input frame: command word, then optional data words.
-fn input_frame(command: u16, data: &[u16]) -> [u8; FRAME_BYTES] {
+/// Builds an input frame: command word, optional data words, then the input CRC
+/// over those words (the device checks it when MODE.RX_CRC_EN is set and ignores
+/// it otherwise, as zero padding).
+pub fn input_frame(command: u16, data: &[u16]) -> [u8; FRAME_BYTES] {
     let mut f = [0u8; FRAME_BYTES];
+    let mut n = 0;
     for (k, w) in core::iter::once(command)
         .chain(data.iter().copied())
         .enumerate()
@@ -203,6 +280,11 @@ fn input_frame(command: u16, data: &[u16]) -> [u8; FRAME_BYTES] {
         if let Some(slot) = f.get_mut(k * WORD_BYTES..k * WORD_BYTES + 2) {
             slot.copy_from_slice(&[a, b]);
         }
+        n = k + 1;
+    }
+    let crc = crc16(f.get(..n * WORD_BYTES).unwrap_or(&[]));
+    if let Some(slot) = f.get_mut(n * WORD_BYTES..n * WORD_BYTES + 2) {
+        slot.copy_from_slice(&crc.to_be_bytes());
     }
     f
 }
@@ -212,6 +294,9 @@ fn input_frame(command: u16, data: &[u16]) -> [u8; FRAME_BYTES] {
 pub struct Ads131m06<SPI> {
     spi: SPI,
     temperature_centi_c: Option<i16>,
+    /// Whether the conversion buffer has been drained since the last reset or
+    /// [`Ads131m06::resync`] request.
+    synced: bool,
 }
 
 impl<SPI: SpiDevice> Ads131m06<SPI> {
@@ -220,6 +305,7 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         Self {
             spi,
             temperature_centi_c: None,
+            synced: false,
         }
     }
 
@@ -233,11 +319,21 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         self.temperature_centi_c = centi_c;
     }
 
-    /// One full-duplex frame: sends `command` (+ data), returns the checked output.
-    fn exchange(&mut self, command: u16, data: &[u16]) -> Result<Frame, Error<SPI::Error>> {
+    /// One full-duplex frame: sends `command` (+ data), returns the raw output.
+    fn transfer(
+        &mut self,
+        command: u16,
+        data: &[u16],
+    ) -> Result<[u8; FRAME_BYTES], Error<SPI::Error>> {
         let tx = input_frame(command, data);
         let mut rx = [0u8; FRAME_BYTES];
         self.spi.transfer(&mut rx, &tx).map_err(Error::Spi)?;
+        Ok(rx)
+    }
+
+    /// One full-duplex frame: sends `command` (+ data), returns the checked output.
+    fn exchange(&mut self, command: u16, data: &[u16]) -> Result<Frame, Error<SPI::Error>> {
+        let rx = self.transfer(command, data)?;
         parse_frame(&rx)
     }
 
@@ -252,10 +348,28 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         Ok(f)
     }
 
-    /// Software reset; checks the device's reset acknowledgement (0xFF26).
-    pub fn reset(&mut self) -> Result<(), Error<SPI::Error>> {
-        self.exchange(opcode::RESET, &[])?;
+    /// Software reset; waits tREGACQ ([`T_REGACQ_NS`]) and checks the device's
+    /// reset acknowledgement (0xFF26). The RESET frame's own output answers the
+    /// previous command (garbage from an unknown state), so its CRC is not
+    /// checked; only a bus failure stops the reset there.
+    pub fn reset(&mut self, delay: &mut impl DelayNs) -> Result<(), Error<SPI::Error>> {
+        self.synced = false;
+        self.transfer(opcode::RESET, &[])?;
+        delay.delay_ns(T_REGACQ_NS);
         self.expect(RESET_RESPONSE).map(|_| ())
+    }
+
+    /// Drains the device's conversion buffer ([`BUFFER_DEPTH`] frames, their data
+    /// dropped): call it after a pause in reading, so that the next sample is a
+    /// new conversion, not one the device kept from before. The first read after
+    /// [`Ads131m06::new`] or a reset does it by itself.
+    pub fn resync(&mut self) -> Result<(), Error<SPI::Error>> {
+        for _ in 0..BUFFER_DEPTH {
+            let f = self.exchange(opcode::NULL, &[])?;
+            check_status(f.response)?;
+        }
+        self.synced = true;
+        Ok(())
     }
 
     /// Reads one register (its value arrives in the next frame).
@@ -264,30 +378,58 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         Ok(self.exchange(opcode::NULL, &[])?.response)
     }
 
-    /// Writes one register; checks the device's write acknowledgement.
+    /// Writes one register; checks the device's write acknowledgement. A MODE
+    /// value whose frame-format bits ([`MODE_FORMAT_MASK`]) differ from the
+    /// driver's ([`MODE_FORMAT`]) is refused with [`Error::FrameFormat`] and not
+    /// sent.
     pub fn write_register(&mut self, addr: u8, value: u16) -> Result<(), Error<SPI::Error>> {
+        if addr & 0x3F == reg::MODE && value & MODE_FORMAT_MASK != MODE_FORMAT {
+            return Err(Error::FrameFormat { mode: value });
+        }
+        self.write_register_unchecked(addr, value)
+    }
+
+    fn write_register_unchecked(&mut self, addr: u8, value: u16) -> Result<(), Error<SPI::Error>> {
         let a = u16::from(addr & 0x3F) << 7;
         self.exchange(opcode::WREG | a, &[value])?;
         self.expect(0x4000 | a).map(|_| ())
     }
 
-    /// Resets the device and checks that it is a six-channel part.
-    pub fn init(&mut self) -> Result<(), Error<SPI::Error>> {
-        self.reset()?;
+    /// Resets the device, checks that it is a six-channel part, and writes MODE
+    /// ([`MODE_INIT`]: the reset flag cleared, so that a later reset shows, and the
+    /// input CRC on). Also the recovery after [`Error::DeviceReset`].
+    pub fn init(&mut self, delay: &mut impl DelayNs) -> Result<(), Error<SPI::Error>> {
+        self.reset(delay)?;
         let id = self.read_register(reg::ID)?;
         if id & ID_CHANNELS_MASK != 0x0600 {
             return Err(Error::WrongDevice { id });
         }
-        Ok(())
+        self.write_register_unchecked(reg::MODE, MODE_INIT)
     }
 
-    /// Reads the latest conversion of all six channels (a NULL frame).
+    /// Reads the next conversion of all six channels (a NULL frame), after
+    /// draining the buffer when a reset or [`Ads131m06::resync`] asked for it.
     pub fn read_frame(&mut self) -> Result<Frame, Error<SPI::Error>> {
+        if !self.synced {
+            self.resync()?;
+        }
         let f = self.exchange(opcode::NULL, &[])?;
+        check_status(f.response)?;
         if f.response & STATUS_DRDY_MASK != STATUS_DRDY_MASK {
             return Err(Error::NotReady { status: f.response });
         }
         Ok(f)
+    }
+}
+
+/// The STATUS faults: a reset the driver did not make, an input CRC error.
+fn check_status<E>(status: u16) -> Result<(), Error<E>> {
+    if status & STATUS_RESET != 0 {
+        Err(Error::DeviceReset { status })
+    } else if status & STATUS_CRC_ERR != 0 {
+        Err(Error::InputCrc { status })
+    } else {
+        Ok(())
     }
 }
 

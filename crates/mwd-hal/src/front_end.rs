@@ -117,7 +117,7 @@ mod tests {
 
     /// An ADS131M06 output frame (24-bit words: response, six channels, CRC).
     fn output_frame(channels: [i32; 6], corrupt: bool) -> std::vec::Vec<u8> {
-        let mut f = std::vec![0x05, 0x3F, 0]; // every channel's DRDY set
+        let mut f = std::vec![0x01, 0x3F, 0]; // every channel's DRDY set
         for c in channels {
             let [_, a, b, d] = c.to_be_bytes();
             f.extend([a, b, d]);
@@ -137,10 +137,13 @@ mod tests {
     fn a_driver_reports_its_error_kind_through_a_reference() {
         use crate::ads131m06::{Ads131m06, FRAME_BYTES};
         use embedded_hal_mock::eh1::spi::{Mock, Transaction};
-        let command = std::vec![0u8; FRAME_BYTES]; // the NULL command, zero-padded
+        // The NULL command with its input CRC.
+        let command = crate::ads131m06::input_frame(0, &[]).to_vec();
+        assert_eq!(command.len(), FRAME_BYTES);
         let channels = [1, -2, 3, -4, 5, -6];
         let mut expectations = std::vec::Vec::new();
-        for corrupt in [false, true] {
+        // The first read drains the device's two-deep buffer.
+        for corrupt in [false, false, false, true] {
             expectations.extend([
                 Transaction::transaction_start(),
                 Transaction::transfer(command.clone(), output_frame(channels, corrupt)),

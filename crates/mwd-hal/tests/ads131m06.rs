@@ -50,9 +50,12 @@ fn output_frame(response: u16, channels: [i32; 6]) -> Vec<u8> {
     f
 }
 
-/// A host → device frame: command word (+ data words), zero-padded.
+/// A host → device frame: command word (+ data words), their input CRC, zero
+/// padding.
 fn input_frame(words: &[u16]) -> Vec<u8> {
     let mut f: Vec<u8> = words.iter().flat_map(|w| word16(*w)).collect();
+    let crc = crc_ccitt(&f);
+    f.extend(word16(crc));
     f.resize(FRAME_BYTES, 0);
     f
 }
@@ -65,12 +68,34 @@ fn frame(write: &[u16], read: Vec<u8>) -> [Transaction<u8>; 3] {
     ]
 }
 
-const ALL_READY: u16 = 0x0500 | 0x003F;
+/// STATUS: 24-bit words, every channel's DRDY (the reset flag cleared).
+const ALL_READY: u16 = 0x0100 | 0x003F;
+/// STATUS with nothing new.
+const IDLE: u16 = 0x0100;
+
+/// The first read drains the device's two-deep buffer.
+fn drain() -> Vec<Transaction<u8>> {
+    let mut t = Vec::new();
+    for _ in 0..2 {
+        t.extend(frame(&[0x0000], output_frame(ALL_READY, [9; 6])));
+    }
+    t
+}
+
+/// A delay that counts what it was asked to wait.
+#[derive(Default)]
+struct Waited(u64);
+impl embedded_hal::delay::DelayNs for Waited {
+    fn delay_ns(&mut self, ns: u32) {
+        self.0 += u64::from(ns);
+    }
+}
 
 #[test]
 fn reads_six_sign_extended_channels() {
     let channels = [-1, 8_388_607, -8_388_608, 12_345, -4_194_304, 0];
-    let expectations: Vec<_> = frame(&[0x0000], output_frame(ALL_READY, channels)).into();
+    let mut expectations = drain();
+    expectations.extend(frame(&[0x0000], output_frame(ALL_READY, channels)));
     let mut spi = Mock::new(&expectations);
     let mut adc = Ads131m06::new(spi.clone());
     let s = adc.read_sample().unwrap();
@@ -83,7 +108,8 @@ fn reads_six_sign_extended_channels() {
 fn a_bad_crc_is_refused() {
     let mut bad = output_frame(ALL_READY, [1, 2, 3, 4, 5, 6]);
     bad[7] ^= 0x01; // one bit of channel 1
-    let expectations: Vec<_> = frame(&[0x0000], bad).into();
+    let mut expectations = drain();
+    expectations.extend(frame(&[0x0000], bad));
     let mut spi = Mock::new(&expectations);
     let mut adc = Ads131m06::new(spi.clone());
     let e = adc.read_sample().unwrap_err();
@@ -95,11 +121,12 @@ fn a_bad_crc_is_refused() {
 #[test]
 fn a_not_ready_status_is_reported() {
     // Channels 4 and 5 have no new data.
-    let expectations: Vec<_> = frame(&[0x0000], output_frame(0x0500 | 0x000F, [0; 6])).into();
+    let mut expectations = drain();
+    expectations.extend(frame(&[0x0000], output_frame(0x0100 | 0x000F, [0; 6])));
     let mut spi = Mock::new(&expectations);
     let mut adc = Ads131m06::new(spi.clone());
     let e = adc.read_sample().unwrap_err();
-    assert_eq!(e, Error::NotReady { status: 0x050F });
+    assert_eq!(e, Error::NotReady { status: 0x010F });
     assert_eq!(e.kind(), ErrorKind::NotReady);
     spi.done();
 }
@@ -113,9 +140,14 @@ fn reset_and_identify() {
     // RREG ID (address 0): 0xA000; the value comes back in the next frame.
     expectations.extend(frame(&[0xA000], output_frame(ALL_READY, [0; 6])));
     expectations.extend(frame(&[0x0000], output_frame(0x2601, [0; 6])));
+    // WREG MODE = 0x1110 (reset flag cleared, input CRC on), acknowledged.
+    expectations.extend(frame(&[0x6100, 0x1110], output_frame(IDLE, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0x4100, [0; 6])));
     let mut spi = Mock::new(&expectations);
     let mut adc = Ads131m06::new(spi.clone());
-    adc.init().unwrap();
+    let mut delay = Waited::default();
+    adc.init(&mut delay).unwrap();
+    assert!(delay.0 >= 5_000, "waited {} ns after RESET", delay.0);
     spi.done();
 }
 
@@ -127,7 +159,7 @@ fn a_wrong_reset_answer_or_device_is_an_error() {
     let mut spi = Mock::new(&expectations);
     let mut adc = Ads131m06::new(spi.clone());
     assert_eq!(
-        adc.reset(),
+        adc.reset(&mut Waited::default()),
         Err(Error::UnexpectedResponse {
             expected: 0xFF26,
             received: 0xFF24
@@ -142,7 +174,10 @@ fn a_wrong_reset_answer_or_device_is_an_error() {
     expectations.extend(frame(&[0x0000], output_frame(0x2401, [0; 6])));
     let mut spi = Mock::new(&expectations);
     let mut adc = Ads131m06::new(spi.clone());
-    assert_eq!(adc.init(), Err(Error::WrongDevice { id: 0x2401 }));
+    assert_eq!(
+        adc.init(&mut Waited::default()),
+        Err(Error::WrongDevice { id: 0x2401 })
+    );
     spi.done();
 }
 
@@ -155,12 +190,47 @@ fn register_write_is_acknowledged() {
     expectations.extend(frame(&[0x0000], output_frame(0x4200, [0; 6])));
     // RREG MODE (0x02) = 0xA100.
     expectations.extend(frame(&[0xA100], output_frame(ALL_READY, [0; 6])));
-    expectations.extend(frame(&[0x0000], output_frame(0x0510, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0x1110, [0; 6])));
     let mut spi = Mock::new(&expectations);
     let mut adc = Ads131m06::new(spi.clone());
     adc.write_register(0x04, 0x1111).unwrap();
-    assert_eq!(adc.read_register(0x02).unwrap(), 0x0510);
+    assert_eq!(adc.read_register(0x02).unwrap(), 0x1110);
+    // A MODE write that changes the word length is refused without a frame.
+    assert_eq!(
+        adc.write_register(0x02, 0x1210),
+        Err(Error::FrameFormat { mode: 0x1210 })
+    );
     spi.done();
+}
+
+#[test]
+fn the_reset_frames_own_crc_is_ignored() {
+    let mut expectations = Vec::new();
+    let mut garbage = output_frame(ALL_READY, [0; 6]);
+    garbage[4] ^= 0x10;
+    expectations.extend(frame(&[0x0011], garbage));
+    expectations.extend(frame(&[0x0000], output_frame(0xFF26, [0; 6])));
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    adc.reset(&mut Waited::default()).unwrap();
+    spi.done();
+}
+
+#[test]
+fn status_faults_are_device_errors() {
+    for (status, want) in [
+        (0x0500 | 0x3F, Error::DeviceReset { status: 0x053F }),
+        (0x1100 | 0x3F, Error::InputCrc { status: 0x113F }),
+    ] {
+        let mut expectations = drain();
+        expectations.extend(frame(&[0x0000], output_frame(status, [0; 6])));
+        let mut spi = Mock::new(&expectations);
+        let mut adc = Ads131m06::new(spi.clone());
+        let e = adc.read_sample().unwrap_err();
+        assert_eq!(e, want);
+        assert_eq!(e.kind(), ErrorKind::Device);
+        spi.done();
+    }
 }
 
 #[test]
