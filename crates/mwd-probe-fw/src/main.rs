@@ -4,8 +4,13 @@
 //! simulated front end, serving the `mwd-hal` link protocol on UART0.
 //! Calibrations arrive over the link and are verified before use.
 //!
+//! Sampling never waits on the link: messages go into a transmit queue
+//! ([`board::txq`], [`TX_QUEUE_BYTES`]) that drains while UART0's transmitter has
+//! room; a frame the queue cannot hold whole is dropped and counted.
+//!
 //! Over semihosting it prints its stack high-water mark after every calibration
-//! request (the deepest path: a blob upload or read-back) and every 200 samples;
+//! request (the deepest path: a blob upload or read-back) and, with the count of
+//! frames dropped so far, every 200 samples;
 //! `measure.sh` uploads a blob to read it. The instruction figures come from the
 //! measurement harness (`src/bin/measure.rs`).
 #![no_std]
@@ -13,15 +18,22 @@
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
-use mwd_hal::link::{FrameDecoder, MessageWriter, Request};
+use mwd_hal::link::{FrameDecoder, MessageWriter, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::FrontEnd;
 use mwd_probe::{ConfigError, ProbeServer, FIR_CAPACITY};
-use mwd_probe_fw::board::{self, stack, systick, uart};
+use mwd_probe_fw::board::{self, stack, systick, txq::TxQueue, uart};
 
-/// Sends one message; the UART's writes cannot fail, and a message too large for
-/// a frame is dropped.
-fn send(out: &mut MessageWriter, uart: &mut uart::Uart, msg: &impl serde::Serialize) {
-    let _ = out.write(uart, msg);
+/// The transmit queue's size: room for the largest response plus the stream
+/// frames of a few samples (a back-pressured link fills it within a second; after
+/// that frames are dropped, and counted, instead of the sampling stopping).
+pub const TX_QUEUE_BYTES: usize = 1024;
+
+type Queue = TxQueue<TX_QUEUE_BYTES>;
+
+/// Queues one message, keeping `reserve` bytes free (a frame that does not fit is
+/// dropped and counted; a message too large for a frame is dropped).
+fn send(out: &mut MessageWriter, q: &mut Queue, reserve: usize, msg: &impl serde::Serialize) {
+    let _ = out.write(&mut q.frames(reserve), msg);
 }
 
 /// The probe, on the filter state. Never inlined, so that the FIR design's
@@ -70,16 +82,19 @@ fn serve(mut uart: uart::Uart) -> ! {
     );
     let mut decoder = FrameDecoder::new();
     let mut out = MessageWriter::new();
+    let mut q = Queue::new();
     let mut last = systick::now();
     let mut due: u32 = 0;
     let mut samples: u32 = 0;
     loop {
+        q.pump(&mut uart);
         while let Some(b) = uart.try_read_byte() {
             if let Some(Ok(req)) = decoder.feed::<Request>(b) {
                 let calibration =
                     matches!(req, Request::SetCalibration(_) | Request::GetCalibration);
                 let resp = server.handle(req, &mut fe);
-                send(&mut out, &mut uart, &resp);
+                // A response may use the whole queue.
+                send(&mut out, &mut q, 0, &resp);
                 if calibration {
                     hprintln!("serving stack_high_water_bytes={}", stack::high_water());
                 }
@@ -93,17 +108,20 @@ fn serve(mut uart: uart::Uart) -> ! {
             samples = samples.wrapping_add(1);
             if samples.is_multiple_of(200) {
                 hprintln!(
-                    "serving stack_high_water_bytes={} after {} samples ({} failed)",
+                    "serving stack_high_water_bytes={} after {} samples ({} failed, {} frames dropped)",
                     stack::high_water(),
                     samples,
-                    fe.failures()
+                    fe.failures(),
+                    q.dropped()
                 );
             }
             // A sample the truth cannot produce is not sent (counted above).
             if let Ok(sample) = fe.read_sample() {
+                // Stream frames leave room for a response of the largest size.
                 for m in server.on_sample(&sample).iter().flatten() {
-                    send(&mut out, &mut uart, m);
+                    send(&mut out, &mut q, MAX_WIRE_FRAME_LEN, m);
                 }
+                q.pump(&mut uart);
             }
         }
     }

@@ -21,6 +21,9 @@ use mwd_hal::link::{encode_wire_frame, FrameDecoder, Request, MAX_WIRE_FRAME_LEN
 use mwd_hal::FrontEnd;
 use mwd_probe::config::DEFAULT_SAMPLE_RATE_HZ;
 use mwd_probe::sim::SimulatedFrontEnd;
+
+/// The transmit queue's size, as the firmware's (bytes).
+const TX_QUEUE_BYTES: usize = 1024;
 use mwd_probe::{ProbeConfig, ProbeServer, FIR_CAPACITY};
 use serialport::SerialPort;
 use std::io::{Read, Write};
@@ -176,10 +179,24 @@ fn run(a: &Args) -> Result<()> {
     let mut buf = [0u8; 512];
     let mut frame = [0u8; MAX_WIRE_FRAME_LEN];
     let debug = std::env::var_os("MWD_SIM_DEBUG").is_some();
-    let mut send = |port: &mut Box<dyn serialport::SerialPort>, msg: &mwd_hal::link::Response| {
+    // The transmit queue, as on the firmware: whole frames in, drained while the
+    // port takes bytes; a frame that does not fit is dropped whole (never
+    // half-sent) and counted, and sampling goes on.
+    let mut queue: std::collections::VecDeque<u8> = std::collections::VecDeque::new();
+    let dropped = std::cell::Cell::new(0u64);
+    let mut send = |queue: &mut std::collections::VecDeque<u8>,
+                    reserve: usize,
+                    msg: &mwd_hal::link::Response| {
         if let Ok(n) = encode_wire_frame(msg, &mut frame) {
-            // A full line buffer (no host reading) drops the frame, as a UART would.
-            let _ = port.write_all(frame.get(..n).unwrap_or(&[]));
+            if queue.len() + n + reserve > TX_QUEUE_BYTES {
+                let d = dropped.get() + 1;
+                dropped.set(d);
+                if d == 1 || d.is_multiple_of(1000) {
+                    eprintln!("mwd-probe-sim: {d} frames dropped (the host is not reading)");
+                }
+            } else {
+                queue.extend(frame.get(..n).unwrap_or(&[]));
+            }
         }
     };
     loop {
@@ -203,7 +220,7 @@ fn run(a: &Args) -> Result<()> {
                                 eprintln!("mwd-probe-sim: request {:?}", req.command());
                             }
                             let resp = server.handle(req, &mut fe);
-                            send(&mut port, &resp);
+                            send(&mut queue, 0, &resp);
                         }
                         Some(Err(e)) if debug => eprintln!("mwd-probe-sim: dropped a frame: {e}"),
                         _ => {}
@@ -213,6 +230,16 @@ fn run(a: &Args) -> Result<()> {
             Err(e) if is_quiet(&e) => {}
             // The host end closed: keep serving (a new host may open the pty).
             Err(_) => std::thread::sleep(Duration::from_millis(5)),
+        }
+        while !queue.is_empty() {
+            let (chunk, _) = queue.as_slices();
+            match port.write(chunk) {
+                Ok(0) => break,
+                Ok(n) => {
+                    queue.drain(..n.min(queue.len()));
+                }
+                Err(_) => break,
+            }
         }
         let now = Instant::now();
         // A probe that falls behind drops samples rather than catching up for ever
@@ -226,7 +253,11 @@ fn run(a: &Args) -> Result<()> {
             match fe.read_sample() {
                 Ok(sample) => {
                     for msg in server.on_sample(&sample).iter().flatten() {
-                        send(&mut port, &mwd_hal::link::Response::from(*msg));
+                        send(
+                            &mut queue,
+                            MAX_WIRE_FRAME_LEN,
+                            &mwd_hal::link::Response::from(*msg),
+                        );
                     }
                 }
                 // Reported, not sent: the first, then every 100th.

@@ -1,9 +1,10 @@
-//! The mps2-an386 board as the firmware uses it: UART0 (CMSDK APB UART), the
-//! SysTick timer on the 25 MHz core clock, the stack high-water mark, and
-//! stopping QEMU over semihosting.
+//! The mps2-an386 board as the firmware uses it: UART0 (CMSDK APB UART) and its
+//! transmit queue, the SysTick timer on the 25 MHz core clock, the stack
+//! high-water mark, and stopping QEMU over semihosting.
 
 pub mod stack;
 pub mod systick;
+pub mod txq;
 pub mod uart;
 
 /// Ends the run: QEMU exits with `success` (semihosting); on hardware, sleeps.

@@ -52,7 +52,19 @@ impl Uart {
         }
     }
 
-    /// Sends a byte, waiting while the transmitter is full.
+    /// Whether the transmitter can take a byte now.
+    pub fn tx_ready(&self) -> bool {
+        self.read(STATE) & TX_FULL == 0
+    }
+
+    /// Hands a byte to the transmitter without looking: call after
+    /// [`Uart::tx_ready`] (a byte written while it is full is lost).
+    pub fn send_now(&mut self, b: u8) {
+        self.write(DATA, u32::from(b));
+    }
+
+    /// Sends a byte, waiting while the transmitter is full (not used by the
+    /// serving image, which queues: `board::txq`).
     pub fn write_byte(&mut self, b: u8) {
         while self.read(STATE) & TX_FULL != 0 {}
         self.write(DATA, u32::from(b));

@@ -1,0 +1,204 @@
+//! The probe firmware in QEMU keeps sampling while the host stops reading: the
+//! link is back-pressured for longer than the pty's buffer and the firmware's
+//! transmit queue last, then read again; the sample counter must have advanced at
+//! the sample rate (samples kept being taken) and the frames that did not fit are
+//! missing (a gap in the sequence numbers), not delayed.
+//!
+//! QEMU's CMSDK UART holds TX full while its pty backend cannot write, so a host
+//! that stops reading does back-pressure the firmware, once the kernel's pty
+//! buffer (about 23 s of a RawAndSurvey stream at 20 Hz) is full: the pause is
+//! 35 s for that reason.
+//!
+//! Skipped with a notice without `qemu-system-arm` (`MWD_QEMU` names another
+//! binary); `MWD_REQUIRE_QEMU=1` makes a missing QEMU a failure.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use mwd_calib_cli::probe_link::HostLink;
+use mwd_hal::link::{Request, Response, StreamKind};
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command as Process, Stdio};
+use std::time::{Duration, Instant};
+
+struct Qemu(Child);
+impl Drop for Qemu {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn firmware() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../crates/mwd-probe-fw");
+    let ok = Process::new(env!("CARGO"))
+        .args(["build", "-q", "--release"])
+        .current_dir(&dir)
+        .env_remove("RUSTFLAGS")
+        .env_remove("CARGO_TARGET_DIR")
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    assert!(ok, "building the firmware failed");
+    dir.join("target/thumbv7em-none-eabihf/release/mwd-probe-fw")
+}
+
+fn qemu() -> std::ffi::OsString {
+    std::env::var_os("MWD_QEMU").unwrap_or_else(|| "qemu-system-arm".into())
+}
+
+fn qemu_available() -> bool {
+    let present = Process::new(qemu())
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    let required = std::env::var("MWD_REQUIRE_QEMU").is_ok_and(|v| v == "1");
+    assert!(
+        present || !required,
+        "MWD_REQUIRE_QEMU=1 but qemu-system-arm is not installed (apt-get install qemu-system-arm)"
+    );
+    if !present {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "\nNOTICE: firmware_keeps_sampling_while_the_link_is_back_pressured SKIPPED: \
+             qemu-system-arm is not installed (apt-get install qemu-system-arm; \
+             MWD_REQUIRE_QEMU=1 makes this a failure)\n"
+        );
+    }
+    present
+}
+
+fn seq_of(m: &Response) -> Option<u32> {
+    match m {
+        Response::Raw(r) => Some(r.seq),
+        Response::Survey(s) => Some(s.seq),
+        _ => None,
+    }
+}
+
+#[test]
+fn firmware_keeps_sampling_while_the_link_is_back_pressured() {
+    if !qemu_available() {
+        return;
+    }
+    let elf = firmware();
+    let mut child = Process::new(qemu())
+        .args([
+            "-machine",
+            "mps2-an386",
+            "-display",
+            "none",
+            "-monitor",
+            "none",
+        ])
+        .args(["-semihosting-config", "enable=on,target=native"])
+        .args(["-serial", "pty", "-kernel"])
+        .arg(&elf)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let _qemu = Qemu(child);
+    let mut pty = None;
+    let mut line = String::new();
+    for _ in 0..20 {
+        line.clear();
+        if stdout.read_line(&mut line).unwrap_or(0) == 0 {
+            break;
+        }
+        if let Some(rest) = line.split("redirected to ").nth(1) {
+            pty = rest.split(' ').next().map(String::from);
+            break;
+        }
+    }
+    let pty = pty.expect("QEMU did not report its serial pty");
+    let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
+    let sink = log.clone();
+    std::thread::spawn(move || {
+        for line in stdout.lines().map_while(Result::ok) {
+            sink.lock().unwrap().push(line);
+        }
+    });
+
+    let mut link = HostLink::open(&pty, 115_200, Duration::from_millis(2000), 5).unwrap();
+    let rate = match link.request(&Request::GetInfo).unwrap() {
+        Response::Info(i) => f64::from(i.sample_rate_hz),
+        r => panic!("{r:?}"),
+    };
+    link.expect_ack(&Request::StartStream {
+        kind: StreamKind::RawAndSurvey,
+        decimation: 1,
+    })
+    .unwrap();
+    // Before: the stream flows; note the latest sequence number and when.
+    let mut before = None;
+    let until = Instant::now() + Duration::from_secs(2);
+    while let Some(m) = link.receive(until).unwrap() {
+        if let Some(s) = seq_of(&m) {
+            before = Some((s, Instant::now()));
+        }
+    }
+    let (s0, t0) = before.expect("no stream before the pause");
+
+    // The host stops reading.
+    let pause = Duration::from_secs(35);
+    std::thread::sleep(pause);
+
+    // Read again: first what was buffered during the pause, until the stream is
+    // live (frames arrive at the sample rate, not as fast as they are read).
+    let mut seqs = Vec::new();
+    let until = Instant::now() + Duration::from_secs(10);
+    let mut last_live = None;
+    while Instant::now() < until {
+        let got = link
+            .receive(Instant::now() + Duration::from_millis(500))
+            .unwrap();
+        let Some(m) = got else { continue };
+        if let Some(s) = seq_of(&m) {
+            seqs.push(s);
+            last_live = Some((s, Instant::now()));
+        }
+    }
+    let (s1, t1) = last_live.expect("no stream after the pause");
+    let elapsed = t1.duration_since(t0).as_secs_f64();
+    let expected = rate * elapsed;
+    let advanced = f64::from(s1.wrapping_sub(s0));
+    assert!(
+        (advanced - expected).abs() <= 0.1 * expected,
+        "seq advanced {advanced} in {elapsed:.1} s at {rate} Hz (expected {expected:.0}): \
+         the firmware stopped sampling while the link was back-pressured"
+    );
+    // Frames were dropped, not delayed: a gap in the sequence numbers.
+    let gap = seqs
+        .windows(2)
+        .map(|w| w[1].wrapping_sub(w[0]))
+        .max()
+        .unwrap_or(0);
+    assert!(gap > 1, "no gap in {} frames after the pause", seqs.len());
+    // And counted: the firmware reports the frames it dropped.
+    std::thread::sleep(Duration::from_secs(11));
+    let dropped = log
+        .lock()
+        .unwrap()
+        .iter()
+        .filter_map(|l| {
+            l.split(", ")
+                .nth(1)?
+                .strip_suffix(" frames dropped)")?
+                .parse::<u32>()
+                .ok()
+        })
+        .max()
+        .unwrap_or(0);
+    assert!(
+        dropped > 0,
+        "the firmware reported no dropped frames: {:?}",
+        log.lock().unwrap()
+    );
+}
