@@ -20,58 +20,7 @@
 
 use mwd_calib_cli::probe_link::HostLink;
 use mwd_hal::link::{Request, Response, StreamKind};
-use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
-use std::process::{Child, Command as Process, Stdio};
 use std::time::{Duration, Instant};
-
-struct Qemu(Child);
-impl Drop for Qemu {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn firmware() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../crates/mwd-probe-fw");
-    let ok = Process::new(env!("CARGO"))
-        .args(["build", "-q", "--release"])
-        .current_dir(&dir)
-        .env_remove("RUSTFLAGS")
-        .env_remove("CARGO_TARGET_DIR")
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
-    assert!(ok, "building the firmware failed");
-    dir.join("target/thumbv7em-none-eabihf/release/mwd-probe-fw")
-}
-
-fn qemu() -> std::ffi::OsString {
-    std::env::var_os("MWD_QEMU").unwrap_or_else(|| "qemu-system-arm".into())
-}
-
-fn qemu_available() -> bool {
-    let present = Process::new(qemu())
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let required = std::env::var("MWD_REQUIRE_QEMU").is_ok_and(|v| v == "1");
-    assert!(
-        present || !required,
-        "MWD_REQUIRE_QEMU=1 but qemu-system-arm is not installed (apt-get install qemu-system-arm)"
-    );
-    if !present {
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "\nNOTICE: firmware_keeps_sampling_while_the_link_is_back_pressured SKIPPED: \
-             qemu-system-arm is not installed (apt-get install qemu-system-arm; \
-             MWD_REQUIRE_QEMU=1 makes this a failure)\n"
-        );
-    }
-    present
-}
 
 fn seq_of(m: &Response) -> Option<u32> {
     match m {
@@ -83,48 +32,12 @@ fn seq_of(m: &Response) -> Option<u32> {
 
 #[test]
 fn firmware_keeps_sampling_while_the_link_is_back_pressured() {
-    if !qemu_available() {
+    if !mwd_acceptance::qemu::available("firmware_keeps_sampling_while_the_link_is_back_pressured")
+    {
         return;
     }
-    let elf = firmware();
-    let mut child = Process::new(qemu())
-        .args([
-            "-machine",
-            "mps2-an386",
-            "-display",
-            "none",
-            "-monitor",
-            "none",
-        ])
-        .args(["-semihosting-config", "enable=on,target=native"])
-        .args(["-serial", "pty", "-kernel"])
-        .arg(&elf)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap();
-    let mut stdout = BufReader::new(child.stdout.take().unwrap());
-    let _qemu = Qemu(child);
-    let mut pty = None;
-    let mut line = String::new();
-    for _ in 0..20 {
-        line.clear();
-        if stdout.read_line(&mut line).unwrap_or(0) == 0 {
-            break;
-        }
-        if let Some(rest) = line.split("redirected to ").nth(1) {
-            pty = rest.split(' ').next().map(String::from);
-            break;
-        }
-    }
-    let pty = pty.expect("QEMU did not report its serial pty");
-    let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
-    let sink = log.clone();
-    std::thread::spawn(move || {
-        for line in stdout.lines().map_while(Result::ok) {
-            sink.lock().unwrap().push(line);
-        }
-    });
+    let fw = mwd_acceptance::qemu::boot();
+    let (pty, log) = (fw.pty.clone(), fw.log.clone());
 
     let mut link = HostLink::open(&pty, 115_200, Duration::from_millis(2000), 5).unwrap();
     let rate = match link.request(&Request::GetInfo).unwrap() {

@@ -24,61 +24,8 @@ use mwd_hal::link::{
     BlobBytes, BlobFault, Command, NackReason, QcFlags, Request, Response, StreamKind,
 };
 use mwd_probe::{ProbeConfig, FIR_CAPACITY};
-use std::io::{BufRead, BufReader};
-use std::path::PathBuf;
-use std::process::{Child, Command as Process, Stdio};
+use std::process::Command as Process;
 use std::time::{Duration, Instant};
-
-struct Qemu(Child);
-impl Drop for Qemu {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn firmware() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../crates/mwd-probe-fw");
-    let ok = Process::new(env!("CARGO"))
-        .args(["build", "-q", "--release"])
-        .current_dir(&dir)
-        .env_remove("RUSTFLAGS")
-        .env_remove("CARGO_TARGET_DIR")
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
-    assert!(ok, "building the firmware failed");
-    dir.join("target/thumbv7em-none-eabihf/release/mwd-probe-fw")
-}
-
-/// The emulator: `qemu-system-arm` on the PATH, or `MWD_QEMU` when set.
-fn qemu() -> std::ffi::OsString {
-    std::env::var_os("MWD_QEMU").unwrap_or_else(|| "qemu-system-arm".into())
-}
-
-/// Whether to run: QEMU present, or a visible skip notice (a failure when
-/// `MWD_REQUIRE_QEMU=1`).
-fn qemu_available() -> bool {
-    let present = Process::new(qemu())
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let required = std::env::var("MWD_REQUIRE_QEMU").is_ok_and(|v| v == "1");
-    assert!(
-        present || !required,
-        "MWD_REQUIRE_QEMU=1 but qemu-system-arm is not installed (apt-get install qemu-system-arm)"
-    );
-    if !present {
-        // Straight to the terminal: libtest captures `eprintln!` of a passing test.
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "\nNOTICE: firmware_in_qemu_matches_the_host SKIPPED: qemu-system-arm is not \
-             installed (apt-get install qemu-system-arm; MWD_REQUIRE_QEMU=1 makes this a failure)\n"
-        );
-    }
-    present
-}
 
 fn calib(args: &[&str]) {
     let out = Process::new(binary("mwd-calib"))
@@ -94,7 +41,7 @@ fn calib(args: &[&str]) {
 
 #[test]
 fn firmware_in_qemu_matches_the_host() {
-    if !qemu_available() {
+    if !mwd_acceptance::qemu::available("firmware_in_qemu_matches_the_host") {
         return;
     }
     // A calibration for the Table 1 probe, made the technician's way on the host
@@ -129,51 +76,8 @@ fn firmware_in_qemu_matches_the_host() {
     ]);
     let blob = std::fs::read(&cal).unwrap();
 
-    let elf = firmware();
-    let mut child = Process::new(qemu())
-        .args([
-            "-machine",
-            "mps2-an386",
-            "-display",
-            "none",
-            "-monitor",
-            "none",
-        ])
-        .args([
-            "-semihosting-config",
-            "enable=on,target=native",
-            "-serial",
-            "pty",
-            "-kernel",
-        ])
-        .arg(&elf)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap();
-    let mut stdout = BufReader::new(child.stdout.take().unwrap());
-    let qemu = Qemu(child);
-    // QEMU names the pty on standard output, then the firmware's semihosting follows.
-    let mut pty = None;
-    let mut line = String::new();
-    for _ in 0..20 {
-        line.clear();
-        if stdout.read_line(&mut line).unwrap_or(0) == 0 {
-            break;
-        }
-        if let Some(rest) = line.split("redirected to ").nth(1) {
-            pty = rest.split(' ').next().map(String::from);
-            break;
-        }
-    }
-    let pty = pty.expect("QEMU did not report its serial pty");
-    let log = std::sync::Arc::new(std::sync::Mutex::new(Vec::<String>::new()));
-    let sink = log.clone();
-    std::thread::spawn(move || {
-        for line in stdout.lines().map_while(Result::ok) {
-            sink.lock().unwrap().push(line);
-        }
-    });
+    let fw = mwd_acceptance::qemu::boot();
+    let (pty, log) = (fw.pty.clone(), fw.log.clone());
 
     // The probe's settings, as the host computes with them.
     let config = ProbeConfig::default();
@@ -319,5 +223,5 @@ fn firmware_in_qemu_matches_the_host() {
             .any(|l| l.starts_with("serving stack_high_water_bytes=")),
         "{lines:?}"
     );
-    drop(qemu);
+    drop(fw);
 }
