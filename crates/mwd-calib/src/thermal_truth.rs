@@ -27,7 +27,7 @@
 //! Keys per triad: `c0`…`c3` (three lists, x y z), `w_xy`, `w_xz`, `w_yz`,
 //! `alpha_deg`, `beta_deg`, `gamma_deg`; each list has at most three numbers.
 
-use crate::input::{Column, Location};
+use crate::input::Location;
 use crate::simulate::{DesignedPosition, Noise, NoiseKind, SimulateError};
 use crate::truth::{Truth, TruthError, TruthField};
 use mwd_core::blob::Sensor;
@@ -202,20 +202,6 @@ fn drifting(
     Ok(m)
 }
 
-fn syntax(path: &Path, text: &str, e: &toml::de::Error) -> TruthError {
-    let line = e
-        .span()
-        .map(|s| text.get(..s.start).unwrap_or("").matches('\n').count() as u64 + 1);
-    let at = match line {
-        Some(l) => Location::line(path, l),
-        None => Location::file(path),
-    };
-    TruthError::Syntax {
-        at,
-        message: e.message().to_string(),
-    }
-}
-
 impl ThermalTruth {
     /// The nominal range a truth without `[drift]` gets (it is constant anyway).
     pub const NOMINAL_RANGE_C: (f64, f64) = (0.0, 150.0);
@@ -224,21 +210,7 @@ impl ThermalTruth {
     /// its whole range.
     pub fn read(path: &Path) -> Result<Self, ThermalTruthError> {
         let text = crate::truth::read_bounded(path)?;
-        let file: ThermalTruthFile = if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
-        {
-            serde_json::from_str(&text).map_err(|e| {
-                let mut at = Location::line(path, e.line() as u64);
-                at.column = Some(Column::Number(e.column() as u64));
-                TruthError::Syntax {
-                    at,
-                    message: e.to_string(),
-                }
-            })?
-        } else {
-            toml::from_str(&text).map_err(|e| syntax(path, &text, &e))?
-        };
+        let file: ThermalTruthFile = crate::truth::parse(path, &text)?;
         Self::from_file(file, path)
     }
 

@@ -110,37 +110,46 @@ pub(crate) fn read_bounded(path: &Path) -> Result<String, TruthError> {
     String::from_utf8(bytes).map_err(|_| read_error(std::io::Error::other("not valid UTF-8 text")))
 }
 
+/// A truth file's text as `T`: JSON for a `.json` file, TOML otherwise, with the
+/// syntax error's line (and column, for JSON).
+pub(crate) fn parse<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    text: &str,
+) -> Result<T, TruthError> {
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
+        serde_json::from_str(text).map_err(|e| {
+            let mut at = Location::line(path, e.line() as u64);
+            at.column = Some(Column::Number(e.column() as u64));
+            TruthError::Syntax {
+                at,
+                message: e.to_string(),
+            }
+        })
+    } else {
+        toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text.get(..s.start).unwrap_or("").matches('\n').count() as u64 + 1);
+            let at = match line {
+                Some(l) => Location::line(path, l),
+                None => Location::file(path),
+            };
+            TruthError::Syntax {
+                at,
+                message: e.message().to_string(),
+            }
+        })
+    }
+}
+
 impl Truth {
     /// Reads a truth from a `.toml` or `.json` file, checking it.
     pub fn read(path: &Path) -> Result<Self, TruthError> {
         let text = read_bounded(path)?;
-        let truth: Truth = if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
-        {
-            serde_json::from_str(&text).map_err(|e| {
-                let mut at = Location::line(path, e.line() as u64);
-                at.column = Some(Column::Number(e.column() as u64));
-                TruthError::Syntax {
-                    at,
-                    message: e.to_string(),
-                }
-            })?
-        } else {
-            toml::from_str(&text).map_err(|e| {
-                let line = e
-                    .span()
-                    .map(|s| text.get(..s.start).unwrap_or("").matches('\n').count() as u64 + 1);
-                let at = match line {
-                    Some(l) => Location::line(path, l),
-                    None => Location::file(path),
-                };
-                TruthError::Syntax {
-                    at,
-                    message: e.message().to_string(),
-                }
-            })?
-        };
+        let truth: Truth = parse(path, &text)?;
         for (sensor, t) in [
             (Sensor::Accelerometer, &truth.accelerometer),
             (Sensor::Magnetometer, &truth.magnetometer),
