@@ -319,20 +319,31 @@ pub fn simulate(
     Ok(out)
 }
 
-/// The simulated run as a stand CSV, metadata first.
-pub fn to_stand_csv(truth: &Truth, sim: &[SimulatedPosition], header_notes: &[String]) -> String {
+/// A simulated stand file's comment lines: the notes, then the metadata `fit`
+/// reads back (probe, field, dip, declination).
+pub(crate) fn stand_csv_head(
+    notes: &[String],
+    probe_id: Option<&str>,
+    field: &crate::truth::TruthField,
+) -> String {
     let mut s = String::new();
-    for n in header_notes {
+    for n in notes {
         let _ = writeln!(s, "# {n}");
     }
-    if let Some(id) = &truth.probe_id {
+    if let Some(id) = probe_id {
         let _ = writeln!(s, "# probe = {id}");
     }
-    let _ = writeln!(s, "# field_total_nt = {}", truth.field.b_total_nt);
-    let _ = writeln!(s, "# dip_deg = {}", truth.field.dip_deg);
-    if let Some(d) = truth.field.declination_deg {
+    let _ = writeln!(s, "# field_total_nt = {}", field.b_total_nt);
+    let _ = writeln!(s, "# dip_deg = {}", field.dip_deg);
+    if let Some(d) = field.declination_deg {
         let _ = writeln!(s, "# declination_deg = {d}");
     }
+    s
+}
+
+/// The simulated run as a stand CSV, metadata first.
+pub fn to_stand_csv(truth: &Truth, sim: &[SimulatedPosition], header_notes: &[String]) -> String {
+    let mut s = stand_csv_head(header_notes, truth.probe_id.as_deref(), &truth.field);
     let _ = writeln!(s, "pos,inc,azi,hs,gx,gy,gz,bx,by,bz");
     for p in sim {
         for (g, b) in &p.samples {

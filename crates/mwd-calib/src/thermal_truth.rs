@@ -426,18 +426,8 @@ pub fn to_thermal_stand_csv(
     sim: &[ThermalSimulatedPosition],
     header_notes: &[String],
 ) -> String {
-    let mut s = String::new();
-    for n in header_notes {
-        let _ = writeln!(s, "# {n}");
-    }
-    if let Some(id) = &truth.probe_id {
-        let _ = writeln!(s, "# probe = {id}");
-    }
-    let _ = writeln!(s, "# field_total_nt = {}", truth.field.b_total_nt);
-    let _ = writeln!(s, "# dip_deg = {}", truth.field.dip_deg);
-    if let Some(d) = truth.field.declination_deg {
-        let _ = writeln!(s, "# declination_deg = {d}");
-    }
+    let mut s =
+        crate::simulate::stand_csv_head(header_notes, truth.probe_id.as_deref(), &truth.field);
     let _ = writeln!(s, "pos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp");
     for p in sim {
         for (g, b, t) in &p.samples {
