@@ -877,6 +877,18 @@ fn filters() {
             "--columns names 'gx' twice",
         )
         .file("in.csv", raw(ROW)),
+        case(
+            "attenuation the taps do not reach",
+            "filter design --f0 0.5 --attenuation 52",
+            1,
+            "the designed taps reach 50.59 dB",
+        ),
+        case(
+            "attenuation with no stopband",
+            "filter design --taps 3 --cutoff 1 --attenuation 50",
+            1,
+            "no stopband below Nyquist",
+        ),
     ];
     let n = cases.len();
     report("filters", n, run(cases));

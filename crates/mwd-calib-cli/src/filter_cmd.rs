@@ -46,6 +46,11 @@ pub struct DesignReport {
     /// Minimum attenuation computed from the taps at and beyond the stop edge, dB.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub measured_attenuation_db: Option<f64>,
+    /// A plain (taps + cutoff) design's nominal stop edge, Hz: the cutoff plus half
+    /// the window's transition width at this tap count; `None` for a paper design
+    /// (its stop edge is `stop_edge_hz`) or when it lies beyond Nyquist.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub nominal_stop_edge_hz: Option<f64>,
     /// Largest |gain| in dB up to the pass edge, computed from the taps.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub passband_deviation_db: Option<f64>,
@@ -55,6 +60,21 @@ pub struct DesignReport {
 
 fn db(x: f64) -> f64 {
     20.0 * x.max(1e-300).log10()
+}
+
+/// A plain design's nominal stop edge, Hz (see [`DesignReport::nominal_stop_edge_hz`]).
+fn nominal_stop_edge(plan: &FirPlan) -> Option<f64> {
+    if plan.edges.is_some() || plan.taps < 2 {
+        return None;
+    }
+    let n = plan.taps as f64;
+    let width = match plan.window {
+        // Kaiser's order formula, solved for the width at this order.
+        Window::Kaiser { .. } => (plan.predicted_attenuation_db - 8.0) / (2.285 * (n - 1.0)),
+        w => w.transition_factor()? * std::f64::consts::PI / n,
+    };
+    let stop = plan.cutoff_hz + width / 2.0 * plan.sample_rate / (2.0 * std::f64::consts::PI);
+    (stop.is_finite() && stop < plan.sample_rate / 2.0).then_some(stop)
 }
 
 /// Designs the filter and measures its response from the taps.
@@ -83,6 +103,16 @@ pub fn design(spec: &FirSpec) -> Result<(FirPlan, DesignReport)> {
         ),
         None => (None, None),
     };
+    // A plain design has no stop edge of its own: measure from the window's
+    // nominal one, so the report never states an attenuation the taps do not reach.
+    let nominal = nominal_stop_edge(&plan);
+    let measured = measured.or_else(|| {
+        nominal.map(|stop| {
+            grid(stop, fs / 2.0, 8000)
+                .map(|f| -db(magnitude_response(&taps, f, fs)))
+                .fold(f64::INFINITY, f64::min)
+        })
+    });
     let report = DesignReport {
         window: plan.window.name(),
         kaiser_beta: match plan.window {
@@ -100,6 +130,7 @@ pub fn design(spec: &FirSpec) -> Result<(FirPlan, DesignReport)> {
         transition_rad: plan.edges.map(|e| e.transition),
         predicted_attenuation_db: plan.predicted_attenuation_db,
         measured_attenuation_db: measured,
+        nominal_stop_edge_hz: nominal,
         passband_deviation_db: passband,
         taps,
     };
@@ -147,12 +178,31 @@ pub fn design_text(plan: &FirPlan, r: &DesignReport) -> String {
         "  attenuation     {:.1} dB predicted by the window",
         r.predicted_attenuation_db
     );
-    if let (Some(m), Some(e)) = (r.measured_attenuation_db, plan.edges) {
-        let _ = writeln!(
-            s,
-            "                  {m:.2} dB computed from the taps at and beyond {:.4} Hz",
-            e.stop_hz
-        );
+    match (
+        r.measured_attenuation_db,
+        plan.edges,
+        r.nominal_stop_edge_hz,
+    ) {
+        (Some(m), Some(e), _) => {
+            let _ = writeln!(
+                s,
+                "                  {m:.2} dB computed from the taps at and beyond {:.4} Hz",
+                e.stop_hz
+            );
+        }
+        (Some(m), None, Some(stop)) => {
+            let _ = writeln!(
+                s,
+                "                  {m:.2} dB computed from the taps at and beyond {stop:.4} Hz (the window's nominal stop edge)"
+            );
+        }
+        _ => {
+            let _ = writeln!(
+                s,
+                "                  not reached: with {} taps the window's transition band runs past Nyquist, so the taps have no stopband",
+                r.num_taps
+            );
+        }
     }
     if let (Some(p), Some(e)) = (r.passband_deviation_db, plan.edges) {
         let _ = writeln!(

@@ -140,11 +140,31 @@ pub struct ApplyArgs {
     reacquire: u16,
 }
 
+/// An `--attenuation` asked for is what the taps must reach, measured from them,
+/// not only what the window's table promises.
+fn check_reached(spec: &FilterSpecArgs, report: &filter_cmd::DesignReport) -> Result<()> {
+    let Some(asked) = spec.attenuation else {
+        return Ok(());
+    };
+    match report.measured_attenuation_db {
+        Some(m) if m >= asked => Ok(()),
+        Some(m) => bail!(
+            "--attenuation {asked}: the designed taps reach {m:.2} dB (the window's table promises {:.1} dB); ask for less, or use --window kaiser",
+            report.predicted_attenuation_db
+        ),
+        None => bail!(
+            "--attenuation {asked}: with {} taps the filter has no stopband below Nyquist",
+            report.num_taps
+        ),
+    }
+}
+
 fn design(a: &DesignArgs) -> Result<()> {
     for p in [&a.taps_csv, &a.plot].into_iter().flatten() {
         check_output(p)?;
     }
     let (plan, report) = filter_cmd::design(&a.spec.spec()?)?;
+    check_reached(&a.spec, &report)?;
     if let Some(path) = &a.taps_csv {
         write_atomic(path, filter_cmd::taps_csv(&report.taps).as_bytes())?;
     }
@@ -177,7 +197,8 @@ fn apply(a: &ApplyArgs) -> Result<()> {
             positive_finite(n, v)?;
         }
     }
-    let (plan, _) = filter_cmd::design(&a.spec.spec()?)?;
+    let (plan, report) = filter_cmd::design(&a.spec.spec()?)?;
+    check_reached(&a.spec, &report)?;
     if let Some(o) = a
         .output
         .as_deref()
