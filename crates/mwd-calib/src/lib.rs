@@ -13,6 +13,8 @@
 //!   stand designs.
 //! - [`thermal_truth`]: a truth that drifts with temperature, and multi-plateau
 //!   stand runs simulated from it.
+//! - [`msa`]: multi-station analysis of downhole surveys (and short collar);
+//!   [`well_sim`] simulates a well to test it.
 //! - [`raw_csv`] and [`input`]: CSV input whose errors name file, line and column.
 //!
 //! ```no_run
@@ -39,12 +41,14 @@
 pub mod certificate;
 pub mod fit;
 pub mod input;
+pub mod msa;
 pub mod raw_csv;
 pub mod report;
 pub mod simulate;
 pub mod stand;
 pub mod thermal_truth;
 pub mod truth;
+pub mod well_sim;
 
 /// Which triad an error or a parameter concerns (mwd-core's, re-exported).
 pub use mwd_core::blob::Sensor;

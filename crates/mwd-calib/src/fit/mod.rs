@@ -31,7 +31,7 @@ mod cost;
 mod design;
 mod error;
 mod layout;
-mod optimize;
+pub(crate) mod optimize;
 mod result;
 mod start;
 mod thermal;

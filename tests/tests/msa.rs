@@ -1,0 +1,118 @@
+//! Multi-station analysis against a simulated well's truth: MSA-corrected
+//! azimuths come within 1.5× of what the true magnetometer model gives on the
+//! same readings, beat short collar, and recover the truth within 3σ; stations at
+//! one toolface are refused with the reason. `--nocapture` prints the figures.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
+use mwd_calib::msa::{self, Correction, MsaError, MsaOptions, Station};
+use mwd_calib::well_sim::{simulate, Well, WellSpec};
+use mwd_core::{angle_difference, Survey, Vec3};
+
+/// Below this inclination azimuth is undefined to within the noise; such
+/// stations are left out of the azimuth scores (for every method alike).
+const MIN_INC: f64 = 5.0;
+
+fn well() -> Well {
+    simulate(&WellSpec::default()).unwrap()
+}
+
+/// Largest |ΔAZ| against the truth of the readings corrected by `field(station)`.
+fn max_daz(w: &Well, corrected: impl Fn(usize, Vec3<f64>) -> Vec3<f64>) -> f64 {
+    w.stations
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.inclination >= MIN_INC)
+        .map(|(i, s)| {
+            let sv = Survey::from_vectors(s.g, corrected(i, s.b)).unwrap();
+            angle_difference(sv.azimuth.unwrap(), s.azimuth).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn msa_recovers_the_truth_and_beats_short_collar() {
+    let w = well();
+    let readings = w.readings();
+    let o = MsaOptions::default();
+    let fit = msa::fit(&readings, &w.field, &o).unwrap();
+    let truth = w.truth;
+    let truth_vals = [
+        truth.bias.x,
+        truth.bias.y,
+        truth.bias.z,
+        truth.scale.x,
+        truth.scale.y,
+        truth.scale.z,
+    ];
+    println!(
+        "MSA: {} stations, axial interference {:.0} nT, condition {:.1}, rms {:.2} → {:.2}, toolface spread {:.0}°",
+        readings.len(),
+        w.axial_interference_nt,
+        fit.condition,
+        fit.rms_before,
+        fit.rms_after,
+        fit.toolface_spread_deg
+    );
+    for (e, t) in fit.estimates.iter().zip(truth_vals) {
+        let z = (e.value - t) / e.sigma;
+        println!(
+            "  {}: {:.6} ± {:.6} (truth {:.6}, {:+.2}σ)",
+            e.name, e.value, e.sigma, t, z
+        );
+        assert!(z.abs() <= 3.0, "{} off by {z:.2}σ", e.name);
+    }
+    let raw = max_daz(&w, |_, b| b);
+    let true_model = max_daz(&w, |_, b| truth.apply(b));
+    let msa_az = max_daz(&w, |_, b| fit.correction.apply(b));
+    let sc: Vec<_> = readings
+        .iter()
+        .map(|s| msa::short_collar(s, &w.field, &o, 0.5).unwrap())
+        .collect();
+    let flagged = sc.iter().filter(|s| s.ill_conditioned).count();
+    let short = max_daz(&w, |i, b| Vec3::new(b.x, b.y, sc[i].bz));
+    println!(
+        "max |ΔAZ| (INC ≥ {MIN_INC}°): uncorrected {raw:.3}°, true model {true_model:.3}°, MSA {msa_az:.3}°, short collar {short:.3}° ({flagged} stations flagged ill-conditioned)"
+    );
+    assert!(
+        msa_az <= 1.5 * true_model,
+        "MSA {msa_az:.3}° vs true model {true_model:.3}°"
+    );
+    assert!(
+        msa_az < short,
+        "MSA {msa_az:.3}° vs short collar {short:.3}°"
+    );
+    assert!(flagged > 0, "no east–west high-inclination station flagged");
+}
+
+#[test]
+fn one_toolface_is_refused_with_the_reason() {
+    let w = simulate(&WellSpec::default()).unwrap();
+    // Re-make every station at toolface 135° ± 5° from the same truth.
+    let spec = WellSpec::default();
+    let stations: Vec<Station> = w
+        .stations
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let o = mwd_core::Orientation {
+                inclination: s.inclination.max(10.0),
+                azimuth: s.azimuth,
+                toolface: 130.0 + (k % 11) as f64,
+            };
+            let (g, b) = mwd_core::ideal_vectors(o, spec.field);
+            let t: Correction = w.truth;
+            let m = Vec3::new(
+                b.x * (1.0 + t.scale.x) + t.bias.x,
+                b.y * (1.0 + t.scale.y) + t.bias.y,
+                b.z * (1.0 + t.scale.z) + t.bias.z,
+            );
+            Station { g, b: m }
+        })
+        .collect();
+    let e = msa::fit(&stations, &w.field, &MsaOptions::default()).unwrap_err();
+    println!("refused: {e}");
+    assert!(matches!(e, MsaError::ToolfaceSpread { .. }), "{e:?}");
+    let text = e.to_string();
+    assert!(text.contains("toolface 135"), "{text}");
+    assert!(text.contains("--params axial"), "{text}");
+}
