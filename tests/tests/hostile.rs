@@ -1245,3 +1245,61 @@ fn certificate_escapes_user_text() {
     assert!(h.contains("&quot;&gt;&lt;img src=x onerror=alert(2)&gt;"));
     assert!(h.contains("O&#39;Brien &amp; &lt;b&gt;Co&lt;/b&gt;"));
 }
+
+/// A simulated well's survey CSV for the `msa` cases.
+fn well_csv() -> Vec<u8> {
+    mwd_calib::well_sim::simulate(&mwd_calib::well_sim::WellSpec::default())
+        .unwrap()
+        .to_csv()
+        .into_bytes()
+}
+
+#[test]
+fn msa_inputs() {
+    let cases = vec![
+        case(
+            "missing column",
+            "msa {d}/in.csv --field-total 53650 --dip 57.16 -o {d}/out",
+            1,
+            "gy",
+        )
+        .file("in.csv", "gx,gz,bx,by,bz\n0,1,0,0,1\n"),
+        case(
+            "NaN cell",
+            "msa {d}/in.csv --field-total 53650 --dip 57.16 -o {d}/out",
+            1,
+            "in.csv:2",
+        )
+        .file("in.csv", raw("0,NaN,1,0,0,1\n")),
+        case(
+            "dip 95",
+            "msa {d}/in.csv --field-total 53650 --dip 95 -o {d}/out",
+            1,
+            "--dip 95",
+        )
+        .file("in.csv", well_csv()),
+        case(
+            "one station",
+            "msa {d}/in.csv --field-total 53650 --dip 57.16 -o {d}/out",
+            1,
+            "1 station(s)",
+        )
+        .file("in.csv", raw("0,0,1,20000,0,45000\n")),
+        case(
+            "output into a missing folder",
+            "msa {d}/in.csv --field-total 53650 --dip 57.16 -o {d}/nope/out.csv",
+            1,
+            "does not exist",
+        )
+        .file("in.csv", well_csv()),
+        case(
+            "zero field",
+            "msa {d}/in.csv --field-total 0 --dip 57.16 -o {d}/out",
+            1,
+            "--field-total",
+        )
+        .file("in.csv", well_csv()),
+    ];
+    let n = cases.len();
+    report("msa", n, run(cases));
+}

@@ -24,6 +24,11 @@ enum Command {
     Fit(Box<cmd::fit::FitArgs>),
     /// Make a stand CSV from a sensor-error truth, a stand design and noise levels.
     Simulate(cmd::simulate::SimulateArgs),
+    /// Multi-station analysis (or short collar) of a raw downhole survey CSV:
+    /// fitted magnetometer corrections and surveys with QC before and after.
+    Msa(Box<cmd::msa::MsaArgs>),
+    /// Make the survey CSV of a simulated well with drill-string interference.
+    SimulateWell(cmd::simulate_well::SimulateWellArgs),
     /// Talk to a probe (or mwd-probe-sim) over a serial port.
     Probe(cmd::probe::ProbeArgs),
     /// Print the contents of a coefficient blob.
@@ -44,6 +49,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Fit(a) => cmd::fit::run(a),
         Command::Probe(a) => cmd::probe::run(a),
         Command::Simulate(a) => cmd::simulate::run_with_temps(a),
+        Command::Msa(a) => cmd::msa::run(a),
+        Command::SimulateWell(a) => cmd::simulate_well::run(a),
         Command::Inspect(a) => cmd::inspect::run(a),
         Command::Filter(c) => cmd::filter::run(c),
         Command::Pack(a) => cmd::pack::run(a),

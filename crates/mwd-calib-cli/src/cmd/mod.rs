@@ -6,9 +6,11 @@ pub mod filter;
 pub mod fit;
 pub mod fit_thermal;
 pub mod inspect;
+pub mod msa;
 pub mod pack;
 pub mod probe;
 pub mod simulate;
+pub mod simulate_well;
 pub mod survey;
 
 use anyhow::{anyhow, bail, Context, Result};
