@@ -1,12 +1,11 @@
 //! `mwd-calib survey`: surveys from a raw sensor CSV, uncorrected or through a blob.
 
 use crate::input::{InputError, Location};
-use mwd_calib::raw_csv::{Row, RowReader};
+use mwd_calib::profile::Profile;
+use mwd_calib::raw_csv::{CsvError, CsvErrorKind, Row, RowReader};
 use mwd_core::filter::{FirCoefficients, LimitConfig};
 use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
-use mwd_core::{
-    AzimuthReference, ProbeCorrection, ProbeModel, QcLimits, ReferenceField, Toolface, Vec3,
-};
+use mwd_core::{AzimuthReference, ProbeCorrection, ProbeModel, QcLimits, ReferenceField, Toolface};
 use serde::Serialize;
 use std::path::Path;
 
@@ -30,6 +29,9 @@ pub struct SurveySettings {
     /// output: a reading beyond [`RANGE_LIMIT`] times its full scale is flagged
     /// and fails QC.
     pub full_scale: Option<[f64; 6]>,
+    /// The input's layout (columns, axes, units); the default is the raw survey
+    /// CSV of DESIGN.md.
+    pub profile: Profile,
 }
 
 /// How far beyond its full scale (`|raw| / full_scale`) a reading may be before it
@@ -46,6 +48,7 @@ impl Default for SurveySettings {
             azimuth_reference: None,
             toolface_switch: mwd_core::DEFAULT_TOOLFACE_SWITCH_DEG,
             full_scale: None,
+            profile: Profile::default(),
         }
     }
 }
@@ -194,11 +197,15 @@ fn survey_row(
     s: &SurveySettings,
     columns: &[String],
 ) -> Result<SurveyRow, InputError> {
-    let [gx, gy, gz, bx, by, bz] = RAW_COLUMNS.map(|c| row.number(c));
-    let raw = [gx?, gy?, gz?, bx?, by?, bz?];
-    let [gx, gy, gz, bx, by, bz] = raw;
-    let g_raw = Vec3::new(gx, gy, gz);
-    let b_raw = Vec3::new(bx, by, bz);
+    let c = &s.profile.columns;
+    let [gx, gy, gz] = c.accel.each_ref().map(|c| row.number(c));
+    let [bx, by, bz] = c.mag.each_ref().map(|c| row.number(c));
+    // In the tool frame and units (the identity without a profile).
+    let g_raw = s.profile.accelerometer.to_tool([gx?, gy?, gz?]);
+    let b_raw = s.profile.magnetometer.to_tool([bx?, by?, bz?]);
+    let [gx, gy, gz] = g_raw.to_array();
+    let [bx, by, bz] = b_raw.to_array();
+    let raw = [gx, gy, gz, bx, by, bz];
     let over_range = s.full_scale.map(|fs| {
         RAW_COLUMNS
             .iter()
@@ -345,11 +352,29 @@ pub fn csv_fields(r: &SurveyRow, s: &SurveySettings) -> Vec<String> {
 /// Reads `path` and surveys it, holding every row (for tests and small logs; the
 /// command streams with [`survey_rows`]). Returns the header's columns and the rows.
 pub fn run(path: &Path, s: &SurveySettings) -> Result<(Vec<String>, Vec<SurveyRow>), InputError> {
-    let mut reader = RowReader::open(path, &RAW_COLUMNS)?;
+    let mut reader = open(path, &s.profile)?;
     let mut rows = Vec::new();
     survey_rows(&mut reader, s, |r| {
         rows.push(r.clone());
         Ok::<(), InputError>(())
     })?;
     Ok((reader.columns().to_vec(), rows))
+}
+
+/// Opens a raw survey CSV in `profile`'s layout; a column the profile names but the
+/// file lacks is reported naming both.
+pub fn open(
+    path: &Path,
+    profile: &Profile,
+) -> Result<RowReader<std::io::BufReader<std::fs::File>>, InputError> {
+    RowReader::open(path, &profile.raw_columns()).map_err(|e: CsvError| {
+        if profile.source.is_some() && matches!(e.kind, CsvErrorKind::MissingColumns { .. }) {
+            InputError::new(
+                e.location.clone(),
+                format!("{} (the columns are named by {profile})", e.kind),
+            )
+        } else {
+            e.into()
+        }
+    })
 }

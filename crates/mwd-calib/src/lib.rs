@@ -39,6 +39,7 @@
 pub mod certificate;
 pub mod fit;
 pub mod input;
+pub mod profile;
 pub mod raw_csv;
 pub mod report;
 pub mod simulate;

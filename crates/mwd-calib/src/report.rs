@@ -92,6 +92,9 @@ fn stats(v: impl Iterator<Item = f64>) -> Stats {
     }
 }
 
+/// ΔGTF is summarized only where INC is at least this far from vertical, degrees.
+pub const GTF_MIN_INC_DEG: f64 = 5.0;
+
 /// Summary statistics.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Summary {
@@ -105,6 +108,9 @@ pub struct Summary {
     pub azi_after: Stats,
     /// High-side errors after.
     pub hs_after: Stats,
+    /// Gravity-toolface errors after (ΔGTF), over the positions where toolface is
+    /// well defined: reference INC within 5…175° (near vertical it is not).
+    pub gtf_after: Stats,
     /// The spec.
     pub spec: Spec,
     /// Max errors after within the spec, and the field consistent with the
@@ -238,6 +244,12 @@ fn summary(positions: &[PositionReport], spec: Spec) -> Summary {
         inc_after,
         azi_after,
         hs_after: pick(|p| p.after.and_then(|e| e.hs)),
+        gtf_after: stats(
+            positions
+                .iter()
+                .filter(|p| (GTF_MIN_INC_DEG..=180.0 - GTF_MIN_INC_DEG).contains(&p.inc_ref))
+                .filter_map(|p| p.after.and_then(|e| e.hs)),
+        ),
         spec,
         pass: all_surveyed
             && inc_after.max_abs <= spec.inc_deg

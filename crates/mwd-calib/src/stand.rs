@@ -5,7 +5,8 @@
 //! reference field. Errors that need a file, line and column are raised while reading.
 
 use crate::input::Location;
-use crate::raw_csv::{CsvError, Row, Table};
+use crate::profile::Profile;
+use crate::raw_csv::{CsvError, CsvErrorKind, Row, Table};
 use mwd_core::blob::Sensor;
 use mwd_core::Vec3;
 use std::fmt;
@@ -131,6 +132,22 @@ pub enum StandError {
         /// The value, degrees.
         value: f64,
     },
+    /// An elevation (a profile's `inclination = "elevation"`) outside −90…90°.
+    #[error("{at}: elevation {value} is outside −90…90°")]
+    ElevationOutOfRange {
+        /// The cell.
+        at: Location,
+        /// The value, degrees.
+        value: f64,
+    },
+    /// A column the profile names is not in the file.
+    #[error("{error} (the columns are named by {profile})")]
+    ProfileColumns {
+        /// The profile.
+        profile: String,
+        /// The missing-column error, naming the file (boxed: it is large).
+        error: Box<CsvError>,
+    },
     /// An azimuth or high side outside −360…720°.
     #[error("{at}: angle {value} is outside −360…720°")]
     AngleOutOfRange {
@@ -228,15 +245,58 @@ fn scatter(sum: [f64; 3], sum_sq: [f64; 3], n: usize) -> Option<f64> {
 
 /// Reads and checks a stand file.
 pub fn read(path: &Path, overrides: FieldOverrides) -> Result<StandData, StandError> {
-    let table = Table::read(path, &STAND_COLUMNS)?;
-    parse(&table, overrides)
+    read_with(path, overrides, &Profile::default())
+}
+
+/// Reads and checks a stand file written in `profile`'s layout, converting it to
+/// the tool frame and units of DESIGN.md.
+pub fn read_with(
+    path: &Path,
+    overrides: FieldOverrides,
+    profile: &Profile,
+) -> Result<StandData, StandError> {
+    let table = Table::read(path, &profile.stand_columns()).map_err(|e| located(e, profile))?;
+    parse_with(&table, overrides, profile)
+}
+
+/// Parses stand CSV `bytes` (named `path`) in `profile`'s layout.
+pub fn parse_bytes(
+    path: &Path,
+    bytes: &[u8],
+    overrides: FieldOverrides,
+    profile: &Profile,
+) -> Result<StandData, StandError> {
+    let table =
+        Table::parse(path, bytes, &profile.stand_columns()).map_err(|e| located(e, profile))?;
+    parse_with(&table, overrides, profile)
+}
+
+/// A missing column named by a profile file says which profile named it.
+fn located(e: CsvError, profile: &Profile) -> StandError {
+    if profile.source.is_some() && matches!(e.kind, CsvErrorKind::MissingColumns { .. }) {
+        StandError::ProfileColumns {
+            profile: profile.name(),
+            error: Box::new(e),
+        }
+    } else {
+        StandError::Csv(e)
+    }
 }
 
 /// Checks and averages a parsed stand table.
 pub fn parse(table: &Table, overrides: FieldOverrides) -> Result<StandData, StandError> {
+    parse_with(table, overrides, &Profile::default())
+}
+
+/// Checks and averages a parsed stand table in `profile`'s layout.
+pub fn parse_with(
+    table: &Table,
+    overrides: FieldOverrides,
+    profile: &Profile,
+) -> Result<StandData, StandError> {
     let mut acc: Vec<Accumulator> = Vec::new();
     for row in table.rows() {
-        let v = row_values(&row)?;
+        let v = row_values(&row, profile)?;
         match acc.iter_mut().find(|a| a.pos.id == v.id) {
             Some(a) => a.add(&row, v)?,
             None => acc.push(Accumulator::new(row.line(), v)),
@@ -260,21 +320,30 @@ pub fn parse(table: &Table, overrides: FieldOverrides) -> Result<StandData, Stan
     })
 }
 
-/// The values of one row, range-checked.
-fn row_values(row: &Row<'_>) -> Result<RowValues, StandError> {
+/// The values of one row, range-checked, in the tool frame and units.
+fn row_values(row: &Row<'_>, profile: &Profile) -> Result<RowValues, StandError> {
+    let c = &profile.columns;
     let id = row
-        .text("pos")
+        .text(&c.pos)
         .ok_or_else(|| StandError::NoPositionId {
-            at: row.location("pos"),
+            at: row.location(&c.pos),
         })?
         .to_string();
-    let inc = row.number("inc")?;
-    if !(0.0..=180.0).contains(&inc) {
+    let inc = row.number(&c.inc)?;
+    if profile.elevation {
+        if !(-90.0..=90.0).contains(&inc) {
+            return Err(StandError::ElevationOutOfRange {
+                at: row.location(&c.inc),
+                value: inc,
+            });
+        }
+    } else if !(0.0..=180.0).contains(&inc) {
         return Err(StandError::InclinationOutOfRange {
-            at: row.location("inc"),
+            at: row.location(&c.inc),
             value: inc,
         });
     }
+    let inc = profile.inclination(inc);
     let angle = |c: &str| -> Result<f64, StandError> {
         let v = row.number(c)?;
         if !(-360.0..=720.0).contains(&v) {
@@ -283,17 +352,29 @@ fn row_values(row: &Row<'_>) -> Result<RowValues, StandError> {
                 value: v,
             });
         }
-        Ok(mwd_core::wrap_degrees(v))
+        Ok(v)
     };
-    let (azi, hs) = (angle("azi")?, angle("hs")?);
-    let mut raw = [0.0; 6];
-    for (v, c) in raw.iter_mut().zip(["gx", "gy", "gz", "bx", "by", "bz"]) {
-        *v = row.number(c)?;
+    let (azi, hs) = (
+        profile.azimuth(angle(&c.azi)?),
+        profile.high_side(angle(&c.hs)?),
+    );
+    let mut g = [0.0; 3];
+    for (v, col) in g.iter_mut().zip(&c.accel) {
+        *v = row.number(col)?;
     }
+    let mut b = [0.0; 3];
+    for (v, col) in b.iter_mut().zip(&c.mag) {
+        *v = row.number(col)?;
+    }
+    let g = profile.accelerometer.to_tool(g).to_array();
+    let b = profile.magnetometer.to_tool(b).to_array();
+    let [gx, gy, gz] = g;
+    let [bx, by, bz] = b;
+    let raw = [gx, gy, gz, bx, by, bz];
     // A file with a temp column gives every row's temperature: a row without one
     // would silently move its position's mean (and plateau).
-    let temp = if row.has_column("temp") {
-        Some(row.number("temp")?)
+    let temp = if row.has_column(&c.temp) {
+        Some(profile.temp_unit.to_celsius(row.number(&c.temp)?))
     } else {
         None
     };

@@ -9,7 +9,8 @@ use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use mwd_calib::certificate::{self, sha256_hex, FileDigest, Source};
 use mwd_calib::fit::{self, FitOptions};
-use mwd_calib::raw_csv::{Table, MAX_TABLE_BYTES};
+use mwd_calib::profile::Profile;
+use mwd_calib::raw_csv::{CsvErrorKind, MAX_TABLE_BYTES};
 use mwd_calib::report::{self, Spec};
 use mwd_calib::stand::{self, FieldOverrides, StandData};
 use std::path::{Path, PathBuf};
@@ -77,6 +78,10 @@ pub struct FitArgs {
     /// Write the calibration certificate as one self-contained HTML file.
     #[arg(long, value_name = "FILE")]
     certificate: Option<PathBuf>,
+    /// The stand's own layout (columns, axes, units, angle conventions), as a
+    /// profile TOML (README "Stand profiles"); without it, DESIGN.md's format.
+    #[arg(long, value_name = "P.toml")]
+    profile: Option<PathBuf>,
     /// Write a before/after error plot per position (SVG).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
@@ -185,6 +190,23 @@ fn sources(a: &FitArgs, stand: &StandData) -> [Source; 3] {
     ]
 }
 
+/// A stand file missing today's columns, read without a profile, is most likely a
+/// stand writing its own layout: the message says how to describe it.
+fn hint(e: stand::StandError, has_profile: bool) -> anyhow::Error {
+    match &e {
+        stand::StandError::Csv(c)
+            if !has_profile && matches!(c.kind, CsvErrorKind::MissingColumns { .. }) =>
+        {
+            anyhow!(
+                "{e}; if the stand writes its own layout (other column names, axes, units or \
+                 angle conventions), describe it in a profile and pass --profile P.toml \
+                 (README \"Stand profiles\", fixtures/profiles/)"
+            )
+        }
+        _ => e.into(),
+    }
+}
+
 /// Runs `mwd-calib fit`.
 pub fn run(a: &FitArgs) -> Result<()> {
     a.check()?;
@@ -206,20 +228,32 @@ pub fn run(a: &FitArgs) -> Result<()> {
         dip: a.dip,
         declination: a.declination,
     };
+    let profile = match &a.profile {
+        Some(p) => {
+            if !a.more.is_empty() {
+                bail!("--profile: a fit over several stand files does not take a profile yet; convert them or fit one file");
+            }
+            Profile::read(p)?
+        }
+        None => Profile::default(),
+    };
     let wants_certificate = a.certificate.is_some() || a.certificate_json.is_some();
     // A certificate covers the bytes fitted: the file is read once, hashed and
     // parsed from memory (a FIFO cannot be read twice).
     let (stand, input_digest) = if wants_certificate {
         let bytes = read_bounded(&a.input, MAX_TABLE_BYTES)?;
-        let table = Table::parse(&a.input, &bytes, &stand::STAND_COLUMNS)?;
         let digest = FileDigest {
             name: a.input.display().to_string(),
             sha256: sha256_hex(&bytes),
             bytes: bytes.len() as u64,
         };
-        (stand::parse(&table, overrides)?, Some(digest))
+        let stand = stand::parse_bytes(&a.input, &bytes, overrides, &profile)
+            .map_err(|e| hint(e, a.profile.is_some()))?;
+        (stand, Some(digest))
     } else {
-        (stand::read(&a.input, overrides)?, None)
+        let stand = stand::read_with(&a.input, overrides, &profile)
+            .map_err(|e| hint(e, a.profile.is_some()))?;
+        (stand, None)
     };
     if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
         // Nothing the thermal path cannot honour is dropped without a word.
@@ -262,8 +296,29 @@ pub fn run(a: &FitArgs) -> Result<()> {
     };
     let input = a.input.display().to_string();
     let report = report::build(&input, &probe_id, &stand, &fitted, &opts, spec);
-    let cal = mwd_core::blob::Calibration::new(&probe_id, fit_time, fitted.model())
-        .map_err(|e| anyhow!("cannot make the blob: {e}"))?;
+    let cal =
+        mwd_core::blob::Calibration::new(&probe_id, fit_time, fitted.model()).map_err(|e| {
+            // A sensor mounted other than the tool's axes fits as a huge misalignment,
+            // which no blob holds: the diagnostic says which mapping removes it.
+            let mounting: Vec<&String> = fitted
+                .warnings
+                .iter()
+                .filter(|w| w.contains(fit::MOUNTING_MARK))
+                .collect();
+            if mounting.is_empty() {
+                anyhow!("cannot make the blob: {e}")
+            } else {
+                anyhow!(
+                    "{}: cannot make the blob: {e}; {}",
+                    a.input.display(),
+                    mounting
+                        .iter()
+                        .map(|w| w.as_str())
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                )
+            }
+        })?;
     let bytes = cal
         .to_bytes()
         .map_err(|e| anyhow!("cannot make the blob: {e}"))?;

@@ -4,11 +4,9 @@
 use super::{angle, qc_limits, reference_field};
 use crate::atomic::{check_output, Output};
 use crate::calfile::LoadedBlob;
-use crate::input::InputError;
 use crate::survey_cmd::{self, SurveySettings};
 use anyhow::{bail, Result};
 use clap::Args;
-use mwd_calib::raw_csv::RowReader;
 use mwd_core::AzimuthReference;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -25,6 +23,10 @@ pub struct SurveyArgs {
     /// Output file (default: standard output). Written atomically.
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// The input's layout (columns, sensor axes, units) as a stand profile TOML
+    /// (README "Stand profiles"), the same the fit read the stand data with.
+    #[arg(long, value_name = "P.toml")]
+    profile: Option<PathBuf>,
     /// Write JSON instead of CSV.
     #[arg(long)]
     json: bool,
@@ -112,6 +114,9 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         toolface_switch: a.toolface_switch,
         ..SurveySettings::default()
     };
+    if let Some(p) = &a.profile {
+        s.profile = mwd_calib::profile::Profile::read(p)?;
+    }
     if let Some(cal) = &a.cal {
         let blob = LoadedBlob::read(cal)?;
         s.correction = blob.correction();
@@ -124,8 +129,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     if let Some(o) = a.output.as_deref().filter(|o| *o != Path::new("-")) {
         check_output(o)?;
     }
-    let mut reader =
-        RowReader::open(&a.input, &survey_cmd::RAW_COLUMNS).map_err(InputError::from)?;
+    let mut reader = survey_cmd::open(&a.input, &s.profile)?;
     let mut out = Output::open(a.output.as_deref())?;
     let to_stdout = a.output.as_deref().is_none_or(|o| o == Path::new("-"));
     let io = |e: std::io::Error| {

@@ -129,6 +129,11 @@ fn summary(s: &mut String, r: &FitReport) {
     );
     let _ = writeln!(
         s,
+        "after: max |ΔGTF| {:.4}°, RMS ΔGTF {:.4}° (positions with INC 5…175°)",
+        m.gtf_after.max_abs, m.gtf_after.rms
+    );
+    let _ = writeln!(
+        s,
         "spec ±{}° INC, ±{}° AZ: {}",
         m.spec.inc_deg,
         m.spec.azi_deg,

@@ -180,6 +180,14 @@ pub fn fit(
     let (magnetometer, fitted_dip) = triad::fit_triad(&mag, opts, &mut warnings)?;
     // The fitted dip against the reference is part of the report's verdict
     // (`report::build`), not a warning.
+    for (sensor, t) in [
+        (Sensor::Accelerometer, &accelerometer.model),
+        (Sensor::Magnetometer, &magnetometer.model),
+    ] {
+        if let Some(w) = mounting_warning(sensor, t) {
+            warnings.push(w);
+        }
+    }
     if let Some(w) = design::coverage_warning(positions) {
         warnings.push(w);
     }
@@ -194,6 +202,64 @@ pub fn fit(
         fitted_dip_deg: fitted_dip,
         warnings,
     })
+}
+
+/// The words every mounting warning carries (so a front end can pick them out).
+pub const MOUNTING_MARK: &str = "mounting or axis-mapping problem";
+
+/// Largest misalignment angle (β, γ) a sensor mounted on the tool's axes can have;
+/// beyond it the fit has absorbed a swapped or negated axis.
+pub const MOUNTING_LIMIT_DEG: f64 = 45.0;
+
+/// When the fit converged to |β| or |γ| beyond [`MOUNTING_LIMIT_DEG`], the sensor's
+/// axes are not the tool's: a warning naming the axis mapping (a stand profile's
+/// `tool_x = "…"`) that would remove the rotation, read off the fitted linear map.
+pub fn mounting_warning(sensor: Sensor, m: &mwd_core::TriadModel<f64>) -> Option<String> {
+    let mis = m.misalignment;
+    // α beyond it too: a rotation about the tool axis that large swaps x and y.
+    if [mis.alpha, mis.beta, mis.gamma]
+        .iter()
+        .all(|a| a.abs() <= MOUNTING_LIMIT_DEG)
+    {
+        return None;
+    }
+    // tool = R · N · diag(c1 / fs) · raw, to first order in the bias.
+    let rn = mis.rotation().mul(&m.non_orthogonality.matrix()).to_rows();
+    let gain = m
+        .axes
+        .map(|a| a.coefficients.get(1).copied().unwrap_or(0.0) / a.full_scale);
+    let names = ["X", "Y", "Z"];
+    let mut parts = Vec::new();
+    let mut keys = Vec::new();
+    for (row, tool) in rn.iter().zip(["x", "y", "z"]) {
+        let mut best = (0usize, 0.0f64);
+        for (j, (r, g)) in row.iter().zip(gain).enumerate() {
+            let v = r * g;
+            if v.abs() > best.1.abs() {
+                best = (j, v);
+            }
+        }
+        let sign = if best.1 < 0.0 { "-" } else { "" };
+        let axis = names.get(best.0).copied().unwrap_or("?");
+        if !sign.is_empty() || !axis.eq_ignore_ascii_case(tool) {
+            parts.push(format!("tool {tool} looks like sensor {sign}{axis}"));
+        }
+        keys.push(format!("tool_{tool} = \"{sign}{axis}\""));
+    }
+    Some(format!(
+        "{sensor} misalignment α = {:.1}°, β = {:.1}°, γ = {:.1}° (beyond ±{MOUNTING_LIMIT_DEG}°): the sensor's axes \
+         are not the tool's, a mounting or axis-mapping problem: {}: use a profile with \
+         [{}] {}",
+        mis.alpha,
+        mis.beta,
+        mis.gamma,
+        parts.join(", "),
+        match sensor {
+            Sensor::Accelerometer => "accelerometer",
+            Sensor::Magnetometer => "magnetometer",
+        },
+        keys.join(", ")
+    ))
 }
 
 #[cfg(test)]
