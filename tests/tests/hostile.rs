@@ -1019,6 +1019,61 @@ fn simulate() {
     report("simulate", n, run(cases));
 }
 
+/// The bundled rotation-table profile with `from` replaced by `to`.
+fn profile_with(from: &str, to: &str) -> Vec<u8> {
+    let text = fs::read_to_string(fixtures().join("profiles/rotation-table.toml")).unwrap();
+    assert!(text.contains(from), "{from}");
+    text.replacen(from, to, 1).into_bytes()
+}
+
+#[test]
+fn profiles() {
+    let fit = "fit {f}/profile-stand.csv --profile {d}/p.toml -o {d}/out";
+    let cases = vec![
+        case("two tool axes on one sensor axis", fit, 1, "p.toml: field 'accelerometer.tool_z': sensor axis Y is also tool_x")
+            .file("p.toml", profile_with("tool_z = \"-X\"", "tool_z = \"Y\"")),
+        case("not an axis", fit, 1, "field 'magnetometer.tool_y': 'W' is not a sensor axis")
+            .file("p.toml", profile_with("tool_y = \"-X\"", "tool_y = \"W\"")),
+        case("unknown unit", fit, 1, "unknown variant `furlongs`")
+            .file("p.toml", profile_with("unit = \"uT\"", "unit = \"furlongs\"")),
+        case("an accelerometer in nT", fit, 1, "unknown variant `nT`")
+            .file("p.toml", profile_with("unit = \"counts\"", "unit = \"nT\"")),
+        case("unknown key", fit, 1, "unknown field `tool_w`")
+            .file("p.toml", profile_with("[magnetometer]", "[magnetometer]\ntool_w = \"X\"")),
+        case("unknown table", fit, 1, "unknown field `gyro`")
+            .file("p.toml", profile_with("[temperature]", "[gyro]\nunit = \"dph\"\n\n[temperature]")),
+        case("NaN offset", fit, 1, "field 'accelerometer.offset': NaN is not a finite number")
+            .file("p.toml", profile_with("offset = 32768", "offset = nan")),
+        case("infinite toolface zero", fit, 1, "field 'angles.toolface_zero': inf is not a finite number")
+            .file("p.toml", profile_with("toolface_zero = 90.0", "toolface_zero = inf")),
+        case("zero per_unit", fit, 1, "field 'accelerometer.per_unit': 0 counts per g")
+            .file("p.toml", profile_with("per_unit = 8100", "per_unit = 0")),
+        case("counts without per_unit", fit, 1, "field 'accelerometer.per_unit': unit \"counts\" needs per_unit")
+            .file("p.toml", profile_with("per_unit = 8100", "")),
+        case("offset on a unit that is not counts", fit, 1, "field 'magnetometer.offset'")
+            .file("p.toml", profile_with("unit = \"uT\"", "unit = \"uT\"\noffset = 3")),
+        case("one column for two channels", fit, 1, "field 'columns.gy': column 'accx' is also columns.gx")
+            .file("p.toml", profile_with("gy = \"AccY\"", "gy = \"AccX\"")),
+        case("stand column missing", fit, 1, "missing column accw")
+            .file("p.toml", profile_with("gz = \"AccZ\"", "gz = \"AccW\"")),
+        case("stand column missing names the profile and the file", fit, 1, "profile-stand.csv:5: missing column accw (header has: station,")
+            .file("p.toml", profile_with("gz = \"AccZ\"", "gz = \"AccW\"")),
+        case("stand column missing names the profile", fit, 1, "(the columns are named by profile ")
+            .file("p.toml", profile_with("gz = \"AccZ\"", "gz = \"AccW\"")),
+        case("survey column missing names the profile and the file", "survey {f}/profile-holdout.csv --profile {d}/p.toml -o {d}/out", 1, "profile-holdout.csv:2: missing column magq")
+            .file("p.toml", profile_with("bz = \"MagZ\"", "bz = \"MagQ\"")),
+        case("elevation beyond 90", "fit {d}/s.csv --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "s.csv:2: column 'elev': elevation 120 is outside")
+            .file("s.csv", "Station,Elev,Azim,Roll,AccX,AccY,AccZ,MagX,MagY,MagZ\nP1,120,0,0,1,2,3,4,5,6\n"),
+        case("profile of 100 MB", fit, 1, "too large: more than 65536 bytes").sparse("p.toml", 100_000_000),
+        case("profile not UTF-8", fit, 1, "not valid UTF-8").file("p.toml", b"\xff\xfe[columns]\n".to_vec()),
+        case("profile missing", "fit {f}/profile-stand.csv --profile {d}/none.toml -o {d}/out", 1, "none.toml: cannot read the profile"),
+        case("profile with several stand files", "fit {f}/profile-stand.csv {f}/profile-stand.csv --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "--profile: a fit over several stand files"),
+        case("profile is an endless input", fit, 1, "p.toml: cannot read the profile").device("p.toml"),
+    ];
+    let n = cases.len();
+    report("profiles", n, run(cases));
+}
+
 #[test]
 fn endless_inputs() {
     // A `/dev/zero`-like device in the case's folder: every reader must stop at
