@@ -166,3 +166,40 @@ fn without_the_profile_the_errors_point_at_the_fix() {
     );
     assert!(!dir.path().join("x.cal").exists());
 }
+
+/// `simulate --profile` writes the stand's layout: the profile's columns, with the
+/// readings the same truth gives; fitting it through the profile gives the fit of
+/// the plain simulation (to formatting round-off), which passes the spec.
+#[test]
+fn simulate_writes_the_profile_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).display().to_string();
+    let truth = f("table1-truth.toml");
+    for (out, extra) in [("s.csv", vec![]), ("p.csv", vec!["--profile", PROFILE])] {
+        let profile = extra.get(1).map(|p| f(p));
+        let mut args = vec!["simulate", "--truth", &truth, "-o"];
+        let o = d(out);
+        args.push(&o);
+        if let Some(p) = &profile {
+            args.extend(["--profile", p.as_str()]);
+        }
+        let r = mwd(&args);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    }
+    let text = std::fs::read_to_string(dir.path().join("p.csv")).unwrap();
+    assert!(text.contains("\nstation,elev,azim,roll,accx,accy,accz,magx,magy,magz\n"));
+    let plain = fit(&d("s.csv"), &dir.path().join("s.cal"), &[]);
+    let prof = fit(
+        &d("p.csv"),
+        &dir.path().join("p.cal"),
+        &["--profile", &f(PROFILE)],
+    );
+    assert_eq!(prof["summary"]["pass"], true);
+    for k in ["inc_after", "azi_after", "gtf_after"] {
+        let (a, b) = (
+            prof["summary"][k]["max_abs"].as_f64().unwrap(),
+            plain["summary"][k]["max_abs"].as_f64().unwrap(),
+        );
+        assert!((a - b).abs() <= 1e-6, "{k}: {a} vs {b}");
+    }
+}

@@ -346,3 +346,50 @@ pub fn to_stand_csv(truth: &Truth, sim: &[SimulatedPosition], header_notes: &[St
     }
     s
 }
+
+/// The simulated run as a stand CSV in `profile`'s layout (its column names, sensor
+/// axes and units, angle conventions): what that stand would have written, so the
+/// profile path can be exercised from a truth. The simulated readings are tool-frame
+/// values in DESIGN.md's units; each is mapped back through the profile's inverse.
+pub fn to_stand_csv_with(
+    truth: &Truth,
+    sim: &[SimulatedPosition],
+    header_notes: &[String],
+    profile: &crate::profile::Profile,
+) -> String {
+    let mut s = String::new();
+    for n in header_notes {
+        let _ = writeln!(s, "# {n}");
+    }
+    if let Some(id) = &truth.probe_id {
+        let _ = writeln!(s, "# probe = {id}");
+    }
+    let _ = writeln!(s, "# field_total_nt = {}", truth.field.b_total_nt);
+    let _ = writeln!(s, "# dip_deg = {}", truth.field.dip_deg);
+    if let Some(d) = truth.field.declination_deg {
+        let _ = writeln!(s, "# declination_deg = {d}");
+    }
+    let _ = writeln!(s, "{}", profile.stand_columns().join(","));
+    for p in sim {
+        for (g, b) in &p.samples {
+            let d = &p.position;
+            let [gx, gy, gz] = profile.accelerometer.to_sensor(*g);
+            let [bx, by, bz] = profile.magnetometer.to_sensor(*b);
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
+                d.id,
+                profile.stand_inclination(d.inc),
+                profile.stand_azimuth(d.azi),
+                profile.stand_toolface(d.hs),
+                gx,
+                gy,
+                gz,
+                bx,
+                by,
+                bz
+            );
+        }
+    }
+    s
+}

@@ -36,6 +36,10 @@ pub struct SimulateArgs {
     /// Output stand CSV (default: standard output). Written atomically.
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Write the stand CSV in this stand profile's layout (README "Stand
+    /// profiles"): its columns, sensor axes, units and angle conventions.
+    #[arg(long, value_name = "P.toml", conflicts_with = "temps")]
+    profile: Option<PathBuf>,
     /// Tumble the design once per plateau at these temperatures (°C, comma
     /// separated): the CSV gets a `temp` column and the truth (with a `[drift]`
     /// table) is evaluated at each row's temperature.
@@ -114,7 +118,13 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
             a.seed
         ),
     ];
-    let csv = simulate::to_stand_csv(&truth, &sim, &notes);
+    let csv = match &a.profile {
+        Some(p) => {
+            let profile = mwd_calib::profile::Profile::read(p)?;
+            simulate::to_stand_csv_with(&truth, &sim, &notes, &profile)
+        }
+        None => simulate::to_stand_csv(&truth, &sim, &notes),
+    };
     write_output(a.output.as_deref(), csv.as_bytes())
 }
 
