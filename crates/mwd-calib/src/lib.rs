@@ -42,6 +42,7 @@ pub mod certificate;
 pub mod fit;
 pub mod input;
 pub mod msa;
+pub mod profile;
 pub mod raw_csv;
 pub mod report;
 pub mod simulate;
