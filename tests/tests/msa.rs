@@ -115,4 +115,18 @@ fn one_toolface_is_refused_with_the_reason() {
     let text = e.to_string();
     assert!(text.contains("toolface 135"), "{text}");
     assert!(text.contains("--params axial"), "{text}");
+    // The axial fit on the same stations answers, but says its estimate is
+    // exposed to the cross-axial biases it cannot see.
+    let axial = MsaOptions {
+        params: msa::MsaParams::Axial,
+        ..MsaOptions::default()
+    };
+    let f = msa::fit(&stations, &w.field, &axial).unwrap();
+    assert!(
+        f.warnings
+            .iter()
+            .any(|w| w.contains("cross-axial biases, if present")),
+        "{:?}",
+        f.warnings
+    );
 }

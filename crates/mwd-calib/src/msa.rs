@@ -332,6 +332,15 @@ pub fn fit(stations: &[Station], field: &MsaField, o: &MsaOptions) -> Result<Msa
             o.warn_spread_deg
         ));
     }
+    if o.params != MsaParams::All && tf_spread < o.min_toolface_spread_deg {
+        // The axial fit answers, but any cross-axial bias in the data goes into it
+        // (a check gave bz 247 nT for a true 461 nT at one toolface).
+        warnings.push(format!(
+            "every toolface lies within {:.0}° of {tf_center:.0}°: cross-axial biases, if present, \
+             cannot be told from the axial ones and bias this estimate; add stations at other toolfaces",
+            tf_spread / 2.0
+        ));
+    }
 
     let residuals = |p: &[f64]| -> Vec<f64> {
         let c = o.params.correction(p);
