@@ -9,24 +9,10 @@
 
 use embedded_hal_mock::eh1::spi::{Mock, Transaction};
 use mwd_hal::ads131m06::{Ads131m06, Error, FRAME_BYTES};
-use mwd_hal::{ErrorKind, FrontEnd, FrontEndError};
+use mwd_hal::{ErrorKind, FrontEnd, FrontEndError, RawSample};
 
-/// Bitwise CRC-16-CCITT (poly 0x1021, init 0xFFFF), written from the datasheet's
-/// definition, independent of the `crc` crate the driver uses.
-fn crc_ccitt(bytes: &[u8]) -> u16 {
-    let mut crc = 0xFFFFu16;
-    for &b in bytes {
-        crc ^= u16::from(b) << 8;
-        for _ in 0..8 {
-            crc = if crc & 0x8000 != 0 {
-                (crc << 1) ^ 0x1021
-            } else {
-                crc << 1
-            };
-        }
-    }
-    crc
-}
+mod crc16;
+use crc16::crc_ccitt;
 
 fn word16(v: u16) -> [u8; 3] {
     let [a, b] = v.to_be_bytes();
@@ -115,6 +101,35 @@ fn a_bad_crc_is_refused() {
     let e = adc.read_sample().unwrap_err();
     assert!(matches!(e, Error::Crc { .. }), "{e:?}");
     assert_eq!(e.kind(), ErrorKind::Checksum);
+    spi.done();
+}
+
+/// A pipeline generic over the front end, as the firmware's will be.
+fn first_two<F: FrontEnd>(mut fe: F) -> (Result<RawSample, F::Error>, Result<RawSample, F::Error>) {
+    (fe.read_sample(), fe.read_sample())
+}
+
+/// The real driver, lent by `&mut` to the generic pipeline, on a mocked SPI
+/// whose second frame has a bad CRC: the error's kind reaches the pipeline
+/// through the `FrontEnd` for `&mut F`.
+#[test]
+fn a_driver_reports_its_error_kind_through_a_reference() {
+    let channels = [1, -2, 3, -4, 5, -6];
+    let mut bad = output_frame(ALL_READY, channels);
+    bad[4] ^= 0x10; // one bit of channel 0, after the CRC was taken
+    let mut expectations = drain();
+    expectations.extend(frame(&[0x0000], output_frame(ALL_READY, channels)));
+    expectations.extend(frame(&[0x0000], bad));
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    let (a, b) = first_two(&mut adc);
+    let a = a.unwrap();
+    assert_eq!(a.accelerometer, [1, -2, 3]);
+    assert_eq!(a.magnetometer, [-4, 5, -6]);
+    let e = b.unwrap_err();
+    assert_eq!(e.kind(), ErrorKind::Checksum, "{e:?}");
+    // The driver is still usable by its owner after the loan.
+    drop(adc);
     spi.done();
 }
 

@@ -7,6 +7,7 @@
     clippy::panic
 )]
 
+mod crc16;
 mod sim_adc;
 
 use mwd_hal::ads131m06::{reg, Ads131m06, Error};

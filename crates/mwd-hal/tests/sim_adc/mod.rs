@@ -70,37 +70,7 @@ impl DelayNs for SimDelay {
     }
 }
 
-/// Bitwise CRC-16-CCITT (poly 0x1021, init 0xFFFF).
-pub fn crc_ccitt(bytes: &[u8]) -> u16 {
-    let mut crc = 0xFFFFu16;
-    for &b in bytes {
-        crc ^= u16::from(b) << 8;
-        for _ in 0..8 {
-            crc = if crc & 0x8000 != 0 {
-                (crc << 1) ^ 0x1021
-            } else {
-                crc << 1
-            };
-        }
-    }
-    crc
-}
-
-/// CRC-16-ANSI (poly 0x8005, init 0xFFFF), what MODE.CRC_TYPE = 1 selects.
-fn crc_ansi(bytes: &[u8]) -> u16 {
-    let mut crc = 0xFFFFu16;
-    for &b in bytes {
-        crc ^= u16::from(b) << 8;
-        for _ in 0..8 {
-            crc = if crc & 0x8000 != 0 {
-                (crc << 1) ^ 0x8005
-            } else {
-                crc << 1
-            };
-        }
-    }
-    crc
-}
+pub use crate::crc16::{crc_ansi, crc_ccitt};
 
 /// The channel values of conversion `k` (channel 0 is `k` itself, so a test can
 /// tell how old a sample is).
