@@ -47,11 +47,6 @@ proptest! {
         pick in any::<usize>(),
         edits in proptest::collection::vec(mutation(), 1..6),
     ) {
-        let files = corpus("blob");
-        let mut bytes = files[pick % files.len()].1.clone();
-        for m in &edits {
-            apply(&mut bytes, m);
-        }
-        check(&bytes)?;
+        check(&mutated("blob", pick, &edits))?;
     }
 }

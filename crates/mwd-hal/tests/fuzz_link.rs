@@ -99,11 +99,6 @@ proptest! {
         pick in any::<usize>(),
         edits in proptest::collection::vec(mutation(), 1..6),
     ) {
-        let files = corpus("link");
-        let mut bytes = files[pick % files.len()].1.clone();
-        for m in &edits {
-            apply(&mut bytes, m);
-        }
-        check(&bytes)?;
+        check(&mutated("link", pick, &edits))?;
     }
 }
