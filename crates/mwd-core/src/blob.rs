@@ -197,15 +197,12 @@ pub fn implausible_field(triad: &TriadModel<f64>) -> Option<crate::ModelField> {
 /// Checks a model as the blob carries it: every coefficient finite, each axis
 /// monotonic, and every value plausible ([`implausible_field`]).
 pub fn validate(model: &ProbeModel<f64>) -> Result<(), BlobError> {
-    let check = |sensor, triad: &TriadModel<f64>| match triad
-        .invalid_field()
-        .or_else(|| implausible_field(triad))
-    {
-        Some(field) => Err(BlobError::InvalidCoefficient { sensor, field }),
-        None => Ok(()),
-    };
-    check(Sensor::Accelerometer, &model.accelerometer)?;
-    check(Sensor::Magnetometer, &model.magnetometer)
+    for (sensor, triad) in model.triads() {
+        if let Some(field) = triad.invalid_field().or_else(|| implausible_field(triad)) {
+            return Err(BlobError::InvalidCoefficient { sensor, field });
+        }
+    }
+    Ok(())
 }
 
 impl Calibration {

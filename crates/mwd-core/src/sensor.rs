@@ -420,6 +420,23 @@ pub struct ProbeModel<T> {
 }
 
 impl<T: Real> ProbeModel<T> {
+    /// Both triads, named.
+    pub fn triads(&self) -> [(Sensor, &TriadModel<T>); 2] {
+        [
+            (Sensor::Accelerometer, &self.accelerometer),
+            (Sensor::Magnetometer, &self.magnetometer),
+        ]
+    }
+
+    /// The first parameter that makes either triad unusable, if any
+    /// ([`TriadModel::invalid_field`]), in this number type: a model checked in
+    /// f64 can still overflow or underflow when a probe narrows it to f32.
+    pub fn invalid_field(&self) -> Option<(Sensor, ModelField)> {
+        self.triads()
+            .into_iter()
+            .find_map(|(sensor, t)| t.invalid_field().map(|f| (sensor, f)))
+    }
+
     /// No correction: raw readings are taken as g and nT.
     pub fn identity() -> Self {
         Self {

@@ -6,7 +6,7 @@ use crate::positioner::Positioner;
 use mwd_core::blob::Calibration;
 use mwd_core::filter::LimitConfig;
 use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
-use mwd_core::{ProbeCorrection, ProbeModel, ReferenceField, Sensor, Survey};
+use mwd_core::{ProbeCorrection, ProbeModel, ReferenceField, Survey};
 use mwd_hal::link::{
     BlobBytes, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind,
     Streamed, SurveyMsg,
@@ -84,13 +84,8 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         // The blob was checked in f64; the probe runs it in f32, where a coefficient
         // can overflow to infinity or a full scale underflow to zero.
         let model: ProbeModel<f32> = cal.model.cast();
-        for (sensor, triad) in [
-            (Sensor::Accelerometer, &model.accelerometer),
-            (Sensor::Magnetometer, &model.magnetometer),
-        ] {
-            if let Some(field) = triad.invalid_field() {
-                return Err(mwd_core::blob::BlobError::InvalidCoefficient { sensor, field });
-            }
+        if let Some((sensor, field)) = model.invalid_field() {
+            return Err(mwd_core::blob::BlobError::InvalidCoefficient { sensor, field });
         }
         // Everything is checked: swap in.
         self.pipeline.set_correction(ProbeCorrection::new(&model));
