@@ -1026,6 +1026,36 @@ fn simulate() {
             "too large",
         )
         .sparse("t.toml", 100_000_000),
+        case(
+            "simulate-well --stations 0",
+            "simulate-well --stations 0 -o {d}/out",
+            1,
+            "--stations must be within 1…100000, got 0",
+        ),
+        case(
+            "simulate-well, a hundred million stations",
+            "simulate-well --stations 100000000 -o {d}/out",
+            1,
+            "--stations must be within",
+        ),
+        case(
+            "simulate-well into a missing folder",
+            "simulate-well -o {d}/no/w.csv",
+            1,
+            "does not exist",
+        ),
+        case(
+            "simulate-well, truth into a missing folder",
+            "simulate-well -o {d}/out --truth {d}/no/t.json",
+            1,
+            "does not exist",
+        ),
+        case(
+            "simulate-well onto a directory",
+            "simulate-well -o {d}",
+            1,
+            "is a directory",
+        ),
     ];
     let n = cases.len();
     report("simulate", n, run(cases));
