@@ -118,7 +118,12 @@ fn firmware_in_qemu_matches_the_host() {
     assert_eq!(get(&mut link), blob);
 
     // The host's computation: the same pipeline, in f32, from the same blob.
-    let model = Calibration::decode(&blob).unwrap().model.cast::<f32>();
+    let model = Calibration::decode(&blob)
+        .unwrap()
+        .model
+        .constant()
+        .unwrap()
+        .cast::<f32>();
     let (lg, lb) = config.calibrated_limits.build("calibrated").unwrap();
     let mut parity = 0.0_f64;
     let mut worst = (0.0_f64, 0.0_f64);

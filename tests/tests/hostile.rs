@@ -568,7 +568,7 @@ fn stand_csv() {
             .file("s.csv", stand_rows(&format!("P1,{},0,0,0,-0.17,0.98,0,20000,50000\n", "1".repeat(100_000)))),
         case("field 20 percent off the data", "fit {d}/s.csv -o {d}/out", 1, "dip")
             .file("s.csv", stand_with("# field_total_nt = 53650\n# dip_deg = 58.5\n")),
-        case("thermal fit asked for a blob", "fit {f}/stand.csv {f}/stand.csv -o {d}/out", 1, "-o: a fit over temperature plateaus writes no blob"),
+        case("thermal fit of files without temperatures", "fit {f}/stand.csv {f}/stand.csv -o {d}/out", 1, "has no temperature: a thermal fit needs a temp column"),
         case("thermal fit asked for a plot", "fit {f}/stand.csv --temp-degree 1 --plot {d}/p.svg", 1, "--plot: a fit over temperature plateaus"),
         case("temperature degree without temperatures", "fit {f}/stand.csv --temp-degree 1", 1, "has no temperature: a thermal fit needs a temp column"),
         case("temp missing in one row", "fit {d}/s.csv", 1, "s.csv:5: column 'temp': empty cell")
@@ -576,6 +576,158 @@ fn stand_csv() {
     ];
     let n = cases.len();
     report("stand CSV", n, run(cases));
+}
+
+/// A raw survey log in the thermal fixture's units (g, nT: the thermal truth's
+/// sensors read near them), with a `temp` column.
+fn thermal_raw(rows: &str) -> Vec<u8> {
+    format!("id,gx,gy,gz,bx,by,bz,temp\n{rows}").into_bytes()
+}
+
+/// Temperature models: blob version 2 in `survey`, `pack`, `inspect` and the
+/// thermal fit's blob.
+#[test]
+fn temperature_models() {
+    let json = fs::read_to_string(fixtures().join("probe-thermal-model.json")).unwrap();
+    let no_range = {
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        let mut v = v;
+        v.as_object_mut().unwrap().remove("temperature_range");
+        serde_json::to_string(&v).unwrap()
+    };
+    let swapped = {
+        let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        v["temperature_range"] = serde_json::json!({"min_c": 150.0, "max_c": 0.0});
+        serde_json::to_string(&v).unwrap()
+    };
+    let nan_drift = json.replacen(
+        "\"coefficients\": [\n          [\n            ",
+        "\"coefficients\": [\n          [\n            1e400, ",
+        1,
+    );
+    assert_ne!(nan_drift, json, "fixture layout changed: fix the case");
+    let thermal = fs::read(fixtures().join("probe-thermal.cal")).unwrap();
+    let row = "R1,0.1,0.2,0.98,20000,1000,50000";
+    let cases = vec![
+        case(
+            "thermal blob, a row without temp",
+            "survey {d}/r.csv --cal {f}/probe-thermal.cal -o {d}/out",
+            1,
+            "r.csv:3: no temperature for this row",
+        )
+        .file("r.csv", thermal_raw(&format!("{row},25\n{row},\n"))),
+        case(
+            "thermal blob, no temp column",
+            "survey {f}/survey-raw.csv --cal {f}/probe-thermal.cal -o {d}/out",
+            1,
+            "is a temperature model (calibrated",
+        ),
+        case(
+            "thermal blob, temp not a number",
+            "survey {d}/r.csv --cal {f}/probe-thermal.cal -o {d}/out",
+            1,
+            "column 'temp'",
+        )
+        .file("r.csv", thermal_raw(&format!("{row},hot\n"))),
+        case(
+            "thermal blob, temp NaN",
+            "survey {d}/r.csv --cal {f}/probe-thermal.cal -o {d}/out",
+            1,
+            "column 'temp'",
+        )
+        .file("r.csv", thermal_raw(&format!("{row},NaN\n"))),
+        case(
+            "--temp NaN",
+            "survey {d}/r.csv --cal {f}/probe-thermal.cal --temp NaN -o {d}/out",
+            1,
+            "--temp NaN",
+        )
+        .file("r.csv", thermal_raw(&format!("{row},25\n"))),
+        case(
+            "--temp below absolute zero",
+            "survey {d}/r.csv --cal {f}/probe-thermal.cal --temp -300 -o {d}/out",
+            1,
+            "above absolute zero",
+        )
+        .file("r.csv", thermal_raw(&format!("{row},25\n"))),
+        case(
+            "--temp with a single-temperature blob",
+            "survey {f}/survey-raw.csv --cal {f}/probe.cal --temp 40 -o {d}/out",
+            1,
+            "single-temperature calibration",
+        ),
+        case(
+            "--temp without a blob",
+            "survey {f}/survey-raw.csv --temp 40 -o {d}/out",
+            1,
+            "--temp needs --cal",
+        ),
+        case(
+            "pack: drifts without temperature_range",
+            "pack {d}/t.json -o {d}/out",
+            1,
+            "t.json",
+        )
+        .file("t.json", no_range),
+        case(
+            "pack: reversed temperature range",
+            "pack {d}/t.json -o {d}/out",
+            1,
+            "temperature_range",
+        )
+        .file("t.json", swapped),
+        case(
+            "pack: drift term out of range",
+            "pack {d}/t.json -o {d}/out",
+            1,
+            "t.json",
+        )
+        .file("t.json", nan_drift),
+        case(
+            "inspect: truncated thermal blob",
+            "inspect {d}/t.cal",
+            1,
+            "truncated",
+        )
+        .file("t.cal", thermal[..thermal.len() - 40].to_vec()),
+        case(
+            "upload of a thermal blob refused before sending",
+            "probe --port {d}/none upload {f}/probe-thermal.cal",
+            1,
+            "probe-thermal.cal",
+        ),
+        case(
+            "thermal fit that misses the spec writes no blob",
+            "fit {d}/s.csv --spec-inc 0.00001 -o {d}/out",
+            1,
+            "misses the spec",
+        )
+        .file("s.csv", thermal_stand()),
+        case(
+            "thermal fit asked for a plot",
+            "fit {d}/s.csv --plot {d}/out",
+            1,
+            "--plot: a fit over temperature plateaus",
+        )
+        .file("s.csv", thermal_stand()),
+    ];
+    let n = cases.len();
+    report("temperature models", n, run(cases));
+}
+
+/// A small two-plateau stand run made by `mwd-calib simulate` from the thermal truth.
+fn thermal_stand() -> Vec<u8> {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let st = std::process::Command::new(binary("mwd-calib"))
+        .args(["simulate", "--truth"])
+        .arg(fixtures().join("thermal-truth.toml"))
+        .args(["--temps", "20,80", "--samples", "2", "-o"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    fs::read(out).unwrap()
 }
 
 fn blob() -> Vec<u8> {

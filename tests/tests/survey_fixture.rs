@@ -50,7 +50,7 @@ fn diff(a: Option<f64>, b: Option<f64>) -> f64 {
 fn corrected_surveys_match_the_independent_truth_in_f64() {
     let blob = LoadedBlob::read(&fixtures().join("probe.cal")).unwrap();
     let settings = SurveySettings {
-        correction: blob.correction(),
+        correction: mwd_core::ProbeCorrection::new(blob.calibration.model.constant().unwrap()),
         ..SurveySettings::default()
     };
     let (_, rows) = survey_cmd::run(&fixtures().join("survey-raw.csv"), &settings).unwrap();
@@ -79,7 +79,7 @@ fn corrected_surveys_match_the_independent_truth_in_f64() {
 #[test]
 fn corrected_surveys_match_in_f32_as_the_firmware_computes() {
     let blob = LoadedBlob::read(&fixtures().join("probe.cal")).unwrap();
-    let probe = ProbeCorrection::<f32>::new(&blob.calibration.model.cast());
+    let probe = ProbeCorrection::<f32>::new(&blob.calibration.model.constant().unwrap().cast());
     let want = expected();
     let table = mwd_calib::raw_csv::Table::read(
         &fixtures().join("survey-raw.csv"),
@@ -137,7 +137,7 @@ fn committed_blob_is_the_packed_json_and_the_python_encoding() {
 #[test]
 fn the_pipeline_gives_the_direct_surveys_bit_for_bit() {
     let blob = LoadedBlob::read(&fixtures().join("probe.cal")).unwrap();
-    let correction = blob.correction();
+    let correction = mwd_core::ProbeCorrection::new(blob.calibration.model.constant().unwrap());
     let settings = SurveySettings {
         correction,
         ..SurveySettings::default()

@@ -4,8 +4,9 @@
 
 use crate::input::{InputError, Location};
 use anyhow::Result;
-use mwd_core::blob::{self, Calibration};
-use mwd_core::{ProbeCorrection, TriadModel};
+use mwd_core::blob::{self, Calibration, CalibrationModel};
+use mwd_core::thermal::RangeFields;
+use mwd_core::{ThermalProbeModel, ThermalTriadModel, TriadModel};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use time::format_description::well_known::Rfc3339;
@@ -14,7 +15,9 @@ use time::OffsetDateTime;
 /// Largest calibration JSON `pack` reads, bytes (`inspect --json` prints ~2 KB).
 pub const MAX_JSON_BYTES: u64 = 64 * 1024;
 
-/// A calibration as JSON.
+/// A calibration as JSON. A single-temperature calibration has plain triads; a
+/// temperature model has `temperature_range` and triads whose every parameter is
+/// its drift `[a0, a1, a2, a3]` in τ (docs/DESIGN.md "Temperature").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CalibrationDoc {
@@ -22,13 +25,48 @@ pub struct CalibrationDoc {
     pub probe_id: String,
     /// Fit time, RFC 3339 (UTC).
     pub fit_time: String,
+    /// The calibrated range, °C, of a temperature model.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_range: Option<RangeFields<f64>>,
     /// The accelerometer triad (output in g).
-    pub accelerometer: TriadModel<f64>,
+    pub accelerometer: TriadDoc,
     /// The magnetometer triad (output in nT).
-    pub magnetometer: TriadModel<f64>,
+    pub magnetometer: TriadDoc,
     /// Facts about the blob it came from (ignored by `pack`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blob: Option<BlobFacts>,
+}
+
+/// A triad in a [`CalibrationDoc`]: plain, or with drifting parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum TriadDoc {
+    /// One value per parameter.
+    Constant(TriadModel<f64>),
+    /// A drift `[a0, a1, a2, a3]` per parameter.
+    Thermal(Box<ThermalTriadModel<f64>>),
+}
+
+/// The document's shape, read first so the triads are parsed as the one type the
+/// document declares (and their errors name the field, not "no variant matched").
+#[derive(Deserialize)]
+struct Shape {
+    #[serde(default)]
+    temperature_range: Option<serde::de::IgnoredAny>,
+}
+
+/// A document of one shape, parsed for its errors' line and column.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Typed<T> {
+    probe_id: String,
+    fit_time: String,
+    #[serde(default)]
+    temperature_range: Option<RangeFields<f64>>,
+    accelerometer: T,
+    magnetometer: T,
+    #[serde(default)]
+    blob: Option<BlobFacts>,
 }
 
 /// Facts about an encoded blob.
@@ -56,18 +94,31 @@ impl CalibrationDoc {
     /// The JSON form of a decoded blob.
     pub fn from_calibration(cal: &Calibration, bytes: Option<&[u8]>) -> Self {
         let blob = bytes.map(|b| BlobFacts {
-            format_version: blob::FORMAT_VERSION,
+            format_version: Calibration::version_of(b).unwrap_or(blob::FORMAT_VERSION),
             size: b.len(),
             crc32: b
                 .last_chunk::<4>()
                 .map(|c| format!("{:#010x}", u32::from_le_bytes(*c)))
                 .unwrap_or_default(),
         });
+        let (temperature_range, accelerometer, magnetometer) = match &cal.model {
+            CalibrationModel::Constant(m) => (
+                None,
+                TriadDoc::Constant(m.accelerometer),
+                TriadDoc::Constant(m.magnetometer),
+            ),
+            CalibrationModel::Thermal(t) => (
+                Some(RangeFields::from(t.range)),
+                TriadDoc::Thermal(Box::new(t.accelerometer)),
+                TriadDoc::Thermal(Box::new(t.magnetometer)),
+            ),
+        };
         Self {
             probe_id: cal.probe_id.to_string(),
             fit_time: format_time(cal.fit_time),
-            accelerometer: cal.model.accelerometer,
-            magnetometer: cal.model.magnetometer,
+            temperature_range,
+            accelerometer,
+            magnetometer,
             blob,
         }
     }
@@ -83,11 +134,37 @@ impl CalibrationDoc {
         })?;
         let secs = u64::try_from(t.unix_timestamp())
             .map_err(|_| at(format!("fit_time '{}' is before 1970", self.fit_time)))?;
-        let model = mwd_core::ProbeModel {
-            accelerometer: self.accelerometer,
-            magnetometer: self.magnetometer,
+        let cal = match (
+            &self.temperature_range,
+            &self.accelerometer,
+            &self.magnetometer,
+        ) {
+            (None, TriadDoc::Constant(a), TriadDoc::Constant(m)) => {
+                let model = mwd_core::ProbeModel {
+                    accelerometer: *a,
+                    magnetometer: *m,
+                };
+                Calibration::new(&self.probe_id, secs, model)
+            }
+            (Some(r), TriadDoc::Thermal(a), TriadDoc::Thermal(m)) => {
+                let range = mwd_core::TemperatureRange::try_from(*r)
+                    .map_err(|e| at(format!("temperature_range: {e}")))?;
+                let model = ThermalProbeModel {
+                    range,
+                    accelerometer: **a,
+                    magnetometer: **m,
+                };
+                Calibration::thermal(&self.probe_id, secs, &model)
+            }
+            _ => {
+                return Err(at(
+                    "the triads must be plain values without temperature_range, or drifts \
+                     ([a0, a1, a2, a3] per parameter) with it"
+                        .into(),
+                ))
+            }
         };
-        Calibration::new(&self.probe_id, secs, model).map_err(|e| at(e.to_string()))
+        cal.map_err(|e| at(e.to_string()))
     }
 
     /// Reads a JSON document; syntax and schema errors name the line and column.
@@ -95,7 +172,7 @@ impl CalibrationDoc {
         let bytes = crate::input::read_bounded(path, MAX_JSON_BYTES)?;
         let text = String::from_utf8(bytes)
             .map_err(|_| InputError::new(Location::file(path), "not valid UTF-8 text"))?;
-        serde_json::from_str(&text).map_err(|e| {
+        let located = |e: serde_json::Error| {
             let mut loc = Location::line(path, e.line() as u64);
             loc.column = Some(crate::input::Column::Number(e.column() as u64));
             let text = e.to_string();
@@ -104,7 +181,27 @@ impl CalibrationDoc {
                 .rsplit_once(" at line ")
                 .map_or(text.as_str(), |(m, _)| m);
             InputError::new(loc, message)
-        })
+        };
+        let shape: Shape = serde_json::from_str(&text).map_err(located)?;
+        let doc = if shape.temperature_range.is_some() {
+            let t: Typed<ThermalTriadModel<f64>> = serde_json::from_str(&text).map_err(located)?;
+            Self::of(t, |x| TriadDoc::Thermal(Box::new(x)))
+        } else {
+            let t: Typed<TriadModel<f64>> = serde_json::from_str(&text).map_err(located)?;
+            Self::of(t, TriadDoc::Constant)
+        };
+        Ok(doc)
+    }
+
+    fn of<T>(t: Typed<T>, triad: fn(T) -> TriadDoc) -> Self {
+        Self {
+            probe_id: t.probe_id,
+            fit_time: t.fit_time,
+            temperature_range: t.temperature_range,
+            accelerometer: triad(t.accelerometer),
+            magnetometer: triad(t.magnetometer),
+            blob: t.blob,
+        }
     }
 }
 
@@ -126,8 +223,12 @@ impl LoadedBlob {
         Ok(Self { calibration, bytes })
     }
 
-    /// The correction, ready to run in `f64`.
-    pub fn correction(&self) -> ProbeCorrection<f64> {
-        ProbeCorrection::new(&self.calibration.model)
+    /// The calibration's model at `temp` (°C; `None` when the reading has none),
+    /// or why it cannot be had.
+    pub fn model_at(
+        &self,
+        temp: Option<f64>,
+    ) -> Result<(mwd_core::ProbeModel<f64>, mwd_core::InRange), blob::NeedsTemperature> {
+        self.calibration.model.at(temp)
     }
 }

@@ -28,14 +28,35 @@ pub fn info(link: &mut HostLink) -> Result<String> {
     }
 }
 
-/// Uploads a blob: verified locally, sent, acknowledged, read back and compared.
-pub fn upload(link: &mut HostLink, path: &Path) -> Result<String> {
+/// Reads a blob for upload and checks, before anything is sent, that it verifies
+/// and that the probe can take it.
+pub fn uploadable(path: &Path) -> Result<(Vec<u8>, Calibration, BlobBytes)> {
     let bytes = crate::input::read_bounded(path, mwd_core::blob::MAX_BLOB_LEN as u64)?;
     let cal = Calibration::decode(&bytes)
         .map_err(|e| anyhow!("{}: {e}; nothing was sent", path.display()))?;
+    if let Some(r) = cal.model.range() {
+        bail!(
+            "{}: a temperature-compensated calibration ({:.2}…{:.2} °C); the probe reads no temperature and runs single-temperature calibrations only, so nothing was sent (fit one plateau's file for a probe blob)",
+            path.display(),
+            r.min(),
+            r.max()
+        );
+    }
     let mut blob = BlobBytes::new();
-    blob.extend_from_slice(&bytes)
-        .map_err(|_| anyhow!("{}: blob too large", path.display()))?;
+    blob.extend_from_slice(&bytes).map_err(|_| {
+        anyhow!(
+            "{}: {} bytes, more than one link message carries ({}); nothing was sent",
+            path.display(),
+            bytes.len(),
+            mwd_hal::link::LINK_BLOB_CAPACITY
+        )
+    })?;
+    Ok((bytes, cal, blob))
+}
+
+/// Uploads a blob: verified locally, sent, acknowledged, read back and compared.
+pub fn upload(link: &mut HostLink, path: &Path) -> Result<String> {
+    let (bytes, cal, blob) = uploadable(path)?;
     link.stop_streams()?;
     match link.expect_ack(&Request::SetCalibration(blob))? {
         Response::Ack(_) => {}

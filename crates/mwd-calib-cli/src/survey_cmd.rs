@@ -5,18 +5,36 @@ use mwd_calib::profile::Profile;
 use mwd_calib::raw_csv::{CsvError, CsvErrorKind, Row, RowReader};
 use mwd_core::filter::{FirCoefficients, LimitConfig};
 use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
-use mwd_core::{AzimuthReference, ProbeCorrection, ProbeModel, QcLimits, ReferenceField, Toolface};
+use mwd_core::{
+    AzimuthReference, InRange, ProbeCorrection, ProbeModel, QcLimits, ReferenceField,
+    ThermalProbeModel, Toolface,
+};
 use serde::Serialize;
 use std::path::Path;
 
 /// The raw survey CSV's required columns.
 pub const RAW_COLUMNS: [&str; 6] = ["gx", "gy", "gz", "bx", "by", "bz"];
 
+/// A temperature-dependent correction: the blob's model, evaluated at each row's
+/// temperature.
+#[derive(Debug, Clone)]
+pub struct ThermalCorrection {
+    /// The model.
+    pub model: ThermalProbeModel<f64>,
+    /// Where it came from, for messages.
+    pub source: String,
+    /// `--temp`: one temperature for every row, instead of the file's column.
+    pub fixed_temp: Option<f64>,
+}
+
 /// How to turn raw rows into surveys.
 #[derive(Debug, Clone)]
 pub struct SurveySettings {
-    /// The probe correction (identity for uncorrected readings in g and nT).
+    /// The probe correction (identity for uncorrected readings in g and nT). With
+    /// [`SurveySettings::thermal`], replaced at each row's temperature.
     pub correction: ProbeCorrection<f64>,
+    /// A temperature model, when the blob has one.
+    pub thermal: Option<ThermalCorrection>,
     /// What the survey is checked against.
     pub reference: ReferenceField<f64>,
     /// QC tolerances.
@@ -43,6 +61,7 @@ impl Default for SurveySettings {
     fn default() -> Self {
         Self {
             correction: ProbeCorrection::new(&ProbeModel::identity()),
+            thermal: None,
             reference: ReferenceField::gravity_only(),
             limits: QcLimits::industry(),
             azimuth_reference: None,
@@ -71,6 +90,10 @@ pub struct QcReport {
     pub b_total: Option<CheckReport>,
     /// Dip, when a reference is known.
     pub dip: Option<CheckReport>,
+    /// Where the row's temperature lay in the calibrated range (`None` without a
+    /// temperature model); outside it the model was clamped and QC fails.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub temp_range: Option<&'static str>,
     /// Every check made passes.
     pub pass: bool,
 }
@@ -220,6 +243,28 @@ fn survey_row(
             format!("cannot survey this row: {why}"),
         )
     };
+    let temp = row_temperature(row, s)?;
+    let temp_range = match &s.thermal {
+        None => None,
+        Some(th) => {
+            let t = th.fixed_temp.or(temp).ok_or_else(|| {
+                let r = &th.model.range;
+                InputError::new(
+                    Location::line(row_path(row), row.line()),
+                    format!(
+                        "no temperature for this row (column '{}' absent or empty), and {} is a temperature model (calibrated {}…{} °C): give the probe's temperature in that column, or --temp for every row",
+                        s.profile.columns.temp,
+                        th.source,
+                        r.min(),
+                        r.max()
+                    ),
+                )
+            })?;
+            let (model, where_) = th.model.at(t);
+            pipeline.set_correction(ProbeCorrection::new(&model));
+            Some(where_)
+        }
+    };
     let out = pipeline
         .push_survey(g_raw, b_raw)
         .ok_or_else(|| fail("its corrected reading is not a finite number".into()))?;
@@ -237,12 +282,13 @@ fn survey_row(
         pass: c.pass,
     };
     let in_range = over_range.as_ref().is_none_or(Vec::is_empty);
+    let temp_inside = temp_range.is_none_or(InRange::is_inside);
     let has = |c: &str| columns.iter().any(|h| h == c);
     Ok(SurveyRow {
         line: row.line(),
         id: row.text("id").map(str::to_string),
         t: row.optional_number("t")?,
-        temp: row.optional_number("temp")?,
+        temp,
         inc: survey.inclination,
         azi: survey.azimuth,
         azi_true: s.azimuth_reference.and_then(|r| survey.azimuth_from(r)),
@@ -266,7 +312,8 @@ fn survey_row(
             g_total: check(qc.g_total),
             b_total: qc.b_total.map(check),
             dip: qc.dip.map(check),
-            pass: qc.pass() && in_range,
+            temp_range: temp_range.map(temp_range_name),
+            pass: qc.pass() && in_range && temp_inside,
         },
         passthrough: PASSTHROUGH_COLUMNS
             .iter()
@@ -274,6 +321,22 @@ fn survey_row(
             .map(|c| row.text(c).unwrap_or_default().to_string())
             .collect(),
     })
+}
+
+/// The row's temperature in °C (the profile's column and unit), if it has one.
+fn row_temperature(row: &Row<'_>, s: &SurveySettings) -> Result<Option<f64>, InputError> {
+    let t = row.optional_number(&s.profile.columns.temp)?;
+    Ok(t.map(|v| s.profile.temp_unit.to_celsius(v)))
+}
+
+/// The `qc_temp` cell: `pass` inside the calibrated range, else where it was.
+fn temp_range_name(r: InRange) -> &'static str {
+    match r {
+        InRange::Inside => "pass",
+        InRange::Below => "below",
+        InRange::Above => "above",
+        InRange::NotFinite => "not-finite",
+    }
 }
 
 fn row_path<'a>(row: &Row<'a>) -> &'a Path {
@@ -317,7 +380,11 @@ pub fn csv_header(columns: &[String], s: &SurveySettings) -> Vec<&'static str> {
     if s.full_scale.is_some() {
         header.push("range");
     }
-    header.extend(["qc_g_total", "qc_b_total", "qc_dip", "qc"]);
+    header.extend(["qc_g_total", "qc_b_total", "qc_dip"]);
+    if s.thermal.is_some() {
+        header.push("qc_temp");
+    }
+    header.push("qc");
     header
 }
 
@@ -345,6 +412,9 @@ pub fn csv_fields(r: &SurveyRow, s: &SurveySettings) -> Vec<String> {
     f.push(verdict(Some(r.qc.g_total)).into());
     f.push(verdict(r.qc.b_total).into());
     f.push(verdict(r.qc.dip).into());
+    if s.thermal.is_some() {
+        f.push(r.qc.temp_range.unwrap_or_default().into());
+    }
     f.push(if r.qc.pass { "pass" } else { "fail" }.into());
     f
 }

@@ -255,7 +255,7 @@ fn inspect_json_packs_back_to_the_same_bytes() {
     assert_eq!(doc["probe_id"], "FIXTURE-001");
     assert_eq!(doc["fit_time"], "2026-12-01T08:30:00Z");
     assert_eq!(doc["accelerometer"]["misalignment"]["alpha_deg"], 0.35);
-    assert_eq!(doc["blob"]["format_version"], 1);
+    assert_eq!(doc["blob"]["format_version"], 2);
     let path = dir.path().join("probe.json");
     std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
     let cal = dir.path().join("again.cal");
@@ -278,6 +278,44 @@ fn inspect_json_packs_back_to_the_same_bytes() {
         .success()
         .stdout(predicate::str::contains("probe id   FIXTURE-001"))
         .stdout(predicate::str::contains("alpha +0.35000°"));
+}
+
+/// A temperature model survives inspect → JSON → pack byte for byte, and inspect
+/// says what it is.
+#[test]
+fn a_thermal_blob_round_trips_through_its_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = tool()
+        .arg("inspect")
+        .arg("--json")
+        .arg(fixture("probe-thermal.cal"))
+        .assert()
+        .success();
+    let doc: serde_json::Value = serde_json::from_slice(&json.get_output().stdout).unwrap();
+    assert_eq!(doc["blob"]["format_version"], 2);
+    assert!(doc["temperature_range"]["max_c"].as_f64().unwrap() > 100.0);
+    assert!(doc["accelerometer"]["axes"][0]["coefficients"][0].is_array());
+    let path = dir.path().join("t.json");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let cal = dir.path().join("again.cal");
+    tool()
+        .arg("pack")
+        .arg(&path)
+        .arg("-o")
+        .arg(&cal)
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(&cal).unwrap(),
+        std::fs::read(fixture("probe-thermal.cal")).unwrap()
+    );
+    tool()
+        .arg("inspect")
+        .arg(fixture("probe-thermal.cal"))
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("temperature-compensated over"))
+        .stdout(predicate::str::contains("drift degrees c0 2"));
 }
 
 #[test]

@@ -25,7 +25,7 @@ fn simulate(dir: &std::path::Path, name: &str, temps: &str, seed: &str) -> std::
 }
 
 #[test]
-fn a_multi_plateau_file_gets_the_thermal_fit_and_no_blob() {
+fn a_multi_plateau_file_gets_the_thermal_fit_and_a_version_2_blob() {
     let dir = tempfile::tempdir().unwrap();
     let csv = simulate(dir.path(), "run.csv", "0,50,100,150", "2");
     let text = std::fs::read_to_string(&csv).unwrap();
@@ -41,8 +41,20 @@ fn a_multi_plateau_file_gets_the_thermal_fit_and_no_blob() {
                 .and(predicate::str::contains("accelerometer x.c0·τ^2"))
                 .and(predicate::str::contains("magnetometer dip_deg·τ^0")),
         )
-        .stderr(predicate::str::contains("no blob written"));
-    assert!(!dir.path().join("run.cal").exists());
+        .stderr(predicate::str::contains(
+            "format version 2, temperature model over",
+        ));
+    let blob = std::fs::read(dir.path().join("run.cal")).unwrap();
+    assert_eq!(&blob[..6], b"MWDC\x02\x00");
+    // A spec the model cannot meet: nothing written, the old blob kept.
+    tool()
+        .arg("fit")
+        .arg(&csv)
+        .args(["--spec-azi", "0.0001"])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("misses the spec"));
+    assert_eq!(std::fs::read(dir.path().join("run.cal")).unwrap(), blob);
 }
 
 #[test]

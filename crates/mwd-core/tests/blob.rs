@@ -8,9 +8,12 @@
     clippy::panic
 )]
 
-use mwd_core::blob::{crc32, BlobError, Calibration, Sensor, CRC_LEN, HEADER_LEN, MAX_BLOB_LEN};
+use mwd_core::blob::{
+    crc32, v2, BlobError, Calibration, CalibrationModel, Sensor, CRC_LEN, HEADER_LEN, MAX_BLOB_LEN,
+};
 use mwd_core::{
-    AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeModel, TriadModel,
+    AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeModel, TemperatureRange,
+    ThermalProbeModel, ThermalTriadModel, TriadModel,
 };
 use proptest::prelude::*;
 
@@ -71,15 +74,31 @@ fn round_trip() {
     let cal = sample();
     let bytes = cal.to_bytes().unwrap();
     assert_eq!(&bytes[..4], b"MWDC");
-    assert_eq!(u16::from_le_bytes([bytes[4], bytes[5]]), 1);
+    assert_eq!(u16::from_le_bytes([bytes[4], bytes[5]]), 2);
     assert!(bytes.len() <= MAX_BLOB_LEN);
     let back = Calibration::decode(&bytes).unwrap();
     assert_eq!(back, cal);
     // Bit-exact coefficients (f64 stored as f64).
-    assert_eq!(
-        back.model.magnetometer.axes[1].coefficients,
-        cal.model.magnetometer.axes[1].coefficients
-    );
+    assert_eq!(bits(&back), bits(&cal));
+}
+
+/// Every stored number of a calibration, as bits.
+fn bits(c: &Calibration) -> Vec<u64> {
+    c.model
+        .triads()
+        .iter()
+        .flat_map(|(_, t)| {
+            let fs: Vec<f64> = t.axes.iter().map(|a| a.full_scale).collect();
+            fs.into_iter()
+                .chain(v2::params(t).into_iter().flatten())
+                .collect::<Vec<_>>()
+        })
+        .map(f64::to_bits)
+        .collect()
+}
+
+fn constant(c: &Calibration) -> &ProbeModel<f64> {
+    c.model.constant().unwrap()
 }
 
 /// The error a single-bit flip at `byte` must produce.
@@ -158,9 +177,10 @@ fn reseal(mut bytes: Vec<u8>) -> Vec<u8> {
 fn a_valid_crc_over_bad_contents_is_still_refused() {
     let cal = sample();
     let bytes = cal.to_bytes().unwrap().to_vec();
-    // The last 8 payload bytes are the magnetometer's gamma (an f64): make it NaN.
+    // The payload ends with the magnetometer's gamma (an f64) and six degree
+    // bytes: make gamma NaN.
     let mut b = bytes.clone();
-    let end = b.len() - CRC_LEN;
+    let end = b.len() - CRC_LEN - 6;
     b[end - 8..end].copy_from_slice(&f64::NAN.to_le_bytes());
     assert_eq!(
         Calibration::decode(&reseal(b)),
@@ -175,7 +195,9 @@ fn a_valid_crc_over_bad_contents_is_still_refused() {
     assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
     // Writing a model that could never be loaded is refused up front.
     let mut bad = cal.clone();
-    bad.model.accelerometer.axes[0].full_scale = -1.0;
+    let mut m = *constant(&cal);
+    m.accelerometer.axes[0].full_scale = -1.0;
+    bad.model = CalibrationModel::Constant(m);
     assert!(matches!(
         bad.to_bytes(),
         Err(BlobError::InvalidCoefficient {
@@ -184,7 +206,7 @@ fn a_valid_crc_over_bad_contents_is_still_refused() {
         })
     ));
     assert_eq!(
-        Calibration::new(&"x".repeat(33), 0, cal.model).unwrap_err(),
+        Calibration::new(&"x".repeat(33), 0, *constant(&cal)).unwrap_err(),
         BlobError::ProbeIdTooLong
     );
     let mut small = [0u8; 40];
@@ -203,7 +225,7 @@ fn expected_random_error(b: &[u8]) -> fn(&BlobError) -> bool {
     if b[..4] != *b"MWDC" {
         return |e| matches!(e, BlobError::BadMagic { .. });
     }
-    if b[4..6] != [1, 0] {
+    if b[4..6] != [1, 0] && b[4..6] != [2, 0] {
         return |e| matches!(e, BlobError::UnknownVersion(_));
     }
     let want = HEADER_LEN + usize::from(u16::from_le_bytes([b[6], b[7]])) + CRC_LEN;
@@ -217,6 +239,8 @@ fn expected_random_error(b: &[u8]) -> fn(&BlobError) -> bool {
                 BlobError::BadCrc { .. }
                     | BlobError::Malformed
                     | BlobError::InvalidCoefficient { .. }
+                    | BlobError::InvalidAtTemperature { .. }
+                    | BlobError::MissingTriad(_)
             )
         },
     }
@@ -225,16 +249,21 @@ fn expected_random_error(b: &[u8]) -> fn(&BlobError) -> bool {
 /// Random bytes, some behind a good magic and version and some with a matching
 /// length too, so every early check is reached.
 fn random_blob() -> impl Strategy<Value = Vec<u8>> {
-    (proptest::collection::vec(any::<u8>(), 0..600), 0u8..4).prop_map(|(mut b, prefix)| {
-        if prefix >= 1 && b.len() >= 6 {
-            b[..6].copy_from_slice(b"MWDC\x01\x00");
-        }
-        if prefix >= 2 && b.len() >= HEADER_LEN + CRC_LEN {
-            let len = (b.len() - HEADER_LEN - CRC_LEN) as u16;
-            b[6..8].copy_from_slice(&len.to_le_bytes());
-        }
-        b
-    })
+    (
+        proptest::collection::vec(any::<u8>(), 0..1100),
+        0u8..4,
+        any::<bool>(),
+    )
+        .prop_map(|(mut b, prefix, v1)| {
+            if prefix >= 1 && b.len() >= 6 {
+                b[..6].copy_from_slice(if v1 { b"MWDC\x01\x00" } else { b"MWDC\x02\x00" });
+            }
+            if prefix >= 2 && b.len() >= HEADER_LEN + CRC_LEN {
+                let len = (b.len() - HEADER_LEN - CRC_LEN) as u16;
+                b[6..8].copy_from_slice(&len.to_le_bytes());
+            }
+            b
+        })
 }
 
 fn axis_strategy() -> impl Strategy<Value = AxisPolynomial<f64>> {
@@ -267,31 +296,85 @@ fn triad_strategy() -> impl Strategy<Value = TriadModel<f64>> {
         )
 }
 
+/// A drifting triad: `t` at mid-range, each parameter drifting by a small fraction
+/// of its size (or of the angle/non-orthogonality bound) in τ, τ², τ³, with some
+/// groups held constant.
+fn thermal_triad_strategy() -> impl Strategy<Value = ThermalTriadModel<f64>> {
+    (
+        triad_strategy(),
+        proptest::collection::vec(-1.0f64..1.0, 54),
+        [
+            0usize..4,
+            0usize..4,
+            0usize..4,
+            0usize..4,
+            0usize..4,
+            0usize..4,
+        ],
+    )
+        .prop_map(|(t, r, degrees)| {
+            let base = ThermalTriadModel::constant(&t);
+            let mut p = v2::params(&base);
+            // Room for the drift inside the plausibility bounds at both ends.
+            for q in &mut p[12..15] {
+                q[0] = q[0].clamp(-0.195, 0.195);
+            }
+            for q in &mut p[15..18] {
+                q[0] = q[0].clamp(-9.8, 9.8);
+            }
+            for (g, (_, members)) in v2::GROUPS.iter().enumerate() {
+                for (j, &i) in members.iter().enumerate() {
+                    let size = match i {
+                        12..=14 => 1e-3,
+                        15..=17 => 0.05,
+                        _ => 1e-3 * p[i][0].abs().max(p[(i / 4) * 4 + 1][0]),
+                    };
+                    for k in 1..=degrees[g] {
+                        // Rounded to f32, as the blob stores drift terms.
+                        p[i][k] = f64::from((size * r[(g * 3 + j) * 3 + k - 1]) as f32);
+                    }
+                }
+            }
+            v2::from_params(base.axes.map(|a| a.full_scale), p)
+        })
+}
+
 /// A valid calibration: any id up to the capacity (multi-byte UTF-8 too), any
-/// fit time, plausible coefficients.
+/// fit time, plausible coefficients; single-temperature or a temperature model.
 fn calibration_strategy() -> impl Strategy<Value = Calibration> {
     (
         "[A-Z0-9é_-]{0,16}",
         any::<u64>(),
-        triad_strategy(),
-        triad_strategy(),
+        thermal_triad_strategy(),
+        thermal_triad_strategy(),
+        proptest::option::of((-50.0f64..100.0, 1.0f64..200.0)),
     )
-        .prop_map(|(id, t, accelerometer, magnetometer)| {
-            Calibration::new(
+        .prop_map(|(id, t, accelerometer, magnetometer, range)| match range {
+            Some((lo, span)) => Calibration::thermal(
                 &id,
                 t,
-                ProbeModel {
+                &ThermalProbeModel {
+                    range: TemperatureRange::new(lo, lo + span).unwrap(),
                     accelerometer,
                     magnetometer,
                 },
             )
-            .unwrap()
+            .unwrap(),
+            None => Calibration::new(
+                &id,
+                t,
+                ProbeModel {
+                    accelerometer: accelerometer.at_tau(0.0),
+                    magnetometer: magnetometer.at_tau(0.0),
+                },
+            )
+            .unwrap(),
         })
 }
 
 /// A blob sealed with a valid header and CRC around `payload`.
 fn seal(payload: &[u8]) -> Vec<u8> {
-    let mut b = b"MWDC\x01\x00".to_vec();
+    let mut b = b"MWDC\x02\x00".to_vec();
     b.extend_from_slice(&(payload.len() as u16).to_le_bytes());
     b.extend_from_slice(payload);
     b.extend_from_slice(&[0; 4]);
@@ -317,7 +400,7 @@ fn sealed_strategy() -> impl Strategy<Value = Sealed> {
             proptest::collection::vec((any::<usize>(), any::<u8>()), 1..4)
         )
             .prop_map(|(c, m)| Sealed::Mutated(c, m)),
-        proptest::collection::vec(any::<u8>(), 0..400).prop_map(Sealed::Random),
+        proptest::collection::vec(any::<u8>(), 0..900).prop_map(Sealed::Random),
     ]
 }
 
@@ -359,26 +442,25 @@ proptest! {
         match (Calibration::decode(&blob), original) {
             (Ok(back), Some(cal)) => {
                 prop_assert_eq!(&back, cal);
-                let bits = |c: &Calibration| {
-                    let m = &c.model;
-                    [&m.accelerometer, &m.magnetometer]
-                        .iter()
-                        .flat_map(|t| t.axes.iter().flat_map(|a| a.coefficients))
-                        .map(f64::to_bits)
-                        .collect::<Vec<_>>()
-                };
                 prop_assert_eq!(bits(&back), bits(cal));
             }
             (Err(e), Some(_)) => prop_assert!(false, "a valid blob was refused: {e:?}"),
             (Ok(back), None) => {
-                prop_assert!(back.model.accelerometer.invalid_field().is_none());
-                prop_assert!(back.model.magnetometer.invalid_field().is_none());
+                for (_, t) in back.model.triads() {
+                    prop_assert!(t.invalid_field().is_none());
+                }
                 let again = back.to_bytes().unwrap();
                 prop_assert_eq!(again.as_slice(), blob.as_slice(), "{:?}", back);
             }
             (Err(e), None) => {
                 prop_assert!(
-                    matches!(e, BlobError::Malformed | BlobError::InvalidCoefficient { .. }),
+                    matches!(
+                        e,
+                        BlobError::Malformed
+                            | BlobError::InvalidCoefficient { .. }
+                            | BlobError::InvalidAtTemperature { .. }
+                            | BlobError::MissingTriad(_)
+                    ),
                     "{e:?}"
                 );
                 prop_assert!(!e.to_string().is_empty());
@@ -406,20 +488,218 @@ proptest! {
     }
 }
 
-/// Found by `sealed_payloads_decode_exactly_or_are_refused`: postcard reads an
-/// overlong varint (fit time 0 as `80 80 … 00`), so a resealed blob with one decoded
-/// to the same calibration as the canonical blob. It is refused as malformed.
+fn fixture(name: &str) -> Vec<u8> {
+    std::fs::read(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures")
+            .join(name),
+    )
+    .unwrap()
+}
+
+fn json_fixture(name: &str) -> serde_json::Value {
+    serde_json::from_slice(&fixture(name)).unwrap()
+}
+
+/// A JSON number or `[a0, a1, a2, a3]` drift, as four terms.
+fn terms(v: &serde_json::Value) -> [f64; 4] {
+    match v.as_array() {
+        Some(a) => [0, 1, 2, 3].map(|i| a[i].as_f64().unwrap()),
+        None => [v.as_f64().unwrap(), 0.0, 0.0, 0.0],
+    }
+}
+
+/// A triad's stored numbers as the JSON document has them: full scales, then the
+/// 18 parameters' drifts in payload order.
+fn json_triad(t: &serde_json::Value) -> Vec<f64> {
+    let axes = t["axes"].as_array().unwrap();
+    let mut out: Vec<f64> = axes
+        .iter()
+        .map(|a| a["full_scale"].as_f64().unwrap())
+        .collect();
+    for a in axes {
+        for c in a["coefficients"].as_array().unwrap() {
+            out.extend(terms(c));
+        }
+    }
+    for k in ["w_xy", "w_xz", "w_yz"] {
+        out.extend(terms(&t["non_orthogonality"][k]));
+    }
+    for k in ["alpha_deg", "beta_deg", "gamma_deg"] {
+        out.extend(terms(&t["misalignment"][k]));
+    }
+    out
+}
+
+/// The blobs `fixtures/encode_blob.py` wrote from the JSON documents (Python's
+/// struct and zlib, from DESIGN.md's layout) decode to exactly the documents'
+/// numbers: version 1, version 2 single-temperature, and a temperature model.
 #[test]
-fn a_non_canonical_payload_is_refused() {
-    let mut cal = sample();
-    cal.fit_time = 0;
-    let bytes = cal.to_bytes().unwrap().to_vec();
-    let at = HEADER_LEN + 1 + cal.probe_id.len(); // the fit time's one byte, 0x00
-    assert_eq!(bytes[at], 0);
-    let mut b = bytes[..at].to_vec();
-    b.extend_from_slice(&[0x80, 0x00]);
-    b.extend_from_slice(&bytes[at + 1..]);
+fn python_encoded_blobs_decode_to_their_documents() {
+    for (blob, json, thermal) in [
+        ("probe-v1.cal", "probe-model.json", false),
+        ("probe-python.cal", "probe-model.json", false),
+        ("probe-thermal-python.cal", "probe-thermal-model.json", true),
+    ] {
+        let cal = Calibration::decode(&fixture(blob)).unwrap();
+        let doc = json_fixture(json);
+        assert_eq!(cal.probe_id.as_str(), doc["probe_id"].as_str().unwrap());
+        let expected: Vec<u64> = ["accelerometer", "magnetometer"]
+            .iter()
+            .flat_map(|t| json_triad(&doc[t]))
+            .map(f64::to_bits)
+            .collect();
+        assert_eq!(bits(&cal), expected, "{blob}");
+        assert_eq!(cal.model.range().is_some(), thermal, "{blob}");
+        if let Some(r) = cal.model.range() {
+            let d = &doc["temperature_range"];
+            assert_eq!(r.min(), d["min_c"].as_f64().unwrap());
+            assert_eq!(r.max(), d["max_c"].as_f64().unwrap());
+        }
+    }
+}
+
+/// A version-1 blob is read as a single-temperature model and written again as
+/// version 2 (the format this build writes) with the same numbers.
+#[test]
+fn a_version_1_blob_reads_as_a_constant_model() {
+    let cal = Calibration::decode(&fixture("probe-v1.cal")).unwrap();
+    assert!(cal.model.constant().is_some());
+    assert_eq!(
+        cal.model.at(None).unwrap().1,
+        mwd_core::InRange::Inside,
+        "a constant model needs no temperature"
+    );
+    let v2 = cal.to_bytes().unwrap();
+    assert_eq!(v2.as_slice(), fixture("probe-python.cal").as_slice());
+}
+
+/// Found by `sealed_payloads_decode_exactly_or_are_refused`: postcard reads an
+/// overlong varint, so a resealed version-1 blob with one decoded to the same
+/// calibration as the canonical blob. It is refused as malformed.
+#[test]
+fn a_non_canonical_version_1_payload_is_refused() {
+    let bytes = fixture("probe-v1.cal");
+    let id_len = usize::from(bytes[HEADER_LEN]);
+    // The fit time's varint starts after the id; its last byte has no high bit.
+    let start = HEADER_LEN + 1 + id_len;
+    let last = (start..).find(|&i| bytes[i] & 0x80 == 0).unwrap();
+    let mut b = bytes[..last].to_vec();
+    b.extend_from_slice(&[bytes[last] | 0x80, 0x00]);
+    b.extend_from_slice(&bytes[last + 1..]);
     let len = u16::from_le_bytes([b[6], b[7]]) + 1;
     b[6..8].copy_from_slice(&len.to_le_bytes());
+    assert!(Calibration::decode(&bytes).is_ok());
     assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+}
+
+/// The version-2 payload's own rules, each broken by hand on the Python-encoded
+/// temperature model.
+#[test]
+fn version_2_layout_rules_are_enforced() {
+    let good = fixture("probe-thermal-python.cal");
+    let cal = Calibration::decode(&good).unwrap();
+    let id_len = usize::from(good[HEADER_LEN]);
+    let flags_at = HEADER_LEN + 1 + id_len + 8;
+    assert_eq!(good[flags_at], 7);
+    // An unknown flag bit.
+    let mut b = good.clone();
+    b[flags_at] |= 8;
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+    // The accelerometer's degree bytes follow its 21 f64s (after the 16-byte range).
+    let acc = flags_at + 1 + 16;
+    let deg_at = acc + 21 * 8;
+    let degrees = v2::degrees(&cal.model.triads()[0].1);
+    assert_eq!(good[deg_at..deg_at + 6], degrees);
+    // A degree above 3.
+    let mut b = good.clone();
+    b[deg_at] = 4;
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+    // A degree whose top terms are all zero is a second encoding of a lower one:
+    // raise the c2 group (degree 0 here) to 1 and insert three zero f32s.
+    assert_eq!(good[deg_at + 2], 0);
+    let first_group_terms: usize = degrees[..2].iter().map(|d| 3 * usize::from(*d)).sum();
+    let insert_at = deg_at + 6 + 4 * first_group_terms;
+    let mut b = good[..insert_at].to_vec();
+    b[deg_at + 2] = 1;
+    b.extend_from_slice(&[0u8; 12]);
+    b.extend_from_slice(&good[insert_at..]);
+    let len = u16::from_le_bytes([b[6], b[7]]) + 12;
+    b[6..8].copy_from_slice(&len.to_le_bytes());
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+    // Without the magnetometer flag (its bytes gone too): a one-triad blob.
+    let mag_len = v2::triad_len(&v2::degrees(&cal.model.triads()[1].1));
+    let mut b = good[..good.len() - CRC_LEN - mag_len].to_vec();
+    b[flags_at] = 1 | 4;
+    let len = u16::from_le_bytes([b[6], b[7]]) - mag_len as u16;
+    b[6..8].copy_from_slice(&len.to_le_bytes());
+    b.extend_from_slice(&[0; 4]);
+    assert_eq!(
+        Calibration::decode(&reseal(b)),
+        Err(BlobError::MissingTriad("an accelerometer"))
+    );
+    // Drift terms without a temperature range: clear the range flag and drop the
+    // range's 16 bytes.
+    let mut b = good[..flags_at + 1].to_vec();
+    b[flags_at] = 3;
+    b.extend_from_slice(&good[flags_at + 17..]);
+    let len = u16::from_le_bytes([b[6], b[7]]) - 16;
+    b[6..8].copy_from_slice(&len.to_le_bytes());
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+    // An empty or reversed range.
+    let mut b = good.clone();
+    b[flags_at + 1..flags_at + 9].copy_from_slice(&200.0f64.to_le_bytes());
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+}
+
+/// A temperature model that is fine at mid-range but whose accelerometer x scale
+/// drifts through zero before the hot end is refused, naming where.
+#[test]
+fn a_model_unusable_somewhere_in_its_range_is_refused() {
+    let cal = Calibration::decode(&fixture("probe-thermal-python.cal")).unwrap();
+    let CalibrationModel::Thermal(mut t) = cal.model.clone() else {
+        panic!("the fixture is a temperature model")
+    };
+    let c1 = t.accelerometer.axes[0].coefficients[1][0];
+    t.accelerometer.axes[0].coefficients[1][1] = -1.5 * c1;
+    match Calibration::thermal("X", 0, &t) {
+        Err(BlobError::InvalidAtTemperature {
+            sensor: Sensor::Accelerometer,
+            temp_c,
+            ..
+        }) => assert!(f64::from(temp_c) > t.range.mid(), "{temp_c}"),
+        other => panic!("{other:?}"),
+    }
+    // A bias that is plausible at mid-range but not at the cold end.
+    let CalibrationModel::Thermal(mut t) = cal.model.clone() else {
+        unreachable!()
+    };
+    let c1 = t.magnetometer.axes[2].coefficients[1][0];
+    t.magnetometer.axes[2].coefficients[0][1] = 11.0 * c1;
+    assert!(matches!(
+        Calibration::thermal("X", 0, &t),
+        Err(BlobError::InvalidAtTemperature {
+            sensor: Sensor::Magnetometer,
+            ..
+        })
+    ));
+}
+
+/// The blob stores drift terms as f32: a calibration is rounded once, when made,
+/// and then survives the round trip bit for bit.
+#[test]
+fn drift_terms_are_rounded_to_f32_when_the_calibration_is_made() {
+    let cal = Calibration::decode(&fixture("probe-thermal-python.cal")).unwrap();
+    let CalibrationModel::Thermal(mut t) = cal.model.clone() else {
+        unreachable!()
+    };
+    t.accelerometer.axes[1].coefficients[0][1] += 1e-12;
+    let made = Calibration::thermal("X", 0, &t).unwrap();
+    let CalibrationModel::Thermal(m) = &made.model else {
+        unreachable!()
+    };
+    let v = m.accelerometer.axes[1].coefficients[0][1];
+    assert_eq!(f64::from(v as f32), v);
+    let back = Calibration::decode(&made.to_bytes().unwrap()).unwrap();
+    assert_eq!(bits(&back), bits(&made));
 }

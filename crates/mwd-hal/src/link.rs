@@ -37,7 +37,6 @@
 //!
 //! (`Option` fields, e.g. in [`SurveyMsg`], are postcard's: 0 `None`, 1 `Some`.)
 
-use mwd_core::blob::MAX_BLOB_LEN;
 use mwd_core::crc32::Crc32;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 
@@ -169,8 +168,13 @@ const _: () = {
     );
 };
 
+/// Largest blob one `SetCalibration` or `Calibration` message carries, bytes. A
+/// single-temperature blob is 370 bytes; a temperature model can be larger than a
+/// frame, and protocol 2 cannot carry it.
+pub const LINK_BLOB_CAPACITY: usize = 512;
+
 /// A blob carried by the link.
-pub type BlobBytes = heapless::Vec<u8, MAX_BLOB_LEN>;
+pub type BlobBytes = heapless::Vec<u8, LINK_BLOB_CAPACITY>;
 
 /// What a stream carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -340,7 +344,7 @@ impl From<mwd_core::blob::BlobError> for BlobFault {
             E::BadMagic { .. } => BlobFault::Magic,
             E::UnknownVersion(_) => BlobFault::Version,
             E::BadCrc { .. } => BlobFault::Crc,
-            E::InvalidCoefficient { .. } => BlobFault::Coefficient,
+            E::InvalidCoefficient { .. } | E::InvalidAtTemperature { .. } => BlobFault::Coefficient,
             _ => BlobFault::Malformed,
         }
     }

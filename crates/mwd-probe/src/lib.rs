@@ -29,4 +29,4 @@ pub mod sim;
 
 pub use config::{ConfigError, FirSource, LimitSetting, ProbeConfig, TriadLimits, FIR_CAPACITY};
 pub use positioner::{Fixed, Positioner};
-pub use server::ProbeServer;
+pub use server::{LoadError, ProbeServer};

@@ -13,6 +13,33 @@ use mwd_hal::link::{
 };
 use mwd_hal::RawSample;
 
+/// Why a calibration was not loaded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LoadError {
+    /// The blob did not verify.
+    Blob(mwd_core::blob::BlobError),
+    /// The blob holds a temperature model, which this probe cannot run yet (it
+    /// reads no temperature).
+    TemperatureModel,
+}
+
+impl From<mwd_core::blob::BlobError> for LoadError {
+    fn from(e: mwd_core::blob::BlobError) -> Self {
+        LoadError::Blob(e)
+    }
+}
+
+impl core::fmt::Display for LoadError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LoadError::Blob(e) => write!(f, "{e}"),
+            LoadError::TemperatureModel => f.write_str(
+                "the blob holds a temperature model; this probe reads no temperature and runs only single-temperature calibrations",
+            ),
+        }
+    }
+}
+
 /// The probe: its [`ProbeConfig`], checked, and the pipeline running on a borrowed
 /// [`PipelineState`] (see there for why it is borrowed), with a FIR of capacity `N`.
 #[derive(Debug)]
@@ -71,21 +98,24 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
     }
 
     /// Verifies `bytes` as a blob and, only if it is good, makes it the calibration.
-    pub fn load_calibration(&mut self, bytes: &[u8]) -> Result<(), mwd_core::blob::BlobError> {
+    pub fn load_calibration(&mut self, bytes: &[u8]) -> Result<(), LoadError> {
         let cal = Calibration::decode(bytes)?;
         let mut copy = BlobBytes::new();
         copy.extend_from_slice(bytes)
             .map_err(|_| mwd_core::blob::BlobError::Oversized {
                 found: bytes.len(),
-                max: mwd_core::blob::MAX_BLOB_LEN,
+                max: mwd_hal::link::LINK_BLOB_CAPACITY,
             })?;
+        // The probe has no temperature reading yet: it cannot run a temperature
+        // model, and running its mid-range values would look right and be wrong.
+        let model = cal.model.constant().ok_or(LoadError::TemperatureModel)?;
         let mut id = heapless::String::new();
         let _ = id.push_str(&cal.probe_id);
         // The blob was checked in f64; the probe runs it in f32, where a coefficient
         // can overflow to infinity or a full scale underflow to zero.
-        let model: ProbeModel<f32> = cal.model.cast();
+        let model: ProbeModel<f32> = model.cast();
         if let Some((sensor, field)) = model.invalid_field() {
-            return Err(mwd_core::blob::BlobError::InvalidCoefficient { sensor, field });
+            return Err(mwd_core::blob::BlobError::InvalidCoefficient { sensor, field }.into());
         }
         // Everything is checked: swap in.
         self.pipeline.set_correction(ProbeCorrection::new(&model));
@@ -109,7 +139,8 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             },
             Request::SetCalibration(bytes) => match self.load_calibration(&bytes) {
                 Ok(()) => Response::Ack(command),
-                Err(e) => nack(NackReason::BadBlob(e.into())),
+                Err(LoadError::Blob(e)) => nack(NackReason::BadBlob(e.into())),
+                Err(LoadError::TemperatureModel) => nack(NackReason::Unsupported),
             },
             Request::StartStream { kind, decimation } => {
                 if decimation == 0 {

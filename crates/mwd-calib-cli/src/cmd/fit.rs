@@ -258,11 +258,7 @@ pub fn run(a: &FitArgs) -> Result<()> {
     if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
         // Nothing the thermal path cannot honour is dropped without a word.
         for (given, flag) in [
-            (a.output.is_some(), "-o"),
             (a.plot.is_some(), "--plot"),
-            (a.force, "--force"),
-            (a.probe_id.is_some(), "--probe-id"),
-            (a.fit_time.is_some(), "--fit-time"),
             (a.certificate.is_some(), "--certificate"),
             (a.certificate_json.is_some(), "--certificate-json"),
             (a.stand_id.is_some(), "--stand-id"),
@@ -270,12 +266,19 @@ pub fn run(a: &FitArgs) -> Result<()> {
         ] {
             if given {
                 bail!(
-                    "{flag}: a fit over temperature plateaus writes no blob, plot or certificate yet (a \
-                     temperature model needs blob format version 2, not built); fit one \
-                     plateau's file for a blob"
+                    "{flag}: a fit over temperature plateaus writes no plot or certificate yet; \
+                     fit one plateau's file for those"
                 );
             }
         }
+        let blob = super::fit_thermal::BlobPlan {
+            output: out,
+            probe_id: a.probe_id(&stand),
+            fit_time,
+            force: a.force,
+            spec_inc: a.spec_inc,
+            spec_azi: a.spec_azi,
+        };
         return super::fit_thermal::run(
             &a.input,
             stand,
@@ -284,6 +287,7 @@ pub fn run(a: &FitArgs) -> Result<()> {
             a.options(),
             &a.thermal,
             a.json,
+            &blob,
         );
     }
     let probe_id = a.probe_id(&stand);

@@ -1,11 +1,12 @@
 //! `mwd-calib fit` over temperature: several stand files (plateaus of one probe),
 //! or one file whose `temp` column holds several plateaus. Prints a per-plateau
 //! summary (each plateau's own fit and the thermal model at its positions) and the
-//! thermal model's coefficients with σ. No blob is written yet: a thermal
-//! calibration needs blob format version 2, which is not built.
+//! thermal model's coefficients with σ, then writes the temperature-compensated
+//! blob (format version 2) when the model, as the blob stores it, meets the spec at
+//! every position.
 
 use super::json_text;
-use crate::atomic::write_output;
+use crate::atomic::{write_atomic, write_output};
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use mwd_calib::fit::{self, Degrees, FitOptions, ThermalFit, ThermalOptions};
@@ -126,6 +127,51 @@ fn combine(
     Ok(all)
 }
 
+/// Where and when the blob goes, and what it must meet.
+#[derive(Debug, Clone)]
+pub(crate) struct BlobPlan {
+    /// The blob to write.
+    pub output: PathBuf,
+    /// Its probe id.
+    pub probe_id: String,
+    /// Its fit time, Unix seconds.
+    pub fit_time: u64,
+    /// Write even when the spec is missed.
+    pub force: bool,
+    /// Allowed |ΔINC|, degrees.
+    pub spec_inc: f64,
+    /// Allowed |ΔAZ|, degrees (positions with INC 5…175°, as the plain fit).
+    pub spec_azi: f64,
+}
+
+/// The blob model's worst errors over all positions: (max |ΔINC|, max |ΔAZ| over
+/// INC 5…175°, positions that could not be surveyed).
+fn blob_errors(
+    cal: &mwd_core::blob::Calibration,
+    positions: &[StandPosition],
+) -> (f64, f64, usize) {
+    let (mut inc, mut azi, mut failed) = (0.0_f64, 0.0_f64, 0);
+    for p in positions {
+        let Ok((m, _)) = cal.model.at(p.temp) else {
+            failed += 1;
+            continue;
+        };
+        let (g, b) = mwd_core::ProbeCorrection::new(&m).correct(p.g_raw, p.b_raw);
+        let Ok(s) = mwd_core::Survey::from_vectors(g, b) else {
+            failed += 1;
+            continue;
+        };
+        inc = inc.max((s.inclination - p.inc).abs());
+        if (5.0..=175.0).contains(&p.inc) {
+            match s.azimuth {
+                Some(a) => azi = azi.max(mwd_core::angle_difference(a, p.azi).abs()),
+                None => failed += 1,
+            }
+        }
+    }
+    (inc, azi, failed)
+}
+
 fn max_abs(v: impl Iterator<Item = f64>) -> f64 {
     v.fold(0.0_f64, |m, x| m.max(x.abs()))
 }
@@ -231,7 +277,8 @@ fn text(inputs: &str, data: &StandData, t: &ThermalFit) -> String {
     s
 }
 
-/// Fits over temperature and prints the report; writes no blob (see the module docs).
+/// Fits over temperature, prints the report and writes the blob (see the module docs).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn run(
     first: &Path,
     stand: StandData,
@@ -240,6 +287,7 @@ pub(crate) fn run(
     fit_opts: FitOptions,
     a: &ThermalArgs,
     json: bool,
+    blob: &BlobPlan,
 ) -> Result<()> {
     let data = combine(first, stand, more, overrides)?;
     let plateaus = fit::group_plateaus(&data.positions, a.plateau_gap)
@@ -261,8 +309,35 @@ pub(crate) fn run(
         text(&inputs, &data, &t)
     };
     write_output(None, out.as_bytes())?;
+    let out = &blob.output;
+    let cal = mwd_core::blob::Calibration::thermal(&blob.probe_id, blob.fit_time, &t.model)
+        .map_err(|e| anyhow!("{inputs}: cannot make the blob: {e}"))?;
+    let bytes = cal
+        .to_bytes()
+        .map_err(|e| anyhow!("{inputs}: cannot make the blob: {e}"))?;
+    let (inc, azi, failed) = blob_errors(&cal, &data.positions);
+    if failed > 0 && !blob.force {
+        bail!(
+            "{inputs}: the temperature model cannot survey {failed} position(s); {} not written (use --force to write it anyway)",
+            out.display()
+        );
+    }
+    if (inc > blob.spec_inc || azi > blob.spec_azi) && !blob.force {
+        bail!(
+            "the temperature model misses the spec at some position (max |ΔINC| {inc:.4}° against {}°, max |ΔAZ| {azi:.4}° against {}°); {} not written (use --force to write it anyway)",
+            blob.spec_inc,
+            blob.spec_azi,
+            out.display()
+        );
+    }
+    write_atomic(out, &bytes)?;
     eprintln!(
-        "no blob written: a thermal calibration needs coefficient blob format version 2, which is not built yet"
+        "wrote {} ({} bytes, format version 2, temperature model over {:.2}…{:.2} °C, probe {}; max |ΔINC| {inc:.4}°, max |ΔAZ| {azi:.4}° as stored)",
+        out.display(),
+        bytes.len(),
+        t.model.range.min(),
+        t.model.range.max(),
+        blob.probe_id
     );
     Ok(())
 }

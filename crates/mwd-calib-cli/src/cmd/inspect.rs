@@ -5,7 +5,8 @@ use crate::atomic::write_output;
 use crate::calfile::{format_time, CalibrationDoc, LoadedBlob};
 use anyhow::Result;
 use clap::Args;
-use mwd_core::TriadModel;
+use mwd_core::blob::{v2, CalibrationModel};
+use mwd_core::{ThermalTriadModel, TriadModel};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
@@ -49,6 +50,42 @@ fn triad_text(out: &mut String, name: &str, t: &TriadModel<f64>) {
     );
 }
 
+fn thermal_triad_text(out: &mut String, name: &str, t: &ThermalTriadModel<f64>) {
+    let deg = v2::degrees(t);
+    let groups: Vec<String> = v2::GROUPS
+        .iter()
+        .zip(deg)
+        .map(|((g, _), d)| format!("{g} {d}"))
+        .collect();
+    let _ = writeln!(out, "{name}: drift degrees {}", groups.join(", "));
+    let fs = t.axes.map(|a| a.full_scale);
+    let _ = writeln!(
+        out,
+        "  full scale x {}  y {}  z {} (constant)",
+        fs[0], fs[1], fs[2]
+    );
+    let _ = writeln!(
+        out,
+        "  {:<6}  {:>15}  {:>15}  {:>15}  {:>15}",
+        "", "τ⁰", "τ¹", "τ²", "τ³"
+    );
+    for (pname, d) in v2::PARAMS.iter().zip(v2::params(t)) {
+        let unit = if pname.starts_with("alpha")
+            || pname.starts_with("beta")
+            || pname.starts_with("gamma")
+        {
+            " (°)"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            out,
+            "  {:<6}  {:>+15.8e}  {:>+15.8e}  {:>+15.8e}  {:>+15.8e}{unit}",
+            pname, d[0], d[1], d[2], d[3]
+        );
+    }
+}
+
 /// Runs `mwd-calib inspect`.
 pub fn run(a: &InspectArgs) -> Result<()> {
     let (path, json) = (a.blob.as_path(), a.json);
@@ -64,14 +101,32 @@ pub fn run(a: &InspectArgs) -> Result<()> {
             out,
             "{}: calibration blob, format version {}, {} bytes, CRC-32 {} (verified)",
             path.display(),
-            mwd_core::blob::FORMAT_VERSION,
+            facts.map_or(mwd_core::blob::FORMAT_VERSION, |f| f.format_version),
             blob.bytes.len(),
             facts.map(|f| f.crc32.as_str()).unwrap_or("")
         );
         let _ = writeln!(out, "probe id   {}", cal.probe_id);
         let _ = writeln!(out, "fit time   {}", format_time(cal.fit_time));
-        triad_text(&mut out, "accelerometer (g)", &cal.model.accelerometer);
-        triad_text(&mut out, "magnetometer (nT)", &cal.model.magnetometer);
+        match &cal.model {
+            CalibrationModel::Constant(m) => {
+                let _ = writeln!(out, "model      single temperature");
+                triad_text(&mut out, "accelerometer (g)", &m.accelerometer);
+                triad_text(&mut out, "magnetometer (nT)", &m.magnetometer);
+            }
+            CalibrationModel::Thermal(t) => {
+                let r = &t.range;
+                let _ = writeln!(
+                    out,
+                    "model      temperature-compensated over {:.3}…{:.3} °C: each parameter p(τ) = Σ a_k τ^k, τ = (T − {:.4}) / {:.4}; outside the range clamped (temp-range)",
+                    r.min(),
+                    r.max(),
+                    r.mid(),
+                    r.half()
+                );
+                thermal_triad_text(&mut out, "accelerometer (g)", &t.accelerometer);
+                thermal_triad_text(&mut out, "magnetometer (nT)", &t.magnetometer);
+            }
+        }
         out
     };
     write_output(None, text.as_bytes())

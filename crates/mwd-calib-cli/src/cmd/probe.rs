@@ -179,6 +179,9 @@ pub fn run(a: &ProbeArgs) -> Result<()> {
         bail!("--timeout-ms {}: at most 3600000 (an hour)", a.timeout_ms);
     }
     check(&a.action)?;
+    if let ProbeAction::Upload { blob } = &a.action {
+        p::uploadable(blob)?;
+    }
     let mut link = crate::probe_link::HostLink::open(
         &a.port,
         a.baud,

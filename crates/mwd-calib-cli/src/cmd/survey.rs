@@ -4,9 +4,10 @@
 use super::{angle, qc_limits, reference_field};
 use crate::atomic::{check_output, Output};
 use crate::calfile::LoadedBlob;
-use crate::survey_cmd::{self, SurveySettings};
+use crate::survey_cmd::{self, SurveySettings, ThermalCorrection};
 use anyhow::{bail, Result};
 use clap::Args;
+use mwd_core::blob::CalibrationModel;
 use mwd_core::AzimuthReference;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -20,6 +21,10 @@ pub struct SurveyArgs {
     /// taken as already in g and nT.
     #[arg(long)]
     cal: Option<PathBuf>,
+    /// The probe's temperature, °C, for every row (instead of the file's `temp`
+    /// column): for a blob with a temperature model.
+    #[arg(long, allow_negative_numbers = true)]
+    temp: Option<f64>,
     /// Output file (default: standard output). Written atomically.
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -117,14 +122,42 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     if let Some(p) = &a.profile {
         s.profile = mwd_calib::profile::Profile::read(p)?;
     }
-    if let Some(cal) = &a.cal {
-        let blob = LoadedBlob::read(cal)?;
-        s.correction = blob.correction();
-        let m = &blob.calibration.model;
-        let fs = |t: &mwd_core::TriadModel<f64>| t.axes.map(|p| p.full_scale);
-        let [g0, g1, g2] = fs(&m.accelerometer);
-        let [b0, b1, b2] = fs(&m.magnetometer);
-        s.full_scale = Some([g0, g1, g2, b0, b1, b2]);
+    if let Some(t) = a.temp {
+        if !t.is_finite() || !(-273.15..=1000.0).contains(&t) {
+            bail!("--temp {t}: the probe's temperature must be a finite number of °C above absolute zero (and below 1000)");
+        }
+    }
+    match &a.cal {
+        Some(cal) => {
+            let blob = LoadedBlob::read(cal)?;
+            let [(_, acc), (_, mag)] = blob.calibration.model.triads();
+            let fs = |t: &mwd_core::ThermalTriadModel<f64>| t.axes.map(|p| p.full_scale);
+            let [g0, g1, g2] = fs(&acc);
+            let [b0, b1, b2] = fs(&mag);
+            s.full_scale = Some([g0, g1, g2, b0, b1, b2]);
+            match &blob.calibration.model {
+                CalibrationModel::Constant(m) => {
+                    if a.temp.is_some() {
+                        bail!(
+                            "--temp: {} is a single-temperature calibration; it has no temperature model to evaluate",
+                            cal.display()
+                        );
+                    }
+                    s.correction = mwd_core::ProbeCorrection::new(m);
+                }
+                CalibrationModel::Thermal(t) => {
+                    s.thermal = Some(ThermalCorrection {
+                        model: *t,
+                        source: cal.display().to_string(),
+                        fixed_temp: a.temp,
+                    });
+                }
+            }
+        }
+        None if a.temp.is_some() => {
+            bail!("--temp needs --cal with a temperature-compensated blob");
+        }
+        None => {}
     }
     if let Some(o) = a.output.as_deref().filter(|o| *o != Path::new("-")) {
         check_output(o)?;

@@ -1,0 +1,528 @@
+//! The coefficient blob (`*.cal`): a probe's calibration as the firmware loads it.
+//!
+//! Container (all little-endian), the same in every format version:
+//!
+//! | offset | size | field |
+//! |---|---|---|
+//! | 0 | 4 | magic `b"MWDC"` |
+//! | 4 | 2 | format version (`u16`: 2 is written; 1 and 2 are read) |
+//! | 6 | 2 | payload length `L` (`u16`) |
+//! | 8 | L | payload (version 1: [`v1`], postcard; version 2: [`v2`], fixed layout) |
+//! | 8+L | 4 | CRC-32/ISO-HDLC (the zlib CRC) of bytes `0..8+L` (`u32`) |
+//!
+//! Version 2 adds the temperature model and its calibrated range and says which
+//! triads the blob holds; a version-1 blob reads as a single-temperature model.
+//! Decoding needs no allocation and refuses every malformed input with its own
+//! [`BlobError`].
+
+pub mod v1;
+pub mod v2;
+
+use crate::thermal::{ThermalProbeModel, ThermalTriadModel};
+use crate::{InRange, ProbeModel, TemperatureRange, TriadModel};
+
+/// The magic tag at offset 0.
+pub const MAGIC: [u8; 4] = *b"MWDC";
+/// The format version this code writes.
+pub const FORMAT_VERSION: u16 = 2;
+/// The format versions this code reads.
+pub const READ_VERSIONS: [u16; 2] = [1, 2];
+/// Largest accepted blob, bytes: two triads with cubic drift in every parameter
+/// (2 × 390 B), the identity and the range, with room for a signature.
+pub const MAX_BLOB_LEN: usize = 1024;
+/// Bytes before the payload.
+pub const HEADER_LEN: usize = 8;
+/// Bytes of the trailing CRC.
+pub const CRC_LEN: usize = 4;
+/// Longest probe id, bytes of UTF-8.
+pub const PROBE_ID_CAPACITY: usize = 32;
+
+/// CRC-32/ISO-HDLC (zlib's `crc32`) of `bytes`.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    crate::crc32::Crc32::checksum(bytes)
+}
+
+pub use crate::sensor::Sensor;
+
+/// Why a blob was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum BlobError {
+    /// Shorter than its header, or than the length the header declares.
+    #[error("blob truncated: {found} bytes, need {needed}")]
+    Truncated {
+        /// Bytes needed.
+        needed: usize,
+        /// Bytes present.
+        found: usize,
+    },
+    /// Longer than [`MAX_BLOB_LEN`].
+    #[error("blob too large: {found} bytes, at most {max}")]
+    Oversized {
+        /// Bytes present.
+        found: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// Bytes after the CRC: the header's length does not match the input.
+    #[error("blob length mismatch: header says {expected} bytes, input has {found}")]
+    TrailingBytes {
+        /// Length the header declares.
+        expected: usize,
+        /// Bytes present.
+        found: usize,
+    },
+    /// The first four bytes are not [`MAGIC`].
+    #[error("not a calibration blob (magic bytes {found:#04x?}, not \"MWDC\")")]
+    BadMagic {
+        /// The bytes found.
+        found: [u8; 4],
+    },
+    /// A format version this code does not know.
+    #[error("unknown blob format version {0} (this build reads versions 1 and 2)")]
+    UnknownVersion(u16),
+    /// The CRC does not match the contents.
+    #[error("blob CRC mismatch: stored {stored:#010x}, computed {computed:#010x}")]
+    BadCrc {
+        /// CRC stored in the blob.
+        stored: u32,
+        /// CRC of the contents.
+        computed: u32,
+    },
+    /// The CRC matches but the payload does not decode, or is not the canonical
+    /// encoding of what it decodes to (written by a faulty encoder).
+    #[error("blob payload does not decode as a calibration of its format version")]
+    Malformed,
+    /// A coefficient is unusable (non-finite, non-monotonic, or implausible: see
+    /// [`implausible_field`]).
+    #[error("blob has an invalid {sensor} coefficient: {field}")]
+    InvalidCoefficient {
+        /// The triad.
+        sensor: Sensor,
+        /// The parameter.
+        field: crate::ModelField,
+    },
+    /// A temperature model unusable somewhere in its range: the plain model there
+    /// fails [`validate`].
+    #[error("blob has an invalid {sensor} coefficient at {temp_c} °C: {field}")]
+    InvalidAtTemperature {
+        /// The triad.
+        sensor: Sensor,
+        /// The parameter.
+        field: crate::ModelField,
+        /// Where in the range, °C (rounded).
+        temp_c: i16,
+    },
+    /// The blob holds only one triad. The format has room for accelerometer-only
+    /// probes; this build's survey pipeline needs both.
+    #[error("blob holds {0} only; this build needs both the accelerometer and the magnetometer")]
+    MissingTriad(&'static str),
+    /// The probe id is longer than [`PROBE_ID_CAPACITY`] bytes.
+    #[error("probe id longer than {PROBE_ID_CAPACITY} bytes")]
+    ProbeIdTooLong,
+    /// The output buffer cannot hold the encoded blob.
+    #[error("output buffer too small for the blob")]
+    BufferTooSmall,
+}
+
+/// A probe's calibration: what `mwd-calib fit` writes and the firmware loads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    /// The probe's serial or id, UTF-8.
+    pub probe_id: heapless::String<PROBE_ID_CAPACITY>,
+    /// When the fit was made, seconds since 1970-01-01T00:00:00Z.
+    pub fit_time: u64,
+    /// The correction parameters, in `f64` (the firmware narrows them to `f32`).
+    pub model: CalibrationModel,
+}
+
+/// The correction a blob carries: one model, or one that drifts with temperature.
+///
+/// An enum rather than a model with an optional range, so code that was written for
+/// a single temperature cannot use a temperature model's mid-range values by
+/// accident: it has to ask [`CalibrationModel::at`] with a temperature.
+// No heap to box the larger variant in (no_std); a calibration is made rarely and
+// moved little.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum CalibrationModel {
+    /// Valid at every temperature (a single-temperature calibration).
+    Constant(ProbeModel<f64>),
+    /// Each parameter a polynomial in temperature over the calibrated range. The
+    /// drift terms (τ¹…τ³) hold `f32` values, as the blob stores them.
+    Thermal(ThermalProbeModel<f64>),
+}
+
+/// A temperature-dependent calibration was asked for its model without a
+/// temperature.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the calibration is temperature-dependent: a temperature is needed")]
+pub struct NeedsTemperature;
+
+impl CalibrationModel {
+    /// The plain model at `temp` (°C), and where `temp` lies in the calibrated
+    /// range (clamped outside it, see [`ThermalProbeModel::at`]). A constant model
+    /// needs no temperature and is [`InRange::Inside`] at every one.
+    pub fn at(&self, temp: Option<f64>) -> Result<(ProbeModel<f64>, InRange), NeedsTemperature> {
+        match (self, temp) {
+            (CalibrationModel::Constant(m), _) => Ok((*m, InRange::Inside)),
+            (CalibrationModel::Thermal(t), Some(temp)) => Ok(t.at(temp)),
+            (CalibrationModel::Thermal(_), None) => Err(NeedsTemperature),
+        }
+    }
+
+    /// The single-temperature model, or `None` for a temperature model.
+    pub fn constant(&self) -> Option<&ProbeModel<f64>> {
+        match self {
+            CalibrationModel::Constant(m) => Some(m),
+            CalibrationModel::Thermal(_) => None,
+        }
+    }
+
+    /// The calibrated range of a temperature model.
+    pub fn range(&self) -> Option<&TemperatureRange<f64>> {
+        match self {
+            CalibrationModel::Constant(_) => None,
+            CalibrationModel::Thermal(t) => Some(&t.range),
+        }
+    }
+
+    /// Both triads as temperature models (degree 0 for a constant model).
+    pub fn triads(&self) -> [(Sensor, ThermalTriadModel<f64>); 2] {
+        let (a, m) = match self {
+            CalibrationModel::Constant(p) => (
+                ThermalTriadModel::constant(&p.accelerometer),
+                ThermalTriadModel::constant(&p.magnetometer),
+            ),
+            CalibrationModel::Thermal(t) => (t.accelerometer, t.magnetometer),
+        };
+        [(Sensor::Accelerometer, a), (Sensor::Magnetometer, m)]
+    }
+}
+
+/// Largest misalignment angle a blob may carry, degrees. A probe's sensors are
+/// mounted to a fraction of a degree; the Table 1 truth needs 3.9°.
+pub const MAX_MISALIGNMENT_DEG: f64 = 10.0;
+/// Largest non-orthogonality entry `|w|` a blob may carry (Table 1 truth: 0.05).
+pub const MAX_NON_ORTHOGONALITY: f64 = 0.2;
+/// Range of a full scale and of the scale coefficient `c1` (in the raw and the
+/// output unit: counts, volts, g, m/s², nT).
+pub const SCALE_RANGE: (f64, f64) = (1e-6, 1e9);
+/// Largest bias relative to the scale, `|c0| ≤ MAX_BIAS_RATIO · c1`.
+pub const MAX_BIAS_RATIO: f64 = 10.0;
+
+/// The first coefficient of `triad` that is finite but physically implausible
+/// (see the constants above), or `None`.
+pub fn implausible_field(triad: &TriadModel<f64>) -> Option<crate::ModelField> {
+    use crate::{Axis, ModelField};
+    let (lo, hi) = SCALE_RANGE;
+    let in_range = |v: f64| (lo..=hi).contains(&v);
+    for (axis, p) in [Axis::X, Axis::Y, Axis::Z]
+        .into_iter()
+        .zip(triad.axes.iter())
+    {
+        if !in_range(p.full_scale) {
+            return Some(ModelField::FullScale(axis));
+        }
+        let [c0, c1, c2, c3] = p.coefficients;
+        if !in_range(c1) {
+            return Some(ModelField::Coefficient(axis, 1));
+        }
+        if c0.abs() > MAX_BIAS_RATIO * c1 {
+            return Some(ModelField::Coefficient(axis, 0));
+        }
+        if c2.abs() > c1 {
+            return Some(ModelField::Coefficient(axis, 2));
+        }
+        if c3.abs() > c1 {
+            return Some(ModelField::Coefficient(axis, 3));
+        }
+    }
+    let n = &triad.non_orthogonality;
+    let m = &triad.misalignment;
+    let w = [
+        (n.w_xy, ModelField::NonOrthogonality("w_xy")),
+        (n.w_xz, ModelField::NonOrthogonality("w_xz")),
+        (n.w_yz, ModelField::NonOrthogonality("w_yz")),
+    ];
+    let angles = [
+        (m.alpha, ModelField::Misalignment("alpha")),
+        (m.beta, ModelField::Misalignment("beta")),
+        (m.gamma, ModelField::Misalignment("gamma")),
+    ];
+    w.into_iter()
+        .find(|(v, _)| v.abs() > MAX_NON_ORTHOGONALITY)
+        .or_else(|| {
+            angles
+                .into_iter()
+                .find(|(v, _)| v.abs() > MAX_MISALIGNMENT_DEG)
+        })
+        .map(|(_, field)| field)
+}
+
+/// Checks a model as the blob carries it: every coefficient finite, each axis
+/// monotonic, and every value plausible ([`implausible_field`]).
+pub fn validate(model: &ProbeModel<f64>) -> Result<(), BlobError> {
+    for (sensor, triad) in model.triads() {
+        if let Some(field) = triad.invalid_field().or_else(|| implausible_field(triad)) {
+            return Err(BlobError::InvalidCoefficient { sensor, field });
+        }
+    }
+    Ok(())
+}
+
+/// Checks a temperature model: usable ([`ThermalProbeModel::invalid_field`]) and
+/// plausible ([`implausible_field`]) at nine temperatures across its range.
+pub fn validate_thermal(model: &ThermalProbeModel<f64>) -> Result<(), BlobError> {
+    let rounded = |t: f64| libm::round(t).clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16;
+    if let Some(f) = model.invalid_field() {
+        return Err(BlobError::InvalidAtTemperature {
+            sensor: f.sensor,
+            field: f.field,
+            temp_c: rounded(f.temp),
+        });
+    }
+    for i in 0..=8u8 {
+        let tau = f64::from(i) / 4.0 - 1.0;
+        for (sensor, triad) in [
+            (Sensor::Accelerometer, &model.accelerometer),
+            (Sensor::Magnetometer, &model.magnetometer),
+        ] {
+            if let Some(field) = implausible_field(&triad.at_tau(tau)) {
+                return Err(BlobError::InvalidAtTemperature {
+                    sensor,
+                    field,
+                    temp_c: rounded(model.range.temp_of(tau)),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn validate_model(model: &CalibrationModel) -> Result<(), BlobError> {
+    match model {
+        CalibrationModel::Constant(m) => validate(m),
+        CalibrationModel::Thermal(t) => validate_thermal(t),
+    }
+}
+
+fn probe_id(id: &str) -> Result<heapless::String<PROBE_ID_CAPACITY>, BlobError> {
+    let mut s = heapless::String::new();
+    s.push_str(id).map_err(|_| BlobError::ProbeIdTooLong)?;
+    Ok(s)
+}
+
+impl Calibration {
+    /// A single-temperature calibration for probe `probe_id`.
+    pub fn new(probe_id: &str, fit_time: u64, model: ProbeModel<f64>) -> Result<Self, BlobError> {
+        validate(&model)?;
+        Ok(Self {
+            probe_id: self::probe_id(probe_id)?,
+            fit_time,
+            model: CalibrationModel::Constant(model),
+        })
+    }
+
+    /// A temperature-compensated calibration for probe `probe_id`. The drift terms
+    /// are rounded to `f32` here, as the blob stores them, so the calibration in
+    /// memory is the one the probe will run.
+    pub fn thermal(
+        probe_id: &str,
+        fit_time: u64,
+        model: &ThermalProbeModel<f64>,
+    ) -> Result<Self, BlobError> {
+        let model = ThermalProbeModel {
+            range: model.range,
+            accelerometer: v2::round_drift(&model.accelerometer),
+            magnetometer: v2::round_drift(&model.magnetometer),
+        };
+        validate_thermal(&model)?;
+        Ok(Self {
+            probe_id: self::probe_id(probe_id)?,
+            fit_time,
+            model: CalibrationModel::Thermal(model),
+        })
+    }
+
+    /// Writes the blob (format version 2) into `out`, returning its length. Refuses
+    /// an invalid model, so a blob that cannot be loaded is never written.
+    pub fn encode(&self, out: &mut [u8]) -> Result<usize, BlobError> {
+        validate_model(&self.model)?;
+        let (header, rest) = out
+            .split_at_mut_checked(HEADER_LEN)
+            .ok_or(BlobError::BufferTooSmall)?;
+        let mut w = v2::Writer::new(rest);
+        v2::write_head(&mut w, &self.probe_id, self.fit_time, self.model.range())?;
+        for (_, triad) in self.model.triads() {
+            v2::write_triad(&mut w, &triad)?;
+        }
+        let payload_len = w.len();
+        let total = HEADER_LEN + payload_len + CRC_LEN;
+        let oversized = BlobError::Oversized {
+            found: total,
+            max: MAX_BLOB_LEN,
+        };
+        if total > MAX_BLOB_LEN {
+            return Err(oversized);
+        }
+        let len16 = u16::try_from(payload_len).map_err(|_| oversized)?;
+        let mut h = [0u8; HEADER_LEN];
+        let (m, vl) = h.split_at_mut(4);
+        m.copy_from_slice(&MAGIC);
+        let (v, l) = vl.split_at_mut(2);
+        v.copy_from_slice(&FORMAT_VERSION.to_le_bytes());
+        l.copy_from_slice(&len16.to_le_bytes());
+        header.copy_from_slice(&h);
+        let body = out
+            .get(..HEADER_LEN + payload_len)
+            .ok_or(BlobError::BufferTooSmall)?;
+        let crc = crc32(body).to_le_bytes();
+        out.get_mut(HEADER_LEN + payload_len..total)
+            .ok_or(BlobError::BufferTooSmall)?
+            .copy_from_slice(&crc);
+        Ok(total)
+    }
+
+    /// The blob as a fixed-capacity byte vector.
+    pub fn to_bytes(&self) -> Result<heapless::Vec<u8, MAX_BLOB_LEN>, BlobError> {
+        let mut buf = [0u8; MAX_BLOB_LEN];
+        let n = self.encode(&mut buf)?;
+        let mut v = heapless::Vec::new();
+        v.extend_from_slice(buf.get(..n).ok_or(BlobError::BufferTooSmall)?)
+            .map_err(|_| BlobError::BufferTooSmall)?;
+        Ok(v)
+    }
+
+    /// The format version of a blob's bytes, when its header is there.
+    pub fn version_of(bytes: &[u8]) -> Option<u16> {
+        let v = bytes.get(4..6)?;
+        Some(u16::from_le_bytes([*v.first()?, *v.get(1)?]))
+    }
+
+    /// Reads and verifies a blob (version 1 or 2). Checks run in a fixed order
+    /// (size, magic, version, length, CRC, payload, coefficients), so each
+    /// corruption has one error.
+    pub fn decode(bytes: &[u8]) -> Result<Self, BlobError> {
+        let found = bytes.len();
+        if found > MAX_BLOB_LEN {
+            return Err(BlobError::Oversized {
+                found,
+                max: MAX_BLOB_LEN,
+            });
+        }
+        let truncated = |needed| BlobError::Truncated { needed, found };
+        let (header, rest) = bytes
+            .split_first_chunk::<HEADER_LEN>()
+            .ok_or(truncated(HEADER_LEN + CRC_LEN))?;
+        if found < HEADER_LEN + CRC_LEN {
+            return Err(truncated(HEADER_LEN + CRC_LEN));
+        }
+        let [m0, m1, m2, m3, v0, v1, l0, l1] = *header;
+        if [m0, m1, m2, m3] != MAGIC {
+            return Err(BlobError::BadMagic {
+                found: [m0, m1, m2, m3],
+            });
+        }
+        let version = u16::from_le_bytes([v0, v1]);
+        if !READ_VERSIONS.contains(&version) {
+            return Err(BlobError::UnknownVersion(version));
+        }
+        let payload_len = usize::from(u16::from_le_bytes([l0, l1]));
+        let expected = HEADER_LEN + payload_len + CRC_LEN;
+        if expected > found {
+            return Err(truncated(expected));
+        }
+        if expected < found {
+            return Err(BlobError::TrailingBytes { expected, found });
+        }
+        let (payload, crc_bytes) = rest
+            .split_at_checked(payload_len)
+            .ok_or(truncated(expected))?;
+        let stored = crc_bytes
+            .first_chunk::<CRC_LEN>()
+            .map(|c| u32::from_le_bytes(*c))
+            .ok_or(truncated(expected))?;
+        let computed = crc32(
+            bytes
+                .get(..HEADER_LEN + payload_len)
+                .ok_or(truncated(expected))?,
+        );
+        if stored != computed {
+            return Err(BlobError::BadCrc { stored, computed });
+        }
+        if version == 1 {
+            v1::decode_payload(payload)
+        } else {
+            decode_v2(payload)
+        }
+    }
+}
+
+/// A version-2 payload ([`v2`]).
+fn decode_v2(payload: &[u8]) -> Result<Calibration, BlobError> {
+    let mut r = v2::Reader::new(payload);
+    let n = usize::from(r.u8()?);
+    if n > PROBE_ID_CAPACITY {
+        return Err(BlobError::Malformed);
+    }
+    let id = core::str::from_utf8(r.take(n)?).map_err(|_| BlobError::Malformed)?;
+    let fit_time = r.u64()?;
+    let flags = r.u8()?;
+    let known = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER | v2::FLAG_TEMPERATURE;
+    if flags & !known != 0 {
+        return Err(BlobError::Malformed);
+    }
+    let has = |bit| flags & bit != 0;
+    let range = if has(v2::FLAG_TEMPERATURE) {
+        let min = f64::from_le_bytes(*r.take(8)?.first_chunk().ok_or(BlobError::Malformed)?);
+        let max = f64::from_le_bytes(*r.take(8)?.first_chunk().ok_or(BlobError::Malformed)?);
+        Some(TemperatureRange::new(min, max).map_err(|_| BlobError::Malformed)?)
+    } else {
+        None
+    };
+    let thermal = range.is_some();
+    let accelerometer = if has(v2::FLAG_ACCELEROMETER) {
+        Some(v2::read_triad(&mut r, thermal)?)
+    } else {
+        None
+    };
+    let magnetometer = if has(v2::FLAG_MAGNETOMETER) {
+        Some(v2::read_triad(&mut r, thermal)?)
+    } else {
+        None
+    };
+    if !r.is_done() {
+        return Err(BlobError::Malformed);
+    }
+    let (accelerometer, magnetometer) = match (accelerometer, magnetometer) {
+        (Some(a), Some(m)) => (a, m),
+        (Some(_), None) => return Err(BlobError::MissingTriad("an accelerometer")),
+        (None, Some(_)) => return Err(BlobError::MissingTriad("a magnetometer")),
+        (None, None) => return Err(BlobError::Malformed),
+    };
+    let model = match range {
+        Some(range) => {
+            let t = ThermalProbeModel {
+                range,
+                accelerometer,
+                magnetometer,
+            };
+            validate_thermal(&t)?;
+            CalibrationModel::Thermal(t)
+        }
+        None => {
+            let m = ProbeModel {
+                accelerometer: accelerometer.at_tau(0.0),
+                magnetometer: magnetometer.at_tau(0.0),
+            };
+            validate(&m)?;
+            CalibrationModel::Constant(m)
+        }
+    };
+    Ok(Calibration {
+        probe_id: probe_id(id)?,
+        fit_time,
+        model,
+    })
+}
