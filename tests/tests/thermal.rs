@@ -256,3 +256,170 @@ fn without_noise_the_thermal_fit_is_the_truth() {
     assert!(dg < 1e-7 && db < 1e-2 && da < 1e-4, "{dg} {db} {da}");
     assert!((thermal.fitted_dip_deg - 57.16).abs() < 1e-5);
 }
+
+/// Runs the `mwd-calib` binary; panics with its stderr when it fails.
+fn mwd_calib(args: &[&std::ffi::OsStr]) -> String {
+    let out = std::process::Command::new(mwd_acceptance::binary("mwd-calib"))
+        .args(args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "mwd-calib {args:?}: {err}");
+    err
+}
+
+/// Writes `readings` as a raw survey CSV (`id,gx,gy,gz,bx,by,bz,temp`).
+fn raw_csv(path: &Path, readings: &[Reading], extra: &[(f64, &Reading)]) {
+    let mut s = String::from("id,gx,gy,gz,bx,by,bz,temp\n");
+    let row = |s: &mut String, id: String, r: &Reading, temp: f64| {
+        s.push_str(&format!(
+            "{id},{:e},{:e},{:e},{:e},{:e},{:e},{temp}\n",
+            r.g.x, r.g.y, r.g.z, r.b.x, r.b.y, r.b.z
+        ));
+    };
+    for (i, r) in readings.iter().enumerate() {
+        row(&mut s, format!("R{i}"), r, r.temp);
+    }
+    for (i, (temp, r)) in extra.iter().enumerate() {
+        row(&mut s, format!("X{i}"), r, *temp);
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+/// `mwd-calib survey --json`'s rows: (inc, azi, qc.temp_range, qc.pass).
+fn surveyed(path: &Path, cal: &Path) -> Vec<(f64, f64, String, bool)> {
+    let out = path.with_extension("json");
+    mwd_calib(&[
+        "survey".as_ref(),
+        path.as_os_str(),
+        "--cal".as_ref(),
+        cal.as_os_str(),
+        "--json".as_ref(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    let rows: serde_json::Value = serde_json::from_slice(&std::fs::read(out).unwrap()).unwrap();
+    rows.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            (
+                r["inc"].as_f64().unwrap(),
+                r["azi"].as_f64().unwrap(),
+                r["qc"]["temp_range"].as_str().unwrap_or("").to_string(),
+                r["qc"]["pass"].as_bool().unwrap(),
+            )
+        })
+        .collect()
+}
+
+fn worst_of(rows: &[(f64, f64, String, bool)], readings: &[Reading]) -> (f64, f64) {
+    rows.iter()
+        .zip(readings)
+        .fold((0.0_f64, 0.0_f64), |(wi, wa), (s, r)| {
+            (
+                wi.max((s.0 - r.actual.inclination).abs()),
+                wa.max(angle_difference(s.1, r.actual.azimuth).abs()),
+            )
+        })
+}
+
+/// The product path: `simulate --temps` → `fit` (a format-2 blob with the
+/// temperature model) → `survey --cal` at each row's temperature, against the
+/// truth's orientations. A blob fitted at one plateau (50 °C), the best a
+/// single-temperature calibration can do, is the control. Rows beyond the
+/// calibrated range are clamped and flagged `temp-range`.
+#[test]
+fn the_thermal_blob_surveys_between_plateaus_through_the_cli() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let truth_path = fixtures().join("thermal-truth.toml");
+    let truth = ThermalTruth::read(&truth_path).unwrap();
+    let os = |s: &str| std::ffi::OsString::from(s);
+    let stand = d.join("oven.csv");
+    let one = d.join("at50.csv");
+    for (out, temps, seed) in [(&stand, "0,50,100,150", "5"), (&one, "50", "6")] {
+        mwd_calib(&[
+            &os("simulate"),
+            &os("--truth"),
+            truth_path.as_os_str(),
+            &os("--temps"),
+            &os(temps),
+            &os("--seed"),
+            &os(seed),
+            &os("-o"),
+            out.as_os_str(),
+        ]);
+    }
+    let (thermal_cal, plain_cal) = (d.join("oven.cal"), d.join("at50.cal"));
+    let said = mwd_calib(&[
+        &os("fit"),
+        stand.as_os_str(),
+        &os("-o"),
+        thermal_cal.as_os_str(),
+    ]);
+    assert!(
+        said.contains("format version 2, temperature model"),
+        "{said}"
+    );
+    mwd_calib(&[
+        &os("fit"),
+        one.as_os_str(),
+        &os("-o"),
+        plain_cal.as_os_str(),
+    ]);
+    assert_eq!(std::fs::read(&thermal_cal).unwrap()[4], 2);
+
+    let single = readings(&truth, 320, 1, 91);
+    let means = readings(&truth, 320, AVERAGED, 91);
+    let mut figures = Vec::new();
+    for (what, rs) in [("single readings", &single), ("10-sample means", &means)] {
+        let path = d.join(format!("{}.csv", what.replace(' ', "-")));
+        // Two rows beyond the range: the first reading, read at −20 and 170 °C.
+        raw_csv(&path, rs, &[(-20.0, &rs[0]), (170.0, &rs[0])]);
+        let th = surveyed(&path, &thermal_cal);
+        let pl = surveyed(&path, &plain_cal);
+        assert_eq!(th.len(), rs.len() + 2);
+        for (i, r) in th.iter().enumerate() {
+            let want = match i.checked_sub(rs.len()) {
+                None => "pass",
+                Some(0) => "below",
+                Some(_) => "above",
+            };
+            assert_eq!(r.2, want, "row {i}");
+            if want != "pass" {
+                assert!(!r.3, "a clamped row must fail QC");
+            }
+        }
+        assert!(
+            pl.iter().all(|r| r.2.is_empty()),
+            "a constant blob has no temp flag"
+        );
+        let floor = worst(rs, |t| truth.model.at(t).0);
+        let fitted = worst_of(&th, rs);
+        let plain = worst_of(&pl, rs);
+        eprintln!(
+            "CLI, 320 orientations, {what}:\n  true model (noise floor):        max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°\n  thermal blob (survey --cal):     max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°\n  single-temperature blob (50 °C): max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°",
+            floor.0, floor.1, fitted.0, fitted.1, plain.0, plain.1
+        );
+        figures.push((floor, fitted, plain));
+    }
+    let (floor, fitted, _) = figures[0];
+    assert!(
+        fitted.0 <= 1.5 * floor.0,
+        "INC {fitted:?} vs floor {floor:?}"
+    );
+    assert!(
+        fitted.1 <= 1.5 * floor.1,
+        "AZ {fitted:?} vs floor {floor:?}"
+    );
+    let (_, fitted, plain) = figures[1];
+    assert!(
+        plain.0 >= 5.0 * fitted.0,
+        "INC {plain:?} vs thermal {fitted:?}"
+    );
+    assert!(
+        plain.1 >= 5.0 * fitted.1,
+        "AZ {plain:?} vs thermal {fitted:?}"
+    );
+}
