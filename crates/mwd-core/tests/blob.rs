@@ -703,3 +703,46 @@ fn drift_terms_are_rounded_to_f32_when_the_calibration_is_made() {
     let back = Calibration::decode(&made.to_bytes().unwrap()).unwrap();
     assert_eq!(bits(&back), bits(&made));
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(5_000))]
+
+    /// The probe's single-temperature decoder agrees with the full one on every
+    /// input: the same calibration, the same error, and a temperature model
+    /// refused as one.
+    #[test]
+    fn the_single_temperature_decoder_agrees_with_the_full_one(case in sealed_strategy(), flip in any::<usize>()) {
+        use mwd_core::blob::{SingleTemperature, SingleTemperatureError};
+        let mut blob = match &case {
+            Sealed::Valid(cal) | Sealed::Mutated(cal, _) => cal.to_bytes().unwrap().to_vec(),
+            Sealed::Random(payload) => seal(payload),
+        };
+        if let Sealed::Mutated(_, edits) = &case {
+            let payload_len = blob.len() - HEADER_LEN - CRC_LEN;
+            for &(i, v) in edits {
+                blob[HEADER_LEN + i % payload_len] = v;
+            }
+            blob = reseal(blob);
+        }
+        // And now and then an unsealed flip, for the container errors.
+        if flip % 7 == 0 {
+            let i = flip % blob.len();
+            blob[i] ^= 1;
+        }
+        match (Calibration::decode(&blob), SingleTemperature::decode(&blob)) {
+            (Ok(full), Ok(single)) => {
+                prop_assert_eq!(full.model.constant(), Some(&single.model));
+                prop_assert_eq!(full.probe_id, single.probe_id);
+                prop_assert_eq!(full.fit_time, single.fit_time);
+            }
+            (Ok(full), Err(SingleTemperatureError::TemperatureModel)) => {
+                prop_assert!(full.model.range().is_some());
+            }
+            (Err(e), Err(SingleTemperatureError::Blob(f))) => prop_assert_eq!(e, f),
+            // The full decoder validates a temperature model the single one never
+            // builds.
+            (Err(_), Err(SingleTemperatureError::TemperatureModel)) => {}
+            (a, b) => prop_assert!(false, "{a:?} vs {b:?}"),
+        }
+    }
+}

@@ -1,7 +1,9 @@
 //! Bounded fuzzing of the blob decoder (`Calibration::decode`), run by `cargo test`:
 //! the seed corpus `fixtures/fuzz/blob/` (made by `fixtures/fuzz/make_corpus.py`)
 //! first, then 256 random mutations of it. Every input is refused with an error that
-//! says something, or accepted and re-encodes to the very same bytes.
+//! says something, or accepted and re-encodes to the very same bytes (a version-1
+//! blob, which is re-encoded as version 2, to one that decodes to the same
+//! calibration).
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -21,7 +23,13 @@ fn check(bytes: &[u8]) -> Result<bool, TestCaseError> {
             let again = cal
                 .to_bytes()
                 .map_err(|e| TestCaseError::fail(e.to_string()))?;
-            prop_assert_eq!(again.as_slice(), bytes, "accepted but re-encodes otherwise");
+            if Calibration::version_of(bytes) == Some(1) {
+                let back = Calibration::decode(&again)
+                    .map_err(|e| TestCaseError::fail(e.to_string()))?;
+                prop_assert_eq!(back, cal, "a version-1 blob changes when re-encoded");
+            } else {
+                prop_assert_eq!(again.as_slice(), bytes, "accepted but re-encodes otherwise");
+            }
             Ok(true)
         }
         Err(e) => {
@@ -35,7 +43,8 @@ fn check(bytes: &[u8]) -> Result<bool, TestCaseError> {
 fn the_blob_corpus_is_refused_except_its_valid_files() {
     for (name, bytes) in corpus("blob") {
         let accepted = check(&bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert_eq!(accepted, name.starts_with("valid-"), "{name}");
+        let valid = name.starts_with("valid-") || name == "v1-probe.cal";
+        assert_eq!(accepted, valid, "{name}");
     }
 }
 

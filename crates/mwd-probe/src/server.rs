@@ -3,7 +3,7 @@
 
 use crate::config::{ConfigError, ProbeConfig};
 use crate::positioner::Positioner;
-use mwd_core::blob::Calibration;
+use mwd_core::blob::{SingleTemperature, SingleTemperatureError};
 use mwd_core::filter::LimitConfig;
 use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{ProbeCorrection, ProbeModel, ReferenceField, Survey};
@@ -12,6 +12,32 @@ use mwd_hal::link::{
     Streamed, SurveyMsg,
 };
 use mwd_hal::RawSample;
+
+/// The blob's model as the probe runs it (`f32`) and its probe id, checked. Not
+/// inlined: the `f64` calibration lives only in this frame.
+#[inline(never)]
+fn verified_model(bytes: &[u8]) -> Result<(ProbeModel<f32>, heapless::String<32>), LoadError> {
+    // The probe reads no temperature yet: it cannot run a temperature model, and
+    // running its mid-range values would look right and be wrong.
+    let mut cal = SingleTemperature {
+        probe_id: heapless::String::new(),
+        fit_time: 0,
+        model: ProbeModel::identity(),
+    };
+    cal.decode_into(bytes).map_err(|e| match e {
+        SingleTemperatureError::Blob(e) => LoadError::Blob(e),
+        SingleTemperatureError::TemperatureModel => LoadError::TemperatureModel,
+    })?;
+    // The blob was checked in f64; the probe runs it in f32, where a coefficient
+    // can overflow to infinity or a full scale underflow to zero.
+    let model: ProbeModel<f32> = cal.model.cast();
+    if let Some((sensor, field)) = model.invalid_field() {
+        return Err(mwd_core::blob::BlobError::InvalidCoefficient { sensor, field }.into());
+    }
+    let mut id = heapless::String::new();
+    let _ = id.push_str(&cal.probe_id);
+    Ok((model, id))
+}
 
 /// Why a calibration was not loaded.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,30 +125,26 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
 
     /// Verifies `bytes` as a blob and, only if it is good, makes it the calibration.
     pub fn load_calibration(&mut self, bytes: &[u8]) -> Result<(), LoadError> {
-        let cal = Calibration::decode(bytes)?;
-        let mut copy = BlobBytes::new();
-        copy.extend_from_slice(bytes)
-            .map_err(|_| mwd_core::blob::BlobError::Oversized {
+        if bytes.len() > mwd_hal::link::LINK_BLOB_CAPACITY {
+            return Err(mwd_core::blob::BlobError::Oversized {
                 found: bytes.len(),
                 max: mwd_hal::link::LINK_BLOB_CAPACITY,
-            })?;
-        // The probe has no temperature reading yet: it cannot run a temperature
-        // model, and running its mid-range values would look right and be wrong.
-        let model = cal.model.constant().ok_or(LoadError::TemperatureModel)?;
-        let mut id = heapless::String::new();
-        let _ = id.push_str(&cal.probe_id);
-        // The blob was checked in f64; the probe runs it in f32, where a coefficient
-        // can overflow to infinity or a full scale underflow to zero.
-        let model: ProbeModel<f32> = model.cast();
-        if let Some((sensor, field)) = model.invalid_field() {
-            return Err(mwd_core::blob::BlobError::InvalidCoefficient { sensor, field }.into());
+            }
+            .into());
         }
+        let (model, id) = verified_model(bytes)?;
         // Everything is checked: swap in.
         self.pipeline.set_correction(ProbeCorrection::new(&model));
         let (g, b) = self.calibrated_limits;
         self.pipeline.set_limits(g, b);
         self.pipeline.reset();
-        self.blob = Some((copy, id));
+        // In place: the old blob's buffer takes the new bytes (no second 512-byte
+        // copy on the stack).
+        let (blob, probe_id) = self.blob.get_or_insert_with(Default::default);
+        blob.clear();
+        // Cannot fail: the length was checked above.
+        let _ = blob.extend_from_slice(bytes);
+        *probe_id = id;
         Ok(())
     }
 

@@ -404,64 +404,158 @@ impl Calibration {
     /// (size, magic, version, length, CRC, payload, coefficients), so each
     /// corruption has one error.
     pub fn decode(bytes: &[u8]) -> Result<Self, BlobError> {
-        let found = bytes.len();
-        if found > MAX_BLOB_LEN {
-            return Err(BlobError::Oversized {
-                found,
-                max: MAX_BLOB_LEN,
-            });
-        }
-        let truncated = |needed| BlobError::Truncated { needed, found };
-        let (header, rest) = bytes
-            .split_first_chunk::<HEADER_LEN>()
-            .ok_or(truncated(HEADER_LEN + CRC_LEN))?;
-        if found < HEADER_LEN + CRC_LEN {
-            return Err(truncated(HEADER_LEN + CRC_LEN));
-        }
-        let [m0, m1, m2, m3, v0, v1, l0, l1] = *header;
-        if [m0, m1, m2, m3] != MAGIC {
-            return Err(BlobError::BadMagic {
-                found: [m0, m1, m2, m3],
-            });
-        }
-        let version = u16::from_le_bytes([v0, v1]);
-        if !READ_VERSIONS.contains(&version) {
-            return Err(BlobError::UnknownVersion(version));
-        }
-        let payload_len = usize::from(u16::from_le_bytes([l0, l1]));
-        let expected = HEADER_LEN + payload_len + CRC_LEN;
-        if expected > found {
-            return Err(truncated(expected));
-        }
-        if expected < found {
-            return Err(BlobError::TrailingBytes { expected, found });
-        }
-        let (payload, crc_bytes) = rest
-            .split_at_checked(payload_len)
-            .ok_or(truncated(expected))?;
-        let stored = crc_bytes
-            .first_chunk::<CRC_LEN>()
-            .map(|c| u32::from_le_bytes(*c))
-            .ok_or(truncated(expected))?;
-        let computed = crc32(
-            bytes
-                .get(..HEADER_LEN + payload_len)
-                .ok_or(truncated(expected))?,
-        );
-        if stored != computed {
-            return Err(BlobError::BadCrc { stored, computed });
-        }
+        let (version, payload) = open(bytes)?;
         if version == 1 {
-            v1::decode_payload(payload)
+            let (probe_id, fit_time, model) = v1::decode_payload(payload)?;
+            Ok(Calibration {
+                probe_id,
+                fit_time,
+                model: CalibrationModel::Constant(model),
+            })
         } else {
             decode_v2(payload)
         }
     }
 }
 
-/// A version-2 payload ([`v2`]).
-fn decode_v2(payload: &[u8]) -> Result<Calibration, BlobError> {
-    let mut r = v2::Reader::new(payload);
+/// The container checks every decoder shares (size, magic, version, length, CRC):
+/// the format version and the payload.
+fn open(bytes: &[u8]) -> Result<(u16, &[u8]), BlobError> {
+    let found = bytes.len();
+    if found > MAX_BLOB_LEN {
+        return Err(BlobError::Oversized {
+            found,
+            max: MAX_BLOB_LEN,
+        });
+    }
+    let truncated = |needed| BlobError::Truncated { needed, found };
+    let (header, rest) = bytes
+        .split_first_chunk::<HEADER_LEN>()
+        .ok_or(truncated(HEADER_LEN + CRC_LEN))?;
+    if found < HEADER_LEN + CRC_LEN {
+        return Err(truncated(HEADER_LEN + CRC_LEN));
+    }
+    let [m0, m1, m2, m3, v0, v1, l0, l1] = *header;
+    if [m0, m1, m2, m3] != MAGIC {
+        return Err(BlobError::BadMagic {
+            found: [m0, m1, m2, m3],
+        });
+    }
+    let version = u16::from_le_bytes([v0, v1]);
+    if !READ_VERSIONS.contains(&version) {
+        return Err(BlobError::UnknownVersion(version));
+    }
+    let payload_len = usize::from(u16::from_le_bytes([l0, l1]));
+    let expected = HEADER_LEN + payload_len + CRC_LEN;
+    if expected > found {
+        return Err(truncated(expected));
+    }
+    if expected < found {
+        return Err(BlobError::TrailingBytes { expected, found });
+    }
+    let (payload, crc_bytes) = rest
+        .split_at_checked(payload_len)
+        .ok_or(truncated(expected))?;
+    let stored = crc_bytes
+        .first_chunk::<CRC_LEN>()
+        .map(|c| u32::from_le_bytes(*c))
+        .ok_or(truncated(expected))?;
+    let computed = crc32(
+        bytes
+            .get(..HEADER_LEN + payload_len)
+            .ok_or(truncated(expected))?,
+    );
+    if stored != computed {
+        return Err(BlobError::BadCrc { stored, computed });
+    }
+    Ok((version, payload))
+}
+
+/// A single-temperature calibration, decoded without building a temperature
+/// model: the probe's path while it reads no temperature (a smaller stack and
+/// image than [`Calibration::decode`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SingleTemperature {
+    /// The probe's serial or id.
+    pub probe_id: heapless::String<PROBE_ID_CAPACITY>,
+    /// Fit time, Unix seconds.
+    pub fit_time: u64,
+    /// The correction.
+    pub model: ProbeModel<f64>,
+}
+
+/// Why [`SingleTemperature::decode`] refused a blob.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum SingleTemperatureError {
+    /// The blob did not verify.
+    #[error(transparent)]
+    Blob(#[from] BlobError),
+    /// The blob verifies as far as read, but holds a temperature model.
+    #[error("the blob holds a temperature model")]
+    TemperatureModel,
+}
+
+impl SingleTemperature {
+    /// Reads and verifies a single-temperature blob (version 1, or version 2
+    /// without a temperature range); the same checks as [`Calibration::decode`].
+    pub fn decode(bytes: &[u8]) -> Result<Self, SingleTemperatureError> {
+        let mut cal = Self {
+            probe_id: heapless::String::new(),
+            fit_time: 0,
+            model: ProbeModel::identity(),
+        };
+        cal.decode_into(bytes)?;
+        Ok(cal)
+    }
+
+    /// [`SingleTemperature::decode`] into `self`, in place (the probe's path: no
+    /// second copy of the model on its stack). On an error `self` holds a partial
+    /// decode and must not be used.
+    pub fn decode_into(&mut self, bytes: &[u8]) -> Result<(), SingleTemperatureError> {
+        let (version, payload) = open(bytes)?;
+        if version == 1 {
+            let (probe_id, fit_time, model) = v1::decode_payload(payload)?;
+            *self = Self {
+                probe_id,
+                fit_time,
+                model,
+            };
+            Ok(())
+        } else {
+            self.read_v2(payload)
+        }
+    }
+
+    /// A version-2 payload without a temperature range. Not inlined, so the
+    /// probe's stack holds one decoder's locals at a time.
+    #[inline(never)]
+    fn read_v2(&mut self, payload: &[u8]) -> Result<(), SingleTemperatureError> {
+        let mut r = v2::Reader::new(payload);
+        let (id, fit_time, flags) = read_head(&mut r)?;
+        if flags & v2::FLAG_TEMPERATURE != 0 {
+            return Err(SingleTemperatureError::TemperatureModel);
+        }
+        let both = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER;
+        if flags & both != both {
+            return Err(missing_triad(flags).into());
+        }
+        v2::read_constant_triad_into(&mut r, &mut self.model.accelerometer)?;
+        v2::read_constant_triad_into(&mut r, &mut self.model.magnetometer)?;
+        if !r.is_done() {
+            return Err(BlobError::Malformed.into());
+        }
+        validate(&self.model)?;
+        self.probe_id.clear();
+        self.probe_id
+            .push_str(id)
+            .map_err(|_| BlobError::ProbeIdTooLong)?;
+        self.fit_time = fit_time;
+        Ok(())
+    }
+}
+
+/// The identity fields and the flags of a version-2 payload, checked.
+fn read_head<'a>(r: &mut v2::Reader<'a>) -> Result<(&'a str, u64, u8), BlobError> {
     let n = usize::from(r.u8()?);
     if n > PROBE_ID_CAPACITY {
         return Err(BlobError::Malformed);
@@ -473,6 +567,25 @@ fn decode_v2(payload: &[u8]) -> Result<Calibration, BlobError> {
     if flags & !known != 0 {
         return Err(BlobError::Malformed);
     }
+    Ok((id, fit_time, flags))
+}
+
+/// The error for a payload that lacks a triad.
+fn missing_triad(flags: u8) -> BlobError {
+    match (
+        flags & v2::FLAG_ACCELEROMETER != 0,
+        flags & v2::FLAG_MAGNETOMETER != 0,
+    ) {
+        (true, false) => BlobError::MissingTriad("an accelerometer"),
+        (false, true) => BlobError::MissingTriad("a magnetometer"),
+        _ => BlobError::Malformed,
+    }
+}
+
+/// A version-2 payload ([`v2`]).
+fn decode_v2(payload: &[u8]) -> Result<Calibration, BlobError> {
+    let mut r = v2::Reader::new(payload);
+    let (id, fit_time, flags) = read_head(&mut r)?;
     let has = |bit| flags & bit != 0;
     let range = if has(v2::FLAG_TEMPERATURE) {
         let min = f64::from_le_bytes(*r.take(8)?.first_chunk().ok_or(BlobError::Malformed)?);
@@ -495,11 +608,8 @@ fn decode_v2(payload: &[u8]) -> Result<Calibration, BlobError> {
     if !r.is_done() {
         return Err(BlobError::Malformed);
     }
-    let (accelerometer, magnetometer) = match (accelerometer, magnetometer) {
-        (Some(a), Some(m)) => (a, m),
-        (Some(_), None) => return Err(BlobError::MissingTriad("an accelerometer")),
-        (None, Some(_)) => return Err(BlobError::MissingTriad("a magnetometer")),
-        (None, None) => return Err(BlobError::Malformed),
+    let (Some(accelerometer), Some(magnetometer)) = (accelerometer, magnetometer) else {
+        return Err(missing_triad(flags));
     };
     let model = match range {
         Some(range) => {

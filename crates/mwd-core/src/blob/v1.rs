@@ -4,7 +4,7 @@
 //! `c0…c3`, then `w_xy`, `w_xz`, `w_yz`, then α, β, γ in degrees, every number an
 //! `f64`. Read, never written: a version-1 blob is a single-temperature model.
 
-use super::{validate, BlobError, Calibration, CalibrationModel, PROBE_ID_CAPACITY};
+use super::{validate, BlobError, PROBE_ID_CAPACITY};
 use crate::ProbeModel;
 use serde::Deserialize;
 
@@ -30,8 +30,13 @@ const fn varint_len(mut v: u64) -> usize {
 /// non-orthogonality terms and three angles.
 const MODEL_F64S: usize = 2 * (3 * 5 + 3 + 3);
 
-/// Decodes and checks a version-1 payload.
-pub(super) fn decode_payload(payload: &[u8]) -> Result<Calibration, BlobError> {
+/// A version-1 payload's probe id, fit time and model.
+pub(super) type Decoded = (heapless::String<PROBE_ID_CAPACITY>, u64, ProbeModel<f64>);
+
+/// Decodes and checks a version-1 payload. Not inlined, so the probe's stack holds
+/// one decoder's locals at a time.
+#[inline(never)]
+pub(super) fn decode_payload(payload: &[u8]) -> Result<Decoded, BlobError> {
     let (p, left): (Payload, _) =
         postcard::take_from_bytes(payload).map_err(|_| BlobError::Malformed)?;
     if !left.is_empty() {
@@ -47,9 +52,5 @@ pub(super) fn decode_payload(payload: &[u8]) -> Result<Calibration, BlobError> {
     if payload.len() != varint_len(id as u64) + id + varint_len(p.fit_time) + MODEL_F64S * 8 {
         return Err(BlobError::Malformed);
     }
-    Ok(Calibration {
-        probe_id: p.probe_id,
-        fit_time: p.fit_time,
-        model: CalibrationModel::Constant(p.model),
-    })
+    Ok((p.probe_id, p.fit_time, p.model))
 }

@@ -258,6 +258,35 @@ pub fn write_triad(w: &mut Writer<'_>, t: &ThermalTriadModel<f64>) -> Result<(),
     Ok(())
 }
 
+/// Reads one triad of a payload without a temperature range (every degree 0)
+/// into `t`, in place (the probe's stack holds no second copy).
+pub fn read_constant_triad_into(
+    r: &mut Reader<'_>,
+    t: &mut crate::TriadModel<f64>,
+) -> Result<(), BlobError> {
+    for a in t.axes.iter_mut() {
+        a.full_scale = r.f64()?;
+    }
+    for a in t.axes.iter_mut() {
+        for c in a.coefficients.iter_mut() {
+            *c = r.f64()?;
+        }
+    }
+    let n = &mut t.non_orthogonality;
+    for w in [&mut n.w_xy, &mut n.w_xz, &mut n.w_yz] {
+        *w = r.f64()?;
+    }
+    let m = &mut t.misalignment;
+    for angle in [&mut m.alpha, &mut m.beta, &mut m.gamma] {
+        *angle = r.f64()?;
+    }
+    let deg: [u8; 6] = r.array()?;
+    if deg != [0; 6] {
+        return Err(BlobError::Malformed);
+    }
+    Ok(())
+}
+
 /// Reads one triad; `thermal` says whether drift terms are allowed.
 pub fn read_triad(r: &mut Reader<'_>, thermal: bool) -> Result<ThermalTriadModel<f64>, BlobError> {
     let fs = [r.f64()?, r.f64()?, r.f64()?];
