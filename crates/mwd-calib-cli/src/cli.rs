@@ -29,6 +29,11 @@ enum Command {
     Msa(Box<cmd::msa::MsaArgs>),
     /// Make the survey CSV of a simulated well with drill-string interference.
     SimulateWell(cmd::simulate_well::SimulateWellArgs),
+    /// Field (roll) calibration from shots at unknown orientations: fit the
+    /// corrections, report the shots before and after, write the blob.
+    FieldCal(Box<cmd::field_cal::FieldCalArgs>),
+    /// Make a shots CSV for field-cal from a sensor-error truth.
+    SimulateShots(cmd::simulate_shots::SimulateShotsArgs),
     /// Talk to a probe (or mwd-probe-sim) over a serial port.
     Probe(cmd::probe::ProbeArgs),
     /// Print the contents of a coefficient blob.
@@ -51,6 +56,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Simulate(a) => cmd::simulate::run_with_temps(a),
         Command::Msa(a) => cmd::msa::run(a),
         Command::SimulateWell(a) => cmd::simulate_well::run(a),
+        Command::FieldCal(a) => cmd::field_cal::run(a),
+        Command::SimulateShots(a) => cmd::simulate_shots::run(a),
         Command::Inspect(a) => cmd::inspect::run(a),
         Command::Filter(c) => cmd::filter::run(c),
         Command::Pack(a) => cmd::pack::run(a),

@@ -13,6 +13,8 @@
 //!   stand designs.
 //! - [`thermal_truth`]: a truth that drifts with temperature, and multi-plateau
 //!   stand runs simulated from it.
+//! - [`field_cal`]: field (roll) calibration from shots at unknown orientations,
+//!   and shot sets simulated from a truth.
 //! - [`msa`]: multi-station analysis of downhole surveys (and short collar);
 //!   [`well_sim`] simulates a well to test it.
 //! - [`raw_csv`] and [`input`]: CSV input whose errors name file, line and column.
@@ -39,6 +41,7 @@
 )]
 
 pub mod certificate;
+pub mod field_cal;
 pub mod fit;
 pub mod input;
 pub mod msa;

@@ -2,6 +2,7 @@
 //! holds the top-level parser and hands each subcommand to its module here.
 
 pub mod certificate;
+pub mod field_cal;
 pub mod filter;
 pub mod fit;
 pub mod fit_thermal;
@@ -10,6 +11,7 @@ pub mod msa;
 pub mod pack;
 pub mod probe;
 pub mod simulate;
+pub mod simulate_shots;
 pub mod simulate_well;
 pub mod survey;
 

@@ -30,7 +30,7 @@
 mod cost;
 mod design;
 mod error;
-mod layout;
+pub(crate) mod layout;
 pub(crate) mod optimize;
 mod result;
 mod start;

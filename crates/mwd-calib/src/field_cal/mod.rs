@@ -1,0 +1,848 @@
+//! Field (roll) calibration: the probe's sensor model from shots at orientations
+//! nobody measured (DESIGN.md "Field calibration").
+//!
+//! A probe is pointed in a few directions and rolled about its axis in some of
+//! them. Without a stand's angles, what identifies the model is constancy: every
+//! corrected |G| is 1 g and every |B| the local total (bias, scale and
+//! non-orthogonality of each triad, the paper's Q1); the dip is the same in every
+//! shot (the magnetometer's alignment to the accelerometer); and within a roll
+//! run the tool axis points one way (the alignment of both triads to the tool
+//! axis). The model is the stand fit's [`ProbeModel`], so the result is the same
+//! blob.
+//!
+//! [`fit`] checks the shot set first (module `design`), starts from a closed-form
+//! ellipsoid fit per triad (`start`), then solves the maximum-likelihood problem
+//! of `problem` (every shot's orientation an unknown) with the stand fit's
+//! Levenberg–Marquardt; its Jacobian gives σ per parameter and the final
+//! identifiability verdict. `quality` scores the shots before and after;
+//! [`shots`] reads the shots CSV and [`simulate`] makes shot sets from a truth.
+//!
+//! Jacobian and covariance matrices are indexed directly: every index is bounded
+//! by the dimensions the same function gave the matrix, never by input data.
+#![allow(clippy::indexing_slicing)]
+
+mod design;
+mod problem;
+mod quality;
+pub mod shots;
+pub mod simulate;
+mod start;
+
+pub use design::{MIN_ROLL_ARC_DEG, MIN_RUN_SHOTS, MIN_SHOTS, MIN_THICKNESS};
+pub use quality::{Anomaly, RunQuality, ShotQuality, Spread, Stats, Uniformity};
+
+use crate::fit::layout::{normalizing_scale, Layout};
+use crate::fit::optimize::levenberg_marquardt;
+use crate::fit::{mounting_warning, Parameter};
+use mwd_core::blob::Sensor;
+use mwd_core::{ModelField, ProbeModel, TriadCorrection, TriadModel, Vec3};
+use nalgebra::{DMatrix, Matrix3};
+use problem::{Problem, RunSlot, Slot};
+use serde::{Serialize, Serializer};
+use std::fmt;
+
+/// One shot: the raw readings at one orientation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shot {
+    /// The shot's id (`id` column), if it has one.
+    pub id: Option<String>,
+    /// The roll run it belongs to (`run` column); `None` for an independent shot.
+    pub run: Option<String>,
+    /// Raw accelerometer reading, tool frame, nominal g.
+    pub g_raw: Vec3<f64>,
+    /// Raw magnetometer reading, tool frame, nominal nT.
+    pub b_raw: Vec3<f64>,
+    /// Temperature, °C, if given.
+    pub temp: Option<f64>,
+    /// The shot's line in its file, if it came from one.
+    pub line: Option<u64>,
+}
+
+impl Shot {
+    /// What names the shot in messages: its id, else its line.
+    pub fn name(&self) -> String {
+        match (&self.id, self.line) {
+            (Some(id), _) => id.clone(),
+            (None, Some(l)) => format!("line {l}"),
+            (None, None) => "?".into(),
+        }
+    }
+}
+
+/// The local field, as far as it is known.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Reference {
+    /// Total field, nT: fixes the magnetometer's scale. Without it the scale is the
+    /// sensor's nominal one (mean axis gain 1) and the total is estimated.
+    pub b_total: Option<f64>,
+    /// Dip, degrees: the fit always estimates the local dip; a reference is
+    /// compared with it.
+    pub dip: Option<f64>,
+}
+
+/// How to fit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FieldCalOptions {
+    /// Linearization order, 1…3.
+    pub order: usize,
+    /// Accelerometer noise of one shot, g per axis (weights its residuals).
+    pub accel_sigma_g: f64,
+    /// Magnetometer noise of one shot, nT per axis.
+    pub mag_sigma_nt: f64,
+    /// Levenberg–Marquardt iteration limit.
+    pub max_iters: u64,
+    /// Largest RMS pointing spread of a run after correction, degrees, for the
+    /// fit to be plausible.
+    pub max_spread_deg: f64,
+    /// Largest σ accepted per kind of parameter: beyond it the shot set does not
+    /// determine the model.
+    pub limits: SigmaLimits,
+}
+
+impl Default for FieldCalOptions {
+    fn default() -> Self {
+        Self {
+            order: 1,
+            accel_sigma_g: 1e-4,
+            mag_sigma_nt: 20.0,
+            max_iters: 200,
+            max_spread_deg: 0.5,
+            limits: SigmaLimits::default(),
+        }
+    }
+}
+
+/// Largest σ a parameter may have for the shot set to determine it. The defaults
+/// are the ISCWSA MWD error model's standard 1σ terms (Williamson, SPE-67616;
+/// DESIGN.md "Calibration certificate"): a calibration less certain than the
+/// model every well plan assumes is refused. Non-orthogonality and dip have no
+/// ISCWSA term; their limits are of the same angular size (1e-3 ≈ 0.06°, 0.1°).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SigmaLimits {
+    /// Misalignment angles, degrees (MX, MY: 0.1°).
+    pub angle_deg: f64,
+    /// Non-orthogonality terms.
+    pub non_orthogonality: f64,
+    /// Accelerometer scale `c1`, relative (ASXY, ASZ: 5e-4).
+    pub accel_relative_scale: f64,
+    /// Magnetometer scale `c1`, relative (MSXY, MSZ: 1.6e-3).
+    pub mag_relative_scale: f64,
+    /// Accelerometer bias, g (ABXY, ABZ: 0.004 m/s²).
+    pub accel_bias_g: f64,
+    /// Magnetometer bias, nT (MBXY, MBZ: 70 nT).
+    pub mag_bias_nt: f64,
+    /// The local dip, degrees.
+    pub dip_deg: f64,
+}
+
+impl Default for SigmaLimits {
+    fn default() -> Self {
+        Self {
+            angle_deg: 0.1,
+            non_orthogonality: 1e-3,
+            accel_relative_scale: 5e-4,
+            mag_relative_scale: 1.6e-3,
+            accel_bias_g: 0.004 / 9.806_65,
+            mag_bias_nt: 70.0,
+            dip_deg: 0.1,
+        }
+    }
+}
+
+/// A parameter of the field calibration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldParameter {
+    /// A triad's model parameter.
+    Triad {
+        /// The triad.
+        sensor: Sensor,
+        /// The parameter, named as in the stand fit.
+        parameter: Parameter,
+    },
+    /// The local dip, degrees.
+    Dip,
+}
+
+impl fmt::Display for FieldParameter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FieldParameter::Triad { sensor, parameter } => write!(f, "{sensor} {parameter}"),
+            FieldParameter::Dip => f.write_str("dip_deg"),
+        }
+    }
+}
+
+impl Serialize for FieldParameter {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl FieldParameter {
+    /// The unit of its value.
+    pub fn unit(self) -> &'static str {
+        match self {
+            FieldParameter::Triad { sensor, parameter } => parameter.unit(sensor),
+            FieldParameter::Dip => "°",
+        }
+    }
+
+    /// What shots would determine it better.
+    pub fn advice(self) -> &'static str {
+        use Parameter as P;
+        match self {
+            FieldParameter::Triad {
+                sensor: Sensor::Accelerometer,
+                parameter: P::Beta | P::Gamma,
+            } => {
+                "the tilt of the tool axis comes from roll runs: add a run of 8 shots at one pointing \
+                 direction away from vertical, rolled through a full turn (same `run` value)"
+            }
+            FieldParameter::Triad {
+                sensor: Sensor::Magnetometer,
+                parameter: P::Alpha | P::Beta | P::Gamma,
+            } => {
+                "the magnetometer's alignment comes from dip constancy and roll runs: add shots in \
+                 pointing directions of other azimuths and inclinations, or a roll run"
+            }
+            FieldParameter::Triad { .. } => {
+                "bias, scale and non-orthogonality come from magnitude constancy: add shots in more \
+                 pointing directions (up and down, several azimuths) at several toolfaces"
+            }
+            FieldParameter::Dip => {
+                "the dip comes from shots whose gravity and field differ in direction: add shots in \
+                 other pointing directions"
+            }
+        }
+    }
+}
+
+/// One estimated parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FieldEstimate {
+    /// Which.
+    pub name: FieldParameter,
+    /// Value, in [`FieldParameter::unit`].
+    pub value: f64,
+    /// One standard deviation from the Jacobian.
+    pub sigma: f64,
+}
+
+/// The field the shots were fitted in.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FittedField {
+    /// Total field, nT: the reference, or (no reference) the total in the
+    /// magnetometer's nominal scale, its mean axis gain taken as 1; as good as that
+    /// scale, which no shot set can check.
+    pub b_total: f64,
+    /// Whether `b_total` was estimated (no reference given).
+    pub b_total_estimated: bool,
+    /// The local dip the shots give, degrees.
+    pub dip: f64,
+    /// Its σ, degrees.
+    pub dip_sigma: f64,
+    /// The reference dip, if given, degrees.
+    pub dip_reference: Option<f64>,
+}
+
+/// A field calibration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FieldCal {
+    /// The fitted sensor model (accelerometer α = 0: toolface is read from its x axis).
+    pub model: ProbeModel<f64>,
+    /// Every fitted model parameter with σ, the dip last.
+    pub parameters: Vec<FieldEstimate>,
+    /// The field.
+    pub field: FittedField,
+    /// Per roll run: direction and pointing spread before and after.
+    pub runs: Vec<RunQuality>,
+    /// Per shot, after correction.
+    pub shots: Vec<ShotQuality>,
+    /// |G|, |B| and dip over all shots, uncorrected (raw read as g and nT).
+    pub before: Uniformity,
+    /// The same, corrected.
+    pub after: Uniformity,
+    /// Shots that look anomalous after correction, with the reasons.
+    pub anomalous: Vec<Anomaly>,
+    /// Condition number of the model parameters' (column-scaled) information.
+    pub condition: f64,
+    /// RMS of the weighted residuals (≈ 1 when the noise weights are right).
+    pub rms_weighted: f64,
+    /// Residual degrees of freedom.
+    pub degrees_of_freedom: usize,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: u64,
+    /// Why the blob should not be written (empty when the fit is plausible).
+    pub implausible: Vec<String>,
+    /// Concerns that did not stop the fit.
+    pub warnings: Vec<String>,
+}
+
+impl FieldCal {
+    /// Whether the fit is plausible enough to write.
+    pub fn plausible(&self) -> bool {
+        self.implausible.is_empty()
+    }
+}
+
+/// Why a shot set gives no calibration.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FieldCalError {
+    /// Linearization order outside 1…3.
+    #[error("linearization order {0} is not 1, 2 or 3")]
+    Order(usize),
+    /// A weight, limit or reference is out of range.
+    #[error("{0}")]
+    Options(String),
+    /// Fewer shots than the model needs.
+    #[error("{found} shot(s): a field calibration needs at least {need} (8 pointing directions and two 8-shot roll runs is usual)")]
+    TooFewShots {
+        /// Shots given.
+        found: usize,
+        /// Shots needed.
+        need: usize,
+    },
+    /// A reading is zero or not finite.
+    #[error("shot {shot}: zero or non-finite {sensor} reading")]
+    BadReading {
+        /// The shot.
+        shot: String,
+        /// The triad.
+        sensor: Sensor,
+    },
+    /// Every shot reads the same.
+    #[error("every shot has the same {sensor} reading: nothing is identifiable; point the tool in different directions and roll it between shots")]
+    NoVariation {
+        /// The triad.
+        sensor: Sensor,
+    },
+    /// A triad's readings lie in a plane: its ellipsoid is not determined.
+    #[error("the {sensor} readings of all shots lie near one plane (normal ({:.2}, {:.2}, {:.2}) in the tool frame, thickness {:.1} % of their spread): its bias, scale and non-orthogonality are not identifiable; {advice}", .normal[0], .normal[1], .normal[2], 100.0 * .thickness)]
+    Planar {
+        /// The triad.
+        sensor: Sensor,
+        /// The plane's normal, tool frame.
+        normal: [f64; 3],
+        /// The readings' smallest spread over their largest.
+        thickness: f64,
+        /// What shots would help.
+        advice: String,
+    },
+    /// A run with too few shots to be a roll.
+    #[error("run '{run}' (first shot {first}) has {shots} shot(s): a roll run needs at least {need} (give the shot an empty run, or add rolled shots)")]
+    RunTooSmall {
+        /// The run.
+        run: String,
+        /// Its first shot.
+        first: String,
+        /// Its shots.
+        shots: usize,
+        /// Shots needed.
+        need: usize,
+    },
+    /// No roll run at all.
+    #[error("no roll run: the alignment of the triads to the tool axis (accelerometer beta_deg, gamma_deg) is not identifiable; add a run of at least 3 shots (8 is usual) at one pointing direction, rolled about the tool axis through a full turn, with the same value in the `run` column")]
+    NoRollRun,
+    /// No run is rolled far enough.
+    #[error("no roll run turns far enough (the most: run '{run}', {arc_deg:.0}°): the tool-axis alignment is not identifiable; roll a run through at least {need_deg:.0}° (a full turn is usual)")]
+    RollTooSmall {
+        /// The best run.
+        run: String,
+        /// Its roll arc, degrees.
+        arc_deg: f64,
+        /// The least arc accepted.
+        need_deg: f64,
+    },
+    /// The closed-form start failed: the readings outline no ellipsoid.
+    #[error("the {sensor} readings outline no ellipsoid (the closed-form start failed): add shots in more pointing directions and toolfaces")]
+    NoEllipsoid {
+        /// The triad.
+        sensor: Sensor,
+    },
+    /// A shot's gravity and field readings are parallel: its orientation is undefined.
+    #[error("shot {shot}: gravity and field are parallel, its orientation cannot be found")]
+    Parallel {
+        /// The shot.
+        shot: String,
+    },
+    /// A parameter the shots cannot see at all.
+    #[error("{parameter} is not identifiable from these shots: {advice}")]
+    Unidentifiable {
+        /// The parameter, or the shot or run whose orientation is undetermined.
+        parameter: String,
+        /// What would fix it.
+        advice: String,
+    },
+    /// A parameter the shots determine too loosely.
+    #[error("{parameter} is poorly determined by these shots (σ {sigma:.3e} {unit} > {limit:.1e}{}): {advice}", if *.others > 0 { format!("; {} more parameter(s) beyond their limits", .others) } else { String::new() })]
+    PoorlyDetermined {
+        /// The parameter.
+        parameter: FieldParameter,
+        /// Its σ.
+        sigma: f64,
+        /// Its unit.
+        unit: &'static str,
+        /// The limit.
+        limit: f64,
+        /// How many other parameters are beyond their limits.
+        others: usize,
+        /// What would fix it.
+        advice: &'static str,
+    },
+    /// The fit produced a non-finite answer.
+    #[error("the fit did not converge to a finite answer")]
+    NotFinite,
+    /// The fitted model cannot correct (e.g. a non-monotonic axis).
+    #[error("the fitted {sensor} model is unusable: invalid {field}")]
+    Unusable {
+        /// The triad.
+        sensor: Sensor,
+        /// The field.
+        field: ModelField,
+    },
+}
+
+fn check_options(reference: &Reference, o: &FieldCalOptions) -> Result<(), FieldCalError> {
+    if !(1..=3).contains(&o.order) {
+        return Err(FieldCalError::Order(o.order));
+    }
+    let positive = |v: f64| v.is_finite() && v > 0.0;
+    for (name, v) in [
+        ("accelerometer noise", o.accel_sigma_g),
+        ("magnetometer noise", o.mag_sigma_nt),
+        ("pointing-spread limit", o.max_spread_deg),
+        ("angle σ limit", o.limits.angle_deg),
+        ("non-orthogonality σ limit", o.limits.non_orthogonality),
+        ("accelerometer scale σ limit", o.limits.accel_relative_scale),
+        ("magnetometer scale σ limit", o.limits.mag_relative_scale),
+        ("accelerometer bias σ limit", o.limits.accel_bias_g),
+        ("magnetometer bias σ limit", o.limits.mag_bias_nt),
+        ("dip σ limit", o.limits.dip_deg),
+    ] {
+        if !positive(v) {
+            return Err(FieldCalError::Options(format!(
+                "{name} must be a positive finite number, got {v}"
+            )));
+        }
+    }
+    if let Some(b) = reference.b_total {
+        if !positive(b) {
+            return Err(FieldCalError::Options(format!(
+                "reference total field must be a positive finite number of nT, got {b}"
+            )));
+        }
+    }
+    if let Some(d) = reference.dip {
+        if !(d.is_finite() && d.abs() <= 90.0) {
+            return Err(FieldCalError::Options(format!(
+                "reference dip must be a finite angle within -90…90 degrees, got {d}"
+            )));
+        }
+    }
+    if o.max_iters == 0 {
+        return Err(FieldCalError::Options(
+            "the iteration limit must be at least 1".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The starting point: models from the ellipsoid fits, the mean dip, and every
+/// shot's orientation from its start-corrected readings.
+struct Start {
+    problem: Problem,
+    p: Vec<f64>,
+}
+
+fn mean_gain(m: &TriadModel<f64>) -> f64 {
+    m.axes
+        .iter()
+        .map(|a| a.coefficients[1] / a.full_scale)
+        .sum::<f64>()
+        / 3.0
+}
+
+fn start(
+    shots: &[Shot],
+    reference: &Reference,
+    o: &FieldCalOptions,
+    runs: &[(String, Vec<usize>)],
+) -> Result<Start, FieldCalError> {
+    let g_raw: Vec<Vec3<f64>> = shots.iter().map(|s| s.g_raw).collect();
+    let b_raw: Vec<Vec3<f64>> = shots.iter().map(|s| s.b_raw).collect();
+    let layout = |raw: &[Vec3<f64>]| Layout {
+        order: o.order,
+        full_scale: normalizing_scale(raw),
+    };
+    let (la, lm) = (layout(&g_raw), layout(&b_raw));
+    let accel = start::ellipsoid(&g_raw, la, 1.0).ok_or(FieldCalError::NoEllipsoid {
+        sensor: Sensor::Accelerometer,
+    })?;
+    let no_mag = || FieldCalError::NoEllipsoid {
+        sensor: Sensor::Magnetometer,
+    };
+    // Without a reference total, the total that gives the magnetometer a mean
+    // axis gain of 1 (its nominal scale).
+    let b_total = match reference.b_total {
+        Some(b) => b,
+        None => 1.0 / mean_gain(&start::ellipsoid(&b_raw, lm, 1.0).ok_or_else(no_mag)?),
+    };
+    if !(b_total.is_finite() && b_total > 0.0) {
+        return Err(no_mag());
+    }
+    let mag = start::ellipsoid(&b_raw, lm, b_total).ok_or_else(no_mag)?;
+    let (ca, cm) = (TriadCorrection::new(&accel), TriadCorrection::new(&mag));
+    let mut bases = Vec::with_capacity(shots.len());
+    let mut dip_sum = 0.0;
+    for (s, (g, b)) in shots.iter().zip(g_raw.iter().zip(&b_raw)) {
+        let (g, b) = (ca.correct(*g), cm.correct(*b));
+        let q =
+            start::orientation(g, b).ok_or_else(|| FieldCalError::Parallel { shot: s.name() })?;
+        dip_sum += (g.dot(b) / (g.norm() * b.norm())).clamp(-1.0, 1.0).asin();
+        bases.push(q);
+    }
+    let dip = (dip_sum / shots.len() as f64).to_degrees();
+    let mut p = la.params(&accel);
+    // α of the accelerometer is held at 0, not fitted.
+    p.remove(la.lin_len() + 3);
+    p.extend(lm.params(&mag));
+    p.push(dip);
+    let mut slots: Vec<Option<Slot>> = vec![None; shots.len()];
+    let mut run_slots = Vec::with_capacity(runs.len());
+    for (r, (_, members)) in runs.iter().enumerate() {
+        let base = members
+            .first()
+            .and_then(|i| bases.get(*i))
+            .copied()
+            .unwrap_or_else(Matrix3::identity);
+        run_slots.push(RunSlot { at: p.len(), base });
+        p.extend([0.0, 0.0]);
+        for i in members {
+            if let (Some(slot), Some(q)) = (slots.get_mut(*i), bases.get(*i)) {
+                *slot = Some(Slot::Rolled {
+                    run: r,
+                    at: p.len(),
+                });
+                p.push(start::roll_between(&base, q));
+            }
+        }
+    }
+    let slots: Vec<Slot> = slots
+        .into_iter()
+        .zip(&bases)
+        .map(|(s, base)| match s {
+            Some(s) => s,
+            None => {
+                let at = p.len();
+                p.extend([0.0; 3]);
+                Slot::Free { at, base: *base }
+            }
+        })
+        .collect();
+    let problem = Problem {
+        accel: la,
+        mag: lm,
+        g_raw,
+        b_raw,
+        b_total,
+        sigma_g: o.accel_sigma_g,
+        sigma_b: o.mag_sigma_nt,
+        slots,
+        runs: run_slots,
+        len: p.len(),
+    };
+    Ok(Start { problem, p })
+}
+
+/// Covariance of the parameters, `s²·(JᵀJ)⁻¹` by the SVD of the column-scaled
+/// Jacobian, with `s²` the residual cost per degree of freedom; or the null
+/// direction (unit vector, scaled parameters) when `J` is singular.
+fn covariance(j: &DMatrix<f64>, cost: f64) -> Result<DMatrix<f64>, Vec<f64>> {
+    let (m, p) = j.shape();
+    let norms: Vec<f64> = (0..p).map(|k| j.column(k).norm().max(1e-300)).collect();
+    let js = DMatrix::from_fn(m, p, |i, k| j[(i, k)] / norms[k]);
+    let svd = js.svd(false, true);
+    let Some(vt) = svd.v_t else {
+        return Err(vec![0.0; p]);
+    };
+    let smax = svd.singular_values.max();
+    for (idx, s) in svd.singular_values.iter().enumerate() {
+        if s.is_nan() || *s <= smax * 1e-9 {
+            return Err(vt.row(idx).iter().copied().collect());
+        }
+    }
+    let dof = (m as f64 - p as f64).max(1.0);
+    let s2 = cost / dof;
+    let mut c = DMatrix::<f64>::zeros(p, p);
+    for (idx, s) in svd.singular_values.iter().enumerate() {
+        let v = vt.row(idx);
+        for a in 0..p {
+            for b in 0..p {
+                c[(a, b)] += v[a] * v[b] / (s * s);
+            }
+        }
+    }
+    Ok(DMatrix::from_fn(p, p, |a, b| {
+        s2 * c[(a, b)] / (norms[a] * norms[b])
+    }))
+}
+
+/// Condition number of the first `n` parameters' marginal information (their
+/// covariance block, scaled to unit diagonal).
+fn marginal_condition(cov: &DMatrix<f64>, n: usize) -> f64 {
+    let d: Vec<f64> = (0..n).map(|k| cov[(k, k)].max(1e-300).sqrt()).collect();
+    let corr = DMatrix::from_fn(n, n, |a, b| cov[(a, b)] / (d[a] * d[b]));
+    let e = corr.symmetric_eigen().eigenvalues;
+    let (lo, hi) = (e.min(), e.max());
+    if lo > 0.0 {
+        (hi / lo).sqrt()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Names of every parameter of the problem, for identifiability messages.
+fn parameter_names(
+    problem: &Problem,
+    shots: &[Shot],
+    runs: &[(String, Vec<usize>)],
+) -> Vec<String> {
+    let mut names: Vec<String> = model_parameters(problem)
+        .iter()
+        .map(ToString::to_string)
+        .collect();
+    let mut extra = vec![String::new(); problem.len.saturating_sub(names.len())];
+    let mut put = |at: usize, what: String| {
+        if let Some(n) = at
+            .checked_sub(problem.model_len())
+            .and_then(|k| extra.get_mut(k))
+        {
+            *n = what;
+        }
+    };
+    for (r, slot) in problem.runs.iter().enumerate() {
+        let name = runs.get(r).map(|x| x.0.as_str()).unwrap_or("?");
+        put(slot.at, format!("run '{name}' tool-axis direction"));
+        put(slot.at + 1, format!("run '{name}' tool-axis direction"));
+    }
+    for (s, slot) in shots.iter().zip(&problem.slots) {
+        match slot {
+            Slot::Free { at, .. } => {
+                for k in 0..3 {
+                    put(at + k, format!("shot {} orientation", s.name()));
+                }
+            }
+            Slot::Rolled { at, .. } => put(*at, format!("shot {} roll", s.name())),
+        }
+    }
+    names.extend(extra);
+    names
+}
+
+/// The model parameters in vector order: accelerometer (no α), magnetometer, dip.
+fn model_parameters(problem: &Problem) -> Vec<FieldParameter> {
+    let triad = |sensor| move |parameter| FieldParameter::Triad { sensor, parameter };
+    let mut v: Vec<FieldParameter> = problem
+        .accel
+        .names()
+        .into_iter()
+        .filter(|p| *p != Parameter::Alpha)
+        .map(triad(Sensor::Accelerometer))
+        .collect();
+    v.extend(
+        problem
+            .mag
+            .names()
+            .into_iter()
+            .map(triad(Sensor::Magnetometer)),
+    );
+    v.push(FieldParameter::Dip);
+    v
+}
+
+/// The refusal for a singular Jacobian with null direction `null`: the model
+/// parameter that moves most along it (when any takes part), else the shot or
+/// run whose orientation is undetermined.
+fn unidentifiable(null: &[f64], names: &[String], model: &[FieldParameter]) -> FieldCalError {
+    let nm = model.len();
+    let by = |range: std::ops::Range<usize>| {
+        range
+            .filter(|k| *k < null.len())
+            .max_by(|a, b| null[*a].abs().total_cmp(&null[*b].abs()))
+    };
+    let name = |k: usize| names.get(k).cloned().unwrap_or_else(|| "?".into());
+    match by(0..nm).filter(|k| null[*k].abs() > 0.1) {
+        Some(k) => FieldCalError::Unidentifiable {
+            parameter: name(k),
+            advice: model.get(k).map(|p| p.advice()).unwrap_or_default().into(),
+        },
+        None => FieldCalError::Unidentifiable {
+            parameter: by(nm..null.len()).map_or_else(|| "?".into(), name),
+            advice:
+                "that shot's or run's orientation is undetermined: check its readings, or roll \
+                     the run through more toolfaces"
+                    .into(),
+        },
+    }
+}
+
+/// The limit on σ of `p` (value `v`), in its unit.
+fn sigma_limit(p: FieldParameter, v: f64, l: &SigmaLimits) -> f64 {
+    use Parameter as P;
+    match p {
+        FieldParameter::Dip => l.dip_deg,
+        FieldParameter::Triad { sensor, parameter } => match parameter {
+            P::Alpha | P::Beta | P::Gamma | P::LocalDip => l.angle_deg,
+            P::WXy | P::WXz | P::WYz => l.non_orthogonality,
+            P::Coefficient { power: 0, .. } => match sensor {
+                Sensor::Accelerometer => l.accel_bias_g,
+                Sensor::Magnetometer => l.mag_bias_nt,
+            },
+            P::Coefficient { power: 1, .. } => match sensor {
+                Sensor::Accelerometer => l.accel_relative_scale * v.abs(),
+                Sensor::Magnetometer => l.mag_relative_scale * v.abs(),
+            },
+            // Higher terms: no more than the scale's own limit of the scale.
+            P::Coefficient { .. } => f64::INFINITY,
+        },
+    }
+}
+
+/// Fits the sensor model to `shots` made in a field described by `reference`.
+///
+/// Refuses, with the parameter and what shots would fix it, when the shots cannot
+/// identify the model: too few, unusable readings, no roll run (or none rolled
+/// far enough), readings in a plane, a singular or too loose Jacobian.
+pub fn fit(
+    shots: &[Shot],
+    reference: &Reference,
+    o: &FieldCalOptions,
+) -> Result<FieldCal, FieldCalError> {
+    check_options(reference, o)?;
+    let mut warnings = design::check(shots)?;
+    let runs = design::runs(shots);
+    let Start { mut problem, p } = start(shots, reference, o, &runs)?;
+    let scales = problem.scales(&p);
+    let residuals = |q: &[f64]| problem.residuals(q);
+    let (p, j, run) = levenberg_marquardt(residuals, &p, &scales, o.max_iters);
+    if !p.iter().all(|x| x.is_finite()) || !run.cost_end.is_finite() {
+        return Err(FieldCalError::NotFinite);
+    }
+    if run.hit_iteration_limit {
+        warnings.push(format!(
+            "the fit stopped at its iteration limit ({} iterations)",
+            run.iterations
+        ));
+    }
+    let names = parameter_names(&problem, shots, &runs);
+    let model_params = model_parameters(&problem);
+    let nm = problem.model_len();
+    let mut cov = covariance(&j, run.cost_end)
+        .map_err(|null| unidentifiable(&null, &names, &model_params))?;
+    let condition = marginal_condition(&cov, nm);
+
+    let mut accel = problem.accel_model(&p);
+    let mut mag = problem.mag_model(&p);
+    let mut values: Vec<f64> = problem.accel_params(&p);
+    values.remove(problem.accel.lin_len() + 3);
+    values.extend(problem.mag.params(&mag));
+    values.push(problem.dip(&p));
+    // Without a reference total the magnetometer is rescaled to a mean axis gain of
+    // exactly 1 (its nominal scale); the total follows. Its error is the sensor's
+    // scale error, which no shot set can see, so it gets no σ.
+    if reference.b_total.is_none() {
+        let s = 1.0 / mean_gain(&mag);
+        let at = problem.mag_at();
+        for k in at..at + problem.mag.lin_len() {
+            if let Some(v) = values.get_mut(k) {
+                *v *= s;
+            }
+            for c in 0..cov.ncols() {
+                cov[(k, c)] *= s;
+                cov[(c, k)] *= s;
+            }
+        }
+        for a in &mut mag.axes {
+            for c in &mut a.coefficients {
+                *c *= s;
+            }
+        }
+        problem.b_total *= s;
+    }
+    accel.misalignment.alpha = 0.0;
+    let model = ProbeModel {
+        accelerometer: accel,
+        magnetometer: mag,
+    };
+    if let Some((sensor, field)) = model.invalid_field() {
+        return Err(FieldCalError::Unusable { sensor, field });
+    }
+    let parameters: Vec<FieldEstimate> = model_params
+        .iter()
+        .zip(&values)
+        .enumerate()
+        .map(|(k, (name, value))| FieldEstimate {
+            name: *name,
+            value: *value,
+            sigma: cov[(k, k)].max(0.0).sqrt(),
+        })
+        .collect();
+    // The parameter furthest beyond its limit is the one named.
+    let loose: Vec<(f64, &FieldEstimate, f64)> = parameters
+        .iter()
+        .map(|e| {
+            let limit = sigma_limit(e.name, e.value, &o.limits);
+            (e.sigma / limit, e, limit)
+        })
+        .filter(|(ratio, ..)| ratio.is_nan() || *ratio > 1.0)
+        .collect();
+    if let Some((_, e, limit)) = loose.iter().max_by(|a, b| a.0.total_cmp(&b.0)).copied() {
+        return Err(FieldCalError::PoorlyDetermined {
+            parameter: e.name,
+            sigma: e.sigma,
+            unit: e.name.unit(),
+            limit,
+            others: loose.len() - 1,
+            advice: e.name.advice(),
+        });
+    }
+    let dip = problem.dip(&p);
+    let dip_sigma = parameters.last().map_or(f64::NAN, |e| e.sigma);
+    let field = FittedField {
+        b_total: problem.b_total,
+        b_total_estimated: reference.b_total.is_none(),
+        dip,
+        dip_sigma,
+        dip_reference: reference.dip,
+    };
+    for (sensor, t) in model.triads() {
+        if let Some(w) = mounting_warning(sensor, t) {
+            warnings.push(w);
+        }
+    }
+    let (m, n) = j.shape();
+    let dof = m.saturating_sub(n);
+    let assessed = quality::assess(shots, &runs, &model, &field, o);
+    warnings.extend(assessed.warnings);
+    let mut implausible = assessed.implausible;
+    if let Err(e) = mwd_core::blob::validate(&model) {
+        implausible.push(format!("the blob refuses the fitted model: {e}"));
+    }
+    Ok(FieldCal {
+        model,
+        parameters,
+        field,
+        runs: assessed.runs,
+        shots: assessed.shots,
+        before: assessed.before,
+        after: assessed.after,
+        anomalous: assessed.anomalous,
+        condition,
+        rms_weighted: (run.cost_end / m.max(1) as f64).sqrt(),
+        degrees_of_freedom: dof,
+        iterations: run.iterations,
+        implausible,
+        warnings,
+    })
+}
