@@ -375,11 +375,11 @@ pub enum FieldCalError {
         advice: String,
     },
     /// A parameter the shots determine too loosely.
-    #[error("{parameter} is poorly determined by these shots (σ {sigma:.3e} {unit} > {limit:.1e}{}): {advice}", if *.others > 0 { format!("; {} more parameter(s) beyond their limits", .others) } else { String::new() })]
+    #[error("{parameter} is poorly determined by these shots (σ {sigma:.3e} {unit} at the given noise > {limit:.1e}{}): {advice}", if *.others > 0 { format!("; {} more parameter(s) beyond their limits", .others) } else { String::new() })]
     PoorlyDetermined {
         /// The parameter.
         parameter: FieldParameter,
-        /// Its σ.
+        /// Its σ at the noise weights given (not scaled by the residual).
         sigma: f64,
         /// Its unit.
         unit: &'static str,
@@ -741,6 +741,13 @@ pub fn fit(
     let mut cov = covariance(&j, run.cost_end)
         .map_err(|null| unidentifiable(&null, &names, &model_params))?;
     let condition = marginal_condition(&cov, nm);
+    // σ as the noise weights alone predict it (s² = 1): what the shot set's
+    // geometry can determine, whatever the residual. The reported σ is scaled by
+    // the residual (as the stand fit's), so a disturbed shot inflates it but is
+    // reported as the anomaly it is, not as a weak design.
+    let (m_rows, n_cols) = j.shape();
+    let s2 = run.cost_end / (m_rows as f64 - n_cols as f64).max(1.0);
+    let prior_sigma = |k: usize, c: &DMatrix<f64>| (c[(k, k)] / s2).max(0.0).sqrt();
 
     let mut accel = problem.accel_model(&p);
     let mut mag = problem.mag_model(&p);
@@ -789,18 +796,20 @@ pub fn fit(
         })
         .collect();
     // The parameter furthest beyond its limit is the one named.
-    let loose: Vec<(f64, &FieldEstimate, f64)> = parameters
+    let loose: Vec<(f64, &FieldEstimate, f64, f64)> = parameters
         .iter()
-        .map(|e| {
+        .enumerate()
+        .map(|(k, e)| {
             let limit = sigma_limit(e.name, e.value, &o.limits);
-            (e.sigma / limit, e, limit)
+            let prior = prior_sigma(k, &cov);
+            (prior / limit, e, limit, prior)
         })
         .filter(|(ratio, ..)| ratio.is_nan() || *ratio > 1.0)
         .collect();
-    if let Some((_, e, limit)) = loose.iter().max_by(|a, b| a.0.total_cmp(&b.0)).copied() {
+    if let Some((_, e, limit, sigma)) = loose.iter().max_by(|a, b| a.0.total_cmp(&b.0)).copied() {
         return Err(FieldCalError::PoorlyDetermined {
             parameter: e.name,
-            sigma: e.sigma,
+            sigma,
             unit: e.name.unit(),
             limit,
             others: loose.len() - 1,
@@ -845,4 +854,93 @@ pub fn fit(
         implausible,
         warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_singular_jacobian_names_the_parameter_or_the_shot() {
+        // Three parameters; the second and third move the residuals together.
+        let j = DMatrix::from_row_slice(
+            4,
+            3,
+            &[1.0, 0.0, 0.0, 0.0, 1.0, 2.0, 1.0, 2.0, 4.0, 2.0, 0.0, 0.0],
+        );
+        let null = covariance(&j, 1.0).unwrap_err();
+        let model = [
+            FieldParameter::Triad {
+                sensor: Sensor::Accelerometer,
+                parameter: Parameter::Beta,
+            },
+            FieldParameter::Dip,
+        ];
+        let names: Vec<String> = ["accelerometer beta_deg", "dip_deg", "shot S3 roll"]
+            .map(String::from)
+            .to_vec();
+        // The null direction is (0, 2, −1)/√5 in scaled units: the dip takes part.
+        match unidentifiable(&null, &names, &model) {
+            FieldCalError::Unidentifiable { parameter, advice } => {
+                assert_eq!(parameter, "dip_deg");
+                assert!(advice.contains("other pointing directions"));
+            }
+            e => panic!("{e:?}"),
+        }
+        // Only a nuisance column is dead: the shot is named.
+        let j = DMatrix::from_row_slice(3, 3, &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0]);
+        let null = covariance(&j, 1.0).unwrap_err();
+        match unidentifiable(&null, &names, &model) {
+            FieldCalError::Unidentifiable { parameter, .. } => {
+                assert_eq!(parameter, "shot S3 roll")
+            }
+            e => panic!("{e:?}"),
+        }
+        // A regular one gives s²·(JᵀJ)⁻¹: here JᵀJ = diag(2, 1, 1) scaled, s² = 3/(4−3).
+        let j = DMatrix::from_row_slice(
+            4,
+            3,
+            &[1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        );
+        let c = covariance(&j, 3.0).unwrap();
+        assert!((c[(0, 0)] - 1.5).abs() < 1e-12 && (c[(1, 1)] - 3.0).abs() < 1e-12);
+        assert!(c[(0, 1)].abs() < 1e-12);
+    }
+
+    #[test]
+    fn options_are_checked() {
+        let r = Reference::default();
+        let bad = |o: FieldCalOptions| fit(&[], &r, &o).unwrap_err();
+        assert_eq!(
+            bad(FieldCalOptions {
+                order: 4,
+                ..FieldCalOptions::default()
+            }),
+            FieldCalError::Order(4)
+        );
+        assert!(bad(FieldCalOptions {
+            accel_sigma_g: f64::NAN,
+            ..FieldCalOptions::default()
+        })
+        .to_string()
+        .contains("accelerometer noise"));
+        let e = fit(
+            &[],
+            &Reference {
+                b_total: Some(-5.0),
+                dip: None,
+            },
+            &FieldCalOptions::default(),
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("reference total field"));
+        let e = fit(&[], &r, &FieldCalOptions::default()).unwrap_err();
+        assert_eq!(
+            e,
+            FieldCalError::TooFewShots {
+                found: 0,
+                need: MIN_SHOTS
+            }
+        );
+    }
 }
