@@ -1400,3 +1400,258 @@ fn msa_inputs() {
     let n = cases.len();
     report("msa", n, run(cases));
 }
+
+// ---- field-cal and simulate-shots (issue 13, field calibration) ----
+
+/// A simulated 24-shot set (fixtures/field-cal-truth.toml, 8 directions and two
+/// 8-shot roll runs) as a shots CSV, with `edit` applied to the shots first.
+fn shots_csv_with(
+    edit: impl Fn(&mut Vec<mwd_calib::field_cal::simulate::SimulatedShot>),
+) -> Vec<u8> {
+    use mwd_calib::field_cal::simulate::{simulate, to_csv, ShotDesign};
+    let truth = mwd_calib::truth::Truth::read(&fixtures().join("field-cal-truth.toml")).unwrap();
+    let mut sim = simulate(&truth, &ShotDesign::default()).unwrap();
+    edit(&mut sim);
+    to_csv(&truth, &sim, &[], true).into_bytes()
+}
+
+const SHOTS_HEADER: &str = "id,run,gx,gy,gz,bx,by,bz\n";
+
+#[test]
+fn field_cal_inputs() {
+    let fc = "field-cal {d}/in.csv -o {d}/out";
+    let good = shots_csv_with(|_| {});
+    let identical = format!(
+        "{SHOTS_HEADER}{}",
+        ",,0.1,0.2,0.97,20000,3000,45000\n".repeat(24)
+    );
+    let cases = vec![
+        case("empty file", fc, 1, "in.csv: empty: expected a header row").file("in.csv", ""),
+        case("header only", fc, 1, "in.csv: no data rows").file("in.csv", SHOTS_HEADER),
+        case("missing column", fc, 1, "missing column gy")
+            .file("in.csv", "gx,gz,bx,by,bz\n0,1,0,0,1\n"),
+        case(
+            "one shot",
+            fc,
+            1,
+            "1 shot(s): a field calibration needs at least 12",
+        )
+        .file("in.csv", format!("{SHOTS_HEADER}A,,0,0,1,20000,0,45000\n")),
+        case(
+            "a run with one shot",
+            fc,
+            1,
+            "run 'R9' (first shot S01) has 1 shot(s)",
+        )
+        .file(
+            "in.csv",
+            shots_csv_with(|s| s[0].shot.run = Some("R9".into())),
+        ),
+        case(
+            "NaN reading",
+            fc,
+            1,
+            "in.csv:2: column 'gy': 'NaN' is not a finite number",
+        )
+        .file(
+            "in.csv",
+            format!("{SHOTS_HEADER}A,,0,NaN,1,20000,0,45000\n"),
+        ),
+        case(
+            "infinite reading",
+            fc,
+            1,
+            "in.csv:2: column 'bz': 'inf' is not a finite number",
+        )
+        .file("in.csv", format!("{SHOTS_HEADER}A,,0,0,1,20000,0,inf\n")),
+        case(
+            "text for a number",
+            fc,
+            1,
+            "in.csv:2: column 'bx': 'abc' is not a number",
+        )
+        .file("in.csv", format!("{SHOTS_HEADER}A,,0,0,1,abc,0,45000\n")),
+        case(
+            "zero magnetometer reading",
+            fc,
+            1,
+            "in.csv:3: zero or non-finite magnetometer reading",
+        )
+        .file(
+            "in.csv",
+            format!("{SHOTS_HEADER}A,,0,0,1,1,0,0\nB,,0,0,1,0,0,0\n"),
+        ),
+        case(
+            "duplicate shot id",
+            fc,
+            1,
+            "in.csv:3: column 'id': shot id 'A' is used twice (first on line 2)",
+        )
+        .file(
+            "in.csv",
+            format!("{SHOTS_HEADER}A,,0,0,1,1,0,0\nA,,0,1,0,1,0,0\n"),
+        ),
+        case(
+            "every shot the same",
+            fc,
+            1,
+            "every shot has the same accelerometer reading",
+        )
+        .file("in.csv", identical),
+        case(
+            "no roll run",
+            fc,
+            1,
+            "no roll run: the alignment of the triads to the tool axis",
+        )
+        .file(
+            "in.csv",
+            shots_csv_with(|s| s.iter_mut().for_each(|x| x.shot.run = None)),
+        ),
+        case(
+            "NaN --field-total",
+            "field-cal {d}/in.csv -o {d}/out --field-total NaN",
+            1,
+            "--field-total NaN",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "NaN --dip",
+            "field-cal {d}/in.csv -o {d}/out --dip nan",
+            1,
+            "--dip NaN",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "dip beyond 90",
+            "field-cal {d}/in.csv -o {d}/out --dip 95",
+            1,
+            "--dip 95",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "negative --field-total",
+            "field-cal {d}/in.csv -o {d}/out --field-total -5",
+            1,
+            "--field-total -5",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "NaN field metadata",
+            fc,
+            1,
+            "in.csv:1: metadata 'field_total_nt': 'NaN' is not a finite number",
+        )
+        .file(
+            "in.csv",
+            format!("# field_total_nt = NaN\n{SHOTS_HEADER}A,,0,0,1,1,0,0\n"),
+        ),
+        case(
+            "dip metadata beyond 90",
+            fc,
+            1,
+            "in.csv:1: dip_deg 95° is outside",
+        )
+        .file(
+            "in.csv",
+            format!("# dip_deg = 95\n{SHOTS_HEADER}A,,0,0,1,1,0,0\n"),
+        ),
+        case(
+            "zero field metadata",
+            fc,
+            1,
+            "in.csv:1: field_total_nt 0 nT must be positive",
+        )
+        .file(
+            "in.csv",
+            format!("# field_total_nt = 0\n{SHOTS_HEADER}A,,0,0,1,1,0,0\n"),
+        ),
+        case(
+            "a disturbed shot: implausible",
+            fc,
+            1,
+            "the fit is not plausible: shot(s) R1-03 fail QC",
+        )
+        .file("in.csv", shots_csv_with(|s| s[10].shot.b_raw.x += 1500.0)),
+        case(
+            "order 4",
+            "field-cal {d}/in.csv -o {d}/out --order 4",
+            1,
+            "--order 4",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "zero accelerometer noise",
+            "field-cal {d}/in.csv -o {d}/out --accel-sigma 0",
+            1,
+            "--accel-sigma",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "NaN spread limit",
+            "field-cal {d}/in.csv -o {d}/out --max-spread NaN",
+            1,
+            "--max-spread",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "bad fit time",
+            "field-cal {d}/in.csv -o {d}/out --fit-time yesterday",
+            1,
+            "--fit-time 'yesterday'",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "missing profile",
+            "field-cal {d}/in.csv -o {d}/out --profile {d}/p.toml",
+            1,
+            "p.toml",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "column named by a profile missing",
+            "field-cal {d}/in.csv -o {d}/out --profile {f}/profiles/rotation-table.toml",
+            1,
+            "the columns are named by profile",
+        )
+        .file("in.csv", good.clone()),
+        case("not UTF-8", fc, 1, "in.csv").file("in.csv", b"id,gx\xff\xfe\n".to_vec()),
+        case(
+            "output into a missing folder",
+            "field-cal {d}/in.csv -o {d}/nope/x.cal",
+            1,
+            "does not exist",
+        )
+        .file("in.csv", good.clone()),
+        case(
+            "output onto a directory",
+            "field-cal {d}/in.csv -o {d}",
+            1,
+            "is a directory",
+        )
+        .file("in.csv", good.clone()),
+        case("endless input", "field-cal {d}/z -o {d}/out", 1, "z:1").device("z"),
+    ];
+    let n = cases.len();
+    report("field-cal", n, run(cases));
+}
+
+#[test]
+fn simulate_shots_flags() {
+    let cases = vec![
+        case("missing truth", "simulate-shots --truth {d}/t.toml -o {d}/out", 1, "t.toml: cannot read"),
+        case("truth not TOML", "simulate-shots --truth {d}/t.toml -o {d}/out", 1, "t.toml:1")
+            .file("t.toml", "[[["),
+        case("negative accelerometer noise", "simulate-shots --truth {f}/field-cal-truth.toml --noise-accel -1 -o {d}/out", 1, "--noise-accel -1"),
+        case("NaN magnetometer noise", "simulate-shots --truth {f}/field-cal-truth.toml --noise-mag NaN -o {d}/out", 1, "--noise-mag NaN"),
+        case("runs without shots", "simulate-shots --truth {f}/field-cal-truth.toml --shots-per-run 0 -o {d}/out", 1, "--shots-per-run must be at least 1"),
+        case("no shots", "simulate-shots --truth {f}/field-cal-truth.toml --directions 0 --roll-runs 0 -o {d}/out", 1, "must make 1…1000000 shots, not 0"),
+        case("a billion shots", "simulate-shots --truth {f}/field-cal-truth.toml --roll-runs 1000 --shots-per-run 1000000 -o {d}/out", 1, "must make 1…1000000 shots"),
+        case("not a number", "simulate-shots --truth {f}/field-cal-truth.toml --directions many", 2, "invalid value 'many'"),
+        case("into a missing folder", "simulate-shots --truth {f}/field-cal-truth.toml -o {d}/no/s.csv", 1, "does not exist"),
+        case("onto a directory", "simulate-shots --truth {f}/field-cal-truth.toml -o {d}", 1, "is a directory"),
+        case("endless truth", "simulate-shots --truth {d}/z -o {d}/out", 1, "z").device("z"),
+    ];
+    let n = cases.len();
+    report("simulate-shots", n, run(cases));
+}
