@@ -210,6 +210,40 @@ mod tests {
     }
 
     #[test]
+    fn a_profile_names_columns_maps_axes_and_converts_units() {
+        let profile = Profile::parse(
+            Path::new("p.toml"),
+            "[columns]\ngx = \"AccX\"\ngy = \"AccY\"\ngz = \"AccZ\"\nbx = \"MagX\"\nby = \"MagY\"\n\
+             bz = \"MagZ\"\ntemp = \"TempF\"\n[accelerometer]\ntool_x = \"-Y\"\ntool_y = \"Z\"\n\
+             tool_z = \"-X\"\nunit = \"mg\"\n[magnetometer]\nunit = \"uT\"\n[temperature]\nunit = \"F\"\n",
+        )
+        .unwrap();
+        let f = parse_bytes(
+            Path::new("s.csv"),
+            b"run,AccX,AccY,AccZ,MagX,MagY,MagZ,TempF\nR1,-1000,20,30,20,-5,45,212\n",
+            &profile,
+        )
+        .unwrap();
+        let s = &f.shots[0];
+        // tool x = −sensor Y, y = sensor Z, z = −sensor X, in g from mg.
+        assert_eq!(s.g_raw, mwd_core::Vec3::new(-0.02, 0.03, 1.0));
+        assert_eq!(s.b_raw, mwd_core::Vec3::new(20_000.0, -5_000.0, 45_000.0));
+        assert_eq!(s.temp, Some(100.0));
+        assert_eq!(s.run.as_deref(), Some("R1"));
+        let e = parse_bytes(
+            Path::new("s.csv"),
+            b"gx,gy,gz,bx,by,bz\n0,0,1,1,0,0\n",
+            &profile,
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("(the columns are named by profile p.toml)"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn refusals_name_the_line() {
         let e = parse_text("id,gx,gy,gz,bx,by,bz\na,0,0,1,0,0,0\n").unwrap_err();
         assert_eq!(
