@@ -423,3 +423,97 @@ fn the_thermal_blob_surveys_between_plateaus_through_the_cli() {
         "AZ {plain:?} vs thermal {fitted:?}"
     );
 }
+
+/// The default degree comes from leave-one-plateau-out cross-validation: a truth
+/// that does not drift gets degree 0, one that drifts linearly degree 1, the
+/// quadratic fixture degree 2, each the degree the truth has (an independent
+/// answer: the truth file's own terms). With three plateaus the default stays 2 and
+/// says it is untested.
+#[test]
+fn cross_validation_finds_the_truths_degree() {
+    let text = std::fs::read_to_string(fixtures().join("thermal-truth.toml")).unwrap();
+    let constant = text[..text.find("[drift]").unwrap()].to_string();
+    // Keep each [a1, a2] list of the drift tables' first (τ) term only.
+    let (head, drift) = text.split_at(text.find("[drift]").unwrap());
+    let linear: String = drift
+        .lines()
+        .map(|l| {
+            if l.contains("[drift") || !l.contains('[') || l.starts_with('#') {
+                return l.to_string();
+            }
+            let re_pair = |s: &str| -> String {
+                // "[x, y]" → "[x]", for every innermost pair on the line.
+                let mut out = String::new();
+                let mut rest = s;
+                while let Some(i) = rest.find('[') {
+                    let (head, tail) = rest.split_at(i);
+                    out.push_str(head);
+                    let j = tail.find(']').unwrap();
+                    let inner = &tail[1..j];
+                    if inner.contains('[') {
+                        out.push('[');
+                        rest = &tail[1..];
+                        continue;
+                    }
+                    out.push('[');
+                    out.push_str(inner.split(',').next().unwrap());
+                    out.push(']');
+                    rest = &tail[j + 1..];
+                }
+                out.push_str(rest);
+                out
+            };
+            re_pair(l)
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let linear = format!("{head}{linear}\n");
+    assert!(linear.contains("alpha_deg = [0.05]"), "{linear}");
+    let dir = tempfile::tempdir().unwrap();
+    let noise = Noise {
+        accel_g: 1e-4,
+        mag_nt: 20.0,
+        dial_deg: 0.02,
+    };
+    let design = named_design("standard-24").unwrap();
+    for (name, toml, plateaus, want) in [
+        ("constant", &constant, &PLATEAUS[..], 0),
+        ("linear", &linear, &PLATEAUS[..], 1),
+        ("quadratic", &text, &PLATEAUS[..], 2),
+        ("quadratic, 3 plateaus", &text, &[0.0, 75.0, 150.0][..], 2),
+    ] {
+        let path = dir
+            .path()
+            .join(format!("{}.toml", name.replace([' ', ','], "_")));
+        std::fs::write(&path, toml).unwrap();
+        let truth = ThermalTruth::read(&path).unwrap();
+        let sim = simulate_plateaus(&truth, &design, noise, 10, plateaus, 0.2, 9).unwrap();
+        let csv = to_thermal_stand_csv(&truth, &sim, &[]);
+        let table = mwd_calib::raw_csv::Table::parse(
+            Path::new("thermal.csv"),
+            csv.as_bytes(),
+            &stand::STAND_COLUMNS,
+        )
+        .unwrap();
+        let data = stand::parse(&table, FieldOverrides::default()).unwrap();
+        let fitted = fit_thermal(&data.positions, &data.field, &ThermalOptions::default()).unwrap();
+        let choice = fitted.degree_choice.as_ref().unwrap();
+        let scores: Vec<String> = choice
+            .checks
+            .iter()
+            .map(|c| {
+                format!(
+                    "degree {}: {:.4}°",
+                    c.degree,
+                    c.score_deg.unwrap_or(f64::NAN)
+                )
+            })
+            .collect();
+        eprintln!("{name}: {} [{}]", choice.how, scores.join(", "));
+        assert_eq!(fitted.degrees, mwd_calib::fit::Degrees::all(want), "{name}");
+        if plateaus.len() == 3 {
+            assert!(choice.how.contains("untested"), "{}", choice.how);
+            assert!(fitted.warnings.iter().any(|w| w.contains("untested")));
+        }
+    }
+}

@@ -1,5 +1,6 @@
-//! Thermal fit time for 4 plateaus × 24 stand positions (target ≤ 100 ms):
-//! `cargo bench -p mwd-calib --bench thermal`.
+//! Thermal fit time for 4 plateaus × 24 stand positions (target ≤ 100 ms for the
+//! fit; the default also cross-validates, one reduced fit per plateau and
+//! candidate degree): `cargo bench -p mwd-calib --bench thermal`.
 #![allow(
     missing_docs,
     clippy::unwrap_used,
@@ -46,7 +47,18 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("thermal");
     g.sample_size(10);
     for (name, opts) in [
-        ("degree 2, order 1", ThermalOptions::default()),
+        (
+            "degree 2, order 1",
+            ThermalOptions {
+                degrees: Some(Degrees::all(2)),
+                cross_validate: false,
+                ..ThermalOptions::default()
+            },
+        ),
+        (
+            "default: cross-validated degree, order 1",
+            ThermalOptions::default(),
+        ),
         (
             "degree 3, order 3",
             ThermalOptions {
@@ -55,6 +67,7 @@ fn bench(c: &mut Criterion) {
                     ..FitOptions::default()
                 },
                 degrees: Some(Degrees::all(3)),
+                cross_validate: false,
                 ..ThermalOptions::default()
             },
         ),

@@ -24,8 +24,8 @@ fn check(bytes: &[u8]) -> Result<bool, TestCaseError> {
                 .to_bytes()
                 .map_err(|e| TestCaseError::fail(e.to_string()))?;
             if Calibration::version_of(bytes) == Some(1) {
-                let back = Calibration::decode(&again)
-                    .map_err(|e| TestCaseError::fail(e.to_string()))?;
+                let back =
+                    Calibration::decode(&again).map_err(|e| TestCaseError::fail(e.to_string()))?;
                 prop_assert_eq!(back, cal, "a version-1 blob changes when re-encoded");
             } else {
                 prop_assert_eq!(again.as_slice(), bytes, "accepted but re-encodes otherwise");

@@ -39,6 +39,10 @@ pub struct ThermalArgs {
     /// Position temperatures further apart than this start a new plateau, °C.
     #[arg(long, default_value_t = 5.0)]
     plateau_gap: f64,
+    /// Skip the leave-one-plateau-out cross-validation (it chooses the default
+    /// degree where the plateaus can test it, and is reported).
+    #[arg(long)]
+    no_cross_validation: bool,
 }
 
 impl ThermalArgs {
@@ -243,6 +247,45 @@ fn text(inputs: &str, data: &StandData, t: &ThermalFit) -> String {
             max_abs(th.iter().filter_map(|e| e.azi)),
         );
     }
+    if let Some(c) = &t.degree_choice {
+        let _ = writeln!(s, "\ndegrees: {}", c.how);
+        if !c.checks.is_empty() {
+            let _ = writeln!(
+                s,
+                "leave-one-plateau-out (fit without the plateau, survey it; RMS pointing = √(ΔINC² + (sin INC·ΔAZ)²)):"
+            );
+            let _ = writeln!(
+                s,
+                "  {:>6}  {:>9}  {:>10}  {:>10}  {:>12}",
+                "degree", "left out", "max |ΔINC|", "max |ΔAZ|", "RMS pointing"
+            );
+            for chk in &c.checks {
+                for h in &chk.held_out {
+                    let _ = writeln!(
+                        s,
+                        "  {:>6}  {:>6.1} °C  {:>9.4}°  {:>9.4}°  {:>11.4}°{}",
+                        chk.degree,
+                        h.temp_c,
+                        h.max_inc_deg,
+                        h.max_azi_deg,
+                        h.rms_pointing_deg,
+                        if h.interior {
+                            ""
+                        } else {
+                            "  (end plateau: outside the others' range, clamped)"
+                        }
+                    );
+                }
+                if let Some(sc) = chk.score_deg {
+                    let _ = writeln!(
+                        s,
+                        "  {:>6}  interior plateaus: RMS pointing {sc:.4}°",
+                        chk.degree
+                    );
+                }
+            }
+        }
+    }
     let _ = writeln!(s, "\ncoefficients (value ± σ; unit per τ^k):");
     for e in &t.parameters {
         let p = e.parameter;
@@ -297,6 +340,7 @@ pub(crate) fn run(
         fit: fit_opts,
         degrees: a.degrees(plateaus),
         plateau_gap_c: a.plateau_gap,
+        cross_validate: !a.no_cross_validation,
     };
     let mut names = vec![first.display().to_string()];
     names.extend(more.iter().map(|p| p.display().to_string()));

@@ -28,6 +28,7 @@
 //! temperature-dependent model ([`fit_thermal`]).
 
 mod cost;
+pub mod cross_validation;
 mod design;
 mod error;
 pub(crate) mod layout;

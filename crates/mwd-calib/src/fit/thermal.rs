@@ -139,10 +139,14 @@ pub struct ThermalOptions {
     /// The per-plateau fit's options (order, noise weights, …); the joint
     /// refinement uses the same order and weights.
     pub fit: FitOptions,
-    /// Degrees per group; `None`: min(2, plateaus − 1) for every group.
+    /// Degrees per group; `None`: chosen by cross-validation where the plateaus can
+    /// test min(2, plateaus − 1), else that (see [`super::cross_validation`]).
     pub degrees: Option<Degrees>,
     /// Sorted position temperatures further apart than this start a new plateau, °C.
     pub plateau_gap_c: f64,
+    /// Run the leave-one-plateau-out cross-validation (it chooses the default
+    /// degree and is reported; it costs one reduced fit per plateau and degree).
+    pub cross_validate: bool,
 }
 
 impl Default for ThermalOptions {
@@ -151,6 +155,7 @@ impl Default for ThermalOptions {
             fit: FitOptions::default(),
             degrees: None,
             plateau_gap_c: 5.0,
+            cross_validate: true,
         }
     }
 }
@@ -223,6 +228,8 @@ pub struct ThermalFit {
     pub fitted_dip_deg: f64,
     /// Things the technician should know.
     pub warnings: Vec<String>,
+    /// How the degrees were chosen, with the leave-one-plateau-out evidence.
+    pub degree_choice: Option<super::cross_validation::DegreeChoice>,
 }
 
 /// The angle errors at one stand position: surveyed with a model, against the
@@ -652,12 +659,34 @@ fn choose_degrees(
     Ok(degrees)
 }
 
-/// Fits both triads over temperature (see the module docs).
+/// Fits both triads over temperature (see the module docs), the degrees chosen as
+/// [`super::cross_validation`] says, and reports the cross-validation.
 pub fn fit_thermal(
     positions: &[StandPosition],
     field: &FieldReference,
     opts: &ThermalOptions,
 ) -> Result<ThermalFit, ThermalFitError> {
+    let groups = group_plateaus(positions, opts.plateau_gap_c)?;
+    check_readings(positions)?;
+    // The given degrees are checked against the plateaus before any reduced fit.
+    choose_degrees(opts, groups.len(), &mut Vec::new())?;
+    let choice = super::cross_validation::choose(positions, field, opts, &groups)?;
+    let mut fit = fit_with_degrees(positions, field, opts, choice.degrees)?;
+    fit.degree_choice = Some(choice);
+    Ok(fit)
+}
+
+/// [`fit_thermal`] at the given degrees, without cross-validation.
+pub(super) fn fit_with_degrees(
+    positions: &[StandPosition],
+    field: &FieldReference,
+    opts: &ThermalOptions,
+    degrees: Degrees,
+) -> Result<ThermalFit, ThermalFitError> {
+    let opts = &ThermalOptions {
+        degrees: Some(degrees),
+        ..*opts
+    };
     let groups = group_plateaus(positions, opts.plateau_gap_c)?;
     check_readings(positions)?;
     let mut warnings = Vec::new();
@@ -860,6 +889,7 @@ pub fn fit_thermal(
         stages: vec![jg.report, jb.report],
         fitted_dip_deg: jb.dip,
         warnings,
+        degree_choice: None,
     })
 }
 
