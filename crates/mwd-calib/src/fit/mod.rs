@@ -170,14 +170,23 @@ pub fn fit(
         positions.iter().map(|p| p.g_raw).collect(),
         Vec::new(),
     );
-    let (accelerometer, _) = triad::fit_triad(&accel, opts, &mut warnings)?;
+    let acc = triad::fit_triad(&accel, opts, &mut warnings, None)?;
+    let accelerometer = acc.fit;
     let gravity = corrected(&accelerometer.model, &accel.raw);
     let mag = triad(
         Sensor::Magnetometer,
         positions.iter().map(|p| p.b_raw).collect(),
         gravity,
     );
-    let (magnetometer, fitted_dip) = triad::fit_triad(&mag, opts, &mut warnings)?;
+    // The magnetometer's σ include the accelerometer's, through the gravity.
+    let upstream = acc.covariance.map(|covariance| triad::Upstream {
+        data: &accel,
+        params: acc.params,
+        // The refinement's covariance covers the layout's parameters only.
+        covariance,
+    });
+    let mag_fit = triad::fit_triad(&mag, opts, &mut warnings, upstream.as_ref())?;
+    let (magnetometer, fitted_dip) = (mag_fit.fit, mag_fit.dip);
     // The fitted dip against the reference is part of the report's verdict
     // (`report::build`), not a warning.
     for (sensor, t) in [

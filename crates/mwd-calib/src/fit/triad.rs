@@ -1,12 +1,13 @@
 //! One triad's fit, stage by stage: closed-form start, Q1, the scale, Q2, and
 //! (unless the paper's method alone is asked for) the refinement.
 
-use super::cost::{magnitude_spread, TriadData, Weights};
+use super::cost::{corrected, magnitude_spread, TriadData, Weights};
 use super::optimize::{levenberg_marquardt, nelder_mead, Run};
 use super::start::linear_start;
-use super::uncertainty::uncertainties;
+use super::uncertainty::{robust_covariance, sensitivity, sigmas_of};
 use super::{FitError, FitOptions, ParamEstimate, Parameter, Stage, StageReport, TriadFit};
 use mwd_core::blob::Sensor;
+use nalgebra::DMatrix;
 
 impl TriadData<'_> {
     fn report(&self, stage: Stage, run: Run, degrees_of_freedom: Option<usize>) -> StageReport {
@@ -121,7 +122,31 @@ struct Refined {
     p: Vec<f64>,
     dip: f64,
     sigmas: Vec<f64>,
+    covariance: DMatrix<f64>,
     report: StageReport,
+}
+
+/// The accelerometer's fit as the magnetometer's refinement sees it: its corrected
+/// gravity is an estimate, so its parameters' uncertainty carries into the
+/// magnetometer's (a toolface offset of the accelerometer reads as one of the
+/// magnetometer).
+pub(crate) struct Upstream<'a> {
+    /// The accelerometer's data.
+    pub(crate) data: &'a TriadData<'a>,
+    /// Its fitted parameters (the layout's order).
+    pub(crate) params: Vec<f64>,
+    /// Their covariance.
+    pub(crate) covariance: DMatrix<f64>,
+}
+
+/// The residual index `i`'s stand position: magnitudes first (one per position),
+/// then two angle residuals per position.
+fn position_of(i: usize, positions: usize) -> usize {
+    if i < positions {
+        i
+    } else {
+        (i - positions) / 2
+    }
 }
 
 /// Levenberg–Marquardt over every parameter at once (the magnetometer's local dip as
@@ -133,6 +158,7 @@ fn refine(
     p: &[f64],
     scales: &[f64],
     dip: f64,
+    upstream: Option<&Upstream<'_>>,
 ) -> Result<Refined, FitError> {
     let layout = data.layout;
     let weights = Weights {
@@ -159,14 +185,42 @@ fn refine(
     let (q_opt, j, run) = levenberg_marquardt(residuals, &q, &qs, 200);
     let (m, n) = j.shape();
     let report = data.report(Stage::Refinement, run, Some(m.saturating_sub(n)));
-    let sigmas = uncertainties(&j, run.cost_end).map_err(|k| {
-        let mut names = layout.names();
-        names.push(Parameter::LocalDip);
-        FitError::Unidentifiable {
-            sensor: data.sensor,
-            parameter: names.get(k).copied().unwrap_or(Parameter::LocalDip),
+    let n_pos = data.positions.len();
+    let r_opt = residuals(&q_opt);
+    let mut covariance =
+        robust_covariance(&j, &r_opt, |i| position_of(i, n_pos), n_pos).map_err(|k| {
+            let mut names = layout.names();
+            names.push(Parameter::LocalDip);
+            FitError::Unidentifiable {
+                sensor: data.sensor,
+                parameter: names.get(k).copied().unwrap_or(Parameter::LocalDip),
+            }
+        })?;
+    if let Some(up) = upstream {
+        // The magnetometer's residuals through gravity corrected by other
+        // accelerometer parameters: the accelerometer's covariance carried over.
+        let residuals_with = |a: &[f64]| -> Vec<f64> {
+            let shifted = TriadData {
+                sensor: data.sensor,
+                positions: data.positions,
+                raw: data.raw.clone(),
+                reference: data.reference.clone(),
+                magnitude: data.magnitude,
+                gravity: corrected(&up.data.layout.model(a), &up.data.raw),
+                layout: data.layout,
+            };
+            let (params, dip) = match q_opt.split_last() {
+                Some((dip, params)) if with_dip => (params, *dip),
+                _ => (q_opt.as_slice(), 0.0),
+            };
+            shifted.weighted_residuals(&layout.model(params), dip, weights)
+        };
+        let scales = up.data.layout.scales(&up.params);
+        if let Some(d) = sensitivity(&j, &up.params, &scales, residuals_with) {
+            covariance += &d * &up.covariance * d.transpose();
         }
-    })?;
+    }
+    let sigmas = sigmas_of(&covariance);
     Ok(Refined {
         p: q_opt.iter().take(layout.len()).copied().collect(),
         dip: if with_dip {
@@ -175,6 +229,7 @@ fn refine(
             dip
         },
         sigmas,
+        covariance,
         report,
     })
 }
@@ -203,12 +258,22 @@ fn loose_parameter_warnings(
     }
 }
 
-/// Fits one triad; returns its fit and the dip it settled on (magnetometer).
+/// What [`fit_triad`] gives back: the fit, the dip it settled on (magnetometer)
+/// and the refinement's covariance of the layout's parameters (and the dip).
+pub(crate) struct FittedTriad {
+    pub(crate) fit: TriadFit,
+    pub(crate) dip: f64,
+    pub(crate) params: Vec<f64>,
+    pub(crate) covariance: Option<DMatrix<f64>>,
+}
+
+/// Fits one triad; the magnetometer's takes the accelerometer's fit as `upstream`.
 pub(crate) fn fit_triad(
     data: &TriadData<'_>,
     opts: &FitOptions,
     warnings: &mut Vec<String>,
-) -> Result<(TriadFit, f64), FitError> {
+    upstream: Option<&Upstream<'_>>,
+) -> Result<FittedTriad, FitError> {
     let layout = data.layout;
     let mut p = layout.params(&linear_start(data)?);
     let scales = layout.scales(&p);
@@ -218,8 +283,10 @@ pub(crate) fn fit_triad(
     let mut dip = data.dip_of(&p);
     let names = layout.names();
     let mut sigmas: Vec<Option<f64>> = vec![None; layout.len()];
+    let mut covariance = None;
     if !opts.paper_only {
-        let r = refine(data, opts, &p, &scales, dip)?;
+        let r = refine(data, opts, &p, &scales, dip, upstream)?;
+        covariance = Some(r.covariance);
         stages.push(r.report);
         (p, dip) = (r.p, r.dip);
         for (s, v) in sigmas.iter_mut().zip(&r.sigmas) {
@@ -243,6 +310,7 @@ pub(crate) fn fit_triad(
             ));
         }
     }
+    let params = p.clone();
     let parameters = names
         .into_iter()
         .zip(p)
@@ -256,7 +324,12 @@ pub(crate) fn fit_triad(
         parameters,
         stages,
     };
-    Ok((fit, dip))
+    Ok(FittedTriad {
+        fit,
+        dip,
+        params,
+        covariance,
+    })
 }
 
 #[cfg(test)]
