@@ -40,6 +40,9 @@ enum Command {
     Pack(cmd::pack::PackArgs),
     /// Render a saved JSON certificate (`fit --certificate-json`) as HTML.
     Certificate(cmd::certificate::CertificateArgs),
+    /// Calibration records: add certificates to a fleet's SQLite file, list them,
+    /// draw one probe's trend.
+    Records(cmd::records::RecordsArgs),
 }
 
 /// Runs the tool with the given arguments.
@@ -55,6 +58,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Filter(c) => cmd::filter::run(c),
         Command::Pack(a) => cmd::pack::run(a),
         Command::Certificate(a) => cmd::certificate::run(a),
+        Command::Records(a) => cmd::records::run(a),
     }
 }
 

@@ -358,17 +358,21 @@ fn mean(v: &[Option<f64>]) -> Option<f64> {
     Some(s.iter().sum::<f64>() / s.len() as f64)
 }
 
-fn bias_sigma(t: &TriadFit, axis: Axis) -> Option<f64> {
-    param(t, coef(axis, 0)).map(|(_, s)| s)
-}
-
-fn scale_sigma(t: &TriadFit, axis: Axis) -> Option<f64> {
-    param(t, coef(axis, 1)).and_then(|(v, s)| (v != 0.0).then(|| s / v.abs()))
-}
-
 /// The ISCWSA terms from the fit's σ (the mapping is in the module docs).
 pub fn error_terms(fit: &ProbeFit) -> Vec<ErrorTerm> {
-    let (a, m) = (&fit.accelerometer, &fit.magnetometer);
+    terms_from(|sensor, name| match sensor {
+        Sensor::Accelerometer => param(&fit.accelerometer, name),
+        Sensor::Magnetometer => param(&fit.magnetometer, name),
+    })
+}
+
+/// The ISCWSA terms from a lookup of each triad's parameter (value, σ): the one
+/// mapping for a fit and for a saved certificate's coefficients.
+fn terms_from(p: impl Fn(Sensor, Parameter) -> Option<(f64, f64)>) -> Vec<ErrorTerm> {
+    let (a, m) = (Sensor::Accelerometer, Sensor::Magnetometer);
+    let bias_sigma = |t, axis| p(t, coef(axis, 0)).map(|(_, s)| s);
+    let scale_sigma =
+        |t, axis| p(t, coef(axis, 1)).and_then(|(v, s)| (v != 0.0).then(|| s / v.abs()));
     let g = STANDARD_GRAVITY;
     let term =
         |name: &str, description: &str, unit: &str, predicted, standard, derivation: &str| {
@@ -381,7 +385,7 @@ pub fn error_terms(fit: &ProbeFit) -> Vec<ErrorTerm> {
                 derivation: derivation.into(),
             }
         };
-    let angle = |p| mean(&[param(a, p).map(|(_, s)| s), param(m, p).map(|(_, s)| s)]);
+    let angle = |q| mean(&[p(a, q).map(|(_, s)| s), p(m, q).map(|(_, s)| s)]);
     vec![
         term(
             "ABXY",
@@ -566,6 +570,257 @@ pub fn build(r: &FitReport, ctx: Context) -> Certificate {
         error_terms: error_terms(&r.fit),
         warnings: r.warnings.clone(),
     }
+}
+
+/// Every parameter name a certificate's coefficient can have.
+fn parameter_named(name: &str) -> Option<Parameter> {
+    let mut all = vec![
+        Parameter::WXy,
+        Parameter::WXz,
+        Parameter::WYz,
+        Parameter::Alpha,
+        Parameter::Beta,
+        Parameter::Gamma,
+        Parameter::LocalDip,
+    ];
+    for axis in [Axis::X, Axis::Y, Axis::Z] {
+        for power in 0..4 {
+            all.push(coef(axis, power));
+        }
+    }
+    all.into_iter().find(|p| p.to_string() == name)
+}
+
+fn is_digest(s: &str) -> bool {
+    s.len() == 64
+        && s.bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+}
+
+/// Equal within rounding: a saved certificate's derived numbers are recomputed
+/// here in the same `f64` arithmetic, so only a printing round trip may differ.
+fn same(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-300)
+}
+
+/// Why a saved certificate cannot be one `fit` wrote: its derived numbers (the
+/// ISCWSA terms from the coefficients' σ, the verdict's maxima, RMS and pass from
+/// the positions) are recomputed and must agree, digests must be SHA-256 hex and
+/// every number plausible. A hand-edited coefficient σ, error or verdict shows up
+/// here. `Err` names the field.
+pub fn check(c: &Certificate) -> Result<(), String> {
+    if c.version != CERTIFICATE_VERSION {
+        return Err(format!(
+            "version {}, expected {CERTIFICATE_VERSION}",
+            c.version
+        ));
+    }
+    let id = &c.identity;
+    if id.probe_id.trim().is_empty() {
+        return Err("identity.probe_id is empty".into());
+    }
+    for (field, f) in id
+        .inputs
+        .iter()
+        .map(|f| ("identity.inputs[].sha256", f))
+        .chain([("identity.blob.sha256", &id.blob)])
+    {
+        if !is_digest(&f.sha256) {
+            return Err(format!(
+                "{field} of {:?} is not a SHA-256 (64 lowercase hex digits): {:?}",
+                f.name, f.sha256
+            ));
+        }
+    }
+    if id.inputs.is_empty() {
+        return Err("identity.inputs is empty: the certificate covers no stand file".into());
+    }
+    let rf = &c.reference_field;
+    if !(rf.total_nt.is_finite() && rf.total_nt > 0.0) {
+        return Err(format!(
+            "reference_field.total_nt {} is not a field",
+            rf.total_nt
+        ));
+    }
+    for (field, v) in [
+        ("reference_field.dip_deg", rf.dip_deg),
+        ("reference_field.fitted_dip_deg", rf.fitted_dip_deg),
+    ] {
+        if !(v.is_finite() && v.abs() <= 90.0) {
+            return Err(format!("{field} {v} is not a dip"));
+        }
+    }
+    // The triads: accelerometer then magnetometer, known unique names, finite
+    // values and non-negative σ.
+    let sensors = ["accelerometer", "magnetometer"];
+    if c.triads.len() != 2 || c.triads.iter().zip(sensors).any(|(t, s)| t.sensor != s) {
+        return Err("triads must be the accelerometer, then the magnetometer".into());
+    }
+    for t in &c.triads {
+        let mut seen = std::collections::HashSet::new();
+        if t.full_scale.iter().any(|f| !(f.is_finite() && *f > 0.0)) {
+            return Err(format!(
+                "triads[{}].full_scale {:?} is not positive",
+                t.sensor, t.full_scale
+            ));
+        }
+        for k in &t.coefficients {
+            if parameter_named(&k.name).is_none() {
+                return Err(format!(
+                    "{} coefficient {:?} is not a parameter of the model",
+                    t.sensor, k.name
+                ));
+            }
+            if !seen.insert(k.name.as_str()) {
+                return Err(format!("{} coefficient {} appears twice", t.sensor, k.name));
+            }
+            if !k.value.is_finite() || k.sigma.is_some_and(|s| !(s.is_finite() && s >= 0.0)) {
+                return Err(format!(
+                    "{} {}: value {} σ {:?} is not a finite number",
+                    t.sensor, k.name, k.value, k.sigma
+                ));
+            }
+        }
+    }
+    // The ISCWSA terms follow from the coefficients' σ.
+    let lookup = |sensor: Sensor, name: Parameter| {
+        let t = c.triads.get(usize::from(sensor == Sensor::Magnetometer))?;
+        let k = t.coefficients.iter().find(|k| k.name == name.to_string())?;
+        Some((k.value, k.sigma?))
+    };
+    let expected = terms_from(lookup);
+    if c.error_terms.len() != expected.len() {
+        return Err(format!(
+            "error_terms has {} terms, the ISCWSA set has {}",
+            c.error_terms.len(),
+            expected.len()
+        ));
+    }
+    for (t, e) in c.error_terms.iter().zip(&expected) {
+        let agree = match (t.predicted, e.predicted) {
+            (Some(a), Some(b)) => same(a, b),
+            (None, None) => true,
+            _ => false,
+        };
+        if t.name != e.name || !agree || !same(t.standard, e.standard) {
+            return Err(format!(
+                "error term {}: predicted {:?} (standard {}) is not what the coefficients' σ give ({:?}, standard {})",
+                t.name, t.predicted, t.standard, e.predicted, e.standard
+            ));
+        }
+    }
+    // The verdict follows from the positions.
+    let v = &c.verdict;
+    if c.positions.is_empty() || c.stand_design.positions != c.positions.len() {
+        return Err(format!(
+            "stand_design.positions is {} but the certificate lists {} positions",
+            c.stand_design.positions,
+            c.positions.len()
+        ));
+    }
+    let stat = |f: &dyn Fn(&Position) -> Option<f64>| {
+        let v: Vec<(f64, &str)> = c
+            .positions
+            .iter()
+            .filter_map(|p| f(p).map(|x| (x, p.pos.as_str())))
+            .collect();
+        let max = v.iter().map(|(x, _)| x.abs()).fold(0.0, f64::max);
+        let rms = if v.is_empty() {
+            0.0
+        } else {
+            (v.iter().map(|(x, _)| x * x).sum::<f64>() / v.len() as f64).sqrt()
+        };
+        let at = v
+            .iter()
+            .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()))
+            .map(|(_, p)| p.to_string());
+        (max, rms, at)
+    };
+    let (inc_max, inc_rms, inc_at) = stat(&|p| p.after.map(|d| d.inc_deg));
+    let (azi_max, azi_rms, azi_at) = stat(&|p| p.after.and_then(|d| d.azi_deg));
+    for (field, stated, computed) in [
+        ("verdict.max_inc_deg", v.max_inc_deg, inc_max),
+        ("verdict.rms_inc_deg", v.rms_inc_deg, inc_rms),
+        ("verdict.max_azi_deg", v.max_azi_deg, azi_max),
+        ("verdict.rms_azi_deg", v.rms_azi_deg, azi_rms),
+    ] {
+        if !same(stated, computed) {
+            return Err(format!(
+                "{field} is {stated} but the positions' errors after correction give {computed}"
+            ));
+        }
+    }
+    if v.max_inc_position != inc_at || v.max_azi_position != azi_at {
+        return Err(
+            "verdict: the positions of the largest errors are not the positions' own".into(),
+        );
+    }
+    let qc = c.positions.iter().filter(|p| !p.qc_pass).count();
+    if v.qc_failures != qc {
+        return Err(format!(
+            "verdict.qc_failures is {} but {qc} positions fail QC",
+            v.qc_failures
+        ));
+    }
+    let pass = c.positions.iter().all(|p| p.after.is_some())
+        && inc_max <= v.spec_inc_deg
+        && azi_max <= v.spec_azi_deg
+        && v.field_failures.is_empty();
+    if v.pass != pass {
+        return Err(format!(
+            "verdict.pass is {} but the errors after correction against the spec (|ΔINC| ≤ {}°, |ΔAZ| ≤ {}°) give {}",
+            v.pass, v.spec_inc_deg, v.spec_azi_deg, pass
+        ));
+    }
+    Ok(())
+}
+
+/// Whether the certificate's coefficients are the blob's `model`, exactly (the
+/// blob and the certificate both carry the fit's `f64`s): `Err` names the first
+/// coefficient that differs.
+pub fn check_against_model(
+    c: &Certificate,
+    model: &mwd_core::ProbeModel<f64>,
+) -> Result<(), String> {
+    for (t, m) in c
+        .triads
+        .iter()
+        .zip([&model.accelerometer, &model.magnetometer])
+    {
+        let fs = m.axes.map(|a| a.full_scale);
+        if t.full_scale != fs {
+            return Err(format!(
+                "{} full_scale {:?}, the blob has {:?}",
+                t.sensor, t.full_scale, fs
+            ));
+        }
+        for k in &t.coefficients {
+            let blob = match parameter_named(&k.name) {
+                Some(Parameter::Coefficient { axis, power }) => m
+                    .axes
+                    .get(axis as usize)
+                    .and_then(|a| a.coefficients.get(usize::from(power)))
+                    .copied(),
+                Some(Parameter::WXy) => Some(m.non_orthogonality.w_xy),
+                Some(Parameter::WXz) => Some(m.non_orthogonality.w_xz),
+                Some(Parameter::WYz) => Some(m.non_orthogonality.w_yz),
+                Some(Parameter::Alpha) => Some(m.misalignment.alpha),
+                Some(Parameter::Beta) => Some(m.misalignment.beta),
+                Some(Parameter::Gamma) => Some(m.misalignment.gamma),
+                // The local dip is the stand's, not the probe's: not in the blob.
+                Some(Parameter::LocalDip) | None => None,
+            };
+            if let Some(b) = blob {
+                if b != k.value {
+                    return Err(format!(
+                        "{} {} is {} in the certificate, {b} in the blob",
+                        t.sensor, k.name, k.value
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -44,6 +44,7 @@ pub mod input;
 pub mod msa;
 pub mod profile;
 pub mod raw_csv;
+pub mod records;
 pub mod report;
 pub mod simulate;
 pub mod stand;

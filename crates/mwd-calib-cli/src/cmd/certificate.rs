@@ -24,6 +24,12 @@ pub struct CertificateArgs {
 
 /// Reads and checks a JSON certificate (bounded; its version must be known).
 pub fn read(path: &Path) -> Result<Certificate> {
+    read_text(path).map(|(c, _)| c)
+}
+
+/// [`read`], also giving the text as read (one read: what is parsed is what is
+/// kept).
+pub fn read_text(path: &Path) -> Result<(Certificate, String)> {
     let bytes = read_bounded(path, MAX_CERTIFICATE_BYTES)?;
     let text = String::from_utf8(bytes)
         .map_err(|_| InputError::new(Location::file(path), "not valid UTF-8 text"))?;
@@ -37,15 +43,19 @@ pub fn read(path: &Path) -> Result<Certificate> {
             path.display()
         );
     }
-    serde_json::from_str(&text).map_err(|e| {
+    let c = serde_json::from_str(&text).map_err(|e| {
         let mut loc = Location::line(path, e.line() as u64);
         loc.column = Some(crate::input::Column::Number(e.column() as u64));
         let text = e.to_string();
         let message = text
             .rsplit_once(" at line ")
             .map_or(text.as_str(), |(m, _)| m);
-        InputError::new(loc, format!("not a certificate: {message}")).into()
-    })
+        anyhow::Error::from(InputError::new(
+            loc,
+            format!("not a certificate: {message}"),
+        ))
+    })?;
+    Ok((c, text))
 }
 
 /// Runs `mwd-calib certificate`.

@@ -9,6 +9,7 @@ pub mod inspect;
 pub mod msa;
 pub mod pack;
 pub mod probe;
+pub mod records;
 pub mod simulate;
 pub mod simulate_well;
 pub mod survey;

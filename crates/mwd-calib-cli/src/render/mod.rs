@@ -4,3 +4,4 @@
 pub mod certificate_html;
 pub mod fit_plot;
 pub mod fit_text;
+pub mod trend;

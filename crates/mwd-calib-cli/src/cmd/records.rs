@@ -1,0 +1,328 @@
+//! `mwd-calib records`: the fleet's calibration records in one SQLite file
+//! (`mwd_calib::records`). `add` takes a JSON certificate only after it validates
+//! against `docs/certificate.schema.json`, its derived numbers agree with its own
+//! data (`certificate::check`) and, with `--blob`, the blob is the one it names;
+//! `list`, `show` and `trend` read the file without writing it.
+
+use super::json_text;
+use crate::atomic::{check_output, write_atomic, write_output};
+use crate::calfile::LoadedBlob;
+use crate::render::trend;
+use anyhow::{anyhow, bail, Context as _, Result};
+use clap::{Args, Subcommand};
+use mwd_calib::certificate::{self, sha256_hex, Certificate};
+use mwd_calib::records::{Added, Records};
+use std::path::{Path, PathBuf};
+use time::format_description::well_known::Rfc3339;
+use time::OffsetDateTime;
+
+/// The JSON Schema every certificate must meet (compiled in: the binary checks
+/// what the repository documents).
+const SCHEMA: &str = include_str!("../../../../docs/certificate.schema.json");
+
+/// Default jump threshold, in σ of the difference: with ~40 coefficients per
+/// calibration, 4σ (two-sided 6e-5 each) flags a healthy probe about once in 400
+/// recalibrations, where 3σ would about once in 10.
+pub const DEFAULT_K_SIGMA: f64 = 4.0;
+
+/// `mwd-calib records` arguments.
+#[derive(Debug, Args)]
+pub struct RecordsArgs {
+    /// The records file (SQLite). Default: `$MWD_RECORDS_DB`, else
+    /// `$XDG_DATA_HOME/mwd/records.sqlite`, else `~/.local/share/mwd/records.sqlite`.
+    #[arg(long, global = true, env = "MWD_RECORDS_DB")]
+    db: Option<PathBuf>,
+    #[command(subcommand)]
+    command: RecordsCommand,
+}
+
+/// The records subcommands.
+#[derive(Debug, Subcommand)]
+pub enum RecordsCommand {
+    /// Record a JSON certificate (`fit --certificate-json`); the same one twice is
+    /// recorded once, a different one for the same blob is refused.
+    Add {
+        /// The JSON certificate.
+        certificate: PathBuf,
+        /// The blob the certificate was made with: its SHA-256 and coefficients must
+        /// be the certificate's; its bytes are then kept in the record.
+        #[arg(long)]
+        blob: Option<PathBuf>,
+    },
+    /// List the recorded calibrations, oldest fit first.
+    List {
+        /// Only this probe's.
+        #[arg(long)]
+        probe: Option<String>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Print one record's certificate JSON (as it was added).
+    Show {
+        /// The record's number (`records list`).
+        id: i64,
+        /// Write it to this file instead of standard output.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Draw one probe's coefficients and ISCWSA terms over its calibrations (SVG or
+    /// HTML by the extension), flagging a jump beyond kσ between calibrations.
+    Trend {
+        /// The probe.
+        #[arg(long)]
+        probe: String,
+        /// The picture: `.svg` or `.html`.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Flag a change between successive calibrations beyond this many σ of the
+        /// difference, `√(σ₁² + σ₂²)`.
+        #[arg(long, default_value_t = DEFAULT_K_SIGMA)]
+        k_sigma: f64,
+        /// Print the trend (series and jumps) as JSON on standard output.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// The records file by flag, environment or the documented default.
+fn db_path(flag: Option<&Path>) -> Result<PathBuf> {
+    if let Some(p) = flag {
+        return Ok(p.to_path_buf());
+    }
+    let base = match std::env::var_os("XDG_DATA_HOME").filter(|v| !v.is_empty()) {
+        Some(d) => PathBuf::from(d),
+        None => std::env::var_os("HOME")
+            .filter(|v| !v.is_empty())
+            .map(|h| PathBuf::from(h).join(".local/share"))
+            .ok_or_else(|| anyhow!("no records file: give --db FILE (HOME is not set)"))?,
+    };
+    Ok(base.join("mwd").join("records.sqlite"))
+}
+
+/// The certificate at `path`, schema-valid and self-consistent; and its text.
+pub fn read_checked(path: &Path) -> Result<(Certificate, String)> {
+    let (c, text) = super::certificate::read_text(path)?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    let schema: serde_json::Value =
+        serde_json::from_str(SCHEMA).context("the compiled-in certificate schema")?;
+    let validator = jsonschema::draft202012::new(&schema)
+        .map_err(|e| anyhow!("the compiled-in certificate schema: {e}"))?;
+    if let Some(e) = validator.iter_errors(&value).next() {
+        let at = e.instance_path.to_string();
+        bail!(
+            "{}: does not match the certificate schema (docs/certificate.schema.json) at {}: {e}",
+            path.display(),
+            if at.is_empty() { "/" } else { at.as_str() }
+        );
+    }
+    certificate::check(&c).map_err(|why| {
+        anyhow!(
+            "{}: not a certificate as mwd-calib wrote it (edited or damaged?): {why}",
+            path.display()
+        )
+    })?;
+    let id = &c.identity;
+    let t = OffsetDateTime::parse(&id.fit_time, &Rfc3339).map_err(|e| {
+        anyhow!(
+            "{}: identity.fit_time {:?} is not an RFC 3339 time: {e}",
+            path.display(),
+            id.fit_time
+        )
+    })?;
+    if i128::from(t.unix_timestamp()) != i128::from(id.fit_time_unix) {
+        bail!(
+            "{}: identity.fit_time {} is Unix {}, but identity.fit_time_unix is {}",
+            path.display(),
+            id.fit_time,
+            t.unix_timestamp(),
+            id.fit_time_unix
+        );
+    }
+    Ok((c, text))
+}
+
+/// The blob at `path`, checked to be the one `c` names (digest, length, probe,
+/// fit time, every coefficient).
+fn check_blob(c: &Certificate, path: &Path) -> Result<Vec<u8>> {
+    let blob = LoadedBlob::read(path)?;
+    let named = &c.identity.blob;
+    let digest = sha256_hex(&blob.bytes);
+    if digest != named.sha256 || blob.bytes.len() as u64 != named.bytes {
+        bail!(
+            "{}: SHA-256 {digest} ({} bytes), but the certificate's blob is {} ({} bytes): not \
+             the blob this certificate was made with",
+            path.display(),
+            blob.bytes.len(),
+            named.sha256,
+            named.bytes
+        );
+    }
+    let cal = &blob.calibration;
+    if cal.probe_id.as_str() != c.identity.probe_id || cal.fit_time != c.identity.fit_time_unix {
+        bail!(
+            "{}: probe {} fitted at Unix {}, the certificate says probe {} at Unix {}",
+            path.display(),
+            cal.probe_id,
+            cal.fit_time,
+            c.identity.probe_id,
+            c.identity.fit_time_unix
+        );
+    }
+    certificate::check_against_model(c, &cal.model)
+        .map_err(|why| anyhow!("{}: does not match the certificate: {why}", path.display()))?;
+    Ok(blob.bytes)
+}
+
+fn add(db: &Path, cert: &Path, blob: Option<&Path>) -> Result<()> {
+    let (c, text) = read_checked(cert)?;
+    let bytes = blob.map(|b| check_blob(&c, b)).transpose()?;
+    let existed = db.exists();
+    if !existed {
+        if let Some(dir) = db.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| {
+                format!("{}: cannot create the records directory", dir.display())
+            })?;
+        }
+    }
+    let result = Records::open(db).and_then(|mut r| r.add(&c, &text, bytes.as_deref()));
+    match result {
+        Ok(Added::New(id)) => {
+            eprintln!(
+                "recorded #{id}: probe {}, fit {}, {} ({})",
+                c.identity.probe_id,
+                c.identity.fit_time,
+                if c.verdict.pass { "PASS" } else { "FAIL" },
+                db.display()
+            );
+            Ok(())
+        }
+        Ok(Added::AlreadyRecorded(id)) => {
+            eprintln!(
+                "already recorded as #{id} ({}): nothing changed",
+                db.display()
+            );
+            Ok(())
+        }
+        Err(e) => {
+            // A records file this command created is not left behind half-made.
+            if !existed {
+                let _ = std::fs::remove_file(db);
+            }
+            Err(e.into())
+        }
+    }
+}
+
+fn list(db: &Path, probe: Option<&str>, json: bool) -> Result<()> {
+    let r = Records::open_read_only(db)?;
+    let rows = r.list(probe)?;
+    let text = if json {
+        json_text(&rows)?
+    } else {
+        let mut s = format!(
+            "{:>5}  {:<20}  {:<20}  {:<10}  {:<12}  {:<7}  blob SHA-256\n",
+            "#", "probe", "fit time", "stand", "operator", "verdict"
+        );
+        for c in &rows {
+            s += &format!(
+                "{:>5}  {:<20}  {:<20}  {:<10}  {:<12}  {:<7}  {}{}\n",
+                c.id,
+                c.probe_id,
+                c.fit_time,
+                c.stand_id.as_deref().unwrap_or("—"),
+                c.operator.as_deref().unwrap_or("—"),
+                if c.pass { "PASS" } else { "FAIL" },
+                c.blob_sha256.get(..16).unwrap_or(&c.blob_sha256),
+                if c.blob_kept { " (blob kept)" } else { "" }
+            );
+        }
+        s += &format!("{} calibrations\n", rows.len());
+        s
+    };
+    write_output(None, text.as_bytes())
+}
+
+fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Result<()> {
+    if !(k.is_finite() && k > 0.0) {
+        bail!("--k-sigma must be a positive finite number, got {k}");
+    }
+    let ext = output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let html = match ext.as_deref() {
+        Some("svg") => false,
+        Some("html" | "htm") => true,
+        _ => bail!(
+            "{}: the trend is written as .svg or .html (by the extension)",
+            output.display()
+        ),
+    };
+    check_output(output)?;
+    let r = Records::open_read_only(db)?;
+    let mut t = r.trend(probe)?;
+    if t.calibrations.is_empty() {
+        bail!(
+            "{}: no calibrations of probe {probe} are recorded",
+            db.display()
+        );
+    }
+    t.flag_jumps(k);
+    let body = if html {
+        trend::html(&t, k)?
+    } else {
+        trend::svg(&t, k)?
+    };
+    write_atomic(output, body.as_bytes())?;
+    for j in &t.jumps {
+        let when = |i: usize| t.calibrations.get(i).map_or("?", |c| c.fit_time.as_str());
+        eprintln!(
+            "JUMP {}: {:+.4e} ({:+.1}σ) between {} and {}",
+            j.parameter,
+            j.change,
+            j.sigmas,
+            when(j.from),
+            when(j.to)
+        );
+    }
+    eprintln!(
+        "wrote trend {} ({} calibrations, {} parameters, {} jumps beyond {k}σ)",
+        output.display(),
+        t.calibrations.len(),
+        t.series.len(),
+        t.jumps.len()
+    );
+    if json {
+        write_output(None, json_text(&t)?.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Runs `mwd-calib records`.
+pub fn run(a: &RecordsArgs) -> Result<()> {
+    let db = db_path(a.db.as_deref())?;
+    match &a.command {
+        RecordsCommand::Add { certificate, blob } => add(&db, certificate, blob.as_deref()),
+        RecordsCommand::List { probe, json } => list(&db, probe.as_deref(), *json),
+        RecordsCommand::Show { id, output } => {
+            let r = Records::open_read_only(&db)?;
+            let text = r
+                .certificate_json(*id)?
+                .ok_or_else(|| anyhow!("{}: no record #{id}", db.display()))?;
+            if let Some(o) = output {
+                check_output(o)?;
+                write_atomic(o, text.as_bytes())
+            } else {
+                write_output(None, text.as_bytes())
+            }
+        }
+        RecordsCommand::Trend {
+            probe,
+            output,
+            k_sigma,
+            json,
+        } => trend_cmd(&db, probe, output, *k_sigma, *json),
+    }
+}

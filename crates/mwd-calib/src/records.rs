@@ -1,0 +1,629 @@
+//! Calibration records: a fleet's certificates in one SQLite file (rusqlite with
+//! SQLite compiled in, so no system library), and the trend of one probe's
+//! parameters over its calibrations.
+//!
+//! Layout (`SCHEMA_VERSION` 1, `PRAGMA application_id` [`APPLICATION_ID`]):
+//! `schema_version(version)`; `calibration` (one row per certificate: identity
+//! columns, the blob's SHA-256 — unique —, the certificate's canonical SHA-256 and
+//! its JSON text, the blob's bytes when they were given); `parameter` (every
+//! coefficient with σ and every ISCWSA term, one row each, for queries across the
+//! fleet). Every write is one transaction: a failure leaves the file as it was.
+//! A file from a newer schema is refused untouched; an older one is migrated in one
+//! transaction ([`MIGRATIONS`]).
+
+use crate::certificate::{sha256_hex, Certificate};
+use rusqlite::{params, Connection, OpenFlags, OptionalExtension, TransactionBehavior};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// The layout this code reads and writes.
+pub const SCHEMA_VERSION: i64 = 1;
+
+/// `PRAGMA application_id` of a records file ("MWDC"): another program's SQLite
+/// file is told apart from ours before anything is read or written.
+pub const APPLICATION_ID: i64 = 0x4d57_4443;
+
+/// How long a write waits for another writer's lock before giving up.
+pub const BUSY_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// `MIGRATIONS[k]` takes schema `k` to `k + 1`; schema 0 is an empty file.
+pub const MIGRATIONS: [&str; 1] = [r#"
+CREATE TABLE schema_version (version INTEGER NOT NULL) STRICT;
+CREATE TABLE calibration (
+    id INTEGER PRIMARY KEY,
+    probe_id TEXT NOT NULL,
+    stand_id TEXT,
+    operator TEXT,
+    fit_time TEXT NOT NULL,
+    fit_time_unix INTEGER NOT NULL,
+    pass INTEGER NOT NULL CHECK (pass IN (0, 1)),
+    blob_sha256 TEXT NOT NULL UNIQUE CHECK (length(blob_sha256) = 64),
+    certificate_sha256 TEXT NOT NULL CHECK (length(certificate_sha256) = 64),
+    certificate_version INTEGER NOT NULL,
+    certificate TEXT NOT NULL,
+    blob BLOB,
+    added_unix INTEGER NOT NULL DEFAULT (unixepoch())
+) STRICT;
+CREATE INDEX calibration_by_probe ON calibration (probe_id, fit_time_unix, id);
+CREATE TABLE parameter (
+    calibration_id INTEGER NOT NULL REFERENCES calibration (id),
+    kind TEXT NOT NULL CHECK (kind IN ('coefficient', 'term')),
+    triad TEXT NOT NULL,
+    name TEXT NOT NULL,
+    value REAL NOT NULL,
+    sigma REAL,
+    unit TEXT NOT NULL,
+    PRIMARY KEY (calibration_id, triad, name)
+) STRICT;
+INSERT INTO schema_version (version) VALUES (0);
+"#];
+
+/// What went wrong with a records file; every message names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordsError {
+    /// SQLite refused (not a database, damaged, locked, read-only …).
+    #[error("{path}: {what}: {source}")]
+    Sqlite {
+        /// The file.
+        path: PathBuf,
+        /// What was being done.
+        what: &'static str,
+        /// SQLite's reason.
+        source: rusqlite::Error,
+    },
+    /// A valid SQLite file that is not a records file.
+    #[error("{path}: not an mwd calibration records file ({why})")]
+    NotRecords {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        why: String,
+    },
+    /// Written by a newer mwd-calib.
+    #[error(
+        "{path}: records schema {found} is newer than this mwd-calib's ({SCHEMA_VERSION}): \
+         use a newer mwd-calib (the file was not changed)"
+    )]
+    Newer {
+        /// The file.
+        path: PathBuf,
+        /// Its schema version.
+        found: i64,
+    },
+    /// A records file that fails SQLite's integrity check.
+    #[error("{path}: the database is damaged ({why}); restore it from a backup")]
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// The check's first complaint.
+        why: String,
+    },
+    /// `list`/`trend` on a file that is not there.
+    #[error("{path}: no records file (`mwd-calib records add` creates one)")]
+    Missing {
+        /// The file.
+        path: PathBuf,
+    },
+    /// Another certificate with the same blob digest is recorded.
+    #[error(
+        "{path}: a different certificate for the same blob (SHA-256 {blob}) is already \
+         recorded as #{id} (probe {probe}, fit {fit_time}); records are never overwritten"
+    )]
+    Conflict {
+        /// The file.
+        path: PathBuf,
+        /// The blob's digest.
+        blob: String,
+        /// The recorded one's id.
+        id: i64,
+        /// Its probe.
+        probe: String,
+        /// Its fit time.
+        fit_time: String,
+    },
+    /// A stored certificate that no longer reads.
+    #[error("{path}: record #{id}: {why}")]
+    BadRecord {
+        /// The file.
+        path: PathBuf,
+        /// The record.
+        id: i64,
+        /// Why.
+        why: String,
+    },
+}
+
+/// One recorded calibration, as `records list` shows it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Summary {
+    /// Its id in the file.
+    pub id: i64,
+    /// Probe.
+    pub probe_id: String,
+    /// Stand.
+    pub stand_id: Option<String>,
+    /// Operator.
+    pub operator: Option<String>,
+    /// Fit time, RFC 3339.
+    pub fit_time: String,
+    /// Fit time, Unix seconds.
+    pub fit_time_unix: i64,
+    /// The verdict.
+    pub pass: bool,
+    /// The blob's SHA-256.
+    pub blob_sha256: String,
+    /// Whether the blob's bytes are kept (they were given and verified).
+    pub blob_kept: bool,
+}
+
+/// What `add` did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Added {
+    /// A new record with this id.
+    New(i64),
+    /// The same certificate was already recorded under this id: nothing changed.
+    AlreadyRecorded(i64),
+}
+
+/// An open records file.
+pub struct Records {
+    conn: Connection,
+    path: PathBuf,
+}
+
+impl std::fmt::Debug for Records {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Records").field("path", &self.path).finish()
+    }
+}
+
+/// The digest records compare certificates by: of its canonical JSON (field
+/// order fixed by the structure), so whitespace or key order in a file does not
+/// make the same certificate a different one.
+pub fn canonical_digest(c: &Certificate) -> String {
+    sha256_hex(serde_json::to_string(c).unwrap_or_default().as_bytes())
+}
+
+/// Maps SQLite's error to one naming the file and what was being done.
+fn sqlite_error(path: &Path, what: &'static str) -> impl FnOnce(rusqlite::Error) -> RecordsError {
+    let path = path.to_path_buf();
+    move |source| RecordsError::Sqlite { path, what, source }
+}
+
+impl Records {
+    fn err(&self, what: &'static str) -> impl FnOnce(rusqlite::Error) -> RecordsError + '_ {
+        move |source| RecordsError::Sqlite {
+            path: self.path.clone(),
+            what,
+            source,
+        }
+    }
+
+    /// Opens `path` for writing, creating it (and migrating an older schema).
+    pub fn open(path: &Path) -> Result<Self, RecordsError> {
+        Self::open_with(path, false)
+    }
+
+    /// Opens an existing `path` read-only (`list`, `show`, `trend`).
+    pub fn open_read_only(path: &Path) -> Result<Self, RecordsError> {
+        if !path.exists() {
+            return Err(RecordsError::Missing { path: path.into() });
+        }
+        Self::open_with(path, true)
+    }
+
+    fn open_with(path: &Path, read_only: bool) -> Result<Self, RecordsError> {
+        let sq = |what| sqlite_error(path, what);
+        let flags = if read_only {
+            OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX
+        } else {
+            OpenFlags::SQLITE_OPEN_READ_WRITE
+                | OpenFlags::SQLITE_OPEN_CREATE
+                | OpenFlags::SQLITE_OPEN_NO_MUTEX
+        };
+        let conn = Connection::open_with_flags(path, flags).map_err(sq("cannot open"))?;
+        conn.busy_timeout(BUSY_TIMEOUT)
+            .map_err(sq("cannot set the lock timeout"))?;
+        let mut r = Self {
+            conn,
+            path: path.into(),
+        };
+        // Reading the schema is the first access: a file that is not SQLite fails here.
+        let tables: i64 = r
+            .conn
+            .query_row("SELECT count(*) FROM sqlite_master", [], |row| row.get(0))
+            .map_err(sq("cannot read"))?;
+        let app: i64 = r
+            .conn
+            .query_row("PRAGMA application_id", [], |row| row.get(0))
+            .map_err(sq("cannot read"))?;
+        if tables == 0 && app == 0 {
+            if read_only {
+                return Err(RecordsError::NotRecords {
+                    path: path.into(),
+                    why: "the file is empty".into(),
+                });
+            }
+        } else {
+            if app != APPLICATION_ID {
+                return Err(RecordsError::NotRecords {
+                    path: path.into(),
+                    why: format!("SQLite application_id {app:#x}, not {APPLICATION_ID:#x}"),
+                });
+            }
+            r.integrity()?;
+        }
+        let version = r.schema_version(tables == 0)?;
+        if version > SCHEMA_VERSION {
+            return Err(RecordsError::Newer {
+                path: path.into(),
+                found: version,
+            });
+        }
+        if version < SCHEMA_VERSION {
+            if read_only {
+                return Err(RecordsError::NotRecords {
+                    path: path.into(),
+                    why: format!(
+                        "schema {version} needs migrating to {SCHEMA_VERSION}: `records add` does it"
+                    ),
+                });
+            }
+            r.migrate(version)?;
+        }
+        r.conn
+            .execute_batch("PRAGMA foreign_keys = ON")
+            .map_err(sq("cannot set up"))?;
+        Ok(r)
+    }
+
+    /// SQLite's quick integrity check: a torn or overwritten page is found here,
+    /// before anything is written next to it.
+    fn integrity(&self) -> Result<(), RecordsError> {
+        let first: String = self
+            .conn
+            .query_row("PRAGMA quick_check(1)", [], |row| row.get(0))
+            .map_err(self.err("cannot check"))?;
+        if first == "ok" {
+            Ok(())
+        } else {
+            Err(RecordsError::Damaged {
+                path: self.path.clone(),
+                why: first,
+            })
+        }
+    }
+
+    fn schema_version(&self, empty: bool) -> Result<i64, RecordsError> {
+        if empty {
+            return Ok(0);
+        }
+        let v: Option<i64> = self
+            .conn
+            .query_row("SELECT max(version) FROM schema_version", [], |row| {
+                row.get(0)
+            })
+            .optional()
+            .map_err(|e| RecordsError::NotRecords {
+                path: self.path.clone(),
+                why: format!("no schema_version table ({e})"),
+            })?
+            .flatten();
+        v.ok_or_else(|| RecordsError::NotRecords {
+            path: self.path.clone(),
+            why: "schema_version is empty".into(),
+        })
+    }
+
+    /// Brings schema `from` up to [`SCHEMA_VERSION`] in one transaction.
+    fn migrate(&mut self, from: i64) -> Result<(), RecordsError> {
+        let path = self.path.clone();
+        let sq = |what| sqlite_error(&path, what);
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(sq("cannot lock for writing"))?;
+        for (k, sql) in MIGRATIONS.iter().enumerate().skip(from.max(0) as usize) {
+            tx.execute_batch(sql).map_err(sq("cannot migrate"))?;
+            tx.execute("UPDATE schema_version SET version = ?1", [k as i64 + 1])
+                .map_err(sq("cannot migrate"))?;
+        }
+        tx.execute_batch(&format!("PRAGMA application_id = {APPLICATION_ID}"))
+            .map_err(sq("cannot migrate"))?;
+        tx.commit().map_err(sq("cannot commit"))
+    }
+
+    /// Records a certificate (already checked: [`crate::certificate::check`]), with
+    /// its JSON as given and the blob's bytes when verified against it. The same
+    /// certificate twice is recorded once; another one for the same blob is refused.
+    pub fn add(
+        &mut self,
+        c: &Certificate,
+        json: &str,
+        blob: Option<&[u8]>,
+    ) -> Result<Added, RecordsError> {
+        let path = self.path.clone();
+        let sq = |what| sqlite_error(&path, what);
+        let digest = canonical_digest(c);
+        let id = &c.identity;
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)
+            .map_err(sq("cannot lock for writing"))?;
+        let existing: Option<(i64, String, String, String)> = tx
+            .query_row(
+                "SELECT id, certificate_sha256, probe_id, fit_time FROM calibration WHERE blob_sha256 = ?1",
+                [&id.blob.sha256],
+                |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)),
+            )
+            .optional()
+            .map_err(sq("cannot read"))?;
+        if let Some((rid, d, probe, fit_time)) = existing {
+            return if d == digest {
+                Ok(Added::AlreadyRecorded(rid))
+            } else {
+                Err(RecordsError::Conflict {
+                    path: self.path.clone(),
+                    blob: id.blob.sha256.clone(),
+                    id: rid,
+                    probe,
+                    fit_time,
+                })
+            };
+        }
+        tx.execute(
+            "INSERT INTO calibration (probe_id, stand_id, operator, fit_time, fit_time_unix, pass, \
+             blob_sha256, certificate_sha256, certificate_version, certificate, blob) \
+             VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)",
+            params![
+                id.probe_id,
+                id.stand_id,
+                id.operator,
+                id.fit_time,
+                i64::try_from(id.fit_time_unix).unwrap_or(i64::MAX),
+                c.verdict.pass,
+                id.blob.sha256,
+                digest,
+                c.version,
+                json,
+                blob
+            ],
+        )
+        .map_err(sq("cannot add the calibration"))?;
+        let rid = tx.last_insert_rowid();
+        {
+            let mut ins = tx
+                .prepare(
+                    "INSERT INTO parameter (calibration_id, kind, triad, name, value, sigma, unit) \
+                     VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)",
+                )
+                .map_err(sq("cannot add the parameters"))?;
+            for t in &c.triads {
+                for k in &t.coefficients {
+                    ins.execute(params![
+                        rid,
+                        "coefficient",
+                        t.sensor,
+                        k.name,
+                        k.value,
+                        k.sigma,
+                        k.unit
+                    ])
+                    .map_err(sq("cannot add the parameters"))?;
+                }
+            }
+            for e in &c.error_terms {
+                if let Some(v) = e.predicted {
+                    ins.execute(params![
+                        rid,
+                        "term",
+                        "iscwsa",
+                        e.name,
+                        v,
+                        None::<f64>,
+                        e.unit
+                    ])
+                    .map_err(sq("cannot add the ISCWSA terms"))?;
+                }
+            }
+        }
+        tx.commit().map_err(sq("cannot commit"))?;
+        Ok(Added::New(rid))
+    }
+
+    /// The recorded calibrations, oldest fit first, of one probe or all.
+    pub fn list(&self, probe: Option<&str>) -> Result<Vec<Summary>, RecordsError> {
+        let mut st = self
+            .conn
+            .prepare(
+                "SELECT id, probe_id, stand_id, operator, fit_time, fit_time_unix, pass, blob_sha256, \
+                 blob IS NOT NULL FROM calibration WHERE ?1 IS NULL OR probe_id = ?1 \
+                 ORDER BY fit_time_unix, id",
+            )
+            .map_err(self.err("cannot read"))?;
+        let rows = st
+            .query_map([probe], |r| {
+                Ok(Summary {
+                    id: r.get(0)?,
+                    probe_id: r.get(1)?,
+                    stand_id: r.get(2)?,
+                    operator: r.get(3)?,
+                    fit_time: r.get(4)?,
+                    fit_time_unix: r.get(5)?,
+                    pass: r.get(6)?,
+                    blob_sha256: r.get(7)?,
+                    blob_kept: r.get(8)?,
+                })
+            })
+            .map_err(self.err("cannot read"))?;
+        rows.collect::<Result<_, _>>()
+            .map_err(self.err("cannot read"))
+    }
+
+    /// One record's certificate JSON, as it was added.
+    pub fn certificate_json(&self, id: i64) -> Result<Option<String>, RecordsError> {
+        self.conn
+            .query_row(
+                "SELECT certificate FROM calibration WHERE id = ?1",
+                [id],
+                |r| r.get(0),
+            )
+            .optional()
+            .map_err(self.err("cannot read"))
+    }
+
+    /// Every recorded parameter and term of `probe`'s calibrations, as series over
+    /// its calibrations (oldest first).
+    pub fn trend(&self, probe: &str) -> Result<Trend, RecordsError> {
+        let calibrations = self.list(Some(probe))?;
+        let mut st = self
+            .conn
+            .prepare(
+                "SELECT p.kind, p.triad, p.name, p.unit, p.value, p.sigma, c.id \
+                 FROM parameter p JOIN calibration c ON c.id = p.calibration_id \
+                 WHERE c.probe_id = ?1 ORDER BY p.kind, p.triad, p.rowid",
+            )
+            .map_err(self.err("cannot read"))?;
+        let mut series: Vec<Series> = Vec::new();
+        let rows = st
+            .query_map([probe], |r| {
+                Ok((
+                    r.get::<_, String>(0)?,
+                    r.get::<_, String>(1)?,
+                    r.get::<_, String>(2)?,
+                    r.get::<_, String>(3)?,
+                    r.get::<_, f64>(4)?,
+                    r.get::<_, Option<f64>>(5)?,
+                    r.get::<_, i64>(6)?,
+                ))
+            })
+            .map_err(self.err("cannot read"))?;
+        for row in rows {
+            let (kind, triad, name, unit, value, sigma, cid) =
+                row.map_err(self.err("cannot read"))?;
+            let Some(index) = calibrations.iter().position(|c| c.id == cid) else {
+                continue;
+            };
+            if !value.is_finite() || sigma.is_some_and(|s| !s.is_finite()) {
+                return Err(RecordsError::BadRecord {
+                    path: self.path.clone(),
+                    id: cid,
+                    why: format!("{triad} {name} is not a finite number"),
+                });
+            }
+            let point = Point {
+                calibration: index,
+                value,
+                sigma,
+            };
+            match series
+                .iter_mut()
+                .find(|s| s.triad == triad && s.name == name)
+            {
+                Some(s) => s.points.push(point),
+                None => series.push(Series {
+                    term: kind == "term",
+                    triad,
+                    name,
+                    unit,
+                    points: vec![point],
+                }),
+            }
+        }
+        for s in &mut series {
+            s.points.sort_by_key(|p| p.calibration);
+        }
+        Ok(Trend {
+            probe_id: probe.into(),
+            calibrations,
+            series,
+            jumps: Vec::new(),
+        })
+    }
+}
+
+/// One calibration's value of a parameter.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Point {
+    /// Index into [`Trend::calibrations`].
+    pub calibration: usize,
+    /// Value.
+    pub value: f64,
+    /// 1σ (coefficients of refined fits; `None` for the ISCWSA terms, which are σ).
+    pub sigma: Option<f64>,
+}
+
+/// A parameter over successive calibrations.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Series {
+    /// An ISCWSA term (else a coefficient).
+    pub term: bool,
+    /// `accelerometer`, `magnetometer` or `iscwsa`.
+    pub triad: String,
+    /// Its name (`x.c0`, `ABXY` …).
+    pub name: String,
+    /// Unit.
+    pub unit: String,
+    /// Its values, oldest calibration first.
+    pub points: Vec<Point>,
+}
+
+/// A parameter that moved more between two successive calibrations than their σ
+/// allow: `|v₂ − v₁| > k·√(σ₁² + σ₂²)`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Jump {
+    /// Index into [`Trend::series`].
+    pub series: usize,
+    /// `triad name`, for reading.
+    pub parameter: String,
+    /// The earlier calibration (index into [`Trend::calibrations`]).
+    pub from: usize,
+    /// The later one.
+    pub to: usize,
+    /// `v₂ − v₁`.
+    pub change: f64,
+    /// The change in units of `√(σ₁² + σ₂²)`.
+    pub sigmas: f64,
+}
+
+/// One probe's trend.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Trend {
+    /// The probe.
+    pub probe_id: String,
+    /// Its calibrations, oldest first.
+    pub calibrations: Vec<Summary>,
+    /// Each parameter and term.
+    pub series: Vec<Series>,
+    /// The jumps [`Trend::flag_jumps`] found.
+    pub jumps: Vec<Jump>,
+}
+
+impl Trend {
+    /// Flags every coefficient whose change between successive calibrations exceeds
+    /// `k` times the σ of the difference. Both σ are needed: a paper-method fit (no
+    /// σ) and the ISCWSA terms (themselves σ) are drawn, not flagged.
+    pub fn flag_jumps(&mut self, k: f64) {
+        self.jumps.clear();
+        for (si, s) in self.series.iter().enumerate() {
+            for w in s.points.windows(2) {
+                let [a, b] = w else { continue };
+                let (Some(sa), Some(sb)) = (a.sigma, b.sigma) else {
+                    continue;
+                };
+                let d = b.value - a.value;
+                let sd = (sa * sa + sb * sb).sqrt();
+                if sd > 0.0 && d.abs() > k * sd {
+                    self.jumps.push(Jump {
+                        series: si,
+                        parameter: format!("{} {}", s.triad, s.name),
+                        from: a.calibration,
+                        to: b.calibration,
+                        change: d,
+                        sigmas: d / sd,
+                    });
+                }
+            }
+        }
+    }
+}
