@@ -253,3 +253,167 @@ fn chromium_renders_every_section_and_plot() {
     assert!(!dom.contains("<script"));
     assert!(dom.contains("P&lt;script&gt;"));
 }
+
+/// Runs a poppler tool (`pdftotext`, `pdftoppm`, `pdfinfo`), or `None` with a notice
+/// when poppler-utils is not installed (`MWD_REQUIRE_POPPLER=1`, set by CI, makes
+/// that a failure).
+fn poppler(tool: &str, args: &[&std::ffi::OsStr]) -> Option<std::process::Output> {
+    match Command::new(tool).args(args).output() {
+        Ok(o) => Some(o),
+        Err(_) => {
+            assert!(
+                !std::env::var("MWD_REQUIRE_POPPLER").is_ok_and(|v| v == "1"),
+                "MWD_REQUIRE_POPPLER=1 but {tool} is not installed (apt-get install poppler-utils)"
+            );
+            let _ = std::io::stderr().write_all(
+                format!(
+                    "\nNOTICE: PDF check SKIPPED: {tool} is not installed (apt-get install \
+                     poppler-utils; MWD_REQUIRE_POPPLER=1 makes this a failure)\n"
+                )
+                .as_bytes(),
+            );
+            None
+        }
+    }
+}
+
+/// The text of every table cell of an HTML certificate, unescaped.
+fn html_cells(html: &str) -> Vec<String> {
+    html.split("<td")
+        .skip(1)
+        .filter_map(|c| {
+            let body = c.split_once('>')?.1.split_once("</td>")?.0;
+            Some(
+                body.replace("&lt;", "<")
+                    .replace("&gt;", ">")
+                    .replace("&quot;", "\"")
+                    .replace("&#39;", "'")
+                    .replace("&amp;", "&"),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn the_pdf_has_the_html_s_numbers_on_a4_pages() {
+    let d = tempfile::tempdir().unwrap();
+    fit(d.path(), "TABLE1-TRUTH");
+    let pdf = d.path().join("cert.pdf");
+    let out = Command::new(binary("mwd-calib"))
+        .arg("certificate")
+        .arg(d.path().join("cert.json"))
+        .arg("-o")
+        .arg(&pdf)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&pdf).unwrap();
+    assert!(bytes.starts_with(b"%PDF-"));
+    // --format pdf whatever the name; the same JSON gives the same bytes.
+    let other = d.path().join("cert.out");
+    let st = Command::new(binary("mwd-calib"))
+        .arg("certificate")
+        .arg(d.path().join("cert.json"))
+        .args(["--format", "pdf", "-o"])
+        .arg(&other)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert_eq!(std::fs::read(&other).unwrap(), bytes);
+
+    let Some(text) = poppler("pdftotext", &[pdf.as_os_str(), "-".as_ref()]) else {
+        return;
+    };
+    assert!(text.status.success());
+    let text = String::from_utf8(text.stdout).unwrap();
+    for s in [
+        "Calibration certificate — probe TABLE1-TRUTH",
+        "STAND-7",
+        "A. Tester",
+        "PASS",
+        "ISCWSA error terms",
+        "ΔINC against inclination",
+    ] {
+        assert!(text.contains(s), "{s:?} not in the PDF's text");
+    }
+    // Every number in the HTML's tables (identity, positions, coefficients, ISCWSA
+    // terms) is in the PDF's text, as the HTML prints it.
+    let html = std::fs::read_to_string(d.path().join("cert.html")).unwrap();
+    let numbers: Vec<String> = html_cells(&html)
+        .into_iter()
+        .filter(|c| !c.is_empty() && c.parse::<f64>().is_ok())
+        .collect();
+    assert!(numbers.len() > 24 * 12, "{} numeric cells", numbers.len());
+    let tokens: std::collections::HashSet<&str> = text.split_whitespace().collect();
+    let missing: Vec<&String> = numbers
+        .iter()
+        .filter(|n| !tokens.contains(n.as_str()))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "numbers of the HTML not in the PDF: {missing:?}"
+    );
+    let cert: Value =
+        serde_json::from_slice(&std::fs::read(d.path().join("cert.json")).unwrap()).unwrap();
+    assert!(text.contains(cert["identity"]["blob"]["sha256"].as_str().unwrap()));
+
+    let info = poppler("pdfinfo", &[pdf.as_os_str()]).unwrap();
+    let info = String::from_utf8_lossy(&info.stdout);
+    assert!(info.contains("595.28 x 841.89 pts (A4)"), "{info}");
+    let page = d.path().join("page");
+    let st = poppler(
+        "pdftoppm",
+        &[
+            "-r".as_ref(),
+            "60".as_ref(),
+            "-f".as_ref(),
+            "1".as_ref(),
+            "-l".as_ref(),
+            "1".as_ref(),
+            "-png".as_ref(),
+            pdf.as_os_str(),
+            page.as_os_str(),
+        ],
+    )
+    .unwrap();
+    assert!(st.status.success());
+    let png = std::fs::read(d.path().join("page-1.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(png.len() > 20_000, "page 1 is {} bytes: blank?", png.len());
+}
+
+#[test]
+fn fit_writes_a_pdf_certificate_by_its_extension_and_a_fail_says_so() {
+    let d = tempfile::tempdir().unwrap();
+    let pdf = d.path().join("fail.pdf");
+    let out = Command::new(binary("mwd-calib"))
+        .arg("fit")
+        .arg(fixtures().join("stand.csv"))
+        .args([
+            "--fit-time",
+            "2024-05-01T10:00:00Z",
+            "--spec-azi",
+            "0.01",
+            "-o",
+        ])
+        .arg(d.path().join("p.cal"))
+        .arg("--certificate")
+        .arg(&pdf)
+        .output()
+        .unwrap();
+    // The fit misses the tightened spec: no blob, but the certificate says FAIL.
+    assert!(!d.path().join("p.cal").exists());
+    assert!(pdf.exists(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(&pdf).unwrap();
+    assert!(bytes.starts_with(b"%PDF-"));
+    let Some(text) = poppler("pdftotext", &[pdf.as_os_str(), "-".as_ref()]) else {
+        return;
+    };
+    let text = String::from_utf8(text.stdout).unwrap();
+    assert!(text.contains("FAIL") && !text.contains("PASS"));
+    assert!(text.contains("not written"));
+}

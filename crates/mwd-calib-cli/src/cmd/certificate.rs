@@ -1,11 +1,12 @@
-//! `mwd-calib certificate`: the HTML certificate from a saved JSON certificate
-//! (`fit --certificate-json`). Every number in the HTML comes from the JSON.
+//! `mwd-calib certificate`: the HTML or PDF certificate from a saved JSON
+//! certificate (`fit --certificate-json`). Every number in either comes from the
+//! JSON.
 
 use crate::atomic::{check_output, write_atomic};
 use crate::input::{read_bounded, InputError, Location};
-use crate::render::certificate_html;
+use crate::render::{certificate_html, certificate_pdf};
 use anyhow::{bail, Result};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use mwd_calib::certificate::{Certificate, CERTIFICATE_VERSION};
 use std::path::{Path, PathBuf};
 
@@ -17,9 +18,46 @@ pub const MAX_CERTIFICATE_BYTES: u64 = 4 * 1024 * 1024;
 pub struct CertificateArgs {
     /// The JSON certificate (as `fit --certificate-json` writes it).
     json: PathBuf,
-    /// The HTML certificate to write.
+    /// The certificate to write: HTML, or PDF (A4) when it ends in `.pdf`.
     #[arg(short, long)]
     output: PathBuf,
+    /// The output format, when not by the extension.
+    #[arg(long, value_enum)]
+    format: Option<Format>,
+}
+
+/// A rendered certificate's format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// One self-contained HTML file.
+    Html,
+    /// An A4 PDF, made natively (no browser).
+    Pdf,
+}
+
+impl Format {
+    /// By the flag, else by the extension (`.pdf`; anything else is HTML).
+    pub fn of(flag: Option<Format>, path: &Path) -> Format {
+        flag.unwrap_or_else(|| {
+            let pdf = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .is_some_and(|e| e.eq_ignore_ascii_case("pdf"));
+            if pdf {
+                Format::Pdf
+            } else {
+                Format::Html
+            }
+        })
+    }
+}
+
+/// The certificate rendered in `format`.
+pub fn render(c: &Certificate, format: Format) -> Result<Vec<u8>> {
+    Ok(match format {
+        Format::Html => certificate_html::html(c).into_bytes(),
+        Format::Pdf => certificate_pdf::pdf(c)?,
+    })
 }
 
 /// Reads and checks a JSON certificate (bounded; its version must be known).
@@ -62,7 +100,8 @@ pub fn read_text(path: &Path) -> Result<(Certificate, String)> {
 pub fn run(a: &CertificateArgs) -> Result<()> {
     check_output(&a.output)?;
     let c = read(&a.json)?;
-    write_atomic(&a.output, certificate_html::html(&c).as_bytes())?;
+    let bytes = render(&c, Format::of(a.format, &a.output))?;
+    write_atomic(&a.output, &bytes)?;
     eprintln!("wrote certificate {}", a.output.display());
     Ok(())
 }

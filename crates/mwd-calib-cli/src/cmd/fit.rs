@@ -75,7 +75,8 @@ pub struct FitArgs {
     /// atomically, also when the fit misses the spec: it says so).
     #[arg(long, value_name = "FILE")]
     certificate_json: Option<PathBuf>,
-    /// Write the calibration certificate as one self-contained HTML file.
+    /// Write the calibration certificate as one self-contained HTML file, or as an
+    /// A4 PDF when FILE ends in `.pdf`.
     #[arg(long, value_name = "FILE")]
     certificate: Option<PathBuf>,
     /// The stand's own layout (columns, axes, units, angle conventions), as a
@@ -358,7 +359,8 @@ pub fn run(a: &FitArgs) -> Result<()> {
             eprintln!("wrote certificate {}", path.display());
         }
         if let Some(path) = &a.certificate {
-            write_atomic(path, render::certificate_html::html(&cert).as_bytes())?;
+            let format = super::certificate::Format::of(None, path);
+            write_atomic(path, &super::certificate::render(&cert, format)?)?;
             eprintln!("wrote certificate {}", path.display());
         }
     }

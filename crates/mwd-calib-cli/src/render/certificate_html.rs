@@ -36,7 +36,7 @@ pub fn escape(s: &str) -> String {
 }
 
 /// A number with `d` decimals, or a dash.
-fn num(v: Option<f64>, d: usize) -> String {
+pub(crate) fn num(v: Option<f64>, d: usize) -> String {
     match v {
         Some(v) if v.is_finite() => format!("{v:.d$}"),
         _ => "—".into(),
@@ -44,7 +44,7 @@ fn num(v: Option<f64>, d: usize) -> String {
 }
 
 /// A number in a form that suits its size (coefficients, σ).
-fn sci(v: Option<f64>) -> String {
+pub(crate) fn sci(v: Option<f64>) -> String {
     match v {
         Some(v) if v.is_finite() => {
             let a = v.abs();
@@ -58,7 +58,8 @@ fn sci(v: Option<f64>) -> String {
     }
 }
 
-fn source(s: Source) -> &'static str {
+/// Where a reference value came from, in words.
+pub(crate) fn source(s: Source) -> &'static str {
     match s {
         Source::File => "stand file metadata",
         Source::Flag => "command-line flag",
@@ -417,11 +418,23 @@ type YPick = fn(&Deltas) -> Option<f64>;
 fn plots(h: &mut String, c: &Certificate) {
     open(h, 5);
     h.push_str("<div class=\"plots\">\n");
+    for (caption, svg) in plot_svgs(c) {
+        let _ = write!(h, "<figure><figcaption>{}</figcaption>", escape(&caption));
+        h.push_str(&svg);
+        h.push_str("</figure>\n");
+    }
+    h.push_str("</div>\n</section>\n");
+}
+
+/// The four plots (ΔINC and ΔAZ against inclination and toolface) as (caption,
+/// SVG): the HTML inlines them, the PDF draws the same SVG.
+pub(crate) fn plot_svgs(c: &Certificate) -> Vec<(String, String)> {
     let inc_x: XPick = |p| p.inc_ref_deg;
     let hs_x: XPick = |p| p.hs_ref_deg.rem_euclid(360.0);
     let d_inc: YPick = |d| Some(d.inc_deg);
     let d_azi: YPick = |d| d.azi_deg;
     let v = &c.verdict;
+    let mut out = Vec::new();
     for (caption, xlabel, x, xmax, ylabel, y, spec) in [
         (
             "ΔINC against inclination",
@@ -460,11 +473,15 @@ fn plots(h: &mut String, c: &Certificate) {
             v.spec_azi_deg,
         ),
     ] {
-        let _ = write!(h, "<figure><figcaption>{caption}: before (left, red) and after (right, blue); the grey band is the spec ±{}°</figcaption>", num(Some(spec), 3));
-        h.push_str(&plot_svg(c, x, xmax, xlabel, y, ylabel, spec));
-        h.push_str("</figure>\n");
+        out.push((
+            format!(
+                "{caption}: before (left, red) and after (right, blue); the grey band is the spec ±{}°",
+                num(Some(spec), 3)
+            ),
+            plot_svg(c, x, xmax, xlabel, y, ylabel, spec),
+        ));
     }
-    h.push_str("</div>\n</section>\n");
+    out
 }
 
 /// Width and height of one plot's SVG, and of each of its two panels' plot area.
