@@ -1400,3 +1400,380 @@ fn msa_inputs() {
     let n = cases.len();
     report("msa", n, run(cases));
 }
+
+// ---- Calibration records and the PDF certificate (issue 14) ----
+
+/// A good certificate, its blob and a records file holding it, made by `fit` and
+/// `records add` in a scratch folder.
+struct RecordsFixture {
+    cert: serde_json::Value,
+    blob: Vec<u8>,
+    db: Vec<u8>,
+}
+
+fn records_fixture() -> RecordsFixture {
+    let d = tempfile::tempdir().unwrap();
+    let p = |n: &str| d.path().join(n).display().to_string();
+    let run = |args: &[String]| {
+        let o = Command::new(binary("mwd-calib"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&[
+        "fit".into(),
+        fixtures().join("stand.csv").display().to_string(),
+        "--fit-time".into(),
+        "2024-05-01T10:00:00Z".into(),
+        "-o".into(),
+        p("p.cal"),
+        "--certificate-json".into(),
+        p("c.json"),
+    ]);
+    run(&[
+        "records".into(),
+        "--db".into(),
+        p("f.sqlite"),
+        "add".into(),
+        p("c.json"),
+    ]);
+    RecordsFixture {
+        cert: serde_json::from_slice(&fs::read(d.path().join("c.json")).unwrap()).unwrap(),
+        blob: fs::read(d.path().join("p.cal")).unwrap(),
+        db: fs::read(d.path().join("f.sqlite")).unwrap(),
+    }
+}
+
+/// The certificate with `f` applied, as JSON bytes.
+fn cert_with(c: &serde_json::Value, f: impl Fn(&mut serde_json::Value)) -> Vec<u8> {
+    let mut c = c.clone();
+    f(&mut c);
+    serde_json::to_vec_pretty(&c).unwrap()
+}
+
+/// The records file with `sql` run on it.
+fn db_with(db: &[u8], sql: &str) -> Vec<u8> {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("x.sqlite");
+    fs::write(&p, db).unwrap();
+    rusqlite::Connection::open(&p)
+        .unwrap()
+        .execute_batch(sql)
+        .unwrap();
+    fs::read(&p).unwrap()
+}
+
+#[test]
+fn records_and_pdf() {
+    let fx = records_fixture();
+    let good = serde_json::to_vec_pretty(&fx.cert).unwrap();
+    let half = fx.db.get(..fx.db.len() / 2).unwrap().to_vec();
+    let cases = vec![
+        case(
+            "records add: the records file is not SQLite",
+            "records --db {d}/out add {d}/c.json",
+            1,
+            "file is not a database",
+        )
+        .file("c.json", good.clone()),
+        case(
+            "records add: a truncated records file",
+            "records --db {d}/f.sqlite add {d}/c.json",
+            1,
+            "malformed",
+        )
+        .file("c.json", good.clone())
+        .file("f.sqlite", half.clone()),
+        case(
+            "records list: a truncated records file",
+            "records --db {d}/f.sqlite list",
+            1,
+            "f.sqlite: cannot read",
+        )
+        .file("f.sqlite", half),
+        case(
+            "records add: a newer schema",
+            "records --db {d}/f.sqlite add {d}/c.json",
+            1,
+            "records schema 2 is newer than this mwd-calib's (1)",
+        )
+        .file("c.json", good.clone())
+        .file("f.sqlite", db_with(&fx.db, "UPDATE schema_version SET version = 2")),
+        case(
+            "records trend: a newer schema",
+            "records --db {d}/f.sqlite trend --probe TABLE1-TRUTH -o {d}/t.svg",
+            1,
+            "is newer than this mwd-calib's",
+        )
+        .file("f.sqlite", db_with(&fx.db, "UPDATE schema_version SET version = 2")),
+        case(
+            "records list: another program's SQLite file",
+            "records --db {d}/o.sqlite list",
+            1,
+            "not an mwd calibration records file (SQLite application_id 0x0",
+        )
+        .file("o.sqlite", db_with(&[], "CREATE TABLE t (x)")),
+        case(
+            "records list: a records file without its schema_version",
+            "records --db {d}/f.sqlite list",
+            1,
+            "no schema_version table",
+        )
+        .file("f.sqlite", db_with(&fx.db, "DROP TABLE schema_version")),
+        case(
+            "records show: a stored certificate edited in the file",
+            "records --db {d}/f.sqlite show 1",
+            1,
+            "record #1: the stored certificate does not match its recorded SHA-256",
+        )
+        .file(
+            "f.sqlite",
+            db_with(
+                &fx.db,
+                "UPDATE calibration SET certificate = replace(certificate, '\"order\": 1', '\"order\": 2')",
+            ),
+        ),
+        case(
+            "records trend: a stored certificate edited in the file",
+            "records --db {d}/f.sqlite trend --probe TABLE1-TRUTH -o {d}/t.svg",
+            1,
+            "does not match its recorded SHA-256",
+        )
+        .file(
+            "f.sqlite",
+            db_with(
+                &fx.db,
+                "UPDATE calibration SET certificate = replace(certificate, '\"order\": 1', '\"order\": 2')",
+            ),
+        ),
+        case(
+            "records list: no records file",
+            "records --db {d}/none.sqlite list",
+            1,
+            "no records file (`mwd-calib records add` creates one)",
+        ),
+        case(
+            "records add: a folder as the records file",
+            "records --db {d} add {d}/c.json",
+            1,
+            "cannot open",
+        )
+        .file("c.json", good.clone()),
+        case(
+            "records add: the blob's digest is not the certificate's",
+            "records --db {d}/new.sqlite add {d}/c.json --blob {d}/p.cal",
+            1,
+            "not the blob this certificate was made with",
+        )
+        .file(
+            "c.json",
+            cert_with(&fx.cert, |c| {
+                c["identity"]["blob"]["sha256"] = "0".repeat(64).into();
+            }),
+        )
+        .file("p.cal", fx.blob.clone()),
+        case(
+            "records add: another blob",
+            "records --db {d}/new.sqlite add {d}/c.json --blob {f}/probe.cal",
+            1,
+            "not the blob this certificate was made with",
+        )
+        .file("c.json", good.clone()),
+        case(
+            "records add: a blob that is no blob",
+            "records --db {d}/new.sqlite add {d}/c.json --blob {d}/p.cal",
+            1,
+            "p.cal",
+        )
+        .file("c.json", good.clone())
+        .file("p.cal", b"not a blob".to_vec()),
+        case(
+            "records add: a digest that is not SHA-256 hex",
+            "records --db {d}/new.sqlite add {d}/c.json",
+            1,
+            "does not match the certificate schema (docs/certificate.schema.json) at /identity/blob/sha256",
+        )
+        .file(
+            "c.json",
+            cert_with(&fx.cert, |c| {
+                c["identity"]["blob"]["sha256"] = "XYZ".into();
+            }),
+        ),
+        case(
+            "records add: an unknown field",
+            "records --db {d}/new.sqlite add {d}/c.json",
+            1,
+            "does not match the certificate schema",
+        )
+        .file(
+            "c.json",
+            cert_with(&fx.cert, |c| {
+                c["verdict"]["approved_by"] = "me".into();
+            }),
+        ),
+        case(
+            "records add: an edited coefficient σ (the ISCWSA terms disagree)",
+            "records --db {d}/new.sqlite add {d}/c.json",
+            1,
+            "error term ABXY",
+        )
+        .file(
+            "c.json",
+            cert_with(&fx.cert, |c| {
+                c["triads"][0]["coefficients"][0]["sigma"] = 1e-9.into();
+            }),
+        ),
+        case(
+            "records add: an edited verdict",
+            "records --db {d}/new.sqlite add {d}/c.json",
+            1,
+            "verdict.max_azi_deg is 0.01",
+        )
+        .file(
+            "c.json",
+            cert_with(&fx.cert, |c| {
+                c["verdict"]["max_azi_deg"] = 0.01.into();
+            }),
+        ),
+        case(
+            "records add: a FAIL turned into a PASS",
+            "records --db {d}/new.sqlite add {d}/c.json",
+            1,
+            "verdict.pass is true",
+        )
+        .file(
+            "c.json",
+            cert_with(&fx.cert, |c| {
+                c["verdict"]["spec_azi_deg"] = 0.01.into();
+            }),
+        ),
+        case(
+            "records add: fit time and Unix time disagree",
+            "records --db {d}/new.sqlite add {d}/c.json",
+            1,
+            "identity.fit_time_unix is 1",
+        )
+        .file(
+            "c.json",
+            cert_with(&fx.cert, |c| {
+                c["identity"]["fit_time_unix"] = 1.into();
+            }),
+        ),
+        case(
+            "records add: a newer certificate version",
+            "records --db {d}/new.sqlite add {d}/c.json",
+            1,
+            "certificate version 2",
+        )
+        .file(
+            "c.json",
+            cert_with(&fx.cert, |c| {
+                c["version"] = 2.into();
+            }),
+        ),
+        case(
+            "records add: an endless certificate",
+            "records --db {d}/new.sqlite add {d}/z",
+            1,
+            "too large",
+        )
+        .device("z"),
+        case(
+            "records trend: output into a missing folder",
+            "records --db {d}/f.sqlite trend --probe TABLE1-TRUTH -o {d}/no/t.svg",
+            1,
+            "does not exist",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "records trend: output onto a folder",
+            "records --db {d}/f.sqlite trend --probe TABLE1-TRUTH -o {d}",
+            1,
+            "a directory",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "records trend: an output that is neither .svg nor .html",
+            "records --db {d}/f.sqlite trend --probe TABLE1-TRUTH -o {d}/out",
+            1,
+            "as .svg or .html",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "records trend: a probe without calibrations",
+            "records --db {d}/f.sqlite trend --probe NOBODY -o {d}/t.svg",
+            1,
+            "no calibrations of probe NOBODY",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "records trend: --k-sigma 0",
+            "records --db {d}/f.sqlite trend --probe TABLE1-TRUTH -o {d}/t.svg --k-sigma 0",
+            1,
+            "--k-sigma must be a positive finite number",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "records show: no such record",
+            "records --db {d}/f.sqlite show 99",
+            1,
+            "no record #99",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "certificate: PDF into a missing folder",
+            "certificate {d}/c.json -o {d}/no/c.pdf",
+            1,
+            "does not exist",
+        )
+        .file("c.json", good.clone()),
+        case(
+            "certificate: PDF onto a folder",
+            "certificate {d}/c.json --format pdf -o {d}",
+            1,
+            "a directory",
+        )
+        .file("c.json", good.clone()),
+        case(
+            "fit: PDF certificate into a missing folder",
+            "fit {f}/stand.csv -o {d}/new.cal --certificate {d}/no/c.pdf",
+            1,
+            "does not exist",
+        ),
+    ];
+    let n = cases.len();
+    report("records and PDF", n, run(cases));
+}
+
+/// A refused write leaves the records file byte for byte as it was.
+#[test]
+fn refused_records_writes_leave_the_file_unchanged() {
+    let fx = records_fixture();
+    let d = tempfile::tempdir().unwrap();
+    let (db, cert) = (d.path().join("f.sqlite"), d.path().join("c.json"));
+    for (name, bytes, json) in [
+        (
+            "newer schema",
+            db_with(&fx.db, "UPDATE schema_version SET version = 2"),
+            serde_json::to_vec(&fx.cert).unwrap(),
+        ),
+        (
+            "another certificate for the same blob",
+            fx.db.clone(),
+            cert_with(&fx.cert, |c| c["identity"]["operator"] = "X".into()),
+        ),
+    ] {
+        fs::write(&db, &bytes).unwrap();
+        fs::write(&cert, &json).unwrap();
+        let o = Command::new(binary("mwd-calib"))
+            .args(["records", "--db"])
+            .arg(&db)
+            .arg("add")
+            .arg(&cert)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{name}");
+        assert_eq!(fs::read(&db).unwrap(), bytes, "{name}: the file changed");
+    }
+}

@@ -6,8 +6,11 @@
 //! `schema_version(version)`; `calibration` (one row per certificate: identity
 //! columns, the blob's SHA-256 — unique —, the certificate's canonical SHA-256 and
 //! its JSON text, the blob's bytes when they were given); `parameter` (every
-//! coefficient with σ and every ISCWSA term, one row each, for queries across the
-//! fleet). Every write is one transaction: a failure leaves the file as it was.
+//! coefficient with σ and every ISCWSA term, one row each, for SQL queries across
+//! the fleet). `show` and `trend` read the stored certificates, each checked
+//! against its recorded digest, so a damaged record is an error rather than a wrong
+//! number (SQLite's own check sees structure, not content). Every write is one
+//! transaction: a failure leaves the file as it was.
 //! A file from a newer schema is refused untouched; an older one is migrated in one
 //! transaction ([`MIGRATIONS`]).
 
@@ -62,14 +65,14 @@ INSERT INTO schema_version (version) VALUES (0);
 #[derive(Debug, thiserror::Error)]
 pub enum RecordsError {
     /// SQLite refused (not a database, damaged, locked, read-only …).
-    #[error("{path}: {what}: {source}")]
+    #[error("{path}: {what}: {reason}")]
     Sqlite {
         /// The file.
         path: PathBuf,
         /// What was being done.
         what: &'static str,
         /// SQLite's reason.
-        source: rusqlite::Error,
+        reason: String,
     },
     /// A valid SQLite file that is not a records file.
     #[error("{path}: not an mwd calibration records file ({why})")]
@@ -184,19 +187,28 @@ pub fn canonical_digest(c: &Certificate) -> String {
     sha256_hex(serde_json::to_string(c).unwrap_or_default().as_bytes())
 }
 
+/// SQLite's reason, once (rusqlite's own text repeats it).
+fn reason(e: &rusqlite::Error) -> String {
+    match e {
+        rusqlite::Error::SqliteFailure(_, Some(m)) => m.clone(),
+        rusqlite::Error::SqliteFailure(f, None) => f.to_string(),
+        e => e.to_string(),
+    }
+}
+
 /// Maps SQLite's error to one naming the file and what was being done.
 fn sqlite_error(path: &Path, what: &'static str) -> impl FnOnce(rusqlite::Error) -> RecordsError {
     let path = path.to_path_buf();
-    move |source| RecordsError::Sqlite { path, what, source }
+    move |e| RecordsError::Sqlite {
+        path,
+        what,
+        reason: reason(&e),
+    }
 }
 
 impl Records {
     fn err(&self, what: &'static str) -> impl FnOnce(rusqlite::Error) -> RecordsError + '_ {
-        move |source| RecordsError::Sqlite {
-            path: self.path.clone(),
-            what,
-            source,
-        }
+        sqlite_error(&self.path, what)
     }
 
     /// Opens `path` for writing, creating it (and migrating an older schema).
@@ -460,78 +472,100 @@ impl Records {
             .map_err(self.err("cannot read"))
     }
 
-    /// One record's certificate JSON, as it was added.
+    /// One record's certificate JSON, as it was added, checked against the digest
+    /// recorded with it.
     pub fn certificate_json(&self, id: i64) -> Result<Option<String>, RecordsError> {
-        self.conn
+        let row: Option<(String, String)> = self
+            .conn
             .query_row(
-                "SELECT certificate FROM calibration WHERE id = ?1",
+                "SELECT certificate, certificate_sha256 FROM calibration WHERE id = ?1",
                 [id],
-                |r| r.get(0),
+                |r| Ok((r.get(0)?, r.get(1)?)),
             )
             .optional()
-            .map_err(self.err("cannot read"))
+            .map_err(self.err("cannot read"))?;
+        row.map(|(text, digest)| self.verified(id, &text, &digest).map(|_| text))
+            .transpose()
     }
 
-    /// Every recorded parameter and term of `probe`'s calibrations, as series over
-    /// its calibrations (oldest first).
+    /// A stored certificate, parsed and checked against its recorded digest: a
+    /// damaged or edited record is an error, never a wrong number.
+    fn verified(&self, id: i64, text: &str, digest: &str) -> Result<Certificate, RecordsError> {
+        let bad = |why: String| RecordsError::BadRecord {
+            path: self.path.clone(),
+            id,
+            why,
+        };
+        let c: Certificate = serde_json::from_str(text)
+            .map_err(|e| bad(format!("the stored certificate does not read: {e}")))?;
+        if canonical_digest(&c) != digest {
+            return Err(bad(
+                "the stored certificate does not match its recorded SHA-256 (damaged or edited)"
+                    .into(),
+            ));
+        }
+        Ok(c)
+    }
+
+    /// Every coefficient and ISCWSA term of `probe`'s calibrations as series over
+    /// its calibrations (oldest first), from the stored certificates, each checked
+    /// against its recorded digest.
     pub fn trend(&self, probe: &str) -> Result<Trend, RecordsError> {
         let calibrations = self.list(Some(probe))?;
-        let mut st = self
-            .conn
-            .prepare(
-                "SELECT p.kind, p.triad, p.name, p.unit, p.value, p.sigma, c.id \
-                 FROM parameter p JOIN calibration c ON c.id = p.calibration_id \
-                 WHERE c.probe_id = ?1 ORDER BY p.kind, p.triad, p.rowid",
-            )
-            .map_err(self.err("cannot read"))?;
         let mut series: Vec<Series> = Vec::new();
-        let rows = st
-            .query_map([probe], |r| {
-                Ok((
-                    r.get::<_, String>(0)?,
-                    r.get::<_, String>(1)?,
-                    r.get::<_, String>(2)?,
-                    r.get::<_, String>(3)?,
-                    r.get::<_, f64>(4)?,
-                    r.get::<_, Option<f64>>(5)?,
-                    r.get::<_, i64>(6)?,
-                ))
-            })
-            .map_err(self.err("cannot read"))?;
-        for row in rows {
-            let (kind, triad, name, unit, value, sigma, cid) =
-                row.map_err(self.err("cannot read"))?;
-            let Some(index) = calibrations.iter().position(|c| c.id == cid) else {
-                continue;
-            };
-            if !value.is_finite() || sigma.is_some_and(|s| !s.is_finite()) {
-                return Err(RecordsError::BadRecord {
-                    path: self.path.clone(),
-                    id: cid,
-                    why: format!("{triad} {name} is not a finite number"),
-                });
+        for (index, cal) in calibrations.iter().enumerate() {
+            let (text, digest): (String, String) = self
+                .conn
+                .query_row(
+                    "SELECT certificate, certificate_sha256 FROM calibration WHERE id = ?1",
+                    [cal.id],
+                    |r| Ok((r.get(0)?, r.get(1)?)),
+                )
+                .map_err(self.err("cannot read"))?;
+            let c = self.verified(cal.id, &text, &digest)?;
+            let coefficients = c.triads.iter().flat_map(|t| {
+                t.coefficients.iter().map(move |k| {
+                    (
+                        false,
+                        t.sensor.as_str(),
+                        k.name.as_str(),
+                        k.unit.as_str(),
+                        k.value,
+                        k.sigma,
+                    )
+                })
+            });
+            let terms = c.error_terms.iter().filter_map(|e| {
+                e.predicted
+                    .map(|v| (true, "iscwsa", e.name.as_str(), e.unit.as_str(), v, None))
+            });
+            for (term, triad, name, unit, value, sigma) in coefficients.chain(terms) {
+                if !value.is_finite() || sigma.is_some_and(|s| !s.is_finite()) {
+                    return Err(RecordsError::BadRecord {
+                        path: self.path.clone(),
+                        id: cal.id,
+                        why: format!("{triad} {name} is not a finite number"),
+                    });
+                }
+                let point = Point {
+                    calibration: index,
+                    value,
+                    sigma,
+                };
+                match series
+                    .iter_mut()
+                    .find(|s| s.triad == triad && s.name == name)
+                {
+                    Some(s) => s.points.push(point),
+                    None => series.push(Series {
+                        term,
+                        triad: triad.into(),
+                        name: name.into(),
+                        unit: unit.into(),
+                        points: vec![point],
+                    }),
+                }
             }
-            let point = Point {
-                calibration: index,
-                value,
-                sigma,
-            };
-            match series
-                .iter_mut()
-                .find(|s| s.triad == triad && s.name == name)
-            {
-                Some(s) => s.points.push(point),
-                None => series.push(Series {
-                    term: kind == "term",
-                    triad,
-                    name,
-                    unit,
-                    points: vec![point],
-                }),
-            }
-        }
-        for s in &mut series {
-            s.points.sort_by_key(|p| p.calibration);
         }
         Ok(Trend {
             probe_id: probe.into(),

@@ -248,6 +248,7 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
     if !(k.is_finite() && k > 0.0) {
         bail!("--k-sigma must be a positive finite number, got {k}");
     }
+    check_output(output)?;
     let ext = output
         .extension()
         .and_then(|e| e.to_str())
@@ -260,7 +261,6 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
             output.display()
         ),
     };
-    check_output(output)?;
     let r = Records::open_read_only(db)?;
     let mut t = r.trend(probe)?;
     if t.calibrations.is_empty() {
