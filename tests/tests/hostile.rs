@@ -1736,6 +1736,12 @@ fn records_and_pdf() {
         )
         .file("c.json", good.clone()),
         case(
+            "fit --record: a records file that is not SQLite (refused before the fit)",
+            "fit {f}/stand.csv -o {d}/new.cal --record {d}/out",
+            1,
+            "file is not a database",
+        ),
+        case(
             "fit: PDF certificate into a missing folder",
             "fit {f}/stand.csv -o {d}/new.cal --certificate {d}/no/c.pdf",
             1,

@@ -255,3 +255,29 @@ fn nothing_is_overwritten_and_a_failed_write_leaves_the_file_as_it_was() {
         .unwrap();
     assert_eq!(params, 5 * 34);
 }
+
+#[test]
+fn fit_record_adds_the_calibration_with_its_blob() {
+    let d = tempfile::tempdir().unwrap();
+    let db = d.path().join("r.sqlite");
+    let blob = d.path().join("p.cal");
+    for _ in 0..2 {
+        ok(&calib(&[
+            "fit",
+            s(&fixtures().join("stand.csv")),
+            "--fit-time",
+            "2024-05-01T10:00:00Z",
+            "-o",
+            s(&blob),
+            "--record",
+            s(&db),
+        ]));
+    }
+    let list: Value =
+        serde_json::from_str(&ok(&calib(&["records", "--db", s(&db), "list", "--json"]))).unwrap();
+    // The same fit twice is one record, with the blob that was written.
+    assert_eq!(list.as_array().unwrap().len(), 1);
+    assert_eq!(list[0]["blob_kept"], true);
+    let digest = mwd_calib::certificate::sha256_hex(&std::fs::read(&blob).unwrap());
+    assert_eq!(list[0]["blob_sha256"], digest);
+}

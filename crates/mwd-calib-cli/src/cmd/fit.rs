@@ -79,6 +79,10 @@ pub struct FitArgs {
     /// A4 PDF when FILE ends in `.pdf`.
     #[arg(long, value_name = "FILE")]
     certificate: Option<PathBuf>,
+    /// Add the certificate to this calibration records file (as `records add`
+    /// does; with the blob's bytes when the blob is written), a FAIL too.
+    #[arg(long, value_name = "DB")]
+    record: Option<PathBuf>,
     /// The stand's own layout (columns, axes, units, angle conventions), as a
     /// profile TOML (README "Stand profiles"); without it, DESIGN.md's format.
     #[arg(long, value_name = "P.toml")]
@@ -224,6 +228,10 @@ pub fn run(a: &FitArgs) -> Result<()> {
     {
         check_output(p)?;
     }
+    // A records file that exists must open (schema, integrity) before the fit.
+    if let Some(db) = a.record.as_deref().filter(|d| d.exists()) {
+        mwd_calib::records::Records::open(db)?;
+    }
     let overrides = FieldOverrides {
         b_total: a.field_total,
         dip: a.dip,
@@ -238,7 +246,8 @@ pub fn run(a: &FitArgs) -> Result<()> {
         }
         None => Profile::default(),
     };
-    let wants_certificate = a.certificate.is_some() || a.certificate_json.is_some();
+    let wants_certificate =
+        a.certificate.is_some() || a.certificate_json.is_some() || a.record.is_some();
     // A certificate covers the bytes fitted: the file is read once, hashed and
     // parsed from memory (a FIFO cannot be read twice).
     let (stand, input_digest) = if wants_certificate {
@@ -362,6 +371,10 @@ pub fn run(a: &FitArgs) -> Result<()> {
             let format = super::certificate::Format::of(None, path);
             write_atomic(path, &super::certificate::render(&cert, format)?)?;
             eprintln!("wrote certificate {}", path.display());
+        }
+        if let Some(db) = &a.record {
+            let kept = blob_written.then_some(bytes.as_slice());
+            super::records::record(db, &cert, &json_text(&cert)?, kept)?;
         }
     }
     if !report.summary.field_failures.is_empty() && !a.force {

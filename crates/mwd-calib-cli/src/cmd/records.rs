@@ -178,6 +178,14 @@ fn check_blob(c: &Certificate, path: &Path) -> Result<Vec<u8>> {
 fn add(db: &Path, cert: &Path, blob: Option<&Path>) -> Result<()> {
     let (c, text) = read_checked(cert)?;
     let bytes = blob.map(|b| check_blob(&c, b)).transpose()?;
+    record(db, &c, &text, bytes.as_deref())
+}
+
+/// Adds a checked certificate (its JSON `text`, the blob's bytes when verified) to
+/// the records file `db`, creating it; a file this call created is removed again
+/// when the add fails. `fit --record` comes here too.
+pub fn record(db: &Path, c: &Certificate, text: &str, blob: Option<&[u8]>) -> Result<()> {
+    certificate::check(c).map_err(|why| anyhow!("the certificate is inconsistent: {why}"))?;
     let existed = db.exists();
     if !existed {
         if let Some(dir) = db.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -186,7 +194,7 @@ fn add(db: &Path, cert: &Path, blob: Option<&Path>) -> Result<()> {
             })?;
         }
     }
-    let result = Records::open(db).and_then(|mut r| r.add(&c, &text, bytes.as_deref()));
+    let result = Records::open(db).and_then(|mut r| r.add(c, text, blob));
     match result {
         Ok(Added::New(id)) => {
             eprintln!(
