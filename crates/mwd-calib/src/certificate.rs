@@ -9,8 +9,9 @@
 //!
 //! # ISCWSA error terms
 //!
-//! The fit's parameter σ (from the Levenberg–Marquardt refinement's Jacobian,
-//! `σ = √diag(s²·(JᵀJ)⁻¹)`) is what remains uncertain in the probe's correction:
+//! The fit's parameter σ (the refinement's cluster-robust covariance, with the
+//! accelerometer's carried into the magnetometer's: docs/DESIGN.md "Parameter
+//! uncertainty", checked by a Monte Carlo) is what remains uncertain in the probe's correction:
 //! the probe's predicted 1σ *residual* sensor errors. They are given under the
 //! ISCWSA MWD model's names (Williamson, SPE-67616), beside that model's standard
 //! magnitudes. The model's correction per triad is `true = R·N·p(raw/full_scale)`

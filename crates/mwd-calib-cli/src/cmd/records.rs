@@ -20,9 +20,9 @@ use time::OffsetDateTime;
 /// what the repository documents).
 const SCHEMA: &str = include_str!("../../../../docs/certificate.schema.json");
 
-/// Default jump threshold, in σ of the difference: with ~40 coefficients per
-/// calibration, 4σ (two-sided 6e-5 each) flags a healthy probe about once in 400
-/// recalibrations, where 3σ would about once in 10.
+/// Default jump threshold, in σ of the difference: with 24 coefficients (order 1;
+/// 42 at order 3), 4σ (two-sided 6.3e-5 each) flags a healthy probe once in about
+/// 650 (380) recalibrations, where 3σ would once in 15 (9).
 pub const DEFAULT_K_SIGMA: f64 = 4.0;
 
 /// `mwd-calib records` arguments.
