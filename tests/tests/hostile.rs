@@ -1554,6 +1554,13 @@ fn records_and_pdf() {
             "no records file (`mwd-calib records add` creates one)",
         ),
         case(
+            "records add: a records file in a missing folder",
+            "records --db {d}/no/f.sqlite add {d}/c.json",
+            1,
+            "unable to open database file",
+        )
+        .file("c.json", good.clone()),
+        case(
             "records add: a folder as the records file",
             "records --db {d} add {d}/c.json",
             1,

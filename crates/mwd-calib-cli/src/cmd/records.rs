@@ -175,25 +175,25 @@ fn check_blob(c: &Certificate, path: &Path) -> Result<Vec<u8>> {
     Ok(blob.bytes)
 }
 
-fn add(db: &Path, cert: &Path, blob: Option<&Path>) -> Result<()> {
+fn add(db: &Path, cert: &Path, blob: Option<&Path>, default_location: bool) -> Result<()> {
     let (c, text) = read_checked(cert)?;
     let bytes = blob.map(|b| check_blob(&c, b)).transpose()?;
-    record(db, &c, &text, bytes.as_deref())
-}
-
-/// Adds a checked certificate (its JSON `text`, the blob's bytes when verified) to
-/// the records file `db`, creating it; a file this call created is removed again
-/// when the add fails. `fit --record` comes here too.
-pub fn record(db: &Path, c: &Certificate, text: &str, blob: Option<&[u8]>) -> Result<()> {
-    certificate::check(c).map_err(|why| anyhow!("the certificate is inconsistent: {why}"))?;
-    let existed = db.exists();
-    if !existed {
+    if default_location && !db.exists() {
         if let Some(dir) = db.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| {
                 format!("{}: cannot create the records directory", dir.display())
             })?;
         }
     }
+    record(db, &c, &text, bytes.as_deref())
+}
+
+/// Adds a checked certificate (its JSON `text`, the blob's bytes when verified) to
+/// the records file `db`, creating it (not its folder); a file this call created is
+/// removed again when the add fails. `fit --record` comes here too.
+pub fn record(db: &Path, c: &Certificate, text: &str, blob: Option<&[u8]>) -> Result<()> {
+    certificate::check(c).map_err(|why| anyhow!("the certificate is inconsistent: {why}"))?;
+    let existed = db.exists();
     let result = Records::open(db).and_then(|mut r| r.add(c, text, blob));
     match result {
         Ok(Added::New(id)) => {
@@ -312,7 +312,10 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
 pub fn run(a: &RecordsArgs) -> Result<()> {
     let db = db_path(a.db.as_deref())?;
     match &a.command {
-        RecordsCommand::Add { certificate, blob } => add(&db, certificate, blob.as_deref()),
+        RecordsCommand::Add { certificate, blob } => {
+            // Only the default location's folder is made; a given path's must exist.
+            add(&db, certificate, blob.as_deref(), a.db.is_none())
+        }
         RecordsCommand::List { probe, json } => list(&db, probe.as_deref(), *json),
         RecordsCommand::Show { id, output } => {
             let r = Records::open_read_only(&db)?;
