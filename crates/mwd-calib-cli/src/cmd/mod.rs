@@ -10,6 +10,7 @@ pub mod inspect;
 pub mod msa;
 pub mod pack;
 pub mod probe;
+pub mod records;
 pub mod simulate;
 pub mod simulate_shots;
 pub mod simulate_well;
