@@ -170,7 +170,14 @@ fn check_blob(c: &Certificate, path: &Path) -> Result<Vec<u8>> {
             c.identity.fit_time_unix
         );
     }
-    certificate::check_against_model(c, &cal.model)
+    // Certificates cover single-temperature fits (a thermal fit has none yet).
+    let model = cal.model.constant().ok_or_else(|| {
+        anyhow!(
+            "{}: a temperature-compensated blob; certificates and records cover single-temperature calibrations only",
+            path.display()
+        )
+    })?;
+    certificate::check_against_model(c, model)
         .map_err(|why| anyhow!("{}: does not match the certificate: {why}", path.display()))?;
     Ok(blob.bytes)
 }
