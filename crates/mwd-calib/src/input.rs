@@ -1,5 +1,6 @@
-//! Where in an input file something is wrong (file, line, column), so every error
-//! read from a file can send a technician straight to the bad cell.
+//! Where in an input file something is wrong (file, line, column; in a workbook the
+//! sheet and its `A1`-style cell), so every error read from a file can send a
+//! technician straight to the bad cell.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -13,6 +14,8 @@ pub struct Location {
     pub line: Option<u64>,
     /// The column, when known.
     pub column: Option<Column>,
+    /// The worksheet, for a workbook (`line` is then the sheet's 1-based row).
+    pub sheet: Option<String>,
 }
 
 /// A column of a text file.
@@ -22,6 +25,36 @@ pub enum Column {
     Named(String),
     /// A 1-based character column (JSON).
     Number(u64),
+    /// A worksheet column: its 0-based index (`A` is 0) and, when it has one, the
+    /// header name.
+    Sheet {
+        /// 0-based column index.
+        index: u32,
+        /// The header's name for it (lower-cased).
+        name: Option<String>,
+    },
+}
+
+/// A 0-based column index as a spreadsheet's letters (`0` → `A`, `26` → `AA`).
+pub fn column_letters(index: u32) -> String {
+    let mut n = u64::from(index) + 1;
+    let mut out = Vec::new();
+    while n > 0 {
+        let r = ((n - 1) % 26) as u8;
+        out.push(char::from(b'A' + r));
+        n = (n - 1) / 26;
+    }
+    out.iter().rev().collect()
+}
+
+/// A sheet name as a cell reference writes it: quoted (`'Run 1'!A1`) unless it is
+/// letters, digits and `_`.
+fn sheet_ref(name: &str) -> String {
+    if !name.is_empty() && name.chars().all(|c| c.is_alphanumeric() || c == '_') {
+        name.to_string()
+    } else {
+        format!("'{}'", name.replace('\'', "''"))
+    }
 }
 
 impl Location {
@@ -31,6 +64,7 @@ impl Location {
             file: file.to_path_buf(),
             line: None,
             column: None,
+            sheet: None,
         }
     }
     /// A line of the file.
@@ -39,6 +73,7 @@ impl Location {
             file: file.to_path_buf(),
             line: Some(line),
             column: None,
+            sheet: None,
         }
     }
     /// A named column on a line.
@@ -47,6 +82,31 @@ impl Location {
             file: file.to_path_buf(),
             line: Some(line),
             column: Some(Column::Named(column.into())),
+            sheet: None,
+        }
+    }
+    /// A worksheet of a workbook.
+    pub fn sheet(file: &Path, sheet: &str) -> Self {
+        Self {
+            sheet: Some(sheet.to_string()),
+            ..Self::file(file)
+        }
+    }
+    /// A row (1-based) of a worksheet.
+    pub fn sheet_row(file: &Path, sheet: &str, row: u64) -> Self {
+        Self {
+            line: Some(row),
+            ..Self::sheet(file, sheet)
+        }
+    }
+    /// A cell of a worksheet: 1-based row, 0-based column, the header's name.
+    pub fn sheet_cell(file: &Path, sheet: &str, row: u64, index: u32, name: Option<&str>) -> Self {
+        Self {
+            column: Some(Column::Sheet {
+                index,
+                name: name.map(str::to_string),
+            }),
+            ..Self::sheet_row(file, sheet, row)
         }
     }
 }
@@ -54,14 +114,64 @@ impl Location {
 impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.file.display())?;
+        if let Some(sheet) = &self.sheet {
+            // `log.xlsx: Log!F7 (row 7, column F 'accx')`, `log.xlsx: Log row 7`,
+            // `log.xlsx: sheet 'Log'`.
+            return match (self.line, &self.column) {
+                (Some(r), Some(Column::Sheet { index, name })) => {
+                    let l = column_letters(*index);
+                    write!(f, ": {}!{l}{r} (row {r}, column {l}", sheet_ref(sheet))?;
+                    if let Some(n) = name {
+                        write!(f, " '{n}'")?;
+                    }
+                    f.write_str(")")
+                }
+                (Some(r), Some(Column::Named(n))) => {
+                    write!(f, ": {} row {r}: column '{n}'", sheet_ref(sheet))
+                }
+                (Some(r), _) => write!(f, ": {} row {r}", sheet_ref(sheet)),
+                (None, _) => write!(f, ": sheet '{sheet}'"),
+            };
+        }
         if let Some(l) = self.line {
             write!(f, ":{l}")?;
         }
         match &self.column {
             Some(Column::Named(c)) => write!(f, ": column '{c}'")?,
             Some(Column::Number(n)) => write!(f, ":{n}")?,
+            Some(Column::Sheet { index, .. }) => write!(f, ": column {}", column_letters(*index))?,
             None => {}
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn column_letters_are_bijective_base_26() {
+        // A…Z, then AA: no zero digit (ECMA-376 Part 1, §18.17.2.2 cell reference).
+        let cases = [(0, "A"), (25, "Z"), (26, "AA"), (51, "AZ"), (52, "BA"), (701, "ZZ")];
+        for (i, l) in cases {
+            assert_eq!(column_letters(i), l);
+        }
+        assert_eq!(column_letters(702), "AAA");
+        assert_eq!(column_letters(16_383), "XFD");
+    }
+
+    #[test]
+    fn a_sheet_cell_reads_as_sheet_bang_a1_with_row_and_column() {
+        let p = Path::new("log.xlsx");
+        assert_eq!(
+            Location::sheet_cell(p, "Log", 7, 5, Some("accx")).to_string(),
+            "log.xlsx: Log!F7 (row 7, column F 'accx')"
+        );
+        assert_eq!(
+            Location::sheet_cell(p, "Run 1", 2, 0, None).to_string(),
+            "log.xlsx: 'Run 1'!A2 (row 2, column A)"
+        );
+        assert_eq!(Location::sheet_row(p, "Log", 3).to_string(), "log.xlsx: Log row 3");
     }
 }

@@ -15,7 +15,11 @@
 //!   stand runs simulated from it.
 //! - [`msa`]: multi-station analysis of downhole surveys (and short collar);
 //!   [`well_sim`] simulates a well to test it.
-//! - [`raw_csv`] and [`input`]: CSV input whose errors name file, line and column.
+//! - [`raw_csv`] and [`input`]: CSV input whose errors name file, line and column;
+//!   [`spreadsheet`]: `.xlsx` / `.ods` worksheets read as the same tables, their
+//!   errors naming `sheet!A1`.
+//! - [`schedule`]: a time-series stand log and its schedule of positions, each
+//!   position the mean of its window.
 //!
 //! ```no_run
 //! use mwd_calib::{fit, report, stand};
@@ -45,7 +49,9 @@ pub mod msa;
 pub mod profile;
 pub mod raw_csv;
 pub mod report;
+pub mod schedule;
 pub mod simulate;
+pub mod spreadsheet;
 pub mod stand;
 pub mod thermal_truth;
 pub mod truth;

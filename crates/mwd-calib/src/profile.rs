@@ -74,7 +74,69 @@ pub struct Profile {
     pub azimuth_offset: f64,
     /// The temperature column's unit.
     pub temp_unit: TempUnit,
+    /// The worksheet a workbook stand file is read from (`[input] sheet`; `None`:
+    /// the first).
+    pub sheet: Option<String>,
+    /// A time-series log's time column and unit (`[time]`).
+    pub time: TimeColumn,
+    /// How a schedule's windows are read and checked (`[schedule]`).
+    pub schedule: ScheduleSettings,
 }
+
+/// A time-series log's time column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeColumn {
+    /// The column (lower-cased).
+    pub column: String,
+    /// Seconds per unit of the column.
+    pub seconds_per_unit: f64,
+}
+
+/// A schedule's columns and the window rules (README "Time-series logs").
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduleSettings {
+    /// The worksheet a workbook schedule is read from (`None`: the first).
+    pub sheet: Option<String>,
+    /// The centre-time column (lower-cased), in the log's time unit.
+    pub time: String,
+    /// The window-start column (with `end`, instead of a centre time).
+    pub start: String,
+    /// The window-end column.
+    pub end: String,
+    /// The window's width around a centre time, seconds.
+    pub window_s: f64,
+    /// Fewest samples a window may average.
+    pub min_samples: usize,
+    /// A window whose spread exceeds this many times the median window's is motion.
+    pub motion_factor: f64,
+    /// An accelerometer spread limit, g, instead of the median rule.
+    pub max_spread_g: Option<f64>,
+    /// A magnetometer spread limit, nT, instead of the median rule.
+    pub max_spread_nt: Option<f64>,
+}
+
+impl Default for ScheduleSettings {
+    fn default() -> Self {
+        Self {
+            sheet: None,
+            time: "t".into(),
+            start: "start".into(),
+            end: "end".into(),
+            window_s: DEFAULT_WINDOW_S,
+            min_samples: DEFAULT_MIN_SAMPLES,
+            motion_factor: DEFAULT_MOTION_FACTOR,
+            max_spread_g: None,
+            max_spread_nt: None,
+        }
+    }
+}
+
+/// A schedule window's default width, seconds: 100 samples of a 10 Hz log.
+pub const DEFAULT_WINDOW_S: f64 = 10.0;
+/// The fewest samples a window may average by default.
+pub const DEFAULT_MIN_SAMPLES: usize = 5;
+/// By default a window whose spread is over 5× the median window's is motion.
+pub const DEFAULT_MOTION_FACTOR: f64 = 5.0;
 
 /// The column names a profile gives (lower-cased).
 #[derive(Debug, Clone, PartialEq)]
@@ -100,8 +162,9 @@ pub struct Columns {
 pub struct Triad {
     /// For tool x, y, z: the sensor axis (0 = X, 1 = Y, 2 = Z) and its sign.
     pub map: [(usize, f64); 3],
-    /// Subtracted from every reading first (ADC counts' zero).
-    pub offset: f64,
+    /// Subtracted from the sensor X, Y, Z readings first (ADC counts' zero, one
+    /// per channel: each ADC has its own).
+    pub offset: [f64; 3],
     /// Multiplies the offset-free reading to give g or nT.
     pub scale: f64,
 }
@@ -109,14 +172,17 @@ pub struct Triad {
 impl Triad {
     const IDENTITY: Triad = Triad {
         map: [(0, 1.0), (1, 1.0), (2, 1.0)],
-        offset: 0.0,
+        offset: [0.0; 3],
         scale: 1.0,
     };
 
     /// The sensor reading (X, Y, Z channels as written) in the tool frame and
     /// DESIGN.md's unit.
     pub fn to_tool(&self, sensor: [f64; 3]) -> Vec3<f64> {
-        let u = sensor.map(|v| (v - self.offset) * self.scale);
+        let mut u = sensor;
+        for (v, o) in u.iter_mut().zip(self.offset) {
+            *v = (*v - o) * self.scale;
+        }
         let [x, y, z] = self
             .map
             .map(|(axis, sign)| sign * u.get(axis).copied().unwrap_or(f64::NAN));
@@ -128,8 +194,8 @@ impl Triad {
     pub fn to_sensor(&self, tool: Vec3<f64>) -> [f64; 3] {
         let mut s = [f64::NAN; 3];
         for ((axis, sign), v) in self.map.iter().zip(tool.to_array()) {
-            if let Some(c) = s.get_mut(*axis) {
-                *c = sign * v / self.scale + self.offset;
+            if let (Some(c), Some(o)) = (s.get_mut(*axis), self.offset.get(*axis)) {
+                *c = sign * v / self.scale + o;
             }
         }
         s
@@ -185,6 +251,12 @@ impl Default for Profile {
             toolface_sign: 1.0,
             azimuth_offset: 0.0,
             temp_unit: TempUnit::Celsius,
+            sheet: None,
+            time: TimeColumn {
+                column: s("t"),
+                seconds_per_unit: 1.0,
+            },
+            schedule: ScheduleSettings::default(),
         }
     }
 }
@@ -204,6 +276,51 @@ struct FileProfile {
     angles: FileAngles,
     #[serde(default)]
     temperature: FileTemperature,
+    #[serde(default)]
+    input: FileInput,
+    #[serde(default)]
+    time: FileTime,
+    #[serde(default)]
+    schedule: FileSchedule,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct FileInput {
+    sheet: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+enum TimeUnit {
+    #[serde(rename = "s")]
+    Seconds,
+    #[serde(rename = "ms")]
+    Milliseconds,
+    #[serde(rename = "min")]
+    Minutes,
+    #[serde(rename = "h")]
+    Hours,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct FileTime {
+    column: Option<String>,
+    unit: Option<TimeUnit>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct FileSchedule {
+    sheet: Option<String>,
+    time: Option<String>,
+    start: Option<String>,
+    end: Option<String>,
+    window_s: Option<f64>,
+    min_samples: Option<i64>,
+    motion_factor: Option<f64>,
+    max_spread_g: Option<f64>,
+    max_spread_nt: Option<f64>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -229,7 +346,8 @@ struct FileTriad<U> {
     tool_y: Option<String>,
     tool_z: Option<String>,
     unit: Option<U>,
-    offset: Option<f64>,
+    /// A number, or `[x, y, z]` per sensor channel (checked in [`triad`]).
+    offset: Option<toml::Value>,
     per_unit: Option<f64>,
 }
 
@@ -455,6 +573,18 @@ impl Profile {
             },
             azimuth_offset,
             temp_unit: f.temperature.unit.unwrap_or_default(),
+            sheet: sheet_name(path, "input.sheet", f.input.sheet)?,
+            time: TimeColumn {
+                column: col(f.time.column, "time.column", "t")
+                    .map_err(|e| rename_field(e, "time.column"))?,
+                seconds_per_unit: match f.time.unit.unwrap_or(TimeUnit::Seconds) {
+                    TimeUnit::Seconds => 1.0,
+                    TimeUnit::Milliseconds => 1e-3,
+                    TimeUnit::Minutes => 60.0,
+                    TimeUnit::Hours => 3600.0,
+                },
+            },
+            schedule: schedule_settings(path, f.schedule)?,
         })
     }
 
@@ -534,6 +664,129 @@ impl fmt::Display for Profile {
     }
 }
 
+/// An empty-name error from `col` for a key outside `[columns]`.
+fn rename_field(e: ProfileError, field: &str) -> ProfileError {
+    match e {
+        ProfileError::Field { file, why, .. } => ProfileError::Field {
+            file,
+            field: field.to_string(),
+            why,
+        },
+        e => e,
+    }
+}
+
+/// A sheet name: not blank.
+fn sheet_name(path: &Path, field: &str, v: Option<String>) -> Result<Option<String>, ProfileError> {
+    match v {
+        Some(s) if s.trim().is_empty() => Err(ProfileError::Field {
+            file: path.to_path_buf(),
+            field: field.to_string(),
+            why: "empty sheet name".into(),
+        }),
+        v => Ok(v),
+    }
+}
+
+/// Checks `[schedule]`: column names, a positive finite window and limits, at
+/// least 2 samples (a spread needs two).
+fn schedule_settings(path: &Path, s: FileSchedule) -> Result<ScheduleSettings, ProfileError> {
+    let field = |key: &str, why: String| ProfileError::Field {
+        file: path.to_path_buf(),
+        field: format!("schedule.{key}"),
+        why,
+    };
+    let d = ScheduleSettings::default();
+    let name = |v: Option<String>, key: &str, default: &str| match v {
+        None => Ok(default.to_string()),
+        Some(s) if s.trim().is_empty() => Err(field(key, "empty column name".into())),
+        Some(s) => Ok(s.trim().to_lowercase()),
+    };
+    let positive = |key: &str, v: Option<f64>| match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(field(
+            key,
+            format!("{x} must be a positive finite number"),
+        )),
+        v => Ok(v),
+    };
+    let min_samples = match s.min_samples {
+        None => d.min_samples,
+        Some(n) if n >= 2 => usize::try_from(n).unwrap_or(usize::MAX),
+        Some(n) => {
+            return Err(field(
+                "min_samples",
+                format!("{n}: a window needs at least 2 samples (its spread needs two)"),
+            ))
+        }
+    };
+    let out = ScheduleSettings {
+        sheet: sheet_name(path, "schedule.sheet", s.sheet)?,
+        time: name(s.time, "time", &d.time)?,
+        start: name(s.start, "start", &d.start)?,
+        end: name(s.end, "end", &d.end)?,
+        window_s: positive("window_s", s.window_s)?.unwrap_or(d.window_s),
+        min_samples,
+        motion_factor: positive("motion_factor", s.motion_factor)?.unwrap_or(d.motion_factor),
+        max_spread_g: positive("max_spread_g", s.max_spread_g)?,
+        max_spread_nt: positive("max_spread_nt", s.max_spread_nt)?,
+    };
+    if out.start == out.end || out.time == out.start || out.time == out.end {
+        return Err(field(
+            "end",
+            "the schedule's time, start and end columns must differ".into(),
+        ));
+    }
+    Ok(out)
+}
+
+/// The offset: one number for all three channels, or `[x, y, z]`.
+fn offsets(
+    v: Option<&toml::Value>,
+    field: &dyn Fn(&str, String) -> ProfileError,
+) -> Result<Option<[f64; 3]>, ProfileError> {
+    let number = |v: &toml::Value| match v {
+        toml::Value::Integer(i) => Some(*i as f64),
+        toml::Value::Float(x) => Some(*x),
+        _ => None,
+    };
+    let expected = || {
+        field(
+            "offset",
+            "expected a number or [x, y, z] (the zero of the sensor X, Y, Z channels)".into(),
+        )
+    };
+    let finite = |x: f64| {
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(field("offset", format!("{x} is not a finite number")))
+        }
+    };
+    match v {
+        None => Ok(None),
+        Some(toml::Value::Array(a)) => match a.as_slice() {
+            [x, y, z] => {
+                let mut out = [0.0; 3];
+                for (o, v) in out.iter_mut().zip([x, y, z]) {
+                    *o = finite(number(v).ok_or_else(expected)?)?;
+                }
+                Ok(Some(out))
+            }
+            _ => Err(field(
+                "offset",
+                format!(
+                    "{} values: expected one number or three, [x, y, z]",
+                    a.len()
+                ),
+            )),
+        },
+        Some(v) => {
+            let x = finite(number(v).ok_or_else(expected)?)?;
+            Ok(Some([x; 3]))
+        }
+    }
+}
+
 /// Parses `tool_x`-style text: an optional sign and `X`, `Y` or `Z`.
 fn axis(text: &str) -> Option<(usize, f64)> {
     let t = text.trim();
@@ -608,7 +861,7 @@ fn triad<U: Unit>(
             v => Ok(v),
         }
     };
-    let offset = finite("offset", t.offset)?;
+    let offset = offsets(t.offset.as_ref(), &field)?;
     let per_unit = finite("per_unit", t.per_unit)?;
     let (offset, scale) = match t.unit.map(Unit::factor) {
         None | Some(Some(_)) => {
@@ -623,7 +876,7 @@ fn triad<U: Unit>(
                     "only a unit of \"counts\" takes offset and per_unit".into(),
                 ));
             }
-            (0.0, t.unit.and_then(Unit::factor).unwrap_or(1.0))
+            ([0.0; 3], t.unit.and_then(Unit::factor).unwrap_or(1.0))
         }
         Some(None) => {
             let per = per_unit.ok_or_else(|| {
@@ -638,7 +891,7 @@ fn triad<U: Unit>(
                     format!("0 counts per {default_unit} cannot be converted"),
                 ));
             }
-            (offset.unwrap_or(0.0), 1.0 / per)
+            (offset.unwrap_or([0.0; 3]), 1.0 / per)
         }
     };
     Ok(Triad { map, offset, scale })
@@ -688,6 +941,56 @@ mod tests {
                 .starts_with("p.toml: field 'magnetometer.tool_y': sensor axis Y is also tool_x"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_per_channel_offset_is_subtracted_before_the_mapping() {
+        let p = parse(
+            "[accelerometer]\ntool_x = \"Y\"\ntool_y = \"-Z\"\ntool_z = \"-X\"\nunit = \"counts\"\noffset = [32000, 33000.5, 32768]\nper_unit = 8000\n",
+        )
+        .unwrap();
+        assert_eq!(p.accelerometer.offset, [32000.0, 33000.5, 32768.0]);
+        // X = 32000 − 8000 (−1 g), Y = 33000.5 + 4000 (+0.5 g), Z at its zero.
+        let sensor = [24000.0, 37000.5, 32768.0];
+        let t = p.accelerometer.to_tool(sensor);
+        assert_eq!(t, Vec3::new(0.5, -0.0, 1.0));
+        assert_eq!(p.accelerometer.to_sensor(t), sensor);
+        // The scalar form is all three.
+        let q = parse("[magnetometer]\nunit = \"counts\"\noffset = 7\nper_unit = 2\n").unwrap();
+        assert_eq!(q.magnetometer.offset, [7.0; 3]);
+        for (bad, says) in [
+            ("[1, 2]", "2 values: expected one number or three"),
+            ("[1, \"x\", 3]", "expected a number or [x, y, z]"),
+            ("[1, nan, 3]", "NaN is not a finite number"),
+        ] {
+            let e = parse(&format!(
+                "[accelerometer]\nunit = \"counts\"\nper_unit = 1\noffset = {bad}\n"
+            ))
+            .unwrap_err()
+            .to_string();
+            assert!(e.contains("field 'accelerometer.offset'") && e.contains(says), "{e}");
+        }
+    }
+
+    #[test]
+    fn schedule_and_time_settings_are_checked_at_load() {
+        let p = parse("[time]\ncolumn = \"Time\"\nunit = \"ms\"\n[schedule]\nwindow_s = 4\nmin_samples = 20\n").unwrap();
+        assert_eq!(p.time.column, "time");
+        assert_eq!(p.time.seconds_per_unit, 1e-3);
+        assert_eq!(p.schedule.window_s, 4.0);
+        assert_eq!(p.schedule.min_samples, 20);
+        assert_eq!(parse("").unwrap().schedule.window_s, DEFAULT_WINDOW_S);
+        for (text, says) in [
+            ("[schedule]\nwindow_s = 0\n", "field 'schedule.window_s': 0 must be a positive"),
+            ("[schedule]\nwindow_s = -inf\n", "field 'schedule.window_s': -inf must be"),
+            ("[schedule]\nmin_samples = 1\n", "field 'schedule.min_samples': 1: a window needs at least 2"),
+            ("[schedule]\nstart = \"t\"\n", "columns must differ"),
+            ("[time]\nunit = \"fortnight\"\n", "unknown variant `fortnight`"),
+            ("[input]\nsheet = \" \"\n", "field 'input.sheet': empty sheet name"),
+        ] {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(e.contains(says), "{text}: {e}");
+        }
     }
 
     #[test]

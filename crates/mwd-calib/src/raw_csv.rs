@@ -2,7 +2,9 @@
 //! lines carry metadata), every data row checked against the header.
 //!
 //! Used for the stand CSV, stand designs, and (by the CLI) the raw survey CSV
-//! (`gx,gy,gz,bx,by,bz`, optional `t`, `temp`, `id`).
+//! (`gx,gy,gz,bx,by,bz`, optional `t`, `temp`, `id`). A worksheet of a workbook
+//! ([`crate::spreadsheet`]) becomes the same [`Table`], its rows and cells located
+//! as `sheet!A1`.
 
 use crate::input::Location;
 use std::collections::BTreeMap;
@@ -47,7 +49,7 @@ impl CsvError {
     }
 }
 
-/// What is wrong with a CSV file.
+/// What is wrong with a CSV file (or a worksheet read as one).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CsvErrorKind {
@@ -137,6 +139,52 @@ pub enum CsvErrorKind {
     /// A cell is not a finite number.
     #[error("{0}")]
     Number(NumberError),
+    /// A worksheet cell right of the header's last column holds a value.
+    #[error("a value beyond the header's last column ({last}): each value needs a named column")]
+    BeyondHeader {
+        /// The header's last column, as letters.
+        last: String,
+    },
+    /// A workbook that cannot be opened (not a zip archive, a damaged one, not
+    /// the format its name says).
+    #[error("not a readable {format} workbook: {message}")]
+    NotAWorkbook {
+        /// `.xlsx` or `.ods`.
+        format: &'static str,
+        /// The reader's message.
+        message: String,
+    },
+    /// A file whose name says a workbook format that is not read.
+    #[error("{0} workbooks are not read: save the sheet as .xlsx, .ods or CSV")]
+    UnsupportedFormat(String),
+    /// The sheet asked for is not in the workbook.
+    #[error("no sheet '{name}' (the workbook has: {})", .sheets.join(", "))]
+    NoSuchSheet {
+        /// The name asked for.
+        name: String,
+        /// The workbook's sheets, in order.
+        sheets: Vec<String>,
+    },
+    /// Merged cells where each row needs its own values.
+    #[error("cells {range} are merged: a merged cell holds one value for several rows or columns; unmerge them and give each cell its value")]
+    MergedCells {
+        /// The merged range, `C5:C7`.
+        range: String,
+    },
+    /// A workbook that decompresses to more than the bound.
+    #[error("too large: the workbook decompresses to more than {max_bytes} bytes")]
+    Unpacked {
+        /// The bound.
+        max_bytes: u64,
+    },
+    /// A worksheet with cells beyond the bounds a stand log needs.
+    #[error("sheet too large: a cell beyond column {max_column} or more than {max_cells} cells")]
+    SheetTooLarge {
+        /// The last column allowed, as letters.
+        max_column: String,
+        /// Most cells.
+        max_cells: usize,
+    },
     /// A `# key = value` metadata value is not a finite number.
     #[error("metadata '{key}': {error}")]
     Metadata {
@@ -163,16 +211,28 @@ pub enum NumberError {
 #[derive(Debug, Clone)]
 pub struct Table {
     path: PathBuf,
+    sheet: Option<SheetOrigin>,
     columns: Vec<String>,
     rows: Vec<(u64, csv::StringRecord)>,
     /// `# key = value` comment lines: key → (value, line).
     pub metadata: BTreeMap<String, (String, u64)>,
 }
 
+/// Where a [`Table`] read from a workbook sits: its sheet and the header's first
+/// column (0-based), so a cell's location is its `sheet!A1` address.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SheetOrigin {
+    /// The worksheet's name.
+    pub name: String,
+    /// The 0-based column of the header's first cell.
+    pub first_column: u32,
+}
+
 /// One data row of a [`Table`] or a [`RowReader`].
 #[derive(Debug, Clone, Copy)]
 pub struct Row<'a> {
     path: &'a Path,
+    sheet: Option<&'a SheetOrigin>,
     columns: &'a [String],
     line: u64,
     record: &'a csv::StringRecord,
@@ -230,7 +290,11 @@ impl<R: BufRead> RowReader<R> {
                 },
             ));
         };
-        r.columns = check_header(path, &header, line, required)?;
+        let at = |l: Option<u64>| match l {
+            Some(l) => Location::line(path, l),
+            None => Location::file(path),
+        };
+        r.columns = check_header(&at, &header, line, required)?;
         Ok(r)
     }
 
@@ -287,6 +351,7 @@ impl<R: BufRead> RowReader<R> {
     pub fn row<'a>(&'a self, line: u64, record: &'a csv::StringRecord) -> Row<'a> {
         Row {
             path: &self.path,
+            sheet: None,
             columns: &self.columns,
             line,
             record,
@@ -423,10 +488,74 @@ impl Table {
         }
         Ok(Self {
             path: r.path,
+            sheet: None,
             columns: r.columns,
             rows,
             metadata: r.metadata,
         })
+    }
+
+    /// A worksheet's table: the header (its row and cells, from the origin's
+    /// first column), the data rows (sheet row, cells), the `# key = value`
+    /// metadata; checked as a CSV file's header is.
+    pub fn from_sheet(
+        path: &Path,
+        sheet: SheetOrigin,
+        header: (u64, Vec<String>),
+        rows: Vec<(u64, Vec<String>)>,
+        metadata: BTreeMap<String, (String, u64)>,
+        required: &[&str],
+    ) -> Result<Self, CsvError> {
+        let at = |l: Option<u64>| match l {
+            Some(l) => Location::sheet_row(path, &sheet.name, l),
+            None => Location::sheet(path, &sheet.name),
+        };
+        let (line, cells) = header;
+        let columns = check_header(&at, &csv::StringRecord::from(cells), line, required)?;
+        if rows.len() > MAX_TABLE_ROWS {
+            return Err(CsvError::new(
+                at(None),
+                CsvErrorKind::TooLarge {
+                    max_rows: MAX_TABLE_ROWS,
+                    max_bytes: MAX_TABLE_BYTES,
+                },
+            ));
+        }
+        if rows.is_empty() {
+            return Err(CsvError::new(at(None), CsvErrorKind::NoDataRows));
+        }
+        let rows = rows
+            .into_iter()
+            .map(|(l, cells)| (l, csv::StringRecord::from(cells)))
+            .collect();
+        Ok(Self {
+            path: path.to_path_buf(),
+            sheet: Some(sheet),
+            columns,
+            rows,
+            metadata,
+        })
+    }
+
+    /// The worksheet this table came from, for a workbook.
+    pub fn sheet(&self) -> Option<&SheetOrigin> {
+        self.sheet.as_ref()
+    }
+
+    /// Where the whole input is, for messages (the file, or the file's sheet).
+    pub fn file_location(&self) -> Location {
+        match &self.sheet {
+            Some(s) => Location::sheet(&self.path, &s.name),
+            None => Location::file(&self.path),
+        }
+    }
+
+    /// Where a row (a CSV line, a sheet row) is, for messages.
+    pub fn line_location(&self, line: u64) -> Location {
+        match &self.sheet {
+            Some(s) => Location::sheet_row(&self.path, &s.name, line),
+            None => Location::line(&self.path, line),
+        }
     }
 
     /// The file this table came from.
@@ -448,6 +577,7 @@ impl Table {
     pub fn rows(&self) -> impl Iterator<Item = Row<'_>> {
         self.rows.iter().map(|(line, record)| Row {
             path: &self.path,
+            sheet: self.sheet.as_ref(),
             columns: &self.columns,
             line: *line,
             record,
@@ -470,7 +600,7 @@ impl Table {
             None => Ok(None),
             Some((v, line)) => parse_finite(v).map(Some).map_err(|error| {
                 CsvError::new(
-                    Location::line(&self.path, *line),
+                    self.line_location(*line),
                     CsvErrorKind::Metadata {
                         key: key.to_string(),
                         error,
@@ -508,9 +638,36 @@ impl<'a> Row<'a> {
         self.columns.iter().any(|c| c == column)
     }
 
-    /// Where a cell of this row is, for error messages.
+    /// Where a cell of this row is, for error messages (`f.csv:14: column 'gy'`,
+    /// or `f.xlsx: Log!C14 (row 14, column C 'gy')`).
     pub fn location(&self, column: &str) -> Location {
-        Location::cell(self.path, self.line, column)
+        match self.sheet {
+            Some(s) => {
+                let i = self.columns.iter().position(|c| c == column);
+                match i.and_then(|i| u32::try_from(i).ok()) {
+                    Some(i) => Location::sheet_cell(
+                        self.path,
+                        &s.name,
+                        self.line,
+                        s.first_column.saturating_add(i),
+                        Some(column),
+                    ),
+                    None => Location {
+                        column: Some(crate::input::Column::Named(column.to_string())),
+                        ..Location::sheet_row(self.path, &s.name, self.line)
+                    },
+                }
+            }
+            None => Location::cell(self.path, self.line, column),
+        }
+    }
+
+    /// Where this row is, for error messages.
+    pub fn row_location(&self) -> Location {
+        match self.sheet {
+            Some(s) => Location::sheet_row(self.path, &s.name, self.line),
+            None => Location::line(self.path, self.line),
+        }
     }
 
     fn located(&self, column: &str, kind: CsvErrorKind) -> CsvError {
@@ -550,14 +707,14 @@ impl<'a> Row<'a> {
 /// The header's column names (lower-cased), checked: present, named, unique, with
 /// every required column.
 fn check_header(
-    path: &Path,
+    at: &dyn Fn(Option<u64>) -> Location,
     header: &csv::StringRecord,
     line: u64,
     required: &[&str],
 ) -> Result<Vec<String>, CsvError> {
     if header.iter().all(str::is_empty) {
         return Err(CsvError::new(
-            Location::file(path),
+            at(None),
             CsvErrorKind::Empty {
                 expected: required.iter().map(|c| c.to_string()).collect(),
             },
@@ -567,13 +724,13 @@ fn check_header(
     for (i, c) in columns.iter().enumerate() {
         if c.is_empty() {
             return Err(CsvError::new(
-                Location::line(path, line),
+                at(Some(line)),
                 CsvErrorKind::UnnamedColumn { index: i + 1 },
             ));
         }
         if columns.iter().take(i).any(|d| d == c) {
             return Err(CsvError::new(
-                Location::line(path, line),
+                at(Some(line)),
                 CsvErrorKind::DuplicateColumn(c.clone()),
             ));
         }
@@ -585,7 +742,7 @@ fn check_header(
         .collect();
     if !missing.is_empty() {
         return Err(CsvError::new(
-            Location::line(path, line),
+            at(Some(line)),
             CsvErrorKind::MissingColumns {
                 missing,
                 header: columns,
@@ -595,7 +752,8 @@ fn check_header(
     Ok(columns)
 }
 
-fn parse_finite(s: &str) -> Result<f64, NumberError> {
+/// `s` as a finite number (the one parse of every numeric cell).
+pub fn parse_finite(s: &str) -> Result<f64, NumberError> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(NumberError::NotFinite(clip(s))),
