@@ -232,7 +232,9 @@ struct Accumulator {
     temp_n: usize,
 }
 
-fn scatter(sum: [f64; 3], sum_sq: [f64; 3], n: usize) -> Option<f64> {
+/// The largest per-channel sample standard deviation of `n` samples from their
+/// sums and sums of squares (`None` below two samples).
+pub(crate) fn scatter(sum: [f64; 3], sum_sq: [f64; 3], n: usize) -> Option<f64> {
     if n < 2 {
         return None;
     }
@@ -255,24 +257,67 @@ pub fn read_with(
     overrides: FieldOverrides,
     profile: &Profile,
 ) -> Result<StandData, StandError> {
-    let table = Table::read(path, &profile.stand_columns()).map_err(|e| located(e, profile))?;
+    read_in(path, None, overrides, profile)
+}
+
+/// [`read_with`] for a stand file that may be a workbook: its worksheet `sheet`
+/// (else the profile's `[input] sheet`, else the first).
+pub fn read_in(
+    path: &Path,
+    sheet: Option<&str>,
+    overrides: FieldOverrides,
+    profile: &Profile,
+) -> Result<StandData, StandError> {
+    let table = table_in(path, sheet, &profile.stand_columns(), profile)?;
     parse_with(&table, overrides, profile)
 }
 
-/// Parses stand CSV `bytes` (named `path`) in `profile`'s layout.
+/// Reads `path` as a table with the `required` columns: a CSV file streamed, a
+/// workbook's sheet (`sheet`, else the profile's, else the first) read bounded.
+pub(crate) fn table_in(
+    path: &Path,
+    sheet: Option<&str>,
+    required: &[&str],
+    profile: &Profile,
+) -> Result<Table, StandError> {
+    let format = crate::spreadsheet::Format::of(path)?;
+    let table = if format.is_workbook() {
+        crate::spreadsheet::read_table(path, sheet.or(profile.sheet.as_deref()), required)
+            .map(|(_, t)| t)
+    } else {
+        Table::read(path, required)
+    };
+    table.map_err(|e| located(e, profile))
+}
+
+/// Parses stand file `bytes` (named `path`) in `profile`'s layout: a CSV file, or
+/// for a `.xlsx` / `.ods` name the worksheet `sheet` (else the profile's
+/// `[input] sheet`, else the first).
 pub fn parse_bytes(
     path: &Path,
     bytes: &[u8],
     overrides: FieldOverrides,
     profile: &Profile,
 ) -> Result<StandData, StandError> {
-    let table =
-        Table::parse(path, bytes, &profile.stand_columns()).map_err(|e| located(e, profile))?;
+    parse_bytes_in(path, bytes, None, overrides, profile)
+}
+
+/// [`parse_bytes`] with the worksheet named.
+pub fn parse_bytes_in(
+    path: &Path,
+    bytes: &[u8],
+    sheet: Option<&str>,
+    overrides: FieldOverrides,
+    profile: &Profile,
+) -> Result<StandData, StandError> {
+    let sheet = sheet.or(profile.sheet.as_deref());
+    let table = crate::spreadsheet::parse_table(path, bytes, sheet, &profile.stand_columns())
+        .map_err(|e| located(e, profile))?;
     parse_with(&table, overrides, profile)
 }
 
 /// A missing column named by a profile file says which profile named it.
-fn located(e: CsvError, profile: &Profile) -> StandError {
+pub(crate) fn located(e: CsvError, profile: &Profile) -> StandError {
     if profile.source.is_some() && matches!(e.kind, CsvErrorKind::MissingColumns { .. }) {
         StandError::ProfileColumns {
             profile: profile.name(),
@@ -307,14 +352,14 @@ pub fn parse_with(
     for a in acc {
         let line = a.line;
         let p = a.finish();
-        check_readings(table.path(), line, &p)?;
+        check_readings(table, line, &p)?;
         positions.push(p);
         lines.push(line);
     }
     Ok(StandData {
         positions,
         lines,
-        field: field_reference(table, overrides)?,
+        field: field_reference(&[table], overrides)?,
         probe: table.metadata_text("probe").map(str::to_string),
         rows: table.len(),
     })
@@ -322,6 +367,24 @@ pub fn parse_with(
 
 /// The values of one row, range-checked, in the tool frame and units.
 fn row_values(row: &Row<'_>, profile: &Profile) -> Result<RowValues, StandError> {
+    let (id, inc, azi, hs) = reference(row, profile)?;
+    let (raw, temp) = channels(row, profile)?;
+    Ok(RowValues {
+        id,
+        inc,
+        azi,
+        hs,
+        raw,
+        temp,
+    })
+}
+
+/// A row's position id and reference angles (inclination, magnetic azimuth, high
+/// side, degrees), range-checked and converted by `profile`'s conventions.
+pub(crate) fn reference(
+    row: &Row<'_>,
+    profile: &Profile,
+) -> Result<(String, f64, f64, f64), StandError> {
     let c = &profile.columns;
     let id = row
         .text(&c.pos)
@@ -358,6 +421,16 @@ fn row_values(row: &Row<'_>, profile: &Profile) -> Result<RowValues, StandError>
         profile.azimuth(angle(&c.azi)?),
         profile.high_side(angle(&c.hs)?),
     );
+    Ok((id, inc, azi, hs))
+}
+
+/// A row's six channels in the tool frame and units (gx, gy, gz in g, bx, by, bz
+/// in nT) and its temperature (°C) when the file has the column.
+pub(crate) fn channels(
+    row: &Row<'_>,
+    profile: &Profile,
+) -> Result<([f64; 6], Option<f64>), StandError> {
+    let c = &profile.columns;
     let mut g = [0.0; 3];
     for (v, col) in g.iter_mut().zip(&c.accel) {
         *v = row.number(col)?;
@@ -378,14 +451,7 @@ fn row_values(row: &Row<'_>, profile: &Profile) -> Result<RowValues, StandError>
     } else {
         None
     };
-    Ok(RowValues {
-        id,
-        inc,
-        azi,
-        hs,
-        raw,
-        temp,
-    })
+    Ok((raw, temp))
 }
 
 impl Accumulator {
@@ -459,14 +525,14 @@ impl Accumulator {
 }
 
 /// A zero mean reading (or one that overflowed) cannot be fitted.
-fn check_readings(path: &Path, line: u64, p: &StandPosition) -> Result<(), StandError> {
+pub(crate) fn check_readings(table: &Table, line: u64, p: &StandPosition) -> Result<(), StandError> {
     for (sensor, v) in [
         (Sensor::Accelerometer, p.g_raw),
         (Sensor::Magnetometer, p.b_raw),
     ] {
         if !v.is_finite() || v.norm() == 0.0 {
             return Err(StandError::BadReading {
-                at: Location::line(path, line),
+                at: table.line_location(line),
                 position: p.id.clone(),
                 sensor,
             });
@@ -475,20 +541,37 @@ fn check_readings(path: &Path, line: u64, p: &StandPosition) -> Result<(), Stand
     Ok(())
 }
 
-/// The reference field from the overrides, else the file's metadata.
-fn field_reference(table: &Table, overrides: FieldOverrides) -> Result<FieldReference, StandError> {
-    let at = || Location::file(table.path());
+/// The first of `tables` (a log, then its schedule) whose metadata has `key`, as a
+/// number.
+fn metadata_number(tables: &[&Table], key: &str) -> Result<Option<f64>, StandError> {
+    for t in tables {
+        if let Some(v) = t.metadata_number(key)? {
+            return Ok(Some(v));
+        }
+    }
+    Ok(None)
+}
+
+/// The reference field from the overrides, else the first of `tables` with the
+/// metadata line.
+pub(crate) fn field_reference(
+    tables: &[&Table],
+    overrides: FieldOverrides,
+) -> Result<FieldReference, StandError> {
+    let at = || match tables.first() {
+        Some(t) => t.file_location(),
+        None => Location::file(Path::new("")),
+    };
     let b_total = match overrides.b_total {
         Some(v) => v,
-        None => table
-            .metadata_number("field_total_nt")?
+        None => metadata_number(tables, "field_total_nt")?
             .ok_or_else(|| StandError::NoFieldTotal { at: at() })?,
     };
     let dip = match overrides.dip {
         Some(v) => v,
-        None => table
-            .metadata_number("dip_deg")?
-            .ok_or_else(|| StandError::NoDip { at: at() })?,
+        None => {
+            metadata_number(tables, "dip_deg")?.ok_or_else(|| StandError::NoDip { at: at() })?
+        }
     };
     // The one validation of a reference field (mwd_core::ReferenceField::new).
     match mwd_core::ReferenceField::new(1.0, Some(b_total), Some(dip)) {
@@ -508,7 +591,7 @@ fn field_reference(table: &Table, overrides: FieldOverrides) -> Result<FieldRefe
     }
     let declination = match overrides.declination {
         Some(d) => Some(d),
-        None => table.metadata_number("declination_deg")?,
+        None => metadata_number(tables, "declination_deg")?,
     };
     Ok(FieldReference {
         b_total,
