@@ -109,6 +109,13 @@ pub struct Identity {
     pub software: Software,
     /// The stand files fitted.
     pub inputs: Vec<FileDigest>,
+    /// The stand profile the inputs were read through, when one was (absent
+    /// otherwise, so a certificate without one is as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile: Option<FileDigest>,
+    /// The schedule of a time-series log, when one was used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub schedule: Option<FileDigest>,
     /// The coefficient blob.
     pub blob: FileDigest,
     /// Whether the blob was written (a failed fit's is not, without `--force`).
@@ -308,6 +315,10 @@ pub struct Context {
     pub software: Software,
     /// The input files.
     pub inputs: Vec<FileDigest>,
+    /// The profile, when one was used.
+    pub profile: Option<FileDigest>,
+    /// The schedule, when one was used.
+    pub schedule: Option<FileDigest>,
     /// The blob.
     pub blob: FileDigest,
     /// Whether it was written.
@@ -527,6 +538,8 @@ pub fn build(r: &FitReport, ctx: Context) -> Certificate {
             fit_time_unix: ctx.fit_time_unix,
             software: ctx.software,
             inputs: ctx.inputs,
+            profile: ctx.profile,
+            schedule: ctx.schedule,
             blob: ctx.blob,
             blob_written: ctx.blob_written,
             order: r.order,

@@ -452,6 +452,22 @@ struct FileTemperature {
 impl Profile {
     /// Reads and checks a profile file (at most [`MAX_PROFILE_BYTES`]).
     pub fn read(path: &Path) -> Result<Self, ProfileError> {
+        let bytes = Self::read_bytes(path)?;
+        Self::from_bytes(path, &bytes)
+    }
+
+    /// Checks a profile's `bytes` (read from `path`): UTF-8, then [`Profile::parse`].
+    /// With [`Profile::read_bytes`], what a certificate hashing the profile uses.
+    pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Self, ProfileError> {
+        let text = std::str::from_utf8(bytes).map_err(|_| ProfileError::Read {
+            at: Location::file(path),
+            message: "not valid UTF-8 text".into(),
+        })?;
+        Self::parse(path, text)
+    }
+
+    /// A profile file's bytes, at most [`MAX_PROFILE_BYTES`].
+    pub fn read_bytes(path: &Path) -> Result<Vec<u8>, ProfileError> {
         let read_error = |message: String| ProfileError::Read {
             at: Location::file(path),
             message,
@@ -468,9 +484,7 @@ impl Profile {
                 "too large: more than {MAX_PROFILE_BYTES} bytes (a profile is a few hundred)"
             )));
         }
-        let text =
-            String::from_utf8(bytes).map_err(|_| read_error("not valid UTF-8 text".into()))?;
-        Self::parse(path, &text)
+        Ok(bytes)
     }
 
     /// Parses and checks profile `text` as if read from `path`.

@@ -3,14 +3,15 @@
 
 use super::{json_text, positive_finite};
 use crate::atomic::{check_output, write_atomic, write_output};
-use crate::input::read_bounded;
 use crate::render;
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use mwd_calib::certificate::{self, sha256_hex, FileDigest, Source};
 use mwd_calib::fit::{self, FitOptions};
 use mwd_calib::profile::Profile;
-use mwd_calib::raw_csv::{CsvErrorKind, MAX_TABLE_BYTES};
+use mwd_calib::raw_csv::CsvErrorKind;
+use mwd_calib::schedule::{self, ScheduleError, SeriesInput};
+use mwd_calib::spreadsheet::{self, Format};
 use mwd_calib::report::{self, Spec};
 use mwd_calib::stand::{self, FieldOverrides, StandData};
 use std::path::{Path, PathBuf};
@@ -18,7 +19,9 @@ use std::path::{Path, PathBuf};
 /// `mwd-calib fit` arguments.
 #[derive(Debug, Args)]
 pub struct FitArgs {
-    /// The stand CSV (pos,inc,azi,hs,gx,gy,gz,bx,by,bz; optional temp).
+    /// The stand CSV (pos,inc,azi,hs,gx,gy,gz,bx,by,bz; optional temp), or a
+    /// workbook (.xlsx, .ods) sheet in that layout; with --schedule, a time-series
+    /// log (t,gx,gy,gz,bx,by,bz; optional temp).
     input: PathBuf,
     /// More stand CSVs of the same probe at other temperatures: the fit then models
     /// temperature (as it does for one file whose temp column has several plateaus).
@@ -82,6 +85,24 @@ pub struct FitArgs {
     /// profile TOML (README "Stand profiles"); without it, DESIGN.md's format.
     #[arg(long, value_name = "P.toml")]
     profile: Option<PathBuf>,
+    /// The input is a time-series log and this file (CSV or workbook) its
+    /// schedule of positions: pos,inc,azi,hs and a centre time t (or start, end);
+    /// each position is the mean of the log's samples in its window (README
+    /// "Time-series logs").
+    #[arg(long, value_name = "FILE")]
+    schedule: Option<PathBuf>,
+    /// A schedule window's width around its centre time, seconds (overrides the
+    /// profile's [schedule] window_s; default 10).
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    window: Option<f64>,
+    /// The input workbook's sheet, by name or 1-based number (default: the
+    /// profile's [input] sheet, else the first).
+    #[arg(long, value_name = "NAME")]
+    sheet: Option<String>,
+    /// The schedule workbook's sheet, by name or 1-based number (default: the
+    /// profile's [schedule] sheet, else the first).
+    #[arg(long, value_name = "NAME")]
+    schedule_sheet: Option<String>,
     /// Write a before/after error plot per position (SVG).
     #[arg(long, value_name = "FILE")]
     plot: Option<PathBuf>,
@@ -113,6 +134,31 @@ impl FitArgs {
         super::reference_field(1.0, self.field_total, self.dip)?;
         if let Some(d) = self.declination {
             super::angle("declination", d, 180.0)?;
+        }
+        if let Some(w) = self.window {
+            positive_finite("window", w)?;
+            if self.schedule.is_none() {
+                bail!("--window: a window width needs --schedule (a time-series log's positions)");
+            }
+        }
+        if self.schedule_sheet.is_some() && self.schedule.is_none() {
+            bail!("--schedule-sheet: there is no --schedule");
+        }
+        for (flag, sheet, file) in [
+            ("--sheet", &self.sheet, Some(&self.input)),
+            ("--schedule-sheet", &self.schedule_sheet, self.schedule.as_ref()),
+        ] {
+            if let (Some(_), Some(file)) = (sheet, file) {
+                if !Format::of(file)?.is_workbook() {
+                    bail!(
+                        "{flag}: {} is not a workbook (.xlsx, .ods): a CSV file has no sheets",
+                        file.display()
+                    );
+                }
+            }
+        }
+        if !self.more.is_empty() && self.schedule.is_some() {
+            bail!("--schedule: a fit over several stand files does not take a schedule; fit one log");
         }
         Ok(())
     }
@@ -207,6 +253,78 @@ fn hint(e: stand::StandError, has_profile: bool) -> anyhow::Error {
     }
 }
 
+/// A file's digest for the certificate.
+fn digest(path: &Path, bytes: &[u8]) -> FileDigest {
+    FileDigest {
+        name: path.display().to_string(),
+        sha256: sha256_hex(bytes),
+        bytes: bytes.len() as u64,
+    }
+}
+
+/// A schedule error: a stand-level one gets the profile hint.
+fn series_error(e: ScheduleError, has_profile: bool) -> anyhow::Error {
+    match e {
+        ScheduleError::Stand(e) => hint(e, has_profile),
+        e => e.into(),
+    }
+}
+
+/// Reads the stand data: a time-series log and its schedule, a workbook sheet, or
+/// a CSV file (streamed unless a certificate needs its bytes). The digests of the
+/// input and the schedule, when asked.
+fn read_stand(
+    a: &FitArgs,
+    overrides: FieldOverrides,
+    profile: &Profile,
+    digests: bool,
+) -> Result<(StandData, Option<FileDigest>, Option<FileDigest>)> {
+    let has_profile = a.profile.is_some();
+    if let Some(sched) = &a.schedule {
+        let log_bytes = spreadsheet::read_bytes(&a.input)?;
+        let sched_bytes = spreadsheet::read_bytes(sched)?;
+        let input = SeriesInput {
+            log: &a.input,
+            log_bytes: &log_bytes,
+            log_sheet: a.sheet.as_deref(),
+            schedule: sched,
+            schedule_bytes: &sched_bytes,
+            schedule_sheet: a.schedule_sheet.as_deref(),
+        };
+        let (stand, s) = schedule::parse_series(input, overrides, profile, a.window)
+            .map_err(|e| series_error(e, has_profile))?;
+        eprintln!(
+            "schedule {}: {} positions, {}…{} samples each, from {} log rows ({}…{} s); median spread {:.2e} g, {:.2e} nT; motion limits {:.2e} g, {:.2e} nT",
+            sched.display(),
+            stand.positions.len(),
+            s.samples.0,
+            s.samples.1,
+            s.log_rows,
+            s.span.0,
+            s.span.1,
+            s.median_spread.0,
+            s.median_spread.1,
+            s.limits.0,
+            s.limits.1
+        );
+        let d = digests.then(|| (digest(&a.input, &log_bytes), digest(sched, &sched_bytes)));
+        return Ok(match d {
+            Some((l, s)) => (stand, Some(l), Some(s)),
+            None => (stand, None, None),
+        });
+    }
+    if digests || Format::of(&a.input)?.is_workbook() {
+        // A certificate covers the bytes fitted: the file is read once, hashed and
+        // parsed from memory (a FIFO cannot be read twice).
+        let bytes = spreadsheet::read_bytes(&a.input)?;
+        let stand = stand::parse_bytes_in(&a.input, &bytes, a.sheet.as_deref(), overrides, profile)
+            .map_err(|e| hint(e, has_profile))?;
+        return Ok((stand, digests.then(|| digest(&a.input, &bytes)), None));
+    }
+    let stand = stand::read_with(&a.input, overrides, profile).map_err(|e| hint(e, has_profile))?;
+    Ok((stand, None, None))
+}
+
 /// Runs `mwd-calib fit`.
 pub fn run(a: &FitArgs) -> Result<()> {
     a.check()?;
@@ -228,33 +346,19 @@ pub fn run(a: &FitArgs) -> Result<()> {
         dip: a.dip,
         declination: a.declination,
     };
-    let profile = match &a.profile {
+    let wants_certificate = a.certificate.is_some() || a.certificate_json.is_some();
+    let (profile, profile_digest) = match &a.profile {
         Some(p) => {
             if !a.more.is_empty() {
                 bail!("--profile: a fit over several stand files does not take a profile yet; convert them or fit one file");
             }
-            Profile::read(p)?
+            let bytes = Profile::read_bytes(p)?;
+            (Profile::from_bytes(p, &bytes)?, Some(digest(p, &bytes)))
         }
-        None => Profile::default(),
+        None => (Profile::default(), None),
     };
-    let wants_certificate = a.certificate.is_some() || a.certificate_json.is_some();
-    // A certificate covers the bytes fitted: the file is read once, hashed and
-    // parsed from memory (a FIFO cannot be read twice).
-    let (stand, input_digest) = if wants_certificate {
-        let bytes = read_bounded(&a.input, MAX_TABLE_BYTES)?;
-        let digest = FileDigest {
-            name: a.input.display().to_string(),
-            sha256: sha256_hex(&bytes),
-            bytes: bytes.len() as u64,
-        };
-        let stand = stand::parse_bytes(&a.input, &bytes, overrides, &profile)
-            .map_err(|e| hint(e, a.profile.is_some()))?;
-        (stand, Some(digest))
-    } else {
-        let stand = stand::read_with(&a.input, overrides, &profile)
-            .map_err(|e| hint(e, a.profile.is_some()))?;
-        (stand, None)
-    };
+    let (stand, input_digest, schedule_digest) =
+        read_stand(a, overrides, &profile, wants_certificate)?;
     if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
         // Nothing the thermal path cannot honour is dropped without a word.
         for (given, flag) in [
@@ -343,6 +447,8 @@ pub fn run(a: &FitArgs) -> Result<()> {
                 version: env!("CARGO_PKG_VERSION").into(),
             },
             inputs: vec![input],
+            profile: profile_digest,
+            schedule: schedule_digest,
             blob: FileDigest {
                 name: out.display().to_string(),
                 sha256: sha256_hex(&bytes),

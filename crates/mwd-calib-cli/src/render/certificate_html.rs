@@ -174,10 +174,14 @@ fn identity(h: &mut String, c: &Certificate) {
         "Fit",
         &format!("order {}, method {}", id.order, escape(&id.method)),
     );
-    for f in &id.inputs {
+    let named = [("Profile", &id.profile), ("Schedule", &id.schedule)];
+    let extra = named
+        .into_iter()
+        .filter_map(|(what, f)| f.as_ref().map(|f| (what, f)));
+    for (what, f) in id.inputs.iter().map(|f| ("Input", f)).chain(extra) {
         kv(
             h,
-            &format!("Input {}", escape(&f.name)),
+            &format!("{what} {}", escape(&f.name)),
             &format!(
                 "<span class=\"mono\">SHA-256 {}</span> ({} bytes)",
                 escape(&f.sha256),
