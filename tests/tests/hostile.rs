@@ -1400,3 +1400,143 @@ fn msa_inputs() {
     let n = cases.len();
     report("msa", n, run(cases));
 }
+
+// ---- Time-series logs, schedules and workbooks (issue 12's input side) ----
+
+/// `n` pseudo-random bytes (xorshift64; the same every run).
+fn noise(n: usize) -> Vec<u8> {
+    let mut x: u64 = 0x9E37_79B9_7F4A_7C15;
+    (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 24) as u8
+        })
+        .collect()
+}
+
+/// A schedule in the series profile's layout: `rows` of Station,Elev,Azim,Roll,Time.
+fn schedule(rows: &str) -> Vec<u8> {
+    format!("Station,Elev,Azim,Roll,Time\n{rows}").into_bytes()
+}
+
+/// A log in the series profile's layout, 10 Hz from `t0` for `n` rows, still.
+fn series_log(t0: f64, n: usize) -> String {
+    let mut s = String::from("# field_total_nt = 53650\n# dip_deg = 57.16\nTime,AccX,AccY,AccZ,MagX,MagY,MagZ\n");
+    for i in 0..n {
+        let t = t0 + i as f64 / 10.0;
+        s.push_str(&format!("{t:.1},24707,32628,31370,-20.283,-49.496,{}\n", 6.163 + 1e-3 * (i % 3) as f64));
+    }
+    s
+}
+
+#[test]
+fn series_and_workbooks() {
+    let prof = "--profile {f}/profiles/rotation-table.toml";
+    let book = |name: &'static str| -> &'static str {
+        Box::leak(format!("fit {{f}}/hostile/{name} {prof} -o {{d}}/out").into_boxed_str())
+    };
+    let series = "fit {f}/series-log.csv --schedule {d}/s.csv --profile {f}/profiles/rotation-table-series.toml -o {d}/out";
+    let own_log = "fit {d}/log.csv --schedule {d}/s.csv --profile {f}/profiles/rotation-table-series.toml -o {d}/out";
+    let cases = vec![
+        // Workbooks.
+        case("random bytes named .xlsx", "fit {d}/r.xlsx -o {d}/out", 1, "r.xlsx: not a readable .xlsx workbook: invalid Zip archive")
+            .file("r.xlsx", noise(4096)),
+        case("random bytes named .ods", "fit {d}/r.ods -o {d}/out", 1, "r.ods: not a readable .ods workbook")
+            .file("r.ods", noise(4096)),
+        case("an empty file named .xlsx", "fit {d}/r.xlsx -o {d}/out", 1, "r.xlsx: not a readable .xlsx workbook")
+            .file("r.xlsx", ""),
+        case("a .ods that is an .xlsx", "fit {d}/s.ods -o {d}/out", 1, "s.ods: not a readable .ods workbook")
+            .file("s.ods", fs::read(fixtures().join("profile-stand.xlsx")).unwrap()),
+        case("an .xls workbook", "fit {d}/r.xls -o {d}/out", 1, "r.xls: .xls workbooks are not read: save the sheet as .xlsx, .ods or CSV")
+            .file("r.xls", noise(512)),
+        case("missing sheet", "fit {f}/profile-stand.xlsx --sheet Data --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "profile-stand.xlsx: no sheet 'Data' (the workbook has: Stand)"),
+        case("sheet number beyond the last", "fit {f}/profile-stand.ods --sheet 2 --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "no sheet '2' (the workbook has: Stand)"),
+        case("the profile's sheet missing", "fit {f}/profile-stand.xlsx --profile {f}/profiles/rotation-table-series.toml -o {d}/out", 1, "no sheet 'Log' (the workbook has: Stand)"),
+        case("--sheet on a CSV file", "fit {f}/profile-stand.csv --sheet Stand --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "--sheet: ", ),
+        case("empty sheet", "fit {f}/hostile/empty-sheet.xlsx --sheet Empty --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "empty-sheet.xlsx: sheet 'Empty': empty: expected a header row with columns station,"),
+        case("text in a number cell", book("text-cell.xlsx"), 1, "text-cell.xlsx: Stand!F7 (row 7, column F 'accx'): 'abc' is not a number"),
+        case("empty number cell", book("empty-cell.xlsx"), 1, "empty-cell.xlsx: Stand!G8 (row 8, column G 'accy'): empty cell, expected a number"),
+        case("date in a number cell", book("date-cell.xlsx"), 1, "Stand!H9 (row 9, column H 'accz'): 'date/time 46370.4375' is not a number"),
+        case("formula error in a number cell", book("error-cell.xlsx"), 1, "Stand!I10 (row 10, column I 'magx'): 'formula error #DIV/0!' is not a number"),
+        case("merged cells", book("merged.xlsx"), 1, "merged.xlsx: Stand!B6 (row 6, column B): cells B6:B8 are merged"),
+        case("merged cells in an .ods", book("merged.ods"), 1, "merged.ods: Stand!B7 (row 7, column B 'elev'): empty cell, expected a number"),
+        case("a cell at XFD1048576", book("far-cell.xlsx"), 1, "Stand!XFD1048576 (row 1048576, column XFD): sheet too large"),
+        case("a zip bomb", book("bomb.xlsx"), 1, "bomb.xlsx: too large: the workbook decompresses to more than 268435456 bytes"),
+        case("workbook of 300 MB", "fit {d}/big.xlsx -o {d}/out", 1, "big.xlsx: too large").sparse("big.xlsx", 300_000_000),
+        case("workbook is an endless input", "fit {d}/z.xlsx -o {d}/out", 1, "z.xlsx: too large").device("z.xlsx"),
+        // Schedules (the fixture's log, windows of 8 s, at least 40 samples).
+        case("overlapping windows", series, 1, "s.csv:3: position 'P02': window 5…13 s overlaps position 'P01' (line 2, 2.05…10.05 s)")
+            .file("s.csv", schedule("P01,80,356,90,6.05\nP02,80,33,345,9\n")),
+        case("a window outside the log", series, 1, "s.csv:2: position 'P01': window 996…1004 s is outside the log ")
+            .file("s.csv", schedule("P01,80,356,90,1000\n")),
+        case("a window starting before the log", series, 1, "s.csv:2: position 'P01': window -2…6 s is outside the log ")
+            .file("s.csv", schedule("P01,80,356,90,2\n")),
+        case("motion in a window", series, 1, "s.csv:3: position 'P02': the accelerometer moves in window 11.05…19.05 s")
+            .file("s.csv", schedule("P01,80,356,90,6.05\nP02,80,33,345,15.05\n")),
+        case("a position scheduled twice", series, 1, "s.csv:3: column 'station': position 'P01' is scheduled twice (first on line 2)")
+            .file("s.csv", schedule("P01,80,356,90,6.05\nP01,80,356,90,24.05\n")),
+        case("a window ending before it starts", series, 1, "s.csv:2: position 'P01': window 8…4 s ends before it starts")
+            .file("s.csv", b"Station,Elev,Azim,Roll,Start,End\nP01,80,356,90,8,4\n".to_vec()),
+        case("a schedule without times", series, 1, "s.csv:1: the schedule needs a centre time column 'time' or columns 'start' and 'end'")
+            .file("s.csv", b"Station,Elev,Azim,Roll\nP01,80,356,90\n".to_vec()),
+        case("text in a schedule time", series, 1, "s.csv:2: column 'time': 'soon' is not a number")
+            .file("s.csv", schedule("P01,80,356,90,soon\n")),
+        case("an elevation beyond 90 in the schedule", series, 1, "s.csv:2: column 'elev': elevation 95 is outside")
+            .file("s.csv", schedule("P01,95,356,90,6.05\n")),
+        case("the schedule misses a column", series, 1, "s.csv:1: missing column roll")
+            .file("s.csv", b"Station,Elev,Azim,Time\nP01,80,356,6.05\n".to_vec()),
+        case("schedule missing", "fit {f}/series-log.csv --schedule {d}/none.csv --profile {f}/profiles/rotation-table-series.toml -o {d}/out", 1, "none.csv: cannot read"),
+        case("schedule of 300 MB", series, 1, "s.csv: too large").sparse("s.csv", 300_000_000),
+        case("schedule is an endless input", series, 1, "s.csv: too large").device("s.csv"),
+        case("the log's time goes backwards", own_log, 1, "log.csv:9: column 'time': time 0.35 s is before the previous row's 0.4 s (line 8): the log must be in time order")
+            .file("log.csv", series_log(0.0, 50).replacen("\n0.5,", "\n0.35,", 1))
+            .file("s.csv", schedule("P01,80,356,90,2.5\n")),
+        case("a window in a gap of the log", own_log, 1, "s.csv:2: position 'P01': window 6…14 s holds 0 samples of ")
+            .file("log.csv", series_log(0.0, 20) + &series_log(30.0, 20).lines().skip(3).map(|l| format!("{l}\n")).collect::<String>())
+            .file("s.csv", schedule("P01,80,356,90,10\n")),
+        case("too few samples in a window", own_log, 1, "fewer than 40 ([schedule] min_samples)")
+            .file("log.csv", series_log(0.0, 300).lines().enumerate().filter(|(i, _)| *i < 3 || i % 4 == 0).map(|(_, l)| format!("{l}\n")).collect::<String>())
+            .file("s.csv", schedule("P01,80,356,90,10\n")),
+        case("a log without its time column", own_log, 1, "log.csv:1: missing column time")
+            .file("log.csv", "AccX,AccY,AccZ,MagX,MagY,MagZ\n1,2,3,4,5,6\n")
+            .file("s.csv", schedule("P01,80,356,90,10\n")),
+        case("text in a log cell inside a window", own_log, 1, "log.csv:24: column 'accy': 'abc' is not a number")
+            .file("log.csv", series_log(0.0, 100).replacen("\n2.0,24707,32628,", "\n2.0,24707,abc,", 1))
+            .file("s.csv", schedule("P01,80,356,90,4\n")),
+        case("a schedule sheet missing", "fit {f}/series-log.xlsx --schedule {f}/series-log.xlsx --schedule-sheet Nope --profile {f}/profiles/rotation-table-series.toml -o {d}/out", 1, "series-log.xlsx: no sheet 'Nope' (the workbook has: Log, Positions)"),
+        case("--schedule-sheet on a CSV schedule", "fit {f}/series-log.csv --schedule {f}/series-schedule.csv --schedule-sheet Positions -o {d}/out", 1, "--schedule-sheet: "),
+        case("--schedule-sheet without a schedule", "fit {f}/series-log.xlsx --schedule-sheet Positions -o {d}/out", 1, "--schedule-sheet: there is no --schedule"),
+        case("--window without a schedule", "fit {f}/profile-stand.csv --window 5 --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "--window: a window width needs --schedule"),
+        case("--window 0", "fit {f}/series-log.csv --schedule {f}/series-schedule.csv --window 0 -o {d}/out", 1, "--window must be a positive finite number, got 0"),
+        case("--window NaN", "fit {f}/series-log.csv --schedule {f}/series-schedule.csv --window NaN -o {d}/out", 1, "--window must be a positive finite number, got NaN"),
+        case("a schedule with several stand files", "fit {f}/series-log.csv {f}/series-log.csv --schedule {f}/series-schedule.csv -o {d}/out", 1, "--schedule: a fit over several stand files"),
+        // Profile keys of this block.
+        case("offset of two values", prof_fit(), 1, "field 'accelerometer.offset': 2 values: expected one number or three, [x, y, z]")
+            .file("p.toml", series_profile_with("offset = [32768, 32702, 32851]", "offset = [32768, 32702]")),
+        case("offset with text", prof_fit(), 1, "field 'accelerometer.offset': expected a number or [x, y, z]")
+            .file("p.toml", series_profile_with("offset = [32768, 32702, 32851]", "offset = [32768, \"a\", 32851]")),
+        case("window_s of 0", prof_fit(), 1, "field 'schedule.window_s': 0 must be a positive finite number")
+            .file("p.toml", series_profile_with("window_s = 8.0", "window_s = 0")),
+        case("min_samples of 1", prof_fit(), 1, "field 'schedule.min_samples': 1: a window needs at least 2 samples")
+            .file("p.toml", series_profile_with("min_samples = 40", "min_samples = 1")),
+        case("unknown time unit", prof_fit(), 1, "unknown variant `fortnight`")
+            .file("p.toml", series_profile_with("unit = \"s\"", "unit = \"fortnight\"")),
+        case("unknown schedule key", prof_fit(), 1, "unknown field `window`")
+            .file("p.toml", series_profile_with("window_s = 8.0", "window = 8.0")),
+    ];
+    let n = cases.len();
+    report("series and workbooks", n, run(cases));
+}
+
+fn prof_fit() -> &'static str {
+    "fit {f}/series-log.csv --schedule {f}/series-schedule.csv --profile {d}/p.toml -o {d}/out"
+}
+
+/// The bundled series profile with `from` replaced by `to`.
+fn series_profile_with(from: &str, to: &str) -> Vec<u8> {
+    let text = fs::read_to_string(fixtures().join("profiles/rotation-table-series.toml")).unwrap();
+    assert!(text.contains(from), "{from}");
+    text.replacen(from, to, 1).into_bytes()
+}

@@ -193,6 +193,11 @@ pub enum ScheduleError {
     },
 }
 
+/// A time for a message: rounded to the microsecond, so `6.05 − 4` reads 2.05.
+fn secs(x: f64) -> f64 {
+    (x * 1e6).round() / 1e6
+}
+
 /// The log columns a profile requires: its time column, then the six channels.
 pub fn log_columns(profile: &Profile) -> Vec<&str> {
     std::iter::once(profile.time.column.as_str())
@@ -270,8 +275,8 @@ pub fn windows(
             return Err(ScheduleError::EmptyWindow {
                 at: row.row_location(),
                 position: id,
-                start,
-                end,
+                start: secs(start),
+                end: secs(end),
             });
         }
         out.push(Window {
@@ -290,12 +295,12 @@ pub fn windows(
                 return Err(ScheduleError::Overlap {
                     at: schedule.line_location(b.line),
                     position: b.id.clone(),
-                    start: b.start,
-                    end: b.end,
+                    start: secs(b.start),
+                    end: secs(b.end),
                     other: a.id.clone(),
                     other_line: a.line,
-                    other_start: a.start,
-                    other_end: a.end,
+                    other_start: secs(a.start),
+                    other_end: secs(a.end),
                 });
             }
         }
@@ -314,8 +319,8 @@ fn times(log: &Table, profile: &Profile) -> Result<Vec<f64>, ScheduleError> {
             if t < p {
                 return Err(ScheduleError::TimeBackwards {
                     at: row.location(col),
-                    here: t,
-                    previous: p,
+                    here: secs(t),
+                    previous: secs(p),
                     previous_line: line,
                 });
             }
@@ -361,11 +366,11 @@ pub fn positions(
             return Err(ScheduleError::OutsideLog {
                 at: at(),
                 position: w.id.clone(),
-                start: w.start,
-                end: w.end,
+                start: secs(w.start),
+                end: secs(w.end),
                 log: log.file_location(),
-                first,
-                last,
+                first: secs(first),
+                last: secs(last),
             });
         }
         let lo = t.partition_point(|&x| x < w.start);
@@ -375,8 +380,8 @@ pub fn positions(
             return Err(ScheduleError::TooFewSamples {
                 at: at(),
                 position: w.id.clone(),
-                start: w.start,
-                end: w.end,
+                start: secs(w.start),
+                end: secs(w.end),
                 samples: n,
                 min: settings.min_samples,
                 log: log.file_location(),
@@ -525,8 +530,8 @@ fn check_motion(
                     at: schedule.line_location(w.line),
                     position: w.id.clone(),
                     sensor,
-                    start: w.start,
-                    end: w.end,
+                    start: secs(w.start),
+                    end: secs(w.end),
                     spread,
                     limit: lim,
                     unit,
