@@ -1423,10 +1423,15 @@ fn schedule(rows: &str) -> Vec<u8> {
 
 /// A log in the series profile's layout, 10 Hz from `t0` for `n` rows, still.
 fn series_log(t0: f64, n: usize) -> String {
-    let mut s = String::from("# field_total_nt = 53650\n# dip_deg = 57.16\nTime,AccX,AccY,AccZ,MagX,MagY,MagZ\n");
+    let mut s = String::from(
+        "# field_total_nt = 53650\n# dip_deg = 57.16\nTime,AccX,AccY,AccZ,MagX,MagY,MagZ\n",
+    );
     for i in 0..n {
         let t = t0 + i as f64 / 10.0;
-        s.push_str(&format!("{t:.1},24707,32628,31370,-20.283,-49.496,{}\n", 6.163 + 1e-3 * (i % 3) as f64));
+        s.push_str(&format!(
+            "{t:.1},24707,32628,31370,-20.283,-49.496,{}\n",
+            6.163 + 1e-3 * (i % 3) as f64
+        ));
     }
     s
 }

@@ -162,7 +162,10 @@ fn a_time_series_log_through_its_schedule_fits_as_the_converted_windows() {
         .iter()
         .zip(series.iter().zip(&converted))
     {
-        assert!(*a <= 1.2 * b + 1e-9, "Δ{name}: series {a}° vs converted {b}°");
+        assert!(
+            *a <= 1.2 * b + 1e-9,
+            "Δ{name}: series {a}° vs converted {b}°"
+        );
     }
     assert!(series[0] <= 0.1 && series[1] <= 1.0, "{series:?}");
 }
@@ -181,7 +184,11 @@ fn same_fit(a: &Value, b: &Value, what: &str) {
     let (a, b) = (fitted(a), fitted(b));
     if a != b {
         let (a, b) = (a.to_string(), b.to_string());
-        let at = a.bytes().zip(b.bytes()).position(|(x, y)| x != y).unwrap_or(0);
+        let at = a
+            .bytes()
+            .zip(b.bytes())
+            .position(|(x, y)| x != y)
+            .unwrap_or(0);
         let from = at.saturating_sub(80);
         panic!(
             "{what}: the fits differ at byte {at}: …{}… vs …{}…",
@@ -196,10 +203,16 @@ fn a_workbook_fits_exactly_as_its_csv() {
     let dir = tempfile::tempdir().unwrap();
     let d = |n: &str| dir.path().join(n);
     let profile = f(PROFILE);
-    let (csv, _) = fit(&[&f("profile-stand.csv"), "--profile", &profile], &d("c.cal"));
+    let (csv, _) = fit(
+        &[&f("profile-stand.csv"), "--profile", &profile],
+        &d("c.cal"),
+    );
     // The workbooks hold the CSV's numbers as numbers (Elev as formulas with their
     // cached values, TempF as numeric text): the same bits, the same fit.
-    for (book, sheet) in [("profile-stand.xlsx", None), ("profile-stand.ods", Some("Stand"))] {
+    for (book, sheet) in [
+        ("profile-stand.xlsx", None),
+        ("profile-stand.ods", Some("Stand")),
+    ] {
         let blob = d(&format!("{book}.cal"));
         let mut args = vec![f(book), "--profile".into(), profile.clone()];
         if let Some(s) = sheet {
@@ -218,7 +231,13 @@ fn a_workbook_fits_exactly_as_its_csv() {
     // profile names them) fit as the CSV pair.
     let p = f(SERIES_PROFILE);
     let (a, _) = fit(
-        &[&f("series-log.csv"), "--schedule", &f("series-schedule.csv"), "--profile", &p],
+        &[
+            &f("series-log.csv"),
+            "--schedule",
+            &f("series-schedule.csv"),
+            "--profile",
+            &p,
+        ],
         &d("a.cal"),
     );
     let book = f("series-log.xlsx");
@@ -245,7 +264,15 @@ fn the_certificate_names_the_profile_and_schedule_by_digest() {
         f(SERIES_PROFILE),
     );
     fit(
-        &[&log, "--schedule", &sched, "--profile", &profile, "--certificate-json", &cert],
+        &[
+            &log,
+            "--schedule",
+            &sched,
+            "--profile",
+            &profile,
+            "--certificate-json",
+            &cert,
+        ],
         &dir.path().join("s.cal"),
     );
     let c: Value = serde_json::from_slice(&std::fs::read(&cert).unwrap()).unwrap();
@@ -269,7 +296,11 @@ fn the_certificate_names_the_profile_and_schedule_by_digest() {
     // The saved certificate renders, showing both digests.
     let html = dir.path().join("cert.html");
     let out = mwd(&["certificate", &cert, "-o", &html.display().to_string()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let h = std::fs::read_to_string(html).unwrap();
     assert!(h.contains(&sha256sum(&sched)) && h.contains(&sha256sum(&profile)));
 }

@@ -12,10 +12,9 @@ pub struct Location {
     pub file: PathBuf,
     /// 1-based line, when known.
     pub line: Option<u64>,
-    /// The column, when known.
+    /// The column, when known; for a workbook, the sheet (and `line` is the
+    /// sheet's 1-based row).
     pub column: Option<Column>,
-    /// The worksheet, for a workbook (`line` is then the sheet's 1-based row).
-    pub sheet: Option<String>,
 }
 
 /// A column of a text file.
@@ -25,14 +24,19 @@ pub enum Column {
     Named(String),
     /// A 1-based character column (JSON).
     Number(u64),
-    /// A worksheet column: its 0-based index (`A` is 0) and, when it has one, the
-    /// header name.
-    Sheet {
-        /// 0-based column index.
-        index: u32,
-        /// The header's name for it (lower-cased).
-        name: Option<String>,
-    },
+    /// A worksheet and, when known, its column (boxed: an error stays small).
+    Sheet(Box<SheetColumn>),
+}
+
+/// Where in a workbook: the worksheet and, when known, the column.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SheetColumn {
+    /// The worksheet's name.
+    pub sheet: String,
+    /// The 0-based column index (`A` is 0).
+    pub index: Option<u32>,
+    /// The header's name for the column (lower-cased).
+    pub name: Option<String>,
 }
 
 /// A 0-based column index as a spreadsheet's letters (`0` → `A`, `26` → `AA`).
@@ -64,7 +68,6 @@ impl Location {
             file: file.to_path_buf(),
             line: None,
             column: None,
-            sheet: None,
         }
     }
     /// A line of the file.
@@ -73,7 +76,6 @@ impl Location {
             file: file.to_path_buf(),
             line: Some(line),
             column: None,
-            sheet: None,
         }
     }
     /// A named column on a line.
@@ -82,55 +84,60 @@ impl Location {
             file: file.to_path_buf(),
             line: Some(line),
             column: Some(Column::Named(column.into())),
-            sheet: None,
+        }
+    }
+    /// A worksheet, a row of it, a column of that row: the general form of
+    /// [`Location::sheet`], [`Location::sheet_row`] and [`Location::sheet_cell`].
+    pub fn in_sheet(
+        file: &Path,
+        sheet: &str,
+        row: Option<u64>,
+        index: Option<u32>,
+        name: Option<&str>,
+    ) -> Self {
+        Self {
+            file: file.to_path_buf(),
+            line: row,
+            column: Some(Column::Sheet(Box::new(SheetColumn {
+                sheet: sheet.to_string(),
+                index,
+                name: name.map(str::to_string),
+            }))),
         }
     }
     /// A worksheet of a workbook.
     pub fn sheet(file: &Path, sheet: &str) -> Self {
-        Self {
-            sheet: Some(sheet.to_string()),
-            ..Self::file(file)
-        }
+        Self::in_sheet(file, sheet, None, None, None)
     }
     /// A row (1-based) of a worksheet.
     pub fn sheet_row(file: &Path, sheet: &str, row: u64) -> Self {
-        Self {
-            line: Some(row),
-            ..Self::sheet(file, sheet)
-        }
+        Self::in_sheet(file, sheet, Some(row), None, None)
     }
     /// A cell of a worksheet: 1-based row, 0-based column, the header's name.
     pub fn sheet_cell(file: &Path, sheet: &str, row: u64, index: u32, name: Option<&str>) -> Self {
-        Self {
-            column: Some(Column::Sheet {
-                index,
-                name: name.map(str::to_string),
-            }),
-            ..Self::sheet_row(file, sheet, row)
-        }
+        Self::in_sheet(file, sheet, Some(row), Some(index), name)
     }
 }
 
 impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.file.display())?;
-        if let Some(sheet) = &self.sheet {
+        if let Some(Column::Sheet(c)) = &self.column {
             // `log.xlsx: Log!F7 (row 7, column F 'accx')`, `log.xlsx: Log row 7`,
             // `log.xlsx: sheet 'Log'`.
-            return match (self.line, &self.column) {
-                (Some(r), Some(Column::Sheet { index, name })) => {
-                    let l = column_letters(*index);
-                    write!(f, ": {}!{l}{r} (row {r}, column {l}", sheet_ref(sheet))?;
+            let sheet = sheet_ref(&c.sheet);
+            return match (self.line, c.index, &c.name) {
+                (Some(r), Some(i), name) => {
+                    let l = column_letters(i);
+                    write!(f, ": {sheet}!{l}{r} (row {r}, column {l}")?;
                     if let Some(n) = name {
                         write!(f, " '{n}'")?;
                     }
                     f.write_str(")")
                 }
-                (Some(r), Some(Column::Named(n))) => {
-                    write!(f, ": {} row {r}: column '{n}'", sheet_ref(sheet))
-                }
-                (Some(r), _) => write!(f, ": {} row {r}", sheet_ref(sheet)),
-                (None, _) => write!(f, ": sheet '{sheet}'"),
+                (Some(r), None, Some(n)) => write!(f, ": {sheet} row {r}: column '{n}'"),
+                (Some(r), None, None) => write!(f, ": {sheet} row {r}"),
+                (None, _, _) => write!(f, ": sheet '{}'", c.sheet),
             };
         }
         if let Some(l) = self.line {
@@ -139,7 +146,7 @@ impl fmt::Display for Location {
         match &self.column {
             Some(Column::Named(c)) => write!(f, ": column '{c}'")?,
             Some(Column::Number(n)) => write!(f, ":{n}")?,
-            Some(Column::Sheet { index, .. }) => write!(f, ": column {}", column_letters(*index))?,
+            Some(Column::Sheet(_)) => {}
             None => {}
         }
         Ok(())
@@ -153,7 +160,14 @@ mod tests {
     #[test]
     fn column_letters_are_bijective_base_26() {
         // A…Z, then AA: no zero digit (ECMA-376 Part 1, §18.17.2.2 cell reference).
-        let cases = [(0, "A"), (25, "Z"), (26, "AA"), (51, "AZ"), (52, "BA"), (701, "ZZ")];
+        let cases = [
+            (0, "A"),
+            (25, "Z"),
+            (26, "AA"),
+            (51, "AZ"),
+            (52, "BA"),
+            (701, "ZZ"),
+        ];
         for (i, l) in cases {
             assert_eq!(column_letters(i), l);
         }
@@ -172,6 +186,9 @@ mod tests {
             Location::sheet_cell(p, "Run 1", 2, 0, None).to_string(),
             "log.xlsx: 'Run 1'!A2 (row 2, column A)"
         );
-        assert_eq!(Location::sheet_row(p, "Log", 3).to_string(), "log.xlsx: Log row 3");
+        assert_eq!(
+            Location::sheet_row(p, "Log", 3).to_string(),
+            "log.xlsx: Log row 3"
+        );
     }
 }

@@ -717,10 +717,9 @@ fn schedule_settings(path: &Path, s: FileSchedule) -> Result<ScheduleSettings, P
         Some(s) => Ok(s.trim().to_lowercase()),
     };
     let positive = |key: &str, v: Option<f64>| match v {
-        Some(x) if !(x.is_finite() && x > 0.0) => Err(field(
-            key,
-            format!("{x} must be a positive finite number"),
-        )),
+        Some(x) if !(x.is_finite() && x > 0.0) => {
+            Err(field(key, format!("{x} must be a positive finite number")))
+        }
         v => Ok(v),
     };
     let min_samples = match s.min_samples {
@@ -982,7 +981,10 @@ mod tests {
             ))
             .unwrap_err()
             .to_string();
-            assert!(e.contains("field 'accelerometer.offset'") && e.contains(says), "{e}");
+            assert!(
+                e.contains("field 'accelerometer.offset'") && e.contains(says),
+                "{e}"
+            );
         }
     }
 
@@ -995,12 +997,27 @@ mod tests {
         assert_eq!(p.schedule.min_samples, 20);
         assert_eq!(parse("").unwrap().schedule.window_s, DEFAULT_WINDOW_S);
         for (text, says) in [
-            ("[schedule]\nwindow_s = 0\n", "field 'schedule.window_s': 0 must be a positive"),
-            ("[schedule]\nwindow_s = -inf\n", "field 'schedule.window_s': -inf must be"),
-            ("[schedule]\nmin_samples = 1\n", "field 'schedule.min_samples': 1: a window needs at least 2"),
+            (
+                "[schedule]\nwindow_s = 0\n",
+                "field 'schedule.window_s': 0 must be a positive",
+            ),
+            (
+                "[schedule]\nwindow_s = -inf\n",
+                "field 'schedule.window_s': -inf must be",
+            ),
+            (
+                "[schedule]\nmin_samples = 1\n",
+                "field 'schedule.min_samples': 1: a window needs at least 2",
+            ),
             ("[schedule]\nstart = \"t\"\n", "columns must differ"),
-            ("[time]\nunit = \"fortnight\"\n", "unknown variant `fortnight`"),
-            ("[input]\nsheet = \" \"\n", "field 'input.sheet': empty sheet name"),
+            (
+                "[time]\nunit = \"fortnight\"\n",
+                "unknown variant `fortnight`",
+            ),
+            (
+                "[input]\nsheet = \" \"\n",
+                "field 'input.sheet': empty sheet name",
+            ),
         ] {
             let e = parse(text).unwrap_err().to_string();
             assert!(e.contains(says), "{text}: {e}");

@@ -652,10 +652,9 @@ impl<'a> Row<'a> {
                         s.first_column.saturating_add(i),
                         Some(column),
                     ),
-                    None => Location {
-                        column: Some(crate::input::Column::Named(column.to_string())),
-                        ..Location::sheet_row(self.path, &s.name, self.line)
-                    },
+                    None => {
+                        Location::in_sheet(self.path, &s.name, Some(self.line), None, Some(column))
+                    }
                 }
             }
             None => Location::cell(self.path, self.line, column),

@@ -22,10 +22,10 @@ use crate::input::Location;
 use crate::profile::Profile;
 use crate::raw_csv::Table;
 use crate::spreadsheet::parse_table;
-use std::path::Path;
 use crate::stand::{self, FieldOverrides, StandData, StandError, StandPosition};
 use crate::Sensor;
 use mwd_core::Vec3;
+use std::path::Path;
 
 /// The accelerometer noise a median window is taken to have at least, g.
 pub const NOISE_FLOOR_G: f64 = 1e-4;
@@ -67,15 +67,16 @@ pub struct SeriesSummary {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum ScheduleError {
-    /// A stand-level error (a bad cell, a missing column, an angle out of range…).
+    /// A stand-level error (a bad cell, a missing column, an angle out of range…;
+    /// boxed: it is large).
     #[error(transparent)]
-    Stand(#[from] StandError),
+    Stand(Box<StandError>),
     /// The schedule's header gives neither a centre time nor start and end, or
     /// both.
     #[error("{at}: {why}")]
     Columns {
         /// The schedule's header row.
-        at: Location,
+        at: Box<Location>,
         /// What is wrong.
         why: String,
     },
@@ -83,7 +84,7 @@ pub enum ScheduleError {
     #[error("{at}: position '{position}' is scheduled twice (first on line {first_line}): give each position one window")]
     DuplicatePosition {
         /// The later row.
-        at: Location,
+        at: Box<Location>,
         /// The position.
         position: String,
         /// The first row.
@@ -93,7 +94,7 @@ pub enum ScheduleError {
     #[error("{at}: position '{position}': window {start}…{end} s ends before it starts")]
     EmptyWindow {
         /// The row.
-        at: Location,
+        at: Box<Location>,
         /// The position.
         position: String,
         /// Start, s.
@@ -105,7 +106,7 @@ pub enum ScheduleError {
     #[error("{at}: time {here} s is before the previous row's {previous} s (line {previous_line}): the log must be in time order")]
     TimeBackwards {
         /// The cell.
-        at: Location,
+        at: Box<Location>,
         /// This row's time, s.
         here: f64,
         /// The previous row's, s.
@@ -117,15 +118,15 @@ pub enum ScheduleError {
     #[error("{at}: position '{position}': window {start}…{end} s is outside the log {log} ({first}…{last} s)")]
     OutsideLog {
         /// The schedule row.
-        at: Location,
+        at: Box<Location>,
         /// The position.
         position: String,
         /// Start, s.
         start: f64,
         /// End, s.
         end: f64,
-        /// The log, as a location.
-        log: Location,
+        /// The log (file, and sheet for a workbook).
+        log: String,
         /// The log's first time, s.
         first: f64,
         /// Its last, s.
@@ -135,7 +136,7 @@ pub enum ScheduleError {
     #[error("{at}: position '{position}': window {start}…{end} s overlaps position '{other}' (line {other_line}, {other_start}…{other_end} s): a sample belongs to one position")]
     Overlap {
         /// The later-starting window's row.
-        at: Location,
+        at: Box<Location>,
         /// Its position.
         position: String,
         /// Start, s.
@@ -155,7 +156,7 @@ pub enum ScheduleError {
     #[error("{at}: position '{position}': window {start}…{end} s holds {samples} sample{} of {log}, fewer than {min} ([schedule] min_samples)", if *.samples == 1 { "" } else { "s" })]
     TooFewSamples {
         /// The schedule row.
-        at: Location,
+        at: Box<Location>,
         /// The position.
         position: String,
         /// Start, s.
@@ -166,14 +167,14 @@ pub enum ScheduleError {
         samples: usize,
         /// The minimum.
         min: usize,
-        /// The log.
-        log: Location,
+        /// The log (file, and sheet for a workbook).
+        log: String,
     },
     /// A window whose readings move.
     #[error("{at}: position '{position}': the {sensor} moves in window {start}…{end} s: spread {spread:.3e} {unit} is above the limit {limit:.3e} {unit} ({why}); narrow the window ([schedule] window_s, --window) or move it clear of the motion")]
     Motion {
         /// The schedule row.
-        at: Location,
+        at: Box<Location>,
         /// The position.
         position: String,
         /// The triad.
@@ -196,6 +197,12 @@ pub enum ScheduleError {
 /// A time for a message: rounded to the microsecond, so `6.05 − 4` reads 2.05.
 fn secs(x: f64) -> f64 {
     (x * 1e6).round() / 1e6
+}
+
+impl From<StandError> for ScheduleError {
+    fn from(e: StandError) -> Self {
+        ScheduleError::Stand(Box::new(e))
+    }
 }
 
 /// The log columns a profile requires: its time column, then the six channels.
@@ -224,10 +231,16 @@ pub fn windows(
     let has_time = schedule.has(&s.time);
     let (has_start, has_end) = (schedule.has(&s.start), schedule.has(&s.end));
     let header = || {
-        let first = schedule.rows().next().map_or(1, |r| r.line().saturating_sub(1));
+        let first = schedule
+            .rows()
+            .next()
+            .map_or(1, |r| r.line().saturating_sub(1));
         schedule.line_location(first.max(1))
     };
-    let columns = |why: String| ScheduleError::Columns { at: header(), why };
+    let columns = |why: String| ScheduleError::Columns {
+        at: Box::new(header()),
+        why,
+    };
     match (has_time, has_start, has_end) {
         (true, false, false) | (false, true, true) => {}
         (true, _, _) => {
@@ -259,7 +272,7 @@ pub fn windows(
         let (id, inc, azi, hs) = stand::reference(&row, profile)?;
         if let Some(first) = out.iter().find(|w| w.id == id) {
             return Err(ScheduleError::DuplicatePosition {
-                at: row.location(&profile.columns.pos),
+                at: Box::new(row.location(&profile.columns.pos)),
                 position: id,
                 first_line: first.line,
             });
@@ -273,7 +286,7 @@ pub fn windows(
         };
         if !(start.is_finite() && end.is_finite()) || end <= start {
             return Err(ScheduleError::EmptyWindow {
-                at: row.row_location(),
+                at: Box::new(row.row_location()),
                 position: id,
                 start: secs(start),
                 end: secs(end),
@@ -293,7 +306,7 @@ pub fn windows(
         if let [a, b] = pair {
             if b.start < a.end {
                 return Err(ScheduleError::Overlap {
-                    at: schedule.line_location(b.line),
+                    at: Box::new(schedule.line_location(b.line)),
                     position: b.id.clone(),
                     start: secs(b.start),
                     end: secs(b.end),
@@ -318,7 +331,7 @@ fn times(log: &Table, profile: &Profile) -> Result<Vec<f64>, ScheduleError> {
         if let Some((p, line)) = prev {
             if t < p {
                 return Err(ScheduleError::TimeBackwards {
-                    at: row.location(col),
+                    at: Box::new(row.location(col)),
                     here: secs(t),
                     previous: secs(p),
                     previous_line: line,
@@ -364,11 +377,11 @@ pub fn positions(
         let at = || schedule.line_location(w.line);
         if w.start < first || w.end > last + dt {
             return Err(ScheduleError::OutsideLog {
-                at: at(),
+                at: Box::new(at()),
                 position: w.id.clone(),
                 start: secs(w.start),
                 end: secs(w.end),
-                log: log.file_location(),
+                log: log.file_location().to_string(),
                 first: secs(first),
                 last: secs(last),
             });
@@ -378,13 +391,13 @@ pub fn positions(
         let n = hi.saturating_sub(lo);
         if n < settings.min_samples {
             return Err(ScheduleError::TooFewSamples {
-                at: at(),
+                at: Box::new(at()),
                 position: w.id.clone(),
                 start: secs(w.start),
                 end: secs(w.end),
                 samples: n,
                 min: settings.min_samples,
-                log: log.file_location(),
+                log: log.file_location().to_string(),
             });
         }
         let mut sum = [0.0; 6];
@@ -426,7 +439,10 @@ pub fn positions(
     let summary = SeriesSummary {
         log_rows: log.len(),
         span: (first, last),
-        samples: (samples.clone().min().unwrap_or(0), samples.max().unwrap_or(0)),
+        samples: (
+            samples.clone().min().unwrap_or(0),
+            samples.max().unwrap_or(0),
+        ),
         median_spread,
         limits,
     };
@@ -486,6 +502,9 @@ pub fn parse_series(
     positions(&log, &schedule, overrides, profile, window_s)
 }
 
+/// A value per triad: accelerometer (g), magnetometer (nT).
+type PerTriad = (f64, f64);
+
 /// The lower median of `v` (of an even count the smaller middle value, so one
 /// moving window of two does not set the noise), 0 for none.
 fn median(mut v: Vec<f64>) -> f64 {
@@ -500,7 +519,7 @@ fn check_motion(
     windows: &[Window],
     positions: &[StandPosition],
     profile: &Profile,
-) -> Result<((f64, f64), (f64, f64)), ScheduleError> {
+) -> Result<(PerTriad, PerTriad), ScheduleError> {
     let s = &profile.schedule;
     let spread = |f: fn(&StandPosition) -> Option<f64>| -> Vec<f64> {
         positions.iter().map(|p| f(p).unwrap_or(0.0)).collect()
@@ -525,9 +544,9 @@ fn check_motion(
             (Sensor::Accelerometer, *sg, lg, "g", &why_g),
             (Sensor::Magnetometer, *sb, lb, "nT", &why_b),
         ] {
-            if !(spread <= lim) {
+            if spread.is_nan() || spread > lim {
                 return Err(ScheduleError::Motion {
-                    at: schedule.line_location(w.line),
+                    at: Box::new(schedule.line_location(w.line)),
                     position: w.id.clone(),
                     sensor,
                     start: secs(w.start),
@@ -554,7 +573,13 @@ mod tests {
         let mut s = String::from("t,gx,gy,gz,bx,by,bz\n");
         for i in 0..=80 {
             let t = i as f64 / 10.0;
-            let (gx, gy) = if t < 3.5 { (1.0, 0.0) } else if t < 4.0 { (0.5, 0.5) } else { (0.0, 1.0) };
+            let (gx, gy) = if t < 3.5 {
+                (1.0, 0.0)
+            } else if t < 4.0 {
+                (0.5, 0.5)
+            } else {
+                (0.0, 1.0)
+            };
             // ±1e-4 g alternating noise: every still window's spread is the same.
             let n = if i % 2 == 0 { 1e-4 } else { -1e-4 };
             let line = format!("{t},{},{gy},0,0,{},30000\n", gx + n, 20000.0 + 1e4 * n);
@@ -569,13 +594,22 @@ mod tests {
     fn run(log: &str, schedule: &str) -> Result<(StandData, SeriesSummary), ScheduleError> {
         let p = Profile::default();
         let l = Table::parse(Path::new("log.csv"), log.as_bytes(), &log_columns(&p)).unwrap();
-        let s = Table::parse(Path::new("s.csv"), schedule.as_bytes(), &schedule_columns(&p)).unwrap();
+        let s = Table::parse(
+            Path::new("s.csv"),
+            schedule.as_bytes(),
+            &schedule_columns(&p),
+        )
+        .unwrap();
         positions(&l, &s, FieldOverrides::default(), &p, Some(2.0))
     }
 
     #[test]
     fn each_position_is_the_mean_of_its_window() {
-        let (d, sum) = run(&log_text(None), &format!("{SCHEDULE_HEAD}A,90,0,90,1.5\nB,90,0,0,5.5\n")).unwrap();
+        let (d, sum) = run(
+            &log_text(None),
+            &format!("{SCHEDULE_HEAD}A,90,0,90,1.5\nB,90,0,0,5.5\n"),
+        )
+        .unwrap();
         // [0.5, 2.5): samples 5…24, 20 of them, half +1e-4 and half −1e-4.
         let a = &d.positions[0];
         assert_eq!(a.samples, 20);
@@ -591,17 +625,28 @@ mod tests {
 
     #[test]
     fn each_schedule_error_names_the_file_line_and_position() {
-        let msg = |log: &str, sched: &str| run(log, &format!("{SCHEDULE_HEAD}{sched}")).unwrap_err().to_string();
+        let msg = |log: &str, sched: &str| {
+            run(log, &format!("{SCHEDULE_HEAD}{sched}"))
+                .unwrap_err()
+                .to_string()
+        };
         let ok = log_text(None);
         assert_eq!(
             msg(&ok, "A,90,0,90,1.5\nB,90,0,0,2.5\n"),
             "s.csv:5: position 'B': window 1.5…3.5 s overlaps position 'A' (line 4, 0.5…2.5 s): a sample belongs to one position"
         );
-        assert!(msg(&ok, "A,90,0,90,7.5\n").starts_with("s.csv:4: position 'A': window 6.5…8.5 s is outside the log log.csv (0…8 s)"));
+        assert!(msg(&ok, "A,90,0,90,7.5\n").starts_with(
+            "s.csv:4: position 'A': window 6.5…8.5 s is outside the log log.csv (0…8 s)"
+        ));
         assert!(msg(&ok, "A,90,0,90,-1\n").contains("is outside the log"));
-        assert!(msg(&ok, "A,90,0,90,1\nA,90,0,90,5\n").starts_with("s.csv:5: column 'pos': position 'A' is scheduled twice (first on line 4)"));
+        assert!(msg(&ok, "A,90,0,90,1\nA,90,0,90,5\n").starts_with(
+            "s.csv:5: column 'pos': position 'A' is scheduled twice (first on line 4)"
+        ));
         let e = msg(&ok, "A,90,0,90,1.5\nB,90,0,0,3.75\n");
-        assert!(e.starts_with("s.csv:5: position 'B': the accelerometer moves in window 2.75…4.75 s"), "{e}");
+        assert!(
+            e.starts_with("s.csv:5: position 'B': the accelerometer moves in window 2.75…4.75 s"),
+            "{e}"
+        );
         let back = log_text(Some((30, "2.85,1,0,0,0,20000,30000\n")));
         assert_eq!(
             msg(&back, "A,90,0,90,1.5\n"),
@@ -617,20 +662,45 @@ mod tests {
             "s.csv:4: position 'A': window 4…6 s holds 0 samples of log.csv, fewer than 5 ([schedule] min_samples)"
         );
         let bad = log_text(Some((12, "1.2,1,abc,0,0,20000,30000\n")));
-        assert_eq!(msg(&bad, "A,90,0,90,1.5\n"), "log.csv:14: column 'gy': 'abc' is not a number");
+        assert_eq!(
+            msg(&bad, "A,90,0,90,1.5\n"),
+            "log.csv:14: column 'gy': 'abc' is not a number"
+        );
         // Outside every window, a bad channel is not read.
         assert!(run(&bad, &format!("{SCHEDULE_HEAD}B,90,0,0,5.5\n")).is_ok());
     }
 
     #[test]
     fn start_and_end_columns_or_a_centre_but_not_both() {
-        let d = run(&log_text(None), "pos,inc,azi,hs,start,end\nA,90,0,90,0.5,2.5\n# field_total_nt = 5e4\n# dip_deg = 1\n").unwrap().0;
+        let d = run(
+            &log_text(None),
+            "pos,inc,azi,hs,start,end\nA,90,0,90,0.5,2.5\n# field_total_nt = 5e4\n# dip_deg = 1\n",
+        )
+        .unwrap()
+        .0;
         assert_eq!(d.positions[0].samples, 20);
-        let e = run(&log_text(None), "pos,inc,azi,hs,t,end\nA,90,0,90,1,2\n").unwrap_err().to_string();
-        assert!(e.contains("a centre time column 't' and a start or end column"), "{e}");
-        let e = run(&log_text(None), "pos,inc,azi,hs\nA,90,0,90\n").unwrap_err().to_string();
-        assert!(e.starts_with("s.csv:1: the schedule needs a centre time column 't' or columns 'start' and 'end'"), "{e}");
-        let e = run(&log_text(None), "pos,inc,azi,hs,start,end\nA,90,0,90,2,1\n").unwrap_err().to_string();
-        assert_eq!(e, "s.csv:2: position 'A': window 2…1 s ends before it starts");
+        let e = run(&log_text(None), "pos,inc,azi,hs,t,end\nA,90,0,90,1,2\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("a centre time column 't' and a start or end column"),
+            "{e}"
+        );
+        let e = run(&log_text(None), "pos,inc,azi,hs\nA,90,0,90\n")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(
+                "s.csv:1: the schedule needs a centre time column 't' or columns 'start' and 'end'"
+            ),
+            "{e}"
+        );
+        let e = run(&log_text(None), "pos,inc,azi,hs,start,end\nA,90,0,90,2,1\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "s.csv:2: position 'A': window 2…1 s ends before it starts"
+        );
     }
 }

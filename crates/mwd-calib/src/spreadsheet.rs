@@ -131,7 +131,13 @@ struct SheetCells {
 }
 
 impl SheetCells {
-    fn push(&mut self, at: impl Fn() -> Location, row: u32, col: u32, text: String) -> Result<(), CsvError> {
+    fn push(
+        &mut self,
+        at: impl Fn() -> Location,
+        row: u32,
+        col: u32,
+        text: String,
+    ) -> Result<(), CsvError> {
         if col >= MAX_SHEET_COLUMNS || self.count >= MAX_SHEET_CELLS {
             return Err(CsvError::new(
                 at(),
@@ -487,7 +493,11 @@ mod tests {
         let mut s = cells(&[(0, &[(0, "a"), (1, "b")]), (1, &[(0, "1"), (1, "2")])]);
         s.merged.push(((1, 1), (3, 1)));
         let e = assemble(Path::new("w.xlsx"), "S", s, &["a"]).unwrap_err();
-        assert!(e.to_string().starts_with("w.xlsx: S!B2 (row 2, column B): cells B2:B4 are merged"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("w.xlsx: S!B2 (row 2, column B): cells B2:B4 are merged"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -495,10 +505,15 @@ mod tests {
         let names: Vec<String> = ["Log", "Positions"].map(String::from).to_vec();
         let p = Path::new("w.xlsx");
         assert_eq!(choose_sheet(p, &names, None).unwrap(), "Log");
-        assert_eq!(choose_sheet(p, &names, Some("positions")).unwrap(), "Positions");
+        assert_eq!(
+            choose_sheet(p, &names, Some("positions")).unwrap(),
+            "Positions"
+        );
         assert_eq!(choose_sheet(p, &names, Some("2")).unwrap(), "Positions");
         assert_eq!(
-            choose_sheet(p, &names, Some("Data")).unwrap_err().to_string(),
+            choose_sheet(p, &names, Some("Data"))
+                .unwrap_err()
+                .to_string(),
             "w.xlsx: no sheet 'Data' (the workbook has: Log, Positions)"
         );
     }

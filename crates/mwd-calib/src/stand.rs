@@ -525,7 +525,11 @@ impl Accumulator {
 }
 
 /// A zero mean reading (or one that overflowed) cannot be fitted.
-pub(crate) fn check_readings(table: &Table, line: u64, p: &StandPosition) -> Result<(), StandError> {
+pub(crate) fn check_readings(
+    table: &Table,
+    line: u64,
+    p: &StandPosition,
+) -> Result<(), StandError> {
     for (sensor, v) in [
         (Sensor::Accelerometer, p.g_raw),
         (Sensor::Magnetometer, p.b_raw),

@@ -22,7 +22,12 @@ include!("../../../fixtures/fuzz/mutate.rs");
 const COLUMNS: [&str; 4] = ["station", "elev", "accx", "magz"];
 
 fn workbook(name: &str) -> Vec<u8> {
-    std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures").join(name)).unwrap()
+    std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../fixtures")
+            .join(name),
+    )
+    .unwrap()
 }
 
 /// The archive with member `pick` (modulo the count) edited, written back stored.
@@ -30,8 +35,8 @@ fn edit_member(bytes: &[u8], pick: usize, edits: &[Mutation]) -> Vec<u8> {
     let mut z = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
     let n = z.len();
     let mut out = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let opts = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Stored);
+    let opts =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
     for i in 0..n {
         let mut m = z.by_index(i).unwrap();
         let name = m.name().unwrap().to_string();
@@ -66,7 +71,12 @@ fn the_unedited_workbooks_are_read() {
         assert_eq!(t.len(), 72, "{name}");
         // Re-zipped stored and unedited, still the same table.
         let again = edit_member(&workbook(name), 0, &[]);
-        assert_eq!(parse_table(Path::new(name), &again, None, &COLUMNS).unwrap().len(), 72);
+        assert_eq!(
+            parse_table(Path::new(name), &again, None, &COLUMNS)
+                .unwrap()
+                .len(),
+            72
+        );
     }
 }
 

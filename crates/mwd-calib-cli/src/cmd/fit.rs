@@ -10,9 +10,9 @@ use mwd_calib::certificate::{self, sha256_hex, FileDigest, Source};
 use mwd_calib::fit::{self, FitOptions};
 use mwd_calib::profile::Profile;
 use mwd_calib::raw_csv::CsvErrorKind;
+use mwd_calib::report::{self, Spec};
 use mwd_calib::schedule::{self, ScheduleError, SeriesInput};
 use mwd_calib::spreadsheet::{self, Format};
-use mwd_calib::report::{self, Spec};
 use mwd_calib::stand::{self, FieldOverrides, StandData};
 use std::path::{Path, PathBuf};
 
@@ -146,7 +146,11 @@ impl FitArgs {
         }
         for (flag, sheet, file) in [
             ("--sheet", &self.sheet, Some(&self.input)),
-            ("--schedule-sheet", &self.schedule_sheet, self.schedule.as_ref()),
+            (
+                "--schedule-sheet",
+                &self.schedule_sheet,
+                self.schedule.as_ref(),
+            ),
         ] {
             if let (Some(_), Some(file)) = (sheet, file) {
                 if !Format::of(file)?.is_workbook() {
@@ -158,7 +162,9 @@ impl FitArgs {
             }
         }
         if !self.more.is_empty() && self.schedule.is_some() {
-            bail!("--schedule: a fit over several stand files does not take a schedule; fit one log");
+            bail!(
+                "--schedule: a fit over several stand files does not take a schedule; fit one log"
+            );
         }
         Ok(())
     }
@@ -265,7 +271,7 @@ fn digest(path: &Path, bytes: &[u8]) -> FileDigest {
 /// A schedule error: a stand-level one gets the profile hint.
 fn series_error(e: ScheduleError, has_profile: bool) -> anyhow::Error {
     match e {
-        ScheduleError::Stand(e) => hint(e, has_profile),
+        ScheduleError::Stand(e) => hint(*e, has_profile),
         e => e.into(),
     }
 }
