@@ -1459,7 +1459,7 @@ fn series_and_workbooks() {
         case("missing sheet", "fit {f}/profile-stand.xlsx --sheet Data --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "profile-stand.xlsx: no sheet 'Data' (the workbook has: Stand)"),
         case("sheet number beyond the last", "fit {f}/profile-stand.ods --sheet 2 --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "no sheet '2' (the workbook has: Stand)"),
         case("the profile's sheet missing", "fit {f}/profile-stand.xlsx --profile {f}/profiles/rotation-table-series.toml -o {d}/out", 1, "no sheet 'Log' (the workbook has: Stand)"),
-        case("--sheet on a CSV file", "fit {f}/profile-stand.csv --sheet Stand --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "--sheet: ", ),
+        case("--sheet on a CSV file", "fit {f}/profile-stand.csv --sheet Stand --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "profile-stand.csv is not a workbook (.xlsx, .ods): a CSV file has no sheets"),
         case("empty sheet", "fit {f}/hostile/empty-sheet.xlsx --sheet Empty --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "empty-sheet.xlsx: sheet 'Empty': empty: expected a header row with columns station,"),
         case("text in a number cell", book("text-cell.xlsx"), 1, "text-cell.xlsx: Stand!F7 (row 7, column F 'accx'): 'abc' is not a number"),
         case("empty number cell", book("empty-cell.xlsx"), 1, "empty-cell.xlsx: Stand!G8 (row 8, column G 'accy'): empty cell, expected a number"),
@@ -1511,7 +1511,7 @@ fn series_and_workbooks() {
             .file("log.csv", series_log(0.0, 100).replacen("\n2.0,24707,32628,", "\n2.0,24707,abc,", 1))
             .file("s.csv", schedule("P01,80,356,90,4\n")),
         case("a schedule sheet missing", "fit {f}/series-log.xlsx --schedule {f}/series-log.xlsx --schedule-sheet Nope --profile {f}/profiles/rotation-table-series.toml -o {d}/out", 1, "series-log.xlsx: no sheet 'Nope' (the workbook has: Log, Positions)"),
-        case("--schedule-sheet on a CSV schedule", "fit {f}/series-log.csv --schedule {f}/series-schedule.csv --schedule-sheet Positions -o {d}/out", 1, "--schedule-sheet: "),
+        case("--schedule-sheet on a CSV schedule", "fit {f}/series-log.csv --schedule {f}/series-schedule.csv --schedule-sheet Positions -o {d}/out", 1, "series-schedule.csv is not a workbook (.xlsx, .ods)"),
         case("--schedule-sheet without a schedule", "fit {f}/series-log.xlsx --schedule-sheet Positions -o {d}/out", 1, "--schedule-sheet: there is no --schedule"),
         case("--window without a schedule", "fit {f}/profile-stand.csv --window 5 --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "--window: a window width needs --schedule"),
         case("--window 0", "fit {f}/series-log.csv --schedule {f}/series-schedule.csv --window 0 -o {d}/out", 1, "--window must be a positive finite number, got 0"),

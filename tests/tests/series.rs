@@ -168,6 +168,21 @@ fn a_time_series_log_through_its_schedule_fits_as_the_converted_windows() {
         );
     }
     assert!(series[0] <= 0.1 && series[1] <= 1.0, "{series:?}");
+    // --window narrows every window: 4 s of 10 Hz, 40 samples.
+    let (w, err) = fit(
+        &[
+            &f("series-log.csv"),
+            "--schedule",
+            &f("series-schedule.csv"),
+            "--profile",
+            &f(SERIES_PROFILE),
+            "--window",
+            "4",
+        ],
+        &dir.path().join("w.cal"),
+    );
+    assert!(err.contains("24 positions, 40…40 samples each"), "{err}");
+    assert_eq!(w["positions"][0]["samples"], 40);
 }
 
 /// The report without what names the input (its name, each position's line).

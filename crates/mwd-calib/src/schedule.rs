@@ -671,6 +671,26 @@ mod tests {
     }
 
     #[test]
+    fn times_in_the_profile_unit_are_seconds() {
+        // The 10 Hz log and a schedule written in milliseconds.
+        let ms: String = log_text(None)
+            .lines()
+            .enumerate()
+            .map(|(i, l)| match (i, l.split_once(',')) {
+                (0, _) | (_, None) => format!("{l}\n"),
+                (_, Some((t, rest))) => format!("{},{rest}\n", t.parse::<f64>().unwrap() * 1000.0),
+            })
+            .collect();
+        let p = Profile::parse(Path::new("p.toml"), "[time]\nunit = \"ms\"\n").unwrap();
+        let l = Table::parse(Path::new("log.csv"), ms.as_bytes(), &log_columns(&p)).unwrap();
+        let text = format!("{SCHEDULE_HEAD}A,90,0,90,1500\n");
+        let s = Table::parse(Path::new("s.csv"), text.as_bytes(), &schedule_columns(&p)).unwrap();
+        let (d, sum) = positions(&l, &s, FieldOverrides::default(), &p, Some(2.0)).unwrap();
+        assert_eq!(d.positions[0].samples, 20);
+        assert_eq!(sum.span, (0.0, 8.0));
+    }
+
+    #[test]
     fn start_and_end_columns_or_a_centre_but_not_both() {
         let d = run(
             &log_text(None),
