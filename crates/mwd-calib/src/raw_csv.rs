@@ -249,6 +249,11 @@ pub struct RowReader<R> {
     line: u64,
     bytes: u64,
     buf: Vec<u8>,
+    /// One CSV parser for every line (building one costs more than parsing a
+    /// line: its DFA), with its field buffers.
+    core: csv_core::Reader,
+    fields: Vec<u8>,
+    ends: Vec<usize>,
     columns: Vec<String>,
     metadata: BTreeMap<String, (String, u64)>,
     data_rows: u64,
@@ -277,6 +282,9 @@ impl<R: BufRead> RowReader<R> {
             line: 0,
             bytes: 0,
             buf: Vec::new(),
+            core: csv_core::Reader::new(),
+            fields: Vec::new(),
+            ends: Vec::new(),
             columns: Vec::new(),
             metadata: BTreeMap::new(),
             data_rows: 0,
@@ -436,19 +444,53 @@ impl<R: BufRead> RowReader<R> {
             if self.buf.iter().all(u8::is_ascii_whitespace) {
                 continue;
             }
-            let mut rdr = csv::ReaderBuilder::new()
-                .has_headers(false)
-                .flexible(true)
-                .trim(csv::Trim::All)
-                .buffer_capacity(self.buf.len() + 1)
-                .from_reader(self.buf.as_slice());
-            let path = self.path.clone();
-            match rdr.read_record(record) {
-                Ok(_) => return Ok(Some(n)),
-                Err(e) => return Err(csv_error(&path, e, &|_| n)),
-            }
+            self.parse_line(record)
+                .map_err(|kind| CsvError::new(Location::line(&self.path, n), kind))?;
+            return Ok(Some(n));
         }
         Ok(None)
+    }
+
+    /// Splits the line in `self.buf` into `record`'s fields (RFC 4180 quoting,
+    /// each field trimmed), as `csv` would.
+    fn parse_line(&mut self, record: &mut csv::StringRecord) -> Result<(), CsvErrorKind> {
+        use csv_core::ReadRecordResult as R;
+        self.core.reset();
+        // A line of n bytes has at most n bytes of fields and n + 1 fields.
+        self.fields.resize(self.buf.len() + 1, 0);
+        self.ends.resize(self.buf.len() + 2, 0);
+        let (mut input, mut nout, mut nend) = (self.buf.as_slice(), 0, 0);
+        loop {
+            let (Some(out), Some(ends)) = (self.fields.get_mut(nout..), self.ends.get_mut(nend..))
+            else {
+                return Err(CsvErrorKind::LineTooLong {
+                    max: MAX_LINE_BYTES,
+                });
+            };
+            // Field ends count from the record's start, across calls.
+            let (res, i, o, e) = self.core.read_record(input, out, ends);
+            input = input.get(i..).unwrap_or_default();
+            nout += o;
+            nend += e;
+            match res {
+                R::InputEmpty => continue,
+                R::Record | R::End => break,
+                R::OutputFull | R::OutputEndsFull => {
+                    let (f, e) = (self.fields.len(), self.ends.len());
+                    self.fields.resize(f * 2 + 1, 0);
+                    self.ends.resize(e * 2 + 1, 0);
+                }
+            }
+        }
+        record.clear();
+        let mut start = 0;
+        for &end in self.ends.get(..nend).unwrap_or_default() {
+            let field = self.fields.get(start..end).unwrap_or_default();
+            let text = std::str::from_utf8(field).map_err(|_| CsvErrorKind::NotUtf8)?;
+            record.push_field(text.trim());
+            start = end;
+        }
+        Ok(())
     }
 }
 
@@ -758,25 +800,6 @@ pub fn parse_finite(s: &str) -> Result<f64, NumberError> {
         Ok(_) => Err(NumberError::NotFinite(clip(s))),
         Err(_) => Err(NumberError::NotANumber(clip(s))),
     }
-}
-
-fn csv_error(path: &Path, e: csv::Error, original: &dyn Fn(u64) -> u64) -> CsvError {
-    let loc = match e.position() {
-        Some(p) => Location::line(path, original(p.line())),
-        None => Location::file(path),
-    };
-    let io = match e.kind() {
-        csv::ErrorKind::Io(io) => Some(std::io::Error::new(io.kind(), io.to_string())),
-        _ => None,
-    };
-    let kind = if matches!(e.kind(), csv::ErrorKind::Utf8 { .. }) {
-        CsvErrorKind::NotUtf8
-    } else if let Some(io) = io {
-        CsvErrorKind::Read(io)
-    } else {
-        CsvErrorKind::Malformed(e)
-    };
-    CsvError::new(loc, kind)
 }
 
 #[cfg(test)]
