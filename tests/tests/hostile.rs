@@ -1512,6 +1512,7 @@ fn series_and_workbooks() {
             .file("s.csv", schedule("P01,80,356,90,4\n")),
         case("a schedule sheet missing", "fit {f}/series-log.xlsx --schedule {f}/series-log.xlsx --schedule-sheet Nope --profile {f}/profiles/rotation-table-series.toml -o {d}/out", 1, "series-log.xlsx: no sheet 'Nope' (the workbook has: Log, Positions)"),
         case("--schedule-sheet on a CSV schedule", "fit {f}/series-log.csv --schedule {f}/series-schedule.csv --schedule-sheet Positions -o {d}/out", 1, "series-schedule.csv is not a workbook (.xlsx, .ods)"),
+        case("a log without its schedule", "fit {f}/series-log.csv --profile {f}/profiles/rotation-table-series.toml -o {d}/out", 1, "it has the time column 'time': a time-series log needs its schedule, --schedule S.csv"),
         case("--schedule-sheet without a schedule", "fit {f}/series-log.xlsx --schedule-sheet Positions -o {d}/out", 1, "--schedule-sheet: there is no --schedule"),
         case("--window without a schedule", "fit {f}/profile-stand.csv --window 5 --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "--window: a window width needs --schedule"),
         case("--window 0", "fit {f}/series-log.csv --schedule {f}/series-schedule.csv --window 0 -o {d}/out", 1, "--window must be a positive finite number, got 0"),

@@ -2,9 +2,12 @@
 //! conventions, temperature unit) described in TOML, so `fit` and `survey` read the
 //! stand's files as written and still work in DESIGN.md's tool frame and units
 //! (g, nT, inclination, high-side toolface, magnetic azimuth, °C). The default
-//! profile is today's format, with every conversion the identity.
+//! profile is today's format, with every conversion the identity. `[input]`,
+//! `[time]` and `[schedule]` say how to read a workbook's sheet and a time-series
+//! log with its schedule ([`crate::spreadsheet`], [`crate::schedule`]).
 //!
-//! See `fixtures/profiles/rotation-table.toml` for a commented example.
+//! See `fixtures/profiles/rotation-table.toml` and
+//! `fixtures/profiles/rotation-table-series.toml` for commented examples.
 
 use crate::input::Location;
 use mwd_core::Vec3;

@@ -331,6 +331,36 @@ fn read_stand(
     Ok((stand, None, None))
 }
 
+/// A stand file lacking position columns but holding the profile's time column is
+/// most likely a time-series log given without its schedule: the message says so.
+fn series_hint(e: anyhow::Error, profile: &Profile) -> anyhow::Error {
+    let header = e
+        .chain()
+        .find_map(|c| match c.downcast_ref::<stand::StandError>() {
+            Some(stand::StandError::Csv(c)) => match &c.kind {
+                CsvErrorKind::MissingColumns { missing, header } => Some((missing, header)),
+                _ => None,
+            },
+            Some(stand::StandError::ProfileColumns { error, .. }) => match &error.kind {
+                CsvErrorKind::MissingColumns { missing, header } => Some((missing, header)),
+                _ => None,
+            },
+            _ => None,
+        });
+    match header {
+        Some((missing, header))
+            if missing.contains(&profile.columns.pos) && header.contains(&profile.time.column) =>
+        {
+            anyhow!(
+                "{e}; it has the time column '{}': a time-series log needs its schedule, \
+                 --schedule S.csv (README \"Time-series logs\")",
+                profile.time.column
+            )
+        }
+        _ => e,
+    }
+}
+
 /// Runs `mwd-calib fit`.
 pub fn run(a: &FitArgs) -> Result<()> {
     a.check()?;
@@ -364,7 +394,13 @@ pub fn run(a: &FitArgs) -> Result<()> {
         None => (Profile::default(), None),
     };
     let (stand, input_digest, schedule_digest) =
-        read_stand(a, overrides, &profile, wants_certificate)?;
+        read_stand(a, overrides, &profile, wants_certificate).map_err(|e| {
+            if a.schedule.is_none() {
+                series_hint(e, &profile)
+            } else {
+                e
+            }
+        })?;
     if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
         // Nothing the thermal path cannot honour is dropped without a word.
         for (given, flag) in [
