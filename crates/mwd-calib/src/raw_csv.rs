@@ -823,6 +823,48 @@ mod tests {
     }
 
     #[test]
+    fn lines_split_as_the_csv_crate_splits_them() {
+        // The reused csv-core parser against a fresh `csv` reader per line (what
+        // this reader did before), on quoting, trimming and empty-field cases.
+        let lines = [
+            "a,b",
+            " a , b ",
+            "\"x, y\",z",
+            "\" x \",\"q\"\"r\"",
+            "  \"q\"\"r\" ,3",
+            ",,",
+            "a,",
+            "\"unterminated,b",
+            "\"\"",
+            "é,ü ,\t1\t",
+        ];
+        for line in lines {
+            let mut theirs = csv::StringRecord::new();
+            csv::ReaderBuilder::new()
+                .has_headers(false)
+                .flexible(true)
+                .trim(csv::Trim::All)
+                .from_reader(line.as_bytes())
+                .read_record(&mut theirs)
+                .unwrap();
+            let text = format!("h\n{line}\n");
+            let mut r = RowReader::new(Path::new("f.csv"), text.as_bytes(), &[]).unwrap();
+            let mut ours = csv::StringRecord::new();
+            // Compare cells, not the row (its field count need not match the header).
+            let _ = r.next_data_line(&mut ours).unwrap();
+            assert_eq!(
+                ours.iter().collect::<Vec<_>>(),
+                theirs.iter().collect::<Vec<_>>(),
+                "{line}"
+            );
+        }
+        let bad = RowReader::new(Path::new("f.csv"), &b"h\na,\xff\n"[..], &[]);
+        let mut rec = csv::StringRecord::new();
+        let e = bad.unwrap().next_data_line(&mut rec).unwrap_err();
+        assert_eq!(e.to_string(), "f.csv:2: not valid UTF-8 text");
+    }
+
+    #[test]
     fn each_malformation_has_its_message() {
         let msg = |s: &str| parse(s).unwrap_err().to_string();
         assert!(msg("").contains("empty"), "{}", msg(""));
