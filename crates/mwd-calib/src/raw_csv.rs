@@ -2,7 +2,9 @@
 //! lines carry metadata), every data row checked against the header.
 //!
 //! Used for the stand CSV, stand designs, and (by the CLI) the raw survey CSV
-//! (`gx,gy,gz,bx,by,bz`, optional `t`, `temp`, `id`).
+//! (`gx,gy,gz,bx,by,bz`, optional `t`, `temp`, `id`). A worksheet of a workbook
+//! ([`crate::spreadsheet`]) becomes the same [`Table`], its rows and cells located
+//! as `sheet!A1`.
 
 use crate::input::Location;
 use std::collections::BTreeMap;
@@ -47,7 +49,7 @@ impl CsvError {
     }
 }
 
-/// What is wrong with a CSV file.
+/// What is wrong with a CSV file (or a worksheet read as one).
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum CsvErrorKind {
@@ -137,6 +139,52 @@ pub enum CsvErrorKind {
     /// A cell is not a finite number.
     #[error("{0}")]
     Number(NumberError),
+    /// A worksheet cell right of the header's last column holds a value.
+    #[error("a value beyond the header's last column ({last}): each value needs a named column")]
+    BeyondHeader {
+        /// The header's last column, as letters.
+        last: String,
+    },
+    /// A workbook that cannot be opened (not a zip archive, a damaged one, not
+    /// the format its name says).
+    #[error("not a readable {format} workbook: {message}")]
+    NotAWorkbook {
+        /// `.xlsx` or `.ods`.
+        format: &'static str,
+        /// The reader's message.
+        message: String,
+    },
+    /// A file whose name says a workbook format that is not read.
+    #[error("{0} workbooks are not read: save the sheet as .xlsx, .ods or CSV")]
+    UnsupportedFormat(String),
+    /// The sheet asked for is not in the workbook.
+    #[error("no sheet '{name}' (the workbook has: {})", .sheets.join(", "))]
+    NoSuchSheet {
+        /// The name asked for.
+        name: String,
+        /// The workbook's sheets, in order.
+        sheets: Vec<String>,
+    },
+    /// Merged cells where each row needs its own values.
+    #[error("cells {range} are merged: a merged cell holds one value for several rows or columns; unmerge them and give each cell its value")]
+    MergedCells {
+        /// The merged range, `C5:C7`.
+        range: String,
+    },
+    /// A workbook that decompresses to more than the bound.
+    #[error("too large: the workbook decompresses to more than {max_bytes} bytes")]
+    Unpacked {
+        /// The bound.
+        max_bytes: u64,
+    },
+    /// A worksheet with cells beyond the bounds a stand log needs.
+    #[error("sheet too large: a cell beyond column {max_column} or more than {max_cells} cells")]
+    SheetTooLarge {
+        /// The last column allowed, as letters.
+        max_column: String,
+        /// Most cells.
+        max_cells: usize,
+    },
     /// A `# key = value` metadata value is not a finite number.
     #[error("metadata '{key}': {error}")]
     Metadata {
@@ -163,16 +211,28 @@ pub enum NumberError {
 #[derive(Debug, Clone)]
 pub struct Table {
     path: PathBuf,
+    sheet: Option<SheetOrigin>,
     columns: Vec<String>,
     rows: Vec<(u64, csv::StringRecord)>,
     /// `# key = value` comment lines: key → (value, line).
     pub metadata: BTreeMap<String, (String, u64)>,
 }
 
+/// Where a [`Table`] read from a workbook sits: its sheet and the header's first
+/// column (0-based), so a cell's location is its `sheet!A1` address.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SheetOrigin {
+    /// The worksheet's name.
+    pub name: String,
+    /// The 0-based column of the header's first cell.
+    pub first_column: u32,
+}
+
 /// One data row of a [`Table`] or a [`RowReader`].
 #[derive(Debug, Clone, Copy)]
 pub struct Row<'a> {
     path: &'a Path,
+    sheet: Option<&'a SheetOrigin>,
     columns: &'a [String],
     line: u64,
     record: &'a csv::StringRecord,
@@ -189,6 +249,11 @@ pub struct RowReader<R> {
     line: u64,
     bytes: u64,
     buf: Vec<u8>,
+    /// One CSV parser for every line (building one costs more than parsing a
+    /// line: its DFA), with its field buffers.
+    core: csv_core::Reader,
+    fields: Vec<u8>,
+    ends: Vec<usize>,
     columns: Vec<String>,
     metadata: BTreeMap<String, (String, u64)>,
     data_rows: u64,
@@ -217,6 +282,9 @@ impl<R: BufRead> RowReader<R> {
             line: 0,
             bytes: 0,
             buf: Vec::new(),
+            core: csv_core::Reader::new(),
+            fields: Vec::new(),
+            ends: Vec::new(),
             columns: Vec::new(),
             metadata: BTreeMap::new(),
             data_rows: 0,
@@ -230,7 +298,11 @@ impl<R: BufRead> RowReader<R> {
                 },
             ));
         };
-        r.columns = check_header(path, &header, line, required)?;
+        let at = |l: Option<u64>| match l {
+            Some(l) => Location::line(path, l),
+            None => Location::file(path),
+        };
+        r.columns = check_header(&at, &header, line, required)?;
         Ok(r)
     }
 
@@ -287,6 +359,7 @@ impl<R: BufRead> RowReader<R> {
     pub fn row<'a>(&'a self, line: u64, record: &'a csv::StringRecord) -> Row<'a> {
         Row {
             path: &self.path,
+            sheet: None,
             columns: &self.columns,
             line,
             record,
@@ -371,19 +444,53 @@ impl<R: BufRead> RowReader<R> {
             if self.buf.iter().all(u8::is_ascii_whitespace) {
                 continue;
             }
-            let mut rdr = csv::ReaderBuilder::new()
-                .has_headers(false)
-                .flexible(true)
-                .trim(csv::Trim::All)
-                .buffer_capacity(self.buf.len() + 1)
-                .from_reader(self.buf.as_slice());
-            let path = self.path.clone();
-            match rdr.read_record(record) {
-                Ok(_) => return Ok(Some(n)),
-                Err(e) => return Err(csv_error(&path, e, &|_| n)),
-            }
+            self.parse_line(record)
+                .map_err(|kind| CsvError::new(Location::line(&self.path, n), kind))?;
+            return Ok(Some(n));
         }
         Ok(None)
+    }
+
+    /// Splits the line in `self.buf` into `record`'s fields (RFC 4180 quoting,
+    /// each field trimmed), as `csv` would.
+    fn parse_line(&mut self, record: &mut csv::StringRecord) -> Result<(), CsvErrorKind> {
+        use csv_core::ReadRecordResult as R;
+        self.core.reset();
+        // A line of n bytes has at most n bytes of fields and n + 1 fields.
+        self.fields.resize(self.buf.len() + 1, 0);
+        self.ends.resize(self.buf.len() + 2, 0);
+        let (mut input, mut nout, mut nend) = (self.buf.as_slice(), 0, 0);
+        loop {
+            let (Some(out), Some(ends)) = (self.fields.get_mut(nout..), self.ends.get_mut(nend..))
+            else {
+                return Err(CsvErrorKind::LineTooLong {
+                    max: MAX_LINE_BYTES,
+                });
+            };
+            // Field ends count from the record's start, across calls.
+            let (res, i, o, e) = self.core.read_record(input, out, ends);
+            input = input.get(i..).unwrap_or_default();
+            nout += o;
+            nend += e;
+            match res {
+                R::InputEmpty => continue,
+                R::Record | R::End => break,
+                R::OutputFull | R::OutputEndsFull => {
+                    let (f, e) = (self.fields.len(), self.ends.len());
+                    self.fields.resize(f * 2 + 1, 0);
+                    self.ends.resize(e * 2 + 1, 0);
+                }
+            }
+        }
+        record.clear();
+        let mut start = 0;
+        for &end in self.ends.get(..nend).unwrap_or_default() {
+            let field = self.fields.get(start..end).unwrap_or_default();
+            let text = std::str::from_utf8(field).map_err(|_| CsvErrorKind::NotUtf8)?;
+            record.push_field(text.trim());
+            start = end;
+        }
+        Ok(())
     }
 }
 
@@ -423,10 +530,74 @@ impl Table {
         }
         Ok(Self {
             path: r.path,
+            sheet: None,
             columns: r.columns,
             rows,
             metadata: r.metadata,
         })
+    }
+
+    /// A worksheet's table: the header (its row and cells, from the origin's
+    /// first column), the data rows (sheet row, cells), the `# key = value`
+    /// metadata; checked as a CSV file's header is.
+    pub fn from_sheet(
+        path: &Path,
+        sheet: SheetOrigin,
+        header: (u64, Vec<String>),
+        rows: Vec<(u64, Vec<String>)>,
+        metadata: BTreeMap<String, (String, u64)>,
+        required: &[&str],
+    ) -> Result<Self, CsvError> {
+        let at = |l: Option<u64>| match l {
+            Some(l) => Location::sheet_row(path, &sheet.name, l),
+            None => Location::sheet(path, &sheet.name),
+        };
+        let (line, cells) = header;
+        let columns = check_header(&at, &csv::StringRecord::from(cells), line, required)?;
+        if rows.len() > MAX_TABLE_ROWS {
+            return Err(CsvError::new(
+                at(None),
+                CsvErrorKind::TooLarge {
+                    max_rows: MAX_TABLE_ROWS,
+                    max_bytes: MAX_TABLE_BYTES,
+                },
+            ));
+        }
+        if rows.is_empty() {
+            return Err(CsvError::new(at(None), CsvErrorKind::NoDataRows));
+        }
+        let rows = rows
+            .into_iter()
+            .map(|(l, cells)| (l, csv::StringRecord::from(cells)))
+            .collect();
+        Ok(Self {
+            path: path.to_path_buf(),
+            sheet: Some(sheet),
+            columns,
+            rows,
+            metadata,
+        })
+    }
+
+    /// The worksheet this table came from, for a workbook.
+    pub fn sheet(&self) -> Option<&SheetOrigin> {
+        self.sheet.as_ref()
+    }
+
+    /// Where the whole input is, for messages (the file, or the file's sheet).
+    pub fn file_location(&self) -> Location {
+        match &self.sheet {
+            Some(s) => Location::sheet(&self.path, &s.name),
+            None => Location::file(&self.path),
+        }
+    }
+
+    /// Where a row (a CSV line, a sheet row) is, for messages.
+    pub fn line_location(&self, line: u64) -> Location {
+        match &self.sheet {
+            Some(s) => Location::sheet_row(&self.path, &s.name, line),
+            None => Location::line(&self.path, line),
+        }
     }
 
     /// The file this table came from.
@@ -448,6 +619,7 @@ impl Table {
     pub fn rows(&self) -> impl Iterator<Item = Row<'_>> {
         self.rows.iter().map(|(line, record)| Row {
             path: &self.path,
+            sheet: self.sheet.as_ref(),
             columns: &self.columns,
             line: *line,
             record,
@@ -470,7 +642,7 @@ impl Table {
             None => Ok(None),
             Some((v, line)) => parse_finite(v).map(Some).map_err(|error| {
                 CsvError::new(
-                    Location::line(&self.path, *line),
+                    self.line_location(*line),
                     CsvErrorKind::Metadata {
                         key: key.to_string(),
                         error,
@@ -508,9 +680,35 @@ impl<'a> Row<'a> {
         self.columns.iter().any(|c| c == column)
     }
 
-    /// Where a cell of this row is, for error messages.
+    /// Where a cell of this row is, for error messages (`f.csv:14: column 'gy'`,
+    /// or `f.xlsx: Log!C14 (row 14, column C 'gy')`).
     pub fn location(&self, column: &str) -> Location {
-        Location::cell(self.path, self.line, column)
+        match self.sheet {
+            Some(s) => {
+                let i = self.columns.iter().position(|c| c == column);
+                match i.and_then(|i| u32::try_from(i).ok()) {
+                    Some(i) => Location::sheet_cell(
+                        self.path,
+                        &s.name,
+                        self.line,
+                        s.first_column.saturating_add(i),
+                        Some(column),
+                    ),
+                    None => {
+                        Location::in_sheet(self.path, &s.name, Some(self.line), None, Some(column))
+                    }
+                }
+            }
+            None => Location::cell(self.path, self.line, column),
+        }
+    }
+
+    /// Where this row is, for error messages.
+    pub fn row_location(&self) -> Location {
+        match self.sheet {
+            Some(s) => Location::sheet_row(self.path, &s.name, self.line),
+            None => Location::line(self.path, self.line),
+        }
     }
 
     fn located(&self, column: &str, kind: CsvErrorKind) -> CsvError {
@@ -550,14 +748,14 @@ impl<'a> Row<'a> {
 /// The header's column names (lower-cased), checked: present, named, unique, with
 /// every required column.
 fn check_header(
-    path: &Path,
+    at: &dyn Fn(Option<u64>) -> Location,
     header: &csv::StringRecord,
     line: u64,
     required: &[&str],
 ) -> Result<Vec<String>, CsvError> {
     if header.iter().all(str::is_empty) {
         return Err(CsvError::new(
-            Location::file(path),
+            at(None),
             CsvErrorKind::Empty {
                 expected: required.iter().map(|c| c.to_string()).collect(),
             },
@@ -567,13 +765,13 @@ fn check_header(
     for (i, c) in columns.iter().enumerate() {
         if c.is_empty() {
             return Err(CsvError::new(
-                Location::line(path, line),
+                at(Some(line)),
                 CsvErrorKind::UnnamedColumn { index: i + 1 },
             ));
         }
         if columns.iter().take(i).any(|d| d == c) {
             return Err(CsvError::new(
-                Location::line(path, line),
+                at(Some(line)),
                 CsvErrorKind::DuplicateColumn(c.clone()),
             ));
         }
@@ -585,7 +783,7 @@ fn check_header(
         .collect();
     if !missing.is_empty() {
         return Err(CsvError::new(
-            Location::line(path, line),
+            at(Some(line)),
             CsvErrorKind::MissingColumns {
                 missing,
                 header: columns,
@@ -595,31 +793,13 @@ fn check_header(
     Ok(columns)
 }
 
-fn parse_finite(s: &str) -> Result<f64, NumberError> {
+/// `s` as a finite number (the one parse of every numeric cell).
+pub fn parse_finite(s: &str) -> Result<f64, NumberError> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err(NumberError::NotFinite(clip(s))),
         Err(_) => Err(NumberError::NotANumber(clip(s))),
     }
-}
-
-fn csv_error(path: &Path, e: csv::Error, original: &dyn Fn(u64) -> u64) -> CsvError {
-    let loc = match e.position() {
-        Some(p) => Location::line(path, original(p.line())),
-        None => Location::file(path),
-    };
-    let io = match e.kind() {
-        csv::ErrorKind::Io(io) => Some(std::io::Error::new(io.kind(), io.to_string())),
-        _ => None,
-    };
-    let kind = if matches!(e.kind(), csv::ErrorKind::Utf8 { .. }) {
-        CsvErrorKind::NotUtf8
-    } else if let Some(io) = io {
-        CsvErrorKind::Read(io)
-    } else {
-        CsvErrorKind::Malformed(e)
-    };
-    CsvError::new(loc, kind)
 }
 
 #[cfg(test)]
@@ -640,6 +820,48 @@ mod tests {
         let bad = parse("a,b\n1,2\n# comment\n3,x\n").unwrap();
         let e = bad.rows().nth(1).unwrap().number("b").unwrap_err();
         assert_eq!(e.to_string(), "f.csv:4: column 'b': 'x' is not a number");
+    }
+
+    #[test]
+    fn lines_split_as_the_csv_crate_splits_them() {
+        // The reused csv-core parser against a fresh `csv` reader per line (what
+        // this reader did before), on quoting, trimming and empty-field cases.
+        let lines = [
+            "a,b",
+            " a , b ",
+            "\"x, y\",z",
+            "\" x \",\"q\"\"r\"",
+            "  \"q\"\"r\" ,3",
+            ",,",
+            "a,",
+            "\"unterminated,b",
+            "\"\"",
+            "é,ü ,\t1\t",
+        ];
+        for line in lines {
+            let mut theirs = csv::StringRecord::new();
+            csv::ReaderBuilder::new()
+                .has_headers(false)
+                .flexible(true)
+                .trim(csv::Trim::All)
+                .from_reader(line.as_bytes())
+                .read_record(&mut theirs)
+                .unwrap();
+            let text = format!("h\n{line}\n");
+            let mut r = RowReader::new(Path::new("f.csv"), text.as_bytes(), &[]).unwrap();
+            let mut ours = csv::StringRecord::new();
+            // Compare cells, not the row (its field count need not match the header).
+            let _ = r.next_data_line(&mut ours).unwrap();
+            assert_eq!(
+                ours.iter().collect::<Vec<_>>(),
+                theirs.iter().collect::<Vec<_>>(),
+                "{line}"
+            );
+        }
+        let bad = RowReader::new(Path::new("f.csv"), &b"h\na,\xff\n"[..], &[]);
+        let mut rec = csv::StringRecord::new();
+        let e = bad.unwrap().next_data_line(&mut rec).unwrap_err();
+        assert_eq!(e.to_string(), "f.csv:2: not valid UTF-8 text");
     }
 
     #[test]
