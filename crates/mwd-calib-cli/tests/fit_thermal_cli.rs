@@ -103,3 +103,35 @@ fn one_plateau_with_temperatures_is_an_ordinary_fit() {
         .stderr(predicate::str::contains("wrote"));
     assert!(dir.path().join("warm.cal").exists());
 }
+
+/// A position is its name and its plateau: a file that reuses the names at every
+/// plateau fits as the one whose names carry the plateau.
+#[test]
+fn the_same_names_at_every_plateau_are_positions_of_their_plateaus() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = simulate(dir.path(), "run.csv", "0,75,150", "8");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let plain: String = text
+        .lines()
+        .map(|l| match l.split_once('@') {
+            Some((name, rest)) => format!("{name}{}", &rest[rest.find(',').unwrap()..]),
+            None => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(plain.contains("\nP01,") && !plain.contains('@'));
+    let renamed = dir.path().join("renamed.csv");
+    std::fs::write(&renamed, plain + "\n").unwrap();
+    let report = |p: &std::path::Path| {
+        let out = tool()
+            .arg("fit")
+            .arg(p)
+            .args(["--json", "--no-cross-validation", "-o"])
+            .arg(dir.path().join("x.cal"))
+            .assert()
+            .success();
+        let v: serde_json::Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
+        v["parameters"].clone()
+    };
+    assert_eq!(report(&renamed), report(&csv));
+}

@@ -172,6 +172,23 @@ pub enum StandError {
         /// The line of the position's first row.
         first_line: u64,
     },
+    /// A position's samples span more than [`MAX_POSITION_TEMP_SPAN_C`]: the probe
+    /// was not held at one temperature, so the position belongs to no plateau.
+    #[error(
+        "{at}: position '{position}' (from line {first_line}) has samples at {min:.2}…{max:.2} °C, more than {MAX_POSITION_TEMP_SPAN_C} °C apart: its samples straddle temperatures; hold each position at one temperature (let the probe settle), or give it a new name per temperature"
+    )]
+    StraddlingTemperatures {
+        /// The row that widened the span too far.
+        at: Location,
+        /// The position.
+        position: String,
+        /// The coldest sample, °C.
+        min: f64,
+        /// The warmest sample, °C.
+        max: f64,
+        /// The line of the position's first row.
+        first_line: u64,
+    },
     /// A position's mean reading is zero or not finite.
     #[error("{at}: position '{position}' has a zero or non-finite mean {sensor} reading")]
     BadReading {
@@ -224,12 +241,19 @@ struct RowValues {
     temp: Option<f64>,
 }
 
+/// Largest spread of one position's sample temperatures, °C. Rows of a position
+/// name more than this from the position's mean temperature are the same name at
+/// another plateau: a new position (a position is its name and its plateau).
+pub const MAX_POSITION_TEMP_SPAN_C: f64 = 5.0;
+
 struct Accumulator {
     pos: StandPosition,
     line: u64,
     sum_sq: [f64; 6],
     temp_sum: f64,
     temp_n: usize,
+    temp_min: f64,
+    temp_max: f64,
 }
 
 /// The largest per-channel sample standard deviation of `n` samples from their
@@ -342,8 +366,8 @@ pub fn parse_with(
     let mut acc: Vec<Accumulator> = Vec::new();
     for row in table.rows() {
         let v = row_values(&row, profile)?;
-        match acc.iter_mut().find(|a| a.pos.id == v.id) {
-            Some(a) => a.add(&row, v)?,
+        match acc.iter_mut().find(|a| a.takes(&v.id, v.temp)) {
+            Some(a) => a.add(&row, v, &profile.columns.temp)?,
             None => acc.push(Accumulator::new(row.line(), v)),
         }
     }
@@ -474,11 +498,25 @@ impl Accumulator {
             sum_sq: v.raw.map(|v| v * v),
             temp_sum: v.temp.unwrap_or(0.0),
             temp_n: usize::from(v.temp.is_some()),
+            temp_min: v.temp.unwrap_or(f64::INFINITY),
+            temp_max: v.temp.unwrap_or(f64::NEG_INFINITY),
         }
     }
 
+    /// True when a row of this position's name at `temp` belongs to this position
+    /// (the same plateau), not to the same name at another plateau.
+    fn takes(&self, id: &str, temp: Option<f64>) -> bool {
+        self.pos.id == id
+            && match (temp, self.temp_n) {
+                (Some(t), n) if n > 0 => {
+                    (t - self.temp_sum / n as f64).abs() <= MAX_POSITION_TEMP_SPAN_C
+                }
+                _ => true,
+            }
+    }
+
     /// Adds a further row of the same position.
-    fn add(&mut self, row: &Row<'_>, v: RowValues) -> Result<(), StandError> {
+    fn add(&mut self, row: &Row<'_>, v: RowValues, temp_column: &str) -> Result<(), StandError> {
         for (angle, mine, theirs) in [
             (ReferenceAngle::Inclination, v.inc, self.pos.inc),
             (ReferenceAngle::Azimuth, v.azi, self.pos.azi),
@@ -505,6 +543,17 @@ impl Accumulator {
         if let Some(t) = v.temp {
             self.temp_sum += t;
             self.temp_n += 1;
+            self.temp_min = self.temp_min.min(t);
+            self.temp_max = self.temp_max.max(t);
+            if self.temp_max - self.temp_min > MAX_POSITION_TEMP_SPAN_C {
+                return Err(StandError::StraddlingTemperatures {
+                    at: row.location(temp_column),
+                    position: self.pos.id.clone(),
+                    min: self.temp_min,
+                    max: self.temp_max,
+                    first_line: self.line,
+                });
+            }
         }
         Ok(())
     }
