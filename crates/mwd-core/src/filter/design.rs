@@ -193,7 +193,7 @@ fn positive(name: &'static str, v: f64) -> Result<f64, DesignError> {
     }
 }
 
-fn odd_at_least(n: f64) -> Result<usize, DesignError> {
+pub(super) fn odd_at_least(n: f64) -> Result<usize, DesignError> {
     // Guard the cast: an order in the millions is refused, not wrapped.
     if n.is_nan() || n >= (MAX_DESIGN_TAPS * 4) as f64 {
         return Err(DesignError::OrderTooLarge {
