@@ -9,8 +9,10 @@
 //! silent substitute.
 
 #[cfg(feature = "design")]
-use mwd_core::filter::{DesignError, FirSpec};
-use mwd_core::filter::{FirCoefficients, LimitConfig, LimitConfigError};
+use mwd_core::filter::{DecimatorDesignError, DecimatorSpec, DesignError, FirSpec};
+use mwd_core::filter::{
+    DecimatorCoefficients, DecimatorError, FirCoefficients, LimitConfig, LimitConfigError,
+};
 use mwd_core::QcLimits;
 
 /// The probe's FIR tap capacity: the paper's design at the default sampling rate
@@ -21,6 +23,35 @@ pub const FIR_CAPACITY: usize = 111;
 
 /// The probe's default sampling rate, Hz.
 pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 20.0;
+
+/// The probe's default ADC data rate, samples per second: an ADS131M06 at
+/// OSR 4096 on an 8.192 MHz clock, 50 conversions per 20 Hz sample.
+pub const DEFAULT_ADC_RATE_HZ: f64 = 1000.0;
+
+/// The decimator's tap capacity on the host (the taps of all stages; every
+/// design from 240 to 4000 SPS fits, 2000 SPS needs the most: 192). Firmware
+/// sizes its own to its design.
+pub const DECIMATOR_TAPS: usize = 192;
+
+/// Partial sums per channel the decimator state holds on the host (1000 SPS
+/// needs 20, 4000 SPS 29).
+pub const DECIMATOR_ACCUMULATORS: usize = 32;
+
+/// Where the anti-alias decimator's taps come from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DecimatorSource {
+    /// Designed when a server is built (feature `design`).
+    #[cfg(feature = "design")]
+    Design(DecimatorSpec),
+    /// Designed beforehand (firmware: by its build script, with the same
+    /// designer): `(factor, taps)` per stage, ADC side first.
+    Taps {
+        /// The ADC's data rate the stages take to the pipeline rate, Hz.
+        adc_rate_hz: f64,
+        /// The stages.
+        stages: &'static [(usize, &'static [f32])],
+    },
+}
 
 /// One triad's limit-filter setting (paper §2.2), as configured.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,6 +128,9 @@ pub struct ProbeConfig {
     pub uncalibrated_limits: TriadLimits,
     /// QC tolerances of the streamed surveys.
     pub qc_limits: QcLimits<f32>,
+    /// The anti-alias decimator from the ADC's rate to the pipeline's (every
+    /// conversion goes through it, [`crate::ProbeServer::on_conversion`]).
+    pub decimator: DecimatorSource,
 }
 
 /// Where the probe's FIR taps come from.
@@ -134,16 +168,25 @@ impl ProbeConfig {
             firmware,
             simulated,
             FirSource::Design(FirSpec::paper_example(DEFAULT_SAMPLE_RATE_HZ)),
+            DecimatorSource::Design(DecimatorSpec::probe(DEFAULT_ADC_RATE_HZ)),
         )
     }
 
-    /// The probe's defaults with the FIR from `fir`: firmware passes taps designed
-    /// at build time ([`FirSource::Taps`]) and needs no designer in its image.
-    pub fn with_fir(firmware: &'static str, simulated: bool, fir: FirSource) -> Self {
+    /// The probe's defaults with the FIR from `fir` and the decimator from
+    /// `decimator`: firmware passes taps designed at build time
+    /// ([`FirSource::Taps`], [`DecimatorSource::Taps`]) and needs no designer in
+    /// its image.
+    pub fn with_fir(
+        firmware: &'static str,
+        simulated: bool,
+        fir: FirSource,
+        decimator: DecimatorSource,
+    ) -> Self {
         Self {
             firmware,
             simulated,
             fir,
+            decimator,
             calibrated_limits: TriadLimits {
                 accelerometer: LimitSetting::On {
                     max_step: 0.2,
@@ -162,13 +205,83 @@ impl ProbeConfig {
         }
     }
 
-    /// The same configuration sampling at `hz` (the FIR is designed for it).
+    /// The same configuration with its pipeline at `hz` (the FIR is designed
+    /// for it; the decimator then takes an ADC at the same number of conversions
+    /// per sample to `hz`, protecting up to `hz / 2`).
     #[cfg(feature = "design")]
     pub fn with_sample_rate(mut self, hz: f64) -> Self {
         if let FirSource::Design(spec) = self.fir {
             self.fir = FirSource::Design(spec.with_sample_rate(hz));
         }
+        if let DecimatorSource::Design(mut spec) = self.decimator {
+            spec.adc_rate = hz * libm::round(spec.adc_rate / spec.output_rate);
+            spec.output_rate = hz;
+            spec.protect_hz = hz / 2.0;
+            self.decimator = DecimatorSource::Design(spec);
+        }
         self
+    }
+
+    /// The same configuration with its ADC at `hz` samples per second (a whole
+    /// multiple of the pipeline rate; the pipeline rate itself is a pass-through:
+    /// one conversion per sample, as a probe that polls its ADC).
+    #[cfg(feature = "design")]
+    pub fn with_adc_rate(mut self, hz: f64) -> Self {
+        if let DecimatorSource::Design(mut spec) = self.decimator {
+            spec.adc_rate = hz;
+            self.decimator = DecimatorSource::Design(spec);
+        }
+        self
+    }
+
+    /// The ADC's data rate, samples per second.
+    pub fn adc_rate_hz(&self) -> f64 {
+        match self.decimator {
+            #[cfg(feature = "design")]
+            DecimatorSource::Design(spec) => spec.adc_rate,
+            DecimatorSource::Taps { adc_rate_hz, .. } => adc_rate_hz,
+        }
+    }
+
+    /// The decimator for a cascade of tap capacity `D` whose channel states hold
+    /// `A` partial sums: an error when it cannot be designed, does not fit, or
+    /// does not end at the pipeline's rate.
+    pub fn decimator_coefficients<const D: usize, const A: usize>(
+        &self,
+    ) -> Result<DecimatorCoefficients<f32, D>, ConfigError> {
+        let c: DecimatorCoefficients<f32, D> = match self.decimator {
+            #[cfg(feature = "design")]
+            DecimatorSource::Design(spec) => {
+                let plan = spec.plan().map_err(ConfigError::DecimatorDesign)?;
+                if plan.taps() > D {
+                    return Err(ConfigError::Decimator(DecimatorError::TooManyTaps {
+                        needed: plan.taps(),
+                        capacity: D,
+                    }));
+                }
+                plan.coefficients()
+                    .map_err(ConfigError::DecimatorDesign)?
+            }
+            DecimatorSource::Taps { stages, .. } => {
+                DecimatorCoefficients::new(stages).map_err(ConfigError::Decimator)?
+            }
+        };
+        if c.accumulators() > A {
+            return Err(ConfigError::DecimatorState {
+                needed: c.accumulators(),
+                capacity: A,
+            });
+        }
+        let (adc, rate) = (self.adc_rate_hz(), self.sample_rate_hz());
+        let ratio = adc / rate;
+        if !(ratio.is_finite() && libm::fabs(ratio - c.factor() as f64) <= 1e-9 * ratio) {
+            return Err(ConfigError::DecimatorRate {
+                adc_rate_hz: adc,
+                factor: c.factor(),
+                sample_rate_hz: rate,
+            });
+        }
+        Ok(c)
     }
 
     /// The sampling rate, Hz.
@@ -231,6 +344,31 @@ pub enum ConfigError {
     #[error("the FIR cannot be designed: {0}")]
     #[cfg(feature = "design")]
     FirDesign(DesignError),
+    /// The decimator cannot be designed (its rates or bands).
+    #[error("the anti-alias decimator cannot be designed: {0}")]
+    #[cfg(feature = "design")]
+    DecimatorDesign(DecimatorDesignError),
+    /// The decimator's stages are unusable or do not fit.
+    #[error("the anti-alias decimator: {0}")]
+    Decimator(DecimatorError),
+    /// The decimator needs more partial sums per channel than the state holds.
+    #[error("the anti-alias decimator needs {needed} partial sums per channel, but the probe's state holds {capacity}")]
+    DecimatorState {
+        /// Needed.
+        needed: usize,
+        /// The capacity `A`.
+        capacity: usize,
+    },
+    /// The decimator does not take the ADC's rate to the pipeline's.
+    #[error("the decimator divides the ADC rate {adc_rate_hz} SPS by {factor}, which is not the pipeline rate {sample_rate_hz} Hz")]
+    DecimatorRate {
+        /// ADC rate, SPS.
+        adc_rate_hz: f64,
+        /// The cascade's factor.
+        factor: usize,
+        /// Pipeline rate, Hz.
+        sample_rate_hz: f64,
+    },
     /// A limit filter's setting is unusable.
     #[error("{which} {triad} limit: {error}")]
     Limit {

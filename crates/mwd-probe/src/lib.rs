@@ -27,6 +27,9 @@ pub mod positioner;
 pub mod server;
 pub mod sim;
 
-pub use config::{ConfigError, FirSource, LimitSetting, ProbeConfig, TriadLimits, FIR_CAPACITY};
+pub use config::{
+    ConfigError, DecimatorSource, FirSource, LimitSetting, ProbeConfig, TriadLimits,
+    DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS, DEFAULT_ADC_RATE_HZ, FIR_CAPACITY,
+};
 pub use positioner::{Fixed, Positioner};
 pub use server::ProbeServer;

@@ -1,11 +1,11 @@
 //! The probe side of the link: answers commands, swaps calibrations all-or-nothing,
 //! and runs the per-sample pipeline, streaming raw samples or surveys.
 
-use crate::config::{ConfigError, ProbeConfig};
+use crate::config::{ConfigError, ProbeConfig, DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS};
 use crate::positioner::Positioner;
 use mwd_core::blob::Calibration;
-use mwd_core::filter::LimitConfig;
-use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
+use mwd_core::filter::{DecimatorCoefficients, DecimatorState, LimitConfig};
+use mwd_core::pipeline::{PipelineOutput, PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{ProbeCorrection, ProbeModel, ReferenceField, Survey};
 use mwd_hal::link::{
     BlobBytes, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind,
@@ -14,9 +14,16 @@ use mwd_hal::link::{
 use mwd_hal::RawSample;
 
 /// The probe: its [`ProbeConfig`], checked, and the pipeline running on a borrowed
-/// [`PipelineState`] (see there for why it is borrowed), with a FIR of capacity `N`.
+/// [`PipelineState`] (see there for why it is borrowed), with a FIR of capacity `N`,
+/// behind an anti-alias decimator of `D` taps whose six channel states hold `A`
+/// partial sums each.
 #[derive(Debug)]
-pub struct ProbeServer<'s, const N: usize> {
+pub struct ProbeServer<
+    's,
+    const N: usize,
+    const D: usize = DECIMATOR_TAPS,
+    const A: usize = DECIMATOR_ACCUMULATORS,
+> {
     firmware: &'static str,
     sample_rate: f32,
     simulated: bool,
@@ -27,9 +34,13 @@ pub struct ProbeServer<'s, const N: usize> {
     pipeline: ProbePipeline<'s, f32, N>,
     stream: Option<(StreamKind, u16)>,
     seq: u32,
+    decimator: DecimatorCoefficients<f32, D>,
+    channels: [DecimatorState<f32, A>; 6],
+    /// Conversions into the current block of `R` (`decimator.factor()`).
+    block: u32,
 }
 
-impl<'s, const N: usize> ProbeServer<'s, N> {
+impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A> {
     /// A probe without calibration configured by `config`, its filters running on
     /// `state`; an error when `config` cannot run with a FIR of capacity `N`.
     pub fn new(
@@ -37,6 +48,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         config: &ProbeConfig,
     ) -> Result<Self, ConfigError> {
         let fir = config.fir_coefficients::<N>()?;
+        let decimator = config.decimator_coefficients::<D, A>()?;
         let (g, b) = config.uncalibrated_limits.build("uncalibrated")?;
         let calibrated_limits = config.calibrated_limits.build("calibrated")?;
         let mut pipeline = ProbePipeline::new(
@@ -46,6 +58,8 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             g,
             b,
         );
+        // The FIR's history is real only once the decimator's priming is out of it.
+        pipeline.set_input_settling(u32::try_from(decimator.settle_outputs()).unwrap_or(u32::MAX));
         // |G| against 1 g until the host tells the probe its field.
         pipeline.set_check(SurveyCheck {
             reference: ReferenceField::gravity_only(),
@@ -62,7 +76,29 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             pipeline,
             stream: None,
             seq: 0,
+            decimator,
+            channels: [DecimatorState::new(); 6],
+            block: 0,
         })
+    }
+
+    /// Forgets every filter's state: the limit filters and FIRs at once, the
+    /// decimators at the next block boundary (they then prime themselves).
+    fn reset_filters(&mut self) {
+        self.pipeline.reset();
+        for c in &mut self.channels {
+            c.reset();
+        }
+    }
+
+    /// The ADC conversions per pipeline sample.
+    pub fn decimation_factor(&self) -> usize {
+        self.decimator.factor()
+    }
+
+    /// The decimator's group delay, ADC samples.
+    pub fn decimator_delay_samples(&self) -> usize {
+        self.decimator.delay_samples()
     }
 
     /// The loaded blob, if any.
@@ -91,7 +127,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         self.pipeline.set_correction(ProbeCorrection::new(&model));
         let (g, b) = self.calibrated_limits;
         self.pipeline.set_limits(g, b);
-        self.pipeline.reset();
+        self.reset_filters();
         self.blob = Some((copy, id));
         Ok(())
     }
@@ -138,7 +174,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
                 }
                 if self.simulated && stand.set_orientation(inc, azi, hs) {
                     // The filters should not blend the old orientation into the new.
-                    self.pipeline.reset();
+                    self.reset_filters();
                     Response::Ack(command)
                 } else {
                     nack(NackReason::Unsupported)
@@ -169,11 +205,58 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         }
     }
 
-    /// Runs one sample through the pipeline; returns the messages to stream (raw
-    /// counts, survey), if any.
+    /// Takes one ADC conversion (every one the ADC makes, at its data rate):
+    /// linearizes it, runs it through each channel's anti-alias decimator, and at
+    /// the end of each block of `R` conversions runs the pipeline-rate sample
+    /// (limit, FIR, align, survey); returns the messages to stream then (the raw
+    /// message carries the block's last conversion), if any.
+    pub fn on_conversion(&mut self, raw: &RawSample) -> [Option<Streamed>; 2] {
+        let (g, b) = self.pipeline.linearize(raw.gravity_counts(), raw.field_counts());
+        let mut out = [0.0_f32; 6];
+        let mut ready = true;
+        for ((state, x), y) in self
+            .channels
+            .iter_mut()
+            .zip([g.x, g.y, g.z, b.x, b.y, b.z])
+            .zip(out.iter_mut())
+        {
+            match state.process(&self.decimator, x) {
+                Some(v) => *y = v,
+                None => ready = false,
+            }
+        }
+        self.block += 1;
+        if (self.block as usize) < self.decimator.factor() {
+            return [None, None];
+        }
+        self.block = 0;
+        self.seq = self.seq.wrapping_add(1);
+        // A decimator restarting after a reset gives nothing for that block.
+        let out = if ready {
+            let [gx, gy, gz, bx, by, bz] = out;
+            self.pipeline
+                .push_linearized(mwd_core::Vec3::new(gx, gy, gz), mwd_core::Vec3::new(bx, by, bz))
+        } else {
+            None
+        };
+        self.stream_messages(raw, out)
+    }
+
+    /// Runs one sample through the pipeline without decimation, for a front end
+    /// that delivers the pipeline rate itself (what a probe that polls its ADC
+    /// once per sample does: whatever lies above half the rate folds in);
+    /// returns the messages to stream (raw counts, survey), if any.
     pub fn on_sample(&mut self, raw: &RawSample) -> [Option<Streamed>; 2] {
         self.seq = self.seq.wrapping_add(1);
         let out = self.pipeline.push(raw.gravity_counts(), raw.field_counts());
+        self.stream_messages(raw, out)
+    }
+
+    fn stream_messages(
+        &self,
+        raw: &RawSample,
+        out: Option<PipelineOutput<f32>>,
+    ) -> [Option<Streamed>; 2] {
         let Some((kind, decimation)) = self.stream else {
             return [None, None];
         };

@@ -141,7 +141,7 @@ fn run(a: &Args) -> Result<()> {
     let config = ProbeConfig::new(concat!("mwd-probe-sim ", env!("CARGO_PKG_VERSION")), true)
         .with_sample_rate(a.rate);
     let mut state = PipelineState::new();
-    let mut server = ProbeServer::<FIR_CAPACITY>::new(&mut state, &config)
+    let mut server: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, &config)
         .map_err(|e| anyhow!("--rate {}: {e}", a.rate))?;
     if let Some(p) = &a.cal {
         let bytes = std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?;

@@ -55,6 +55,10 @@ pub struct ProbePipeline<'s, T, const N: usize> {
     magnetometer_limit: LimitConfig<T>,
     check: SurveyCheck<T>,
     state: &'s mut PipelineState<T, N>,
+    /// Leading inputs that are an upstream filter's start-up transient.
+    input_settling: u32,
+    /// Complete samples since the last reset (saturating).
+    pushed: u32,
 }
 
 /// One sample through the whole pipeline: the filtered, corrected vectors and
@@ -85,6 +89,8 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
             magnetometer_limit,
             check: SurveyCheck::gravity_only(),
             state,
+            input_settling: 0,
+            pushed: 0,
         };
         pipeline.reset();
         pipeline
@@ -120,12 +126,40 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
         for c in &mut self.state.channels {
             c.reset();
         }
+        self.pushed = 0;
+    }
+
+    /// How many samples after a reset are still an upstream filter's start-up
+    /// transient (an anti-alias decimator's priming,
+    /// [`crate::filter::DecimatorCoefficients::settle_outputs`]): `settled` then
+    /// waits for `N` samples after them, so that the FIR's whole history is real.
+    pub fn set_input_settling(&mut self, samples: u32) {
+        self.input_settling = samples;
+    }
+
+    /// Stage 1 alone: the linearized gravity and field of a raw sample, for an
+    /// acquisition that decimates between linearization and the limit filter
+    /// (the sensors' nonlinearity acts on the instantaneous signal, so it is
+    /// undone before any averaging).
+    #[inline]
+    pub fn linearize(&self, g_raw: Vec3<T>, b_raw: Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+        (
+            self.correction.accelerometer.linearize(g_raw),
+            self.correction.magnetometer.linearize(b_raw),
+        )
     }
 
     /// Processes one raw sample; `None` until every channel has had a finite sample.
     pub fn push(&mut self, g_raw: Vec3<T>, b_raw: Vec3<T>) -> Option<PipelineOutput<T>> {
-        let [gx, gy, gz] = self.correction.accelerometer.linearize(g_raw).to_array();
-        let [bx, by, bz] = self.correction.magnetometer.linearize(b_raw).to_array();
+        let (g, b) = self.linearize(g_raw, b_raw);
+        self.push_linearized(g, b)
+    }
+
+    /// Stages 2–3 (limit, FIR, align) on a linearized sample ([`Self::linearize`],
+    /// then decimated); `None` until every channel has had a finite sample.
+    pub fn push_linearized(&mut self, g: Vec3<T>, b: Vec3<T>) -> Option<PipelineOutput<T>> {
+        let [gx, gy, gz] = g.to_array();
+        let [bx, by, bz] = b.to_array();
         let mut out = [T::zero(); 6];
         let mut held = 0u8;
         let mut complete = true;
@@ -156,11 +190,13 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
         if !complete {
             return None;
         }
+        self.pushed = self.pushed.saturating_add(1);
         let [gx, gy, gz, bx, by, bz] = out;
         Some(PipelineOutput {
             gravity: self.correction.accelerometer.align(Vec3::new(gx, gy, gz)),
             field: self.correction.magnetometer.align(Vec3::new(bx, by, bz)),
-            settled: self.state.channels.iter().all(ChannelFilter::is_settled),
+            settled: self.state.channels.iter().all(ChannelFilter::is_settled)
+                && self.pushed as usize >= self.input_settling as usize + N,
             held,
         })
     }

@@ -3,6 +3,7 @@
 //! as ADC counts.
 
 use super::noise::Noise;
+use super::vibration::{Disturbance, DisturbanceError};
 use crate::positioner::Positioner;
 use mwd_core::{
     ideal_vectors, EarthField, ModelField, Orientation, ProbeCorrection, ProbeModel, Vec3,
@@ -79,6 +80,12 @@ pub struct SimulatedFrontEnd {
     pub temperature_centi_c: Option<i16>,
     rng: Noise,
     failures: u32,
+    /// Conversions per second (the time between two reads), Hz.
+    adc_rate_hz: f64,
+    /// Vibration and pulsation, added to the true vectors before they are sensed.
+    disturbance: Disturbance,
+    /// Conversions made so far: the time of the next is `conversions / adc_rate_hz`.
+    conversions: u64,
 }
 
 fn to_counts(v: f64) -> i32 {
@@ -127,7 +134,34 @@ impl SimulatedFrontEnd {
             temperature_centi_c: Some(2500),
             rng: Noise::new(seed),
             failures: 0,
+            adc_rate_hz: 20.0,
+            disturbance: Disturbance::none(),
+            conversions: 0,
         })
+    }
+
+    /// Samples at `adc_rate_hz` (one read per conversion; the noise is per
+    /// conversion) with `disturbance` on the sensors: an error when a frequency
+    /// is not below half that rate, or a size is not a finite number ≥ 0.
+    pub fn set_acquisition(
+        &mut self,
+        adc_rate_hz: f64,
+        disturbance: Disturbance,
+    ) -> Result<(), DisturbanceError> {
+        disturbance.check(adc_rate_hz)?;
+        self.adc_rate_hz = adc_rate_hz;
+        self.disturbance = disturbance;
+        Ok(())
+    }
+
+    /// Conversions per second.
+    pub fn adc_rate_hz(&self) -> f64 {
+        self.adc_rate_hz
+    }
+
+    /// Conversions made so far (including ones that failed).
+    pub fn conversions(&self) -> u64 {
+        self.conversions
     }
 
     /// Checks, without noise, that the truth produces a reading at every
@@ -161,7 +195,14 @@ impl SimulatedFrontEnd {
     /// One noisy sample at the current orientation, in the truth's raw units; an
     /// error (and one more [`Self::failures`]) when the truth cannot produce it.
     pub fn sample_raw(&mut self) -> Result<(Vec3<f64>, Vec3<f64>), SimError> {
-        let (g, b) = ideal_vectors(self.orientation, self.field);
+        let (mut g, mut b) = ideal_vectors(self.orientation, self.field);
+        if !self.disturbance.is_none() {
+            let t = self.conversions as f64 / self.adc_rate_hz;
+            let ([ax, ay, az], [mx, my, mz]) = self.disturbance.at(t);
+            g = g + Vec3::new(ax, ay, az);
+            b = b + Vec3::new(mx, my, mz);
+        }
+        self.conversions = self.conversions.wrapping_add(1);
         let mut n = |s: f64| s * self.rng.gaussian();
         let gn = g + Vec3::new(
             n(self.accel_noise_g),

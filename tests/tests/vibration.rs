@@ -1,0 +1,188 @@
+//! A probe at rest while the mud pumps run: 0.2 g at 37 Hz and at 113 Hz on the
+//! accelerometers, pump pulsation on the magnetometers, per-conversion noise, at
+//! 1000 SPS. Through the anti-alias decimator (every conversion, 50 per 20 Hz
+//! sample) its surveys stay within 1.2× of the same probe without vibration
+//! (max |ΔINC| and |ΔAZ| over 200 settled surveys, against the stand's
+//! orientation); a probe that polls its ADC once per 20 Hz sample, as before,
+//! folds the vibration into its surveys.
+//!
+//! The probe runs calibrated with the sensor-error truth itself (the exact
+//! correction), so what remains is noise and whatever the vibration leaves.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use mwd_calib::truth::Truth;
+use mwd_core::blob::Calibration;
+use mwd_core::pipeline::PipelineState;
+use mwd_core::{angle_difference, EarthField, Orientation};
+use mwd_hal::link::{BlobBytes, Request, Response, StreamKind, Streamed};
+use mwd_hal::FrontEnd;
+use mwd_probe::sim::{Disturbance, SimulatedFrontEnd, Tone, COUNTS_PER_G, COUNTS_PER_NT};
+use mwd_probe::{Fixed, ProbeConfig, ProbeServer, FIR_CAPACITY};
+
+const ADC_RATE: f64 = 1000.0;
+const SURVEYS: usize = 200;
+
+fn truth() -> Truth {
+    Truth::read(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../fixtures/table1-truth.toml"
+    )))
+    .unwrap()
+}
+
+/// The truth as a calibration of the simulated counts (full scales in counts).
+fn exact_blob(t: &Truth) -> BlobBytes {
+    let mut m = t.model();
+    for a in &mut m.accelerometer.axes {
+        a.full_scale *= COUNTS_PER_G;
+    }
+    for a in &mut m.magnetometer.axes {
+        a.full_scale *= COUNTS_PER_NT;
+    }
+    let bytes = Calibration::new("TABLE1-EXACT", 0, m)
+        .unwrap()
+        .to_bytes()
+        .unwrap();
+    let mut b = BlobBytes::new();
+    b.extend_from_slice(&bytes).unwrap();
+    b
+}
+
+/// Drilling: two accelerometer tones of 0.2 g, pump pulsation on the
+/// magnetometers (400 nT at 17 Hz, 200 nT at 51 Hz: a triplex pump's harmonics).
+fn drilling() -> Disturbance {
+    let mut d = Disturbance::none();
+    for (f, a) in [(37.0, 0.2), (113.0, 0.2)] {
+        d.accelerometer
+            .tones
+            .push(Tone {
+                frequency_hz: f,
+                amplitude: a,
+            })
+            .unwrap();
+    }
+    for (f, a) in [(17.0, 400.0), (51.0, 200.0)] {
+        d.magnetometer
+            .tones
+            .push(Tone {
+                frequency_hz: f,
+                amplitude: a,
+            })
+            .unwrap();
+    }
+    d.seed = 5;
+    d
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Errors {
+    inc: f64,
+    azi: f64,
+}
+
+/// Max |ΔINC|, |ΔAZ| of `SURVEYS` settled surveys of a probe at `o`: through the
+/// decimator (every conversion) or polling (every 50th conversion, no decimator).
+fn survey_errors(o: Orientation<f64>, disturbance: Disturbance, polling: bool) -> Errors {
+    let t = truth();
+    let field = EarthField {
+        gravity: t.field.gravity,
+        b_total: t.field.b_total_nt,
+        dip: t.field.dip_deg,
+    };
+    let mut fe = SimulatedFrontEnd::new(&t.model(), field, 1e-4, 20.0, 11).unwrap();
+    fe.orientation = o;
+    fe.set_acquisition(ADC_RATE, disturbance).unwrap();
+    let config = if polling {
+        // The ADC read once per 20 Hz sample: a pass-through "decimator".
+        ProbeConfig::new("polling", false).with_adc_rate(20.0)
+    } else {
+        ProbeConfig::new("decimating", false).with_adc_rate(ADC_RATE)
+    };
+    let mut state = PipelineState::new();
+    let mut p: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, &config).unwrap();
+    assert_eq!(p.decimation_factor(), if polling { 1 } else { 50 });
+    assert!(matches!(
+        p.handle(Request::SetCalibration(exact_blob(&t)), &mut Fixed),
+        Response::Ack(_)
+    ));
+    p.handle(
+        Request::StartStream {
+            kind: StreamKind::Survey,
+            decimation: 1,
+        },
+        &mut Fixed,
+    );
+    let mut e = Errors { inc: 0.0, azi: 0.0 };
+    let mut n = 0;
+    let mut conversions = 0u64;
+    while n < SURVEYS {
+        let raw = fe.read_sample().unwrap();
+        conversions += 1;
+        if polling && conversions % 50 != 0 {
+            continue;
+        }
+        if let [Some(Streamed::Survey(s)), None] = p.on_conversion(&raw) {
+            if !s.settled {
+                continue;
+            }
+            e.inc = e.inc.max((f64::from(s.inc) - o.inclination).abs());
+            e.azi = e
+                .azi
+                .max(angle_difference(f64::from(s.azi.unwrap()), o.azimuth).abs());
+            n += 1;
+        }
+        assert!(conversions < 50 * 400, "no settled surveys");
+    }
+    e
+}
+
+#[test]
+fn a_probe_at_rest_surveys_through_vibration_as_without_it() {
+    for o in [
+        Orientation {
+            inclination: 37.0,
+            azimuth: 211.0,
+            toolface: 95.0,
+        },
+        Orientation {
+            inclination: 88.0,
+            azimuth: 30.0,
+            toolface: 250.0,
+        },
+    ] {
+        let quiet = survey_errors(o, Disturbance::none(), false);
+        let shaken = survey_errors(o, drilling(), false);
+        let polled_quiet = survey_errors(o, Disturbance::none(), true);
+        let polled = survey_errors(o, drilling(), true);
+        eprintln!(
+            "INC {:5.1} AZ {:5.1} HS {:5.1}, max |ΔINC| / |ΔAZ| over {SURVEYS} surveys:",
+            o.inclination, o.azimuth, o.toolface
+        );
+        for (name, e) in [
+            ("decimated, quiet", quiet),
+            ("decimated, 0.2 g at 37 + 113 Hz, pulsation", shaken),
+            ("polled at 20 Hz, quiet", polled_quiet),
+            ("polled at 20 Hz, 0.2 g at 37 + 113 Hz, pulsation", polled),
+        ] {
+            eprintln!("  {name:<48} {:.5}°  {:.5}°", e.inc, e.azi);
+        }
+        let ratio = (shaken.inc / quiet.inc).max(shaken.azi / quiet.azi);
+        eprintln!("  decimated: shaken / quiet = {ratio:.3}");
+        assert!(
+            shaken.inc <= 1.2 * quiet.inc && shaken.azi <= 1.2 * quiet.azi,
+            "{o:?}: {shaken:?} vs {quiet:?}"
+        );
+        // Polling folds the vibration in: far worse than its own quiet figures
+        // and than the decimated probe's under the same vibration.
+        assert!(
+            polled.inc > 5.0 * polled_quiet.inc.max(shaken.inc)
+                || polled.azi > 5.0 * polled_quiet.azi.max(shaken.azi),
+            "{o:?}: polled {polled:?}, polled quiet {polled_quiet:?}"
+        );
+    }
+}
