@@ -187,11 +187,19 @@ fn shell_words(s: &str) -> Vec<String> {
 }
 
 fn run_with_timeout(args: &[String], limit: Duration) -> Option<std::process::Output> {
+    run_binary_with_timeout("mwd-calib", args, limit)
+}
+
+fn run_binary_with_timeout(
+    bin: &str,
+    args: &[String],
+    limit: Duration,
+) -> Option<std::process::Output> {
     // Output to files, not pipes: a child writing more than a pipe holds would
     // otherwise wait for a reader that is waiting for it.
     let logs = tempfile::tempdir().unwrap();
     let (o, e) = (logs.path().join("stdout"), logs.path().join("stderr"));
-    let mut child = Command::new(binary("mwd-calib"))
+    let mut child = Command::new(binary(bin))
         .args(args)
         .stdin(std::process::Stdio::null())
         .stdout(fs::File::create(&o).unwrap())
@@ -1399,4 +1407,67 @@ fn msa_inputs() {
     ];
     let n = cases.len();
     report("msa", n, run(cases));
+}
+
+/// `mwd-probe-sim`'s acquisition flags (ADC rate, vibration, pulsation): each bad
+/// value is refused at start-up, naming the flag, before any port is opened
+/// (nothing on stdout), without a panic.
+#[test]
+fn probe_sim_acquisition_flags() {
+    let cases: &[(&str, &str)] = &[
+        ("--adc-rate 250", "--rate 20 --adc-rate 250: the anti-alias decimator cannot be designed: the ADC rate 250 Hz is not a whole multiple of the pipeline rate 20 Hz"),
+        ("--adc-rate NaN", "--adc-rate NaN: the anti-alias decimator cannot be designed: ADC rate must be a finite number"),
+        ("--adc-rate -1000", "--adc-rate -1000: the anti-alias decimator cannot be designed: ADC rate must be greater than 0"),
+        ("--adc-rate 0", "ADC rate must be greater than 0"),
+        ("--adc-rate 1e12", "times the pipeline rate, at most 4096"),
+        ("--adc-rate 16000", "the anti-alias decimator: the decimator needs"),
+        ("--adc-rate 1000.5", "is not a whole multiple of the pipeline rate 20 Hz"),
+        ("--vibration 37", "--vibration '37': expected HZ:G"),
+        ("--vibration 37:0.2:1", "--vibration '37:0.2:1': expected HZ:G"),
+        ("--vibration abc:0.2", "--vibration 'abc:0.2': expected HZ:G"),
+        ("--vibration 600:0.2", "--adc-rate 1000: accelerometer tone 600 Hz must lie between 0 and half the ADC rate (500 Hz)"),
+        ("--vibration 0:0.2", "accelerometer tone 0 Hz must lie between 0"),
+        ("--vibration 37:NaN", "accelerometer tone amplitude NaN must be a finite number ≥ 0"),
+        ("--vibration 37:-0.2", "accelerometer tone amplitude -0.2 must be a finite number ≥ 0"),
+        ("--vibration 1:1 --vibration 2:1 --vibration 3:1 --vibration 4:1 --vibration 5:1", "--vibration: at most 4 tones"),
+        ("--random-vibration 200:10:0.1", "accelerometer random band: low edge 200 Hz must be below the high edge 10 Hz"),
+        ("--random-vibration 10:2000:0.1", "accelerometer random band high edge 2000 Hz must lie between 0 and half the ADC rate"),
+        ("--random-vibration 10:200:inf", "accelerometer random RMS inf must be a finite number ≥ 0"),
+        ("--pulsation inf:100", "magnetometer tone inf Hz must lie between 0"),
+        ("--pulsation 17", "--pulsation '17': expected HZ:NT"),
+        ("--random-pulsation 10:200", "--random-pulsation '10:200': expected LOW_HZ:HIGH_HZ:RMS"),
+        ("--adc-rate 20 --vibration 37:0.2", "--adc-rate 20: accelerometer tone 37 Hz must lie between 0 and half the ADC rate (10 Hz)"),
+    ];
+    let mut failures = vec![];
+    for (args, says) in cases {
+        let mut argv = shell_words(args);
+        argv.extend(["--max-seconds".into(), "2".into()]);
+        let Some(out) = run_binary_with_timeout("mwd-probe-sim", &argv, Duration::from_secs(30))
+        else {
+            failures.push(format!("{args}: did not finish within 30 s"));
+            continue;
+        };
+        let err = String::from_utf8_lossy(&out.stderr);
+        let mut why = vec![];
+        if out.status.code() != Some(1) {
+            why.push(format!("exit {:?}, want 1", out.status.code()));
+        }
+        if !err.contains(says) {
+            why.push(format!("stderr lacks {says:?}"));
+        }
+        if err.contains("panicked") {
+            why.push("panicked".into());
+        }
+        if !out.stdout.is_empty() {
+            why.push("it opened a port".into());
+        }
+        if !why.is_empty() {
+            failures.push(format!(
+                "{args}: {} [stderr: {}]",
+                why.join("; "),
+                err.trim()
+            ));
+        }
+    }
+    report("mwd-probe-sim acquisition", cases.len(), failures);
 }

@@ -123,7 +123,7 @@ fn survey_errors(o: Orientation<f64>, disturbance: Disturbance, polling: bool) -
     while n < SURVEYS {
         let raw = fe.read_sample().unwrap();
         conversions += 1;
-        if polling && conversions % 50 != 0 {
+        if polling && !conversions.is_multiple_of(50) {
             continue;
         }
         if let [Some(Streamed::Survey(s)), None] = p.on_conversion(&raw) {

@@ -8,11 +8,11 @@
 //! not fit the server's tap capacity, or an unusable limit, is an error, never a
 //! silent substitute.
 
-#[cfg(feature = "design")]
-use mwd_core::filter::{DecimatorDesignError, DecimatorSpec, DesignError, FirSpec};
 use mwd_core::filter::{
     DecimatorCoefficients, DecimatorError, FirCoefficients, LimitConfig, LimitConfigError,
 };
+#[cfg(feature = "design")]
+use mwd_core::filter::{DecimatorDesignError, DecimatorSpec, DesignError, FirSpec};
 use mwd_core::QcLimits;
 
 /// The probe's FIR tap capacity: the paper's design at the default sampling rate
@@ -259,8 +259,7 @@ impl ProbeConfig {
                         capacity: D,
                     }));
                 }
-                plan.coefficients()
-                    .map_err(ConfigError::DecimatorDesign)?
+                plan.coefficients().map_err(ConfigError::DecimatorDesign)?
             }
             DecimatorSource::Taps { stages, .. } => {
                 DecimatorCoefficients::new(stages).map_err(ConfigError::Decimator)?

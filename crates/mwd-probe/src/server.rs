@@ -211,7 +211,9 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
     /// (limit, FIR, align, survey); returns the messages to stream then (the raw
     /// message carries the block's last conversion), if any.
     pub fn on_conversion(&mut self, raw: &RawSample) -> [Option<Streamed>; 2] {
-        let (g, b) = self.pipeline.linearize(raw.gravity_counts(), raw.field_counts());
+        let (g, b) = self
+            .pipeline
+            .linearize(raw.gravity_counts(), raw.field_counts());
         let mut out = [0.0_f32; 6];
         let mut ready = true;
         for ((state, x), y) in self
@@ -234,8 +236,10 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         // A decimator restarting after a reset gives nothing for that block.
         let out = if ready {
             let [gx, gy, gz, bx, by, bz] = out;
-            self.pipeline
-                .push_linearized(mwd_core::Vec3::new(gx, gy, gz), mwd_core::Vec3::new(bx, by, bz))
+            self.pipeline.push_linearized(
+                mwd_core::Vec3::new(gx, gy, gz),
+                mwd_core::Vec3::new(bx, by, bz),
+            )
         } else {
             None
         };

@@ -280,3 +280,79 @@ fn a_blob_that_overflows_in_f32_is_refused() {
     }
     assert_eq!(p.calibration(), Some(good.as_slice()));
 }
+
+/// Every conversion goes through the decimator: one pipeline sample per 50
+/// conversions at 1000 SPS, numbered by blocks; `settled` waits for the FIR's
+/// 111 samples after the decimator's 14 priming outputs (⌈685 / 50⌉); a new
+/// orientation drops the block in progress and the filters prime again.
+#[test]
+fn conversions_are_decimated_and_settled_waits_for_both_filters() {
+    let mut state = PipelineState::new();
+    let mut p = server(&mut state, "sim", true);
+    assert_eq!(
+        (p.decimation_factor(), p.decimator_delay_samples()),
+        (50, 342)
+    );
+    set(&mut p, &blob("D"));
+    p.handle(
+        Request::StartStream {
+            kind: StreamKind::Survey,
+            decimation: 1,
+        },
+        &mut Fixed,
+    );
+    let mut fe =
+        SimulatedFrontEnd::new(&ProbeModel::identity(), EarthField::DAGANG, 1e-4, 20.0, 3).unwrap();
+    fe.set_acquisition(1000.0, Default::default()).unwrap();
+    fe.orientation = Orientation {
+        inclination: 60.0,
+        azimuth: 123.0,
+        toolface: 45.0,
+    };
+    let mut surveys = Vec::new();
+    for i in 1..=50 * 130 {
+        let out = p.on_conversion(&fe.read_sample().unwrap());
+        match out {
+            [Some(Streamed::Survey(s)), None] => {
+                assert_eq!(i % 50, 0, "conversion {i}");
+                assert_eq!(s.seq as usize, i / 50);
+                surveys.push(s);
+            }
+            [None, None] => assert_ne!(i % 50, 0, "conversion {i}"),
+            other => panic!("{other:?}"),
+        }
+    }
+    let first_settled = surveys.iter().position(|s| s.settled).unwrap();
+    assert_eq!(first_settled + 1, 111 + 14);
+    let last = surveys.last().unwrap();
+    assert!(
+        (last.inc - 60.0).abs() < 0.01 && (last.azi.unwrap() - 123.0).abs() < 0.05,
+        "{last:?}"
+    );
+    // Moved 10 conversions into a block: that block gives no survey, the next
+    // one is primed at the new orientation and reads it at once, unsettled.
+    for _ in 0..10 {
+        assert_eq!(p.on_conversion(&fe.read_sample().unwrap()), [None, None]);
+    }
+    assert_eq!(
+        p.handle(
+            Request::SetOrientation {
+                inc: 30.0,
+                azi: 10.0,
+                hs: 0.0
+            },
+            &mut fe
+        ),
+        Response::Ack(Command::SetOrientation)
+    );
+    let mut after = Vec::new();
+    for _ in 0..90 {
+        if let [Some(Streamed::Survey(s)), None] = p.on_conversion(&fe.read_sample().unwrap()) {
+            after.push(s);
+        }
+    }
+    assert_eq!(after.len(), 1, "{after:?}");
+    assert_eq!(after[0].seq, 132);
+    assert!(!after[0].settled);
+    assert!((after[0].inc - 30.0).abs() < 0.02, "{:?}", after[0]);
+}

@@ -75,3 +75,74 @@ fn a_truth_that_cannot_be_inverted_is_found_at_start_up_and_counted_per_sample()
     fe.read_sample().unwrap_err();
     assert_eq!(fe.failures(), 2);
 }
+
+/// `Σ x·e^{−iωt}` amplitude of `x` at `f` Hz (a whole number of cycles): a
+/// sinusoid of amplitude `a` gives `a`.
+fn amplitude_at(x: &[f64], f: f64, fs: f64) -> f64 {
+    let (mut re, mut im) = (0.0, 0.0);
+    for (n, v) in x.iter().enumerate() {
+        let w = 2.0 * std::f64::consts::PI * f * n as f64 / fs;
+        re += v * w.cos();
+        im -= v * w.sin();
+    }
+    2.0 * (re * re + im * im).sqrt() / x.len() as f64
+}
+
+/// The disturbances have the sizes asked for (a tone's amplitude by its Fourier
+/// coefficient, a random band's RMS and its band by the spectrum), and the
+/// sensor noise is the same sequence with and without them.
+#[test]
+fn vibration_and_pulsation_have_the_sizes_asked_for() {
+    use mwd_probe::sim::{Disturbance, RandomBand, Tone};
+    let fs = 1000.0;
+    let read = |d: Disturbance, noise: f64| {
+        let mut fe =
+            SimulatedFrontEnd::new(&ProbeModel::identity(), EarthField::DAGANG, noise, noise, 1)
+                .unwrap();
+        fe.set_acquisition(fs, d).unwrap();
+        (0..10_000)
+            .map(|_| {
+                let s = fe.read_sample().unwrap();
+                (
+                    f64::from(s.accelerometer[0]) / COUNTS_PER_G,
+                    f64::from(s.magnetometer[1]) / mwd_probe::sim::COUNTS_PER_NT,
+                )
+            })
+            .unzip::<_, _, Vec<f64>, Vec<f64>>()
+    };
+    let mut d = Disturbance::none();
+    d.accelerometer
+        .tones
+        .push(Tone {
+            frequency_hz: 37.0,
+            amplitude: 0.2,
+        })
+        .unwrap();
+    d.magnetometer.random = Some(RandomBand {
+        low_hz: 20.0,
+        high_hz: 80.0,
+        rms: 300.0,
+    });
+    let (g, b) = read(d.clone(), 0.0);
+    let a37 = amplitude_at(&g, 37.0, fs);
+    assert!((a37 - 0.2).abs() < 1e-5, "{a37}");
+    assert!(amplitude_at(&g, 113.0, fs) < 1e-5);
+    let mean = b.iter().sum::<f64>() / b.len() as f64;
+    let rms = (b.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / b.len() as f64).sqrt();
+    assert!((rms - 300.0).abs() < 30.0, "{rms}");
+    // Nothing outside the band (10 s: bins every 0.1 Hz; a component between
+    // bins leaks, but far from the band the leak is small).
+    for f in [2.0, 5.0, 10.0, 110.0, 200.0] {
+        assert!(amplitude_at(&b, f, fs) < 3.0, "{f} Hz");
+    }
+    // Same noise: the difference between a noisy run with and without the
+    // disturbance is the disturbance itself (to a count's rounding).
+    let (gn, _) = read(d, 1e-3);
+    let (gq, _) = read(Disturbance::none(), 1e-3);
+    let worst = g
+        .iter()
+        .zip(gn.iter().zip(&gq))
+        .map(|(v, (n, q))| ((n - q) - (v - 0.0)).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 3.0 / COUNTS_PER_G, "{worst}");
+}

@@ -6,8 +6,11 @@
 //! `MWD_SIM_DEBUG=1` prints every request and dropped frame to standard error.
 //!
 //! It runs `mwd_probe`'s `ProbeServer` with the probe's `ProbeConfig` defaults
-//! (only the sampling rate can be changed, and a rate whose FIR does not fit the
-//! probe's tap capacity is refused). A truth the simulated front end cannot sense
+//! (only the sampling rate and the ADC's rate can be changed, and a rate whose FIR
+//! or decimator does not fit the probe is refused). The simulated ADC converts at
+//! `--adc-rate` (1000 SPS by default) and every conversion goes through the
+//! probe's anti-alias decimator; `--vibration`, `--random-vibration`,
+//! `--pulsation` and `--random-pulsation` disturb the sensors as drilling does. A truth the simulated front end cannot sense
 //! is refused at start-up; a sample that still fails is not sent, and counted on
 //! standard error.
 
@@ -20,7 +23,7 @@ use mwd_core::{EarthField, Orientation};
 use mwd_hal::link::{encode_wire_frame, FrameDecoder, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::FrontEnd;
 use mwd_probe::config::DEFAULT_SAMPLE_RATE_HZ;
-use mwd_probe::sim::SimulatedFrontEnd;
+use mwd_probe::sim::{Disturbance, RandomBand, SimulatedFrontEnd, Tone};
 
 /// The transmit queue's size, as the firmware's (bytes).
 const TX_QUEUE_BYTES: usize = 1024;
@@ -72,6 +75,25 @@ struct Args {
     /// Noise seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// ADC data rate, samples per second: a whole multiple of --rate (default: 50
+    /// conversions per sample, 1000 SPS at 20 Hz; --adc-rate equal to --rate polls
+    /// the ADC once per sample, without decimation).
+    #[arg(long, allow_negative_numbers = true)]
+    adc_rate: Option<f64>,
+    /// Vibration on every accelerometer axis, HZ:G (amplitude in g); repeatable,
+    /// up to 4.
+    #[arg(long, value_name = "HZ:G")]
+    vibration: Vec<String>,
+    /// Random vibration on every accelerometer axis, LOW_HZ:HIGH_HZ:RMS_G.
+    #[arg(long, value_name = "LOW:HIGH:RMS")]
+    random_vibration: Option<String>,
+    /// Pump pulsation on every magnetometer axis, HZ:NT (amplitude in nT);
+    /// repeatable, up to 4.
+    #[arg(long, value_name = "HZ:NT")]
+    pulsation: Vec<String>,
+    /// Random pulsation on every magnetometer axis, LOW_HZ:HIGH_HZ:RMS_NT.
+    #[arg(long, value_name = "LOW:HIGH:RMS")]
+    random_pulsation: Option<String>,
     /// Stop after this many seconds of wall time.
     #[arg(long)]
     max_seconds: Option<f64>,
@@ -79,7 +101,7 @@ struct Args {
 
 /// Fastest simulation, times real time.
 const MAX_SPEED: f64 = 1000.0;
-/// Most samples made up at once after a stall.
+/// Most pipeline samples made up at once after a stall.
 const MAX_CATCH_UP: u32 = 100;
 
 fn parse_orientation(s: &str) -> Result<Orientation<f64>> {
@@ -98,6 +120,73 @@ fn parse_orientation(s: &str) -> Result<Orientation<f64>> {
         }
         _ => bail!("--orientation '{s}': expected inc,azi,hs with inc in 0…180"),
     }
+}
+
+/// `N` numbers separated by colons, for `flag`.
+fn numbers<const N: usize>(flag: &str, s: &str, shape: &str) -> Result<[f64; N]> {
+    let v: Vec<f64> = s
+        .split(':')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("{flag} '{s}': expected {shape}"))?;
+    <[f64; N]>::try_from(v).map_err(|_| anyhow!("{flag} '{s}': expected {shape}"))
+}
+
+/// The disturbances the flags ask for.
+fn disturbance(a: &Args) -> Result<Disturbance> {
+    let mut d = Disturbance::none();
+    d.seed = a.seed;
+    for (flag, list, unit, tones) in [
+        (
+            "--vibration",
+            &a.vibration,
+            "HZ:G",
+            &mut d.accelerometer.tones,
+        ),
+        (
+            "--pulsation",
+            &a.pulsation,
+            "HZ:NT",
+            &mut d.magnetometer.tones,
+        ),
+    ] {
+        for s in list {
+            let [frequency_hz, amplitude] = numbers(flag, s, unit)?;
+            tones
+                .push(Tone {
+                    frequency_hz,
+                    amplitude,
+                })
+                .map_err(|_| {
+                    anyhow!(
+                        "{flag}: at most {} tones",
+                        mwd_probe::sim::vibration::MAX_TONES
+                    )
+                })?;
+        }
+    }
+    for (flag, value, slot) in [
+        (
+            "--random-vibration",
+            &a.random_vibration,
+            &mut d.accelerometer.random,
+        ),
+        (
+            "--random-pulsation",
+            &a.random_pulsation,
+            &mut d.magnetometer.random,
+        ),
+    ] {
+        if let Some(s) = value {
+            let [low_hz, high_hz, rms] = numbers(flag, s, "LOW_HZ:HIGH_HZ:RMS")?;
+            *slot = Some(RandomBand {
+                low_hz,
+                high_hz,
+                rms,
+            });
+        }
+    }
+    Ok(d)
 }
 
 fn run(a: &Args) -> Result<()> {
@@ -138,11 +227,20 @@ fn run(a: &Args) -> Result<()> {
     fe.check_orientations()
         .map_err(|e| anyhow!("{truth_name}: {e}"))?;
     fe.orientation = parse_orientation(&a.orientation)?;
-    let config = ProbeConfig::new(concat!("mwd-probe-sim ", env!("CARGO_PKG_VERSION")), true)
+    let mut config = ProbeConfig::new(concat!("mwd-probe-sim ", env!("CARGO_PKG_VERSION")), true)
         .with_sample_rate(a.rate);
+    if let Some(adc) = a.adc_rate {
+        config = config.with_adc_rate(adc);
+    }
     let mut state = PipelineState::new();
-    let mut server: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, &config)
-        .map_err(|e| anyhow!("--rate {}: {e}", a.rate))?;
+    let mut server: ProbeServer<FIR_CAPACITY> =
+        ProbeServer::new(&mut state, &config).map_err(|e| match a.adc_rate {
+            Some(adc) => anyhow!("--rate {} --adc-rate {adc}: {e}", a.rate),
+            None => anyhow!("--rate {}: {e}", a.rate),
+        })?;
+    let adc_rate = config.adc_rate_hz();
+    fe.set_acquisition(adc_rate, disturbance(a)?)
+        .map_err(|e| anyhow!("--adc-rate {adc_rate}: {e}"))?;
     if let Some(p) = &a.cal {
         let bytes = std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?;
         server
@@ -171,7 +269,9 @@ fn run(a: &Args) -> Result<()> {
             }
         };
     std::io::stdout().flush().ok();
-    let period = Duration::from_secs_f64(1.0 / (a.rate * a.speed));
+    // One conversion per period; the pipeline runs every R of them.
+    let period = Duration::from_secs_f64(1.0 / (adc_rate * a.speed));
+    let max_catch_up = MAX_CATCH_UP.saturating_mul(server.decimation_factor() as u32);
     let start = Instant::now();
     let mut next_sample = start;
     let mut samples: u64 = 0;
@@ -205,7 +305,7 @@ fn run(a: &Args) -> Result<()> {
         {
             if fe.failures() > 0 {
                 eprintln!(
-                    "mwd-probe-sim: {} of {samples} samples could not be simulated and were not sent",
+                    "mwd-probe-sim: {} of {samples} conversions could not be simulated and were not sent",
                     fe.failures()
                 );
             }
@@ -244,7 +344,7 @@ fn run(a: &Args) -> Result<()> {
         let now = Instant::now();
         // A probe that falls behind drops samples rather than catching up for ever
         // (a stalled host must not stop the wall-clock deadline being seen).
-        if now.saturating_duration_since(next_sample) > period * MAX_CATCH_UP {
+        if now.saturating_duration_since(next_sample) > period * max_catch_up {
             next_sample = now;
         }
         while next_sample <= now {
@@ -252,7 +352,7 @@ fn run(a: &Args) -> Result<()> {
             samples += 1;
             match fe.read_sample() {
                 Ok(sample) => {
-                    for msg in server.on_sample(&sample).iter().flatten() {
+                    for msg in server.on_conversion(&sample).iter().flatten() {
                         send(
                             &mut queue,
                             MAX_WIRE_FRAME_LEN,

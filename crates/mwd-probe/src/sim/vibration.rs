@@ -61,7 +61,9 @@ pub struct Disturbance {
 pub enum DisturbanceError {
     /// A frequency outside `0 < f < ADC rate / 2` (above it the ADC's own
     /// digital filter would have removed it; the simulation would fold it).
-    #[error("{triad} {what} {frequency} Hz must lie between 0 and half the ADC rate ({nyquist} Hz)")]
+    #[error(
+        "{triad} {what} {frequency} Hz must lie between 0 and half the ADC rate ({nyquist} Hz)"
+    )]
     Frequency {
         /// `"accelerometer"` or `"magnetometer"`.
         triad: &'static str,
@@ -152,7 +154,8 @@ impl TriadDisturbance {
     /// The disturbance on `axis` at time `t` (s); `key` tells triads apart.
     fn at(&self, seed: u64, key: u64, axis: u64, t: f64) -> f64 {
         use core::f64::consts::TAU;
-        let base = mix(seed ^ key.wrapping_mul(0x9E37_79B9_7F4A_7C15)) ^ axis.wrapping_mul(0xD1B5_4A32_D192_ED03);
+        let base = mix(seed ^ key.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+            ^ axis.wrapping_mul(0xD1B5_4A32_D192_ED03);
         let mut v = 0.0;
         for (i, tone) in self.tones.iter().enumerate() {
             let phase = TAU * unit(base ^ (i as u64).wrapping_mul(0xA24B_AED4_963E_E407));
