@@ -59,10 +59,11 @@ fn the_cascade_equals_scipys_design_and_response() {
                 s["factor"].as_u64().unwrap(),
                 "{adc} SPS stage {i}"
             );
-            assert_eq!(taps.len(), want.len(), "{adc} SPS stage {i}: taps");
-            for (g, w) in taps.iter().zip(&want) {
-                worst_tap = worst_tap.max((g - w).abs());
+            assert_eq!(taps, want.len(), "{adc} SPS stage {i}: taps");
+            for (k, w) in want.iter().enumerate() {
+                worst_tap = worst_tap.max((coeffs.tap(i, k).unwrap() - w).abs());
             }
+            assert_eq!(coeffs.tap(i, taps), None);
         }
         for (f, want) in floats(&c["grid_hz"]).iter().zip(floats(&c["magnitude"])) {
             let got = coeffs.magnitude_response(*f, adc);
@@ -134,7 +135,7 @@ fn streaming_from_rest_equals_scipy_upfirdn() {
                 + 0.2 * (tau * 37.0 * t).sin()
                 + 0.2 * (tau * 113.0 * t + 0.3).sin()
                 + 0.01 * (tau * 0.4 * t).sin();
-            if let Some(y) = state.process(&coeffs, x) {
+            if let Some([y]) = state.process(&coeffs, [x]) {
                 got.push(y);
             }
         }
@@ -160,7 +161,10 @@ fn probe_1000<T: mwd_core::Real>() -> DecimatorCoefficients<T, CAP> {
 #[test]
 fn a_primed_state_reads_a_constant_from_its_first_output_and_settles_after_its_span() {
     let c = probe_1000::<f64>();
-    assert_eq!((c.factor(), c.taps(), c.accumulators()), (50, 128, 20));
+    assert_eq!(
+        (c.factor(), c.taps(), c.accumulators(), c.slots()),
+        (50, 128, 20, 135)
+    );
     // Span 65 + 62·10 = 685 ADC samples: 14 outputs to settle, delay 342 samples.
     assert_eq!(
         (c.span(), c.settle_outputs(), c.delay_samples()),
@@ -169,7 +173,7 @@ fn a_primed_state_reads_a_constant_from_its_first_output_and_settles_after_its_s
     let mut s = DecimatorState::<f64, ACC>::new();
     let mut outputs = 0;
     for i in 0..50 * 20 {
-        let y = s.process(&c, 53_650.0);
+        let y = s.process(&c, [53_650.0]).map(|[y]| y);
         assert_eq!(y.is_some(), i % 50 == 49, "sample {i}");
         if let Some(y) = y {
             outputs += 1;
@@ -184,24 +188,24 @@ fn a_restart_waits_for_the_next_block_and_keeps_the_blocks_in_place() {
     let c = probe_1000::<f64>();
     let mut s = DecimatorState::<f64, ACC>::new();
     for _ in 0..50 * 30 {
-        s.process(&c, 1.0);
+        s.process(&c, [1.0]);
     }
     // Restart 20 samples into a block, at a new level: that block gives nothing,
     // the next is primed with the new level and reads it at once.
     for _ in 0..20 {
-        assert_eq!(s.process(&c, 1.0), None);
+        assert_eq!(s.process(&c, [1.0]).map(|[y]| y), None);
     }
     s.reset();
     assert!(!s.is_settled(&c));
     for i in 20..50 {
         assert_eq!(
-            s.process(&c, 2.0),
+            s.process(&c, [2.0]).map(|[y]| y),
             None,
             "sample {i} of the restarted block"
         );
     }
     for i in 0..50 {
-        let y = s.process(&c, 2.0);
+        let y = s.process(&c, [2.0]).map(|[y]| y);
         assert_eq!(y.is_some(), i == 49);
         if let Some(y) = y {
             assert!((y - 2.0).abs() < 1e-12, "{y}");
@@ -221,9 +225,9 @@ fn f32_follows_f64() {
     for i in 0..50 * 100 {
         let t = i as f64 / 1000.0;
         let x = 0.6 + 0.2 * (2.0 * std::f64::consts::PI * 37.0 * t).sin();
-        let (a, b) = (s32.process(&c32, x as f32), s64.process(&c64, x));
+        let (a, b) = (s32.process(&c32, [x as f32]), s64.process(&c64, [x]));
         assert_eq!(a.is_some(), b.is_some());
-        if let (Some(a), Some(b)) = (a, b) {
+        if let (Some([a]), Some([b])) = (a, b) {
             worst = worst.max((f64::from(a) - b).abs());
         }
     }
@@ -251,29 +255,28 @@ fn the_ratio_must_be_whole_and_the_bands_must_make_sense() {
     s.attenuation_db = 300.0;
     assert!(matches!(s.plan(), Err(E::AttenuationOutOfRange(_))));
     // A cascade too large for its destination is refused, not truncated.
-    let r: Result<DecimatorCoefficients<f32, 100>, _> = p(1000.0).plan().unwrap().coefficients();
-    assert!(
-        matches!(
-            r,
-            Err(E::Coefficients(DecimatorError::TooManyTaps {
-                capacity: 100,
-                ..
-            }))
-        ),
-        "{r:?}"
+    let plan = p(1000.0).plan().unwrap();
+    assert_eq!((plan.taps(), plan.slots()), (128, 135));
+    let r: Result<DecimatorCoefficients<f32, 134>, _> = plan.coefficients();
+    assert_eq!(
+        r,
+        Err(E::Coefficients(DecimatorError::TooManyTaps {
+            needed: 135,
+            capacity: 134,
+        }))
     );
     // 20 Hz in, 20 Hz out: no stages, every input an output.
     let c: DecimatorCoefficients<f64, CAP> = p(20.0).plan().unwrap().coefficients().unwrap();
     assert_eq!((c.stages(), c.factor(), c.settle_outputs()), (0, 1, 1));
     let mut st = DecimatorState::<f64, 1>::new();
-    assert_eq!(st.process(&c, 3.5), Some(3.5));
+    assert_eq!(st.process(&c, [3.5]), Some([3.5]));
 }
 
 #[test]
 fn hand_made_stages_are_checked() {
     let h = [0.25, 0.5, 0.25];
     let nan = [0.25, f64::NAN, 0.25];
-    type C = DecimatorCoefficients<f64, 8>;
+    type C = DecimatorCoefficients<f64, 10>;
     assert_eq!(
         C::new(&[(0, &h[..])]),
         Err(DecimatorError::BadFactor {
@@ -286,11 +289,12 @@ fn hand_made_stages_are_checked() {
         C::new(&[(2, &nan[..])]),
         Err(DecimatorError::NonFiniteTap(0))
     );
+    // Three taps decimating by 2 take 2 × 2 polyphase slots.
     assert_eq!(
         C::new(&[(2, &h[..]), (2, &h[..]), (2, &h[..])]),
         Err(DecimatorError::TooManyTaps {
-            needed: 9,
-            capacity: 8
+            needed: 12,
+            capacity: 10
         })
     );
     assert!(matches!(
@@ -303,7 +307,7 @@ fn hand_made_stages_are_checked() {
     s.clear();
     let ys: Vec<f64> = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
         .iter()
-        .filter_map(|x| s.process(&c, *x))
+        .filter_map(|x| s.process(&c, [*x]).map(|[y]| y))
         .collect();
     assert_eq!(
         ys,
@@ -313,4 +317,19 @@ fn hand_made_stages_are_checked() {
             0.25 * 6.0 + 0.5 * 5.0 + 0.25 * 4.0
         ]
     );
+}
+
+/// Six channels in one state decimate as six single-channel states.
+#[test]
+fn channels_in_one_state_are_independent() {
+    let c = probe_1000::<f32>();
+    let mut six = DecimatorState::<f32, ACC, 6>::new();
+    let mut one: [DecimatorState<f32, ACC>; 6] = Default::default();
+    for i in 0..50 * 40 {
+        let x: [f32; 6] = core::array::from_fn(|k| (k as f32 + 1.0) * (0.01 * i as f32).sin());
+        let a = six.process(&c, x);
+        for (k, s) in one.iter_mut().enumerate() {
+            assert_eq!(a.map(|v| v[k]), s.process(&c, [x[k]]).map(|[y]| y));
+        }
+    }
 }

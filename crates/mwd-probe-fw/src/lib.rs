@@ -12,7 +12,7 @@ pub mod board;
 use cortex_m_semihosting::hprintln;
 use mwd_core::pipeline::PipelineState;
 use mwd_probe::sim::{SimError, SimulatedFrontEnd};
-use mwd_probe::{ConfigError, FirSource, ProbeConfig, FIR_CAPACITY};
+use mwd_probe::{ConfigError, DecimatorSource, FirSource, ProbeConfig, FIR_CAPACITY};
 use static_cell::ConstStaticCell;
 
 /// The sensor-error truth the simulated front end senses through.
@@ -43,6 +43,11 @@ pub fn config() -> ProbeConfig {
         FirSource::Taps {
             sample_rate_hz: fir::SAMPLE_RATE_HZ,
             taps: &fir::FIR_TAPS,
+        },
+        // One conversion per sample (polled at the pipeline rate).
+        DecimatorSource::Taps {
+            adc_rate_hz: fir::SAMPLE_RATE_HZ,
+            stages: &[],
         },
     )
 }

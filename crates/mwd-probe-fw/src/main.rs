@@ -20,8 +20,10 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use mwd_hal::link::{FrameDecoder, MessageWriter, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::FrontEnd;
+use mwd_probe::sim::{SimError, SimulatedFrontEnd};
 use mwd_probe::{ConfigError, ProbeServer, FIR_CAPACITY};
 use mwd_probe_fw::board::{self, stack, systick, txq::TxQueue, uart};
+use static_cell::StaticCell;
 
 /// The transmit queue's size: room for the largest response plus the stream
 /// frames of a few samples (a back-pressured link fills it within a second; after
@@ -40,8 +42,28 @@ fn send(out: &mut MessageWriter, q: &mut Queue, reserve: usize, msg: &impl serde
 /// buffers are off the stack once serving starts (the configuration is built in
 /// here, so the design is still specialized for it at compile time).
 #[inline(never)]
-fn new_server() -> Result<ProbeServer<'static, FIR_CAPACITY>, ConfigError> {
-    ProbeServer::new(mwd_probe_fw::pipeline_state(), &mwd_probe_fw::config())
+fn new_server() -> &'static mut Result<Server, ConfigError> {
+    match SERVER
+        .try_init_with(|| Server::new(mwd_probe_fw::pipeline_state(), &mwd_probe_fw::config()))
+    {
+        Some(s) => s,
+        None => board::exit(false),
+    }
+}
+
+type Server = ProbeServer<'static, FIR_CAPACITY, 1, 1>;
+
+/// The probe and its simulated front end, built where they stay (a `static`):
+/// on the stack each was there twice, as a `Result` and as its value.
+static SERVER: StaticCell<Result<Server, ConfigError>> = StaticCell::new();
+static FRONT_END: StaticCell<Result<SimulatedFrontEnd, SimError>> = StaticCell::new();
+
+#[inline(never)]
+fn new_front_end() -> &'static mut Result<SimulatedFrontEnd, SimError> {
+    match FRONT_END.try_init_with(mwd_probe_fw::front_end) {
+        Some(fe) => fe,
+        None => board::exit(false),
+    }
 }
 
 #[entry]
@@ -61,7 +83,7 @@ fn main() -> ! {
 /// The probe's main loop: serves the link on `uart` and samples the front end at
 /// the configured rate.
 fn serve(mut uart: uart::Uart) -> ! {
-    let mut fe = match mwd_probe_fw::front_end() {
+    let fe = match new_front_end() {
         Ok(fe) => fe,
         Err(_) => {
             hprintln!("mwd-probe-fw: the built-in truth is unusable");
@@ -71,8 +93,7 @@ fn serve(mut uart: uart::Uart) -> ! {
     let ticks_per_sample = systick::ticks_per_sample(mwd_probe_fw::config().sample_rate_hz());
     // Used where it is built (borrowed, not moved out of its `Result`): the move
     // costs 0.8 KB more of this frame (measured).
-    let mut server = new_server();
-    let server = match &mut server {
+    let server = match new_server() {
         Ok(s) => s,
         Err(e) => mwd_probe_fw::refuse_config(e),
     };
@@ -92,7 +113,7 @@ fn serve(mut uart: uart::Uart) -> ! {
             if let Some(Ok(req)) = decoder.feed::<Request>(b) {
                 let calibration =
                     matches!(req, Request::SetCalibration(_) | Request::GetCalibration);
-                let resp = server.handle(req, &mut fe);
+                let resp = server.handle(req, fe);
                 // A response may use the whole queue.
                 send(&mut out, &mut q, 0, &resp);
                 if calibration {

@@ -28,10 +28,10 @@ pub const DEFAULT_SAMPLE_RATE_HZ: f64 = 20.0;
 /// OSR 4096 on an 8.192 MHz clock, 50 conversions per 20 Hz sample.
 pub const DEFAULT_ADC_RATE_HZ: f64 = 1000.0;
 
-/// The decimator's tap capacity on the host (the taps of all stages; every
-/// design from 240 to 4000 SPS fits, 2000 SPS needs the most: 192). Firmware
-/// sizes its own to its design.
-pub const DECIMATOR_TAPS: usize = 192;
+/// The decimator's tap capacity on the host, in polyphase slots (`M·⌈L/M⌉` per
+/// stage; every design from 240 to 4000 SPS fits, 2000 SPS needs the most: 200).
+/// Firmware sizes its own to its design.
+pub const DECIMATOR_TAPS: usize = 200;
 
 /// Partial sums per channel the decimator state holds on the host (1000 SPS
 /// needs 20, 4000 SPS 29).
@@ -253,9 +253,9 @@ impl ProbeConfig {
             #[cfg(feature = "design")]
             DecimatorSource::Design(spec) => {
                 let plan = spec.plan().map_err(ConfigError::DecimatorDesign)?;
-                if plan.taps() > D {
+                if plan.slots() > D {
                     return Err(ConfigError::Decimator(DecimatorError::TooManyTaps {
-                        needed: plan.taps(),
+                        needed: plan.slots(),
                         capacity: D,
                     }));
                 }

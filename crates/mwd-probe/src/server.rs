@@ -35,7 +35,7 @@ pub struct ProbeServer<
     stream: Option<(StreamKind, u16)>,
     seq: u32,
     decimator: DecimatorCoefficients<f32, D>,
-    channels: [DecimatorState<f32, A>; 6],
+    channels: DecimatorState<f32, A, 6>,
     /// Conversions into the current block of `R` (`decimator.factor()`).
     block: u32,
 }
@@ -77,7 +77,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             stream: None,
             seq: 0,
             decimator,
-            channels: [DecimatorState::new(); 6],
+            channels: DecimatorState::new(),
             block: 0,
         })
     }
@@ -86,9 +86,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
     /// decimators at the next block boundary (they then prime themselves).
     fn reset_filters(&mut self) {
         self.pipeline.reset();
-        for c in &mut self.channels {
-            c.reset();
-        }
+        self.channels.reset();
     }
 
     /// The ADC conversions per pipeline sample.
@@ -214,19 +212,9 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         let (g, b) = self
             .pipeline
             .linearize(raw.gravity_counts(), raw.field_counts());
-        let mut out = [0.0_f32; 6];
-        let mut ready = true;
-        for ((state, x), y) in self
+        let out = self
             .channels
-            .iter_mut()
-            .zip([g.x, g.y, g.z, b.x, b.y, b.z])
-            .zip(out.iter_mut())
-        {
-            match state.process(&self.decimator, x) {
-                Some(v) => *y = v,
-                None => ready = false,
-            }
-        }
+            .process(&self.decimator, [g.x, g.y, g.z, b.x, b.y, b.z]);
         self.block += 1;
         if (self.block as usize) < self.decimator.factor() {
             return [None, None];
@@ -234,15 +222,12 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         self.block = 0;
         self.seq = self.seq.wrapping_add(1);
         // A decimator restarting after a reset gives nothing for that block.
-        let out = if ready {
-            let [gx, gy, gz, bx, by, bz] = out;
+        let out = out.and_then(|[gx, gy, gz, bx, by, bz]| {
             self.pipeline.push_linearized(
                 mwd_core::Vec3::new(gx, gy, gz),
                 mwd_core::Vec3::new(bx, by, bz),
             )
-        } else {
-            None
-        };
+        });
         self.stream_messages(raw, out)
     }
 

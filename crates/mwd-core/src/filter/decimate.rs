@@ -10,8 +10,11 @@
 //! sum of the same `L` products.
 //!
 //! As with [`super::FirCoefficients`], coefficients and state are separate types:
-//! one [`DecimatorCoefficients`] serves the six channels, each with its own
-//! [`DecimatorState`]. Output `m` of a stage is `Σ h[k]·x[mM + M − 1 − k]` (it is
+//! one [`DecimatorCoefficients`] serves the six channels, whose partial sums live
+//! in one [`DecimatorState`] of `K` channels (they share the block phases, which
+//! are counted once). The taps are kept in polyphase order (for each phase of the
+//! block, the taps it meets, contiguous), so the per-input loop is a plain
+//! multiply-add over two contiguous rows. Output `m` of a stage is `Σ h[k]·x[mM + M − 1 − k]` (it is
 //! emitted with the last input of its block), so a cascade of total factor `R`
 //! emits output `s` with input `sR + R − 1`: a whole number of blocks since the
 //! first input.
@@ -55,7 +58,9 @@ pub enum DecimatorError {
 struct Stage {
     factor: u16,
     taps: u16,
-    /// Where this stage's taps begin in the packed array.
+    /// Where this stage's `factor × accumulators` polyphase slots begin in the
+    /// packed array: row `r` holds `h[r + jM]`, `j = 0…accumulators − 1` (zero
+    /// past the last tap).
     offset: u16,
     /// Where its partial sums begin in a state's array.
     acc_offset: u16,
@@ -63,7 +68,8 @@ struct Stage {
     accumulators: u16,
 }
 
-/// A cascade's taps, packed, with each stage's factor (shared by every channel).
+/// A cascade's taps, in polyphase order, with each stage's factor (shared by
+/// every channel). `C` counts slots: `M·⌈L/M⌉` per stage (a few more than `L`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DecimatorCoefficients<T, const C: usize> {
     taps: [T; C],
@@ -86,7 +92,13 @@ impl<T: Real, const C: usize> DecimatorCoefficients<T, C> {
         if stages.len() > MAX_DECIMATION_STAGES {
             return Err(DecimatorError::TooManyStages(stages.len()));
         }
-        let needed: usize = stages.iter().map(|(_, t)| t.len()).sum();
+        let needed: usize = stages
+            .iter()
+            .map(|(m, t)| {
+                let m = (*m).max(1);
+                t.len().div_ceil(m) * m
+            })
+            .sum();
         if needed > C || needed > usize::from(u16::MAX) {
             return Err(DecimatorError::TooManyTaps {
                 needed,
@@ -108,9 +120,16 @@ impl<T: Real, const C: usize> DecimatorCoefficients<T, C> {
             if taps.iter().any(|h| !h.is_finite()) {
                 return Err(DecimatorError::NonFiniteTap(i));
             }
-            let accumulators = (taps.len() - 1) / usize::from(f) + 1;
-            if let Some(d) = out.taps.get_mut(offset..offset + taps.len()) {
-                d.copy_from_slice(taps);
+            let m = usize::from(f);
+            let accumulators = taps.len().div_ceil(m);
+            let slots = out
+                .taps
+                .get_mut(offset..offset + m * accumulators)
+                .unwrap_or(&mut []);
+            for (k, h) in taps.iter().enumerate() {
+                if let Some(d) = slots.get_mut((k % m) * accumulators + k / m) {
+                    *d = *h;
+                }
             }
             // Both below `needed ≤ u16::MAX` (checked above), and the partial sums
             // (at most one per tap) too.
@@ -121,7 +140,7 @@ impl<T: Real, const C: usize> DecimatorCoefficients<T, C> {
                 acc_offset: acc_offset as u16,
                 accumulators: accumulators as u16,
             };
-            offset += taps.len();
+            offset += m * accumulators;
             acc_offset += accumulators;
         }
         out.count = stages.len();
@@ -137,13 +156,30 @@ impl<T: Real, const C: usize> DecimatorCoefficients<T, C> {
         self.count
     }
 
-    /// Stage `i`'s factor and taps.
-    pub fn stage(&self, i: usize) -> Option<(usize, &[T])> {
+    /// Stage `i`'s factor and number of taps.
+    pub fn stage(&self, i: usize) -> Option<(usize, usize)> {
         let s = self.active().get(i)?;
-        let taps = self
-            .taps
-            .get(usize::from(s.offset)..usize::from(s.offset) + usize::from(s.taps))?;
-        Some((usize::from(s.factor), taps))
+        Some((usize::from(s.factor), usize::from(s.taps)))
+    }
+
+    /// Tap `k` of stage `i`, `h[k]`.
+    pub fn tap(&self, i: usize, k: usize) -> Option<T> {
+        let s = self.active().get(i)?;
+        if k >= usize::from(s.taps) {
+            return None;
+        }
+        let (m, n) = (usize::from(s.factor), usize::from(s.accumulators));
+        self.taps
+            .get(usize::from(s.offset) + (k % m) * n + k / m)
+            .copied()
+    }
+
+    /// Polyphase slots of all stages (what the capacity `C` must hold).
+    pub fn slots(&self) -> usize {
+        self.active()
+            .iter()
+            .map(|s| usize::from(s.factor) * usize::from(s.accumulators))
+            .sum()
     }
 
     /// The whole cascade's factor `R` (inputs per output).
@@ -187,14 +223,39 @@ impl<T: Real, const C: usize> DecimatorCoefficients<T, C> {
     /// `⌈span / R⌉` (the priming transient, which the pipeline's `settled` waits
     /// out).
     pub fn settle_outputs(&self) -> usize {
-        self.span().div_ceil(self.factor())
+        self.span().div_ceil(self.factor().max(1))
     }
 }
 
-/// One channel's partial sums and block phases.
+/// `a[k] += h·x[k]`, written out for six channels (a probe's), which keeps the
+/// inputs in registers and loads each tap once even at `opt-level = "s"`.
+#[inline(always)]
+fn mac<T: Real, const K: usize>(a: &mut [T; K], h: T, x: &[T; K]) {
+    if let (Some(a6), Some(x6)) = (a.first_chunk_mut::<6>(), x.first_chunk::<6>()) {
+        let [a0, a1, a2, a3, a4, a5] = a6;
+        let [x0, x1, x2, x3, x4, x5] = *x6;
+        *a0 = *a0 + h * x0;
+        *a1 = *a1 + h * x1;
+        *a2 = *a2 + h * x2;
+        *a3 = *a3 + h * x3;
+        *a4 = *a4 + h * x4;
+        *a5 = *a5 + h * x5;
+        if K == 6 {
+            return;
+        }
+    }
+    let skip = if K >= 6 { 6 } else { 0 };
+    for (a, x) in a.iter_mut().zip(x).skip(skip) {
+        *a = *a + h * *x;
+    }
+}
+
+/// The partial sums of `K` channels and their shared block phases.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DecimatorState<T, const A: usize> {
-    acc: [T; A],
+pub struct DecimatorState<T, const A: usize, const K: usize = 1> {
+    /// Partial sum `j` of every channel side by side: one tap, loaded once,
+    /// meets the `K` channels' inputs.
+    acc: [[T; K]; A],
     phase: [u16; MAX_DECIMATION_STAGES],
     /// False until the first block start after [`Self::new`] or [`Self::reset`],
     /// where the state is primed with that input (all zero bits when new).
@@ -202,17 +263,17 @@ pub struct DecimatorState<T, const A: usize> {
     outputs: u32,
 }
 
-impl<T: Real, const A: usize> Default for DecimatorState<T, A> {
+impl<T: Real, const A: usize, const K: usize> Default for DecimatorState<T, A, K> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<T: Real, const A: usize> DecimatorState<T, A> {
+impl<T: Real, const A: usize, const K: usize> DecimatorState<T, A, K> {
     /// A state that will prime itself with its first input.
     pub const fn new() -> Self {
         Self {
-            acc: [T::ZERO; A],
+            acc: [[T::ZERO; K]; A],
             phase: [0; MAX_DECIMATION_STAGES],
             running: false,
             outputs: 0,
@@ -230,7 +291,7 @@ impl<T: Real, const A: usize> DecimatorState<T, A> {
     /// Zero history, running from now: the response of a filter at rest (for
     /// comparison with a reference implementation).
     pub fn clear(&mut self) {
-        self.acc = [T::zero(); A];
+        self.acc = [[T::zero(); K]; A];
         self.phase = [0; MAX_DECIMATION_STAGES];
         self.running = true;
         self.outputs = 0;
@@ -247,36 +308,37 @@ impl<T: Real, const A: usize> DecimatorState<T, A> {
         self.outputs
     }
 
-    fn at_block_start(&self, c: &[Stage]) -> bool {
-        self.phase.iter().take(c.len()).all(|p| *p == 0)
-    }
-
     /// Fills the partial sums as if `x` had been every input so far (at a block
     /// start): output `m + j` has had `x·Σ_{k ≥ (j+1)M} h[k]`.
-    fn prime<const C: usize>(&mut self, c: &DecimatorCoefficients<T, C>, x: T) {
-        for s in c.active() {
+    fn prime<const C: usize>(&mut self, c: &DecimatorCoefficients<T, C>, x: &[T; K]) {
+        for (i, s) in c.active().iter().enumerate() {
             let m = usize::from(s.factor);
-            let (o, n) = (usize::from(s.offset), usize::from(s.taps));
-            let taps = c.taps.get(o..o + n).unwrap_or(&[]);
-            let a0 = usize::from(s.acc_offset);
-            let accs = self
-                .acc
-                .get_mut(a0..a0 + usize::from(s.accumulators))
-                .unwrap_or(&mut []);
-            for (j, a) in accs.iter_mut().enumerate() {
-                let tail = taps.get((j + 1) * m..).unwrap_or(&[]);
-                *a = x * tail.iter().fold(T::zero(), |s, h| s + *h);
+            let (a0, n) = (usize::from(s.acc_offset), usize::from(s.accumulators));
+            for j in 0..n {
+                let tail = ((j + 1) * m..usize::from(s.taps))
+                    .filter_map(|k| c.tap(i, k))
+                    .fold(T::zero(), |a, h| a + h);
+                if let Some(a) = self.acc.get_mut(a0 + j) {
+                    for (a, v) in a.iter_mut().zip(x) {
+                        *a = *v * tail;
+                    }
+                }
             }
         }
     }
 
-    /// Takes one input; returns an output at the end of each block of `R` inputs
-    /// (`None` otherwise, and for the block in progress at a restart).
+    /// Takes one input per channel; returns one output per channel at the end of
+    /// each block of `R` inputs (`None` otherwise, and for the block in progress
+    /// at a restart).
     #[inline]
-    pub fn process<const C: usize>(&mut self, c: &DecimatorCoefficients<T, C>, x: T) -> Option<T> {
+    pub fn process<const C: usize>(
+        &mut self,
+        c: &DecimatorCoefficients<T, C>,
+        x: [T; K],
+    ) -> Option<[T; K]> {
         let stages = c.active();
-        if !self.running && self.at_block_start(stages) {
-            self.prime(c, x);
+        if !self.running && self.phase.iter().take(stages.len()).all(|p| *p == 0) {
+            self.prime(c, &x);
             self.running = true;
             self.outputs = 0;
         }
@@ -284,16 +346,14 @@ impl<T: Real, const A: usize> DecimatorState<T, A> {
         for (s, phase) in stages.iter().zip(self.phase.iter_mut()) {
             let m = usize::from(s.factor);
             let p = usize::from(*phase);
-            let a0 = usize::from(s.acc_offset);
-            let n = usize::from(s.accumulators);
-            let accs = self.acc.get_mut(a0..a0 + n).unwrap_or(&mut []);
+            let (a0, n) = (usize::from(s.acc_offset), usize::from(s.accumulators));
             if self.running {
-                // This input is tap `r + jM` of the output `j` blocks ahead.
-                let r = m - 1 - p;
-                let o = usize::from(s.offset);
-                let taps = c.taps.get(o + r..o + usize::from(s.taps)).unwrap_or(&[]);
-                for (a, h) in accs.iter_mut().zip(taps.iter().step_by(m)) {
-                    *a = *a + *h * v;
+                // This input is tap `r + jM` of the output `j` blocks ahead: row r.
+                let row = usize::from(s.offset) + (m - 1 - p) * n;
+                let row = c.taps.get(row..row + n).unwrap_or(&[]);
+                let accs = self.acc.get_mut(a0..a0 + n).unwrap_or(&mut []);
+                for (a, h) in accs.iter_mut().zip(row) {
+                    mac(a, *h, &v);
                 }
             }
             if p + 1 < m {
@@ -302,10 +362,17 @@ impl<T: Real, const A: usize> DecimatorState<T, A> {
             }
             *phase = 0;
             // The oldest sum is complete: hand it on, shift the others down.
-            v = accs.first().copied().unwrap_or(v);
-            accs.copy_within(1.., 0);
-            if let Some(last) = accs.last_mut() {
-                *last = T::zero();
+            let accs = self.acc.get_mut(a0..a0 + n).unwrap_or(&mut []);
+            let mut prev: Option<&mut [T; K]> = None;
+            for a in accs.iter_mut() {
+                match prev {
+                    Some(p) => *p = *a,
+                    None => v = *a,
+                }
+                prev = Some(a);
+            }
+            if let Some(p) = prev {
+                *p = [T::zero(); K];
             }
         }
         if !self.running {

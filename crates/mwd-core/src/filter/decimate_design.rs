@@ -287,6 +287,15 @@ impl DecimatorPlan {
             .sum()
     }
 
+    /// Polyphase slots of all stages (`M·⌈L/M⌉` each): the capacity a
+    /// [`DecimatorCoefficients`] needs.
+    pub fn slots(&self) -> usize {
+        (0..self.count)
+            .filter_map(|i| self.stage(i))
+            .map(|(m, p)| p.taps.div_ceil(m) * m)
+            .sum()
+    }
+
     /// Group delay, seconds: `Σ (Lᵢ − 1)/2` at each stage's input rate.
     pub fn delay_seconds(&self) -> f64 {
         (0..self.count)
@@ -309,7 +318,7 @@ impl DecimatorPlan {
             let room = buf.get_mut(offset..).unwrap_or(&mut []);
             let t = p.taps_into(room).map_err(|_| {
                 DecimatorDesignError::Coefficients(DecimatorError::TooManyTaps {
-                    needed: self.taps(),
+                    needed: self.slots(),
                     capacity: C,
                 })
             })?;
@@ -335,10 +344,11 @@ impl<T: crate::Real, const C: usize> DecimatorCoefficients<T, C> {
             if let Some((m, taps)) = self.stage(i) {
                 let w = 2.0 * PI * f / fs;
                 let (mut re, mut im) = (0.0, 0.0);
-                for (k, t) in taps.iter().enumerate() {
+                for k in 0..taps {
+                    let t = self.tap(i, k).unwrap_or(T::zero()).to_f64_lossless();
                     let (s, c) = libm::sincos(w * k as f64);
-                    re += t.to_f64_lossless() * c;
-                    im -= t.to_f64_lossless() * s;
+                    re += t * c;
+                    im -= t * s;
                 }
                 h *= libm::sqrt(re * re + im * im);
                 fs /= m as f64;

@@ -111,7 +111,7 @@ fn measure(
     });
     // The whole sample as the serving image runs it, on a calibrated probe
     // (correction and limit filters on) streaming surveys.
-    let mut server = ProbeServer::new(state, config).ok()?;
+    let mut server: ProbeServer<'_, FIR_CAPACITY, 1, 1> = ProbeServer::new(state, config).ok()?;
     server.load_calibration(TRUTH_BLOB).ok()?;
     let _ = server.handle(
         Request::StartStream {
@@ -154,7 +154,7 @@ fn measure(
 /// image's own figure, which `measure.sh` reads from a real upload.
 #[inline(never)]
 fn exercise_protocol(state: &mut PipelineState<f32, TAPS>, config: &ProbeConfig) -> Option<()> {
-    let mut server = ProbeServer::new(state, config).ok()?;
+    let mut server: ProbeServer<'_, FIR_CAPACITY, 1, 1> = ProbeServer::new(state, config).ok()?;
     let mut dec = FrameDecoder::new();
     let mut f = [0u8; MAX_FRAME_LEN];
     let mut blob = BlobBytes::new();
