@@ -9,8 +9,8 @@
 
 use core::f64::consts::PI;
 use mwd_core::filter::{
-    magnitude_response, DesignError, FirCoefficients, FirSpec, FirState, LimitConfig, Window,
-    WindowFamily,
+    magnitude_response, DesignError, FirCoefficients, FirHistories, FirSpec, FirState, LimitConfig,
+    Window, WindowFamily,
 };
 use mwd_core::pipeline::ChannelFilter;
 
@@ -462,6 +462,44 @@ fn streaming_fir_equals_direct_convolution() {
     assert!(worst64 <= 1e-14, "f64: {worst64}");
     eprintln!("streaming vs direct convolution: f32 {worst32:.1e}, f64 {worst64:.1e}");
     assert_eq!(c64.delay(), 55);
+}
+
+/// Six channels' histories in 7N samples give each channel the direct
+/// convolution, independently, for the paper's taps, asymmetric taps and tiny
+/// filters (whose runs have no room to spare), across many block moves.
+#[test]
+fn shared_histories_equal_direct_convolution_per_channel() {
+    fn check<const N: usize>(h: &[f64]) {
+        let mut rng = XorShift(0x9E37_79B9_7F4A_7C15 ^ h.len() as u64);
+        let x: Vec<[f64; 6]> = (0..5 * N + 41)
+            .map(|_| core::array::from_fn(|_| rng.next() * 2.0 - 1.0))
+            .collect();
+        let c = FirCoefficients::<f64, N>::new(h).unwrap();
+        let mut hist = FirHistories::<f64, N>::new();
+        let mut worst = 0.0_f64;
+        let mut wants = Vec::new();
+        for ch in 0..6 {
+            let xs: Vec<f64> = x.iter().map(|v| v[ch]).collect();
+            let mut want = vec![0.0; xs.len()];
+            direct_convolution(h, &xs, &mut want);
+            wants.push(want);
+        }
+        for (k, v) in x.iter().enumerate() {
+            for ch in 0..6 {
+                let y = hist.process(ch, &c, v[ch]);
+                worst = worst.max((y - wants[ch][k]).abs());
+            }
+        }
+        assert!(worst <= 1e-14, "N {N}, {} taps: {worst}", h.len());
+        assert_eq!(hist.process(6, &c, 1.0), 0.0);
+    }
+    let paper = taps_of(paper());
+    check::<111>(&paper);
+    check::<128>(&paper);
+    check::<7>(&[0.1, 0.2, 0.3, 0.4, 0.3, 0.2, 0.1]);
+    check::<5>(&[0.5, -0.25, 1.0, 0.125, 2.0]);
+    check::<2>(&[0.5, 0.25]);
+    check::<1>(&[0.75]);
 }
 
 /// The paper's field-data check: DC + a low-frequency data signal + high-frequency

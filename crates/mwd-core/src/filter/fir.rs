@@ -330,3 +330,140 @@ impl<T: Real, const N: usize> FirState<T, N> {
         }
     }
 }
+
+/// Channels a [`FirHistories`] holds: a probe's six.
+pub const HISTORY_CHANNELS: usize = 6;
+
+/// The FIR histories of six channels in `7N` samples instead of six
+/// [`FirState`]s' `12N`: each channel has a run of `L = ⌊7N/6⌋` samples whose
+/// last `N` are its window, contiguous; a new sample is appended, and when the
+/// run is full its newest `N − 1` samples move to the front (once every
+/// `L − N + 1` samples: every 19 for the paper's 111 taps). The window is then
+/// filtered exactly as [`FirState`] filters its own, with the symmetric fold.
+/// Empty state is all zero bits (a `static` costs no flash).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FirHistories<T, const N: usize> {
+    buf: [[T; N]; HISTORY_CHANNELS + 1],
+    /// Per channel: samples appended beyond its first window (`end − N`).
+    filled: [usize; HISTORY_CHANNELS],
+}
+
+impl<T: Real, const N: usize> Default for FirHistories<T, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: Real, const N: usize> FirHistories<T, N> {
+    /// Each channel's run of samples.
+    const RUN: usize = N * (HISTORY_CHANNELS + 1) / HISTORY_CHANNELS;
+
+    /// Empty (all-zero) histories.
+    #[inline(always)]
+    pub const fn new() -> Self {
+        Self {
+            buf: [[T::ZERO; N]; HISTORY_CHANNELS + 1],
+            filled: [0; HISTORY_CHANNELS],
+        }
+    }
+
+    fn run(&mut self, channel: usize) -> &mut [T] {
+        let l = Self::RUN;
+        self.buf
+            .as_flattened_mut()
+            .get_mut(channel * l..channel * l + l)
+            .unwrap_or(&mut [])
+    }
+
+    /// Zeroes `channel`'s history.
+    pub fn reset(&mut self, channel: usize) {
+        self.run(channel).fill(T::zero());
+        self.set(channel, 0);
+    }
+
+    /// Fills `channel`'s history with `x`, as if `x` had been its input forever
+    /// (the caller counts real samples: the pipeline, which feeds all six at
+    /// once, counts its samples once).
+    pub fn prime(&mut self, channel: usize, x: T) {
+        self.run(channel).fill(x);
+        self.set(channel, 0);
+    }
+
+    fn set(&mut self, channel: usize, filled: usize) {
+        if let Some(f) = self.filled.get_mut(channel) {
+            *f = filled;
+        }
+    }
+
+    /// Filters one sample of `channel` (0…5; another channel gives 0).
+    #[inline]
+    pub fn process(&mut self, channel: usize, c: &FirCoefficients<T, N>, x: T) -> T {
+        let l = Self::RUN;
+        let (Some(run), Some(filled)) = (
+            self.buf
+                .as_flattened_mut()
+                .get_mut(channel * l..channel * l + l),
+            self.filled.get_mut(channel),
+        ) else {
+            return T::zero();
+        };
+        Self::step(run, filled, c, x)
+    }
+
+    /// Filters one sample of each channel.
+    #[inline(always)]
+    pub fn process_all(
+        &mut self,
+        c: &FirCoefficients<T, N>,
+        x: [T; HISTORY_CHANNELS],
+    ) -> [T; HISTORY_CHANNELS] {
+        let mut y = x;
+        let runs = self
+            .buf
+            .as_flattened_mut()
+            .chunks_exact_mut(Self::RUN.max(1));
+        for (((run, filled), x), y) in runs.zip(self.filled.iter_mut()).zip(x).zip(y.iter_mut()) {
+            *y = Self::step(run, filled, c, x);
+        }
+        y
+    }
+
+    /// One sample into one channel's run.
+    #[inline(always)]
+    fn step(run: &mut [T], filled: &mut usize, c: &FirCoefficients<T, N>, x: T) -> T {
+        let l = Self::RUN;
+        let mut end = N + *filled;
+        if end >= l && run.len() == l && N > 0 {
+            // Full: the newest N − 1 samples to the front, `B = L − N + 1` at a
+            // time, front to back, so that no copy overlaps its source (B = 1 for
+            // N < 6, whose run is the window itself).
+            let step = l + 1 - N;
+            let mut to = 0;
+            while to + 1 < N {
+                let n = step.min(N - 1 - to);
+                if let Some((dst, src)) = run
+                    .get_mut(to..to + step + n)
+                    .and_then(|r| r.split_at_mut_checked(step))
+                {
+                    if let (Some(d), Some(s)) = (dst.get_mut(..n), src.get(..n)) {
+                        d.copy_from_slice(s);
+                    }
+                }
+                to += n;
+            }
+            end = N - 1;
+        }
+        if let Some(s) = run.get_mut(end) {
+            *s = x;
+        }
+        end += 1;
+        // The window as an array: its length is known where it is filtered.
+        let start = end.saturating_sub(N);
+        *filled = start;
+        match run.get(start..).and_then(|w| w.first_chunk::<N>()) {
+            Some(window) if c.symmetric => dot_symmetric(&c.reversed, window),
+            Some(window) => dot(&c.reversed, window),
+            None => T::zero(),
+        }
+    }
+}

@@ -27,7 +27,7 @@ pub use design::{
     magnitude_response, BandEdges, DesignError, FirPlan, FirSpec, WindowFamily, MAX_DESIGN_TAPS,
     MAX_KAISER_BETA,
 };
-pub use fir::{FirCoefficients, FirState, TooManyTaps};
+pub use fir::{FirCoefficients, FirHistories, FirState, TooManyTaps, HISTORY_CHANNELS};
 pub use limit::{LimitConfig, LimitConfigError, LimitFilter, LimitOutcome};
 #[cfg(feature = "design")]
 pub use window::{kaiser_attenuation, kaiser_beta, Window};

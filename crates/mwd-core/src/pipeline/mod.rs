@@ -123,8 +123,9 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
     pub fn reset(&mut self) {
         // In place, one channel at a time: a whole new array would be a
         // several-kilobyte temporary on a small stack.
-        for c in &mut self.state.channels {
-            c.reset();
+        for (i, l) in self.state.limits.iter_mut().enumerate() {
+            *l = crate::filter::LimitFilter::new();
+            self.state.fir.reset(i);
         }
         self.pushed = 0;
     }
@@ -164,9 +165,9 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
         let mut held = 0u8;
         let mut complete = true;
         let inputs = [gx, gy, gz, bx, by, bz];
-        for (i, ((ch, x), y)) in self
+        for (i, ((lf, x), y)) in self
             .state
-            .channels
+            .limits
             .iter_mut()
             .zip(inputs)
             .zip(out.iter_mut())
@@ -177,8 +178,15 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
             } else {
                 &self.magnetometer_limit
             };
-            match ch.process(limit, &self.fir, x) {
-                Some((v, outcome)) => {
+            // The limit filter; the FIR is primed with the channel's first
+            // accepted sample (as `ChannelFilter` does).
+            let first = lf.last().is_none();
+            let (v, outcome) = lf.process(limit, x);
+            match v {
+                Some(v) => {
+                    if first {
+                        self.state.fir.prime(i, v);
+                    }
                     *y = v;
                     if outcome == LimitOutcome::Held {
                         held |= 1 << i;
@@ -191,12 +199,12 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
             return None;
         }
         self.pushed = self.pushed.saturating_add(1);
-        let [gx, gy, gz, bx, by, bz] = out;
+        let [gx, gy, gz, bx, by, bz] = self.state.fir.process_all(&self.fir, out);
         Some(PipelineOutput {
             gravity: self.correction.accelerometer.align(Vec3::new(gx, gy, gz)),
             field: self.correction.magnetometer.align(Vec3::new(bx, by, bz)),
-            settled: self.state.channels.iter().all(ChannelFilter::is_settled)
-                && self.pushed as usize >= self.input_settling as usize + N,
+            // Every channel's FIR has had each of these samples since its reset.
+            settled: self.pushed as usize >= self.input_settling as usize + N,
             held,
         })
     }

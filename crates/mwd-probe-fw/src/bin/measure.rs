@@ -11,7 +11,7 @@
 use core::hint::black_box;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
-use mwd_core::filter::{FirState, LimitFilter};
+use mwd_core::filter::{FirHistories, LimitFilter};
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{ProbeCorrection, ProbeModel, Qc, ReferenceField, Survey, Vec3};
 use mwd_hal::link::{encode_frame, BlobBytes, FrameDecoder, Request, StreamKind, MAX_FRAME_LEN};
@@ -39,9 +39,8 @@ fn measure(
     let raw = fe.read_sample().ok()?;
     let (g_raw, b_raw): (Vec3<f32>, Vec3<f32>) = (raw.gravity_counts(), raw.field_counts());
     let mut limits = [LimitFilter::<f32>::new(); 6];
-    // One history for the six channels' inputs: the same work as six, without
-    // 5.3 KB more stack.
-    let mut fir_state = FirState::<f32, TAPS>::new();
+    // The six channels' histories, as the pipeline keeps them.
+    let mut fir_state = FirHistories::<f32, TAPS>::new();
     let reference =
         ReferenceField::new(1.0_f32, Some(FIELD.b_total as f32), Some(FIELD.dip as f32)).ok()?;
     let qc_limits = config.qc_limits;
@@ -69,9 +68,7 @@ fn measure(
     let mut y = [0.0_f32; 6];
     let t_fir = ticks(|| {
         for _ in 0..REPS {
-            for (x, o) in ch.into_iter().zip(y.iter_mut()) {
-                *o = black_box(fir_state.process(&fir, black_box(x)));
-            }
+            y = black_box(fir_state.process_all(&fir, black_box(ch)));
         }
     });
     // The aligned outputs of settled filters on a constant input: what the survey

@@ -149,6 +149,10 @@ impl SimulatedFrontEnd {
         disturbance: Disturbance,
     ) -> Result<(), DisturbanceError> {
         disturbance.check(adc_rate_hz)?;
+        #[cfg(not(feature = "disturbance"))]
+        if !disturbance.is_none() {
+            return Err(DisturbanceError::NotBuiltIn);
+        }
         self.adc_rate_hz = adc_rate_hz;
         self.disturbance = disturbance;
         Ok(())
@@ -195,7 +199,9 @@ impl SimulatedFrontEnd {
     /// One noisy sample at the current orientation, in the truth's raw units; an
     /// error (and one more [`Self::failures`]) when the truth cannot produce it.
     pub fn sample_raw(&mut self) -> Result<(Vec3<f64>, Vec3<f64>), SimError> {
+        #[allow(unused_mut)]
         let (mut g, mut b) = ideal_vectors(self.orientation, self.field);
+        #[cfg(feature = "disturbance")]
         if !self.disturbance.is_none() {
             let t = self.conversions as f64 / self.adc_rate_hz;
             let ([ax, ay, az], [mx, my, mz]) = self.disturbance.at(t);

@@ -84,6 +84,10 @@ pub enum DisturbanceError {
         /// The value.
         value: f64,
     },
+    /// This build has no disturbance simulation (`mwd-probe` without its
+    /// `disturbance` feature).
+    #[error("this build simulates no vibration or pulsation (feature `disturbance`)")]
+    NotBuiltIn,
     /// A random band whose edges are not increasing.
     #[error("{triad} random band: low edge {low} Hz must be below the high edge {high} Hz")]
     Band {
@@ -96,6 +100,7 @@ pub enum DisturbanceError {
     },
 }
 
+#[cfg(feature = "disturbance")]
 fn mix(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -103,6 +108,7 @@ fn mix(mut z: u64) -> u64 {
 }
 
 /// Uniform in [0, 1) from a key.
+#[cfg(feature = "disturbance")]
 fn unit(key: u64) -> f64 {
     (mix(key) >> 11) as f64 / (1u64 << 53) as f64
 }
@@ -152,6 +158,7 @@ impl TriadDisturbance {
     }
 
     /// The disturbance on `axis` at time `t` (s); `key` tells triads apart.
+    #[cfg(feature = "disturbance")]
     fn at(&self, seed: u64, key: u64, axis: u64, t: f64) -> f64 {
         use core::f64::consts::TAU;
         let base = mix(seed ^ key.wrapping_mul(0x9E37_79B9_7F4A_7C15))
@@ -195,6 +202,7 @@ impl Disturbance {
     }
 
     /// The disturbance added to gravity (g) and field (nT) at time `t`, s.
+    #[cfg(feature = "disturbance")]
     pub fn at(&self, t: f64) -> ([f64; 3], [f64; 3]) {
         let a = &self.accelerometer;
         let m = &self.magnetometer;
