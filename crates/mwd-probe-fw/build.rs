@@ -64,7 +64,40 @@ fn main() {
         taps.len()
     );
     std::fs::write(out.join("fir.rs"), src).unwrap_or_default();
+    // The anti-alias decimator from the ADC's rate to the probe's, designed the
+    // same way (mwd-core's Kaiser designer), as f32 taps per stage.
+    let plan = mwd_core::filter::DecimatorSpec::probe(ADC_RATE_HZ)
+        .plan()
+        .unwrap_or_else(|e| panic!("decimator design: {e}"));
+    let coefficients: mwd_core::filter::DecimatorCoefficients<f32, 2048> = plan
+        .coefficients()
+        .unwrap_or_else(|e| panic!("decimator design: {e}"));
+    let mut src = format!(
+        "/// The ADC's data rate, SPS (DRDY pulses per second).\npub const ADC_RATE_HZ: f64 = {ADC_RATE_HZ:?};\n/// Polyphase slots of all decimator stages.\npub const DECIMATOR_TAPS: usize = {};\n/// Partial sums per channel.\npub const DECIMATOR_ACCUMULATORS: usize = {};\n",
+        coefficients.slots(),
+        coefficients.accumulators()
+    );
+    let mut stages = String::new();
+    for i in 0..coefficients.stages() {
+        let Some((m, n)) = coefficients.stage(i) else {
+            continue;
+        };
+        let taps: Vec<f32> = (0..n).filter_map(|k| coefficients.tap(i, k)).collect();
+        src += &format!(
+            "/// Decimator stage {i}: {n} taps, decimating by {m}.\npub const DECIMATOR_STAGE_{i}: [f32; {n}] = {taps:?};\n"
+        );
+        stages += &format!("({m}, &DECIMATOR_STAGE_{i}), ");
+    }
+    src += &format!(
+        "/// The decimator's stages, ADC side first: (factor, taps).\npub const DECIMATOR_STAGES: [(usize, &[f32]); {}] = [{stages}];\n",
+        coefficients.stages()
+    );
+    std::fs::write(out.join("decimator.rs"), src).unwrap_or_default();
 }
+
+/// The ADC's data rate: 50 conversions per 20 Hz sample (an ADS131M06 at OSR
+/// 4096 on an 8.192 MHz clock).
+const ADC_RATE_HZ: f64 = 1000.0;
 
 /// The probe's sampling rate (one sample per 50 ms).
 const SAMPLE_RATE_HZ: f64 = 20.0;

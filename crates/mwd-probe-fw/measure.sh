@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Firmware figures, deterministic, against the targets of issue 6. Exits non-zero
-# when a target is missed (CI runs it).
+# Firmware figures, deterministic, against the targets of issues 6 and 17. Exits
+# non-zero when a target is missed (CI runs it).
 #
 #   bash crates/mwd-probe-fw/measure.sh
 #
@@ -17,7 +17,10 @@
 #   server and framing code, timed stage by stage with SysTick under
 #   `-icount shift=6` (virtual time 2^6 ns per instruction; SysTick counts the
 #   25 MHz core clock, so instructions = ticks · 40 / 2^6). Its instruction counts
-#   are the figures checked (the serving image carries no timing code).
+#   are the figures checked (the serving image carries no timing code): per
+#   stage, per ADC conversion (linearize and decimate, every one at 1000 SPS),
+#   per 20 Hz sample (what runs at a block's end), and the CPU load they make at
+#   25 MHz.
 #
 # Needs qemu-system-arm, python3 and the llvm-tools rustup component
 # (llvm-size/llvm-nm/llvm-objdump).
@@ -65,6 +68,10 @@ for l in lines:
     m = re.match(r"measure stage=(\w+) ticks=(\d+)", l)
     if m:
         stage[m.group(1)] = per(int(m.group(2)))
+adc = [re.search(r"conversions=(\d+) ticks=(\d+) factor=(\d+)", l) for l in lines if l.startswith("measure adc")]
+adc = adc[0] if adc else None
+conversion = int(adc.group(2)) * 40 / 2**shift / int(adc.group(1)) if adc else 0
+factor = int(adc.group(3)) if adc else 0
 serving = os.environ["SERVING"].splitlines()
 stacks = [int(m.group(1)) for l in serving for m in [re.match(r"serving stack_high_water_bytes=(\d+)", l)] if m]
 size = {}
@@ -77,7 +84,14 @@ for k, v in stage.items():
     extra = f"   ({v / (6 * taps):.2f} per tap per channel, 6 x {taps} taps)" if k == "fir" else ""
     label = {"sample": "sample (all)", "frame": "frame"}.get(k, k)
     print(f"  {label:<13} {v:8.0f}{extra}")
-print("  (sample = what the serving image runs per sample: linearize, limit, FIR, align, survey, QC, frame)")
+print("  (sample = what the serving image runs at each 20 Hz block end: limit, FIR, align, survey, QC, frame)")
+sample = stage.get("sample", 0)
+adc_rate = factor * 20
+block = conversion * factor + sample
+load = block * 20 / 25e6 * 100
+print(f"  per ADC sample (every conversion: linearize, decimate; {adc_rate} SPS): {conversion:.0f}")
+print(f"  per 20 Hz output (its {factor} conversions and its sample): {block:.0f}")
+print(f"  CPU load at {adc_rate} SPS on a 25 MHz Cortex-M4F: {load:.2f} % (an instruction a cycle: a floor)")
 for l in lines:
     if "stack_high_water" in l:
         print("  " + l + "  [harness, not a target]")
@@ -93,10 +107,11 @@ stack = max(stacks) if stacks else 0
 ram = size.get(".data", 0) + size.get(".bss", 0) + stack
 callers = os.environ["CALLERS"].strip()
 fir = stage.get("fir", 0) / (6 * taps)
-sample = stage.get("sample", 0)
 checks = [
     ("FIR per tap per channel (harness)", f"{fir:.2f}", 0 < fir <= 4.0, "<= 4"),
-    ("whole sample, instructions (harness)", f"{sample:.0f}", 0 < sample <= 5000, "<= 5000"),
+    ("whole 20 Hz sample, instructions (harness)", f"{sample:.0f}", 0 < sample <= 5000, "<= 5000"),
+    ("per ADC sample, instructions (harness)", f"{conversion:.0f}", 0 < conversion <= 1000, "<= 1000"),
+    ("CPU load at the ADC rate, % of 25 MHz (harness)", f"{load:.2f}", 0 < load <= 10, "<= 10"),
     ("flash, bytes (serving image)", f"{flash} ({flash / 1024:.1f} KiB)", flash <= 48 * 1024, "<= 48 KiB"),
     ("RAM, bytes (serving image: .data + .bss + stack high-water)", f"{ram} ({ram / 1024:.1f} KiB)", 0 < stack and ram <= 16 * 1024, "<= 16 KiB"),
     ("panic path (serving image)", "none" if not callers else "present", not callers, "none"),

@@ -2,7 +2,8 @@
 //! probe's built-in sensor-error truth ([`truth`]), the probe's configuration
 //! and its filter state.
 //!
-//! - `src/main.rs`, the **serving image** (`mwd-probe-fw`): the probe on UART0.
+//! - `src/main.rs`, the **serving image** (`mwd-probe-fw`): the probe on UART0,
+//!   reading one ADC conversion per DRDY pulse (TIMER0 stands in for DRDY).
 //! - `src/bin/measure.rs`, the **measurement harness** (`measure`): SysTick ticks
 //!   of each pipeline stage, for `measure.sh`, then exits.
 #![no_std]
@@ -12,7 +13,7 @@ pub mod board;
 use cortex_m_semihosting::hprintln;
 use mwd_core::pipeline::PipelineState;
 use mwd_probe::sim::{SimError, SimulatedFrontEnd};
-use mwd_probe::{ConfigError, DecimatorSource, FirSource, ProbeConfig, FIR_CAPACITY};
+use mwd_probe::{ConfigError, DecimatorSource, FirSource, ProbeConfig, ProbeServer, FIR_CAPACITY};
 use static_cell::ConstStaticCell;
 
 /// The sensor-error truth the simulated front end senses through.
@@ -34,6 +35,24 @@ pub mod fir {
     include!(concat!(env!("OUT_DIR"), "/fir.rs"));
 }
 
+/// The anti-alias decimator, designed at build time by build.rs with mwd-core's
+/// designer, for the ADC's rate.
+pub mod decimator {
+    include!(concat!(env!("OUT_DIR"), "/decimator.rs"));
+}
+
+/// The probe as both images run it on filter state borrowed for `'s`: the
+/// paper's FIR behind a decimator sized exactly to its build-time design.
+pub type ServerOn<'s> = ProbeServer<
+    's,
+    FIR_CAPACITY,
+    { decimator::DECIMATOR_TAPS },
+    { decimator::DECIMATOR_ACCUMULATORS },
+>;
+
+/// [`ServerOn`] the `static` filter state.
+pub type Server = ServerOn<'static>;
+
 /// The probe's configuration: `mwd-probe`'s defaults, as a simulated probe, with
 /// the build-time taps.
 pub fn config() -> ProbeConfig {
@@ -44,18 +63,20 @@ pub fn config() -> ProbeConfig {
             sample_rate_hz: fir::SAMPLE_RATE_HZ,
             taps: &fir::FIR_TAPS,
         },
-        // One conversion per sample (polled at the pipeline rate).
         DecimatorSource::Taps {
-            adc_rate_hz: fir::SAMPLE_RATE_HZ,
-            stages: &[],
+            adc_rate_hz: decimator::ADC_RATE_HZ,
+            stages: &decimator::DECIMATOR_STAGES,
         },
     )
 }
 
 /// The simulated front end both images sample: the built-in truth with 0.1 mg and
-/// 20 nT of noise (seed 7).
+/// 20 nT of noise per conversion (seed 7), converting at the ADC's rate.
 pub fn front_end() -> Result<SimulatedFrontEnd, SimError> {
-    SimulatedFrontEnd::new(&truth::TRUTH, truth::FIELD, 1e-4, 20.0, 7)
+    let mut fe = SimulatedFrontEnd::new(&truth::TRUTH, truth::FIELD, 1e-4, 20.0, 7)?;
+    // Quiet (no disturbance): nothing to refuse.
+    let _ = fe.set_acquisition(decimator::ADC_RATE_HZ, mwd_probe::sim::Disturbance::none());
+    Ok(fe)
 }
 
 /// The six channels' filter state (5.3 KB): a zero-initialized static in `.bss`,
@@ -82,6 +103,10 @@ pub fn refuse_config(e: &ConfigError) -> ! {
             "mwd-probe-fw: the FIR design needs {} taps, but the capacity is {}",
             needed,
             capacity
+        ),
+        ConfigError::DecimatorRate { factor, .. } => hprintln!(
+            "mwd-probe-fw: the decimator divides by {}, which does not end at the probe's rate",
+            factor
         ),
         _ => hprintln!("mwd-probe-fw: the probe configuration is unusable"),
     }

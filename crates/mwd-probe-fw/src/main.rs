@@ -1,7 +1,10 @@
 //! MWD probe firmware for QEMU's `mps2-an386` (Cortex-M4F), the serving image: the
-//! `mwd-probe` application (per-sample pipeline: linearize → limit → FIR, 6
-//! channels × 111 taps → align → survey → QC → frame) at the configured rate on a
-//! simulated front end, serving the `mwd-hal` link protocol on UART0.
+//! `mwd-probe` application on a simulated front end, serving the `mwd-hal` link
+//! protocol on UART0. Acquisition is DRDY-driven: TIMER0 interrupts at the ADC's
+//! data rate (1000 SPS) standing in for DRDY ([`board::drdy`]), and every
+//! conversion is linearized and decimated (anti-alias cascade, 50 conversions
+//! per 20 Hz sample); each block's end runs the pipeline (limit → FIR, 6
+//! channels × 111 taps → align → survey → QC → frame).
 //! Calibrations arrive over the link and are verified before use.
 //!
 //! Sampling never waits on the link: messages go into a transmit queue
@@ -21,8 +24,8 @@ use cortex_m_semihosting::hprintln;
 use mwd_hal::link::{FrameDecoder, MessageWriter, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::{SimError, SimulatedFrontEnd};
-use mwd_probe::{ConfigError, ProbeServer, FIR_CAPACITY};
-use mwd_probe_fw::board::{self, stack, systick, txq::TxQueue, uart};
+use mwd_probe::ConfigError;
+use mwd_probe_fw::board::{self, drdy, stack, systick, txq::TxQueue, uart};
 use static_cell::StaticCell;
 
 /// The transmit queue's size: room for the largest response plus the stream
@@ -51,7 +54,7 @@ fn new_server() -> &'static mut Result<Server, ConfigError> {
     }
 }
 
-type Server = ProbeServer<'static, FIR_CAPACITY, 1, 1>;
+use mwd_probe_fw::Server;
 
 /// The probe and its simulated front end, built where they stay (a `static`):
 /// on the stack each was there twice, as a `Result` and as its value.
@@ -63,6 +66,36 @@ fn new_front_end() -> &'static mut Result<SimulatedFrontEnd, SimError> {
     match FRONT_END.try_init_with(mwd_probe_fw::front_end) {
         Some(fe) => fe,
         None => board::exit(false),
+    }
+}
+
+/// Answers a request. Never inlined: the request and its answer (half a
+/// kilobyte each) then live in this frame only while it runs, not in the serve
+/// loop's for good.
+#[inline(never)]
+fn answer(
+    server: &mut Server,
+    req: Request,
+    fe: &mut SimulatedFrontEnd,
+) -> mwd_hal::link::Response {
+    server.handle(req, fe)
+}
+
+/// Reads one conversion and takes it through the probe, queueing what it
+/// streams (stream frames leave room for a response of the largest size). A
+/// conversion the truth cannot produce is not decimated (it is counted). Never
+/// inlined, for the same reason as [`answer`].
+#[inline(never)]
+fn convert(
+    server: &mut Server,
+    fe: &mut SimulatedFrontEnd,
+    out: &mut MessageWriter,
+    q: &mut Queue,
+) {
+    if let Ok(sample) = fe.read_sample() {
+        for m in server.on_conversion(&sample).iter().flatten() {
+            send(out, q, MAX_WIRE_FRAME_LEN, m);
+        }
     }
 }
 
@@ -90,7 +123,6 @@ fn serve(mut uart: uart::Uart) -> ! {
             board::exit(false)
         }
     };
-    let ticks_per_sample = systick::ticks_per_sample(mwd_probe_fw::config().sample_rate_hz());
     // Used where it is built (borrowed, not moved out of its `Result`): the move
     // costs 0.8 KB more of this frame (measured).
     let server = match new_server() {
@@ -104,16 +136,22 @@ fn serve(mut uart: uart::Uart) -> ! {
     let mut decoder = FrameDecoder::new();
     let mut out = MessageWriter::new();
     let mut q = Queue::new();
-    let mut last = systick::now();
-    let mut due: u32 = 0;
-    let mut samples: u32 = 0;
+    let mut taken: u32 = 0;
+    let mut backlog: u32 = 0;
+    let mut conversions: u32 = 0;
+    // A report every 200 pipeline samples.
+    let every = u32::try_from(server.decimation_factor())
+        .unwrap_or(1)
+        .saturating_mul(200)
+        .max(1);
+    drdy::start(mwd_probe_fw::config().adc_rate_hz());
     loop {
         q.pump(&mut uart);
         while let Some(b) = uart.try_read_byte() {
             if let Some(Ok(req)) = decoder.feed::<Request>(b) {
                 let calibration =
                     matches!(req, Request::SetCalibration(_) | Request::GetCalibration);
-                let resp = server.handle(req, fe);
+                let resp = answer(server, req, fe);
                 // A response may use the whole queue.
                 send(&mut out, &mut q, 0, &resp);
                 if calibration {
@@ -121,29 +159,25 @@ fn serve(mut uart: uart::Uart) -> ! {
                 }
             }
         }
-        let now = systick::now();
-        due = due.saturating_add(systick::elapsed(last, now));
-        last = now;
-        if due >= ticks_per_sample {
-            due -= ticks_per_sample;
-            samples = samples.wrapping_add(1);
-            if samples.is_multiple_of(200) {
+        // One conversion per DRDY pulse, in order, none skipped: a loop that
+        // fell behind (a blob upload) catches up.
+        let pending = drdy::pulses().wrapping_sub(taken);
+        backlog = backlog.max(pending);
+        for _ in 0..pending {
+            taken = taken.wrapping_add(1);
+            conversions = conversions.wrapping_add(1);
+            if conversions.is_multiple_of(every) {
                 hprintln!(
-                    "serving stack_high_water_bytes={} after {} samples ({} failed, {} frames dropped)",
+                    "serving stack_high_water_bytes={} after {} conversions ({} failed, {} frames dropped, DRDY backlog at most {})",
                     stack::high_water(),
-                    samples,
+                    conversions,
                     fe.failures(),
-                    q.dropped()
+                    q.dropped(),
+                    backlog
                 );
             }
-            // A sample the truth cannot produce is not sent (counted above).
-            if let Ok(sample) = fe.read_sample() {
-                // Stream frames leave room for a response of the largest size.
-                for m in server.on_sample(&sample).iter().flatten() {
-                    send(&mut out, &mut q, MAX_WIRE_FRAME_LEN, m);
-                }
-                q.pump(&mut uart);
-            }
+            convert(server, fe, &mut out, &mut q);
+            q.pump(&mut uart);
         }
     }
 }

@@ -32,4 +32,4 @@ pub use config::{
     DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS, DEFAULT_ADC_RATE_HZ, FIR_CAPACITY,
 };
 pub use positioner::{Fixed, Positioner};
-pub use server::ProbeServer;
+pub use server::{BlockEnd, ProbeServer};

@@ -13,6 +13,14 @@ use mwd_hal::link::{
 };
 use mwd_hal::RawSample;
 
+/// The end of a block of conversions: the six channels' decimated, linearized
+/// values ([`ProbeServer::acquire`]), or none when the decimators restarted
+/// during the block.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockEnd {
+    decimated: Option<[f32; 6]>,
+}
+
 /// The probe: its [`ProbeConfig`], checked, and the pipeline running on a borrowed
 /// [`PipelineState`] (see there for why it is borrowed), with a FIR of capacity `N`,
 /// behind an anti-alias decimator of `D` taps whose six channel states hold `A`
@@ -207,8 +215,20 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
     /// linearizes it, runs it through each channel's anti-alias decimator, and at
     /// the end of each block of `R` conversions runs the pipeline-rate sample
     /// (limit, FIR, align, survey); returns the messages to stream then (the raw
-    /// message carries the block's last conversion), if any.
+    /// message carries the block's last conversion), if any. The same as
+    /// [`Self::acquire`] then, at a block's end, [`Self::on_block_end`].
     pub fn on_conversion(&mut self, raw: &RawSample) -> [Option<Streamed>; 2] {
+        match self.acquire(raw) {
+            Some(end) => self.on_block_end(raw, end),
+            None => [None, None],
+        }
+    }
+
+    /// The ADC-rate half of [`Self::on_conversion`]: linearizes one conversion
+    /// and decimates it; at the end of a block, what the pipeline-rate half
+    /// takes.
+    #[inline]
+    pub fn acquire(&mut self, raw: &RawSample) -> Option<BlockEnd> {
         let (g, b) = self
             .pipeline
             .linearize(raw.gravity_counts(), raw.field_counts());
@@ -217,12 +237,19 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             .process(&self.decimator, [g.x, g.y, g.z, b.x, b.y, b.z]);
         self.block += 1;
         if (self.block as usize) < self.decimator.factor() {
-            return [None, None];
+            return None;
         }
         self.block = 0;
+        Some(BlockEnd { decimated: out })
+    }
+
+    /// The pipeline-rate half of [`Self::on_conversion`], at a block's end
+    /// (`raw` its last conversion): limit, FIR, align, survey, and the messages
+    /// to stream.
+    pub fn on_block_end(&mut self, raw: &RawSample, end: BlockEnd) -> [Option<Streamed>; 2] {
         self.seq = self.seq.wrapping_add(1);
         // A decimator restarting after a reset gives nothing for that block.
-        let out = out.and_then(|[gx, gy, gz, bx, by, bz]| {
+        let out = end.decimated.and_then(|[gx, gy, gz, bx, by, bz]| {
             self.pipeline.push_linearized(
                 mwd_core::Vec3::new(gx, gy, gz),
                 mwd_core::Vec3::new(bx, by, bz),

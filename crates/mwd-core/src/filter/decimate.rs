@@ -120,7 +120,9 @@ impl<T: Real, const C: usize> DecimatorCoefficients<T, C> {
             if taps.iter().any(|h| !h.is_finite()) {
                 return Err(DecimatorError::NonFiniteTap(i));
             }
-            let m = usize::from(f);
+            // `f > 0` (above); `max` tells the compiler too, so no division-by-
+            // zero path is left in firmware.
+            let m = usize::from(f).max(1);
             let accumulators = taps.len().div_ceil(m);
             let slots = out
                 .taps
@@ -168,7 +170,7 @@ impl<T: Real, const C: usize> DecimatorCoefficients<T, C> {
         if k >= usize::from(s.taps) {
             return None;
         }
-        let (m, n) = (usize::from(s.factor), usize::from(s.accumulators));
+        let (m, n) = (usize::from(s.factor).max(1), usize::from(s.accumulators));
         self.taps
             .get(usize::from(s.offset) + (k % m) * n + k / m)
             .copied()

@@ -1,5 +1,6 @@
 //! The measurement harness (not the serving image): SysTick ticks of each
-//! pipeline stage and of a whole sample as the serving image runs it, and the
+//! pipeline stage, of each ADC conversion's acquisition (linearize, decimate)
+//! and of each 20 Hz sample at a block's end, as the serving image runs them, and the
 //! stack high-water mark of the blob-upload path, over semihosting; then it exits.
 //! `measure.sh` runs it under QEMU `-icount shift=S`, where instructions =
 //! ticks · 40 / 2^S. Without `-icount` (e.g. `cargo run --release --bin measure`,
@@ -17,7 +18,7 @@ use mwd_core::{ProbeCorrection, ProbeModel, Qc, ReferenceField, Survey, Vec3};
 use mwd_hal::link::{encode_frame, BlobBytes, FrameDecoder, Request, StreamKind, MAX_FRAME_LEN};
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::SimulatedFrontEnd;
-use mwd_probe::{Fixed, ProbeConfig, ProbeServer, FIR_CAPACITY};
+use mwd_probe::{Fixed, ProbeConfig, FIR_CAPACITY};
 use mwd_probe_fw::board::{self, stack, systick::ticks};
 use mwd_probe_fw::truth::{FIELD, TRUTH, TRUTH_BLOB};
 
@@ -106,9 +107,11 @@ fn measure(
             }
         }
     });
-    // The whole sample as the serving image runs it, on a calibrated probe
-    // (correction and limit filters on) streaming surveys.
-    let mut server: ProbeServer<'_, FIR_CAPACITY, 1, 1> = ProbeServer::new(state, config).ok()?;
+    // The chain as the serving image runs it, on a calibrated probe (correction
+    // and limit filters on) streaming surveys: every conversion acquired
+    // (linearized and decimated), every R-th ending a block whose pipeline-rate
+    // sample (limit, FIR, align, survey, QC) is framed.
+    let mut server = mwd_probe_fw::ServerOn::new(state, config).ok()?;
     server.load_calibration(TRUTH_BLOB).ok()?;
     let _ = server.handle(
         Request::StartStream {
@@ -117,8 +120,15 @@ fn measure(
         },
         &mut Fixed,
     );
+    let r = server.decimation_factor();
+    // Two blocks: the decimators restarted by the calibration run again.
+    let mut first = None;
+    for _ in 0..2 * r {
+        if let [Some(m), _] = server.on_conversion(&raw) {
+            first = Some(m);
+        }
+    }
     let mut frame = [0u8; MAX_FRAME_LEN];
-    let [first, _] = server.on_sample(&raw);
     let t_frame = ticks(|| {
         for _ in 0..REPS {
             if let Some(m) = &first {
@@ -126,13 +136,25 @@ fn measure(
             }
         }
     });
-    let t_sample = ticks(|| {
-        for _ in 0..REPS {
-            for m in server.on_sample(black_box(&raw)).iter().flatten() {
-                black_box(encode_frame(m, &mut frame).ok());
+    // Each conversion's acquisition and each block end's sample timed on its
+    // own, less the stopwatch's own ticks.
+    let stopwatch = ticks(|| {});
+    let (mut t_acquire, mut t_sample) = (0u32, 0u32);
+    for _ in 0..REPS {
+        for _ in 0..r {
+            let mut end = None;
+            t_acquire += ticks(|| end = black_box(server.acquire(black_box(&raw))))
+                .saturating_sub(stopwatch);
+            if let Some(e) = end {
+                t_sample += ticks(|| {
+                    for m in server.on_block_end(black_box(&raw), e).iter().flatten() {
+                        black_box(encode_frame(m, &mut frame).ok());
+                    }
+                })
+                .saturating_sub(stopwatch);
             }
         }
-    });
+    }
     let net = |t: u32| t.saturating_sub(empty);
     hprintln!("measure reps={} empty={} taps={}", REPS, empty, fir.len());
     hprintln!("measure stage=linearize ticks={}", net(t_lin));
@@ -142,7 +164,13 @@ fn measure(
     hprintln!("measure stage=survey ticks={}", net(t_survey));
     hprintln!("measure stage=qc ticks={}", net(t_qc));
     hprintln!("measure stage=frame ticks={}", net(t_frame));
-    hprintln!("measure stage=sample ticks={}", net(t_sample));
+    hprintln!("measure stage=sample ticks={}", t_sample);
+    hprintln!(
+        "measure adc conversions={} ticks={} factor={}",
+        REPS as usize * r,
+        t_acquire,
+        r
+    );
     Some(())
 }
 
@@ -151,7 +179,7 @@ fn measure(
 /// image's own figure, which `measure.sh` reads from a real upload.
 #[inline(never)]
 fn exercise_protocol(state: &mut PipelineState<f32, TAPS>, config: &ProbeConfig) -> Option<()> {
-    let mut server: ProbeServer<'_, FIR_CAPACITY, 1, 1> = ProbeServer::new(state, config).ok()?;
+    let mut server = mwd_probe_fw::ServerOn::new(state, config).ok()?;
     let mut dec = FrameDecoder::new();
     let mut f = [0u8; MAX_FRAME_LEN];
     let mut blob = BlobBytes::new();

@@ -1,7 +1,9 @@
 //! The mps2-an386 board as the firmware uses it: UART0 (CMSDK APB UART) and its
-//! transmit queue, the SysTick timer on the 25 MHz core clock, the stack
-//! high-water mark, and stopping QEMU over semihosting.
+//! transmit queue, TIMER0 standing in for the ADC's DRDY line, the SysTick timer
+//! on the 25 MHz core clock, the stack high-water mark, and stopping QEMU over
+//! semihosting.
 
+pub mod drdy;
 pub mod stack;
 pub mod systick;
 pub mod txq;
