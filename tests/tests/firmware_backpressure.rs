@@ -101,11 +101,9 @@ fn firmware_keeps_sampling_while_the_link_is_back_pressured() {
         .unwrap()
         .iter()
         .filter_map(|l| {
-            l.split(", ")
-                .nth(1)?
-                .strip_suffix(" frames dropped)")?
-                .parse::<u32>()
-                .ok()
+            // "… (0 failed, 12 frames dropped, DRDY backlog at most 3)"
+            let (head, _) = l.split_once(" frames dropped")?;
+            head.rsplit(' ').next()?.parse::<u32>().ok()
         })
         .max()
         .unwrap_or(0);

@@ -1,8 +1,14 @@
 //! The ADC's data-ready line, stood in for by CMSDK APB TIMER0 (0x4000_0000,
 //! IRQ 8 on mps2-an386) interrupting at the ADC's data rate: the interrupt counts
-//! DRDY pulses, and the serve loop reads one conversion per pulse, in order, as
+//! conversions, and the serve loop reads one conversion per count, in order, as
 //! a driver reads each frame after DRDY (it never skips one: a late loop catches
 //! up, and the largest backlog is reported).
+//!
+//! An ADC converts on its own clock whether or not the processor looks. QEMU
+//! delivers the timer's interrupts late when its host is busy (625 of 1000 a
+//! second on a loaded 2-core machine, measured), so the handler counts the
+//! conversions that the core clock (SysTick, 25 MHz) says have completed since
+//! the last one: normally exactly one; after a late interrupt, all of them.
 //!
 //! Registers: CTRL +0x0 (bit 0 enable, bit 3 interrupt enable), VALUE +0x4,
 //! RELOAD +0x8, INTSTATUS/INTCLEAR +0xC; the timer counts the 25 MHz core clock.
@@ -29,12 +35,22 @@ unsafe impl InterruptNumber for Timer0Irq {
     }
 }
 
-/// DRDY pulses since start (wrapping).
+/// Conversions since start (wrapping).
 static PULSES: AtomicU32 = AtomicU32::new(0);
+/// Core-clock ticks per conversion.
+static PERIOD: AtomicU32 = AtomicU32::new(1);
+/// The SysTick reading at the last counted conversion, and the ticks since then
+/// that are not yet a whole conversion.
+static LAST: AtomicU32 = AtomicU32::new(0);
+static SPARE: AtomicU32 = AtomicU32::new(0);
 
-/// Starts TIMER0 interrupting `rate_hz` times per second on the 25 MHz clock.
+/// Starts TIMER0 interrupting `rate_hz` times per second on the 25 MHz clock
+/// (SysTick must be running: [`super::systick::start`]).
 pub fn start(rate_hz: f64) {
-    let reload = super::systick::ticks_per_sample(rate_hz).saturating_sub(1);
+    let period = super::systick::ticks_per_sample(rate_hz);
+    PERIOD.store(period.max(1), Ordering::Relaxed);
+    LAST.store(super::systick::now(), Ordering::Relaxed);
+    let reload = period.saturating_sub(1);
     // SAFETY: TIMER0's registers, used by nothing else in this firmware.
     unsafe {
         write_volatile((TIMER0 + CTRL) as *mut u32, 0);
@@ -57,6 +73,13 @@ unsafe fn DefaultHandler(irqn: i16) {
     if irqn == 8 {
         // SAFETY: TIMER0's interrupt-clear register.
         unsafe { write_volatile((TIMER0 + INTCLEAR) as *mut u32, 1) };
-        PULSES.fetch_add(1, Ordering::Release);
+        // The only writer of LAST and SPARE (this handler does not nest).
+        let now = super::systick::now();
+        let ticks = super::systick::elapsed(LAST.load(Ordering::Relaxed), now)
+            + SPARE.load(Ordering::Relaxed);
+        let period = PERIOD.load(Ordering::Relaxed).max(1);
+        LAST.store(now, Ordering::Relaxed);
+        SPARE.store(ticks % period, Ordering::Relaxed);
+        PULSES.fetch_add(ticks / period, Ordering::Release);
     }
 }

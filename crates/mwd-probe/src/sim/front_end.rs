@@ -86,6 +86,27 @@ pub struct SimulatedFrontEnd {
     disturbance: Disturbance,
     /// Conversions made so far: the time of the next is `conversions / adc_rate_hz`.
     conversions: u64,
+    /// The noise-free reading where the probe is, and how it moves with the
+    /// true vectors, for as long as orientation and field stay.
+    quiet: Option<QuietReading>,
+}
+
+/// A noise-free reading and its Jacobian (raw units per g or nT) at one
+/// orientation and field: without a disturbance, a conversion is this reading
+/// plus the Jacobian times the noise. The noise is a 0.1 mg / 20 nT perturbation;
+/// what the sensors' nonlinearity makes of it beyond the linear term is about
+/// 1e-12 g, far below a count, and sensing it exactly (a Newton solve per axis
+/// in software double precision) cost a firmware's simulated probe some 50 000
+/// instructions per conversion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct QuietReading {
+    orientation: Orientation<f64>,
+    field: EarthField<f64>,
+    g: Vec3<f64>,
+    b: Vec3<f64>,
+    /// Columns: the reading's change per unit of each true component.
+    dg: [Vec3<f64>; 3],
+    db: [Vec3<f64>; 3],
 }
 
 fn to_counts(v: f64) -> i32 {
@@ -137,6 +158,7 @@ impl SimulatedFrontEnd {
             adc_rate_hz: 20.0,
             disturbance: Disturbance::none(),
             conversions: 0,
+            quiet: None,
         })
     }
 
@@ -148,6 +170,7 @@ impl SimulatedFrontEnd {
         adc_rate_hz: f64,
         disturbance: Disturbance,
     ) -> Result<(), DisturbanceError> {
+        #[cfg(feature = "disturbance")]
         disturbance.check(adc_rate_hz)?;
         #[cfg(not(feature = "disturbance"))]
         if !disturbance.is_none() {
@@ -196,38 +219,92 @@ impl SimulatedFrontEnd {
         self.failures
     }
 
+    /// The noise-free reading here and its Jacobian (central differences of
+    /// the exact sensing, 1e-3 of each vector's size apart), computed again when
+    /// the orientation or the field has changed.
+    fn quiet_reading(&mut self) -> Option<QuietReading> {
+        if let Some(q) = self.quiet {
+            if q.orientation == self.orientation && q.field == self.field {
+                return Some(q);
+            }
+        }
+        let (g, b) = ideal_vectors(self.orientation, self.field);
+        let (g0, b0) = self.truth.sense(g, b)?;
+        let unit = |k: usize, h: f64| match k {
+            0 => Vec3::new(h, 0.0, 0.0),
+            1 => Vec3::new(0.0, h, 0.0),
+            _ => Vec3::new(0.0, 0.0, h),
+        };
+        let (hg, hb) = (1e-3 * self.field.gravity, 1e-3 * self.field.b_total);
+        let mut dg = [Vec3::default(); 3];
+        let mut db = [Vec3::default(); 3];
+        for (k, (cg, cb)) in dg.iter_mut().zip(db.iter_mut()).enumerate() {
+            let (gp, _) = self.truth.sense(g + unit(k, hg), b)?;
+            let (gm, _) = self.truth.sense(g - unit(k, hg), b)?;
+            let (_, bp) = self.truth.sense(g, b + unit(k, hb))?;
+            let (_, bm) = self.truth.sense(g, b - unit(k, hb))?;
+            *cg = (gp - gm) * (0.5 / hg);
+            *cb = (bp - bm) * (0.5 / hb);
+        }
+        let q = QuietReading {
+            orientation: self.orientation,
+            field: self.field,
+            g: g0,
+            b: b0,
+            dg,
+            db,
+        };
+        self.quiet = Some(q);
+        Some(q)
+    }
+
     /// One noisy sample at the current orientation, in the truth's raw units; an
     /// error (and one more [`Self::failures`]) when the truth cannot produce it.
+    /// With a disturbance, the disturbed vectors are sensed exactly (their
+    /// tenths of a g meet the sensors' nonlinearity); without one, the noise
+    /// enters through the reading's Jacobian (see [`QuietReading`]).
     pub fn sample_raw(&mut self) -> Result<(Vec3<f64>, Vec3<f64>), SimError> {
-        #[allow(unused_mut)]
-        let (mut g, mut b) = ideal_vectors(self.orientation, self.field);
-        #[cfg(feature = "disturbance")]
-        if !self.disturbance.is_none() {
-            let t = self.conversions as f64 / self.adc_rate_hz;
-            let ([ax, ay, az], [mx, my, mz]) = self.disturbance.at(t);
-            g = g + Vec3::new(ax, ay, az);
-            b = b + Vec3::new(mx, my, mz);
-        }
+        let t = self.conversions as f64 / self.adc_rate_hz;
         self.conversions = self.conversions.wrapping_add(1);
         let mut n = |s: f64| s * self.rng.gaussian();
-        let gn = g + Vec3::new(
-            n(self.accel_noise_g),
-            n(self.accel_noise_g),
-            n(self.accel_noise_g),
+        let (ng, nb) = (
+            Vec3::new(
+                n(self.accel_noise_g),
+                n(self.accel_noise_g),
+                n(self.accel_noise_g),
+            ),
+            Vec3::new(
+                n(self.mag_noise_nt),
+                n(self.mag_noise_nt),
+                n(self.mag_noise_nt),
+            ),
         );
-        let bn = b + Vec3::new(
-            n(self.mag_noise_nt),
-            n(self.mag_noise_nt),
-            n(self.mag_noise_nt),
-        );
-        match self.truth.sense(gn, bn) {
-            Some(raw) => Ok(raw),
-            None => {
-                self.failures = self.failures.saturating_add(1);
-                Err(SimError::NotInvertible {
-                    orientation: self.orientation,
-                })
-            }
+        #[cfg(feature = "disturbance")]
+        if !self.disturbance.is_none() {
+            let (g, b) = ideal_vectors(self.orientation, self.field);
+            let ([ax, ay, az], [mx, my, mz]) = self.disturbance.at(t);
+            let gd = g + Vec3::new(ax, ay, az) + ng;
+            let bd = b + Vec3::new(mx, my, mz) + nb;
+            return match self.truth.sense(gd, bd) {
+                Some(raw) => Ok(raw),
+                None => Err(self.failed()),
+            };
+        }
+        let _ = t;
+        let Some(q) = self.quiet_reading() else {
+            return Err(self.failed());
+        };
+        let along = |c: &[Vec3<f64>; 3], v: Vec3<f64>| {
+            let [a, b, d] = c;
+            *a * v.x + *b * v.y + *d * v.z
+        };
+        Ok((q.g + along(&q.dg, ng), q.b + along(&q.db, nb)))
+    }
+
+    fn failed(&mut self) -> SimError {
+        self.failures = self.failures.saturating_add(1);
+        SimError::NotInvertible {
+            orientation: self.orientation,
         }
     }
 }

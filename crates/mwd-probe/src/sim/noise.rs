@@ -1,20 +1,20 @@
 //! Sensor noise without `std` or allocation.
 
-/// A small, fast, seedable generator (SplitMix64) with Gaussian samples by
-/// Box–Muller: enough for sensor noise, and no allocation or `std`.
+/// A small, fast, seedable generator (SplitMix64) with near-Gaussian samples:
+/// the sum of twelve uniforms less six (Irwin–Hall: mean 0, variance 1, tails
+/// cut at ±6σ). Integer arithmetic only: the simulated probe draws six numbers
+/// per ADC conversion, and on a Cortex-M4F a Box–Muller transform (logarithm,
+/// square root, sine and cosine in software double precision) cost some
+/// 8 000 instructions a pair. No allocation or `std`.
 #[derive(Debug, Clone)]
 pub struct Noise {
     state: u64,
-    spare: Option<f64>,
 }
 
 impl Noise {
     /// A generator from `seed` (the same seed gives the same noise).
     pub fn new(seed: u64) -> Self {
-        Self {
-            state: seed,
-            spare: None,
-        }
+        Self { state: seed }
     }
 
     fn next_u64(&mut self) -> u64 {
@@ -25,20 +25,15 @@ impl Noise {
         z ^ (z >> 31)
     }
 
-    /// Uniform in (0, 1].
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 1.0) / (1u64 << 53) as f64
-    }
-
-    /// Standard normal.
+    /// Standard (near-)normal: twelve 16-bit uniforms from three draws.
     pub fn gaussian(&mut self) -> f64 {
-        if let Some(s) = self.spare.take() {
-            return s;
+        let mut sum: u64 = 0;
+        for _ in 0..3 {
+            let z = self.next_u64();
+            sum += (z & 0xFFFF) + ((z >> 16) & 0xFFFF) + ((z >> 32) & 0xFFFF) + (z >> 48);
         }
-        let r = libm::sqrt(-2.0 * libm::log(self.uniform()));
-        let (s, c) = libm::sincos(2.0 * core::f64::consts::PI * self.uniform());
-        self.spare = Some(r * s);
-        r * c
+        // Each uniform is (k + ½) / 65536, k = 0…65535: the sum's mean is 6.
+        (sum as f64 + 6.0) / 65_536.0 - 6.0
     }
 }
 

@@ -114,6 +114,7 @@ fn unit(key: u64) -> f64 {
 }
 
 impl TriadDisturbance {
+    #[cfg(feature = "disturbance")]
     fn check(&self, triad: &'static str, nyquist: f64) -> Result<(), DisturbanceError> {
         let freq = |what, f: f64| {
             if f.is_finite() && f > 0.0 && f < nyquist {
@@ -195,6 +196,7 @@ impl Disturbance {
     }
 
     /// Checks the frequencies against an ADC at `adc_rate_hz` and the sizes.
+    #[cfg(feature = "disturbance")]
     pub fn check(&self, adc_rate_hz: f64) -> Result<(), DisturbanceError> {
         let nyquist = adc_rate_hz / 2.0;
         self.accelerometer.check("accelerometer", nyquist)?;
