@@ -79,7 +79,7 @@ pub fn front_end() -> Result<SimulatedFrontEnd, SimError> {
     Ok(fe)
 }
 
-/// The six channels' filter state (5.3 KB): a zero-initialized static in `.bss`,
+/// The six channels' filter state (3.1 KB): a zero-initialized static in `.bss`,
 /// lent to one `ProbeServer` at a time, so it is never copied through the stack.
 static PIPELINE_STATE: ConstStaticCell<PipelineState<f32, FIR_CAPACITY>> =
     ConstStaticCell::new(PipelineState::new());

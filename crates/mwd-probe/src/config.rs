@@ -17,7 +17,7 @@ use mwd_core::QcLimits;
 
 /// The probe's FIR tap capacity: the paper's design at the default sampling rate
 /// (111 taps at 20 Hz). The filter state is sized by it
-/// (`PipelineState<f32, FIR_CAPACITY>`: 5.3 KB), so it is a compile-time constant;
+/// (`PipelineState<f32, FIR_CAPACITY>`: 3.1 KB), so it is a compile-time constant;
 /// a design with fewer taps runs zero-padded, one with more is refused.
 pub const FIR_CAPACITY: usize = 111;
 

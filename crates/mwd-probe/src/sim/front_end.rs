@@ -262,7 +262,8 @@ impl SimulatedFrontEnd {
     /// error (and one more [`Self::failures`]) when the truth cannot produce it.
     /// With a disturbance, the disturbed vectors are sensed exactly (their
     /// tenths of a g meet the sensors' nonlinearity); without one, the noise
-    /// enters through the reading's Jacobian (see [`QuietReading`]).
+    /// enters through the noise-free reading's Jacobian (its nonlinear part is
+    /// about 1e-12 g, below a count).
     pub fn sample_raw(&mut self) -> Result<(Vec3<f64>, Vec3<f64>), SimError> {
         let t = self.conversions as f64 / self.adc_rate_hz;
         self.conversions = self.conversions.wrapping_add(1);
