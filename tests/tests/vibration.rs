@@ -186,3 +186,78 @@ fn a_probe_at_rest_surveys_through_vibration_as_without_it() {
         );
     }
 }
+
+/// Max |ΔINC|, |ΔAZ| of `n` settled surveys streamed by `mwd-probe-sim` started
+/// with `args`, calibrated with the exact blob, at `o`; and the spread (max − min)
+/// of the raw stream's x accelerometer, g (the last conversion of each block).
+fn emulator_errors(args: &[&str], o: (f32, f32, f32), n: usize) -> (Errors, f64) {
+    use mwd_acceptance::Emulator;
+    use mwd_calib_cli::probe_link::HostLink;
+    use std::time::{Duration, Instant};
+    let emu = Emulator::start(&[&["--speed", "10", "--max-seconds", "60"], args].concat());
+    let mut link = HostLink::open(&emu.port, 115_200, Duration::from_millis(2000), 5).unwrap();
+    link.expect_ack(&Request::SetCalibration(exact_blob(&truth())))
+        .unwrap();
+    let (inc, azi, hs) = o;
+    link.expect_ack(&Request::SetOrientation { inc, azi, hs })
+        .unwrap();
+    link.expect_ack(&Request::StartStream {
+        kind: StreamKind::RawAndSurvey,
+        decimation: 1,
+    })
+    .unwrap();
+    let mut e = Errors { inc: 0.0, azi: 0.0 };
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut seen = 0;
+    let until = Instant::now() + Duration::from_secs(40);
+    while seen < n && Instant::now() < until {
+        let m = link
+            .receive(Instant::now() + Duration::from_secs(2))
+            .unwrap();
+        if let Some(Response::Raw(r)) = &m {
+            let gx = f64::from(r.counts[0]) / mwd_probe::sim::COUNTS_PER_G;
+            (lo, hi) = (lo.min(gx), hi.max(gx));
+        }
+        if let Some(Response::Survey(s)) = m {
+            if s.settled {
+                e.inc = e.inc.max(f64::from((s.inc - inc).abs()));
+                e.azi = e
+                    .azi
+                    .max(f64::from(angle_difference(s.azi.unwrap(), azi).abs()));
+                seen += 1;
+            }
+        }
+    }
+    assert_eq!(seen, n, "{args:?}: only {seen} settled surveys");
+    (e, hi - lo)
+}
+
+/// The emulator's flags reach its simulated ADC: with the acceptance test's
+/// drilling disturbances its raw conversions swing by tenths of a g, and it
+/// surveys as accurately as quiet (0.1 mg / 20 nT per conversion). (Polling is
+/// shown above, on the server: the emulator's ADC at 20 SPS could not carry a
+/// 37 Hz tone at all.)
+#[test]
+fn the_emulator_simulates_drilling_at_the_adc_rate() {
+    let drilling = [
+        "--vibration",
+        "37:0.2",
+        "--vibration",
+        "113:0.2",
+        "--pulsation",
+        "17:400",
+        "--pulsation",
+        "51:200",
+    ];
+    let o = (37.0, 211.0, 95.0);
+    let (quiet, quiet_swing) = emulator_errors(&[], o, 40);
+    let (shaken, swing) = emulator_errors(&drilling, o, 40);
+    eprintln!(
+        "mwd-probe-sim, max |ΔINC| / |ΔAZ| over 40 settled surveys: quiet {quiet:?} (raw gx spread {quiet_swing:.4} g), drilling {shaken:?} (raw gx spread {swing:.3} g)"
+    );
+    assert!(quiet_swing < 0.002 && swing > 0.3, "{quiet_swing} {swing}");
+    // The noise is not the same sequence here (the streams start at different
+    // conversions), so the bound is the accuracy itself rather than a ratio.
+    assert!(shaken.inc < 0.005 && shaken.azi < 0.02, "{shaken:?}");
+    assert!(quiet.inc < 0.005 && quiet.azi < 0.02, "{quiet:?}");
+}

@@ -146,3 +146,50 @@ fn vibration_and_pulsation_have_the_sizes_asked_for() {
         .fold(0.0, f64::max);
     assert!(worst < 3.0 / COUNTS_PER_G, "{worst}");
 }
+
+/// Without a disturbance the noise enters through the reading's Jacobian: for a
+/// nonlinear, misaligned truth every count equals exact sensing of the noisy
+/// vectors (the same noise drawn again) to within one count.
+#[test]
+fn quiet_conversions_equal_exact_sensing_to_a_count() {
+    use mwd_core::{ideal_vectors, Orientation, ProbeCorrection, Vec3};
+    use mwd_probe::sim::{Noise, COUNTS_PER_NT};
+    let mut m = ProbeModel::<f64>::identity();
+    m.accelerometer.axes[0].coefficients = [0.02, 1.0078, 2.0e-4, -3.0e-4];
+    m.accelerometer.axes[2].coefficients = [-0.006, 1.0235, 1.0e-4, -2.0e-4];
+    m.accelerometer.non_orthogonality.w_xy = -0.05;
+    m.accelerometer.misalignment.gamma = 2.7;
+    for a in &mut m.magnetometer.axes {
+        a.full_scale = 60_000.0;
+        a.coefficients = [-400.0, 65_000.0, 19.0, -26.0];
+    }
+    m.magnetometer.misalignment.beta = -3.3;
+    let o = Orientation {
+        inclination: 63.0,
+        azimuth: 141.0,
+        toolface: 222.0,
+    };
+    let (sigma_g, sigma_b) = (1e-3, 200.0);
+    let mut fe = SimulatedFrontEnd::new(&m, EarthField::DAGANG, sigma_g, sigma_b, 9).unwrap();
+    fe.orientation = o;
+    let truth = ProbeCorrection::new(&m);
+    let mut noise = Noise::new(9);
+    let (g, b) = ideal_vectors(o, EarthField::DAGANG);
+    let mut worst = 0.0_f64;
+    for _ in 0..2000 {
+        let s = fe.read_sample().unwrap();
+        let mut n = |k: f64| k * noise.gaussian();
+        let ng = Vec3::new(n(sigma_g), n(sigma_g), n(sigma_g));
+        let nb = Vec3::new(n(sigma_b), n(sigma_b), n(sigma_b));
+        let (rg, rb) = truth.sense(g + ng, b + nb).unwrap();
+        for (c, v) in s.accelerometer.iter().zip([rg.x, rg.y, rg.z]) {
+            worst = worst.max((f64::from(*c) - v * COUNTS_PER_G).abs());
+        }
+        for (c, v) in s.magnetometer.iter().zip([rb.x, rb.y, rb.z]) {
+            worst = worst.max((f64::from(*c) - v * COUNTS_PER_NT).abs());
+        }
+    }
+    // Rounding to counts is half of it; ten times the noise of the probe's
+    // defaults still leaves the linear term's error far below a count.
+    assert!(worst <= 1.0, "{worst} counts");
+}

@@ -229,20 +229,34 @@ impl SimulatedFrontEnd {
             }
         }
         let (g, b) = ideal_vectors(self.orientation, self.field);
-        let (g0, b0) = self.truth.sense(g, b)?;
-        let unit = |k: usize, h: f64| match k {
-            0 => Vec3::new(h, 0.0, 0.0),
-            1 => Vec3::new(0.0, h, 0.0),
-            _ => Vec3::new(0.0, 0.0, h),
-        };
         let (hg, hb) = (1e-3 * self.field.gravity, 1e-3 * self.field.b_total);
+        // Step 0 is the reading itself; steps 1…6 move one component of g by ±hg,
+        // 7…12 one of b by ±hb (one call site of the sensing: a firmware's flash).
+        let mut at = [(Vec3::default(), Vec3::default()); 13];
+        for (i, slot) in at.iter_mut().enumerate() {
+            let (k, sign) = (
+                (i.saturating_sub(1) / 2) % 3,
+                if i % 2 == 1 { 1.0 } else { -1.0 },
+            );
+            let e = |h: f64| match k {
+                0 => Vec3::new(h, 0.0, 0.0),
+                1 => Vec3::new(0.0, h, 0.0),
+                _ => Vec3::new(0.0, 0.0, h),
+            };
+            let (dg, db) = match i {
+                0 => (Vec3::default(), Vec3::default()),
+                1..=6 => (e(sign * hg), Vec3::default()),
+                _ => (Vec3::default(), e(sign * hb)),
+            };
+            *slot = self.truth.sense(g + dg, b + db)?;
+        }
+        let [(g0, b0), rest @ ..] = at;
         let mut dg = [Vec3::default(); 3];
         let mut db = [Vec3::default(); 3];
         for (k, (cg, cb)) in dg.iter_mut().zip(db.iter_mut()).enumerate() {
-            let (gp, _) = self.truth.sense(g + unit(k, hg), b)?;
-            let (gm, _) = self.truth.sense(g - unit(k, hg), b)?;
-            let (_, bp) = self.truth.sense(g, b + unit(k, hb))?;
-            let (_, bm) = self.truth.sense(g, b - unit(k, hb))?;
+            let step = |i: usize| rest.get(i - 1).copied().unwrap_or_default();
+            let (gp, gm) = (step(2 * k + 1).0, step(2 * k + 2).0);
+            let (bp, bm) = (step(2 * k + 7).1, step(2 * k + 8).1);
             *cg = (gp - gm) * (0.5 / hg);
             *cb = (bp - bm) * (0.5 / hb);
         }
