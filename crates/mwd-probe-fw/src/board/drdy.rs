@@ -38,7 +38,7 @@ unsafe impl InterruptNumber for Timer0Irq {
 /// Conversions since start (wrapping).
 static PULSES: AtomicU32 = AtomicU32::new(0);
 /// Core-clock ticks per conversion.
-static PERIOD: AtomicU32 = AtomicU32::new(1);
+static PERIOD: AtomicU32 = AtomicU32::new(0);
 /// The SysTick reading at the last counted conversion, and the ticks since then
 /// that are not yet a whole conversion.
 static LAST: AtomicU32 = AtomicU32::new(0);
