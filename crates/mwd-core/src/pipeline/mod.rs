@@ -2,12 +2,16 @@
 //! "Data flow in the probe"), one stage per module:
 //!
 //! 1. linearize each axis ([`crate::TriadCorrection::linearize`]);
-//! 2. [`channel`]: limit filter, then FIR low-pass, per channel;
+//! 2. limit filter, then FIR low-pass, per channel (as [`channel`]'s
+//!    `ChannelFilter`, with the six FIR histories in one
+//!    [`crate::filter::FirHistories`]);
 //! 3. non-orthogonality and misalignment per triad ([`crate::TriadCorrection::align`]);
 //! 4. [`check`]: survey angles and their QC against the reference field.
 //!
 //! [`ProbePipeline::push`] runs 1–3, [`ProbePipeline::push_survey`] all four; the
-//! filter state lives in [`state`].
+//! filter state lives in [`state`]. [`ProbePipeline::linearize`] and
+//! [`ProbePipeline::push_linearized`] are `push`'s two halves, for an acquisition
+//! that decimates in between (`mwd_probe::ProbeServer::on_conversion`).
 //!
 //! The linearization and the limit filter are nonlinear, so they run before the FIR;
 //! the matrix corrections are linear and commute with it, so they run once on the
@@ -18,8 +22,9 @@
 //!
 //! Start-up: each channel's FIR delay line is filled with that channel's first
 //! accepted sample, so a probe at rest reads correctly from the first sample instead
-//! of ramping up from zero; [`PipelineOutput::settled`] turns true once every delay
-//! line has seen `N` real samples.
+//! of ramping up from zero; the FIRs run once every channel has had one (the six
+//! together), and [`PipelineOutput::settled`] turns true once they have seen `N`
+//! real samples after the upstream transient ([`ProbePipeline::set_input_settling`]).
 
 pub mod channel;
 pub mod check;
