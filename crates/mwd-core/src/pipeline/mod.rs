@@ -2,12 +2,16 @@
 //! "Data flow in the probe"), one stage per module:
 //!
 //! 1. linearize each axis ([`crate::TriadCorrection::linearize`]);
-//! 2. [`channel`]: limit filter, then FIR low-pass, per channel;
+//! 2. limit filter, then FIR low-pass, per channel (as [`channel`]'s
+//!    `ChannelFilter`, with the six FIR histories in one
+//!    [`crate::filter::FirHistories`]);
 //! 3. non-orthogonality and misalignment per triad ([`crate::TriadCorrection::align`]);
 //! 4. [`check`]: survey angles and their QC against the reference field.
 //!
 //! [`ProbePipeline::push`] runs 1–3, [`ProbePipeline::push_survey`] all four; the
-//! filter state lives in [`state`].
+//! filter state lives in [`state`]. [`ProbePipeline::linearize`] and
+//! [`ProbePipeline::push_linearized`] are `push`'s two halves, for an acquisition
+//! that decimates in between (`mwd_probe::ProbeServer::on_conversion`).
 //!
 //! The linearization and the limit filter are nonlinear, so they run before the FIR;
 //! the matrix corrections are linear and commute with it, so they run once on the
@@ -18,8 +22,9 @@
 //!
 //! Start-up: each channel's FIR delay line is filled with that channel's first
 //! accepted sample, so a probe at rest reads correctly from the first sample instead
-//! of ramping up from zero; [`PipelineOutput::settled`] turns true once every delay
-//! line has seen `N` real samples.
+//! of ramping up from zero; the FIRs run once every channel has had one (the six
+//! together), and [`PipelineOutput::settled`] turns true once they have seen `N`
+//! real samples after the upstream transient ([`ProbePipeline::set_input_settling`]).
 
 pub mod channel;
 pub mod check;
@@ -55,6 +60,10 @@ pub struct ProbePipeline<'s, T, const N: usize> {
     magnetometer_limit: LimitConfig<T>,
     check: SurveyCheck<T>,
     state: &'s mut PipelineState<T, N>,
+    /// Leading inputs that are an upstream filter's start-up transient.
+    input_settling: u32,
+    /// Complete samples since the last reset (saturating).
+    pushed: u32,
 }
 
 /// One sample through the whole pipeline: the filtered, corrected vectors and
@@ -85,6 +94,8 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
             magnetometer_limit,
             check: SurveyCheck::gravity_only(),
             state,
+            input_settling: 0,
+            pushed: 0,
         };
         pipeline.reset();
         pipeline
@@ -117,22 +128,51 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
     pub fn reset(&mut self) {
         // In place, one channel at a time: a whole new array would be a
         // several-kilobyte temporary on a small stack.
-        for c in &mut self.state.channels {
-            c.reset();
+        for (i, l) in self.state.limits.iter_mut().enumerate() {
+            *l = crate::filter::LimitFilter::new();
+            self.state.fir.reset(i);
         }
+        self.pushed = 0;
+    }
+
+    /// How many samples after a reset are still an upstream filter's start-up
+    /// transient (an anti-alias decimator's priming,
+    /// [`crate::filter::DecimatorCoefficients::settle_outputs`]): `settled` then
+    /// waits for `N` samples after them, so that the FIR's whole history is real.
+    pub fn set_input_settling(&mut self, samples: u32) {
+        self.input_settling = samples;
+    }
+
+    /// Stage 1 alone: the linearized gravity and field of a raw sample, for an
+    /// acquisition that decimates between linearization and the limit filter
+    /// (the sensors' nonlinearity acts on the instantaneous signal, so it is
+    /// undone before any averaging).
+    #[inline]
+    pub fn linearize(&self, g_raw: Vec3<T>, b_raw: Vec3<T>) -> (Vec3<T>, Vec3<T>) {
+        (
+            self.correction.accelerometer.linearize(g_raw),
+            self.correction.magnetometer.linearize(b_raw),
+        )
     }
 
     /// Processes one raw sample; `None` until every channel has had a finite sample.
     pub fn push(&mut self, g_raw: Vec3<T>, b_raw: Vec3<T>) -> Option<PipelineOutput<T>> {
-        let [gx, gy, gz] = self.correction.accelerometer.linearize(g_raw).to_array();
-        let [bx, by, bz] = self.correction.magnetometer.linearize(b_raw).to_array();
+        let (g, b) = self.linearize(g_raw, b_raw);
+        self.push_linearized(g, b)
+    }
+
+    /// Stages 2–3 (limit, FIR, align) on a linearized sample ([`Self::linearize`],
+    /// then decimated); `None` until every channel has had a finite sample.
+    pub fn push_linearized(&mut self, g: Vec3<T>, b: Vec3<T>) -> Option<PipelineOutput<T>> {
+        let [gx, gy, gz] = g.to_array();
+        let [bx, by, bz] = b.to_array();
         let mut out = [T::zero(); 6];
         let mut held = 0u8;
         let mut complete = true;
         let inputs = [gx, gy, gz, bx, by, bz];
-        for (i, ((ch, x), y)) in self
+        for (i, ((lf, x), y)) in self
             .state
-            .channels
+            .limits
             .iter_mut()
             .zip(inputs)
             .zip(out.iter_mut())
@@ -143,8 +183,15 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
             } else {
                 &self.magnetometer_limit
             };
-            match ch.process(limit, &self.fir, x) {
-                Some((v, outcome)) => {
+            // The limit filter; the FIR is primed with the channel's first
+            // accepted sample (as `ChannelFilter` does).
+            let first = lf.last().is_none();
+            let (v, outcome) = lf.process(limit, x);
+            match v {
+                Some(v) => {
+                    if first {
+                        self.state.fir.prime(i, v);
+                    }
                     *y = v;
                     if outcome == LimitOutcome::Held {
                         held |= 1 << i;
@@ -156,11 +203,13 @@ impl<'s, T: Real, const N: usize> ProbePipeline<'s, T, N> {
         if !complete {
             return None;
         }
-        let [gx, gy, gz, bx, by, bz] = out;
+        self.pushed = self.pushed.saturating_add(1);
+        let [gx, gy, gz, bx, by, bz] = self.state.fir.process_all(&self.fir, out);
         Some(PipelineOutput {
             gravity: self.correction.accelerometer.align(Vec3::new(gx, gy, gz)),
             field: self.correction.magnetometer.align(Vec3::new(bx, by, bz)),
-            settled: self.state.channels.iter().all(ChannelFilter::is_settled),
+            // Every channel's FIR has had each of these samples since its reset.
+            settled: self.pushed as usize >= self.input_settling as usize + N,
             held,
         })
     }
