@@ -34,6 +34,15 @@ pub fn uploadable(path: &Path) -> Result<(Vec<u8>, Calibration, BlobBytes)> {
     let bytes = crate::input::read_bounded(path, mwd_core::blob::MAX_BLOB_LEN as u64)?;
     let cal = Calibration::decode(&bytes)
         .map_err(|e| anyhow!("{}: {e}; nothing was sent", path.display()))?;
+    // A probe reads the format the host writes: an old (version 1) file goes as
+    // the same calibration in version 2.
+    let bytes = if Calibration::version_of(&bytes) == Some(1) {
+        cal.to_bytes()
+            .map_err(|e| anyhow!("{}: {e}; nothing was sent", path.display()))?
+            .to_vec()
+    } else {
+        bytes
+    };
     if let Some(r) = cal.model.range() {
         bail!(
             "{}: a temperature-compensated calibration ({:.2}…{:.2} °C); the probe reads no temperature and runs single-temperature calibrations only, so nothing was sent (fit one plateau's file for a probe blob)",

@@ -15,6 +15,7 @@
 //! Decoding needs no allocation and refuses every malformed input with its own
 //! [`BlobError`].
 
+#[cfg(feature = "blob-v1")]
 pub mod v1;
 pub mod v2;
 
@@ -25,8 +26,14 @@ use crate::{InRange, ProbeModel, TemperatureRange, TriadModel};
 pub const MAGIC: [u8; 4] = *b"MWDC";
 /// The format version this code writes.
 pub const FORMAT_VERSION: u16 = 2;
-/// The format versions this code reads.
-pub const READ_VERSIONS: [u16; 2] = [1, 2];
+/// The format versions this code reads (version 1 with the `blob-v1` feature: the
+/// host reads old files; a probe's image, which only ever gets what the host sends,
+/// leaves it out).
+#[cfg(feature = "blob-v1")]
+pub const READ_VERSIONS: &[u16] = &[1, 2];
+/// The format versions this code reads (version 1 with the `blob-v1` feature).
+#[cfg(not(feature = "blob-v1"))]
+pub const READ_VERSIONS: &[u16] = &[2];
 /// Largest accepted blob, bytes: two triads with cubic drift in every parameter
 /// (2 × 390 B), the identity and the range, with room for a signature.
 pub const MAX_BLOB_LEN: usize = 1024;
@@ -79,7 +86,7 @@ pub enum BlobError {
         found: [u8; 4],
     },
     /// A format version this code does not know.
-    #[error("unknown blob format version {0} (this build reads versions 1 and 2)")]
+    #[error("unknown blob format version {0} (this build reads versions {READ_VERSIONS:?})")]
     UnknownVersion(u16),
     /// The CRC does not match the contents.
     #[error("blob CRC mismatch: stored {stored:#010x}, computed {computed:#010x}")]
@@ -405,16 +412,17 @@ impl Calibration {
     /// corruption has one error.
     pub fn decode(bytes: &[u8]) -> Result<Self, BlobError> {
         let (version, payload) = open(bytes)?;
+        #[cfg(feature = "blob-v1")]
         if version == 1 {
             let (probe_id, fit_time, model) = v1::decode_payload(payload)?;
-            Ok(Calibration {
+            return Ok(Calibration {
                 probe_id,
                 fit_time,
                 model: CalibrationModel::Constant(model),
-            })
-        } else {
-            decode_v2(payload)
+            });
         }
+        let _ = version;
+        decode_v2(payload)
     }
 }
 
@@ -513,6 +521,7 @@ impl SingleTemperature {
     /// decode and must not be used.
     pub fn decode_into(&mut self, bytes: &[u8]) -> Result<(), SingleTemperatureError> {
         let (version, payload) = open(bytes)?;
+        #[cfg(feature = "blob-v1")]
         if version == 1 {
             let (probe_id, fit_time, model) = v1::decode_payload(payload)?;
             *self = Self {
@@ -520,10 +529,10 @@ impl SingleTemperature {
                 fit_time,
                 model,
             };
-            Ok(())
-        } else {
-            self.read_v2(payload)
+            return Ok(());
         }
+        let _ = version;
+        self.read_v2(payload)
     }
 
     /// A version-2 payload without a temperature range. Not inlined, so the
