@@ -20,9 +20,7 @@ use mwd_calib_cli::probe_link::HostLink;
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::{PipelineState, ProbePipeline};
 use mwd_core::{angle_difference, ProbeCorrection, Survey};
-use mwd_hal::link::{
-    BlobBytes, BlobFault, Command, NackReason, QcFlags, Request, Response, StreamKind,
-};
+use mwd_hal::link::{BlobFault, Command, NackReason, QcFlags, Request, Response, StreamKind};
 use mwd_probe::{ProbeConfig, FIR_CAPACITY};
 use std::process::Command as Process;
 use std::time::{Duration, Instant};
@@ -85,37 +83,29 @@ fn firmware_in_qemu_matches_the_host() {
     match link.request(&Request::GetInfo).unwrap() {
         Response::Info(i) => assert!(
             i.firmware.starts_with("mwd-probe-fw")
-                && !i.calibrated
+                && i.calibration.is_none()
                 && usize::from(i.fir_taps) == config.fir_taps().unwrap()
                 && f64::from(i.sample_rate_hz) == config.sample_rate_hz(),
             "{i:?}"
         ),
         r => panic!("{r:?}"),
     }
-    let mut b = BlobBytes::new();
-    b.extend_from_slice(&blob).unwrap();
     assert_eq!(
-        link.request(&Request::SetCalibration(b)).unwrap(),
-        Response::Ack(Command::SetCalibration)
+        link.upload_blob(&blob, false).unwrap(),
+        Response::Ack(Command::CommitCalibration)
     );
-    let get = |link: &mut HostLink| match link.request(&Request::GetCalibration).unwrap() {
-        Response::Calibration(b) => b.to_vec(),
-        r => panic!("{r:?}"),
-    };
-    assert_eq!(get(&mut link), blob);
+    assert_eq!(link.download_blob().unwrap(), blob);
     // A corrupted blob is refused by the firmware; the old calibration stays.
     let mut bad = blob.clone();
     bad[40] ^= 0x08;
-    let mut bb = BlobBytes::new();
-    bb.extend_from_slice(&bad).unwrap();
     assert_eq!(
-        link.request(&Request::SetCalibration(bb)).unwrap(),
+        link.upload_blob(&bad, false).unwrap(),
         Response::Nack {
-            command: Command::SetCalibration,
+            command: Command::CommitCalibration,
             reason: NackReason::BadBlob(BlobFault::Crc)
         }
     );
-    assert_eq!(get(&mut link), blob);
+    assert_eq!(link.download_blob().unwrap(), blob);
 
     // The host's computation: the same pipeline, in f32, from the same blob.
     let model = Calibration::decode(&blob)

@@ -27,7 +27,16 @@ fn calib(args: &[&str]) -> String {
 fn capture_fit_upload_stream_download() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().to_path_buf();
-    let emu = Emulator::start(&["--speed", "20", "--seed", "5", "--max-seconds", "300"]);
+    let emu = Emulator::start(&[
+        "--speed",
+        "20",
+        "--seed",
+        "5",
+        "--max-seconds",
+        "300",
+        "--serial",
+        "E2E-1",
+    ]);
     let port = emu.port.as_str();
     let stand = dir.join("stand.csv");
     let cal = dir.join("probe.cal");
@@ -36,7 +45,11 @@ fn capture_fit_upload_stream_download() {
 
     let info = calib(&["probe", "--port", port, "info"]);
     assert!(
-        info.contains("calibrated    no") && info.contains("simulated     yes"),
+        info.contains("calibrated    no")
+            && info.contains("simulated     yes")
+            && info.contains("serial        E2E-1")
+            && info.contains("temperature   25.00 °C")
+            && info.contains("dropped       0 frames"),
         "{info}"
     );
     calib(&[
@@ -58,6 +71,10 @@ fn capture_fit_upload_stream_download() {
     ]);
     let text = std::fs::read_to_string(&stand).unwrap();
     assert_eq!(text.lines().filter(|l| l.starts_with('P')).count(), 240);
+    assert!(
+        text.contains("# probe = E2E-1"),
+        "capture records the serial"
+    );
     let report = calib(&[
         "fit",
         &s(&stand),
@@ -114,8 +131,13 @@ fn capture_fit_upload_stream_download() {
         assert_eq!(rows.len(), 5, "{csv}");
         for r in rows {
             let (i, a): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
-            assert_eq!(r[9], "true", "calibrated flag");
-            assert_eq!(r[10], "pass", "the probe's QC against the simulated field");
+            assert_eq!(r[8], "25.00", "the probe's temperature");
+            assert_eq!(r[10], "true", "calibrated flag");
+            assert_eq!(r[11], "pass", "the probe's QC against the simulated field");
+            assert_eq!(
+                r[12], "Gtotal Btotal dip",
+                "a single-temperature blob: no temp check"
+            );
             worst.0 = worst.0.max((i - inc).abs());
             worst.1 = worst.1.max(angle_difference(a, azi).abs());
         }
@@ -135,7 +157,12 @@ fn capture_fit_upload_stream_download() {
         "download is byte-identical"
     );
     let info = calib(&["probe", "--port", port, "info"]);
-    assert!(info.contains("probe id      E2E-1"), "{info}");
+    assert!(
+        info.contains("probe id      E2E-1")
+            && info.contains("model         single temperature")
+            && info.contains("commissioned  no"),
+        "{info}"
+    );
 }
 
 #[test]

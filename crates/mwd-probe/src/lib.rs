@@ -29,4 +29,4 @@ pub mod sim;
 
 pub use config::{ConfigError, FirSource, LimitSetting, ProbeConfig, TriadLimits, FIR_CAPACITY};
 pub use positioner::{Fixed, Positioner};
-pub use server::{LoadError, ProbeServer};
+pub use server::{centi_to_c, LoadError, ProbeServer, BLOB_CAPACITY};

@@ -1,30 +1,49 @@
-//! The probe side of the link: answers commands, swaps calibrations all-or-nothing,
-//! and runs the per-sample pipeline, streaming raw samples or surveys.
+//! The probe side of the link: answers commands, receives calibrations in chunks
+//! and swaps them in all-or-nothing, runs the per-sample pipeline (with a
+//! temperature model evaluated at the probe's temperature), and streams raw samples
+//! or surveys.
 
 use crate::config::{ConfigError, ProbeConfig};
 use crate::positioner::Positioner;
-use mwd_core::blob::Calibration;
+use mwd_core::blob::{BlobError, ProbeCalibration, ProbeCalibrationModel, MAX_BLOB_LEN};
 use mwd_core::filter::LimitConfig;
 use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
-use mwd_core::{ProbeCorrection, ProbeModel, ReferenceField, Survey};
+use mwd_core::{InRange, ProbeCorrection, ProbeModel, ReferenceField, Survey, ThermalProbeModel};
 use mwd_hal::link::{
-    BlobBytes, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind,
-    Streamed, SurveyMsg,
+    CalibrationInfo, Chunk, FrameError, NackReason, Name, ProbeInfo, QcFlags, RawSampleMsg,
+    Request, Response, StreamKind, Streamed, SurveyMsg, TemperatureSpan, UploadFault, LINK_CHUNK,
 };
 use mwd_hal::RawSample;
 
+/// The largest blob the probe holds, bytes: the format's limit.
+pub const BLOB_CAPACITY: usize = MAX_BLOB_LEN;
+
+/// Lowest temperature the probe takes from its sensor or the link, °C (absolute zero).
+pub const MIN_TEMPERATURE_C: f32 = -273.15;
+/// Highest temperature the probe takes, °C: what centi-°C in an `i16` hold.
+pub const MAX_TEMPERATURE_C: f32 = 327.67;
+/// Fastest rate a simulated oven may be set to, °C per minute.
+pub const MAX_OVEN_RATE_C_PER_MIN: f32 = 60.0;
+
 /// Why a calibration was not loaded.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum LoadError {
     /// The blob did not verify.
-    Blob(mwd_core::blob::BlobError),
-    /// The blob holds a temperature model, which this probe cannot run yet (it
-    /// reads no temperature).
-    TemperatureModel,
+    Blob(BlobError),
+    /// The blob was fitted for another probe (and was not committed as
+    /// commissioning).
+    ProbeMismatch {
+        /// The blob's probe id.
+        blob: Name,
+        /// This probe's serial.
+        serial: &'static str,
+    },
+    /// The blob is empty or larger than [`BLOB_CAPACITY`].
+    Size(usize),
 }
 
-impl From<mwd_core::blob::BlobError> for LoadError {
-    fn from(e: mwd_core::blob::BlobError) -> Self {
+impl From<BlobError> for LoadError {
+    fn from(e: BlobError) -> Self {
         LoadError::Blob(e)
     }
 }
@@ -33,11 +52,52 @@ impl core::fmt::Display for LoadError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             LoadError::Blob(e) => write!(f, "{e}"),
-            LoadError::TemperatureModel => f.write_str(
-                "the blob holds a temperature model; this probe reads no temperature and runs only single-temperature calibrations",
+            LoadError::ProbeMismatch { blob, serial } => write!(
+                f,
+                "the blob was fitted for probe '{blob}', this probe is '{serial}' (commission it to load it anyway)"
             ),
+            LoadError::Size(n) => write!(f, "a blob of {n} bytes: the probe holds 1…{BLOB_CAPACITY}"),
         }
     }
+}
+
+impl LoadError {
+    /// The reason a `Nack` gives for it.
+    pub fn nack_reason(&self) -> NackReason {
+        match self {
+            LoadError::Blob(e) => NackReason::BadBlob((*e).into()),
+            LoadError::ProbeMismatch { .. } => NackReason::ProbeMismatch,
+            LoadError::Size(_) => NackReason::Upload(UploadFault::TooLarge {
+                capacity: BLOB_CAPACITY as u16,
+            }),
+        }
+    }
+}
+
+/// The calibration in force.
+#[derive(Debug, Clone)]
+struct Loaded {
+    /// Which of the two blob buffers holds it.
+    buffer: usize,
+    /// Its length, bytes (≤ [`BLOB_CAPACITY`]).
+    len: u16,
+    info: CalibrationInfo,
+}
+
+/// An upload under way, into the buffer the loaded calibration is not in.
+#[derive(Debug, Clone, Copy)]
+struct Upload {
+    total: u16,
+    received: u16,
+}
+
+/// A temperature model in force and where it was last evaluated.
+#[derive(Debug, Clone)]
+struct Thermal {
+    model: ThermalProbeModel<f32>,
+    /// The reading (clamped to the range) the correction was evaluated at; `None`
+    /// while it is the mid-range model of a probe without a good reading yet.
+    evaluated_at: Option<f32>,
 }
 
 /// The probe: its [`ProbeConfig`], checked, and the pipeline running on a borrowed
@@ -45,15 +105,30 @@ impl core::fmt::Display for LoadError {
 #[derive(Debug)]
 pub struct ProbeServer<'s, const N: usize> {
     firmware: &'static str,
+    serial: &'static str,
     sample_rate: f32,
     simulated: bool,
     fir_taps: u16,
+    temperature_step: f32,
     /// Limit filters (accelerometer, magnetometer) with a calibration loaded.
     calibrated_limits: (LimitConfig<f32>, LimitConfig<f32>),
-    blob: Option<(BlobBytes, heapless::String<32>)>,
+    /// Two blob buffers: the loaded calibration's and the one an upload fills, so
+    /// an upload that fails or stops half-way leaves the loaded one as it was.
+    buffers: [[u8; BLOB_CAPACITY]; 2],
+    loaded: Option<Loaded>,
+    upload: Option<Upload>,
+    thermal: Option<Thermal>,
+    /// The latest temperature reading, centi-°C (`None`: no usable reading).
+    temperature: Option<i16>,
+    /// The temperature QC bits of the current reading (0 without a temperature
+    /// model).
+    temperature_qc: u8,
     pipeline: ProbePipeline<'s, f32, N>,
     stream: Option<(StreamKind, u16)>,
     seq: u32,
+    dropped_frames: u32,
+    /// Times a temperature model was evaluated (for tests and measurements).
+    evaluations: u32,
 }
 
 impl<'s, const N: usize> ProbeServer<'s, N> {
@@ -63,6 +138,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         state: &'s mut PipelineState<f32, N>,
         config: &ProbeConfig,
     ) -> Result<Self, ConfigError> {
+        config.check_identity()?;
         let fir = config.fir_coefficients::<N>()?;
         let (g, b) = config.uncalibrated_limits.build("uncalibrated")?;
         let calibrated_limits = config.calibrated_limits.build("calibrated")?;
@@ -80,68 +156,288 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         });
         Ok(Self {
             firmware: config.firmware,
+            serial: config.serial,
             sample_rate: config.sample_rate_hz() as f32,
             simulated: config.simulated,
             // At most N, and N fits the filter state in RAM: far below u16::MAX.
             fir_taps: u16::try_from(fir.len()).unwrap_or(u16::MAX),
+            temperature_step: config.temperature_step_c,
             calibrated_limits,
-            blob: None,
+            buffers: [[0; BLOB_CAPACITY]; 2],
+            loaded: None,
+            upload: None,
+            thermal: None,
+            temperature: None,
+            temperature_qc: 0,
             pipeline,
             stream: None,
             seq: 0,
+            dropped_frames: 0,
+            evaluations: 0,
         })
     }
 
     /// The loaded blob, if any.
     pub fn calibration(&self) -> Option<&[u8]> {
-        self.blob.as_ref().map(|(b, _)| b.as_slice())
+        let l = self.loaded.as_ref()?;
+        self.buffers
+            .get(l.buffer)
+            .and_then(|b| b.get(..usize::from(l.len)))
     }
 
-    /// Verifies `bytes` as a blob and, only if it is good, makes it the calibration.
-    pub fn load_calibration(&mut self, bytes: &[u8]) -> Result<(), LoadError> {
-        let cal = Calibration::decode(bytes)?;
-        let mut copy = BlobBytes::new();
-        copy.extend_from_slice(bytes)
-            .map_err(|_| mwd_core::blob::BlobError::Oversized {
-                found: bytes.len(),
-                max: mwd_hal::link::LINK_BLOB_CAPACITY,
-            })?;
-        // The probe has no temperature reading yet: it cannot run a temperature
-        // model, and running its mid-range values would look right and be wrong.
-        let model = cal.model.constant().ok_or(LoadError::TemperatureModel)?;
-        let mut id = heapless::String::new();
-        let _ = id.push_str(&cal.probe_id);
-        // The blob was checked in f64; the probe runs it in f32, where a coefficient
-        // can overflow to infinity or a full scale underflow to zero.
-        let model: ProbeModel<f32> = model.cast();
-        if let Some((sensor, field)) = model.invalid_field() {
-            return Err(mwd_core::blob::BlobError::InvalidCoefficient { sensor, field }.into());
+    /// The loaded calibration, as `Info` reports it.
+    pub fn calibration_info(&self) -> Option<&CalibrationInfo> {
+        self.loaded.as_ref().map(|l| &l.info)
+    }
+
+    /// The buffer an upload goes into: the one the loaded calibration is not in.
+    fn spare(&self) -> usize {
+        match &self.loaded {
+            Some(l) => 1 - l.buffer,
+            None => 0,
+        }
+    }
+
+    /// Verifies `bytes` as a blob for this probe and, only if it is good, makes it
+    /// the calibration (as an upload committed with `commission`).
+    pub fn load_calibration(&mut self, bytes: &[u8], commission: bool) -> Result<(), LoadError> {
+        if bytes.is_empty() || bytes.len() > BLOB_CAPACITY {
+            return Err(LoadError::Size(bytes.len()));
+        }
+        let spare = self.spare();
+        if let Some(dst) = self
+            .buffers
+            .get_mut(spare)
+            .and_then(|b| b.get_mut(..bytes.len()))
+        {
+            dst.copy_from_slice(bytes);
+        }
+        self.upload = None;
+        // Fits: checked against the capacity above.
+        self.commit(spare, bytes.len() as u16, commission)
+    }
+
+    /// Verifies the `len` bytes in buffer `buffer` and swaps them in.
+    // Not inlined: its decoding temporaries must not stay in the caller's frame.
+    #[inline(never)]
+    fn commit(&mut self, buffer: usize, len: u16, commission: bool) -> Result<(), LoadError> {
+        let bytes = self
+            .buffers
+            .get(buffer)
+            .and_then(|b| b.get(..usize::from(len)))
+            .ok_or(LoadError::Size(usize::from(len)))?;
+        let cal = ProbeCalibration::decode(bytes)?;
+        let matches = self.serial.is_empty() || cal.probe_id.as_str() == self.serial;
+        if !matches && !commission {
+            return Err(LoadError::ProbeMismatch {
+                blob: cal.probe_id,
+                serial: self.serial,
+            });
         }
         // Everything is checked: swap in.
-        self.pipeline.set_correction(ProbeCorrection::new(&model));
+        let range = cal.range().map(|r| TemperatureSpan {
+            min_c: r.min(),
+            max_c: r.max(),
+        });
+        match cal.model {
+            ProbeCalibrationModel::Constant(m) => {
+                self.thermal = None;
+                self.pipeline.set_correction(ProbeCorrection::new(&m));
+            }
+            ProbeCalibrationModel::Thermal(model) => {
+                self.thermal = Some(Thermal {
+                    model,
+                    evaluated_at: None,
+                });
+                self.evaluate_thermal(true);
+            }
+        }
         let (g, b) = self.calibrated_limits;
         self.pipeline.set_limits(g, b);
         self.pipeline.reset();
-        self.blob = Some((copy, id));
+        self.loaded = Some(Loaded {
+            buffer,
+            len,
+            info: CalibrationInfo {
+                probe_id: cal.probe_id,
+                fit_time: cal.fit_time,
+                bytes: len,
+                range,
+                commissioned: !matches,
+            },
+        });
+        self.update_temperature_qc();
         Ok(())
+    }
+
+    /// Takes the probe's temperature reading, °C (`None`: no reading, or the sensor
+    /// failed). A reading that is not finite or beyond
+    /// [`MIN_TEMPERATURE_C`]…[`MAX_TEMPERATURE_C`] counts as none. It is kept in
+    /// centi-°C, as the link carries it, and a temperature model is evaluated at
+    /// that value once it has moved more than the configured step (clamped to
+    /// the calibrated range) from where it was last evaluated; call it before
+    /// [`Self::on_sample`] for each sample (or as often as the sensor is read).
+    pub fn set_temperature(&mut self, reading: Option<f32>) {
+        self.temperature = reading
+            .filter(|t| (MIN_TEMPERATURE_C..=MAX_TEMPERATURE_C).contains(t))
+            .map(|t| libm::roundf(t * 100.0) as i16);
+        if self.thermal.is_some() {
+            self.evaluate_thermal(false);
+            self.update_temperature_qc();
+        }
+    }
+
+    /// The temperature the probe runs at, °C: its latest reading.
+    pub fn temperature_c(&self) -> Option<f32> {
+        self.temperature.map(centi_to_c)
+    }
+
+    /// Re-evaluates the temperature model when the reading has moved more than the
+    /// step from where it was evaluated (or `force`); keeps the model of the last
+    /// good reading when there is none now (the mid-range model if never).
+    fn evaluate_thermal(&mut self, force: bool) {
+        let step = self.temperature_step;
+        let Some(th) = self.thermal.as_mut() else {
+            return;
+        };
+        let range = th.model.range;
+        let (at, clamped) = match self.temperature.map(centi_to_c) {
+            Some(t) => (t, Some(t.max(range.min()).min(range.max()))),
+            None if force || th.evaluated_at.is_none() => (range.mid(), None),
+            None => return,
+        };
+        let moved = match (th.evaluated_at, clamped) {
+            (Some(e), Some(c)) => (c - e).abs() > step,
+            (None, Some(_)) => true,
+            (_, None) => false,
+        };
+        if !(force || moved) {
+            return;
+        }
+        th.evaluated_at = clamped;
+        let (model, _) = th.model.at(at);
+        self.pipeline.set_correction(ProbeCorrection::new(&model));
+        self.evaluations = self.evaluations.wrapping_add(1);
+    }
+
+    /// How many times a temperature model was evaluated so far (at a load, and
+    /// whenever the temperature moved more than the step).
+    pub fn thermal_evaluations(&self) -> u32 {
+        self.evaluations
+    }
+
+    fn update_temperature_qc(&mut self) {
+        self.temperature_qc = match &self.thermal {
+            None => 0,
+            Some(th) => QcFlags::temperature(match self.temperature {
+                Some(c) => th.model.range.tau(centi_to_c(c)).1,
+                None => InRange::NotFinite,
+            }),
+        };
+    }
+
+    /// Answers one frame from the link (what a `FrameDecoder` gave): a request as
+    /// [`Self::handle`] does, a frame of another protocol version with
+    /// [`Response::VersionMismatch`] (its CRC was good: a peer speaking another
+    /// version, which should be told), anything else damaged with nothing.
+    /// `dropped_frames` is the transmit queue's count, which `Info` reports.
+    pub fn serve_frame(
+        &mut self,
+        frame: Result<Request, FrameError>,
+        stand: &mut impl Positioner,
+        dropped_frames: u32,
+    ) -> Option<Response> {
+        self.dropped_frames = dropped_frames;
+        match frame {
+            Ok(req) => Some(self.handle(req, stand)),
+            Err(FrameError::Version(received)) => Some(Response::VersionMismatch { received }),
+            Err(_) => None,
+        }
     }
 
     /// Answers one request.
     pub fn handle(&mut self, req: Request, stand: &mut impl Positioner) -> Response {
         let command = req.command();
         let nack = |reason| Response::Nack { command, reason };
+        let upload = |fault| nack(NackReason::Upload(fault));
         match req {
             Request::Ping { nonce } => Response::Pong { nonce },
             Request::GetInfo => Response::Info(self.info()),
-            Request::GetCalibration => match &self.blob {
-                Some((b, _)) => Response::Calibration(b.clone()),
-                None => nack(NackReason::NoCalibration),
-            },
-            Request::SetCalibration(bytes) => match self.load_calibration(&bytes) {
-                Ok(()) => Response::Ack(command),
-                Err(LoadError::Blob(e)) => nack(NackReason::BadBlob(e.into())),
-                Err(LoadError::TemperatureModel) => nack(NackReason::Unsupported),
-            },
+            Request::GetCalibration { offset } => {
+                let Some(blob) = self.calibration() else {
+                    return nack(NackReason::NoCalibration);
+                };
+                let Some(rest) = blob.get(usize::from(offset)..) else {
+                    return nack(NackReason::BadParameter);
+                };
+                let mut bytes = Chunk::new();
+                let _ =
+                    bytes.extend_from_slice(rest.get(..rest.len().min(LINK_CHUNK)).unwrap_or(&[]));
+                Response::Calibration {
+                    // A blob is at most BLOB_CAPACITY (< u16::MAX) bytes.
+                    total: blob.len() as u16,
+                    offset,
+                    bytes,
+                }
+            }
+            Request::BeginCalibration { total } => {
+                if total == 0 || usize::from(total) > BLOB_CAPACITY {
+                    return upload(UploadFault::TooLarge {
+                        capacity: BLOB_CAPACITY as u16,
+                    });
+                }
+                self.upload = Some(Upload { total, received: 0 });
+                Response::Ack(command)
+            }
+            Request::CalibrationChunk { offset, bytes } => {
+                let Some(u) = self.upload else {
+                    return upload(UploadFault::NotStarted);
+                };
+                if offset != u.received {
+                    return upload(UploadFault::Offset {
+                        expected: u.received,
+                    });
+                }
+                let end = usize::from(offset) + bytes.len();
+                if end > usize::from(u.total) {
+                    return upload(UploadFault::Overrun { total: u.total });
+                }
+                let spare = self.spare();
+                if let Some(dst) = self
+                    .buffers
+                    .get_mut(spare)
+                    .and_then(|b| b.get_mut(usize::from(offset)..end))
+                {
+                    dst.copy_from_slice(&bytes);
+                }
+                // end ≤ total, a u16.
+                self.upload = Some(Upload {
+                    received: end as u16,
+                    ..u
+                });
+                Response::Ack(command)
+            }
+            Request::CommitCalibration { commission } => {
+                let Some(u) = self.upload else {
+                    return upload(UploadFault::NotStarted);
+                };
+                if u.received < u.total {
+                    return upload(UploadFault::Incomplete {
+                        received: u.received,
+                        total: u.total,
+                    });
+                }
+                // Done with these bytes, taken or not: a new upload starts afresh.
+                self.upload = None;
+                match self.commit(self.spare(), u.total, commission) {
+                    Ok(()) => Response::Ack(command),
+                    Err(e) => nack(e.nack_reason()),
+                }
+            }
+            Request::AbortCalibration => {
+                self.upload = None;
+                Response::Ack(command)
+            }
             Request::StartStream { kind, decimation } => {
                 if decimation == 0 {
                     return nack(NackReason::BadParameter);
@@ -175,28 +471,45 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
                     nack(NackReason::Unsupported)
                 }
             }
+            Request::SetTemperature {
+                temp_c,
+                rate_c_per_min,
+            } => {
+                if !((MIN_TEMPERATURE_C..=MAX_TEMPERATURE_C).contains(&temp_c)
+                    && rate_c_per_min.abs() <= MAX_OVEN_RATE_C_PER_MIN)
+                {
+                    return nack(NackReason::BadParameter);
+                }
+                if self.simulated && stand.set_temperature(temp_c, rate_c_per_min) {
+                    Response::Ack(command)
+                } else {
+                    nack(NackReason::Unsupported)
+                }
+            }
         }
     }
 
     fn info(&self) -> ProbeInfo {
-        let mut firmware = heapless::String::new();
-        let _ = firmware.push_str(
-            self.firmware
-                .get(..self.firmware.len().min(32))
-                .unwrap_or(""),
-        );
+        let name = |s: &str| {
+            let mut n = Name::new();
+            // Cut at a character boundary within the capacity.
+            let mut end = s.len().min(n.capacity());
+            while !s.is_char_boundary(end) {
+                end -= 1;
+            }
+            let _ = n.push_str(s.get(..end).unwrap_or(""));
+            n
+        };
         ProbeInfo {
-            firmware,
+            firmware: name(self.firmware),
             protocol: mwd_hal::link::PROTOCOL_VERSION,
-            probe_id: self
-                .blob
-                .as_ref()
-                .map(|(_, id)| id.clone())
-                .unwrap_or_default(),
+            serial: name(self.serial),
             sample_rate_hz: self.sample_rate,
             fir_taps: self.fir_taps,
-            calibrated: self.blob.is_some(),
             simulated: self.simulated,
+            calibration: self.loaded.as_ref().map(|l| l.info.clone()),
+            temperature_centi_c: self.temperature,
+            dropped_frames: self.dropped_frames,
         }
     }
 
@@ -217,13 +530,14 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             Streamed::Raw(RawSampleMsg {
                 seq: self.seq,
                 counts: [a, b, c, d, e, f],
-                temperature_centi_c: raw.temperature_centi_c,
+                temperature_centi_c: self.temperature,
             })
         };
         // The pipeline's last stage, only when a survey is to be sent.
         let survey_msg = || {
             let out = out?;
             let s = Survey::from_vectors(out.gravity, out.field).ok()?;
+            let qc = QcFlags::from_qc(&self.pipeline.check().qc(&s));
             Some(Streamed::Survey(SurveyMsg {
                 seq: self.seq,
                 inc: s.inclination,
@@ -234,8 +548,9 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
                 b_total: s.b_total,
                 dip: s.dip,
                 settled: out.settled,
-                calibrated: self.blob.is_some(),
-                qc: QcFlags::from_qc(&self.pipeline.check().qc(&s)),
+                calibrated: self.loaded.is_some(),
+                qc: QcFlags(qc.0 | self.temperature_qc),
+                temperature_centi_c: self.temperature,
             }))
         };
         match kind {
@@ -244,4 +559,9 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             StreamKind::RawAndSurvey => [Some(raw_msg()), survey_msg()],
         }
     }
+}
+
+/// centi-°C to °C, as the probe evaluates its model (and a host reproducing it).
+pub fn centi_to_c(centi: i16) -> f32 {
+    f32::from(centi) * 0.01
 }

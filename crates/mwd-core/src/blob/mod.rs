@@ -15,8 +15,11 @@
 //! Decoding needs no allocation and refuses every malformed input with its own
 //! [`BlobError`].
 
+pub mod narrow;
 pub mod v1;
 pub mod v2;
+
+pub use narrow::{ProbeCalibration, ProbeCalibrationModel};
 
 use crate::thermal::{ThermalProbeModel, ThermalTriadModel};
 use crate::{InRange, ProbeModel, TemperatureRange, TriadModel};
@@ -404,53 +407,7 @@ impl Calibration {
     /// (size, magic, version, length, CRC, payload, coefficients), so each
     /// corruption has one error.
     pub fn decode(bytes: &[u8]) -> Result<Self, BlobError> {
-        let found = bytes.len();
-        if found > MAX_BLOB_LEN {
-            return Err(BlobError::Oversized {
-                found,
-                max: MAX_BLOB_LEN,
-            });
-        }
-        let truncated = |needed| BlobError::Truncated { needed, found };
-        let (header, rest) = bytes
-            .split_first_chunk::<HEADER_LEN>()
-            .ok_or(truncated(HEADER_LEN + CRC_LEN))?;
-        if found < HEADER_LEN + CRC_LEN {
-            return Err(truncated(HEADER_LEN + CRC_LEN));
-        }
-        let [m0, m1, m2, m3, v0, v1, l0, l1] = *header;
-        if [m0, m1, m2, m3] != MAGIC {
-            return Err(BlobError::BadMagic {
-                found: [m0, m1, m2, m3],
-            });
-        }
-        let version = u16::from_le_bytes([v0, v1]);
-        if !READ_VERSIONS.contains(&version) {
-            return Err(BlobError::UnknownVersion(version));
-        }
-        let payload_len = usize::from(u16::from_le_bytes([l0, l1]));
-        let expected = HEADER_LEN + payload_len + CRC_LEN;
-        if expected > found {
-            return Err(truncated(expected));
-        }
-        if expected < found {
-            return Err(BlobError::TrailingBytes { expected, found });
-        }
-        let (payload, crc_bytes) = rest
-            .split_at_checked(payload_len)
-            .ok_or(truncated(expected))?;
-        let stored = crc_bytes
-            .first_chunk::<CRC_LEN>()
-            .map(|c| u32::from_le_bytes(*c))
-            .ok_or(truncated(expected))?;
-        let computed = crc32(
-            bytes
-                .get(..HEADER_LEN + payload_len)
-                .ok_or(truncated(expected))?,
-        );
-        if stored != computed {
-            return Err(BlobError::BadCrc { stored, computed });
-        }
+        let (version, payload) = container(bytes)?;
         if version == 1 {
             v1::decode_payload(payload)
         } else {
@@ -459,28 +416,69 @@ impl Calibration {
     }
 }
 
+/// The container's checks (size, magic, version, length, CRC): the format version
+/// and the payload.
+fn container(bytes: &[u8]) -> Result<(u16, &[u8]), BlobError> {
+    let found = bytes.len();
+    if found > MAX_BLOB_LEN {
+        return Err(BlobError::Oversized {
+            found,
+            max: MAX_BLOB_LEN,
+        });
+    }
+    let truncated = |needed| BlobError::Truncated { needed, found };
+    let (header, rest) = bytes
+        .split_first_chunk::<HEADER_LEN>()
+        .ok_or(truncated(HEADER_LEN + CRC_LEN))?;
+    if found < HEADER_LEN + CRC_LEN {
+        return Err(truncated(HEADER_LEN + CRC_LEN));
+    }
+    let [m0, m1, m2, m3, v0, v1, l0, l1] = *header;
+    if [m0, m1, m2, m3] != MAGIC {
+        return Err(BlobError::BadMagic {
+            found: [m0, m1, m2, m3],
+        });
+    }
+    let version = u16::from_le_bytes([v0, v1]);
+    if !READ_VERSIONS.contains(&version) {
+        return Err(BlobError::UnknownVersion(version));
+    }
+    let payload_len = usize::from(u16::from_le_bytes([l0, l1]));
+    let expected = HEADER_LEN + payload_len + CRC_LEN;
+    if expected > found {
+        return Err(truncated(expected));
+    }
+    if expected < found {
+        return Err(BlobError::TrailingBytes { expected, found });
+    }
+    let (payload, crc_bytes) = rest
+        .split_at_checked(payload_len)
+        .ok_or(truncated(expected))?;
+    let stored = crc_bytes
+        .first_chunk::<CRC_LEN>()
+        .map(|c| u32::from_le_bytes(*c))
+        .ok_or(truncated(expected))?;
+    let computed = crc32(
+        bytes
+            .get(..HEADER_LEN + payload_len)
+            .ok_or(truncated(expected))?,
+    );
+    if stored != computed {
+        return Err(BlobError::BadCrc { stored, computed });
+    }
+    Ok((version, payload))
+}
+
 /// A version-2 payload ([`v2`]).
 fn decode_v2(payload: &[u8]) -> Result<Calibration, BlobError> {
     let mut r = v2::Reader::new(payload);
-    let n = usize::from(r.u8()?);
-    if n > PROBE_ID_CAPACITY {
-        return Err(BlobError::Malformed);
-    }
-    let id = core::str::from_utf8(r.take(n)?).map_err(|_| BlobError::Malformed)?;
-    let fit_time = r.u64()?;
-    let flags = r.u8()?;
-    let known = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER | v2::FLAG_TEMPERATURE;
-    if flags & !known != 0 {
-        return Err(BlobError::Malformed);
-    }
+    let v2::Head {
+        probe_id: id,
+        fit_time,
+        flags,
+        range,
+    } = v2::read_head(&mut r)?;
     let has = |bit| flags & bit != 0;
-    let range = if has(v2::FLAG_TEMPERATURE) {
-        let min = f64::from_le_bytes(*r.take(8)?.first_chunk().ok_or(BlobError::Malformed)?);
-        let max = f64::from_le_bytes(*r.take(8)?.first_chunk().ok_or(BlobError::Malformed)?);
-        Some(TemperatureRange::new(min, max).map_err(|_| BlobError::Malformed)?)
-    } else {
-        None
-    };
     let thermal = range.is_some();
     let accelerometer = if has(v2::FLAG_ACCELEROMETER) {
         Some(v2::read_triad(&mut r, thermal)?)

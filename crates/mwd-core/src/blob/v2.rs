@@ -159,7 +159,9 @@ impl<'a> Writer<'a> {
 }
 
 /// Reads little-endian fields from a payload; running out is [`BlobError::Malformed`]
-/// (the CRC already matched, so a short payload was written that way).
+/// (the CRC already matched, so a short payload was written that way). A clone
+/// reads on from the same place (to read a part again).
+#[derive(Clone)]
 pub struct Reader<'a> {
     rest: &'a [u8],
 }
@@ -234,6 +236,46 @@ pub fn write_head(
         w.f64(r.max())?;
     }
     Ok(())
+}
+
+/// A payload's head: the identity fields, the flags and the range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Head<'a> {
+    /// The probe id.
+    pub probe_id: &'a str,
+    /// Fit time, Unix seconds.
+    pub fit_time: u64,
+    /// The flags (only known bits).
+    pub flags: u8,
+    /// The calibrated range, when the flags say there is one.
+    pub range: Option<TemperatureRange<f64>>,
+}
+
+/// Reads the identity fields and the flags: probe id, fit time, flags (only known
+/// bits) and the range when the flags say there is one.
+pub fn read_head<'a>(r: &mut Reader<'a>) -> Result<Head<'a>, BlobError> {
+    let n = usize::from(r.u8()?);
+    if n > PROBE_ID_CAPACITY {
+        return Err(BlobError::Malformed);
+    }
+    let probe_id = core::str::from_utf8(r.take(n)?).map_err(|_| BlobError::Malformed)?;
+    let fit_time = r.u64()?;
+    let flags = r.u8()?;
+    if flags & !(FLAG_ACCELEROMETER | FLAG_MAGNETOMETER | FLAG_TEMPERATURE) != 0 {
+        return Err(BlobError::Malformed);
+    }
+    let range = if flags & FLAG_TEMPERATURE != 0 {
+        let (min, max) = (r.f64()?, r.f64()?);
+        Some(TemperatureRange::new(min, max).map_err(|_| BlobError::Malformed)?)
+    } else {
+        None
+    };
+    Ok(Head {
+        probe_id,
+        fit_time,
+        flags,
+        range,
+    })
 }
 
 /// Writes one triad (its drift terms narrowed to `f32`).

@@ -1,11 +1,15 @@
 //! The simulated front end: the ideal gravity and field at the stand's orientation,
 //! plus noise, sensed through a sensor-error truth (its correction run backwards),
-//! as ADC counts.
+//! as ADC counts; and the probe's temperature from its oven's profile. With a
+//! drifting truth ([`SimulatedFrontEnd::set_thermal_truth`]) the sensors are those
+//! of the truth at that temperature.
 
 use super::noise::Noise;
+use super::oven::TemperatureProfile;
 use crate::positioner::Positioner;
 use mwd_core::{
-    ideal_vectors, EarthField, ModelField, Orientation, ProbeCorrection, ProbeModel, Vec3,
+    ideal_vectors, EarthField, ModelField, Orientation, ProbeCorrection, ProbeModel,
+    ThermalProbeModel, Vec3,
 };
 use mwd_hal::front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};
 
@@ -75,10 +79,18 @@ pub struct SimulatedFrontEnd {
     pub accel_counts_per_unit: f64,
     /// Counts per raw unit of the magnetometer.
     pub mag_counts_per_unit: f64,
-    /// Temperature reported, centi-°C.
-    pub temperature_centi_c: Option<i16>,
     rng: Noise,
     failures: u32,
+    /// The probe's temperature over time (its oven).
+    oven: TemperatureProfile,
+    /// Simulated time when the oven's profile started, s.
+    oven_start_s: f64,
+    /// Simulated time, s: advanced by `sample_period_s` at every sample read.
+    time_s: f64,
+    sample_period_s: f64,
+    /// A truth that drifts with temperature; `truth` is it at `truth_temp_c`.
+    thermal_truth: Option<&'static ThermalProbeModel<f64>>,
+    truth_temp_c: f64,
 }
 
 fn to_counts(v: f64) -> i32 {
@@ -124,10 +136,80 @@ impl SimulatedFrontEnd {
             mag_noise_nt,
             accel_counts_per_unit: COUNTS_PER_G,
             mag_counts_per_unit: COUNTS_PER_NT,
-            temperature_centi_c: Some(2500),
             rng: Noise::new(seed),
             failures: 0,
+            oven: TemperatureProfile::Constant(DEFAULT_TEMPERATURE_C),
+            oven_start_s: 0.0,
+            time_s: 0.0,
+            sample_period_s: 1.0 / 20.0,
+            thermal_truth: None,
+            truth_temp_c: f64::NAN,
         })
+    }
+
+    /// Senses through `truth`, which drifts with temperature (evaluated, like
+    /// `mwd-calib simulate --temps`, without clamping: a physical sensor does not
+    /// stop drifting at the ends of a calibrated range), at the oven's temperature;
+    /// an error when the truth is unusable somewhere in its range.
+    pub fn set_thermal_truth(
+        &mut self,
+        truth: &'static ThermalProbeModel<f64>,
+    ) -> Result<(), SimError> {
+        if let Some(f) = truth.invalid_field() {
+            return Err(SimError::InvalidTruth {
+                triad: match f.sensor {
+                    mwd_core::Sensor::Accelerometer => "accelerometer",
+                    mwd_core::Sensor::Magnetometer => "magnetometer",
+                },
+                field: f.field,
+            });
+        }
+        self.thermal_truth = Some(truth);
+        self.truth_temp_c = f64::NAN;
+        self.follow_oven();
+        Ok(())
+    }
+
+    /// The oven follows `profile` from now on.
+    pub fn set_oven(&mut self, profile: TemperatureProfile) {
+        self.oven = profile;
+        self.oven_start_s = self.time_s;
+        self.follow_oven();
+    }
+
+    /// Samples are `1 / hz` apart in simulated time (the oven's clock); 20 Hz
+    /// unless set. Ignored unless `hz` is a finite number > 0.
+    pub fn set_sample_rate(&mut self, hz: f64) {
+        if hz.is_finite() && hz > 0.0 {
+            self.sample_period_s = 1.0 / hz;
+        }
+    }
+
+    /// The probe's temperature now, °C.
+    pub fn temperature_c(&self) -> f64 {
+        self.oven.at(self.time_s - self.oven_start_s)
+    }
+
+    /// Simulated time since the front end was made, s.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Makes `truth` the drifting truth at the oven's temperature, when it moved.
+    fn follow_oven(&mut self) {
+        let Some(t) = self.thermal_truth else {
+            return;
+        };
+        let temp = self.temperature_c();
+        if temp == self.truth_temp_c {
+            return;
+        }
+        let tau = t.range.tau_unclamped(temp);
+        self.truth = ProbeCorrection::new(&ProbeModel {
+            accelerometer: t.accelerometer.at_tau(tau),
+            magnetometer: t.magnetometer.at_tau(tau),
+        });
+        self.truth_temp_c = temp;
     }
 
     /// Checks, without noise, that the truth produces a reading at every
@@ -185,7 +267,8 @@ impl SimulatedFrontEnd {
     }
 }
 
-/// A simulated probe sits on a simulated stand that the link can move.
+/// A simulated probe sits on a simulated stand that the link can move, in an oven
+/// the link can set.
 impl Positioner for SimulatedFrontEnd {
     fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool {
         self.orientation = Orientation {
@@ -195,17 +278,50 @@ impl Positioner for SimulatedFrontEnd {
         };
         true
     }
+
+    /// Holds `temp_c` (rate 0) or moves from it at `rate_c_per_min` towards the
+    /// hottest or coldest temperature a profile may have; false (nothing changes)
+    /// for a temperature or rate no profile may have.
+    fn set_temperature(&mut self, temp_c: f32, rate_c_per_min: f32) -> bool {
+        let (t, r) = (f64::from(temp_c), f64::from(rate_c_per_min));
+        let profile = if r == 0.0 {
+            TemperatureProfile::constant(t)
+        } else {
+            let to = if r > 0.0 {
+                super::oven::MAX_C
+            } else {
+                super::oven::MIN_C
+            };
+            TemperatureProfile::ramp(t, to, r.abs())
+        };
+        match profile {
+            Ok(p) => {
+                self.set_oven(p);
+                true
+            }
+            Err(_) => false,
+        }
+    }
 }
+
+/// The temperature of a front end made by [`SimulatedFrontEnd::new`], °C.
+pub const DEFAULT_TEMPERATURE_C: f64 = 25.0;
 
 impl FrontEnd for SimulatedFrontEnd {
     type Error = SimError;
     fn read_sample(&mut self) -> Result<RawSample, SimError> {
+        self.time_s += self.sample_period_s;
+        self.follow_oven();
         let (g, b) = self.sample_raw()?;
         let (ka, km) = (self.accel_counts_per_unit, self.mag_counts_per_unit);
         Ok(RawSample {
             accelerometer: [g.x, g.y, g.z].map(|v| to_counts(v * ka)),
             magnetometer: [b.x, b.y, b.z].map(|v| to_counts(v * km)),
-            temperature_centi_c: self.temperature_centi_c,
         })
+    }
+
+    /// The oven's temperature (the simulated sensor reads it without error).
+    fn read_temperature(&mut self) -> Result<Option<f32>, SimError> {
+        Ok(Some(self.temperature_c() as f32))
     }
 }

@@ -4,10 +4,13 @@
 //!
 //! - [`front_end`]: the [`SimulatedFrontEnd`], a `mwd_hal::FrontEnd` that is also
 //!   a [`crate::Positioner`] (its stand moves on `SetOrientation`);
-//! - [`noise`]: the seedable Gaussian sensor noise it adds.
+//! - [`noise`]: the seedable Gaussian sensor noise it adds;
+//! - [`oven`]: the probe's temperature over time (constant, ramp, logged series).
 
 pub mod front_end;
 pub mod noise;
+pub mod oven;
 
 pub use front_end::{SimError, SimulatedFrontEnd, COUNTS_PER_G, COUNTS_PER_NT};
 pub use noise::Noise;
+pub use oven::{ProfileError, TemperatureProfile};
