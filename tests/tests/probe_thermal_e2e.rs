@@ -43,9 +43,12 @@ const CHECKS: [(f64, f64, f64); 5] = [
     (143.0, 160.0, 300.0),
 ];
 
+/// A stream row's `temp`, `qc` and `qc_checked` cells.
+type Cells = (String, String, String);
+
 /// One stream's rows at each of [`CHECKS`]: (max |ΔINC|, max |ΔAZ|), and every
-/// row's (temp, qc, qc_checked) cells.
-fn stream_at_checks(port: &str) -> ((f64, f64), Vec<(String, String, String)>) {
+/// row's cells.
+fn stream_at_checks(port: &str) -> ((f64, f64), Vec<Cells>) {
     let mut worst = (0.0_f64, 0.0_f64);
     let mut cells = Vec::new();
     for (inc, azi, hs) in CHECKS {
