@@ -709,30 +709,58 @@ fn drift_terms_are_rounded_to_f32_when_the_calibration_is_made() {
 /// What `ProbeCalibration::decode` must give for `bytes`: `Calibration::decode`'s
 /// error, or its model narrowed to f32 (the f32 form is checked independently).
 fn narrow_agrees(bytes: &[u8]) -> Result<(), String> {
-    use mwd_core::blob::{ProbeCalibration, ProbeCalibrationModel};
+    use mwd_core::blob::ProbeCalibration;
     let wide = Calibration::decode(bytes);
     let narrow = ProbeCalibration::decode(bytes);
     match (wide, narrow) {
         (Err(a), Err(b)) if a == b => Ok(()),
         (Ok(c), Ok(p)) => {
-            let want = match &c.model {
-                CalibrationModel::Constant(m) => ProbeCalibrationModel::Constant(m.cast()),
+            let (acc, mag, thermal) = match &c.model {
+                CalibrationModel::Constant(m) => (
+                    ThermalTriadModel::constant(&m.accelerometer.cast::<f32>()),
+                    ThermalTriadModel::constant(&m.magnetometer.cast::<f32>()),
+                    false,
+                ),
                 CalibrationModel::Thermal(t) => {
-                    ProbeCalibrationModel::Thermal(t.cast().map_err(|e| e.to_string())?)
+                    let t = t.cast::<f32>().map_err(|e| e.to_string())?;
+                    if p.model.range != t.range {
+                        return Err(format!("range {:?} vs {:?}", p.model.range, t.range));
+                    }
+                    (t.accelerometer, t.magnetometer, true)
                 }
             };
-            if p.model != want || p.probe_id != c.probe_id || p.fit_time != c.fit_time {
+            if p.model.accelerometer != acc
+                || p.model.magnetometer != mag
+                || p.thermal != thermal
+                || p.probe_id != c.probe_id
+                || p.fit_time != c.fit_time
+            {
                 return Err(format!("decoded otherwise: {p:?} vs {c:?}"));
+            }
+            // And the plain model it runs is the wide one's, narrowed.
+            if let CalibrationModel::Constant(m) = &c.model {
+                if p.at(33.0).0 != m.cast::<f32>() {
+                    return Err("the constant model at a temperature differs".into());
+                }
             }
             Ok(())
         }
         (Ok(c), Err(e)) => {
-            // Only a model that is unusable in f32 may be refused after all.
+            // Only a model that is unusable in f32 may be refused after all:
+            // unusable, or a scale not positive, at one of the nine check points.
             let bad = match &c.model {
                 CalibrationModel::Constant(m) => m.cast::<f32>().invalid_field().is_some(),
-                CalibrationModel::Thermal(t) => t
-                    .cast::<f32>()
-                    .map_or(true, |t| t.invalid_field().is_some()),
+                CalibrationModel::Thermal(t) => t.cast::<f32>().map_or(true, |t| {
+                    (0..=8).any(|i| {
+                        let tau = i as f32 / 4.0 - 1.0;
+                        [t.accelerometer.at_tau(tau), t.magnetometer.at_tau(tau)]
+                            .iter()
+                            .any(|m| {
+                                m.invalid_field().is_some()
+                                    || m.axes.iter().any(|a| a.coefficients[1] <= 0.0)
+                            })
+                    })
+                }),
             };
             if bad {
                 Ok(())

@@ -863,6 +863,7 @@ pub fn encode_frame<T: Serialize + ?Sized>(msg: &T, out: &mut [u8]) -> Result<us
 }
 
 /// Decodes one frame's COBS bytes (without the delimiter), in place.
+#[inline(never)]
 pub fn decode_frame<T: DeserializeOwned>(cobs_bytes: &mut [u8]) -> Result<T, FrameError> {
     let n = crate::cobs::decode_in_place(cobs_bytes).ok_or(FrameError::Cobs)?;
     let frame = cobs_bytes.get(..n).ok_or(FrameError::Cobs)?;

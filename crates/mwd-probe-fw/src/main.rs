@@ -8,9 +8,13 @@
 //! ([`board::txq`], [`TX_QUEUE_BYTES`]) that drains while UART0's transmitter has
 //! room; a frame the queue cannot hold whole is dropped and counted.
 //!
+//! The probe reads its temperature before each sample (the simulated front end's
+//! oven); a temperature-model calibration is evaluated there when it moved more
+//! than the configured step.
+//!
 //! Over semihosting it prints its stack high-water mark after every calibration
-//! request (the deepest path: a blob upload or read-back) and, with the count of
-//! frames dropped so far, every 200 samples;
+//! commit or read-back (the deepest path: a blob verified and swapped in) and, with
+//! the count of frames dropped so far, every 200 samples;
 //! `measure.sh` uploads a blob to read it. The instruction figures come from the
 //! measurement harness (`src/bin/measure.rs`).
 #![no_std]
@@ -23,10 +27,11 @@ use mwd_hal::FrontEnd;
 use mwd_probe::{ConfigError, ProbeServer, FIR_CAPACITY};
 use mwd_probe_fw::board::{self, stack, systick, txq::TxQueue, uart};
 
-/// The transmit queue's size: room for the largest response plus the stream
-/// frames of a few samples (a back-pressured link fills it within a second; after
-/// that frames are dropped, and counted, instead of the sampling stopping).
-pub const TX_QUEUE_BYTES: usize = 1024;
+/// The transmit queue's size: room for the largest response (a frame of protocol
+/// 3 is at most 164 bytes on the wire) plus the stream frames of several samples (a
+/// back-pressured link fills it within a second; after that frames are dropped,
+/// and counted, instead of the sampling stopping).
+pub const TX_QUEUE_BYTES: usize = 512;
 
 type Queue = TxQueue<TX_QUEUE_BYTES>;
 
@@ -89,15 +94,19 @@ fn serve(mut uart: uart::Uart) -> ! {
     loop {
         q.pump(&mut uart);
         while let Some(b) = uart.try_read_byte() {
-            if let Some(Ok(req)) = decoder.feed::<Request>(b) {
-                let calibration =
-                    matches!(req, Request::SetCalibration(_) | Request::GetCalibration);
-                let resp = server.handle(req, &mut fe);
+            let Some(frame) = decoder.feed::<Request>(b) else {
+                continue;
+            };
+            let calibration = matches!(
+                frame,
+                Ok(Request::CommitCalibration { .. } | Request::GetCalibration { .. })
+            );
+            if let Some(resp) = server.serve_frame(frame, &mut fe, q.dropped()) {
                 // A response may use the whole queue.
                 send(&mut out, &mut q, 0, &resp);
-                if calibration {
-                    hprintln!("serving stack_high_water_bytes={}", stack::high_water());
-                }
+            }
+            if calibration {
+                hprintln!("serving stack_high_water_bytes={}", stack::high_water());
             }
         }
         let now = systick::now();
@@ -115,8 +124,11 @@ fn serve(mut uart: uart::Uart) -> ! {
                     q.dropped()
                 );
             }
-            // A sample the truth cannot produce is not sent (counted above).
-            if let Ok(sample) = fe.read_sample() {
+            // The sample, then the temperature at its time, then the pipeline. A
+            // sample the truth cannot produce is not sent (counted above).
+            let sample = fe.read_sample();
+            server.set_temperature(fe.read_temperature().ok().flatten());
+            if let Ok(sample) = sample {
                 // Stream frames leave room for a response of the largest size.
                 for m in server.on_sample(&sample).iter().flatten() {
                     send(&mut out, &mut q, MAX_WIRE_FRAME_LEN, m);

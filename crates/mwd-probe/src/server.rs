@@ -5,18 +5,31 @@
 
 use crate::config::{ConfigError, ProbeConfig};
 use crate::positioner::Positioner;
-use mwd_core::blob::{BlobError, ProbeCalibration, ProbeCalibrationModel, MAX_BLOB_LEN};
+use mwd_core::blob::{
+    BlobError, ProbeCalibration, CRC_LEN, HEADER_LEN, MAX_BLOB_LEN, PROBE_ID_CAPACITY,
+};
 use mwd_core::filter::LimitConfig;
 use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
-use mwd_core::{InRange, ProbeCorrection, ProbeModel, ReferenceField, Survey, ThermalProbeModel};
+use mwd_core::{InRange, ProbeCorrection, ProbeModel, ReferenceField, Survey};
 use mwd_hal::link::{
     CalibrationInfo, Chunk, FrameError, NackReason, Name, ProbeInfo, QcFlags, RawSampleMsg,
     Request, Response, StreamKind, Streamed, SurveyMsg, TemperatureSpan, UploadFault, LINK_CHUNK,
 };
 use mwd_hal::RawSample;
 
-/// The largest blob the probe holds, bytes: the format's limit.
-pub const BLOB_CAPACITY: usize = MAX_BLOB_LEN;
+/// The largest blob the probe holds, bytes: the largest a format-version-2
+/// calibration can be (a 32-byte probe id, a range, both triads with cubic drift in
+/// every group: `8 + 1 + 32 + 8 + 1 + 16 + 2·390 + 4`), below the format's
+/// [`MAX_BLOB_LEN`], which leaves room for a signature the probe does not take yet.
+/// The probe holds two (the loaded blob and an upload), so this is RAM.
+pub const BLOB_CAPACITY: usize =
+    HEADER_LEN + 1 + PROBE_ID_CAPACITY + 8 + 1 + 16 + 2 * V2_TRIAD_MAX + CRC_LEN;
+
+/// Bytes of a version-2 triad with cubic drift in all six groups
+/// (`mwd_core::blob::v2::triad_len(&[3; 6])`, checked by a test).
+const V2_TRIAD_MAX: usize = (3 + 18) * 8 + 6 + 4 * 3 * 3 * 6;
+
+const _: () = assert!(BLOB_CAPACITY <= MAX_BLOB_LEN);
 
 /// Lowest temperature the probe takes from its sensor or the link, °C (absolute zero).
 pub const MIN_TEMPERATURE_C: f32 = -273.15;
@@ -74,14 +87,15 @@ impl LoadError {
     }
 }
 
-/// The calibration in force.
-#[derive(Debug, Clone)]
+/// The calibration in force: where its blob is (its model is the server's `cal`).
+#[derive(Debug, Clone, Copy)]
 struct Loaded {
     /// Which of the two blob buffers holds it.
     buffer: usize,
     /// Its length, bytes (≤ [`BLOB_CAPACITY`]).
     len: u16,
-    info: CalibrationInfo,
+    /// Loaded with the commissioning override (its probe id is not the serial).
+    commissioned: bool,
 }
 
 /// An upload under way, into the buffer the loaded calibration is not in.
@@ -89,15 +103,6 @@ struct Loaded {
 struct Upload {
     total: u16,
     received: u16,
-}
-
-/// A temperature model in force and where it was last evaluated.
-#[derive(Debug, Clone)]
-struct Thermal {
-    model: ThermalProbeModel<f32>,
-    /// The reading (clamped to the range) the correction was evaluated at; `None`
-    /// while it is the mid-range model of a probe without a good reading yet.
-    evaluated_at: Option<f32>,
 }
 
 /// The probe: its [`ProbeConfig`], checked, and the pipeline running on a borrowed
@@ -117,7 +122,11 @@ pub struct ProbeServer<'s, const N: usize> {
     buffers: [[u8; BLOB_CAPACITY]; 2],
     loaded: Option<Loaded>,
     upload: Option<Upload>,
-    thermal: Option<Thermal>,
+    /// The calibration's model, in f32 (decoded in place; the identity without one).
+    cal: ProbeCalibration,
+    /// The reading (clamped to the range) a temperature model was last evaluated
+    /// at; `None` while it is the mid-range model of a probe without a reading.
+    evaluated_at: Option<f32>,
     /// The latest temperature reading, centi-°C (`None`: no usable reading).
     temperature: Option<i16>,
     /// The temperature QC bits of the current reading (0 without a temperature
@@ -166,7 +175,8 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             buffers: [[0; BLOB_CAPACITY]; 2],
             loaded: None,
             upload: None,
-            thermal: None,
+            cal: ProbeCalibration::empty(),
+            evaluated_at: None,
             temperature: None,
             temperature_qc: 0,
             pipeline,
@@ -186,8 +196,23 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
     }
 
     /// The loaded calibration, as `Info` reports it.
-    pub fn calibration_info(&self) -> Option<&CalibrationInfo> {
-        self.loaded.as_ref().map(|l| &l.info)
+    pub fn calibration_info(&self) -> Option<CalibrationInfo> {
+        let l = self.loaded?;
+        Some(CalibrationInfo {
+            probe_id: self.cal.probe_id.clone(),
+            fit_time: self.cal.fit_time,
+            bytes: l.len,
+            range: self.cal.range().map(|r| TemperatureSpan {
+                min_c: r.min(),
+                max_c: r.max(),
+            }),
+            commissioned: l.commissioned,
+        })
+    }
+
+    /// The loaded calibration's model (the identity before one is loaded).
+    pub fn calibration_model(&self) -> &ProbeCalibration {
+        &self.cal
     }
 
     /// The buffer an upload goes into: the one the loaded calibration is not in.
@@ -217,8 +242,9 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         self.commit(spare, bytes.len() as u16, commission)
     }
 
-    /// Verifies the `len` bytes in buffer `buffer` and swaps them in.
-    // Not inlined: its decoding temporaries must not stay in the caller's frame.
+    /// Verifies the `len` bytes in buffer `buffer` and swaps them in; otherwise
+    /// leaves the loaded calibration as it was.
+    // Not inlined: its decoding must not stay in the caller's frame.
     #[inline(never)]
     fn commit(&mut self, buffer: usize, len: u16, commission: bool) -> Result<(), LoadError> {
         let bytes = self
@@ -226,48 +252,66 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             .get(buffer)
             .and_then(|b| b.get(..usize::from(len)))
             .ok_or(LoadError::Size(usize::from(len)))?;
-        let cal = ProbeCalibration::decode(bytes)?;
-        let matches = self.serial.is_empty() || cal.probe_id.as_str() == self.serial;
-        if !matches && !commission {
-            return Err(LoadError::ProbeMismatch {
-                blob: cal.probe_id,
-                serial: self.serial,
-            });
-        }
+        // Decoded in place (one model in RAM); on a refusal the old blob, which
+        // verified when it was loaded, is decoded back.
+        let result = match self.cal.decode_into(bytes) {
+            Err(e) => Err(LoadError::Blob(e)),
+            Ok(()) => {
+                let matches = self.serial.is_empty() || self.cal.probe_id.as_str() == self.serial;
+                if matches || commission {
+                    Ok(!matches)
+                } else {
+                    Err(LoadError::ProbeMismatch {
+                        blob: self.cal.probe_id.clone(),
+                        serial: self.serial,
+                    })
+                }
+            }
+        };
+        let commissioned = match result {
+            Ok(c) => c,
+            Err(e) => {
+                self.restore();
+                return Err(e);
+            }
+        };
         // Everything is checked: swap in.
-        let range = cal.range().map(|r| TemperatureSpan {
-            min_c: r.min(),
-            max_c: r.max(),
-        });
-        match cal.model {
-            ProbeCalibrationModel::Constant(m) => {
-                self.thermal = None;
-                self.pipeline.set_correction(ProbeCorrection::new(&m));
-            }
-            ProbeCalibrationModel::Thermal(model) => {
-                self.thermal = Some(Thermal {
-                    model,
-                    evaluated_at: None,
-                });
-                self.evaluate_thermal(true);
-            }
-        }
-        let (g, b) = self.calibrated_limits;
-        self.pipeline.set_limits(g, b);
-        self.pipeline.reset();
         self.loaded = Some(Loaded {
             buffer,
             len,
-            info: CalibrationInfo {
-                probe_id: cal.probe_id,
-                fit_time: cal.fit_time,
-                bytes: len,
-                range,
-                commissioned: !matches,
-            },
+            commissioned,
         });
+        self.evaluated_at = None;
+        self.evaluate(true);
+        let (g, b) = self.calibrated_limits;
+        self.pipeline.set_limits(g, b);
+        self.pipeline.reset();
         self.update_temperature_qc();
         Ok(())
+    }
+
+    /// The loaded calibration's model back in `cal` after a refused commit.
+    #[inline(never)]
+    fn restore(&mut self) {
+        let old = self.loaded.and_then(|l| {
+            self.buffers
+                .get(l.buffer)
+                .and_then(|b| b.get(..usize::from(l.len)))
+        });
+        let ok = match old {
+            Some(bytes) => self.cal.decode_into(bytes).is_ok(),
+            None => false,
+        };
+        if !ok {
+            // No calibration before (or, impossibly, one that no longer decodes):
+            // none now, and the pipeline is told so.
+            let was_loaded = self.loaded.take().is_some();
+            self.cal = ProbeCalibration::empty();
+            if was_loaded {
+                self.pipeline
+                    .set_correction(ProbeCorrection::new(&ProbeModel::identity()));
+            }
+        }
     }
 
     /// Takes the probe's temperature reading, °C (`None`: no reading, or the sensor
@@ -281,8 +325,8 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         self.temperature = reading
             .filter(|t| (MIN_TEMPERATURE_C..=MAX_TEMPERATURE_C).contains(t))
             .map(|t| libm::roundf(t * 100.0) as i16);
-        if self.thermal.is_some() {
-            self.evaluate_thermal(false);
+        if self.cal.thermal && self.loaded.is_some() {
+            self.evaluate(false);
             self.update_temperature_qc();
         }
     }
@@ -292,31 +336,37 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         self.temperature.map(centi_to_c)
     }
 
-    /// Re-evaluates the temperature model when the reading has moved more than the
-    /// step from where it was evaluated (or `force`); keeps the model of the last
-    /// good reading when there is none now (the mid-range model if never).
-    fn evaluate_thermal(&mut self, force: bool) {
-        let step = self.temperature_step;
-        let Some(th) = self.thermal.as_mut() else {
+    /// Sets the correction from the calibration: a single-temperature model once
+    /// (`force`, at a load); a temperature model at the reading when it has moved
+    /// more than the step from where it was evaluated (or `force`), keeping the
+    /// model of the last good reading when there is none now (the mid-range model
+    /// if never).
+    fn evaluate(&mut self, force: bool) {
+        if !self.cal.thermal {
+            if force {
+                let (model, _) = self.cal.at(0.0);
+                self.pipeline.set_correction(ProbeCorrection::new(&model));
+            }
             return;
-        };
-        let range = th.model.range;
+        }
+        let range = self.cal.model.range;
         let (at, clamped) = match self.temperature.map(centi_to_c) {
             Some(t) => (t, Some(t.max(range.min()).min(range.max()))),
-            None if force || th.evaluated_at.is_none() => (range.mid(), None),
+            None if force || self.evaluated_at.is_none() => (range.mid(), None),
             None => return,
         };
-        let moved = match (th.evaluated_at, clamped) {
-            (Some(e), Some(c)) => (c - e).abs() > step,
+        let moved = match (self.evaluated_at, clamped) {
+            (Some(e), Some(c)) => (c - e).abs() > self.temperature_step,
             (None, Some(_)) => true,
             (_, None) => false,
         };
         if !(force || moved) {
             return;
         }
-        th.evaluated_at = clamped;
-        let (model, _) = th.model.at(at);
-        self.pipeline.set_correction(ProbeCorrection::new(&model));
+        self.evaluated_at = clamped;
+        let (model, _) = self.cal.model.at(at);
+        self.pipeline
+            .set_correction(crate::correction::correction(&model));
         self.evaluations = self.evaluations.wrapping_add(1);
     }
 
@@ -327,12 +377,13 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
     }
 
     fn update_temperature_qc(&mut self) {
-        self.temperature_qc = match &self.thermal {
-            None => 0,
-            Some(th) => QcFlags::temperature(match self.temperature {
-                Some(c) => th.model.range.tau(centi_to_c(c)).1,
+        self.temperature_qc = if self.cal.thermal && self.loaded.is_some() {
+            QcFlags::temperature(match self.temperature {
+                Some(c) => self.cal.model.range.tau(centi_to_c(c)).1,
                 None => InRange::NotFinite,
-            }),
+            })
+        } else {
+            0
         };
     }
 
@@ -356,6 +407,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
     }
 
     /// Answers one request.
+    #[inline(never)]
     pub fn handle(&mut self, req: Request, stand: &mut impl Positioner) -> Response {
         let command = req.command();
         let nack = |reason| Response::Nack { command, reason };
@@ -489,6 +541,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
         }
     }
 
+    #[inline(never)]
     fn info(&self) -> ProbeInfo {
         let name = |s: &str| {
             let mut n = Name::new();
@@ -507,7 +560,7 @@ impl<'s, const N: usize> ProbeServer<'s, N> {
             sample_rate_hz: self.sample_rate,
             fir_taps: self.fir_taps,
             simulated: self.simulated,
-            calibration: self.loaded.as_ref().map(|l| l.info.clone()),
+            calibration: self.calibration_info(),
             temperature_centi_c: self.temperature,
             dropped_frames: self.dropped_frames,
         }

@@ -221,7 +221,7 @@ fn chunk_sequence_errors_are_refused_and_keep_the_old_calibration() {
             begin(&mut p, total),
             nack(
                 Command::BeginCalibration,
-                NackReason::Upload(UploadFault::TooLarge { capacity: 1024 })
+                NackReason::Upload(UploadFault::TooLarge { capacity: 850 })
             ),
             "{total}"
         );
@@ -546,4 +546,76 @@ fn a_blob_that_overflows_in_f32_is_refused() {
         );
     }
     assert_eq!(p.calibration(), Some(good.as_slice()));
+}
+
+/// The probe's blob capacity is the largest calibration format version 2 can
+/// hold: a 32-byte probe id and both triads with cubic drift in every group, which
+/// the probe takes; one byte more is refused at the begin.
+#[test]
+fn the_largest_blob_there_can_be_fits_the_probe() {
+    use mwd_core::{TemperatureRange, ThermalProbeModel, ThermalTriadModel};
+    let mut m = ProbeModel::<f64>::identity();
+    for a in m
+        .accelerometer
+        .axes
+        .iter_mut()
+        .chain(m.magnetometer.axes.iter_mut())
+    {
+        a.full_scale = 8_388_608.0;
+        a.coefficients = [0.001, 1.0, 1e-4, 1e-4];
+    }
+    m.accelerometer.misalignment.alpha = 0.1;
+    let drift = |t: &mut ThermalTriadModel<f64>| {
+        let small = |d: &mut [f64; 4]| {
+            d[1] = 1e-6 * (d[0].abs() + 1e-3);
+            d[2] = d[1] / 2.0;
+            d[3] = d[1] / 4.0;
+        };
+        for a in &mut t.axes {
+            for c in &mut a.coefficients {
+                small(c);
+            }
+        }
+        let (n, r) = (&mut t.non_orthogonality, &mut t.misalignment);
+        for d in [
+            &mut n.w_xy,
+            &mut n.w_xz,
+            &mut n.w_yz,
+            &mut r.alpha,
+            &mut r.beta,
+            &mut r.gamma,
+        ] {
+            small(d);
+        }
+    };
+    let mut t = ThermalProbeModel::constant(&m, TemperatureRange::new(-20.0, 175.0).unwrap());
+    drift(&mut t.accelerometer);
+    drift(&mut t.magnetometer);
+    let id = "P".repeat(32);
+    let bytes = Calibration::thermal(&id, u64::MAX, &t)
+        .unwrap()
+        .to_bytes()
+        .unwrap()
+        .to_vec();
+    assert_eq!(bytes.len(), mwd_probe::BLOB_CAPACITY);
+    assert_eq!(
+        mwd_core::blob::v2::triad_len(&[3; 6]) * 2 + 8 + 1 + 32 + 8 + 1 + 16 + 4,
+        mwd_probe::BLOB_CAPACITY
+    );
+    let mut state = PipelineState::new();
+    let mut p = server(&mut state, "test", false);
+    assert_eq!(set(&mut p, &bytes), COMMITTED);
+    assert_eq!(download(&mut p).unwrap(), bytes);
+    assert_eq!(
+        p.handle(
+            Request::BeginCalibration {
+                total: bytes.len() as u16 + 1
+            },
+            &mut Fixed
+        ),
+        nack(
+            Command::BeginCalibration,
+            NackReason::Upload(UploadFault::TooLarge { capacity: 850 })
+        )
+    );
 }

@@ -336,3 +336,64 @@ fn without_a_usable_reading_the_survey_is_flagged_and_the_last_model_kept() {
         assert!((m.inc - last.inc).abs() < 0.01, "{m:?} vs {last:?}");
     }
 }
+
+/// A refused commit leaves the temperature model in force exactly as it was: the
+/// probe decodes a blob in place and, on a refusal (here: fitted for another
+/// serial, refused only after it decoded whole), decodes its loaded blob back. Its
+/// surveys afterwards are bit for bit those of a twin that never saw the upload.
+#[test]
+fn a_refused_commit_keeps_the_model_in_force() {
+    let t = truth();
+    let config = ProbeConfig::new("t", true).with_serial("T-1");
+    let mut other_truth = t.clone();
+    other_truth.model.accelerometer.axes[0].coefficients[0][1] += 0.003;
+    let other = Calibration::thermal("T-2", 0, &in_counts(&other_truth.model))
+        .unwrap()
+        .to_bytes()
+        .unwrap()
+        .to_vec();
+    let mut runs = Vec::new();
+    for refuse_one in [false, true] {
+        let mut state = PipelineState::new();
+        let mut p = ProbeServer::<FIR_CAPACITY>::new(&mut state, &config).unwrap();
+        p.handle(
+            Request::StartStream {
+                kind: StreamKind::Survey,
+                decimation: 1,
+            },
+            &mut Fixed,
+        );
+        load(&mut p, &thermal_blob(&t));
+        let mut rig = Rig::new(&t, TemperatureProfile::ramp(90.0, 120.0, 4.0).unwrap(), 21);
+        rig.run(&mut p, 150);
+        if refuse_one {
+            p.handle(
+                Request::BeginCalibration {
+                    total: other.len() as u16,
+                },
+                &mut Fixed,
+            );
+            for (k, c) in other.chunks(128).enumerate() {
+                p.handle(
+                    Request::CalibrationChunk {
+                        offset: (k * 128) as u16,
+                        bytes: Chunk::from_slice(c).unwrap(),
+                    },
+                    &mut Fixed,
+                );
+            }
+            assert_eq!(
+                p.handle(Request::CommitCalibration { commission: false }, &mut Fixed),
+                Response::Nack {
+                    command: Command::CommitCalibration,
+                    reason: mwd_hal::link::NackReason::ProbeMismatch
+                }
+            );
+            assert_eq!(p.calibration_info().unwrap().probe_id, "T-1");
+        }
+        runs.push((rig.run(&mut p, 300), p.thermal_evaluations()));
+    }
+    assert_eq!(runs[0], runs[1], "the surveys after a refused commit are the same");
+    // The refused model was a different one (else this test would not bite).
+    assert_ne!(thermal_blob(&t), other);
+}

@@ -28,7 +28,7 @@ use mwd_probe::config::DEFAULT_SAMPLE_RATE_HZ;
 use mwd_probe::sim::{SimulatedFrontEnd, TemperatureProfile};
 
 /// The transmit queue's size, as the firmware's (bytes).
-const TX_QUEUE_BYTES: usize = 1024;
+const TX_QUEUE_BYTES: usize = 512;
 use mwd_probe::{ProbeConfig, ProbeServer, FIR_CAPACITY};
 use serialport::SerialPort;
 use std::io::{Read, Write};

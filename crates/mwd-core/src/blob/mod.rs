@@ -19,7 +19,7 @@ pub mod narrow;
 pub mod v1;
 pub mod v2;
 
-pub use narrow::{ProbeCalibration, ProbeCalibrationModel};
+pub use narrow::ProbeCalibration;
 
 use crate::thermal::{ThermalProbeModel, ThermalTriadModel};
 use crate::{InRange, ProbeModel, TemperatureRange, TriadModel};

@@ -95,7 +95,11 @@ pub fn from_params(fs: [f64; 3], p: [Drift<f64>; 18]) -> ThermalTriadModel<f64> 
 
 /// The degree of each group: its highest term that is non-zero in any parameter.
 pub fn degrees(t: &ThermalTriadModel<f64>) -> [u8; 6] {
-    let p = params(t);
+    degrees_of(&params(t))
+}
+
+/// [`degrees`] of the 18 parameters' drifts in [`PARAMS`] order.
+fn degrees_of(p: &[Drift<f64>; 18]) -> [u8; 6] {
     GROUPS.map(|(_, members)| {
         members
             .iter()
@@ -301,6 +305,9 @@ pub fn write_triad(w: &mut Writer<'_>, t: &ThermalTriadModel<f64>) -> Result<(),
 }
 
 /// Reads one triad; `thermal` says whether drift terms are allowed.
+// Not inlined: a probe's decoder calls it from several small frames, and its own
+// (a triad's worth) should be on the stack only while it runs.
+#[inline(never)]
 pub fn read_triad(r: &mut Reader<'_>, thermal: bool) -> Result<ThermalTriadModel<f64>, BlobError> {
     let fs = [r.f64()?, r.f64()?, r.f64()?];
     let mut p = [[0.0f64; DRIFT_TERMS]; 18];
@@ -319,11 +326,10 @@ pub fn read_triad(r: &mut Reader<'_>, thermal: bool) -> Result<ThermalTriadModel
             }
         }
     }
-    let t = from_params(fs, p);
     // A declared degree whose top terms are all zero is a second encoding of a
     // lower-degree model.
-    if degrees(&t) != deg {
+    if degrees_of(&p) != deg {
         return Err(BlobError::Malformed);
     }
-    Ok(t)
+    Ok(from_params(fs, p))
 }

@@ -1,6 +1,8 @@
 //! The measurement harness (not the serving image): SysTick ticks of each
-//! pipeline stage and of a whole sample as the serving image runs it, and the
-//! stack high-water mark of the blob-upload path, over semihosting; then it exits.
+//! pipeline stage, of a whole sample as the serving image runs it (with the
+//! temperature-model blob loaded and the temperature steady), of a sample whose
+//! temperature moved past the step (the model evaluated again), and the stack
+//! high-water mark of the blob-upload path, over semihosting; then it exits.
 //! `measure.sh` runs it under QEMU `-icount shift=S`, where instructions =
 //! ticks · 40 / 2^S. Without `-icount` (e.g. `cargo run --release --bin measure`,
 //! whose runner does not use it) the ticks follow host time and are no
@@ -13,13 +15,16 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use mwd_core::filter::{FirState, LimitFilter};
 use mwd_core::pipeline::PipelineState;
+use mwd_core::blob::ProbeCalibration;
 use mwd_core::{ProbeCorrection, ProbeModel, Qc, ReferenceField, Survey, Vec3};
-use mwd_hal::link::{encode_frame, BlobBytes, FrameDecoder, Request, StreamKind, MAX_FRAME_LEN};
+use mwd_hal::link::{
+    encode_frame, Chunk, FrameDecoder, Request, StreamKind, LINK_CHUNK, MAX_FRAME_LEN,
+};
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::SimulatedFrontEnd;
 use mwd_probe::{Fixed, ProbeConfig, ProbeServer, FIR_CAPACITY};
 use mwd_probe_fw::board::{self, stack, systick::ticks};
-use mwd_probe_fw::truth::{FIELD, TRUTH, TRUTH_BLOB};
+use mwd_probe_fw::truth::{BOOT_TEMPERATURE_C, FIELD, TRUTH_BLOB, TRUTH_CONSTANT_BLOB};
 
 const TAPS: usize = FIR_CAPACITY;
 
@@ -32,10 +37,18 @@ fn measure(
     config: &ProbeConfig,
 ) -> Option<()> {
     const REPS: u32 = 16;
-    let model: ProbeModel<f32> = TRUTH.cast();
+    let temp = BOOT_TEMPERATURE_C as f32;
+    let model: ProbeModel<f32> = ProbeCalibration::decode(TRUTH_BLOB).ok()?.model.at(temp).0;
     let correction = ProbeCorrection::new(&model);
     let fir = config.fir_coefficients::<TAPS>().ok()?;
     let (lg, lb) = config.calibrated_limits.build("calibrated").ok()?;
+    // A probe in the hole, not at the stand's vertical start (where the survey's
+    // arithmetic takes shortcuts): the costs of a general orientation.
+    fe.orientation = mwd_core::Orientation {
+        inclination: 37.0,
+        azimuth: 211.0,
+        toolface: 95.0,
+    };
     let raw = fe.read_sample().ok()?;
     let (g_raw, b_raw): (Vec3<f32>, Vec3<f32>) = (raw.gravity_counts(), raw.field_counts());
     let mut limits = [LimitFilter::<f32>::new(); 6];
@@ -109,10 +122,34 @@ fn measure(
             }
         }
     });
-    // The whole sample as the serving image runs it, on a calibrated probe
-    // (correction and limit filters on) streaming surveys.
+    // For comparison: the same sample with a single-temperature blob and no
+    // temperature reading (what the probe ran before temperature compensation).
+    let t_constant = {
+        let mut server = ProbeServer::new(&mut *state, config).ok()?;
+        server.load_calibration(TRUTH_CONSTANT_BLOB, false).ok()?;
+        let _ = server.handle(
+            Request::StartStream {
+                kind: StreamKind::Survey,
+                decimation: 1,
+            },
+            &mut Fixed,
+        );
+        let mut frame = [0u8; MAX_FRAME_LEN];
+        let _ = server.on_sample(&raw);
+        ticks(|| {
+            for _ in 0..REPS {
+                for m in server.on_sample(black_box(&raw)).iter().flatten() {
+                    black_box(encode_frame(m, &mut frame).ok());
+                }
+            }
+        })
+    };
+    // The whole sample as the serving image runs it, on a probe calibrated with a
+    // temperature model (correction and limit filters on) streaming surveys: the
+    // temperature read, the sample, its frame.
     let mut server = ProbeServer::new(state, config).ok()?;
-    server.load_calibration(TRUTH_BLOB).ok()?;
+    server.load_calibration(TRUTH_BLOB, false).ok()?;
+    server.set_temperature(Some(temp));
     let _ = server.handle(
         Request::StartStream {
             kind: StreamKind::Survey,
@@ -129,11 +166,53 @@ fn measure(
             }
         }
     });
+    // Steady temperature: the model is not evaluated again.
+    let before = server.thermal_evaluations();
     let t_sample = ticks(|| {
         for _ in 0..REPS {
+            server.set_temperature(black_box(Some(temp)));
             for m in server.on_sample(black_box(&raw)).iter().flatten() {
                 black_box(encode_frame(m, &mut frame).ok());
             }
+        }
+    });
+    if server.thermal_evaluations() != before {
+        hprintln!("measure: the steady samples evaluated the model");
+        return None;
+    }
+    // Every sample half a degree from the last (more than the step): each one
+    // evaluates the model at its temperature and rebuilds the correction.
+    let t_recompute = ticks(|| {
+        for k in 0..REPS {
+            let t = temp + if k % 2 == 0 { 0.5 } else { 0.0 };
+            server.set_temperature(black_box(Some(t)));
+            for m in server.on_sample(black_box(&raw)).iter().flatten() {
+                black_box(encode_frame(m, &mut frame).ok());
+            }
+        }
+    });
+    if server.thermal_evaluations() != before + REPS {
+        hprintln!("measure: not every recompute sample evaluated the model");
+        return None;
+    }
+    // The two parts of a re-evaluation: the plain model at a temperature, then the
+    // correction (rotation and non-orthogonality matrices) from it.
+    let cal = ProbeCalibration::decode(TRUTH_BLOB).ok()?;
+    let mut at = cal.at(temp).0;
+    let t_model_at = ticks(|| {
+        for k in 0..REPS {
+            at = black_box(cal.model.at(black_box(temp + k as f32 * 0.01)).0);
+        }
+    });
+    let t_correction = ticks(|| {
+        for _ in 0..REPS {
+            black_box(mwd_probe::correction::correction(black_box(&at)));
+        }
+    });
+    // The same with libm's `sincosf` (what `ProbeCorrection::new` uses).
+    let t_correction_libm = ticks(|| {
+        for _ in 0..REPS {
+            black_box(ProbeCorrection::new(black_box(&at)));
         }
     });
     let net = |t: u32| t.saturating_sub(empty);
@@ -146,24 +225,42 @@ fn measure(
     hprintln!("measure stage=qc ticks={}", net(t_qc));
     hprintln!("measure stage=frame ticks={}", net(t_frame));
     hprintln!("measure stage=sample ticks={}", net(t_sample));
+    hprintln!("measure stage=sample_recompute ticks={}", net(t_recompute));
+    hprintln!("measure stage=sample_constant ticks={}", net(t_constant));
+    hprintln!("measure stage=model_at ticks={}", net(t_model_at));
+    hprintln!("measure stage=correction_new ticks={}", net(t_correction));
+    hprintln!("measure stage=correction_libm ticks={}", net(t_correction_libm));
     Some(())
 }
 
-/// Runs the blob-upload path once (a frame decoded, the blob verified and swapped
-/// in) and prints its stack high-water mark: for comparison with the serving
-/// image's own figure, which `measure.sh` reads from a real upload.
+/// Runs the blob-upload path once (the chunk frames decoded, the blob verified and
+/// swapped in) and prints its stack high-water mark: for comparison with the
+/// serving image's own figure, which `measure.sh` reads from a real upload.
 #[inline(never)]
 fn exercise_protocol(state: &mut PipelineState<f32, TAPS>, config: &ProbeConfig) -> Option<()> {
     let mut server = ProbeServer::new(state, config).ok()?;
     let mut dec = FrameDecoder::new();
     let mut f = [0u8; MAX_FRAME_LEN];
-    let mut blob = BlobBytes::new();
-    blob.extend_from_slice(TRUTH_BLOB).ok()?;
-    let n = encode_frame(&Request::SetCalibration(blob), &mut f).ok()?;
-    for b in f.iter().take(n) {
-        if let Some(Ok(r)) = dec.feed::<Request>(*b) {
-            black_box(server.handle(r, &mut Fixed));
+    let mut feed = |server: &mut ProbeServer<'_, TAPS>, req: &Request| -> Option<()> {
+        let n = encode_frame(req, &mut f).ok()?;
+        for b in f.iter().take(n) {
+            if let Some(r) = dec.feed::<Request>(*b) {
+                black_box(server.serve_frame(r, &mut Fixed, 0));
+            }
         }
+        Some(())
+    };
+    let total = u16::try_from(TRUTH_BLOB.len()).ok()?;
+    feed(&mut server, &Request::BeginCalibration { total })?;
+    for (k, c) in TRUTH_BLOB.chunks(LINK_CHUNK).enumerate() {
+        let bytes = Chunk::from_slice(c).ok()?;
+        let offset = u16::try_from(k * LINK_CHUNK).ok()?;
+        feed(&mut server, &Request::CalibrationChunk { offset, bytes })?;
+    }
+    feed(&mut server, &Request::CommitCalibration { commission: false })?;
+    if server.calibration() != Some(TRUTH_BLOB) {
+        hprintln!("measure: the chunked upload was not taken");
+        return None;
     }
     hprintln!(
         "protocol stack_high_water_bytes={} (harness: blob upload path)",
