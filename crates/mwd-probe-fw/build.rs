@@ -63,10 +63,7 @@ struct Truth {
     drift: Drift,
 }
 
-fn drifting(
-    base: &mwd_core::TriadModel<f64>,
-    d: &TriadDrift,
-) -> mwd_core::ThermalTriadModel<f64> {
+fn drifting(base: &mwd_core::TriadModel<f64>, d: &TriadDrift) -> mwd_core::ThermalTriadModel<f64> {
     let mut m = mwd_core::ThermalTriadModel::constant(base);
     let add = |slot: &mut [f64; 4], terms: &[f64]| {
         assert!(terms.len() <= 3, "at most τ, τ², τ³ per drift");

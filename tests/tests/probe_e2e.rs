@@ -259,3 +259,78 @@ fn capture_prompts_the_technician() {
     let text = std::fs::read_to_string(&out).unwrap();
     assert_eq!(text.lines().filter(|l| l.starts_with('T')).count(), 16);
 }
+
+/// The emulator's oven follows its profile in simulated time: a logged series
+/// (linear between rows) and a ramp, read back through `probe info`.
+#[test]
+fn the_emulators_oven_follows_its_profile() {
+    let tmp = tempfile::tempdir().unwrap();
+    let log = tmp.path().join("oven.csv");
+    // 20 °C at 0 s to 80 °C at 600 s of simulated time: 0.1 °C per second.
+    std::fs::write(&log, "t,temp\n0,20\n600,80\n").unwrap();
+    let temp_of = |info: &str| -> f64 {
+        let line = info.lines().find(|l| l.starts_with("temperature")).unwrap();
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    for profile in [
+        format!("series:{}", log.display()),
+        "ramp:20:80:6".to_string(),
+    ] {
+        let emu = Emulator::start(&[
+            "--speed",
+            "100",
+            "--max-seconds",
+            "60",
+            "--temp-profile",
+            &profile,
+        ]);
+        let started = std::time::Instant::now();
+        let a = temp_of(&calib(&["probe", "--port", &emu.port, "info"]));
+        std::thread::sleep(std::time::Duration::from_secs(2));
+        let b = temp_of(&calib(&["probe", "--port", &emu.port, "info"]));
+        let wall = started.elapsed().as_secs_f64();
+        // At 100 × real time, 0.1 °C per simulated second: 10 °C per wall second,
+        // within the time the two requests took.
+        assert!(
+            (20.0..=80.0).contains(&a) && a < b,
+            "{profile}: {a} then {b}"
+        );
+        assert!(
+            b - a >= 15.0 && b - a <= 10.0 * wall + 1.0,
+            "{profile}: {a} → {b} in {wall:.1} s"
+        );
+    }
+}
+
+/// The emulator's transmit queue drops frames while the host does not read, and
+/// `Info` counts them.
+#[test]
+fn the_emulator_reports_dropped_frames() {
+    use mwd_calib_cli::probe_link::HostLink;
+    use mwd_hal::link::{Request, Response, StreamKind};
+    let emu = Emulator::start(&["--speed", "50", "--max-seconds", "60"]);
+    let mut link = HostLink::open(
+        &emu.port,
+        115_200,
+        std::time::Duration::from_millis(2000),
+        3,
+    )
+    .unwrap();
+    let dropped = |link: &mut HostLink| match link.request(&Request::GetInfo).unwrap() {
+        Response::Info(i) => i.dropped_frames,
+        r => panic!("{r:?}"),
+    };
+    assert_eq!(dropped(&mut link), 0);
+    link.expect_ack(&Request::StartStream {
+        kind: StreamKind::RawAndSurvey,
+        decimation: 1,
+    })
+    .unwrap();
+    // Not reading: the pseudo-terminal's buffer fills, then the queue.
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    let n = dropped(&mut link);
+    link.stop_streams().unwrap();
+    eprintln!("the emulator dropped {n} frames while the host did not read for 4 s");
+    assert!(n > 100, "{n}");
+    assert!(dropped(&mut link) >= n, "the count only grows");
+}

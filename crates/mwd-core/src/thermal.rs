@@ -504,7 +504,7 @@ mod tests {
 
     #[test]
     fn the_const_range_checks_as_new_does() {
-        const R: Option<TemperatureRange<f64>> = TemperatureRange::new_const(0.0, 150.0);
+        const R: Option<TemperatureRange<f64>> = TemperatureRange::<f64>::new_const(0.0, 150.0);
         assert_eq!(R, TemperatureRange::new(0.0, 150.0).ok());
         for (a, b) in [
             (1.0, 1.0),
@@ -512,7 +512,7 @@ mod tests {
             (f64::NAN, 1.0),
             (0.0, f64::INFINITY),
         ] {
-            assert_eq!(TemperatureRange::new_const(a, b), None, "{a} {b}");
+            assert_eq!(TemperatureRange::<f64>::new_const(a, b), None, "{a} {b}");
             assert!(TemperatureRange::new(a, b).is_err());
         }
     }

@@ -90,7 +90,12 @@ mod tests {
             (fast.accelerometer.matrix(), plain.accelerometer.matrix()),
             (fast.magnetometer.matrix(), plain.magnetometer.matrix()),
         ] {
-            for (a, b) in f.to_rows().iter().flatten().zip(p.to_rows().iter().flatten()) {
+            for (a, b) in f
+                .to_rows()
+                .iter()
+                .flatten()
+                .zip(p.to_rows().iter().flatten())
+            {
                 assert!((a - b).abs() <= 4.0 * f32::EPSILON, "{a} vs {b}");
             }
         }

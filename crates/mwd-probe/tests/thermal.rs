@@ -393,7 +393,10 @@ fn a_refused_commit_keeps_the_model_in_force() {
         }
         runs.push((rig.run(&mut p, 300), p.thermal_evaluations()));
     }
-    assert_eq!(runs[0], runs[1], "the surveys after a refused commit are the same");
+    assert_eq!(
+        runs[0], runs[1],
+        "the surveys after a refused commit are the same"
+    );
     // The refused model was a different one (else this test would not bite).
     assert_ne!(thermal_blob(&t), other);
 }

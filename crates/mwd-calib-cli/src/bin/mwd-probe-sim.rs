@@ -156,14 +156,14 @@ fn series(path: &std::path::Path) -> Result<TemperatureProfile> {
         if let Some(&(last, _)) = points.last() {
             if t <= last {
                 bail!(
-                    "{}: column 't': {t} s is not after the previous row's {last} s (a series runs forward in time)",
+                    "{}: {t} s is not after the previous row's {last} s (a series runs forward in time)",
                     row.location("t")
                 );
             }
         }
         if TemperatureProfile::constant(temp).is_err() {
             bail!(
-                "{}: column 'temp': {temp} °C is not a temperature from {} to {} °C",
+                "{}: {temp} °C is not a temperature from {} to {} °C",
                 row.location("temp"),
                 mwd_probe::sim::oven::MIN_C,
                 mwd_probe::sim::oven::MAX_C

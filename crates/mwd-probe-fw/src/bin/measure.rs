@@ -13,9 +13,9 @@
 use core::hint::black_box;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
+use mwd_core::blob::ProbeCalibration;
 use mwd_core::filter::{FirState, LimitFilter};
 use mwd_core::pipeline::PipelineState;
-use mwd_core::blob::ProbeCalibration;
 use mwd_core::{ProbeCorrection, ProbeModel, Qc, ReferenceField, Survey, Vec3};
 use mwd_hal::link::{
     encode_frame, Chunk, FrameDecoder, Request, StreamKind, LINK_CHUNK, MAX_FRAME_LEN,
@@ -229,7 +229,10 @@ fn measure(
     hprintln!("measure stage=sample_constant ticks={}", net(t_constant));
     hprintln!("measure stage=model_at ticks={}", net(t_model_at));
     hprintln!("measure stage=correction_new ticks={}", net(t_correction));
-    hprintln!("measure stage=correction_libm ticks={}", net(t_correction_libm));
+    hprintln!(
+        "measure stage=correction_libm ticks={}",
+        net(t_correction_libm)
+    );
     Some(())
 }
 
@@ -257,7 +260,10 @@ fn exercise_protocol(state: &mut PipelineState<f32, TAPS>, config: &ProbeConfig)
         let offset = u16::try_from(k * LINK_CHUNK).ok()?;
         feed(&mut server, &Request::CalibrationChunk { offset, bytes })?;
     }
-    feed(&mut server, &Request::CommitCalibration { commission: false })?;
+    feed(
+        &mut server,
+        &Request::CommitCalibration { commission: false },
+    )?;
     if server.calibration() != Some(TRUTH_BLOB) {
         hprintln!("measure: the chunked upload was not taken");
         return None;
