@@ -334,3 +334,91 @@ fn the_emulator_reports_dropped_frames() {
     assert!(n > 100, "{n}");
     assert!(dropped(&mut link) >= n, "the count only grows");
 }
+
+/// A frame the way a protocol-2 peer writes it: version byte 2, the message, CRC-32.
+fn v2_frame(message: &[u8]) -> Vec<u8> {
+    let mut body = vec![2u8];
+    body.extend_from_slice(message);
+    let crc = mwd_core::crc32::Crc32::checksum(&body);
+    body.extend_from_slice(&crc.to_le_bytes());
+    let mut out = vec![0u8; mwd_hal::cobs::max_encoded_len(body.len()) + 2];
+    let n = mwd_hal::cobs::encode(&body, &mut out[1..]).unwrap();
+    out.truncate(n + 2);
+    out[0] = 0;
+    out[n + 1] = 0;
+    out
+}
+
+/// Protocol 2 and 3 do not talk past each other: the emulator answers a
+/// protocol-2 frame with `VersionMismatch` in a frame of its own version (which a
+/// protocol-2 decoder reports as "frame has protocol version 3"), and `mwd-calib`
+/// facing a protocol-2 probe says which version it speaks instead of timing out
+/// silently.
+#[test]
+fn protocol_two_peers_get_a_version_error() {
+    use serialport::SerialPort as _;
+    use std::io::{Read, Write};
+    // (a) A protocol-2 host's GetInfo (variant 1) to the emulator.
+    let emu = Emulator::start(&["--max-seconds", "60"]);
+    let mut port = serialport::new(&emu.port, 115_200)
+        .timeout(std::time::Duration::from_millis(50))
+        .open_native()
+        .unwrap();
+    port.write_all(&v2_frame(&[1])).unwrap();
+    let mut decoder = mwd_hal::link::FrameDecoder::new();
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    let mut answer = None;
+    let mut buf = [0u8; 256];
+    while answer.is_none() && std::time::Instant::now() < until {
+        let n = port.read(&mut buf).unwrap_or(0);
+        for &b in &buf[..n] {
+            if let Some(Ok(m)) = decoder.feed::<mwd_hal::link::Response>(b) {
+                answer = Some(m);
+            }
+        }
+    }
+    assert_eq!(
+        answer,
+        Some(mwd_hal::link::Response::VersionMismatch { received: 2 })
+    );
+    // (b) A protocol-2 probe: answers every frame with a protocol-2 Pong.
+    let (mut master, slave) = serialport::TTYPort::pair().unwrap();
+    master
+        .set_timeout(std::time::Duration::from_millis(20))
+        .unwrap();
+    let path = slave.name().unwrap();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let s = stop.clone();
+    let fake = std::thread::spawn(move || {
+        let _keep = slave;
+        let mut buf = [0u8; 256];
+        while !s.load(std::sync::atomic::Ordering::Relaxed) {
+            if let Ok(n) = master.read(&mut buf) {
+                if buf[..n].contains(&0) {
+                    let _ = master.write_all(&v2_frame(&[0, 7]));
+                }
+            }
+        }
+    });
+    let out = Command::new(binary("mwd-calib"))
+        .args([
+            "probe",
+            "--port",
+            &path,
+            "--timeout-ms",
+            "300",
+            "--attempts",
+            "2",
+            "info",
+        ])
+        .output()
+        .unwrap();
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    fake.join().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("the probe did not answer GetInfo: it speaks link protocol version 2, this mwd-calib speaks 3"),
+        "{err}"
+    );
+}
