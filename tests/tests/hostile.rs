@@ -614,6 +614,17 @@ fn temperature_models() {
         1,
     );
     assert_ne!(nan_drift, json, "fixture layout changed: fix the case");
+    let sign_flip = {
+        let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        v["accelerometer"]["axes"][0]["coefficients"][1] =
+            serde_json::json!([0.5, -16.0, 64.0, 0.0]);
+        serde_json::to_string(&v).unwrap()
+    };
+    let cold_range = {
+        let mut v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        v["temperature_range"] = serde_json::json!({"min_c": -300.0, "max_c": 150.0});
+        serde_json::to_string(&v).unwrap()
+    };
     let thermal = fs::read(fixtures().join("probe-thermal.cal")).unwrap();
     let row = "R1,0.1,0.2,0.98,20000,1000,50000";
     let cases = vec![
@@ -670,6 +681,39 @@ fn temperature_models() {
             1,
             "--temp needs --cal",
         ),
+        case(
+            "--temp over a file's own temp column",
+            "survey {d}/r.csv --cal {f}/probe-thermal.cal --temp 40 -o {d}/out",
+            1,
+            "has a 'temp' column; --temp is for a file without one",
+        )
+        .file("r.csv", thermal_raw(&format!("{row},25\n"))),
+        case(
+            "--plateau-gap NaN",
+            "fit {f}/stand.csv --plateau-gap NaN -o {d}/out",
+            1,
+            "--plateau-gap",
+        ),
+        case(
+            "--plateau-gap 0",
+            "fit {f}/stand.csv --plateau-gap 0 -o {d}/out",
+            1,
+            "--plateau-gap",
+        ),
+        case(
+            "a scale that changes sign inside the range",
+            "pack {d}/t.json -o {d}/out",
+            1,
+            "axes.x",
+        )
+        .file("t.json", sign_flip.clone()),
+        case(
+            "a calibrated range below absolute zero",
+            "pack {d}/t.json -o {d}/out",
+            1,
+            "implausible",
+        )
+        .file("t.json", cold_range.clone()),
         case(
             "pack: drifts without temperature_range",
             "pack {d}/t.json -o {d}/out",

@@ -305,8 +305,22 @@ impl<T: Real> ThermalTriadModel<T> {
         // Each axis's scale must keep the sign it has at the cold end: a sign change
         // between two checked points would pass through a flat (unusable) polynomial.
         let cold = self.at_tau(-T::one());
-        CHECK_TAUS.into_iter().find_map(|t| {
-            let tau = T::of(t);
+        // The checked points: the fixed grid, then where each axis's scale has an
+        // extremum inside the range (a sign change between grid points has one).
+        let mut taus = [T::zero(); CHECK_TAUS.len() + 6];
+        for (t, c) in taus.iter_mut().zip(CHECK_TAUS) {
+            *t = T::of(c);
+        }
+        let mut n = CHECK_TAUS.len();
+        for a in &self.axes {
+            for t in scale_extrema(&a.coefficients[1]).into_iter().flatten() {
+                if let Some(slot) = taus.get_mut(n) {
+                    *slot = t;
+                    n += 1;
+                }
+            }
+        }
+        taus.into_iter().take(n).find_map(|tau| {
             let here = self.at_tau(tau);
             if let Some(f) = here.invalid_field() {
                 return Some((f, tau));
@@ -359,6 +373,28 @@ impl<T: Real> ThermalTriadModel<T> {
                 gamma: d(&m.gamma),
             },
         }
+    }
+}
+
+/// Where inside (−1, 1) the drift `d` (a scale's) has a zero derivative: the roots
+/// of `a1 + 2·a2·τ + 3·a3·τ²`.
+fn scale_extrema<T: Real>(d: &Drift<T>) -> [Option<T>; 2] {
+    let [_, a1, a2, a3] = *d;
+    let inside = |t: T| (t > -T::one() && t < T::one() && t.is_finite()).then_some(t);
+    let two = T::one() + T::one();
+    let three = two + T::one();
+    if a3 != T::zero() {
+        let disc = two * two * a2 * a2 - two * two * three * a3 * a1;
+        if disc < T::zero() {
+            return [None, None];
+        }
+        let r = disc.sqrt();
+        let den = two * three * a3;
+        [inside((-two * a2 + r) / den), inside((-two * a2 - r) / den)]
+    } else if a2 != T::zero() {
+        [inside(-a1 / (two * a2)), None]
+    } else {
+        [None, None]
     }
 }
 

@@ -241,6 +241,8 @@ fn expected_random_error(b: &[u8]) -> fn(&BlobError) -> bool {
                     | BlobError::InvalidCoefficient { .. }
                     | BlobError::InvalidAtTemperature { .. }
                     | BlobError::MissingTriad(_)
+                    | BlobError::ImplausibleRange
+                    | BlobError::ImplausibleFitTime(_)
             )
         },
     }
@@ -344,7 +346,7 @@ fn thermal_triad_strategy() -> impl Strategy<Value = ThermalTriadModel<f64>> {
 fn calibration_strategy() -> impl Strategy<Value = Calibration> {
     (
         "[A-Z0-9é_-]{0,16}",
-        any::<u64>(),
+        0..=mwd_core::blob::MAX_FIT_TIME,
         thermal_triad_strategy(),
         thermal_triad_strategy(),
         proptest::option::of((-50.0f64..100.0, 1.0f64..200.0)),
@@ -460,6 +462,8 @@ proptest! {
                             | BlobError::InvalidCoefficient { .. }
                             | BlobError::InvalidAtTemperature { .. }
                             | BlobError::MissingTriad(_)
+                            | BlobError::ImplausibleRange
+                            | BlobError::ImplausibleFitTime(_)
                     ),
                     "{e:?}"
                 );
@@ -745,4 +749,62 @@ proptest! {
             (a, b) => prop_assert!(false, "{a:?} vs {b:?}"),
         }
     }
+}
+
+/// Found by an adversarial pass: a scale that is positive at all nine grid points
+/// but negative between two of them (x.c1(τ) = 64τ² − 16τ + 0.5 is −0.5 at
+/// τ = 0.125) must be refused; its extremum is checked too.
+#[test]
+fn a_scale_that_changes_sign_between_grid_points_is_refused() {
+    let cal = Calibration::decode(&fixture("probe-thermal-python.cal")).unwrap();
+    let CalibrationModel::Thermal(mut t) = cal.model.clone() else {
+        unreachable!()
+    };
+    t.accelerometer.axes[0].coefficients[1] = [0.5, -16.0, 64.0, 0.0];
+    for k in 0..=8 {
+        let tau = f64::from(k) / 4.0 - 1.0;
+        let c1 = 0.5 - 16.0 * tau + 64.0 * tau * tau;
+        assert!(c1 > 0.0, "the grid sees a positive scale at {tau}");
+    }
+    match Calibration::thermal("X", 0, &t) {
+        Err(BlobError::InvalidAtTemperature {
+            sensor: Sensor::Accelerometer,
+            field: ModelField::Monotonicity(_) | ModelField::Coefficient(_, 1),
+            ..
+        }) => {}
+        other => panic!("{other:?}"),
+    }
+}
+
+/// A calibrated range no probe has, and a fit time no calendar names, are refused.
+#[test]
+fn implausible_ranges_and_fit_times_are_refused() {
+    let cal = Calibration::decode(&fixture("probe-thermal-python.cal")).unwrap();
+    let CalibrationModel::Thermal(t) = cal.model.clone() else {
+        unreachable!()
+    };
+    for (lo, hi) in [
+        (-300.0, 150.0),
+        (0.0, 5000.0),
+        (50.0, 50.5),
+        (-1e300, 1e300),
+    ] {
+        let m = ThermalProbeModel {
+            range: TemperatureRange::new(lo, hi).unwrap(),
+            ..t
+        };
+        assert_eq!(
+            Calibration::thermal("X", 0, &m),
+            Err(BlobError::ImplausibleRange),
+            "{lo}…{hi}"
+        );
+    }
+    let plain = *constant(&sample());
+    assert_eq!(
+        Calibration::new("X", mwd_core::blob::MAX_FIT_TIME + 1, plain),
+        Err(BlobError::ImplausibleFitTime(
+            mwd_core::blob::MAX_FIT_TIME + 1
+        ))
+    );
+    assert!(Calibration::new("X", mwd_core::blob::MAX_FIT_TIME, plain).is_ok());
 }

@@ -133,6 +133,7 @@ impl FitArgs {
             ("dial-sigma", self.dial_sigma),
             ("accel-sigma", self.accel_sigma),
             ("mag-sigma", self.mag_sigma),
+            ("plateau-gap", self.thermal.plateau_gap()),
         ] {
             positive_finite(n, v)?;
         }
@@ -448,6 +449,17 @@ pub fn run(a: &FitArgs) -> Result<()> {
     }
     let probe_id = a.probe_id(&stand);
     let opts = a.options();
+    // One plateau with temperatures: say what the blob does not know.
+    let temps: Vec<f64> = stand.positions.iter().filter_map(|p| p.temp).collect();
+    if let (Some(lo), Some(hi)) = (
+        temps.iter().copied().reduce(f64::min),
+        temps.iter().copied().reduce(f64::max),
+    ) {
+        eprintln!(
+            "mwd-calib: note: {}: one temperature plateau ({lo:.1}…{hi:.1} °C): a single-temperature blob, untested at other temperatures (tumble the probe at more temperatures for a temperature model)",
+            a.input.display()
+        );
+    }
     let fitted = fit::fit(&stand.positions, &stand.field, &opts)
         .map_err(|e| anyhow!("{}: {e}", a.input.display()))?;
     let spec = Spec {

@@ -46,6 +46,11 @@ pub struct ThermalArgs {
 }
 
 impl ThermalArgs {
+    /// `--plateau-gap`, °C.
+    pub(crate) fn plateau_gap(&self) -> f64 {
+        self.plateau_gap
+    }
+
     fn any_degree(&self) -> bool {
         [
             self.temp_degree,

@@ -105,7 +105,8 @@ pub fn run(a: &InspectArgs) -> Result<()> {
             blob.bytes.len(),
             facts.map(|f| f.crc32.as_str()).unwrap_or("")
         );
-        let _ = writeln!(out, "probe id   {}", cal.probe_id);
+        // Escaped: an id's control characters must not reach the terminal.
+        let _ = writeln!(out, "probe id   {}", cal.probe_id.escape_debug());
         let _ = writeln!(out, "fit time   {}", format_time(cal.fit_time));
         match &cal.model {
             CalibrationModel::Constant(m) => {

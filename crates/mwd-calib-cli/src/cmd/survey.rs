@@ -163,6 +163,18 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         check_output(o)?;
     }
     let mut reader = survey_cmd::open(&a.input, &s.profile)?;
+    if a.temp.is_some()
+        && reader
+            .columns()
+            .iter()
+            .any(|c| *c == s.profile.columns.temp)
+    {
+        bail!(
+            "--temp: {} has a '{}' column; --temp is for a file without one (the rows' own temperatures are used)",
+            a.input.display(),
+            s.profile.columns.temp
+        );
+    }
     let mut out = Output::open(a.output.as_deref())?;
     let to_stdout = a.output.as_deref().is_none_or(|o| o == Path::new("-"));
     let io = |e: std::io::Error| {

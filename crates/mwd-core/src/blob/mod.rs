@@ -43,6 +43,26 @@ pub const HEADER_LEN: usize = 8;
 pub const CRC_LEN: usize = 4;
 /// Longest probe id, bytes of UTF-8.
 pub const PROBE_ID_CAPACITY: usize = 32;
+/// Highest temperature a calibrated range (or a reading) may name, °C.
+pub const MAX_TEMPERATURE_C: f64 = 1000.0;
+/// Narrowest calibrated range, °C (a single plateau's fit spans 1 °C).
+pub const MIN_RANGE_SPAN_C: f64 = 1.0;
+/// Latest fit time, Unix seconds: 9999-12-31T23:59:59Z.
+pub const MAX_FIT_TIME: u64 = 253_402_300_799;
+
+fn check_fit_time(t: u64) -> Result<u64, BlobError> {
+    if t > MAX_FIT_TIME {
+        return Err(BlobError::ImplausibleFitTime(t));
+    }
+    Ok(t)
+}
+
+fn check_range(r: &TemperatureRange<f64>) -> Result<(), BlobError> {
+    if r.min() < -273.15 || r.max() > MAX_TEMPERATURE_C || r.max() - r.min() < MIN_RANGE_SPAN_C {
+        return Err(BlobError::ImplausibleRange);
+    }
+    Ok(())
+}
 
 /// CRC-32/ISO-HDLC (zlib's `crc32`) of `bytes`.
 pub fn crc32(bytes: &[u8]) -> u32 {
@@ -120,6 +140,13 @@ pub enum BlobError {
         /// Where in the range, °C (rounded).
         temp_c: i16,
     },
+    /// The calibrated temperature range is not a probe's: below absolute zero,
+    /// above [`MAX_TEMPERATURE_C`], or narrower than [`MIN_RANGE_SPAN_C`].
+    #[error("blob's calibrated temperature range is implausible (must lie within -273.15…1000 °C and span at least 1 °C)")]
+    ImplausibleRange,
+    /// A fit time after 9999-12-31T23:59:59Z, which no calendar date names.
+    #[error("blob's fit time {0} is after the year 9999")]
+    ImplausibleFitTime(u64),
     /// The blob holds only one triad. The format has room for accelerometer-only
     /// probes; this build's survey pipeline needs both.
     #[error("blob holds {0} only; this build needs both the accelerometer and the magnetometer")]
@@ -281,6 +308,7 @@ pub fn validate(model: &ProbeModel<f64>) -> Result<(), BlobError> {
 /// Checks a temperature model: usable ([`ThermalProbeModel::invalid_field`]) and
 /// plausible ([`implausible_field`]) at nine temperatures across its range.
 pub fn validate_thermal(model: &ThermalProbeModel<f64>) -> Result<(), BlobError> {
+    check_range(&model.range)?;
     let rounded = |t: f64| libm::round(t).clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16;
     if let Some(f) = model.invalid_field() {
         return Err(BlobError::InvalidAtTemperature {
@@ -326,7 +354,7 @@ impl Calibration {
         validate(&model)?;
         Ok(Self {
             probe_id: self::probe_id(probe_id)?,
-            fit_time,
+            fit_time: check_fit_time(fit_time)?,
             model: CalibrationModel::Constant(model),
         })
     }
@@ -347,7 +375,7 @@ impl Calibration {
         validate_thermal(&model)?;
         Ok(Self {
             probe_id: self::probe_id(probe_id)?,
-            fit_time,
+            fit_time: check_fit_time(fit_time)?,
             model: CalibrationModel::Thermal(model),
         })
     }
@@ -417,7 +445,7 @@ impl Calibration {
             let (probe_id, fit_time, model) = v1::decode_payload(payload)?;
             return Ok(Calibration {
                 probe_id,
-                fit_time,
+                fit_time: check_fit_time(fit_time)?,
                 model: CalibrationModel::Constant(model),
             });
         }
@@ -526,7 +554,7 @@ impl SingleTemperature {
             let (probe_id, fit_time, model) = v1::decode_payload(payload)?;
             *self = Self {
                 probe_id,
-                fit_time,
+                fit_time: check_fit_time(fit_time)?,
                 model,
             };
             return Ok(());
@@ -544,21 +572,27 @@ impl SingleTemperature {
         if flags & v2::FLAG_TEMPERATURE != 0 {
             return Err(SingleTemperatureError::TemperatureModel);
         }
+        // In the full decoder's order, so both give the same error: the triads
+        // present, the end of the payload, then a missing triad.
+        if flags & v2::FLAG_ACCELEROMETER != 0 {
+            v2::read_constant_triad_into(&mut r, &mut self.model.accelerometer)?;
+        }
+        if flags & v2::FLAG_MAGNETOMETER != 0 {
+            v2::read_constant_triad_into(&mut r, &mut self.model.magnetometer)?;
+        }
+        if !r.is_done() {
+            return Err(BlobError::Malformed.into());
+        }
         let both = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER;
         if flags & both != both {
             return Err(missing_triad(flags).into());
-        }
-        v2::read_constant_triad_into(&mut r, &mut self.model.accelerometer)?;
-        v2::read_constant_triad_into(&mut r, &mut self.model.magnetometer)?;
-        if !r.is_done() {
-            return Err(BlobError::Malformed.into());
         }
         validate(&self.model)?;
         self.probe_id.clear();
         self.probe_id
             .push_str(id)
             .map_err(|_| BlobError::ProbeIdTooLong)?;
-        self.fit_time = fit_time;
+        self.fit_time = check_fit_time(fit_time)?;
         Ok(())
     }
 }
@@ -641,7 +675,7 @@ fn decode_v2(payload: &[u8]) -> Result<Calibration, BlobError> {
     };
     Ok(Calibration {
         probe_id: probe_id(id)?,
-        fit_time,
+        fit_time: check_fit_time(fit_time)?,
         model,
     })
 }
