@@ -163,12 +163,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         check_output(o)?;
     }
     let mut reader = survey_cmd::open(&a.input, &s.profile)?;
-    if a.temp.is_some()
-        && reader
-            .columns()
-            .iter()
-            .any(|c| *c == s.profile.columns.temp)
-    {
+    if a.temp.is_some() && reader.columns().contains(&s.profile.columns.temp) {
         bail!(
             "--temp: {} has a '{}' column; --temp is for a file without one (the rows' own temperatures are used)",
             a.input.display(),
