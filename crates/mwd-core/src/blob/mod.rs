@@ -9,14 +9,18 @@
 //! | 6 | 2 | payload length `L` (`u16`) |
 //! | 8 | L | payload (version 1: [`v1`], postcard; version 2: [`v2`], fixed layout) |
 //! | 8+L | 4 | CRC-32/ISO-HDLC (the zlib CRC) of bytes `0..8+L` (`u32`) |
+//! | 12+L | 78 | optional: a [`signature`] block (tag `MWDS`, key id, Ed25519 signature of bytes `0..12+L`) |
 //!
 //! Version 2 adds the temperature model and its calibrated range and says which
 //! triads the blob holds; a version-1 blob reads as a single-temperature model.
 //! Decoding needs no allocation and refuses every malformed input with its own
 //! [`BlobError`].
 
+pub mod signature;
 pub mod v1;
 pub mod v2;
+
+pub use signature::{split_signature, SignatureBlock};
 
 use crate::thermal::{ThermalProbeModel, ThermalTriadModel};
 use crate::{InRange, ProbeModel, TemperatureRange, TriadModel};
@@ -123,6 +127,20 @@ pub enum BlobError {
     /// The output buffer cannot hold the encoded blob.
     #[error("output buffer too small for the blob")]
     BufferTooSmall,
+    /// A signature block after the CRC is cut short.
+    #[error("signature block truncated: {found} bytes after the CRC, a block is {needed}")]
+    SignatureTruncated {
+        /// Bytes of a block.
+        needed: usize,
+        /// Bytes present after the CRC.
+        found: usize,
+    },
+    /// A signature block of an algorithm this build does not know.
+    #[error("signature block of unknown algorithm {0} (this build knows 1, Ed25519)")]
+    UnknownSignatureAlgorithm(u16),
+    /// More than one signature block (or signing an already-signed blob).
+    #[error("the blob has more than one signature block")]
+    MultipleSignatures,
 }
 
 /// A probe's calibration: what `mwd-calib fit` writes and the firmware loads.
@@ -400,9 +418,11 @@ impl Calibration {
         Some(u16::from_le_bytes([*v.first()?, *v.get(1)?]))
     }
 
-    /// Reads and verifies a blob (version 1 or 2). Checks run in a fixed order
-    /// (size, magic, version, length, CRC, payload, coefficients), so each
-    /// corruption has one error.
+    /// Reads and verifies a blob (version 1 or 2, signed or not). Checks run in a
+    /// fixed order (size, magic, version, length, signature block, CRC, payload,
+    /// coefficients), so each corruption has one error. A signature block is only
+    /// checked for its form; whether it verifies needs a key
+    /// ([`signature::verify`]).
     pub fn decode(bytes: &[u8]) -> Result<Self, BlobError> {
         let (version, payload) = open(bytes)?;
         if version == 1 {
@@ -418,56 +438,16 @@ impl Calibration {
     }
 }
 
-/// The container checks every decoder shares (size, magic, version, length, CRC):
-/// the format version and the payload.
+/// The container checks every decoder shares (size, magic, version, length, an
+/// optional signature block, CRC: [`split_signature`]): the format version and the
+/// payload. The signature is not verified here; that needs a key
+/// ([`signature::verify`]).
 fn open(bytes: &[u8]) -> Result<(u16, &[u8]), BlobError> {
-    let found = bytes.len();
-    if found > MAX_BLOB_LEN {
-        return Err(BlobError::Oversized {
-            found,
-            max: MAX_BLOB_LEN,
-        });
-    }
-    let truncated = |needed| BlobError::Truncated { needed, found };
-    let (header, rest) = bytes
-        .split_first_chunk::<HEADER_LEN>()
-        .ok_or(truncated(HEADER_LEN + CRC_LEN))?;
-    if found < HEADER_LEN + CRC_LEN {
-        return Err(truncated(HEADER_LEN + CRC_LEN));
-    }
-    let [m0, m1, m2, m3, v0, v1, l0, l1] = *header;
-    if [m0, m1, m2, m3] != MAGIC {
-        return Err(BlobError::BadMagic {
-            found: [m0, m1, m2, m3],
-        });
-    }
-    let version = u16::from_le_bytes([v0, v1]);
-    if !READ_VERSIONS.contains(&version) {
-        return Err(BlobError::UnknownVersion(version));
-    }
-    let payload_len = usize::from(u16::from_le_bytes([l0, l1]));
-    let expected = HEADER_LEN + payload_len + CRC_LEN;
-    if expected > found {
-        return Err(truncated(expected));
-    }
-    if expected < found {
-        return Err(BlobError::TrailingBytes { expected, found });
-    }
-    let (payload, crc_bytes) = rest
-        .split_at_checked(payload_len)
-        .ok_or(truncated(expected))?;
-    let stored = crc_bytes
-        .first_chunk::<CRC_LEN>()
-        .map(|c| u32::from_le_bytes(*c))
-        .ok_or(truncated(expected))?;
-    let computed = crc32(
-        bytes
-            .get(..HEADER_LEN + payload_len)
-            .ok_or(truncated(expected))?,
-    );
-    if stored != computed {
-        return Err(BlobError::BadCrc { stored, computed });
-    }
+    let (unsigned, _) = split_signature(bytes)?;
+    let version = Calibration::version_of(unsigned).ok_or(BlobError::Malformed)?;
+    let payload = unsigned
+        .get(HEADER_LEN..unsigned.len().saturating_sub(CRC_LEN))
+        .ok_or(BlobError::Malformed)?;
     Ok((version, payload))
 }
 
