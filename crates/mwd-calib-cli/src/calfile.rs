@@ -79,6 +79,13 @@ pub struct BlobFacts {
     pub size: usize,
     /// The stored CRC-32, as `0x…`.
     pub crc32: String,
+    /// The calibration digest: first 8 bytes of SHA-256 of the unsigned blob, hex
+    /// (docs/DESIGN.md "Signed calibrations").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub digest: Option<String>,
+    /// The signature block's key id, hex, when the blob is signed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub signed_by: Option<String>,
 }
 
 /// Formats Unix seconds as RFC 3339.
@@ -93,13 +100,21 @@ pub fn format_time(unix: u64) -> String {
 impl CalibrationDoc {
     /// The JSON form of a decoded blob.
     pub fn from_calibration(cal: &Calibration, bytes: Option<&[u8]>) -> Self {
-        let blob = bytes.map(|b| BlobFacts {
-            format_version: Calibration::version_of(b).unwrap_or(blob::FORMAT_VERSION),
-            size: b.len(),
-            crc32: b
-                .last_chunk::<4>()
-                .map(|c| format!("{:#010x}", u32::from_le_bytes(*c)))
-                .unwrap_or_default(),
+        let blob = bytes.map(|b| {
+            // The CRC ends the unsigned blob, before any signature block.
+            let (unsigned, block) = blob::split_signature(b).unwrap_or((b, None));
+            BlobFacts {
+                format_version: Calibration::version_of(b).unwrap_or(blob::FORMAT_VERSION),
+                size: b.len(),
+                crc32: unsigned
+                    .last_chunk::<4>()
+                    .map(|c| format!("{:#010x}", u32::from_le_bytes(*c)))
+                    .unwrap_or_default(),
+                digest: Some(crate::signing::hex(
+                    &blob::signature::calibration_digest(unsigned),
+                )),
+                signed_by: block.map(|k| crate::signing::hex(&k.key_id)),
+            }
         });
         let (temperature_range, accelerometer, magnetometer) = match &cal.model {
             CalibrationModel::Constant(m) => (

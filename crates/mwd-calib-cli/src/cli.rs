@@ -48,6 +48,11 @@ enum Command {
     /// Calibration records: add certificates to a fleet's SQLite file, list them,
     /// draw one probe's trend.
     Records(cmd::records::RecordsArgs),
+    /// Signing keys for calibrations (issue 16).
+    #[command(subcommand)]
+    Key(cmd::key::KeyCommand),
+    /// Sign a coefficient blob with the shop's key.
+    Sign(cmd::sign::SignArgs),
 }
 
 /// Runs the tool with the given arguments.
@@ -66,6 +71,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Pack(a) => cmd::pack::run(a),
         Command::Certificate(a) => cmd::certificate::run(a),
         Command::Records(a) => cmd::records::run(a),
+        Command::Key(c) => cmd::key::run(c),
+        Command::Sign(a) => cmd::sign::run(a),
     }
 }
 

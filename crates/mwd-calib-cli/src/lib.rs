@@ -27,4 +27,5 @@ pub mod probe_cmd;
 pub mod probe_link;
 pub mod render;
 pub mod serial;
+pub mod signing;
 pub mod survey_cmd;

@@ -50,6 +50,9 @@ pub struct SurveySettings {
     /// The input's layout (columns, axes, units); the default is the raw survey
     /// CSV of DESIGN.md.
     pub profile: Profile,
+    /// The blob's calibration digest (hex), written in every row (`cal_digest`)
+    /// so a survey file names its calibration.
+    pub cal_digest: Option<String>,
 }
 
 /// How far beyond its full scale (`|raw| / full_scale`) a reading may be before it
@@ -68,6 +71,7 @@ impl Default for SurveySettings {
             toolface_switch: mwd_core::DEFAULT_TOOLFACE_SWITCH_DEG,
             full_scale: None,
             profile: Profile::default(),
+            cal_digest: None,
         }
     }
 }
@@ -146,6 +150,9 @@ pub struct SurveyRow {
     pub over_range: Option<Vec<&'static str>>,
     /// QC.
     pub qc: QcReport,
+    /// The calibration digest of the blob that corrected the row.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cal_digest: Option<String>,
     /// The input's `id`, `t`, `temp` cells as written, for the CSV output.
     #[serde(skip)]
     pub passthrough: Vec<String>,
@@ -315,6 +322,7 @@ fn survey_row(
             temp_range: temp_range.map(temp_range_name),
             pass: qc.pass() && in_range && temp_inside,
         },
+        cal_digest: s.cal_digest.clone(),
         passthrough: PASSTHROUGH_COLUMNS
             .iter()
             .filter(|c| has(c))
@@ -385,6 +393,9 @@ pub fn csv_header(columns: &[String], s: &SurveySettings) -> Vec<&'static str> {
         header.push("qc_temp");
     }
     header.push("qc");
+    if s.cal_digest.is_some() {
+        header.push("cal_digest");
+    }
     header
 }
 
@@ -416,6 +427,9 @@ pub fn csv_fields(r: &SurveyRow, s: &SurveySettings) -> Vec<String> {
         f.push(r.qc.temp_range.unwrap_or_default().into());
     }
     f.push(if r.qc.pass { "pass" } else { "fail" }.into());
+    if let Some(d) = &s.cal_digest {
+        f.push(d.clone());
+    }
     f
 }
 

@@ -33,6 +33,10 @@ pub struct FitArgs {
     /// atomically, and only when the fit succeeds and meets the spec.
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Sign the blob with this private key (PKCS#8 PEM, `mwd-calib key generate`),
+    /// as `mwd-calib sign` would; the certificate's blob digest is the signed file's.
+    #[arg(long, value_name = "KEY")]
+    sign: Option<PathBuf>,
     /// Linearization polynomial order, 1…3.
     #[arg(long, default_value_t = 1)]
     order: usize,
@@ -382,6 +386,12 @@ pub fn run(a: &FitArgs) -> Result<()> {
     {
         check_output(p)?;
     }
+    // A bad signing key is refused before the fit, not after.
+    let signing_key = a
+        .sign
+        .as_deref()
+        .map(crate::signing::read_signing_key)
+        .transpose()?;
     // A records file that exists must open (schema, integrity) before the fit.
     if let Some(db) = a.record.as_deref().filter(|d| d.exists()) {
         mwd_calib::records::Records::open(db)?;
@@ -434,6 +444,7 @@ pub fn run(a: &FitArgs) -> Result<()> {
             force: a.force,
             spec_inc: a.spec_inc,
             spec_azi: a.spec_azi,
+            signing_key,
         };
         return super::fit_thermal::run(
             &a.input,
@@ -482,6 +493,10 @@ pub fn run(a: &FitArgs) -> Result<()> {
     let bytes = cal
         .to_bytes()
         .map_err(|e| anyhow!("cannot make the blob: {e}"))?;
+    let bytes = match &signing_key {
+        Some(k) => crate::signing::sign_blob(&bytes, k, false)?,
+        None => bytes.to_vec(),
+    };
     let text = if a.json {
         json_text(&report)?
     } else {

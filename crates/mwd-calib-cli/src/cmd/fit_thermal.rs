@@ -146,6 +146,8 @@ pub(crate) struct BlobPlan {
     pub spec_inc: f64,
     /// Allowed |ΔAZ|, degrees (positions with INC 5…175°, as the plain fit).
     pub spec_azi: f64,
+    /// `--sign`: the key the blob is signed with.
+    pub signing_key: Option<ed25519_dalek::SigningKey>,
 }
 
 /// The blob model's worst errors over all positions: (max |ΔINC|, max |ΔAZ| over
@@ -359,6 +361,10 @@ pub(crate) fn run(
     let bytes = cal
         .to_bytes()
         .map_err(|e| anyhow!("{inputs}: cannot make the blob: {e}"))?;
+    let bytes = match &blob.signing_key {
+        Some(k) => crate::signing::sign_blob(&bytes, k, false)?,
+        None => bytes.to_vec(),
+    };
     let (inc, azi, failed) = blob_errors(&cal, &data.positions);
     if failed > 0 && !blob.force {
         bail!(

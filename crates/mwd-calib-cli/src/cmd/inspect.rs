@@ -3,7 +3,8 @@
 use super::json_text;
 use crate::atomic::write_output;
 use crate::calfile::{format_time, CalibrationDoc, LoadedBlob};
-use anyhow::Result;
+use crate::signing::{self, Trust};
+use anyhow::{bail, Result};
 use clap::Args;
 use mwd_core::blob::{v2, CalibrationModel};
 use mwd_core::{ThermalTriadModel, TriadModel};
@@ -18,6 +19,10 @@ pub struct InspectArgs {
     /// Print JSON (the form `pack` reads) instead of text.
     #[arg(long)]
     json: bool,
+    /// Check the signature against this public key (SPKI PEM); repeat for several.
+    /// A signature that names one of them and does not verify is an error.
+    #[arg(long = "key-pub", value_name = "P")]
+    key_pub: Vec<PathBuf>,
 }
 
 fn triad_text(out: &mut String, name: &str, t: &TriadModel<f64>) {
@@ -89,9 +94,35 @@ fn thermal_triad_text(out: &mut String, name: &str, t: &ThermalTriadModel<f64>) 
 /// Runs `mwd-calib inspect`.
 pub fn run(a: &InspectArgs) -> Result<()> {
     let (path, json) = (a.blob.as_path(), a.json);
+    // The JSON says who signed (`blob.signed_by`); with --key-pub a failed check is
+    // an error in either form.
+    let trusted = signing::read_public_keys(&a.key_pub)?;
     let blob = LoadedBlob::read(path)?;
     let cal = &blob.calibration;
     let doc = CalibrationDoc::from_calibration(cal, Some(&blob.bytes));
+    let report = signing::check(&blob.bytes, &trusted)?;
+    let signature_line = match &report.trust {
+        Trust::Unsigned => "unsigned".to_string(),
+        Trust::UnknownKey { key_id } if trusted.is_empty() => format!(
+            "signed by key {}, not checked (give --key-pub P)",
+            signing::hex(key_id)
+        ),
+        Trust::UnknownKey { key_id } => format!(
+            "signed by key {}, which is none of the given keys: not verified",
+            signing::hex(key_id)
+        ),
+        Trust::Verified { key_id, key_file } => format!(
+            "signed by key {}, verified against {}",
+            signing::hex(key_id),
+            key_file.display()
+        ),
+        Trust::Invalid { key_id, key_file } => bail!(
+            "{}: the signature by key {} does NOT verify against {}: the blob or its signature was changed",
+            path.display(),
+            signing::hex(key_id),
+            key_file.display()
+        ),
+    };
     let text = if json {
         json_text(&doc)?
     } else {
@@ -105,6 +136,8 @@ pub fn run(a: &InspectArgs) -> Result<()> {
             blob.bytes.len(),
             facts.map(|f| f.crc32.as_str()).unwrap_or("")
         );
+        let _ = writeln!(out, "digest     {}", report.digest);
+        let _ = writeln!(out, "signature  {signature_line}");
         let _ = writeln!(out, "probe id   {}", cal.probe_id);
         let _ = writeln!(out, "fit time   {}", format_time(cal.fit_time));
         match &cal.model {

@@ -21,6 +21,13 @@ pub struct SurveyArgs {
     /// taken as already in g and nT.
     #[arg(long)]
     cal: Option<PathBuf>,
+    /// A public key (SPKI PEM) whose signatures on --cal are trusted; repeat for
+    /// several. An unsigned blob, or one signed by another key, is warned about.
+    #[arg(long, value_name = "P", requires = "cal")]
+    trusted_key: Vec<PathBuf>,
+    /// Refuse a --cal blob that is not signed by a --trusted-key.
+    #[arg(long, requires = "cal")]
+    require_signature: bool,
     /// The probe's temperature, °C, for every row (instead of the file's `temp`
     /// column): for a blob with a temperature model.
     #[arg(long, allow_negative_numbers = true)]
@@ -62,6 +69,51 @@ pub struct SurveyArgs {
     /// Inclination below which magnetic toolface is reported, degrees.
     #[arg(long, default_value_t = mwd_core::DEFAULT_TOOLFACE_SWITCH_DEG, allow_negative_numbers = true)]
     toolface_switch: f64,
+}
+
+/// Checks the blob's signature against the trusted keys: a signature that names a
+/// trusted key and fails is always an error; an unsigned blob or an unknown key is
+/// a warning, or with `require` an error. Returns the calibration digest.
+fn check_trust(
+    cal: &Path,
+    bytes: &[u8],
+    trusted: &[crate::signing::TrustedKey],
+    require: bool,
+) -> Result<String> {
+    use crate::signing::{hex, Trust};
+    let report = crate::signing::check(bytes, trusted)?;
+    let problem = match &report.trust {
+        Trust::Verified { .. } => None,
+        Trust::Invalid { key_id, key_file } => bail!(
+            "{}: the signature by key {} does NOT verify against {}: the blob or its signature was changed",
+            cal.display(),
+            hex(key_id),
+            key_file.display()
+        ),
+        Trust::Unsigned => Some("is unsigned".to_string()),
+        Trust::UnknownKey { key_id } if trusted.is_empty() => Some(format!(
+            "is signed by key {}, but no --trusted-key was given to check it",
+            hex(key_id)
+        )),
+        Trust::UnknownKey { key_id } => Some(format!(
+            "is signed by key {}, which is none of the --trusted-key files",
+            hex(key_id)
+        )),
+    };
+    if let Some(p) = problem {
+        if require {
+            bail!(
+                "{} {p}; --require-signature needs a blob signed by a --trusted-key",
+                cal.display()
+            );
+        }
+        eprintln!(
+            "mwd-calib: warning: {} {p} (calibration digest {})",
+            cal.display(),
+            report.digest
+        );
+    }
+    Ok(report.digest)
 }
 
 /// Runs `mwd-calib survey`: validates every flag, checks the output, then reads,
@@ -127,9 +179,11 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
             bail!("--temp {t}: the probe's temperature must be a finite number of °C above absolute zero (and below 1000)");
         }
     }
+    let trusted = crate::signing::read_public_keys(&a.trusted_key)?;
     match &a.cal {
         Some(cal) => {
             let blob = LoadedBlob::read(cal)?;
+            s.cal_digest = Some(check_trust(cal, &blob.bytes, &trusted, a.require_signature)?);
             let [(_, acc), (_, mag)] = blob.calibration.model.triads();
             let fs = |t: &mwd_core::ThermalTriadModel<f64>| t.axes.map(|p| p.full_scale);
             let [g0, g1, g2] = fs(&acc);

@@ -1,0 +1,46 @@
+//! `mwd-calib sign`: adds a signature block to a coefficient blob (issue 16).
+
+use crate::atomic::{check_output, write_atomic};
+use crate::input::{read_bounded, InputError, Location};
+use crate::signing;
+use anyhow::Result;
+use clap::Args;
+use mwd_core::blob::{Calibration, MAX_BLOB_LEN};
+use std::path::PathBuf;
+
+/// `mwd-calib sign` arguments.
+#[derive(Debug, Args)]
+pub struct SignArgs {
+    /// The blob (*.cal).
+    blob: PathBuf,
+    /// The shop's private key (PKCS#8 PEM, `mwd-calib key generate`).
+    #[arg(long, value_name = "KEY")]
+    key: PathBuf,
+    /// The signed blob to write (default: the blob itself, replaced atomically).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// Replace an existing signature instead of refusing the blob.
+    #[arg(long)]
+    replace: bool,
+}
+
+/// Runs `mwd-calib sign`.
+pub fn run(a: &SignArgs) -> Result<()> {
+    let out = a.output.clone().unwrap_or_else(|| a.blob.clone());
+    check_output(&out)?;
+    let key = signing::read_signing_key(&a.key)?;
+    let bytes = read_bounded(&a.blob, MAX_BLOB_LEN as u64)?;
+    let at = |e: String| InputError::new(Location::file(&a.blob), e);
+    // Only a blob that decodes is signed: a signature vouches for a calibration.
+    let cal = Calibration::decode(&bytes).map_err(|e| at(e.to_string()))?;
+    let signed = signing::sign_blob(&bytes, &key, a.replace).map_err(|e| at(format!("{e:#}")))?;
+    write_atomic(&out, &signed)?;
+    eprintln!(
+        "wrote {} ({} bytes, probe {}, signed by key {})",
+        out.display(),
+        signed.len(),
+        cal.probe_id,
+        signing::hex(&signing::signing_key_id(&key))
+    );
+    Ok(())
+}

@@ -1,0 +1,246 @@
+//! Signed calibrations on the host (issue 16): key files, signing a blob, and
+//! checking a blob's signature against trusted public keys.
+//!
+//! Key files are the standard PEM forms, so OpenSSL and Python's `cryptography`
+//! read and write the same files: a private key is PKCS#8 (`-----BEGIN PRIVATE
+//! KEY-----`, unencrypted, RFC 8410), a public key SubjectPublicKeyInfo
+//! (`-----BEGIN PUBLIC KEY-----`). A private key file is created with mode 0600
+//! and never overwritten.
+
+use crate::input::{read_bounded, InputError, Location};
+use anyhow::{anyhow, bail, Context, Result};
+use ed25519_dalek::pkcs8::spki::der::pem::LineEnding;
+use ed25519_dalek::pkcs8::{DecodePrivateKey, DecodePublicKey, EncodePrivateKey, EncodePublicKey};
+use ed25519_dalek::{Signer, SigningKey, VerifyingKey};
+use mwd_core::blob::signature::{
+    self, calibration_digest, verify, PublicKey, SignatureBlock, SignatureError,
+};
+use mwd_core::blob::{split_signature, MAX_BLOB_LEN};
+use std::io::Write;
+use std::os::unix::fs::PermissionsExt;
+use std::path::{Path, PathBuf};
+
+/// Largest key file read, bytes (a PEM key is ~120).
+pub const MAX_KEY_FILE: u64 = 4096;
+
+/// Hex of bytes, lower case.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn pem_text(path: &Path) -> Result<String, InputError> {
+    let bytes = read_bounded(path, MAX_KEY_FILE)?;
+    String::from_utf8(bytes)
+        .map_err(|_| InputError::new(Location::file(path), "not a PEM key file (not UTF-8 text)"))
+}
+
+/// Reads a PKCS#8 PEM Ed25519 private key.
+pub fn read_signing_key(path: &Path) -> Result<SigningKey, InputError> {
+    let text = pem_text(path)?;
+    if text.contains("BEGIN PUBLIC KEY") {
+        return Err(InputError::new(
+            Location::file(path),
+            "is a public key; signing needs the private key (PKCS#8 PEM, BEGIN PRIVATE KEY)",
+        ));
+    }
+    SigningKey::from_pkcs8_pem(&text).map_err(|e| {
+        InputError::new(
+            Location::file(path),
+            format!("not an Ed25519 private key (PKCS#8 PEM, BEGIN PRIVATE KEY): {e}"),
+        )
+    })
+}
+
+/// A trusted public key and the file it came from.
+#[derive(Debug, Clone)]
+pub struct TrustedKey {
+    /// The key.
+    pub key: PublicKey,
+    /// Its file.
+    pub path: PathBuf,
+}
+
+/// Reads a SubjectPublicKeyInfo PEM Ed25519 public key.
+pub fn read_public_key(path: &Path) -> Result<TrustedKey, InputError> {
+    let text = pem_text(path)?;
+    let at = |m: String| InputError::new(Location::file(path), m);
+    if text.contains("BEGIN PRIVATE KEY") {
+        return Err(at(
+            "is a private key; give the public key (BEGIN PUBLIC KEY, `key generate --public`)"
+                .into(),
+        ));
+    }
+    let vk = VerifyingKey::from_public_key_pem(&text).map_err(|e| {
+        at(format!(
+            "not an Ed25519 public key (SubjectPublicKeyInfo PEM, BEGIN PUBLIC KEY): {e}"
+        ))
+    })?;
+    let key = PublicKey::from_bytes(&vk.to_bytes()).map_err(|e| at(e.to_string()))?;
+    Ok(TrustedKey {
+        key,
+        path: path.to_path_buf(),
+    })
+}
+
+/// Reads every trusted key file.
+pub fn read_public_keys(paths: &[PathBuf]) -> Result<Vec<TrustedKey>, InputError> {
+    paths.iter().map(|p| read_public_key(p)).collect()
+}
+
+/// The key id of a signing key.
+pub fn signing_key_id(key: &SigningKey) -> [u8; signature::KEY_ID_LEN] {
+    signature::key_id(&key.verifying_key().to_bytes())
+}
+
+/// `blob` signed by `key`. An already-signed blob is refused unless `replace`
+/// (then its block is replaced). The blob's container must check (CRC and all),
+/// so nothing that is not a blob is signed.
+pub fn sign_blob(blob: &[u8], key: &SigningKey, replace: bool) -> Result<Vec<u8>> {
+    let (unsigned, existing) = split_signature(blob)?;
+    if let Some(b) = existing {
+        if !replace {
+            bail!(
+                "already signed (by key {}); --replace to sign it anew",
+                hex(&b.key_id)
+            );
+        }
+    }
+    let block = SignatureBlock {
+        key_id: signing_key_id(key),
+        signature: key.sign(unsigned).to_bytes(),
+    };
+    let mut out = unsigned.to_vec();
+    out.extend_from_slice(&block.to_bytes());
+    if out.len() > MAX_BLOB_LEN {
+        bail!(
+            "a signed blob would be {} bytes, more than {MAX_BLOB_LEN}",
+            out.len()
+        );
+    }
+    // The verifier the probe would run accepts it (a check of the signer).
+    let pk = PublicKey::from_bytes(&key.verifying_key().to_bytes())
+        .map_err(|e| anyhow!("the signing key: {e}"))?;
+    verify(unsigned, &block, &pk).map_err(|e| anyhow!("the new signature: {e}"))?;
+    Ok(out)
+}
+
+/// What a blob's signature says, checked against the trusted keys.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Trust {
+    /// No signature block.
+    Unsigned,
+    /// Signed by a key that is not among the trusted ones (or none were given).
+    UnknownKey {
+        /// The block's key id.
+        key_id: [u8; signature::KEY_ID_LEN],
+    },
+    /// Signed by a trusted key, and the signature verifies.
+    Verified {
+        /// The key id.
+        key_id: [u8; signature::KEY_ID_LEN],
+        /// The trusted key's file.
+        key_file: PathBuf,
+    },
+    /// Names a trusted key but does not verify: the blob or its block was changed.
+    Invalid {
+        /// The key id.
+        key_id: [u8; signature::KEY_ID_LEN],
+        /// The trusted key's file.
+        key_file: PathBuf,
+    },
+}
+
+/// Facts about a blob's signature and identity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignatureReport {
+    /// The calibration digest, hex (DESIGN.md "Signed calibrations").
+    pub digest: String,
+    /// The signature's standing.
+    pub trust: Trust,
+}
+
+/// Checks `blob`'s signature against `trusted` and computes its digest.
+pub fn check(blob: &[u8], trusted: &[TrustedKey]) -> Result<SignatureReport> {
+    let (unsigned, block) = split_signature(blob)?;
+    let digest = hex(&calibration_digest(unsigned));
+    let trust = match block {
+        None => Trust::Unsigned,
+        Some(b) => match trusted.iter().find(|k| k.key.key_id() == b.key_id) {
+            None => Trust::UnknownKey { key_id: b.key_id },
+            Some(k) => match verify(unsigned, &b, &k.key) {
+                Ok(()) => Trust::Verified {
+                    key_id: b.key_id,
+                    key_file: k.path.clone(),
+                },
+                Err(SignatureError::Invalid) => Trust::Invalid {
+                    key_id: b.key_id,
+                    key_file: k.path.clone(),
+                },
+                Err(e) => return Err(e.into()),
+            },
+        },
+    };
+    Ok(SignatureReport { digest, trust })
+}
+
+/// A new signing key from the operating system's random generator.
+pub fn generate() -> Result<SigningKey> {
+    let mut seed = [0u8; 32];
+    getrandom::fill(&mut seed).map_err(|e| anyhow!("no random bytes from the system: {e}"))?;
+    Ok(SigningKey::from_bytes(&seed))
+}
+
+/// The PKCS#8 PEM of a private key.
+pub fn private_pem(key: &SigningKey) -> Result<String> {
+    Ok(key
+        .to_pkcs8_pem(LineEnding::LF)
+        .map_err(|e| anyhow!("cannot encode the private key: {e}"))?
+        .to_string())
+}
+
+/// The SubjectPublicKeyInfo PEM of a key's public half.
+pub fn public_pem(key: &SigningKey) -> Result<String> {
+    key.verifying_key()
+        .to_public_key_pem(LineEnding::LF)
+        .map_err(|e| anyhow!("cannot encode the public key: {e}"))
+}
+
+/// Writes `bytes` to a new file `path` with mode `mode`, atomically (a temporary
+/// file beside it, then a link that fails if the name exists): an existing file is
+/// never replaced, and nothing is left half-written.
+pub fn write_new(path: &Path, bytes: &[u8], mode: u32) -> Result<()> {
+    if std::fs::symlink_metadata(path).is_ok() {
+        bail!(
+            "{}: exists; a key file is never overwritten (remove it first, or choose another name)",
+            path.display()
+        );
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        bail!(
+            "{}: the directory {} does not exist",
+            path.display(),
+            dir.display()
+        );
+    }
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".mwd-calib-key.")
+        .suffix(".tmp")
+        .permissions(std::fs::Permissions::from_mode(mode))
+        .tempfile_in(dir)
+        .with_context(|| format!("{}: cannot create a file in {}", path.display(), dir.display()))?;
+    tmp.write_all(bytes)
+        .and_then(|()| tmp.as_file().sync_all())
+        .with_context(|| format!("{}: cannot write", path.display()))?;
+    tmp.persist_noclobber(path).map_err(|e| {
+        anyhow!(
+            "{}: cannot create it: {}",
+            path.display(),
+            e.error
+        )
+    })?;
+    Ok(())
+}
