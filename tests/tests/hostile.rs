@@ -2343,3 +2343,97 @@ fn series_profile_with(from: &str, to: &str) -> Vec<u8> {
     assert!(text.contains(from), "{from}");
     text.replacen(from, to, 1).into_bytes()
 }
+
+// ---- Signed calibrations (issue 16): key files, sign, inspect --key-pub,
+// survey --trusted-key / --require-signature.
+
+fn signed_blob() -> Vec<u8> {
+    fs::read(fixtures().join("probe-signed.cal")).unwrap()
+}
+
+fn test_key(name: &str) -> Vec<u8> {
+    fs::read(fixtures().join(name)).unwrap()
+}
+
+#[test]
+fn signed_calibrations() {
+    let signed = signed_blob();
+    let n = blob().len();
+    let public = test_key("test-shop.pub");
+    let private = test_key("test-shop.key");
+    // Another key (RFC 8032 TEST 1's public key, SPKI PEM by Python's cryptography).
+    let other_pub = "-----BEGIN PUBLIC KEY-----\nMCowBQYDK2VwAyEA11qYAYKxCrfVS/7TyWQHOg7hcvPapiMlrwIaaPcHURo=\n-----END PUBLIC KEY-----\n";
+    // The signed fixture with one coefficient byte changed and its CRC recomputed.
+    let mut tampered = signed.clone();
+    tampered[40] ^= 1;
+    let crc = mwd_core::crc32::Crc32::checksum(&tampered[..n - 4]);
+    tampered[n - 4..n].copy_from_slice(&crc.to_le_bytes());
+    let mut bad_sig = signed.clone();
+    let last = bad_sig.len() - 1;
+    bad_sig[last] ^= 0x80;
+    let two_blocks = [signed.as_slice(), &signed[n..]].concat();
+    let truncated_block = signed[..signed.len() - 10].to_vec();
+    let garbled_pem = String::from_utf8(private.clone()).unwrap().replacen("MC4C", "MC4D", 1);
+    let survey = "survey {f}/survey-raw.csv --cal {d}/p.cal -o {d}/out";
+    let cases = vec![
+        // Key files.
+        case("key generate over an existing file", "key generate -o {d}/out", 1, "out: exists; a key file is never overwritten"),
+        case("key generate --public over an existing file", "key generate -o {d}/k.key --public {d}/out", 1, "out: exists"),
+        case("key generate into a missing folder", "key generate -o {d}/no/k.key", 1, "does not exist"),
+        case("key generate with --public the same file", "key generate -o {d}/k.key --public {d}/k.key", 1, "--public: must be another file"),
+        case("sign with a public key", "sign {f}/probe.cal --key {d}/k.pub -o {d}/out", 1, "k.pub: is a public key; signing needs the private key")
+            .file("k.pub", public.clone()),
+        case("sign with a garbled PEM", "sign {f}/probe.cal --key {d}/k.key -o {d}/out", 1, "k.key: not an Ed25519 private key")
+            .file("k.key", garbled_pem),
+        case("sign with an empty key file", "sign {f}/probe.cal --key {d}/k.key -o {d}/out", 1, "k.key: not an Ed25519 private key")
+            .file("k.key", ""),
+        case("sign with a binary key file", "sign {f}/probe.cal --key {d}/k.key -o {d}/out", 1, "k.key: not a PEM key file (not UTF-8 text)")
+            .file("k.key", vec![0xff, 0xfe, 0x00]),
+        case("sign with a huge key file", "sign {f}/probe.cal --key {d}/k.key -o {d}/out", 1, "k.key: too large")
+            .sparse("k.key", 1 << 20),
+        case("sign with a missing key", "sign {f}/probe.cal --key {d}/nokey -o {d}/out", 1, "nokey: cannot read"),
+        case("sign with an endless key", "sign {f}/probe.cal --key {d}/zero -o {d}/out", 1, "zero: too large")
+            .device("zero"),
+        // What is signed.
+        case("sign a non-blob", "sign {d}/x.cal --key {f}/test-shop.key -o {d}/out", 1, "x.cal: not a calibration blob")
+            .file("x.cal", "gx,gy,gz\n1,2,3\n"),
+        case("sign a blob with a bad CRC", "sign {d}/p.cal --key {f}/test-shop.key -o {d}/out", 1, "CRC")
+            .file("p.cal", [&signed[..20], &[signed[20] ^ 1][..], &signed[21..n]].concat()),
+        case("sign an already-signed blob", "sign {f}/probe-signed.cal --key {f}/test-shop.key -o {d}/out", 1, "already signed (by key 907f511218300225); --replace"),
+        case("sign into a directory", "sign {f}/probe.cal --key {f}/test-shop.key -o {d}", 1, "is a directory"),
+        case("sign into a missing folder", "sign {f}/probe.cal --key {f}/test-shop.key -o {d}/no/p.cal", 1, "does not exist"),
+        case("fit --sign with a public key", "fit {f}/stand.csv --sign {d}/k.pub -o {d}/out", 1, "k.pub: is a public key")
+            .file("k.pub", public.clone()),
+        // Malformed blocks.
+        case("inspect a truncated block", "inspect {d}/p.cal", 1, "signature block truncated: 68 bytes after the CRC, a block is 78")
+            .file("p.cal", truncated_block.clone()),
+        case("inspect two blocks", "inspect {d}/p.cal", 1, "more than one signature block")
+            .file("p.cal", two_blocks.clone()),
+        case("survey with two blocks", survey, 1, "more than one signature block")
+            .file("p.cal", two_blocks),
+        case("inspect a block of another algorithm", "inspect {d}/p.cal", 1, "unknown algorithm 2")
+            .file("p.cal", { let mut b = signed.clone(); b[n + 4] = 2; b }),
+        case("inspect garbage after the block", "inspect {d}/p.cal", 1, "blob length mismatch")
+            .file("p.cal", [signed.as_slice(), b"x"].concat()),
+        // Verification.
+        case("inspect a tampered coefficient", "inspect {d}/p.cal --key-pub {f}/test-shop.pub", 1, "does NOT verify against")
+            .file("p.cal", tampered.clone()),
+        case("inspect a flipped signature bit", "inspect {d}/p.cal --key-pub {f}/test-shop.pub", 1, "does NOT verify")
+            .file("p.cal", bad_sig.clone()),
+        case("inspect with a private key as --key-pub", "inspect {f}/probe-signed.cal --key-pub {f}/test-shop.key", 1, "test-shop.key: is a private key"),
+        case("inspect with a garbled public key", "inspect {f}/probe-signed.cal --key-pub {d}/k.pub", 1, "k.pub: not an Ed25519 public key")
+            .file("k.pub", "-----BEGIN PUBLIC KEY-----\nMCowBQYDK2VwAyEA\n-----END PUBLIC KEY-----\n"),
+        case("survey with a tampered coefficient", "survey {f}/survey-raw.csv --cal {d}/p.cal --trusted-key {f}/test-shop.pub -o {d}/out", 1, "does NOT verify")
+            .file("p.cal", tampered),
+        case("survey with a flipped signature bit", "survey {f}/survey-raw.csv --cal {d}/p.cal --trusted-key {f}/test-shop.pub -o {d}/out", 1, "does NOT verify")
+            .file("p.cal", bad_sig),
+        case("--require-signature on an unsigned blob", "survey {f}/survey-raw.csv --cal {f}/probe.cal --trusted-key {f}/test-shop.pub --require-signature -o {d}/out", 1, "probe.cal is unsigned; --require-signature needs a blob signed by a --trusted-key"),
+        case("--require-signature with the wrong key", "survey {f}/survey-raw.csv --cal {f}/probe-signed.cal --trusted-key {d}/other.pub --require-signature -o {d}/out", 1, "is signed by key 907f511218300225, which is none of the --trusted-key files")
+            .file("other.pub", other_pub),
+        case("--require-signature without a trusted key", "survey {f}/survey-raw.csv --cal {f}/probe-signed.cal --require-signature -o {d}/out", 1, "no --trusted-key was given"),
+        case("--require-signature without --cal", "survey {f}/survey-raw.csv --require-signature -o {d}/out", 2, "--cal"),
+        case("survey with a missing trusted key", "survey {f}/survey-raw.csv --cal {f}/probe-signed.cal --trusted-key {d}/none.pub -o {d}/out", 1, "none.pub: cannot read"),
+    ];
+    let n = cases.len();
+    report("signed calibrations", n, run(cases));
+}
