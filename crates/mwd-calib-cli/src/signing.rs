@@ -190,9 +190,15 @@ pub fn generate() -> Result<SigningKey> {
     Ok(SigningKey::from_bytes(&seed))
 }
 
-/// The PKCS#8 PEM of a private key.
+/// The PKCS#8 PEM of a private key: version 1 (RFC 8410's form, the private key
+/// alone), which OpenSSL and Python's `cryptography` read; ed25519-dalek's own
+/// encoding is version 2 with the public key, which `cryptography` refuses.
 pub fn private_pem(key: &SigningKey) -> Result<String> {
-    Ok(key
+    let bytes = ed25519_dalek::pkcs8::KeypairBytes {
+        secret_key: key.to_bytes(),
+        public_key: None,
+    };
+    Ok(bytes
         .to_pkcs8_pem(LineEnding::LF)
         .map_err(|e| anyhow!("cannot encode the private key: {e}"))?
         .to_string())
