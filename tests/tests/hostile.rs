@@ -2373,7 +2373,9 @@ fn signed_calibrations() {
     bad_sig[last] ^= 0x80;
     let two_blocks = [signed.as_slice(), &signed[n..]].concat();
     let truncated_block = signed[..signed.len() - 10].to_vec();
-    let garbled_pem = String::from_utf8(private.clone()).unwrap().replacen("MC4C", "MC4D", 1);
+    let garbled_pem = String::from_utf8(private.clone())
+        .unwrap()
+        .replacen("MC4C", "MC4D", 1);
     let survey = "survey {f}/survey-raw.csv --cal {d}/p.cal -o {d}/out";
     let cases = vec![
         // Key files.

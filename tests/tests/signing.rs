@@ -1,7 +1,12 @@
 //! Signed calibrations through the CLI (issue 16): `mwd-calib sign` against the
 //! blobs Python's `cryptography` signed (fixtures/sign_blob.py), generated keys
 //! read by Python, `fit --sign`, `inspect` and the survey's `cal_digest`.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
@@ -79,11 +84,22 @@ fn generated_keys_are_standard_pem_with_private_mode_0600() {
     let dir = tempfile::tempdir().unwrap();
     let key = dir.path().join("shop.key");
     let public = dir.path().join("shop.pub");
-    ok(&[os("key"), os("generate"), os("-o"), key.as_os_str(), os("--public"), public.as_os_str()]);
+    ok(&[
+        os("key"),
+        os("generate"),
+        os("-o"),
+        key.as_os_str(),
+        os("--public"),
+        public.as_os_str(),
+    ]);
     let mode = std::fs::metadata(&key).unwrap().permissions().mode() & 0o777;
     assert_eq!(mode, 0o600);
-    assert!(std::fs::read_to_string(&key).unwrap().starts_with("-----BEGIN PRIVATE KEY-----\n"));
-    assert!(std::fs::read_to_string(&public).unwrap().starts_with("-----BEGIN PUBLIC KEY-----\n"));
+    assert!(std::fs::read_to_string(&key)
+        .unwrap()
+        .starts_with("-----BEGIN PRIVATE KEY-----\n"));
+    assert!(std::fs::read_to_string(&public)
+        .unwrap()
+        .starts_with("-----BEGIN PUBLIC KEY-----\n"));
     let ours = dir.path().join("ours.cal");
     ok(&[
         os("sign"),
@@ -101,10 +117,22 @@ fn generated_keys_are_standard_pem_with_private_mode_0600() {
         .arg(&theirs)
         .output()
         .expect("python3 (with `pip install cryptography`) runs fixtures/sign_blob.py");
-    assert!(py.status.success(), "{}", String::from_utf8_lossy(&py.stderr));
-    assert_eq!(std::fs::read(&ours).unwrap(), std::fs::read(&theirs).unwrap());
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    assert_eq!(
+        std::fs::read(&ours).unwrap(),
+        std::fs::read(&theirs).unwrap()
+    );
     // The public key verifies it; the test shop's does not know it.
-    let (text, _) = ok(&[os("inspect"), ours.as_os_str(), os("--key-pub"), public.as_os_str()]);
+    let (text, _) = ok(&[
+        os("inspect"),
+        ours.as_os_str(),
+        os("--key-pub"),
+        public.as_os_str(),
+    ]);
     assert!(text.contains("verified against"), "{text}");
     let (text, _) = ok(&[
         os("inspect"),
@@ -112,7 +140,10 @@ fn generated_keys_are_standard_pem_with_private_mode_0600() {
         os("--key-pub"),
         fixtures().join("test-shop.pub").as_os_str(),
     ]);
-    assert!(text.contains("which is none of the given keys: not verified"), "{text}");
+    assert!(
+        text.contains("which is none of the given keys: not verified"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -130,7 +161,10 @@ fn fit_sign_writes_the_fit_signed() {
             out.as_os_str(),
         ];
         if sign {
-            a.extend([os("--sign"), fixtures().join("test-shop.key").into_os_string().leak()]);
+            a.extend([
+                os("--sign"),
+                fixtures().join("test-shop.key").into_os_string().leak(),
+            ]);
         }
         ok(&a)
     };
@@ -139,14 +173,21 @@ fn fit_sign_writes_the_fit_signed() {
     let p = std::fs::read(&plain).unwrap();
     let s = std::fs::read(&signed).unwrap();
     assert_eq!(s.len(), p.len() + 78);
-    assert_eq!(&s[..p.len()], p.as_slice(), "signing leaves the unsigned blob as it was");
+    assert_eq!(
+        &s[..p.len()],
+        p.as_slice(),
+        "signing leaves the unsigned blob as it was"
+    );
     let (text, _) = ok(&[
         os("inspect"),
         signed.as_os_str(),
         os("--key-pub"),
         fixtures().join("test-shop.pub").as_os_str(),
     ]);
-    assert!(text.contains("signed by key 907f511218300225, verified"), "{text}");
+    assert!(
+        text.contains("signed by key 907f511218300225, verified"),
+        "{text}"
+    );
 }
 
 /// The survey names its calibration: the digest Python's hashlib gives for
@@ -167,7 +208,11 @@ fn surveys_carry_the_calibration_digest() {
             os("-o"),
             out.as_os_str(),
         ]);
-        assert_eq!(err.contains("warning: ") && err.contains("is unsigned"), warned, "{err}");
+        assert_eq!(
+            err.contains("warning: ") && err.contains("is unsigned"),
+            warned,
+            "{err}"
+        );
         let text = std::fs::read_to_string(&out).unwrap();
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().unwrap().split(',').collect();

@@ -110,9 +110,9 @@ impl CalibrationDoc {
                     .last_chunk::<4>()
                     .map(|c| format!("{:#010x}", u32::from_le_bytes(*c)))
                     .unwrap_or_default(),
-                digest: Some(crate::signing::hex(
-                    &blob::signature::calibration_digest(unsigned),
-                )),
+                digest: Some(crate::signing::hex(&blob::signature::calibration_digest(
+                    unsigned,
+                ))),
                 signed_by: block.map(|k| crate::signing::hex(&k.key_id)),
             }
         });

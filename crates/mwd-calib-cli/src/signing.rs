@@ -237,16 +237,17 @@ pub fn write_new(path: &Path, bytes: &[u8], mode: u32) -> Result<()> {
         .suffix(".tmp")
         .permissions(std::fs::Permissions::from_mode(mode))
         .tempfile_in(dir)
-        .with_context(|| format!("{}: cannot create a file in {}", path.display(), dir.display()))?;
+        .with_context(|| {
+            format!(
+                "{}: cannot create a file in {}",
+                path.display(),
+                dir.display()
+            )
+        })?;
     tmp.write_all(bytes)
         .and_then(|()| tmp.as_file().sync_all())
         .with_context(|| format!("{}: cannot write", path.display()))?;
-    tmp.persist_noclobber(path).map_err(|e| {
-        anyhow!(
-            "{}: cannot create it: {}",
-            path.display(),
-            e.error
-        )
-    })?;
+    tmp.persist_noclobber(path)
+        .map_err(|e| anyhow!("{}: cannot create it: {}", path.display(), e.error))?;
     Ok(())
 }

@@ -1,7 +1,12 @@
 //! Signed blobs (issue 16): the block's form, the Ed25519 verifier against RFC 8032's
 //! test vectors and against blobs signed by Python's `cryptography`
 //! (fixtures/sign_blob.py), and tampering.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use mwd_core::blob::signature::{
     append_signature, calibration_digest, key_id, verify, PublicKey, SignatureError, BLOCK_LEN,
@@ -18,7 +23,9 @@ fn hex(s: &str) -> Vec<u8> {
 }
 
 fn fixture(name: &str) -> Vec<u8> {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures").join(name);
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(name);
     std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
@@ -75,7 +82,11 @@ fn the_verifier_accepts_the_rfc_8032_vectors_and_nothing_near_them() {
         for bit in 0..512 {
             let mut b = block;
             b.signature[bit / 8] ^= 1 << (bit % 8);
-            assert_eq!(verify(&msg, &b, &key), Err(SignatureError::Invalid), "bit {bit}");
+            assert_eq!(
+                verify(&msg, &b, &key),
+                Err(SignatureError::Invalid),
+                "bit {bit}"
+            );
         }
     }
     // Every vector's signature under another vector's key (its id set to match).
@@ -100,24 +111,38 @@ fn unusable_public_keys_are_refused() {
     // The identity point (small order): anyone could sign for it.
     let mut identity = [0u8; 32];
     identity[0] = 1;
-    assert_eq!(PublicKey::from_bytes(&identity), Err(SignatureError::BadPublicKey));
+    assert_eq!(
+        PublicKey::from_bytes(&identity),
+        Err(SignatureError::BadPublicKey)
+    );
     // y = 2 is not on the curve.
     let mut off = [0u8; 32];
     off[0] = 2;
-    assert_eq!(PublicKey::from_bytes(&off), Err(SignatureError::BadPublicKey));
+    assert_eq!(
+        PublicKey::from_bytes(&off),
+        Err(SignatureError::BadPublicKey)
+    );
 }
 
 #[test]
 fn python_signed_blobs_split_decode_and_verify() {
     for (unsigned_name, signed_name, digest) in [
         ("probe.cal", "probe-signed.cal", "f4e80dec0da69d99"),
-        ("probe-thermal.cal", "probe-thermal-signed.cal", "5545d9b82d61b6a1"),
+        (
+            "probe-thermal.cal",
+            "probe-thermal-signed.cal",
+            "5545d9b82d61b6a1",
+        ),
     ] {
         let unsigned = fixture(unsigned_name);
         let signed = fixture(signed_name);
         assert_eq!(signed.len(), unsigned.len() + BLOCK_LEN);
         let (u, block) = split_signature(&signed).unwrap();
-        assert_eq!(u, unsigned.as_slice(), "{signed_name}: the unsigned blob unchanged");
+        assert_eq!(
+            u,
+            unsigned.as_slice(),
+            "{signed_name}: the unsigned blob unchanged"
+        );
         let block = block.expect("signed");
         assert_eq!(block.key_id, test_shop().key_id());
         assert_eq!(verify(u, &block, &test_shop()), Ok(()));
@@ -125,7 +150,10 @@ fn python_signed_blobs_split_decode_and_verify() {
         assert_eq!(block.to_bytes().as_slice(), &signed[unsigned.len()..]);
         // The digest (by Python's hashlib) does not change with signing.
         assert_eq!(calibration_digest(u).to_vec(), hex(digest));
-        assert_eq!(split_signature(&unsigned).unwrap(), (unsigned.as_slice(), None));
+        assert_eq!(
+            split_signature(&unsigned).unwrap(),
+            (unsigned.as_slice(), None)
+        );
         // Both decoders read the signed blob as the unsigned one.
         assert_eq!(Calibration::decode(&signed), Calibration::decode(&unsigned));
         assert!(Calibration::decode(&signed).is_ok());
@@ -175,7 +203,10 @@ fn every_flipped_bit_fails_verification() {
             Ok((u, Some(block))) => {
                 let r = verify(u, &block, &key);
                 if (n + 6..n + 14).contains(&byte) {
-                    assert!(matches!(r, Err(SignatureError::OtherKey { .. })), "byte {byte}");
+                    assert!(
+                        matches!(r, Err(SignatureError::OtherKey { .. })),
+                        "byte {byte}"
+                    );
                 } else {
                     assert_eq!(r, Err(SignatureError::Invalid), "byte {byte}");
                 }
@@ -215,7 +246,10 @@ fn malformed_blocks_are_refused_with_their_own_errors() {
     let mut two = signed.clone();
     two.extend_from_slice(&signed[n..]);
     assert_eq!(split_signature(&two), Err(BlobError::MultipleSignatures));
-    assert_eq!(Calibration::decode(&two), Err(BlobError::MultipleSignatures));
+    assert_eq!(
+        Calibration::decode(&two),
+        Err(BlobError::MultipleSignatures)
+    );
     // Garbage after the block.
     let mut garbage = signed.clone();
     garbage.push(0);
@@ -236,12 +270,18 @@ fn malformed_blocks_are_refused_with_their_own_errors() {
     // A signed blob over the size limit is refused before anything else.
     let mut big = signed.clone();
     big.resize(MAX_BLOB_LEN + 1, 0);
-    assert!(matches!(split_signature(&big), Err(BlobError::Oversized { .. })));
+    assert!(matches!(
+        split_signature(&big),
+        Err(BlobError::Oversized { .. })
+    ));
 }
 
 #[test]
 fn the_block_does_not_hide_a_bad_crc() {
     let mut signed = fixture("probe-signed.cal");
     signed[20] ^= 1;
-    assert!(matches!(split_signature(&signed), Err(BlobError::BadCrc { .. })));
+    assert!(matches!(
+        split_signature(&signed),
+        Err(BlobError::BadCrc { .. })
+    ));
 }

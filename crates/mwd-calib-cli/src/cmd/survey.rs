@@ -183,7 +183,12 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     match &a.cal {
         Some(cal) => {
             let blob = LoadedBlob::read(cal)?;
-            s.cal_digest = Some(check_trust(cal, &blob.bytes, &trusted, a.require_signature)?);
+            s.cal_digest = Some(check_trust(
+                cal,
+                &blob.bytes,
+                &trusted,
+                a.require_signature,
+            )?);
             let [(_, acc), (_, mag)] = blob.calibration.model.triads();
             let fs = |t: &mwd_core::ThermalTriadModel<f64>| t.axes.map(|p| p.full_scale);
             let [g0, g1, g2] = fs(&acc);

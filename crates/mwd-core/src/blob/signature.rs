@@ -117,7 +117,9 @@ pub fn split_signature(bytes: &[u8]) -> Result<(&[u8], Option<SignatureBlock>), 
     }
     let payload_len = usize::from(u16::from_le_bytes([l0, l1]));
     let expected = HEADER_LEN + payload_len + CRC_LEN;
-    let (unsigned, tail) = bytes.split_at_checked(expected).ok_or(truncated(expected))?;
+    let (unsigned, tail) = bytes
+        .split_at_checked(expected)
+        .ok_or(truncated(expected))?;
     let block = if tail.is_empty() {
         None
     } else if tail.starts_with(&TAG) {
