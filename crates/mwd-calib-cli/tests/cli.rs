@@ -70,13 +70,13 @@ fn surveys_the_fixture_through_its_blob_to_a_file() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "id,t,inc,azi,azi_true,gtf,mtf,toolface,toolface_kind,g_total,b_total,dip,range,qc_g_total,qc_b_total,qc_dip,qc"
+        "id,t,inc,azi,azi_true,gtf,mtf,toolface,toolface_kind,g_total,b_total,dip,range,qc_g_total,qc_b_total,qc_dip,qc,cal_digest"
     );
     assert!(text.lines().skip(1).all(|l| l.contains(",ok,")), "{text}");
     // Vertical: azimuth and GTF empty, MTF reported.
     assert_eq!(
         lines.next().unwrap(),
-        "S00,0.00,0.000000,,,,52.500000,52.500000,mtf,1.0000000,53650.000,57.160000,ok,pass,pass,pass,pass"
+        "S00,0.00,0.000000,,,,52.500000,52.500000,mtf,1.0000000,53650.000,57.160000,ok,pass,pass,pass,pass,f4e80dec0da69d99"
     );
     let s06 = text.lines().find(|l| l.starts_with("S06,")).unwrap();
     assert!(
