@@ -259,7 +259,7 @@ fn survey_row(
                 InputError::new(
                     Location::line(row_path(row), row.line()),
                     format!(
-                        "no temperature for this row (column '{}' absent or empty), and {} is a temperature model (calibrated {}…{} °C): give the probe's temperature in that column, or --temp for every row",
+                        "no temperature for this row (column '{}' absent or empty), and {} is a temperature model (calibrated {:.2}…{:.2} °C): give the probe's temperature in that column, or --temp for every row",
                         s.profile.columns.temp,
                         th.source,
                         r.min(),

@@ -523,15 +523,23 @@ impl Records {
                 )
                 .map_err(self.err("cannot read"))?;
             let c = self.verified(cal.id, &text, &digest)?;
+            // A fit normalizes raw readings by its own full scale (the largest
+            // reading), which moves from run to run: c_k is compared as
+            // c_k / full_scale^k, the coefficient per raw unit, or a healthy
+            // probe's c1 would jump by the full scale's change.
             let coefficients = c.triads.iter().flat_map(|t| {
                 t.coefficients.iter().map(move |k| {
+                    let per_raw = per_raw_power(&k.name)
+                        .and_then(|(axis, power)| t.full_scale.get(axis).map(|fs| fs.powi(power)))
+                        .filter(|d| d.is_finite() && *d != 0.0)
+                        .unwrap_or(1.0);
                     (
                         false,
                         t.sensor.as_str(),
                         k.name.as_str(),
                         k.unit.as_str(),
-                        k.value,
-                        k.sigma,
+                        k.value / per_raw,
+                        k.sigma.map(|s| s / per_raw),
                     )
                 })
             });
@@ -574,6 +582,15 @@ impl Records {
             jumps: Vec::new(),
         })
     }
+}
+
+/// The axis (0, 1, 2) and power `k` of a linearization coefficient named `x.c1`
+/// etc., whose value scales with the fit's full scale to the power `k`.
+fn per_raw_power(name: &str) -> Option<(usize, i32)> {
+    let (axis, coeff) = name.split_once(".c")?;
+    let axis = ["x", "y", "z"].iter().position(|a| *a == axis)?;
+    let k: i32 = coeff.parse().ok()?;
+    (1..=3).contains(&k).then_some((axis, k))
 }
 
 /// One calibration's value of a parameter.

@@ -430,11 +430,12 @@ pub fn run(a: &FitArgs) -> Result<()> {
             (a.certificate_json.is_some(), "--certificate-json"),
             (a.stand_id.is_some(), "--stand-id"),
             (a.operator.is_some(), "--operator"),
+            (a.record.is_some(), "--record"),
         ] {
             if given {
                 bail!(
-                    "{flag}: a fit over temperature plateaus writes no plot or certificate yet; \
-                     fit one plateau's file for those"
+                    "{flag}: a fit over temperature plateaus writes no plot, certificate or record yet \
+                     (they cover single-temperature fits)"
                 );
             }
         }

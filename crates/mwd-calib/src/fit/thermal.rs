@@ -659,6 +659,11 @@ fn choose_degrees(
     Ok(degrees)
 }
 
+/// How far the calibrated range reaches beyond the coldest and warmest position
+/// means, °C: a position's readings scatter around its mean (a probe's reading
+/// jitters by tenths of a degree), and the model is smooth over this much.
+pub const RANGE_MARGIN_C: f64 = 1.0;
+
 /// Fits both triads over temperature (see the module docs), the degrees chosen as
 /// [`super::cross_validation`] says, and reports the cross-validation.
 pub fn fit_thermal(
@@ -719,9 +724,11 @@ pub(super) fn fit_with_degrees(
         });
     }
 
-    // The range covers every position; a single plateau gets at least 1 °C.
-    let lo = plateaus.first().map_or(f64::NAN, |p| p.min_c);
-    let hi = plateaus.last().map_or(f64::NAN, |p| p.max_c);
+    // The range covers every position, widened by the scatter of a position's
+    // own readings around its mean (RANGE_MARGIN_C), so the stand's own samples
+    // are inside it; a single plateau gets at least 1 °C.
+    let lo = plateaus.first().map_or(f64::NAN, |p| p.min_c) - RANGE_MARGIN_C;
+    let hi = plateaus.last().map_or(f64::NAN, |p| p.max_c) + RANGE_MARGIN_C;
     let (lo, hi) = if hi - lo < 1.0 {
         let mid = 0.5 * (lo + hi);
         (mid - 0.5, mid + 0.5)
