@@ -1928,7 +1928,21 @@ fn records_and_pdf() {
     let fx = records_fixture();
     let good = serde_json::to_vec_pretty(&fx.cert).unwrap();
     let half = fx.db.get(..fx.db.len() / 2).unwrap().to_vec();
+    // Found by an adversarial pass: the PDF's layout time grows faster than the
+    // text (60 000 characters took 55 s); such a field is refused at once.
+    let long_operator = {
+        let mut c = fx.cert.clone();
+        c["identity"]["operator"] = serde_json::Value::String("W".repeat(200_000));
+        serde_json::to_vec(&c).unwrap()
+    };
     let cases = vec![
+        case(
+            "PDF of a certificate with a 200 000-character operator",
+            "certificate {d}/c.json -o {d}/out.pdf",
+            1,
+            "certificate field identity.operator is 200000 characters long",
+        )
+        .file("c.json", long_operator),
         case(
             "records add: the records file is not SQLite",
             "records --db {d}/out add {d}/c.json",
