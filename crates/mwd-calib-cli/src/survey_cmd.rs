@@ -290,7 +290,7 @@ fn survey_row(
     };
     let in_range = over_range.as_ref().is_none_or(Vec::is_empty);
     let temp_inside = temp_range.is_none_or(InRange::is_inside);
-    let has = |c: &str| columns.iter().any(|h| h == c);
+    let has = |c: &str| columns.iter().any(|h| h.eq_ignore_ascii_case(c));
     Ok(SurveyRow {
         line: row.line(),
         id: row.text("id").map(str::to_string),
@@ -325,10 +325,28 @@ fn survey_row(
         cal_digest: s.cal_digest.clone(),
         passthrough: PASSTHROUGH_COLUMNS
             .iter()
-            .filter(|c| has(c))
-            .map(|c| row.text(c).unwrap_or_default().to_string())
+            .filter(|c| has(&source_column(c, s)))
+            .map(|c| match (*c, temp) {
+                // Through a profile the column may be °F or K: the output's `temp`
+                // is the °C the model used.
+                ("temp", Some(t)) if s.profile.source.is_some() => format!("{t}"),
+                _ => row
+                    .text(&source_column(c, s))
+                    .unwrap_or_default()
+                    .to_string(),
+            })
             .collect(),
     })
+}
+
+/// The input column a passthrough column comes from: the profile names `pos` and
+/// `temp` (a rig's `Station`, `TempF`); `id` and `t` are as named.
+fn source_column(name: &str, s: &SurveySettings) -> String {
+    match name {
+        "pos" => s.profile.columns.pos.to_ascii_lowercase(),
+        "temp" => s.profile.columns.temp.to_ascii_lowercase(),
+        other => other.to_string(),
+    }
 }
 
 /// The row's temperature in °C (the profile's column and unit), if it has one.
@@ -368,7 +386,10 @@ fn verdict(c: Option<CheckReport>) -> &'static str {
 pub fn csv_header(columns: &[String], s: &SurveySettings) -> Vec<&'static str> {
     let mut header: Vec<&'static str> = PASSTHROUGH_COLUMNS
         .into_iter()
-        .filter(|c| columns.iter().any(|h| h == c))
+        .filter(|c| {
+            let src = source_column(c, s);
+            columns.iter().any(|h| h.eq_ignore_ascii_case(&src))
+        })
         .collect();
     header.extend(["inc", "azi"]);
     match s.azimuth_reference {

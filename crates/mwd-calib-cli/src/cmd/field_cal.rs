@@ -259,7 +259,7 @@ fn text(r: &Report<'_>) -> String {
     let in_runs: usize = f.runs.iter().map(|x| x.shots).sum();
     let _ = writeln!(
         s,
-        "field calibration of {} ({} shots: {} independent, {runs} roll run(s) of {in_runs}), probe {}",
+        "field calibration of {} ({} shots: {} independent, {in_runs} in {runs} roll run(s)), probe {}",
         r.input,
         r.shots,
         r.shots - in_runs,
