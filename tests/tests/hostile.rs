@@ -718,7 +718,7 @@ fn temperature_models() {
             "pack: drifts without temperature_range",
             "pack {d}/t.json -o {d}/out",
             1,
-            "t.json",
+            "need a \"temperature_range\"",
         )
         .file("t.json", no_range),
         case(
@@ -1936,6 +1936,13 @@ fn records_and_pdf() {
         serde_json::to_vec(&c).unwrap()
     };
     let cases = vec![
+        case(
+            "certificate to a name that is neither .html nor .pdf",
+            "certificate {d}/c.json -o {d}/c.txt",
+            1,
+            "name the certificate .html or .pdf, or give --format html|pdf",
+        )
+        .file("c.json", good.clone()),
         case(
             "PDF of a certificate with a 200 000-character operator",
             "certificate {d}/c.json -o {d}/out.pdf",

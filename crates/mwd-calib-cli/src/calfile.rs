@@ -202,7 +202,16 @@ impl CalibrationDoc {
             let t: Typed<ThermalTriadModel<f64>> = serde_json::from_str(&text).map_err(located)?;
             Self::of(t, |x| TriadDoc::Thermal(Box::new(x)))
         } else {
-            let t: Typed<TriadModel<f64>> = serde_json::from_str(&text).map_err(located)?;
+            let t: Typed<TriadModel<f64>> = serde_json::from_str(&text).map_err(|e| {
+                let drift = e.to_string().contains("invalid type: sequence, expected f64");
+                let mut err = located(e);
+                if drift {
+                    err.message.push_str(
+                        " (drift terms [a0, a1, a2, a3] need a \"temperature_range\": {\"min_c\", \"max_c\"})",
+                    );
+                }
+                err
+            })?;
             Self::of(t, TriadDoc::Constant)
         };
         Ok(doc)

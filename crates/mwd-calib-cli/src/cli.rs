@@ -76,11 +76,25 @@ pub fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// The binary's entry point: errors go to standard error with exit status 1.
+/// True when `e` is standard output's reader having gone away: an `EPIPE`,
+/// possibly wrapped by the csv writer (whose error keeps it only as text).
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            || c.to_string().ends_with("Broken pipe (os error 32)")
+    })
+}
+
+/// The binary's entry point: errors go to standard error with exit status 1 (a
+/// closed standard output ends the command quietly, status 0).
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader of standard output went away (`mwd-calib survey … | head`):
+        // nothing is wrong with the input, and there is no one left to tell.
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("mwd-calib: error: {e:#}");
             ExitCode::FAILURE

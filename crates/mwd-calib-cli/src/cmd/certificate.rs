@@ -37,18 +37,22 @@ pub enum Format {
 
 impl Format {
     /// By the flag, else by the extension (`.pdf`; anything else is HTML).
-    pub fn of(flag: Option<Format>, path: &Path) -> Format {
-        flag.unwrap_or_else(|| {
-            let pdf = path
-                .extension()
-                .and_then(|e| e.to_str())
-                .is_some_and(|e| e.eq_ignore_ascii_case("pdf"));
-            if pdf {
-                Format::Pdf
-            } else {
-                Format::Html
-            }
-        })
+    pub fn of(flag: Option<Format>, path: &Path) -> Result<Format> {
+        if let Some(f) = flag {
+            return Ok(f);
+        }
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("pdf") => Ok(Format::Pdf),
+            Some("html" | "htm") => Ok(Format::Html),
+            _ => bail!(
+                "{}: name the certificate .html or .pdf, or give --format html|pdf",
+                path.display()
+            ),
+        }
     }
 }
 
@@ -145,7 +149,7 @@ pub fn read_text(path: &Path) -> Result<(Certificate, String)> {
 pub fn run(a: &CertificateArgs) -> Result<()> {
     check_output(&a.output)?;
     let c = read(&a.json)?;
-    let bytes = render(&c, Format::of(a.format, &a.output))?;
+    let bytes = render(&c, Format::of(a.format, &a.output)?)?;
     write_atomic(&a.output, &bytes)?;
     eprintln!("wrote certificate {}", a.output.display());
     Ok(())

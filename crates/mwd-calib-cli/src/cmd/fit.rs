@@ -387,6 +387,9 @@ pub fn run(a: &FitArgs) -> Result<()> {
     {
         check_output(p)?;
     }
+    if let Some(p) = &a.certificate {
+        super::certificate::Format::of(None, p)?;
+    }
     // A bad signing key is refused before the fit, not after.
     let signing_key = a
         .sign
@@ -548,7 +551,7 @@ pub fn run(a: &FitArgs) -> Result<()> {
             eprintln!("wrote certificate {}", path.display());
         }
         if let Some(path) = &a.certificate {
-            let format = super::certificate::Format::of(None, path);
+            let format = super::certificate::Format::of(None, path)?;
             write_atomic(path, &super::certificate::render(&cert, format)?)?;
             eprintln!("wrote certificate {}", path.display());
         }

@@ -233,9 +233,9 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     let to_stdout = a.output.as_deref().is_none_or(|o| o == Path::new("-"));
     let io = |e: std::io::Error| {
         if to_stdout {
-            anyhow::anyhow!("cannot write to standard output: {e}")
+            anyhow::Error::new(e).context("cannot write to standard output")
         } else {
-            anyhow::anyhow!("cannot write the output: {e}")
+            anyhow::Error::new(e).context("cannot write the output")
         }
     };
     if a.json {
