@@ -76,8 +76,8 @@ fn sign_makes_the_python_signed_blobs_byte_for_byte() {
 }
 
 /// A generated key is PKCS#8 that Python's `cryptography` reads, and it signs as
-/// Python does with it. Needs python3 with cryptography (`pip install
-/// cryptography`); says so and fails without.
+/// Python does with it. The Python half needs python3 with cryptography (`pip
+/// install cryptography`); without it that half is skipped with a notice.
 #[test]
 fn generated_keys_are_standard_pem_with_private_mode_0600() {
     use std::os::unix::fs::PermissionsExt;
@@ -110,6 +110,26 @@ fn generated_keys_are_standard_pem_with_private_mode_0600() {
         ours.as_os_str(),
     ]);
     let theirs = dir.path().join("theirs.cal");
+    // The independent signer needs Python's cryptography package; a machine
+    // without it skips this half, loudly (MWD_REQUIRE_PYTHON_CRYPTOGRAPHY=1, set
+    // by CI, makes that a failure).
+    let has_crypto = Command::new("python3")
+        .args(["-c", "import cryptography"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_crypto {
+        assert!(
+            std::env::var_os("MWD_REQUIRE_PYTHON_CRYPTOGRAPHY").is_none(),
+            "MWD_REQUIRE_PYTHON_CRYPTOGRAPHY=1 but python3 cannot import cryptography (pip install cryptography)"
+        );
+        let notice = "NOTICE: generated_keys_are_standard_pem_with_private_mode_0600: the check against Python's cryptography SKIPPED: python3 cannot import it (pip install cryptography)\n";
+        let _ = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/tty")
+            .and_then(|mut t| std::io::Write::write_all(&mut t, notice.as_bytes()));
+        eprint!("{notice}");
+        return;
+    }
     let py = Command::new("python3")
         .arg(fixtures().join("sign_blob.py"))
         .arg(&key)
