@@ -97,21 +97,6 @@ struct Report<'a> {
     blob: Blob,
 }
 
-/// `--fit-time` as Unix seconds, or now.
-fn fit_time(t: Option<&str>) -> Result<u64> {
-    Ok(match t {
-        Some(t) => {
-            let t = time::OffsetDateTime::parse(t, &time::format_description::well_known::Rfc3339)
-                .map_err(|e| anyhow!("--fit-time '{t}' is not an RFC 3339 time: {e}"))?;
-            u64::try_from(t.unix_timestamp()).map_err(|_| anyhow!("--fit-time is before 1970"))?
-        }
-        None => std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_secs())
-            .unwrap_or(0),
-    })
-}
-
 fn source(flag: bool, file: bool) -> Source {
     match (flag, file) {
         (true, _) => Source::Flag,
@@ -132,7 +117,7 @@ pub fn run(a: &FieldCalArgs) -> Result<()> {
     if a.max_iters == 0 {
         bail!("--max-iters must be at least 1");
     }
-    let fit_time = fit_time(a.fit_time.as_deref())?;
+    let fit_time = super::fit_time(a.fit_time.as_deref())?;
     let out = a
         .output
         .clone()

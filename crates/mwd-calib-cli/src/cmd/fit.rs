@@ -179,23 +179,6 @@ impl FitArgs {
         Ok(())
     }
 
-    /// `--fit-time` as Unix seconds, or now.
-    fn fit_time(&self) -> Result<u64> {
-        Ok(match &self.fit_time {
-            Some(t) => {
-                let t =
-                    time::OffsetDateTime::parse(t, &time::format_description::well_known::Rfc3339)
-                        .map_err(|e| anyhow!("--fit-time '{t}' is not an RFC 3339 time: {e}"))?;
-                u64::try_from(t.unix_timestamp())
-                    .map_err(|_| anyhow!("--fit-time is before 1970"))?
-            }
-            None => std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map(|d| d.as_secs())
-                .unwrap_or(0),
-        })
-    }
-
     /// `--probe-id`, else the file's `# probe`, else the file name.
     fn probe_id(&self, stand: &StandData) -> String {
         self.probe_id
@@ -374,7 +357,7 @@ fn series_hint(e: anyhow::Error, profile: &Profile) -> anyhow::Error {
 /// Runs `mwd-calib fit`.
 pub fn run(a: &FitArgs) -> Result<()> {
     a.check()?;
-    let fit_time = a.fit_time()?;
+    let fit_time = super::fit_time(a.fit_time.as_deref())?;
     let out = a
         .output
         .clone()

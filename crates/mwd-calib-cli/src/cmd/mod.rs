@@ -90,3 +90,18 @@ pub(crate) fn design(name: &str) -> Result<Vec<mwd_calib::simulate::DesignedPosi
         mwd_calib::simulate::named_design(name)?
     })
 }
+
+/// `--fit-time` as Unix seconds, or now (`fit` and `field-cal`).
+pub(crate) fn fit_time(t: Option<&str>) -> Result<u64> {
+    Ok(match t {
+        Some(t) => {
+            let t = time::OffsetDateTime::parse(t, &time::format_description::well_known::Rfc3339)
+                .map_err(|e| anyhow!("--fit-time '{t}' is not an RFC 3339 time: {e}"))?;
+            u64::try_from(t.unix_timestamp()).map_err(|_| anyhow!("--fit-time is before 1970"))?
+        }
+        None => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0),
+    })
+}
