@@ -102,6 +102,21 @@ fn readings(truth: &ThermalTruth, n: usize, samples: usize, seed: u64) -> Vec<Re
         .collect()
 }
 
+/// A simulated stand run through its stand CSV, as a real run would come.
+fn stand_data(
+    truth: &ThermalTruth,
+    sim: &[mwd_calib::thermal_truth::ThermalSimulatedPosition],
+) -> mwd_calib::stand::StandData {
+    let csv = to_thermal_stand_csv(truth, sim, &[]);
+    let table = mwd_calib::raw_csv::Table::parse(
+        Path::new("thermal.csv"),
+        csv.as_bytes(),
+        &stand::STAND_COLUMNS,
+    )
+    .unwrap();
+    stand::parse(&table, FieldOverrides::default()).unwrap()
+}
+
 /// Max |ΔINC| and |ΔAZ| over the readings, each corrected by `model(temp)`.
 fn worst(readings: &[Reading], model: impl Fn(f64) -> ProbeModel<f64>) -> (f64, f64) {
     readings.iter().fold((0.0_f64, 0.0_f64), |(wi, wa), r| {
@@ -124,14 +139,7 @@ fn the_thermal_fit_reaches_the_noise_floor_between_plateaus() {
     let design = named_design("standard-24").unwrap();
     let sim = simulate_plateaus(&truth, &design, noise, 10, &PLATEAUS, 0.2, 5).unwrap();
     // Through the stand CSV, as a real run would come.
-    let csv = to_thermal_stand_csv(&truth, &sim, &[]);
-    let table = mwd_calib::raw_csv::Table::parse(
-        Path::new("thermal.csv"),
-        csv.as_bytes(),
-        &stand::STAND_COLUMNS,
-    )
-    .unwrap();
-    let data = stand::parse(&table, FieldOverrides::default()).unwrap();
+    let data = stand_data(&truth, &sim);
     assert_eq!(data.positions.len(), 96);
 
     let thermal = fit_thermal(&data.positions, &data.field, &ThermalOptions::default()).unwrap();
@@ -212,14 +220,7 @@ fn without_noise_the_thermal_fit_is_the_truth() {
     };
     let design = named_design("standard-24").unwrap();
     let sim = simulate_plateaus(&truth, &design, noiseless, 2, &PLATEAUS, 0.2, 3).unwrap();
-    let csv = to_thermal_stand_csv(&truth, &sim, &[]);
-    let table = mwd_calib::raw_csv::Table::parse(
-        Path::new("thermal.csv"),
-        csv.as_bytes(),
-        &stand::STAND_COLUMNS,
-    )
-    .unwrap();
-    let data = stand::parse(&table, FieldOverrides::default()).unwrap();
+    let data = stand_data(&truth, &sim);
     let thermal = fit_thermal(&data.positions, &data.field, &ThermalOptions::default()).unwrap();
     let field = EarthField {
         gravity: 1.0,
@@ -488,14 +489,7 @@ fn cross_validation_finds_the_truths_degree() {
         std::fs::write(&path, toml).unwrap();
         let truth = ThermalTruth::read(&path).unwrap();
         let sim = simulate_plateaus(&truth, &design, noise, 10, plateaus, 0.2, 9).unwrap();
-        let csv = to_thermal_stand_csv(&truth, &sim, &[]);
-        let table = mwd_calib::raw_csv::Table::parse(
-            Path::new("thermal.csv"),
-            csv.as_bytes(),
-            &stand::STAND_COLUMNS,
-        )
-        .unwrap();
-        let data = stand::parse(&table, FieldOverrides::default()).unwrap();
+        let data = stand_data(&truth, &sim);
         let fitted = fit_thermal(&data.positions, &data.field, &ThermalOptions::default()).unwrap();
         let choice = fitted.degree_choice.as_ref().unwrap();
         let scores: Vec<String> = choice
