@@ -242,21 +242,18 @@ fn pack_writes_what_the_python_encoder_writes() {
     assert_eq!(std::fs::read(&cal).unwrap(), python);
 }
 
-#[test]
-fn inspect_json_packs_back_to_the_same_bytes() {
+/// `inspect --json` of the fixture blob `name`, packed back: the JSON document, after
+/// checking that `pack` gives the fixture's bytes again.
+fn packs_back_to_itself(name: &str) -> serde_json::Value {
     let dir = tempfile::tempdir().unwrap();
     let json = tool()
         .arg("inspect")
         .arg("--json")
-        .arg(fixture("probe.cal"))
+        .arg(fixture(name))
         .assert()
         .success();
     let doc: serde_json::Value = serde_json::from_slice(&json.get_output().stdout).unwrap();
-    assert_eq!(doc["probe_id"], "FIXTURE-001");
-    assert_eq!(doc["fit_time"], "2026-12-01T08:30:00Z");
-    assert_eq!(doc["accelerometer"]["misalignment"]["alpha_deg"], 0.35);
-    assert_eq!(doc["blob"]["format_version"], 2);
-    let path = dir.path().join("probe.json");
+    let path = dir.path().join("doc.json");
     std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
     let cal = dir.path().join("again.cal");
     tool()
@@ -268,9 +265,19 @@ fn inspect_json_packs_back_to_the_same_bytes() {
         .success();
     assert_eq!(
         std::fs::read(&cal).unwrap(),
-        std::fs::read(fixture("probe.cal")).unwrap()
+        std::fs::read(fixture(name)).unwrap(),
+        "{name}"
     );
+    doc
+}
 
+#[test]
+fn inspect_json_packs_back_to_the_same_bytes() {
+    let doc = packs_back_to_itself("probe.cal");
+    assert_eq!(doc["probe_id"], "FIXTURE-001");
+    assert_eq!(doc["fit_time"], "2026-12-01T08:30:00Z");
+    assert_eq!(doc["accelerometer"]["misalignment"]["alpha_deg"], 0.35);
+    assert_eq!(doc["blob"]["format_version"], 2);
     tool()
         .arg("inspect")
         .arg(fixture("probe.cal"))
@@ -284,31 +291,10 @@ fn inspect_json_packs_back_to_the_same_bytes() {
 /// says what it is.
 #[test]
 fn a_thermal_blob_round_trips_through_its_json() {
-    let dir = tempfile::tempdir().unwrap();
-    let json = tool()
-        .arg("inspect")
-        .arg("--json")
-        .arg(fixture("probe-thermal.cal"))
-        .assert()
-        .success();
-    let doc: serde_json::Value = serde_json::from_slice(&json.get_output().stdout).unwrap();
+    let doc = packs_back_to_itself("probe-thermal.cal");
     assert_eq!(doc["blob"]["format_version"], 2);
     assert!(doc["temperature_range"]["max_c"].as_f64().unwrap() > 100.0);
     assert!(doc["accelerometer"]["axes"][0]["coefficients"][0].is_array());
-    let path = dir.path().join("t.json");
-    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
-    let cal = dir.path().join("again.cal");
-    tool()
-        .arg("pack")
-        .arg(&path)
-        .arg("-o")
-        .arg(&cal)
-        .assert()
-        .success();
-    assert_eq!(
-        std::fs::read(&cal).unwrap(),
-        std::fs::read(fixture("probe-thermal.cal")).unwrap()
-    );
     tool()
         .arg("inspect")
         .arg(fixture("probe-thermal.cal"))
