@@ -161,21 +161,21 @@ fn blob_errors(
     cal: &mwd_core::blob::Calibration,
     positions: &[StandPosition],
 ) -> (f64, f64, usize) {
+    let errors = fit::errors_with(positions, |t| match cal.model.at(Some(t)) {
+        Ok((m, _)) => m,
+        // A constant model needs no temperature; a thermal one was given one.
+        Err(_) => mwd_core::ProbeModel::identity(),
+    });
     let (mut inc, mut azi, mut failed) = (0.0_f64, 0.0_f64, 0);
-    for p in positions {
-        let Ok((m, _)) = cal.model.at(p.temp) else {
+    for (p, e) in positions.iter().zip(errors) {
+        let Some(e) = e else {
             failed += 1;
             continue;
         };
-        let (g, b) = mwd_core::ProbeCorrection::new(&m).correct(p.g_raw, p.b_raw);
-        let Ok(s) = mwd_core::Survey::from_vectors(g, b) else {
-            failed += 1;
-            continue;
-        };
-        inc = inc.max((s.inclination - p.inc).abs());
+        inc = inc.max(e.inc.abs());
         if (5.0..=175.0).contains(&p.inc) {
-            match s.azimuth {
-                Some(a) => azi = azi.max(mwd_core::angle_difference(a, p.azi).abs()),
+            match e.azi {
+                Some(a) => azi = azi.max(a.abs()),
                 None => failed += 1,
             }
         }

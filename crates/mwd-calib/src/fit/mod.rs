@@ -42,7 +42,7 @@ mod uncertainty;
 pub use error::FitError;
 pub use result::{ParamEstimate, Parameter, ProbeFit, Stage, StageReport, TriadFit};
 pub use thermal::{
-    fit_thermal, group_plateaus, Degrees, ParameterGroup, PlateauFit, PositionError,
+    errors_with, fit_thermal, group_plateaus, Degrees, ParameterGroup, PlateauFit, PositionError,
     ThermalEstimate, ThermalFit, ThermalFitError, ThermalOptions, ThermalParameter,
 };
 

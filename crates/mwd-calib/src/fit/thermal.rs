@@ -246,19 +246,28 @@ impl ThermalFit {
     /// The errors of the thermal model at `positions`, each corrected at its own
     /// temperature; `None` for a position without one or whose survey fails.
     pub fn errors_at(&self, positions: &[StandPosition]) -> Vec<Option<PositionError>> {
-        positions
-            .iter()
-            .map(|p| {
-                let (m, _) = self.model.at(p.temp?);
-                let (g, b) = mwd_core::ProbeCorrection::new(&m).correct(p.g_raw, p.b_raw);
-                let s = mwd_core::Survey::from_vectors(g, b).ok()?;
-                Some(PositionError {
-                    inc: s.inclination - p.inc,
-                    azi: s.azimuth.map(|a| mwd_core::angle_difference(a, p.azi)),
-                })
-            })
-            .collect()
+        errors_with(positions, |t| self.model.at(t).0)
     }
+}
+
+/// The errors at `positions` of the model `model_at(temp)` gives for each
+/// position's temperature; `None` for a position without one or whose survey fails.
+pub fn errors_with(
+    positions: &[StandPosition],
+    model_at: impl Fn(f64) -> mwd_core::ProbeModel<f64>,
+) -> Vec<Option<PositionError>> {
+    positions
+        .iter()
+        .map(|p| {
+            let m = model_at(p.temp?);
+            let (g, b) = mwd_core::ProbeCorrection::new(&m).correct(p.g_raw, p.b_raw);
+            let s = mwd_core::Survey::from_vectors(g, b).ok()?;
+            Some(PositionError {
+                inc: s.inclination - p.inc,
+                azi: s.azimuth.map(|a| mwd_core::angle_difference(a, p.azi)),
+            })
+        })
+        .collect()
 }
 
 /// Why a stand run cannot be fitted over temperature.
