@@ -39,6 +39,10 @@
 //! effect on inclination or azimuth and has no term. A fit without σ
 //! (`--method paper`) has no predicted terms (`predicted` is `null`).
 
+mod thermal;
+
+pub use thermal::build_thermal;
+
 use crate::fit::{Parameter, ProbeFit, TriadFit};
 use crate::report::{AngleErrors, FitReport, Stats};
 use crate::Sensor;
@@ -46,8 +50,13 @@ use mwd_core::Axis;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-/// The certificate format's version; a changed layout is a new version.
-pub const CERTIFICATE_VERSION: u32 = 1;
+/// The certificate format's version; a changed layout is a new version. Version 2
+/// added the temperature model ([`Thermal`]) and each position's temperature and
+/// plateau; a version-1 certificate (single temperature) is still read.
+pub const CERTIFICATE_VERSION: u32 = 2;
+
+/// The oldest version still read.
+pub const OLDEST_READABLE_VERSION: u32 = 1;
 
 /// Standard gravity, m/s² per g: the ISCWSA accelerometer terms are in m/s².
 pub const STANDARD_GRAVITY: f64 = 9.80665;
@@ -232,6 +241,13 @@ pub struct Position {
     pub ddip_deg: Option<f64>,
     /// QC of the corrected survey.
     pub qc_pass: bool,
+    /// The position's temperature, °C, at which the thermal model corrected it
+    /// (thermal certificates only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temp_c: Option<f64>,
+    /// Its plateau, an index into [`Thermal::plateaus`] (thermal certificates only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plateau: Option<usize>,
 }
 
 /// The verdict and what set it.
@@ -299,6 +315,163 @@ pub struct Certificate {
     pub error_terms: Vec<ErrorTerm>,
     /// The fit's warnings.
     pub warnings: Vec<String>,
+    /// The temperature model, for a fit over temperature plateaus (absent for a
+    /// single-temperature fit). `triads` then holds its τ⁰ coefficients, the model
+    /// at the reference temperature, and `error_terms` follow from their σ.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thermal: Option<Thermal>,
+}
+
+/// The degree in τ of each parameter group.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ThermalDegrees {
+    /// Offsets `c0`.
+    pub offsets: usize,
+    /// Scales `c1`.
+    pub scales: usize,
+    /// Higher terms `c2`, `c3`.
+    pub higher: usize,
+    /// Non-orthogonality.
+    pub non_orthogonality: usize,
+    /// Misalignment.
+    pub misalignment: usize,
+}
+
+impl ThermalDegrees {
+    /// The degree of the group a coefficient named `name` belongs to.
+    pub fn of(&self, name: &str) -> Option<usize> {
+        Some(match parameter_named(name)? {
+            Parameter::Coefficient { power: 0, .. } => self.offsets,
+            Parameter::Coefficient { power: 1, .. } => self.scales,
+            Parameter::Coefficient { .. } => self.higher,
+            Parameter::WXy | Parameter::WXz | Parameter::WYz => self.non_orthogonality,
+            Parameter::Alpha | Parameter::Beta | Parameter::Gamma => self.misalignment,
+            Parameter::LocalDip => return None,
+        })
+    }
+}
+
+/// One parameter's drift: `value(T) = Σ terms[k]·τ^k`, `τ = (T − reference) / half`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DriftCoefficient {
+    /// The parameter (`x.c0` …, as in [`Coefficient::name`]).
+    pub name: String,
+    /// What it does.
+    pub meaning: String,
+    /// Unit of every term and σ (per τ^k).
+    pub unit: String,
+    /// Its group's degree.
+    pub degree: usize,
+    /// The terms τ⁰…τ^degree, as the blob stores them (τ¹ and up rounded to `f32`).
+    pub terms: Vec<f64>,
+    /// Their 1σ.
+    pub sigmas: Vec<f64>,
+}
+
+/// One triad's temperature model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ThermalTriad {
+    /// `accelerometer` or `magnetometer`.
+    pub sensor: String,
+    /// Full scale per axis (as in [`Triad::full_scale`]).
+    pub full_scale: [f64; 3],
+    /// Every parameter's drift.
+    pub coefficients: Vec<DriftCoefficient>,
+}
+
+/// A plateau's own (single-temperature) fit of one parameter, at the thermal
+/// model's full scale: the drift picture's points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlateauCoefficient {
+    /// `accelerometer` or `magnetometer`.
+    pub sensor: String,
+    /// The parameter.
+    pub name: String,
+    /// Value.
+    pub value: f64,
+    /// 1σ.
+    pub sigma: Option<f64>,
+}
+
+/// One temperature plateau: before and after, and its own fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plateau {
+    /// Mean temperature of its positions, °C.
+    pub temp_c: f64,
+    /// Coldest position, °C.
+    pub min_c: f64,
+    /// Warmest position, °C.
+    pub max_c: f64,
+    /// Its positions.
+    pub positions: usize,
+    /// Max |ΔINC| uncorrected, degrees.
+    pub before_max_inc_deg: f64,
+    /// Max |ΔAZ| uncorrected, degrees.
+    pub before_max_azi_deg: f64,
+    /// Max |ΔINC| of the plateau's own fit at its positions, degrees.
+    pub own_max_inc_deg: f64,
+    /// Max |ΔAZ| of the plateau's own fit, degrees.
+    pub own_max_azi_deg: f64,
+    /// Max |ΔINC| of the temperature model, degrees.
+    pub max_inc_deg: f64,
+    /// Max |ΔAZ| of the temperature model, degrees.
+    pub max_azi_deg: f64,
+    /// Its own fit's coefficients.
+    pub coefficients: Vec<PlateauCoefficient>,
+}
+
+/// One plateau left out of the fit and surveyed by the model of the others.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HeldOut {
+    /// Its temperature, °C.
+    pub temp_c: f64,
+    /// Positions surveyed.
+    pub positions: usize,
+    /// Between the others (an end plateau is outside their range: clamped).
+    pub interior: bool,
+    /// Max |ΔINC|, degrees.
+    pub max_inc_deg: f64,
+    /// Max |ΔAZ| over INC 5…175°, degrees.
+    pub max_azi_deg: f64,
+    /// RMS pointing error √(ΔINC² + (sin INC·ΔAZ)²), degrees.
+    pub rms_pointing_deg: f64,
+}
+
+/// The leave-one-plateau-out check of one degree.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CrossValidation {
+    /// The degree (every group).
+    pub degree: usize,
+    /// Each plateau left out, coldest first.
+    pub held_out: Vec<HeldOut>,
+    /// RMS pointing error over the interior plateaus, degrees.
+    pub score_deg: Option<f64>,
+}
+
+/// The temperature model of a fit over plateaus.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Thermal {
+    /// The calibrated range, °C: the model is clamped outside it.
+    pub range_c: [f64; 2],
+    /// τ = 0, the middle of the range, °C: `triads` holds the model here.
+    pub reference_temp_c: f64,
+    /// Half the range, °C (τ = ±1 at its ends).
+    pub half_range_c: f64,
+    /// Degrees per group.
+    pub degrees: ThermalDegrees,
+    /// How they were chosen, in words.
+    pub degree_choice: String,
+    /// The leave-one-plateau-out cross-validation (empty when it was skipped or
+    /// the plateaus cannot test a degree).
+    pub cross_validation: Vec<CrossValidation>,
+    /// Accelerometer, then magnetometer.
+    pub triads: Vec<ThermalTriad>,
+    /// The plateaus, coldest first.
+    pub plateaus: Vec<Plateau>,
+    /// The plateau of the verdict's largest |ΔINC|.
+    pub max_inc_plateau: Option<usize>,
+    /// The plateau of the verdict's largest |ΔAZ|.
+    pub max_azi_plateau: Option<usize>,
 }
 
 /// What the caller knows that the report does not.
@@ -578,16 +751,19 @@ pub fn build(r: &FitReport, ctx: Context) -> Certificate {
                 db_nt: p.b_total_dev_nt,
                 ddip_deg: p.dip_dev_deg,
                 qc_pass: p.qc_pass,
+                temp_c: None,
+                plateau: None,
             })
             .collect(),
         verdict: verdict(r),
         error_terms: error_terms(&r.fit),
         warnings: r.warnings.clone(),
+        thermal: None,
     }
 }
 
 /// Every parameter name a certificate's coefficient can have.
-fn parameter_named(name: &str) -> Option<Parameter> {
+pub(crate) fn parameter_named(name: &str) -> Option<Parameter> {
     let mut all = vec![
         Parameter::WXy,
         Parameter::WXz,
@@ -623,9 +799,15 @@ fn same(a: f64, b: f64) -> bool {
 /// every number plausible. A hand-edited coefficient σ, error or verdict shows up
 /// here. `Err` names the field.
 pub fn check(c: &Certificate) -> Result<(), String> {
-    if c.version != CERTIFICATE_VERSION {
+    if !(OLDEST_READABLE_VERSION..=CERTIFICATE_VERSION).contains(&c.version) {
         return Err(format!(
-            "version {}, expected {CERTIFICATE_VERSION}",
+            "version {}, expected {OLDEST_READABLE_VERSION}…{CERTIFICATE_VERSION}",
+            c.version
+        ));
+    }
+    if c.version < 2 && c.thermal.is_some() {
+        return Err(format!(
+            "version {} has no thermal section (temperature models are version 2)",
             c.version
         ));
     }
@@ -785,6 +967,290 @@ pub fn check(c: &Certificate) -> Result<(), String> {
             "verdict.pass is {} but the errors after correction against the spec (|ΔINC| ≤ {}°, |ΔAZ| ≤ {}°) give {}",
             v.pass, v.spec_inc_deg, v.spec_azi_deg, pass
         ));
+    }
+    match &c.thermal {
+        Some(t) => check_thermal(c, t),
+        None => match c
+            .positions
+            .iter()
+            .find(|p| p.temp_c.is_some() || p.plateau.is_some())
+        {
+            Some(p) => Err(format!(
+                "position {}: a temperature or plateau, but the certificate has no thermal section",
+                p.pos
+            )),
+            None => Ok(()),
+        },
+    }
+}
+
+/// The thermal section against itself and the rest (see [`check`]): degrees the
+/// plateaus can determine, τ⁰ terms that are `triads`, positions inside their
+/// plateau and the range, plateau maxima and the verdict's plateaus recomputed.
+fn check_thermal(c: &Certificate, t: &Thermal) -> Result<(), String> {
+    let [lo, hi] = t.range_c;
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(format!("thermal.range_c {:?} is not a temperature range", t.range_c));
+    }
+    if !same(t.reference_temp_c, 0.5 * (lo + hi)) || !same(t.half_range_c, 0.5 * (hi - lo)) {
+        return Err(format!(
+            "thermal.reference_temp_c {} and half_range_c {} are not the middle and half of the range {lo}…{hi} °C",
+            t.reference_temp_c, t.half_range_c
+        ));
+    }
+    let n = t.plateaus.len();
+    if n < 2 {
+        return Err(format!(
+            "thermal.plateaus has {n}: a temperature model needs at least 2 plateaus"
+        ));
+    }
+    let d = &t.degrees;
+    for (group, degree) in [
+        ("offsets", d.offsets),
+        ("scales", d.scales),
+        ("higher", d.higher),
+        ("non_orthogonality", d.non_orthogonality),
+        ("misalignment", d.misalignment),
+    ] {
+        if degree > mwd_core::thermal::MAX_DRIFT_DEGREE {
+            return Err(format!(
+                "thermal.degrees.{group} {degree} is beyond the largest degree, {}",
+                mwd_core::thermal::MAX_DRIFT_DEGREE
+            ));
+        }
+    }
+    // The triads: the same parameters as `triads`, τ⁰ their value and σ.
+    if t.triads.len() != c.triads.len()
+        || t.triads.iter().zip(&c.triads).any(|(a, b)| a.sensor != b.sensor)
+    {
+        return Err("thermal.triads must be the accelerometer, then the magnetometer".into());
+    }
+    for (tt, plain) in t.triads.iter().zip(&c.triads) {
+        if tt.full_scale != plain.full_scale {
+            return Err(format!(
+                "thermal {} full_scale {:?} is not the triad's {:?}",
+                tt.sensor, tt.full_scale, plain.full_scale
+            ));
+        }
+        if tt.coefficients.len() != plain.coefficients.len() {
+            return Err(format!(
+                "thermal {} has {} drifts for {} coefficients",
+                tt.sensor,
+                tt.coefficients.len(),
+                plain.coefficients.len()
+            ));
+        }
+        for (k, p) in tt.coefficients.iter().zip(&plain.coefficients) {
+            let at = format!("thermal {} {}", tt.sensor, k.name);
+            if k.name != p.name {
+                return Err(format!("{at}: the triad's coefficient here is {}", p.name));
+            }
+            let degree = d.of(&k.name).ok_or_else(|| format!("{at}: no drift group"))?;
+            if k.degree != degree {
+                return Err(format!(
+                    "{at}: degree {} but its group's is {degree}",
+                    k.degree
+                ));
+            }
+            if degree + 1 > n {
+                return Err(format!(
+                    "{at}: a degree-{degree} drift needs at least {} temperature plateaus, the certificate has {n}",
+                    degree + 1
+                ));
+            }
+            if k.terms.len() != degree + 1 || k.sigmas.len() != degree + 1 {
+                return Err(format!(
+                    "{at}: {} terms and {} σ for degree {degree} (expected {} each)",
+                    k.terms.len(),
+                    k.sigmas.len(),
+                    degree + 1
+                ));
+            }
+            if k.terms.iter().any(|v| !v.is_finite())
+                || k.sigmas.iter().any(|s| !(s.is_finite() && *s >= 0.0))
+            {
+                return Err(format!(
+                    "{at}: terms {:?} σ {:?} are not finite numbers",
+                    k.terms, k.sigmas
+                ));
+            }
+            if k.terms.first() != Some(&p.value) || k.sigmas.first().copied() != p.sigma {
+                return Err(format!(
+                    "{at}: τ⁰ term {:?} ± {:?} is not the triad's coefficient {} ± {:?}",
+                    k.terms.first(),
+                    k.sigmas.first(),
+                    p.value,
+                    p.sigma
+                ));
+            }
+        }
+    }
+    // Plateaus: coldest first, inside the range, holding the positions.
+    let mut last = f64::NEG_INFINITY;
+    for (i, p) in t.plateaus.iter().enumerate() {
+        let ok = [p.temp_c, p.min_c, p.max_c].iter().all(|v| v.is_finite())
+            && p.min_c <= p.temp_c
+            && p.temp_c <= p.max_c
+            && lo <= p.min_c
+            && p.max_c <= hi
+            && p.temp_c > last;
+        if !ok {
+            return Err(format!(
+                "thermal.plateaus[{i}]: {}…{} °C (mean {}) is not a plateau after the last, inside the range {lo}…{hi} °C",
+                p.min_c, p.max_c, p.temp_c
+            ));
+        }
+        last = p.temp_c;
+        let count = c.positions.iter().filter(|x| x.plateau == Some(i)).count();
+        if count != p.positions {
+            return Err(format!(
+                "thermal.plateaus[{i}].positions is {} but {count} positions name it",
+                p.positions
+            ));
+        }
+        let mine = || c.positions.iter().filter(move |x| x.plateau == Some(i));
+        let (bi, ba) = thermal::maxima(mine(), |x| x.before);
+        let (ai, aa) = thermal::maxima(mine(), |x| x.after);
+        for (field, stated, computed) in [
+            ("before_max_inc_deg", p.before_max_inc_deg, bi),
+            ("before_max_azi_deg", p.before_max_azi_deg, ba),
+            ("max_inc_deg", p.max_inc_deg, ai),
+            ("max_azi_deg", p.max_azi_deg, aa),
+        ] {
+            if !same(stated, computed) {
+                return Err(format!(
+                    "thermal.plateaus[{i}].{field} is {stated} but its positions give {computed}"
+                ));
+            }
+        }
+        for (field, v) in [
+            ("own_max_inc_deg", p.own_max_inc_deg),
+            ("own_max_azi_deg", p.own_max_azi_deg),
+        ] {
+            if !(v.is_finite() && (0.0..=180.0).contains(&v)) {
+                return Err(format!("thermal.plateaus[{i}].{field} {v} is not an angle error"));
+            }
+        }
+        for k in &p.coefficients {
+            if parameter_named(&k.name).is_none()
+                || !k.value.is_finite()
+                || k.sigma.is_some_and(|s| !(s.is_finite() && s >= 0.0))
+            {
+                return Err(format!(
+                    "thermal.plateaus[{i}] {} {}: value {} σ {:?} is not a coefficient",
+                    k.sensor, k.name, k.value, k.sigma
+                ));
+            }
+        }
+    }
+    for p in &c.positions {
+        let Some((temp, k)) = p.temp_c.zip(p.plateau) else {
+            return Err(format!(
+                "position {}: a thermal certificate's position needs temp_c and plateau",
+                p.pos
+            ));
+        };
+        let Some(pl) = t.plateaus.get(k) else {
+            return Err(format!(
+                "position {}: plateau {k}, the certificate has {n}",
+                p.pos
+            ));
+        };
+        if !(temp.is_finite() && pl.min_c <= temp && temp <= pl.max_c) {
+            return Err(format!(
+                "position {}: {temp} °C is outside its plateau's {}…{} °C",
+                p.pos, pl.min_c, pl.max_c
+            ));
+        }
+    }
+    let plateau_at =
+        |i: Option<usize>| i.and_then(|i| c.positions.get(i)).and_then(|p| p.plateau);
+    let inc_at = plateau_at(thermal::argmax_index(&c.positions, |p| {
+        p.after.map(|d| d.inc_deg)
+    }));
+    let azi_at = plateau_at(thermal::argmax_index(&c.positions, |p| {
+        p.after.and_then(|d| d.azi_deg)
+    }));
+    if t.max_inc_plateau != inc_at || t.max_azi_plateau != azi_at {
+        return Err(format!(
+            "thermal.max_inc_plateau {:?} / max_azi_plateau {:?} are not the plateaus of the largest errors ({inc_at:?}, {azi_at:?})",
+            t.max_inc_plateau, t.max_azi_plateau
+        ));
+    }
+    for cv in &t.cross_validation {
+        if cv.degree > mwd_core::thermal::MAX_DRIFT_DEGREE || cv.degree + 2 > n {
+            return Err(format!(
+                "thermal.cross_validation: degree {} cannot be tested by {n} plateaus (it needs {})",
+                cv.degree,
+                cv.degree + 2
+            ));
+        }
+        if cv.held_out.len() != n {
+            return Err(format!(
+                "thermal.cross_validation degree {}: {} plateaus held out, the certificate has {n}",
+                cv.degree,
+                cv.held_out.len()
+            ));
+        }
+        for (h, p) in cv.held_out.iter().zip(&t.plateaus) {
+            let numbers = [h.max_inc_deg, h.max_azi_deg, h.rms_pointing_deg];
+            if !same(h.temp_c, p.temp_c)
+                || numbers.iter().any(|v| !(v.is_finite() && *v >= 0.0))
+                || cv.score_deg.is_some_and(|s| !(s.is_finite() && s >= 0.0))
+            {
+                return Err(format!(
+                    "thermal.cross_validation degree {}: the plateau held out at {} °C is not a plateau or its errors are not finite",
+                    cv.degree, h.temp_c
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Whether a thermal certificate's drift terms are the blob's temperature model,
+/// exactly, and its range the blob's: `Err` names the first that differs.
+pub fn check_against_thermal_model(
+    c: &Certificate,
+    model: &mwd_core::thermal::ThermalProbeModel<f64>,
+) -> Result<(), String> {
+    let t = c
+        .thermal
+        .as_ref()
+        .ok_or("the blob is temperature-compensated but the certificate has no thermal section")?;
+    if t.range_c != [model.range.min(), model.range.max()] {
+        return Err(format!(
+            "calibrated range {:?} °C, the blob has {}…{} °C",
+            t.range_c,
+            model.range.min(),
+            model.range.max()
+        ));
+    }
+    for (tt, m) in t
+        .triads
+        .iter()
+        .zip([&model.accelerometer, &model.magnetometer])
+    {
+        let fs = m.axes.map(|a| a.full_scale);
+        if tt.full_scale != fs {
+            return Err(format!(
+                "{} full_scale {:?}, the blob has {:?}",
+                tt.sensor, tt.full_scale, fs
+            ));
+        }
+        for k in &tt.coefficients {
+            let blob = thermal::drift_of(m, &k.name)
+                .ok_or_else(|| format!("{} {} is not in the blob", tt.sensor, k.name))?;
+            for (power, b) in blob.iter().enumerate() {
+                let cert = k.terms.get(power).copied().unwrap_or(0.0);
+                if cert != *b {
+                    return Err(format!(
+                        "{} {} τ^{power} is {cert} in the certificate, {b} in the blob",
+                        tt.sensor, k.name
+                    ));
+                }
+            }
+        }
     }
     Ok(())
 }

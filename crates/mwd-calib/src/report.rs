@@ -270,8 +270,23 @@ pub fn build(
     opts: &FitOptions,
     spec: Spec,
 ) -> FitReport {
+    let model = fit.model();
+    build_with(input, probe_id, stand, fit, opts, spec, |_| model)
+}
+
+/// [`build`] with each position corrected by its own model, `after(position)`: a
+/// thermal fit's model at the position's temperature (the certificate of a thermal
+/// fit); `fit` gives the parameters, dip and warnings reported.
+pub fn build_with(
+    input: &str,
+    probe_id: &str,
+    stand: &StandData,
+    fit: &ProbeFit,
+    opts: &FitOptions,
+    spec: Spec,
+    after: impl Fn(&StandPosition) -> ProbeModel<f64>,
+) -> FitReport {
     let before = ProbeCorrection::new(&ProbeModel::<f64>::identity());
-    let after = ProbeCorrection::new(&fit.model());
     // The stand reader checked the field; should it still be unusable, the verdict
     // fails below, saying so, and QC checks |G| only.
     let reference =
@@ -286,7 +301,7 @@ pub fn build(
         .enumerate()
         .map(|(i, p)| {
             let line = stand.lines.get(i).copied();
-            position_report(p, line, &before, &after, &check)
+            position_report(p, line, &before, &ProbeCorrection::new(&after(p)), &check)
         })
         .collect();
     let mut summary = summary(&positions, spec);

@@ -7,10 +7,11 @@ use crate::input::{read_bounded, InputError, Location};
 use crate::render::{certificate_html, certificate_pdf};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
-use mwd_calib::certificate::{Certificate, CERTIFICATE_VERSION};
+use mwd_calib::certificate::{Certificate, CERTIFICATE_VERSION, OLDEST_READABLE_VERSION};
 use std::path::{Path, PathBuf};
 
-/// A JSON certificate is at most this long (24 positions take about 20 KiB).
+/// A JSON certificate is at most this long (24 positions take about 20 KiB, a
+/// thermal fit's 4 × 24 about 120 KiB).
 pub const MAX_CERTIFICATE_BYTES: u64 = 4 * 1024 * 1024;
 
 /// `mwd-calib certificate` arguments.
@@ -124,9 +125,10 @@ pub fn read_text(path: &Path) -> Result<(Certificate, String)> {
     let version = serde_json::from_str::<serde_json::Value>(&text)
         .ok()
         .and_then(|v| v.get("version").and_then(serde_json::Value::as_u64));
-    if let Some(v) = version.filter(|v| *v != u64::from(CERTIFICATE_VERSION)) {
+    let known = u64::from(OLDEST_READABLE_VERSION)..=u64::from(CERTIFICATE_VERSION);
+    if let Some(v) = version.filter(|v| !known.contains(v)) {
         bail!(
-            "{}: certificate version {v}, this mwd-calib reads version {CERTIFICATE_VERSION}",
+            "{}: certificate version {v}, this mwd-calib reads versions {OLDEST_READABLE_VERSION}…{CERTIFICATE_VERSION}",
             path.display()
         );
     }

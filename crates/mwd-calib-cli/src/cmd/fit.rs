@@ -253,7 +253,7 @@ fn hint(e: stand::StandError, has_profile: bool) -> anyhow::Error {
 }
 
 /// A file's digest for the certificate.
-fn digest(path: &Path, bytes: &[u8]) -> FileDigest {
+pub(crate) fn digest(path: &Path, bytes: &[u8]) -> FileDigest {
     FileDigest {
         name: path.display().to_string(),
         sha256: sha256_hex(bytes),
@@ -410,21 +410,26 @@ pub fn run(a: &FitArgs) -> Result<()> {
         })?;
     if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
         // Nothing the thermal path cannot honour is dropped without a word.
-        for (given, flag) in [
-            (a.plot.is_some(), "--plot"),
-            (a.certificate.is_some(), "--certificate"),
-            (a.certificate_json.is_some(), "--certificate-json"),
-            (a.stand_id.is_some(), "--stand-id"),
-            (a.operator.is_some(), "--operator"),
-            (a.record.is_some(), "--record"),
-        ] {
-            if given {
-                bail!(
-                    "{flag}: a fit over temperature plateaus writes no plot, certificate or record yet \
-                     (they cover single-temperature fits)"
-                );
-            }
+        if a.plot.is_some() {
+            bail!(
+                "--plot: a fit over temperature plateaus draws no error plot (its certificate, \
+                 --certificate, has the errors and drift curves)"
+            );
         }
+        let certificate = match input_digest {
+            Some(first) if wants_certificate => Some(super::fit_thermal::CertificatePlan {
+                first,
+                json: a.certificate_json.clone(),
+                document: a.certificate.clone(),
+                record: a.record.clone(),
+                stand_id: a.stand_id.clone(),
+                operator: a.operator.clone(),
+                fit_time: rfc3339(fit_time)?,
+                sources: sources(a, &stand),
+                declination_deg: stand.field.declination,
+            }),
+            _ => None,
+        };
         let blob = super::fit_thermal::BlobPlan {
             output: out,
             probe_id: a.probe_id(&stand),
@@ -443,6 +448,7 @@ pub fn run(a: &FitArgs) -> Result<()> {
             &a.thermal,
             a.json,
             &blob,
+            certificate.as_ref(),
         );
     }
     let probe_id = a.probe_id(&stand);

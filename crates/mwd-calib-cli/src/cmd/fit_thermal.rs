@@ -3,10 +3,13 @@
 //! summary (each plateau's own fit and the thermal model at its positions) and the
 //! thermal model's coefficients with σ, then writes the temperature-compensated
 //! blob (format version 2) when the model, as the blob stores it, meets the spec at
-//! every position.
+//! every position. Asked, it writes the certificate (JSON, HTML or PDF) of the
+//! model as the blob stores it, and records it (`--record`), a FAIL too.
 
 use super::json_text;
 use crate::atomic::{write_atomic, write_output};
+use mwd_calib::certificate::{self, sha256_hex, FileDigest, Source};
+use mwd_calib::report::Spec;
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use mwd_calib::fit::{self, Degrees, FitOptions, ThermalFit, ThermalOptions};
@@ -91,12 +94,15 @@ pub(crate) fn wants_thermal(more: &[PathBuf], stand: &StandData, a: &ThermalArgs
 }
 
 /// All positions of all files; ids get their file's stem when there are several
-/// files (each plateau's file usually reuses the same position names).
+/// files (each plateau's file usually reuses the same position names). With
+/// `digests`, each further file is read once, hashed and parsed from memory, and
+/// its digest pushed there.
 fn combine(
     first: &Path,
     stand: StandData,
     more: &[PathBuf],
     overrides: FieldOverrides,
+    mut digests: Option<&mut Vec<FileDigest>>,
 ) -> Result<StandData> {
     if more.is_empty() {
         return Ok(stand);
@@ -117,7 +123,21 @@ fn combine(
     all.positions = tag(first, stand.positions);
     all.lines.clear();
     for path in more {
-        let s = stand::read(path, overrides)?;
+        let s = match digests.as_deref_mut() {
+            Some(d) => {
+                let bytes = mwd_calib::spreadsheet::read_bytes(path)?;
+                let s = stand::parse_bytes_in(
+                    path,
+                    &bytes,
+                    None,
+                    overrides,
+                    &mwd_calib::profile::Profile::default(),
+                )?;
+                d.push(super::fit::digest(path, &bytes));
+                s
+            }
+            None => stand::read(path, overrides)?,
+        };
         let (f, g) = (s.field, all.field);
         if (f.b_total - g.b_total).abs() > 1e-9 * g.b_total || (f.dip - g.dip).abs() > 1e-9 {
             bail!(
@@ -134,6 +154,30 @@ fn combine(
         all.positions.extend(tag(path, s.positions));
     }
     Ok(all)
+}
+
+/// The certificate and record a thermal fit was asked for, with what only the
+/// caller knows.
+#[derive(Debug, Clone)]
+pub(crate) struct CertificatePlan {
+    /// The first stand file's digest (the others are read here).
+    pub first: FileDigest,
+    /// `--certificate-json`.
+    pub json: Option<PathBuf>,
+    /// `--certificate` (HTML or PDF).
+    pub document: Option<PathBuf>,
+    /// `--record`.
+    pub record: Option<PathBuf>,
+    /// `--stand-id`.
+    pub stand_id: Option<String>,
+    /// `--operator`.
+    pub operator: Option<String>,
+    /// The fit time, RFC 3339.
+    pub fit_time: String,
+    /// Where the reference total, dip and declination came from.
+    pub sources: [Source; 3],
+    /// Declination, degrees.
+    pub declination_deg: Option<f64>,
 }
 
 /// Where and when the blob goes, and what it must meet.
@@ -338,8 +382,10 @@ pub(crate) fn run(
     a: &ThermalArgs,
     json: bool,
     blob: &BlobPlan,
+    certificate: Option<&CertificatePlan>,
 ) -> Result<()> {
-    let data = combine(first, stand, more, overrides)?;
+    let mut digests = certificate.map(|c| vec![c.first.clone()]);
+    let data = combine(first, stand, more, overrides, digests.as_mut())?;
     let plateaus = fit::group_plateaus(&data.positions, a.plateau_gap)
         .map_err(|e| anyhow!("{}: {e}", first.display()))?
         .len();
@@ -371,6 +417,62 @@ pub(crate) fn run(
         None => bytes.to_vec(),
     };
     let (inc, azi, failed) = blob_errors(&cal, &data.positions);
+    let meets = failed == 0 && inc <= blob.spec_inc && azi <= blob.spec_azi;
+    if let (Some(plan), Some(inputs_digests), mwd_core::blob::CalibrationModel::Thermal(stored)) =
+        (certificate, digests, &cal.model)
+    {
+        let ctx = certificate::Context {
+            stand_id: plan.stand_id.clone(),
+            operator: plan.operator.clone(),
+            fit_time: plan.fit_time.clone(),
+            fit_time_unix: blob.fit_time,
+            software: certificate::Software {
+                name: "mwd-calib".into(),
+                version: env!("CARGO_PKG_VERSION").into(),
+            },
+            inputs: inputs_digests,
+            profile: None,
+            schedule: None,
+            blob: FileDigest {
+                name: out.display().to_string(),
+                sha256: sha256_hex(&bytes),
+                bytes: bytes.len() as u64,
+            },
+            blob_written: blob.force || meets,
+            sources: plan.sources,
+            declination_deg: plan.declination_deg,
+        };
+        let spec = Spec {
+            inc_deg: blob.spec_inc,
+            azi_deg: blob.spec_azi,
+        };
+        let cert = certificate::build_thermal(
+            &inputs,
+            &blob.probe_id,
+            &data,
+            &t,
+            stored,
+            &opts.fit,
+            spec,
+            ctx,
+        );
+        certificate::check(&cert)
+            .map_err(|why| anyhow!("{inputs}: the thermal certificate is inconsistent: {why}"))?;
+        let text = json_text(&cert)?;
+        if let Some(path) = &plan.json {
+            write_atomic(path, text.as_bytes())?;
+            eprintln!("wrote certificate {}", path.display());
+        }
+        if let Some(path) = &plan.document {
+            let format = super::certificate::Format::of(None, path)?;
+            write_atomic(path, &super::certificate::render(&cert, format)?)?;
+            eprintln!("wrote certificate {}", path.display());
+        }
+        if let Some(db) = &plan.record {
+            let kept = (blob.force || meets).then_some(bytes.as_slice());
+            super::records::record(db, &cert, &text, kept)?;
+        }
+    }
     if failed > 0 && !blob.force {
         bail!(
             "{inputs}: the temperature model cannot survey {failed} position(s); {} not written (use --force to write it anyway)",

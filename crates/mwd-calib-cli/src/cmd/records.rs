@@ -170,15 +170,21 @@ fn check_blob(c: &Certificate, path: &Path) -> Result<Vec<u8>> {
             c.identity.fit_time_unix
         );
     }
-    // Certificates cover single-temperature fits (a thermal fit has none yet).
-    let model = cal.model.constant().ok_or_else(|| {
-        anyhow!(
-            "{}: a temperature-compensated blob; certificates and records cover single-temperature calibrations only",
-            path.display()
-        )
-    })?;
-    certificate::check_against_model(c, model)
-        .map_err(|why| anyhow!("{}: does not match the certificate: {why}", path.display()))?;
+    match &cal.model {
+        mwd_core::blob::CalibrationModel::Constant(model) => {
+            if c.thermal.is_some() {
+                bail!(
+                    "{}: a single-temperature blob, but the certificate is of a temperature model",
+                    path.display()
+                );
+            }
+            certificate::check_against_model(c, model)
+        }
+        mwd_core::blob::CalibrationModel::Thermal(model) => {
+            certificate::check_against_thermal_model(c, model)
+        }
+    }
+    .map_err(|why| anyhow!("{}: does not match the certificate: {why}", path.display()))?;
     Ok(blob.bytes)
 }
 

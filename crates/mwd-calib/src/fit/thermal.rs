@@ -13,7 +13,10 @@
 //!    triad at once, on the refinement's noise-weighted residuals of every position
 //!    of every plateau, each position's model evaluated at its own τ; the
 //!    accelerometer first, then the magnetometer against the thermally corrected
-//!    gravity (with one local dip). The Jacobian gives each coefficient's σ.
+//!    gravity (with one local dip). Each coefficient's σ is the single-temperature
+//!    refinement's: the cluster-robust CR2 covariance (one cluster per position),
+//!    the accelerometer's carried into the magnetometer's (checked by a Monte Carlo,
+//!    `tests/tests/thermal_sigma_monte_carlo.rs`).
 //!
 //! The degree is chosen per parameter group ([`Degrees`]), at most 3 and at most
 //! plateaus − 1 (a degree-d polynomial needs d + 1 temperatures).
@@ -21,7 +24,7 @@
 use super::cost::{TriadData, Weights};
 use super::layout::{normalizing_scale, Layout};
 use super::optimize::levenberg_marquardt;
-use super::uncertainty::uncertainties;
+use super::uncertainty::{robust_covariance, sensitivity, sigmas_of};
 use super::{
     check_readings, fit, reference_vectors, FitError, FitOptions, Parameter, ProbeFit, Stage,
     StageReport,
@@ -190,7 +193,7 @@ pub struct ThermalEstimate {
     pub parameter: ThermalParameter,
     /// Value, in the parameter's unit ([`Parameter::unit`]) per τ^power.
     pub value: f64,
-    /// One standard deviation, from the joint Jacobian.
+    /// One standard deviation: the joint refinement's cluster-robust covariance.
     pub sigma: f64,
 }
 
@@ -566,9 +569,26 @@ struct JointFit {
     q: Vec<f64>,
     dip: f64,
     sigmas: Vec<f64>,
+    /// The covariance of `q` (and the dip, last, for the magnetometer).
+    covariance: DMatrix<f64>,
     report: StageReport,
 }
 
+/// The accelerometer's joint fit as the magnetometer's refinement sees it: its
+/// coefficients, their covariance and LM scales, and the magnetometer's data with
+/// gravity corrected by other accelerometer coefficients.
+struct JointUpstream<'u, 'a> {
+    q: &'u [f64],
+    covariance: &'u DMatrix<f64>,
+    scales: &'u [f64],
+    data_with: &'u dyn Fn(&[f64]) -> Vec<TriadData<'a>>,
+}
+
+/// Levenberg–Marquardt over a triad's drift coefficients (the magnetometer's local
+/// dip last). σ as the single-temperature refinement's (`triad.rs`): the
+/// cluster-robust CR2 covariance with one cluster per stand position
+/// ([`robust_covariance`]), and for the magnetometer the accelerometer's covariance
+/// carried through the corrected gravity ([`sensitivity`]).
 #[allow(clippy::too_many_arguments)]
 fn refine_joint(
     sensor: Sensor,
@@ -579,18 +599,23 @@ fn refine_joint(
     scales: &[f64],
     dip0: f64,
     w: Weights,
+    upstream: Option<&JointUpstream<'_, '_>>,
 ) -> Result<JointFit, ThermalFitError> {
     let with_dip = sensor == Sensor::Magnetometer;
-    let residuals = |q: &[f64]| -> Vec<f64> {
-        let (params, dip) = match q.split_last() {
-            Some((dip, params)) if with_dip => (params, *dip),
-            _ => (q, 0.0),
-        };
+    let split = |q: &[f64]| -> (Vec<f64>, f64) {
+        match q.split_last() {
+            Some((dip, params)) if with_dip => (params.to_vec(), *dip),
+            _ => (q.to_vec(), 0.0),
+        }
+    };
+    let residuals_of = |data: &[TriadData<'_>], q: &[f64]| -> Vec<Vec<f64>> {
+        let (params, dip) = split(q);
         data.iter()
             .zip(taus)
-            .flat_map(|(d, tau)| d.weighted_residuals(&joint.model_at(params, *tau), dip, w))
+            .map(|(d, tau)| d.weighted_residuals(&joint.model_at(&params, *tau), dip, w))
             .collect()
     };
+    let residuals = |q: &[f64]| -> Vec<f64> { residuals_of(data, q).concat() };
     let mut q = q0.to_vec();
     let mut qs = scales.to_vec();
     if with_dip {
@@ -608,7 +633,7 @@ fn refine_joint(
         hit_iteration_limit: run.hit_iteration_limit,
         degrees_of_freedom: Some(m.saturating_sub(n)),
     };
-    let sigmas = uncertainties(&j, run.cost_end).map_err(|k| {
+    let unidentifiable = |k: usize| {
         let parameter = joint
             .names(sensor)
             .get(k)
@@ -619,7 +644,30 @@ fn refine_joint(
                 power: 0,
             });
         ThermalFitError::Unidentifiable { parameter }
-    })?;
+    };
+    // One cluster per stand position: its magnitude and angle residuals share the
+    // position's sensor noise and dial error.
+    let per_position = residuals_of(data, &q_opt);
+    let cluster: Vec<usize> = per_position
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| std::iter::repeat_n(i, r.len()))
+        .collect();
+    let r_opt = per_position.concat();
+    let mut covariance = robust_covariance(
+        &j,
+        &r_opt,
+        |i| cluster.get(i).copied().unwrap_or(0),
+        per_position.len(),
+    )
+    .map_err(unidentifiable)?;
+    if let Some(up) = upstream {
+        let residuals_with = |a: &[f64]| residuals_of(&(up.data_with)(a), &q_opt).concat();
+        if let Some(d) = sensitivity(&j, up.q, up.scales, residuals_with) {
+            covariance += &d * up.covariance * d.transpose();
+        }
+    }
+    let sigmas = sigmas_of(&covariance);
     let dip = if with_dip {
         q_opt.last().copied().unwrap_or(dip0)
     } else {
@@ -629,6 +677,7 @@ fn refine_joint(
         q: q_opt.iter().take(joint.len()).copied().collect(),
         dip,
         sigmas,
+        covariance,
         report,
     })
 }
@@ -801,7 +850,7 @@ pub(super) fn fit_with_degrees(
         joint_g.layout,
     );
     let q0 = joint_g.start(&plateau_taus, &start_g);
-    let scales = joint_g.scales(start_g.first().map_or(&[][..], |v| v));
+    let scales_g = joint_g.scales(start_g.first().map_or(&[][..], |v| v));
     let wg = Weights {
         magnitude: fo.accel_sigma_g,
         angle: fo.dial_sigma_deg,
@@ -812,26 +861,32 @@ pub(super) fn fit_with_degrees(
         &data_g,
         &taus,
         &q0,
-        &scales,
+        &scales_g,
         0.0,
         wg,
+        None,
     )?;
 
     // Magnetometer, against the thermally corrected gravity.
-    let gravity: Vec<Vec3<f64>> = g_raw
-        .iter()
-        .zip(&taus)
-        .map(|(r, t)| TriadCorrection::new(&joint_g.model_at(&jg.q, *t)).correct(*r))
-        .collect();
-    let data_b = per_position(
-        Sensor::Magnetometer,
-        positions,
-        &b_raw,
-        &b_ref,
-        Some(&gravity),
-        field.b_total,
-        joint_b.layout,
-    );
+    let gravity_with = |q: &[f64]| -> Vec<Vec3<f64>> {
+        g_raw
+            .iter()
+            .zip(&taus)
+            .map(|(r, t)| TriadCorrection::new(&joint_g.model_at(q, *t)).correct(*r))
+            .collect()
+    };
+    let data_b_with = |q: &[f64]| {
+        per_position(
+            Sensor::Magnetometer,
+            positions,
+            &b_raw,
+            &b_ref,
+            Some(&gravity_with(q)),
+            field.b_total,
+            joint_b.layout,
+        )
+    };
+    let data_b = data_b_with(&jg.q);
     let q0 = joint_b.start(&plateau_taus, &start_b);
     let scales = joint_b.scales(start_b.first().map_or(&[][..], |v| v));
     let dip0 =
@@ -849,6 +904,12 @@ pub(super) fn fit_with_degrees(
         &scales,
         dip0,
         wb,
+        Some(&JointUpstream {
+            q: &jg.q,
+            covariance: &jg.covariance,
+            scales: &scales_g,
+            data_with: &data_b_with,
+        }),
     )?;
 
     let model = ThermalProbeModel {
