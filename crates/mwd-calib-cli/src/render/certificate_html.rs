@@ -123,6 +123,11 @@ pub fn html(c: &Certificate) -> String {
     identity(&mut h, c);
     field_and_design(&mut h, c);
     verdict(&mut h, c);
+    // A thermal certificate's model, plateaus and drift come before the long
+    // per-position table.
+    if let Some(t) = &c.thermal {
+        super::certificate_thermal::html(&mut h, c, t);
+    }
     positions(&mut h, c);
     plots(&mut h, c);
     coefficients(&mut h, c);
@@ -307,6 +312,18 @@ fn verdict(h: &mut String, c: &Certificate) {
             num(Some(v.rms_azi_deg), 4)
         ),
     );
+    if let Some(t) = &c.thermal {
+        use super::certificate_thermal::plateau_label;
+        kv(
+            h,
+            "Set by",
+            &escape(&format!(
+                "|ΔINC|: plateau {}; |ΔAZ|: plateau {} (the temperature model at each position's temperature)",
+                plateau_label(t, t.max_inc_plateau),
+                plateau_label(t, t.max_azi_plateau)
+            )),
+        );
+    }
     kv(h, "Positions failing QC", &v.qc_failures.to_string());
     for f in &v.field_failures {
         kv(
@@ -326,6 +343,18 @@ fn deltas(d: Option<Deltas>) -> [String; 3] {
     ]
 }
 
+/// A position's id, with its temperature in a thermal certificate.
+pub(crate) fn position_label_text(p: &Position) -> String {
+    match p.temp_c {
+        Some(t) => format!("{} ({} °C)", p.pos, num(Some(t), 1)),
+        None => p.pos.clone(),
+    }
+}
+
+fn position_label(p: &Position) -> String {
+    escape(&position_label_text(p))
+}
+
 fn positions(h: &mut String, c: &Certificate) {
     open(h, 4);
     h.push_str(
@@ -342,7 +371,7 @@ fn positions(h: &mut String, c: &Certificate) {
             h,
             "<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{bi}</td><td>{ba}</td><td>{bg}</td>\
              <td>{ai}</td><td>{aa}</td><td>{ag}</td><td>{}</td><td>{}</td><td>{}</td>{}</tr>",
-            escape(&p.pos),
+            position_label(p),
             num(Some(p.inc_ref_deg), 2),
             num(Some(p.azi_ref_deg), 2),
             num(Some(p.hs_ref_deg), 2),

@@ -20,7 +20,8 @@ use krilla::paint::{Fill, Stroke};
 use krilla::text::{Font, TextDirection};
 use krilla::Document;
 use krilla_svg::{SurfaceExt, SvgSettings};
-use mwd_calib::certificate::{Certificate, Deltas};
+use crate::render::certificate_thermal::{self as ct, THERMAL_SECTIONS};
+use mwd_calib::certificate::{Certificate, Deltas, Thermal};
 
 /// A4 in PostScript points, and the margin (12.7 mm).
 const PAGE: (f32, f32) = (595.28, 841.89);
@@ -587,6 +588,16 @@ fn layout<'f>(c: &Certificate, fonts: &'f Fonts) -> (Flow<'f>, Vec<String>) {
             cell(v.qc_failures.to_string()),
         ),
     ];
+    if let Some(t) = &c.thermal {
+        rows.push((
+            "Set by".into(),
+            cell(format!(
+                "|ΔINC|: plateau {}; |ΔAZ|: plateau {} (the temperature model at each position's temperature)",
+                ct::plateau_label(t, t.max_inc_plateau),
+                ct::plateau_label(t, t.max_azi_plateau)
+            )),
+        ));
+    }
     for ff in &v.field_failures {
         rows.push((
             "Reference field".into(),
@@ -598,6 +609,12 @@ fn layout<'f>(c: &Certificate, fonts: &'f Fonts) -> (Flow<'f>, Vec<String>) {
         ));
     }
     f.kv(rows);
+
+    // As in the HTML: a thermal certificate's model before the per-position table.
+    let mut sources = Vec::new();
+    if let Some(t) = &c.thermal {
+        thermal(&mut f, c, t, &mut sources);
+    }
 
     f.heading(title(4), 80.0);
     let r = Align::Right;
@@ -624,7 +641,7 @@ fn layout<'f>(c: &Certificate, fonts: &'f Fonts) -> (Flow<'f>, Vec<String>) {
             let [bi, ba, bg] = deltas(p.before);
             let [ai, aa, ag] = deltas(p.after);
             let mut row: Vec<Cell> = [
-                p.pos.clone(),
+                crate::render::certificate_html::position_label_text(p),
                 num(Some(p.inc_ref_deg), 2),
                 num(Some(p.azi_ref_deg), 2),
                 num(Some(p.hs_ref_deg), 2),
@@ -655,12 +672,12 @@ fn layout<'f>(c: &Certificate, fonts: &'f Fonts) -> (Flow<'f>, Vec<String>) {
         .collect();
     f.table(&cols, &rows, 6.5);
 
+
     // The plots, two a row, from the HTML's own SVG.
     let plots = plot_svgs(c);
     f.heading(title(5), 140.0);
     let (pw, gap) = ((WIDTH - 10.0) / 2.0, 10.0);
     let ph = pw * 220.0 / 560.0;
-    let mut sources = Vec::new();
     for pair in plots.chunks(2) {
         let cap_lines = pair
             .iter()
@@ -771,6 +788,132 @@ fn layout<'f>(c: &Certificate, fonts: &'f Fonts) -> (Flow<'f>, Vec<String>) {
         }
     }
     (f, sources)
+}
+
+/// The temperature model's sections (as the HTML's, from the same rows and SVG).
+fn thermal(f: &mut Flow<'_>, c: &Certificate, t: &Thermal, sources: &mut Vec<String>) {
+    let fonts = f.fonts;
+    let title = |i: usize| THERMAL_SECTIONS.get(i).map_or("", |s| s.1);
+    f.heading(title(0), 80.0);
+    f.kv(
+        ct::summary_rows(c, t)
+            .into_iter()
+            .map(|(k, v)| (k, cell(v)))
+            .collect(),
+    );
+    let r = Align::Right;
+    for tt in &t.triads {
+        f.ensure(60.0);
+        f.para(
+            &format!("{} drift terms (unit per τ^k)", tt.sensor),
+            9.5,
+            Style::Bold,
+            INK,
+        );
+        let cols = [
+            col("parameter", 0.9, Align::Left),
+            col("degree", 0.75, r),
+            col("τ⁰ ± σ", 2.0, r),
+            col("τ¹ ± σ", 2.0, r),
+            col("τ² ± σ", 2.0, r),
+            col("τ³ ± σ", 2.0, r),
+            col("unit", 0.9, Align::Left),
+        ];
+        let rows: Vec<Vec<Cell>> = tt
+            .coefficients
+            .iter()
+            .map(|k| {
+                let mut row = vec![cell(k.name.clone()), cell(k.degree.to_string())];
+                row.extend(ct::terms_text(k).into_iter().map(cell));
+                row.push(cell(k.unit.clone()));
+                row
+            })
+            .collect();
+        f.table(&cols, &rows, 6.5);
+    }
+    f.heading(title(1), 60.0);
+    f.para(
+        "Max |ΔINC| and |ΔAZ| (°) of each plateau's positions: uncorrected, by the plateau's own \
+         single-temperature fit, and by the temperature model at each position's temperature.",
+        8.0,
+        Style::Regular,
+        GREY,
+    );
+    let cols = [
+        col("plateau (°C)", 1.0, r),
+        col("span (°C)", 1.4, r),
+        col("positions", 0.9, r),
+        col("before |ΔINC|", 1.0, r),
+        col("before |ΔAZ|", 1.0, r),
+        col("own fit |ΔINC|", 1.0, r),
+        col("own fit |ΔAZ|", 1.0, r),
+        col("model |ΔINC|", 1.0, r),
+        col("model |ΔAZ|", 1.0, r),
+    ];
+    let rows: Vec<Vec<Cell>> = ct::plateau_rows(t)
+        .into_iter()
+        .map(|row| row.into_iter().map(cell).collect())
+        .collect();
+    f.table(&cols, &rows, 7.5);
+    f.heading(title(2), 60.0);
+    if t.cross_validation.is_empty() {
+        f.para(
+            "No cross-validation: it was skipped, or the plateaus cannot test a degree (a degree-d \
+             model needs d + 2 plateaus to be tested between them).",
+            8.0,
+            Style::Regular,
+            GREY,
+        );
+    } else {
+        f.para(
+            "Each plateau in turn left out, the model fitted on the others and surveyed at its \
+             positions (°; RMS pointing = √(ΔINC² + (sin INC·ΔAZ)²)). The interior plateaus' score \
+             justifies the degree.",
+            8.0,
+            Style::Regular,
+            GREY,
+        );
+        let cols = [
+            col("degree", 0.6, r),
+            col("left out", 1.3, Align::Left),
+            col("max |ΔINC|", 1.0, r),
+            col("max |ΔAZ|", 1.0, r),
+            col("RMS pointing", 1.0, r),
+            col("note", 3.0, Align::Left),
+        ];
+        let rows: Vec<Vec<Cell>> = ct::cross_validation_rows(t)
+            .into_iter()
+            .map(|row| row.into_iter().map(cell).collect())
+            .collect();
+        f.table(&cols, &rows, 7.5);
+    }
+    f.heading(title(3), 120.0);
+    for (cap, svg, aspect) in ct::drift_svgs(t) {
+        let w = WIDTH * 0.8;
+        let h = w * aspect;
+        let lines = fonts.wrap(&cap, 7.5, Style::Regular, WIDTH);
+        let cap_h = lines.len() as f32 * 7.5 * 1.3;
+        f.ensure(cap_h + h + 10.0);
+        for (i, line) in lines.iter().enumerate() {
+            f.text(
+                MARGIN,
+                f.y + 7.5 * (1.0 + 1.3 * i as f32),
+                7.5,
+                Style::Regular,
+                GREY,
+                line,
+            );
+        }
+        f.push(Op::Svg {
+            x: MARGIN,
+            y: f.y + cap_h + 2.0,
+            w,
+            h,
+            tree: sources.len(),
+        });
+        sources.push(svg);
+        f.y += cap_h + h + 10.0;
+    }
 }
 
 fn color(c: Rgb) -> rgb::Color {

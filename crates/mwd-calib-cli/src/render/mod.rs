@@ -4,6 +4,7 @@
 
 pub mod certificate_html;
 pub mod certificate_pdf;
+pub mod certificate_thermal;
 pub mod fit_plot;
 pub mod fit_text;
 pub mod trend;
