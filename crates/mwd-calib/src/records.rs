@@ -157,6 +157,10 @@ pub struct Summary {
     pub blob_sha256: String,
     /// Whether the blob's bytes are kept (they were given and verified).
     pub blob_kept: bool,
+    /// Why the record no longer matches its digests or its own columns (bit rot,
+    /// a hand edit), when it does not: [`Records::damage`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub damaged: Option<String>,
 }
 
 /// What `add` did.
@@ -465,11 +469,168 @@ impl Records {
                     pass: r.get(6)?,
                     blob_sha256: r.get(7)?,
                     blob_kept: r.get(8)?,
+                    damaged: None,
                 })
             })
             .map_err(self.err("cannot read"))?;
-        rows.collect::<Result<_, _>>()
-            .map_err(self.err("cannot read"))
+        let mut rows: Vec<Summary> = rows
+            .collect::<Result<_, _>>()
+            .map_err(self.err("cannot read"))?;
+        for row in &mut rows {
+            row.damaged = self.damage(row.id)?;
+        }
+        Ok(rows)
+    }
+
+    /// Why record `id` is damaged, or `None` when it is whole: its certificate must
+    /// read and match its recorded SHA-256, agree with its own consistency checks
+    /// and with the row's identity columns; a kept blob must match the blob
+    /// SHA-256; the `parameter` rows must be the certificate's coefficients and
+    /// ISCWSA terms. SQLite's own check sees pages, not content: this sees a
+    /// flipped bit or a hand edit in any of them. `Err` only when the file cannot
+    /// be read.
+    pub fn damage(&self, id: i64) -> Result<Option<String>, RecordsError> {
+        type Row = (String, String, String, i64, bool, String, String, i64, Option<Vec<u8>>);
+        let row: Option<Row> = self
+            .conn
+            .query_row(
+                "SELECT certificate, certificate_sha256, probe_id, fit_time_unix, pass, fit_time, \
+                 blob_sha256, certificate_version, blob FROM calibration WHERE id = ?1",
+                [id],
+                |r| {
+                    Ok((
+                        r.get(0)?,
+                        r.get(1)?,
+                        r.get(2)?,
+                        r.get(3)?,
+                        r.get(4)?,
+                        r.get(5)?,
+                        r.get(6)?,
+                        r.get(7)?,
+                        r.get(8)?,
+                    ))
+                },
+            )
+            .optional()
+            .map_err(self.err("cannot read"))?;
+        let Some((text, digest, probe, unix, pass, fit_time, blob_sha, version, blob)) = row else {
+            return Ok(Some("no such record".into()));
+        };
+        let c = match self.verified(id, &text, &digest) {
+            Ok(c) => c,
+            Err(RecordsError::BadRecord { why, .. }) => return Ok(Some(why)),
+            Err(e) => return Err(e),
+        };
+        if let Err(why) = crate::certificate::check(&c) {
+            return Ok(Some(format!("the stored certificate is inconsistent: {why}")));
+        }
+        let ident = &c.identity;
+        let columns = [
+            ("probe_id", ident.probe_id == probe),
+            ("fit_time", ident.fit_time == fit_time),
+            (
+                "fit_time_unix",
+                i64::try_from(ident.fit_time_unix).ok() == Some(unix),
+            ),
+            ("pass", c.verdict.pass == pass),
+            ("blob_sha256", ident.blob.sha256 == blob_sha),
+            ("certificate_version", i64::from(c.version) == version),
+        ];
+        if let Some((column, _)) = columns.iter().find(|(_, ok)| !ok) {
+            return Ok(Some(format!(
+                "column {column} does not match the stored certificate"
+            )));
+        }
+        if let Some(b) = &blob {
+            if sha256_hex(b) != blob_sha || b.len() as u64 != ident.blob.bytes {
+                return Ok(Some(
+                    "the kept blob does not match its recorded SHA-256 (damaged or edited)".into(),
+                ));
+            }
+        }
+        let mut st = self
+            .conn
+            .prepare(
+                "SELECT kind, triad, name, value, sigma, unit FROM parameter \
+                 WHERE calibration_id = ?1 ORDER BY triad, name",
+            )
+            .map_err(self.err("cannot read"))?;
+        type Param = (String, String, String, f64, Option<f64>, String);
+        let stored: Vec<Param> = st
+            .query_map([id], |r| {
+                Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?, r.get(5)?))
+            })
+            .map_err(self.err("cannot read"))?
+            .collect::<Result<_, _>>()
+            .map_err(self.err("cannot read"))?;
+        let mut expected: Vec<Param> = c
+            .triads
+            .iter()
+            .flat_map(|t| {
+                t.coefficients.iter().map(|k| {
+                    (
+                        "coefficient".to_string(),
+                        t.sensor.clone(),
+                        k.name.clone(),
+                        k.value,
+                        k.sigma,
+                        k.unit.clone(),
+                    )
+                })
+            })
+            .chain(c.error_terms.iter().filter_map(|e| {
+                e.predicted.map(|v| {
+                    (
+                        "term".to_string(),
+                        "iscwsa".to_string(),
+                        e.name.clone(),
+                        v,
+                        None,
+                        e.unit.clone(),
+                    )
+                })
+            }))
+            .collect();
+        expected.sort_by(|a, b| (&a.1, &a.2).cmp(&(&b.1, &b.2)));
+        if stored != expected {
+            let first = stored
+                .iter()
+                .zip(&expected)
+                .find(|(a, b)| a != b)
+                .map_or_else(
+                    || format!("{} parameter rows, the certificate has {}", stored.len(), expected.len()),
+                    |(a, _)| format!("parameter row {} {} differs from the certificate", a.1, a.2),
+                );
+            return Ok(Some(first));
+        }
+        Ok(None)
+    }
+
+    /// Whether record `id` exists.
+    pub fn exists(&self, id: i64) -> bool {
+        self.conn
+            .query_row("SELECT 1 FROM calibration WHERE id = ?1", [id], |_| Ok(()))
+            .is_ok()
+    }
+
+    /// Every record that [`Records::damage`] finds damaged, with why, in id order.
+    pub fn verify(&self) -> Result<(usize, Vec<(i64, String)>), RecordsError> {
+        let mut st = self
+            .conn
+            .prepare("SELECT id FROM calibration ORDER BY id")
+            .map_err(self.err("cannot read"))?;
+        let ids: Vec<i64> = st
+            .query_map([], |r| r.get(0))
+            .map_err(self.err("cannot read"))?
+            .collect::<Result<_, _>>()
+            .map_err(self.err("cannot read"))?;
+        let mut damaged = Vec::new();
+        for id in &ids {
+            if let Some(why) = self.damage(*id)? {
+                damaged.push((*id, why));
+            }
+        }
+        Ok((ids.len(), damaged))
     }
 
     /// One record's certificate JSON, as it was added, checked against the digest
@@ -513,6 +674,7 @@ impl Records {
     pub fn trend(&self, probe: &str) -> Result<Trend, RecordsError> {
         let calibrations = self.list(Some(probe))?;
         let mut series: Vec<Series> = Vec::new();
+        let mut reference_temps = Vec::with_capacity(calibrations.len());
         for (index, cal) in calibrations.iter().enumerate() {
             let (text, digest): (String, String) = self
                 .conn
@@ -523,6 +685,7 @@ impl Records {
                 )
                 .map_err(self.err("cannot read"))?;
             let c = self.verified(cal.id, &text, &digest)?;
+            reference_temps.push(c.thermal.as_ref().map(|t| t.reference_temp_c));
             // A fit normalizes raw readings by its own full scale (the largest
             // reading), which moves from run to run: c_k is compared as
             // c_k / full_scale^k, the coefficient per raw unit, or a healthy
@@ -575,9 +738,25 @@ impl Records {
                 }
             }
         }
+        let thermal: Vec<String> = reference_temps
+            .iter()
+            .flatten()
+            .map(|t| format!("{t:.2} °C"))
+            .collect();
+        let note = (!thermal.is_empty()).then(|| {
+            format!(
+                "{} of {} calibrations are temperature models: their τ⁰ coefficients are compared, \
+                 the model at each one's reference temperature (the middle of its calibrated range: {})",
+                thermal.len(),
+                reference_temps.len(),
+                thermal.join(", ")
+            )
+        });
         Ok(Trend {
             probe_id: probe.into(),
             calibrations,
+            reference_temps_c: reference_temps,
+            note,
             series,
             jumps: Vec::new(),
         })
@@ -644,6 +823,12 @@ pub struct Trend {
     pub probe_id: String,
     /// Its calibrations, oldest first.
     pub calibrations: Vec<Summary>,
+    /// Per calibration, a temperature model's reference temperature (τ = 0), °C:
+    /// its coefficients in the trend are the τ⁰ terms, the model there. `None`
+    /// for a single-temperature calibration.
+    pub reference_temps_c: Vec<Option<f64>>,
+    /// What the trend compares when temperature models are among the calibrations.
+    pub note: Option<String>,
     /// Each parameter and term.
     pub series: Vec<Series>,
     /// The jumps [`Trend::flag_jumps`] found.

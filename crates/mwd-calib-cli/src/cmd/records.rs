@@ -2,7 +2,9 @@
 //! (`mwd_calib::records`). `add` takes a JSON certificate only after it validates
 //! against `docs/certificate.schema.json`, its derived numbers agree with its own
 //! data (`certificate::check`) and, with `--blob`, the blob is the one it names;
-//! `list`, `show` and `trend` read the file without writing it.
+//! `list`, `show`, `verify` and `trend` read the file without writing it; `list`
+//! and `show` flag a record whose stored certificate, blob or columns no longer
+//! match its digests, `verify` checks every record.
 
 use super::json_text;
 use crate::atomic::{check_output, write_atomic, write_output};
@@ -65,6 +67,13 @@ pub enum RecordsCommand {
         /// Write it to this file instead of standard output.
         #[arg(short, long)]
         output: Option<PathBuf>,
+    },
+    /// Check every record against its digests and its own columns (bit rot, hand
+    /// edits); exits non-zero naming the damaged records.
+    Verify {
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Draw one probe's coefficients and ISCWSA terms over its calibrations (SVG or
     /// HTML by the extension), flagging a jump beyond kσ between calibrations.
@@ -258,11 +267,60 @@ fn list(db: &Path, probe: Option<&str>, json: bool) -> Result<()> {
                 c.blob_sha256.get(..16).unwrap_or(&c.blob_sha256),
                 if c.blob_kept { " (blob kept)" } else { "" }
             );
+            if let Some(why) = &c.damaged {
+                s += &format!("{:>5}  DAMAGED: {why}\n", "");
+            }
         }
         s += &format!("{} calibrations\n", rows.len());
+        let damaged: Vec<String> = rows
+            .iter()
+            .filter(|c| c.damaged.is_some())
+            .map(|c| format!("#{}", c.id))
+            .collect();
+        if !damaged.is_empty() {
+            s += &format!(
+                "DAMAGED records: {} (`records verify` checks the whole file)\n",
+                damaged.join(", ")
+            );
+        }
         s
     };
     write_output(None, text.as_bytes())
+}
+
+fn verify(db: &Path, json: bool) -> Result<()> {
+    let r = Records::open_read_only(db)?;
+    let (count, damaged) = r.verify()?;
+    if json {
+        let rows: Vec<serde_json::Value> = damaged
+            .iter()
+            .map(|(id, why)| serde_json::json!({ "id": id, "damaged": why }))
+            .collect();
+        write_output(
+            None,
+            json_text(&serde_json::json!({ "records": count, "damaged": rows }))?.as_bytes(),
+        )?;
+    } else {
+        let mut s = String::new();
+        for (id, why) in &damaged {
+            s += &format!("#{id}: DAMAGED: {why}\n");
+        }
+        s += &format!(
+            "{count} records checked, {} damaged\n",
+            damaged.len()
+        );
+        write_output(None, s.as_bytes())?;
+    }
+    if !damaged.is_empty() {
+        let ids: Vec<String> = damaged.iter().map(|(id, _)| format!("#{id}")).collect();
+        bail!(
+            "{}: {} damaged record(s): {}; restore them from a backup or the certificates",
+            db.display(),
+            damaged.len(),
+            ids.join(", ")
+        );
+    }
+    Ok(())
 }
 
 fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Result<()> {
@@ -308,6 +366,9 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
             when(j.to)
         );
     }
+    if let Some(note) = &t.note {
+        eprintln!("note: {note}");
+    }
     eprintln!(
         "wrote trend {} ({} calibrations, {} parameters, {} jumps beyond {k}σ)",
         output.display(),
@@ -332,6 +393,9 @@ pub fn run(a: &RecordsArgs) -> Result<()> {
         RecordsCommand::List { probe, json } => list(&db, probe.as_deref(), *json),
         RecordsCommand::Show { id, output } => {
             let r = Records::open_read_only(&db)?;
+            if let Some(why) = r.damage(*id)?.filter(|_| r.exists(*id)) {
+                bail!("{}: record #{id} is DAMAGED: {why}", db.display());
+            }
             let text = r
                 .certificate_json(*id)?
                 .ok_or_else(|| anyhow!("{}: no record #{id}", db.display()))?;
@@ -342,6 +406,7 @@ pub fn run(a: &RecordsArgs) -> Result<()> {
                 write_output(None, text.as_bytes())
             }
         }
+        RecordsCommand::Verify { json } => verify(&db, *json),
         RecordsCommand::Trend {
             probe,
             output,

@@ -59,15 +59,16 @@ fn tick(v: f64, span: f64) -> String {
 pub fn svg(t: &Trend, k: f64) -> Result<String> {
     let n = t.series.len().max(1);
     let rows = n.div_ceil(COLUMNS);
+    let head = if t.note.is_some() { HEAD + 16 } else { HEAD };
     let (w, h) = (
         PANEL.0 * COLUMNS as u32,
-        HEAD + PANEL.1 * u32::try_from(rows).unwrap_or(u32::MAX / PANEL.1).min(200),
+        head + PANEL.1 * u32::try_from(rows).unwrap_or(u32::MAX / PANEL.1).min(200),
     );
     let mut out = String::new();
     {
         let root = SVGBackend::with_string(&mut out, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(plot_error)?;
-        let (head, body) = root.split_vertically(HEAD);
+        let (head, body) = root.split_vertically(head);
         let first = t.calibrations.first().map_or("", |c| c.fit_time.as_str());
         let last = t.calibrations.last().map_or("", |c| c.fit_time.as_str());
         head.draw(&Text::new(
@@ -89,6 +90,14 @@ pub fn svg(t: &Trend, k: f64) -> Result<String> {
             ("sans-serif", 13).into_font().color(&BLACK.mix(0.75)),
         ))
         .map_err(plot_error)?;
+        if let Some(note) = &t.note {
+            head.draw(&Text::new(
+                note.clone(),
+                (10, 50),
+                ("sans-serif", 12).into_font().color(&BLACK.mix(0.75)),
+            ))
+            .map_err(plot_error)?;
+        }
         let panels = body.split_evenly((rows, COLUMNS));
         let labels: Vec<String> = t
             .calibrations
@@ -242,6 +251,9 @@ pub fn html(t: &Trend, k: f64) -> Result<String> {
         h.push_str("</table>\n");
     }
     h.push_str("</section>\n<section id=\"trend\"><h2>Parameters over the calibrations</h2>\n");
+    if let Some(note) = &t.note {
+        let _ = writeln!(h, "<p class=\"note\">{}</p>", escape(note));
+    }
     h.push_str(&picture);
     h.push_str("\n</section>\n</body>\n</html>\n");
     Ok(h)
