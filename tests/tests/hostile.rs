@@ -1468,9 +1468,9 @@ fn certificates() {
             "certificate: a newer version",
             "certificate {d}/c.json -o {d}/out",
             1,
-            "certificate version 2",
+            "certificate version 3, this mwd-calib reads versions 1…2",
         )
-        .file("c.json", r#"{"version": 2}"#),
+        .file("c.json", r#"{"version": 3}"#),
         case(
             "certificate: not UTF-8",
             "certificate {d}/c.json -o {d}/out",
@@ -1499,10 +1499,10 @@ fn certificates() {
             "does not exist",
         ),
         case(
-            "fit over plateaus: no certificate yet",
-            "fit {f}/stand.csv {f}/stand.csv --certificate {d}/c.html",
+            "fit over plateaus: no error plot",
+            "fit {f}/stand.csv {f}/stand.csv -o {d}/new.cal --plot {d}/p.svg",
             1,
-            "--certificate",
+            "--plot: a fit over temperature plateaus draws no error plot",
         ),
     ];
     let n = cases.len();
@@ -2005,7 +2005,7 @@ fn records_and_pdf() {
             "records show: a stored certificate edited in the file",
             "records --db {d}/f.sqlite show 1",
             1,
-            "record #1: the stored certificate does not match its recorded SHA-256",
+            "record #1 is DAMAGED: the stored certificate does not match its recorded SHA-256",
         )
         .file(
             "f.sqlite",
@@ -2151,12 +2151,12 @@ fn records_and_pdf() {
             "records add: a newer certificate version",
             "records --db {d}/new.sqlite add {d}/c.json",
             1,
-            "certificate version 2",
+            "certificate version 3",
         )
         .file(
             "c.json",
             cert_with(&fx.cert, |c| {
-                c["version"] = 2.into();
+                c["version"] = 3.into();
             }),
         ),
         case(
@@ -2574,4 +2574,299 @@ fn signed_calibrations() {
     ];
     let n = cases.len();
     report("signed calibrations", n, run(cases));
+}
+
+// ---- Thermal certificates (issue 14: the certificate of a temperature model) ----
+
+/// The committed thermal certificate (fixtures/make_certificate_thermal.sh: three
+/// plateau files, 0, 75 and 150 °C, degree 2) as JSON.
+fn thermal_certificate() -> serde_json::Value {
+    serde_json::from_slice(&fs::read(fixtures().join("certificate-thermal.json")).unwrap()).unwrap()
+}
+
+/// A records file holding the thermal certificate with its blob.
+fn thermal_records() -> Vec<u8> {
+    let d = tempfile::tempdir().unwrap();
+    let db = d.path().join("t.sqlite");
+    let o = Command::new(binary("mwd-calib"))
+        .arg("records")
+        .arg("--db")
+        .arg(&db)
+        .arg("add")
+        .arg(fixtures().join("certificate-thermal.json"))
+        .arg("--blob")
+        .arg(fixtures().join("certificate-thermal.cal"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    fs::read(&db).unwrap()
+}
+
+#[test]
+fn thermal_certificates() {
+    let t = thermal_certificate();
+    assert!(t["thermal"].is_object(), "the fixture is a thermal certificate");
+    let edit = |f: &dyn Fn(&mut serde_json::Value)| cert_with(&t, f);
+    // Each drift of a group raised to degree 3 (a fourth term), as a hand edit would.
+    let degree3 = edit(&|c| {
+        c["thermal"]["degrees"]["scales"] = 3.into();
+        for triad in c["thermal"]["triads"].as_array_mut().unwrap() {
+            for k in triad["coefficients"].as_array_mut().unwrap() {
+                if k["name"].as_str().unwrap().ends_with(".c1") {
+                    k["degree"] = 3.into();
+                    k["terms"].as_array_mut().unwrap().push(0.0.into());
+                    k["sigmas"].as_array_mut().unwrap().push(0.0.into());
+                }
+            }
+        }
+    });
+    let db = thermal_records();
+    let cases = vec![
+        case(
+            "certificate: a drift degree beyond the plateaus",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "a degree-3 drift needs at least 4 temperature plateaus, the certificate has 3",
+        )
+        .file("c.json", degree3.clone()),
+        case(
+            "records add: a drift degree beyond the plateaus",
+            "records --db {d}/new.sqlite add {d}/c.json",
+            1,
+            "a degree-3 drift needs at least 4 temperature plateaus",
+        )
+        .file("c.json", degree3),
+        case(
+            "certificate: a degree beyond the largest",
+            "certificate {d}/c.json -o {d}/out.pdf",
+            1,
+            "thermal.degrees.offsets 4 is beyond the largest degree, 3",
+        )
+        .file("c.json", edit(&|c| c["thermal"]["degrees"]["offsets"] = 4.into())),
+        case(
+            "records add: a degree beyond the largest fails the schema",
+            "records --db {d}/new.sqlite add {d}/c.json",
+            1,
+            "does not match the certificate schema (docs/certificate.schema.json) at /thermal/degrees/offsets",
+        )
+        .file("c.json", edit(&|c| c["thermal"]["degrees"]["offsets"] = 4.into())),
+        case(
+            "certificate: a drift with a term missing",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "2 terms and 3 σ for degree 2",
+        )
+        .file(
+            "c.json",
+            edit(&|c| {
+                c["thermal"]["triads"][0]["coefficients"][0]["terms"]
+                    .as_array_mut()
+                    .unwrap()
+                    .pop();
+            }),
+        ),
+        case(
+            "certificate: a τ⁰ term that is not the coefficient",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "is not the triad's coefficient",
+        )
+        .file(
+            "c.json",
+            edit(&|c| c["thermal"]["triads"][1]["coefficients"][2]["terms"][0] = 1.5.into()),
+        ),
+        case(
+            "certificate: a non-finite drift σ",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "are not finite numbers",
+        )
+        .file(
+            "c.json",
+            edit(&|c| c["thermal"]["triads"][0]["coefficients"][3]["sigmas"][1] = (-1.0).into()),
+        ),
+        case(
+            "certificate: a reversed calibrated range",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "is not a temperature range",
+        )
+        .file(
+            "c.json",
+            edit(&|c| {
+                let r = c["thermal"]["range_c"].clone();
+                c["thermal"]["range_c"] = serde_json::json!([r[1], r[0]]);
+            }),
+        ),
+        case(
+            "certificate: a position naming a plateau that is not there",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "plateau 7, the certificate has 3",
+        )
+        .file("c.json", edit(&|c| c["positions"][5]["plateau"] = 7.into())),
+        case(
+            "certificate: a position outside its plateau's temperatures",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "is outside its plateau's",
+        )
+        .file("c.json", edit(&|c| c["positions"][0]["temp_c"] = 60.0.into())),
+        case(
+            "certificate: a thermal position without its temperature",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "a thermal certificate's position needs temp_c and plateau",
+        )
+        .file(
+            "c.json",
+            edit(&|c| {
+                c["positions"][0].as_object_mut().unwrap().remove("temp_c");
+            }),
+        ),
+        case(
+            "certificate: the verdict's plateau edited",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "are not the plateaus of the largest errors",
+        )
+        .file(
+            "c.json",
+            edit(&|c| {
+                let k = c["thermal"]["max_inc_plateau"].as_u64().unwrap();
+                c["thermal"]["max_inc_plateau"] = ((k + 1) % 3).into();
+            }),
+        ),
+        case(
+            "certificate: a plateau's maximum edited",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "thermal.plateaus[1].max_inc_deg is 0.001 but its positions give",
+        )
+        .file("c.json", edit(&|c| c["thermal"]["plateaus"][1]["max_inc_deg"] = 0.001.into())),
+        case(
+            "certificate: cross-validation of a degree three plateaus cannot test",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "degree 2 cannot be tested by 3 plateaus (it needs 4)",
+        )
+        .file(
+            "c.json",
+            edit(&|c| {
+                let mut cv = c["thermal"]["cross_validation"][0].clone();
+                cv["degree"] = 2.into();
+                c["thermal"]["cross_validation"].as_array_mut().unwrap().push(cv);
+            }),
+        ),
+        case(
+            "certificate: a thermal section in a version-1 certificate",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "version 1 has no thermal section",
+        )
+        .file("c.json", edit(&|c| c["version"] = 1.into())),
+        case(
+            "certificate: a thermal section missing its range",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "missing field `range_c`",
+        )
+        .file(
+            "c.json",
+            edit(&|c| {
+                c["thermal"].as_object_mut().unwrap().remove("range_c");
+            }),
+        ),
+        case(
+            "certificate: a thermal section that is a string",
+            "certificate {d}/c.json -o {d}/out.html",
+            1,
+            "not a certificate: invalid type: string",
+        )
+        .file("c.json", edit(&|c| c["thermal"] = "hot".into())),
+        case(
+            "records add: a drift term that is not the blob's",
+            "records --db {d}/new.sqlite add {d}/c.json --blob {f}/certificate-thermal.cal",
+            1,
+            "τ^1 is 0.5 in the certificate",
+        )
+        .file(
+            "c.json",
+            edit(&|c| c["thermal"]["triads"][0]["coefficients"][0]["terms"][1] = 0.5.into()),
+        ),
+        case(
+            "records add: a thermal certificate for a single-temperature blob",
+            "records --db {d}/new.sqlite add {f}/certificate-thermal.json --blob {f}/probe.cal",
+            1,
+            "not the blob this certificate was made with",
+        ),
+        case(
+            "records verify: a stored thermal certificate edited in the file",
+            "records --db {d}/t.sqlite verify",
+            1,
+            "1 damaged record(s): #1",
+        )
+        .file(
+            "t.sqlite",
+            db_with(
+                &db,
+                "UPDATE calibration SET certificate = replace(certificate, 'OVEN-1', 'OVEN-9')",
+            ),
+        ),
+        case(
+            "records verify: a kept blob with a flipped byte",
+            "records --db {d}/t.sqlite verify",
+            1,
+            "#1 (the kept blob does not match its recorded SHA-256",
+        )
+        .file(
+            "t.sqlite",
+            db_with(
+                &db,
+                "UPDATE calibration SET blob = CAST(substr(blob, 1, 40) || 'X' || substr(blob, 42) AS BLOB)",
+            ),
+        ),
+        case(
+            "records verify: a parameter row edited",
+            "records --db {d}/t.sqlite verify",
+            1,
+            "#1 (parameter row accelerometer x.c0 differs from the certificate)",
+        )
+        .file(
+            "t.sqlite",
+            db_with(
+                &db,
+                "UPDATE parameter SET value = value + 1e-9 WHERE triad = 'accelerometer' AND name = 'x.c0'",
+            ),
+        ),
+        case(
+            "records verify: a verdict column edited",
+            "records --db {d}/t.sqlite verify",
+            1,
+            "#1 (column pass does not match the stored certificate)",
+        )
+        .file("t.sqlite", db_with(&db, "UPDATE calibration SET pass = 1 - pass")),
+        case(
+            "records show: a damaged thermal record",
+            "records --db {d}/t.sqlite show 1 -o {d}/out",
+            1,
+            "record #1 is DAMAGED",
+        )
+        .file("t.sqlite", db_with(&db, "UPDATE calibration SET pass = 1 - pass")),
+        case(
+            "fit over plateaus: a certificate into a missing folder",
+            "fit {f}/stand.csv {f}/stand.csv -o {d}/new.cal --certificate {d}/no/c.html",
+            1,
+            "does not exist",
+        ),
+        case(
+            "fit over plateaus: a second stand file that is not there",
+            "fit {d}/a.csv {d}/none.csv -o {d}/new.cal --certificate-json {d}/c.json",
+            1,
+            "none.csv",
+        )
+        .file("a.csv", fs::read(fixtures().join("stand.csv")).unwrap()),
+    ];
+    let n = cases.len();
+    report("thermal certificates", n, run(cases));
 }

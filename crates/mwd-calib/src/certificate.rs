@@ -1085,6 +1085,26 @@ fn check_thermal(c: &Certificate, t: &Thermal) -> Result<(), String> {
             }
         }
     }
+    for p in &c.positions {
+        let Some((temp, k)) = p.temp_c.zip(p.plateau) else {
+            return Err(format!(
+                "position {}: a thermal certificate's position needs temp_c and plateau",
+                p.pos
+            ));
+        };
+        let Some(pl) = t.plateaus.get(k) else {
+            return Err(format!(
+                "position {}: plateau {k}, the certificate has {n}",
+                p.pos
+            ));
+        };
+        if !(temp.is_finite() && pl.min_c <= temp && temp <= pl.max_c) {
+            return Err(format!(
+                "position {}: {temp} °C is outside its plateau's {}…{} °C",
+                p.pos, pl.min_c, pl.max_c
+            ));
+        }
+    }
     // Plateaus: coldest first, inside the range, holding the positions.
     let mut last = f64::NEG_INFINITY;
     for (i, p) in t.plateaus.iter().enumerate() {
@@ -1141,26 +1161,6 @@ fn check_thermal(c: &Certificate, t: &Thermal) -> Result<(), String> {
                     k.sensor, k.name, k.value, k.sigma
                 ));
             }
-        }
-    }
-    for p in &c.positions {
-        let Some((temp, k)) = p.temp_c.zip(p.plateau) else {
-            return Err(format!(
-                "position {}: a thermal certificate's position needs temp_c and plateau",
-                p.pos
-            ));
-        };
-        let Some(pl) = t.plateaus.get(k) else {
-            return Err(format!(
-                "position {}: plateau {k}, the certificate has {n}",
-                p.pos
-            ));
-        };
-        if !(temp.is_finite() && pl.min_c <= temp && temp <= pl.max_c) {
-            return Err(format!(
-                "position {}: {temp} °C is outside its plateau's {}…{} °C",
-                p.pos, pl.min_c, pl.max_c
-            ));
         }
     }
     let plateau_at =

@@ -151,6 +151,14 @@ pub fn read_text(path: &Path) -> Result<(Certificate, String)> {
 pub fn run(a: &CertificateArgs) -> Result<()> {
     check_output(&a.output)?;
     let c = read(&a.json)?;
+    // What is rendered must be a certificate as `fit` wrote it: a hand-edited
+    // number (a drift term's degree beyond the plateaus, a verdict) is refused.
+    mwd_calib::certificate::check(&c).map_err(|why| {
+        anyhow::anyhow!(
+            "{}: not a certificate as mwd-calib wrote it (edited or damaged?): {why}",
+            a.json.display()
+        )
+    })?;
     let bytes = render(&c, Format::of(a.format, &a.output)?)?;
     write_atomic(&a.output, &bytes)?;
     eprintln!("wrote certificate {}", a.output.display());

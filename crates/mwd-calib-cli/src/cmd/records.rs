@@ -312,7 +312,10 @@ fn verify(db: &Path, json: bool) -> Result<()> {
         write_output(None, s.as_bytes())?;
     }
     if !damaged.is_empty() {
-        let ids: Vec<String> = damaged.iter().map(|(id, _)| format!("#{id}")).collect();
+        let ids: Vec<String> = damaged
+            .iter()
+            .map(|(id, why)| format!("#{id} ({why})"))
+            .collect();
         bail!(
             "{}: {} damaged record(s): {}; restore them from a backup or the certificates",
             db.display(),
