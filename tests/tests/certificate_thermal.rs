@@ -36,7 +36,10 @@ struct Fixture {
 }
 
 fn mwd_calib(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(binary("mwd-calib")).args(args).output().unwrap()
+    Command::new(binary("mwd-calib"))
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn ok(o: Output) -> Output {
@@ -194,8 +197,14 @@ fn the_thermal_certificate_validates_and_is_the_blob_and_the_fit() {
     let lo = all.iter().map(|p| p.5).fold(f64::INFINITY, f64::min) - 1.0;
     let hi = all.iter().map(|p| p.5).fold(f64::NEG_INFINITY, f64::max) + 1.0;
     let range = t["range_c"].as_array().unwrap();
-    assert!((range[0].as_f64().unwrap() - lo).abs() < 1e-9, "{range:?} vs {lo}");
-    assert!((range[1].as_f64().unwrap() - hi).abs() < 1e-9, "{range:?} vs {hi}");
+    assert!(
+        (range[0].as_f64().unwrap() - lo).abs() < 1e-9,
+        "{range:?} vs {lo}"
+    );
+    assert!(
+        (range[1].as_f64().unwrap() - hi).abs() < 1e-9,
+        "{range:?} vs {hi}"
+    );
     assert!((t["reference_temp_c"].as_f64().unwrap() - (lo + hi) / 2.0).abs() < 1e-9);
     assert_eq!(t["plateaus"].as_array().unwrap().len(), 4);
 
@@ -240,10 +249,14 @@ fn the_thermal_certificate_validates_and_is_the_blob_and_the_fit() {
             assert_eq!(plain["sigma"], k["sigmas"][0]);
         }
     }
-    assert_eq!(checked, fitted.len() - 1, "every coefficient but the local dip");
+    assert_eq!(
+        checked,
+        fitted.len() - 1,
+        "every coefficient but the local dip"
+    );
     // ISCWSA terms from the τ⁰ σ: ABXY = mean σ(x.c0, y.c0)·g0.
-    let abxy = (fitted["accelerometer x.c0·τ^0"].1 + fitted["accelerometer y.c0·τ^0"].1) / 2.0
-        * 9.80665;
+    let abxy =
+        (fitted["accelerometer x.c0·τ^0"].1 + fitted["accelerometer y.c0·τ^0"].1) / 2.0 * 9.80665;
     let term = c["error_terms"]
         .as_array()
         .unwrap()
@@ -255,7 +268,10 @@ fn the_thermal_certificate_validates_and_is_the_blob_and_the_fit() {
     let checks = f.report["degree_choice"]["checks"].as_array().unwrap();
     let cv = t["cross_validation"].as_array().unwrap();
     assert_eq!(cv.len(), checks.len());
-    assert!(cv.iter().any(|x| x["degree"] == 2), "degree 2 is tested by 4 plateaus");
+    assert!(
+        cv.iter().any(|x| x["degree"] == 2),
+        "degree 2 is tested by 4 plateaus"
+    );
     for (a, b) in cv.iter().zip(checks) {
         assert_eq!(a["degree"], b["degree"]);
         assert_eq!(a["held_out"], b["held_out"]);
@@ -269,7 +285,10 @@ fn the_thermal_certificate_validates_and_is_the_blob_and_the_fit() {
     assert_eq!(cp.len(), all.len());
     let mut worst = (0.0_f64, 0usize);
     for (p, (id, inc, azi, g, b, temp)) in cp.iter().zip(&all) {
-        assert!(p["pos"].as_str().unwrap().ends_with(id.as_str()), "{p} vs {id}");
+        assert!(
+            p["pos"].as_str().unwrap().ends_with(id.as_str()),
+            "{p} vs {id}"
+        );
         assert!((p["temp_c"].as_f64().unwrap() - temp).abs() < 1e-9);
         let (m, _) = cal.model.at(Some(*temp)).unwrap();
         let (gc, bc) = ProbeCorrection::new(&m).correct(*g, *b);
@@ -336,7 +355,12 @@ fn the_html_shows_the_json_s_model_plateaus_and_drift() {
     // The plateau table is the JSON's plateaus, as printed.
     let cells = html_cells(section(&html, "plateaus"));
     for p in t["plateaus"].as_array().unwrap() {
-        for key in ["before_max_inc_deg", "own_max_azi_deg", "max_inc_deg", "max_azi_deg"] {
+        for key in [
+            "before_max_inc_deg",
+            "own_max_azi_deg",
+            "max_inc_deg",
+            "max_azi_deg",
+        ] {
             let s = format!("{:.4}", p[key].as_f64().unwrap());
             assert!(cells.contains(&s), "plateau {key} {s} not in the table");
         }
@@ -353,7 +377,10 @@ fn the_html_shows_the_json_s_model_plateaus_and_drift() {
     let model = section(&html, "temperature-model");
     let k = &t["triads"][0]["coefficients"][0];
     let sigma = k["sigmas"][0].as_f64().unwrap();
-    assert!(model.contains(&format!("{:.4e}", sigma)), "σ {sigma:.4e} not shown");
+    assert!(
+        model.contains(&format!("{:.4e}", sigma)),
+        "σ {sigma:.4e} not shown"
+    );
     // One drift picture per triad and group (order 1: offsets, scales,
     // non-orthogonality, misalignment), three panels each, one point per plateau.
     let drift = section(&html, "drift");
@@ -417,10 +444,18 @@ fn chromium_renders_the_thermal_certificate() {
         .arg(&url)
         .output()
         .unwrap();
-    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
     let png = std::fs::read(&shot).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
-    assert!(png.len() > 100_000, "screenshot is {} bytes: blank?", png.len());
+    assert!(
+        png.len() > 100_000,
+        "screenshot is {} bytes: blank?",
+        png.len()
+    );
     keep(&shot, "thermal-certificate.png");
     let dom = Command::new(browser)
         .args(common)
@@ -442,9 +477,16 @@ fn chromium_renders_the_thermal_certificate() {
         "coefficients",
         "error-terms",
     ] {
-        assert!(dom.contains(&format!("<section id=\"{id}\">")), "section {id} missing");
+        assert!(
+            dom.contains(&format!("<section id=\"{id}\">")),
+            "section {id} missing"
+        );
     }
-    assert_eq!(dom.matches("<svg").count(), 4 + 8, "four error plots, eight drift pictures");
+    assert_eq!(
+        dom.matches("<svg").count(),
+        4 + 8,
+        "four error plots, eight drift pictures"
+    );
 }
 
 #[test]
@@ -485,8 +527,14 @@ fn the_thermal_pdf_has_the_html_s_numbers_and_drift_pictures() {
         .collect();
     assert!(numbers.len() > 96 * 12, "{} numeric cells", numbers.len());
     let tokens: std::collections::HashSet<&str> = text.split_whitespace().collect();
-    let missing: Vec<&String> = numbers.iter().filter(|n| !tokens.contains(n.as_str())).collect();
-    assert!(missing.is_empty(), "numbers of the HTML not in the PDF: {missing:?}");
+    let missing: Vec<&String> = numbers
+        .iter()
+        .filter(|n| !tokens.contains(n.as_str()))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "numbers of the HTML not in the PDF: {missing:?}"
+    );
     // The pages as pictures: none blank.
     let prefix = f.dir.join("page");
     let st = Command::new("pdftoppm")
@@ -499,14 +547,27 @@ fn the_thermal_pdf_has_the_html_s_numbers_and_drift_pictures() {
     let mut pages: Vec<PathBuf> = std::fs::read_dir(&f.dir)
         .unwrap()
         .map(|e| e.unwrap().path())
-        .filter(|p| p.file_name().unwrap().to_string_lossy().starts_with("page-"))
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("page-")
+        })
         .collect();
     pages.sort();
     assert!(pages.len() >= 5, "{} pages", pages.len());
     for p in &pages {
         let png = std::fs::read(p).unwrap();
-        assert!(png.len() > 15_000, "{} is {} bytes: blank?", p.display(), png.len());
-        keep(p, &format!("thermal-{}", p.file_name().unwrap().to_string_lossy()));
+        assert!(
+            png.len() > 15_000,
+            "{} is {} bytes: blank?",
+            p.display(),
+            png.len()
+        );
+        keep(
+            p,
+            &format!("thermal-{}", p.file_name().unwrap().to_string_lossy()),
+        );
     }
 }
 
@@ -552,7 +613,10 @@ fn records_trend_a_thermal_calibration_by_its_reference_coefficients_and_find_da
         "--json".as_ref(),
     ]));
     let said = String::from_utf8_lossy(&o.stderr);
-    assert!(said.contains("their τ⁰ coefficients are compared"), "{said}");
+    assert!(
+        said.contains("their τ⁰ coefficients are compared"),
+        "{said}"
+    );
     let trend: Value = serde_json::from_slice(&o.stdout).unwrap();
     let t = &f.cert["thermal"];
     assert_eq!(trend["reference_temps_c"][0], t["reference_temp_c"]);
@@ -573,14 +637,7 @@ fn records_trend_a_thermal_calibration_by_its_reference_coefficients_and_find_da
     let want = k["terms"][0].as_f64().unwrap() / fs;
     assert!((s["points"][0]["value"].as_f64().unwrap() - want).abs() < 1e-15 * want.abs());
 
-    let verify = || {
-        mwd_calib(&[
-            "records".as_ref(),
-            "--db".as_ref(),
-            dbs,
-            "verify".as_ref(),
-        ])
-    };
+    let verify = || mwd_calib(&["records".as_ref(), "--db".as_ref(), dbs, "verify".as_ref()]);
     let o = verify();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("2 records checked, 0 damaged"));
@@ -589,7 +646,9 @@ fn records_trend_a_thermal_calibration_by_its_reference_coefficients_and_find_da
     {
         let conn = rusqlite::Connection::open(&db).unwrap();
         let mut blob: Vec<u8> = conn
-            .query_row("SELECT blob FROM calibration WHERE id = 1", [], |r| r.get(0))
+            .query_row("SELECT blob FROM calibration WHERE id = 1", [], |r| {
+                r.get(0)
+            })
             .unwrap();
         blob[100] ^= 0x04;
         conn.execute("UPDATE calibration SET blob = ?1 WHERE id = 1", [&blob])
@@ -603,7 +662,10 @@ fn records_trend_a_thermal_calibration_by_its_reference_coefficients_and_find_da
     let o = verify();
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("2 damaged record(s): #1 (the kept blob"), "{err}");
+    assert!(
+        err.contains("2 damaged record(s): #1 (the kept blob"),
+        "{err}"
+    );
     assert!(err.contains("#2 (the stored certificate"), "{err}");
     let list = ok(mwd_calib(&[
         "records".as_ref(),

@@ -2605,7 +2605,10 @@ fn thermal_records() -> Vec<u8> {
 #[test]
 fn thermal_certificates() {
     let t = thermal_certificate();
-    assert!(t["thermal"].is_object(), "the fixture is a thermal certificate");
+    assert!(
+        t["thermal"].is_object(),
+        "the fixture is a thermal certificate"
+    );
     let edit = |f: &dyn Fn(&mut serde_json::Value)| cert_with(&t, f);
     // Each drift of a group raised to degree 3 (a fourth term), as a hand edit would.
     let degree3 = edit(&|c| {

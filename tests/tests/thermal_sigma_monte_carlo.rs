@@ -59,9 +59,7 @@ fn physical(t: &ThermalFit, k: usize) -> (f64, f64) {
                 Sensor::Accelerometer => &t.model.accelerometer,
                 Sensor::Magnetometer => &t.model.magnetometer,
             };
-            triad.axes[axis as usize]
-                .full_scale
-                .powi(i32::from(power))
+            triad.axes[axis as usize].full_scale.powi(i32::from(power))
         }
         _ => 1.0,
     };
@@ -111,7 +109,9 @@ fn the_thermal_sigma_of_every_coefficient_matches_the_monte_carlo_spread() {
     assert!(fits.iter().all(|f| f.parameters.len() == count));
     let mut failures = Vec::new();
     let mut ratios = Vec::new();
-    let mut table = String::from("\n  coefficient                              empirical sd   predicted σ   sd/σ\n");
+    let mut table = String::from(
+        "\n  coefficient                              empirical sd   predicted σ   sd/σ\n",
+    );
     for k in 0..count {
         let name = fits[0].parameters[k].parameter.to_string();
         let (v, s): (Vec<f64>, Vec<f64>) = fits.iter().map(|f| physical(f, k)).unzip();

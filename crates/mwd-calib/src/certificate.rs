@@ -990,7 +990,10 @@ pub fn check(c: &Certificate) -> Result<(), String> {
 fn check_thermal(c: &Certificate, t: &Thermal) -> Result<(), String> {
     let [lo, hi] = t.range_c;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        return Err(format!("thermal.range_c {:?} is not a temperature range", t.range_c));
+        return Err(format!(
+            "thermal.range_c {:?} is not a temperature range",
+            t.range_c
+        ));
     }
     if !same(t.reference_temp_c, 0.5 * (lo + hi)) || !same(t.half_range_c, 0.5 * (hi - lo)) {
         return Err(format!(
@@ -1021,7 +1024,10 @@ fn check_thermal(c: &Certificate, t: &Thermal) -> Result<(), String> {
     }
     // The triads: the same parameters as `triads`, τ⁰ their value and σ.
     if t.triads.len() != c.triads.len()
-        || t.triads.iter().zip(&c.triads).any(|(a, b)| a.sensor != b.sensor)
+        || t.triads
+            .iter()
+            .zip(&c.triads)
+            .any(|(a, b)| a.sensor != b.sensor)
     {
         return Err("thermal.triads must be the accelerometer, then the magnetometer".into());
     }
@@ -1045,7 +1051,9 @@ fn check_thermal(c: &Certificate, t: &Thermal) -> Result<(), String> {
             if k.name != p.name {
                 return Err(format!("{at}: the triad's coefficient here is {}", p.name));
             }
-            let degree = d.of(&k.name).ok_or_else(|| format!("{at}: no drift group"))?;
+            let degree = d
+                .of(&k.name)
+                .ok_or_else(|| format!("{at}: no drift group"))?;
             if k.degree != degree {
                 return Err(format!(
                     "{at}: degree {} but its group's is {degree}",
@@ -1148,7 +1156,9 @@ fn check_thermal(c: &Certificate, t: &Thermal) -> Result<(), String> {
             ("own_max_azi_deg", p.own_max_azi_deg),
         ] {
             if !(v.is_finite() && (0.0..=180.0).contains(&v)) {
-                return Err(format!("thermal.plateaus[{i}].{field} {v} is not an angle error"));
+                return Err(format!(
+                    "thermal.plateaus[{i}].{field} {v} is not an angle error"
+                ));
             }
         }
         for k in &p.coefficients {
@@ -1163,8 +1173,7 @@ fn check_thermal(c: &Certificate, t: &Thermal) -> Result<(), String> {
             }
         }
     }
-    let plateau_at =
-        |i: Option<usize>| i.and_then(|i| c.positions.get(i)).and_then(|p| p.plateau);
+    let plateau_at = |i: Option<usize>| i.and_then(|i| c.positions.get(i)).and_then(|p| p.plateau);
     let inc_at = plateau_at(thermal::argmax_index(&c.positions, |p| {
         p.after.map(|d| d.inc_deg)
     }));

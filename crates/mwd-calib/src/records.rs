@@ -490,7 +490,17 @@ impl Records {
     /// flipped bit or a hand edit in any of them. `Err` only when the file cannot
     /// be read.
     pub fn damage(&self, id: i64) -> Result<Option<String>, RecordsError> {
-        type Row = (String, String, String, i64, bool, String, String, i64, Option<Vec<u8>>);
+        type Row = (
+            String,
+            String,
+            String,
+            i64,
+            bool,
+            String,
+            String,
+            i64,
+            Option<Vec<u8>>,
+        );
         let row: Option<Row> = self
             .conn
             .query_row(
@@ -522,7 +532,9 @@ impl Records {
             Err(e) => return Err(e),
         };
         if let Err(why) = crate::certificate::check(&c) {
-            return Ok(Some(format!("the stored certificate is inconsistent: {why}")));
+            return Ok(Some(format!(
+                "the stored certificate is inconsistent: {why}"
+            )));
         }
         let ident = &c.identity;
         let columns = [
@@ -558,7 +570,14 @@ impl Records {
         type Param = (String, String, String, f64, Option<f64>, String);
         let stored: Vec<Param> = st
             .query_map([id], |r| {
-                Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?, r.get(5)?))
+                Ok((
+                    r.get(0)?,
+                    r.get(1)?,
+                    r.get(2)?,
+                    r.get(3)?,
+                    r.get(4)?,
+                    r.get(5)?,
+                ))
             })
             .map_err(self.err("cannot read"))?
             .collect::<Result<_, _>>()
@@ -598,7 +617,13 @@ impl Records {
                 .zip(&expected)
                 .find(|(a, b)| a != b)
                 .map_or_else(
-                    || format!("{} parameter rows, the certificate has {}", stored.len(), expected.len()),
+                    || {
+                        format!(
+                            "{} parameter rows, the certificate has {}",
+                            stored.len(),
+                            expected.len()
+                        )
+                    },
                     |(a, _)| format!("parameter row {} {} differs from the certificate", a.1, a.2),
                 );
             return Ok(Some(first));

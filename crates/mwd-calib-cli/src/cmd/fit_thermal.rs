@@ -8,11 +8,11 @@
 
 use super::json_text;
 use crate::atomic::{write_atomic, write_output};
-use mwd_calib::certificate::{self, sha256_hex, FileDigest, Source};
-use mwd_calib::report::Spec;
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
+use mwd_calib::certificate::{self, sha256_hex, FileDigest, Source};
 use mwd_calib::fit::{self, Degrees, FitOptions, ThermalFit, ThermalOptions};
+use mwd_calib::report::Spec;
 use mwd_calib::stand::{self, FieldOverrides, StandData, StandPosition};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -305,10 +305,7 @@ fn verify(db: &Path, json: bool) -> Result<()> {
         for (id, why) in &damaged {
             s += &format!("#{id}: DAMAGED: {why}\n");
         }
-        s += &format!(
-            "{count} records checked, {} damaged\n",
-            damaged.len()
-        );
+        s += &format!("{count} records checked, {} damaged\n", damaged.len());
         write_output(None, s.as_bytes())?;
     }
     if !damaged.is_empty() {

@@ -346,7 +346,11 @@ fn deltas(d: Option<Deltas>) -> [String; 3] {
 /// A position's id, with its temperature in a thermal certificate.
 pub(crate) fn position_label_text(p: &Position) -> String {
     match p.temp_c {
-        Some(t) => format!("{} ({} °C)", p.pos, num(Some(t), 1)),
+        Some(t) => format!(
+            "{} ({} °C)",
+            p.pos,
+            super::certificate_thermal::temp_text(t)
+        ),
         None => p.pos.clone(),
     }
 }

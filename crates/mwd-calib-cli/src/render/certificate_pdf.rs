@@ -10,6 +10,7 @@
 //! that does not fit starts a new page and a table repeats its header there.
 
 use crate::render::certificate_html::{num, plot_svgs, sci, source, SECTIONS};
+use crate::render::certificate_thermal::{self as ct, THERMAL_SECTIONS};
 use anyhow::{anyhow, Result};
 use krilla::color::rgb;
 use krilla::geom::{PathBuilder, Point, Size};
@@ -20,7 +21,6 @@ use krilla::paint::{Fill, Stroke};
 use krilla::text::{Font, TextDirection};
 use krilla::Document;
 use krilla_svg::{SurfaceExt, SvgSettings};
-use crate::render::certificate_thermal::{self as ct, THERMAL_SECTIONS};
 use mwd_calib::certificate::{Certificate, Deltas, Thermal};
 
 /// A4 in PostScript points, and the margin (12.7 mm).
@@ -672,7 +672,6 @@ fn layout<'f>(c: &Certificate, fonts: &'f Fonts) -> (Flow<'f>, Vec<String>) {
         .collect();
     f.table(&cols, &rows, 6.5);
 
-
     // The plots, two a row, from the HTML's own SVG.
     let plots = plot_svgs(c);
     f.heading(title(5), 140.0);
@@ -795,12 +794,10 @@ fn thermal(f: &mut Flow<'_>, c: &Certificate, t: &Thermal, sources: &mut Vec<Str
     let fonts = f.fonts;
     let title = |i: usize| THERMAL_SECTIONS.get(i).map_or("", |s| s.1);
     f.heading(title(0), 80.0);
-    f.kv(
-        ct::summary_rows(c, t)
-            .into_iter()
-            .map(|(k, v)| (k, cell(v)))
-            .collect(),
-    );
+    f.kv(ct::summary_rows(c, t)
+        .into_iter()
+        .map(|(k, v)| (k, cell(v)))
+        .collect());
     let r = Align::Right;
     for tt in &t.triads {
         f.ensure(60.0);

@@ -28,10 +28,20 @@ const GROUPS: [(&str, &[&str]); 5] = [
     ("misalignment", &["alpha_deg", "beta_deg", "gamma_deg"]),
 ];
 
+/// A temperature to 0.1 °C, without the "-0.0" of a plateau just below zero.
+pub(crate) fn temp_text(v: f64) -> String {
+    let s = num(Some(v), 1);
+    if s == "-0.0" {
+        "0.0".into()
+    } else {
+        s
+    }
+}
+
 /// A plateau's label: its mean temperature.
 pub(crate) fn plateau_label(t: &Thermal, k: Option<usize>) -> String {
     k.and_then(|k| t.plateaus.get(k))
-        .map_or("—".into(), |p| format!("{} °C", num(Some(p.temp_c), 1)))
+        .map_or("—".into(), |p| format!("{} °C", temp_text(p.temp_c)))
 }
 
 /// The degrees, in words.
@@ -85,7 +95,7 @@ pub(crate) fn summary_rows(c: &Certificate, t: &Thermal) -> Vec<(String, String)
             "Plateaus".into(),
             t.plateaus
                 .iter()
-                .map(|p| format!("{} °C ({} positions)", num(Some(p.temp_c), 1), p.positions))
+                .map(|p| format!("{} °C ({} positions)", temp_text(p.temp_c), p.positions))
                 .collect::<Vec<_>>()
                 .join(", "),
         ),
@@ -133,7 +143,7 @@ pub(crate) fn cross_validation_rows(t: &Thermal) -> Vec<Vec<String>> {
         for h in &cv.held_out {
             rows.push(vec![
                 cv.degree.to_string(),
-                format!("{} °C", num(Some(h.temp_c), 1)),
+                format!("{} °C", temp_text(h.temp_c)),
                 num(Some(h.max_inc_deg), 4),
                 num(Some(h.max_azi_deg), 4),
                 num(Some(h.rms_pointing_deg), 4),
@@ -337,7 +347,9 @@ fn drift_svg(t: &Thermal, tt: &ThermalTriad, members: &[&DriftCoefficient]) -> S
             .map(|c| c.1)
             .chain(points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]))
             .filter(|v| v.is_finite())
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
         if !(ymin.is_finite() && ymax.is_finite()) {
             (ymin, ymax) = (-1.0, 1.0);
         }

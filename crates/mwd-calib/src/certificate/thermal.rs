@@ -111,7 +111,10 @@ pub(crate) fn maxima<'a>(
 
 /// The index of the position with the largest |error| `f` picks after correction
 /// (the last of equal ones, as the verdict's `max_by`).
-pub(crate) fn argmax_index(positions: &[Position], f: impl Fn(&Position) -> Option<f64>) -> Option<usize> {
+pub(crate) fn argmax_index(
+    positions: &[Position],
+    f: impl Fn(&Position) -> Option<f64>,
+) -> Option<usize> {
     positions
         .iter()
         .enumerate()
@@ -148,7 +151,12 @@ pub fn build_thermal(
             }
         }
     }
-    for ((p, s), k) in c.positions.iter_mut().zip(&stand.positions).zip(&plateau_of) {
+    for ((p, s), k) in c
+        .positions
+        .iter_mut()
+        .zip(&stand.positions)
+        .zip(&plateau_of)
+    {
         p.temp_c = s.temp;
         p.plateau = *k;
     }
@@ -224,8 +232,16 @@ pub fn build_thermal(
                     .filter_map(|(_, e)| e.and_then(|e| e.azi)),
             );
             let coefficients = [
-                (Sensor::Accelerometer, &p.fit.accelerometer, &stored.accelerometer),
-                (Sensor::Magnetometer, &p.fit.magnetometer, &stored.magnetometer),
+                (
+                    Sensor::Accelerometer,
+                    &p.fit.accelerometer,
+                    &stored.accelerometer,
+                ),
+                (
+                    Sensor::Magnetometer,
+                    &p.fit.magnetometer,
+                    &stored.magnetometer,
+                ),
             ]
             .into_iter()
             .flat_map(|(sensor, tf, m)| {
@@ -236,7 +252,10 @@ pub fn build_thermal(
                         Parameter::Coefficient { axis, power } => {
                             let (fs, fp) = (
                                 m.axes.get(axis as usize).map_or(1.0, |a| a.full_scale),
-                                tf.model.axes.get(axis as usize).map_or(1.0, |a| a.full_scale),
+                                tf.model
+                                    .axes
+                                    .get(axis as usize)
+                                    .map_or(1.0, |a| a.full_scale),
                             );
                             (fs / fp).powi(i32::from(power))
                         }
