@@ -112,9 +112,12 @@ fn sha256sum(p: &Path) -> String {
     String::from_utf8(out.stdout).unwrap()[..64].to_string()
 }
 
-/// Per position of a stand CSV (in file order): id, reference INC and AZ, the mean
-/// raw G and B and the mean temperature, averaged here from the samples.
-fn positions(path: &Path) -> Vec<(String, f64, f64, Vec3<f64>, Vec3<f64>, f64)> {
+/// One position of a stand CSV: id, reference INC and AZ, the mean raw G and B and
+/// the mean temperature.
+type CsvPosition = (String, f64, f64, Vec3<f64>, Vec3<f64>, f64);
+
+/// Per position of a stand CSV (in file order), averaged here from the samples.
+fn positions(path: &Path) -> Vec<CsvPosition> {
     let text = std::fs::read_to_string(path).unwrap();
     let body: String = text
         .lines()
