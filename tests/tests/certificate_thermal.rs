@@ -691,3 +691,39 @@ fn records_trend_a_thermal_calibration_by_its_reference_coefficients_and_find_da
         assert!(String::from_utf8_lossy(&o.stderr).contains(&format!("record #{id} is DAMAGED")));
     }
 }
+
+#[test]
+fn a_thermal_fit_that_misses_the_spec_writes_a_fail_certificate_and_no_blob() {
+    let f = fixture();
+    let d = tempfile::tempdir().unwrap();
+    let (cal, json, pdf) = (
+        d.path().join("x.cal"),
+        d.path().join("x.json"),
+        d.path().join("x.pdf"),
+    );
+    let mut args: Vec<&std::ffi::OsStr> = vec!["fit".as_ref()];
+    let files: Vec<PathBuf> = PLATEAUS
+        .iter()
+        .map(|(n, _, _)| f.dir.join(format!("{n}.csv")))
+        .collect();
+    args.extend(files.iter().map(|p| p.as_os_str()));
+    args.extend::<[&std::ffi::OsStr; 8]>([
+        "--spec-azi".as_ref(),
+        "0.01".as_ref(),
+        "-o".as_ref(),
+        cal.as_os_str(),
+        "--certificate-json".as_ref(),
+        json.as_os_str(),
+        "--certificate".as_ref(),
+        pdf.as_os_str(),
+    ]);
+    let o = mwd_calib(&args);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("misses the spec"));
+    assert!(!cal.exists(), "no blob for a failed fit");
+    let c: Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    assert_eq!(c["verdict"]["pass"], false);
+    assert_eq!(c["identity"]["blob_written"], false);
+    assert!(c["verdict"]["max_azi_deg"].as_f64().unwrap() > 0.01);
+    assert!(std::fs::read(&pdf).unwrap().starts_with(b"%PDF-"));
+}
