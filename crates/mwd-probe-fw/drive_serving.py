@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """Boots the serving image in QEMU with UART0 on a pseudo-terminal and drives its
 deepest paths over the link, as a host would: stream raw samples and surveys, upload
-a calibration blob, read it back. Prints the firmware's semihosting lines (among them
-its stack high-water mark after each calibration request) and exits non-zero when
-the firmware does not answer as it should.
+each calibration blob in chunks (committed with the commissioning flag: the
+fixtures are fitted for other probes than the image's serial), read it back. Prints
+the firmware's semihosting lines (among them its stack high-water mark after each
+calibration commit and read-back) and exits non-zero when the firmware does not
+answer as it should.
 
-    python3 drive_serving.py ELF BLOB
+    python3 drive_serving.py ELF BLOB [BLOB...]
 
 Standard library only. The frames are built here by hand from mwd_hal::link's
 wire format (version byte, postcard message, CRC-32 LE, COBS, 0x00) and its table
@@ -21,12 +23,14 @@ import time
 import tty
 import zlib
 
-PROTOCOL_VERSION = 2
+PROTOCOL_VERSION = 3
 # Request variants (mwd_hal::link module docs).
-GET_CALIBRATION, SET_CALIBRATION, START_STREAM, STOP_STREAM = 2, 3, 4, 5
+GET_CALIBRATION, BEGIN_CALIBRATION, START_STREAM, STOP_STREAM = 2, 3, 4, 5
+CALIBRATION_CHUNK, COMMIT_CALIBRATION = 8, 9
 RAW_AND_SURVEY = 2  # StreamKind
 # Response variants.
 ACK, NACK, RAW, SURVEY, CALIBRATION = 2, 3, 4, 5, 6
+LINK_CHUNK = 128
 
 
 def varint(n):
@@ -110,9 +114,49 @@ class Link:
                 return m
 
 
+def upload(link, blob):
+    """Begin, chunks, commit (commissioning); None when acknowledged, else why not."""
+    if link.request(bytes([BEGIN_CALIBRATION]) + varint(len(blob))) != bytes([ACK, BEGIN_CALIBRATION]):
+        return "BeginCalibration not acknowledged"
+    for offset in range(0, len(blob), LINK_CHUNK):
+        chunk = blob[offset : offset + LINK_CHUNK]
+        msg = bytes([CALIBRATION_CHUNK]) + varint(offset) + varint(len(chunk)) + chunk
+        if link.request(msg) != bytes([ACK, CALIBRATION_CHUNK]):
+            return f"the chunk at {offset} was not acknowledged"
+    if link.request(bytes([COMMIT_CALIBRATION, 1])) != bytes([ACK, COMMIT_CALIBRATION]):
+        return "the commit was not acknowledged"
+    return None
+
+
+def download(link):
+    """The loaded blob, read back a chunk at a time, or None."""
+    out = b""
+    while True:
+        m = link.request(bytes([GET_CALIBRATION]) + varint(len(out)))
+        if not m or m[0] != CALIBRATION:
+            return None
+        # total, offset (varints), then the byte string (varint length).
+        i, vals = 1, []
+        for _ in range(3):
+            n, shift = 0, 0
+            while True:
+                b = m[i]
+                i += 1
+                n |= (b & 0x7F) << shift
+                shift += 7
+                if b < 0x80:
+                    break
+            vals.append(n)
+        total, offset, length = vals
+        if offset != len(out):
+            return None
+        out += m[i : i + length]
+        if len(out) >= total or length == 0:
+            return out
+
+
 def main():
-    elf, blob_path = sys.argv[1], sys.argv[2]
-    blob = open(blob_path, "rb").read()
+    elf, blobs = sys.argv[1], [open(p, "rb").read() for p in sys.argv[2:]]
     qemu = subprocess.Popen(
         ["qemu-system-arm", "-machine", "mps2-an386", "-display", "none", "-monitor", "none",
          "-semihosting-config", "enable=on,target=native", "-serial", "pty", "-kernel", elf],
@@ -140,23 +184,24 @@ def main():
             streamed += 1
         if streamed < 4:
             fail.append(f"only {streamed} streamed frames in 0.5 s")
-        upload = bytes([SET_CALIBRATION]) + varint(len(blob)) + blob
-        if link.request(upload) != bytes([ACK, SET_CALIBRATION]):
-            fail.append("the blob upload was not acknowledged")
-        back = link.request(bytes([GET_CALIBRATION]))
-        if back != bytes([CALIBRATION]) + varint(len(blob)) + blob:
-            fail.append("the blob did not read back identically")
+        for blob in blobs:
+            why = upload(link, blob)
+            if why:
+                fail.append(f"the {len(blob)}-byte blob: {why}")
+            elif download(link) != blob:
+                fail.append(f"the {len(blob)}-byte blob did not read back identically")
         link.request(bytes([STOP_STREAM]))
-        # The firmware prints its high-water mark after each of the two requests.
+        # The firmware prints its high-water mark after each commit and read-back.
         until = time.monotonic() + 10
         while time.monotonic() < until:
             marks = [l for l in lines if l.startswith("serving stack_high_water_bytes=")]
-            if len(marks) >= 2:
+            if len(marks) >= 2 * len(blobs):
                 break
             time.sleep(0.05)
         else:
             fail.append("no stack high-water mark after the calibration requests")
-        print(f"drive_serving: {streamed} streamed frames, blob of {len(blob)} bytes uploaded and read back")
+        sizes = ", ".join(str(len(b)) for b in blobs)
+        print(f"drive_serving: {streamed} streamed frames, blobs of {sizes} bytes uploaded in chunks and read back")
         for l in lines:
             print(l.rstrip())
         if fail:

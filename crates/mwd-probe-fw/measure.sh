@@ -18,9 +18,13 @@
 #   `-icount shift=6` (virtual time 2^6 ns per instruction; SysTick counts the
 #   25 MHz core clock, so instructions = ticks · 40 / 2^6). Its instruction counts
 #   are the figures checked (the serving image carries no timing code): per
-#   stage, per ADC conversion (linearize and decimate, every one at 1000 SPS),
-#   per 20 Hz sample (what runs at a block's end), and the CPU load they make at
-#   25 MHz.
+#   stage, per ADC conversion (temperature check, linearize, decimate: every one
+#   at 1000 SPS), per 20 Hz sample (what runs at a block's end), and the CPU load
+#   they make at 25 MHz. They run with a temperature-model blob at a steady
+#   temperature, at a general orientation (INC 37, AZ 211, HS 95); a block whose
+#   temperature moved past the step (the model evaluated again, the correction
+#   rebuilt) is reported beside it: it happens every few seconds at most, so the
+#   5000-instruction target is the steady sample's.
 #
 # Needs qemu-system-arm, python3 and the llvm-tools rustup component
 # (llvm-size/llvm-nm/llvm-objdump).
@@ -38,7 +42,7 @@ done
 harness_out=$(timeout 60 qemu-system-arm -machine mps2-an386 -display none -monitor none \
     -semihosting-config enable=on,target=native -icount shift=$SHIFT -serial null -kernel "$harness" 2>/dev/null \
     | grep -E "measure|stack" || true)
-serving_out=$(timeout 60 python3 drive_serving.py "$serving" ../../fixtures/probe.cal) \
+serving_out=$(timeout 60 python3 drive_serving.py "$serving" ../../fixtures/probe.cal ../../fixtures/probe-thermal.cal) \
     || { echo "$serving_out"; echo "measure.sh: the serving image did not serve the upload" >&2; exit 1; }
 # Where panic entry points are called from, if any survive in an image.
 panic_callers() {
@@ -82,14 +86,20 @@ for l in os.environ["SECTIONS"].splitlines():
 print(f"harness: instructions per six-channel sample, by stage (Cortex-M4F, QEMU -icount shift={shift}):")
 for k, v in stage.items():
     extra = f"   ({v / (6 * taps):.2f} per tap per channel, 6 x {taps} taps)" if k == "fir" else ""
-    label = {"sample": "sample (all)", "frame": "frame"}.get(k, k)
-    print(f"  {label:<13} {v:8.0f}{extra}")
-print("  (sample = what the serving image runs at each 20 Hz block end: limit, FIR, align, survey, QC, frame)")
+    label = {"sample": "sample (all)", "frame": "frame", "sample_recompute": "sample, model re-evaluated",
+             "sample_constant": "sample, single-temperature",
+             "model_at": "  of which: model at T", "correction_new": "  and: correction from it",
+             "correction_libm": "  (with libm sincosf: not run)"}.get(k, k)
+    print(f"  {label:<28} {v:8.0f}{extra}")
+print("  (sample = what the serving image runs at each 20 Hz block end, with a temperature-model blob")
+print("   at a steady temperature, at INC 37 AZ 211 HS 95: limit, FIR, align, survey, QC, frame; a")
+print("   block whose temperature moved past the step also evaluates the model and rebuilds the")
+print("   correction; single-temperature = the same with a plain blob and no temperature reading)")
 sample = stage.get("sample", 0)
 adc_rate = factor * 20
 block = conversion * factor + sample
 load = block * 20 / 25e6 * 100
-print(f"  per ADC sample (every conversion: linearize, decimate; {adc_rate} SPS): {conversion:.0f}")
+print(f"  per ADC sample (every conversion: temperature check, linearize, decimate; {adc_rate} SPS): {conversion:.0f}")
 print(f"  per 20 Hz output (its {factor} conversions and its sample): {block:.0f}")
 print(f"  CPU load at {adc_rate} SPS on a 25 MHz Cortex-M4F: {load:.2f} % (an instruction a cycle: a floor)")
 for l in lines:
@@ -107,9 +117,11 @@ stack = max(stacks) if stacks else 0
 ram = size.get(".data", 0) + size.get(".bss", 0) + stack
 callers = os.environ["CALLERS"].strip()
 fir = stage.get("fir", 0) / (6 * taps)
+recompute = stage.get("sample_recompute", 0)
 checks = [
     ("FIR per tap per channel (harness)", f"{fir:.2f}", 0 < fir <= 4.0, "<= 4"),
     ("whole 20 Hz sample, instructions (harness)", f"{sample:.0f}", 0 < sample <= 5000, "<= 5000"),
+    ("sample that re-evaluates the model, instructions (harness)", f"{recompute:.0f}", recompute > sample, "reported; more than a steady sample"),
     ("per ADC sample, instructions (harness)", f"{conversion:.0f}", 0 < conversion <= 1000, "<= 1000"),
     ("CPU load at the ADC rate, % of 25 MHz (harness)", f"{load:.2f}", 0 < load <= 10, "<= 10"),
     ("flash, bytes (serving image)", f"{flash} ({flash / 1024:.1f} KiB)", flash <= 48 * 1024, "<= 48 KiB"),

@@ -2,7 +2,8 @@
 //! link is back-pressured for longer than the pty's buffer and the firmware's
 //! transmit queue last, then read again; the sample counter must have advanced at
 //! the sample rate (samples kept being taken) and the frames that did not fit are
-//! missing (a gap in the sequence numbers), not delayed.
+//! missing (a gap in the sequence numbers), not delayed, and counted (in the
+//! firmware's log and in `Info`).
 //!
 //! QEMU's CMSDK UART holds TX full while its pty backend cannot write, so a host
 //! that stops reading does back-pressure the firmware, once the kernel's pty
@@ -112,4 +113,15 @@ fn firmware_keeps_sampling_while_the_link_is_back_pressured() {
         "the firmware reported no dropped frames: {:?}",
         log.lock().unwrap()
     );
+    // And over the link: `Info` carries the transmit queue's count.
+    link.request(&Request::StopStream).unwrap();
+    link.drain(Duration::from_millis(200)).unwrap();
+    match link.request(&Request::GetInfo).unwrap() {
+        Response::Info(i) => assert!(
+            i.dropped_frames >= dropped,
+            "Info says {} frames dropped, the firmware's log {dropped}",
+            i.dropped_frames
+        ),
+        r => panic!("{r:?}"),
+    }
 }

@@ -1,19 +1,24 @@
 //! The probe firmware (`crates/mwd-probe-fw`) booted in QEMU (`mps2-an386`,
-//! Cortex-M4F): a blob made by `mwd-calib` is uploaded over the emulated UART, the
-//! firmware streams raw counts and its own surveys at known orientations, and its
-//! surveys are checked against the host's computation (parity within f32
-//! rounding) and against the orientation (Table 1 accuracy). A corrupted blob is
-//! refused and the old calibration stays.
+//! Cortex-M4F). Its simulated sensors drift with temperature (the built-in truth is
+//! `fixtures/thermal-truth.toml`). A temperature model made the technician's way
+//! on the host emulator (the same truth: oven captures at three temperatures, one
+//! fit of the three files) is uploaded over the emulated UART in chunks; the
+//! firmware's oven is set between the plateaus; it streams raw counts and its own
+//! surveys at known orientations, and its surveys are checked against the host's
+//! computation (parity within f32 rounding) and against the orientation (the
+//! Table 1 accuracy). A corrupted blob and a blob for another probe are refused
+//! and the old calibration stays.
 //!
 //! The firmware is DRDY-driven: TIMER0 interrupts at 1000 SPS, and every
 //! conversion is linearized and decimated, 50 per 20 Hz sample. Its simulated
-//! front end is deterministic (the built-in truth, noise seed 7, one draw per
-//! conversion), so the host makes the same conversions: sample `s` ends with
-//! conversion `50·s` since boot, which the raw stream shows (every conversion
-//! taken, none skipped). A new orientation restarts the decimators at the next
-//! block; the first settled survey (111 FIR samples after the decimators' 14
-//! priming outputs) tells the host which block that was, and the host's own
-//! `ProbeServer`, fed the same conversions from there, must give the same
+//! front end is deterministic (the built-in drifting truth at the oven's
+//! temperature, noise seed 7, one draw per conversion), so the host makes the
+//! same conversions: sample `s` ends with conversion `50·s` since boot, which the
+//! raw stream shows (every conversion taken, none skipped). A new orientation
+//! restarts the decimators at the next block; the first settled survey (111 FIR
+//! samples after the decimators' 14 priming outputs) tells the host which block
+//! that was, and the host's own `ProbeServer` (the same blob, the same
+//! temperature readings), fed the same conversions from there, must give the same
 //! surveys.
 //!
 //! Needs `qemu-system-arm` (`apt-get install qemu-system-arm`; `.ci/run` installs
@@ -26,16 +31,17 @@
     clippy::panic
 )]
 
-use mwd_acceptance::{binary, Emulator};
-use mwd_calib::truth::Truth;
+use mwd_acceptance::{binary, fixtures, Emulator};
+use mwd_calib::thermal_truth::ThermalTruth;
 use mwd_calib_cli::probe_link::HostLink;
+use mwd_core::blob::Calibration;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{angle_difference, EarthField};
 use mwd_hal::link::{
-    BlobBytes, BlobFault, Command, NackReason, Request, Response, StreamKind, Streamed, SurveyMsg,
+    BlobFault, Command, NackReason, QcFlags, Request, Response, StreamKind, Streamed, SurveyMsg,
 };
 use mwd_hal::FrontEnd;
-use mwd_probe::sim::{Disturbance, SimulatedFrontEnd};
+use mwd_probe::sim::{Disturbance, SimulatedFrontEnd, TemperatureProfile};
 use mwd_probe::{Fixed, Positioner, ProbeConfig, ProbeServer, FIR_CAPACITY};
 use std::collections::BTreeMap;
 use std::process::Command as Process;
@@ -53,42 +59,68 @@ fn calib(args: &[&str]) {
     );
 }
 
+/// The oven temperature the firmware streams at: between the plateaus.
+const STREAM_C: f32 = 100.0;
+
 #[test]
 fn firmware_in_qemu_matches_the_host() {
     if !mwd_acceptance::qemu::available("firmware_in_qemu_matches_the_host") {
         return;
     }
-    // A calibration for the Table 1 probe, made the technician's way on the host
-    // emulator (same truth, same counts): capture, fit.
+    // A temperature model for the firmware's probe (serial QEMU-1), made the
+    // technician's way on the host emulator with the same truth: the stand at
+    // three oven temperatures, one fit.
     let tmp = tempfile::tempdir().unwrap();
-    let (stand, cal) = (tmp.path().join("stand.csv"), tmp.path().join("probe.cal"));
+    let cal = tmp.path().join("probe.cal");
+    let mut stands = Vec::new();
     {
-        let emu = Emulator::start(&["--speed", "20", "--seed", "9", "--max-seconds", "120"]);
-        calib(&[
-            "probe",
-            "--port",
-            &emu.port,
-            "capture",
-            "--auto-stand",
-            "--field-total",
-            "53650",
-            "--dip",
-            "57.16",
-            "-o",
-            stand.to_str().unwrap(),
+        let truth = fixtures().join("thermal-truth.toml");
+        let emu = Emulator::start(&[
+            "--truth",
+            truth.to_str().unwrap(),
+            "--serial",
+            "QEMU-1",
+            "--speed",
+            "20",
+            "--seed",
+            "9",
+            "--max-seconds",
+            "300",
         ]);
+        for t in ["20", "75", "130"] {
+            let stand = tmp.path().join(format!("stand-{t}.csv"));
+            calib(&["probe", "--port", &emu.port, "oven", "--temp", t]);
+            calib(&[
+                "probe",
+                "--port",
+                &emu.port,
+                "capture",
+                "--auto-stand",
+                "--field-total",
+                "53650",
+                "--dip",
+                "57.16",
+                "-o",
+                stand.to_str().unwrap(),
+            ]);
+            stands.push(stand);
+        }
     }
+    let s: Vec<&str> = stands.iter().map(|p| p.to_str().unwrap()).collect();
     calib(&[
         "fit",
-        stand.to_str().unwrap(),
+        s[0],
+        s[1],
+        s[2],
         "-o",
         cal.to_str().unwrap(),
-        "--probe-id",
-        "QEMU-1",
         "--fit-time",
-        "2026-12-13T12:00:00Z",
+        "2026-12-18T12:00:00Z",
     ]);
     let blob = std::fs::read(&cal).unwrap();
+    let decoded = Calibration::decode(&blob).unwrap();
+    assert_eq!(decoded.probe_id, "QEMU-1");
+    assert!(decoded.model.range().is_some(), "a temperature model");
 
     let fw = mwd_acceptance::qemu::boot();
     let (pty, log) = (fw.pty.clone(), fw.log.clone());
@@ -96,49 +128,82 @@ fn firmware_in_qemu_matches_the_host() {
     // The probe's settings, as the host computes with them.
     let config = ProbeConfig::default();
     let mut link = HostLink::open(&pty, 115_200, Duration::from_millis(2000), 5).unwrap();
-    match link.request(&Request::GetInfo).unwrap() {
-        Response::Info(i) => assert!(
-            i.firmware.starts_with("mwd-probe-fw")
-                && !i.calibrated
-                && usize::from(i.fir_taps) == config.fir_taps().unwrap()
-                && f64::from(i.sample_rate_hz) == config.sample_rate_hz(),
-            "{i:?}"
-        ),
-        r => panic!("{r:?}"),
-    }
-    let mut b = BlobBytes::new();
-    b.extend_from_slice(&blob).unwrap();
-    assert_eq!(
-        link.request(&Request::SetCalibration(b)).unwrap(),
-        Response::Ack(Command::SetCalibration)
-    );
-    let get = |link: &mut HostLink| match link.request(&Request::GetCalibration).unwrap() {
-        Response::Calibration(b) => b.to_vec(),
+    let info = |link: &mut HostLink| match link.request(&Request::GetInfo).unwrap() {
+        Response::Info(i) => i,
         r => panic!("{r:?}"),
     };
-    assert_eq!(get(&mut link), blob);
+    let i = info(&mut link);
+    assert!(
+        i.firmware.starts_with("mwd-probe-fw")
+            && i.protocol == 3
+            && i.serial == "QEMU-1"
+            && i.calibration.is_none()
+            && i.temperature_centi_c == Some(2500)
+            && usize::from(i.fir_taps) == config.fir_taps().unwrap()
+            && f64::from(i.sample_rate_hz) == config.sample_rate_hz(),
+        "{i:?}"
+    );
+    assert_eq!(
+        link.upload_blob(&blob, false).unwrap(),
+        Response::Ack(Command::CommitCalibration)
+    );
+    assert_eq!(link.download_blob().unwrap(), blob);
     // A corrupted blob is refused by the firmware; the old calibration stays.
     let mut bad = blob.clone();
     bad[40] ^= 0x08;
-    let mut bb = BlobBytes::new();
-    bb.extend_from_slice(&bad).unwrap();
     assert_eq!(
-        link.request(&Request::SetCalibration(bb)).unwrap(),
+        link.upload_blob(&bad, false).unwrap(),
         Response::Nack {
-            command: Command::SetCalibration,
+            command: Command::CommitCalibration,
             reason: NackReason::BadBlob(BlobFault::Crc)
         }
     );
-    assert_eq!(get(&mut link), blob);
+    // So is another probe's (the fixture's is fitted for FIXTURE-001).
+    let other = std::fs::read(fixtures().join("probe.cal")).unwrap();
+    assert_eq!(
+        link.upload_blob(&other, false).unwrap(),
+        Response::Nack {
+            command: Command::CommitCalibration,
+            reason: NackReason::ProbeMismatch
+        }
+    );
+    assert_eq!(link.download_blob().unwrap(), blob);
+    let c = info(&mut link).calibration.unwrap();
+    assert!(
+        c.probe_id == "QEMU-1" && !c.commissioned && c.range.is_some(),
+        "{c:?}"
+    );
 
-    // The firmware's simulated probe, made again on the host: the built-in truth
-    // (fixtures/table1-truth.toml), 0.1 mg and 20 nT per conversion, seed 7.
-    let truth = Truth::read(&mwd_acceptance::fixtures().join("table1-truth.toml")).unwrap();
+    // The oven between the plateaus.
+    assert_eq!(
+        link.request(&Request::SetTemperature {
+            temp_c: STREAM_C,
+            rate_c_per_min: 0.0
+        })
+        .unwrap(),
+        Response::Ack(Command::SetTemperature)
+    );
+
+    // The firmware's simulated probe, made again on the host: the drifting truth
+    // (fixtures/thermal-truth.toml) in an oven at 25 °C from boot, then at
+    // STREAM_C, 0.1 mg and 20 nT per conversion, seed 7. The oven changes before
+    // any block compared, and the model only at a temperature step, so the host
+    // may hold STREAM_C from the start.
+    let thermal = ThermalTruth::read(&fixtures().join("thermal-truth.toml")).unwrap();
     let field = EarthField {
-        gravity: truth.field.gravity,
-        b_total: truth.field.b_total_nt,
-        dip: truth.field.dip_deg,
+        gravity: thermal.field.gravity,
+        b_total: thermal.field.b_total_nt,
+        dip: thermal.field.dip_deg,
     };
+    let front_end = || {
+        let mid = thermal.at(thermal.model.range.mid());
+        let mut fe = SimulatedFrontEnd::new(&mid.model(), field, 1e-4, 20.0, 7).unwrap();
+        fe.set_acquisition(1000.0, Disturbance::none()).unwrap();
+        fe.set_thermal_truth(Box::leak(Box::new(thermal.model))).unwrap();
+        fe.set_oven(TemperatureProfile::constant(f64::from(STREAM_C)).unwrap());
+        fe
+    };
+    let config = config.with_serial("QEMU-1");
     let r = 50_u32;
     let settle = 111 + 14;
     let mut parity = 0.0_f64;
@@ -199,22 +264,16 @@ fn firmware_in_qemu_matches_the_host() {
         );
         let last = *surveys.keys().last().unwrap();
 
-        // The host: the same probe, fed conversions b0·R + 1 … from a fresh
-        // decimator (it restarts at that block boundary).
-        let mut fe = SimulatedFrontEnd::new(&truth.model(), field, 1e-4, 20.0, 7).unwrap();
-        fe.set_acquisition(1000.0, Disturbance::none()).unwrap();
+        // The host: the same probe in the same oven, fed conversions b0·R + 1 …
+        // from a fresh decimator (it restarts at that block boundary).
+        let mut fe = front_end();
         for _ in 0..b0 * r {
             fe.read_sample().unwrap();
         }
         assert!(fe.set_orientation(inc, azi, hs));
         let mut state = PipelineState::new();
         let mut host: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, &config).unwrap();
-        let mut b = BlobBytes::new();
-        b.extend_from_slice(&blob).unwrap();
-        assert_eq!(
-            host.handle(Request::SetCalibration(b), &mut Fixed),
-            Response::Ack(Command::SetCalibration)
-        );
+        host.load_calibration(&blob, false).unwrap();
         host.handle(
             Request::SetReference {
                 b_total: 53_650.0,
@@ -232,7 +291,9 @@ fn firmware_in_qemu_matches_the_host() {
         for seq in b0 + 1..=last {
             let mut out = [None, None];
             for _ in 0..r {
-                out = host.on_conversion(&fe.read_sample().unwrap());
+                let sample = fe.read_sample().unwrap();
+                host.set_temperature(fe.read_temperature().unwrap());
+                out = host.on_conversion(&sample);
             }
             let [Some(Streamed::Raw(hr)), Some(Streamed::Survey(h))] = out else {
                 panic!("host block {seq}: {out:?}");
@@ -246,7 +307,9 @@ fn firmware_in_qemu_matches_the_host() {
                 continue;
             };
             assert_eq!(s.settled, h.settled, "block {seq}");
+            assert_eq!(s.temperature_centi_c, Some(10_000), "block {seq}");
             assert_eq!(s.qc, h.qc, "QC as the host's, block {seq}");
+            assert_ne!(s.qc.0 & QcFlags::TEMP_CHECKED.0, 0, "inside the range: {s:?}");
             let d = [
                 (h.inc - s.inc).abs(),
                 angle_difference(h.azi.unwrap(), s.azi.unwrap()).abs(),
@@ -266,7 +329,7 @@ fn firmware_in_qemu_matches_the_host() {
     }
     let lines = log.lock().unwrap().clone();
     eprintln!(
-        "firmware vs host parity over {compared} settled surveys ({raw_checked} raw conversions equal): max difference {parity:.2e}°"
+        "firmware vs host parity over {compared} settled surveys at {STREAM_C} °C (temperature model 20…130 °C; {raw_checked} raw conversions equal): max difference {parity:.2e}°"
     );
     eprintln!(
         "firmware surveys: max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°",

@@ -75,6 +75,11 @@ fn is_root() -> bool {
 
 /// Runs `cases` with `{p}` standing for `port`.
 fn run_on(cases: Vec<Case>, port: &str) -> Vec<String> {
+    run_on_bin("mwd-calib", cases, port)
+}
+
+/// Runs `cases` of the workspace binary `bin` with `{p}` standing for `port`.
+fn run_on_bin(bin: &str, cases: Vec<Case>, port: &str) -> Vec<String> {
     let mut failures = vec![];
     for c in cases {
         let d = tempfile::tempdir().unwrap();
@@ -116,7 +121,7 @@ fn run_on(cases: Vec<Case>, port: &str) -> Vec<String> {
                     .replace("{p}", port)
             })
             .collect();
-        let out = run_with_timeout(&args, Duration::from_secs(60));
+        let out = run_binary_with_timeout(bin, &args, Duration::from_secs(60));
         let Some(out) = out else {
             failures.push(format!("{}: did not finish within 60 s", c.name));
             continue;
@@ -743,11 +748,12 @@ fn temperature_models() {
         )
         .file("t.cal", thermal[..thermal.len() - 40].to_vec()),
         case(
-            "upload of a thermal blob refused before sending",
-            "probe --port {d}/none upload {f}/probe-thermal.cal",
+            "upload of a truncated thermal blob refused before sending",
+            "probe --port {d}/none upload {d}/t.cal",
             1,
-            "probe-thermal.cal",
-        ),
+            "t.cal",
+        )
+        .file("t.cal", thermal[..thermal.len() - 40].to_vec()),
         case(
             "thermal fit that misses the spec writes no blob",
             "fit {d}/s.csv --spec-inc 0.00001 -o {d}/out",
@@ -2574,4 +2580,292 @@ fn signed_calibrations() {
     ];
     let n = cases.len();
     report("signed calibrations", n, run(cases));
+}
+
+// ---- The probe side of temperature compensation and probe identity (link
+// protocol 3): another probe's blob, chunked-upload sequence errors, the oven's
+// and mwd-probe-sim's temperature profiles, the emulator's serial. ----
+
+/// The fixture blob's model under probe id `id` (a valid blob for that probe).
+fn blob_for(id: &str) -> Vec<u8> {
+    let path = fixtures().join("probe-model.json");
+    let doc = mwd_calib_cli::calfile::CalibrationDoc::read(&path).unwrap();
+    let mut cal = doc.to_calibration(&path).unwrap();
+    cal.probe_id.clear();
+    cal.probe_id.push_str(id).unwrap();
+    cal.to_bytes().unwrap().to_vec()
+}
+
+#[test]
+fn probe_identity_and_oven() {
+    let emu = mwd_acceptance::Emulator::start(&[
+        "--serial",
+        "HOSTILE-1",
+        "--speed",
+        "20",
+        "--max-seconds",
+        "300",
+    ]);
+    let cases = vec![
+        case(
+            "upload another probe's blob",
+            "probe --port {p} upload {f}/probe.cal",
+            1,
+            "probe.cal: fitted for probe 'FIXTURE-001', but this probe is 'HOSTILE-1'; nothing was loaded",
+        ),
+        case(
+            "upload another probe's temperature model",
+            "probe --port {p} upload {f}/probe-thermal.cal",
+            1,
+            "fitted for probe 'THERMAL-001', but this probe is 'HOSTILE-1'",
+        ),
+        case(
+            "download without a calibration",
+            "probe --port {p} download -o {d}/x.cal",
+            1,
+            "no calibration is loaded",
+        ),
+        case(
+            "oven --temp NaN",
+            "probe --port {p} oven --temp NaN",
+            1,
+            "--temp NaN",
+        ),
+        case(
+            "oven beyond what the link carries",
+            "probe --port {p} oven --temp 400",
+            1,
+            "--temp 400: must be a temperature from -273.15 to 327.67 °C",
+        ),
+        case(
+            "oven below absolute zero",
+            "probe --port {p} oven --temp -300",
+            1,
+            "--temp -300",
+        ),
+        case(
+            "oven rate 100 °C/min",
+            "probe --port {p} oven --temp 20 --rate 100",
+            1,
+            "--rate 100: must be a finite number of at most ±60",
+        ),
+        case(
+            "oven rate NaN",
+            "probe --port {p} oven --temp 20 --rate NaN",
+            1,
+            "--rate NaN",
+        ),
+    ];
+    let n = cases.len();
+    report("probe identity and oven", n, run_on(cases, &emu.port));
+    // None of it loaded anything.
+    let info = Command::new(binary("mwd-calib"))
+        .args(["probe", "--port", &emu.port, "info"])
+        .output()
+        .unwrap();
+    let info = String::from_utf8_lossy(&info.stdout);
+    assert!(
+        info.contains("calibrated    no") && info.contains("temperature   25.00 °C"),
+        "{info}"
+    );
+}
+
+/// The chunked upload's sequence errors, each from a fresh begin against the
+/// emulator: every one is refused with its fault, and afterwards the probe reads
+/// back the calibration it had, byte for byte, and still names it in `Info`.
+#[test]
+fn chunked_upload_sequence_errors_keep_the_old_calibration() {
+    use mwd_calib_cli::probe_link::HostLink;
+    use mwd_hal::link::{Chunk, NackReason, Request, Response, UploadFault};
+    let emu = mwd_acceptance::Emulator::start(&[
+        "--serial",
+        "HOSTILE-2",
+        "--speed",
+        "20",
+        "--max-seconds",
+        "300",
+    ]);
+    let mut link = HostLink::open(&emu.port, 115_200, Duration::from_millis(1000), 3).unwrap();
+    let a = blob_for("HOSTILE-2");
+    assert!(matches!(
+        link.upload_blob(&a, false).unwrap(),
+        Response::Ack(_)
+    ));
+    let b = blob_for("HOSTILE-2-B");
+    let total = b.len() as u16;
+    let begin = |t: u16| Request::BeginCalibration { total: t };
+    let chunk = |from: usize, len: usize| Request::CalibrationChunk {
+        offset: from as u16,
+        bytes: Chunk::from_slice(&b[from..from + len]).unwrap(),
+    };
+    let commit = Request::CommitCalibration { commission: false };
+    let up = NackReason::Upload;
+    let mut corrupt = blob_for("HOSTILE-2");
+    corrupt[50] ^= 0x20;
+    let cases: Vec<(&str, Vec<Request>, NackReason)> = vec![
+        (
+            "a gap",
+            vec![begin(total), chunk(0, 64), chunk(100, 28)],
+            up(UploadFault::Offset { expected: 64 }),
+        ),
+        (
+            "an overlap",
+            vec![begin(total), chunk(0, 64), chunk(32, 64)],
+            up(UploadFault::Offset { expected: 64 }),
+        ),
+        (
+            "a total over the probe's capacity",
+            vec![begin(851)],
+            up(UploadFault::TooLarge { capacity: 850 }),
+        ),
+        (
+            "a total of 1 KiB (the format's limit, not the probe's)",
+            vec![begin(1024)],
+            up(UploadFault::TooLarge { capacity: 850 }),
+        ),
+        (
+            "a total of zero",
+            vec![begin(0)],
+            up(UploadFault::TooLarge { capacity: 850 }),
+        ),
+        (
+            "a chunk past the announced total",
+            vec![begin(100), chunk(0, 64), chunk(64, 64)],
+            up(UploadFault::Overrun { total: 100 }),
+        ),
+        (
+            "a chunk without a begin",
+            vec![Request::AbortCalibration, chunk(0, 64)],
+            up(UploadFault::NotStarted),
+        ),
+        (
+            "a commit without a begin",
+            vec![Request::AbortCalibration, commit.clone()],
+            up(UploadFault::NotStarted),
+        ),
+        (
+            "a commit half-way",
+            vec![begin(total), chunk(0, 128), commit.clone()],
+            up(UploadFault::Incomplete {
+                received: 128,
+                total,
+            }),
+        ),
+        (
+            "an abort half-way, then the commit",
+            vec![
+                begin(total),
+                chunk(0, 128),
+                chunk(128, 128),
+                Request::AbortCalibration,
+                commit.clone(),
+            ],
+            up(UploadFault::NotStarted),
+        ),
+        (
+            "a new begin half-way, then the next chunk",
+            vec![begin(total), chunk(0, 128), begin(total), chunk(128, 64)],
+            up(UploadFault::Offset { expected: 0 }),
+        ),
+    ];
+    let mut failures = vec![];
+    let n = cases.len() + 2;
+    let check_old = |link: &mut HostLink, name: &str, failures: &mut Vec<String>| {
+        if link.download_blob().ok().as_deref() != Some(a.as_slice()) {
+            failures.push(format!("{name}: the old calibration does not read back"));
+        }
+        match link.request(&Request::GetInfo) {
+            Ok(Response::Info(i))
+                if i.calibration
+                    .as_ref()
+                    .is_some_and(|c| c.probe_id == "HOSTILE-2" && !c.commissioned) => {}
+            other => failures.push(format!("{name}: Info {other:?}")),
+        }
+    };
+    for (name, steps, want) in cases {
+        let (last, rest) = steps.split_last().unwrap();
+        for s in rest {
+            match link.request(s) {
+                Ok(Response::Ack(_)) => {}
+                other => failures.push(format!("{name}: {:?} answered {other:?}", s.command())),
+            }
+        }
+        match link.request(last) {
+            Ok(Response::Nack { reason, .. }) if reason == want => {}
+            other => failures.push(format!("{name}: {other:?}, want {want:?}")),
+        }
+        check_old(&mut link, name, &mut failures);
+    }
+    // Complete uploads the probe refuses whole.
+    for (name, bytes, want) in [
+        (
+            "another probe's blob",
+            blob_for("SOMEONE-ELSE"),
+            NackReason::ProbeMismatch,
+        ),
+        (
+            "a corrupt blob",
+            corrupt,
+            NackReason::BadBlob(mwd_hal::link::BlobFault::Crc),
+        ),
+    ] {
+        match link.upload_blob(&bytes, false) {
+            Ok(Response::Nack { reason, .. }) if reason == want => {}
+            other => failures.push(format!("{name}: {other:?}, want {want:?}")),
+        }
+        check_old(&mut link, name, &mut failures);
+    }
+    report("chunked upload", n, failures);
+}
+
+/// A logged temperature series for `mwd-probe-sim --temp-profile series:…`.
+fn series(rows: &str) -> Vec<u8> {
+    format!("t,temp\n{rows}").into_bytes()
+}
+
+#[test]
+fn probe_sim_temperature_profiles_and_serials() {
+    let sim = |profile: &'static str| -> &'static str {
+        Box::leak(format!("--temp-profile {profile} --max-seconds 2").into_boxed_str())
+    };
+    let cases = vec![
+        case("NaN", sim("NaN"), 1, "--temp-profile 'NaN': temperature NaN °C: must be a finite number from -273.15 to 327.67 °C"),
+        case("infinite", sim("inf"), 1, "--temp-profile 'inf': temperature inf °C"),
+        case("below absolute zero", sim("-300"), 1, "temperature -300 °C"),
+        case("beyond the link's centi-°C", sim("1e6"), 1, "temperature 1000000 °C"),
+        case("not a number", sim("hot"), 1, "expected a temperature in °C, ramp:FROM:TO:RATE or series:FILE"),
+        case("ramp at rate 0", sim("ramp:150:25:0"), 1, "rate 0 °C/min: must be a finite number > 0"),
+        case("ramp at a negative rate", sim("ramp:150:25:-2"), 1, "rate -2 °C/min"),
+        case("ramp to NaN", sim("ramp:150:NaN:2"), 1, "temperature NaN °C"),
+        case("ramp without a rate", sim("ramp:150:25"), 1, "expected ramp:FROM:TO:RATE"),
+        case("ramp of words", sim("ramp:a:b:c"), 1, "expected ramp:FROM:TO:RATE"),
+        case("series: a missing file", sim("series:{d}/nope.csv"), 1, "nope.csv"),
+        case("series: time going back", sim("series:{d}/s.csv"), 1, "s.csv:4")
+            .file("s.csv", series("0,20\n10,30\n10,40\n")),
+        case("series: time going back, named", sim("series:{d}/s.csv"), 1, "column 't': 10 s is not after the previous row's 10 s")
+            .file("s.csv", series("0,20\n10,30\n10,40\n")),
+        case("series: a NaN temperature", sim("series:{d}/s.csv"), 1, "s.csv:3")
+            .file("s.csv", series("0,20\n5,NaN\n")),
+        case("series: an oven at 500 °C", sim("series:{d}/s.csv"), 1, "column 'temp': 500 °C is not a temperature")
+            .file("s.csv", series("0,20\n5,500\n")),
+        case("series: not a number", sim("series:{d}/s.csv"), 1, "s.csv:2")
+            .file("s.csv", series("0,warm\n")),
+        case("series: no temp column", sim("series:{d}/s.csv"), 1, "temp")
+            .file("s.csv", "t,celsius\n0,20\n"),
+        case("series: no rows", sim("series:{d}/s.csv"), 1, "no data rows")
+            .file("s.csv", series("")),
+        case("series: 100 MB", sim("series:{d}/s.csv"), 1, "too large")
+            .sparse("s.csv", 100_000_000),
+        case("series: endless", sim("series:{d}/z"), 1, "z")
+            .device("z"),
+        case("a serial longer than a blob's probe id", "--serial ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456 --max-seconds 2", 1, "--serial 'ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456': the serial number is 33 bytes, at most 32"),
+        case("--cal of another probe", "--serial SIM-7 --cal {f}/probe.cal --max-seconds 2", 1, "probe.cal: the blob was fitted for probe 'FIXTURE-001', this probe is 'SIM-7' (commission it to load it anyway)"),
+        case("--commission without --cal", "--commission --max-seconds 2", 2, "--cal"),
+    ];
+    let n = cases.len();
+    report(
+        "mwd-probe-sim profiles and serials",
+        n,
+        run_on_bin("mwd-probe-sim", cases, ""),
+    );
 }

@@ -11,7 +11,7 @@
 
 use mwd_acceptance::{fixtures, Emulator};
 use mwd_calib_cli::probe_link::HostLink;
-use mwd_hal::link::{BlobBytes, NackReason, Request, Response, StreamKind};
+use mwd_hal::link::{Chunk, Command, NackReason, Request, Response, StreamKind};
 use rand::{Rng, SeedableRng};
 use serialport::SerialPort;
 use std::io::{Read, Write};
@@ -160,17 +160,14 @@ fn blob(name: &str) -> Vec<u8> {
 }
 
 fn set_cal(link: &mut HostLink, bytes: &[u8]) -> Response {
-    let mut b = BlobBytes::new();
-    b.extend_from_slice(bytes).unwrap();
-    link.request(&Request::SetCalibration(b)).unwrap()
+    link.upload_blob(bytes, false).unwrap()
 }
 
 fn get_cal(link: &mut HostLink) -> Vec<u8> {
-    match link.request(&Request::GetCalibration).unwrap() {
-        Response::Calibration(b) => b.to_vec(),
-        other => panic!("{other:?}"),
-    }
+    link.download_blob().unwrap()
 }
+
+const COMMITTED: Response = Response::Ack(Command::CommitCalibration);
 
 #[test]
 fn faults_on_the_link() {
@@ -187,10 +184,7 @@ fn faults_on_the_link() {
 
     // A calibration in force.
     let a = blob("probe.cal");
-    assert_eq!(
-        set_cal(&mut link, &a),
-        Response::Ack(mwd_hal::link::Command::SetCalibration)
-    );
+    assert_eq!(set_cal(&mut link, &a), COMMITTED);
     assert_eq!(get_cal(&mut link), a);
 
     // 1. A noisy downlink while streaming surveys.
@@ -273,22 +267,61 @@ fn faults_on_the_link() {
     other.clear();
     other.extend_from_slice(&cal.to_bytes().unwrap());
     assert_ne!(other, a);
+    // Its first chunk arrives whole; from the second on, the cable is cut after
+    // 100 bytes of each frame: the upload never completes.
+    assert_eq!(
+        link.request(&Request::BeginCalibration {
+            total: other.len() as u16
+        })
+        .unwrap(),
+        Response::Ack(Command::BeginCalibration)
+    );
+    let first = Chunk::from_slice(&other[..64]).unwrap();
+    assert_eq!(
+        link.request(&Request::CalibrationChunk {
+            offset: 0,
+            bytes: first
+        })
+        .unwrap(),
+        Response::Ack(Command::CalibrationChunk)
+    );
     proxy.set(CUT_UPLINK);
     (link.attempts, link.timeout) = (1, Duration::from_millis(300));
-    let mut bb = BlobBytes::new();
-    bb.extend_from_slice(&other).unwrap();
-    let cut = link.request(&Request::SetCalibration(bb));
+    let second = Chunk::from_slice(&other[64..192]).unwrap();
+    let cut = link.request(&Request::CalibrationChunk {
+        offset: 64,
+        bytes: second,
+    });
     assert!(
         cut.is_err(),
-        "the cut upload cannot be acknowledged: {cut:?}"
+        "the cut chunk cannot be acknowledged: {cut:?}"
     );
     (link.attempts, link.timeout) = (3, Duration::from_millis(500));
     proxy.set(CLEAN);
+    // The probe never saw the rest: a commit now is refused as incomplete.
+    match link
+        .request(&Request::CommitCalibration { commission: false })
+        .unwrap()
+    {
+        Response::Nack {
+            reason: NackReason::Upload(mwd_hal::link::UploadFault::Incomplete { received: 64, .. }),
+            ..
+        } => {}
+        r => panic!("{r:?}"),
+    }
     assert_eq!(
         get_cal(&mut link),
         a,
         "the old calibration stays after an interrupted upload"
     );
+    // A whole upload through a cable that cuts every frame after 100 bytes fails
+    // (its first full chunk does not arrive) and leaves the old one too.
+    proxy.set(CUT_UPLINK);
+    (link.attempts, link.timeout) = (1, Duration::from_millis(300));
+    assert!(link.upload_blob(&other, false).is_err());
+    (link.attempts, link.timeout) = (3, Duration::from_millis(500));
+    proxy.set(CLEAN);
+    assert_eq!(get_cal(&mut link), a);
 
     // 3. A complete frame carrying a corrupt blob is refused; the old one stays.
     let mut bad = other.clone();
@@ -302,9 +335,6 @@ fn faults_on_the_link() {
     }
     assert_eq!(get_cal(&mut link), a);
     // 4. And a good one is then taken.
-    assert_eq!(
-        set_cal(&mut link, &other),
-        Response::Ack(mwd_hal::link::Command::SetCalibration)
-    );
+    assert_eq!(set_cal(&mut link, &other), COMMITTED);
     assert_eq!(get_cal(&mut link), other);
 }

@@ -27,7 +27,16 @@ fn calib(args: &[&str]) -> String {
 fn capture_fit_upload_stream_download() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().to_path_buf();
-    let emu = Emulator::start(&["--speed", "20", "--seed", "5", "--max-seconds", "300"]);
+    let emu = Emulator::start(&[
+        "--speed",
+        "20",
+        "--seed",
+        "5",
+        "--max-seconds",
+        "300",
+        "--serial",
+        "E2E-1",
+    ]);
     let port = emu.port.as_str();
     let stand = dir.join("stand.csv");
     let cal = dir.join("probe.cal");
@@ -36,7 +45,11 @@ fn capture_fit_upload_stream_download() {
 
     let info = calib(&["probe", "--port", port, "info"]);
     assert!(
-        info.contains("calibrated    no") && info.contains("simulated     yes"),
+        info.contains("calibrated    no")
+            && info.contains("simulated     yes")
+            && info.contains("serial        E2E-1")
+            && info.contains("temperature   25.00 °C")
+            && info.contains("dropped       0 frames"),
         "{info}"
     );
     calib(&[
@@ -58,6 +71,10 @@ fn capture_fit_upload_stream_download() {
     ]);
     let text = std::fs::read_to_string(&stand).unwrap();
     assert_eq!(text.lines().filter(|l| l.starts_with('P')).count(), 240);
+    assert!(
+        text.contains("# probe = E2E-1"),
+        "capture records the serial"
+    );
     let report = calib(&[
         "fit",
         &s(&stand),
@@ -114,8 +131,13 @@ fn capture_fit_upload_stream_download() {
         assert_eq!(rows.len(), 5, "{csv}");
         for r in rows {
             let (i, a): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
-            assert_eq!(r[9], "true", "calibrated flag");
-            assert_eq!(r[10], "pass", "the probe's QC against the simulated field");
+            assert_eq!(r[8], "25.00", "the probe's temperature");
+            assert_eq!(r[10], "true", "calibrated flag");
+            assert_eq!(r[11], "pass", "the probe's QC against the simulated field");
+            assert_eq!(
+                r[12], "Gtotal Btotal dip",
+                "a single-temperature blob: no temp check"
+            );
             worst.0 = worst.0.max((i - inc).abs());
             worst.1 = worst.1.max(angle_difference(a, azi).abs());
         }
@@ -135,7 +157,12 @@ fn capture_fit_upload_stream_download() {
         "download is byte-identical"
     );
     let info = calib(&["probe", "--port", port, "info"]);
-    assert!(info.contains("probe id      E2E-1"), "{info}");
+    assert!(
+        info.contains("probe id      E2E-1")
+            && info.contains("model         single temperature")
+            && info.contains("commissioned  no"),
+        "{info}"
+    );
 }
 
 #[test]
@@ -231,4 +258,167 @@ fn capture_prompts_the_technician() {
     );
     let text = std::fs::read_to_string(&out).unwrap();
     assert_eq!(text.lines().filter(|l| l.starts_with('T')).count(), 16);
+}
+
+/// The emulator's oven follows its profile in simulated time: a logged series
+/// (linear between rows) and a ramp, read back through `probe info`.
+#[test]
+fn the_emulators_oven_follows_its_profile() {
+    let tmp = tempfile::tempdir().unwrap();
+    let log = tmp.path().join("oven.csv");
+    // 20 °C at 0 s to 80 °C at 600 s of simulated time: 0.1 °C per second.
+    std::fs::write(&log, "t,temp\n0,20\n600,80\n").unwrap();
+    let temp_of = |info: &str| -> f64 {
+        let line = info.lines().find(|l| l.starts_with("temperature")).unwrap();
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    for profile in [
+        format!("series:{}", log.display()),
+        "ramp:20:80:6".to_string(),
+    ] {
+        let emu = Emulator::start(&[
+            "--speed",
+            "100",
+            "--max-seconds",
+            "60",
+            "--temp-profile",
+            &profile,
+        ]);
+        let started = std::time::Instant::now();
+        let a = temp_of(&calib(&["probe", "--port", &emu.port, "info"]));
+        std::thread::sleep(std::time::Duration::from_secs(2));
+        let b = temp_of(&calib(&["probe", "--port", &emu.port, "info"]));
+        let wall = started.elapsed().as_secs_f64();
+        // At 100 × real time, 0.1 °C per simulated second: 10 °C per wall second,
+        // within the time the two requests took.
+        assert!(
+            (20.0..=80.0).contains(&a) && a < b,
+            "{profile}: {a} then {b}"
+        );
+        assert!(
+            b - a >= 15.0 && b - a <= 10.0 * wall + 1.0,
+            "{profile}: {a} → {b} in {wall:.1} s"
+        );
+    }
+}
+
+/// The emulator's transmit queue drops frames while the host does not read, and
+/// `Info` counts them.
+#[test]
+fn the_emulator_reports_dropped_frames() {
+    use mwd_calib_cli::probe_link::HostLink;
+    use mwd_hal::link::{Request, Response, StreamKind};
+    let emu = Emulator::start(&["--speed", "50", "--max-seconds", "60"]);
+    let mut link = HostLink::open(
+        &emu.port,
+        115_200,
+        std::time::Duration::from_millis(2000),
+        3,
+    )
+    .unwrap();
+    let dropped = |link: &mut HostLink| match link.request(&Request::GetInfo).unwrap() {
+        Response::Info(i) => i.dropped_frames,
+        r => panic!("{r:?}"),
+    };
+    assert_eq!(dropped(&mut link), 0);
+    link.expect_ack(&Request::StartStream {
+        kind: StreamKind::RawAndSurvey,
+        decimation: 1,
+    })
+    .unwrap();
+    // Not reading: the pseudo-terminal's buffer fills, then the queue.
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    let n = dropped(&mut link);
+    link.stop_streams().unwrap();
+    eprintln!("the emulator dropped {n} frames while the host did not read for 4 s");
+    assert!(n > 100, "{n}");
+    assert!(dropped(&mut link) >= n, "the count only grows");
+}
+
+/// A frame the way a protocol-2 peer writes it: version byte 2, the message, CRC-32.
+fn v2_frame(message: &[u8]) -> Vec<u8> {
+    let mut body = vec![2u8];
+    body.extend_from_slice(message);
+    let crc = mwd_core::crc32::Crc32::checksum(&body);
+    body.extend_from_slice(&crc.to_le_bytes());
+    let mut out = vec![0u8; mwd_hal::cobs::max_encoded_len(body.len()) + 2];
+    let n = mwd_hal::cobs::encode(&body, &mut out[1..]).unwrap();
+    out.truncate(n + 2);
+    out[0] = 0;
+    out[n + 1] = 0;
+    out
+}
+
+/// Protocol 2 and 3 do not talk past each other: the emulator answers a
+/// protocol-2 frame with `VersionMismatch` in a frame of its own version (which a
+/// protocol-2 decoder reports as "frame has protocol version 3"), and `mwd-calib`
+/// facing a protocol-2 probe says which version it speaks instead of timing out
+/// silently.
+#[test]
+fn protocol_two_peers_get_a_version_error() {
+    use serialport::SerialPort as _;
+    use std::io::{Read, Write};
+    // (a) A protocol-2 host's GetInfo (variant 1) to the emulator.
+    let emu = Emulator::start(&["--max-seconds", "60"]);
+    let mut port = serialport::new(&emu.port, 115_200)
+        .timeout(std::time::Duration::from_millis(50))
+        .open_native()
+        .unwrap();
+    port.write_all(&v2_frame(&[1])).unwrap();
+    let mut decoder = mwd_hal::link::FrameDecoder::new();
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    let mut answer = None;
+    let mut buf = [0u8; 256];
+    while answer.is_none() && std::time::Instant::now() < until {
+        let n = port.read(&mut buf).unwrap_or(0);
+        for &b in &buf[..n] {
+            if let Some(Ok(m)) = decoder.feed::<mwd_hal::link::Response>(b) {
+                answer = Some(m);
+            }
+        }
+    }
+    assert_eq!(
+        answer,
+        Some(mwd_hal::link::Response::VersionMismatch { received: 2 })
+    );
+    // (b) A protocol-2 probe: answers every frame with a protocol-2 Pong.
+    let (mut master, slave) = serialport::TTYPort::pair().unwrap();
+    master
+        .set_timeout(std::time::Duration::from_millis(20))
+        .unwrap();
+    let path = slave.name().unwrap();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let s = stop.clone();
+    let fake = std::thread::spawn(move || {
+        let _keep = slave;
+        let mut buf = [0u8; 256];
+        while !s.load(std::sync::atomic::Ordering::Relaxed) {
+            if let Ok(n) = master.read(&mut buf) {
+                if buf[..n].contains(&0) {
+                    let _ = master.write_all(&v2_frame(&[0, 7]));
+                }
+            }
+        }
+    });
+    let out = Command::new(binary("mwd-calib"))
+        .args([
+            "probe",
+            "--port",
+            &path,
+            "--timeout-ms",
+            "300",
+            "--attempts",
+            "2",
+            "info",
+        ])
+        .output()
+        .unwrap();
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    fake.join().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        err.contains("the probe did not answer GetInfo: it speaks link protocol version 2, this mwd-calib speaks 3"),
+        "{err}"
+    );
 }

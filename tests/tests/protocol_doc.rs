@@ -4,8 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use mwd_hal::link::{
-    BlobBytes, Command, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response,
-    StreamKind, SurveyMsg,
+    Chunk, Command, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind,
+    SurveyMsg, UploadFault,
 };
 use std::collections::BTreeMap;
 
@@ -41,8 +41,8 @@ fn request_indices_in_the_design_document_are_the_codes() {
     let requests = [
         ("Ping", Request::Ping { nonce: 1 }),
         ("GetInfo", Request::GetInfo),
-        ("GetCalibration", Request::GetCalibration),
-        ("SetCalibration", Request::SetCalibration(BlobBytes::new())),
+        ("GetCalibration", Request::GetCalibration { offset: 0 }),
+        ("BeginCalibration", Request::BeginCalibration { total: 1 }),
         (
             "StartStream",
             Request::StartStream {
@@ -64,6 +64,25 @@ fn request_indices_in_the_design_document_are_the_codes() {
             Request::SetReference {
                 b_total: 1.0,
                 dip: 0.0,
+            },
+        ),
+        (
+            "CalibrationChunk",
+            Request::CalibrationChunk {
+                offset: 0,
+                bytes: Chunk::new(),
+            },
+        ),
+        (
+            "CommitCalibration",
+            Request::CommitCalibration { commission: false },
+        ),
+        ("AbortCalibration", Request::AbortCalibration),
+        (
+            "SetTemperature",
+            Request::SetTemperature {
+                temp_c: 25.0,
+                rate_c_per_min: 0.0,
             },
         ),
     ];
@@ -88,6 +107,7 @@ fn response_indices_in_the_design_document_are_the_codes() {
         settled: true,
         calibrated: true,
         qc: QcFlags::default(),
+        temperature_centi_c: None,
     };
     let responses = [
         ("Pong", Response::Pong { nonce: 1 }),
@@ -95,12 +115,14 @@ fn response_indices_in_the_design_document_are_the_codes() {
             "Info",
             Response::Info(ProbeInfo {
                 firmware: Default::default(),
-                protocol: 2,
-                probe_id: Default::default(),
+                protocol: 3,
+                serial: Default::default(),
                 sample_rate_hz: 20.0,
                 fir_taps: 111,
-                calibrated: false,
                 simulated: false,
+                calibration: None,
+                temperature_centi_c: None,
+                dropped_frames: 0,
             }),
         ),
         ("Ack", Response::Ack(Command::Ping)),
@@ -120,11 +142,77 @@ fn response_indices_in_the_design_document_are_the_codes() {
             }),
         ),
         ("Survey", Response::Survey(survey)),
-        ("Calibration", Response::Calibration(BlobBytes::new())),
+        (
+            "Calibration",
+            Response::Calibration {
+                total: 0,
+                offset: 0,
+                bytes: Chunk::new(),
+            },
+        ),
+        ("VersionMismatch", Response::VersionMismatch { received: 2 }),
     ];
     let code: BTreeMap<String, u32> = responses
         .iter()
         .map(|(n, r)| (n.to_string(), r.variant_index()))
         .collect();
     assert_eq!(table("Probe → host, `Response`"), code);
+}
+
+#[test]
+fn nack_reasons_and_upload_faults_in_the_design_document_are_the_codes() {
+    let reasons = [
+        (
+            "BadBlob",
+            NackReason::BadBlob(mwd_hal::link::BlobFault::Crc),
+        ),
+        ("NoCalibration", NackReason::NoCalibration),
+        ("BadParameter", NackReason::BadParameter),
+        ("Unsupported", NackReason::Unsupported),
+        ("ProbeMismatch", NackReason::ProbeMismatch),
+        ("Upload", NackReason::Upload(UploadFault::NotStarted)),
+    ];
+    let code: BTreeMap<String, u32> = reasons
+        .iter()
+        .map(|(n, r)| (n.to_string(), r.variant_index()))
+        .collect();
+    assert_eq!(table("`NackReason`"), code);
+    let faults = [
+        ("NotStarted", UploadFault::NotStarted),
+        ("Offset", UploadFault::Offset { expected: 0 }),
+        ("Overrun", UploadFault::Overrun { total: 0 }),
+        (
+            "Incomplete",
+            UploadFault::Incomplete {
+                received: 0,
+                total: 0,
+            },
+        ),
+        ("TooLarge", UploadFault::TooLarge { capacity: 0 }),
+    ];
+    let code: BTreeMap<String, u32> = faults
+        .iter()
+        .map(|(n, f)| (n.to_string(), f.variant_index()))
+        .collect();
+    assert_eq!(table("`UploadFault`"), code);
+}
+
+#[test]
+fn qc_bits_in_the_design_document_are_the_codes() {
+    let bits = [
+        ("G_TOTAL_FAILED", QcFlags::G_TOTAL_FAILED),
+        ("B_TOTAL_FAILED", QcFlags::B_TOTAL_FAILED),
+        ("DIP_FAILED", QcFlags::DIP_FAILED),
+        ("B_TOTAL_CHECKED", QcFlags::B_TOTAL_CHECKED),
+        ("DIP_CHECKED", QcFlags::DIP_CHECKED),
+        ("TEMP_CHECKED", QcFlags::TEMP_CHECKED),
+        ("TEMP_RANGE", QcFlags::TEMP_RANGE),
+        ("TEMP_UNKNOWN", QcFlags::TEMP_UNKNOWN),
+    ];
+    // The table's index column is the bit number.
+    let code: BTreeMap<String, u32> = bits
+        .iter()
+        .map(|(n, b)| (n.to_string(), b.trailing_zeros()))
+        .collect();
+    assert_eq!(table("QC flags (`QcFlags`"), code);
 }

@@ -5,32 +5,93 @@ use crate::probe_link::HostLink;
 use anyhow::{anyhow, bail, Context, Result};
 use mwd_calib::simulate::DesignedPosition;
 use mwd_core::blob::Calibration;
-use mwd_hal::link::{BlobBytes, QcFlags, Request, Response, StreamKind, SurveyMsg};
+use mwd_hal::link::{NackReason, ProbeInfo, QcFlags, Request, Response, StreamKind, SurveyMsg};
 use std::fmt::Write as _;
 use std::io::BufRead;
 use std::path::Path;
 use std::time::Instant;
 
-/// Prints the probe's info.
-pub fn info(link: &mut HostLink) -> Result<String> {
+/// The probe's `Info`.
+pub fn probe_info(link: &mut HostLink) -> Result<ProbeInfo> {
     match link.expect_ack(&Request::GetInfo)? {
-        Response::Info(i) => Ok(format!(
-            "firmware      {}\nprotocol      {}\nprobe id      {}\nsample rate   {} Hz\nFIR taps      {}\ncalibrated    {}\nsimulated     {}\n",
-            i.firmware,
-            i.protocol,
-            if i.probe_id.is_empty() { "—" } else { i.probe_id.as_str() },
-            i.sample_rate_hz,
-            i.fir_taps,
-            if i.calibrated { "yes" } else { "no" },
-            if i.simulated { "yes" } else { "no" }
-        )),
+        Response::Info(i) => Ok(i),
         other => bail!("unexpected answer to GetInfo: {other:?}"),
     }
 }
 
+/// A centi-°C reading as text.
+fn temperature_text(t: Option<i16>) -> String {
+    t.map(|c| format!("{:.2} °C", f64::from(c) / 100.0))
+        .unwrap_or_else(|| "— (no reading)".into())
+}
+
+/// The probe's info as the `probe info` table.
+pub fn info_text(i: &ProbeInfo) -> String {
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    let mut t = String::new();
+    let _ = writeln!(t, "firmware      {}", i.firmware);
+    let _ = writeln!(t, "protocol      {}", i.protocol);
+    let _ = writeln!(
+        t,
+        "serial        {}",
+        if i.serial.is_empty() {
+            "— (not provisioned: calibrations are not checked against it)"
+        } else {
+            i.serial.as_str()
+        }
+    );
+    let _ = writeln!(t, "sample rate   {} Hz", i.sample_rate_hz);
+    let _ = writeln!(t, "FIR taps      {}", i.fir_taps);
+    let _ = writeln!(t, "simulated     {}", yes(i.simulated));
+    let _ = writeln!(
+        t,
+        "temperature   {}",
+        temperature_text(i.temperature_centi_c)
+    );
+    let _ = writeln!(
+        t,
+        "dropped       {} frames (transmit queue full)",
+        i.dropped_frames
+    );
+    let _ = writeln!(t, "calibrated    {}", yes(i.calibration.is_some()));
+    if let Some(c) = &i.calibration {
+        let _ = writeln!(t, "probe id      {}", c.probe_id);
+        let _ = writeln!(
+            t,
+            "fit time      {}",
+            crate::calfile::format_time(c.fit_time)
+        );
+        let _ = writeln!(t, "blob          {} bytes", c.bytes);
+        let _ = match c.range {
+            Some(r) => writeln!(
+                t,
+                "model         temperature model, calibrated {}…{} °C",
+                r.min_c, r.max_c
+            ),
+            None => writeln!(t, "model         single temperature"),
+        };
+        let _ = writeln!(
+            t,
+            "commissioned  {}",
+            if c.commissioned {
+                "yes (loaded with the override: fitted for another serial)"
+            } else {
+                "no"
+            }
+        );
+    }
+    t
+}
+
+/// Prints the probe's info.
+pub fn info(link: &mut HostLink) -> Result<String> {
+    Ok(info_text(&probe_info(link)?))
+}
+
 /// Reads a blob for upload and checks, before anything is sent, that it verifies
-/// and that the probe can take it.
-pub fn uploadable(path: &Path) -> Result<(Vec<u8>, Calibration, BlobBytes)> {
+/// (the probe's own decoder runs here too, so a blob it would refuse in `f32` is
+/// refused before sending).
+pub fn uploadable(path: &Path) -> Result<(Vec<u8>, Calibration)> {
     let bytes = crate::input::read_bounded(path, mwd_core::blob::MAX_BLOB_LEN as u64)?;
     let cal = Calibration::decode(&bytes)
         .map_err(|e| anyhow!("{}: {e}; nothing was sent", path.display()))?;
@@ -43,60 +104,86 @@ pub fn uploadable(path: &Path) -> Result<(Vec<u8>, Calibration, BlobBytes)> {
     } else {
         bytes
     };
-    if let Some(r) = cal.model.range() {
-        bail!(
-            "{}: a temperature-compensated calibration ({:.2}…{:.2} °C); the probe reads no temperature and runs single-temperature calibrations only, so nothing was sent (fit one plateau's file for a probe blob)",
-            path.display(),
-            r.min(),
-            r.max()
-        );
-    }
-    let mut blob = BlobBytes::new();
-    blob.extend_from_slice(&bytes).map_err(|_| {
+    mwd_core::blob::ProbeCalibration::decode(&bytes).map_err(|e| {
         anyhow!(
-            "{}: {} bytes, more than one link message carries ({}); nothing was sent",
-            path.display(),
-            bytes.len(),
-            mwd_hal::link::LINK_BLOB_CAPACITY
+            "{}: {e} (in the probe's f32); nothing was sent",
+            path.display()
         )
     })?;
-    Ok((bytes, cal, blob))
+    Ok((bytes, cal))
 }
 
-/// Uploads a blob: verified locally, sent, acknowledged, read back and compared.
-pub fn upload(link: &mut HostLink, path: &Path) -> Result<String> {
-    let (bytes, cal, blob) = uploadable(path)?;
+/// The refusal of a blob fitted for another probe, naming both.
+fn mismatch(path: &Path, blob_id: &str, serial: &str) -> anyhow::Error {
+    anyhow!(
+        "{}: fitted for probe '{blob_id}', but this probe is '{serial}'; nothing was loaded (a calibration belongs to its probe: upload that probe's blob, or pass --commission to load this one anyway, which the probe records)",
+        path.display()
+    )
+}
+
+/// Uploads a blob: verified locally, checked against the probe's serial, sent in
+/// chunks, committed, read back and compared.
+pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<String> {
+    let (bytes, cal) = uploadable(path)?;
     link.stop_streams()?;
-    match link.expect_ack(&Request::SetCalibration(blob))? {
-        Response::Ack(_) => {}
-        other => bail!("unexpected answer to SetCalibration: {other:?}"),
+    let probe = probe_info(link)?;
+    let other = !probe.serial.is_empty() && probe.serial.as_str() != cal.probe_id.as_str();
+    if other && !commission {
+        return Err(mismatch(path, &cal.probe_id, &probe.serial));
     }
-    let back = download_bytes(link)?;
+    if usize::from(u16::MAX) < bytes.len() {
+        bail!("{}: too large to send", path.display());
+    }
+    match link.upload_blob(&bytes, commission)? {
+        Response::Ack(_) => {}
+        Response::Nack {
+            reason: NackReason::ProbeMismatch,
+            ..
+        } => return Err(mismatch(path, &cal.probe_id, &probe.serial)),
+        Response::Nack { reason, .. } => {
+            bail!(
+                "{}: the probe refused it: {reason}; it keeps its calibration",
+                path.display()
+            )
+        }
+        other => bail!("unexpected answer to CommitCalibration: {other:?}"),
+    }
+    let back = link.download_blob()?;
     if back != bytes {
         bail!(
             "the probe acknowledged the calibration but reads back a different blob ({} bytes)",
             back.len()
         );
     }
-    Ok(format!(
-        "uploaded {} ({} bytes, probe {}) and verified the read-back\n",
+    let mut text = format!(
+        "uploaded {} ({} bytes, probe {}, {}) and verified the read-back\n",
         path.display(),
         bytes.len(),
-        cal.probe_id
-    ))
-}
-
-fn download_bytes(link: &mut HostLink) -> Result<Vec<u8>> {
-    match link.expect_ack(&Request::GetCalibration)? {
-        Response::Calibration(b) => Ok(b.to_vec()),
-        other => bail!("unexpected answer to GetCalibration: {other:?}"),
+        cal.probe_id,
+        match cal.model.range() {
+            Some(r) => format!("temperature model {}…{} °C", r.min(), r.max()),
+            None => "single temperature".into(),
+        }
+    );
+    if other {
+        let _ = writeln!(
+            text,
+            "commissioned: probe '{}' now runs a calibration fitted for '{}' (recorded, shown by `probe info`)",
+            probe.serial, cal.probe_id
+        );
     }
+    if cal.model.range().is_some() && probe.temperature_centi_c.is_none() {
+        eprintln!(
+            "mwd-calib: warning: the probe reports no temperature reading: its surveys with this temperature model are flagged temp-unknown"
+        );
+    }
+    Ok(text)
 }
 
 /// Downloads the probe's blob to `out` (atomically, after checking it).
 pub fn download(link: &mut HostLink, out: &Path) -> Result<String> {
     link.stop_streams()?;
-    let bytes = download_bytes(link)?;
+    let bytes = link.download_blob()?;
     let cal = Calibration::decode(&bytes)
         .map_err(|e| anyhow!("the probe's calibration does not verify: {e}; not written"))?;
     write_atomic(out, &bytes)?;
@@ -106,6 +193,17 @@ pub fn download(link: &mut HostLink, out: &Path) -> Result<String> {
         cal.probe_id,
         out.display()
     ))
+}
+
+/// Sets a simulated probe's oven.
+pub fn oven(link: &mut HostLink, temp_c: f64, rate_c_per_min: f64) -> Result<()> {
+    match link.expect_ack(&Request::SetTemperature {
+        temp_c: temp_c as f32,
+        rate_c_per_min: rate_c_per_min as f32,
+    })? {
+        Response::Ack(_) => Ok(()),
+        other => bail!("unexpected answer to SetTemperature: {other:?}"),
+    }
 }
 
 /// Moves a simulated probe.
@@ -144,17 +242,23 @@ fn qc_text(s: &SurveyMsg) -> String {
 }
 
 /// Which checks the probe made (`Gtotal`, plus `Btotal` and `dip` once a reference
-/// field is set — it stays set until the probe restarts or is given another).
-fn qc_checked(s: &SurveyMsg) -> &'static str {
-    let b = s.qc.0 & QcFlags::B_TOTAL_CHECKED != 0;
-    let d = s.qc.0 & QcFlags::DIP_CHECKED != 0;
-    match (s.calibrated, b, d) {
-        (false, _, _) => "",
-        (true, true, true) => "Gtotal Btotal dip",
-        (true, true, false) => "Gtotal Btotal",
-        (true, false, true) => "Gtotal dip",
-        (true, false, false) => "Gtotal",
+/// field is set — it stays set until the probe restarts or is given another —
+/// and `temp` with a temperature model).
+fn qc_checked(s: &SurveyMsg) -> String {
+    if !s.calibrated {
+        return String::new();
     }
+    let mut out = String::from("Gtotal");
+    for (bit, name) in [
+        (QcFlags::B_TOTAL_CHECKED, " Btotal"),
+        (QcFlags::DIP_CHECKED, " dip"),
+        (QcFlags::TEMP_CHECKED, " temp"),
+    ] {
+        if s.qc.0 & bit != 0 {
+            out.push_str(name);
+        }
+    }
+    out
 }
 
 /// True when every number of a survey message is finite (a probe that sends NaN
@@ -196,7 +300,7 @@ pub fn stream(
             .context("cannot write the stream output")
     };
     if csv {
-        emit("seq,inc,azi,gtf,mtf,g_total,b_total,dip,settled,calibrated,qc,qc_checked\n")?;
+        emit("seq,inc,azi,gtf,mtf,g_total,b_total,dip,temp,settled,calibrated,qc,qc_checked\n")?;
     }
     let mut got = 0;
     let mut warned_uncalibrated = false;
@@ -227,7 +331,7 @@ pub fn stream(
             got += 1;
             if csv {
                 emit(&format!(
-                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{},{},{}\n",
+                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{},{},{},{}\n",
                     s.seq,
                     s.inc,
                     fmt_opt(s.azi),
@@ -236,6 +340,9 @@ pub fn stream(
                     s.g_total,
                     s.b_total,
                     s.dip,
+                    s.temperature_centi_c
+                        .map(|c| format!("{:.2}", f64::from(c) / 100.0))
+                        .unwrap_or_default(),
                     s.settled,
                     s.calibrated,
                     qc_text(&s),
@@ -267,13 +374,16 @@ pub fn stream(
                 };
                 let checked = qc_checked(&s);
                 let line = format!(
-                    "#{:<7} INC {:>8.3}°  AZ {}  GTF {}  MTF {}  G {g}  B {b}  dip {:>7.3}°  QC {}{}{}\n",
+                    "#{:<7} INC {:>8.3}°  AZ {}  GTF {}  MTF {}  G {g}  B {b}  dip {:>7.3}°  T {}  QC {}{}{}\n",
                     s.seq,
                     s.inc,
                     angle(s.azi),
                     angle(s.gtf),
                     angle(s.mtf),
                     s.dip,
+                    s.temperature_centi_c
+                        .map(|c| format!("{:.2} °C", f64::from(c) / 100.0))
+                        .unwrap_or_else(|| "—".into()),
                     qc_text(&s),
                     if checked.is_empty() {
                         String::new()
@@ -314,10 +424,7 @@ pub fn capture(
     if samples == 0 {
         bail!("--samples must be at least 1");
     }
-    let probe = match link.expect_ack(&Request::GetInfo)? {
-        Response::Info(i) => i,
-        other => bail!("unexpected answer to GetInfo: {other:?}"),
-    };
+    let probe = probe_info(link)?;
     if auto_stand && !probe.simulated {
         bail!("--auto-stand moves a simulated stand; this probe ({}) is real: drop the flag and follow the prompts", probe.firmware);
     }
@@ -327,8 +434,10 @@ pub fn capture(
         "# captured by mwd-calib probe capture from {}",
         probe.firmware
     );
-    if !probe.probe_id.is_empty() {
-        let _ = writeln!(csv, "# probe = {}", probe.probe_id);
+    // The probe's own serial: `fit` names the blob for it, and `probe upload`
+    // then checks that the blob goes back into this probe.
+    if !probe.serial.is_empty() {
+        let _ = writeln!(csv, "# probe = {}", probe.serial);
     }
     let _ = writeln!(csv, "# field_total_nt = {}", field.b_total);
     let _ = writeln!(csv, "# dip_deg = {}", field.dip);

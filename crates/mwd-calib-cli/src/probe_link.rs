@@ -3,7 +3,8 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use mwd_hal::link::{
-    encode_wire_frame, FrameDecoder, FrameError, Request, Response, MAX_WIRE_FRAME_LEN,
+    encode_wire_frame, Chunk, Command, FrameDecoder, FrameError, Request, Response, LINK_CHUNK,
+    MAX_WIRE_FRAME_LEN, PROTOCOL_VERSION,
 };
 use std::io::{Read, Write};
 use std::time::{Duration, Instant};
@@ -127,6 +128,12 @@ impl HostLink {
                 );
             }
         }
+        if let Some(FrameError::Version(v)) = self.last_error {
+            bail!(
+                "the probe did not answer {:?}: it speaks link protocol version {v}, this mwd-calib speaks {PROTOCOL_VERSION} (use the mwd-calib that matches the probe's firmware, or update the firmware)",
+                req.command()
+            );
+        }
         let detail = self
             .last_error
             .map(|e| format!(" (last link error: {e})"))
@@ -157,9 +164,81 @@ impl HostLink {
     pub fn expect_ack(&mut self, req: &Request) -> Result<Response> {
         match self.request(req)? {
             Response::Nack { command, reason } => {
-                bail!("the probe refused {command:?}: {reason:?}")
+                bail!("the probe refused {command:?}: {reason}")
             }
             other => Ok(other),
+        }
+    }
+
+    /// Sends a blob in chunks (begin, chunks in order, commit with `commission`)
+    /// and returns the probe's answer to the commit: `Ack`, or the `Nack` saying
+    /// why it kept its old calibration. A refused begin or chunk is an error (the
+    /// probe then keeps its old calibration too).
+    pub fn upload_blob(&mut self, bytes: &[u8], commission: bool) -> Result<Response> {
+        let total = u16::try_from(bytes.len())
+            .map_err(|_| anyhow!("a blob of {} bytes cannot be sent", bytes.len()))?;
+        self.expect_ack(&Request::BeginCalibration { total })?;
+        for (k, c) in bytes.chunks(LINK_CHUNK).enumerate() {
+            let chunk = Chunk::from_slice(c).map_err(|_| anyhow!("chunk larger than a frame"))?;
+            // k · LINK_CHUNK < total ≤ u16::MAX.
+            let offset = (k * LINK_CHUNK) as u16;
+            let answer = self.request(&Request::CalibrationChunk {
+                offset,
+                bytes: chunk,
+            });
+            match answer {
+                Ok(Response::Ack(Command::CalibrationChunk)) => {}
+                Ok(Response::Nack { reason, .. }) => {
+                    // Leave no half upload behind (the probe would keep it until
+                    // the next begin).
+                    let _ = self.request(&Request::AbortCalibration);
+                    bail!("the probe refused the chunk at byte {offset} of {total}: {reason}")
+                }
+                Ok(other) => bail!("unexpected answer to CalibrationChunk: {other:?}"),
+                Err(e) => {
+                    let _ = self.request(&Request::AbortCalibration);
+                    return Err(e.context(format!(
+                        "sending the chunk at byte {offset} of {total} (the probe keeps its calibration)"
+                    )));
+                }
+            }
+        }
+        self.request(&Request::CommitCalibration { commission })
+    }
+
+    /// Reads the probe's blob a chunk at a time; an error when it has none or its
+    /// answers do not add up (a changing total, a wrong offset, no progress).
+    pub fn download_blob(&mut self) -> Result<Vec<u8>> {
+        let mut out: Vec<u8> = Vec::new();
+        let mut expected_total = None;
+        loop {
+            let offset = u16::try_from(out.len()).map_err(|_| anyhow!("blob too long"))?;
+            match self.expect_ack(&Request::GetCalibration { offset })? {
+                Response::Calibration {
+                    total,
+                    offset: at,
+                    bytes,
+                } => {
+                    if at != offset || expected_total.is_some_and(|t| t != total) {
+                        bail!("the probe's calibration changed while it was read (or its answers are garbled); read it again");
+                    }
+                    if usize::from(total) > mwd_core::blob::MAX_BLOB_LEN {
+                        bail!("the probe reports a calibration of {total} bytes, more than a blob can be");
+                    }
+                    expected_total = Some(total);
+                    out.extend_from_slice(&bytes);
+                    if out.len() > usize::from(total) {
+                        bail!("the probe sent more calibration bytes than it announced ({total})");
+                    }
+                    if out.len() == usize::from(total) {
+                        return Ok(out);
+                    }
+                    if bytes.is_empty() {
+                        bail!("the probe sent no bytes at offset {offset} of {total}");
+                    }
+                }
+                other => bail!("unexpected answer to GetCalibration: {other:?}"),
+            }
         }
     }
 
@@ -202,7 +281,9 @@ pub fn answers(req: &Request, m: &Response) -> bool {
     match (req, m) {
         (Request::Ping { nonce }, Response::Pong { nonce: n }) => nonce == n,
         (Request::GetInfo, Response::Info(_)) => true,
-        (Request::GetCalibration, Response::Calibration(_)) => true,
+        (Request::GetCalibration { offset }, Response::Calibration { offset: o, .. }) => {
+            offset == o
+        }
         (_, Response::Ack(c)) | (_, Response::Nack { command: c, .. }) => *c == req.command(),
         _ => false,
     }

@@ -187,9 +187,18 @@ pub struct Misalignment<T> {
 impl<T: Real> Misalignment<T> {
     /// The rotation `Rz(α) · Ry(β) · Rx(γ)`.
     pub fn rotation(&self) -> Mat3<T> {
-        let (sa, ca) = self.alpha.to_radians().sin_cos();
-        let (sb, cb) = self.beta.to_radians().sin_cos();
-        let (sg, cg) = self.gamma.to_radians().sin_cos();
+        Self::rotation_from([
+            self.alpha.to_radians().sin_cos(),
+            self.beta.to_radians().sin_cos(),
+            self.gamma.to_radians().sin_cos(),
+        ])
+    }
+
+    /// [`Self::rotation`] from the sines and cosines of α, β, γ, for a caller that
+    /// has them cheaper than `sin_cos` (a probe re-evaluating a temperature model:
+    /// in `f32` on a Cortex-M4F, libm's `sincosf` runs in software `f64`).
+    pub fn rotation_from(sin_cos: [(T, T); 3]) -> Mat3<T> {
+        let [(sa, ca), (sb, cb), (sg, cg)] = sin_cos;
         let (o, z) = (T::one(), T::zero());
         let rz = Mat3::from_rows([[ca, -sa, z], [sa, ca, z], [z, z, o]]);
         let ry = Mat3::from_rows([[cb, z, sb], [z, o, z], [-sb, z, cb]]);
@@ -358,7 +367,12 @@ pub struct TriadCorrection<T> {
 impl<T: Real> TriadCorrection<T> {
     /// Precomputes the correction for `model`.
     pub fn new(model: &TriadModel<T>) -> Self {
-        let r = model.misalignment.rotation();
+        Self::with_rotation(model, model.misalignment.rotation())
+    }
+
+    /// The correction for `model` with its misalignment rotation given: `r` must
+    /// be [`Misalignment::rotation`] of `model`'s angles (computed another way).
+    pub fn with_rotation(model: &TriadModel<T>, r: Mat3<T>) -> Self {
         let n = &model.non_orthogonality;
         Self {
             axes: model.axes,

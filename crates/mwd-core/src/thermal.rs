@@ -113,6 +113,25 @@ impl InRange {
     }
 }
 
+macro_rules! const_range {
+    ($($t:ty),*) => {$(
+        impl TemperatureRange<$t> {
+            /// A range known when the program is built (a firmware's constants):
+            /// `None` unless [`Self::new`] would accept it. `const`, so a bad
+            /// constant fails the build rather than the running probe.
+            pub const fn new_const(min: $t, max: $t) -> Option<Self> {
+                if min.is_finite() && max.is_finite() && min < max {
+                    Some(Self { min, max })
+                } else {
+                    None
+                }
+            }
+        }
+    )*};
+}
+
+const_range!(f32, f64);
+
 impl<T: Real> TemperatureRange<T> {
     /// A range `[min, max]`, °C.
     pub fn new(min: T, max: T) -> Result<Self, RangeError> {
@@ -517,6 +536,21 @@ mod tests {
             TemperatureRange::new(0.0, f32::INFINITY),
             Err(RangeError::NotFinite)
         );
+    }
+
+    #[test]
+    fn the_const_range_checks_as_new_does() {
+        const R: Option<TemperatureRange<f64>> = TemperatureRange::<f64>::new_const(0.0, 150.0);
+        assert_eq!(R, TemperatureRange::new(0.0, 150.0).ok());
+        for (a, b) in [
+            (1.0, 1.0),
+            (2.0, 1.0),
+            (f64::NAN, 1.0),
+            (0.0, f64::INFINITY),
+        ] {
+            assert_eq!(TemperatureRange::<f64>::new_const(a, b), None, "{a} {b}");
+            assert!(TemperatureRange::new(a, b).is_err());
+        }
     }
 
     #[test]

@@ -708,49 +708,6 @@ fn drift_terms_are_rounded_to_f32_when_the_calibration_is_made() {
     assert_eq!(bits(&back), bits(&made));
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(5_000))]
-
-    /// The probe's single-temperature decoder agrees with the full one on every
-    /// input: the same calibration, the same error, and a temperature model
-    /// refused as one.
-    #[test]
-    fn the_single_temperature_decoder_agrees_with_the_full_one(case in sealed_strategy(), flip in any::<usize>()) {
-        use mwd_core::blob::{SingleTemperature, SingleTemperatureError};
-        let mut blob = match &case {
-            Sealed::Valid(cal) | Sealed::Mutated(cal, _) => cal.to_bytes().unwrap().to_vec(),
-            Sealed::Random(payload) => seal(payload),
-        };
-        if let Sealed::Mutated(_, edits) = &case {
-            let payload_len = blob.len() - HEADER_LEN - CRC_LEN;
-            for &(i, v) in edits {
-                blob[HEADER_LEN + i % payload_len] = v;
-            }
-            blob = reseal(blob);
-        }
-        // And now and then an unsealed flip, for the container errors.
-        if flip % 7 == 0 {
-            let i = flip % blob.len();
-            blob[i] ^= 1;
-        }
-        match (Calibration::decode(&blob), SingleTemperature::decode(&blob)) {
-            (Ok(full), Ok(single)) => {
-                prop_assert_eq!(full.model.constant(), Some(&single.model));
-                prop_assert_eq!(full.probe_id, single.probe_id);
-                prop_assert_eq!(full.fit_time, single.fit_time);
-            }
-            (Ok(full), Err(SingleTemperatureError::TemperatureModel)) => {
-                prop_assert!(full.model.range().is_some());
-            }
-            (Err(e), Err(SingleTemperatureError::Blob(f))) => prop_assert_eq!(e, f),
-            // The full decoder validates a temperature model the single one never
-            // builds.
-            (Err(_), Err(SingleTemperatureError::TemperatureModel)) => {}
-            (a, b) => prop_assert!(false, "{a:?} vs {b:?}"),
-        }
-    }
-}
-
 /// Found by an adversarial pass: a scale that is positive at all nine grid points
 /// but negative between two of them (x.c1(τ) = 64τ² − 16τ + 0.5 is −0.5 at
 /// τ = 0.125) must be refused; its extremum is checked too.
@@ -807,4 +764,183 @@ fn implausible_ranges_and_fit_times_are_refused() {
         ))
     );
     assert!(Calibration::new("X", mwd_core::blob::MAX_FIT_TIME, plain).is_ok());
+}
+
+// ---- ProbeCalibration::decode: the probe's low-memory decoder against decode ----
+
+/// What `ProbeCalibration::decode` must give for `bytes`: `Calibration::decode`'s
+/// error, or its model narrowed to f32 (the f32 form is checked independently).
+fn narrow_agrees(bytes: &[u8]) -> Result<(), String> {
+    use mwd_core::blob::ProbeCalibration;
+    let wide = Calibration::decode(bytes);
+    let narrow = ProbeCalibration::decode(bytes);
+    match (wide, narrow) {
+        (Err(a), Err(b)) if a == b => Ok(()),
+        (Ok(c), Ok(p)) => {
+            let (acc, mag, thermal) = match &c.model {
+                CalibrationModel::Constant(m) => (
+                    ThermalTriadModel::constant(&m.accelerometer.cast::<f32>()),
+                    ThermalTriadModel::constant(&m.magnetometer.cast::<f32>()),
+                    false,
+                ),
+                CalibrationModel::Thermal(t) => {
+                    let t = t.cast::<f32>().map_err(|e| e.to_string())?;
+                    if p.model.range != t.range {
+                        return Err(format!("range {:?} vs {:?}", p.model.range, t.range));
+                    }
+                    (t.accelerometer, t.magnetometer, true)
+                }
+            };
+            if p.model.accelerometer != acc
+                || p.model.magnetometer != mag
+                || p.thermal != thermal
+                || p.probe_id != c.probe_id
+                || p.fit_time != c.fit_time
+            {
+                return Err(format!("decoded otherwise: {p:?} vs {c:?}"));
+            }
+            // And the plain model it runs is the wide one's, narrowed.
+            if let CalibrationModel::Constant(m) = &c.model {
+                if p.at(33.0).0 != m.cast::<f32>() {
+                    return Err("the constant model at a temperature differs".into());
+                }
+            }
+            Ok(())
+        }
+        (Ok(c), Err(e)) => {
+            // Only a model that is unusable in f32 may be refused after all:
+            // unusable, or a scale not positive, at one of the nine check points.
+            let bad = match &c.model {
+                CalibrationModel::Constant(m) => m.cast::<f32>().invalid_field().is_some(),
+                CalibrationModel::Thermal(t) => t.cast::<f32>().map_or(true, |t| {
+                    (0..=8).any(|i| {
+                        let tau = i as f32 / 4.0 - 1.0;
+                        [t.accelerometer.at_tau(tau), t.magnetometer.at_tau(tau)]
+                            .iter()
+                            .any(|m| {
+                                m.invalid_field().is_some()
+                                    || m.axes.iter().any(|a| a.coefficients[1] <= 0.0)
+                            })
+                    })
+                }),
+            };
+            if bad {
+                Ok(())
+            } else {
+                Err(format!("refused with {e:?} what decode accepts"))
+            }
+        }
+        (a, b) => Err(format!("decode {a:?}, narrow {b:?}")),
+    }
+}
+
+/// Every byte of every fixture blob changed four ways, with the CRC as it was
+/// (a transmission error) and recomputed (an edit or a faulty encoder, which reach
+/// the payload and coefficient checks): the two decoders agree on every one.
+#[test]
+fn the_probe_decoder_agrees_with_decode_on_every_edited_byte() {
+    let mut cases = 0;
+    let mut accepted = 0;
+    let mut errors = std::collections::BTreeSet::new();
+    let kind = |e: &BlobError| {
+        format!("{e:?}")
+            .split(['(', ' ', '{'])
+            .next()
+            .unwrap_or("")
+            .to_string()
+    };
+    for name in [
+        "probe.cal",
+        "probe-v1.cal",
+        "probe-thermal.cal",
+        "probe-python.cal",
+        "probe-thermal-python.cal",
+    ] {
+        let blob = fixture(name);
+        narrow_agrees(&blob).unwrap_or_else(|e| panic!("{name}: {e}"));
+        for i in 0..blob.len() - CRC_LEN {
+            for edit in [0x01u8, 0x80, 0x00, 0xFF] {
+                let mut b = blob.clone();
+                b[i] = if edit == 0x01 || edit == 0x80 {
+                    b[i] ^ edit
+                } else {
+                    edit
+                };
+                for sealed in [false, true] {
+                    let mut b = b.clone();
+                    if sealed {
+                        let n = b.len() - CRC_LEN;
+                        let crc = crc32(&b[..n]).to_le_bytes();
+                        b[n..].copy_from_slice(&crc);
+                    }
+                    narrow_agrees(&b)
+                        .unwrap_or_else(|e| panic!("{name}, byte {i} edited {edit:#x}: {e}"));
+                    cases += 1;
+                    match Calibration::decode(&b) {
+                        Ok(_) => accepted += 1,
+                        Err(e) => {
+                            errors.insert(kind(&e));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // The edits reach every stage: some are accepted (a changed coefficient that
+    // is still plausible) and many kinds of error occur.
+    assert!(cases > 15_000, "{cases}");
+    assert!(accepted > 1_000, "{accepted} of {cases} accepted");
+    assert!(errors.len() >= 7, "{} kinds of error", errors.len());
+}
+
+/// The order of the checks across the two triads: a magnetometer fault at the cold
+/// end is reported before an accelerometer one further up, as `validate_thermal`
+/// reports it, although the probe's decoder reads the triads one at a time.
+#[test]
+fn the_probe_decoder_reports_the_first_fault_in_decode_order() {
+    let c = Calibration::decode(&fixture("probe-thermal.cal")).unwrap();
+    let CalibrationModel::Thermal(t) = c.model.clone() else {
+        panic!("not thermal")
+    };
+    let mut t = t;
+    // An accelerometer bias that grows to implausible (above 10 scales) at the
+    // warm end only: 5.25·s·(τ + τ²) is 0 at τ = −1 and 10.5·s at τ = 1…
+    let s = t.accelerometer.axes[0].coefficients[1][0];
+    t.accelerometer.axes[0].coefficients[0] = [0.0, 5.25 * s, 5.25 * s, 0.0];
+    // …and a magnetometer misalignment beyond 10° at the cold end.
+    t.magnetometer.misalignment.alpha = [0.0, -10.5, 0.0, 0.0];
+    // The blob of that model, written past the encoder's checks.
+    let ok = Calibration::thermal(&c.probe_id, c.fit_time, &{
+        let mut u = t;
+        u.accelerometer = ThermalTriadModel::constant(&t.accelerometer.at_tau(0.0));
+        u.magnetometer = ThermalTriadModel::constant(&t.magnetometer.at_tau(0.0));
+        u
+    })
+    .unwrap();
+    let mut buf = [0u8; MAX_BLOB_LEN];
+    let n = ok.encode(&mut buf).unwrap();
+    let mut w_buf = [0u8; MAX_BLOB_LEN];
+    let mut w = v2::Writer::new(&mut w_buf[HEADER_LEN..]);
+    v2::write_head(&mut w, &c.probe_id, c.fit_time, Some(&t.range)).unwrap();
+    v2::write_triad(&mut w, &t.accelerometer).unwrap();
+    v2::write_triad(&mut w, &t.magnetometer).unwrap();
+    let len = w.len();
+    w_buf[..HEADER_LEN].copy_from_slice(&buf[..HEADER_LEN]);
+    w_buf[6..8].copy_from_slice(&(len as u16).to_le_bytes());
+    let crc = crc32(&w_buf[..HEADER_LEN + len]).to_le_bytes();
+    w_buf[HEADER_LEN + len..HEADER_LEN + len + CRC_LEN].copy_from_slice(&crc);
+    let bad = &w_buf[..HEADER_LEN + len + CRC_LEN];
+    assert!(n > 0);
+    let e = Calibration::decode(bad).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            BlobError::InvalidAtTemperature {
+                sensor: Sensor::Magnetometer,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    narrow_agrees(bad).unwrap();
 }

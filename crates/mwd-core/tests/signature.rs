@@ -12,7 +12,7 @@ use mwd_core::blob::signature::{
     append_signature, calibration_digest, key_id, verify, PublicKey, SignatureError, BLOCK_LEN,
 };
 use mwd_core::blob::{
-    split_signature, BlobError, Calibration, SignatureBlock, SingleTemperature, MAX_BLOB_LEN,
+    split_signature, BlobError, Calibration, SignatureBlock, ProbeCalibration, MAX_BLOB_LEN,
 };
 
 fn hex(s: &str) -> Vec<u8> {
@@ -158,8 +158,8 @@ fn python_signed_blobs_split_decode_and_verify() {
         assert_eq!(Calibration::decode(&signed), Calibration::decode(&unsigned));
         assert!(Calibration::decode(&signed).is_ok());
         assert_eq!(
-            SingleTemperature::decode(&signed),
-            SingleTemperature::decode(&unsigned)
+            ProbeCalibration::decode(&signed),
+            ProbeCalibration::decode(&unsigned)
         );
         // Appending the same block again makes the Python file.
         let mut buf = [0u8; MAX_BLOB_LEN];
@@ -238,8 +238,8 @@ fn malformed_blocks_are_refused_with_their_own_errors() {
         }
         assert_eq!(Calibration::decode(b).unwrap_err(), e);
         assert_eq!(
-            SingleTemperature::decode(b).unwrap_err(),
-            mwd_core::blob::SingleTemperatureError::Blob(e)
+            ProbeCalibration::decode(b).unwrap_err(),
+            e
         );
     }
     // Two blocks.

@@ -293,7 +293,6 @@ pub fn input_frame(command: u16, data: &[u16]) -> [u8; FRAME_BYTES] {
 #[derive(Debug)]
 pub struct Ads131m06<SPI> {
     spi: SPI,
-    temperature_centi_c: Option<i16>,
     /// Whether the conversion buffer has been drained since the last reset or
     /// [`Ads131m06::resync`] request.
     synced: bool,
@@ -302,21 +301,12 @@ pub struct Ads131m06<SPI> {
 impl<SPI: SpiDevice> Ads131m06<SPI> {
     /// Wraps the SPI device (mode 1, CS managed by the [`SpiDevice`]).
     pub fn new(spi: SPI) -> Self {
-        Self {
-            spi,
-            temperature_centi_c: None,
-            synced: false,
-        }
+        Self { spi, synced: false }
     }
 
     /// Gives the SPI device back.
     pub fn release(self) -> SPI {
         self.spi
-    }
-
-    /// Sets the temperature reported with each sample (from another sensor).
-    pub fn set_temperature(&mut self, centi_c: Option<i16>) {
-        self.temperature_centi_c = centi_c;
     }
 
     /// One full-duplex frame: sends `command` (+ data), returns the raw output.
@@ -441,7 +431,6 @@ impl<SPI: SpiDevice> FrontEnd for Ads131m06<SPI> {
         Ok(RawSample {
             accelerometer: [a, b, c],
             magnetometer: [d, e, g],
-            temperature_centi_c: self.temperature_centi_c,
         })
     }
 }

@@ -1,5 +1,9 @@
 //! The sampled sensor front end: a 3-axis accelerometer and a 3-axis fluxgate read
-//! simultaneously through a multi-channel ADC.
+//! simultaneously through a multi-channel ADC, and the probe's temperature sensor.
+//!
+//! The temperature is its own reading ([`FrontEnd::read_temperature`]), not a field
+//! of every sample: a probe reads it from another channel (an RTD or thermistor on
+//! an auxiliary ADC input) and far less often than it converts the sensors.
 
 use mwd_core::{Real, Vec3};
 
@@ -10,8 +14,6 @@ pub struct RawSample {
     pub accelerometer: [i32; 3],
     /// Magnetometer x, y, z.
     pub magnetometer: [i32; 3],
-    /// Sensor temperature, centi-degrees Celsius, when the front end measures it.
-    pub temperature_centi_c: Option<i16>,
 }
 
 impl RawSample {
@@ -58,18 +60,30 @@ impl FrontEndError for core::convert::Infallible {
     }
 }
 
-/// A sensor front end that delivers six-channel samples.
+/// A sensor front end that delivers six-channel samples and, when it has a
+/// temperature sensor, the probe's temperature.
 pub trait FrontEnd {
     /// The driver's error type.
     type Error: FrontEndError;
     /// Reads the most recent complete sample.
     fn read_sample(&mut self) -> Result<RawSample, Self::Error>;
+    /// Reads the probe's temperature, °C: `Ok(None)` for a front end without a
+    /// temperature sensor (the default), an error when the sensor fails. A
+    /// temperature-compensated calibration needs it; a reading that is not a
+    /// finite number is passed on as it is (the probe flags it, see
+    /// `mwd_probe::ProbeServer::set_temperature`).
+    fn read_temperature(&mut self) -> Result<Option<f32>, Self::Error> {
+        Ok(None)
+    }
 }
 
 impl<F: FrontEnd + ?Sized> FrontEnd for &mut F {
     type Error = F::Error;
     fn read_sample(&mut self) -> Result<RawSample, Self::Error> {
         F::read_sample(self)
+    }
+    fn read_temperature(&mut self) -> Result<Option<f32>, Self::Error> {
+        F::read_temperature(self)
     }
 }
 
@@ -83,11 +97,37 @@ mod tests {
         let s = RawSample {
             accelerometer: [-8_388_608, 8_388_607, 0],
             magnetometer: [1, -1, 123_456],
-            temperature_centi_c: None,
         };
         let g: Vec3<f32> = s.gravity_counts();
         assert_eq!(g, Vec3::new(-8_388_608.0, 8_388_607.0, 0.0));
         let b: Vec3<f64> = s.field_counts();
         assert_eq!(b, Vec3::new(1.0, -1.0, 123_456.0));
+    }
+
+    /// A front end without a sensor says so; one with a sensor is read through a
+    /// `&mut` as well (the forwarding impl must not fall back to the default).
+    #[test]
+    fn temperature_is_read_through_the_trait_and_its_references() {
+        struct Bare;
+        impl FrontEnd for Bare {
+            type Error = core::convert::Infallible;
+            fn read_sample(&mut self) -> Result<RawSample, Self::Error> {
+                Ok(RawSample::default())
+            }
+        }
+        struct Warm(f32);
+        impl FrontEnd for Warm {
+            type Error = core::convert::Infallible;
+            fn read_sample(&mut self) -> Result<RawSample, Self::Error> {
+                Ok(RawSample::default())
+            }
+            fn read_temperature(&mut self) -> Result<Option<f32>, Self::Error> {
+                Ok(Some(self.0))
+            }
+        }
+        assert_eq!(Bare.read_temperature(), Ok(None));
+        let mut w = Warm(61.5);
+        let mut r = &mut w;
+        assert_eq!(FrontEnd::read_temperature(&mut r), Ok(Some(61.5)));
     }
 }

@@ -14,6 +14,13 @@
 //! does not decode, or fails its CRC, and starts afresh after the next delimiter, so it
 //! resynchronizes after garbage or a lost byte. Buffers are fixed-size (no heap).
 //!
+//! A calibration blob (up to [`mwd_core::blob::MAX_BLOB_LEN`] bytes) travels in
+//! chunks of at most [`LINK_CHUNK`] bytes, so that a frame, and the probe's frame
+//! buffers, stay small ([`MAX_PAYLOAD_LEN`]): `BeginCalibration` announces its
+//! length, `CalibrationChunk`s carry it in order, `CommitCalibration` has the probe
+//! verify it whole and swap it in (or refuse it, keeping the old one);
+//! `GetCalibration { offset }` reads it back a chunk at a time.
+//!
 //! ## Variant indices
 //!
 //! Postcard encodes an enum value as its variant's index (a varint: one byte, as
@@ -27,11 +34,12 @@
 //!
 //! | enum | index: variant |
 //! |---|---|
-//! | [`Request`] | 0 `Ping`, 1 `GetInfo`, 2 `GetCalibration`, 3 `SetCalibration`, 4 `StartStream`, 5 `StopStream`, 6 `SetOrientation`, 7 `SetReference` |
-//! | [`Response`] | 0 `Pong`, 1 `Info`, 2 `Ack`, 3 `Nack`, 4 `Raw`, 5 `Survey`, 6 `Calibration` |
+//! | [`Request`] | 0 `Ping`, 1 `GetInfo`, 2 `GetCalibration`, 3 `BeginCalibration`, 4 `StartStream`, 5 `StopStream`, 6 `SetOrientation`, 7 `SetReference`, 8 `CalibrationChunk`, 9 `CommitCalibration`, 10 `AbortCalibration`, 11 `SetTemperature` |
+//! | [`Response`] | 0 `Pong`, 1 `Info`, 2 `Ack`, 3 `Nack`, 4 `Raw`, 5 `Survey`, 6 `Calibration`, 7 `VersionMismatch` |
 //! | [`Streamed`] | 4 `Raw`, 5 `Survey` (encoded as the [`Response`] variants) |
-//! | [`Command`] | as [`Request`]: 0 `Ping`, 1 `GetInfo`, 2 `GetCalibration`, 3 `SetCalibration`, 4 `StartStream`, 5 `StopStream`, 6 `SetOrientation`, 7 `SetReference` |
-//! | [`NackReason`] | 0 `BadBlob`, 1 `NoCalibration`, 2 `BadParameter`, 3 `Unsupported` |
+//! | [`Command`] | as [`Request`] |
+//! | [`NackReason`] | 0 `BadBlob`, 1 `NoCalibration`, 2 `BadParameter`, 3 `Unsupported`, 4 `ProbeMismatch`, 5 `Upload` |
+//! | [`UploadFault`] | 0 `NotStarted`, 1 `Offset`, 2 `Overrun`, 3 `Incomplete`, 4 `TooLarge` |
 //! | [`BlobFault`] | 0 `Truncated`, 1 `Oversized`, 2 `Length`, 3 `Magic`, 4 `Version`, 5 `Crc`, 6 `Malformed`, 7 `Coefficient` |
 //! | [`StreamKind`] | 0 `Raw`, 1 `Survey`, 2 `RawAndSurvey` |
 //!
@@ -43,9 +51,17 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 /// The protocol version this code speaks.
 ///
 /// 2: surveys carry QC flags, and `SetReference` sets their reference field.
-pub const PROTOCOL_VERSION: u8 = 2;
-/// Longest frame payload (version + message + CRC), bytes.
-pub const MAX_PAYLOAD_LEN: usize = 600;
+/// 3: calibrations travel in chunks (blobs up to 1 KiB, frames of at most
+/// [`MAX_PAYLOAD_LEN`] bytes); surveys and raw samples carry the probe's
+/// temperature and surveys the temperature QC bits; `Info` carries the probe's own
+/// serial, the loaded calibration's id, range and commissioning, and the count of
+/// frames dropped; a blob for another probe is refused unless commissioned.
+pub const PROTOCOL_VERSION: u8 = 3;
+/// Calibration bytes in one chunk message.
+pub const LINK_CHUNK: usize = 128;
+/// Longest frame payload (version + message + CRC), bytes: the largest message,
+/// an `Info` with every name at its longest (about 150 bytes), or a chunk, fits.
+pub const MAX_PAYLOAD_LEN: usize = 160;
 /// Longest encoded frame including the delimiter, bytes.
 pub const MAX_FRAME_LEN: usize = crate::cobs::max_encoded_len(MAX_PAYLOAD_LEN) + 1;
 
@@ -61,8 +77,8 @@ pub mod variant {
         pub const GET_INFO: u32 = 1;
         /// `GetCalibration`.
         pub const GET_CALIBRATION: u32 = 2;
-        /// `SetCalibration`.
-        pub const SET_CALIBRATION: u32 = 3;
+        /// `BeginCalibration`.
+        pub const BEGIN_CALIBRATION: u32 = 3;
         /// `StartStream`.
         pub const START_STREAM: u32 = 4;
         /// `StopStream`.
@@ -71,6 +87,14 @@ pub mod variant {
         pub const SET_ORIENTATION: u32 = 6;
         /// `SetReference`.
         pub const SET_REFERENCE: u32 = 7;
+        /// `CalibrationChunk`.
+        pub const CALIBRATION_CHUNK: u32 = 8;
+        /// `CommitCalibration`.
+        pub const COMMIT_CALIBRATION: u32 = 9;
+        /// `AbortCalibration`.
+        pub const ABORT_CALIBRATION: u32 = 10;
+        /// `SetTemperature`.
+        pub const SET_TEMPERATURE: u32 = 11;
     }
     /// [`super::Response`] variants (and [`super::Streamed`]'s, which are two of them).
     pub mod response {
@@ -88,6 +112,8 @@ pub mod variant {
         pub const SURVEY: u32 = 5;
         /// `Calibration`.
         pub const CALIBRATION: u32 = 6;
+        /// `VersionMismatch`.
+        pub const VERSION_MISMATCH: u32 = 7;
     }
     /// [`super::Command`] variants: the same as the requests they name.
     pub mod command {
@@ -103,6 +129,23 @@ pub mod variant {
         pub const BAD_PARAMETER: u32 = 2;
         /// `Unsupported`.
         pub const UNSUPPORTED: u32 = 3;
+        /// `ProbeMismatch`.
+        pub const PROBE_MISMATCH: u32 = 4;
+        /// `Upload`.
+        pub const UPLOAD: u32 = 5;
+    }
+    /// [`super::UploadFault`] variants.
+    pub mod upload_fault {
+        /// `NotStarted`.
+        pub const NOT_STARTED: u32 = 0;
+        /// `Offset`.
+        pub const OFFSET: u32 = 1;
+        /// `Overrun`.
+        pub const OVERRUN: u32 = 2;
+        /// `Incomplete`.
+        pub const INCOMPLETE: u32 = 3;
+        /// `TooLarge`.
+        pub const TOO_LARGE: u32 = 4;
     }
     /// [`super::BlobFault`] variants.
     pub mod blob_fault {
@@ -144,11 +187,15 @@ const _: () = {
     assert!(Command::Ping as u32 == c::PING);
     assert!(Command::GetInfo as u32 == c::GET_INFO);
     assert!(Command::GetCalibration as u32 == c::GET_CALIBRATION);
-    assert!(Command::SetCalibration as u32 == c::SET_CALIBRATION);
+    assert!(Command::BeginCalibration as u32 == c::BEGIN_CALIBRATION);
     assert!(Command::StartStream as u32 == c::START_STREAM);
     assert!(Command::StopStream as u32 == c::STOP_STREAM);
     assert!(Command::SetOrientation as u32 == c::SET_ORIENTATION);
     assert!(Command::SetReference as u32 == c::SET_REFERENCE);
+    assert!(Command::CalibrationChunk as u32 == c::CALIBRATION_CHUNK);
+    assert!(Command::CommitCalibration as u32 == c::COMMIT_CALIBRATION);
+    assert!(Command::AbortCalibration as u32 == c::ABORT_CALIBRATION);
+    assert!(Command::SetTemperature as u32 == c::SET_TEMPERATURE);
     assert!(BlobFault::Truncated as u32 == f::TRUNCATED);
     assert!(BlobFault::Oversized as u32 == f::OVERSIZED);
     assert!(BlobFault::Length as u32 == f::LENGTH);
@@ -159,22 +206,25 @@ const _: () = {
     assert!(BlobFault::Coefficient as u32 == f::COEFFICIENT);
     // A request's command has the request's index (`Ack` and `Nack` carry it).
     assert!(
-        Request::SetReference {
-            b_total: 0.0,
-            dip: 0.0
+        Request::SetTemperature {
+            temp_c: 0.0,
+            rate_c_per_min: 0.0
         }
         .command() as u32
-            == variant::request::SET_REFERENCE
+            == variant::request::SET_TEMPERATURE
     );
+    // The largest messages fit a frame: a chunk with its header (variant, offset
+    // and length varints of up to 3 bytes each, total) and the version and CRC.
+    assert!(1 + 1 + 3 + 3 + 2 + LINK_CHUNK + 4 <= MAX_PAYLOAD_LEN);
+    // Every blob fits the chunk offsets (`u16`).
+    assert!(mwd_core::blob::MAX_BLOB_LEN <= u16::MAX as usize);
 };
 
-/// Largest blob one `SetCalibration` or `Calibration` message carries, bytes. A
-/// single-temperature blob is 370 bytes; a temperature model can be larger than a
-/// frame, and protocol 2 cannot carry it.
-pub const LINK_BLOB_CAPACITY: usize = 512;
+/// Calibration bytes of one chunk.
+pub type Chunk = heapless::Vec<u8, LINK_CHUNK>;
 
-/// A blob carried by the link.
-pub type BlobBytes = heapless::Vec<u8, LINK_BLOB_CAPACITY>;
+/// A name on the link (firmware, serial, probe id): at most 32 bytes of UTF-8.
+pub type Name = heapless::String<32>;
 
 /// What a stream carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -188,11 +238,7 @@ pub enum StreamKind {
     RawAndSurvey,
 }
 
-/// Host → probe.
-///
-/// The calibration variant is large, and without a heap it cannot be boxed; one
-/// message lives on the stack at a time.
-#[allow(clippy::large_enum_variant)]
+/// Host → probe. One message lives on the stack at a time; the largest is a chunk.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Request {
     /// Are you there? Answered with [`Response::Pong`].
@@ -202,10 +248,19 @@ pub enum Request {
     },
     /// Answered with [`Response::Info`].
     GetInfo,
-    /// Answered with [`Response::Calibration`] (or a Nack when none is loaded).
-    GetCalibration,
-    /// Replace the calibration: verified whole, then swapped in, or refused.
-    SetCalibration(BlobBytes),
+    /// Answered with the loaded blob's bytes from `offset`, at most [`LINK_CHUNK`]
+    /// of them ([`Response::Calibration`]), or a Nack when none is loaded or
+    /// `offset` is beyond its end.
+    GetCalibration {
+        /// First byte wanted.
+        offset: u16,
+    },
+    /// Starts receiving a calibration of `total` bytes (forgetting any upload
+    /// under way); the one in force stays until a commit succeeds.
+    BeginCalibration {
+        /// The blob's length, bytes.
+        total: u16,
+    },
     /// Start streaming samples or surveys, one message per `decimation` samples.
     StartStream {
         /// What to stream.
@@ -232,22 +287,37 @@ pub enum Request {
         /// Expected dip, degrees (−90 to 90).
         dip: f32,
     },
+    /// The next bytes of the upload: `offset` must be the count received so far
+    /// (no gap, no overlap) and the chunk must end within the announced total.
+    CalibrationChunk {
+        /// Where these bytes go in the blob.
+        offset: u16,
+        /// The bytes.
+        bytes: Chunk,
+    },
+    /// Verifies the received blob whole and, if it is good and fitted for this
+    /// probe (its probe id is this probe's serial), makes it the calibration.
+    CommitCalibration {
+        /// Commissioning: take a blob fitted under another id (a new probe's
+        /// first calibration, a renamed serial). Recorded, and reported in `Info`.
+        commission: bool,
+    },
+    /// Forgets the upload under way; the calibration in force stays.
+    AbortCalibration,
+    /// Simulated probes only: the simulated oven starts at `temp_c` and moves at
+    /// `rate_c_per_min` (0 holds it there).
+    SetTemperature {
+        /// Temperature now, °C.
+        temp_c: f32,
+        /// Rate of change, °C per minute.
+        rate_c_per_min: f32,
+    },
 }
 
 impl Request {
     /// The postcard variant index of this request ([`variant::request`]).
     pub const fn variant_index(&self) -> u32 {
-        use variant::request as v;
-        match self {
-            Request::Ping { .. } => v::PING,
-            Request::GetInfo => v::GET_INFO,
-            Request::GetCalibration => v::GET_CALIBRATION,
-            Request::SetCalibration(_) => v::SET_CALIBRATION,
-            Request::StartStream { .. } => v::START_STREAM,
-            Request::StopStream => v::STOP_STREAM,
-            Request::SetOrientation { .. } => v::SET_ORIENTATION,
-            Request::SetReference { .. } => v::SET_REFERENCE,
-        }
+        self.command() as u32
     }
 
     /// The command this request is, for Acks and Nacks.
@@ -255,12 +325,16 @@ impl Request {
         match self {
             Request::Ping { .. } => Command::Ping,
             Request::GetInfo => Command::GetInfo,
-            Request::GetCalibration => Command::GetCalibration,
-            Request::SetCalibration(_) => Command::SetCalibration,
+            Request::GetCalibration { .. } => Command::GetCalibration,
+            Request::BeginCalibration { .. } => Command::BeginCalibration,
             Request::StartStream { .. } => Command::StartStream,
             Request::StopStream => Command::StopStream,
             Request::SetOrientation { .. } => Command::SetOrientation,
             Request::SetReference { .. } => Command::SetReference,
+            Request::CalibrationChunk { .. } => Command::CalibrationChunk,
+            Request::CommitCalibration { .. } => Command::CommitCalibration,
+            Request::AbortCalibration => Command::AbortCalibration,
+            Request::SetTemperature { .. } => Command::SetTemperature,
         }
     }
 }
@@ -274,8 +348,8 @@ pub enum Command {
     GetInfo,
     /// [`Request::GetCalibration`].
     GetCalibration,
-    /// [`Request::SetCalibration`].
-    SetCalibration,
+    /// [`Request::BeginCalibration`].
+    BeginCalibration,
     /// [`Request::StartStream`].
     StartStream,
     /// [`Request::StopStream`].
@@ -284,6 +358,14 @@ pub enum Command {
     SetOrientation,
     /// [`Request::SetReference`].
     SetReference,
+    /// [`Request::CalibrationChunk`].
+    CalibrationChunk,
+    /// [`Request::CommitCalibration`].
+    CommitCalibration,
+    /// [`Request::AbortCalibration`].
+    AbortCalibration,
+    /// [`Request::SetTemperature`].
+    SetTemperature,
 }
 
 /// Why a request was refused.
@@ -298,6 +380,11 @@ pub enum NackReason {
     BadParameter,
     /// This probe does not support the request (e.g. a real probe asked to move).
     Unsupported,
+    /// The blob was fitted for another probe: its probe id is not this probe's
+    /// serial (`Info` has the serial). Commit with `commission` to take it anyway.
+    ProbeMismatch,
+    /// The chunked upload went wrong; the calibration in force stays.
+    Upload(UploadFault),
 }
 
 impl NackReason {
@@ -309,6 +396,93 @@ impl NackReason {
             NackReason::NoCalibration => v::NO_CALIBRATION,
             NackReason::BadParameter => v::BAD_PARAMETER,
             NackReason::Unsupported => v::UNSUPPORTED,
+            NackReason::ProbeMismatch => v::PROBE_MISMATCH,
+            NackReason::Upload(_) => v::UPLOAD,
+        }
+    }
+}
+
+/// What went wrong in a chunked upload.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum UploadFault {
+    /// A chunk or commit without a `BeginCalibration` (or after it was committed
+    /// or aborted).
+    NotStarted,
+    /// A chunk not at the next offset: a gap or an overlap.
+    Offset {
+        /// The offset the probe expects next (bytes received so far).
+        expected: u16,
+    },
+    /// A chunk running past the announced total.
+    Overrun {
+        /// The announced total.
+        total: u16,
+    },
+    /// A commit before every byte arrived.
+    Incomplete {
+        /// Bytes received.
+        received: u16,
+        /// Bytes announced.
+        total: u16,
+    },
+    /// The announced total is more than the probe holds (or zero).
+    TooLarge {
+        /// The largest blob the probe holds, bytes.
+        capacity: u16,
+    },
+}
+
+impl UploadFault {
+    /// The postcard variant index of this fault ([`variant::upload_fault`]).
+    pub const fn variant_index(&self) -> u32 {
+        use variant::upload_fault as v;
+        match self {
+            UploadFault::NotStarted => v::NOT_STARTED,
+            UploadFault::Offset { .. } => v::OFFSET,
+            UploadFault::Overrun { .. } => v::OVERRUN,
+            UploadFault::Incomplete { .. } => v::INCOMPLETE,
+            UploadFault::TooLarge { .. } => v::TOO_LARGE,
+        }
+    }
+}
+
+impl core::fmt::Display for UploadFault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            UploadFault::NotStarted => f.write_str("no upload under way"),
+            UploadFault::Offset { expected } => {
+                write!(
+                    f,
+                    "chunk out of sequence (the probe expected offset {expected})"
+                )
+            }
+            UploadFault::Overrun { total } => {
+                write!(f, "chunk runs past the announced {total} bytes")
+            }
+            UploadFault::Incomplete { received, total } => {
+                write!(f, "commit after {received} of {total} bytes")
+            }
+            UploadFault::TooLarge { capacity } => {
+                write!(
+                    f,
+                    "blob length not 1…{capacity} bytes (the probe's capacity)"
+                )
+            }
+        }
+    }
+}
+
+impl core::fmt::Display for NackReason {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            NackReason::BadBlob(b) => write!(f, "the blob does not verify ({b:?})"),
+            NackReason::NoCalibration => f.write_str("no calibration is loaded"),
+            NackReason::BadParameter => f.write_str("a parameter is out of range"),
+            NackReason::Unsupported => f.write_str("this probe does not support it"),
+            NackReason::ProbeMismatch => f.write_str(
+                "the blob was fitted for another probe (its id is not this probe's serial)",
+            ),
+            NackReason::Upload(u) => write!(f, "upload: {u}"),
         }
     }
 }
@@ -350,23 +524,56 @@ impl From<mwd_core::blob::BlobError> for BlobFault {
     }
 }
 
+/// A calibrated temperature range on the link, °C.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TemperatureSpan {
+    /// Lowest calibrated temperature, °C.
+    pub min_c: f32,
+    /// Highest calibrated temperature, °C.
+    pub max_c: f32,
+}
+
+/// The calibration a probe runs, as `Info` reports it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationInfo {
+    /// The probe id the blob was fitted for.
+    pub probe_id: Name,
+    /// When it was fitted, Unix seconds.
+    pub fit_time: u64,
+    /// The blob's length, bytes.
+    pub bytes: u16,
+    /// The calibrated range of a temperature model; `None` for a
+    /// single-temperature calibration.
+    pub range: Option<TemperatureSpan>,
+    /// Loaded with the commissioning override although its probe id is not the
+    /// probe's serial.
+    pub commissioned: bool,
+}
+
 /// What a probe is.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ProbeInfo {
     /// Firmware name and version.
-    pub firmware: heapless::String<32>,
+    pub firmware: Name,
     /// Protocol version.
     pub protocol: u8,
-    /// Probe id of the loaded calibration (empty when none).
-    pub probe_id: heapless::String<32>,
+    /// The probe's own serial number (empty: not provisioned, blobs are not
+    /// checked against it).
+    pub serial: Name,
     /// Sampling rate, Hz.
     pub sample_rate_hz: f32,
     /// FIR taps in the pipeline.
     pub fir_taps: u16,
-    /// A calibration is loaded.
-    pub calibrated: bool,
-    /// This is a simulator (accepts [`Request::SetOrientation`]).
+    /// This is a simulator (accepts [`Request::SetOrientation`] and
+    /// [`Request::SetTemperature`]).
     pub simulated: bool,
+    /// The loaded calibration, if any.
+    pub calibration: Option<CalibrationInfo>,
+    /// The probe's latest temperature reading, centi-°C.
+    pub temperature_centi_c: Option<i16>,
+    /// Frames the probe dropped because its transmit queue was full (since it
+    /// started; saturating).
+    pub dropped_frames: u32,
 }
 
 /// One raw sample.
@@ -376,7 +583,7 @@ pub struct RawSampleMsg {
     pub seq: u32,
     /// Accelerometer x, y, z, then magnetometer x, y, z, ADC counts.
     pub counts: [i32; 6],
-    /// Temperature, centi-degrees Celsius.
+    /// The probe's temperature reading, centi-degrees Celsius.
     pub temperature_centi_c: Option<i16>,
 }
 
@@ -403,13 +610,17 @@ pub struct SurveyMsg {
     pub settled: bool,
     /// Computed with a calibration (otherwise raw counts were taken as g and nT).
     pub calibrated: bool,
-    /// The probe's QC of this survey against its reference field.
+    /// The probe's QC of this survey against its reference field and, with a
+    /// temperature model, of its temperature against the calibrated range.
     pub qc: QcFlags,
+    /// The probe's temperature reading for this sample, centi-°C.
+    pub temperature_centi_c: Option<i16>,
 }
 
 /// A survey's QC against the probe's QC limits (`mwd-probe`'s `ProbeConfig`; by
 /// default DESIGN.md's: |G| within 2.5 mg of 1 g, |B| within 300 nT and dip within
-/// 0.45° of the reference set by [`Request::SetReference`]), one bit per outcome
+/// 0.45° of the reference set by [`Request::SetReference`]) and, with a
+/// temperature model, of the temperature it was corrected at; one bit per outcome
 /// so it costs one byte on the wire.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(transparent)]
@@ -426,6 +637,16 @@ impl QcFlags {
     pub const B_TOTAL_CHECKED: u8 = 8;
     /// Dip was checked (a reference was set).
     pub const DIP_CHECKED: u8 = 16;
+    /// A temperature model corrected this survey: its temperature was checked
+    /// against the calibrated range.
+    pub const TEMP_CHECKED: u8 = 32;
+    /// `temp-range`: the temperature is outside the calibrated range, so the
+    /// model was evaluated at the nearer end of it (clamped, not extrapolated).
+    pub const TEMP_RANGE: u8 = 64;
+    /// `temp-unknown`: no usable temperature reading (none, or not a finite
+    /// number in range), so the model is that of the last good reading (the
+    /// middle of the range before any).
+    pub const TEMP_UNKNOWN: u8 = 128;
 
     /// The flags of a [`mwd_core::Qc`] verdict.
     pub fn from_qc<T: mwd_core::Real>(qc: &mwd_core::Qc<T>) -> Self {
@@ -442,19 +663,38 @@ impl QcFlags {
         Self(f)
     }
 
+    /// The temperature bits of a survey corrected by a temperature model whose
+    /// range check gave `r` (`NotFinite`: no usable reading).
+    pub fn temperature(r: mwd_core::InRange) -> u8 {
+        use mwd_core::InRange;
+        Self::TEMP_CHECKED
+            | match r {
+                InRange::Inside => 0,
+                InRange::Below | InRange::Above => Self::TEMP_RANGE,
+                InRange::NotFinite => Self::TEMP_UNKNOWN,
+            }
+    }
+
     /// Every check made passed.
     pub fn pass(self) -> bool {
-        self.0 & (Self::G_TOTAL_FAILED | Self::B_TOTAL_FAILED | Self::DIP_FAILED) == 0
+        const FAILED: u8 = QcFlags::G_TOTAL_FAILED
+            | QcFlags::B_TOTAL_FAILED
+            | QcFlags::DIP_FAILED
+            | QcFlags::TEMP_RANGE
+            | QcFlags::TEMP_UNKNOWN;
+        self.0 & FAILED == 0
     }
 
     /// The failed checks in words (`""` when none): `"Gtotal"`, `"Btotal"`, `"dip"`,
-    /// space-separated.
-    pub fn failures(self) -> heapless::String<20> {
+    /// `"temp-range"`, `"temp-unknown"`, space-separated.
+    pub fn failures(self) -> heapless::String<48> {
         let mut s = heapless::String::new();
         for (bit, name) in [
             (Self::G_TOTAL_FAILED, "Gtotal"),
             (Self::B_TOTAL_FAILED, "Btotal"),
             (Self::DIP_FAILED, "dip"),
+            (Self::TEMP_RANGE, "temp-range"),
+            (Self::TEMP_UNKNOWN, "temp-unknown"),
         ] {
             if self.0 & bit != 0 {
                 if !s.is_empty() {
@@ -467,8 +707,7 @@ impl QcFlags {
     }
 }
 
-/// Probe → host (large calibration variant: see [`Request`]).
-#[allow(clippy::large_enum_variant)]
+/// Probe → host.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Response {
     /// Answer to a ping.
@@ -491,8 +730,21 @@ pub enum Response {
     Raw(RawSampleMsg),
     /// A streamed survey.
     Survey(SurveyMsg),
-    /// Answer to GetCalibration: the loaded blob, byte for byte.
-    Calibration(BlobBytes),
+    /// Answer to GetCalibration: the loaded blob's bytes from `offset`.
+    Calibration {
+        /// The blob's length, bytes.
+        total: u16,
+        /// Where these bytes are in it.
+        offset: u16,
+        /// The bytes (at most [`LINK_CHUNK`]; fewer at the end).
+        bytes: Chunk,
+    },
+    /// Answer to a frame of another protocol version (its CRC was good): this
+    /// probe speaks [`PROTOCOL_VERSION`].
+    VersionMismatch {
+        /// The version the frame carried.
+        received: u8,
+    },
 }
 
 impl Response {
@@ -506,14 +758,15 @@ impl Response {
             Response::Nack { .. } => v::NACK,
             Response::Raw(_) => v::RAW,
             Response::Survey(_) => v::SURVEY,
-            Response::Calibration(_) => v::CALIBRATION,
+            Response::Calibration { .. } => v::CALIBRATION,
+            Response::VersionMismatch { .. } => v::VERSION_MISMATCH,
         }
     }
 }
 
 /// A streamed message. It encodes exactly as the matching [`Response`] variant
-/// (a host decodes it as a `Response`), but is a tenth of the size: a `Response`
-/// has room for a 512-byte blob, which a probe would copy for every sample.
+/// (a host decodes it as a `Response`), but is a third of the size: a `Response`
+/// has room for an `Info` or a chunk, which a probe would copy for every sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Streamed {
     /// As [`Response::Raw`].
@@ -610,6 +863,7 @@ pub fn encode_frame<T: Serialize + ?Sized>(msg: &T, out: &mut [u8]) -> Result<us
 }
 
 /// Decodes one frame's COBS bytes (without the delimiter), in place.
+#[inline(never)]
 pub fn decode_frame<T: DeserializeOwned>(cobs_bytes: &mut [u8]) -> Result<T, FrameError> {
     let n = crate::cobs::decode_in_place(cobs_bytes).ok_or(FrameError::Cobs)?;
     let frame = cobs_bytes.get(..n).ok_or(FrameError::Cobs)?;
@@ -702,7 +956,7 @@ pub fn write_message<W: embedded_io::Write, T: Serialize + ?Sized>(
 }
 
 /// Writes messages as [`write_message`] does, through one frame buffer kept from
-/// message to message (a probe's main loop then does not clear a 600-byte buffer
+/// message to message (a probe's main loop then does not clear a frame buffer
 /// for every sample it sends).
 #[derive(Debug, Clone)]
 pub struct MessageWriter {
@@ -779,15 +1033,47 @@ mod tests {
         }
     }
 
+    fn name(s: &str) -> Name {
+        let mut n = Name::new();
+        n.push_str(s).unwrap();
+        n
+    }
+
+    /// The largest `Info` there can be: every name 32 bytes, every number at the
+    /// top of its varint.
+    pub(crate) fn largest_info() -> ProbeInfo {
+        let long = "x".repeat(32);
+        ProbeInfo {
+            firmware: name(&long),
+            protocol: PROTOCOL_VERSION,
+            serial: name(&long),
+            sample_rate_hz: 20.0,
+            fir_taps: u16::MAX,
+            simulated: true,
+            calibration: Some(CalibrationInfo {
+                probe_id: name(&long),
+                fit_time: u64::MAX,
+                bytes: u16::MAX,
+                range: Some(TemperatureSpan {
+                    min_c: -40.0,
+                    max_c: 175.0,
+                }),
+                commissioned: true,
+            }),
+            temperature_centi_c: Some(i16::MIN),
+            dropped_frames: u32::MAX,
+        }
+    }
+
     #[test]
     fn the_variant_table_is_what_postcard_writes() {
-        let blob = BlobBytes::new();
+        let chunk = Chunk::new();
         covers(
             &[
                 Request::Ping { nonce: 1 },
                 Request::GetInfo,
-                Request::GetCalibration,
-                Request::SetCalibration(blob.clone()),
+                Request::GetCalibration { offset: 0 },
+                Request::BeginCalibration { total: 1 },
                 Request::StartStream {
                     kind: StreamKind::Raw,
                     decimation: 1,
@@ -801,6 +1087,16 @@ mod tests {
                 Request::SetReference {
                     b_total: 1.0,
                     dip: 0.0,
+                },
+                Request::CalibrationChunk {
+                    offset: 0,
+                    bytes: chunk.clone(),
+                },
+                Request::CommitCalibration { commission: false },
+                Request::AbortCalibration,
+                Request::SetTemperature {
+                    temp_c: 25.0,
+                    rate_c_per_min: 0.0,
                 },
             ],
             Request::variant_index,
@@ -822,19 +1118,12 @@ mod tests {
             settled: false,
             calibrated: false,
             qc: QcFlags(0),
+            temperature_centi_c: Some(2500),
         };
         covers(
             &[
                 Response::Pong { nonce: 1 },
-                Response::Info(ProbeInfo {
-                    firmware: heapless::String::new(),
-                    protocol: PROTOCOL_VERSION,
-                    probe_id: heapless::String::new(),
-                    sample_rate_hz: 20.0,
-                    fir_taps: 111,
-                    calibrated: false,
-                    simulated: false,
-                }),
+                Response::Info(largest_info()),
                 Response::Ack(Command::Ping),
                 Response::Nack {
                     command: Command::Ping,
@@ -842,7 +1131,12 @@ mod tests {
                 },
                 Response::Raw(raw),
                 Response::Survey(survey),
-                Response::Calibration(blob),
+                Response::Calibration {
+                    total: 1,
+                    offset: 0,
+                    bytes: chunk,
+                },
+                Response::VersionMismatch { received: 2 },
             ],
             Response::variant_index,
         );
@@ -852,8 +1146,23 @@ mod tests {
                 NackReason::NoCalibration,
                 NackReason::BadParameter,
                 NackReason::Unsupported,
+                NackReason::ProbeMismatch,
+                NackReason::Upload(UploadFault::NotStarted),
             ],
             NackReason::variant_index,
+        );
+        covers(
+            &[
+                UploadFault::NotStarted,
+                UploadFault::Offset { expected: 1 },
+                UploadFault::Overrun { total: 1 },
+                UploadFault::Incomplete {
+                    received: 0,
+                    total: 1,
+                },
+                UploadFault::TooLarge { capacity: 1 },
+            ],
+            UploadFault::variant_index,
         );
         for m in [Streamed::Raw(raw), Streamed::Survey(survey)] {
             assert_eq!(index(&m), index(&Response::from(m)));
@@ -862,7 +1171,77 @@ mod tests {
         // The fieldless ones, which the compile-time check covers, as a cross-check
         // of that check's premise (discriminant = postcard index).
         assert_eq!(index(&StreamKind::RawAndSurvey), 2);
-        assert_eq!(index(&Command::SetReference), 7);
+        assert_eq!(index(&Command::SetTemperature), 11);
         assert_eq!(index(&BlobFault::Coefficient), 7);
+    }
+
+    /// The frame size is set by the largest messages: they fit, with little to
+    /// spare (the probe holds a few frame buffers).
+    #[test]
+    fn the_largest_messages_fit_a_frame() {
+        let full = {
+            let mut c = Chunk::new();
+            c.extend_from_slice(&[0xFF; LINK_CHUNK]).unwrap();
+            c
+        };
+        let payload = |m: &dyn erased::Message| 1 + m.encoded_len() + 4;
+        let info = payload(&Response::Info(largest_info()));
+        let down = payload(&Response::Calibration {
+            total: u16::MAX,
+            offset: u16::MAX,
+            bytes: full.clone(),
+        });
+        let up = payload(&Request::CalibrationChunk {
+            offset: u16::MAX,
+            bytes: full,
+        });
+        for (what, n) in [
+            ("Info", info),
+            ("Calibration", down),
+            ("CalibrationChunk", up),
+        ] {
+            assert!(n <= MAX_PAYLOAD_LEN, "{what}: {n} bytes");
+        }
+        let largest = info.max(down).max(up);
+        assert!(
+            largest + 24 > MAX_PAYLOAD_LEN,
+            "the largest message is {largest} bytes: the frame could shrink"
+        );
+        let mut buf = [0u8; MAX_FRAME_LEN];
+        assert!(encode_frame(&Response::Info(largest_info()), &mut buf).is_ok());
+    }
+
+    /// Object-safe encoded length, for the table above.
+    mod erased {
+        pub trait Message {
+            fn encoded_len(&self) -> usize;
+        }
+        impl<T: serde::Serialize> Message for T {
+            fn encoded_len(&self) -> usize {
+                let mut buf = [0u8; 700];
+                crate::wire::to_slice(self, &mut buf).unwrap()
+            }
+        }
+    }
+
+    #[test]
+    fn temperature_bits_fail_qc_and_are_named() {
+        use mwd_core::InRange;
+        assert_eq!(QcFlags(QcFlags::temperature(InRange::Inside)), QcFlags(32));
+        assert!(QcFlags(QcFlags::temperature(InRange::Inside)).pass());
+        for (r, word) in [
+            (InRange::Below, "temp-range"),
+            (InRange::Above, "temp-range"),
+            (InRange::NotFinite, "temp-unknown"),
+        ] {
+            let q = QcFlags(QcFlags::temperature(r));
+            assert!(!q.pass(), "{r:?}");
+            assert_eq!(q.failures().as_str(), word);
+        }
+        let all = QcFlags(0xFF);
+        assert_eq!(
+            all.failures().as_str(),
+            "Gtotal Btotal dip temp-range temp-unknown"
+        );
     }
 }

@@ -86,9 +86,9 @@ fn the_link_corpus_gives_its_valid_frames_and_drops_the_rest() {
         }
         accepted += ok;
     }
-    // 10 single-request files, the 10 of valid-all, 3 after garbage, a cut frame
+    // 16 single-request files, the 16 of valid-all, 3 after garbage, a cut frame
     // or an oversized one.
-    assert_eq!(accepted, 23);
+    assert_eq!(accepted, 35);
 }
 
 proptest! {

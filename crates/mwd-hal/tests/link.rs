@@ -10,25 +10,44 @@
 use mwd_hal::link::*;
 use proptest::prelude::*;
 
+fn chunk(bytes: &[u8]) -> Chunk {
+    let mut c = Chunk::new();
+    c.extend_from_slice(bytes).unwrap();
+    c
+}
+
+fn name(s: &str) -> Name {
+    let mut n = Name::new();
+    n.push_str(s).unwrap();
+    n
+}
+
 fn messages() -> Vec<Response> {
-    let mut blob = BlobBytes::new();
-    blob.extend_from_slice(&[0xAB; 300]).unwrap();
-    let mut firmware = heapless::String::new();
-    firmware.push_str("mwd-probe-sim 0.1").unwrap();
     vec![
         Response::Pong { nonce: 7 },
         Response::Info(ProbeInfo {
-            firmware,
+            firmware: name("mwd-probe-sim 0.1"),
             protocol: PROTOCOL_VERSION,
-            probe_id: heapless::String::new(),
+            serial: name("SN-0042"),
             sample_rate_hz: 20.0,
             fir_taps: 111,
-            calibrated: false,
             simulated: true,
+            calibration: Some(CalibrationInfo {
+                probe_id: name("SN-0042"),
+                fit_time: 1_800_000_000,
+                bytes: 589,
+                range: Some(TemperatureSpan {
+                    min_c: 0.0,
+                    max_c: 150.0,
+                }),
+                commissioned: false,
+            }),
+            temperature_centi_c: Some(6025),
+            dropped_frames: 3,
         }),
-        Response::Ack(Command::SetCalibration),
+        Response::Ack(Command::CommitCalibration),
         Response::Nack {
-            command: Command::SetCalibration,
+            command: Command::CommitCalibration,
             reason: NackReason::BadBlob(BlobFault::Crc),
         },
         Response::Raw(RawSampleMsg {
@@ -48,8 +67,18 @@ fn messages() -> Vec<Response> {
             settled: true,
             calibrated: true,
             qc: QcFlags(QcFlags::B_TOTAL_CHECKED | QcFlags::B_TOTAL_FAILED),
+            temperature_centi_c: Some(15_010),
         }),
-        Response::Calibration(blob),
+        Response::Calibration {
+            total: 589,
+            offset: 512,
+            bytes: chunk(&[0xAB; 77]),
+        },
+        Response::Nack {
+            command: Command::CalibrationChunk,
+            reason: NackReason::Upload(UploadFault::Offset { expected: 256 }),
+        },
+        Response::VersionMismatch { received: 2 },
     ]
 }
 
@@ -81,13 +110,11 @@ fn every_message_round_trips_and_frames_have_one_delimiter() {
         let (ok, bad) = decode_all::<Response>(&f);
         assert_eq!((ok, bad), (vec![m], vec![]));
     }
-    let mut blob = BlobBytes::new();
-    blob.extend_from_slice(&[0u8; 512]).unwrap();
     let reqs = vec![
         Request::Ping { nonce: u32::MAX },
         Request::GetInfo,
-        Request::GetCalibration,
-        Request::SetCalibration(blob),
+        Request::GetCalibration { offset: 640 },
+        Request::BeginCalibration { total: 1024 },
         Request::StartStream {
             kind: StreamKind::Survey,
             decimation: 20,
@@ -101,6 +128,16 @@ fn every_message_round_trips_and_frames_have_one_delimiter() {
         Request::SetReference {
             b_total: 53_650.0,
             dip: 57.16,
+        },
+        Request::CalibrationChunk {
+            offset: 896,
+            bytes: chunk(&[0u8; LINK_CHUNK]),
+        },
+        Request::CommitCalibration { commission: true },
+        Request::AbortCalibration,
+        Request::SetTemperature {
+            temp_c: 150.0,
+            rate_c_per_min: -2.0,
         },
     ];
     for r in reqs {
@@ -145,7 +182,7 @@ fn oversized_frames_are_dropped_and_the_next_is_accepted() {
 
 #[test]
 fn every_single_and_double_bit_flip_is_rejected() {
-    for m in messages().into_iter().take(6) {
+    for m in messages().into_iter().take(7) {
         let f = encode(&m);
         let body = f.len() - 1; // not the delimiter
         for i in 0..body * 8 {
@@ -172,16 +209,23 @@ fn every_single_and_double_bit_flip_is_rejected() {
 
 #[test]
 fn another_protocol_version_is_refused() {
-    // Version 1: surveys without QC flags.
-    let mut raw = vec![1u8];
-    raw.extend(postcard::to_allocvec(&Response::Pong { nonce: 1 }).unwrap());
-    let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);
-    raw.extend(crc.to_le_bytes());
-    let mut f = cobs::encode_vec(&raw);
-    f.push(0);
-    let (ok, bad) = decode_all::<Response>(&f);
-    assert!(ok.is_empty());
-    assert_eq!(bad, vec![FrameError::Version(1)]);
+    // Version 1 (surveys without QC flags) and 2 (single-frame blobs): a frame
+    // with a good CRC and another version byte is refused by its version.
+    for version in [1u8, 2] {
+        let mut raw = vec![version];
+        raw.extend(postcard::to_allocvec(&Response::Pong { nonce: 1 }).unwrap());
+        let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);
+        raw.extend(crc.to_le_bytes());
+        let mut f = cobs::encode_vec(&raw);
+        f.push(0);
+        let (ok, bad) = decode_all::<Response>(&f);
+        assert!(ok.is_empty());
+        assert_eq!(bad, vec![FrameError::Version(version)]);
+        assert_eq!(
+            FrameError::Version(version).to_string(),
+            format!("frame has protocol version {version}, this side speaks 3")
+        );
+    }
 }
 
 proptest! {
@@ -226,7 +270,7 @@ proptest! {
     /// nothing else (each frame is preceded by a 0x00, as senders do).
     #[test]
     fn corrupted_streams_yield_only_original_messages(
-        picks in proptest::collection::vec(0usize..6, 1..25),
+        picks in proptest::collection::vec(0usize..9, 1..25),
         garbage in proptest::collection::vec(proptest::collection::vec(any::<u8>(), 0..80), 25),
     ) {
         let msgs = messages();
@@ -300,30 +344,40 @@ fn streamed_messages_encode_as_their_responses() {
 #[test]
 fn a_message_too_large_for_a_frame_is_refused_whole() {
     let mut out = [0u8; 24];
-    let m = &messages()[1]; // Info: 35 bytes framed
+    let m = &messages()[1]; // Info: 70 bytes framed
     assert_eq!(encode_frame(m, &mut out), Err(FrameError::TooLarge));
     let mut out = [0u8; 2 * MAX_FRAME_LEN];
-    let big = [7u8; MAX_PAYLOAD_LEN]; // serialized as 600 + 2 length bytes
+    let big = [7u8; MAX_PAYLOAD_LEN]; // serialized as 160 + 2 length bytes
     assert_eq!(encode_frame(&big[..], &mut out), Err(FrameError::TooLarge));
+    // The largest that fits: payload = version + message + CRC.
+    let fits = [7u8; MAX_PAYLOAD_LEN - 1 - 2 - 4];
+    assert!(encode_frame(&fits[..], &mut out).is_ok());
+    let over = [7u8; MAX_PAYLOAD_LEN - 1 - 2 - 4 + 1];
+    assert_eq!(encode_frame(&over[..], &mut out), Err(FrameError::TooLarge));
 }
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
-    /// Blobs of every size, with zero runs (COBS blocks of every length).
+    /// Chunks of every size, with zero runs (COBS blocks of every length), both
+    /// ways.
     #[test]
     fn calibration_frames_match_the_reference(
-        len in 0usize..=512,
-        zero_every in 1usize..300,
+        len in 0usize..=LINK_CHUNK,
+        zero_every in 1usize..150,
         seed in any::<u8>(),
+        offset in any::<u16>(),
     ) {
-        let mut blob = BlobBytes::new();
+        let mut bytes = Chunk::new();
         for i in 0..len {
             let b = if i % zero_every == 0 { 0 } else { seed.wrapping_add(i as u8) | 1 };
-            blob.push(b).unwrap();
+            bytes.push(b).unwrap();
         }
-        let m = Response::Calibration(blob);
-        prop_assert_eq!(encode(&m), reference_frame(&m));
+        let down = Response::Calibration { total: u16::MAX, offset, bytes: bytes.clone() };
+        prop_assert_eq!(encode(&down), reference_frame(&down));
+        let up = Request::CalibrationChunk { offset, bytes };
+        prop_assert_eq!(encode(&up), reference_frame(&up));
+        prop_assert_eq!(decode_all::<Request>(&encode(&up)).0, vec![up]);
     }
 
     /// In-place COBS at the smallest allowed offset equals the `cobs` crate's.

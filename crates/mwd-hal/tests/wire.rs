@@ -85,10 +85,68 @@ proptest! {
         let survey = Response::Survey(SurveyMsg {
             seq, inc: angles.0, azi: angles.1, gtf: angles.2, mtf: angles.3,
             g_total: 1.0, b_total: 5e4, dip: 57.0, settled: flags.0, calibrated: flags.1,
-            qc: QcFlags(qc),
+            qc: QcFlags(qc), temperature_centi_c: t,
         });
         for m in [raw, survey] {
             let (ours, theirs) = both(&m);
+            prop_assert_eq!(ours, theirs);
+        }
+    }
+
+    /// Protocol 3's new messages: chunks both ways, the upload's Nacks, `Info`
+    /// with its optional calibration.
+    #[test]
+    fn calibration_and_info_messages_match(
+        offset in any::<u16>(),
+        total in any::<u16>(),
+        bytes in proptest::collection::vec(any::<u8>(), 0..=LINK_CHUNK),
+        commission in any::<bool>(),
+        names in ("[a-zA-Z0-9 -]{0,32}", "[a-zA-Z0-9 -]{0,32}", "[a-zA-Z0-9 -]{0,32}"),
+        numbers in any::<(u64, u32, Option<i16>, f32, f32)>(),
+        flags in any::<(bool, bool, bool)>(),
+    ) {
+        let chunk = Chunk::from_slice(&bytes).unwrap();
+        let name = |s: &str| Name::try_from(s).unwrap();
+        let calibration = flags.1.then(|| CalibrationInfo {
+            probe_id: name(&names.2),
+            fit_time: numbers.0,
+            bytes: total,
+            range: flags.2.then_some(TemperatureSpan { min_c: numbers.3, max_c: numbers.4 }),
+            commissioned: commission,
+        });
+        let msgs = [
+            Response::Calibration { total, offset, bytes: chunk.clone() },
+            Response::Info(ProbeInfo {
+                firmware: name(&names.0),
+                protocol: PROTOCOL_VERSION,
+                serial: name(&names.1),
+                sample_rate_hz: numbers.3,
+                fir_taps: offset,
+                simulated: flags.0,
+                calibration,
+                temperature_centi_c: numbers.2,
+                dropped_frames: numbers.1,
+            }),
+            Response::Nack {
+                command: Command::CalibrationChunk,
+                reason: NackReason::Upload(UploadFault::Incomplete { received: offset, total }),
+            },
+            Response::Nack { command: Command::CommitCalibration, reason: NackReason::ProbeMismatch },
+            Response::VersionMismatch { received: offset as u8 },
+        ];
+        for m in msgs {
+            let (ours, theirs) = both(&m);
+            prop_assert_eq!(ours, theirs);
+        }
+        let reqs = [
+            Request::CalibrationChunk { offset, bytes: chunk },
+            Request::BeginCalibration { total },
+            Request::GetCalibration { offset },
+            Request::CommitCalibration { commission },
+            Request::SetTemperature { temp_c: numbers.3, rate_c_per_min: numbers.4 },
+        ];
+        for r in reqs {
+            let (ours, theirs) = both(&r);
             prop_assert_eq!(ours, theirs);
         }
     }

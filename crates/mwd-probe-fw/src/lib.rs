@@ -1,6 +1,7 @@
 //! What the two firmware images share: the board ([`board`]), the simulated
-//! probe's built-in sensor-error truth ([`truth`]), the probe's configuration
-//! and its filter state.
+//! probe's built-in sensor-error truth, which drifts with temperature, its serial
+//! and its oven's temperature at boot ([`truth`]), the probe's configuration and
+//! its filter state.
 //!
 //! - `src/main.rs`, the **serving image** (`mwd-probe-fw`): the probe on UART0,
 //!   reading one ADC conversion per DRDY pulse (TIMER0 stands in for DRDY).
@@ -12,18 +13,27 @@ pub mod board;
 
 use cortex_m_semihosting::hprintln;
 use mwd_core::pipeline::PipelineState;
-use mwd_probe::sim::{SimError, SimulatedFrontEnd};
+use mwd_probe::sim::{SimError, SimulatedFrontEnd, TemperatureProfile};
 use mwd_probe::{ConfigError, DecimatorSource, FirSource, ProbeConfig, ProbeServer, FIR_CAPACITY};
 use static_cell::ConstStaticCell;
 
-/// The sensor-error truth the simulated front end senses through.
+/// The sensor-error truth the simulated front end senses through (in flash), the
+/// probe's serial (`MWD_PROBE_SERIAL` when the image is built; `QEMU-1` by
+/// default) and the oven's temperature at boot (`MWD_PROBE_TEMP_C`, 25 °C by
+/// default; the host moves it with `SetTemperature`, `mwd-calib probe oven`).
 pub mod truth {
     use mwd_core::{
-        AxisPolynomial, EarthField, Misalignment, NonOrthogonality, ProbeModel, TriadModel,
+        EarthField, Misalignment, NonOrthogonality, TemperatureRange, ThermalAxis,
+        ThermalProbeModel, ThermalTriadModel,
     };
     include!(concat!(env!("OUT_DIR"), "/truth.rs"));
-    /// [`TRUTH`] as a coefficient blob (made by build.rs with `mwd_core::blob`).
+    /// [`TRUTH`] as the probe's temperature-model blob for its counts (made by
+    /// build.rs with `mwd_core::blob`, probe id [`SERIAL`]).
     pub const TRUTH_BLOB: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/truth.blob"));
+    /// [`TRUTH`] at [`BOOT_TEMPERATURE_C`] as a single-temperature blob (the
+    /// harness compares a sample without temperature compensation).
+    pub const TRUTH_CONSTANT_BLOB: &[u8] =
+        include_bytes!(concat!(env!("OUT_DIR"), "/truth-constant.blob"));
 }
 
 /// The firmware's name and version, as `Info` reports it.
@@ -53,8 +63,8 @@ pub type ServerOn<'s> = ProbeServer<
 /// [`ServerOn`] the `static` filter state.
 pub type Server = ServerOn<'static>;
 
-/// The probe's configuration: `mwd-probe`'s defaults, as a simulated probe, with
-/// the build-time taps.
+/// The probe's configuration: `mwd-probe`'s defaults, as a simulated probe with
+/// the build-time serial and taps.
 pub fn config() -> ProbeConfig {
     ProbeConfig::with_fir(
         FIRMWARE,
@@ -68,14 +78,22 @@ pub fn config() -> ProbeConfig {
             stages: &decimator::DECIMATOR_STAGES,
         },
     )
+    .with_serial(truth::SERIAL)
 }
 
-/// The simulated front end both images sample: the built-in truth with 0.1 mg and
-/// 20 nT of noise per conversion (seed 7), converting at the ADC's rate.
+/// The simulated front end both images sample: the built-in drifting truth at the
+/// oven's temperature, with 0.1 mg and 20 nT of noise per conversion (seed 7),
+/// converting at the ADC's rate.
 pub fn front_end() -> Result<SimulatedFrontEnd, SimError> {
-    let mut fe = SimulatedFrontEnd::new(&truth::TRUTH, truth::FIELD, 1e-4, 20.0, 7)?;
+    let mid = truth::TRUTH.at(truth::TRUTH.range.mid()).0;
+    let mut fe = SimulatedFrontEnd::new(&mid, truth::FIELD, 1e-4, 20.0, 7)?;
     // Quiet (no disturbance): nothing to refuse.
     let _ = fe.set_acquisition(decimator::ADC_RATE_HZ, mwd_probe::sim::Disturbance::none());
+    fe.set_thermal_truth(&truth::TRUTH)?;
+    // Checked by build.rs: a boot temperature no profile may have fails the build.
+    if let Ok(oven) = TemperatureProfile::constant(truth::BOOT_TEMPERATURE_C) {
+        fe.set_oven(oven);
+    }
     Ok(fe)
 }
 

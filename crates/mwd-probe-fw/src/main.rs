@@ -11,9 +11,13 @@
 //! ([`board::txq`], [`TX_QUEUE_BYTES`]) that drains while UART0's transmitter has
 //! room; a frame the queue cannot hold whole is dropped and counted.
 //!
+//! The probe reads its temperature before each sample (the simulated front end's
+//! oven); a temperature-model calibration is evaluated there when it moved more
+//! than the configured step.
+//!
 //! Over semihosting it prints its stack high-water mark after every calibration
-//! request (the deepest path: a blob upload or read-back) and, with the count of
-//! frames dropped so far, every 200 samples;
+//! commit or read-back (the deepest path: a blob verified and swapped in) and, with
+//! the count of frames dropped so far, every 200 samples;
 //! `measure.sh` uploads a blob to read it. The instruction figures come from the
 //! measurement harness (`src/bin/measure.rs`).
 #![no_std]
@@ -21,17 +25,18 @@
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
-use mwd_hal::link::{FrameDecoder, MessageWriter, Request, MAX_WIRE_FRAME_LEN};
+use mwd_hal::link::{FrameDecoder, FrameError, MessageWriter, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::{SimError, SimulatedFrontEnd};
 use mwd_probe::ConfigError;
 use mwd_probe_fw::board::{self, drdy, stack, systick, txq::TxQueue, uart};
 use static_cell::StaticCell;
 
-/// The transmit queue's size: room for the largest response plus the stream
-/// frames of a few samples (a back-pressured link fills it within a second; after
-/// that frames are dropped, and counted, instead of the sampling stopping).
-pub const TX_QUEUE_BYTES: usize = 1024;
+/// The transmit queue's size: room for the largest response (a frame of protocol
+/// 3 is at most 164 bytes on the wire) plus the stream frames of several samples (a
+/// back-pressured link fills it within a second; after that frames are dropped,
+/// and counted, instead of the sampling stopping).
+pub const TX_QUEUE_BYTES: usize = 512;
 
 type Queue = TxQueue<TX_QUEUE_BYTES>;
 
@@ -75,10 +80,11 @@ fn new_front_end() -> &'static mut Result<SimulatedFrontEnd, SimError> {
 #[inline(never)]
 fn answer(
     server: &mut Server,
-    req: Request,
+    frame: Result<Request, FrameError>,
     fe: &mut SimulatedFrontEnd,
-) -> mwd_hal::link::Response {
-    server.handle(req, fe)
+    dropped_frames: u32,
+) -> Option<mwd_hal::link::Response> {
+    server.serve_frame(frame, fe, dropped_frames)
 }
 
 /// Reads one conversion and takes it through the probe, queueing what it
@@ -92,7 +98,10 @@ fn convert(
     out: &mut MessageWriter,
     q: &mut Queue,
 ) {
-    if let Ok(sample) = fe.read_sample() {
+    // The conversion, then the temperature at its time, then the probe.
+    let sample = fe.read_sample();
+    server.set_temperature(fe.read_temperature().ok().flatten());
+    if let Ok(sample) = sample {
         for m in server.on_conversion(&sample).iter().flatten() {
             send(out, q, MAX_WIRE_FRAME_LEN, m);
         }
@@ -148,15 +157,19 @@ fn serve(mut uart: uart::Uart) -> ! {
     loop {
         q.pump(&mut uart);
         while let Some(b) = uart.try_read_byte() {
-            if let Some(Ok(req)) = decoder.feed::<Request>(b) {
-                let calibration =
-                    matches!(req, Request::SetCalibration(_) | Request::GetCalibration);
-                let resp = answer(server, req, fe);
+            let Some(frame) = decoder.feed::<Request>(b) else {
+                continue;
+            };
+            let calibration = matches!(
+                frame,
+                Ok(Request::CommitCalibration { .. } | Request::GetCalibration { .. })
+            );
+            if let Some(resp) = answer(server, frame, fe, q.dropped()) {
                 // A response may use the whole queue.
                 send(&mut out, &mut q, 0, &resp);
-                if calibration {
-                    hprintln!("serving stack_high_water_bytes={}", stack::high_water());
-                }
+            }
+            if calibration {
+                hprintln!("serving stack_high_water_bytes={}", stack::high_water());
             }
         }
         // One conversion per DRDY pulse, in order, none skipped: a loop that

@@ -1,6 +1,7 @@
-//! The probe's settings in one place: what it reports (firmware name, simulated),
-//! how it samples and filters (sampling rate and FIR design, limit filters with and
-//! without a calibration) and how it checks its surveys (QC limits).
+//! The probe's settings in one place: what it reports (firmware name, serial,
+//! simulated), how it samples and filters (sampling rate and FIR design, limit
+//! filters with and without a calibration), how often a temperature model is
+//! re-evaluated (the temperature step) and how it checks its surveys (QC limits).
 //!
 //! [`ProbeConfig::new`] holds the probe's defaults; the firmware, the emulator and
 //! the tests start from it, so those numbers are written down once. A configuration
@@ -52,6 +53,16 @@ pub enum DecimatorSource {
         stages: &'static [(usize, &'static [f32])],
     },
 }
+/// How far the temperature moves before a temperature model is evaluated again, °C
+/// (the default of [`ProbeConfig::temperature_step_c`]). Re-evaluating costs about
+/// as much as a whole sample (the plain model, then the correction's rotation
+/// matrices); a probe warms or cools by degrees per minute, so at 0.25 °C it happens
+/// every few seconds at most, and the model held between steps is off by at most a
+/// quarter of a degree's drift (0.002 mg of the thermal truth's 2 mg over 150 °C).
+pub const DEFAULT_TEMPERATURE_STEP_C: f32 = 0.25;
+
+/// Longest serial number, bytes (a blob's probe id has the same limit).
+pub const SERIAL_CAPACITY: usize = mwd_core::blob::PROBE_ID_CAPACITY;
 
 /// One triad's limit-filter setting (paper §2.2), as configured.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,8 +128,16 @@ impl TriadLimits {
 pub struct ProbeConfig {
     /// Firmware name and version, reported by `Info` (its first 32 bytes).
     pub firmware: &'static str,
-    /// A simulator: it accepts `SetOrientation` (and says so in `Info`).
+    /// The probe's own serial number (at most [`SERIAL_CAPACITY`] bytes), set at
+    /// build or provisioning time: a blob whose probe id differs is refused unless
+    /// it is committed as commissioning. Empty: not provisioned, no check.
+    pub serial: &'static str,
+    /// A simulator: it accepts `SetOrientation` and `SetTemperature` (and says so
+    /// in `Info`).
     pub simulated: bool,
+    /// How far the temperature moves before a temperature model is evaluated
+    /// again, °C (finite, ≥ 0; 0 re-evaluates at every new reading).
+    pub temperature_step_c: f32,
     /// The FIR low-pass design. Its sampling rate is the probe's (one number, so
     /// the two cannot disagree).
     pub fir: FirSource,
@@ -161,7 +180,9 @@ impl ProbeConfig {
     /// The probe's defaults: 20 Hz; the paper's FIR (f0 0.5 Hz, n 0.5, Ct 0.8,
     /// Hamming: 111 taps); limit filters of 0.2 g and 5000 nT per sample,
     /// re-acquiring after 5 consistent samples, once calibrated, and off before;
-    /// DESIGN.md's QC tolerances ([`QcLimits::industry`]: 2.5 mg, 300 nT, 0.45°).
+    /// DESIGN.md's QC tolerances ([`QcLimits::industry`]: 2.5 mg, 300 nT, 0.45°);
+    /// a temperature model re-evaluated every [`DEFAULT_TEMPERATURE_STEP_C`]; no
+    /// serial (see [`Self::with_serial`]).
     #[cfg(feature = "design")]
     pub fn new(firmware: &'static str, simulated: bool) -> Self {
         Self::with_fir(
@@ -184,7 +205,9 @@ impl ProbeConfig {
     ) -> Self {
         Self {
             firmware,
+            serial: "",
             simulated,
+            temperature_step_c: DEFAULT_TEMPERATURE_STEP_C,
             fir,
             decimator,
             calibrated_limits: TriadLimits {
@@ -203,6 +226,26 @@ impl ProbeConfig {
             },
             qc_limits: QcLimits::industry(),
         }
+    }
+
+    /// The same configuration for the probe with serial number `serial`.
+    pub fn with_serial(mut self, serial: &'static str) -> Self {
+        self.serial = serial;
+        self
+    }
+
+    /// The serial and the temperature step, checked.
+    pub fn check_identity(&self) -> Result<(), ConfigError> {
+        if self.serial.len() > SERIAL_CAPACITY {
+            return Err(ConfigError::Serial {
+                len: self.serial.len(),
+            });
+        }
+        let step = self.temperature_step_c;
+        if !(step.is_finite() && step >= 0.0) {
+            return Err(ConfigError::TemperatureStep(step));
+        }
+        Ok(())
     }
 
     /// The same configuration with its pipeline at `hz` (the FIR is designed
@@ -368,6 +411,15 @@ pub enum ConfigError {
         /// Pipeline rate, Hz.
         sample_rate_hz: f64,
     },
+    /// The serial number is longer than a blob's probe id can be.
+    #[error("the serial number is {len} bytes, at most {SERIAL_CAPACITY}")]
+    Serial {
+        /// Its length, bytes.
+        len: usize,
+    },
+    /// The temperature step is not a finite number ≥ 0 °C.
+    #[error("the temperature step must be a finite number ≥ 0 °C, got {0}")]
+    TemperatureStep(f32),
     /// A limit filter's setting is unusable.
     #[error("{which} {triad} limit: {error}")]
     Limit {

@@ -6,6 +6,8 @@
 //! - [`config`]: [`ProbeConfig`], every setting of the probe in one place (sample
 //!   rate and FIR design, limit filters, QC limits, identity) with the probe's
 //!   defaults, checked before use;
+//! - [`correction`]: a temperature model's correction, built fast enough to
+//!   re-evaluate on the probe;
 //! - [`server`]: [`ProbeServer`], the probe side of the link protocol: commands,
 //!   all-or-nothing calibration swap, the per-sample pipeline streaming raw samples
 //!   or surveys with their QC;
@@ -23,6 +25,7 @@
 )]
 
 pub mod config;
+pub mod correction;
 pub mod positioner;
 pub mod server;
 pub mod sim;
@@ -32,4 +35,4 @@ pub use config::{
     DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS, DEFAULT_ADC_RATE_HZ, FIR_CAPACITY,
 };
 pub use positioner::{Fixed, Positioner};
-pub use server::{BlockEnd, LoadError, ProbeServer};
+pub use server::{centi_to_c, BlockEnd, LoadError, ProbeServer, BLOB_CAPACITY};

@@ -1,56 +1,62 @@
-//! The probe side of the link: answers commands, swaps calibrations all-or-nothing,
-//! and runs the per-sample pipeline, streaming raw samples or surveys.
+//! The probe side of the link: answers commands, receives calibrations in chunks
+//! and swaps them in all-or-nothing, runs the per-sample pipeline (with a
+//! temperature model evaluated at the probe's temperature), and streams raw samples
+//! or surveys.
 
 use crate::config::{ConfigError, ProbeConfig, DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS};
 use crate::positioner::Positioner;
-use mwd_core::blob::{SingleTemperature, SingleTemperatureError};
+use mwd_core::blob::{
+    BlobError, ProbeCalibration, CRC_LEN, HEADER_LEN, MAX_BLOB_LEN, PROBE_ID_CAPACITY,
+};
 use mwd_core::filter::{DecimatorCoefficients, DecimatorState, LimitConfig};
 use mwd_core::pipeline::{PipelineOutput, PipelineState, ProbePipeline, SurveyCheck};
-use mwd_core::{ProbeCorrection, ProbeModel, ReferenceField, Survey};
+use mwd_core::{InRange, ProbeCorrection, ProbeModel, ReferenceField, Survey};
 use mwd_hal::link::{
-    BlobBytes, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind,
-    Streamed, SurveyMsg,
+    CalibrationInfo, Chunk, FrameError, NackReason, Name, ProbeInfo, QcFlags, RawSampleMsg,
+    Request, Response, StreamKind, Streamed, SurveyMsg, TemperatureSpan, UploadFault, LINK_CHUNK,
 };
 use mwd_hal::RawSample;
 
-/// The blob's model as the probe runs it (`f32`) and its probe id, checked. Not
-/// inlined: the `f64` calibration lives only in this frame.
-#[inline(never)]
-fn verified_model(bytes: &[u8]) -> Result<(ProbeModel<f32>, heapless::String<32>), LoadError> {
-    // The probe reads no temperature yet: it cannot run a temperature model, and
-    // running its mid-range values would look right and be wrong.
-    let mut cal = SingleTemperature {
-        probe_id: heapless::String::new(),
-        fit_time: 0,
-        model: ProbeModel::identity(),
-    };
-    cal.decode_into(bytes).map_err(|e| match e {
-        SingleTemperatureError::Blob(e) => LoadError::Blob(e),
-        SingleTemperatureError::TemperatureModel => LoadError::TemperatureModel,
-    })?;
-    // The blob was checked in f64; the probe runs it in f32, where a coefficient
-    // can overflow to infinity or a full scale underflow to zero.
-    let model: ProbeModel<f32> = cal.model.cast();
-    if let Some((sensor, field)) = model.invalid_field() {
-        return Err(mwd_core::blob::BlobError::InvalidCoefficient { sensor, field }.into());
-    }
-    let mut id = heapless::String::new();
-    let _ = id.push_str(&cal.probe_id);
-    Ok((model, id))
-}
+/// The largest blob the probe holds, bytes: the largest a format-version-2
+/// calibration can be (a 32-byte probe id, a range, both triads with cubic drift in
+/// every group: `8 + 1 + 32 + 8 + 1 + 16 + 2·390 + 4`), below the format's
+/// [`MAX_BLOB_LEN`], which leaves room for a signature the probe does not take yet.
+/// The probe holds two (the loaded blob and an upload), so this is RAM.
+pub const BLOB_CAPACITY: usize =
+    HEADER_LEN + 1 + PROBE_ID_CAPACITY + 8 + 1 + 16 + 2 * V2_TRIAD_MAX + CRC_LEN;
+
+/// Bytes of a version-2 triad with cubic drift in all six groups
+/// (`mwd_core::blob::v2::triad_len(&[3; 6])`, checked by a test).
+const V2_TRIAD_MAX: usize = (3 + 18) * 8 + 6 + 4 * 3 * 3 * 6;
+
+const _: () = assert!(BLOB_CAPACITY <= MAX_BLOB_LEN);
+
+/// Lowest temperature the probe takes from its sensor or the link, °C (absolute zero).
+pub const MIN_TEMPERATURE_C: f32 = -273.15;
+/// Highest temperature the probe takes, °C: what centi-°C in an `i16` hold.
+pub const MAX_TEMPERATURE_C: f32 = 327.67;
+/// Fastest rate a simulated oven may be set to, °C per minute.
+pub const MAX_OVEN_RATE_C_PER_MIN: f32 = 60.0;
 
 /// Why a calibration was not loaded.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum LoadError {
     /// The blob did not verify.
-    Blob(mwd_core::blob::BlobError),
-    /// The blob holds a temperature model, which this probe cannot run yet (it
-    /// reads no temperature).
-    TemperatureModel,
+    Blob(BlobError),
+    /// The blob was fitted for another probe (and was not committed as
+    /// commissioning).
+    ProbeMismatch {
+        /// The blob's probe id.
+        blob: Name,
+        /// This probe's serial.
+        serial: &'static str,
+    },
+    /// The blob is empty or larger than [`BLOB_CAPACITY`].
+    Size(usize),
 }
 
-impl From<mwd_core::blob::BlobError> for LoadError {
-    fn from(e: mwd_core::blob::BlobError) -> Self {
+impl From<BlobError> for LoadError {
+    fn from(e: BlobError) -> Self {
         LoadError::Blob(e)
     }
 }
@@ -59,9 +65,24 @@ impl core::fmt::Display for LoadError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             LoadError::Blob(e) => write!(f, "{e}"),
-            LoadError::TemperatureModel => f.write_str(
-                "the blob holds a temperature model; this probe reads no temperature and runs only single-temperature calibrations",
+            LoadError::ProbeMismatch { blob, serial } => write!(
+                f,
+                "the blob was fitted for probe '{blob}', this probe is '{serial}' (commission it to load it anyway)"
             ),
+            LoadError::Size(n) => write!(f, "a blob of {n} bytes: the probe holds 1…{BLOB_CAPACITY}"),
+        }
+    }
+}
+
+impl LoadError {
+    /// The reason a `Nack` gives for it.
+    pub fn nack_reason(&self) -> NackReason {
+        match self {
+            LoadError::Blob(e) => NackReason::BadBlob((*e).into()),
+            LoadError::ProbeMismatch { .. } => NackReason::ProbeMismatch,
+            LoadError::Size(_) => NackReason::Upload(UploadFault::TooLarge {
+                capacity: BLOB_CAPACITY as u16,
+            }),
         }
     }
 }
@@ -72,6 +93,24 @@ impl core::fmt::Display for LoadError {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BlockEnd {
     decimated: Option<[f32; 6]>,
+}
+
+/// The calibration in force: where its blob is (its model is the server's `cal`).
+#[derive(Debug, Clone, Copy)]
+struct Loaded {
+    /// Which of the two blob buffers holds it.
+    buffer: usize,
+    /// Its length, bytes (≤ [`BLOB_CAPACITY`]).
+    len: u16,
+    /// Loaded with the commissioning override (its probe id is not the serial).
+    commissioned: bool,
+}
+
+/// An upload under way, into the buffer the loaded calibration is not in.
+#[derive(Debug, Clone, Copy)]
+struct Upload {
+    total: u16,
+    received: u16,
 }
 
 /// The probe: its [`ProbeConfig`], checked, and the pipeline running on a borrowed
@@ -86,12 +125,28 @@ pub struct ProbeServer<
     const A: usize = DECIMATOR_ACCUMULATORS,
 > {
     firmware: &'static str,
+    serial: &'static str,
     sample_rate: f32,
     simulated: bool,
     fir_taps: u16,
+    temperature_step: f32,
     /// Limit filters (accelerometer, magnetometer) with a calibration loaded.
     calibrated_limits: (LimitConfig<f32>, LimitConfig<f32>),
-    blob: Option<(BlobBytes, heapless::String<32>)>,
+    /// Two blob buffers: the loaded calibration's and the one an upload fills, so
+    /// an upload that fails or stops half-way leaves the loaded one as it was.
+    buffers: [[u8; BLOB_CAPACITY]; 2],
+    loaded: Option<Loaded>,
+    upload: Option<Upload>,
+    /// The calibration's model, in f32 (decoded in place; the identity without one).
+    cal: ProbeCalibration,
+    /// The reading (clamped to the range) a temperature model was last evaluated
+    /// at; `None` while it is the mid-range model of a probe without a reading.
+    evaluated_at: Option<f32>,
+    /// The latest temperature reading, centi-°C (`None`: no usable reading).
+    temperature: Option<i16>,
+    /// The temperature QC bits of the current reading (0 without a temperature
+    /// model).
+    temperature_qc: u8,
     pipeline: ProbePipeline<'s, f32, N>,
     stream: Option<(StreamKind, u16)>,
     seq: u32,
@@ -99,6 +154,9 @@ pub struct ProbeServer<
     channels: DecimatorState<f32, A, 6>,
     /// Conversions into the current block of `R` (`decimator.factor()`).
     block: u32,
+    dropped_frames: u32,
+    /// Times a temperature model was evaluated (for tests and measurements).
+    evaluations: u32,
 }
 
 impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A> {
@@ -108,6 +166,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         state: &'s mut PipelineState<f32, N>,
         config: &ProbeConfig,
     ) -> Result<Self, ConfigError> {
+        config.check_identity()?;
         let fir = config.fir_coefficients::<N>()?;
         let decimator = config.decimator_coefficients::<D, A>()?;
         let (g, b) = config.uncalibrated_limits.build("uncalibrated")?;
@@ -128,18 +187,28 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         });
         Ok(Self {
             firmware: config.firmware,
+            serial: config.serial,
             sample_rate: config.sample_rate_hz() as f32,
             simulated: config.simulated,
             // At most N, and N fits the filter state in RAM: far below u16::MAX.
             fir_taps: u16::try_from(fir.len()).unwrap_or(u16::MAX),
+            temperature_step: config.temperature_step_c,
             calibrated_limits,
-            blob: None,
+            buffers: [[0; BLOB_CAPACITY]; 2],
+            loaded: None,
+            upload: None,
+            cal: ProbeCalibration::empty(),
+            evaluated_at: None,
+            temperature: None,
+            temperature_qc: 0,
             pipeline,
             stream: None,
             seq: 0,
             decimator,
             channels: DecimatorState::new(),
             block: 0,
+            dropped_frames: 0,
+            evaluations: 0,
         })
     }
 
@@ -162,50 +231,307 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
 
     /// The loaded blob, if any.
     pub fn calibration(&self) -> Option<&[u8]> {
-        self.blob.as_ref().map(|(b, _)| b.as_slice())
+        let l = self.loaded.as_ref()?;
+        self.buffers
+            .get(l.buffer)
+            .and_then(|b| b.get(..usize::from(l.len)))
     }
 
-    /// Verifies `bytes` as a blob and, only if it is good, makes it the calibration.
-    pub fn load_calibration(&mut self, bytes: &[u8]) -> Result<(), LoadError> {
-        if bytes.len() > mwd_hal::link::LINK_BLOB_CAPACITY {
-            return Err(mwd_core::blob::BlobError::Oversized {
-                found: bytes.len(),
-                max: mwd_hal::link::LINK_BLOB_CAPACITY,
-            }
-            .into());
+    /// The loaded calibration, as `Info` reports it.
+    pub fn calibration_info(&self) -> Option<CalibrationInfo> {
+        let l = self.loaded?;
+        Some(CalibrationInfo {
+            probe_id: self.cal.probe_id.clone(),
+            fit_time: self.cal.fit_time,
+            bytes: l.len,
+            range: self.cal.range().map(|r| TemperatureSpan {
+                min_c: r.min(),
+                max_c: r.max(),
+            }),
+            commissioned: l.commissioned,
+        })
+    }
+
+    /// The loaded calibration's model (the identity before one is loaded).
+    pub fn calibration_model(&self) -> &ProbeCalibration {
+        &self.cal
+    }
+
+    /// The buffer an upload goes into: the one the loaded calibration is not in.
+    fn spare(&self) -> usize {
+        match &self.loaded {
+            Some(l) => 1 - l.buffer,
+            None => 0,
         }
-        let (model, id) = verified_model(bytes)?;
+    }
+
+    /// Verifies `bytes` as a blob for this probe and, only if it is good, makes it
+    /// the calibration (as an upload committed with `commission`).
+    pub fn load_calibration(&mut self, bytes: &[u8], commission: bool) -> Result<(), LoadError> {
+        if bytes.is_empty() || bytes.len() > BLOB_CAPACITY {
+            return Err(LoadError::Size(bytes.len()));
+        }
+        let spare = self.spare();
+        if let Some(dst) = self
+            .buffers
+            .get_mut(spare)
+            .and_then(|b| b.get_mut(..bytes.len()))
+        {
+            dst.copy_from_slice(bytes);
+        }
+        self.upload = None;
+        // Fits: checked against the capacity above.
+        self.commit(spare, bytes.len() as u16, commission)
+    }
+
+    /// Verifies the `len` bytes in buffer `buffer` and swaps them in; otherwise
+    /// leaves the loaded calibration as it was.
+    // Not inlined: its decoding must not stay in the caller's frame.
+    #[inline(never)]
+    fn commit(&mut self, buffer: usize, len: u16, commission: bool) -> Result<(), LoadError> {
+        let bytes = self
+            .buffers
+            .get(buffer)
+            .and_then(|b| b.get(..usize::from(len)))
+            .ok_or(LoadError::Size(usize::from(len)))?;
+        // Decoded in place (one model in RAM); on a refusal the old blob, which
+        // verified when it was loaded, is decoded back.
+        let result = match self.cal.decode_into(bytes) {
+            Err(e) => Err(LoadError::Blob(e)),
+            Ok(()) => {
+                let matches = self.serial.is_empty() || self.cal.probe_id.as_str() == self.serial;
+                if matches || commission {
+                    Ok(!matches)
+                } else {
+                    Err(LoadError::ProbeMismatch {
+                        blob: self.cal.probe_id.clone(),
+                        serial: self.serial,
+                    })
+                }
+            }
+        };
+        let commissioned = match result {
+            Ok(c) => c,
+            Err(e) => {
+                self.restore();
+                return Err(e);
+            }
+        };
         // Everything is checked: swap in.
-        self.pipeline.set_correction(ProbeCorrection::new(&model));
+        self.loaded = Some(Loaded {
+            buffer,
+            len,
+            commissioned,
+        });
+        self.evaluated_at = None;
+        self.evaluate(true);
         let (g, b) = self.calibrated_limits;
         self.pipeline.set_limits(g, b);
         self.reset_filters();
-        // In place: the old blob's buffer takes the new bytes (no second 512-byte
-        // copy on the stack).
-        let (blob, probe_id) = self.blob.get_or_insert_with(Default::default);
-        blob.clear();
-        // Cannot fail: the length was checked above.
-        let _ = blob.extend_from_slice(bytes);
-        *probe_id = id;
+        self.update_temperature_qc();
         Ok(())
     }
 
+    /// The loaded calibration's model back in `cal` after a refused commit.
+    #[inline(never)]
+    fn restore(&mut self) {
+        let old = self.loaded.and_then(|l| {
+            self.buffers
+                .get(l.buffer)
+                .and_then(|b| b.get(..usize::from(l.len)))
+        });
+        let ok = match old {
+            Some(bytes) => self.cal.decode_into(bytes).is_ok(),
+            None => false,
+        };
+        if !ok {
+            // No calibration before (or, impossibly, one that no longer decodes):
+            // none now, and the pipeline is told so.
+            let was_loaded = self.loaded.take().is_some();
+            self.cal = ProbeCalibration::empty();
+            if was_loaded {
+                self.pipeline
+                    .set_correction(ProbeCorrection::new(&ProbeModel::identity()));
+            }
+        }
+    }
+
+    /// Takes the probe's temperature reading, °C (`None`: no reading, or the sensor
+    /// failed). A reading that is not finite or beyond
+    /// [`MIN_TEMPERATURE_C`]…[`MAX_TEMPERATURE_C`] counts as none. It is kept in
+    /// centi-°C, as the link carries it, and a temperature model is evaluated at
+    /// that value once it has moved more than the configured step (clamped to
+    /// the calibrated range) from where it was last evaluated; call it before
+    /// [`Self::on_sample`] for each sample (or as often as the sensor is read).
+    pub fn set_temperature(&mut self, reading: Option<f32>) {
+        self.temperature = reading
+            .filter(|t| (MIN_TEMPERATURE_C..=MAX_TEMPERATURE_C).contains(t))
+            .map(|t| libm::roundf(t * 100.0) as i16);
+        if self.cal.thermal && self.loaded.is_some() {
+            self.evaluate(false);
+            self.update_temperature_qc();
+        }
+    }
+
+    /// The temperature the probe runs at, °C: its latest reading.
+    pub fn temperature_c(&self) -> Option<f32> {
+        self.temperature.map(centi_to_c)
+    }
+
+    /// Sets the correction from the calibration: a single-temperature model once
+    /// (`force`, at a load); a temperature model at the reading when it has moved
+    /// more than the step from where it was evaluated (or `force`), keeping the
+    /// model of the last good reading when there is none now (the mid-range model
+    /// if never).
+    fn evaluate(&mut self, force: bool) {
+        if !self.cal.thermal {
+            if force {
+                let (model, _) = self.cal.at(0.0);
+                self.pipeline.set_correction(ProbeCorrection::new(&model));
+            }
+            return;
+        }
+        let range = self.cal.model.range;
+        let (at, clamped) = match self.temperature.map(centi_to_c) {
+            Some(t) => (t, Some(t.max(range.min()).min(range.max()))),
+            None if force || self.evaluated_at.is_none() => (range.mid(), None),
+            None => return,
+        };
+        let moved = match (self.evaluated_at, clamped) {
+            (Some(e), Some(c)) => (c - e).abs() > self.temperature_step,
+            (None, Some(_)) => true,
+            (_, None) => false,
+        };
+        if !(force || moved) {
+            return;
+        }
+        self.evaluated_at = clamped;
+        let (model, _) = self.cal.model.at(at);
+        self.pipeline
+            .set_correction(crate::correction::correction(&model));
+        self.evaluations = self.evaluations.wrapping_add(1);
+    }
+
+    /// How many times a temperature model was evaluated so far (at a load, and
+    /// whenever the temperature moved more than the step).
+    pub fn thermal_evaluations(&self) -> u32 {
+        self.evaluations
+    }
+
+    fn update_temperature_qc(&mut self) {
+        self.temperature_qc = if self.cal.thermal && self.loaded.is_some() {
+            QcFlags::temperature(match self.temperature {
+                Some(c) => self.cal.model.range.tau(centi_to_c(c)).1,
+                None => InRange::NotFinite,
+            })
+        } else {
+            0
+        };
+    }
+
+    /// Answers one frame from the link (what a `FrameDecoder` gave): a request as
+    /// [`Self::handle`] does, a frame of another protocol version with
+    /// [`Response::VersionMismatch`] (its CRC was good: a peer speaking another
+    /// version, which should be told), anything else damaged with nothing.
+    /// `dropped_frames` is the transmit queue's count, which `Info` reports.
+    pub fn serve_frame(
+        &mut self,
+        frame: Result<Request, FrameError>,
+        stand: &mut impl Positioner,
+        dropped_frames: u32,
+    ) -> Option<Response> {
+        self.dropped_frames = dropped_frames;
+        match frame {
+            Ok(req) => Some(self.handle(req, stand)),
+            Err(FrameError::Version(received)) => Some(Response::VersionMismatch { received }),
+            Err(_) => None,
+        }
+    }
+
     /// Answers one request.
+    #[inline(never)]
     pub fn handle(&mut self, req: Request, stand: &mut impl Positioner) -> Response {
         let command = req.command();
         let nack = |reason| Response::Nack { command, reason };
+        let upload = |fault| nack(NackReason::Upload(fault));
         match req {
             Request::Ping { nonce } => Response::Pong { nonce },
             Request::GetInfo => Response::Info(self.info()),
-            Request::GetCalibration => match &self.blob {
-                Some((b, _)) => Response::Calibration(b.clone()),
-                None => nack(NackReason::NoCalibration),
-            },
-            Request::SetCalibration(bytes) => match self.load_calibration(&bytes) {
-                Ok(()) => Response::Ack(command),
-                Err(LoadError::Blob(e)) => nack(NackReason::BadBlob(e.into())),
-                Err(LoadError::TemperatureModel) => nack(NackReason::Unsupported),
-            },
+            Request::GetCalibration { offset } => {
+                let Some(blob) = self.calibration() else {
+                    return nack(NackReason::NoCalibration);
+                };
+                let Some(rest) = blob.get(usize::from(offset)..) else {
+                    return nack(NackReason::BadParameter);
+                };
+                let mut bytes = Chunk::new();
+                let _ =
+                    bytes.extend_from_slice(rest.get(..rest.len().min(LINK_CHUNK)).unwrap_or(&[]));
+                Response::Calibration {
+                    // A blob is at most BLOB_CAPACITY (< u16::MAX) bytes.
+                    total: blob.len() as u16,
+                    offset,
+                    bytes,
+                }
+            }
+            Request::BeginCalibration { total } => {
+                if total == 0 || usize::from(total) > BLOB_CAPACITY {
+                    return upload(UploadFault::TooLarge {
+                        capacity: BLOB_CAPACITY as u16,
+                    });
+                }
+                self.upload = Some(Upload { total, received: 0 });
+                Response::Ack(command)
+            }
+            Request::CalibrationChunk { offset, bytes } => {
+                let Some(u) = self.upload else {
+                    return upload(UploadFault::NotStarted);
+                };
+                if offset != u.received {
+                    return upload(UploadFault::Offset {
+                        expected: u.received,
+                    });
+                }
+                let end = usize::from(offset) + bytes.len();
+                if end > usize::from(u.total) {
+                    return upload(UploadFault::Overrun { total: u.total });
+                }
+                let spare = self.spare();
+                if let Some(dst) = self
+                    .buffers
+                    .get_mut(spare)
+                    .and_then(|b| b.get_mut(usize::from(offset)..end))
+                {
+                    dst.copy_from_slice(&bytes);
+                }
+                // end ≤ total, a u16.
+                self.upload = Some(Upload {
+                    received: end as u16,
+                    ..u
+                });
+                Response::Ack(command)
+            }
+            Request::CommitCalibration { commission } => {
+                let Some(u) = self.upload else {
+                    return upload(UploadFault::NotStarted);
+                };
+                if u.received < u.total {
+                    return upload(UploadFault::Incomplete {
+                        received: u.received,
+                        total: u.total,
+                    });
+                }
+                // Done with these bytes, taken or not: a new upload starts afresh.
+                self.upload = None;
+                match self.commit(self.spare(), u.total, commission) {
+                    Ok(()) => Response::Ack(command),
+                    Err(e) => nack(e.nack_reason()),
+                }
+            }
+            Request::AbortCalibration => {
+                self.upload = None;
+                Response::Ack(command)
+            }
             Request::StartStream { kind, decimation } => {
                 if decimation == 0 {
                     return nack(NackReason::BadParameter);
@@ -239,28 +565,46 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                     nack(NackReason::Unsupported)
                 }
             }
+            Request::SetTemperature {
+                temp_c,
+                rate_c_per_min,
+            } => {
+                if !((MIN_TEMPERATURE_C..=MAX_TEMPERATURE_C).contains(&temp_c)
+                    && rate_c_per_min.abs() <= MAX_OVEN_RATE_C_PER_MIN)
+                {
+                    return nack(NackReason::BadParameter);
+                }
+                if self.simulated && stand.set_temperature(temp_c, rate_c_per_min) {
+                    Response::Ack(command)
+                } else {
+                    nack(NackReason::Unsupported)
+                }
+            }
         }
     }
 
+    #[inline(never)]
     fn info(&self) -> ProbeInfo {
-        let mut firmware = heapless::String::new();
-        let _ = firmware.push_str(
-            self.firmware
-                .get(..self.firmware.len().min(32))
-                .unwrap_or(""),
-        );
+        let name = |s: &str| {
+            let mut n = Name::new();
+            // Cut at a character boundary within the capacity.
+            let mut end = s.len().min(n.capacity());
+            while !s.is_char_boundary(end) {
+                end -= 1;
+            }
+            let _ = n.push_str(s.get(..end).unwrap_or(""));
+            n
+        };
         ProbeInfo {
-            firmware,
+            firmware: name(self.firmware),
             protocol: mwd_hal::link::PROTOCOL_VERSION,
-            probe_id: self
-                .blob
-                .as_ref()
-                .map(|(_, id)| id.clone())
-                .unwrap_or_default(),
+            serial: name(self.serial),
             sample_rate_hz: self.sample_rate,
             fir_taps: self.fir_taps,
-            calibrated: self.blob.is_some(),
             simulated: self.simulated,
+            calibration: self.calibration_info(),
+            temperature_centi_c: self.temperature,
+            dropped_frames: self.dropped_frames,
         }
     }
 
@@ -338,13 +682,14 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             Streamed::Raw(RawSampleMsg {
                 seq: self.seq,
                 counts: [a, b, c, d, e, f],
-                temperature_centi_c: raw.temperature_centi_c,
+                temperature_centi_c: self.temperature,
             })
         };
         // The pipeline's last stage, only when a survey is to be sent.
         let survey_msg = || {
             let out = out?;
             let s = Survey::from_vectors(out.gravity, out.field).ok()?;
+            let qc = QcFlags::from_qc(&self.pipeline.check().qc(&s));
             Some(Streamed::Survey(SurveyMsg {
                 seq: self.seq,
                 inc: s.inclination,
@@ -355,8 +700,9 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 b_total: s.b_total,
                 dip: s.dip,
                 settled: out.settled,
-                calibrated: self.blob.is_some(),
-                qc: QcFlags::from_qc(&self.pipeline.check().qc(&s)),
+                calibrated: self.loaded.is_some(),
+                qc: QcFlags(qc.0 | self.temperature_qc),
+                temperature_centi_c: self.temperature,
             }))
         };
         match kind {
@@ -365,4 +711,9 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             StreamKind::RawAndSurvey => [Some(raw_msg()), survey_msg()],
         }
     }
+}
+
+/// centi-°C to °C, as the probe evaluates its model (and a host reproducing it).
+pub fn centi_to_c(centi: i16) -> f32 {
+    f32::from(centi) * 0.01
 }

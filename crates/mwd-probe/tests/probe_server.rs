@@ -1,5 +1,7 @@
-//! The probe side of the protocol: calibrations are swapped all-or-nothing, read
-//! back byte for byte, streams honour their decimation, real probes refuse to move.
+//! The probe side of the protocol: calibrations arrive in chunks and are swapped
+//! all-or-nothing, read back byte for byte, a blob for another probe is refused
+//! unless commissioned, streams honour their decimation, real probes refuse to
+//! move, and a temperature model is evaluated at the probe's temperature.
 #![allow(
     clippy::unwrap_used,
     clippy::expect_used,
@@ -11,7 +13,8 @@ use mwd_core::blob::Calibration;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{EarthField, Orientation, ProbeModel};
 use mwd_hal::link::{
-    BlobBytes, BlobFault, Command, NackReason, QcFlags, Request, Response, StreamKind, Streamed,
+    BlobFault, Chunk, Command, NackReason, QcFlags, Request, Response, StreamKind, Streamed,
+    UploadFault, LINK_CHUNK,
 };
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::{SimulatedFrontEnd, COUNTS_PER_G, COUNTS_PER_NT};
@@ -43,10 +46,71 @@ fn server<'s>(
     ProbeServer::new(state, &ProbeConfig::new(name, simulated)).unwrap()
 }
 
+/// Uploads `bytes` as a host does (begin, chunks in order, commit): the first
+/// refusal, or the commit's answer.
+fn upload(p: &mut ProbeServer<'_, FIR_CAPACITY>, bytes: &[u8], commission: bool) -> Response {
+    let begin = p.handle(
+        Request::BeginCalibration {
+            total: bytes.len() as u16,
+        },
+        &mut Fixed,
+    );
+    if begin != Response::Ack(Command::BeginCalibration) {
+        return begin;
+    }
+    for (k, c) in bytes.chunks(LINK_CHUNK).enumerate() {
+        let r = p.handle(
+            Request::CalibrationChunk {
+                offset: (k * LINK_CHUNK) as u16,
+                bytes: Chunk::from_slice(c).unwrap(),
+            },
+            &mut Fixed,
+        );
+        if r != Response::Ack(Command::CalibrationChunk) {
+            return r;
+        }
+    }
+    p.handle(Request::CommitCalibration { commission }, &mut Fixed)
+}
+
 fn set(p: &mut ProbeServer<'_, FIR_CAPACITY>, bytes: &[u8]) -> Response {
-    let mut b = BlobBytes::new();
-    b.extend_from_slice(bytes).unwrap();
-    p.handle(Request::SetCalibration(b), &mut Fixed)
+    upload(p, bytes, false)
+}
+
+const COMMITTED: Response = Response::Ack(Command::CommitCalibration);
+
+fn nack(command: Command, reason: NackReason) -> Response {
+    Response::Nack { command, reason }
+}
+
+/// The loaded blob read back chunk by chunk, as a host does (or the refusal).
+#[allow(clippy::result_large_err)]
+fn download(p: &mut ProbeServer<'_, FIR_CAPACITY>) -> Result<Vec<u8>, Response> {
+    let mut out = Vec::new();
+    loop {
+        match p.handle(
+            Request::GetCalibration {
+                offset: out.len() as u16,
+            },
+            &mut Fixed,
+        ) {
+            Response::Calibration {
+                total,
+                offset,
+                bytes,
+            } => {
+                assert_eq!(usize::from(offset), out.len());
+                assert!(bytes.len() <= LINK_CHUNK);
+                out.extend_from_slice(&bytes);
+                if out.len() >= usize::from(total) {
+                    assert_eq!(out.len(), usize::from(total));
+                    return Ok(out);
+                }
+                assert!(!bytes.is_empty(), "no progress at {offset} of {total}");
+            }
+            r => return Err(r),
+        }
+    }
 }
 
 #[test]
@@ -54,40 +118,246 @@ fn calibration_is_all_or_nothing_and_reads_back_identically() {
     let mut state_p = PipelineState::new();
     let mut p = server(&mut state_p, "test", false);
     assert_eq!(
-        p.handle(Request::GetCalibration, &mut Fixed),
-        Response::Nack {
-            command: Command::GetCalibration,
-            reason: NackReason::NoCalibration
-        }
+        download(&mut p),
+        Err(nack(Command::GetCalibration, NackReason::NoCalibration))
     );
     let a = blob("A");
-    assert_eq!(set(&mut p, &a), Response::Ack(Command::SetCalibration));
+    assert!(a.len() > 2 * LINK_CHUNK, "the blob spans chunks");
+    assert_eq!(set(&mut p, &a), COMMITTED);
     let mut bad = blob("B");
     bad[30] ^= 1;
     assert_eq!(
         set(&mut p, &bad),
-        Response::Nack {
-            command: Command::SetCalibration,
-            reason: NackReason::BadBlob(BlobFault::Crc)
-        }
+        nack(
+            Command::CommitCalibration,
+            NackReason::BadBlob(BlobFault::Crc)
+        )
     );
     assert_eq!(
         set(&mut p, &bad[..40]),
-        Response::Nack {
-            command: Command::SetCalibration,
-            reason: NackReason::BadBlob(BlobFault::Truncated)
-        }
+        nack(
+            Command::CommitCalibration,
+            NackReason::BadBlob(BlobFault::Truncated)
+        )
     );
-    match p.handle(Request::GetCalibration, &mut Fixed) {
-        Response::Calibration(b) => {
-            assert_eq!(b.as_slice(), a.as_slice(), "the old calibration stays")
+    assert_eq!(download(&mut p).unwrap(), a, "the old calibration stays");
+    match p.handle(Request::GetInfo, &mut Fixed) {
+        Response::Info(i) => {
+            let c = i.calibration.unwrap();
+            assert!(c.probe_id == "A" && !c.commissioned && c.range.is_none());
+            assert_eq!(usize::from(c.bytes), a.len());
+            assert!(!i.simulated && i.fir_taps == 111 && i.serial.is_empty());
         }
         r => panic!("{r:?}"),
     }
+    // Reading past the end is refused; at the end, an empty chunk.
+    assert_eq!(
+        p.handle(
+            Request::GetCalibration {
+                offset: a.len() as u16 + 1
+            },
+            &mut Fixed
+        ),
+        nack(Command::GetCalibration, NackReason::BadParameter)
+    );
+    match p.handle(
+        Request::GetCalibration {
+            offset: a.len() as u16,
+        },
+        &mut Fixed,
+    ) {
+        Response::Calibration { bytes, .. } => assert!(bytes.is_empty()),
+        r => panic!("{r:?}"),
+    }
+}
+
+fn chunk_at(
+    p: &mut ProbeServer<'_, FIR_CAPACITY>,
+    bytes: &[u8],
+    offset: usize,
+    len: usize,
+) -> Response {
+    p.handle(
+        Request::CalibrationChunk {
+            offset: offset as u16,
+            bytes: Chunk::from_slice(&bytes[offset..offset + len]).unwrap(),
+        },
+        &mut Fixed,
+    )
+}
+
+/// Every way a chunked upload can go wrong is refused by name, and none of them
+/// touches the calibration in force: a gap, an overlap, a chunk past the announced
+/// total, a total beyond the probe's capacity, chunks or a commit without a begin,
+/// a commit before the end, an abort half-way, a new begin half-way.
+#[test]
+fn chunk_sequence_errors_are_refused_and_keep_the_old_calibration() {
+    let mut state = PipelineState::new();
+    let mut p = server(&mut state, "test", false);
+    let a = blob("A");
+    assert_eq!(set(&mut p, &a), COMMITTED);
+    let b = blob("B");
+    let up = |fault| nack(Command::CalibrationChunk, NackReason::Upload(fault));
+    let begin = |p: &mut ProbeServer<'_, FIR_CAPACITY>, total: usize| {
+        p.handle(
+            Request::BeginCalibration {
+                total: total as u16,
+            },
+            &mut Fixed,
+        )
+    };
+    // Chunks and commits need a begin.
+    assert_eq!(chunk_at(&mut p, &b, 0, 10), up(UploadFault::NotStarted));
+    assert_eq!(
+        p.handle(Request::CommitCalibration { commission: false }, &mut Fixed),
+        nack(
+            Command::CommitCalibration,
+            NackReason::Upload(UploadFault::NotStarted)
+        )
+    );
+    // Too large, or nothing.
+    for total in [0, mwd_probe::BLOB_CAPACITY + 1, usize::from(u16::MAX)] {
+        assert_eq!(
+            begin(&mut p, total),
+            nack(
+                Command::BeginCalibration,
+                NackReason::Upload(UploadFault::TooLarge { capacity: 850 })
+            ),
+            "{total}"
+        );
+    }
+    assert_eq!(
+        begin(&mut p, b.len()),
+        Response::Ack(Command::BeginCalibration)
+    );
+    assert_eq!(
+        chunk_at(&mut p, &b, 0, 100),
+        Response::Ack(Command::CalibrationChunk)
+    );
+    // A gap, then an overlap: refused, and the upload goes on where it was.
+    assert_eq!(
+        chunk_at(&mut p, &b, 101, 20),
+        up(UploadFault::Offset { expected: 100 })
+    );
+    assert_eq!(
+        chunk_at(&mut p, &b, 99, 20),
+        up(UploadFault::Offset { expected: 100 })
+    );
+    assert_eq!(
+        chunk_at(&mut p, &b, 100, 100),
+        Response::Ack(Command::CalibrationChunk)
+    );
+    // A commit before the end.
+    assert_eq!(
+        p.handle(Request::CommitCalibration { commission: false }, &mut Fixed),
+        nack(
+            Command::CommitCalibration,
+            NackReason::Upload(UploadFault::Incomplete {
+                received: 200,
+                total: b.len() as u16
+            })
+        )
+    );
+    // A chunk past the total.
+    let mut longer = b.clone();
+    longer.extend_from_slice(&[0; 64]);
+    assert_eq!(
+        chunk_at(&mut p, &b, 200, 128),
+        Response::Ack(Command::CalibrationChunk)
+    );
+    let rest = b.len() - 328;
+    assert_eq!(
+        chunk_at(&mut p, &longer, 328, rest + 1),
+        up(UploadFault::Overrun {
+            total: b.len() as u16
+        })
+    );
+    // Abort half-way: the old calibration is in force, the upload gone.
+    assert_eq!(
+        p.handle(Request::AbortCalibration, &mut Fixed),
+        Response::Ack(Command::AbortCalibration)
+    );
+    assert_eq!(chunk_at(&mut p, &b, 328, 10), up(UploadFault::NotStarted));
+    assert_eq!(download(&mut p).unwrap(), a);
+    // A new begin half-way starts afresh (the host lost its place).
+    begin(&mut p, b.len());
+    chunk_at(&mut p, &b, 0, 128);
+    begin(&mut p, b.len());
+    assert_eq!(
+        chunk_at(&mut p, &b, 128, 10),
+        up(UploadFault::Offset { expected: 0 })
+    );
+    assert_eq!(download(&mut p).unwrap(), a);
     match p.handle(Request::GetInfo, &mut Fixed) {
-        Response::Info(i) => {
-            assert!(i.calibrated && i.probe_id == "A" && !i.simulated && i.fir_taps == 111)
-        }
+        Response::Info(i) => assert_eq!(i.calibration.unwrap().probe_id, "A"),
+        r => panic!("{r:?}"),
+    }
+    // And the same upload done right is taken.
+    assert_eq!(set(&mut p, &b), COMMITTED);
+    assert_eq!(download(&mut p).unwrap(), b);
+    // Twice in a row: the buffers swap roles, the read-back is still right.
+    assert_eq!(set(&mut p, &a), COMMITTED);
+    assert_eq!(download(&mut p).unwrap(), a);
+}
+
+/// A probe with a serial takes only its own blobs, unless the upload is committed
+/// as commissioning, which `Info` then reports; an unprovisioned probe checks nothing.
+#[test]
+fn a_blob_for_another_probe_is_refused_unless_commissioned() {
+    let mut state = PipelineState::new();
+    let config = ProbeConfig::new("test", false).with_serial("SN-7");
+    let mut p = ProbeServer::<FIR_CAPACITY>::new(&mut state, &config).unwrap();
+    let own = blob("SN-7");
+    let other = blob("SN-8");
+    assert_eq!(set(&mut p, &own), COMMITTED);
+    assert_eq!(
+        set(&mut p, &other),
+        nack(Command::CommitCalibration, NackReason::ProbeMismatch)
+    );
+    assert_eq!(download(&mut p).unwrap(), own, "the old calibration stays");
+    let info = |p: &mut ProbeServer<'_, FIR_CAPACITY>| match p.handle(Request::GetInfo, &mut Fixed)
+    {
+        Response::Info(i) => i,
+        r => panic!("{r:?}"),
+    };
+    let i = info(&mut p);
+    assert_eq!(i.serial, "SN-7");
+    assert!(!i.calibration.unwrap().commissioned);
+    // Commissioning: taken, and recorded.
+    assert_eq!(upload(&mut p, &other, true), COMMITTED);
+    let c = info(&mut p).calibration.unwrap();
+    assert!(c.commissioned && c.probe_id == "SN-8", "{c:?}");
+    // Its own blob with the flag is not a commissioning.
+    assert_eq!(upload(&mut p, &own, true), COMMITTED);
+    assert!(!info(&mut p).calibration.unwrap().commissioned);
+    // The same through load_calibration, as the emulator's --cal uses it.
+    let e = p.load_calibration(&other, false).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "the blob was fitted for probe 'SN-8', this probe is 'SN-7' (commission it to load it anyway)"
+    );
+    // Unprovisioned: anything verified goes.
+    let mut state = PipelineState::new();
+    let mut q = server(&mut state, "test", false);
+    assert_eq!(set(&mut q, &other), COMMITTED);
+    assert!(!info(&mut q).calibration.unwrap().commissioned);
+}
+
+/// A frame of protocol 2 (good CRC, version byte 2) is answered with
+/// `VersionMismatch`, so a peer of another version learns why; other damaged
+/// frames get no answer; `Info` reports the transmit queue's drop count.
+#[test]
+fn frames_of_another_version_are_answered_and_drops_reported() {
+    use mwd_hal::link::FrameError;
+    let mut state = PipelineState::new();
+    let mut p = server(&mut state, "test", false);
+    assert_eq!(
+        p.serve_frame(Err(FrameError::Version(2)), &mut Fixed, 0),
+        Some(Response::VersionMismatch { received: 2 })
+    );
+    assert_eq!(p.serve_frame(Err(FrameError::Crc), &mut Fixed, 0), None);
+    match p.serve_frame(Ok(Request::GetInfo), &mut Fixed, 41) {
+        Some(Response::Info(i)) => assert_eq!((i.dropped_frames, i.protocol), (41, 3)),
         r => panic!("{r:?}"),
     }
 }
@@ -143,10 +413,7 @@ fn only_a_simulated_probe_moves() {
 fn streams_surveys_at_the_requested_decimation_and_accuracy() {
     let mut state_p = PipelineState::new();
     let mut p = server(&mut state_p, "sim", true);
-    assert_eq!(
-        set(&mut p, &blob("S")),
-        Response::Ack(Command::SetCalibration)
-    );
+    assert_eq!(set(&mut p, &blob("S")), COMMITTED);
     assert_eq!(
         p.handle(
             Request::StartStream {
@@ -260,7 +527,7 @@ fn a_blob_that_overflows_in_f32_is_refused() {
     let mut state = PipelineState::new();
     let mut p = server(&mut state, "test", false);
     let good = blob("GOOD");
-    assert_eq!(set(&mut p, &good), Response::Ack(Command::SetCalibration));
+    assert_eq!(set(&mut p, &good), COMMITTED);
     let scale = 8_388_608.0 / COUNTS_PER_NT;
     for (find, put) in [(8_388_608.0_f64, 1e-50_f64), (scale, 1e39)] {
         // Edit the bytes and reseal the CRC: a deliberate edit, not an accident.
@@ -271,10 +538,10 @@ fn a_blob_that_overflows_in_f32_is_refused() {
         b.extend_from_slice(&crc.to_le_bytes());
         assert_eq!(
             set(&mut p, &b),
-            Response::Nack {
-                command: Command::SetCalibration,
-                reason: NackReason::BadBlob(BlobFault::Coefficient)
-            },
+            nack(
+                Command::CommitCalibration,
+                NackReason::BadBlob(BlobFault::Coefficient)
+            ),
             "{find} → {put}"
         );
     }
@@ -355,4 +622,76 @@ fn conversions_are_decimated_and_settled_waits_for_both_filters() {
     assert_eq!(after[0].seq, 132);
     assert!(!after[0].settled);
     assert!((after[0].inc - 30.0).abs() < 0.02, "{:?}", after[0]);
+}
+
+/// The probe's blob capacity is the largest calibration format version 2 can
+/// hold: a 32-byte probe id and both triads with cubic drift in every group, which
+/// the probe takes; one byte more is refused at the begin.
+#[test]
+fn the_largest_blob_there_can_be_fits_the_probe() {
+    use mwd_core::{TemperatureRange, ThermalProbeModel, ThermalTriadModel};
+    let mut m = ProbeModel::<f64>::identity();
+    for a in m
+        .accelerometer
+        .axes
+        .iter_mut()
+        .chain(m.magnetometer.axes.iter_mut())
+    {
+        a.full_scale = 8_388_608.0;
+        a.coefficients = [0.001, 1.0, 1e-4, 1e-4];
+    }
+    m.accelerometer.misalignment.alpha = 0.1;
+    let drift = |t: &mut ThermalTriadModel<f64>| {
+        let small = |d: &mut [f64; 4]| {
+            d[1] = 1e-6 * (d[0].abs() + 1e-3);
+            d[2] = d[1] / 2.0;
+            d[3] = d[1] / 4.0;
+        };
+        for a in &mut t.axes {
+            for c in &mut a.coefficients {
+                small(c);
+            }
+        }
+        let (n, r) = (&mut t.non_orthogonality, &mut t.misalignment);
+        for d in [
+            &mut n.w_xy,
+            &mut n.w_xz,
+            &mut n.w_yz,
+            &mut r.alpha,
+            &mut r.beta,
+            &mut r.gamma,
+        ] {
+            small(d);
+        }
+    };
+    let mut t = ThermalProbeModel::constant(&m, TemperatureRange::new(-20.0, 175.0).unwrap());
+    drift(&mut t.accelerometer);
+    drift(&mut t.magnetometer);
+    let id = "P".repeat(32);
+    let bytes = Calibration::thermal(&id, u64::MAX, &t)
+        .unwrap()
+        .to_bytes()
+        .unwrap()
+        .to_vec();
+    assert_eq!(bytes.len(), mwd_probe::BLOB_CAPACITY);
+    assert_eq!(
+        mwd_core::blob::v2::triad_len(&[3; 6]) * 2 + 8 + 1 + 32 + 8 + 1 + 16 + 4,
+        mwd_probe::BLOB_CAPACITY
+    );
+    let mut state = PipelineState::new();
+    let mut p = server(&mut state, "test", false);
+    assert_eq!(set(&mut p, &bytes), COMMITTED);
+    assert_eq!(download(&mut p).unwrap(), bytes);
+    assert_eq!(
+        p.handle(
+            Request::BeginCalibration {
+                total: bytes.len() as u16 + 1
+            },
+            &mut Fixed
+        ),
+        nack(
+            Command::BeginCalibration,
+            NackReason::Upload(UploadFault::TooLarge { capacity: 850 })
+        )
+    );
 }

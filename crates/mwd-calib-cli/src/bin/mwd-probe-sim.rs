@@ -6,16 +6,21 @@
 //! `MWD_SIM_DEBUG=1` prints every request and dropped frame to standard error.
 //!
 //! It runs `mwd_probe`'s `ProbeServer` with the probe's `ProbeConfig` defaults
-//! (only the sampling rate and the ADC's rate can be changed, and a rate whose FIR
+//! (only the sampling rate, the ADC's rate and the serial can be changed, and a rate whose FIR
 //! or decimator does not fit the probe is refused). The simulated ADC converts at
 //! `--adc-rate` (1000 SPS by default) and every conversion goes through the
 //! probe's anti-alias decimator; `--vibration`, `--random-vibration`,
 //! `--pulsation` and `--random-pulsation` disturb the sensors as drilling does. A truth the simulated front end cannot sense
 //! is refused at start-up; a sample that still fails is not sent, and counted on
 //! standard error.
+//!
+//! The probe sits in a simulated oven (`--temp-profile`: a constant, a ramp, or a
+//! logged series; `probe oven` changes it over the link): its temperature sensor
+//! reads the oven, and a truth with a `[drift]` table senses at that temperature.
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Parser;
+use mwd_calib::thermal_truth::ThermalTruth;
 use mwd_calib::truth::Truth;
 use mwd_calib_cli::probe_link::is_quiet;
 use mwd_core::pipeline::PipelineState;
@@ -23,10 +28,10 @@ use mwd_core::{EarthField, Orientation};
 use mwd_hal::link::{encode_wire_frame, FrameDecoder, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::FrontEnd;
 use mwd_probe::config::DEFAULT_SAMPLE_RATE_HZ;
-use mwd_probe::sim::{Disturbance, RandomBand, SimulatedFrontEnd, Tone};
+use mwd_probe::sim::{Disturbance, RandomBand, SimulatedFrontEnd, TemperatureProfile, Tone};
 
 /// The transmit queue's size, as the firmware's (bytes).
-const TX_QUEUE_BYTES: usize = 1024;
+const TX_QUEUE_BYTES: usize = 512;
 use mwd_probe::{ProbeConfig, ProbeServer, FIR_CAPACITY};
 use serialport::SerialPort;
 use std::io::{Read, Write};
@@ -56,6 +61,19 @@ struct Args {
     /// Calibration blob loaded at start.
     #[arg(long)]
     cal: Option<PathBuf>,
+    /// Load the --cal blob although it was fitted for another probe than --serial
+    /// (recorded, as a commissioning upload is).
+    #[arg(long, requires = "cal")]
+    commission: bool,
+    /// The probe's serial number (at most 32 bytes): blobs fitted for another
+    /// probe are refused unless commissioned. Default: none (not provisioned).
+    #[arg(long, default_value = "")]
+    serial: String,
+    /// The oven: a temperature (°C, e.g. `60`), `ramp:FROM:TO:RATE` (°C, °C,
+    /// °C/min, then held at TO), or `series:FILE` (a CSV log with columns `t`, s,
+    /// and `temp`, °C: linear between rows, held after the last).
+    #[arg(long, default_value = "25", allow_hyphen_values = true)]
+    temp_profile: String,
     /// Sampling rate of the probe, Hz (its FIR design must fit the probe's FIR
     /// capacity).
     #[arg(long, default_value_t = DEFAULT_SAMPLE_RATE_HZ)]
@@ -189,6 +207,67 @@ fn disturbance(a: &Args) -> Result<Disturbance> {
     Ok(d)
 }
 
+/// Largest `series:` file, bytes (a day at 1 Hz is about 1 MB).
+const MAX_SERIES_BYTES: u64 = 16 * 1024 * 1024;
+
+/// `--temp-profile`.
+fn temp_profile(spec: &str) -> Result<TemperatureProfile> {
+    let flag = |e: &dyn std::fmt::Display| anyhow!("--temp-profile '{spec}': {e}");
+    if let Some(path) = spec.strip_prefix("series:") {
+        return series(std::path::Path::new(path));
+    }
+    if let Some(rest) = spec.strip_prefix("ramp:") {
+        let v: Vec<f64> = rest
+            .split(':')
+            .map(|x| x.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|_| flag(&"expected ramp:FROM:TO:RATE (°C, °C, °C per minute)"))?;
+        let [from, to, rate] = v[..] else {
+            return Err(flag(&"expected ramp:FROM:TO:RATE (°C, °C, °C per minute)"));
+        };
+        return TemperatureProfile::ramp(from, to, rate).map_err(|e| flag(&e));
+    }
+    let t: f64 = spec
+        .trim()
+        .parse()
+        .map_err(|_| flag(&"expected a temperature in °C, ramp:FROM:TO:RATE or series:FILE"))?;
+    TemperatureProfile::constant(t).map_err(|e| flag(&e))
+}
+
+/// A logged temperature series (`t`, `temp` columns), each row checked where it is.
+fn series(path: &std::path::Path) -> Result<TemperatureProfile> {
+    let bytes = mwd_calib_cli::input::read_bounded(path, MAX_SERIES_BYTES)?;
+    let table = mwd_calib::raw_csv::Table::parse(path, &bytes, &["t", "temp"])?;
+    let mut points: Vec<(f64, f64)> = Vec::with_capacity(table.len());
+    for row in table.rows() {
+        let t = row.number("t")?;
+        let temp = row.number("temp")?;
+        if let Some(&(last, _)) = points.last() {
+            if t <= last {
+                bail!(
+                    "{}: {t} s is not after the previous row's {last} s (a series runs forward in time)",
+                    row.location("t")
+                );
+            }
+        }
+        if TemperatureProfile::constant(temp).is_err() {
+            bail!(
+                "{}: {temp} °C is not a temperature from {} to {} °C",
+                row.location("temp"),
+                mwd_probe::sim::oven::MIN_C,
+                mwd_probe::sim::oven::MAX_C
+            );
+        }
+        points.push((t, temp));
+    }
+    if points.is_empty() {
+        bail!("{}: no data rows after the header", path.display());
+    }
+    // The emulator runs until it exits: the series lives as long.
+    let points: &'static [(f64, f64)] = Box::leak(points.into_boxed_slice());
+    TemperatureProfile::series(points).map_err(|e| anyhow!("{}: {e}", path.display()))
+}
+
 fn run(a: &Args) -> Result<()> {
     if !(a.rate > 0.0 && a.rate.is_finite() && a.speed > 0.0 && a.speed.is_finite()) {
         bail!("--rate and --speed must be positive");
@@ -209,9 +288,18 @@ fn run(a: &Args) -> Result<()> {
     if a.max_seconds.is_some_and(|m| !(m.is_finite() && m >= 0.0)) {
         bail!("--max-seconds must be a finite number ≥ 0");
     }
-    let truth = match &a.truth {
-        Some(p) => Truth::read(p)?,
-        None => toml::from_str(DEFAULT_TRUTH).context("built-in truth")?,
+    let oven = temp_profile(&a.temp_profile)?;
+    // A truth file may drift with temperature ([drift]); the built-in one does not.
+    let (truth, drift) = match &a.truth {
+        Some(p) => {
+            let t = ThermalTruth::read(p)?;
+            let plain = t.at(t.model.range.mid());
+            (plain, t.drifts.then_some(t.model))
+        }
+        None => (
+            toml::from_str::<Truth>(DEFAULT_TRUTH).context("built-in truth")?,
+            None,
+        ),
     };
     let field = EarthField {
         gravity: truth.field.gravity,
@@ -224,27 +312,40 @@ fn run(a: &Args) -> Result<()> {
     );
     let mut fe = SimulatedFrontEnd::new(&truth.model(), field, a.accel_noise, a.mag_noise, a.seed)
         .map_err(|e| anyhow!("{truth_name}: {e}"))?;
+    if let Some(model) = drift {
+        // The emulator runs until it exits: the truth lives as long.
+        fe.set_thermal_truth(Box::leak(Box::new(model)))
+            .map_err(|e| anyhow!("{truth_name}: {e}"))?;
+    }
+    fe.set_oven(oven);
     fe.check_orientations()
-        .map_err(|e| anyhow!("{truth_name}: {e}"))?;
+        .map_err(|e| anyhow!("{truth_name}: {e} (at {:.2} °C)", fe.temperature_c()))?;
     fe.orientation = parse_orientation(&a.orientation)?;
+    // The probe's configuration lives as long as the emulator.
+    let serial: &'static str = Box::leak(a.serial.clone().into_boxed_str());
     let mut config = ProbeConfig::new(concat!("mwd-probe-sim ", env!("CARGO_PKG_VERSION")), true)
-        .with_sample_rate(a.rate);
+        .with_sample_rate(a.rate)
+        .with_serial(serial);
     if let Some(adc) = a.adc_rate {
         config = config.with_adc_rate(adc);
     }
     let mut state = PipelineState::new();
     let mut server: ProbeServer<FIR_CAPACITY> =
-        ProbeServer::new(&mut state, &config).map_err(|e| match a.adc_rate {
-            Some(adc) => anyhow!("--rate {} --adc-rate {adc}: {e}", a.rate),
-            None => anyhow!("--rate {}: {e}", a.rate),
+        ProbeServer::new(&mut state, &config).map_err(|e| match (e, a.adc_rate) {
+            (e @ mwd_probe::ConfigError::Serial { .. }, _) => {
+                anyhow!("--serial '{}': {e}", a.serial)
+            }
+            (e, Some(adc)) => anyhow!("--rate {} --adc-rate {adc}: {e}", a.rate),
+            (e, None) => anyhow!("--rate {}: {e}", a.rate),
         })?;
     let adc_rate = config.adc_rate_hz();
     fe.set_acquisition(adc_rate, disturbance(a)?)
         .map_err(|e| anyhow!("--adc-rate {adc_rate}: {e}"))?;
+    server.set_temperature(fe.read_temperature().ok().flatten());
     if let Some(p) = &a.cal {
-        let bytes = std::fs::read(p).with_context(|| format!("{}: cannot read", p.display()))?;
+        let bytes = mwd_calib_cli::input::read_bounded(p, mwd_probe::BLOB_CAPACITY as u64)?;
         server
-            .load_calibration(&bytes)
+            .load_calibration(&bytes, a.commission)
             .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
     }
     // Keep the slave end open so the pty stays up between host connections.
@@ -314,16 +415,18 @@ fn run(a: &Args) -> Result<()> {
         match port.read(&mut buf) {
             Ok(n) => {
                 for b in buf.iter().take(n) {
-                    match decoder.feed::<Request>(*b) {
-                        Some(Ok(req)) => {
-                            if debug {
-                                eprintln!("mwd-probe-sim: request {:?}", req.command());
-                            }
-                            let resp = server.handle(req, &mut fe);
-                            send(&mut queue, 0, &resp);
+                    let Some(frame) = decoder.feed::<Request>(*b) else {
+                        continue;
+                    };
+                    if debug {
+                        match &frame {
+                            Ok(req) => eprintln!("mwd-probe-sim: request {:?}", req.command()),
+                            Err(e) => eprintln!("mwd-probe-sim: dropped a frame: {e}"),
                         }
-                        Some(Err(e)) if debug => eprintln!("mwd-probe-sim: dropped a frame: {e}"),
-                        _ => {}
+                    }
+                    let drops = u32::try_from(dropped.get()).unwrap_or(u32::MAX);
+                    if let Some(resp) = server.serve_frame(frame, &mut fe, drops) {
+                        send(&mut queue, 0, &resp);
                     }
                 }
             }
@@ -350,7 +453,10 @@ fn run(a: &Args) -> Result<()> {
         while next_sample <= now {
             next_sample += period;
             samples += 1;
-            match fe.read_sample() {
+            // The sample, then the temperature at its time, then the pipeline.
+            let sample = fe.read_sample();
+            server.set_temperature(fe.read_temperature().ok().flatten());
+            match sample {
                 Ok(sample) => {
                     for msg in server.on_conversion(&sample).iter().flatten() {
                         send(

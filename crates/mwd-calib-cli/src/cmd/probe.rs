@@ -28,12 +28,17 @@ pub struct ProbeArgs {
 /// What to do with the probe.
 #[derive(Debug, Subcommand)]
 pub enum ProbeAction {
-    /// Show the probe's firmware, calibration and settings.
+    /// Show the probe's firmware, serial, calibration, temperature and settings.
     Info,
-    /// Load a coefficient blob into the probe (verified first, read back after).
+    /// Load a coefficient blob into the probe (verified and checked against the
+    /// probe's serial first, sent in chunks, read back after).
     Upload {
         /// The blob.
         blob: PathBuf,
+        /// Commissioning: load a blob fitted under another probe id (the probe
+        /// records it, `probe info` shows it).
+        #[arg(long)]
+        commission: bool,
     },
     /// Save the probe's coefficient blob.
     Download {
@@ -94,6 +99,16 @@ pub enum ProbeAction {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Set a simulated probe's oven: hold a temperature, or move from it at a rate
+    /// (mwd-probe-sim and the QEMU firmware only).
+    Oven {
+        /// Temperature now, °C.
+        #[arg(long, allow_negative_numbers = true)]
+        temp: f64,
+        /// Rate of change, °C per minute (0 holds the temperature).
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        rate: f64,
+    },
     /// Move a simulated probe's stand (mwd-probe-sim only).
     Orient {
         /// Inclination, degrees.
@@ -113,8 +128,21 @@ pub enum ProbeAction {
 fn check(action: &ProbeAction) -> Result<()> {
     match action {
         ProbeAction::Info => {}
-        ProbeAction::Upload { blob } => {
-            crate::calfile::LoadedBlob::read(blob)?;
+        ProbeAction::Upload { blob, .. } => {
+            crate::probe_cmd::uploadable(blob)?;
+        }
+        ProbeAction::Oven { temp, rate } => {
+            use mwd_probe::server::{
+                MAX_OVEN_RATE_C_PER_MIN, MAX_TEMPERATURE_C, MIN_TEMPERATURE_C,
+            };
+            if !(f64::from(MIN_TEMPERATURE_C)..=f64::from(MAX_TEMPERATURE_C)).contains(temp) {
+                bail!(
+                    "--temp {temp}: must be a temperature from {MIN_TEMPERATURE_C} to {MAX_TEMPERATURE_C} °C"
+                );
+            }
+            if !(rate.is_finite() && rate.abs() <= f64::from(MAX_OVEN_RATE_C_PER_MIN)) {
+                bail!("--rate {rate}: must be a finite number of at most ±{MAX_OVEN_RATE_C_PER_MIN} °C per minute");
+            }
         }
         ProbeAction::Download { output } => check_output(output)?,
         ProbeAction::Orient { inc, azi, hs } => {
@@ -179,9 +207,6 @@ pub fn run(a: &ProbeArgs) -> Result<()> {
         bail!("--timeout-ms {}: at most 3600000 (an hour)", a.timeout_ms);
     }
     check(&a.action)?;
-    if let ProbeAction::Upload { blob } = &a.action {
-        p::uploadable(blob)?;
-    }
     let mut link = crate::probe_link::HostLink::open(
         &a.port,
         a.baud,
@@ -190,7 +215,15 @@ pub fn run(a: &ProbeArgs) -> Result<()> {
     )?;
     let text = match &a.action {
         ProbeAction::Info => p::info(&mut link)?,
-        ProbeAction::Upload { blob } => p::upload(&mut link, blob)?,
+        ProbeAction::Upload { blob, commission } => p::upload(&mut link, blob, *commission)?,
+        ProbeAction::Oven { temp, rate } => {
+            p::oven(&mut link, *temp, *rate)?;
+            if *rate == 0.0 {
+                format!("set the simulated oven to {temp} °C\n")
+            } else {
+                format!("set the simulated oven to {temp} °C, moving {rate} °C per minute\n")
+            }
+        }
         ProbeAction::Download { output } => p::download(&mut link, output)?,
         ProbeAction::Orient { inc, azi, hs } => {
             p::orient(&mut link, *inc, *azi, *hs)?;

@@ -16,11 +16,13 @@
 //! Decoding needs no allocation and refuses every malformed input with its own
 //! [`BlobError`].
 
+pub mod narrow;
 pub mod signature;
 #[cfg(feature = "blob-v1")]
 pub mod v1;
 pub mod v2;
 
+pub use narrow::ProbeCalibration;
 pub use signature::{split_signature, SignatureBlock};
 
 use crate::thermal::{ThermalProbeModel, ThermalTriadModel};
@@ -487,112 +489,6 @@ fn open(bytes: &[u8]) -> Result<(u16, &[u8]), BlobError> {
     Ok((version, payload))
 }
 
-/// A single-temperature calibration, decoded without building a temperature
-/// model: the probe's path while it reads no temperature (a smaller stack and
-/// image than [`Calibration::decode`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SingleTemperature {
-    /// The probe's serial or id.
-    pub probe_id: heapless::String<PROBE_ID_CAPACITY>,
-    /// Fit time, Unix seconds.
-    pub fit_time: u64,
-    /// The correction.
-    pub model: ProbeModel<f64>,
-}
-
-/// Why [`SingleTemperature::decode`] refused a blob.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
-pub enum SingleTemperatureError {
-    /// The blob did not verify.
-    #[error(transparent)]
-    Blob(#[from] BlobError),
-    /// The blob verifies as far as read, but holds a temperature model.
-    #[error("the blob holds a temperature model")]
-    TemperatureModel,
-}
-
-impl SingleTemperature {
-    /// Reads and verifies a single-temperature blob (version 1, or version 2
-    /// without a temperature range); the same checks as [`Calibration::decode`].
-    pub fn decode(bytes: &[u8]) -> Result<Self, SingleTemperatureError> {
-        let mut cal = Self {
-            probe_id: heapless::String::new(),
-            fit_time: 0,
-            model: ProbeModel::identity(),
-        };
-        cal.decode_into(bytes)?;
-        Ok(cal)
-    }
-
-    /// [`SingleTemperature::decode`] into `self`, in place (the probe's path: no
-    /// second copy of the model on its stack). On an error `self` holds a partial
-    /// decode and must not be used.
-    pub fn decode_into(&mut self, bytes: &[u8]) -> Result<(), SingleTemperatureError> {
-        let (version, payload) = open(bytes)?;
-        #[cfg(feature = "blob-v1")]
-        if version == 1 {
-            let (probe_id, fit_time, model) = v1::decode_payload(payload)?;
-            *self = Self {
-                probe_id,
-                fit_time: check_fit_time(fit_time)?,
-                model,
-            };
-            return Ok(());
-        }
-        let _ = version;
-        self.read_v2(payload)
-    }
-
-    /// A version-2 payload without a temperature range. Not inlined, so the
-    /// probe's stack holds one decoder's locals at a time.
-    #[inline(never)]
-    fn read_v2(&mut self, payload: &[u8]) -> Result<(), SingleTemperatureError> {
-        let mut r = v2::Reader::new(payload);
-        let (id, fit_time, flags) = read_head(&mut r)?;
-        if flags & v2::FLAG_TEMPERATURE != 0 {
-            return Err(SingleTemperatureError::TemperatureModel);
-        }
-        // In the full decoder's order, so both give the same error: the triads
-        // present, the end of the payload, then a missing triad.
-        if flags & v2::FLAG_ACCELEROMETER != 0 {
-            v2::read_constant_triad_into(&mut r, &mut self.model.accelerometer)?;
-        }
-        if flags & v2::FLAG_MAGNETOMETER != 0 {
-            v2::read_constant_triad_into(&mut r, &mut self.model.magnetometer)?;
-        }
-        if !r.is_done() {
-            return Err(BlobError::Malformed.into());
-        }
-        let both = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER;
-        if flags & both != both {
-            return Err(missing_triad(flags).into());
-        }
-        validate(&self.model)?;
-        self.probe_id.clear();
-        self.probe_id
-            .push_str(id)
-            .map_err(|_| BlobError::ProbeIdTooLong)?;
-        self.fit_time = check_fit_time(fit_time)?;
-        Ok(())
-    }
-}
-
-/// The identity fields and the flags of a version-2 payload, checked.
-fn read_head<'a>(r: &mut v2::Reader<'a>) -> Result<(&'a str, u64, u8), BlobError> {
-    let n = usize::from(r.u8()?);
-    if n > PROBE_ID_CAPACITY {
-        return Err(BlobError::Malformed);
-    }
-    let id = core::str::from_utf8(r.take(n)?).map_err(|_| BlobError::Malformed)?;
-    let fit_time = r.u64()?;
-    let flags = r.u8()?;
-    let known = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER | v2::FLAG_TEMPERATURE;
-    if flags & !known != 0 {
-        return Err(BlobError::Malformed);
-    }
-    Ok((id, fit_time, flags))
-}
-
 /// The error for a payload that lacks a triad.
 fn missing_triad(flags: u8) -> BlobError {
     match (
@@ -608,15 +504,13 @@ fn missing_triad(flags: u8) -> BlobError {
 /// A version-2 payload ([`v2`]).
 fn decode_v2(payload: &[u8]) -> Result<Calibration, BlobError> {
     let mut r = v2::Reader::new(payload);
-    let (id, fit_time, flags) = read_head(&mut r)?;
+    let v2::Head {
+        probe_id: id,
+        fit_time,
+        flags,
+        range,
+    } = v2::read_head(&mut r)?;
     let has = |bit| flags & bit != 0;
-    let range = if has(v2::FLAG_TEMPERATURE) {
-        let min = f64::from_le_bytes(*r.take(8)?.first_chunk().ok_or(BlobError::Malformed)?);
-        let max = f64::from_le_bytes(*r.take(8)?.first_chunk().ok_or(BlobError::Malformed)?);
-        Some(TemperatureRange::new(min, max).map_err(|_| BlobError::Malformed)?)
-    } else {
-        None
-    };
     let thermal = range.is_some();
     let accelerometer = if has(v2::FLAG_ACCELEROMETER) {
         Some(v2::read_triad(&mut r, thermal)?)

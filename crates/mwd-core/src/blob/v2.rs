@@ -95,7 +95,11 @@ pub fn from_params(fs: [f64; 3], p: [Drift<f64>; 18]) -> ThermalTriadModel<f64> 
 
 /// The degree of each group: its highest term that is non-zero in any parameter.
 pub fn degrees(t: &ThermalTriadModel<f64>) -> [u8; 6] {
-    let p = params(t);
+    degrees_of(&params(t))
+}
+
+/// [`degrees`] of the 18 parameters' drifts in [`PARAMS`] order.
+fn degrees_of(p: &[Drift<f64>; 18]) -> [u8; 6] {
     GROUPS.map(|(_, members)| {
         members
             .iter()
@@ -159,7 +163,9 @@ impl<'a> Writer<'a> {
 }
 
 /// Reads little-endian fields from a payload; running out is [`BlobError::Malformed`]
-/// (the CRC already matched, so a short payload was written that way).
+/// (the CRC already matched, so a short payload was written that way). A clone
+/// reads on from the same place (to read a part again).
+#[derive(Clone)]
 pub struct Reader<'a> {
     rest: &'a [u8],
 }
@@ -236,6 +242,46 @@ pub fn write_head(
     Ok(())
 }
 
+/// A payload's head: the identity fields, the flags and the range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Head<'a> {
+    /// The probe id.
+    pub probe_id: &'a str,
+    /// Fit time, Unix seconds.
+    pub fit_time: u64,
+    /// The flags (only known bits).
+    pub flags: u8,
+    /// The calibrated range, when the flags say there is one.
+    pub range: Option<TemperatureRange<f64>>,
+}
+
+/// Reads the identity fields and the flags: probe id, fit time, flags (only known
+/// bits) and the range when the flags say there is one.
+pub fn read_head<'a>(r: &mut Reader<'a>) -> Result<Head<'a>, BlobError> {
+    let n = usize::from(r.u8()?);
+    if n > PROBE_ID_CAPACITY {
+        return Err(BlobError::Malformed);
+    }
+    let probe_id = core::str::from_utf8(r.take(n)?).map_err(|_| BlobError::Malformed)?;
+    let fit_time = r.u64()?;
+    let flags = r.u8()?;
+    if flags & !(FLAG_ACCELEROMETER | FLAG_MAGNETOMETER | FLAG_TEMPERATURE) != 0 {
+        return Err(BlobError::Malformed);
+    }
+    let range = if flags & FLAG_TEMPERATURE != 0 {
+        let (min, max) = (r.f64()?, r.f64()?);
+        Some(TemperatureRange::new(min, max).map_err(|_| BlobError::Malformed)?)
+    } else {
+        None
+    };
+    Ok(Head {
+        probe_id,
+        fit_time,
+        flags,
+        range,
+    })
+}
+
 /// Writes one triad (its drift terms narrowed to `f32`).
 pub fn write_triad(w: &mut Writer<'_>, t: &ThermalTriadModel<f64>) -> Result<(), BlobError> {
     for a in &t.axes {
@@ -258,36 +304,10 @@ pub fn write_triad(w: &mut Writer<'_>, t: &ThermalTriadModel<f64>) -> Result<(),
     Ok(())
 }
 
-/// Reads one triad of a payload without a temperature range (every degree 0)
-/// into `t`, in place (the probe's stack holds no second copy).
-pub fn read_constant_triad_into(
-    r: &mut Reader<'_>,
-    t: &mut crate::TriadModel<f64>,
-) -> Result<(), BlobError> {
-    for a in t.axes.iter_mut() {
-        a.full_scale = r.f64()?;
-    }
-    for a in t.axes.iter_mut() {
-        for c in a.coefficients.iter_mut() {
-            *c = r.f64()?;
-        }
-    }
-    let n = &mut t.non_orthogonality;
-    for w in [&mut n.w_xy, &mut n.w_xz, &mut n.w_yz] {
-        *w = r.f64()?;
-    }
-    let m = &mut t.misalignment;
-    for angle in [&mut m.alpha, &mut m.beta, &mut m.gamma] {
-        *angle = r.f64()?;
-    }
-    let deg: [u8; 6] = r.array()?;
-    if deg != [0; 6] {
-        return Err(BlobError::Malformed);
-    }
-    Ok(())
-}
-
 /// Reads one triad; `thermal` says whether drift terms are allowed.
+// Not inlined: a probe's decoder calls it from several small frames, and its own
+// (a triad's worth) should be on the stack only while it runs.
+#[inline(never)]
 pub fn read_triad(r: &mut Reader<'_>, thermal: bool) -> Result<ThermalTriadModel<f64>, BlobError> {
     let fs = [r.f64()?, r.f64()?, r.f64()?];
     let mut p = [[0.0f64; DRIFT_TERMS]; 18];
@@ -306,11 +326,10 @@ pub fn read_triad(r: &mut Reader<'_>, thermal: bool) -> Result<ThermalTriadModel
             }
         }
     }
-    let t = from_params(fs, p);
     // A declared degree whose top terms are all zero is a second encoding of a
     // lower-degree model.
-    if degrees(&t) != deg {
+    if degrees_of(&p) != deg {
         return Err(BlobError::Malformed);
     }
-    Ok(t)
+    Ok(from_params(fs, p))
 }

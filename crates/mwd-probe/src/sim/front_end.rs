@@ -1,12 +1,16 @@
 //! The simulated front end: the ideal gravity and field at the stand's orientation,
 //! plus noise, sensed through a sensor-error truth (its correction run backwards),
-//! as ADC counts.
+//! as ADC counts; and the probe's temperature from its oven's profile. With a
+//! drifting truth ([`SimulatedFrontEnd::set_thermal_truth`]) the sensors are those
+//! of the truth at that temperature.
 
 use super::noise::Noise;
 use super::vibration::{Disturbance, DisturbanceError};
+use super::oven::TemperatureProfile;
 use crate::positioner::Positioner;
 use mwd_core::{
-    ideal_vectors, EarthField, ModelField, Orientation, ProbeCorrection, ProbeModel, Vec3,
+    ideal_vectors, EarthField, ModelField, Orientation, ProbeCorrection, ProbeModel,
+    ThermalProbeModel, Vec3,
 };
 use mwd_hal::front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};
 
@@ -76,8 +80,6 @@ pub struct SimulatedFrontEnd {
     pub accel_counts_per_unit: f64,
     /// Counts per raw unit of the magnetometer.
     pub mag_counts_per_unit: f64,
-    /// Temperature reported, centi-°C.
-    pub temperature_centi_c: Option<i16>,
     rng: Noise,
     failures: u32,
     /// Conversions per second (the time between two reads), Hz.
@@ -89,6 +91,13 @@ pub struct SimulatedFrontEnd {
     /// The noise-free reading where the probe is, and how it moves with the
     /// true vectors, for as long as orientation and field stay.
     quiet: Option<QuietReading>,
+    /// The probe's temperature over time (its oven).
+    oven: TemperatureProfile,
+    /// Simulated time when the oven's profile started, s.
+    oven_start_s: f64,
+    /// A truth that drifts with temperature; `truth` is it at `truth_temp_c`.
+    thermal_truth: Option<&'static ThermalProbeModel<f64>>,
+    truth_temp_c: f64,
 }
 
 /// A noise-free reading and its Jacobian (raw units per g or nT) at one
@@ -152,13 +161,16 @@ impl SimulatedFrontEnd {
             mag_noise_nt,
             accel_counts_per_unit: COUNTS_PER_G,
             mag_counts_per_unit: COUNTS_PER_NT,
-            temperature_centi_c: Some(2500),
             rng: Noise::new(seed),
             failures: 0,
             adc_rate_hz: 20.0,
             disturbance: Disturbance::none(),
             conversions: 0,
             quiet: None,
+            oven: TemperatureProfile::Constant(DEFAULT_TEMPERATURE_C),
+            oven_start_s: 0.0,
+            thermal_truth: None,
+            truth_temp_c: f64::NAN,
         })
     }
 
@@ -189,6 +201,68 @@ impl SimulatedFrontEnd {
     /// Conversions made so far (including ones that failed).
     pub fn conversions(&self) -> u64 {
         self.conversions
+
+    }
+
+
+    /// Senses through `truth`, which drifts with temperature (evaluated, like
+    /// `mwd-calib simulate --temps`, without clamping: a physical sensor does not
+    /// stop drifting at the ends of a calibrated range), at the oven's temperature;
+    /// an error when the truth is unusable somewhere in its range.
+    pub fn set_thermal_truth(
+        &mut self,
+        truth: &'static ThermalProbeModel<f64>,
+    ) -> Result<(), SimError> {
+        if let Some(f) = truth.invalid_field() {
+            return Err(SimError::InvalidTruth {
+                triad: match f.sensor {
+                    mwd_core::Sensor::Accelerometer => "accelerometer",
+                    mwd_core::Sensor::Magnetometer => "magnetometer",
+                },
+                field: f.field,
+            });
+        }
+        self.thermal_truth = Some(truth);
+        self.truth_temp_c = f64::NAN;
+        self.follow_oven();
+        Ok(())
+    }
+
+    /// The oven follows `profile` from now on.
+    pub fn set_oven(&mut self, profile: TemperatureProfile) {
+        self.oven = profile;
+        self.oven_start_s = self.time_s();
+        self.follow_oven();
+    }
+
+    /// The probe's temperature now, °C.
+    pub fn temperature_c(&self) -> f64 {
+        self.oven.at(self.time_s() - self.oven_start_s)
+    }
+
+    /// Simulated time since the front end was made, s: the conversions made so
+    /// far at the ADC's rate.
+    pub fn time_s(&self) -> f64 {
+        self.conversions as f64 / self.adc_rate_hz
+    }
+
+    /// Makes `truth` the drifting truth at the oven's temperature, when it moved
+    /// by more than [`TRUTH_STEP_C`] (the noise-free reading is then sensed anew).
+    fn follow_oven(&mut self) {
+        let Some(t) = self.thermal_truth else {
+            return;
+        };
+        let temp = self.temperature_c();
+        if (temp - self.truth_temp_c).abs() < TRUTH_STEP_C {
+            return;
+        }
+        let tau = t.range.tau_unclamped(temp);
+        self.truth = ProbeCorrection::new(&ProbeModel {
+            accelerometer: t.accelerometer.at_tau(tau),
+            magnetometer: t.magnetometer.at_tau(tau),
+        });
+        self.truth_temp_c = temp;
+        self.quiet = None;
     }
 
     /// Checks, without noise, that the truth produces a reading at every
@@ -324,7 +398,8 @@ impl SimulatedFrontEnd {
     }
 }
 
-/// A simulated probe sits on a simulated stand that the link can move.
+/// A simulated probe sits on a simulated stand that the link can move, in an oven
+/// the link can set.
 impl Positioner for SimulatedFrontEnd {
     fn set_orientation(&mut self, inc: f32, azi: f32, hs: f32) -> bool {
         self.orientation = Orientation {
@@ -334,17 +409,55 @@ impl Positioner for SimulatedFrontEnd {
         };
         true
     }
+
+    /// Holds `temp_c` (rate 0) or moves from it at `rate_c_per_min` towards the
+    /// hottest or coldest temperature a profile may have; false (nothing changes)
+    /// for a temperature or rate no profile may have.
+    fn set_temperature(&mut self, temp_c: f32, rate_c_per_min: f32) -> bool {
+        let (t, r) = (f64::from(temp_c), f64::from(rate_c_per_min));
+        let profile = if r == 0.0 {
+            TemperatureProfile::constant(t)
+        } else {
+            let to = if r > 0.0 {
+                super::oven::MAX_C
+            } else {
+                super::oven::MIN_C
+            };
+            TemperatureProfile::ramp(t, to, r.abs())
+        };
+        match profile {
+            Ok(p) => {
+                self.set_oven(p);
+                true
+            }
+            Err(_) => false,
+        }
+    }
 }
+
+/// How far the oven moves before a drifting truth is evaluated again, °C: the
+/// thermal truth drifts some 2 mg over 150 °C, so 0.01 °C is 0.1 µg, far below a
+/// count, and a ramp re-senses the noise-free reading every few hundred conversions
+/// instead of at every one.
+pub const TRUTH_STEP_C: f64 = 0.01;
+
+/// The temperature of a front end made by [`SimulatedFrontEnd::new`], °C.
+pub const DEFAULT_TEMPERATURE_C: f64 = 25.0;
 
 impl FrontEnd for SimulatedFrontEnd {
     type Error = SimError;
     fn read_sample(&mut self) -> Result<RawSample, SimError> {
+        self.follow_oven();
         let (g, b) = self.sample_raw()?;
         let (ka, km) = (self.accel_counts_per_unit, self.mag_counts_per_unit);
         Ok(RawSample {
             accelerometer: [g.x, g.y, g.z].map(|v| to_counts(v * ka)),
             magnetometer: [b.x, b.y, b.z].map(|v| to_counts(v * km)),
-            temperature_centi_c: self.temperature_centi_c,
         })
+    }
+
+    /// The oven's temperature (the simulated sensor reads it without error).
+    fn read_temperature(&mut self) -> Result<Option<f32>, SimError> {
+        Ok(Some(self.temperature_c() as f32))
     }
 }
