@@ -199,7 +199,8 @@ fn firmware_in_qemu_matches_the_host() {
         let mid = thermal.at(thermal.model.range.mid());
         let mut fe = SimulatedFrontEnd::new(&mid.model(), field, 1e-4, 20.0, 7).unwrap();
         fe.set_acquisition(1000.0, Disturbance::none()).unwrap();
-        fe.set_thermal_truth(Box::leak(Box::new(thermal.model))).unwrap();
+        fe.set_thermal_truth(Box::leak(Box::new(thermal.model)))
+            .unwrap();
         fe.set_oven(TemperatureProfile::constant(f64::from(STREAM_C)).unwrap());
         fe
     };
@@ -272,7 +273,9 @@ fn firmware_in_qemu_matches_the_host() {
         }
         assert!(fe.set_orientation(inc, azi, hs));
         let mut state = PipelineState::new();
-        let mut host: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, &config).unwrap();
+        let mut blobs = mwd_probe::BlobBuffers::new();
+        let mut host: ProbeServer<FIR_CAPACITY> =
+            ProbeServer::new(&mut state, &mut blobs, &config).unwrap();
         host.load_calibration(&blob, false).unwrap();
         host.handle(
             Request::SetReference {
@@ -309,7 +312,7 @@ fn firmware_in_qemu_matches_the_host() {
             assert_eq!(s.settled, h.settled, "block {seq}");
             assert_eq!(s.temperature_centi_c, Some(10_000), "block {seq}");
             assert_eq!(s.qc, h.qc, "QC as the host's, block {seq}");
-            assert_ne!(s.qc.0 & QcFlags::TEMP_CHECKED.0, 0, "inside the range: {s:?}");
+            assert_ne!(s.qc.0 & QcFlags::TEMP_CHECKED, 0, "inside the range: {s:?}");
             let d = [
                 (h.inc - s.inc).abs(),
                 angle_difference(h.azi.unwrap(), s.azi.unwrap()).abs(),

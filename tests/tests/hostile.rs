@@ -191,10 +191,6 @@ fn shell_words(s: &str) -> Vec<String> {
     out
 }
 
-fn run_with_timeout(args: &[String], limit: Duration) -> Option<std::process::Output> {
-    run_binary_with_timeout("mwd-calib", args, limit)
-}
-
 fn run_binary_with_timeout(
     bin: &str,
     args: &[String],

@@ -168,7 +168,7 @@ fn oven_capture_thermal_fit_upload_and_stream_between_the_plateaus() {
         "2026-12-18T12:00:00Z",
     ]);
     assert!(
-        report.contains("3 plateaus, calibrated range 20.00…130.00 °C") && thermal.exists(),
+        report.contains("3 plateaus, calibrated range 19.00…131.00 °C") && thermal.exists(),
         "{report}"
     );
     let single = dir.join("room.cal");
@@ -183,20 +183,20 @@ fn oven_capture_thermal_fit_upload_and_stream_between_the_plateaus() {
     let inspect = calib(&["inspect", &s(&thermal)]);
     assert!(
         inspect.contains("probe id   TH-E2E")
-            && inspect.contains("temperature-compensated over 20"),
+            && inspect.contains("temperature-compensated over 19.000…131.000 °C"),
         "{inspect}"
     );
 
     // A fourth temperature, between the plateaus.
     let up = calib(&["probe", "--port", port, "upload", &s(&thermal)]);
     assert!(
-        up.contains("verified the read-back") && up.contains("temperature model 20…130 °C"),
+        up.contains("verified the read-back") && up.contains("temperature model 19…131 °C"),
         "{up}"
     );
     let info = calib(&["probe", "--port", port, "info"]);
     assert!(
         info.contains("serial        TH-E2E")
-            && info.contains("model         temperature model, calibrated 20…130 °C")
+            && info.contains("model         temperature model, calibrated 19…131 °C")
             && info.contains("commissioned  no"),
         "{info}"
     );

@@ -19,7 +19,7 @@ use mwd_calib::truth::Truth;
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{angle_difference, EarthField, Orientation};
-use mwd_hal::link::{BlobBytes, Request, Response, StreamKind, Streamed};
+use mwd_hal::link::{Request, Response, StreamKind, Streamed};
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::{Disturbance, SimulatedFrontEnd, Tone, COUNTS_PER_G, COUNTS_PER_NT};
 use mwd_probe::{Fixed, ProbeConfig, ProbeServer, FIR_CAPACITY};
@@ -36,7 +36,7 @@ fn truth() -> Truth {
 }
 
 /// The truth as a calibration of the simulated counts (full scales in counts).
-fn exact_blob(t: &Truth) -> BlobBytes {
+fn exact_blob(t: &Truth) -> Vec<u8> {
     let mut m = t.model();
     for a in &mut m.accelerometer.axes {
         a.full_scale *= COUNTS_PER_G;
@@ -48,9 +48,7 @@ fn exact_blob(t: &Truth) -> BlobBytes {
         .unwrap()
         .to_bytes()
         .unwrap();
-    let mut b = BlobBytes::new();
-    b.extend_from_slice(&bytes).unwrap();
-    b
+    bytes.to_vec()
 }
 
 /// Drilling: two accelerometer tones of 0.2 g, pump pulsation on the
@@ -104,12 +102,11 @@ fn survey_errors(o: Orientation<f64>, disturbance: Disturbance, polling: bool) -
         ProbeConfig::new("decimating", false).with_adc_rate(ADC_RATE)
     };
     let mut state = PipelineState::new();
-    let mut p: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, &config).unwrap();
+    let mut blobs = mwd_probe::BlobBuffers::new();
+    let mut p: ProbeServer<FIR_CAPACITY> =
+        ProbeServer::new(&mut state, &mut blobs, &config).unwrap();
     assert_eq!(p.decimation_factor(), if polling { 1 } else { 50 });
-    assert!(matches!(
-        p.handle(Request::SetCalibration(exact_blob(&t)), &mut Fixed),
-        Response::Ack(_)
-    ));
+    p.load_calibration(&exact_blob(&t), true).unwrap();
     p.handle(
         Request::StartStream {
             kind: StreamKind::Survey,
@@ -196,8 +193,10 @@ fn emulator_errors(args: &[&str], o: (f32, f32, f32), n: usize) -> (Errors, f64)
     use std::time::{Duration, Instant};
     let emu = Emulator::start(&[&["--speed", "10", "--max-seconds", "60"], args].concat());
     let mut link = HostLink::open(&emu.port, 115_200, Duration::from_millis(2000), 5).unwrap();
-    link.expect_ack(&Request::SetCalibration(exact_blob(&truth())))
-        .unwrap();
+    assert!(matches!(
+        link.upload_blob(&exact_blob(&truth()), true).unwrap(),
+        Response::Ack(_)
+    ));
     let (inc, azi, hs) = o;
     link.expect_ack(&Request::SetOrientation { inc, azi, hs })
         .unwrap();

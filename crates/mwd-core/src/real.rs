@@ -25,6 +25,13 @@ pub trait Real: sealed::Sealed + Float + FloatConst + Default + core::fmt::Debug
     fn vanishing() -> Self {
         Self::epsilon().sqrt()
     }
+    /// The square root, on the FPU where the target has one: `num_traits`'
+    /// `sqrt` is libm's, software even on a Cortex-M4F (about 150 instructions
+    /// against one `vsqrt.f32`). Both are IEEE 754's correctly rounded square root,
+    /// so the result is the same bits either way (and the host's).
+    fn square_root(self) -> Self {
+        self.sqrt()
+    }
 }
 
 mod sealed {
@@ -43,6 +50,45 @@ impl Real for f32 {
     #[inline]
     fn to_f64_lossless(self) -> f64 {
         f64::from(self)
+    }
+    #[inline]
+    fn square_root(self) -> Self {
+        fpu::sqrt(self)
+    }
+}
+
+/// `sqrt` for `f32`: `vsqrt.f32` on an ARM target with a hardware FPU (the
+/// `eabihf` ABI has one), libm elsewhere.
+mod fpu {
+    #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
+    #[inline]
+    #[allow(unsafe_code)]
+    pub fn sqrt(x: f32) -> f32 {
+        let bits: u32;
+        // SAFETY: the instructions touch two core registers (declared) and s0,
+        // which they save and restore on the stack; no other memory. Through core
+        // registers because Rust knows this target's single-precision FPU by no
+        // target feature it can name, so it offers no `sreg` operands. A negative
+        // or NaN input gives the default NaN, as libm's `sqrtf` does.
+        unsafe {
+            core::arch::asm!(
+                "vpush {{s0}}",
+                "vmov s0, {x}",
+                "vsqrt.f32 s0, s0",
+                "vmov {r}, s0",
+                "vpop {{s0}}",
+                x = in(reg) x.to_bits(),
+                r = lateout(reg) bits,
+                options(pure, nomem, preserves_flags)
+            );
+        }
+        f32::from_bits(bits)
+    }
+
+    #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
+    #[inline]
+    pub fn sqrt(x: f32) -> f32 {
+        libm::sqrtf(x)
     }
 }
 

@@ -140,9 +140,12 @@ impl<T: Real> Survey<T> {
         } else {
             Some(wrap_degrees(b.x.atan2(b.y).to_degrees()))
         };
-        let s = (g.dot(b) / (g_total * b_total))
-            .max(-T::one())
-            .min(T::one());
+        // atan2(G·B, |G×B|), not asin(G·B / |G||B|): the same angle, well
+        // conditioned near ±90° and without libm's `asinf`, which works in
+        // software double precision on a single-precision FPU.
+        // Of the unit vectors, so no product can overflow.
+        let (gu, bu) = (g * g_total.recip(), b * b_total.recip());
+        let dip = gu.dot(bu).atan2(gu.cross(bu).norm()).to_degrees();
         Ok(Self {
             g_total,
             b_total,
@@ -150,7 +153,7 @@ impl<T: Real> Survey<T> {
             azimuth,
             gravity_toolface,
             magnetic_toolface,
-            dip: s.asin().to_degrees(),
+            dip,
         })
     }
 

@@ -38,10 +38,19 @@ impl<T: Real> Vec3<T> {
     pub fn dot(self, o: Self) -> T {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
+    /// Vector product.
+    #[inline]
+    pub fn cross(self, o: Self) -> Self {
+        Self::new(
+            self.y * o.z - self.z * o.y,
+            self.z * o.x - self.x * o.z,
+            self.x * o.y - self.y * o.x,
+        )
+    }
     /// Euclidean length.
     #[inline]
     pub fn norm(self) -> T {
-        self.dot(self).sqrt()
+        self.dot(self).square_root()
     }
     /// Length of the cross-axis (x, y) part.
     ///
@@ -51,7 +60,7 @@ impl<T: Real> Vec3<T> {
     /// non-finite result is caught where the magnitudes are checked.
     #[inline]
     pub fn cross_axial(self) -> T {
-        (self.x * self.x + self.y * self.y).sqrt()
+        (self.x * self.x + self.y * self.y).square_root()
     }
     /// True when every component is finite.
     #[inline]

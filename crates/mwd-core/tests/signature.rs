@@ -12,7 +12,7 @@ use mwd_core::blob::signature::{
     append_signature, calibration_digest, key_id, verify, PublicKey, SignatureError, BLOCK_LEN,
 };
 use mwd_core::blob::{
-    split_signature, BlobError, Calibration, SignatureBlock, ProbeCalibration, MAX_BLOB_LEN,
+    split_signature, BlobError, Calibration, ProbeCalibration, SignatureBlock, MAX_BLOB_LEN,
 };
 
 fn hex(s: &str) -> Vec<u8> {
@@ -237,10 +237,7 @@ fn malformed_blocks_are_refused_with_their_own_errors() {
             );
         }
         assert_eq!(Calibration::decode(b).unwrap_err(), e);
-        assert_eq!(
-            ProbeCalibration::decode(b).unwrap_err(),
-            e
-        );
+        assert_eq!(ProbeCalibration::decode(b).unwrap_err(), e);
     }
     // Two blocks.
     let mut two = signed.clone();

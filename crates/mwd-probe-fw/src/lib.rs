@@ -14,7 +14,9 @@ pub mod board;
 use cortex_m_semihosting::hprintln;
 use mwd_core::pipeline::PipelineState;
 use mwd_probe::sim::{SimError, SimulatedFrontEnd, TemperatureProfile};
-use mwd_probe::{ConfigError, DecimatorSource, FirSource, ProbeConfig, ProbeServer, FIR_CAPACITY};
+use mwd_probe::{
+    BlobBuffers, ConfigError, DecimatorSource, FirSource, ProbeConfig, ProbeServer, FIR_CAPACITY,
+};
 use static_cell::ConstStaticCell;
 
 /// The sensor-error truth the simulated front end senses through (in flash), the
@@ -108,6 +110,20 @@ pub fn pipeline_state() -> &'static mut PipelineState<f32, FIR_CAPACITY> {
         Some(s) => s,
         None => {
             hprintln!("mwd-probe-fw: the pipeline state is taken twice");
+            board::exit(false)
+        }
+    }
+}
+
+/// The probe's two blob buffers (1.7 KB), kept like the filter state.
+static BLOB_BUFFERS: ConstStaticCell<BlobBuffers> = ConstStaticCell::new(BlobBuffers::new());
+
+/// The blob buffers, once (a second call stops the firmware).
+pub fn blob_buffers() -> &'static mut BlobBuffers {
+    match BLOB_BUFFERS.try_take() {
+        Some(s) => s,
+        None => {
+            hprintln!("mwd-probe-fw: the blob buffers are taken twice");
             board::exit(false)
         }
     }

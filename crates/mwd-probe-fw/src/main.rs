@@ -52,7 +52,11 @@ fn send(out: &mut MessageWriter, q: &mut Queue, reserve: usize, msg: &impl serde
 #[inline(never)]
 fn new_server() -> &'static mut Result<Server, ConfigError> {
     match SERVER
-        .try_init_with(|| Server::new(mwd_probe_fw::pipeline_state(), &mwd_probe_fw::config()))
+        .try_init_with(|| Server::new(
+            mwd_probe_fw::pipeline_state(),
+            mwd_probe_fw::blob_buffers(),
+            &mwd_probe_fw::config(),
+        ))
     {
         Some(s) => s,
         None => board::exit(false),
@@ -153,6 +157,8 @@ fn serve(mut uart: uart::Uart) -> ! {
         .unwrap_or(1)
         .saturating_mul(200)
         .max(1);
+    // The temperature at boot, so `Info` has it before the first conversion.
+    server.set_temperature(fe.read_temperature().ok().flatten());
     drdy::start(mwd_probe_fw::config().adc_rate_hz());
     loop {
         q.pump(&mut uart);

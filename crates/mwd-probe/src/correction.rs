@@ -7,20 +7,32 @@
 
 use mwd_core::{Misalignment, ProbeCorrection, ProbeModel, TriadCorrection, TriadModel};
 
-/// Largest angle the series serve, radians (20°; a blob's misalignment is at most
-/// 10°): beyond it, `sin_cos`.
+/// Largest angle the series serve directly, radians (20°; a blob's misalignment is
+/// at most 10°): beyond it the angle is halved until it is within, and doubled
+/// back.
 pub const SERIES_LIMIT_RAD: f32 = 0.35;
 
 /// `(sin x, cos x)` for `|x| ≤` [`SERIES_LIMIT_RAD`] by their Taylor series to
 /// x⁷ and x⁸ (truncation below 3e-10 there, under half an `f32` ulp of either
-/// value), else `sin_cos`.
+/// value). A larger angle (never one of a verified blob) is halved until it is
+/// within the limit and doubled back, an ulp or so lost per doubling; libm's
+/// `sincosf` is not linked at all (3 KB of the probe's flash). NaN and infinities
+/// give NaN.
 pub fn sin_cos(x: f32) -> (f32, f32) {
-    if x.is_nan() || x.abs() > SERIES_LIMIT_RAD {
-        return num_traits::Float::sin_cos(x);
+    if !x.is_finite() {
+        return (f32::NAN, f32::NAN);
     }
-    let x2 = x * x;
-    let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
-    let cos = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+    let (mut y, mut halvings) = (x, 0u32);
+    while y.abs() > SERIES_LIMIT_RAD {
+        y *= 0.5;
+        halvings += 1;
+    }
+    let y2 = y * y;
+    let mut sin = y * (1.0 - y2 / 6.0 * (1.0 - y2 / 20.0 * (1.0 - y2 / 42.0)));
+    let mut cos = 1.0 - y2 / 2.0 * (1.0 - y2 / 12.0 * (1.0 - y2 / 30.0 * (1.0 - y2 / 56.0)));
+    for _ in 0..halvings {
+        (sin, cos) = (2.0 * sin * cos, (cos - sin) * (cos + sin));
+    }
     (sin, cos)
 }
 
@@ -65,8 +77,17 @@ mod tests {
             worst = worst.max(es).max(ec);
         }
         assert!(worst <= 1.0, "{worst} ulp");
-        assert_eq!(sin_cos(1.0), num_traits::Float::sin_cos(1.0_f32));
-        assert!(sin_cos(f32::NAN).0.is_nan());
+        // Beyond the series: within 32 ulps of f64's up to a turn (error grows about
+        // twofold per doubling; five at most here),
+        // against absolute error since cos crosses zero.
+        for i in -6300..=6300 {
+            let x = i as f32 * 1e-3;
+            let (s, c) = sin_cos(x);
+            let (ts, tc) = f64::from(x).sin_cos();
+            let e = (f64::from(s) - ts).abs().max((f64::from(c) - tc).abs());
+            assert!(e <= 32.0 * f64::from(f32::EPSILON), "{x}: {e}");
+        }
+        assert!(sin_cos(f32::NAN).0.is_nan() && sin_cos(f32::INFINITY).1.is_nan());
     }
 
     /// The correction equals `ProbeCorrection::new`'s within `f32` rounding, for

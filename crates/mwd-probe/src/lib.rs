@@ -35,4 +35,4 @@ pub use config::{
     DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS, DEFAULT_ADC_RATE_HZ, FIR_CAPACITY,
 };
 pub use positioner::{Fixed, Positioner};
-pub use server::{centi_to_c, BlockEnd, LoadError, ProbeServer, BLOB_CAPACITY};
+pub use server::{centi_to_c, BlobBuffers, BlockEnd, LoadError, ProbeServer, BLOB_CAPACITY};

@@ -10,7 +10,7 @@ use mwd_core::blob::{
 };
 use mwd_core::filter::{DecimatorCoefficients, DecimatorState, LimitConfig};
 use mwd_core::pipeline::{PipelineOutput, PipelineState, ProbePipeline, SurveyCheck};
-use mwd_core::{InRange, ProbeCorrection, ProbeModel, ReferenceField, Survey};
+use mwd_core::{InRange, ProbeModel, ReferenceField, Survey};
 use mwd_hal::link::{
     CalibrationInfo, Chunk, FrameError, NackReason, Name, ProbeInfo, QcFlags, RawSampleMsg,
     Request, Response, StreamKind, Streamed, SurveyMsg, TemperatureSpan, UploadFault, LINK_CHUNK,
@@ -30,6 +30,26 @@ pub const BLOB_CAPACITY: usize =
 const V2_TRIAD_MAX: usize = (3 + 18) * 8 + 6 + 4 * 3 * 3 * 6;
 
 const _: () = assert!(BLOB_CAPACITY <= MAX_BLOB_LEN);
+
+/// The probe's two blob buffers (2 × [`BLOB_CAPACITY`] bytes), lent to a
+/// [`ProbeServer`] as [`PipelineState`] is and for the same reason: a `const`,
+/// all-zero value that firmware keeps in a `static` (`.bss`), so building the
+/// server never copies 1.7 KB through its stack.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BlobBuffers([[u8; BLOB_CAPACITY]; 2]);
+
+impl BlobBuffers {
+    /// Two empty buffers.
+    pub const fn new() -> Self {
+        Self([[0; BLOB_CAPACITY]; 2])
+    }
+}
+
+impl Default for BlobBuffers {
+    fn default() -> Self {
+        Self::new()
+    }
+}
 
 /// Lowest temperature the probe takes from its sensor or the link, °C (absolute zero).
 pub const MIN_TEMPERATURE_C: f32 = -273.15;
@@ -134,7 +154,7 @@ pub struct ProbeServer<
     calibrated_limits: (LimitConfig<f32>, LimitConfig<f32>),
     /// Two blob buffers: the loaded calibration's and the one an upload fills, so
     /// an upload that fails or stops half-way leaves the loaded one as it was.
-    buffers: [[u8; BLOB_CAPACITY]; 2],
+    buffers: &'s mut [[u8; BLOB_CAPACITY]; 2],
     loaded: Option<Loaded>,
     upload: Option<Upload>,
     /// The calibration's model, in f32 (decoded in place; the identity without one).
@@ -161,9 +181,11 @@ pub struct ProbeServer<
 
 impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A> {
     /// A probe without calibration configured by `config`, its filters running on
-    /// `state`; an error when `config` cannot run with a FIR of capacity `N`.
+    /// `state` and its blobs kept in `blobs`; an error when `config` cannot run
+    /// with a FIR of capacity `N`.
     pub fn new(
         state: &'s mut PipelineState<f32, N>,
+        blobs: &'s mut BlobBuffers,
         config: &ProbeConfig,
     ) -> Result<Self, ConfigError> {
         config.check_identity()?;
@@ -173,7 +195,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         let calibrated_limits = config.calibrated_limits.build("calibrated")?;
         let mut pipeline = ProbePipeline::new(
             state,
-            ProbeCorrection::new(&ProbeModel::identity()),
+            crate::correction::correction(&ProbeModel::identity()),
             fir,
             g,
             b,
@@ -194,7 +216,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             fir_taps: u16::try_from(fir.len()).unwrap_or(u16::MAX),
             temperature_step: config.temperature_step_c,
             calibrated_limits,
-            buffers: [[0; BLOB_CAPACITY]; 2],
+            buffers: &mut blobs.0,
             loaded: None,
             upload: None,
             cal: ProbeCalibration::empty(),
@@ -351,7 +373,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             self.cal = ProbeCalibration::empty();
             if was_loaded {
                 self.pipeline
-                    .set_correction(ProbeCorrection::new(&ProbeModel::identity()));
+                    .set_correction(crate::correction::correction(&ProbeModel::identity()));
             }
         }
     }
@@ -387,7 +409,8 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         if !self.cal.thermal {
             if force {
                 let (model, _) = self.cal.at(0.0);
-                self.pipeline.set_correction(ProbeCorrection::new(&model));
+                self.pipeline
+                    .set_correction(crate::correction::correction(&model));
             }
             return;
         }

@@ -15,7 +15,8 @@ use mwd_probe::{ConfigError, Fixed, LimitSetting, ProbeConfig, ProbeServer, FIR_
 
 fn info(config: &ProbeConfig) -> Result<mwd_hal::link::ProbeInfo, ConfigError> {
     let mut state = PipelineState::<f32, FIR_CAPACITY>::new();
-    let mut p: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, config)?;
+    let mut blobs = mwd_probe::BlobBuffers::new();
+    let mut p: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, &mut blobs, config)?;
     match p.handle(Request::GetInfo, &mut Fixed) {
         Response::Info(i) => Ok(i),
         r => panic!("{r:?}"),

@@ -43,7 +43,12 @@ fn server<'s>(
     name: &'static str,
     simulated: bool,
 ) -> ProbeServer<'s, FIR_CAPACITY> {
-    ProbeServer::new(state, &ProbeConfig::new(name, simulated)).unwrap()
+    ProbeServer::new(
+        state,
+        Box::leak(Box::default()),
+        &ProbeConfig::new(name, simulated),
+    )
+    .unwrap()
 }
 
 /// Uploads `bytes` as a host does (begin, chunks in order, commit): the first
@@ -306,7 +311,8 @@ fn chunk_sequence_errors_are_refused_and_keep_the_old_calibration() {
 fn a_blob_for_another_probe_is_refused_unless_commissioned() {
     let mut state = PipelineState::new();
     let config = ProbeConfig::new("test", false).with_serial("SN-7");
-    let mut p = ProbeServer::<FIR_CAPACITY>::new(&mut state, &config).unwrap();
+    let mut p =
+        ProbeServer::<FIR_CAPACITY>::new(&mut state, Box::leak(Box::default()), &config).unwrap();
     let own = blob("SN-7");
     let other = blob("SN-8");
     assert_eq!(set(&mut p, &own), COMMITTED);
@@ -668,7 +674,7 @@ fn the_largest_blob_there_can_be_fits_the_probe() {
     drift(&mut t.accelerometer);
     drift(&mut t.magnetometer);
     let id = "P".repeat(32);
-    let bytes = Calibration::thermal(&id, u64::MAX, &t)
+    let bytes = Calibration::thermal(&id, mwd_core::blob::MAX_FIT_TIME, &t)
         .unwrap()
         .to_bytes()
         .unwrap()

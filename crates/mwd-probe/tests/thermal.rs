@@ -137,7 +137,12 @@ impl Rig {
 }
 
 fn server(state: &mut PipelineState<f32, FIR_CAPACITY>) -> ProbeServer<'_, FIR_CAPACITY> {
-    let mut p = ProbeServer::new(state, &ProbeConfig::new("t", true)).unwrap();
+    let mut p = ProbeServer::new(
+        state,
+        Box::leak(Box::default()),
+        &ProbeConfig::new("t", true),
+    )
+    .unwrap();
     p.handle(
         Request::StartStream {
             kind: StreamKind::Survey,
@@ -242,7 +247,8 @@ fn the_model_is_evaluated_again_only_when_the_temperature_moved_more_than_the_st
     let mut state = PipelineState::new();
     let mut config = ProbeConfig::new("t", true);
     config.temperature_step_c = 0.0;
-    let mut q = ProbeServer::<FIR_CAPACITY>::new(&mut state, &config).unwrap();
+    let mut q =
+        ProbeServer::<FIR_CAPACITY>::new(&mut state, Box::leak(Box::default()), &config).unwrap();
     load(&mut q, &thermal_blob(&t));
     let mut rig = Rig::new(&t, TemperatureProfile::ramp(60.0, 100.0, 3.0).unwrap(), 3);
     rig.run(&mut q, 1200);
@@ -252,7 +258,9 @@ fn the_model_is_evaluated_again_only_when_the_temperature_moved_more_than_the_st
     // A step that is not a number is refused when the server is built.
     config.temperature_step_c = f32::NAN;
     let mut state = PipelineState::new();
-    assert!(ProbeServer::<FIR_CAPACITY>::new(&mut state, &config).is_err());
+    assert!(
+        ProbeServer::<FIR_CAPACITY>::new(&mut state, Box::leak(Box::default()), &config).is_err()
+    );
 }
 
 #[test]
@@ -355,7 +363,9 @@ fn a_refused_commit_keeps_the_model_in_force() {
     let mut runs = Vec::new();
     for refuse_one in [false, true] {
         let mut state = PipelineState::new();
-        let mut p = ProbeServer::<FIR_CAPACITY>::new(&mut state, &config).unwrap();
+        let mut p =
+            ProbeServer::<FIR_CAPACITY>::new(&mut state, Box::leak(Box::default()), &config)
+                .unwrap();
         p.handle(
             Request::StartStream {
                 kind: StreamKind::Survey,

@@ -330,14 +330,15 @@ fn run(a: &Args) -> Result<()> {
         config = config.with_adc_rate(adc);
     }
     let mut state = PipelineState::new();
-    let mut server: ProbeServer<FIR_CAPACITY> =
-        ProbeServer::new(&mut state, &config).map_err(|e| match (e, a.adc_rate) {
-            (e @ mwd_probe::ConfigError::Serial { .. }, _) => {
-                anyhow!("--serial '{}': {e}", a.serial)
-            }
-            (e, Some(adc)) => anyhow!("--rate {} --adc-rate {adc}: {e}", a.rate),
-            (e, None) => anyhow!("--rate {}: {e}", a.rate),
-        })?;
+    let mut blobs = mwd_probe::BlobBuffers::new();
+    let mut server: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, &mut blobs, &config)
+        .map_err(|e| match (e, a.adc_rate) {
+        (e @ mwd_probe::ConfigError::Serial { .. }, _) => {
+            anyhow!("--serial '{}': {e}", a.serial)
+        }
+        (e, Some(adc)) => anyhow!("--rate {} --adc-rate {adc}: {e}", a.rate),
+        (e, None) => anyhow!("--rate {}: {e}", a.rate),
+    })?;
     let adc_rate = config.adc_rate_hz();
     fe.set_acquisition(adc_rate, disturbance(a)?)
         .map_err(|e| anyhow!("--adc-rate {adc_rate}: {e}"))?;

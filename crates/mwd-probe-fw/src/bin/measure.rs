@@ -24,7 +24,7 @@ use mwd_hal::link::{
 };
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::SimulatedFrontEnd;
-use mwd_probe::{Fixed, ProbeConfig, FIR_CAPACITY};
+use mwd_probe::{BlobBuffers, Fixed, ProbeConfig, FIR_CAPACITY};
 use mwd_probe_fw::board::{self, stack, systick::ticks};
 use mwd_probe_fw::truth::{BOOT_TEMPERATURE_C, FIELD, TRUTH_BLOB, TRUTH_CONSTANT_BLOB};
 
@@ -36,6 +36,7 @@ const TAPS: usize = FIR_CAPACITY;
 fn measure(
     fe: &mut SimulatedFrontEnd,
     state: &mut PipelineState<f32, TAPS>,
+    blobs: &mut BlobBuffers,
     config: &ProbeConfig,
 ) -> Option<()> {
     const REPS: u32 = 16;
@@ -176,12 +177,12 @@ fn measure(
     // For comparison: the same with a single-temperature blob and no temperature
     // reading (what the probe ran before temperature compensation).
     let t_constant = {
-        let mut server = mwd_probe_fw::ServerOn::new(&mut *state, config).ok()?;
+        let mut server = mwd_probe_fw::ServerOn::new(&mut *state, &mut *blobs, config).ok()?;
         server.load_calibration(TRUTH_CONSTANT_BLOB, false).ok()?;
         start(&mut server, None)?;
         run(&mut server, None, false).1
     };
-    let mut server = mwd_probe_fw::ServerOn::new(state, config).ok()?;
+    let mut server = mwd_probe_fw::ServerOn::new(state, blobs, config).ok()?;
     server.load_calibration(TRUTH_BLOB, false).ok()?;
     let first = start(&mut server, Some(temp))?;
     let r = server.decimation_factor();
@@ -263,8 +264,12 @@ fn measure(
 /// swapped in) and prints its stack high-water mark: for comparison with the
 /// serving image's own figure, which `measure.sh` reads from a real upload.
 #[inline(never)]
-fn exercise_protocol(state: &mut PipelineState<f32, TAPS>, config: &ProbeConfig) -> Option<()> {
-    let mut server = mwd_probe_fw::ServerOn::new(state, config).ok()?;
+fn exercise_protocol(
+    state: &mut PipelineState<f32, TAPS>,
+    blobs: &mut BlobBuffers,
+    config: &ProbeConfig,
+) -> Option<()> {
+    let mut server = mwd_probe_fw::ServerOn::new(state, blobs, config).ok()?;
     let mut dec = FrameDecoder::new();
     let mut f = [0u8; MAX_FRAME_LEN];
     let mut feed = |server: &mut mwd_probe_fw::ServerOn<'_>, req: &Request| -> Option<()> {
@@ -309,12 +314,13 @@ fn main() -> ! {
         "measure note: ticks are instructions only under QEMU -icount shift=S (instructions = ticks * 40 / 2^S; measure.sh uses -icount); the cargo runner has no -icount, so its ticks follow host time"
     );
     let state = mwd_probe_fw::pipeline_state();
+    let blobs = mwd_probe_fw::blob_buffers();
     let config = mwd_probe_fw::config();
     let Ok(mut fe) = mwd_probe_fw::front_end() else {
         hprintln!("measure: the built-in truth is unusable");
         board::exit(false)
     };
-    if measure(&mut fe, state, &config).is_none() {
+    if measure(&mut fe, state, blobs, &config).is_none() {
         hprintln!("measure: a stage could not be set up");
         board::exit(false)
     }
@@ -323,7 +329,7 @@ fn main() -> ! {
         stack::high_water()
     );
     stack::paint();
-    if exercise_protocol(state, &config).is_none() {
+    if exercise_protocol(state, blobs, &config).is_none() {
         hprintln!("measure: the upload could not be run");
         board::exit(false)
     }

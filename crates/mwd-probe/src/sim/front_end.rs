@@ -5,8 +5,8 @@
 //! of the truth at that temperature.
 
 use super::noise::Noise;
-use super::vibration::{Disturbance, DisturbanceError};
 use super::oven::TemperatureProfile;
+use super::vibration::{Disturbance, DisturbanceError};
 use crate::positioner::Positioner;
 use mwd_core::{
     ideal_vectors, EarthField, ModelField, Orientation, ProbeCorrection, ProbeModel,
@@ -201,9 +201,7 @@ impl SimulatedFrontEnd {
     /// Conversions made so far (including ones that failed).
     pub fn conversions(&self) -> u64 {
         self.conversions
-
     }
-
 
     /// Senses through `truth`, which drifts with temperature (evaluated, like
     /// `mwd-calib simulate --temps`, without clamping: a physical sensor does not

@@ -1,0 +1,208 @@
+//! Puts memory.x on the linker path and turns the drifting truth (the fixture
+//! `fixtures/thermal-truth.toml`) into Rust constants for the firmware's simulated
+//! front end, and into a temperature-model blob for its measurements; the probe's
+//! serial and its oven's temperature at boot come from the build environment.
+
+use std::path::PathBuf;
+
+#[derive(serde::Deserialize)]
+struct Field {
+    gravity: f64,
+    b_total_nt: f64,
+    dip_deg: f64,
+}
+
+/// One triad's drift: per parameter the τ, τ², τ³ coefficients (the truth file's
+/// `[drift.accelerometer]`, `[drift.magnetometer]`; see
+/// `crates/mwd-calib/src/thermal_truth.rs`, which reads the same file for the host).
+#[derive(serde::Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct TriadDrift {
+    #[serde(default)]
+    c0: [Vec<f64>; 3],
+    #[serde(default)]
+    c1: [Vec<f64>; 3],
+    #[serde(default)]
+    c2: [Vec<f64>; 3],
+    #[serde(default)]
+    c3: [Vec<f64>; 3],
+    #[serde(default)]
+    w_xy: Vec<f64>,
+    #[serde(default)]
+    w_xz: Vec<f64>,
+    #[serde(default)]
+    w_yz: Vec<f64>,
+    #[serde(default)]
+    alpha_deg: Vec<f64>,
+    #[serde(default)]
+    beta_deg: Vec<f64>,
+    #[serde(default)]
+    gamma_deg: Vec<f64>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Drift {
+    min_c: f64,
+    max_c: f64,
+    #[serde(default)]
+    accelerometer: TriadDrift,
+    #[serde(default)]
+    magnetometer: TriadDrift,
+}
+
+/// The fixture's layout (`mwd-calib simulate --truth`): the field, the two triads
+/// at mid-range as `mwd_core` reads them, and their drift.
+#[derive(serde::Deserialize)]
+#[allow(dead_code)]
+struct Truth {
+    probe_id: Option<String>,
+    field: Field,
+    accelerometer: mwd_core::TriadModel<f64>,
+    magnetometer: mwd_core::TriadModel<f64>,
+    drift: Drift,
+}
+
+fn drifting(base: &mwd_core::TriadModel<f64>, d: &TriadDrift) -> mwd_core::ThermalTriadModel<f64> {
+    let mut m = mwd_core::ThermalTriadModel::constant(base);
+    let add = |slot: &mut [f64; 4], terms: &[f64]| {
+        assert!(terms.len() <= 3, "at most τ, τ², τ³ per drift");
+        for (s, v) in slot.iter_mut().skip(1).zip(terms) {
+            *s = *v;
+        }
+    };
+    for (k, per_axis) in [&d.c0, &d.c1, &d.c2, &d.c3].into_iter().enumerate() {
+        for (axis, terms) in m.axes.iter_mut().zip(per_axis) {
+            add(&mut axis.coefficients[k], terms);
+        }
+    }
+    add(&mut m.non_orthogonality.w_xy, &d.w_xy);
+    add(&mut m.non_orthogonality.w_xz, &d.w_xz);
+    add(&mut m.non_orthogonality.w_yz, &d.w_yz);
+    add(&mut m.misalignment.alpha, &d.alpha_deg);
+    add(&mut m.misalignment.beta, &d.beta_deg);
+    add(&mut m.misalignment.gamma, &d.gamma_deg);
+    m
+}
+
+fn main() {
+    let out = PathBuf::from(std::env::var("OUT_DIR").unwrap_or_default());
+    std::fs::copy("memory.x", out.join("memory.x")).unwrap_or_default();
+    println!("cargo:rustc-link-search={}", out.display());
+    println!("cargo:rerun-if-changed=memory.x");
+    let path = "../../fixtures/thermal-truth.toml";
+    println!("cargo:rerun-if-changed={path}");
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let t: Truth = toml::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let range = mwd_core::TemperatureRange::new(t.drift.min_c, t.drift.max_c)
+        .unwrap_or_else(|e| panic!("{path}: drift: {e}"));
+    let model = mwd_core::ThermalProbeModel {
+        range,
+        accelerometer: drifting(&t.accelerometer, &t.drift.accelerometer),
+        magnetometer: drifting(&t.magnetometer, &t.drift.magnetometer),
+    };
+    if let Some(f) = model.invalid_field() {
+        panic!("{path}: {f}");
+    }
+    // The probe's identity and its oven at boot, from the build environment.
+    println!("cargo:rerun-if-env-changed=MWD_PROBE_SERIAL");
+    println!("cargo:rerun-if-env-changed=MWD_PROBE_TEMP_C");
+    let serial = std::env::var("MWD_PROBE_SERIAL").unwrap_or_else(|_| "QEMU-1".into());
+    assert!(serial.len() <= 32, "MWD_PROBE_SERIAL: at most 32 bytes");
+    let temp: f64 = std::env::var("MWD_PROBE_TEMP_C")
+        .unwrap_or_else(|_| "25".into())
+        .parse()
+        .unwrap_or_else(|e| panic!("MWD_PROBE_TEMP_C: {e}"));
+    mwd_probe::sim::TemperatureProfile::constant(temp)
+        .unwrap_or_else(|e| panic!("MWD_PROBE_TEMP_C: {e}"));
+    // The model's derived `Debug` is a Rust expression of each triad (f64 `Debug`
+    // round-trips exactly); the range goes through its `const` constructor.
+    let src = format!(
+        "/// The drifting truth (fixtures/thermal-truth.toml).\n\
+         pub static TRUTH: ThermalProbeModel<f64> = ThermalProbeModel {{ range: match TemperatureRange::<f64>::new_const({:?}, {:?}) {{ Some(r) => r, None => panic!(\"the truth's range\") }}, accelerometer: {:?}, magnetometer: {:?} }};\n\
+         /// Its field.\npub const FIELD: EarthField<f64> = EarthField {{ gravity: {:?}, b_total: {:?}, dip: {:?} }};\n\
+         /// The probe's serial (MWD_PROBE_SERIAL at build time).\npub const SERIAL: &str = {serial:?};\n\
+         /// The oven's temperature at boot, °C (MWD_PROBE_TEMP_C at build time).\npub const BOOT_TEMPERATURE_C: f64 = {temp:?};\n",
+        range.min(),
+        range.max(),
+        model.accelerometer,
+        model.magnetometer,
+        t.field.gravity,
+        t.field.b_total_nt,
+        t.field.dip_deg
+    );
+    std::fs::write(out.join("truth.rs"), src).unwrap_or_default();
+    // The truth as the probe's own temperature-model blob (for raw readings in the
+    // simulated front end's counts), made here on the host so the image needs no
+    // blob encoder.
+    let mut counts = model;
+    for a in &mut counts.accelerometer.axes {
+        a.full_scale *= mwd_probe::sim::COUNTS_PER_G;
+    }
+    for a in &mut counts.magnetometer.axes {
+        a.full_scale *= mwd_probe::sim::COUNTS_PER_NT;
+    }
+    let blob = mwd_core::blob::Calibration::thermal(&serial, 0, &counts)
+        .and_then(|c| c.to_bytes())
+        .unwrap_or_else(|e| panic!("{path}: {e}"));
+    std::fs::write(out.join("truth.blob"), &blob).unwrap_or_default();
+    // The same truth frozen at the boot temperature (a single-temperature blob),
+    // for the harness's comparison of a sample without temperature compensation.
+    let (at_boot, _) = counts.at(temp);
+    let constant = mwd_core::blob::Calibration::new(&serial, 0, at_boot)
+        .and_then(|c| c.to_bytes())
+        .unwrap_or_else(|e| panic!("{path}: {e}"));
+    std::fs::write(out.join("truth-constant.blob"), &constant).unwrap_or_default();
+    // The probe's FIR, designed here with mwd-core's designer (the image carries
+    // no designer): the paper's design at the probe's rate, as f32 taps (f32
+    // `Debug` round-trips exactly, so these are the bits a runtime design gives).
+    let plan = mwd_core::filter::FirSpec::paper_example(SAMPLE_RATE_HZ)
+        .plan()
+        .unwrap_or_else(|e| panic!("FIR design: {e}"));
+    let mut taps = vec![0.0_f32; plan.taps];
+    let taps = plan
+        .taps_into(&mut taps)
+        .unwrap_or_else(|e| panic!("FIR design: {e}"));
+    let src = format!(
+        "/// The probe's sample rate, Hz.\npub const SAMPLE_RATE_HZ: f64 = {SAMPLE_RATE_HZ:?};\n/// The paper's FIR at that rate, designed by build.rs ({} taps).\npub const FIR_TAPS: [f32; {}] = {taps:?};\n",
+        taps.len(),
+        taps.len()
+    );
+    std::fs::write(out.join("fir.rs"), src).unwrap_or_default();
+    // The anti-alias decimator from the ADC's rate to the probe's, designed the
+    // same way (mwd-core's Kaiser designer), as f32 taps per stage.
+    let plan = mwd_core::filter::DecimatorSpec::probe(ADC_RATE_HZ)
+        .plan()
+        .unwrap_or_else(|e| panic!("decimator design: {e}"));
+    let coefficients: mwd_core::filter::DecimatorCoefficients<f32, 2048> = plan
+        .coefficients()
+        .unwrap_or_else(|e| panic!("decimator design: {e}"));
+    let mut src = format!(
+        "/// The ADC's data rate, SPS (DRDY pulses per second).\npub const ADC_RATE_HZ: f64 = {ADC_RATE_HZ:?};\n/// Polyphase slots of all decimator stages.\npub const DECIMATOR_TAPS: usize = {};\n/// Partial sums per channel.\npub const DECIMATOR_ACCUMULATORS: usize = {};\n",
+        coefficients.slots(),
+        coefficients.accumulators()
+    );
+    let mut stages = String::new();
+    for i in 0..coefficients.stages() {
+        let Some((m, n)) = coefficients.stage(i) else {
+            continue;
+        };
+        let taps: Vec<f32> = (0..n).filter_map(|k| coefficients.tap(i, k)).collect();
+        src += &format!(
+            "/// Decimator stage {i}: {n} taps, decimating by {m}.\npub const DECIMATOR_STAGE_{i}: [f32; {n}] = {taps:?};\n"
+        );
+        stages += &format!("({m}, &DECIMATOR_STAGE_{i}), ");
+    }
+    src += &format!(
+        "/// The decimator's stages, ADC side first: (factor, taps).\npub const DECIMATOR_STAGES: [(usize, &[f32]); {}] = [{stages}];\n",
+        coefficients.stages()
+    );
+    std::fs::write(out.join("decimator.rs"), src).unwrap_or_default();
+}
+
+/// The ADC's data rate: 50 conversions per 20 Hz sample (an ADS131M06 at OSR
+/// 4096 on an 8.192 MHz clock).
+const ADC_RATE_HZ: f64 = 1000.0;
+
+/// The probe's sampling rate (one sample per 50 ms).
+const SAMPLE_RATE_HZ: f64 = 20.0;

@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# Firmware figures, deterministic, against the targets of issues 6 and 17. Exits
+# non-zero when a target is missed (CI runs it).
+#
+#   bash crates/mwd-probe-fw/measure.sh
+#
+# Two images are built (cargo build --release):
+#
+# - the SERVING image (`mwd-probe-fw`, src/main.rs), what a probe runs: its flash
+#   (sections), its RAM (.data + .bss + its stack high-water mark) and its panic
+#   path are the figures checked. The stack mark needs the deepest path run, a
+#   calibration upload over the UART: drive_serving.py boots the image in QEMU
+#   with UART0 on a pty, streams raw samples and surveys, uploads
+#   fixtures/probe.cal and reads it back, as a host would; the image prints its
+#   high-water mark (semihosting) after each calibration request.
+# - the measurement HARNESS (`measure`, src/bin/measure.rs): the same pipeline,
+#   server and framing code, timed stage by stage with SysTick under
+#   `-icount shift=6` (virtual time 2^6 ns per instruction; SysTick counts the
+#   25 MHz core clock, so instructions = ticks · 40 / 2^6). Its instruction counts
+#   are the figures checked (the serving image carries no timing code): per
+#   stage, per ADC conversion (temperature check, linearize, decimate: every one
+#   at 1000 SPS), per 20 Hz sample (what runs at a block's end), and the CPU load
+#   they make at 25 MHz. They run with a temperature-model blob at a steady
+#   temperature, at a general orientation (INC 37, AZ 211, HS 95); a block whose
+#   temperature moved past the step (the model evaluated again, the correction
+#   rebuilt) is reported beside it: it happens every few seconds at most, so the
+#   5000-instruction target is the steady sample's.
+#
+# Needs qemu-system-arm, python3 and the llvm-tools rustup component
+# (llvm-size/llvm-nm/llvm-objdump).
+set -euo pipefail
+cd "$(dirname "$0")"
+SHIFT=6
+cargo build -q --release
+serving=target/thumbv7em-none-eabihf/release/mwd-probe-fw
+harness=target/thumbv7em-none-eabihf/release/measure
+tools=$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/bin
+for t in llvm-size llvm-nm llvm-objdump; do
+    [ -x "$tools/$t" ] || { echo "measure.sh: needs $t (rustup component add llvm-tools)" >&2; exit 2; }
+done
+# The harness exits by itself when done.
+harness_out=$(timeout 60 qemu-system-arm -machine mps2-an386 -display none -monitor none \
+    -semihosting-config enable=on,target=native -icount shift=$SHIFT -serial null -kernel "$harness" 2>/dev/null \
+    | grep -E "measure|stack" || true)
+serving_out=$(timeout 60 python3 drive_serving.py "$serving" ../../fixtures/probe.cal ../../fixtures/probe-thermal.cal) \
+    || { echo "$serving_out"; echo "measure.sh: the serving image did not serve the upload" >&2; exit 1; }
+# Where panic entry points are called from, if any survive in an image.
+panic_callers() {
+    local symbols
+    symbols=$("$tools/llvm-nm" -C "$1")   # not piped into grep -q: pipefail + SIGPIPE
+    if grep -q rust_begin_unwind <<<"$symbols"; then
+        "$tools/llvm-objdump" -d --no-show-raw-insn -C "$1" | awk '
+            /^[0-9a-f]+ <.*>:$/ { fn = $2 }
+            /bl.*core::panicking::/ { print fn }' | sort | uniq -c
+    fi
+}
+export SHIFT HARNESS="$harness_out" SERVING="$serving_out" \
+    SECTIONS="$("$tools/llvm-size" -A "$serving")" \
+    CALLERS="$(panic_callers "$serving")" HARNESS_CALLERS="$(panic_callers "$harness")"
+python3 -c '
+import os, re, sys
+shift = int(os.environ["SHIFT"])
+lines = os.environ["HARNESS"].splitlines()
+head = [l for l in lines if "reps=" in l]
+if not head:
+    sys.exit("measure.sh: the harness printed no measurements (did it boot?)")
+reps = int(re.search(r"reps=(\d+)", head[0]).group(1))
+taps = int(re.search(r"taps=(\d+)", head[0]).group(1))
+per = lambda t: t * 40 / 2**shift / reps
+stage = {}
+for l in lines:
+    m = re.match(r"measure stage=(\w+) ticks=(\d+)", l)
+    if m:
+        stage[m.group(1)] = per(int(m.group(2)))
+adc = [re.search(r"conversions=(\d+) ticks=(\d+) factor=(\d+)", l) for l in lines if l.startswith("measure adc")]
+adc = adc[0] if adc else None
+conversion = int(adc.group(2)) * 40 / 2**shift / int(adc.group(1)) if adc else 0
+factor = int(adc.group(3)) if adc else 0
+serving = os.environ["SERVING"].splitlines()
+stacks = [int(m.group(1)) for l in serving for m in [re.match(r"serving stack_high_water_bytes=(\d+)", l)] if m]
+size = {}
+for l in os.environ["SECTIONS"].splitlines():
+    f = l.split()
+    if len(f) >= 2 and f[0].startswith(".") and f[1].isdigit():
+        size[f[0]] = int(f[1])
+print(f"harness: instructions per six-channel sample, by stage (Cortex-M4F, QEMU -icount shift={shift}):")
+for k, v in stage.items():
+    extra = f"   ({v / (6 * taps):.2f} per tap per channel, 6 x {taps} taps)" if k == "fir" else ""
+    label = {"sample": "sample (all)", "frame": "frame", "sample_recompute": "sample, model re-evaluated",
+             "sample_constant": "sample, single-temperature",
+             "model_at": "  of which: model at T", "correction_new": "  and: correction from it",
+             "correction_libm": "  (with libm sincosf: not run)"}.get(k, k)
+    print(f"  {label:<28} {v:8.0f}{extra}")
+print("  (sample = what the serving image runs at each 20 Hz block end, with a temperature-model blob")
+print("   at a steady temperature, at INC 37 AZ 211 HS 95: limit, FIR, align, survey, QC, frame; a")
+print("   block whose temperature moved past the step also evaluates the model and rebuilds the")
+print("   correction; single-temperature = the same with a plain blob and no temperature reading)")
+sample = stage.get("sample", 0)
+adc_rate = factor * 20
+block = conversion * factor + sample
+load = block * 20 / 25e6 * 100
+print(f"  per ADC sample (every conversion: temperature check, linearize, decimate; {adc_rate} SPS): {conversion:.0f}")
+print(f"  per 20 Hz output (its {factor} conversions and its sample): {block:.0f}")
+print(f"  CPU load at {adc_rate} SPS on a 25 MHz Cortex-M4F: {load:.2f} % (an instruction a cycle: a floor)")
+for l in lines:
+    if "stack_high_water" in l:
+        print("  " + l + "  [harness, not a target]")
+print("serving image (mwd-probe-fw), driven over its UART:")
+for l in serving:
+    if l.startswith("drive_serving") or "stack_high_water" in l:
+        print("  " + l)
+print("serving image sections (bytes):")
+for k in (".vector_table", ".text", ".rodata", ".data", ".bss"):
+    print(f"  {k:<14} {size.get(k, 0):7d}")
+flash = sum(size.get(k, 0) for k in (".vector_table", ".text", ".rodata", ".data"))
+stack = max(stacks) if stacks else 0
+ram = size.get(".data", 0) + size.get(".bss", 0) + stack
+callers = os.environ["CALLERS"].strip()
+fir = stage.get("fir", 0) / (6 * taps)
+recompute = stage.get("sample_recompute", 0)
+checks = [
+    ("FIR per tap per channel (harness)", f"{fir:.2f}", 0 < fir <= 4.0, "<= 4"),
+    ("whole 20 Hz sample, instructions (harness)", f"{sample:.0f}", 0 < sample <= 5000, "<= 5000"),
+    ("sample that re-evaluates the model, instructions (harness)", f"{recompute:.0f}", recompute > sample, "reported; more than a steady sample"),
+    ("per ADC sample, instructions (harness)", f"{conversion:.0f}", 0 < conversion <= 1000, "<= 1000"),
+    ("CPU load at the ADC rate, % of 25 MHz (harness)", f"{load:.2f}", 0 < load <= 10, "<= 10"),
+    ("flash, bytes (serving image)", f"{flash} ({flash / 1024:.1f} KiB)", flash <= 48 * 1024, "<= 48 KiB"),
+    ("RAM, bytes (serving image: .data + .bss + stack high-water)", f"{ram} ({ram / 1024:.1f} KiB)", 0 < stack and ram <= 16 * 1024, "<= 16 KiB"),
+    ("panic path (serving image)", "none" if not callers else "present", not callers, "none"),
+]
+print("targets:")
+bad = 0
+for name, value, ok, target in checks:
+    mark = "ok  " if ok else "MISS"
+    print(f"  {mark} {name}: {value} (target {target})")
+    bad += not ok
+if callers:
+    print("  panic entry points are called from:")
+    for c in callers.splitlines():
+        print("    " + c.strip())
+print("  (harness panic path: " + ("present" if os.environ["HARNESS_CALLERS"].strip() else "none") + ", not a target)")
+sys.exit(1 if bad else 0)
+'

@@ -1,0 +1,138 @@
+//! What the two firmware images share: the board ([`board`]), the simulated
+//! probe's built-in sensor-error truth, which drifts with temperature, its serial
+//! and its oven's temperature at boot ([`truth`]), the probe's configuration and
+//! its filter state.
+//!
+//! - `src/main.rs`, the **serving image** (`mwd-probe-fw`): the probe on UART0,
+//!   reading one ADC conversion per DRDY pulse (TIMER0 stands in for DRDY).
+//! - `src/bin/measure.rs`, the **measurement harness** (`measure`): SysTick ticks
+//!   of each pipeline stage, for `measure.sh`, then exits.
+#![no_std]
+
+pub mod board;
+
+use cortex_m_semihosting::hprintln;
+use mwd_core::pipeline::PipelineState;
+use mwd_probe::sim::{SimError, SimulatedFrontEnd, TemperatureProfile};
+use mwd_probe::{ConfigError, DecimatorSource, FirSource, ProbeConfig, ProbeServer, FIR_CAPACITY};
+use static_cell::ConstStaticCell;
+
+/// The sensor-error truth the simulated front end senses through (in flash), the
+/// probe's serial (`MWD_PROBE_SERIAL` when the image is built; `QEMU-1` by
+/// default) and the oven's temperature at boot (`MWD_PROBE_TEMP_C`, 25 °C by
+/// default; the host moves it with `SetTemperature`, `mwd-calib probe oven`).
+pub mod truth {
+    use mwd_core::{
+        EarthField, Misalignment, NonOrthogonality, TemperatureRange, ThermalAxis,
+        ThermalProbeModel, ThermalTriadModel,
+    };
+    include!(concat!(env!("OUT_DIR"), "/truth.rs"));
+    /// [`TRUTH`] as the probe's temperature-model blob for its counts (made by
+    /// build.rs with `mwd_core::blob`, probe id [`SERIAL`]).
+    pub const TRUTH_BLOB: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/truth.blob"));
+    /// [`TRUTH`] at [`BOOT_TEMPERATURE_C`] as a single-temperature blob (the
+    /// harness compares a sample without temperature compensation).
+    pub const TRUTH_CONSTANT_BLOB: &[u8] =
+        include_bytes!(concat!(env!("OUT_DIR"), "/truth-constant.blob"));
+}
+
+/// The firmware's name and version, as `Info` reports it.
+pub const FIRMWARE: &str = concat!("mwd-probe-fw ", env!("CARGO_PKG_VERSION"));
+
+/// The probe's FIR, designed at build time by build.rs with mwd-core's designer
+/// (the paper's design), so the image carries no designer.
+pub mod fir {
+    include!(concat!(env!("OUT_DIR"), "/fir.rs"));
+}
+
+/// The anti-alias decimator, designed at build time by build.rs with mwd-core's
+/// designer, for the ADC's rate.
+pub mod decimator {
+    include!(concat!(env!("OUT_DIR"), "/decimator.rs"));
+}
+
+/// The probe as both images run it on filter state borrowed for `'s`: the
+/// paper's FIR behind a decimator sized exactly to its build-time design.
+pub type ServerOn<'s> = ProbeServer<
+    's,
+    FIR_CAPACITY,
+    { decimator::DECIMATOR_TAPS },
+    { decimator::DECIMATOR_ACCUMULATORS },
+>;
+
+/// [`ServerOn`] the `static` filter state.
+pub type Server = ServerOn<'static>;
+
+/// The probe's configuration: `mwd-probe`'s defaults, as a simulated probe with
+/// the build-time serial and taps.
+pub fn config() -> ProbeConfig {
+    ProbeConfig::with_fir(
+        FIRMWARE,
+        true,
+        FirSource::Taps {
+            sample_rate_hz: fir::SAMPLE_RATE_HZ,
+            taps: &fir::FIR_TAPS,
+        },
+        DecimatorSource::Taps {
+            adc_rate_hz: decimator::ADC_RATE_HZ,
+            stages: &decimator::DECIMATOR_STAGES,
+        },
+    )
+    .with_serial(truth::SERIAL)
+}
+
+/// The simulated front end both images sample: the built-in drifting truth at the
+/// oven's temperature, with 0.1 mg and 20 nT of noise per conversion (seed 7),
+/// converting at the ADC's rate.
+pub fn front_end() -> Result<SimulatedFrontEnd, SimError> {
+    let mid = truth::TRUTH.at(truth::TRUTH.range.mid()).0;
+    let mut fe = SimulatedFrontEnd::new(&mid, truth::FIELD, 1e-4, 20.0, 7)?;
+    // Quiet (no disturbance): nothing to refuse.
+    let _ = fe.set_acquisition(decimator::ADC_RATE_HZ, mwd_probe::sim::Disturbance::none());
+    fe.set_thermal_truth(&truth::TRUTH)?;
+    // Checked by build.rs: a boot temperature no profile may have fails the build.
+    if let Ok(oven) = TemperatureProfile::constant(truth::BOOT_TEMPERATURE_C) {
+        fe.set_oven(oven);
+    }
+    Ok(fe)
+}
+
+/// The six channels' filter state (3.1 KB): a zero-initialized static in `.bss`,
+/// lent to one `ProbeServer` at a time, so it is never copied through the stack.
+static PIPELINE_STATE: ConstStaticCell<PipelineState<f32, FIR_CAPACITY>> =
+    ConstStaticCell::new(PipelineState::new());
+
+/// The filter state, once (a second call stops the firmware).
+pub fn pipeline_state() -> &'static mut PipelineState<f32, FIR_CAPACITY> {
+    match PIPELINE_STATE.try_take() {
+        Some(s) => s,
+        None => {
+            hprintln!("mwd-probe-fw: the pipeline state is taken twice");
+            board::exit(false)
+        }
+    }
+}
+
+/// Stops the firmware on a configuration it cannot run, saying why (integers
+/// only: formatting floats would cost the image kilobytes of flash).
+pub fn refuse_config(e: &ConfigError) -> ! {
+    match e {
+        ConfigError::FirCapacity { needed, capacity } => hprintln!(
+            "mwd-probe-fw: the FIR design needs {} taps, but the capacity is {}",
+            needed,
+            capacity
+        ),
+        ConfigError::DecimatorRate { factor, .. } => hprintln!(
+            "mwd-probe-fw: the decimator divides by {}, which does not end at the probe's rate",
+            factor
+        ),
+        _ => hprintln!("mwd-probe-fw: the probe configuration is unusable"),
+    }
+    board::exit(false)
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    hprintln!("mwd-probe-fw: panic");
+    board::exit(false)
+}
