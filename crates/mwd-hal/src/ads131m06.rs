@@ -107,6 +107,362 @@ pub const T_REGACQ_NS: u32 = 10_000;
 /// Conversions the device buffers per channel (§8.5.1.9.1).
 pub const BUFFER_DEPTH: usize = 2;
 
+/// The rate-setting part of the driver: the CLOCK and GAIN registers, and how many
+/// conversions the digital filter needs after a restart (datasheet SBAS949A).
+pub mod clock {
+    /// CLOCK (03h, Table 8-12): CH5_EN … CH0_EN in bits 13–8 (bits 15–14 reserved).
+    pub const CH_EN_ALL: u16 = 0x3F00;
+    /// CLOCK: OSR[2:0] in bits 4–2 (bits 7–5 reserved: the six-channel part has no
+    /// turbo mode).
+    pub const OSR_SHIFT: u16 = 2;
+    /// CLOCK: OSR[2:0] field.
+    pub const OSR_MASK: u16 = 0x7 << OSR_SHIFT;
+    /// CLOCK: PWR[1:0] in bits 1–0.
+    pub const PWR_MASK: u16 = 0x0003;
+    /// CLOCK after reset: all channels on, OSR 1024, high-resolution (4 kSPS at
+    /// 8.192 MHz).
+    pub const CLOCK_RESET: u16 = 0x3F0E;
+    /// The nominal master clock (§6.3, high-resolution mode), Hz.
+    pub const NOMINAL_CLKIN_HZ: u32 = 8_192_000;
+    /// The lowest master clock of every power mode (§6.3), Hz.
+    pub const MIN_CLKIN_HZ: u32 = 300_000;
+
+    /// The modulator's oversampling ratio (CLOCK.OSR[2:0], §8.3.7.1.2):
+    /// f_DATA = f_MOD / OSR with f_MOD = f_CLKIN / 2 (§8.3.5).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Osr {
+        /// 000b.
+        X128,
+        /// 001b.
+        X256,
+        /// 010b.
+        X512,
+        /// 011b (after reset).
+        X1024,
+        /// 100b: sinc3 at 1024, then sinc1 at 2.
+        X2048,
+        /// 101b: sinc1 at 4.
+        X4096,
+        /// 110b: sinc1 at 8.
+        X8192,
+        /// 111b: sinc3 at 1016, then sinc1 at 16.
+        X16256,
+    }
+
+    impl Osr {
+        /// Every OSR, smallest (fastest rate) first.
+        pub const ALL: [Osr; 8] = [
+            Osr::X128,
+            Osr::X256,
+            Osr::X512,
+            Osr::X1024,
+            Osr::X2048,
+            Osr::X4096,
+            Osr::X8192,
+            Osr::X16256,
+        ];
+
+        /// The ratio, modulator clocks per conversion.
+        pub const fn ratio(self) -> u32 {
+            match self {
+                Osr::X128 => 128,
+                Osr::X256 => 256,
+                Osr::X512 => 512,
+                Osr::X1024 => 1024,
+                Osr::X2048 => 2048,
+                Osr::X4096 => 4096,
+                Osr::X8192 => 8192,
+                Osr::X16256 => 16256,
+            }
+        }
+
+        /// The OSR[2:0] code.
+        pub const fn code(self) -> u16 {
+            self as u16
+        }
+
+        /// The OSR a CLOCK value holds (every code is one).
+        pub const fn of_clock(clock: u16) -> Osr {
+            match (clock & OSR_MASK) >> OSR_SHIFT {
+                0 => Osr::X128,
+                1 => Osr::X256,
+                2 => Osr::X512,
+                3 => Osr::X1024,
+                4 => Osr::X2048,
+                5 => Osr::X4096,
+                6 => Osr::X8192,
+                _ => Osr::X16256,
+            }
+        }
+
+        /// The data rate at master clock `clkin_hz`: f_CLKIN / (2 · OSR), SPS.
+        pub fn data_rate_hz(self, clkin_hz: u32) -> f64 {
+            f64::from(clkin_hz) / (2.0 * f64::from(self.ratio()))
+        }
+
+        /// The (sinc3 OSR, sinc1 OSR) the filter runs (§8.3.7.1.2): up to 1024
+        /// a sinc3 alone; above, a sinc3 at 1024 (1016 for 16256) averaged by a
+        /// sinc1.
+        pub const fn stages(self) -> (u32, u32) {
+            match self {
+                Osr::X16256 => (1016, 16),
+                o if o.ratio() > 1024 => (1024, o.ratio() / 1024),
+                o => (o.ratio(), 1),
+            }
+        }
+
+        /// The filter's impulse-response span in modulator clocks: a sinc3 of
+        /// decimation n spans 3(n − 1) + 1, a sinc1 over m of its outputs adds
+        /// (m − 1) · n.
+        pub const fn span_clocks(self) -> u32 {
+            let (n, m) = self.stages();
+            3 * (n - 1) + 1 + (m - 1) * n
+        }
+
+        /// Conversions to drop after the filter restarts (a channel enabled, a gain
+        /// changed, a resynchronization: §8.3.7.1.2 "require time to settle"):
+        /// every conversion whose window reaches back before the restart. The
+        /// datasheet does not say whether a restart also restarts the decimation
+        /// phase, so the first conversion may come any time within one period:
+        /// ⌈span / OSR⌉ of them can be unsettled (3 for a sinc3 alone, 2 with the
+        /// sinc1).
+        pub const fn settling_conversions(self) -> u8 {
+            let (span, osr) = (self.span_clocks(), self.ratio());
+            span.div_ceil(osr) as u8
+        }
+    }
+
+    /// The modulator's power mode (CLOCK.PWR[1:0], §8.3.5), which bounds the
+    /// master clock (§6.3).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum PowerMode {
+        /// 00b: f_CLKIN up to 2.08 MHz (nominal 2.048).
+        VeryLowPower,
+        /// 01b: up to 4.15 MHz (nominal 4.096).
+        LowPower,
+        /// 10b (after reset; 11b is the same): up to 8.4 MHz (nominal 8.192).
+        HighResolution,
+    }
+
+    impl PowerMode {
+        /// The PWR[1:0] code.
+        pub const fn code(self) -> u16 {
+            match self {
+                PowerMode::VeryLowPower => 0b00,
+                PowerMode::LowPower => 0b01,
+                PowerMode::HighResolution => 0b10,
+            }
+        }
+
+        /// The highest master clock the mode is specified for (§6.3), Hz.
+        pub const fn max_clkin_hz(self) -> u32 {
+            match self {
+                PowerMode::VeryLowPower => 2_080_000,
+                PowerMode::LowPower => 4_150_000,
+                PowerMode::HighResolution => 8_400_000,
+            }
+        }
+
+        /// The mode's name, as the datasheet writes it.
+        pub const fn name(self) -> &'static str {
+            match self {
+                PowerMode::VeryLowPower => "very-low-power",
+                PowerMode::LowPower => "low-power",
+                PowerMode::HighResolution => "high-resolution",
+            }
+        }
+    }
+
+    /// A channel's PGA gain (GAIN1/GAIN2.PGAGAINn[2:0], 2^code).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Gain {
+        /// 000b (after reset).
+        X1,
+        /// 001b.
+        X2,
+        /// 010b.
+        X4,
+        /// 011b.
+        X8,
+        /// 100b.
+        X16,
+        /// 101b.
+        X32,
+        /// 110b.
+        X64,
+        /// 111b.
+        X128,
+    }
+
+    impl Gain {
+        /// The PGAGAINn[2:0] code.
+        pub const fn code(self) -> u16 {
+            self as u16
+        }
+
+        /// The gain, V/V.
+        pub const fn factor(self) -> u16 {
+            1 << (self as u16)
+        }
+    }
+
+    /// GAIN1 (04h: channels 0–3) and GAIN2 (05h: channels 4–5): PGAGAINn[2:0] in
+    /// bits 4n + 2 … 4n of its register, the bit above each field reserved.
+    pub fn gain_registers(gains: &[Gain; 6]) -> (u16, u16) {
+        let [g0, g1, g2, g3, g4, g5] = gains.map(Gain::code);
+        (g0 | g1 << 4 | g2 << 8 | g3 << 12, g4 | g5 << 4)
+    }
+
+    /// Why a data rate cannot be set.
+    #[derive(Debug, Clone, Copy, PartialEq)]
+    pub enum RateError {
+        /// The master clock is outside the power mode's range (§6.3).
+        ClockOutOfRange {
+            /// The master clock, Hz.
+            clkin_hz: u32,
+            /// The power mode.
+            power: PowerMode,
+        },
+        /// No OSR gives the rate exactly from this clock.
+        Unachievable {
+            /// The rate asked for, SPS.
+            rate_hz: f64,
+            /// The master clock, Hz.
+            clkin_hz: u32,
+            /// The nearest achievable rate below, SPS.
+            below: Option<f64>,
+            /// The nearest achievable rate above, SPS.
+            above: Option<f64>,
+        },
+    }
+
+    impl core::fmt::Display for RateError {
+        fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            match *self {
+                RateError::ClockOutOfRange { clkin_hz, power } => write!(
+                    f,
+                    "an ADS131M06 master clock of {clkin_hz} Hz is outside {} mode's {MIN_CLKIN_HZ}–{} Hz",
+                    power.name(),
+                    power.max_clkin_hz()
+                ),
+                RateError::Unachievable {
+                    rate_hz,
+                    clkin_hz,
+                    below,
+                    above,
+                } => {
+                    write!(
+                        f,
+                        "no ADS131M06 oversampling ratio gives {rate_hz} SPS from a {clkin_hz} Hz clock (f_CLKIN / (2·OSR))"
+                    )?;
+                    match (below, above) {
+                        (Some(b), Some(a)) => write!(f, "; the nearest are {b} and {a} SPS")?,
+                        (Some(r), None) | (None, Some(r)) => write!(f, "; the nearest is {r} SPS")?,
+                        (None, None) => {}
+                    }
+                    f.write_str("; achievable:")?;
+                    for (k, o) in Osr::ALL.iter().rev().enumerate() {
+                        let sep = if k == 0 { " " } else { ", " };
+                        write!(f, "{sep}{}", o.data_rate_hz(clkin_hz))?;
+                    }
+                    f.write_str(" SPS")
+                }
+            }
+        }
+    }
+
+    impl core::error::Error for RateError {}
+
+    /// A CLOCK setting: the master clock it assumes, the OSR and the power mode.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub struct ClockSetting {
+        /// The master clock at CLKIN, Hz.
+        pub clkin_hz: u32,
+        /// The oversampling ratio.
+        pub osr: Osr,
+        /// The power mode.
+        pub power: PowerMode,
+    }
+
+    impl ClockSetting {
+        /// The setting that gives `rate_hz` exactly (to 1e-9 relative, the
+        /// rounding of an f64 quotient) from `clkin_hz` in `power` mode; an error
+        /// naming the nearest achievable rates otherwise.
+        pub fn for_rate(clkin_hz: u32, rate_hz: f64, power: PowerMode) -> Result<Self, RateError> {
+            if !(MIN_CLKIN_HZ..=power.max_clkin_hz()).contains(&clkin_hz) {
+                return Err(RateError::ClockOutOfRange { clkin_hz, power });
+            }
+            let (mut below, mut above) = (None::<f64>, None::<f64>);
+            for osr in Osr::ALL {
+                let r = osr.data_rate_hz(clkin_hz);
+                let (d, tol) = (r - rate_hz, 1e-9 * r);
+                if d <= tol && -d <= tol {
+                    return Ok(Self {
+                        clkin_hz,
+                        osr,
+                        power,
+                    });
+                }
+                if r < rate_hz && below.is_none_or(|b| r > b) {
+                    below = Some(r);
+                }
+                if r > rate_hz && above.is_none_or(|a| r < a) {
+                    above = Some(r);
+                }
+            }
+            Err(RateError::Unachievable {
+                rate_hz,
+                clkin_hz,
+                below,
+                above,
+            })
+        }
+
+        /// The data rate, SPS.
+        pub fn data_rate_hz(&self) -> f64 {
+            self.osr.data_rate_hz(self.clkin_hz)
+        }
+
+        /// CLOCK with all six channels on (`enabled`) or off.
+        pub const fn register(&self, enabled: bool) -> u16 {
+            let ch = if enabled { CH_EN_ALL } else { 0 };
+            ch | self.osr.code() << OSR_SHIFT | self.power.code()
+        }
+    }
+
+    /// What the driver sets for a rate: the master clock it is wired to, the power
+    /// mode and each channel's PGA gain.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub struct AdcSetup {
+        /// The master clock at CLKIN, Hz.
+        pub clkin_hz: u32,
+        /// The modulator's power mode.
+        pub power: PowerMode,
+        /// PGA gains: accelerometer x, y, z, magnetometer x, y, z.
+        pub gains: [Gain; 6],
+    }
+
+    impl AdcSetup {
+        /// The datasheet's nominal clock (8.192 MHz), high-resolution, gain 1.
+        pub const NOMINAL: Self = Self {
+            clkin_hz: NOMINAL_CLKIN_HZ,
+            power: PowerMode::HighResolution,
+            gains: [Gain::X1; 6],
+        };
+
+        /// The CLOCK setting for `rate_hz` on this clock and mode.
+        pub fn clock_for(&self, rate_hz: f64) -> Result<ClockSetting, RateError> {
+            ClockSetting::for_rate(self.clkin_hz, rate_hz, self.power)
+        }
+    }
+
+    impl Default for AdcSetup {
+        fn default() -> Self {
+            Self::NOMINAL
+        }
+    }
+}
+
 const CRC16: crc::Crc<u16> = crc::Crc::<u16>::new(&crc::CRC_16_IBM_3740);
 
 /// CRC-16-CCITT (0x1021, init 0xFFFF) as the ADS131M0x computes it.
@@ -115,7 +471,7 @@ pub fn crc16(bytes: &[u8]) -> u16 {
 }
 
 /// Driver errors.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Error<E> {
     /// The SPI bus failed.
     Spi(E),
@@ -160,6 +516,25 @@ pub enum Error<E> {
         /// The refused MODE value.
         mode: u16,
     },
+    /// The rate cannot be set ([`clock::ClockSetting::for_rate`]); nothing was
+    /// written.
+    Rate(clock::RateError),
+    /// A register read back other than what was written (a device that did not
+    /// take it, or a bus that garbles data the CRC cannot see).
+    Readback {
+        /// The register address.
+        register: u8,
+        /// The value written.
+        written: u16,
+        /// The value read back.
+        read: u16,
+    },
+    /// A conversion made while the digital filter settles after a restart
+    /// ([`Ads131m06::configure`], [`Ads131m06::restart`]): dropped.
+    Settling {
+        /// Conversions still to drop after this one.
+        left: u8,
+    },
 }
 
 impl<E: core::fmt::Debug> core::fmt::Display for Error<E> {
@@ -198,6 +573,19 @@ impl<E: core::fmt::Debug> core::fmt::Display for Error<E> {
                 f,
                 "ADS131M06: MODE 0x{mode:04x} would change the frame format (word length, CRC type or input CRC); refused"
             ),
+            Error::Rate(e) => write!(f, "ADS131M06: {e}"),
+            Error::Readback {
+                register,
+                written,
+                read,
+            } => write!(
+                f,
+                "ADS131M06: register 0x{register:02x} written 0x{written:04x} reads back 0x{read:04x}"
+            ),
+            Error::Settling { left } => write!(
+                f,
+                "ADS131M06: conversion dropped while the filter settles ({left} more to drop)"
+            ),
         }
     }
 }
@@ -209,8 +597,10 @@ impl<E: core::fmt::Debug> FrontEndError for Error<E> {
         match self {
             Error::Spi(_) => ErrorKind::Bus,
             Error::Crc { .. } => ErrorKind::Checksum,
-            Error::NotReady { .. } => ErrorKind::NotReady,
+            Error::NotReady { .. } | Error::Settling { .. } => ErrorKind::NotReady,
+            Error::Rate(_) => ErrorKind::Other,
             Error::UnexpectedResponse { .. }
+            | Error::Readback { .. }
             | Error::WrongDevice { .. }
             | Error::DeviceReset { .. }
             | Error::InputCrc { .. }
@@ -297,6 +687,10 @@ pub struct Ads131m06<SPI> {
     /// Whether the conversion buffer has been drained since the last reset or
     /// [`Ads131m06::resync`] request.
     synced: bool,
+    /// The oversampling ratio CLOCK holds (1024 after reset).
+    osr: clock::Osr,
+    /// New conversions still to drop while the filter settles.
+    settling: u8,
 }
 
 impl<SPI: SpiDevice> Ads131m06<SPI> {
@@ -306,6 +700,8 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
             spi,
             temperature_centi_c: None,
             synced: false,
+            osr: clock::Osr::X1024,
+            settling: 0,
         }
     }
 
@@ -352,8 +748,13 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
     /// reset acknowledgement (0xFF26). The RESET frame's own output answers the
     /// previous command (garbage from an unknown state), so its CRC is not
     /// checked; only a bus failure stops the reset there.
+    ///
+    /// After reset the fast-settling filter (§8.3.7.1.1) gives settled data from
+    /// the first conversion, at OSR 1024: nothing to drop.
     pub fn reset(&mut self, delay: &mut impl DelayNs) -> Result<(), Error<SPI::Error>> {
         self.synced = false;
+        self.osr = clock::Osr::X1024;
+        self.settling = 0;
         self.transfer(opcode::RESET, &[])?;
         delay.delay_ns(T_REGACQ_NS);
         self.expect(RESET_RESPONSE).map(|_| ())
@@ -363,10 +764,16 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
     /// dropped): call it after a pause in reading, so that the next sample is a
     /// new conversion, not one the device kept from before. The first read after
     /// [`Ads131m06::new`] or a reset does it by itself.
+    ///
+    /// A drained new conversion counts towards those still to drop after a
+    /// restart (it is dropped either way).
     pub fn resync(&mut self) -> Result<(), Error<SPI::Error>> {
         for _ in 0..BUFFER_DEPTH {
             let f = self.exchange(opcode::NULL, &[])?;
             check_status(f.response)?;
+            if f.response & STATUS_DRDY_MASK == STATUS_DRDY_MASK {
+                self.settling = self.settling.saturating_sub(1);
+            }
         }
         self.synced = true;
         Ok(())
@@ -407,8 +814,74 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         self.write_register_unchecked(reg::MODE, MODE_INIT)
     }
 
+    /// Sets the data rate `rate_hz` on `setup`'s clock, power mode and gains
+    /// (SBAS949A §8.3.5, §8.6 CLOCK, GAIN1, GAIN2), and restarts the channels
+    /// together:
+    /// 1. CLOCK with every channel off at the new OSR and power mode, read back:
+    ///    conversions stop, so the buffer can be emptied of the old rate's;
+    /// 2. GAIN1 and GAIN2, each read back;
+    /// 3. the buffer drained ([`BUFFER_DEPTH`] frames);
+    /// 4. CLOCK with the channels on (its acknowledgement checked; a read-back
+    ///    here would take two frames whose STATUS the driver does not see, so a
+    ///    conversion made meanwhile would go uncounted): the filters restart,
+    ///    and the next [`clock::Osr::settling_conversions`] conversions are
+    ///    dropped ([`Error::Settling`]).
+    ///
+    /// A rate no OSR gives exactly is [`Error::Rate`] before anything is sent;
+    /// a read-back that differs is [`Error::Readback`]. Call it after
+    /// [`Ads131m06::init`].
+    pub fn configure(
+        &mut self,
+        setup: &clock::AdcSetup,
+        rate_hz: f64,
+    ) -> Result<clock::ClockSetting, Error<SPI::Error>> {
+        let setting = setup.clock_for(rate_hz).map_err(Error::Rate)?;
+        self.write_verified(reg::CLOCK, setting.register(false))?;
+        let (gain1, gain2) = clock::gain_registers(&setup.gains);
+        self.write_verified(reg::GAIN1, gain1)?;
+        self.write_verified(reg::GAIN2, gain2)?;
+        self.osr = setting.osr;
+        self.start(setting.register(true))?;
+        Ok(setting)
+    }
+
+    /// Restarts all six channels' filters together over SPI (CLOCK's channels
+    /// off, the buffer drained, on again): a synchronization without the
+    /// SYNC/RESET pin, after which the settling conversions are dropped as after
+    /// [`Ads131m06::configure`]. Keeps the OSR and power mode CLOCK holds.
+    pub fn restart(&mut self) -> Result<(), Error<SPI::Error>> {
+        let on = self.read_register(reg::CLOCK)? | clock::CH_EN_ALL;
+        self.write_register(reg::CLOCK, on & !clock::CH_EN_ALL)?;
+        self.osr = clock::Osr::of_clock(on);
+        self.start(on)
+    }
+
+    fn start(&mut self, clock_on: u16) -> Result<(), Error<SPI::Error>> {
+        self.settling = 0;
+        self.resync()?;
+        self.write_register(reg::CLOCK, clock_on)?;
+        self.settling = self.osr.settling_conversions();
+        Ok(())
+    }
+
+    /// Writes a register and reads it back.
+    fn write_verified(&mut self, addr: u8, value: u16) -> Result<(), Error<SPI::Error>> {
+        self.write_register(addr, value)?;
+        let read = self.read_register(addr)?;
+        if read != value {
+            return Err(Error::Readback {
+                register: addr,
+                written: value,
+                read,
+            });
+        }
+        Ok(())
+    }
+
     /// Reads the next conversion of all six channels (a NULL frame), after
-    /// draining the buffer when a reset or [`Ads131m06::resync`] asked for it.
+    /// draining the buffer when a reset or [`Ads131m06::resync`] asked for it;
+    /// while the filter settles after a restart the conversion is dropped
+    /// ([`Error::Settling`], kind `NotReady`).
     pub fn read_frame(&mut self) -> Result<Frame, Error<SPI::Error>> {
         if !self.synced {
             self.resync()?;
@@ -417,6 +890,12 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         check_status(f.response)?;
         if f.response & STATUS_DRDY_MASK != STATUS_DRDY_MASK {
             return Err(Error::NotReady { status: f.response });
+        }
+        if self.settling > 0 {
+            self.settling -= 1;
+            return Err(Error::Settling {
+                left: self.settling,
+            });
         }
         Ok(f)
     }

@@ -18,7 +18,15 @@
 //!   writing MODE.RESET = 0; CRC_ERR (bit 12) after a frame whose input CRC was
 //!   wrong (with RX_CRC_EN), cleared when STATUS is read; DRDY bits while the
 //!   buffer holds a conversion; WLENGTH and CRC_TYPE mirrored from MODE;
-//! - registers ID (0x2601), STATUS, MODE (default 0x0510), CLOCK, GAIN1/2, CFG.
+//! - registers ID (0x2601), STATUS, MODE (default 0x0510), CLOCK, GAIN1/2, CFG;
+//! - CLOCK sets the conversion period, 2 · OSR / f_CLKIN (OSR from OSR[2:0],
+//!   §8.3.5); with every CHn_EN off nothing converts; turning channels on,
+//!   changing OSR or PWR while on, or writing a gain restarts the digital filter:
+//!   conversions start again one `restart_phase` (default a full period) after the
+//!   write, and each one whose filter window (sinc3 then sinc1, §8.3.7.1.2: span
+//!   3(n − 1) + 1 + (m − 1)·n modulator clocks) reaches back before the restart is
+//!   [`UNSETTLED`] on every channel. After a reset the fast-settling filter
+//!   (§8.3.7.1.1) gives settled data at once.
 //!
 //! Time only passes through the shared [`Clock`] (advanced by [`SimDelay`] or by
 //! the test): the bus itself is modelled as infinitely fast, the worst case for
@@ -44,6 +52,19 @@ pub const CRC_ERR: u16 = 0x1000;
 pub const RX_CRC_EN: u16 = 0x1000;
 pub const CRC_TYPE: u16 = 0x0800;
 pub const WLENGTH: u16 = 0x0300;
+/// What an unsettled conversion reads on every channel (the most negative code).
+pub const UNSETTLED: i32 = -8_388_608;
+/// The filter's (sinc3 OSR, sinc1 OSR) for each OSR[2:0] code (§8.3.7.1.2).
+pub const FILTER: [(u64, u64); 8] = [
+    (128, 1),
+    (256, 1),
+    (512, 1),
+    (1024, 1),
+    (1024, 2),
+    (1024, 4),
+    (1024, 8),
+    (1016, 16),
+];
 
 /// Virtual time in nanoseconds, shared by the device and the delay.
 #[derive(Clone, Default)]
@@ -87,10 +108,19 @@ struct State {
     fifo: VecDeque<u64>,
     /// The last conversion clocked out (repeated when nothing new is ready).
     last: Option<u64>,
-    /// Conversions happen at `t0 + k · period` for k ≥ 1.
+    /// Conversion k ≥ 1 since the filter's last restart happens at `t0` plus
+    /// `phase + (k − 1) · OSR` modulator clocks.
     t0: u64,
-    /// Next conversion index to happen.
+    /// Modulator clocks from the restart to the first conversion.
+    phase: u64,
+    /// Whether conversions since the restart can be unsettled (not after a reset).
+    settling: bool,
+    /// The phase the next restart takes (None: a full period).
+    restart_phase: Option<u64>,
+    /// Next conversion index to happen (overall, for [`conversion`]).
     next: u64,
+    /// The index of the first conversion since the restart.
+    first: u64,
     /// Not ready until this time (after a RESET).
     busy_until: u64,
     /// The response the next frame carries.
@@ -114,24 +144,28 @@ enum Pending {
 #[derive(Clone)]
 pub struct SimAdc {
     clock: Clock,
-    period_ns: u64,
+    clkin_hz: u64,
     state: Rc<RefCell<State>>,
 }
 
 impl SimAdc {
-    /// Powered up (long ago, at time 0) at 4 kSPS.
+    /// Powered up (long ago, at time 0) on an 8.192 MHz clock: 4 kSPS.
     pub fn new(clock: Clock) -> Self {
-        Self::with_period(clock, 250_000)
+        Self::with_clkin(clock, 8_192_000)
     }
 
-    pub fn with_period(clock: Clock, period_ns: u64) -> Self {
+    pub fn with_clkin(clock: Clock, clkin_hz: u64) -> Self {
         let now = clock.now();
         let mut s = State {
             regs: [0; 64],
             fifo: VecDeque::new(),
             last: None,
             t0: now,
+            phase: 1024,
+            settling: false,
+            restart_phase: None,
             next: 1,
+            first: 1,
             busy_until: now,
             pending: Pending::Status,
             crc_err: false,
@@ -143,9 +177,36 @@ impl SimAdc {
         defaults(&mut s.regs);
         Self {
             clock,
-            period_ns,
+            clkin_hz,
             state: Rc::new(RefCell::new(s)),
         }
+    }
+
+    /// The next filter restart makes its first conversion `clocks` modulator
+    /// clocks later (1 ..= OSR), not a full period: the worst case for settling.
+    pub fn set_restart_phase(&self, clocks: u64) {
+        self.state.borrow_mut().restart_phase = Some(clocks);
+    }
+
+    /// Every conversion made since the last filter restart: (index, settled).
+    pub fn made_since_restart(&self) -> Vec<(u64, bool)> {
+        let now = self.clock.now();
+        let mut s = self.state.borrow_mut();
+        self.catch_up(&mut s, now);
+        (s.first..s.next).map(|k| (k, settled(&s, k))).collect()
+    }
+
+    /// The time of conversion `k` (an overall index), ns.
+    pub fn time_of(&self, k: u64) -> u64 {
+        let s = self.state.borrow();
+        self.conversion_time(&s, k)
+    }
+
+    fn conversion_time(&self, s: &State, k: u64) -> u64 {
+        let osr = osr_of(s.regs[0x03]);
+        let clocks = s.phase + (k - s.first) * osr;
+        // f_MOD = f_CLKIN / 2.
+        s.t0 + (u128::from(clocks) * 2_000_000_000 / u128::from(self.clkin_hz)) as u64
     }
 
     pub fn clock(&self) -> &Clock {
@@ -193,15 +254,24 @@ impl SimAdc {
     }
 
     fn catch_up(&self, s: &mut State, now: u64) {
-        if now < s.busy_until {
+        if now < s.busy_until || s.regs[0x03] & 0x3F00 == 0 {
             return;
         }
-        while s.t0 + s.next * self.period_ns <= now {
+        while self.conversion_time(s, s.next) <= now {
             if s.fifo.len() < DEPTH {
                 s.fifo.push_back(s.next);
             }
             s.next += 1;
         }
+    }
+
+    /// The filter restarts now (a channel enabled, the rate or a gain changed).
+    fn restart(&self, s: &mut State, now: u64) {
+        let osr = osr_of(s.regs[0x03]);
+        s.t0 = now;
+        s.phase = s.restart_phase.take().unwrap_or(osr).clamp(1, osr);
+        s.settling = true;
+        s.first = s.next;
     }
 
     /// One frame: `mosi` in, returns MISO (same length).
@@ -234,12 +304,19 @@ impl SimAdc {
             }
             Pending::Word(w) => w,
         };
+        let data_of = |s: &State, k: u64| {
+            if settled(s, k) {
+                conversion(k)
+            } else {
+                [UNSETTLED; 6]
+            }
+        };
         let data = match s.fifo.pop_front() {
             Some(k) => {
                 s.last = Some(k);
-                conversion(k)
+                data_of(&s, k)
             }
-            None => s.last.map(conversion).unwrap_or([0; 6]),
+            None => s.last.map(|k| data_of(&s, k)).unwrap_or([0; 6]),
         };
         let mut out = Vec::new();
         let push_word16 = |out: &mut Vec<u8>, w: u16| {
@@ -313,6 +390,7 @@ impl SimAdc {
                 power_on_reset(&mut s, now);
                 s.busy_until = now + T_REGACQ_NS;
                 s.t0 = s.busy_until;
+                s.first = s.next;
                 s.pending = Pending::Word(0xFF26);
             }
             0x0022 | 0x0033 => s.pending = Pending::Word(cmd),
@@ -331,6 +409,25 @@ impl SimAdc {
                             // The RESET flag is cleared by writing 0, never set.
                             let keep = s.regs[0x02] & RESET_BIT & v;
                             s.regs[0x02] = (v & !RESET_BIT) | keep;
+                        }
+                        0x03 => {
+                            // Bits 15–14 and 7–5 are reserved (read 0).
+                            let (old, new) = (s.regs[0x03], v & 0x3F1F);
+                            s.regs[0x03] = new;
+                            let on = new & 0x3F00 != 0;
+                            let was_on = old & 0x3F00 != 0;
+                            if on && (!was_on || old & 0x1F != new & 0x1F) {
+                                self.restart(&mut s, now);
+                            }
+                        }
+                        0x04 | 0x05 => {
+                            // The bit above each 3-bit gain field is reserved.
+                            let mask = if a == 0x04 { 0x7777 } else { 0x0077 };
+                            let changed = s.regs[a] != v & mask;
+                            s.regs[a] = v & mask;
+                            if changed && s.regs[0x03] & 0x3F00 != 0 {
+                                self.restart(&mut s, now);
+                            }
                         }
                         a if a < 64 => s.regs[a] = v,
                         _ => {}
@@ -353,12 +450,31 @@ fn defaults(regs: &mut [u16; 64]) {
     regs[0x06] = 0x0600;
 }
 
+/// The OSR a CLOCK value selects.
+fn osr_of(clock: u16) -> u64 {
+    let (n, m) = FILTER[usize::from((clock >> 2) & 0x7)];
+    n * m
+}
+
+/// Whether conversion `k`'s filter window lies wholly after the last restart.
+fn settled(s: &State, k: u64) -> bool {
+    if !s.settling || k < s.first {
+        return true;
+    }
+    let (n, m) = FILTER[usize::from((s.regs[0x03] >> 2) & 0x7)];
+    let span = 3 * (n - 1) + 1 + (m - 1) * n;
+    s.phase + (k - s.first) * n * m >= span
+}
+
 fn power_on_reset(s: &mut State, now: u64) {
     defaults(&mut s.regs);
     s.fifo.clear();
     s.last = None;
     s.t0 = now;
+    s.phase = 1024;
+    s.settling = false;
     s.next = 1;
+    s.first = 1;
     s.crc_err = false;
     s.pending = Pending::Status;
     status_refresh(s);
