@@ -356,14 +356,18 @@ pub mod clock {
                         "no ADS131M06 oversampling ratio gives {rate_hz} SPS from a {clkin_hz} Hz clock (f_CLKIN / (2·OSR))"
                     )?;
                     match (below, above) {
-                        (Some(b), Some(a)) => write!(f, "; the nearest are {b} and {a} SPS")?,
-                        (Some(r), None) | (None, Some(r)) => write!(f, "; the nearest is {r} SPS")?,
+                        (Some(b), Some(a)) => {
+                            write!(f, "; the nearest are {} and {} SPS", Sps(b), Sps(a))?
+                        }
+                        (Some(r), None) | (None, Some(r)) => {
+                            write!(f, "; the nearest is {} SPS", Sps(r))?
+                        }
                         (None, None) => {}
                     }
                     f.write_str("; achievable:")?;
                     for (k, o) in Osr::ALL.iter().rev().enumerate() {
                         let sep = if k == 0 { " " } else { ", " };
-                        write!(f, "{sep}{}", o.data_rate_hz(clkin_hz))?;
+                        write!(f, "{sep}{}", Sps(o.data_rate_hz(clkin_hz)))?;
                     }
                     f.write_str(" SPS")
                 }
@@ -372,6 +376,20 @@ pub mod clock {
     }
 
     impl core::error::Error for RateError {}
+
+    /// A data rate as a reader wants it: whole numbers whole, others to 3 decimals.
+    struct Sps(f64);
+
+    impl core::fmt::Display for Sps {
+        fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+            let r = self.0;
+            if r == (r as u64) as f64 {
+                write!(f, "{r:.0}")
+            } else {
+                write!(f, "{r:.3}")
+            }
+        }
+    }
 
     /// A CLOCK setting: the master clock it assumes, the OSR and the power mode.
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -573,7 +591,7 @@ impl<E: core::fmt::Debug> core::fmt::Display for Error<E> {
                 f,
                 "ADS131M06: MODE 0x{mode:04x} would change the frame format (word length, CRC type or input CRC); refused"
             ),
-            Error::Rate(e) => write!(f, "ADS131M06: {e}"),
+            Error::Rate(e) => write!(f, "{e}"),
             Error::Readback {
                 register,
                 written,

@@ -256,3 +256,209 @@ fn driver_crc_matches_the_independent_one() {
     // The CRC-16/CCITT-FALSE catalogue check value.
     assert_eq!(crc_ccitt(b"123456789"), 0x29B1);
 }
+
+// ---- Clock, oversampling and gains (issue 17) ----
+
+use mwd_hal::ads131m06::clock::{AdcSetup, ClockSetting, Gain, Osr, PowerMode, RateError};
+
+/// CLOCK (03h) as the datasheet lays it out (SBAS949A Table 8-12 and the CLOCK
+/// field descriptions): bits 13–8 CH5_EN…CH0_EN, bits 4–2 OSR[2:0] (000b = 128 …
+/// 110b = 8192, 111b = 16256), bits 1–0 PWR[1:0] (00b VLP, 01b LP, 10b HR).
+/// f_DATA = f_CLKIN / (2·OSR). Written out by hand, not from the driver.
+/// (clkin Hz, power, rate SPS, CLOCK with the channels on, conversions to drop)
+const CLOCK_TABLE: [(u32, PowerMode, f64, u16, usize); 11] = [
+    (8_192_000, PowerMode::HighResolution, 32_000.0, 0x3F02, 3),
+    (8_192_000, PowerMode::HighResolution, 16_000.0, 0x3F06, 3),
+    (8_192_000, PowerMode::HighResolution, 8_000.0, 0x3F0A, 3),
+    // The reset value 0x3F0E: 4 kSPS.
+    (8_192_000, PowerMode::HighResolution, 4_000.0, 0x3F0E, 3),
+    (8_192_000, PowerMode::HighResolution, 2_000.0, 0x3F12, 2),
+    (8_192_000, PowerMode::HighResolution, 1_000.0, 0x3F16, 2),
+    (8_192_000, PowerMode::HighResolution, 500.0, 0x3F1A, 2),
+    // 8 192 000 / 32 512.
+    (8_192_000, PowerMode::HighResolution, 251.968_503_937_007_87, 0x3F1E, 2),
+    (4_096_000, PowerMode::LowPower, 1_000.0, 0x3F11, 2),
+    (2_048_000, PowerMode::VeryLowPower, 250.0, 0x3F14, 2),
+    (2_048_000, PowerMode::VeryLowPower, 8_000.0, 0x3F00, 3),
+];
+
+/// WREG/RREG of CLOCK (03h), GAIN1 (04h), GAIN2 (05h): `0x6000 | a << 7`,
+/// `0xA000 | a << 7`, acknowledged with `0x4000 | a << 7`.
+const CLOCK_REG: (u16, u16, u16) = (0x6180, 0xA180, 0x4180);
+const GAIN1_REG: (u16, u16, u16) = (0x6200, 0xA200, 0x4200);
+const GAIN2_REG: (u16, u16, u16) = (0x6280, 0xA280, 0x4280);
+
+/// A register write, its acknowledgement, and a read-back answering `read`.
+fn verified_write(t: &mut Vec<Transaction<u8>>, (w, r, ack): (u16, u16, u16), value: u16, read: u16) {
+    t.extend(frame(&[w, value], output_frame(IDLE, [0; 6])));
+    t.extend(frame(&[0x0000], output_frame(ack, [0; 6])));
+    t.extend(frame(&[r], output_frame(IDLE, [0; 6])));
+    t.extend(frame(&[0x0000], output_frame(read, [0; 6])));
+}
+
+/// What `configure` sends for CLOCK `on` and gains `(gain1, gain2)`.
+fn configure_frames(on: u16, (gain1, gain2): (u16, u16)) -> Vec<Transaction<u8>> {
+    let mut t = Vec::new();
+    verified_write(&mut t, CLOCK_REG, on & 0x00FF, on & 0x00FF);
+    verified_write(&mut t, GAIN1_REG, gain1, gain1);
+    verified_write(&mut t, GAIN2_REG, gain2, gain2);
+    // The buffer drained while nothing converts.
+    for _ in 0..2 {
+        t.extend(frame(&[0x0000], output_frame(IDLE, [0; 6])));
+    }
+    t.extend(frame(&[CLOCK_REG.0, on], output_frame(IDLE, [0; 6])));
+    t.extend(frame(&[0x0000], output_frame(CLOCK_REG.2, [0; 6])));
+    t
+}
+
+#[test]
+fn each_rate_writes_the_datasheets_clock_value_and_drops_the_settling_conversions() {
+    for (clkin, power, rate, on, drop) in CLOCK_TABLE {
+        let setup = AdcSetup {
+            clkin_hz: clkin,
+            power,
+            gains: [Gain::X1; 6],
+        };
+        let mut t = configure_frames(on, (0x0000, 0x0000));
+        for k in 0..=drop {
+            t.extend(frame(&[0x0000], output_frame(ALL_READY, [k as i32; 6])));
+        }
+        let mut spi = Mock::new(&t);
+        let mut adc = Ads131m06::new(spi.clone());
+        let s = adc.configure(&setup, rate).unwrap();
+        assert_eq!(s.data_rate_hz(), rate, "{rate} SPS");
+        for k in 0..drop {
+            let e = adc.read_sample().unwrap_err();
+            assert_eq!(e, Error::Settling { left: (drop - k - 1) as u8 }, "{rate} SPS");
+            assert_eq!(e.kind(), ErrorKind::NotReady);
+        }
+        // The first conversion kept is the one after the settling ones.
+        assert_eq!(adc.read_sample().unwrap().accelerometer, [drop as i32; 3]);
+        spi.done();
+    }
+}
+
+#[test]
+fn gains_go_to_the_datasheets_fields() {
+    // GAIN1: PGAGAIN3 bits 14–12, PGAGAIN2 10–8, PGAGAIN1 6–4, PGAGAIN0 2–0;
+    // GAIN2: PGAGAIN5 6–4, PGAGAIN4 2–0; code 000b = 1 … 111b = 128.
+    let setup = AdcSetup {
+        gains: [Gain::X1, Gain::X2, Gain::X4, Gain::X8, Gain::X16, Gain::X128],
+        ..AdcSetup::NOMINAL
+    };
+    let mut spi = Mock::new(&configure_frames(0x3F16, (0x3210, 0x0074)));
+    let mut adc = Ads131m06::new(spi.clone());
+    adc.configure(&setup, 1000.0).unwrap();
+    spi.done();
+    assert_eq!(Gain::X128.factor(), 128);
+}
+
+#[test]
+fn a_readback_that_differs_is_its_own_error() {
+    // CLOCK reads back with OSR 1024 instead of 4096 (0x0016 written).
+    let mut t = Vec::new();
+    verified_write(&mut t, CLOCK_REG, 0x0016, 0x000E);
+    let mut spi = Mock::new(&t);
+    let mut adc = Ads131m06::new(spi.clone());
+    let e = adc.configure(&AdcSetup::NOMINAL, 1000.0).unwrap_err();
+    assert_eq!(
+        e,
+        Error::Readback {
+            register: 0x03,
+            written: 0x0016,
+            read: 0x000E
+        }
+    );
+    assert_eq!(e.kind(), ErrorKind::Device);
+    assert!(e.to_string().contains("reads back 0x000e"), "{e}");
+    spi.done();
+
+    // A gain register that drops a field.
+    let mut t = Vec::new();
+    verified_write(&mut t, CLOCK_REG, 0x0016, 0x0016);
+    verified_write(&mut t, GAIN1_REG, 0x0700, 0x0000);
+    let mut spi = Mock::new(&t);
+    let mut adc = Ads131m06::new(spi.clone());
+    let setup = AdcSetup {
+        gains: [Gain::X1, Gain::X1, Gain::X128, Gain::X1, Gain::X1, Gain::X1],
+        ..AdcSetup::NOMINAL
+    };
+    assert_eq!(
+        adc.configure(&setup, 1000.0),
+        Err(Error::Readback {
+            register: 0x04,
+            written: 0x0700,
+            read: 0x0000
+        })
+    );
+    spi.done();
+}
+
+#[test]
+fn a_rate_no_osr_gives_is_refused_before_anything_is_sent() {
+    let mut spi = Mock::new(&[]);
+    let mut adc = Ads131m06::new(spi.clone());
+    let e = adc.configure(&AdcSetup::NOMINAL, 1250.0).unwrap_err();
+    assert_eq!(
+        e,
+        Error::Rate(RateError::Unachievable {
+            rate_hz: 1250.0,
+            clkin_hz: 8_192_000,
+            below: Some(1000.0),
+            above: Some(2000.0)
+        })
+    );
+    let msg = e.to_string();
+    for part in [
+        "1250 SPS",
+        "8192000 Hz",
+        "the nearest are 1000 and 2000 SPS",
+        "achievable: 251.969, 500, 1000, 2000, 4000, 8000, 16000, 32000 SPS",
+    ] {
+        assert!(msg.contains(part), "{part:?} not in {msg:?}");
+    }
+    // Beyond either end there is one nearest rate.
+    for (rate, below, above) in [
+        (100.0, None, Some(8_192_000.0 / 32_512.0)),
+        (64_000.0, Some(32_000.0), None),
+    ] {
+        match ClockSetting::for_rate(8_192_000, rate, PowerMode::HighResolution) {
+            Err(RateError::Unachievable { below: b, above: a, .. }) => {
+                assert_eq!((b, a), (below, above))
+            }
+            r => panic!("{rate}: {r:?}"),
+        }
+    }
+    for rate in [f64::NAN, f64::INFINITY, -1000.0, 0.0] {
+        assert!(matches!(
+            ClockSetting::for_rate(8_192_000, rate, PowerMode::HighResolution),
+            Err(RateError::Unachievable { .. })
+        ));
+    }
+    // A clock outside the power mode's range (§6.3).
+    for (clkin, power) in [
+        (9_000_000, PowerMode::HighResolution),
+        (8_192_000, PowerMode::LowPower),
+        (4_096_000, PowerMode::VeryLowPower),
+        (200_000, PowerMode::HighResolution),
+    ] {
+        let setup = AdcSetup {
+            clkin_hz: clkin,
+            power,
+            ..AdcSetup::NOMINAL
+        };
+        let e = adc.configure(&setup, 1000.0).unwrap_err();
+        assert_eq!(
+            e,
+            Error::Rate(RateError::ClockOutOfRange {
+                clkin_hz: clkin,
+                power
+            })
+        );
+        assert_eq!(e.kind(), ErrorKind::Other);
+    }
+    spi.done();
+    // The OSR list itself, as the datasheet numbers it.
+    let ratios: Vec<u32> = Osr::ALL.iter().map(|o| o.ratio()).collect();
+    assert_eq!(ratios, [128, 256, 512, 1024, 2048, 4096, 8192, 16256]);
+}
