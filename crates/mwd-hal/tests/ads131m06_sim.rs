@@ -207,3 +207,142 @@ fn allowed_mode_writes_pass() {
     clock.advance_us(250);
     poll(&mut adc, &clock);
 }
+
+// ---- Rate changes and filter settling (issue 17) ----
+
+use mwd_hal::ads131m06::clock::AdcSetup;
+use sim_adc::UNSETTLED;
+
+/// The rates an 8.192 MHz clock gives and the conversions whose sinc window can
+/// reach back before a restart: a sinc3 of decimation N spans 3N − 2 modulator
+/// clocks (three periods: 3 conversions when the first comes early in its
+/// period); from 2048 on a sinc3 at 1024 (1016) averaged by a sinc1 spans
+/// N + 2·1024 − 2 (two conversions).
+const RATES: [(f64, u64, usize); 8] = [
+    (32_000.0, 31_250, 3),
+    (16_000.0, 62_500, 3),
+    (8_000.0, 125_000, 3),
+    (4_000.0, 250_000, 3),
+    (2_000.0, 500_000, 2),
+    (1_000.0, 1_000_000, 2),
+    (500.0, 2_000_000, 2),
+    (8_192_000.0 / 32_512.0, 3_968_750, 2),
+];
+
+/// Reads until a conversion is kept, stepping an eighth of `period_ns`.
+fn next_kept(adc: &mut Ads131m06<SimAdc>, clock: &Clock, period_ns: u64) -> (RawSample, usize) {
+    let mut dropped = 0;
+    for _ in 0..200 {
+        match adc.read_sample() {
+            Ok(s) => return (s, dropped),
+            Err(Error::Settling { .. }) => dropped += 1,
+            Err(e) if e.kind() == ErrorKind::NotReady => clock.advance_ns(period_ns / 8),
+            Err(e) => panic!("{e:?}"),
+        }
+    }
+    panic!("nothing kept in 25 periods");
+}
+
+#[test]
+fn a_rate_change_restarts_the_filter_and_drops_exactly_its_settling_conversions() {
+    for (rate, period_ns, drop) in RATES {
+        // phase: the first conversion one modulator clock after the restart (the
+        // worst case: exactly `drop` are unsettled) or a full period later.
+        for worst in [true, false] {
+            let clock = Clock::default();
+            let sim = SimAdc::new(clock.clone());
+            let mut adc = Ads131m06::new(sim.clone());
+            adc.init(&mut SimDelay(clock.clone())).unwrap();
+            poll(&mut adc, &clock);
+            clock.advance_us(700);
+            if worst {
+                sim.set_restart_phase(1);
+            }
+            let s = adc.configure(&AdcSetup::NOMINAL, rate).unwrap();
+            assert_eq!(s.data_rate_hz(), rate);
+            let (kept, dropped) = next_kept(&mut adc, &clock, period_ns);
+            let made = sim.made_since_restart();
+            let ch0 = kept.accelerometer[0];
+            assert_ne!(ch0, UNSETTLED, "{rate} SPS: an unsettled conversion kept");
+            // The conversion kept is the one after the `drop` dropped, and it
+            // is settled.
+            let (k, settled) = made[drop];
+            assert!(settled, "{rate} SPS: #{k} {made:?}");
+            assert_eq!(ch0 as u64, k, "{rate} SPS worst {worst}: {made:?}");
+            assert_eq!(dropped, drop);
+            let unsettled = made.iter().filter(|(_, s)| !s).count();
+            if worst {
+                // Exactly the unsettled ones dropped, no settled one lost.
+                assert_eq!(unsettled, drop, "{rate} SPS: {made:?}");
+            } else {
+                assert_eq!(unsettled, drop - 1, "{rate} SPS: {made:?}");
+            }
+            // From then on every conversion in turn, one period apart.
+            for n in 1..5 {
+                clock.advance_ns(period_ns);
+                let s = adc.read_sample().unwrap();
+                assert_eq!(s.accelerometer[0], ch0 + n, "{rate} SPS");
+                assert_eq!(sim.time_of(k + n as u64) - sim.time_of(k), n as u64 * period_ns);
+            }
+        }
+    }
+}
+
+#[test]
+fn the_old_rates_conversions_are_not_counted_as_the_new_ones() {
+    // A pause before the change: the buffer holds two conversions of the old
+    // rate; they leave it while the channels are off (in the register frames and
+    // the drain), so the count starts with the new rate's first.
+    let clock = Clock::default();
+    let sim = SimAdc::new(clock.clone());
+    let mut adc = Ads131m06::new(sim.clone());
+    adc.init(&mut SimDelay(clock.clone())).unwrap();
+    poll(&mut adc, &clock);
+    clock.advance_us(5_000);
+    sim.set_restart_phase(1);
+    adc.configure(&AdcSetup::NOMINAL, 1_000.0).unwrap();
+    let (kept, dropped) = next_kept(&mut adc, &clock, 1_000_000);
+    let made = sim.made_since_restart();
+    assert_eq!(dropped, 2);
+    assert_eq!(kept.accelerometer[0] as u64, made[2].0, "{made:?}");
+}
+
+#[test]
+fn a_restart_over_spi_drops_the_settling_conversions_again() {
+    let clock = Clock::default();
+    let sim = SimAdc::new(clock.clone());
+    let mut adc = Ads131m06::new(sim.clone());
+    adc.init(&mut SimDelay(clock.clone())).unwrap();
+    adc.configure(&AdcSetup::NOMINAL, 8_000.0).unwrap();
+    next_kept(&mut adc, &clock, 125_000);
+    clock.advance_us(300);
+    sim.set_restart_phase(1);
+    adc.restart().unwrap();
+    let (kept, dropped) = next_kept(&mut adc, &clock, 125_000);
+    let made = sim.made_since_restart();
+    assert_eq!(dropped, 3);
+    assert!(made[..3].iter().all(|(_, s)| !s), "{made:?}");
+    assert_eq!(kept.accelerometer[0] as u64, made[3].0);
+    assert_eq!(sim.register(reg::CLOCK), 0x3F0A);
+}
+
+#[test]
+fn without_the_settling_drop_an_unsettled_conversion_would_be_read() {
+    // The model's own check: reading the raw frames after a restart (no
+    // driver bookkeeping) does show unsettled conversions.
+    let clock = Clock::default();
+    let sim = SimAdc::new(clock.clone());
+    let mut adc = Ads131m06::new(sim.clone());
+    adc.init(&mut SimDelay(clock.clone())).unwrap();
+    sim.set_restart_phase(1);
+    adc.configure(&AdcSetup::NOMINAL, 4_000.0).unwrap();
+    clock.advance_us(10);
+    let f = adc.read_register(reg::ID); // two frames, the first carries #1
+    assert!(f.is_ok());
+    clock.advance_us(250);
+    let mut spi = adc.release();
+    let mut rx = [0u8; 24];
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &[0u8; 24]).unwrap();
+    let ch0 = mwd_hal::ads131m06::sign_extend_24([rx[3], rx[4], rx[5]]);
+    assert_eq!(ch0, UNSETTLED);
+}
