@@ -353,7 +353,7 @@ pub mod clock {
                 } => {
                     write!(
                         f,
-                        "no ADS131M06 oversampling ratio gives {rate_hz} SPS from a {clkin_hz} Hz clock (f_CLKIN / (2·OSR))"
+                        "no ADS131M06 oversampling ratio gives {rate_hz} SPS on a master clock of {clkin_hz} Hz (f_DATA = f_CLKIN / (2·OSR))"
                     )?;
                     match (below, above) {
                         (Some(b), Some(a)) => {

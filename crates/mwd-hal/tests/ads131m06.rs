@@ -411,7 +411,7 @@ fn a_rate_no_osr_gives_is_refused_before_anything_is_sent() {
     let msg = e.to_string();
     for part in [
         "1250 SPS",
-        "8192000 Hz",
+        "on a master clock of 8192000 Hz",
         "the nearest are 1000 and 2000 SPS",
         "achievable: 251.969, 500, 1000, 2000, 4000, 8000, 16000, 32000 SPS",
     ] {

@@ -14,6 +14,7 @@ use mwd_core::filter::{
 #[cfg(feature = "design")]
 use mwd_core::filter::{DecimatorDesignError, DecimatorSpec, DesignError, FirSpec};
 use mwd_core::QcLimits;
+use mwd_hal::ads131m06::clock::{AdcSetup, ClockSetting, RateError};
 
 /// The probe's FIR tap capacity: the paper's design at the default sampling rate
 /// (111 taps at 20 Hz). The filter state is sized by it
@@ -131,6 +132,10 @@ pub struct ProbeConfig {
     /// The anti-alias decimator from the ADC's rate to the pipeline's (every
     /// conversion goes through it, [`crate::ProbeServer::on_conversion`]).
     pub decimator: DecimatorSource,
+    /// The ADC's master clock (default the datasheet's 8.192 MHz), power mode and
+    /// PGA gains: the ADC rate must be one of its OSRs' (`f_CLKIN / (2·OSR)`,
+    /// [`ProbeConfig::adc_clock`]).
+    pub adc: AdcSetup,
 }
 
 /// Where the probe's FIR taps come from.
@@ -202,6 +207,7 @@ impl ProbeConfig {
                 magnetometer: LimitSetting::Off,
             },
             qc_limits: QcLimits::industry(),
+            adc: AdcSetup::NOMINAL,
         }
     }
 
@@ -243,9 +249,19 @@ impl ProbeConfig {
         }
     }
 
+    /// The ADC's CLOCK setting (its OSR) for the ADC rate on [`ProbeConfig::adc`]'s
+    /// clock: an error naming the achievable rates when no OSR gives it exactly.
+    pub fn adc_clock(&self) -> Result<ClockSetting, ConfigError> {
+        self.adc
+            .clock_for(self.adc_rate_hz())
+            .map_err(ConfigError::AdcRate)
+    }
+
     /// The decimator for a cascade of tap capacity `D` whose channel states hold
     /// `A` partial sums: an error when it cannot be designed, does not fit, or
-    /// does not end at the pipeline's rate.
+    /// does not end at the pipeline's rate, or when the ADC cannot convert at its
+    /// rate ([`ProbeConfig::adc_clock`]; not checked for a pass-through, whose
+    /// "ADC rate" is the rate a polling probe reads a free-running ADC at).
     pub fn decimator_coefficients<const D: usize, const A: usize>(
         &self,
     ) -> Result<DecimatorCoefficients<f32, D>, ConfigError> {
@@ -279,6 +295,9 @@ impl ProbeConfig {
                 factor: c.factor(),
                 sample_rate_hz: rate,
             });
+        }
+        if c.factor() > 1 {
+            self.adc_clock()?;
         }
         Ok(c)
     }
@@ -368,6 +387,9 @@ pub enum ConfigError {
         /// Pipeline rate, Hz.
         sample_rate_hz: f64,
     },
+    /// The ADC cannot convert at the configured rate from its master clock.
+    #[error("{0}")]
+    AdcRate(RateError),
     /// A limit filter's setting is unusable.
     #[error("{which} {triad} limit: {error}")]
     Limit {

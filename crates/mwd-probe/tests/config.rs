@@ -127,3 +127,67 @@ fn unusable_limits_and_qc_tolerances_are_refused() {
     // probe's configuration at all.
     assert!(mwd_core::QcLimits::new(0.0025_f32, 300.0, f32::NAN).is_err());
 }
+
+// ---- The ADC's clock (issue 17) ----
+
+use mwd_hal::ads131m06::clock::{Osr, RateError, NOMINAL_CLKIN_HZ};
+
+#[test]
+fn the_default_adc_rate_is_osr_4096_on_the_nominal_clock() {
+    let c = ProbeConfig::default();
+    assert_eq!(c.adc.clkin_hz, 8_192_000);
+    assert_eq!(NOMINAL_CLKIN_HZ, 8_192_000);
+    let s = c.adc_clock().unwrap();
+    // 8 192 000 / (2 · 4096) = 1000 SPS.
+    assert_eq!(s.osr, Osr::X4096);
+    assert_eq!(s.data_rate_hz(), 1000.0);
+    assert_eq!(s.data_rate_hz(), c.adc_rate_hz());
+    info(&c).unwrap();
+}
+
+#[test]
+fn an_adc_rate_no_osr_gives_is_refused_naming_the_achievable_rates() {
+    // 1200 SPS: a whole multiple of 20 Hz the decimator can be designed for,
+    // but 8.192 MHz / (2·OSR) gives 1000 or 2000, not 1200.
+    let c = ProbeConfig::default().with_adc_rate(1200.0);
+    let err = info(&c).unwrap_err();
+    assert_eq!(
+        err,
+        ConfigError::AdcRate(RateError::Unachievable {
+            rate_hz: 1200.0,
+            clkin_hz: 8_192_000,
+            below: Some(1000.0),
+            above: Some(2000.0)
+        })
+    );
+    assert_eq!(
+        err.to_string(),
+        "no ADS131M06 oversampling ratio gives 1200 SPS on a master clock of 8192000 Hz \
+         (f_DATA = f_CLKIN / (2·OSR)); the nearest are 1000 and 2000 SPS; achievable: \
+         251.969, 500, 1000, 2000, 4000, 8000, 16000, 32000 SPS"
+    );
+    // 240 SPS is refused on 8.192 MHz, and runs on a clock made for it:
+    // 240 · 2 · 16256 = 7 802 880 Hz.
+    let c = ProbeConfig::default().with_adc_rate(240.0);
+    assert!(matches!(info(&c), Err(ConfigError::AdcRate(_))));
+    let mut c = c;
+    c.adc.clkin_hz = 7_802_880;
+    assert_eq!(c.adc_clock().unwrap().osr, Osr::X16256);
+    info(&c).unwrap();
+    // A clock beyond the power mode's range.
+    let mut c = ProbeConfig::default();
+    c.adc.clkin_hz = 9_000_000;
+    assert!(matches!(
+        info(&c),
+        Err(ConfigError::AdcRate(RateError::ClockOutOfRange { .. }))
+    ));
+}
+
+#[test]
+fn a_pass_through_polls_a_free_running_adc_and_is_not_checked() {
+    // with_adc_rate(20): one conversion per sample, the old polling; 20 SPS is
+    // the rate it reads at, not the ADC's data rate.
+    let c = ProbeConfig::default().with_adc_rate(20.0);
+    assert!(c.adc_clock().is_err());
+    info(&c).unwrap();
+}
