@@ -2480,6 +2480,47 @@ fn probe_sim_acquisition_flags() {
     report("mwd-probe-sim acquisition", cases.len(), failures);
 }
 
+// ---- The ADC's clock (issue 17): an ADC rate the ADS131M06 cannot make from
+// its 8.192 MHz master clock (f_CLKIN / (2·OSR)) is refused naming the
+// achievable rates, at start-up, before any port is opened.
+
+#[test]
+fn probe_sim_adc_clock() {
+    let cases: &[(&str, &str)] = &[
+        ("--adc-rate 1200", "--rate 20 --adc-rate 1200: no ADS131M06 oversampling ratio gives 1200 SPS on a master clock of 8192000 Hz (f_DATA = f_CLKIN / (2·OSR)); the nearest are 1000 and 2000 SPS; achievable: 251.969, 500, 1000, 2000, 4000, 8000, 16000, 32000 SPS"),
+        ("--rate 10 --adc-rate 600", "--rate 10 --adc-rate 600: no ADS131M06 oversampling ratio gives 600 SPS on a master clock of 8192000 Hz (f_DATA = f_CLKIN / (2·OSR)); the nearest are 500 and 1000 SPS"),
+        ("--rate 5", "--rate 5: no ADS131M06 oversampling ratio gives 250 SPS on a master clock of 8192000 Hz (f_DATA = f_CLKIN / (2·OSR)); the nearest is 251.969 SPS"),
+    ];
+    let mut failures = vec![];
+    for (args, says) in cases {
+        let mut argv = shell_words(args);
+        argv.extend(["--max-seconds".into(), "2".into()]);
+        let Some(out) = run_binary_with_timeout("mwd-probe-sim", &argv, Duration::from_secs(30))
+        else {
+            failures.push(format!("{args}: did not finish within 30 s"));
+            continue;
+        };
+        let err = String::from_utf8_lossy(&out.stderr);
+        let mut why = vec![];
+        if out.status.code() != Some(1) {
+            why.push(format!("exit {:?}, want 1", out.status.code()));
+        }
+        if !err.contains(says) {
+            why.push(format!("stderr lacks {says:?}"));
+        }
+        if err.contains("panicked") {
+            why.push("panicked".into());
+        }
+        if !out.stdout.is_empty() {
+            why.push("it opened a port".into());
+        }
+        if !why.is_empty() {
+            failures.push(format!("{args}: {} [stderr: {}]", why.join("; "), err.trim()));
+        }
+    }
+    report("mwd-probe-sim ADC clock", cases.len(), failures);
+}
+
 // ---- Signed calibrations (issue 16): key files, sign, inspect --key-pub,
 // survey --trusted-key / --require-signature.
 
