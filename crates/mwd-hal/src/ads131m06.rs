@@ -28,6 +28,12 @@
 //! - STATUS.RESET (a brown-out or an unexpected reset: the configuration is gone)
 //!   is [`Error::DeviceReset`], STATUS.CRC_ERR (the device dropped a command) is
 //!   [`Error::InputCrc`], both [`ErrorKind::Device`].
+//!
+//! The data rate ([`Ads131m06::configure`], [`clock`]): CLOCK's OSR and power mode
+//! for a rate and master clock (f_DATA = f_CLKIN / (2·OSR), §8.3.5), refused when
+//! no OSR gives it exactly; CLOCK and GAIN1/GAIN2 read back; the channels
+//! restarted together and the conversions the sinc filter needs to settle
+//! (§8.3.7.1.2) dropped.
 
 use crate::front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};
 use embedded_hal::delay::DelayNs;
@@ -329,10 +335,11 @@ pub mod clock {
             rate_hz: f64,
             /// The master clock, Hz.
             clkin_hz: u32,
-            /// The nearest achievable rate below, SPS.
-            below: Option<f64>,
-            /// The nearest achievable rate above, SPS.
-            above: Option<f64>,
+            /// The OSR of the nearest achievable rate below (none for a rate that is
+            /// not a positive number).
+            below: Option<Osr>,
+            /// The OSR of the nearest achievable rate above.
+            above: Option<Osr>,
         },
     }
 
@@ -355,12 +362,13 @@ pub mod clock {
                         f,
                         "no ADS131M06 oversampling ratio gives {rate_hz} SPS on a master clock of {clkin_hz} Hz (f_DATA = f_CLKIN / (2·OSR))"
                     )?;
+                    let rate = |o: Osr| Sps(o.data_rate_hz(clkin_hz));
                     match (below, above) {
                         (Some(b), Some(a)) => {
-                            write!(f, "; the nearest are {} and {} SPS", Sps(b), Sps(a))?
+                            write!(f, "; the nearest are {} and {} SPS", rate(b), rate(a))?
                         }
-                        (Some(r), None) | (None, Some(r)) => {
-                            write!(f, "; the nearest is {} SPS", Sps(r))?
+                        (Some(o), None) | (None, Some(o)) => {
+                            write!(f, "; the nearest is {} SPS", rate(o))?
                         }
                         (None, None) => {}
                     }
@@ -410,22 +418,28 @@ pub mod clock {
             if !(MIN_CLKIN_HZ..=power.max_clkin_hz()).contains(&clkin_hz) {
                 return Err(RateError::ClockOutOfRange { clkin_hz, power });
             }
-            let (mut below, mut above) = (None::<f64>, None::<f64>);
-            for osr in Osr::ALL {
-                let r = osr.data_rate_hz(clkin_hz);
-                let (d, tol) = (r - rate_hz, 1e-9 * r);
-                if d <= tol && -d <= tol {
-                    return Ok(Self {
-                        clkin_hz,
-                        osr,
-                        power,
-                    });
-                }
-                if r < rate_hz && below.is_none_or(|b| r > b) {
-                    below = Some(r);
-                }
-                if r > rate_hz && above.is_none_or(|a| r < a) {
-                    above = Some(r);
+            let (mut below, mut above) = (None, None);
+            if rate_hz > 0.0 {
+                // The OSR the rate needs, compared with each (one division: f64
+                // is software on a Cortex-M4F).
+                let needed = f64::from(clkin_hz) / (2.0 * rate_hz);
+                for osr in Osr::ALL {
+                    let r = f64::from(osr.ratio());
+                    let (d, tol) = (r - needed, 1e-9 * r);
+                    if d <= tol && -d <= tol {
+                        return Ok(Self {
+                            clkin_hz,
+                            osr,
+                            power,
+                        });
+                    }
+                    // A larger OSR is a slower rate: the first above is the
+                    // nearest rate below, the last under the nearest above.
+                    if d > 0.0 && below.is_none() {
+                        below = Some(osr);
+                    } else if d < 0.0 {
+                        above = Some(osr);
+                    }
                 }
             }
             Err(RateError::Unachievable {

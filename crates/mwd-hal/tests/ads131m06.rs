@@ -404,8 +404,8 @@ fn a_rate_no_osr_gives_is_refused_before_anything_is_sent() {
         Error::Rate(RateError::Unachievable {
             rate_hz: 1250.0,
             clkin_hz: 8_192_000,
-            below: Some(1000.0),
-            above: Some(2000.0)
+            below: Some(Osr::X4096),
+            above: Some(Osr::X2048)
         })
     );
     let msg = e.to_string();
@@ -419,8 +419,8 @@ fn a_rate_no_osr_gives_is_refused_before_anything_is_sent() {
     }
     // Beyond either end there is one nearest rate.
     for (rate, below, above) in [
-        (100.0, None, Some(8_192_000.0 / 32_512.0)),
-        (64_000.0, Some(32_000.0), None),
+        (100.0, None, Some(Osr::X16256)),
+        (64_000.0, Some(Osr::X128), None),
     ] {
         match ClockSetting::for_rate(8_192_000, rate, PowerMode::HighResolution) {
             Err(RateError::Unachievable { below: b, above: a, .. }) => {
@@ -434,6 +434,11 @@ fn a_rate_no_osr_gives_is_refused_before_anything_is_sent() {
             ClockSetting::for_rate(8_192_000, rate, PowerMode::HighResolution),
             Err(RateError::Unachievable { .. })
         ));
+    }
+    // Within 1e-9 of an OSR's rate is that rate; 1e-6 off is not.
+    for (rate, ok) in [(1000.0 * (1.0 + 1e-12), true), (1000.0 * (1.0 + 1e-6), false)] {
+        let r = ClockSetting::for_rate(8_192_000, rate, PowerMode::HighResolution);
+        assert_eq!(r.is_ok(), ok, "{rate}: {r:?}");
     }
     // A clock outside the power mode's range (§6.3).
     for (clkin, power) in [

@@ -260,8 +260,9 @@ impl ProbeConfig {
     /// The decimator for a cascade of tap capacity `D` whose channel states hold
     /// `A` partial sums: an error when it cannot be designed, does not fit, or
     /// does not end at the pipeline's rate, or when the ADC cannot convert at its
-    /// rate ([`ProbeConfig::adc_clock`]; not checked for a pass-through, whose
-    /// "ADC rate" is the rate a polling probe reads a free-running ADC at).
+    /// rate ([`ProbeConfig::adc_clock`], feature `adc-clock`; not checked for a
+    /// pass-through, whose "ADC rate" is the rate a polling probe reads a
+    /// free-running ADC at).
     pub fn decimator_coefficients<const D: usize, const A: usize>(
         &self,
     ) -> Result<DecimatorCoefficients<f32, D>, ConfigError> {
@@ -296,6 +297,7 @@ impl ProbeConfig {
                 sample_rate_hz: rate,
             });
         }
+        #[cfg(feature = "adc-clock")]
         if c.factor() > 1 {
             self.adc_clock()?;
         }

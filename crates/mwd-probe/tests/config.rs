@@ -156,8 +156,8 @@ fn an_adc_rate_no_osr_gives_is_refused_naming_the_achievable_rates() {
         ConfigError::AdcRate(RateError::Unachievable {
             rate_hz: 1200.0,
             clkin_hz: 8_192_000,
-            below: Some(1000.0),
-            above: Some(2000.0)
+            below: Some(Osr::X4096),
+            above: Some(Osr::X2048)
         })
     );
     assert_eq!(
