@@ -2515,7 +2515,11 @@ fn probe_sim_adc_clock() {
             why.push("it opened a port".into());
         }
         if !why.is_empty() {
-            failures.push(format!("{args}: {} [stderr: {}]", why.join("; "), err.trim()));
+            failures.push(format!(
+                "{args}: {} [stderr: {}]",
+                why.join("; "),
+                err.trim()
+            ));
         }
     }
     report("mwd-probe-sim ADC clock", cases.len(), failures);

@@ -276,7 +276,13 @@ const CLOCK_TABLE: [(u32, PowerMode, f64, u16, usize); 11] = [
     (8_192_000, PowerMode::HighResolution, 1_000.0, 0x3F16, 2),
     (8_192_000, PowerMode::HighResolution, 500.0, 0x3F1A, 2),
     // 8 192 000 / 32 512.
-    (8_192_000, PowerMode::HighResolution, 251.968_503_937_007_87, 0x3F1E, 2),
+    (
+        8_192_000,
+        PowerMode::HighResolution,
+        251.968_503_937_007_87,
+        0x3F1E,
+        2,
+    ),
     (4_096_000, PowerMode::LowPower, 1_000.0, 0x3F11, 2),
     (2_048_000, PowerMode::VeryLowPower, 250.0, 0x3F14, 2),
     (2_048_000, PowerMode::VeryLowPower, 8_000.0, 0x3F00, 3),
@@ -289,7 +295,12 @@ const GAIN1_REG: (u16, u16, u16) = (0x6200, 0xA200, 0x4200);
 const GAIN2_REG: (u16, u16, u16) = (0x6280, 0xA280, 0x4280);
 
 /// A register write, its acknowledgement, and a read-back answering `read`.
-fn verified_write(t: &mut Vec<Transaction<u8>>, (w, r, ack): (u16, u16, u16), value: u16, read: u16) {
+fn verified_write(
+    t: &mut Vec<Transaction<u8>>,
+    (w, r, ack): (u16, u16, u16),
+    value: u16,
+    read: u16,
+) {
     t.extend(frame(&[w, value], output_frame(IDLE, [0; 6])));
     t.extend(frame(&[0x0000], output_frame(ack, [0; 6])));
     t.extend(frame(&[r], output_frame(IDLE, [0; 6])));
@@ -329,7 +340,13 @@ fn each_rate_writes_the_datasheets_clock_value_and_drops_the_settling_conversion
         assert_eq!(s.data_rate_hz(), rate, "{rate} SPS");
         for k in 0..drop {
             let e = adc.read_sample().unwrap_err();
-            assert_eq!(e, Error::Settling { left: (drop - k - 1) as u8 }, "{rate} SPS");
+            assert_eq!(
+                e,
+                Error::Settling {
+                    left: (drop - k - 1) as u8
+                },
+                "{rate} SPS"
+            );
             assert_eq!(e.kind(), ErrorKind::NotReady);
         }
         // The first conversion kept is the one after the settling ones.
@@ -343,7 +360,14 @@ fn gains_go_to_the_datasheets_fields() {
     // GAIN1: PGAGAIN3 bits 14–12, PGAGAIN2 10–8, PGAGAIN1 6–4, PGAGAIN0 2–0;
     // GAIN2: PGAGAIN5 6–4, PGAGAIN4 2–0; code 000b = 1 … 111b = 128.
     let setup = AdcSetup {
-        gains: [Gain::X1, Gain::X2, Gain::X4, Gain::X8, Gain::X16, Gain::X128],
+        gains: [
+            Gain::X1,
+            Gain::X2,
+            Gain::X4,
+            Gain::X8,
+            Gain::X16,
+            Gain::X128,
+        ],
         ..AdcSetup::NOMINAL
     };
     let mut spi = Mock::new(&configure_frames(0x3F16, (0x3210, 0x0074)));
@@ -423,7 +447,9 @@ fn a_rate_no_osr_gives_is_refused_before_anything_is_sent() {
         (64_000.0, Some(Osr::X128), None),
     ] {
         match ClockSetting::for_rate(8_192_000, rate, PowerMode::HighResolution) {
-            Err(RateError::Unachievable { below: b, above: a, .. }) => {
+            Err(RateError::Unachievable {
+                below: b, above: a, ..
+            }) => {
                 assert_eq!((b, a), (below, above))
             }
             r => panic!("{rate}: {r:?}"),
@@ -436,7 +462,10 @@ fn a_rate_no_osr_gives_is_refused_before_anything_is_sent() {
         ));
     }
     // Within 1e-9 of an OSR's rate is that rate; 1e-6 off is not.
-    for (rate, ok) in [(1000.0 * (1.0 + 1e-12), true), (1000.0 * (1.0 + 1e-6), false)] {
+    for (rate, ok) in [
+        (1000.0 * (1.0 + 1e-12), true),
+        (1000.0 * (1.0 + 1e-6), false),
+    ] {
         let r = ClockSetting::for_rate(8_192_000, rate, PowerMode::HighResolution);
         assert_eq!(r.is_ok(), ok, "{rate}: {r:?}");
     }

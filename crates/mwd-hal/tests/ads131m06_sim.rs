@@ -282,7 +282,10 @@ fn a_rate_change_restarts_the_filter_and_drops_exactly_its_settling_conversions(
                 clock.advance_ns(period_ns);
                 let s = adc.read_sample().unwrap();
                 assert_eq!(s.accelerometer[0], ch0 + n, "{rate} SPS");
-                assert_eq!(sim.time_of(k + n as u64) - sim.time_of(k), n as u64 * period_ns);
+                assert_eq!(
+                    sim.time_of(k + n as u64) - sim.time_of(k),
+                    n as u64 * period_ns
+                );
             }
         }
     }
