@@ -118,12 +118,12 @@ pub const BUFFER_DEPTH: usize = 2;
 pub mod clock {
     /// CLOCK (03h, Table 8-12): CH5_EN … CH0_EN in bits 13–8 (bits 15–14 reserved).
     pub const CH_EN_ALL: u16 = 0x3F00;
-    /// CLOCK: OSR[2:0] in bits 4–2 (bits 7–5 reserved: the six-channel part has no
+    /// CLOCK: `OSR[2:0]` in bits 4–2 (bits 7–5 reserved: the six-channel part has no
     /// turbo mode).
     pub const OSR_SHIFT: u16 = 2;
-    /// CLOCK: OSR[2:0] field.
+    /// CLOCK: `OSR[2:0]` field.
     pub const OSR_MASK: u16 = 0x7 << OSR_SHIFT;
-    /// CLOCK: PWR[1:0] in bits 1–0.
+    /// CLOCK: `PWR[1:0]` in bits 1–0.
     pub const PWR_MASK: u16 = 0x0003;
     /// CLOCK after reset: all channels on, OSR 1024, high-resolution (4 kSPS at
     /// 8.192 MHz).
@@ -133,7 +133,7 @@ pub mod clock {
     /// The lowest master clock of every power mode (§6.3), Hz.
     pub const MIN_CLKIN_HZ: u32 = 300_000;
 
-    /// The modulator's oversampling ratio (CLOCK.OSR[2:0], §8.3.7.1.2):
+    /// The modulator's oversampling ratio (`CLOCK.OSR[2:0]`, §8.3.7.1.2):
     /// f_DATA = f_MOD / OSR with f_MOD = f_CLKIN / 2 (§8.3.5).
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     pub enum Osr {
@@ -182,7 +182,7 @@ pub mod clock {
             }
         }
 
-        /// The OSR[2:0] code.
+        /// The `OSR[2:0]` code.
         pub const fn code(self) -> u16 {
             self as u16
         }
@@ -238,7 +238,7 @@ pub mod clock {
         }
     }
 
-    /// The modulator's power mode (CLOCK.PWR[1:0], §8.3.5), which bounds the
+    /// The modulator's power mode (`CLOCK.PWR[1:0]`, §8.3.5), which bounds the
     /// master clock (§6.3).
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     pub enum PowerMode {
@@ -251,7 +251,7 @@ pub mod clock {
     }
 
     impl PowerMode {
-        /// The PWR[1:0] code.
+        /// The `PWR[1:0]` code.
         pub const fn code(self) -> u16 {
             match self {
                 PowerMode::VeryLowPower => 0b00,
@@ -279,7 +279,7 @@ pub mod clock {
         }
     }
 
-    /// A channel's PGA gain (GAIN1/GAIN2.PGAGAINn[2:0], 2^code).
+    /// A channel's PGA gain (`GAIN1/GAIN2.PGAGAINn[2:0]`, 2^code).
     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
     pub enum Gain {
         /// 000b (after reset).
@@ -301,7 +301,7 @@ pub mod clock {
     }
 
     impl Gain {
-        /// The PGAGAINn[2:0] code.
+        /// The `PGAGAINn[2:0]` code.
         pub const fn code(self) -> u16 {
             self as u16
         }
@@ -312,7 +312,7 @@ pub mod clock {
         }
     }
 
-    /// GAIN1 (04h: channels 0–3) and GAIN2 (05h: channels 4–5): PGAGAINn[2:0] in
+    /// GAIN1 (04h: channels 0–3) and GAIN2 (05h: channels 4–5): `PGAGAINn[2:0]` in
     /// bits 4n + 2 … 4n of its register, the bit above each field reserved.
     pub fn gain_registers(gains: &[Gain; 6]) -> (u16, u16) {
         let [g0, g1, g2, g3, g4, g5] = gains.map(Gain::code);
