@@ -332,7 +332,7 @@ fn firmware_in_qemu_matches_the_host() {
     }
     let lines = log.lock().unwrap().clone();
     eprintln!(
-        "firmware vs host parity over {compared} settled surveys at {STREAM_C} °C (temperature model 20…130 °C; {raw_checked} raw conversions equal): max difference {parity:.2e}°"
+        "firmware vs host parity over {compared} settled surveys at {STREAM_C} °C (temperature model 19…131 °C; {raw_checked} raw conversions equal): max difference {parity:.2e}°"
     );
     eprintln!(
         "firmware surveys: max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°",

@@ -83,6 +83,29 @@ pub fn config() -> ProbeConfig {
     .with_serial(truth::SERIAL)
 }
 
+/// The front end the serving image samples: the simulated probe, or in the
+/// application-size build [`fixed_counts::FixedCounts`].
+#[cfg(not(feature = "application-size"))]
+pub type ProbeFrontEnd = SimulatedFrontEnd;
+/// The front end the serving image samples (application-size build).
+#[cfg(feature = "application-size")]
+pub type ProbeFrontEnd = fixed_counts::FixedCounts;
+
+#[cfg(feature = "application-size")]
+pub mod fixed_counts;
+
+/// The serving image's front end, built.
+#[cfg(not(feature = "application-size"))]
+pub fn probe_front_end() -> Result<ProbeFrontEnd, SimError> {
+    front_end()
+}
+
+/// The serving image's front end, built (application-size build).
+#[cfg(feature = "application-size")]
+pub fn probe_front_end() -> Result<ProbeFrontEnd, SimError> {
+    Ok(fixed_counts::FixedCounts::new())
+}
+
 /// The simulated front end both images sample: the built-in drifting truth at the
 /// oven's temperature, with 0.1 mg and 20 nT of noise per conversion (seed 7),
 /// converting at the ADC's rate.

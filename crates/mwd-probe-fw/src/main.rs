@@ -27,9 +27,10 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use mwd_hal::link::{FrameDecoder, FrameError, MessageWriter, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::FrontEnd;
-use mwd_probe::sim::{SimError, SimulatedFrontEnd};
+use mwd_probe::sim::SimError;
 use mwd_probe::ConfigError;
 use mwd_probe_fw::board::{self, drdy, stack, systick, txq::TxQueue, uart};
+use mwd_probe_fw::ProbeFrontEnd;
 use static_cell::StaticCell;
 
 /// The transmit queue's size: room for the largest response (a frame of protocol
@@ -51,13 +52,13 @@ fn send(out: &mut MessageWriter, q: &mut Queue, reserve: usize, msg: &impl serde
 /// here, so the design is still specialized for it at compile time).
 #[inline(never)]
 fn new_server() -> &'static mut Result<Server, ConfigError> {
-    match SERVER
-        .try_init_with(|| Server::new(
+    match SERVER.try_init_with(|| {
+        Server::new(
             mwd_probe_fw::pipeline_state(),
             mwd_probe_fw::blob_buffers(),
             &mwd_probe_fw::config(),
-        ))
-    {
+        )
+    }) {
         Some(s) => s,
         None => board::exit(false),
     }
@@ -68,11 +69,11 @@ use mwd_probe_fw::Server;
 /// The probe and its simulated front end, built where they stay (a `static`):
 /// on the stack each was there twice, as a `Result` and as its value.
 static SERVER: StaticCell<Result<Server, ConfigError>> = StaticCell::new();
-static FRONT_END: StaticCell<Result<SimulatedFrontEnd, SimError>> = StaticCell::new();
+static FRONT_END: StaticCell<Result<ProbeFrontEnd, SimError>> = StaticCell::new();
 
 #[inline(never)]
-fn new_front_end() -> &'static mut Result<SimulatedFrontEnd, SimError> {
-    match FRONT_END.try_init_with(mwd_probe_fw::front_end) {
+fn new_front_end() -> &'static mut Result<ProbeFrontEnd, SimError> {
+    match FRONT_END.try_init_with(mwd_probe_fw::probe_front_end) {
         Some(fe) => fe,
         None => board::exit(false),
     }
@@ -85,7 +86,7 @@ fn new_front_end() -> &'static mut Result<SimulatedFrontEnd, SimError> {
 fn answer(
     server: &mut Server,
     frame: Result<Request, FrameError>,
-    fe: &mut SimulatedFrontEnd,
+    fe: &mut ProbeFrontEnd,
     dropped_frames: u32,
 ) -> Option<mwd_hal::link::Response> {
     server.serve_frame(frame, fe, dropped_frames)
@@ -96,12 +97,7 @@ fn answer(
 /// conversion the truth cannot produce is not decimated (it is counted). Never
 /// inlined, for the same reason as [`answer`].
 #[inline(never)]
-fn convert(
-    server: &mut Server,
-    fe: &mut SimulatedFrontEnd,
-    out: &mut MessageWriter,
-    q: &mut Queue,
-) {
+fn convert(server: &mut Server, fe: &mut ProbeFrontEnd, out: &mut MessageWriter, q: &mut Queue) {
     // The conversion, then the temperature at its time, then the probe.
     let sample = fe.read_sample();
     server.set_temperature(fe.read_temperature().ok().flatten());
