@@ -11,9 +11,13 @@
 //! ([`board::txq`], [`TX_QUEUE_BYTES`]) that drains while UART0's transmitter has
 //! room; a frame the queue cannot hold whole is dropped and counted.
 //!
+//! The probe reads its temperature before each sample (the simulated front end's
+//! oven); a temperature-model calibration is evaluated there when it moved more
+//! than the configured step.
+//!
 //! Over semihosting it prints its stack high-water mark after every calibration
-//! request (the deepest path: a blob upload or read-back) and, with the count of
-//! frames dropped so far, every 200 samples;
+//! commit or read-back (the deepest path: a blob verified and swapped in) and, with
+//! the count of frames dropped so far, every 200 samples;
 //! `measure.sh` uploads a blob to read it. The instruction figures come from the
 //! measurement harness (`src/bin/measure.rs`).
 #![no_std]
@@ -21,17 +25,19 @@
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
-use mwd_hal::link::{FrameDecoder, MessageWriter, Request, MAX_WIRE_FRAME_LEN};
+use mwd_hal::link::{FrameDecoder, FrameError, MessageWriter, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::FrontEnd;
-use mwd_probe::sim::{SimError, SimulatedFrontEnd};
+use mwd_probe::sim::SimError;
 use mwd_probe::ConfigError;
 use mwd_probe_fw::board::{self, drdy, stack, systick, txq::TxQueue, uart};
+use mwd_probe_fw::ProbeFrontEnd;
 use static_cell::StaticCell;
 
-/// The transmit queue's size: room for the largest response plus the stream
-/// frames of a few samples (a back-pressured link fills it within a second; after
-/// that frames are dropped, and counted, instead of the sampling stopping).
-pub const TX_QUEUE_BYTES: usize = 1024;
+/// The transmit queue's size: room for the largest response (a frame of protocol
+/// 3 is at most 164 bytes on the wire) plus the stream frames of several samples (a
+/// back-pressured link fills it within a second; after that frames are dropped,
+/// and counted, instead of the sampling stopping).
+pub const TX_QUEUE_BYTES: usize = 512;
 
 type Queue = TxQueue<TX_QUEUE_BYTES>;
 
@@ -46,9 +52,13 @@ fn send(out: &mut MessageWriter, q: &mut Queue, reserve: usize, msg: &impl serde
 /// here, so the design is still specialized for it at compile time).
 #[inline(never)]
 fn new_server() -> &'static mut Result<Server, ConfigError> {
-    match SERVER
-        .try_init_with(|| Server::new(mwd_probe_fw::pipeline_state(), &mwd_probe_fw::config()))
-    {
+    match SERVER.try_init_with(|| {
+        Server::new(
+            mwd_probe_fw::pipeline_state(),
+            mwd_probe_fw::blob_buffers(),
+            &mwd_probe_fw::config(),
+        )
+    }) {
         Some(s) => s,
         None => board::exit(false),
     }
@@ -59,11 +69,11 @@ use mwd_probe_fw::Server;
 /// The probe and its simulated front end, built where they stay (a `static`):
 /// on the stack each was there twice, as a `Result` and as its value.
 static SERVER: StaticCell<Result<Server, ConfigError>> = StaticCell::new();
-static FRONT_END: StaticCell<Result<SimulatedFrontEnd, SimError>> = StaticCell::new();
+static FRONT_END: StaticCell<Result<ProbeFrontEnd, SimError>> = StaticCell::new();
 
 #[inline(never)]
-fn new_front_end() -> &'static mut Result<SimulatedFrontEnd, SimError> {
-    match FRONT_END.try_init_with(mwd_probe_fw::front_end) {
+fn new_front_end() -> &'static mut Result<ProbeFrontEnd, SimError> {
+    match FRONT_END.try_init_with(mwd_probe_fw::probe_front_end) {
         Some(fe) => fe,
         None => board::exit(false),
     }
@@ -75,10 +85,11 @@ fn new_front_end() -> &'static mut Result<SimulatedFrontEnd, SimError> {
 #[inline(never)]
 fn answer(
     server: &mut Server,
-    req: Request,
-    fe: &mut SimulatedFrontEnd,
-) -> mwd_hal::link::Response {
-    server.handle(req, fe)
+    frame: Result<Request, FrameError>,
+    fe: &mut ProbeFrontEnd,
+    dropped_frames: u32,
+) -> Option<mwd_hal::link::Response> {
+    server.serve_frame(frame, fe, dropped_frames)
 }
 
 /// Reads one conversion and takes it through the probe, queueing what it
@@ -86,13 +97,11 @@ fn answer(
 /// conversion the truth cannot produce is not decimated (it is counted). Never
 /// inlined, for the same reason as [`answer`].
 #[inline(never)]
-fn convert(
-    server: &mut Server,
-    fe: &mut SimulatedFrontEnd,
-    out: &mut MessageWriter,
-    q: &mut Queue,
-) {
-    if let Ok(sample) = fe.read_sample() {
+fn convert(server: &mut Server, fe: &mut ProbeFrontEnd, out: &mut MessageWriter, q: &mut Queue) {
+    // The conversion, then the temperature at its time, then the probe.
+    let sample = fe.read_sample();
+    server.set_temperature(fe.read_temperature().ok().flatten());
+    if let Ok(sample) = sample {
         for m in server.on_conversion(&sample).iter().flatten() {
             send(out, q, MAX_WIRE_FRAME_LEN, m);
         }
@@ -144,19 +153,25 @@ fn serve(mut uart: uart::Uart) -> ! {
         .unwrap_or(1)
         .saturating_mul(200)
         .max(1);
+    // The temperature at boot, so `Info` has it before the first conversion.
+    server.set_temperature(fe.read_temperature().ok().flatten());
     drdy::start(mwd_probe_fw::config().adc_rate_hz());
     loop {
         q.pump(&mut uart);
         while let Some(b) = uart.try_read_byte() {
-            if let Some(Ok(req)) = decoder.feed::<Request>(b) {
-                let calibration =
-                    matches!(req, Request::SetCalibration(_) | Request::GetCalibration);
-                let resp = answer(server, req, fe);
+            let Some(frame) = decoder.feed::<Request>(b) else {
+                continue;
+            };
+            let calibration = matches!(
+                frame,
+                Ok(Request::CommitCalibration { .. } | Request::GetCalibration { .. })
+            );
+            if let Some(resp) = answer(server, frame, fe, q.dropped()) {
                 // A response may use the whole queue.
                 send(&mut out, &mut q, 0, &resp);
-                if calibration {
-                    hprintln!("serving stack_high_water_bytes={}", stack::high_water());
-                }
+            }
+            if calibration {
+                hprintln!("serving stack_high_water_bytes={}", stack::high_water());
             }
         }
         // One conversion per DRDY pulse, in order, none skipped: a loop that

@@ -1,6 +1,7 @@
-//! The probe's settings in one place: what it reports (firmware name, simulated),
-//! how it samples and filters (sampling rate and FIR design, limit filters with and
-//! without a calibration) and how it checks its surveys (QC limits).
+//! The probe's settings in one place: what it reports (firmware name, serial,
+//! simulated), how it samples and filters (sampling rate and FIR design, limit
+//! filters with and without a calibration), how often a temperature model is
+//! re-evaluated (the temperature step) and how it checks its surveys (QC limits).
 //!
 //! [`ProbeConfig::new`] holds the probe's defaults; the firmware, the emulator and
 //! the tests start from it, so those numbers are written down once. A configuration
@@ -14,6 +15,7 @@ use mwd_core::filter::{
 #[cfg(feature = "design")]
 use mwd_core::filter::{DecimatorDesignError, DecimatorSpec, DesignError, FirSpec};
 use mwd_core::QcLimits;
+use mwd_hal::ads131m06::clock::{AdcSetup, ClockSetting, RateError};
 
 /// The probe's FIR tap capacity: the paper's design at the default sampling rate
 /// (111 taps at 20 Hz). The filter state is sized by it
@@ -52,6 +54,16 @@ pub enum DecimatorSource {
         stages: &'static [(usize, &'static [f32])],
     },
 }
+/// How far the temperature moves before a temperature model is evaluated again, °C
+/// (the default of [`ProbeConfig::temperature_step_c`]). Re-evaluating costs about
+/// as much as a whole sample (the plain model, then the correction's rotation
+/// matrices); a probe warms or cools by degrees per minute, so at 0.25 °C it happens
+/// every few seconds at most, and the model held between steps is off by at most a
+/// quarter of a degree's drift (0.002 mg of the thermal truth's 2 mg over 150 °C).
+pub const DEFAULT_TEMPERATURE_STEP_C: f32 = 0.25;
+
+/// Longest serial number, bytes (a blob's probe id has the same limit).
+pub const SERIAL_CAPACITY: usize = mwd_core::blob::PROBE_ID_CAPACITY;
 
 /// One triad's limit-filter setting (paper §2.2), as configured.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -117,8 +129,16 @@ impl TriadLimits {
 pub struct ProbeConfig {
     /// Firmware name and version, reported by `Info` (its first 32 bytes).
     pub firmware: &'static str,
-    /// A simulator: it accepts `SetOrientation` (and says so in `Info`).
+    /// The probe's own serial number (at most [`SERIAL_CAPACITY`] bytes), set at
+    /// build or provisioning time: a blob whose probe id differs is refused unless
+    /// it is committed as commissioning. Empty: not provisioned, no check.
+    pub serial: &'static str,
+    /// A simulator: it accepts `SetOrientation` and `SetTemperature` (and says so
+    /// in `Info`).
     pub simulated: bool,
+    /// How far the temperature moves before a temperature model is evaluated
+    /// again, °C (finite, ≥ 0; 0 re-evaluates at every new reading).
+    pub temperature_step_c: f32,
     /// The FIR low-pass design. Its sampling rate is the probe's (one number, so
     /// the two cannot disagree).
     pub fir: FirSource,
@@ -131,6 +151,10 @@ pub struct ProbeConfig {
     /// The anti-alias decimator from the ADC's rate to the pipeline's (every
     /// conversion goes through it, [`crate::ProbeServer::on_conversion`]).
     pub decimator: DecimatorSource,
+    /// The ADC's master clock (default the datasheet's 8.192 MHz), power mode and
+    /// PGA gains: the ADC rate must be one of its OSRs' (`f_CLKIN / (2·OSR)`,
+    /// [`ProbeConfig::adc_clock`]).
+    pub adc: AdcSetup,
 }
 
 /// Where the probe's FIR taps come from.
@@ -161,7 +185,9 @@ impl ProbeConfig {
     /// The probe's defaults: 20 Hz; the paper's FIR (f0 0.5 Hz, n 0.5, Ct 0.8,
     /// Hamming: 111 taps); limit filters of 0.2 g and 5000 nT per sample,
     /// re-acquiring after 5 consistent samples, once calibrated, and off before;
-    /// DESIGN.md's QC tolerances ([`QcLimits::industry`]: 2.5 mg, 300 nT, 0.45°).
+    /// DESIGN.md's QC tolerances ([`QcLimits::industry`]: 2.5 mg, 300 nT, 0.45°);
+    /// a temperature model re-evaluated every [`DEFAULT_TEMPERATURE_STEP_C`]; no
+    /// serial (see [`Self::with_serial`]).
     #[cfg(feature = "design")]
     pub fn new(firmware: &'static str, simulated: bool) -> Self {
         Self::with_fir(
@@ -184,7 +210,9 @@ impl ProbeConfig {
     ) -> Self {
         Self {
             firmware,
+            serial: "",
             simulated,
+            temperature_step_c: DEFAULT_TEMPERATURE_STEP_C,
             fir,
             decimator,
             calibrated_limits: TriadLimits {
@@ -202,7 +230,28 @@ impl ProbeConfig {
                 magnetometer: LimitSetting::Off,
             },
             qc_limits: QcLimits::industry(),
+            adc: AdcSetup::NOMINAL,
         }
+    }
+
+    /// The same configuration for the probe with serial number `serial`.
+    pub fn with_serial(mut self, serial: &'static str) -> Self {
+        self.serial = serial;
+        self
+    }
+
+    /// The serial and the temperature step, checked.
+    pub fn check_identity(&self) -> Result<(), ConfigError> {
+        if self.serial.len() > SERIAL_CAPACITY {
+            return Err(ConfigError::Serial {
+                len: self.serial.len(),
+            });
+        }
+        let step = self.temperature_step_c;
+        if !(step.is_finite() && step >= 0.0) {
+            return Err(ConfigError::TemperatureStep(step));
+        }
+        Ok(())
     }
 
     /// The same configuration with its pipeline at `hz` (the FIR is designed
@@ -243,9 +292,20 @@ impl ProbeConfig {
         }
     }
 
+    /// The ADC's CLOCK setting (its OSR) for the ADC rate on [`ProbeConfig::adc`]'s
+    /// clock: an error naming the achievable rates when no OSR gives it exactly.
+    pub fn adc_clock(&self) -> Result<ClockSetting, ConfigError> {
+        self.adc
+            .clock_for(self.adc_rate_hz())
+            .map_err(ConfigError::AdcRate)
+    }
+
     /// The decimator for a cascade of tap capacity `D` whose channel states hold
     /// `A` partial sums: an error when it cannot be designed, does not fit, or
-    /// does not end at the pipeline's rate.
+    /// does not end at the pipeline's rate, or when the ADC cannot convert at its
+    /// rate ([`ProbeConfig::adc_clock`], feature `adc-clock`; not checked for a
+    /// pass-through, whose "ADC rate" is the rate a polling probe reads a
+    /// free-running ADC at).
     pub fn decimator_coefficients<const D: usize, const A: usize>(
         &self,
     ) -> Result<DecimatorCoefficients<f32, D>, ConfigError> {
@@ -279,6 +339,10 @@ impl ProbeConfig {
                 factor: c.factor(),
                 sample_rate_hz: rate,
             });
+        }
+        #[cfg(feature = "adc-clock")]
+        if c.factor() > 1 {
+            self.adc_clock()?;
         }
         Ok(c)
     }
@@ -368,6 +432,18 @@ pub enum ConfigError {
         /// Pipeline rate, Hz.
         sample_rate_hz: f64,
     },
+    /// The serial number is longer than a blob's probe id can be.
+    #[error("the serial number is {len} bytes, at most {SERIAL_CAPACITY}")]
+    Serial {
+        /// Its length, bytes.
+        len: usize,
+    },
+    /// The temperature step is not a finite number ≥ 0 °C.
+    #[error("the temperature step must be a finite number ≥ 0 °C, got {0}")]
+    TemperatureStep(f32),
+    /// The ADC cannot convert at the configured rate from its master clock.
+    #[error("{0}")]
+    AdcRate(RateError),
     /// A limit filter's setting is unusable.
     #[error("{which} {triad} limit: {error}")]
     Limit {
