@@ -64,12 +64,12 @@ fn corrected_surveys_match_the_independent_truth_in_f64() {
             diff(r.azi, e.azi),
             diff(r.gtf, e.gtf),
             diff(r.mtf, Some(e.mtf)),
-            (r.dip - e.dip).abs(),
+            (r.dip.unwrap() - e.dip).abs(),
         ];
         worst = errs.iter().fold(worst, |w, &x| w.max(x));
         assert!(errs.iter().all(|&x| x <= 1e-9), "{}: errors {errs:?}", e.id);
         assert!((r.g_total - e.g_total).abs() <= 1e-12, "{}", e.id);
-        assert!((r.b_total - e.b_total).abs() <= 1e-8, "{}", e.id);
+        assert!((r.b_total.unwrap() - e.b_total).abs() <= 1e-8, "{}", e.id);
     }
     eprintln!("worst f64 angle error {worst:.2e}°");
 }
@@ -165,8 +165,8 @@ fn the_pipeline_gives_the_direct_surveys_bit_for_bit() {
         assert_eq!(row.gtf.map(bits), s.gravity_toolface.map(bits));
         assert_eq!(row.mtf.map(bits), s.magnetic_toolface.map(bits));
         assert_eq!(bits(row.g_total), bits(s.g_total));
-        assert_eq!(bits(row.b_total), bits(s.b_total));
-        assert_eq!(bits(row.dip), bits(s.dip));
+        assert_eq!(bits(row.b_total.unwrap()), bits(s.b_total));
+        assert_eq!(bits(row.dip.unwrap()), bits(s.dip));
         assert_eq!(bits(row.qc.g_total.deviation), bits(q.g_total.deviation));
         assert_eq!(row.qc.pass, q.pass());
     }

@@ -4,7 +4,7 @@
 
 use crate::input::{InputError, Location};
 use anyhow::Result;
-use mwd_core::blob::{self, Calibration, CalibrationModel};
+use mwd_core::blob::{self, Calibration};
 use mwd_core::thermal::RangeFields;
 use mwd_core::{ThermalProbeModel, ThermalTriadModel, TriadModel};
 use serde::{Deserialize, Serialize};
@@ -17,7 +17,9 @@ pub const MAX_JSON_BYTES: u64 = 64 * 1024;
 
 /// A calibration as JSON. A single-temperature calibration has plain triads; a
 /// temperature model has `temperature_range` and triads whose every parameter is
-/// its drift `[a0, a1, a2, a3]` in τ (docs/DESIGN.md "Temperature").
+/// its drift `[a0, a1, a2, a3]` in τ (docs/DESIGN.md "Temperature"). A triad the
+/// probe does not have is left out (an accelerometer-only probe has no
+/// `magnetometer`); at least one is needed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CalibrationDoc {
@@ -28,10 +30,12 @@ pub struct CalibrationDoc {
     /// The calibrated range, °C, of a temperature model.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub temperature_range: Option<RangeFields<f64>>,
-    /// The accelerometer triad (output in g).
-    pub accelerometer: TriadDoc,
-    /// The magnetometer triad (output in nT).
-    pub magnetometer: TriadDoc,
+    /// The accelerometer triad (output in g), when the probe has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub accelerometer: Option<TriadDoc>,
+    /// The magnetometer triad (output in nT), when the probe has one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub magnetometer: Option<TriadDoc>,
     /// Facts about the blob it came from (ignored by `pack`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub blob: Option<BlobFacts>,
@@ -63,10 +67,16 @@ struct Typed<T> {
     fit_time: String,
     #[serde(default)]
     temperature_range: Option<RangeFields<f64>>,
-    accelerometer: T,
-    magnetometer: T,
+    #[serde(default = "none")]
+    accelerometer: Option<T>,
+    #[serde(default = "none")]
+    magnetometer: Option<T>,
     #[serde(default)]
     blob: Option<BlobFacts>,
+}
+
+fn none<T>() -> Option<T> {
+    None
 }
 
 /// Facts about an encoded blob.
@@ -116,18 +126,19 @@ impl CalibrationDoc {
                 signed_by: block.map(|k| crate::signing::hex(&k.key_id)),
             }
         });
-        let (temperature_range, accelerometer, magnetometer) = match &cal.model {
-            CalibrationModel::Constant(m) => (
-                None,
-                TriadDoc::Constant(m.accelerometer),
-                TriadDoc::Constant(m.magnetometer),
-            ),
-            CalibrationModel::Thermal(t) => (
-                Some(RangeFields::from(t.range)),
-                TriadDoc::Thermal(Box::new(t.accelerometer)),
-                TriadDoc::Thermal(Box::new(t.magnetometer)),
-            ),
+        let range = cal.model.range().copied().map(RangeFields::from);
+        let triads = match cal.model.constant_triads() {
+            Some(t) => t.map(|_, m| TriadDoc::Constant(m)),
+            None => cal
+                .model
+                .triads()
+                .map(|_, m| TriadDoc::Thermal(Box::new(m))),
         };
+        let (temperature_range, accelerometer, magnetometer) = (
+            range,
+            triads.accelerometer().cloned(),
+            triads.magnetometer().cloned(),
+        );
         Self {
             probe_id: cal.probe_id.to_string(),
             fit_time: format_time(cal.fit_time),
@@ -149,21 +160,43 @@ impl CalibrationDoc {
         })?;
         let secs = u64::try_from(t.unix_timestamp())
             .map_err(|_| at(format!("fit_time '{}' is before 1970", self.fit_time)))?;
-        let cal = match (
-            &self.temperature_range,
-            &self.accelerometer,
-            &self.magnetometer,
-        ) {
-            (None, TriadDoc::Constant(a), TriadDoc::Constant(m)) => {
+        let range = self
+            .temperature_range
+            .map(|r| {
+                mwd_core::TemperatureRange::try_from(r)
+                    .map_err(|e| at(format!("temperature_range: {e}")))
+            })
+            .transpose()?;
+        use mwd_core::Sensor;
+        let one = |s: Sensor, t: &TriadDoc| match (range, t) {
+            (None, TriadDoc::Constant(m)) => Some(Calibration::triad(&self.probe_id, secs, s, *m)),
+            (Some(r), TriadDoc::Thermal(m)) => {
+                Some(Calibration::thermal_triad(&self.probe_id, secs, s, r, m))
+            }
+            _ => None,
+        };
+        let mismatch = || {
+            at(
+                "the triads must be plain values without temperature_range, or drifts \
+                 ([a0, a1, a2, a3] per parameter) with it"
+                    .into(),
+            )
+        };
+        let cal = match (range, &self.accelerometer, &self.magnetometer) {
+            (_, None, None) => return Err(at(
+                "no triad: a calibration needs an \"accelerometer\", a \"magnetometer\" or both"
+                    .into(),
+            )),
+            (_, Some(t), None) => one(Sensor::Accelerometer, t).ok_or_else(mismatch)?,
+            (_, None, Some(t)) => one(Sensor::Magnetometer, t).ok_or_else(mismatch)?,
+            (None, Some(TriadDoc::Constant(a)), Some(TriadDoc::Constant(m))) => {
                 let model = mwd_core::ProbeModel {
                     accelerometer: *a,
                     magnetometer: *m,
                 };
                 Calibration::new(&self.probe_id, secs, model)
             }
-            (Some(r), TriadDoc::Thermal(a), TriadDoc::Thermal(m)) => {
-                let range = mwd_core::TemperatureRange::try_from(*r)
-                    .map_err(|e| at(format!("temperature_range: {e}")))?;
+            (Some(range), Some(TriadDoc::Thermal(a)), Some(TriadDoc::Thermal(m))) => {
                 let model = ThermalProbeModel {
                     range,
                     accelerometer: **a,
@@ -222,8 +255,8 @@ impl CalibrationDoc {
             probe_id: t.probe_id,
             fit_time: t.fit_time,
             temperature_range: t.temperature_range,
-            accelerometer: triad(t.accelerometer),
-            magnetometer: triad(t.magnetometer),
+            accelerometer: t.accelerometer.map(triad),
+            magnetometer: t.magnetometer.map(triad),
             blob: t.blob,
         }
     }
@@ -252,7 +285,7 @@ impl LoadedBlob {
     pub fn model_at(
         &self,
         temp: Option<f64>,
-    ) -> Result<(mwd_core::ProbeModel<f64>, mwd_core::InRange), blob::NeedsTemperature> {
+    ) -> Result<(mwd_core::ProbeModel<f64>, mwd_core::InRange), blob::ModelAtError> {
         self.calibration.model.at(temp)
     }
 }

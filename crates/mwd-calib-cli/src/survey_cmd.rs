@@ -3,11 +3,12 @@
 use crate::input::{InputError, Location};
 use mwd_calib::profile::Profile;
 use mwd_calib::raw_csv::{CsvError, CsvErrorKind, Row, RowReader};
+use mwd_core::blob::CalibrationModel;
 use mwd_core::filter::{FirCoefficients, LimitConfig};
 use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{
-    AzimuthReference, InRange, ProbeCorrection, ProbeModel, QcLimits, ReferenceField,
-    ThermalProbeModel, Toolface,
+    AzimuthReference, GravitySurvey, InRange, ProbeCorrection, ProbeModel, Qc, QcLimits,
+    ReferenceField, SensorSurvey, ThermalProbeModel, Toolface, TriadCorrection,
 };
 use serde::Serialize;
 use std::path::Path;
@@ -27,6 +28,19 @@ pub struct ThermalCorrection {
     pub fixed_temp: Option<f64>,
 }
 
+/// An accelerometer-only blob's correction (constant or with a temperature
+/// model): the rows' accelerometer channels are corrected and surveyed alone;
+/// azimuth, magnetic toolface, Btotal and dip are not measured.
+#[derive(Debug, Clone)]
+pub struct GravityCorrection {
+    /// The blob's model (one accelerometer triad).
+    pub model: CalibrationModel,
+    /// Where it came from, for messages.
+    pub source: String,
+    /// `--temp`: one temperature for every row.
+    pub fixed_temp: Option<f64>,
+}
+
 /// How to turn raw rows into surveys.
 #[derive(Debug, Clone)]
 pub struct SurveySettings {
@@ -35,6 +49,9 @@ pub struct SurveySettings {
     pub correction: ProbeCorrection<f64>,
     /// A temperature model, when the blob has one.
     pub thermal: Option<ThermalCorrection>,
+    /// An accelerometer-only blob: replaces `correction` and `thermal` (the
+    /// profile's sensor set is then the accelerometer alone).
+    pub gravity: Option<GravityCorrection>,
     /// What the survey is checked against.
     pub reference: ReferenceField<f64>,
     /// QC tolerances.
@@ -65,6 +82,7 @@ impl Default for SurveySettings {
         Self {
             correction: ProbeCorrection::new(&ProbeModel::identity()),
             thermal: None,
+            gravity: None,
             reference: ReferenceField::gravity_only(),
             limits: QcLimits::industry(),
             azimuth_reference: None,
@@ -140,10 +158,10 @@ pub struct SurveyRow {
     pub toolface: Option<ToolfaceReport>,
     /// |G|.
     pub g_total: f64,
-    /// |B|.
-    pub b_total: f64,
-    /// Dip, degrees.
-    pub dip: f64,
+    /// |B| (`None`: not measured, an accelerometer-only blob).
+    pub b_total: Option<f64>,
+    /// Dip, degrees (`None`: not measured).
+    pub dip: Option<f64>,
     /// Channels read beyond [`RANGE_LIMIT`] full scales (`None` without a blob);
     /// a row with any fails QC.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -228,18 +246,26 @@ fn survey_row(
     columns: &[String],
 ) -> Result<SurveyRow, InputError> {
     let c = &s.profile.columns;
+    let gravity_only = s.gravity.is_some();
     let [gx, gy, gz] = c.accel.each_ref().map(|c| row.number(c));
-    let [bx, by, bz] = c.mag.each_ref().map(|c| row.number(c));
-    // In the tool frame and units (the identity without a profile).
+    // In the tool frame and units (the identity without a profile). An
+    // accelerometer-only blob reads no magnetometer columns.
     let g_raw = s.profile.accelerometer.to_tool([gx?, gy?, gz?]);
-    let b_raw = s.profile.magnetometer.to_tool([bx?, by?, bz?]);
+    let b_raw = if gravity_only {
+        mwd_core::Vec3::default()
+    } else {
+        let [bx, by, bz] = c.mag.each_ref().map(|c| row.number(c));
+        s.profile.magnetometer.to_tool([bx?, by?, bz?])
+    };
     let [gx, gy, gz] = g_raw.to_array();
     let [bx, by, bz] = b_raw.to_array();
     let raw = [gx, gy, gz, bx, by, bz];
+    let channels = if gravity_only { 3 } else { 6 };
     let over_range = s.full_scale.map(|fs| {
         RAW_COLUMNS
             .iter()
             .zip(raw.iter().zip(fs))
+            .take(channels)
             .filter(|(_, (v, fs))| v.is_nan() || v.abs() > RANGE_LIMIT * fs)
             .map(|(c, _)| *c)
             .collect::<Vec<_>>()
@@ -251,39 +277,72 @@ fn survey_row(
         )
     };
     let temp = row_temperature(row, s)?;
-    let temp_range = match &s.thermal {
-        None => None,
-        Some(th) => {
-            let t = th.fixed_temp.or(temp).ok_or_else(|| {
-                let r = &th.model.range;
-                InputError::new(
-                    Location::line(row_path(row), row.line()),
-                    format!(
-                        "no temperature for this row (column '{}' absent or empty), and {} is a temperature model (calibrated {:.2}…{:.2} °C): give the probe's temperature in that column, or --temp for every row",
-                        s.profile.columns.temp,
-                        th.source,
-                        r.min(),
-                        r.max()
-                    ),
-                )
-            })?;
-            let (model, where_) = th.model.at(t);
-            pipeline.set_correction(ProbeCorrection::new(&model));
-            Some(where_)
-        }
+    let no_temp = |source: &str, r: &mwd_core::TemperatureRange<f64>| {
+        InputError::new(
+            Location::line(row_path(row), row.line()),
+            format!(
+                "no temperature for this row (column '{}' absent or empty), and {} is a temperature model (calibrated {:.2}…{:.2} °C): give the probe's temperature in that column, or --temp for every row",
+                s.profile.columns.temp,
+                source,
+                r.min(),
+                r.max()
+            ),
+        )
     };
-    let out = pipeline
-        .push_survey(g_raw, b_raw)
-        .ok_or_else(|| fail("its corrected reading is not a finite number".into()))?;
-    if out.vectors.held != 0 {
-        // With the limit filter off, only a non-finite corrected value is
-        // held: the blob's polynomial overflowed on this reading.
-        return Err(fail(
-            "its corrected reading is not a finite number (far beyond the sensor's range?)".into(),
-        ));
-    }
-    let checked = out.checked.map_err(|e| fail(e.to_string()))?;
-    let (survey, qc) = (checked.survey, checked.qc);
+    let (survey, qc, temp_range) = if let Some(gc) = &s.gravity {
+        let t = match gc.model.range() {
+            Some(r) => Some(
+                gc.fixed_temp
+                    .or(temp)
+                    .ok_or_else(|| no_temp(&gc.source, r))?,
+            ),
+            None => None,
+        };
+        let (triads, where_) = gc.model.triads_at(t).map_err(|e| fail(e.to_string()))?;
+        let acc = triads
+            .accelerometer()
+            .ok_or_else(|| fail(format!("{} holds no accelerometer", gc.source)))?;
+        let g = TriadCorrection::new(acc).correct(g_raw);
+        if !g.is_finite() {
+            return Err(fail(
+                "its corrected reading is not a finite number (far beyond the sensor's range?)"
+                    .into(),
+            ));
+        }
+        let gs = GravitySurvey::from_gravity(g).map_err(|e| fail(e.to_string()))?;
+        let qc = Qc::check_gravity(&gs, &s.reference, &s.limits);
+        (
+            SensorSurvey::Gravity(gs),
+            qc,
+            gc.model.range().map(|_| where_),
+        )
+    } else {
+        let temp_range = match &s.thermal {
+            None => None,
+            Some(th) => {
+                let t = th
+                    .fixed_temp
+                    .or(temp)
+                    .ok_or_else(|| no_temp(&th.source, &th.model.range))?;
+                let (model, where_) = th.model.at(t);
+                pipeline.set_correction(ProbeCorrection::new(&model));
+                Some(where_)
+            }
+        };
+        let out = pipeline
+            .push_survey(g_raw, b_raw)
+            .ok_or_else(|| fail("its corrected reading is not a finite number".into()))?;
+        if out.vectors.held != 0 {
+            // With the limit filter off, only a non-finite corrected value is
+            // held: the blob's polynomial overflowed on this reading.
+            return Err(fail(
+                "its corrected reading is not a finite number (far beyond the sensor's range?)"
+                    .into(),
+            ));
+        }
+        let checked = out.checked.map_err(|e| fail(e.to_string()))?;
+        (SensorSurvey::Full(checked.survey), checked.qc, temp_range)
+    };
     let check = |c: mwd_core::Check<f64>| CheckReport {
         deviation: c.deviation,
         pass: c.pass,
@@ -296,11 +355,13 @@ fn survey_row(
         id: row.text("id").map(str::to_string),
         t: row.optional_number("t")?,
         temp,
-        inc: survey.inclination,
-        azi: survey.azimuth,
-        azi_true: s.azimuth_reference.and_then(|r| survey.azimuth_from(r)),
-        gtf: survey.gravity_toolface,
-        mtf: survey.magnetic_toolface,
+        inc: survey.inclination(),
+        azi: survey.azimuth().value().flatten(),
+        azi_true: s
+            .azimuth_reference
+            .and_then(|r| survey.azimuth_from(r).value().flatten()),
+        gtf: survey.gravity_toolface(),
+        mtf: survey.magnetic_toolface().value().flatten(),
         toolface: survey.toolface(s.toolface_switch).map(|t| match t {
             Toolface::Gravity(a) => ToolfaceReport {
                 kind: "gtf",
@@ -311,9 +372,9 @@ fn survey_row(
                 angle: a,
             },
         }),
-        g_total: survey.g_total,
-        b_total: survey.b_total,
-        dip: survey.dip,
+        g_total: survey.g_total(),
+        b_total: survey.b_total().value(),
+        dip: survey.dip().value(),
         over_range,
         qc: QcReport {
             g_total: check(qc.g_total),
@@ -410,7 +471,11 @@ pub fn csv_header(columns: &[String], s: &SurveySettings) -> Vec<&'static str> {
         header.push("range");
     }
     header.extend(["qc_g_total", "qc_b_total", "qc_dip"]);
-    if s.thermal.is_some() {
+    if s.thermal.is_some()
+        || s.gravity
+            .as_ref()
+            .is_some_and(|g| g.model.range().is_some())
+    {
         header.push("qc_temp");
     }
     header.push("qc");
@@ -433,8 +498,8 @@ pub fn csv_fields(r: &SurveyRow, s: &SurveySettings) -> Vec<String> {
     f.push(cell(r.toolface.map(|t| t.angle), 6));
     f.push(r.toolface.map(|t| t.kind.to_string()).unwrap_or_default());
     f.push(format!("{:.7}", r.g_total));
-    f.push(format!("{:.3}", r.b_total));
-    f.push(format!("{:.6}", r.dip));
+    f.push(cell(r.b_total, 3));
+    f.push(cell(r.dip, 6));
     if s.full_scale.is_some() {
         f.push(match &r.over_range {
             Some(o) if !o.is_empty() => format!("over {}", o.join(" ")),
@@ -444,7 +509,11 @@ pub fn csv_fields(r: &SurveyRow, s: &SurveySettings) -> Vec<String> {
     f.push(verdict(Some(r.qc.g_total)).into());
     f.push(verdict(r.qc.b_total).into());
     f.push(verdict(r.qc.dip).into());
-    if s.thermal.is_some() {
+    if s.thermal.is_some()
+        || s.gravity
+            .as_ref()
+            .is_some_and(|g| g.model.range().is_some())
+    {
         f.push(r.qc.temp_range.unwrap_or_default().into());
     }
     f.push(if r.qc.pass { "pass" } else { "fail" }.into());

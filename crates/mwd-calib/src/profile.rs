@@ -10,7 +10,7 @@
 //! `fixtures/profiles/rotation-table-series.toml` for commented examples.
 
 use crate::input::Location;
-use mwd_core::Vec3;
+use mwd_core::{Sensor, SensorSet, Vec3};
 use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -61,6 +61,10 @@ pub enum ProfileError {
 pub struct Profile {
     /// The profile file, `None` for the default.
     pub source: Option<PathBuf>,
+    /// The triads the stand's data hold (top-level `sensors`; default both): the
+    /// channels of a triad not in the set are not columns of the layout. Without a
+    /// profile, a stand file's header decides ([`Profile::for_header`]).
+    pub sensors: SensorSet,
     /// Column names, lower-cased (CSV headers are matched case-insensitively).
     pub columns: Columns,
     /// The accelerometer's mapping and unit (to g).
@@ -238,6 +242,7 @@ impl Default for Profile {
         let s = |v: &str| v.to_string();
         Self {
             source: None,
+            sensors: SensorSet::Both,
             columns: Columns {
                 pos: s("pos"),
                 inc: s("inc"),
@@ -269,6 +274,7 @@ impl Default for Profile {
 #[derive(Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct FileProfile {
+    sensors: Option<FileSensors>,
     #[serde(default)]
     columns: FileColumns,
     #[serde(default)]
@@ -285,6 +291,14 @@ struct FileProfile {
     time: FileTime,
     #[serde(default)]
     schedule: FileSchedule,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum FileSensors {
+    Both,
+    Accelerometer,
+    Magnetometer,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -352,6 +366,26 @@ struct FileTriad<U> {
     /// A number, or `[x, y, z]` per sensor channel (checked in [`triad`]).
     offset: Option<toml::Value>,
     per_unit: Option<f64>,
+}
+
+impl<U> FileTriad<U> {
+    /// True when the profile wrote any of the table's keys.
+    fn is_given(&self) -> bool {
+        self.tool_x.is_some()
+            || self.tool_y.is_some()
+            || self.tool_z.is_some()
+            || self.unit.is_some()
+            || self.offset.is_some()
+            || self.per_unit.is_some()
+    }
+}
+
+/// The profile's word for a triad.
+fn sensor_name(s: Sensor) -> &'static str {
+    match s {
+        Sensor::Accelerometer => "accelerometer",
+        Sensor::Magnetometer => "magnetometer",
+    }
 }
 
 impl<U> Default for FileTriad<U> {
@@ -520,6 +554,42 @@ impl Profile {
                 Some(s) => Ok(s.trim().to_lowercase()),
             }
         };
+        let sensors = match f.sensors {
+            None | Some(FileSensors::Both) => SensorSet::Both,
+            Some(FileSensors::Accelerometer) => SensorSet::Accelerometer,
+            Some(FileSensors::Magnetometer) => SensorSet::Magnetometer,
+        };
+        // A triad left out must not be described: a profile that says
+        // "accelerometer" and maps magnetometer columns contradicts itself.
+        let c = &f.columns;
+        for (sensor, keys, given, table) in [
+            (
+                Sensor::Accelerometer,
+                "gx, gy, gz",
+                c.gx.is_some() || c.gy.is_some() || c.gz.is_some(),
+                f.accelerometer.is_given(),
+            ),
+            (
+                Sensor::Magnetometer,
+                "bx, by, bz",
+                c.bx.is_some() || c.by.is_some() || c.bz.is_some(),
+                f.magnetometer.is_given(),
+            ),
+        ] {
+            if !sensors.has(sensor) && (given || table) {
+                return Err(field(
+                    if table { sensor_name(sensor) } else { "columns" },
+                    format!(
+                        "sensors = \"{}\" leaves the {sensor} out, but the profile describes it ({}): remove them, or say sensors = \"both\"",
+                        match sensors {
+                            SensorSet::Magnetometer => "magnetometer",
+                            _ => "accelerometer",
+                        },
+                        if table { format!("an [{sensor}] table") } else { format!("columns {keys}") }
+                    ),
+                ));
+            }
+        }
         let c = f.columns;
         let columns = Columns {
             pos: col(c.pos, "pos", &d.columns.pos)?,
@@ -546,8 +616,18 @@ impl Profile {
             ("temp", &columns.temp),
         ]
         .into_iter()
-        .chain(["gx", "gy", "gz"].into_iter().zip(columns.accel.iter()))
-        .chain(["bx", "by", "bz"].into_iter().zip(columns.mag.iter()))
+        .chain(
+            ["gx", "gy", "gz"]
+                .into_iter()
+                .zip(columns.accel.iter())
+                .filter(|_| sensors.has(Sensor::Accelerometer)),
+        )
+        .chain(
+            ["bx", "by", "bz"]
+                .into_iter()
+                .zip(columns.mag.iter())
+                .filter(|_| sensors.has(Sensor::Magnetometer)),
+        )
         .collect();
         for (i, (k, v)) in names.iter().enumerate() {
             if let Some((k2, _)) = names.iter().skip(i + 1).find(|(_, v2)| v2 == v) {
@@ -579,6 +659,7 @@ impl Profile {
         }
         Ok(Profile {
             source: Some(path.to_path_buf()),
+            sensors,
             columns,
             accelerometer: triad(path, "accelerometer", f.accelerometer, "g")?,
             magnetometer: triad(path, "magnetometer", f.magnetometer, "nT")?,
@@ -611,20 +692,43 @@ impl Profile {
         let c = &self.columns;
         [&c.pos, &c.inc, &c.azi, &c.hs]
             .into_iter()
-            .chain(c.accel.iter())
-            .chain(c.mag.iter())
             .map(String::as_str)
+            .chain(self.raw_columns())
             .collect()
     }
 
-    /// The raw survey CSV columns this profile requires (the six channels).
+    /// The raw survey CSV columns this profile requires (the channels of its
+    /// sensor set: six for both triads, three for one).
     pub fn raw_columns(&self) -> Vec<&str> {
-        self.columns
+        self.channel_columns(self.sensors)
+    }
+
+    /// The channel columns of the triads in `sensors`, accelerometer first.
+    pub fn channel_columns(&self, sensors: SensorSet) -> Vec<&str> {
+        let c = &self.columns;
+        let acc = c
             .accel
             .iter()
-            .chain(self.columns.mag.iter())
-            .map(String::as_str)
-            .collect()
+            .filter(|_| sensors.has(Sensor::Accelerometer));
+        let mag = c.mag.iter().filter(|_| sensors.has(Sensor::Magnetometer));
+        acc.chain(mag).map(String::as_str).collect()
+    }
+
+    /// This layout for a file with `header` (lower-cased): a profile file's sensor
+    /// set is what it says; the default layout's is what the header holds, both
+    /// triads unless one triad's three channels are all absent (a header with some
+    /// of a triad's channels keeps both, and the reader names the missing ones).
+    pub fn for_header(&self, header: &[String]) -> Profile {
+        let mut p = self.clone();
+        if self.source.is_none() {
+            let none_of = |cols: &[String; 3]| cols.iter().all(|c| !header.contains(c));
+            p.sensors = match (none_of(&self.columns.accel), none_of(&self.columns.mag)) {
+                (false, true) => SensorSet::Accelerometer,
+                (true, false) => SensorSet::Magnetometer,
+                _ => SensorSet::Both,
+            };
+        }
+        p
     }
 
     /// The inclination, degrees, for the stand's inclination column value.

@@ -426,11 +426,13 @@ pub fn positions(
             g_raw: Vec3::new(g0, g1, g2) * inv,
             b_raw: Vec3::new(b0, b1, b2) * inv,
             samples: n,
-            g_scatter: stand::scatter([g0, g1, g2], [q0, q1, q2], n),
-            b_scatter: stand::scatter([b0, b1, b2], [q3, q4, q5], n),
+            g_scatter: stand::scatter([g0, g1, g2], [q0, q1, q2], n)
+                .filter(|_| profile.sensors.has(mwd_core::Sensor::Accelerometer)),
+            b_scatter: stand::scatter([b0, b1, b2], [q3, q4, q5], n)
+                .filter(|_| profile.sensors.has(mwd_core::Sensor::Magnetometer)),
             temp: (temp_n > 0).then(|| temp_sum / temp_n as f64),
         };
-        stand::check_readings(schedule, w.line, &p)?;
+        stand::check_readings(schedule, w.line, &p, profile.sensors)?;
         positions.push(p);
         lines.push(w.line);
     }
@@ -455,6 +457,7 @@ pub fn positions(
             .or_else(|| schedule.metadata_text("probe"))
             .map(str::to_string),
         rows: log.len(),
+        sensors: profile.sensors,
     };
     Ok((data, summary))
 }

@@ -8,7 +8,7 @@ use crate::input::Location;
 use crate::profile::Profile;
 use crate::raw_csv::{CsvError, CsvErrorKind, Row, Table};
 use mwd_core::blob::Sensor;
-use mwd_core::Vec3;
+use mwd_core::{SensorSet, Vec3};
 use std::fmt;
 use std::path::Path;
 
@@ -69,6 +69,9 @@ pub struct StandData {
     pub probe: Option<String>,
     /// Number of data rows.
     pub rows: usize,
+    /// The triads the data hold. A triad not held reads as zeros in every
+    /// position (`g_raw` or `b_raw`), which nothing fits or surveys.
+    pub sensors: SensorSet,
 }
 
 /// Values that override the file's metadata (the CLI's `--field-total`, `--dip`,
@@ -292,7 +295,7 @@ pub fn read_in(
     overrides: FieldOverrides,
     profile: &Profile,
 ) -> Result<StandData, StandError> {
-    let table = table_in(path, sheet, &profile.stand_columns(), profile)?;
+    let table = table_in(path, sheet, &required_columns(profile), profile)?;
     parse_with(&table, overrides, profile)
 }
 
@@ -335,9 +338,49 @@ pub fn parse_bytes_in(
     profile: &Profile,
 ) -> Result<StandData, StandError> {
     let sheet = sheet.or(profile.sheet.as_deref());
-    let table = crate::spreadsheet::parse_table(path, bytes, sheet, &profile.stand_columns())
+    let table = crate::spreadsheet::parse_table(path, bytes, sheet, &required_columns(profile))
         .map_err(|e| located(e, profile))?;
     parse_with(&table, overrides, profile)
+}
+
+/// The columns a stand table is read with: a profile file's layout, or for the
+/// default layout the position and angle columns (the header then decides the
+/// sensor set, [`resolve_sensors`]).
+fn required_columns(profile: &Profile) -> Vec<&str> {
+    if profile.source.is_some() {
+        profile.stand_columns()
+    } else {
+        let c = &profile.columns;
+        vec![
+            c.pos.as_str(),
+            c.inc.as_str(),
+            c.azi.as_str(),
+            c.hs.as_str(),
+        ]
+    }
+}
+
+/// `profile` for `table`'s header ([`Profile::for_header`]), its channel columns
+/// checked present.
+pub(crate) fn resolve_sensors(table: &Table, profile: &Profile) -> Result<Profile, StandError> {
+    let p = profile.for_header(table.columns());
+    let missing: Vec<String> = p
+        .stand_columns()
+        .into_iter()
+        .filter(|c| !table.has(c))
+        .map(str::to_string)
+        .collect();
+    if !missing.is_empty() {
+        let e = CsvError::new(
+            table.file_location(),
+            CsvErrorKind::MissingColumns {
+                missing,
+                header: table.columns().to_vec(),
+            },
+        );
+        return Err(located(e, profile));
+    }
+    Ok(p)
 }
 
 /// A missing column named by a profile file says which profile named it.
@@ -363,6 +406,7 @@ pub fn parse_with(
     overrides: FieldOverrides,
     profile: &Profile,
 ) -> Result<StandData, StandError> {
+    let profile = &resolve_sensors(table, profile)?;
     let mut acc: Vec<Accumulator> = Vec::new();
     for row in table.rows() {
         let v = row_values(&row, profile)?;
@@ -375,8 +419,8 @@ pub fn parse_with(
     let mut lines = Vec::with_capacity(acc.len());
     for a in acc {
         let line = a.line;
-        let p = a.finish();
-        check_readings(table, line, &p)?;
+        let p = a.finish(profile.sensors);
+        check_readings(table, line, &p, profile.sensors)?;
         positions.push(p);
         lines.push(line);
     }
@@ -386,6 +430,7 @@ pub fn parse_with(
         field: field_reference(&[table], overrides)?,
         probe: table.metadata_text("probe").map(str::to_string),
         rows: table.len(),
+        sensors: profile.sensors,
     })
 }
 
@@ -455,16 +500,21 @@ pub(crate) fn channels(
     profile: &Profile,
 ) -> Result<([f64; 6], Option<f64>), StandError> {
     let c = &profile.columns;
+    // A triad the layout leaves out is not read: zeros, never fitted.
     let mut g = [0.0; 3];
-    for (v, col) in g.iter_mut().zip(&c.accel) {
-        *v = row.number(col)?;
-    }
     let mut b = [0.0; 3];
-    for (v, col) in b.iter_mut().zip(&c.mag) {
-        *v = row.number(col)?;
+    if profile.sensors.has(Sensor::Accelerometer) {
+        for (v, col) in g.iter_mut().zip(&c.accel) {
+            *v = row.number(col)?;
+        }
+        g = profile.accelerometer.to_tool(g).to_array();
     }
-    let g = profile.accelerometer.to_tool(g).to_array();
-    let b = profile.magnetometer.to_tool(b).to_array();
+    if profile.sensors.has(Sensor::Magnetometer) {
+        for (v, col) in b.iter_mut().zip(&c.mag) {
+            *v = row.number(col)?;
+        }
+        b = profile.magnetometer.to_tool(b).to_array();
+    }
     let [gx, gy, gz] = g;
     let [bx, by, bz] = b;
     let raw = [gx, gy, gz, bx, by, bz];
@@ -559,12 +609,14 @@ impl Accumulator {
     }
 
     /// The position with its samples averaged.
-    fn finish(self) -> StandPosition {
+    fn finish(self, sensors: SensorSet) -> StandPosition {
         let mut p = self.pos;
         let n = p.samples;
         let [q0, q1, q2, q3, q4, q5] = self.sum_sq;
-        p.g_scatter = scatter(p.g_raw.to_array(), [q0, q1, q2], n);
-        p.b_scatter = scatter(p.b_raw.to_array(), [q3, q4, q5], n);
+        p.g_scatter = scatter(p.g_raw.to_array(), [q0, q1, q2], n)
+            .filter(|_| sensors.has(Sensor::Accelerometer));
+        p.b_scatter = scatter(p.b_raw.to_array(), [q3, q4, q5], n)
+            .filter(|_| sensors.has(Sensor::Magnetometer));
         let inv = 1.0 / n as f64;
         p.g_raw = p.g_raw * inv;
         p.b_raw = p.b_raw * inv;
@@ -578,12 +630,13 @@ pub(crate) fn check_readings(
     table: &Table,
     line: u64,
     p: &StandPosition,
+    sensors: SensorSet,
 ) -> Result<(), StandError> {
     for (sensor, v) in [
         (Sensor::Accelerometer, p.g_raw),
         (Sensor::Magnetometer, p.b_raw),
     ] {
-        if !v.is_finite() || v.norm() == 0.0 {
+        if sensors.has(sensor) && (!v.is_finite() || v.norm() == 0.0) {
             return Err(StandError::BadReading {
                 at: table.line_location(line),
                 position: p.id.clone(),

@@ -49,9 +49,12 @@ pub use qc::{Check, Qc, QcError, QcLimits, QcQuantity, ReferenceField};
 pub use real::{angle_difference, wrap_degrees, Real};
 pub use sensor::{
     Axis, AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeCorrection, ProbeModel,
-    Sensor, TriadCorrection, TriadModel,
+    Sensor, SensorSet, TriadCorrection, TriadModel, Triads,
 };
-pub use survey::{AzimuthReference, Survey, SurveyError, Toolface, DEFAULT_TOOLFACE_SWITCH_DEG};
+pub use survey::{
+    AzimuthReference, GravitySurvey, Measured, SensorSurvey, Survey, SurveyError, Toolface,
+    DEFAULT_TOOLFACE_SWITCH_DEG,
+};
 pub use thermal::{
     Drift, InRange, RangeError, TemperatureRange, ThermalAxis, ThermalFault, ThermalProbeModel,
     ThermalTriadModel,

@@ -2,7 +2,7 @@
 //! magnitudes or dip disagree with the local field was taken in magnetic
 //! interference, with the probe moving, or with a faulty sensor.
 
-use crate::{Real, Survey};
+use crate::{GravitySurvey, Real, SensorSurvey, Survey};
 
 /// The field a survey is checked against. Built only by [`ReferenceField::new`] (or
 /// [`ReferenceField::gravity_only`]), so every one in use has been checked.
@@ -209,6 +209,32 @@ impl<T: Real> Qc<T> {
                 .b_total
                 .map(|b| Check::new(survey.b_total, b, limits.b_total)),
             dip: reference.dip.map(|d| Check::new(survey.dip, d, limits.dip)),
+        }
+    }
+
+    /// Checks an accelerometer-only survey: Gtotal alone (Btotal and dip are not
+    /// measured, so their checks are `None` whatever the reference knows).
+    pub fn check_gravity(
+        survey: &GravitySurvey<T>,
+        reference: &ReferenceField<T>,
+        limits: &QcLimits<T>,
+    ) -> Self {
+        Self {
+            g_total: Check::new(survey.g_total, reference.gravity, limits.g_total),
+            b_total: None,
+            dip: None,
+        }
+    }
+
+    /// Checks a survey of either sensor set ([`Qc::check`], [`Qc::check_gravity`]).
+    pub fn check_sensors(
+        survey: &SensorSurvey<T>,
+        reference: &ReferenceField<T>,
+        limits: &QcLimits<T>,
+    ) -> Self {
+        match survey {
+            SensorSurvey::Full(s) => Self::check(s, reference, limits),
+            SensorSurvey::Gravity(g) => Self::check_gravity(g, reference, limits),
         }
     }
 

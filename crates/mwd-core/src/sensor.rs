@@ -504,3 +504,197 @@ impl core::fmt::Display for Sensor {
         })
     }
 }
+
+/// Which triads a probe has: both, or one alone (an inclinometer or a gyro-MWD
+/// accelerometer package has no magnetometer; a magnetometer may be fitted alone
+/// on its own stand). The blob's flags say which (DESIGN.md "Sensor sets").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum SensorSet {
+    /// An accelerometer and a magnetometer triad.
+    #[default]
+    Both,
+    /// An accelerometer triad only.
+    Accelerometer,
+    /// A magnetometer triad only.
+    Magnetometer,
+}
+
+impl SensorSet {
+    /// The set holding the triads flagged, `None` for neither.
+    pub fn of(accelerometer: bool, magnetometer: bool) -> Option<Self> {
+        match (accelerometer, magnetometer) {
+            (true, true) => Some(SensorSet::Both),
+            (true, false) => Some(SensorSet::Accelerometer),
+            (false, true) => Some(SensorSet::Magnetometer),
+            (false, false) => None,
+        }
+    }
+
+    /// The set of one triad.
+    pub fn only(sensor: Sensor) -> Self {
+        match sensor {
+            Sensor::Accelerometer => SensorSet::Accelerometer,
+            Sensor::Magnetometer => SensorSet::Magnetometer,
+        }
+    }
+
+    /// True when the set holds `sensor`.
+    pub fn has(self, sensor: Sensor) -> bool {
+        matches!(
+            (self, sensor),
+            (SensorSet::Both, _)
+                | (SensorSet::Accelerometer, Sensor::Accelerometer)
+                | (SensorSet::Magnetometer, Sensor::Magnetometer)
+        )
+    }
+
+    /// The triads of the set, accelerometer first (the blob's order).
+    pub fn sensors(self) -> &'static [Sensor] {
+        match self {
+            SensorSet::Both => &[Sensor::Accelerometer, Sensor::Magnetometer],
+            SensorSet::Accelerometer => &[Sensor::Accelerometer],
+            SensorSet::Magnetometer => &[Sensor::Magnetometer],
+        }
+    }
+}
+
+impl core::fmt::Display for SensorSet {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            SensorSet::Both => "accelerometer and magnetometer",
+            SensorSet::Accelerometer => "accelerometer only",
+            SensorSet::Magnetometer => "magnetometer only",
+        })
+    }
+}
+
+/// One value per triad a probe has: an absent triad has no value at all (not an
+/// identity or a zero standing in for it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Triads<V> {
+    /// Both triads.
+    Both {
+        /// The accelerometer's.
+        accelerometer: V,
+        /// The magnetometer's.
+        magnetometer: V,
+    },
+    /// The accelerometer's only.
+    Accelerometer(V),
+    /// The magnetometer's only.
+    Magnetometer(V),
+}
+
+impl<V> Triads<V> {
+    /// One triad's value.
+    pub fn one(sensor: Sensor, v: V) -> Self {
+        match sensor {
+            Sensor::Accelerometer => Triads::Accelerometer(v),
+            Sensor::Magnetometer => Triads::Magnetometer(v),
+        }
+    }
+
+    /// Which triads there are.
+    pub fn sensors(&self) -> SensorSet {
+        match self {
+            Triads::Both { .. } => SensorSet::Both,
+            Triads::Accelerometer(_) => SensorSet::Accelerometer,
+            Triads::Magnetometer(_) => SensorSet::Magnetometer,
+        }
+    }
+
+    /// The accelerometer's value, if the set has one.
+    pub fn accelerometer(&self) -> Option<&V> {
+        match self {
+            Triads::Both { accelerometer, .. } | Triads::Accelerometer(accelerometer) => {
+                Some(accelerometer)
+            }
+            Triads::Magnetometer(_) => None,
+        }
+    }
+
+    /// The magnetometer's value, if the set has one.
+    pub fn magnetometer(&self) -> Option<&V> {
+        match self {
+            Triads::Both { magnetometer, .. } | Triads::Magnetometer(magnetometer) => {
+                Some(magnetometer)
+            }
+            Triads::Accelerometer(_) => None,
+        }
+    }
+
+    /// `sensor`'s value, if the set has it.
+    pub fn get(&self, sensor: Sensor) -> Option<&V> {
+        match sensor {
+            Sensor::Accelerometer => self.accelerometer(),
+            Sensor::Magnetometer => self.magnetometer(),
+        }
+    }
+
+    /// The values, named, accelerometer first (at most two).
+    pub fn iter(&self) -> impl Iterator<Item = (Sensor, &V)> {
+        [
+            self.accelerometer().map(|v| (Sensor::Accelerometer, v)),
+            self.magnetometer().map(|v| (Sensor::Magnetometer, v)),
+        ]
+        .into_iter()
+        .flatten()
+    }
+
+    /// Each value mapped, the set kept.
+    pub fn map<U>(self, mut f: impl FnMut(Sensor, V) -> U) -> Triads<U> {
+        match self {
+            Triads::Both {
+                accelerometer,
+                magnetometer,
+            } => Triads::Both {
+                accelerometer: f(Sensor::Accelerometer, accelerometer),
+                magnetometer: f(Sensor::Magnetometer, magnetometer),
+            },
+            Triads::Accelerometer(v) => Triads::Accelerometer(f(Sensor::Accelerometer, v)),
+            Triads::Magnetometer(v) => Triads::Magnetometer(f(Sensor::Magnetometer, v)),
+        }
+    }
+
+    /// Each value by reference.
+    pub fn as_ref(&self) -> Triads<&V> {
+        match self {
+            Triads::Both {
+                accelerometer,
+                magnetometer,
+            } => Triads::Both {
+                accelerometer,
+                magnetometer,
+            },
+            Triads::Accelerometer(v) => Triads::Accelerometer(v),
+            Triads::Magnetometer(v) => Triads::Magnetometer(v),
+        }
+    }
+}
+
+impl<T: Real> From<ProbeModel<T>> for Triads<TriadModel<T>> {
+    fn from(m: ProbeModel<T>) -> Self {
+        Triads::Both {
+            accelerometer: m.accelerometer,
+            magnetometer: m.magnetometer,
+        }
+    }
+}
+
+impl<T: Real> Triads<TriadModel<T>> {
+    /// Both triads as a [`ProbeModel`], `None` for a one-triad set.
+    pub fn both(&self) -> Option<ProbeModel<T>> {
+        match *self {
+            Triads::Both {
+                accelerometer,
+                magnetometer,
+            } => Some(ProbeModel {
+                accelerometer,
+                magnetometer,
+            }),
+            _ => None,
+        }
+    }
+}

@@ -94,33 +94,34 @@ impl<T: Real> Survey<T> {
     /// An angle whose defining components vanish (relative size below
     /// [`Real::vanishing`]) is `None`; NaN never comes out.
     pub fn from_vectors(g: Vec3<T>, b: Vec3<T>) -> Result<Self, SurveyError> {
+        // The checks in a fixed order (finite, overflow, zero; gravity first), so
+        // two faults give one error.
         if !g.is_finite() {
             return Err(SurveyError::NonFiniteGravity);
         }
         if !b.is_finite() {
             return Err(SurveyError::NonFiniteField);
         }
-        let g_total = g.norm();
         let b_total = b.norm();
-        if !g_total.is_finite() {
+        if !g.norm().is_finite() {
             return Err(SurveyError::GravityOverflow);
         }
         if !b_total.is_finite() {
             return Err(SurveyError::FieldOverflow);
         }
-        if g_total <= T::zero() {
-            return Err(SurveyError::NoGravity);
-        }
+        let gravity = GravitySurvey::from_gravity(g)?;
         if b_total <= T::zero() {
             return Err(SurveyError::NoField);
         }
+        let GravitySurvey {
+            g_total,
+            inclination,
+            gravity_toolface,
+        } = gravity;
         let g_xy = g.cross_axial();
         let b_xy = b.cross_axial();
-        let inclination = g_xy.atan2(g.z).to_degrees();
-        let vertical = g_xy <= T::vanishing() * g_total;
-
-        let (azimuth, gravity_toolface) = if vertical {
-            (None, None)
+        let azimuth = if gravity_toolface.is_none() {
+            None
         } else {
             let num = (g.x * b.y - g.y * b.x) * g_total;
             let den = b.z * g_xy * g_xy - g.z * (g.x * b.x + g.y * b.y);
@@ -128,12 +129,11 @@ impl<T: Real> Survey<T> {
             // vertical plane, i.e. the field is degenerate relative to gravity.
             // |num|, |den| ≤ |G|³·|B|: compare squares (no hypot, see `cross_axial`).
             let scale = T::vanishing() * g_xy * g_total * b_total;
-            let az = if num * num + den * den <= scale * scale {
+            if num * num + den * den <= scale * scale {
                 None
             } else {
                 Some(wrap_degrees(num.atan2(den).to_degrees()))
-            };
-            (az, Some(wrap_degrees((-g.x).atan2(-g.y).to_degrees())))
+            }
         };
         let magnetic_toolface = if b_xy <= T::vanishing() * b_total {
             None
@@ -178,5 +178,150 @@ impl<T: Real> Survey<T> {
                 convergence,
             } => az + declination - convergence,
         }))
+    }
+}
+
+/// What the accelerometer alone gives: the gravity half of a [`Survey`], computed
+/// by the same expressions (a two-triad survey's INC, GTF and Gtotal are these).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GravitySurvey<T> {
+    /// `|G|`, in the gravity vector's unit.
+    pub g_total: T,
+    /// Inclination, 0…180°.
+    pub inclination: T,
+    /// Gravity (high-side) toolface, 0…360°; `None` at vertical.
+    pub gravity_toolface: Option<T>,
+}
+
+impl<T: Real> GravitySurvey<T> {
+    /// Inclination, toolface and magnitude of gravity `g` in the tool frame.
+    pub fn from_gravity(g: Vec3<T>) -> Result<Self, SurveyError> {
+        if !g.is_finite() {
+            return Err(SurveyError::NonFiniteGravity);
+        }
+        let g_total = g.norm();
+        if !g_total.is_finite() {
+            return Err(SurveyError::GravityOverflow);
+        }
+        if g_total <= T::zero() {
+            return Err(SurveyError::NoGravity);
+        }
+        let g_xy = g.cross_axial();
+        let vertical = g_xy <= T::vanishing() * g_total;
+        Ok(Self {
+            g_total,
+            inclination: g_xy.atan2(g.z).to_degrees(),
+            gravity_toolface: (!vertical).then(|| wrap_degrees((-g.x).atan2(-g.y).to_degrees())),
+        })
+    }
+}
+
+/// A survey quantity a probe's sensor set may not measure at all: distinct from an
+/// angle that is undefined at this orientation (an `Option` inside), and never a
+/// zero or a NaN standing in for a number.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Measured<V> {
+    /// The sensors measure it.
+    Value(V),
+    /// The probe has no triad to measure it with (an accelerometer-only probe's
+    /// azimuth, Btotal, dip and magnetic toolface).
+    NotMeasured,
+}
+
+impl<V> Measured<V> {
+    /// The value, `None` when not measured.
+    pub fn value(self) -> Option<V> {
+        match self {
+            Measured::Value(v) => Some(v),
+            Measured::NotMeasured => None,
+        }
+    }
+
+    /// True when measured.
+    pub fn is_measured(&self) -> bool {
+        matches!(self, Measured::Value(_))
+    }
+}
+
+/// A survey station of a probe with either sensor set that surveys: both triads
+/// (a [`Survey`]) or the accelerometer alone (a [`GravitySurvey`]; the magnetic
+/// quantities [`Measured::NotMeasured`]). A magnetometer alone gives no
+/// inclination, so there is no survey without an accelerometer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SensorSurvey<T> {
+    /// Both triads.
+    Full(Survey<T>),
+    /// The accelerometer alone.
+    Gravity(GravitySurvey<T>),
+}
+
+impl<T: Real> SensorSurvey<T> {
+    /// The gravity half, which every sensor set that surveys has.
+    pub fn gravity(&self) -> GravitySurvey<T> {
+        match self {
+            SensorSurvey::Full(s) => GravitySurvey {
+                g_total: s.g_total,
+                inclination: s.inclination,
+                gravity_toolface: s.gravity_toolface,
+            },
+            SensorSurvey::Gravity(g) => *g,
+        }
+    }
+
+    /// `|G|`.
+    pub fn g_total(&self) -> T {
+        self.gravity().g_total
+    }
+
+    /// Inclination, degrees.
+    pub fn inclination(&self) -> T {
+        self.gravity().inclination
+    }
+
+    /// Gravity toolface, degrees (`None` at vertical).
+    pub fn gravity_toolface(&self) -> Option<T> {
+        self.gravity().gravity_toolface
+    }
+
+    fn magnetic<V>(&self, f: impl FnOnce(&Survey<T>) -> V) -> Measured<V> {
+        match self {
+            SensorSurvey::Full(s) => Measured::Value(f(s)),
+            SensorSurvey::Gravity(_) => Measured::NotMeasured,
+        }
+    }
+
+    /// `|B|`.
+    pub fn b_total(&self) -> Measured<T> {
+        self.magnetic(|s| s.b_total)
+    }
+
+    /// Magnetic azimuth, degrees (`Value(None)` at vertical).
+    pub fn azimuth(&self) -> Measured<Option<T>> {
+        self.magnetic(|s| s.azimuth)
+    }
+
+    /// The azimuth from `reference`'s north.
+    pub fn azimuth_from(&self, reference: AzimuthReference<T>) -> Measured<Option<T>> {
+        self.magnetic(|s| s.azimuth_from(reference))
+    }
+
+    /// Magnetic toolface, degrees.
+    pub fn magnetic_toolface(&self) -> Measured<Option<T>> {
+        self.magnetic(|s| s.magnetic_toolface)
+    }
+
+    /// Dip, degrees.
+    pub fn dip(&self) -> Measured<T> {
+        self.magnetic(|s| s.dip)
+    }
+
+    /// The toolface reported: [`Survey::toolface`] with both triads; the gravity
+    /// toolface alone for an accelerometer (none at vertical, where it has no
+    /// magnetic toolface to switch to).
+    pub fn toolface(&self, switch_inclination: T) -> Option<Toolface<T>> {
+        match self {
+            SensorSurvey::Full(s) => s.toolface(switch_inclination),
+            SensorSurvey::Gravity(g) => g.gravity_toolface.map(Toolface::Gravity),
+        }
     }
 }

@@ -448,7 +448,7 @@ proptest! {
             }
             (Err(e), Some(_)) => prop_assert!(false, "a valid blob was refused: {e:?}"),
             (Ok(back), None) => {
-                for (_, t) in back.model.triads() {
+                for (_, t) in back.model.triads().iter() {
                     prop_assert!(t.invalid_field().is_none());
                 }
                 let again = back.to_bytes().unwrap();
@@ -613,7 +613,7 @@ fn version_2_layout_rules_are_enforced() {
     // The accelerometer's degree bytes follow its 21 f64s (after the 16-byte range).
     let acc = flags_at + 1 + 16;
     let deg_at = acc + 21 * 8;
-    let degrees = v2::degrees(&cal.model.triads()[0].1);
+    let degrees = v2::degrees(cal.model.triads().accelerometer().unwrap());
     assert_eq!(good[deg_at..deg_at + 6], degrees);
     // A degree above 3.
     let mut b = good.clone();
@@ -632,16 +632,19 @@ fn version_2_layout_rules_are_enforced() {
     b[6..8].copy_from_slice(&len.to_le_bytes());
     assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
     // Without the magnetometer flag (its bytes gone too): a one-triad blob.
-    let mag_len = v2::triad_len(&v2::degrees(&cal.model.triads()[1].1));
+    let mag_len = v2::triad_len(&v2::degrees(cal.model.triads().magnetometer().unwrap()));
     let mut b = good[..good.len() - CRC_LEN - mag_len].to_vec();
     b[flags_at] = 1 | 4;
     let len = u16::from_le_bytes([b[6], b[7]]) - mag_len as u16;
     b[6..8].copy_from_slice(&len.to_le_bytes());
     b.extend_from_slice(&[0; 4]);
+    let one = Calibration::decode(&reseal(b)).unwrap();
+    assert_eq!(one.model.sensors(), mwd_core::SensorSet::Accelerometer);
     assert_eq!(
-        Calibration::decode(&reseal(b)),
-        Err(BlobError::MissingTriad("an accelerometer"))
+        one.model.triads().accelerometer(),
+        cal.model.triads().accelerometer()
     );
+    assert_eq!(one.model.range(), cal.model.range());
     // Drift terms without a temperature range: clear the range flag and drop the
     // range's 16 bytes.
     let mut b = good[..flags_at + 1].to_vec();

@@ -6,7 +6,7 @@ use crate::calfile::{format_time, CalibrationDoc, LoadedBlob};
 use crate::signing::{self, Trust};
 use anyhow::{bail, Result};
 use clap::Args;
-use mwd_core::blob::{v2, CalibrationModel};
+use mwd_core::blob::v2;
 use mwd_core::{ThermalTriadModel, TriadModel};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -141,14 +141,19 @@ pub fn run(a: &InspectArgs) -> Result<()> {
         // Escaped: an id's control characters must not reach the terminal.
         let _ = writeln!(out, "probe id   {}", cal.probe_id.escape_debug());
         let _ = writeln!(out, "fit time   {}", format_time(cal.fit_time));
-        match &cal.model {
-            CalibrationModel::Constant(m) => {
+        let _ = writeln!(out, "sensors    {}", cal.model.sensors());
+        let name = |s: mwd_core::Sensor| match s {
+            mwd_core::Sensor::Accelerometer => "accelerometer (g)",
+            mwd_core::Sensor::Magnetometer => "magnetometer (nT)",
+        };
+        match (cal.model.constant_triads(), cal.model.range()) {
+            (Some(triads), _) => {
                 let _ = writeln!(out, "model      single temperature");
-                triad_text(&mut out, "accelerometer (g)", &m.accelerometer);
-                triad_text(&mut out, "magnetometer (nT)", &m.magnetometer);
+                for (s, t) in triads.iter() {
+                    triad_text(&mut out, name(s), t);
+                }
             }
-            CalibrationModel::Thermal(t) => {
-                let r = &t.range;
+            (None, Some(r)) => {
                 let _ = writeln!(
                     out,
                     "model      temperature-compensated over {:.3}…{:.3} °C: each parameter p(τ) = Σ a_k τ^k, τ = (T − {:.4}) / {:.4}; outside the range clamped (temp-range)",
@@ -157,9 +162,12 @@ pub fn run(a: &InspectArgs) -> Result<()> {
                     r.mid(),
                     r.half()
                 );
-                thermal_triad_text(&mut out, "accelerometer (g)", &t.accelerometer);
-                thermal_triad_text(&mut out, "magnetometer (nT)", &t.magnetometer);
+                for (s, t) in cal.model.triads().iter() {
+                    thermal_triad_text(&mut out, name(s), t);
+                }
             }
+            // Every model is either constant or has a range.
+            (None, None) => {}
         }
         out
     };

@@ -4,7 +4,7 @@
 use super::{angle, qc_limits, reference_field};
 use crate::atomic::{check_output, Output};
 use crate::calfile::LoadedBlob;
-use crate::survey_cmd::{self, SurveySettings, ThermalCorrection};
+use crate::survey_cmd::{self, GravityCorrection, SurveySettings, ThermalCorrection};
 use anyhow::{bail, Result};
 use clap::Args;
 use mwd_core::blob::CalibrationModel;
@@ -116,6 +116,55 @@ fn check_trust(
     Ok(report.digest)
 }
 
+/// An accelerometer-only blob: no magnetic reference can be checked, and the
+/// input's layout must be the accelerometer's alone (a profile that maps
+/// magnetometer channels is refused: its readings would be dropped unseen).
+fn gravity_only(a: &SurveyArgs, cal: &Path, s: &mut SurveySettings) -> Result<()> {
+    for (given, flag) in [
+        (a.field_total.is_some(), "--field-total"),
+        (a.dip.is_some(), "--dip"),
+        (a.declination.is_some(), "--declination"),
+    ] {
+        if given {
+            bail!(
+                "{flag}: {} is an accelerometer-only calibration: it measures no field, so there is no Btotal, dip or azimuth to check or refer",
+                cal.display()
+            );
+        }
+    }
+    if s.profile.source.is_some() && s.profile.sensors.has(mwd_core::Sensor::Magnetometer) {
+        bail!(
+            "{}: the profile maps magnetometer channels, but {} is an accelerometer-only calibration: use a profile with sensors = \"accelerometer\"",
+            s.profile,
+            cal.display()
+        );
+    }
+    s.profile.sensors = mwd_core::SensorSet::Accelerometer;
+    Ok(())
+}
+
+/// Survey input with magnetometer columns against an accelerometer-only blob is
+/// refused, not half-used: the log is most likely a full probe's (the wrong blob),
+/// and its azimuths would vanish without a word.
+fn stray_magnetometer_columns(input: &Path, columns: &[String], s: &SurveySettings) -> Result<()> {
+    let stray: Vec<&str> = s
+        .profile
+        .columns
+        .mag
+        .iter()
+        .filter(|c| columns.contains(c))
+        .map(String::as_str)
+        .collect();
+    if !stray.is_empty() {
+        bail!(
+            "{}: has magnetometer column(s) {}, but the blob is an accelerometer-only calibration, which cannot correct them: survey a file without them (or read it through a profile with sensors = \"accelerometer\"), or use the probe's two-triad blob",
+            input.display(),
+            stray.join(", ")
+        );
+    }
+    Ok(())
+}
+
 /// Runs `mwd-calib survey`: validates every flag, checks the output, then reads,
 /// surveys and writes one row at a time (bounded memory), into the atomic
 /// temporary file that replaces the output only when every row surveyed.
@@ -189,24 +238,40 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
                 &trusted,
                 a.require_signature,
             )?);
-            let [(_, acc), (_, mag)] = blob.calibration.model.triads();
+            let model = &blob.calibration.model;
             let fs = |t: &mwd_core::ThermalTriadModel<f64>| t.axes.map(|p| p.full_scale);
-            let [g0, g1, g2] = fs(&acc);
-            let [b0, b1, b2] = fs(&mag);
+            let triads = model.triads();
+            let [g0, g1, g2] = triads.accelerometer().map(fs).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: a magnetometer-only calibration: survey needs an accelerometer (inclination, toolface and azimuth all need gravity)",
+                    cal.display()
+                )
+            })?;
+            // An accelerometer-only blob's survey has no magnetometer channels; the
+            // full scales of those are never compared.
+            let [b0, b1, b2] = triads.magnetometer().map_or([f64::INFINITY; 3], fs);
             s.full_scale = Some([g0, g1, g2, b0, b1, b2]);
-            match &blob.calibration.model {
+            if a.temp.is_some() && model.range().is_none() {
+                bail!(
+                    "--temp: {} is a single-temperature calibration; it has no temperature model to evaluate",
+                    cal.display()
+                );
+            }
+            match model {
                 CalibrationModel::Constant(m) => {
-                    if a.temp.is_some() {
-                        bail!(
-                            "--temp: {} is a single-temperature calibration; it has no temperature model to evaluate",
-                            cal.display()
-                        );
-                    }
                     s.correction = mwd_core::ProbeCorrection::new(m);
                 }
                 CalibrationModel::Thermal(t) => {
                     s.thermal = Some(ThermalCorrection {
                         model: *t,
+                        source: cal.display().to_string(),
+                        fixed_temp: a.temp,
+                    });
+                }
+                CalibrationModel::ConstantTriad { .. } | CalibrationModel::ThermalTriad { .. } => {
+                    gravity_only(a, cal, &mut s)?;
+                    s.gravity = Some(GravityCorrection {
+                        model: model.clone(),
                         source: cal.display().to_string(),
                         fixed_temp: a.temp,
                     });
@@ -222,6 +287,9 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         check_output(o)?;
     }
     let mut reader = survey_cmd::open(&a.input, &s.profile)?;
+    if s.gravity.is_some() && s.profile.source.is_none() {
+        stray_magnetometer_columns(&a.input, reader.columns(), &s)?;
+    }
     if a.temp.is_some() && reader.columns().contains(&s.profile.columns.temp) {
         bail!(
             "--temp: {} has a '{}' column; --temp is for a file without one (the rows' own temperatures are used)",

@@ -24,7 +24,7 @@ pub mod v2;
 pub use signature::{split_signature, SignatureBlock};
 
 use crate::thermal::{ThermalProbeModel, ThermalTriadModel};
-use crate::{InRange, ProbeModel, TemperatureRange, TriadModel};
+use crate::{InRange, ProbeModel, SensorSet, TemperatureRange, TriadModel, Triads};
 
 /// The magic tag at offset 0.
 pub const MAGIC: [u8; 4] = *b"MWDC";
@@ -151,10 +151,16 @@ pub enum BlobError {
     /// A fit time after 9999-12-31T23:59:59Z, which no calendar date names.
     #[error("blob's fit time {0} is after the year 9999")]
     ImplausibleFitTime(u64),
-    /// The blob holds only one triad. The format has room for accelerometer-only
-    /// probes; this build's survey pipeline needs both.
-    #[error("blob holds {0} only; this build needs both the accelerometer and the magnetometer")]
+    /// The blob holds only one triad, and the decoder that read it
+    /// ([`SingleTemperature`], the probe's) needs both: [`Calibration::decode`]
+    /// reads one-triad blobs.
+    #[error("blob holds {0} only; this decoder (the probe's) needs both the accelerometer and the magnetometer")]
     MissingTriad(&'static str),
+    /// The flags name no triad: a calibration of nothing.
+    #[error(
+        "blob holds no sensor triad (its flags name neither an accelerometer nor a magnetometer)"
+    )]
+    NoTriad,
     /// The probe id is longer than [`PROBE_ID_CAPACITY`] bytes.
     #[error("probe id longer than {PROBE_ID_CAPACITY} bytes")]
     ProbeIdTooLong,
@@ -203,6 +209,34 @@ pub enum CalibrationModel {
     /// Each parameter a polynomial in temperature over the calibrated range. The
     /// drift terms (τ¹…τ³) hold `f32` values, as the blob stores them.
     Thermal(ThermalProbeModel<f64>),
+    /// One triad valid at every temperature: an accelerometer-only probe (or a
+    /// magnetometer fitted alone). The other triad is absent, not an identity.
+    ConstantTriad {
+        /// Which triad.
+        sensor: Sensor,
+        /// Its correction.
+        model: TriadModel<f64>,
+    },
+    /// One triad whose parameters drift with temperature over `range`.
+    ThermalTriad {
+        /// Which triad.
+        sensor: Sensor,
+        /// The calibrated range, °C.
+        range: TemperatureRange<f64>,
+        /// Its correction (drift terms as `f32` values).
+        model: ThermalTriadModel<f64>,
+    },
+}
+
+/// Why [`CalibrationModel::at`] has no two-triad model to give.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum ModelAtError {
+    /// A temperature model was asked without a temperature.
+    #[error(transparent)]
+    NeedsTemperature(#[from] NeedsTemperature),
+    /// The calibration holds one triad ([`CalibrationModel::triads_at`] gives it).
+    #[error("the calibration holds the {0} only")]
+    OneTriad(Sensor),
 }
 
 /// A temperature-dependent calibration was asked for its model without a
@@ -215,40 +249,107 @@ impl CalibrationModel {
     /// The plain model at `temp` (°C), and where `temp` lies in the calibrated
     /// range (clamped outside it, see [`ThermalProbeModel::at`]). A constant model
     /// needs no temperature and is [`InRange::Inside`] at every one.
-    pub fn at(&self, temp: Option<f64>) -> Result<(ProbeModel<f64>, InRange), NeedsTemperature> {
-        match (self, temp) {
-            (CalibrationModel::Constant(m), _) => Ok((*m, InRange::Inside)),
-            (CalibrationModel::Thermal(t), Some(temp)) => Ok(t.at(temp)),
-            (CalibrationModel::Thermal(_), None) => Err(NeedsTemperature),
+    ///
+    /// Both triads only: a one-triad calibration is [`ModelAtError::OneTriad`]
+    /// (see [`CalibrationModel::triads_at`]).
+    pub fn at(&self, temp: Option<f64>) -> Result<(ProbeModel<f64>, InRange), ModelAtError> {
+        let (t, where_) = self.triads_at(temp)?;
+        match t.both() {
+            Some(m) => Ok((m, where_)),
+            None => Err(ModelAtError::OneTriad(
+                t.iter()
+                    .map(|(s, _)| s)
+                    .next()
+                    .unwrap_or(Sensor::Accelerometer),
+            )),
         }
     }
 
-    /// The single-temperature model, or `None` for a temperature model.
+    /// The plain model of every triad held at `temp` (°C), and where `temp` lies in
+    /// the calibrated range: [`CalibrationModel::at`] for any sensor set.
+    pub fn triads_at(
+        &self,
+        temp: Option<f64>,
+    ) -> Result<(Triads<TriadModel<f64>>, InRange), NeedsTemperature> {
+        match (self, temp) {
+            (CalibrationModel::Constant(m), _) => Ok(((*m).into(), InRange::Inside)),
+            (CalibrationModel::ConstantTriad { sensor, model }, _) => {
+                Ok((Triads::one(*sensor, *model), InRange::Inside))
+            }
+            (CalibrationModel::Thermal(t), Some(temp)) => {
+                let (m, where_) = t.at(temp);
+                Ok((m.into(), where_))
+            }
+            (
+                CalibrationModel::ThermalTriad {
+                    sensor,
+                    range,
+                    model,
+                },
+                Some(temp),
+            ) => {
+                let (m, where_) = model.at(range, temp);
+                Ok((Triads::one(*sensor, m), where_))
+            }
+            (CalibrationModel::Thermal(_) | CalibrationModel::ThermalTriad { .. }, None) => {
+                Err(NeedsTemperature)
+            }
+        }
+    }
+
+    /// The single-temperature two-triad model, or `None` (a temperature model, or
+    /// one triad: see [`CalibrationModel::constant_triads`]).
     pub fn constant(&self) -> Option<&ProbeModel<f64>> {
         match self {
             CalibrationModel::Constant(m) => Some(m),
-            CalibrationModel::Thermal(_) => None,
+            _ => None,
+        }
+    }
+
+    /// The single-temperature model of every triad held, or `None` for a
+    /// temperature model.
+    pub fn constant_triads(&self) -> Option<Triads<TriadModel<f64>>> {
+        match self {
+            CalibrationModel::Constant(m) => Some((*m).into()),
+            CalibrationModel::ConstantTriad { sensor, model } => Some(Triads::one(*sensor, *model)),
+            _ => None,
         }
     }
 
     /// The calibrated range of a temperature model.
     pub fn range(&self) -> Option<&TemperatureRange<f64>> {
         match self {
-            CalibrationModel::Constant(_) => None,
+            CalibrationModel::Constant(_) | CalibrationModel::ConstantTriad { .. } => None,
             CalibrationModel::Thermal(t) => Some(&t.range),
+            CalibrationModel::ThermalTriad { range, .. } => Some(range),
         }
     }
 
-    /// Both triads as temperature models (degree 0 for a constant model).
-    pub fn triads(&self) -> [(Sensor, ThermalTriadModel<f64>); 2] {
-        let (a, m) = match self {
-            CalibrationModel::Constant(p) => (
-                ThermalTriadModel::constant(&p.accelerometer),
-                ThermalTriadModel::constant(&p.magnetometer),
-            ),
-            CalibrationModel::Thermal(t) => (t.accelerometer, t.magnetometer),
-        };
-        [(Sensor::Accelerometer, a), (Sensor::Magnetometer, m)]
+    /// Which triads the calibration holds.
+    pub fn sensors(&self) -> SensorSet {
+        match self {
+            CalibrationModel::Constant(_) | CalibrationModel::Thermal(_) => SensorSet::Both,
+            CalibrationModel::ConstantTriad { sensor, .. }
+            | CalibrationModel::ThermalTriad { sensor, .. } => SensorSet::only(*sensor),
+        }
+    }
+
+    /// Every triad held, as a temperature model (degree 0 for a constant model).
+    pub fn triads(&self) -> Triads<ThermalTriadModel<f64>> {
+        match self {
+            CalibrationModel::Constant(p) => Triads::Both {
+                accelerometer: ThermalTriadModel::constant(&p.accelerometer),
+                magnetometer: ThermalTriadModel::constant(&p.magnetometer),
+            },
+            CalibrationModel::Thermal(t) => Triads::Both {
+                accelerometer: t.accelerometer,
+                magnetometer: t.magnetometer,
+            },
+            CalibrationModel::ConstantTriad { sensor, model } => {
+                Triads::one(*sensor, ThermalTriadModel::constant(model))
+            }
+            CalibrationModel::ThermalTriad { sensor, model, .. } => Triads::one(*sensor, *model),
+        }
     }
 }
 
@@ -316,36 +417,56 @@ pub fn implausible_field(triad: &TriadModel<f64>) -> Option<crate::ModelField> {
 /// monotonic, and every value plausible ([`implausible_field`]).
 pub fn validate(model: &ProbeModel<f64>) -> Result<(), BlobError> {
     for (sensor, triad) in model.triads() {
-        if let Some(field) = triad.invalid_field().or_else(|| implausible_field(triad)) {
-            return Err(BlobError::InvalidCoefficient { sensor, field });
-        }
+        validate_triad(sensor, triad)?;
     }
     Ok(())
+}
+
+/// [`validate`] for one triad.
+pub fn validate_triad(sensor: Sensor, triad: &TriadModel<f64>) -> Result<(), BlobError> {
+    match triad.invalid_field().or_else(|| implausible_field(triad)) {
+        Some(field) => Err(BlobError::InvalidCoefficient { sensor, field }),
+        None => Ok(()),
+    }
 }
 
 /// Checks a temperature model: usable ([`ThermalProbeModel::invalid_field`]) and
 /// plausible ([`implausible_field`]) at nine temperatures across its range.
 pub fn validate_thermal(model: &ThermalProbeModel<f64>) -> Result<(), BlobError> {
-    check_range(&model.range)?;
+    validate_thermal_triads(
+        &model.range,
+        &Triads::Both {
+            accelerometer: model.accelerometer,
+            magnetometer: model.magnetometer,
+        },
+    )
+}
+
+/// [`validate_thermal`] for the triads held over `range` (either sensor set):
+/// the usability of each over the range first, then plausibility at nine τ.
+pub fn validate_thermal_triads(
+    range: &TemperatureRange<f64>,
+    triads: &Triads<ThermalTriadModel<f64>>,
+) -> Result<(), BlobError> {
+    check_range(range)?;
     let rounded = |t: f64| libm::round(t).clamp(f64::from(i16::MIN), f64::from(i16::MAX)) as i16;
-    if let Some(f) = model.invalid_field() {
-        return Err(BlobError::InvalidAtTemperature {
-            sensor: f.sensor,
-            field: f.field,
-            temp_c: rounded(f.temp),
-        });
+    for (sensor, triad) in triads.iter() {
+        if let Some((field, tau)) = triad.invalid_field() {
+            return Err(BlobError::InvalidAtTemperature {
+                sensor,
+                field,
+                temp_c: rounded(range.temp_of(tau)),
+            });
+        }
     }
     for i in 0..=8u8 {
         let tau = f64::from(i) / 4.0 - 1.0;
-        for (sensor, triad) in [
-            (Sensor::Accelerometer, &model.accelerometer),
-            (Sensor::Magnetometer, &model.magnetometer),
-        ] {
+        for (sensor, triad) in triads.iter() {
             if let Some(field) = implausible_field(&triad.at_tau(tau)) {
                 return Err(BlobError::InvalidAtTemperature {
                     sensor,
                     field,
-                    temp_c: rounded(model.range.temp_of(tau)),
+                    temp_c: rounded(range.temp_of(tau)),
                 });
             }
         }
@@ -357,6 +478,12 @@ fn validate_model(model: &CalibrationModel) -> Result<(), BlobError> {
     match model {
         CalibrationModel::Constant(m) => validate(m),
         CalibrationModel::Thermal(t) => validate_thermal(t),
+        CalibrationModel::ConstantTriad { sensor, model } => validate_triad(*sensor, model),
+        CalibrationModel::ThermalTriad {
+            sensor,
+            range,
+            model,
+        } => validate_thermal_triads(range, &Triads::one(*sensor, *model)),
     }
 }
 
@@ -398,6 +525,44 @@ impl Calibration {
         })
     }
 
+    /// A single-temperature calibration of one triad (an accelerometer-only
+    /// probe, or a magnetometer fitted alone).
+    pub fn triad(
+        probe_id: &str,
+        fit_time: u64,
+        sensor: Sensor,
+        model: TriadModel<f64>,
+    ) -> Result<Self, BlobError> {
+        validate_triad(sensor, &model)?;
+        Ok(Self {
+            probe_id: self::probe_id(probe_id)?,
+            fit_time: check_fit_time(fit_time)?,
+            model: CalibrationModel::ConstantTriad { sensor, model },
+        })
+    }
+
+    /// A temperature-compensated calibration of one triad, its drift terms rounded
+    /// to `f32` as in [`Calibration::thermal`].
+    pub fn thermal_triad(
+        probe_id: &str,
+        fit_time: u64,
+        sensor: Sensor,
+        range: TemperatureRange<f64>,
+        model: &ThermalTriadModel<f64>,
+    ) -> Result<Self, BlobError> {
+        let model = CalibrationModel::ThermalTriad {
+            sensor,
+            range,
+            model: v2::round_drift(model),
+        };
+        validate_model(&model)?;
+        Ok(Self {
+            probe_id: self::probe_id(probe_id)?,
+            fit_time: check_fit_time(fit_time)?,
+            model,
+        })
+    }
+
     /// Writes the blob (format version 2) into `out`, returning its length. Refuses
     /// an invalid model, so a blob that cannot be loaded is never written.
     pub fn encode(&self, out: &mut [u8]) -> Result<usize, BlobError> {
@@ -406,9 +571,15 @@ impl Calibration {
             .split_at_mut_checked(HEADER_LEN)
             .ok_or(BlobError::BufferTooSmall)?;
         let mut w = v2::Writer::new(rest);
-        v2::write_head(&mut w, &self.probe_id, self.fit_time, self.model.range())?;
-        for (_, triad) in self.model.triads() {
-            v2::write_triad(&mut w, &triad)?;
+        v2::write_head_for(
+            &mut w,
+            &self.probe_id,
+            self.fit_time,
+            self.model.range(),
+            self.model.sensors(),
+        )?;
+        for (_, triad) in self.model.triads().iter() {
+            v2::write_triad(&mut w, triad)?;
         }
         let payload_len = w.len();
         let total = HEADER_LEN + payload_len + CRC_LEN;
@@ -601,7 +772,8 @@ fn missing_triad(flags: u8) -> BlobError {
     ) {
         (true, false) => BlobError::MissingTriad("an accelerometer"),
         (false, true) => BlobError::MissingTriad("a magnetometer"),
-        _ => BlobError::Malformed,
+        (false, false) => BlobError::NoTriad,
+        (true, true) => BlobError::Malformed,
     }
 }
 
@@ -631,31 +803,68 @@ fn decode_v2(payload: &[u8]) -> Result<Calibration, BlobError> {
     if !r.is_done() {
         return Err(BlobError::Malformed);
     }
-    let (Some(accelerometer), Some(magnetometer)) = (accelerometer, magnetometer) else {
-        return Err(missing_triad(flags));
+    let triads = match (accelerometer, magnetometer) {
+        (Some(accelerometer), Some(magnetometer)) => Triads::Both {
+            accelerometer,
+            magnetometer,
+        },
+        (Some(a), None) => Triads::Accelerometer(a),
+        (None, Some(m)) => Triads::Magnetometer(m),
+        (None, None) => return Err(BlobError::NoTriad),
     };
-    let model = match range {
-        Some(range) => {
-            let t = ThermalProbeModel {
-                range,
+    let model = match (range, triads) {
+        (
+            Some(range),
+            Triads::Both {
                 accelerometer,
                 magnetometer,
-            };
-            validate_thermal(&t)?;
-            CalibrationModel::Thermal(t)
+            },
+        ) => CalibrationModel::Thermal(ThermalProbeModel {
+            range,
+            accelerometer,
+            magnetometer,
+        }),
+        (
+            None,
+            Triads::Both {
+                accelerometer,
+                magnetometer,
+            },
+        ) => CalibrationModel::Constant(ProbeModel {
+            accelerometer: accelerometer.at_tau(0.0),
+            magnetometer: magnetometer.at_tau(0.0),
+        }),
+        (Some(range), one) => {
+            let (sensor, model) = single(one)?;
+            CalibrationModel::ThermalTriad {
+                sensor,
+                range,
+                model,
+            }
         }
-        None => {
-            let m = ProbeModel {
-                accelerometer: accelerometer.at_tau(0.0),
-                magnetometer: magnetometer.at_tau(0.0),
-            };
-            validate(&m)?;
-            CalibrationModel::Constant(m)
+        (None, one) => {
+            let (sensor, model) = single(one)?;
+            CalibrationModel::ConstantTriad {
+                sensor,
+                model: model.at_tau(0.0),
+            }
         }
     };
+    validate_model(&model)?;
     Ok(Calibration {
         probe_id: probe_id(id)?,
         fit_time: check_fit_time(fit_time)?,
         model,
     })
+}
+
+/// The triad of a one-triad set.
+fn single(
+    t: Triads<ThermalTriadModel<f64>>,
+) -> Result<(Sensor, ThermalTriadModel<f64>), BlobError> {
+    match t {
+        Triads::Accelerometer(m) => Ok((Sensor::Accelerometer, m)),
+        Triads::Magnetometer(m) => Ok((Sensor::Magnetometer, m)),
+        Triads::Both { .. } => Err(BlobError::Malformed),
+    }
 }

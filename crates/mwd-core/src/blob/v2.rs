@@ -23,7 +23,7 @@
 
 use super::{BlobError, PROBE_ID_CAPACITY};
 use crate::thermal::{Drift, ThermalAxis, ThermalTriadModel, DRIFT_TERMS, MAX_DRIFT_DEGREE};
-use crate::{Misalignment, NonOrthogonality, TemperatureRange};
+use crate::{Misalignment, NonOrthogonality, SensorSet, TemperatureRange};
 
 /// Flag bit: the payload holds an accelerometer triad.
 pub const FLAG_ACCELEROMETER: u8 = 1;
@@ -210,12 +210,32 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Writes the identity fields and the flags.
+/// Writes the identity fields and the flags of a two-triad blob.
 pub fn write_head(
     w: &mut Writer<'_>,
     probe_id: &str,
     fit_time: u64,
     range: Option<&TemperatureRange<f64>>,
+) -> Result<(), BlobError> {
+    write_head_for(w, probe_id, fit_time, range, SensorSet::Both)
+}
+
+/// The flag bits of a sensor set.
+pub fn sensor_flags(sensors: SensorSet) -> u8 {
+    match sensors {
+        SensorSet::Both => FLAG_ACCELEROMETER | FLAG_MAGNETOMETER,
+        SensorSet::Accelerometer => FLAG_ACCELEROMETER,
+        SensorSet::Magnetometer => FLAG_MAGNETOMETER,
+    }
+}
+
+/// Writes the identity fields and the flags of a blob holding `sensors`.
+pub fn write_head_for(
+    w: &mut Writer<'_>,
+    probe_id: &str,
+    fit_time: u64,
+    range: Option<&TemperatureRange<f64>>,
+    sensors: SensorSet,
 ) -> Result<(), BlobError> {
     let id = probe_id.as_bytes();
     if id.len() > PROBE_ID_CAPACITY {
@@ -224,7 +244,7 @@ pub fn write_head(
     w.bytes(&[id.len() as u8])?;
     w.bytes(id)?;
     w.bytes(&fit_time.to_le_bytes())?;
-    let mut flags = FLAG_ACCELEROMETER | FLAG_MAGNETOMETER;
+    let mut flags = sensor_flags(sensors);
     if range.is_some() {
         flags |= FLAG_TEMPERATURE;
     }
