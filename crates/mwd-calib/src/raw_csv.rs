@@ -213,6 +213,8 @@ pub struct Table {
     path: PathBuf,
     sheet: Option<SheetOrigin>,
     columns: Vec<String>,
+    /// The header's line (a sheet's row).
+    header_line: u64,
     rows: Vec<(u64, csv::StringRecord)>,
     /// `# key = value` comment lines: key → (value, line).
     pub metadata: BTreeMap<String, (String, u64)>,
@@ -255,6 +257,7 @@ pub struct RowReader<R> {
     fields: Vec<u8>,
     ends: Vec<usize>,
     columns: Vec<String>,
+    header_line: u64,
     metadata: BTreeMap<String, (String, u64)>,
     data_rows: u64,
 }
@@ -286,6 +289,7 @@ impl<R: BufRead> RowReader<R> {
             fields: Vec::new(),
             ends: Vec::new(),
             columns: Vec::new(),
+            header_line: 0,
             metadata: BTreeMap::new(),
             data_rows: 0,
         };
@@ -303,6 +307,7 @@ impl<R: BufRead> RowReader<R> {
             None => Location::file(path),
         };
         r.columns = check_header(&at, &header, line, required)?;
+        r.header_line = line;
         Ok(r)
     }
 
@@ -532,6 +537,7 @@ impl Table {
             path: r.path,
             sheet: None,
             columns: r.columns,
+            header_line: r.header_line,
             rows,
             metadata: r.metadata,
         })
@@ -574,6 +580,7 @@ impl Table {
             path: path.to_path_buf(),
             sheet: Some(sheet),
             columns,
+            header_line: line,
             rows,
             metadata,
         })
@@ -590,6 +597,11 @@ impl Table {
             Some(s) => Location::sheet(&self.path, &s.name),
             None => Location::file(&self.path),
         }
+    }
+
+    /// Where the header is (its line, or its sheet row), for messages.
+    pub fn header_location(&self) -> Location {
+        self.line_location(self.header_line)
     }
 
     /// Where a row (a CSV line, a sheet row) is, for messages.

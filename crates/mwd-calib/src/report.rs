@@ -325,3 +325,256 @@ pub fn build(
         warnings,
     }
 }
+
+// ---- one triad fitted alone ----
+
+/// One position of a one-triad fit: the errors the triad alone can show.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OnePositionReport {
+    /// Position id.
+    pub pos: String,
+    /// Line of its first row in the stand file.
+    pub line: Option<u64>,
+    /// Samples averaged.
+    pub samples: usize,
+    /// Reference inclination.
+    pub inc_ref: f64,
+    /// Reference azimuth.
+    pub azi_ref: f64,
+    /// Reference high side.
+    pub hs_ref: f64,
+    /// Accelerometer: ΔINC uncorrected (the raw readings taken as g), degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inc_before: Option<f64>,
+    /// Accelerometer: ΔINC corrected, degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inc_after: Option<f64>,
+    /// Accelerometer: ΔGTF corrected, degrees (`None` near vertical).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gtf_after: Option<f64>,
+    /// Accelerometer: corrected Gtotal − 1 g, mg.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub g_total_dev_mg: Option<f64>,
+    /// Magnetometer: corrected Btotal − reference, nT.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub b_total_dev_nt: Option<f64>,
+    /// Magnetometer: ΔMTF corrected, degrees (`None` with the field along the
+    /// tool axis).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mtf_after: Option<f64>,
+    /// Magnetometer: corrected dip − reference against the gravity the stand
+    /// angles imply, degrees.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dip_dev_deg: Option<f64>,
+    /// QC of what the triad measures (2.5 mg; or 300 nT and 0.45°).
+    pub qc_pass: bool,
+    /// Largest sample scatter (raw units).
+    pub scatter: Option<f64>,
+}
+
+/// The summary of a one-triad fit: the accelerometer's ΔINC and ΔGTF, or the
+/// magnetometer's ΔBtotal, ΔMTF and Δdip; no azimuth (one triad has none).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OneSummary {
+    /// ΔINC before (accelerometer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inc_before: Option<Stats>,
+    /// ΔINC after (accelerometer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub inc_after: Option<Stats>,
+    /// ΔGTF after, over the positions with reference INC within 5…175°
+    /// (accelerometer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gtf_after: Option<Stats>,
+    /// Gtotal − 1 g after, mg (accelerometer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub g_total_mg: Option<Stats>,
+    /// Btotal − reference after, nT (magnetometer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub b_total_nt: Option<Stats>,
+    /// ΔMTF after (magnetometer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mtf_after: Option<Stats>,
+    /// Δdip after (magnetometer).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dip_after: Option<Stats>,
+    /// The inclination spec (the accelerometer's verdict).
+    pub inc_spec_deg: f64,
+    /// Accelerometer: every position surveyed and max |ΔINC| within the spec.
+    /// Magnetometer: every position within the Btotal and dip QC tolerances.
+    pub pass: bool,
+    /// Positions failing QC after correction.
+    pub qc_failures: usize,
+}
+
+/// The report of a one-triad fit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OneTriadReport {
+    /// The stand file.
+    pub input: String,
+    /// Probe id.
+    pub probe_id: String,
+    /// `accelerometer` or `magnetometer`.
+    pub sensors: mwd_core::SensorSet,
+    /// Linearization order.
+    pub order: usize,
+    /// `paper` or `refined`.
+    pub method: Method,
+    /// Reference field total, nT (magnetometer only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field_total_nt: Option<f64>,
+    /// Reference dip, degrees (magnetometer only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dip_deg: Option<f64>,
+    /// Data rows read.
+    pub rows: usize,
+    /// Per position.
+    pub positions: Vec<OnePositionReport>,
+    /// Summary.
+    pub summary: OneSummary,
+    /// The fit.
+    pub fit: crate::fit::OneTriadFit,
+    /// Warnings.
+    pub warnings: Vec<String>,
+}
+
+/// Evaluates a one-triad fit on the stand positions it was fitted to.
+pub fn build_one(
+    input: &str,
+    probe_id: &str,
+    stand: &StandData,
+    fit: &crate::fit::OneTriadFit,
+    opts: &FitOptions,
+    inc_spec_deg: f64,
+) -> OneTriadReport {
+    use mwd_core::{
+        ideal_vectors, EarthField, GravitySurvey, Orientation, Sensor, TriadCorrection,
+    };
+    let magnetometer = fit.sensor == Sensor::Magnetometer;
+    let after = TriadCorrection::new(&fit.fit.model);
+    let limits = mwd_core::QcLimits::<f64>::industry();
+    let field = stand.field;
+    let earth = EarthField {
+        gravity: 1.0,
+        b_total: field.b_total,
+        dip: field.dip,
+    };
+    let positions: Vec<OnePositionReport> = stand
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let mut r = OnePositionReport {
+                pos: p.id.clone(),
+                line: stand.lines.get(i).copied(),
+                samples: p.samples,
+                inc_ref: p.inc,
+                azi_ref: p.azi,
+                hs_ref: p.hs,
+                inc_before: None,
+                inc_after: None,
+                gtf_after: None,
+                g_total_dev_mg: None,
+                b_total_dev_nt: None,
+                mtf_after: None,
+                dip_dev_deg: None,
+                qc_pass: false,
+                scatter: if magnetometer {
+                    p.b_scatter
+                } else {
+                    p.g_scatter
+                },
+            };
+            if magnetometer {
+                let (g_ref, b_ref) = ideal_vectors(
+                    Orientation {
+                        inclination: p.inc,
+                        azimuth: p.azi,
+                        toolface: p.hs,
+                    },
+                    earth,
+                );
+                let b = after.correct(p.b_raw);
+                if let (Ok(s), Ok(truth)) = (
+                    mwd_core::Survey::from_vectors(g_ref, b),
+                    mwd_core::Survey::from_vectors(g_ref, b_ref),
+                ) {
+                    r.b_total_dev_nt = Some(s.b_total - field.b_total);
+                    r.mtf_after = s
+                        .magnetic_toolface
+                        .zip(truth.magnetic_toolface)
+                        .map(|(a, t)| angle_difference(a, t));
+                    r.dip_dev_deg = Some(s.dip - field.dip);
+                    r.qc_pass = (s.b_total - field.b_total).abs() <= limits.b_total()
+                        && (s.dip - field.dip).abs() <= limits.dip();
+                }
+            } else {
+                let defined = p.inc > 0.5 && p.inc < 179.5;
+                if let Ok(s) = GravitySurvey::from_gravity(p.g_raw) {
+                    r.inc_before = Some(s.inclination - p.inc);
+                }
+                if let Ok(s) = GravitySurvey::from_gravity(after.correct(p.g_raw)) {
+                    r.inc_after = Some(s.inclination - p.inc);
+                    r.gtf_after = s
+                        .gravity_toolface
+                        .filter(|_| defined)
+                        .map(|t| angle_difference(t, p.hs));
+                    r.g_total_dev_mg = Some((s.g_total - 1.0) * 1e3);
+                    r.qc_pass = (s.g_total - 1.0).abs() <= limits.g_total();
+                }
+            }
+            r
+        })
+        .collect();
+    let pick = |f: fn(&OnePositionReport) -> Option<f64>| {
+        let v: Vec<f64> = positions.iter().filter_map(f).collect();
+        (!v.is_empty()).then(|| stats(v.into_iter()))
+    };
+    let inc_after = pick(|p| p.inc_after);
+    let qc_failures = positions.iter().filter(|p| !p.qc_pass).count();
+    let pass = if magnetometer {
+        qc_failures == 0
+    } else {
+        positions.iter().all(|p| p.inc_after.is_some())
+            && inc_after.is_some_and(|s| s.max_abs <= inc_spec_deg)
+    };
+    let summary = OneSummary {
+        inc_before: pick(|p| p.inc_before),
+        inc_after,
+        gtf_after: (!magnetometer).then(|| {
+            stats(
+                positions
+                    .iter()
+                    .filter(|p| (GTF_MIN_INC_DEG..=180.0 - GTF_MIN_INC_DEG).contains(&p.inc_ref))
+                    .filter_map(|p| p.gtf_after),
+            )
+        }),
+        g_total_mg: pick(|p| p.g_total_dev_mg),
+        b_total_nt: pick(|p| p.b_total_dev_nt),
+        mtf_after: pick(|p| p.mtf_after),
+        dip_after: pick(|p| p.dip_dev_deg),
+        inc_spec_deg,
+        pass,
+        qc_failures,
+    };
+    let mut warnings = fit.warnings.clone();
+    if qc_failures > 0 {
+        warnings.push(format!(
+            "{qc_failures} position(s) fail QC after correction"
+        ));
+    }
+    OneTriadReport {
+        input: input.to_string(),
+        probe_id: probe_id.to_string(),
+        sensors: mwd_core::SensorSet::only(fit.sensor),
+        order: opts.order,
+        method: Method::of(opts),
+        field_total_nt: magnetometer.then_some(field.b_total),
+        dip_deg: magnetometer.then_some(field.dip),
+        rows: stand.rows,
+        positions,
+        summary,
+        fit: fit.clone(),
+        warnings,
+    }
+}

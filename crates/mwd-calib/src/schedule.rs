@@ -451,7 +451,7 @@ pub fn positions(
     let data = StandData {
         positions,
         lines,
-        field: stand::field_reference(&[log, schedule], overrides)?,
+        field: stand::field_for(&[log, schedule], overrides, profile.sensors)?,
         probe: log
             .metadata_text("probe")
             .or_else(|| schedule.metadata_text("probe"))

@@ -63,7 +63,8 @@ pub struct StandData {
     /// The line of each position's first row (`lines[i]` for `positions[i]`); empty
     /// when the data did not come from a file.
     pub lines: Vec<u64>,
-    /// The reference field.
+    /// The reference field ([`UNUSED_FIELD`] for data without a magnetometer
+    /// whose file names none).
     pub field: FieldReference,
     /// The probe id from `# probe = …`, if any.
     pub probe: Option<String>,
@@ -372,7 +373,7 @@ pub(crate) fn resolve_sensors(table: &Table, profile: &Profile) -> Result<Profil
         .collect();
     if !missing.is_empty() {
         let e = CsvError::new(
-            table.file_location(),
+            table.header_location(),
             CsvErrorKind::MissingColumns {
                 missing,
                 header: table.columns().to_vec(),
@@ -427,7 +428,7 @@ pub fn parse_with(
     Ok(StandData {
         positions,
         lines,
-        field: field_reference(&[table], overrides)?,
+        field: field_for(&[table], overrides, profile.sensors)?,
         probe: table.metadata_text("probe").map(str::to_string),
         rows: table.len(),
         sensors: profile.sensors,
@@ -656,6 +657,31 @@ fn metadata_number(tables: &[&Table], key: &str) -> Result<Option<f64>, StandErr
         }
     }
     Ok(None)
+}
+
+/// The field recorded for data without a magnetometer whose file names none: no
+/// accelerometer fit, report or survey reads it (they need no field).
+pub const UNUSED_FIELD: FieldReference = FieldReference {
+    b_total: 50_000.0,
+    dip: 60.0,
+    declination: None,
+};
+
+/// [`field_reference`], which data without a magnetometer may lack
+/// ([`UNUSED_FIELD`] then).
+pub(crate) fn field_for(
+    tables: &[&Table],
+    overrides: FieldOverrides,
+    sensors: SensorSet,
+) -> Result<FieldReference, StandError> {
+    match field_reference(tables, overrides) {
+        Err(StandError::NoFieldTotal { .. } | StandError::NoDip { .. })
+            if !sensors.has(Sensor::Magnetometer) =>
+        {
+            Ok(UNUSED_FIELD)
+        }
+        r => r,
+    }
 }
 
 /// The reference field from the overrides, else the first of `tables` with the

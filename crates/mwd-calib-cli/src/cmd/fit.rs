@@ -408,6 +408,38 @@ pub fn run(a: &FitArgs) -> Result<()> {
                 e
             }
         })?;
+    if stand.sensors != mwd_core::SensorSet::Both {
+        // One triad: fitted alone, into a one-triad blob (cmd::fit_one).
+        for (given, flag) in [
+            (
+                super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal),
+                "a temperature model (several files or temperature plateaus, or drift degrees)",
+            ),
+            (a.plot.is_some(), "--plot"),
+            (a.certificate.is_some(), "--certificate"),
+            (a.certificate_json.is_some(), "--certificate-json"),
+            (a.record.is_some(), "--record"),
+        ] {
+            if given {
+                bail!(
+                    "{flag}: {} holds the {} only; a one-triad fit is made from one stand file at one temperature and writes no plot, certificate or record yet",
+                    a.input.display(),
+                    stand.sensors
+                );
+            }
+        }
+        let plan = super::fit_one::OnePlan {
+            input: &a.input,
+            output: &out,
+            probe_id: a.probe_id(&stand),
+            fit_time,
+            force: a.force,
+            spec_inc: a.spec_inc,
+            json: a.json,
+            signing_key: signing_key.as_ref(),
+        };
+        return super::fit_one::run(&stand, &a.options(), &plan);
+    }
     if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
         // Nothing the thermal path cannot honour is dropped without a word.
         for (given, flag) in [

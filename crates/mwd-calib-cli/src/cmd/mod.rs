@@ -5,6 +5,7 @@ pub mod certificate;
 pub mod field_cal;
 pub mod filter;
 pub mod fit;
+pub mod fit_one;
 pub mod fit_thermal;
 pub mod inspect;
 pub mod key;

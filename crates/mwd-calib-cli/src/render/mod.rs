@@ -4,6 +4,7 @@
 
 pub mod certificate_html;
 pub mod certificate_pdf;
+pub mod fit_one_text;
 pub mod fit_plot;
 pub mod fit_text;
 pub mod trend;

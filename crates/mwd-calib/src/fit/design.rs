@@ -5,6 +5,7 @@ use super::FitError;
 use crate::stand::StandPosition;
 use mwd_core::angle_difference;
 use mwd_core::blob::Sensor;
+use mwd_core::SensorSet;
 
 /// Parameters of one triad's fit: per axis `order + 1` coefficients, three
 /// non-orthogonalities, three misalignments; the magnetometer's refinement also
@@ -93,8 +94,18 @@ pub(crate) fn check_design(
     order: usize,
     refined: bool,
 ) -> Result<(), FitError> {
-    for sensor in [Sensor::Accelerometer, Sensor::Magnetometer] {
-        check_count(sensor, positions.len(), order, refined)?;
+    check_design_for(positions, order, refined, SensorSet::Both)
+}
+
+/// [`check_design`] for the triads of `sensors`.
+pub(crate) fn check_design_for(
+    positions: &[StandPosition],
+    order: usize,
+    refined: bool,
+    sensors: SensorSet,
+) -> Result<(), FitError> {
+    for sensor in sensors.sensors() {
+        check_count(*sensor, positions.len(), order, refined)?;
     }
     check_spread(positions)
 }

@@ -214,6 +214,116 @@ pub fn fit(
     })
 }
 
+/// One triad fitted alone, from stand data that hold only it: an
+/// accelerometer-only probe, or a magnetometer on a stand of its own.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OneTriadFit {
+    /// Which triad.
+    #[serde(serialize_with = "sensor_name")]
+    pub sensor: Sensor,
+    /// Its fit.
+    pub fit: TriadFit,
+    /// The local dip the magnetometer fit found (against the stand's gravity),
+    /// degrees; `None` for an accelerometer.
+    pub fitted_dip_deg: Option<f64>,
+    /// Things the technician should know.
+    pub warnings: Vec<String>,
+}
+
+fn sensor_name<S: serde::Serializer>(s: &Sensor, ser: S) -> Result<S::Ok, S::Error> {
+    ser.collect_str(s)
+}
+
+/// Fits `sensor`'s triad alone, the other triad's readings ignored. The
+/// accelerometer's stages are those of [`fit`] (its data need no field); the
+/// magnetometer's Q2 and refinement use the gravity the stand angles imply where
+/// [`fit`] uses the corrected accelerometer.
+pub fn fit_one(
+    positions: &[StandPosition],
+    field: &FieldReference,
+    sensor: Sensor,
+    opts: &FitOptions,
+) -> Result<OneTriadFit, FitError> {
+    if !(1..=3).contains(&opts.order) {
+        return Err(FitError::Order(opts.order));
+    }
+    let magnetometer = sensor == Sensor::Magnetometer;
+    if magnetometer
+        && !(field.b_total.is_finite()
+            && field.b_total > 0.0
+            && (-90.0..=90.0).contains(&field.dip))
+    {
+        return Err(FitError::InvalidField {
+            b_total: field.b_total,
+            dip: field.dip,
+        });
+    }
+    design::check_design_for(
+        positions,
+        opts.order,
+        !opts.paper_only,
+        mwd_core::SensorSet::only(sensor),
+    )?;
+    for p in positions {
+        let v = match sensor {
+            Sensor::Accelerometer => p.g_raw,
+            Sensor::Magnetometer => p.b_raw,
+        };
+        if !v.is_finite() || v.norm() == 0.0 {
+            return Err(FitError::BadReading {
+                position: p.id.clone(),
+                sensor,
+            });
+        }
+    }
+    let refs = reference_vectors(positions, field);
+    let raw: Vec<Vec3<f64>> = positions
+        .iter()
+        .map(|p| match sensor {
+            Sensor::Accelerometer => p.g_raw,
+            Sensor::Magnetometer => p.b_raw,
+        })
+        .collect();
+    let data = TriadData {
+        sensor,
+        positions,
+        layout: Layout {
+            order: opts.order,
+            full_scale: normalizing_scale(&raw),
+        },
+        raw,
+        reference: refs
+            .iter()
+            .map(|r| if magnetometer { r.1 } else { r.0 })
+            .collect(),
+        magnitude: if magnetometer { field.b_total } else { 1.0 },
+        gravity: if magnetometer {
+            refs.iter().map(|r| r.0).collect()
+        } else {
+            Vec::new()
+        },
+    };
+    let mut warnings = Vec::new();
+    let fitted = triad::fit_triad(&data, opts, &mut warnings, None)?;
+    if let Some(w) = mounting_warning(sensor, &fitted.fit.model) {
+        warnings.push(w);
+    }
+    if let Some(w) = design::coverage_warning(positions) {
+        warnings.push(w);
+    }
+    if positions.iter().all(|p| p.samples == 1) {
+        warnings.push(
+            "one sample per position: repeat readings let the report show their scatter".into(),
+        );
+    }
+    Ok(OneTriadFit {
+        sensor,
+        fit: fitted.fit,
+        fitted_dip_deg: magnetometer.then_some(fitted.dip),
+        warnings,
+    })
+}
+
 /// The words every mounting warning carries (so a front end can pick them out).
 pub const MOUNTING_MARK: &str = "mounting or axis-mapping problem";
 
