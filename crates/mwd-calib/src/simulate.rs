@@ -384,22 +384,31 @@ pub fn to_stand_csv_with(
     for p in sim {
         for (g, b) in &p.samples {
             let d = &p.position;
-            let [gx, gy, gz] = profile.accelerometer.to_sensor(*g);
-            let [bx, by, bz] = profile.magnetometer.to_sensor(*b);
-            let _ = writeln!(
+            let _ = write!(
                 s,
-                "{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
+                "{},{},{},{}",
                 d.id,
                 profile.stand_inclination(d.inc),
                 profile.stand_azimuth(d.azi),
                 profile.stand_toolface(d.hs),
-                gx,
-                gy,
-                gz,
-                bx,
-                by,
-                bz
             );
+            // Only the channels of the profile's sensor set (its header's).
+            let sets = [
+                (
+                    mwd_core::Sensor::Accelerometer,
+                    profile.accelerometer.to_sensor(*g),
+                ),
+                (
+                    mwd_core::Sensor::Magnetometer,
+                    profile.magnetometer.to_sensor(*b),
+                ),
+            ];
+            for (_, v) in sets.iter().filter(|(t, _)| profile.sensors.has(*t)) {
+                for x in v {
+                    let _ = write!(s, ",{x:e}");
+                }
+            }
+            let _ = writeln!(s);
         }
     }
     s

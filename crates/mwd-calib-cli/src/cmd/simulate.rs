@@ -53,6 +53,40 @@ pub struct SimulateArgs {
         allow_negative_numbers = true
     )]
     temp_jitter: f64,
+    /// The triads the stand run holds: `accel` writes the accelerometer's
+    /// columns alone (an accelerometer-only probe), `mag` the magnetometer's;
+    /// default both (or the profile's `sensors`).
+    #[arg(long, value_enum, conflicts_with = "temps")]
+    sensors: Option<SimSensors>,
+}
+
+/// `--sensors`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SimSensors {
+    /// The accelerometer's columns only.
+    Accel,
+    /// The magnetometer's columns only.
+    Mag,
+    /// Both triads.
+    Both,
+}
+
+impl SimSensors {
+    fn set(self) -> mwd_core::SensorSet {
+        match self {
+            SimSensors::Accel => mwd_core::SensorSet::Accelerometer,
+            SimSensors::Mag => mwd_core::SensorSet::Magnetometer,
+            SimSensors::Both => mwd_core::SensorSet::Both,
+        }
+    }
+
+    fn word(self) -> &'static str {
+        match self {
+            SimSensors::Accel => "accel",
+            SimSensors::Mag => "mag",
+            SimSensors::Both => "both",
+        }
+    }
 }
 
 /// Most stand-file rows (positions × samples) `simulate` makes.
@@ -118,12 +152,30 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
             a.seed
         ),
     ];
-    let csv = match &a.profile {
-        Some(p) => {
-            let profile = mwd_calib::profile::Profile::read(p)?;
+    let csv = match (&a.profile, a.sensors) {
+        (Some(p), sensors) => {
+            let mut profile = mwd_calib::profile::Profile::read(p)?;
+            if let Some(s) = sensors {
+                if s.set() != profile.sensors && profile.sensors != mwd_core::SensorSet::Both {
+                    bail!(
+                        "--sensors {}: {} says its stand holds the {}; give one or the other",
+                        s.word(),
+                        p.display(),
+                        profile.sensors
+                    );
+                }
+                profile.sensors = s.set();
+            }
             simulate::to_stand_csv_with(&truth, &sim, &notes, &profile)
         }
-        None => simulate::to_stand_csv(&truth, &sim, &notes),
+        (None, Some(s)) if s.set() != mwd_core::SensorSet::Both => {
+            let profile = mwd_calib::profile::Profile {
+                sensors: s.set(),
+                ..Default::default()
+            };
+            simulate::to_stand_csv_with(&truth, &sim, &notes, &profile)
+        }
+        (None, _) => simulate::to_stand_csv(&truth, &sim, &notes),
     };
     write_output(a.output.as_deref(), csv.as_bytes())
 }
