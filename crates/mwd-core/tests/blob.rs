@@ -350,28 +350,54 @@ fn calibration_strategy() -> impl Strategy<Value = Calibration> {
         thermal_triad_strategy(),
         thermal_triad_strategy(),
         proptest::option::of((-50.0f64..100.0, 1.0f64..200.0)),
+        0..3u8,
     )
-        .prop_map(|(id, t, accelerometer, magnetometer, range)| match range {
-            Some((lo, span)) => Calibration::thermal(
-                &id,
-                t,
-                &ThermalProbeModel {
-                    range: TemperatureRange::new(lo, lo + span).unwrap(),
-                    accelerometer,
-                    magnetometer,
-                },
-            )
-            .unwrap(),
-            None => Calibration::new(
-                &id,
-                t,
-                ProbeModel {
-                    accelerometer: accelerometer.at_tau(0.0),
-                    magnetometer: magnetometer.at_tau(0.0),
-                },
-            )
-            .unwrap(),
-        })
+        .prop_map(
+            |(id, t, accelerometer, magnetometer, range, set)| match (range, set) {
+                // One triad: an accelerometer-only probe (1) or a magnetometer alone (2).
+                (Some((lo, span)), 1 | 2) => {
+                    let (sensor, m) = one_of(set, accelerometer, magnetometer);
+                    let r = TemperatureRange::new(lo, lo + span).unwrap();
+                    Calibration::thermal_triad(&id, t, sensor, r, &m).unwrap()
+                }
+                (None, 1 | 2) => {
+                    let (sensor, m) = one_of(set, accelerometer, magnetometer);
+                    Calibration::triad(&id, t, sensor, m.at_tau(0.0)).unwrap()
+                }
+                (Some((lo, span)), _) => Calibration::thermal(
+                    &id,
+                    t,
+                    &ThermalProbeModel {
+                        range: TemperatureRange::new(lo, lo + span).unwrap(),
+                        accelerometer,
+                        magnetometer,
+                    },
+                )
+                .unwrap(),
+                (None, _) => Calibration::new(
+                    &id,
+                    t,
+                    ProbeModel {
+                        accelerometer: accelerometer.at_tau(0.0),
+                        magnetometer: magnetometer.at_tau(0.0),
+                    },
+                )
+                .unwrap(),
+            },
+        )
+}
+
+/// The triad a one-triad strategy case keeps.
+fn one_of(
+    set: u8,
+    accelerometer: ThermalTriadModel<f64>,
+    magnetometer: ThermalTriadModel<f64>,
+) -> (Sensor, ThermalTriadModel<f64>) {
+    if set == 1 {
+        (Sensor::Accelerometer, accelerometer)
+    } else {
+        (Sensor::Magnetometer, magnetometer)
+    }
 }
 
 /// A blob sealed with a valid header and CRC around `payload`.
@@ -745,6 +771,16 @@ proptest! {
             (Ok(full), Err(SingleTemperatureError::TemperatureModel)) => {
                 prop_assert!(full.model.range().is_some());
             }
+            // A one-triad blob: the probe's decoder refuses it by name.
+            (Ok(full), Err(SingleTemperatureError::Blob(BlobError::MissingTriad(_)))) => {
+                prop_assert!(full.model.sensors() != mwd_core::SensorSet::Both);
+            }
+            // A one-triad blob the full decoder refuses after reading it (its
+            // values): the probe's stops at the missing triad first.
+            (
+                Err(BlobError::InvalidCoefficient { .. } | BlobError::ImplausibleFitTime(_)),
+                Err(SingleTemperatureError::Blob(BlobError::MissingTriad(_))),
+            ) => {}
             (Err(e), Err(SingleTemperatureError::Blob(f))) => prop_assert_eq!(e, f),
             // The full decoder validates a temperature model the single one never
             // builds.
@@ -810,4 +846,144 @@ fn implausible_ranges_and_fit_times_are_refused() {
         ))
     );
     assert!(Calibration::new("X", mwd_core::blob::MAX_FIT_TIME, plain).is_ok());
+}
+
+// ---- sensor sets: one-triad blobs ----
+
+/// `fixtures/encode_blob.py` wrote the one-triad fixtures from documents without a
+/// magnetometer (or accelerometer): they decode to exactly the documents' numbers,
+/// hold only that triad, and this crate writes them again byte for byte.
+#[test]
+fn python_encoded_one_triad_blobs_decode_and_encode_byte_identically() {
+    for (blob, json, set, thermal) in [
+        (
+            "probe-accel-only.cal",
+            "probe-accel-only-model.json",
+            mwd_core::SensorSet::Accelerometer,
+            false,
+        ),
+        (
+            "probe-mag-only.cal",
+            "probe-mag-only-model.json",
+            mwd_core::SensorSet::Magnetometer,
+            false,
+        ),
+        (
+            "probe-thermal-accel-only.cal",
+            "probe-thermal-accel-only-model.json",
+            mwd_core::SensorSet::Accelerometer,
+            true,
+        ),
+    ] {
+        let bytes = fixture(blob);
+        let cal = Calibration::decode(&bytes).unwrap();
+        let doc = json_fixture(json);
+        assert_eq!(cal.model.sensors(), set, "{blob}");
+        assert_eq!(cal.model.range().is_some(), thermal, "{blob}");
+        let present: Vec<&str> = ["accelerometer", "magnetometer"]
+            .into_iter()
+            .filter(|t| doc.get(t).is_some())
+            .collect();
+        assert_eq!(present.len(), 1, "{json}");
+        let expected: Vec<u64> = present
+            .iter()
+            .flat_map(|t| json_triad(&doc[t]))
+            .map(f64::to_bits)
+            .collect();
+        assert_eq!(bits(&cal), expected, "{blob}");
+        // The flags byte names the one triad (bit 0 / bit 1), plus the range bit.
+        let flags = bytes[HEADER_LEN + 1 + usize::from(bytes[HEADER_LEN]) + 8];
+        let triad_bit = match set {
+            mwd_core::SensorSet::Accelerometer => v2::FLAG_ACCELEROMETER,
+            _ => v2::FLAG_MAGNETOMETER,
+        };
+        let range_bit = if thermal { v2::FLAG_TEMPERATURE } else { 0 };
+        assert_eq!(flags, triad_bit | range_bit, "{blob}");
+        assert_eq!(
+            cal.to_bytes().unwrap().as_slice(),
+            bytes.as_slice(),
+            "{blob}"
+        );
+        // A one-triad model has no two-triad model at any temperature.
+        assert!(matches!(
+            cal.model.at(Some(20.0)),
+            Err(mwd_core::blob::ModelAtError::OneTriad(_))
+        ));
+        assert_eq!(cal.model.triads_at(Some(20.0)).unwrap().0.sensors(), set);
+    }
+}
+
+/// The probe's in-place decoder still takes two-triad blobs only: a one-triad
+/// blob is refused by name, not misread.
+#[test]
+fn the_probes_decoder_refuses_a_one_triad_blob_by_name() {
+    use mwd_core::blob::{SingleTemperature, SingleTemperatureError};
+    assert_eq!(
+        SingleTemperature::decode(&fixture("probe-accel-only.cal")),
+        Err(SingleTemperatureError::Blob(BlobError::MissingTriad(
+            "an accelerometer"
+        )))
+    );
+    assert_eq!(
+        SingleTemperature::decode(&fixture("probe-mag-only.cal")),
+        Err(SingleTemperatureError::Blob(BlobError::MissingTriad(
+            "a magnetometer"
+        )))
+    );
+}
+
+/// Flags that name no triad, and flags that name one over a payload with two
+/// triads' bytes, are refused (resealed, so the CRC matches).
+#[test]
+fn flags_that_disagree_with_the_payload_are_refused() {
+    let good = fixture("probe-accel-only.cal");
+    let flags_at = HEADER_LEN + 1 + usize::from(good[HEADER_LEN]) + 8;
+    // No triad: the accelerometer's bytes are then trailing bytes, but the
+    // flags are checked for a triad first.
+    let mut b = good[..flags_at + 1].to_vec();
+    b[flags_at] = 0;
+    b[6..8].copy_from_slice(&((flags_at + 1 - HEADER_LEN) as u16).to_le_bytes());
+    b.extend_from_slice(&[0; 4]);
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::NoTriad));
+    // One triad flagged, two triads' bytes (the two-triad fixture's).
+    let both = fixture("probe-python.cal");
+    let mut b = both.clone();
+    let at = HEADER_LEN + 1 + usize::from(both[HEADER_LEN]) + 8;
+    b[at] = v2::FLAG_ACCELEROMETER;
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+    // And the other way: both flagged over one triad's bytes.
+    let mut b = good.clone();
+    b[flags_at] = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER;
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+}
+
+/// A one-triad calibration is validated as a two-triad one is: an implausible
+/// coefficient names its triad, in the constructor and in the decoder.
+#[test]
+fn one_triad_coefficients_are_validated_naming_the_triad() {
+    let cal = Calibration::decode(&fixture("probe-mag-only.cal")).unwrap();
+    let CalibrationModel::ConstantTriad { sensor, mut model } = cal.model else {
+        panic!("not a constant one-triad model");
+    };
+    assert_eq!(sensor, Sensor::Magnetometer);
+    model.misalignment.beta = 12.0;
+    assert_eq!(
+        Calibration::triad("P", 0, sensor, model),
+        Err(BlobError::InvalidCoefficient {
+            sensor: Sensor::Magnetometer,
+            field: ModelField::Misalignment("beta"),
+        })
+    );
+    // The same value written into the bytes (beta is the 17th parameter f64).
+    let mut b = fixture("probe-mag-only.cal");
+    let triad_at = HEADER_LEN + 1 + usize::from(b[HEADER_LEN]) + 8 + 1;
+    let beta_at = triad_at + 8 * (3 + 16);
+    b[beta_at..beta_at + 8].copy_from_slice(&12.0f64.to_le_bytes());
+    assert_eq!(
+        Calibration::decode(&reseal(b)),
+        Err(BlobError::InvalidCoefficient {
+            sensor: Sensor::Magnetometer,
+            field: ModelField::Misalignment("beta"),
+        })
+    );
 }
