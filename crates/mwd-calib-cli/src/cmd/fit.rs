@@ -292,8 +292,23 @@ fn read_stand(
         };
         let (stand, s) = schedule::parse_series(input, overrides, profile, a.window)
             .map_err(|e| series_error(e, has_profile))?;
+        // Only the triads the log holds have a spread.
+        let (spread, limits) = match stand.sensors {
+            mwd_core::SensorSet::Both => (
+                format!("{:.2e} g, {:.2e} nT", s.median_spread.0, s.median_spread.1),
+                format!("{:.2e} g, {:.2e} nT", s.limits.0, s.limits.1),
+            ),
+            mwd_core::SensorSet::Accelerometer => (
+                format!("{:.2e} g", s.median_spread.0),
+                format!("{:.2e} g", s.limits.0),
+            ),
+            mwd_core::SensorSet::Magnetometer => (
+                format!("{:.2e} nT", s.median_spread.1),
+                format!("{:.2e} nT", s.limits.1),
+            ),
+        };
         eprintln!(
-            "schedule {}: {} positions, {}…{} samples each, from {} log rows ({}…{} s); median spread {:.2e} g, {:.2e} nT; motion limits {:.2e} g, {:.2e} nT",
+            "schedule {}: {} positions, {}…{} samples each, from {} log rows ({}…{} s); median spread {spread}; motion limits {limits}",
             sched.display(),
             stand.positions.len(),
             s.samples.0,
@@ -301,10 +316,6 @@ fn read_stand(
             s.log_rows,
             s.span.0,
             s.span.1,
-            s.median_spread.0,
-            s.median_spread.1,
-            s.limits.0,
-            s.limits.1
         );
         let d = digests.then(|| (digest(&a.input, &log_bytes), digest(sched, &sched_bytes)));
         return Ok(match d {
