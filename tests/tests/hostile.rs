@@ -2575,3 +2575,148 @@ fn signed_calibrations() {
     let n = cases.len();
     report("signed calibrations", n, run(cases));
 }
+
+// ---- Sensor sets: accelerometer-only probes (issue 12) ----
+
+/// `b` with `f` applied and its CRC recomputed.
+fn resealed(mut b: Vec<u8>, f: impl Fn(&mut Vec<u8>)) -> Vec<u8> {
+    b.truncate(b.len() - 4);
+    f(&mut b);
+    let crc = mwd_core::crc32::Crc32::checksum(&b);
+    b.extend_from_slice(&crc.to_le_bytes());
+    b
+}
+
+/// Offset of a version-2 payload's flags byte.
+fn flags_at(b: &[u8]) -> usize {
+    8 + 1 + usize::from(b[8]) + 8
+}
+
+/// A stand file with the magnetometer columns but every other row's cells empty.
+fn half_filled_stand() -> Vec<u8> {
+    let text = fs::read_to_string(fixtures().join("stand.csv")).unwrap();
+    let mut n = 0;
+    text.lines()
+        .map(|l| {
+            if l.starts_with('#') || l.starts_with("pos") {
+                return format!("{l}\n");
+            }
+            n += 1;
+            let mut c: Vec<&str> = l.split(',').collect();
+            if n % 2 == 0 {
+                c.truncate(7);
+                c.extend(["", "", ""]);
+            }
+            format!("{}\n", c.join(","))
+        })
+        .collect::<String>()
+        .into_bytes()
+}
+
+/// The stand fixture without its magnetometer columns: an accelerometer-only run.
+fn accel_stand(rows: usize) -> Vec<u8> {
+    let text = fs::read_to_string(fixtures().join("stand.csv")).unwrap();
+    let mut n = 0;
+    let mut out = String::new();
+    for l in text.lines() {
+        if l.starts_with('#') {
+            out.push_str(&format!("{l}\n"));
+            continue;
+        }
+        if !l.starts_with("pos") {
+            n += 1;
+            if n > rows {
+                break;
+            }
+        }
+        let c: Vec<&str> = l.split(',').take(7).collect();
+        out.push_str(&format!("{}\n", c.join(",")));
+    }
+    out.into_bytes()
+}
+
+#[test]
+fn sensor_sets() {
+    let acc = fs::read(fixtures().join("probe-accel-only.cal")).unwrap();
+    let no_triad = resealed(acc.clone(), |b| {
+        let at = flags_at(b);
+        b.truncate(at + 1);
+        b[at] = 0;
+        let len = (b.len() - 8) as u16;
+        b[6..8].copy_from_slice(&len.to_le_bytes());
+    });
+    let one_flag_two_triads = resealed(blob(), |b| {
+        let at = flags_at(b);
+        b[at] = 1;
+    });
+    let two_flags_one_triad = resealed(acc.clone(), |b| {
+        let at = flags_at(b);
+        b[at] = 3;
+    });
+    let json = fs::read_to_string(fixtures().join("probe-accel-only-model.json")).unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let mut neither = doc.clone();
+    neither.as_object_mut().unwrap().remove("accelerometer");
+    let mut ranged = doc.clone();
+    ranged["temperature_range"] = serde_json::json!({"min_c": 0.0, "max_c": 100.0});
+    let prof = fs::read_to_string(fixtures().join("profiles/rotation-table-accel.toml")).unwrap();
+    let with_mag_table = format!("{prof}\n[magnetometer]\nunit = \"uT\"\n");
+    let with_mag_column = prof.replace("gz = \"AccZ\"", "gz = \"AccZ\"\nbx = \"MagX\"");
+    let unknown_set = prof.replace("sensors = \"accelerometer\"", "sensors = \"gyro\"");
+    let cases = vec![
+        // Blobs whose flags and bytes disagree.
+        case("a blob naming no triad", "inspect {d}/p.cal", 1, "blob holds no sensor triad")
+            .file("p.cal", no_triad.clone()),
+        case("survey with a blob naming no triad", "survey {f}/accel-holdout-converted.csv --cal {d}/p.cal -o {d}/out", 1, "blob holds no sensor triad")
+            .file("p.cal", no_triad),
+        case("one triad flagged, two triads of bytes", "inspect {d}/p.cal", 1, "payload does not decode")
+            .file("p.cal", one_flag_two_triads),
+        case("two triads flagged, one triad of bytes", "inspect {d}/p.cal", 1, "payload does not decode")
+            .file("p.cal", two_flags_one_triad),
+        // JSON for pack.
+        case("pack a calibration of no triad", "pack {d}/c.json -o {d}/out", 1, "c.json: no triad: a calibration needs an \"accelerometer\", a \"magnetometer\" or both")
+            .file("c.json", neither.to_string()),
+        case("pack a plain triad with a temperature range", "pack {d}/c.json -o {d}/out", 1, "c.json:1:48: invalid type: floating point `0.012`, expected an array of length 4")
+            .file("c.json", ranged.to_string()),
+        // Stand files.
+        case("accelerometer-only stand with half-filled magnetometer columns", "fit {d}/s.csv -o {d}/out", 1, "s.csv:8: column 'bx': empty cell, expected a number; an accelerometer-only stand leaves out the bx, by, bz columns")
+            .file("s.csv", half_filled_stand()),
+        case("a stand with one magnetometer column of three", "fit {d}/s.csv -o {d}/out", 1, "missing columns by, bz")
+            .file("s.csv", {
+                let t = String::from_utf8(accel_stand(1000)).unwrap();
+                t.replace("pos,inc,azi,hs,gx,gy,gz\n", "pos,inc,azi,hs,gx,gy,gz,bx\n")
+                    .lines()
+                    .map(|l| if l.starts_with('#') || l.starts_with("pos") { format!("{l}\n") } else { format!("{l},1\n") })
+                    .collect::<String>()
+            }),
+        case("accelerometer-only stand of four positions", "fit {d}/s.csv -o {d}/out", 1, "accelerometer")
+            .file("s.csv", accel_stand(40)),
+        case("accelerometer-only fit with a certificate", "fit {d}/s.csv --certificate {d}/c.html -o {d}/out", 1, "--certificate: ")
+            .file("s.csv", accel_stand(1000)),
+        // Survey against an accelerometer-only blob.
+        case("magnetometer columns against an accelerometer-only blob", "survey {f}/survey-raw.csv --cal {f}/probe-accel-only.cal -o {d}/out", 1, "survey-raw.csv: has magnetometer column(s) bx, by, bz, but the blob is an accelerometer-only calibration")
+            ,
+        case("--field-total with an accelerometer-only blob", "survey {f}/accel-holdout-converted.csv --cal {f}/probe-accel-only.cal --field-total 50000 -o {d}/out", 1, "--field-total: ")
+            ,
+        case("--declination with an accelerometer-only blob", "survey {f}/accel-holdout-converted.csv --cal {f}/probe-accel-only.cal --declination 3 -o {d}/out", 1, "it measures no field")
+            ,
+        case("a profile mapping the magnetometer, an accelerometer-only blob", "survey {f}/series-holdout.csv --profile {f}/profiles/rotation-table-series.toml --cal {f}/probe-accel-only.cal -o {d}/out", 1, "the profile maps magnetometer channels, but")
+            ,
+        case("survey with a magnetometer-only blob", "survey {f}/survey-raw.csv --cal {f}/probe-mag-only.cal -o {d}/out", 1, "probe-mag-only.cal: a magnetometer-only calibration: survey needs an accelerometer")
+            ,
+        case("a thermal accelerometer-only blob, no temperature", "survey {f}/accel-holdout-converted.csv --cal {f}/probe-thermal-accel-only.cal -o {d}/out", 1, "no temperature for this row")
+            ,
+        // Profiles.
+        case("sensors = accelerometer with a [magnetometer] table", "fit {f}/accel-series-log.csv --schedule {f}/accel-series-schedule.csv --profile {d}/p.toml -o {d}/out", 1, "sensors = \"accelerometer\" leaves the magnetometer out, but the profile describes it (an [magnetometer] table)")
+            .file("p.toml", with_mag_table),
+        case("sensors = accelerometer with a magnetometer column", "fit {f}/accel-series-log.csv --schedule {f}/accel-series-schedule.csv --profile {d}/p.toml -o {d}/out", 1, "describes it (columns bx, by, bz)")
+            .file("p.toml", with_mag_column),
+        case("an unknown sensor set", "fit {f}/accel-series-log.csv --schedule {f}/accel-series-schedule.csv --profile {d}/p.toml -o {d}/out", 1, "unknown variant `gyro`")
+            .file("p.toml", unknown_set),
+        // simulate.
+        case("simulate --sensors with --temps", "simulate --truth {f}/thermal-truth.toml --temps 20,80 --sensors accel -o {d}/out", 2, "--sensors"),
+        case("simulate --sensors gyro", "simulate --truth {f}/table1-truth.toml --sensors gyro -o {d}/out", 2, "gyro"),
+    ];
+    let n = cases.len();
+    report("sensor sets", n, run(cases));
+}

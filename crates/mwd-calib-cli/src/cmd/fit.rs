@@ -248,6 +248,19 @@ fn hint(e: stand::StandError, has_profile: bool) -> anyhow::Error {
                  (README \"Stand profiles\", fixtures/profiles/)"
             )
         }
+        // An empty magnetometer cell in the default layout: perhaps an
+        // accelerometer-only stand that kept its magnetometer columns.
+        stand::StandError::Csv(c)
+            if !has_profile
+                && matches!(c.kind, CsvErrorKind::EmptyCell)
+                && matches!(&c.location.column,
+                    Some(mwd_calib::input::Column::Named(n)) if ["bx", "by", "bz"].contains(&n.as_str())) =>
+        {
+            anyhow!(
+                "{e}; an accelerometer-only stand leaves out the bx, by, bz columns \
+                 (or is read through a profile with sensors = \"accelerometer\")"
+            )
+        }
         _ => e.into(),
     }
 }
