@@ -315,3 +315,87 @@ fn without_the_profile_the_errors_point_at_the_fix() {
     );
     assert!(!cal.exists(), "no blob from an unmapped fit");
 }
+
+/// The Table 1 stand run (`fixtures/stand.csv`) read without its magnetometer
+/// columns, or without its accelerometer columns: each triad fitted alone
+/// undoes the Table 1 truth's sensor errors over the sphere, and the
+/// accelerometer alone fits exactly as it does beside a magnetometer (its stages
+/// never look at the field).
+#[test]
+fn each_triad_fitted_alone_recovers_the_table1_truth() {
+    use mwd_calib::fit::{fit, fit_one, FitOptions};
+    use mwd_calib::stand::{self, FieldOverrides};
+    use mwd_core::Sensor;
+    let text = std::fs::read_to_string(fixtures().join("stand.csv")).unwrap();
+    let keep = |cols: &[usize]| -> Vec<u8> {
+        text.lines()
+            .map(|l| {
+                if l.starts_with('#') {
+                    return format!("{l}\n");
+                }
+                let c: Vec<&str> = l.split(',').collect();
+                let kept: Vec<&str> = cols.iter().map(|&i| c[i]).collect();
+                format!("{}\n", kept.join(","))
+            })
+            .collect::<String>()
+            .into_bytes()
+    };
+    let read = |bytes: Vec<u8>| {
+        stand::parse_bytes(
+            Path::new("stand.csv"),
+            &bytes,
+            FieldOverrides::default(),
+            &mwd_calib::profile::Profile::default(),
+        )
+        .unwrap()
+    };
+    let accel = read(keep(&[0, 1, 2, 3, 4, 5, 6]));
+    let mag = read(keep(&[0, 1, 2, 3, 7, 8, 9]));
+    assert_eq!(accel.sensors, mwd_core::SensorSet::Accelerometer);
+    assert_eq!(mag.sensors, mwd_core::SensorSet::Magnetometer);
+    let opts = FitOptions::default();
+    let both = fit(
+        &stand::read(&fixtures().join("stand.csv"), FieldOverrides::default())
+            .unwrap()
+            .positions,
+        &accel.field,
+        &opts,
+    )
+    .unwrap();
+    let a = fit_one(&accel.positions, &accel.field, Sensor::Accelerometer, &opts).unwrap();
+    let m = fit_one(&mag.positions, &mag.field, Sensor::Magnetometer, &opts).unwrap();
+    assert_eq!(a.fit.model, both.accelerometer.model);
+    assert!(m.fitted_dip_deg.is_some_and(|d| (d - 57.16).abs() < 0.1));
+    let truth = mwd_calib::truth::Truth::read(&fixtures().join("table1-truth.toml")).unwrap();
+    let t = truth.model();
+    for (sensor, fitted, true_model, magnitude, tol) in [
+        (
+            Sensor::Accelerometer,
+            &a.fit.model,
+            &t.accelerometer,
+            1.0,
+            5e-4,
+        ),
+        (
+            Sensor::Magnetometer,
+            &m.fit.model,
+            &t.magnetometer,
+            53_650.0,
+            60.0,
+        ),
+    ] {
+        let sense = TriadCorrection::new(true_model);
+        let correct = TriadCorrection::new(fitted);
+        let mut worst = 0.0_f64;
+        for k in 0..200 {
+            let u = (f64::from(k) + 0.5) / 200.0;
+            let (z, phi) = (1.0 - 2.0 * u, f64::from(k) * 2.399_963_229_728_653);
+            let rho = (1.0 - z * z).sqrt();
+            let v = Vec3::new(rho * phi.cos(), rho * phi.sin(), z) * magnitude;
+            let back = correct.correct(sense.sense(v).unwrap());
+            worst = worst.max((back - v).norm());
+        }
+        println!("{sensor} fitted alone, correction ∘ truth: max |error| {worst:.3e}");
+        assert!(worst < tol, "{sensor}: {worst}");
+    }
+}

@@ -369,3 +369,59 @@ fn pack_refuses_bad_json_with_its_position_and_writes_nothing() {
         assert!(!out.exists(), "{name}");
     }
 }
+
+/// One-triad blobs (written by `fixtures/encode_blob.py` from documents without a
+/// magnetometer, or without an accelerometer) survive inspect → JSON → pack byte
+/// for byte; the JSON has no key for the absent triad, the text says the set, and
+/// `pack` of the Python encoder's input document writes its bytes.
+#[test]
+fn one_triad_blobs_round_trip_through_their_json() {
+    for (blob, model, present, absent, words) in [
+        (
+            "probe-accel-only.cal",
+            "probe-accel-only-model.json",
+            "accelerometer",
+            "magnetometer",
+            "sensors    accelerometer only",
+        ),
+        (
+            "probe-mag-only.cal",
+            "probe-mag-only-model.json",
+            "magnetometer",
+            "accelerometer",
+            "sensors    magnetometer only",
+        ),
+        (
+            "probe-thermal-accel-only.cal",
+            "probe-thermal-accel-only-model.json",
+            "accelerometer",
+            "magnetometer",
+            "sensors    accelerometer only",
+        ),
+    ] {
+        let doc = packs_back_to_itself(blob);
+        assert!(doc.get(present).is_some(), "{blob}");
+        assert!(doc.get(absent).is_none(), "{blob}: {doc}");
+        tool()
+            .arg("inspect")
+            .arg(fixture(blob))
+            .assert()
+            .success()
+            .stdout(predicate::str::contains(words))
+            .stdout(predicate::str::contains(absent).not());
+        let dir = tempfile::tempdir().unwrap();
+        let cal = dir.path().join("packed.cal");
+        tool()
+            .arg("pack")
+            .arg(fixture(model))
+            .arg("-o")
+            .arg(&cal)
+            .assert()
+            .success();
+        assert_eq!(
+            std::fs::read(&cal).unwrap(),
+            std::fs::read(fixture(blob)).unwrap(),
+            "pack {model} differs from python3 fixtures/encode_blob.py's {blob}"
+        );
+    }
+}

@@ -1026,6 +1026,37 @@ mod tests {
     }
 
     #[test]
+    fn a_sensor_set_decides_the_channel_columns() {
+        let p = parse("sensors = \"accelerometer\"\n[columns]\ngx = \"AX\"\n").unwrap();
+        assert_eq!(p.sensors, SensorSet::Accelerometer);
+        assert_eq!(p.raw_columns(), ["ax", "gy", "gz"]);
+        assert_eq!(
+            p.stand_columns(),
+            ["pos", "inc", "azi", "hs", "ax", "gy", "gz"]
+        );
+        let m = parse("sensors = \"magnetometer\"").unwrap();
+        assert_eq!(m.raw_columns(), ["bx", "by", "bz"]);
+        // A profile file keeps its set whatever the header; the default layout
+        // takes it from the header (both unless a triad's three are all absent).
+        let h = |c: &str| c.split(',').map(str::to_string).collect::<Vec<_>>();
+        assert_eq!(
+            p.for_header(&h("bx,by,bz")).sensors,
+            SensorSet::Accelerometer
+        );
+        let d = Profile::default();
+        assert_eq!(
+            d.for_header(&h("pos,gx,gy,gz")).sensors,
+            SensorSet::Accelerometer
+        );
+        assert_eq!(
+            d.for_header(&h("pos,bx,by,bz")).sensors,
+            SensorSet::Magnetometer
+        );
+        assert_eq!(d.for_header(&h("pos,gx,gy,gz,bx")).sensors, SensorSet::Both);
+        assert_eq!(d.for_header(&h("pos")).sensors, SensorSet::Both);
+    }
+
+    #[test]
     fn an_empty_profile_is_the_default_layout() {
         let p = parse("").unwrap();
         assert_eq!(
