@@ -2706,6 +2706,11 @@ fn sensor_sets() {
             ,
         case("a thermal accelerometer-only blob, no temperature", "survey {f}/accel-holdout-converted.csv --cal {f}/probe-thermal-accel-only.cal -o {d}/out", 1, "no temperature for this row")
             ,
+        case("an accelerometer-only profile against a two-triad blob", "survey {f}/accel-holdout.csv --profile {f}/profiles/rotation-table-accel.toml --cal {f}/probe.cal -o {d}/out", 1, "rotation-table-accel.toml: reads the accelerometer alone, but"),
+        case("--dip through an accelerometer-only profile", "survey {f}/accel-holdout.csv --profile {f}/profiles/rotation-table-accel.toml --dip 60 -o {d}/out", 1, "--dip: profile"),
+        case("survey through a magnetometer-only profile", "survey {f}/accel-holdout.csv --profile {d}/p.toml -o {d}/out", 1, "reads the magnetometer alone; survey needs an accelerometer")
+            .file("p.toml", "sensors = \"magnetometer\"\n"),
+        case("simulate --sensors against the profile's", "simulate --truth {f}/table1-truth.toml --profile {f}/profiles/rotation-table-accel.toml --sensors mag -o {d}/out", 1, "--sensors mag: "),
         // Profiles.
         case("sensors = accelerometer with a [magnetometer] table", "fit {f}/accel-series-log.csv --schedule {f}/accel-series-schedule.csv --profile {d}/p.toml -o {d}/out", 1, "sensors = \"accelerometer\" leaves the magnetometer out, but the profile describes it (an [magnetometer] table)")
             .file("p.toml", with_mag_table),

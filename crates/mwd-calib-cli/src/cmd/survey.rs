@@ -119,7 +119,7 @@ fn check_trust(
 /// An accelerometer-only blob: no magnetic reference can be checked, and the
 /// input's layout must be the accelerometer's alone (a profile that maps
 /// magnetometer channels is refused: its readings would be dropped unseen).
-fn gravity_only(a: &SurveyArgs, cal: &Path, s: &mut SurveySettings) -> Result<()> {
+fn gravity_only(a: &SurveyArgs, what: &str, s: &mut SurveySettings) -> Result<()> {
     for (given, flag) in [
         (a.field_total.is_some(), "--field-total"),
         (a.dip.is_some(), "--dip"),
@@ -127,16 +127,14 @@ fn gravity_only(a: &SurveyArgs, cal: &Path, s: &mut SurveySettings) -> Result<()
     ] {
         if given {
             bail!(
-                "{flag}: {} is an accelerometer-only calibration: it measures no field, so there is no Btotal, dip or azimuth to check or refer",
-                cal.display()
+                "{flag}: {what}: it measures no field, so there is no Btotal, dip or azimuth to check or refer"
             );
         }
     }
     if s.profile.source.is_some() && s.profile.sensors.has(mwd_core::Sensor::Magnetometer) {
         bail!(
-            "{}: the profile maps magnetometer channels, but {} is an accelerometer-only calibration: use a profile with sensors = \"accelerometer\"",
-            s.profile,
-            cal.display()
+            "{}: the profile maps magnetometer channels, but {what}: use a profile with sensors = \"accelerometer\"",
+            s.profile
         );
     }
     s.profile.sensors = mwd_core::SensorSet::Accelerometer;
@@ -269,7 +267,8 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
                     });
                 }
                 CalibrationModel::ConstantTriad { .. } | CalibrationModel::ThermalTriad { .. } => {
-                    gravity_only(a, cal, &mut s)?;
+                    let what = format!("{} is an accelerometer-only calibration", cal.display());
+                    gravity_only(a, &what, &mut s)?;
                     s.gravity = Some(GravityCorrection {
                         model: model.clone(),
                         source: cal.display().to_string(),
@@ -282,6 +281,33 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
             bail!("--temp needs --cal with a temperature-compensated blob");
         }
         None => {}
+    }
+    if s.gravity.is_none() && s.profile.sensors != mwd_core::SensorSet::Both {
+        // A profile that reads one triad: the accelerometer alone, uncorrected
+        // (no blob), or refused against a blob that corrects both.
+        if s.profile.sensors == mwd_core::SensorSet::Magnetometer {
+            bail!(
+                "{}: reads the magnetometer alone; survey needs an accelerometer (inclination, toolface and azimuth all need gravity)",
+                s.profile
+            );
+        }
+        if let Some(cal) = &a.cal {
+            bail!(
+                "{}: reads the accelerometer alone, but {} holds both triads: survey with a profile that maps the magnetometer too, or with an accelerometer-only blob",
+                s.profile,
+                cal.display()
+            );
+        }
+        let what = format!("{} reads the accelerometer alone", s.profile);
+        gravity_only(a, &what, &mut s)?;
+        s.gravity = Some(GravityCorrection {
+            model: mwd_core::blob::CalibrationModel::ConstantTriad {
+                sensor: mwd_core::Sensor::Accelerometer,
+                model: mwd_core::TriadModel::identity(),
+            },
+            source: "the uncorrected survey".into(),
+            fixed_temp: None,
+        });
     }
     if let Some(o) = a.output.as_deref().filter(|o| *o != Path::new("-")) {
         check_output(o)?;
