@@ -488,13 +488,36 @@ pub fn parse_series(
     profile: &Profile,
     window_s: Option<f64>,
 ) -> Result<(StandData, SeriesSummary), ScheduleError> {
+    // The default layout's sensor set is the log header's (Profile::for_header):
+    // read with the time column, then its channels checked.
+    let required = if profile.source.is_some() {
+        log_columns(profile)
+    } else {
+        vec![profile.time.column.as_str()]
+    };
     let log = parse_table(
         input.log,
         input.log_bytes,
         input.log_sheet.or(profile.sheet.as_deref()),
-        &log_columns(profile),
+        &required,
     )
     .map_err(|e| stand::located(e, profile))?;
+    let profile = &profile.for_header(log.columns());
+    let missing: Vec<String> = log_columns(profile)
+        .into_iter()
+        .filter(|c| !log.has(c))
+        .map(str::to_string)
+        .collect();
+    if !missing.is_empty() {
+        let e = crate::raw_csv::CsvError::new(
+            log.header_location(),
+            crate::raw_csv::CsvErrorKind::MissingColumns {
+                missing,
+                header: log.columns().to_vec(),
+            },
+        );
+        return Err(stand::located(e, profile).into());
+    }
     let schedule = parse_table(
         input.schedule,
         input.schedule_bytes,
@@ -624,6 +647,54 @@ mod tests {
         assert_eq!(d.lines, vec![4, 5]);
         assert_eq!(sum.samples, (20, 20));
         assert_eq!(d.field.b_total, 50_000.0);
+    }
+
+    #[test]
+    fn a_default_layout_log_without_magnetometer_columns_is_accelerometer_only() {
+        // The log above without bx, by, bz, and no field metadata: none is needed.
+        let log: String = log_text(None)
+            .lines()
+            .map(|l| format!("{}\n", l.split(',').take(4).collect::<Vec<_>>().join(",")))
+            .collect();
+        let sched = "pos,inc,azi,hs,t\nA,90,0,90,1.5\nB,90,0,0,5.5\n";
+        let input = SeriesInput {
+            log: Path::new("log.csv"),
+            log_bytes: log.as_bytes(),
+            log_sheet: None,
+            schedule: Path::new("s.csv"),
+            schedule_bytes: sched.as_bytes(),
+            schedule_sheet: None,
+        };
+        let (d, _) = parse_series(
+            input,
+            FieldOverrides::default(),
+            &Profile::default(),
+            Some(2.0),
+        )
+        .unwrap();
+        assert_eq!(d.sensors, mwd_core::SensorSet::Accelerometer);
+        assert!((d.positions[0].g_raw.x - 1.0).abs() < 1e-15);
+        assert_eq!(d.positions[0].b_raw, mwd_core::Vec3::default());
+        assert_eq!(d.positions[0].b_scatter, None);
+        assert_eq!(d.field, stand::UNUSED_FIELD);
+        // Two of the magnetometer's three columns: the third is missing, by name.
+        let partial: String = log_text(None)
+            .lines()
+            .map(|l| format!("{}\n", l.split(',').take(6).collect::<Vec<_>>().join(",")))
+            .collect();
+        let input = SeriesInput {
+            log_bytes: partial.as_bytes(),
+            ..input
+        };
+        let e = parse_series(
+            input,
+            FieldOverrides::default(),
+            &Profile::default(),
+            Some(2.0),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.starts_with("log.csv:1: missing column bz"), "{e}");
     }
 
     #[test]

@@ -12,7 +12,9 @@
 //! | 12+L | 78 | optional: a [`signature`] block (tag `MWDS`, key id, Ed25519 signature of bytes `0..12+L`) |
 //!
 //! Version 2 adds the temperature model and its calibrated range and says which
-//! triads the blob holds; a version-1 blob reads as a single-temperature model.
+//! triads the blob holds (both, or one: an accelerometer-only probe,
+//! [`CalibrationModel::ConstantTriad`]); a version-1 blob reads as a
+//! single-temperature model of both.
 //! Decoding needs no allocation and refuses every malformed input with its own
 //! [`BlobError`].
 
@@ -724,7 +726,9 @@ impl SingleTemperature {
             return Err(SingleTemperatureError::TemperatureModel);
         }
         // In the full decoder's order, so both give the same error: the triads
-        // present, the end of the payload, then a missing triad.
+        // present, the end of the payload; then a missing triad, which the full
+        // decoder accepts (a one-triad calibration) and this one, the probe's,
+        // refuses until the probe surveys without a magnetometer.
         if flags & v2::FLAG_ACCELEROMETER != 0 {
             v2::read_constant_triad_into(&mut r, &mut self.model.accelerometer)?;
         }

@@ -6,7 +6,7 @@
 //! | probe id length `n` (`u8`, ≤ 32) | 1 |
 //! | probe id, UTF-8 | n |
 //! | fit time, Unix seconds (`u64`) | 8 |
-//! | flags (`u8`): bit 0 accelerometer, bit 1 magnetometer, bit 2 temperature range; other bits 0 | 1 |
+//! | flags (`u8`): bit 0 accelerometer, bit 1 magnetometer (one or both), bit 2 temperature range; other bits 0 | 1 |
 //! | if bit 2: range `min_c`, `max_c` (`f64`) | 16 |
 //! | per triad present, accelerometer first: [triad](#triad) | |
 //!
