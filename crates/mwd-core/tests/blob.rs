@@ -350,28 +350,54 @@ fn calibration_strategy() -> impl Strategy<Value = Calibration> {
         thermal_triad_strategy(),
         thermal_triad_strategy(),
         proptest::option::of((-50.0f64..100.0, 1.0f64..200.0)),
+        0..3u8,
     )
-        .prop_map(|(id, t, accelerometer, magnetometer, range)| match range {
-            Some((lo, span)) => Calibration::thermal(
-                &id,
-                t,
-                &ThermalProbeModel {
-                    range: TemperatureRange::new(lo, lo + span).unwrap(),
-                    accelerometer,
-                    magnetometer,
-                },
-            )
-            .unwrap(),
-            None => Calibration::new(
-                &id,
-                t,
-                ProbeModel {
-                    accelerometer: accelerometer.at_tau(0.0),
-                    magnetometer: magnetometer.at_tau(0.0),
-                },
-            )
-            .unwrap(),
-        })
+        .prop_map(
+            |(id, t, accelerometer, magnetometer, range, set)| match (range, set) {
+                // One triad: an accelerometer-only probe (1) or a magnetometer alone (2).
+                (Some((lo, span)), 1 | 2) => {
+                    let (sensor, m) = one_of(set, accelerometer, magnetometer);
+                    let r = TemperatureRange::new(lo, lo + span).unwrap();
+                    Calibration::thermal_triad(&id, t, sensor, r, &m).unwrap()
+                }
+                (None, 1 | 2) => {
+                    let (sensor, m) = one_of(set, accelerometer, magnetometer);
+                    Calibration::triad(&id, t, sensor, m.at_tau(0.0)).unwrap()
+                }
+                (Some((lo, span)), _) => Calibration::thermal(
+                    &id,
+                    t,
+                    &ThermalProbeModel {
+                        range: TemperatureRange::new(lo, lo + span).unwrap(),
+                        accelerometer,
+                        magnetometer,
+                    },
+                )
+                .unwrap(),
+                (None, _) => Calibration::new(
+                    &id,
+                    t,
+                    ProbeModel {
+                        accelerometer: accelerometer.at_tau(0.0),
+                        magnetometer: magnetometer.at_tau(0.0),
+                    },
+                )
+                .unwrap(),
+            },
+        )
+}
+
+/// The triad a one-triad strategy case keeps.
+fn one_of(
+    set: u8,
+    accelerometer: ThermalTriadModel<f64>,
+    magnetometer: ThermalTriadModel<f64>,
+) -> (Sensor, ThermalTriadModel<f64>) {
+    if set == 1 {
+        (Sensor::Accelerometer, accelerometer)
+    } else {
+        (Sensor::Magnetometer, magnetometer)
+    }
 }
 
 /// A blob sealed with a valid header and CRC around `payload`.
@@ -448,7 +474,7 @@ proptest! {
             }
             (Err(e), Some(_)) => prop_assert!(false, "a valid blob was refused: {e:?}"),
             (Ok(back), None) => {
-                for (_, t) in back.model.triads() {
+                for (_, t) in back.model.triads().iter() {
                     prop_assert!(t.invalid_field().is_none());
                 }
                 let again = back.to_bytes().unwrap();
@@ -613,7 +639,7 @@ fn version_2_layout_rules_are_enforced() {
     // The accelerometer's degree bytes follow its 21 f64s (after the 16-byte range).
     let acc = flags_at + 1 + 16;
     let deg_at = acc + 21 * 8;
-    let degrees = v2::degrees(&cal.model.triads()[0].1);
+    let degrees = v2::degrees(cal.model.triads().accelerometer().unwrap());
     assert_eq!(good[deg_at..deg_at + 6], degrees);
     // A degree above 3.
     let mut b = good.clone();
@@ -632,16 +658,19 @@ fn version_2_layout_rules_are_enforced() {
     b[6..8].copy_from_slice(&len.to_le_bytes());
     assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
     // Without the magnetometer flag (its bytes gone too): a one-triad blob.
-    let mag_len = v2::triad_len(&v2::degrees(&cal.model.triads()[1].1));
+    let mag_len = v2::triad_len(&v2::degrees(cal.model.triads().magnetometer().unwrap()));
     let mut b = good[..good.len() - CRC_LEN - mag_len].to_vec();
     b[flags_at] = 1 | 4;
     let len = u16::from_le_bytes([b[6], b[7]]) - mag_len as u16;
     b[6..8].copy_from_slice(&len.to_le_bytes());
     b.extend_from_slice(&[0; 4]);
+    let one = Calibration::decode(&reseal(b)).unwrap();
+    assert_eq!(one.model.sensors(), mwd_core::SensorSet::Accelerometer);
     assert_eq!(
-        Calibration::decode(&reseal(b)),
-        Err(BlobError::MissingTriad("an accelerometer"))
+        one.model.triads().accelerometer(),
+        cal.model.triads().accelerometer()
     );
+    assert_eq!(one.model.range(), cal.model.range());
     // Drift terms without a temperature range: clear the range flag and drop the
     // range's 16 bytes.
     let mut b = good[..flags_at + 1].to_vec();
@@ -772,10 +801,23 @@ fn implausible_ranges_and_fit_times_are_refused() {
 /// error, or its model narrowed to f32 (the f32 form is checked independently).
 fn narrow_agrees(bytes: &[u8]) -> Result<(), String> {
     use mwd_core::blob::ProbeCalibration;
+    use mwd_core::SensorSet;
     let wide = Calibration::decode(bytes);
     let narrow = ProbeCalibration::decode(bytes);
     match (wide, narrow) {
         (Err(a), Err(b)) if a == b => Ok(()),
+        // A one-triad blob: the probe's decoder refuses it by name, at the flags,
+        // before the values the full decoder goes on to check.
+        (Ok(c), Err(BlobError::MissingTriad(_))) if c.model.sensors() != SensorSet::Both => Ok(()),
+        (
+            Err(
+                BlobError::InvalidCoefficient { .. }
+                | BlobError::InvalidAtTemperature { .. }
+                | BlobError::ImplausibleFitTime(_)
+                | BlobError::ImplausibleRange,
+            ),
+            Err(BlobError::MissingTriad(_)),
+        ) => Ok(()),
         (Ok(c), Ok(p)) => {
             let (acc, mag, thermal) = match &c.model {
                 CalibrationModel::Constant(m) => (
@@ -789,6 +831,9 @@ fn narrow_agrees(bytes: &[u8]) -> Result<(), String> {
                         return Err(format!("range {:?} vs {:?}", p.model.range, t.range));
                     }
                     (t.accelerometer, t.magnetometer, true)
+                }
+                CalibrationModel::ConstantTriad { .. } | CalibrationModel::ThermalTriad { .. } => {
+                    return Err(format!("a one-triad model taken: {p:?}"));
                 }
             };
             if p.model.accelerometer != acc
@@ -823,6 +868,9 @@ fn narrow_agrees(bytes: &[u8]) -> Result<(), String> {
                             })
                     })
                 }),
+                CalibrationModel::ConstantTriad { .. } | CalibrationModel::ThermalTriad { .. } => {
+                    false
+                }
             };
             if bad {
                 Ok(())
@@ -943,4 +991,140 @@ fn the_probe_decoder_reports_the_first_fault_in_decode_order() {
         "{e:?}"
     );
     narrow_agrees(bad).unwrap();
+}
+
+// ---- sensor sets: one-triad blobs ----
+
+/// `fixtures/encode_blob.py` wrote the one-triad fixtures from documents without a
+/// magnetometer (or accelerometer): they decode to exactly the documents' numbers,
+/// hold only that triad, and this crate writes them again byte for byte.
+#[test]
+fn python_encoded_one_triad_blobs_decode_and_encode_byte_identically() {
+    for (blob, json, set, thermal) in [
+        (
+            "probe-accel-only.cal",
+            "probe-accel-only-model.json",
+            mwd_core::SensorSet::Accelerometer,
+            false,
+        ),
+        (
+            "probe-mag-only.cal",
+            "probe-mag-only-model.json",
+            mwd_core::SensorSet::Magnetometer,
+            false,
+        ),
+        (
+            "probe-thermal-accel-only.cal",
+            "probe-thermal-accel-only-model.json",
+            mwd_core::SensorSet::Accelerometer,
+            true,
+        ),
+    ] {
+        let bytes = fixture(blob);
+        let cal = Calibration::decode(&bytes).unwrap();
+        let doc = json_fixture(json);
+        assert_eq!(cal.model.sensors(), set, "{blob}");
+        assert_eq!(cal.model.range().is_some(), thermal, "{blob}");
+        let present: Vec<&str> = ["accelerometer", "magnetometer"]
+            .into_iter()
+            .filter(|t| doc.get(t).is_some())
+            .collect();
+        assert_eq!(present.len(), 1, "{json}");
+        let expected: Vec<u64> = present
+            .iter()
+            .flat_map(|t| json_triad(&doc[t]))
+            .map(f64::to_bits)
+            .collect();
+        assert_eq!(bits(&cal), expected, "{blob}");
+        // The flags byte names the one triad (bit 0 / bit 1), plus the range bit.
+        let flags = bytes[HEADER_LEN + 1 + usize::from(bytes[HEADER_LEN]) + 8];
+        let triad_bit = match set {
+            mwd_core::SensorSet::Accelerometer => v2::FLAG_ACCELEROMETER,
+            _ => v2::FLAG_MAGNETOMETER,
+        };
+        let range_bit = if thermal { v2::FLAG_TEMPERATURE } else { 0 };
+        assert_eq!(flags, triad_bit | range_bit, "{blob}");
+        assert_eq!(
+            cal.to_bytes().unwrap().as_slice(),
+            bytes.as_slice(),
+            "{blob}"
+        );
+        // A one-triad model has no two-triad model at any temperature.
+        assert!(matches!(
+            cal.model.at(Some(20.0)),
+            Err(mwd_core::blob::ModelAtError::OneTriad(_))
+        ));
+        assert_eq!(cal.model.triads_at(Some(20.0)).unwrap().0.sensors(), set);
+    }
+}
+
+/// The probe's in-place decoder still takes two-triad blobs only: a one-triad
+/// blob is refused by name, not misread.
+#[test]
+fn the_probes_decoder_refuses_a_one_triad_blob_by_name() {
+    use mwd_core::blob::ProbeCalibration;
+    assert_eq!(
+        ProbeCalibration::decode(&fixture("probe-accel-only.cal")),
+        Err(BlobError::MissingTriad("an accelerometer"))
+    );
+    assert_eq!(
+        ProbeCalibration::decode(&fixture("probe-mag-only.cal")),
+        Err(BlobError::MissingTriad("a magnetometer"))
+    );
+}
+
+/// Flags that name no triad, and flags that name one over a payload with two
+/// triads' bytes, are refused (resealed, so the CRC matches).
+#[test]
+fn flags_that_disagree_with_the_payload_are_refused() {
+    let good = fixture("probe-accel-only.cal");
+    let flags_at = HEADER_LEN + 1 + usize::from(good[HEADER_LEN]) + 8;
+    // No triad: the accelerometer's bytes are then trailing bytes, but the
+    // flags are checked for a triad first.
+    let mut b = good[..flags_at + 1].to_vec();
+    b[flags_at] = 0;
+    b[6..8].copy_from_slice(&((flags_at + 1 - HEADER_LEN) as u16).to_le_bytes());
+    b.extend_from_slice(&[0; 4]);
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::NoTriad));
+    // One triad flagged, two triads' bytes (the two-triad fixture's).
+    let both = fixture("probe-python.cal");
+    let mut b = both.clone();
+    let at = HEADER_LEN + 1 + usize::from(both[HEADER_LEN]) + 8;
+    b[at] = v2::FLAG_ACCELEROMETER;
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+    // And the other way: both flagged over one triad's bytes.
+    let mut b = good.clone();
+    b[flags_at] = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER;
+    assert_eq!(Calibration::decode(&reseal(b)), Err(BlobError::Malformed));
+}
+
+/// A one-triad calibration is validated as a two-triad one is: an implausible
+/// coefficient names its triad, in the constructor and in the decoder.
+#[test]
+fn one_triad_coefficients_are_validated_naming_the_triad() {
+    let cal = Calibration::decode(&fixture("probe-mag-only.cal")).unwrap();
+    let CalibrationModel::ConstantTriad { sensor, mut model } = cal.model else {
+        panic!("not a constant one-triad model");
+    };
+    assert_eq!(sensor, Sensor::Magnetometer);
+    model.misalignment.beta = 12.0;
+    assert_eq!(
+        Calibration::triad("P", 0, sensor, model),
+        Err(BlobError::InvalidCoefficient {
+            sensor: Sensor::Magnetometer,
+            field: ModelField::Misalignment("beta"),
+        })
+    );
+    // The same value written into the bytes (beta is the 17th parameter f64).
+    let mut b = fixture("probe-mag-only.cal");
+    let triad_at = HEADER_LEN + 1 + usize::from(b[HEADER_LEN]) + 8 + 1;
+    let beta_at = triad_at + 8 * (3 + 16);
+    b[beta_at..beta_at + 8].copy_from_slice(&12.0f64.to_le_bytes());
+    assert_eq!(
+        Calibration::decode(&reseal(b)),
+        Err(BlobError::InvalidCoefficient {
+            sensor: Sensor::Magnetometer,
+            field: ModelField::Misalignment("beta"),
+        })
+    );
 }

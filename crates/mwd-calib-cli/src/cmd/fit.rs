@@ -248,6 +248,19 @@ fn hint(e: stand::StandError, has_profile: bool) -> anyhow::Error {
                  (README \"Stand profiles\", fixtures/profiles/)"
             )
         }
+        // An empty magnetometer cell in the default layout: perhaps an
+        // accelerometer-only stand that kept its magnetometer columns.
+        stand::StandError::Csv(c)
+            if !has_profile
+                && matches!(c.kind, CsvErrorKind::EmptyCell)
+                && matches!(&c.location.column,
+                    Some(mwd_calib::input::Column::Named(n)) if ["bx", "by", "bz"].contains(&n.as_str())) =>
+        {
+            anyhow!(
+                "{e}; an accelerometer-only stand leaves out the bx, by, bz columns \
+                 (or is read through a profile with sensors = \"accelerometer\")"
+            )
+        }
         _ => e.into(),
     }
 }
@@ -292,8 +305,23 @@ fn read_stand(
         };
         let (stand, s) = schedule::parse_series(input, overrides, profile, a.window)
             .map_err(|e| series_error(e, has_profile))?;
+        // Only the triads the log holds have a spread.
+        let (spread, limits) = match stand.sensors {
+            mwd_core::SensorSet::Both => (
+                format!("{:.2e} g, {:.2e} nT", s.median_spread.0, s.median_spread.1),
+                format!("{:.2e} g, {:.2e} nT", s.limits.0, s.limits.1),
+            ),
+            mwd_core::SensorSet::Accelerometer => (
+                format!("{:.2e} g", s.median_spread.0),
+                format!("{:.2e} g", s.limits.0),
+            ),
+            mwd_core::SensorSet::Magnetometer => (
+                format!("{:.2e} nT", s.median_spread.1),
+                format!("{:.2e} nT", s.limits.1),
+            ),
+        };
         eprintln!(
-            "schedule {}: {} positions, {}…{} samples each, from {} log rows ({}…{} s); median spread {:.2e} g, {:.2e} nT; motion limits {:.2e} g, {:.2e} nT",
+            "schedule {}: {} positions, {}…{} samples each, from {} log rows ({}…{} s); median spread {spread}; motion limits {limits}",
             sched.display(),
             stand.positions.len(),
             s.samples.0,
@@ -301,10 +329,6 @@ fn read_stand(
             s.log_rows,
             s.span.0,
             s.span.1,
-            s.median_spread.0,
-            s.median_spread.1,
-            s.limits.0,
-            s.limits.1
         );
         let d = digests.then(|| (digest(&a.input, &log_bytes), digest(sched, &sched_bytes)));
         return Ok(match d {
@@ -408,6 +432,38 @@ pub fn run(a: &FitArgs) -> Result<()> {
                 e
             }
         })?;
+    if stand.sensors != mwd_core::SensorSet::Both {
+        // One triad: fitted alone, into a one-triad blob (cmd::fit_one).
+        for (given, flag) in [
+            (
+                super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal),
+                "a temperature model (several files or temperature plateaus, or drift degrees)",
+            ),
+            (a.plot.is_some(), "--plot"),
+            (a.certificate.is_some(), "--certificate"),
+            (a.certificate_json.is_some(), "--certificate-json"),
+            (a.record.is_some(), "--record"),
+        ] {
+            if given {
+                bail!(
+                    "{flag}: {} holds the {} only; a one-triad fit is made from one stand file at one temperature and writes no plot, certificate or record yet",
+                    a.input.display(),
+                    stand.sensors
+                );
+            }
+        }
+        let plan = super::fit_one::OnePlan {
+            input: &a.input,
+            output: &out,
+            probe_id: a.probe_id(&stand),
+            fit_time,
+            force: a.force,
+            spec_inc: a.spec_inc,
+            json: a.json,
+            signing_key: signing_key.as_ref(),
+        };
+        return super::fit_one::run(&stand, &a.options(), &plan);
+    }
     if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
         // Nothing the thermal path cannot honour is dropped without a word.
         if a.plot.is_some() {

@@ -192,6 +192,13 @@ fn check_blob(c: &Certificate, path: &Path) -> Result<Vec<u8>> {
         mwd_core::blob::CalibrationModel::Thermal(model) => {
             certificate::check_against_thermal_model(c, model)
         }
+        // Certificates are of two-triad calibrations (a one-triad fit writes none).
+        m @ (mwd_core::blob::CalibrationModel::ConstantTriad { .. }
+        | mwd_core::blob::CalibrationModel::ThermalTriad { .. }) => bail!(
+            "{}: a calibration of the {} only; certificates and records are of two-triad calibrations",
+            path.display(),
+            m.sensors()
+        ),
     }
     .map_err(|why| anyhow!("{}: does not match the certificate: {why}", path.display()))?;
     Ok(blob.bytes)

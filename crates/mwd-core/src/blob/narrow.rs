@@ -143,11 +143,11 @@ impl ProbeCalibration {
         if !r.is_done() {
             return Err(BlobError::Malformed);
         }
-        match (has(v2::FLAG_ACCELEROMETER), has(v2::FLAG_MAGNETOMETER)) {
-            (true, true) => {}
-            (true, false) => return Err(BlobError::MissingTriad("an accelerometer")),
-            (false, true) => return Err(BlobError::MissingTriad("a magnetometer")),
-            (false, false) => return Err(BlobError::Malformed),
+        // A one-triad calibration (which `Calibration::decode` reads) is refused
+        // by name: the probe surveys with both triads.
+        let both = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER;
+        if flags & both != both {
+            return Err(super::missing_triad(flags));
         }
         let t = Triads {
             accelerometer,
