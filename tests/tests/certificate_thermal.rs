@@ -644,6 +644,40 @@ fn records_trend_a_thermal_calibration_by_its_reference_coefficients_and_find_da
     let o = verify();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("2 records checked, 0 damaged"));
+    // A hand edit of a column the list shows (found by a new-user pass: the
+    // operator and stand columns were not compared), then put back.
+    {
+        let conn = rusqlite::Connection::open(&db).unwrap();
+        for column in ["operator", "stand_id"] {
+            let was: Option<String> = conn
+                .query_row(
+                    &format!("SELECT {column} FROM calibration WHERE id = 2"),
+                    [],
+                    |r| r.get(0),
+                )
+                .unwrap();
+            conn.execute(
+                &format!("UPDATE calibration SET {column} = 'mallory' WHERE id = 2"),
+                [],
+            )
+            .unwrap();
+            let o = verify();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(1), "{column}");
+            assert!(
+                err.contains(&format!(
+                    "#2 (column {column} does not match the stored certificate"
+                )),
+                "{err}"
+            );
+            conn.execute(
+                &format!("UPDATE calibration SET {column} = ?1 WHERE id = 2"),
+                [&was],
+            )
+            .unwrap();
+            assert!(verify().status.success(), "{column} put back");
+        }
+    }
     // Bit rot in the thermal record's kept blob, a hand edit of the other's
     // certificate text.
     {

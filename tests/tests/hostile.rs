@@ -2649,6 +2649,14 @@ fn thermal_records() -> Vec<u8> {
     fs::read(&db).unwrap()
 }
 
+/// The fixture stand file as if captured on probe `id`.
+fn stand_of_probe(id: &str) -> Vec<u8> {
+    fs::read_to_string(fixtures().join("stand.csv"))
+        .unwrap()
+        .replace("# probe = TABLE1-TRUTH", &format!("# probe = {id}"))
+        .into_bytes()
+}
+
 #[test]
 fn thermal_certificates() {
     let t = thermal_certificate();
@@ -2916,6 +2924,24 @@ fn thermal_certificates() {
             "none.csv",
         )
         .file("a.csv", fs::read(fixtures().join("stand.csv")).unwrap()),
+        // Found by an adversarial pass: the same plateau file twice, and plateau
+        // files of two probes, were merged without a word.
+        case(
+            "fit over plateaus: the same file twice",
+            "fit {d}/a.csv {d}/b.csv {d}/./a.csv -o {d}/new.cal",
+            1,
+            "a.csv: the same file as",
+        )
+        .file("a.csv", fs::read(fixtures().join("stand.csv")).unwrap())
+        .file("b.csv", stand_of_probe("B")),
+        case(
+            "fit over plateaus: files of two probes",
+            "fit {d}/a.csv {d}/b.csv -o {d}/new.cal",
+            1,
+            "`# probe = B`, but",
+        )
+        .file("a.csv", fs::read(fixtures().join("stand.csv")).unwrap())
+        .file("b.csv", stand_of_probe("B")),
     ];
     let n = cases.len();
     report("thermal certificates", n, run(cases));

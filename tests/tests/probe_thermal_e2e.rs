@@ -190,7 +190,7 @@ fn oven_capture_thermal_fit_upload_and_stream_between_the_plateaus() {
     // A fourth temperature, between the plateaus.
     let up = calib(&["probe", "--port", port, "upload", &s(&thermal)]);
     assert!(
-        up.contains("verified the read-back") && up.contains("temperature model 19…131 °C"),
+        up.contains("verified the read-back") && up.contains("temperature model 19.00…131.00 °C"),
         "{up}"
     );
     let info = calib(&["probe", "--port", port, "info"]);

@@ -161,7 +161,7 @@ pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<Stri
         bytes.len(),
         cal.probe_id,
         match cal.model.range() {
-            Some(r) => format!("temperature model {}…{} °C", r.min(), r.max()),
+            Some(r) => format!("temperature model {:.2}…{:.2} °C", r.min(), r.max()),
             None => "single temperature".into(),
         }
     );
@@ -304,6 +304,7 @@ pub fn stream(
     }
     let mut got = 0;
     let mut warned_uncalibrated = false;
+    let mut last_seq: Option<u32> = None;
     let result = (|| -> Result<()> {
         while got < count {
             let deadline = Instant::now() + wait;
@@ -318,6 +319,20 @@ pub fn stream(
                      this probe's: `survey --cal` the readings of a `probe capture`)"
                 )
             };
+            // Surveys come every `decimation` samples: a longer step is surveys the
+            // probe dropped (its transmit queue was full), said, not hidden.
+            if let Some(last) = last_seq {
+                let step = s.seq.wrapping_sub(last);
+                let d = u32::from(decimation.max(1));
+                if step > d && step < u32::MAX / 2 {
+                    eprintln!(
+                        "mwd-calib: warning: {} survey(s) missing between #{last} and #{}: the probe dropped them (its transmit queue was full; `probe info` counts dropped frames)",
+                        step / d - 1,
+                        s.seq
+                    );
+                }
+            }
+            last_seq = Some(s.seq);
             if settled_only && !s.settled {
                 continue;
             }

@@ -501,29 +501,39 @@ impl Records {
             i64,
             Option<Vec<u8>>,
         );
-        let row: Option<Row> = self
+        /// The stand and operator columns.
+        type Who = (Option<String>, Option<String>);
+        let row: Option<(Row, Who)> = self
             .conn
             .query_row(
                 "SELECT certificate, certificate_sha256, probe_id, fit_time_unix, pass, fit_time, \
-                 blob_sha256, certificate_version, blob FROM calibration WHERE id = ?1",
+                 blob_sha256, certificate_version, blob, stand_id, operator \
+                 FROM calibration WHERE id = ?1",
                 [id],
                 |r| {
                     Ok((
-                        r.get(0)?,
-                        r.get(1)?,
-                        r.get(2)?,
-                        r.get(3)?,
-                        r.get(4)?,
-                        r.get(5)?,
-                        r.get(6)?,
-                        r.get(7)?,
-                        r.get(8)?,
+                        (
+                            r.get(0)?,
+                            r.get(1)?,
+                            r.get(2)?,
+                            r.get(3)?,
+                            r.get(4)?,
+                            r.get(5)?,
+                            r.get(6)?,
+                            r.get(7)?,
+                            r.get(8)?,
+                        ),
+                        (r.get(9)?, r.get(10)?),
                     ))
                 },
             )
             .optional()
             .map_err(self.err("cannot read"))?;
-        let Some((text, digest, probe, unix, pass, fit_time, blob_sha, version, blob)) = row else {
+        let Some((
+            (text, digest, probe, unix, pass, fit_time, blob_sha, version, blob),
+            (stand, operator),
+        )) = row
+        else {
             return Ok(Some("no such record".into()));
         };
         let c = match self.verified(id, &text, &digest) {
@@ -547,6 +557,8 @@ impl Records {
             ("pass", c.verdict.pass == pass),
             ("blob_sha256", ident.blob.sha256 == blob_sha),
             ("certificate_version", i64::from(c.version) == version),
+            ("stand_id", ident.stand_id == stand),
+            ("operator", ident.operator == operator),
         ];
         if let Some((column, _)) = columns.iter().find(|(_, ok)| !ok) {
             return Ok(Some(format!(

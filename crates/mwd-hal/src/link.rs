@@ -304,12 +304,12 @@ pub enum Request {
     },
     /// Forgets the upload under way; the calibration in force stays.
     AbortCalibration,
-    /// Simulated probes only: the simulated oven starts at `temp_c` and moves at
-    /// `rate_c_per_min` (0 holds it there).
+    /// Simulated probes only: the simulated oven goes to `temp_c` and holds it, at
+    /// once (`rate_c_per_min` 0) or from its temperature now at `|rate_c_per_min|`.
     SetTemperature {
-        /// Temperature now, °C.
+        /// Target temperature, °C.
         temp_c: f32,
-        /// Rate of change, °C per minute.
+        /// How fast to get there, °C per minute (0: at once).
         rate_c_per_min: f32,
     },
 }

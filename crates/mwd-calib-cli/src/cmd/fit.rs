@@ -446,7 +446,7 @@ pub fn run(a: &FitArgs) -> Result<()> {
         ] {
             if given {
                 bail!(
-                    "{flag}: {} holds the {} only; a one-triad fit is made from one stand file at one temperature and writes no plot, certificate or record yet",
+                    "{flag}: {} holds the {}; a one-triad fit is made from one stand file at one temperature and writes no plot, certificate or record yet",
                     a.input.display(),
                     stand.sensors
                 );

@@ -122,6 +122,26 @@ fn combine(
     let mut all = stand.clone();
     all.positions = tag(first, stand.positions);
     all.lines.clear();
+    // The same file twice would count its positions twice (σ too small, and one
+    // plateau passed off as a temperature model): refused, as found by an
+    // adversarial pass.
+    let mut seen = vec![std::fs::canonicalize(first).unwrap_or_else(|_| first.to_path_buf())];
+    for path in more {
+        let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        if let Some(earlier) = seen.iter().position(|p| *p == canonical) {
+            let name = if earlier == 0 {
+                first.display().to_string()
+            } else {
+                more.get(earlier - 1)
+                    .map_or_else(String::new, |p| p.display().to_string())
+            };
+            bail!(
+                "{}: the same file as {name}, given twice: each plateau's stand file once",
+                path.display()
+            );
+        }
+        seen.push(canonical);
+    }
     for path in more {
         let s = match digests.as_deref_mut() {
             Some(d) => {
@@ -149,6 +169,20 @@ fn combine(
                 g.b_total,
                 g.dip
             );
+        }
+        // One probe's calibration: a file whose `# probe` names another is
+        // refused (a file that names none is taken as the others').
+        if let (Some(p), Some(q)) = (&s.probe, &all.probe) {
+            if p != q {
+                bail!(
+                    "{}: `# probe = {p}`, but {} is of probe {q}: every plateau of a thermal fit must be of one probe",
+                    path.display(),
+                    first.display()
+                );
+            }
+        }
+        if all.probe.is_none() {
+            all.probe.clone_from(&s.probe);
         }
         all.rows += s.rows;
         all.positions.extend(tag(path, s.positions));
@@ -287,8 +321,8 @@ fn text(inputs: &str, data: &StandData, t: &ThermalFit) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "{:>6.1} °C {:>9} {:>7.2}…{:<7.2} °C   {:>10.4}° {:>10.4}°   {:>10.4}° {:>10.4}°",
-            p.temp_c,
+            "{:>6} °C {:>9} {:>7.2}…{:<7.2} °C   {:>10.4}° {:>10.4}°   {:>10.4}° {:>10.4}°",
+            crate::render::certificate_thermal::temp_text(p.temp_c),
             p.positions.len(),
             p.min_c,
             p.max_c,
@@ -314,9 +348,9 @@ fn text(inputs: &str, data: &StandData, t: &ThermalFit) -> String {
                 for h in &chk.held_out {
                     let _ = writeln!(
                         s,
-                        "  {:>6}  {:>6.1} °C  {:>9.4}°  {:>9.4}°  {:>11.4}°{}",
+                        "  {:>6}  {:>6} °C  {:>9.4}°  {:>9.4}°  {:>11.4}°{}",
                         chk.degree,
-                        h.temp_c,
+                        crate::render::certificate_thermal::temp_text(h.temp_c),
                         h.max_inc_deg,
                         h.max_azi_deg,
                         h.rms_pointing_deg,
@@ -418,6 +452,21 @@ pub(crate) fn run(
     };
     let (inc, azi, failed) = blob_errors(&cal, &data.positions);
     let meets = failed == 0 && inc <= blob.spec_inc && azi <= blob.spec_azi;
+    // The verdict, as the single-temperature report states it (a new-user pass
+    // found the thermal report had none).
+    if !json {
+        let mut v = format!(
+            "\nspec ±{}° INC, ±{}° AZ: {} (the model as the blob stores it, every position at its own temperature: max |ΔINC| {inc:.4}°, max |ΔAZ| {azi:.4}°",
+            blob.spec_inc,
+            blob.spec_azi,
+            if meets { "PASS" } else { "FAIL" }
+        );
+        if failed > 0 {
+            let _ = write!(v, "; {failed} position(s) cannot be surveyed");
+        }
+        v.push_str(")\n");
+        write_output(None, v.as_bytes())?;
+    }
     if let (Some(plan), Some(inputs_digests), mwd_core::blob::CalibrationModel::Thermal(stored)) =
         (certificate, digests, &cal.model)
     {

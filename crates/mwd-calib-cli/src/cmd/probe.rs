@@ -99,13 +99,14 @@ pub enum ProbeAction {
         #[arg(short, long)]
         output: PathBuf,
     },
-    /// Set a simulated probe's oven: hold a temperature, or move from it at a rate
-    /// (mwd-probe-sim and the QEMU firmware only).
+    /// Set a simulated probe's oven: go to a temperature and hold it, at once or at
+    /// a rate from the oven's temperature now (mwd-probe-sim and the QEMU firmware
+    /// only).
     Oven {
-        /// Temperature now, °C.
+        /// Target temperature, °C.
         #[arg(long, allow_negative_numbers = true)]
         temp: f64,
-        /// Rate of change, °C per minute (0 holds the temperature).
+        /// How fast to get there, °C per minute (0, the default: at once).
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         rate: f64,
     },

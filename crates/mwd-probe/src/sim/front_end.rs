@@ -408,20 +408,17 @@ impl Positioner for SimulatedFrontEnd {
         true
     }
 
-    /// Holds `temp_c` (rate 0) or moves from it at `rate_c_per_min` towards the
-    /// hottest or coldest temperature a profile may have; false (nothing changes)
+    /// Goes to `temp_c` and holds it: at once (rate 0), or from the oven's
+    /// temperature now at `|rate_c_per_min|` (what a technician means by "to 100 °C
+    /// at 2 °C a minute"; a new-user pass found that the earlier meaning, "start at
+    /// T and keep moving", ran the oven off to its limit). False (nothing changes)
     /// for a temperature or rate no profile may have.
     fn set_temperature(&mut self, temp_c: f32, rate_c_per_min: f32) -> bool {
         let (t, r) = (f64::from(temp_c), f64::from(rate_c_per_min));
         let profile = if r == 0.0 {
             TemperatureProfile::constant(t)
         } else {
-            let to = if r > 0.0 {
-                super::oven::MAX_C
-            } else {
-                super::oven::MIN_C
-            };
-            TemperatureProfile::ramp(t, to, r.abs())
+            TemperatureProfile::ramp(self.temperature_c(), t, r.abs())
         };
         match profile {
             Ok(p) => {
