@@ -577,11 +577,17 @@ fn stand_csv() {
             .file("s.csv", stand_rows(&format!("P1,{},0,0,0,-0.17,0.98,0,20000,50000\n", "1".repeat(100_000)))),
         case("field 20 percent off the data", "fit {d}/s.csv -o {d}/out", 1, "dip")
             .file("s.csv", stand_with("# field_total_nt = 53650\n# dip_deg = 58.5\n")),
-        case("thermal fit of files without temperatures", "fit {f}/stand.csv {f}/stand.csv -o {d}/out", 1, "has no temperature: a thermal fit needs a temp column"),
+        case("thermal fit of files without temperatures", "fit {f}/stand.csv {d}/b.csv -o {d}/out", 1, "has no temperature: a thermal fit needs a temp column")
+            .file("b.csv", fs::read(fixtures().join("stand.csv")).unwrap()),
         case("thermal fit asked for a plot", "fit {f}/stand.csv --temp-degree 1 --plot {d}/p.svg", 1, "--plot: a fit over temperature plateaus"),
         case("temperature degree without temperatures", "fit {f}/stand.csv --temp-degree 1", 1, "has no temperature: a thermal fit needs a temp column"),
         case("temp missing in one row", "fit {d}/s.csv", 1, "s.csv:5: column 'temp': empty cell")
             .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,25\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,\n"),
+        // Found by an adversarial pass: temperatures no probe has were read.
+        case("temp below absolute zero", "fit {d}/s.csv", 1, "s.csv:4: column 'temp': temperature -300 °C is not a probe's")
+            .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,-300\n"),
+        case("temp of 1e300", "fit {d}/s.csv", 1, "s.csv:4: column 'temp': temperature 1e300 °C is not a probe's")
+            .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,1e300\n"),
     ];
     let n = cases.len();
     report("stand CSV", n, run(cases));

@@ -136,6 +136,15 @@ pub enum StandError {
         /// The value, degrees.
         value: f64,
     },
+    /// A temperature no probe has: below absolute zero or above the 1000 °C a
+    /// blob's calibrated range may reach.
+    #[error("{at}: temperature {} °C is not a probe's (−273.15…1000 °C)", readable(*value))]
+    TemperatureOutOfRange {
+        /// The cell.
+        at: Location,
+        /// The value, °C.
+        value: f64,
+    },
     /// An elevation (a profile's `inclination = "elevation"`) outside −90…90°.
     #[error("{at}: elevation {value} is outside −90…90°")]
     ElevationOutOfRange {
@@ -243,6 +252,16 @@ struct RowValues {
     hs: f64,
     raw: [f64; 6],
     temp: Option<f64>,
+}
+
+/// A number for a message: plain, or in exponent form when plain would run to
+/// hundreds of digits.
+fn readable(v: f64) -> String {
+    if v.abs() < 1e6 {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// Largest spread of one position's sample temperatures, °C. Rows of a position
@@ -522,7 +541,16 @@ pub(crate) fn channels(
     // A file with a temp column gives every row's temperature: a row without one
     // would silently move its position's mean (and plateau).
     let temp = if row.has_column(&c.temp) {
-        Some(profile.temp_unit.to_celsius(row.number(&c.temp)?))
+        let t = profile.temp_unit.to_celsius(row.number(&c.temp)?);
+        // Found by an adversarial pass: 1e300 or −300 °C were read, and the fit
+        // then failed naming no line.
+        if !(-273.15..=mwd_core::blob::MAX_TEMPERATURE_C).contains(&t) {
+            return Err(StandError::TemperatureOutOfRange {
+                at: row.location(&c.temp),
+                value: t,
+            });
+        }
+        Some(t)
     } else {
         None
     };

@@ -136,7 +136,11 @@ fn check(action: &ProbeAction) -> Result<()> {
             use mwd_probe::server::{
                 MAX_OVEN_RATE_C_PER_MIN, MAX_TEMPERATURE_C, MIN_TEMPERATURE_C,
             };
-            if !(f64::from(MIN_TEMPERATURE_C)..=f64::from(MAX_TEMPERATURE_C)).contains(temp) {
+            // Compared as the link carries it (f32): −273.15 as f64 is below the
+            // f32 bound's widened value.
+            if !temp.is_finite()
+                || !(MIN_TEMPERATURE_C..=MAX_TEMPERATURE_C).contains(&(*temp as f32))
+            {
                 bail!(
                     "--temp {temp}: must be a temperature from {MIN_TEMPERATURE_C} to {MAX_TEMPERATURE_C} °C"
                 );
