@@ -43,12 +43,12 @@ enum Command {
     Filter(cmd::filter::FilterCommand),
     /// Build a coefficient blob from its JSON form (as `inspect --json` prints it).
     Pack(cmd::pack::PackArgs),
-    /// Render a saved JSON certificate (`fit --certificate-json`) as HTML.
+    /// Render a saved JSON certificate (`fit --certificate-json`) as HTML or PDF.
     Certificate(cmd::certificate::CertificateArgs),
     /// Calibration records: add certificates to a fleet's SQLite file, list them,
     /// draw one probe's trend.
     Records(cmd::records::RecordsArgs),
-    /// Signing keys for calibrations (issue 16).
+    /// Signing keys for calibrations: a calibration shop's Ed25519 key pair.
     #[command(subcommand)]
     Key(cmd::key::KeyCommand),
     /// Sign a coefficient blob with the shop's key.

@@ -137,6 +137,10 @@ pub struct SurveyRow {
     /// Input `id`, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub id: Option<String>,
+    /// Input `pos` (the profile's position column), if any: as the CSV carries
+    /// it, so a stand file's rows can be traced in JSON too.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pos: Option<String>,
     /// Input `t`, seconds.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub t: Option<f64>,
@@ -353,6 +357,7 @@ fn survey_row(
     Ok(SurveyRow {
         line: row.line(),
         id: row.text("id").map(str::to_string),
+        pos: row.text(&s.profile.columns.pos).map(str::to_string),
         t: row.optional_number("t")?,
         temp,
         inc: survey.inclination(),

@@ -87,6 +87,37 @@ fn surveys_the_fixture_through_its_blob_to_a_file() {
     assert_eq!(listing(dir.path()), vec!["out.csv"]);
 }
 
+/// A stand file's `pos` comes through in JSON as in CSV (a new-user pass found JSON
+/// rows had only `line`).
+#[test]
+fn survey_json_carries_the_position_as_the_csv_does() {
+    let run = |json: bool| {
+        let mut c = tool();
+        c.arg("survey").arg(fixture("stand.csv"));
+        if json {
+            c.arg("--json");
+        }
+        c.assert().success().get_output().stdout.clone()
+    };
+    let csv = String::from_utf8(run(false)).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let at = header.iter().position(|h| *h == "pos").unwrap();
+    let from_csv: Vec<String> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(at).unwrap().to_string())
+        .collect();
+    let rows: serde_json::Value = serde_json::from_slice(&run(true)).unwrap();
+    let from_json: Vec<String> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["pos"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(from_json, from_csv);
+    assert_eq!(from_json.first().map(String::as_str), Some("P01"));
+}
+
 #[test]
 fn uncorrected_counts_fail_qc() {
     // Counts taken as g: Gtotal is millions, every row fails QC but still surveys.

@@ -110,7 +110,7 @@ pub enum ProbeAction {
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         rate: f64,
     },
-    /// Move a simulated probe's stand (mwd-probe-sim only).
+    /// Move a simulated probe's stand (mwd-probe-sim and the QEMU firmware only).
     Orient {
         /// Inclination, degrees.
         #[arg(long, allow_negative_numbers = true)]

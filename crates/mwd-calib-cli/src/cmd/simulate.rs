@@ -140,18 +140,25 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
             SimulateError::NoSamples => anyhow!("--samples must be at least 1"),
             e => e.into(),
         })?;
-    let notes = vec![
-        format!(
-            "simulated by mwd-calib simulate --truth {} --design {} --samples {} --accel-noise {} --mag-noise {} --dial-noise {} --seed {}",
-            a.truth.display(),
-            a.design,
-            a.samples,
-            a.accel_noise,
-            a.mag_noise,
-            a.dial_noise,
-            a.seed
-        ),
-    ];
+    // The command that makes this file again (a new-user pass found `--sensors`
+    // and `--profile` missing from it).
+    let mut made_by = format!(
+        "simulated by mwd-calib simulate --truth {} --design {} --samples {} --accel-noise {} --mag-noise {} --dial-noise {} --seed {}",
+        a.truth.display(),
+        a.design,
+        a.samples,
+        a.accel_noise,
+        a.mag_noise,
+        a.dial_noise,
+        a.seed
+    );
+    if let Some(p) = &a.profile {
+        made_by.push_str(&format!(" --profile {}", p.display()));
+    }
+    if let Some(s) = a.sensors {
+        made_by.push_str(&format!(" --sensors {}", s.word()));
+    }
+    let notes = vec![made_by];
     let csv = match (&a.profile, a.sensors) {
         (Some(p), sensors) => {
             let mut profile = mwd_calib::profile::Profile::read(p)?;
