@@ -583,6 +583,10 @@ fn stand_csv() {
         case("temperature degree without temperatures", "fit {f}/stand.csv --temp-degree 1", 1, "has no temperature: a thermal fit needs a temp column"),
         case("temp missing in one row", "fit {d}/s.csv", 1, "s.csv:5: column 'temp': empty cell")
             .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,25\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,\n"),
+        // Found by an adversarial pass: samples at −4.9, 0 and 4.9 °C were split
+        // into two positions of one name on one plateau.
+        case("one position drifting over 9.8 °C", "fit {d}/s.csv", 1, "s.csv:6: column 'temp': position 'P1' (from line 4) has samples at -4.90…4.90 °C")
+            .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,-4.9\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,0\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,4.9\n"),
         // Found by an adversarial pass: temperatures no probe has were read.
         case("temp below absolute zero", "fit {d}/s.csv", 1, "s.csv:4: column 'temp': temperature -300 °C is not a probe's")
             .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,-300\n"),

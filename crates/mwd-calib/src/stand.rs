@@ -432,7 +432,31 @@ pub fn parse_with(
         let v = row_values(&row, profile)?;
         match acc.iter_mut().find(|a| a.takes(&v.id, v.temp)) {
             Some(a) => a.add(&row, v, &profile.columns.temp)?,
-            None => acc.push(Accumulator::new(row.line(), v)),
+            None => {
+                // The same name again at another plateau must be clear of the
+                // earlier one: within twice the span it is one position whose
+                // samples drift (−4.9, 0, 4.9 °C split in two, found by an
+                // adversarial pass), not two plateaus.
+                let mean = |a: &Accumulator| a.temp_sum / a.temp_n as f64;
+                let nearest = v.temp.and_then(|t| {
+                    acc.iter()
+                        .filter(|a| a.pos.id == v.id && a.temp_n > 0)
+                        .min_by(|a, b| (t - mean(a)).abs().total_cmp(&(t - mean(b)).abs()))
+                        .map(|a| (t, a))
+                });
+                if let Some((t, a)) = nearest {
+                    if (t - mean(a)).abs() <= 2.0 * MAX_POSITION_TEMP_SPAN_C {
+                        return Err(StandError::StraddlingTemperatures {
+                            at: row.location(&profile.columns.temp),
+                            position: v.id.clone(),
+                            min: a.temp_min.min(t),
+                            max: a.temp_max.max(t),
+                            first_line: a.line,
+                        });
+                    }
+                }
+                acc.push(Accumulator::new(row.line(), v));
+            }
         }
     }
     let mut positions = Vec::with_capacity(acc.len());
