@@ -34,11 +34,11 @@
 //!
 //! | enum | index: variant |
 //! |---|---|
-//! | [`Request`] | 0 `Ping`, 1 `GetInfo`, 2 `GetCalibration`, 3 `BeginCalibration`, 4 `StartStream`, 5 `StopStream`, 6 `SetOrientation`, 7 `SetReference`, 8 `CalibrationChunk`, 9 `CommitCalibration`, 10 `AbortCalibration`, 11 `SetTemperature` |
-//! | [`Response`] | 0 `Pong`, 1 `Info`, 2 `Ack`, 3 `Nack`, 4 `Raw`, 5 `Survey`, 6 `Calibration`, 7 `VersionMismatch` |
+//! | [`Request`] | 0 `Ping`, 1 `GetInfo`, 2 `GetCalibration`, 3 `BeginCalibration`, 4 `StartStream`, 5 `StopStream`, 6 `SetOrientation`, 7 `SetReference`, 8 `CalibrationChunk`, 9 `CommitCalibration`, 10 `AbortCalibration`, 11 `SetTemperature`, 12 `GetAudit` |
+//! | [`Response`] | 0 `Pong`, 1 `Info`, 2 `Ack`, 3 `Nack`, 4 `Raw`, 5 `Survey`, 6 `Calibration`, 7 `VersionMismatch`, 8 `Audit` |
 //! | [`Streamed`] | 4 `Raw`, 5 `Survey` (encoded as the [`Response`] variants) |
 //! | [`Command`] | as [`Request`] |
-//! | [`NackReason`] | 0 `BadBlob`, 1 `NoCalibration`, 2 `BadParameter`, 3 `Unsupported`, 4 `ProbeMismatch`, 5 `Upload` |
+//! | [`NackReason`] | 0 `BadBlob`, 1 `NoCalibration`, 2 `BadParameter`, 3 `Unsupported`, 4 `ProbeMismatch`, 5 `Upload`, 6 `Unsigned`, 7 `OtherKey`, 8 `BadSignature` |
 //! | [`UploadFault`] | 0 `NotStarted`, 1 `Offset`, 2 `Overrun`, 3 `Incomplete`, 4 `TooLarge` |
 //! | [`BlobFault`] | 0 `Truncated`, 1 `Oversized`, 2 `Length`, 3 `Magic`, 4 `Version`, 5 `Crc`, 6 `Malformed`, 7 `Coefficient` |
 //! | [`StreamKind`] | 0 `Raw`, 1 `Survey`, 2 `RawAndSurvey` |
@@ -56,7 +56,12 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 /// temperature and surveys the temperature QC bits; `Info` carries the probe's own
 /// serial, the loaded calibration's id, range and commissioning, and the count of
 /// frames dropped; a blob for another probe is refused unless commissioned.
-pub const PROTOCOL_VERSION: u8 = 3;
+/// 4: signed calibrations and the audit trail (issue 16): `Info` ends with the
+/// probe's trusted key id, a commit carries the host's time, `GetAudit` answers
+/// with `Audit` (the loaded calibration's SHA-256, signer, upload time and
+/// counter), surveys end with the calibration digest, and a keyed probe's
+/// refusals (`Unsigned`, `OtherKey`, `BadSignature`).
+pub const PROTOCOL_VERSION: u8 = 4;
 /// Calibration bytes in one chunk message.
 pub const LINK_CHUNK: usize = 128;
 /// Longest frame payload (version + message + CRC), bytes: the largest message,
@@ -95,6 +100,8 @@ pub mod variant {
         pub const ABORT_CALIBRATION: u32 = 10;
         /// `SetTemperature`.
         pub const SET_TEMPERATURE: u32 = 11;
+        /// `GetAudit`.
+        pub const GET_AUDIT: u32 = 12;
     }
     /// [`super::Response`] variants (and [`super::Streamed`]'s, which are two of them).
     pub mod response {
@@ -114,6 +121,8 @@ pub mod variant {
         pub const CALIBRATION: u32 = 6;
         /// `VersionMismatch`.
         pub const VERSION_MISMATCH: u32 = 7;
+        /// `Audit`.
+        pub const AUDIT: u32 = 8;
     }
     /// [`super::Command`] variants: the same as the requests they name.
     pub mod command {
@@ -133,6 +142,12 @@ pub mod variant {
         pub const PROBE_MISMATCH: u32 = 4;
         /// `Upload`.
         pub const UPLOAD: u32 = 5;
+        /// `Unsigned`.
+        pub const UNSIGNED: u32 = 6;
+        /// `OtherKey`.
+        pub const OTHER_KEY: u32 = 7;
+        /// `BadSignature`.
+        pub const BAD_SIGNATURE: u32 = 8;
     }
     /// [`super::UploadFault`] variants.
     pub mod upload_fault {
@@ -196,6 +211,7 @@ const _: () = {
     assert!(Command::CommitCalibration as u32 == c::COMMIT_CALIBRATION);
     assert!(Command::AbortCalibration as u32 == c::ABORT_CALIBRATION);
     assert!(Command::SetTemperature as u32 == c::SET_TEMPERATURE);
+    assert!(Command::GetAudit as u32 == c::GET_AUDIT);
     assert!(BlobFault::Truncated as u32 == f::TRUNCATED);
     assert!(BlobFault::Oversized as u32 == f::OVERSIZED);
     assert!(BlobFault::Length as u32 == f::LENGTH);
@@ -213,6 +229,7 @@ const _: () = {
         .command() as u32
             == variant::request::SET_TEMPERATURE
     );
+    assert!(Request::GetAudit.command() as u32 == variant::request::GET_AUDIT);
     // The largest messages fit a frame: a chunk with its header (variant, offset
     // and length varints of up to 3 bytes each, total) and the version and CRC.
     assert!(1 + 1 + 3 + 3 + 2 + LINK_CHUNK + 4 <= MAX_PAYLOAD_LEN);
@@ -295,12 +312,16 @@ pub enum Request {
         /// The bytes.
         bytes: Chunk,
     },
-    /// Verifies the received blob whole and, if it is good and fitted for this
-    /// probe (its probe id is this probe's serial), makes it the calibration.
+    /// Verifies the received blob whole and, if it is good, fitted for this
+    /// probe (its probe id is this probe's serial) and, on a probe with a trusted
+    /// key, signed by that key, makes it the calibration.
     CommitCalibration {
         /// Commissioning: take a blob fitted under another id (a new probe's
         /// first calibration, a renamed serial). Recorded, and reported in `Info`.
         commission: bool,
+        /// The host's clock, Unix seconds (0: unknown): the probe has no clock of
+        /// its own, so its audit trail records the upload's time as the host's.
+        upload_time: u64,
     },
     /// Forgets the upload under way; the calibration in force stays.
     AbortCalibration,
@@ -312,6 +333,9 @@ pub enum Request {
         /// How fast to get there, °C per minute (0: at once).
         rate_c_per_min: f32,
     },
+    /// Answered with [`Response::Audit`]: the loaded calibration's audit trail
+    /// (its own message, as `Info` has no room for a SHA-256).
+    GetAudit,
 }
 
 impl Request {
@@ -335,6 +359,7 @@ impl Request {
             Request::CommitCalibration { .. } => Command::CommitCalibration,
             Request::AbortCalibration => Command::AbortCalibration,
             Request::SetTemperature { .. } => Command::SetTemperature,
+            Request::GetAudit => Command::GetAudit,
         }
     }
 }
@@ -366,6 +391,8 @@ pub enum Command {
     AbortCalibration,
     /// [`Request::SetTemperature`].
     SetTemperature,
+    /// [`Request::GetAudit`].
+    GetAudit,
 }
 
 /// Why a request was refused.
@@ -385,6 +412,38 @@ pub enum NackReason {
     ProbeMismatch,
     /// The chunked upload went wrong; the calibration in force stays.
     Upload(UploadFault),
+    /// The probe has a trusted key and the blob carries no signature.
+    Unsigned {
+        /// The probe's trusted key id.
+        probe: KeyId,
+    },
+    /// The blob is signed by another key than the probe's trusted one.
+    OtherKey {
+        /// The key id in the blob's signature block.
+        blob: KeyId,
+        /// The probe's trusted key id.
+        probe: KeyId,
+    },
+    /// The blob names the probe's key but its signature does not verify: the
+    /// blob (or its signature) was changed after signing.
+    BadSignature,
+}
+
+/// A key id on the link: the first 8 bytes of SHA-256 of an Ed25519 public key
+/// (`mwd_core::blob::signature::key_id`).
+pub type KeyId = [u8; 8];
+
+/// A key id or digest as 16 lower-case hex digits (as `inspect` prints them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Hex8(pub [u8; 8]);
+
+impl core::fmt::Display for Hex8 {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        for b in self.0 {
+            write!(f, "{b:02x}")?;
+        }
+        Ok(())
+    }
 }
 
 impl NackReason {
@@ -398,6 +457,9 @@ impl NackReason {
             NackReason::Unsupported => v::UNSUPPORTED,
             NackReason::ProbeMismatch => v::PROBE_MISMATCH,
             NackReason::Upload(_) => v::UPLOAD,
+            NackReason::Unsigned { .. } => v::UNSIGNED,
+            NackReason::OtherKey { .. } => v::OTHER_KEY,
+            NackReason::BadSignature => v::BAD_SIGNATURE,
         }
     }
 }
@@ -483,6 +545,20 @@ impl core::fmt::Display for NackReason {
                 "the blob was fitted for another probe (its id is not this probe's serial)",
             ),
             NackReason::Upload(u) => write!(f, "upload: {u}"),
+            NackReason::Unsigned { probe } => write!(
+                f,
+                "the blob is unsigned; this probe accepts only blobs signed by key {}",
+                Hex8(*probe)
+            ),
+            NackReason::OtherKey { blob, probe } => write!(
+                f,
+                "the blob is signed by key {}; this probe accepts only key {}",
+                Hex8(*blob),
+                Hex8(*probe)
+            ),
+            NackReason::BadSignature => f.write_str(
+                "the blob's signature does not verify with this probe's key: the blob or its signature was changed",
+            ),
         }
     }
 }
@@ -574,6 +650,44 @@ pub struct ProbeInfo {
     /// Frames the probe dropped because its transmit queue was full (since it
     /// started; saturating).
     pub dropped_frames: u32,
+    /// The key id of the shop key the probe was provisioned with: it loads only
+    /// blobs signed by it. `None`: no key, signatures are not checked.
+    pub trusted_key: Option<KeyId>,
+}
+
+/// The audit trail of the loaded calibration (`GetAudit`), kept since it was
+/// committed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CalibrationAudit {
+    /// SHA-256 of the unsigned blob (header to CRC): its first 8 bytes are the
+    /// calibration digest surveys carry.
+    pub sha256: [u8; 32],
+    /// When it was fitted, Unix seconds (the blob's fit time).
+    pub fit_time: u64,
+    /// The key id in its signature block (`None`: unsigned).
+    pub signer: Option<KeyId>,
+    /// Its signature was verified with the probe's trusted key (false on a probe
+    /// without one, which does not check signatures).
+    pub verified: bool,
+    /// The host's clock at the commit, Unix seconds (0: unknown, or loaded at
+    /// boot rather than over the link).
+    pub upload_time: u64,
+    /// The probe's sample counter (the `seq` of streamed messages) at the commit:
+    /// surveys with a later `seq` were corrected by it.
+    pub upload_seq: u32,
+    /// Which committed upload since boot it was (1 the first; 0: loaded at boot).
+    pub upload_number: u32,
+}
+
+/// Answer to [`Request::GetAudit`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct AuditInfo {
+    /// Uploads committed (accepted) over the link since boot.
+    pub uploads: u32,
+    /// Commits refused since boot (a bad blob, another probe, a signature).
+    pub refused: u32,
+    /// The loaded calibration's trail (`None`: none loaded).
+    pub calibration: Option<CalibrationAudit>,
 }
 
 /// One raw sample.
@@ -615,6 +729,9 @@ pub struct SurveyMsg {
     pub qc: QcFlags,
     /// The probe's temperature reading for this sample, centi-°C.
     pub temperature_centi_c: Option<i16>,
+    /// The calibration digest (first 8 bytes of SHA-256 of the unsigned blob) of
+    /// the calibration that corrected it (`None`: none loaded).
+    pub cal_digest: Option<[u8; 8]>,
 }
 
 /// A survey's QC against the probe's QC limits (`mwd-probe`'s `ProbeConfig`; by
@@ -745,6 +862,8 @@ pub enum Response {
         /// The version the frame carried.
         received: u8,
     },
+    /// Answer to GetAudit.
+    Audit(AuditInfo),
 }
 
 impl Response {
@@ -760,6 +879,7 @@ impl Response {
             Response::Survey(_) => v::SURVEY,
             Response::Calibration { .. } => v::CALIBRATION,
             Response::VersionMismatch { .. } => v::VERSION_MISMATCH,
+            Response::Audit(_) => v::AUDIT,
         }
     }
 }
@@ -1062,6 +1182,24 @@ mod tests {
             }),
             temperature_centi_c: Some(i16::MIN),
             dropped_frames: u32::MAX,
+            trusted_key: Some([0xFF; 8]),
+        }
+    }
+
+    /// The largest `Audit`: every number at the top of its varint.
+    pub(crate) fn largest_audit() -> AuditInfo {
+        AuditInfo {
+            uploads: u32::MAX,
+            refused: u32::MAX,
+            calibration: Some(CalibrationAudit {
+                sha256: [0xFF; 32],
+                fit_time: u64::MAX,
+                signer: Some([0xFF; 8]),
+                verified: true,
+                upload_time: u64::MAX,
+                upload_seq: u32::MAX,
+                upload_number: u32::MAX,
+            }),
         }
     }
 
@@ -1092,12 +1230,16 @@ mod tests {
                     offset: 0,
                     bytes: chunk.clone(),
                 },
-                Request::CommitCalibration { commission: false },
+                Request::CommitCalibration {
+                    commission: false,
+                    upload_time: 1,
+                },
                 Request::AbortCalibration,
                 Request::SetTemperature {
                     temp_c: 25.0,
                     rate_c_per_min: 0.0,
                 },
+                Request::GetAudit,
             ],
             Request::variant_index,
         );
@@ -1119,6 +1261,7 @@ mod tests {
             calibrated: false,
             qc: QcFlags(0),
             temperature_centi_c: Some(2500),
+            cal_digest: Some([7; 8]),
         };
         covers(
             &[
@@ -1137,6 +1280,7 @@ mod tests {
                     bytes: chunk,
                 },
                 Response::VersionMismatch { received: 2 },
+                Response::Audit(largest_audit()),
             ],
             Response::variant_index,
         );
@@ -1148,6 +1292,12 @@ mod tests {
                 NackReason::Unsupported,
                 NackReason::ProbeMismatch,
                 NackReason::Upload(UploadFault::NotStarted),
+                NackReason::Unsigned { probe: [1; 8] },
+                NackReason::OtherKey {
+                    blob: [1; 8],
+                    probe: [2; 8],
+                },
+                NackReason::BadSignature,
             ],
             NackReason::variant_index,
         );
@@ -1186,6 +1336,7 @@ mod tests {
         };
         let payload = |m: &dyn erased::Message| 1 + m.encoded_len() + 4;
         let info = payload(&Response::Info(largest_info()));
+        let audit = payload(&Response::Audit(largest_audit()));
         let down = payload(&Response::Calibration {
             total: u16::MAX,
             offset: u16::MAX,
@@ -1197,12 +1348,13 @@ mod tests {
         });
         for (what, n) in [
             ("Info", info),
+            ("Audit", audit),
             ("Calibration", down),
             ("CalibrationChunk", up),
         ] {
             assert!(n <= MAX_PAYLOAD_LEN, "{what}: {n} bytes");
         }
-        let largest = info.max(down).max(up);
+        let largest = info.max(down).max(up).max(audit);
         assert!(
             largest + 24 > MAX_PAYLOAD_LEN,
             "the largest message is {largest} bytes: the frame could shrink"

@@ -133,6 +133,10 @@ pub struct ProbeConfig {
     /// build or provisioning time: a blob whose probe id differs is refused unless
     /// it is committed as commissioning. Empty: not provisioned, no check.
     pub serial: &'static str,
+    /// The shop's public key the probe is provisioned with (at build or
+    /// provisioning time): a keyed probe loads only blobs signed by it. `None`: it
+    /// loads unsigned and signed blobs alike, without checking signatures.
+    pub trusted_key: Option<crate::trust::TrustedKey>,
     /// A simulator: it accepts `SetOrientation` and `SetTemperature` (and says so
     /// in `Info`).
     pub simulated: bool,
@@ -211,6 +215,7 @@ impl ProbeConfig {
         Self {
             firmware,
             serial: "",
+            trusted_key: None,
             simulated,
             temperature_step_c: DEFAULT_TEMPERATURE_STEP_C,
             fir,
@@ -237,6 +242,13 @@ impl ProbeConfig {
     /// The same configuration for the probe with serial number `serial`.
     pub fn with_serial(mut self, serial: &'static str) -> Self {
         self.serial = serial;
+        self
+    }
+
+    /// The same configuration for a probe that trusts `key` (see
+    /// [`Self::trusted_key`]).
+    pub fn with_trusted_key(mut self, key: Option<crate::trust::TrustedKey>) -> Self {
+        self.trusted_key = key;
         self
     }
 

@@ -13,6 +13,8 @@
 //!   or surveys with their QC;
 //! - [`positioner`]: what moves a simulated probe ([`Positioner`]; [`Fixed`] for a
 //!   real one);
+//! - [`trust`]: the shop key a probe is provisioned with and the Ed25519
+//!   verifier (salty) it checks signed calibrations with;
 //! - [`sim`]: a simulated front end (orientation + sensor-error truth + noise) for
 //!   the emulator, the QEMU firmware and tests.
 //!
@@ -29,6 +31,7 @@ pub mod correction;
 pub mod positioner;
 pub mod server;
 pub mod sim;
+pub mod trust;
 
 pub use config::{
     ConfigError, DecimatorSource, FirSource, LimitSetting, ProbeConfig, TriadLimits,
@@ -36,3 +39,4 @@ pub use config::{
 };
 pub use positioner::{Fixed, Positioner};
 pub use server::{centi_to_c, BlobBuffers, BlockEnd, LoadError, ProbeServer, BLOB_CAPACITY};
+pub use trust::TrustedKey;

@@ -5,6 +5,8 @@
 
 use crate::config::{ConfigError, ProbeConfig, DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS};
 use crate::positioner::Positioner;
+use crate::trust::TrustedKey;
+use mwd_core::blob::signature::{self as sig, SignatureError, BLOCK_LEN};
 use mwd_core::blob::{
     BlobError, ProbeCalibration, CRC_LEN, HEADER_LEN, MAX_BLOB_LEN, PROBE_ID_CAPACITY,
 };
@@ -12,18 +14,19 @@ use mwd_core::filter::{DecimatorCoefficients, DecimatorState, LimitConfig};
 use mwd_core::pipeline::{PipelineOutput, PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{InRange, ProbeModel, ReferenceField, Survey};
 use mwd_hal::link::{
-    CalibrationInfo, Chunk, FrameError, NackReason, Name, ProbeInfo, QcFlags, RawSampleMsg,
-    Request, Response, StreamKind, Streamed, SurveyMsg, TemperatureSpan, UploadFault, LINK_CHUNK,
+    AuditInfo, CalibrationAudit, CalibrationInfo, Chunk, FrameError, KeyId, NackReason, Name,
+    ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind, Streamed, SurveyMsg,
+    TemperatureSpan, UploadFault, LINK_CHUNK,
 };
 use mwd_hal::RawSample;
 
 /// The largest blob the probe holds, bytes: the largest a format-version-2
 /// calibration can be (a 32-byte probe id, a range, both triads with cubic drift in
-/// every group: `8 + 1 + 32 + 8 + 1 + 16 + 2·390 + 4`), below the format's
-/// [`MAX_BLOB_LEN`], which leaves room for a signature the probe does not take yet.
-/// The probe holds two (the loaded blob and an upload), so this is RAM.
+/// every group: `8 + 1 + 32 + 8 + 1 + 16 + 2·390 + 4`) with its signature block
+/// (78), below the format's [`MAX_BLOB_LEN`]. The probe holds two (the loaded
+/// blob and an upload), so this is RAM.
 pub const BLOB_CAPACITY: usize =
-    HEADER_LEN + 1 + PROBE_ID_CAPACITY + 8 + 1 + 16 + 2 * V2_TRIAD_MAX + CRC_LEN;
+    HEADER_LEN + 1 + PROBE_ID_CAPACITY + 8 + 1 + 16 + 2 * V2_TRIAD_MAX + CRC_LEN + BLOCK_LEN;
 
 /// Bytes of a version-2 triad with cubic drift in all six groups
 /// (`mwd_core::blob::v2::triad_len(&[3; 6])`, checked by a test).
@@ -73,6 +76,20 @@ pub enum LoadError {
     },
     /// The blob is empty or larger than [`BLOB_CAPACITY`].
     Size(usize),
+    /// The probe has a trusted key and the blob is unsigned.
+    Unsigned {
+        /// The probe's key id.
+        probe: KeyId,
+    },
+    /// The blob is signed by another key.
+    OtherKey {
+        /// The key id the blob names.
+        blob: KeyId,
+        /// The probe's key id.
+        probe: KeyId,
+    },
+    /// The signature names the probe's key but does not verify.
+    BadSignature,
 }
 
 impl From<BlobError> for LoadError {
@@ -90,6 +107,19 @@ impl core::fmt::Display for LoadError {
                 "the blob was fitted for probe '{blob}', this probe is '{serial}' (commission it to load it anyway)"
             ),
             LoadError::Size(n) => write!(f, "a blob of {n} bytes: the probe holds 1…{BLOB_CAPACITY}"),
+            // The link's words, so the host and the probe say the same.
+            LoadError::Unsigned { probe } => {
+                write!(f, "{}", NackReason::Unsigned { probe: *probe })
+            }
+            LoadError::OtherKey { blob, probe } => write!(
+                f,
+                "{}",
+                NackReason::OtherKey {
+                    blob: *blob,
+                    probe: *probe
+                }
+            ),
+            LoadError::BadSignature => write!(f, "{}", NackReason::BadSignature),
         }
     }
 }
@@ -103,6 +133,12 @@ impl LoadError {
             LoadError::Size(_) => NackReason::Upload(UploadFault::TooLarge {
                 capacity: BLOB_CAPACITY as u16,
             }),
+            LoadError::Unsigned { probe } => NackReason::Unsigned { probe: *probe },
+            LoadError::OtherKey { blob, probe } => NackReason::OtherKey {
+                blob: *blob,
+                probe: *probe,
+            },
+            LoadError::BadSignature => NackReason::BadSignature,
         }
     }
 }
@@ -124,6 +160,18 @@ struct Loaded {
     len: u16,
     /// Loaded with the commissioning override (its probe id is not the serial).
     commissioned: bool,
+    /// Its audit trail (`GetAudit`).
+    audit: CalibrationAudit,
+}
+
+/// How a commit came: at boot or over the link, with the host's time.
+#[derive(Debug, Clone, Copy)]
+struct Origin {
+    commission: bool,
+    /// The host's Unix time (0: unknown).
+    upload_time: u64,
+    /// Over the link (counted as an upload) rather than at boot.
+    link: bool,
 }
 
 /// An upload under way, into the buffer the loaded calibration is not in.
@@ -146,6 +194,11 @@ pub struct ProbeServer<
 > {
     firmware: &'static str,
     serial: &'static str,
+    /// The shop key it loads signed blobs of only (`None`: signatures unchecked).
+    trusted_key: Option<TrustedKey>,
+    /// Uploads committed over the link since boot, and commits refused.
+    uploads: u32,
+    refused: u32,
     sample_rate: f32,
     simulated: bool,
     fir_taps: u16,
@@ -210,6 +263,9 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         Ok(Self {
             firmware: config.firmware,
             serial: config.serial,
+            trusted_key: config.trusted_key,
+            uploads: 0,
+            refused: 0,
             sample_rate: config.sample_rate_hz() as f32,
             simulated: config.simulated,
             // At most N, and N fits the filter state in RAM: far below u16::MAX.
@@ -274,6 +330,26 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         })
     }
 
+    /// The audit trail, as `GetAudit` reports it.
+    pub fn audit(&self) -> AuditInfo {
+        AuditInfo {
+            uploads: self.uploads,
+            refused: self.refused,
+            calibration: self.loaded.map(|l| l.audit),
+        }
+    }
+
+    /// The loaded calibration's digest (the first 8 bytes of its SHA-256), which
+    /// surveys carry.
+    pub fn calibration_digest(&self) -> Option<[u8; sig::DIGEST_LEN]> {
+        self.loaded.map(|l| sig::digest_of(&l.audit.sha256))
+    }
+
+    /// The trusted key's id (`None`: the probe does not check signatures).
+    pub fn trusted_key_id(&self) -> Option<KeyId> {
+        self.trusted_key.map(|k| k.key_id())
+    }
+
     /// The loaded calibration's model (the identity before one is loaded).
     pub fn calibration_model(&self) -> &ProbeCalibration {
         &self.cal
@@ -303,19 +379,47 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         }
         self.upload = None;
         // Fits: checked against the capacity above.
-        self.commit(spare, bytes.len() as u16, commission)
+        self.commit(
+            spare,
+            bytes.len() as u16,
+            Origin {
+                commission,
+                upload_time: 0,
+                link: false,
+            },
+        )
     }
 
     /// Verifies the `len` bytes in buffer `buffer` and swaps them in; otherwise
-    /// leaves the loaded calibration as it was.
+    /// leaves the loaded calibration as it was. The order: the container and its
+    /// CRC, the signature (a keyed probe trusts nothing in the blob before it
+    /// verifies), the payload, the probe id against the serial.
     // Not inlined: its decoding must not stay in the caller's frame.
     #[inline(never)]
-    fn commit(&mut self, buffer: usize, len: u16, commission: bool) -> Result<(), LoadError> {
+    fn commit(&mut self, buffer: usize, len: u16, origin: Origin) -> Result<(), LoadError> {
+        let result = self.commit_checked(buffer, len, origin);
+        if origin.link {
+            match result {
+                Ok(()) => self.uploads = self.uploads.wrapping_add(1),
+                Err(_) => self.refused = self.refused.wrapping_add(1),
+            }
+        }
+        if let (Ok(()), Some(l)) = (&result, self.loaded.as_mut()) {
+            l.audit.upload_number = if origin.link { self.uploads } else { 0 };
+        }
+        result
+    }
+
+    fn commit_checked(&mut self, buffer: usize, len: u16, origin: Origin) -> Result<(), LoadError> {
+        let commission = origin.commission;
         let bytes = self
             .buffers
             .get(buffer)
             .and_then(|b| b.get(..usize::from(len)))
             .ok_or(LoadError::Size(usize::from(len)))?;
+        let (unsigned, block) = sig::split_signature(bytes)?;
+        let verified = check_trust(self.trusted_key.as_ref(), unsigned, block.as_ref())?;
+        let sha256 = hash(unsigned);
         // Decoded in place (one model in RAM); on a refusal the old blob, which
         // verified when it was loaded, is decoded back.
         let result = match self.cal.decode_into(bytes) {
@@ -344,6 +448,15 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             buffer,
             len,
             commissioned,
+            audit: CalibrationAudit {
+                sha256,
+                fit_time: self.cal.fit_time,
+                signer: block.map(|b| b.key_id),
+                verified,
+                upload_time: origin.upload_time,
+                upload_seq: self.seq,
+                upload_number: 0,
+            },
         });
         self.evaluated_at = None;
         self.evaluate(true);
@@ -480,6 +593,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         match req {
             Request::Ping { nonce } => Response::Pong { nonce },
             Request::GetInfo => Response::Info(self.info()),
+            Request::GetAudit => Response::Audit(self.audit()),
             Request::GetCalibration { offset } => {
                 let Some(blob) = self.calibration() else {
                     return nack(NackReason::NoCalibration);
@@ -534,7 +648,10 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 });
                 Response::Ack(command)
             }
-            Request::CommitCalibration { commission } => {
+            Request::CommitCalibration {
+                commission,
+                upload_time,
+            } => {
                 let Some(u) = self.upload else {
                     return upload(UploadFault::NotStarted);
                 };
@@ -546,7 +663,12 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 }
                 // Done with these bytes, taken or not: a new upload starts afresh.
                 self.upload = None;
-                match self.commit(self.spare(), u.total, commission) {
+                let origin = Origin {
+                    commission,
+                    upload_time,
+                    link: true,
+                };
+                match self.commit(self.spare(), u.total, origin) {
                     Ok(()) => Response::Ack(command),
                     Err(e) => nack(e.nack_reason()),
                 }
@@ -628,6 +750,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             calibration: self.calibration_info(),
             temperature_centi_c: self.temperature,
             dropped_frames: self.dropped_frames,
+            trusted_key: self.trusted_key_id(),
         }
     }
 
@@ -726,6 +849,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 calibrated: self.loaded.is_some(),
                 qc: QcFlags(qc.0 | self.temperature_qc),
                 temperature_centi_c: self.temperature,
+                cal_digest: self.calibration_digest(),
             }))
         };
         match kind {
@@ -734,6 +858,39 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             StreamKind::RawAndSurvey => [Some(raw_msg()), survey_msg()],
         }
     }
+}
+
+/// The trust policy: a probe without a key takes any blob (signature unchecked:
+/// `false`); a keyed one only a blob whose signature by its key verifies (`true`).
+/// Not inlined, and called before the payload is decoded, so the verifier's stack
+/// and the decoder's are never in use at once.
+#[inline(never)]
+fn check_trust(
+    key: Option<&TrustedKey>,
+    unsigned: &[u8],
+    block: Option<&sig::SignatureBlock>,
+) -> Result<bool, LoadError> {
+    let Some(key) = key else {
+        return Ok(false);
+    };
+    let probe = key.key_id();
+    let Some(block) = block else {
+        return Err(LoadError::Unsigned { probe });
+    };
+    match crate::trust::verify(unsigned, block, key) {
+        Ok(()) => Ok(true),
+        Err(SignatureError::OtherKey { block, .. }) => {
+            Err(LoadError::OtherKey { blob: block, probe })
+        }
+        Err(_) => Err(LoadError::BadSignature),
+    }
+}
+
+/// SHA-256 of the unsigned blob, for the audit trail. Not inlined, for the same
+/// reason as [`check_trust`].
+#[inline(never)]
+fn hash(unsigned: &[u8]) -> [u8; 32] {
+    sig::sha256(unsigned)
 }
 
 /// centi-°C to °C, as the probe evaluates its model (and a host reproducing it).

@@ -183,10 +183,27 @@ pub fn append_signature(
 /// which calibration it names. Surveys carry it (`cal_digest`, 16 hex digits).
 #[cfg(feature = "digest")]
 pub fn calibration_digest(unsigned: &[u8]) -> [u8; DIGEST_LEN] {
-    first8(sha2::Digest::finalize(sha2::Digest::chain_update(
+    digest_of(&sha256(unsigned))
+}
+
+/// SHA-256 of `bytes` (the probe's audit trail keeps the whole hash of the
+/// unsigned blob; its first [`DIGEST_LEN`] bytes are the calibration digest).
+#[cfg(feature = "digest")]
+pub fn sha256(bytes: &[u8]) -> [u8; 32] {
+    sha2::Digest::finalize(sha2::Digest::chain_update(
         <sha2::Sha256 as sha2::Digest>::new(),
-        unsigned,
-    )))
+        bytes,
+    ))
+    .into()
+}
+
+/// The calibration digest within a full SHA-256 of the unsigned blob.
+pub fn digest_of(sha256: &[u8; 32]) -> [u8; DIGEST_LEN] {
+    let mut out = [0u8; DIGEST_LEN];
+    for (o, b) in out.iter_mut().zip(sha256.iter()) {
+        *o = *b;
+    }
+    out
 }
 
 #[cfg(feature = "digest")]
