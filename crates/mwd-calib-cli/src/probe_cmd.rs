@@ -4,8 +4,11 @@ use crate::atomic::write_atomic;
 use crate::probe_link::HostLink;
 use anyhow::{anyhow, bail, Context, Result};
 use mwd_calib::simulate::DesignedPosition;
+use mwd_core::blob::signature::{self, calibration_digest};
 use mwd_core::blob::Calibration;
-use mwd_hal::link::{NackReason, ProbeInfo, QcFlags, Request, Response, StreamKind, SurveyMsg};
+use mwd_hal::link::{
+    AuditInfo, Hex8, NackReason, ProbeInfo, QcFlags, Request, Response, StreamKind, SurveyMsg,
+};
 use std::fmt::Write as _;
 use std::io::BufRead;
 use std::path::Path;
@@ -19,14 +22,31 @@ pub fn probe_info(link: &mut HostLink) -> Result<ProbeInfo> {
     }
 }
 
+/// The probe's audit trail (`GetAudit`).
+pub fn probe_audit(link: &mut HostLink) -> Result<AuditInfo> {
+    match link.expect_ack(&Request::GetAudit)? {
+        Response::Audit(a) => Ok(a),
+        other => bail!("unexpected answer to GetAudit: {other:?}"),
+    }
+}
+
+/// What `Info` says of the probe's trusted key, in words.
+pub fn trust_text(key: Option<[u8; 8]>) -> String {
+    match key {
+        Some(k) => format!("key {} (loads only calibrations signed by it)", Hex8(k)),
+        None => "no key: signatures not checked (loads unsigned and signed calibrations)".into(),
+    }
+}
+
 /// A centi-°C reading as text.
 fn temperature_text(t: Option<i16>) -> String {
     t.map(|c| format!("{:.2} °C", f64::from(c) / 100.0))
         .unwrap_or_else(|| "— (no reading)".into())
 }
 
-/// The probe's info as the `probe info` table.
-pub fn info_text(i: &ProbeInfo) -> String {
+/// The probe's info (and its audit trail, when it was read) as the `probe info`
+/// table.
+pub fn info_text(i: &ProbeInfo, audit: Option<&AuditInfo>) -> String {
     let yes = |b: bool| if b { "yes" } else { "no" };
     let mut t = String::new();
     let _ = writeln!(t, "firmware      {}", i.firmware);
@@ -43,6 +63,7 @@ pub fn info_text(i: &ProbeInfo) -> String {
     let _ = writeln!(t, "sample rate   {} Hz", i.sample_rate_hz);
     let _ = writeln!(t, "FIR taps      {}", i.fir_taps);
     let _ = writeln!(t, "simulated     {}", yes(i.simulated));
+    let _ = writeln!(t, "trust         {}", trust_text(i.trusted_key));
     let _ = writeln!(
         t,
         "temperature   {}",
@@ -80,12 +101,78 @@ pub fn info_text(i: &ProbeInfo) -> String {
             }
         );
     }
+    if let Some(a) = audit {
+        let _ = writeln!(
+            t,
+            "uploads       {} committed since boot, {} refused",
+            a.uploads, a.refused
+        );
+        if let Some(c) = &a.calibration {
+            let digest = signature::digest_of(&c.sha256);
+            let _ = writeln!(t, "cal digest    {}", Hex8(digest));
+            let _ = writeln!(t, "sha256        {}", crate::signing::hex(&c.sha256));
+            let _ = writeln!(
+                t,
+                "signer        {}",
+                match (c.signer, c.verified) {
+                    (Some(k), true) => format!("key {} (verified with the probe's key)", Hex8(k)),
+                    (Some(k), false) =>
+                        format!("key {} (not checked: the probe has no key)", Hex8(k)),
+                    (None, _) => "unsigned".into(),
+                }
+            );
+            let _ = writeln!(
+                t,
+                "uploaded      {}",
+                if c.upload_number == 0 {
+                    "at boot (not over the link)".to_string()
+                } else {
+                    format!(
+                        "upload {} since boot, at {} (host clock), probe sample #{}",
+                        c.upload_number,
+                        if c.upload_time == 0 {
+                            "an unknown time".to_string()
+                        } else {
+                            crate::calfile::format_time(c.upload_time)
+                        },
+                        c.upload_seq
+                    )
+                }
+            );
+        }
+    }
     t
 }
 
-/// Prints the probe's info.
+/// Prints the probe's info and audit trail.
 pub fn info(link: &mut HostLink) -> Result<String> {
-    Ok(info_text(&probe_info(link)?))
+    let i = probe_info(link)?;
+    let a = probe_audit(link)?;
+    Ok(info_text(&i, Some(&a)))
+}
+
+/// The probe's trust policy applied on the host before anything is sent, in the
+/// probe's own words (its `Nack`'s): a keyed probe takes only blobs signed by its
+/// key. (Whether the signature verifies only the probe can tell: the host does
+/// not hold its key.)
+pub fn check_trust(path: &Path, bytes: &[u8], probe: &ProbeInfo) -> Result<()> {
+    let Some(key) = probe.trusted_key else {
+        return Ok(());
+    };
+    let (_, block) = mwd_core::blob::split_signature(bytes)
+        .map_err(|e| anyhow!("{}: {e}; nothing was sent", path.display()))?;
+    let reason = match block {
+        None => NackReason::Unsigned { probe: key },
+        Some(b) if b.key_id != key => NackReason::OtherKey {
+            blob: b.key_id,
+            probe: key,
+        },
+        Some(_) => return Ok(()),
+    };
+    bail!(
+        "{}: {reason}; nothing was sent (sign it with `mwd-calib sign --key` and the shop's key)",
+        path.display()
+    )
 }
 
 /// Reads a blob for upload and checks, before anything is sent, that it verifies
@@ -131,6 +218,7 @@ pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<Stri
     if other && !commission {
         return Err(mismatch(path, &cal.probe_id, &probe.serial));
     }
+    check_trust(path, &bytes, &probe)?;
     if usize::from(u16::MAX) < bytes.len() {
         bail!("{}: too large to send", path.display());
     }
@@ -165,6 +253,28 @@ pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<Stri
             None => "single temperature".into(),
         }
     );
+    // The probe's audit trail names what it loaded: its SHA-256 against the one
+    // computed here.
+    let (unsigned, _) = mwd_core::blob::split_signature(&bytes)?;
+    let sha = signature::sha256(unsigned);
+    let audit = probe_audit(link)?;
+    match audit.calibration {
+        Some(c) if c.sha256 == sha => {
+            let _ = writeln!(
+                text,
+                "calibration digest {} (sha256 {}), upload {} since boot",
+                Hex8(calibration_digest(unsigned)),
+                crate::signing::hex(&sha),
+                c.upload_number
+            );
+        }
+        Some(c) => bail!(
+            "the probe reports SHA-256 {} for the calibration it loaded, but the blob's is {}",
+            crate::signing::hex(&c.sha256),
+            crate::signing::hex(&sha)
+        ),
+        None => bail!("the probe acknowledged the calibration but its audit trail has none"),
+    }
     if other {
         let _ = writeln!(
             text,
@@ -300,7 +410,7 @@ pub fn stream(
             .context("cannot write the stream output")
     };
     if csv {
-        emit("seq,inc,azi,gtf,mtf,g_total,b_total,dip,temp,settled,calibrated,qc,qc_checked\n")?;
+        emit("seq,inc,azi,gtf,mtf,g_total,b_total,dip,temp,settled,calibrated,qc,qc_checked,cal_digest\n")?;
     }
     let mut got = 0;
     let mut warned_uncalibrated = false;
@@ -346,7 +456,7 @@ pub fn stream(
             got += 1;
             if csv {
                 emit(&format!(
-                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{},{},{},{}\n",
+                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{},{},{},{},{}\n",
                     s.seq,
                     s.inc,
                     fmt_opt(s.azi),
@@ -361,7 +471,10 @@ pub fn stream(
                     s.settled,
                     s.calibrated,
                     qc_text(&s),
-                    qc_checked(&s)
+                    qc_checked(&s),
+                    s.cal_digest
+                        .map(|d| Hex8(d).to_string())
+                        .unwrap_or_default()
                 ))?;
             } else {
                 if !s.calibrated && !warned_uncalibrated {

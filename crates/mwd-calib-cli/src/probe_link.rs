@@ -203,7 +203,10 @@ impl HostLink {
                 }
             }
         }
-        self.request(&Request::CommitCalibration { commission })
+        self.request(&Request::CommitCalibration {
+            commission,
+            upload_time: unix_now(),
+        })
     }
 
     /// Reads the probe's blob a chunk at a time; an error when it has none or its
@@ -270,6 +273,15 @@ impl HostLink {
     }
 }
 
+/// The host's clock, Unix seconds (0 before 1970: unknown), which a commit
+/// carries into the probe's audit trail.
+pub fn unix_now() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0)
+}
+
 /// A read that found nothing yet (the port's timeout), as opposed to a failure.
 pub fn is_quiet(e: &std::io::Error) -> bool {
     use std::io::ErrorKind::{Interrupted, TimedOut, WouldBlock};
@@ -281,6 +293,7 @@ pub fn answers(req: &Request, m: &Response) -> bool {
     match (req, m) {
         (Request::Ping { nonce }, Response::Pong { nonce: n }) => nonce == n,
         (Request::GetInfo, Response::Info(_)) => true,
+        (Request::GetAudit, Response::Audit(_)) => true,
         (Request::GetCalibration { offset }, Response::Calibration { offset: o, .. }) => {
             offset == o
         }

@@ -69,6 +69,11 @@ struct Args {
     /// probe are refused unless commissioned. Default: none (not provisioned).
     #[arg(long, default_value = "")]
     serial: String,
+    /// The shop's public key (SubjectPublicKeyInfo PEM, `key generate --public`):
+    /// the probe then loads only calibrations signed by it. Default: none (it
+    /// loads unsigned and signed ones, without checking signatures).
+    #[arg(long, value_name = "FILE.pub")]
+    trusted_key: Option<PathBuf>,
     /// The oven: a temperature (°C, e.g. `60`), `ramp:FROM:TO:RATE` (°C, °C,
     /// °C/min, then held at TO), or `series:FILE` (a CSV log with columns `t`, s,
     /// and `temp`, °C: linear between rows, held after the last).
@@ -326,6 +331,13 @@ fn run(a: &Args) -> Result<()> {
     let mut config = ProbeConfig::new(concat!("mwd-probe-sim ", env!("CARGO_PKG_VERSION")), true)
         .with_sample_rate(a.rate)
         .with_serial(serial);
+    if let Some(p) = &a.trusted_key {
+        let key = mwd_calib_cli::signing::read_public_key(p)
+            .map_err(|e| anyhow!("--trusted-key: {e}"))?;
+        let key = mwd_probe::TrustedKey::from_bytes(&key.key.to_bytes())
+            .map_err(|e| anyhow!("--trusted-key {}: {e}", p.display()))?;
+        config = config.with_trusted_key(Some(key));
+    }
     if let Some(adc) = a.adc_rate {
         config = config.with_adc_rate(adc);
     }
