@@ -107,6 +107,11 @@ fn main() {
     // The probe's identity and its oven at boot, from the build environment.
     println!("cargo:rerun-if-env-changed=MWD_PROBE_SERIAL");
     println!("cargo:rerun-if-env-changed=MWD_PROBE_TEMP_C");
+    println!("cargo:rerun-if-env-changed=MWD_PROBE_TRUSTED_KEY");
+    let trusted_key = std::env::var("MWD_PROBE_TRUSTED_KEY")
+        .ok()
+        .filter(|v| !v.is_empty())
+        .map(|v| trusted_key(&v));
     let serial = std::env::var("MWD_PROBE_SERIAL").unwrap_or_else(|_| "QEMU-1".into());
     assert!(serial.len() <= 32, "MWD_PROBE_SERIAL: at most 32 bytes");
     let temp: f64 = std::env::var("MWD_PROBE_TEMP_C")
@@ -122,7 +127,8 @@ fn main() {
          pub static TRUTH: ThermalProbeModel<f64> = ThermalProbeModel {{ range: match TemperatureRange::<f64>::new_const({:?}, {:?}) {{ Some(r) => r, None => panic!(\"the truth's range\") }}, accelerometer: {:?}, magnetometer: {:?} }};\n\
          /// Its field.\npub const FIELD: EarthField<f64> = EarthField {{ gravity: {:?}, b_total: {:?}, dip: {:?} }};\n\
          /// The probe's serial (MWD_PROBE_SERIAL at build time).\npub const SERIAL: &str = {serial:?};\n\
-         /// The oven's temperature at boot, °C (MWD_PROBE_TEMP_C at build time).\npub const BOOT_TEMPERATURE_C: f64 = {temp:?};\n",
+         /// The oven's temperature at boot, °C (MWD_PROBE_TEMP_C at build time).\npub const BOOT_TEMPERATURE_C: f64 = {temp:?};\n\
+         /// The shop's public key the probe trusts (MWD_PROBE_TRUSTED_KEY at build time; None: unkeyed).\npub const TRUSTED_KEY: Option<[u8; 32]> = {trusted_key:?};\n",
         range.min(),
         range.max(),
         model.accelerometer,
@@ -198,6 +204,68 @@ fn main() {
         coefficients.stages()
     );
     std::fs::write(out.join("decimator.rs"), src).unwrap_or_default();
+}
+
+/// The trusted key from MWD_PROBE_TRUSTED_KEY: 64 hex digits, or the path of a
+/// SubjectPublicKeyInfo PEM Ed25519 public key (`mwd-calib key generate --public`),
+/// relative to this crate. Checked as the host checks a key (a curve point, not of
+/// small order); a bad value stops the build naming it.
+fn trusted_key(value: &str) -> [u8; 32] {
+    let fail = |why: &str| -> ! { panic!("MWD_PROBE_TRUSTED_KEY={value}: {why}") };
+    let bytes: Vec<u8> = if value.len() == 64 && value.bytes().all(|b| b.is_ascii_hexdigit()) {
+        (0..32)
+            .map(|i| u8::from_str_radix(&value[2 * i..2 * i + 2], 16).unwrap_or_else(|_| fail("not hex")))
+            .collect()
+    } else {
+        println!("cargo:rerun-if-changed={value}");
+        let text = std::fs::read_to_string(value)
+            .unwrap_or_else(|e| fail(&format!("neither 64 hex digits nor a readable PEM file: {e}")));
+        if !text.contains("-----BEGIN PUBLIC KEY-----") {
+            fail("not a public key PEM (BEGIN PUBLIC KEY)");
+        }
+        let body: String = text
+            .lines()
+            .filter(|l| !l.starts_with("-----"))
+            .collect::<String>()
+            .chars()
+            .filter(|c| !c.is_whitespace())
+            .collect();
+        let der = base64(&body).unwrap_or_else(|| fail("the PEM body is not base64"));
+        // SubjectPublicKeyInfo of an Ed25519 key (RFC 8410): a fixed 12-byte
+        // prefix, then the 32 key bytes.
+        const PREFIX: [u8; 12] = [0x30, 0x2a, 0x30, 0x05, 0x06, 0x03, 0x2b, 0x65, 0x70, 0x03, 0x21, 0x00];
+        if der.len() != 44 || der[..12] != PREFIX {
+            fail("not an Ed25519 public key (SubjectPublicKeyInfo, RFC 8410)");
+        }
+        der[12..].to_vec()
+    };
+    let key: [u8; 32] = bytes.try_into().unwrap_or_else(|_| fail("not 32 bytes"));
+    mwd_core::blob::signature::PublicKey::from_bytes(&key).unwrap_or_else(|e| fail(&e.to_string()));
+    key
+}
+
+/// Standard base64 (with `=` padding), or None.
+fn base64(text: &str) -> Option<Vec<u8>> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => Some(c - b'A'),
+        b'a'..=b'z' => Some(c - b'a' + 26),
+        b'0'..=b'9' => Some(c - b'0' + 52),
+        b'+' => Some(62),
+        b'/' => Some(63),
+        _ => None,
+    };
+    let t = text.trim_end_matches('=').as_bytes();
+    let mut out = Vec::new();
+    let (mut acc, mut bits) = (0u32, 0);
+    for &c in t {
+        acc = (acc << 6) | u32::from(value(c)?);
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+        }
+    }
+    Some(out)
 }
 
 /// The ADC's data rate: 50 conversions per 20 Hz sample (an ADS131M06 at OSR

@@ -23,7 +23,7 @@ import time
 import tty
 import zlib
 
-PROTOCOL_VERSION = 3
+PROTOCOL_VERSION = 4
 # Request variants (mwd_hal::link module docs).
 GET_CALIBRATION, BEGIN_CALIBRATION, START_STREAM, STOP_STREAM = 2, 3, 4, 5
 CALIBRATION_CHUNK, COMMIT_CALIBRATION = 8, 9
@@ -123,8 +123,11 @@ def upload(link, blob):
         msg = bytes([CALIBRATION_CHUNK]) + varint(offset) + varint(len(chunk)) + chunk
         if link.request(msg) != bytes([ACK, CALIBRATION_CHUNK]):
             return f"the chunk at {offset} was not acknowledged"
-    if link.request(bytes([COMMIT_CALIBRATION, 1])) != bytes([ACK, COMMIT_CALIBRATION]):
-        return "the commit was not acknowledged"
+    # commission = true, upload_time = the host's Unix time (a varint).
+    commit = bytes([COMMIT_CALIBRATION, 1]) + varint(int(time.time()))
+    answer = link.request(commit)
+    if answer != bytes([ACK, COMMIT_CALIBRATION]):
+        return f"the commit was not acknowledged (answer {answer.hex() if answer else None})"
     return None
 
 

@@ -39,11 +39,16 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 SHIFT=6
-cargo build -q --release
+# Every image is a keyed probe's (the published test key, fixtures/test-shop.pub):
+# the verifier is in the flash, and the uploads below run it, so its stack is in
+# the high-water mark. Keyed builds have their own target dirs (the default build
+# stays unkeyed, and switching the key rebuilds).
+export MWD_PROBE_TRUSTED_KEY=../../fixtures/test-shop.pub
+cargo build -q --release --target-dir target/keyed
 cargo build -q --release --features application-size --target-dir target/application-size
-serving=target/thumbv7em-none-eabihf/release/mwd-probe-fw
+serving=target/keyed/thumbv7em-none-eabihf/release/mwd-probe-fw
 application=target/application-size/thumbv7em-none-eabihf/release/mwd-probe-fw
-harness=target/thumbv7em-none-eabihf/release/measure
+harness=target/keyed/thumbv7em-none-eabihf/release/measure
 tools=$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/bin
 for t in llvm-size llvm-nm llvm-objdump; do
     [ -x "$tools/$t" ] || { echo "measure.sh: needs $t (rustup component add llvm-tools)" >&2; exit 2; }
@@ -52,9 +57,9 @@ done
 harness_out=$(timeout 60 qemu-system-arm -machine mps2-an386 -display none -monitor none \
     -semihosting-config enable=on,target=native -icount shift=$SHIFT -serial null -kernel "$harness" 2>/dev/null \
     | grep -E "measure|stack" || true)
-serving_out=$(timeout 60 python3 drive_serving.py "$serving" ../../fixtures/probe.cal ../../fixtures/probe-thermal.cal) \
+serving_out=$(timeout 60 python3 drive_serving.py "$serving" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
     || { echo "$serving_out"; echo "measure.sh: the serving image did not serve the upload" >&2; exit 1; }
-application_out=$(timeout 60 python3 drive_serving.py "$application" ../../fixtures/probe.cal ../../fixtures/probe-thermal.cal) \
+application_out=$(timeout 60 python3 drive_serving.py "$application" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
     || { echo "$application_out"; echo "measure.sh: the application-size build did not serve the upload" >&2; exit 1; }
 # Where panic entry points are called from, if any survive in an image.
 panic_callers() {
@@ -88,6 +93,10 @@ for l in lines:
 adc = [re.search(r"conversions=(\d+) ticks=(\d+) factor=(\d+)", l) for l in lines if l.startswith("measure adc")]
 adc = adc[0] if adc else None
 conversion = int(adc.group(2)) * 40 / 2**shift / int(adc.group(1)) if adc else 0
+ver = [re.search(r"measure verify ticks=(\d+) bytes=(\d+) stack_high_water_bytes=(\d+)", l) for l in lines]
+ver = [v for v in ver if v]
+verify = int(ver[0].group(1)) * 40 / 2**shift if ver else 0
+verify_stack = int(ver[0].group(3)) if ver else 0
 factor = int(adc.group(3)) if adc else 0
 serving = os.environ["SERVING"].splitlines()
 stacks = [int(m.group(1)) for l in serving for m in [re.match(r"serving stack_high_water_bytes=(\d+)", l)] if m]
@@ -120,6 +129,8 @@ load = block * 20 / 25e6 * 100
 print(f"  per ADC sample (every conversion: temperature check, linearize, decimate; {adc_rate} SPS): {conversion:.0f}")
 print(f"  per 20 Hz output (its {factor} conversions and its sample): {block:.0f}")
 print(f"  CPU load at {adc_rate} SPS on a 25 MHz Cortex-M4F: {load:.2f} % (an instruction a cycle: a floor)")
+if ver:
+    print(f"  one Ed25519 verification (salty, {ver[0].group(2)}-byte signed fixture, once per upload): {verify:.0f} instructions ({verify / 25e6 * 1000:.0f} ms at 25 MHz), stack {verify_stack} bytes")
 for l in lines:
     if "stack_high_water" in l:
         print("  " + l + "  [harness, not a target]")
@@ -141,6 +152,9 @@ print(f"  the simulated probe share of the serving image: {flash - app_flash} by
 stack = max(stacks) if stacks else 0
 ram = size.get(".data", 0) + size.get(".bss", 0) + stack
 callers = os.environ["CALLERS"].strip()
+# The serving image is the application plus the simulated probe (QEMU's stand-in
+# for sensor hardware, about 17 KB): bounded at the application's 64 KiB plus 20 KiB.
+SERVING_FLASH = 84 * 1024
 fir = stage.get("fir", 0) / (6 * taps)
 recompute = stage.get("sample_recompute", 0)
 checks = [
@@ -149,8 +163,9 @@ checks = [
     ("sample that re-evaluates the model, instructions (harness)", f"{recompute:.0f}", recompute > sample, "reported; more than a steady sample"),
     ("per ADC sample, instructions (harness)", f"{conversion:.0f}", 0 < conversion <= 1000, "<= 1000"),
     ("CPU load at the ADC rate, % of 25 MHz (harness)", f"{load:.2f}", 0 < load <= 10, "<= 10"),
-    ("flash, bytes (probe application: the application-size build)", f"{app_flash} ({app_flash / 1024:.1f} KiB)", 0 < app_flash <= 48 * 1024 and app_stack > 0, "<= 48 KiB"),
-    ("flash, bytes (serving image, with the simulated probe)", f"{flash} ({flash / 1024:.1f} KiB)", flash <= 64 * 1024, "<= 64 KiB"),
+    ("Ed25519 verification, instructions (harness)", f"{verify:.0f}", verify > 0, "reported; once per upload"),
+    ("flash, bytes (probe application with the verifier: the application-size build)", f"{app_flash} ({app_flash / 1024:.1f} KiB)", 0 < app_flash <= 64 * 1024 and app_stack > 0, "<= 64 KiB"),
+    ("flash, bytes (serving image, with the simulated probe)", f"{flash} ({flash / 1024:.1f} KiB)", flash <= SERVING_FLASH, f"<= {SERVING_FLASH // 1024} KiB"),
     ("RAM, bytes (serving image: .data + .bss + stack high-water)", f"{ram} ({ram / 1024:.1f} KiB)", 0 < stack and ram <= 16 * 1024, "<= 16 KiB"),
     ("panic path (serving image)", "none" if not callers else "present", not callers, "none"),
 ]

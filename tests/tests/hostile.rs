@@ -3073,7 +3073,10 @@ fn chunked_upload_sequence_errors_keep_the_old_calibration() {
         offset: from as u16,
         bytes: Chunk::from_slice(&b[from..from + len]).unwrap(),
     };
-    let commit = Request::CommitCalibration { commission: false };
+    let commit = Request::CommitCalibration {
+        commission: false,
+        upload_time: 0,
+    };
     let up = NackReason::Upload;
     let mut corrupt = blob_for("HOSTILE-2");
     corrupt[50] ^= 0x20;

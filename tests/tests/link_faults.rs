@@ -300,7 +300,10 @@ fn faults_on_the_link() {
     proxy.set(CLEAN);
     // The probe never saw the rest: a commit now is refused as incomplete.
     match link
-        .request(&Request::CommitCalibration { commission: false })
+        .request(&Request::CommitCalibration {
+            commission: false,
+            upload_time: 0,
+        })
         .unwrap()
     {
         Response::Nack {

@@ -75,7 +75,10 @@ fn request_indices_in_the_design_document_are_the_codes() {
         ),
         (
             "CommitCalibration",
-            Request::CommitCalibration { commission: false },
+            Request::CommitCalibration {
+                commission: false,
+                upload_time: 0,
+            },
         ),
         ("AbortCalibration", Request::AbortCalibration),
         (

@@ -133,7 +133,10 @@ fn every_message_round_trips_and_frames_have_one_delimiter() {
             offset: 896,
             bytes: chunk(&[0u8; LINK_CHUNK]),
         },
-        Request::CommitCalibration { commission: true },
+        Request::CommitCalibration {
+            commission: true,
+            upload_time: 0,
+        },
         Request::AbortCalibration,
         Request::SetTemperature {
             temp_c: 150.0,

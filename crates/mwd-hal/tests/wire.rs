@@ -142,7 +142,7 @@ proptest! {
             Request::CalibrationChunk { offset, bytes: chunk },
             Request::BeginCalibration { total },
             Request::GetCalibration { offset },
-            Request::CommitCalibration { commission },
+            Request::CommitCalibration { commission, upload_time: 0 },
             Request::SetTemperature { temp_c: numbers.3, rate_c_per_min: numbers.4 },
         ];
         for r in reqs {

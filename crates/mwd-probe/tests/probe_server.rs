@@ -75,7 +75,13 @@ fn upload(p: &mut ProbeServer<'_, FIR_CAPACITY>, bytes: &[u8], commission: bool)
             return r;
         }
     }
-    p.handle(Request::CommitCalibration { commission }, &mut Fixed)
+    p.handle(
+        Request::CommitCalibration {
+            commission,
+            upload_time: 0,
+        },
+        &mut Fixed,
+    )
 }
 
 fn set(p: &mut ProbeServer<'_, FIR_CAPACITY>, bytes: &[u8]) -> Response {
@@ -214,7 +220,13 @@ fn chunk_sequence_errors_are_refused_and_keep_the_old_calibration() {
     // Chunks and commits need a begin.
     assert_eq!(chunk_at(&mut p, &b, 0, 10), up(UploadFault::NotStarted));
     assert_eq!(
-        p.handle(Request::CommitCalibration { commission: false }, &mut Fixed),
+        p.handle(
+            Request::CommitCalibration {
+                commission: false,
+                upload_time: 0
+            },
+            &mut Fixed
+        ),
         nack(
             Command::CommitCalibration,
             NackReason::Upload(UploadFault::NotStarted)
@@ -254,7 +266,13 @@ fn chunk_sequence_errors_are_refused_and_keep_the_old_calibration() {
     );
     // A commit before the end.
     assert_eq!(
-        p.handle(Request::CommitCalibration { commission: false }, &mut Fixed),
+        p.handle(
+            Request::CommitCalibration {
+                commission: false,
+                upload_time: 0
+            },
+            &mut Fixed
+        ),
         nack(
             Command::CommitCalibration,
             NackReason::Upload(UploadFault::Incomplete {

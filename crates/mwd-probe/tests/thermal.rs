@@ -91,7 +91,13 @@ fn load(p: &mut ProbeServer<'_, FIR_CAPACITY>, bytes: &[u8]) {
         assert_eq!(r, ack(Command::CalibrationChunk));
     }
     assert_eq!(
-        p.handle(Request::CommitCalibration { commission: false }, &mut Fixed),
+        p.handle(
+            Request::CommitCalibration {
+                commission: false,
+                upload_time: 0
+            },
+            &mut Fixed
+        ),
         ack(Command::CommitCalibration)
     );
 }
@@ -393,7 +399,13 @@ fn a_refused_commit_keeps_the_model_in_force() {
                 );
             }
             assert_eq!(
-                p.handle(Request::CommitCalibration { commission: false }, &mut Fixed),
+                p.handle(
+                    Request::CommitCalibration {
+                        commission: false,
+                        upload_time: 0
+                    },
+                    &mut Fixed
+                ),
                 Response::Nack {
                     command: Command::CommitCalibration,
                     reason: mwd_hal::link::NackReason::ProbeMismatch

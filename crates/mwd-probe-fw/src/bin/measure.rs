@@ -60,6 +60,11 @@ fn measure(
     let reference =
         ReferenceField::new(1.0_f32, Some(FIELD.b_total as f32), Some(FIELD.dip as f32)).ok()?;
     let qc_limits = config.qc_limits;
+    // The truth blobs are unsigned: the sample stages run on the same probe
+    // without its key (a sample's path does not depend on it; the verification
+    // is measured on its own, `measure_verify`).
+    let unkeyed = config.with_trusted_key(None);
+    let config = &unkeyed;
     let empty = ticks(|| {
         for _ in 0..REPS {
             black_box(&g_raw);
@@ -281,23 +286,71 @@ fn exercise_protocol(
         }
         Some(())
     };
-    let total = u16::try_from(TRUTH_BLOB.len()).ok()?;
+    // A keyed build takes the signed fixture (fitted for another probe:
+    // commissioned), which it verifies on the way.
+    let blob = if config.trusted_key.is_some() {
+        SIGNED_BLOB
+    } else {
+        TRUTH_BLOB
+    };
+    let total = u16::try_from(blob.len()).ok()?;
     feed(&mut server, &Request::BeginCalibration { total })?;
-    for (k, c) in TRUTH_BLOB.chunks(LINK_CHUNK).enumerate() {
+    for (k, c) in blob.chunks(LINK_CHUNK).enumerate() {
         let bytes = Chunk::from_slice(c).ok()?;
         let offset = u16::try_from(k * LINK_CHUNK).ok()?;
         feed(&mut server, &Request::CalibrationChunk { offset, bytes })?;
     }
     feed(
         &mut server,
-        &Request::CommitCalibration { commission: false },
+        &Request::CommitCalibration {
+            commission: true,
+            upload_time: 0,
+        },
     )?;
-    if server.calibration() != Some(TRUTH_BLOB) {
+    if server.calibration() != Some(blob) {
         hprintln!("measure: the chunked upload was not taken");
         return None;
     }
     hprintln!(
         "protocol stack_high_water_bytes={} (harness: blob upload path)",
+        stack::high_water()
+    );
+    Some(())
+}
+
+/// The signed fixture (Python-signed with the published test key,
+/// `fixtures/sign_blob.py`): one verification is timed.
+const SIGNED_BLOB: &[u8] = include_bytes!("../../../../fixtures/probe-signed.cal");
+
+/// Ticks of one Ed25519 verification of [`SIGNED_BLOB`] with the build's trusted
+/// key (run once per upload, not per sample), and its stack high-water mark.
+/// The image must be built with `MWD_PROBE_TRUSTED_KEY` = the test key.
+#[inline(never)]
+fn measure_verify(config: &ProbeConfig) -> Option<()> {
+    let Some(key) = config.trusted_key else {
+        hprintln!("measure verify skipped: built without MWD_PROBE_TRUSTED_KEY");
+        return Some(());
+    };
+    let (unsigned, block) = mwd_core::blob::split_signature(SIGNED_BLOB).ok()?;
+    let block = block?;
+    stack::paint();
+    let mut ok = false;
+    let t = ticks(|| {
+        ok = black_box(mwd_probe::trust::verify(
+            black_box(unsigned),
+            black_box(&block),
+            &key,
+        ))
+        .is_ok();
+    });
+    if !ok {
+        hprintln!("measure: the signed fixture does not verify with the build's key");
+        return None;
+    }
+    hprintln!(
+        "measure verify ticks={} bytes={} stack_high_water_bytes={}",
+        t,
+        unsigned.len(),
         stack::high_water()
     );
     Some(())
@@ -328,6 +381,9 @@ fn main() -> ! {
         "measure stack_high_water_bytes={} (harness: measurement phase)",
         stack::high_water()
     );
+    if measure_verify(&config).is_none() {
+        board::exit(false)
+    }
     stack::paint();
     if exercise_protocol(state, blobs, &config).is_none() {
         hprintln!("measure: the upload could not be run");
