@@ -111,7 +111,10 @@ fn main() {
     let trusted_key = std::env::var("MWD_PROBE_TRUSTED_KEY")
         .ok()
         .filter(|v| !v.is_empty())
-        .map(|v| trusted_key(&v));
+        .map(|v| {
+            let key = trusted_key(&v);
+            (key, mwd_core::blob::signature::key_id(&key))
+        });
     let serial = std::env::var("MWD_PROBE_SERIAL").unwrap_or_else(|_| "QEMU-1".into());
     assert!(serial.len() <= 32, "MWD_PROBE_SERIAL: at most 32 bytes");
     let temp: f64 = std::env::var("MWD_PROBE_TEMP_C")
@@ -128,7 +131,7 @@ fn main() {
          /// Its field.\npub const FIELD: EarthField<f64> = EarthField {{ gravity: {:?}, b_total: {:?}, dip: {:?} }};\n\
          /// The probe's serial (MWD_PROBE_SERIAL at build time).\npub const SERIAL: &str = {serial:?};\n\
          /// The oven's temperature at boot, °C (MWD_PROBE_TEMP_C at build time).\npub const BOOT_TEMPERATURE_C: f64 = {temp:?};\n\
-         /// The shop's public key the probe trusts (MWD_PROBE_TRUSTED_KEY at build time; None: unkeyed).\npub const TRUSTED_KEY: Option<[u8; 32]> = {trusted_key:?};\n",
+         /// The shop's public key the probe trusts and its key id (MWD_PROBE_TRUSTED_KEY at build time, checked there; None: unkeyed).\npub const TRUSTED_KEY: Option<([u8; 32], [u8; 8])> = {trusted_key:?};\n",
         range.min(),
         range.max(),
         model.accelerometer,

@@ -152,8 +152,8 @@ print(f"  the simulated probe share of the serving image: {flash - app_flash} by
 stack = max(stacks) if stacks else 0
 ram = size.get(".data", 0) + size.get(".bss", 0) + stack
 callers = os.environ["CALLERS"].strip()
-# The serving image is the application plus the simulated probe (QEMU's stand-in
-# for sensor hardware, about 17 KB): bounded at the application's 64 KiB plus 20 KiB.
+# The serving image is the application plus the simulated probe (the stand-in in
+# QEMU for sensor hardware, about 17 KB): bounded at 64 KiB for the application plus 20 KiB.
 SERVING_FLASH = 84 * 1024
 fir = stage.get("fir", 0) / (6 * taps)
 recompute = stage.get("sample_recompute", 0)

@@ -13,6 +13,19 @@ use mwd_acceptance::{binary, Emulator};
 use mwd_core::angle_difference;
 use std::process::Command;
 
+/// `mwd-calib ARGS`: its exit status, stdout and stderr.
+fn calib_result(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(binary("mwd-calib"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
 fn calib(args: &[&str]) -> String {
     let out = Command::new(binary("mwd-calib"))
         .args(args)
@@ -49,7 +62,8 @@ fn capture_fit_upload_stream_download() {
             && info.contains("simulated     yes")
             && info.contains("serial        E2E-1")
             && info.contains("temperature   25.00 °C")
-            && info.contains("dropped       0 frames"),
+            && info.contains("dropped       0 frames")
+            && info.contains("trust         no key: signatures not checked"),
         "{info}"
     );
     calib(&[
@@ -420,5 +434,134 @@ fn protocol_two_peers_get_a_version_error() {
     assert!(
         err.contains("the probe did not answer GetInfo: it speaks link protocol version 2, this mwd-calib speaks 3"),
         "{err}"
+    );
+}
+
+/// The digest of fixtures/probe.cal: `sha256sum fixtures/probe.cal | cut -c1-16`.
+const PROBE_CAL_DIGEST: &str = "f4e80dec0da69d99";
+
+/// A probe provisioned with the shop's key (issue 16): the host refuses what the
+/// probe would (unsigned, another key) before sending, in the probe's words; an
+/// edited coefficient with a recomputed CRC reaches the probe, which refuses it;
+/// the shop's blob is loaded, and its audit trail and every streamed survey name
+/// it by the digest `sha256sum` gives, across a stream's stop and start.
+#[test]
+fn a_keyed_probe_takes_only_the_shops_calibrations_and_names_them() {
+    let fx = mwd_acceptance::fixtures();
+    let tmp = tempfile::tempdir().unwrap();
+    let shop_pub = fx.join("test-shop.pub");
+    let emu = Emulator::start(&[
+        "--speed",
+        "20",
+        "--max-seconds",
+        "300",
+        "--serial",
+        "FIXTURE-001",
+        "--trusted-key",
+        shop_pub.to_str().unwrap(),
+    ]);
+    let port = emu.port.as_str();
+    let info = calib(&["probe", "--port", port, "info"]);
+    assert!(
+        info.contains("trust         key 907f511218300225 (loads only calibrations signed by it)")
+            && info.contains("uploads       0 committed since boot, 0 refused"),
+        "{info}"
+    );
+    let upload = |path: &std::path::Path| {
+        calib_result(&["probe", "--port", port, "upload", path.to_str().unwrap()])
+    };
+    // Unsigned: refused on the host, nothing sent (the probe counts no refusal).
+    let (ok, _, err) = upload(&fx.join("probe.cal"));
+    assert!(!ok);
+    assert!(
+        err.contains("the blob is unsigned; this probe accepts only blobs signed by key 907f511218300225")
+            && err.contains("nothing was sent"),
+        "{err}"
+    );
+    // Another shop's key: refused on the host, naming both keys.
+    let other_key = tmp.path().join("other.key");
+    calib(&["key", "generate", "-o", other_key.to_str().unwrap()]);
+    let other = tmp.path().join("other.cal");
+    calib(&[
+        "sign",
+        fx.join("probe.cal").to_str().unwrap(),
+        "--key",
+        other_key.to_str().unwrap(),
+        "-o",
+        other.to_str().unwrap(),
+    ]);
+    let (ok, _, err) = upload(&other);
+    assert!(!ok);
+    assert!(
+        err.contains("; this probe accepts only key 907f511218300225") && err.contains("the blob is signed by key "),
+        "{err}"
+    );
+    let info = calib(&["probe", "--port", port, "info"]);
+    assert!(
+        info.contains("uploads       0 committed since boot, 0 refused")
+            && info.contains("calibrated    no"),
+        "nothing reached the probe: {info}"
+    );
+    // A coefficient edited and the CRC recomputed: the host cannot tell (it does
+    // not hold the probe's key), the probe refuses it and says why.
+    let mut edited = std::fs::read(fx.join("probe-signed.cal")).unwrap();
+    let n = edited.len() - mwd_core::blob::signature::BLOCK_LEN;
+    edited[30] ^= 0x01;
+    let crc = mwd_core::blob::crc32(&edited[..n - 4]);
+    edited[n - 4..n].copy_from_slice(&crc.to_le_bytes());
+    let edited_path = tmp.path().join("edited.cal");
+    std::fs::write(&edited_path, &edited).unwrap();
+    let (ok, _, err) = upload(&edited_path);
+    assert!(!ok);
+    assert!(
+        err.contains("the probe refused it: the blob's signature does not verify with this probe's key")
+            && err.contains("it keeps its calibration"),
+        "{err}"
+    );
+    // The shop's blob (Python-signed): loaded, and the probe's SHA-256 checked.
+    let (ok, out, err) = upload(&fx.join("probe-signed.cal"));
+    assert!(ok, "{err}");
+    assert!(
+        out.contains(&format!("calibration digest {PROBE_CAL_DIGEST}")),
+        "{out}"
+    );
+    let inspect = calib(&["inspect", fx.join("probe-signed.cal").to_str().unwrap()]);
+    assert!(inspect.contains(PROBE_CAL_DIGEST), "{inspect}");
+    let trail = |info: &str| -> Vec<String> {
+        info.lines()
+            .filter(|l| {
+                ["cal digest", "sha256", "signer", "uploaded", "uploads"]
+                    .iter()
+                    .any(|k| l.starts_with(k))
+            })
+            .map(String::from)
+            .collect()
+    };
+    let info = calib(&["probe", "--port", port, "info"]);
+    assert!(
+        info.contains(&format!("cal digest    {PROBE_CAL_DIGEST}"))
+            && info.contains("sha256        f4e80dec0da69d990686fd7020d07e45f4b6a3e3ea472bfc6dac3220faa3a13c")
+            && info.contains("signer        key 907f511218300225 (verified with the probe's key)")
+            && info.contains("uploaded      upload 1 since boot, at ")
+            && info.contains("uploads       1 committed since boot, 1 refused"),
+        "{info}"
+    );
+    let before = trail(&info);
+    // Two streams (stopped and started): every survey names the calibration.
+    for _ in 0..2 {
+        let csv = calib(&["probe", "--port", port, "stream", "--csv", "--count", "3"]);
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(header.last(), Some(&"cal_digest"), "{csv}");
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), 3, "{csv}");
+        for r in rows {
+            assert_eq!(r.split(',').next_back(), Some(PROBE_CAL_DIGEST), "{r}");
+        }
+    }
+    assert_eq!(
+        trail(&calib(&["probe", "--port", port, "info"])),
+        before,
+        "the audit trail survives the streams"
     );
 }

@@ -88,6 +88,7 @@ fn request_indices_in_the_design_document_are_the_codes() {
                 rate_c_per_min: 0.0,
             },
         ),
+        ("GetAudit", Request::GetAudit),
     ];
     let code: BTreeMap<String, u32> = requests
         .iter()
@@ -111,6 +112,7 @@ fn response_indices_in_the_design_document_are_the_codes() {
         calibrated: true,
         qc: QcFlags::default(),
         temperature_centi_c: None,
+        cal_digest: None,
     };
     let responses = [
         ("Pong", Response::Pong { nonce: 1 }),
@@ -118,7 +120,7 @@ fn response_indices_in_the_design_document_are_the_codes() {
             "Info",
             Response::Info(ProbeInfo {
                 firmware: Default::default(),
-                protocol: 3,
+                protocol: 4,
                 serial: Default::default(),
                 sample_rate_hz: 20.0,
                 fir_taps: 111,
@@ -126,6 +128,7 @@ fn response_indices_in_the_design_document_are_the_codes() {
                 calibration: None,
                 temperature_centi_c: None,
                 dropped_frames: 0,
+                trusted_key: None,
             }),
         ),
         ("Ack", Response::Ack(Command::Ping)),
@@ -154,6 +157,14 @@ fn response_indices_in_the_design_document_are_the_codes() {
             },
         ),
         ("VersionMismatch", Response::VersionMismatch { received: 2 }),
+        (
+            "Audit",
+            Response::Audit(mwd_hal::link::AuditInfo {
+                uploads: 0,
+                refused: 0,
+                calibration: None,
+            }),
+        ),
     ];
     let code: BTreeMap<String, u32> = responses
         .iter()
@@ -174,6 +185,15 @@ fn nack_reasons_and_upload_faults_in_the_design_document_are_the_codes() {
         ("Unsupported", NackReason::Unsupported),
         ("ProbeMismatch", NackReason::ProbeMismatch),
         ("Upload", NackReason::Upload(UploadFault::NotStarted)),
+        ("Unsigned", NackReason::Unsigned { probe: [0; 8] }),
+        (
+            "OtherKey",
+            NackReason::OtherKey {
+                blob: [0; 8],
+                probe: [0; 8],
+            },
+        ),
+        ("BadSignature", NackReason::BadSignature),
     ];
     let code: BTreeMap<String, u32> = reasons
         .iter()

@@ -84,18 +84,11 @@ pub fn config() -> ProbeConfig {
     .with_trusted_key(trusted_key())
 }
 
-/// The build-time trusted key (`MWD_PROBE_TRUSTED_KEY`, checked by build.rs), or
-/// none. A key the probe cannot use stops the firmware, saying so: never an unkeyed
-/// probe by mistake.
+/// The build-time trusted key (`MWD_PROBE_TRUSTED_KEY`), or none. build.rs
+/// checked it (a curve point, not of small order) and computed its id, so the
+/// probe does no curve arithmetic at boot.
 fn trusted_key() -> Option<mwd_probe::TrustedKey> {
-    let bytes = truth::TRUSTED_KEY?;
-    match mwd_probe::TrustedKey::from_bytes(&bytes) {
-        Ok(k) => Some(k),
-        Err(_) => {
-            hprintln!("mwd-probe-fw: the trusted key (MWD_PROBE_TRUSTED_KEY) is unusable");
-            board::exit(false)
-        }
-    }
+    truth::TRUSTED_KEY.map(|(key, id)| mwd_probe::TrustedKey::from_checked(key, id))
 }
 
 /// The front end the serving image samples: the simulated probe, or in the

@@ -335,14 +335,14 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         AuditInfo {
             uploads: self.uploads,
             refused: self.refused,
-            calibration: self.loaded.map(|l| l.audit),
+            calibration: self.loaded.as_ref().map(|l| l.audit),
         }
     }
 
     /// The loaded calibration's digest (the first 8 bytes of its SHA-256), which
     /// surveys carry.
     pub fn calibration_digest(&self) -> Option<[u8; sig::DIGEST_LEN]> {
-        self.loaded.map(|l| sig::digest_of(&l.audit.sha256))
+        self.loaded.as_ref().map(|l| sig::digest_of(&l.audit.sha256))
     }
 
     /// The trusted key's id (`None`: the probe does not check signatures).

@@ -48,6 +48,15 @@ impl TrustedKey {
         })
     }
 
+    /// A key already checked as [`Self::from_bytes`] checks it (or as the host's
+    /// `mwd_core::blob::signature::PublicKey::from_bytes` does), with its id:
+    /// firmware whose build script checked its provisioned key, so booting does
+    /// no curve arithmetic (its stack, at set-up, was the image's deepest).
+    /// Bytes that are no curve point make every verification fail.
+    pub const fn from_checked(bytes: [u8; PUBLIC_KEY_LEN], id: [u8; KEY_ID_LEN]) -> Self {
+        Self { bytes, id }
+    }
+
     /// The key's 32 bytes.
     pub fn to_bytes(&self) -> [u8; PUBLIC_KEY_LEN] {
         self.bytes
