@@ -474,8 +474,9 @@ fn a_keyed_probe_takes_only_the_shops_calibrations_and_names_them() {
     let (ok, _, err) = upload(&fx.join("probe.cal"));
     assert!(!ok);
     assert!(
-        err.contains("the blob is unsigned; this probe accepts only blobs signed by key 907f511218300225")
-            && err.contains("nothing was sent"),
+        err.contains(
+            "the blob is unsigned; this probe accepts only blobs signed by key 907f511218300225"
+        ) && err.contains("nothing was sent"),
         "{err}"
     );
     // Another shop's key: refused on the host, naming both keys.
@@ -493,7 +494,8 @@ fn a_keyed_probe_takes_only_the_shops_calibrations_and_names_them() {
     let (ok, _, err) = upload(&other);
     assert!(!ok);
     assert!(
-        err.contains("; this probe accepts only key 907f511218300225") && err.contains("the blob is signed by key "),
+        err.contains("; this probe accepts only key 907f511218300225")
+            && err.contains("the blob is signed by key "),
         "{err}"
     );
     let info = calib(&["probe", "--port", port, "info"]);
@@ -514,8 +516,9 @@ fn a_keyed_probe_takes_only_the_shops_calibrations_and_names_them() {
     let (ok, _, err) = upload(&edited_path);
     assert!(!ok);
     assert!(
-        err.contains("the probe refused it: the blob's signature does not verify with this probe's key")
-            && err.contains("it keeps its calibration"),
+        err.contains(
+            "the probe refused it: the blob's signature does not verify with this probe's key"
+        ) && err.contains("it keeps its calibration"),
         "{err}"
     );
     // The shop's blob (Python-signed): loaded, and the probe's SHA-256 checked.
@@ -540,7 +543,9 @@ fn a_keyed_probe_takes_only_the_shops_calibrations_and_names_them() {
     let info = calib(&["probe", "--port", port, "info"]);
     assert!(
         info.contains(&format!("cal digest    {PROBE_CAL_DIGEST}"))
-            && info.contains("sha256        f4e80dec0da69d990686fd7020d07e45f4b6a3e3ea472bfc6dac3220faa3a13c")
+            && info.contains(
+                "sha256        f4e80dec0da69d990686fd7020d07e45f4b6a3e3ea472bfc6dac3220faa3a13c"
+            )
             && info.contains("signer        key 907f511218300225 (verified with the probe's key)")
             && info.contains("uploaded      upload 1 since boot, at ")
             && info.contains("uploads       1 committed since boot, 1 refused"),

@@ -84,11 +84,16 @@ pub fn config() -> ProbeConfig {
     .with_trusted_key(trusted_key())
 }
 
-/// The build-time trusted key (`MWD_PROBE_TRUSTED_KEY`), or none. build.rs
-/// checked it (a curve point, not of small order) and computed its id, so the
-/// probe does no curve arithmetic at boot.
-fn trusted_key() -> Option<mwd_probe::TrustedKey> {
-    truth::TRUSTED_KEY.map(|(key, id)| mwd_probe::TrustedKey::from_checked(key, id))
+/// The build-time trusted key (`MWD_PROBE_TRUSTED_KEY`), or none, in flash.
+/// build.rs checked it (a curve point, not of small order) and computed its id,
+/// so the probe does no curve arithmetic at boot.
+static TRUSTED_KEY: Option<mwd_probe::TrustedKey> = match truth::TRUSTED_KEY {
+    Some((key, id)) => Some(mwd_probe::TrustedKey::from_checked(key, id)),
+    None => None,
+};
+
+fn trusted_key() -> Option<&'static mwd_probe::TrustedKey> {
+    TRUSTED_KEY.as_ref()
 }
 
 /// The front end the serving image samples: the simulated probe, or in the

@@ -136,7 +136,9 @@ pub struct ProbeConfig {
     /// The shop's public key the probe is provisioned with (at build or
     /// provisioning time): a keyed probe loads only blobs signed by it. `None`: it
     /// loads unsigned and signed blobs alike, without checking signatures.
-    pub trusted_key: Option<crate::trust::TrustedKey>,
+    /// Borrowed for good, as `serial` is (firmware: a `static`), so the server
+    /// keeps a pointer, not a copy (RAM).
+    pub trusted_key: Option<&'static crate::trust::TrustedKey>,
     /// A simulator: it accepts `SetOrientation` and `SetTemperature` (and says so
     /// in `Info`).
     pub simulated: bool,
@@ -247,7 +249,7 @@ impl ProbeConfig {
 
     /// The same configuration for a probe that trusts `key` (see
     /// [`Self::trusted_key`]).
-    pub fn with_trusted_key(mut self, key: Option<crate::trust::TrustedKey>) -> Self {
+    pub fn with_trusted_key(mut self, key: Option<&'static crate::trust::TrustedKey>) -> Self {
         self.trusted_key = key;
         self
     }

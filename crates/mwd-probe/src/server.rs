@@ -160,8 +160,21 @@ struct Loaded {
     len: u16,
     /// Loaded with the commissioning override (its probe id is not the serial).
     commissioned: bool,
-    /// Its audit trail (`GetAudit`).
-    audit: CalibrationAudit,
+    /// Its audit trail (`GetAudit`; the SHA-256 is computed again from the blob
+    /// when asked, and the fit time is the model's: 40 bytes of RAM less).
+    trail: Trail,
+}
+
+/// What the audit trail keeps of the loaded calibration.
+#[derive(Debug, Clone, Copy)]
+struct Trail {
+    /// The calibration digest (the SHA-256's first 8 bytes), which surveys carry.
+    digest: [u8; sig::DIGEST_LEN],
+    signer: Option<KeyId>,
+    verified: bool,
+    upload_time: u64,
+    upload_seq: u32,
+    upload_number: u32,
 }
 
 /// How a commit came: at boot or over the link, with the host's time.
@@ -195,7 +208,7 @@ pub struct ProbeServer<
     firmware: &'static str,
     serial: &'static str,
     /// The shop key it loads signed blobs of only (`None`: signatures unchecked).
-    trusted_key: Option<TrustedKey>,
+    trusted_key: Option<&'static TrustedKey>,
     /// Uploads committed over the link since boot, and commits refused.
     uploads: u32,
     refused: u32,
@@ -330,19 +343,33 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         })
     }
 
-    /// The audit trail, as `GetAudit` reports it.
+    /// The audit trail, as `GetAudit` reports it (the SHA-256 computed here, from
+    /// the loaded blob, which verified when it was committed).
     pub fn audit(&self) -> AuditInfo {
+        let calibration = self.loaded.as_ref().and_then(|l| {
+            let (unsigned, _) = sig::split_signature(self.calibration()?).ok()?;
+            let t = l.trail;
+            Some(CalibrationAudit {
+                sha256: hash(unsigned),
+                fit_time: self.cal.fit_time,
+                signer: t.signer,
+                verified: t.verified,
+                upload_time: t.upload_time,
+                upload_seq: t.upload_seq,
+                upload_number: t.upload_number,
+            })
+        });
         AuditInfo {
             uploads: self.uploads,
             refused: self.refused,
-            calibration: self.loaded.as_ref().map(|l| l.audit),
+            calibration,
         }
     }
 
     /// The loaded calibration's digest (the first 8 bytes of its SHA-256), which
     /// surveys carry.
     pub fn calibration_digest(&self) -> Option<[u8; sig::DIGEST_LEN]> {
-        self.loaded.as_ref().map(|l| sig::digest_of(&l.audit.sha256))
+        self.loaded.as_ref().map(|l| l.trail.digest)
     }
 
     /// The trusted key's id (`None`: the probe does not check signatures).
@@ -405,7 +432,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             }
         }
         if let (Ok(()), Some(l)) = (&result, self.loaded.as_mut()) {
-            l.audit.upload_number = if origin.link { self.uploads } else { 0 };
+            l.trail.upload_number = if origin.link { self.uploads } else { 0 };
         }
         result
     }
@@ -418,8 +445,8 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             .and_then(|b| b.get(..usize::from(len)))
             .ok_or(LoadError::Size(usize::from(len)))?;
         let (unsigned, block) = sig::split_signature(bytes)?;
-        let verified = check_trust(self.trusted_key.as_ref(), unsigned, block.as_ref())?;
-        let sha256 = hash(unsigned);
+        let verified = check_trust(self.trusted_key, unsigned, block.as_ref())?;
+        let digest = sig::digest_of(&hash(unsigned));
         // Decoded in place (one model in RAM); on a refusal the old blob, which
         // verified when it was loaded, is decoded back.
         let result = match self.cal.decode_into(bytes) {
@@ -448,9 +475,8 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             buffer,
             len,
             commissioned,
-            audit: CalibrationAudit {
-                sha256,
-                fit_time: self.cal.fit_time,
+            trail: Trail {
+                digest,
                 signer: block.map(|b| b.key_id),
                 verified,
                 upload_time: origin.upload_time,

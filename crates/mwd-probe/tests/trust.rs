@@ -52,6 +52,7 @@ fn test_shop() -> TrustedKey {
 
 /// A probe with the fixtures' serial, keyed or not.
 fn probe(key: Option<TrustedKey>) -> ProbeServer<'static, FIR_CAPACITY> {
+    let key: Option<&'static TrustedKey> = key.map(|k| &*Box::leak(Box::new(k)));
     let config = ProbeConfig::new("trust-test", true)
         .with_serial("FIXTURE-001")
         .with_trusted_key(key);

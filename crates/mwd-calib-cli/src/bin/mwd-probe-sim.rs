@@ -336,7 +336,8 @@ fn run(a: &Args) -> Result<()> {
             .map_err(|e| anyhow!("--trusted-key: {e}"))?;
         let key = mwd_probe::TrustedKey::from_bytes(&key.key.to_bytes())
             .map_err(|e| anyhow!("--trusted-key {}: {e}", p.display()))?;
-        config = config.with_trusted_key(Some(key));
+        // The configuration's key lives as long as the emulator.
+        config = config.with_trusted_key(Some(Box::leak(Box::new(key))));
     }
     if let Some(adc) = a.adc_rate {
         config = config.with_adc_rate(adc);

@@ -339,7 +339,7 @@ fn measure_verify(config: &ProbeConfig) -> Option<()> {
         ok = black_box(mwd_probe::trust::verify(
             black_box(unsigned),
             black_box(&block),
-            &key,
+            key,
         ))
         .is_ok();
     });
