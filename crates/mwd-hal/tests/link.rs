@@ -44,6 +44,7 @@ fn messages() -> Vec<Response> {
             }),
             temperature_centi_c: Some(6025),
             dropped_frames: 3,
+            trusted_key: Some([0x90, 0x7f, 0x51, 0x12, 0x18, 0x30, 0x02, 0x25]),
         }),
         Response::Ack(Command::CommitCalibration),
         Response::Nack {
@@ -68,6 +69,7 @@ fn messages() -> Vec<Response> {
             calibrated: true,
             qc: QcFlags(QcFlags::B_TOTAL_CHECKED | QcFlags::B_TOTAL_FAILED),
             temperature_centi_c: Some(15_010),
+            cal_digest: Some([0xf4, 0xe8, 0x0d, 0xec, 0x0d, 0xa6, 0x9d, 0x99]),
         }),
         Response::Calibration {
             total: 589,
@@ -212,9 +214,10 @@ fn every_single_and_double_bit_flip_is_rejected() {
 
 #[test]
 fn another_protocol_version_is_refused() {
-    // Version 1 (surveys without QC flags) and 2 (single-frame blobs): a frame
-    // with a good CRC and another version byte is refused by its version.
-    for version in [1u8, 2] {
+    // Version 1 (surveys without QC flags), 2 (single-frame blobs) and 3
+    // (unsigned-only probes): a frame with a good CRC and another version byte is
+    // refused by its version.
+    for version in [1u8, 2, 3] {
         let mut raw = vec![version];
         raw.extend(postcard::to_allocvec(&Response::Pong { nonce: 1 }).unwrap());
         let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);
@@ -226,7 +229,7 @@ fn another_protocol_version_is_refused() {
         assert_eq!(bad, vec![FrameError::Version(version)]);
         assert_eq!(
             FrameError::Version(version).to_string(),
-            format!("frame has protocol version {version}, this side speaks 3")
+            format!("frame has protocol version {version}, this side speaks 4")
         );
     }
 }

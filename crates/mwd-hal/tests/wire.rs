@@ -86,6 +86,7 @@ proptest! {
             seq, inc: angles.0, azi: angles.1, gtf: angles.2, mtf: angles.3,
             g_total: 1.0, b_total: 5e4, dip: 57.0, settled: flags.0, calibrated: flags.1,
             qc: QcFlags(qc), temperature_centi_c: t,
+            cal_digest: if flags.1 { Some(seq.to_le_bytes().repeat(2).try_into().unwrap()) } else { None },
         });
         for m in [raw, survey] {
             let (ours, theirs) = both(&m);
@@ -126,6 +127,7 @@ proptest! {
                 calibration,
                 temperature_centi_c: numbers.2,
                 dropped_frames: numbers.1,
+                trusted_key: flags.1.then_some([offset as u8; 8]),
             }),
             Response::Nack {
                 command: Command::CalibrationChunk,
@@ -142,7 +144,8 @@ proptest! {
             Request::CalibrationChunk { offset, bytes: chunk },
             Request::BeginCalibration { total },
             Request::GetCalibration { offset },
-            Request::CommitCalibration { commission, upload_time: 0 },
+            Request::CommitCalibration { commission, upload_time: u64::from(numbers.1) << 20 },
+            Request::GetAudit,
             Request::SetTemperature { temp_c: numbers.3, rate_c_per_min: numbers.4 },
         ];
         for r in reqs {
