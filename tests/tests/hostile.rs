@@ -3239,6 +3239,23 @@ fn probe_sim_temperature_profiles_and_serials() {
         case("a serial longer than a blob's probe id", "--serial ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456 --max-seconds 2", 1, "--serial 'ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456': the serial number is 33 bytes, at most 32"),
         case("--cal of another probe", "--serial SIM-7 --cal {f}/probe.cal --max-seconds 2", 1, "probe.cal: the blob was fitted for probe 'FIXTURE-001', this probe is 'SIM-7' (commission it to load it anyway)"),
         case("--commission without --cal", "--commission --max-seconds 2", 2, "--cal"),
+        // The trusted key (issue 16): every bad key file is refused at start,
+        // naming the flag and the file; a keyed probe refuses an unsigned --cal.
+        case("--trusted-key: a missing file", "--trusted-key {d}/nope.pub --max-seconds 2", 1, "nope.pub"),
+        case("--trusted-key: the private key", "--trusted-key {f}/test-shop.key --max-seconds 2", 1, "is a private key; give the public key"),
+        case("--trusted-key: not PEM", "--trusted-key {d}/k.pub --max-seconds 2", 1, "not an Ed25519 public key (SubjectPublicKeyInfo PEM, BEGIN PUBLIC KEY)")
+            .file("k.pub", "hello\n"),
+        case("--trusted-key: empty", "--trusted-key {d}/k.pub --max-seconds 2", 1, "not an Ed25519 public key")
+            .file("k.pub", ""),
+        case("--trusted-key: binary", "--trusted-key {d}/k.pub --max-seconds 2", 1, "not a PEM key file (not UTF-8 text)")
+            .file("k.pub", vec![0xFFu8, 0xFE, 0x00, 0x80]),
+        case("--trusted-key: a small-order key", "--trusted-key {d}/k.pub --max-seconds 2", 1, "not a usable Ed25519 public key")
+            .file("k.pub", "-----BEGIN PUBLIC KEY-----\nMCowBQYDK2VwAyEAAQAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAA=\n-----END PUBLIC KEY-----\n"),
+        case("--trusted-key: 100 MB", "--trusted-key {d}/k.pub --max-seconds 2", 1, "too large")
+            .sparse("k.pub", 100_000_000),
+        case("--trusted-key: endless", "--trusted-key {d}/z --max-seconds 2", 1, "z")
+            .device("z"),
+        case("--cal unsigned on a keyed probe", "--serial FIXTURE-001 --trusted-key {f}/test-shop.pub --cal {f}/probe.cal --max-seconds 2", 1, "probe.cal: the blob is unsigned; this probe accepts only blobs signed by key 907f511218300225"),
     ];
     let n = cases.len();
     report(

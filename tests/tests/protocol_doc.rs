@@ -112,7 +112,7 @@ fn response_indices_in_the_design_document_are_the_codes() {
         calibrated: true,
         qc: QcFlags::default(),
         temperature_centi_c: None,
-        cal_digest: None,
+        cal_digest: [0; 8],
     };
     let responses = [
         ("Pong", Response::Pong { nonce: 1 }),

@@ -472,9 +472,7 @@ pub fn stream(
                     s.calibrated,
                     qc_text(&s),
                     qc_checked(&s),
-                    s.cal_digest
-                        .map(|d| Hex8(d).to_string())
-                        .unwrap_or_default()
+                    s.digest().map(|d| Hex8(d).to_string()).unwrap_or_default()
                 ))?;
             } else {
                 if !s.calibrated && !warned_uncalibrated {

@@ -730,8 +730,28 @@ pub struct SurveyMsg {
     /// The probe's temperature reading for this sample, centi-°C.
     pub temperature_centi_c: Option<i16>,
     /// The calibration digest (first 8 bytes of SHA-256 of the unsigned blob) of
-    /// the calibration that corrected it (`None`: none loaded).
-    pub cal_digest: Option<[u8; 8]>,
+    /// the calibration that corrected it; all zeros without a calibration (see
+    /// [`SurveyMsg::digest`]). On the wire the 8 bytes as they are (postcard's
+    /// `[u8; 8]`), written in one piece ([`digest_in_one_piece`]).
+    #[serde(serialize_with = "digest_in_one_piece")]
+    pub cal_digest: [u8; 8],
+}
+
+impl SurveyMsg {
+    /// The calibration digest, `None` without a calibration (all zeros).
+    pub fn digest(&self) -> Option<[u8; 8]> {
+        (self.cal_digest != [0; 8]).then_some(self.cal_digest)
+    }
+}
+
+/// Writes 8 bytes as postcard writes a `[u8; 8]` (the bytes, in order, no
+/// length), but as one `f64`'s bits (postcard: its 8 little-endian bytes), so
+/// the probe's encoder copies them at once instead of byte by byte: 100
+/// instructions of every 20 Hz survey frame (measure.sh). `f64::from_bits` and
+/// `to_le_bytes` move bits and never touch them (no arithmetic, so a NaN pattern
+/// is not canonicalized); a unit test checks the bytes against postcard's.
+pub fn digest_in_one_piece<S: serde::Serializer>(d: &[u8; 8], s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_f64(f64::from_bits(u64::from_le_bytes(*d)))
 }
 
 /// A survey's QC against the probe's QC limits (`mwd-probe`'s `ProbeConfig`; by
@@ -1261,7 +1281,7 @@ mod tests {
             calibrated: false,
             qc: QcFlags(0),
             temperature_centi_c: Some(2500),
-            cal_digest: Some([7; 8]),
+            cal_digest: [7; 8],
         };
         covers(
             &[
@@ -1374,6 +1394,37 @@ mod tests {
                 crate::wire::to_slice(self, &mut buf).unwrap()
             }
         }
+    }
+
+    /// The digest's bytes go on the wire as they are, exactly as postcard writes a
+    /// `[u8; 8]` (so a host decodes them with serde's array), whatever their bit
+    /// pattern (NaN payloads, signalling or not, infinities, zeros).
+    #[test]
+    fn the_digest_is_its_eight_bytes_on_the_wire() {
+        for d in [
+            [0u8; 8],
+            [0xFF; 8],
+            [1, 0, 0, 0, 0, 0, 0xF0, 0x7F],
+            [1, 0, 0, 0, 0, 0, 0xF8, 0xFF],
+            [0, 0, 0, 0, 0, 0, 0xF0, 0x7F],
+            [0xf4, 0xe8, 0x0d, 0xec, 0x0d, 0xa6, 0x9d, 0x99],
+        ] {
+            let mut ours = [0u8; 16];
+            let n = crate::wire::to_slice(&Wrapped(d), &mut ours).unwrap();
+            let plain = postcard::to_allocvec(&d).unwrap();
+            assert_eq!(&ours[..n], plain.as_slice(), "{d:02x?}");
+            let mut buf = [0u8; 16];
+            let theirs = postcard::to_slice(&Wrapped(d), &mut buf).unwrap();
+            assert_eq!(
+                &*theirs,
+                plain.as_slice(),
+                "postcard through serialize_with"
+            );
+            let back: [u8; 8] = postcard::from_bytes(&ours[..8]).unwrap();
+            assert_eq!(back, d);
+        }
+        #[derive(Serialize)]
+        struct Wrapped(#[serde(serialize_with = "digest_in_one_piece")] [u8; 8]);
     }
 
     #[test]

@@ -69,7 +69,7 @@ fn messages() -> Vec<Response> {
             calibrated: true,
             qc: QcFlags(QcFlags::B_TOTAL_CHECKED | QcFlags::B_TOTAL_FAILED),
             temperature_centi_c: Some(15_010),
-            cal_digest: Some([0xf4, 0xe8, 0x0d, 0xec, 0x0d, 0xa6, 0x9d, 0x99]),
+            cal_digest: [0xf4, 0xe8, 0x0d, 0xec, 0x0d, 0xa6, 0x9d, 0x99],
         }),
         Response::Calibration {
             total: 589,

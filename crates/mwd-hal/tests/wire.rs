@@ -86,7 +86,7 @@ proptest! {
             seq, inc: angles.0, azi: angles.1, gtf: angles.2, mtf: angles.3,
             g_total: 1.0, b_total: 5e4, dip: 57.0, settled: flags.0, calibrated: flags.1,
             qc: QcFlags(qc), temperature_centi_c: t,
-            cal_digest: if flags.1 { Some(seq.to_le_bytes().repeat(2).try_into().unwrap()) } else { None },
+            cal_digest: if flags.1 { seq.to_le_bytes().repeat(2).try_into().unwrap() } else { [0; 8] },
         });
         for m in [raw, survey] {
             let (ours, theirs) = both(&m);

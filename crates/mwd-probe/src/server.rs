@@ -875,7 +875,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 calibrated: self.loaded.is_some(),
                 qc: QcFlags(qc.0 | self.temperature_qc),
                 temperature_centi_c: self.temperature,
-                cal_digest: self.calibration_digest(),
+                cal_digest: self.calibration_digest().unwrap_or_default(),
             }))
         };
         match kind {

@@ -251,7 +251,7 @@ fn the_audit_trail_survives_a_stream_reset_and_surveys_carry_the_digest() {
         for _ in 0..n {
             for m in p.on_sample(&sample).into_iter().flatten() {
                 if let Streamed::Survey(s) = m {
-                    out.push(s.cal_digest);
+                    out.push(s.digest());
                 }
             }
         }
