@@ -120,19 +120,23 @@ pub mod qemu {
         present
     }
 
-    /// Builds the serving firmware image (its own workspace) and returns its ELF.
+    /// Builds the serving firmware image (its own workspace) of a probe keyed with
+    /// the published test key (`fixtures/test-shop.pub`: it loads only blobs that
+    /// key signed) and returns its ELF. The same build as `measure.sh`'s (its own
+    /// target dir, `target/keyed`).
     pub fn firmware() -> PathBuf {
         let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../crates/mwd-probe-fw");
         let ok = Command::new(env!("CARGO"))
-            .args(["build", "-q", "--release"])
+            .args(["build", "-q", "--release", "--target-dir", "target/keyed"])
             .current_dir(&dir)
             .env_remove("RUSTFLAGS")
             .env_remove("CARGO_TARGET_DIR")
+            .env("MWD_PROBE_TRUSTED_KEY", "../../fixtures/test-shop.pub")
             .status()
             .map(|s| s.success())
             .unwrap_or(false);
         assert!(ok, "building the firmware failed");
-        dir.join("target/thumbv7em-none-eabihf/release/mwd-probe-fw")
+        dir.join("target/keyed/thumbv7em-none-eabihf/release/mwd-probe-fw")
     }
 
     /// A booted firmware, killed on drop: its UART's pty and its semihosting lines.

@@ -6,8 +6,12 @@
 //! firmware's oven is set between the plateaus; it streams raw counts and its own
 //! surveys at known orientations, and its surveys are checked against the host's
 //! computation (parity within f32 rounding) and against the orientation (the
-//! Table 1 accuracy). A corrupted blob and a blob for another probe are refused
-//! and the old calibration stays.
+//! Table 1 accuracy). The firmware is keyed with the published test key
+//! (`fixtures/test-shop.pub`, issue 16): the fitted blob is refused unsigned and
+//! loaded once `mwd-calib sign` signed it; a corrupted blob, an edited one with its
+//! CRC recomputed and a blob for another probe are refused and the old calibration
+//! stays; every survey carries the calibration digest `sha256sum` gives for the
+//! unsigned blob, and the audit trail its whole SHA-256.
 //!
 //! The firmware is DRDY-driven: TIMER0 interrupts at 1000 SPS, and every
 //! conversion is linearized and decimated, 50 per 20 Hz sample. Its simulated
@@ -117,7 +121,26 @@ fn firmware_in_qemu_matches_the_host() {
         "--fit-time",
         "2026-12-18T12:00:00Z",
     ]);
-    let blob = std::fs::read(&cal).unwrap();
+    let unsigned = std::fs::read(&cal).unwrap();
+    let signed_path = tmp.path().join("probe-signed.cal");
+    let shop = fixtures().join("test-shop.key");
+    calib(&[
+        "sign",
+        cal.to_str().unwrap(),
+        "--key",
+        shop.to_str().unwrap(),
+        "-o",
+        signed_path.to_str().unwrap(),
+    ]);
+    let blob = std::fs::read(&signed_path).unwrap();
+    // The unsigned blob's SHA-256 by coreutils, not by the code under test.
+    let sha256sum = Process::new("sha256sum").arg(&cal).output().unwrap();
+    let sha256_hex = String::from_utf8(sha256sum.stdout).unwrap()[..64].to_string();
+    let sha256: Vec<u8> = (0..32)
+        .map(|i| u8::from_str_radix(&sha256_hex[2 * i..2 * i + 2], 16).unwrap())
+        .collect();
+    let digest: [u8; 8] = sha256[..8].try_into().unwrap();
+    let shop_id = [0x90, 0x7f, 0x51, 0x12, 0x18, 0x30, 0x02, 0x25];
     let decoded = Calibration::decode(&blob).unwrap();
     assert_eq!(decoded.probe_id, "QEMU-1");
     assert!(decoded.model.range().is_some(), "a temperature model");
@@ -135,7 +158,8 @@ fn firmware_in_qemu_matches_the_host() {
     let i = info(&mut link);
     assert!(
         i.firmware.starts_with("mwd-probe-fw")
-            && i.protocol == 3
+            && i.protocol == 4
+            && i.trusted_key == Some(shop_id)
             && i.serial == "QEMU-1"
             && i.calibration.is_none()
             && i.temperature_centi_c == Some(2500)
@@ -143,11 +167,32 @@ fn firmware_in_qemu_matches_the_host() {
             && f64::from(i.sample_rate_hz) == config.sample_rate_hz(),
         "{i:?}"
     );
+    // Unsigned: refused by the keyed firmware.
+    assert_eq!(
+        link.upload_blob(&unsigned, false).unwrap(),
+        Response::Nack {
+            command: Command::CommitCalibration,
+            reason: NackReason::Unsigned { probe: shop_id }
+        }
+    );
     assert_eq!(
         link.upload_blob(&blob, false).unwrap(),
         Response::Ack(Command::CommitCalibration)
     );
     assert_eq!(link.download_blob().unwrap(), blob);
+    // A coefficient edited and the CRC recomputed: the signature fails.
+    let mut edited = blob.clone();
+    let n = unsigned.len();
+    edited[n / 2] ^= 0x01;
+    let crc = mwd_core::blob::crc32(&edited[..n - 4]);
+    edited[n - 4..n].copy_from_slice(&crc.to_le_bytes());
+    assert_eq!(
+        link.upload_blob(&edited, false).unwrap(),
+        Response::Nack {
+            command: Command::CommitCalibration,
+            reason: NackReason::BadSignature
+        }
+    );
     // A corrupted blob is refused by the firmware; the old calibration stays.
     let mut bad = blob.clone();
     bad[40] ^= 0x08;
@@ -158,8 +203,9 @@ fn firmware_in_qemu_matches_the_host() {
             reason: NackReason::BadBlob(BlobFault::Crc)
         }
     );
-    // So is another probe's (the fixture's is fitted for FIXTURE-001).
-    let other = std::fs::read(fixtures().join("probe.cal")).unwrap();
+    // So is another probe's (the fixture's is fitted for FIXTURE-001, signed by
+    // the shop).
+    let other = std::fs::read(fixtures().join("probe-signed.cal")).unwrap();
     assert_eq!(
         link.upload_blob(&other, false).unwrap(),
         Response::Nack {
@@ -310,6 +356,8 @@ fn firmware_in_qemu_matches_the_host() {
                 continue;
             };
             assert_eq!(s.settled, h.settled, "block {seq}");
+            assert_eq!(s.cal_digest, digest, "the calibration's digest, block {seq}");
+            assert_eq!(h.cal_digest, digest, "the host's probe too, block {seq}");
             assert_eq!(s.temperature_centi_c, Some(10_000), "block {seq}");
             assert_eq!(s.qc, h.qc, "QC as the host's, block {seq}");
             assert_ne!(s.qc.0 & QcFlags::TEMP_CHECKED, 0, "inside the range: {s:?}");
@@ -330,6 +378,19 @@ fn firmware_in_qemu_matches_the_host() {
             }
         }
     }
+    // The audit trail after the streams (stopped and started for each
+    // orientation): the whole SHA-256, the shop's signature verified, one upload
+    // taken and three refused.
+    let audit = match link.request(&Request::GetAudit).unwrap() {
+        Response::Audit(a) => a,
+        r => panic!("{r:?}"),
+    };
+    let c = audit.calibration.unwrap();
+    assert_eq!(c.sha256.to_vec(), sha256, "{audit:?}");
+    assert_eq!((c.signer, c.verified), (Some(shop_id), true));
+    assert_eq!((audit.uploads, audit.refused, c.upload_number), (1, 4, 1));
+    assert!(c.upload_time > 1_700_000_000, "the host's clock: {}", c.upload_time);
+    assert_eq!(c.fit_time, decoded.fit_time);
     let lines = log.lock().unwrap().clone();
     eprintln!(
         "firmware vs host parity over {compared} settled surveys at {STREAM_C} °C (temperature model 19…131 °C; {raw_checked} raw conversions equal): max difference {parity:.2e}°"
