@@ -3094,17 +3094,17 @@ fn chunked_upload_sequence_errors_keep_the_old_calibration() {
         (
             "a total over the probe's capacity",
             vec![begin(851)],
-            up(UploadFault::TooLarge { capacity: 850 }),
+            up(UploadFault::TooLarge { capacity: 928 }),
         ),
         (
             "a total of 1 KiB (the format's limit, not the probe's)",
             vec![begin(1024)],
-            up(UploadFault::TooLarge { capacity: 850 }),
+            up(UploadFault::TooLarge { capacity: 928 }),
         ),
         (
             "a total of zero",
             vec![begin(0)],
-            up(UploadFault::TooLarge { capacity: 850 }),
+            up(UploadFault::TooLarge { capacity: 928 }),
         ),
         (
             "a chunk past the announced total",

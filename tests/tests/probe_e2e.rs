@@ -432,7 +432,7 @@ fn protocol_two_peers_get_a_version_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(
-        err.contains("the probe did not answer GetInfo: it speaks link protocol version 2, this mwd-calib speaks 3"),
+        err.contains("the probe did not answer GetInfo: it speaks link protocol version 2, this mwd-calib speaks 4"),
         "{err}"
     );
 }

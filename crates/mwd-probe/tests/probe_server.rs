@@ -238,7 +238,7 @@ fn chunk_sequence_errors_are_refused_and_keep_the_old_calibration() {
             begin(&mut p, total),
             nack(
                 Command::BeginCalibration,
-                NackReason::Upload(UploadFault::TooLarge { capacity: 850 })
+                NackReason::Upload(UploadFault::TooLarge { capacity: 928 })
             ),
             "{total}"
         );
@@ -381,7 +381,7 @@ fn frames_of_another_version_are_answered_and_drops_reported() {
     );
     assert_eq!(p.serve_frame(Err(FrameError::Crc), &mut Fixed, 0), None);
     match p.serve_frame(Ok(Request::GetInfo), &mut Fixed, 41) {
-        Some(Response::Info(i)) => assert_eq!((i.dropped_frames, i.protocol), (41, 3)),
+        Some(Response::Info(i)) => assert_eq!((i.dropped_frames, i.protocol), (41, 4)),
         r => panic!("{r:?}"),
     }
 }
@@ -697,25 +697,37 @@ fn the_largest_blob_there_can_be_fits_the_probe() {
         .to_bytes()
         .unwrap()
         .to_vec();
-    assert_eq!(bytes.len(), mwd_probe::BLOB_CAPACITY);
+    // The largest unsigned blob and its signature block (issue 16).
+    let block = mwd_core::blob::signature::BLOCK_LEN;
+    assert_eq!(bytes.len() + block, mwd_probe::BLOB_CAPACITY);
     assert_eq!(
-        mwd_core::blob::v2::triad_len(&[3; 6]) * 2 + 8 + 1 + 32 + 8 + 1 + 16 + 4,
+        mwd_core::blob::v2::triad_len(&[3; 6]) * 2 + 8 + 1 + 32 + 8 + 1 + 16 + 4 + 78,
         mwd_probe::BLOB_CAPACITY
     );
+    let mut signed = bytes.clone();
+    signed.resize(bytes.len() + block, 0);
+    let signature = mwd_core::blob::signature::SignatureBlock {
+        key_id: [1; 8],
+        signature: [2; 64],
+    };
+    mwd_core::blob::signature::append_signature(&mut signed, bytes.len(), &signature).unwrap();
     let mut state = PipelineState::new();
     let mut p = server(&mut state, "test", false);
     assert_eq!(set(&mut p, &bytes), COMMITTED);
     assert_eq!(download(&mut p).unwrap(), bytes);
+    // Signed (an unkeyed probe does not check the signature): it fits too.
+    assert_eq!(set(&mut p, &signed), COMMITTED);
+    assert_eq!(download(&mut p).unwrap(), signed);
     assert_eq!(
         p.handle(
             Request::BeginCalibration {
-                total: bytes.len() as u16 + 1
+                total: signed.len() as u16 + 1
             },
             &mut Fixed
         ),
         nack(
             Command::BeginCalibration,
-            NackReason::Upload(UploadFault::TooLarge { capacity: 850 })
+            NackReason::Upload(UploadFault::TooLarge { capacity: 928 })
         )
     );
 }
