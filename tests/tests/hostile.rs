@@ -3093,7 +3093,7 @@ fn chunked_upload_sequence_errors_keep_the_old_calibration() {
         ),
         (
             "a total over the probe's capacity",
-            vec![begin(851)],
+            vec![begin(929)],
             up(UploadFault::TooLarge { capacity: 928 }),
         ),
         (
