@@ -81,7 +81,7 @@ fn stream_at_checks(port: &str) -> ((f64, f64), Vec<Cells>) {
         let mut lines = csv.lines();
         assert_eq!(
             lines.next(),
-            Some("seq,inc,azi,gtf,mtf,g_total,b_total,dip,temp,settled,calibrated,qc,qc_checked")
+            Some("seq,inc,azi,gtf,mtf,g_total,b_total,dip,temp,settled,calibrated,qc,qc_checked,cal_digest")
         );
         for l in lines {
             let r: Vec<&str> = l.split(',').collect();
