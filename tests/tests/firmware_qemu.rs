@@ -356,7 +356,10 @@ fn firmware_in_qemu_matches_the_host() {
                 continue;
             };
             assert_eq!(s.settled, h.settled, "block {seq}");
-            assert_eq!(s.cal_digest, digest, "the calibration's digest, block {seq}");
+            assert_eq!(
+                s.cal_digest, digest,
+                "the calibration's digest, block {seq}"
+            );
             assert_eq!(h.cal_digest, digest, "the host's probe too, block {seq}");
             assert_eq!(s.temperature_centi_c, Some(10_000), "block {seq}");
             assert_eq!(s.qc, h.qc, "QC as the host's, block {seq}");
@@ -389,7 +392,11 @@ fn firmware_in_qemu_matches_the_host() {
     assert_eq!(c.sha256.to_vec(), sha256, "{audit:?}");
     assert_eq!((c.signer, c.verified), (Some(shop_id), true));
     assert_eq!((audit.uploads, audit.refused, c.upload_number), (1, 4, 1));
-    assert!(c.upload_time > 1_700_000_000, "the host's clock: {}", c.upload_time);
+    assert!(
+        c.upload_time > 1_700_000_000,
+        "the host's clock: {}",
+        c.upload_time
+    );
     assert_eq!(c.fit_time, decoded.fit_time);
     let lines = log.lock().unwrap().clone();
     eprintln!(
