@@ -217,12 +217,17 @@ fn trusted_key(value: &str) -> [u8; 32] {
     let fail = |why: &str| -> ! { panic!("MWD_PROBE_TRUSTED_KEY={value}: {why}") };
     let bytes: Vec<u8> = if value.len() == 64 && value.bytes().all(|b| b.is_ascii_hexdigit()) {
         (0..32)
-            .map(|i| u8::from_str_radix(&value[2 * i..2 * i + 2], 16).unwrap_or_else(|_| fail("not hex")))
+            .map(|i| {
+                u8::from_str_radix(&value[2 * i..2 * i + 2], 16).unwrap_or_else(|_| fail("not hex"))
+            })
             .collect()
     } else {
         println!("cargo:rerun-if-changed={value}");
-        let text = std::fs::read_to_string(value)
-            .unwrap_or_else(|e| fail(&format!("neither 64 hex digits nor a readable PEM file: {e}")));
+        let text = std::fs::read_to_string(value).unwrap_or_else(|e| {
+            fail(&format!(
+                "neither 64 hex digits nor a readable PEM file: {e}"
+            ))
+        });
         if !text.contains("-----BEGIN PUBLIC KEY-----") {
             fail("not a public key PEM (BEGIN PUBLIC KEY)");
         }
@@ -236,7 +241,9 @@ fn trusted_key(value: &str) -> [u8; 32] {
         let der = base64(&body).unwrap_or_else(|| fail("the PEM body is not base64"));
         // SubjectPublicKeyInfo of an Ed25519 key (RFC 8410): a fixed 12-byte
         // prefix, then the 32 key bytes.
-        const PREFIX: [u8; 12] = [0x30, 0x2a, 0x30, 0x05, 0x06, 0x03, 0x2b, 0x65, 0x70, 0x03, 0x21, 0x00];
+        const PREFIX: [u8; 12] = [
+            0x30, 0x2a, 0x30, 0x05, 0x06, 0x03, 0x2b, 0x65, 0x70, 0x03, 0x21, 0x00,
+        ];
         if der.len() != 44 || der[..12] != PREFIX {
             fail("not an Ed25519 public key (SubjectPublicKeyInfo, RFC 8410)");
         }
