@@ -135,7 +135,7 @@ fn firmware_in_qemu_matches_the_host() {
     let i = info(&mut link);
     assert!(
         i.firmware.starts_with("mwd-probe-fw")
-            && i.protocol == 3
+            && i.protocol == 4
             && i.serial == "QEMU-1"
             && i.calibration.is_none()
             && i.temperature_centi_c == Some(2500)

@@ -4,7 +4,8 @@ use crate::atomic::write_atomic;
 use crate::probe_link::HostLink;
 use anyhow::{anyhow, bail, Context, Result};
 use mwd_calib::simulate::DesignedPosition;
-use mwd_core::blob::Calibration;
+use mwd_core::blob::{BlobError, Calibration};
+use mwd_core::SensorSet;
 use mwd_hal::link::{NackReason, ProbeInfo, QcFlags, Request, Response, StreamKind, SurveyMsg};
 use std::fmt::Write as _;
 use std::io::BufRead;
@@ -72,6 +73,15 @@ pub fn info_text(i: &ProbeInfo) -> String {
         };
         let _ = writeln!(
             t,
+            "sensors       {}",
+            if c.accelerometer_only {
+                "accelerometer only (surveys carry no azimuth, MTF, Btotal or dip)"
+            } else {
+                "accelerometer and magnetometer"
+            }
+        );
+        let _ = writeln!(
+            t,
             "commissioned  {}",
             if c.commissioned {
                 "yes (loaded with the override: fitted for another serial)"
@@ -104,11 +114,14 @@ pub fn uploadable(path: &Path) -> Result<(Vec<u8>, Calibration)> {
     } else {
         bytes
     };
-    mwd_core::blob::ProbeCalibration::decode(&bytes).map_err(|e| {
-        anyhow!(
+    mwd_core::blob::ProbeCalibration::decode(&bytes).map_err(|e| match e {
+        BlobError::MissingTriad(_) | BlobError::NoTriad => {
+            anyhow!("{}: {e}; nothing was sent", path.display())
+        }
+        e => anyhow!(
             "{}: {e} (in the probe's f32); nothing was sent",
             path.display()
-        )
+        ),
     })?;
     Ok((bytes, cal))
 }
@@ -156,13 +169,17 @@ pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<Stri
         );
     }
     let mut text = format!(
-        "uploaded {} ({} bytes, probe {}, {}) and verified the read-back\n",
+        "uploaded {} ({} bytes, probe {}, {}{}) and verified the read-back\n",
         path.display(),
         bytes.len(),
         cal.probe_id,
         match cal.model.range() {
             Some(r) => format!("temperature model {:.2}…{:.2} °C", r.min(), r.max()),
             None => "single temperature".into(),
+        },
+        match cal.model.sensors() {
+            SensorSet::Accelerometer => ", accelerometer only: surveys carry no azimuth",
+            _ => "",
         }
     );
     if other {
@@ -264,9 +281,9 @@ fn qc_checked(s: &SurveyMsg) -> String {
 /// True when every number of a survey message is finite (a probe that sends NaN
 /// or infinity has a fault; such a survey is dropped, never printed).
 fn finite_survey(s: &SurveyMsg) -> bool {
-    [s.inc, s.g_total, s.b_total, s.dip]
+    [s.inc, s.g_total]
         .into_iter()
-        .chain([s.azi, s.gtf, s.mtf].into_iter().flatten())
+        .chain([s.azi, s.gtf, s.mtf, s.b_total, s.dip].into_iter().flatten())
         .all(f32::is_finite)
 }
 
@@ -346,15 +363,15 @@ pub fn stream(
             got += 1;
             if csv {
                 emit(&format!(
-                    "{},{:.5},{},{},{},{:.6},{:.2},{:.4},{},{},{},{},{}\n",
+                    "{},{:.5},{},{},{},{:.6},{},{},{},{},{},{},{}\n",
                     s.seq,
                     s.inc,
                     fmt_opt(s.azi),
                     fmt_opt(s.gtf),
                     fmt_opt(s.mtf),
                     s.g_total,
-                    s.b_total,
-                    s.dip,
+                    s.b_total.map(|b| format!("{b:.2}")).unwrap_or_default(),
+                    s.dip.map(|d| format!("{d:.4}")).unwrap_or_default(),
                     s.temperature_centi_c
                         .map(|c| format!("{:.2}", f64::from(c) / 100.0))
                         .unwrap_or_default(),
@@ -372,16 +389,18 @@ pub fn stream(
                     )?;
                 }
                 // Calibrated: g and nT; uncalibrated: counts, which have no decimals.
-                let (g, b) = if s.calibrated {
-                    (
-                        format!("{:.5} g", s.g_total),
-                        format!("{:.1} nT", s.b_total),
-                    )
-                } else {
-                    (
+                // Not measured (an accelerometer-only calibration): a dash.
+                let (g, b) = match (s.calibrated, s.b_total) {
+                    (true, Some(b)) => (format!("{:.5} g", s.g_total), format!("{b:.1} nT")),
+                    (true, None) => (format!("{:.5} g", s.g_total), "—".into()),
+                    (false, b) => (
                         format!("{:.0} counts", s.g_total),
-                        format!("{:.0} counts", s.b_total),
-                    )
+                        b.map(|b| format!("{b:.0} counts")).unwrap_or("—".into()),
+                    ),
+                };
+                let dip = match s.dip {
+                    Some(d) => format!("{d:>7.3}°"),
+                    None => format!("{:>8}", "—"),
                 };
                 let angle = |v: Option<f32>| match v {
                     Some(x) => format!("{x:>8.3}°"),
@@ -389,13 +408,12 @@ pub fn stream(
                 };
                 let checked = qc_checked(&s);
                 let line = format!(
-                    "#{:<7} INC {:>8.3}°  AZ {}  GTF {}  MTF {}  G {g}  B {b}  dip {:>7.3}°  T {}  QC {}{}{}\n",
+                    "#{:<7} INC {:>8.3}°  AZ {}  GTF {}  MTF {}  G {g}  B {b}  dip {dip}  T {}  QC {}{}{}\n",
                     s.seq,
                     s.inc,
                     angle(s.azi),
                     angle(s.gtf),
                     angle(s.mtf),
-                    s.dip,
                     s.temperature_centi_c
                         .map(|c| format!("{:.2} °C", f64::from(c) / 100.0))
                         .unwrap_or_else(|| "—".into()),

@@ -806,9 +806,13 @@ fn narrow_agrees(bytes: &[u8]) -> Result<(), String> {
     let narrow = ProbeCalibration::decode(bytes);
     match (wide, narrow) {
         (Err(a), Err(b)) if a == b => Ok(()),
-        // A one-triad blob: the probe's decoder refuses it by name, at the flags,
-        // before the values the full decoder goes on to check.
-        (Ok(c), Err(BlobError::MissingTriad(_))) if c.model.sensors() != SensorSet::Both => Ok(()),
+        // A magnetometer alone: the probe's decoder refuses it by name, at the
+        // flags, before the values the full decoder goes on to check.
+        (Ok(c), Err(BlobError::MissingTriad(_)))
+            if c.model.sensors() == SensorSet::Magnetometer =>
+        {
+            Ok(())
+        }
         (
             Err(
                 BlobError::InvalidCoefficient { .. }
@@ -819,6 +823,10 @@ fn narrow_agrees(bytes: &[u8]) -> Result<(), String> {
             Err(BlobError::MissingTriad(_)),
         ) => Ok(()),
         (Ok(c), Ok(p)) => {
+            let identity = ThermalTriadModel::constant(&mwd_core::TriadModel::<f32>::identity());
+            if p.sensors != c.model.sensors() {
+                return Err(format!("sensors {:?} vs {:?}", p.sensors, c.model.sensors()));
+            }
             let (acc, mag, thermal) = match &c.model {
                 CalibrationModel::Constant(m) => (
                     ThermalTriadModel::constant(&m.accelerometer.cast::<f32>()),
@@ -832,8 +840,29 @@ fn narrow_agrees(bytes: &[u8]) -> Result<(), String> {
                     }
                     (t.accelerometer, t.magnetometer, true)
                 }
+                // The accelerometer alone; the magnetometer's place holds the
+                // identity, unused.
+                CalibrationModel::ConstantTriad {
+                    sensor: Sensor::Accelerometer,
+                    model,
+                } => (
+                    ThermalTriadModel::constant(&model.cast::<f32>()),
+                    identity,
+                    false,
+                ),
+                CalibrationModel::ThermalTriad {
+                    sensor: Sensor::Accelerometer,
+                    range,
+                    model,
+                } => {
+                    let range = range.cast::<f32>().map_err(|e| format!("{e:?}"))?;
+                    if p.model.range != range {
+                        return Err(format!("range {:?} vs {:?}", p.model.range, range));
+                    }
+                    (model.cast::<f32>(), identity, true)
+                }
                 CalibrationModel::ConstantTriad { .. } | CalibrationModel::ThermalTriad { .. } => {
-                    return Err(format!("a one-triad model taken: {p:?}"));
+                    return Err(format!("a magnetometer-only model taken: {p:?}"));
                 }
             };
             if p.model.accelerometer != acc
@@ -903,6 +932,9 @@ fn the_probe_decoder_agrees_with_decode_on_every_edited_byte() {
         "probe-thermal.cal",
         "probe-python.cal",
         "probe-thermal-python.cal",
+        "probe-accel-only.cal",
+        "probe-thermal-accel-only.cal",
+        "probe-mag-only.cal",
     ] {
         let blob = fixture(name);
         narrow_agrees(&blob).unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -1058,15 +1090,54 @@ fn python_encoded_one_triad_blobs_decode_and_encode_byte_identically() {
     }
 }
 
-/// The probe's in-place decoder still takes two-triad blobs only: a one-triad
-/// blob is refused by name, not misread.
+/// The probe's in-place decoder takes an accelerometer-only blob (single
+/// temperature or a temperature model) with the Python documents' numbers,
+/// narrowed to f32, and the identity in the magnetometer's place; a magnetometer
+/// alone is refused by name, not misread.
 #[test]
-fn the_probes_decoder_refuses_a_one_triad_blob_by_name() {
+fn the_probes_decoder_takes_an_accelerometer_alone_and_refuses_a_magnetometer_alone() {
     use mwd_core::blob::ProbeCalibration;
-    assert_eq!(
-        ProbeCalibration::decode(&fixture("probe-accel-only.cal")),
-        Err(BlobError::MissingTriad("an accelerometer"))
-    );
+    for (blob, json, thermal) in [
+        ("probe-accel-only.cal", "probe-accel-only-model.json", false),
+        (
+            "probe-thermal-accel-only.cal",
+            "probe-thermal-accel-only-model.json",
+            true,
+        ),
+    ] {
+        let p = ProbeCalibration::decode(&fixture(blob)).unwrap();
+        assert_eq!(p.sensors, mwd_core::SensorSet::Accelerometer, "{blob}");
+        assert_eq!(p.thermal, thermal, "{blob}");
+        // The document's numbers (f64) as f32, in the blob's order (the full
+        // scales, then each parameter's τ⁰…τ³ terms).
+        let doc = json_fixture(json);
+        let expected: Vec<f32> = json_triad(&doc["accelerometer"])
+            .into_iter()
+            .map(|v| v as f32)
+            .collect();
+        let a = &p.model.accelerometer;
+        let mut got: Vec<f32> = Vec::new();
+        for axis in &a.axes {
+            got.push(axis.full_scale);
+        }
+        for axis in &a.axes {
+            for c in &axis.coefficients {
+                got.extend(c);
+            }
+        }
+        let n = &a.non_orthogonality;
+        let m = &a.misalignment;
+        for c in [&n.w_xy, &n.w_xz, &n.w_yz, &m.alpha, &m.beta, &m.gamma] {
+            got.extend(c);
+        }
+        assert_eq!(got, expected, "{blob}");
+        assert_eq!(
+            p.model.magnetometer,
+            ThermalTriadModel::constant(&mwd_core::TriadModel::<f32>::identity()),
+            "{blob}"
+        );
+        assert!(narrow_agrees(&fixture(blob)).is_ok(), "{blob}");
+    }
     assert_eq!(
         ProbeCalibration::decode(&fixture("probe-mag-only.cal")),
         Err(BlobError::MissingTriad("a magnetometer"))

@@ -40,7 +40,7 @@
 //! | [`Command`] | as [`Request`] |
 //! | [`NackReason`] | 0 `BadBlob`, 1 `NoCalibration`, 2 `BadParameter`, 3 `Unsupported`, 4 `ProbeMismatch`, 5 `Upload` |
 //! | [`UploadFault`] | 0 `NotStarted`, 1 `Offset`, 2 `Overrun`, 3 `Incomplete`, 4 `TooLarge` |
-//! | [`BlobFault`] | 0 `Truncated`, 1 `Oversized`, 2 `Length`, 3 `Magic`, 4 `Version`, 5 `Crc`, 6 `Malformed`, 7 `Coefficient` |
+//! | [`BlobFault`] | 0 `Truncated`, 1 `Oversized`, 2 `Length`, 3 `Magic`, 4 `Version`, 5 `Crc`, 6 `Malformed`, 7 `Coefficient`, 8 `Sensors` |
 //! | [`StreamKind`] | 0 `Raw`, 1 `Survey`, 2 `RawAndSurvey` |
 //!
 //! (`Option` fields, e.g. in [`SurveyMsg`], are postcard's: 0 `None`, 1 `Some`.)
@@ -56,7 +56,11 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 /// temperature and surveys the temperature QC bits; `Info` carries the probe's own
 /// serial, the loaded calibration's id, range and commissioning, and the count of
 /// frames dropped; a blob for another probe is refused unless commissioned.
-pub const PROTOCOL_VERSION: u8 = 3;
+/// 4: accelerometer-only calibrations: a survey's |B| and dip are `Option`s
+/// (`None`: not measured), the calibration in `Info` says whether it is
+/// accelerometer-only, and a blob of triads the probe cannot survey with is
+/// refused as [`BlobFault::Sensors`].
+pub const PROTOCOL_VERSION: u8 = 4;
 /// Calibration bytes in one chunk message.
 pub const LINK_CHUNK: usize = 128;
 /// Longest frame payload (version + message + CRC), bytes: the largest message,
@@ -165,6 +169,8 @@ pub mod variant {
         pub const MALFORMED: u32 = 6;
         /// `Coefficient`.
         pub const COEFFICIENT: u32 = 7;
+        /// `Sensors`.
+        pub const SENSORS: u32 = 8;
     }
     /// [`super::StreamKind`] variants.
     pub mod stream_kind {
@@ -204,6 +210,7 @@ const _: () = {
     assert!(BlobFault::Crc as u32 == f::CRC);
     assert!(BlobFault::Malformed as u32 == f::MALFORMED);
     assert!(BlobFault::Coefficient as u32 == f::COEFFICIENT);
+    assert!(BlobFault::Sensors as u32 == f::SENSORS);
     // A request's command has the request's index (`Ack` and `Nack` carry it).
     assert!(
         Request::SetTemperature {
@@ -506,6 +513,8 @@ pub enum BlobFault {
     Malformed,
     /// Unusable coefficient.
     Coefficient,
+    /// Triads the probe cannot survey with (a magnetometer alone, or none).
+    Sensors,
 }
 
 impl From<mwd_core::blob::BlobError> for BlobFault {
@@ -519,6 +528,7 @@ impl From<mwd_core::blob::BlobError> for BlobFault {
             E::UnknownVersion(_) => BlobFault::Version,
             E::BadCrc { .. } => BlobFault::Crc,
             E::InvalidCoefficient { .. } | E::InvalidAtTemperature { .. } => BlobFault::Coefficient,
+            E::MissingTriad(_) | E::NoTriad => BlobFault::Sensors,
             _ => BlobFault::Malformed,
         }
     }
@@ -548,6 +558,9 @@ pub struct CalibrationInfo {
     /// Loaded with the commissioning override although its probe id is not the
     /// probe's serial.
     pub commissioned: bool,
+    /// The calibration holds the accelerometer alone: surveys carry no azimuth,
+    /// magnetic toolface, |B| or dip.
+    pub accelerometer_only: bool,
 }
 
 /// What a probe is.
@@ -602,10 +615,10 @@ pub struct SurveyMsg {
     pub mtf: Option<f32>,
     /// |G|, g.
     pub g_total: f32,
-    /// |B|, nT.
-    pub b_total: f32,
-    /// Dip, degrees.
-    pub dip: f32,
+    /// |B|, nT (`None`: not measured, an accelerometer-only calibration).
+    pub b_total: Option<f32>,
+    /// Dip, degrees (`None`: not measured).
+    pub dip: Option<f32>,
     /// The filters have settled (N samples since start or recalibration).
     pub settled: bool,
     /// Computed with a calibration (otherwise raw counts were taken as g and nT).
@@ -1059,6 +1072,7 @@ mod tests {
                     max_c: 175.0,
                 }),
                 commissioned: true,
+                accelerometer_only: true,
             }),
             temperature_centi_c: Some(i16::MIN),
             dropped_frames: u32::MAX,
@@ -1113,8 +1127,8 @@ mod tests {
             gtf: None,
             mtf: None,
             g_total: 1.0,
-            b_total: 1.0,
-            dip: 0.0,
+            b_total: Some(1.0),
+            dip: Some(0.0),
             settled: false,
             calibrated: false,
             qc: QcFlags(0),
@@ -1173,6 +1187,7 @@ mod tests {
         assert_eq!(index(&StreamKind::RawAndSurvey), 2);
         assert_eq!(index(&Command::SetTemperature), 11);
         assert_eq!(index(&BlobFault::Coefficient), 7);
+        assert_eq!(index(&BlobFault::Sensors), 8);
     }
 
     /// The frame size is set by the largest messages: they fit, with little to

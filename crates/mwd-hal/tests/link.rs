@@ -41,6 +41,7 @@ fn messages() -> Vec<Response> {
                     max_c: 150.0,
                 }),
                 commissioned: false,
+                accelerometer_only: false,
             }),
             temperature_centi_c: Some(6025),
             dropped_frames: 3,
@@ -62,12 +63,27 @@ fn messages() -> Vec<Response> {
             gtf: Some(135.0),
             mtf: Some(3.0),
             g_total: 1.0,
-            b_total: 53_650.0,
-            dip: 57.16,
+            b_total: Some(53_650.0),
+            dip: Some(57.16),
             settled: true,
             calibrated: true,
             qc: QcFlags(QcFlags::B_TOTAL_CHECKED | QcFlags::B_TOTAL_FAILED),
             temperature_centi_c: Some(15_010),
+        }),
+        // An accelerometer-only probe's survey: nothing magnetic.
+        Response::Survey(SurveyMsg {
+            seq: 3,
+            inc: 91.5,
+            azi: None,
+            gtf: Some(359.9),
+            mtf: None,
+            g_total: 0.9995,
+            b_total: None,
+            dip: None,
+            settled: false,
+            calibrated: true,
+            qc: QcFlags(QcFlags::G_TOTAL_FAILED),
+            temperature_centi_c: None,
         }),
         Response::Calibration {
             total: 589,
@@ -209,9 +225,10 @@ fn every_single_and_double_bit_flip_is_rejected() {
 
 #[test]
 fn another_protocol_version_is_refused() {
-    // Version 1 (surveys without QC flags) and 2 (single-frame blobs): a frame
-    // with a good CRC and another version byte is refused by its version.
-    for version in [1u8, 2] {
+    // Version 1 (surveys without QC flags), 2 (single-frame blobs) and 3 (|B|
+    // and dip always measured): a frame with a good CRC and another version byte
+    // is refused by its version.
+    for version in [1u8, 2, 3] {
         let mut raw = vec![version];
         raw.extend(postcard::to_allocvec(&Response::Pong { nonce: 1 }).unwrap());
         let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);
@@ -223,7 +240,7 @@ fn another_protocol_version_is_refused() {
         assert_eq!(bad, vec![FrameError::Version(version)]);
         assert_eq!(
             FrameError::Version(version).to_string(),
-            format!("frame has protocol version {version}, this side speaks 3")
+            format!("frame has protocol version {version}, this side speaks 4")
         );
     }
 }

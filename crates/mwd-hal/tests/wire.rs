@@ -84,7 +84,7 @@ proptest! {
         let raw = Response::Raw(RawSampleMsg { seq, counts, temperature_centi_c: t });
         let survey = Response::Survey(SurveyMsg {
             seq, inc: angles.0, azi: angles.1, gtf: angles.2, mtf: angles.3,
-            g_total: 1.0, b_total: 5e4, dip: 57.0, settled: flags.0, calibrated: flags.1,
+            g_total: 1.0, b_total: angles.2, dip: angles.3, settled: flags.0, calibrated: flags.1,
             qc: QcFlags(qc), temperature_centi_c: t,
         });
         for m in [raw, survey] {
@@ -113,6 +113,7 @@ proptest! {
             bytes: total,
             range: flags.2.then_some(TemperatureSpan { min_c: numbers.3, max_c: numbers.4 }),
             commissioned: commission,
+            accelerometer_only: flags.0,
         });
         let msgs = [
             Response::Calibration { total, offset, bytes: chunk.clone() },

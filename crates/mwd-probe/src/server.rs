@@ -10,7 +10,7 @@ use mwd_core::blob::{
 };
 use mwd_core::filter::{DecimatorCoefficients, DecimatorState, LimitConfig};
 use mwd_core::pipeline::{PipelineOutput, PipelineState, ProbePipeline, SurveyCheck};
-use mwd_core::{InRange, ProbeModel, ReferenceField, Survey};
+use mwd_core::{GravitySurvey, InRange, ProbeModel, Qc, ReferenceField, SensorSet, Survey};
 use mwd_hal::link::{
     CalibrationInfo, Chunk, FrameError, NackReason, Name, ProbeInfo, QcFlags, RawSampleMsg,
     Request, Response, StreamKind, Streamed, SurveyMsg, TemperatureSpan, UploadFault, LINK_CHUNK,
@@ -271,6 +271,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 max_c: r.max(),
             }),
             commissioned: l.commissioned,
+            accelerometer_only: self.cal.sensors == SensorSet::Accelerometer,
         })
     }
 
@@ -711,21 +712,49 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         // The pipeline's last stage, only when a survey is to be sent.
         let survey_msg = || {
             let out = out?;
-            let s = Survey::from_vectors(out.gravity, out.field).ok()?;
-            let qc = QcFlags::from_qc(&self.pipeline.check().qc(&s));
+            let check = self.pipeline.check();
+            let (msg, qc) = if self.cal.sensors == SensorSet::Accelerometer {
+                // The accelerometer alone: no azimuth, magnetic toolface, |B| or
+                // dip, and QC of |G| only (whatever reference the host set).
+                let g = GravitySurvey::from_gravity(out.gravity).ok()?;
+                let qc = Qc::check_gravity(&g, &check.reference, &check.limits);
+                let msg = SurveyMsg {
+                    seq: self.seq,
+                    inc: g.inclination,
+                    azi: None,
+                    gtf: g.gravity_toolface,
+                    mtf: None,
+                    g_total: g.g_total,
+                    b_total: None,
+                    dip: None,
+                    settled: out.settled,
+                    calibrated: true,
+                    qc: QcFlags(0),
+                    temperature_centi_c: self.temperature,
+                };
+                (msg, qc)
+            } else {
+                let s = Survey::from_vectors(out.gravity, out.field).ok()?;
+                let msg = SurveyMsg {
+                    seq: self.seq,
+                    inc: s.inclination,
+                    azi: s.azimuth,
+                    gtf: s.gravity_toolface,
+                    mtf: s.magnetic_toolface,
+                    g_total: s.g_total,
+                    b_total: Some(s.b_total),
+                    dip: Some(s.dip),
+                    settled: out.settled,
+                    calibrated: self.loaded.is_some(),
+                    qc: QcFlags(0),
+                    temperature_centi_c: self.temperature,
+                };
+                (msg, check.qc(&s))
+            };
+            let qc = QcFlags::from_qc(&qc);
             Some(Streamed::Survey(SurveyMsg {
-                seq: self.seq,
-                inc: s.inclination,
-                azi: s.azimuth,
-                gtf: s.gravity_toolface,
-                mtf: s.magnetic_toolface,
-                g_total: s.g_total,
-                b_total: s.b_total,
-                dip: s.dip,
-                settled: out.settled,
-                calibrated: self.loaded.is_some(),
                 qc: QcFlags(qc.0 | self.temperature_qc),
-                temperature_centi_c: self.temperature,
+                ..msg
             }))
         };
         match kind {

@@ -363,7 +363,7 @@ fn frames_of_another_version_are_answered_and_drops_reported() {
     );
     assert_eq!(p.serve_frame(Err(FrameError::Crc), &mut Fixed, 0), None);
     match p.serve_frame(Ok(Request::GetInfo), &mut Fixed, 41) {
-        Some(Response::Info(i)) => assert_eq!((i.dropped_frames, i.protocol), (41, 3)),
+        Some(Response::Info(i)) => assert_eq!((i.dropped_frames, i.protocol), (41, 4)),
         r => panic!("{r:?}"),
     }
 }
@@ -700,4 +700,118 @@ fn the_largest_blob_there_can_be_fits_the_probe() {
             NackReason::Upload(UploadFault::TooLarge { capacity: 850 })
         )
     );
+}
+
+/// `blob`'s model as a one-triad blob of `sensor`.
+fn one_triad_blob(id: &str, sensor: mwd_core::blob::Sensor) -> Vec<u8> {
+    let both = Calibration::decode(&blob(id)).unwrap();
+    let m = *both.model.constant().unwrap();
+    let triad = match sensor {
+        mwd_core::blob::Sensor::Accelerometer => m.accelerometer,
+        mwd_core::blob::Sensor::Magnetometer => m.magnetometer,
+    };
+    Calibration::triad(id, 0, sensor, triad)
+        .unwrap()
+        .to_bytes()
+        .unwrap()
+        .to_vec()
+}
+
+/// An accelerometer-only probe (its magnetometer channels read nothing): with an
+/// accelerometer-only blob it surveys inclination, gravity toolface and |G| — the
+/// same numbers, bit for bit, as the two-triad blob gives from the same
+/// accelerometer counts, and within noise of the orientation — and reports no
+/// azimuth, magnetic toolface, |B| or dip, nor checks them against a reference.
+/// A magnetometer-only blob is refused (no inclination without an accelerometer)
+/// and the calibration in force stays.
+#[test]
+fn an_accelerometer_only_blob_surveys_with_the_accelerometer_alone() {
+    use mwd_core::blob::Sensor;
+    let orientation = Orientation {
+        inclination: 60.0,
+        azimuth: 123.0,
+        toolface: 45.0,
+    };
+    let surveys = |bytes: &[u8], zero_magnetometer: bool| {
+        let mut state = PipelineState::new();
+        let mut p = server(&mut state, "sim", true);
+        assert_eq!(set(&mut p, bytes), COMMITTED);
+        let field = EarthField::DAGANG;
+        p.handle(
+            Request::SetReference {
+                b_total: field.b_total as f32,
+                dip: field.dip as f32,
+            },
+            &mut Fixed,
+        );
+        p.handle(
+            Request::StartStream {
+                kind: StreamKind::Survey,
+                decimation: 1,
+            },
+            &mut Fixed,
+        );
+        let mut fe =
+            SimulatedFrontEnd::new(&ProbeModel::identity(), field, 1e-4, 20.0, 11).unwrap();
+        fe.orientation = orientation;
+        let mut got = Vec::new();
+        for _ in 0..200 {
+            let mut raw = fe.read_sample().unwrap();
+            if zero_magnetometer {
+                raw.magnetometer = [0; 3];
+            }
+            if let [Some(Streamed::Survey(s)), None] = p.on_sample(&raw) {
+                got.push(s);
+            }
+        }
+        let Response::Info(info) = p.handle(Request::GetInfo, &mut Fixed) else {
+            panic!("no Info");
+        };
+        (got, info, p.calibration().map(<[u8]>::to_vec))
+    };
+    let accel = one_triad_blob("S", Sensor::Accelerometer);
+    let (only, info, _) = surveys(&accel, true);
+    let (full, full_info, _) = surveys(&blob("S"), false);
+    assert!(info.calibration.as_ref().unwrap().accelerometer_only);
+    assert!(!full_info.calibration.as_ref().unwrap().accelerometer_only);
+    assert_eq!(only.len(), 200, "a survey per sample without a magnetometer");
+    assert_eq!(full.len(), 200);
+    for (a, f) in only.iter().zip(&full) {
+        assert_eq!(
+            (a.seq, a.inc.to_bits(), a.gtf.map(f32::to_bits), a.g_total.to_bits()),
+            (f.seq, f.inc.to_bits(), f.gtf.map(f32::to_bits), f.g_total.to_bits()),
+            "the gravity half of the two-triad survey"
+        );
+        assert_eq!((a.azi, a.mtf, a.b_total, a.dip), (None, None, None, None), "{a:?}");
+        assert!(f.azi.is_some() && f.b_total.is_some() && f.dip.is_some());
+        // |G| checked, and nothing magnetic although a reference is set.
+        assert_eq!(a.qc.0 & (QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED), 0);
+        assert_eq!(
+            f.qc.0 & (QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED),
+            QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED
+        );
+        assert!(a.calibrated);
+    }
+    let last = only.last().unwrap();
+    assert!(last.settled && last.qc.pass(), "{last:?}");
+    assert!(
+        (last.inc - 60.0).abs() < 0.01
+            && mwd_core::angle_difference(last.gtf.unwrap(), 45.0).abs() < 0.05
+            && (last.g_total - 1.0).abs() < 1e-3,
+        "{last:?}"
+    );
+
+    // A magnetometer alone is refused by name; the accelerometer blob stays.
+    let mut state = PipelineState::new();
+    let mut p = server(&mut state, "sim", true);
+    assert_eq!(set(&mut p, &accel), COMMITTED);
+    assert_eq!(
+        set(&mut p, &one_triad_blob("S", Sensor::Magnetometer)),
+        nack(
+            Command::CommitCalibration,
+            NackReason::BadBlob(BlobFault::Sensors)
+        )
+    );
+    assert_eq!(download(&mut p).unwrap(), accel);
+    assert!(p.calibration_info().unwrap().accelerometer_only);
 }

@@ -155,10 +155,11 @@ pub enum BlobError {
     /// A fit time after 9999-12-31T23:59:59Z, which no calendar date names.
     #[error("blob's fit time {0} is after the year 9999")]
     ImplausibleFitTime(u64),
-    /// The blob holds only one triad, and the decoder that read it
-    /// ([`ProbeCalibration`], the probe's) needs both: [`Calibration::decode`]
-    /// reads one-triad blobs.
-    #[error("blob holds {0} only; this decoder (the probe's) needs both the accelerometer and the magnetometer")]
+    /// The blob holds a magnetometer alone, and the decoder that read it
+    /// ([`ProbeCalibration`], the probe's) surveys with an accelerometer (alone,
+    /// or with a magnetometer): [`Calibration::decode`] reads such blobs, for the
+    /// host.
+    #[error("blob holds {0} only; the probe surveys with an accelerometer (alone, or with a magnetometer for azimuth)")]
     MissingTriad(&'static str),
     /// The flags name no triad: a calibration of nothing.
     #[error(

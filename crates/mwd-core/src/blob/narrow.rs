@@ -15,11 +15,17 @@
 //! A single-temperature calibration is held as its degree-0 temperature model
 //! ([`ProbeCalibration::thermal`] false): one layout, written in place, and the
 //! model at any temperature is exactly the plain one (τ = 0, every drift term 0).
+//!
+//! An accelerometer-only calibration ([`ProbeCalibration::sensors`]) holds the
+//! identity in place of the magnetometer it does not have: the probe surveys with
+//! the accelerometer alone then, and never reads that triad. A magnetometer alone
+//! gives no inclination, so a magnetometer-only blob is refused
+//! ([`BlobError::MissingTriad`]).
 
 use super::v2::{self, Reader};
 use super::{implausible_field, BlobError, Sensor, PROBE_ID_CAPACITY};
 use crate::thermal::{ThermalProbeModel, ThermalTriadModel};
-use crate::{InRange, ProbeModel, TemperatureRange, TriadModel};
+use crate::{InRange, ProbeModel, SensorSet, TemperatureRange, TriadModel};
 
 /// A blob as a probe runs it: identity and the model in `f32`.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,6 +39,9 @@ pub struct ProbeCalibration {
     pub model: ThermalProbeModel<f32>,
     /// The model depends on temperature (its range is the calibrated range).
     pub thermal: bool,
+    /// The triads the blob holds: both, or the accelerometer alone (then
+    /// `model.magnetometer` is the identity, and unused).
+    pub sensors: SensorSet,
 }
 
 /// The range a single-temperature calibration's degree-0 model is given, °C (it
@@ -66,8 +75,6 @@ impl<'a> Triads<'a> {
     }
 }
 
-const SENSORS: [Sensor; 2] = [Sensor::Accelerometer, Sensor::Magnetometer];
-
 /// [`NOMINAL_RANGE_C`] as a range (checked when this is compiled).
 const NOMINAL_RANGE: TemperatureRange<f32> =
     match TemperatureRange::<f32>::new_const(NOMINAL_RANGE_C.0, NOMINAL_RANGE_C.1) {
@@ -98,6 +105,7 @@ impl ProbeCalibration {
                 magnetometer: identity,
             },
             thermal: false,
+            sensors: SensorSet::Both,
         }
     }
 
@@ -143,29 +151,43 @@ impl ProbeCalibration {
         if !r.is_done() {
             return Err(BlobError::Malformed);
         }
-        // A one-triad calibration (which `Calibration::decode` reads) is refused
-        // by name: the probe surveys with both triads.
-        let both = v2::FLAG_ACCELEROMETER | v2::FLAG_MAGNETOMETER;
-        if flags & both != both {
-            return Err(super::missing_triad(flags));
-        }
+        // A probe surveys with an accelerometer: a magnetometer alone is refused
+        // by name (`Calibration::decode` reads it, for the host).
+        let sensors = match SensorSet::of(
+            has(v2::FLAG_ACCELEROMETER),
+            has(v2::FLAG_MAGNETOMETER),
+        ) {
+            Some(s @ (SensorSet::Both | SensorSet::Accelerometer)) => s,
+            _ => return Err(super::missing_triad(flags)),
+        };
         let t = Triads {
             accelerometer,
             magnetometer,
             range,
         };
+        let identity = ThermalTriadModel::constant(&TriadModel::identity());
         match range {
-            Some(range) => narrow_thermal(&t, range, &mut self.model)?,
+            Some(range) => narrow_thermal(&t, sensors, range, &mut self.model)?,
             None => {
                 // `validate` of the degree-0 model: each triad usable, then plausible.
-                for sensor in SENSORS {
+                for &sensor in sensors.sensors() {
                     constant_checked(&t, sensor)?;
                 }
                 self.model.range = nominal_range();
                 narrow_constant_triad(&t, Sensor::Accelerometer, &mut self.model.accelerometer)?;
-                narrow_constant_triad(&t, Sensor::Magnetometer, &mut self.model.magnetometer)?;
+                if sensors.has(Sensor::Magnetometer) {
+                    narrow_constant_triad(
+                        &t,
+                        Sensor::Magnetometer,
+                        &mut self.model.magnetometer,
+                    )?;
+                }
             }
         }
+        if !sensors.has(Sensor::Magnetometer) {
+            self.model.magnetometer = identity;
+        }
+        self.sensors = sensors;
         self.probe_id = super::probe_id(id)?;
         self.fit_time = super::check_fit_time(fit_time)?;
         self.thermal = thermal;
@@ -187,6 +209,7 @@ impl ProbeCalibration {
         self.probe_id = probe_id;
         self.fit_time = super::check_fit_time(fit_time)?;
         self.thermal = false;
+        self.sensors = SensorSet::Both;
         Ok(())
     }
 
@@ -343,6 +366,7 @@ fn narrow_triad(
 /// model written into `out`.
 fn narrow_thermal(
     t: &Triads<'_>,
+    sensors: SensorSet,
     range: TemperatureRange<f64>,
     out: &mut ThermalProbeModel<f32>,
 ) -> Result<(), BlobError> {
@@ -350,13 +374,13 @@ fn narrow_thermal(
     super::check_range(&range)?;
     // 1. Usable over the range (`ThermalProbeModel::invalid_field`: accelerometer,
     //    then magnetometer).
-    for sensor in SENSORS {
+    for &sensor in sensors.sensors() {
         usable(t, sensor, &range)?;
     }
     // 2. Plausible at nine temperatures, coldest first, the accelerometer first at
     //    each: the first fault in that order.
     let mut first: Option<(u8, Sensor, crate::ModelField)> = None;
-    for sensor in SENSORS {
+    for &sensor in sensors.sensors() {
         if let Some((i, field)) = first_implausible(t, sensor)? {
             if first.is_none_or(|(j, _, _)| i < j) {
                 first = Some((i, sensor, field));
@@ -373,6 +397,8 @@ fn narrow_thermal(
     // 3. In f32.
     out.range = range.cast().map_err(|_| BlobError::Malformed)?;
     narrow_triad(t, Sensor::Accelerometer, &out.range, &mut out.accelerometer)?;
-    narrow_triad(t, Sensor::Magnetometer, &out.range, &mut out.magnetometer)?;
+    if sensors.has(Sensor::Magnetometer) {
+        narrow_triad(t, Sensor::Magnetometer, &out.range, &mut out.magnetometer)?;
+    }
     Ok(())
 }
