@@ -317,7 +317,7 @@ fn firmware_in_qemu_matches_the_host() {
                 (h.inc - s.inc).abs(),
                 angle_difference(h.azi.unwrap(), s.azi.unwrap()).abs(),
                 angle_difference(h.gtf.unwrap(), s.gtf.unwrap()).abs(),
-                (h.dip - s.dip).abs(),
+                (h.dip.unwrap() - s.dip.unwrap()).abs(),
             ];
             parity = d.iter().fold(parity, |m, x| m.max(f64::from(*x)));
             if s.settled {
@@ -359,5 +359,199 @@ fn firmware_in_qemu_matches_the_host() {
             .any(|l| l.starts_with("serving stack_high_water_bytes=")),
         "{lines:?}"
     );
+    drop(fw);
+}
+
+/// An accelerometer-only calibration in the firmware (issue 12): a temperature
+/// model of the accelerometer alone (the built-in truth's, in counts, for
+/// serial QEMU-1) is uploaded; at two orientations in the oven at STREAM_C the
+/// firmware streams surveys of INC, GTF and |G| with no azimuth, magnetic
+/// toolface, |B| or dip (and no magnetic QC although a reference is set), equal
+/// to the host's own `ProbeServer` on the same conversions, and within noise of
+/// the orientation (the blob is the truth itself).
+#[test]
+fn an_accelerometer_only_blob_in_qemu_matches_the_host() {
+    use mwd_core::blob::Sensor;
+    if !mwd_acceptance::qemu::available("an_accelerometer_only_blob_in_qemu_matches_the_host") {
+        return;
+    }
+    let thermal = ThermalTruth::read(&fixtures().join("thermal-truth.toml")).unwrap();
+    let mut counts = thermal.model;
+    for a in &mut counts.accelerometer.axes {
+        a.full_scale *= mwd_probe::sim::COUNTS_PER_G;
+    }
+    let blob = Calibration::thermal_triad(
+        "QEMU-1",
+        0,
+        Sensor::Accelerometer,
+        counts.range,
+        &counts.accelerometer,
+    )
+    .unwrap()
+    .to_bytes()
+    .unwrap()
+    .to_vec();
+
+    let fw = mwd_acceptance::qemu::boot();
+    let mut link = HostLink::open(&fw.pty, 115_200, Duration::from_millis(2000), 5).unwrap();
+    assert_eq!(
+        link.upload_blob(&blob, false).unwrap(),
+        Response::Ack(Command::CommitCalibration)
+    );
+    assert_eq!(link.download_blob().unwrap(), blob);
+    let Response::Info(i) = link.request(&Request::GetInfo).unwrap() else {
+        panic!("no Info");
+    };
+    let c = i.calibration.unwrap();
+    assert!(c.accelerometer_only && c.range.is_some(), "{c:?}");
+    // A magnetometer alone is refused; the accelerometer's stays.
+    let mut mag = thermal.model;
+    for a in &mut mag.magnetometer.axes {
+        a.full_scale *= mwd_probe::sim::COUNTS_PER_NT;
+    }
+    let mag = Calibration::thermal_triad(
+        "QEMU-1",
+        0,
+        Sensor::Magnetometer,
+        mag.range,
+        &mag.magnetometer,
+    )
+    .unwrap()
+    .to_bytes()
+    .unwrap()
+    .to_vec();
+    assert_eq!(
+        link.upload_blob(&mag, false).unwrap(),
+        Response::Nack {
+            command: Command::CommitCalibration,
+            reason: NackReason::BadBlob(BlobFault::Sensors)
+        }
+    );
+    assert_eq!(link.download_blob().unwrap(), blob);
+    for r in [
+        Request::SetTemperature {
+            temp_c: STREAM_C,
+            rate_c_per_min: 0.0,
+        },
+        Request::SetReference {
+            b_total: 53_650.0,
+            dip: 57.16,
+        },
+    ] {
+        assert!(matches!(link.request(&r).unwrap(), Response::Ack(_)));
+    }
+
+    let field = EarthField {
+        gravity: thermal.field.gravity,
+        b_total: thermal.field.b_total_nt,
+        dip: thermal.field.dip_deg,
+    };
+    let config = ProbeConfig::default().with_serial("QEMU-1");
+    let (r, settle) = (50_u32, 111 + 14);
+    let (mut parity, mut worst, mut compared) = (0.0_f64, (0.0_f64, 0.0_f64), 0);
+    for (inc, azi, hs) in [(37.0_f32, 211.0_f32, 95.0_f32), (120.0, 30.0, 250.0)] {
+        assert_eq!(
+            link.request(&Request::SetOrientation { inc, azi, hs })
+                .unwrap(),
+            Response::Ack(Command::SetOrientation)
+        );
+        assert_eq!(
+            link.request(&Request::StartStream {
+                kind: StreamKind::Survey,
+                decimation: 1
+            })
+            .unwrap(),
+            Response::Ack(Command::StartStream)
+        );
+        let mut surveys: BTreeMap<u32, SurveyMsg> = BTreeMap::new();
+        let until = Instant::now() + Duration::from_secs(40);
+        while surveys.values().filter(|s| s.settled).count() < 20 && Instant::now() < until {
+            if let Some(Response::Survey(m)) = link
+                .receive(Instant::now() + Duration::from_secs(2))
+                .unwrap()
+            {
+                surveys.insert(m.seq, m);
+            }
+        }
+        link.request(&Request::StopStream).unwrap();
+        link.drain(Duration::from_millis(100)).unwrap();
+        let b0 = surveys
+            .values()
+            .find(|s| s.settled)
+            .map(|s| s.seq)
+            .expect("no settled survey")
+            - settle;
+        let last = *surveys.keys().last().unwrap();
+
+        // The host: the firmware's simulated probe made again (see
+        // `firmware_in_qemu_matches_the_host`), the same blob and readings.
+        let mid = thermal.at(thermal.model.range.mid());
+        let mut fe = SimulatedFrontEnd::new(&mid.model(), field, 1e-4, 20.0, 7).unwrap();
+        fe.set_acquisition(1000.0, Disturbance::none()).unwrap();
+        fe.set_thermal_truth(Box::leak(Box::new(thermal.model)))
+            .unwrap();
+        fe.set_oven(TemperatureProfile::constant(f64::from(STREAM_C)).unwrap());
+        for _ in 0..b0 * r {
+            fe.read_sample().unwrap();
+        }
+        assert!(fe.set_orientation(inc, azi, hs));
+        let mut state = PipelineState::new();
+        let mut blobs = mwd_probe::BlobBuffers::new();
+        let mut host: ProbeServer<FIR_CAPACITY> =
+            ProbeServer::new(&mut state, &mut blobs, &config).unwrap();
+        host.load_calibration(&blob, false).unwrap();
+        for req in [
+            Request::SetReference {
+                b_total: 53_650.0,
+                dip: 57.16,
+            },
+            Request::StartStream {
+                kind: StreamKind::Survey,
+                decimation: 1,
+            },
+        ] {
+            host.handle(req, &mut Fixed);
+        }
+        for seq in b0 + 1..=last {
+            let mut out = [None, None];
+            for _ in 0..r {
+                let sample = fe.read_sample().unwrap();
+                host.set_temperature(fe.read_temperature().unwrap());
+                out = host.on_conversion(&sample);
+            }
+            let [Some(Streamed::Survey(h)), None] = out else {
+                panic!("host block {seq}: {out:?}");
+            };
+            let Some(s) = surveys.get(&seq) else {
+                continue;
+            };
+            assert_eq!((s.azi, s.mtf, s.b_total, s.dip), (None, None, None, None), "{s:?}");
+            assert_eq!((s.settled, s.qc), (h.settled, h.qc), "block {seq}");
+            assert_eq!(
+                s.qc.0 & (QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED),
+                0,
+                "{s:?}"
+            );
+            parity = parity
+                .max(f64::from((h.inc - s.inc).abs()))
+                .max(f64::from(angle_difference(h.gtf.unwrap(), s.gtf.unwrap()).abs()))
+                .max(f64::from((h.g_total - s.g_total).abs()));
+            if s.settled {
+                assert!(s.qc.pass(), "{s:?}");
+                worst.0 = worst.0.max(f64::from((s.inc - inc).abs()));
+                worst.1 = worst
+                    .1
+                    .max(f64::from(angle_difference(s.gtf.unwrap(), hs).abs()));
+                compared += 1;
+            }
+        }
+    }
+    eprintln!(
+        "accelerometer-only firmware vs host parity over {compared} settled surveys at {STREAM_C} °C: max difference {parity:.2e}; max |ΔINC| {:.4}°, max |ΔGTF| {:.4}°",
+        worst.0, worst.1
+    );
+    assert!(compared >= 30, "only {compared} surveys compared");
+    assert!(parity <= 3.1e-5, "parity {parity}");
+    assert!(worst.0 <= 0.02 && worst.1 <= 0.05, "{worst:?}");
     drop(fw);
 }

@@ -422,3 +422,124 @@ fn protocol_two_peers_get_a_version_error() {
         "{err}"
     );
 }
+
+/// An accelerometer-only probe's round (issue 12), the technician's way: the
+/// emulator's stand run with its magnetometer columns dropped (what an
+/// inclinometer's stand writes) → `fit` (an accelerometer-only blob) → `probe
+/// upload` → `probe stream --csv`: inclination and gravity toolface within the
+/// Table 1 accuracy at new orientations, the azimuth, MTF, Btotal and dip cells
+/// empty, and only |G| checked although a reference field is given.
+#[test]
+fn an_accelerometer_only_calibration_streams_inclination_and_toolface() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
+    let emu = Emulator::start(&[
+        "--speed",
+        "20",
+        "--seed",
+        "6",
+        "--max-seconds",
+        "300",
+        "--serial",
+        "INC-7",
+    ]);
+    let port = emu.port.as_str();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let stand = dir.join("stand.csv");
+    calib(&[
+        "probe",
+        "--port",
+        port,
+        "capture",
+        "--auto-stand",
+        "--field-total",
+        "53650",
+        "--dip",
+        "57.16",
+        "-o",
+        &s(&stand),
+    ]);
+    // Without the magnetometer's columns.
+    let text = std::fs::read_to_string(&stand).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&i| !["bx", "by", "bz"].contains(&header[i]))
+        .collect();
+    assert_eq!(keep.len(), header.len() - 3, "{header:?}");
+    let mut accel = String::new();
+    for l in text.lines() {
+        if l.starts_with('#') {
+            accel.push_str(l);
+        } else {
+            let c: Vec<&str> = l.split(',').collect();
+            accel.push_str(&keep.iter().map(|&i| c[i]).collect::<Vec<_>>().join(","));
+        }
+        accel.push('\n');
+    }
+    let accel_csv = dir.join("accel.csv");
+    std::fs::write(&accel_csv, accel).unwrap();
+    let cal = dir.join("accel.cal");
+    let report = calib(&["fit", &s(&accel_csv), "-o", &s(&cal)]);
+    assert!(report.contains("PASS"), "{report}");
+    let inspect = calib(&["inspect", &s(&cal)]);
+    assert!(inspect.contains("accelerometer only"), "{inspect}");
+    let up = calib(&["probe", "--port", port, "upload", &s(&cal)]);
+    assert!(
+        up.contains("verified the read-back") && up.contains("accelerometer only"),
+        "{up}"
+    );
+    let info = calib(&["probe", "--port", port, "info"]);
+    assert!(
+        info.contains("probe id      INC-7") && info.contains("sensors       accelerometer only"),
+        "{info}"
+    );
+    let mut worst = (0.0_f64, 0.0_f64);
+    for (inc, azi, hs) in [(37.0, 211.0, 95.0), (88.0, 45.0, 200.0), (143.0, 160.0, 300.0)] {
+        calib(&[
+            "probe",
+            "--port",
+            port,
+            "orient",
+            "--inc",
+            &inc.to_string(),
+            "--azi",
+            &azi.to_string(),
+            "--hs",
+            &hs.to_string(),
+        ]);
+        let csv = calib(&[
+            "probe",
+            "--port",
+            port,
+            "stream",
+            "--csv",
+            "--settled",
+            "--field-total",
+            "53650",
+            "--dip",
+            "57.16",
+            "--count",
+            "5",
+        ]);
+        let mut rows = csv.lines();
+        assert_eq!(
+            rows.next(),
+            Some("seq,inc,azi,gtf,mtf,g_total,b_total,dip,temp,settled,calibrated,qc,qc_checked")
+        );
+        let rows: Vec<Vec<&str>> = rows.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), 5, "{csv}");
+        for r in rows {
+            assert_eq!((r[2], r[4], r[6], r[7]), ("", "", "", ""), "not measured: {r:?}");
+            assert_eq!((r[10], r[11], r[12]), ("true", "pass", "Gtotal"), "{r:?}");
+            let (i, g): (f64, f64) = (r[1].parse().unwrap(), r[3].parse().unwrap());
+            worst.0 = worst.0.max((i - inc).abs());
+            worst.1 = worst.1.max(angle_difference(g, hs).abs());
+        }
+    }
+    eprintln!(
+        "accelerometer-only probe at new orientations: max |ΔINC| {:.4}°, max |ΔGTF| {:.4}°",
+        worst.0, worst.1
+    );
+    assert!(worst.0 <= 0.02 && worst.1 <= 0.10, "{worst:?}");
+}

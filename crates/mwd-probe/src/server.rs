@@ -713,12 +713,12 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         let survey_msg = || {
             let out = out?;
             let check = self.pipeline.check();
-            let (msg, qc) = if self.cal.sensors == SensorSet::Accelerometer {
+            let msg = if self.cal.sensors == SensorSet::Accelerometer {
                 // The accelerometer alone: no azimuth, magnetic toolface, |B| or
                 // dip, and QC of |G| only (whatever reference the host set).
                 let g = GravitySurvey::from_gravity(out.gravity).ok()?;
-                let qc = Qc::check_gravity(&g, &check.reference, &check.limits);
-                let msg = SurveyMsg {
+                let qc = QcFlags::from_qc(&Qc::check_gravity(&g, &check.reference, &check.limits));
+                SurveyMsg {
                     seq: self.seq,
                     inc: g.inclination,
                     azi: None,
@@ -729,13 +729,13 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                     dip: None,
                     settled: out.settled,
                     calibrated: true,
-                    qc: QcFlags(0),
+                    qc: QcFlags(qc.0 | self.temperature_qc),
                     temperature_centi_c: self.temperature,
-                };
-                (msg, qc)
+                }
             } else {
                 let s = Survey::from_vectors(out.gravity, out.field).ok()?;
-                let msg = SurveyMsg {
+                let qc = QcFlags::from_qc(&check.qc(&s));
+                SurveyMsg {
                     seq: self.seq,
                     inc: s.inclination,
                     azi: s.azimuth,
@@ -746,16 +746,11 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                     dip: Some(s.dip),
                     settled: out.settled,
                     calibrated: self.loaded.is_some(),
-                    qc: QcFlags(0),
+                    qc: QcFlags(qc.0 | self.temperature_qc),
                     temperature_centi_c: self.temperature,
-                };
-                (msg, check.qc(&s))
+                }
             };
-            let qc = QcFlags::from_qc(&qc);
-            Some(Streamed::Survey(SurveyMsg {
-                qc: QcFlags(qc.0 | self.temperature_qc),
-                ..msg
-            }))
+            Some(Streamed::Survey(msg))
         };
         match kind {
             StreamKind::Raw => [Some(raw_msg()), None],
