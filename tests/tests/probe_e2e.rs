@@ -261,16 +261,22 @@ fn capture_prompts_the_technician() {
 }
 
 /// The emulator's oven follows its profile in simulated time: a logged series
-/// (linear between rows) and a ramp, read back through `probe info`.
+/// (linear between rows) and a ramp, read back from the stream, whose sequence
+/// numbers are the simulated clock (20 samples a second from boot). Checked
+/// against that clock, not the wall's: under load the emulator runs slower than
+/// `--speed` asks, and its oven with it.
 #[test]
 fn the_emulators_oven_follows_its_profile() {
     let tmp = tempfile::tempdir().unwrap();
     let log = tmp.path().join("oven.csv");
     // 20 °C at 0 s to 80 °C at 600 s of simulated time: 0.1 °C per second.
     std::fs::write(&log, "t,temp\n0,20\n600,80\n").unwrap();
-    let temp_of = |info: &str| -> f64 {
-        let line = info.lines().find(|l| l.starts_with("temperature")).unwrap();
-        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    // (simulated seconds, °C) of one streamed survey.
+    let reading = |port: &str| -> (f64, f64) {
+        let csv = calib(&["probe", "--port", port, "stream", "--csv", "--count", "1"]);
+        let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+        let seq: f64 = row[0].parse().unwrap();
+        (seq / 20.0, row[8].parse().unwrap())
     };
     for profile in [
         format!("series:{}", log.display()),
@@ -284,21 +290,20 @@ fn the_emulators_oven_follows_its_profile() {
             "--temp-profile",
             &profile,
         ]);
-        let started = std::time::Instant::now();
-        let a = temp_of(&calib(&["probe", "--port", &emu.port, "info"]));
+        let a = reading(&emu.port);
         std::thread::sleep(std::time::Duration::from_secs(2));
-        let b = temp_of(&calib(&["probe", "--port", &emu.port, "info"]));
-        let wall = started.elapsed().as_secs_f64();
-        // At 100 × real time, 0.1 °C per simulated second: 10 °C per wall second,
-        // within the time the two requests took.
-        assert!(
-            (20.0..=80.0).contains(&a) && a < b,
-            "{profile}: {a} then {b}"
-        );
-        assert!(
-            b - a >= 15.0 && b - a <= 10.0 * wall + 1.0,
-            "{profile}: {a} → {b} in {wall:.1} s"
-        );
+        let b = reading(&emu.port);
+        assert!(b.0 > a.0 && b.1 > a.1, "{profile}: {a:?} then {b:?}");
+        for (t, temp) in [a, b] {
+            // 20 °C + 0.1 °C/s (80 °C from 600 s); the reading is taken at a
+            // conversion of the sample's block (50 ms: 0.005 °C) and kept in
+            // centi-°C.
+            let expected = (20.0 + 0.1 * t).min(80.0);
+            assert!(
+                (temp - expected).abs() <= 0.02,
+                "{profile}: {temp} °C at {t} s of simulated time, expected {expected}"
+            );
+        }
     }
 }
 
