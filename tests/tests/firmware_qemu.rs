@@ -525,7 +525,11 @@ fn an_accelerometer_only_blob_in_qemu_matches_the_host() {
             let Some(s) = surveys.get(&seq) else {
                 continue;
             };
-            assert_eq!((s.azi, s.mtf, s.b_total, s.dip), (None, None, None, None), "{s:?}");
+            assert_eq!(
+                (s.azi, s.mtf, s.b_total, s.dip),
+                (None, None, None, None),
+                "{s:?}"
+            );
             assert_eq!((s.settled, s.qc), (h.settled, h.qc), "block {seq}");
             assert_eq!(
                 s.qc.0 & (QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED),
@@ -534,7 +538,9 @@ fn an_accelerometer_only_blob_in_qemu_matches_the_host() {
             );
             parity = parity
                 .max(f64::from((h.inc - s.inc).abs()))
-                .max(f64::from(angle_difference(h.gtf.unwrap(), s.gtf.unwrap()).abs()))
+                .max(f64::from(
+                    angle_difference(h.gtf.unwrap(), s.gtf.unwrap()).abs(),
+                ))
                 .max(f64::from((h.g_total - s.g_total).abs()));
             if s.settled {
                 assert!(s.qc.pass(), "{s:?}");

@@ -2995,6 +2995,12 @@ fn probe_identity_and_oven() {
             "fitted for probe 'THERMAL-001', but this probe is 'HOSTILE-1'",
         ),
         case(
+            "upload a magnetometer-only blob (no inclination without an accelerometer)",
+            "probe --port {p} upload {f}/probe-mag-only.cal",
+            1,
+            "probe-mag-only.cal: blob holds a magnetometer only; the probe surveys with an accelerometer (alone, or with a magnetometer for azimuth); nothing was sent",
+        ),
+        case(
             "download without a calibration",
             "probe --port {p} download -o {d}/x.cal",
             1,

@@ -500,7 +500,11 @@ fn an_accelerometer_only_calibration_streams_inclination_and_toolface() {
         "{info}"
     );
     let mut worst = (0.0_f64, 0.0_f64);
-    for (inc, azi, hs) in [(37.0, 211.0, 95.0), (88.0, 45.0, 200.0), (143.0, 160.0, 300.0)] {
+    for (inc, azi, hs) in [
+        (37.0, 211.0, 95.0),
+        (88.0, 45.0, 200.0),
+        (143.0, 160.0, 300.0),
+    ] {
         calib(&[
             "probe",
             "--port",
@@ -535,7 +539,11 @@ fn an_accelerometer_only_calibration_streams_inclination_and_toolface() {
         let rows: Vec<Vec<&str>> = rows.map(|l| l.split(',').collect()).collect();
         assert_eq!(rows.len(), 5, "{csv}");
         for r in rows {
-            assert_eq!((r[2], r[4], r[6], r[7]), ("", "", "", ""), "not measured: {r:?}");
+            assert_eq!(
+                (r[2], r[4], r[6], r[7]),
+                ("", "", "", ""),
+                "not measured: {r:?}"
+            );
             assert_eq!((r[10], r[11], r[12]), ("true", "pass", "Gtotal"), "{r:?}");
             let (i, g): (f64, f64) = (r[1].parse().unwrap(), r[3].parse().unwrap());
             worst.0 = worst.0.max((i - inc).abs());

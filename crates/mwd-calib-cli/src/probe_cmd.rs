@@ -283,7 +283,11 @@ fn qc_checked(s: &SurveyMsg) -> String {
 fn finite_survey(s: &SurveyMsg) -> bool {
     [s.inc, s.g_total]
         .into_iter()
-        .chain([s.azi, s.gtf, s.mtf, s.b_total, s.dip].into_iter().flatten())
+        .chain(
+            [s.azi, s.gtf, s.mtf, s.b_total, s.dip]
+                .into_iter()
+                .flatten(),
+        )
         .all(f32::is_finite)
 }
 

@@ -825,7 +825,11 @@ fn narrow_agrees(bytes: &[u8]) -> Result<(), String> {
         (Ok(c), Ok(p)) => {
             let identity = ThermalTriadModel::constant(&mwd_core::TriadModel::<f32>::identity());
             if p.sensors != c.model.sensors() {
-                return Err(format!("sensors {:?} vs {:?}", p.sensors, c.model.sensors()));
+                return Err(format!(
+                    "sensors {:?} vs {:?}",
+                    p.sensors,
+                    c.model.sensors()
+                ));
             }
             let (acc, mag, thermal) = match &c.model {
                 CalibrationModel::Constant(m) => (

@@ -774,18 +774,39 @@ fn an_accelerometer_only_blob_surveys_with_the_accelerometer_alone() {
     let (full, full_info, _) = surveys(&blob("S"), false);
     assert!(info.calibration.as_ref().unwrap().accelerometer_only);
     assert!(!full_info.calibration.as_ref().unwrap().accelerometer_only);
-    assert_eq!(only.len(), 200, "a survey per sample without a magnetometer");
+    assert_eq!(
+        only.len(),
+        200,
+        "a survey per sample without a magnetometer"
+    );
     assert_eq!(full.len(), 200);
     for (a, f) in only.iter().zip(&full) {
         assert_eq!(
-            (a.seq, a.inc.to_bits(), a.gtf.map(f32::to_bits), a.g_total.to_bits()),
-            (f.seq, f.inc.to_bits(), f.gtf.map(f32::to_bits), f.g_total.to_bits()),
+            (
+                a.seq,
+                a.inc.to_bits(),
+                a.gtf.map(f32::to_bits),
+                a.g_total.to_bits()
+            ),
+            (
+                f.seq,
+                f.inc.to_bits(),
+                f.gtf.map(f32::to_bits),
+                f.g_total.to_bits()
+            ),
             "the gravity half of the two-triad survey"
         );
-        assert_eq!((a.azi, a.mtf, a.b_total, a.dip), (None, None, None, None), "{a:?}");
+        assert_eq!(
+            (a.azi, a.mtf, a.b_total, a.dip),
+            (None, None, None, None),
+            "{a:?}"
+        );
         assert!(f.azi.is_some() && f.b_total.is_some() && f.dip.is_some());
         // |G| checked, and nothing magnetic although a reference is set.
-        assert_eq!(a.qc.0 & (QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED), 0);
+        assert_eq!(
+            a.qc.0 & (QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED),
+            0
+        );
         assert_eq!(
             f.qc.0 & (QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED),
             QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED

@@ -153,10 +153,7 @@ impl ProbeCalibration {
         }
         // A probe surveys with an accelerometer: a magnetometer alone is refused
         // by name (`Calibration::decode` reads it, for the host).
-        let sensors = match SensorSet::of(
-            has(v2::FLAG_ACCELEROMETER),
-            has(v2::FLAG_MAGNETOMETER),
-        ) {
+        let sensors = match SensorSet::of(has(v2::FLAG_ACCELEROMETER), has(v2::FLAG_MAGNETOMETER)) {
             Some(s @ (SensorSet::Both | SensorSet::Accelerometer)) => s,
             _ => return Err(super::missing_triad(flags)),
         };
@@ -176,11 +173,7 @@ impl ProbeCalibration {
                 self.model.range = nominal_range();
                 narrow_constant_triad(&t, Sensor::Accelerometer, &mut self.model.accelerometer)?;
                 if sensors.has(Sensor::Magnetometer) {
-                    narrow_constant_triad(
-                        &t,
-                        Sensor::Magnetometer,
-                        &mut self.model.magnetometer,
-                    )?;
+                    narrow_constant_triad(&t, Sensor::Magnetometer, &mut self.model.magnetometer)?;
                 }
             }
         }
