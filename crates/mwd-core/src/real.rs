@@ -19,11 +19,15 @@ pub trait Real: sealed::Sealed + Float + FloatConst + Default + core::fmt::Debug
     fn of(x: f64) -> Self;
     /// Widens to `f64` (exact for both implementations).
     fn to_f64_lossless(self) -> f64;
-    /// `sqrt(epsilon)`: below this relative size a horizontal component is treated as
-    /// zero, because an angle computed from it would carry less than half the
-    /// type's significant digits.
+    /// Below this size relative to its vector a horizontal component is treated as
+    /// zero (toolface and azimuth undefined): `sqrt(f32::EPSILON)` ≈ 3.45e-4, an
+    /// inclination of 0.0198°, where an `f32` angle keeps half its significant
+    /// digits. The same for `f64`, so a host that surveys the probe's readings
+    /// (`mwd-calib survey`) calls the same orientations vertical as the probe does;
+    /// with `f64`'s own `sqrt(epsilon)` the host gave a toolface down to 1e-6°,
+    /// where sensor noise alone sets it.
     fn vanishing() -> Self {
-        Self::epsilon().sqrt()
+        Self::of(f64::from(f32::EPSILON).sqrt())
     }
     /// The square root, on the FPU where the target has one: `num_traits`'
     /// `sqrt` is libm's, software even on a Cortex-M4F (about 150 instructions

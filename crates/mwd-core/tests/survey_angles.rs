@@ -148,9 +148,23 @@ fn magnetic_toolface_is_azimuth_plus_gravity_toolface_at_vertical() {
             assert_eq!(s.toolface(5.0), Some(Toolface::Magnetic(mtf)));
         }
     }
-    // Slightly off vertical both are defined and MTF ≈ AZ + GTF to first order in INC.
+    // Within 0.0198° of vertical (`Real::vanishing`, the same in f64 as in the
+    // probe's f32) both are undefined; the f32 survey of the same vectors agrees.
+    for inc in [1e-3, 0.0195] {
+        let o = Orientation {
+            inclination: inc,
+            azimuth: 100.0,
+            toolface: 50.0,
+        };
+        let (g, b) = ideal_vectors(o, EarthField::DAGANG);
+        let s = Survey::from_vectors(g, b).unwrap();
+        let s32 = Survey::from_vectors(g.cast::<f32>(), b.cast::<f32>()).unwrap();
+        assert_eq!((s.azimuth, s.gravity_toolface), (None, None), "INC {inc}");
+        assert_eq!((s32.azimuth, s32.gravity_toolface), (None, None), "INC {inc}");
+    }
+    // Slightly beyond it both are defined and MTF ≈ AZ + GTF to first order in INC.
     let o = Orientation {
-        inclination: 1e-3,
+        inclination: 0.03,
         azimuth: 100.0,
         toolface: 50.0,
     };
@@ -160,7 +174,9 @@ fn magnetic_toolface_is_azimuth_plus_gravity_toolface_at_vertical() {
     )
     .unwrap();
     let sum = s.azimuth.unwrap() + s.gravity_toolface.unwrap();
-    assert!(angle_difference(s.magnetic_toolface.unwrap(), sum).abs() < 1e-2);
+    // (The difference is first order in INC: within 10·INC, as at 1e-3° before.)
+    let d = angle_difference(s.magnetic_toolface.unwrap(), sum).abs();
+    assert!(d < 10.0 * o.inclination, "{d}");
 }
 
 #[test]
