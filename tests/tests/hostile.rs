@@ -3013,6 +3013,12 @@ fn probe_identity_and_oven() {
             "--temp NaN",
         ),
         case(
+            "orient to a negative inclination (the probe refuses it without naming it)",
+            "probe --port {p} orient --inc -10 --azi 0 --hs 0",
+            1,
+            "--inc -10: an inclination is 0…180°",
+        ),
+        case(
             "oven beyond what the link carries",
             "probe --port {p} oven --temp 400",
             1,

@@ -433,7 +433,7 @@ fn protocol_two_peers_get_a_version_error() {
 /// inclinometer's stand writes) → `fit` (an accelerometer-only blob) → `probe
 /// upload` → `probe stream --csv`: inclination and gravity toolface within the
 /// Table 1 accuracy at new orientations, the azimuth, MTF, Btotal and dip cells
-/// empty, and only |G| checked although a reference field is given.
+/// empty, only |G| checked, and a reference field refused (nothing to check).
 #[test]
 fn an_accelerometer_only_calibration_streams_inclination_and_toolface() {
     let tmp = tempfile::tempdir().unwrap();
@@ -499,6 +499,19 @@ fn an_accelerometer_only_calibration_streams_inclination_and_toolface() {
         info.contains("probe id      INC-7") && info.contains("sensors       accelerometer only"),
         "{info}"
     );
+    // A reference field has nothing to check: refused, not ignored.
+    let out = Command::new(binary("mwd-calib"))
+        .args(["probe", "--port", port, "stream", "--count", "1"])
+        .args(["--field-total", "53650", "--dip", "57.16"])
+        .output()
+        .unwrap();
+    assert!(
+        !out.status.success()
+            && String::from_utf8_lossy(&out.stderr)
+                .contains("is accelerometer-only: it measures no |B| or dip"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let mut worst = (0.0_f64, 0.0_f64);
     for (inc, azi, hs) in [
         (37.0, 211.0, 95.0),
@@ -524,10 +537,6 @@ fn an_accelerometer_only_calibration_streams_inclination_and_toolface() {
             "stream",
             "--csv",
             "--settled",
-            "--field-total",
-            "53650",
-            "--dip",
-            "57.16",
             "--count",
             "5",
         ]);

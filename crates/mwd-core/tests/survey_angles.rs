@@ -160,7 +160,11 @@ fn magnetic_toolface_is_azimuth_plus_gravity_toolface_at_vertical() {
         let s = Survey::from_vectors(g, b).unwrap();
         let s32 = Survey::from_vectors(g.cast::<f32>(), b.cast::<f32>()).unwrap();
         assert_eq!((s.azimuth, s.gravity_toolface), (None, None), "INC {inc}");
-        assert_eq!((s32.azimuth, s32.gravity_toolface), (None, None), "INC {inc}");
+        assert_eq!(
+            (s32.azimuth, s32.gravity_toolface),
+            (None, None),
+            "INC {inc}"
+        );
     }
     // Slightly beyond it both are defined and MTF ≈ AZ + GTF to first order in INC.
     let o = Orientation {

@@ -151,7 +151,11 @@ fn check(action: &ProbeAction) -> Result<()> {
         }
         ProbeAction::Download { output } => check_output(output)?,
         ProbeAction::Orient { inc, azi, hs } => {
-            angle("inc", *inc, 180.0)?;
+            // The probe takes 0…180 (an inclination), and would refuse the rest
+            // without naming the flag.
+            if !(0.0..=180.0).contains(inc) {
+                bail!("--inc {inc}: an inclination is 0…180°");
+            }
             angle("azi", *azi, 360.0)?;
             angle("hs", *hs, 360.0)?;
         }
@@ -244,6 +248,16 @@ pub fn run(a: &ProbeArgs) -> Result<()> {
             output,
         } => {
             if let (Some(b_total), Some(dip)) = (*field_total, *dip) {
+                // Refused rather than ignored, as `survey --cal` does.
+                if let Some(c) = p::probe_info(&mut link)?
+                    .calibration
+                    .filter(|c| c.accelerometer_only)
+                {
+                    anyhow::bail!(
+                        "--field-total/--dip: the probe's calibration (probe id '{}') is accelerometer-only: it measures no |B| or dip to check against a reference; stream without them",
+                        c.probe_id
+                    );
+                }
                 p::set_reference(&mut link, b_total, dip)?;
             }
             // A log, not an artifact: written straight to the file (flushed per
