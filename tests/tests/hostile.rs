@@ -2995,6 +2995,12 @@ fn probe_identity_and_oven() {
             "fitted for probe 'THERMAL-001', but this probe is 'HOSTILE-1'",
         ),
         case(
+            "upload a magnetometer-only blob (no inclination without an accelerometer)",
+            "probe --port {p} upload {f}/probe-mag-only.cal",
+            1,
+            "probe-mag-only.cal: blob holds a magnetometer only; the probe surveys with an accelerometer (alone, or with a magnetometer for azimuth); nothing was sent",
+        ),
+        case(
             "download without a calibration",
             "probe --port {p} download -o {d}/x.cal",
             1,
@@ -3005,6 +3011,12 @@ fn probe_identity_and_oven() {
             "probe --port {p} oven --temp NaN",
             1,
             "--temp NaN",
+        ),
+        case(
+            "orient to a negative inclination (the probe refuses it without naming it)",
+            "probe --port {p} orient --inc -10 --azi 0 --hs 0",
+            1,
+            "--inc -10: an inclination is 0…180°",
         ),
         case(
             "oven beyond what the link carries",

@@ -275,16 +275,22 @@ fn capture_prompts_the_technician() {
 }
 
 /// The emulator's oven follows its profile in simulated time: a logged series
-/// (linear between rows) and a ramp, read back through `probe info`.
+/// (linear between rows) and a ramp, read back from the stream, whose sequence
+/// numbers are the simulated clock (20 samples a second from boot). Checked
+/// against that clock, not the wall's: under load the emulator runs slower than
+/// `--speed` asks, and its oven with it.
 #[test]
 fn the_emulators_oven_follows_its_profile() {
     let tmp = tempfile::tempdir().unwrap();
     let log = tmp.path().join("oven.csv");
     // 20 °C at 0 s to 80 °C at 600 s of simulated time: 0.1 °C per second.
     std::fs::write(&log, "t,temp\n0,20\n600,80\n").unwrap();
-    let temp_of = |info: &str| -> f64 {
-        let line = info.lines().find(|l| l.starts_with("temperature")).unwrap();
-        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    // (simulated seconds, °C) of one streamed survey.
+    let reading = |port: &str| -> (f64, f64) {
+        let csv = calib(&["probe", "--port", port, "stream", "--csv", "--count", "1"]);
+        let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+        let seq: f64 = row[0].parse().unwrap();
+        (seq / 20.0, row[8].parse().unwrap())
     };
     for profile in [
         format!("series:{}", log.display()),
@@ -298,21 +304,20 @@ fn the_emulators_oven_follows_its_profile() {
             "--temp-profile",
             &profile,
         ]);
-        let started = std::time::Instant::now();
-        let a = temp_of(&calib(&["probe", "--port", &emu.port, "info"]));
+        let a = reading(&emu.port);
         std::thread::sleep(std::time::Duration::from_secs(2));
-        let b = temp_of(&calib(&["probe", "--port", &emu.port, "info"]));
-        let wall = started.elapsed().as_secs_f64();
-        // At 100 × real time, 0.1 °C per simulated second: 10 °C per wall second,
-        // within the time the two requests took.
-        assert!(
-            (20.0..=80.0).contains(&a) && a < b,
-            "{profile}: {a} then {b}"
-        );
-        assert!(
-            b - a >= 15.0 && b - a <= 10.0 * wall + 1.0,
-            "{profile}: {a} → {b} in {wall:.1} s"
-        );
+        let b = reading(&emu.port);
+        assert!(b.0 > a.0 && b.1 > a.1, "{profile}: {a:?} then {b:?}");
+        for (t, temp) in [a, b] {
+            // 20 °C + 0.1 °C/s (80 °C from 600 s); the reading is taken at a
+            // conversion of the sample's block (50 ms: 0.005 °C) and kept in
+            // centi-°C.
+            let expected = (20.0 + 0.1 * t).min(80.0);
+            assert!(
+                (temp - expected).abs() <= 0.02,
+                "{profile}: {temp} °C at {t} s of simulated time, expected {expected}"
+            );
+        }
     }
 }
 
@@ -363,9 +368,9 @@ fn v2_frame(message: &[u8]) -> Vec<u8> {
     out
 }
 
-/// Protocol 2 and 3 do not talk past each other: the emulator answers a
+/// An older peer and this one do not talk past each other: the emulator answers a
 /// protocol-2 frame with `VersionMismatch` in a frame of its own version (which a
-/// protocol-2 decoder reports as "frame has protocol version 3"), and `mwd-calib`
+/// protocol-2 decoder reports as "frame has protocol version 4"), and `mwd-calib`
 /// facing a protocol-2 probe says which version it speaks instead of timing out
 /// silently.
 #[test]
@@ -569,4 +574,142 @@ fn a_keyed_probe_takes_only_the_shops_calibrations_and_names_them() {
         before,
         "the audit trail survives the streams"
     );
+}
+
+/// An accelerometer-only probe's round (issue 12), the technician's way: the
+/// emulator's stand run with its magnetometer columns dropped (what an
+/// inclinometer's stand writes) → `fit` (an accelerometer-only blob) → `probe
+/// upload` → `probe stream --csv`: inclination and gravity toolface within the
+/// Table 1 accuracy at new orientations, the azimuth, MTF, Btotal and dip cells
+/// empty, only |G| checked, and a reference field refused (nothing to check).
+#[test]
+fn an_accelerometer_only_calibration_streams_inclination_and_toolface() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().to_path_buf();
+    let emu = Emulator::start(&[
+        "--speed",
+        "20",
+        "--seed",
+        "6",
+        "--max-seconds",
+        "300",
+        "--serial",
+        "INC-7",
+    ]);
+    let port = emu.port.as_str();
+    let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let stand = dir.join("stand.csv");
+    calib(&[
+        "probe",
+        "--port",
+        port,
+        "capture",
+        "--auto-stand",
+        "--field-total",
+        "53650",
+        "--dip",
+        "57.16",
+        "-o",
+        &s(&stand),
+    ]);
+    // Without the magnetometer's columns.
+    let text = std::fs::read_to_string(&stand).unwrap();
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&i| !["bx", "by", "bz"].contains(&header[i]))
+        .collect();
+    assert_eq!(keep.len(), header.len() - 3, "{header:?}");
+    let mut accel = String::new();
+    for l in text.lines() {
+        if l.starts_with('#') {
+            accel.push_str(l);
+        } else {
+            let c: Vec<&str> = l.split(',').collect();
+            accel.push_str(&keep.iter().map(|&i| c[i]).collect::<Vec<_>>().join(","));
+        }
+        accel.push('\n');
+    }
+    let accel_csv = dir.join("accel.csv");
+    std::fs::write(&accel_csv, accel).unwrap();
+    let cal = dir.join("accel.cal");
+    let report = calib(&["fit", &s(&accel_csv), "-o", &s(&cal)]);
+    assert!(report.contains("PASS"), "{report}");
+    let inspect = calib(&["inspect", &s(&cal)]);
+    assert!(inspect.contains("accelerometer only"), "{inspect}");
+    let up = calib(&["probe", "--port", port, "upload", &s(&cal)]);
+    assert!(
+        up.contains("verified the read-back") && up.contains("accelerometer only"),
+        "{up}"
+    );
+    let info = calib(&["probe", "--port", port, "info"]);
+    assert!(
+        info.contains("probe id      INC-7") && info.contains("sensors       accelerometer only"),
+        "{info}"
+    );
+    // A reference field has nothing to check: refused, not ignored.
+    let out = Command::new(binary("mwd-calib"))
+        .args(["probe", "--port", port, "stream", "--count", "1"])
+        .args(["--field-total", "53650", "--dip", "57.16"])
+        .output()
+        .unwrap();
+    assert!(
+        !out.status.success()
+            && String::from_utf8_lossy(&out.stderr)
+                .contains("is accelerometer-only: it measures no |B| or dip"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut worst = (0.0_f64, 0.0_f64);
+    for (inc, azi, hs) in [
+        (37.0, 211.0, 95.0),
+        (88.0, 45.0, 200.0),
+        (143.0, 160.0, 300.0),
+    ] {
+        calib(&[
+            "probe",
+            "--port",
+            port,
+            "orient",
+            "--inc",
+            &inc.to_string(),
+            "--azi",
+            &azi.to_string(),
+            "--hs",
+            &hs.to_string(),
+        ]);
+        let csv = calib(&[
+            "probe",
+            "--port",
+            port,
+            "stream",
+            "--csv",
+            "--settled",
+            "--count",
+            "5",
+        ]);
+        let mut rows = csv.lines();
+        assert_eq!(
+            rows.next(),
+            Some("seq,inc,azi,gtf,mtf,g_total,b_total,dip,temp,settled,calibrated,qc,qc_checked,cal_digest")
+        );
+        let rows: Vec<Vec<&str>> = rows.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), 5, "{csv}");
+        for r in rows {
+            assert_eq!(
+                (r[2], r[4], r[6], r[7]),
+                ("", "", "", ""),
+                "not measured: {r:?}"
+            );
+            assert_eq!((r[10], r[11], r[12]), ("true", "pass", "Gtotal"), "{r:?}");
+            let (i, g): (f64, f64) = (r[1].parse().unwrap(), r[3].parse().unwrap());
+            worst.0 = worst.0.max((i - inc).abs());
+            worst.1 = worst.1.max(angle_difference(g, hs).abs());
+        }
+    }
+    eprintln!(
+        "accelerometer-only probe at new orientations: max |ΔINC| {:.4}°, max |ΔGTF| {:.4}°",
+        worst.0, worst.1
+    );
+    assert!(worst.0 <= 0.02 && worst.1 <= 0.10, "{worst:?}");
 }

@@ -41,6 +41,7 @@ fn messages() -> Vec<Response> {
                     max_c: 150.0,
                 }),
                 commissioned: false,
+                accelerometer_only: false,
             }),
             temperature_centi_c: Some(6025),
             dropped_frames: 3,
@@ -63,13 +64,29 @@ fn messages() -> Vec<Response> {
             gtf: Some(135.0),
             mtf: Some(3.0),
             g_total: 1.0,
-            b_total: 53_650.0,
-            dip: 57.16,
+            b_total: Some(53_650.0),
+            dip: Some(57.16),
             settled: true,
             calibrated: true,
             qc: QcFlags(QcFlags::B_TOTAL_CHECKED | QcFlags::B_TOTAL_FAILED),
             temperature_centi_c: Some(15_010),
             cal_digest: [0xf4, 0xe8, 0x0d, 0xec, 0x0d, 0xa6, 0x9d, 0x99],
+        }),
+        // An accelerometer-only probe's survey: nothing magnetic.
+        Response::Survey(SurveyMsg {
+            seq: 3,
+            inc: 91.5,
+            azi: None,
+            gtf: Some(359.9),
+            mtf: None,
+            g_total: 0.9995,
+            b_total: None,
+            dip: None,
+            settled: false,
+            calibrated: true,
+            qc: QcFlags(QcFlags::G_TOTAL_FAILED),
+            temperature_centi_c: None,
+            cal_digest: [0; 8],
         }),
         Response::Calibration {
             total: 589,
@@ -214,9 +231,9 @@ fn every_single_and_double_bit_flip_is_rejected() {
 
 #[test]
 fn another_protocol_version_is_refused() {
-    // Version 1 (surveys without QC flags), 2 (single-frame blobs) and 3
-    // (unsigned-only probes): a frame with a good CRC and another version byte is
-    // refused by its version.
+    // Version 1 (surveys without QC flags), 2 (single-frame blobs) and 3 (|B|
+    // and dip always measured, unsigned-only probes): a frame with a good CRC and
+    // another version byte is refused by its version.
     for version in [1u8, 2, 3] {
         let mut raw = vec![version];
         raw.extend(postcard::to_allocvec(&Response::Pong { nonce: 1 }).unwrap());
