@@ -12,6 +12,12 @@ use num_traits::{Float, FloatConst};
 /// Sealed: implemented for `f32` and `f64` only. The tolerances and the f32 parity
 /// bounds are argued for these two types, and a new method can be added without
 /// breaking anyone.
+/// `sqrt(f32::EPSILON)` = 2^-11.5 as the nearest `f64` ([`Real::vanishing`]): a
+/// constant, because `f64::sqrt` is software on a Cortex-M4F (single-precision
+/// FPU), some 900 instructions in every survey (measure.sh); a test checks it is
+/// `f64::from(f32::EPSILON).sqrt()`.
+pub const SQRT_F32_EPSILON: f64 = 0.000_345_266_983_001_243_93;
+
 pub trait Real: sealed::Sealed + Float + FloatConst + Default + core::fmt::Debug + 'static {
     /// Zero, usable in `const fn`s (state that firmware places in a `static`).
     const ZERO: Self;
@@ -27,7 +33,7 @@ pub trait Real: sealed::Sealed + Float + FloatConst + Default + core::fmt::Debug
     /// with `f64`'s own `sqrt(epsilon)` the host gave a toolface down to 1e-6°,
     /// where sensor noise alone sets it.
     fn vanishing() -> Self {
-        Self::of(f64::from(f32::EPSILON).sqrt())
+        Self::of(SQRT_F32_EPSILON)
     }
     /// The square root, on the FPU where the target has one: `num_traits`'
     /// `sqrt` is libm's, software even on a Cortex-M4F (about 150 instructions
@@ -151,6 +157,13 @@ mod tests {
     }
 
     #[test]
+    fn the_vertical_threshold_is_sqrt_of_f32_epsilon() {
+        assert_eq!(SQRT_F32_EPSILON, f64::from(f32::EPSILON).sqrt());
+        assert_eq!(f64::vanishing(), f64::from(f32::EPSILON).sqrt());
+        assert_eq!(f32::vanishing(), f64::from(f32::EPSILON).sqrt() as f32);
+    }
+
+        #[test]
     fn difference_is_shortest_way_round() {
         assert!((angle_difference(359.0_f64, 1.0) - -2.0).abs() < 1e-12);
         assert!((angle_difference(1.0_f64, 359.0) - 2.0).abs() < 1e-12);
