@@ -26,9 +26,7 @@ pub trait Real: sealed::Sealed + Float + FloatConst + Default + core::fmt::Debug
     /// (`mwd-calib survey`) calls the same orientations vertical as the probe does;
     /// with `f64`'s own `sqrt(epsilon)` the host gave a toolface down to 1e-6°,
     /// where sensor noise alone sets it.
-    fn vanishing() -> Self {
-        Self::of(f64::from(f32::EPSILON).sqrt())
-    }
+    fn vanishing() -> Self;
     /// The square root, on the FPU where the target has one: `num_traits`'
     /// `sqrt` is libm's, software even on a Cortex-M4F (about 150 instructions
     /// against one `vsqrt.f32`). Both are IEEE 754's correctly rounded square root,
@@ -37,6 +35,10 @@ pub trait Real: sealed::Sealed + Float + FloatConst + Default + core::fmt::Debug
         self.sqrt()
     }
 }
+
+/// [`Real::vanishing`]: `sqrt(f32::EPSILON)` = 2^−11.5, rounded to `f32` (a
+/// constant: `f64`'s square root is software on the probe's FPU).
+const VANISHING: f32 = 3.452_669_8e-4;
 
 mod sealed {
     /// Only this crate can implement [`super::Real`].
@@ -47,6 +49,10 @@ mod sealed {
 
 impl Real for f32 {
     const ZERO: Self = 0.0;
+    #[inline]
+    fn vanishing() -> Self {
+        VANISHING
+    }
     #[inline]
     fn of(x: f64) -> Self {
         x as f32
@@ -99,6 +105,10 @@ mod fpu {
 impl Real for f64 {
     const ZERO: Self = 0.0;
     #[inline]
+    fn vanishing() -> Self {
+        f64::from(VANISHING)
+    }
+    #[inline]
     fn of(x: f64) -> Self {
         x
     }
@@ -148,6 +158,15 @@ mod tests {
         assert_eq!(wrap_degrees(725.0_f64), 5.0);
         assert_eq!(wrap_degrees(-1e-20_f64), 0.0);
         assert_eq!(wrap_degrees(-1e-9_f32), 0.0);
+    }
+
+    /// The threshold is √ε of `f32` rounded to `f32`, and the same value in `f64`.
+    #[test]
+    fn vanishing_is_the_root_of_f32_epsilon_for_both_types() {
+        let root = f64::from(f32::EPSILON).sqrt();
+        assert_eq!(<f32 as Real>::vanishing(), root as f32);
+        assert_eq!(<f64 as Real>::vanishing(), f64::from(root as f32));
+        assert!((f64::from(VANISHING) - 2f64.powf(-11.5)).abs() < 1e-10);
     }
 
     #[test]
