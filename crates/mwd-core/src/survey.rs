@@ -132,20 +132,20 @@ impl<T: Real> Survey<T> {
             if num * num + den * den <= scale * scale {
                 None
             } else {
-                Some(wrap_degrees(num.atan2(den).to_degrees()))
+                Some(wrap_degrees(num.arctan2(den).to_degrees()))
             }
         };
         let magnetic_toolface = if b_xy <= T::vanishing() * b_total {
             None
         } else {
-            Some(wrap_degrees(b.x.atan2(b.y).to_degrees()))
+            Some(wrap_degrees(b.x.arctan2(b.y).to_degrees()))
         };
         // atan2(G·B, |G×B|), not asin(G·B / |G||B|): the same angle, well
         // conditioned near ±90° and without libm's `asinf`, which works in
         // software double precision on a single-precision FPU.
         // Of the unit vectors, so no product can overflow.
         let (gu, bu) = (g * g_total.recip(), b * b_total.recip());
-        let dip = gu.dot(bu).atan2(gu.cross(bu).norm()).to_degrees();
+        let dip = gu.dot(bu).arctan2(gu.cross(bu).norm()).to_degrees();
         Ok(Self {
             g_total,
             b_total,
@@ -213,8 +213,8 @@ impl<T: Real> GravitySurvey<T> {
         let vertical = g_xy <= T::vanishing() * g_total;
         Ok(Self {
             g_total,
-            inclination: g_xy.atan2(g.z).to_degrees(),
-            gravity_toolface: (!vertical).then(|| wrap_degrees((-g.x).atan2(-g.y).to_degrees())),
+            inclination: g_xy.arctan2(g.z).to_degrees(),
+            gravity_toolface: (!vertical).then(|| wrap_degrees((-g.x).arctan2(-g.y).to_degrees())),
         })
     }
 }
