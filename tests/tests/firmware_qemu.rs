@@ -459,6 +459,23 @@ fn an_accelerometer_only_blob_in_qemu_matches_the_host() {
     .to_bytes()
     .unwrap()
     .to_vec();
+    // Signed with the shop key the test firmware trusts.
+    let tmp = tempfile::tempdir().unwrap();
+    let sign = |bytes: &[u8], name: &str| {
+        let (unsigned, signed) = (tmp.path().join(name), tmp.path().join(format!("s-{name}")));
+        std::fs::write(&unsigned, bytes).unwrap();
+        let key = fixtures().join("test-shop.key");
+        calib(&[
+            "sign",
+            unsigned.to_str().unwrap(),
+            "--key",
+            key.to_str().unwrap(),
+            "-o",
+            signed.to_str().unwrap(),
+        ]);
+        std::fs::read(&signed).unwrap()
+    };
+    let blob = sign(&blob, "accel.cal");
 
     let fw = mwd_acceptance::qemu::boot();
     let mut link = HostLink::open(&fw.pty, 115_200, Duration::from_millis(2000), 5).unwrap();
@@ -488,6 +505,7 @@ fn an_accelerometer_only_blob_in_qemu_matches_the_host() {
     .to_bytes()
     .unwrap()
     .to_vec();
+    let mag = sign(&mag, "mag.cal");
     assert_eq!(
         link.upload_blob(&mag, false).unwrap(),
         Response::Nack {
