@@ -2995,6 +2995,18 @@ fn probe_identity_and_oven() {
             "fitted for probe 'THERMAL-001', but this probe is 'HOSTILE-1'",
         ),
         case(
+            "upload a signed format-1 blob (the format-2 rewrite would drop its signature)",
+            "probe --port {p} upload {d}/v1-signed.cal",
+            1,
+            "v1-signed.cal: a signed format-1 blob: the probe reads format 2, and rewriting it would drop the signature; nothing was sent",
+        )
+        .file("v1-signed.cal", {
+            let key = mwd_calib_cli::signing::read_signing_key(&fixtures().join("test-shop.key"))
+                .unwrap();
+            let v1 = std::fs::read(fixtures().join("probe-v1.cal")).unwrap();
+            mwd_calib_cli::signing::sign_blob(&v1, &key, false).unwrap()
+        }),
+        case(
             "upload a magnetometer-only blob (no inclination without an accelerometer)",
             "probe --port {p} upload {f}/probe-mag-only.cal",
             1,

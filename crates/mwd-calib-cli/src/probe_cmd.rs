@@ -187,14 +187,25 @@ pub fn check_trust(path: &Path, bytes: &[u8], probe: &ProbeInfo) -> Result<()> {
 
 /// Reads a blob for upload and checks, before anything is sent, that it verifies
 /// (the probe's own decoder runs here too, so a blob it would refuse in `f32` is
-/// refused before sending).
-pub fn uploadable(path: &Path) -> Result<(Vec<u8>, Calibration)> {
+/// refused before sending): the bytes to send, the calibration, and whether the
+/// file was format 1 (the bytes are then its format-2 rewrite).
+pub fn uploadable(path: &Path) -> Result<(Vec<u8>, Calibration, bool)> {
     let bytes = crate::input::read_bounded(path, mwd_core::blob::MAX_BLOB_LEN as u64)?;
     let cal = Calibration::decode(&bytes)
         .map_err(|e| anyhow!("{}: {e}; nothing was sent", path.display()))?;
     // A probe reads the format the host writes: an old (version 1) file goes as
-    // the same calibration in version 2.
-    let bytes = if Calibration::version_of(&bytes) == Some(1) {
+    // the same calibration in version 2. Not a signed one: the rewrite would drop
+    // its signature (a keyed probe would then refuse it as unsigned, an unkeyed
+    // one record another digest than the file's).
+    let version_1 = Calibration::version_of(&bytes) == Some(1);
+    if version_1 && mwd_core::blob::split_signature(&bytes)?.1.is_some() {
+        bail!(
+            "{}: a signed format-1 blob: the probe reads format 2, and rewriting it would drop the signature; nothing was sent (write it as format 2 — `mwd-calib inspect --json {} > cal.json`, `mwd-calib pack cal.json -o cal2.cal` — and sign that)",
+            path.display(),
+            path.display()
+        );
+    }
+    let bytes = if version_1 {
         cal.to_bytes()
             .map_err(|e| anyhow!("{}: {e}; nothing was sent", path.display()))?
             .to_vec()
@@ -210,7 +221,7 @@ pub fn uploadable(path: &Path) -> Result<(Vec<u8>, Calibration)> {
             path.display()
         ),
     })?;
-    Ok((bytes, cal))
+    Ok((bytes, cal, version_1))
 }
 
 /// The refusal of a blob fitted for another probe, naming both.
@@ -224,7 +235,7 @@ fn mismatch(path: &Path, blob_id: &str, serial: &str) -> anyhow::Error {
 /// Uploads a blob: verified locally, checked against the probe's serial, sent in
 /// chunks, committed, read back and compared.
 pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<String> {
-    let (bytes, cal) = uploadable(path)?;
+    let (bytes, cal, cal_was_version_1) = uploadable(path)?;
     link.stop_streams()?;
     let probe = probe_info(link)?;
     let other = !probe.serial.is_empty() && probe.serial.as_str() != cal.probe_id.as_str();
@@ -252,7 +263,8 @@ pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<Stri
     let back = link.download_blob()?;
     if back != bytes {
         bail!(
-            "the probe acknowledged the calibration but reads back a different blob ({} bytes)",
+            "{}: the probe acknowledged the calibration but reads back a different blob ({} bytes)",
+            path.display(),
             back.len()
         );
     }
@@ -284,13 +296,24 @@ pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<Stri
                 crate::signing::hex(&sha),
                 c.upload_number
             );
+            if cal_was_version_1 {
+                let _ = writeln!(
+                    text,
+                    "note: {} is format 1; it was sent as the same calibration in format 2, whose digest the probe and its surveys carry (`probe download` writes that blob)",
+                    path.display()
+                );
+            }
         }
         Some(c) => bail!(
-            "the probe reports SHA-256 {} for the calibration it loaded, but the blob's is {}",
+            "{}: the probe reports SHA-256 {} for the calibration it loaded, but the blob's is {}",
+            path.display(),
             crate::signing::hex(&c.sha256),
             crate::signing::hex(&sha)
         ),
-        None => bail!("the probe acknowledged the calibration but its audit trail has none"),
+        None => bail!(
+            "{}: the probe acknowledged the calibration but its audit trail has none",
+            path.display()
+        ),
     }
     if other {
         let _ = writeln!(
