@@ -46,7 +46,7 @@ mod vector;
 
 pub use forward::{ideal_vectors, EarthField, Orientation};
 pub use qc::{Check, Qc, QcError, QcLimits, QcQuantity, ReferenceField};
-pub use real::{angle_difference, wrap_degrees, Real};
+pub use real::{angle_difference, atan2_f32, wrap_degrees, Real};
 pub use sensor::{
     Axis, AxisPolynomial, Misalignment, ModelField, NonOrthogonality, ProbeCorrection, ProbeModel,
     Sensor, SensorSet, TriadCorrection, TriadModel, Triads,
