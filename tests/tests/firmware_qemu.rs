@@ -66,6 +66,27 @@ fn calib(args: &[&str]) {
 /// The oven temperature the firmware streams at: between the plateaus.
 const STREAM_C: f32 = 100.0;
 
+/// The firmware's simulated probe, made again on the host: the drifting truth
+/// (fixtures/thermal-truth.toml) with its field, 0.1 mg and 20 nT per conversion,
+/// seed 7, 1000 SPS, in an oven held at STREAM_C. (The firmware's oven is at 25 °C
+/// from boot until it is set, which happens before any block compared, and the
+/// model changes only at a temperature step, so the host may hold STREAM_C from
+/// the start.)
+fn firmware_probe(thermal: &ThermalTruth) -> SimulatedFrontEnd {
+    let field = EarthField {
+        gravity: thermal.field.gravity,
+        b_total: thermal.field.b_total_nt,
+        dip: thermal.field.dip_deg,
+    };
+    let mid = thermal.at(thermal.model.range.mid());
+    let mut fe = SimulatedFrontEnd::new(&mid.model(), field, 1e-4, 20.0, 7).unwrap();
+    fe.set_acquisition(1000.0, Disturbance::none()).unwrap();
+    fe.set_thermal_truth(Box::leak(Box::new(thermal.model)))
+        .unwrap();
+    fe.set_oven(TemperatureProfile::constant(f64::from(STREAM_C)).unwrap());
+    fe
+}
+
 #[test]
 fn firmware_in_qemu_matches_the_host() {
     if !mwd_acceptance::qemu::available("firmware_in_qemu_matches_the_host") {
@@ -230,26 +251,8 @@ fn firmware_in_qemu_matches_the_host() {
         Response::Ack(Command::SetTemperature)
     );
 
-    // The firmware's simulated probe, made again on the host: the drifting truth
-    // (fixtures/thermal-truth.toml) in an oven at 25 °C from boot, then at
-    // STREAM_C, 0.1 mg and 20 nT per conversion, seed 7. The oven changes before
-    // any block compared, and the model only at a temperature step, so the host
-    // may hold STREAM_C from the start.
+    // The firmware's simulated probe, made again on the host (`firmware_probe`).
     let thermal = ThermalTruth::read(&fixtures().join("thermal-truth.toml")).unwrap();
-    let field = EarthField {
-        gravity: thermal.field.gravity,
-        b_total: thermal.field.b_total_nt,
-        dip: thermal.field.dip_deg,
-    };
-    let front_end = || {
-        let mid = thermal.at(thermal.model.range.mid());
-        let mut fe = SimulatedFrontEnd::new(&mid.model(), field, 1e-4, 20.0, 7).unwrap();
-        fe.set_acquisition(1000.0, Disturbance::none()).unwrap();
-        fe.set_thermal_truth(Box::leak(Box::new(thermal.model)))
-            .unwrap();
-        fe.set_oven(TemperatureProfile::constant(f64::from(STREAM_C)).unwrap());
-        fe
-    };
     let config = config.with_serial("QEMU-1");
     let r = 50_u32;
     let settle = 111 + 14;
@@ -313,7 +316,7 @@ fn firmware_in_qemu_matches_the_host() {
 
         // The host: the same probe in the same oven, fed conversions b0·R + 1 …
         // from a fresh decimator (it restarts at that block boundary).
-        let mut fe = front_end();
+        let mut fe = firmware_probe(&thermal);
         for _ in 0..b0 * r {
             fe.read_sample().unwrap();
         }
@@ -527,11 +530,6 @@ fn an_accelerometer_only_blob_in_qemu_matches_the_host() {
         assert!(matches!(link.request(&r).unwrap(), Response::Ack(_)));
     }
 
-    let field = EarthField {
-        gravity: thermal.field.gravity,
-        b_total: thermal.field.b_total_nt,
-        dip: thermal.field.dip_deg,
-    };
     let config = ProbeConfig::default().with_serial("QEMU-1");
     let (r, settle) = (50_u32, 111 + 14);
     let (mut parity, mut worst, mut compared) = (0.0_f64, (0.0_f64, 0.0_f64), 0);
@@ -569,14 +567,9 @@ fn an_accelerometer_only_blob_in_qemu_matches_the_host() {
             - settle;
         let last = *surveys.keys().last().unwrap();
 
-        // The host: the firmware's simulated probe made again (see
-        // `firmware_in_qemu_matches_the_host`), the same blob and readings.
-        let mid = thermal.at(thermal.model.range.mid());
-        let mut fe = SimulatedFrontEnd::new(&mid.model(), field, 1e-4, 20.0, 7).unwrap();
-        fe.set_acquisition(1000.0, Disturbance::none()).unwrap();
-        fe.set_thermal_truth(Box::leak(Box::new(thermal.model)))
-            .unwrap();
-        fe.set_oven(TemperatureProfile::constant(f64::from(STREAM_C)).unwrap());
+        // The host: the firmware's simulated probe made again, the same blob and
+        // readings.
+        let mut fe = firmware_probe(&thermal);
         for _ in 0..b0 * r {
             fe.read_sample().unwrap();
         }
