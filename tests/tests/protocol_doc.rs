@@ -4,8 +4,8 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use mwd_hal::link::{
-    Chunk, Command, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind,
-    SurveyMsg, UploadFault,
+    Chunk, Command, LogMsg, NackReason, ProbeInfo, QcFlags, RawSampleMsg, Request, ResetReason,
+    Response, StoreFault, StoreRefusal, StoreStatus, StreamKind, SurveyMsg, UploadFault,
 };
 use std::collections::BTreeMap;
 
@@ -120,7 +120,7 @@ fn response_indices_in_the_design_document_are_the_codes() {
             "Info",
             Response::Info(ProbeInfo {
                 firmware: Default::default(),
-                protocol: 4,
+                protocol: mwd_hal::link::PROTOCOL_VERSION,
                 serial: Default::default(),
                 sample_rate_hz: 20.0,
                 fir_taps: 111,
@@ -129,6 +129,7 @@ fn response_indices_in_the_design_document_are_the_codes() {
                 temperature_centi_c: None,
                 dropped_frames: 0,
                 trusted_key: None,
+                reset_reason: ResetReason::PowerOn,
             }),
         ),
         ("Ack", Response::Ack(Command::Ping)),
@@ -163,8 +164,11 @@ fn response_indices_in_the_design_document_are_the_codes() {
                 uploads: 0,
                 refused: 0,
                 calibration: None,
+                store: StoreStatus::NoStore,
+                commit_fault: None,
             }),
         ),
+        ("Log", Response::Log(LogMsg::StackHighWater { bytes: 1 })),
     ];
     let code: BTreeMap<String, u32> = responses
         .iter()
@@ -238,4 +242,67 @@ fn qc_bits_in_the_design_document_are_the_codes() {
         .map(|(n, b)| (n.to_string(), b.trailing_zeros()))
         .collect();
     assert_eq!(table("QC flags (`QcFlags`"), code);
+}
+
+#[test]
+fn reset_reasons_store_status_and_log_messages_in_the_design_document_are_the_codes() {
+    let reasons = [
+        ("PowerOn", ResetReason::PowerOn),
+        ("Watchdog", ResetReason::Watchdog),
+        ("HardFault", ResetReason::HardFault),
+        ("Panic", ResetReason::Panic),
+        ("Software", ResetReason::Software),
+        ("Unknown", ResetReason::Unknown),
+    ];
+    // Fieldless: the discriminant is the declaration position, postcard's index.
+    let code: BTreeMap<String, u32> = reasons
+        .iter()
+        .map(|(n, r)| (n.to_string(), *r as u32))
+        .collect();
+    assert_eq!(table("Why the probe last reset, `ResetReason`"), code);
+    let status = [
+        ("NoStore", StoreStatus::NoStore),
+        ("Empty", StoreStatus::Empty),
+        ("Loaded", StoreStatus::Loaded { generation: 1 }),
+        (
+            "Refused",
+            StoreStatus::Refused {
+                generation: 1,
+                reason: StoreRefusal::Size,
+            },
+        ),
+        ("Unreadable", StoreStatus::Unreadable(StoreFault::Flash)),
+    ];
+    let code: BTreeMap<String, u32> = status
+        .iter()
+        .map(|(n, s)| (n.to_string(), s.variant_index()))
+        .collect();
+    assert_eq!(
+        table("What the calibration store gave at boot, `StoreStatus`"),
+        code
+    );
+    let logs = [
+        (
+            "Booted",
+            LogMsg::Booted {
+                reset_reason: ResetReason::PowerOn,
+                store: StoreStatus::Empty,
+            },
+        ),
+        ("StoreCommitted", LogMsg::StoreCommitted { generation: 1 }),
+        (
+            "StoreCommitFailed",
+            LogMsg::StoreCommitFailed {
+                fault: StoreFault::Full,
+            },
+        ),
+        ("StackHighWater", LogMsg::StackHighWater { bytes: 1 }),
+        ("DutyCycle", LogMsg::DutyCycle { busy_per_mille: 1 }),
+        ("Board", LogMsg::Board { code: 1, value: 1 }),
+    ];
+    let code: BTreeMap<String, u32> = logs
+        .iter()
+        .map(|(n, l)| (n.to_string(), l.variant_index()))
+        .collect();
+    assert_eq!(table("What a probe reports unasked, `LogMsg`"), code);
 }

@@ -8,7 +8,8 @@ use mwd_core::blob::signature::{self, calibration_digest};
 use mwd_core::blob::{BlobError, Calibration};
 use mwd_core::SensorSet;
 use mwd_hal::link::{
-    AuditInfo, Hex8, NackReason, ProbeInfo, QcFlags, Request, Response, StreamKind, SurveyMsg,
+    AuditInfo, CalibrationAudit, CalibrationSource, Hex8, NackReason, ProbeInfo, QcFlags, Request,
+    Response, StoreStatus, StreamKind, SurveyMsg,
 };
 use std::fmt::Write as _;
 use std::io::BufRead;
@@ -45,6 +46,31 @@ fn temperature_text(t: Option<i16>) -> String {
         .unwrap_or_else(|| "— (no reading)".into())
 }
 
+/// Where the running calibration came from, in words.
+fn source_text(s: CalibrationSource) -> &'static str {
+    match s {
+        CalibrationSource::Flash => "the probe's calibration store, at boot",
+        CalibrationSource::Upload => "uploaded since boot",
+        CalibrationSource::Preloaded => {
+            "given at start by the program running the probe (not stored)"
+        }
+    }
+}
+
+/// Whether the running calibration is in the probe's store, in words.
+fn stored_text(a: &AuditInfo, c: &CalibrationAudit) -> String {
+    match (c.generation, a.commit_fault, a.store) {
+        (Some(g), _, _) => format!("generation {g} (survives a reset)"),
+        (None, Some(f), _) if c.source == CalibrationSource::Upload => {
+            format!("NOT stored ({f}): runs from RAM, lost at the next reset")
+        }
+        (None, _, StoreStatus::NoStore) => {
+            "no (this probe has no store: lost at the next reset)".into()
+        }
+        (None, _, _) => "no (lost at the next reset)".into(),
+    }
+}
+
 /// The probe's info (and its audit trail, when it was read) as the `probe info`
 /// table.
 pub fn info_text(i: &ProbeInfo, audit: Option<&AuditInfo>) -> String {
@@ -75,6 +101,10 @@ pub fn info_text(i: &ProbeInfo, audit: Option<&AuditInfo>) -> String {
         "dropped       {} frames (transmit queue full)",
         i.dropped_frames
     );
+    let _ = writeln!(t, "last reset    {}", i.reset_reason);
+    if let Some(a) = audit {
+        let _ = writeln!(t, "store         {}", a.store);
+    }
     let _ = writeln!(t, "calibrated    {}", yes(i.calibration.is_some()));
     if let Some(c) = &i.calibration {
         let _ = writeln!(t, "probe id      {}", c.probe_id);
@@ -84,6 +114,7 @@ pub fn info_text(i: &ProbeInfo, audit: Option<&AuditInfo>) -> String {
             crate::calfile::format_time(c.fit_time)
         );
         let _ = writeln!(t, "blob          {} bytes", c.bytes);
+        let _ = writeln!(t, "source        {}", source_text(c.source));
         let _ = match c.range {
             Some(r) => writeln!(
                 t,
@@ -119,6 +150,7 @@ pub fn info_text(i: &ProbeInfo, audit: Option<&AuditInfo>) -> String {
         );
         if let Some(c) = &a.calibration {
             let digest = signature::digest_of(&c.sha256);
+            let _ = writeln!(t, "stored        {}", stored_text(a, c));
             let _ = writeln!(t, "cal digest    {}", Hex8(digest));
             let _ = writeln!(t, "sha256        {}", crate::signing::hex(&c.sha256));
             let _ = writeln!(
@@ -296,6 +328,12 @@ pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<Stri
                 crate::signing::hex(&sha),
                 c.upload_number
             );
+            let _ = writeln!(text, "stored        {}", stored_text(&audit, &c));
+            if audit.commit_fault.is_some() {
+                eprintln!(
+                    "mwd-calib: warning: the probe took the calibration but could not store it: it runs from RAM and is lost at the next reset"
+                );
+            }
             if cal_was_version_1 {
                 let _ = writeln!(
                     text,

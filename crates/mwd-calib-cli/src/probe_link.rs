@@ -16,6 +16,8 @@ pub struct LinkStats {
     pub accepted: u64,
     /// Frames dropped (CRC, COBS, length, version, payload).
     pub rejected: u64,
+    /// Log messages the probe sent (printed on stderr, not returned).
+    pub logs: u64,
 }
 
 /// Anything the link can run over (a serial port, or a test's byte pipe).
@@ -94,6 +96,13 @@ impl HostLink {
             };
             for b in buf.iter().take(n) {
                 match self.decoder.feed::<Response>(*b) {
+                    // The probe's own reports come between any frames (an answer's
+                    // too): shown to the user, never taken for an answer.
+                    Some(Ok(Response::Log(l))) => {
+                        self.stats.accepted += 1;
+                        self.stats.logs += 1;
+                        eprintln!("mwd-calib: probe: {l}");
+                    }
                     Some(Ok(m)) => {
                         self.stats.accepted += 1;
                         self.pending.push_back(m);

@@ -35,13 +35,19 @@
 //! | enum | index: variant |
 //! |---|---|
 //! | [`Request`] | 0 `Ping`, 1 `GetInfo`, 2 `GetCalibration`, 3 `BeginCalibration`, 4 `StartStream`, 5 `StopStream`, 6 `SetOrientation`, 7 `SetReference`, 8 `CalibrationChunk`, 9 `CommitCalibration`, 10 `AbortCalibration`, 11 `SetTemperature`, 12 `GetAudit` |
-//! | [`Response`] | 0 `Pong`, 1 `Info`, 2 `Ack`, 3 `Nack`, 4 `Raw`, 5 `Survey`, 6 `Calibration`, 7 `VersionMismatch`, 8 `Audit` |
-//! | [`Streamed`] | 4 `Raw`, 5 `Survey` (encoded as the [`Response`] variants) |
+//! | [`Response`] | 0 `Pong`, 1 `Info`, 2 `Ack`, 3 `Nack`, 4 `Raw`, 5 `Survey`, 6 `Calibration`, 7 `VersionMismatch`, 8 `Audit`, 9 `Log` |
+//! | [`Streamed`] | 4 `Raw`, 5 `Survey`, 9 `Log` (encoded as the [`Response`] variants) |
 //! | [`Command`] | as [`Request`] |
 //! | [`NackReason`] | 0 `BadBlob`, 1 `NoCalibration`, 2 `BadParameter`, 3 `Unsupported`, 4 `ProbeMismatch`, 5 `Upload`, 6 `Unsigned`, 7 `OtherKey`, 8 `BadSignature` |
 //! | [`UploadFault`] | 0 `NotStarted`, 1 `Offset`, 2 `Overrun`, 3 `Incomplete`, 4 `TooLarge` |
 //! | [`BlobFault`] | 0 `Truncated`, 1 `Oversized`, 2 `Length`, 3 `Magic`, 4 `Version`, 5 `Crc`, 6 `Malformed`, 7 `Coefficient`, 8 `Sensors` |
 //! | [`StreamKind`] | 0 `Raw`, 1 `Survey`, 2 `RawAndSurvey` |
+//! | [`CalibrationSource`] | 0 `Flash`, 1 `Upload`, 2 `Preloaded` |
+//! | [`ResetReason`] | 0 `PowerOn`, 1 `Watchdog`, 2 `HardFault`, 3 `Panic`, 4 `Software`, 5 `Unknown` |
+//! | [`StoreFault`] | 0 `Flash`, 1 `Corrupted`, 2 `Full`, 3 `Layout` |
+//! | [`StoreRefusal`] | 0 `Blob`, 1 `ProbeMismatch`, 2 `Unsigned`, 3 `OtherKey`, 4 `BadSignature`, 5 `Size` |
+//! | [`StoreStatus`] | 0 `NoStore`, 1 `Empty`, 2 `Loaded`, 3 `Refused`, 4 `Unreadable` |
+//! | [`LogMsg`] | 0 `Booted`, 1 `StoreCommitted`, 2 `StoreCommitFailed`, 3 `StackHighWater`, 4 `DutyCycle`, 5 `Board` |
 //!
 //! (`Option` fields, e.g. in [`SurveyMsg`], are postcard's: 0 `None`, 1 `Some`.)
 
@@ -65,7 +71,13 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 /// with `Audit` (the loaded calibration's SHA-256, signer, upload time and
 /// counter), surveys end with the calibration digest, and a keyed probe's
 /// refusals (`Unsigned`, `OtherKey`, `BadSignature`).
-pub const PROTOCOL_VERSION: u8 = 4;
+/// 5: a probe that keeps its calibration in flash and runs without a debugger:
+/// `Info` says where the calibration came from ([`CalibrationSource`]) and why
+/// the probe last reset ([`ResetReason`]); `Audit` adds the stored generation of
+/// the running calibration, what the store gave at boot ([`StoreStatus`]) and
+/// whether the last commit failed to store ([`StoreFault`]); the probe may send
+/// [`Response::Log`] frames ([`LogMsg`]) at any time, as it sends stream frames.
+pub const PROTOCOL_VERSION: u8 = 5;
 /// Calibration bytes in one chunk message.
 pub const LINK_CHUNK: usize = 128;
 /// Longest frame payload (version + message + CRC), bytes: the largest message,
@@ -127,6 +139,8 @@ pub mod variant {
         pub const VERSION_MISMATCH: u32 = 7;
         /// `Audit`.
         pub const AUDIT: u32 = 8;
+        /// `Log`.
+        pub const LOG: u32 = 9;
     }
     /// [`super::Command`] variants: the same as the requests they name.
     pub mod command {
@@ -187,6 +201,84 @@ pub mod variant {
         /// `Sensors`.
         pub const SENSORS: u32 = 8;
     }
+    /// [`super::CalibrationSource`] variants.
+    pub mod calibration_source {
+        /// `Flash`.
+        pub const FLASH: u32 = 0;
+        /// `Upload`.
+        pub const UPLOAD: u32 = 1;
+        /// `Preloaded`.
+        pub const PRELOADED: u32 = 2;
+    }
+    /// [`super::ResetReason`] variants.
+    pub mod reset_reason {
+        /// `PowerOn`.
+        pub const POWER_ON: u32 = 0;
+        /// `Watchdog`.
+        pub const WATCHDOG: u32 = 1;
+        /// `HardFault`.
+        pub const HARD_FAULT: u32 = 2;
+        /// `Panic`.
+        pub const PANIC: u32 = 3;
+        /// `Software`.
+        pub const SOFTWARE: u32 = 4;
+        /// `Unknown`.
+        pub const UNKNOWN: u32 = 5;
+    }
+    /// [`super::StoreFault`] variants.
+    pub mod store_fault {
+        /// `Flash`.
+        pub const FLASH: u32 = 0;
+        /// `Corrupted`.
+        pub const CORRUPTED: u32 = 1;
+        /// `Full`.
+        pub const FULL: u32 = 2;
+        /// `Layout`.
+        pub const LAYOUT: u32 = 3;
+    }
+    /// [`super::StoreRefusal`] variants.
+    pub mod store_refusal {
+        /// `Blob`.
+        pub const BLOB: u32 = 0;
+        /// `ProbeMismatch`.
+        pub const PROBE_MISMATCH: u32 = 1;
+        /// `Unsigned`.
+        pub const UNSIGNED: u32 = 2;
+        /// `OtherKey`.
+        pub const OTHER_KEY: u32 = 3;
+        /// `BadSignature`.
+        pub const BAD_SIGNATURE: u32 = 4;
+        /// `Size`.
+        pub const SIZE: u32 = 5;
+    }
+    /// [`super::StoreStatus`] variants.
+    pub mod store_status {
+        /// `NoStore`.
+        pub const NO_STORE: u32 = 0;
+        /// `Empty`.
+        pub const EMPTY: u32 = 1;
+        /// `Loaded`.
+        pub const LOADED: u32 = 2;
+        /// `Refused`.
+        pub const REFUSED: u32 = 3;
+        /// `Unreadable`.
+        pub const UNREADABLE: u32 = 4;
+    }
+    /// [`super::LogMsg`] variants.
+    pub mod log {
+        /// `Booted`.
+        pub const BOOTED: u32 = 0;
+        /// `StoreCommitted`.
+        pub const STORE_COMMITTED: u32 = 1;
+        /// `StoreCommitFailed`.
+        pub const STORE_COMMIT_FAILED: u32 = 2;
+        /// `StackHighWater`.
+        pub const STACK_HIGH_WATER: u32 = 3;
+        /// `DutyCycle`.
+        pub const DUTY_CYCLE: u32 = 4;
+        /// `Board`.
+        pub const BOARD: u32 = 5;
+    }
     /// [`super::StreamKind`] variants.
     pub mod stream_kind {
         /// `Raw`.
@@ -227,6 +319,28 @@ const _: () = {
     assert!(BlobFault::Malformed as u32 == f::MALFORMED);
     assert!(BlobFault::Coefficient as u32 == f::COEFFICIENT);
     assert!(BlobFault::Sensors as u32 == f::SENSORS);
+    {
+        use variant::calibration_source as s;
+        assert!(CalibrationSource::Flash as u32 == s::FLASH);
+        assert!(CalibrationSource::Upload as u32 == s::UPLOAD);
+        assert!(CalibrationSource::Preloaded as u32 == s::PRELOADED);
+    }
+    {
+        use variant::reset_reason as r;
+        assert!(ResetReason::PowerOn as u32 == r::POWER_ON);
+        assert!(ResetReason::Watchdog as u32 == r::WATCHDOG);
+        assert!(ResetReason::HardFault as u32 == r::HARD_FAULT);
+        assert!(ResetReason::Panic as u32 == r::PANIC);
+        assert!(ResetReason::Software as u32 == r::SOFTWARE);
+        assert!(ResetReason::Unknown as u32 == r::UNKNOWN);
+    }
+    {
+        use variant::store_fault as s;
+        assert!(StoreFault::Flash as u32 == s::FLASH);
+        assert!(StoreFault::Corrupted as u32 == s::CORRUPTED);
+        assert!(StoreFault::Full as u32 == s::FULL);
+        assert!(StoreFault::Layout as u32 == s::LAYOUT);
+    }
     // A request's command has the request's index (`Ack` and `Nack` carry it).
     assert!(
         Request::SetTemperature {
@@ -637,6 +751,284 @@ pub struct CalibrationInfo {
     /// The calibration holds the accelerometer alone: surveys carry no azimuth,
     /// magnetic toolface, |B| or dip.
     pub accelerometer_only: bool,
+    /// Where it came from this boot: the store, an upload, or the application.
+    /// (Its stored generation is in [`CalibrationAudit`]: `Info` has no room.)
+    pub source: CalibrationSource,
+}
+
+/// Where the running calibration came from since the probe booted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CalibrationSource {
+    /// Read from the probe's calibration store at boot and checked again as an
+    /// upload is.
+    Flash,
+    /// Uploaded over the link since boot.
+    Upload,
+    /// Handed to the probe by the program that runs it, at start (the emulator's
+    /// `--cal` file, the measurement harness), neither stored nor uploaded.
+    Preloaded,
+}
+
+/// Why the probe last reset, as the firmware found it at boot. New reasons go
+/// at the end; a host matches with a fallback arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum ResetReason {
+    /// Power came on (or the reset pin): no earlier run left a reason.
+    PowerOn,
+    /// The watchdog expired: the serve loop stopped feeding it.
+    Watchdog,
+    /// A HardFault handler reset the probe.
+    HardFault,
+    /// The panic handler reset the probe.
+    Panic,
+    /// A reset the firmware asked for (a system reset request).
+    Software,
+    /// The board cannot tell (or the application did not say).
+    Unknown,
+}
+
+impl core::fmt::Display for ResetReason {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            ResetReason::PowerOn => "power-on",
+            ResetReason::Watchdog => "watchdog (the serve loop stalled)",
+            ResetReason::HardFault => "hard fault",
+            ResetReason::Panic => "panic",
+            ResetReason::Software => "software reset",
+            ResetReason::Unknown => "unknown",
+        })
+    }
+}
+
+/// Why a calibration store operation failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum StoreFault {
+    /// The flash driver reported an error (read, write or erase).
+    Flash,
+    /// The store's records are inconsistent in a way an interrupted write cannot
+    /// leave them (flash damaged, or written by something else).
+    Corrupted,
+    /// No room for the blob, even after erasing superseded ones.
+    Full,
+    /// The store region does not suit the store (too small, misaligned, a sector
+    /// too small for a blob).
+    Layout,
+}
+
+impl core::fmt::Display for StoreFault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(match self {
+            StoreFault::Flash => "the flash reported an error",
+            StoreFault::Corrupted => "the store's records are corrupted",
+            StoreFault::Full => "the store has no room for the blob",
+            StoreFault::Layout => "the store region does not suit the store",
+        })
+    }
+}
+
+/// Why the newest stored blob was not loaded at boot: it failed the checks an
+/// upload gets (as [`NackReason`] says for an upload).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum StoreRefusal {
+    /// The blob does not verify (container, CRC, payload).
+    Blob(BlobFault),
+    /// It was fitted for another probe and not commissioned.
+    ProbeMismatch,
+    /// The probe has a trusted key and the blob is unsigned.
+    Unsigned,
+    /// The blob is signed by another key.
+    OtherKey {
+        /// The key id in the blob's signature block.
+        blob: KeyId,
+    },
+    /// The signature names the probe's key but does not verify.
+    BadSignature,
+    /// Empty, or larger than the probe holds.
+    Size,
+}
+
+impl StoreRefusal {
+    /// The postcard variant index of this refusal ([`variant::store_refusal`]).
+    pub const fn variant_index(&self) -> u32 {
+        use variant::store_refusal as v;
+        match self {
+            StoreRefusal::Blob(_) => v::BLOB,
+            StoreRefusal::ProbeMismatch => v::PROBE_MISMATCH,
+            StoreRefusal::Unsigned => v::UNSIGNED,
+            StoreRefusal::OtherKey { .. } => v::OTHER_KEY,
+            StoreRefusal::BadSignature => v::BAD_SIGNATURE,
+            StoreRefusal::Size => v::SIZE,
+        }
+    }
+}
+
+impl core::fmt::Display for StoreRefusal {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            StoreRefusal::Blob(b) => write!(f, "the stored blob does not verify ({b:?})"),
+            StoreRefusal::ProbeMismatch => {
+                f.write_str("the stored blob was fitted for another probe")
+            }
+            StoreRefusal::Unsigned => {
+                f.write_str("the stored blob is unsigned and this probe has a trusted key")
+            }
+            StoreRefusal::OtherKey { blob } => write!(
+                f,
+                "the stored blob is signed by key {}, not this probe's",
+                Hex8(*blob)
+            ),
+            StoreRefusal::BadSignature => {
+                f.write_str("the stored blob's signature does not verify")
+            }
+            StoreRefusal::Size => f.write_str("the stored blob's size is not one the probe holds"),
+        }
+    }
+}
+
+/// What the calibration store gave at boot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum StoreStatus {
+    /// The board has no calibration store.
+    NoStore,
+    /// The store holds no committed blob: the probe booted uncalibrated.
+    Empty,
+    /// The newest committed blob passed its checks and runs.
+    Loaded {
+        /// Its generation (the store's commit counter).
+        generation: u32,
+    },
+    /// The newest committed blob failed its checks: the probe booted
+    /// uncalibrated (an older blob is never used in its place).
+    Refused {
+        /// Its generation.
+        generation: u32,
+        /// Why.
+        reason: StoreRefusal,
+    },
+    /// The store could not be read: the probe booted uncalibrated.
+    Unreadable(StoreFault),
+}
+
+impl StoreStatus {
+    /// The postcard variant index of this status ([`variant::store_status`]).
+    pub const fn variant_index(&self) -> u32 {
+        use variant::store_status as v;
+        match self {
+            StoreStatus::NoStore => v::NO_STORE,
+            StoreStatus::Empty => v::EMPTY,
+            StoreStatus::Loaded { .. } => v::LOADED,
+            StoreStatus::Refused { .. } => v::REFUSED,
+            StoreStatus::Unreadable(_) => v::UNREADABLE,
+        }
+    }
+}
+
+impl core::fmt::Display for StoreStatus {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            StoreStatus::NoStore => f.write_str("no calibration store on this probe"),
+            StoreStatus::Empty => f.write_str("empty (no calibration committed)"),
+            StoreStatus::Loaded { generation } => {
+                write!(f, "generation {generation} loaded at boot")
+            }
+            StoreStatus::Refused { generation, reason } => write!(
+                f,
+                "generation {generation} refused at boot: {reason} (booted uncalibrated)"
+            ),
+            StoreStatus::Unreadable(e) => {
+                write!(f, "unreadable at boot: {e} (booted uncalibrated)")
+            }
+        }
+    }
+}
+
+/// Something the probe reports on its own, unasked: numbers and codes, no text,
+/// so a probe without a debugger says what a debugger console would have shown.
+/// Sent as [`Response::Log`] between any other frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum LogMsg {
+    /// The probe booted.
+    Booted {
+        /// Why it reset.
+        reset_reason: ResetReason,
+        /// What its calibration store gave.
+        store: StoreStatus,
+    },
+    /// A committed upload was written to the store.
+    StoreCommitted {
+        /// Its generation.
+        generation: u32,
+    },
+    /// A committed upload could not be written to the store: it runs from RAM
+    /// and is lost at the next reset.
+    StoreCommitFailed {
+        /// Why.
+        fault: StoreFault,
+    },
+    /// The deepest the stack has been since boot.
+    StackHighWater {
+        /// Bytes of stack used.
+        bytes: u32,
+    },
+    /// The share of time the serve loop was busy (not asleep) over the last
+    /// reporting period.
+    DutyCycle {
+        /// Busy time, per mille.
+        busy_per_mille: u16,
+    },
+    /// A board-specific event: its firmware's documentation names the codes.
+    Board {
+        /// What happened.
+        code: u16,
+        /// A number that goes with it.
+        value: u32,
+    },
+}
+
+impl LogMsg {
+    /// The postcard variant index of this message ([`variant::log`]).
+    pub const fn variant_index(&self) -> u32 {
+        use variant::log as v;
+        match self {
+            LogMsg::Booted { .. } => v::BOOTED,
+            LogMsg::StoreCommitted { .. } => v::STORE_COMMITTED,
+            LogMsg::StoreCommitFailed { .. } => v::STORE_COMMIT_FAILED,
+            LogMsg::StackHighWater { .. } => v::STACK_HIGH_WATER,
+            LogMsg::DutyCycle { .. } => v::DUTY_CYCLE,
+            LogMsg::Board { .. } => v::BOARD,
+        }
+    }
+}
+
+impl core::fmt::Display for LogMsg {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LogMsg::Booted {
+                reset_reason,
+                store,
+            } => write!(f, "booted (reset: {reset_reason}; store: {store})"),
+            LogMsg::StoreCommitted { generation } => {
+                write!(f, "calibration stored as generation {generation}")
+            }
+            LogMsg::StoreCommitFailed { fault } => write!(
+                f,
+                "calibration NOT stored ({fault}): it runs from RAM until the next reset"
+            ),
+            LogMsg::StackHighWater { bytes } => write!(f, "stack high water {bytes} bytes"),
+            LogMsg::DutyCycle { busy_per_mille } => write!(
+                f,
+                "busy {}.{} % of the time",
+                busy_per_mille / 10,
+                busy_per_mille % 10
+            ),
+            LogMsg::Board { code, value } => write!(f, "board event {code} ({value})"),
+        }
+    }
 }
 
 /// What a probe is.
@@ -666,6 +1058,8 @@ pub struct ProbeInfo {
     /// The key id of the shop key the probe was provisioned with: it loads only
     /// blobs signed by it. `None`: no key, signatures are not checked.
     pub trusted_key: Option<KeyId>,
+    /// Why the probe last reset.
+    pub reset_reason: ResetReason,
 }
 
 /// The audit trail of the loaded calibration (`GetAudit`), kept since it was
@@ -690,6 +1084,11 @@ pub struct CalibrationAudit {
     pub upload_seq: u32,
     /// Which committed upload since boot it was (1 the first; 0: loaded at boot).
     pub upload_number: u32,
+    /// Where it came from this boot.
+    pub source: CalibrationSource,
+    /// Its generation in the calibration store (`None`: not stored, because the
+    /// probe has no store, storing it failed, or it was preloaded).
+    pub generation: Option<u32>,
 }
 
 /// Answer to [`Request::GetAudit`].
@@ -701,6 +1100,11 @@ pub struct AuditInfo {
     pub refused: u32,
     /// The loaded calibration's trail (`None`: none loaded).
     pub calibration: Option<CalibrationAudit>,
+    /// What the calibration store gave at boot.
+    pub store: StoreStatus,
+    /// Why the last accepted commit could not be stored (`None`: it was, or
+    /// none since boot): that calibration runs from RAM and is lost at a reset.
+    pub commit_fault: Option<StoreFault>,
 }
 
 /// One raw sample.
@@ -897,6 +1301,9 @@ pub enum Response {
     },
     /// Answer to GetAudit.
     Audit(AuditInfo),
+    /// Unasked, at any time (between a request and its answer too): something
+    /// the probe reports. A host that does not know the message drops the frame.
+    Log(LogMsg),
 }
 
 impl Response {
@@ -913,19 +1320,23 @@ impl Response {
             Response::Calibration { .. } => v::CALIBRATION,
             Response::VersionMismatch { .. } => v::VERSION_MISMATCH,
             Response::Audit(_) => v::AUDIT,
+            Response::Log(_) => v::LOG,
         }
     }
 }
 
-/// A streamed message. It encodes exactly as the matching [`Response`] variant
-/// (a host decodes it as a `Response`), but is a third of the size: a `Response`
-/// has room for an `Info` or a chunk, which a probe would copy for every sample.
+/// A streamed (unasked) message. It encodes exactly as the matching [`Response`]
+/// variant (a host decodes it as a `Response`), but is a third of the size: a
+/// `Response` has room for an `Info` or a chunk, which a probe would copy for
+/// every sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Streamed {
     /// As [`Response::Raw`].
     Raw(RawSampleMsg),
     /// As [`Response::Survey`].
     Survey(SurveyMsg),
+    /// As [`Response::Log`].
+    Log(LogMsg),
 }
 
 impl Streamed {
@@ -934,6 +1345,7 @@ impl Streamed {
         match self {
             Streamed::Raw(_) => variant::response::RAW,
             Streamed::Survey(_) => variant::response::SURVEY,
+            Streamed::Log(_) => variant::response::LOG,
         }
     }
 }
@@ -944,6 +1356,7 @@ impl Serialize for Streamed {
         match self {
             Streamed::Raw(m) => s.serialize_newtype_variant("Response", index, "Raw", m),
             Streamed::Survey(m) => s.serialize_newtype_variant("Response", index, "Survey", m),
+            Streamed::Log(m) => s.serialize_newtype_variant("Response", index, "Log", m),
         }
     }
 }
@@ -953,6 +1366,7 @@ impl From<Streamed> for Response {
         match m {
             Streamed::Raw(r) => Response::Raw(r),
             Streamed::Survey(s) => Response::Survey(s),
+            Streamed::Log(l) => Response::Log(l),
         }
     }
 }
@@ -1213,10 +1627,12 @@ mod tests {
                 }),
                 commissioned: true,
                 accelerometer_only: true,
+                source: CalibrationSource::Preloaded,
             }),
             temperature_centi_c: Some(i16::MIN),
             dropped_frames: u32::MAX,
             trusted_key: Some([0xFF; 8]),
+            reset_reason: ResetReason::Unknown,
         }
     }
 
@@ -1233,7 +1649,22 @@ mod tests {
                 upload_time: u64::MAX,
                 upload_seq: u32::MAX,
                 upload_number: u32::MAX,
+                source: CalibrationSource::Preloaded,
+                generation: Some(u32::MAX),
             }),
+            store: StoreStatus::Refused {
+                generation: u32::MAX,
+                reason: StoreRefusal::OtherKey { blob: [0xFF; 8] },
+            },
+            commit_fault: Some(StoreFault::Layout),
+        }
+    }
+
+    /// The largest `Log`.
+    pub(crate) fn largest_log() -> LogMsg {
+        LogMsg::Booted {
+            reset_reason: ResetReason::Unknown,
+            store: largest_audit().store,
         }
     }
 
@@ -1315,8 +1746,46 @@ mod tests {
                 },
                 Response::VersionMismatch { received: 2 },
                 Response::Audit(largest_audit()),
+                Response::Log(largest_log()),
             ],
             Response::variant_index,
+        );
+        covers(
+            &[
+                StoreRefusal::Blob(BlobFault::Crc),
+                StoreRefusal::ProbeMismatch,
+                StoreRefusal::Unsigned,
+                StoreRefusal::OtherKey { blob: [1; 8] },
+                StoreRefusal::BadSignature,
+                StoreRefusal::Size,
+            ],
+            StoreRefusal::variant_index,
+        );
+        covers(
+            &[
+                StoreStatus::NoStore,
+                StoreStatus::Empty,
+                StoreStatus::Loaded { generation: 1 },
+                StoreStatus::Refused {
+                    generation: 1,
+                    reason: StoreRefusal::Size,
+                },
+                StoreStatus::Unreadable(StoreFault::Flash),
+            ],
+            StoreStatus::variant_index,
+        );
+        covers(
+            &[
+                largest_log(),
+                LogMsg::StoreCommitted { generation: 1 },
+                LogMsg::StoreCommitFailed {
+                    fault: StoreFault::Full,
+                },
+                LogMsg::StackHighWater { bytes: 1 },
+                LogMsg::DutyCycle { busy_per_mille: 1 },
+                LogMsg::Board { code: 1, value: 1 },
+            ],
+            LogMsg::variant_index,
         );
         covers(
             &[
@@ -1348,7 +1817,11 @@ mod tests {
             ],
             UploadFault::variant_index,
         );
-        for m in [Streamed::Raw(raw), Streamed::Survey(survey)] {
+        for m in [
+            Streamed::Raw(raw),
+            Streamed::Survey(survey),
+            Streamed::Log(largest_log()),
+        ] {
             assert_eq!(index(&m), index(&Response::from(m)));
             assert_eq!(m.variant_index(), Response::from(m).variant_index());
         }
@@ -1358,6 +1831,9 @@ mod tests {
         assert_eq!(index(&Command::SetTemperature), 11);
         assert_eq!(index(&BlobFault::Coefficient), 7);
         assert_eq!(index(&BlobFault::Sensors), 8);
+        assert_eq!(index(&CalibrationSource::Preloaded), 2);
+        assert_eq!(index(&ResetReason::Unknown), 5);
+        assert_eq!(index(&StoreFault::Layout), 3);
     }
 
     /// The frame size is set by the largest messages: they fit, with little to
@@ -1372,6 +1848,7 @@ mod tests {
         let payload = |m: &dyn erased::Message| 1 + m.encoded_len() + 4;
         let info = payload(&Response::Info(largest_info()));
         let audit = payload(&Response::Audit(largest_audit()));
+        let log = payload(&Response::Log(largest_log()));
         let down = payload(&Response::Calibration {
             total: u16::MAX,
             offset: u16::MAX,
@@ -1384,6 +1861,7 @@ mod tests {
         for (what, n) in [
             ("Info", info),
             ("Audit", audit),
+            ("Log", log),
             ("Calibration", down),
             ("CalibrationChunk", up),
         ] {

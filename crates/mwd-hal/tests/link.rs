@@ -42,11 +42,38 @@ fn messages() -> Vec<Response> {
                 }),
                 commissioned: false,
                 accelerometer_only: false,
+                source: CalibrationSource::Flash,
             }),
             temperature_centi_c: Some(6025),
             dropped_frames: 3,
             trusted_key: Some([0x90, 0x7f, 0x51, 0x12, 0x18, 0x30, 0x02, 0x25]),
+            reset_reason: ResetReason::Watchdog,
         }),
+        Response::Audit(AuditInfo {
+            uploads: 2,
+            refused: 1,
+            calibration: Some(CalibrationAudit {
+                sha256: [0x5a; 32],
+                fit_time: 1_800_000_000,
+                signer: Some([0x90, 0x7f, 0x51, 0x12, 0x18, 0x30, 0x02, 0x25]),
+                verified: true,
+                upload_time: 1_800_000_100,
+                upload_seq: 4000,
+                upload_number: 2,
+                source: CalibrationSource::Upload,
+                generation: None,
+            }),
+            store: StoreStatus::Refused {
+                generation: 7,
+                reason: StoreRefusal::Blob(BlobFault::Crc),
+            },
+            commit_fault: Some(StoreFault::Flash),
+        }),
+        Response::Log(LogMsg::Booted {
+            reset_reason: ResetReason::HardFault,
+            store: StoreStatus::Loaded { generation: 300 },
+        }),
+        Response::Log(LogMsg::StackHighWater { bytes: 5120 }),
         Response::Ack(Command::CommitCalibration),
         Response::Nack {
             command: Command::CommitCalibration,
@@ -232,9 +259,10 @@ fn every_single_and_double_bit_flip_is_rejected() {
 #[test]
 fn another_protocol_version_is_refused() {
     // Version 1 (surveys without QC flags), 2 (single-frame blobs) and 3 (|B|
-    // and dip always measured, unsigned-only probes): a frame with a good CRC and
-    // another version byte is refused by its version.
-    for version in [1u8, 2, 3] {
+    // and dip always measured, unsigned-only probes), 4 (no store, no reset
+    // reason, no log): a frame with a good CRC and another version byte is refused
+    // by its version.
+    for version in [1u8, 2, 3, 4] {
         let mut raw = vec![version];
         raw.extend(postcard::to_allocvec(&Response::Pong { nonce: 1 }).unwrap());
         let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);
@@ -246,7 +274,7 @@ fn another_protocol_version_is_refused() {
         assert_eq!(bad, vec![FrameError::Version(version)]);
         assert_eq!(
             FrameError::Version(version).to_string(),
-            format!("frame has protocol version {version}, this side speaks 4")
+            format!("frame has protocol version {version}, this side speaks 5")
         );
     }
 }
@@ -355,6 +383,7 @@ fn streamed_messages_encode_as_their_responses() {
         let streamed = match &m {
             Response::Raw(r) => Streamed::Raw(*r),
             Response::Survey(s) => Streamed::Survey(*s),
+            Response::Log(l) => Streamed::Log(*l),
             _ => continue,
         };
         assert_eq!(encode(&streamed), encode(&m), "{m:?}");

@@ -115,6 +115,7 @@ proptest! {
             range: flags.2.then_some(TemperatureSpan { min_c: numbers.3, max_c: numbers.4 }),
             commissioned: commission,
             accelerometer_only: flags.0,
+            source: [CalibrationSource::Flash, CalibrationSource::Upload, CalibrationSource::Preloaded][usize::from(offset % 3)],
         });
         let msgs = [
             Response::Calibration { total, offset, bytes: chunk.clone() },
@@ -129,7 +130,33 @@ proptest! {
                 temperature_centi_c: numbers.2,
                 dropped_frames: numbers.1,
                 trusted_key: flags.1.then_some([offset as u8; 8]),
+                reset_reason: ResetReason::Panic,
             }),
+            Response::Audit(AuditInfo {
+                uploads: numbers.1,
+                refused: u32::from(offset),
+                calibration: flags.2.then_some(CalibrationAudit {
+                    sha256: [total as u8; 32],
+                    fit_time: numbers.0,
+                    signer: flags.0.then_some([offset as u8; 8]),
+                    verified: flags.1,
+                    upload_time: numbers.0 >> 3,
+                    upload_seq: numbers.1 >> 2,
+                    upload_number: u32::from(total),
+                    source: CalibrationSource::Flash,
+                    generation: flags.0.then_some(numbers.1),
+                }),
+                store: StoreStatus::Refused {
+                    generation: numbers.1,
+                    reason: StoreRefusal::OtherKey { blob: [total as u8; 8] },
+                },
+                commit_fault: flags.1.then_some(StoreFault::Full),
+            }),
+            Response::Log(LogMsg::Booted {
+                reset_reason: ResetReason::Software,
+                store: StoreStatus::Loaded { generation: numbers.1 },
+            }),
+            Response::Log(LogMsg::Board { code: offset, value: numbers.1 }),
             Response::Nack {
                 command: Command::CalibrationChunk,
                 reason: NackReason::Upload(UploadFault::Incomplete { received: offset, total }),

@@ -14,9 +14,10 @@ use mwd_core::filter::{DecimatorCoefficients, DecimatorState, LimitConfig};
 use mwd_core::pipeline::{PipelineOutput, PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{GravitySurvey, InRange, ProbeModel, Qc, ReferenceField, SensorSet, Survey};
 use mwd_hal::link::{
-    AuditInfo, CalibrationAudit, CalibrationInfo, Chunk, FrameError, KeyId, NackReason, Name,
-    ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind, Streamed, SurveyMsg,
-    TemperatureSpan, UploadFault, LINK_CHUNK,
+    AuditInfo, CalibrationAudit, CalibrationInfo, CalibrationSource, Chunk, FrameError, KeyId,
+    LogMsg, NackReason, Name, ProbeInfo, QcFlags, RawSampleMsg, Request, ResetReason, Response,
+    StoreFault, StoreStatus, StreamKind, Streamed, SurveyMsg, TemperatureSpan, UploadFault,
+    LINK_CHUNK,
 };
 use mwd_hal::RawSample;
 
@@ -175,16 +176,26 @@ struct Trail {
     upload_time: u64,
     upload_seq: u32,
     upload_number: u32,
+    source: CalibrationSource,
+    /// Its generation in the store (`None`: not stored).
+    generation: Option<u32>,
 }
 
-/// How a commit came: at boot or over the link, with the host's time.
+/// How a commit came: from the store, over the link with the host's time, or
+/// from the application.
 #[derive(Debug, Clone, Copy)]
 struct Origin {
     commission: bool,
     /// The host's Unix time (0: unknown).
     upload_time: u64,
-    /// Over the link (counted as an upload) rather than at boot.
-    link: bool,
+    /// Where the blob came from; an upload is counted as one.
+    source: CalibrationSource,
+}
+
+impl Origin {
+    fn link(&self) -> bool {
+        self.source == CalibrationSource::Upload
+    }
 }
 
 /// An upload under way, into the buffer the loaded calibration is not in.
@@ -243,6 +254,14 @@ pub struct ProbeServer<
     dropped_frames: u32,
     /// Times a temperature model was evaluated (for tests and measurements).
     evaluations: u32,
+    /// Why the probe last reset (the firmware says; `Unknown` until it does).
+    reset_reason: ResetReason,
+    /// What the calibration store gave at boot.
+    boot_store: StoreStatus,
+    /// Why the last accepted commit was not stored (`None`: it was, or none).
+    commit_fault: Option<StoreFault>,
+    /// A log message the serve loop has yet to send ([`Self::take_log`]).
+    log: Option<LogMsg>,
 }
 
 impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A> {
@@ -300,6 +319,10 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             block: 0,
             dropped_frames: 0,
             evaluations: 0,
+            reset_reason: ResetReason::Unknown,
+            boot_store: StoreStatus::NoStore,
+            commit_fault: None,
+            log: None,
         })
     }
 
@@ -341,6 +364,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             }),
             commissioned: l.commissioned,
             accelerometer_only: self.cal.sensors == SensorSet::Accelerometer,
+            source: l.trail.source,
         })
     }
 
@@ -358,13 +382,49 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 upload_time: t.upload_time,
                 upload_seq: t.upload_seq,
                 upload_number: t.upload_number,
+                source: t.source,
+                generation: t.generation,
             })
         });
         AuditInfo {
             uploads: self.uploads,
             refused: self.refused,
             calibration,
+            store: self.boot_store,
+            commit_fault: self.commit_fault,
         }
+    }
+
+    /// Records why the probe last reset (the firmware reads it at boot), which
+    /// `Info` reports.
+    pub fn set_reset_reason(&mut self, reason: ResetReason) {
+        self.reset_reason = reason;
+    }
+
+    /// Why the probe last reset, as set by [`Self::set_reset_reason`].
+    pub fn reset_reason(&self) -> ResetReason {
+        self.reset_reason
+    }
+
+    /// What the calibration store gave at boot.
+    pub fn store_status(&self) -> StoreStatus {
+        self.boot_store
+    }
+
+    /// The log message a booted probe sends first: its reset reason and what its
+    /// store gave.
+    pub fn boot_log(&self) -> LogMsg {
+        LogMsg::Booted {
+            reset_reason: self.reset_reason,
+            store: self.boot_store,
+        }
+    }
+
+    /// The log message the probe has to send, if any (e.g. after a commit: whether
+    /// it was stored); the serve loop sends it as [`Streamed::Log`]. Only the
+    /// latest is kept.
+    pub fn take_log(&mut self) -> Option<LogMsg> {
+        self.log.take()
     }
 
     /// The loaded calibration's digest (the first 8 bytes of its SHA-256), which
@@ -413,7 +473,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             Origin {
                 commission,
                 upload_time: 0,
-                link: false,
+                source: CalibrationSource::Preloaded,
             },
         )
     }
@@ -426,14 +486,14 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
     #[inline(never)]
     fn commit(&mut self, buffer: usize, len: u16, origin: Origin) -> Result<(), LoadError> {
         let result = self.commit_checked(buffer, len, origin);
-        if origin.link {
+        if origin.link() {
             match result {
                 Ok(()) => self.uploads = self.uploads.wrapping_add(1),
                 Err(_) => self.refused = self.refused.wrapping_add(1),
             }
         }
         if let (Ok(()), Some(l)) = (&result, self.loaded.as_mut()) {
-            l.trail.upload_number = if origin.link { self.uploads } else { 0 };
+            l.trail.upload_number = if origin.link() { self.uploads } else { 0 };
         }
         result
     }
@@ -483,6 +543,8 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 upload_time: origin.upload_time,
                 upload_seq: self.seq,
                 upload_number: 0,
+                source: origin.source,
+                generation: None,
             },
         });
         self.evaluated_at = None;
@@ -693,7 +755,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 let origin = Origin {
                     commission,
                     upload_time,
-                    link: true,
+                    source: CalibrationSource::Upload,
                 };
                 match self.commit(self.spare(), u.total, origin) {
                     Ok(()) => Response::Ack(command),
@@ -778,6 +840,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             temperature_centi_c: self.temperature,
             dropped_frames: self.dropped_frames,
             trusted_key: self.trusted_key_id(),
+            reset_reason: self.reset_reason,
         }
     }
 

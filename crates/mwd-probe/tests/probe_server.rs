@@ -381,7 +381,7 @@ fn frames_of_another_version_are_answered_and_drops_reported() {
     );
     assert_eq!(p.serve_frame(Err(FrameError::Crc), &mut Fixed, 0), None);
     match p.serve_frame(Ok(Request::GetInfo), &mut Fixed, 41) {
-        Some(Response::Info(i)) => assert_eq!((i.dropped_frames, i.protocol), (41, 4)),
+        Some(Response::Info(i)) => assert_eq!((i.dropped_frames, i.protocol), (41, 5)),
         r => panic!("{r:?}"),
     }
 }
@@ -865,4 +865,53 @@ fn an_accelerometer_only_blob_surveys_with_the_accelerometer_alone() {
     );
     assert_eq!(download(&mut p).unwrap(), accel);
     assert!(p.calibration_info().unwrap().accelerometer_only);
+}
+
+/// `Info` and `Audit` say where the calibration came from and why the probe
+/// reset; a probe without a store says so and stores nothing.
+#[test]
+fn info_and_audit_name_the_source_and_the_reset_reason() {
+    use mwd_hal::link::{CalibrationSource, ResetReason, StoreStatus};
+    let mut state = PipelineState::new();
+    let mut p = server(&mut state, "test", false);
+    let info = |p: &mut ProbeServer<'_, FIR_CAPACITY>| match p.handle(Request::GetInfo, &mut Fixed)
+    {
+        Response::Info(i) => i,
+        r => panic!("{r:?}"),
+    };
+    let audit =
+        |p: &mut ProbeServer<'_, FIR_CAPACITY>| match p.handle(Request::GetAudit, &mut Fixed) {
+            Response::Audit(a) => a,
+            r => panic!("{r:?}"),
+        };
+    assert_eq!(info(&mut p).reset_reason, ResetReason::Unknown);
+    p.set_reset_reason(ResetReason::Watchdog);
+    assert_eq!(info(&mut p).reset_reason, ResetReason::Watchdog);
+    assert_eq!(
+        p.boot_log(),
+        mwd_hal::link::LogMsg::Booted {
+            reset_reason: ResetReason::Watchdog,
+            store: StoreStatus::NoStore
+        }
+    );
+    p.load_calibration(&blob("SN-1"), false).unwrap();
+    let c = info(&mut p).calibration.unwrap();
+    assert_eq!(c.source, CalibrationSource::Preloaded);
+    let a = audit(&mut p);
+    assert_eq!(a.store, StoreStatus::NoStore);
+    let t = a.calibration.unwrap();
+    assert_eq!(
+        (t.source, t.generation),
+        (CalibrationSource::Preloaded, None)
+    );
+    assert_eq!(set(&mut p, &blob("SN-2")), COMMITTED);
+    assert_eq!(
+        info(&mut p).calibration.unwrap().source,
+        CalibrationSource::Upload
+    );
+    let a = audit(&mut p);
+    let t = a.calibration.unwrap();
+    assert_eq!((t.source, t.generation), (CalibrationSource::Upload, None));
+    // No store: nothing to fail, nothing to log.
+    assert_eq!((a.commit_fault, p.take_log()), (None, None));
 }

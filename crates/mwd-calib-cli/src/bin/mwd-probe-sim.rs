@@ -355,6 +355,8 @@ fn run(a: &Args) -> Result<()> {
     let adc_rate = config.adc_rate_hz();
     fe.set_acquisition(adc_rate, disturbance(a)?)
         .map_err(|e| anyhow!("--adc-rate {adc_rate}: {e}"))?;
+    // Every start of the emulator is a power-on.
+    server.set_reset_reason(mwd_hal::link::ResetReason::PowerOn);
     server.set_temperature(fe.read_temperature().ok().flatten());
     if let Some(p) = &a.cal {
         let bytes = mwd_calib_cli::input::read_bounded(p, mwd_probe::BLOB_CAPACITY as u64)?;
@@ -439,7 +441,12 @@ fn run(a: &Args) -> Result<()> {
                         }
                     }
                     let drops = u32::try_from(dropped.get()).unwrap_or(u32::MAX);
-                    if let Some(resp) = server.serve_frame(frame, &mut fe, drops) {
+                    let resp = server.serve_frame(frame, &mut fe, drops);
+                    // What the request made the probe report, then its answer.
+                    if let Some(log) = server.take_log() {
+                        send(&mut queue, 0, &mwd_hal::link::Response::Log(log));
+                    }
+                    if let Some(resp) = resp {
                         send(&mut queue, 0, &resp);
                     }
                 }
