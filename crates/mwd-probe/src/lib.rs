@@ -13,6 +13,9 @@
 //!   or surveys with their QC;
 //! - [`positioner`]: what moves a simulated probe ([`Positioner`]; [`Fixed`] for a
 //!   real one);
+//! - [`store`]: the calibration store in flash (sequential-storage over any
+//!   board's `embedded-storage` NOR flash), which a server loads at boot and
+//!   writes at every accepted commit;
 //! - [`trust`]: the shop key a probe is provisioned with and the Ed25519
 //!   verifier (salty) it checks signed calibrations with;
 //! - [`sim`]: a simulated front end (orientation + sensor-error truth + noise) for
@@ -31,6 +34,7 @@ pub mod correction;
 pub mod positioner;
 pub mod server;
 pub mod sim;
+pub mod store;
 pub mod trust;
 
 pub use config::{

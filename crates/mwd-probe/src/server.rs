@@ -5,6 +5,7 @@
 
 use crate::config::{ConfigError, ProbeConfig, DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS};
 use crate::positioner::Positioner;
+use crate::store::BlobStore;
 use crate::trust::TrustedKey;
 use mwd_core::blob::signature::{self as sig, SignatureError, BLOCK_LEN};
 use mwd_core::blob::{
@@ -16,8 +17,8 @@ use mwd_core::{GravitySurvey, InRange, ProbeModel, Qc, ReferenceField, SensorSet
 use mwd_hal::link::{
     AuditInfo, CalibrationAudit, CalibrationInfo, CalibrationSource, Chunk, FrameError, KeyId,
     LogMsg, NackReason, Name, ProbeInfo, QcFlags, RawSampleMsg, Request, ResetReason, Response,
-    StoreFault, StoreStatus, StreamKind, Streamed, SurveyMsg, TemperatureSpan, UploadFault,
-    LINK_CHUNK,
+    StoreFault, StoreRefusal, StoreStatus, StreamKind, Streamed, SurveyMsg, TemperatureSpan,
+    UploadFault, LINK_CHUNK,
 };
 use mwd_hal::RawSample;
 
@@ -126,6 +127,18 @@ impl core::fmt::Display for LoadError {
 }
 
 impl LoadError {
+    /// Why a stored blob with this fault is not loaded at boot.
+    pub fn store_refusal(&self) -> StoreRefusal {
+        match self {
+            LoadError::Blob(e) => StoreRefusal::Blob((*e).into()),
+            LoadError::ProbeMismatch { .. } => StoreRefusal::ProbeMismatch,
+            LoadError::Size(_) => StoreRefusal::Size,
+            LoadError::Unsigned { .. } => StoreRefusal::Unsigned,
+            LoadError::OtherKey { blob, .. } => StoreRefusal::OtherKey { blob: *blob },
+            LoadError::BadSignature => StoreRefusal::BadSignature,
+        }
+    }
+
     /// The reason a `Nack` gives for it.
     pub fn nack_reason(&self) -> NackReason {
         match self {
@@ -209,7 +222,6 @@ struct Upload {
 /// [`PipelineState`] (see there for why it is borrowed), with a FIR of capacity `N`,
 /// behind an anti-alias decimator of `D` taps whose six channel states hold `A`
 /// partial sums each.
-#[derive(Debug)]
 pub struct ProbeServer<
     's,
     const N: usize,
@@ -262,6 +274,19 @@ pub struct ProbeServer<
     commit_fault: Option<StoreFault>,
     /// A log message the serve loop has yet to send ([`Self::take_log`]).
     log: Option<LogMsg>,
+    /// Where accepted commits are written ([`Self::attach_store`]).
+    store: Option<&'s mut dyn BlobStore>,
+}
+
+impl<const N: usize, const D: usize, const A: usize> core::fmt::Debug for ProbeServer<'_, N, D, A> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ProbeServer")
+            .field("firmware", &self.firmware)
+            .field("serial", &self.serial)
+            .field("loaded", &self.loaded)
+            .field("store", &self.boot_store)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A> {
@@ -323,6 +348,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             boot_store: StoreStatus::NoStore,
             commit_fault: None,
             log: None,
+            store: None,
         })
     }
 
@@ -392,6 +418,90 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             calibration,
             store: self.boot_store,
             commit_fault: self.commit_fault,
+        }
+    }
+
+    /// Boots from `store`: loads its newest committed blob with the checks an
+    /// upload gets (container and CRC, the signature on a keyed probe, the probe
+    /// id against the serial unless it was committed as commissioning), and
+    /// keeps the store for the commits to come. A store with no blob, or whose
+    /// newest blob fails, leaves the probe uncalibrated; an older blob is never
+    /// taken instead (the probe never surveys with a calibration older than the
+    /// last one committed). Returns what the store gave, which `Audit` reports.
+    pub fn attach_store(&mut self, store: &'s mut dyn BlobStore) -> StoreStatus {
+        let status = self.load_stored(&mut *store);
+        self.boot_store = status;
+        self.store = Some(store);
+        status
+    }
+
+    #[inline(never)]
+    fn load_stored(&mut self, store: &mut dyn BlobStore) -> StoreStatus {
+        let stored = match store.load() {
+            Err(f) => return StoreStatus::Unreadable(f),
+            Ok(None) => return StoreStatus::Empty,
+            Ok(Some(s)) => s,
+        };
+        let generation = stored.generation;
+        let refused = |e: LoadError| StoreStatus::Refused {
+            generation,
+            reason: e.store_refusal(),
+        };
+        let len = stored.blob.len();
+        if len == 0 || len > BLOB_CAPACITY {
+            return refused(LoadError::Size(len));
+        }
+        let spare = self.spare();
+        if let Some(dst) = self.buffers.get_mut(spare).and_then(|b| b.get_mut(..len)) {
+            dst.copy_from_slice(stored.blob);
+        }
+        self.upload = None;
+        let origin = Origin {
+            commission: stored.commissioned,
+            upload_time: 0,
+            source: CalibrationSource::Flash,
+        };
+        // Fits: len ≤ BLOB_CAPACITY < u16::MAX.
+        match self.commit(spare, len as u16, origin) {
+            Ok(()) => {
+                if let Some(l) = self.loaded.as_mut() {
+                    l.trail.generation = Some(generation);
+                }
+                StoreStatus::Loaded { generation }
+            }
+            Err(e) => refused(e),
+        }
+    }
+
+    /// Writes the calibration just accepted over the link to the store, if
+    /// there is one; it runs whether or not that succeeds, and `Audit` and a
+    /// log message say which.
+    #[inline(never)]
+    fn store_accepted(&mut self) {
+        let Some(store) = self.store.as_mut() else {
+            return;
+        };
+        let Some(l) = self.loaded.as_mut() else {
+            return;
+        };
+        let Some(blob) = self
+            .buffers
+            .get(l.buffer)
+            .and_then(|b| b.get(..usize::from(l.len)))
+        else {
+            return;
+        };
+        match store.commit(blob, l.commissioned) {
+            Ok(generation) => {
+                l.trail.generation = Some(generation);
+                self.commit_fault = None;
+                self.log = Some(LogMsg::StoreCommitted { generation });
+            }
+            Err(fault) => {
+                l.trail.generation = None;
+                self.commit_fault = Some(fault);
+                self.log = Some(LogMsg::StoreCommitFailed { fault });
+            }
         }
     }
 
@@ -758,7 +868,10 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                     source: CalibrationSource::Upload,
                 };
                 match self.commit(self.spare(), u.total, origin) {
-                    Ok(()) => Response::Ack(command),
+                    Ok(()) => {
+                        self.store_accepted();
+                        Response::Ack(command)
+                    }
                     Err(e) => nack(e.nack_reason()),
                 }
             }

@@ -1,0 +1,701 @@
+//! The calibration store on a simulated STM32F4 flash: power cut at every byte of
+//! every write and erase a commit does, then a reboot, leaves the old or the new
+//! calibration in force (never neither, never a mix, never one that fails its
+//! checks), and the store takes the next commit; a thousand commits wear the
+//! sectors evenly and within budget; a probe boots calibrated from the store with
+//! an upload's checks, and says why it did not.
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
+
+use embedded_storage::nor_flash::{
+    ErrorType, NorFlash, NorFlashError, NorFlashErrorKind, ReadNorFlash,
+};
+use mwd_core::blob::Calibration;
+use mwd_core::pipeline::PipelineState;
+use mwd_hal::link::{
+    CalibrationSource, Chunk, Command, LogMsg, Request, Response, StoreFault, StoreRefusal,
+    StoreStatus, LINK_CHUNK,
+};
+use mwd_probe::store::{
+    self, BlobStore, CalibrationStore, MemoryFlash, STORE_REGION_SIZE, STORE_SECTORS,
+    STORE_SECTOR_SIZE, STORE_WRITE_SIZE,
+};
+use mwd_probe::{BlobBuffers, Fixed, ProbeConfig, ProbeServer, TrustedKey, FIR_CAPACITY};
+
+const SECTOR: usize = STORE_SECTOR_SIZE;
+const WORD: usize = STORE_WRITE_SIZE;
+const REGION: u32 = STORE_REGION_SIZE as u32;
+const SERIAL: &str = "FIXTURE-001";
+
+/// Why the simulated flash refused an operation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SimError {
+    /// The power is off (cut during this run).
+    PowerLost,
+    /// A word written since its sector's erase was written again.
+    DoubleWrite,
+    Misaligned,
+    OutOfBounds,
+    /// An error the test asked for.
+    Injected,
+}
+
+impl NorFlashError for SimError {
+    fn kind(&self) -> NorFlashErrorKind {
+        match self {
+            SimError::Misaligned => NorFlashErrorKind::NotAligned,
+            SimError::OutOfBounds => NorFlashErrorKind::OutOfBounds,
+            _ => NorFlashErrorKind::Other,
+        }
+    }
+}
+
+/// A flash with the STM32F4's rules for the store region (its sectors 1 and 2:
+/// two of 16 KiB; 32-bit words): erase sets a sector to `0xFF`; each word is
+/// programmed once between erases (a second write is refused and counted, even
+/// of the same value); programming only clears bits. A power cut after `budget`
+/// more bytes of writing or erasing: a write cut there leaves its first bytes
+/// programmed (the word being programmed partly); an erase cut leaves the sector
+/// erased up to there and the rest as it was, or with random bits set (an erase
+/// only sets bits); everything after fails until [`Self::power_on`].
+#[derive(Clone)]
+struct Stm32f4Flash {
+    bytes: Vec<u8>,
+    /// Per word: programmed since its sector's last erase.
+    written: Vec<bool>,
+    /// Per sector: erases begun (a cut one wears the sector too).
+    erases: Vec<u32>,
+    /// Bytes of writing or erasing left before the power goes (`None`: never).
+    budget: Option<usize>,
+    /// Bytes of writing and erasing done since power-on: the cut points passed.
+    done: usize,
+    powered: bool,
+    /// An erase cut leaves random bits set in the rest of the sector.
+    garbage: bool,
+    seed: u64,
+    double_writes: usize,
+    /// Every write and erase fails (a flash controller fault).
+    failing: bool,
+    /// The cut points (values of `done`) inside erases.
+    erase_points: Vec<std::ops::Range<usize>>,
+}
+
+impl Stm32f4Flash {
+    fn new() -> Self {
+        Self {
+            bytes: vec![0xFF; STORE_REGION_SIZE],
+            written: vec![false; STORE_REGION_SIZE / WORD],
+            erases: vec![0; STORE_SECTORS],
+            budget: None,
+            done: 0,
+            powered: true,
+            garbage: false,
+            seed: 0x9E37_79B9_7F4A_7C15,
+            double_writes: 0,
+            failing: false,
+            erase_points: Vec::new(),
+        }
+    }
+
+    fn power_on(&mut self) {
+        self.powered = true;
+        self.budget = None;
+        self.done = 0;
+        self.erase_points.clear();
+    }
+
+    /// One more byte of programming or erasing: false when the power goes now.
+    fn step(&mut self) -> bool {
+        if let Some(b) = self.budget.as_mut() {
+            if *b == 0 {
+                self.powered = false;
+                return false;
+            }
+            *b -= 1;
+        }
+        self.done += 1;
+        true
+    }
+
+    fn random(&mut self) -> u8 {
+        // xorshift64*
+        self.seed ^= self.seed >> 12;
+        self.seed ^= self.seed << 25;
+        self.seed ^= self.seed >> 27;
+        (self.seed.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 56) as u8
+    }
+}
+
+impl ErrorType for Stm32f4Flash {
+    type Error = SimError;
+}
+
+impl ReadNorFlash for Stm32f4Flash {
+    const READ_SIZE: usize = 1;
+    fn read(&mut self, offset: u32, bytes: &mut [u8]) -> Result<(), SimError> {
+        if !self.powered {
+            return Err(SimError::PowerLost);
+        }
+        let at = offset as usize;
+        bytes.copy_from_slice(
+            self.bytes
+                .get(at..at + bytes.len())
+                .ok_or(SimError::OutOfBounds)?,
+        );
+        Ok(())
+    }
+    fn capacity(&self) -> usize {
+        self.bytes.len()
+    }
+}
+
+impl NorFlash for Stm32f4Flash {
+    const WRITE_SIZE: usize = WORD;
+    const ERASE_SIZE: usize = SECTOR;
+
+    fn erase(&mut self, from: u32, to: u32) -> Result<(), SimError> {
+        if !self.powered {
+            return Err(SimError::PowerLost);
+        }
+        if self.failing {
+            return Err(SimError::Injected);
+        }
+        let (from, to) = (from as usize, to as usize);
+        if from % SECTOR != 0 || to % SECTOR != 0 || from > to {
+            return Err(SimError::Misaligned);
+        }
+        if to > self.bytes.len() {
+            return Err(SimError::OutOfBounds);
+        }
+        for sector in from / SECTOR..to / SECTOR {
+            self.erases[sector] += 1;
+            self.erase_points.push(self.done..self.done + SECTOR);
+            let start = sector * SECTOR;
+            for i in start..start + SECTOR {
+                if !self.step() {
+                    // Erased up to i; the rest as it was, or partly erased.
+                    for j in i..start + SECTOR {
+                        if self.garbage {
+                            let r = self.random();
+                            self.bytes[j] |= r;
+                        }
+                    }
+                    for w in start / WORD..i / WORD {
+                        self.written[w] = false;
+                    }
+                    return Err(SimError::PowerLost);
+                }
+                self.bytes[i] = 0xFF;
+            }
+            for w in start / WORD..(start + SECTOR) / WORD {
+                self.written[w] = false;
+            }
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, offset: u32, bytes: &[u8]) -> Result<(), SimError> {
+        if !self.powered {
+            return Err(SimError::PowerLost);
+        }
+        if self.failing {
+            return Err(SimError::Injected);
+        }
+        let at = offset as usize;
+        if at % WORD != 0 || bytes.len() % WORD != 0 {
+            return Err(SimError::Misaligned);
+        }
+        if at + bytes.len() > self.bytes.len() {
+            return Err(SimError::OutOfBounds);
+        }
+        if (at / WORD..(at + bytes.len()) / WORD).any(|w| self.written[w]) {
+            self.double_writes += 1;
+            return Err(SimError::DoubleWrite);
+        }
+        for (k, b) in bytes.iter().enumerate() {
+            if !self.step() {
+                return Err(SimError::PowerLost);
+            }
+            self.written[(at + k) / WORD] = true;
+            self.bytes[at + k] &= *b;
+        }
+        Ok(())
+    }
+}
+
+fn fixture(name: &str) -> Vec<u8> {
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(name);
+    std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Distinct valid blobs for this probe: the fixtures' single-temperature (381
+/// bytes) and temperature-model (589) calibrations in turn, each with its own
+/// fit time.
+fn blob(i: usize) -> Vec<u8> {
+    let name = if i % 2 == 0 {
+        "probe.cal"
+    } else {
+        "probe-thermal.cal"
+    };
+    let mut cal = Calibration::decode(&fixture(name)).unwrap();
+    cal.probe_id = SERIAL.try_into().unwrap();
+    cal.fit_time = 1_800_000_000 + i as u64;
+    cal.to_bytes().unwrap().to_vec()
+}
+
+fn config(key: Option<&'static TrustedKey>) -> ProbeConfig {
+    ProbeConfig::new("store-test", false)
+        .with_serial(SERIAL)
+        .with_trusted_key(key)
+}
+
+/// What a probe booted on `flash` runs.
+#[derive(Debug, PartialEq)]
+struct Boot {
+    status: StoreStatus,
+    blob: Option<Vec<u8>>,
+    source: Option<CalibrationSource>,
+    generation: Option<u32>,
+}
+
+/// Powers on and boots a probe on `flash` (an unkeyed one unless `key`).
+fn boot(flash: &mut Stm32f4Flash, key: Option<&'static TrustedKey>) -> Boot {
+    flash.power_on();
+    let mut state = PipelineState::new();
+    let mut blobs = BlobBuffers::new();
+    let mut server: ProbeServer<FIR_CAPACITY> =
+        ProbeServer::new(&mut state, &mut blobs, &config(key)).unwrap();
+    let mut store = CalibrationStore::new(&mut *flash, 0..REGION).unwrap();
+    let status = server.attach_store(&mut store);
+    let info = server.calibration_info();
+    let audit = server.audit();
+    Boot {
+        status,
+        blob: server.calibration().map(<[u8]>::to_vec),
+        source: info.map(|c| c.source),
+        generation: audit.calibration.and_then(|c| c.generation),
+    }
+}
+
+/// Commits `blob` to the store on `flash` directly (what an accepted upload does).
+fn commit(flash: &mut Stm32f4Flash, blob: &[u8]) -> Result<u32, StoreFault> {
+    let mut store = CalibrationStore::new(&mut *flash, 0..REGION)?;
+    store.commit(blob, false)
+}
+
+/// The old calibration (`None`: an empty store) or the new one, whole, and in
+/// force as the probe booted from flash.
+fn assert_old_or_new(got: &Boot, old: Option<(u32, &[u8])>, new: (u32, &[u8]), what: &str) -> bool {
+    let is = |(g, b): (u32, &[u8])| {
+        got.status == StoreStatus::Loaded { generation: g }
+            && got.blob.as_deref() == Some(b)
+            && got.source == Some(CalibrationSource::Flash)
+            && got.generation == Some(g)
+    };
+    if is(new) {
+        return true;
+    }
+    match old {
+        Some(o) => assert!(is(o), "{what}: neither old nor new: {got:?}"),
+        None => assert_eq!(
+            (got.status, got.blob.as_ref()),
+            (StoreStatus::Empty, None),
+            "{what}: an empty store gave something"
+        ),
+    }
+    false
+}
+
+/// Every cut point of every commit, from an erased store through two erases of
+/// each sector: after the cut and a reboot the old or the new calibration runs,
+/// and the store then takes the next commit (no word written twice, nothing
+/// corrupted).
+#[test]
+fn a_power_cut_at_any_byte_of_a_commit_leaves_the_old_or_the_new_calibration() {
+    let mut flash = Stm32f4Flash::new();
+    let mut old: Option<(u32, Vec<u8>)> = None;
+    let (mut cut_points, mut erase_points, mut commits_with_erase) = (0usize, 0usize, 0);
+    let mut i = 0;
+    while flash.erases.iter().any(|&e| e < 2) {
+        i += 1;
+        let new_blob = blob(i);
+        let generation = i as u32;
+        // The commit uncut: how many cut points it has, and whether it erases.
+        let mut dry = flash.clone();
+        dry.power_on();
+        assert_eq!(commit(&mut dry, &new_blob), Ok(generation));
+        let points = dry.done;
+        let erased = dry.erases != flash.erases;
+        commits_with_erase += usize::from(erased);
+        // Every cut point; then the erases' again, leaving random bits set.
+        let all = [0..points];
+        for (garbage, spans) in [(false, &all[..]), (true, &dry.erase_points[..])] {
+            for cut in spans.iter().cloned().flatten() {
+                let mut f = flash.clone();
+                f.power_on();
+                f.budget = Some(cut);
+                f.garbage = garbage;
+                let r = commit(&mut f, &new_blob);
+                assert!(r.is_err(), "commit {i} cut at {cut} of {points} succeeded");
+                let what = format!("commit {i}, cut at byte {cut} of {points} (garbage {garbage})");
+                let got = boot(&mut f, None);
+                let took_new = assert_old_or_new(
+                    &got,
+                    old.as_ref().map(|(g, b)| (*g, b.as_slice())),
+                    (generation, &new_blob),
+                    &what,
+                );
+                // The store goes on: the next commit lands whole.
+                let next = blob(i + 1000);
+                let next_gen = if took_new { generation + 1 } else { generation };
+                f.power_on();
+                assert_eq!(commit(&mut f, &next), Ok(next_gen), "{what}: recommit");
+                let again = boot(&mut f, None);
+                assert_eq!(
+                    (again.status, again.blob.as_deref()),
+                    (
+                        StoreStatus::Loaded {
+                            generation: next_gen
+                        },
+                        Some(next.as_slice())
+                    ),
+                    "{what}: after recommit"
+                );
+                assert_eq!(f.double_writes, 0, "{what}: a word written twice");
+                if garbage {
+                    erase_points += 1;
+                } else {
+                    cut_points += 1;
+                }
+            }
+        }
+        flash.power_on();
+        assert_eq!(commit(&mut flash, &new_blob), Ok(generation));
+        assert_eq!(flash.double_writes, 0);
+        old = Some((generation, new_blob));
+    }
+    println!(
+        "{i} commits, {cut_points} cut points, {erase_points} more erase cuts with random bits, {commits_with_erase} commits erased a sector"
+    );
+    assert!(commits_with_erase >= 4, "both sectors erased twice");
+    // Every byte of each commit's writes and erases: a sector per erasing
+    // commit, and at least the blob of each.
+    assert!(cut_points >= commits_with_erase * SECTOR + i * 381);
+    assert!(erase_points >= commits_with_erase * SECTOR);
+}
+
+/// A thousand commits: the sectors are erased in turn, evenly, and within the
+/// budget of one erase per 16 commits of the largest blob, so a 10 000-cycle
+/// STM32F4 sector lasts at least 160 000 commits per sector.
+#[test]
+fn a_thousand_commits_wear_the_sectors_evenly_and_within_budget() {
+    let mut flash = Stm32f4Flash::new();
+    for i in 1..=1000u32 {
+        assert_eq!(commit(&mut flash, &blob(i as usize)), Ok(i), "commit {i}");
+    }
+    assert_eq!(flash.double_writes, 0);
+    let got = boot(&mut flash, None);
+    assert_eq!(got.status, StoreStatus::Loaded { generation: 1000 });
+    assert_eq!(got.blob.as_deref(), Some(blob(1000).as_slice()));
+    // A record is the item header (8 bytes), the key, generation and flags (6)
+    // and the blob (381 or 589), in words: 396 or 604 bytes. A sector of
+    // 16 384 − 8 (its state words) holds 41 or 27 of them; after an erase it
+    // starts with the copy of the current record.
+    let total: u32 = flash.erases.iter().sum();
+    let per_fill = ((SECTOR - 8) / 604 - 1) as u32; // new records a sector takes at least
+    let budget = 1000 / per_fill / STORE_SECTORS as u32 + 1;
+    println!(
+        "erases per sector {:?} ({total} in all, {:.3} per commit), budget {budget} each",
+        flash.erases,
+        f64::from(total) / 1000.0
+    );
+    for (s, &e) in flash.erases.iter().enumerate() {
+        assert!(e <= budget, "sector {s} erased {e} times, budget {budget}");
+        assert!(e >= budget / 2, "sector {s} erased {e} times: unused");
+    }
+    let (lo, hi) = (
+        *flash.erases.iter().min().unwrap(),
+        *flash.erases.iter().max().unwrap(),
+    );
+    assert!(hi - lo <= 1, "uneven wear {:?}", flash.erases);
+}
+
+/// Uploads `bytes` over the link to `server`: the commit's answer.
+fn upload(server: &mut ProbeServer<'_, FIR_CAPACITY>, bytes: &[u8], commission: bool) -> Response {
+    let total = bytes.len() as u16;
+    assert_eq!(
+        server.handle(Request::BeginCalibration { total }, &mut Fixed),
+        Response::Ack(Command::BeginCalibration)
+    );
+    for (k, c) in bytes.chunks(LINK_CHUNK).enumerate() {
+        assert_eq!(
+            server.handle(
+                Request::CalibrationChunk {
+                    offset: (k * LINK_CHUNK) as u16,
+                    bytes: Chunk::from_slice(c).unwrap(),
+                },
+                &mut Fixed,
+            ),
+            Response::Ack(Command::CalibrationChunk)
+        );
+    }
+    server.handle(
+        Request::CommitCalibration {
+            commission,
+            upload_time: 1_800_000_123,
+        },
+        &mut Fixed,
+    )
+}
+
+/// An upload is stored; after a reboot the probe runs it from flash with no
+/// upload, and says so.
+#[test]
+fn an_accepted_upload_survives_a_reboot() {
+    let mut flash = Stm32f4Flash::new();
+    assert_eq!(boot(&mut flash, None).status, StoreStatus::Empty);
+    {
+        let mut state = PipelineState::new();
+        let mut blobs = BlobBuffers::new();
+        let mut server: ProbeServer<FIR_CAPACITY> =
+            ProbeServer::new(&mut state, &mut blobs, &config(None)).unwrap();
+        let mut store = CalibrationStore::new(&mut flash, 0..REGION).unwrap();
+        assert_eq!(server.attach_store(&mut store), StoreStatus::Empty);
+        assert_eq!(
+            upload(&mut server, &blob(1), false),
+            Response::Ack(Command::CommitCalibration)
+        );
+        assert_eq!(
+            server.take_log(),
+            Some(LogMsg::StoreCommitted { generation: 1 })
+        );
+        let a = server.audit();
+        let c = a.calibration.unwrap();
+        assert_eq!(
+            (c.source, c.generation, a.commit_fault),
+            (CalibrationSource::Upload, Some(1), None)
+        );
+        // A refused upload is not stored.
+        let mut bad = blob(2);
+        bad[20] ^= 1;
+        assert!(matches!(
+            upload(&mut server, &bad, false),
+            Response::Nack { .. }
+        ));
+        assert_eq!(server.take_log(), None);
+    }
+    let got = boot(&mut flash, None);
+    assert_eq!(
+        got,
+        Boot {
+            status: StoreStatus::Loaded { generation: 1 },
+            blob: Some(blob(1)),
+            source: Some(CalibrationSource::Flash),
+            generation: Some(1),
+        }
+    );
+}
+
+/// A flash that fails to write: the upload is taken and runs from RAM, and the
+/// probe says it is not stored (the answer's log, `Audit`).
+#[test]
+fn a_commit_the_flash_cannot_store_runs_from_ram_and_says_so() {
+    let mut flash = Stm32f4Flash::new();
+    let mut state = PipelineState::new();
+    let mut blobs = BlobBuffers::new();
+    let mut server: ProbeServer<FIR_CAPACITY> =
+        ProbeServer::new(&mut state, &mut blobs, &config(None)).unwrap();
+    flash.failing = true;
+    let mut store = CalibrationStore::new(&mut flash, 0..REGION).unwrap();
+    server.attach_store(&mut store);
+    assert_eq!(
+        upload(&mut server, &blob(1), false),
+        Response::Ack(Command::CommitCalibration)
+    );
+    assert_eq!(
+        server.take_log(),
+        Some(LogMsg::StoreCommitFailed {
+            fault: StoreFault::Flash
+        })
+    );
+    let a = server.audit();
+    assert_eq!(a.commit_fault, Some(StoreFault::Flash));
+    assert_eq!(a.calibration.unwrap().generation, None);
+    assert_eq!(server.calibration(), Some(blob(1).as_slice()));
+}
+
+fn hex(s: &str) -> Vec<u8> {
+    (0..s.len())
+        .step_by(2)
+        .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
+        .collect()
+}
+
+/// fixtures/test-shop.pub's raw key, which signed fixtures/probe-signed.cal.
+fn test_shop() -> &'static TrustedKey {
+    let key = hex("d8920a9cbfcc71532cfce572e2e171b3ffa3bff0828b843948600a8205eb81b8");
+    Box::leak(Box::new(
+        TrustedKey::from_bytes(&key.try_into().unwrap()).unwrap(),
+    ))
+}
+
+/// Boot checks a stored blob as an upload is checked: a keyed probe refuses an
+/// unsigned or tampered one, a probe refuses another probe's unless it was
+/// committed as commissioning; it then boots uncalibrated and says why.
+#[test]
+fn boot_checks_the_stored_blob_as_an_upload_is_checked() {
+    let signed = fixture("probe-signed.cal");
+    let key = test_shop();
+    // Signed by the probe's key: loaded.
+    let mut flash = Stm32f4Flash::new();
+    assert_eq!(commit(&mut flash, &signed), Ok(1));
+    let got = boot(&mut flash, Some(key));
+    assert_eq!(got.status, StoreStatus::Loaded { generation: 1 });
+    assert_eq!(got.blob.as_deref(), Some(signed.as_slice()));
+    // Unsigned, on a keyed probe: refused (an unkeyed one takes it).
+    let mut flash = Stm32f4Flash::new();
+    commit(&mut flash, &fixture("probe.cal")).unwrap();
+    let got = boot(&mut flash, Some(key));
+    assert_eq!(
+        (got.status, got.blob),
+        (
+            StoreStatus::Refused {
+                generation: 1,
+                reason: StoreRefusal::Unsigned
+            },
+            None
+        )
+    );
+    assert_eq!(
+        boot(&mut flash, None).status,
+        StoreStatus::Loaded { generation: 1 }
+    );
+    // A newer refused blob is not replaced by the older good one.
+    commit(&mut flash, &fixture("probe.cal")).unwrap();
+    let mut tampered = signed.clone();
+    tampered[30] ^= 0x01;
+    let mut flash = Stm32f4Flash::new();
+    commit(&mut flash, &signed).unwrap();
+    commit(&mut flash, &tampered).unwrap();
+    let got = boot(&mut flash, Some(key));
+    assert!(
+        matches!(
+            got.status,
+            StoreStatus::Refused {
+                generation: 2,
+                reason: StoreRefusal::Blob(_) | StoreRefusal::BadSignature
+            }
+        ),
+        "{got:?}"
+    );
+    assert_eq!(got.blob, None);
+    // Another probe's: refused, unless committed as commissioning.
+    let mut other = Calibration::decode(&fixture("probe.cal")).unwrap();
+    other.probe_id = "SN-OTHER".try_into().unwrap();
+    let other = other.to_bytes().unwrap().to_vec();
+    let mut flash = Stm32f4Flash::new();
+    commit(&mut flash, &other).unwrap();
+    assert_eq!(
+        boot(&mut flash, None).status,
+        StoreStatus::Refused {
+            generation: 1,
+            reason: StoreRefusal::ProbeMismatch
+        }
+    );
+    let mut flash = Stm32f4Flash::new();
+    let mut store = CalibrationStore::new(&mut flash, 0..REGION).unwrap();
+    assert_eq!(store.commit(&other, true), Ok(1));
+    drop(store);
+    let got = boot(&mut flash, None);
+    assert_eq!(got.status, StoreStatus::Loaded { generation: 1 });
+    // A store the flash cannot read.
+    let mut flash = Stm32f4Flash::new();
+    commit(&mut flash, &signed).unwrap();
+    flash.power_on();
+    let mut state = PipelineState::new();
+    let mut blobs = BlobBuffers::new();
+    let mut server: ProbeServer<FIR_CAPACITY> =
+        ProbeServer::new(&mut state, &mut blobs, &config(None)).unwrap();
+    struct Unreadable;
+    impl BlobStore for Unreadable {
+        fn load(&mut self) -> Result<Option<store::Stored<'_>>, StoreFault> {
+            Err(StoreFault::Flash)
+        }
+        fn commit(&mut self, _: &[u8], _: bool) -> Result<u32, StoreFault> {
+            Err(StoreFault::Flash)
+        }
+    }
+    let mut unreadable = Unreadable;
+    assert_eq!(
+        server.attach_store(&mut unreadable),
+        StoreStatus::Unreadable(StoreFault::Flash)
+    );
+    assert_eq!(server.calibration(), None);
+}
+
+/// Flash with every byte random except a valid record: never a panic, and
+/// either nothing or a blob that passes its checks.
+#[test]
+fn flash_garbage_never_boots_a_bad_calibration() {
+    for seed in 1..200u64 {
+        let mut flash = Stm32f4Flash::new();
+        flash.seed = seed.wrapping_mul(0x1234_5678_9ABC_DEF1);
+        if seed % 2 == 0 {
+            commit(&mut flash, &blob(seed as usize)).unwrap();
+        }
+        // Flip a run of bytes somewhere in the region.
+        let at = (flash.random() as usize * 131 + seed as usize * 977) % (STORE_REGION_SIZE - 64);
+        for k in 0..(1 + seed as usize % 48) {
+            let r = flash.random();
+            flash.bytes[at + k] ^= r | 1;
+        }
+        let got = boot(&mut flash, None);
+        match got.status {
+            StoreStatus::Loaded { generation } => {
+                assert_eq!(generation, 1);
+                assert_eq!(got.blob.as_deref(), Some(blob(seed as usize).as_slice()));
+            }
+            s => assert_eq!(got.blob, None, "{s:?}"),
+        }
+    }
+}
+
+/// The host-made image of a committed blob is what the store reads: a probe
+/// booted on it runs that blob from flash.
+#[test]
+fn an_image_boots_calibrated() {
+    let blob = fixture("probe-signed.cal");
+    let mut region = vec![0u8; STORE_REGION_SIZE];
+    assert_eq!(store::image::<SECTOR>(&mut region, &blob, false), Ok(1));
+    // Erased but for the record: the first sector's state word, the record.
+    assert!(region[SECTOR..].iter().all(|&b| b == 0xFF));
+    assert!(region.windows(blob.len()).any(|w| w == blob.as_slice()));
+    let mut flash = Stm32f4Flash::new();
+    flash.bytes.copy_from_slice(&region);
+    for (w, c) in region.chunks(WORD).enumerate() {
+        flash.written[w] = c != [0xFF; WORD];
+    }
+    let got = boot(&mut flash, Some(test_shop()));
+    assert_eq!(got.status, StoreStatus::Loaded { generation: 1 });
+    assert_eq!(got.blob.as_deref(), Some(blob.as_slice()));
+    // And MemoryFlash over it reads the same.
+    let flash = MemoryFlash::<SECTOR>::new(&mut region).unwrap();
+    let mut s = CalibrationStore::new(flash, 0..REGION).unwrap();
+    let stored = s.load().unwrap().unwrap();
+    assert_eq!((stored.generation, stored.blob), (1, blob.as_slice()));
+    // A region that is not whole sectors, or too small.
+    assert_eq!(
+        store::image::<SECTOR>(&mut vec![0; SECTOR], &blob, false),
+        Err(StoreFault::Layout)
+    );
+    assert_eq!(
+        store::image::<SECTOR>(&mut vec![0; SECTOR * 2 + 4], &blob, false),
+        Err(StoreFault::Layout)
+    );
+}
