@@ -116,14 +116,22 @@ impl<'a> Value<'a> for Record<'a> {
 
 /// A blocking [`NorFlash`] as sequential-storage's async one: every call
 /// completes before it returns, so its future is ready at the first poll.
+///
+/// It reads in whole write words: sequential-storage decides whether a sector
+/// is open or closed from the first and last `READ_SIZE` bytes of its state
+/// words, and a state word whose write a power cut tore holds its marker in its
+/// first bytes only. Read a byte at a time, the last byte of such a word is
+/// still erased, so the store would take the word for unwritten and write it a
+/// second time; read whole, it is marked (the power-cut test finds the word
+/// written twice otherwise).
 struct Blocking<F>(F);
 
 impl<F: ErrorType> embedded_storage_async::nor_flash::ErrorType for Blocking<F> {
     type Error = F::Error;
 }
 
-impl<F: ReadNorFlash> embedded_storage_async::nor_flash::ReadNorFlash for Blocking<F> {
-    const READ_SIZE: usize = F::READ_SIZE;
+impl<F: NorFlash> embedded_storage_async::nor_flash::ReadNorFlash for Blocking<F> {
+    const READ_SIZE: usize = F::WRITE_SIZE;
     async fn read(&mut self, offset: u32, bytes: &mut [u8]) -> Result<(), Self::Error> {
         self.0.read(offset, bytes)
     }
@@ -194,6 +202,7 @@ impl<F: NorFlash> CalibrationStore<F> {
         let record = (overhead + 1 + VALUE_HEADER + BLOB_CAPACITY).next_multiple_of(F::WRITE_SIZE);
         if F::ERASE_SIZE < record + 2 * F::WRITE_SIZE
             || F::WRITE_SIZE > 32
+            || !F::WRITE_SIZE.is_multiple_of(F::READ_SIZE)
             || usize::try_from(range.end).map_or(true, |end| end > flash.capacity())
         {
             return Err(StoreFault::Layout);

@@ -59,8 +59,15 @@ struct Args {
     #[arg(long)]
     truth: Option<PathBuf>,
     /// Calibration blob loaded at start.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "flash")]
     cal: Option<PathBuf>,
+    /// The probe's calibration store, kept in this file (created erased if
+    /// absent): it boots with the calibration last committed to it, and every
+    /// accepted upload is written to it. Each flash write or erase replaces the
+    /// file atomically, so a killed emulator leaves it as a power cut leaves a
+    /// probe's flash.
+    #[arg(long, value_name = "FILE")]
+    flash: Option<PathBuf>,
     /// Load the --cal blob although it was fitted for another probe than --serial
     /// (recorded, as a commissioning upload is).
     #[arg(long, requires = "cal")]
@@ -120,6 +127,102 @@ struct Args {
     /// Stop after this many seconds of wall time.
     #[arg(long)]
     max_seconds: Option<f64>,
+}
+
+/// The store region in a file: NOR rules (erase to `0xFF`, a word written only
+/// when erased), and the file replaced after every write and erase.
+struct FileFlash {
+    path: PathBuf,
+    bytes: Vec<u8>,
+}
+
+/// Why the store's flash failed.
+#[derive(Debug)]
+enum FileFlashError {
+    Flash(mwd_probe::store::MemoryFlashError),
+    /// The file could not be written (said on standard error).
+    File,
+}
+
+impl embedded_storage::nor_flash::NorFlashError for FileFlashError {
+    fn kind(&self) -> embedded_storage::nor_flash::NorFlashErrorKind {
+        match self {
+            FileFlashError::Flash(e) => e.kind(),
+            FileFlashError::File => embedded_storage::nor_flash::NorFlashErrorKind::Other,
+        }
+    }
+}
+
+const SECTOR: usize = mwd_probe::store::STORE_SECTOR_SIZE;
+
+impl FileFlash {
+    /// The region in `path`, or an erased one when the file does not exist.
+    fn open(path: &std::path::Path) -> Result<Self> {
+        let size = mwd_probe::store::STORE_REGION_SIZE;
+        let bytes = if path.exists() {
+            let b = mwd_calib_cli::input::read_bounded(path, size as u64)?;
+            if b.len() != size {
+                bail!(
+                    "--flash {}: {} bytes, but a store region is {size} (a file this emulator wrote, or none)",
+                    path.display(),
+                    b.len()
+                );
+            }
+            b
+        } else {
+            vec![0xFF; size]
+        };
+        Ok(Self {
+            path: path.to_path_buf(),
+            bytes,
+        })
+    }
+
+    fn with<T>(
+        &mut self,
+        op: impl FnOnce(
+            &mut mwd_probe::store::MemoryFlash<'_, SECTOR>,
+        ) -> Result<T, mwd_probe::store::MemoryFlashError>,
+    ) -> Result<T, FileFlashError> {
+        let mut flash = mwd_probe::store::MemoryFlash::<SECTOR>::new(&mut self.bytes).ok_or(
+            FileFlashError::Flash(mwd_probe::store::MemoryFlashError::Bounds),
+        )?;
+        op(&mut flash).map_err(FileFlashError::Flash)
+    }
+
+    fn persist(&self) -> Result<(), FileFlashError> {
+        mwd_calib_cli::atomic::write_atomic(&self.path, &self.bytes).map_err(|e| {
+            eprintln!("mwd-probe-sim: --flash: {e:#}");
+            FileFlashError::File
+        })
+    }
+}
+
+impl embedded_storage::nor_flash::ErrorType for FileFlash {
+    type Error = FileFlashError;
+}
+
+impl embedded_storage::nor_flash::ReadNorFlash for FileFlash {
+    const READ_SIZE: usize = 1;
+    fn read(&mut self, offset: u32, bytes: &mut [u8]) -> Result<(), Self::Error> {
+        self.with(|f| f.read(offset, bytes))
+    }
+    fn capacity(&self) -> usize {
+        self.bytes.len()
+    }
+}
+
+impl embedded_storage::nor_flash::NorFlash for FileFlash {
+    const WRITE_SIZE: usize = mwd_probe::store::STORE_WRITE_SIZE;
+    const ERASE_SIZE: usize = SECTOR;
+    fn erase(&mut self, from: u32, to: u32) -> Result<(), Self::Error> {
+        self.with(|f| f.erase(from, to))?;
+        self.persist()
+    }
+    fn write(&mut self, offset: u32, bytes: &[u8]) -> Result<(), Self::Error> {
+        self.with(|f| f.write(offset, bytes))?;
+        self.persist()
+    }
 }
 
 /// Fastest simulation, times real time.
@@ -342,6 +445,17 @@ fn run(a: &Args) -> Result<()> {
     if let Some(adc) = a.adc_rate {
         config = config.with_adc_rate(adc);
     }
+    let mut store = match &a.flash {
+        Some(p) => {
+            let flash = FileFlash::open(p)?;
+            let region = mwd_probe::store::STORE_REGION_SIZE as u32;
+            Some(
+                mwd_probe::store::CalibrationStore::new(flash, 0..region)
+                    .map_err(|e| anyhow!("--flash {}: {e}", p.display()))?,
+            )
+        }
+        None => None,
+    };
     let mut state = PipelineState::new();
     let mut blobs = mwd_probe::BlobBuffers::new();
     let mut server: ProbeServer<FIR_CAPACITY> = ProbeServer::new(&mut state, &mut blobs, &config)
@@ -358,6 +472,10 @@ fn run(a: &Args) -> Result<()> {
     // Every start of the emulator is a power-on.
     server.set_reset_reason(mwd_hal::link::ResetReason::PowerOn);
     server.set_temperature(fe.read_temperature().ok().flatten());
+    if let (Some(store), Some(p)) = (store.as_mut(), &a.flash) {
+        let status = server.attach_store(store);
+        eprintln!("mwd-probe-sim: store {}: {status}", p.display());
+    }
     if let Some(p) = &a.cal {
         let bytes = mwd_calib_cli::input::read_bounded(p, mwd_probe::BLOB_CAPACITY as u64)?;
         server
