@@ -13,9 +13,9 @@
 //!   or surveys with their QC;
 //! - [`positioner`]: what moves a simulated probe ([`Positioner`]; [`Fixed`] for a
 //!   real one);
-//! - [`store`]: the calibration store in flash (sequential-storage over any
-//!   board's `embedded-storage` NOR flash), which a server loads at boot and
-//!   writes at every accepted commit;
+//! - [`store`]: the calibration store in flash (a log of CRC-checked records
+//!   over any board's `embedded-storage` NOR flash), which a server loads at
+//!   boot and writes at every accepted commit;
 //! - [`trust`]: the shop key a probe is provisioned with and the Ed25519
 //!   verifier (salty) it checks signed calibrations with;
 //! - [`sim`]: a simulated front end (orientation + sensor-error truth + noise) for

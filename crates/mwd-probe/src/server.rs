@@ -437,7 +437,11 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
 
     #[inline(never)]
     fn load_stored(&mut self, store: &mut dyn BlobStore) -> StoreStatus {
-        let stored = match store.load() {
+        let spare = self.spare();
+        let Some(buffer) = self.buffers.get_mut(spare) else {
+            return StoreStatus::Empty;
+        };
+        let stored = match store.load(buffer) {
             Err(f) => return StoreStatus::Unreadable(f),
             Ok(None) => return StoreStatus::Empty,
             Ok(Some(s)) => s,
@@ -447,13 +451,9 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             generation,
             reason: e.store_refusal(),
         };
-        let len = stored.blob.len();
+        let len = stored.len;
         if len == 0 || len > BLOB_CAPACITY {
             return refused(LoadError::Size(len));
-        }
-        let spare = self.spare();
-        if let Some(dst) = self.buffers.get_mut(spare).and_then(|b| b.get_mut(..len)) {
-            dst.copy_from_slice(stored.blob);
         }
         self.upload = None;
         let origin = Origin {

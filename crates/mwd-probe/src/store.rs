@@ -1,43 +1,57 @@
 //! The calibration store: the committed calibration blob in flash, so a probe
 //! that loses power (at every pump-off, on turbine power) boots calibrated.
 //!
-//! It is sequential-storage's map over any board's `embedded-storage`
-//! [`NorFlash`], holding one key: each commit appends a new record (a generation
-//! counter, the commissioning flag and the blob) and the newest record whose
-//! CRCs hold is the current one. A commit cut by a power loss at any byte leaves
-//! the old record current (the new one fails its CRC); when a sector fills, the
-//! current record is copied to the next one before the full one is erased, so
-//! there is always a whole current record. Sectors are used in turn (wear
-//! levelling), and no flash word is written twice between erases (the rule of
-//! flash with ECC; the STM32F4 has none, but the store does not rely on it).
+//! A log of records over two or more sectors of any board's `embedded-storage`
+//! [`NorFlash`]: a commit appends a record (a generation counter, the
+//! commissioning flag and the blob, each part CRC-checked) to the sector holding
+//! the current one, or, when that sector is full, erases the next sector in turn
+//! and writes it there. The current calibration is the valid record of the
+//! highest generation. A commit cut by a power loss at any byte leaves the old
+//! record current: the new one fails its CRC, and the sector a commit erases
+//! never holds the current record. No flash word is written twice between erases
+//! (the rule of flash with ECC; the STM32F4 has none, but the store does not rely
+//! on it): a record goes only where every byte reads erased, after the last
+//! record whose header is intact, and a sector whose next header is torn takes
+//! no more.
 //!
-//! sequential-storage's API is async; over a blocking flash driver its futures
-//! never wait, so [`CalibrationStore`] polls each one once with a no-op waker
-//! (no executor, no allocation): a future that did wait would be a driver that
-//! is not blocking, reported as [`StoreFault::Flash`].
+//! Hand-written rather than sequential-storage's map, measured in the QEMU
+//! serving image with a store attached: the map (and its async state machines)
+//! added 8.9 KB of flash, 1 KB of RAM for its record buffer, about 0.8 KB for a
+//! commit's future on the stack, and panic paths (its indexing, and the resumed-
+//! after-completion checks of every `async fn`) to an image that has none; this
+//! store adds 2.8 KB of flash and no buffer (it reads and CRCs in 32-byte pieces
+//! and writes the blob from the caller's buffer), no panic path, and wears the
+//! sectors as little (one erase per sector-full of records: 0.031 erases a
+//! commit of the fixtures' blobs).
 //!
-//! Layout of a record's value (after sequential-storage's item header and the
-//! one-byte key [`CALIBRATION_KEY`]): generation (`u32` LE), flags (`u8`, bit 0:
-//! committed with the commissioning override), then the blob as uploaded.
+//! Record layout, from a sector's first byte, each field padded with `0xFF` to
+//! the record alignment `W` (the flash's write size, at least 4 bytes):
+//!
+//! | bytes | field |
+//! |---|---|
+//! | 4 | magic `b"MWDC"` (no byte `0xFF`: a header whose write began is never taken for erased) |
+//! | 4 | generation, `u32` LE (1 the first commit to an erased store) |
+//! | 2 | blob length, `u16` LE (1…[`BLOB_CAPACITY`]) |
+//! | 1 | flags: bit 0 committed with the commissioning override |
+//! | 1 | record format (1) |
+//! | 4 | CRC-32 of the 12 bytes above |
+//! | n | the blob, then `0xFF` to `W` |
+//! | 4 | CRC-32 of the header and the blob (written last: the commit point) |
 
-use core::future::Future;
 use core::ops::Range;
-use core::pin::pin;
-use core::task::{Context, Poll, Waker};
 use embedded_storage::nor_flash::{
     ErrorType, NorFlash, NorFlashError, NorFlashErrorKind, ReadNorFlash,
 };
+use mwd_core::crc32::Crc32;
 use mwd_hal::link::StoreFault;
-use sequential_storage::cache::{Cache, Uncached};
-use sequential_storage::map::{MapConfig, MapStorage, SerializationError, Value};
 
 use crate::server::BLOB_CAPACITY;
 
 /// Bytes of the store's smallest erasable unit on the reference board: the
 /// STM32F4's 16 KiB sectors 1 and 2 (sector 0 holds the vector table).
 pub const STORE_SECTOR_SIZE: usize = 16 * 1024;
-/// Sectors the store uses: sequential-storage's map keeps one free for the copy
-/// before an erase, so two is the fewest.
+/// Sectors the store uses on the reference board (two is the fewest: a commit
+/// erases a sector other than the current record's).
 pub const STORE_SECTORS: usize = 2;
 /// Bytes of the store region: [`STORE_SECTORS`] × [`STORE_SECTOR_SIZE`].
 pub const STORE_REGION_SIZE: usize = STORE_SECTORS * STORE_SECTOR_SIZE;
@@ -46,221 +60,401 @@ pub const STORE_REGION_SIZE: usize = STORE_SECTORS * STORE_SECTOR_SIZE;
 /// most once between erases.
 pub const STORE_WRITE_SIZE: usize = 4;
 
-/// The map key the calibration is stored under.
-pub const CALIBRATION_KEY: u8 = 0xCA;
-
-/// Bytes before the blob in a record's value: generation and flags.
-const VALUE_HEADER: usize = 5;
+/// A record's first word.
+pub const RECORD_MAGIC: [u8; 4] = *b"MWDC";
+/// The record format [`CalibrationStore`] writes.
+const RECORD_FORMAT: u8 = 1;
+/// Bytes of a record's header: magic, generation, length, flags, format, CRC.
+const HEADER_LEN: usize = 16;
+/// Bytes of a record's closing CRC.
+const CRC_LEN: usize = 4;
 /// Flag bit: committed with the commissioning override.
 const FLAG_COMMISSIONED: u8 = 1;
+/// The widest record alignment: the largest flash write unit supported.
+const MAX_ALIGN: usize = 32;
+/// Bytes read at a time (on the stack).
+const PIECE: usize = 32;
 
-/// The store's working buffer: key, value header and the largest blob, rounded
-/// up to the widest flash word sequential-storage supports (32 bytes).
-pub const STORE_BUFFER_LEN: usize = (1 + VALUE_HEADER + BLOB_CAPACITY).next_multiple_of(32);
-
-/// A stored calibration, as read back.
+/// What [`BlobStore::load`] found: the blob itself is in the caller's buffer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Stored<'a> {
+pub struct Stored {
     /// The commit counter of the record (1 the first commit to an erased store).
     pub generation: u32,
     /// Committed with the commissioning override (its probe id was not the
     /// serial), so boot takes it as the upload was taken.
     pub commissioned: bool,
-    /// The blob, as uploaded (signature block included).
-    pub blob: &'a [u8],
+    /// The blob's length, bytes.
+    pub len: usize,
 }
 
 /// What a [`crate::ProbeServer`] needs of a calibration store (object-safe, so
 /// the server is not generic over the board's flash type).
 pub trait BlobStore {
-    /// The newest committed calibration (`None`: nothing committed).
-    fn load(&mut self) -> Result<Option<Stored<'_>>, StoreFault>;
+    /// Reads the newest committed calibration into `into` (`None`: nothing
+    /// committed); [`StoreFault::Layout`] if it does not fit.
+    fn load(&mut self, into: &mut [u8]) -> Result<Option<Stored>, StoreFault>;
     /// Stores `blob` as the new current calibration; returns its generation.
     /// On an error the previous calibration stays current.
     fn commit(&mut self, blob: &[u8], commissioned: bool) -> Result<u32, StoreFault>;
 }
 
-/// The record's value as sequential-storage serializes it.
-struct Record<'a>(Stored<'a>);
-
-impl<'a> Value<'a> for Record<'a> {
-    fn serialize_into(&self, buffer: &mut [u8]) -> Result<usize, SerializationError> {
-        let s = &self.0;
-        let len = VALUE_HEADER + s.blob.len();
-        let out = buffer
-            .get_mut(..len)
-            .ok_or(SerializationError::BufferTooSmall)?;
-        let (head, blob) = out.split_at_mut(VALUE_HEADER);
-        let flags = if s.commissioned { FLAG_COMMISSIONED } else { 0 };
-        let g = s.generation.to_le_bytes();
-        head.copy_from_slice(&[g[0], g[1], g[2], g[3], flags]);
-        blob.copy_from_slice(s.blob);
-        Ok(len)
-    }
-
-    fn deserialize_from(buffer: &'a [u8]) -> Result<(Self, usize), SerializationError> {
-        let (head, blob) = buffer
-            .split_first_chunk::<VALUE_HEADER>()
-            .ok_or(SerializationError::InvalidFormat)?;
-        let [a, b, c, d, flags] = *head;
-        Ok((
-            Record(Stored {
-                generation: u32::from_le_bytes([a, b, c, d]),
-                commissioned: flags & FLAG_COMMISSIONED != 0,
-                blob,
-            }),
-            buffer.len(),
-        ))
-    }
+/// A valid record found by a scan.
+#[derive(Debug, Clone, Copy)]
+struct Found {
+    generation: u32,
+    flags: u8,
+    len: usize,
+    /// The blob's flash offset.
+    blob_at: u32,
+    sector: usize,
 }
 
-/// A blocking [`NorFlash`] as sequential-storage's async one: every call
-/// completes before it returns, so its future is ready at the first poll.
-///
-/// It reads in whole write words: sequential-storage decides whether a sector
-/// is open or closed from the first and last `READ_SIZE` bytes of its state
-/// words, and a state word whose write a power cut tore holds its marker in its
-/// first bytes only. Read a byte at a time, the last byte of such a word is
-/// still erased, so the store would take the word for unwritten and write it a
-/// second time; read whole, it is marked (the power-cut test finds the word
-/// written twice otherwise).
-struct Blocking<F>(F);
-
-impl<F: ErrorType> embedded_storage_async::nor_flash::ErrorType for Blocking<F> {
-    type Error = F::Error;
+/// What a sector holds: its newest valid record, and where the next record
+/// may go (`None`: a torn or foreign header ends it).
+#[derive(Debug, Clone, Copy)]
+struct Scan {
+    newest: Option<Found>,
+    free_at: Option<u32>,
 }
-
-impl<F: NorFlash> embedded_storage_async::nor_flash::ReadNorFlash for Blocking<F> {
-    const READ_SIZE: usize = F::WRITE_SIZE;
-    async fn read(&mut self, offset: u32, bytes: &mut [u8]) -> Result<(), Self::Error> {
-        self.0.read(offset, bytes)
-    }
-    fn capacity(&self) -> usize {
-        self.0.capacity()
-    }
-}
-
-impl<F: NorFlash> embedded_storage_async::nor_flash::NorFlash for Blocking<F> {
-    const WRITE_SIZE: usize = F::WRITE_SIZE;
-    const ERASE_SIZE: usize = F::ERASE_SIZE;
-    async fn erase(&mut self, from: u32, to: u32) -> Result<(), Self::Error> {
-        self.0.erase(from, to)
-    }
-    async fn write(&mut self, offset: u32, bytes: &[u8]) -> Result<(), Self::Error> {
-        self.0.write(offset, bytes)
-    }
-}
-
-/// Runs `f` to completion without an executor: polled once, it must be ready
-/// (it is, over [`Blocking`]); `None` if it was not.
-fn run<F: Future>(f: F) -> Option<F::Output> {
-    let mut f = pin!(f);
-    match f.as_mut().poll(&mut Context::from_waker(Waker::noop())) {
-        Poll::Ready(v) => Some(v),
-        Poll::Pending => None,
-    }
-}
-
-fn fault<E>(e: sequential_storage::Error<E>) -> StoreFault {
-    use sequential_storage::Error as E;
-    match e {
-        E::Storage { .. } => StoreFault::Flash,
-        E::FullStorage => StoreFault::Full,
-        E::BufferTooBig | E::BufferTooSmall(_) | E::ItemTooBig => StoreFault::Layout,
-        // Corrupted, a logic bug, a record that does not decode.
-        _ => StoreFault::Corrupted,
-    }
-}
-
-/// No RAM cache: the store is read once at boot and written rarely.
-type NoCache = Cache<Uncached, Uncached, Uncached, u8>;
 
 /// The calibration store on `F`'s flash, in a range of whole sectors.
+#[derive(Debug)]
 pub struct CalibrationStore<F: NorFlash> {
-    map: MapStorage<u8, Blocking<F>, NoCache>,
-    buffer: Buffer,
+    flash: F,
+    start: u32,
+    sectors: usize,
 }
 
-/// The working buffer, word-aligned for drivers that need it.
-#[repr(align(32))]
-struct Buffer([u8; STORE_BUFFER_LEN]);
-
-impl<F: NorFlash> core::fmt::Debug for CalibrationStore<F> {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str("CalibrationStore")
-    }
+fn flash_fault<E>(_: E) -> StoreFault {
+    StoreFault::Flash
 }
 
 impl<F: NorFlash> CalibrationStore<F> {
+    /// The record alignment: the flash's write unit, at least 4 bytes.
+    const ALIGN: usize = if F::WRITE_SIZE > 4 { F::WRITE_SIZE } else { 4 };
+
     /// The store on `flash` in `range` (byte offsets in the flash, at sector
-    /// boundaries, two sectors or more, each sector able to hold the largest
-    /// record); [`StoreFault::Layout`] otherwise.
+    /// boundaries, two sectors or more, each able to hold the largest record;
+    /// a write size that is a power of two up to 32 bytes);
+    /// [`StoreFault::Layout`] otherwise.
     pub fn new(flash: F, range: Range<u32>) -> Result<Self, StoreFault> {
-        let config = MapConfig::try_new(range.clone()).map_err(|_| StoreFault::Layout)?;
-        let overhead = MapStorage::<u8, Blocking<F>, NoCache>::item_overhead_size() as usize;
-        // A sector's two state words, and the largest record rounded to words.
-        let record = (overhead + 1 + VALUE_HEADER + BLOB_CAPACITY).next_multiple_of(F::WRITE_SIZE);
-        if F::ERASE_SIZE < record + 2 * F::WRITE_SIZE
-            || F::WRITE_SIZE > 32
-            || !F::WRITE_SIZE.is_multiple_of(F::READ_SIZE)
-            || usize::try_from(range.end).map_or(true, |end| end > flash.capacity())
+        let sector = F::ERASE_SIZE;
+        let len = range
+            .end
+            .checked_sub(range.start)
+            .ok_or(StoreFault::Layout)? as usize;
+        let fits = Self::record_len(BLOB_CAPACITY).is_some_and(|r| r <= sector);
+        if sector == 0
+            || !fits
+            || !F::WRITE_SIZE.is_power_of_two()
+            || F::WRITE_SIZE > MAX_ALIGN
+            || !(4 % F::READ_SIZE == 0 || F::READ_SIZE.is_multiple_of(4) && F::READ_SIZE <= PIECE)
+            || !(range.start as usize).is_multiple_of(sector)
+            || !len.is_multiple_of(sector)
+            || len / sector < 2
+            || range.end as usize > flash.capacity()
         {
             return Err(StoreFault::Layout);
         }
         Ok(Self {
-            map: MapStorage::new(Blocking(flash), config, Cache::new_uncached()),
-            buffer: Buffer([0; STORE_BUFFER_LEN]),
+            flash,
+            start: range.start,
+            sectors: len / sector,
         })
     }
 
-    /// The flash back (the store holds no state of its own besides it).
+    /// The flash back.
     pub fn into_flash(self) -> F {
-        self.map.destroy().0 .0
+        self.flash
     }
 
-    /// Erases the whole store (every record).
+    /// Bytes of the record of a blob of `len` bytes.
+    fn record_len(len: usize) -> Option<usize> {
+        let a = Self::ALIGN;
+        Some(
+            HEADER_LEN.next_multiple_of(a)
+                + len.checked_next_multiple_of(a)?
+                + CRC_LEN.next_multiple_of(a),
+        )
+    }
+
+    fn sector_start(&self, sector: usize) -> u32 {
+        self.start + (sector * F::ERASE_SIZE) as u32
+    }
+
+    /// Erases every sector of the store.
     pub fn erase_all(&mut self) -> Result<(), StoreFault> {
-        run(self.map.erase_all())
-            .ok_or(StoreFault::Flash)?
-            .map_err(fault)
+        let end = self.sector_start(self.sectors);
+        self.flash.erase(self.start, end).map_err(flash_fault)
     }
 
-    /// The generation of the newest record (0: none).
-    fn current_generation(&mut self) -> Result<u32, StoreFault> {
-        let got = run(self
-            .map
-            .fetch_item::<Record<'_>>(&mut self.buffer.0, &CALIBRATION_KEY))
-        .ok_or(StoreFault::Flash)?
-        .map_err(fault)?;
-        Ok(got.map_or(0, |r| r.0.generation))
+    /// Feeds `len` bytes of flash from `at` to `f`, a piece at a time.
+    fn read_pieces(
+        &mut self,
+        mut at: u32,
+        len: usize,
+        mut f: impl FnMut(&[u8]),
+    ) -> Result<(), StoreFault> {
+        let mut buf = [0u8; PIECE];
+        let mut left = len;
+        while left > 0 {
+            let n = left.min(PIECE);
+            // Whole read units: the tail piece read whole, its extra bytes unused.
+            let whole = n.next_multiple_of(F::READ_SIZE).min(PIECE);
+            let piece = buf.get_mut(..whole).ok_or(StoreFault::Layout)?;
+            self.flash.read(at, piece).map_err(flash_fault)?;
+            f(piece.get(..n).unwrap_or(&[]));
+            at += n as u32;
+            left -= n;
+        }
+        Ok(())
+    }
+
+    /// Every byte of `len` from `at` reads erased.
+    fn erased(&mut self, at: u32, len: usize) -> Result<bool, StoreFault> {
+        let mut all = true;
+        self.read_pieces(at, len, |p| all &= p.iter().all(|&b| b == 0xFF))?;
+        Ok(all)
+    }
+
+    /// The records of one sector, in order.
+    fn scan(&mut self, sector: usize) -> Result<Scan, StoreFault> {
+        let base = self.sector_start(sector);
+        let end = base + F::ERASE_SIZE as u32;
+        let mut at = base;
+        let mut newest: Option<Found> = None;
+        let header_room = HEADER_LEN.next_multiple_of(Self::ALIGN) as u32;
+        loop {
+            if at + header_room > end {
+                return Ok(Scan {
+                    newest,
+                    free_at: None,
+                });
+            }
+            let mut h = [0u8; HEADER_LEN];
+            self.read_pieces(at, HEADER_LEN, |p| {
+                if let Some(d) = h.get_mut(..p.len()) {
+                    d.copy_from_slice(p);
+                }
+            })?;
+            if h.iter().all(|&b| b == 0xFF) {
+                return Ok(Scan {
+                    newest,
+                    free_at: Some(at),
+                });
+            }
+            let [m0, m1, m2, m3, g0, g1, g2, g3, l0, l1, flags, format, c0, c1, c2, c3] = h;
+            let len = usize::from(u16::from_le_bytes([l0, l1]));
+            let header_ok = [m0, m1, m2, m3] == RECORD_MAGIC
+                && format == RECORD_FORMAT
+                && Crc32::checksum(h.get(..12).unwrap_or(&[]))
+                    == u32::from_le_bytes([c0, c1, c2, c3]);
+            let record = Self::record_len(len).map(|r| r as u32);
+            let (true, Some(record)) = (header_ok && (1..=BLOB_CAPACITY).contains(&len), record)
+            else {
+                // Torn or foreign: nothing after it can be trusted, nor written.
+                return Ok(Scan {
+                    newest,
+                    free_at: None,
+                });
+            };
+            if at + record > end {
+                return Ok(Scan {
+                    newest,
+                    free_at: None,
+                });
+            }
+            let blob_at = at + header_room;
+            if self.record_valid(&h, blob_at, len)? {
+                let generation = u32::from_le_bytes([g0, g1, g2, g3]);
+                if newest.is_none_or(|n| generation > n.generation) {
+                    newest = Some(Found {
+                        generation,
+                        flags,
+                        len,
+                        blob_at,
+                        sector,
+                    });
+                }
+            }
+            at += record;
+        }
+    }
+
+    /// The closing CRC of the record whose header is `h` matches.
+    fn record_valid(
+        &mut self,
+        h: &[u8; HEADER_LEN],
+        blob_at: u32,
+        len: usize,
+    ) -> Result<bool, StoreFault> {
+        let mut crc = Crc32::new();
+        crc.update_slice(h);
+        self.read_pieces(blob_at, len, |p| crc.update_slice(p))?;
+        let crc_at = blob_at + len.next_multiple_of(Self::ALIGN) as u32;
+        let mut stored = [0u8; CRC_LEN];
+        self.read_pieces(crc_at, CRC_LEN, |p| {
+            if let Some(d) = stored.get_mut(..p.len()) {
+                d.copy_from_slice(p);
+            }
+        })?;
+        Ok(crc.finish() == u32::from_le_bytes(stored))
+    }
+
+    /// The newest valid record of all sectors, and where the next record may
+    /// go in its sector (in sector 0 when there is none).
+    fn newest(&mut self) -> Result<(Option<Found>, Option<u32>), StoreFault> {
+        let mut newest: Option<Found> = None;
+        let mut free = None;
+        for s in 0..self.sectors {
+            let scan = self.scan(s)?;
+            if s == 0 {
+                free = scan.free_at;
+            }
+            if let Some(n) = scan.newest {
+                if newest.is_none_or(|c| n.generation > c.generation) {
+                    newest = Some(n);
+                    free = scan.free_at;
+                }
+            }
+        }
+        Ok((newest, free))
+    }
+
+    /// Writes a record of `blob` at `at` (every byte of it reads erased): the
+    /// header, the blob, then the closing CRC.
+    fn write_record(
+        &mut self,
+        at: u32,
+        generation: u32,
+        flags: u8,
+        blob: &[u8],
+    ) -> Result<(), StoreFault> {
+        let a = Self::ALIGN;
+        let len = u16::try_from(blob.len()).map_err(|_| StoreFault::Layout)?;
+        let g = generation.to_le_bytes();
+        let l = len.to_le_bytes();
+        let mut head = [0xFFu8; MAX_ALIGN];
+        let fields = [
+            RECORD_MAGIC[0],
+            RECORD_MAGIC[1],
+            RECORD_MAGIC[2],
+            RECORD_MAGIC[3],
+            g[0],
+            g[1],
+            g[2],
+            g[3],
+            l[0],
+            l[1],
+            flags,
+            RECORD_FORMAT,
+        ];
+        let hcrc = Crc32::checksum(&fields).to_le_bytes();
+        let mut header = [0u8; HEADER_LEN];
+        for (d, s) in header.iter_mut().zip(fields.iter().chain(hcrc.iter())) {
+            *d = *s;
+        }
+        // The header, padded to the alignment (16 bytes: one or more pieces).
+        let header_room = HEADER_LEN.next_multiple_of(a);
+        let mut written = 0;
+        while written < header_room {
+            let piece = head.get_mut(..a).ok_or(StoreFault::Layout)?;
+            piece.fill(0xFF);
+            for (k, b) in piece.iter_mut().enumerate() {
+                if let Some(v) = header.get(written + k) {
+                    *b = *v;
+                }
+            }
+            self.flash
+                .write(at + written as u32, piece)
+                .map_err(flash_fault)?;
+            written += a;
+        }
+        let blob_at = at + header_room as u32;
+        // The blob's whole units straight from the caller's buffer, its tail padded.
+        let body = blob.len() - blob.len() % a;
+        let (whole, rest) = blob.split_at_checked(body).ok_or(StoreFault::Layout)?;
+        if !whole.is_empty() {
+            self.flash.write(blob_at, whole).map_err(flash_fault)?;
+        }
+        if !rest.is_empty() {
+            let piece = head.get_mut(..a).ok_or(StoreFault::Layout)?;
+            piece.fill(0xFF);
+            if let Some(d) = piece.get_mut(..rest.len()) {
+                d.copy_from_slice(rest);
+            }
+            self.flash
+                .write(blob_at + body as u32, piece)
+                .map_err(flash_fault)?;
+        }
+        let mut crc = Crc32::new();
+        crc.update_slice(&header);
+        crc.update_slice(blob);
+        let piece = head.get_mut(..a).ok_or(StoreFault::Layout)?;
+        piece.fill(0xFF);
+        if let Some(d) = piece.get_mut(..CRC_LEN) {
+            d.copy_from_slice(&crc.finish().to_le_bytes());
+        }
+        let crc_at = blob_at + blob.len().next_multiple_of(a) as u32;
+        self.flash.write(crc_at, piece).map_err(flash_fault)
     }
 }
 
 impl<F: NorFlash> BlobStore for CalibrationStore<F> {
-    fn load(&mut self) -> Result<Option<Stored<'_>>, StoreFault> {
-        let got = run(self
-            .map
-            .fetch_item::<Record<'_>>(&mut self.buffer.0, &CALIBRATION_KEY))
-        .ok_or(StoreFault::Flash)?
-        .map_err(fault)?;
-        Ok(got.map(|r| r.0))
+    fn load(&mut self, into: &mut [u8]) -> Result<Option<Stored>, StoreFault> {
+        let (newest, _) = self.newest()?;
+        let Some(n) = newest else {
+            return Ok(None);
+        };
+        let dst = into.get_mut(..n.len).ok_or(StoreFault::Layout)?;
+        let mut filled = 0;
+        self.read_pieces(n.blob_at, n.len, |p| {
+            if let Some(d) = dst.get_mut(filled..filled + p.len()) {
+                d.copy_from_slice(p);
+            }
+            filled += p.len();
+        })?;
+        Ok(Some(Stored {
+            generation: n.generation,
+            commissioned: n.flags & FLAG_COMMISSIONED != 0,
+            len: n.len,
+        }))
     }
 
     fn commit(&mut self, blob: &[u8], commissioned: bool) -> Result<u32, StoreFault> {
         if blob.is_empty() || blob.len() > BLOB_CAPACITY {
             return Err(StoreFault::Layout);
         }
-        let generation = self.current_generation()?.saturating_add(1);
-        let record = Record(Stored {
-            generation,
-            commissioned,
-            blob,
-        });
-        run(self
-            .map
-            .store_item(&mut self.buffer.0, &CALIBRATION_KEY, &record))
-        .ok_or(StoreFault::Flash)?
-        .map_err(fault)?;
+        let record = Self::record_len(blob.len()).ok_or(StoreFault::Layout)?;
+        let (newest, free) = self.newest()?;
+        let generation = newest
+            .map_or(Some(1), |n| n.generation.checked_add(1))
+            .ok_or(StoreFault::Full)?;
+        let flags = if commissioned { FLAG_COMMISSIONED } else { 0 };
+        // Append to the current record's sector (sector 0 for an empty store)
+        // where it fits on erased flash.
+        let sector = newest.map_or(0, |n| n.sector);
+        if let Some(at) = free {
+            let end = self.sector_start(sector) + F::ERASE_SIZE as u32;
+            if at as usize + record <= end as usize && self.erased(at, record)? {
+                self.write_record(at, generation, flags, blob)?;
+                return Ok(generation);
+            }
+        }
+        // Otherwise the next sector in turn, erased (it never holds the current
+        // record: that is in `sector`).
+        let next = match newest {
+            Some(_) if sector + 1 < self.sectors => sector + 1,
+            _ => 0,
+        };
+        let at = self.sector_start(next);
+        self.flash
+            .erase(at, at + F::ERASE_SIZE as u32)
+            .map_err(flash_fault)?;
+        if !self.erased(at, record)? {
+            return Err(StoreFault::Flash);
+        }
+        self.write_record(at, generation, flags, blob)?;
         Ok(generation)
     }
 }

@@ -413,8 +413,10 @@ fn a_power_cut_at_any_byte_of_a_commit_leaves_the_old_or_the_new_calibration() {
 }
 
 /// A thousand commits: the sectors are erased in turn, evenly, and within the
-/// budget of one erase per 16 commits of the largest blob, so a 10 000-cycle
-/// STM32F4 sector lasts at least 160 000 commits per sector.
+/// budget of one erase per sector-full of records (26 of the larger fixture
+/// blob: 20 erases a sector for 1000 commits), so the STM32F4's 10 000 cycles
+/// last half a million such commits (and 340 000 of the largest blob, 17 a
+/// sector).
 #[test]
 fn a_thousand_commits_wear_the_sectors_evenly_and_within_budget() {
     let mut flash = Stm32f4Flash::new();
@@ -425,12 +427,11 @@ fn a_thousand_commits_wear_the_sectors_evenly_and_within_budget() {
     let got = boot(&mut flash, None);
     assert_eq!(got.status, StoreStatus::Loaded { generation: 1000 });
     assert_eq!(got.blob.as_deref(), Some(blob(1000).as_slice()));
-    // A record is the item header (8 bytes), the key, generation and flags (6)
-    // and the blob (381 or 589), in words: 396 or 604 bytes. A sector of
-    // 16 384 − 8 (its state words) holds 41 or 27 of them; after an erase it
-    // starts with the copy of the current record.
+    // A record is its header (16 bytes), the blob (381 or 589) in words, and
+    // its CRC (4): 404 or 612 bytes. A sector of 16 384 holds 40 or 26 of them
+    // between erases.
     let total: u32 = flash.erases.iter().sum();
-    let per_fill = ((SECTOR - 8) / 604 - 1) as u32; // new records a sector takes at least
+    let per_fill = (SECTOR / (16 + 592 + 4)) as u32; // records a sector takes at least
     let budget = 1000 / per_fill / STORE_SECTORS as u32 + 1;
     println!(
         "erases per sector {:?} ({total} in all, {:.3} per commit), budget {budget} each",
@@ -649,7 +650,7 @@ fn boot_checks_the_stored_blob_as_an_upload_is_checked() {
         ProbeServer::new(&mut state, &mut blobs, &config(None)).unwrap();
     struct Unreadable;
     impl BlobStore for Unreadable {
-        fn load(&mut self) -> Result<Option<store::Stored<'_>>, StoreFault> {
+        fn load(&mut self, _: &mut [u8]) -> Result<Option<store::Stored>, StoreFault> {
             Err(StoreFault::Flash)
         }
         fn commit(&mut self, _: &[u8], _: bool) -> Result<u32, StoreFault> {
@@ -712,8 +713,12 @@ fn an_image_boots_calibrated() {
     // And MemoryFlash over it reads the same.
     let flash = MemoryFlash::<SECTOR>::new(&mut region).unwrap();
     let mut s = CalibrationStore::new(flash, 0..REGION).unwrap();
-    let stored = s.load().unwrap().unwrap();
-    assert_eq!((stored.generation, stored.blob), (1, blob.as_slice()));
+    let mut back = [0u8; mwd_probe::BLOB_CAPACITY];
+    let stored = s.load(&mut back).unwrap().unwrap();
+    assert_eq!(
+        (stored.generation, &back[..stored.len]),
+        (1, blob.as_slice())
+    );
     // A region that is not whole sectors, or too small.
     assert_eq!(
         store::image::<SECTOR>(&mut vec![0; SECTOR], &blob, false),
