@@ -61,7 +61,7 @@ fn an_upload_survives_an_emulator_restart() {
     }
     // The blob read back is the one uploaded before the restart.
     let back = tmp.path().join("back.cal");
-    let down = calib(&emu.port, &["download", back.to_str().unwrap()]);
+    let down = calib(&emu.port, &["download", "-o", back.to_str().unwrap()]);
     assert!(down.status.success());
     assert_eq!(std::fs::read(&back).unwrap(), std::fs::read(&cal).unwrap());
 }
