@@ -62,8 +62,10 @@ impl NorFlashError for SimError {
 /// programmed (the word being programmed partly); an erase cut leaves the sector
 /// erased up to there and the rest as it was, or with random bits set (an erase
 /// only sets bits); everything after fails until [`Self::power_on`].
+/// (`W`: the write unit, 4 for the STM32F4; wider for flash with ECC words,
+/// e.g. 8 on the STM32L4, 32 on the STM32H7.)
 #[derive(Clone)]
-struct Stm32f4Flash {
+struct Stm32f4Flash<const W: usize = WORD> {
     bytes: Vec<u8>,
     /// Per word: programmed since its sector's last erase.
     written: Vec<bool>,
@@ -86,9 +88,15 @@ struct Stm32f4Flash {
 
 impl Stm32f4Flash {
     fn new() -> Self {
+        Stm32f4Flash::<WORD>::with_word()
+    }
+}
+
+impl<const W: usize> Stm32f4Flash<W> {
+    fn with_word() -> Self {
         Self {
             bytes: vec![0xFF; STORE_REGION_SIZE],
-            written: vec![false; STORE_REGION_SIZE / WORD],
+            written: vec![false; STORE_REGION_SIZE / W],
             erases: vec![0; STORE_SECTORS],
             budget: None,
             done: 0,
@@ -130,11 +138,11 @@ impl Stm32f4Flash {
     }
 }
 
-impl ErrorType for Stm32f4Flash {
+impl<const W: usize> ErrorType for Stm32f4Flash<W> {
     type Error = SimError;
 }
 
-impl ReadNorFlash for Stm32f4Flash {
+impl<const W: usize> ReadNorFlash for Stm32f4Flash<W> {
     const READ_SIZE: usize = 1;
     fn read(&mut self, offset: u32, bytes: &mut [u8]) -> Result<(), SimError> {
         if !self.powered {
@@ -153,8 +161,8 @@ impl ReadNorFlash for Stm32f4Flash {
     }
 }
 
-impl NorFlash for Stm32f4Flash {
-    const WRITE_SIZE: usize = WORD;
+impl<const W: usize> NorFlash for Stm32f4Flash<W> {
+    const WRITE_SIZE: usize = W;
     const ERASE_SIZE: usize = SECTOR;
 
     fn erase(&mut self, from: u32, to: u32) -> Result<(), SimError> {
@@ -184,14 +192,14 @@ impl NorFlash for Stm32f4Flash {
                             self.bytes[j] |= r;
                         }
                     }
-                    for w in start / WORD..i / WORD {
+                    for w in start / W..i / W {
                         self.written[w] = false;
                     }
                     return Err(SimError::PowerLost);
                 }
                 self.bytes[i] = 0xFF;
             }
-            for w in start / WORD..(start + SECTOR) / WORD {
+            for w in start / W..(start + SECTOR) / W {
                 self.written[w] = false;
             }
         }
@@ -206,13 +214,13 @@ impl NorFlash for Stm32f4Flash {
             return Err(SimError::Injected);
         }
         let at = offset as usize;
-        if !at.is_multiple_of(WORD) || !bytes.len().is_multiple_of(WORD) {
+        if !at.is_multiple_of(W) || !bytes.len().is_multiple_of(W) {
             return Err(SimError::Misaligned);
         }
         if at + bytes.len() > self.bytes.len() {
             return Err(SimError::OutOfBounds);
         }
-        if (at / WORD..(at + bytes.len()) / WORD).any(|w| self.written[w]) {
+        if (at / W..(at + bytes.len()) / W).any(|w| self.written[w]) {
             self.double_writes += 1;
             return Err(SimError::DoubleWrite);
         }
@@ -220,7 +228,7 @@ impl NorFlash for Stm32f4Flash {
             if !self.step() {
                 return Err(SimError::PowerLost);
             }
-            self.written[(at + k) / WORD] = true;
+            self.written[(at + k) / W] = true;
             self.bytes[at + k] &= *b;
         }
         Ok(())
@@ -728,4 +736,70 @@ fn an_image_boots_calibrated() {
         store::image::<SECTOR>(&mut vec![0; SECTOR * 2 + 4], &blob, false),
         Err(StoreFault::Layout)
     );
+}
+
+/// Flash with wider write units (8 bytes: STM32L4/G4 double words; 32: the
+/// STM32H7's flash word): records align to them, and a power cut at any byte
+/// written by the first commits and by those that erase a sector (at every 64th
+/// byte of the erase) leaves the old or the new record, no word written twice.
+#[test]
+fn wider_flash_words_are_written_once_and_cut_safely() {
+    fn run<const W: usize>() {
+        fn store<const W: usize>(
+            f: &mut Stm32f4Flash<W>,
+        ) -> CalibrationStore<&mut Stm32f4Flash<W>> {
+            CalibrationStore::new(f, 0..REGION).unwrap()
+        }
+        let mut flash = Stm32f4Flash::<W>::with_word();
+        let mut old: Option<(u32, Vec<u8>)> = None;
+        let mut cuts = 0;
+        for i in 1..=70usize {
+            let new_blob = blob(i);
+            let mut dry = flash.clone();
+            dry.power_on();
+            assert_eq!(store(&mut dry).commit(&new_blob, false), Ok(i as u32));
+            let erases = dry.erases != flash.erases;
+            // The first two commits, and those that erase, at every byte they
+            // write and every 64th they erase (erasing does not depend on the
+            // word: the main test cuts it at every byte).
+            if i <= 2 || erases {
+                let sampled = |c: &usize| {
+                    dry.erase_points
+                        .iter()
+                        .all(|r| !r.contains(c) || (c - r.start).is_multiple_of(64))
+                };
+                for cut in (0..dry.done).filter(sampled) {
+                    let mut f = flash.clone();
+                    f.power_on();
+                    f.budget = Some(cut);
+                    assert!(store(&mut f).commit(&new_blob, false).is_err());
+                    f.power_on();
+                    let mut back = [0u8; mwd_probe::BLOB_CAPACITY];
+                    let got = store(&mut f).load(&mut back).unwrap();
+                    let got = got.map(|s| (s.generation, back[..s.len].to_vec()));
+                    assert!(
+                        got == old || got == Some((i as u32, new_blob.clone())),
+                        "W {W}, commit {i}, cut {cut}: {:?}",
+                        got.map(|g| g.0)
+                    );
+                    let g = got.map_or(0, |g| g.0);
+                    assert_eq!(store(&mut f).commit(&blob(0), false), Ok(g + 1));
+                    assert_eq!(f.double_writes, 0, "W {W}, commit {i}, cut {cut}");
+                    cuts += 1;
+                }
+            }
+            flash.power_on();
+            assert_eq!(store(&mut flash).commit(&new_blob, false), Ok(i as u32));
+            old = Some((i as u32, new_blob));
+        }
+        assert!(
+            flash.erases.iter().all(|&e| e >= 1),
+            "W {W}: {:?}",
+            flash.erases
+        );
+        assert!(cuts > 2 * (SECTOR / 64 + 381), "W {W}: {cuts} cuts");
+        assert_eq!(flash.double_writes, 0);
+    }
+    run::<8>();
+    run::<32>();
 }
