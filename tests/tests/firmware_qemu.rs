@@ -179,7 +179,7 @@ fn firmware_in_qemu_matches_the_host() {
     let i = info(&mut link);
     assert!(
         i.firmware.starts_with("mwd-probe-fw")
-            && i.protocol == 4
+            && i.protocol == mwd_hal::link::PROTOCOL_VERSION
             && i.trusted_key == Some(shop_id)
             && i.serial == "QEMU-1"
             && i.calibration.is_none()
