@@ -5,6 +5,7 @@
 
 use crate::config::{ConfigError, ProbeConfig, DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS};
 use crate::positioner::Positioner;
+use crate::store::BlobStore;
 use crate::trust::TrustedKey;
 use mwd_core::blob::signature::{self as sig, SignatureError, BLOCK_LEN};
 use mwd_core::blob::{
@@ -14,9 +15,10 @@ use mwd_core::filter::{DecimatorCoefficients, DecimatorState, LimitConfig};
 use mwd_core::pipeline::{PipelineOutput, PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{GravitySurvey, InRange, ProbeModel, Qc, ReferenceField, SensorSet, Survey};
 use mwd_hal::link::{
-    AuditInfo, CalibrationAudit, CalibrationInfo, Chunk, FrameError, KeyId, NackReason, Name,
-    ProbeInfo, QcFlags, RawSampleMsg, Request, Response, StreamKind, Streamed, SurveyMsg,
-    TemperatureSpan, UploadFault, LINK_CHUNK,
+    AuditInfo, CalibrationAudit, CalibrationInfo, CalibrationSource, Chunk, FrameError, KeyId,
+    LogMsg, NackReason, Name, ProbeInfo, QcFlags, RawSampleMsg, Request, ResetReason, Response,
+    StoreFault, StoreRefusal, StoreStatus, StreamKind, Streamed, SurveyMsg, TemperatureSpan,
+    UploadFault, LINK_CHUNK,
 };
 use mwd_hal::RawSample;
 
@@ -125,6 +127,18 @@ impl core::fmt::Display for LoadError {
 }
 
 impl LoadError {
+    /// Why a stored blob with this fault is not loaded at boot.
+    pub fn store_refusal(&self) -> StoreRefusal {
+        match self {
+            LoadError::Blob(e) => StoreRefusal::Blob((*e).into()),
+            LoadError::ProbeMismatch { .. } => StoreRefusal::ProbeMismatch,
+            LoadError::Size(_) => StoreRefusal::Size,
+            LoadError::Unsigned { .. } => StoreRefusal::Unsigned,
+            LoadError::OtherKey { blob, .. } => StoreRefusal::OtherKey { blob: *blob },
+            LoadError::BadSignature => StoreRefusal::BadSignature,
+        }
+    }
+
     /// The reason a `Nack` gives for it.
     pub fn nack_reason(&self) -> NackReason {
         match self {
@@ -175,16 +189,26 @@ struct Trail {
     upload_time: u64,
     upload_seq: u32,
     upload_number: u32,
+    source: CalibrationSource,
+    /// Its generation in the store (`None`: not stored).
+    generation: Option<u32>,
 }
 
-/// How a commit came: at boot or over the link, with the host's time.
+/// How a commit came: from the store, over the link with the host's time, or
+/// from the application.
 #[derive(Debug, Clone, Copy)]
 struct Origin {
     commission: bool,
     /// The host's Unix time (0: unknown).
     upload_time: u64,
-    /// Over the link (counted as an upload) rather than at boot.
-    link: bool,
+    /// Where the blob came from; an upload is counted as one.
+    source: CalibrationSource,
+}
+
+impl Origin {
+    fn link(&self) -> bool {
+        self.source == CalibrationSource::Upload
+    }
 }
 
 /// An upload under way, into the buffer the loaded calibration is not in.
@@ -198,7 +222,6 @@ struct Upload {
 /// [`PipelineState`] (see there for why it is borrowed), with a FIR of capacity `N`,
 /// behind an anti-alias decimator of `D` taps whose six channel states hold `A`
 /// partial sums each.
-#[derive(Debug)]
 pub struct ProbeServer<
     's,
     const N: usize,
@@ -243,6 +266,27 @@ pub struct ProbeServer<
     dropped_frames: u32,
     /// Times a temperature model was evaluated (for tests and measurements).
     evaluations: u32,
+    /// Why the probe last reset (the firmware says; `Unknown` until it does).
+    reset_reason: ResetReason,
+    /// What the calibration store gave at boot.
+    boot_store: StoreStatus,
+    /// Why the last accepted commit was not stored (`None`: it was, or none).
+    commit_fault: Option<StoreFault>,
+    /// A log message the serve loop has yet to send ([`Self::take_log`]).
+    log: Option<LogMsg>,
+    /// Where accepted commits are written ([`Self::attach_store`]).
+    store: Option<&'s mut dyn BlobStore>,
+}
+
+impl<const N: usize, const D: usize, const A: usize> core::fmt::Debug for ProbeServer<'_, N, D, A> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("ProbeServer")
+            .field("firmware", &self.firmware)
+            .field("serial", &self.serial)
+            .field("loaded", &self.loaded)
+            .field("store", &self.boot_store)
+            .finish_non_exhaustive()
+    }
 }
 
 impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A> {
@@ -300,6 +344,11 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             block: 0,
             dropped_frames: 0,
             evaluations: 0,
+            reset_reason: ResetReason::Unknown,
+            boot_store: StoreStatus::NoStore,
+            commit_fault: None,
+            log: None,
+            store: None,
         })
     }
 
@@ -341,6 +390,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             }),
             commissioned: l.commissioned,
             accelerometer_only: self.cal.sensors == SensorSet::Accelerometer,
+            source: l.trail.source,
         })
     }
 
@@ -358,13 +408,133 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 upload_time: t.upload_time,
                 upload_seq: t.upload_seq,
                 upload_number: t.upload_number,
+                source: t.source,
+                generation: t.generation,
             })
         });
         AuditInfo {
             uploads: self.uploads,
             refused: self.refused,
             calibration,
+            store: self.boot_store,
+            commit_fault: self.commit_fault,
         }
+    }
+
+    /// Boots from `store`: loads its newest committed blob with the checks an
+    /// upload gets (container and CRC, the signature on a keyed probe, the probe
+    /// id against the serial unless it was committed as commissioning), and
+    /// keeps the store for the commits to come. A store with no blob, or whose
+    /// newest blob fails, leaves the probe uncalibrated; an older blob is never
+    /// taken instead (the probe never surveys with a calibration older than the
+    /// last one committed). Returns what the store gave, which `Audit` reports.
+    pub fn attach_store(&mut self, store: &'s mut dyn BlobStore) -> StoreStatus {
+        let status = self.load_stored(&mut *store);
+        self.boot_store = status;
+        self.store = Some(store);
+        status
+    }
+
+    #[inline(never)]
+    fn load_stored(&mut self, store: &mut dyn BlobStore) -> StoreStatus {
+        let spare = self.spare();
+        let Some(buffer) = self.buffers.get_mut(spare) else {
+            return StoreStatus::Empty;
+        };
+        let stored = match store.load(buffer) {
+            Err(f) => return StoreStatus::Unreadable(f),
+            Ok(None) => return StoreStatus::Empty,
+            Ok(Some(s)) => s,
+        };
+        let generation = stored.generation;
+        let refused = |e: LoadError| StoreStatus::Refused {
+            generation,
+            reason: e.store_refusal(),
+        };
+        let len = stored.len;
+        if len == 0 || len > BLOB_CAPACITY {
+            return refused(LoadError::Size(len));
+        }
+        self.upload = None;
+        let origin = Origin {
+            commission: stored.commissioned,
+            upload_time: 0,
+            source: CalibrationSource::Flash,
+        };
+        // Fits: len ≤ BLOB_CAPACITY < u16::MAX.
+        match self.commit(spare, len as u16, origin) {
+            Ok(()) => {
+                if let Some(l) = self.loaded.as_mut() {
+                    l.trail.generation = Some(generation);
+                }
+                StoreStatus::Loaded { generation }
+            }
+            Err(e) => refused(e),
+        }
+    }
+
+    /// Writes the calibration just accepted over the link to the store, if
+    /// there is one; it runs whether or not that succeeds, and `Audit` and a
+    /// log message say which.
+    #[inline(never)]
+    fn store_accepted(&mut self) {
+        let Some(store) = self.store.as_mut() else {
+            return;
+        };
+        let Some(l) = self.loaded.as_mut() else {
+            return;
+        };
+        let Some(blob) = self
+            .buffers
+            .get(l.buffer)
+            .and_then(|b| b.get(..usize::from(l.len)))
+        else {
+            return;
+        };
+        match store.commit(blob, l.commissioned) {
+            Ok(generation) => {
+                l.trail.generation = Some(generation);
+                self.commit_fault = None;
+                self.log = Some(LogMsg::StoreCommitted { generation });
+            }
+            Err(fault) => {
+                l.trail.generation = None;
+                self.commit_fault = Some(fault);
+                self.log = Some(LogMsg::StoreCommitFailed { fault });
+            }
+        }
+    }
+
+    /// Records why the probe last reset (the firmware reads it at boot), which
+    /// `Info` reports.
+    pub fn set_reset_reason(&mut self, reason: ResetReason) {
+        self.reset_reason = reason;
+    }
+
+    /// Why the probe last reset, as set by [`Self::set_reset_reason`].
+    pub fn reset_reason(&self) -> ResetReason {
+        self.reset_reason
+    }
+
+    /// What the calibration store gave at boot.
+    pub fn store_status(&self) -> StoreStatus {
+        self.boot_store
+    }
+
+    /// The log message a booted probe sends first: its reset reason and what its
+    /// store gave.
+    pub fn boot_log(&self) -> LogMsg {
+        LogMsg::Booted {
+            reset_reason: self.reset_reason,
+            store: self.boot_store,
+        }
+    }
+
+    /// The log message the probe has to send, if any (e.g. after a commit: whether
+    /// it was stored); the serve loop sends it as [`Streamed::Log`]. Only the
+    /// latest is kept.
+    pub fn take_log(&mut self) -> Option<LogMsg> {
+        self.log.take()
     }
 
     /// The loaded calibration's digest (the first 8 bytes of its SHA-256), which
@@ -413,7 +583,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             Origin {
                 commission,
                 upload_time: 0,
-                link: false,
+                source: CalibrationSource::Preloaded,
             },
         )
     }
@@ -426,14 +596,14 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
     #[inline(never)]
     fn commit(&mut self, buffer: usize, len: u16, origin: Origin) -> Result<(), LoadError> {
         let result = self.commit_checked(buffer, len, origin);
-        if origin.link {
+        if origin.link() {
             match result {
                 Ok(()) => self.uploads = self.uploads.wrapping_add(1),
                 Err(_) => self.refused = self.refused.wrapping_add(1),
             }
         }
         if let (Ok(()), Some(l)) = (&result, self.loaded.as_mut()) {
-            l.trail.upload_number = if origin.link { self.uploads } else { 0 };
+            l.trail.upload_number = if origin.link() { self.uploads } else { 0 };
         }
         result
     }
@@ -483,6 +653,8 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 upload_time: origin.upload_time,
                 upload_seq: self.seq,
                 upload_number: 0,
+                source: origin.source,
+                generation: None,
             },
         });
         self.evaluated_at = None;
@@ -693,10 +865,13 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                 let origin = Origin {
                     commission,
                     upload_time,
-                    link: true,
+                    source: CalibrationSource::Upload,
                 };
                 match self.commit(self.spare(), u.total, origin) {
-                    Ok(()) => Response::Ack(command),
+                    Ok(()) => {
+                        self.store_accepted();
+                        Response::Ack(command)
+                    }
                     Err(e) => nack(e.nack_reason()),
                 }
             }
@@ -778,6 +953,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             temperature_centi_c: self.temperature,
             dropped_frames: self.dropped_frames,
             trusted_key: self.trusted_key_id(),
+            reset_reason: self.reset_reason,
         }
     }
 
