@@ -125,9 +125,25 @@ pub mod qemu {
     /// key signed) and returns its ELF. The same build as `measure.sh`'s (its own
     /// target dir, `target/keyed`).
     pub fn firmware() -> PathBuf {
+        firmware_with(&[])
+    }
+
+    /// [`firmware`] built with the firmware crate's `features` (test images, e.g.
+    /// `stall-on-ping`), each set in a target dir of its own so that no build
+    /// undoes another's.
+    pub fn firmware_with(features: &[&str]) -> PathBuf {
         let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../crates/mwd-probe-fw");
-        let ok = Command::new(env!("CARGO"))
-            .args(["build", "-q", "--release", "--target-dir", "target/keyed"])
+        let target = if features.is_empty() {
+            "target/keyed".to_string()
+        } else {
+            format!("target/keyed-{}", features.join("-"))
+        };
+        let mut build = Command::new(env!("CARGO"));
+        build.args(["build", "-q", "--release", "--target-dir", &target]);
+        if !features.is_empty() {
+            build.args(["--features", &features.join(",")]);
+        }
+        let ok = build
             .current_dir(&dir)
             .env_remove("RUSTFLAGS")
             .env_remove("CARGO_TARGET_DIR")
@@ -135,17 +151,22 @@ pub mod qemu {
             .status()
             .map(|s| s.success())
             .unwrap_or(false);
-        assert!(ok, "building the firmware failed");
-        dir.join("target/keyed/thumbv7em-none-eabihf/release/mwd-probe-fw")
+        assert!(ok, "building the firmware ({features:?}) failed");
+        dir.join(target)
+            .join("thumbv7em-none-eabihf/release/mwd-probe-fw")
     }
 
-    /// A booted firmware, killed on drop: its UART's pty and its semihosting lines.
+    /// A booted firmware, killed on drop: its UART's pty, QEMU's own output, and
+    /// its monitor (for a system reset).
     pub struct Booted {
         child: Child,
         /// The pseudo-terminal UART0 is on.
         pub pty: String,
-        /// Every semihosting line printed so far.
+        /// Every line QEMU printed so far (the firmware itself prints nothing
+        /// there: it has no semihosting).
         pub log: Arc<Mutex<Vec<String>>>,
+        monitor: PathBuf,
+        _dir: tempfile::TempDir,
     }
 
     impl Drop for Booted {
@@ -155,27 +176,58 @@ pub mod qemu {
         }
     }
 
+    impl Booted {
+        /// A system reset of the whole machine, from QEMU's monitor (as the reset
+        /// button does: RAM keeps its contents, QEMU loads the image and every
+        /// `-device loader` blob again).
+        pub fn system_reset(&self) {
+            let mut monitor = std::os::unix::net::UnixStream::connect(&self.monitor)
+                .expect("QEMU's monitor socket");
+            monitor
+                .write_all(b"system_reset\n")
+                .expect("writing to QEMU's monitor");
+            // The monitor answers with its prompt once the command has run.
+            monitor
+                .set_read_timeout(Some(std::time::Duration::from_secs(5)))
+                .expect("a read timeout");
+            let mut seen = Vec::new();
+            let mut buf = [0u8; 256];
+            while let Ok(n) = std::io::Read::read(&mut monitor, &mut buf) {
+                if n == 0 {
+                    break;
+                }
+                seen.extend_from_slice(&buf[..n]);
+                // The prompt at connection, then the one after the command.
+                if String::from_utf8_lossy(&seen).matches("(qemu)").count() >= 2 {
+                    break;
+                }
+            }
+        }
+    }
+
     /// Builds and boots the serving image with UART0 on a pty.
     pub fn boot() -> Booted {
-        let elf = firmware();
+        boot_image(&firmware(), &[])
+    }
+
+    /// Boots `elf` with UART0 on a pty, no semihosting (as a probe with no
+    /// debugger attached) and QEMU's `extra` arguments (e.g. a `-device loader`).
+    pub fn boot_image(elf: &std::path::Path, extra: &[String]) -> Booted {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let monitor = dir.path().join("monitor.sock");
         let mut child = Command::new(binary())
-            .args([
-                "-machine",
-                "mps2-an386",
-                "-display",
-                "none",
-                "-monitor",
-                "none",
-            ])
-            .args(["-semihosting-config", "enable=on,target=native"])
+            .args(["-machine", "mps2-an386", "-display", "none"])
+            .arg("-monitor")
+            .arg(format!("unix:{},server=on,wait=off", monitor.display()))
+            .args(extra)
             .args(["-serial", "pty", "-kernel"])
-            .arg(&elf)
+            .arg(elf)
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
             .expect("cannot start qemu-system-arm");
         let mut stdout = BufReader::new(child.stdout.take().expect("piped stdout"));
-        // QEMU names the pty on standard output, then the firmware's semihosting follows.
+        // QEMU names the pty on standard output.
         let mut pty = None;
         let mut line = String::new();
         for _ in 0..20 {
@@ -192,6 +244,8 @@ pub mod qemu {
             child,
             pty: pty.unwrap_or_default(),
             log: Arc::new(Mutex::new(Vec::new())),
+            monitor,
+            _dir: dir,
         };
         assert!(!booted.pty.is_empty(), "QEMU did not report its serial pty");
         let sink = booted.log.clone();

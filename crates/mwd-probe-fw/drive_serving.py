@@ -2,10 +2,18 @@
 """Boots the serving image in QEMU with UART0 on a pseudo-terminal and drives its
 deepest paths over the link, as a host would: stream raw samples and surveys, upload
 each calibration blob in chunks (committed with the commissioning flag: the
-fixtures are fitted for other probes than the image's serial), read it back. Prints
-the firmware's semihosting lines (among them its stack high-water mark after each
-calibration commit and read-back) and exits non-zero when the firmware does not
-answer as it should.
+fixtures are fitted for other probes than the image's serial), read it back, then
+stream on for two of the firmware's 200-sample reports. Prints the firmware's `Log`
+frames as lines (its stack high-water mark after each calibration commit and
+read-back and in every report, and each report's duty cycle: the SysTick ticks it
+was awake and the ticks of the period) and exits non-zero when the firmware does
+not answer as it should.
+
+QEMU runs with `-icount shift=SHIFT,sleep=off` (SHIFT from the environment, 6 by
+default): SysTick then counts instructions while the core runs (2^SHIFT ns each)
+and virtual time jumps over the firmware's sleep to the next timer event, so the
+awake ticks are the instructions the firmware ran and the period is the virtual
+time of 200 samples, whatever the host machine is doing.
 
     python3 drive_serving.py ELF BLOB [BLOB...]
 
@@ -23,13 +31,16 @@ import time
 import tty
 import zlib
 
-PROTOCOL_VERSION = 4
+PROTOCOL_VERSION = 5
 # Request variants (mwd_hal::link module docs).
 GET_CALIBRATION, BEGIN_CALIBRATION, START_STREAM, STOP_STREAM = 2, 3, 4, 5
 CALIBRATION_CHUNK, COMMIT_CALIBRATION = 8, 9
 RAW_AND_SURVEY = 2  # StreamKind
 # Response variants.
-ACK, NACK, RAW, SURVEY, CALIBRATION = 2, 3, 4, 5, 6
+ACK, NACK, RAW, SURVEY, CALIBRATION, LOG = 2, 3, 4, 5, 6, 9
+# LogMsg variants, and the serving image's board codes (src/main.rs, board_log).
+STACK_HIGH_WATER, DUTY_CYCLE, BOARD = 3, 4, 5
+AWAKE_TICKS, PERIOD_TICKS, DRDY_BACKLOG = 1, 2, 3
 LINK_CHUNK = 128
 
 
@@ -69,6 +80,39 @@ def cobs_decode(data):
     return bytes(out)
 
 
+def varints(data, i, count):
+    """`count` varints from data[i:], and the index after them."""
+    vals = []
+    for _ in range(count):
+        n, shift = 0, 0
+        while True:
+            b = data[i]
+            i += 1
+            n |= (b & 0x7F) << shift
+            shift += 7
+            if b < 0x80:
+                break
+        vals.append(n)
+    return vals, i
+
+
+def log_line(m):
+    """A Log frame's message as a line (None for one this script does not read)."""
+    try:
+        if m[1] == STACK_HIGH_WATER:
+            return f"serving stack_high_water_bytes={varints(m, 2, 1)[0][0]}"
+        if m[1] == DUTY_CYCLE:
+            return f"serving busy_per_mille={varints(m, 2, 1)[0][0]}"
+        if m[1] == BOARD:
+            (code, value), _ = varints(m, 2, 2)
+            name = {AWAKE_TICKS: "awake_ticks", PERIOD_TICKS: "period_ticks",
+                    DRDY_BACKLOG: "drdy_backlog"}.get(code, f"board_{code}")
+            return f"serving {name}={value}"
+    except IndexError:
+        return None
+    return None
+
+
 def frame(message):
     body = bytes([PROTOCOL_VERSION]) + message
     body += zlib.crc32(body).to_bytes(4, "little")
@@ -80,6 +124,7 @@ class Link:
         self.fd = os.open(path, os.O_RDWR | os.O_NOCTTY)
         tty.setraw(self.fd)
         self.pending = bytearray()
+        self.logs = []
 
     def send(self, message):
         os.write(self.fd, frame(message))
@@ -97,6 +142,11 @@ class Link:
                     and zlib.crc32(body[:-4]) == int.from_bytes(body[-4:], "little")
                     and body[0] == PROTOCOL_VERSION
                 ):
+                    if body[1] == LOG:
+                        line = log_line(body[1:-4])
+                        if line:
+                            self.logs.append(line)
+                        continue
                     return body[1:-4]
                 continue
             r, _, _ = select.select([self.fd], [], [], 0.1)
@@ -139,18 +189,7 @@ def download(link):
         if not m or m[0] != CALIBRATION:
             return None
         # total, offset (varints), then the byte string (varint length).
-        i, vals = 1, []
-        for _ in range(3):
-            n, shift = 0, 0
-            while True:
-                b = m[i]
-                i += 1
-                n |= (b & 0x7F) << shift
-                shift += 7
-                if b < 0x80:
-                    break
-            vals.append(n)
-        total, offset, length = vals
+        (total, offset, length), i = varints(m, 1, 3)
         if offset != len(out):
             return None
         out += m[i : i + length]
@@ -160,9 +199,11 @@ def download(link):
 
 def main():
     elf, blobs = sys.argv[1], [open(p, "rb").read() for p in sys.argv[2:]]
+    shift = int(os.environ.get("SHIFT", "6"))
+    # No semihosting: the serving image has none to use.
     qemu = subprocess.Popen(
         ["qemu-system-arm", "-machine", "mps2-an386", "-display", "none", "-monitor", "none",
-         "-semihosting-config", "enable=on,target=native", "-serial", "pty", "-kernel", elf],
+         "-icount", f"shift={shift},sleep=off", "-serial", "pty", "-kernel", elf],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines, pty = [], None
     try:
@@ -193,18 +234,23 @@ def main():
                 fail.append(f"the {len(blob)}-byte blob: {why}")
             elif download(link) != blob:
                 fail.append(f"the {len(blob)}-byte blob did not read back identically")
-        link.request(bytes([STOP_STREAM]))
-        # The firmware prints its high-water mark after each commit and read-back.
-        until = time.monotonic() + 10
+        # Its high-water mark after each commit and read-back came as Log frames;
+        # two 200-sample reports while streaming (the second a whole period of
+        # nothing but streaming) give the duty cycle.
+        until = time.monotonic() + 30
         while time.monotonic() < until:
-            marks = [l for l in lines if l.startswith("serving stack_high_water_bytes=")]
-            if len(marks) >= 2 * len(blobs):
+            link.receive(time.monotonic() + 0.2)
+            marks = [l for l in link.logs if l.startswith("serving stack_high_water_bytes=")]
+            periods = [l for l in link.logs if l.startswith("serving period_ticks=")]
+            if len(marks) >= 2 * len(blobs) and len(periods) >= 2:
                 break
-            time.sleep(0.05)
         else:
-            fail.append("no stack high-water mark after the calibration requests")
+            fail.append("no stack high-water mark after the calibration requests, or no two reports")
+        link.request(bytes([STOP_STREAM]))
         sizes = ", ".join(str(len(b)) for b in blobs)
         print(f"drive_serving: {streamed} streamed frames, blobs of {sizes} bytes uploaded in chunks and read back")
+        for l in link.logs:
+            print(l)
         for l in lines:
             print(l.rstrip())
         if fail:

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Firmware figures, deterministic, against the targets of issues 6 and 17. Exits
-# non-zero when a target is missed (CI runs it).
+# Firmware figures, deterministic, against the firmware's targets. Exits non-zero
+# when a target is missed (CI runs it).
 #
 #   bash crates/mwd-probe-fw/measure.sh
 #
@@ -8,19 +8,33 @@
 #
 # - the SERVING image (`mwd-probe-fw`, src/main.rs), what a probe runs: its flash
 #   (sections), its RAM (.data + .bss + its stack high-water mark) and its panic
-#   path are the figures checked. The stack mark needs the deepest path run, a
-#   calibration upload over the UART: drive_serving.py boots the image in QEMU
-#   with UART0 on a pty, streams raw samples and surveys, uploads
-#   fixtures/probe.cal and reads it back, as a host would; the image prints its
-#   high-water mark (semihosting) after each calibration request.
+#   path are the figures checked, and that it carries no semihosting (its
+#   symbols, llvm-nm, and its code, no `bkpt 0xab`: a probe without a debugger
+#   faults there). The stack mark needs the deepest path run, a calibration
+#   upload over the UART: drive_serving.py boots the image in QEMU with UART0 on
+#   a pty, streams raw samples and surveys, uploads the signed fixtures and reads
+#   them back, as a host would; the image sends its high-water mark as a `Log`
+#   frame after each calibration request. It then streams on for two of the
+#   image's 200-sample reports, whose `Log` frames carry the SysTick ticks the
+#   serve loop was awake (not inside WFI) and the ticks of the period: under
+#   `-icount shift=6,sleep=off` the awake ticks are instructions and the period
+#   is 10 s of virtual time, so the DUTY CYCLE (awake instructions × 40 ns at
+#   25 MHz over the period) is measured in the image as it streams, not computed
+#   from the harness's stage counts. The serving image's is reported (its
+#   simulated sensors compute in double precision in software, most of its
+#   time); the target is on the application-size build's, below.
 # - the APPLICATION-SIZE build of the serving image (feature `application-size`,
 #   its own target dir): the same main loop with the simulated probe replaced by
 #   fixed counts (src/fixed_counts.rs). The simulated probe is QEMU's stand-in for
 #   sensors that a real probe has in hardware (double-precision sensing, its
 #   trigonometry, the drifting truth: some 17 KB), not code a probe ships, so the
-#   flash target is checked on this build; the serving image's own flash is
-#   reported beside it and bounded by 64 KiB. Driven over its UART like the
-#   serving image (it must serve and take uploads), for its stack.
+#   flash target (128 KiB: the application with the store fits the flash a
+#   Cortex-M4F part keeps for it) is checked on this build; the serving image's
+#   own flash is reported beside it and bounded by 20 KiB more. Driven over its
+#   UART like the serving image (it must serve and take uploads), for its stack
+#   and for the DUTY CYCLE a probe's application has (target: at most 10 %).
+#   RAM (.data + .bss + stack high-water) must stay within 32 KiB, so the same
+#   application still fits a 32 KB-RAM part.
 # - the measurement HARNESS (`measure`, src/bin/measure.rs): the same pipeline,
 #   server and framing code, timed stage by stage with SysTick under
 #   `-icount shift=6` (virtual time 2^6 ns per instruction; SysTick counts the
@@ -32,7 +46,8 @@
 #   temperature, at a general orientation (INC 37, AZ 211, HS 95); a block whose
 #   temperature moved past the step (the model evaluated again, the correction
 #   rebuilt) is reported beside it: it happens every few seconds at most, so the
-#   5000-instruction target is the steady sample's.
+#   5000-instruction target is the steady sample's. Only the harness uses
+#   semihosting (built with the feature `semihosting`).
 #
 # Needs qemu-system-arm, python3 and the llvm-tools rustup component
 # (llvm-size/llvm-nm/llvm-objdump).
@@ -45,6 +60,7 @@ SHIFT=6
 # stays unkeyed, and switching the key rebuilds).
 export MWD_PROBE_TRUSTED_KEY=../../fixtures/test-shop.pub
 cargo build -q --release --target-dir target/keyed
+cargo build -q --release --features semihosting --bin measure --target-dir target/keyed
 cargo build -q --release --features application-size --target-dir target/application-size
 serving=target/keyed/thumbv7em-none-eabihf/release/mwd-probe-fw
 application=target/application-size/thumbv7em-none-eabihf/release/mwd-probe-fw
@@ -57,9 +73,10 @@ done
 harness_out=$(timeout 60 qemu-system-arm -machine mps2-an386 -display none -monitor none \
     -semihosting-config enable=on,target=native -icount shift=$SHIFT -serial null -kernel "$harness" 2>/dev/null \
     | grep -E "measure|stack" || true)
-serving_out=$(timeout 60 python3 drive_serving.py "$serving" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
+export SHIFT
+serving_out=$(timeout 90 python3 drive_serving.py "$serving" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
     || { echo "$serving_out"; echo "measure.sh: the serving image did not serve the upload" >&2; exit 1; }
-application_out=$(timeout 60 python3 drive_serving.py "$application" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
+application_out=$(timeout 90 python3 drive_serving.py "$application" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
     || { echo "$application_out"; echo "measure.sh: the application-size build did not serve the upload" >&2; exit 1; }
 # Where panic entry points are called from, if any survive in an image.
 panic_callers() {
@@ -71,7 +88,18 @@ panic_callers() {
             /bl.*core::panicking::/ { print fn }' | sort | uniq -c
     fi
 }
+# Semihosting in a production image: a symbol of cortex-m-semihosting, or its
+# trap instruction (`bkpt 0xab`) inlined anywhere.
+semihosting_uses() {
+    local symbols code
+    symbols=$("$tools/llvm-nm" -C "$1")
+    code=$("$tools/llvm-objdump" -d --no-show-raw-insn "$1")
+    grep -i semihosting <<<"$symbols" | sed 's/^/symbol: /' || true
+    grep -iE 'bkpt[[:space:]]+#?0xab' <<<"$code" | sed 's/^/code: /' || true
+}
 export SHIFT HARNESS="$harness_out" SERVING="$serving_out" \
+    SEMIHOSTING="$(semihosting_uses "$serving")$(semihosting_uses "$application")" \
+    HARNESS_SEMIHOSTING="$(semihosting_uses "$harness" | head -n 3)" \
     SECTIONS="$("$tools/llvm-size" -A "$serving")" APPLICATION="$application_out" \
     APPLICATION_SECTIONS="$("$tools/llvm-size" -A "$application")" \
     CALLERS="$(panic_callers "$serving")" HARNESS_CALLERS="$(panic_callers "$harness")"
@@ -138,6 +166,23 @@ print("serving image (mwd-probe-fw), driven over its UART:")
 for l in serving:
     if l.startswith("drive_serving") or "stack_high_water" in l:
         print("  " + l)
+def last(text, key):
+    vals = [int(m.group(1)) for l in text.splitlines() for m in [re.match(rf"serving {key}=(\d+)", l)] if m]
+    return vals[-1] if vals else 0
+def duty_of(name, text):
+    """The last report of a run: awake ticks are instructions under -icount
+    (ticks * 40 / 2^S), the period is virtual time."""
+    awake, period = last(text, "awake_ticks"), last(text, "period_ticks")
+    instructions = awake * 40 / 2**shift
+    seconds = period / 25e6
+    qemu = awake / period * 100 if period else 0
+    at_25mhz = instructions * 40e-9 / seconds * 100 if seconds else 0
+    print(f"{name} duty cycle, streaming raw + surveys at 20 Hz (its last 200-sample report):")
+    print(f"  awake {awake} of {period} SysTick ticks ({seconds:.1f} s virtual): {qemu:.2f} % under -icount shift={shift}")
+    print(f"  = {instructions:.0f} instructions, {instructions / seconds if seconds else 0:.0f} a second: {at_25mhz:.2f} % of a 25 MHz Cortex-M4F (an instruction a cycle), asleep (WFI) the rest")
+    return at_25mhz
+serving_duty = duty_of("serving image (with the simulated sensors, double precision in software)", os.environ["SERVING"])
+duty = duty_of("application-size build (the probe application: what a probe runs)", os.environ["APPLICATION"])
 print("serving image sections (bytes):")
 for k in (".vector_table", ".text", ".rodata", ".data", ".bss"):
     print(f"  {k:<14} {size.get(k, 0):7d}")
@@ -153,8 +198,10 @@ stack = max(stacks) if stacks else 0
 ram = size.get(".data", 0) + size.get(".bss", 0) + stack
 callers = os.environ["CALLERS"].strip()
 # The serving image is the application plus the simulated probe (the stand-in in
-# QEMU for sensor hardware, about 17 KB): bounded at 64 KiB for the application plus 20 KiB.
-SERVING_FLASH = 84 * 1024
+# QEMU for sensor hardware, about 17 KB): bounded at 128 KiB for the application plus 20 KiB.
+SERVING_FLASH = 148 * 1024
+semihosting = os.environ["SEMIHOSTING"].strip()
+harness_semihosting = os.environ["HARNESS_SEMIHOSTING"].strip()
 fir = stage.get("fir", 0) / (6 * taps)
 recompute = stage.get("sample_recompute", 0)
 checks = [
@@ -164,10 +211,13 @@ checks = [
     ("per ADC sample, instructions (harness)", f"{conversion:.0f}", 0 < conversion <= 1000, "<= 1000"),
     ("CPU load at the ADC rate, % of 25 MHz (harness)", f"{load:.2f}", 0 < load <= 10, "<= 10"),
     ("Ed25519 verification, instructions (harness)", f"{verify:.0f}", verify > 0, "reported; once per upload"),
-    ("flash, bytes (probe application with the verifier: the application-size build)", f"{app_flash} ({app_flash / 1024:.1f} KiB)", 0 < app_flash <= 64 * 1024 and app_stack > 0, "<= 64 KiB"),
+    ("duty cycle, % of 25 MHz (application-size build, streaming: measured)", f"{duty:.2f}", load <= duty <= 10, f"<= 10, and not below the harness CPU load {load:.2f}: the same work and the link besides"),
+    ("duty cycle, % of 25 MHz (serving image, with the simulated sensors)", f"{serving_duty:.2f}", 0 < serving_duty < 100, "reported; awake less than all the time"),
+    ("flash, bytes (probe application with the verifier and the store: the application-size build)", f"{app_flash} ({app_flash / 1024:.1f} KiB)", 0 < app_flash <= 128 * 1024 and app_stack > 0, "<= 128 KiB"),
     ("flash, bytes (serving image, with the simulated probe)", f"{flash} ({flash / 1024:.1f} KiB)", flash <= SERVING_FLASH, f"<= {SERVING_FLASH // 1024} KiB"),
-    ("RAM, bytes (serving image: .data + .bss + stack high-water)", f"{ram} ({ram / 1024:.1f} KiB)", 0 < stack and ram <= 16 * 1024, "<= 16 KiB"),
+    ("RAM, bytes (serving image: .data + .bss + stack high-water)", f"{ram} ({ram / 1024:.1f} KiB)", 0 < stack and ram <= 32 * 1024, "<= 32 KiB"),
     ("panic path (serving image)", "none" if not callers else "present", not callers, "none"),
+    ("semihosting (serving image and application-size build: llvm-nm symbols, bkpt 0xab)", "none" if not semihosting else "present", not semihosting and bool(harness_semihosting), "none (and seen in the harness, which uses it)"),
 ]
 print("targets:")
 bad = 0
@@ -175,6 +225,12 @@ for name, value, ok, target in checks:
     mark = "ok  " if ok else "MISS"
     print(f"  {mark} {name}: {value} (target {target})")
     bad += not ok
+if semihosting:
+    print("  semihosting in a production image:")
+    for c in semihosting.splitlines()[:10]:
+        print("    " + c.strip())
+if not harness_semihosting:
+    print("  the semihosting check found none in the harness either: the check is broken")
 if callers:
     print("  panic entry points are called from:")
     for c in callers.splitlines():

@@ -2,8 +2,7 @@
 //! link is back-pressured for longer than the pty's buffer and the firmware's
 //! transmit queue last, then read again; the sample counter must have advanced at
 //! the sample rate (samples kept being taken) and the frames that did not fit are
-//! missing (a gap in the sequence numbers), not delayed, and counted (in the
-//! firmware's log and in `Info`).
+//! missing (a gap in the sequence numbers), not delayed, and counted (in `Info`).
 //!
 //! QEMU's CMSDK UART holds TX full while its pty backend cannot write, so a host
 //! that stops reading does back-pressure the firmware, once the kernel's pty
@@ -38,7 +37,7 @@ fn firmware_keeps_sampling_while_the_link_is_back_pressured() {
         return;
     }
     let fw = mwd_acceptance::qemu::boot();
-    let (pty, log) = (fw.pty.clone(), fw.log.clone());
+    let pty = fw.pty.clone();
 
     let mut link = HostLink::open(&pty, 115_200, Duration::from_millis(2000), 5).unwrap();
     let rate = match link.request(&Request::GetInfo).unwrap() {
@@ -95,31 +94,18 @@ fn firmware_keeps_sampling_while_the_link_is_back_pressured() {
         .max()
         .unwrap_or(0);
     assert!(gap > 1, "no gap in {} frames after the pause", seqs.len());
-    // And counted: the firmware reports the frames it dropped.
-    std::thread::sleep(Duration::from_secs(11));
-    let dropped = log
-        .lock()
-        .unwrap()
-        .iter()
-        .filter_map(|l| {
-            // "… (0 failed, 12 frames dropped, DRDY backlog at most 3)"
-            let (head, _) = l.split_once(" frames dropped")?;
-            head.rsplit(' ').next()?.parse::<u32>().ok()
-        })
-        .max()
-        .unwrap_or(0);
-    assert!(
-        dropped > 0,
-        "the firmware reported no dropped frames: {:?}",
-        log.lock().unwrap()
-    );
-    // And over the link: `Info` carries the transmit queue's count.
+    // And counted: `Info` carries the transmit queue's count, at least the
+    // frames missing from what was read.
     link.request(&Request::StopStream).unwrap();
     link.drain(Duration::from_millis(200)).unwrap();
+    let missing: u32 = seqs
+        .windows(2)
+        .map(|w| w[1].wrapping_sub(w[0]).saturating_sub(1))
+        .sum();
     match link.request(&Request::GetInfo).unwrap() {
         Response::Info(i) => assert!(
-            i.dropped_frames >= dropped,
-            "Info says {} frames dropped, the firmware's log {dropped}",
+            i.dropped_frames > 0 && i.dropped_frames >= missing,
+            "Info says {} frames dropped; {missing} sequence numbers are missing",
             i.dropped_frames
         ),
         r => panic!("{r:?}"),

@@ -167,7 +167,7 @@ fn firmware_in_qemu_matches_the_host() {
     assert!(decoded.model.range().is_some(), "a temperature model");
 
     let fw = mwd_acceptance::qemu::boot();
-    let (pty, log) = (fw.pty.clone(), fw.log.clone());
+    let pty = fw.pty.clone();
 
     // The probe's settings, as the host computes with them.
     let config = ProbeConfig::default();
@@ -179,7 +179,7 @@ fn firmware_in_qemu_matches_the_host() {
     let i = info(&mut link);
     assert!(
         i.firmware.starts_with("mwd-probe-fw")
-            && i.protocol == 4
+            && i.protocol == 5
             && i.trusted_key == Some(shop_id)
             && i.serial == "QEMU-1"
             && i.calibration.is_none()
@@ -401,7 +401,6 @@ fn firmware_in_qemu_matches_the_host() {
         c.upload_time
     );
     assert_eq!(c.fit_time, decoded.fit_time);
-    let lines = log.lock().unwrap().clone();
     eprintln!(
         "firmware vs host parity over {compared} settled surveys at {STREAM_C} °C (temperature model 19…131 °C; {raw_checked} raw conversions equal): max difference {parity:.2e}°"
     );
@@ -409,12 +408,6 @@ fn firmware_in_qemu_matches_the_host() {
         "firmware surveys: max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°",
         worst.0, worst.1
     );
-    for l in lines
-        .iter()
-        .filter(|l| l.contains("measure") || l.contains("stack"))
-    {
-        eprintln!("  {l}");
-    }
     assert!(compared >= 40, "only {compared} surveys compared");
     assert!(
         raw_checked >= 40,

@@ -5,18 +5,19 @@
 //!
 //! - `src/main.rs`, the **serving image** (`mwd-probe-fw`): the probe on UART0,
 //!   reading one ADC conversion per DRDY pulse (TIMER0 stands in for DRDY).
-//! - `src/bin/measure.rs`, the **measurement harness** (`measure`): SysTick ticks
-//!   of each pipeline stage, for `measure.sh`, then exits.
+//! - `src/bin/measure.rs`, the **measurement harness** (`measure`, built with the
+//!   feature `semihosting`, which only it may use): SysTick ticks of each
+//!   pipeline stage, for `measure.sh`, then exits.
+//!
+//! Neither image has a panic handler here: the serving image's resets the probe
+//! (recording why, [`board::reset`]), the harness's prints over semihosting.
 #![no_std]
 
 pub mod board;
 
-use cortex_m_semihosting::hprintln;
 use mwd_core::pipeline::PipelineState;
 use mwd_probe::sim::{SimError, SimulatedFrontEnd, TemperatureProfile};
-use mwd_probe::{
-    BlobBuffers, ConfigError, DecimatorSource, FirSource, ProbeConfig, ProbeServer, FIR_CAPACITY,
-};
+use mwd_probe::{BlobBuffers, DecimatorSource, FirSource, ProbeConfig, ProbeServer, FIR_CAPACITY};
 use static_cell::ConstStaticCell;
 
 /// The sensor-error truth the simulated front end senses through (in flash), the
@@ -140,51 +141,15 @@ pub fn front_end() -> Result<SimulatedFrontEnd, SimError> {
 static PIPELINE_STATE: ConstStaticCell<PipelineState<f32, FIR_CAPACITY>> =
     ConstStaticCell::new(PipelineState::new());
 
-/// The filter state, once (a second call stops the firmware).
-pub fn pipeline_state() -> &'static mut PipelineState<f32, FIR_CAPACITY> {
-    match PIPELINE_STATE.try_take() {
-        Some(s) => s,
-        None => {
-            hprintln!("mwd-probe-fw: the pipeline state is taken twice");
-            board::exit(false)
-        }
-    }
+/// The filter state, once (`None` on a second call).
+pub fn pipeline_state() -> Option<&'static mut PipelineState<f32, FIR_CAPACITY>> {
+    PIPELINE_STATE.try_take()
 }
 
 /// The probe's two blob buffers (1.7 KB), kept like the filter state.
 static BLOB_BUFFERS: ConstStaticCell<BlobBuffers> = ConstStaticCell::new(BlobBuffers::new());
 
-/// The blob buffers, once (a second call stops the firmware).
-pub fn blob_buffers() -> &'static mut BlobBuffers {
-    match BLOB_BUFFERS.try_take() {
-        Some(s) => s,
-        None => {
-            hprintln!("mwd-probe-fw: the blob buffers are taken twice");
-            board::exit(false)
-        }
-    }
-}
-
-/// Stops the firmware on a configuration it cannot run, saying why (integers
-/// only: formatting floats would cost the image kilobytes of flash).
-pub fn refuse_config(e: &ConfigError) -> ! {
-    match e {
-        ConfigError::FirCapacity { needed, capacity } => hprintln!(
-            "mwd-probe-fw: the FIR design needs {} taps, but the capacity is {}",
-            needed,
-            capacity
-        ),
-        ConfigError::DecimatorRate { factor, .. } => hprintln!(
-            "mwd-probe-fw: the decimator divides by {}, which does not end at the probe's rate",
-            factor
-        ),
-        _ => hprintln!("mwd-probe-fw: the probe configuration is unusable"),
-    }
-    board::exit(false)
-}
-
-#[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
-    hprintln!("mwd-probe-fw: panic");
-    board::exit(false)
+/// The blob buffers, once (`None` on a second call).
+pub fn blob_buffers() -> Option<&'static mut BlobBuffers> {
+    BLOB_BUFFERS.try_take()
 }

@@ -15,21 +15,32 @@
 //! oven); a temperature-model calibration is evaluated there when it moved more
 //! than the configured step.
 //!
-//! Over semihosting it prints its stack high-water mark after every calibration
-//! commit or read-back (the deepest path: a blob verified and swapped in) and, with
-//! the count of frames dropped so far, every 200 samples;
-//! `measure.sh` uploads a blob to read it. The instruction figures come from the
-//! measurement harness (`src/bin/measure.rs`).
+//! It runs without a debugger: no semihosting (a probe with none attached would
+//! fault at the first call; measure.sh checks the image's symbols). What it has
+//! to say goes out as `Log` frames on the link ([`mwd_hal::link::LogMsg`]):
+//! at boot why it reset and what its calibration store gave (lost when no host
+//! listens yet: `Info` and `Audit` say the same), its stack high-water mark after
+//! every calibration commit or read-back (the deepest path: a blob verified and
+//! swapped in), and every 200 samples its stack mark, its duty cycle and
+//! [`board_log`]'s counters. The serve loop feeds the watchdog
+//! ([`board::watchdog`]) and sleeps (WFI) whenever it has nothing to do; a panic
+//! or a HardFault resets the probe, the reason kept for `Info` after the boot
+//! ([`board::reset`]). The instruction figures come from the measurement
+//! harness (`src/bin/measure.rs`).
 #![no_std]
 #![no_main]
 
 use cortex_m_rt::entry;
-use cortex_m_semihosting::hprintln;
-use mwd_hal::link::{FrameDecoder, FrameError, MessageWriter, Request, MAX_WIRE_FRAME_LEN};
+use mwd_hal::link::{
+    FrameDecoder, FrameError, LogMsg, MessageWriter, Request, ResetReason, Streamed,
+    MAX_WIRE_FRAME_LEN,
+};
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::SimError;
 use mwd_probe::ConfigError;
-use mwd_probe_fw::board::{self, drdy, stack, systick, txq::TxQueue, uart};
+use mwd_probe_fw::board::reset::{self, Cause};
+use mwd_probe_fw::board::sleep::DutyCycle;
+use mwd_probe_fw::board::{self, drdy, stack, systick, txq::TxQueue, uart, watchdog};
 use mwd_probe_fw::ProbeFrontEnd;
 use static_cell::StaticCell;
 
@@ -52,15 +63,13 @@ fn send(out: &mut MessageWriter, q: &mut Queue, reserve: usize, msg: &impl serde
 /// here, so the design is still specialized for it at compile time).
 #[inline(never)]
 fn new_server() -> &'static mut Result<Server, ConfigError> {
-    match SERVER.try_init_with(|| {
-        Server::new(
-            mwd_probe_fw::pipeline_state(),
-            mwd_probe_fw::blob_buffers(),
-            &mwd_probe_fw::config(),
-        )
-    }) {
+    let (Some(state), Some(blobs)) = (mwd_probe_fw::pipeline_state(), mwd_probe_fw::blob_buffers())
+    else {
+        board::halt()
+    };
+    match SERVER.try_init_with(|| Server::new(state, blobs, &mwd_probe_fw::config())) {
         Some(s) => s,
-        None => board::exit(false),
+        None => board::halt(),
     }
 }
 
@@ -75,7 +84,7 @@ static FRONT_END: StaticCell<Result<ProbeFrontEnd, SimError>> = StaticCell::new(
 fn new_front_end() -> &'static mut Result<ProbeFrontEnd, SimError> {
     match FRONT_END.try_init_with(mwd_probe_fw::probe_front_end) {
         Some(fe) => fe,
-        None => board::exit(false),
+        None => board::halt(),
     }
 }
 
@@ -108,40 +117,73 @@ fn convert(server: &mut Server, fe: &mut ProbeFrontEnd, out: &mut MessageWriter,
     }
 }
 
+/// The reset reason as the link reports it.
+fn reported(cause: Cause) -> ResetReason {
+    match cause {
+        Cause::PowerOn => ResetReason::PowerOn,
+        Cause::Watchdog => ResetReason::Watchdog,
+        Cause::HardFault => ResetReason::HardFault,
+        Cause::Panic => ResetReason::Panic,
+        Cause::Software => ResetReason::Software,
+        Cause::Unknown => ResetReason::Unknown,
+    }
+}
+
+/// The board's own `Log` codes ([`LogMsg::Board`]), sent every 200 samples after
+/// the duty cycle: the figures behind it, exact, and the serve loop's counters.
+pub mod board_log {
+    /// SysTick ticks (25 MHz) awake since the last report.
+    pub const AWAKE_TICKS: u16 = 1;
+    /// SysTick ticks since the last report.
+    pub const PERIOD_TICKS: u16 = 2;
+    /// The largest DRDY backlog so far (conversions that waited for the loop).
+    pub const DRDY_BACKLOG: u16 = 3;
+    /// Conversions the simulated front end could not make, so far.
+    pub const CONVERSION_FAILURES: u16 = 4;
+}
+
 #[entry]
 fn main() -> ! {
+    // First: the next reset overwrites the word.
+    let cause = reset::take();
     stack::paint();
     // `take` succeeds on the first call; there is no second.
     let Some(mut cp) = cortex_m::Peripherals::take() else {
-        board::exit(false)
+        board::halt()
     };
     systick::start(&mut cp.SYST);
     // SAFETY: UART0 of mps2-an386, owned by this firmware alone. BAUDDIV 16 is the
     // fastest the CMSDK UART allows (QEMU does not pace it anyway).
     let uart = unsafe { uart::Uart::new(uart::UART0, 16) };
-    serve(uart)
+    serve(uart, cause)
+}
+
+/// Queues a log message (it keeps room for a response, as stream frames do).
+fn log(out: &mut MessageWriter, q: &mut Queue, msg: LogMsg) {
+    send(out, q, MAX_WIRE_FRAME_LEN, &Streamed::Log(msg));
+}
+
+/// The stack's deepest so far, as a log message.
+fn stack_log() -> LogMsg {
+    LogMsg::StackHighWater {
+        bytes: u32::try_from(stack::high_water()).unwrap_or(u32::MAX),
+    }
 }
 
 /// The probe's main loop: serves the link on `uart` and samples the front end at
 /// the configured rate.
-fn serve(mut uart: uart::Uart) -> ! {
+fn serve(mut uart: uart::Uart, cause: Cause) -> ! {
     let fe = match new_front_end() {
         Ok(fe) => fe,
-        Err(_) => {
-            hprintln!("mwd-probe-fw: the built-in truth is unusable");
-            board::exit(false)
-        }
+        Err(_) => board::halt(),
     };
     // Used where it is built (borrowed, not moved out of its `Result`): the move
     // costs 0.8 KB more of this frame (measured).
     let server = match new_server() {
         Ok(s) => s,
-        Err(e) => mwd_probe_fw::refuse_config(e),
+        Err(_) => board::halt(),
     };
-    hprintln!(
-        "mwd-probe-fw: serving on UART0 (stack high-water after set-up: {} bytes)",
-        stack::high_water()
-    );
+    server.set_reset_reason(reported(cause));
     let mut decoder = FrameDecoder::new();
     let mut out = MessageWriter::new();
     let mut q = Queue::new();
@@ -155,8 +197,15 @@ fn serve(mut uart: uart::Uart) -> ! {
         .max(1);
     // The temperature at boot, so `Info` has it before the first conversion.
     server.set_temperature(fe.read_temperature().ok().flatten());
+    log(&mut out, &mut q, server.boot_log());
+    log(&mut out, &mut q, stack_log());
+    watchdog::start();
+    uart.wake_on_traffic();
+    let mut duty = DutyCycle::new();
+    let mut reported_at = (0u64, 0u64);
     drdy::start(mwd_probe_fw::config().adc_rate_hz());
     loop {
+        watchdog::feed();
         q.pump(&mut uart);
         while let Some(b) = uart.try_read_byte() {
             let Some(frame) = decoder.feed::<Request>(b) else {
@@ -166,12 +215,19 @@ fn serve(mut uart: uart::Uart) -> ! {
                 frame,
                 Ok(Request::CommitCalibration { .. } | Request::GetCalibration { .. })
             );
+            #[cfg(feature = "fault-on-ping")]
+            if let Ok(Request::Ping { nonce }) = frame {
+                fail_on_purpose(nonce);
+            }
             if let Some(resp) = answer(server, frame, fe, q.dropped()) {
                 // A response may use the whole queue.
                 send(&mut out, &mut q, 0, &resp);
             }
+            if let Some(m) = server.take_log() {
+                log(&mut out, &mut q, m);
+            }
             if calibration {
-                hprintln!("serving stack_high_water_bytes={}", stack::high_water());
+                log(&mut out, &mut q, stack_log());
             }
         }
         // One conversion per DRDY pulse, in order, none skipped: a loop that
@@ -179,20 +235,60 @@ fn serve(mut uart: uart::Uart) -> ! {
         let pending = drdy::pulses().wrapping_sub(taken);
         backlog = backlog.max(pending);
         for _ in 0..pending {
+            duty.tick();
             taken = taken.wrapping_add(1);
             conversions = conversions.wrapping_add(1);
             if conversions.is_multiple_of(every) {
-                hprintln!(
-                    "serving stack_high_water_bytes={} after {} conversions ({} failed, {} frames dropped, DRDY backlog at most {})",
-                    stack::high_water(),
-                    conversions,
-                    fe.failures(),
-                    q.dropped(),
-                    backlog
+                let (awake, total) = duty.awake_and_total();
+                let (awake, period) = (awake - reported_at.0, total - reported_at.1);
+                reported_at = (reported_at.0 + awake, total);
+                log(&mut out, &mut q, stack_log());
+                let busy_per_mille = (awake * 1000).checked_div(period).unwrap_or(0);
+                log(
+                    &mut out,
+                    &mut q,
+                    LogMsg::DutyCycle {
+                        busy_per_mille: u16::try_from(busy_per_mille).unwrap_or(u16::MAX),
+                    },
                 );
+                for (code, value) in [
+                    (board_log::AWAKE_TICKS, awake),
+                    (board_log::PERIOD_TICKS, period),
+                    (board_log::DRDY_BACKLOG, u64::from(backlog)),
+                    (board_log::CONVERSION_FAILURES, u64::from(fe.failures())),
+                ] {
+                    let value = u32::try_from(value).unwrap_or(u32::MAX);
+                    log(&mut out, &mut q, LogMsg::Board { code, value });
+                }
             }
             convert(server, fe, &mut out, &mut q);
             q.pump(&mut uart);
         }
+        duty.sleep(|| {
+            uart.rx_ready() || (!q.is_empty() && uart.tx_ready()) || drdy::pulses() != taken
+        });
     }
+}
+
+/// Test images only (feature `fault-on-ping`): the failures a probe must survive,
+/// on request. 1: the serve loop stalls (spins, interrupts still served, the
+/// watchdog no longer fed); 2: a panic; 3: a HardFault (an undefined
+/// instruction, escalated: no UsageFault handler is enabled). Other nonces are
+/// answered as usual.
+#[cfg(feature = "fault-on-ping")]
+fn fail_on_purpose(nonce: u32) {
+    match nonce {
+        1 => loop {
+            cortex_m::asm::nop();
+        },
+        2 => panic!("a panic on request (fault-on-ping)"),
+        3 => cortex_m::asm::udf(),
+        _ => {}
+    }
+}
+
+/// A panic resets the probe, saying so (`Info` after the boot).
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    reset::restart(Cause::Panic)
 }

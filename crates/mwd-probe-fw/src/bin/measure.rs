@@ -366,8 +366,11 @@ fn main() -> ! {
     hprintln!(
         "measure note: ticks are instructions only under QEMU -icount shift=S (instructions = ticks * 40 / 2^S; measure.sh uses -icount); the cargo runner has no -icount, so its ticks follow host time"
     );
-    let state = mwd_probe_fw::pipeline_state();
-    let blobs = mwd_probe_fw::blob_buffers();
+    let (Some(state), Some(blobs)) = (mwd_probe_fw::pipeline_state(), mwd_probe_fw::blob_buffers())
+    else {
+        hprintln!("measure: the filter state or the blob buffers are taken twice");
+        board::exit(false)
+    };
     let config = mwd_probe_fw::config();
     let Ok(mut fe) = mwd_probe_fw::front_end() else {
         hprintln!("measure: the built-in truth is unusable");
@@ -390,4 +393,10 @@ fn main() -> ! {
         board::exit(false)
     }
     board::exit(true)
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    hprintln!("measure: panic");
+    board::exit(false)
 }

@@ -67,9 +67,13 @@ pub fn pulses() -> u32 {
     PULSES.load(Ordering::Acquire)
 }
 
-/// Every device interrupt lands here (no device crate): TIMER0's counts a pulse.
+/// Every device interrupt lands here (no device crate): TIMER0's counts a pulse,
+/// UART0's only wake the serve loop.
 #[exception]
 unsafe fn DefaultHandler(irqn: i16) {
+    if super::uart::acknowledge(irqn) {
+        return;
+    }
     if irqn == 8 {
         // SAFETY: TIMER0's interrupt-clear register.
         unsafe { write_volatile((TIMER0 + INTCLEAR) as *mut u32, 1) };
