@@ -76,7 +76,10 @@ fn stalls_panics_and_faults_reset_the_probe_which_says_why() {
         last_seq = seq_of(&m).or(last_seq);
     }
     let last_seq = last_seq.expect("no stream before the stall");
-    assert!(last_seq >= 40, "3 s of a 20 Hz stream reached seq {last_seq}");
+    assert!(
+        last_seq >= 40,
+        "3 s of a 20 Hz stream reached seq {last_seq}"
+    );
 
     // The stall: no answer, and the stream stops.
     link.send(&Request::Ping { nonce: 1 }).unwrap();
