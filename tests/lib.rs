@@ -196,7 +196,7 @@ pub mod qemu {
                 if n == 0 {
                     break;
                 }
-                seen.extend_from_slice(&buf[..n]);
+                seen.extend_from_slice(buf.get(..n).unwrap_or_default());
                 // The prompt at connection, then the one after the command.
                 if String::from_utf8_lossy(&seen).matches("(qemu)").count() >= 2 {
                     break;

@@ -417,12 +417,9 @@ fn firmware_in_qemu_matches_the_host() {
     // the bound allows for one f32 ulp at 360° (3e-5°).
     assert!(parity <= 3.1e-5, "parity {parity}");
     assert!(worst.0 <= 0.02 && worst.1 <= 0.10, "{worst:?}");
-    assert!(
-        lines
-            .iter()
-            .any(|l| l.starts_with("serving stack_high_water_bytes=")),
-        "{lines:?}"
-    );
+    // Its stack high-water mark after each commit and read-back, and its boot
+    // report, came as Log frames (it has no semihosting).
+    assert!(link.stats.logs >= 2, "{:?}", link.stats);
     drop(fw);
 }
 
