@@ -3,7 +3,8 @@
 deepest paths over the link, as a host would: stream raw samples and surveys, upload
 each calibration blob in chunks (committed with the commissioning flag: the
 fixtures are fitted for other probes than the image's serial), read it back, then
-stream on for two of the firmware's 200-sample reports. Prints the firmware's `Log`
+stream on for two more of the firmware's 200-sample reports (the last one's
+period is all streaming, no upload). Prints the firmware's `Log`
 frames as lines (its stack high-water mark after each calibration commit and
 read-back and in every report, and each report's duty cycle: the SysTick ticks it
 was awake and the ticks of the period) and exits non-zero when the firmware does
@@ -234,18 +235,19 @@ def main():
                 fail.append(f"the {len(blob)}-byte blob: {why}")
             elif download(link) != blob:
                 fail.append(f"the {len(blob)}-byte blob did not read back identically")
-        # Its high-water mark after each commit and read-back came as Log frames;
-        # two 200-sample reports while streaming (the second a whole period of
-        # nothing but streaming) give the duty cycle.
-        until = time.monotonic() + 30
+        # Its high-water mark after each commit and read-back came as Log frames.
+        # Then two more 200-sample reports while streaming: the second's period
+        # began after the last upload, so its duty cycle is streaming's alone.
+        uploaded = len([l for l in link.logs if l.startswith("serving period_ticks=")])
+        until = time.monotonic() + 60
         while time.monotonic() < until:
             link.receive(time.monotonic() + 0.2)
             marks = [l for l in link.logs if l.startswith("serving stack_high_water_bytes=")]
             periods = [l for l in link.logs if l.startswith("serving period_ticks=")]
-            if len(marks) >= 2 * len(blobs) and len(periods) >= 2:
+            if len(marks) >= 2 * len(blobs) and len(periods) >= uploaded + 2:
                 break
         else:
-            fail.append("no stack high-water mark after the calibration requests, or no two reports")
+            fail.append("no stack high-water mark after the calibration requests, or no two reports after them")
         link.request(bytes([STOP_STREAM]))
         sizes = ", ".join(str(len(b)) for b in blobs)
         print(f"drive_serving: {streamed} streamed frames, blobs of {sizes} bytes uploaded in chunks and read back")

@@ -5,7 +5,11 @@
 //! conversion is linearized and decimated (anti-alias cascade, 50 conversions
 //! per 20 Hz sample); each block's end runs the pipeline (limit → FIR, 6
 //! channels × 111 taps → align → survey → QC → frame).
-//! Calibrations arrive over the link and are verified before use.
+//! Calibrations arrive over the link and are verified before use; every one
+//! accepted is committed to the calibration store in flash ([`board::flash`],
+//! `mwd_probe::store`), and at boot the newest stored one is loaded and checked
+//! as an upload is, so the probe surveys calibrated after a power cycle with no
+//! upload.
 //!
 //! Sampling never waits on the link: messages go into a transmit queue
 //! ([`board::txq`], [`TX_QUEUE_BYTES`]) that drains while UART0's transmitter has
@@ -31,16 +35,18 @@
 #![no_main]
 
 use cortex_m_rt::entry;
+use mwd_hal::link::StoreFault;
 use mwd_hal::link::{
     FrameDecoder, FrameError, LogMsg, MessageWriter, Request, ResetReason, Streamed,
     MAX_WIRE_FRAME_LEN,
 };
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::SimError;
+use mwd_probe::store::CalibrationStore;
 use mwd_probe::ConfigError;
 use mwd_probe_fw::board::reset::{self, Cause};
 use mwd_probe_fw::board::sleep::DutyCycle;
-use mwd_probe_fw::board::{self, drdy, stack, systick, txq::TxQueue, uart, watchdog};
+use mwd_probe_fw::board::{self, drdy, flash, stack, systick, txq::TxQueue, uart, watchdog};
 use mwd_probe_fw::ProbeFrontEnd;
 use static_cell::StaticCell;
 
@@ -79,6 +85,21 @@ use mwd_probe_fw::Server;
 /// on the stack each was there twice, as a `Result` and as its value.
 static SERVER: StaticCell<Result<Server, ConfigError>> = StaticCell::new();
 static FRONT_END: StaticCell<Result<ProbeFrontEnd, SimError>> = StaticCell::new();
+
+/// The calibration store over the board's flash, where it stays (its working
+/// buffer holds a whole record).
+type Store = CalibrationStore<flash::StoreFlash>;
+static STORE: StaticCell<Result<Store, StoreFault>> = StaticCell::new();
+
+/// The store on the whole store region (`Layout` if the region cannot be had).
+#[inline(never)]
+fn new_store() -> Option<&'static mut Result<Store, StoreFault>> {
+    STORE.try_init_with(|| {
+        let flash = flash::take().ok_or(StoreFault::Layout)?;
+        // BYTES (64 KiB) fits a u32.
+        CalibrationStore::new(flash, 0..flash::BYTES as u32)
+    })
+}
 
 #[inline(never)]
 fn new_front_end() -> &'static mut Result<ProbeFrontEnd, SimError> {
@@ -184,6 +205,11 @@ fn serve(mut uart: uart::Uart, cause: Cause) -> ! {
         Err(_) => board::halt(),
     };
     server.set_reset_reason(reported(cause));
+    // The newest stored calibration, checked as an upload is (a store that
+    // cannot be had leaves the probe without one: `Audit` says NoStore).
+    if let Some(Ok(store)) = new_store() {
+        server.attach_store(store);
+    }
     let mut decoder = FrameDecoder::new();
     let mut out = MessageWriter::new();
     let mut q = Queue::new();
