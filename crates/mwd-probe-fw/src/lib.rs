@@ -4,13 +4,20 @@
 //! its filter state.
 //!
 //! - `src/main.rs`, the **serving image** (`mwd-probe-fw`): the probe on UART0,
-//!   reading one ADC conversion per DRDY pulse (TIMER0 stands in for DRDY).
+//!   reading one ADC conversion per DRDY pulse (TIMER0 stands in for DRDY), its
+//!   calibration in the store region of flash ([`board::flash`]), fed watchdog
+//!   ([`board::watchdog`]), resets that keep their reason ([`board::reset`]),
+//!   asleep between conversions ([`board::sleep`]), no semihosting.
 //! - `src/bin/measure.rs`, the **measurement harness** (`measure`, built with the
 //!   feature `semihosting`, which only it may use): SysTick ticks of each
 //!   pipeline stage, for `measure.sh`, then exits.
 //!
 //! Neither image has a panic handler here: the serving image's resets the probe
 //! (recording why, [`board::reset`]), the harness's prints over semihosting.
+//!
+//! Features: `semihosting` (the harness only), `application-size` (measure.sh's
+//! build without the simulated sensors), `fault-on-ping` (test images only: a
+//! `Ping` stalls the loop, panics or faults, by its nonce, for the reset tests).
 #![no_std]
 
 pub mod board;
@@ -98,7 +105,7 @@ fn trusted_key() -> Option<&'static mwd_probe::TrustedKey> {
 }
 
 /// The front end the serving image samples: the simulated probe, or in the
-/// application-size build [`fixed_counts::FixedCounts`].
+/// application-size build `fixed_counts::FixedCounts` (src/fixed_counts.rs).
 #[cfg(not(feature = "application-size"))]
 pub type ProbeFrontEnd = SimulatedFrontEnd;
 /// The front end the serving image samples (application-size build).
