@@ -200,13 +200,7 @@ print(f"  served the uploads; stack high-water {app_stack} bytes")
 print(f"  the simulated probe share of the serving image: {flash - app_flash} bytes of flash")
 stack = max(stacks) if stacks else 0
 ram = size.get(".data", 0) + size.get(".bss", 0) + stack
-# Panic sites in the calibration store (sequential-storage, mwd_probe::store) are
-# reported apart: a panic resets the probe (reason Panic) and it boots from the
-# store again; the rest of the image has none.
-all_callers = [c.strip() for c in os.environ["CALLERS"].splitlines() if c.strip()]
-in_store = lambda c: "sequential_storage" in c or "mwd_probe..store" in c or "mwd_probe::store" in c
-store_callers = [c for c in all_callers if in_store(c)]
-callers = "\n".join(c for c in all_callers if not in_store(c))
+callers = os.environ["CALLERS"].strip()
 # The serving image is the application plus the simulated probe (the stand-in in
 # QEMU for sensor hardware, about 17 KB): bounded at 128 KiB for the application plus 20 KiB.
 SERVING_FLASH = 148 * 1024
@@ -226,8 +220,7 @@ checks = [
     ("flash, bytes (probe application with the verifier and the store: the application-size build)", f"{app_flash} ({app_flash / 1024:.1f} KiB)", 0 < app_flash <= 128 * 1024 and app_stack > 0, "<= 128 KiB"),
     ("flash, bytes (serving image, with the simulated probe)", f"{flash} ({flash / 1024:.1f} KiB)", flash <= SERVING_FLASH, f"<= {SERVING_FLASH // 1024} KiB"),
     ("RAM, bytes (serving image: .data + .bss + stack high-water)", f"{ram} ({ram / 1024:.1f} KiB)", 0 < stack and ram <= 32 * 1024, "<= 32 KiB"),
-    ("panic path (serving image, outside the calibration store)", "none" if not callers else "present", not callers, "none"),
-    ("panic sites in the calibration store (sequential-storage, mwd_probe::store)", str(sum(int(c.split()[0]) for c in store_callers)), True, "reported: a panic resets the probe, reason Panic"),
+    ("panic path (serving image; a panic would reset the probe, reason Panic)", "none" if not callers else "present", not callers, "none"),
     ("semihosting (serving image and application-size build: llvm-nm symbols, bkpt 0xab)", "none" if not semihosting else "present", not semihosting and bool(harness_semihosting), "none (and seen in the harness, which uses it)"),
 ]
 print("targets:")
@@ -236,10 +229,6 @@ for name, value, ok, target in checks:
     mark = "ok  " if ok else "MISS"
     print(f"  {mark} {name}: {value} (target {target})")
     bad += not ok
-if store_callers:
-    print("  the calibration store calls panic entry points from:")
-    for c in store_callers:
-        print("    " + c[:150])
 if semihosting:
     print("  semihosting in a production image:")
     for c in semihosting.splitlines()[:10]:
