@@ -1,4 +1,4 @@
-//! Issue 12's "Done when" for an accelerometer-only probe, end to end against
+//! An accelerometer-only probe, end to end against
 //! independent data: `fixtures/make_accel_only_fixture.py` (pure Python, the
 //! profile fixtures' forward model and axis mapping) wrote a 10 Hz rotation-table
 //! log of an inclinometer (ADC counts around a zero per channel, 2050 per g,

@@ -1,5 +1,5 @@
-//! The certificate of a temperature-compensated calibration (issue 14 with issue
-//! 11's model) against independent facts: four simulated plateau files fitted at
+//! The certificate of a temperature-compensated calibration (a temperature
+//! model's) against independent facts: four simulated plateau files fitted at
 //! once; the JSON validates against `docs/certificate.schema.json`; its digests are
 //! `sha256sum`'s; its range follows from the stand files' own temperatures; its
 //! drift terms and σ are the fit's JSON report's (the drift terms as the blob's
@@ -644,8 +644,8 @@ fn records_trend_a_thermal_calibration_by_its_reference_coefficients_and_find_da
     let o = verify();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("2 records checked, 0 damaged"));
-    // A hand edit of a column the list shows (found by a new-user pass: the
-    // operator and stand columns were not compared), then put back.
+    // A hand edit of a column the list shows (the operator and stand
+    // columns are compared too), then put back.
     {
         let conn = rusqlite::Connection::open(&db).unwrap();
         for column in ["operator", "stand_id"] {

@@ -7,7 +7,7 @@
 //! surveys at known orientations, and its surveys are checked against the host's
 //! computation (parity within f32 rounding) and against the orientation (the
 //! Table 1 accuracy). The firmware is keyed with the published test key
-//! (`fixtures/test-shop.pub`, issue 16): the fitted blob is refused unsigned and
+//! (`fixtures/test-shop.pub`): the fitted blob is refused unsigned and
 //! loaded once `mwd-calib sign` signed it; a corrupted blob, an edited one with its
 //! CRC recomputed and a blob for another probe are refused and the old calibration
 //! stays; every survey carries the calibration digest `sha256sum` gives for the
@@ -423,7 +423,7 @@ fn firmware_in_qemu_matches_the_host() {
     drop(fw);
 }
 
-/// An accelerometer-only calibration in the firmware (issue 12): a temperature
+/// An accelerometer-only calibration in the firmware: a temperature
 /// model of the accelerometer alone (the built-in truth's, in counts, for
 /// serial QEMU-1) is uploaded; at two orientations in the oven at STREAM_C the
 /// firmware streams surveys of INC, GTF and |G| with no azimuth, magnetic

@@ -583,11 +583,11 @@ fn stand_csv() {
         case("temperature degree without temperatures", "fit {f}/stand.csv --temp-degree 1", 1, "has no temperature: a thermal fit needs a temp column"),
         case("temp missing in one row", "fit {d}/s.csv", 1, "s.csv:5: column 'temp': empty cell")
             .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,25\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,\n"),
-        // Found by an adversarial pass: samples at −4.9, 0 and 4.9 °C were split
-        // into two positions of one name on one plateau.
+        // Samples at −4.9, 0 and 4.9 °C of one position must not be split
+        // silently into two positions of one name on one plateau.
         case("one position drifting over 9.8 °C", "fit {d}/s.csv", 1, "s.csv:6: column 'temp': position 'P1' (from line 4) has samples at -4.90…4.90 °C")
             .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,-4.9\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,0\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,4.9\n"),
-        // Found by an adversarial pass: temperatures no probe has were read.
+        // Temperatures no probe has are refused, not read.
         case("temp below absolute zero", "fit {d}/s.csv", 1, "s.csv:4: column 'temp': temperature -300 °C is not a probe's")
             .file("s.csv", "# field_total_nt = 53650\n# dip_deg = 57.16\npos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp\nP1,10,0,0,0,-0.17,0.98,0,20000,50000,-300\n"),
         case("temp of 1e300", "fit {d}/s.csv", 1, "s.csv:4: column 'temp': temperature 1e300 °C is not a probe's")
@@ -1617,7 +1617,7 @@ fn msa_inputs() {
     report("msa", n, run(cases));
 }
 
-// ---- field-cal and simulate-shots (issue 13, field calibration) ----
+// ---- field-cal and simulate-shots (field calibration) ----
 
 /// A simulated 24-shot set (fixtures/field-cal-truth.toml, 8 directions and two
 /// 8-shot roll runs) as a shots CSV, with `edit` applied to the shots first.
@@ -1872,7 +1872,7 @@ fn simulate_shots_flags() {
     report("simulate-shots", n, run(cases));
 }
 
-// ---- Calibration records and the PDF certificate (issue 14) ----
+// ---- Calibration records and the PDF certificate ----
 
 /// A good certificate, its blob and a records file holding it, made by `fit` and
 /// `records add` in a scratch folder.
@@ -1940,8 +1940,8 @@ fn records_and_pdf() {
     let fx = records_fixture();
     let good = serde_json::to_vec_pretty(&fx.cert).unwrap();
     let half = fx.db.get(..fx.db.len() / 2).unwrap().to_vec();
-    // Found by an adversarial pass: the PDF's layout time grows faster than the
-    // text (60 000 characters took 55 s); such a field is refused at once.
+    // The PDF's layout time grows faster than the text (60 000 characters
+    // took 55 s), so such a field is refused at once.
     let long_operator = {
         let mut c = fx.cert.clone();
         c["identity"]["operator"] = serde_json::Value::String("W".repeat(200_000));
@@ -2283,7 +2283,7 @@ fn refused_records_writes_leave_the_file_unchanged() {
     }
 }
 
-// ---- Time-series logs, schedules and workbooks (issue 12's input side) ----
+// ---- Time-series logs, schedules and workbooks ----
 
 /// `n` pseudo-random bytes (xorshift64; the same every run).
 fn noise(n: usize) -> Vec<u8> {
@@ -2492,7 +2492,7 @@ fn probe_sim_acquisition_flags() {
     report("mwd-probe-sim acquisition", cases.len(), failures);
 }
 
-// ---- The ADC's clock (issue 17): an ADC rate the ADS131M06 cannot make from
+// ---- The ADC's clock: an ADC rate the ADS131M06 cannot make from
 // its 8.192 MHz master clock (f_CLKIN / (2·OSR)) is refused naming the
 // achievable rates, at start-up, before any port is opened.
 
@@ -2537,7 +2537,7 @@ fn probe_sim_adc_clock() {
     report("mwd-probe-sim ADC clock", cases.len(), failures);
 }
 
-// ---- Signed calibrations (issue 16): key files, sign, inspect --key-pub,
+// ---- Signed calibrations: key files, sign, inspect --key-pub,
 // survey --trusted-key / --require-signature.
 
 fn signed_blob() -> Vec<u8> {
@@ -2633,7 +2633,7 @@ fn signed_calibrations() {
     report("signed calibrations", n, run(cases));
 }
 
-// ---- Thermal certificates (issue 14: the certificate of a temperature model) ----
+// ---- Thermal certificates (the certificate of a temperature model) ----
 
 /// The committed thermal certificate (fixtures/make_certificate_thermal.sh: three
 /// plateau files, 0, 75 and 150 °C, degree 2) as JSON.
@@ -2934,8 +2934,8 @@ fn thermal_certificates() {
             "none.csv",
         )
         .file("a.csv", fs::read(fixtures().join("stand.csv")).unwrap()),
-        // Found by an adversarial pass: the same plateau file twice, and plateau
-        // files of two probes, were merged without a word.
+        // The same plateau file twice, and plateau files of two probes, must
+        // not be merged without a word.
         case(
             "fit over plateaus: the same file twice",
             "fit {d}/a.csv {d}/b.csv {d}/./a.csv -o {d}/new.cal",
@@ -3263,7 +3263,7 @@ fn probe_sim_temperature_profiles_and_serials() {
         case("a serial longer than a blob's probe id", "--serial ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456 --max-seconds 2", 1, "--serial 'ABCDEFGHIJKLMNOPQRSTUVWXYZ0123456': the serial number is 33 bytes, at most 32"),
         case("--cal of another probe", "--serial SIM-7 --cal {f}/probe.cal --max-seconds 2", 1, "probe.cal: the blob was fitted for probe 'FIXTURE-001', this probe is 'SIM-7' (commission it to load it anyway)"),
         case("--commission without --cal", "--commission --max-seconds 2", 2, "--cal"),
-        // The trusted key (issue 16): every bad key file is refused at start,
+        // The trusted key: every bad key file is refused at start,
         // naming the flag and the file; a keyed probe refuses an unsigned --cal.
         case("--trusted-key: a missing file", "--trusted-key {d}/nope.pub --max-seconds 2", 1, "nope.pub"),
         case("--trusted-key: the private key", "--trusted-key {f}/test-shop.key --max-seconds 2", 1, "is a private key; give the public key"),
@@ -3289,7 +3289,7 @@ fn probe_sim_temperature_profiles_and_serials() {
     );
 }
 
-// ---- Sensor sets: accelerometer-only probes (issue 12) ----
+// ---- Sensor sets: accelerometer-only probes ----
 
 /// `b` with `f` applied and its CRC recomputed.
 fn resealed(mut b: Vec<u8>, f: impl Fn(&mut Vec<u8>)) -> Vec<u8> {

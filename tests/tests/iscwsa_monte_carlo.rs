@@ -1,5 +1,5 @@
 //! Monte Carlo check of the fit's parameter σ and of the certificate's ISCWSA terms
-//! derived from them (issue 14): `N` stand runs of one truth with independent noise
+//! derived from them: `N` stand runs of one truth with independent noise
 //! (`mwd_calib::simulate`, seeds 1000…), each fitted; the spread of each fitted
 //! parameter over the runs must match its predicted 1σ (RMS over the runs) within
 //! 20 %. For `N = 200` the ratio sd/σ of a correct σ scatters by `1/√(2N)` = 5 %

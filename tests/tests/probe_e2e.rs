@@ -445,7 +445,7 @@ fn protocol_two_peers_get_a_version_error() {
 /// The digest of fixtures/probe.cal: `sha256sum fixtures/probe.cal | cut -c1-16`.
 const PROBE_CAL_DIGEST: &str = "f4e80dec0da69d99";
 
-/// A probe provisioned with the shop's key (issue 16): the host refuses what the
+/// A probe provisioned with the shop's key: the host refuses what the
 /// probe would (unsigned, another key) before sending, in the probe's words; an
 /// edited coefficient with a recomputed CRC reaches the probe, which refuses it;
 /// the shop's blob is loaded, and its audit trail and every streamed survey name
@@ -576,7 +576,7 @@ fn a_keyed_probe_takes_only_the_shops_calibrations_and_names_them() {
     );
 }
 
-/// An accelerometer-only probe's round (issue 12), the technician's way: the
+/// An accelerometer-only probe's round, the technician's way: the
 /// emulator's stand run with its magnetometer columns dropped (what an
 /// inclinometer's stand writes) → `fit` (an accelerometer-only blob) → `probe
 /// upload` → `probe stream --csv`: inclination and gravity toolface within the

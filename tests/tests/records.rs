@@ -1,4 +1,4 @@
-//! Calibration records (issue 14): five calibrations of one simulated probe, the
+//! Calibration records: five calibrations of one simulated probe, the
 //! accelerometer's x bias knocked by 2 mg between the third and the fourth (a shock
 //! downhole: the truth file changes, the stand noise is fresh every run). The trend
 //! must flag exactly that jump; re-adding is a no-op; a different certificate for a

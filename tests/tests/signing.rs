@@ -1,4 +1,4 @@
-//! Signed calibrations through the CLI (issue 16): `mwd-calib sign` against the
+//! Signed calibrations through the CLI: `mwd-calib sign` against the
 //! blobs Python's `cryptography` signed (fixtures/sign_blob.py), generated keys
 //! read by Python, `fit --sign`, `inspect` and the survey's `cal_digest`.
 #![allow(

@@ -1,4 +1,4 @@
-//! Monte Carlo check of the thermal fit's coefficient σ (issue 14, "thermal σ"):
+//! Monte Carlo check of the thermal fit's coefficient σ ("thermal σ"):
 //! `N` simulated oven runs of one drifting truth (`fixtures/thermal-truth.toml`,
 //! standard-24 tumbled at 0, 50, 100 and 150 °C, the CLI's noise defaults), each
 //! fitted at degree 2 in τ; the spread of every fitted coefficient over the runs

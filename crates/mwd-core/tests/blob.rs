@@ -737,7 +737,7 @@ fn drift_terms_are_rounded_to_f32_when_the_calibration_is_made() {
     assert_eq!(bits(&back), bits(&made));
 }
 
-/// Found by an adversarial pass: a scale that is positive at all nine grid points
+/// A scale that is positive at all nine grid points
 /// but negative between two of them (x.c1(τ) = 64τ² − 16τ + 0.5 is −0.5 at
 /// τ = 0.125) must be refused; its extremum is checked too.
 #[test]

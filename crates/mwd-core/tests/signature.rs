@@ -1,4 +1,4 @@
-//! Signed blobs (issue 16): the block's form, the Ed25519 verifier against RFC 8032's
+//! Signed blobs: the block's form, the Ed25519 verifier against RFC 8032's
 //! test vectors and against blobs signed by Python's `cryptography`
 //! (fixtures/sign_blob.py), and tampering.
 #![allow(

@@ -62,11 +62,11 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 /// temperature and surveys the temperature QC bits; `Info` carries the probe's own
 /// serial, the loaded calibration's id, range and commissioning, and the count of
 /// frames dropped; a blob for another probe is refused unless commissioned.
-/// 4: accelerometer-only calibrations (issue 12): a survey's |B| and dip are
+/// 4: accelerometer-only calibrations: a survey's |B| and dip are
 /// `Option`s (`None`: not measured), the calibration in `Info` says whether it is
 /// accelerometer-only, and a blob of triads the probe cannot survey with is
 /// refused as [`BlobFault::Sensors`]; and signed calibrations with the audit
-/// trail (issue 16): `Info` ends with the
+/// trail: `Info` ends with the
 /// probe's trusted key id, a commit carries the host's time, `GetAudit` answers
 /// with `Audit` (the loaded calibration's SHA-256, signer, upload time and
 /// counter), surveys end with the calibration digest, and a keyed probe's

@@ -257,7 +257,7 @@ fn driver_crc_matches_the_independent_one() {
     assert_eq!(crc_ccitt(b"123456789"), 0x29B1);
 }
 
-// ---- Clock, oversampling and gains (issue 17) ----
+// ---- Clock, oversampling and gains ----
 
 use mwd_hal::ads131m06::clock::{AdcSetup, ClockSetting, Gain, Osr, PowerMode, RateError};
 

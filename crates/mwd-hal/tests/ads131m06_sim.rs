@@ -208,7 +208,7 @@ fn allowed_mode_writes_pass() {
     poll(&mut adc, &clock);
 }
 
-// ---- Rate changes and filter settling (issue 17) ----
+// ---- Rate changes and filter settling ----
 
 use mwd_hal::ads131m06::clock::AdcSetup;
 use sim_adc::UNSETTLED;

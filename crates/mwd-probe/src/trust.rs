@@ -1,4 +1,4 @@
-//! The probe's trust in calibrations (issue 16): the shop key it was provisioned
+//! The probe's trust in calibrations: the shop key it was provisioned
 //! with, and the Ed25519 verifier it checks uploads with.
 //!
 //! The verifier is salty (no_std, no allocation; on Cortex-M4 its field arithmetic

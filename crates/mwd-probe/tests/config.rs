@@ -129,7 +129,7 @@ fn unusable_limits_and_qc_tolerances_are_refused() {
     assert!(mwd_core::QcLimits::new(0.0025_f32, 300.0, f32::NAN).is_err());
 }
 
-// ---- The ADC's clock (issue 17) ----
+// ---- The ADC's clock ----
 
 use mwd_hal::ads131m06::clock::{Osr, RateError, NOMINAL_CLKIN_HZ};
 

@@ -697,7 +697,7 @@ fn the_largest_blob_there_can_be_fits_the_probe() {
         .to_bytes()
         .unwrap()
         .to_vec();
-    // The largest unsigned blob and its signature block (issue 16).
+    // The largest unsigned blob and its signature block.
     let block = mwd_core::blob::signature::BLOCK_LEN;
     assert_eq!(bytes.len() + block, mwd_probe::BLOB_CAPACITY);
     assert_eq!(

@@ -1,4 +1,4 @@
-//! The optional signature block after a blob's CRC (issue 16), and its verifier.
+//! The optional signature block after a blob's CRC, and its verifier.
 //!
 //! A signed blob is the unsigned blob, byte for byte (its header, payload and CRC
 //! unchanged), followed by one block:

@@ -410,13 +410,13 @@ impl Positioner for SimulatedFrontEnd {
 
     /// Goes to `temp_c` and holds it: at once (rate 0), or from the oven's
     /// temperature now at `|rate_c_per_min|` (what a technician means by "to 100 °C
-    /// at 2 °C a minute"; a new-user pass found that the earlier meaning, "start at
-    /// T and keep moving", ran the oven off to its limit). False (nothing changes)
+    /// at 2 °C a minute"; "start at T and keep moving" would run the oven off to its
+    /// limit). False (nothing changes)
     /// for a temperature or rate no profile may have.
     fn set_temperature(&mut self, temp_c: f32, rate_c_per_min: f32) -> bool {
         // The server took `temp_c` within its f32 bounds; the same bounds in f64
         // are a rounding apart (327.67_f32 is 327.670013 °C), which the clamp
-        // removes (an adversarial pass found 327.67 answered "unsupported").
+        // removes (without it 327.67 would be answered "unsupported").
         let t = f64::from(temp_c).clamp(super::oven::MIN_C, super::oven::MAX_C);
         let r = f64::from(rate_c_per_min);
         let profile = if r == 0.0 {
