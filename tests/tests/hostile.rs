@@ -3004,7 +3004,7 @@ fn probe_identity_and_oven() {
             let key = mwd_calib_cli::signing::read_signing_key(&fixtures().join("test-shop.key"))
                 .unwrap();
             let v1 = std::fs::read(fixtures().join("probe-v1.cal")).unwrap();
-            mwd_calib_cli::signing::sign_blob(&v1, &key, false).unwrap()
+            mwd_calib::sign::sign_blob(&v1, &key, false).unwrap()
         }),
         case(
             "upload a magnetometer-only blob (no inclination without an accelerometer)",

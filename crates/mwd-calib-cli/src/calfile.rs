@@ -120,10 +120,10 @@ impl CalibrationDoc {
                     .last_chunk::<4>()
                     .map(|c| format!("{:#010x}", u32::from_le_bytes(*c)))
                     .unwrap_or_default(),
-                digest: Some(crate::signing::hex(&blob::signature::calibration_digest(
-                    unsigned,
-                ))),
-                signed_by: block.map(|k| crate::signing::hex(&k.key_id)),
+                digest: Some(mwd_calib::digest::hex(
+                    &blob::signature::calibration_digest(unsigned),
+                )),
+                signed_by: block.map(|k| mwd_calib::digest::hex(&k.key_id)),
             }
         });
         let range = cal.model.range().copied().map(RangeFields::from);

@@ -21,6 +21,7 @@ pub mod atomic;
 pub mod calfile;
 pub mod cli;
 pub mod cmd;
+pub mod deliver;
 pub mod filter_cmd;
 pub mod input;
 pub mod probe_cmd;

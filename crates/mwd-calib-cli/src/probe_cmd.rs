@@ -120,7 +120,7 @@ pub fn info_text(i: &ProbeInfo, audit: Option<&AuditInfo>) -> String {
         if let Some(c) = &a.calibration {
             let digest = signature::digest_of(&c.sha256);
             let _ = writeln!(t, "cal digest    {}", Hex8(digest));
-            let _ = writeln!(t, "sha256        {}", crate::signing::hex(&c.sha256));
+            let _ = writeln!(t, "sha256        {}", mwd_calib::digest::hex(&c.sha256));
             let _ = writeln!(
                 t,
                 "signer        {}",
@@ -293,7 +293,7 @@ pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<Stri
                 text,
                 "calibration digest {} (sha256 {}), upload {} since boot",
                 Hex8(calibration_digest(unsigned)),
-                crate::signing::hex(&sha),
+                mwd_calib::digest::hex(&sha),
                 c.upload_number
             );
             if cal_was_version_1 {
@@ -307,8 +307,8 @@ pub fn upload(link: &mut HostLink, path: &Path, commission: bool) -> Result<Stri
         Some(c) => bail!(
             "{}: the probe reports SHA-256 {} for the calibration it loaded, but the blob's is {}",
             path.display(),
-            crate::signing::hex(&c.sha256),
-            crate::signing::hex(&sha)
+            mwd_calib::digest::hex(&c.sha256),
+            mwd_calib::digest::hex(&sha)
         ),
         None => bail!(
             "{}: the probe acknowledged the calibration but its audit trail has none",

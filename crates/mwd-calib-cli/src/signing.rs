@@ -11,11 +11,9 @@ use crate::input::{read_bounded, InputError, Location};
 use anyhow::{anyhow, bail, Context, Result};
 use ed25519_dalek::pkcs8::spki::der::pem::LineEnding;
 use ed25519_dalek::pkcs8::{DecodePrivateKey, DecodePublicKey, EncodePrivateKey, EncodePublicKey};
-use ed25519_dalek::{Signer, SigningKey, VerifyingKey};
-use mwd_core::blob::signature::{
-    self, calibration_digest, verify, PublicKey, SignatureBlock, SignatureError,
-};
-use mwd_core::blob::{split_signature, MAX_BLOB_LEN};
+use ed25519_dalek::{SigningKey, VerifyingKey};
+use mwd_core::blob::signature::{self, calibration_digest, verify, PublicKey, SignatureError};
+use mwd_core::blob::split_signature;
 use std::io::Write;
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
@@ -23,10 +21,7 @@ use std::path::{Path, PathBuf};
 /// Largest key file read, bytes (a PEM key is ~120).
 pub const MAX_KEY_FILE: u64 = 4096;
 
-/// Hex of bytes, lower case.
-pub fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
+use mwd_calib::digest::hex;
 
 fn pem_text(path: &Path) -> Result<String, InputError> {
     let bytes = read_bounded(path, MAX_KEY_FILE)?;
@@ -85,43 +80,6 @@ pub fn read_public_key(path: &Path) -> Result<TrustedKey, InputError> {
 /// Reads every trusted key file.
 pub fn read_public_keys(paths: &[PathBuf]) -> Result<Vec<TrustedKey>, InputError> {
     paths.iter().map(|p| read_public_key(p)).collect()
-}
-
-/// The key id of a signing key.
-pub fn signing_key_id(key: &SigningKey) -> [u8; signature::KEY_ID_LEN] {
-    signature::key_id(&key.verifying_key().to_bytes())
-}
-
-/// `blob` signed by `key`. An already-signed blob is refused unless `replace`
-/// (then its block is replaced). The blob's container must check (CRC and all),
-/// so nothing that is not a blob is signed.
-pub fn sign_blob(blob: &[u8], key: &SigningKey, replace: bool) -> Result<Vec<u8>> {
-    let (unsigned, existing) = split_signature(blob)?;
-    if let Some(b) = existing {
-        if !replace {
-            bail!(
-                "already signed (by key {}); --replace to sign it anew",
-                hex(&b.key_id)
-            );
-        }
-    }
-    let block = SignatureBlock {
-        key_id: signing_key_id(key),
-        signature: key.sign(unsigned).to_bytes(),
-    };
-    let mut out = unsigned.to_vec();
-    out.extend_from_slice(&block.to_bytes());
-    if out.len() > MAX_BLOB_LEN {
-        bail!(
-            "a signed blob would be {} bytes, more than {MAX_BLOB_LEN}",
-            out.len()
-        );
-    }
-    // The verifier the probe would run accepts it (a check of the signer).
-    let pk = PublicKey::from_bytes(&key.verifying_key().to_bytes())
-        .map_err(|e| anyhow!("the signing key: {e}"))?;
-    verify(unsigned, &block, &pk).map_err(|e| anyhow!("the new signature: {e}"))?;
-    Ok(out)
 }
 
 /// What a blob's signature says, checked against the trusted keys.

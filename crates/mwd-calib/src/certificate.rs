@@ -48,7 +48,6 @@ use crate::report::{AngleErrors, FitReport, Stats};
 use crate::Sensor;
 use mwd_core::Axis;
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 /// The certificate format's version; a changed layout is a new version. Version 2
 /// added the temperature model ([`Thermal`]) and each position's temperature and
@@ -61,14 +60,7 @@ pub const OLDEST_READABLE_VERSION: u32 = 1;
 /// Standard gravity, m/s² per g: the ISCWSA accelerometer terms are in m/s².
 pub const STANDARD_GRAVITY: f64 = 9.80665;
 
-/// The SHA-256 of `bytes`, lowercase hex (as `sha256sum` prints it).
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    hex(&Sha256::digest(bytes))
-}
-
-fn hex(d: &[u8]) -> String {
-    d.iter().map(|b| format!("{b:02x}")).collect()
-}
+pub use crate::digest::sha256_hex;
 
 /// Where a reference-field value came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -100,6 +92,16 @@ pub struct Software {
     pub name: String,
     /// Its version.
     pub version: String,
+}
+
+impl Software {
+    /// mwd-calib, at this version (the tool and the library share it).
+    pub fn mwd_calib() -> Self {
+        Self {
+            name: "mwd-calib".into(),
+            version: env!("CARGO_PKG_VERSION").into(),
+        }
+    }
 }
 
 /// Who, what and when.

@@ -3,12 +3,16 @@
 //! The calibration engine for MWD directional probes, without a command line, so any
 //! program (the `mwd-calib` tool, a stand's own software, tests) can fit a probe:
 //!
+//! - [`run`]: a calibration run, from the stand's files (any source, with their
+//!   digests) to one outcome whatever the fit: report, blob, certificate, verdict.
 //! - [`stand`]: stand positions and the reference field; reading the stand CSV.
 //! - [`fit`]: the paper's Q1/Q2 fit per triad, with a least-squares start and an
 //!   optional Levenberg–Marquardt refinement that gives uncertainties.
 //! - [`report`]: the fit report's data (before/after per position, pass/fail).
 //! - [`certificate`]: the calibration certificate's data (identity, digests,
-//!   coefficients, verdict, ISCWSA error terms).
+//!   coefficients, verdict, ISCWSA error terms); [`records`]: a fleet's
+//!   certificates in one SQLite file.
+//! - [`sign`]: a blob signed with the shop's key; [`digest`]: SHA-256 and hex.
 //! - [`simulate`] and [`truth`]: stand runs from a sensor-error truth, and the
 //!   stand designs.
 //! - [`thermal_truth`]: a truth that drifts with temperature, and multi-plateau
@@ -45,6 +49,7 @@
 )]
 
 pub mod certificate;
+pub mod digest;
 pub mod field_cal;
 pub mod fit;
 pub mod input;
@@ -53,7 +58,9 @@ pub mod profile;
 pub mod raw_csv;
 pub mod records;
 pub mod report;
+pub mod run;
 pub mod schedule;
+pub mod sign;
 pub mod simulate;
 pub mod spreadsheet;
 pub mod stand;

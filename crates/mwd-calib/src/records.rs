@@ -124,6 +124,12 @@ pub enum RecordsError {
         /// Its fit time.
         fit_time: String,
     },
+    /// A certificate that disagrees with its own data is never recorded.
+    #[error("the certificate is inconsistent: {0}")]
+    Inconsistent(String),
+    /// A certificate that cannot be written as JSON.
+    #[error("cannot write the certificate as JSON: {0}")]
+    Encode(String),
     /// A stored certificate that no longer reads.
     #[error("{path}: record #{id}: {why}")]
     BadRecord {
@@ -347,6 +353,25 @@ impl Records {
         tx.execute_batch(&format!("PRAGMA application_id = {APPLICATION_ID}"))
             .map_err(sq("cannot migrate"))?;
         tx.commit().map_err(sq("cannot commit"))
+    }
+
+    /// Checks the certificate `c` (its JSON `text`) and adds it, with the blob's
+    /// bytes when verified against it, to the records file `db`, creating the
+    /// file (not its folder). A file this call created is removed again when the
+    /// add fails, so no half-made records file is left behind.
+    pub fn record(
+        db: &Path,
+        c: &Certificate,
+        text: &str,
+        blob: Option<&[u8]>,
+    ) -> Result<Added, RecordsError> {
+        crate::certificate::check(c).map_err(RecordsError::Inconsistent)?;
+        let existed = db.exists();
+        let result = Self::open(db).and_then(|mut r| r.add(c, text, blob));
+        if result.is_err() && !existed {
+            let _ = std::fs::remove_file(db);
+        }
+        result
     }
 
     /// Records a certificate (already checked: [`crate::certificate::check`]), with

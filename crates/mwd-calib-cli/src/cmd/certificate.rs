@@ -4,9 +4,9 @@
 
 use crate::atomic::{check_output, write_atomic};
 use crate::input::{read_bounded, InputError, Location};
-use crate::render::{certificate_html, certificate_pdf};
+use crate::render::certificate::{render, Format};
 use anyhow::{bail, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use mwd_calib::certificate::{Certificate, CERTIFICATE_VERSION, OLDEST_READABLE_VERSION};
 use std::path::{Path, PathBuf};
 
@@ -25,89 +25,6 @@ pub struct CertificateArgs {
     /// The output format, when not by the extension.
     #[arg(long, value_enum)]
     format: Option<Format>,
-}
-
-/// A rendered certificate's format.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum Format {
-    /// One self-contained HTML file.
-    Html,
-    /// An A4 PDF, made natively (no browser).
-    Pdf,
-}
-
-impl Format {
-    /// By the flag, else by the extension (`.pdf`; anything else is HTML).
-    pub fn of(flag: Option<Format>, path: &Path) -> Result<Format> {
-        if let Some(f) = flag {
-            return Ok(f);
-        }
-        let ext = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        match ext.as_deref() {
-            Some("pdf") => Ok(Format::Pdf),
-            Some("html" | "htm") => Ok(Format::Html),
-            _ => bail!(
-                "{}: name the certificate .html or .pdf, or give --format html|pdf",
-                path.display()
-            ),
-        }
-    }
-}
-
-/// The certificate rendered in `format`.
-pub fn render(c: &Certificate, format: Format) -> Result<Vec<u8>> {
-    Ok(match format {
-        Format::Html => certificate_html::html(c).into_bytes(),
-        Format::Pdf => {
-            check_text_lengths(c)?;
-            certificate_pdf::pdf(c)?
-        }
-    })
-}
-
-/// Longest text field a PDF certificate lays out, characters. The PDF's line
-/// breaking is not linear in a field's length (60 000 characters took 55 s), and no
-/// probe id, operator or file name comes near this.
-pub const MAX_PDF_TEXT_CHARS: usize = 1_000;
-
-/// Refuses a certificate with a text field longer than [`MAX_PDF_TEXT_CHARS`],
-/// naming the field.
-fn check_text_lengths(c: &Certificate) -> Result<()> {
-    fn walk(v: &serde_json::Value, path: &mut String) -> Option<(String, usize)> {
-        match v {
-            serde_json::Value::String(s) => {
-                let n = s.chars().count();
-                (n > MAX_PDF_TEXT_CHARS).then(|| (path.clone(), n))
-            }
-            serde_json::Value::Array(a) => a.iter().enumerate().find_map(|(i, x)| {
-                let len = path.len();
-                path.push_str(&format!("[{i}]"));
-                let r = walk(x, path);
-                path.truncate(len);
-                r
-            }),
-            serde_json::Value::Object(o) => o.iter().find_map(|(k, x)| {
-                let len = path.len();
-                path.push('.');
-                path.push_str(k);
-                let r = walk(x, path);
-                path.truncate(len);
-                r
-            }),
-            _ => None,
-        }
-    }
-    let v = serde_json::to_value(c)?;
-    if let Some((field, n)) = walk(&v, &mut String::new()) {
-        bail!(
-            "certificate field {} is {n} characters long; a PDF certificate lays out text fields of at most {MAX_PDF_TEXT_CHARS}",
-            field.trim_start_matches('.')
-        );
-    }
-    Ok(())
 }
 
 /// Reads and checks a JSON certificate (bounded; its version must be known).

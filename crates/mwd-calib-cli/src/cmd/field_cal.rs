@@ -2,15 +2,14 @@
 //! orientations (pointing directions and roll runs), report the shots before and
 //! after, and write the same coefficient blob as `fit`.
 
-use super::{json_text, positive_finite, reference_field};
-use crate::atomic::{check_output, write_atomic, write_output};
-use anyhow::{anyhow, bail, Result};
+use super::{positive_finite, reference_field};
+use crate::atomic::check_output;
+use crate::deliver::{deliver, Deliveries};
+use anyhow::{bail, Result};
 use clap::Args;
-use mwd_calib::field_cal::{self, shots, FieldCal, FieldCalOptions, Reference, Stats};
-use mwd_calib::fit::MOUNTING_MARK;
+use mwd_calib::field_cal::{shots, FieldCalOptions};
 use mwd_calib::profile::Profile;
-use serde::Serialize;
-use std::fmt::Write as _;
+use mwd_calib::run::{self, FieldShots, RunContext};
 use std::path::PathBuf;
 
 /// `mwd-calib field-cal` arguments.
@@ -63,48 +62,6 @@ pub struct FieldCalArgs {
     force: bool,
 }
 
-/// Where a reference value came from.
-#[derive(Debug, Clone, Copy, Serialize)]
-#[serde(rename_all = "lowercase")]
-enum Source {
-    Flag,
-    File,
-    None,
-}
-
-#[derive(Debug, Serialize)]
-struct References {
-    field_total_nt: Option<f64>,
-    field_total_source: Source,
-    dip_deg: Option<f64>,
-    dip_source: Source,
-}
-
-#[derive(Debug, Serialize)]
-struct Blob {
-    path: String,
-    bytes: usize,
-    written: bool,
-}
-
-#[derive(Debug, Serialize)]
-struct Report<'a> {
-    input: String,
-    probe_id: &'a str,
-    shots: usize,
-    reference: References,
-    fit: &'a FieldCal,
-    blob: Blob,
-}
-
-fn source(flag: bool, file: bool) -> Source {
-    match (flag, file) {
-        (true, _) => Source::Flag,
-        (false, true) => Source::File,
-        (false, false) => Source::None,
-    }
-}
-
 /// Runs `mwd-calib field-cal`.
 pub fn run(a: &FieldCalArgs) -> Result<()> {
     reference_field(1.0, a.field_total, a.dip)?;
@@ -118,26 +75,13 @@ pub fn run(a: &FieldCalArgs) -> Result<()> {
         bail!("--max-iters must be at least 1");
     }
     let fit_time = super::fit_time(a.fit_time.as_deref())?;
-    let out = a
-        .output
-        .clone()
-        .unwrap_or_else(|| a.input.with_extension("cal"));
+    let out = super::blob_path(a.output.as_deref(), &a.input);
     check_output(&out)?;
     let profile = match &a.profile {
         Some(p) => Profile::read(p)?,
         None => Profile::default(),
     };
     let file = shots::read(&a.input, &profile)?;
-    let reference = Reference {
-        b_total: a.field_total.or(file.reference.b_total),
-        dip: a.dip.or(file.reference.dip),
-    };
-    let references = References {
-        field_total_nt: reference.b_total,
-        field_total_source: source(a.field_total.is_some(), file.reference.b_total.is_some()),
-        dip_deg: reference.dip,
-        dip_source: source(a.dip.is_some(), file.reference.dip.is_some()),
-    };
     let options = FieldCalOptions {
         order: a.order,
         accel_sigma_g: a.accel_sigma,
@@ -146,230 +90,21 @@ pub fn run(a: &FieldCalArgs) -> Result<()> {
         max_spread_deg: a.max_spread,
         ..FieldCalOptions::default()
     };
-    let fitted = field_cal::fit(&file.shots, &reference, &options)
-        .map_err(|e| anyhow!("{}: {e}", a.input.display()))?;
-    let probe_id = a
-        .probe_id
-        .clone()
-        .or_else(|| file.probe.clone())
-        .or_else(|| {
-            a.input
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-        })
-        .unwrap_or_else(|| "probe".into());
-    let cal = mwd_core::blob::Calibration::new(&probe_id, fit_time, fitted.model).map_err(|e| {
-        let mounting: Vec<&str> = fitted
-            .warnings
-            .iter()
-            .filter(|w| w.contains(MOUNTING_MARK))
-            .map(String::as_str)
-            .collect();
-        if mounting.is_empty() {
-            anyhow!("{}: cannot make the blob: {e}", a.input.display())
-        } else {
-            anyhow!(
-                "{}: cannot make the blob: {e}; {}",
-                a.input.display(),
-                mounting.join("; ")
-            )
-        }
-    })?;
-    let bytes = cal
-        .to_bytes()
-        .map_err(|e| anyhow!("cannot make the blob: {e}"))?;
-    let written = fitted.plausible() || a.force;
-    let report = Report {
-        input: a.input.display().to_string(),
-        probe_id: &probe_id,
-        shots: file.shots.len(),
-        reference: references,
-        fit: &fitted,
-        blob: Blob {
-            path: out.display().to_string(),
-            bytes: bytes.len(),
-            written,
-        },
-    };
-    let text = if a.json {
-        json_text(&report)?
-    } else {
-        text(&report)
-    };
-    write_output(None, text.as_bytes())?;
-    if !written {
-        bail!(
-            "{}: the fit is not plausible: {}; {} not written (use --force to write it anyway)",
-            a.input.display(),
-            fitted.implausible.join("; "),
-            out.display()
-        );
-    }
-    write_atomic(&out, &bytes)?;
-    eprintln!(
-        "wrote {} ({} bytes, probe {probe_id})",
-        out.display(),
-        bytes.len()
-    );
-    Ok(())
-}
-
-fn source_word(s: Source) -> &'static str {
-    match s {
-        Source::Flag => "flag",
-        Source::File => "file",
-        Source::None => "none",
-    }
-}
-
-fn row(s: &mut String, what: &str, scale: f64, digits: usize, before: &Stats, after: &Stats) {
-    let _ = writeln!(
-        s,
-        "  {what:<9} {:>11.d$} {:>9.d$} {:>9.d$}    {:>11.d$} {:>9.d$} {:>9.d$}",
-        before.mean * scale,
-        before.std * scale,
-        before.max_abs_dev * scale,
-        after.mean * scale,
-        after.std * scale,
-        after.max_abs_dev * scale,
-        d = digits
-    );
-}
-
-/// The text report.
-fn text(r: &Report<'_>) -> String {
-    let f = r.fit;
-    let mut s = String::new();
-    let runs = f.runs.len();
-    let in_runs: usize = f.runs.iter().map(|x| x.shots).sum();
-    let _ = writeln!(
-        s,
-        "field calibration of {} ({} shots: {} independent, {in_runs} in {runs} roll run(s)), probe {}",
-        r.input,
-        r.shots,
-        r.shots - in_runs,
-        r.probe_id
-    );
-    let field = &f.field;
-    let total = if field.b_total_estimated {
-        format!(
-            "Btotal {:.0} nT estimated (no reference: the magnetometer's nominal scale, mean axis \
-             gain 1; give --field-total for Btotal QC)",
-            field.b_total
-        )
-    } else {
-        format!(
-            "Btotal {:.1} nT ({})",
-            field.b_total,
-            source_word(r.reference.field_total_source)
+    let probe_id = super::probe_id(a.probe_id.as_deref(), file.probe.as_deref(), &a.input);
+    let ctx = RunContext {
+        force: a.force,
+        ..RunContext::new(
+            a.input.display().to_string(),
+            probe_id,
+            fit_time,
+            out.display().to_string(),
         )
     };
-    let dip = match field.dip_reference {
-        Some(d) => format!(
-            "dip {:.4}° ± {:.4}° fitted, reference {d:.3}° ({}), Δ {:+.4}°",
-            field.dip,
-            field.dip_sigma,
-            source_word(r.reference.dip_source),
-            field.dip - d
-        ),
-        None => format!(
-            "dip {:.4}° ± {:.4}° fitted (no reference)",
-            field.dip, field.dip_sigma
-        ),
+    let shots = FieldShots {
+        file: &file,
+        field_total: a.field_total,
+        dip: a.dip,
     };
-    let _ = writeln!(s, "field: {total}; {dip}");
-    let _ = writeln!(
-        s,
-        "fit: {} iterations, weighted RMS residual {:.3} ({} degrees of freedom), condition {:.1}",
-        f.iterations, f.rms_weighted, f.degrees_of_freedom, f.condition
-    );
-    let _ = writeln!(
-        s,
-        "\npointing spread per roll run, degrees (RMS / max from the run's mean direction):"
-    );
-    let _ = writeln!(
-        s,
-        "  run          shots   roll    INC      AZ        before            after"
-    );
-    for q in &f.runs {
-        let az = q
-            .azimuth_deg
-            .map_or_else(|| "   –  ".into(), |a| format!("{a:7.2}"));
-        let _ = writeln!(
-            s,
-            "  {:<12} {:>5} {:>5.0}° {:>7.2} {az}   {:>7.3} / {:<7.3}  {:>7.4} / {:<7.4}",
-            q.name,
-            q.shots,
-            q.roll_arc_deg,
-            q.inclination_deg,
-            q.before.rms_deg,
-            q.before.max_deg,
-            q.after.rms_deg,
-            q.after.max_deg
-        );
-    }
-    let _ = writeln!(
-        s,
-        "\nuniformity over all shots    before (raw as g, nT)                 after"
-    );
-    let _ = writeln!(
-        s,
-        "  {:<9} {:>11} {:>9} {:>9}    {:>11} {:>9} {:>9}",
-        "", "mean", "std", "max|Δ|", "mean", "std", "max|Δ|"
-    );
-    row(
-        &mut s,
-        "|G| mg",
-        1e3,
-        3,
-        &f.before.g_total,
-        &f.after.g_total,
-    );
-    row(
-        &mut s,
-        "|B| nT",
-        1.0,
-        1,
-        &f.before.b_total,
-        &f.after.b_total,
-    );
-    row(&mut s, "dip °", 1.0, 4, &f.before.dip, &f.after.dip);
-    let _ = writeln!(
-        s,
-        "  (max|Δ| from 1 g, Btotal {:.0} nT and the fitted dip)",
-        field.b_total
-    );
-    let _ = writeln!(s, "\nparameters (σ from the Jacobian):");
-    for e in &f.parameters {
-        let _ = writeln!(
-            s,
-            "  {:<28} {:>16.6} {:<13} ± {:.3e}",
-            e.name.to_string(),
-            e.value,
-            e.name.unit(),
-            e.sigma
-        );
-    }
-    let _ = writeln!(
-        s,
-        "  (accelerometer alpha_deg is 0 by definition: a shot set cannot see the toolface zero)"
-    );
-    if f.anomalous.is_empty() {
-        let _ = writeln!(s, "\nanomalous shots: none");
-    } else {
-        let _ = writeln!(s, "\nanomalous shots:");
-        for x in &f.anomalous {
-            let line = x.line.map(|l| format!(" (line {l})")).unwrap_or_default();
-            let _ = writeln!(s, "  {}{line}: {}", x.shot, x.reasons.join("; "));
-        }
-    }
-    for w in &f.warnings {
-        let _ = writeln!(s, "warning: {w}");
-    }
-    if f.plausible() {
-        let _ = writeln!(s, "\nverdict: plausible");
-    } else {
-        let _ = writeln!(s, "\nverdict: NOT plausible: {}", f.implausible.join("; "));
-    }
-    s
+    let outcome = run::field_cal(&shots, &options, &ctx)?;
+    deliver(&outcome, &Deliveries::blob(&out, a.json))
 }

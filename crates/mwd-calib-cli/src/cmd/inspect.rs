@@ -105,21 +105,21 @@ pub fn run(a: &InspectArgs) -> Result<()> {
         Trust::Unsigned => "unsigned".to_string(),
         Trust::UnknownKey { key_id } if trusted.is_empty() => format!(
             "signed by key {}, not checked (give --key-pub P)",
-            signing::hex(key_id)
+            mwd_calib::digest::hex(key_id)
         ),
         Trust::UnknownKey { key_id } => format!(
             "signed by key {}, which is none of the given keys: not verified",
-            signing::hex(key_id)
+            mwd_calib::digest::hex(key_id)
         ),
         Trust::Verified { key_id, key_file } => format!(
             "signed by key {}, verified against {}",
-            signing::hex(key_id),
+            mwd_calib::digest::hex(key_id),
             key_file.display()
         ),
         Trust::Invalid { key_id, key_file } => bail!(
             "{}: the signature by key {} does NOT verify against {}: the blob or its signature was changed",
             path.display(),
-            signing::hex(key_id),
+            mwd_calib::digest::hex(key_id),
             key_file.display()
         ),
     };

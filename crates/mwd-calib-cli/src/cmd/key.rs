@@ -58,7 +58,7 @@ fn generate(a: &GenerateArgs) -> Result<()> {
     eprintln!(
         "wrote {} (key id {}){}",
         a.output.display(),
-        signing::hex(&signing::signing_key_id(&key)),
+        mwd_calib::digest::hex(&mwd_calib::sign::signing_key_id(&key)),
         a.public
             .as_ref()
             .map(|p| format!(" and {}", p.display()))

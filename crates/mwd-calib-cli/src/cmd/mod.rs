@@ -5,8 +5,6 @@ pub mod certificate;
 pub mod field_cal;
 pub mod filter;
 pub mod fit;
-pub mod fit_one;
-pub mod fit_thermal;
 pub mod inspect;
 pub mod key;
 pub mod msa;
@@ -19,9 +17,10 @@ pub mod simulate_shots;
 pub mod simulate_well;
 pub mod survey;
 
-use anyhow::{anyhow, bail, Context, Result};
+pub(crate) use crate::render::json_text;
+use anyhow::{anyhow, bail, Result};
 use mwd_core::{QcError, QcLimits, QcQuantity, ReferenceField};
-use serde::Serialize;
+use std::path::{Path, PathBuf};
 
 /// The reference field from the `--gravity`, `--field-total` and `--dip` flags,
 /// checked by the one validation every command shares
@@ -74,13 +73,6 @@ pub(crate) fn positive_finite(name: &str, v: f64) -> Result<f64> {
     }
 }
 
-/// Pretty JSON with a final newline, as every `--json` prints it.
-pub(crate) fn json_text(value: &impl Serialize) -> Result<String> {
-    let mut j = serde_json::to_string_pretty(value).context("cannot format JSON")?;
-    j.push('\n');
-    Ok(j)
-}
-
 /// A stand design by name (`standard-24`, `table1`) or from a CSV file.
 pub(crate) fn design(name: &str) -> Result<Vec<mwd_calib::simulate::DesignedPosition>> {
     let path = std::path::Path::new(name);
@@ -105,4 +97,18 @@ pub(crate) fn fit_time(t: Option<&str>) -> Result<u64> {
             .map(|d| d.as_secs())
             .unwrap_or(0),
     })
+}
+
+/// The blob a fit writes: `--output`, else the input with extension `.cal`.
+pub(crate) fn blob_path(output: Option<&Path>, input: &Path) -> PathBuf {
+    output.map_or_else(|| input.with_extension("cal"), Path::to_path_buf)
+}
+
+/// The probe id a blob carries: `--probe-id`, else the file's `# probe`, else the
+/// file name.
+pub(crate) fn probe_id(flag: Option<&str>, file: Option<&str>, input: &Path) -> String {
+    flag.or(file)
+        .map(str::to_string)
+        .or_else(|| input.file_stem().map(|s| s.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "probe".into())
 }

@@ -13,7 +13,7 @@ use crate::render::trend;
 use anyhow::{anyhow, bail, Context as _, Result};
 use clap::{Args, Subcommand};
 use mwd_calib::certificate::{self, sha256_hex, Certificate};
-use mwd_calib::records::{Added, Records};
+use mwd_calib::records::Records;
 use std::path::{Path, PathBuf};
 use time::format_description::well_known::Rfc3339;
 use time::OffsetDateTime;
@@ -214,42 +214,7 @@ fn add(db: &Path, cert: &Path, blob: Option<&Path>, default_location: bool) -> R
             })?;
         }
     }
-    record(db, &c, &text, bytes.as_deref())
-}
-
-/// Adds a checked certificate (its JSON `text`, the blob's bytes when verified) to
-/// the records file `db`, creating it (not its folder); a file this call created is
-/// removed again when the add fails. `fit --record` comes here too.
-pub fn record(db: &Path, c: &Certificate, text: &str, blob: Option<&[u8]>) -> Result<()> {
-    certificate::check(c).map_err(|why| anyhow!("the certificate is inconsistent: {why}"))?;
-    let existed = db.exists();
-    let result = Records::open(db).and_then(|mut r| r.add(c, text, blob));
-    match result {
-        Ok(Added::New(id)) => {
-            eprintln!(
-                "recorded #{id}: probe {}, fit {}, {} ({})",
-                c.identity.probe_id,
-                c.identity.fit_time,
-                if c.verdict.pass { "PASS" } else { "FAIL" },
-                db.display()
-            );
-            Ok(())
-        }
-        Ok(Added::AlreadyRecorded(id)) => {
-            eprintln!(
-                "already recorded as #{id} ({}): nothing changed",
-                db.display()
-            );
-            Ok(())
-        }
-        Err(e) => {
-            // A records file this command created is not left behind half-made.
-            if !existed {
-                let _ = std::fs::remove_file(db);
-            }
-            Err(e.into())
-        }
-    }
+    crate::deliver::record(db, &c, &text, bytes.as_deref())
 }
 
 fn list(db: &Path, probe: Option<&str>, json: bool) -> Result<()> {

@@ -33,14 +33,15 @@ pub fn run(a: &SignArgs) -> Result<()> {
     let at = |e: String| InputError::new(Location::file(&a.blob), e);
     // Only a blob that decodes is signed: a signature vouches for a calibration.
     let cal = Calibration::decode(&bytes).map_err(|e| at(e.to_string()))?;
-    let signed = signing::sign_blob(&bytes, &key, a.replace).map_err(|e| at(format!("{e:#}")))?;
+    let signed =
+        mwd_calib::sign::sign_blob(&bytes, &key, a.replace).map_err(|e| at(format!("{e:#}")))?;
     write_atomic(&out, &signed)?;
     eprintln!(
         "wrote {} ({} bytes, probe {}, signed by key {})",
         out.display(),
         signed.len(),
         cal.probe_id,
-        signing::hex(&signing::signing_key_id(&key))
+        mwd_calib::digest::hex(&mwd_calib::sign::signing_key_id(&key))
     );
     Ok(())
 }

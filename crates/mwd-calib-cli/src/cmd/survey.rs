@@ -80,7 +80,8 @@ fn check_trust(
     trusted: &[crate::signing::TrustedKey],
     require: bool,
 ) -> Result<String> {
-    use crate::signing::{hex, Trust};
+    use crate::signing::Trust;
+    use mwd_calib::digest::hex;
     let report = crate::signing::check(bytes, trusted)?;
     let problem = match &report.trust {
         Trust::Verified { .. } => None,

@@ -1,20 +1,27 @@
 //! `mwd-calib fit`: fit a probe's corrections from a stand CSV, print the
 //! before/after report, write the coefficient blob (and, asked, the error plot).
 
-use super::{json_text, positive_finite};
-use crate::atomic::{check_output, write_atomic, write_output};
-use crate::render;
+use super::positive_finite;
+use crate::atomic::check_output;
+use crate::deliver::{deliver, Deliveries};
+use crate::render::certificate::Format as CertificateFormat;
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
-use mwd_calib::certificate::{self, sha256_hex, FileDigest, Source};
-use mwd_calib::fit::{self, FitOptions};
+use mwd_calib::fit::FitOptions;
 use mwd_calib::profile::Profile;
 use mwd_calib::raw_csv::CsvErrorKind;
-use mwd_calib::report::{self, Spec};
-use mwd_calib::schedule::{self, ScheduleError, SeriesInput};
-use mwd_calib::spreadsheet::{self, Format};
+use mwd_calib::report::Spec;
+use mwd_calib::run::{
+    self, CertificateRequest, ProfileRead, RunContext, ScheduleSource, SourceError, StandRead,
+    StandSource,
+};
+use mwd_calib::schedule::ScheduleError;
+use mwd_calib::spreadsheet::Format;
 use mwd_calib::stand::{self, FieldOverrides, StandData};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+
+pub mod one_triad;
+pub mod thermal;
 
 /// `mwd-calib fit` arguments.
 #[derive(Debug, Args)]
@@ -28,7 +35,7 @@ pub struct FitArgs {
     more: Vec<PathBuf>,
     /// Temperature model flags.
     #[command(flatten)]
-    thermal: super::fit_thermal::ThermalArgs,
+    thermal: thermal::ThermalArgs,
     /// The blob to write (default: the input with extension .cal). Written
     /// atomically, and only when the fit succeeds and meets the spec.
     #[arg(short, long)]
@@ -181,15 +188,11 @@ impl FitArgs {
 
     /// `--probe-id`, else the file's `# probe`, else the file name.
     fn probe_id(&self, stand: &StandData) -> String {
-        self.probe_id
-            .clone()
-            .or_else(|| stand.probe.clone())
-            .or_else(|| {
-                self.input
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-            })
-            .unwrap_or_else(|| "probe".into())
+        super::probe_id(
+            self.probe_id.as_deref(),
+            stand.probe.as_deref(),
+            &self.input,
+        )
     }
 
     fn options(&self) -> FitOptions {
@@ -202,37 +205,6 @@ impl FitArgs {
             mag_sigma_nt: self.mag_sigma,
         }
     }
-}
-
-/// Writes the SVG plot and says where.
-fn write_plot(path: &Path, r: &report::FitReport) -> Result<()> {
-    write_atomic(path, render::fit_plot::svg(r)?.as_bytes())?;
-    eprintln!("wrote plot {}", path.display());
-    Ok(())
-}
-
-/// Unix seconds as RFC 3339 UTC.
-fn rfc3339(t: u64) -> Result<String> {
-    let t = i64::try_from(t)
-        .ok()
-        .and_then(|t| time::OffsetDateTime::from_unix_timestamp(t).ok())
-        .ok_or_else(|| anyhow!("fit time {t} is out of range"))?;
-    t.format(&time::format_description::well_known::Rfc3339)
-        .map_err(|e| anyhow!("cannot format the fit time: {e}"))
-}
-
-/// Where the reference total, dip and declination came from.
-fn sources(a: &FitArgs, stand: &StandData) -> [Source; 3] {
-    let of = |flag: bool, known: bool| match (flag, known) {
-        (true, _) => Source::Flag,
-        (false, true) => Source::File,
-        (false, false) => Source::None,
-    };
-    [
-        of(a.field_total.is_some(), true),
-        of(a.dip.is_some(), true),
-        of(a.declination.is_some(), stand.field.declination.is_some()),
-    ]
 }
 
 /// A stand file missing today's columns, read without a profile, is most likely a
@@ -265,15 +237,6 @@ fn hint(e: stand::StandError, has_profile: bool) -> anyhow::Error {
     }
 }
 
-/// A file's digest for the certificate.
-pub(crate) fn digest(path: &Path, bytes: &[u8]) -> FileDigest {
-    FileDigest {
-        name: path.display().to_string(),
-        sha256: sha256_hex(bytes),
-        bytes: bytes.len() as u64,
-    }
-}
-
 /// A schedule error: a stand-level one gets the profile hint.
 fn series_error(e: ScheduleError, has_profile: bool) -> anyhow::Error {
     match e {
@@ -282,70 +245,50 @@ fn series_error(e: ScheduleError, has_profile: bool) -> anyhow::Error {
     }
 }
 
-/// Reads the stand data: a time-series log and its schedule, a workbook sheet, or
-/// a CSV file (streamed unless a certificate needs its bytes). The digests of the
-/// input and the schedule, when asked.
-fn read_stand(
-    a: &FitArgs,
-    overrides: FieldOverrides,
-    profile: &Profile,
-    digests: bool,
-) -> Result<(StandData, Option<FileDigest>, Option<FileDigest>)> {
-    let has_profile = a.profile.is_some();
-    if let Some(sched) = &a.schedule {
-        let log_bytes = spreadsheet::read_bytes(&a.input)?;
-        let sched_bytes = spreadsheet::read_bytes(sched)?;
-        let input = SeriesInput {
-            log: &a.input,
-            log_bytes: &log_bytes,
-            log_sheet: a.sheet.as_deref(),
-            schedule: sched,
-            schedule_bytes: &sched_bytes,
-            schedule_sheet: a.schedule_sheet.as_deref(),
-        };
-        let (stand, s) = schedule::parse_series(input, overrides, profile, a.window)
-            .map_err(|e| series_error(e, has_profile))?;
-        // Only the triads the log holds have a spread.
-        let (spread, limits) = match stand.sensors {
-            mwd_core::SensorSet::Both => (
-                format!("{:.2e} g, {:.2e} nT", s.median_spread.0, s.median_spread.1),
-                format!("{:.2e} g, {:.2e} nT", s.limits.0, s.limits.1),
-            ),
-            mwd_core::SensorSet::Accelerometer => (
-                format!("{:.2e} g", s.median_spread.0),
-                format!("{:.2e} g", s.limits.0),
-            ),
-            mwd_core::SensorSet::Magnetometer => (
-                format!("{:.2e} nT", s.median_spread.1),
-                format!("{:.2e} nT", s.limits.1),
-            ),
-        };
-        eprintln!(
-            "schedule {}: {} positions, {}…{} samples each, from {} log rows ({}…{} s); median spread {spread}; motion limits {limits}",
-            sched.display(),
-            stand.positions.len(),
-            s.samples.0,
-            s.samples.1,
-            s.log_rows,
-            s.span.0,
-            s.span.1,
-        );
-        let d = digests.then(|| (digest(&a.input, &log_bytes), digest(sched, &sched_bytes)));
-        return Ok(match d {
-            Some((l, s)) => (stand, Some(l), Some(s)),
-            None => (stand, None, None),
-        });
+/// A stand that cannot be read, as the tool says it: each inner error as itself
+/// (a hint added to a stand-level one when `hints`).
+pub(crate) fn source_error(e: SourceError, has_profile: bool, hints: bool) -> anyhow::Error {
+    match e {
+        SourceError::Stand(e) if hints => hint(*e, has_profile),
+        SourceError::Schedule(e) if hints => series_error(e, has_profile),
+        SourceError::Stand(e) => (*e).into(),
+        SourceError::Schedule(e) => e.into(),
+        SourceError::Read(e) => e.into(),
+        e => e.into(),
     }
-    if digests || Format::of(&a.input)?.is_workbook() {
-        // A certificate covers the bytes fitted: the file is read once, hashed and
-        // parsed from memory (a FIFO cannot be read twice).
-        let bytes = spreadsheet::read_bytes(&a.input)?;
-        let stand = stand::parse_bytes_in(&a.input, &bytes, a.sheet.as_deref(), overrides, profile)
-            .map_err(|e| hint(e, has_profile))?;
-        return Ok((stand, digests.then(|| digest(&a.input, &bytes)), None));
-    }
-    let stand = stand::read_with(&a.input, overrides, profile).map_err(|e| hint(e, has_profile))?;
-    Ok((stand, None, None))
+}
+
+/// The schedule's summary line: positions, samples per window, the log's span,
+/// and the spread and motion limits of the triads the log holds.
+fn say_series(sched: &std::path::Path, stand: &StandRead) {
+    let Some(s) = &stand.series else {
+        return;
+    };
+    let data = &stand.data;
+    let (spread, limits) = match data.sensors {
+        mwd_core::SensorSet::Both => (
+            format!("{:.2e} g, {:.2e} nT", s.median_spread.0, s.median_spread.1),
+            format!("{:.2e} g, {:.2e} nT", s.limits.0, s.limits.1),
+        ),
+        mwd_core::SensorSet::Accelerometer => (
+            format!("{:.2e} g", s.median_spread.0),
+            format!("{:.2e} g", s.limits.0),
+        ),
+        mwd_core::SensorSet::Magnetometer => (
+            format!("{:.2e} nT", s.median_spread.1),
+            format!("{:.2e} nT", s.limits.1),
+        ),
+    };
+    eprintln!(
+        "schedule {}: {} positions, {}…{} samples each, from {} log rows ({}…{} s); median spread {spread}; motion limits {limits}",
+        sched.display(),
+        data.positions.len(),
+        s.samples.0,
+        s.samples.1,
+        s.log_rows,
+        s.span.0,
+        s.span.1,
+    );
 }
 
 /// A stand file lacking position columns but holding the profile's time column is
@@ -382,10 +325,7 @@ fn series_hint(e: anyhow::Error, profile: &Profile) -> anyhow::Error {
 pub fn run(a: &FitArgs) -> Result<()> {
     a.check()?;
     let fit_time = super::fit_time(a.fit_time.as_deref())?;
-    let out = a
-        .output
-        .clone()
-        .unwrap_or_else(|| a.input.with_extension("cal"));
+    let out = super::blob_path(a.output.as_deref(), &a.input);
     // Every output is checked before the (long) fit starts.
     check_output(&out)?;
     for p in [&a.plot, &a.certificate, &a.certificate_json]
@@ -395,7 +335,7 @@ pub fn run(a: &FitArgs) -> Result<()> {
         check_output(p)?;
     }
     if let Some(p) = &a.certificate {
-        super::certificate::Format::of(None, p)?;
+        CertificateFormat::of(None, p)?;
     }
     // A bad signing key is refused before the fit, not after.
     let signing_key = a
@@ -414,29 +354,62 @@ pub fn run(a: &FitArgs) -> Result<()> {
     };
     let wants_certificate =
         a.certificate.is_some() || a.certificate_json.is_some() || a.record.is_some();
-    let (profile, profile_digest) = match &a.profile {
+    let has_profile = a.profile.is_some();
+    let profile = match &a.profile {
         Some(p) => {
             if !a.more.is_empty() {
                 bail!("--profile: a fit over several stand files does not take a profile yet; convert them or fit one file");
             }
-            let bytes = Profile::read_bytes(p)?;
-            (Profile::from_bytes(p, &bytes)?, Some(digest(p, &bytes)))
+            ProfileRead::read(p)?
         }
-        None => (Profile::default(), None),
+        None => ProfileRead::default(),
     };
-    let (stand, input_digest, schedule_digest) =
-        read_stand(a, overrides, &profile, wants_certificate).map_err(|e| {
-            if a.schedule.is_none() {
-                series_hint(e, &profile)
-            } else {
-                e
-            }
-        })?;
-    if stand.sensors != mwd_core::SensorSet::Both {
-        // One triad: fitted alone, into a one-triad blob (cmd::fit_one).
+    let source = StandSource {
+        input: &a.input,
+        sheet: a.sheet.as_deref(),
+        schedule: a.schedule.as_deref().map(|path| ScheduleSource {
+            path,
+            sheet: a.schedule_sheet.as_deref(),
+            window_s: a.window,
+        }),
+        profile: &profile,
+        overrides,
+        digests: wants_certificate,
+    };
+    let stand = source.read().map_err(|e| {
+        let e = source_error(e, has_profile, true);
+        if a.schedule.is_none() {
+            series_hint(e, &profile.profile)
+        } else {
+            e
+        }
+    })?;
+    if let Some(sched) = &a.schedule {
+        say_series(sched, &stand);
+    }
+    let mut ctx = RunContext {
+        force: a.force,
+        signer: signing_key.as_ref(),
+        ..RunContext::new(
+            a.input.display().to_string(),
+            a.probe_id(&stand.data),
+            fit_time,
+            out.display().to_string(),
+        )
+    };
+    let deliveries = Deliveries {
+        blob: &out,
+        json: a.json,
+        plot: a.plot.as_deref(),
+        certificate_json: a.certificate_json.as_deref(),
+        certificate: a.certificate.as_deref(),
+        record: a.record.as_deref(),
+    };
+    if stand.data.sensors != mwd_core::SensorSet::Both {
+        // One triad: fitted alone, into a one-triad blob.
         for (given, flag) in [
             (
-                super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal),
+                thermal::wants_thermal(&a.more, &stand.data, &a.thermal),
                 "a temperature model (several files or temperature plateaus, or drift degrees)",
             ),
             (a.plot.is_some(), "--plot"),
@@ -448,23 +421,22 @@ pub fn run(a: &FitArgs) -> Result<()> {
                 bail!(
                     "{flag}: {} holds the {}; a one-triad fit is made from one stand file at one temperature and writes no plot, certificate or record yet",
                     a.input.display(),
-                    stand.sensors
+                    stand.data.sensors
                 );
             }
         }
-        let plan = super::fit_one::OnePlan {
-            input: &a.input,
-            output: &out,
-            probe_id: a.probe_id(&stand),
-            fit_time,
-            force: a.force,
-            spec_inc: a.spec_inc,
-            json: a.json,
-            signing_key: signing_key.as_ref(),
-        };
-        return super::fit_one::run(&stand, &a.options(), &plan);
+        return one_triad::run(&stand.data, &a.options(), a.spec_inc, &ctx, &deliveries);
     }
-    if super::fit_thermal::wants_thermal(&a.more, &stand, &a.thermal) {
+    let spec = Spec {
+        inc_deg: a.spec_inc,
+        azi_deg: a.spec_azi,
+    };
+    let request = |stand: &StandRead| CertificateRequest {
+        stand_id: a.stand_id.clone(),
+        operator: a.operator.clone(),
+        ..CertificateRequest::of(stand, overrides)
+    };
+    if thermal::wants_thermal(&a.more, &stand.data, &a.thermal) {
         // Nothing the thermal path cannot honour is dropped without a word.
         if a.plot.is_some() {
             bail!(
@@ -472,45 +444,33 @@ pub fn run(a: &FitArgs) -> Result<()> {
                  --certificate, has the errors and drift curves)"
             );
         }
-        let certificate = match input_digest {
-            Some(first) if wants_certificate => Some(super::fit_thermal::CertificatePlan {
-                first,
-                json: a.certificate_json.clone(),
-                document: a.certificate.clone(),
-                record: a.record.clone(),
-                stand_id: a.stand_id.clone(),
-                operator: a.operator.clone(),
-                fit_time: rfc3339(fit_time)?,
-                sources: sources(a, &stand),
-                declination_deg: stand.field.declination,
-            }),
-            _ => None,
-        };
-        let blob = super::fit_thermal::BlobPlan {
-            output: out,
-            probe_id: a.probe_id(&stand),
-            fit_time,
-            force: a.force,
-            spec_inc: a.spec_inc,
-            spec_azi: a.spec_azi,
-            signing_key,
-        };
-        return super::fit_thermal::run(
+        let stand = stand
+            .with_plateaus(&a.input, &a.more, overrides)
+            .map_err(|e| source_error(e, has_profile, false))?;
+        if wants_certificate {
+            // The thermal certificate names the stand files alone.
+            ctx.certificate = Some(CertificateRequest {
+                profile: None,
+                schedule: None,
+                ..request(&stand)
+            });
+        }
+        let mut names = vec![a.input.display().to_string()];
+        names.extend(a.more.iter().map(|p| p.display().to_string()));
+        ctx.input = names.join(", ");
+        return thermal::run(
             &a.input,
-            stand,
-            &a.more,
-            overrides,
+            &stand.data,
             a.options(),
             &a.thermal,
-            a.json,
-            &blob,
-            certificate.as_ref(),
+            spec,
+            &ctx,
+            &deliveries,
         );
     }
-    let probe_id = a.probe_id(&stand);
     let opts = a.options();
     // One plateau with temperatures: say what the blob does not know.
-    let temps: Vec<f64> = stand.positions.iter().filter_map(|p| p.temp).collect();
+    let temps: Vec<f64> = stand.data.positions.iter().filter_map(|p| p.temp).collect();
     if let (Some(lo), Some(hi)) = (
         temps.iter().copied().reduce(f64::min),
         temps.iter().copied().reduce(f64::max),
@@ -520,112 +480,9 @@ pub fn run(a: &FitArgs) -> Result<()> {
             a.input.display()
         );
     }
-    let fitted = fit::fit(&stand.positions, &stand.field, &opts)
-        .map_err(|e| anyhow!("{}: {e}", a.input.display()))?;
-    let spec = Spec {
-        inc_deg: a.spec_inc,
-        azi_deg: a.spec_azi,
-    };
-    let input = a.input.display().to_string();
-    let report = report::build(&input, &probe_id, &stand, &fitted, &opts, spec);
-    let cal =
-        mwd_core::blob::Calibration::new(&probe_id, fit_time, fitted.model()).map_err(|e| {
-            // A sensor mounted other than the tool's axes fits as a huge misalignment,
-            // which no blob holds: the diagnostic says which mapping removes it.
-            let mounting: Vec<&String> = fitted
-                .warnings
-                .iter()
-                .filter(|w| w.contains(fit::MOUNTING_MARK))
-                .collect();
-            if mounting.is_empty() {
-                anyhow!("cannot make the blob: {e}")
-            } else {
-                anyhow!(
-                    "{}: cannot make the blob: {e}; {}",
-                    a.input.display(),
-                    mounting
-                        .iter()
-                        .map(|w| w.as_str())
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                )
-            }
-        })?;
-    let bytes = cal
-        .to_bytes()
-        .map_err(|e| anyhow!("cannot make the blob: {e}"))?;
-    let bytes = match &signing_key {
-        Some(k) => crate::signing::sign_blob(&bytes, k, false)?,
-        None => bytes.to_vec(),
-    };
-    let text = if a.json {
-        json_text(&report)?
-    } else {
-        render::fit_text::text(&report)
-    };
-    write_output(None, text.as_bytes())?;
-    if let Some(path) = &a.plot {
-        write_plot(path, &report)?;
+    if wants_certificate {
+        ctx.certificate = Some(request(&stand));
     }
-    let blob_written = a.force || (report.summary.field_failures.is_empty() && report.summary.pass);
-    if let Some(input) = input_digest {
-        let ctx = certificate::Context {
-            stand_id: a.stand_id.clone(),
-            operator: a.operator.clone(),
-            fit_time: rfc3339(fit_time)?,
-            fit_time_unix: fit_time,
-            software: certificate::Software {
-                name: "mwd-calib".into(),
-                version: env!("CARGO_PKG_VERSION").into(),
-            },
-            inputs: vec![input],
-            profile: profile_digest,
-            schedule: schedule_digest,
-            blob: FileDigest {
-                name: out.display().to_string(),
-                sha256: sha256_hex(&bytes),
-                bytes: bytes.len() as u64,
-            },
-            blob_written,
-            sources: sources(a, &stand),
-            declination_deg: stand.field.declination,
-        };
-        let cert = certificate::build(&report, ctx);
-        if let Some(path) = &a.certificate_json {
-            write_atomic(path, json_text(&cert)?.as_bytes())?;
-            eprintln!("wrote certificate {}", path.display());
-        }
-        if let Some(path) = &a.certificate {
-            let format = super::certificate::Format::of(None, path)?;
-            write_atomic(path, &super::certificate::render(&cert, format)?)?;
-            eprintln!("wrote certificate {}", path.display());
-        }
-        if let Some(db) = &a.record {
-            let kept = blob_written.then_some(bytes.as_slice());
-            super::records::record(db, &cert, &json_text(&cert)?, kept)?;
-        }
-    }
-    if !report.summary.field_failures.is_empty() && !a.force {
-        bail!(
-            "{}: {}; {} not written (use --force to write it anyway)",
-            a.input.display(),
-            report.summary.field_failures.join("; "),
-            out.display()
-        );
-    }
-    if !report.summary.pass && !a.force {
-        bail!(
-            "the fit misses the spec (max |ΔINC| {:.4}°, max |ΔAZ| {:.4}°); {} not written (use --force to write it anyway)",
-            report.summary.inc_after.max_abs,
-            report.summary.azi_after.max_abs,
-            out.display()
-        );
-    }
-    write_atomic(&out, &bytes)?;
-    eprintln!(
-        "wrote {} ({} bytes, probe {probe_id})",
-        out.display(),
-        bytes.len()
-    );
-    Ok(())
+    let outcome = run::fit_stand(&stand.data, &opts, spec, &ctx)?;
+    deliver(&outcome, &deliveries)
 }
