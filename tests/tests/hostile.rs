@@ -3074,7 +3074,7 @@ fn probe_identity_and_oven() {
 /// back the calibration it had, byte for byte, and still names it in `Info`.
 #[test]
 fn chunked_upload_sequence_errors_keep_the_old_calibration() {
-    use mwd_calib_cli::probe_link::HostLink;
+    use mwd_calib_cli::probe::link::HostLink;
     use mwd_hal::link::{Chunk, NackReason, Request, Response, UploadFault};
     let emu = mwd_acceptance::Emulator::start(&[
         "--serial",

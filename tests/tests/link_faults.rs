@@ -10,7 +10,7 @@
 )]
 
 use mwd_acceptance::{fixtures, Emulator};
-use mwd_calib_cli::probe_link::HostLink;
+use mwd_calib_cli::probe::link::HostLink;
 use mwd_hal::link::{Chunk, Command, NackReason, Request, Response, StreamKind};
 use rand::{Rng, SeedableRng};
 use serialport::SerialPort;

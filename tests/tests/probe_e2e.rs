@@ -325,7 +325,7 @@ fn the_emulators_oven_follows_its_profile() {
 /// `Info` counts them.
 #[test]
 fn the_emulator_reports_dropped_frames() {
-    use mwd_calib_cli::probe_link::HostLink;
+    use mwd_calib_cli::probe::link::HostLink;
     use mwd_hal::link::{Request, Response, StreamKind};
     let emu = Emulator::start(&["--speed", "50", "--max-seconds", "60"]);
     let mut link = HostLink::open(

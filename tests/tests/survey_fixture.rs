@@ -11,7 +11,7 @@
 
 use mwd_acceptance::fixtures;
 use mwd_calib_cli::calfile::{CalibrationDoc, LoadedBlob};
-use mwd_calib_cli::survey_cmd::{self, SurveySettings};
+use mwd_calib_cli::survey::{self, SurveySettings};
 use mwd_core::{angle_difference, ProbeCorrection, Survey, Vec3};
 use std::collections::HashMap;
 
@@ -53,7 +53,7 @@ fn corrected_surveys_match_the_independent_truth_in_f64() {
         correction: mwd_core::ProbeCorrection::new(blob.calibration.model.constant().unwrap()),
         ..SurveySettings::default()
     };
-    let (_, rows) = survey_cmd::run(&fixtures().join("survey-raw.csv"), &settings).unwrap();
+    let (_, rows) = survey::run(&fixtures().join("survey-raw.csv"), &settings).unwrap();
     let want = expected();
     assert_eq!(rows.len(), want.len());
     let mut worst = 0.0_f64;
@@ -81,11 +81,9 @@ fn corrected_surveys_match_in_f32_as_the_firmware_computes() {
     let blob = LoadedBlob::read(&fixtures().join("probe.cal")).unwrap();
     let probe = ProbeCorrection::<f32>::new(&blob.calibration.model.constant().unwrap().cast());
     let want = expected();
-    let table = mwd_calib::raw_csv::Table::read(
-        &fixtures().join("survey-raw.csv"),
-        &survey_cmd::RAW_COLUMNS,
-    )
-    .unwrap();
+    let table =
+        mwd_calib::raw_csv::Table::read(&fixtures().join("survey-raw.csv"), &survey::RAW_COLUMNS)
+            .unwrap();
     let mut worst = 0.0_f64;
     for row in table.rows() {
         let v = |a: &str, b: &str, c: &str| {
@@ -142,7 +140,7 @@ fn the_pipeline_gives_the_direct_surveys_bit_for_bit() {
         correction,
         ..SurveySettings::default()
     };
-    let (_, rows) = survey_cmd::run(&fixtures().join("survey-raw.csv"), &settings).unwrap();
+    let (_, rows) = survey::run(&fixtures().join("survey-raw.csv"), &settings).unwrap();
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .from_path(fixtures().join("survey-raw.csv"))

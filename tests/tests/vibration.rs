@@ -189,7 +189,7 @@ fn a_probe_at_rest_surveys_through_vibration_as_without_it() {
 /// of the raw stream's x accelerometer, g (the last conversion of each block).
 fn emulator_errors(args: &[&str], o: (f32, f32, f32), n: usize) -> (Errors, f64) {
     use mwd_acceptance::Emulator;
-    use mwd_calib_cli::probe_link::HostLink;
+    use mwd_calib_cli::probe::link::HostLink;
     use std::time::{Duration, Instant};
     let emu = Emulator::start(&[&["--speed", "10", "--max-seconds", "60"], args].concat());
     let mut link = HostLink::open(&emu.port, 115_200, Duration::from_millis(2000), 5).unwrap();

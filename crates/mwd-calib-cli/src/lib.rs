@@ -1,10 +1,19 @@
 //! # mwd-calib-cli
 //!
 //! The `mwd-calib` host tool for MWD directional probes, over the calibration
-//! library [`mwd_calib`]: the command line (one module per subcommand in [`cmd`]),
-//! rendering of the fit report as text and SVG ([`render`]), surveys of raw logs
-//! (`survey`), coefficient blobs on disk (`inspect`, `pack`), the probe's filters
-//! (`filter design`, `filter apply`), and the serial link to a probe (`probe …`).
+//! library [`mwd_calib`], one layer per folder:
+//!
+//! - [`cli`] and [`cmd`]: the command line; one module per subcommand holding its
+//!   arguments and the calls it makes.
+//! - [`deliver`]: a calibration run's outputs (report, certificate files, record,
+//!   blob) in one order for every fit.
+//! - [`render`]: every renderer: the fit reports as text, the error plot, the
+//!   certificate as HTML and PDF, a probe's trend.
+//! - [`survey`], [`filter`]: surveys of raw logs and the probe's filters on the
+//!   host; [`calfile`]: coefficient blobs on disk; [`signing`]: key files.
+//! - [`probe`]: the serial link to a probe (or `mwd-probe-sim`) and what is done
+//!   over it.
+//!
 //! The binaries are thin shells over this library so acceptance tests can call the
 //! same code.
 #![cfg_attr(
@@ -22,11 +31,9 @@ pub mod calfile;
 pub mod cli;
 pub mod cmd;
 pub mod deliver;
-pub mod filter_cmd;
+pub mod filter;
 pub mod input;
-pub mod probe_cmd;
-pub mod probe_link;
+pub mod probe;
 pub mod render;
-pub mod serial;
 pub mod signing;
-pub mod survey_cmd;
+pub mod survey;

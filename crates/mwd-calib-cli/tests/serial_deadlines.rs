@@ -84,7 +84,7 @@ fn zero_attempts_zero_timeout_and_bad_baud_are_refused() {
 fn a_second_program_on_the_same_port_is_refused() {
     let (_master, slave) = serialport::TTYPort::pair().unwrap();
     let path = slave.name().unwrap();
-    let _first = mwd_calib_cli::serial::SerialPort::open(
+    let _first = mwd_calib_cli::probe::serial::SerialPort::open(
         &path,
         115_200,
         Duration::from_millis(10),

@@ -22,7 +22,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use clap::Parser;
 use mwd_calib::thermal_truth::ThermalTruth;
 use mwd_calib::truth::Truth;
-use mwd_calib_cli::probe_link::is_quiet;
+use mwd_calib_cli::probe::link::is_quiet;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{EarthField, Orientation};
 use mwd_hal::link::{encode_wire_frame, FrameDecoder, Request, MAX_WIRE_FRAME_LEN};

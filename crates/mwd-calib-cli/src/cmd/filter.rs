@@ -3,7 +3,7 @@
 
 use super::{json_text, positive_finite};
 use crate::atomic::{check_output, write_atomic, write_output};
-use crate::filter_cmd;
+use crate::filter;
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
 use mwd_core::filter::{FirSpec, Window, WindowFamily};
@@ -54,7 +54,7 @@ pub struct FilterSpecArgs {
 
 impl FilterSpecArgs {
     fn spec(&self) -> Result<FirSpec> {
-        let family = filter_cmd::window_family(&self.window)?;
+        let family = filter::window_family(&self.window)?;
         if let (Some(taps), Some(cutoff)) = (self.taps, self.cutoff) {
             let window = match family {
                 WindowFamily::Rectangular => Window::Rectangular,
@@ -142,7 +142,7 @@ pub struct ApplyArgs {
 
 /// An `--attenuation` asked for is what the taps must reach, measured from them,
 /// not only what the window's table promises.
-fn check_reached(spec: &FilterSpecArgs, report: &filter_cmd::DesignReport) -> Result<()> {
+fn check_reached(spec: &FilterSpecArgs, report: &filter::DesignReport) -> Result<()> {
     let Some(asked) = spec.attenuation else {
         return Ok(());
     };
@@ -163,21 +163,18 @@ fn design(a: &DesignArgs) -> Result<()> {
     for p in [&a.taps_csv, &a.plot].into_iter().flatten() {
         check_output(p)?;
     }
-    let (plan, report) = filter_cmd::design(&a.spec.spec()?)?;
+    let (plan, report) = filter::design(&a.spec.spec()?)?;
     check_reached(&a.spec, &report)?;
     if let Some(path) = &a.taps_csv {
-        write_atomic(path, filter_cmd::taps_csv(&report.taps).as_bytes())?;
+        write_atomic(path, filter::taps_csv(&report.taps).as_bytes())?;
     }
     if let Some(path) = &a.plot {
-        write_atomic(
-            path,
-            filter_cmd::response_svg(&plan, &report.taps)?.as_bytes(),
-        )?;
+        write_atomic(path, filter::response_svg(&plan, &report.taps)?.as_bytes())?;
     }
     let text = if a.json {
         json_text(&report)?
     } else {
-        filter_cmd::design_text(&plan, &report)
+        filter::design_text(&plan, &report)
     };
     write_output(None, text.as_bytes())
 }
@@ -197,7 +194,7 @@ fn apply(a: &ApplyArgs) -> Result<()> {
             positive_finite(n, v)?;
         }
     }
-    let (plan, report) = filter_cmd::design(&a.spec.spec()?)?;
+    let (plan, report) = filter::design(&a.spec.spec()?)?;
     check_reached(&a.spec, &report)?;
     if let Some(o) = a
         .output
@@ -206,17 +203,17 @@ fn apply(a: &ApplyArgs) -> Result<()> {
     {
         check_output(o)?;
     }
-    let table = filter_cmd::read_table(&a.input, &columns)?;
-    if let Some(w) = filter_cmd::sampling_warning(&table, plan.sample_rate) {
+    let table = filter::read_table(&a.input, &columns)?;
+    if let Some(w) = filter::sampling_warning(&table, plan.sample_rate) {
         eprintln!("mwd-calib: warning: {w}");
     }
-    let limits = filter_cmd::ApplyLimits {
+    let limits = filter::ApplyLimits {
         all: a.max_step,
         gravity: a.max_step_g,
         field: a.max_step_b,
         reacquire_after: a.reacquire,
     };
-    let (csv, held) = filter_cmd::apply(&table, &columns, &plan, &limits)?;
+    let (csv, held) = filter::apply(&table, &columns, &plan, &limits)?;
     write_output(a.output.as_deref(), csv.as_bytes())?;
     let held: Vec<String> = held.iter().map(|(c, n)| format!("{c} {n}")).collect();
     eprintln!(

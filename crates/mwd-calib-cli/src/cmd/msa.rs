@@ -4,7 +4,7 @@
 use super::{angle, json_text, positive_finite, reference_field};
 use crate::atomic::{check_output, write_output};
 use crate::input::InputError;
-use crate::survey_cmd::RAW_COLUMNS;
+use crate::survey::RAW_COLUMNS;
 use anyhow::{anyhow, bail, Result};
 use clap::{Args, ValueEnum};
 use mwd_calib::msa::{self, Estimate, MsaField, MsaOptions, MsaParams, Station};

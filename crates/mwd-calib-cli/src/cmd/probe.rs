@@ -130,7 +130,7 @@ fn check(action: &ProbeAction) -> Result<()> {
     match action {
         ProbeAction::Info => {}
         ProbeAction::Upload { blob, .. } => {
-            crate::probe_cmd::uploadable(blob)?;
+            crate::probe::ops::uploadable(blob)?;
         }
         ProbeAction::Oven { temp, rate } => {
             use mwd_probe::server::{
@@ -210,13 +210,13 @@ fn check(action: &ProbeAction) -> Result<()> {
 
 /// Runs `mwd-calib probe …`.
 pub fn run(a: &ProbeArgs) -> Result<()> {
-    use crate::probe_cmd as p;
+    use crate::probe::ops as p;
     // An hour: beyond it a wait is a hang, not a timeout.
     if a.timeout_ms > 3_600_000 {
         bail!("--timeout-ms {}: at most 3600000 (an hour)", a.timeout_ms);
     }
     check(&a.action)?;
-    let mut link = crate::probe_link::HostLink::open(
+    let mut link = crate::probe::link::HostLink::open(
         &a.port,
         a.baud,
         std::time::Duration::from_millis(a.timeout_ms),

@@ -4,7 +4,7 @@
 use super::{angle, qc_limits, reference_field};
 use crate::atomic::{check_output, Output};
 use crate::calfile::LoadedBlob;
-use crate::survey_cmd::{self, GravityCorrection, SurveySettings, ThermalCorrection};
+use crate::survey::{self, GravityCorrection, SurveySettings, ThermalCorrection};
 use anyhow::{bail, Result};
 use clap::Args;
 use mwd_core::blob::CalibrationModel;
@@ -313,7 +313,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     if let Some(o) = a.output.as_deref().filter(|o| *o != Path::new("-")) {
         check_output(o)?;
     }
-    let mut reader = survey_cmd::open(&a.input, &s.profile)?;
+    let mut reader = survey::open(&a.input, &s.profile)?;
     if s.gravity.is_some() && s.profile.source.is_none() {
         stray_magnetometer_columns(&a.input, reader.columns(), &s)?;
     }
@@ -335,7 +335,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     };
     if a.json {
         let mut first = true;
-        survey_cmd::survey_rows(&mut reader, &s, |r| -> Result<()> {
+        survey::survey_rows(&mut reader, &s, |r| -> Result<()> {
             let sep = if first { "[\n" } else { ",\n" };
             first = false;
             out.write_all(sep.as_bytes()).map_err(io)?;
@@ -352,11 +352,11 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         out.write_all(b"\n]\n").map_err(io)?;
     } else {
         let mut w = csv::Writer::from_writer(&mut out);
-        w.write_record(survey_cmd::csv_header(reader.columns(), &s))
+        w.write_record(survey::csv_header(reader.columns(), &s))
             .map_err(|e| io(e.into()))?;
-        survey_cmd::survey_rows(&mut reader, &s, |r| -> Result<()> {
+        survey::survey_rows(&mut reader, &s, |r| -> Result<()> {
             // The csv writer quotes an id that needs it.
-            w.write_record(survey_cmd::csv_fields(r, &s))
+            w.write_record(survey::csv_fields(r, &s))
                 .map_err(|e| io(e.into()))?;
             Ok(())
         })?;

@@ -2,7 +2,7 @@
 //! thermal model at its positions, how the degrees were chosen, the coefficients
 //! with σ, and the verdict of the model as the blob stores it.
 
-use super::certificate_thermal::temp_text;
+use super::certificate::cells::temp_text;
 use mwd_calib::run::ThermalReport;
 use std::fmt::Write as _;
 

@@ -3,7 +3,7 @@
 //! two calibrations drawn in red. SVG (plotters), or an HTML page with the SVG
 //! inline and the calibrations and jumps as tables.
 
-use crate::render::certificate_html::escape;
+use crate::render::escape;
 use anyhow::{anyhow, Result};
 use mwd_calib::records::{Series, Trend};
 use plotters::prelude::*;

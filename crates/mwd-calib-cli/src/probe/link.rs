@@ -38,7 +38,7 @@ pub struct HostLink {
 }
 
 impl HostLink {
-    /// Opens a serial port (see [`crate::serial`] for why every read and write
+    /// Opens a serial port (see [`crate::probe::serial`] for why every read and write
     /// there has a deadline).
     pub fn open(path: &str, baud: u32, timeout: Duration, attempts: u32) -> Result<Self> {
         if attempts == 0 {
@@ -47,8 +47,9 @@ impl HostLink {
         if timeout.is_zero() {
             bail!("--timeout-ms 0: the probe needs time to answer");
         }
-        crate::serial::check_baud(baud)?;
-        let port = crate::serial::SerialPort::open(path, baud, Duration::from_millis(10), timeout)?;
+        crate::probe::serial::check_baud(baud)?;
+        let port =
+            crate::probe::serial::SerialPort::open(path, baud, Duration::from_millis(10), timeout)?;
         Ok(Self::over(Box::new(port), timeout, attempts))
     }
 

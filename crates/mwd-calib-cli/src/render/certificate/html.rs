@@ -1,71 +1,17 @@
 //! The calibration certificate as one self-contained HTML file: inline CSS, inline
-//! SVG plots drawn here by hand, no external resource, an A4 print layout. It is
-//! rendered from [`Certificate`] only, so the HTML of a saved JSON certificate and
-//! the one `fit --certificate` writes show the same numbers. All text is escaped
-//! (probe ids, stand ids and operators are user input).
+//! SVG plots, no external resource, an A4 print layout. It is rendered from
+//! [`Certificate`] only, so the HTML of a saved JSON certificate and the one `fit
+//! --certificate` writes show the same numbers. All text is escaped (probe ids,
+//! stand ids and operators are user input).
 
-use mwd_calib::certificate::{Certificate, Deltas, Position, Source};
+use super::cells::{
+    cross_validation_rows, deltas, num, plateau_label, plateau_rows, position_label_text, sci,
+    source, summary_rows, terms_text, SECTIONS, THERMAL_SECTIONS,
+};
+use super::svg::{drift_svgs, plot_svgs};
+use crate::render::escape;
+use mwd_calib::certificate::{Certificate, Position, Thermal};
 use std::fmt::Write as _;
-
-/// Every section the certificate has, by id and heading, in order.
-pub const SECTIONS: [(&str, &str); 8] = [
-    ("identity", "Identity"),
-    ("reference-field", "Reference field"),
-    ("stand-design", "Stand design"),
-    ("verdict", "Verdict"),
-    ("positions", "Before and after, per position"),
-    ("plots", "Errors against inclination and toolface"),
-    ("coefficients", "Coefficients"),
-    ("error-terms", "ISCWSA error terms"),
-];
-
-/// Escapes text for HTML content and attribute values.
-pub fn escape(s: &str) -> String {
-    let mut o = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => o.push_str("&amp;"),
-            '<' => o.push_str("&lt;"),
-            '>' => o.push_str("&gt;"),
-            '"' => o.push_str("&quot;"),
-            '\'' => o.push_str("&#39;"),
-            c => o.push(c),
-        }
-    }
-    o
-}
-
-/// A number with `d` decimals, or a dash.
-pub(crate) fn num(v: Option<f64>, d: usize) -> String {
-    match v {
-        Some(v) if v.is_finite() => format!("{v:.d$}"),
-        _ => "—".into(),
-    }
-}
-
-/// A number in a form that suits its size (coefficients, σ).
-pub(crate) fn sci(v: Option<f64>) -> String {
-    match v {
-        Some(v) if v.is_finite() => {
-            let a = v.abs();
-            if a != 0.0 && !(1e-3..1e5).contains(&a) {
-                format!("{v:.4e}")
-            } else {
-                format!("{v:.6}")
-            }
-        }
-        _ => "—".into(),
-    }
-}
-
-/// Where a reference value came from, in words.
-pub(crate) fn source(s: Source) -> &'static str {
-    match s {
-        Source::File => "stand file metadata",
-        Source::Flag => "command-line flag",
-        Source::None => "not given",
-    }
-}
 
 const CSS: &str = r#"
 *{box-sizing:border-box}
@@ -126,7 +72,7 @@ pub fn html(c: &Certificate) -> String {
     // A thermal certificate's model, plateaus and drift come before the long
     // per-position table.
     if let Some(t) = &c.thermal {
-        super::certificate_thermal::html(&mut h, c, t);
+        thermal(&mut h, c, t);
     }
     positions(&mut h, c);
     plots(&mut h, c);
@@ -313,7 +259,6 @@ fn verdict(h: &mut String, c: &Certificate) {
         ),
     );
     if let Some(t) = &c.thermal {
-        use super::certificate_thermal::plateau_label;
         kv(
             h,
             "Set by",
@@ -333,26 +278,6 @@ fn verdict(h: &mut String, c: &Certificate) {
         );
     }
     h.push_str("</table>\n</section>\n");
-}
-
-fn deltas(d: Option<Deltas>) -> [String; 3] {
-    [
-        num(d.map(|d| d.inc_deg), 4),
-        num(d.and_then(|d| d.azi_deg), 4),
-        num(d.and_then(|d| d.gtf_deg), 4),
-    ]
-}
-
-/// A position's id, with its temperature in a thermal certificate.
-pub(crate) fn position_label_text(p: &Position) -> String {
-    match p.temp_c {
-        Some(t) => format!(
-            "{} ({} °C)",
-            p.pos,
-            super::certificate_thermal::temp_text(t)
-        ),
-        None => p.pos.clone(),
-    }
 }
 
 fn position_label(p: &Position) -> String {
@@ -447,11 +372,6 @@ fn error_terms(h: &mut String, c: &Certificate) {
     h.push_str("</tbody>\n</table>\n</section>\n");
 }
 
-/// Picks an x value (degrees) from a position.
-type XPick = fn(&Position) -> f64;
-/// Picks an error (degrees) from a position's deltas.
-type YPick = fn(&Deltas) -> Option<f64>;
-
 fn plots(h: &mut String, c: &Certificate) {
     open(h, 5);
     h.push_str("<div class=\"plots\">\n");
@@ -463,196 +383,99 @@ fn plots(h: &mut String, c: &Certificate) {
     h.push_str("</div>\n</section>\n");
 }
 
-/// The four plots (ΔINC and ΔAZ against inclination and toolface) as (caption,
-/// SVG): the HTML inlines them, the PDF draws the same SVG.
-pub(crate) fn plot_svgs(c: &Certificate) -> Vec<(String, String)> {
-    let inc_x: XPick = |p| p.inc_ref_deg;
-    let hs_x: XPick = |p| p.hs_ref_deg.rem_euclid(360.0);
-    let d_inc: YPick = |d| Some(d.inc_deg);
-    let d_azi: YPick = |d| d.azi_deg;
-    let v = &c.verdict;
-    let mut out = Vec::new();
-    for (caption, xlabel, x, xmax, ylabel, y, spec) in [
-        (
-            "ΔINC against inclination",
-            "inclination (°)",
-            inc_x,
-            180.0,
-            "ΔINC (°)",
-            d_inc,
-            v.spec_inc_deg,
-        ),
-        (
-            "ΔAZ against inclination",
-            "inclination (°)",
-            inc_x,
-            180.0,
-            "ΔAZ (°)",
-            d_azi,
-            v.spec_azi_deg,
-        ),
-        (
-            "ΔINC against toolface",
-            "high-side toolface (°)",
-            hs_x,
-            360.0,
-            "ΔINC (°)",
-            d_inc,
-            v.spec_inc_deg,
-        ),
-        (
-            "ΔAZ against toolface",
-            "high-side toolface (°)",
-            hs_x,
-            360.0,
-            "ΔAZ (°)",
-            d_azi,
-            v.spec_azi_deg,
-        ),
-    ] {
-        out.push((
-            format!(
-                "{caption}: before (left, red) and after (right, blue); the grey band is the spec ±{}°",
-                num(Some(spec), 3)
-            ),
-            plot_svg(c, x, xmax, xlabel, y, ylabel, spec),
-        ));
+/// The thermal sections of the HTML certificate.
+fn thermal(h: &mut String, c: &Certificate, t: &Thermal) {
+    let open = |h: &mut String, i: usize| {
+        if let Some((id, title)) = THERMAL_SECTIONS.get(i) {
+            let _ = write!(h, "<section id=\"{id}\">\n<h2>{title}</h2>\n");
+        }
+    };
+    open(h, 0);
+    h.push_str("<table class=\"kv\">\n");
+    for (k, v) in summary_rows(c, t) {
+        let _ = writeln!(h, "<tr><td>{}</td><td>{}</td></tr>", escape(&k), escape(&v));
     }
-    out
-}
+    h.push_str("</table>\n");
+    for tt in &t.triads {
+        let _ = writeln!(
+            h,
+            "<h3>{} drift terms</h3><p class=\"sub\">unit per τ^k; full scale x, y, z: {}, {}, {} (raw units)</p>",
+            escape(&tt.sensor),
+            sci(Some(tt.full_scale[0])),
+            sci(Some(tt.full_scale[1])),
+            sci(Some(tt.full_scale[2]))
+        );
+        h.push_str(
+            "<table>\n<thead><tr><th class=\"l\">parameter</th><th>degree</th><th>τ⁰ ± σ</th>\
+             <th>τ¹ ± σ</th><th>τ² ± σ</th><th>τ³ ± σ</th><th class=\"l\">unit</th></tr></thead>\n<tbody>\n",
+        );
+        for k in &tt.coefficients {
+            let [a, b, cc, d] = <[String; 4]>::try_from(terms_text(k)).unwrap_or_default();
+            let _ = writeln!(
+                h,
+                "<tr><td class=\"l\">{}</td><td>{}</td><td>{a}</td><td>{b}</td><td>{cc}</td><td>{d}</td><td class=\"l\">{}</td></tr>",
+                escape(&k.name),
+                k.degree,
+                escape(&k.unit)
+            );
+        }
+        h.push_str("</tbody>\n</table>\n");
+    }
+    h.push_str("</section>\n");
 
-/// Width and height of one plot's SVG, and of each of its two panels' plot area.
-const W: f64 = 560.0;
-const H: f64 = 220.0;
-const PW: f64 = 205.0;
-const PH: f64 = 150.0;
-
-/// One plot: before and after side by side, each on its own scale (the errors
-/// before are often a hundred times those after), the spec band shaded.
-fn plot_svg(
-    c: &Certificate,
-    x: XPick,
-    xmax: f64,
-    xlabel: &str,
-    y: YPick,
-    ylabel: &str,
-    spec: f64,
-) -> String {
-    let mut s = String::new();
-    let _ = write!(
-        s,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 {W} {H}\" width=\"{W}\" height=\"{H}\" \
-         font-family=\"DejaVu Sans,Arial,sans-serif\" font-size=\"10\">\
-         <rect width=\"{W}\" height=\"{H}\" fill=\"#fff\"/>"
+    open(h, 1);
+    h.push_str(
+        "<p class=\"sub\">Max |ΔINC| and |ΔAZ| (°) of each plateau's positions: uncorrected, corrected by the \
+         plateau's own single-temperature fit, and by the temperature model at each position's temperature.</p>\n\
+         <table>\n<thead><tr><th rowspan=\"2\">plateau (°C)</th><th rowspan=\"2\">span (°C)</th><th rowspan=\"2\">positions</th>\
+         <th colspan=\"2\">before</th><th colspan=\"2\">own fit</th><th colspan=\"2\">temperature model</th></tr>\n\
+         <tr><th>|ΔINC|</th><th>|ΔAZ|</th><th>|ΔINC|</th><th>|ΔAZ|</th><th>|ΔINC|</th><th>|ΔAZ|</th></tr></thead>\n<tbody>\n",
     );
-    for (i, (after, color, title)) in [(false, "#c0392b", "before"), (true, "#1f5fbf", "after")]
-        .into_iter()
-        .enumerate()
-    {
-        let pts: Vec<(f64, f64)> = c
-            .positions
-            .iter()
-            .filter_map(|p| {
-                let d = if after { p.after } else { p.before };
-                let v = d.as_ref().and_then(y)?;
-                let xv = x(p);
-                (v.is_finite() && xv.is_finite()).then_some((xv, v))
-            })
-            .collect();
-        let lim = pts
-            .iter()
-            .fold(if after { spec * 1.2 } else { 0.0 }, |m, (_, v)| {
-                m.max(v.abs())
-            })
-            .max(1e-6)
-            * 1.1;
-        let lim = if lim.is_finite() { lim } else { 1.0 };
-        let ox = 60.0 + i as f64 * (W / 2.0);
-        let oy = 22.0;
-        let sx = |xv: f64| ox + (xv / xmax).clamp(0.0, 1.0) * PW;
-        let sy = |v: f64| oy + PH / 2.0 - (v / lim).clamp(-1.0, 1.0) * PH / 2.0;
-        // Panel frame, spec band, zero line.
-        let (b0, b1) = (sy(spec.min(lim)), sy(-spec.min(lim)));
-        let _ = write!(
-            s,
-            "<text x=\"{:.1}\" y=\"14\" text-anchor=\"middle\" font-weight=\"bold\">{title}</text>\
-             <rect x=\"{ox:.1}\" y=\"{b0:.1}\" width=\"{PW}\" height=\"{:.1}\" fill=\"#ccc\" fill-opacity=\"0.55\"/>\
-             <rect x=\"{ox:.1}\" y=\"{oy}\" width=\"{PW}\" height=\"{PH}\" fill=\"none\" stroke=\"#333\"/>\
-             <line x1=\"{ox:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#888\" stroke-dasharray=\"3,3\"/>",
-            ox + PW / 2.0,
-            (b1 - b0).max(0.0),
-            sy(0.0),
-            ox + PW,
-            sy(0.0)
-        );
-        // Axis ticks and labels.
-        for k in 0..=4 {
-            let xv = xmax * f64::from(k) / 4.0;
-            let _ = write!(
-                s,
-                "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{xv:.0}</text>",
-                sx(xv),
-                oy + PH + 12.0
-            );
+    for row in plateau_rows(t) {
+        h.push_str("<tr>");
+        for cell in row {
+            let _ = write!(h, "<td>{}</td>", escape(&cell));
         }
-        for yv in [lim / 1.1, 0.0, -lim / 1.1] {
-            let _ = write!(
-                s,
-                "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>",
-                ox - 4.0,
-                sy(yv) + 3.0,
-                tick(yv)
-            );
-        }
-        let _ = write!(
-            s,
-            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text>\
-             <text transform=\"translate({:.1},{:.1}) rotate(-90)\" text-anchor=\"middle\">{}</text>",
-            ox + PW / 2.0,
-            oy + PH + 26.0,
-            escape(xlabel),
-            ox - 46.0,
-            oy + PH / 2.0,
-            escape(ylabel)
-        );
-        for (xv, v) in pts {
-            let _ = write!(
-                s,
-                "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3\" fill=\"{color}\" fill-opacity=\"0.8\"/>",
-                sx(xv),
-                sy(v)
-            );
-        }
+        h.push_str("</tr>\n");
     }
-    s.push_str("</svg>");
-    s
-}
+    h.push_str("</tbody>\n</table>\n</section>\n");
 
-/// A tick label with enough digits for its size.
-fn tick(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if a >= 10.0 {
-        format!("{v:.0}")
-    } else if a >= 1.0 {
-        format!("{v:.1}")
-    } else if a >= 0.01 {
-        format!("{v:.3}")
+    open(h, 2);
+    if t.cross_validation.is_empty() {
+        h.push_str(
+            "<p class=\"sub\">No cross-validation: it was skipped, or the plateaus cannot test a degree \
+             (a degree-d model needs d + 2 plateaus to be tested between them).</p>\n",
+        );
     } else {
-        format!("{v:.1e}")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn escape_covers_the_five_characters() {
-        assert_eq!(
-            escape(r#"<script>"a"&'b'</script>"#),
-            "&lt;script&gt;&quot;a&quot;&amp;&#39;b&#39;&lt;/script&gt;"
+        h.push_str(
+            "<p class=\"sub\">Each plateau in turn left out, the model fitted on the others and surveyed at \
+             its positions (°; RMS pointing = √(ΔINC² + (sin INC·ΔAZ)²)). The interior plateaus' score \
+             justifies the degree.</p>\n<table>\n<thead><tr><th>degree</th><th class=\"l\">left out</th>\
+             <th>max |ΔINC|</th><th>max |ΔAZ|</th><th>RMS pointing</th><th class=\"l\">note</th></tr></thead>\n<tbody>\n",
         );
+        for row in cross_validation_rows(t) {
+            let [a, b, cc, d, e, f] = <[String; 6]>::try_from(row).unwrap_or_default();
+            let _ = writeln!(
+                h,
+                "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td></tr>",
+                escape(&a),
+                escape(&b),
+                escape(&cc),
+                escape(&d),
+                escape(&e),
+                escape(&f)
+            );
+        }
+        h.push_str("</tbody>\n</table>\n");
     }
+    h.push_str("</section>\n");
+
+    open(h, 3);
+    h.push_str("<div class=\"plots\">\n");
+    for (caption, svg, _) in drift_svgs(t) {
+        let _ = write!(h, "<figure><figcaption>{}</figcaption>", escape(&caption));
+        h.push_str(&svg);
+        h.push_str("</figure>\n");
+    }
+    h.push_str("</div>\n</section>\n");
 }

@@ -9,8 +9,8 @@
 //! at word boundaries, measured with the fonts' advance widths (ttf-parser); a row
 //! that does not fit starts a new page and a table repeats its header there.
 
-use crate::render::certificate_html::{num, plot_svgs, sci, source, SECTIONS};
-use crate::render::certificate_thermal::{self as ct, THERMAL_SECTIONS};
+use super::cells::{self as ct, deltas, num, sci, source, SECTIONS, THERMAL_SECTIONS};
+use super::svg::{drift_svgs, plot_svgs};
 use anyhow::{anyhow, Result};
 use krilla::color::rgb;
 use krilla::geom::{PathBuilder, Point, Size};
@@ -21,24 +21,36 @@ use krilla::paint::{Fill, Stroke};
 use krilla::text::{Font, TextDirection};
 use krilla::Document;
 use krilla_svg::{SurfaceExt, SvgSettings};
-use mwd_calib::certificate::{Certificate, Deltas, Thermal};
+use mwd_calib::certificate::{Certificate, Thermal};
 
 /// A4 in PostScript points, and the margin (12.7 mm).
 const PAGE: (f32, f32) = (595.28, 841.89);
+
 const MARGIN: f32 = 36.0;
+
 const WIDTH: f32 = PAGE.0 - 2.0 * MARGIN;
+
 /// Room kept at the foot of a page for its footer line.
 const FOOT: f32 = 22.0;
 
 type Rgb = (u8, u8, u8);
+
 const INK: Rgb = (17, 17, 17);
+
 const GREY: Rgb = (85, 85, 85);
+
 const RULE: Rgb = (34, 51, 68);
+
 const HEAD_FILL: Rgb = (232, 237, 242);
+
 const KEY_FILL: Rgb = (245, 247, 249);
+
 const BORDER: Rgb = (187, 187, 187);
+
 const PASS: Rgb = (26, 127, 55);
+
 const FAIL: Rgb = (179, 38, 30);
+
 const WARN: Rgb = (138, 75, 0);
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -394,14 +406,6 @@ fn opt(v: &Option<String>) -> String {
     v.as_deref().map_or("—".into(), str::to_string)
 }
 
-fn deltas(d: Option<Deltas>) -> [String; 3] {
-    [
-        num(d.map(|d| d.inc_deg), 4),
-        num(d.and_then(|d| d.azi_deg), 4),
-        num(d.and_then(|d| d.gtf_deg), 4),
-    ]
-}
-
 fn title(i: usize) -> &'static str {
     SECTIONS.get(i).map_or("", |s| s.1)
 }
@@ -641,7 +645,7 @@ fn layout<'f>(c: &Certificate, fonts: &'f Fonts) -> (Flow<'f>, Vec<String>) {
             let [bi, ba, bg] = deltas(p.before);
             let [ai, aa, ag] = deltas(p.after);
             let mut row: Vec<Cell> = [
-                crate::render::certificate_html::position_label_text(p),
+                ct::position_label_text(p),
                 num(Some(p.inc_ref_deg), 2),
                 num(Some(p.azi_ref_deg), 2),
                 num(Some(p.hs_ref_deg), 2),
@@ -885,7 +889,7 @@ fn thermal(f: &mut Flow<'_>, c: &Certificate, t: &Thermal, sources: &mut Vec<Str
         f.table(&cols, &rows, 7.5);
     }
     f.heading(title(3), 120.0);
-    for (cap, svg, aspect) in ct::drift_svgs(t) {
+    for (cap, svg, aspect) in drift_svgs(t) {
         let w = WIDTH * 0.8;
         let h = w * aspect;
         let lines = fonts.wrap(&cap, 7.5, Style::Regular, WIDTH);

@@ -1,7 +1,7 @@
 //! `mwd-calib probe …`: talk to a probe (or `mwd-probe-sim`) over a serial port.
 
 use crate::atomic::write_atomic;
-use crate::probe_link::HostLink;
+use crate::probe::link::HostLink;
 use anyhow::{anyhow, bail, Context, Result};
 use mwd_calib::simulate::DesignedPosition;
 use mwd_core::blob::signature::{self, calibration_digest};

@@ -1,7 +1,11 @@
 //! The calibration certificate rendered for people, in the format its file is
 //! named for: one self-contained HTML file, or an A4 PDF.
 
-use super::{certificate_html, certificate_pdf};
+pub mod cells;
+pub mod html;
+pub mod pdf;
+pub mod svg;
+
 use anyhow::{bail, Result};
 use clap::ValueEnum;
 use mwd_calib::certificate::Certificate;
@@ -40,10 +44,10 @@ impl Format {
 /// The certificate rendered in `format`.
 pub fn render(c: &Certificate, format: Format) -> Result<Vec<u8>> {
     Ok(match format {
-        Format::Html => certificate_html::html(c).into_bytes(),
+        Format::Html => html::html(c).into_bytes(),
         Format::Pdf => {
             check_text_lengths(c)?;
-            certificate_pdf::pdf(c)?
+            pdf::pdf(c)?
         }
     })
 }
