@@ -12,11 +12,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use mwd_acceptance::fixtures;
-use mwd_calib::certificate::{error_terms, STANDARD_GRAVITY};
+use mwd_calib::certificate::error_terms;
 use mwd_calib::fit::{fit, FitOptions, Parameter, ProbeFit, TriadFit};
 use mwd_calib::simulate::{named_design, simulate, to_stand_csv, Noise};
 use mwd_calib::stand::{self, FieldOverrides};
 use mwd_calib::truth::Truth;
+use mwd_calib::STANDARD_GRAVITY;
 use std::path::Path;
 
 fn truth() -> Truth {

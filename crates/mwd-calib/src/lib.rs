@@ -68,5 +68,9 @@ pub mod thermal_truth;
 pub mod truth;
 pub mod well_sim;
 
+/// Standard gravity, m/s² per g (the ISCWSA accelerometer terms are in m/s²; an
+/// accelerometer may write m/s²).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
 /// Which triad an error or a parameter concerns (mwd-core's, re-exported).
 pub use mwd_core::blob::Sensor;

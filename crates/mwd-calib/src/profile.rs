@@ -10,6 +10,7 @@
 //! `fixtures/profiles/rotation-table-series.toml` for commented examples.
 
 use crate::input::Location;
+use crate::STANDARD_GRAVITY;
 use mwd_core::{Sensor, SensorSet, Vec3};
 use serde::Deserialize;
 use std::fmt;
@@ -18,9 +19,6 @@ use std::path::{Path, PathBuf};
 /// Largest profile file read, bytes: a profile is a few hundred bytes, and an endless
 /// or huge input is not read to its end.
 pub const MAX_PROFILE_BYTES: u64 = 64 * 1024;
-
-/// Standard gravity, m/s² per g (for accelerometers writing m/s²).
-pub const STANDARD_GRAVITY: f64 = 9.80665;
 
 /// Why a profile cannot be used; every variant names the file and, where there is
 /// one, the field.

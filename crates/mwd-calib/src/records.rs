@@ -126,7 +126,7 @@ pub enum RecordsError {
     },
     /// A certificate that disagrees with its own data is never recorded.
     #[error("the certificate is inconsistent: {0}")]
-    Inconsistent(String),
+    Inconsistent(crate::certificate::CheckError),
     /// A certificate that cannot be written as JSON.
     #[error("cannot write the certificate as JSON: {0}")]
     Encode(String),

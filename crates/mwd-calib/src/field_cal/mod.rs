@@ -22,24 +22,27 @@
 #![allow(clippy::indexing_slicing)]
 
 mod design;
+mod error;
 mod problem;
 mod quality;
+mod result;
 pub mod shots;
 pub mod simulate;
 mod start;
 
 pub use design::{MIN_ROLL_ARC_DEG, MIN_RUN_SHOTS, MIN_SHOTS, MIN_THICKNESS};
+pub use error::FieldCalError;
 pub use quality::{Anomaly, RunQuality, ShotQuality, Spread, Stats, Uniformity};
+pub use result::{FieldCal, FieldEstimate, FieldParameter, FittedField};
 
 use crate::fit::layout::{normalizing_scale, Layout};
 use crate::fit::optimize::levenberg_marquardt;
 use crate::fit::{mounting_warning, Parameter};
 use mwd_core::blob::Sensor;
-use mwd_core::{ModelField, ProbeModel, TriadCorrection, TriadModel, Vec3};
+use mwd_core::{ProbeModel, TriadCorrection, TriadModel, Vec3};
 use nalgebra::{DMatrix, Matrix3};
 use problem::{Problem, RunSlot, Slot};
-use serde::{Serialize, Serializer};
-use std::fmt;
+use serde::Serialize;
 
 /// One shot: the raw readings at one orientation.
 #[derive(Debug, Clone, PartialEq)]
@@ -147,260 +150,6 @@ impl Default for SigmaLimits {
             dip_deg: 0.1,
         }
     }
-}
-
-/// A parameter of the field calibration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FieldParameter {
-    /// A triad's model parameter.
-    Triad {
-        /// The triad.
-        sensor: Sensor,
-        /// The parameter, named as in the stand fit.
-        parameter: Parameter,
-    },
-    /// The local dip, degrees.
-    Dip,
-}
-
-impl fmt::Display for FieldParameter {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            FieldParameter::Triad { sensor, parameter } => write!(f, "{sensor} {parameter}"),
-            FieldParameter::Dip => f.write_str("dip_deg"),
-        }
-    }
-}
-
-impl Serialize for FieldParameter {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_str(self)
-    }
-}
-
-impl FieldParameter {
-    /// The unit of its value.
-    pub fn unit(self) -> &'static str {
-        match self {
-            FieldParameter::Triad { sensor, parameter } => parameter.unit(sensor),
-            FieldParameter::Dip => "°",
-        }
-    }
-
-    /// What shots would determine it better.
-    pub fn advice(self) -> &'static str {
-        use Parameter as P;
-        match self {
-            FieldParameter::Triad {
-                sensor: Sensor::Accelerometer,
-                parameter: P::Beta | P::Gamma,
-            } => {
-                "the tilt of the tool axis comes from roll runs: add a run of 8 shots at one pointing \
-                 direction away from vertical, rolled through a full turn (same `run` value)"
-            }
-            FieldParameter::Triad {
-                sensor: Sensor::Magnetometer,
-                parameter: P::Alpha | P::Beta | P::Gamma,
-            } => {
-                "the magnetometer's alignment comes from dip constancy and roll runs: add shots in \
-                 pointing directions of other azimuths and inclinations, or a roll run"
-            }
-            FieldParameter::Triad { .. } => {
-                "bias, scale and non-orthogonality come from magnitude constancy: add shots in more \
-                 pointing directions (up and down, several azimuths) at several toolfaces"
-            }
-            FieldParameter::Dip => {
-                "the dip comes from shots whose gravity and field differ in direction: add shots in \
-                 other pointing directions"
-            }
-        }
-    }
-}
-
-/// One estimated parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct FieldEstimate {
-    /// Which.
-    pub name: FieldParameter,
-    /// Value, in [`FieldParameter::unit`].
-    pub value: f64,
-    /// One standard deviation from the Jacobian.
-    pub sigma: f64,
-}
-
-/// The field the shots were fitted in.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct FittedField {
-    /// Total field, nT: the reference, or (no reference) the total in the
-    /// magnetometer's nominal scale, its mean axis gain taken as 1; as good as that
-    /// scale, which no shot set can check.
-    pub b_total: f64,
-    /// Whether `b_total` was estimated (no reference given).
-    pub b_total_estimated: bool,
-    /// The local dip the shots give, degrees.
-    pub dip: f64,
-    /// Its σ, degrees.
-    pub dip_sigma: f64,
-    /// The reference dip, if given, degrees.
-    pub dip_reference: Option<f64>,
-}
-
-/// A field calibration.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct FieldCal {
-    /// The fitted sensor model (accelerometer α = 0: toolface is read from its x axis).
-    pub model: ProbeModel<f64>,
-    /// Every fitted model parameter with σ, the dip last.
-    pub parameters: Vec<FieldEstimate>,
-    /// The field.
-    pub field: FittedField,
-    /// Per roll run: direction and pointing spread before and after.
-    pub runs: Vec<RunQuality>,
-    /// Per shot, after correction.
-    pub shots: Vec<ShotQuality>,
-    /// |G|, |B| and dip over all shots, uncorrected (raw read as g and nT).
-    pub before: Uniformity,
-    /// The same, corrected.
-    pub after: Uniformity,
-    /// Shots that look anomalous after correction, with the reasons.
-    pub anomalous: Vec<Anomaly>,
-    /// Condition number of the model parameters' (column-scaled) information.
-    pub condition: f64,
-    /// RMS of the weighted residuals (≈ 1 when the noise weights are right).
-    pub rms_weighted: f64,
-    /// Residual degrees of freedom.
-    pub degrees_of_freedom: usize,
-    /// Levenberg–Marquardt iterations.
-    pub iterations: u64,
-    /// Why the blob should not be written (empty when the fit is plausible).
-    pub implausible: Vec<String>,
-    /// Concerns that did not stop the fit.
-    pub warnings: Vec<String>,
-}
-
-impl FieldCal {
-    /// Whether the fit is plausible enough to write.
-    pub fn plausible(&self) -> bool {
-        self.implausible.is_empty()
-    }
-}
-
-/// Why a shot set gives no calibration.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum FieldCalError {
-    /// Linearization order outside 1…3.
-    #[error("linearization order {0} is not 1, 2 or 3")]
-    Order(usize),
-    /// A weight, limit or reference is out of range.
-    #[error("{0}")]
-    Options(String),
-    /// Fewer shots than the model needs.
-    #[error("{found} shot(s): a field calibration needs at least {need} (8 pointing directions and two 8-shot roll runs is usual)")]
-    TooFewShots {
-        /// Shots given.
-        found: usize,
-        /// Shots needed.
-        need: usize,
-    },
-    /// A reading is zero or not finite.
-    #[error("shot {shot}: zero or non-finite {sensor} reading")]
-    BadReading {
-        /// The shot.
-        shot: String,
-        /// The triad.
-        sensor: Sensor,
-    },
-    /// Every shot reads the same.
-    #[error("every shot has the same {sensor} reading: nothing is identifiable; point the tool in different directions and roll it between shots")]
-    NoVariation {
-        /// The triad.
-        sensor: Sensor,
-    },
-    /// A triad's readings lie in a plane: its ellipsoid is not determined.
-    #[error("the {sensor} readings of all shots lie near one plane (normal ({:.2}, {:.2}, {:.2}) in the tool frame, thickness {:.1} % of their spread): its bias, scale and non-orthogonality are not identifiable; {advice}", .normal[0], .normal[1], .normal[2], 100.0 * .thickness)]
-    Planar {
-        /// The triad.
-        sensor: Sensor,
-        /// The plane's normal, tool frame.
-        normal: [f64; 3],
-        /// The readings' smallest spread over their largest.
-        thickness: f64,
-        /// What shots would help.
-        advice: String,
-    },
-    /// A run with too few shots to be a roll.
-    #[error("run '{run}' (first shot {first}) has {shots} shot(s): a roll run needs at least {need} (give the shot an empty run, or add rolled shots)")]
-    RunTooSmall {
-        /// The run.
-        run: String,
-        /// Its first shot.
-        first: String,
-        /// Its shots.
-        shots: usize,
-        /// Shots needed.
-        need: usize,
-    },
-    /// No roll run at all.
-    #[error("no roll run: the alignment of the triads to the tool axis (accelerometer beta_deg, gamma_deg) is not identifiable; add a run of at least 3 shots (8 is usual) at one pointing direction, rolled about the tool axis through a full turn, with the same value in the `run` column")]
-    NoRollRun,
-    /// No run is rolled far enough.
-    #[error("no roll run turns far enough (the most: run '{run}', {arc_deg:.0}°): the tool-axis alignment is not identifiable; roll a run through at least {need_deg:.0}° (a full turn is usual)")]
-    RollTooSmall {
-        /// The best run.
-        run: String,
-        /// Its roll arc, degrees.
-        arc_deg: f64,
-        /// The least arc accepted.
-        need_deg: f64,
-    },
-    /// The closed-form start failed: the readings outline no ellipsoid.
-    #[error("the {sensor} readings outline no ellipsoid (the closed-form start failed): add shots in more pointing directions and toolfaces")]
-    NoEllipsoid {
-        /// The triad.
-        sensor: Sensor,
-    },
-    /// A shot's gravity and field readings are parallel: its orientation is undefined.
-    #[error("shot {shot}: gravity and field are parallel, its orientation cannot be found")]
-    Parallel {
-        /// The shot.
-        shot: String,
-    },
-    /// A parameter the shots cannot see at all.
-    #[error("{parameter} is not identifiable from these shots: {advice}")]
-    Unidentifiable {
-        /// The parameter, or the shot or run whose orientation is undetermined.
-        parameter: String,
-        /// What would fix it.
-        advice: String,
-    },
-    /// A parameter the shots determine too loosely.
-    #[error("{parameter} is poorly determined by these shots (σ {sigma:.3e} {unit} at the given noise > {limit:.1e}{}): {advice}", if *.others > 0 { format!("; {} more parameter(s) beyond their limits", .others) } else { String::new() })]
-    PoorlyDetermined {
-        /// The parameter.
-        parameter: FieldParameter,
-        /// Its σ at the noise weights given (not scaled by the residual).
-        sigma: f64,
-        /// Its unit.
-        unit: &'static str,
-        /// The limit.
-        limit: f64,
-        /// How many other parameters are beyond their limits.
-        others: usize,
-        /// What would fix it.
-        advice: &'static str,
-    },
-    /// The fit produced a non-finite answer.
-    #[error("the fit did not converge to a finite answer")]
-    NotFinite,
-    /// The fitted model cannot correct (e.g. a non-monotonic axis).
-    #[error("the fitted {sensor} model is unusable: invalid {field}")]
-    Unusable {
-        /// The triad.
-        sensor: Sensor,
-        /// The field.
-        field: ModelField,
-    },
 }
 
 fn check_options(reference: &Reference, o: &FieldCalOptions) -> Result<(), FieldCalError> {

@@ -27,8 +27,7 @@
 //! together in [`fit`]. `thermal` fits several temperature plateaus into one
 //! temperature-dependent model ([`fit_thermal`]).
 
-mod cost;
-pub mod cross_validation;
+pub(crate) mod cost;
 mod design;
 mod error;
 pub(crate) mod layout;
@@ -37,13 +36,14 @@ mod result;
 mod start;
 mod thermal;
 mod triad;
-mod uncertainty;
+pub(crate) mod uncertainty;
 
 pub use error::FitError;
 pub use result::{ParamEstimate, Parameter, ProbeFit, Stage, StageReport, TriadFit};
 pub use thermal::{
-    errors_with, fit_thermal, group_plateaus, Degrees, ParameterGroup, PlateauFit, PositionError,
-    ThermalEstimate, ThermalFit, ThermalFitError, ThermalOptions, ThermalParameter,
+    errors_with, fit_thermal, group_plateaus, DegreeCheck, DegreeChoice, Degrees, HeldOutPlateau,
+    ParameterGroup, PlateauFit, PositionError, ThermalEstimate, ThermalFit, ThermalFitError,
+    ThermalOptions, ThermalParameter,
 };
 
 use crate::stand::{FieldReference, StandPosition};

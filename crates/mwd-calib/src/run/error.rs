@@ -1,5 +1,6 @@
 //! Why a calibration run gives no outcome.
 
+use crate::certificate::CheckError;
 use crate::field_cal::FieldCalError;
 use crate::fit::{FitError, ThermalFitError};
 use crate::sign::SignError;
@@ -61,6 +62,6 @@ pub enum RunError {
         /// The inputs, as named in messages.
         input: String,
         /// What disagrees.
-        error: String,
+        error: CheckError,
     },
 }

@@ -6,7 +6,7 @@ use super::outcome::{
     FieldReport, FieldReportBlob, FieldReportReferences, Outcome, Report, RunContext, StoredErrors,
     ThermalReport, Verdict,
 };
-use crate::certificate::{self, Certificate, Context, FileDigest, Source};
+use crate::certificate::{self, Certificate, CheckError, Context, FileDigest, Source};
 use crate::digest::sha256_hex;
 use crate::field_cal::{self, shots::ShotFile, FieldCalOptions, Reference};
 use crate::fit::{self, FitOptions, ThermalOptions, MOUNTING_MARK};
@@ -268,7 +268,7 @@ pub fn fit_thermal(
         let CalibrationModel::Thermal(model) = &cal.model else {
             return Err(RunError::Certificate {
                 input: inputs.clone(),
-                error: "the blob holds no temperature model".into(),
+                error: CheckError::Model("the blob holds no temperature model".into()),
             });
         };
         c.declination_deg = data.field.declination;

@@ -1,338 +1,21 @@
-//! The thermal fit (DESIGN.md "Temperature"): stand positions tumbled at several
-//! temperature plateaus give one model whose every parameter is a polynomial in
-//! `τ = (T − T_mid) / T_half` over the calibrated range.
-//!
-//! 1. **Plateaus**: positions are sorted by their mean temperature and split where
-//!    two neighbours are more than [`ThermalOptions::plateau_gap_c`] apart. The
-//!    stand reader averages `temp` per position, so a position whose samples
-//!    straddle two plateaus cannot be seen here; it lands at its mean temperature.
-//! 2. **Per plateau**: the ordinary [`fit`](super::fit) (kept for the report).
-//! 3. **Start**: per parameter, the least-squares polynomial in τ through the
-//!    per-plateau values (all rescaled to one full scale first).
-//! 4. **Joint refinement**: Levenberg–Marquardt over every drift coefficient of a
-//!    triad at once, on the refinement's noise-weighted residuals of every position
-//!    of every plateau, each position's model evaluated at its own τ; the
-//!    accelerometer first, then the magnetometer against the thermally corrected
-//!    gravity (with one local dip). Each coefficient's σ is the single-temperature
-//!    refinement's: the cluster-robust CR2 covariance (one cluster per position),
-//!    the accelerometer's carried into the magnetometer's (checked by a Monte Carlo,
-//!    `tests/tests/thermal_sigma_monte_carlo.rs`).
-//!
-//! The degree is chosen per parameter group ([`Degrees`]), at most 3 and at most
-//! plateaus − 1 (a degree-d polynomial needs d + 1 temperatures).
+//! The joint fit at given degrees: plateaus grouped, each fitted on its own, a
+//! polynomial start through their values, then one Levenberg–Marquardt refinement
+//! per triad over every drift coefficient at once.
 
-use super::cost::{TriadData, Weights};
-use super::layout::{normalizing_scale, Layout};
-use super::optimize::levenberg_marquardt;
-use super::uncertainty::{robust_covariance, sensitivity, sigmas_of};
-use super::{
-    check_readings, fit, reference_vectors, FitError, FitOptions, Parameter, ProbeFit, Stage,
-    StageReport,
+use super::model::{
+    Degrees, ParameterGroup, PlateauFit, ThermalEstimate, ThermalFit, ThermalFitError,
+    ThermalOptions, ThermalParameter,
 };
+use crate::fit::cost::{TriadData, Weights};
+use crate::fit::layout::{normalizing_scale, Layout};
+use crate::fit::optimize::levenberg_marquardt;
+use crate::fit::uncertainty::{robust_covariance, sensitivity, sigmas_of};
+use crate::fit::{check_readings, fit, reference_vectors, Parameter, Stage, StageReport};
 use crate::stand::{FieldReference, StandPosition};
 use mwd_core::blob::Sensor;
-use mwd_core::thermal::{Drift, ThermalFault, ThermalProbeModel, ThermalTriadModel};
+use mwd_core::thermal::{Drift, ThermalProbeModel, ThermalTriadModel};
 use mwd_core::{TemperatureRange, TriadCorrection, TriadModel, Vec3};
 use nalgebra::{DMatrix, DVector};
-use std::fmt;
-
-/// A group of parameters that shares one degree in τ.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ParameterGroup {
-    /// Linearization offsets `c0` (biases).
-    Offsets,
-    /// Linearization scales `c1`.
-    Scales,
-    /// Linearization higher terms `c2`, `c3`.
-    Higher,
-    /// Non-orthogonality `w_xy`, `w_xz`, `w_yz`.
-    NonOrthogonality,
-    /// Misalignment α, β, γ.
-    Misalignment,
-}
-
-impl ParameterGroup {
-    /// The group of a triad parameter.
-    pub fn of(p: Parameter) -> Self {
-        match p {
-            Parameter::Coefficient { power: 0, .. } => Self::Offsets,
-            Parameter::Coefficient { power: 1, .. } => Self::Scales,
-            Parameter::Coefficient { .. } => Self::Higher,
-            Parameter::WXy | Parameter::WXz | Parameter::WYz => Self::NonOrthogonality,
-            _ => Self::Misalignment,
-        }
-    }
-}
-
-impl fmt::Display for ParameterGroup {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::Offsets => "offsets",
-            Self::Scales => "scales",
-            Self::Higher => "higher terms",
-            Self::NonOrthogonality => "non-orthogonality",
-            Self::Misalignment => "misalignment",
-        })
-    }
-}
-
-/// The degree in τ of each parameter group, 0…3.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-pub struct Degrees {
-    /// Of the offsets `c0`.
-    pub offsets: usize,
-    /// Of the scales `c1`.
-    pub scales: usize,
-    /// Of the higher terms `c2`, `c3`.
-    pub higher: usize,
-    /// Of the non-orthogonality.
-    pub non_orthogonality: usize,
-    /// Of the misalignment.
-    pub misalignment: usize,
-}
-
-impl Degrees {
-    /// Every group at degree `d`.
-    pub fn all(d: usize) -> Self {
-        Self {
-            offsets: d,
-            scales: d,
-            higher: d,
-            non_orthogonality: d,
-            misalignment: d,
-        }
-    }
-
-    /// The degree of `group`.
-    pub fn of(&self, group: ParameterGroup) -> usize {
-        match group {
-            ParameterGroup::Offsets => self.offsets,
-            ParameterGroup::Scales => self.scales,
-            ParameterGroup::Higher => self.higher,
-            ParameterGroup::NonOrthogonality => self.non_orthogonality,
-            ParameterGroup::Misalignment => self.misalignment,
-        }
-    }
-
-    fn groups(&self) -> [(ParameterGroup, usize); 5] {
-        [
-            ParameterGroup::Offsets,
-            ParameterGroup::Scales,
-            ParameterGroup::Higher,
-            ParameterGroup::NonOrthogonality,
-            ParameterGroup::Misalignment,
-        ]
-        .map(|g| (g, self.of(g)))
-    }
-
-    /// The highest degree of the groups a fit of `order` has.
-    fn max_used(&self, order: usize) -> usize {
-        self.groups()
-            .into_iter()
-            .filter(|(g, _)| *g != ParameterGroup::Higher || order >= 2)
-            .map(|(_, d)| d)
-            .max()
-            .unwrap_or(0)
-    }
-}
-
-/// How to fit over temperature.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ThermalOptions {
-    /// The per-plateau fit's options (order, noise weights, …); the joint
-    /// refinement uses the same order and weights.
-    pub fit: FitOptions,
-    /// Degrees per group; `None`: chosen by cross-validation where the plateaus can
-    /// test min(2, plateaus − 1), else that (see [`super::cross_validation`]).
-    pub degrees: Option<Degrees>,
-    /// Sorted position temperatures further apart than this start a new plateau, °C.
-    pub plateau_gap_c: f64,
-    /// Run the leave-one-plateau-out cross-validation (it chooses the default
-    /// degree and is reported; it costs one reduced fit per plateau and degree).
-    pub cross_validate: bool,
-}
-
-impl Default for ThermalOptions {
-    fn default() -> Self {
-        Self {
-            fit: FitOptions::default(),
-            degrees: None,
-            plateau_gap_c: 5.0,
-            cross_validate: true,
-        }
-    }
-}
-
-/// One coefficient of the thermal model: the τ^`power` term of a triad parameter.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ThermalParameter {
-    /// The triad.
-    pub sensor: Sensor,
-    /// The parameter (as in the plain fit).
-    pub name: Parameter,
-    /// The power of τ it multiplies, 0…3.
-    pub power: u8,
-}
-
-impl fmt::Display for ThermalParameter {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} {}·τ^{}", self.sensor, self.name, self.power)
-    }
-}
-
-impl serde::Serialize for ThermalParameter {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.collect_str(self)
-    }
-}
-
-/// One fitted coefficient.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct ThermalEstimate {
-    /// Which.
-    pub parameter: ThermalParameter,
-    /// Value, in the parameter's unit ([`Parameter::unit`]) per τ^power.
-    pub value: f64,
-    /// One standard deviation: the joint refinement's cluster-robust covariance.
-    pub sigma: f64,
-}
-
-/// A temperature plateau and its own fit.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct PlateauFit {
-    /// Mean of its positions' temperatures, °C.
-    pub temp_c: f64,
-    /// Coldest position, °C.
-    pub min_c: f64,
-    /// Warmest position, °C.
-    pub max_c: f64,
-    /// Indices of its positions in the input.
-    pub positions: Vec<usize>,
-    /// The ordinary fit of these positions alone.
-    pub fit: ProbeFit,
-}
-
-/// The whole thermal fit.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct ThermalFit {
-    /// The thermal model of both triads and its range.
-    pub model: ThermalProbeModel<f64>,
-    /// The calibrated range, °C (the coldest and warmest position).
-    pub range_c: (f64, f64),
-    /// The degrees used.
-    pub degrees: Degrees,
-    /// The plateaus, coldest first.
-    pub plateaus: Vec<PlateauFit>,
-    /// Every fitted coefficient with its σ (the magnetometer's local dip last).
-    pub parameters: Vec<ThermalEstimate>,
-    /// The joint refinement of each triad.
-    pub stages: Vec<StageReport>,
-    /// The local dip of the joint magnetometer fit, degrees.
-    pub fitted_dip_deg: f64,
-    /// Things the technician should know.
-    pub warnings: Vec<String>,
-    /// How the degrees were chosen, with the leave-one-plateau-out evidence.
-    pub degree_choice: Option<super::cross_validation::DegreeChoice>,
-}
-
-/// The angle errors at one stand position: surveyed with a model, against the
-/// stand's reference angles, degrees.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct PositionError {
-    /// Surveyed minus reference inclination.
-    pub inc: f64,
-    /// Surveyed minus reference azimuth (`None` where the azimuth is undefined).
-    pub azi: Option<f64>,
-}
-
-impl ThermalFit {
-    /// The errors of the thermal model at `positions`, each corrected at its own
-    /// temperature; `None` for a position without one or whose survey fails.
-    pub fn errors_at(&self, positions: &[StandPosition]) -> Vec<Option<PositionError>> {
-        errors_with(positions, |t| self.model.at(t).0)
-    }
-}
-
-/// The errors at `positions` of the model `model_at(temp)` gives for each
-/// position's temperature; `None` for a position without one or whose survey fails.
-pub fn errors_with(
-    positions: &[StandPosition],
-    model_at: impl Fn(f64) -> mwd_core::ProbeModel<f64>,
-) -> Vec<Option<PositionError>> {
-    positions
-        .iter()
-        .map(|p| {
-            let m = model_at(p.temp?);
-            let (g, b) = mwd_core::ProbeCorrection::new(&m).correct(p.g_raw, p.b_raw);
-            let s = mwd_core::Survey::from_vectors(g, b).ok()?;
-            Some(PositionError {
-                inc: s.inclination - p.inc,
-                azi: s.azimuth.map(|a| mwd_core::angle_difference(a, p.azi)),
-            })
-        })
-        .collect()
-}
-
-/// Why a stand run cannot be fitted over temperature.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum ThermalFitError {
-    /// A position has no temperature.
-    #[error("position '{position}' has no temperature: a thermal fit needs a temp column")]
-    NoTemperature {
-        /// The position's id.
-        position: String,
-    },
-    /// A position's temperature is not finite.
-    #[error("position '{position}' has a non-finite temperature")]
-    BadTemperature {
-        /// The position's id.
-        position: String,
-    },
-    /// The plateau gap option is not a positive number.
-    #[error("the plateau gap must be a positive number of °C, got {0}")]
-    PlateauGap(f64),
-    /// A degree above 3.
-    #[error("degree {degree} for the {group} is not supported (0…3)")]
-    Degree {
-        /// The group.
-        group: ParameterGroup,
-        /// The degree asked for.
-        degree: usize,
-    },
-    /// Not enough plateaus for a degree.
-    #[error("a degree-{degree} drift of the {group} needs at least {needed} temperature plateaus, the stand run has {plateaus}")]
-    TooFewPlateaus {
-        /// The group.
-        group: ParameterGroup,
-        /// The degree asked for.
-        degree: usize,
-        /// Plateaus found.
-        plateaus: usize,
-        /// Plateaus needed (degree + 1).
-        needed: usize,
-    },
-    /// A plateau's own fit failed.
-    #[error("plateau at {temp_c:.1} °C: {source}")]
-    Plateau {
-        /// The plateau's mean temperature, °C.
-        temp_c: f64,
-        /// Why.
-        source: FitError,
-    },
-    /// The stand run as a whole is unusable (field, readings).
-    #[error(transparent)]
-    Fit(#[from] FitError),
-    /// A coefficient the plateaus cannot determine.
-    #[error("the {parameter} coefficient cannot be determined from these plateaus (the joint fit is singular): lower its group's degree")]
-    Unidentifiable {
-        /// The coefficient.
-        parameter: ThermalParameter,
-    },
-    /// The fitted model is unusable somewhere in the range.
-    #[error("the fitted thermal model is unusable: {0}")]
-    Unusable(ThermalFault<f64>),
-}
 
 /// Plateaus of `positions` by their temperatures: index lists, coldest first.
 pub fn group_plateaus(
@@ -500,7 +183,7 @@ impl Joint {
 
 /// Least-squares coefficients (τ⁰ first) of a degree-`d` polynomial through
 /// `(x, y)`; the mean (degree 0) when the system is degenerate.
-fn poly_fit(x: &[f64], y: &[f64], d: usize) -> Vec<f64> {
+pub(super) fn poly_fit(x: &[f64], y: &[f64], d: usize) -> Vec<f64> {
     let n = x.len();
     let a = DMatrix::from_fn(n, d + 1, |i, k| {
         x.get(i).copied().unwrap_or(0.0).powi(k as i32)
@@ -521,7 +204,7 @@ fn poly_fit(x: &[f64], y: &[f64], d: usize) -> Vec<f64> {
 }
 
 /// A plain model's parameters at another full scale: `c_k·(fs / fs_model)^k`.
-fn rescaled(m: &TriadModel<f64>, fs: f64) -> TriadModel<f64> {
+pub(super) fn rescaled(m: &TriadModel<f64>, fs: f64) -> TriadModel<f64> {
     let mut m = *m;
     for a in &mut m.axes {
         let ratio = fs / a.full_scale;
@@ -683,7 +366,7 @@ fn refine_joint(
 }
 
 /// The degrees to fit with, checked against the plateaus.
-fn choose_degrees(
+pub(super) fn choose_degrees(
     opts: &ThermalOptions,
     plateaus: usize,
     warnings: &mut Vec<String>,
@@ -721,23 +404,6 @@ fn choose_degrees(
 /// means, °C: a position's readings scatter around its mean (a probe's reading
 /// jitters by tenths of a degree), and the model is smooth over this much.
 pub const RANGE_MARGIN_C: f64 = 1.0;
-
-/// Fits both triads over temperature (see the module docs), the degrees chosen as
-/// [`super::cross_validation`] says, and reports the cross-validation.
-pub fn fit_thermal(
-    positions: &[StandPosition],
-    field: &FieldReference,
-    opts: &ThermalOptions,
-) -> Result<ThermalFit, ThermalFitError> {
-    let groups = group_plateaus(positions, opts.plateau_gap_c)?;
-    check_readings(positions)?;
-    // The given degrees are checked against the plateaus before any reduced fit.
-    choose_degrees(opts, groups.len(), &mut Vec::new())?;
-    let choice = super::cross_validation::choose(positions, field, opts, &groups)?;
-    let mut fit = fit_with_degrees(positions, field, opts, choice.degrees)?;
-    fit.degree_choice = Some(choice);
-    Ok(fit)
-}
 
 /// [`fit_thermal`] at the given degrees, without cross-validation.
 pub(super) fn fit_with_degrees(
@@ -968,132 +634,4 @@ pub(super) fn fit_with_degrees(
         warnings,
         degree_choice: None,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn at(temp: Option<f64>, id: &str) -> StandPosition {
-        StandPosition {
-            id: id.into(),
-            inc: 30.0,
-            azi: 0.0,
-            hs: 0.0,
-            g_raw: Vec3::new(0.1, 0.2, 0.9),
-            b_raw: Vec3::new(1.0, 2.0, 3.0),
-            samples: 1,
-            g_scatter: None,
-            b_scatter: None,
-            temp,
-        }
-    }
-
-    #[test]
-    fn plateaus_split_at_gaps() {
-        let p: Vec<StandPosition> = [50.2, 0.1, 49.9, -0.2, 100.0, 104.0, 110.0]
-            .iter()
-            .enumerate()
-            .map(|(i, t)| at(Some(*t), &format!("P{i}")))
-            .collect();
-        let g = group_plateaus(&p, 5.0).unwrap();
-        // 100 and 104 are within 5 °C, 104 → 110 is not.
-        assert_eq!(g, vec![vec![3, 1], vec![2, 0], vec![4, 5], vec![6]]);
-        assert_eq!(
-            group_plateaus(&p, 0.0),
-            Err(ThermalFitError::PlateauGap(0.0))
-        );
-        let mut q = p.clone();
-        q[2].temp = None;
-        assert_eq!(
-            group_plateaus(&q, 5.0),
-            Err(ThermalFitError::NoTemperature {
-                position: "P2".into()
-            })
-        );
-    }
-
-    #[test]
-    fn degrees_are_refused_beyond_the_plateaus() {
-        let mut w = Vec::new();
-        let opts = ThermalOptions {
-            degrees: Some(Degrees {
-                misalignment: 3,
-                ..Degrees::all(1)
-            }),
-            ..ThermalOptions::default()
-        };
-        let e = choose_degrees(&opts, 3, &mut w).unwrap_err();
-        assert_eq!(
-            e,
-            ThermalFitError::TooFewPlateaus {
-                group: ParameterGroup::Misalignment,
-                degree: 3,
-                plateaus: 3,
-                needed: 4
-            }
-        );
-        assert!(e
-            .to_string()
-            .contains("needs at least 4 temperature plateaus"));
-        // The default: min(2, plateaus − 1), warned about when exactly determined.
-        let d = choose_degrees(&ThermalOptions::default(), 3, &mut w).unwrap();
-        assert_eq!(d, Degrees::all(2));
-        assert_eq!(w.len(), 1);
-        w.clear();
-        assert_eq!(
-            choose_degrees(&ThermalOptions::default(), 5, &mut w).unwrap(),
-            Degrees::all(2)
-        );
-        assert!(w.is_empty());
-        assert_eq!(
-            choose_degrees(&ThermalOptions::default(), 1, &mut w).unwrap(),
-            Degrees::all(0)
-        );
-        // Higher terms only count from order 2.
-        let higher = Degrees {
-            higher: 3,
-            ..Degrees::all(1)
-        };
-        let mut opts = ThermalOptions {
-            degrees: Some(higher),
-            ..ThermalOptions::default()
-        };
-        assert_eq!(choose_degrees(&opts, 2, &mut w), Ok(higher));
-        opts.fit.order = 2;
-        assert!(matches!(
-            choose_degrees(&opts, 2, &mut w),
-            Err(ThermalFitError::TooFewPlateaus {
-                group: ParameterGroup::Higher,
-                ..
-            })
-        ));
-    }
-
-    #[test]
-    fn poly_fit_recovers_a_quadratic() {
-        // y = 1 − 2x + 0.5x² at four points: exact.
-        let x = [-1.0, -0.3, 0.4, 1.0];
-        let y: Vec<f64> = x.iter().map(|x| 1.0 - 2.0 * x + 0.5 * x * x).collect();
-        let c = poly_fit(&x, &y, 2);
-        for (a, b) in c.iter().zip([1.0, -2.0, 0.5]) {
-            assert!((a - b).abs() < 1e-12, "{c:?}");
-        }
-    }
-
-    #[test]
-    fn rescaling_keeps_the_polynomial() {
-        let m = TriadModel {
-            axes: [mwd_core::AxisPolynomial {
-                full_scale: 2.0,
-                coefficients: [0.1, 1.0, 0.2, -0.3],
-            }; 3],
-            ..TriadModel::identity()
-        };
-        let r = rescaled(&m, 5.0);
-        for raw in [-3.0, 0.7, 4.0] {
-            let (a, b) = (m.axes[0].linearize(raw), r.axes[0].linearize(raw));
-            assert!((a - b).abs() < 1e-12);
-        }
-    }
 }

@@ -7,50 +7,11 @@
 //! `√(ΔINC² + (sin INC · ΔAZ)²)` in degrees, so an azimuth error near vertical,
 //! where it does not move the hole, does not dominate.
 
-use super::thermal::{fit_with_degrees, Degrees, ThermalFitError, ThermalOptions};
+use super::joint::fit_with_degrees;
+use super::model::{
+    DegreeCheck, DegreeChoice, Degrees, HeldOutPlateau, ThermalFitError, ThermalOptions,
+};
 use crate::stand::{FieldReference, StandPosition};
-
-/// One plateau left out: how the model fitted without it surveys it.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct HeldOutPlateau {
-    /// The plateau's mean temperature, °C.
-    pub temp_c: f64,
-    /// Positions surveyed.
-    pub positions: usize,
-    /// True when the plateau lies between the others (an end plateau is outside
-    /// the reduced range, where the model is clamped: a harder test than the probe
-    /// will see inside its calibrated range).
-    pub interior: bool,
-    /// Max |ΔINC|, degrees.
-    pub max_inc_deg: f64,
-    /// Max |ΔAZ| over INC 5…175°, degrees.
-    pub max_azi_deg: f64,
-    /// RMS pointing error, degrees.
-    pub rms_pointing_deg: f64,
-}
-
-/// The cross-validation of one degree (every group at it).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct DegreeCheck {
-    /// The degree tested.
-    pub degree: usize,
-    /// Each plateau left out in turn, coldest first.
-    pub held_out: Vec<HeldOutPlateau>,
-    /// RMS pointing error over the interior plateaus' positions, degrees (`None`
-    /// without interior plateaus).
-    pub score_deg: Option<f64>,
-}
-
-/// How the degrees were chosen, with the evidence.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct DegreeChoice {
-    /// The degrees used.
-    pub degrees: Degrees,
-    /// In words.
-    pub how: String,
-    /// The cross-validation behind it (may be empty).
-    pub checks: Vec<DegreeCheck>,
-}
 
 /// A score within this factor of the best counts as equally good, and the lower
 /// degree wins (fewer coefficients, less to go wrong between plateaus).
