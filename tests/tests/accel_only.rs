@@ -324,7 +324,7 @@ fn without_the_profile_the_errors_point_at_the_fix() {
 #[test]
 fn each_triad_fitted_alone_recovers_the_table1_truth() {
     use mwd_calib::fit::{fit, fit_one, FitOptions};
-    use mwd_calib::stand::{self, FieldOverrides};
+    use mwd_calib::read::stand::{self, FieldOverrides};
     use mwd_core::Sensor;
     let text = std::fs::read_to_string(fixtures().join("stand.csv")).unwrap();
     let keep = |cols: &[usize]| -> Vec<u8> {
@@ -345,7 +345,7 @@ fn each_triad_fitted_alone_recovers_the_table1_truth() {
             Path::new("stand.csv"),
             &bytes,
             FieldOverrides::default(),
-            &mwd_calib::profile::Profile::default(),
+            &mwd_calib::read::profile::Profile::default(),
         )
         .unwrap()
     };
@@ -366,7 +366,7 @@ fn each_triad_fitted_alone_recovers_the_table1_truth() {
     let m = fit_one(&mag.positions, &mag.field, Sensor::Magnetometer, &opts).unwrap();
     assert_eq!(a.fit.model, both.accelerometer.model);
     assert!(m.fitted_dip_deg.is_some_and(|d| (d - 57.16).abs() < 0.1));
-    let truth = mwd_calib::truth::Truth::read(&fixtures().join("table1-truth.toml")).unwrap();
+    let truth = mwd_calib::sim::truth::Truth::read(&fixtures().join("table1-truth.toml")).unwrap();
     let t = truth.model();
     for (sensor, fitted, true_model, magnitude, tol) in [
         (

@@ -19,7 +19,7 @@ use mwd_calib::field_cal::{
     self, shots, FieldCal, FieldCalError, FieldCalOptions, FieldParameter, Reference, Shot,
 };
 use mwd_calib::fit::Parameter;
-use mwd_calib::truth::Truth;
+use mwd_calib::sim::truth::Truth;
 use mwd_core::blob::Sensor;
 use mwd_core::{
     ideal_vectors, EarthField, Orientation, ProbeCorrection, ProbeModel, Survey, TriadModel, Vec3,
@@ -292,7 +292,7 @@ fn without_a_reference_the_total_comes_from_the_nominal_scale() {
 fn agrees_with_the_scipy_reference() {
     let file = shots::read(
         &fixtures().join("field-cal-shots.csv"),
-        &mwd_calib::profile::Profile::default(),
+        &mwd_calib::read::profile::Profile::default(),
     )
     .unwrap();
     let f = field_cal::fit(&file.shots, &file.reference, &FieldCalOptions::default()).unwrap();

@@ -36,7 +36,7 @@
 )]
 
 use mwd_acceptance::{binary, fixtures, Emulator};
-use mwd_calib::thermal_truth::ThermalTruth;
+use mwd_calib::sim::thermal_truth::ThermalTruth;
 use mwd_calib_cli::probe::link::HostLink;
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::PipelineState;

@@ -1561,7 +1561,7 @@ fn certificate_escapes_user_text() {
 
 /// A simulated well's survey CSV for the `msa` cases.
 fn well_csv() -> Vec<u8> {
-    mwd_calib::well_sim::simulate(&mwd_calib::well_sim::WellSpec::default())
+    mwd_calib::sim::well::simulate(&mwd_calib::sim::well::WellSpec::default())
         .unwrap()
         .to_csv()
         .into_bytes()
@@ -1625,7 +1625,8 @@ fn shots_csv_with(
     edit: impl Fn(&mut Vec<mwd_calib::field_cal::simulate::SimulatedShot>),
 ) -> Vec<u8> {
     use mwd_calib::field_cal::simulate::{simulate, to_csv, ShotDesign};
-    let truth = mwd_calib::truth::Truth::read(&fixtures().join("field-cal-truth.toml")).unwrap();
+    let truth =
+        mwd_calib::sim::truth::Truth::read(&fixtures().join("field-cal-truth.toml")).unwrap();
     let mut sim = simulate(&truth, &ShotDesign::default()).unwrap();
     edit(&mut sim);
     to_csv(&truth, &sim, &[], true).into_bytes()

@@ -1,6 +1,6 @@
 //! Monte Carlo check of the fit's parameter σ and of the certificate's ISCWSA terms
 //! derived from them (issue 14): `N` stand runs of one truth with independent noise
-//! (`mwd_calib::simulate`, seeds 1000…), each fitted; the spread of each fitted
+//! (`mwd_calib::sim::stand_run`, seeds 1000…), each fitted; the spread of each fitted
 //! parameter over the runs must match its predicted 1σ (RMS over the runs) within
 //! 20 %. For `N = 200` the ratio sd/σ of a correct σ scatters by `1/√(2N)` = 5 %
 //! (χ² with N−1 degrees of freedom), so 0.8…1.2 is a 4-sigma band.
@@ -14,9 +14,9 @@
 use mwd_acceptance::fixtures;
 use mwd_calib::certificate::error_terms;
 use mwd_calib::fit::{fit, FitOptions, Parameter, ProbeFit, TriadFit};
-use mwd_calib::simulate::{named_design, simulate, to_stand_csv, Noise};
-use mwd_calib::stand::{self, FieldOverrides};
-use mwd_calib::truth::Truth;
+use mwd_calib::read::stand::{self, FieldOverrides};
+use mwd_calib::sim::stand_run::{named_design, simulate, to_stand_csv, Noise};
+use mwd_calib::sim::truth::Truth;
 use mwd_calib::STANDARD_GRAVITY;
 use std::path::Path;
 
@@ -42,7 +42,7 @@ fn one_fit(truth: &Truth, seed: u64) -> ProbeFit {
     };
     let sim = simulate(truth, &design, noise, 10, seed).unwrap();
     let csv = to_stand_csv(truth, &sim, &[]);
-    let table = mwd_calib::raw_csv::Table::parse(
+    let table = mwd_calib::read::csv::Table::parse(
         Path::new("mc.csv"),
         csv.as_bytes(),
         &stand::STAND_COLUMNS,

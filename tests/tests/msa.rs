@@ -5,7 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use mwd_calib::msa::{self, Correction, MsaError, MsaOptions, Station};
-use mwd_calib::well_sim::{simulate, Well, WellSpec};
+use mwd_calib::sim::well::{simulate, Well, WellSpec};
 use mwd_core::{angle_difference, Survey, Vec3};
 
 /// Below this inclination azimuth is undefined to within the noise; such

@@ -9,9 +9,9 @@
 )]
 
 use mwd_calib::fit::{fit, FitOptions};
-use mwd_calib::simulate::{named_design, simulate, to_stand_csv, Noise};
-use mwd_calib::stand::{self, FieldOverrides};
-use mwd_calib::truth::{Truth, TruthField};
+use mwd_calib::read::stand::{self, FieldOverrides};
+use mwd_calib::sim::stand_run::{named_design, simulate, to_stand_csv, Noise};
+use mwd_calib::sim::truth::{Truth, TruthField};
 use mwd_core::{
     ideal_vectors, AxisPolynomial, EarthField, Misalignment, NonOrthogonality, Orientation,
     ProbeCorrection, TriadModel, Vec3,
@@ -89,7 +89,7 @@ fn recovery(seed: u64, order: usize, nonlinear: bool) -> [f64; 4] {
     )
     .unwrap();
     let csv = to_stand_csv(&truth, &sim, &[]);
-    let table = mwd_calib::raw_csv::Table::parse(
+    let table = mwd_calib::read::csv::Table::parse(
         std::path::Path::new("mc.csv"),
         csv.as_bytes(),
         &stand::STAND_COLUMNS,

@@ -82,7 +82,7 @@ fn corrected_surveys_match_in_f32_as_the_firmware_computes() {
     let probe = ProbeCorrection::<f32>::new(&blob.calibration.model.constant().unwrap().cast());
     let want = expected();
     let table =
-        mwd_calib::raw_csv::Table::read(&fixtures().join("survey-raw.csv"), &survey::RAW_COLUMNS)
+        mwd_calib::read::csv::Table::read(&fixtures().join("survey-raw.csv"), &survey::RAW_COLUMNS)
             .unwrap();
     let mut worst = 0.0_f64;
     for row in table.rows() {

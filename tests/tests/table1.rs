@@ -11,9 +11,9 @@
 
 use mwd_acceptance::fixtures;
 use mwd_calib::fit::{fit, FitOptions};
-use mwd_calib::simulate::{named_design, simulate, Noise};
-use mwd_calib::stand::{self, FieldOverrides};
-use mwd_calib::truth::Truth;
+use mwd_calib::read::stand::{self, FieldOverrides};
+use mwd_calib::sim::stand_run::{named_design, simulate, Noise};
+use mwd_calib::sim::truth::Truth;
 use mwd_core::{angle_difference, ProbeCorrection, ProbeModel, Survey, Vec3};
 
 #[derive(Debug, serde::Deserialize)]
@@ -100,7 +100,7 @@ fn fit_fixture(order: usize, paper_only: bool) -> ProbeModel<f64> {
 
 /// Fresh readings at the eight Table 1 positions: 10 samples each with the stand's
 /// sensor noise, the probe exactly at the Table 1 angles.
-fn fresh_readings(seed: u64) -> Vec<mwd_calib::simulate::SimulatedPosition> {
+fn fresh_readings(seed: u64) -> Vec<mwd_calib::sim::stand_run::SimulatedPosition> {
     let noise = Noise {
         accel_g: 1e-4,
         mag_nt: 20.0,

@@ -20,9 +20,9 @@
 
 use mwd_acceptance::fixtures;
 use mwd_calib::fit::{fit, fit_thermal, FitOptions, ThermalOptions};
-use mwd_calib::simulate::{named_design, Noise};
-use mwd_calib::stand::{self, FieldOverrides};
-use mwd_calib::thermal_truth::{simulate_plateaus, to_thermal_stand_csv, ThermalTruth};
+use mwd_calib::read::stand::{self, FieldOverrides};
+use mwd_calib::sim::stand_run::{named_design, Noise};
+use mwd_calib::sim::thermal_truth::{simulate_plateaus, to_thermal_stand_csv, ThermalTruth};
 use mwd_core::{
     angle_difference, ideal_vectors, EarthField, Orientation, ProbeCorrection, ProbeModel, Survey,
     Vec3,
@@ -105,10 +105,10 @@ fn readings(truth: &ThermalTruth, n: usize, samples: usize, seed: u64) -> Vec<Re
 /// A simulated stand run through its stand CSV, as a real run would come.
 fn stand_data(
     truth: &ThermalTruth,
-    sim: &[mwd_calib::thermal_truth::ThermalSimulatedPosition],
-) -> mwd_calib::stand::StandData {
+    sim: &[mwd_calib::sim::thermal_truth::ThermalSimulatedPosition],
+) -> mwd_calib::read::stand::StandData {
     let csv = to_thermal_stand_csv(truth, sim, &[]);
-    let table = mwd_calib::raw_csv::Table::parse(
+    let table = mwd_calib::read::csv::Table::parse(
         Path::new("thermal.csv"),
         csv.as_bytes(),
         &stand::STAND_COLUMNS,

@@ -18,9 +18,9 @@
 
 use mwd_acceptance::fixtures;
 use mwd_calib::fit::{fit_thermal, Degrees, Parameter, ThermalFit, ThermalOptions};
-use mwd_calib::simulate::{named_design, Noise};
-use mwd_calib::stand::{self, FieldOverrides};
-use mwd_calib::thermal_truth::{simulate_plateaus, to_thermal_stand_csv, ThermalTruth};
+use mwd_calib::read::stand::{self, FieldOverrides};
+use mwd_calib::sim::stand_run::{named_design, Noise};
+use mwd_calib::sim::thermal_truth::{simulate_plateaus, to_thermal_stand_csv, ThermalTruth};
 use mwd_core::blob::Sensor;
 use std::path::Path;
 
@@ -35,7 +35,7 @@ fn one_fit(truth: &ThermalTruth, seed: u64) -> ThermalFit {
     };
     let sim = simulate_plateaus(truth, &design, noise, 10, &PLATEAUS, 0.0, seed).unwrap();
     let csv = to_thermal_stand_csv(truth, &sim, &[]);
-    let table = mwd_calib::raw_csv::Table::parse(
+    let table = mwd_calib::read::csv::Table::parse(
         Path::new("mc.csv"),
         csv.as_bytes(),
         &stand::STAND_COLUMNS,

@@ -15,7 +15,7 @@
     clippy::panic
 )]
 
-use mwd_calib::truth::Truth;
+use mwd_calib::sim::truth::Truth;
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{angle_difference, EarthField, Orientation};

@@ -2,7 +2,7 @@
 
 use crate::input::{InputError, Location};
 use anyhow::{anyhow, bail, Context, Result};
-use mwd_calib::raw_csv::Table;
+use mwd_calib::read::csv::Table;
 use mwd_core::filter::{
     magnitude_response, FirCoefficients, FirPlan, FirSpec, LimitConfig, LimitOutcome, Window,
     WindowFamily,

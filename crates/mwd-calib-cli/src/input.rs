@@ -1,10 +1,10 @@
 //! The CLI's own located input errors (a survey row that cannot be surveyed, a
 //! column `filter apply` lacks, a calibration JSON that does not load): a location
-//! from [`mwd_calib::input`] and the message. The library's typed errors
-//! ([`mwd_calib::raw_csv::CsvError`], …) convert into it where a command mixes both.
+//! from [`mwd_calib::read::input`] and the message. The library's typed errors
+//! ([`mwd_calib::read::csv::CsvError`], …) convert into it where a command mixes both.
 
-pub use mwd_calib::input::{Column, Location};
-use mwd_calib::raw_csv::CsvError;
+use mwd_calib::read::csv::CsvError;
+pub use mwd_calib::read::input::{Column, Location};
 
 /// A located input error.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

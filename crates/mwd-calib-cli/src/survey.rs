@@ -1,8 +1,8 @@
 //! `mwd-calib survey`: surveys from a raw sensor CSV, uncorrected or through a blob.
 
 use crate::input::{InputError, Location};
-use mwd_calib::profile::Profile;
-use mwd_calib::raw_csv::{CsvError, CsvErrorKind, Row, RowReader};
+use mwd_calib::read::csv::{CsvError, CsvErrorKind, Row, RowReader};
+use mwd_calib::read::profile::Profile;
 use mwd_core::blob::CalibrationModel;
 use mwd_core::filter::{FirCoefficients, LimitConfig};
 use mwd_core::pipeline::{PipelineState, ProbePipeline, SurveyCheck};

@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use mwd_calib::field_cal::simulate::{simulate, ShotDesign};
 use mwd_calib::field_cal::{fit, FieldCalOptions, Reference};
-use mwd_calib::truth::Truth;
+use mwd_calib::sim::truth::Truth;
 
 fn bench(c: &mut Criterion) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

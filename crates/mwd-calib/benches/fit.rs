@@ -8,9 +8,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mwd_calib::fit::{fit, FitOptions};
-use mwd_calib::simulate::{named_design, simulate, to_stand_csv, DesignedPosition, Noise};
-use mwd_calib::stand::{self, FieldOverrides, StandData};
-use mwd_calib::truth::Truth;
+use mwd_calib::read::stand::{self, FieldOverrides, StandData};
+use mwd_calib::sim::stand_run::{named_design, simulate, to_stand_csv, DesignedPosition, Noise};
+use mwd_calib::sim::truth::Truth;
 use std::path::Path;
 
 fn stand(n: usize) -> StandData {
@@ -41,7 +41,7 @@ fn stand(n: usize) -> StandData {
     };
     let sim = simulate(&truth, &design, noise, 10, 1).unwrap();
     let csv = to_stand_csv(&truth, &sim, &[]);
-    let table = mwd_calib::raw_csv::Table::parse(
+    let table = mwd_calib::read::csv::Table::parse(
         Path::new("bench.csv"),
         csv.as_bytes(),
         &stand::STAND_COLUMNS,

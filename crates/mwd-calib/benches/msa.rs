@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mwd_calib::msa::{fit, MsaOptions};
-use mwd_calib::well_sim::{simulate, WellSpec};
+use mwd_calib::sim::well::{simulate, WellSpec};
 
 fn bench(c: &mut Criterion) {
     let w = simulate(&WellSpec {

@@ -4,9 +4,9 @@
 #![allow(missing_docs, clippy::unwrap_used, clippy::expect_used)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use mwd_calib::profile::Profile;
-use mwd_calib::schedule::{parse_series, SeriesInput};
-use mwd_calib::stand::FieldOverrides;
+use mwd_calib::read::profile::Profile;
+use mwd_calib::read::schedule::{parse_series, SeriesInput};
+use mwd_calib::read::stand::FieldOverrides;
 use std::path::{Path, PathBuf};
 
 fn fixture(name: &str) -> PathBuf {

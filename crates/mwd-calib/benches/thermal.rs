@@ -10,9 +10,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mwd_calib::fit::{fit_thermal, Degrees, FitOptions, ThermalOptions};
-use mwd_calib::simulate::{named_design, Noise};
-use mwd_calib::stand::{self, FieldOverrides};
-use mwd_calib::thermal_truth::{simulate_plateaus, to_thermal_stand_csv, ThermalTruth};
+use mwd_calib::read::stand::{self, FieldOverrides};
+use mwd_calib::sim::stand_run::{named_design, Noise};
+use mwd_calib::sim::thermal_truth::{simulate_plateaus, to_thermal_stand_csv, ThermalTruth};
 use std::path::Path;
 
 fn bench(c: &mut Criterion) {
@@ -37,7 +37,7 @@ fn bench(c: &mut Criterion) {
     )
     .unwrap();
     let csv = to_thermal_stand_csv(&truth, &sim, &[]);
-    let table = mwd_calib::raw_csv::Table::parse(
+    let table = mwd_calib::read::csv::Table::parse(
         Path::new("bench.csv"),
         csv.as_bytes(),
         &stand::STAND_COLUMNS,

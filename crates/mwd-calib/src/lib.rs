@@ -5,30 +5,25 @@
 //!
 //! - [`run`]: a calibration run, from the stand's files (any source, with their
 //!   digests) to one outcome whatever the fit: report, blob, certificate, verdict.
-//! - [`stand`]: stand positions and the reference field; reading the stand CSV.
+//! - [`read`]: what a stand writes: CSV and workbook tables whose errors name file,
+//!   line and column (or `sheet!A1`), stand profiles, stand files, time-series
+//!   logs with their schedule of positions.
 //! - [`fit`]: the paper's Q1/Q2 fit per triad, with a least-squares start and an
-//!   optional Levenberg–Marquardt refinement that gives uncertainties.
+//!   optional Levenberg–Marquardt refinement that gives uncertainties; over
+//!   temperature plateaus, a temperature model.
+//! - [`field_cal`]: field (roll) calibration from shots at unknown orientations.
+//! - [`msa`]: multi-station analysis of downhole surveys (and short collar).
+//! - [`solve`]: the optimizers, parameter layout and uncertainty these three share.
 //! - [`report`]: the fit report's data (before/after per position, pass/fail).
 //! - [`certificate`]: the calibration certificate's data (identity, digests,
 //!   coefficients, verdict, ISCWSA error terms); [`records`]: a fleet's
 //!   certificates in one SQLite file.
 //! - [`sign`]: a blob signed with the shop's key; [`digest`]: SHA-256 and hex.
-//! - [`simulate`] and [`truth`]: stand runs from a sensor-error truth, and the
-//!   stand designs.
-//! - [`thermal_truth`]: a truth that drifts with temperature, and multi-plateau
-//!   stand runs simulated from it.
-//! - [`field_cal`]: field (roll) calibration from shots at unknown orientations,
-//!   and shot sets simulated from a truth.
-//! - [`msa`]: multi-station analysis of downhole surveys (and short collar);
-//!   [`well_sim`] simulates a well to test it.
-//! - [`raw_csv`] and [`input`]: CSV input whose errors name file, line and column;
-//!   [`spreadsheet`]: `.xlsx` / `.ods` worksheets read as the same tables, their
-//!   errors naming `sheet!A1`.
-//! - [`schedule`]: a time-series stand log and its schedule of positions, each
-//!   position the mean of its window.
+//! - [`sim`]: sensor-error truths (constant or drifting with temperature), stand
+//!   runs and a well simulated from them.
 //!
 //! ```no_run
-//! use mwd_calib::{fit, report, stand};
+//! use mwd_calib::{fit, read::stand, report};
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let data = stand::read("stand.csv".as_ref(), stand::FieldOverrides::default())?;
 //! let opts = fit::FitOptions::default();
@@ -52,21 +47,14 @@ pub mod certificate;
 pub mod digest;
 pub mod field_cal;
 pub mod fit;
-pub mod input;
 pub mod msa;
-pub mod profile;
-pub mod raw_csv;
+pub mod read;
 pub mod records;
 pub mod report;
 pub mod run;
-pub mod schedule;
 pub mod sign;
-pub mod simulate;
-pub mod spreadsheet;
-pub mod stand;
-pub mod thermal_truth;
-pub mod truth;
-pub mod well_sim;
+pub mod sim;
+pub mod solve;
 
 /// Standard gravity, m/s² per g (the ISCWSA accelerometer terms are in m/s²; an
 /// accelerometer may write m/s²).

@@ -12,7 +12,7 @@
 //! the dimensions the same function gave the matrix, never by input data.
 #![allow(clippy::indexing_slicing)]
 
-use crate::fit::optimize::levenberg_marquardt;
+use crate::solve::optimize::levenberg_marquardt;
 use mwd_core::{wrap_degrees, Survey, Vec3};
 use nalgebra::DMatrix;
 use serde::Serialize;

@@ -4,7 +4,7 @@
 //! this is what any front end shows, and what `fit --json` prints.
 
 use crate::fit::{FitOptions, ProbeFit};
-use crate::stand::{StandData, StandPosition};
+use crate::read::stand::{StandData, StandPosition};
 use mwd_core::pipeline::SurveyCheck;
 use mwd_core::{angle_difference, ProbeCorrection, ProbeModel, Survey};
 use serde::Serialize;

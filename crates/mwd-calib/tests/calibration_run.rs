@@ -15,14 +15,14 @@
 use ed25519_dalek::SigningKey;
 use mwd_calib::certificate::Certificate;
 use mwd_calib::fit::FitOptions;
+use mwd_calib::read::stand::FieldOverrides;
 use mwd_calib::records::Records;
 use mwd_calib::report::Spec;
 use mwd_calib::run::{
     self, CertificateRequest, ProfileRead, Report, RunContext, StandRead, StandSource, Verdict,
 };
-use mwd_calib::simulate::{named_design, simulate, to_stand_csv, Noise, SimulatedPosition};
-use mwd_calib::stand::FieldOverrides;
-use mwd_calib::truth::Truth;
+use mwd_calib::sim::stand_run::{named_design, simulate, to_stand_csv, Noise, SimulatedPosition};
+use mwd_calib::sim::truth::Truth;
 use mwd_core::blob::signature::{verify, PublicKey};
 use mwd_core::blob::{split_signature, Calibration, CalibrationModel};
 use mwd_core::{angle_difference, ProbeCorrection, Survey, Vec3};

@@ -11,8 +11,8 @@
     clippy::panic
 )]
 
-use mwd_calib::raw_csv::Table;
-use mwd_calib::stand::{self, FieldOverrides, STAND_COLUMNS};
+use mwd_calib::read::csv::Table;
+use mwd_calib::read::stand::{self, FieldOverrides, STAND_COLUMNS};
 use proptest::prelude::*;
 use std::path::Path;
 

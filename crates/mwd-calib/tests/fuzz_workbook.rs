@@ -12,7 +12,7 @@
     dead_code
 )]
 
-use mwd_calib::spreadsheet::parse_table;
+use mwd_calib::read::workbook::parse_table;
 use proptest::prelude::*;
 use std::io::{Read, Write};
 use std::path::Path;

@@ -15,7 +15,7 @@
     clippy::panic
 )]
 
-use mwd_calib::thermal_truth::ThermalTruth;
+use mwd_calib::sim::thermal_truth::ThermalTruth;
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{angle_difference, EarthField, Orientation, ThermalProbeModel};

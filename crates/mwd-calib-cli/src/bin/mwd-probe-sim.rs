@@ -20,8 +20,8 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use clap::Parser;
-use mwd_calib::thermal_truth::ThermalTruth;
-use mwd_calib::truth::Truth;
+use mwd_calib::sim::thermal_truth::ThermalTruth;
+use mwd_calib::sim::truth::Truth;
 use mwd_calib_cli::probe::link::is_quiet;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{EarthField, Orientation};
@@ -242,7 +242,7 @@ fn temp_profile(spec: &str) -> Result<TemperatureProfile> {
 /// A logged temperature series (`t`, `temp` columns), each row checked where it is.
 fn series(path: &std::path::Path) -> Result<TemperatureProfile> {
     let bytes = mwd_calib_cli::input::read_bounded(path, MAX_SERIES_BYTES)?;
-    let table = mwd_calib::raw_csv::Table::parse(path, &bytes, &["t", "temp"])?;
+    let table = mwd_calib::read::csv::Table::parse(path, &bytes, &["t", "temp"])?;
     let mut points: Vec<(f64, f64)> = Vec::with_capacity(table.len());
     for row in table.rows() {
         let t = row.number("t")?;

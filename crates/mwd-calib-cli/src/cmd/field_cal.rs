@@ -8,7 +8,7 @@ use crate::deliver::{deliver, Deliveries};
 use anyhow::{bail, Result};
 use clap::Args;
 use mwd_calib::field_cal::{shots, FieldCalOptions};
-use mwd_calib::profile::Profile;
+use mwd_calib::read::profile::Profile;
 use mwd_calib::run::{self, FieldShots, RunContext};
 use std::path::PathBuf;
 

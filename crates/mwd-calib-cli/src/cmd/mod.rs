@@ -74,13 +74,13 @@ pub(crate) fn positive_finite(name: &str, v: f64) -> Result<f64> {
 }
 
 /// A stand design by name (`standard-24`, `table1`) or from a CSV file.
-pub(crate) fn design(name: &str) -> Result<Vec<mwd_calib::simulate::DesignedPosition>> {
+pub(crate) fn design(name: &str) -> Result<Vec<mwd_calib::sim::stand_run::DesignedPosition>> {
     let path = std::path::Path::new(name);
     // Anything that exists is read as a file (a FIFO or device too, bounded).
     Ok(if path.exists() {
-        mwd_calib::simulate::design_file(path)?
+        mwd_calib::sim::stand_run::design_file(path)?
     } else {
-        mwd_calib::simulate::named_design(name)?
+        mwd_calib::sim::stand_run::named_design(name)?
     })
 }
 

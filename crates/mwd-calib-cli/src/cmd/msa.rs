@@ -8,7 +8,7 @@ use crate::survey::RAW_COLUMNS;
 use anyhow::{anyhow, bail, Result};
 use clap::{Args, ValueEnum};
 use mwd_calib::msa::{self, Estimate, MsaField, MsaOptions, MsaParams, Station};
-use mwd_calib::raw_csv::Table;
+use mwd_calib::read::csv::Table;
 use mwd_core::{wrap_degrees, Qc, QcLimits, Survey, Vec3};
 use serde::Serialize;
 use std::fmt::Write as _;

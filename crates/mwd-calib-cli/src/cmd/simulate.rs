@@ -4,9 +4,9 @@
 use crate::atomic::{check_output, write_output};
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
-use mwd_calib::simulate::{self, SimulateError};
-use mwd_calib::thermal_truth::{self, ThermalSimulateError, ThermalTruth};
-use mwd_calib::truth::Truth;
+use mwd_calib::sim::stand_run::{self, SimulateError};
+use mwd_calib::sim::thermal_truth::{self, ThermalSimulateError, ThermalTruth};
+use mwd_calib::sim::truth::Truth;
 use std::path::PathBuf;
 
 /// `mwd-calib simulate` arguments.
@@ -130,13 +130,13 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
             a.samples
         );
     }
-    let noise = simulate::Noise {
+    let noise = stand_run::Noise {
         accel_g: a.accel_noise,
         mag_nt: a.mag_noise,
         dial_deg: a.dial_noise,
     };
     let sim =
-        simulate::simulate(&truth, &design, noise, a.samples, a.seed).map_err(|e| match e {
+        stand_run::simulate(&truth, &design, noise, a.samples, a.seed).map_err(|e| match e {
             SimulateError::NoSamples => anyhow!("--samples must be at least 1"),
             e => e.into(),
         })?;
@@ -161,7 +161,7 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
     let notes = vec![made_by];
     let csv = match (&a.profile, a.sensors) {
         (Some(p), sensors) => {
-            let mut profile = mwd_calib::profile::Profile::read(p)?;
+            let mut profile = mwd_calib::read::profile::Profile::read(p)?;
             if let Some(s) = sensors {
                 if s.set() != profile.sensors && profile.sensors != mwd_core::SensorSet::Both {
                     bail!(
@@ -173,16 +173,16 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
                 }
                 profile.sensors = s.set();
             }
-            simulate::to_stand_csv_with(&truth, &sim, &notes, &profile)
+            stand_run::to_stand_csv_with(&truth, &sim, &notes, &profile)
         }
         (None, Some(s)) if s.set() != mwd_core::SensorSet::Both => {
-            let profile = mwd_calib::profile::Profile {
+            let profile = mwd_calib::read::profile::Profile {
                 sensors: s.set(),
                 ..Default::default()
             };
-            simulate::to_stand_csv_with(&truth, &sim, &notes, &profile)
+            stand_run::to_stand_csv_with(&truth, &sim, &notes, &profile)
         }
-        (None, _) => simulate::to_stand_csv(&truth, &sim, &notes),
+        (None, _) => stand_run::to_stand_csv(&truth, &sim, &notes),
     };
     write_output(a.output.as_deref(), csv.as_bytes())
 }
@@ -217,7 +217,7 @@ pub fn run_with_temps(a: &SimulateArgs) -> Result<()> {
             a.temps.len()
         );
     }
-    let noise = simulate::Noise {
+    let noise = stand_run::Noise {
         accel_g: a.accel_noise,
         mag_nt: a.mag_noise,
         dial_deg: a.dial_noise,

@@ -8,7 +8,7 @@ use crate::atomic::{check_output, write_output};
 use anyhow::{bail, Result};
 use clap::Args;
 use mwd_calib::field_cal::simulate::{simulate, to_csv, ShotDesign, MAX_SHOTS};
-use mwd_calib::truth::Truth;
+use mwd_calib::sim::truth::Truth;
 use std::path::PathBuf;
 
 /// `mwd-calib simulate-shots` arguments.

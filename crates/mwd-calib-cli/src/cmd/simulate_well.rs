@@ -5,7 +5,7 @@ use super::{json_text, positive_finite};
 use crate::atomic::{check_output, write_output};
 use anyhow::{bail, Result};
 use clap::Args;
-use mwd_calib::well_sim::{simulate, WellSpec};
+use mwd_calib::sim::well::{simulate, WellSpec};
 use std::path::PathBuf;
 
 /// `mwd-calib simulate-well` arguments.

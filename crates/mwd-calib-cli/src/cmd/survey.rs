@@ -220,7 +220,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         ..SurveySettings::default()
     };
     if let Some(p) = &a.profile {
-        s.profile = mwd_calib::profile::Profile::read(p)?;
+        s.profile = mwd_calib::read::profile::Profile::read(p)?;
     }
     if let Some(t) = a.temp {
         if !t.is_finite() || !(-273.15..=1000.0).contains(&t) {

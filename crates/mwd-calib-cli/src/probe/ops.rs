@@ -3,7 +3,7 @@
 use crate::atomic::write_atomic;
 use crate::probe::link::HostLink;
 use anyhow::{anyhow, bail, Context, Result};
-use mwd_calib::simulate::DesignedPosition;
+use mwd_calib::sim::stand_run::DesignedPosition;
 use mwd_core::blob::signature::{self, calibration_digest};
 use mwd_core::blob::{BlobError, Calibration};
 use mwd_core::SensorSet;

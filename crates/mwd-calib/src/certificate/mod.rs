@@ -3,7 +3,7 @@
 //! number a certificate shows, so the JSON certificate and the HTML one (rendered
 //! from this data only, by the CLI) can never disagree.
 //!
-//! It is built from a fit's [`FitReport`] and what only the caller knows
+//! It is built from a fit's [`FitReport`](crate::report::FitReport) and what only the caller knows
 //! ([`Context`]: stand id, operator, fit time, input files' SHA-256, the blob's
 //! SHA-256 and where the reference field came from).
 //!

@@ -10,8 +10,8 @@ use super::{
 };
 use super::{Certificate, Position};
 use crate::fit::{FitOptions, ParamEstimate, Parameter, ProbeFit, ThermalFit, TriadFit};
+use crate::read::stand::StandData;
 use crate::report::{self, Spec};
-use crate::stand::StandData;
 use crate::Sensor;
 use mwd_core::thermal::{Drift, ThermalProbeModel, ThermalTriadModel};
 use mwd_core::TriadModel;

@@ -35,9 +35,9 @@ pub use error::FieldCalError;
 pub use quality::{Anomaly, RunQuality, ShotQuality, Spread, Stats, Uniformity};
 pub use result::{FieldCal, FieldEstimate, FieldParameter, FittedField};
 
-use crate::fit::layout::{normalizing_scale, Layout};
-use crate::fit::optimize::levenberg_marquardt;
 use crate::fit::{mounting_warning, Parameter};
+use crate::solve::layout::{normalizing_scale, Layout};
+use crate::solve::optimize::levenberg_marquardt;
 use mwd_core::blob::Sensor;
 use mwd_core::{ProbeModel, TriadCorrection, TriadModel, Vec3};
 use nalgebra::{DMatrix, Matrix3};

@@ -16,7 +16,7 @@
 //! reading a shot set can see, so the accelerometer's α is held at 0: toolface
 //! is read from the accelerometer's own x axis.
 
-use crate::fit::layout::Layout;
+use crate::solve::layout::Layout;
 use mwd_core::{TriadCorrection, TriadModel, Vec3};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 

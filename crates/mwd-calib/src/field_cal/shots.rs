@@ -4,9 +4,9 @@
 //! names other columns and converts sensor axes and units, as for `survey`.
 
 use super::{Reference, Shot};
-use crate::input::Location;
-use crate::profile::Profile;
-use crate::raw_csv::{clip, CsvError, CsvErrorKind, Table};
+use crate::read::csv::{clip, CsvError, CsvErrorKind, Table};
+use crate::read::input::Location;
+use crate::read::profile::Profile;
 use mwd_core::blob::Sensor;
 use std::collections::HashMap;
 use std::path::Path;

@@ -4,8 +4,8 @@
 //! directions, each shot one noisy reading. The true orientations are kept.
 
 use super::Shot;
-use crate::simulate::NoiseKind;
-use crate::truth::Truth;
+use crate::sim::stand_run::NoiseKind;
+use crate::sim::truth::Truth;
 use mwd_core::{ideal_vectors, wrap_degrees, EarthField, Orientation, ProbeCorrection, Vec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -183,7 +183,7 @@ pub fn to_csv(
     with_reference: bool,
 ) -> String {
     let mut s = if with_reference {
-        crate::simulate::stand_csv_head(notes, truth.probe_id.as_deref(), &truth.field)
+        crate::sim::stand_run::stand_csv_head(notes, truth.probe_id.as_deref(), &truth.field)
     } else {
         let mut s = String::new();
         for n in notes {

@@ -8,7 +8,7 @@
 #![allow(clippy::indexing_slicing)]
 
 use super::problem::vector;
-use crate::fit::layout::Layout;
+use crate::solve::layout::Layout;
 use mwd_core::{AxisPolynomial, Misalignment, NonOrthogonality, TriadModel, Vec3};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 

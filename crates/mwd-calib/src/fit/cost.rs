@@ -4,13 +4,11 @@
 //! Costs never return NaN or infinity (argmin's Nelder–Mead cannot cope): a
 //! non-finite value becomes a large finite penalty.
 
-use super::layout::Layout;
-use crate::stand::StandPosition;
+use crate::read::stand::StandPosition;
+use crate::solve::layout::Layout;
+use crate::solve::optimize::{finite_or_penalty, PENALTY};
 use mwd_core::blob::Sensor;
 use mwd_core::{angle_difference, Survey, TriadCorrection, TriadModel, Vec3};
-
-/// A cost that cannot be computed counts as this (finite, so Nelder–Mead stays sane).
-pub(crate) const PENALTY: f64 = 1e30;
 
 /// The data of one triad's fit.
 pub(crate) struct TriadData<'a> {
@@ -38,14 +36,6 @@ pub(crate) struct Weights {
 pub(crate) fn corrected(model: &TriadModel<f64>, raw: &[Vec3<f64>]) -> Vec<Vec3<f64>> {
     let c = TriadCorrection::new(model);
     raw.iter().map(|r| c.correct(*r)).collect()
-}
-
-pub(crate) fn finite_or_penalty(v: f64) -> f64 {
-    if v.is_finite() {
-        v.min(PENALTY)
-    } else {
-        PENALTY
-    }
 }
 
 /// The corrected magnitudes' mean square `DP²` and their absolute Q1

@@ -2,7 +2,7 @@
 //! fitting, so a weak design is refused with the reason rather than fitted badly.
 
 use super::FitError;
-use crate::stand::StandPosition;
+use crate::read::stand::StandPosition;
 use mwd_core::angle_difference;
 use mwd_core::blob::Sensor;
 use mwd_core::SensorSet;

@@ -30,13 +30,10 @@
 pub(crate) mod cost;
 mod design;
 mod error;
-pub(crate) mod layout;
-pub(crate) mod optimize;
 mod result;
 mod start;
 mod thermal;
 mod triad;
-pub(crate) mod uncertainty;
 
 pub use error::FitError;
 pub use result::{ParamEstimate, Parameter, ProbeFit, Stage, StageReport, TriadFit};
@@ -46,9 +43,9 @@ pub use thermal::{
     ThermalOptions, ThermalParameter,
 };
 
-use crate::stand::{FieldReference, StandPosition};
+use crate::read::stand::{FieldReference, StandPosition};
+use crate::solve::layout::{normalizing_scale, Layout};
 use cost::{corrected, TriadData};
-use layout::{normalizing_scale, Layout};
 use mwd_core::blob::Sensor;
 use mwd_core::{ideal_vectors, EarthField, Orientation, Vec3};
 

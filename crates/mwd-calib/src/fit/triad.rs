@@ -2,10 +2,10 @@
 //! (unless the paper's method alone is asked for) the refinement.
 
 use super::cost::{corrected, magnitude_spread, TriadData, Weights};
-use super::optimize::{levenberg_marquardt, nelder_mead, Run};
 use super::start::linear_start;
-use super::uncertainty::{robust_covariance, sensitivity, sigmas_of};
 use super::{FitError, FitOptions, ParamEstimate, Parameter, Stage, StageReport, TriadFit};
+use crate::solve::optimize::{levenberg_marquardt, nelder_mead, Run};
+use crate::solve::uncertainty::{robust_covariance, sensitivity, sigmas_of};
 use mwd_core::blob::Sensor;
 use nalgebra::DMatrix;
 
@@ -334,9 +334,9 @@ pub(crate) fn fit_triad(
 
 #[cfg(test)]
 mod tests {
-    use super::super::layout::Layout;
     use super::*;
-    use crate::stand::StandPosition;
+    use crate::read::stand::StandPosition;
+    use crate::solve::layout::Layout;
     use mwd_core::{
         ideal_vectors, AxisPolynomial, EarthField, Misalignment, NonOrthogonality, Orientation,
         TriadCorrection, TriadModel, Vec3,

@@ -10,9 +10,9 @@ use crate::certificate::{self, Certificate, CheckError, Context, FileDigest, Sou
 use crate::digest::sha256_hex;
 use crate::field_cal::{self, shots::ShotFile, FieldCalOptions, Reference};
 use crate::fit::{self, FitOptions, ThermalOptions, MOUNTING_MARK};
+use crate::read::stand::{StandData, StandPosition};
 use crate::report::{self, Spec};
 use crate::sign::sign_blob;
-use crate::stand::{StandData, StandPosition};
 use crate::Sensor;
 use mwd_core::blob::{BlobError, Calibration, CalibrationModel};
 

@@ -7,7 +7,7 @@
 //!
 //! ```no_run
 //! use mwd_calib::run::{self, ProfileRead, RunContext, StandSource};
-//! use mwd_calib::{fit::FitOptions, report::Spec, stand::FieldOverrides};
+//! use mwd_calib::{fit::FitOptions, read::stand::FieldOverrides, report::Spec};
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! let profile = ProfileRead::default();
 //! let source = StandSource {

@@ -5,11 +5,11 @@
 
 use crate::certificate::FileDigest;
 use crate::digest::file_digest;
-use crate::profile::{Profile, ProfileError};
-use crate::raw_csv::CsvError;
-use crate::schedule::{self, ScheduleError, SeriesInput, SeriesSummary};
-use crate::spreadsheet::{self, Format};
-use crate::stand::{self, FieldOverrides, StandData, StandError, StandPosition};
+use crate::read::csv::CsvError;
+use crate::read::profile::{Profile, ProfileError};
+use crate::read::schedule::{self, ScheduleError, SeriesInput, SeriesSummary};
+use crate::read::stand::{self, FieldOverrides, StandData, StandError, StandPosition};
+use crate::read::workbook::{self, Format};
 use std::path::{Path, PathBuf};
 
 /// A stand profile and, when it came from a file, that file's digest.
@@ -146,8 +146,8 @@ impl StandSource<'_> {
             digests: self.digests,
         };
         if let Some(sched) = &self.schedule {
-            let log_bytes = spreadsheet::read_bytes(self.input).map_err(SourceError::Read)?;
-            let sched_bytes = spreadsheet::read_bytes(sched.path).map_err(SourceError::Read)?;
+            let log_bytes = workbook::read_bytes(self.input).map_err(SourceError::Read)?;
+            let sched_bytes = workbook::read_bytes(sched.path).map_err(SourceError::Read)?;
             let input = SeriesInput {
                 log: self.input,
                 log_bytes: &log_bytes,
@@ -174,7 +174,7 @@ impl StandSource<'_> {
                 .map_err(SourceError::Read)?
                 .is_workbook()
         {
-            let bytes = spreadsheet::read_bytes(self.input).map_err(SourceError::Read)?;
+            let bytes = workbook::read_bytes(self.input).map_err(SourceError::Read)?;
             let data =
                 stand::parse_bytes_in(self.input, &bytes, self.sheet, self.overrides, profile)
                     .map_err(|e| SourceError::Stand(Box::new(e)))?;
@@ -250,7 +250,7 @@ impl StandRead {
         }
         for path in more {
             let s = if digests {
-                let bytes = spreadsheet::read_bytes(path).map_err(SourceError::Read)?;
+                let bytes = workbook::read_bytes(path).map_err(SourceError::Read)?;
                 let s = stand::parse_bytes_in(path, &bytes, None, overrides, &Profile::default())
                     .map_err(|e| SourceError::Stand(Box::new(e)))?;
                 inputs.push(file_digest(path, &bytes));

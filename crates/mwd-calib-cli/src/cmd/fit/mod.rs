@@ -8,16 +8,16 @@ use crate::render::certificate::Format as CertificateFormat;
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use mwd_calib::fit::FitOptions;
-use mwd_calib::profile::Profile;
-use mwd_calib::raw_csv::CsvErrorKind;
+use mwd_calib::read::csv::CsvErrorKind;
+use mwd_calib::read::profile::Profile;
+use mwd_calib::read::schedule::ScheduleError;
+use mwd_calib::read::stand::{self, FieldOverrides, StandData};
+use mwd_calib::read::workbook::Format;
 use mwd_calib::report::Spec;
 use mwd_calib::run::{
     self, CertificateRequest, ProfileRead, RunContext, ScheduleSource, SourceError, StandRead,
     StandSource,
 };
-use mwd_calib::schedule::ScheduleError;
-use mwd_calib::spreadsheet::Format;
-use mwd_calib::stand::{self, FieldOverrides, StandData};
 use std::path::PathBuf;
 
 pub mod one_triad;
@@ -226,7 +226,7 @@ fn hint(e: stand::StandError, has_profile: bool) -> anyhow::Error {
             if !has_profile
                 && matches!(c.kind, CsvErrorKind::EmptyCell)
                 && matches!(&c.location.column,
-                    Some(mwd_calib::input::Column::Named(n)) if ["bx", "by", "bz"].contains(&n.as_str())) =>
+                    Some(mwd_calib::read::input::Column::Named(n)) if ["bx", "by", "bz"].contains(&n.as_str())) =>
         {
             anyhow!(
                 "{e}; an accelerometer-only stand leaves out the bx, by, bz columns \

@@ -5,8 +5,8 @@
 use crate::deliver::{deliver, Deliveries};
 use anyhow::Result;
 use mwd_calib::fit::FitOptions;
+use mwd_calib::read::stand::StandData;
 use mwd_calib::run::{self, RunContext};
-use mwd_calib::stand::StandData;
 
 /// Fits the one triad `stand` holds, prints the report, writes the blob.
 pub fn run(

@@ -10,9 +10,9 @@ use crate::deliver::{deliver, Deliveries};
 use anyhow::{anyhow, Result};
 use clap::Args;
 use mwd_calib::fit::{self, Degrees, FitOptions, ThermalOptions};
+use mwd_calib::read::stand::StandData;
 use mwd_calib::report::Spec;
 use mwd_calib::run::{self, RunContext};
-use mwd_calib::stand::StandData;
 use std::path::{Path, PathBuf};
 
 /// The thermal flags of `mwd-calib fit`.

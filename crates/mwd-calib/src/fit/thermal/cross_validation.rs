@@ -11,7 +11,7 @@ use super::joint::fit_with_degrees;
 use super::model::{
     DegreeCheck, DegreeChoice, Degrees, HeldOutPlateau, ThermalFitError, ThermalOptions,
 };
-use crate::stand::{FieldReference, StandPosition};
+use crate::read::stand::{FieldReference, StandPosition};
 
 /// A score within this factor of the best counts as equally good, and the lower
 /// degree wins (fewer coefficients, less to go wrong between plateaus).

@@ -7,11 +7,11 @@ use super::model::{
     ThermalOptions, ThermalParameter,
 };
 use crate::fit::cost::{TriadData, Weights};
-use crate::fit::layout::{normalizing_scale, Layout};
-use crate::fit::optimize::levenberg_marquardt;
-use crate::fit::uncertainty::{robust_covariance, sensitivity, sigmas_of};
 use crate::fit::{check_readings, fit, reference_vectors, Parameter, Stage, StageReport};
-use crate::stand::{FieldReference, StandPosition};
+use crate::read::stand::{FieldReference, StandPosition};
+use crate::solve::layout::{normalizing_scale, Layout};
+use crate::solve::optimize::levenberg_marquardt;
+use crate::solve::uncertainty::{robust_covariance, sensitivity, sigmas_of};
 use mwd_core::blob::Sensor;
 use mwd_core::thermal::{Drift, ThermalProbeModel, ThermalTriadModel};
 use mwd_core::{TemperatureRange, TriadCorrection, TriadModel, Vec3};

@@ -32,11 +32,11 @@ pub use model::{
 };
 
 use crate::fit::check_readings;
-use crate::stand::{FieldReference, StandPosition};
+use crate::read::stand::{FieldReference, StandPosition};
 use joint::{choose_degrees, fit_with_degrees};
 
 /// Fits both triads over temperature (see the module docs), the degrees chosen as
-/// [`cross_validation`] says, and reports the cross-validation.
+/// the leave-one-plateau-out cross-validation says ([`DegreeChoice`]), and reports it.
 pub fn fit_thermal(
     positions: &[StandPosition],
     field: &FieldReference,

@@ -3,7 +3,7 @@
 //! its evidence) and why it can fail.
 
 use crate::fit::{FitError, FitOptions, Parameter, ProbeFit, StageReport};
-use crate::stand::StandPosition;
+use crate::read::stand::StandPosition;
 use mwd_core::blob::Sensor;
 use mwd_core::thermal::{ThermalFault, ThermalProbeModel};
 use std::fmt;
@@ -115,7 +115,7 @@ pub struct ThermalOptions {
     /// refinement uses the same order and weights.
     pub fit: FitOptions,
     /// Degrees per group; `None`: chosen by cross-validation where the plateaus can
-    /// test min(2, plateaus − 1), else that (see [`super::cross_validation`]).
+    /// test min(2, plateaus − 1), else that (see [`DegreeChoice`]).
     pub degrees: Option<Degrees>,
     /// Sorted position temperatures further apart than this start a new plateau, °C.
     pub plateau_gap_c: f64,

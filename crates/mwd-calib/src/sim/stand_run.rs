@@ -2,9 +2,9 @@
 //! tried (and tested) without a stand; and the stand designs (named, or from a CSV
 //! file) that both simulation and a real capture step through.
 
-use crate::input::Location;
-use crate::raw_csv::{CsvError, Table};
-use crate::truth::Truth;
+use crate::read::csv::{CsvError, Table};
+use crate::read::input::Location;
+use crate::sim::truth::Truth;
 use mwd_core::{ideal_vectors, EarthField, Orientation, ProbeCorrection, Vec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -324,7 +324,7 @@ pub fn simulate(
 pub(crate) fn stand_csv_head(
     notes: &[String],
     probe_id: Option<&str>,
-    field: &crate::truth::TruthField,
+    field: &crate::sim::truth::TruthField,
 ) -> String {
     let mut s = String::new();
     for n in notes {
@@ -366,7 +366,7 @@ pub fn to_stand_csv_with(
     truth: &Truth,
     sim: &[SimulatedPosition],
     header_notes: &[String],
-    profile: &crate::profile::Profile,
+    profile: &crate::read::profile::Profile,
 ) -> String {
     let mut s = String::new();
     for n in header_notes {

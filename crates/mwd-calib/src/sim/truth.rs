@@ -2,7 +2,7 @@
 //! correction of its sensors (`true = R·N·p(raw / full_scale)` per triad), plus the
 //! field it sits in. `mwd-calib simulate` makes stand data from it.
 
-use crate::input::{Column, Location};
+use crate::read::input::{Column, Location};
 use mwd_core::blob::Sensor;
 use mwd_core::{ModelField, ProbeModel, TriadModel};
 use serde::Deserialize;

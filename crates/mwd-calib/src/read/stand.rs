@@ -4,9 +4,9 @@
 //! stand position, rows sharing a `pos` averaged, `# key = value` lines carrying the
 //! reference field. Errors that need a file, line and column are raised while reading.
 
-use crate::input::Location;
-use crate::profile::Profile;
-use crate::raw_csv::{CsvError, CsvErrorKind, Row, Table};
+use crate::read::csv::{CsvError, CsvErrorKind, Row, Table};
+use crate::read::input::Location;
+use crate::read::profile::Profile;
 use mwd_core::blob::Sensor;
 use mwd_core::{SensorSet, Vec3};
 use std::fmt;
@@ -327,9 +327,9 @@ pub(crate) fn table_in(
     required: &[&str],
     profile: &Profile,
 ) -> Result<Table, StandError> {
-    let format = crate::spreadsheet::Format::of(path)?;
+    let format = crate::read::workbook::Format::of(path)?;
     let table = if format.is_workbook() {
-        crate::spreadsheet::read_table(path, sheet.or(profile.sheet.as_deref()), required)
+        crate::read::workbook::read_table(path, sheet.or(profile.sheet.as_deref()), required)
             .map(|(_, t)| t)
     } else {
         Table::read(path, required)
@@ -358,7 +358,7 @@ pub fn parse_bytes_in(
     profile: &Profile,
 ) -> Result<StandData, StandError> {
     let sheet = sheet.or(profile.sheet.as_deref());
-    let table = crate::spreadsheet::parse_table(path, bytes, sheet, &required_columns(profile))
+    let table = crate::read::workbook::parse_table(path, bytes, sheet, &required_columns(profile))
         .map_err(|e| located(e, profile))?;
     parse_with(&table, overrides, profile)
 }

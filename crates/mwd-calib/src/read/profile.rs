@@ -4,12 +4,12 @@
 //! (g, nT, inclination, high-side toolface, magnetic azimuth, °C). The default
 //! profile is today's format, with every conversion the identity. `[input]`,
 //! `[time]` and `[schedule]` say how to read a workbook's sheet and a time-series
-//! log with its schedule ([`crate::spreadsheet`], [`crate::schedule`]).
+//! log with its schedule ([`crate::read::workbook`], [`crate::read::schedule`]).
 //!
 //! See `fixtures/profiles/rotation-table.toml` and
 //! `fixtures/profiles/rotation-table-series.toml` for commented examples.
 
-use crate::input::Location;
+use crate::read::input::Location;
 use crate::STANDARD_GRAVITY;
 use mwd_core::{Sensor, SensorSet, Vec3};
 use serde::Deserialize;
@@ -949,7 +949,7 @@ fn triad<U: Unit>(
                     key,
                     format!(
                         "'{}' is not a sensor axis: expected X, Y or Z, optionally signed (\"-Y\")",
-                        crate::raw_csv::clip(text)
+                        crate::read::csv::clip(text)
                     ),
                 )
             })?;

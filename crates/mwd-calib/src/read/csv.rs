@@ -3,10 +3,10 @@
 //!
 //! Used for the stand CSV, stand designs, and (by the CLI) the raw survey CSV
 //! (`gx,gy,gz,bx,by,bz`, optional `t`, `temp`, `id`). A worksheet of a workbook
-//! ([`crate::spreadsheet`]) becomes the same [`Table`], its rows and cells located
+//! ([`crate::read::workbook`]) becomes the same [`Table`], its rows and cells located
 //! as `sheet!A1`.
 
-use crate::input::Location;
+use crate::read::input::Location;
 use std::collections::BTreeMap;
 use std::io::BufRead;
 use std::path::{Path, PathBuf};

@@ -6,7 +6,7 @@
 //!
 //! Windows are half-open, `[start, end)`; a centre time `c` gives
 //! `[c − w/2, c + w/2)` with `w` the profile's `[schedule] window_s` (default
-//! [`DEFAULT_WINDOW_S`](crate::profile::DEFAULT_WINDOW_S)). Refused, each naming
+//! [`DEFAULT_WINDOW_S`](crate::read::profile::DEFAULT_WINDOW_S)). Refused, each naming
 //! the file, line and position: a log whose time goes backwards, a window outside
 //! the log, windows that overlap, a window with fewer than `min_samples` samples,
 //! and motion in a window: a spread (the largest per-channel standard deviation,
@@ -18,11 +18,11 @@
 //! Only the log rows inside a window have their channels read: the rows between
 //! positions (the table moving) need only a valid time.
 
-use crate::input::Location;
-use crate::profile::Profile;
-use crate::raw_csv::Table;
-use crate::spreadsheet::parse_table;
-use crate::stand::{self, FieldOverrides, StandData, StandError, StandPosition};
+use crate::read::csv::Table;
+use crate::read::input::Location;
+use crate::read::profile::Profile;
+use crate::read::stand::{self, FieldOverrides, StandData, StandError, StandPosition};
+use crate::read::workbook::parse_table;
 use crate::Sensor;
 use mwd_core::Vec3;
 use std::path::Path;
@@ -357,9 +357,9 @@ pub fn positions(
     let windows = windows(schedule, profile, window_s)?;
     let t = times(log, profile)?;
     let (Some(&first), Some(&last)) = (t.first(), t.last()) else {
-        return Err(StandError::Csv(crate::raw_csv::CsvError::new(
+        return Err(StandError::Csv(crate::read::csv::CsvError::new(
             log.file_location(),
-            crate::raw_csv::CsvErrorKind::NoDataRows,
+            crate::read::csv::CsvErrorKind::NoDataRows,
         ))
         .into());
     };
@@ -509,9 +509,9 @@ pub fn parse_series(
         .map(str::to_string)
         .collect();
     if !missing.is_empty() {
-        let e = crate::raw_csv::CsvError::new(
+        let e = crate::read::csv::CsvError::new(
             log.header_location(),
-            crate::raw_csv::CsvErrorKind::MissingColumns {
+            crate::read::csv::CsvErrorKind::MissingColumns {
                 missing,
                 header: log.columns().to_vec(),
             },

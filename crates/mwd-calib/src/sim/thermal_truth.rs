@@ -1,7 +1,7 @@
 //! A sensor-error truth that drifts with temperature, and multi-plateau stand runs
 //! simulated from it (`mwd-calib simulate --temps 0,50,100,150`).
 //!
-//! The file is a plain truth (see [`crate::truth`]) whose `[accelerometer]` and
+//! The file is a plain truth (see [`crate::sim::truth`]) whose `[accelerometer]` and
 //! `[magnetometer]` tables give each parameter's value at the middle of the range
 //! (τ = 0), plus a `[drift]` table: the range and, per triad, the coefficients of
 //! τ, τ², τ³ (`τ = (T − T_mid) / T_half`, DESIGN.md "Temperature"). Every drift key
@@ -27,9 +27,9 @@
 //! Keys per triad: `c0`…`c3` (three lists, x y z), `w_xy`, `w_xz`, `w_yz`,
 //! `alpha_deg`, `beta_deg`, `gamma_deg`; each list has at most three numbers.
 
-use crate::input::Location;
-use crate::simulate::{DesignedPosition, Noise, NoiseKind, SimulateError};
-use crate::truth::{Truth, TruthError, TruthField};
+use crate::read::input::Location;
+use crate::sim::stand_run::{DesignedPosition, Noise, NoiseKind, SimulateError};
+use crate::sim::truth::{Truth, TruthError, TruthField};
 use mwd_core::blob::Sensor;
 use mwd_core::thermal::{ThermalProbeModel, ThermalTriadModel, MAX_DRIFT_DEGREE};
 use mwd_core::{
@@ -209,8 +209,8 @@ impl ThermalTruth {
     /// Reads a (possibly drifting) truth from a TOML or JSON file, checking it over
     /// its whole range.
     pub fn read(path: &Path) -> Result<Self, ThermalTruthError> {
-        let text = crate::truth::read_bounded(path)?;
-        let file: ThermalTruthFile = crate::truth::parse(path, &text)?;
+        let text = crate::sim::truth::read_bounded(path)?;
+        let file: ThermalTruthFile = crate::sim::truth::parse(path, &text)?;
         Self::from_file(file, path)
     }
 
@@ -426,8 +426,11 @@ pub fn to_thermal_stand_csv(
     sim: &[ThermalSimulatedPosition],
     header_notes: &[String],
 ) -> String {
-    let mut s =
-        crate::simulate::stand_csv_head(header_notes, truth.probe_id.as_deref(), &truth.field);
+    let mut s = crate::sim::stand_run::stand_csv_head(
+        header_notes,
+        truth.probe_id.as_deref(),
+        &truth.field,
+    );
     let _ = writeln!(s, "pos,inc,azi,hs,gx,gy,gz,bx,by,bz,temp");
     for p in sim {
         for (g, b, t) in &p.samples {
@@ -565,7 +568,7 @@ alpha_deg = [0.1]
     fn plateaus_carry_their_temperature() {
         let (_d, p) = write(TRUTH);
         let t = ThermalTruth::read(&p).unwrap();
-        let design = crate::simulate::named_design("table1").unwrap();
+        let design = crate::sim::stand_run::named_design("table1").unwrap();
         let noise = Noise {
             accel_g: 0.0,
             mag_nt: 0.0,

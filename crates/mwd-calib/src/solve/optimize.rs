@@ -10,10 +10,21 @@
 //! the dimensions the same function gave the matrix, never by input data.
 #![allow(clippy::indexing_slicing)]
 
-use super::cost::finite_or_penalty;
 use argmin::core::{CostFunction, Executor, State, TerminationReason, TerminationStatus};
 use argmin::solver::neldermead::NelderMead;
 use nalgebra::{DMatrix, DVector};
+
+/// A cost that cannot be computed counts as this (finite, so Nelder–Mead stays sane).
+pub(crate) const PENALTY: f64 = 1e30;
+
+/// `v`, or [`PENALTY`] where it is not finite or larger.
+pub(crate) fn finite_or_penalty(v: f64) -> f64 {
+    if v.is_finite() {
+        v.min(PENALTY)
+    } else {
+        PENALTY
+    }
+}
 
 /// What an optimizer run did.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,7 +209,6 @@ pub(crate) fn levenberg_marquardt(
 
 #[cfg(test)]
 mod tests {
-    use super::super::cost::PENALTY;
     use super::*;
 
     /// A cost that is NaN or infinite over part of the space: Nelder–Mead sees a

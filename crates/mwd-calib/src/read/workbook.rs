@@ -21,8 +21,8 @@
 //! sheet is read by calamine whole; its repeated-cell expansion is capped by
 //! calamine at 100 million cells.
 
-use crate::input::{column_letters, Location};
-use crate::raw_csv::{CsvError, CsvErrorKind, SheetOrigin, Table, MAX_TABLE_BYTES};
+use crate::read::csv::{CsvError, CsvErrorKind, SheetOrigin, Table, MAX_TABLE_BYTES};
+use crate::read::input::{column_letters, Location};
 use calamine::{Data, DataRef, Ods, Reader, Xlsx};
 use std::collections::BTreeMap;
 use std::io::{Cursor, Read};
@@ -84,7 +84,7 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, CsvError> {
         return Err(CsvError::new(
             at(),
             CsvErrorKind::TooLarge {
-                max_rows: crate::raw_csv::MAX_TABLE_ROWS,
+                max_rows: crate::read::csv::MAX_TABLE_ROWS,
                 max_bytes: MAX_TABLE_BYTES,
             },
         ));
@@ -199,8 +199,8 @@ pub fn choose_sheet(path: &Path, names: &[String], want: Option<&str>) -> Result
         CsvError::new(
             Location::file(path),
             CsvErrorKind::NoSuchSheet {
-                name: crate::raw_csv::clip(name),
-                sheets: names.iter().map(|n| crate::raw_csv::clip(n)).collect(),
+                name: crate::read::csv::clip(name),
+                sheets: names.iter().map(|n| crate::read::csv::clip(n)).collect(),
             },
         )
     };
