@@ -30,7 +30,7 @@
 pub(crate) mod cost;
 mod design;
 mod error;
-mod result;
+pub(crate) mod result;
 mod start;
 mod thermal;
 mod triad;

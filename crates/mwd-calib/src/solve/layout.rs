@@ -1,7 +1,7 @@
 //! The layout of a triad's parameter vector: per axis `c0…c_order`, then `w_xy,
 //! w_xz, w_yz`, then `alpha, beta, gamma` (degrees).
 
-use crate::fit::Parameter;
+use crate::fit::result::Parameter;
 use mwd_core::{Axis, AxisPolynomial, Misalignment, NonOrthogonality, TriadModel, Vec3};
 
 /// How a triad's model maps to and from a flat parameter vector.
