@@ -1,4 +1,4 @@
-//! Signed calibrations on the host (issue 16): key files, signing a blob, and
+//! Signed calibrations on the host: key files, signing a blob, and
 //! checking a blob's signature against trusted public keys.
 //!
 //! Key files are the standard PEM forms, so OpenSSL and Python's `cryptography`

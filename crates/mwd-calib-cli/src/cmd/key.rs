@@ -1,4 +1,4 @@
-//! `mwd-calib key generate`: a calibration shop's Ed25519 signing key (issue 16).
+//! `mwd-calib key generate`: a calibration shop's Ed25519 signing key.
 
 use crate::signing;
 use anyhow::{bail, Result};

@@ -1,4 +1,4 @@
-//! `mwd-calib sign`: adds a signature block to a coefficient blob (issue 16).
+//! `mwd-calib sign`: adds a signature block to a coefficient blob.
 
 use crate::atomic::{check_output, write_atomic};
 use crate::input::{read_bounded, InputError, Location};

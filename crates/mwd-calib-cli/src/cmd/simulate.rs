@@ -140,8 +140,8 @@ pub fn run(a: &SimulateArgs) -> Result<()> {
             SimulateError::NoSamples => anyhow!("--samples must be at least 1"),
             e => e.into(),
         })?;
-    // The command that makes this file again (a new-user pass found `--sensors`
-    // and `--profile` missing from it).
+    // The command that makes this file again, every flag that shaped it
+    // included (`--sensors` and `--profile` too).
     let mut made_by = format!(
         "simulated by mwd-calib simulate --truth {} --design {} --samples {} --accel-noise {} --mag-noise {} --dial-noise {} --seed {}",
         a.truth.display(),

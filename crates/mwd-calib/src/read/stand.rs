@@ -435,8 +435,8 @@ pub fn parse_with(
             None => {
                 // The same name again at another plateau must be clear of the
                 // earlier one: within twice the span it is one position whose
-                // samples drift (−4.9, 0, 4.9 °C split in two, found by an
-                // adversarial pass), not two plateaus.
+                // samples drift (−4.9, 0, 4.9 °C would otherwise split in
+                // two), not two plateaus.
                 let mean = |a: &Accumulator| a.temp_sum / a.temp_n as f64;
                 let nearest = v.temp.and_then(|t| {
                     acc.iter()
@@ -566,8 +566,8 @@ pub(crate) fn channels(
     // would silently move its position's mean (and plateau).
     let temp = if row.has_column(&c.temp) {
         let t = profile.temp_unit.to_celsius(row.number(&c.temp)?);
-        // Found by an adversarial pass: 1e300 or −300 °C were read, and the fit
-        // then failed naming no line.
+        // Otherwise 1e300 or −300 °C would be read, and the fit then fail naming
+        // no line.
         if !(-273.15..=mwd_core::blob::MAX_TEMPERATURE_C).contains(&t) {
             return Err(StandError::TemperatureOutOfRange {
                 at: row.location(&c.temp),
