@@ -1561,7 +1561,7 @@ fn certificate_escapes_user_text() {
 
 /// A simulated well's survey CSV for the `msa` cases.
 fn well_csv() -> Vec<u8> {
-    mwd_calib::well_sim::simulate(&mwd_calib::well_sim::WellSpec::default())
+    mwd_calib::sim::well::simulate(&mwd_calib::sim::well::WellSpec::default())
         .unwrap()
         .to_csv()
         .into_bytes()
@@ -1625,7 +1625,8 @@ fn shots_csv_with(
     edit: impl Fn(&mut Vec<mwd_calib::field_cal::simulate::SimulatedShot>),
 ) -> Vec<u8> {
     use mwd_calib::field_cal::simulate::{simulate, to_csv, ShotDesign};
-    let truth = mwd_calib::truth::Truth::read(&fixtures().join("field-cal-truth.toml")).unwrap();
+    let truth =
+        mwd_calib::sim::truth::Truth::read(&fixtures().join("field-cal-truth.toml")).unwrap();
     let mut sim = simulate(&truth, &ShotDesign::default()).unwrap();
     edit(&mut sim);
     to_csv(&truth, &sim, &[], true).into_bytes()
@@ -3004,7 +3005,7 @@ fn probe_identity_and_oven() {
             let key = mwd_calib_cli::signing::read_signing_key(&fixtures().join("test-shop.key"))
                 .unwrap();
             let v1 = std::fs::read(fixtures().join("probe-v1.cal")).unwrap();
-            mwd_calib_cli::signing::sign_blob(&v1, &key, false).unwrap()
+            mwd_calib::sign::sign_blob(&v1, &key, false).unwrap()
         }),
         case(
             "upload a magnetometer-only blob (no inclination without an accelerometer)",
@@ -3074,7 +3075,7 @@ fn probe_identity_and_oven() {
 /// back the calibration it had, byte for byte, and still names it in `Info`.
 #[test]
 fn chunked_upload_sequence_errors_keep_the_old_calibration() {
-    use mwd_calib_cli::probe_link::HostLink;
+    use mwd_calib_cli::probe::link::HostLink;
     use mwd_hal::link::{Chunk, NackReason, Request, Response, UploadFault};
     let emu = mwd_acceptance::Emulator::start(&[
         "--serial",

@@ -4,11 +4,11 @@
 use super::{angle, json_text, positive_finite, reference_field};
 use crate::atomic::{check_output, write_output};
 use crate::input::InputError;
-use crate::survey_cmd::RAW_COLUMNS;
+use crate::survey::RAW_COLUMNS;
 use anyhow::{anyhow, bail, Result};
 use clap::{Args, ValueEnum};
 use mwd_calib::msa::{self, Estimate, MsaField, MsaOptions, MsaParams, Station};
-use mwd_calib::raw_csv::Table;
+use mwd_calib::read::csv::Table;
 use mwd_core::{wrap_degrees, Qc, QcLimits, Survey, Vec3};
 use serde::Serialize;
 use std::fmt::Write as _;

@@ -4,7 +4,7 @@
 use super::{angle, qc_limits, reference_field};
 use crate::atomic::{check_output, Output};
 use crate::calfile::LoadedBlob;
-use crate::survey_cmd::{self, GravityCorrection, SurveySettings, ThermalCorrection};
+use crate::survey::{self, GravityCorrection, SurveySettings, ThermalCorrection};
 use anyhow::{bail, Result};
 use clap::Args;
 use mwd_core::blob::CalibrationModel;
@@ -80,7 +80,8 @@ fn check_trust(
     trusted: &[crate::signing::TrustedKey],
     require: bool,
 ) -> Result<String> {
-    use crate::signing::{hex, Trust};
+    use crate::signing::Trust;
+    use mwd_calib::digest::hex;
     let report = crate::signing::check(bytes, trusted)?;
     let problem = match &report.trust {
         Trust::Verified { .. } => None,
@@ -219,7 +220,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         ..SurveySettings::default()
     };
     if let Some(p) = &a.profile {
-        s.profile = mwd_calib::profile::Profile::read(p)?;
+        s.profile = mwd_calib::read::profile::Profile::read(p)?;
     }
     if let Some(t) = a.temp {
         if !t.is_finite() || !(-273.15..=1000.0).contains(&t) {
@@ -312,7 +313,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     if let Some(o) = a.output.as_deref().filter(|o| *o != Path::new("-")) {
         check_output(o)?;
     }
-    let mut reader = survey_cmd::open(&a.input, &s.profile)?;
+    let mut reader = survey::open(&a.input, &s.profile)?;
     if s.gravity.is_some() && s.profile.source.is_none() {
         stray_magnetometer_columns(&a.input, reader.columns(), &s)?;
     }
@@ -334,7 +335,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     };
     if a.json {
         let mut first = true;
-        survey_cmd::survey_rows(&mut reader, &s, |r| -> Result<()> {
+        survey::survey_rows(&mut reader, &s, |r| -> Result<()> {
             let sep = if first { "[\n" } else { ",\n" };
             first = false;
             out.write_all(sep.as_bytes()).map_err(io)?;
@@ -351,11 +352,11 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         out.write_all(b"\n]\n").map_err(io)?;
     } else {
         let mut w = csv::Writer::from_writer(&mut out);
-        w.write_record(survey_cmd::csv_header(reader.columns(), &s))
+        w.write_record(survey::csv_header(reader.columns(), &s))
             .map_err(|e| io(e.into()))?;
-        survey_cmd::survey_rows(&mut reader, &s, |r| -> Result<()> {
+        survey::survey_rows(&mut reader, &s, |r| -> Result<()> {
             // The csv writer quotes an id that needs it.
-            w.write_record(survey_cmd::csv_fields(r, &s))
+            w.write_record(survey::csv_fields(r, &s))
                 .map_err(|e| io(e.into()))?;
             Ok(())
         })?;
