@@ -14,7 +14,7 @@ struct Field {
 
 /// One triad's drift: per parameter the τ, τ², τ³ coefficients (the truth file's
 /// `[drift.accelerometer]`, `[drift.magnetometer]`; see
-/// `crates/mwd-calib/src/thermal_truth.rs`, which reads the same file for the host).
+/// `crates/mwd-calib/src/sim/thermal_truth.rs`, which reads the same file for the host).
 #[derive(serde::Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct TriadDrift {

@@ -32,7 +32,7 @@ pub struct FieldCalArgs {
     #[arg(long)]
     json: bool,
     /// The input's layout (columns, sensor axes, units) as a stand profile TOML
-    /// (README "Stand profiles").
+    /// (docs/usage.md "Stand profiles").
     #[arg(long, value_name = "P.toml")]
     profile: Option<PathBuf>,
     /// Linearization polynomial order, 1…3.

@@ -36,8 +36,8 @@ pub struct SimulateArgs {
     /// Output stand CSV (default: standard output). Written atomically.
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// Write the stand CSV in this stand profile's layout (README "Stand
-    /// profiles"): its columns, sensor axes, units and angle conventions.
+    /// Write the stand CSV in this stand profile's layout (docs/usage.md
+    /// "Stand profiles"): its columns, sensor axes, units and angle conventions.
     #[arg(long, value_name = "P.toml", conflicts_with = "temps")]
     profile: Option<PathBuf>,
     /// Tumble the design once per plateau at these temperatures (°C, comma

@@ -36,7 +36,7 @@ pub struct SurveyArgs {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// The input's layout (columns, sensor axes, units) as a stand profile TOML
-    /// (README "Stand profiles"), the same the fit read the stand data with.
+    /// (docs/usage.md "Stand profiles"), the same the fit read the stand data with.
     #[arg(long, value_name = "P.toml")]
     profile: Option<PathBuf>,
     /// Write JSON instead of CSV.

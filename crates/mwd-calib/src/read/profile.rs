@@ -97,7 +97,7 @@ pub struct TimeColumn {
     pub seconds_per_unit: f64,
 }
 
-/// A schedule's columns and the window rules (README "Time-series logs").
+/// A schedule's columns and the window rules (docs/usage.md "Time-series logs").
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScheduleSettings {
     /// The worksheet a workbook schedule is read from (`None`: the first).

@@ -98,13 +98,13 @@ pub struct FitArgs {
     #[arg(long, value_name = "DB")]
     record: Option<PathBuf>,
     /// The stand's own layout (columns, axes, units, angle conventions), as a
-    /// profile TOML (README "Stand profiles"); without it, DESIGN.md's format.
+    /// profile TOML (docs/usage.md "Stand profiles"); without it, DESIGN.md's format.
     #[arg(long, value_name = "P.toml")]
     profile: Option<PathBuf>,
     /// The input is a time-series log and this file (CSV or workbook) its
     /// schedule of positions: pos,inc,azi,hs and a centre time t (or start, end);
-    /// each position is the mean of the log's samples in its window (README
-    /// "Time-series logs").
+    /// each position is the mean of the log's samples in its window
+    /// (docs/usage.md "Time-series logs").
     #[arg(long, value_name = "FILE")]
     schedule: Option<PathBuf>,
     /// A schedule window's width around its centre time, seconds (overrides the
@@ -217,7 +217,7 @@ fn hint(e: stand::StandError, has_profile: bool) -> anyhow::Error {
             anyhow!(
                 "{e}; if the stand writes its own layout (other column names, axes, units or \
                  angle conventions), describe it in a profile and pass --profile P.toml \
-                 (README \"Stand profiles\", fixtures/profiles/)"
+                 (docs/usage.md \"Stand profiles\", fixtures/profiles/)"
             )
         }
         // An empty magnetometer cell in the default layout: perhaps an
@@ -313,7 +313,7 @@ fn series_hint(e: anyhow::Error, profile: &Profile) -> anyhow::Error {
         {
             anyhow!(
                 "{e}; it has the time column '{}': a time-series log needs its schedule, \
-                 --schedule S.csv (README \"Time-series logs\")",
+                 --schedule S.csv (docs/usage.md \"Time-series logs\")",
                 profile.time.column
             )
         }
