@@ -457,7 +457,8 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         }
         self.upload = None;
         let origin = Origin {
-            commission: stored.commissioned,
+            // The override holds on the probe it was given on only.
+            commission: stored.commissioned_on == Some(crate::store::serial_crc(self.serial)),
             upload_time: 0,
             source: CalibrationSource::Flash,
         };
@@ -491,7 +492,8 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         else {
             return;
         };
-        match store.commit(blob, l.commissioned) {
+        let serial = self.serial;
+        match store.commit(blob, l.commissioned.then_some(serial)) {
             Ok(generation) => {
                 l.trail.generation = Some(generation);
                 self.commit_fault = None;

@@ -294,7 +294,7 @@ fn boot(flash: &mut Stm32f4Flash, key: Option<&'static TrustedKey>) -> Boot {
 /// Commits `blob` to the store on `flash` directly (what an accepted upload does).
 fn commit(flash: &mut Stm32f4Flash, blob: &[u8]) -> Result<u32, StoreFault> {
     let mut store = CalibrationStore::new(&mut *flash, 0..REGION)?;
-    store.commit(blob, false)
+    store.commit(blob, None)
 }
 
 /// The old calibration (`None`: an empty store) or the new one, whole, and in
@@ -643,7 +643,7 @@ fn boot_checks_the_stored_blob_as_an_upload_is_checked() {
     assert_eq!(
         CalibrationStore::new(&mut flash, 0..REGION)
             .unwrap()
-            .commit(&other, true),
+            .commit(&other, Some(SERIAL)),
         Ok(1)
     );
     let got = boot(&mut flash, None);
@@ -661,7 +661,7 @@ fn boot_checks_the_stored_blob_as_an_upload_is_checked() {
         fn load(&mut self, _: &mut [u8]) -> Result<Option<store::Stored>, StoreFault> {
             Err(StoreFault::Flash)
         }
-        fn commit(&mut self, _: &[u8], _: bool) -> Result<u32, StoreFault> {
+        fn commit(&mut self, _: &[u8], _: Option<&str>) -> Result<u32, StoreFault> {
             Err(StoreFault::Flash)
         }
     }
@@ -706,7 +706,7 @@ fn flash_garbage_never_boots_a_bad_calibration() {
 fn an_image_boots_calibrated() {
     let blob = fixture("probe-signed.cal");
     let mut region = vec![0u8; STORE_REGION_SIZE];
-    assert_eq!(store::image::<SECTOR>(&mut region, &blob, false), Ok(1));
+    assert_eq!(store::image::<SECTOR>(&mut region, &blob, None), Ok(1));
     // Erased but for the record: the first sector's state word, the record.
     assert!(region[SECTOR..].iter().all(|&b| b == 0xFF));
     assert!(region.windows(blob.len()).any(|w| w == blob.as_slice()));
@@ -729,11 +729,11 @@ fn an_image_boots_calibrated() {
     );
     // A region that is not whole sectors, or too small.
     assert_eq!(
-        store::image::<SECTOR>(&mut vec![0; SECTOR], &blob, false),
+        store::image::<SECTOR>(&mut vec![0; SECTOR], &blob, None),
         Err(StoreFault::Layout)
     );
     assert_eq!(
-        store::image::<SECTOR>(&mut vec![0; SECTOR * 2 + 4], &blob, false),
+        store::image::<SECTOR>(&mut vec![0; SECTOR * 2 + 4], &blob, None),
         Err(StoreFault::Layout)
     );
 }
@@ -757,7 +757,7 @@ fn wider_flash_words_are_written_once_and_cut_safely() {
             let new_blob = blob(i);
             let mut dry = flash.clone();
             dry.power_on();
-            assert_eq!(store(&mut dry).commit(&new_blob, false), Ok(i as u32));
+            assert_eq!(store(&mut dry).commit(&new_blob, None), Ok(i as u32));
             let erases = dry.erases != flash.erases;
             // The first two commits, and those that erase, at every byte they
             // write and every 64th they erase (erasing does not depend on the
@@ -772,7 +772,7 @@ fn wider_flash_words_are_written_once_and_cut_safely() {
                     let mut f = flash.clone();
                     f.power_on();
                     f.budget = Some(cut);
-                    assert!(store(&mut f).commit(&new_blob, false).is_err());
+                    assert!(store(&mut f).commit(&new_blob, None).is_err());
                     f.power_on();
                     let mut back = [0u8; mwd_probe::BLOB_CAPACITY];
                     let got = store(&mut f).load(&mut back).unwrap();
@@ -783,13 +783,13 @@ fn wider_flash_words_are_written_once_and_cut_safely() {
                         got.map(|g| g.0)
                     );
                     let g = got.map_or(0, |g| g.0);
-                    assert_eq!(store(&mut f).commit(&blob(0), false), Ok(g + 1));
+                    assert_eq!(store(&mut f).commit(&blob(0), None), Ok(g + 1));
                     assert_eq!(f.double_writes, 0, "W {W}, commit {i}, cut {cut}");
                     cuts += 1;
                 }
             }
             flash.power_on();
-            assert_eq!(store(&mut flash).commit(&new_blob, false), Ok(i as u32));
+            assert_eq!(store(&mut flash).commit(&new_blob, None), Ok(i as u32));
             old = Some((i as u32, new_blob));
         }
         assert!(
@@ -802,4 +802,188 @@ fn wider_flash_words_are_written_once_and_cut_safely() {
     }
     run::<8>();
     run::<32>();
+}
+
+/// Bytes of a format-2 record of a blob of `len` bytes on 4-byte words, as the
+/// module docs lay it out: a 20-byte header, the blob padded to the word, the
+/// closing CRC and the commit word.
+fn record_len(len: usize) -> usize {
+    20 + len.next_multiple_of(WORD) + 4 + 4
+}
+
+/// Flips one bit of `flash` at `at`.
+fn flip(flash: &mut Stm32f4Flash, at: usize) {
+    flash.bytes[at] ^= 0x10;
+}
+
+fn corrupted() -> StoreStatus {
+    StoreStatus::Unreadable(StoreFault::Corrupted)
+}
+
+/// A committed record damaged since (a bit flipped in its header or its blob)
+/// is reported, and the probe boots uncalibrated rather than on the record it
+/// replaced; damage to an older record changes nothing; the next commit
+/// clears it.
+#[test]
+fn a_damaged_newest_record_is_reported_not_replaced_by_the_older_one() {
+    let (one, two) = (blob(1), blob(2));
+    let second = record_len(one.len());
+    let spots = [
+        ("header generation", second + 5),
+        ("header CRC", second + 17),
+        ("blob", second + 20 + 100),
+        (
+            "closing CRC",
+            second + 20 + two.len().next_multiple_of(WORD) + 1,
+        ),
+    ];
+    for (what, at) in spots {
+        let mut flash = Stm32f4Flash::new();
+        commit(&mut flash, &one).unwrap();
+        commit(&mut flash, &two).unwrap();
+        flip(&mut flash, at);
+        let got = boot(&mut flash, None);
+        assert_eq!((got.status, got.blob), (corrupted(), None), "{what}");
+        // A new upload's commit is the newest again, above the damaged one
+        // (whose generation is unknown when its header is the damage).
+        flash.power_on();
+        let g = commit(&mut flash, &blob(3)).unwrap();
+        assert!(g >= 2, "{what}: generation {g}");
+        let got = boot(&mut flash, None);
+        assert_eq!(got.status, StoreStatus::Loaded { generation: g }, "{what}");
+        assert_eq!(got.blob, Some(blob(3)), "{what}");
+    }
+    // The older record damaged: the newest still runs.
+    let mut flash = Stm32f4Flash::new();
+    commit(&mut flash, &one).unwrap();
+    commit(&mut flash, &two).unwrap();
+    flip(&mut flash, 20 + 50);
+    let got = boot(&mut flash, None);
+    assert_eq!(got.status, StoreStatus::Loaded { generation: 2 });
+    assert_eq!(got.blob.as_deref(), Some(two.as_slice()));
+}
+
+/// The newest record first in the sector a commit moved on to, damaged: the
+/// sector it left was closed, so the older record there is not taken; and
+/// once the store wrapped, damage in the sector left behind does not count.
+#[test]
+fn a_damaged_first_record_of_a_fresh_sector_is_reported() {
+    let mut flash = Stm32f4Flash::new();
+    let mut i = 0;
+    while flash.erases[1] == 0 {
+        i += 1;
+        commit(&mut flash, &blob(i)).unwrap();
+    }
+    let newest = i as u32;
+    assert_eq!(
+        boot(&mut flash, None).status,
+        StoreStatus::Loaded { generation: newest }
+    );
+    for at in [SECTOR + 2, SECTOR + 9, SECTOR + 40] {
+        let mut f = flash.clone();
+        flip(&mut f, at);
+        assert_eq!(boot(&mut f, None).status, corrupted(), "flipped at {at}");
+        f.power_on();
+        let g = commit(&mut f, &blob(0)).unwrap();
+        assert!(g >= newest, "generation {g}");
+        let got = boot(&mut f, None);
+        assert_eq!(got.status, StoreStatus::Loaded { generation: g });
+        assert_eq!(got.blob, Some(blob(0)));
+        assert_eq!(f.double_writes, 0);
+    }
+    // Sector 0 now holds only older records: damage to its first header is old.
+    flip(&mut flash, 2);
+    assert_eq!(
+        boot(&mut flash, None).status,
+        StoreStatus::Loaded { generation: newest }
+    );
+}
+
+/// Flash that is neither erased nor records is corrupted, not empty.
+#[test]
+fn garbage_zeros_or_random_flash_is_corrupted_not_empty() {
+    let mut flash = Stm32f4Flash::new();
+    assert_eq!(boot(&mut flash, None).status, StoreStatus::Empty);
+    flash.bytes.fill(0);
+    assert_eq!(boot(&mut flash, None).status, corrupted());
+    let mut flash = Stm32f4Flash::new();
+    for k in 0..STORE_REGION_SIZE {
+        let r = flash.random();
+        flash.bytes[k] = r;
+    }
+    assert_eq!(boot(&mut flash, None).status, corrupted());
+    // A few foreign bytes past the end of the newest record.
+    let mut flash = Stm32f4Flash::new();
+    commit(&mut flash, &blob(1)).unwrap();
+    let end = record_len(blob(1).len());
+    flash.bytes[end + 30] = 0x00;
+    assert_eq!(boot(&mut flash, None).status, corrupted());
+    // An upload then commits on erased flash.
+    flash.power_on();
+    assert_eq!(commit(&mut flash, &blob(2)), Ok(2));
+    assert_eq!(
+        boot(&mut flash, None).status,
+        StoreStatus::Loaded { generation: 2 }
+    );
+}
+
+/// A commissioning override holds on the probe it was given on only: the same
+/// record booted on another serial is refused as another probe's.
+#[test]
+fn a_commissioned_record_loads_only_on_the_serial_it_was_commissioned_on() {
+    let mut other = Calibration::decode(&fixture("probe.cal")).unwrap();
+    other.probe_id = "SN-OTHER".try_into().unwrap();
+    let other = other.to_bytes().unwrap().to_vec();
+    for (on, loads) in [(SERIAL, true), ("FIXTURE-002", false)] {
+        let mut flash = Stm32f4Flash::new();
+        CalibrationStore::new(&mut flash, 0..REGION)
+            .unwrap()
+            .commit(&other, Some(on))
+            .unwrap();
+        let want = if loads {
+            StoreStatus::Loaded { generation: 1 }
+        } else {
+            StoreStatus::Refused {
+                generation: 1,
+                reason: StoreRefusal::ProbeMismatch,
+            }
+        };
+        assert_eq!(boot(&mut flash, None).status, want, "commissioned on {on}");
+    }
+}
+
+/// A record of generation `u32::MAX` (written by hand to the documented
+/// layout): it loads, and a commit is refused as `Full` without touching it.
+#[test]
+fn the_last_generation_refuses_a_commit_and_keeps_the_record() {
+    let b = blob(1);
+    let mut header = Vec::new();
+    header.extend_from_slice(b"MWDC");
+    header.extend_from_slice(&u32::MAX.to_le_bytes());
+    header.extend_from_slice(&(b.len() as u16).to_le_bytes());
+    header.extend_from_slice(&[0, 2, 0, 0, 0, 0]);
+    let hcrc = mwd_core::crc32::Crc32::checksum(&header);
+    header.extend_from_slice(&hcrc.to_le_bytes());
+    let mut record = header.clone();
+    record.extend_from_slice(&b);
+    record.resize(20 + b.len().next_multiple_of(WORD), 0xFF);
+    let mut crc = mwd_core::crc32::Crc32::new();
+    crc.update_slice(&header);
+    crc.update_slice(&b);
+    record.extend_from_slice(&crc.finish().to_le_bytes());
+    record.extend_from_slice(&[0; 4]);
+    let mut flash = Stm32f4Flash::new();
+    flash.bytes[..record.len()].copy_from_slice(&record);
+    for w in 0..record.len() / WORD {
+        flash.written[w] = true;
+    }
+    let before = flash.bytes.clone();
+    assert_eq!(
+        boot(&mut flash, None).status,
+        StoreStatus::Loaded {
+            generation: u32::MAX
+        }
+    );
+    assert_eq!(commit(&mut flash, &blob(2)), Err(StoreFault::Full));
+    assert!(flash.bytes == before, "the refused commit wrote");
 }
