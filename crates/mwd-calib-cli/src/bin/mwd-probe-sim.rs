@@ -65,7 +65,7 @@ struct Args {
     /// absent): it boots with the calibration last committed to it, and every
     /// accepted upload is written to it. Each flash write or erase replaces the
     /// file atomically, so a killed emulator leaves it as a power cut leaves a
-    /// probe's flash.
+    /// probe's flash. One emulator at a time: it locks FILE.lock beside it.
     #[arg(long, value_name = "FILE")]
     flash: Option<PathBuf>,
     /// Load the --cal blob although it was fitted for another probe than --serial
@@ -134,6 +134,8 @@ struct Args {
 struct FileFlash {
     path: PathBuf,
     bytes: Vec<u8>,
+    /// Held while the emulator runs: a second one on the file is refused.
+    _lock: std::fs::File,
 }
 
 /// Why the store's flash failed.
@@ -156,25 +158,82 @@ impl embedded_storage::nor_flash::NorFlashError for FileFlashError {
 const SECTOR: usize = mwd_probe::store::STORE_SECTOR_SIZE;
 
 impl FileFlash {
-    /// The region in `path`, or an erased one when the file does not exist.
+    /// The region in `path`, or an erased one when the file does not exist;
+    /// held by this emulator alone (a lock on `FILE.lock` beside it: the file
+    /// itself is replaced at every write, so a lock on it would not last).
     fn open(path: &std::path::Path) -> Result<Self> {
         let size = mwd_probe::store::STORE_REGION_SIZE;
-        let bytes = if path.exists() {
-            let b = mwd_calib_cli::input::read_bounded(path, size as u64)?;
-            if b.len() != size {
-                bail!(
-                    "--flash {}: {} bytes, but a store region is {size} (a file this emulator wrote, or none)",
-                    path.display(),
-                    b.len()
-                );
+        let shown = path.display();
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => std::path::Path::new("."),
+        };
+        if !dir.is_dir() {
+            bail!(
+                "--flash {shown}: directory {} does not exist",
+                dir.display()
+            );
+        }
+        let lock_path = {
+            let mut p = path.as_os_str().to_owned();
+            p.push(".lock");
+            PathBuf::from(p)
+        };
+        let lock = std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .with_context(|| format!("--flash {shown}: cannot open {}", lock_path.display()))?;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => bail!(
+                "--flash {shown}: another emulator is using this flash file (it holds {})",
+                lock_path.display()
+            ),
+            Err(std::fs::TryLockError::Error(e)) => {
+                bail!("--flash {shown}: cannot lock {}: {e}", lock_path.display())
             }
-            b
-        } else {
-            vec![0xFF; size]
+        }
+        let bytes = match std::fs::metadata(path) {
+            Ok(m) if !m.is_file() => {
+                use std::os::unix::fs::FileTypeExt;
+                let ft = m.file_type();
+                let what = if ft.is_dir() {
+                    "a directory"
+                } else if ft.is_fifo() {
+                    "a FIFO"
+                } else if ft.is_socket() {
+                    "a socket"
+                } else if ft.is_char_device() || ft.is_block_device() {
+                    "a device"
+                } else {
+                    "not a regular file"
+                };
+                bail!("--flash {shown}: {what}, not a flash file (a regular file this emulator wrote, or none)");
+            }
+            Ok(m) if m.len() != size as u64 => bail!(
+                "--flash {shown}: {} bytes, but a store region is {size} (a file this emulator wrote, or none)",
+                m.len()
+            ),
+            Ok(_) => {
+                let b = mwd_calib_cli::input::read_bounded(path, size as u64)
+                    .with_context(|| format!("--flash {shown}"))?;
+                if b.len() != size {
+                    bail!(
+                        "--flash {shown}: {} bytes, but a store region is {size} (a file this emulator wrote, or none)",
+                        b.len()
+                    );
+                }
+                b
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => vec![0xFF; size],
+            Err(e) => bail!("--flash {shown}: {e}"),
         };
         Ok(Self {
             path: path.to_path_buf(),
             bytes,
+            _lock: lock,
         })
     }
 
@@ -376,7 +435,15 @@ fn series(path: &std::path::Path) -> Result<TemperatureProfile> {
     TemperatureProfile::series(points).map_err(|e| anyhow!("{}: {e}", path.display()))
 }
 
+/// Set by SIGINT, SIGTERM or SIGHUP: the serve loop stops between requests, so
+/// no flash write is cut.
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 fn run(a: &Args) -> Result<()> {
+    // Installed before any file is written, so it (not the output writer's
+    // "no output was written") handles a signal.
+    ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::SeqCst))
+        .context("cannot install the signal handler")?;
     if !(a.rate > 0.0 && a.rate.is_finite() && a.speed > 0.0 && a.speed.is_finite()) {
         bail!("--rate and --speed must be positive");
     }
@@ -474,7 +541,11 @@ fn run(a: &Args) -> Result<()> {
     server.set_temperature(fe.read_temperature().ok().flatten());
     if let (Some(store), Some(p)) = (store.as_mut(), &a.flash) {
         let status = server.attach_store(store);
-        eprintln!("mwd-probe-sim: store {}: {status}", p.display());
+        eprintln!(
+            "mwd-probe-sim: store {}: {}",
+            p.display(),
+            mwd_calib_cli::probe::ops::store_text(status, &a.serial)
+        );
     }
     if let Some(p) = &a.cal {
         let bytes = mwd_calib_cli::input::read_bounded(p, mwd_probe::BLOB_CAPACITY as u64)?;
@@ -535,6 +606,16 @@ fn run(a: &Args) -> Result<()> {
         }
     };
     loop {
+        if STOP.load(std::sync::atomic::Ordering::SeqCst) {
+            match &a.flash {
+                Some(p) => eprintln!(
+                    "mwd-probe-sim: stopped by a signal; --flash {} holds every calibration committed",
+                    p.display()
+                ),
+                None => eprintln!("mwd-probe-sim: stopped by a signal"),
+            }
+            std::process::exit(130);
+        }
         if a.max_seconds
             .is_some_and(|m| start.elapsed().as_secs_f64() > m)
         {

@@ -8,8 +8,8 @@ use mwd_core::blob::signature::{self, calibration_digest};
 use mwd_core::blob::{BlobError, Calibration};
 use mwd_core::SensorSet;
 use mwd_hal::link::{
-    AuditInfo, CalibrationAudit, CalibrationSource, Hex8, NackReason, ProbeInfo, QcFlags, Request,
-    Response, StoreStatus, StreamKind, SurveyMsg,
+    AuditInfo, BlobFault, CalibrationAudit, CalibrationSource, Hex8, NackReason, ProbeInfo,
+    QcFlags, Request, Response, StoreFault, StoreRefusal, StoreStatus, StreamKind, SurveyMsg,
 };
 use std::fmt::Write as _;
 use std::io::BufRead;
@@ -57,12 +57,76 @@ fn source_text(s: CalibrationSource) -> &'static str {
     }
 }
 
+/// A store fault, in words.
+pub fn store_fault_text(f: StoreFault) -> &'static str {
+    match f {
+        StoreFault::Flash => "the flash reported an error",
+        StoreFault::Corrupted => {
+            "a committed record is damaged (flash damage, or data another program wrote); the calibration it held is lost and an older one is not used in its place: upload the calibration again"
+        }
+        StoreFault::Full => {
+            "the store's commit counter is at its end (a record of generation 4 294 967 295): erase the store to commit again"
+        }
+        StoreFault::Layout => "the store region does not suit the store",
+        _ => "an unknown store fault",
+    }
+}
+
+/// A stored blob's check failure, in words.
+fn blob_fault_text(b: BlobFault) -> &'static str {
+    match b {
+        BlobFault::Truncated => "it is cut short",
+        BlobFault::Oversized => "it is longer than a calibration",
+        BlobFault::Length => "its length field disagrees with its size",
+        BlobFault::Magic => "it is not a calibration blob",
+        BlobFault::Version => "its format version is not one this firmware reads",
+        BlobFault::Crc => "its CRC does not match",
+        BlobFault::Malformed => "its payload does not decode",
+        BlobFault::Coefficient => "a coefficient is unusable",
+        BlobFault::Sensors => "its sensors are ones the probe cannot survey with",
+    }
+}
+
+/// What the probe's store gave at boot, in words (`serial`: the probe's).
+pub fn store_text(s: StoreStatus, serial: &str) -> String {
+    let refused = |r: StoreRefusal| -> String {
+        match r {
+            StoreRefusal::Blob(b) => {
+                format!("the stored blob does not verify: {}", blob_fault_text(b))
+            }
+            StoreRefusal::ProbeMismatch if serial.is_empty() => {
+                "the stored blob was fitted for another probe".into()
+            }
+            StoreRefusal::ProbeMismatch => format!(
+                "the stored blob was fitted for another probe than this one ('{serial}'), and not commissioned on it"
+            ),
+            r => r.to_string(),
+        }
+    };
+    match s {
+        StoreStatus::Refused { generation, reason } => format!(
+            "generation {generation} refused at boot: {} (booted uncalibrated)",
+            refused(reason)
+        ),
+        StoreStatus::Unreadable(f) => {
+            format!(
+                "unreadable at boot: {} (booted uncalibrated)",
+                store_fault_text(f)
+            )
+        }
+        s => s.to_string(),
+    }
+}
+
 /// Whether the running calibration is in the probe's store, in words.
 fn stored_text(a: &AuditInfo, c: &CalibrationAudit) -> String {
     match (c.generation, a.commit_fault, a.store) {
         (Some(g), _, _) => format!("generation {g} (survives a reset)"),
         (None, Some(f), _) if c.source == CalibrationSource::Upload => {
-            format!("NOT stored ({f}): runs from RAM, lost at the next reset")
+            format!(
+                "NOT stored ({}): runs from RAM, lost at the next reset",
+                store_fault_text(f)
+            )
         }
         (None, _, StoreStatus::NoStore) => {
             "no (this probe has no store: lost at the next reset)".into()
@@ -103,7 +167,7 @@ pub fn info_text(i: &ProbeInfo, audit: Option<&AuditInfo>) -> String {
     );
     let _ = writeln!(t, "last reset    {}", i.reset_reason);
     if let Some(a) = audit {
-        let _ = writeln!(t, "store         {}", a.store);
+        let _ = writeln!(t, "store         {}", store_text(a.store, &i.serial));
     }
     let _ = writeln!(t, "calibrated    {}", yes(i.calibration.is_some()));
     if let Some(c) = &i.calibration {
@@ -731,4 +795,35 @@ pub fn capture(
     }
     bar.finish_with_message("done");
     Ok(csv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The store's boot report reads as words, not Rust debug names.
+    #[test]
+    fn store_reports_are_plain_words() {
+        let refused = |reason| StoreStatus::Refused {
+            generation: 4,
+            reason,
+        };
+        let crc = store_text(refused(StoreRefusal::Blob(BlobFault::Crc)), "SN-1");
+        assert!(crc.contains("its CRC does not match"), "{crc}");
+        for debug in ["(Crc)", "(Truncated)", "(Magic)"] {
+            for b in [BlobFault::Crc, BlobFault::Truncated, BlobFault::Magic] {
+                let t = store_text(refused(StoreRefusal::Blob(b)), "SN-1");
+                assert!(!t.contains(debug), "{t}");
+            }
+        }
+        let other = store_text(refused(StoreRefusal::ProbeMismatch), "SN-1");
+        assert!(other.contains("'SN-1'"), "{other}");
+        let damaged = store_text(StoreStatus::Unreadable(StoreFault::Corrupted), "SN-1");
+        assert!(
+            damaged.contains("damaged") && damaged.contains("booted uncalibrated"),
+            "{damaged}"
+        );
+        assert!(store_fault_text(StoreFault::Full).contains("commit counter"));
+        assert!(!store_fault_text(StoreFault::Full).contains("no room"));
+    }
 }
