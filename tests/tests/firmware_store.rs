@@ -151,7 +151,7 @@ fn surveys_are_calibrated_with(link: &mut HostLink, digest: [u8; 8]) -> usize {
 /// store's own image builder for the firmware's sectors.
 fn flash_image(dir: &Path, blob: &[u8]) -> PathBuf {
     let mut region = vec![0u8; STORE_SECTORS * STORE_SECTOR_SIZE];
-    let generation = image::<STORE_SECTOR_SIZE>(&mut region, blob, false).unwrap();
+    let generation = image::<STORE_SECTOR_SIZE>(&mut region, blob, None).unwrap();
     assert_eq!(generation, 1);
     let path = dir.join("store.bin");
     std::fs::write(&path, region).unwrap();

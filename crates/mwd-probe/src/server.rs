@@ -423,9 +423,10 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
 
     /// Boots from `store`: loads its newest committed blob with the checks an
     /// upload gets (container and CRC, the signature on a keyed probe, the probe
-    /// id against the serial unless it was committed as commissioning), and
-    /// keeps the store for the commits to come. A store with no blob, or whose
-    /// newest blob fails, leaves the probe uncalibrated; an older blob is never
+    /// id against the serial unless it was committed as commissioning on this
+    /// serial), and keeps the store for the commits to come. A store with no
+    /// blob, a damaged one, or one whose newest blob fails, leaves the probe
+    /// uncalibrated; an older blob is never
     /// taken instead (the probe never surveys with a calibration older than the
     /// last one committed). Returns what the store gave, which `Audit` reports.
     pub fn attach_store(&mut self, store: &'s mut dyn BlobStore) -> StoreStatus {

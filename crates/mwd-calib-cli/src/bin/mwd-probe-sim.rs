@@ -135,7 +135,7 @@ struct FileFlash {
     path: PathBuf,
     bytes: Vec<u8>,
     /// Held while the emulator runs: a second one on the file is refused.
-    _lock: std::fs::File,
+    _lock: nix::fcntl::Flock<std::fs::File>,
 }
 
 /// Why the store's flash failed.
@@ -185,16 +185,16 @@ impl FileFlash {
             .write(true)
             .open(&lock_path)
             .with_context(|| format!("--flash {shown}: cannot open {}", lock_path.display()))?;
-        match lock.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => bail!(
+        // flock, not std's `File::try_lock`: that is newer than the workspace's MSRV.
+        use nix::fcntl::{Flock, FlockArg};
+        let lock = match Flock::lock(lock, FlockArg::LockExclusiveNonblock) {
+            Ok(l) => l,
+            Err((_, nix::errno::Errno::EWOULDBLOCK)) => bail!(
                 "--flash {shown}: another emulator is using this flash file (it holds {})",
                 lock_path.display()
             ),
-            Err(std::fs::TryLockError::Error(e)) => {
-                bail!("--flash {shown}: cannot lock {}: {e}", lock_path.display())
-            }
-        }
+            Err((_, e)) => bail!("--flash {shown}: cannot lock {}: {e}", lock_path.display()),
+        };
         let bytes = match std::fs::metadata(path) {
             Ok(m) if !m.is_file() => {
                 use std::os::unix::fs::FileTypeExt;
