@@ -47,7 +47,7 @@
 //! added 8.9 KB of flash, 1 KB of RAM for its record buffer, about 0.8 KB for a
 //! commit's future on the stack, and panic paths (its indexing, and the resumed-
 //! after-completion checks of every `async fn`) to an image that has none; this
-//! store adds about 3 KB of flash and no buffer (it reads and CRCs in 32-byte
+//! store adds 3.3 KB of flash and no buffer (it reads and CRCs in 32-byte
 //! pieces and writes the blob from the caller's buffer), no panic path, and
 //! wears the sectors as little (one erase per sector-full of records: 0.031
 //! erases a commit of the fixtures' blobs).
