@@ -12,44 +12,12 @@ struct Field {
     dip_deg: f64,
 }
 
-/// One triad's drift: per parameter the τ, τ², τ³ coefficients (the truth file's
-/// `[drift.accelerometer]`, `[drift.magnetometer]`; see
-/// `crates/mwd-calib/src/sim/thermal_truth.rs`, which reads the same file for the host).
-#[derive(serde::Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct TriadDrift {
-    #[serde(default)]
-    c0: [Vec<f64>; 3],
-    #[serde(default)]
-    c1: [Vec<f64>; 3],
-    #[serde(default)]
-    c2: [Vec<f64>; 3],
-    #[serde(default)]
-    c3: [Vec<f64>; 3],
-    #[serde(default)]
-    w_xy: Vec<f64>,
-    #[serde(default)]
-    w_xz: Vec<f64>,
-    #[serde(default)]
-    w_yz: Vec<f64>,
-    #[serde(default)]
-    alpha_deg: Vec<f64>,
-    #[serde(default)]
-    beta_deg: Vec<f64>,
-    #[serde(default)]
-    gamma_deg: Vec<f64>,
-}
-
-#[derive(serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Drift {
-    min_c: f64,
-    max_c: f64,
-    #[serde(default)]
-    accelerometer: TriadDrift,
-    #[serde(default)]
-    magnetometer: TriadDrift,
-}
+/// The truth file's `[drift]` table and the drifting model it makes: the file
+/// `mwd-calib` reads the same fixture with.
+#[path = "../mwd-calib/src/sim/drift.rs"]
+#[allow(dead_code)]
+mod drift;
+use drift::DriftTable as Drift;
 
 /// The fixture's layout (`mwd-calib simulate --truth`): the field, the two triads
 /// at mid-range as `mwd_core` reads them, and their drift.
@@ -63,26 +31,12 @@ struct Truth {
     drift: Drift,
 }
 
-fn drifting(base: &mwd_core::TriadModel<f64>, d: &TriadDrift) -> mwd_core::ThermalTriadModel<f64> {
-    let mut m = mwd_core::ThermalTriadModel::constant(base);
-    let add = |slot: &mut [f64; 4], terms: &[f64]| {
-        assert!(terms.len() <= 3, "at most τ, τ², τ³ per drift");
-        for (s, v) in slot.iter_mut().skip(1).zip(terms) {
-            *s = *v;
-        }
-    };
-    for (k, per_axis) in [&d.c0, &d.c1, &d.c2, &d.c3].into_iter().enumerate() {
-        for (axis, terms) in m.axes.iter_mut().zip(per_axis) {
-            add(&mut axis.coefficients[k], terms);
-        }
-    }
-    add(&mut m.non_orthogonality.w_xy, &d.w_xy);
-    add(&mut m.non_orthogonality.w_xz, &d.w_xz);
-    add(&mut m.non_orthogonality.w_yz, &d.w_yz);
-    add(&mut m.misalignment.alpha, &d.alpha_deg);
-    add(&mut m.misalignment.beta, &d.beta_deg);
-    add(&mut m.misalignment.gamma, &d.gamma_deg);
-    m
+fn drifting(
+    base: &mwd_core::TriadModel<f64>,
+    d: &drift::TriadDrift,
+) -> mwd_core::ThermalTriadModel<f64> {
+    drift::drifting(base, d)
+        .unwrap_or_else(|e| panic!("drift.{}: at most τ, τ², τ³ (got {})", e.key, e.len))
 }
 
 fn main() {
@@ -92,6 +46,7 @@ fn main() {
     println!("cargo:rerun-if-changed=memory.x");
     let path = "../../fixtures/thermal-truth.toml";
     println!("cargo:rerun-if-changed={path}");
+    println!("cargo:rerun-if-changed=../mwd-calib/src/sim/drift.rs");
     let text = std::fs::read_to_string(path).unwrap_or_default();
     let t: Truth = toml::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
     let range = mwd_core::TemperatureRange::new(t.drift.min_c, t.drift.max_c)

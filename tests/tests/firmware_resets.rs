@@ -22,7 +22,7 @@
     clippy::panic
 )]
 
-use mwd_calib_cli::probe_link::HostLink;
+use mwd_calib_cli::probe::link::HostLink;
 use mwd_hal::link::{ProbeInfo, Request, ResetReason, Response, StreamKind};
 use std::time::{Duration, Instant};
 

@@ -33,7 +33,7 @@
 )]
 
 use mwd_acceptance::{binary, fixtures};
-use mwd_calib_cli::probe_link::HostLink;
+use mwd_calib_cli::probe::link::HostLink;
 use mwd_hal::link::{
     AuditInfo, CalibrationSource, ProbeInfo, Request, ResetReason, Response, StoreStatus,
     StreamKind,

@@ -4,6 +4,7 @@
 //! drill-string interference for the multi-station analysis ([`well`]). Field
 //! shot sets are simulated in `field_cal::simulate`.
 
+pub mod drift;
 pub mod stand_run;
 pub mod thermal_truth;
 pub mod truth;

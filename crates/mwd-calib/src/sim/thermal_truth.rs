@@ -28,6 +28,7 @@
 //! `alpha_deg`, `beta_deg`, `gamma_deg`; each list has at most three numbers.
 
 use crate::read::input::Location;
+use crate::sim::drift::{self, DriftTable, TriadDrift};
 use crate::sim::stand_run::{DesignedPosition, Noise, NoiseKind, SimulateError};
 use crate::sim::truth::{Truth, TruthError, TruthField};
 use mwd_core::blob::Sensor;
@@ -84,43 +85,6 @@ pub enum ThermalTruthError {
     },
 }
 
-/// Drift of one triad's parameters: the τ, τ², τ³ coefficients.
-#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TriadDrift {
-    #[serde(default)]
-    c0: [Vec<f64>; 3],
-    #[serde(default)]
-    c1: [Vec<f64>; 3],
-    #[serde(default)]
-    c2: [Vec<f64>; 3],
-    #[serde(default)]
-    c3: [Vec<f64>; 3],
-    #[serde(default)]
-    w_xy: Vec<f64>,
-    #[serde(default)]
-    w_xz: Vec<f64>,
-    #[serde(default)]
-    w_yz: Vec<f64>,
-    #[serde(default)]
-    alpha_deg: Vec<f64>,
-    #[serde(default)]
-    beta_deg: Vec<f64>,
-    #[serde(default)]
-    gamma_deg: Vec<f64>,
-}
-
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct DriftTable {
-    min_c: f64,
-    max_c: f64,
-    #[serde(default)]
-    accelerometer: TriadDrift,
-    #[serde(default)]
-    magnetometer: TriadDrift,
-}
-
 /// The file as written: a plain truth plus `[drift]`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -148,58 +112,19 @@ pub struct ThermalTruth {
     pub drifts: bool,
 }
 
-/// Adds `extra` (τ¹… coefficients) to the degree-0 drift `d`.
-fn add_terms(
-    d: &mut [f64; 4],
-    extra: &[f64],
-    at: &Path,
-    sensor: Sensor,
-    key: &str,
-) -> Result<(), ThermalTruthError> {
-    if extra.len() > MAX_DRIFT_DEGREE {
-        return Err(ThermalTruthError::TooManyTerms {
-            at: Location::file(at),
-            sensor,
-            key: key.to_string(),
-            len: extra.len(),
-        });
-    }
-    for (slot, v) in d.iter_mut().skip(1).zip(extra) {
-        *slot = *v;
-    }
-    Ok(())
-}
-
+/// `base` drifting as `drift` says, the error placed in the file and triad.
 fn drifting(
     base: &TriadModel<f64>,
     drift: &TriadDrift,
     at: &Path,
     sensor: Sensor,
 ) -> Result<ThermalTriadModel<f64>, ThermalTruthError> {
-    let mut m = ThermalTriadModel::constant(base);
-    for (k, per_axis) in [&drift.c0, &drift.c1, &drift.c2, &drift.c3]
-        .into_iter()
-        .enumerate()
-    {
-        for ((axis, name), extra) in m.axes.iter_mut().zip(["x", "y", "z"]).zip(per_axis) {
-            if let Some(d) = axis.coefficients.get_mut(k) {
-                add_terms(d, extra, at, sensor, &format!("c{k}.{name}"))?;
-            }
-        }
-    }
-    let n = &mut m.non_orthogonality;
-    let r = &mut m.misalignment;
-    for (d, extra, key) in [
-        (&mut n.w_xy, &drift.w_xy, "w_xy"),
-        (&mut n.w_xz, &drift.w_xz, "w_xz"),
-        (&mut n.w_yz, &drift.w_yz, "w_yz"),
-        (&mut r.alpha, &drift.alpha_deg, "alpha_deg"),
-        (&mut r.beta, &drift.beta_deg, "beta_deg"),
-        (&mut r.gamma, &drift.gamma_deg, "gamma_deg"),
-    ] {
-        add_terms(d, extra, at, sensor, key)?;
-    }
-    Ok(m)
+    drift::drifting(base, drift).map_err(|e| ThermalTruthError::TooManyTerms {
+        at: Location::file(at),
+        sensor,
+        key: e.key,
+        len: e.len,
+    })
 }
 
 impl ThermalTruth {
