@@ -29,6 +29,7 @@
     allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)
 )]
 
+pub mod blob_buffers;
 pub mod config;
 pub mod correction;
 pub mod positioner;
@@ -37,10 +38,11 @@ pub mod sim;
 pub mod store;
 pub mod trust;
 
+pub use blob_buffers::{BlobBuffers, BLOB_CAPACITY};
 pub use config::{
     ConfigError, DecimatorSource, FirSource, LimitSetting, ProbeConfig, TriadLimits,
     DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS, DEFAULT_ADC_RATE_HZ, FIR_CAPACITY,
 };
 pub use positioner::{Fixed, Positioner};
-pub use server::{centi_to_c, BlobBuffers, BlockEnd, LoadError, ProbeServer, BLOB_CAPACITY};
+pub use server::{centi_to_c, BlockEnd, LoadError, ProbeServer};
 pub use trust::TrustedKey;

@@ -3,14 +3,14 @@
 //! temperature model evaluated at the probe's temperature), and streams raw samples
 //! or surveys.
 
+pub use crate::blob_buffers::BlobBuffers;
+use crate::blob_buffers::BLOB_CAPACITY;
 use crate::config::{ConfigError, ProbeConfig, DECIMATOR_ACCUMULATORS, DECIMATOR_TAPS};
 use crate::positioner::Positioner;
 use crate::store::BlobStore;
 use crate::trust::TrustedKey;
-use mwd_core::blob::signature::{self as sig, SignatureError, BLOCK_LEN};
-use mwd_core::blob::{
-    BlobError, ProbeCalibration, CRC_LEN, HEADER_LEN, MAX_BLOB_LEN, PROBE_ID_CAPACITY,
-};
+use mwd_core::blob::signature::{self as sig, SignatureError};
+use mwd_core::blob::{BlobError, ProbeCalibration};
 use mwd_core::filter::{DecimatorCoefficients, DecimatorState, LimitConfig};
 use mwd_core::pipeline::{PipelineOutput, PipelineState, ProbePipeline, SurveyCheck};
 use mwd_core::{GravitySurvey, InRange, ProbeModel, Qc, ReferenceField, SensorSet, Survey};
@@ -21,40 +21,6 @@ use mwd_hal::link::{
     UploadFault, LINK_CHUNK,
 };
 use mwd_hal::RawSample;
-
-/// The largest blob the probe holds, bytes: the largest a format-version-2
-/// calibration can be (a 32-byte probe id, a range, both triads with cubic drift in
-/// every group: `8 + 1 + 32 + 8 + 1 + 16 + 2·390 + 4`) with its signature block
-/// (78), below the format's [`MAX_BLOB_LEN`]. The probe holds two (the loaded
-/// blob and an upload), so this is RAM.
-pub const BLOB_CAPACITY: usize =
-    HEADER_LEN + 1 + PROBE_ID_CAPACITY + 8 + 1 + 16 + 2 * V2_TRIAD_MAX + CRC_LEN + BLOCK_LEN;
-
-/// Bytes of a version-2 triad with cubic drift in all six groups
-/// (`mwd_core::blob::v2::triad_len(&[3; 6])`, checked by a test).
-const V2_TRIAD_MAX: usize = (3 + 18) * 8 + 6 + 4 * 3 * 3 * 6;
-
-const _: () = assert!(BLOB_CAPACITY <= MAX_BLOB_LEN);
-
-/// The probe's two blob buffers (2 × [`BLOB_CAPACITY`] bytes), lent to a
-/// [`ProbeServer`] as [`PipelineState`] is and for the same reason: a `const`,
-/// all-zero value that firmware keeps in a `static` (`.bss`), so building the
-/// server never copies 1.7 KB through its stack.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct BlobBuffers([[u8; BLOB_CAPACITY]; 2]);
-
-impl BlobBuffers {
-    /// Two empty buffers.
-    pub const fn new() -> Self {
-        Self([[0; BLOB_CAPACITY]; 2])
-    }
-}
-
-impl Default for BlobBuffers {
-    fn default() -> Self {
-        Self::new()
-    }
-}
 
 /// Lowest temperature the probe takes from its sensor or the link, °C (absolute zero).
 pub const MIN_TEMPERATURE_C: f32 = -273.15;

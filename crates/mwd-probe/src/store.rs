@@ -79,7 +79,7 @@ use embedded_storage::nor_flash::{
 use mwd_core::crc32::Crc32;
 use mwd_hal::link::StoreFault;
 
-use crate::server::BLOB_CAPACITY;
+use crate::blob_buffers::BLOB_CAPACITY;
 
 /// Bytes of the store's smallest erasable unit on the reference board: the
 /// STM32F4's 16 KiB sectors 1 and 2 (sector 0 holds the vector table).
