@@ -12,6 +12,13 @@
 //! the dimensions the same function gave the matrix, never by input data.
 #![allow(clippy::indexing_slicing)]
 
+mod analysis;
+
+pub use analysis::{
+    run, MsaAngles, MsaMethod, MsaReport, MsaRequest, MsaRunError, MsaStationReport,
+    STATION_COLUMNS,
+};
+
 use crate::solve::optimize::levenberg_marquardt;
 use mwd_core::{wrap_degrees, Survey, Vec3};
 use nalgebra::DMatrix;

@@ -1,6 +1,6 @@
 //! Rendering the library's data for people: the fit reports as terminal text (one
 //! renderer per kind of fit) and the before/after error plot as SVG; the
-//! calibration certificate as HTML and PDF; a probe's calibration trend.
+//! calibration certificate as HTML and PDF; the multi-station analysis as CSV; a probe's calibration trend.
 
 pub mod certificate;
 pub mod field_cal_text;
@@ -8,6 +8,7 @@ pub mod fit_one_text;
 pub mod fit_plot;
 pub mod fit_text;
 pub mod fit_thermal_text;
+pub mod msa_text;
 pub mod outcome;
 pub mod trend;
 
