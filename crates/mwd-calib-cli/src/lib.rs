@@ -10,7 +10,8 @@
 //! - [`render`]: every renderer: the fit reports as text, the error plot, the
 //!   certificate as HTML and PDF, a probe's trend.
 //! - [`survey`], [`filter`]: surveys of raw logs and the probe's filters on the
-//!   host; [`calfile`]: coefficient blobs on disk; [`signing`]: key files.
+//!   host; [`calfile`]: coefficient blobs on disk; [`signing`]: key files;
+//!   [`records`]: the checks a certificate and blob pass before they are recorded.
 //! - [`probe`]: the serial link to a probe (or `mwd-probe-sim`) and what is done
 //!   over it.
 //!
@@ -34,6 +35,7 @@ pub mod deliver;
 pub mod filter;
 pub mod input;
 pub mod probe;
+pub mod records;
 pub mod render;
 pub mod signing;
 pub mod survey;

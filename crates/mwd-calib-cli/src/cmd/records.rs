@@ -1,5 +1,5 @@
 //! `mwd-calib records`: the fleet's calibration records in one SQLite file
-//! (`mwd_calib::records`). `add` takes a JSON certificate only after it validates
+//! (`mwd_calib::records`). `add` ([`crate::records::add`]) takes a JSON certificate only after it validates
 //! against `docs/certificate.schema.json`, its derived numbers agree with its own
 //! data (`certificate::check`) and, with `--blob`, the blob is the one it names;
 //! `list`, `show`, `verify` and `trend` read the file without writing it; `list`
@@ -8,19 +8,11 @@
 
 use super::json_text;
 use crate::atomic::{check_output, write_atomic, write_output};
-use crate::calfile::LoadedBlob;
 use crate::render::trend;
-use anyhow::{anyhow, bail, Context as _, Result};
+use anyhow::{anyhow, bail, Result};
 use clap::{Args, Subcommand};
-use mwd_calib::certificate::{self, sha256_hex, Certificate};
 use mwd_calib::records::Records;
 use std::path::{Path, PathBuf};
-use time::format_description::well_known::Rfc3339;
-use time::OffsetDateTime;
-
-/// The JSON Schema every certificate must meet (compiled in: the binary checks
-/// what the repository documents).
-const SCHEMA: &str = include_str!("../../../../docs/certificate.schema.json");
 
 /// Default jump threshold, in σ of the difference: with 24 coefficients (order 1;
 /// 42 at order 3), 4σ (two-sided 6.3e-5 each) flags a healthy probe once in about
@@ -107,114 +99,6 @@ fn db_path(flag: Option<&Path>) -> Result<PathBuf> {
             .ok_or_else(|| anyhow!("no records file: give --db FILE (HOME is not set)"))?,
     };
     Ok(base.join("mwd").join("records.sqlite"))
-}
-
-/// The certificate at `path`, schema-valid and self-consistent; and its text.
-pub fn read_checked(path: &Path) -> Result<(Certificate, String)> {
-    let (c, text) = super::certificate::read_text(path)?;
-    let value: serde_json::Value =
-        serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-    let schema: serde_json::Value =
-        serde_json::from_str(SCHEMA).context("the compiled-in certificate schema")?;
-    let validator = jsonschema::draft202012::new(&schema)
-        .map_err(|e| anyhow!("the compiled-in certificate schema: {e}"))?;
-    if let Some(e) = validator.iter_errors(&value).next() {
-        let at = e.instance_path.to_string();
-        bail!(
-            "{}: does not match the certificate schema (docs/certificate.schema.json) at {}: {e}",
-            path.display(),
-            if at.is_empty() { "/" } else { at.as_str() }
-        );
-    }
-    certificate::check(&c).map_err(|why| {
-        anyhow!(
-            "{}: not a certificate as mwd-calib wrote it (edited or damaged?): {why}",
-            path.display()
-        )
-    })?;
-    let id = &c.identity;
-    let t = OffsetDateTime::parse(&id.fit_time, &Rfc3339).map_err(|e| {
-        anyhow!(
-            "{}: identity.fit_time {:?} is not an RFC 3339 time: {e}",
-            path.display(),
-            id.fit_time
-        )
-    })?;
-    if i128::from(t.unix_timestamp()) != i128::from(id.fit_time_unix) {
-        bail!(
-            "{}: identity.fit_time {} is Unix {}, but identity.fit_time_unix is {}",
-            path.display(),
-            id.fit_time,
-            t.unix_timestamp(),
-            id.fit_time_unix
-        );
-    }
-    Ok((c, text))
-}
-
-/// The blob at `path`, checked to be the one `c` names (digest, length, probe,
-/// fit time, every coefficient).
-fn check_blob(c: &Certificate, path: &Path) -> Result<Vec<u8>> {
-    let blob = LoadedBlob::read(path)?;
-    let named = &c.identity.blob;
-    let digest = sha256_hex(&blob.bytes);
-    if digest != named.sha256 || blob.bytes.len() as u64 != named.bytes {
-        bail!(
-            "{}: SHA-256 {digest} ({} bytes), but the certificate's blob is {} ({} bytes): not \
-             the blob this certificate was made with",
-            path.display(),
-            blob.bytes.len(),
-            named.sha256,
-            named.bytes
-        );
-    }
-    let cal = &blob.calibration;
-    if cal.probe_id.as_str() != c.identity.probe_id || cal.fit_time != c.identity.fit_time_unix {
-        bail!(
-            "{}: probe {} fitted at Unix {}, the certificate says probe {} at Unix {}",
-            path.display(),
-            cal.probe_id,
-            cal.fit_time,
-            c.identity.probe_id,
-            c.identity.fit_time_unix
-        );
-    }
-    match &cal.model {
-        mwd_core::blob::CalibrationModel::Constant(model) => {
-            if c.thermal.is_some() {
-                bail!(
-                    "{}: a single-temperature blob, but the certificate is of a temperature model",
-                    path.display()
-                );
-            }
-            certificate::check_against_model(c, model)
-        }
-        mwd_core::blob::CalibrationModel::Thermal(model) => {
-            certificate::check_against_thermal_model(c, model)
-        }
-        // Certificates are of two-triad calibrations (a one-triad fit writes none).
-        m @ (mwd_core::blob::CalibrationModel::ConstantTriad { .. }
-        | mwd_core::blob::CalibrationModel::ThermalTriad { .. }) => bail!(
-            "{}: a calibration of the {} only; certificates and records are of two-triad calibrations",
-            path.display(),
-            m.sensors()
-        ),
-    }
-    .map_err(|why| anyhow!("{}: does not match the certificate: {why}", path.display()))?;
-    Ok(blob.bytes)
-}
-
-fn add(db: &Path, cert: &Path, blob: Option<&Path>, default_location: bool) -> Result<()> {
-    let (c, text) = read_checked(cert)?;
-    let bytes = blob.map(|b| check_blob(&c, b)).transpose()?;
-    if default_location && !db.exists() {
-        if let Some(dir) = db.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).with_context(|| {
-                format!("{}: cannot create the records directory", dir.display())
-            })?;
-        }
-    }
-    crate::deliver::record(db, &c, &text, bytes.as_deref())
 }
 
 fn list(db: &Path, probe: Option<&str>, json: bool) -> Result<()> {
@@ -360,7 +244,7 @@ pub fn run(a: &RecordsArgs) -> Result<()> {
     match &a.command {
         RecordsCommand::Add { certificate, blob } => {
             // Only the default location's folder is made; a given path's must exist.
-            add(&db, certificate, blob.as_deref(), a.db.is_none())
+            crate::records::add(&db, certificate, blob.as_deref(), a.db.is_none())
         }
         RecordsCommand::List { probe, json } => list(&db, probe.as_deref(), *json),
         RecordsCommand::Show { id, output } => {
