@@ -11,7 +11,8 @@
 //!   certificate as HTML and PDF, a probe's trend.
 //! - [`survey`], [`filter`]: surveys of raw logs and the probe's filters on the
 //!   host; [`calfile`]: coefficient blobs on disk; [`signing`]: key files;
-//!   [`records`]: the checks a certificate and blob pass before they are recorded.
+//!   [`records`]: the checks a certificate and blob pass before they are recorded;
+//!   [`simulate`]: stand simulation.
 //! - [`probe`]: the serial link to a probe (or `mwd-probe-sim`) and what is done
 //!   over it.
 //!
@@ -38,4 +39,5 @@ pub mod probe;
 pub mod records;
 pub mod render;
 pub mod signing;
+pub mod simulate;
 pub mod survey;
