@@ -1,9 +1,11 @@
 //! Stand simulation as a call: a sensor-error truth file, a stand design and
 //! noise levels make a stand CSV (one tumble, or one per temperature plateau),
-//! with the command that makes it again in its notes.
+//! with the command that makes it again in its notes; and a shots CSV for
+//! `field-cal` the same way.
 
 use crate::cmd::simulate::SimSensors;
 use anyhow::{anyhow, bail, Result};
+use mwd_calib::field_cal::simulate::{simulate, to_csv, ShotDesign, MAX_SHOTS};
 use mwd_calib::sim::stand_run::{self, SimulateError};
 use mwd_calib::sim::thermal_truth::{self, ThermalSimulateError, ThermalTruth};
 use mwd_calib::sim::truth::Truth;
@@ -202,5 +204,85 @@ impl StandSimulation {
             notes.push("the truth has no [drift] table: every plateau has the same errors".into());
         }
         Ok(thermal_truth::to_thermal_stand_csv(&truth, &sim, &notes))
+    }
+}
+
+/// What `mwd-calib simulate-shots` simulates (its flags, by the same names): a
+/// shots CSV for `field-cal` from a sensor-error truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShotSimulation {
+    /// The sensor-error truth (TOML or JSON).
+    pub truth: PathBuf,
+    /// Independent pointing directions, one shot each.
+    pub directions: usize,
+    /// Roll runs.
+    pub roll_runs: usize,
+    /// Shots per roll run.
+    pub shots_per_run: usize,
+    /// Accelerometer noise per shot and axis, g (1σ).
+    pub noise_accel: f64,
+    /// Magnetometer noise per shot and axis, nT (1σ).
+    pub noise_mag: f64,
+    /// Random seed.
+    pub seed: u64,
+    /// Leave out the reference field lines.
+    pub omit_reference: bool,
+}
+
+impl ShotSimulation {
+    /// Checks the noise levels and the shot count before anything is read.
+    pub fn check(&self) -> Result<()> {
+        let a = self;
+        for (flag, what, v) in [
+            ("noise-accel", "accelerometer noise", a.noise_accel),
+            ("noise-mag", "magnetometer noise", a.noise_mag),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                bail!("--{flag} {v}: the {what} must be a finite number ≥ 0");
+            }
+        }
+        if a.roll_runs > 0 && a.shots_per_run == 0 {
+            bail!("--shots-per-run must be at least 1 when there are roll runs");
+        }
+        let count = a
+            .roll_runs
+            .checked_mul(a.shots_per_run)
+            .and_then(|r| r.checked_add(a.directions))
+            .unwrap_or(usize::MAX);
+        if count == 0 || count > MAX_SHOTS {
+            bail!("--directions + --roll-runs × --shots-per-run must make 1…{MAX_SHOTS} shots, not {count}");
+        }
+        Ok(())
+    }
+
+    /// The shots CSV: the truth read, the shots simulated, the notes that say how.
+    pub fn csv(&self) -> Result<String> {
+        let a = self;
+        a.check()?;
+        let truth = Truth::read(&a.truth)?;
+        let design = ShotDesign {
+            directions: a.directions,
+            roll_runs: a.roll_runs,
+            shots_per_run: a.shots_per_run,
+            accel_noise_g: a.noise_accel,
+            mag_noise_nt: a.noise_mag,
+            seed: a.seed,
+        };
+        let shots = simulate(&truth, &design)?;
+        let notes = [
+        format!(
+            "Simulated by mwd-calib simulate-shots from {}: {} directions, {} roll runs of {} shots, seed {}",
+            a.truth.display(),
+            a.directions,
+            a.roll_runs,
+            a.shots_per_run,
+            a.seed
+        ),
+        format!(
+            "noise per shot and axis: {} g, {} nT",
+            a.noise_accel, a.noise_mag
+        ),
+    ];
+        Ok(to_csv(&truth, &shots, &notes, !a.omit_reference))
     }
 }

@@ -5,10 +5,9 @@
 //! writes no stand file, as `simulate-well` for `msa`.
 
 use crate::atomic::{check_output, write_output};
-use anyhow::{bail, Result};
+use crate::simulate::ShotSimulation;
+use anyhow::Result;
 use clap::Args;
-use mwd_calib::field_cal::simulate::{simulate, to_csv, ShotDesign, MAX_SHOTS};
-use mwd_calib::sim::truth::Truth;
 use std::path::PathBuf;
 
 /// `mwd-calib simulate-shots` arguments.
@@ -44,27 +43,20 @@ pub struct SimulateShotsArgs {
     output: Option<PathBuf>,
 }
 
-/// Runs `mwd-calib simulate-shots`.
+/// Runs `mwd-calib simulate-shots`: checks the flags and the output before
+/// reading, simulates, writes.
 pub fn run(a: &SimulateShotsArgs) -> Result<()> {
-    for (flag, what, v) in [
-        ("noise-accel", "accelerometer noise", a.noise_accel),
-        ("noise-mag", "magnetometer noise", a.noise_mag),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            bail!("--{flag} {v}: the {what} must be a finite number ≥ 0");
-        }
-    }
-    if a.roll_runs > 0 && a.shots_per_run == 0 {
-        bail!("--shots-per-run must be at least 1 when there are roll runs");
-    }
-    let count = a
-        .roll_runs
-        .checked_mul(a.shots_per_run)
-        .and_then(|r| r.checked_add(a.directions))
-        .unwrap_or(usize::MAX);
-    if count == 0 || count > MAX_SHOTS {
-        bail!("--directions + --roll-runs × --shots-per-run must make 1…{MAX_SHOTS} shots, not {count}");
-    }
+    let sim = ShotSimulation {
+        truth: a.truth.clone(),
+        directions: a.directions,
+        roll_runs: a.roll_runs,
+        shots_per_run: a.shots_per_run,
+        noise_accel: a.noise_accel,
+        noise_mag: a.noise_mag,
+        seed: a.seed,
+        omit_reference: a.omit_reference,
+    };
+    sim.check()?;
     if let Some(o) = a
         .output
         .as_deref()
@@ -72,32 +64,5 @@ pub fn run(a: &SimulateShotsArgs) -> Result<()> {
     {
         check_output(o)?;
     }
-    let truth = Truth::read(&a.truth)?;
-    let design = ShotDesign {
-        directions: a.directions,
-        roll_runs: a.roll_runs,
-        shots_per_run: a.shots_per_run,
-        accel_noise_g: a.noise_accel,
-        mag_noise_nt: a.noise_mag,
-        seed: a.seed,
-    };
-    let shots = simulate(&truth, &design)?;
-    let notes = [
-        format!(
-            "Simulated by mwd-calib simulate-shots from {}: {} directions, {} roll runs of {} shots, seed {}",
-            a.truth.display(),
-            a.directions,
-            a.roll_runs,
-            a.shots_per_run,
-            a.seed
-        ),
-        format!(
-            "noise per shot and axis: {} g, {} nT",
-            a.noise_accel, a.noise_mag
-        ),
-    ];
-    write_output(
-        a.output.as_deref(),
-        to_csv(&truth, &shots, &notes, !a.omit_reference).as_bytes(),
-    )
+    write_output(a.output.as_deref(), sim.csv()?.as_bytes())
 }
