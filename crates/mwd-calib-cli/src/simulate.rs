@@ -3,7 +3,6 @@
 //! with the command that makes it again in its notes; and a shots CSV for
 //! `field-cal` the same way.
 
-use crate::cmd::simulate::SimSensors;
 use anyhow::{anyhow, bail, Result};
 use mwd_calib::field_cal::simulate::{simulate, to_csv, ShotDesign, MAX_SHOTS};
 use mwd_calib::sim::stand_run::{self, SimulateError};
@@ -284,5 +283,34 @@ impl ShotSimulation {
         ),
     ];
         Ok(to_csv(&truth, &shots, &notes, !a.omit_reference))
+    }
+}
+
+/// Which triads a simulated stand file holds (`--sensors`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum SimSensors {
+    /// The accelerometer's columns only.
+    Accel,
+    /// The magnetometer's columns only.
+    Mag,
+    /// Both triads.
+    Both,
+}
+
+impl SimSensors {
+    pub(crate) fn set(self) -> mwd_core::SensorSet {
+        match self {
+            SimSensors::Accel => mwd_core::SensorSet::Accelerometer,
+            SimSensors::Mag => mwd_core::SensorSet::Magnetometer,
+            SimSensors::Both => mwd_core::SensorSet::Both,
+        }
+    }
+
+    pub(crate) fn word(self) -> &'static str {
+        match self {
+            SimSensors::Accel => "accel",
+            SimSensors::Mag => "mag",
+            SimSensors::Both => "both",
+        }
     }
 }

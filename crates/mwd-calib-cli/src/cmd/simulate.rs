@@ -58,34 +58,7 @@ pub struct SimulateArgs {
     sensors: Option<SimSensors>,
 }
 
-/// `--sensors`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum SimSensors {
-    /// The accelerometer's columns only.
-    Accel,
-    /// The magnetometer's columns only.
-    Mag,
-    /// Both triads.
-    Both,
-}
-
-impl SimSensors {
-    pub(crate) fn set(self) -> mwd_core::SensorSet {
-        match self {
-            SimSensors::Accel => mwd_core::SensorSet::Accelerometer,
-            SimSensors::Mag => mwd_core::SensorSet::Magnetometer,
-            SimSensors::Both => mwd_core::SensorSet::Both,
-        }
-    }
-
-    pub(crate) fn word(self) -> &'static str {
-        match self {
-            SimSensors::Accel => "accel",
-            SimSensors::Mag => "mag",
-            SimSensors::Both => "both",
-        }
-    }
-}
+pub use crate::simulate::SimSensors;
 
 /// Most stand-file rows (positions × samples) `simulate` makes.
 pub use crate::simulate::MAX_SIMULATED_ROWS;
