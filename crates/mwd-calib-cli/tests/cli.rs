@@ -87,8 +87,8 @@ fn surveys_the_fixture_through_its_blob_to_a_file() {
     assert_eq!(listing(dir.path()), vec!["out.csv"]);
 }
 
-/// A stand file's `pos` comes through in JSON as in CSV (a new-user pass found JSON
-/// rows had only `line`).
+/// A stand file's `pos` comes through in JSON as in CSV (not only the `line`: a
+/// user matches rows to stand positions by name).
 #[test]
 fn survey_json_carries_the_position_as_the_csv_does() {
     let run = |json: bool| {
