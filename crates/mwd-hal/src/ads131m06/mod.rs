@@ -35,6 +35,8 @@
 //! restarted together and the conversions the sinc filter needs to settle
 //! (§8.3.7.1.2) dropped.
 
+pub mod sim;
+
 use crate::front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};
 use embedded_hal::delay::DelayNs;
 use embedded_hal::spi::SpiDevice;
