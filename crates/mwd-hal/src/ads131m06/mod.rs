@@ -39,6 +39,7 @@ pub mod sim;
 
 use crate::front_end::{ErrorKind, FrontEnd, FrontEndError, RawSample};
 use embedded_hal::delay::DelayNs;
+use embedded_hal::digital::OutputPin;
 use embedded_hal::spi::SpiDevice;
 
 /// Words per frame: response/command, six channels, CRC.
@@ -62,6 +63,11 @@ pub mod opcode {
     pub const RREG: u16 = 0xA000;
     /// Write register(s): `0x6000 | addr << 7 | (n − 1)`.
     pub const WREG: u16 = 0x6000;
+    /// Lock the interface: only NULL, RREG and UNLOCK are taken (§8.5.1.10), so
+    /// that a garbled frame cannot rewrite the configuration.
+    pub const LOCK: u16 = 0x0555;
+    /// Unlock the interface.
+    pub const UNLOCK: u16 = 0x0655;
 }
 
 /// Register addresses.
@@ -80,7 +86,28 @@ pub mod reg {
     pub const GAIN2: u8 = 0x05;
     /// Configuration.
     pub const CFG: u8 = 0x06;
+    /// The last channel register (CH5_GCAL_LSB): 02h through here is the
+    /// configuration the driver restores and reads back.
+    pub const LAST_CONFIG: u8 = 0x26;
+    /// The register-map CRC (read-only, §8.3.13).
+    pub const REGMAP_CRC: u8 = 0x3E;
 }
+
+/// The value every configuration register (02h–26h) takes at reset (§8.6,
+/// Table 8-12): CHn_GCAL_MSB 8000h (gain calibration 1), CFG 0600h, CLOCK
+/// 3F0Eh, MODE 0510h, the others 0.
+pub const fn reset_value(addr: u8) -> u16 {
+    match addr {
+        reg::MODE => 0x0510,
+        reg::CLOCK => clock::CLOCK_RESET,
+        reg::CFG => CFG_RESET,
+        a if a >= 0x09 && a <= reg::LAST_CONFIG && (a - 0x09) % 5 == 3 => 0x8000,
+        _ => 0,
+    }
+}
+
+/// CFG after reset (GC_DLY 0011b, §8.6).
+pub const CFG_RESET: u16 = 0x0600;
 
 /// The response to RESET on the six-channel part.
 pub const RESET_RESPONSE: u16 = 0xFF26;
@@ -92,6 +119,12 @@ pub const STATUS_DRDY_MASK: u16 = 0x003F;
 pub const STATUS_CRC_ERR: u16 = 0x1000;
 /// STATUS: the device was reset.
 pub const STATUS_RESET: u16 = 0x0400;
+/// STATUS: the interface is locked.
+pub const STATUS_LOCK: u16 = 0x8000;
+/// STATUS: the conversions were resynchronized (a SYNC pulse off their timing).
+pub const STATUS_F_RESYNC: u16 = 0x4000;
+/// STATUS: the register-map CRC changed since STATUS was last read.
+pub const STATUS_REG_MAP: u16 = 0x2000;
 /// MODE: the reset flag (write 0 to clear it).
 pub const MODE_RESET: u16 = 0x0400;
 /// MODE: register-map CRC enable (does not change the frame format).
@@ -107,8 +140,14 @@ pub const MODE_FORMAT_MASK: u16 = MODE_RX_CRC_EN | MODE_CRC_TYPE | MODE_WLENGTH;
 /// The frame format the driver speaks: 24-bit words, CCITT CRC, input CRC on.
 pub const MODE_FORMAT: u16 = MODE_RX_CRC_EN | 0x0100;
 /// MODE as [`Ads131m06::init`] writes it: the datasheet default (0x0510) with the
-/// reset flag cleared and the input CRC enabled.
-pub const MODE_INIT: u16 = MODE_FORMAT | 0x0010;
+/// reset flag cleared, the input CRC and the register-map CRC enabled.
+pub const MODE_INIT: u16 = MODE_FORMAT | MODE_REG_CRC_EN | 0x0010;
+/// Consecutive bus or frame-CRC failures after which [`Ads131m06::recover`] resets
+/// the device through its SYNC/RESET pin: a software RESET cannot be trusted to
+/// reach a device whose frames do not arrive.
+pub const FAILURES_BEFORE_PIN_RESET: u8 = 3;
+/// tw(RSL) (§6.6): SYNC/RESET low for at least 2048 CLKIN periods resets.
+pub const T_RSL_CLKIN: u32 = 2048;
 /// tREGACQ, the time from a RESET frame to the next frame, that the driver waits:
 /// 10 µs, twice the datasheet's minimum of 5 µs (SBAS949A, timing requirements).
 pub const T_REGACQ_NS: u32 = 10_000;
@@ -563,6 +602,22 @@ pub enum Error<E> {
         /// The value read back.
         read: u16,
     },
+    /// STATUS.REG_MAP: the register map changed without a write by the driver
+    /// (an upset): the configuration cannot be trusted; [`Ads131m06::recover`]
+    /// re-initializes.
+    RegisterMap {
+        /// The STATUS word.
+        status: u16,
+    },
+    /// STATUS.F_RESYNC: the conversions were resynchronized (a SYNC/RESET pulse
+    /// the driver did not make): the filter restarted, the next conversions are
+    /// dropped while it settles.
+    Resynchronized {
+        /// The STATUS word.
+        status: u16,
+    },
+    /// [`Ads131m06::recover`] found nothing to recover from.
+    NothingToRecover,
     /// A conversion made while the digital filter settles after a restart
     /// ([`Ads131m06::configure`], [`Ads131m06::restart`]): dropped.
     Settling {
@@ -616,6 +671,15 @@ impl<E: core::fmt::Debug> core::fmt::Display for Error<E> {
                 f,
                 "ADS131M06: register 0x{register:02x} written 0x{written:04x} reads back 0x{read:04x}"
             ),
+            Error::RegisterMap { status } => write!(
+                f,
+                "ADS131M06: the register map changed without a write (STATUS 0x{status:04x}); it needs init again"
+            ),
+            Error::Resynchronized { status } => write!(
+                f,
+                "ADS131M06: the conversions were resynchronized (STATUS 0x{status:04x}); dropping while the filter settles"
+            ),
+            Error::NothingToRecover => f.write_str("ADS131M06: nothing to recover from"),
             Error::Settling { left } => write!(
                 f,
                 "ADS131M06: conversion dropped while the filter settles ({left} more to drop)"
@@ -632,7 +696,8 @@ impl<E: core::fmt::Debug> FrontEndError for Error<E> {
             Error::Spi(_) => ErrorKind::Bus,
             Error::Crc { .. } => ErrorKind::Checksum,
             Error::NotReady { .. } | Error::Settling { .. } => ErrorKind::NotReady,
-            Error::Rate(_) => ErrorKind::Other,
+            Error::Rate(_) | Error::NothingToRecover => ErrorKind::Other,
+            Error::RegisterMap { .. } | Error::Resynchronized { .. } => ErrorKind::Device,
             Error::UnexpectedResponse { .. }
             | Error::Readback { .. }
             | Error::WrongDevice { .. }
@@ -713,10 +778,66 @@ pub fn input_frame(command: u16, data: &[u16]) -> [u8; FRAME_BYTES] {
     f
 }
 
-/// The ADS131M06 on an SPI device.
+/// What the driver saw and did, for the application to report (counts since
+/// [`Ads131m06::new`], wrapping).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DriverCounters {
+    /// Conversions taken from the device's buffer by NULL frames (returned,
+    /// dropped while settling, or drained): compared with the DRDY edges the
+    /// application counts, the difference is the conversions the device lost.
+    pub conversions: u32,
+    /// Output frames whose CRC did not match.
+    pub crc_errors: u32,
+    /// Frames with STATUS.CRC_ERR (the device dropped a command).
+    pub input_crc_errors: u32,
+    /// SPI transfers that failed.
+    pub bus_errors: u32,
+    /// Resets the driver did not make (STATUS.RESET, or the reset response where
+    /// STATUS was due: a brown-out).
+    pub device_resets: u32,
+    /// STATUS.REG_MAP without a write by the driver.
+    pub register_map_changes: u32,
+    /// STATUS.F_RESYNC.
+    pub resyncs: u32,
+    /// Resets through the SYNC/RESET pin.
+    pub pin_resets: u32,
+    /// Successful re-initializations by [`Ads131m06::recover`].
+    pub recoveries: u32,
+    /// Recoveries that failed.
+    pub failed_recoveries: u32,
+}
+
+/// No SYNC/RESET pin: recovery is by software RESET only.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoSyncReset;
+
+impl embedded_hal::digital::ErrorType for NoSyncReset {
+    type Error = core::convert::Infallible;
+}
+
+impl OutputPin for NoSyncReset {
+    fn set_low(&mut self) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn set_high(&mut self) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}
+
+/// The ADS131M06 on an SPI device, with its SYNC/RESET pin when the board wires
+/// it (`PIN`).
+///
+/// Recovery rules ([`Ads131m06::recover`]): STATUS is checked on every frame; a
+/// reset the driver did not make (STATUS.RESET, a brown-out) or a register map
+/// that changed (STATUS.REG_MAP) needs re-initialization, which restores the
+/// configuration the driver last set ([`Ads131m06::configure`]) and reads every
+/// register back; after [`FAILURES_BEFORE_PIN_RESET`] consecutive bus or frame-CRC
+/// failures the device is reset through the pin first. F_RESYNC drops the
+/// settling conversions; CRC_ERR is counted.
 #[derive(Debug)]
-pub struct Ads131m06<SPI> {
+pub struct Ads131m06<SPI, PIN = NoSyncReset> {
     spi: SPI,
+    pin: Option<PIN>,
     /// Whether the conversion buffer has been drained since the last reset or
     /// [`Ads131m06::resync`] request.
     synced: bool,
@@ -724,22 +845,80 @@ pub struct Ads131m06<SPI> {
     osr: clock::Osr,
     /// New conversions still to drop while the filter settles.
     settling: u8,
+    /// The configuration init restores: master clock (for the pin timing),
+    /// CLOCK with the channels on, GAIN1, GAIN2.
+    clkin_hz: u32,
+    clock_on: u16,
+    gains: (u16, u16),
+    /// Whether the interface is locked.
+    locked: bool,
+    /// A reset or register-map change was seen: re-initialization is due.
+    needs_init: bool,
+    /// Consecutive bus or frame-CRC failures.
+    failures: u8,
+    /// REGMAP_CRC as init left it.
+    regmap_crc: u16,
+    counters: DriverCounters,
 }
 
-impl<SPI: SpiDevice> Ads131m06<SPI> {
-    /// Wraps the SPI device (mode 1, CS managed by the [`SpiDevice`]).
+impl<SPI: SpiDevice> Ads131m06<SPI, NoSyncReset> {
+    /// Wraps the SPI device (mode 1, CS managed by the [`SpiDevice`]), without a
+    /// SYNC/RESET pin.
     pub fn new(spi: SPI) -> Self {
         Self {
             spi,
+            pin: None,
             synced: false,
             osr: clock::Osr::X1024,
             settling: 0,
+            clkin_hz: clock::NOMINAL_CLKIN_HZ,
+            clock_on: clock::CLOCK_RESET,
+            gains: (0, 0),
+            locked: false,
+            needs_init: true,
+            failures: 0,
+            regmap_crc: 0,
+            counters: DriverCounters::default(),
         }
     }
 
+    /// Gives the driver the SYNC/RESET pin (active low; held high by this call),
+    /// so that recovery can reset a device that SPI no longer reaches.
+    pub fn with_sync_reset<P: OutputPin>(self, mut pin: P) -> Ads131m06<SPI, P> {
+        let _ = pin.set_high();
+        Ads131m06 {
+            spi: self.spi,
+            pin: Some(pin),
+            synced: self.synced,
+            osr: self.osr,
+            settling: self.settling,
+            clkin_hz: self.clkin_hz,
+            clock_on: self.clock_on,
+            gains: self.gains,
+            locked: self.locked,
+            needs_init: self.needs_init,
+            failures: self.failures,
+            regmap_crc: self.regmap_crc,
+            counters: self.counters,
+        }
+    }
+}
+
+impl<SPI: SpiDevice, PIN: OutputPin> Ads131m06<SPI, PIN> {
     /// Gives the SPI device back.
     pub fn release(self) -> SPI {
         self.spi
+    }
+
+    /// What the driver has seen and done.
+    pub fn counters(&self) -> DriverCounters {
+        self.counters
+    }
+
+    /// Whether [`Ads131m06::recover`] is due: a reset or register-map change was
+    /// seen, or SPI failed [`FAILURES_BEFORE_PIN_RESET`] times in a row.
+    pub fn needs_recovery(&self) -> bool {
+        self.needs_init || self.failures >= FAILURES_BEFORE_PIN_RESET
     }
 
     /// One full-duplex frame: sends `command` (+ data), returns the raw output.
@@ -750,14 +929,27 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
     ) -> Result<[u8; FRAME_BYTES], Error<SPI::Error>> {
         let tx = input_frame(command, data);
         let mut rx = [0u8; FRAME_BYTES];
-        self.spi.transfer(&mut rx, &tx).map_err(Error::Spi)?;
-        Ok(rx)
+        match self.spi.transfer(&mut rx, &tx) {
+            Ok(()) => Ok(rx),
+            Err(e) => {
+                self.counters.bus_errors = self.counters.bus_errors.wrapping_add(1);
+                self.failures = self.failures.saturating_add(1);
+                Err(Error::Spi(e))
+            }
+        }
     }
 
     /// One full-duplex frame: sends `command` (+ data), returns the checked output.
     fn exchange(&mut self, command: u16, data: &[u16]) -> Result<Frame, Error<SPI::Error>> {
         let rx = self.transfer(command, data)?;
-        parse_frame(&rx)
+        match parse_frame(&rx) {
+            Ok(f) => Ok(f),
+            Err(e) => {
+                self.counters.crc_errors = self.counters.crc_errors.wrapping_add(1);
+                self.failures = self.failures.saturating_add(1);
+                Err(e)
+            }
+        }
     }
 
     fn expect(&mut self, expected: u16) -> Result<Frame, Error<SPI::Error>> {
@@ -771,20 +963,46 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         Ok(f)
     }
 
-    /// Software reset; waits tREGACQ ([`T_REGACQ_NS`]) and checks the device's
-    /// reset acknowledgement (0xFF26). The RESET frame's own output answers the
-    /// previous command (garbage from an unknown state), so its CRC is not
+    /// Software reset (UNLOCK first: a locked device ignores RESET); waits
+    /// tREGACQ ([`T_REGACQ_NS`]) and checks the device's reset acknowledgement
+    /// (0xFF26). The output of the frames that carry UNLOCK and RESET answers
+    /// earlier commands (garbage from an unknown state), so their CRC is not
     /// checked; only a bus failure stops the reset there.
     ///
     /// After reset the fast-settling filter (§8.3.7.1.1) gives settled data from
     /// the first conversion, at OSR 1024: nothing to drop.
     pub fn reset(&mut self, delay: &mut impl DelayNs) -> Result<(), Error<SPI::Error>> {
-        self.synced = false;
-        self.osr = clock::Osr::X1024;
-        self.settling = 0;
+        self.forget_state();
+        self.transfer(opcode::UNLOCK, &[])?;
         self.transfer(opcode::RESET, &[])?;
         delay.delay_ns(T_REGACQ_NS);
         self.expect(RESET_RESPONSE).map(|_| ())
+    }
+
+    /// Resets the device through SYNC/RESET: low for twice tw(RSL) (2048 CLKIN
+    /// periods, §6.6), then tREGACQ; checks the reset acknowledgement.
+    pub fn pin_reset(&mut self, delay: &mut impl DelayNs) -> Result<(), Error<SPI::Error>> {
+        if self.pin.is_none() {
+            return self.reset(delay);
+        }
+        self.forget_state();
+        let low_ns = 2 * u64::from(T_RSL_CLKIN) * 1_000_000_000 / u64::from(self.clkin_hz.max(1));
+        let Some(pin) = self.pin.as_mut() else {
+            return self.reset(delay);
+        };
+        let _ = pin.set_low();
+        delay.delay_ns(u32::try_from(low_ns).unwrap_or(u32::MAX));
+        let _ = pin.set_high();
+        delay.delay_ns(T_REGACQ_NS);
+        self.counters.pin_resets = self.counters.pin_resets.wrapping_add(1);
+        self.expect(RESET_RESPONSE).map(|_| ())
+    }
+
+    fn forget_state(&mut self) {
+        self.synced = false;
+        self.osr = clock::Osr::X1024;
+        self.settling = 0;
+        self.locked = false;
     }
 
     /// Drains the device's conversion buffer ([`BUFFER_DEPTH`] frames, their data
@@ -797,7 +1015,7 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
     pub fn resync(&mut self) -> Result<(), Error<SPI::Error>> {
         for _ in 0..BUFFER_DEPTH {
             let f = self.exchange(opcode::NULL, &[])?;
-            check_status(f.response)?;
+            self.check_status(&f)?;
             if f.response & STATUS_DRDY_MASK == STATUS_DRDY_MASK {
                 self.settling = self.settling.saturating_sub(1);
             }
@@ -815,12 +1033,20 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
     /// Writes one register; checks the device's write acknowledgement. A MODE
     /// value whose frame-format bits ([`MODE_FORMAT_MASK`]) differ from the
     /// driver's ([`MODE_FORMAT`]) is refused with [`Error::FrameFormat`] and not
-    /// sent.
+    /// sent. A locked interface is unlocked for the write and locked again.
     pub fn write_register(&mut self, addr: u8, value: u16) -> Result<(), Error<SPI::Error>> {
         if addr & 0x3F == reg::MODE && value & MODE_FORMAT_MASK != MODE_FORMAT {
             return Err(Error::FrameFormat { mode: value });
         }
-        self.write_register_unchecked(addr, value)
+        let relock = self.locked;
+        if relock {
+            self.command(opcode::UNLOCK)?;
+        }
+        self.write_register_unchecked(addr, value)?;
+        if relock {
+            self.command(opcode::LOCK)?;
+        }
+        self.absorb_own_write()
     }
 
     fn write_register_unchecked(&mut self, addr: u8, value: u16) -> Result<(), Error<SPI::Error>> {
@@ -829,21 +1055,125 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         self.expect(0x4000 | a).map(|_| ())
     }
 
-    /// Resets the device, checks that it is a six-channel part, and writes MODE
-    /// ([`MODE_INIT`]: the reset flag cleared, so that a later reset shows, and the
-    /// input CRC on). Also the recovery after [`Error::DeviceReset`].
+    /// A command whose response is its own opcode (LOCK, UNLOCK, STANDBY, WAKEUP).
+    fn command(&mut self, op: u16) -> Result<(), Error<SPI::Error>> {
+        self.exchange(op, &[])?;
+        self.expect(op)?;
+        match op {
+            opcode::LOCK => self.locked = true,
+            opcode::UNLOCK => self.locked = false,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// After a write the register-map CRC changes, and the next STATUS shows
+    /// REG_MAP: read that STATUS here, so that a later REG_MAP means an upset.
+    fn absorb_own_write(&mut self) -> Result<(), Error<SPI::Error>> {
+        let f = self.exchange(opcode::NULL, &[])?;
+        self.count_conversion(&f);
+        if f.response & STATUS_DRDY_MASK == STATUS_DRDY_MASK {
+            self.settling = self.settling.saturating_sub(1);
+        }
+        self.regmap_crc = self.read_register(reg::REGMAP_CRC)?;
+        Ok(())
+    }
+
+    fn count_conversion(&mut self, f: &Frame) {
+        if f.response & STATUS_DRDY_MASK == STATUS_DRDY_MASK {
+            self.counters.conversions = self.counters.conversions.wrapping_add(1);
+        }
+    }
+
+    /// Resets the device (through SYNC/RESET when the software RESET does not
+    /// take), checks that it is a six-channel part, restores MODE
+    /// ([`MODE_INIT`]: reset flag cleared so a later reset shows, input CRC and
+    /// register-map CRC on), CLOCK (OSR, power mode, channels), GAIN1, GAIN2 and
+    /// CFG as last set, reads every configuration register (02h–26h) back
+    /// ([`Error::Readback`] on a mismatch), restarts the channels together and
+    /// locks the interface. Also the recovery after [`Error::DeviceReset`] and
+    /// [`Error::RegisterMap`].
     pub fn init(&mut self, delay: &mut impl DelayNs) -> Result<(), Error<SPI::Error>> {
-        self.reset(delay)?;
+        if let Err(e) = self.reset(delay) {
+            if self.pin.is_none() {
+                return Err(e);
+            }
+            self.pin_reset(delay)?;
+        }
         let id = self.read_register(reg::ID)?;
         if id & ID_CHANNELS_MASK != 0x0600 {
             return Err(Error::WrongDevice { id });
         }
-        self.write_register_unchecked(reg::MODE, MODE_INIT)
+        self.write_register_unchecked(reg::MODE, MODE_INIT)?;
+        let off = self.clock_on & !clock::CH_EN_ALL;
+        self.write_register_unchecked(reg::CLOCK, off)?;
+        self.write_register_unchecked(reg::GAIN1, self.gains.0)?;
+        self.write_register_unchecked(reg::GAIN2, self.gains.1)?;
+        self.write_register_unchecked(reg::CFG, CFG_RESET)?;
+        for addr in reg::MODE..=reg::LAST_CONFIG {
+            let expected = match addr {
+                reg::MODE => MODE_INIT,
+                reg::CLOCK => off,
+                reg::GAIN1 => self.gains.0,
+                reg::GAIN2 => self.gains.1,
+                a => reset_value(a),
+            };
+            let read = self.read_register(addr)?;
+            if read != expected {
+                return Err(Error::Readback {
+                    register: addr,
+                    written: expected,
+                    read,
+                });
+            }
+        }
+        self.osr = clock::Osr::of_clock(self.clock_on);
+        self.start(self.clock_on)?;
+        self.command(opcode::LOCK)?;
+        self.absorb_own_write()?;
+        self.needs_init = false;
+        self.failures = 0;
+        Ok(())
+    }
+
+    /// Recovers from what the last reads saw: re-initializes after a reset or a
+    /// register-map change, and after [`FAILURES_BEFORE_PIN_RESET`] consecutive
+    /// bus or frame-CRC failures resets through SYNC/RESET first. Counted in
+    /// [`DriverCounters::recoveries`] / [`DriverCounters::failed_recoveries`].
+    pub fn recover(&mut self, delay: &mut impl DelayNs) -> Result<(), Error<SPI::Error>> {
+        if !self.needs_recovery() {
+            return Err(Error::NothingToRecover);
+        }
+        let pin_first = self.failures >= FAILURES_BEFORE_PIN_RESET && self.pin.is_some();
+        let result = if pin_first {
+            self.pin_reset(delay).and_then(|()| self.init(delay))
+        } else {
+            self.init(delay)
+        };
+        match result {
+            Ok(()) => self.counters.recoveries = self.counters.recoveries.wrapping_add(1),
+            Err(_) => {
+                self.counters.failed_recoveries = self.counters.failed_recoveries.wrapping_add(1);
+                self.needs_init = true;
+            }
+        }
+        result
+    }
+
+    /// Reads a conversion ([`Ads131m06::read_frame`]); when that shows a fault
+    /// that needs it, recovers at once ([`Ads131m06::recover`]) and returns the
+    /// read's error (the conversion is lost either way).
+    pub fn poll(&mut self, delay: &mut impl DelayNs) -> Result<Frame, Error<SPI::Error>> {
+        let r = self.read_frame();
+        if r.is_err() && self.needs_recovery() {
+            let _ = self.recover(delay);
+        }
+        r
     }
 
     /// Sets the data rate `rate_hz` on `setup`'s clock, power mode and gains
-    /// (SBAS949A §8.3.5, §8.6 CLOCK, GAIN1, GAIN2), and restarts the channels
-    /// together:
+    /// (SBAS949A §8.3.5, §8.6 CLOCK, GAIN1, GAIN2), restarts the channels
+    /// together, and keeps the setting for [`Ads131m06::init`] to restore:
     /// 1. CLOCK with every channel off at the new OSR and power mode, read back:
     ///    conversions stop, so the buffer can be emptied of the old rate's;
     /// 2. GAIN1 and GAIN2, each read back;
@@ -863,12 +1193,23 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         rate_hz: f64,
     ) -> Result<clock::ClockSetting, Error<SPI::Error>> {
         let setting = setup.clock_for(rate_hz).map_err(Error::Rate)?;
+        let relock = self.locked;
+        if relock {
+            self.command(opcode::UNLOCK)?;
+        }
         self.write_verified(reg::CLOCK, setting.register(false))?;
         let (gain1, gain2) = clock::gain_registers(&setup.gains);
         self.write_verified(reg::GAIN1, gain1)?;
         self.write_verified(reg::GAIN2, gain2)?;
+        self.clkin_hz = setup.clkin_hz;
+        self.clock_on = setting.register(true);
+        self.gains = (gain1, gain2);
         self.osr = setting.osr;
         self.start(setting.register(true))?;
+        if relock {
+            self.command(opcode::LOCK)?;
+        }
+        self.absorb_own_write()?;
         Ok(setting)
     }
 
@@ -877,23 +1218,31 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
     /// SYNC/RESET pin, after which the settling conversions are dropped as after
     /// [`Ads131m06::configure`]. Keeps the OSR and power mode CLOCK holds.
     pub fn restart(&mut self) -> Result<(), Error<SPI::Error>> {
+        let relock = self.locked;
+        if relock {
+            self.command(opcode::UNLOCK)?;
+        }
         let on = self.read_register(reg::CLOCK)? | clock::CH_EN_ALL;
-        self.write_register(reg::CLOCK, on & !clock::CH_EN_ALL)?;
+        self.write_register_unchecked(reg::CLOCK, on & !clock::CH_EN_ALL)?;
         self.osr = clock::Osr::of_clock(on);
-        self.start(on)
+        self.start(on)?;
+        if relock {
+            self.command(opcode::LOCK)?;
+        }
+        self.absorb_own_write()
     }
 
     fn start(&mut self, clock_on: u16) -> Result<(), Error<SPI::Error>> {
         self.settling = 0;
         self.resync()?;
-        self.write_register(reg::CLOCK, clock_on)?;
+        self.write_register_unchecked(reg::CLOCK, clock_on)?;
         self.settling = self.osr.settling_conversions();
         Ok(())
     }
 
     /// Writes a register and reads it back.
     fn write_verified(&mut self, addr: u8, value: u16) -> Result<(), Error<SPI::Error>> {
-        self.write_register(addr, value)?;
+        self.write_register_unchecked(addr, value)?;
         let read = self.read_register(addr)?;
         if read != value {
             return Err(Error::Readback {
@@ -905,16 +1254,50 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
         Ok(())
     }
 
+    /// The STATUS faults, counted: a reset the driver did not make (STATUS.RESET,
+    /// or the reset response where STATUS was due: the first frame after a
+    /// brown-out), a register map that changed, a resynchronization, an input
+    /// CRC error.
+    fn check_status(&mut self, f: &Frame) -> Result<(), Error<SPI::Error>> {
+        let status = f.response;
+        let c = &mut self.counters;
+        if status == RESET_RESPONSE || status & STATUS_RESET != 0 {
+            c.device_resets = c.device_resets.wrapping_add(1);
+            self.needs_init = true;
+            return Err(Error::DeviceReset { status });
+        }
+        self.failures = 0;
+        if status & STATUS_REG_MAP != 0 {
+            c.register_map_changes = c.register_map_changes.wrapping_add(1);
+            self.needs_init = true;
+            return Err(Error::RegisterMap { status });
+        }
+        self.count_conversion(f);
+        let c = &mut self.counters;
+        if status & STATUS_F_RESYNC != 0 {
+            c.resyncs = c.resyncs.wrapping_add(1);
+            self.settling = self.osr.settling_conversions();
+            return Err(Error::Resynchronized { status });
+        }
+        if status & STATUS_CRC_ERR != 0 {
+            c.input_crc_errors = c.input_crc_errors.wrapping_add(1);
+            return Err(Error::InputCrc { status });
+        }
+        Ok(())
+    }
+
     /// Reads the next conversion of all six channels (a NULL frame), after
     /// draining the buffer when a reset or [`Ads131m06::resync`] asked for it;
+    /// the frame CRC and STATUS are checked and counted ([`DriverCounters`]);
     /// while the filter settles after a restart the conversion is dropped
-    /// ([`Error::Settling`], kind `NotReady`).
+    /// ([`Error::Settling`], kind `NotReady`). A reset or register-map change
+    /// stays reported until [`Ads131m06::recover`] (or [`Ads131m06::init`]).
     pub fn read_frame(&mut self) -> Result<Frame, Error<SPI::Error>> {
         if !self.synced {
             self.resync()?;
         }
         let f = self.exchange(opcode::NULL, &[])?;
-        check_status(f.response)?;
+        self.check_status(&f)?;
         if f.response & STATUS_DRDY_MASK != STATUS_DRDY_MASK {
             return Err(Error::NotReady { status: f.response });
         }
@@ -928,18 +1311,7 @@ impl<SPI: SpiDevice> Ads131m06<SPI> {
     }
 }
 
-/// The STATUS faults: a reset the driver did not make, an input CRC error.
-fn check_status<E>(status: u16) -> Result<(), Error<E>> {
-    if status & STATUS_RESET != 0 {
-        Err(Error::DeviceReset { status })
-    } else if status & STATUS_CRC_ERR != 0 {
-        Err(Error::InputCrc { status })
-    } else {
-        Ok(())
-    }
-}
-
-impl<SPI: SpiDevice> FrontEnd for Ads131m06<SPI> {
+impl<SPI: SpiDevice, PIN: OutputPin> FrontEnd for Ads131m06<SPI, PIN> {
     type Error = Error<SPI::Error>;
     fn read_sample(&mut self) -> Result<RawSample, Self::Error> {
         let f = self.read_frame()?;
