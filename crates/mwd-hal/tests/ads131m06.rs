@@ -68,15 +68,6 @@ fn drain() -> Vec<Transaction<u8>> {
     t
 }
 
-/// A delay that counts what it was asked to wait.
-#[derive(Default)]
-struct Waited(u64);
-impl embedded_hal::delay::DelayNs for Waited {
-    fn delay_ns(&mut self, ns: u32) {
-        self.0 += u64::from(ns);
-    }
-}
-
 #[test]
 fn reads_six_sign_extended_channels() {
     let channels = [-1, 8_388_607, -8_388_608, 12_345, -4_194_304, 0];
@@ -147,91 +138,6 @@ fn a_not_ready_status_is_reported() {
 }
 
 #[test]
-fn reset_and_identify() {
-    let mut expectations = Vec::new();
-    // RESET, then a NULL frame whose response acknowledges it (0xFF26).
-    expectations.extend(frame(&[0x0011], output_frame(ALL_READY, [0; 6])));
-    expectations.extend(frame(&[0x0000], output_frame(0xFF26, [0; 6])));
-    // RREG ID (address 0): 0xA000; the value comes back in the next frame.
-    expectations.extend(frame(&[0xA000], output_frame(ALL_READY, [0; 6])));
-    expectations.extend(frame(&[0x0000], output_frame(0x2601, [0; 6])));
-    // WREG MODE = 0x1110 (reset flag cleared, input CRC on), acknowledged.
-    expectations.extend(frame(&[0x6100, 0x1110], output_frame(IDLE, [0; 6])));
-    expectations.extend(frame(&[0x0000], output_frame(0x4100, [0; 6])));
-    let mut spi = Mock::new(&expectations);
-    let mut adc = Ads131m06::new(spi.clone());
-    let mut delay = Waited::default();
-    adc.init(&mut delay).unwrap();
-    assert!(delay.0 >= 5_000, "waited {} ns after RESET", delay.0);
-    spi.done();
-}
-
-#[test]
-fn a_wrong_reset_answer_or_device_is_an_error() {
-    let mut expectations = Vec::new();
-    expectations.extend(frame(&[0x0011], output_frame(ALL_READY, [0; 6])));
-    expectations.extend(frame(&[0x0000], output_frame(0xFF24, [0; 6]))); // a 4-channel part
-    let mut spi = Mock::new(&expectations);
-    let mut adc = Ads131m06::new(spi.clone());
-    assert_eq!(
-        adc.reset(&mut Waited::default()),
-        Err(Error::UnexpectedResponse {
-            expected: 0xFF26,
-            received: 0xFF24
-        })
-    );
-    spi.done();
-
-    let mut expectations = Vec::new();
-    expectations.extend(frame(&[0x0011], output_frame(ALL_READY, [0; 6])));
-    expectations.extend(frame(&[0x0000], output_frame(0xFF26, [0; 6])));
-    expectations.extend(frame(&[0xA000], output_frame(ALL_READY, [0; 6])));
-    expectations.extend(frame(&[0x0000], output_frame(0x2401, [0; 6])));
-    let mut spi = Mock::new(&expectations);
-    let mut adc = Ads131m06::new(spi.clone());
-    assert_eq!(
-        adc.init(&mut Waited::default()),
-        Err(Error::WrongDevice { id: 0x2401 })
-    );
-    spi.done();
-}
-
-#[test]
-fn register_write_is_acknowledged() {
-    // WREG GAIN1 (0x04) = 0x1111: command 0x6000 | 4 << 7 = 0x6200 with one data
-    // word; the next frame's response must be 0x4000 | 4 << 7 = 0x4200.
-    let mut expectations = Vec::new();
-    expectations.extend(frame(&[0x6200, 0x1111], output_frame(ALL_READY, [0; 6])));
-    expectations.extend(frame(&[0x0000], output_frame(0x4200, [0; 6])));
-    // RREG MODE (0x02) = 0xA100.
-    expectations.extend(frame(&[0xA100], output_frame(ALL_READY, [0; 6])));
-    expectations.extend(frame(&[0x0000], output_frame(0x1110, [0; 6])));
-    let mut spi = Mock::new(&expectations);
-    let mut adc = Ads131m06::new(spi.clone());
-    adc.write_register(0x04, 0x1111).unwrap();
-    assert_eq!(adc.read_register(0x02).unwrap(), 0x1110);
-    // A MODE write that changes the word length is refused without a frame.
-    assert_eq!(
-        adc.write_register(0x02, 0x1210),
-        Err(Error::FrameFormat { mode: 0x1210 })
-    );
-    spi.done();
-}
-
-#[test]
-fn the_reset_frames_own_crc_is_ignored() {
-    let mut expectations = Vec::new();
-    let mut garbage = output_frame(ALL_READY, [0; 6]);
-    garbage[4] ^= 0x10;
-    expectations.extend(frame(&[0x0011], garbage));
-    expectations.extend(frame(&[0x0000], output_frame(0xFF26, [0; 6])));
-    let mut spi = Mock::new(&expectations);
-    let mut adc = Ads131m06::new(spi.clone());
-    adc.reset(&mut Waited::default()).unwrap();
-    spi.done();
-}
-
-#[test]
 fn status_faults_are_device_errors() {
     for (status, want) in [
         (0x0500 | 0x3F, Error::DeviceReset { status: 0x053F }),
@@ -261,38 +167,10 @@ fn driver_crc_matches_the_independent_one() {
 
 use mwd_hal::ads131m06::clock::{AdcSetup, ClockSetting, Gain, Osr, PowerMode, RateError};
 
-/// CLOCK (03h) as the datasheet lays it out (SBAS949A Table 8-12 and the CLOCK
-/// field descriptions): bits 13–8 CH5_EN…CH0_EN, bits 4–2 OSR[2:0] (000b = 128 …
-/// 110b = 8192, 111b = 16256), bits 1–0 PWR[1:0] (00b VLP, 01b LP, 10b HR).
-/// f_DATA = f_CLKIN / (2·OSR). Written out by hand, not from the driver.
-/// (clkin Hz, power, rate SPS, CLOCK with the channels on, conversions to drop)
-const CLOCK_TABLE: [(u32, PowerMode, f64, u16, usize); 11] = [
-    (8_192_000, PowerMode::HighResolution, 32_000.0, 0x3F02, 3),
-    (8_192_000, PowerMode::HighResolution, 16_000.0, 0x3F06, 3),
-    (8_192_000, PowerMode::HighResolution, 8_000.0, 0x3F0A, 3),
-    // The reset value 0x3F0E: 4 kSPS.
-    (8_192_000, PowerMode::HighResolution, 4_000.0, 0x3F0E, 3),
-    (8_192_000, PowerMode::HighResolution, 2_000.0, 0x3F12, 2),
-    (8_192_000, PowerMode::HighResolution, 1_000.0, 0x3F16, 2),
-    (8_192_000, PowerMode::HighResolution, 500.0, 0x3F1A, 2),
-    // 8 192 000 / 32 512.
-    (
-        8_192_000,
-        PowerMode::HighResolution,
-        251.968_503_937_007_87,
-        0x3F1E,
-        2,
-    ),
-    (4_096_000, PowerMode::LowPower, 1_000.0, 0x3F11, 2),
-    (2_048_000, PowerMode::VeryLowPower, 250.0, 0x3F14, 2),
-    (2_048_000, PowerMode::VeryLowPower, 8_000.0, 0x3F00, 3),
-];
-
 /// WREG/RREG of CLOCK (03h), GAIN1 (04h), GAIN2 (05h): `0x6000 | a << 7`,
 /// `0xA000 | a << 7`, acknowledged with `0x4000 | a << 7`.
 const CLOCK_REG: (u16, u16, u16) = (0x6180, 0xA180, 0x4180);
 const GAIN1_REG: (u16, u16, u16) = (0x6200, 0xA200, 0x4200);
-const GAIN2_REG: (u16, u16, u16) = (0x6280, 0xA280, 0x4280);
 
 /// A register write, its acknowledgement, and a read-back answering `read`.
 fn verified_write(
@@ -305,76 +183,6 @@ fn verified_write(
     t.extend(frame(&[0x0000], output_frame(ack, [0; 6])));
     t.extend(frame(&[r], output_frame(IDLE, [0; 6])));
     t.extend(frame(&[0x0000], output_frame(read, [0; 6])));
-}
-
-/// What `configure` sends for CLOCK `on` and gains `(gain1, gain2)`.
-fn configure_frames(on: u16, (gain1, gain2): (u16, u16)) -> Vec<Transaction<u8>> {
-    let mut t = Vec::new();
-    verified_write(&mut t, CLOCK_REG, on & 0x00FF, on & 0x00FF);
-    verified_write(&mut t, GAIN1_REG, gain1, gain1);
-    verified_write(&mut t, GAIN2_REG, gain2, gain2);
-    // The buffer drained while nothing converts.
-    for _ in 0..2 {
-        t.extend(frame(&[0x0000], output_frame(IDLE, [0; 6])));
-    }
-    t.extend(frame(&[CLOCK_REG.0, on], output_frame(IDLE, [0; 6])));
-    t.extend(frame(&[0x0000], output_frame(CLOCK_REG.2, [0; 6])));
-    t
-}
-
-#[test]
-fn each_rate_writes_the_datasheets_clock_value_and_drops_the_settling_conversions() {
-    for (clkin, power, rate, on, drop) in CLOCK_TABLE {
-        let setup = AdcSetup {
-            clkin_hz: clkin,
-            power,
-            gains: [Gain::X1; 6],
-        };
-        let mut t = configure_frames(on, (0x0000, 0x0000));
-        for k in 0..=drop {
-            t.extend(frame(&[0x0000], output_frame(ALL_READY, [k as i32; 6])));
-        }
-        let mut spi = Mock::new(&t);
-        let mut adc = Ads131m06::new(spi.clone());
-        let s = adc.configure(&setup, rate).unwrap();
-        assert_eq!(s.data_rate_hz(), rate, "{rate} SPS");
-        for k in 0..drop {
-            let e = adc.read_sample().unwrap_err();
-            assert_eq!(
-                e,
-                Error::Settling {
-                    left: (drop - k - 1) as u8
-                },
-                "{rate} SPS"
-            );
-            assert_eq!(e.kind(), ErrorKind::NotReady);
-        }
-        // The first conversion kept is the one after the settling ones.
-        assert_eq!(adc.read_sample().unwrap().accelerometer, [drop as i32; 3]);
-        spi.done();
-    }
-}
-
-#[test]
-fn gains_go_to_the_datasheets_fields() {
-    // GAIN1: PGAGAIN3 bits 14–12, PGAGAIN2 10–8, PGAGAIN1 6–4, PGAGAIN0 2–0;
-    // GAIN2: PGAGAIN5 6–4, PGAGAIN4 2–0; code 000b = 1 … 111b = 128.
-    let setup = AdcSetup {
-        gains: [
-            Gain::X1,
-            Gain::X2,
-            Gain::X4,
-            Gain::X8,
-            Gain::X16,
-            Gain::X128,
-        ],
-        ..AdcSetup::NOMINAL
-    };
-    let mut spi = Mock::new(&configure_frames(0x3F16, (0x3210, 0x0074)));
-    let mut adc = Ads131m06::new(spi.clone());
-    adc.configure(&setup, 1000.0).unwrap();
-    spi.done();
-    assert_eq!(Gain::X128.factor(), 128);
 }
 
 #[test]

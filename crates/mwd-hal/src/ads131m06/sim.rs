@@ -551,8 +551,7 @@ impl Ads131m06Sim {
         if self.f_resync {
             s |= 1 << 14;
         }
-        if self.reg_map || (mode & MODE_REGCRC_EN != 0 && self.regmap_crc() != self.regmap_seen)
-        {
+        if self.reg_map || (mode & MODE_REGCRC_EN != 0 && self.regmap_crc() != self.regmap_seen) {
             s |= 1 << 13;
         }
         if self.crc_err {
@@ -846,7 +845,10 @@ impl SpiDevice for SimSpi<'_> {
         }
         let _ = pre_delay;
         let n = n.min(FRAME_MAX);
-        let (mosi, miso_n) = (mosi.get(..n).unwrap_or(&[]), miso.get_mut(..n).unwrap_or(&mut []));
+        let (mosi, miso_n) = (
+            mosi.get(..n).unwrap_or(&[]),
+            miso.get_mut(..n).unwrap_or(&mut []),
+        );
         dev.frame(mosi, miso_n);
         let mut k = 0usize;
         for op in operations.iter_mut() {
