@@ -18,16 +18,36 @@
 //! word length, the CRC type or the input CRC is refused
 //! ([`Error::FrameFormat`]), not tracked.
 //!
-//! Faults it watches (datasheet SBAS949A):
+//! Faults it watches (datasheet SBAS949A), every one counted in
+//! [`DriverCounters`]:
 //! - after RESET it waits tREGACQ ([`T_REGACQ_NS`]) before the next frame, and
 //!   ignores the CRC of the RESET frame's own output (that output answers whatever
 //!   came before, possibly garbage: reset is the way out of an unknown state);
 //! - after a reset, on the first read and on [`Ads131m06::resync`] (after a pause)
 //!   it drains the device's two-deep conversion buffer (§8.5.1.9.1), which still
 //!   holds earlier conversions, so no sample it returns is stale;
-//! - STATUS.RESET (a brown-out or an unexpected reset: the configuration is gone)
-//!   is [`Error::DeviceReset`], STATUS.CRC_ERR (the device dropped a command) is
-//!   [`Error::InputCrc`], both [`ErrorKind::Device`].
+//! - every frame's output CRC ([`Error::Crc`]) and STATUS: RESET, or the reset
+//!   response where STATUS was due (a brown-out: the configuration is gone) is
+//!   [`Error::DeviceReset`]; REG_MAP (MODE.REGCRC_EN is on, §8.3.13: a register
+//!   changed without a write, a silent scale error otherwise) is
+//!   [`Error::RegisterMap`]; F_RESYNC (a SYNC pulse the driver did not make: the
+//!   filter restarted) is [`Error::Resynchronized`] and the settling conversions
+//!   are dropped; CRC_ERR (the device dropped a command) is [`Error::InputCrc`];
+//! - the interface is locked (LOCK) while streaming, so a garbled frame cannot
+//!   rewrite the configuration; the driver unlocks for its own writes.
+//!
+//! Recovery ([`Ads131m06::recover`], or [`Ads131m06::poll`] which reads and
+//! recovers): a reset or register-map change re-initializes ([`Ads131m06::init`]
+//! restores MODE, CLOCK, GAIN1/GAIN2 and CFG as last configured and reads every
+//! configuration register back); after [`FAILURES_BEFORE_PIN_RESET`] consecutive
+//! bus or frame-CRC failures the device is reset through its SYNC/RESET pin
+//! ([`Ads131m06::with_sync_reset`], low for twice tw(RSL), §6.6) first, since a
+//! software RESET cannot reach a device whose frames do not arrive.
+//!
+//! Gaps: the device makes one conversion (one DRDY edge) per period whether or not
+//! it is read, and keeps two. [`DriverCounters::conversions`] counts those taken
+//! from it; the DRDY edges the application counts, less that, are the conversions
+//! lost (both counted from the same point while streaming).
 //!
 //! The data rate ([`Ads131m06::configure`], [`clock`]): CLOCK's OSR and power mode
 //! for a rate and master clock (f_DATA = f_CLKIN / (2·OSR), §8.3.5), refused when
@@ -913,6 +933,11 @@ impl<SPI: SpiDevice, PIN: OutputPin> Ads131m06<SPI, PIN> {
     /// What the driver has seen and done.
     pub fn counters(&self) -> DriverCounters {
         self.counters
+    }
+
+    /// REGMAP_CRC as the driver's last configuration left it.
+    pub fn register_map_crc(&self) -> u16 {
+        self.regmap_crc
     }
 
     /// Whether [`Ads131m06::recover`] is due: a reset or register-map change was
