@@ -451,3 +451,143 @@ fn without_the_settling_drop_an_unsettled_conversion_would_be_read() {
     let ch0 = mwd_hal::ads131m06::sign_extend_24([rx[3], rx[4], rx[5]]);
     assert!(ch0 < CODES[0] / 2, "{ch0}");
 }
+
+// ---- The model's own datasheet behaviour, over raw frames ----
+
+mod crc16;
+
+/// A 24-bit-word input frame: `words` MSB-aligned, then (with `crc`) their
+/// CRC-16-CCITT, zero padding to 24 bytes.
+fn raw_frame(words: &[u16], crc: bool) -> [u8; 24] {
+    let mut f = [0u8; 24];
+    for (k, w) in words.iter().enumerate() {
+        f[3 * k..3 * k + 2].copy_from_slice(&w.to_be_bytes());
+    }
+    if crc {
+        let n = 3 * words.len();
+        let c = crc16::crc_ccitt(&f[..n]);
+        f[n..n + 2].copy_from_slice(&c.to_be_bytes());
+    }
+    f
+}
+
+/// Sends one frame, returns the 16-bit response word of the frame after it.
+fn send(dev: &Dev, words: &[u16], crc: bool) -> u16 {
+    let mut spi = SimSpi(dev);
+    let mut rx = [0u8; 24];
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &raw_frame(words, crc)).unwrap();
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &raw_frame(&[0], crc)).unwrap();
+    u16::from_be_bytes([rx[0], rx[1]])
+}
+
+#[test]
+fn a_stray_write_is_ignored_while_locked_and_caught_by_reg_map_when_not() {
+    let dev = Dev::default();
+    let mut adc = streaming(&dev);
+    // WREG GAIN1 (0x6000 | 04h << 7) while the driver holds the lock: ignored,
+    // answered as NULL (STATUS, LOCK set).
+    let r = send(&dev, &[0x6200, 0x0000], true);
+    assert_ne!(r & 0x8000, 0, "{r:04x}");
+    assert_eq!(dev.borrow().register(reg::GAIN1), GAIN1);
+    // Unlocked (0655h answered 0655h), the same write takes (4200h) and the
+    // register-map CRC shows it.
+    assert_eq!(send(&dev, &[0x0655], true), 0x0655);
+    assert_eq!(send(&dev, &[0x6200, 0x0000], true), 0x4200);
+    assert_eq!(dev.borrow().register(reg::GAIN1), 0);
+    dev.borrow_mut().advance_ns(1_000_000);
+    let e = adc.poll(&mut SimDelay(&dev)).unwrap_err();
+    assert!(matches!(e, Error::RegisterMap { .. }), "{e:?}");
+    assert_restored(&mut adc, &dev);
+}
+
+#[test]
+fn wreg_writes_even_when_its_input_crc_fails_and_other_commands_do_not_run() {
+    // §8.3.12: "A WREG command always executes even when the CRC check fails";
+    // other commands are not executed; CRC_ERR is set and cleared once output.
+    let dev = Dev::default();
+    assert_eq!(send(&dev, &[0x0000], false), 0xFF26); // power-up response
+                                                      // MODE: RX_CRC_EN on, the reset flag cleared (its CRC ignored while off).
+    send(&dev, &[0x6100, 0x1110], true);
+    assert_eq!(dev.borrow().register(reg::MODE), 0x1110);
+    let mut bad = raw_frame(&[0x6200, 0x0001], true);
+    bad[6] ^= 0x01; // the CRC word
+    let mut spi = SimSpi(&dev);
+    let mut rx = [0u8; 24];
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &bad).unwrap();
+    assert_eq!(dev.borrow().register(reg::GAIN1), 0x0001, "written anyway");
+    // STANDBY with a bad CRC is not executed: the next response is STATUS.
+    let mut bad = raw_frame(&[0x0022], true);
+    bad[3] ^= 0x80;
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &bad).unwrap();
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &raw_frame(&[0], true)).unwrap();
+    let status = u16::from_be_bytes([rx[0], rx[1]]);
+    assert_ne!(status & 0x1000, 0, "CRC_ERR {status:04x}");
+    assert_eq!(status & 0x0400, 0, "the reset flag was cleared");
+    // Reported once.
+    let status = send(&dev, &[0x0000], true);
+    assert_eq!(status & 0x1000, 0, "{status:04x}");
+    // Still converting (STANDBY did not run): conversions arrive.
+    let e0 = dev.borrow().drdy_edges();
+    dev.borrow_mut().advance_ns(1_000_000);
+    assert_eq!(dev.borrow().drdy_edges() - e0, 4);
+}
+
+#[test]
+fn commands_answer_as_the_datasheet_lists() {
+    let dev = Dev::default();
+    send(&dev, &[0x0000], false);
+    // STANDBY → 0022h, and conversions stop; WAKEUP → 0033h, they resume.
+    assert_eq!(send(&dev, &[0x0022], false), 0x0022);
+    let e0 = dev.borrow().drdy_edges();
+    dev.borrow_mut().advance_ns(2_000_000);
+    assert_eq!(dev.borrow().drdy_edges(), e0);
+    assert_eq!(send(&dev, &[0x0033], false), 0x0033);
+    dev.borrow_mut().advance_ns(2_000_000);
+    assert!(dev.borrow().drdy_edges() >= e0 + 7);
+    // LOCK → 0555h, STATUS.LOCK set; UNLOCK → 0655h.
+    assert_eq!(send(&dev, &[0x0555], false), 0x0555);
+    assert_ne!(dev.borrow().register(reg::STATUS) & 0x8000, 0);
+    assert_eq!(send(&dev, &[0x0655], false), 0x0655);
+    // RREG of one register answers its value: ID 26xxh, CLOCK 3F0Eh.
+    assert_eq!(send(&dev, &[0xA000], false) & 0xFF00, 0x2600);
+    assert_eq!(send(&dev, &[0xA180], false), 0x3F0E);
+    // RREG of three from MODE (0xA000 | 02h << 7 | 2): E102h, then MODE, CLOCK, GAIN1.
+    let mut spi = SimSpi(&dev);
+    let mut rx = [0u8; 24];
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &raw_frame(&[0xA102], false))
+        .unwrap();
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &raw_frame(&[0], false)).unwrap();
+    let w = |k: usize| u16::from_be_bytes([rx[3 * k], rx[3 * k + 1]]);
+    assert_eq!([w(0), w(1), w(2), w(3)], [0xE102, 0x0510, 0x3F0E, 0x0000]);
+    // The output CRC covers the words before it.
+    assert_eq!(w(4), crc16::crc_ccitt(&rx[..12]));
+    // WREG of two (GAIN1, GAIN2) answers 4201h: two written.
+    assert_eq!(send(&dev, &[0x6201, 0x0011, 0x0022], false), 0x4201);
+    assert_eq!(dev.borrow().register(reg::GAIN2), 0x0022);
+    // RESET → FF26h once tREGACQ (5 µs) has passed; the registers are back at
+    // their defaults.
+    let mut rx = [0u8; 24];
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &raw_frame(&[0x0011], false))
+        .unwrap();
+    dev.borrow_mut().advance_ns(5_000);
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &raw_frame(&[0], false)).unwrap();
+    assert_eq!(u16::from_be_bytes([rx[0], rx[1]]), 0xFF26);
+    assert_eq!(dev.borrow().register(reg::GAIN1), 0);
+}
+
+#[test]
+fn a_frame_within_tregacq_of_a_reset_reads_all_ones_and_is_ignored() {
+    let dev = Dev::default();
+    send(&dev, &[0x0000], false);
+    let mut spi = SimSpi(&dev);
+    let mut rx = [0u8; 24];
+    // A slow frame takes its time; make the bus fast so the next one starts
+    // within 5 µs.
+    dev.borrow_mut().set_sclk_hz(50_000_000);
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &raw_frame(&[0x0011], false))
+        .unwrap();
+    embedded_hal::spi::SpiDevice::transfer(&mut spi, &mut rx, &raw_frame(&[0x6201, 1, 1], false))
+        .unwrap();
+    assert_eq!(rx, [0xFF; 24]);
+    assert_eq!(dev.borrow().register(reg::GAIN1), 0, "ignored");
+}

@@ -968,7 +968,10 @@ impl<SPI: SpiDevice, PIN: OutputPin> Ads131m06<SPI, PIN> {
     fn exchange(&mut self, command: u16, data: &[u16]) -> Result<Frame, Error<SPI::Error>> {
         let rx = self.transfer(command, data)?;
         match parse_frame(&rx) {
-            Ok(f) => Ok(f),
+            Ok(f) => {
+                self.failures = 0;
+                Ok(f)
+            }
             Err(e) => {
                 self.counters.crc_errors = self.counters.crc_errors.wrapping_add(1);
                 self.failures = self.failures.saturating_add(1);
@@ -1291,7 +1294,6 @@ impl<SPI: SpiDevice, PIN: OutputPin> Ads131m06<SPI, PIN> {
             self.needs_init = true;
             return Err(Error::DeviceReset { status });
         }
-        self.failures = 0;
         if status & STATUS_REG_MAP != 0 {
             c.register_map_changes = c.register_map_changes.wrapping_add(1);
             self.needs_init = true;

@@ -643,6 +643,8 @@ impl Ads131m06Sim {
     fn frame(&mut self, mosi: &[u8], miso: &mut [u8]) {
         self.frames += 1;
         let mut out = [0u8; FRAME_MAX];
+        // Whether the interface was ready when CS fell.
+        let busy = self.now_ns < self.busy_until_ns || self.interface_fault;
         let (len, new_data) = self.latch_output(&mut out);
         for (i, m) in miso.iter_mut().enumerate() {
             *m = out.get(i).copied().unwrap_or(0);
@@ -650,7 +652,6 @@ impl Ads131m06Sim {
         let bits = (mosi.len().max(miso.len()) as u64) * 8;
         let dur = bits * 1_000_000_000 / u64::from(self.sclk_hz);
         self.advance_ns(dur);
-        let busy = self.now_ns < self.busy_until_ns || self.interface_fault;
         // The channel words were clocked out: the oldest conversion leaves.
         if new_data && miso.len() >= len {
             if let Some(first) = self.fifo.first().copied() {
