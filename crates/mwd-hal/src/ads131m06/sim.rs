@@ -822,7 +822,6 @@ impl SpiDevice for SimSpi<'_> {
         let mut mosi = [0u8; FRAME_MAX];
         let mut miso = [0u8; FRAME_MAX];
         let mut n = 0usize;
-        let mut pre_delay = 0u64;
         for op in operations.iter() {
             let bytes: &[u8] = match op {
                 Operation::Write(w) => w,
@@ -832,10 +831,8 @@ impl SpiDevice for SimSpi<'_> {
                     n = (n + r.len()).min(FRAME_MAX);
                     continue;
                 }
-                Operation::DelayNs(d) => {
-                    pre_delay += u64::from(*d);
-                    continue;
-                }
+                // Delays inside a frame are let pass after it (below).
+                Operation::DelayNs(_) => continue,
             };
             for &b in bytes {
                 if let Some(slot) = mosi.get_mut(n) {
@@ -844,7 +841,6 @@ impl SpiDevice for SimSpi<'_> {
                 }
             }
         }
-        let _ = pre_delay;
         let n = n.min(FRAME_MAX);
         let (mosi, miso_n) = (
             mosi.get(..n).unwrap_or(&[]),
