@@ -591,3 +591,26 @@ fn a_frame_within_tregacq_of_a_reset_reads_all_ones_and_is_ignored() {
     assert_eq!(rx, [0xFF; 24]);
     assert_eq!(dev.borrow().register(reg::GAIN1), 0, "ignored");
 }
+
+#[test]
+fn init_refuses_a_register_that_does_not_read_back() {
+    let dev = Dev::default();
+    let mut adc = streaming(&dev);
+    // GAIN1 is damaged: after a brown-out it stays at its reset value 0000h.
+    dev.borrow_mut().stick_register(reg::GAIN1);
+    dev.borrow_mut().brown_out();
+    dev.borrow_mut().advance_ns(1_000_000);
+    let _ = adc.read_frame();
+    let e = adc.recover(&mut SimDelay(&dev)).unwrap_err();
+    assert_eq!(
+        e,
+        Error::Readback {
+            register: reg::GAIN1,
+            written: GAIN1,
+            read: 0
+        }
+    );
+    assert_eq!(e.kind(), ErrorKind::Device);
+    assert_eq!(adc.counters().failed_recoveries, 1);
+    assert!(adc.needs_recovery(), "still due");
+}

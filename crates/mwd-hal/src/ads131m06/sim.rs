@@ -231,6 +231,8 @@ pub struct Ads131m06Sim {
     corrupt_input: bool,
     interface_fault: bool,
     bus_failures: u32,
+    /// Registers that ignore writes (bit per address).
+    stuck: u64,
     // Counters.
     drdy_edges: u64,
     overflowed: u64,
@@ -275,6 +277,7 @@ impl Ads131m06Sim {
             corrupt_input: false,
             interface_fault: false,
             bus_failures: 0,
+            stuck: 0,
             drdy_edges: 0,
             overflowed: 0,
             conversions_read: 0,
@@ -383,6 +386,12 @@ impl Ads131m06Sim {
                 *r = value;
             }
         }
+    }
+
+    /// A damaged register: from now on `addr` ignores writes (it keeps its reset
+    /// value through resets).
+    pub fn stick_register(&mut self, addr: u8) {
+        self.stuck |= 1 << (addr & 0x3F);
     }
 
     /// A brown-out: the device resets as at power-up, mid-stream.
@@ -767,7 +776,7 @@ impl Ads131m06Sim {
     /// A register write as the device takes it; false for a read-only address.
     fn write(&mut self, addr: usize, value: u16) -> bool {
         let mask = writable_mask(addr);
-        if mask == 0 {
+        if mask == 0 || (self.stuck >> (addr & 0x3F)) & 1 != 0 {
             return false;
         }
         let Some(r) = self.regs.get_mut(addr) else {
