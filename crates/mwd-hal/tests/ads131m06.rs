@@ -142,6 +142,11 @@ fn status_faults_are_device_errors() {
     for (status, want) in [
         (0x0500 | 0x3F, Error::DeviceReset { status: 0x053F }),
         (0x1100 | 0x3F, Error::InputCrc { status: 0x113F }),
+        // STATUS bit 13 REG_MAP, bit 14 F_RESYNC (Table 8-12).
+        (0x2100 | 0x3F, Error::RegisterMap { status: 0x213F }),
+        (0x4100 | 0x3F, Error::Resynchronized { status: 0x413F }),
+        // The reset answer where STATUS was due: the first frame after power-up.
+        (0xFF26, Error::DeviceReset { status: 0xFF26 }),
     ] {
         let mut expectations = drain();
         expectations.extend(frame(&[0x0000], output_frame(status, [0; 6])));
@@ -303,4 +308,62 @@ fn a_rate_no_osr_gives_is_refused_before_anything_is_sent() {
     // The OSR list itself, as the datasheet numbers it.
     let ratios: Vec<u32> = Osr::ALL.iter().map(|o| o.ratio()).collect();
     assert_eq!(ratios, [128, 256, 512, 1024, 2048, 4096, 8192, 16256]);
+}
+
+/// A delay that counts what it was asked to wait.
+#[derive(Default)]
+struct Waited(u64);
+impl embedded_hal::delay::DelayNs for Waited {
+    fn delay_ns(&mut self, ns: u32) {
+        self.0 += u64::from(ns);
+    }
+}
+
+/// UNLOCK (a locked device ignores RESET), RESET, and the frame that carries
+/// RESET's answer; the first two frames' outputs answer earlier commands and
+/// are not checked (garbled here).
+fn reset_frames(answer: u16) -> Vec<Transaction<u8>> {
+    let mut garbage = output_frame(ALL_READY, [0; 6]);
+    garbage[4] ^= 0x10;
+    let mut t = Vec::new();
+    t.extend(frame(&[0x0655], garbage.clone()));
+    t.extend(frame(&[0x0011], garbage));
+    t.extend(frame(&[0x0000], output_frame(answer, [0; 6])));
+    t
+}
+
+#[test]
+fn reset_waits_tregacq_and_ignores_the_crc_of_the_frames_before_its_answer() {
+    let mut spi = Mock::new(&reset_frames(0xFF26));
+    let mut adc = Ads131m06::new(spi.clone());
+    let mut waited = Waited::default();
+    adc.reset(&mut waited).unwrap();
+    // tREGACQ is 5 µs minimum (SBAS949A §6.6).
+    assert!(waited.0 >= 5_000, "{}", waited.0);
+    spi.done();
+}
+
+#[test]
+fn a_wrong_reset_answer_or_device_is_an_error() {
+    let mut spi = Mock::new(&reset_frames(0xFF24)); // a four-channel part
+    let mut adc = Ads131m06::new(spi.clone());
+    assert_eq!(
+        adc.reset(&mut Waited::default()),
+        Err(Error::UnexpectedResponse {
+            expected: 0xFF26,
+            received: 0xFF24
+        })
+    );
+    spi.done();
+
+    let mut expectations = reset_frames(0xFF26);
+    expectations.extend(frame(&[0xA000], output_frame(ALL_READY, [0; 6])));
+    expectations.extend(frame(&[0x0000], output_frame(0x2401, [0; 6])));
+    let mut spi = Mock::new(&expectations);
+    let mut adc = Ads131m06::new(spi.clone());
+    assert_eq!(
+        adc.init(&mut Waited::default()),
+        Err(Error::WrongDevice { id: 0x2401 })
+    );
+    spi.done();
 }
