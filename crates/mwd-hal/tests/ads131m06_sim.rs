@@ -143,6 +143,7 @@ fn a_reset_seen_later_in_the_stream_is_recovered_by_recover() {
         }
     }
     assert_eq!(resets, 2, "reported until recovered");
+    assert_eq!(adc.counters().device_resets, 1, "counted once");
     adc.recover(&mut SimDelay(&dev)).unwrap();
     assert_restored(&mut adc, &dev);
     assert_eq!(

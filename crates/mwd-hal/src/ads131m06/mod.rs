@@ -617,7 +617,8 @@ pub enum Error<E> {
     Readback {
         /// The register address.
         register: u8,
-        /// The value written.
+        /// The value written (for a register [`Ads131m06::init`] leaves at its
+        /// reset value, that value).
         written: u16,
         /// The value read back.
         read: u16,
@@ -1289,13 +1290,19 @@ impl<SPI: SpiDevice, PIN: OutputPin> Ads131m06<SPI, PIN> {
     fn check_status(&mut self, f: &Frame) -> Result<(), Error<SPI::Error>> {
         let status = f.response;
         let c = &mut self.counters;
+        // Counted once per event: reported on every frame until recovered.
+        let first = !self.needs_init;
         if status == RESET_RESPONSE || status & STATUS_RESET != 0 {
-            c.device_resets = c.device_resets.wrapping_add(1);
+            if first {
+                c.device_resets = c.device_resets.wrapping_add(1);
+            }
             self.needs_init = true;
             return Err(Error::DeviceReset { status });
         }
         if status & STATUS_REG_MAP != 0 {
-            c.register_map_changes = c.register_map_changes.wrapping_add(1);
+            if first {
+                c.register_map_changes = c.register_map_changes.wrapping_add(1);
+            }
             self.needs_init = true;
             return Err(Error::RegisterMap { status });
         }
