@@ -1,4 +1,4 @@
-//! Puts memory.x on the linker path and turns the drifting truth (the fixture
+//! Puts the board's memory map on the linker path as memory.x and turns the drifting truth (the fixture
 //! `fixtures/thermal-truth.toml`) into Rust constants for the firmware's simulated
 //! front end, and into a temperature-model blob for its measurements; the probe's
 //! serial and its oven's temperature at boot come from the build environment.
@@ -41,9 +41,15 @@ fn drifting(
 
 fn main() {
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap_or_default());
-    std::fs::copy("memory.x", out.join("memory.x")).unwrap_or_default();
+    // The board's memory map (one per board feature) as the linker's memory.x.
+    let memory = if std::env::var_os("CARGO_FEATURE_STM32F4_FAMILY").is_some() {
+        "memory-stm32f405.x"
+    } else {
+        "memory-mps2-an386.x"
+    };
+    std::fs::copy(memory, out.join("memory.x")).unwrap_or_else(|e| panic!("{memory}: {e}"));
     println!("cargo:rustc-link-search={}", out.display());
-    println!("cargo:rerun-if-changed=memory.x");
+    println!("cargo:rerun-if-changed={memory}");
     let path = "../../fixtures/thermal-truth.toml";
     println!("cargo:rerun-if-changed={path}");
     println!("cargo:rerun-if-changed=../mwd-calib/src/sim/drift.rs");

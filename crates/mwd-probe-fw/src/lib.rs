@@ -3,9 +3,10 @@
 //! and its oven's temperature at boot ([`truth`]), the probe's configuration and
 //! its filter state.
 //!
-//! - `src/main.rs`, the **serving image** (`mwd-probe-fw`): the probe on UART0,
-//!   reading one ADC conversion per DRDY pulse (TIMER0 stands in for DRDY), its
-//!   calibration in the store region of flash ([`board::flash`]), fed watchdog
+//! - `src/main.rs`, the **serving image** (`mwd-probe-fw`): the probe on the
+//!   board's link, reading one ADC conversion per DRDY pulse (a timer stands in
+//!   for DRDY in QEMU), its calibration in the store region of flash
+//!   ([`board::flash`]), fed watchdog
 //!   ([`board::watchdog`]), resets that keep their reason ([`board::reset`]),
 //!   asleep between conversions ([`board::sleep`]), no semihosting.
 //! - `src/bin/measure.rs`, the **measurement harness** (`measure`, built with the
@@ -23,7 +24,9 @@
 pub mod board;
 
 use mwd_core::pipeline::PipelineState;
-use mwd_probe::sim::{SimError, SimulatedFrontEnd, TemperatureProfile};
+#[cfg(not(feature = "stm32f4"))]
+use mwd_probe::sim::SimError;
+use mwd_probe::sim::{SimulatedFrontEnd, TemperatureProfile};
 use mwd_probe::{BlobBuffers, DecimatorSource, FirSource, ProbeConfig, ProbeServer, FIR_CAPACITY};
 use static_cell::ConstStaticCell;
 
@@ -104,33 +107,63 @@ fn trusted_key() -> Option<&'static mwd_probe::TrustedKey> {
     TRUSTED_KEY.as_ref()
 }
 
-/// The front end the serving image samples: the simulated probe, or in the
-/// application-size build `fixed_counts::FixedCounts` (src/fixed_counts.rs).
-#[cfg(not(feature = "application-size"))]
+/// The front end the serving image samples, one type per board, chosen here:
+/// - mps2-an386 and netduinoplus2 (QEMU): the simulated probe
+///   ([`SimulatedFrontEnd`]), or in the application-size build
+///   `fixed_counts::FixedCounts` (src/fixed_counts.rs);
+/// - the STM32F4 probe board: the ADS131M06 driver on SPI1
+///   (`board::stm32f4::adc::AdcFrontEnd`).
+///
+/// Each is built by [`probe_front_end`] from the parts the board's `init`
+/// brought up (`Board::front_end`: nothing for a simulation, the SPI bus and
+/// pins for the ADC).
+#[cfg(not(any(feature = "stm32f4", feature = "application-size")))]
 pub type ProbeFrontEnd = SimulatedFrontEnd;
 /// The front end the serving image samples (application-size build).
-#[cfg(feature = "application-size")]
+#[cfg(all(not(feature = "stm32f4"), feature = "application-size"))]
 pub type ProbeFrontEnd = fixed_counts::FixedCounts;
+/// The front end the serving image samples (the STM32F4 probe board).
+#[cfg(feature = "stm32f4")]
+pub type ProbeFrontEnd = board::stm32f4::adc::AdcFrontEnd;
 
-#[cfg(feature = "application-size")]
+#[cfg(all(feature = "stm32f4", feature = "netduinoplus2"))]
+compile_error!("features `stm32f4` and `netduinoplus2` are two boards: build one");
+
+/// Why the front end could not be built.
+#[cfg(not(feature = "stm32f4"))]
+pub type FrontEndFault = SimError;
+/// Why the front end could not be built (never: the ADC's own faults are
+/// counted and recovered at each conversion).
+#[cfg(feature = "stm32f4")]
+pub type FrontEndFault = core::convert::Infallible;
+
+#[cfg(all(not(feature = "stm32f4"), feature = "application-size"))]
 pub mod fixed_counts;
 
-/// The serving image's front end, built.
-#[cfg(not(feature = "application-size"))]
-pub fn probe_front_end() -> Result<ProbeFrontEnd, SimError> {
+/// The serving image's front end, built from the board's parts.
+#[cfg(not(any(feature = "stm32f4", feature = "application-size")))]
+pub fn probe_front_end(_parts: board::Simulated) -> Result<ProbeFrontEnd, FrontEndFault> {
     front_end()
 }
 
 /// The serving image's front end, built (application-size build).
-#[cfg(feature = "application-size")]
-pub fn probe_front_end() -> Result<ProbeFrontEnd, SimError> {
+#[cfg(all(not(feature = "stm32f4"), feature = "application-size"))]
+pub fn probe_front_end(_parts: board::Simulated) -> Result<ProbeFrontEnd, FrontEndFault> {
     Ok(fixed_counts::FixedCounts::new())
 }
 
-/// The simulated front end both images sample: the built-in drifting truth at the
+/// The serving image's front end, built: the ADS131M06 on the board's SPI1.
+#[cfg(feature = "stm32f4")]
+pub fn probe_front_end(
+    parts: board::stm32f4::adc::AdcParts,
+) -> Result<ProbeFrontEnd, FrontEndFault> {
+    Ok(board::stm32f4::adc::AdcFrontEnd::new(parts))
+}
+
+/// The simulated front end the QEMU boards' images sample: the built-in drifting truth at the
 /// oven's temperature, with 0.1 mg and 20 nT of noise per conversion (seed 7),
 /// converting at the ADC's rate.
-pub fn front_end() -> Result<SimulatedFrontEnd, SimError> {
+pub fn front_end() -> Result<SimulatedFrontEnd, mwd_probe::sim::SimError> {
     let mid = truth::TRUTH.at(truth::TRUTH.range.mid()).0;
     let mut fe = SimulatedFrontEnd::new(&mid, truth::FIELD, 1e-4, 20.0, 7)?;
     // Quiet (no disturbance): nothing to refuse.

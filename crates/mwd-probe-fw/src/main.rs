@@ -26,7 +26,7 @@
 //! listens yet: `Info` and `Audit` say the same), its stack high-water mark after
 //! every calibration commit or read-back (the deepest path: a blob verified and
 //! swapped in), and every 200 samples its stack mark, its duty cycle and
-//! [`board_log`]'s counters. The serve loop feeds the watchdog
+//! [`board::log_code`]'s counters. The serve loop feeds the watchdog
 //! ([`board::watchdog`]) and sleeps (WFI) whenever it has nothing to do; a panic
 //! or a HardFault resets the probe, the reason kept for `Info` after the boot
 //! ([`board::reset`]). The instruction figures come from the measurement
@@ -41,13 +41,12 @@ use mwd_hal::link::{
     MAX_WIRE_FRAME_LEN,
 };
 use mwd_hal::FrontEnd;
-use mwd_probe::sim::SimError;
 use mwd_probe::store::CalibrationStore;
 use mwd_probe::ConfigError;
 use mwd_probe_fw::board::reset::{self, Cause};
 use mwd_probe_fw::board::sleep::DutyCycle;
-use mwd_probe_fw::board::{self, drdy, flash, stack, systick, txq::TxQueue, uart, watchdog};
-use mwd_probe_fw::ProbeFrontEnd;
+use mwd_probe_fw::board::{self, drdy, flash, log_code, stack, txq::TxQueue, watchdog};
+use mwd_probe_fw::{FrontEndFault, ProbeFrontEnd};
 use static_cell::StaticCell;
 
 /// The transmit queue's size: room for the largest response (a frame of protocol
@@ -84,14 +83,15 @@ use mwd_probe_fw::Server;
 /// The probe and its simulated front end, built where they stay (a `static`):
 /// on the stack each was there twice, as a `Result` and as its value.
 static SERVER: StaticCell<Result<Server, ConfigError>> = StaticCell::new();
-static FRONT_END: StaticCell<Result<ProbeFrontEnd, SimError>> = StaticCell::new();
+static FRONT_END: StaticCell<Result<ProbeFrontEnd, FrontEndFault>> = StaticCell::new();
 
 /// The calibration store over the board's flash, where it stays (its working
 /// buffer holds a whole record).
 type Store = CalibrationStore<flash::StoreFlash>;
 static STORE: StaticCell<Result<Store, StoreFault>> = StaticCell::new();
 
-/// The store on the whole store region (`Layout` if the region cannot be had).
+/// The store on the board's whole store region (`Layout` if the region cannot
+/// be had).
 #[inline(never)]
 fn new_store() -> Option<&'static mut Result<Store, StoreFault>> {
     STORE.try_init_with(|| {
@@ -102,8 +102,8 @@ fn new_store() -> Option<&'static mut Result<Store, StoreFault>> {
 }
 
 #[inline(never)]
-fn new_front_end() -> &'static mut Result<ProbeFrontEnd, SimError> {
-    match FRONT_END.try_init_with(mwd_probe_fw::probe_front_end) {
+fn new_front_end(parts: board::FrontEndParts) -> &'static mut Result<ProbeFrontEnd, FrontEndFault> {
+    match FRONT_END.try_init_with(|| mwd_probe_fw::probe_front_end(parts)) {
         Some(fe) => fe,
         None => board::halt(),
     }
@@ -150,33 +150,17 @@ fn reported(cause: Cause) -> ResetReason {
     }
 }
 
-/// The board's own `Log` codes ([`LogMsg::Board`]), sent every 200 samples after
-/// the duty cycle: the figures behind it, exact, and the serve loop's counters.
-pub mod board_log {
-    /// SysTick ticks (25 MHz) awake since the last report.
-    pub const AWAKE_TICKS: u16 = 1;
-    /// SysTick ticks since the last report.
-    pub const PERIOD_TICKS: u16 = 2;
-    /// The largest DRDY backlog so far (conversions that waited for the loop).
-    pub const DRDY_BACKLOG: u16 = 3;
-    /// Conversions the simulated front end could not make, so far.
-    pub const CONVERSION_FAILURES: u16 = 4;
-}
-
 #[entry]
 fn main() -> ! {
     // First: the next reset overwrites the word.
     let cause = reset::take();
     stack::paint();
-    // `take` succeeds on the first call; there is no second.
-    let Some(mut cp) = cortex_m::Peripherals::take() else {
+    // The board's clocks, SysTick, link and front-end parts (once: there is no
+    // second call).
+    let Some(b) = board::init(cause) else {
         board::halt()
     };
-    systick::start(&mut cp.SYST);
-    // SAFETY: UART0 of mps2-an386, owned by this firmware alone. BAUDDIV 16 is the
-    // fastest the CMSDK UART allows (QEMU does not pace it anyway).
-    let uart = unsafe { uart::Uart::new(uart::UART0, 16) };
-    serve(uart, cause)
+    serve(b)
 }
 
 /// Queues a log message (it keeps room for a response, as stream frames do).
@@ -191,10 +175,11 @@ fn stack_log() -> LogMsg {
     }
 }
 
-/// The probe's main loop: serves the link on `uart` and samples the front end at
+/// The probe's main loop: serves the board's link and samples the front end at
 /// the configured rate.
-fn serve(mut uart: uart::Uart, cause: Cause) -> ! {
-    let fe = match new_front_end() {
+fn serve(b: board::Board) -> ! {
+    let (mut uart, cause) = (b.link, b.cause);
+    let fe = match new_front_end(b.front_end) {
         Ok(fe) => fe,
         Err(_) => board::halt(),
     };
@@ -225,6 +210,9 @@ fn serve(mut uart: uart::Uart, cause: Cause) -> ! {
     server.set_temperature(fe.read_temperature().ok().flatten());
     log(&mut out, &mut q, server.boot_log());
     log(&mut out, &mut q, stack_log());
+    for (code, value) in b.facts {
+        log(&mut out, &mut q, LogMsg::Board { code, value });
+    }
     watchdog::start();
     uart.wake_on_traffic();
     let mut duty = DutyCycle::new();
@@ -278,10 +266,10 @@ fn serve(mut uart: uart::Uart, cause: Cause) -> ! {
                     },
                 );
                 for (code, value) in [
-                    (board_log::AWAKE_TICKS, awake),
-                    (board_log::PERIOD_TICKS, period),
-                    (board_log::DRDY_BACKLOG, u64::from(backlog)),
-                    (board_log::CONVERSION_FAILURES, u64::from(fe.failures())),
+                    (log_code::AWAKE_TICKS, awake),
+                    (log_code::PERIOD_TICKS, period),
+                    (log_code::DRDY_BACKLOG, u64::from(backlog)),
+                    (log_code::CONVERSION_FAILURES, u64::from(fe.failures())),
                 ] {
                     let value = u32::try_from(value).unwrap_or(u32::MAX);
                     log(&mut out, &mut q, LogMsg::Board { code, value });

@@ -1,9 +1,10 @@
 //! Why the probe last reset, kept across the reset in a RAM word that the
-//! start-up code leaves alone (`.uninit`: not zeroed, not loaded; the data SSRAM
+//! start-up code leaves alone (`.uninit`: not zeroed, not loaded; RAM
 //! keeps its contents over a system reset), and the resets themselves: a fault, a
 //! panic or a request records its reason there and asks for a system reset
-//! (SYSRESETREQ); the watchdog's early warning (the NMI) records the watchdog and
-//! waits for the reset the watchdog itself then makes.
+//! (SYSRESETREQ). A board whose watchdog warns before it resets (mps2-an386's,
+//! through the NMI) records the watchdog here; one whose watchdog only resets
+//! (the STM32F4's IWDG) reads it from its reset flags.
 //!
 //! The word is written with a magic value and the reason's complement beside it,
 //! so that RAM at power-on (zero in QEMU, random on silicon) reads as a power-on.
@@ -52,7 +53,8 @@ const MAGIC: u32 = 0x5253_5452; // "RSTR"
 #[link_section = ".uninit.mwd_reset_cause"]
 static mut KEPT: MaybeUninit<[u32; 3]> = MaybeUninit::uninit();
 
-fn store(cause: Cause) {
+/// Records `cause` as the next boot's reason (a board's watchdog early warning).
+pub fn store(cause: Cause) {
     let code = cause as u32;
     // SAFETY: a word of `.uninit` that only this module touches, written with
     // volatile stores (an exception handler may write it while nothing else runs).
@@ -95,15 +97,4 @@ pub fn restart(cause: Cause) -> ! {
 #[exception]
 unsafe fn HardFault(_frame: &ExceptionFrame) -> ! {
     restart(Cause::HardFault)
-}
-
-/// The watchdog's early warning: the serve loop has not fed it for a timeout.
-/// Recorded, then the watchdog's second timeout resets the probe (the NMI is not
-/// masked by anything the stalled code may have done).
-#[exception]
-unsafe fn NonMaskableInt() {
-    store(Cause::Watchdog);
-    loop {
-        cortex_m::asm::nop();
-    }
 }

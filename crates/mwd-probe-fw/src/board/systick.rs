@@ -3,16 +3,21 @@
 //! `-icount shift=S` one instruction is 2^S ns of virtual time, so ticks become
 //! instructions: `instructions = ticks · 40 / 2^S` (40 ns per tick at 25 MHz).
 
+use core::sync::atomic::{AtomicU32, Ordering};
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m::peripheral::SYST;
 
-/// The mps2-an386 core clock, Hz.
-pub const CORE_CLOCK_HZ: u32 = 25_000_000;
+/// The board's core clock, Hz (SysTick counts it).
+pub use super::CORE_CLOCK_HZ;
+
+/// The reload in force: the largest (a free-running 24-bit counter) unless a
+/// board makes SysTick its DRDY stand-in ([`set_period`]).
+static RELOAD: AtomicU32 = AtomicU32::new(0x00FF_FFFF);
 
 /// Starts SysTick counting down from its largest reload, on the core clock.
 pub fn start(syst: &mut SYST) {
     syst.set_clock_source(SystClkSource::Core);
-    syst.set_reload(0x00FF_FFFF);
+    syst.set_reload(RELOAD.load(Ordering::Relaxed));
     syst.clear_current();
     syst.enable_counter();
 }
@@ -22,9 +27,32 @@ pub fn now() -> u32 {
     SYST::get_current()
 }
 
-/// Elapsed ticks between two readings of the down-counter (less than 2^24).
+/// Makes SysTick wrap every `ticks` core-clock ticks (1 to 2^24) and interrupt
+/// at each wrap: a board whose only working periodic timer is SysTick
+/// (netduinoplus2 in QEMU 7.2) uses it as its DRDY stand-in. Elapsed times are
+/// then those within one period ([`elapsed`]).
+pub fn set_period(ticks: u32) {
+    let reload = ticks.clamp(1, 1 << 24) - 1;
+    RELOAD.store(reload, Ordering::Relaxed);
+    // SAFETY: SysTick's registers; this firmware's only other user is
+    // `start`, which ran before, and the readers of the current value.
+    unsafe {
+        let syst = &*SYST::PTR;
+        syst.rvr.write(reload);
+        syst.cvr.write(0);
+        syst.csr.modify(|c| c | 0b10);
+    }
+}
+
+/// Elapsed ticks between two readings of the down-counter (less than one
+/// period: 2^24 ticks when free-running).
 pub fn elapsed(from: u32, to: u32) -> u32 {
-    from.wrapping_sub(to) & 0x00FF_FFFF
+    if to <= from {
+        from - to
+    } else {
+        from.wrapping_add(RELOAD.load(Ordering::Relaxed).wrapping_add(1))
+            .wrapping_sub(to)
+    }
 }
 
 /// Ticks `f` takes (it must take less than 2^24 ticks, 0.67 s).

@@ -1,4 +1,4 @@
-//! The transmit queue between the serve loop and UART0: a fixed ring buffer that
+//! The transmit queue between the serve loop and the link's UART: a fixed ring buffer that
 //! the loop fills with whole frames and that drains whenever the UART's
 //! transmitter has room, so that sampling never waits on the link.
 //!
@@ -7,7 +7,7 @@
 //! room for one response of the largest size (`reserve`), so that a back-pressured
 //! stream does not crowd out the answer to a request.
 
-use super::uart::Uart;
+use super::link::Link;
 
 /// A ring buffer of `N` bytes of whole frames.
 pub struct TxQueue<const N: usize> {
@@ -87,7 +87,7 @@ impl<const N: usize> TxQueue<N> {
     }
 
     /// Moves bytes to the UART while its transmitter has room; never waits.
-    pub fn pump(&mut self, uart: &mut Uart) {
+    pub fn pump(&mut self, uart: &mut Link) {
         while !self.is_empty() && uart.tx_ready() {
             if let Some(b) = self.pop() {
                 uart.send_now(b);

@@ -1,4 +1,4 @@
-/* QEMU mps2-an386 (Cortex-M4 with FPU): 4 MiB code SSRAM at 0, 4 MiB data SSRAM.
+/* QEMU mps2-an386 (Cortex-M4 with FPU), the default board: 4 MiB code SSRAM at 0, 4 MiB data SSRAM.
  *
  * FLASH: the image (its loadable sections; QEMU copies them in again at every
  * system reset).

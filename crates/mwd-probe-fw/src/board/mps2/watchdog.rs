@@ -5,7 +5,7 @@
 //! The counter counts down from LOAD; at zero it raises its interrupt, which the
 //! board wires to the NMI, and reloads; at zero again with the interrupt still
 //! raised and RESEN set it requests a system reset. The NMI handler
-//! ([`super::reset`]) records the watchdog as the reset's reason and waits for that
+//! ([`crate::board::reset`]) records the watchdog as the reset's reason and waits for that
 //! reset, so a stall (however deep, even with interrupts masked) ends in a
 //! reset after two timeouts.
 //!
@@ -44,7 +44,7 @@ fn unlocked(f: impl FnOnce()) {
 /// Starts the watchdog: NMI after [`TIMEOUT_MS`] without a [`feed`], reset after
 /// twice that.
 pub fn start() {
-    let ticks = (super::systick::CORE_CLOCK_HZ / 1000).saturating_mul(TIMEOUT_MS);
+    let ticks = (super::CORE_CLOCK_HZ / 1000).saturating_mul(TIMEOUT_MS);
     unlocked(|| {
         write(LOAD, ticks);
         write(CONTROL, INTEN | RESEN);
@@ -54,4 +54,15 @@ pub fn start() {
 /// Restarts the countdown (and clears a pending early warning).
 pub fn feed() {
     unlocked(|| write(INTCLR, 1));
+}
+
+/// The watchdog's early warning: the serve loop has not fed it for a timeout.
+/// Recorded, then the watchdog's second timeout resets the probe (the NMI is not
+/// masked by anything the stalled code may have done).
+#[cortex_m_rt::exception]
+unsafe fn NonMaskableInt() {
+    crate::board::reset::store(crate::board::reset::Cause::Watchdog);
+    loop {
+        cortex_m::asm::nop();
+    }
 }

@@ -163,3 +163,6 @@ impl embedded_io::Read for Uart {
         Ok(n)
     }
 }
+
+/// The link of this board.
+pub type Link = Uart;
