@@ -2,12 +2,17 @@
 //! configured by stm32f4xx-hal and driven without waiting: the serve loop
 //! moves bytes while the USART has room or has one, and sleeps otherwise.
 //!
-//! The USART1 interrupt only wakes the loop: a byte received (RXNE) or room to
-//! send (TXE). Both are level conditions that stay raised until the loop reads
-//! or writes DR, so the handler masks the one that fired, and the loop arms
-//! them again: RXNE once it has read every byte waiting, TXE each time it hands
-//! the transmitter a byte.
+//! Received bytes are moved by the USART1 interrupt into a ring buffer
+//! ([`RX_BYTES`]), which the loop reads: the USART holds one byte, and the
+//! loop's longest pass (a calibration verified, about 46 ms at 84 MHz) lasts
+//! some 530 byte times at 115 200 baud, so without it an upload would overrun.
+//! A byte that finds the ring full is dropped and counted (the link's CRC then
+//! refuses its frame, and the host retries). Room to send (TXE) only wakes the
+//! loop: the handler masks it, and the loop arms it again each time it hands
+//! the transmitter a byte. (The handler must read DR: RXNE stays raised until
+//! DR is read, and QEMU's model keeps its interrupt line high until then.)
 
+use core::sync::atomic::{AtomicU32, AtomicU8, Ordering};
 use stm32f4xx_hal::gpio::{PA10, PA9};
 use stm32f4xx_hal::pac::{self, interrupt, USART1};
 use stm32f4xx_hal::prelude::*;
@@ -16,6 +21,17 @@ use stm32f4xx_hal::serial::{Config, Serial};
 
 /// The link's baud rate.
 pub const BAUD: u32 = 115_200;
+
+/// Bytes the receive ring holds (a power of two): two blob chunks' frames.
+pub const RX_BYTES: usize = 512;
+
+/// The receive ring: written by the interrupt at `RX_HEAD`, read by the loop
+/// at `RX_TAIL` (free-running indices, one writer each).
+static RX_RING: [AtomicU8; RX_BYTES] = [const { AtomicU8::new(0) }; RX_BYTES];
+static RX_HEAD: AtomicU32 = AtomicU32::new(0);
+static RX_TAIL: AtomicU32 = AtomicU32::new(0);
+/// Bytes dropped because the ring was full, or lost to an overrun (saturating).
+static RX_DROPPED: AtomicU32 = AtomicU32::new(0);
 
 /// USART1 as the link.
 pub struct Link {
@@ -46,22 +62,27 @@ impl Link {
         unsafe { cortex_m::peripheral::NVIC::unmask(pac::Interrupt::USART1) };
     }
 
-    /// A received byte, if one is waiting; with none, the wake on receive is
-    /// armed again. An overrun (a byte lost while the loop was busy) is
-    /// cleared by the same SR-then-DR read; the link's CRC catches the frame.
+    /// A received byte, if one is waiting.
     pub fn try_read_byte(&mut self) -> Option<u8> {
-        let sr = regs().sr().read();
-        if sr.rxne().bit_is_set() || sr.ore().bit_is_set() {
-            Some((regs().dr().read().dr().bits() & 0xFF) as u8)
-        } else {
-            regs().cr1().modify(|_, w| w.rxneie().set_bit());
-            None
+        let tail = RX_TAIL.load(Ordering::Relaxed);
+        if RX_HEAD.load(Ordering::Acquire) == tail {
+            return None;
         }
+        let b = RX_RING
+            .get(tail as usize % RX_BYTES)
+            .map_or(0, |c| c.load(Ordering::Relaxed));
+        RX_TAIL.store(tail.wrapping_add(1), Ordering::Release);
+        Some(b)
     }
 
     /// Whether a received byte is waiting.
     pub fn rx_ready(&self) -> bool {
-        regs().sr().read().rxne().bit_is_set()
+        RX_HEAD.load(Ordering::Acquire) != RX_TAIL.load(Ordering::Relaxed)
+    }
+
+    /// Received bytes dropped so far (the ring full, or an overrun).
+    pub fn rx_dropped(&self) -> u32 {
+        RX_DROPPED.load(Ordering::Relaxed)
     }
 
     /// Whether the transmitter can take a byte now.
@@ -77,19 +98,31 @@ impl Link {
     }
 }
 
-/// Masks what fired (see the module's doc): the loop does the work.
+/// Moves received bytes into the ring; masks TXE (the loop does the sending).
 #[interrupt]
 fn USART1() {
     let r = regs();
-    let sr = r.sr().read();
-    r.cr1().modify(|c, w| {
-        let mut w = w;
-        if sr.txe().bit_is_set() && c.txeie().bit_is_set() {
-            w = w.txeie().clear_bit();
+    loop {
+        let sr = r.sr().read();
+        if sr.ore().bit_is_set() {
+            RX_DROPPED.fetch_add(1, Ordering::Relaxed);
         }
-        if (sr.rxne().bit_is_set() || sr.ore().bit_is_set()) && c.rxneie().bit_is_set() {
-            w = w.rxneie().clear_bit();
+        if !(sr.rxne().bit_is_set() || sr.ore().bit_is_set()) {
+            break;
         }
-        w
-    });
+        // The SR-then-DR read clears RXNE and an overrun.
+        let b = (r.dr().read().dr().bits() & 0xFF) as u8;
+        let head = RX_HEAD.load(Ordering::Relaxed);
+        if head.wrapping_sub(RX_TAIL.load(Ordering::Acquire)) as usize >= RX_BYTES {
+            RX_DROPPED.fetch_add(1, Ordering::Relaxed);
+            continue;
+        }
+        if let Some(c) = RX_RING.get(head as usize % RX_BYTES) {
+            c.store(b, Ordering::Relaxed);
+        }
+        RX_HEAD.store(head.wrapping_add(1), Ordering::Release);
+    }
+    if r.sr().read().txe().bit_is_set() {
+        r.cr1().modify(|_, w| w.txeie().clear_bit());
+    }
 }
