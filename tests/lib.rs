@@ -85,12 +85,53 @@ impl Drop for Emulator {
     }
 }
 
-/// The probe firmware in QEMU (`mps2-an386`), for the tests that boot it.
+/// The probe firmware in QEMU, for the tests that boot it: the STM32F4 board's
+/// build on `netduinoplus2` ([`qemu::Board::Netduinoplus2`], what most tests
+/// boot) or the `mps2-an386` build ([`qemu::Board::Mps2An386`]: the tests of
+/// the watchdog and of a store that is written, which netduinoplus2 cannot
+/// carry: QEMU models neither its IWDG nor its flash controller).
 pub mod qemu {
     use std::io::{BufRead, BufReader, Write};
     use std::path::PathBuf;
     use std::process::{Child, Command, Stdio};
     use std::sync::{Arc, Mutex};
+
+    /// A QEMU machine the firmware has a board module for.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Board {
+        /// `mps2-an386` (the firmware built with no board feature).
+        Mps2An386,
+        /// `netduinoplus2` (STM32F405; the firmware's `netduinoplus2` feature).
+        Netduinoplus2,
+    }
+
+    impl Board {
+        /// QEMU's `-machine`.
+        pub fn machine(self) -> &'static str {
+            match self {
+                Board::Mps2An386 => "mps2-an386",
+                Board::Netduinoplus2 => "netduinoplus2",
+            }
+        }
+
+        /// The firmware's cargo feature for it.
+        pub fn feature(self) -> Option<&'static str> {
+            match self {
+                Board::Mps2An386 => None,
+                Board::Netduinoplus2 => Some("netduinoplus2"),
+            }
+        }
+
+        /// Where the calibration store is (a `-device loader` image goes
+        /// there) and how many 16 KiB sectors it has (the firmware's memory
+        /// maps, crates/mwd-probe-fw/memory-*.x).
+        pub fn store(self) -> (u32, usize) {
+            match self {
+                Board::Mps2An386 => (0x0020_0000, 4),
+                Board::Netduinoplus2 => (0x0800_4000, 2),
+            }
+        }
+    }
 
     /// The emulator binary: `qemu-system-arm` on the PATH, or `MWD_QEMU` when set.
     pub fn binary() -> std::ffi::OsString {
@@ -120,28 +161,33 @@ pub mod qemu {
         present
     }
 
-    /// Builds the serving firmware image (its own workspace) of a probe keyed with
+    /// Builds the serving firmware image for netduinoplus2 of a probe keyed with
     /// the published test key (`fixtures/test-shop.pub`: it loads only blobs that
-    /// key signed) and returns its ELF. The same build as `measure.sh`'s (its own
-    /// target dir, `target/keyed`).
+    /// key signed) and returns its ELF.
     pub fn firmware() -> PathBuf {
-        firmware_with(&[])
+        firmware_on(Board::Netduinoplus2, &[])
     }
 
-    /// [`firmware`] built with the firmware crate's `features` (test images, e.g.
-    /// `stall-on-ping`), each set in a target dir of its own so that no build
-    /// undoes another's.
-    pub fn firmware_with(features: &[&str]) -> PathBuf {
+    /// [`firmware`] for `board`, built with the firmware crate's `features`
+    /// (test images, e.g. `fault-on-ping`), each board and set in a target dir
+    /// of its own so that no build undoes another's (the mps2-an386 build with
+    /// no features is `target/keyed`, as `measure.sh`'s).
+    pub fn firmware_on(board: Board, features: &[&str]) -> PathBuf {
         let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../crates/mwd-probe-fw");
-        let target = if features.is_empty() {
+        let all: Vec<&str> = board
+            .feature()
+            .into_iter()
+            .chain(features.iter().copied())
+            .collect();
+        let target = if all.is_empty() {
             "target/keyed".to_string()
         } else {
-            format!("target/keyed-{}", features.join("-"))
+            format!("target/keyed-{}", all.join("-"))
         };
         let mut build = Command::new(env!("CARGO"));
         build.args(["build", "-q", "--release", "--target-dir", &target]);
-        if !features.is_empty() {
-            build.args(["--features", &features.join(",")]);
+        if !all.is_empty() {
+            build.args(["--features", &all.join(",")]);
         }
         let ok = build
             .current_dir(&dir)
@@ -151,22 +197,32 @@ pub mod qemu {
             .status()
             .map(|s| s.success())
             .unwrap_or(false);
-        assert!(ok, "building the firmware ({features:?}) failed");
+        assert!(
+            ok,
+            "building the firmware for {board:?} ({features:?}) failed"
+        );
         dir.join(target)
             .join("thumbv7em-none-eabihf/release/mwd-probe-fw")
+    }
+
+    /// The mps2-an386 image built with `features` (see [`firmware_on`]).
+    pub fn firmware_with(features: &[&str]) -> PathBuf {
+        firmware_on(Board::Mps2An386, features)
     }
 
     /// A booted firmware, killed on drop: its UART's pty, QEMU's own output, and
     /// its monitor (for a system reset).
     pub struct Booted {
         child: Child,
-        /// The pseudo-terminal UART0 is on.
+        /// The pseudo-terminal the link is on.
         pub pty: String,
         /// Every line QEMU printed so far (the firmware itself prints nothing
         /// there: it has no semihosting).
         pub log: Arc<Mutex<Vec<String>>>,
         monitor: PathBuf,
         _dir: tempfile::TempDir,
+        /// Files QEMU loads (kept until it stops).
+        _images: Option<tempfile::TempDir>,
     }
 
     impl Drop for Booted {
@@ -205,18 +261,39 @@ pub mod qemu {
         }
     }
 
-    /// Builds and boots the serving image with UART0 on a pty.
+    /// Builds the serving image for netduinoplus2 and boots it with USART1 on
+    /// a pty and its store as a factory-fresh chip's flash (erased: `0xFF`).
     pub fn boot() -> Booted {
-        boot_image(&firmware(), &[])
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let (base, sectors) = Board::Netduinoplus2.store();
+        let blank = dir.path().join("erased-store.bin");
+        std::fs::write(&blank, vec![0xFF_u8; sectors * 16 * 1024]).expect("the erased store image");
+        let loader = format!(
+            "loader,file={},addr={base:#x},force-raw=on",
+            blank.display()
+        );
+        let mut b = boot_on(
+            Board::Netduinoplus2,
+            &firmware(),
+            &["-device".to_string(), loader],
+        );
+        b._images = Some(dir);
+        b
     }
 
-    /// Boots `elf` with UART0 on a pty, no semihosting (as a probe with no
-    /// debugger attached) and QEMU's `extra` arguments (e.g. a `-device loader`).
+    /// Boots the mps2-an386 `elf` (see [`boot_on`]).
     pub fn boot_image(elf: &std::path::Path, extra: &[String]) -> Booted {
+        boot_on(Board::Mps2An386, elf, extra)
+    }
+
+    /// Boots `elf` on `board` with its link (serial 0) on a pty, no semihosting
+    /// (as a probe with no debugger attached) and QEMU's `extra` arguments
+    /// (e.g. a `-device loader`).
+    pub fn boot_on(board: Board, elf: &std::path::Path, extra: &[String]) -> Booted {
         let dir = tempfile::tempdir().expect("a temporary directory");
         let monitor = dir.path().join("monitor.sock");
         let mut child = Command::new(binary())
-            .args(["-machine", "mps2-an386", "-display", "none"])
+            .args(["-machine", board.machine(), "-display", "none"])
             .arg("-monitor")
             .arg(format!("unix:{},server=on,wait=off", monitor.display()))
             .args(extra)
@@ -246,6 +323,7 @@ pub mod qemu {
             log: Arc::new(Mutex::new(Vec::new())),
             monitor,
             _dir: dir,
+            _images: None,
         };
         assert!(!booted.pty.is_empty(), "QEMU did not report its serial pty");
         let sink = booted.log.clone();

@@ -39,7 +39,7 @@ CALIBRATION_CHUNK, COMMIT_CALIBRATION = 8, 9
 RAW_AND_SURVEY = 2  # StreamKind
 # Response variants.
 ACK, NACK, RAW, SURVEY, CALIBRATION, LOG = 2, 3, 4, 5, 6, 9
-# LogMsg variants, and the serving image's board codes (src/main.rs, board_log).
+# LogMsg variants, and the serving image's board codes (src/board/mod.rs, log_code).
 STACK_HIGH_WATER, DUTY_CYCLE, BOARD = 3, 4, 5
 AWAKE_TICKS, PERIOD_TICKS, DRDY_BACKLOG = 1, 2, 3
 LINK_CHUNK = 128
@@ -201,9 +201,10 @@ def download(link):
 def main():
     elf, blobs = sys.argv[1], [open(p, "rb").read() for p in sys.argv[2:]]
     shift = int(os.environ.get("SHIFT", "6"))
-    # No semihosting: the serving image has none to use.
+    # No semihosting: the serving image has none to use. MACHINE: the QEMU
+    # board the image was built for (mps2-an386, or netduinoplus2).
     qemu = subprocess.Popen(
-        ["qemu-system-arm", "-machine", "mps2-an386", "-display", "none", "-monitor", "none",
+        ["qemu-system-arm", "-machine", os.environ.get("MACHINE", "mps2-an386"), "-display", "none", "-monitor", "none",
          "-icount", f"shift={shift},sleep=off", "-serial", "pty", "-kernel", elf],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines, pty = [], None

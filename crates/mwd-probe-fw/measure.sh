@@ -49,6 +49,16 @@
 #   5000-instruction target is the steady sample's. Only the harness uses
 #   semihosting (built with the feature `semihosting`).
 #
+# - the REAL-BOARD image (feature `stm32f4`, its own target dir): the STM32F405
+#   probe board's image, which runs on no emulator. Its flash (sections) and
+#   static RAM (.data + .bss + .uninit) are checked against the same targets; its
+#   stack is taken from the same application's build for QEMU's netduinoplus2
+#   (feature `netduinoplus2`: the same board code but for the clock, DRDY and
+#   the simulated front end), driven over its USART like the serving image. Its
+#   duty cycle at 1000 SPS is the application-size build's measured instructions
+#   a second over the board's 83.968 MHz core clock (an instruction a cycle: a
+#   floor; the flash's wait states and the ART accelerator are not modelled).
+#
 # Needs qemu-system-arm, python3 and the llvm-tools rustup component
 # (llvm-size/llvm-nm/llvm-objdump).
 set -euo pipefail
@@ -62,6 +72,10 @@ export MWD_PROBE_TRUSTED_KEY=../../fixtures/test-shop.pub
 cargo build -q --release --target-dir target/keyed
 cargo build -q --release --features semihosting --bin measure --target-dir target/keyed
 cargo build -q --release --features application-size --target-dir target/application-size
+cargo build -q --release --features stm32f4 --target-dir target/keyed-stm32f4
+cargo build -q --release --features netduinoplus2 --target-dir target/keyed-netduinoplus2
+board=target/keyed-stm32f4/thumbv7em-none-eabihf/release/mwd-probe-fw
+netduino=target/keyed-netduinoplus2/thumbv7em-none-eabihf/release/mwd-probe-fw
 serving=target/keyed/thumbv7em-none-eabihf/release/mwd-probe-fw
 application=target/application-size/thumbv7em-none-eabihf/release/mwd-probe-fw
 harness=target/keyed/thumbv7em-none-eabihf/release/measure
@@ -76,6 +90,8 @@ harness_out=$(timeout 60 qemu-system-arm -machine mps2-an386 -display none -moni
 export SHIFT
 serving_out=$(timeout 90 python3 drive_serving.py "$serving" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
     || { echo "$serving_out"; echo "measure.sh: the serving image did not serve the upload" >&2; exit 1; }
+netduino_out=$(MACHINE=netduinoplus2 timeout 120 python3 drive_serving.py "$netduino" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
+    || { echo "$netduino_out"; echo "measure.sh: the netduinoplus2 build did not serve the upload" >&2; exit 1; }
 application_out=$(timeout 90 python3 drive_serving.py "$application" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
     || { echo "$application_out"; echo "measure.sh: the application-size build did not serve the upload" >&2; exit 1; }
 # Where panic entry points are called from, if any survive in an image: the
@@ -106,7 +122,9 @@ export SHIFT HARNESS="$harness_out" SERVING="$serving_out" \
     HARNESS_SEMIHOSTING="$(semihosting_uses "$harness" | head -n 3)" \
     SECTIONS="$("$tools/llvm-size" -A "$serving")" APPLICATION="$application_out" \
     APPLICATION_SECTIONS="$("$tools/llvm-size" -A "$application")" \
-    CALLERS="$(panic_callers "$serving")" HARNESS_CALLERS="$(panic_callers "$harness")"
+    CALLERS="$(panic_callers "$serving")" HARNESS_CALLERS="$(panic_callers "$harness")" \
+    BOARD_SECTIONS="$("$tools/llvm-size" -A "$board")" NETDUINO="$netduino_out" \
+    BOARD_CALLERS="$(panic_callers "$board")" BOARD_SEMIHOSTING="$(semihosting_uses "$board")"
 python3 -c '
 import os, re, sys
 shift = int(os.environ["SHIFT"])
@@ -223,6 +241,29 @@ checks = [
     ("panic path (serving image; a panic would reset the probe, reason Panic)", "none" if not callers else "present", not callers, "none"),
     ("semihosting (serving image and application-size build: llvm-nm symbols, bkpt 0xab)", "none" if not semihosting else "present", not semihosting and bool(harness_semihosting), "none (and seen in the harness, which uses it)"),
 ]
+board_size = sections(os.environ["BOARD_SECTIONS"])
+board_flash = sum(board_size.get(k, 0) for k in (".vector_table", ".text", ".rodata", ".data"))
+board_static = sum(board_size.get(k, 0) for k in (".data", ".bss", ".uninit"))
+n2_stacks = [int(m.group(1)) for l in os.environ["NETDUINO"].splitlines() for m in [re.match(r"serving stack_high_water_bytes=(\d+)", l)] if m]
+n2_stack = max(n2_stacks) if n2_stacks else 0
+board_ram = board_static + n2_stack
+BOARD_CLOCK_HZ = 83.968e6
+app_per_s = last(os.environ["APPLICATION"], "awake_ticks") * 40 / 2**shift
+app_seconds = last(os.environ["APPLICATION"], "period_ticks") / 25e6
+board_duty = app_per_s / app_seconds / BOARD_CLOCK_HZ * 100 if app_seconds else 0
+board_callers = os.environ["BOARD_CALLERS"].strip()
+print("real-board image (STM32F405 probe board, feature stm32f4), sections (bytes):")
+for k in (".vector_table", ".text", ".rodata", ".data", ".bss", ".uninit"):
+    print(f"  {k:<14} {board_size.get(k, 0):7d}")
+print(f"  stack high-water of the same application on netduinoplus2 (driven over USART1): {n2_stack} bytes")
+print(f"  duty cycle at 1000 SPS: {app_per_s / app_seconds if app_seconds else 0:.0f} instructions a second (application-size build, measured) on the 83.968 MHz core clock: {board_duty:.2f} % (an instruction a cycle: a floor)")
+print(f"  per-sample instructions: the harness's above (the same thumbv7em-none-eabihf code; the board's instructions are not counted on an emulator of it)")
+checks += [
+    ("real-board flash, bytes (STM32F405 image: vectors + .text + .rodata + .data)", f"{board_flash} ({board_flash / 1024:.1f} KiB)", 0 < board_flash <= 128 * 1024, "<= 128 KiB"),
+    ("real-board RAM, bytes (.data + .bss + .uninit + the netduinoplus2 build's stack high-water)", f"{board_ram} ({board_ram / 1024:.1f} KiB)", n2_stack > 0 and board_ram <= 32 * 1024, "<= 32 KiB"),
+    ("real-board duty cycle at 1000 SPS, % of 83.968 MHz", f"{board_duty:.2f}", 0 < board_duty <= 10, "<= 10"),
+    ("real-board panic path and semihosting", "none" if not (board_callers or os.environ["BOARD_SEMIHOSTING"].strip()) else "present", not (board_callers or os.environ["BOARD_SEMIHOSTING"].strip()), "none"),
+]
 print("targets:")
 bad = 0
 for name, value, ok, target in checks:
@@ -235,6 +276,10 @@ if semihosting:
         print("    " + c.strip())
 if not harness_semihosting:
     print("  the semihosting check found none in the harness either: the check is broken")
+if board_callers:
+    print("  real-board panic entry points are called from:")
+    for c in board_callers.splitlines():
+        print("    " + c.strip())
 if callers:
     print("  panic entry points are called from:")
     for c in callers.splitlines():

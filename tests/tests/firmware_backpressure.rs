@@ -4,10 +4,13 @@
 //! the sample rate (samples kept being taken) and the frames that did not fit are
 //! missing (a gap in the sequence numbers), not delayed, and counted (in `Info`).
 //!
-//! QEMU's CMSDK UART holds TX full while its pty backend cannot write, so a host
+//! It boots the mps2-an386 build: QEMU's CMSDK UART holds TX full while its pty
+//! backend cannot write, so a host
 //! that stops reading does back-pressure the firmware, once the kernel's pty
 //! buffer (about 23 s of a RawAndSurvey stream at 20 Hz) is full: the pause is
-//! 35 s for that reason.
+//! 35 s for that reason. (QEMU 7.2's STM32 USART instead blocks the whole
+//! emulator in the write until the pty drains, so the netduinoplus2 build
+//! cannot show back-pressure: its clock stops with it.)
 //!
 //! Skipped with a notice without `qemu-system-arm` (`MWD_QEMU` names another
 //! binary); `MWD_REQUIRE_QEMU=1` makes a missing QEMU a failure.
@@ -36,7 +39,7 @@ fn firmware_keeps_sampling_while_the_link_is_back_pressured() {
     {
         return;
     }
-    let fw = mwd_acceptance::qemu::boot();
+    let fw = mwd_acceptance::qemu::boot_image(&mwd_acceptance::qemu::firmware_with(&[]), &[]);
     let pty = fw.pty.clone();
 
     let mut link = HostLink::open(&pty, 115_200, Duration::from_millis(2000), 5).unwrap();

@@ -1,4 +1,5 @@
-//! The probe firmware (`crates/mwd-probe-fw`) booted in QEMU (`mps2-an386`,
+//! The probe firmware (`crates/mwd-probe-fw`) booted in QEMU (the STM32F4 board's
+//! build on `netduinoplus2`,
 //! Cortex-M4F). Its simulated sensors drift with temperature (the built-in truth is
 //! `fixtures/thermal-truth.toml`). A temperature model made the technician's way
 //! on the host emulator (the same truth: oven captures at three temperatures, one

@@ -1,23 +1,24 @@
-//! The probe firmware in QEMU (`mps2-an386`) keeps its calibration in flash: the
-//! store region of its code SSRAM (`crates/mwd-probe-fw/memory.x`, 0x20_0000,
-//! four 16 KiB sectors driven with NOR rules), which nothing QEMU loads from the
-//! image touches.
+//! The probe firmware keeps its calibration in flash.
 //!
-//! - A flash image holding a committed calibration (made on the host by
+//! - On the STM32F4 board's build in QEMU (`netduinoplus2`), the store is flash
+//!   sectors 1 and 2 (0x0800_4000, `crates/mwd-probe-fw/memory-stm32f405.x`). A
+//!   flash image holding a committed calibration (made on the host by
 //!   `mwd_probe::store::image`, for the same sectors) is preloaded with
 //!   `-device loader`, as a probe programmed in the shop: the probe boots
 //!   calibrated with no upload (`Info`: source Flash; `Audit`: the store gave
 //!   generation 1) and its surveys are calibrated and carry the digest
-//!   `sha256sum` gives for the blob.
-//! - Uploads survive a system reset (QEMU's monitor `system_reset`: the machine
+//!   `sha256sum` gives for the blob. QEMU's STM32 flash is read-only and its
+//!   flash controller not modelled: an upload is taken and in force, and its
+//!   commit fails as the flash driver reads the write back (`Audit`: a flash
+//!   fault); after a system reset the preloaded calibration is back.
+//! - On `mps2-an386`, whose store is a region of the code SSRAM driven with NOR
+//!   rules (0x20_0000, four 16 KiB sectors) that nothing QEMU loads touches,
+//!   uploads survive a system reset (QEMU's monitor `system_reset`: the machine
 //!   restarts, RAM keeps what it held, QEMU copies the image in again): after an
 //!   upload and a reset the uploaded calibration is in force, from flash, one
-//!   generation on; after a second upload and reset, the second.
-//!
-//! QEMU copies a `-device loader` blob in again at every reset, so a preloaded
-//! region is restored at each one (the first test checks it: the upload made
-//! since is gone): the upload test boots with no loader, on the blank region
-//! (QEMU's RAM reads zero; the firmware takes it for the factory's erased flash).
+//!   generation on; after a second upload and reset, the second. It boots with
+//!   no loader, on the blank region (QEMU's RAM reads zero; the firmware takes
+//!   it for the factory's erased flash).
 //!
 //! The blobs are fixtures/probe.cal's coefficients for this probe's serial
 //! (QEMU-1), packed and signed with the published test key by `mwd-calib`, which
@@ -32,11 +33,12 @@
     clippy::panic
 )]
 
+use mwd_acceptance::qemu::Board;
 use mwd_acceptance::{binary, fixtures};
 use mwd_calib_cli::probe::link::HostLink;
 use mwd_hal::link::{
-    AuditInfo, CalibrationSource, ProbeInfo, Request, ResetReason, Response, StoreStatus,
-    StreamKind,
+    AuditInfo, CalibrationSource, ProbeInfo, Request, ResetReason, Response, StoreFault,
+    StoreStatus, StreamKind,
 };
 use mwd_probe::store::{image, STORE_SECTOR_SIZE};
 use std::path::{Path, PathBuf};
@@ -147,21 +149,17 @@ fn surveys_are_calibrated_with(link: &mut HostLink, digest: [u8; 8]) -> usize {
     seen
 }
 
-/// The firmware's store region as a file: one committed calibration, made by the
-/// store's own image builder for the firmware's sectors.
-fn flash_image(dir: &Path, blob: &[u8]) -> PathBuf {
-    let mut region = vec![0u8; STORE_SECTORS * STORE_SECTOR_SIZE];
+/// The firmware's store region on `board` as a file: one committed calibration,
+/// made by the store's own image builder for the board's sectors.
+fn flash_image(dir: &Path, board: Board, blob: &[u8]) -> PathBuf {
+    let (_, sectors) = board.store();
+    let mut region = vec![0u8; sectors * STORE_SECTOR_SIZE];
     let generation = image::<STORE_SECTOR_SIZE>(&mut region, blob, None).unwrap();
     assert_eq!(generation, 1);
     let path = dir.join("store.bin");
     std::fs::write(&path, region).unwrap();
     path
 }
-
-/// The firmware's store region (crates/mwd-probe-fw/memory.x, src/board/flash.rs):
-/// four 16 KiB sectors at 0x20_0000.
-const STORE_BASE: u32 = 0x0020_0000;
-const STORE_SECTORS: usize = 4;
 
 #[test]
 fn firmware_boots_calibrated_from_a_preloaded_flash_image() {
@@ -170,12 +168,15 @@ fn firmware_boots_calibrated_from_a_preloaded_flash_image() {
     }
     let tmp = tempfile::tempdir().unwrap();
     let (blob, digest) = blob_for_this_probe(tmp.path(), "2026-12-01T08:30:00Z");
-    let image = flash_image(tmp.path(), &blob);
+    let board = Board::Netduinoplus2;
+    let image = flash_image(tmp.path(), board, &blob);
+    let (base, _) = board.store();
     let loader = format!(
-        "loader,file={},addr={STORE_BASE:#x},force-raw=on",
+        "loader,file={},addr={base:#x},force-raw=on",
         image.display()
     );
-    let fw = mwd_acceptance::qemu::boot_image(
+    let fw = mwd_acceptance::qemu::boot_on(
+        board,
         &mwd_acceptance::qemu::firmware(),
         &["-device".to_string(), loader],
     );
@@ -203,15 +204,24 @@ fn firmware_boots_calibrated_from_a_preloaded_flash_image() {
     assert!(n >= 40, "only {n} surveys in 4 s");
     assert_eq!(link.download_blob().unwrap(), blob, "the blob read back");
 
-    // QEMU copies the loader's blob in again at a reset: an upload made since
-    // is gone, the preloaded calibration is back.
-    let (second, _) = blob_for_this_probe(tmp.path(), "2026-12-02T08:30:00Z");
+    // An upload is taken and in force; its commit to QEMU's read-only flash
+    // fails (the driver reads the write back) and says so. After a reset the
+    // preloaded calibration is back.
+    let (second, second_digest) = blob_for_this_probe(tmp.path(), "2026-12-02T08:30:00Z");
     assert!(matches!(
         link.upload_blob(&second, false).unwrap(),
         Response::Ack(_)
     ));
-    assert_eq!(audit(&mut link).calibration.unwrap().generation, Some(2));
-    reset_and_wait(&fw, &mut link);
+    let a = audit(&mut link);
+    let trail = a.calibration.clone().unwrap();
+    assert_eq!(
+        (trail.source, trail.generation, a.commit_fault),
+        (CalibrationSource::Upload, None, Some(StoreFault::Flash)),
+        "{a:?}"
+    );
+    assert_eq!(&trail.sha256[..8], &second_digest, "{a:?}");
+    let i = reset_and_wait(&fw, &mut link);
+    assert_eq!(i.reset_reason, ResetReason::Unknown, "{i:?}");
     let a = audit(&mut link);
     assert_eq!(a.store, StoreStatus::Loaded { generation: 1 }, "{a:?}");
     assert_eq!(&a.calibration.unwrap().sha256[..8], &digest);
@@ -227,7 +237,7 @@ fn an_uploaded_calibration_is_in_force_after_a_system_reset() {
     let (first, first_digest) = blob_for_this_probe(tmp.path(), "2026-12-01T08:30:00Z");
     let (second, second_digest) = blob_for_this_probe(tmp.path(), "2026-12-02T08:30:00Z");
     assert_ne!(first_digest, second_digest);
-    let fw = mwd_acceptance::qemu::boot();
+    let fw = mwd_acceptance::qemu::boot_image(&mwd_acceptance::qemu::firmware_with(&[]), &[]);
     let mut link = open(&fw.pty);
 
     // The blank region: an empty store, uncalibrated.
