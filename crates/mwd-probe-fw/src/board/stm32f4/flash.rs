@@ -227,21 +227,30 @@ impl NorFlash for StoreFlash {
     }
 }
 
+/// OPTCR's BOR_LEV field (bits 3:2) by RM0090 §3.9.10: 00 level 3, 01 level 2,
+/// 10 level 1, 11 off (the factory setting). Read and written as bits: the
+/// PAC's enumeration of the field (from its SVD) names them the other way round.
+const BOR_LEV_SHIFT: u32 = 2;
+const BOR_LEVEL_3: u32 = 0b00;
+
 /// The brown-out reset threshold in force, mV: the low end of the supply range
-/// of the option bytes' BOR level (RM0090 §3.6: level 3 2.70–3.60 V, level 2
+/// of the option bytes' BOR level (RM0090: level 3 2.70–3.60 V, level 2
 /// 2.40–2.70 V, level 1 2.10–2.40 V; 0: off, only the power-down reset near
 /// 1.8 V). On the probe board a level other than 3 is programmed to 3 first:
 /// below 2.7 V the flash may not be programmed at ×32, so the probe must stop
 /// (held in reset) before the store can be written out of its range.
 pub fn brown_out_level() -> u32 {
+    let level = || (regs().optcr().read().bits() >> BOR_LEV_SHIFT) & 0b11;
     #[cfg(feature = "stm32f4")]
-    if !regs().optcr().read().bor_lev().is_bor_level3() {
+    if level() != BOR_LEVEL_3 {
         let r = regs();
         wait_idle();
         r.optkeyr().write(|w| unsafe { w.optkeyr().bits(OPTKEY1) });
         r.optkeyr().write(|w| unsafe { w.optkeyr().bits(OPTKEY2) });
         if r.optcr().read().optlock().bit_is_clear() {
-            r.optcr().modify(|_, w| w.bor_lev().bor_level3());
+            r.optcr().modify(|o, w| unsafe {
+                w.bits((o.bits() & !(0b11 << BOR_LEV_SHIFT)) | (BOR_LEVEL_3 << BOR_LEV_SHIFT))
+            });
             r.optcr().modify(|_, w| w.optstrt().set_bit());
             wait_idle();
             r.optcr().modify(|_, w| w.optlock().set_bit());
@@ -249,14 +258,10 @@ pub fn brown_out_level() -> u32 {
     }
     #[cfg(not(feature = "stm32f4"))]
     let _ = (OPTKEY1, OPTKEY2);
-    let lev = regs().optcr().read().bor_lev();
-    if lev.is_bor_level3() {
-        2700
-    } else if lev.is_bor_level2() {
-        2400
-    } else if lev.is_bor_level1() {
-        2100
-    } else {
-        0
+    match level() {
+        0b00 => 2700,
+        0b01 => 2400,
+        0b10 => 2100,
+        _ => 0,
     }
 }
