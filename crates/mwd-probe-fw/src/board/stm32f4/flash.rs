@@ -259,7 +259,7 @@ pub fn brown_out_level() -> u32 {
     #[cfg(not(feature = "stm32f4"))]
     let _ = (OPTKEY1, OPTKEY2);
     match level() {
-        0b00 => 2700,
+        BOR_LEVEL_3 => 2700,
         0b01 => 2400,
         0b10 => 2100,
         _ => 0,
