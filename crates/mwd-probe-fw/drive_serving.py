@@ -222,6 +222,12 @@ def main():
         threading.Thread(target=collect, daemon=True).start()
         link = Link(pty)
         fail = []
+        # The first requests may be lost while QEMU's pty backend has not yet
+        # seen the host (it looks about once a second): an idempotent request
+        # until it is answered.
+        for _ in range(5):
+            if link.request(bytes([STOP_STREAM]), timeout=2.0) == bytes([ACK, STOP_STREAM]):
+                break
         if link.request(bytes([START_STREAM, RAW_AND_SURVEY, 1])) != bytes([ACK, START_STREAM]):
             fail.append("StartStream not acknowledged")
         # Half a second of streaming: raw and survey frames encoded and sent.

@@ -54,7 +54,10 @@
 #   static RAM (.data + .bss + .uninit) are checked against the same targets; its
 #   stack is taken from the same application's build for QEMU's netduinoplus2
 #   (feature `netduinoplus2`: the same board code but for the clock, DRDY and
-#   the simulated front end), driven over its USART like the serving image. Its
+#   the simulated front end), driven over its USART like the serving image (at
+#   `-icount shift=3`: its simulated sensors in software double precision need
+#   more than shift 6's 15.6 M instructions a second, and only its stack is
+#   read). Its
 #   duty cycle at 1000 SPS is the application-size build's measured instructions
 #   a second over the board's 83.968 MHz core clock (an instruction a cycle: a
 #   floor; the flash's wait states and the ART accelerator are not modelled).
@@ -90,7 +93,7 @@ harness_out=$(timeout 60 qemu-system-arm -machine mps2-an386 -display none -moni
 export SHIFT
 serving_out=$(timeout 90 python3 drive_serving.py "$serving" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
     || { echo "$serving_out"; echo "measure.sh: the serving image did not serve the upload" >&2; exit 1; }
-netduino_out=$(MACHINE=netduinoplus2 timeout 120 python3 drive_serving.py "$netduino" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
+netduino_out=$(SHIFT=3 MACHINE=netduinoplus2 timeout 120 python3 drive_serving.py "$netduino" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
     || { echo "$netduino_out"; echo "measure.sh: the netduinoplus2 build did not serve the upload" >&2; exit 1; }
 application_out=$(timeout 90 python3 drive_serving.py "$application" ../../fixtures/probe-signed.cal ../../fixtures/probe-thermal-signed.cal) \
     || { echo "$application_out"; echo "measure.sh: the application-size build did not serve the upload" >&2; exit 1; }
@@ -257,10 +260,10 @@ for k in (".vector_table", ".text", ".rodata", ".data", ".bss", ".uninit"):
     print(f"  {k:<14} {board_size.get(k, 0):7d}")
 print(f"  stack high-water of the same application on netduinoplus2 (driven over USART1): {n2_stack} bytes")
 print(f"  duty cycle at 1000 SPS: {app_per_s / app_seconds if app_seconds else 0:.0f} instructions a second (application-size build, measured) on the 83.968 MHz core clock: {board_duty:.2f} % (an instruction a cycle: a floor)")
-print(f"  per-sample instructions: the harness's above (the same thumbv7em-none-eabihf code; the board's instructions are not counted on an emulator of it)")
+print(f"  per-sample instructions: those of the harness above (the same thumbv7em-none-eabihf code; no emulator of the board counts them)")
 checks += [
     ("real-board flash, bytes (STM32F405 image: vectors + .text + .rodata + .data)", f"{board_flash} ({board_flash / 1024:.1f} KiB)", 0 < board_flash <= 128 * 1024, "<= 128 KiB"),
-    ("real-board RAM, bytes (.data + .bss + .uninit + the netduinoplus2 build's stack high-water)", f"{board_ram} ({board_ram / 1024:.1f} KiB)", n2_stack > 0 and board_ram <= 32 * 1024, "<= 32 KiB"),
+    ("real-board RAM, bytes (.data + .bss + .uninit + the netduinoplus2 build stack high-water)", f"{board_ram} ({board_ram / 1024:.1f} KiB)", n2_stack > 0 and board_ram <= 32 * 1024, "<= 32 KiB"),
     ("real-board duty cycle at 1000 SPS, % of 83.968 MHz", f"{board_duty:.2f}", 0 < board_duty <= 10, "<= 10"),
     ("real-board panic path and semihosting", "none" if not (board_callers or os.environ["BOARD_SEMIHOSTING"].strip()) else "present", not (board_callers or os.environ["BOARD_SEMIHOSTING"].strip()), "none"),
 ]

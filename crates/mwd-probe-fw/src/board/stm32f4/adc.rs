@@ -12,7 +12,7 @@
 //! | PB1 | SYNC/RESET, active low: held low ≥ 2048 CLKIN periods resets the ADC |
 
 use embedded_hal::delay::DelayNs;
-use embedded_hal_bus::spi::{ExclusiveDevice, NoDelay};
+use embedded_hal_bus::spi::ExclusiveDevice;
 use mwd_hal::ads131m06::{clock::AdcSetup, Ads131m06, Error as AdcError};
 use mwd_hal::{FrontEnd, RawSample};
 use mwd_probe::Positioner;
@@ -35,7 +35,9 @@ pub const MODE_1: Mode = Mode {
 const SCLK_HZ: u32 = 6_000_000;
 
 /// The SPI device the driver talks to.
-pub type AdcSpi = ExclusiveDevice<Spi<SPI1>, PA4<Output>, NoDelay>;
+/// (A real delay, not `NoDelay`, whose delay operation panics: the driver
+/// issues none, but the image then carries no panic path.)
+pub type AdcSpi = ExclusiveDevice<Spi<SPI1>, PA4<Output>, CoreDelay>;
 
 /// MCO1 on PA8 outputs the HSE undivided: the ADC's CLKIN. Returns its
 /// frequency.
@@ -76,7 +78,7 @@ impl AdcParts {
             rcc,
         );
         let cs = cs.into_push_pull_output_in_state(stm32f4xx_hal::gpio::PinState::High);
-        let spi = ExclusiveDevice::new_no_delay(bus, cs).ok()?;
+        let spi = ExclusiveDevice::new(bus, cs, CoreDelay).ok()?;
         let sync_reset =
             sync_reset.into_push_pull_output_in_state(stm32f4xx_hal::gpio::PinState::High);
         Some(Self { spi, sync_reset })
@@ -85,7 +87,7 @@ impl AdcParts {
 
 /// A busy-wait delay on the core clock (SysTick runs free as the sample
 /// clock, so it cannot be a delay timer).
-struct CoreDelay;
+pub struct CoreDelay;
 
 impl DelayNs for CoreDelay {
     fn delay_ns(&mut self, ns: u32) {
