@@ -213,7 +213,7 @@ fn firmware_boots_calibrated_from_a_preloaded_flash_image() {
         Response::Ack(_)
     ));
     let a = audit(&mut link);
-    let trail = a.calibration.clone().unwrap();
+    let trail = a.calibration.unwrap();
     assert_eq!(
         (trail.source, trail.generation, a.commit_fault),
         (CalibrationSource::Upload, None, Some(StoreFault::Flash)),
