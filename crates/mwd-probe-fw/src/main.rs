@@ -1,7 +1,10 @@
-//! MWD probe firmware for QEMU's `mps2-an386` (Cortex-M4F), the serving image: the
-//! `mwd-probe` application on a simulated front end, serving the `mwd-hal` link
-//! protocol on UART0. Acquisition is DRDY-driven: TIMER0 interrupts at the ADC's
-//! data rate (1000 SPS) standing in for DRDY ([`board::drdy`]), and every
+//! MWD probe firmware, the serving image: the `mwd-probe` application on the
+//! board's front end (`mwd_probe_fw::ProbeFrontEnd`: the ADS131M06 on the probe
+//! board, a simulated one in QEMU), serving the `mwd-hal` link protocol on the
+//! board's serial link ([`board`]: the STM32F405 probe board, its QEMU
+//! netduinoplus2 build, or QEMU's mps2-an386). Acquisition is DRDY-driven: one
+//! conversion per DRDY pulse ([`board::drdy`]: the ADC's line on EXTI, or a timer
+//! standing in for it in QEMU) at the ADC's data rate (1000 SPS), and every
 //! conversion is linearized and decimated (anti-alias cascade, 50 conversions
 //! per 20 Hz sample); each block's end runs the pipeline (limit → FIR, 6
 //! channels × 111 taps → align → survey → QC → frame).
@@ -12,7 +15,7 @@
 //! upload.
 //!
 //! Sampling never waits on the link: messages go into a transmit queue
-//! ([`board::txq`], [`TX_QUEUE_BYTES`]) that drains while UART0's transmitter has
+//! ([`board::txq`], [`TX_QUEUE_BYTES`]) that drains while the link's transmitter has
 //! room; a frame the queue cannot hold whole is dropped and counted.
 //!
 //! The probe reads its temperature before each sample (the simulated front end's
