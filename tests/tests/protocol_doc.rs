@@ -36,6 +36,20 @@ fn table(title: &str) -> BTreeMap<String, u32> {
     rows
 }
 
+/// The version the document describes is the one the code speaks.
+#[test]
+fn the_design_document_describes_this_protocol_version() {
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/DESIGN.md"),
+    )
+    .unwrap();
+    let said = format!(
+        "The protocol version is\n**{}**.",
+        mwd_hal::link::PROTOCOL_VERSION
+    );
+    assert!(doc.contains(&said), "docs/DESIGN.md does not say {said:?}");
+}
+
 #[test]
 fn request_indices_in_the_design_document_are_the_codes() {
     let requests = [
@@ -113,6 +127,7 @@ fn response_indices_in_the_design_document_are_the_codes() {
         qc: QcFlags::default(),
         temperature_centi_c: None,
         cal_digest: [0; 8],
+        clipped: 0,
     };
     let responses = [
         ("Pong", Response::Pong { nonce: 1 }),
@@ -130,6 +145,8 @@ fn response_indices_in_the_design_document_are_the_codes() {
                 dropped_frames: 0,
                 trusted_key: None,
                 reset_reason: ResetReason::PowerOn,
+                missed_conversions: 0,
+                gaps: 0,
             }),
         ),
         ("Ack", Response::Ack(Command::Ping)),
@@ -235,6 +252,7 @@ fn qc_bits_in_the_design_document_are_the_codes() {
         ("TEMP_CHECKED", QcFlags::TEMP_CHECKED),
         ("TEMP_RANGE", QcFlags::TEMP_RANGE),
         ("TEMP_UNKNOWN", QcFlags::TEMP_UNKNOWN),
+        ("CLIPPED", QcFlags::CLIPPED),
     ];
     // The table's index column is the bit number.
     let code: BTreeMap<String, u32> = bits

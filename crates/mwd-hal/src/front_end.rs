@@ -27,6 +27,58 @@ impl RawSample {
     }
 }
 
+/// The largest code a 24-bit ADC gives (`0x7FFFFF`): an input at or beyond its
+/// positive full scale.
+pub const FULL_SCALE_POSITIVE: i32 = 0x7F_FFFF;
+/// The smallest (`0x800000` sign-extended): at or beyond the negative full scale.
+pub const FULL_SCALE_NEGATIVE: i32 = -0x80_0000;
+
+impl RawSample {
+    /// A channel is at the ADC's full scale: the input was at or beyond it, so
+    /// the reading is the range, not the sensor (codes outside the 24-bit range,
+    /// from a front end that scales, count too).
+    #[inline]
+    pub fn is_clipped(&self) -> bool {
+        let [a, b, c] = self.accelerometer;
+        let [d, e, f] = self.magnetometer;
+        let (hi, lo) = (
+            a.max(b).max(c).max(d).max(e).max(f),
+            a.min(b).min(c).min(d).min(e).min(f),
+        );
+        hi >= FULL_SCALE_POSITIVE || lo <= FULL_SCALE_NEGATIVE
+    }
+}
+
+/// Conversions an ADS131M06 holds for a reader that fell behind: its two-deep
+/// data buffer. Older ones are overwritten by the time the reader returns.
+pub const ADC_BUFFERED_CONVERSIONS: u32 = 2;
+
+/// What a reader does when it has taken `taken` conversions (a wrapping count)
+/// and the ADC has signalled `made` (its DRDY pulses, wrapping): the conversions
+/// the ADC has overwritten, which are lost (`missed`), and those it still holds,
+/// to be read in order (`buffered`, at most `depth`). The first buffered one is
+/// numbered `taken + missed`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Backlog {
+    /// Conversions lost: never to be read.
+    pub missed: u32,
+    /// Conversions to read now, the oldest first.
+    pub buffered: u32,
+}
+
+impl Backlog {
+    /// The backlog of a reader at `taken` when the ADC is at `made`, with a buffer
+    /// of `depth` conversions.
+    pub fn of(made: u32, taken: u32, depth: u32) -> Self {
+        let pending = made.wrapping_sub(taken);
+        let buffered = pending.min(depth);
+        Self {
+            missed: pending - buffered,
+            buffered,
+        }
+    }
+}
+
 fn counts<T: Real>(c: [i32; 3]) -> Vec3<T> {
     let [x, y, z] = c.map(|v| T::of(f64::from(v)));
     Vec3::new(x, y, z)
@@ -91,6 +143,69 @@ impl<F: FrontEnd + ?Sized> FrontEnd for &mut F {
 mod tests {
     extern crate std;
     use super::*;
+
+    /// Either end of the 24-bit range on any channel is clipped; one count inside
+    /// it is not.
+    #[test]
+    fn full_scale_codes_are_clipped() {
+        let inside = RawSample {
+            accelerometer: [0x7F_FFFE, -0x7F_FFFF, 0],
+            magnetometer: [1, -1, 0x7F_FFFE],
+        };
+        assert!(!inside.is_clipped());
+        for ch in 0..6 {
+            for code in [0x7F_FFFF, -0x80_0000, 0x100_0000] {
+                let mut s = inside;
+                if ch < 3 {
+                    s.accelerometer[ch] = code;
+                } else {
+                    s.magnetometer[ch - 3] = code;
+                }
+                assert!(s.is_clipped(), "channel {ch} at {code:#x}");
+            }
+        }
+    }
+
+    /// A reader on time reads every conversion; one that fell behind by more
+    /// than the buffer reads what it holds and loses the rest; the counts wrap.
+    #[test]
+    fn a_late_reader_loses_all_but_the_buffered_conversions() {
+        assert_eq!(
+            Backlog::of(5, 5, 2),
+            Backlog {
+                missed: 0,
+                buffered: 0
+            }
+        );
+        assert_eq!(
+            Backlog::of(6, 5, 2),
+            Backlog {
+                missed: 0,
+                buffered: 1
+            }
+        );
+        assert_eq!(
+            Backlog::of(7, 5, 2),
+            Backlog {
+                missed: 0,
+                buffered: 2
+            }
+        );
+        assert_eq!(
+            Backlog::of(105, 5, 2),
+            Backlog {
+                missed: 98,
+                buffered: 2
+            }
+        );
+        assert_eq!(
+            Backlog::of(3, u32::MAX - 1, 2),
+            Backlog {
+                missed: 3,
+                buffered: 2
+            }
+        );
+    }
 
     #[test]
     fn counts_keep_sign_and_full_24_bit_range() {

@@ -77,12 +77,17 @@ use serde::{de::DeserializeOwned, Deserialize, Serialize};
 /// the running calibration, what the store gave at boot ([`StoreStatus`]) and
 /// whether the last commit failed to store ([`StoreFault`]); the probe may send
 /// [`Response::Log`] frames ([`LogMsg`]) at any time, as it sends stream frames.
-pub const PROTOCOL_VERSION: u8 = 5;
+/// 6: conversions are numbered: `Info` ends with the conversions the probe
+/// missed and the gaps they made (the filters restart across each); a survey's
+/// QC is 16 bits, with [`QcFlags::CLIPPED`], and the survey ends with the count
+/// of full-scale conversions in its filters' span; frames of at most
+/// [`MAX_PAYLOAD_LEN`] = 176 bytes (the larger `Info`).
+pub const PROTOCOL_VERSION: u8 = 6;
 /// Calibration bytes in one chunk message.
 pub const LINK_CHUNK: usize = 128;
 /// Longest frame payload (version + message + CRC), bytes: the largest message,
-/// an `Info` with every name at its longest (about 150 bytes), or a chunk, fits.
-pub const MAX_PAYLOAD_LEN: usize = 160;
+/// an `Info` with every name and number at its longest (169 bytes), or a chunk, fits.
+pub const MAX_PAYLOAD_LEN: usize = 176;
 /// Longest encoded frame including the delimiter, bytes.
 pub const MAX_FRAME_LEN: usize = crate::cobs::max_encoded_len(MAX_PAYLOAD_LEN) + 1;
 
@@ -1060,6 +1065,12 @@ pub struct ProbeInfo {
     pub trusted_key: Option<KeyId>,
     /// Why the probe last reset.
     pub reset_reason: ResetReason,
+    /// Conversions the ADC made that the probe never read (it fell behind by
+    /// more than the ADC buffers), since it started; saturating.
+    pub missed_conversions: u32,
+    /// Gaps those made in the conversion sequence: the filters restarted (and
+    /// surveys were unsettled) after each; saturating.
+    pub gaps: u32,
 }
 
 /// The audit trail of the loaded calibration (`GetAudit`), kept since it was
@@ -1152,6 +1163,10 @@ pub struct SurveyMsg {
     /// `[u8; 8]`), written in one piece ([`digest_in_one_piece`]).
     #[serde(serialize_with = "digest_in_one_piece")]
     pub cal_digest: [u8; 8],
+    /// Conversions at the ADC's full scale (a clipped reading) in the span of
+    /// conversions this survey's filters hold; saturating. Non-zero sets
+    /// [`QcFlags::CLIPPED`].
+    pub clipped: u16,
 }
 
 impl SurveyMsg {
@@ -1178,29 +1193,33 @@ pub fn digest_in_one_piece<S: serde::Serializer>(d: &[u8; 8], s: S) -> Result<S:
 /// so it costs one byte on the wire.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(transparent)]
-pub struct QcFlags(pub u8);
+pub struct QcFlags(pub u16);
 
 impl QcFlags {
     /// |G| is off.
-    pub const G_TOTAL_FAILED: u8 = 1;
+    pub const G_TOTAL_FAILED: u16 = 1;
     /// |B| is off (only when checked).
-    pub const B_TOTAL_FAILED: u8 = 2;
+    pub const B_TOTAL_FAILED: u16 = 2;
     /// Dip is off (only when checked).
-    pub const DIP_FAILED: u8 = 4;
+    pub const DIP_FAILED: u16 = 4;
     /// |B| was checked (a reference was set).
-    pub const B_TOTAL_CHECKED: u8 = 8;
+    pub const B_TOTAL_CHECKED: u16 = 8;
     /// Dip was checked (a reference was set).
-    pub const DIP_CHECKED: u8 = 16;
+    pub const DIP_CHECKED: u16 = 16;
     /// A temperature model corrected this survey: its temperature was checked
     /// against the calibrated range.
-    pub const TEMP_CHECKED: u8 = 32;
+    pub const TEMP_CHECKED: u16 = 32;
     /// `temp-range`: the temperature is outside the calibrated range, so the
     /// model was evaluated at the nearer end of it (clamped, not extrapolated).
-    pub const TEMP_RANGE: u8 = 64;
+    pub const TEMP_RANGE: u16 = 64;
     /// `temp-unknown`: no usable temperature reading (none, or not a finite
     /// number in range), so the model is that of the last good reading (the
     /// middle of the range before any).
-    pub const TEMP_UNKNOWN: u8 = 128;
+    pub const TEMP_UNKNOWN: u16 = 128;
+    /// `clipped`: conversions in the survey's span were at the ADC's full scale,
+    /// so the survey averages readings that are not the sensor's (vibration
+    /// beyond the range is then rectified into a bias): it never passes.
+    pub const CLIPPED: u16 = 256;
 
     /// The flags of a [`mwd_core::Qc`] verdict.
     pub fn from_qc<T: mwd_core::Real>(qc: &mwd_core::Qc<T>) -> Self {
@@ -1219,7 +1238,7 @@ impl QcFlags {
 
     /// The temperature bits of a survey corrected by a temperature model whose
     /// range check gave `r` (`NotFinite`: no usable reading).
-    pub fn temperature(r: mwd_core::InRange) -> u8 {
+    pub fn temperature(r: mwd_core::InRange) -> u16 {
         use mwd_core::InRange;
         Self::TEMP_CHECKED
             | match r {
@@ -1231,17 +1250,18 @@ impl QcFlags {
 
     /// Every check made passed.
     pub fn pass(self) -> bool {
-        const FAILED: u8 = QcFlags::G_TOTAL_FAILED
+        const FAILED: u16 = QcFlags::G_TOTAL_FAILED
             | QcFlags::B_TOTAL_FAILED
             | QcFlags::DIP_FAILED
             | QcFlags::TEMP_RANGE
-            | QcFlags::TEMP_UNKNOWN;
+            | QcFlags::TEMP_UNKNOWN
+            | QcFlags::CLIPPED;
         self.0 & FAILED == 0
     }
 
     /// The failed checks in words (`""` when none): `"Gtotal"`, `"Btotal"`, `"dip"`,
-    /// `"temp-range"`, `"temp-unknown"`, space-separated.
-    pub fn failures(self) -> heapless::String<48> {
+    /// `"temp-range"`, `"temp-unknown"`, `"clipped"`, space-separated.
+    pub fn failures(self) -> heapless::String<64> {
         let mut s = heapless::String::new();
         for (bit, name) in [
             (Self::G_TOTAL_FAILED, "Gtotal"),
@@ -1249,6 +1269,7 @@ impl QcFlags {
             (Self::DIP_FAILED, "dip"),
             (Self::TEMP_RANGE, "temp-range"),
             (Self::TEMP_UNKNOWN, "temp-unknown"),
+            (Self::CLIPPED, "clipped"),
         ] {
             if self.0 & bit != 0 {
                 if !s.is_empty() {
@@ -1633,6 +1654,8 @@ mod tests {
             dropped_frames: u32::MAX,
             trusted_key: Some([0xFF; 8]),
             reset_reason: ResetReason::Unknown,
+            missed_conversions: u32::MAX,
+            gaps: u32::MAX,
         }
     }
 
@@ -1727,6 +1750,7 @@ mod tests {
             qc: QcFlags(0),
             temperature_centi_c: Some(2500),
             cal_digest: [7; 8],
+            clipped: 3,
         };
         covers(
             &[
@@ -1934,10 +1958,20 @@ mod tests {
             assert!(!q.pass(), "{r:?}");
             assert_eq!(q.failures().as_str(), word);
         }
-        let all = QcFlags(0xFF);
+        let all = QcFlags(0x1FF);
         assert_eq!(
             all.failures().as_str(),
-            "Gtotal Btotal dip temp-range temp-unknown"
+            "Gtotal Btotal dip temp-range temp-unknown clipped"
         );
+    }
+
+    /// A clipped survey fails QC whatever else passed, and says so.
+    #[test]
+    fn a_clipped_survey_never_passes() {
+        let checked = QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED | QcFlags::TEMP_CHECKED;
+        assert!(QcFlags(checked).pass());
+        let q = QcFlags(checked | QcFlags::CLIPPED);
+        assert!(!q.pass());
+        assert_eq!(q.failures().as_str(), "clipped");
     }
 }

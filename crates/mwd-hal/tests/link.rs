@@ -48,6 +48,8 @@ fn messages() -> Vec<Response> {
             dropped_frames: 3,
             trusted_key: Some([0x90, 0x7f, 0x51, 0x12, 0x18, 0x30, 0x02, 0x25]),
             reset_reason: ResetReason::Watchdog,
+            missed_conversions: 298,
+            gaps: 2,
         }),
         Response::Audit(AuditInfo {
             uploads: 2,
@@ -98,6 +100,7 @@ fn messages() -> Vec<Response> {
             qc: QcFlags(QcFlags::B_TOTAL_CHECKED | QcFlags::B_TOTAL_FAILED),
             temperature_centi_c: Some(15_010),
             cal_digest: [0xf4, 0xe8, 0x0d, 0xec, 0x0d, 0xa6, 0x9d, 0x99],
+            clipped: 0,
         }),
         // An accelerometer-only probe's survey: nothing magnetic.
         Response::Survey(SurveyMsg {
@@ -114,6 +117,7 @@ fn messages() -> Vec<Response> {
             qc: QcFlags(QcFlags::G_TOTAL_FAILED),
             temperature_centi_c: None,
             cal_digest: [0; 8],
+            clipped: 17,
         }),
         Response::Calibration {
             total: 589,

@@ -79,7 +79,8 @@ proptest! {
         t in any::<Option<i16>>(),
         angles in any::<(f32, Option<f32>, Option<f32>, Option<f32>)>(),
         flags in any::<(bool, bool)>(),
-        qc in any::<u8>(),
+        qc in any::<u16>(),
+        clipped in any::<u16>(),
     ) {
         let raw = Response::Raw(RawSampleMsg { seq, counts, temperature_centi_c: t });
         let survey = Response::Survey(SurveyMsg {
@@ -87,6 +88,7 @@ proptest! {
             g_total: 1.0, b_total: angles.2, dip: angles.3, settled: flags.0, calibrated: flags.1,
             qc: QcFlags(qc), temperature_centi_c: t,
             cal_digest: if flags.1 { seq.to_le_bytes().repeat(2).try_into().unwrap() } else { [0; 8] },
+            clipped,
         });
         for m in [raw, survey] {
             let (ours, theirs) = both(&m);
@@ -131,6 +133,8 @@ proptest! {
                 dropped_frames: numbers.1,
                 trusted_key: flags.1.then_some([offset as u8; 8]),
                 reset_reason: ResetReason::Panic,
+                missed_conversions: numbers.1 / 3,
+                gaps: u32::from(total),
             }),
             Response::Audit(AuditInfo {
                 uploads: numbers.1,

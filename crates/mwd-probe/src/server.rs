@@ -131,6 +131,78 @@ pub struct BlockEnd {
     decimated: Option<[f32; 6]>,
 }
 
+/// Blocks of conversions whose clipping a survey can still show: at least a
+/// survey's span (FIR taps plus the decimator's priming blocks, 111 + 5 as the
+/// probe is configured); a longer span keeps the flag exact and counts the last
+/// `CLIP_HISTORY` blocks.
+pub const CLIP_HISTORY: usize = 128;
+
+/// Full-scale conversions per block over the last [`CLIP_HISTORY`] blocks, and
+/// how long the latest still reaches into a survey: what makes a survey
+/// `CLIPPED`. A clipped reading is the ADC's range, not the sensor: every
+/// survey whose filters hold one is flagged, never only the one in its block.
+#[derive(Debug, Clone, Copy)]
+struct Clipping {
+    /// In the block under way.
+    block: u8,
+    /// Per block, the newest at `at`.
+    ring: [u8; CLIP_HISTORY],
+    at: usize,
+    /// The sum of `ring` over the span.
+    in_span: u16,
+    /// Blocks, from the newest, that a survey's filters hold.
+    span: usize,
+    /// Blocks until the newest clipped one leaves the span (0: none in it).
+    hold: usize,
+}
+
+impl Clipping {
+    fn new(span: usize) -> Self {
+        Self {
+            block: 0,
+            ring: [0; CLIP_HISTORY],
+            at: 0,
+            in_span: 0,
+            span,
+            hold: 0,
+        }
+    }
+
+    /// Ends a block: its count enters the span, the oldest leaves it.
+    fn end_block(&mut self) {
+        let n = CLIP_HISTORY;
+        self.at = (self.at + 1) % n;
+        let kept = self.span.clamp(1, n);
+        // The block that leaves the counted span.
+        let leaving = self
+            .ring
+            .get((self.at + n - kept) % n)
+            .copied()
+            .unwrap_or(0);
+        self.in_span = self.in_span.saturating_sub(u16::from(leaving));
+        if let Some(slot) = self.ring.get_mut(self.at) {
+            *slot = self.block;
+        }
+        self.in_span = self.in_span.saturating_add(u16::from(self.block));
+        self.hold = if self.block > 0 {
+            self.span.max(1)
+        } else {
+            self.hold.saturating_sub(1)
+        };
+        self.block = 0;
+    }
+
+    /// The full-scale conversions a survey ending now holds (at least 1 while
+    /// any is in its span).
+    fn survey_count(&self) -> u16 {
+        if self.hold > 0 {
+            self.in_span.max(1)
+        } else {
+            0
+        }
+    }
+}
+
 /// The calibration in force: where its blob is (its model is the server's `cal`).
 #[derive(Debug, Clone, Copy)]
 struct Loaded {
@@ -221,7 +293,7 @@ pub struct ProbeServer<
     temperature: Option<i16>,
     /// The temperature QC bits of the current reading (0 without a temperature
     /// model).
-    temperature_qc: u8,
+    temperature_qc: u16,
     pipeline: ProbePipeline<'s, f32, N>,
     stream: Option<(StreamKind, u16)>,
     seq: u32,
@@ -229,6 +301,12 @@ pub struct ProbeServer<
     channels: DecimatorState<f32, A, 6>,
     /// Conversions into the current block of `R` (`decimator.factor()`).
     block: u32,
+    /// The number the next conversion should carry (`None`: none taken yet).
+    next_conversion: Option<u32>,
+    /// Conversions missed, and the gaps they made (saturating).
+    missed_conversions: u32,
+    gaps: u32,
+    clipping: Clipping,
     dropped_frames: u32,
     /// Times a temperature model was evaluated (for tests and measurements).
     evaluations: u32,
@@ -278,6 +356,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
         );
         // The FIR's history is real only once the decimator's priming is out of it.
         pipeline.set_input_settling(u32::try_from(decimator.settle_outputs()).unwrap_or(u32::MAX));
+        let survey_span = fir.len() + decimator.settle_outputs() + 1;
         // |G| against 1 g until the host tells the probe its field.
         pipeline.set_check(SurveyCheck {
             reference: ReferenceField::gravity_only(),
@@ -308,6 +387,10 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             decimator,
             channels: DecimatorState::new(),
             block: 0,
+            next_conversion: None,
+            missed_conversions: 0,
+            gaps: 0,
+            clipping: Clipping::new(survey_span),
             dropped_frames: 0,
             evaluations: 0,
             reset_reason: ResetReason::Unknown,
@@ -923,7 +1006,55 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             dropped_frames: self.dropped_frames,
             trusted_key: self.trusted_key_id(),
             reset_reason: self.reset_reason,
+            missed_conversions: self.missed_conversions,
+            gaps: self.gaps,
         }
+    }
+
+    /// Blocks of conversions a survey's filters hold (FIR taps, the decimator's
+    /// priming blocks and the block under way): a full-scale conversion in any
+    /// of them flags the survey `CLIPPED`.
+    pub fn survey_span_blocks(&self) -> usize {
+        self.clipping.span
+    }
+
+    /// Conversions into the block under way (0: at a block boundary).
+    pub fn block_phase(&self) -> usize {
+        self.block as usize
+    }
+
+    /// Conversions missed so far and the gaps they made, as `Info` reports them.
+    pub fn missed_conversions(&self) -> (u32, u32) {
+        (self.missed_conversions, self.gaps)
+    }
+
+    /// Takes the conversion the ADC numbered `index` (a wrapping count of its
+    /// conversions, e.g. its DRDY pulses): as [`Self::on_conversion`], after a
+    /// gap in the numbering first counting the conversions missed and
+    /// restarting the filters, so no survey joins data across the gap (the
+    /// surveys are unsettled until the filters have filled again).
+    pub fn on_numbered_conversion(&mut self, index: u32, raw: &RawSample) -> [Option<Streamed>; 2] {
+        self.number(index);
+        self.on_conversion(raw)
+    }
+
+    /// Checks `index` against the number expected: a gap is counted and the
+    /// filters restart. A number behind the expected one (the front end
+    /// restarted its count) is a gap of unknown length.
+    #[inline]
+    pub fn number(&mut self, index: u32) {
+        if let Some(expected) = self.next_conversion {
+            let missed = index.wrapping_sub(expected);
+            if missed != 0 {
+                if missed < u32::MAX / 2 {
+                    self.missed_conversions = self.missed_conversions.saturating_add(missed);
+                }
+                self.gaps = self.gaps.saturating_add(1);
+                self.reset_filters();
+            }
+        }
+        // `acquire` moves it on past this conversion.
+        self.next_conversion = Some(index);
     }
 
     /// Takes one ADC conversion (every one the ADC makes, at its data rate):
@@ -944,6 +1075,10 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
     /// takes.
     #[inline]
     pub fn acquire(&mut self, raw: &RawSample) -> Option<BlockEnd> {
+        if raw.is_clipped() {
+            self.clipping.block = self.clipping.block.saturating_add(1);
+        }
+        self.next_conversion = self.next_conversion.map(|n| n.wrapping_add(1));
         let (g, b) = self
             .pipeline
             .linearize(raw.gravity_counts(), raw.field_counts());
@@ -955,6 +1090,7 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             return None;
         }
         self.block = 0;
+        self.clipping.end_block();
         Some(BlockEnd { decimated: out })
     }
 
@@ -1008,6 +1144,8 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
             let out = out?;
             let check = self.pipeline.check();
             let cal_digest = self.calibration_digest().unwrap_or_default();
+            let clipped = self.clipping.survey_count();
+            let clipped_qc = if clipped > 0 { QcFlags::CLIPPED } else { 0 };
             let msg = if self.cal.sensors == SensorSet::Accelerometer {
                 // The accelerometer alone: no azimuth, magnetic toolface, |B| or
                 // dip, and QC of |G| only (whatever reference the host set).
@@ -1024,9 +1162,10 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                     dip: None,
                     settled: out.settled,
                     calibrated: true,
-                    qc: QcFlags(qc.0 | self.temperature_qc),
+                    qc: QcFlags(qc.0 | self.temperature_qc | clipped_qc),
                     temperature_centi_c: self.temperature,
                     cal_digest,
+                    clipped,
                 }
             } else {
                 let s = Survey::from_vectors(out.gravity, out.field).ok()?;
@@ -1042,9 +1181,10 @@ impl<'s, const N: usize, const D: usize, const A: usize> ProbeServer<'s, N, D, A
                     dip: Some(s.dip),
                     settled: out.settled,
                     calibrated: self.loaded.is_some(),
-                    qc: QcFlags(qc.0 | self.temperature_qc),
+                    qc: QcFlags(qc.0 | self.temperature_qc | clipped_qc),
                     temperature_centi_c: self.temperature,
                     cal_digest,
+                    clipped,
                 }
             };
             Some(Streamed::Survey(msg))

@@ -198,9 +198,27 @@ impl SimulatedFrontEnd {
         self.adc_rate_hz
     }
 
-    /// Conversions made so far (including ones that failed).
+    /// Conversions made so far (including ones that failed and ones skipped).
     pub fn conversions(&self) -> u64 {
         self.conversions
+    }
+
+    /// The ADC's number of the next conversion [`FrontEnd::read_sample`] gives
+    /// (its conversions so far, wrapping): what a probe's DRDY count says.
+    pub fn next_index(&self) -> u32 {
+        self.conversions as u32
+    }
+
+    /// A stall of the reader: the ADC makes `n` conversions that nobody reads
+    /// (time moves on by `n` conversions, and their noise is drawn, so what
+    /// follows is what an unstalled reader would have read there).
+    pub fn skip(&mut self, n: u32) {
+        for _ in 0..n {
+            self.conversions = self.conversions.wrapping_add(1);
+            for _ in 0..6 {
+                let _ = self.rng.gaussian();
+            }
+        }
     }
 
     /// Senses through `truth`, which drifts with temperature (evaluated, like
