@@ -25,6 +25,7 @@ use mwd_calib::sim::truth::Truth;
 use mwd_calib_cli::probe::link::is_quiet;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{EarthField, Orientation};
+use mwd_hal::front_end::{Backlog, ADC_BUFFERED_CONVERSIONS};
 use mwd_hal::link::{encode_wire_frame, FrameDecoder, Request, MAX_WIRE_FRAME_LEN};
 use mwd_hal::FrontEnd;
 use mwd_probe::config::DEFAULT_SAMPLE_RATE_HZ;
@@ -124,9 +125,30 @@ struct Args {
     /// Random pulsation on every magnetometer axis, LOW_HZ:HIGH_HZ:RMS_NT.
     #[arg(long, value_name = "LOW:HIGH:RMS")]
     random_pulsation: Option<String>,
+    /// Stall the probe's reading loop every EVERY_S seconds of simulated time
+    /// for CONVERSIONS conversions: the ADC keeps the last two, the rest are
+    /// lost; the probe counts them (`probe info`) and restarts its filters.
+    #[arg(long, value_name = "EVERY_S:CONVERSIONS")]
+    stall: Option<String>,
     /// Stop after this many seconds of wall time.
     #[arg(long)]
     max_seconds: Option<f64>,
+}
+
+/// `--stall EVERY_S:CONVERSIONS` at `adc_rate`: conversions between stalls and
+/// the conversions each stall lasts.
+fn parse_stall(s: &str, adc_rate: f64) -> Result<(u64, u32)> {
+    let bad = || {
+        anyhow!("--stall '{s}': expected EVERY_S:CONVERSIONS (seconds > 0, conversions 1…1000000)")
+    };
+    let (every, n) = s.split_once(':').ok_or_else(bad)?;
+    let every: f64 = every.trim().parse().map_err(|_| bad())?;
+    let n: u32 = n.trim().parse().map_err(|_| bad())?;
+    let period = (every * adc_rate).round();
+    if !(every.is_finite() && period >= 1.0 && period < 1e12 && (1..=1_000_000).contains(&n)) {
+        return Err(bad());
+    }
+    Ok((period as u64, n))
 }
 
 /// The store region in a file: NOR rules (erase to `0xFF`, a word written only
@@ -534,6 +556,11 @@ fn run(a: &Args) -> Result<()> {
         (e, None) => anyhow!("--rate {}: {e}", a.rate),
     })?;
     let adc_rate = config.adc_rate_hz();
+    let stall = a
+        .stall
+        .as_deref()
+        .map(|s| parse_stall(s, adc_rate))
+        .transpose()?;
     fe.set_acquisition(adc_rate, disturbance(a)?)
         .map_err(|e| anyhow!("--adc-rate {adc_rate}: {e}"))?;
     // Every start of the emulator is a power-on.
@@ -581,6 +608,7 @@ fn run(a: &Args) -> Result<()> {
     let start = Instant::now();
     let mut next_sample = start;
     let mut samples: u64 = 0;
+    let mut since_stall: u64 = 0;
     let mut decoder = FrameDecoder::new();
     let mut buf = [0u8; 512];
     let mut frame = [0u8; MAX_WIRE_FRAME_LEN];
@@ -673,12 +701,28 @@ fn run(a: &Args) -> Result<()> {
         while next_sample <= now {
             next_sample += period;
             samples += 1;
-            // The sample, then the temperature at its time, then the pipeline.
+            if let Some((every, length)) = stall {
+                since_stall += 1;
+                if since_stall >= every {
+                    since_stall = 0;
+                    // The ADC went on converting; it holds the last two.
+                    let made = fe.next_index().wrapping_add(length);
+                    let b = Backlog::of(made, fe.next_index(), ADC_BUFFERED_CONVERSIONS);
+                    fe.skip(b.missed);
+                }
+            }
+            // The sample (numbered by the ADC's count), then the temperature at
+            // its time, then the pipeline.
+            let index = fe.next_index();
             let sample = fe.read_sample();
             server.set_temperature(fe.read_temperature().ok().flatten());
             match sample {
                 Ok(sample) => {
-                    for msg in server.on_conversion(&sample).iter().flatten() {
+                    for msg in server
+                        .on_numbered_conversion(index, &sample)
+                        .iter()
+                        .flatten()
+                    {
                         send(
                             &mut queue,
                             MAX_WIRE_FRAME_LEN,

@@ -165,6 +165,11 @@ pub fn info_text(i: &ProbeInfo, audit: Option<&AuditInfo>) -> String {
         "dropped       {} frames (transmit queue full)",
         i.dropped_frames
     );
+    let _ = writeln!(
+        t,
+        "gaps          {} conversions missed in {} gaps (the filters restart across each)",
+        i.missed_conversions, i.gaps
+    );
     let _ = writeln!(t, "last reset    {}", i.reset_reason);
     if let Some(a) = audit {
         let _ = writeln!(t, "store         {}", store_text(a.store, &i.serial));
@@ -481,15 +486,25 @@ pub fn set_reference(link: &mut HostLink, b_total: f32, dip: f32) -> Result<()> 
     Ok(())
 }
 
-/// The QC column: `pass`, or `fail` and the failed checks; `n/a` for a survey of
-/// raw counts (an uncalibrated probe), where a check against 1 g means nothing.
-fn qc_text(s: &SurveyMsg) -> String {
-    if !s.calibrated {
+/// The QC column: `pass`, or `fail` and the failed checks (a clipped survey
+/// with its count of full-scale conversions); `n/a` for a survey of raw counts
+/// (an uncalibrated probe), where a check against 1 g means nothing, unless it
+/// is clipped, which fails it whatever the calibration.
+pub fn qc_text(s: &SurveyMsg) -> String {
+    let clipped = s.qc.0 & QcFlags::CLIPPED != 0;
+    let detail = if clipped {
+        format!(" ({} conversions at the ADC's full scale)", s.clipped)
+    } else {
+        String::new()
+    };
+    if !s.calibrated && !clipped {
         "n/a".into()
+    } else if !s.calibrated {
+        format!("fail clipped{detail}")
     } else if s.qc.pass() {
         "pass".into()
     } else {
-        format!("fail {}", s.qc.failures())
+        format!("fail {}{detail}", s.qc.failures())
     }
 }
 

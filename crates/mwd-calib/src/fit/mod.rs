@@ -30,12 +30,14 @@
 pub(crate) mod cost;
 mod design;
 mod error;
+pub mod order;
 pub(crate) mod result;
 mod start;
 mod thermal;
 mod triad;
 
 pub use error::FitError;
+pub use order::{fit_choosing_order, OrderChoice, OrderTest};
 pub use result::{ParamEstimate, Parameter, ProbeFit, Stage, StageReport, TriadFit};
 pub use thermal::{
     errors_with, fit_thermal, group_plateaus, DegreeCheck, DegreeChoice, Degrees, HeldOutPlateau,

@@ -44,9 +44,11 @@ pub struct FitArgs {
     /// as `mwd-calib sign` would; the certificate's blob digest is the signed file's.
     #[arg(long, value_name = "KEY")]
     sign: Option<PathBuf>,
-    /// Linearization polynomial order, 1…3.
-    #[arg(long, default_value_t = 1)]
-    order: usize,
+    /// Linearization polynomial order, 1…3. Default: for one stand file, the
+    /// lowest order whose residuals an F-test over the positions cannot tell
+    /// from the highest's (p ≥ 0.01, both triads), as the run says; otherwise 1.
+    #[arg(long)]
+    order: Option<usize>,
     /// `refined` (the paper's Q1 + Q2, then a joint least-squares refinement) or
     /// `paper` (Q1 + Q2 only).
     #[arg(long, default_value = "refined", value_parser = ["refined", "paper"])]
@@ -197,7 +199,7 @@ impl FitArgs {
 
     fn options(&self) -> FitOptions {
         FitOptions {
-            order: self.order,
+            order: self.order.unwrap_or(1),
             paper_only: self.method == "paper",
             max_iters: self.max_iters,
             dial_sigma_deg: self.dial_sigma,
@@ -468,7 +470,19 @@ pub fn run(a: &FitArgs) -> Result<()> {
             &deliveries,
         );
     }
-    let opts = a.options();
+    let mut opts = a.options();
+    if a.order.is_none() {
+        // The order from the evidence: an unmodelled even-order term rectifies
+        // vibration into a bias at the ADC rate (DESIGN.md "Linearization order").
+        let choice =
+            mwd_calib::fit::fit_choosing_order(&stand.data.positions, &stand.data.field, &opts)
+                .map_err(|error| mwd_calib::run::RunError::Fit {
+                    input: ctx.input.clone(),
+                    error,
+                })?;
+        eprintln!("mwd-calib: linearization {}", choice.how);
+        opts.order = choice.order;
+    }
     // One plateau with temperatures: say what the blob does not know.
     let temps: Vec<f64> = stand.data.positions.iter().filter_map(|p| p.temp).collect();
     if let (Some(lo), Some(hi)) = (
