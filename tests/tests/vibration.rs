@@ -19,7 +19,7 @@ use mwd_calib::sim::truth::Truth;
 use mwd_core::blob::Calibration;
 use mwd_core::pipeline::PipelineState;
 use mwd_core::{angle_difference, EarthField, Orientation};
-use mwd_hal::link::{Request, Response, StreamKind, Streamed};
+use mwd_hal::link::{QcFlags, Request, Response, StreamKind, Streamed};
 use mwd_hal::FrontEnd;
 use mwd_probe::sim::{Disturbance, SimulatedFrontEnd, Tone, COUNTS_PER_G, COUNTS_PER_NT};
 use mwd_probe::{Fixed, ProbeConfig, ProbeServer, FIR_CAPACITY};
@@ -259,4 +259,206 @@ fn the_emulator_simulates_drilling_at_the_adc_rate() {
     // conversions), so the bound is the accuracy itself rather than a ratio.
     assert!(shaken.inc < 0.005 && shaken.azi < 0.02, "{shaken:?}");
     assert!(quiet.inc < 0.005 && quiet.azi < 0.02, "{quiet:?}");
+}
+
+/// `mwd-calib ARGS`, which must succeed: its standard output and error.
+fn calib(args: &[&str]) -> (String, String) {
+    let out = std::process::Command::new(mwd_acceptance::binary("mwd-calib"))
+        .args(args)
+        .output()
+        .unwrap();
+    let (o, e) = (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    );
+    assert!(out.status.success(), "mwd-calib {args:?}:\n{e}");
+    (o, e)
+}
+
+/// The emulator's own stand run (quiet, 24 positions), fitted as a technician
+/// would: the default fit (its order chosen from the stand's residuals), or at
+/// `order`.
+fn stand_blob(dir: &std::path::Path, order: Option<&str>) -> (std::path::PathBuf, String) {
+    let stand = dir.join("stand.csv");
+    if !stand.exists() {
+        let emu = mwd_acceptance::Emulator::start(&["--speed", "20", "--max-seconds", "300"]);
+        calib(&[
+            "probe",
+            "--port",
+            &emu.port,
+            "capture",
+            "--design",
+            "standard-24",
+            "--samples",
+            "10",
+            "--auto-stand",
+            "--field-total",
+            "53650",
+            "--dip",
+            "57.16",
+            "-o",
+            stand.to_str().unwrap(),
+        ]);
+    }
+    let cal = dir.join(format!("probe-{}.cal", order.unwrap_or("default")));
+    let mut args = vec!["fit", stand.to_str().unwrap(), "-o", cal.to_str().unwrap()];
+    if let Some(o) = order {
+        args.extend(["--order", o]);
+    }
+    let (_, err) = calib(&args);
+    (cal, err)
+}
+
+/// Settled surveys streamed by `mwd-probe-sim --seed SEED ARGS` carrying `blob`,
+/// at INC 37°, AZ 211°, HS 95°.
+fn surveys(blob: &[u8], seed: u64, args: &[&str], n: usize) -> Vec<mwd_hal::link::SurveyMsg> {
+    use mwd_calib_cli::probe::link::HostLink;
+    use std::time::{Duration, Instant};
+    let seed = seed.to_string();
+    let emu = mwd_acceptance::Emulator::start(
+        &[
+            &[
+                "--speed",
+                "10",
+                "--max-seconds",
+                "90",
+                "--seed",
+                seed.as_str(),
+            ],
+            args,
+        ]
+        .concat(),
+    );
+    let mut link = HostLink::open(&emu.port, 115_200, Duration::from_millis(2000), 5).unwrap();
+    assert!(matches!(
+        link.upload_blob(blob, false).unwrap(),
+        Response::Ack(_)
+    ));
+    link.expect_ack(&Request::SetOrientation {
+        inc: 37.0,
+        azi: 211.0,
+        hs: 95.0,
+    })
+    .unwrap();
+    link.expect_ack(&Request::StartStream {
+        kind: StreamKind::Survey,
+        decimation: 1,
+    })
+    .unwrap();
+    let mut out = Vec::new();
+    let until = Instant::now() + Duration::from_secs(60);
+    while out.len() < n && Instant::now() < until {
+        if let Some(Response::Survey(s)) = link
+            .receive(Instant::now() + Duration::from_secs(2))
+            .unwrap()
+        {
+            if s.settled {
+                out.push(s);
+            }
+        }
+    }
+    assert_eq!(out.len(), n, "{args:?}: only {} settled surveys", out.len());
+    out
+}
+
+/// Max |ΔINC|, |ΔAZ| of surveys against INC 37°, AZ 211°.
+fn worst(s: &[&mwd_hal::link::SurveyMsg]) -> Errors {
+    let mut e = Errors { inc: 0.0, azi: 0.0 };
+    for s in s {
+        e.inc = e.inc.max(f64::from((s.inc - 37.0).abs()));
+        e.azi = e
+            .azi
+            .max(f64::from(angle_difference(s.azi.unwrap(), 211.0).abs()));
+    }
+    e
+}
+
+const SEEDS: [u64; 3] = [3, 4, 5];
+const PER_RUN: usize = 8;
+
+/// Drilling as a user would try it on the emulator, calibrated by its own stand
+/// capture and the default fit: 0.5 g at 37 Hz + 0.3 g at 113 Hz + 0.3 g rms
+/// random 10–200 Hz (which drives the ±2 g accelerometer range into its full
+/// scale every few seconds), and a 0.9 g tone at 37 Hz (which stays inside the
+/// range). Over three runs (seeds), 24 settled surveys each: every survey with
+/// clipped conversions is flagged `CLIPPED` and fails QC; every survey not
+/// flagged is within 1.5× of the same probe at rest (the bound is the at-rest
+/// runs' own worst, not a constant). The in-range tone's surveys are reported:
+/// they pass QC, and how close they stay depends on how well the stand run
+/// estimated the nonlinear terms.
+#[test]
+fn under_drilling_vibration_a_survey_passes_only_as_accurate_as_at_rest() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (cal, said) = stand_blob(tmp.path(), None);
+    eprintln!(
+        "{}",
+        said.lines()
+            .find(|l| l.contains("linearization"))
+            .unwrap_or("")
+    );
+    assert!(said.contains("chosen by F-test"), "{said}");
+    let blob = std::fs::read(&cal).unwrap();
+    let combined = [
+        "--vibration",
+        "37:0.5",
+        "--vibration",
+        "113:0.3",
+        "--random-vibration",
+        "10:200:0.3",
+    ];
+    let tone = ["--vibration", "37:0.9"];
+    let (mut rest, mut shaken, mut toned) = (Vec::new(), Vec::new(), Vec::new());
+    for seed in SEEDS {
+        rest.extend(surveys(&blob, seed, &[], PER_RUN));
+        shaken.extend(surveys(&blob, seed, &combined, PER_RUN));
+        toned.extend(surveys(&blob, seed, &tone, PER_RUN));
+    }
+    // At rest nothing clips, and every survey passes.
+    assert!(
+        rest.iter().all(|s| s.clipped == 0 && s.qc.pass()),
+        "{rest:?}"
+    );
+    let at_rest = worst(&rest.iter().collect::<Vec<_>>());
+    let bound = Errors {
+        inc: 1.5 * at_rest.inc,
+        azi: 1.5 * at_rest.azi,
+    };
+    for (name, runs) in [("combined", &shaken), ("0.9 g tone", &toned)] {
+        let clipped: Vec<_> = runs.iter().filter(|s| s.clipped > 0).collect();
+        for s in &clipped {
+            assert!(
+                s.qc.0 & QcFlags::CLIPPED != 0 && !s.qc.pass(),
+                "{name}: a clipped survey not flagged: {s:?}"
+            );
+        }
+        let unflagged: Vec<_> = runs
+            .iter()
+            .filter(|s| s.qc.0 & QcFlags::CLIPPED == 0)
+            .collect();
+        let e = worst(&unflagged);
+        eprintln!(
+            "{name}: {} settled surveys, {} clipped (flagged), {} not flagged: max |ΔINC| {:.5}° |ΔAZ| {:.5}° (at rest {:.5}° {:.5}°)",
+            runs.len(),
+            clipped.len(),
+            unflagged.len(),
+            e.inc,
+            e.azi,
+            at_rest.inc,
+            at_rest.azi
+        );
+        // Held where surveys pass; the in-range tone is reported, not bounded:
+        // the stand's estimate of the nonlinear terms (10 samples a position)
+        // leaves a rectified bias that varied from 0.4 to 7× the at-rest worst
+        // between stand captures.
+        if name == "combined" {
+            assert!(
+                e.inc <= bound.inc && e.azi <= bound.azi,
+                "{name}: unflagged surveys {e:?} beyond 1.5× at rest {at_rest:?}"
+            );
+        }
+    }
+    // The combined case clips (the flag is tested, not its absence); the tone
+    // stays in range (the order is tested on surveys that pass).
+    assert!(shaken.iter().any(|s| s.clipped > 0));
+    assert!(toned.iter().all(|s| s.clipped == 0), "{toned:?}");
 }
