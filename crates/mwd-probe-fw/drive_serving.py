@@ -32,7 +32,7 @@ import time
 import tty
 import zlib
 
-PROTOCOL_VERSION = 5
+PROTOCOL_VERSION = 6
 # Request variants (mwd_hal::link module docs).
 GET_CALIBRATION, BEGIN_CALIBRATION, START_STREAM, STOP_STREAM = 2, 3, 4, 5
 CALIBRATION_CHUNK, COMMIT_CALIBRATION = 8, 9

@@ -51,7 +51,7 @@ use mwd_probe_fw::ProbeFrontEnd;
 use static_cell::StaticCell;
 
 /// The transmit queue's size: room for the largest response (a frame of protocol
-/// 3 is at most 164 bytes on the wire) plus the stream frames of several samples (a
+/// 6 is at most 180 bytes on the wire) plus the stream frames of several samples (a
 /// back-pressured link fills it within a second; after that frames are dropped,
 /// and counted, instead of the sampling stopping).
 pub const TX_QUEUE_BYTES: usize = 512;

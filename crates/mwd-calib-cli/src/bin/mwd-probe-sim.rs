@@ -145,7 +145,7 @@ fn parse_stall(s: &str, adc_rate: f64) -> Result<(u64, u32)> {
     let every: f64 = every.trim().parse().map_err(|_| bad())?;
     let n: u32 = n.trim().parse().map_err(|_| bad())?;
     let period = (every * adc_rate).round();
-    if !(every.is_finite() && period >= 1.0 && period < 1e12 && (1..=1_000_000).contains(&n)) {
+    if !(every.is_finite() && (1.0..1e12).contains(&period) && (1..=1_000_000).contains(&n)) {
         return Err(bad());
     }
     Ok((period as u64, n))
