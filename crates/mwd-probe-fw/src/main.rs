@@ -122,17 +122,28 @@ fn answer(
     server.serve_frame(frame, fe, dropped_frames)
 }
 
-/// Reads one conversion and takes it through the probe, queueing what it
-/// streams (stream frames leave room for a response of the largest size). A
-/// conversion the truth cannot produce is not decimated (it is counted). Never
+/// Reads conversion `index` (the DRDY count's number for it) and takes it
+/// through the probe, queueing what it streams (stream frames leave room for a
+/// response of the largest size). A conversion the truth cannot produce is not
+/// decimated (it is counted, and the probe sees a gap in the numbers). Never
 /// inlined, for the same reason as [`answer`].
 #[inline(never)]
-fn convert(server: &mut Server, fe: &mut ProbeFrontEnd, out: &mut MessageWriter, q: &mut Queue) {
+fn convert(
+    server: &mut Server,
+    fe: &mut ProbeFrontEnd,
+    index: u32,
+    out: &mut MessageWriter,
+    q: &mut Queue,
+) {
     // The conversion, then the temperature at its time, then the probe.
     let sample = fe.read_sample();
     server.set_temperature(fe.read_temperature().ok().flatten());
     if let Ok(sample) = sample {
-        for m in server.on_conversion(&sample).iter().flatten() {
+        for m in server
+            .on_numbered_conversion(index, &sample)
+            .iter()
+            .flatten()
+        {
             send(out, q, MAX_WIRE_FRAME_LEN, m);
         }
     }
@@ -256,8 +267,11 @@ fn serve(mut uart: uart::Uart, cause: Cause) -> ! {
                 log(&mut out, &mut q, stack_log());
             }
         }
-        // One conversion per DRDY pulse, in order, none skipped: a loop that
-        // fell behind (a blob upload) catches up.
+        // One conversion per DRDY pulse, in order, numbered by the count. The
+        // stand-in's pulses come late when QEMU's host is busy, which no real
+        // ADC does, so this loop catches up (none skipped); on an ADS131M06 a
+        // loop more than `ADC_BUFFERED_CONVERSIONS` behind has lost the rest
+        // (`mwd_hal::front_end::Backlog`), and the probe counts that gap.
         let pending = drdy::pulses().wrapping_sub(taken);
         backlog = backlog.max(pending);
         for _ in 0..pending {
@@ -287,7 +301,7 @@ fn serve(mut uart: uart::Uart, cause: Cause) -> ! {
                     log(&mut out, &mut q, LogMsg::Board { code, value });
                 }
             }
-            convert(server, fe, &mut out, &mut q);
+            convert(server, fe, taken.wrapping_sub(1), &mut out, &mut q);
             q.pump(&mut uart);
         }
         duty.sleep(|| {

@@ -140,15 +140,19 @@ fn measure(
      -> (u32, u32) {
         let r = server.decimation_factor();
         let (mut t_acquire, mut t_sample) = (0u32, 0u32);
+        // Numbered as the serving image numbers them (its DRDY count).
+        let mut index = 0u32;
         for k in 0..REPS {
             let t = temp.map(|t| t + if recompute && k % 2 == 0 { 0.5 } else { 0.0 });
             for _ in 0..r {
                 let mut end = None;
                 t_acquire += ticks(|| {
                     server.set_temperature(black_box(t));
+                    server.number(black_box(index));
                     end = black_box(server.acquire(black_box(&raw)));
                 })
                 .saturating_sub(stopwatch);
+                index = index.wrapping_add(1);
                 if let Some(e) = end {
                     t_sample += ticks(|| {
                         for m in server.on_block_end(black_box(&raw), e).iter().flatten() {
