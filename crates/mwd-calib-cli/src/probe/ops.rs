@@ -490,7 +490,7 @@ pub fn set_reference(link: &mut HostLink, b_total: f32, dip: f32) -> Result<()> 
 /// with its count of full-scale conversions); `n/a` for a survey of raw counts
 /// (an uncalibrated probe), where a check against 1 g means nothing, unless it
 /// is clipped, which fails it whatever the calibration.
-pub fn qc_text(s: &SurveyMsg) -> String {
+fn qc_text(s: &SurveyMsg) -> String {
     let clipped = s.qc.0 & QcFlags::CLIPPED != 0;
     let detail = if clipped {
         format!(" ({} conversions at the ADC's full scale)", s.clipped)
@@ -815,6 +815,42 @@ pub fn capture(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A clipped survey reads as a failure with its count, calibrated or not;
+    /// an unclipped one as before.
+    #[test]
+    fn a_clipped_survey_says_why_it_fails() {
+        let mut s = SurveyMsg {
+            seq: 1,
+            inc: 37.0,
+            azi: Some(211.0),
+            gtf: None,
+            mtf: None,
+            g_total: 1.0,
+            b_total: Some(53650.0),
+            dip: Some(57.16),
+            settled: true,
+            calibrated: true,
+            qc: QcFlags(QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED),
+            temperature_centi_c: None,
+            cal_digest: [1; 8],
+            clipped: 0,
+        };
+        assert_eq!(qc_text(&s), "pass");
+        s.qc.0 |= QcFlags::CLIPPED;
+        s.clipped = 12;
+        assert_eq!(
+            qc_text(&s),
+            "fail clipped (12 conversions at the ADC's full scale)"
+        );
+        s.calibrated = false;
+        assert_eq!(
+            qc_text(&s),
+            "fail clipped (12 conversions at the ADC's full scale)"
+        );
+        s.qc.0 &= !QcFlags::CLIPPED;
+        assert_eq!(qc_text(&s), "n/a");
+    }
 
     /// The store's boot report reads as words, not Rust debug names.
     #[test]
