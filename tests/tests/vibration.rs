@@ -276,8 +276,7 @@ fn calib(args: &[&str]) -> (String, String) {
 }
 
 /// The emulator's own stand run (quiet, 24 positions), fitted as a technician
-/// would: the default fit (its order chosen from the stand's residuals), or at
-/// `order`.
+/// would: the default fit, or at `order` (`auto`: chosen from the residuals).
 fn stand_blob(dir: &std::path::Path, order: Option<&str>) -> (std::path::PathBuf, String) {
     let stand = dir.join("stand.csv");
     if !stand.exists() {

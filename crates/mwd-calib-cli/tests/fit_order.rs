@@ -71,9 +71,16 @@ fn fit_stderr(dir: &std::path::Path, truth: &std::path::Path, extra: &[&str]) ->
 fn the_order_is_the_lowest_the_residuals_allow() {
     let tmp = tempfile::tempdir().unwrap();
     let table1 = fixture("table1-truth.toml");
-    let err = fit_stderr(tmp.path(), &table1, &[]);
+    let err = fit_stderr(tmp.path(), &table1, &["--order", "auto"]);
     assert!(
         err.contains("linearization order 3 chosen by F-test"),
+        "{err}"
+    );
+    // At the default order 1 the run warns, naming the order the test found.
+    let err = fit_stderr(tmp.path(), &table1, &[]);
+    assert!(
+        err.contains("warning: the stand residuals show nonlinear terms")
+            && err.contains("--order 3"),
         "{err}"
     );
     // The same truth, its quadratic and cubic coefficients zeroed.
@@ -93,12 +100,17 @@ fn the_order_is_the_lowest_the_residuals_allow() {
         .join("\n");
     let lin = tmp.path().join("linear-truth.toml");
     std::fs::write(&lin, linear).unwrap();
-    let err = fit_stderr(tmp.path(), &lin, &[]);
+    let err = fit_stderr(tmp.path(), &lin, &["--order", "auto"]);
     assert!(
         err.contains("linearization order 1 chosen by F-test"),
         "{err}"
     );
-    // Given, it is not chosen.
+    let err = fit_stderr(tmp.path(), &lin, &[]);
+    assert!(!err.contains("warning: the stand residuals"), "{err}");
+    // Given above 1, it is used without a test.
     let err = fit_stderr(tmp.path(), &table1, &["--order", "2"]);
-    assert!(!err.contains("linearization"), "{err}");
+    assert!(
+        !err.contains("linearization") && !err.contains("nonlinear"),
+        "{err}"
+    );
 }

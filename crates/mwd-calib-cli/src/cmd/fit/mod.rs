@@ -44,11 +44,12 @@ pub struct FitArgs {
     /// as `mwd-calib sign` would; the certificate's blob digest is the signed file's.
     #[arg(long, value_name = "KEY")]
     sign: Option<PathBuf>,
-    /// Linearization polynomial order, 1…3. Default: for one stand file, the
+    /// Linearization polynomial order: 1, 2, 3, or `auto` (one stand file: the
     /// lowest order whose residuals an F-test over the positions cannot tell
-    /// from the highest's (p ≥ 0.01, both triads), as the run says; otherwise 1.
-    #[arg(long)]
-    order: Option<usize>,
+    /// from the highest's, p ≥ 0.01 for both triads). At order 1 (the default)
+    /// a one-file fit warns when the test finds higher-order terms.
+    #[arg(long, default_value = "1")]
+    order: String,
     /// `refined` (the paper's Q1 + Q2, then a joint least-squares refinement) or
     /// `paper` (Q1 + Q2 only).
     #[arg(long, default_value = "refined", value_parser = ["refined", "paper"])]
@@ -199,7 +200,12 @@ impl FitArgs {
 
     fn options(&self) -> FitOptions {
         FitOptions {
-            order: self.order.unwrap_or(1),
+            // `auto` is resolved where it applies (one stand file); elsewhere,
+            // and for a word that is no order, `fit` refuses it by number.
+            order: match self.order.as_str() {
+                "auto" => 1,
+                o => o.parse().unwrap_or(0),
+            },
             paper_only: self.method == "paper",
             max_iters: self.max_iters,
             dial_sigma_deg: self.dial_sigma,
@@ -325,6 +331,9 @@ fn series_hint(e: anyhow::Error, profile: &Profile) -> anyhow::Error {
 
 /// Runs `mwd-calib fit`.
 pub fn run(a: &FitArgs) -> Result<()> {
+    if a.order != "auto" && a.order.parse::<usize>().is_err() {
+        bail!("--order '{}': an order 1…3, or auto", a.order);
+    }
     a.check()?;
     let fit_time = super::fit_time(a.fit_time.as_deref())?;
     let out = super::blob_path(a.output.as_deref(), &a.input);
@@ -471,7 +480,8 @@ pub fn run(a: &FitArgs) -> Result<()> {
         );
     }
     let mut opts = a.options();
-    if a.order.is_none() {
+    let auto = a.order == "auto";
+    if auto || opts.order == 1 {
         // The order from the evidence: an unmodelled even-order term rectifies
         // vibration into a bias at the ADC rate (DESIGN.md "Linearization order").
         let choice =
@@ -480,8 +490,15 @@ pub fn run(a: &FitArgs) -> Result<()> {
                     input: ctx.input.clone(),
                     error,
                 })?;
-        eprintln!("mwd-calib: linearization {}", choice.how);
-        opts.order = choice.order;
+        if auto {
+            eprintln!("mwd-calib: linearization {}", choice.how);
+            opts.order = choice.order;
+        } else if choice.order > 1 {
+            eprintln!(
+                "mwd-calib: warning: the stand residuals show nonlinear terms order 1 does not model ({}); at the ADC rate an unmodelled even-order term rectifies vibration into a bias: fit with --order auto or --order {}",
+                choice.how, choice.order
+            );
+        }
     }
     // One plateau with temperatures: say what the blob does not know.
     let temps: Vec<f64> = stand.data.positions.iter().filter_map(|p| p.temp).collect();
