@@ -370,7 +370,7 @@ fn v2_frame(message: &[u8]) -> Vec<u8> {
 
 /// An older peer and this one do not talk past each other: the emulator answers a
 /// protocol-2 frame with `VersionMismatch` in a frame of its own version (which a
-/// protocol-2 decoder reports as "frame has protocol version 5"), and `mwd-calib`
+/// protocol-2 decoder reports as "frame has protocol version 6"), and `mwd-calib`
 /// facing a protocol-2 probe says which version it speaks instead of timing out
 /// silently.
 #[test]
@@ -437,7 +437,10 @@ fn protocol_two_peers_get_a_version_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
     assert!(
-        err.contains("the probe did not answer GetInfo: it speaks link protocol version 2, this mwd-calib speaks 5"),
+        err.contains(&format!(
+            "the probe did not answer GetInfo: it speaks link protocol version 2, this mwd-calib speaks {}",
+            mwd_hal::link::PROTOCOL_VERSION
+        )),
         "{err}"
     );
 }

@@ -278,7 +278,7 @@ fn another_protocol_version_is_refused() {
         assert_eq!(bad, vec![FrameError::Version(version)]);
         assert_eq!(
             FrameError::Version(version).to_string(),
-            format!("frame has protocol version {version}, this side speaks 5")
+            format!("frame has protocol version {version}, this side speaks {PROTOCOL_VERSION}")
         );
     }
 }

@@ -381,7 +381,10 @@ fn frames_of_another_version_are_answered_and_drops_reported() {
     );
     assert_eq!(p.serve_frame(Err(FrameError::Crc), &mut Fixed, 0), None);
     match p.serve_frame(Ok(Request::GetInfo), &mut Fixed, 41) {
-        Some(Response::Info(i)) => assert_eq!((i.dropped_frames, i.protocol), (41, 5)),
+        Some(Response::Info(i)) => assert_eq!(
+            (i.dropped_frames, i.protocol),
+            (41, mwd_hal::link::PROTOCOL_VERSION)
+        ),
         r => panic!("{r:?}"),
     }
 }
