@@ -165,6 +165,11 @@ pub fn info_text(i: &ProbeInfo, audit: Option<&AuditInfo>) -> String {
         "dropped       {} frames (transmit queue full)",
         i.dropped_frames
     );
+    let _ = writeln!(
+        t,
+        "gaps          {} conversions missed in {} gaps (the filters restart across each)",
+        i.missed_conversions, i.gaps
+    );
     let _ = writeln!(t, "last reset    {}", i.reset_reason);
     if let Some(a) = audit {
         let _ = writeln!(t, "store         {}", store_text(a.store, &i.serial));
@@ -481,15 +486,25 @@ pub fn set_reference(link: &mut HostLink, b_total: f32, dip: f32) -> Result<()> 
     Ok(())
 }
 
-/// The QC column: `pass`, or `fail` and the failed checks; `n/a` for a survey of
-/// raw counts (an uncalibrated probe), where a check against 1 g means nothing.
+/// The QC column: `pass`, or `fail` and the failed checks (a clipped survey
+/// with its count of full-scale conversions); `n/a` for a survey of raw counts
+/// (an uncalibrated probe), where a check against 1 g means nothing, unless it
+/// is clipped, which fails it whatever the calibration.
 fn qc_text(s: &SurveyMsg) -> String {
-    if !s.calibrated {
+    let clipped = s.qc.0 & QcFlags::CLIPPED != 0;
+    let detail = if clipped {
+        format!(" ({} conversions at the ADC's full scale)", s.clipped)
+    } else {
+        String::new()
+    };
+    if !s.calibrated && !clipped {
         "n/a".into()
+    } else if !s.calibrated {
+        format!("fail clipped{detail}")
     } else if s.qc.pass() {
         "pass".into()
     } else {
-        format!("fail {}", s.qc.failures())
+        format!("fail {}{detail}", s.qc.failures())
     }
 }
 
@@ -800,6 +815,42 @@ pub fn capture(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A clipped survey reads as a failure with its count, calibrated or not;
+    /// an unclipped one as before.
+    #[test]
+    fn a_clipped_survey_says_why_it_fails() {
+        let mut s = SurveyMsg {
+            seq: 1,
+            inc: 37.0,
+            azi: Some(211.0),
+            gtf: None,
+            mtf: None,
+            g_total: 1.0,
+            b_total: Some(53650.0),
+            dip: Some(57.16),
+            settled: true,
+            calibrated: true,
+            qc: QcFlags(QcFlags::B_TOTAL_CHECKED | QcFlags::DIP_CHECKED),
+            temperature_centi_c: None,
+            cal_digest: [1; 8],
+            clipped: 0,
+        };
+        assert_eq!(qc_text(&s), "pass");
+        s.qc.0 |= QcFlags::CLIPPED;
+        s.clipped = 12;
+        assert_eq!(
+            qc_text(&s),
+            "fail clipped (12 conversions at the ADC's full scale)"
+        );
+        s.calibrated = false;
+        assert_eq!(
+            qc_text(&s),
+            "fail clipped (12 conversions at the ADC's full scale)"
+        );
+        s.qc.0 &= !QcFlags::CLIPPED;
+        assert_eq!(qc_text(&s), "n/a");
+    }
 
     /// The store's boot report reads as words, not Rust debug names.
     #[test]
