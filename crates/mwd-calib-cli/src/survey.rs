@@ -418,7 +418,7 @@ fn source_column(name: &str, s: &SurveySettings) -> String {
 /// The row's temperature in °C (the profile's column and unit), if it has one.
 fn row_temperature(row: &Row<'_>, s: &SurveySettings) -> Result<Option<f64>, InputError> {
     let t = row.optional_number(&s.profile.columns.temp)?;
-    Ok(t.map(|v| s.profile.temp_unit.to_celsius(v)))
+    Ok(t.map(|v| s.profile.temperature.to_celsius(v)))
 }
 
 /// The `qc_temp` cell: `pass` inside the calibrated range, else where it was.

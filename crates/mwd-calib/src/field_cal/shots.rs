@@ -164,7 +164,7 @@ pub fn parse(table: &Table, profile: &Profile) -> Result<ShotFile, ShotsError> {
             .filter(|s| !s.is_empty());
         let temp = row
             .optional_number(&c.temp)?
-            .map(|t| profile.temp_unit.to_celsius(t));
+            .map(|t| profile.temperature.to_celsius(t));
         shots.push(Shot {
             id: id.map(|s| clip(&s)),
             run,

@@ -69,7 +69,14 @@ pub struct Profile {
     pub accelerometer: Triad,
     /// The magnetometer's mapping and unit (to nT).
     pub magnetometer: Triad,
-    /// The inclination column holds elevation (`inc = 90 − elevation`).
+    /// Inclination is `inclination_offset + inclination_sign · value`, degrees:
+    /// `(0, 1)` for an inclination column, `(90, −1)` for elevation, `(90, 1)` for a
+    /// rig that counts from horizontal with −90° pointing down.
+    pub inclination_offset: f64,
+    /// +1 or −1 (see [`Profile::inclination_offset`]).
+    pub inclination_sign: f64,
+    /// The inclination column holds elevation (`inclination = "elevation"`): its
+    /// values are checked against −90…90° before the conversion.
     pub elevation: bool,
     /// The stand's toolface reading at high side (hs 0), degrees.
     pub toolface_zero: f64,
@@ -77,8 +84,8 @@ pub struct Profile {
     pub toolface_sign: f64,
     /// Added to the stand's azimuth to give magnetic azimuth, degrees.
     pub azimuth_offset: f64,
-    /// The temperature column's unit.
-    pub temp_unit: TempUnit,
+    /// How the temperature column's values become °C.
+    pub temperature: TempScale,
     /// The worksheet a workbook stand file is read from (`[input] sheet`; `None`:
     /// the first).
     pub sheet: Option<String>,
@@ -88,13 +95,27 @@ pub struct Profile {
     pub schedule: ScheduleSettings,
 }
 
-/// A time-series log's time column.
+/// A time-series log's time column: a time in some unit, or a sample index at a
+/// known rate (a rig that writes no time).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimeColumn {
     /// The column (lower-cased).
     pub column: String,
-    /// Seconds per unit of the column.
+    /// Seconds per unit of the column (`1 / rate_hz` for a sample index).
     pub seconds_per_unit: f64,
+    /// The column's value at the schedule's time 0 (`[time] origin`; a sample
+    /// index's first value, when the schedule counts from it).
+    pub origin: f64,
+    /// Seconds per unit of the schedule's times: the log's unit, or seconds for a
+    /// sample index (a schedule is written in time, not in samples).
+    pub schedule_seconds_per_unit: f64,
+}
+
+impl TimeColumn {
+    /// Seconds, on the schedule's clock, for the column's value `v`.
+    pub fn seconds(&self, v: f64) -> f64 {
+        (v - self.origin) * self.seconds_per_unit
+    }
 }
 
 /// A schedule's columns and the window rules (docs/usage.md "Time-series logs").
@@ -222,6 +243,68 @@ pub enum TempUnit {
     Kelvin,
 }
 
+/// How a temperature column's values become °C: a unit, counts through an offset
+/// and a scale, or counts through a calibration table.
+#[derive(Debug, Clone, PartialEq)]
+pub enum TempScale {
+    /// A temperature unit.
+    Unit(TempUnit),
+    /// `°C = (counts − offset) / per_degree`.
+    Counts {
+        /// The counts at 0 °C.
+        offset: f64,
+        /// Counts per °C (non-zero; negative for a sensor that falls with heat).
+        per_degree: f64,
+    },
+    /// `(counts, °C)` points, counts strictly increasing (at least two):
+    /// piecewise linear between them, the end segments extended beyond.
+    Table(Vec<(f64, f64)>),
+}
+
+impl Default for TempScale {
+    fn default() -> Self {
+        Self::Unit(TempUnit::Celsius)
+    }
+}
+
+impl TempScale {
+    /// `v` (the column's value) in °C.
+    pub fn to_celsius(&self, v: f64) -> f64 {
+        match self {
+            Self::Unit(u) => u.to_celsius(v),
+            Self::Counts { offset, per_degree } => (v - offset) / per_degree,
+            Self::Table(points) => {
+                // The segment holding v, or the end segment nearest it.
+                let seg = points
+                    .windows(2)
+                    .position(|w| w.get(1).is_some_and(|b| v <= b.0))
+                    .unwrap_or(points.len().saturating_sub(2));
+                match (points.get(seg), points.get(seg + 1)) {
+                    (Some(a), Some(b)) => a.1 + (v - a.0) * (b.1 - a.1) / (b.0 - a.0),
+                    _ => f64::NAN,
+                }
+            }
+        }
+    }
+
+    /// The column's value for `c` °C (the inverse of [`TempScale::to_celsius`]; the
+    /// simulator writing a rig's layout).
+    pub fn from_celsius(&self, c: f64) -> f64 {
+        match self {
+            Self::Unit(TempUnit::Celsius) => c,
+            Self::Unit(TempUnit::Fahrenheit) => c * 9.0 / 5.0 + 32.0,
+            Self::Unit(TempUnit::Kelvin) => c + 273.15,
+            Self::Counts { offset, per_degree } => offset + c * per_degree,
+            Self::Table(points) => {
+                let inverse: Vec<(f64, f64)> = points.iter().map(|(a, b)| (*b, *a)).collect();
+                let mut sorted = inverse;
+                sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Self::Table(sorted).to_celsius(c)
+            }
+        }
+    }
+}
+
 impl TempUnit {
     /// `v` in °C.
     pub fn to_celsius(self, v: f64) -> f64 {
@@ -252,15 +335,19 @@ impl Default for Profile {
             },
             accelerometer: Triad::IDENTITY,
             magnetometer: Triad::IDENTITY,
+            inclination_offset: 0.0,
+            inclination_sign: 1.0,
             elevation: false,
             toolface_zero: 0.0,
             toolface_sign: 1.0,
             azimuth_offset: 0.0,
-            temp_unit: TempUnit::Celsius,
+            temperature: TempScale::default(),
             sheet: None,
             time: TimeColumn {
                 column: s("t"),
                 seconds_per_unit: 1.0,
+                origin: 0.0,
+                schedule_seconds_per_unit: 1.0,
             },
             schedule: ScheduleSettings::default(),
         }
@@ -322,6 +409,8 @@ enum TimeUnit {
 struct FileTime {
     column: Option<String>,
     unit: Option<TimeUnit>,
+    rate_hz: Option<f64>,
+    origin: Option<f64>,
 }
 
 #[derive(Debug, Deserialize, Default)]
@@ -473,15 +562,35 @@ enum Direction {
 #[serde(deny_unknown_fields)]
 struct FileAngles {
     inclination: Option<IncConvention>,
+    inclination_offset: Option<f64>,
+    inclination_sign: Option<f64>,
     toolface_zero: Option<f64>,
     toolface_direction: Option<Direction>,
+    toolface_offset: Option<f64>,
+    toolface_sign: Option<f64>,
     azimuth_offset: Option<f64>,
+}
+
+/// `[temperature] unit`: a temperature unit, or `"counts"`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+enum FileTempUnit {
+    #[serde(rename = "C", alias = "°C")]
+    Celsius,
+    #[serde(rename = "F", alias = "°F")]
+    Fahrenheit,
+    #[serde(rename = "K")]
+    Kelvin,
+    #[serde(rename = "counts")]
+    Counts,
 }
 
 #[derive(Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct FileTemperature {
-    unit: Option<TempUnit>,
+    unit: Option<FileTempUnit>,
+    offset: Option<f64>,
+    per_degree: Option<f64>,
+    table: Option<Vec<Vec<f64>>>,
 }
 
 impl Profile {
@@ -645,39 +754,105 @@ impl Profile {
             }
         };
         let a = f.angles;
+        // Two ways to say one convention: one of them, not both.
+        for (given, old, new) in [
+            (
+                a.inclination.is_some(),
+                "inclination",
+                a.inclination_offset.is_some() || a.inclination_sign.is_some(),
+            ),
+            (
+                a.toolface_zero.is_some() || a.toolface_direction.is_some(),
+                "toolface_zero",
+                a.toolface_offset.is_some() || a.toolface_sign.is_some(),
+            ),
+        ] {
+            if given && new {
+                let key = if old == "inclination" {
+                    "inclination_offset"
+                } else {
+                    "toolface_offset"
+                };
+                return Err(field(
+                    &format!("angles.{key}"),
+                    format!(
+                        "angles.{old} says the same thing another way: give {key} and {} or {old}{}, not both",
+                        key.replace("offset", "sign"),
+                        if old == "toolface_zero" { " and toolface_direction" } else { "" }
+                    ),
+                ));
+            }
+        }
         let toolface_zero = finite("angles.toolface_zero", a.toolface_zero, 0.0)?;
+        let toolface_offset = finite("angles.toolface_offset", a.toolface_offset, 0.0)?;
+        let inclination_offset = finite("angles.inclination_offset", a.inclination_offset, 0.0)?;
         let azimuth_offset = finite("angles.azimuth_offset", a.azimuth_offset, 0.0)?;
         for (n, v) in [
             ("angles.toolface_zero", toolface_zero),
+            ("angles.toolface_offset", toolface_offset),
+            ("angles.inclination_offset", inclination_offset),
             ("angles.azimuth_offset", azimuth_offset),
         ] {
             if v.abs() > 360.0 {
                 return Err(field(n, format!("{v}° is outside −360…360°")));
             }
         }
+        let sign = |name: &str, v: Option<f64>| -> Result<f64, ProfileError> {
+            match v {
+                None => Ok(1.0),
+                Some(x) if x == 1.0 || x == -1.0 => Ok(x),
+                Some(x) => Err(field(
+                    name,
+                    format!("{x}: a sign is 1 or -1 (the rig's angle grows with DESIGN.md's, or against it)"),
+                )),
+            }
+        };
+        let elevation = a.inclination == Some(IncConvention::Elevation);
+        let (inclination_offset, inclination_sign) = if elevation {
+            (90.0, -1.0)
+        } else {
+            (
+                inclination_offset,
+                sign("angles.inclination_sign", a.inclination_sign)?,
+            )
+        };
+        let (toolface_zero, toolface_sign) =
+            if a.toolface_offset.is_some() || a.toolface_sign.is_some() {
+                // hs = offset + sign·v is sign·(v − zero) with zero = −sign·offset.
+                let s = sign("angles.toolface_sign", a.toolface_sign)?;
+                (-s * toolface_offset, s)
+            } else {
+                (
+                    toolface_zero,
+                    match a.toolface_direction.unwrap_or_default() {
+                        Direction::Cw => 1.0,
+                        Direction::Ccw => -1.0,
+                    },
+                )
+            };
         Ok(Profile {
             source: Some(path.to_path_buf()),
             sensors,
             columns,
             accelerometer: triad(path, "accelerometer", f.accelerometer, "g")?,
             magnetometer: triad(path, "magnetometer", f.magnetometer, "nT")?,
-            elevation: a.inclination == Some(IncConvention::Elevation),
+            inclination_offset,
+            inclination_sign,
+            elevation,
             toolface_zero,
-            toolface_sign: match a.toolface_direction.unwrap_or_default() {
-                Direction::Cw => 1.0,
-                Direction::Ccw => -1.0,
-            },
+            toolface_sign,
             azimuth_offset,
-            temp_unit: f.temperature.unit.unwrap_or_default(),
+            temperature: temperature(path, f.temperature)?,
             sheet: sheet_name(path, "input.sheet", f.input.sheet)?,
             time: TimeColumn {
-                column: col(f.time.column, "time.column", "t")
+                column: col(f.time.column.clone(), "time.column", "t")
                     .map_err(|e| rename_field(e, "time.column"))?,
-                seconds_per_unit: match f.time.unit.unwrap_or(TimeUnit::Seconds) {
-                    TimeUnit::Seconds => 1.0,
-                    TimeUnit::Milliseconds => 1e-3,
-                    TimeUnit::Minutes => 60.0,
-                    TimeUnit::Hours => 3600.0,
+                seconds_per_unit: seconds_per_unit(path, &f.time)?,
+                origin: finite("time.origin", f.time.origin, 0.0)?,
+                schedule_seconds_per_unit: if f.time.rate_hz.is_some() {
+                    1.0
+                } else {
+                    seconds_per_unit(path, &f.time)?
                 },
             },
             schedule: schedule_settings(path, f.schedule)?,
@@ -731,11 +906,7 @@ impl Profile {
 
     /// The inclination, degrees, for the stand's inclination column value.
     pub fn inclination(&self, v: f64) -> f64 {
-        if self.elevation {
-            90.0 - v
-        } else {
-            v
-        }
+        self.inclination_offset + self.inclination_sign * v
     }
 
     /// The high-side toolface, degrees (0…360), for the stand's toolface value.
@@ -751,11 +922,7 @@ impl Profile {
     /// The stand's inclination column value for an inclination (the inverse of
     /// [`Profile::inclination`]).
     pub fn stand_inclination(&self, inc: f64) -> f64 {
-        if self.elevation {
-            90.0 - inc
-        } else {
-            inc
-        }
+        (inc - self.inclination_offset) * self.inclination_sign
     }
 
     /// The stand's toolface value for a high-side toolface (0…360).
@@ -780,6 +947,124 @@ impl Profile {
 impl fmt::Display for Profile {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.name())
+    }
+}
+
+/// `[time]`: seconds per unit of the time column, from its `unit` or, for a sample
+/// index, its `rate_hz` (one of them).
+fn seconds_per_unit(path: &Path, t: &FileTime) -> Result<f64, ProfileError> {
+    let field = |key: &str, why: String| ProfileError::Field {
+        file: path.to_path_buf(),
+        field: format!("time.{key}"),
+        why,
+    };
+    match (t.unit, t.rate_hz) {
+        (Some(_), Some(_)) => Err(field(
+            "rate_hz",
+            "a time column has a unit or is a sample index at a rate, not both: give unit or rate_hz".into(),
+        )),
+        (_, Some(r)) if !(r.is_finite() && r > 0.0) => Err(field(
+            "rate_hz",
+            format!("{r} must be a positive finite number of samples per second"),
+        )),
+        (_, Some(r)) => Ok(1.0 / r),
+        (u, None) => Ok(match u.unwrap_or(TimeUnit::Seconds) {
+            TimeUnit::Seconds => 1.0,
+            TimeUnit::Milliseconds => 1e-3,
+            TimeUnit::Minutes => 60.0,
+            TimeUnit::Hours => 3600.0,
+        }),
+    }
+}
+
+/// Checks `[temperature]`: a unit; or `unit = "counts"` with `offset` and a non-zero
+/// `per_degree`, or with a `table` of at least two `[counts, °C]` points, counts
+/// strictly increasing.
+fn temperature(path: &Path, t: FileTemperature) -> Result<TempScale, ProfileError> {
+    let field = |key: &str, why: String| ProfileError::Field {
+        file: path.to_path_buf(),
+        field: format!("temperature.{key}"),
+        why,
+    };
+    let finite = |key: &str, v: f64| {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(field(key, format!("{v} is not a finite number")))
+        }
+    };
+    let unit = match t.unit {
+        None | Some(FileTempUnit::Celsius) => Some(TempUnit::Celsius),
+        Some(FileTempUnit::Fahrenheit) => Some(TempUnit::Fahrenheit),
+        Some(FileTempUnit::Kelvin) => Some(TempUnit::Kelvin),
+        Some(FileTempUnit::Counts) => None,
+    };
+    if let Some(u) = unit {
+        let key = match (&t.offset, &t.per_degree, &t.table) {
+            (Some(_), _, _) => Some("offset"),
+            (_, Some(_), _) => Some("per_degree"),
+            (_, _, Some(_)) => Some("table"),
+            _ => None,
+        };
+        if let Some(key) = key {
+            return Err(field(
+                key,
+                "only a unit of \"counts\" takes offset, per_degree or table".into(),
+            ));
+        }
+        return Ok(TempScale::Unit(u));
+    }
+    match (t.offset, t.per_degree, t.table) {
+        (_, _, Some(_)) if t.offset.is_some() || t.per_degree.is_some() => Err(field(
+            "table",
+            "counts convert through offset and per_degree or through a table, not both".into(),
+        )),
+        (_, _, Some(table)) => {
+            let mut points = Vec::with_capacity(table.len());
+            for (i, p) in table.iter().enumerate() {
+                let [c, d] = p.as_slice() else {
+                    return Err(field(
+                        "table",
+                        format!("point {}: {} values: each point is [counts, °C]", i + 1, p.len()),
+                    ));
+                };
+                points.push((finite("table", *c)?, finite("table", *d)?));
+            }
+            if points.len() < 2 {
+                return Err(field(
+                    "table",
+                    format!("{} point(s): a table needs at least two [counts, °C] points", points.len()),
+                ));
+            }
+            if let Some(i) = points.windows(2).position(|w| match w {
+                [a, b] => b.0 <= a.0 || b.1 == a.1,
+                _ => false,
+            }) {
+                return Err(field(
+                    "table",
+                    format!(
+                        "points {} and {}: counts must increase strictly from point to point, and °C must change",
+                        i + 1,
+                        i + 2
+                    ),
+                ));
+            }
+            Ok(TempScale::Table(points))
+        }
+        (offset, Some(per), None) => {
+            let per = finite("per_degree", per)?;
+            if per == 0.0 {
+                return Err(field("per_degree", "0 counts per °C cannot be converted".into()));
+            }
+            Ok(TempScale::Counts {
+                offset: finite("offset", offset.unwrap_or(0.0))?,
+                per_degree: per,
+            })
+        }
+        (_, None, None) => Err(field(
+            "per_degree",
+            "unit \"counts\" needs per_degree (counts per °C, with offset the counts at 0 °C) or a table of [counts, °C] points".into(),
+        )),
     }
 }
 
@@ -1153,6 +1438,132 @@ mod tests {
             (
                 "[input]\nsheet = \" \"\n",
                 "field 'input.sheet': empty sheet name",
+            ),
+        ] {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(e.contains(says), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn rig_conventions_as_offset_and_sign() {
+        // A rig counting from horizontal, −90° pointing down: inc = 90 + rig.
+        let p = parse("[angles]\ninclination_offset = 90\ninclination_sign = 1\ntoolface_offset = 180\ntoolface_sign = -1\n").unwrap();
+        assert_eq!(p.inclination(-90.0), 0.0);
+        assert_eq!(p.inclination(0.0), 90.0);
+        assert_eq!(p.inclination(45.0), 135.0);
+        assert_eq!(p.stand_inclination(135.0), 45.0);
+        // hs = 180 − rig.
+        assert_eq!(p.high_side(30.0), 150.0);
+        assert_eq!(p.high_side(190.0), 350.0);
+        assert_eq!(p.stand_toolface(150.0), 30.0);
+        // Elevation is the (90, −1) case.
+        let e = parse("[angles]\ninclination = \"elevation\"\n").unwrap();
+        let q = parse("[angles]\ninclination_offset = 90\ninclination_sign = -1\n").unwrap();
+        for v in [-90.0, -12.5, 0.0, 60.0] {
+            assert_eq!(e.inclination(v), q.inclination(v));
+            assert_eq!(e.inclination(v), 90.0 - v);
+        }
+        for (text, says) in [
+            (
+                "[angles]\ninclination_sign = 2\n",
+                "field 'angles.inclination_sign': 2: a sign is 1 or -1",
+            ),
+            (
+                "[angles]\ninclination_offset = nan\n",
+                "field 'angles.inclination_offset': NaN is not a finite",
+            ),
+            (
+                "[angles]\ninclination_offset = 400\n",
+                "field 'angles.inclination_offset': 400° is outside",
+            ),
+            (
+                "[angles]\ninclination = \"elevation\"\ninclination_offset = 90\n",
+                "field 'angles.inclination_offset': angles.inclination says the same thing",
+            ),
+            (
+                "[angles]\ntoolface_zero = 90\ntoolface_sign = -1\n",
+                "field 'angles.toolface_offset': angles.toolface_zero says the same thing",
+            ),
+            (
+                "[angles]\ntoolface_sign = 0\n",
+                "field 'angles.toolface_sign': 0: a sign is 1 or -1",
+            ),
+        ] {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(e.contains(says), "{text}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_sample_index_and_temperature_counts() {
+        let p = parse("[time]\ncolumn = \"Sample\"\nrate_hz = 10\norigin = 1\n[temperature]\nunit = \"counts\"\noffset = 1000\nper_degree = 20\n").unwrap();
+        // Sample 1 is the schedule's 0 s, sample 101 is 10 s; the schedule is in s.
+        assert_eq!(p.time.seconds(1.0), 0.0);
+        assert!((p.time.seconds(101.0) - 10.0).abs() < 1e-12);
+        assert_eq!(p.time.schedule_seconds_per_unit, 1.0);
+        // 1560 counts: (1560 − 1000) / 20 = 28 °C.
+        assert_eq!(p.temperature.to_celsius(1560.0), 28.0);
+        assert_eq!(p.temperature.from_celsius(-5.0), 900.0);
+        // A table: piecewise linear, the end segments extended.
+        let t = parse(
+            "[temperature]\nunit = \"counts\"\ntable = [[900, -5], [1560, 28], [2200, 60]]\n",
+        )
+        .unwrap();
+        for (c, d) in [
+            (900.0, -5.0),
+            (1230.0, 11.5),
+            (1560.0, 28.0),
+            (1880.0, 44.0),
+            (2520.0, 76.0),
+            (570.0, -21.5),
+        ] {
+            assert!((t.temperature.to_celsius(c) - d).abs() < 1e-12, "{c}");
+            assert!((t.temperature.from_celsius(d) - c).abs() < 1e-9, "{d}");
+        }
+        // A time column in minutes keeps its schedule in minutes.
+        let m = parse("[time]\nunit = \"min\"\n").unwrap();
+        assert_eq!(m.time.schedule_seconds_per_unit, 60.0);
+        for (text, says) in [
+            (
+                "[time]\nrate_hz = 0\n",
+                "field 'time.rate_hz': 0 must be a positive finite",
+            ),
+            (
+                "[time]\nrate_hz = 10\nunit = \"s\"\n",
+                "field 'time.rate_hz': a time column has a unit or is a sample index",
+            ),
+            (
+                "[time]\norigin = inf\n",
+                "field 'time.origin': inf is not a finite",
+            ),
+            (
+                "[temperature]\nunit = \"counts\"\n",
+                "field 'temperature.per_degree': unit \"counts\" needs per_degree",
+            ),
+            (
+                "[temperature]\nunit = \"counts\"\nper_degree = 0\n",
+                "field 'temperature.per_degree': 0 counts per °C",
+            ),
+            (
+                "[temperature]\nunit = \"F\"\noffset = 3\n",
+                "field 'temperature.offset': only a unit of \"counts\"",
+            ),
+            (
+                "[temperature]\nunit = \"counts\"\ntable = [[1, 2]]\n",
+                "field 'temperature.table': 1 point(s)",
+            ),
+            (
+                "[temperature]\nunit = \"counts\"\ntable = [[1, 2], [1, 3]]\n",
+                "field 'temperature.table': points 1 and 2: counts must increase",
+            ),
+            (
+                "[temperature]\nunit = \"counts\"\ntable = [[1, 2, 3], [4, 5]]\n",
+                "field 'temperature.table': point 1: 3 values",
+            ),
+            (
+                "[temperature]\nunit = \"counts\"\ntable = [[1, 2], [4, 5]]\nper_degree = 2\n",
+                "field 'temperature.table': counts convert through offset",
             ),
         ] {
             let e = parse(text).unwrap_err().to_string();

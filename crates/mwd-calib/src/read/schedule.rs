@@ -265,7 +265,7 @@ pub fn windows(
             )))
         }
     }
-    let unit = profile.time.seconds_per_unit;
+    let unit = profile.time.schedule_seconds_per_unit;
     let half = window_s.unwrap_or(s.window_s) / 2.0;
     let mut out: Vec<Window> = Vec::with_capacity(schedule.len());
     for row in schedule.rows() {
@@ -327,7 +327,9 @@ fn times(log: &Table, profile: &Profile) -> Result<Vec<f64>, ScheduleError> {
     let mut out: Vec<f64> = Vec::with_capacity(log.len());
     let mut prev: Option<(f64, u64)> = None;
     for row in log.rows() {
-        let t = row.number(col).map_err(StandError::from)? * profile.time.seconds_per_unit;
+        let t = profile
+            .time
+            .seconds(row.number(col).map_err(StandError::from)?);
         if let Some((p, line)) = prev {
             if t < p {
                 return Err(ScheduleError::TimeBackwards {

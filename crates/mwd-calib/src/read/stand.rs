@@ -128,13 +128,15 @@ pub enum StandError {
         /// The cell.
         at: Location,
     },
-    /// An inclination outside 0…180°.
-    #[error("{at}: inclination {value} is outside 0…180°")]
+    /// An inclination outside 0…180° (as the profile's `[angles]` convert it).
+    #[error("{at}: inclination {value}{} is outside 0…180°", converted.map(|c| format!(" (by the profile's inclination_offset and inclination_sign, {c})")).unwrap_or_default())]
     InclinationOutOfRange {
         /// The cell.
         at: Location,
         /// The value, degrees.
         value: f64,
+        /// The inclination the profile makes of it, when it converts.
+        converted: Option<f64>,
     },
     /// A temperature no probe has: below absolute zero or above the 1000 °C a
     /// blob's calibrated range may reach.
@@ -513,10 +515,12 @@ pub(crate) fn reference(
                 value: inc,
             });
         }
-    } else if !(0.0..=180.0).contains(&inc) {
+    } else if !(0.0..=180.0).contains(&profile.inclination(inc)) {
         return Err(StandError::InclinationOutOfRange {
             at: row.location(&c.inc),
             value: inc,
+            converted: (profile.inclination_offset != 0.0 || profile.inclination_sign != 1.0)
+                .then(|| profile.inclination(inc)),
         });
     }
     let inc = profile.inclination(inc);
@@ -565,7 +569,7 @@ pub(crate) fn channels(
     // A file with a temp column gives every row's temperature: a row without one
     // would silently move its position's mean (and plateau).
     let temp = if row.has_column(&c.temp) {
-        let t = profile.temp_unit.to_celsius(row.number(&c.temp)?);
+        let t = profile.temperature.to_celsius(row.number(&c.temp)?);
         // Otherwise 1e300 or −300 °C would be read, and the fit then fail naming
         // no line.
         if !(-273.15..=mwd_core::blob::MAX_TEMPERATURE_C).contains(&t) {
