@@ -8,6 +8,7 @@ pub mod fit_one_text;
 pub mod fit_plot;
 pub mod fit_text;
 pub mod fit_thermal_text;
+pub mod fit_thermal_triad_text;
 pub mod msa_text;
 pub mod outcome;
 pub mod trend;

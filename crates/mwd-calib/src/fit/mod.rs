@@ -38,9 +38,9 @@ mod triad;
 pub use error::FitError;
 pub use result::{ParamEstimate, Parameter, ProbeFit, Stage, StageReport, TriadFit};
 pub use thermal::{
-    errors_with, fit_thermal, group_plateaus, DegreeCheck, DegreeChoice, Degrees, HeldOutPlateau,
-    ParameterGroup, PlateauFit, PositionError, ThermalEstimate, ThermalFit, ThermalFitError,
-    ThermalOptions, ThermalParameter,
+    errors_with, fit_thermal, fit_thermal_one, group_plateaus, DegreeCheck, DegreeChoice, Degrees,
+    HeldOutPlateau, ParameterGroup, PlateauFit, PositionError, ThermalEstimate, ThermalFit,
+    ThermalFitError, ThermalOptions, ThermalParameter, ThermalTriadFit, TriadPlateauFit,
 };
 
 use crate::read::stand::{FieldReference, StandPosition};

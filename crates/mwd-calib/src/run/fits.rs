@@ -4,7 +4,7 @@
 use super::error::RunError;
 use super::outcome::{
     FieldReport, FieldReportBlob, FieldReportReferences, Outcome, Report, RunContext, StoredErrors,
-    ThermalReport, Verdict,
+    StoredTriadErrors, ThermalReport, ThermalTriadReport, Verdict,
 };
 use crate::certificate::{self, Certificate, CheckError, Context, FileDigest, Source};
 use crate::digest::sha256_hex;
@@ -293,6 +293,99 @@ pub fn fit_thermal(
         blob: sealed.blob,
         blob_written: sealed.blob_written,
         certificate: sealed.certificate,
+        verdict,
+    })
+}
+
+/// Fits the one triad `data` holds over temperature. The verdict is the model's
+/// as the blob stores it, at every position at its own temperature: the
+/// accelerometer's |ΔINC| against `spec_inc_deg`, the magnetometer's |ΔBtotal|
+/// against the QC tolerance. It makes no certificate.
+pub fn fit_thermal_one_triad(
+    data: &StandData,
+    opts: &ThermalOptions,
+    spec_inc_deg: f64,
+    ctx: &RunContext<'_>,
+) -> Result<Outcome, RunError> {
+    let inputs = &ctx.input;
+    let sensor = match data.sensors {
+        mwd_core::SensorSet::Magnetometer => Sensor::Magnetometer,
+        _ => Sensor::Accelerometer,
+    };
+    let t = fit::fit_thermal_one(&data.positions, &data.field, sensor, opts).map_err(|error| {
+        RunError::Thermal {
+            input: inputs.clone(),
+            error,
+        }
+    })?;
+    let cal = Calibration::thermal_triad(&ctx.probe_id, ctx.fit_time, sensor, t.range, &t.model)
+        .map_err(|e| blob_error(inputs, true, e, &[]))?;
+    let mut stored = StoredTriadErrors {
+        positions: Vec::with_capacity(data.positions.len()),
+        max_abs: 0.0,
+        unsurveyed: 0,
+    };
+    for p in &data.positions {
+        let temp = p.temp.unwrap_or(f64::NAN);
+        let error = cal
+            .model
+            .triads_at(p.temp)
+            .ok()
+            .and_then(|(triads, _)| match sensor {
+                Sensor::Accelerometer => {
+                    let m = triads.accelerometer()?;
+                    let g = mwd_core::TriadCorrection::new(m).correct(p.g_raw);
+                    let s = mwd_core::GravitySurvey::from_gravity(g).ok()?;
+                    Some(s.inclination - p.inc)
+                }
+                Sensor::Magnetometer => {
+                    let m = triads.magnetometer()?;
+                    let b = mwd_core::TriadCorrection::new(m).correct(p.b_raw);
+                    b.is_finite().then(|| b.norm() - data.field.b_total)
+                }
+            });
+        match error {
+            Some(e) => stored.max_abs = stored.max_abs.max(e.abs()),
+            None => stored.unsurveyed += 1,
+        }
+        stored.positions.push((p.id.clone(), temp, error));
+    }
+    let limit = match sensor {
+        Sensor::Accelerometer => spec_inc_deg,
+        Sensor::Magnetometer => mwd_core::qc::INDUSTRY_B_TOTAL_NT,
+    };
+    let verdict = if stored.unsurveyed > 0 {
+        Verdict::Fail(format!(
+            "{inputs}: the temperature model cannot survey {} position(s)",
+            stored.unsurveyed
+        ))
+    } else if stored.max_abs > limit {
+        Verdict::Fail(match sensor {
+            Sensor::Accelerometer => format!(
+                "the temperature model misses the spec at some position (max |ΔINC| {:.4}° against {limit}°)",
+                stored.max_abs
+            ),
+            Sensor::Magnetometer => format!(
+                "the temperature model misses the Btotal QC tolerance at some position (max |ΔB| {:.1} nT against {limit} nT)",
+                stored.max_abs
+            ),
+        })
+    } else {
+        Verdict::Pass
+    };
+    let sealed = seal(ctx, &cal, &verdict, true, None::<NoCertificate>)?;
+    Ok(Outcome {
+        report: Report::ThermalTriad(Box::new(ThermalTriadReport {
+            inputs: inputs.clone(),
+            data: data.clone(),
+            fit: t,
+            stored,
+            limit,
+        })),
+        calibration: cal,
+        blob: sealed.blob,
+        blob_written: sealed.blob_written,
+        certificate: None,
         verdict,
     })
 }

@@ -33,9 +33,11 @@ mod outcome;
 mod source;
 
 pub use error::RunError;
-pub use fits::{field_cal, fit_one_triad, fit_stand, fit_thermal, FieldShots};
+pub use fits::{
+    field_cal, fit_one_triad, fit_stand, fit_thermal, fit_thermal_one_triad, FieldShots,
+};
 pub use outcome::{
     CertificateRequest, FieldReport, FieldReportBlob, FieldReportReferences, Outcome, Report,
-    RunContext, StoredErrors, ThermalReport, Verdict,
+    RunContext, StoredErrors, StoredTriadErrors, ThermalReport, ThermalTriadReport, Verdict,
 };
 pub use source::{ProfileRead, ScheduleSource, SourceError, StandRead, StandSource};

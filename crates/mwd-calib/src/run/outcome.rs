@@ -161,6 +161,34 @@ pub struct ThermalReport {
     pub spec: Spec,
 }
 
+/// A one-triad thermal fit's stored model, surveyed at every stand position at
+/// its own temperature.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StoredTriadErrors {
+    /// Per position: its id, temperature (°C) and error (accelerometer ΔINC,
+    /// degrees; magnetometer ΔBtotal, nT); `None` where it cannot be surveyed.
+    pub positions: Vec<(String, f64, Option<f64>)>,
+    /// The worst |error| (degrees or nT).
+    pub max_abs: f64,
+    /// Positions the model cannot survey.
+    pub unsurveyed: usize,
+}
+
+/// A one-triad thermal fit's report.
+#[derive(Debug, Clone)]
+pub struct ThermalTriadReport {
+    /// The inputs, as named.
+    pub inputs: String,
+    /// The combined stand.
+    pub data: StandData,
+    /// The fit.
+    pub fit: crate::fit::ThermalTriadFit,
+    /// The blob model's errors.
+    pub stored: StoredTriadErrors,
+    /// The limit the stored errors are judged by (degrees of INC, or nT of Btotal).
+    pub limit: f64,
+}
+
 /// Where a field calibration's reference values came from.
 #[derive(Debug, Clone, Serialize)]
 pub struct FieldReportReferences {
@@ -212,6 +240,8 @@ pub enum Report {
     OneTriad(OneTriadReport),
     /// Both triads over temperature.
     Thermal(Box<ThermalReport>),
+    /// One triad over temperature.
+    ThermalTriad(Box<ThermalTriadReport>),
     /// Both triads from shots at unknown orientations.
     Field(Box<FieldReport>),
 }

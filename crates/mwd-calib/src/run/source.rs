@@ -117,6 +117,18 @@ pub enum SourceError {
         /// The first file's dip, degrees.
         first_dip: f64,
     },
+    /// A plateau file holding other triads than the first.
+    #[error("{}: holds the {sensors}, but {first} holds the {first_sensors}: every plateau of a thermal fit must hold the same sensors", .path.display())]
+    SensorsDiffer {
+        /// The plateau file.
+        path: PathBuf,
+        /// Its triads.
+        sensors: mwd_core::SensorSet,
+        /// The first file.
+        first: String,
+        /// The first file's triads.
+        first_sensors: mwd_core::SensorSet,
+    },
     /// A plateau file of another probe.
     #[error("{}: `# probe = {probe}`, but {first} is of probe {first_probe}: every plateau of a thermal fit must be of one probe", .path.display())]
     ProbeDiffers {
@@ -193,15 +205,14 @@ impl StandSource<'_> {
 
 impl StandRead {
     /// This stand (read from `first`) and the plateau files `more` of the same
-    /// probe at other temperatures, in DESIGN.md's stand format, as one stand.
-    /// With several files each position id gets its file's stem (each plateau's
-    /// file usually reuses the same names); the files must be distinct, of one
-    /// probe and made in one reference field.
+    /// probe at other temperatures, each read as its source says (its layout, its
+    /// schedule), as one stand. With several files each position id gets its
+    /// file's stem (each plateau's file usually reuses the same names); the files
+    /// must be distinct, of one probe and made in one reference field.
     pub fn with_plateaus(
         self,
         first: &Path,
-        more: &[PathBuf],
-        overrides: FieldOverrides,
+        more: &[StandSource<'_>],
     ) -> Result<StandRead, SourceError> {
         if more.is_empty() {
             return Ok(self);
@@ -232,36 +243,48 @@ impl StandRead {
         // The same file twice would count its positions twice (σ too small, and
         // one plateau passed off as a temperature model).
         let mut seen = vec![std::fs::canonicalize(first).unwrap_or_else(|_| first.to_path_buf())];
-        for path in more {
+        for source in more {
+            let path = source.input;
             let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
             if let Some(earlier) = seen.iter().position(|p| *p == canonical) {
                 let earlier = if earlier == 0 {
                     first.display().to_string()
                 } else {
                     more.get(earlier - 1)
-                        .map_or_else(String::new, |p| p.display().to_string())
+                        .map_or_else(String::new, |p| p.input.display().to_string())
                 };
                 return Err(SourceError::SameFile {
-                    path: path.clone(),
+                    path: path.to_path_buf(),
                     earlier,
                 });
             }
             seen.push(canonical);
         }
-        for path in more {
-            let s = if digests {
-                let bytes = workbook::read_bytes(path).map_err(SourceError::Read)?;
-                let s = stand::parse_bytes_in(path, &bytes, None, overrides, &Profile::default())
-                    .map_err(|e| SourceError::Stand(Box::new(e)))?;
-                inputs.push(file_digest(path, &bytes));
-                s
-            } else {
-                stand::read(path, overrides).map_err(|e| SourceError::Stand(Box::new(e)))?
-            };
+        if let Some(d) = &schedule {
+            inputs.push(d.clone());
+        }
+        for source in more {
+            let path = source.input;
+            let read = source.read()?;
+            // A schedule shared by several logs is one input.
+            for d in read.inputs.into_iter().chain(read.schedule) {
+                if !inputs.contains(&d) {
+                    inputs.push(d);
+                }
+            }
+            let s = read.data;
+            if s.sensors != all.sensors {
+                return Err(SourceError::SensorsDiffer {
+                    path: path.to_path_buf(),
+                    sensors: s.sensors,
+                    first: first.display().to_string(),
+                    first_sensors: all.sensors,
+                });
+            }
             let (f, g) = (s.field, all.field);
             if (f.b_total - g.b_total).abs() > 1e-9 * g.b_total || (f.dip - g.dip).abs() > 1e-9 {
                 return Err(SourceError::FieldDiffers {
-                    path: path.clone(),
+                    path: path.to_path_buf(),
                     b_total: f.b_total,
                     dip: f.dip,
                     first: first.display().to_string(),
@@ -274,7 +297,7 @@ impl StandRead {
             if let (Some(p), Some(q)) = (&s.probe, &all.probe) {
                 if p != q {
                     return Err(SourceError::ProbeDiffers {
-                        path: path.clone(),
+                        path: path.to_path_buf(),
                         probe: p.clone(),
                         first: first.display().to_string(),
                         first_probe: q.clone(),

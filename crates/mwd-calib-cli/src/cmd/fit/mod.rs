@@ -104,9 +104,10 @@ pub struct FitArgs {
     /// The input is a time-series log and this file (CSV or workbook) its
     /// schedule of positions: pos,inc,azi,hs and a centre time t (or start, end);
     /// each position is the mean of the log's samples in its window
-    /// (docs/usage.md "Time-series logs").
+    /// (docs/usage.md "Time-series logs"). With several logs, one --schedule per
+    /// log in the same order, or one shared by every log.
     #[arg(long, value_name = "FILE")]
-    schedule: Option<PathBuf>,
+    schedule: Vec<PathBuf>,
     /// A schedule window's width around its centre time, seconds (overrides the
     /// profile's [schedule] window_s; default 10).
     #[arg(long, value_name = "S", allow_negative_numbers = true)]
@@ -154,22 +155,23 @@ impl FitArgs {
         }
         if let Some(w) = self.window {
             positive_finite("window", w)?;
-            if self.schedule.is_none() {
+            if self.schedule.is_empty() {
                 bail!("--window: a window width needs --schedule (a time-series log's positions)");
             }
         }
-        if self.schedule_sheet.is_some() && self.schedule.is_none() {
+        if self.schedule_sheet.is_some() && self.schedule.is_empty() {
             bail!("--schedule-sheet: there is no --schedule");
         }
-        for (flag, sheet, file) in [
-            ("--sheet", &self.sheet, Some(&self.input)),
+        let inputs = std::iter::once(&self.input).chain(&self.more);
+        for (flag, sheet, files) in [
+            ("--sheet", &self.sheet, inputs.collect::<Vec<_>>()),
             (
                 "--schedule-sheet",
                 &self.schedule_sheet,
-                self.schedule.as_ref(),
+                self.schedule.iter().collect(),
             ),
         ] {
-            if let (Some(_), Some(file)) = (sheet, file) {
+            for file in files.into_iter().filter(|_| sheet.is_some()) {
                 if !Format::of(file)?.is_workbook() {
                     bail!(
                         "{flag}: {} is not a workbook (.xlsx, .ods): a CSV file has no sheets",
@@ -178,9 +180,11 @@ impl FitArgs {
                 }
             }
         }
-        if !self.more.is_empty() && self.schedule.is_some() {
+        let logs = 1 + self.more.len();
+        if self.schedule.len() > 1 && self.schedule.len() != logs {
             bail!(
-                "--schedule: a fit over several stand files does not take a schedule; fit one log"
+                "--schedule: {} schedules for {logs} logs: give one --schedule per log, in the logs' order, or one shared by every log",
+                self.schedule.len()
             );
         }
         Ok(())
@@ -356,35 +360,44 @@ pub fn run(a: &FitArgs) -> Result<()> {
         a.certificate.is_some() || a.certificate_json.is_some() || a.record.is_some();
     let has_profile = a.profile.is_some();
     let profile = match &a.profile {
-        Some(p) => {
-            if !a.more.is_empty() {
-                bail!("--profile: a fit over several stand files does not take a profile yet; convert them or fit one file");
-            }
-            ProfileRead::read(p)?
-        }
+        Some(p) => ProfileRead::read(p)?,
         None => ProfileRead::default(),
     };
-    let source = StandSource {
-        input: &a.input,
-        sheet: a.sheet.as_deref(),
-        schedule: a.schedule.as_deref().map(|path| ScheduleSource {
-            path,
-            sheet: a.schedule_sheet.as_deref(),
-            window_s: a.window,
-        }),
-        profile: &profile,
-        overrides,
-        digests: wants_certificate,
+    // Each log's schedule: its own, or the one shared by all.
+    let schedule_of = |i: usize| {
+        a.schedule
+            .get(i)
+            .or_else(|| a.schedule.first().filter(|_| a.schedule.len() == 1))
+            .map(|path| ScheduleSource {
+                path,
+                sheet: a.schedule_sheet.as_deref(),
+                window_s: a.window,
+            })
     };
-    let stand = source.read().map_err(|e| {
+    let sources: Vec<StandSource<'_>> = std::iter::once(&a.input)
+        .chain(&a.more)
+        .enumerate()
+        .map(|(i, input)| StandSource {
+            input,
+            sheet: a.sheet.as_deref(),
+            schedule: schedule_of(i),
+            profile: &profile,
+            overrides,
+            digests: wants_certificate,
+        })
+        .collect();
+    let Some((first, more)) = sources.split_first() else {
+        bail!("no stand file given");
+    };
+    let stand = first.read().map_err(|e| {
         let e = source_error(e, has_profile, true);
-        if a.schedule.is_none() {
+        if a.schedule.is_empty() {
             series_hint(e, &profile.profile)
         } else {
             e
         }
     })?;
-    if let Some(sched) = &a.schedule {
+    if let Some(sched) = a.schedule.first() {
         say_series(sched, &stand);
     }
     let mut ctx = RunContext {
@@ -408,10 +421,6 @@ pub fn run(a: &FitArgs) -> Result<()> {
     if stand.data.sensors != mwd_core::SensorSet::Both {
         // One triad: fitted alone, into a one-triad blob.
         for (given, flag) in [
-            (
-                thermal::wants_thermal(&a.more, &stand.data, &a.thermal),
-                "a temperature model (several files or temperature plateaus, or drift degrees)",
-            ),
             (a.plot.is_some(), "--plot"),
             (a.certificate.is_some(), "--certificate"),
             (a.certificate_json.is_some(), "--certificate-json"),
@@ -419,11 +428,28 @@ pub fn run(a: &FitArgs) -> Result<()> {
         ] {
             if given {
                 bail!(
-                    "{flag}: {} holds the {}; a one-triad fit is made from one stand file at one temperature and writes no plot, certificate or record yet",
+                    "{flag}: {} holds the {}; a one-triad fit writes no plot, certificate or record yet",
                     a.input.display(),
                     stand.data.sensors
                 );
             }
+        }
+        if thermal::wants_thermal(&a.more, &stand.data, &a.thermal) {
+            let stand = stand
+                .with_plateaus(&a.input, more)
+                .map_err(|e| source_error(e, has_profile, true))?;
+            let mut names = vec![a.input.display().to_string()];
+            names.extend(a.more.iter().map(|p| p.display().to_string()));
+            ctx.input = names.join(", ");
+            return thermal::run_one_triad(
+                &a.input,
+                &stand.data,
+                a.options(),
+                &a.thermal,
+                a.spec_inc,
+                &ctx,
+                &deliveries,
+            );
         }
         return one_triad::run(&stand.data, &a.options(), a.spec_inc, &ctx, &deliveries);
     }
@@ -445,8 +471,8 @@ pub fn run(a: &FitArgs) -> Result<()> {
             );
         }
         let stand = stand
-            .with_plateaus(&a.input, &a.more, overrides)
-            .map_err(|e| source_error(e, has_profile, false))?;
+            .with_plateaus(&a.input, more)
+            .map_err(|e| source_error(e, has_profile, true))?;
         if wants_certificate {
             // The thermal certificate names the stand files alone.
             ctx.certificate = Some(CertificateRequest {

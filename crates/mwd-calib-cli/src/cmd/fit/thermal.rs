@@ -113,3 +113,26 @@ pub(crate) fn run(
     let outcome = run::fit_thermal(data, &opts, spec, ctx)?;
     deliver(&outcome, deliveries)
 }
+
+/// Fits the one triad `data` holds over temperature and delivers the outcome.
+pub(crate) fn run_one_triad(
+    first: &Path,
+    data: &StandData,
+    fit_opts: FitOptions,
+    a: &ThermalArgs,
+    spec_inc: f64,
+    ctx: &RunContext<'_>,
+    deliveries: &Deliveries<'_>,
+) -> Result<()> {
+    let plateaus = fit::group_plateaus(&data.positions, a.plateau_gap)
+        .map_err(|e| anyhow!("{}: {e}", first.display()))?
+        .len();
+    let opts = ThermalOptions {
+        fit: fit_opts,
+        degrees: a.degrees(plateaus),
+        plateau_gap_c: a.plateau_gap,
+        cross_validate: false,
+    };
+    let outcome = run::fit_thermal_one_triad(data, &opts, spec_inc, ctx)?;
+    deliver(&outcome, deliveries)
+}

@@ -52,13 +52,13 @@ pub fn group_plateaus(
 
 /// A triad's joint parameter vector: for each plain parameter `j` (the plain
 /// layout's order), its `degree_j + 1` coefficients of τ⁰…τ^degree.
-struct Joint {
-    layout: Layout,
+pub(super) struct Joint {
+    pub(super) layout: Layout,
     degrees: Vec<usize>,
 }
 
 impl Joint {
-    fn new(layout: Layout, degrees: &Degrees) -> Self {
+    pub(super) fn new(layout: Layout, degrees: &Degrees) -> Self {
         let degrees = layout
             .names()
             .into_iter()
@@ -67,7 +67,7 @@ impl Joint {
         Self { layout, degrees }
     }
 
-    fn len(&self) -> usize {
+    pub(super) fn len(&self) -> usize {
         self.degrees.iter().map(|d| d + 1).sum()
     }
 
@@ -84,7 +84,7 @@ impl Joint {
             .collect()
     }
 
-    fn model_at(&self, q: &[f64], tau: f64) -> TriadModel<f64> {
+    pub(super) fn model_at(&self, q: &[f64], tau: f64) -> TriadModel<f64> {
         self.layout.model(&self.plain_at(q, tau))
     }
 
@@ -106,7 +106,7 @@ impl Joint {
     }
 
     /// The thermal model: the plain layout read once per power of τ.
-    fn thermal(&self, q: &[f64]) -> ThermalTriadModel<f64> {
+    pub(super) fn thermal(&self, q: &[f64]) -> ThermalTriadModel<f64> {
         let terms: Vec<TriadModel<f64>> = (0..4)
             .map(|k| self.layout.model(&self.term(q, k)))
             .collect();
@@ -143,7 +143,7 @@ impl Joint {
         m
     }
 
-    fn names(&self, sensor: Sensor) -> Vec<ThermalParameter> {
+    pub(super) fn names(&self, sensor: Sensor) -> Vec<ThermalParameter> {
         self.layout
             .names()
             .into_iter()
@@ -158,7 +158,7 @@ impl Joint {
             .collect()
     }
 
-    fn scales(&self, plain: &[f64]) -> Vec<f64> {
+    pub(super) fn scales(&self, plain: &[f64]) -> Vec<f64> {
         self.layout
             .scales(plain)
             .into_iter()
@@ -168,7 +168,7 @@ impl Joint {
     }
 
     /// The least-squares polynomials in τ through the per-plateau plain parameters.
-    fn start(&self, taus: &[f64], plain: &[Vec<f64>]) -> Vec<f64> {
+    pub(super) fn start(&self, taus: &[f64], plain: &[Vec<f64>]) -> Vec<f64> {
         let mut q = Vec::with_capacity(self.len());
         for (j, d) in self.degrees.iter().enumerate() {
             let ys: Vec<f64> = plain
@@ -218,7 +218,7 @@ pub(super) fn rescaled(m: &TriadModel<f64>, fs: f64) -> TriadModel<f64> {
 
 /// The single-position data the joint residuals are built from, so the plain fit's
 /// residual code serves unchanged (each position has its own model).
-fn per_position<'a>(
+pub(super) fn per_position<'a>(
     sensor: Sensor,
     positions: &'a [StandPosition],
     raw: &[Vec3<f64>],
@@ -248,19 +248,19 @@ fn per_position<'a>(
 }
 
 /// What one triad's joint refinement found.
-struct JointFit {
-    q: Vec<f64>,
-    dip: f64,
-    sigmas: Vec<f64>,
+pub(super) struct JointFit {
+    pub(super) q: Vec<f64>,
+    pub(super) dip: f64,
+    pub(super) sigmas: Vec<f64>,
     /// The covariance of `q` (and the dip, last, for the magnetometer).
-    covariance: DMatrix<f64>,
-    report: StageReport,
+    pub(super) covariance: DMatrix<f64>,
+    pub(super) report: StageReport,
 }
 
 /// The accelerometer's joint fit as the magnetometer's refinement sees it: its
 /// coefficients, their covariance and LM scales, and the magnetometer's data with
 /// gravity corrected by other accelerometer coefficients.
-struct JointUpstream<'u, 'a> {
+pub(super) struct JointUpstream<'u, 'a> {
     q: &'u [f64],
     covariance: &'u DMatrix<f64>,
     scales: &'u [f64],
@@ -273,7 +273,7 @@ struct JointUpstream<'u, 'a> {
 /// ([`robust_covariance`]), and for the magnetometer the accelerometer's covariance
 /// carried through the corrected gravity ([`sensitivity`]).
 #[allow(clippy::too_many_arguments)]
-fn refine_joint(
+pub(super) fn refine_joint(
     sensor: Sensor,
     joint: &Joint,
     data: &[TriadData<'_>],

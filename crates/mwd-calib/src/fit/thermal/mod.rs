@@ -24,12 +24,14 @@
 mod cross_validation;
 mod joint;
 mod model;
+mod one_triad;
 
 pub use joint::group_plateaus;
 pub use model::{
     errors_with, DegreeCheck, DegreeChoice, Degrees, HeldOutPlateau, ParameterGroup, PlateauFit,
     PositionError, ThermalEstimate, ThermalFit, ThermalFitError, ThermalOptions, ThermalParameter,
 };
+pub use one_triad::{fit_thermal_one, ThermalTriadFit, TriadPlateauFit};
 
 use crate::fit::check_readings;
 use crate::read::stand::{FieldReference, StandPosition};
