@@ -1,7 +1,7 @@
 //! `mwd-calib survey`: surveys from a raw sensor CSV, uncorrected or through a blob.
 
 use crate::input::{InputError, Location};
-use mwd_calib::read::csv::{CsvError, CsvErrorKind, Row, RowReader};
+use mwd_calib::read::csv::{CsvError, CsvErrorKind, Row, RowReader, Table};
 use mwd_calib::read::profile::Profile;
 use mwd_core::blob::CalibrationModel;
 use mwd_core::filter::{FirCoefficients, LimitConfig};
@@ -229,6 +229,43 @@ pub fn survey_rows<R: std::io::BufRead, E: From<InputError>>(
     Ok(n)
 }
 
+/// Surveys the rows of a table read whole (a workbook's sheet, or a schedule's
+/// windows), handing each to `emit`, as [`survey_rows`] does for a CSV stream.
+pub fn survey_table<E: From<InputError>>(
+    table: &Table,
+    s: &SurveySettings,
+    mut emit: impl FnMut(&SurveyRow) -> Result<(), E>,
+) -> Result<u64, E> {
+    let mut state = PipelineState::<f64, 1>::new();
+    let mut pipeline = ProbePipeline::new(
+        &mut state,
+        s.correction,
+        FirCoefficients::passthrough(),
+        LimitConfig::disabled(),
+        LimitConfig::disabled(),
+    );
+    pipeline.set_check(SurveyCheck {
+        reference: s.reference,
+        limits: s.limits,
+    });
+    let mut n = 0;
+    for row in table.rows() {
+        let out = survey_row(&mut pipeline, &row, s, table.columns())?;
+        if n == 0 && s.full_scale.is_none() {
+            warn_if_raw(table.path(), row.line(), out.g_total, s.reference.gravity());
+        }
+        emit(&out)?;
+        n += 1;
+    }
+    if n == 0 {
+        return Err(E::from(InputError::new(
+            table.file_location(),
+            "no data rows after the header",
+        )));
+    }
+    Ok(n)
+}
+
 /// Without a blob the readings are taken as g and nT; a |G| nowhere near the
 /// reference gravity means they are something else (ADC counts, m/s²).
 fn warn_if_raw(path: &Path, line: u64, g_total: f64, gravity: f64) {
@@ -274,16 +311,12 @@ fn survey_row(
             .map(|(c, _)| *c)
             .collect::<Vec<_>>()
     });
-    let fail = |why: String| {
-        InputError::new(
-            Location::line(row_path(row), row.line()),
-            format!("cannot survey this row: {why}"),
-        )
-    };
+    let fail =
+        |why: String| InputError::new(row.row_location(), format!("cannot survey this row: {why}"));
     let temp = row_temperature(row, s)?;
     let no_temp = |source: &str, r: &mwd_core::TemperatureRange<f64>| {
         InputError::new(
-            Location::line(row_path(row), row.line()),
+            row.row_location(),
             format!(
                 "no temperature for this row (column '{}' absent or empty), and {} is a temperature model (calibrated {:.2}…{:.2} °C): give the probe's temperature in that column, or --temp for every row",
                 s.profile.columns.temp,
@@ -431,10 +464,6 @@ fn temp_range_name(r: InRange) -> &'static str {
     }
 }
 
-fn row_path<'a>(row: &Row<'a>) -> &'a Path {
-    row.path()
-}
-
 fn cell(v: Option<f64>, decimals: usize) -> String {
     v.map(|x| format!("{x:.decimals$}")).unwrap_or_default()
 }
@@ -546,14 +575,17 @@ pub fn open(
     path: &Path,
     profile: &Profile,
 ) -> Result<RowReader<std::io::BufReader<std::fs::File>>, InputError> {
-    RowReader::open(path, &profile.raw_columns()).map_err(|e: CsvError| {
-        if profile.source.is_some() && matches!(e.kind, CsvErrorKind::MissingColumns { .. }) {
-            InputError::new(
-                e.location.clone(),
-                format!("{} (the columns are named by {profile})", e.kind),
-            )
-        } else {
-            e.into()
-        }
-    })
+    RowReader::open(path, &profile.raw_columns()).map_err(|e| profile_columns(e, profile))
+}
+
+/// A read error; missing columns name the profile that named them.
+pub fn profile_columns(e: CsvError, profile: &Profile) -> InputError {
+    if profile.source.is_some() && matches!(e.kind, CsvErrorKind::MissingColumns { .. }) {
+        InputError::new(
+            e.location.clone(),
+            format!("{} (the columns are named by {profile})", e.kind),
+        )
+    } else {
+        e.into()
+    }
 }

@@ -4,9 +4,13 @@
 use super::{angle, qc_limits, reference_field};
 use crate::atomic::{check_output, Output};
 use crate::calfile::LoadedBlob;
-use crate::survey::{self, GravityCorrection, SurveySettings, ThermalCorrection};
+use crate::survey::{self, GravityCorrection, SurveyRow, SurveySettings, ThermalCorrection};
 use anyhow::{bail, Result};
 use clap::Args;
+use mwd_calib::read::csv::{RowReader, Table};
+use mwd_calib::read::stand::{FieldOverrides, StandPosition};
+use mwd_calib::read::workbook::{self, Format};
+use mwd_calib::run::{ProfileRead, ScheduleSource, StandSource};
 use mwd_core::blob::CalibrationModel;
 use mwd_core::AzimuthReference;
 use std::io::Write;
@@ -39,6 +43,29 @@ pub struct SurveyArgs {
     /// (docs/usage.md "Stand profiles"), the same the fit read the stand data with.
     #[arg(long, value_name = "P.toml")]
     profile: Option<PathBuf>,
+    /// The input is a time-series log and this file (CSV or workbook) its
+    /// schedule of positions, as `fit --schedule` reads them: one survey per
+    /// window (the mean of its samples), named by its position, beside the
+    /// schedule's reference angles (inc_ref, d_inc, azi_ref, d_azi).
+    #[arg(long, value_name = "FILE")]
+    schedule: Option<PathBuf>,
+    /// A schedule window's width around its centre time, seconds (overrides the
+    /// profile's [schedule] window_s).
+    #[arg(
+        long,
+        value_name = "S",
+        allow_negative_numbers = true,
+        requires = "schedule"
+    )]
+    window: Option<f64>,
+    /// The input workbook's sheet, by name or 1-based number (default: the
+    /// profile's [input] sheet, else the first).
+    #[arg(long, value_name = "NAME")]
+    sheet: Option<String>,
+    /// The schedule workbook's sheet (default: the profile's [schedule] sheet,
+    /// else the first).
+    #[arg(long, value_name = "NAME", requires = "schedule")]
+    schedule_sheet: Option<String>,
     /// Write JSON instead of CSV.
     #[arg(long)]
     json: bool,
@@ -313,11 +340,14 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     if let Some(o) = a.output.as_deref().filter(|o| *o != Path::new("-")) {
         check_output(o)?;
     }
-    let mut reader = survey::open(&a.input, &s.profile)?;
-    if s.gravity.is_some() && s.profile.source.is_none() {
-        stray_magnetometer_columns(&a.input, reader.columns(), &s)?;
+    if let Some(w) = a.window {
+        super::positive_finite("window", w)?;
     }
-    if a.temp.is_some() && reader.columns().contains(&s.profile.columns.temp) {
+    let input = read_input(a, &mut s)?;
+    if s.gravity.is_some() && s.profile.source.is_none() && a.schedule.is_none() {
+        stray_magnetometer_columns(&a.input, input.columns(), &s)?;
+    }
+    if a.temp.is_some() && input.columns().contains(&s.profile.columns.temp) {
         bail!(
             "--temp: {} has a '{}' column; --temp is for a file without one (the rows' own temperatures are used)",
             a.input.display(),
@@ -333,13 +363,38 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
             anyhow::Error::new(e).context("cannot write the output")
         }
     };
+    let mut input = input;
+    let references = match &input {
+        Input::Windows(_, p) => Some(p.clone()),
+        _ => None,
+    };
+    // The schedule's reference angles and the survey's differences from them.
+    let reference_of = |i: usize, r: &SurveyRow| {
+        references
+            .as_ref()
+            .and_then(|p| p.get(i))
+            .map(|p| WindowReference {
+                inc_ref: p.inc,
+                d_inc: r.inc - p.inc,
+                azi_ref: p.azi,
+                d_azi: r.azi.map(|a| mwd_core::angle_difference(a, p.azi)),
+            })
+    };
     if a.json {
         let mut first = true;
-        survey::survey_rows(&mut reader, &s, |r| -> Result<()> {
+        let mut i = 0;
+        input.survey(&s, |r| -> Result<()> {
             let sep = if first { "[\n" } else { ",\n" };
             first = false;
             out.write_all(sep.as_bytes()).map_err(io)?;
-            let j = serde_json::to_string_pretty(r)?;
+            let j = match reference_of(i, r) {
+                Some(reference) => serde_json::to_string_pretty(&WindowRow {
+                    survey: r,
+                    reference,
+                })?,
+                None => serde_json::to_string_pretty(r)?,
+            };
+            i += 1;
             for (i, l) in j.lines().enumerate() {
                 if i > 0 {
                     out.write_all(b"\n").map_err(io)?;
@@ -352,15 +407,149 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
         out.write_all(b"\n]\n").map_err(io)?;
     } else {
         let mut w = csv::Writer::from_writer(&mut out);
-        w.write_record(survey::csv_header(reader.columns(), &s))
-            .map_err(|e| io(e.into()))?;
-        survey::survey_rows(&mut reader, &s, |r| -> Result<()> {
+        let mut header = survey::csv_header(input.columns(), &s);
+        if references.is_some() {
+            header.extend(["inc_ref", "d_inc", "azi_ref", "d_azi"]);
+        }
+        w.write_record(header).map_err(|e| io(e.into()))?;
+        let mut i = 0;
+        input.survey(&s, |r| -> Result<()> {
             // The csv writer quotes an id that needs it.
-            w.write_record(survey::csv_fields(r, &s))
-                .map_err(|e| io(e.into()))?;
+            let mut fields = survey::csv_fields(r, &s);
+            if let Some(c) = reference_of(i, r) {
+                fields.extend([
+                    format!("{:.6}", c.inc_ref),
+                    format!("{:.6}", c.d_inc),
+                    format!("{:.6}", c.azi_ref),
+                    c.d_azi.map(|d| format!("{d:.6}")).unwrap_or_default(),
+                ]);
+            }
+            i += 1;
+            w.write_record(fields).map_err(|e| io(e.into()))?;
             Ok(())
         })?;
         w.flush().map_err(io)?;
     }
     out.finish()
+}
+
+/// A schedule window's reference angles beside its survey.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct WindowReference {
+    /// The schedule's inclination, degrees.
+    inc_ref: f64,
+    /// Surveyed minus reference inclination, degrees.
+    d_inc: f64,
+    /// The schedule's magnetic azimuth, degrees.
+    azi_ref: f64,
+    /// Surveyed minus reference azimuth, degrees (none without one).
+    d_azi: Option<f64>,
+}
+
+/// A window's survey and its reference, as one JSON object.
+#[derive(serde::Serialize)]
+struct WindowRow<'a> {
+    #[serde(flatten)]
+    survey: &'a SurveyRow,
+    #[serde(flatten)]
+    reference: WindowReference,
+}
+
+/// What `survey` reads: a CSV streamed row by row, a workbook's sheet, or a
+/// log's schedule windows (each the mean of its samples, in the tool frame).
+enum Input {
+    Stream(RowReader<std::io::BufReader<std::fs::File>>),
+    Sheet(Table),
+    Windows(Table, Vec<StandPosition>),
+}
+
+impl Input {
+    fn columns(&self) -> &[String] {
+        match self {
+            Input::Stream(r) => r.columns(),
+            Input::Sheet(t) | Input::Windows(t, _) => t.columns(),
+        }
+    }
+
+    fn survey(
+        &mut self,
+        s: &SurveySettings,
+        emit: impl FnMut(&SurveyRow) -> Result<()>,
+    ) -> Result<u64> {
+        match self {
+            Input::Stream(r) => survey::survey_rows(r, s, emit),
+            Input::Sheet(t) | Input::Windows(t, _) => survey::survey_table(t, s, emit),
+        }
+    }
+}
+
+/// Reads the input as `fit` would: a log with its schedule (through the
+/// profile, averaged per window), a workbook's sheet, or a CSV file.
+fn read_input(a: &SurveyArgs, s: &mut SurveySettings) -> Result<Input> {
+    if let Some(sched) = &a.schedule {
+        let profile = ProfileRead {
+            profile: s.profile.clone(),
+            digest: None,
+        };
+        let source = StandSource {
+            input: &a.input,
+            sheet: a.sheet.as_deref(),
+            schedule: Some(ScheduleSource {
+                path: sched,
+                sheet: a.schedule_sheet.as_deref(),
+                window_s: a.window,
+            }),
+            profile: &profile,
+            overrides: FieldOverrides {
+                b_total: a.field_total,
+                dip: a.dip,
+                declination: a.declination,
+            },
+            digests: false,
+        };
+        let stand = source
+            .read()
+            .map_err(|e| super::fit::source_error(e, a.profile.is_some(), true))?;
+        // The windows are in the tool frame, g, nT and °C: surveyed in the default
+        // layout, the profile's sensor set kept.
+        let sensors = stand.data.sensors;
+        let gravity_only = sensors == mwd_core::SensorSet::Accelerometer;
+        let mut w = csv::Writer::from_writer(Vec::new());
+        let mut header = vec!["pos", "temp", "gx", "gy", "gz"];
+        if !gravity_only {
+            header.extend(["bx", "by", "bz"]);
+        }
+        w.write_record(&header)?;
+        for p in &stand.data.positions {
+            let mut f = vec![
+                p.id.clone(),
+                p.temp.map(|t| t.to_string()).unwrap_or_default(),
+            ];
+            f.extend(p.g_raw.to_array().map(|v| v.to_string()));
+            if !gravity_only {
+                f.extend(p.b_raw.to_array().map(|v| v.to_string()));
+            }
+            w.write_record(&f)?;
+        }
+        let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+        s.profile = mwd_calib::read::profile::Profile {
+            sensors,
+            ..Default::default()
+        };
+        let table = Table::parse(sched, &bytes, &s.profile.raw_columns())?;
+        return Ok(Input::Windows(table, stand.data.positions));
+    }
+    if Format::of(&a.input)?.is_workbook() {
+        let sheet = a.sheet.as_deref().or(s.profile.sheet.as_deref());
+        let (_, table) = workbook::read_table(&a.input, sheet, &s.profile.raw_columns())
+            .map_err(|e| survey::profile_columns(e, &s.profile))?;
+        return Ok(Input::Sheet(table));
+    }
+    if a.sheet.is_some() {
+        bail!(
+            "--sheet: {} is not a workbook (.xlsx, .ods): a CSV file has no sheets",
+            a.input.display()
+        );
+    }
+    Ok(Input::Stream(survey::open(&a.input, &s.profile)?))
 }
