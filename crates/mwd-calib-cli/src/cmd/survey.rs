@@ -376,7 +376,8 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
             .map(|p| WindowReference {
                 inc_ref: p.inc,
                 d_inc: r.inc - p.inc,
-                azi_ref: p.azi,
+                // One triad has no azimuth to compare.
+                azi_ref: s.gravity.is_none().then_some(p.azi),
                 d_azi: r.azi.map(|a| mwd_core::angle_difference(a, p.azi)),
             })
     };
@@ -420,7 +421,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
                 fields.extend([
                     format!("{:.6}", c.inc_ref),
                     format!("{:.6}", c.d_inc),
-                    format!("{:.6}", c.azi_ref),
+                    c.azi_ref.map(|a| format!("{a:.6}")).unwrap_or_default(),
                     c.d_azi.map(|d| format!("{d:.6}")).unwrap_or_default(),
                 ]);
             }
@@ -440,8 +441,8 @@ struct WindowReference {
     inc_ref: f64,
     /// Surveyed minus reference inclination, degrees.
     d_inc: f64,
-    /// The schedule's magnetic azimuth, degrees.
-    azi_ref: f64,
+    /// The schedule's magnetic azimuth, degrees (none for an accelerometer alone).
+    azi_ref: Option<f64>,
     /// Surveyed minus reference azimuth, degrees (none without one).
     d_azi: Option<f64>,
 }
