@@ -1325,11 +1325,109 @@ fn profiles() {
         case("profile of 100 MB", fit, 1, "too large: more than 65536 bytes").sparse("p.toml", 100_000_000),
         case("profile not UTF-8", fit, 1, "not valid UTF-8").file("p.toml", b"\xff\xfe[columns]\n".to_vec()),
         case("profile missing", "fit {f}/profile-stand.csv --profile {d}/none.toml -o {d}/out", 1, "none.toml: cannot read the profile"),
-        case("profile with several stand files", "fit {f}/profile-stand.csv {f}/profile-stand.csv --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "--profile: a fit over several stand files"),
+        case("one stand file twice with a profile", "fit {f}/profile-stand.csv {f}/profile-stand.csv --profile {f}/profiles/rotation-table.toml -o {d}/out", 1, "profile-stand.csv: the same file as"),
         case("profile is an endless input", fit, 1, "p.toml: cannot read the profile").device("p.toml"),
     ];
     let n = cases.len();
     report("profiles", n, run(cases));
+}
+
+/// The bundled index-and-counts rig profile with `from` replaced by `to`.
+fn rig_profile_with(from: &str, to: &str) -> Vec<u8> {
+    let text = fs::read_to_string(fixtures().join("profiles/rig-index-counts.toml")).unwrap();
+    assert!(text.contains(from), "{from}");
+    text.replacen(from, to, 1).into_bytes()
+}
+
+#[test]
+fn rig_profiles() {
+    let logs = "{f}/rig-plateau-m5.xlsx {f}/rig-plateau-28.xlsx {f}/rig-plateau-60.xlsx";
+    let fit =
+        format!("fit {logs} --schedule {{f}}/rig-schedule.csv --profile {{d}}/p.toml -o {{d}}/out");
+    let fit = fit.as_str();
+    let survey = "survey {f}/rig-control-28.xlsx --schedule {f}/rig-control-schedule.csv --profile {f}/profiles/rig-index-counts.toml -o {d}/out";
+    let cases = vec![
+        case("an inclination sign of 2", fit, 1, "p.toml: field 'angles.inclination_sign': 2: a sign is 1 or -1")
+            .file("p.toml", rig_profile_with("inclination_sign = 1", "inclination_sign = 2")),
+        case("an infinite inclination offset", fit, 1, "field 'angles.inclination_offset': inf is not a finite number")
+            .file("p.toml", rig_profile_with("inclination_offset = 90", "inclination_offset = inf")),
+        case("elevation and an inclination offset", fit, 1, "field 'angles.inclination_offset': angles.inclination says the same thing another way")
+            .file("p.toml", rig_profile_with("inclination_offset = 90", "inclination_offset = 90\ninclination = \"elevation\"")),
+        case("a toolface sign of 0", fit, 1, "field 'angles.toolface_sign': 0: a sign is 1 or -1")
+            .file("p.toml", rig_profile_with("toolface_sign = 1", "toolface_sign = 0")),
+        case("toolface zero and offset", fit, 1, "field 'angles.toolface_offset': angles.toolface_zero says the same thing")
+            .file("p.toml", rig_profile_with("toolface_offset = 0", "toolface_offset = 0\ntoolface_zero = 5")),
+        case("a converted inclination beyond 180", fit, 1, "rig-schedule.csv:2: column 'inc': inclination -80 (by the profile's inclination_offset and inclination_sign, 190) is outside 0…180°")
+            .file("p.toml", rig_profile_with("inclination_offset = 90", "inclination_offset = 270")),
+        case("a rate of 0 Hz", fit, 1, "field 'time.rate_hz': 0 must be a positive finite number")
+            .file("p.toml", rig_profile_with("rate_hz = 10", "rate_hz = 0")),
+        case("a rate and a unit", fit, 1, "field 'time.rate_hz': a time column has a unit or is a sample index")
+            .file("p.toml", rig_profile_with("rate_hz = 10", "rate_hz = 10\nunit = \"s\"")),
+        case("a NaN origin", fit, 1, "field 'time.origin': NaN is not a finite number")
+            .file("p.toml", rig_profile_with("origin = 0", "origin = nan")),
+        case("temperature counts without a scale", fit, 1, "field 'temperature.per_degree': unit \"counts\" needs per_degree")
+            .file("p.toml", rig_profile_with("per_degree = 10", "")),
+        case("temperature counts per degree 0", fit, 1, "field 'temperature.per_degree': 0 counts per °C")
+            .file("p.toml", rig_profile_with("per_degree = 10", "per_degree = 0")),
+        case("a temperature table going back", fit, 1, "field 'temperature.table': points 1 and 2: counts must increase")
+            .file("p.toml", rig_profile_with("offset = 1542\nper_degree = 10", "table = [[2000, 40], [1000, 0]]")),
+        case("a temperature table of one point", fit, 1, "field 'temperature.table': 1 point(s)")
+            .file("p.toml", rig_profile_with("offset = 1542\nper_degree = 10", "table = [[2000, 40]]")),
+        case("temperature counts read as °C", fit, 1, "rig-plateau-m5.xlsx: Log!E2 (row 2, column E 'tempcounts'): temperature 1492")
+            .file("p.toml", rig_profile_with("unit = \"counts\"\noffset = 1542\nper_degree = 10", "unit = \"C\"")),
+        case("a log sheet without the index column", fit, 1, "missing column index (header has: sample,accx,accy,accz,tempcounts); read sheet 'Log', expected columns index,accx,accy,accz,tempcounts")
+            .file("p.toml", rig_profile_with("column = \"Sample\"", "column = \"Index\"")),
+        case("the first sheet lacks the columns", "fit {d}/two.xlsx --schedule {f}/rig-schedule.csv --profile {d}/p.toml -o {d}/out", 1, "read sheet 'Notes' (the first of 'Notes', 'Log': choose another with --sheet or the profile's sheet key)")
+            .file("p.toml", rig_profile_with("sheet = \"Log\"", ""))
+            .file("two.xlsx", two_sheet_workbook()),
+        case("two schedules for three logs", &format!("fit {logs} --schedule {{f}}/rig-schedule.csv --schedule {{f}}/rig-schedule.csv --profile {{f}}/profiles/rig-index-counts.toml -o {{d}}/out"), 1, "--schedule: 2 schedules for 3 logs"),
+        case("a plateau log twice", "fit {f}/rig-plateau-m5.xlsx {f}/rig-plateau-m5.xlsx --schedule {f}/rig-schedule.csv --profile {f}/profiles/rig-index-counts.toml -o {d}/out", 1, "rig-plateau-m5.xlsx: the same file as"),
+        case("survey: a window of 0 s", &format!("{survey} --window 0"), 1, "--window"),
+        case("survey: a window without a schedule", "survey {f}/rig-control-28.xlsx --window 4 --profile {f}/profiles/rig-index-counts.toml", 2, "--schedule"),
+        case("survey: a sheet of a CSV file", "survey {f}/survey-raw.csv --sheet Log", 1, "--sheet: "),
+        case("survey: a schedule window past the log", "survey {f}/rig-control-28.xlsx --schedule {f}/rig-schedule.csv --profile {f}/profiles/rig-index-counts.toml -o {d}/out", 1, "rig-schedule.csv:12: position 'P11'"),
+    ];
+    let n = cases.len();
+    report("rig profiles", n, run(cases));
+}
+
+/// A workbook whose first sheet is notes and whose second is the rig's log.
+fn two_sheet_workbook() -> Vec<u8> {
+    use std::io::Write as _;
+    let sheet = |rows: &str| {
+        format!(
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?><worksheet xmlns=\"http://schemas.openxmlformats.org/spreadsheetml/2006/main\"><sheetData>{rows}</sheetData></worksheet>"
+        )
+    };
+    let text = |r: &str, v: &str| format!("<c r=\"{r}\" t=\"inlineStr\"><is><t>{v}</t></is></c>");
+    let mut log = format!(
+        "<row r=\"1\">{}{}{}{}{}</row>",
+        text("A1", "Sample"),
+        text("B1", "AccX"),
+        text("C1", "AccY"),
+        text("D1", "AccZ"),
+        text("E1", "TempCounts")
+    );
+    log.push_str("<row r=\"2\"><c r=\"A2\"><v>0</v></c><c r=\"B2\"><v>32768</v></c><c r=\"C2\"><v>32790</v></c><c r=\"D2\"><v>40841</v></c><c r=\"E2\"><v>1822</v></c></row>");
+    let members = [
+        ("[Content_Types].xml", "<?xml version=\"1.0\" encoding=\"UTF-8\"?><Types xmlns=\"http://schemas.openxmlformats.org/package/2006/content-types\"><Default Extension=\"rels\" ContentType=\"application/vnd.openxmlformats-package.relationships+xml\"/><Default Extension=\"xml\" ContentType=\"application/xml\"/><Override PartName=\"/xl/workbook.xml\" ContentType=\"application/vnd.openxmlformats-officedocument.spreadsheetml.sheet.main+xml\"/><Override PartName=\"/xl/worksheets/sheet1.xml\" ContentType=\"application/vnd.openxmlformats-officedocument.spreadsheetml.worksheet+xml\"/><Override PartName=\"/xl/worksheets/sheet2.xml\" ContentType=\"application/vnd.openxmlformats-officedocument.spreadsheetml.worksheet+xml\"/></Types>".to_string()),
+        ("_rels/.rels", "<?xml version=\"1.0\" encoding=\"UTF-8\"?><Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\"><Relationship Id=\"rId1\" Type=\"http://schemas.openxmlformats.org/officeDocument/2006/relationships/officeDocument\" Target=\"xl/workbook.xml\"/></Relationships>".to_string()),
+        ("xl/workbook.xml", "<?xml version=\"1.0\" encoding=\"UTF-8\"?><workbook xmlns=\"http://schemas.openxmlformats.org/spreadsheetml/2006/main\" xmlns:r=\"http://schemas.openxmlformats.org/officeDocument/2006/relationships\"><sheets><sheet name=\"Notes\" sheetId=\"1\" r:id=\"rId1\"/><sheet name=\"Log\" sheetId=\"2\" r:id=\"rId2\"/></sheets></workbook>".to_string()),
+        ("xl/_rels/workbook.xml.rels", "<?xml version=\"1.0\" encoding=\"UTF-8\"?><Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\"><Relationship Id=\"rId1\" Type=\"http://schemas.openxmlformats.org/officeDocument/2006/relationships/worksheet\" Target=\"worksheets/sheet1.xml\"/><Relationship Id=\"rId2\" Type=\"http://schemas.openxmlformats.org/officeDocument/2006/relationships/worksheet\" Target=\"worksheets/sheet2.xml\"/></Relationships>".to_string()),
+        ("xl/worksheets/sheet1.xml", sheet(&format!("<row r=\"1\">{}</row>", text("A1", "pk")))),
+        ("xl/worksheets/sheet2.xml", sheet(&log)),
+    ];
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    for (name, body) in members {
+        zip.start_file(
+            name,
+            zip::write::SimpleFileOptions::default()
+                .compression_method(zip::CompressionMethod::Stored),
+        )
+        .unwrap();
+        zip.write_all(body.as_bytes()).unwrap();
+    }
+    zip.finish().unwrap().into_inner()
 }
 
 #[test]

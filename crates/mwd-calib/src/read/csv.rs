@@ -8,6 +8,7 @@
 
 use crate::read::input::Location;
 use std::collections::BTreeMap;
+use std::fmt;
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
@@ -82,16 +83,19 @@ pub enum CsvErrorKind {
     DuplicateColumn(String),
     /// Required columns are missing from the header.
     #[error(
-        "missing column{} {} (header has: {})",
+        "missing column{} {} (header has: {}){}",
         if .missing.len() > 1 { "s" } else { "" },
         .missing.join(", "),
-        .header.join(",")
+        .header.join(","),
+        .sheet.as_ref().map(|n| n.to_string()).unwrap_or_default()
     )]
     MissingColumns {
         /// The missing columns.
         missing: Vec<String>,
         /// The header as read (lower-cased).
         header: Vec<String>,
+        /// For a workbook: the sheet read, and the columns expected.
+        sheet: Option<Box<SheetNote>>,
     },
     /// A row has a different number of fields than the header.
     #[error(
@@ -228,6 +232,58 @@ pub struct SheetOrigin {
     pub name: String,
     /// The 0-based column of the header's first cell.
     pub first_column: u32,
+    /// Every sheet of the workbook, in order (so a message can say which others
+    /// there are).
+    pub sheets: Vec<String>,
+    /// True when the sheet was asked for by name or number (not the first by default).
+    pub chosen: bool,
+}
+
+impl SheetOrigin {
+    /// What a missing-columns message says about the sheet it read.
+    pub fn note(&self, expected: &[String]) -> SheetNote {
+        SheetNote {
+            sheet: self.name.clone(),
+            sheets: self.sheets.clone(),
+            chosen: self.chosen,
+            expected: expected.to_vec(),
+        }
+    }
+}
+
+/// The sheet a table lacking columns was read from, and the columns expected.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SheetNote {
+    /// The sheet read.
+    pub sheet: String,
+    /// Every sheet of the workbook.
+    pub sheets: Vec<String>,
+    /// True when the sheet was asked for.
+    pub chosen: bool,
+    /// The columns the reader expected.
+    pub expected: Vec<String>,
+}
+
+impl fmt::Display for SheetNote {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "; read sheet '{}'", self.sheet)?;
+        if !self.chosen {
+            write!(f, " (the first")?;
+            if self.sheets.len() > 1 {
+                write!(
+                    f,
+                    " of {}: choose another with --sheet or the profile's sheet key",
+                    self.sheets
+                        .iter()
+                        .map(|n| format!("'{}'", clip(n)))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )?;
+            }
+            write!(f, ")")?;
+        }
+        write!(f, ", expected columns {}", self.expected.join(","))
+    }
 }
 
 /// One data row of a [`Table`] or a [`RowReader`].
@@ -799,6 +855,7 @@ fn check_header(
             CsvErrorKind::MissingColumns {
                 missing,
                 header: columns,
+                sheet: None,
             },
         ));
     }

@@ -505,17 +505,18 @@ pub fn parse_series(
     )
     .map_err(|e| stand::located(e, profile))?;
     let profile = &profile.for_header(log.columns());
-    let missing: Vec<String> = log_columns(profile)
+    let expected: Vec<String> = log_columns(profile)
         .into_iter()
-        .filter(|c| !log.has(c))
         .map(str::to_string)
         .collect();
+    let missing: Vec<String> = expected.iter().filter(|c| !log.has(c)).cloned().collect();
     if !missing.is_empty() {
         let e = crate::read::csv::CsvError::new(
             log.header_location(),
             crate::read::csv::CsvErrorKind::MissingColumns {
                 missing,
                 header: log.columns().to_vec(),
+                sheet: log.sheet().map(|o| Box::new(o.note(&expected))),
             },
         );
         return Err(stand::located(e, profile).into());

@@ -386,18 +386,15 @@ fn required_columns(profile: &Profile) -> Vec<&str> {
 /// checked present.
 pub(crate) fn resolve_sensors(table: &Table, profile: &Profile) -> Result<Profile, StandError> {
     let p = profile.for_header(table.columns());
-    let missing: Vec<String> = p
-        .stand_columns()
-        .into_iter()
-        .filter(|c| !table.has(c))
-        .map(str::to_string)
-        .collect();
+    let expected: Vec<String> = p.stand_columns().into_iter().map(str::to_string).collect();
+    let missing: Vec<String> = expected.iter().filter(|c| !table.has(c)).cloned().collect();
     if !missing.is_empty() {
         let e = CsvError::new(
             table.header_location(),
             CsvErrorKind::MissingColumns {
                 missing,
                 header: table.columns().to_vec(),
+                sheet: table.sheet().map(|o| Box::new(o.note(&expected))),
             },
         );
         return Err(located(e, profile));

@@ -128,6 +128,10 @@ struct SheetCells {
     cells: BTreeMap<u32, Vec<(u32, String)>>,
     count: usize,
     merged: Vec<((u32, u32), (u32, u32))>,
+    /// Every sheet of the workbook.
+    sheets: Vec<String>,
+    /// The sheet was asked for.
+    chosen: bool,
 }
 
 impl SheetCells {
@@ -279,6 +283,8 @@ fn read_sheet(
         Format::Xlsx => {
             let mut wb: Xlsx<_> = Xlsx::new(Cursor::new(bytes)).map_err(|e| bad(e.to_string()))?;
             let name = choose_sheet(path, &wb.sheet_names(), want)?;
+            out.sheets = wb.sheet_names();
+            out.chosen = want.is_some();
             let bad_sheet = |m: String| {
                 CsvError::new(
                     Location::sheet(path, &name),
@@ -309,6 +315,8 @@ fn read_sheet(
         _ => {
             let mut wb: Ods<_> = Ods::new(Cursor::new(bytes)).map_err(|e| bad(e.to_string()))?;
             let name = choose_sheet(path, &wb.sheet_names(), want)?;
+            out.sheets = wb.sheet_names();
+            out.chosen = want.is_some();
             let range = wb.worksheet_range(&name).map_err(|e| {
                 CsvError::new(
                     Location::sheet(path, &name),
@@ -436,6 +444,8 @@ fn assemble(
         SheetOrigin {
             name: sheet.to_string(),
             first_column: c0,
+            sheets: std::mem::take(&mut s.sheets),
+            chosen: s.chosen,
         },
         (line, names),
         rows,

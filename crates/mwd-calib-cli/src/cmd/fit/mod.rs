@@ -302,11 +302,15 @@ fn series_hint(e: anyhow::Error, profile: &Profile) -> anyhow::Error {
         .chain()
         .find_map(|c| match c.downcast_ref::<stand::StandError>() {
             Some(stand::StandError::Csv(c)) => match &c.kind {
-                CsvErrorKind::MissingColumns { missing, header } => Some((missing, header)),
+                CsvErrorKind::MissingColumns {
+                    missing, header, ..
+                } => Some((missing, header)),
                 _ => None,
             },
             Some(stand::StandError::ProfileColumns { error, .. }) => match &error.kind {
-                CsvErrorKind::MissingColumns { missing, header } => Some((missing, header)),
+                CsvErrorKind::MissingColumns {
+                    missing, header, ..
+                } => Some((missing, header)),
                 _ => None,
             },
             _ => None,
