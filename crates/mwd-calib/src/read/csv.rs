@@ -615,7 +615,15 @@ impl Table {
             None => Location::sheet(path, &sheet.name),
         };
         let (line, cells) = header;
-        let columns = check_header(&at, &csv::StringRecord::from(cells), line, required)?;
+        let expected: Vec<String> = required.iter().map(|c| c.to_string()).collect();
+        let columns = check_header(&at, &csv::StringRecord::from(cells), line, required).map_err(
+            |mut e| {
+                if let CsvErrorKind::MissingColumns { sheet: note, .. } = &mut e.kind {
+                    *note = Some(Box::new(sheet.note(&expected)));
+                }
+                e
+            },
+        )?;
         if rows.len() > MAX_TABLE_ROWS {
             return Err(CsvError::new(
                 at(None),
