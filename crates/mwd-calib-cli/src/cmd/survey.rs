@@ -459,7 +459,7 @@ struct WindowRow<'a> {
 /// What `survey` reads: a CSV streamed row by row, a workbook's sheet, or a
 /// log's schedule windows (each the mean of its samples, in the tool frame).
 enum Input {
-    Stream(RowReader<std::io::BufReader<std::fs::File>>),
+    Stream(Box<RowReader<std::io::BufReader<std::fs::File>>>),
     Sheet(Table),
     Windows(Table, Vec<StandPosition>),
 }
@@ -552,5 +552,5 @@ fn read_input(a: &SurveyArgs, s: &mut SurveySettings) -> Result<Input> {
             a.input.display()
         );
     }
-    Ok(Input::Stream(survey::open(&a.input, &s.profile)?))
+    Ok(Input::Stream(Box::new(survey::open(&a.input, &s.profile)?)))
 }

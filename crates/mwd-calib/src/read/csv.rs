@@ -92,8 +92,8 @@ pub enum CsvErrorKind {
     MissingColumns {
         /// The missing columns.
         missing: Vec<String>,
-        /// The header as read (lower-cased).
-        header: Vec<String>,
+        /// The header as read (lower-cased; a boxed slice keeps the error small).
+        header: Box<[String]>,
         /// For a workbook: the sheet read, and the columns expected.
         sheet: Option<Box<SheetNote>>,
     },
@@ -862,7 +862,7 @@ fn check_header(
             at(Some(line)),
             CsvErrorKind::MissingColumns {
                 missing,
-                header: columns,
+                header: columns.into(),
                 sheet: None,
             },
         ));

@@ -515,7 +515,7 @@ pub fn parse_series(
             log.header_location(),
             crate::read::csv::CsvErrorKind::MissingColumns {
                 missing,
-                header: log.columns().to_vec(),
+                header: log.columns().into(),
                 sheet: log.sheet().map(|o| Box::new(o.note(&expected))),
             },
         );

@@ -393,7 +393,7 @@ pub(crate) fn resolve_sensors(table: &Table, profile: &Profile) -> Result<Profil
             table.header_location(),
             CsvErrorKind::MissingColumns {
                 missing,
-                header: table.columns().to_vec(),
+                header: table.columns().into(),
                 sheet: table.sheet().map(|o| Box::new(o.note(&expected))),
             },
         );
