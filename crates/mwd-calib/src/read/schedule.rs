@@ -265,7 +265,7 @@ pub fn windows(
             )))
         }
     }
-    let unit = profile.time.seconds_per_unit;
+    let unit = profile.time.schedule_seconds_per_unit;
     let half = window_s.unwrap_or(s.window_s) / 2.0;
     let mut out: Vec<Window> = Vec::with_capacity(schedule.len());
     for row in schedule.rows() {
@@ -327,7 +327,9 @@ fn times(log: &Table, profile: &Profile) -> Result<Vec<f64>, ScheduleError> {
     let mut out: Vec<f64> = Vec::with_capacity(log.len());
     let mut prev: Option<(f64, u64)> = None;
     for row in log.rows() {
-        let t = row.number(col).map_err(StandError::from)? * profile.time.seconds_per_unit;
+        let t = profile
+            .time
+            .seconds(row.number(col).map_err(StandError::from)?);
         if let Some((p, line)) = prev {
             if t < p {
                 return Err(ScheduleError::TimeBackwards {
@@ -503,17 +505,18 @@ pub fn parse_series(
     )
     .map_err(|e| stand::located(e, profile))?;
     let profile = &profile.for_header(log.columns());
-    let missing: Vec<String> = log_columns(profile)
+    let expected: Vec<String> = log_columns(profile)
         .into_iter()
-        .filter(|c| !log.has(c))
         .map(str::to_string)
         .collect();
+    let missing: Vec<String> = expected.iter().filter(|c| !log.has(c)).cloned().collect();
     if !missing.is_empty() {
         let e = crate::read::csv::CsvError::new(
             log.header_location(),
             crate::read::csv::CsvErrorKind::MissingColumns {
                 missing,
-                header: log.columns().to_vec(),
+                header: log.columns().into(),
+                sheet: log.sheet().map(|o| Box::new(o.note(&expected))),
             },
         );
         return Err(stand::located(e, profile).into());
