@@ -6,11 +6,20 @@ use super::{positive_finite, reference_field};
 use crate::atomic::check_output;
 use crate::deliver::{deliver, Deliveries};
 use anyhow::{bail, Result};
-use clap::Args;
-use mwd_calib::field_cal::{shots, FieldCalOptions};
+use clap::{Args, ValueEnum};
+use mwd_calib::field_cal::{shots, FieldCalOptions, SensorClass};
 use mwd_calib::read::profile::Profile;
 use mwd_calib::run::{self, FieldShots, RunContext};
 use std::path::PathBuf;
+
+/// The instrument class on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ClassArg {
+    /// An MWD probe (fluxgates in nT, industry QC).
+    Mwd,
+    /// A hand-held instrument with consumer MEMS sensors.
+    ConsumerMems,
+}
 
 /// `mwd-calib field-cal` arguments.
 #[derive(Debug, Args)]
@@ -38,15 +47,23 @@ pub struct FieldCalArgs {
     /// Linearization polynomial order, 1…3.
     #[arg(long, default_value_t = 1)]
     order: usize,
-    /// Accelerometer noise of one shot, g per axis (weights its residuals).
-    #[arg(long, default_value_t = 1e-4, allow_negative_numbers = true)]
-    accel_sigma: f64,
-    /// Magnetometer noise of one shot, nT per axis.
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-    mag_sigma: f64,
-    /// Largest RMS pointing spread of a roll run after correction, degrees.
-    #[arg(long, default_value_t = 0.5, allow_negative_numbers = true)]
-    max_spread: f64,
+    /// The instrument's class: its noise, σ limits and QC tolerances
+    /// (docs/DESIGN.md "Field calibration"). `mwd`: 1e-4 g, 20 nT, spread 0.5°,
+    /// industry QC. `consumer-mems`: hand-held MEMS instruments, magnetometer in
+    /// any unit (its figures are relative to the field total).
+    #[arg(long, value_enum, default_value = "mwd")]
+    class: ClassArg,
+    /// Accelerometer noise of one shot, g per axis (weights its residuals;
+    /// default: the class's).
+    #[arg(long, allow_negative_numbers = true)]
+    accel_sigma: Option<f64>,
+    /// Magnetometer noise of one shot, nT per axis (default: the class's).
+    #[arg(long, allow_negative_numbers = true)]
+    mag_sigma: Option<f64>,
+    /// Largest RMS pointing spread of a roll run after correction, degrees
+    /// (default: the class's).
+    #[arg(long, allow_negative_numbers = true)]
+    max_spread: Option<f64>,
     /// Levenberg–Marquardt iteration limit.
     #[arg(long, default_value_t = 200)]
     max_iters: u64,
@@ -65,9 +82,17 @@ pub struct FieldCalArgs {
 /// Runs `mwd-calib field-cal`.
 pub fn run(a: &FieldCalArgs) -> Result<()> {
     reference_field(1.0, a.field_total, a.dip)?;
-    positive_finite("accel-sigma", a.accel_sigma)?;
-    positive_finite("mag-sigma", a.mag_sigma)?;
-    positive_finite("max-spread", a.max_spread)?;
+    let class = match a.class {
+        ClassArg::Mwd => SensorClass::Mwd,
+        ClassArg::ConsumerMems => SensorClass::ConsumerMems,
+    };
+    let defaults = class.options();
+    let accel_sigma = a.accel_sigma.unwrap_or(defaults.accel_sigma_g);
+    let mag_sigma = a.mag_sigma.unwrap_or(defaults.mag_sigma_nt);
+    let max_spread = a.max_spread.unwrap_or(defaults.max_spread_deg);
+    positive_finite("accel-sigma", accel_sigma)?;
+    positive_finite("mag-sigma", mag_sigma)?;
+    positive_finite("max-spread", max_spread)?;
     if !(1..=3).contains(&a.order) {
         bail!("--order {} must be 1, 2 or 3", a.order);
     }
@@ -84,11 +109,11 @@ pub fn run(a: &FieldCalArgs) -> Result<()> {
     let file = shots::read(&a.input, &profile)?;
     let options = FieldCalOptions {
         order: a.order,
-        accel_sigma_g: a.accel_sigma,
-        mag_sigma_nt: a.mag_sigma,
+        accel_sigma_g: accel_sigma,
+        mag_sigma_nt: mag_sigma,
         max_iters: a.max_iters,
-        max_spread_deg: a.max_spread,
-        ..FieldCalOptions::default()
+        max_spread_deg: max_spread,
+        ..defaults
     };
     let probe_id = super::probe_id(a.probe_id.as_deref(), file.probe.as_deref(), &a.input);
     let ctx = RunContext {

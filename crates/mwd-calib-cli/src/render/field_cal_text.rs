@@ -70,6 +70,24 @@ pub fn text(r: &FieldReport) -> String {
         ),
     };
     let _ = writeln!(s, "field: {total}; {dip}");
+    let c = &f.class;
+    let _ = writeln!(
+        s,
+        "instrument class: {} (noise {:.1e} g, {:.0} nT; QC |G| {:.1} mg, |B| {:.0} nT, dip {:.2}°; \
+         spread ≤ {:.2}°{})",
+        c.class.name(),
+        c.accel_sigma_g,
+        c.mag_sigma_nt,
+        c.qc.g_total_g * 1e3,
+        c.qc.b_total_nt,
+        c.qc.dip_deg,
+        c.max_spread_deg,
+        if c.mag_unit == 1.0 {
+            String::new()
+        } else {
+            "; magnetometer figures in the shots' units, scaled with the field total".into()
+        }
+    );
     let _ = writeln!(
         s,
         "fit: {} iterations, weighted RMS residual {:.3} ({} degrees of freedom), condition {:.1}",

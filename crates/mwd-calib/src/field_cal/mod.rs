@@ -21,6 +21,7 @@
 //! by the dimensions the same function gave the matrix, never by input data.
 #![allow(clippy::indexing_slicing)]
 
+mod class;
 mod design;
 mod error;
 mod problem;
@@ -30,10 +31,11 @@ pub mod shots;
 pub mod simulate;
 mod start;
 
+pub use class::{QcTolerances, SensorClass, NOMINAL_FIELD_NT};
 pub use design::{MIN_ROLL_ARC_DEG, MIN_RUN_SHOTS, MIN_SHOTS, MIN_THICKNESS};
 pub use error::FieldCalError;
 pub use quality::{Anomaly, RunQuality, ShotQuality, Spread, Stats, Uniformity};
-pub use result::{FieldCal, FieldEstimate, FieldParameter, FittedField};
+pub use result::{ClassApplied, FieldCal, FieldEstimate, FieldParameter, FittedField};
 
 use crate::fit::{mounting_warning, Parameter};
 use crate::solve::layout::{normalizing_scale, Layout};
@@ -86,11 +88,18 @@ pub struct Reference {
 /// How to fit.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FieldCalOptions {
+    /// The instrument's class: what the magnetometer figures are relative to,
+    /// and what the report names.
+    pub class: SensorClass,
+    /// Largest deviation of a corrected shot from the field before the fit is
+    /// implausible.
+    pub qc: QcTolerances,
     /// Linearization order, 1…3.
     pub order: usize,
     /// Accelerometer noise of one shot, g per axis (weights its residuals).
     pub accel_sigma_g: f64,
-    /// Magnetometer noise of one shot, nT per axis.
+    /// Magnetometer noise of one shot, nT per axis (for a relative class, at
+    /// [`NOMINAL_FIELD_NT`]).
     pub mag_sigma_nt: f64,
     /// Levenberg–Marquardt iteration limit.
     pub max_iters: u64,
@@ -105,6 +114,8 @@ pub struct FieldCalOptions {
 impl Default for FieldCalOptions {
     fn default() -> Self {
         Self {
+            class: SensorClass::Mwd,
+            qc: QcTolerances::INDUSTRY,
             order: 1,
             accel_sigma_g: 1e-4,
             mag_sigma_nt: 20.0,
@@ -168,6 +179,9 @@ fn check_options(reference: &Reference, o: &FieldCalOptions) -> Result<(), Field
         ("accelerometer bias σ limit", o.limits.accel_bias_g),
         ("magnetometer bias σ limit", o.limits.mag_bias_nt),
         ("dip σ limit", o.limits.dip_deg),
+        ("|G| tolerance", o.qc.g_total_g),
+        ("|B| tolerance", o.qc.b_total_nt),
+        ("dip tolerance", o.qc.dip_deg),
     ] {
         if !positive(v) {
             return Err(FieldCalError::Options(format!(
@@ -212,11 +226,30 @@ fn mean_gain(m: &TriadModel<f64>) -> f64 {
         / 3.0
 }
 
+/// A closed-form start of one triad.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Closed {
+    /// The nine-term algebraic ellipsoid: bias, scales and non-orthogonality.
+    Ellipsoid,
+    /// The sphere: bias and one scale; exists wherever the readings are not flat.
+    Sphere,
+}
+
+impl Closed {
+    fn model(self, raw: &[Vec3<f64>], layout: Layout, magnitude: f64) -> Option<TriadModel<f64>> {
+        match self {
+            Closed::Ellipsoid => start::ellipsoid(raw, layout, magnitude),
+            Closed::Sphere => start::sphere(raw, layout, magnitude),
+        }
+    }
+}
+
 fn start(
     shots: &[Shot],
     reference: &Reference,
     o: &FieldCalOptions,
     runs: &[(String, Vec<usize>)],
+    (accel_start, mag_start): (Closed, Closed),
 ) -> Result<Start, FieldCalError> {
     let g_raw: Vec<Vec3<f64>> = shots.iter().map(|s| s.g_raw).collect();
     let b_raw: Vec<Vec3<f64>> = shots.iter().map(|s| s.b_raw).collect();
@@ -225,22 +258,26 @@ fn start(
         full_scale: normalizing_scale(raw),
     };
     let (la, lm) = (layout(&g_raw), layout(&b_raw));
-    let accel = start::ellipsoid(&g_raw, la, 1.0).ok_or(FieldCalError::NoEllipsoid {
-        sensor: Sensor::Accelerometer,
-    })?;
+    let accel = accel_start
+        .model(&g_raw, la, 1.0)
+        .ok_or(FieldCalError::NoEllipsoid {
+            sensor: Sensor::Accelerometer,
+        })?;
     let no_mag = || FieldCalError::NoEllipsoid {
         sensor: Sensor::Magnetometer,
     };
-    // Without a reference total, the total that gives the magnetometer a mean
-    // axis gain of 1 (its nominal scale).
+    // Without a reference total, the total that gives the sphere start a gain of
+    // 1 (the magnetometer's nominal scale), the same for every start so that
+    // their costs compare.
     let b_total = match reference.b_total {
         Some(b) => b,
-        None => 1.0 / mean_gain(&start::ellipsoid(&b_raw, lm, 1.0).ok_or_else(no_mag)?),
+        None => 1.0 / mean_gain(&start::sphere(&b_raw, lm, 1.0).ok_or_else(no_mag)?),
     };
     if !(b_total.is_finite() && b_total > 0.0) {
         return Err(no_mag());
     }
-    let mag = start::ellipsoid(&b_raw, lm, b_total).ok_or_else(no_mag)?;
+    let mag = mag_start.model(&b_raw, lm, b_total).ok_or_else(no_mag)?;
+    let sigma_b = o.mag_sigma_nt * o.class.mag_unit(b_total);
     let (ca, cm) = (TriadCorrection::new(&accel), TriadCorrection::new(&mag));
     let mut bases = Vec::with_capacity(shots.len());
     let mut dip_sum = 0.0;
@@ -296,7 +333,7 @@ fn start(
         b_raw,
         b_total,
         sigma_g: o.accel_sigma_g,
-        sigma_b: o.mag_sigma_nt,
+        sigma_b,
         slots,
         runs: run_slots,
         len: p.len(),
@@ -436,8 +473,9 @@ fn unidentifiable(null: &[f64], names: &[String], model: &[FieldParameter]) -> F
     }
 }
 
-/// The limit on σ of `p` (value `v`), in its unit.
-fn sigma_limit(p: FieldParameter, v: f64, l: &SigmaLimits) -> f64 {
+/// The limit on σ of `p` (value `v`), in its unit; `mag_unit` takes the
+/// magnetometer bias limit into the shots' units.
+fn sigma_limit(p: FieldParameter, v: f64, l: &SigmaLimits, mag_unit: f64) -> f64 {
     use Parameter as P;
     match p {
         FieldParameter::Dip => l.dip_deg,
@@ -446,7 +484,7 @@ fn sigma_limit(p: FieldParameter, v: f64, l: &SigmaLimits) -> f64 {
             P::WXy | P::WXz | P::WYz => l.non_orthogonality,
             P::Coefficient { power: 0, .. } => match sensor {
                 Sensor::Accelerometer => l.accel_bias_g,
-                Sensor::Magnetometer => l.mag_bias_nt,
+                Sensor::Magnetometer => l.mag_bias_nt * mag_unit,
             },
             P::Coefficient { power: 1, .. } => match sensor {
                 Sensor::Accelerometer => l.accel_relative_scale * v.abs(),
@@ -456,6 +494,45 @@ fn sigma_limit(p: FieldParameter, v: f64, l: &SigmaLimits) -> f64 {
             P::Coefficient { .. } => f64::INFINITY,
         },
     }
+}
+
+/// Every start the shots allow, each solved by Levenberg–Marquardt; the one of
+/// least cost wins. The ellipsoid start is near the answer when the shots cover
+/// the sphere well, but real shot sets (two roll circles and a few directions)
+/// often make its quadric a hyperboloid; the sphere start always exists. Solving
+/// from both and keeping the better answer costs a second solve and makes the
+/// result not depend on which start happened to be closer.
+#[allow(clippy::type_complexity)]
+fn solve(
+    shots: &[Shot],
+    reference: &Reference,
+    o: &FieldCalOptions,
+    runs: &[(String, Vec<usize>)],
+) -> Result<(Problem, Vec<f64>, DMatrix<f64>, crate::solve::optimize::Run), FieldCalError> {
+    let mut best: Option<(Problem, Vec<f64>, DMatrix<f64>, crate::solve::optimize::Run)> = None;
+    let mut first_error = None;
+    for kinds in [
+        (Closed::Ellipsoid, Closed::Ellipsoid),
+        (Closed::Sphere, Closed::Sphere),
+    ] {
+        let Start { problem, p } = match start(shots, reference, o, runs, kinds) {
+            Ok(s) => s,
+            Err(e) => {
+                first_error.get_or_insert(e);
+                continue;
+            }
+        };
+        let scales = problem.scales(&p);
+        let (p, j, run) = levenberg_marquardt(|q: &[f64]| problem.residuals(q), &p, &scales, o.max_iters);
+        if !p.iter().all(|x| x.is_finite()) || !run.cost_end.is_finite() {
+            first_error.get_or_insert(FieldCalError::NotFinite);
+            continue;
+        }
+        if best.as_ref().is_none_or(|b| run.cost_end < b.3.cost_end) {
+            best = Some((problem, p, j, run));
+        }
+    }
+    best.ok_or_else(|| first_error.unwrap_or(FieldCalError::NotFinite))
 }
 
 /// Fits the sensor model to `shots` made in a field described by `reference`.
@@ -471,13 +548,7 @@ pub fn fit(
     check_options(reference, o)?;
     let mut warnings = design::check(shots)?;
     let runs = design::runs(shots);
-    let Start { mut problem, p } = start(shots, reference, o, &runs)?;
-    let scales = problem.scales(&p);
-    let residuals = |q: &[f64]| problem.residuals(q);
-    let (p, j, run) = levenberg_marquardt(residuals, &p, &scales, o.max_iters);
-    if !p.iter().all(|x| x.is_finite()) || !run.cost_end.is_finite() {
-        return Err(FieldCalError::NotFinite);
-    }
+    let (mut problem, p, j, run) = solve(shots, reference, o, &runs)?;
     if run.hit_iteration_limit {
         warnings.push(format!(
             "the fit stopped at its iteration limit ({} iterations)",
@@ -526,6 +597,7 @@ pub fn fit(
         }
         problem.b_total *= s;
     }
+    let mag_unit = o.class.mag_unit(problem.b_total);
     accel.misalignment.alpha = 0.0;
     let model = ProbeModel {
         accelerometer: accel,
@@ -549,7 +621,7 @@ pub fn fit(
         .iter()
         .enumerate()
         .map(|(k, e)| {
-            let limit = sigma_limit(e.name, e.value, &o.limits);
+            let limit = sigma_limit(e.name, e.value, &o.limits, mag_unit);
             let prior = prior_sigma(k, &cov);
             (prior / limit, e, limit, prior)
         })
@@ -581,13 +653,24 @@ pub fn fit(
     }
     let (m, n) = j.shape();
     let dof = m.saturating_sub(n);
-    let assessed = quality::assess(shots, &runs, &model, &field, o);
+    let assessed = quality::assess(shots, &runs, &model, &field, o, mag_unit);
     warnings.extend(assessed.warnings);
     let mut implausible = assessed.implausible;
     if let Err(e) = mwd_core::blob::validate(&model) {
         implausible.push(format!("the blob refuses the fitted model: {e}"));
     }
     Ok(FieldCal {
+        class: ClassApplied {
+            class: o.class,
+            accel_sigma_g: o.accel_sigma_g,
+            mag_sigma_nt: o.mag_sigma_nt * mag_unit,
+            qc: QcTolerances {
+                b_total_nt: o.qc.b_total_nt * mag_unit,
+                ..o.qc
+            },
+            max_spread_deg: o.max_spread_deg,
+            mag_unit,
+        },
         model,
         parameters,
         field,

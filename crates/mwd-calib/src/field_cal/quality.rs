@@ -5,7 +5,7 @@
 
 use super::start::orientation;
 use super::{FieldCalOptions, FittedField, Shot};
-use mwd_core::qc::{INDUSTRY_B_TOTAL_NT, INDUSTRY_DIP_DEG, INDUSTRY_G_TOTAL_G};
+use mwd_core::qc::INDUSTRY_DIP_DEG;
 use mwd_core::{ProbeCorrection, ProbeModel, Vec3};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -206,7 +206,11 @@ pub(crate) fn assess(
     model: &ProbeModel<f64>,
     field: &FittedField,
     o: &FieldCalOptions,
+    mag_unit: f64,
 ) -> Assessed {
+    let mag_sigma = o.mag_sigma_nt * mag_unit;
+    let tol = o.qc;
+    let b_tol = tol.b_total_nt * mag_unit;
     let raw = see(shots, &ProbeModel::identity());
     let fitted = see(shots, model);
     let mut warnings = Vec::new();
@@ -252,7 +256,7 @@ pub(crate) fn assess(
     // Anomalies: beyond the QC tolerances, or far beyond the rest of the shots.
     let angle_noise = o
         .accel_sigma_g
-        .hypot(o.mag_sigma_nt / field.b_total)
+        .hypot(mag_sigma / field.b_total)
         .to_degrees();
     let dg: Vec<f64> = fitted.iter().map(|s| s.g_total - 1.0).collect();
     let db: Vec<f64> = fitted.iter().map(|s| s.b_total - field.b_total).collect();
@@ -261,7 +265,7 @@ pub(crate) fn assess(
     let scale = |x: &[f64], floor: f64| OUTLIER * robust_scale(x).max(floor);
     let (lg, lb, ld, lp) = (
         scale(&dg, o.accel_sigma_g),
-        scale(&db, o.mag_sigma_nt),
+        scale(&db, mag_sigma),
         scale(&dd, angle_noise),
         scale(&dp, angle_noise),
     );
@@ -276,14 +280,14 @@ pub(crate) fn assess(
         let mut reasons = Vec::new();
         let qc = [
             (
-                g.abs() > INDUSTRY_G_TOTAL_G,
+                g.abs() > tol.g_total_g,
                 format!("|G| off by {:+.2} mg", g * 1e3),
             ),
             (
-                b.abs() > INDUSTRY_B_TOTAL_NT,
+                b.abs() > b_tol,
                 format!("|B| off by {b:+.0} nT"),
             ),
-            (d.abs() > INDUSTRY_DIP_DEG, format!("dip off by {d:+.3}°")),
+            (d.abs() > tol.dip_deg, format!("dip off by {d:+.3}°")),
         ];
         let fails_qc = qc.iter().any(|(f, _)| *f);
         for (fail, why) in qc.iter() {

@@ -1,6 +1,7 @@
 //! What a field calibration gives: the model with σ per parameter, the fitted
 //! field, and the shots before and after.
 
+use super::class::{QcTolerances, SensorClass};
 use super::quality::{Anomaly, RunQuality, ShotQuality, Uniformity};
 use crate::fit::Parameter;
 use mwd_core::blob::Sensor;
@@ -104,9 +105,29 @@ pub struct FittedField {
     pub dip_reference: Option<f64>,
 }
 
+/// The instrument class a field calibration was judged by, with its figures in
+/// the shots' units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ClassApplied {
+    /// The class.
+    pub class: SensorClass,
+    /// Accelerometer noise, g.
+    pub accel_sigma_g: f64,
+    /// Magnetometer noise, in the shots' units.
+    pub mag_sigma_nt: f64,
+    /// QC tolerances, the |B| one in the shots' units.
+    pub qc: QcTolerances,
+    /// Largest RMS pointing spread of a run, degrees.
+    pub max_spread_deg: f64,
+    /// The factor from the class's magnetometer figures to the shots' units.
+    pub mag_unit: f64,
+}
+
 /// A field calibration.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FieldCal {
+    /// The instrument class and its figures as applied.
+    pub class: ClassApplied,
     /// The fitted sensor model (accelerometer α = 0: toolface is read from its x axis).
     pub model: ProbeModel<f64>,
     /// Every fitted model parameter with σ, the dip last.

@@ -1,7 +1,9 @@
-//! The closed-form start of a field calibration, so Levenberg–Marquardt starts
+//! The closed-form starts of a field calibration, so Levenberg–Marquardt starts
 //! near the answer: per triad an algebraic ellipsoid fit to the raw readings
-//! (bias, scale and non-orthogonality, no rotation), then each shot's orientation
-//! from its start-corrected gravity and field.
+//! (bias, scale and non-orthogonality, no rotation) or a sphere fit (bias and one
+//! scale), then each shot's orientation from its start-corrected gravity and
+//! field. Both are free of the readings' scale: they work on readings divided by
+//! their largest, and the magnitude is imposed afterwards.
 //!
 //! The small dense matrices here are indexed directly: every index is bounded by
 //! the dimensions the same function gave the matrix, never by input data.
@@ -80,6 +82,53 @@ pub(crate) fn ellipsoid(
             w_xz: l[(2, 0)] / gain[0],
             w_yz: -l[(2, 1)] / gain[1],
         },
+        misalignment: Misalignment::default(),
+    })
+}
+
+/// The triad model (no rotation, no non-orthogonality, one gain) whose
+/// corrected readings have magnitude `magnitude`, from the sphere
+/// `|r|² = 2·c·r + d` through the normalized readings: linear in (c, d), so it
+/// exists for any readings that are not in a plane, whatever their scale and
+/// however unevenly they cover the sphere (where the nine-term quadric of
+/// [`ellipsoid`] can come out a hyperboloid). `None` for readings in a plane.
+pub(crate) fn sphere(raw: &[Vec3<f64>], layout: Layout, magnitude: f64) -> Option<TriadModel<f64>> {
+    let fs = layout.full_scale;
+    let n = raw.len();
+    let mut x = DMatrix::<f64>::zeros(n, 4);
+    let mut y = DVector::<f64>::zeros(n);
+    for (i, r) in raw.iter().enumerate() {
+        let (a, b, c) = (r.x / fs, r.y / fs, r.z / fs);
+        x[(i, 0)] = 2.0 * a;
+        x[(i, 1)] = 2.0 * b;
+        x[(i, 2)] = 2.0 * c;
+        x[(i, 3)] = 1.0;
+        y[i] = a * a + b * b + c * c;
+    }
+    let svd = x.svd(true, true);
+    let sv = &svd.singular_values;
+    if sv.len() < 4 || sv.min().is_nan() || sv.min() <= 1e-10 * sv.max() {
+        return None;
+    }
+    let u = svd.solve(&y, 0.0).ok()?;
+    let center = Vector3::new(u[0], u[1], u[2]);
+    let radius2 = u[3] + center.norm_squared();
+    if !(radius2.is_finite() && radius2 > 0.0) {
+        return None;
+    }
+    let gain = magnitude / radius2.sqrt();
+    let axis = |k: usize| {
+        let mut coefficients = [0.0; 4];
+        coefficients[0] = -gain * center[k];
+        coefficients[1] = gain;
+        AxisPolynomial {
+            full_scale: fs,
+            coefficients,
+        }
+    };
+    Some(TriadModel {
+        axes: [axis(0), axis(1), axis(2)],
+        non_orthogonality: NonOrthogonality::default(),
         misalignment: Misalignment::default(),
     })
 }
