@@ -614,3 +614,131 @@ fn simulate_shots_field_cal_and_survey_the_runs() {
     }
     assert_eq!(runs.len(), 2);
 }
+
+/// The library's accuracy metric (CircuitPython_mag_cal `Calibration.accuracy`)
+/// of surveyed shots: per roll run, the standard deviation (ddof 1) of each
+/// component of the pointing direction's unit vector, the norm of the three; the
+/// mean over the runs, in degrees.
+fn library_accuracy(runs: &[Vec<(f64, f64)>]) -> f64 {
+    let per_run: Vec<f64> = runs
+        .iter()
+        .map(|v| {
+            let units: Vec<[f64; 3]> = v
+                .iter()
+                .map(|(inc, az)| {
+                    let (i, a) = (inc.to_radians(), az.to_radians());
+                    [i.sin() * a.cos(), i.sin() * a.sin(), i.cos()]
+                })
+                .collect();
+            let n = units.len() as f64;
+            let var: f64 = (0..3)
+                .map(|k| {
+                    let m = units.iter().map(|u| u[k]).sum::<f64>() / n;
+                    units.iter().map(|u| (u[k] - m).powi(2)).sum::<f64>() / (n - 1.0)
+                })
+                .sum();
+            var.sqrt().to_degrees()
+        })
+        .collect();
+    per_run.iter().sum::<f64>() / per_run.len() as f64
+}
+
+/// The surveyed (INC, AZ) of each roll run of a `survey` CSV, by the shots'
+/// `run` column in the shots file.
+fn surveyed_runs(shots_csv: &std::path::Path, surveyed: &std::path::Path) -> Vec<Vec<(f64, f64)>> {
+    let file = shots::read(shots_csv, &Default::default()).unwrap();
+    let mut rdr = csv::Reader::from_path(surveyed).unwrap();
+    let headers = rdr.headers().unwrap().clone();
+    let col = |n: &str| headers.iter().position(|h| h == n).unwrap();
+    let (inc, azi) = (col("inc"), col("azi"));
+    let mut runs: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for (shot, r) in file.shots.iter().zip(rdr.records()) {
+        let r = r.unwrap();
+        let Some(run) = &shot.run else { continue };
+        let v = (r[inc].parse().unwrap(), r[azi].parse().unwrap());
+        match runs.iter_mut().find(|(n, _)| n == run) {
+            Some((_, x)) => x.push(v),
+            None => runs.push((run.clone(), vec![v])),
+        }
+    }
+    runs.into_iter().map(|(_, v)| v).collect()
+}
+
+/// Nine real hand-held instruments (fixtures/field-cal-real, converted by
+/// fixtures/convert_field_cal_real.py from the CircuitPython_mag_cal test
+/// fixtures): `field-cal --class consumer-mems` writes each one's blob without
+/// --force, and `survey --cal` of its shots is at least as accurate, by the
+/// library's own metric, as the library's `calibrate()` (its figures read from
+/// reference.csv). The uncalibrated figure is checked too, which ties the
+/// conversion and the metric to the library's.
+#[test]
+fn real_instruments_calibrate_as_well_as_the_reference_library() {
+    let dir = fixtures().join("field-cal-real");
+    let reference = std::fs::read_to_string(dir.join("reference.csv")).unwrap();
+    let d = tempfile::tempdir().unwrap();
+    let run = |args: &[&std::ffi::OsStr]| {
+        Command::new(binary("mwd-calib"))
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let mut failures = Vec::new();
+    let mut devices = 0;
+    for line in reference.lines().filter(|l| !l.starts_with('#')).skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let (device, uncal, library): (&str, f64, f64) =
+            (cells[0], cells[1].parse().unwrap(), cells[2].parse().unwrap());
+        devices += 1;
+        let shots_csv = dir.join(format!("{device}.csv"));
+        let (cal, raw, surveyed) = (
+            d.path().join(format!("{device}.cal")),
+            d.path().join(format!("{device}-raw.csv")),
+            d.path().join(format!("{device}-surveyed.csv")),
+        );
+        let out = run(&[
+            "survey".as_ref(),
+            shots_csv.as_os_str(),
+            "-o".as_ref(),
+            raw.as_os_str(),
+        ]);
+        assert!(out.status.success(), "{device}: {}", String::from_utf8_lossy(&out.stderr));
+        let before = library_accuracy(&surveyed_runs(&shots_csv, &raw));
+        assert!(
+            (before - uncal).abs() < 0.01,
+            "{device}: uncalibrated {before:.3}° against the library's {uncal}°"
+        );
+        let out = run(&[
+            "field-cal".as_ref(),
+            shots_csv.as_os_str(),
+            "--class".as_ref(),
+            "consumer-mems".as_ref(),
+            "-o".as_ref(),
+            cal.as_os_str(),
+        ]);
+        let report = String::from_utf8_lossy(&out.stdout);
+        if !out.status.success() {
+            failures.push(format!(
+                "{device}: field-cal refused: {}",
+                String::from_utf8_lossy(&out.stderr).trim()
+            ));
+            continue;
+        }
+        assert!(report.contains("instrument class: consumer-mems"), "{report}");
+        let out = run(&[
+            "survey".as_ref(),
+            shots_csv.as_os_str(),
+            "--cal".as_ref(),
+            cal.as_os_str(),
+            "-o".as_ref(),
+            surveyed.as_os_str(),
+        ]);
+        assert!(out.status.success(), "{device}: {}", String::from_utf8_lossy(&out.stderr));
+        let ours = library_accuracy(&surveyed_runs(&shots_csv, &surveyed));
+        println!("{device}: uncalibrated {before:.3}°, library {library:.3}°, mwd {ours:.3}°");
+        if ours > library {
+            failures.push(format!("{device}: {ours:.3}° > the library's {library:.3}°"));
+        }
+    }
+    assert_eq!(devices, 9);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
