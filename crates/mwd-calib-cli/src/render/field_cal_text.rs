@@ -13,6 +13,17 @@ fn source_word(s: Source) -> &'static str {
     }
 }
 
+/// A number to four significant digits: the magnetometer's figures are in the
+/// shots' unit, which for a relative class may be µT or counts.
+struct Sig(f64);
+
+impl std::fmt::Display for Sig {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let digits = (3 - self.0.abs().log10().floor() as i32).clamp(0, 8) as usize;
+        write!(f, "{:.*}", digits, self.0)
+    }
+}
+
 fn row(s: &mut String, what: &str, scale: f64, digits: usize, before: &Stats, after: &Stats) {
     let _ = writeln!(
         s,
@@ -73,13 +84,13 @@ pub fn text(r: &FieldReport) -> String {
     let c = &f.class;
     let _ = writeln!(
         s,
-        "instrument class: {} (noise {:.1e} g, {:.0} nT; QC |G| {:.1} mg, |B| {:.0} nT, dip {:.2}°; \
+        "instrument class: {} (noise {:.1e} g, {} nT; QC |G| {:.1} mg, |B| {} nT, dip {:.2}°; \
          spread ≤ {:.2}°{})",
         c.class.name(),
         c.accel_sigma_g,
-        c.mag_sigma_nt,
+        Sig(c.mag_sigma_nt),
         c.qc.g_total_g * 1e3,
-        c.qc.b_total_nt,
+        Sig(c.qc.b_total_nt),
         c.qc.dip_deg,
         c.max_spread_deg,
         if c.mag_unit == 1.0 {

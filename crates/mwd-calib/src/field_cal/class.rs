@@ -97,7 +97,7 @@ struct ClassFigures {
 const CONSUMER: ClassFigures = ClassFigures {
     accel_sigma_g: 2e-3,
     mag_sigma_nt: 150.0,
-    max_spread_deg: 1.5,
+    max_spread_deg: 2.0,
     limits: SigmaLimits {
         angle_deg: 0.5,
         non_orthogonality: 1e-2,

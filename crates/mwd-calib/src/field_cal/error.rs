@@ -109,6 +109,23 @@ pub enum FieldCalError {
         /// What would fix it.
         advice: &'static str,
     },
+    /// A triad's fitted mounting is beyond what the blob holds.
+    #[error("the {sensor}'s fitted misalignment α = {alpha:.1}°, β = {beta:.1}°, γ = {gamma:.1}° is beyond the blob's ±{limit:.0}°: {why}")]
+    Mounting {
+        /// The triad.
+        sensor: Sensor,
+        /// Fitted angles, degrees.
+        alpha: f64,
+        /// Fitted β, degrees.
+        beta: f64,
+        /// Fitted γ, degrees.
+        gamma: f64,
+        /// The blob's limit, degrees.
+        limit: f64,
+        /// Which sensor axis leans how far toward which tool axis, and the axis
+        /// mapping that removes it (or that none does).
+        why: String,
+    },
     /// The fit produced a non-finite answer.
     #[error("the fit did not converge to a finite answer")]
     NotFinite,

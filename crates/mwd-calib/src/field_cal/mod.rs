@@ -34,6 +34,7 @@ mod start;
 pub use class::{QcTolerances, SensorClass, NOMINAL_FIELD_NT};
 pub use design::{MIN_ROLL_ARC_DEG, MIN_RUN_SHOTS, MIN_SHOTS, MIN_THICKNESS};
 pub use error::FieldCalError;
+pub use quality::{REFERENCE_DIP_SIGMA_DEG, REFERENCE_SIGMAS};
 pub use quality::{Anomaly, RunQuality, ShotQuality, Spread, Stats, Uniformity};
 pub use result::{ClassApplied, FieldCal, FieldEstimate, FieldParameter, FittedField};
 
@@ -535,6 +536,63 @@ fn solve(
     best.ok_or_else(|| first_error.unwrap_or(FieldCalError::NotFinite))
 }
 
+/// The refusal for a triad whose fitted rotation the blob cannot hold: which
+/// sensor axis leans furthest from its tool axis, toward which, and by how much,
+/// and the stand profile's axis mapping that removes the rotation when a
+/// relabelling of the axes does (a rotation near a multiple of 90°); otherwise
+/// it says that none does, since the triad itself is skewed or tilted.
+fn mounting_beyond_blob(sensor: Sensor, t: &TriadModel<f64>) -> Option<FieldCalError> {
+    let m = t.misalignment;
+    let limit = mwd_core::blob::MAX_MISALIGNMENT_DEG;
+    if [m.alpha, m.beta, m.gamma].iter().all(|a| a.abs() <= limit) {
+        return None;
+    }
+    if let Some(w) = mounting_warning(sensor, t) {
+        // Beyond the stand fit's mounting limit: an axis mapping removes it.
+        return Some(FieldCalError::Mounting {
+            sensor,
+            alpha: m.alpha,
+            beta: m.beta,
+            gamma: m.gamma,
+            limit,
+            why: w,
+        });
+    }
+    // Tool = R·N·raw: column k is sensor axis k's direction in the tool frame.
+    let rn = m.rotation().mul(&t.non_orthogonality.matrix()).to_rows();
+    let names = ["x", "y", "z"];
+    let mut worst = (0.0_f64, 0usize, 0usize);
+    for k in 0..3 {
+        let col = [rn[0][k], rn[1][k], rn[2][k]];
+        let norm = col.iter().map(|c| c * c).sum::<f64>().sqrt();
+        let off = (col[k] / norm).clamp(-1.0, 1.0).acos().to_degrees();
+        // The tool axis it leans toward: its largest other component.
+        let toward = (0..3)
+            .filter(|j| *j != k)
+            .max_by(|a, b| col[*a].abs().total_cmp(&col[*b].abs()))
+            .unwrap_or(k);
+        if off > worst.0 {
+            worst = (off, k, toward);
+        }
+    }
+    let (off, k, toward) = worst;
+    Some(FieldCalError::Mounting {
+        sensor,
+        alpha: m.alpha,
+        beta: m.beta,
+        gamma: m.gamma,
+        limit,
+        why: format!(
+            "its {} axis leans {off:.1}° toward tool {} (the non-orthogonality terms hold a skew \
+             only toward the axes before it); the axes already map to the tool's, so no axis \
+             mapping removes this: the sensor is tilted or skewed on its board, beyond what the \
+             blob represents",
+            names.get(k).copied().unwrap_or("?"),
+            names.get(toward).copied().unwrap_or("?"),
+        ),
+    })
+}
+
 /// Fits the sensor model to `shots` made in a field described by `reference`.
 ///
 /// Refuses, with the parameter and what shots would fix it, when the shots cannot
@@ -605,6 +663,11 @@ pub fn fit(
     };
     if let Some((sensor, field)) = model.invalid_field() {
         return Err(FieldCalError::Unusable { sensor, field });
+    }
+    for (sensor, t) in model.triads() {
+        if let Some(e) = mounting_beyond_blob(sensor, t) {
+            return Err(e);
+        }
     }
     let parameters: Vec<FieldEstimate> = model_params
         .iter()

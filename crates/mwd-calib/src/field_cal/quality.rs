@@ -196,6 +196,15 @@ fn robust_scale(x: &[f64]) -> f64 {
     1.4826 * mid
 }
 
+/// σ of a geomagnetic model's dip at a site (the ISCWSA MWD error model's MDI
+/// term, 0.20°): a reference is taken as right to within it.
+pub const REFERENCE_DIP_SIGMA_DEG: f64 = 0.2;
+
+/// A reference further from the fitted value than this many σ (of the fit and
+/// of the reference combined) is inconsistent with the data: for a right
+/// reference that happens in 0.27 % of shot sets.
+pub const REFERENCE_SIGMAS: f64 = 3.0;
+
 /// A shot is anomalous beyond this many robust scales (or noise weights).
 const OUTLIER: f64 = 5.0;
 
@@ -332,7 +341,21 @@ pub(crate) fn assess(
     }
     if let Some(r) = field.dip_reference {
         let d = field.dip - r;
-        if d.abs() > INDUSTRY_DIP_DEG {
+        let sigma = field.dip_sigma.hypot(REFERENCE_DIP_SIGMA_DEG);
+        if !(d.abs() <= REFERENCE_SIGMAS * sigma) {
+            implausible.push(format!(
+                "the reference dip {r:.3}° is inconsistent with the shots: they give {:.3}° ± \
+                 {:.3}°, {:+.3}° from it, beyond {REFERENCE_SIGMAS}σ = {:.3}° (σ of the fit and of a \
+                 geomagnetic model's dip, {REFERENCE_DIP_SIGMA_DEG}°, combined): the reference dip \
+                 is probably wrong, about {:.1}° too {} (or the site has a local anomaly)",
+                field.dip,
+                field.dip_sigma,
+                d,
+                REFERENCE_SIGMAS * sigma,
+                d.abs(),
+                if d < 0.0 { "high" } else { "low" }
+            ));
+        } else if d.abs() > INDUSTRY_DIP_DEG {
             warnings.push(format!(
                 "the shots' dip {:.3}° differs from the reference {r:.3}° by {d:+.3}°: a local field \
                  anomaly, or a wrong reference",
