@@ -742,12 +742,3 @@ fn real_instruments_calibrate_as_well_as_the_reference_library() {
     assert_eq!(devices, 9);
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
-#[test]
-fn scratch_hc() {
-    let f = shots::read(&fixtures().join("field-cal-real/SAP6-HC.csv"), &Default::default()).unwrap();
-    let o = field_cal::SensorClass::ConsumerMems.options();
-    let r = field_cal::fit(&f.shots, &f.reference, &o).unwrap();
-    for e in &r.parameters { println!("{} {:.5} ± {:.2e}", e.name, e.value, e.sigma); }
-    println!("{:?}", r.runs);
-    println!("{:?}", r.warnings);
-}
