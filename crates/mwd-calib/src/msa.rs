@@ -202,9 +202,141 @@ pub struct Estimate {
     pub sigma: f64,
 }
 
+/// Whether the reference field fits the stations: the fit's weighted residual
+/// tested against its degrees of freedom.
+///
+/// With the residual weights as the 1σ of |B| and dip, the weighted sum of
+/// squares of a right reference is χ² with `dof` degrees of freedom; beyond its
+/// 99.9 % point ([`REFERENCE_QUANTILE_Z`]) the reference is inconsistent with the
+/// stations, and the correction only bends the data toward it (a wrong dip is
+/// "corrected" by a large bz and sz into worse azimuths).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReferenceCheck {
+    /// Weighted sum of squared residuals after the fit.
+    pub chi2: f64,
+    /// Its degrees of freedom (residuals minus parameters).
+    pub dof: usize,
+    /// The 99.9 % point of χ² with `dof` degrees of freedom.
+    pub limit: f64,
+    /// Whether `chi2` is within `limit`.
+    pub consistent: bool,
+    /// The dip the stations give when it is fitted with the correction,
+    /// degrees (only when inconsistent).
+    pub dip_fitted: Option<f64>,
+    /// Mean |B| − reference over the stations after that fit, nT (only when
+    /// inconsistent).
+    pub b_total_offset_nt: Option<f64>,
+}
+
+impl ReferenceCheck {
+    /// Why the reference is refused, with the size of the likely error, or
+    /// `None` when it is consistent.
+    pub fn problem(&self, field: &MsaField, o: &MsaOptions) -> Option<String> {
+        if self.consistent {
+            return None;
+        }
+        let mut s = format!(
+            "the reference field is inconsistent with the stations: weighted residual χ² {:.0} for \
+             {} degrees of freedom, beyond its 99.9 % point {:.0} at the weights (σ |B| {} nT, σ \
+             dip {}°)",
+            self.chi2, self.dof, self.limit, o.sigma_b_nt, o.sigma_dip_deg
+        );
+        if let Some(d) = self.dip_fitted {
+            let off = field.dip - d;
+            if off.abs() > 3.0 * o.sigma_dip_deg {
+                s += &format!(
+                    ": the reference dip {:.2}° is probably wrong, about {:.1}° too {} (the \
+                     stations give {d:.2}° when the dip is fitted too)",
+                    field.dip,
+                    off.abs(),
+                    if off > 0.0 { "high" } else { "low" }
+                );
+            }
+        }
+        if let Some(b) = self.b_total_offset_nt {
+            if b.abs() > 3.0 * o.sigma_b_nt {
+                s += &format!(
+                    "; the corrected |B| is {b:+.0} nT from the reference total {:.0} nT: the \
+                     total field is probably wrong by about that much",
+                    field.b_total
+                );
+            }
+        }
+        Some(s)
+    }
+}
+
+/// The standard normal quantile of the reference test: 99.9 %.
+pub const REFERENCE_QUANTILE_Z: f64 = 3.090_232;
+
+/// The `z`-quantile of χ² with `k` degrees of freedom (Wilson–Hilferty: within
+/// 1 % of the exact point for k ≥ 10).
+pub fn chi2_quantile(k: f64, z: f64) -> f64 {
+    let a = 2.0 / (9.0 * k);
+    k * (1.0 - a + z * a.sqrt()).powi(3)
+}
+
+/// The reference test of a fit with parameters `p` and residual `cost`; when it
+/// fails, the fit again with the dip free gives the dip the stations hold and the
+/// mean |B| offset, for the message.
+fn check_reference(
+    stations: &[Station],
+    field: &MsaField,
+    o: &MsaOptions,
+    p: &[f64],
+    cost: f64,
+    dof: usize,
+) -> ReferenceCheck {
+    let limit = chi2_quantile(dof.max(1) as f64, REFERENCE_QUANTILE_Z);
+    let consistent = cost <= limit;
+    let mut check = ReferenceCheck {
+        chi2: cost,
+        dof,
+        limit,
+        consistent,
+        dip_fitted: None,
+        b_total_offset_nt: None,
+    };
+    if consistent {
+        return check;
+    }
+    let np = p.len();
+    let with_dip = |q: &[f64]| MsaField {
+        dip: q.get(np).copied().unwrap_or(field.dip),
+        ..*field
+    };
+    let residuals = |q: &[f64]| -> Vec<f64> {
+        let c = o.params.correction(q);
+        let f = with_dip(q);
+        stations
+            .iter()
+            .flat_map(|s| station_residuals(s.g, c.apply(s.b), &f, o))
+            .collect()
+    };
+    let mut p0 = p.to_vec();
+    p0.push(field.dip);
+    let mut scales = o.params.scales();
+    scales.push(0.05);
+    let (q, _, run) = levenberg_marquardt(residuals, &p0, &scales, o.max_iters);
+    if q.iter().all(|x| x.is_finite()) && run.cost_end.is_finite() {
+        let c = o.params.correction(&q);
+        let n = stations.len().max(1) as f64;
+        let offset = stations
+            .iter()
+            .map(|s| c.apply(s.b).norm() - field.b_total)
+            .sum::<f64>()
+            / n;
+        check.dip_fitted = Some(with_dip(&q).dip);
+        check.b_total_offset_nt = Some(offset);
+    }
+    check
+}
+
 /// What MSA found.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MsaFit {
+    /// Whether the reference field fits the stations.
+    pub reference: ReferenceCheck,
     /// The correction to apply to every station.
     pub correction: Correction,
     /// The estimated parameters with σ.
@@ -430,7 +562,9 @@ pub fn fit(stations: &[Station], field: &MsaField, o: &MsaOptions) -> Result<Msa
             sigma: s * inflate,
         })
         .collect();
+    let reference = check_reference(stations, field, o, &p, run.cost_end, m.saturating_sub(np));
     Ok(MsaFit {
+        reference,
         correction: o.params.correction(&p),
         estimates,
         correlation,

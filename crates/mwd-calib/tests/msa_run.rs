@@ -19,8 +19,8 @@ const MIN_INC: f64 = 5.0;
 
 fn request(field_total: f64, dip: f64) -> MsaRequest {
     MsaRequest {
-        field_total,
-        dip,
+        field_total: Some(field_total),
+        dip: Some(dip),
         declination: None,
         params: MsaParams::All,
         method: MsaMethod::Msa,

@@ -5,7 +5,7 @@
 use super::json_text;
 use crate::atomic::{check_output, write_output};
 use crate::render::msa_text::{csv_text, summary};
-use anyhow::Result;
+use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use mwd_calib::msa::{self, MsaMethod, MsaParams, MsaRequest};
 use std::path::PathBuf;
@@ -33,12 +33,16 @@ pub enum Method {
 pub struct MsaArgs {
     /// Raw survey CSV: gx,gy,gz in g (corrected accelerometer), bx,by,bz in nT.
     input: PathBuf,
-    /// Reference total field, nT.
+    /// Reference total field, nT (overrides the file's `# field_total_nt`).
     #[arg(long, allow_negative_numbers = true)]
-    field_total: f64,
-    /// Reference dip, degrees.
+    field_total: Option<f64>,
+    /// Reference dip, degrees (overrides the file's `# dip_deg`).
     #[arg(long, allow_negative_numbers = true)]
-    dip: f64,
+    dip: Option<f64>,
+    /// Write the corrected surveys even when the reference field is
+    /// inconsistent with the stations (the residual test fails).
+    #[arg(long)]
+    force: bool,
     /// Magnetic declination, degrees east: adds true azimuths.
     #[arg(long, allow_negative_numbers = true)]
     declination: Option<f64>,
@@ -96,12 +100,27 @@ pub fn run(a: &MsaArgs) -> Result<()> {
         check_output(o)?;
     }
     let report = msa::run(&a.input, &request)?;
+    eprintln!(
+        "msa: reference Btotal {} nT ({}), dip {}° ({})",
+        report.field.b_total, report.field_total_source, report.field.dip, report.dip_source
+    );
+    if let Some(f) = &report.fit {
+        if !a.json {
+            eprint!("{}", summary(f));
+        }
+    }
+    if let Some(problem) = &report.reference_problem {
+        if !a.force {
+            bail!(
+                "{}: {problem}; nothing written (use --force to write the corrected surveys anyway)",
+                a.input.display()
+            );
+        }
+        eprintln!("msa: warning: {problem}; written because of --force");
+    }
     let text = if a.json {
         json_text(&report)?
     } else {
-        if let Some(f) = &report.fit {
-            eprint!("{}", summary(f));
-        }
         csv_text(&report)
     };
     write_output(a.output.as_deref(), text.as_bytes())

@@ -4,6 +4,21 @@
 use mwd_calib::msa::{Estimate, MsaFit, MsaReport};
 use std::fmt::Write as _;
 
+/// One CSV line of `cells`, quoting those that need it.
+fn csv_line(cells: &[String]) -> String {
+    let quoted: Vec<String> = cells
+        .iter()
+        .map(|c| {
+            if c.contains([',', '"', '\n', '\r']) {
+                format!("\"{}\"", c.replace('"', "\"\""))
+            } else {
+                c.clone()
+            }
+        })
+        .collect();
+    quoted.join(",") + "\n"
+}
+
 fn opt(v: Option<f64>) -> String {
     v.map(|v| format!("{v:.3}")).unwrap_or_default()
 }
@@ -29,17 +44,44 @@ pub fn summary(f: &MsaFit) -> String {
 }
 
 /// The corrected survey CSV: each station's survey and QC before and after.
+///
+/// The input's own columns come first, as given (so `md` and anything else the
+/// file carried stay with the station); an `id` column is added when the input
+/// has none, and an input column named like a computed one is kept as
+/// `input_NAME`.
 pub fn csv_text(r: &MsaReport) -> String {
-    let mut out = String::from(
-        "id,inc,az,az_true,tf,btotal,dip,qc,inc_corr,az_corr,az_true_corr,tf_corr,btotal_corr,dip_corr,qc_corr,sigma_az_sc,ill_conditioned\n",
-    );
+    const COMPUTED: [&str; 16] = [
+        "inc", "az", "az_true", "tf", "btotal", "dip", "qc", "inc_corr", "az_corr",
+        "az_true_corr", "tf_corr", "btotal_corr", "dip_corr", "qc_corr", "sigma_az_sc",
+        "ill_conditioned",
+    ];
+    let has_id = r.input_columns.iter().any(|c| c == "id");
+    let mut header: Vec<String> = Vec::new();
+    if !has_id {
+        header.push("id".into());
+    }
+    header.extend(r.input_columns.iter().map(|c| {
+        if COMPUTED.contains(&c.as_str()) {
+            format!("input_{c}")
+        } else {
+            c.clone()
+        }
+    }));
+    header.extend(COMPUTED.iter().map(|c| c.to_string()));
+    let mut out = csv_line(&header);
     let pass = |p: bool| if p { "pass" } else { "fail" };
     for s in &r.stations {
         let (b, c) = (&s.before, &s.after);
+        let mut cells: Vec<String> = Vec::new();
+        if !has_id {
+            cells.push(s.id.clone());
+        }
+        cells.extend(s.input.iter().cloned());
+        out += &csv_line(&cells);
+        out.pop();
         let _ = writeln!(
             out,
-            "{},{:.3},{},{},{},{:.1},{:.3},{},{:.3},{},{},{},{:.1},{:.3},{},{},{}",
-            s.id,
+            ",{:.3},{},{},{},{:.1},{:.3},{},{:.3},{},{},{},{:.1},{:.3},{},{},{}",
             b.inc,
             opt(b.az),
             opt(b.az_true),

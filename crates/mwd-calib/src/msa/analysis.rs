@@ -6,7 +6,9 @@
 use super::{
     fit, short_collar, MsaError, MsaField, MsaFit, MsaOptions, MsaParams, ShortCollar, Station,
 };
-use crate::read::csv::{CsvError, Table};
+use crate::read::csv::{clip, CsvError, Table};
+use crate::read::input::Location;
+use std::collections::HashMap;
 use mwd_core::{wrap_degrees, Qc, QcError, QcLimits, ReferenceField, Survey, SurveyError, Vec3};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -26,10 +28,10 @@ pub enum MsaMethod {
 /// What to analyse a station file with.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MsaRequest {
-    /// Reference total field, nT.
-    pub field_total: f64,
-    /// Reference dip, degrees.
-    pub dip: f64,
+    /// Reference total field, nT (overrides the file's `# field_total_nt`).
+    pub field_total: Option<f64>,
+    /// Reference dip, degrees (overrides the file's `# dip_deg`).
+    pub dip: Option<f64>,
     /// Magnetic declination, degrees east: adds true azimuths.
     pub declination: Option<f64>,
     /// Parameters MSA fits.
@@ -70,6 +72,36 @@ pub enum MsaRunError {
     /// The station file cannot be read, or a cell is not a number (file, line, column).
     #[error(transparent)]
     Csv(#[from] CsvError),
+    /// Neither the request nor the file's metadata gives a reference value.
+    #[error("{}: no reference {what}: give --{flag} or a `# {key} = …` line in the file", path.display())]
+    NoReference {
+        /// The station file.
+        path: PathBuf,
+        /// What is missing.
+        what: &'static str,
+        /// Its flag.
+        flag: &'static str,
+        /// Its metadata key.
+        key: &'static str,
+    },
+    /// A metadata reference value is out of range.
+    #[error("{at}: {error}")]
+    MetadataReference {
+        /// The metadata line.
+        at: Location,
+        /// What is wrong.
+        error: QcError,
+    },
+    /// Two stations with one id.
+    #[error("{at}: station id '{id}' is used twice (first on line {first})")]
+    DuplicateId {
+        /// The second row's cell.
+        at: Location,
+        /// The id.
+        id: String,
+        /// The first row's line.
+        first: u64,
+    },
     /// The file has a header but no stations.
     #[error("{}: no stations", path.display())]
     NoStations {
@@ -126,6 +158,10 @@ pub struct MsaAngles {
 pub struct MsaStationReport {
     /// The `id` column, or the station's line in the file.
     pub id: String,
+    /// Every cell of the station's input row, in the file's column order
+    /// ([`MsaReport::input_columns`]), so `md` and whatever else the file
+    /// carried stay with the station.
+    pub input: Vec<String>,
     /// The survey from the raw field.
     pub before: MsaAngles,
     /// The survey from the corrected field.
@@ -142,6 +178,15 @@ pub struct MsaReport {
     pub method: &'static str,
     /// The reference field.
     pub field: MsaField,
+    /// Where the total field came from: `flag` or `file`.
+    pub field_total_source: &'static str,
+    /// Where the dip came from: `flag` or `file`.
+    pub dip_source: &'static str,
+    /// The input file's columns, in order.
+    pub input_columns: Vec<String>,
+    /// MSA only: why the reference field is refused (inconsistent with the
+    /// stations), with the likely size of its error; `None` when it fits.
+    pub reference_problem: Option<String>,
     /// MSA only: the fit.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fit: Option<MsaFit>,
@@ -168,11 +213,11 @@ impl MsaRequest {
     }
 
     fn reference(&self) -> Result<ReferenceField<f64>, MsaRunError> {
-        ReferenceField::new(1.0, Some(self.field_total), Some(self.dip)).map_err(|error| {
+        ReferenceField::new(1.0, self.field_total, self.dip).map_err(|error| {
             let (flag, value) = match error {
                 QcError::Gravity => ("gravity", Some(1.0)),
-                QcError::FieldTotal => ("field-total", Some(self.field_total)),
-                QcError::Dip => ("dip", Some(self.dip)),
+                QcError::FieldTotal => ("field-total", self.field_total),
+                QcError::Dip => ("dip", self.dip),
                 _ => ("reference", None),
             };
             MsaRunError::Reference { flag, value, error }
@@ -203,24 +248,80 @@ impl MsaRequest {
     }
 }
 
+/// The reference field: each value from the request's flag, else the file's
+/// `# field_total_nt` / `# dip_deg` (as `fit` reads them), with where it came from.
+fn file_field(
+    path: &Path,
+    table: &Table,
+    request: &MsaRequest,
+) -> Result<(MsaField, &'static str, &'static str), MsaRunError> {
+    let from_file = |key: &'static str, what: &'static str, flag: &'static str| {
+        table
+            .metadata_number(key)?
+            .ok_or_else(|| MsaRunError::NoReference {
+                path: path.to_owned(),
+                what,
+                flag,
+                key,
+            })
+    };
+    let (b_total, b_src) = match request.field_total {
+        Some(b) => (b, "flag"),
+        None => (from_file("field_total_nt", "total field", "field-total")?, "file"),
+    };
+    let (dip, d_src) = match request.dip {
+        Some(d) => (d, "flag"),
+        None => (from_file("dip_deg", "dip", "dip")?, "file"),
+    };
+    let at = |key: &str| {
+        table.metadata.get(key).map_or_else(
+            || Location::file(path),
+            |(_, l)| Location::line(path, *l),
+        )
+    };
+    if let Err(error) = ReferenceField::new(1.0, Some(b_total), Some(dip)) {
+        let key = if matches!(error, QcError::Dip) { "dip_deg" } else { "field_total_nt" };
+        return Err(MsaRunError::MetadataReference { at: at(key), error });
+    }
+    Ok((MsaField { b_total, dip }, b_src, d_src))
+}
+
 /// Analyses the raw survey CSV at `path` (columns [`STATION_COLUMNS`], optional
 /// `id`): checks the request, reads every station, corrects them by `request.method`
 /// and reports each station's survey and QC before and after.
 pub fn run(path: &Path, request: &MsaRequest) -> Result<MsaReport, MsaRunError> {
     request.check()?;
-    let reference = request.reference()?;
     let table = Table::read(path, &STATION_COLUMNS)?;
+    let (field, field_total_source, dip_source) = file_field(path, &table, request)?;
+    let reference = MsaRequest {
+        field_total: Some(field.b_total),
+        dip: Some(field.dip),
+        ..*request
+    }
+    .reference()?;
     let mut ids = Vec::new();
+    let mut inputs = Vec::new();
+    let mut seen: HashMap<String, u64> = HashMap::new();
     let mut stations = Vec::new();
     for row in table.rows() {
         let n = |c: &str| row.number(c);
         let g = Vec3::new(n("gx")?, n("gy")?, n("gz")?);
         let b = Vec3::new(n("bx")?, n("by")?, n("bz")?);
+        let id = row.text("id").map(|s| s.trim().to_owned());
+        if let Some(id) = id.as_ref().filter(|s| !s.is_empty()) {
+            if let Some(first) = seen.insert(id.clone(), row.line()) {
+                return Err(MsaRunError::DuplicateId {
+                    at: row.location("id"),
+                    id: clip(id),
+                    first,
+                });
+            }
+        }
         ids.push(
-            row.text("id")
-                .map(str::to_owned)
+            id.filter(|s| !s.is_empty())
                 .unwrap_or_else(|| row.line().to_string()),
         );
+        inputs.push(row.cells().map(str::to_owned).collect::<Vec<_>>());
         stations.push(Station { g, b });
     }
     if stations.is_empty() {
@@ -228,10 +329,6 @@ pub fn run(path: &Path, request: &MsaRequest) -> Result<MsaReport, MsaRunError> 
             path: path.to_owned(),
         });
     }
-    let field = MsaField {
-        b_total: request.field_total,
-        dip: request.dip,
-    };
     let o = MsaOptions {
         params: request.params,
         sigma_b_nt: request.sigma_b,
@@ -245,9 +342,10 @@ pub fn run(path: &Path, request: &MsaRequest) -> Result<MsaReport, MsaRunError> 
                 path: path.to_owned(),
                 error,
             })?;
-            for (i, (s, id)) in stations.iter().zip(&ids).enumerate() {
+            for (i, ((s, id), input)) in stations.iter().zip(&ids).zip(&inputs).enumerate() {
                 reports.push(MsaStationReport {
                     id: id.clone(),
+                    input: input.clone(),
                     before: request.angles(&reference, s.g, s.b, i + 1)?,
                     after: request.angles(&reference, s.g, f.correction.apply(s.b), i + 1)?,
                     short_collar: None,
@@ -256,7 +354,7 @@ pub fn run(path: &Path, request: &MsaRequest) -> Result<MsaReport, MsaRunError> 
             ("msa", Some(f))
         }
         MsaMethod::ShortCollar => {
-            for (i, (s, id)) in stations.iter().zip(&ids).enumerate() {
+            for (i, ((s, id), input)) in stations.iter().zip(&ids).zip(&inputs).enumerate() {
                 let sc =
                     short_collar(s, &field, &o, 0.5).map_err(|error| MsaRunError::ShortCollar {
                         id: id.clone(),
@@ -264,6 +362,7 @@ pub fn run(path: &Path, request: &MsaRequest) -> Result<MsaReport, MsaRunError> 
                     })?;
                 reports.push(MsaStationReport {
                     id: id.clone(),
+                    input: input.clone(),
                     before: request.angles(&reference, s.g, s.b, i + 1)?,
                     after: request.angles(
                         &reference,
@@ -280,6 +379,10 @@ pub fn run(path: &Path, request: &MsaRequest) -> Result<MsaReport, MsaRunError> 
     Ok(MsaReport {
         method,
         field,
+        field_total_source,
+        dip_source,
+        input_columns: table.columns().to_vec(),
+        reference_problem: fitted.as_ref().and_then(|f| f.reference.problem(&field, &o)),
         fit: fitted,
         stations: reports,
     })
