@@ -130,3 +130,47 @@ fn one_toolface_is_refused_with_the_reason() {
         f.warnings
     );
 }
+
+/// `mwd-calib msa` on the simulated well: with the true dip it passes and writes
+/// the surveys; with the dip 1°, 3° or 10° wrong the residual test fails (χ²
+/// beyond its 99.9 % point at the weights), nothing is written, and the message
+/// says the dip is probably wrong and by about how much (within 0.2° of the
+/// truth's offset).
+#[test]
+fn a_wrong_reference_dip_is_refused_and_the_right_one_passes() {
+    use mwd_acceptance::binary;
+    let w = well();
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("well.csv");
+    std::fs::write(&csv, w.to_csv()).unwrap();
+    let total = format!("{}", w.field.b_total);
+    for off in [0.0, 1.0, 3.0, 10.0, -1.0] {
+        let out_path = d.path().join(format!("out{off}.csv"));
+        let dip = format!("{}", w.field.dip + off);
+        let out = std::process::Command::new(binary("mwd-calib"))
+            .args(["msa".as_ref(), csv.as_os_str()])
+            .args(["--field-total", &total, "--dip", &dip, "-o"])
+            .arg(&out_path)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        println!("dip {off:+}°: {}", err.lines().last().unwrap_or(""));
+        if off == 0.0 {
+            assert!(out.status.success(), "{err}");
+            assert!(out_path.exists());
+            continue;
+        }
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(!out_path.exists(), "written despite the wrong dip");
+        assert!(err.contains("inconsistent with the stations"), "{err}");
+        let side = if off > 0.0 { "too high" } else { "too low" };
+        let said: f64 = err
+            .split("probably wrong, about ")
+            .nth(1)
+            .and_then(|s| s.split('°').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no size in {err}"));
+        assert!((said - off.abs()).abs() < 0.2, "said {said}° for {off}°: {err}");
+        assert!(err.contains(side), "{err}");
+    }
+}

@@ -684,3 +684,24 @@ pub fn short_collar(
         ill_conditioned: sigma_az_deg.is_nan() || sigma_az_deg > max_sigma_az_deg,
     })
 }
+
+#[cfg(test)]
+mod reference_tests {
+    use super::*;
+
+    #[test]
+    fn the_chi2_point_matches_the_exact_quantile() {
+        // chi2.ppf(0.999, k), by bisection on the regularized incomplete gamma
+        // (Python, math.lgamma and its series; scipy gives the same: 29.588 at
+        // k = 10 is the printed tables' value).
+        for (k, exact) in [
+            (10.0, 29.588_298),
+            (46.0, 81.400_326),
+            (114.0, 166.406_085),
+            (1000.0, 1143.917_093),
+        ] {
+            let wh = chi2_quantile(k, REFERENCE_QUANTILE_Z);
+            assert!((wh - exact).abs() < 0.01 * exact, "k {k}: {wh} vs {exact}");
+        }
+    }
+}

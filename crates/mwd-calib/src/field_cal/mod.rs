@@ -664,11 +664,6 @@ pub fn fit(
     if let Some((sensor, field)) = model.invalid_field() {
         return Err(FieldCalError::Unusable { sensor, field });
     }
-    for (sensor, t) in model.triads() {
-        if let Some(e) = mounting_beyond_blob(sensor, t) {
-            return Err(e);
-        }
-    }
     let parameters: Vec<FieldEstimate> = model_params
         .iter()
         .zip(&values)
@@ -699,6 +694,12 @@ pub fn fit(
             others: loose.len() - 1,
             advice: e.name.advice(),
         });
+    }
+    // Only a determined model's mounting is worth naming.
+    for (sensor, t) in model.triads() {
+        if let Some(e) = mounting_beyond_blob(sensor, t) {
+            return Err(e);
+        }
     }
     let dip = problem.dip(&p);
     let dip_sigma = parameters.last().map_or(f64::NAN, |e| e.sigma);
