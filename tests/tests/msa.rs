@@ -174,3 +174,45 @@ fn a_wrong_reference_dip_is_refused_and_the_right_one_passes() {
         assert!(err.contains(side), "{err}");
     }
 }
+
+/// `msa` takes the field from the file's `# field_total_nt` / `# dip_deg` (and
+/// says so), a flag overrides it, and the output keeps every input column (`md`
+/// and an extra one) in the input's order, with the cells as given.
+#[test]
+fn the_field_comes_from_the_metadata_and_the_input_columns_stay() {
+    use mwd_acceptance::binary;
+    let w = well();
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("well.csv");
+    let mut text = format!(
+        "# field_total_nt = {}\n# dip_deg = {}\n",
+        w.field.b_total, w.field.dip
+    );
+    for (i, line) in w.to_csv().lines().enumerate() {
+        text += line;
+        text += if i == 0 { ",crew\n" } else { ",day\n" };
+    }
+    std::fs::write(&csv, &text).unwrap();
+    let out_path = d.path().join("out.csv");
+    let out = std::process::Command::new(binary("mwd-calib"))
+        .args(["msa".as_ref(), csv.as_os_str(), "-o".as_ref(), out_path.as_os_str()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains(&format!("reference Btotal {} nT (file), dip {}° (file)", w.field.b_total, w.field.dip)), "{err}");
+    let written = std::fs::read_to_string(&out_path).unwrap();
+    let input_rows: Vec<&str> = text.lines().skip(2).collect();
+    for (o, i) in written.lines().zip(&input_rows) {
+        assert!(o.starts_with(&format!("{i},")), "{o} does not start with {i}");
+    }
+    assert_eq!(written.lines().count(), input_rows.len());
+    assert!(written.starts_with("id,md,gx,gy,gz,bx,by,bz,crew,inc,"));
+    // A flag overrides the file, and says so.
+    let out = std::process::Command::new(binary("mwd-calib"))
+        .args(["msa".as_ref(), csv.as_os_str(), "--dip".as_ref(), format!("{}", w.field.dip).as_ref(), "-o".as_ref(), out_path.as_os_str()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && err.contains("(file), dip") && err.contains("(flag)"), "{err}");
+}
