@@ -691,8 +691,11 @@ fn real_devices() -> Vec<RealDevice> {
     let mut devices = Vec::new();
     for line in reference.lines().filter(|l| !l.starts_with('#')).skip(1) {
         let cells: Vec<&str> = line.split(',').collect();
-        let (device, uncal, library): (&str, f64, f64) =
-            (cells[0], cells[1].parse().unwrap(), cells[2].parse().unwrap());
+        let (device, uncal, library): (&str, f64, f64) = (
+            cells[0],
+            cells[1].parse().unwrap(),
+            cells[2].parse().unwrap(),
+        );
         let shots_csv = dir.join(format!("{device}.csv"));
         let (cal, raw, surveyed) = (
             d.path().join(format!("{device}.cal")),
@@ -705,7 +708,11 @@ fn real_devices() -> Vec<RealDevice> {
             "-o".as_ref(),
             raw.as_os_str(),
         ]);
-        assert!(out.status.success(), "{device}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{device}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let before = library_accuracy(&surveyed_runs(&shots_csv, &raw));
         assert!(
             (before - uncal).abs() < 0.01,
@@ -721,7 +728,10 @@ fn real_devices() -> Vec<RealDevice> {
         ]);
         let report = String::from_utf8_lossy(&out.stdout);
         let ours = if out.status.success() {
-            assert!(report.contains("instrument class: consumer-mems"), "{report}");
+            assert!(
+                report.contains("instrument class: consumer-mems"),
+                "{report}"
+            );
             assert!(report.contains("verdict: plausible"), "{report}");
             let out = run(&[
                 "survey".as_ref(),
@@ -731,7 +741,11 @@ fn real_devices() -> Vec<RealDevice> {
                 "-o".as_ref(),
                 surveyed.as_os_str(),
             ]);
-            assert!(out.status.success(), "{device}: {}", String::from_utf8_lossy(&out.stderr));
+            assert!(
+                out.status.success(),
+                "{device}: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
             Ok(library_accuracy(&surveyed_runs(&shots_csv, &surveyed)))
         } else {
             assert!(!cal.exists(), "{device}: refused but written");
@@ -758,13 +772,24 @@ fn real_instruments_get_a_calibration_or_a_named_refusal() {
     for dev in &devices {
         match (&dev.ours, dev.name.as_str()) {
             (Err(e), "SAP6-HC") => {
-                assert!(e.contains("leans") && e.contains("beyond the blob's ±10°"), "{e}")
+                assert!(
+                    e.contains("leans") && e.contains("beyond the blob's ±10°"),
+                    "{e}"
+                )
             }
             (Err(e), _) => panic!("{}: refused: {e}", dev.name),
             (Ok(ours), name) => {
-                assert!(*ours < 2.5 * dev.library, "{name}: {ours:.3}° vs {}", dev.library);
+                assert!(
+                    *ours < 2.5 * dev.library,
+                    "{name}: {ours:.3}° vs {}",
+                    dev.library
+                );
                 if ["SAP6-CF", "SAP6-FG", "SAP6-IB", "SAP5-ai"].contains(&name) {
-                    assert!(*ours <= dev.library, "{name}: {ours:.3}° vs {}", dev.library);
+                    assert!(
+                        *ours <= dev.library,
+                        "{name}: {ours:.3}° vs {}",
+                        dev.library
+                    );
                 }
             }
         }
@@ -781,7 +806,10 @@ fn real_instruments_calibrate_as_well_as_the_reference_library() {
         .iter()
         .filter_map(|dev| match &dev.ours {
             Ok(x) if *x <= dev.library => None,
-            Ok(x) => Some(format!("{}: {x:.3}° > the library's {:.3}°", dev.name, dev.library)),
+            Ok(x) => Some(format!(
+                "{}: {x:.3}° > the library's {:.3}°",
+                dev.name, dev.library
+            )),
             Err(e) => Some(format!("{}: refused: {e}", dev.name)),
         })
         .collect();

@@ -1618,11 +1618,14 @@ fn msa_inputs() {
             1,
             "in.csv:62: column 'id': station id 'S1' is used twice (first on line 2)",
         )
-        .file("in.csv", well_csv_edited(|t| {
-            let first = t.lines().nth(1).unwrap_or_default().to_string();
-            t.push_str(&first);
-            t.push('\n');
-        })),
+        .file(
+            "in.csv",
+            well_csv_edited(|t| {
+                let first = t.lines().nth(1).unwrap_or_default().to_string();
+                t.push_str(&first);
+                t.push('\n');
+            }),
+        ),
         case(
             "no reference anywhere",
             "msa {d}/in.csv --dip 57.16 -o {d}/out",
@@ -1636,18 +1639,20 @@ fn msa_inputs() {
             1,
             "in.csv:2: reference dip",
         )
-        .file("in.csv", well_csv_edited(|t| {
-            t.insert_str(0, "# field_total_nt = 53650\n# dip_deg = 95\n")
-        })),
+        .file(
+            "in.csv",
+            well_csv_edited(|t| t.insert_str(0, "# field_total_nt = 53650\n# dip_deg = 95\n")),
+        ),
         case(
             "wrong dip in the metadata, the flag wins and is refused",
             "msa {d}/in.csv --dip 60.16 -o {d}/out",
             1,
             "the reference dip 60.16° is probably wrong, about 3.0° too high",
         )
-        .file("in.csv", well_csv_edited(|t| {
-            t.insert_str(0, "# field_total_nt = 53650\n# dip_deg = 57.16\n")
-        })),
+        .file(
+            "in.csv",
+            well_csv_edited(|t| t.insert_str(0, "# field_total_nt = 53650\n# dip_deg = 57.16\n")),
+        ),
     ];
     let n = cases.len();
     report("msa", n, run(cases));

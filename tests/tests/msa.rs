@@ -2,7 +2,12 @@
 //! azimuths come within 1.5× of what the true magnetometer model gives on the
 //! same readings, beat short collar, and recover the truth within 3σ; stations at
 //! one toolface are refused with the reason. `--nocapture` prints the figures.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use mwd_calib::msa::{self, Correction, MsaError, MsaOptions, Station};
 use mwd_calib::sim::well::{simulate, Well, WellSpec};
@@ -170,7 +175,10 @@ fn a_wrong_reference_dip_is_refused_and_the_right_one_passes() {
             .and_then(|s| s.split('°').next())
             .and_then(|s| s.parse().ok())
             .unwrap_or_else(|| panic!("no size in {err}"));
-        assert!((said - off.abs()).abs() < 0.2, "said {said}° for {off}°: {err}");
+        assert!(
+            (said - off.abs()).abs() < 0.2,
+            "said {said}° for {off}°: {err}"
+        );
         assert!(err.contains(side), "{err}");
     }
 }
@@ -195,24 +203,48 @@ fn the_field_comes_from_the_metadata_and_the_input_columns_stay() {
     std::fs::write(&csv, &text).unwrap();
     let out_path = d.path().join("out.csv");
     let out = std::process::Command::new(binary("mwd-calib"))
-        .args(["msa".as_ref(), csv.as_os_str(), "-o".as_ref(), out_path.as_os_str()])
+        .args([
+            "msa".as_ref(),
+            csv.as_os_str(),
+            "-o".as_ref(),
+            out_path.as_os_str(),
+        ])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
-    assert!(err.contains(&format!("reference Btotal {} nT (file), dip {}° (file)", w.field.b_total, w.field.dip)), "{err}");
+    assert!(
+        err.contains(&format!(
+            "reference Btotal {} nT (file), dip {}° (file)",
+            w.field.b_total, w.field.dip
+        )),
+        "{err}"
+    );
     let written = std::fs::read_to_string(&out_path).unwrap();
     let input_rows: Vec<&str> = text.lines().skip(2).collect();
     for (o, i) in written.lines().zip(&input_rows) {
-        assert!(o.starts_with(&format!("{i},")), "{o} does not start with {i}");
+        assert!(
+            o.starts_with(&format!("{i},")),
+            "{o} does not start with {i}"
+        );
     }
     assert_eq!(written.lines().count(), input_rows.len());
     assert!(written.starts_with("id,md,gx,gy,gz,bx,by,bz,crew,inc,"));
     // A flag overrides the file, and says so.
     let out = std::process::Command::new(binary("mwd-calib"))
-        .args(["msa".as_ref(), csv.as_os_str(), "--dip".as_ref(), format!("{}", w.field.dip).as_ref(), "-o".as_ref(), out_path.as_os_str()])
+        .args([
+            "msa".as_ref(),
+            csv.as_os_str(),
+            "--dip".as_ref(),
+            format!("{}", w.field.dip).as_ref(),
+            "-o".as_ref(),
+            out_path.as_os_str(),
+        ])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success() && err.contains("(file), dip") && err.contains("(flag)"), "{err}");
+    assert!(
+        out.status.success() && err.contains("(file), dip") && err.contains("(flag)"),
+        "{err}"
+    );
 }

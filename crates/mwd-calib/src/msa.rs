@@ -698,7 +698,7 @@ mod reference_tests {
             (10.0, 29.588_298),
             (46.0, 81.400_326),
             (114.0, 166.406_085),
-            (1000.0, 1143.917_093),
+            (1000.0, 1_143.917_093),
         ] {
             let wh = chi2_quantile(k, REFERENCE_QUANTILE_Z);
             assert!((wh - exact).abs() < 0.01 * exact, "k {k}: {wh} vs {exact}");

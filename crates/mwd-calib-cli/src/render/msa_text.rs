@@ -51,8 +51,21 @@ pub fn summary(f: &MsaFit) -> String {
 /// `input_NAME`.
 pub fn csv_text(r: &MsaReport) -> String {
     const COMPUTED: [&str; 16] = [
-        "inc", "az", "az_true", "tf", "btotal", "dip", "qc", "inc_corr", "az_corr",
-        "az_true_corr", "tf_corr", "btotal_corr", "dip_corr", "qc_corr", "sigma_az_sc",
+        "inc",
+        "az",
+        "az_true",
+        "tf",
+        "btotal",
+        "dip",
+        "qc",
+        "inc_corr",
+        "az_corr",
+        "az_true_corr",
+        "tf_corr",
+        "btotal_corr",
+        "dip_corr",
+        "qc_corr",
+        "sigma_az_sc",
         "ill_conditioned",
     ];
     let has_id = r.input_columns.iter().any(|c| c == "id");

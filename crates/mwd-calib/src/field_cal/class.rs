@@ -109,7 +109,7 @@ const CONSUMER: ClassFigures = ClassFigures {
     },
     qc: QcTolerances {
         g_total_g: 0.015,
-        b_total_nt: 1500.0,
-        dip_deg: 2.0,
+        b_total_nt: 500.0,
+        dip_deg: 1.0,
     },
 };

@@ -34,8 +34,8 @@ mod start;
 pub use class::{QcTolerances, SensorClass, NOMINAL_FIELD_NT};
 pub use design::{MIN_ROLL_ARC_DEG, MIN_RUN_SHOTS, MIN_SHOTS, MIN_THICKNESS};
 pub use error::FieldCalError;
-pub use quality::{REFERENCE_DIP_SIGMA_DEG, REFERENCE_SIGMAS};
 pub use quality::{Anomaly, RunQuality, ShotQuality, Spread, Stats, Uniformity};
+pub use quality::{REFERENCE_DIP_SIGMA_DEG, REFERENCE_SIGMAS};
 pub use result::{ClassApplied, FieldCal, FieldEstimate, FieldParameter, FittedField};
 
 use crate::fit::{mounting_warning, Parameter};
@@ -524,7 +524,8 @@ fn solve(
             }
         };
         let scales = problem.scales(&p);
-        let (p, j, run) = levenberg_marquardt(|q: &[f64]| problem.residuals(q), &p, &scales, o.max_iters);
+        let (p, j, run) =
+            levenberg_marquardt(|q: &[f64]| problem.residuals(q), &p, &scales, o.max_iters);
         if !p.iter().all(|x| x.is_finite()) || !run.cost_end.is_finite() {
             first_error.get_or_insert(FieldCalError::NotFinite);
             continue;

@@ -292,10 +292,7 @@ pub(crate) fn assess(
                 g.abs() > tol.g_total_g,
                 format!("|G| off by {:+.2} mg", g * 1e3),
             ),
-            (
-                b.abs() > b_tol,
-                format!("|B| off by {b:+.0} nT"),
-            ),
+            (b.abs() > b_tol, format!("|B| off by {b:+.0} nT")),
             (d.abs() > tol.dip_deg, format!("dip off by {d:+.3}°")),
         ];
         let fails_qc = qc.iter().any(|(f, _)| *f);
@@ -342,7 +339,8 @@ pub(crate) fn assess(
     if let Some(r) = field.dip_reference {
         let d = field.dip - r;
         let sigma = field.dip_sigma.hypot(REFERENCE_DIP_SIGMA_DEG);
-        if !(d.abs() <= REFERENCE_SIGMAS * sigma) {
+        // NaN counts as beyond.
+        if d.abs() > REFERENCE_SIGMAS * sigma || d.is_nan() || sigma.is_nan() {
             implausible.push(format!(
                 "the reference dip {r:.3}° is inconsistent with the shots: they give {:.3}° ± \
                  {:.3}°, {:+.3}° from it, beyond {REFERENCE_SIGMAS}σ = {:.3}° (σ of the fit and of a \

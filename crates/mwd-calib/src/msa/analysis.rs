@@ -8,9 +8,9 @@ use super::{
 };
 use crate::read::csv::{clip, CsvError, Table};
 use crate::read::input::Location;
-use std::collections::HashMap;
 use mwd_core::{wrap_degrees, Qc, QcError, QcLimits, ReferenceField, Survey, SurveyError, Vec3};
 use serde::Serialize;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// The raw survey CSV's required columns: gx,gy,gz in g, bx,by,bz in nT.
@@ -267,20 +267,27 @@ fn file_field(
     };
     let (b_total, b_src) = match request.field_total {
         Some(b) => (b, "flag"),
-        None => (from_file("field_total_nt", "total field", "field-total")?, "file"),
+        None => (
+            from_file("field_total_nt", "total field", "field-total")?,
+            "file",
+        ),
     };
     let (dip, d_src) = match request.dip {
         Some(d) => (d, "flag"),
         None => (from_file("dip_deg", "dip", "dip")?, "file"),
     };
     let at = |key: &str| {
-        table.metadata.get(key).map_or_else(
-            || Location::file(path),
-            |(_, l)| Location::line(path, *l),
-        )
+        table
+            .metadata
+            .get(key)
+            .map_or_else(|| Location::file(path), |(_, l)| Location::line(path, *l))
     };
     if let Err(error) = ReferenceField::new(1.0, Some(b_total), Some(dip)) {
-        let key = if matches!(error, QcError::Dip) { "dip_deg" } else { "field_total_nt" };
+        let key = if matches!(error, QcError::Dip) {
+            "dip_deg"
+        } else {
+            "field_total_nt"
+        };
         return Err(MsaRunError::MetadataReference { at: at(key), error });
     }
     Ok((MsaField { b_total, dip }, b_src, d_src))
@@ -382,7 +389,9 @@ pub fn run(path: &Path, request: &MsaRequest) -> Result<MsaReport, MsaRunError> 
         field_total_source,
         dip_source,
         input_columns: table.columns().to_vec(),
-        reference_problem: fitted.as_ref().and_then(|f| f.reference.problem(&field, &o)),
+        reference_problem: fitted
+            .as_ref()
+            .and_then(|f| f.reference.problem(&field, &o)),
         fit: fitted,
         stations: reports,
     })
