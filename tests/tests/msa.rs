@@ -2,7 +2,12 @@
 //! azimuths come within 1.5× of what the true magnetometer model gives on the
 //! same readings, beat short collar, and recover the truth within 3σ; stations at
 //! one toolface are refused with the reason. `--nocapture` prints the figures.
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::panic
+)]
 
 use mwd_calib::msa::{self, Correction, MsaError, MsaOptions, Station};
 use mwd_calib::sim::well::{simulate, Well, WellSpec};
@@ -128,5 +133,118 @@ fn one_toolface_is_refused_with_the_reason() {
             .any(|w| w.contains("cross-axial biases, if present")),
         "{:?}",
         f.warnings
+    );
+}
+
+/// `mwd-calib msa` on the simulated well: with the true dip it passes and writes
+/// the surveys; with the dip 1°, 3° or 10° wrong the residual test fails (χ²
+/// beyond its 99.9 % point at the weights), nothing is written, and the message
+/// says the dip is probably wrong and by about how much (within 0.2° of the
+/// truth's offset).
+#[test]
+fn a_wrong_reference_dip_is_refused_and_the_right_one_passes() {
+    use mwd_acceptance::binary;
+    let w = well();
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("well.csv");
+    std::fs::write(&csv, w.to_csv()).unwrap();
+    let total = format!("{}", w.field.b_total);
+    for off in [0.0, 1.0, 3.0, 10.0, -1.0] {
+        let out_path = d.path().join(format!("out{off}.csv"));
+        let dip = format!("{}", w.field.dip + off);
+        let out = std::process::Command::new(binary("mwd-calib"))
+            .args(["msa".as_ref(), csv.as_os_str()])
+            .args(["--field-total", &total, "--dip", &dip, "-o"])
+            .arg(&out_path)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        println!("dip {off:+}°: {}", err.lines().last().unwrap_or(""));
+        if off == 0.0 {
+            assert!(out.status.success(), "{err}");
+            assert!(out_path.exists());
+            continue;
+        }
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(!out_path.exists(), "written despite the wrong dip");
+        assert!(err.contains("inconsistent with the stations"), "{err}");
+        let side = if off > 0.0 { "too high" } else { "too low" };
+        let said: f64 = err
+            .split("probably wrong, about ")
+            .nth(1)
+            .and_then(|s| s.split('°').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no size in {err}"));
+        assert!(
+            (said - off.abs()).abs() < 0.2,
+            "said {said}° for {off}°: {err}"
+        );
+        assert!(err.contains(side), "{err}");
+    }
+}
+
+/// `msa` takes the field from the file's `# field_total_nt` / `# dip_deg` (and
+/// says so), a flag overrides it, and the output keeps every input column (`md`
+/// and an extra one) in the input's order, with the cells as given.
+#[test]
+fn the_field_comes_from_the_metadata_and_the_input_columns_stay() {
+    use mwd_acceptance::binary;
+    let w = well();
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("well.csv");
+    let mut text = format!(
+        "# field_total_nt = {}\n# dip_deg = {}\n",
+        w.field.b_total, w.field.dip
+    );
+    for (i, line) in w.to_csv().lines().enumerate() {
+        text += line;
+        text += if i == 0 { ",crew\n" } else { ",day\n" };
+    }
+    std::fs::write(&csv, &text).unwrap();
+    let out_path = d.path().join("out.csv");
+    let out = std::process::Command::new(binary("mwd-calib"))
+        .args([
+            "msa".as_ref(),
+            csv.as_os_str(),
+            "-o".as_ref(),
+            out_path.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains(&format!(
+            "reference Btotal {} nT (file), dip {}° (file)",
+            w.field.b_total, w.field.dip
+        )),
+        "{err}"
+    );
+    let written = std::fs::read_to_string(&out_path).unwrap();
+    let input_rows: Vec<&str> = text.lines().skip(2).collect();
+    for (o, i) in written.lines().zip(&input_rows) {
+        assert!(
+            o.starts_with(&format!("{i},")),
+            "{o} does not start with {i}"
+        );
+    }
+    assert_eq!(written.lines().count(), input_rows.len());
+    assert!(written.starts_with("id,md,gx,gy,gz,bx,by,bz,crew,inc,"));
+    // A flag overrides the file, and says so.
+    let out = std::process::Command::new(binary("mwd-calib"))
+        .args([
+            "msa".as_ref(),
+            csv.as_os_str(),
+            "--dip".as_ref(),
+            format!("{}", w.field.dip).as_ref(),
+            "-o".as_ref(),
+            out_path.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success() && err.contains("(file), dip") && err.contains("(flag)"),
+        "{err}"
     );
 }

@@ -5,7 +5,7 @@
 
 use super::start::orientation;
 use super::{FieldCalOptions, FittedField, Shot};
-use mwd_core::qc::{INDUSTRY_B_TOTAL_NT, INDUSTRY_DIP_DEG, INDUSTRY_G_TOTAL_G};
+use mwd_core::qc::INDUSTRY_DIP_DEG;
 use mwd_core::{ProbeCorrection, ProbeModel, Vec3};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -196,6 +196,15 @@ fn robust_scale(x: &[f64]) -> f64 {
     1.4826 * mid
 }
 
+/// σ of a geomagnetic model's dip at a site (the ISCWSA MWD error model's MDI
+/// term, 0.20°): a reference is taken as right to within it.
+pub const REFERENCE_DIP_SIGMA_DEG: f64 = 0.2;
+
+/// A reference further from the fitted value than this many σ (of the fit and
+/// of the reference combined) is inconsistent with the data: for a right
+/// reference that happens in 0.27 % of shot sets.
+pub const REFERENCE_SIGMAS: f64 = 3.0;
+
 /// A shot is anomalous beyond this many robust scales (or noise weights).
 const OUTLIER: f64 = 5.0;
 
@@ -206,7 +215,11 @@ pub(crate) fn assess(
     model: &ProbeModel<f64>,
     field: &FittedField,
     o: &FieldCalOptions,
+    mag_unit: f64,
 ) -> Assessed {
+    let mag_sigma = o.mag_sigma_nt * mag_unit;
+    let tol = o.qc;
+    let b_tol = tol.b_total_nt * mag_unit;
     let raw = see(shots, &ProbeModel::identity());
     let fitted = see(shots, model);
     let mut warnings = Vec::new();
@@ -252,7 +265,7 @@ pub(crate) fn assess(
     // Anomalies: beyond the QC tolerances, or far beyond the rest of the shots.
     let angle_noise = o
         .accel_sigma_g
-        .hypot(o.mag_sigma_nt / field.b_total)
+        .hypot(mag_sigma / field.b_total)
         .to_degrees();
     let dg: Vec<f64> = fitted.iter().map(|s| s.g_total - 1.0).collect();
     let db: Vec<f64> = fitted.iter().map(|s| s.b_total - field.b_total).collect();
@@ -261,7 +274,7 @@ pub(crate) fn assess(
     let scale = |x: &[f64], floor: f64| OUTLIER * robust_scale(x).max(floor);
     let (lg, lb, ld, lp) = (
         scale(&dg, o.accel_sigma_g),
-        scale(&db, o.mag_sigma_nt),
+        scale(&db, mag_sigma),
         scale(&dd, angle_noise),
         scale(&dp, angle_noise),
     );
@@ -276,14 +289,11 @@ pub(crate) fn assess(
         let mut reasons = Vec::new();
         let qc = [
             (
-                g.abs() > INDUSTRY_G_TOTAL_G,
+                g.abs() > tol.g_total_g,
                 format!("|G| off by {:+.2} mg", g * 1e3),
             ),
-            (
-                b.abs() > INDUSTRY_B_TOTAL_NT,
-                format!("|B| off by {b:+.0} nT"),
-            ),
-            (d.abs() > INDUSTRY_DIP_DEG, format!("dip off by {d:+.3}°")),
+            (b.abs() > b_tol, format!("|B| off by {b:+.0} nT")),
+            (d.abs() > tol.dip_deg, format!("dip off by {d:+.3}°")),
         ];
         let fails_qc = qc.iter().any(|(f, _)| *f);
         for (fail, why) in qc.iter() {
@@ -328,7 +338,22 @@ pub(crate) fn assess(
     }
     if let Some(r) = field.dip_reference {
         let d = field.dip - r;
-        if d.abs() > INDUSTRY_DIP_DEG {
+        let sigma = field.dip_sigma.hypot(REFERENCE_DIP_SIGMA_DEG);
+        // NaN counts as beyond.
+        if d.abs() > REFERENCE_SIGMAS * sigma || d.is_nan() || sigma.is_nan() {
+            implausible.push(format!(
+                "the reference dip {r:.3}° is inconsistent with the shots: they give {:.3}° ± \
+                 {:.3}°, {:+.3}° from it, beyond {REFERENCE_SIGMAS}σ = {:.3}° (σ of the fit and of a \
+                 geomagnetic model's dip, {REFERENCE_DIP_SIGMA_DEG}°, combined): the reference dip \
+                 is probably wrong, about {:.1}° too {} (or the site has a local anomaly)",
+                field.dip,
+                field.dip_sigma,
+                d,
+                REFERENCE_SIGMAS * sigma,
+                d.abs(),
+                if d < 0.0 { "high" } else { "low" }
+            ));
+        } else if d.abs() > INDUSTRY_DIP_DEG {
             warnings.push(format!(
                 "the shots' dip {:.3}° differs from the reference {r:.3}° by {d:+.3}°: a local field \
                  anomaly, or a wrong reference",
