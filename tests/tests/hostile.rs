@@ -2057,7 +2057,7 @@ fn records_and_pdf() {
             "records add: a folder as the records file",
             "records --db {d} add {d}/c.json",
             1,
-            "cannot open",
+            "is a directory; a records file must be a regular file",
         )
         .file("c.json", good.clone()),
         case(
@@ -2576,7 +2576,7 @@ fn signed_calibrations() {
         case("key generate over an existing file", "key generate -o {d}/out", 1, "out: exists; a key file is never overwritten"),
         case("key generate --public over an existing file", "key generate -o {d}/k.key --public {d}/out", 1, "out: exists"),
         case("key generate into a missing folder", "key generate -o {d}/no/k.key", 1, "does not exist"),
-        case("key generate with --public the same file", "key generate -o {d}/k.key --public {d}/k.key", 1, "--public: must be another file"),
+        case("key generate with --public the same file", "key generate -o {d}/k.key --public {d}/k.key", 1, "two outputs would overwrite each other"),
         case("sign with a public key", "sign {f}/probe.cal --key {d}/k.pub -o {d}/out", 1, "k.pub: is a public key; signing needs the private key")
             .file("k.pub", public.clone()),
         case("sign with a garbled PEM", "sign {f}/probe.cal --key {d}/k.key -o {d}/out", 1, "k.key: not an Ed25519 private key")
@@ -3438,4 +3438,239 @@ fn sensor_sets() {
     ];
     let n = cases.len();
     report("sensor sets", n, run(cases));
+}
+
+/// Every regular file under `dir` (through symbolic links) and its bytes.
+fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<_> = fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().is_file())
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// An output that names one of the command's inputs or another output, through a
+/// symbolic link (`sym`), a hard link (`hard`) or `sub/../out`: refused before any
+/// work, naming both, every file unchanged and nothing left. `{d}/out` (content
+/// `sentinel`) is the file collided with; `{o}` the other spelling of it.
+#[test]
+fn outputs_never_collide_with_inputs() {
+    const INPUT: &str = "an output never replaces an input";
+    const OUTPUTS: &str = "two outputs would overwrite each other";
+    const DATABASE: &str = "an output never replaces a records database";
+    let templates: &[(&str, &str)] = &[
+        ("fit {d}/out -o {o}", INPUT),
+        ("fit {f}/stand.csv --sign {d}/out -o {o}", INPUT),
+        ("fit {f}/stand.csv {d}/out -o {o}", INPUT),
+        ("fit {f}/stand.csv --profile {d}/out -o {o}", INPUT),
+        ("fit {d}/out -o {d}/new.cal --certificate-json {o}", INPUT),
+        ("fit {f}/stand.csv -o {d}/new.cal --plot {d}/out --certificate {o}", OUTPUTS),
+        ("fit {f}/stand.csv -o {d}/new.cal --certificate-json {o} --record {d}/out", DATABASE),
+        ("fit {f}/stand.csv -o {d}/new.cal --record {o} --certificate-json {d}/out", DATABASE),
+        ("fit {f}/stand.csv -o {d}/new.cal --record {o} --schedule {d}/out", "a records database is never written over an input"),
+        ("simulate --truth {d}/out -o {o}", INPUT),
+        ("simulate --truth {f}/table1-truth.toml --design {d}/out -o {o}", INPUT),
+        ("simulate-well --truth {d}/out -o {o}", OUTPUTS),
+        ("simulate-shots --truth {d}/out -o {o}", INPUT),
+        ("msa {d}/out --field-total 50000 --dip 60 -o {o}", INPUT),
+        ("field-cal {d}/out -o {o}", INPUT),
+        ("survey {d}/out -o {o}", INPUT),
+        ("survey {f}/survey-raw.csv --cal {d}/out -o {o}", INPUT),
+        ("filter apply {d}/out --f0 1 -o {o}", INPUT),
+        ("filter design --f0 1 --taps-csv {d}/out --plot {o}", OUTPUTS),
+        ("pack {d}/out -o {o}", INPUT),
+        ("certificate {d}/out -o {o}", INPUT),
+        ("records --db {d}/out show 1 -o {o}", DATABASE),
+        ("records --db {d}/out trend --probe P -o {o}", DATABASE),
+        ("records --db {o} add {d}/out", "a records database is never written over an input"),
+        ("records --db {o} add {f}/certificate-thermal.json --blob {d}/out", "a records database is never written over an input"),
+        ("sign {f}/probe.cal --key {d}/out -o {o}", INPUT),
+        ("probe --port /nonexistent capture --design {d}/out --field-total 50000 --dip 60 -o {o}", INPUT),
+    ];
+    let spellings = [
+        ("symlink", "{d}/sym"),
+        ("hard link", "{d}/hard"),
+        ("dir/../file", "{d}/sub/../out"),
+    ];
+    let mut failures = vec![];
+    let mut n = 0;
+    for (template, reason) in templates {
+        for (how, spelled) in spellings {
+            n += 1;
+            let name = format!("{template} [{how}]");
+            let d = tempfile::tempdir().unwrap();
+            fs::write(d.path().join("out"), b"sentinel").unwrap();
+            std::os::unix::fs::symlink("out", d.path().join("sym")).unwrap();
+            fs::hard_link(d.path().join("out"), d.path().join("hard")).unwrap();
+            fs::create_dir(d.path().join("sub")).unwrap();
+            let before = listing(d.path());
+            let kept = contents(d.path());
+            let args: Vec<String> = shell_words(template)
+                .into_iter()
+                .map(|a| {
+                    a.replace("{o}", spelled)
+                        .replace("{d}", &d.path().display().to_string())
+                        .replace("{f}", &fixtures().display().to_string())
+                })
+                .collect();
+            let Some(out) = run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(60))
+            else {
+                failures.push(format!("{name}: did not finish within 60 s"));
+                continue;
+            };
+            let err = String::from_utf8_lossy(&out.stderr);
+            let mut why = vec![];
+            if out.status.code() != Some(1) {
+                why.push(format!("exit {:?}, want 1", out.status.code()));
+            }
+            // Both names and the reason.
+            let shown = spelled.replace("{d}", &d.path().display().to_string());
+            let input = format!("{}/out", d.path().display());
+            if !(err.contains("are the same file") && err.contains(reason)) {
+                why.push(format!("stderr lacks the reason {reason:?}"));
+            }
+            if !(err.contains(&shown) && err.contains(&format!("{input} "))) {
+                why.push("stderr does not name both files".into());
+            }
+            if contents(d.path()) != kept {
+                why.push("a file was changed".into());
+            }
+            let after = listing(d.path());
+            let new: Vec<_> = after.difference(&before).collect();
+            if !new.is_empty() {
+                why.push(format!("left files behind: {new:?}"));
+            }
+            if !why.is_empty() {
+                let short: String = err.chars().take(300).collect();
+                failures.push(format!(
+                    "{name}: {} [stderr: {}]",
+                    why.join("; "),
+                    short.trim()
+                ));
+            }
+        }
+    }
+    report("collisions", n, failures);
+}
+
+/// A private key or a records database is never replaced by another kind of
+/// file, also when the command does not read it; a key pair's two names that are
+/// one file are refused before either is written.
+#[test]
+fn keys_and_databases_are_never_outputs() {
+    let key = fs::read(fixtures().join("test-shop.key")).unwrap();
+    let fx = records_fixture();
+    let cases = vec![
+        case(
+            "simulate over a private key",
+            "simulate --truth {f}/table1-truth.toml -o {d}/k.key",
+            1,
+            "is a private key; an output never replaces one",
+        )
+        .file("k.key", key.clone()),
+        case(
+            "sign over a private key that is not its --key",
+            "sign {f}/probe.cal --key {f}/test-shop.key -o {d}/k.key",
+            1,
+            "is a private key; an output never replaces one",
+        )
+        .file("k.key", key.clone()),
+        case(
+            "sign -o its own --key",
+            "sign {f}/probe.cal --key {d}/k.key -o {d}/k.key",
+            1,
+            "an output never replaces an input",
+        )
+        .file("k.key", key.clone()),
+        case(
+            "simulate-well over a records file",
+            "simulate-well -o {d}/f.sqlite",
+            1,
+            "is an SQLite database (a records file?); an output never replaces one",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "records show -o the records file",
+            "records --db {d}/f.sqlite show 1 -o {d}/f.sqlite",
+            1,
+            "an output never replaces a records database",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "fit: the certificate JSON onto the --record file",
+            "fit {f}/stand.csv -o {d}/new.cal --certificate-json {d}/f.sqlite --record {d}/f.sqlite",
+            1,
+            "an output never replaces a records database",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "fit -o its own stand file",
+            "fit {d}/s3.csv -o {d}/s3.csv",
+            1,
+            "an output never replaces an input",
+        )
+        .file("s3.csv", fs::read(fixtures().join("stand.csv")).unwrap()),
+        case(
+            "fit: a stand file named .cal is its own default blob",
+            "fit {d}/s3.cal",
+            1,
+            "an output never replaces an input",
+        )
+        .file("s3.cal", fs::read(fixtures().join("stand.csv")).unwrap()),
+        case(
+            "key generate: the public key at the private key's name spelled with ./",
+            "key generate --output {d}/new.key --public {d}/./new.key",
+            1,
+            "two outputs would overwrite each other",
+        ),
+    ];
+    let n = cases.len();
+    // The kept files are checked by their bytes, beyond the sentinel.
+    let mut failures = vec![];
+    for c in cases {
+        let kept: Vec<(&str, Vec<u8>)> = c.files.clone();
+        let name = c.name;
+        let d = tempfile::tempdir().unwrap();
+        for (f, bytes) in &kept {
+            fs::write(d.path().join(f), bytes).unwrap();
+        }
+        let args: Vec<String> = shell_words(c.args)
+            .into_iter()
+            .map(|a| {
+                a.replace("{d}", &d.path().display().to_string())
+                    .replace("{f}", &fixtures().display().to_string())
+            })
+            .collect();
+        let before = contents(d.path());
+        let Some(out) = run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(60)) else {
+            failures.push(format!("{name}: did not finish"));
+            continue;
+        };
+        let err = String::from_utf8_lossy(&out.stderr);
+        let mut why = vec![];
+        if out.status.code() != Some(c.code) {
+            why.push(format!("exit {:?}", out.status.code()));
+        }
+        if !err.contains(c.says) {
+            why.push(format!("stderr lacks {:?}", c.says));
+        }
+        if contents(d.path()) != before {
+            why.push("a file was changed, added or removed".into());
+        }
+        if listing(d.path()).len() != before.len() {
+            why.push("left files behind".into());
+        }
+        if !why.is_empty() {
+            failures.push(format!("{name}: {} [{}]", why.join("; "), err.trim()));
+        }
+    }
+    report("keys and databases", n, failures);
 }

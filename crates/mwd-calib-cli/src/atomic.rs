@@ -2,7 +2,9 @@
 //! flushed to disk, then renamed over it. So that the rename never does harm:
 //!
 //! - Only a regular file is ever replaced. A directory, device node, FIFO or socket
-//!   named by `-o` is refused ([`check_output`] says so before any long work starts).
+//!   named by `-o` is refused ([`check_output`] says so before any long work starts),
+//!   and so is a private key or an SQLite database (a records file): no output
+//!   replaces one. [`crate::files`] also keeps an output off the command's inputs.
 //! - A symbolic link is followed deliberately: its target file is replaced, in the
 //!   target's own directory, and the link stays.
 //! - A new file gets the mode the umask gives (`0666 & !umask`); a replaced file
@@ -53,7 +55,7 @@ fn track(p: &Path, on: bool) {
 }
 
 /// What kind of thing a path names, in words, when it is not a regular file.
-fn not_regular(ft: fs::FileType) -> Option<&'static str> {
+pub(crate) fn not_regular(ft: fs::FileType) -> Option<&'static str> {
     if ft.is_file() {
         None
     } else if ft.is_dir() {
@@ -71,7 +73,7 @@ fn not_regular(ft: fs::FileType) -> Option<&'static str> {
 
 /// The file an output path will replace: `path` itself, or the file its symbolic
 /// links lead to (which need not exist yet).
-fn resolve(path: &Path) -> Result<PathBuf> {
+pub(crate) fn resolve(path: &Path) -> Result<PathBuf> {
     let mut p = path.to_path_buf();
     for _ in 0..40 {
         match fs::symlink_metadata(&p) {
@@ -105,6 +107,12 @@ pub fn check_output(path: &Path) -> Result<()> {
             if let Some(kind) = not_regular(m.file_type()) {
                 bail!(
                     "{}: is {kind}; an output must be a regular file (or a new name)",
+                    path.display()
+                );
+            }
+            if let Some(kind) = crate::files::precious_kind(&target) {
+                bail!(
+                    "{}: is {kind}; an output never replaces one (choose another name)",
                     path.display()
                 );
             }

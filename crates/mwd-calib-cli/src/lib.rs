@@ -6,7 +6,8 @@
 //! - [`cli`] and [`cmd`]: the command line; one module per subcommand holding its
 //!   arguments and the calls it makes.
 //! - [`deliver`]: a calibration run's outputs (report, certificate files, record,
-//!   blob) in one order for every fit.
+//!   blob) in one order for every fit; [`atomic`] writes each output whole,
+//!   [`files`] keeps a command's outputs off its inputs and off each other.
 //! - [`render`]: every renderer: the fit reports as text, the error plot, the
 //!   certificate as HTML and PDF, a probe's trend.
 //! - [`survey`], [`filter`]: surveys of raw logs and the probe's filters on the
@@ -33,6 +34,7 @@ pub mod calfile;
 pub mod cli;
 pub mod cmd;
 pub mod deliver;
+pub mod files;
 pub mod filter;
 pub mod input;
 pub mod probe;

@@ -2,7 +2,8 @@
 //! certificate (`fit --certificate-json`). Every number in either comes from the
 //! JSON.
 
-use crate::atomic::{check_output, write_atomic};
+use crate::atomic::write_atomic;
+use crate::files::Files;
 use crate::input::{read_bounded, InputError, Location};
 use crate::render::certificate::{render, Format};
 use anyhow::{bail, Result};
@@ -66,7 +67,10 @@ pub fn read_text(path: &Path) -> Result<(Certificate, String)> {
 
 /// Runs `mwd-calib certificate`.
 pub fn run(a: &CertificateArgs) -> Result<()> {
-    check_output(&a.output)?;
+    Files::new()
+        .input("the JSON certificate", &a.json)
+        .output("--output", &a.output)
+        .check()?;
     let c = read(&a.json)?;
     // What is rendered must be a certificate as `fit` wrote it: a hand-edited
     // number (a drift term's degree beyond the plateaus, a verdict) is refused.

@@ -3,8 +3,8 @@
 //! after, and write the same coefficient blob as `fit`.
 
 use super::{positive_finite, reference_field};
-use crate::atomic::check_output;
 use crate::deliver::{deliver, Deliveries};
+use crate::files::Files;
 use anyhow::{bail, Result};
 use clap::Args;
 use mwd_calib::field_cal::{shots, FieldCalOptions};
@@ -76,7 +76,11 @@ pub fn run(a: &FieldCalArgs) -> Result<()> {
     }
     let fit_time = super::fit_time(a.fit_time.as_deref())?;
     let out = super::blob_path(a.output.as_deref(), &a.input);
-    check_output(&out)?;
+    Files::new()
+        .input("the shots file", &a.input)
+        .input_opt("--profile", a.profile.as_deref())
+        .output("the blob (--output)", &out)
+        .check()?;
     let profile = match &a.profile {
         Some(p) => Profile::read(p)?,
         None => Profile::default(),

@@ -2,7 +2,8 @@
 //! over a CSV.
 
 use super::{json_text, positive_finite};
-use crate::atomic::{check_output, write_atomic, write_output};
+use crate::atomic::{write_atomic, write_output};
+use crate::files::Files;
 use crate::filter;
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
@@ -160,9 +161,10 @@ fn check_reached(spec: &FilterSpecArgs, report: &filter::DesignReport) -> Result
 }
 
 fn design(a: &DesignArgs) -> Result<()> {
-    for p in [&a.taps_csv, &a.plot].into_iter().flatten() {
-        check_output(p)?;
-    }
+    Files::new()
+        .output_opt("--taps-csv", a.taps_csv.as_deref())
+        .output_opt("--plot", a.plot.as_deref())
+        .check()?;
     let (plan, report) = filter::design(&a.spec.spec()?)?;
     check_reached(&a.spec, &report)?;
     if let Some(path) = &a.taps_csv {
@@ -196,13 +198,10 @@ fn apply(a: &ApplyArgs) -> Result<()> {
     }
     let (plan, report) = filter::design(&a.spec.spec()?)?;
     check_reached(&a.spec, &report)?;
-    if let Some(o) = a
-        .output
-        .as_deref()
-        .filter(|o| *o != std::path::Path::new("-"))
-    {
-        check_output(o)?;
-    }
+    Files::new()
+        .input("the input file", &a.input)
+        .output_opt("--output", a.output.as_deref())
+        .check()?;
     let table = filter::read_table(&a.input, &columns)?;
     if let Some(w) = filter::sampling_warning(&table, plan.sample_rate) {
         eprintln!("mwd-calib: warning: {w}");

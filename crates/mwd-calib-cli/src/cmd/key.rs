@@ -1,5 +1,6 @@
 //! `mwd-calib key generate`: a calibration shop's Ed25519 signing key.
 
+use crate::files::Files;
 use crate::signing;
 use anyhow::{bail, Result};
 use clap::{Args, Subcommand};
@@ -33,9 +34,6 @@ pub fn run(c: &KeyCommand) -> Result<()> {
 }
 
 fn generate(a: &GenerateArgs) -> Result<()> {
-    if a.public.as_deref() == Some(a.output.as_path()) {
-        bail!("--public: must be another file than the private key");
-    }
     // Both names are checked before either is written.
     for p in std::iter::once(&a.output).chain(a.public.as_ref()) {
         if std::fs::symlink_metadata(p).is_ok() {
@@ -45,6 +43,10 @@ fn generate(a: &GenerateArgs) -> Result<()> {
             );
         }
     }
+    Files::new()
+        .output("--output", &a.output)
+        .output_opt("--public", a.public.as_deref())
+        .check()?;
     let key = signing::generate()?;
     let public = signing::public_pem(&key)?;
     signing::write_new(&a.output, signing::private_pem(&key)?.as_bytes(), 0o600)?;

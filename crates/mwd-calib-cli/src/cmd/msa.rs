@@ -3,7 +3,8 @@
 //! [`MsaRequest`] for [`msa::run`], whose report is written as CSV or JSON.
 
 use super::json_text;
-use crate::atomic::{check_output, write_output};
+use crate::atomic::write_output;
+use crate::files::Files;
 use crate::render::msa_text::{csv_text, summary};
 use anyhow::Result;
 use clap::{Args, ValueEnum};
@@ -88,13 +89,10 @@ impl MsaArgs {
 pub fn run(a: &MsaArgs) -> Result<()> {
     let request = a.request();
     request.check()?;
-    if let Some(o) = a
-        .output
-        .as_deref()
-        .filter(|o| *o != std::path::Path::new("-"))
-    {
-        check_output(o)?;
-    }
+    Files::new()
+        .input("the survey file", &a.input)
+        .output_opt("--output", a.output.as_deref())
+        .check()?;
     let report = msa::run(&a.input, &request)?;
     let text = if a.json {
         json_text(&report)?

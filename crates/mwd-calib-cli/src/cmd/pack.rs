@@ -1,8 +1,9 @@
 //! `mwd-calib pack`: a coefficient blob from its JSON form (as `inspect --json`
 //! prints it).
 
-use crate::atomic::{check_output, write_atomic};
+use crate::atomic::write_atomic;
 use crate::calfile::CalibrationDoc;
+use crate::files::Files;
 use anyhow::Result;
 use clap::Args;
 use std::path::PathBuf;
@@ -20,7 +21,10 @@ pub struct PackArgs {
 /// Runs `mwd-calib pack`.
 pub fn run(a: &PackArgs) -> Result<()> {
     let (json, output) = (a.json.as_path(), a.output.as_path());
-    check_output(output)?;
+    Files::new()
+        .input("the JSON", json)
+        .output("--output", output)
+        .check()?;
     let doc = CalibrationDoc::read(json)?;
     let cal = doc.to_calibration(json)?;
     let bytes = cal

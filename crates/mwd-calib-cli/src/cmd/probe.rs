@@ -1,7 +1,8 @@
 //! `mwd-calib probe`: talk to a probe (or mwd-probe-sim) over a serial port.
 
 use super::{angle, reference_field};
-use crate::atomic::{check_output, write_atomic, write_output};
+use crate::atomic::{write_atomic, write_output};
+use crate::files::Files;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
@@ -149,7 +150,7 @@ fn check(action: &ProbeAction) -> Result<()> {
                 bail!("--rate {rate}: must be a finite number of at most ±{MAX_OVEN_RATE_C_PER_MIN} °C per minute");
             }
         }
-        ProbeAction::Download { output } => check_output(output)?,
+        ProbeAction::Download { output } => Files::new().output("--output", output).check()?,
         ProbeAction::Orient { inc, azi, hs } => {
             // The probe takes 0…180 (an inclination), and would refuse the rest
             // without naming the flag.
@@ -182,7 +183,7 @@ fn check(action: &ProbeAction) -> Result<()> {
                 if !*csv {
                     bail!("-o applies to --csv");
                 }
-                check_output(o)?;
+                Files::new().output("--output", o).check()?;
             }
         }
         ProbeAction::Capture {
@@ -201,8 +202,12 @@ fn check(action: &ProbeAction) -> Result<()> {
             if *samples == 0 {
                 bail!("--samples must be at least 1");
             }
+            let file = std::path::Path::new(design);
+            Files::new()
+                .input_opt("--design", file.exists().then_some(file))
+                .output("--output", output)
+                .check()?;
             super::design(design)?;
-            check_output(output)?;
         }
     }
     Ok(())

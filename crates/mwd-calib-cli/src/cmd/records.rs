@@ -7,7 +7,8 @@
 //! match its digests, `verify` checks every record.
 
 use super::json_text;
-use crate::atomic::{check_output, write_atomic, write_output};
+use crate::atomic::{write_atomic, write_output};
+use crate::files::Files;
 use crate::render::trend;
 use anyhow::{anyhow, bail, Result};
 use clap::{Args, Subcommand};
@@ -102,6 +103,7 @@ fn db_path(flag: Option<&Path>) -> Result<PathBuf> {
 }
 
 fn list(db: &Path, probe: Option<&str>, json: bool) -> Result<()> {
+    Files::new().database("--db", db).check()?;
     let r = Records::open_read_only(db)?;
     let rows = r.list(probe)?;
     let text = if json {
@@ -145,6 +147,7 @@ fn list(db: &Path, probe: Option<&str>, json: bool) -> Result<()> {
 }
 
 fn verify(db: &Path, json: bool) -> Result<()> {
+    Files::new().database("--db", db).check()?;
     let r = Records::open_read_only(db)?;
     let (count, damaged) = r.verify()?;
     if json {
@@ -183,7 +186,10 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
     if !(k.is_finite() && k > 0.0) {
         bail!("--k-sigma must be a positive finite number, got {k}");
     }
-    check_output(output)?;
+    Files::new()
+        .database("--db", db)
+        .output("--output", output)
+        .check()?;
     let ext = output
         .extension()
         .and_then(|e| e.to_str())
@@ -243,11 +249,20 @@ pub fn run(a: &RecordsArgs) -> Result<()> {
     let db = db_path(a.db.as_deref())?;
     match &a.command {
         RecordsCommand::Add { certificate, blob } => {
+            Files::new()
+                .input("the certificate", certificate)
+                .input_opt("--blob", blob.as_deref())
+                .database("--db", &db)
+                .check()?;
             // Only the default location's folder is made; a given path's must exist.
             crate::records::add(&db, certificate, blob.as_deref(), a.db.is_none())
         }
         RecordsCommand::List { probe, json } => list(&db, probe.as_deref(), *json),
         RecordsCommand::Show { id, output } => {
+            Files::new()
+                .database("--db", &db)
+                .output_opt("--output", output.as_deref())
+                .check()?;
             let r = Records::open_read_only(&db)?;
             if let Some(why) = r.damage(*id)?.filter(|_| r.exists(*id)) {
                 bail!("{}: record #{id} is DAMAGED: {why}", db.display());
@@ -256,7 +271,6 @@ pub fn run(a: &RecordsArgs) -> Result<()> {
                 .certificate_json(*id)?
                 .ok_or_else(|| anyhow!("{}: no record #{id}", db.display()))?;
             if let Some(o) = output {
-                check_output(o)?;
                 write_atomic(o, text.as_bytes())
             } else {
                 write_output(None, text.as_bytes())

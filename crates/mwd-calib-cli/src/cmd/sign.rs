@@ -1,6 +1,7 @@
 //! `mwd-calib sign`: adds a signature block to a coefficient blob.
 
-use crate::atomic::{check_output, write_atomic};
+use crate::atomic::write_atomic;
+use crate::files::{same_file, Files};
 use crate::input::{read_bounded, InputError, Location};
 use crate::signing;
 use anyhow::Result;
@@ -27,7 +28,13 @@ pub struct SignArgs {
 /// Runs `mwd-calib sign`.
 pub fn run(a: &SignArgs) -> Result<()> {
     let out = a.output.clone().unwrap_or_else(|| a.blob.clone());
-    check_output(&out)?;
+    // Without -o the blob is signed in place, on purpose.
+    let in_place = same_file(&out, &a.blob);
+    Files::new()
+        .input("--key", &a.key)
+        .input_opt("the blob", (!in_place).then_some(a.blob.as_path()))
+        .output("the signed blob (--output)", &out)
+        .check()?;
     let key = signing::read_signing_key(&a.key)?;
     let bytes = read_bounded(&a.blob, MAX_BLOB_LEN as u64)?;
     let at = |e: String| InputError::new(Location::file(&a.blob), e);

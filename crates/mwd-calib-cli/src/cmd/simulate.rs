@@ -1,7 +1,8 @@
 //! `mwd-calib simulate`: a stand CSV from a sensor-error truth, a stand design and
 //! noise levels.
 
-use crate::atomic::{check_output, write_output};
+use crate::atomic::write_output;
+use crate::files::Files;
 use crate::simulate::StandSimulation;
 use anyhow::Result;
 use clap::Args;
@@ -86,13 +87,13 @@ impl SimulateArgs {
 pub fn run_with_temps(a: &SimulateArgs) -> Result<()> {
     let sim = a.simulation();
     sim.check()?;
-    if let Some(o) = a
-        .output
-        .as_deref()
-        .filter(|o| *o != std::path::Path::new("-"))
-    {
-        check_output(o)?;
-    }
+    let design = std::path::Path::new(&a.design);
+    Files::new()
+        .input("--truth", &a.truth)
+        .input_opt("--profile", a.profile.as_deref())
+        .input_opt("--design", design.exists().then_some(design))
+        .output_opt("--output", a.output.as_deref())
+        .check()?;
     let csv = sim.csv()?;
     write_output(a.output.as_deref(), csv.as_bytes())
 }

@@ -4,7 +4,8 @@
 //! shares no flag with the stand simulation (no design, dials or samples) and
 //! writes no stand file, as `simulate-well` for `msa`.
 
-use crate::atomic::{check_output, write_output};
+use crate::atomic::write_output;
+use crate::files::Files;
 use crate::simulate::ShotSimulation;
 use anyhow::Result;
 use clap::Args;
@@ -57,12 +58,9 @@ pub fn run(a: &SimulateShotsArgs) -> Result<()> {
         omit_reference: a.omit_reference,
     };
     sim.check()?;
-    if let Some(o) = a
-        .output
-        .as_deref()
-        .filter(|o| *o != std::path::Path::new("-"))
-    {
-        check_output(o)?;
-    }
+    Files::new()
+        .input("--truth", &a.truth)
+        .output_opt("--output", a.output.as_deref())
+        .check()?;
     write_output(a.output.as_deref(), sim.csv()?.as_bytes())
 }

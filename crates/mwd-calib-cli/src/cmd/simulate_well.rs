@@ -2,7 +2,8 @@
 //! drill-string interference, to try `mwd-calib msa` on (and its truth as JSON).
 
 use super::{json_text, positive_finite};
-use crate::atomic::{check_output, write_output};
+use crate::atomic::write_output;
+use crate::files::Files;
 use anyhow::{bail, Result};
 use clap::Args;
 use mwd_calib::sim::well::{simulate, WellSpec};
@@ -38,14 +39,10 @@ pub fn run(a: &SimulateWellArgs) -> Result<()> {
     }
     positive_finite("mag-noise", a.mag_noise)?;
     positive_finite("accel-noise-mg", a.accel_noise_mg)?;
-    for p in [a.output.as_deref(), a.truth.as_deref()]
-        .into_iter()
-        .flatten()
-    {
-        if p != std::path::Path::new("-") {
-            check_output(p)?;
-        }
-    }
+    Files::new()
+        .output_opt("--output", a.output.as_deref())
+        .output_opt("--truth", a.truth.as_deref())
+        .check()?;
     let w = simulate(&WellSpec {
         stations: a.stations,
         seed: a.seed,

@@ -2,8 +2,9 @@
 //! raw CSV.
 
 use super::{angle, qc_limits, reference_field};
-use crate::atomic::{check_output, Output};
+use crate::atomic::Output;
 use crate::calfile::LoadedBlob;
+use crate::files::Files;
 use crate::survey::{self, GravityCorrection, SurveySettings, ThermalCorrection};
 use anyhow::{bail, Result};
 use clap::Args;
@@ -168,6 +169,13 @@ fn stray_magnetometer_columns(input: &Path, columns: &[String], s: &SurveySettin
 /// surveys and writes one row at a time (bounded memory), into the atomic
 /// temporary file that replaces the output only when every row surveyed.
 pub fn run(a: &SurveyArgs) -> Result<()> {
+    Files::new()
+        .input("the input file", &a.input)
+        .input_opt("--cal", a.cal.as_deref())
+        .inputs("--trusted-key", &a.trusted_key)
+        .input_opt("--profile", a.profile.as_deref())
+        .output_opt("--output", a.output.as_deref())
+        .check()?;
     let reference = reference_field(a.gravity, a.field_total, a.dip)?;
     let g_tol = a.g_tol_mg * 1e-3 * a.gravity;
     let limits = qc_limits(
@@ -309,9 +317,6 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
             source: "the uncorrected survey".into(),
             fixed_temp: None,
         });
-    }
-    if let Some(o) = a.output.as_deref().filter(|o| *o != Path::new("-")) {
-        check_output(o)?;
     }
     let mut reader = survey::open(&a.input, &s.profile)?;
     if s.gravity.is_some() && s.profile.source.is_none() {

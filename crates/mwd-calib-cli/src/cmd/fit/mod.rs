@@ -2,8 +2,8 @@
 //! before/after report, write the coefficient blob (and, asked, the error plot).
 
 use super::positive_finite;
-use crate::atomic::check_output;
 use crate::deliver::{deliver, Deliveries};
+use crate::files::Files;
 use crate::render::certificate::Format as CertificateFormat;
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
@@ -326,14 +326,19 @@ pub fn run(a: &FitArgs) -> Result<()> {
     a.check()?;
     let fit_time = super::fit_time(a.fit_time.as_deref())?;
     let out = super::blob_path(a.output.as_deref(), &a.input);
-    // Every output is checked before the (long) fit starts.
-    check_output(&out)?;
-    for p in [&a.plot, &a.certificate, &a.certificate_json]
-        .into_iter()
-        .flatten()
-    {
-        check_output(p)?;
-    }
+    // Every output is checked before the (long) fit starts, against every input.
+    Files::new()
+        .input("the stand file", &a.input)
+        .inputs("the stand file", &a.more)
+        .input_opt("--sign", a.sign.as_deref())
+        .input_opt("--profile", a.profile.as_deref())
+        .input_opt("--schedule", a.schedule.as_deref())
+        .output("the blob (--output)", &out)
+        .output_opt("--plot", a.plot.as_deref())
+        .output_opt("--certificate", a.certificate.as_deref())
+        .output_opt("--certificate-json", a.certificate_json.as_deref())
+        .database_opt("--record", a.record.as_deref())
+        .check()?;
     if let Some(p) = &a.certificate {
         CertificateFormat::of(None, p)?;
     }
