@@ -1480,9 +1480,9 @@ fn certificates() {
             "certificate: a newer version",
             "certificate {d}/c.json -o {d}/out",
             1,
-            "certificate version 3, this mwd-calib reads versions 1…2",
+            "certificate version 4, this mwd-calib reads versions 1…3",
         )
-        .file("c.json", r#"{"version": 3}"#),
+        .file("c.json", r#"{"version": 4}"#),
         case(
             "certificate: not UTF-8",
             "certificate {d}/c.json -o {d}/out",
@@ -2164,12 +2164,12 @@ fn records_and_pdf() {
             "records add: a newer certificate version",
             "records --db {d}/new.sqlite add {d}/c.json",
             1,
-            "certificate version 3",
+            "certificate version 4",
         )
         .file(
             "c.json",
             cert_with(&fx.cert, |c| {
-                c["version"] = 3.into();
+                c["version"] = 4.into();
             }),
         ),
         case(

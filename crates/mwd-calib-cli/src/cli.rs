@@ -95,6 +95,10 @@ pub fn main() -> ExitCode {
         // The reader of standard output went away (`mwd-calib survey … | head`):
         // nothing is wrong with the input, and there is no one left to tell.
         Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<cmd::records::JumpsFound>().is_some() => {
+            eprintln!("mwd-calib: {e}");
+            ExitCode::from(cmd::records::JUMPS_FOUND_EXIT)
+        }
         Err(e) => {
             eprintln!("mwd-calib: error: {e:#}");
             ExitCode::FAILURE

@@ -4,7 +4,7 @@
 //! written atomically; a refused blob is named in the error.
 
 use crate::atomic::{write_atomic, write_output};
-use crate::render::{self, certificate::Format};
+use crate::render::{self, certificate::Format, certificate::Seal};
 use anyhow::{bail, Result};
 use mwd_calib::certificate::Certificate;
 use mwd_calib::records::{Added, Records};
@@ -57,7 +57,12 @@ pub fn deliver(o: &Outcome, d: &Deliveries<'_>) -> Result<()> {
         }
         if let Some(path) = d.certificate {
             let format = Format::of(None, path)?;
-            write_atomic(path, &render::certificate::render(cert, format)?)?;
+            // Signed in this run with the key the blob was signed with, or not at all.
+            let seal = match &cert.signature {
+                Some(s) => Seal::Signed(format!("by the shop key {} (this fit)", s.key_id)),
+                None => Seal::Unsigned("not signed (fit --sign KEY signs it)".into()),
+            };
+            write_atomic(path, &render::certificate::render(cert, format, &seal)?)?;
             eprintln!("wrote certificate {}", path.display());
         }
         if let Some(db) = d.record {

@@ -3,6 +3,9 @@
 //! the one the certificate names, checked before anything is written.
 
 use crate::calfile::LoadedBlob;
+use crate::render::certificate::Seal;
+use crate::signing::TrustedKey;
+use mwd_calib::sign::{check_certificate, CertificateTrust};
 use anyhow::{anyhow, bail, Context as _, Result};
 use mwd_calib::certificate::{self, sha256_hex, Certificate};
 use std::path::Path;
@@ -54,6 +57,31 @@ pub fn read_checked(path: &Path) -> Result<(Certificate, String)> {
         );
     }
     Ok((c, text))
+}
+
+/// What `c`'s signature says against the `trusted` public keys, as a rendered
+/// certificate shows it.
+pub fn seal(c: &Certificate, trusted: &[TrustedKey]) -> Seal {
+    let keys: Vec<[u8; 32]> = trusted.iter().map(|k| k.key.to_bytes()).collect();
+    match check_certificate(c, &keys) {
+        CertificateTrust::Verified(i) => Seal::Signed(format!(
+            "by the shop key {} (verified against {})",
+            c.signature.as_ref().map_or("?", |s| s.key_id.as_str()),
+            trusted.get(i).map_or_else(String::new, |k| k.path.display().to_string())
+        )),
+        CertificateTrust::Unsigned => Seal::Unsigned("the certificate carries no signature".into()),
+        CertificateTrust::UnknownKey(id) if trusted.is_empty() => Seal::Unsigned(format!(
+            "signed by key {id}, not checked (give --trusted-key)"
+        )),
+        CertificateTrust::UnknownKey(id) => {
+            Seal::Unsigned(format!("signed by key {id}, which is not a trusted key"))
+        }
+        CertificateTrust::Invalid(i) => Seal::Unsigned(format!(
+            "the signature does not verify against {}: edited after signing",
+            trusted.get(i).map_or_else(String::new, |k| k.path.display().to_string())
+        )),
+        CertificateTrust::Malformed(why) => Seal::Unsigned(format!("a malformed signature ({why})")),
+    }
 }
 
 /// The blob at `path`, checked to be the one `c` names (digest, length, probe,
@@ -111,8 +139,26 @@ pub fn check_blob(c: &Certificate, path: &Path) -> Result<Vec<u8>> {
 /// Adds the certificate at `cert` (and with `blob`, its blob) to the records file
 /// `db` after [`read_checked`] and [`check_blob`]; `create_dir` makes the file's
 /// folder when the file does not exist yet.
-pub fn add(db: &Path, cert: &Path, blob: Option<&Path>, create_dir: bool) -> Result<()> {
+pub fn add(
+    db: &Path,
+    cert: &Path,
+    blob: Option<&Path>,
+    trusted: &[TrustedKey],
+    create_dir: bool,
+) -> Result<()> {
     let (c, text) = read_checked(cert)?;
+    // With trusted keys, only a certificate signed by one of them is recorded.
+    match seal(&c, trusted) {
+        Seal::Unsigned(why) if !trusted.is_empty() => bail!(
+            "{}: refused: {why} (records add --trusted-key records only certificates signed by a trusted key)",
+            cert.display()
+        ),
+        Seal::Unsigned(why) => eprintln!(
+            "mwd-calib: warning: {}: {why}; recorded without a signature check",
+            cert.display()
+        ),
+        Seal::Signed(_) => {}
+    }
     let bytes = blob.map(|b| check_blob(&c, b)).transpose()?;
     if create_dir && !db.exists() {
         if let Some(dir) = db.parent().filter(|d| !d.as_os_str().is_empty()) {

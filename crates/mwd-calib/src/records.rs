@@ -206,6 +206,33 @@ fn reason(e: &rusqlite::Error) -> String {
     }
 }
 
+/// Whether `e` is a value that does not convert (invalid UTF-8, a wrong type):
+/// the content of one record, not the file, is damaged.
+fn is_content_error(e: &rusqlite::Error) -> bool {
+    matches!(
+        e,
+        rusqlite::Error::FromSqlConversionFailure(..)
+            | rusqlite::Error::InvalidColumnType(..)
+            | rusqlite::Error::Utf8Error(..)
+    )
+}
+
+/// A text column's value, lossily when it is not UTF-8 (then `false`); `None`
+/// for NULL.
+fn lossy_text(v: rusqlite::types::ValueRef<'_>) -> Option<(String, bool)> {
+    use rusqlite::types::ValueRef;
+    match v {
+        ValueRef::Null => None,
+        ValueRef::Text(b) => Some(match std::str::from_utf8(b) {
+            Ok(t) => (t.to_string(), true),
+            Err(_) => (String::from_utf8_lossy(b).into_owned(), false),
+        }),
+        ValueRef::Integer(n) => Some((n.to_string(), false)),
+        ValueRef::Real(x) => Some((x.to_string(), false)),
+        ValueRef::Blob(b) => Some((String::from_utf8_lossy(b).into_owned(), false)),
+    }
+}
+
 /// Maps SQLite's error to one naming the file and what was being done.
 fn sqlite_error(path: &Path, what: &'static str) -> impl FnOnce(rusqlite::Error) -> RecordsError {
     let path = path.to_path_buf();
@@ -482,19 +509,47 @@ impl Records {
                  ORDER BY fit_time_unix, id",
             )
             .map_err(self.err("cannot read"))?;
+        // Each column is read as whatever it holds now: a flipped bit that makes
+        // one record's text invalid marks that record, not the whole list.
         let rows = st
             .query_map([probe], |r| {
+                let mut unreadable: Vec<&str> = Vec::new();
+                let mut text = |i: usize, column: &'static str| {
+                    let v = lossy_text(r.get_ref(i)?);
+                    if v.as_ref().is_some_and(|(_, whole)| !whole) {
+                        unreadable.push(column);
+                    }
+                    Ok::<_, rusqlite::Error>(v.map(|(t, _)| t))
+                };
+                let probe_id = text(1, "probe_id")?.unwrap_or_default();
+                let stand_id = text(2, "stand_id")?;
+                let operator = text(3, "operator")?;
+                let fit_time = text(4, "fit_time")?.unwrap_or_default();
+                let blob_sha256 = text(7, "blob_sha256")?.unwrap_or_default();
+                let int = |i: usize| match r.get_ref(i) {
+                    Ok(rusqlite::types::ValueRef::Integer(n)) => Some(n),
+                    _ => None,
+                };
+                let (fit_time_unix, pass) = (int(5), int(6));
+                if fit_time_unix.is_none() {
+                    unreadable.push("fit_time_unix");
+                }
+                if !matches!(pass, Some(0 | 1)) {
+                    unreadable.push("pass");
+                }
                 Ok(Summary {
                     id: r.get(0)?,
-                    probe_id: r.get(1)?,
-                    stand_id: r.get(2)?,
-                    operator: r.get(3)?,
-                    fit_time: r.get(4)?,
-                    fit_time_unix: r.get(5)?,
-                    pass: r.get(6)?,
-                    blob_sha256: r.get(7)?,
-                    blob_kept: r.get(8)?,
-                    damaged: None,
+                    probe_id,
+                    stand_id,
+                    operator,
+                    fit_time,
+                    fit_time_unix: fit_time_unix.unwrap_or_default(),
+                    pass: pass == Some(1),
+                    blob_sha256,
+                    blob_kept: int(8) == Some(1),
+                    damaged: (!unreadable.is_empty()).then(|| {
+                        format!("column {} does not read (damaged)", unreadable.join(", "))
+                    }),
                 })
             })
             .map_err(self.err("cannot read"))?;
@@ -502,7 +557,9 @@ impl Records {
             .collect::<Result<_, _>>()
             .map_err(self.err("cannot read"))?;
         for row in &mut rows {
-            row.damaged = self.damage(row.id)?;
+            if row.damaged.is_none() {
+                row.damaged = self.damage(row.id)?;
+            }
         }
         Ok(rows)
     }
@@ -528,7 +585,7 @@ impl Records {
         );
         /// The stand and operator columns.
         type Who = (Option<String>, Option<String>);
-        let row: Option<(Row, Who)> = self
+        let row: rusqlite::Result<Option<(Row, Who)>> = self
             .conn
             .query_row(
                 "SELECT certificate, certificate_sha256, probe_id, fit_time_unix, pass, fit_time, \
@@ -552,8 +609,13 @@ impl Records {
                     ))
                 },
             )
-            .optional()
-            .map_err(self.err("cannot read"))?;
+            .optional();
+        let row = match row {
+            Err(e) if is_content_error(&e) => {
+                return Ok(Some(format!("a column does not read ({}): damaged", reason(&e))))
+            }
+            r => r.map_err(self.err("cannot read"))?,
+        };
         let Some((
             (text, digest, probe, unix, pass, fit_time, blob_sha, version, blob),
             (stand, operator),
@@ -605,7 +667,7 @@ impl Records {
             )
             .map_err(self.err("cannot read"))?;
         type Param = (String, String, String, f64, Option<f64>, String);
-        let stored: Vec<Param> = st
+        let stored: rusqlite::Result<Vec<Param>> = st
             .query_map([id], |r| {
                 Ok((
                     r.get(0)?,
@@ -617,8 +679,16 @@ impl Records {
                 ))
             })
             .map_err(self.err("cannot read"))?
-            .collect::<Result<_, _>>()
-            .map_err(self.err("cannot read"))?;
+            .collect::<Result<_, _>>();
+        let stored = match stored {
+            Err(e) if is_content_error(&e) => {
+                return Ok(Some(format!(
+                    "a parameter row does not read ({}): damaged",
+                    reason(&e)
+                )))
+            }
+            r => r.map_err(self.err("cannot read"))?,
+        };
         let mut expected: Vec<Param> = c
             .triads
             .iter()
@@ -706,9 +776,23 @@ impl Records {
                 |r| Ok((r.get(0)?, r.get(1)?)),
             )
             .optional()
-            .map_err(self.err("cannot read"))?;
+            .map_err(|e| self.row_error(id, e))?;
         row.map(|(text, digest)| self.verified(id, &text, &digest).map(|_| text))
             .transpose()
+    }
+
+    /// A read error of record `id`: one that names the record when its content
+    /// does not convert (a flipped bit), else SQLite's.
+    fn row_error(&self, id: i64, e: rusqlite::Error) -> RecordsError {
+        if is_content_error(&e) {
+            RecordsError::BadRecord {
+                path: self.path.clone(),
+                id,
+                why: format!("a column does not read ({}): damaged", reason(&e)),
+            }
+        } else {
+            sqlite_error(&self.path, "cannot read")(e)
+        }
     }
 
     /// A stored certificate, parsed and checked against its recorded digest: a
@@ -735,8 +819,26 @@ impl Records {
     /// against its recorded digest.
     pub fn trend(&self, probe: &str) -> Result<Trend, RecordsError> {
         let calibrations = self.list(Some(probe))?;
+        // A record `verify` flags (a flipped bit, a hand-edited column such as its
+        // probe id) is never drawn as if it were this probe's calibration.
+        let damaged: Vec<String> = calibrations
+            .iter()
+            .filter_map(|c| c.damaged.as_ref().map(|why| format!("#{} ({why})", c.id)))
+            .collect();
+        if let (Some(first), false) = (calibrations.first(), damaged.is_empty()) {
+            return Err(RecordsError::BadRecord {
+                path: self.path.clone(),
+                id: first.id,
+                why: format!(
+                    "the trend of probe {probe} takes in DAMAGED records: {}; restore them \
+                     (`records verify` lists them) before drawing it",
+                    damaged.join(", ")
+                ),
+            });
+        }
         let mut series: Vec<Series> = Vec::new();
         let mut reference_temps = Vec::with_capacity(calibrations.len());
+        let mut temps = Vec::with_capacity(calibrations.len());
         for (index, cal) in calibrations.iter().enumerate() {
             let (text, digest): (String, String) = self
                 .conn
@@ -748,21 +850,30 @@ impl Records {
                 .map_err(self.err("cannot read"))?;
             let c = self.verified(cal.id, &text, &digest)?;
             reference_temps.push(c.thermal.as_ref().map(|t| t.reference_temp_c));
+            temps.push(coefficients_temp(&c));
             // A fit normalizes raw readings by its own full scale (the largest
             // reading), which moves from run to run: c_k is compared as
             // c_k / full_scale^k, the coefficient per raw unit, or a healthy
             // probe's c1 would jump by the full scale's change.
             let coefficients = c.triads.iter().flat_map(|t| {
                 t.coefficients.iter().map(move |k| {
-                    let per_raw = per_raw_power(&k.name)
+                    let power = per_raw_power(&k.name);
+                    let per_raw = power
                         .and_then(|(axis, power)| t.full_scale.get(axis).map(|fs| fs.powi(power)))
                         .filter(|d| d.is_finite() && *d != 0.0)
                         .unwrap_or(1.0);
+                    // The unit says what is drawn: per raw unit, not per full scale.
+                    let unit = match power {
+                        Some((_, 1)) => format!("{} per raw unit", k.unit),
+                        Some((_, 2)) => format!("{} per raw unit²", k.unit),
+                        Some((_, _)) => format!("{} per raw unit³", k.unit),
+                        None => k.unit.clone(),
+                    };
                     (
                         false,
                         t.sensor.as_str(),
                         k.name.as_str(),
-                        k.unit.as_str(),
+                        unit,
                         k.value / per_raw,
                         k.sigma.map(|s| s / per_raw),
                     )
@@ -770,7 +881,7 @@ impl Records {
             });
             let terms = c.error_terms.iter().filter_map(|e| {
                 e.predicted
-                    .map(|v| (true, "iscwsa", e.name.as_str(), e.unit.as_str(), v, None))
+                    .map(|v| (true, "iscwsa", e.name.as_str(), e.unit.clone(), v, None))
             });
             for (term, triad, name, unit, value, sigma) in coefficients.chain(terms) {
                 if !value.is_finite() || sigma.is_some_and(|s| !s.is_finite()) {
@@ -794,7 +905,7 @@ impl Records {
                         term,
                         triad: triad.into(),
                         name: name.into(),
-                        unit: unit.into(),
+                        unit,
                         points: vec![point],
                     }),
                 }
@@ -805,23 +916,71 @@ impl Records {
             .flatten()
             .map(|t| format!("{t:.2} °C"))
             .collect();
-        let note = (!thermal.is_empty()).then(|| {
-            format!(
+        let mut notes = Vec::new();
+        if !thermal.is_empty() {
+            notes.push(format!(
                 "{} of {} calibrations are temperature models: their τ⁰ coefficients are compared, \
                  the model at each one's reference temperature (the middle of its calibrated range: {})",
                 thermal.len(),
                 reference_temps.len(),
                 thermal.join(", ")
-            )
-        });
+            ));
+        }
+        if temps.iter().any(Option::is_some) && temps.iter().any(Option::is_none) {
+            notes.push(
+                "calibrations without a recorded stand temperature are compared only with each other"
+                    .into(),
+            );
+        }
+        if temps.iter().flatten().any(|t| {
+            temps
+                .iter()
+                .flatten()
+                .any(|u| (t - u).abs() > SAME_TEMPERATURE_C)
+        }) {
+            notes.push(format!(
+                "calibrations are compared only with the last one at the same temperature \
+                 (within {SAME_TEMPERATURE_C} °C)"
+            ));
+        }
+        let note = (!notes.is_empty()).then(|| notes.join("; "));
         Ok(Trend {
             probe_id: probe.into(),
             calibrations,
             reference_temps_c: reference_temps,
+            temps_c: temps,
             note,
             series,
             jumps: Vec::new(),
         })
+    }
+}
+
+/// Two calibrations whose coefficients hold at temperatures this close (°C) are
+/// compared; a probe's coefficients drift with temperature (a thermal model's
+/// reference temperature is often tens of degrees from a room-temperature stand).
+pub const SAME_TEMPERATURE_C: f64 = 5.0;
+
+/// The temperature a certificate's coefficients hold at: a temperature model's
+/// reference temperature, else the mean of its positions' temperatures when every
+/// position has one (a single-temperature certificate from a stand with a
+/// temperature column).
+fn coefficients_temp(c: &Certificate) -> Option<f64> {
+    if let Some(t) = &c.thermal {
+        return Some(t.reference_temp_c);
+    }
+    let temps: Option<Vec<f64>> = c.positions.iter().map(|p| p.temp_c).collect();
+    let temps = temps.filter(|t| !t.is_empty())?;
+    Some(temps.iter().sum::<f64>() / temps.len() as f64).filter(|t| t.is_finite())
+}
+
+/// Whether calibrations at temperatures `a` and `b` are compared: both known and
+/// within [`SAME_TEMPERATURE_C`], or both unknown.
+fn comparable(a: Option<f64>, b: Option<f64>) -> bool {
+    match (a, b) {
+        (Some(a), Some(b)) => (a - b).abs() <= SAME_TEMPERATURE_C,
+        (None, None) => true,
+        _ => false,
     }
 }
 
@@ -889,6 +1048,10 @@ pub struct Trend {
     /// its coefficients in the trend are the τ⁰ terms, the model there. `None`
     /// for a single-temperature calibration.
     pub reference_temps_c: Vec<Option<f64>>,
+    /// Per calibration, the temperature its coefficients hold at, °C (a model's
+    /// reference temperature, a single-temperature stand's mean temperature), when
+    /// known: only calibrations at the same temperature are compared.
+    pub temps_c: Vec<Option<f64>>,
     /// What the trend compares when temperature models are among the calibrations.
     pub note: Option<String>,
     /// Each parameter and term.
@@ -898,14 +1061,23 @@ pub struct Trend {
 }
 
 impl Trend {
-    /// Flags every coefficient whose change between successive calibrations exceeds
-    /// `k` times the σ of the difference. Both σ are needed: a paper-method fit (no
-    /// σ) and the ISCWSA terms (themselves σ) are drawn, not flagged.
+    /// Flags every coefficient whose change from the last earlier calibration at
+    /// the same temperature ([`SAME_TEMPERATURE_C`]) exceeds `k` times the σ of the
+    /// difference. Both σ are needed: a paper-method fit (no σ) and the ISCWSA
+    /// terms (themselves σ) are drawn, not flagged.
     pub fn flag_jumps(&mut self, k: f64) {
         self.jumps.clear();
+        let temp = |i: usize| self.temps_c.get(i).copied().flatten();
         for (si, s) in self.series.iter().enumerate() {
-            for w in s.points.windows(2) {
-                let [a, b] = w else { continue };
+            for (bi, b) in s.points.iter().enumerate() {
+                let earlier = s.points.get(..bi).unwrap_or_default();
+                let Some(a) = earlier
+                    .iter()
+                    .rev()
+                    .find(|a| comparable(temp(a.calibration), temp(b.calibration)))
+                else {
+                    continue;
+                };
                 let (Some(sa), Some(sb)) = (a.sigma, b.sigma) else {
                     continue;
                 };

@@ -5,7 +5,7 @@
 use crate::atomic::write_atomic;
 use crate::files::Files;
 use crate::input::{read_bounded, InputError, Location};
-use crate::render::certificate::{render, Format};
+use crate::render::certificate::{render, Format, Seal};
 use anyhow::{bail, Result};
 use clap::Args;
 use mwd_calib::certificate::{Certificate, CERTIFICATE_VERSION, OLDEST_READABLE_VERSION};
@@ -26,6 +26,11 @@ pub struct CertificateArgs {
     /// The output format, when not by the extension.
     #[arg(long, value_enum)]
     format: Option<Format>,
+    /// A shop's public key (SPKI PEM; repeatable) to check the certificate's
+    /// signature against. A certificate not signed by one of them is rendered
+    /// marked UNSIGNED on every page.
+    #[arg(long, value_name = "P")]
+    trusted_key: Vec<PathBuf>,
 }
 
 /// Reads and checks a JSON certificate (bounded; its version must be known).
@@ -69,18 +74,22 @@ pub fn read_text(path: &Path) -> Result<(Certificate, String)> {
 pub fn run(a: &CertificateArgs) -> Result<()> {
     Files::new()
         .input("the JSON certificate", &a.json)
+        .inputs("--trusted-key", &a.trusted_key)
         .output("--output", &a.output)
         .check()?;
-    let c = read(&a.json)?;
-    // What is rendered must be a certificate as `fit` wrote it: a hand-edited
-    // number (a drift term's degree beyond the plateaus, a verdict) is refused.
-    mwd_calib::certificate::check(&c).map_err(|why| {
-        anyhow::anyhow!(
-            "{}: not a certificate as mwd-calib wrote it (edited or damaged?): {why}",
+    let trusted = crate::signing::read_public_keys(&a.trusted_key)?;
+    // What is rendered passes the checks `records add` makes (schema, its own
+    // consistency): a hand-edited number that breaks them is refused; one that
+    // keeps them breaks the signature, and the pages say UNSIGNED.
+    let (c, _) = crate::records::read_checked(&a.json)?;
+    let seal = crate::records::seal(&c, &trusted);
+    if let Seal::Unsigned(why) = &seal {
+        eprintln!(
+            "mwd-calib: warning: {}: UNSIGNED: {why}; every page says so",
             a.json.display()
-        )
-    })?;
-    let bytes = render(&c, Format::of(a.format, &a.output)?)?;
+        );
+    }
+    let bytes = render(&c, Format::of(a.format, &a.output)?, &seal)?;
     write_atomic(&a.output, &bytes)?;
     eprintln!("wrote certificate {}", a.output.display());
     Ok(())

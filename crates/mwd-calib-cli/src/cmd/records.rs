@@ -43,6 +43,10 @@ pub enum RecordsCommand {
         /// be the certificate's; its bytes are then kept in the record.
         #[arg(long)]
         blob: Option<PathBuf>,
+        /// A shop's public key (SPKI PEM; repeatable): the certificate must be
+        /// signed by one of them (`fit --sign`), else it is refused.
+        #[arg(long, value_name = "P")]
+        trusted_key: Vec<PathBuf>,
     },
     /// List the recorded calibrations, oldest fit first.
     List {
@@ -69,7 +73,9 @@ pub enum RecordsCommand {
         json: bool,
     },
     /// Draw one probe's coefficients and ISCWSA terms over its calibrations (SVG or
-    /// HTML by the extension), flagging a jump beyond kσ between calibrations.
+    /// HTML by the extension), flagging a jump beyond kσ between calibrations at
+    /// the same temperature. Exits 3 when it finds a jump (the picture is written),
+    /// 1 on an error (a damaged record of the probe among them).
     Trend {
         /// The probe.
         #[arg(long)]
@@ -85,6 +91,19 @@ pub enum RecordsCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Exit status of `records trend` when it found jumps (the trend is written).
+pub const JUMPS_FOUND_EXIT: u8 = 3;
+
+/// `records trend` found jumps: not an error of the run, an outcome scripts test.
+#[derive(Debug, thiserror::Error)]
+#[error("{count} jump(s) beyond {k}σ found (exit status 3)")]
+pub struct JumpsFound {
+    /// How many.
+    pub count: usize,
+    /// The threshold.
+    pub k: f64,
 }
 
 /// The records file by flag, environment or the documented default.
@@ -241,6 +260,13 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
     if json {
         write_output(None, json_text(&t)?.as_bytes())?;
     }
+    if !t.jumps.is_empty() {
+        return Err(JumpsFound {
+            count: t.jumps.len(),
+            k,
+        }
+        .into());
+    }
     Ok(())
 }
 
@@ -248,14 +274,20 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
 pub fn run(a: &RecordsArgs) -> Result<()> {
     let db = db_path(a.db.as_deref())?;
     match &a.command {
-        RecordsCommand::Add { certificate, blob } => {
+        RecordsCommand::Add {
+            certificate,
+            blob,
+            trusted_key,
+        } => {
             Files::new()
                 .input("the certificate", certificate)
                 .input_opt("--blob", blob.as_deref())
+                .inputs("--trusted-key", trusted_key)
                 .database("--db", &db)
                 .check()?;
+            let trusted = crate::signing::read_public_keys(trusted_key)?;
             // Only the default location's folder is made; a given path's must exist.
-            crate::records::add(&db, certificate, blob.as_deref(), a.db.is_none())
+            crate::records::add(&db, certificate, blob.as_deref(), &trusted, a.db.is_none())
         }
         RecordsCommand::List { probe, json } => list(&db, probe.as_deref(), *json),
         RecordsCommand::Show { id, output } => {

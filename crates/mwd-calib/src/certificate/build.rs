@@ -260,5 +260,6 @@ pub fn build(r: &FitReport, ctx: Context) -> Certificate {
         error_terms: error_terms(&r.fit),
         warnings: r.warnings.clone(),
         thermal: None,
+        signature: None,
     }
 }

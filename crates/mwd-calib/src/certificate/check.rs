@@ -229,13 +229,19 @@ pub fn check(c: &Certificate) -> Result<(), CheckError> {
             v.pass, v.spec_inc_deg, v.spec_azi_deg, pass
         )));
     }
+    if c.version < 3 && c.signature.is_some() {
+        return Err(CheckError::Version(format!(
+            "version {} has no signature (signed certificates are version 3)",
+            c.version
+        )));
+    }
     match &c.thermal {
         Some(t) => check_thermal(c, t),
-        None => match c
-            .positions
-            .iter()
-            .find(|p| p.temp_c.is_some() || p.plateau.is_some())
-        {
+        // From version 3 a single-temperature certificate names its stand's
+        // temperatures; a plateau needs a temperature model.
+        None => match c.positions.iter().find(|p| {
+            p.plateau.is_some() || (c.version < 3 && p.temp_c.is_some())
+        }) {
             Some(p) => Err(CheckError::Thermal(format!(
                 "position {}: a temperature or plateau, but the certificate has no thermal section",
                 p.pos

@@ -9,8 +9,25 @@ use serde::{Deserialize, Serialize};
 
 /// The certificate format's version; a changed layout is a new version. Version 2
 /// added the temperature model ([`Thermal`]) and each position's temperature and
-/// plateau; a version-1 certificate (single temperature) is still read.
-pub const CERTIFICATE_VERSION: u32 = 2;
+/// plateau; version 3 the shop's signature ([`CertificateSignature`]) and a
+/// single-temperature certificate's position temperatures (the stand's, so its
+/// coefficients are compared at their own temperature). Versions 1 and 2 are
+/// still read.
+pub const CERTIFICATE_VERSION: u32 = 3;
+
+/// The shop's Ed25519 signature of a certificate: over
+/// [`crate::sign::certificate_message`], the canonical JSON of the certificate
+/// without this field, so any edit of any number breaks it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CertificateSignature {
+    /// `ed25519`.
+    pub algorithm: String,
+    /// The key id: the first 8 bytes of SHA-256 of the raw public key, hex (as a
+    /// signed blob's block names its key).
+    pub key_id: String,
+    /// The 64-byte signature, hex.
+    pub value: String,
+}
 
 /// The oldest version still read.
 pub const OLDEST_READABLE_VERSION: u32 = 1;
@@ -275,6 +292,9 @@ pub struct Certificate {
     /// at the reference temperature, and `error_terms` follow from their σ.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thermal: Option<Thermal>,
+    /// The shop's signature (version 3; absent when unsigned).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub signature: Option<CertificateSignature>,
 }
 
 /// The degree in τ of each parameter group.

@@ -96,6 +96,14 @@ where
         })?),
         _ => None,
     };
+    // The certificate of a signed blob is signed by the same key.
+    let certificate = match (certificate, ctx.signer) {
+        (Some(mut c), Some(k)) => {
+            crate::sign::sign_certificate(&mut c, k)?;
+            Some(c)
+        }
+        (c, _) => c,
+    };
     Ok(Sealed {
         blob,
         blob_written,
@@ -134,7 +142,12 @@ pub fn fit_stand(
     };
     let certify = |mut c: Context| {
         c.declination_deg = stand.field.declination;
-        Ok(certificate::build(&r, c))
+        let mut c = certificate::build(&r, c);
+        // The stand's temperatures: what the coefficients hold at.
+        for (p, s) in c.positions.iter_mut().zip(&stand.positions) {
+            p.temp_c = s.temp.filter(|t| t.is_finite());
+        }
+        Ok(c)
     };
     let sealed = seal(ctx, &cal, &verdict, false, Some(certify))?;
     Ok(Outcome {

@@ -28,6 +28,10 @@ table.kv td{text-align:left}
 .pass{color:#fff;background:#1a7f37;padding:2px 10px;font-weight:bold}
 .fail{color:#fff;background:#b3261e;padding:2px 10px;font-weight:bold}
 .verdict{font-size:18px;margin:6px 0}
+.seal{margin:0 0 10px;padding:3px 8px;font-weight:bold}
+.seal.signed{color:#1a7f37;border:1px solid #1a7f37}
+.seal.unsigned{color:#fff;background:#b3261e}
+@media print{.seal.unsigned{position:fixed;top:0;left:0;right:0;margin:0}}
 .mono{font-family:"DejaVu Sans Mono",monospace;font-size:11px;word-break:break-all}
 .plots{display:flex;flex-wrap:wrap;gap:10px}
 .plots figure{margin:0;flex:1 1 560px}
@@ -52,7 +56,7 @@ td.qcf{color:#b3261e;font-weight:bold}
 "#;
 
 /// The certificate as an HTML document.
-pub fn html(c: &Certificate) -> String {
+pub fn html(c: &Certificate, seal: &super::Seal) -> String {
     let mut h = String::new();
     let id = &c.identity;
     let title = format!("Calibration certificate — probe {}", escape(&id.probe_id));
@@ -65,6 +69,16 @@ pub fn html(c: &Certificate) -> String {
         escape(&id.software.version),
         c.version,
         escape(&id.fit_time)
+    );
+    // Fixed, so a printed certificate carries it on every page.
+    let (class, line) = match seal {
+        super::Seal::Signed(_) => ("seal signed", seal.line()),
+        super::Seal::Unsigned(_) => ("seal unsigned", seal.line()),
+    };
+    let _ = write!(
+        h,
+        "<p class=\"{class}\" id=\"seal\">{}</p>\n",
+        escape(&line)
     );
     identity(&mut h, c);
     field_and_design(&mut h, c);

@@ -41,13 +41,35 @@ impl Format {
     }
 }
 
-/// The certificate rendered in `format`.
-pub fn render(c: &Certificate, format: Format) -> Result<Vec<u8>> {
+/// What a rendered certificate says of its signature, on every page.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Seal {
+    /// Signed by the shop's key, and the signature verifies: the key id and what
+    /// it was checked against.
+    Signed(String),
+    /// Not verified (unsigned, an unknown key, an edit after signing): why.
+    Unsigned(String),
+}
+
+impl Seal {
+    /// The line every page carries.
+    pub fn line(&self) -> String {
+        match self {
+            Seal::Signed(by) => format!("Signed: {by}"),
+            Seal::Unsigned(why) => {
+                format!("UNSIGNED — {why}")
+            }
+        }
+    }
+}
+
+/// The certificate rendered in `format`, every page marked with `seal`.
+pub fn render(c: &Certificate, format: Format, seal: &Seal) -> Result<Vec<u8>> {
     Ok(match format {
-        Format::Html => html::html(c).into_bytes(),
+        Format::Html => html::html(c, seal).into_bytes(),
         Format::Pdf => {
             check_text_lengths(c)?;
-            pdf::pdf(c)?
+            pdf::pdf(c, seal)?
         }
     })
 }

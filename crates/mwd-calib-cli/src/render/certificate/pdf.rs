@@ -922,7 +922,7 @@ fn color(c: Rgb) -> rgb::Color {
 }
 
 /// The certificate as PDF bytes.
-pub fn pdf(c: &Certificate) -> Result<Vec<u8>> {
+pub fn pdf(c: &Certificate, seal: &super::Seal) -> Result<Vec<u8>> {
     let fonts = Fonts::new()?;
     let (flow, sources) = layout(c, &fonts);
     let mut options = usvg::Options {
@@ -958,14 +958,28 @@ pub fn pdf(c: &Certificate) -> Result<Vec<u8>> {
             c.identity.probe_id,
             i + 1
         );
-        let foot = [Op::Text {
-            x: MARGIN,
-            baseline: PAGE.1 - MARGIN + 4.0,
-            size: 7.0,
-            style: Style::Regular,
-            color: GREY,
-            text: footer,
-        }];
+        let foot = [
+            Op::Text {
+                x: MARGIN,
+                baseline: PAGE.1 - MARGIN + 4.0,
+                size: 7.0,
+                style: Style::Regular,
+                color: GREY,
+                text: footer,
+            },
+            // The signature's standing, in the top margin of every page.
+            Op::Text {
+                x: MARGIN,
+                baseline: MARGIN - 14.0,
+                size: 8.0,
+                style: Style::Bold,
+                color: match seal {
+                    super::Seal::Signed(_) => PASS,
+                    super::Seal::Unsigned(_) => FAIL,
+                },
+                text: seal.line(),
+            },
+        ];
         for op in ops.iter().chain(foot.iter()) {
             match op {
                 Op::Text {
