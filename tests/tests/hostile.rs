@@ -2709,7 +2709,7 @@ fn thermal_certificates() {
             "certificate: a degree beyond the largest",
             "certificate {d}/c.json -o {d}/out.pdf",
             1,
-            "thermal.degrees.offsets 4 is beyond the largest degree, 3",
+            "at /thermal/degrees/offsets: 4 is greater than the maximum of 3",
         )
         .file("c.json", edit(&|c| c["thermal"]["degrees"]["offsets"] = 4.into())),
         case(
@@ -2748,7 +2748,7 @@ fn thermal_certificates() {
             "certificate: a non-finite drift σ",
             "certificate {d}/c.json -o {d}/out.html",
             1,
-            "are not finite numbers",
+            "is less than the minimum of 0",
         )
         .file(
             "c.json",
@@ -2831,7 +2831,7 @@ fn thermal_certificates() {
             "certificate: a thermal section in a version-1 certificate",
             "certificate {d}/c.json -o {d}/out.html",
             1,
-            "version 1 has no thermal section",
+            "at /version: 1 is not one of 2 or 3",
         )
         .file("c.json", edit(&|c| c["version"] = 1.into())),
         case(
@@ -3673,4 +3673,183 @@ fn keys_and_databases_are_never_outputs() {
         }
     }
     report("keys and databases", n, failures);
+}
+
+/// A signed fit's certificate, edited so that it stays consistent (every ΔINC
+/// after correction ×0.1 with the verdict recomputed, the spec loosened to 5°, the
+/// stand file's SHA-256 zeroed), with its signature kept or removed: `records add
+/// --trusted-key` refuses it, `certificate` renders it marked UNSIGNED; the
+/// unedited one is recorded and rendered as signed.
+#[test]
+fn an_edited_certificate_is_refused_or_marked_unsigned() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |n: &str| d.path().join(n).display().to_string();
+    let key = fixtures().join("test-shop.key").display().to_string();
+    let public = fixtures().join("test-shop.pub").display().to_string();
+    let run = |args: &[&str]| {
+        run_binary_with_timeout(
+            "mwd-calib",
+            &args.iter().map(|a| a.to_string()).collect::<Vec<_>>(),
+            Duration::from_secs(120),
+        )
+        .expect("finished")
+    };
+    let stand = fixtures().join("stand.csv").display().to_string();
+    let o = run(&[
+        "fit",
+        &stand,
+        "--sign",
+        &key,
+        "-o",
+        &p("p.cal"),
+        "--certificate-json",
+        &p("c.json"),
+        "--fit-time",
+        "2024-05-01T10:00:00Z",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let signed: serde_json::Value =
+        serde_json::from_slice(&fs::read(d.path().join("c.json")).unwrap()).unwrap();
+    assert_eq!(signed["version"], 3);
+    assert_eq!(signed["signature"]["algorithm"], "ed25519");
+
+    let mut edited = signed.clone();
+    for pos in edited["positions"].as_array_mut().unwrap() {
+        if let Some(inc) = pos["after"]["inc_deg"].as_f64() {
+            pos["after"]["inc_deg"] = (inc * 0.1).into();
+        }
+    }
+    let after: Vec<(f64, String)> = edited["positions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|p| {
+            Some((
+                p["after"]["inc_deg"].as_f64()?,
+                p["pos"].as_str()?.to_string(),
+            ))
+        })
+        .collect();
+    let max = after.iter().map(|(x, _)| x.abs()).fold(0.0, f64::max);
+    let rms = (after.iter().map(|(x, _)| x * x).sum::<f64>() / after.len() as f64).sqrt();
+    let at = after
+        .iter()
+        .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()))
+        .unwrap()
+        .1
+        .clone();
+    let v = &mut edited["verdict"];
+    v["max_inc_deg"] = max.into();
+    v["rms_inc_deg"] = rms.into();
+    v["max_inc_position"] = at.into();
+    v["spec_inc_deg"] = 5.0.into();
+    v["spec_azi_deg"] = 5.0.into();
+    let pass =
+        v["max_azi_deg"].as_f64().unwrap() <= 5.0 && v["field_failures"] == serde_json::json!([]);
+    v["pass"] = pass.into();
+    edited["identity"]["inputs"][0]["sha256"] = "0".repeat(64).into();
+    let mut stripped = edited.clone();
+    stripped.as_object_mut().unwrap().remove("signature");
+    fs::write(
+        d.path().join("edited.json"),
+        serde_json::to_vec_pretty(&edited).unwrap(),
+    )
+    .unwrap();
+    fs::write(
+        d.path().join("stripped.json"),
+        serde_json::to_vec_pretty(&stripped).unwrap(),
+    )
+    .unwrap();
+
+    for (name, says) in [
+        ("edited.json", "the signature does not verify"),
+        ("stripped.json", "carries no signature"),
+    ] {
+        let db = p(&format!("{name}.sqlite"));
+        let o = run(&[
+            "records",
+            "--db",
+            &db,
+            "add",
+            &p(name),
+            "--trusted-key",
+            &public,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+        assert!(
+            err.contains("refused") && err.contains(says),
+            "{name}: {err}"
+        );
+        assert!(!Path::new(&db).exists(), "{name}: a records file was made");
+        // The edit is consistent: without a key it passes every other check.
+        let o = run(&["records", "--db", &db, "add", &p(name)]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(String::from_utf8_lossy(&o.stderr).contains("recorded without a signature check"));
+
+        let html = p(&format!("{name}.html"));
+        let o = run(&[
+            "certificate",
+            &p(name),
+            "--trusted-key",
+            &public,
+            "-o",
+            &html,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{name}: {err}");
+        assert!(
+            err.contains("UNSIGNED") && err.contains(says),
+            "{name}: {err}"
+        );
+        let page = fs::read_to_string(&html).unwrap();
+        assert!(page.contains("class=\"seal unsigned\""), "{name}");
+        assert!(page.contains("UNSIGNED —"), "{name}");
+        assert!(!page.contains("class=\"seal signed\""), "{name}");
+        let pdf = p(&format!("{name}.pdf"));
+        let o = run(&[
+            "certificate",
+            &p(name),
+            "--trusted-key",
+            &public,
+            "-o",
+            &pdf,
+        ]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    // The signed one as written: recorded under the key, rendered as signed.
+    let o = run(&[
+        "records",
+        "--db",
+        &p("ok.sqlite"),
+        "add",
+        &p("c.json"),
+        "--trusted-key",
+        &public,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run(&[
+        "certificate",
+        &p("c.json"),
+        "--trusted-key",
+        &public,
+        "-o",
+        &p("ok.html"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let page = fs::read_to_string(d.path().join("ok.html")).unwrap();
+    assert!(page.contains("class=\"seal signed\"") && page.contains("verified against"));
+    // Without a key to check it against, it is not taken as signed.
+    let o = run(&["certificate", &p("c.json"), "-o", &p("nokey.html")]);
+    assert!(o.status.success());
+    let page = fs::read_to_string(d.path().join("nokey.html")).unwrap();
+    assert!(page.contains("not checked (give --trusted-key)"));
 }

@@ -60,7 +60,7 @@ pub fn deliver(o: &Outcome, d: &Deliveries<'_>) -> Result<()> {
             // Signed in this run with the key the blob was signed with, or not at all.
             let seal = match &cert.signature {
                 Some(s) => Seal::Signed(format!("by the shop key {} (this fit)", s.key_id)),
-                None => Seal::Unsigned("not signed (fit --sign KEY signs it)".into()),
+                None => crate::records::seal(cert, &[]),
             };
             write_atomic(path, &render::certificate::render(cert, format, &seal)?)?;
             eprintln!("wrote certificate {}", path.display());

@@ -5,9 +5,9 @@
 use crate::calfile::LoadedBlob;
 use crate::render::certificate::Seal;
 use crate::signing::TrustedKey;
-use mwd_calib::sign::{check_certificate, CertificateTrust};
 use anyhow::{anyhow, bail, Context as _, Result};
 use mwd_calib::certificate::{self, sha256_hex, Certificate};
+use mwd_calib::sign::{check_certificate, CertificateTrust};
 use std::path::Path;
 use time::format_description::well_known::Rfc3339;
 use time::OffsetDateTime;
@@ -67,7 +67,9 @@ pub fn seal(c: &Certificate, trusted: &[TrustedKey]) -> Seal {
         CertificateTrust::Verified(i) => Seal::Signed(format!(
             "by the shop key {} (verified against {})",
             c.signature.as_ref().map_or("?", |s| s.key_id.as_str()),
-            trusted.get(i).map_or_else(String::new, |k| k.path.display().to_string())
+            trusted
+                .get(i)
+                .map_or_else(String::new, |k| k.path.display().to_string())
         )),
         CertificateTrust::Unsigned => Seal::Unsigned("the certificate carries no signature".into()),
         CertificateTrust::UnknownKey(id) if trusted.is_empty() => Seal::Unsigned(format!(
@@ -78,9 +80,13 @@ pub fn seal(c: &Certificate, trusted: &[TrustedKey]) -> Seal {
         }
         CertificateTrust::Invalid(i) => Seal::Unsigned(format!(
             "the signature does not verify against {}: edited after signing",
-            trusted.get(i).map_or_else(String::new, |k| k.path.display().to_string())
+            trusted
+                .get(i)
+                .map_or_else(String::new, |k| k.path.display().to_string())
         )),
-        CertificateTrust::Malformed(why) => Seal::Unsigned(format!("a malformed signature ({why})")),
+        CertificateTrust::Malformed(why) => {
+            Seal::Unsigned(format!("a malformed signature ({why})"))
+        }
     }
 }
 

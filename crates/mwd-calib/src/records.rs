@@ -612,7 +612,10 @@ impl Records {
             .optional();
         let row = match row {
             Err(e) if is_content_error(&e) => {
-                return Ok(Some(format!("a column does not read ({}): damaged", reason(&e))))
+                return Ok(Some(format!(
+                    "a column does not read ({}): damaged",
+                    reason(&e)
+                )))
             }
             r => r.map_err(self.err("cannot read"))?,
         };

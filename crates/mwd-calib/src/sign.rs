@@ -131,7 +131,9 @@ pub fn check_certificate(c: &Certificate, trusted: &[[u8; 32]]) -> CertificateTr
         return CertificateTrust::UnknownKey(s.key_id.clone());
     };
     let (Some(key), Ok(m)) = (
-        trusted.get(i).and_then(|k| VerifyingKey::from_bytes(k).ok()),
+        trusted
+            .get(i)
+            .and_then(|k| VerifyingKey::from_bytes(k).ok()),
         certificate_message(c),
     ) else {
         return CertificateTrust::Invalid(i);

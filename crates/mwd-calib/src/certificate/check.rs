@@ -239,9 +239,11 @@ pub fn check(c: &Certificate) -> Result<(), CheckError> {
         Some(t) => check_thermal(c, t),
         // From version 3 a single-temperature certificate names its stand's
         // temperatures; a plateau needs a temperature model.
-        None => match c.positions.iter().find(|p| {
-            p.plateau.is_some() || (c.version < 3 && p.temp_c.is_some())
-        }) {
+        None => match c
+            .positions
+            .iter()
+            .find(|p| p.plateau.is_some() || (c.version < 3 && p.temp_c.is_some()))
+        {
             Some(p) => Err(CheckError::Thermal(format!(
                 "position {}: a temperature or plateau, but the certificate has no thermal section",
                 p.pos
