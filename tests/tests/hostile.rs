@@ -3853,3 +3853,213 @@ fn an_edited_certificate_is_refused_or_marked_unsigned() {
     let page = fs::read_to_string(d.path().join("nokey.html")).unwrap();
     assert!(page.contains("not checked (give --trusted-key)"));
 }
+
+/// A records file that is not a regular file, a bit flipped inside one record, a
+/// record whose probe column was edited: each refused or named, the rest readable.
+#[test]
+fn records_survive_damage() {
+    let fx = records_fixture();
+    let mut failures = vec![];
+    let run =
+        |args: Vec<String>| run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(20));
+    let d = tempfile::tempdir().unwrap();
+    let at = |n: &str| d.path().join(n).display().to_string();
+    fs::write(
+        d.path().join("c.json"),
+        serde_json::to_vec(&fx.cert).unwrap(),
+    )
+    .unwrap();
+
+    // A FIFO as the records file: refused at once, never opened (it would block).
+    let fifo = d.path().join("fifo.sqlite");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    for sub in [vec!["list"], vec!["verify"], vec!["add", "c.json"]] {
+        let mut args = vec!["records".to_string(), "--db".into(), at("fifo.sqlite")];
+        args.extend(
+            sub.iter()
+                .map(|a| if *a == "c.json" { at(a) } else { a.to_string() }),
+        );
+        match run(args) {
+            None => failures.push(format!("{sub:?} on a FIFO: hung")),
+            Some(o) => {
+                let err = String::from_utf8_lossy(&o.stderr);
+                if o.status.code() != Some(1)
+                    || !err.contains("is a FIFO; a records file must be a regular file")
+                {
+                    failures.push(format!("{sub:?} on a FIFO: {:?} {err}", o.status.code()));
+                }
+            }
+        }
+    }
+    // A symbolic link to /dev/null: refused, and SQLite never makes /dev/null-journal.
+    let journal = Path::new("/dev/null-journal");
+    let had_journal = journal.exists();
+    std::os::unix::fs::symlink("/dev/null", d.path().join("null.sqlite")).unwrap();
+    for sub in [vec!["list".to_string()], vec!["add".into(), at("c.json")]] {
+        let mut args = vec!["records".to_string(), "--db".into(), at("null.sqlite")];
+        args.extend(sub.clone());
+        let o = run(args).expect("finished");
+        let err = String::from_utf8_lossy(&o.stderr);
+        if o.status.code() != Some(1)
+            || !err.contains("is a device node; a records file must be a regular file")
+        {
+            failures.push(format!("{sub:?} on /dev/null: {:?} {err}", o.status.code()));
+        }
+    }
+    if !had_journal && journal.exists() {
+        failures.push("/dev/null-journal was created".into());
+    }
+
+    // Two records; one byte of record #1's certificate made invalid UTF-8.
+    fs::write(d.path().join("f.sqlite"), &fx.db).unwrap();
+    let o = run(vec![
+        "fit".into(),
+        fixtures().join("stand.csv").display().to_string(),
+        "--fit-time".into(),
+        "2024-06-01T10:00:00Z".into(),
+        "-o".into(),
+        at("p2.cal"),
+        "--certificate-json".into(),
+        at("c2.json"),
+        "--record".into(),
+        at("f.sqlite"),
+    ])
+    .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let flipped = db_with(
+        &fs::read(d.path().join("f.sqlite")).unwrap(),
+        "UPDATE calibration SET certificate = CAST(substr(CAST(certificate AS BLOB), 1, 200) \
+         || X'FF' || substr(CAST(certificate AS BLOB), 202) AS TEXT) WHERE id = 1",
+    );
+    fs::write(d.path().join("flip.sqlite"), &flipped).unwrap();
+    let records = |sub: &[&str]| {
+        let mut args = vec!["records".to_string(), "--db".into(), at("flip.sqlite")];
+        args.extend(sub.iter().map(|s| s.to_string()));
+        run(args).expect("finished")
+    };
+    let o = records(&["list"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    if !(o.status.success()
+        && out.contains("DAMAGED records: #1")
+        && out.contains("2 calibrations"))
+    {
+        failures.push(format!(
+            "list with a flipped bit: {out} {}",
+            String::from_utf8_lossy(&o.stderr)
+        ));
+    }
+    let o = records(&["show", "2"]);
+    if !(o.status.success() && o.stdout == fs::read(d.path().join("c2.json")).unwrap()) {
+        failures.push(format!(
+            "show 2 beside a damaged #1: {}",
+            String::from_utf8_lossy(&o.stderr)
+        ));
+    }
+    let o = records(&["show", "1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() != Some(1) || !err.contains("record #1 is DAMAGED") {
+        failures.push(format!("show 1 damaged: {err}"));
+    }
+    let o = records(&["verify"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() != Some(1) || !err.contains("1 damaged record(s): #1 (") {
+        failures.push(format!("verify: {err}"));
+    }
+    let o = records(&["trend", "--probe", "TABLE1-TRUTH", "-o", &at("t.svg")]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() != Some(1)
+        || !err.contains("takes in DAMAGED records: #1")
+        || d.path().join("t.svg").exists()
+    {
+        failures.push(format!("trend over a damaged record: {err}"));
+    }
+
+    // Record #2 relabelled as another probe's: its trend is refused, naming #2.
+    let moved = db_with(
+        &fs::read(d.path().join("f.sqlite")).unwrap(),
+        "UPDATE calibration SET probe_id = 'OTHER' WHERE id = 2",
+    );
+    fs::write(d.path().join("moved.sqlite"), &moved).unwrap();
+    let o = run(vec![
+        "records".into(),
+        "--db".into(),
+        at("moved.sqlite"),
+        "trend".into(),
+        "--probe".into(),
+        "OTHER".into(),
+        "-o".into(),
+        at("o.svg"),
+    ])
+    .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() != Some(1)
+        || !err.contains("#2 (column probe_id does not match the stored certificate)")
+        || d.path().join("o.svg").exists()
+    {
+        failures.push(format!("trend of a relabelled record: {err}"));
+    }
+    report("records damage", 9, failures);
+}
+
+/// `records trend` draws c_k per raw unit and says so: the value is the
+/// certificate's c_k divided by its full scale to the k, the unit "… per raw unit".
+#[test]
+fn the_trend_draws_what_its_label_says() {
+    let fx = records_fixture();
+    let d = tempfile::tempdir().unwrap();
+    fs::write(d.path().join("f.sqlite"), &fx.db).unwrap();
+    let args: Vec<String> = [
+        "records",
+        "--db",
+        "F",
+        "trend",
+        "--probe",
+        "TABLE1-TRUTH",
+        "-o",
+        "T",
+        "--json",
+    ]
+    .iter()
+    .map(|a| match *a {
+        "F" => d.path().join("f.sqlite").display().to_string(),
+        "T" => d.path().join("t.svg").display().to_string(),
+        a => a.to_string(),
+    })
+    .collect();
+    let o = run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(60)).unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let svg = fs::read_to_string(d.path().join("t.svg")).unwrap();
+    for (triad, unit) in [(0, "g"), (1, "nT")] {
+        let tr = &fx.cert["triads"][triad];
+        let sensor = tr["sensor"].as_str().unwrap();
+        let c1 = tr["coefficients"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|k| k["name"] == "x.c1")
+            .unwrap();
+        let fs_x = tr["full_scale"][0].as_f64().unwrap();
+        let s = t["series"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["triad"] == sensor && s["name"] == "x.c1")
+            .unwrap();
+        assert_eq!(s["unit"], format!("{unit} per raw unit"));
+        let want = c1["value"].as_f64().unwrap() / fs_x;
+        let got = s["points"][0]["value"].as_f64().unwrap();
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs(),
+            "{sensor}: {got} vs {want}"
+        );
+        assert!(
+            svg.contains(&format!("{sensor} x.c1 ({unit} per raw unit)")),
+            "{sensor}"
+        );
+    }
+}

@@ -142,7 +142,17 @@ fn the_trend_of_five_calibrations_flags_exactly_the_knocked_bias() {
         s(&svg),
         "--json",
     ]);
-    let t: Value = serde_json::from_str(&ok(&o)).unwrap();
+    // Jumps found: exit status 3 (documented), the picture and JSON written.
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("1 jump(s) beyond 4σ found (exit status 3)")
+    );
+    let t: Value = serde_json::from_slice(&o.stdout).unwrap();
     let jumps: Vec<(String, u64, u64)> = t["jumps"]
         .as_array()
         .unwrap()
@@ -178,7 +188,7 @@ fn the_trend_of_five_calibrations_flags_exactly_the_knocked_bias() {
     assert!(picture.contains("accelerometer x.c0"));
 
     let html = f.d.join("trend.html");
-    ok(&calib(&[
+    let o = calib(&[
         "records",
         "--db",
         s(&f.db),
@@ -187,7 +197,13 @@ fn the_trend_of_five_calibrations_flags_exactly_the_knocked_bias() {
         "TABLE1-TRUTH",
         "-o",
         s(&html),
-    ]));
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let page = std::fs::read_to_string(&html).unwrap();
     assert!(page.contains("<section id=\"jumps\">") && page.contains("accelerometer x.c0"));
     assert_eq!(page.matches("<tr class=\"jump\">").count(), 1);
