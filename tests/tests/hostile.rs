@@ -4063,3 +4063,116 @@ fn the_trend_draws_what_its_label_says() {
         );
     }
 }
+
+/// A P-256 key pair and an encrypted PKCS#8 Ed25519 key (openssl genpkey /
+/// `openssl pkcs8 -topk8` of fixtures/test-shop.key, password `x`): throwaway test keys.
+const P256_KEY: &str = "-----BEGIN PRIVATE KEY-----
+MIGHAgEAMBMGByqGSM49AgEGCCqGSM49AwEHBG0wawIBAQQgZ+5qpzJKmjtJLYHO
+HsByVAq+JoaX5XmMZO6qZu3fTiOhRANCAAQ+vS9OHGZpi2Il+vvt3I08nFA0P5Nh
+9yBQMofNiFFil4rDRb52JjghaK3qTZllRbTIe0i8Siw7JZXfrdJlhOQN
+-----END PRIVATE KEY-----
+";
+const P256_PUB: &str = "-----BEGIN PUBLIC KEY-----
+MFkwEwYHKoZIzj0CAQYIKoZIzj0DAQcDQgAEPr0vThxmaYtiJfr77dyNPJxQND+T
+YfcgUDKHzYhRYpeKw0W+diY4IWit6k2ZZUW0yHtIvEosOyWV363SZYTkDQ==
+-----END PUBLIC KEY-----
+";
+const ENCRYPTED_KEY: &str = "-----BEGIN ENCRYPTED PRIVATE KEY-----
+MIGbMFcGCSqGSIb3DQEFDTBKMCkGCSqGSIb3DQEFDDAcBAg8kh9okjPL1QICCAAw
+DAYIKoZIhvcNAgkFADAdBglghkgBZQMEASoEEEtyW0+P3qsdcHZhh7mLuJoEQET1
+rt7bCwZHZUdb2JcI8oPEPUXpCwLNjJxg4pf5RS2fNCEoxFYF/k9pNNLzA/+biwnh
+Zv+OBq/n+GMmtac4u6U=
+-----END ENCRYPTED PRIVATE KEY-----
+";
+
+/// Negative numbers to count flags, huge numbers in messages, a noise-free
+/// simulation, keys of another algorithm or encrypted: exit 1 with the reason.
+#[test]
+fn smaller_refusals() {
+    let cases = vec![
+        case(
+            "simulate-shots: a negative count",
+            "simulate-shots --truth {f}/field-cal-truth.toml --directions -1 -o {d}/out",
+            1,
+            "--directions -1: must not be negative",
+        ),
+        case(
+            "simulate-well: a negative count as --flag=value",
+            "simulate-well --stations=-5 -o {d}/out",
+            1,
+            "--stations -5: must not be negative",
+        ),
+        case(
+            "fit: a negative order",
+            "fit {f}/stand.csv --order -1 -o {d}/out",
+            1,
+            "--order -1: must not be negative",
+        ),
+        case(
+            "survey: --temp 1e300 shown as 1e300",
+            "survey {f}/survey-raw.csv --temp 1e300 -o {d}/out",
+            1,
+            "--temp 1e300: the probe's temperature must be a finite number",
+        ),
+        case(
+            "survey: --dip 1e300 shown as 1e300",
+            "survey {f}/survey-raw.csv --dip 1e300 -o {d}/out",
+            1,
+            "--dip 1e300:",
+        ),
+        case(
+            "simulate-shots: no magnetometer noise, as simulate-well refuses",
+            "simulate-shots --truth {f}/field-cal-truth.toml --noise-mag 0 -o {d}/out",
+            1,
+            "--noise-mag 0: the magnetometer noise must be a positive finite number",
+        ),
+        case(
+            "sign: a P-256 key is named as one",
+            "sign {f}/probe.cal --key {d}/p256.key -o {d}/out",
+            1,
+            "an elliptic-curve (ECDSA, e.g. P-256) key (algorithm OID 1.2.840.10045.2.1)",
+        )
+        .file("p256.key", P256_KEY),
+        case(
+            "inspect: a P-256 public key is named as one",
+            "inspect {f}/probe-signed.cal --key-pub {d}/p256.pub",
+            1,
+            "an elliptic-curve (ECDSA, e.g. P-256) key (algorithm OID 1.2.840.10045.2.1)",
+        )
+        .file("p256.pub", P256_PUB),
+        case(
+            "sign: an encrypted PKCS#8 key",
+            "sign {f}/probe.cal --key {d}/enc.key -o {d}/out",
+            1,
+            "an encrypted PKCS#8 key; mwd-calib reads an unencrypted one",
+        )
+        .file("enc.key", ENCRYPTED_KEY),
+    ];
+    let n = cases.len();
+    report("smaller refusals", n, run(cases));
+
+    // A private key others can read is used, with a warning naming its mode.
+    use std::os::unix::fs::PermissionsExt;
+    let d = tempfile::tempdir().unwrap();
+    let key = d.path().join("k.key");
+    fs::copy(fixtures().join("test-shop.key"), &key).unwrap();
+    for (mode, warned) in [(0o644, true), (0o600, false)] {
+        fs::set_permissions(&key, fs::Permissions::from_mode(mode)).unwrap();
+        let args: Vec<String> = vec![
+            "sign".into(),
+            fixtures().join("probe.cal").display().to_string(),
+            "--key".into(),
+            key.display().to_string(),
+            "-o".into(),
+            d.path().join("s.cal").display().to_string(),
+        ];
+        let o = run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(30)).unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{err}");
+        assert_eq!(
+            err.contains("the private key's mode is 0644, readable by others; `chmod 600` it"),
+            warned,
+            "mode {mode:o}: {err}"
+        );
+    }
+}

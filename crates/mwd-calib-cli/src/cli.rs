@@ -86,10 +86,48 @@ fn is_broken_pipe(e: &anyhow::Error) -> bool {
     })
 }
 
+/// A flag given a negative number it cannot take (a count, or a flag that reads a
+/// leading `-` as another flag) is a bad value, exit 1 as every other bad value,
+/// named with the flag; anything else is clap's own usage error (exit 2) or help.
+fn clap_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    let is_negative = |s: &str| {
+        s.len() > 1 && s.starts_with('-') && s.get(1..).is_some_and(|n| n.parse::<f64>().is_ok())
+    };
+    if matches!(
+        e.kind(),
+        ErrorKind::UnknownArgument | ErrorKind::ValueValidation | ErrorKind::InvalidValue
+    ) {
+        let text = e.to_string();
+        let args: Vec<String> = std::env::args().collect();
+        let given = args.iter().enumerate().find_map(|(i, a)| {
+            let (flag, value) = match a.split_once('=') {
+                Some((f, v)) if f.starts_with("--") => (f.to_string(), v.to_string()),
+                _ => (args.get(i.checked_sub(1)?)?.clone(), a.clone()),
+            };
+            (flag.starts_with('-') && is_negative(&value) && text.contains(&format!("'{value}'")))
+                .then_some((flag, value))
+        });
+        if let Some((flag, value)) = given {
+            eprintln!("mwd-calib: error: {flag} {value}: must not be negative");
+            return ExitCode::FAILURE;
+        }
+    }
+    let _ = e.print();
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => ExitCode::SUCCESS,
+        _ => ExitCode::from(2),
+    }
+}
+
 /// The binary's entry point: errors go to standard error with exit status 1 (a
-/// closed standard output ends the command quietly, status 0).
+/// closed standard output ends the command quietly, status 0; `records trend`
+/// exits 3 when it finds jumps).
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return clap_error(e),
+    };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         // The reader of standard output went away (`mwd-calib survey … | head`):

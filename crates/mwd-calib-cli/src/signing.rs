@@ -38,12 +38,70 @@ pub fn read_signing_key(path: &Path) -> Result<SigningKey, InputError> {
             "is a public key; signing needs the private key (PKCS#8 PEM, BEGIN PRIVATE KEY)",
         ));
     }
-    SigningKey::from_pkcs8_pem(&text).map_err(|e| {
+    if text.contains("BEGIN ENCRYPTED PRIVATE KEY") {
+        return Err(InputError::new(
+            Location::file(path),
+            "an encrypted PKCS#8 key; mwd-calib reads an unencrypted one (BEGIN PRIVATE KEY): \
+             decrypt it to a file of mode 0600 (`openssl pkey -in KEY -out PLAIN`)",
+        ));
+    }
+    let key = SigningKey::from_pkcs8_pem(&text).map_err(|e| {
+        let why = match private_key_oid(&text) {
+            Some(oid) if oid != ED25519_OID => not_ed25519(&oid),
+            _ => e.to_string(),
+        };
         InputError::new(
             Location::file(path),
-            format!("not an Ed25519 private key (PKCS#8 PEM, BEGIN PRIVATE KEY): {e}"),
+            format!("not an Ed25519 private key (PKCS#8 PEM, BEGIN PRIVATE KEY): {why}"),
         )
-    })
+    })?;
+    // The key signs what probes trust: others must not read it.
+    if let Ok(m) = std::fs::metadata(path) {
+        let mode = m.permissions().mode() & 0o777;
+        if mode & 0o077 != 0 {
+            eprintln!(
+                "mwd-calib: warning: {}: the private key's mode is {mode:04o}, readable by others; \
+                 `chmod 600` it",
+                path.display()
+            );
+        }
+    }
+    Ok(key)
+}
+
+/// Ed25519's algorithm OID (RFC 8410).
+const ED25519_OID: &str = "1.3.101.112";
+
+/// Why a key of algorithm `oid` is not used, naming the algorithm found (the
+/// PKCS#8 decoder names only the one it expected).
+fn not_ed25519(oid: &str) -> String {
+    let name = match oid {
+        "1.2.840.10045.2.1" => "an elliptic-curve (ECDSA, e.g. P-256) key",
+        "1.2.840.113549.1.1.1" => "an RSA key",
+        "1.3.101.113" => "an Ed448 key",
+        "1.3.101.110" | "1.3.101.111" => "an X25519/X448 key",
+        _ => "another algorithm's key",
+    };
+    format!(
+        "{name} (algorithm OID {oid}); calibrations are signed with Ed25519 (OID {ED25519_OID})"
+    )
+}
+
+/// The algorithm OID of a PKCS#8 PEM private key, when it decodes that far.
+fn private_key_oid(text: &str) -> Option<String> {
+    use ed25519_dalek::pkcs8::{PrivateKeyInfo, SecretDocument};
+    let (_, doc) = SecretDocument::from_pem(text).ok()?;
+    let info = PrivateKeyInfo::try_from(doc.as_bytes()).ok()?;
+    Some(info.algorithm.oid.to_string())
+}
+
+/// The algorithm OID of an SPKI PEM public key, when it decodes that far.
+fn public_key_oid(text: &str) -> Option<String> {
+    use ed25519_dalek::pkcs8::spki::SubjectPublicKeyInfoRef;
+    use ed25519_dalek::pkcs8::Document;
+    let (_, doc) = Document::from_pem(text).ok()?;
+    let info = SubjectPublicKeyInfoRef::try_from(doc.as_bytes()).ok()?;
+    Some(info.algorithm.oid.to_string())
 }
 
 /// A trusted public key and the file it came from.
@@ -66,8 +124,12 @@ pub fn read_public_key(path: &Path) -> Result<TrustedKey, InputError> {
         ));
     }
     let vk = VerifyingKey::from_public_key_pem(&text).map_err(|e| {
+        let why = match public_key_oid(&text) {
+            Some(oid) if oid != ED25519_OID => not_ed25519(&oid),
+            _ => e.to_string(),
+        };
         at(format!(
-            "not an Ed25519 public key (SubjectPublicKeyInfo PEM, BEGIN PUBLIC KEY): {e}"
+            "not an Ed25519 public key (SubjectPublicKeyInfo PEM, BEGIN PUBLIC KEY): {why}"
         ))
     })?;
     let key = PublicKey::from_bytes(&vk.to_bytes()).map_err(|e| at(e.to_string()))?;

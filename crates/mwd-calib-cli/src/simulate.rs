@@ -236,8 +236,13 @@ impl ShotSimulation {
             ("noise-accel", "accelerometer noise", a.noise_accel),
             ("noise-mag", "magnetometer noise", a.noise_mag),
         ] {
-            if !(v.is_finite() && v >= 0.0) {
-                bail!("--{flag} {v}: the {what} must be a finite number ≥ 0");
+            // As simulate-well: a noise-free simulation is refused, since the
+            // fit's σ and verdicts are made from the noise.
+            if !(v.is_finite() && v > 0.0) {
+                bail!(
+                    "--{flag} {}: the {what} must be a positive finite number",
+                    crate::cmd::shown(v)
+                );
             }
         }
         if a.roll_runs > 0 && a.shots_per_run == 0 {

@@ -37,7 +37,7 @@ pub(crate) fn reference_field(
             QcError::Dip => ("dip", dip),
             _ => ("reference", None),
         };
-        let v = v.map(|v| format!(" {v}")).unwrap_or_default();
+        let v = v.map(|v| format!(" {}", shown(v))).unwrap_or_default();
         anyhow!("--{flag}{v}: {e}")
     })
 }
@@ -51,8 +51,18 @@ pub(crate) fn qc_limits(g: (&str, f64), b: (&str, f64), dip: (&str, f64)) -> Res
             QcError::Tolerance(QcQuantity::BTotal) => b,
             _ => dip,
         };
-        anyhow!("--{flag} {v}: {e}")
+        anyhow!("--{flag} {}: {e}", shown(v))
     })
+}
+
+/// A number as a message shows it: plain when it is of a usual size, else in
+/// scientific notation (`1e300`, not three hundred digits).
+pub(crate) fn shown(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// Checks that an angle flag is finite and within ±`max` degrees.
@@ -60,7 +70,10 @@ pub(crate) fn angle(name: &str, v: f64, max: f64) -> Result<f64> {
     if v.is_finite() && v.abs() <= max {
         Ok(v)
     } else {
-        bail!("--{name} must be an angle within -{max}…{max} degrees, got {v}")
+        bail!(
+            "--{name} must be an angle within -{max}…{max} degrees, got {}",
+            shown(v)
+        )
     }
 }
 
@@ -69,7 +82,10 @@ pub(crate) fn positive_finite(name: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        bail!("--{name} must be a positive finite number, got {v}")
+        bail!(
+            "--{name} must be a positive finite number, got {}",
+            shown(v)
+        )
     }
 }
 

@@ -232,7 +232,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     }
     if let Some(t) = a.temp {
         if !t.is_finite() || !(-273.15..=1000.0).contains(&t) {
-            bail!("--temp {t}: the probe's temperature must be a finite number of °C above absolute zero (and below 1000)");
+            bail!("--temp {}: the probe's temperature must be a finite number of °C above absolute zero (and below 1000)", super::shown(t));
         }
     }
     let trusted = crate::signing::read_public_keys(&a.trusted_key)?;
