@@ -2446,10 +2446,12 @@ fn probe_sim_acquisition_flags() {
         ("--vibration 37", "--vibration '37': expected HZ:G"),
         ("--vibration 37:0.2:1", "--vibration '37:0.2:1': expected HZ:G"),
         ("--vibration abc:0.2", "--vibration 'abc:0.2': expected HZ:G"),
-        ("--vibration 600:0.2", "--adc-rate 1000: accelerometer tone 600 Hz must lie between 0 and half the ADC rate (500 Hz)"),
+        ("--vibration 600:0.2", "--vibration (at --adc-rate 1000): accelerometer tone 600 Hz must lie between 0 and half the ADC rate (500 Hz)"),
         ("--vibration 0:0.2", "accelerometer tone 0 Hz must lie between 0"),
         ("--vibration 37:NaN", "accelerometer tone amplitude NaN must be a finite number ≥ 0"),
         ("--vibration 37:-0.2", "accelerometer tone amplitude -0.2 must be a finite number ≥ 0"),
+        ("--vibration 37:-1", "--vibration: accelerometer tone amplitude -1 must be a finite number ≥ 0"),
+        ("--random-pulsation 10:200:-1", "--random-pulsation: magnetometer random RMS -1 must be"),
         ("--vibration 1:1 --vibration 2:1 --vibration 3:1 --vibration 4:1 --vibration 5:1", "--vibration: at most 4 tones"),
         ("--random-vibration 200:10:0.1", "accelerometer random band: low edge 200 Hz must be below the high edge 10 Hz"),
         ("--random-vibration 10:2000:0.1", "accelerometer random band high edge 2000 Hz must lie between 0 and half the ADC rate"),
@@ -2457,7 +2459,7 @@ fn probe_sim_acquisition_flags() {
         ("--pulsation inf:100", "magnetometer tone inf Hz must lie between 0"),
         ("--pulsation 17", "--pulsation '17': expected HZ:NT"),
         ("--random-pulsation 10:200", "--random-pulsation '10:200': expected LOW_HZ:HIGH_HZ:RMS"),
-        ("--adc-rate 20 --vibration 37:0.2", "--adc-rate 20: accelerometer tone 37 Hz must lie between 0 and half the ADC rate (10 Hz)"),
+        ("--adc-rate 20 --vibration 37:0.2", "--vibration (at --adc-rate 20): accelerometer tone 37 Hz must lie between 0 and half the ADC rate (10 Hz)"),
     ];
     let mut failures = vec![];
     for (args, says) in cases {

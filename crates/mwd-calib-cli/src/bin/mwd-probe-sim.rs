@@ -317,6 +317,34 @@ fn numbers<const N: usize>(flag: &str, s: &str, shape: &str) -> Result<[f64; N]>
     <[f64; N]>::try_from(v).map_err(|_| anyhow!("{flag} '{s}': expected {shape}"))
 }
 
+/// A refused disturbance, named by the flag that asked for it (and the ADC rate
+/// when the frequency is what does not fit).
+fn disturbance_error(
+    e: mwd_probe::sim::vibration::DisturbanceError,
+    adc_rate: f64,
+) -> anyhow::Error {
+    use mwd_probe::sim::vibration::DisturbanceError as E;
+    let flag = |triad: &str, random: bool| match (triad, random) {
+        ("accelerometer", false) => "--vibration",
+        ("accelerometer", true) => "--random-vibration",
+        (_, false) => "--pulsation",
+        (_, true) => "--random-pulsation",
+    };
+    match &e {
+        E::Frequency { triad, what, .. } => {
+            anyhow!(
+                "{} (at --adc-rate {adc_rate}): {e}",
+                flag(triad, what.contains("random"))
+            )
+        }
+        E::Amplitude { triad, what, .. } => {
+            anyhow!("{}: {e}", flag(triad, what.contains("random")))
+        }
+        E::Band { triad, .. } => anyhow!("{}: {e}", flag(triad, true)),
+        _ => anyhow!("--adc-rate {adc_rate}: {e}"),
+    }
+}
+
 /// The disturbances the flags ask for.
 fn disturbance(a: &Args) -> Result<Disturbance> {
     let mut d = Disturbance::none();
@@ -535,7 +563,7 @@ fn run(a: &Args) -> Result<()> {
     })?;
     let adc_rate = config.adc_rate_hz();
     fe.set_acquisition(adc_rate, disturbance(a)?)
-        .map_err(|e| anyhow!("--adc-rate {adc_rate}: {e}"))?;
+        .map_err(|e| disturbance_error(e, adc_rate))?;
     // Every start of the emulator is a power-on.
     server.set_reset_reason(mwd_hal::link::ResetReason::PowerOn);
     server.set_temperature(fe.read_temperature().ok().flatten());

@@ -54,7 +54,9 @@ pub fn csv_text(r: &MsaReport) -> String {
             c.b_total,
             c.dip,
             pass(c.qc_pass),
+            // An unbounded σ (an ill-conditioned station) is left empty, never `inf`.
             s.short_collar
+                .filter(|x| x.sigma_az_deg.is_finite())
                 .map(|x| format!("{:.3}", x.sigma_az_deg))
                 .unwrap_or_default(),
             s.short_collar
