@@ -208,6 +208,82 @@ fn fit_sign_writes_the_fit_signed() {
         text.contains("signed by key 907f511218300225, verified"),
         "{text}"
     );
+    // Checked outside the code under test too: the Python verifier, written from
+    // DESIGN.md, against the public key.
+    if let Some(said) = python_verify("blob", &signed) {
+        assert_eq!(said, Ok("verified".into()));
+        assert!(
+            python_verify("blob", &plain).unwrap().is_err(),
+            "an unsigned blob"
+        );
+    }
+}
+
+/// `fixtures/verify_signed.py KIND test-shop.pub FILE`: `Some(Ok(stdout))` when it
+/// verifies, `Some(Err(why))` when not, `None` (with a notice) when python3 lacks
+/// `cryptography` and CI did not require it.
+fn python_verify(kind: &str, file: &Path) -> Option<Result<String, String>> {
+    let has_crypto = Command::new("python3")
+        .args(["-c", "import cryptography"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !has_crypto {
+        assert!(
+            std::env::var_os("MWD_REQUIRE_PYTHON_CRYPTOGRAPHY").is_none(),
+            "MWD_REQUIRE_PYTHON_CRYPTOGRAPHY=1 but python3 cannot import cryptography"
+        );
+        eprintln!(
+            "NOTICE: the check against Python's cryptography SKIPPED: python3 cannot import it"
+        );
+        return None;
+    }
+    let o = Command::new("python3")
+        .arg(fixtures().join("verify_signed.py"))
+        .arg(kind)
+        .arg(fixtures().join("test-shop.pub"))
+        .arg(file)
+        .output()
+        .unwrap();
+    Some(if o.status.success() {
+        Ok(String::from_utf8_lossy(&o.stdout).trim().to_string())
+    } else {
+        Err(String::from_utf8_lossy(&o.stderr).trim().to_string())
+    })
+}
+
+/// A signed fit's certificate verifies outside the code under test (the Python
+/// verifier rebuilds the canonical JSON from the schema's description); one edited
+/// number does not.
+#[test]
+fn fit_sign_signs_the_certificate_as_python_verifies_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let cert = dir.path().join("c.json");
+    ok(&[
+        os("fit"),
+        fixtures().join("stand.csv").as_os_str(),
+        os("--fit-time"),
+        os("2024-01-01T00:00:00Z"),
+        os("-o"),
+        dir.path().join("p.cal").as_os_str(),
+        os("--sign"),
+        fixtures().join("test-shop.key").as_os_str(),
+        os("--certificate-json"),
+        cert.as_os_str(),
+    ]);
+    let Some(said) = python_verify("certificate", &cert) else {
+        return;
+    };
+    assert_eq!(said, Ok("verified".into()));
+    let mut c: serde_json::Value = serde_json::from_slice(&std::fs::read(&cert).unwrap()).unwrap();
+    assert_eq!(c["signature"]["key_id"], "907f511218300225");
+    let v = c["verdict"]["spec_inc_deg"].as_f64().unwrap();
+    c["verdict"]["spec_inc_deg"] = (v * 2.0).into();
+    let edited = dir.path().join("edited.json");
+    std::fs::write(&edited, serde_json::to_vec_pretty(&c).unwrap()).unwrap();
+    assert_eq!(
+        python_verify("certificate", &edited).unwrap(),
+        Err("the signature does not verify".into())
+    );
 }
 
 /// The survey names its calibration: the digest Python's hashlib gives for
