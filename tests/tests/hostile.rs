@@ -1334,44 +1334,115 @@ fn profiles() {
 
 #[test]
 fn endless_inputs() {
-    // A `/dev/zero`-like device in the case's folder: every reader must stop at
-    // its bound, not at the end of the input (there is none).
-    let cases = vec![
-        case("inspect", "inspect {d}/z", 1, "z").device("z"),
-        case("pack", "pack {d}/z -o {d}/out", 1, "z").device("z"),
-        case("survey", "survey {d}/z -o {d}/out", 1, "z:1").device("z"),
-        case(
-            "survey --cal",
-            "survey {f}/survey-raw.csv --cal {d}/z -o {d}/out",
-            1,
-            "z",
-        )
-        .device("z"),
-        case("fit", "fit {d}/z -o {d}/out", 1, "z:1").device("z"),
-        case(
-            "filter apply",
-            "filter apply {d}/z -o {d}/out --taps 11 --cutoff 1",
-            1,
-            "z:1",
-        )
-        .device("z"),
-        case(
-            "simulate --truth",
-            "simulate --truth {d}/z -o {d}/out",
-            1,
-            "z",
-        )
-        .device("z"),
-        case(
-            "simulate --design",
-            "simulate --truth {f}/table1-truth.toml --design {d}/z -o {d}/out",
-            1,
-            "z:1",
-        )
-        .device("z"),
+    // A FIFO fed without end by a writer thread: every reader must stop at its
+    // bound, not at the end of the input (there is none), and say which bound.
+    let cases: &[(&str, &str)] = &[
+        ("inspect {z}", "z: too large: more than 1024 bytes"),
+        ("pack {z} -o {d}/out", "z: too large: more than 65536 bytes"),
+        ("survey {z} -o {d}/out", "z:1: line longer than 65536 bytes"),
+        (
+            "survey {f}/survey-raw.csv --cal {z} -o {d}/out",
+            "z: too large: more than 1024 bytes",
+        ),
+        ("fit {z} -o {d}/out", "z:1: line longer than 65536 bytes"),
+        (
+            "filter apply {z} -o {d}/out --taps 11 --cutoff 1",
+            "z:1: line longer than 65536 bytes",
+        ),
+        (
+            "simulate --truth {z} -o {d}/out",
+            "z: cannot read: too large: more than 1048576 bytes",
+        ),
+        (
+            "simulate --truth {f}/table1-truth.toml --design {z} -o {d}/out",
+            "z:1: line longer than 65536 bytes",
+        ),
     ];
-    let n = cases.len();
-    report("endless inputs", n, run(cases));
+    let mut failures = vec![];
+    let mut ran = 0;
+    for (args, says) in cases {
+        let d = tempfile::tempdir().unwrap();
+        fs::write(d.path().join("out"), b"sentinel").unwrap();
+        let z = d.path().join("z");
+        assert!(Command::new("mkfifo").arg(&z).status().unwrap().success());
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let writer = {
+            let (z, stop) = (z.clone(), stop.clone());
+            std::thread::spawn(move || feed_endlessly(&z, &stop))
+        };
+        let argv: Vec<String> = shell_words(args)
+            .into_iter()
+            .map(|a| {
+                a.replace("{z}", &z.display().to_string())
+                    .replace("{d}", &d.path().display().to_string())
+                    .replace("{f}", &fixtures().display().to_string())
+            })
+            .collect();
+        let out = run_binary_with_timeout("mwd-calib", &argv, Duration::from_secs(60));
+        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        let fed = writer.join().unwrap();
+        ran += 1;
+        let Some(out) = out else {
+            failures.push(format!("{args}: did not stop within 60 s"));
+            continue;
+        };
+        let err = String::from_utf8_lossy(&out.stderr);
+        let mut why = vec![];
+        if out.status.code() != Some(1) {
+            why.push(format!("exit {:?}", out.status.code()));
+        }
+        if !err.contains(says) {
+            why.push(format!("stderr lacks {says:?}"));
+        }
+        if fed == 0 {
+            why.push("the FIFO was never read".into());
+        }
+        if fs::read(d.path().join("out")).unwrap() != b"sentinel" {
+            why.push("the output was changed".into());
+        }
+        if listing(d.path()).len() != 2 {
+            why.push("left files behind".into());
+        }
+        if !why.is_empty() {
+            failures.push(format!("{args}: {} [{}]", why.join("; "), err.trim()));
+        }
+    }
+    assert_eq!(ran, cases.len(), "every endless-input case ran");
+    report("endless inputs", ran, failures);
+}
+
+/// Writes `0` characters into the FIFO `z` until its reader goes away or `stop`;
+/// returns how many bytes went in. Opened without blocking, so a command that
+/// never opens `z` does not leave the thread waiting.
+fn feed_endlessly(z: &Path, stop: &std::sync::atomic::AtomicBool) -> u64 {
+    use std::io::Write as _;
+    use std::os::unix::fs::OpenOptionsExt;
+    const O_NONBLOCK: i32 = 0o4000;
+    let mut f = loop {
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            return 0;
+        }
+        match fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(O_NONBLOCK)
+            .open(z)
+        {
+            Ok(f) => break f,
+            Err(_) => std::thread::sleep(Duration::from_millis(2)),
+        }
+    };
+    let chunk = [b'0'; 8192];
+    let mut fed = 0u64;
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        match f.write(&chunk) {
+            Ok(n) => fed += n as u64,
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                std::thread::sleep(Duration::from_millis(1))
+            }
+            Err(_) => break,
+        }
+    }
+    fed
 }
 
 #[test]

@@ -294,6 +294,14 @@ fn fit_record_adds_the_calibration_with_its_blob() {
     // The same fit twice is one record, with the blob that was written.
     assert_eq!(list.as_array().unwrap().len(), 1);
     assert_eq!(list[0]["blob_kept"], true);
-    let digest = mwd_calib::certificate::sha256_hex(&std::fs::read(&blob).unwrap());
+    // The digest as coreutils' sha256sum gives it, not the code under test.
+    let sum = Command::new("sha256sum").arg(&blob).output().unwrap();
+    assert!(sum.status.success());
+    let digest = String::from_utf8_lossy(&sum.stdout)
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .to_string();
+    assert_eq!(digest.len(), 64);
     assert_eq!(list[0]["blob_sha256"], digest);
 }
