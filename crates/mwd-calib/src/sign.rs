@@ -145,7 +145,7 @@ pub fn check_certificate(c: &Certificate, trusted: &[[u8; 32]]) -> CertificateTr
 }
 
 fn unhex(s: &str) -> Option<Vec<u8>> {
-    if s.len() % 2 != 0 {
+    if !s.len().is_multiple_of(2) {
         return None;
     }
     (0..s.len())

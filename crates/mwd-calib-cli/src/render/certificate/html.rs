@@ -75,9 +75,9 @@ pub fn html(c: &Certificate, seal: &super::Seal) -> String {
         super::Seal::Signed(_) => ("seal signed", seal.line()),
         super::Seal::Unsigned(_) => ("seal unsigned", seal.line()),
     };
-    let _ = write!(
+    let _ = writeln!(
         h,
-        "<p class=\"{class}\" id=\"seal\">{}</p>\n",
+        "<p class=\"{class}\" id=\"seal\">{}</p>",
         escape(&line)
     );
     identity(&mut h, c);
