@@ -176,7 +176,7 @@ fn the_thermal_certificate_validates_and_is_the_blob_and_the_fit() {
     let mut bad = c.clone();
     bad["thermal"]["degrees"]["scales"] = 4.into();
     assert!(!v.is_valid(&bad));
-    assert_eq!(c["version"], 2);
+    assert_eq!(c["version"], 3);
 
     // Identity: every plateau file's digest, the blob's.
     let id = &c["identity"];
