@@ -1428,44 +1428,115 @@ fn two_sheet_workbook() -> Vec<u8> {
 
 #[test]
 fn endless_inputs() {
-    // A `/dev/zero`-like device in the case's folder: every reader must stop at
-    // its bound, not at the end of the input (there is none).
-    let cases = vec![
-        case("inspect", "inspect {d}/z", 1, "z").device("z"),
-        case("pack", "pack {d}/z -o {d}/out", 1, "z").device("z"),
-        case("survey", "survey {d}/z -o {d}/out", 1, "z:1").device("z"),
-        case(
-            "survey --cal",
-            "survey {f}/survey-raw.csv --cal {d}/z -o {d}/out",
-            1,
-            "z",
-        )
-        .device("z"),
-        case("fit", "fit {d}/z -o {d}/out", 1, "z:1").device("z"),
-        case(
-            "filter apply",
-            "filter apply {d}/z -o {d}/out --taps 11 --cutoff 1",
-            1,
-            "z:1",
-        )
-        .device("z"),
-        case(
-            "simulate --truth",
-            "simulate --truth {d}/z -o {d}/out",
-            1,
-            "z",
-        )
-        .device("z"),
-        case(
-            "simulate --design",
-            "simulate --truth {f}/table1-truth.toml --design {d}/z -o {d}/out",
-            1,
-            "z:1",
-        )
-        .device("z"),
+    // A FIFO fed without end by a writer thread: every reader must stop at its
+    // bound, not at the end of the input (there is none), and say which bound.
+    let cases: &[(&str, &str)] = &[
+        ("inspect {z}", "z: too large: more than 1024 bytes"),
+        ("pack {z} -o {d}/out", "z: too large: more than 65536 bytes"),
+        ("survey {z} -o {d}/out", "z:1: line longer than 65536 bytes"),
+        (
+            "survey {f}/survey-raw.csv --cal {z} -o {d}/out",
+            "z: too large: more than 1024 bytes",
+        ),
+        ("fit {z} -o {d}/out", "z:1: line longer than 65536 bytes"),
+        (
+            "filter apply {z} -o {d}/out --taps 11 --cutoff 1",
+            "z:1: line longer than 65536 bytes",
+        ),
+        (
+            "simulate --truth {z} -o {d}/out",
+            "z: cannot read: too large: more than 1048576 bytes",
+        ),
+        (
+            "simulate --truth {f}/table1-truth.toml --design {z} -o {d}/out",
+            "z:1: line longer than 65536 bytes",
+        ),
     ];
-    let n = cases.len();
-    report("endless inputs", n, run(cases));
+    let mut failures = vec![];
+    let mut ran = 0;
+    for (args, says) in cases {
+        let d = tempfile::tempdir().unwrap();
+        fs::write(d.path().join("out"), b"sentinel").unwrap();
+        let z = d.path().join("z");
+        assert!(Command::new("mkfifo").arg(&z).status().unwrap().success());
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let writer = {
+            let (z, stop) = (z.clone(), stop.clone());
+            std::thread::spawn(move || feed_endlessly(&z, &stop))
+        };
+        let argv: Vec<String> = shell_words(args)
+            .into_iter()
+            .map(|a| {
+                a.replace("{z}", &z.display().to_string())
+                    .replace("{d}", &d.path().display().to_string())
+                    .replace("{f}", &fixtures().display().to_string())
+            })
+            .collect();
+        let out = run_binary_with_timeout("mwd-calib", &argv, Duration::from_secs(60));
+        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        let fed = writer.join().unwrap();
+        ran += 1;
+        let Some(out) = out else {
+            failures.push(format!("{args}: did not stop within 60 s"));
+            continue;
+        };
+        let err = String::from_utf8_lossy(&out.stderr);
+        let mut why = vec![];
+        if out.status.code() != Some(1) {
+            why.push(format!("exit {:?}", out.status.code()));
+        }
+        if !err.contains(says) {
+            why.push(format!("stderr lacks {says:?}"));
+        }
+        if fed == 0 {
+            why.push("the FIFO was never read".into());
+        }
+        if fs::read(d.path().join("out")).unwrap() != b"sentinel" {
+            why.push("the output was changed".into());
+        }
+        if listing(d.path()).len() != 2 {
+            why.push("left files behind".into());
+        }
+        if !why.is_empty() {
+            failures.push(format!("{args}: {} [{}]", why.join("; "), err.trim()));
+        }
+    }
+    assert_eq!(ran, cases.len(), "every endless-input case ran");
+    report("endless inputs", ran, failures);
+}
+
+/// Writes `0` characters into the FIFO `z` until its reader goes away or `stop`;
+/// returns how many bytes went in. Opened without blocking, so a command that
+/// never opens `z` does not leave the thread waiting.
+fn feed_endlessly(z: &Path, stop: &std::sync::atomic::AtomicBool) -> u64 {
+    use std::io::Write as _;
+    use std::os::unix::fs::OpenOptionsExt;
+    const O_NONBLOCK: i32 = 0o4000;
+    let mut f = loop {
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            return 0;
+        }
+        match fs::OpenOptions::new()
+            .write(true)
+            .custom_flags(O_NONBLOCK)
+            .open(z)
+        {
+            Ok(f) => break f,
+            Err(_) => std::thread::sleep(Duration::from_millis(2)),
+        }
+    };
+    let chunk = [b'0'; 8192];
+    let mut fed = 0u64;
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        match f.write(&chunk) {
+            Ok(n) => fed += n as u64,
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {
+                std::thread::sleep(Duration::from_millis(1))
+            }
+            Err(_) => break,
+        }
+    }
+    fed
 }
 
 #[test]
@@ -1574,9 +1645,9 @@ fn certificates() {
             "certificate: a newer version",
             "certificate {d}/c.json -o {d}/out",
             1,
-            "certificate version 3, this mwd-calib reads versions 1…2",
+            "certificate version 4, this mwd-calib reads versions 1…3",
         )
-        .file("c.json", r#"{"version": 3}"#),
+        .file("c.json", r#"{"version": 4}"#),
         case(
             "certificate: not UTF-8",
             "certificate {d}/c.json -o {d}/out",
@@ -2199,7 +2270,7 @@ fn records_and_pdf() {
             "records add: a folder as the records file",
             "records --db {d} add {d}/c.json",
             1,
-            "cannot open",
+            "is a directory; a records file must be a regular file",
         )
         .file("c.json", good.clone()),
         case(
@@ -2306,12 +2377,12 @@ fn records_and_pdf() {
             "records add: a newer certificate version",
             "records --db {d}/new.sqlite add {d}/c.json",
             1,
-            "certificate version 3",
+            "certificate version 4",
         )
         .file(
             "c.json",
             cert_with(&fx.cert, |c| {
-                c["version"] = 3.into();
+                c["version"] = 4.into();
             }),
         ),
         case(
@@ -2588,10 +2659,12 @@ fn probe_sim_acquisition_flags() {
         ("--vibration 37", "--vibration '37': expected HZ:G"),
         ("--vibration 37:0.2:1", "--vibration '37:0.2:1': expected HZ:G"),
         ("--vibration abc:0.2", "--vibration 'abc:0.2': expected HZ:G"),
-        ("--vibration 600:0.2", "--adc-rate 1000: accelerometer tone 600 Hz must lie between 0 and half the ADC rate (500 Hz)"),
+        ("--vibration 600:0.2", "--vibration (at --adc-rate 1000): accelerometer tone 600 Hz must lie between 0 and half the ADC rate (500 Hz)"),
         ("--vibration 0:0.2", "accelerometer tone 0 Hz must lie between 0"),
         ("--vibration 37:NaN", "accelerometer tone amplitude NaN must be a finite number ≥ 0"),
         ("--vibration 37:-0.2", "accelerometer tone amplitude -0.2 must be a finite number ≥ 0"),
+        ("--vibration 37:-1", "--vibration: accelerometer tone amplitude -1 must be a finite number ≥ 0"),
+        ("--random-pulsation 10:200:-1", "--random-pulsation: magnetometer random RMS -1 must be"),
         ("--vibration 1:1 --vibration 2:1 --vibration 3:1 --vibration 4:1 --vibration 5:1", "--vibration: at most 4 tones"),
         ("--random-vibration 200:10:0.1", "accelerometer random band: low edge 200 Hz must be below the high edge 10 Hz"),
         ("--random-vibration 10:2000:0.1", "accelerometer random band high edge 2000 Hz must lie between 0 and half the ADC rate"),
@@ -2599,7 +2672,7 @@ fn probe_sim_acquisition_flags() {
         ("--pulsation inf:100", "magnetometer tone inf Hz must lie between 0"),
         ("--pulsation 17", "--pulsation '17': expected HZ:NT"),
         ("--random-pulsation 10:200", "--random-pulsation '10:200': expected LOW_HZ:HIGH_HZ:RMS"),
-        ("--adc-rate 20 --vibration 37:0.2", "--adc-rate 20: accelerometer tone 37 Hz must lie between 0 and half the ADC rate (10 Hz)"),
+        ("--adc-rate 20 --vibration 37:0.2", "--vibration (at --adc-rate 20): accelerometer tone 37 Hz must lie between 0 and half the ADC rate (10 Hz)"),
     ];
     let mut failures = vec![];
     for (args, says) in cases {
@@ -2718,7 +2791,7 @@ fn signed_calibrations() {
         case("key generate over an existing file", "key generate -o {d}/out", 1, "out: exists; a key file is never overwritten"),
         case("key generate --public over an existing file", "key generate -o {d}/k.key --public {d}/out", 1, "out: exists"),
         case("key generate into a missing folder", "key generate -o {d}/no/k.key", 1, "does not exist"),
-        case("key generate with --public the same file", "key generate -o {d}/k.key --public {d}/k.key", 1, "--public: must be another file"),
+        case("key generate with --public the same file", "key generate -o {d}/k.key --public {d}/k.key", 1, "two outputs would overwrite each other"),
         case("sign with a public key", "sign {f}/probe.cal --key {d}/k.pub -o {d}/out", 1, "k.pub: is a public key; signing needs the private key")
             .file("k.pub", public.clone()),
         case("sign with a garbled PEM", "sign {f}/probe.cal --key {d}/k.key -o {d}/out", 1, "k.key: not an Ed25519 private key")
@@ -2851,7 +2924,7 @@ fn thermal_certificates() {
             "certificate: a degree beyond the largest",
             "certificate {d}/c.json -o {d}/out.pdf",
             1,
-            "thermal.degrees.offsets 4 is beyond the largest degree, 3",
+            "at /thermal/degrees/offsets: 4 is greater than the maximum of 3",
         )
         .file("c.json", edit(&|c| c["thermal"]["degrees"]["offsets"] = 4.into())),
         case(
@@ -2890,7 +2963,7 @@ fn thermal_certificates() {
             "certificate: a non-finite drift σ",
             "certificate {d}/c.json -o {d}/out.html",
             1,
-            "are not finite numbers",
+            "is less than the minimum of 0",
         )
         .file(
             "c.json",
@@ -2973,7 +3046,7 @@ fn thermal_certificates() {
             "certificate: a thermal section in a version-1 certificate",
             "certificate {d}/c.json -o {d}/out.html",
             1,
-            "version 1 has no thermal section",
+            "at /version: 1 is not one of 2 or 3",
         )
         .file("c.json", edit(&|c| c["version"] = 1.into())),
         case(
@@ -3580,4 +3653,741 @@ fn sensor_sets() {
     ];
     let n = cases.len();
     report("sensor sets", n, run(cases));
+}
+
+/// Every regular file under `dir` (through symbolic links) and its bytes.
+fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<_> = fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().is_file())
+        .map(|e| {
+            (
+                e.file_name().to_string_lossy().into_owned(),
+                fs::read(e.path()).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+/// An output that names one of the command's inputs or another output, through a
+/// symbolic link (`sym`), a hard link (`hard`) or `sub/../out`: refused before any
+/// work, naming both, every file unchanged and nothing left. `{d}/out` (content
+/// `sentinel`) is the file collided with; `{o}` the other spelling of it.
+#[test]
+fn outputs_never_collide_with_inputs() {
+    const INPUT: &str = "an output never replaces an input";
+    const OUTPUTS: &str = "two outputs would overwrite each other";
+    const DATABASE: &str = "an output never replaces a records database";
+    let templates: &[(&str, &str)] = &[
+        ("fit {d}/out -o {o}", INPUT),
+        ("fit {f}/stand.csv --sign {d}/out -o {o}", INPUT),
+        ("fit {f}/stand.csv {d}/out -o {o}", INPUT),
+        ("fit {f}/stand.csv --profile {d}/out -o {o}", INPUT),
+        ("fit {d}/out -o {d}/new.cal --certificate-json {o}", INPUT),
+        ("fit {f}/stand.csv -o {d}/new.cal --plot {d}/out --certificate {o}", OUTPUTS),
+        ("fit {f}/stand.csv -o {d}/new.cal --certificate-json {o} --record {d}/out", DATABASE),
+        ("fit {f}/stand.csv -o {d}/new.cal --record {o} --certificate-json {d}/out", DATABASE),
+        ("fit {f}/stand.csv -o {d}/new.cal --record {o} --schedule {d}/out", "a records database is never written over an input"),
+        ("simulate --truth {d}/out -o {o}", INPUT),
+        ("simulate --truth {f}/table1-truth.toml --design {d}/out -o {o}", INPUT),
+        ("simulate-well --truth {d}/out -o {o}", OUTPUTS),
+        ("simulate-shots --truth {d}/out -o {o}", INPUT),
+        ("msa {d}/out --field-total 50000 --dip 60 -o {o}", INPUT),
+        ("field-cal {d}/out -o {o}", INPUT),
+        ("survey {d}/out -o {o}", INPUT),
+        ("survey {f}/survey-raw.csv --cal {d}/out -o {o}", INPUT),
+        ("filter apply {d}/out --f0 1 -o {o}", INPUT),
+        ("filter design --f0 1 --taps-csv {d}/out --plot {o}", OUTPUTS),
+        ("pack {d}/out -o {o}", INPUT),
+        ("certificate {d}/out -o {o}", INPUT),
+        ("records --db {d}/out show 1 -o {o}", DATABASE),
+        ("records --db {d}/out trend --probe P -o {o}", DATABASE),
+        ("records --db {o} add {d}/out", "a records database is never written over an input"),
+        ("records --db {o} add {f}/certificate-thermal.json --blob {d}/out", "a records database is never written over an input"),
+        ("sign {f}/probe.cal --key {d}/out -o {o}", INPUT),
+        ("probe --port /nonexistent capture --design {d}/out --field-total 50000 --dip 60 -o {o}", INPUT),
+    ];
+    let spellings = [
+        ("symlink", "{d}/sym"),
+        ("hard link", "{d}/hard"),
+        ("dir/../file", "{d}/sub/../out"),
+    ];
+    let mut failures = vec![];
+    let mut n = 0;
+    for (template, reason) in templates {
+        for (how, spelled) in spellings {
+            n += 1;
+            let name = format!("{template} [{how}]");
+            let d = tempfile::tempdir().unwrap();
+            fs::write(d.path().join("out"), b"sentinel").unwrap();
+            std::os::unix::fs::symlink("out", d.path().join("sym")).unwrap();
+            fs::hard_link(d.path().join("out"), d.path().join("hard")).unwrap();
+            fs::create_dir(d.path().join("sub")).unwrap();
+            let before = listing(d.path());
+            let kept = contents(d.path());
+            let args: Vec<String> = shell_words(template)
+                .into_iter()
+                .map(|a| {
+                    a.replace("{o}", spelled)
+                        .replace("{d}", &d.path().display().to_string())
+                        .replace("{f}", &fixtures().display().to_string())
+                })
+                .collect();
+            let Some(out) = run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(60))
+            else {
+                failures.push(format!("{name}: did not finish within 60 s"));
+                continue;
+            };
+            let err = String::from_utf8_lossy(&out.stderr);
+            let mut why = vec![];
+            if out.status.code() != Some(1) {
+                why.push(format!("exit {:?}, want 1", out.status.code()));
+            }
+            // Both names and the reason.
+            let shown = spelled.replace("{d}", &d.path().display().to_string());
+            let input = format!("{}/out", d.path().display());
+            if !(err.contains("are the same file") && err.contains(reason)) {
+                why.push(format!("stderr lacks the reason {reason:?}"));
+            }
+            if !(err.contains(&shown) && err.contains(&format!("{input} "))) {
+                why.push("stderr does not name both files".into());
+            }
+            if contents(d.path()) != kept {
+                why.push("a file was changed".into());
+            }
+            let after = listing(d.path());
+            let new: Vec<_> = after.difference(&before).collect();
+            if !new.is_empty() {
+                why.push(format!("left files behind: {new:?}"));
+            }
+            if !why.is_empty() {
+                let short: String = err.chars().take(300).collect();
+                failures.push(format!(
+                    "{name}: {} [stderr: {}]",
+                    why.join("; "),
+                    short.trim()
+                ));
+            }
+        }
+    }
+    report("collisions", n, failures);
+}
+
+/// A private key or a records database is never replaced by another kind of
+/// file, also when the command does not read it; a key pair's two names that are
+/// one file are refused before either is written.
+#[test]
+fn keys_and_databases_are_never_outputs() {
+    let key = fs::read(fixtures().join("test-shop.key")).unwrap();
+    let fx = records_fixture();
+    let cases = vec![
+        case(
+            "simulate over a private key",
+            "simulate --truth {f}/table1-truth.toml -o {d}/k.key",
+            1,
+            "is a private key; an output never replaces one",
+        )
+        .file("k.key", key.clone()),
+        case(
+            "sign over a private key that is not its --key",
+            "sign {f}/probe.cal --key {f}/test-shop.key -o {d}/k.key",
+            1,
+            "is a private key; an output never replaces one",
+        )
+        .file("k.key", key.clone()),
+        case(
+            "sign -o its own --key",
+            "sign {f}/probe.cal --key {d}/k.key -o {d}/k.key",
+            1,
+            "an output never replaces an input",
+        )
+        .file("k.key", key.clone()),
+        case(
+            "simulate-well over a records file",
+            "simulate-well -o {d}/f.sqlite",
+            1,
+            "is an SQLite database (a records file?); an output never replaces one",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "records show -o the records file",
+            "records --db {d}/f.sqlite show 1 -o {d}/f.sqlite",
+            1,
+            "an output never replaces a records database",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "fit: the certificate JSON onto the --record file",
+            "fit {f}/stand.csv -o {d}/new.cal --certificate-json {d}/f.sqlite --record {d}/f.sqlite",
+            1,
+            "an output never replaces a records database",
+        )
+        .file("f.sqlite", fx.db.clone()),
+        case(
+            "fit -o its own stand file",
+            "fit {d}/s3.csv -o {d}/s3.csv",
+            1,
+            "an output never replaces an input",
+        )
+        .file("s3.csv", fs::read(fixtures().join("stand.csv")).unwrap()),
+        case(
+            "fit: a stand file named .cal is its own default blob",
+            "fit {d}/s3.cal",
+            1,
+            "an output never replaces an input",
+        )
+        .file("s3.cal", fs::read(fixtures().join("stand.csv")).unwrap()),
+        case(
+            "key generate: the public key at the private key's name spelled with ./",
+            "key generate --output {d}/new.key --public {d}/./new.key",
+            1,
+            "two outputs would overwrite each other",
+        ),
+    ];
+    let n = cases.len();
+    // The kept files are checked by their bytes, beyond the sentinel.
+    let mut failures = vec![];
+    for c in cases {
+        let kept: Vec<(&str, Vec<u8>)> = c.files.clone();
+        let name = c.name;
+        let d = tempfile::tempdir().unwrap();
+        for (f, bytes) in &kept {
+            fs::write(d.path().join(f), bytes).unwrap();
+        }
+        let args: Vec<String> = shell_words(c.args)
+            .into_iter()
+            .map(|a| {
+                a.replace("{d}", &d.path().display().to_string())
+                    .replace("{f}", &fixtures().display().to_string())
+            })
+            .collect();
+        let before = contents(d.path());
+        let Some(out) = run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(60)) else {
+            failures.push(format!("{name}: did not finish"));
+            continue;
+        };
+        let err = String::from_utf8_lossy(&out.stderr);
+        let mut why = vec![];
+        if out.status.code() != Some(c.code) {
+            why.push(format!("exit {:?}", out.status.code()));
+        }
+        if !err.contains(c.says) {
+            why.push(format!("stderr lacks {:?}", c.says));
+        }
+        if contents(d.path()) != before {
+            why.push("a file was changed, added or removed".into());
+        }
+        if listing(d.path()).len() != before.len() {
+            why.push("left files behind".into());
+        }
+        if !why.is_empty() {
+            failures.push(format!("{name}: {} [{}]", why.join("; "), err.trim()));
+        }
+    }
+    report("keys and databases", n, failures);
+}
+
+/// A signed fit's certificate, edited so that it stays consistent (every ΔINC
+/// after correction ×0.1 with the verdict recomputed, the spec loosened to 5°, the
+/// stand file's SHA-256 zeroed), with its signature kept or removed: `records add
+/// --trusted-key` refuses it, `certificate` renders it marked UNSIGNED; the
+/// unedited one is recorded and rendered as signed.
+#[test]
+fn an_edited_certificate_is_refused_or_marked_unsigned() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |n: &str| d.path().join(n).display().to_string();
+    let key = fixtures().join("test-shop.key").display().to_string();
+    let public = fixtures().join("test-shop.pub").display().to_string();
+    let run = |args: &[&str]| {
+        run_binary_with_timeout(
+            "mwd-calib",
+            &args.iter().map(|a| a.to_string()).collect::<Vec<_>>(),
+            Duration::from_secs(120),
+        )
+        .expect("finished")
+    };
+    let stand = fixtures().join("stand.csv").display().to_string();
+    let o = run(&[
+        "fit",
+        &stand,
+        "--sign",
+        &key,
+        "-o",
+        &p("p.cal"),
+        "--certificate-json",
+        &p("c.json"),
+        "--fit-time",
+        "2024-05-01T10:00:00Z",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let signed: serde_json::Value =
+        serde_json::from_slice(&fs::read(d.path().join("c.json")).unwrap()).unwrap();
+    assert_eq!(signed["version"], 3);
+    assert_eq!(signed["signature"]["algorithm"], "ed25519");
+
+    let mut edited = signed.clone();
+    for pos in edited["positions"].as_array_mut().unwrap() {
+        if let Some(inc) = pos["after"]["inc_deg"].as_f64() {
+            pos["after"]["inc_deg"] = (inc * 0.1).into();
+        }
+    }
+    let after: Vec<(f64, String)> = edited["positions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|p| {
+            Some((
+                p["after"]["inc_deg"].as_f64()?,
+                p["pos"].as_str()?.to_string(),
+            ))
+        })
+        .collect();
+    let max = after.iter().map(|(x, _)| x.abs()).fold(0.0, f64::max);
+    let rms = (after.iter().map(|(x, _)| x * x).sum::<f64>() / after.len() as f64).sqrt();
+    let at = after
+        .iter()
+        .max_by(|a, b| a.0.abs().total_cmp(&b.0.abs()))
+        .unwrap()
+        .1
+        .clone();
+    let v = &mut edited["verdict"];
+    v["max_inc_deg"] = max.into();
+    v["rms_inc_deg"] = rms.into();
+    v["max_inc_position"] = at.into();
+    v["spec_inc_deg"] = 5.0.into();
+    v["spec_azi_deg"] = 5.0.into();
+    let pass =
+        v["max_azi_deg"].as_f64().unwrap() <= 5.0 && v["field_failures"] == serde_json::json!([]);
+    v["pass"] = pass.into();
+    edited["identity"]["inputs"][0]["sha256"] = "0".repeat(64).into();
+    let mut stripped = edited.clone();
+    stripped.as_object_mut().unwrap().remove("signature");
+    fs::write(
+        d.path().join("edited.json"),
+        serde_json::to_vec_pretty(&edited).unwrap(),
+    )
+    .unwrap();
+    fs::write(
+        d.path().join("stripped.json"),
+        serde_json::to_vec_pretty(&stripped).unwrap(),
+    )
+    .unwrap();
+
+    for (name, says) in [
+        ("edited.json", "the signature does not verify"),
+        ("stripped.json", "carries no signature"),
+    ] {
+        let db = p(&format!("{name}.sqlite"));
+        let o = run(&[
+            "records",
+            "--db",
+            &db,
+            "add",
+            &p(name),
+            "--trusted-key",
+            &public,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+        assert!(
+            err.contains("refused") && err.contains(says),
+            "{name}: {err}"
+        );
+        assert!(!Path::new(&db).exists(), "{name}: a records file was made");
+        // The edit is consistent: without a key it passes every other check.
+        let o = run(&["records", "--db", &db, "add", &p(name)]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(String::from_utf8_lossy(&o.stderr).contains("recorded without a signature check"));
+
+        let html = p(&format!("{name}.html"));
+        let o = run(&[
+            "certificate",
+            &p(name),
+            "--trusted-key",
+            &public,
+            "-o",
+            &html,
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{name}: {err}");
+        assert!(
+            err.contains("UNSIGNED") && err.contains(says),
+            "{name}: {err}"
+        );
+        let page = fs::read_to_string(&html).unwrap();
+        assert!(page.contains("class=\"seal unsigned\""), "{name}");
+        assert!(page.contains("UNSIGNED —"), "{name}");
+        assert!(!page.contains("class=\"seal signed\""), "{name}");
+        let pdf = p(&format!("{name}.pdf"));
+        let o = run(&[
+            "certificate",
+            &p(name),
+            "--trusted-key",
+            &public,
+            "-o",
+            &pdf,
+        ]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    // The signed one as written: recorded under the key, rendered as signed.
+    let o = run(&[
+        "records",
+        "--db",
+        &p("ok.sqlite"),
+        "add",
+        &p("c.json"),
+        "--trusted-key",
+        &public,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run(&[
+        "certificate",
+        &p("c.json"),
+        "--trusted-key",
+        &public,
+        "-o",
+        &p("ok.html"),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let page = fs::read_to_string(d.path().join("ok.html")).unwrap();
+    assert!(page.contains("class=\"seal signed\"") && page.contains("verified against"));
+    // Without a key to check it against, it is not taken as signed.
+    let o = run(&["certificate", &p("c.json"), "-o", &p("nokey.html")]);
+    assert!(o.status.success());
+    let page = fs::read_to_string(d.path().join("nokey.html")).unwrap();
+    assert!(page.contains("not checked (give --trusted-key)"));
+}
+
+/// A records file that is not a regular file, a bit flipped inside one record, a
+/// record whose probe column was edited: each refused or named, the rest readable.
+#[test]
+fn records_survive_damage() {
+    let fx = records_fixture();
+    let mut failures = vec![];
+    let run =
+        |args: Vec<String>| run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(20));
+    let d = tempfile::tempdir().unwrap();
+    let at = |n: &str| d.path().join(n).display().to_string();
+    fs::write(
+        d.path().join("c.json"),
+        serde_json::to_vec(&fx.cert).unwrap(),
+    )
+    .unwrap();
+
+    // A FIFO as the records file: refused at once, never opened (it would block).
+    let fifo = d.path().join("fifo.sqlite");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    for sub in [vec!["list"], vec!["verify"], vec!["add", "c.json"]] {
+        let mut args = vec!["records".to_string(), "--db".into(), at("fifo.sqlite")];
+        args.extend(
+            sub.iter()
+                .map(|a| if *a == "c.json" { at(a) } else { a.to_string() }),
+        );
+        match run(args) {
+            None => failures.push(format!("{sub:?} on a FIFO: hung")),
+            Some(o) => {
+                let err = String::from_utf8_lossy(&o.stderr);
+                if o.status.code() != Some(1)
+                    || !err.contains("is a FIFO; a records file must be a regular file")
+                {
+                    failures.push(format!("{sub:?} on a FIFO: {:?} {err}", o.status.code()));
+                }
+            }
+        }
+    }
+    // A symbolic link to /dev/null: refused, and SQLite never makes /dev/null-journal.
+    let journal = Path::new("/dev/null-journal");
+    let had_journal = journal.exists();
+    std::os::unix::fs::symlink("/dev/null", d.path().join("null.sqlite")).unwrap();
+    for sub in [vec!["list".to_string()], vec!["add".into(), at("c.json")]] {
+        let mut args = vec!["records".to_string(), "--db".into(), at("null.sqlite")];
+        args.extend(sub.clone());
+        let o = run(args).expect("finished");
+        let err = String::from_utf8_lossy(&o.stderr);
+        if o.status.code() != Some(1)
+            || !err.contains("is a device node; a records file must be a regular file")
+        {
+            failures.push(format!("{sub:?} on /dev/null: {:?} {err}", o.status.code()));
+        }
+    }
+    if !had_journal && journal.exists() {
+        failures.push("/dev/null-journal was created".into());
+    }
+
+    // Two records; one byte of record #1's certificate made invalid UTF-8.
+    fs::write(d.path().join("f.sqlite"), &fx.db).unwrap();
+    let o = run(vec![
+        "fit".into(),
+        fixtures().join("stand.csv").display().to_string(),
+        "--fit-time".into(),
+        "2024-06-01T10:00:00Z".into(),
+        "-o".into(),
+        at("p2.cal"),
+        "--certificate-json".into(),
+        at("c2.json"),
+        "--record".into(),
+        at("f.sqlite"),
+    ])
+    .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let flipped = db_with(
+        &fs::read(d.path().join("f.sqlite")).unwrap(),
+        "UPDATE calibration SET certificate = CAST(substr(CAST(certificate AS BLOB), 1, 200) \
+         || X'FF' || substr(CAST(certificate AS BLOB), 202) AS TEXT) WHERE id = 1",
+    );
+    fs::write(d.path().join("flip.sqlite"), &flipped).unwrap();
+    let records = |sub: &[&str]| {
+        let mut args = vec!["records".to_string(), "--db".into(), at("flip.sqlite")];
+        args.extend(sub.iter().map(|s| s.to_string()));
+        run(args).expect("finished")
+    };
+    let o = records(&["list"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    if !(o.status.success()
+        && out.contains("DAMAGED records: #1")
+        && out.contains("2 calibrations"))
+    {
+        failures.push(format!(
+            "list with a flipped bit: {out} {}",
+            String::from_utf8_lossy(&o.stderr)
+        ));
+    }
+    let o = records(&["show", "2"]);
+    if !(o.status.success() && o.stdout == fs::read(d.path().join("c2.json")).unwrap()) {
+        failures.push(format!(
+            "show 2 beside a damaged #1: {}",
+            String::from_utf8_lossy(&o.stderr)
+        ));
+    }
+    let o = records(&["show", "1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() != Some(1) || !err.contains("record #1 is DAMAGED") {
+        failures.push(format!("show 1 damaged: {err}"));
+    }
+    let o = records(&["verify"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() != Some(1) || !err.contains("1 damaged record(s): #1 (") {
+        failures.push(format!("verify: {err}"));
+    }
+    let o = records(&["trend", "--probe", "TABLE1-TRUTH", "-o", &at("t.svg")]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() != Some(1)
+        || !err.contains("takes in DAMAGED records: #1")
+        || d.path().join("t.svg").exists()
+    {
+        failures.push(format!("trend over a damaged record: {err}"));
+    }
+
+    // Record #2 relabelled as another probe's: its trend is refused, naming #2.
+    let moved = db_with(
+        &fs::read(d.path().join("f.sqlite")).unwrap(),
+        "UPDATE calibration SET probe_id = 'OTHER' WHERE id = 2",
+    );
+    fs::write(d.path().join("moved.sqlite"), &moved).unwrap();
+    let o = run(vec![
+        "records".into(),
+        "--db".into(),
+        at("moved.sqlite"),
+        "trend".into(),
+        "--probe".into(),
+        "OTHER".into(),
+        "-o".into(),
+        at("o.svg"),
+    ])
+    .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() != Some(1)
+        || !err.contains("#2 (column probe_id does not match the stored certificate)")
+        || d.path().join("o.svg").exists()
+    {
+        failures.push(format!("trend of a relabelled record: {err}"));
+    }
+    report("records damage", 9, failures);
+}
+
+/// `records trend` draws c_k per raw unit and says so: the value is the
+/// certificate's c_k divided by its full scale to the k, the unit "… per raw unit".
+#[test]
+fn the_trend_draws_what_its_label_says() {
+    let fx = records_fixture();
+    let d = tempfile::tempdir().unwrap();
+    fs::write(d.path().join("f.sqlite"), &fx.db).unwrap();
+    let args: Vec<String> = [
+        "records",
+        "--db",
+        "F",
+        "trend",
+        "--probe",
+        "TABLE1-TRUTH",
+        "-o",
+        "T",
+        "--json",
+    ]
+    .iter()
+    .map(|a| match *a {
+        "F" => d.path().join("f.sqlite").display().to_string(),
+        "T" => d.path().join("t.svg").display().to_string(),
+        a => a.to_string(),
+    })
+    .collect();
+    let o = run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(60)).unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let svg = fs::read_to_string(d.path().join("t.svg")).unwrap();
+    for (triad, unit) in [(0, "g"), (1, "nT")] {
+        let tr = &fx.cert["triads"][triad];
+        let sensor = tr["sensor"].as_str().unwrap();
+        let c1 = tr["coefficients"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|k| k["name"] == "x.c1")
+            .unwrap();
+        let fs_x = tr["full_scale"][0].as_f64().unwrap();
+        let s = t["series"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["triad"] == sensor && s["name"] == "x.c1")
+            .unwrap();
+        assert_eq!(s["unit"], format!("{unit} per raw unit"));
+        let want = c1["value"].as_f64().unwrap() / fs_x;
+        let got = s["points"][0]["value"].as_f64().unwrap();
+        assert!(
+            (got - want).abs() <= 1e-12 * want.abs(),
+            "{sensor}: {got} vs {want}"
+        );
+        assert!(
+            svg.contains(&format!("{sensor} x.c1 ({unit} per raw unit)")),
+            "{sensor}"
+        );
+    }
+}
+
+/// A P-256 key pair and an encrypted PKCS#8 Ed25519 key (openssl genpkey /
+/// `openssl pkcs8 -topk8` of fixtures/test-shop.key, password `x`): throwaway test keys.
+const P256_KEY: &str = "-----BEGIN PRIVATE KEY-----
+MIGHAgEAMBMGByqGSM49AgEGCCqGSM49AwEHBG0wawIBAQQgZ+5qpzJKmjtJLYHO
+HsByVAq+JoaX5XmMZO6qZu3fTiOhRANCAAQ+vS9OHGZpi2Il+vvt3I08nFA0P5Nh
+9yBQMofNiFFil4rDRb52JjghaK3qTZllRbTIe0i8Siw7JZXfrdJlhOQN
+-----END PRIVATE KEY-----
+";
+const P256_PUB: &str = "-----BEGIN PUBLIC KEY-----
+MFkwEwYHKoZIzj0CAQYIKoZIzj0DAQcDQgAEPr0vThxmaYtiJfr77dyNPJxQND+T
+YfcgUDKHzYhRYpeKw0W+diY4IWit6k2ZZUW0yHtIvEosOyWV363SZYTkDQ==
+-----END PUBLIC KEY-----
+";
+const ENCRYPTED_KEY: &str = "-----BEGIN ENCRYPTED PRIVATE KEY-----
+MIGbMFcGCSqGSIb3DQEFDTBKMCkGCSqGSIb3DQEFDDAcBAg8kh9okjPL1QICCAAw
+DAYIKoZIhvcNAgkFADAdBglghkgBZQMEASoEEEtyW0+P3qsdcHZhh7mLuJoEQET1
+rt7bCwZHZUdb2JcI8oPEPUXpCwLNjJxg4pf5RS2fNCEoxFYF/k9pNNLzA/+biwnh
+Zv+OBq/n+GMmtac4u6U=
+-----END ENCRYPTED PRIVATE KEY-----
+";
+
+/// Negative numbers to count flags, huge numbers in messages, a noise-free
+/// simulation, keys of another algorithm or encrypted: exit 1 with the reason.
+#[test]
+fn smaller_refusals() {
+    let cases = vec![
+        case(
+            "simulate-shots: a negative count",
+            "simulate-shots --truth {f}/field-cal-truth.toml --directions -1 -o {d}/out",
+            1,
+            "--directions -1: must not be negative",
+        ),
+        case(
+            "simulate-well: a negative count as --flag=value",
+            "simulate-well --stations=-5 -o {d}/out",
+            1,
+            "--stations -5: must not be negative",
+        ),
+        case(
+            "fit: a negative order",
+            "fit {f}/stand.csv --order -1 -o {d}/out",
+            1,
+            "--order -1: must not be negative",
+        ),
+        case(
+            "survey: --temp 1e300 shown as 1e300",
+            "survey {f}/survey-raw.csv --temp 1e300 -o {d}/out",
+            1,
+            "--temp 1e300: the probe's temperature must be a finite number",
+        ),
+        case(
+            "survey: --dip 1e300 shown as 1e300",
+            "survey {f}/survey-raw.csv --dip 1e300 -o {d}/out",
+            1,
+            "--dip 1e300:",
+        ),
+        case(
+            "simulate-shots: no magnetometer noise, as simulate-well refuses",
+            "simulate-shots --truth {f}/field-cal-truth.toml --noise-mag 0 -o {d}/out",
+            1,
+            "--noise-mag 0: the magnetometer noise must be a positive finite number",
+        ),
+        case(
+            "sign: a P-256 key is named as one",
+            "sign {f}/probe.cal --key {d}/p256.key -o {d}/out",
+            1,
+            "an elliptic-curve (ECDSA, e.g. P-256) key (algorithm OID 1.2.840.10045.2.1)",
+        )
+        .file("p256.key", P256_KEY),
+        case(
+            "inspect: a P-256 public key is named as one",
+            "inspect {f}/probe-signed.cal --key-pub {d}/p256.pub",
+            1,
+            "an elliptic-curve (ECDSA, e.g. P-256) key (algorithm OID 1.2.840.10045.2.1)",
+        )
+        .file("p256.pub", P256_PUB),
+        case(
+            "sign: an encrypted PKCS#8 key",
+            "sign {f}/probe.cal --key {d}/enc.key -o {d}/out",
+            1,
+            "an encrypted PKCS#8 key; mwd-calib reads an unencrypted one",
+        )
+        .file("enc.key", ENCRYPTED_KEY),
+    ];
+    let n = cases.len();
+    report("smaller refusals", n, run(cases));
+
+    // A private key others can read is used, with a warning naming its mode.
+    use std::os::unix::fs::PermissionsExt;
+    let d = tempfile::tempdir().unwrap();
+    let key = d.path().join("k.key");
+    fs::copy(fixtures().join("test-shop.key"), &key).unwrap();
+    for (mode, warned) in [(0o644, true), (0o600, false)] {
+        fs::set_permissions(&key, fs::Permissions::from_mode(mode)).unwrap();
+        let args: Vec<String> = vec![
+            "sign".into(),
+            fixtures().join("probe.cal").display().to_string(),
+            "--key".into(),
+            key.display().to_string(),
+            "-o".into(),
+            d.path().join("s.cal").display().to_string(),
+        ];
+        let o = run_binary_with_timeout("mwd-calib", &args, Duration::from_secs(30)).unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{err}");
+        assert_eq!(
+            err.contains("the private key's mode is 0644, readable by others; `chmod 600` it"),
+            warned,
+            "mode {mode:o}: {err}"
+        );
+    }
 }

@@ -142,7 +142,17 @@ fn the_trend_of_five_calibrations_flags_exactly_the_knocked_bias() {
         s(&svg),
         "--json",
     ]);
-    let t: Value = serde_json::from_str(&ok(&o)).unwrap();
+    // Jumps found: exit status 3 (documented), the picture and JSON written.
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("1 jump(s) beyond 4σ found (exit status 3)")
+    );
+    let t: Value = serde_json::from_slice(&o.stdout).unwrap();
     let jumps: Vec<(String, u64, u64)> = t["jumps"]
         .as_array()
         .unwrap()
@@ -178,7 +188,7 @@ fn the_trend_of_five_calibrations_flags_exactly_the_knocked_bias() {
     assert!(picture.contains("accelerometer x.c0"));
 
     let html = f.d.join("trend.html");
-    ok(&calib(&[
+    let o = calib(&[
         "records",
         "--db",
         s(&f.db),
@@ -187,7 +197,13 @@ fn the_trend_of_five_calibrations_flags_exactly_the_knocked_bias() {
         "TABLE1-TRUTH",
         "-o",
         s(&html),
-    ]));
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let page = std::fs::read_to_string(&html).unwrap();
     assert!(page.contains("<section id=\"jumps\">") && page.contains("accelerometer x.c0"));
     assert_eq!(page.matches("<tr class=\"jump\">").count(), 1);
@@ -278,6 +294,14 @@ fn fit_record_adds_the_calibration_with_its_blob() {
     // The same fit twice is one record, with the blob that was written.
     assert_eq!(list.as_array().unwrap().len(), 1);
     assert_eq!(list[0]["blob_kept"], true);
-    let digest = mwd_calib::certificate::sha256_hex(&std::fs::read(&blob).unwrap());
+    // The digest as coreutils' sha256sum gives it, not the code under test.
+    let sum = Command::new("sha256sum").arg(&blob).output().unwrap();
+    assert!(sum.status.success());
+    let digest = String::from_utf8_lossy(&sum.stdout)
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .to_string();
+    assert_eq!(digest.len(), 64);
     assert_eq!(list[0]["blob_sha256"], digest);
 }

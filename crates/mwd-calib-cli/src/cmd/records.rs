@@ -7,7 +7,8 @@
 //! match its digests, `verify` checks every record.
 
 use super::json_text;
-use crate::atomic::{check_output, write_atomic, write_output};
+use crate::atomic::{write_atomic, write_output};
+use crate::files::Files;
 use crate::render::trend;
 use anyhow::{anyhow, bail, Result};
 use clap::{Args, Subcommand};
@@ -42,6 +43,10 @@ pub enum RecordsCommand {
         /// be the certificate's; its bytes are then kept in the record.
         #[arg(long)]
         blob: Option<PathBuf>,
+        /// A shop's public key (SPKI PEM; repeatable): the certificate must be
+        /// signed by one of them (`fit --sign`), else it is refused.
+        #[arg(long, value_name = "P")]
+        trusted_key: Vec<PathBuf>,
     },
     /// List the recorded calibrations, oldest fit first.
     List {
@@ -68,7 +73,9 @@ pub enum RecordsCommand {
         json: bool,
     },
     /// Draw one probe's coefficients and ISCWSA terms over its calibrations (SVG or
-    /// HTML by the extension), flagging a jump beyond kσ between calibrations.
+    /// HTML by the extension), flagging a jump beyond kσ between calibrations at
+    /// the same temperature. Exits 3 when it finds a jump (the picture is written),
+    /// 1 on an error (a damaged record of the probe among them).
     Trend {
         /// The probe.
         #[arg(long)]
@@ -84,6 +91,19 @@ pub enum RecordsCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Exit status of `records trend` when it found jumps (the trend is written).
+pub const JUMPS_FOUND_EXIT: u8 = 3;
+
+/// `records trend` found jumps: not an error of the run, an outcome scripts test.
+#[derive(Debug, thiserror::Error)]
+#[error("{count} jump(s) beyond {k}σ found (exit status 3)")]
+pub struct JumpsFound {
+    /// How many.
+    pub count: usize,
+    /// The threshold.
+    pub k: f64,
 }
 
 /// The records file by flag, environment or the documented default.
@@ -102,6 +122,7 @@ fn db_path(flag: Option<&Path>) -> Result<PathBuf> {
 }
 
 fn list(db: &Path, probe: Option<&str>, json: bool) -> Result<()> {
+    Files::new().database("--db", db).check()?;
     let r = Records::open_read_only(db)?;
     let rows = r.list(probe)?;
     let text = if json {
@@ -145,6 +166,7 @@ fn list(db: &Path, probe: Option<&str>, json: bool) -> Result<()> {
 }
 
 fn verify(db: &Path, json: bool) -> Result<()> {
+    Files::new().database("--db", db).check()?;
     let r = Records::open_read_only(db)?;
     let (count, damaged) = r.verify()?;
     if json {
@@ -183,7 +205,10 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
     if !(k.is_finite() && k > 0.0) {
         bail!("--k-sigma must be a positive finite number, got {k}");
     }
-    check_output(output)?;
+    Files::new()
+        .database("--db", db)
+        .output("--output", output)
+        .check()?;
     let ext = output
         .extension()
         .and_then(|e| e.to_str())
@@ -235,6 +260,13 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
     if json {
         write_output(None, json_text(&t)?.as_bytes())?;
     }
+    if !t.jumps.is_empty() {
+        return Err(JumpsFound {
+            count: t.jumps.len(),
+            k,
+        }
+        .into());
+    }
     Ok(())
 }
 
@@ -242,12 +274,27 @@ fn trend_cmd(db: &Path, probe: &str, output: &Path, k: f64, json: bool) -> Resul
 pub fn run(a: &RecordsArgs) -> Result<()> {
     let db = db_path(a.db.as_deref())?;
     match &a.command {
-        RecordsCommand::Add { certificate, blob } => {
+        RecordsCommand::Add {
+            certificate,
+            blob,
+            trusted_key,
+        } => {
+            Files::new()
+                .input("the certificate", certificate)
+                .input_opt("--blob", blob.as_deref())
+                .inputs("--trusted-key", trusted_key)
+                .database("--db", &db)
+                .check()?;
+            let trusted = crate::signing::read_public_keys(trusted_key)?;
             // Only the default location's folder is made; a given path's must exist.
-            crate::records::add(&db, certificate, blob.as_deref(), a.db.is_none())
+            crate::records::add(&db, certificate, blob.as_deref(), &trusted, a.db.is_none())
         }
         RecordsCommand::List { probe, json } => list(&db, probe.as_deref(), *json),
         RecordsCommand::Show { id, output } => {
+            Files::new()
+                .database("--db", &db)
+                .output_opt("--output", output.as_deref())
+                .check()?;
             let r = Records::open_read_only(&db)?;
             if let Some(why) = r.damage(*id)?.filter(|_| r.exists(*id)) {
                 bail!("{}: record #{id} is DAMAGED: {why}", db.display());
@@ -256,7 +303,6 @@ pub fn run(a: &RecordsArgs) -> Result<()> {
                 .certificate_json(*id)?
                 .ok_or_else(|| anyhow!("{}: no record #{id}", db.display()))?;
             if let Some(o) = output {
-                check_output(o)?;
                 write_atomic(o, text.as_bytes())
             } else {
                 write_output(None, text.as_bytes())

@@ -2,8 +2,9 @@
 //! raw CSV.
 
 use super::{angle, qc_limits, reference_field};
-use crate::atomic::{check_output, Output};
+use crate::atomic::Output;
 use crate::calfile::LoadedBlob;
+use crate::files::Files;
 use crate::survey::{self, GravityCorrection, SurveyRow, SurveySettings, ThermalCorrection};
 use anyhow::{bail, Result};
 use clap::Args;
@@ -195,6 +196,14 @@ fn stray_magnetometer_columns(input: &Path, columns: &[String], s: &SurveySettin
 /// surveys and writes one row at a time (bounded memory), into the atomic
 /// temporary file that replaces the output only when every row surveyed.
 pub fn run(a: &SurveyArgs) -> Result<()> {
+    Files::new()
+        .input("the input file", &a.input)
+        .input_opt("--cal", a.cal.as_deref())
+        .inputs("--trusted-key", &a.trusted_key)
+        .input_opt("--profile", a.profile.as_deref())
+        .input_opt("--schedule", a.schedule.as_deref())
+        .output_opt("--output", a.output.as_deref())
+        .check()?;
     let reference = reference_field(a.gravity, a.field_total, a.dip)?;
     let g_tol = a.g_tol_mg * 1e-3 * a.gravity;
     let limits = qc_limits(
@@ -251,7 +260,7 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
     }
     if let Some(t) = a.temp {
         if !t.is_finite() || !(-273.15..=1000.0).contains(&t) {
-            bail!("--temp {t}: the probe's temperature must be a finite number of °C above absolute zero (and below 1000)");
+            bail!("--temp {}: the probe's temperature must be a finite number of °C above absolute zero (and below 1000)", super::shown(t));
         }
     }
     let trusted = crate::signing::read_public_keys(&a.trusted_key)?;
@@ -336,9 +345,6 @@ pub fn run(a: &SurveyArgs) -> Result<()> {
             source: "the uncorrected survey".into(),
             fixed_temp: None,
         });
-    }
-    if let Some(o) = a.output.as_deref().filter(|o| *o != Path::new("-")) {
-        check_output(o)?;
     }
     if let Some(w) = a.window {
         super::positive_finite("window", w)?;
