@@ -75,11 +75,7 @@ pub fn html(c: &Certificate, seal: &super::Seal) -> String {
         super::Seal::Signed(_) => ("seal signed", seal.line()),
         super::Seal::Unsigned(_) => ("seal unsigned", seal.line()),
     };
-    let _ = writeln!(
-        h,
-        "<p class=\"{class}\" id=\"seal\">{}</p>",
-        escape(&line)
-    );
+    let _ = writeln!(h, "<p class=\"{class}\" id=\"seal\">{}</p>", escape(&line));
     identity(&mut h, c);
     field_and_design(&mut h, c);
     verdict(&mut h, c);
