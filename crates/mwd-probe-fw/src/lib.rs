@@ -108,28 +108,39 @@ fn trusted_key() -> Option<&'static mwd_probe::TrustedKey> {
 }
 
 /// The front end the serving image samples, one type per board, chosen here:
-/// - mps2-an386 and netduinoplus2 (QEMU): the simulated probe
-///   ([`SimulatedFrontEnd`]), or in the application-size build
-///   `fixed_counts::FixedCounts` (src/fixed_counts.rs);
+/// - mps2-an386 (QEMU): the simulated probe ([`SimulatedFrontEnd`]), or in
+///   the application-size build `fixed_counts::FixedCounts`
+///   (src/fixed_counts.rs);
 /// - the STM32F4 probe board: the ADS131M06 driver on SPI1
-///   (`board::stm32f4::adc::AdcFrontEnd`).
+///   (`board::stm32f4::adc::AdcFrontEnd`);
+/// - netduinoplus2 (QEMU): the same `AdcFrontEnd` over the simulated
+///   ADS131M06, its inputs driven by the simulated probe's sensors
+///   (`board::stm32f4::sim_adc::SimulatedAdc`).
 ///
 /// Each is built by [`probe_front_end`] from the parts the board's `init`
 /// brought up (`Board::front_end`: nothing for a simulation, the SPI bus and
 /// pins for the ADC).
-#[cfg(not(any(feature = "stm32f4", feature = "application-size")))]
+#[cfg(not(any(
+    feature = "stm32f4",
+    feature = "netduinoplus2",
+    feature = "application-size"
+)))]
 pub type ProbeFrontEnd = SimulatedFrontEnd;
 /// The front end the serving image samples (application-size build).
-#[cfg(all(not(feature = "stm32f4"), feature = "application-size"))]
+#[cfg(all(not(feature = "stm32f4-family"), feature = "application-size"))]
 pub type ProbeFrontEnd = fixed_counts::FixedCounts;
 /// The front end the serving image samples (the STM32F4 probe board).
 #[cfg(feature = "stm32f4")]
-pub type ProbeFrontEnd = board::stm32f4::adc::AdcFrontEnd;
+pub type ProbeFrontEnd = board::stm32f4::adc::BoardAdc;
+/// The front end the serving image samples (netduinoplus2: the driver over the
+/// simulated ADS131M06).
+#[cfg(feature = "netduinoplus2")]
+pub type ProbeFrontEnd = board::stm32f4::sim_adc::SimulatedAdc;
 
 #[cfg(all(feature = "stm32f4", feature = "netduinoplus2"))]
 compile_error!("features `stm32f4` and `netduinoplus2` are two boards: build one");
 
-/// Why the front end could not be built.
+/// Why the front end could not be built (the simulated sensors refused).
 #[cfg(not(feature = "stm32f4"))]
 pub type FrontEndFault = SimError;
 /// Why the front end could not be built (never: the ADC's own faults are
@@ -137,17 +148,21 @@ pub type FrontEndFault = SimError;
 #[cfg(feature = "stm32f4")]
 pub type FrontEndFault = core::convert::Infallible;
 
-#[cfg(all(not(feature = "stm32f4"), feature = "application-size"))]
+#[cfg(all(not(feature = "stm32f4-family"), feature = "application-size"))]
 pub mod fixed_counts;
 
 /// The serving image's front end, built from the board's parts.
-#[cfg(not(any(feature = "stm32f4", feature = "application-size")))]
+#[cfg(not(any(
+    feature = "stm32f4",
+    feature = "netduinoplus2",
+    feature = "application-size"
+)))]
 pub fn probe_front_end(_parts: board::Simulated) -> Result<ProbeFrontEnd, FrontEndFault> {
     front_end()
 }
 
 /// The serving image's front end, built (application-size build).
-#[cfg(all(not(feature = "stm32f4"), feature = "application-size"))]
+#[cfg(all(not(feature = "stm32f4-family"), feature = "application-size"))]
 pub fn probe_front_end(_parts: board::Simulated) -> Result<ProbeFrontEnd, FrontEndFault> {
     Ok(fixed_counts::FixedCounts::new())
 }
@@ -157,7 +172,19 @@ pub fn probe_front_end(_parts: board::Simulated) -> Result<ProbeFrontEnd, FrontE
 pub fn probe_front_end(
     parts: board::stm32f4::adc::AdcParts,
 ) -> Result<ProbeFrontEnd, FrontEndFault> {
-    Ok(board::stm32f4::adc::AdcFrontEnd::new(parts))
+    Ok(board::stm32f4::adc::board_adc(parts))
+}
+
+/// The serving image's front end, built: the simulated probe's sensors on the
+/// simulated ADS131M06, read by the probe board's driver and front end.
+#[cfg(feature = "netduinoplus2")]
+pub fn probe_front_end(
+    parts: board::stm32f4::sim_adc::SimAdcParts,
+) -> Result<ProbeFrontEnd, FrontEndFault> {
+    Ok(board::stm32f4::sim_adc::SimulatedAdc::new(
+        parts,
+        front_end()?,
+    ))
 }
 
 /// The simulated front end the QEMU boards' images sample: the built-in drifting truth at the

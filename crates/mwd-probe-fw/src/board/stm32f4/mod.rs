@@ -4,10 +4,10 @@
 //! | function | probe board (`stm32f4`) | netduinoplus2 (QEMU) |
 //! |---|---|---|
 //! | core clock | HSE 8.192 MHz crystal, PLL to 83.968 MHz | HSI (QEMU runs the core at its fixed 168 MHz) |
-//! | ADC CLKIN | MCO1 on PA8 = HSE, 8.192 MHz | none (simulated front end) |
-//! | ADC SPI | SPI1, mode 1: PA5 SCK, PA6 MISO, PA7 MOSI, PA4 CS (GPIO), 5.248 MHz | none |
+//! | ADC CLKIN | MCO1 on PA8 = HSE, 8.192 MHz | the simulated ADS131M06's nominal 8.192 MHz |
+//! | ADC SPI | SPI1, mode 1: PA5 SCK, PA6 MISO, PA7 MOSI, PA4 CS (GPIO), 5.248 MHz | the simulated ADS131M06 behind `SpiDevice` (`sim_adc`), the same driver and front end |
 //! | DRDY | PB0, EXTI0 falling edge | SysTick's interrupt at the ADC's rate (QEMU 7.2's TIM2–5 make no periodic interrupt) |
-//! | SYNC/RESET | PB1 output (high: run) | none |
+//! | SYNC/RESET | PB1 output (high: run) | the simulated device's pin |
 //! | link | USART1, PA9 TX, PA10 RX, 115 200 8N1 | USART1 on QEMU's serial 0 |
 //! | calibration store | flash sectors 1 and 2 (0x0800_4000, 2 × 16 KiB) | the same, read-only (preloaded with `-device loader`) |
 //! | watchdog | IWDG, 2 s | not modelled by QEMU (its writes are ignored) |
@@ -21,8 +21,9 @@ pub mod flash;
 pub mod link;
 pub mod watchdog;
 
-#[cfg(feature = "stm32f4")]
 pub mod adc;
+#[cfg(feature = "netduinoplus2")]
+pub mod sim_adc;
 
 use super::reset::Cause;
 use stm32f4xx_hal::pac;
@@ -56,9 +57,9 @@ pub const CORE_CLOCK_HZ: u32 = 168_000_000;
 /// The parts the front end is built of.
 #[cfg(feature = "stm32f4")]
 pub type FrontEndParts = adc::AdcParts;
-/// The parts the front end is built of: none (it is simulated).
+/// The parts the front end is built of: the simulated ADS131M06.
 #[cfg(feature = "netduinoplus2")]
-pub type FrontEndParts = super::Simulated;
+pub type FrontEndParts = sim_adc::SimAdcParts;
 
 /// What [`init`] brings up.
 pub struct Board {
@@ -118,12 +119,15 @@ pub fn init(kept: Cause) -> Option<Board> {
         drdy::configure();
         Some(Board {
             link,
-            front_end: super::Simulated,
+            front_end: sim_adc::SimAdcParts::new()?,
             cause,
             facts: [
                 (super::log_code::CORE_CLOCK_HZ, CORE_CLOCK_HZ),
                 (super::log_code::BROWN_OUT_MV, brown_out_mv),
-                (super::log_code::ADC_CLOCK_HZ, 0),
+                (
+                    super::log_code::ADC_CLOCK_HZ,
+                    mwd_hal::ads131m06::sim::CLKIN_HZ,
+                ),
             ],
         })
     }
