@@ -155,7 +155,14 @@ fn crc16(bytes: &[u8], poly: u16) -> u16 {
 /// recent `m` modulator samples carry: the count of (a, b, c) in [0, n)³ with
 /// a + b + c < m, over n³ (inclusion–exclusion on the triples with sum < x,
 /// x(x+1)(x+2)/6).
+///
+/// A window wholly after the restart (m ≥ 3n − 2) carries all of it: exactly 1,
+/// not the sum, whose terms (m³/6) pass 2^53 after some 600 conversions at OSR
+/// 4096 and cancel to less than 1 by a few parts in 10^7.
 fn sinc3_fraction(m: i64, n: i64) -> f64 {
+    if m >= 3 * n - 2 {
+        return 1.0;
+    }
     let t = |x: i64| -> f64 {
         if x <= 0 {
             0.0
@@ -920,6 +927,8 @@ mod tests {
         // n = 2: weights 1,3,3,1 over 8; the first two samples carry 4/8.
         assert_eq!(sinc3_fraction(2, 2), 0.5);
         assert_eq!(sinc3_fraction(1, 2), 0.125);
+        // Long after a restart (here 10^6 conversions at OSR 4096).
+        assert_eq!(sinc3_fraction(4_096_000_000, 1024), 1.0);
     }
 
     #[test]
