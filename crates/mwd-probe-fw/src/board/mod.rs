@@ -10,7 +10,8 @@
 //!   pin, its CLKIN from MCO1, the link on USART1, the store in flash sectors 1
 //!   and 2, the IWDG, the brown-out level);
 //! - `netduinoplus2`: the same STM32F4 board code in QEMU's `netduinoplus2`
-//!   (HSI, TIM2 standing in for DRDY, the simulated front end; the store is
+//!   (HSI, SysTick standing in for DRDY, the ADC front end over the simulated
+//!   ADS131M06; the store is
 //!   read-only there, as QEMU models no flash controller).
 //!
 //! Every board gives the same things under the same names: [`init`] (the clocks,
