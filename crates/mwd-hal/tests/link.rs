@@ -264,9 +264,9 @@ fn every_single_and_double_bit_flip_is_rejected() {
 fn another_protocol_version_is_refused() {
     // Version 1 (surveys without QC flags), 2 (single-frame blobs) and 3 (|B|
     // and dip always measured, unsigned-only probes), 4 (no store, no reset
-    // reason, no log): a frame with a good CRC and another version byte is refused
-    // by its version.
-    for version in [1u8, 2, 3, 4] {
+    // reason, no log), 5 (no gap or clip counts): a frame with a good CRC and
+    // another version byte is refused by its version.
+    for version in [1u8, 2, 3, 4, 5] {
         let mut raw = vec![version];
         raw.extend(postcard::to_allocvec(&Response::Pong { nonce: 1 }).unwrap());
         let crc = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC).checksum(&raw);

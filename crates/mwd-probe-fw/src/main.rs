@@ -38,6 +38,8 @@
 #![no_main]
 
 use cortex_m_rt::entry;
+#[cfg(feature = "stm32f4")]
+use mwd_hal::front_end::{Backlog, ADC_BUFFERED_CONVERSIONS};
 use mwd_hal::link::StoreFault;
 use mwd_hal::link::{
     FrameDecoder, FrameError, LogMsg, MessageWriter, Request, ResetReason, Streamed,
@@ -263,8 +265,19 @@ fn serve(b: board::Board) -> ! {
         // ADC does, so this loop catches up (none skipped); on an ADS131M06 a
         // loop more than `ADC_BUFFERED_CONVERSIONS` behind has lost the rest
         // (`mwd_hal::front_end::Backlog`), and the probe counts that gap.
-        let pending = drdy::pulses().wrapping_sub(taken);
-        backlog = backlog.max(pending);
+        let made = drdy::pulses();
+        backlog = backlog.max(made.wrapping_sub(taken));
+        // The real ADC holds two: the rest are lost, skipped in the numbering so
+        // the probe counts the gap and restarts its filters across it.
+        #[cfg(feature = "stm32f4")]
+        let pending = {
+            let late = Backlog::of(made, taken, ADC_BUFFERED_CONVERSIONS);
+            taken = taken.wrapping_add(late.missed);
+            conversions = conversions.wrapping_add(late.missed);
+            late.buffered
+        };
+        #[cfg(not(feature = "stm32f4"))]
+        let pending = made.wrapping_sub(taken);
         for _ in 0..pending {
             duty.tick();
             taken = taken.wrapping_add(1);
