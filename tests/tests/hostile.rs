@@ -1371,6 +1371,8 @@ fn rig_profiles() {
             .file("p.toml", rig_profile_with("offset = 1542\nper_degree = 10", "table = [[2000, 40]]")),
         case("temperature counts read as °C", fit, 1, "column E 'tempcounts'): temperature 14")
             .file("p.toml", rig_profile_with("unit = \"counts\"\noffset = 1542\nper_degree = 10", "unit = \"C\"")),
+        case("a temperature column the log lacks", fit, 1, "missing column tempc (header has: sample,accx,accy,accz,tempcounts)")
+            .file("p.toml", rig_profile_with("temp = \"TempCounts\"", "temp = \"TempC\"")),
         case("a log sheet without the index column", fit, 1, "missing column index (header has: sample,accx,accy,accz,tempcounts); read sheet 'Log', expected columns index,accx,accy,accz")
             .file("p.toml", rig_profile_with("column = \"Sample\"", "column = \"Index\"")),
         case("the first sheet lacks the columns", "fit {d}/two.xlsx --schedule {f}/rig-schedule.csv --profile {d}/p.toml -o {d}/out", 1, "read sheet 'Notes' (the first of 'Notes', 'Log': choose another with --sheet or the profile's sheet key)")

@@ -149,7 +149,9 @@ fn a_wrong_reference_dip_is_refused_and_the_right_one_passes() {
     let csv = d.path().join("well.csv");
     std::fs::write(&csv, w.to_csv()).unwrap();
     let total = format!("{}", w.field.b_total);
-    for off in [0.0, 1.0, 3.0, 10.0, -1.0] {
+    // −dip: a reference dip of 0°, far from the stations; the advice must still
+    // give the stations' own dip, not the wrong reference's local minimum.
+    for off in [0.0, 1.0, 3.0, 10.0, -1.0, -w.field.dip] {
         let out_path = d.path().join(format!("out{off}.csv"));
         let dip = format!("{}", w.field.dip + off);
         let out = std::process::Command::new(binary("mwd-calib"))
@@ -181,6 +183,67 @@ fn a_wrong_reference_dip_is_refused_and_the_right_one_passes() {
         );
         assert!(err.contains(side), "{err}");
     }
+}
+
+/// A wrong reference total is absorbed by the scale factors (the residual test
+/// cannot see it), so the stations' raw |B| is held against it: 20 000 nT and
+/// 1 000 nT against the well's 53 650 nT are refused with the raw mean named, and
+/// a total 1 % off (inside drill-string interference) still runs.
+#[test]
+fn a_wrong_reference_total_is_refused() {
+    use mwd_acceptance::binary;
+    let w = well();
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("well.csv");
+    std::fs::write(&csv, w.to_csv()).unwrap();
+    let dip = format!("{}", w.field.dip);
+    for (total, refused) in [(20_000.0, true), (1_000.0, true), (1e-300, true)] {
+        let out_path = d.path().join("out.csv");
+        let out = std::process::Command::new(binary("mwd-calib"))
+            .args(["msa".as_ref(), csv.as_os_str()])
+            .args([
+                "--field-total",
+                &format!("{total}"),
+                "--dip",
+                &dip,
+                "--params",
+                "all",
+                "-o",
+            ])
+            .arg(&out_path)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{total}: {err}");
+        assert_eq!(refused, !out_path.exists());
+        assert!(
+            err.contains("reference total field") && err.contains("probably wrong"),
+            "{total}: {err}"
+        );
+        let why = err
+            .lines()
+            .find(|l| l.contains("probably wrong"))
+            .unwrap_or("");
+        assert!(why.len() < 400, "a long number in: {why}");
+    }
+    let out_path = d.path().join("near.csv");
+    let near = format!("{}", w.field.b_total * 1.01);
+    let out = std::process::Command::new(binary("mwd-calib"))
+        .args(["msa".as_ref(), csv.as_os_str()])
+        .args([
+            "--field-total",
+            &near,
+            "--dip",
+            &dip,
+            "--params",
+            "all",
+            "-o",
+        ])
+        .arg(&out_path)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("reference total field"), "{err}");
 }
 
 /// `msa` takes the field from the file's `# field_total_nt` / `# dip_deg` (and

@@ -218,8 +218,13 @@ pub struct ReferenceCheck {
     pub dof: usize,
     /// The 99.9 % point of χ² with `dof` degrees of freedom.
     pub limit: f64,
-    /// Whether `chi2` is within `limit`.
+    /// Whether `chi2` is within `limit` and the total is plausible.
     pub consistent: bool,
+    /// The stations' raw mean |B|, nT.
+    pub raw_b_total_nt: f64,
+    /// Whether `raw_b_total_nt` is within [`REFERENCE_TOTAL_TOLERANCE`] of the
+    /// reference total.
+    pub total_plausible: bool,
     /// The dip the stations give when it is fitted with the correction,
     /// degrees (only when inconsistent).
     pub dip_fitted: Option<f64>,
@@ -234,6 +239,17 @@ impl ReferenceCheck {
     pub fn problem(&self, field: &MsaField, o: &MsaOptions) -> Option<String> {
         if self.consistent {
             return None;
+        }
+        if !self.total_plausible {
+            return Some(format!(
+                "the reference total field {} nT is probably wrong: the stations' raw |B| averages \
+                 {:.0} nT, {} % away (drill-string interference moves it by a few percent, at \
+                 most {:.0} % is accepted); the scale factors would absorb the difference unseen",
+                shown_nt(field.b_total),
+                self.raw_b_total_nt,
+                shown_nt(100.0 * (self.raw_b_total_nt - field.b_total).abs() / field.b_total),
+                100.0 * REFERENCE_TOTAL_TOLERANCE
+            ));
         }
         let mut s = format!(
             "the reference field is inconsistent with the stations: weighted residual χ² {:.0} for \
@@ -288,12 +304,17 @@ fn check_reference(
     dof: usize,
 ) -> ReferenceCheck {
     let limit = chi2_quantile(dof.max(1) as f64, REFERENCE_QUANTILE_Z);
-    let consistent = cost <= limit;
+    let raw_b_total_nt = raw_mean_total(stations);
+    let total_plausible =
+        (raw_b_total_nt - field.b_total).abs() <= REFERENCE_TOTAL_TOLERANCE * field.b_total;
+    let consistent = cost <= limit && total_plausible;
     let mut check = ReferenceCheck {
         chi2: cost,
         dof,
         limit,
         consistent,
+        raw_b_total_nt,
+        total_plausible,
         dip_fitted: None,
         b_total_offset_nt: None,
     };
@@ -313,8 +334,12 @@ fn check_reference(
             .flat_map(|s| station_residuals(s.g, c.apply(s.b), &f, o))
             .collect()
     };
-    let mut p0 = p.to_vec();
-    p0.push(field.dip);
+    // From the nominal correction and the dip the raw stations give, not from
+    // the fit against the wrong reference: that one sits in the reference's own
+    // minimum, and a dip far off would be "found" there.
+    let _ = p;
+    let mut p0 = vec![0.0; np];
+    p0.push(raw_mean_dip(stations));
     let mut scales = o.params.scales();
     scales.push(0.05);
     let (q, _, run) = levenberg_marquardt(residuals, &p0, &scales, o.max_iters);
@@ -331,6 +356,45 @@ fn check_reference(
     }
     check
 }
+
+/// The mean dip of the stations' raw readings, degrees (0 when none is finite).
+fn raw_mean_dip(stations: &[Station]) -> f64 {
+    let dips: Vec<f64> = stations
+        .iter()
+        .map(|s| {
+            let x = s.g.dot(s.b) / (s.g.norm() * s.b.norm());
+            x.clamp(-1.0, 1.0).asin().to_degrees()
+        })
+        .filter(|d| d.is_finite())
+        .collect();
+    if dips.is_empty() {
+        0.0
+    } else {
+        dips.iter().sum::<f64>() / dips.len() as f64
+    }
+}
+
+/// A field value for a message: whole nT, or in exponent form when far out of
+/// any Earth field's range (a typo of 1e-300 must not print 300 digits).
+fn shown_nt(x: f64) -> String {
+    if (1.0..1e7).contains(&x.abs()) {
+        format!("{x:.0}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// The mean |B| of the stations' raw readings, nT.
+fn raw_mean_total(stations: &[Station]) -> f64 {
+    stations.iter().map(|s| s.b.norm()).sum::<f64>() / stations.len().max(1) as f64
+}
+
+/// How far the stations' raw mean |B| may be from the reference total, as a
+/// fraction of it. Drill-string interference moves |B| by a few hundred to a
+/// couple of thousand nT (a few percent of the Earth's field); a reference
+/// further off than this is a wrong total, which the scale factors would absorb
+/// unseen (the residual test cannot see it).
+pub const REFERENCE_TOTAL_TOLERANCE: f64 = 0.10;
 
 /// What MSA found.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -548,7 +548,11 @@ fn read_input(a: &SurveyArgs, s: &mut SurveySettings) -> Result<Input> {
     }
     if Format::of(&a.input)?.is_workbook() {
         let sheet = a.sheet.as_deref().or(s.profile.sheet.as_deref());
-        let (_, table) = workbook::read_table(&a.input, sheet, &s.profile.raw_columns())
+        let mut columns = s.profile.raw_columns();
+        if s.profile.expects_temperature() {
+            columns.push(s.profile.columns.temp.as_str());
+        }
+        let (_, table) = workbook::read_table(&a.input, sheet, &columns)
             .map_err(|e| survey::profile_columns(e, &s.profile))?;
         return Ok(Input::Sheet(table));
     }

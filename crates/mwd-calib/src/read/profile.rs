@@ -867,7 +867,17 @@ impl Profile {
             .into_iter()
             .map(String::as_str)
             .chain(self.raw_columns())
+            .chain(self.expects_temperature().then_some(c.temp.as_str()))
             .collect()
+    }
+
+    /// A profile file that converts temperature counts, or names its own
+    /// temperature column, expects the file to have that column: without it a
+    /// fit would silently lose its temperatures (a thermal stand read as one
+    /// without).
+    pub fn expects_temperature(&self) -> bool {
+        self.source.is_some()
+            && (!matches!(self.temperature, TempScale::Unit(_)) || self.columns.temp != "temp")
     }
 
     /// The raw survey CSV columns this profile requires (the channels of its

@@ -205,10 +205,17 @@ impl From<StandError> for ScheduleError {
     }
 }
 
-/// The log columns a profile requires: its time column, then the six channels.
+/// The log columns a profile requires: its time column, the six channels, and
+/// the temperature column when the profile expects one
+/// ([`Profile::expects_temperature`]).
 pub fn log_columns(profile: &Profile) -> Vec<&str> {
     std::iter::once(profile.time.column.as_str())
         .chain(profile.raw_columns())
+        .chain(
+            profile
+                .expects_temperature()
+                .then_some(profile.columns.temp.as_str()),
+        )
         .collect()
 }
 

@@ -380,7 +380,14 @@ pub fn to_stand_csv_with(
     if let Some(d) = truth.field.declination_deg {
         let _ = writeln!(s, "# declination_deg = {d}");
     }
-    let _ = writeln!(s, "{}", profile.stand_columns().join(","));
+    // The simulated stand writes no temperature column (the truth has one
+    // temperature), even where the profile would read one.
+    let columns: Vec<&str> = profile
+        .stand_columns()
+        .into_iter()
+        .filter(|c| *c != profile.columns.temp)
+        .collect();
+    let _ = writeln!(s, "{}", columns.join(","));
     for p in sim {
         for (g, b) in &p.samples {
             let d = &p.position;

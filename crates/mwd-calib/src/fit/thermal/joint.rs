@@ -7,7 +7,10 @@ use super::model::{
     ThermalOptions, ThermalParameter,
 };
 use crate::fit::cost::{TriadData, Weights};
-use crate::fit::{check_readings, fit, reference_vectors, Parameter, Stage, StageReport};
+use crate::fit::{
+    check_readings, fit, reference_vectors, FitError, OneTriadFit, Parameter, ProbeFit, Stage,
+    StageReport,
+};
 use crate::read::stand::{FieldReference, StandPosition};
 use crate::solve::layout::{normalizing_scale, Layout};
 use crate::solve::optimize::levenberg_marquardt;
@@ -405,6 +408,79 @@ pub(super) fn choose_degrees(
 /// jitters by tenths of a degree), and the model is smooth over this much.
 pub const RANGE_MARGIN_C: f64 = 1.0;
 
+/// Each plateau fitted on its own by `fit_one`, coldest first; its warnings go
+/// into `warnings` with its temperature.
+pub(super) fn fit_plateaus<F: PlateauWarnings>(
+    positions: &[StandPosition],
+    groups: Vec<Vec<usize>>,
+    warnings: &mut Vec<String>,
+    fit_one: impl Fn(&[StandPosition]) -> Result<F, FitError>,
+) -> Result<Vec<PlateauFit<F>>, ThermalFitError> {
+    let temp_of = |i: usize| positions.get(i).and_then(|p| p.temp).unwrap_or(f64::NAN);
+    let mut plateaus = Vec::with_capacity(groups.len());
+    for idx in groups {
+        let subset: Vec<StandPosition> = idx
+            .iter()
+            .filter_map(|i| positions.get(*i).cloned())
+            .collect();
+        let temps: Vec<f64> = idx.iter().map(|i| temp_of(*i)).collect();
+        let temp_c = temps.iter().sum::<f64>() / temps.len().max(1) as f64;
+        let fitted =
+            fit_one(&subset).map_err(|source| ThermalFitError::Plateau { temp_c, source })?;
+        warnings.extend(
+            fitted
+                .warnings()
+                .iter()
+                .map(|w| format!("plateau {temp_c:.1} °C: {w}")),
+        );
+        plateaus.push(PlateauFit {
+            temp_c,
+            min_c: temps.iter().copied().fold(f64::INFINITY, f64::min),
+            max_c: temps.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            positions: idx,
+            fit: fitted,
+        });
+    }
+    Ok(plateaus)
+}
+
+/// A plateau fit's own warnings.
+pub(super) trait PlateauWarnings {
+    fn warnings(&self) -> &[String];
+}
+
+impl PlateauWarnings for ProbeFit {
+    fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+}
+
+impl PlateauWarnings for OneTriadFit {
+    fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+}
+
+/// The model's temperature range: every position, widened by the scatter of a
+/// position's own readings around its mean (RANGE_MARGIN_C), so the stand's own
+/// samples are inside it; a single plateau gets at least 1 °C.
+pub(super) fn model_range<F>(
+    plateaus: &[PlateauFit<F>],
+    positions: &[StandPosition],
+) -> Result<TemperatureRange<f64>, ThermalFitError> {
+    let lo = plateaus.first().map_or(f64::NAN, |p| p.min_c) - RANGE_MARGIN_C;
+    let hi = plateaus.last().map_or(f64::NAN, |p| p.max_c) + RANGE_MARGIN_C;
+    let (lo, hi) = if hi - lo < 1.0 {
+        let mid = 0.5 * (lo + hi);
+        (mid - 0.5, mid + 0.5)
+    } else {
+        (lo, hi)
+    };
+    TemperatureRange::new(lo, hi).map_err(|_| ThermalFitError::BadTemperature {
+        position: positions.first().map(|p| p.id.clone()).unwrap_or_default(),
+    })
+}
+
 /// [`fit_thermal`] at the given degrees, without cross-validation.
 pub(super) fn fit_with_degrees(
     positions: &[StandPosition],
@@ -422,46 +498,10 @@ pub(super) fn fit_with_degrees(
     let degrees = choose_degrees(opts, groups.len(), &mut warnings)?;
     let temp_of = |i: usize| positions.get(i).and_then(|p| p.temp).unwrap_or(f64::NAN);
 
-    // Per-plateau fits.
-    let mut plateaus = Vec::with_capacity(groups.len());
-    for idx in groups {
-        let subset: Vec<StandPosition> = idx
-            .iter()
-            .filter_map(|i| positions.get(*i).cloned())
-            .collect();
-        let temps: Vec<f64> = idx.iter().map(|i| temp_of(*i)).collect();
-        let temp_c = temps.iter().sum::<f64>() / temps.len().max(1) as f64;
-        let fitted = fit(&subset, field, &opts.fit)
-            .map_err(|source| ThermalFitError::Plateau { temp_c, source })?;
-        warnings.extend(
-            fitted
-                .warnings
-                .iter()
-                .map(|w| format!("plateau {temp_c:.1} °C: {w}")),
-        );
-        plateaus.push(PlateauFit {
-            temp_c,
-            min_c: temps.iter().copied().fold(f64::INFINITY, f64::min),
-            max_c: temps.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            positions: idx,
-            fit: fitted,
-        });
-    }
-
-    // The range covers every position, widened by the scatter of a position's
-    // own readings around its mean (RANGE_MARGIN_C), so the stand's own samples
-    // are inside it; a single plateau gets at least 1 °C.
-    let lo = plateaus.first().map_or(f64::NAN, |p| p.min_c) - RANGE_MARGIN_C;
-    let hi = plateaus.last().map_or(f64::NAN, |p| p.max_c) + RANGE_MARGIN_C;
-    let (lo, hi) = if hi - lo < 1.0 {
-        let mid = 0.5 * (lo + hi);
-        (mid - 0.5, mid + 0.5)
-    } else {
-        (lo, hi)
-    };
-    let range = TemperatureRange::new(lo, hi).map_err(|_| ThermalFitError::BadTemperature {
-        position: positions.first().map(|p| p.id.clone()).unwrap_or_default(),
+    let plateaus = fit_plateaus(positions, groups, &mut warnings, |subset| {
+        fit(subset, field, &opts.fit)
     })?;
+    let range = model_range(&plateaus, positions)?;
     let taus: Vec<f64> = (0..positions.len())
         .map(|i| range.tau_unclamped(temp_of(i)))
         .collect();

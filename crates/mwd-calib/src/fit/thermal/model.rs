@@ -169,9 +169,10 @@ pub struct ThermalEstimate {
     pub sigma: f64,
 }
 
-/// A temperature plateau and its own fit.
+/// A temperature plateau and its own fit: the two-triad fit by default, a
+/// one-triad fit for a probe with one sensor ([`TriadPlateauFit`](crate::fit::TriadPlateauFit)).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct PlateauFit {
+pub struct PlateauFit<F = ProbeFit> {
     /// Mean of its positions' temperatures, °C.
     pub temp_c: f64,
     /// Coldest position, °C.
@@ -181,7 +182,7 @@ pub struct PlateauFit {
     /// Indices of its positions in the input.
     pub positions: Vec<usize>,
     /// The ordinary fit of these positions alone.
-    pub fit: ProbeFit,
+    pub fit: F,
 }
 
 /// The whole thermal fit.

@@ -6,9 +6,12 @@
 //! gravity the stand angles imply (there is no accelerometer to correct).
 
 use super::joint::{
-    choose_degrees, group_plateaus, per_position, refine_joint, rescaled, Joint, RANGE_MARGIN_C,
+    choose_degrees, fit_plateaus, group_plateaus, model_range, per_position, refine_joint,
+    rescaled, Joint,
 };
-use super::model::{Degrees, ThermalEstimate, ThermalFitError, ThermalOptions, ThermalParameter};
+use super::model::{
+    Degrees, PlateauFit, ThermalEstimate, ThermalFitError, ThermalOptions, ThermalParameter,
+};
 use crate::fit::cost::Weights;
 use crate::fit::{fit_one, reference_vectors, OneTriadFit, Parameter, StageReport};
 use crate::read::stand::{FieldReference, StandPosition};
@@ -18,19 +21,7 @@ use mwd_core::thermal::ThermalTriadModel;
 use mwd_core::{TemperatureRange, Vec3};
 
 /// A temperature plateau and its own one-triad fit.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct TriadPlateauFit {
-    /// Mean of its positions' temperatures, °C.
-    pub temp_c: f64,
-    /// Coldest position, °C.
-    pub min_c: f64,
-    /// Warmest position, °C.
-    pub max_c: f64,
-    /// Indices of its positions in the input.
-    pub positions: Vec<usize>,
-    /// The one-triad fit of these positions alone.
-    pub fit: OneTriadFit,
-}
+pub type TriadPlateauFit = PlateauFit<OneTriadFit>;
 
 /// The thermal fit of one triad.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -75,35 +66,10 @@ pub fn fit_thermal_one(
     let mut warnings = Vec::new();
     let degrees = choose_degrees(opts, groups.len(), &mut warnings)?;
     let temp_of = |i: usize| positions.get(i).and_then(|p| p.temp).unwrap_or(f64::NAN);
-    let mut plateaus = Vec::with_capacity(groups.len());
-    for idx in groups {
-        let subset: Vec<StandPosition> = idx
-            .iter()
-            .filter_map(|i| positions.get(*i).cloned())
-            .collect();
-        let temps: Vec<f64> = idx.iter().map(|i| temp_of(*i)).collect();
-        let temp_c = temps.iter().sum::<f64>() / temps.len().max(1) as f64;
-        let fitted = fit_one(&subset, field, sensor, &opts.fit)
-            .map_err(|source| ThermalFitError::Plateau { temp_c, source })?;
-        warnings.extend(
-            fitted
-                .warnings
-                .iter()
-                .map(|w| format!("plateau {temp_c:.1} °C: {w}")),
-        );
-        plateaus.push(TriadPlateauFit {
-            temp_c,
-            min_c: temps.iter().copied().fold(f64::INFINITY, f64::min),
-            max_c: temps.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            positions: idx,
-            fit: fitted,
-        });
-    }
-    let lo = plateaus.first().map_or(f64::NAN, |p| p.min_c) - RANGE_MARGIN_C;
-    let hi = plateaus.last().map_or(f64::NAN, |p| p.max_c) + RANGE_MARGIN_C;
-    let range = TemperatureRange::new(lo, hi).map_err(|_| ThermalFitError::BadTemperature {
-        position: positions.first().map(|p| p.id.clone()).unwrap_or_default(),
+    let plateaus = fit_plateaus(positions, groups, &mut warnings, |subset| {
+        fit_one(subset, field, sensor, &opts.fit)
     })?;
+    let range = model_range(&plateaus, positions)?;
     let taus: Vec<f64> = (0..positions.len())
         .map(|i| range.tau_unclamped(temp_of(i)))
         .collect();
