@@ -815,3 +815,76 @@ fn real_instruments_calibrate_as_well_as_the_reference_library() {
         .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// A reference that does not fit the shots fails the verdict and writes nothing:
+/// a dip 1°, 3°, 10° or −3° off (and −90°) is refused with its size, the true dip
+/// passes; a total far from the fluxgates' raw |B| (20 000 nT against 53 650) is
+/// refused too, because the magnetometer scale would absorb it unseen.
+#[test]
+fn a_wrong_reference_fails_the_verdict_and_the_right_one_passes() {
+    let d = tempfile::tempdir().unwrap();
+    let csv = d.path().join("shots.csv");
+    let truth_path = fixtures().join("field-cal-truth.toml");
+    let out = Command::new(binary("mwd-calib"))
+        .args([
+            "simulate-shots".as_ref(),
+            "--truth".as_ref(),
+            truth_path.as_os_str(),
+        ])
+        .args(["--seed", "5", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let t = truth();
+    let (dip, total) = (t.field.dip_deg, t.field.b_total_nt);
+    let field_cal = |dip: f64, total: f64, name: &str| {
+        let cal = d.path().join(name);
+        let out = Command::new(binary("mwd-calib"))
+            .args(["field-cal".as_ref(), csv.as_os_str()])
+            .args([
+                "--dip",
+                &format!("{dip}"),
+                "--field-total",
+                &format!("{total}"),
+                "-o",
+            ])
+            .arg(&cal)
+            .output()
+            .unwrap();
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (out.status.code(), cal.exists(), text)
+    };
+    let (code, written, text) = field_cal(dip, total, "right.cal");
+    assert_eq!((code, written), (Some(0), true), "{text}");
+    assert!(text.contains("verdict: plausible"), "{text}");
+    for off in [1.0, 3.0, 10.0, -3.0, -90.0 - dip] {
+        let (code, written, text) = field_cal(dip + off, total, &format!("dip{off}.cal"));
+        assert_eq!((code, written), (Some(1), false), "dip {off:+}: {text}");
+        assert!(text.contains("the reference dip"), "{text}");
+        let said: f64 = text
+            .split("probably wrong, about ")
+            .nth(1)
+            .and_then(|s| s.split('°').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap_or_else(|| panic!("no size in {text}"));
+        assert!(
+            (said - off.abs()).abs() < 0.2,
+            "said {said}° for {off}°: {text}"
+        );
+    }
+    let (code, written, text) = field_cal(dip, 20_000.0, "total.cal");
+    assert_eq!((code, written), (Some(1), false), "{text}");
+    assert!(
+        text.contains("the reference total field 20000 nT is probably wrong"),
+        "{text}"
+    );
+}

@@ -114,6 +114,22 @@ struct Seen {
     axis: Option<Vector3<f64>>,
 }
 
+/// How far an MWD-class magnetometer's raw mean |B| may be from the reference
+/// total, as a fraction: an uncalibrated fluxgate's scale is within a few percent
+/// of nominal, while a mistyped or wrong-unit total is off by far more. The fit
+/// cannot see it: the magnetometer scale absorbs any total.
+pub const FLUXGATE_RAW_TOTAL_TOLERANCE: f64 = 0.10;
+
+/// A number for a message: fixed point, or in exponent form when huge or tiny
+/// (a typo of 1e300 must not print 300 digits).
+fn shown(x: f64) -> String {
+    if (1.0..1e7).contains(&x.abs()) {
+        format!("{x:.0}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 fn see(shots: &[Shot], model: &ProbeModel<f64>) -> Vec<Seen> {
     let c = ProbeCorrection::new(model);
     shots
@@ -358,6 +374,26 @@ pub(crate) fn assess(
                 "the shots' dip {:.3}° differs from the reference {r:.3}° by {d:+.3}°: a local field \
                  anomaly, or a wrong reference",
                 field.dip
+            ));
+        }
+    }
+    if o.class == super::SensorClass::Mwd && !field.b_total_estimated {
+        let raw_b: Vec<f64> = raw
+            .iter()
+            .map(|s| s.b_total)
+            .filter(|b| b.is_finite())
+            .collect();
+        let mean = raw_b.iter().sum::<f64>() / raw_b.len().max(1) as f64;
+        let off = (mean - field.b_total).abs() / field.b_total;
+        if !(off <= FLUXGATE_RAW_TOTAL_TOLERANCE) {
+            implausible.push(format!(
+                "the reference total field {} nT is probably wrong: the shots' raw |B| averages \
+                 {mean:.0} nT, {} % away, and an MWD fluxgate reads nT within a few percent before \
+                 calibration (at most {:.0} % is accepted); the fit would scale the magnetometer \
+                 to the wrong total unseen (a sensor in other units: --class consumer-mems)",
+                shown(field.b_total),
+                shown(100.0 * off),
+                100.0 * FLUXGATE_RAW_TOTAL_TOLERANCE
             ));
         }
     }
