@@ -385,7 +385,7 @@ pub(crate) fn assess(
             .collect();
         let mean = raw_b.iter().sum::<f64>() / raw_b.len().max(1) as f64;
         let off = (mean - field.b_total).abs() / field.b_total;
-        if !(off <= FLUXGATE_RAW_TOTAL_TOLERANCE) {
+        if off.is_nan() || off > FLUXGATE_RAW_TOTAL_TOLERANCE {
             implausible.push(format!(
                 "the reference total field {} nT is probably wrong: the shots' raw |B| averages \
                  {mean:.0} nT, {} % away, and an MWD fluxgate reads nT within a few percent before \
