@@ -871,13 +871,12 @@ impl Profile {
             .collect()
     }
 
-    /// A profile file that converts temperature counts, or names its own
-    /// temperature column, expects the file to have that column: without it a
-    /// fit would silently lose its temperatures (a thermal stand read as one
-    /// without).
+    /// A profile file that converts temperature counts expects the file to have
+    /// the temperature column: without it a fit would silently lose its
+    /// temperatures (a thermal stand read as one without). A column in degrees
+    /// stays optional, as in the default layout.
     pub fn expects_temperature(&self) -> bool {
-        self.source.is_some()
-            && (!matches!(self.temperature, TempScale::Unit(_)) || self.columns.temp != "temp")
+        self.source.is_some() && !matches!(self.temperature, TempScale::Unit(_))
     }
 
     /// The raw survey CSV columns this profile requires (the channels of its
